@@ -1,0 +1,43 @@
+# The README's commands:
+#   make demo   set everything up, render the built-in default scene, print where the image is
+#   make test   set everything up, run the test suite
+# Other targets: setup (idempotent), build (the C core), test-all (slow tests too), clean.
+
+PYTHON ?= python3.11
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.setup-stamp
+CORE   := tracer/_core.abi3.so
+CSRC   := $(shell find tracer/csrc -name '*.c' -o -name '*.h')
+DEMO_SCENE ?= cornell
+
+.PHONY: setup build demo test test-all clean
+
+setup: $(STAMP)
+
+$(STAMP): requirements.txt pyproject.toml setup.py
+	@command -v $(PYTHON) >/dev/null || { echo "need $(PYTHON) (bpy 5.0.1 is cp311-only)"; exit 1; }
+	@sh tools/install-system-deps.sh
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip setuptools wheel
+	$(PY) -m pip install -q -r requirements.txt
+	$(PY) -m pip install -q --no-build-isolation -e .
+	@touch $(STAMP)
+
+build: setup $(CORE)
+
+$(CORE): $(CSRC) setup.py $(STAMP)
+	$(PY) setup.py -q build_ext --inplace
+	@touch $(CORE)
+
+demo: build
+	$(VENV)/bin/tracer render $(DEMO_SCENE)
+
+test: build
+	$(PY) -m pytest -q -m "not slow"
+
+test-all: build
+	$(PY) -m pytest -q
+
+clean:
+	rm -rf build tracer/*.so tracer.egg-info .pytest_cache renders out

@@ -1,0 +1,204 @@
+"""Analytic checks of every intersection routine (through the batch ray-query API)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import tracer
+from tracer.scene import types as T
+from tracer.scenes import geometry as G
+
+from conftest import hit, scene_of
+
+
+# ---------------------------------------------------------------- plane: t = -(D + o.n) / (d.n)
+
+def test_plane_hit_distance_and_normal():
+    s = scene_of(T.Object(shape=T.Plane(point=(0, 0, 1.5), normal=(0, 0, 2))))
+    h = hit(s, (0.3, -0.2, 4.0), (0, 0, -1))
+    assert h["t"] == pytest.approx(2.5, abs=1e-12)
+    assert np.allclose(h["normal"], (0, 0, 1))
+    # oblique ray: t = 2.5 / cos
+    d = np.array([1.0, 0.0, -1.0]) / math.sqrt(2)
+    assert hit(s, (0, 0, 4.0), d)["t"] == pytest.approx(2.5 * math.sqrt(2), rel=1e-12)
+
+
+def test_plane_parallel_and_behind_miss():
+    s = scene_of(T.Object(shape=T.Plane(point=(0, 0, 0), normal=(0, 0, 1))))
+    assert hit(s, (0, 0, 1), (1, 0, 0))["t"] == np.inf          # parallel above
+    assert hit(s, (0, 0, 0), (1, 0, 0))["t"] == np.inf          # parallel, inside the plane
+    assert hit(s, (0, 0, 1), (0, 0, 1))["t"] == np.inf          # pointing away
+    assert hit(s, (0, 0, -1), (0, 0, 1))["t"] == pytest.approx(1.0)  # from below: two-sided
+
+
+def test_plane_tmin_tmax():
+    s = scene_of(T.Object(shape=T.Plane(point=(0, 0, 0))))
+    assert hit(s, (0, 0, 2), (0, 0, -1), tmax=1.9)["t"] == np.inf
+    assert hit(s, (0, 0, 2), (0, 0, -1), tmin=2.1)["t"] == np.inf
+    assert hit(s, (0, 0, 2), (0, 0, -1), tmin=1.9, tmax=2.1)["t"] == pytest.approx(2.0)
+
+
+def test_plane_texture_coordinates_are_in_plane_metres():
+    s = scene_of(T.Object(shape=T.Plane(point=(0, 0, 0))))
+    h = hit(s, (1.25, -3.5, 1), (0, 0, -1))
+    assert np.allclose(h["uv"], (1.25, -3.5))
+
+
+# ---------------------------------------------------------------- sphere: the stable quadratic
+
+def test_sphere_hit_distance_and_normal():
+    s = scene_of(T.Object(shape=T.Sphere(center=(1, 2, 3), radius=0.5)))
+    h = hit(s, (1, 2, 10), (0, 0, -1))
+    assert h["t"] == pytest.approx(6.5, abs=1e-12)
+    assert np.allclose(h["normal"], (0, 0, 1))
+    # off-centre ray at lateral offset b: t = L - sqrt(r^2 - b^2)
+    b = 0.3
+    h = hit(s, (1 + b, 2, 10), (0, 0, -1))
+    assert h["t"] == pytest.approx(7 - math.sqrt(0.25 - b * b), abs=1e-12)
+    p = np.array([1 + b, 2, 10 - h["t"]])
+    assert np.allclose(h["normal"], (p - (1, 2, 3)) / 0.5)
+
+
+def test_sphere_miss_and_tangent():
+    s = scene_of(T.Object(shape=T.Sphere(center=(0, 0, 0), radius=1.0)))
+    assert hit(s, (1.0001, 0, 5), (0, 0, -1))["t"] == np.inf
+    assert hit(s, (0, 0, 5), (0, 0, 1))["t"] == np.inf          # sphere behind the ray
+    assert hit(s, (0.9999, 0, 5), (0, 0, -1))["t"] < np.inf
+
+
+def test_ray_starting_inside_sphere_hits_far_side():
+    s = scene_of(T.Object(shape=T.Sphere(center=(0, 0, 0), radius=2.0)))
+    h = hit(s, (0, 0, 0.5), (0, 0, 1))
+    assert h["t"] == pytest.approx(1.5, abs=1e-12)
+    assert np.allclose(h["normal"], (0, 0, 1))  # the outward normal, as the shape defines it
+
+
+def test_sphere_tmin_tmax_select_root():
+    s = scene_of(T.Object(shape=T.Sphere(center=(0, 0, 0), radius=1.0)))
+    assert hit(s, (0, 0, 5), (0, 0, -1), tmin=4.5)["t"] == pytest.approx(6.0)
+    assert hit(s, (0, 0, 5), (0, 0, -1), tmax=3.9)["t"] == np.inf
+
+
+def test_small_distant_sphere_is_precise():
+    # radius / distance = 1e-10: the naive discriminant b^2 - c cancels completely
+    r, L = 1e-3, 1e7
+    s = scene_of(T.Object(shape=T.Sphere(center=(0, 0, 0), radius=r)))
+    h = hit(s, (0, 0, L), (0, 0, -1))
+    assert h["t"] == pytest.approx(L - r, rel=1e-15, abs=1e-8)
+    assert hit(s, (0.5 * r, 0, L), (0, 0, -1))["t"] < np.inf
+    assert hit(s, (1.01 * r, 0, L), (0, 0, -1))["t"] == np.inf
+
+
+# ---------------------------------------------------------------- triangles (Möller–Trumbore)
+
+TRI = [[(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]]
+
+
+def quad_scene(**kw):
+    return scene_of(T.Object(shape=T.Mesh(data=G.quads(TRI), smooth=False), **kw))
+
+
+def test_triangle_hit_distance_normal_and_barycentrics():
+    m = T.TriangleMesh(positions=np.array([(0, 0, 0), (2, 0, 0), (0, 2, 0)], np.float32),
+                       faces=np.array([(0, 1, 2)], np.uint32))
+    s = scene_of(T.Object(shape=T.Mesh(data=m, smooth=False)))
+    h = hit(s, (0.5, 0.25, 3), (0, 0, -1))
+    assert h["t"] == pytest.approx(3.0, abs=1e-12)
+    assert np.allclose(h["normal"], (0, 0, 1))
+    # without texture coordinates uv are the barycentrics (b1, b2) of vertices 1 and 2
+    assert np.allclose(h["uv"], (0.25, 0.125))
+    assert h["prim"] == 0
+
+
+def test_triangle_miss_outside_and_parallel():
+    s = quad_scene()
+    assert hit(s, (1.5, 0.5, 1), (0, 0, -1))["t"] == np.inf
+    assert hit(s, (-0.5, 0.5, 0), (1, 0, 0))["t"] == np.inf     # parallel in the plane
+    assert hit(s, (0.5, 0.5, 1), (1, 0, 0))["t"] == np.inf      # parallel above
+    assert hit(s, (0.5, 0.5, -1), (0, 0, -1))["t"] == np.inf    # behind
+
+
+def test_triangle_tmin_tmax():
+    s = quad_scene()
+    assert hit(s, (0.5, 0.5, 1), (0, 0, -1), tmax=0.99)["t"] == np.inf
+    assert hit(s, (0.5, 0.5, 1), (0, 0, -1), tmin=1.01)["t"] == np.inf
+
+
+def test_smooth_normals_interpolate():
+    pos = np.array([(0, 0, 0), (1, 0, 0), (0, 1, 0)], np.float32)
+    nrm = np.array([(0, 0, 1), (1, 0, 1), (0, 1, 1)], np.float32)
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    m = T.TriangleMesh(positions=pos, faces=np.array([(0, 1, 2)], np.uint32), normals=nrm)
+    s = scene_of(T.Object(shape=T.Mesh(data=m, smooth=True)))
+    h = hit(s, (0.25, 0.25, 1), (0, 0, -1))
+    n = 0.5 * nrm[0] + 0.25 * nrm[1] + 0.25 * nrm[2]
+    assert np.allclose(h["normal"], n / np.linalg.norm(n), atol=1e-6)
+    flat = scene_of(T.Object(shape=T.Mesh(data=m, smooth=False)))
+    assert np.allclose(hit(flat, (0.25, 0.25, 1), (0, 0, -1))["normal"], (0, 0, 1))
+
+
+def test_instance_transform_moves_mesh_and_keeps_t():
+    # scale by 2 and translate by (10, 0, 0): the quad covers [10, 12]^2 at z = 0
+    M = (2, 0, 0, 10, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 1)
+    s = quad_scene(transform=M)
+    h = hit(s, (11.5, 1.5, 4), (0, 0, -1))
+    assert h["t"] == pytest.approx(4.0, abs=1e-12)
+    assert hit(s, (0.5, 0.5, 4), (0, 0, -1))["t"] == np.inf
+    # rotated 90 degrees about X: the quad now stands in the XZ plane, normal -Y
+    R = (1, 0, 0, 0, 0, 0, -1, 0, 0, 1, 0, 0, 0, 0, 0, 1)
+    s = quad_scene(transform=R)
+    h = hit(s, (0.5, -3, 0.5), (0, 1, 0))
+    assert h["t"] == pytest.approx(3.0)
+    assert abs(h["normal"][1]) == pytest.approx(1.0)
+
+
+def test_bvh_agrees_with_brute_force(rng):
+    n = 3000
+    centers = rng.uniform(-5, 5, (n, 1, 3))
+    tris = (centers + rng.normal(0, 0.3, (n, 3, 3))).reshape(-1, 3).astype(np.float32)
+    m = T.TriangleMesh(positions=tris, faces=np.arange(3 * n, dtype=np.uint32).reshape(-1, 3))
+    s = scene_of(T.Object(shape=T.Mesh(data=m, smooth=False)))
+    k = 400
+    o = rng.uniform(-8, 8, (k, 3))
+    d = rng.normal(size=(k, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    got = tracer.intersect(s, o, d)
+    # brute force Möller–Trumbore in numpy (float64)
+    p0, p1, p2 = (tris.reshape(n, 3, 3)[:, i].astype(float) for i in range(3))
+    e1, e2 = p1 - p0, p2 - p0
+    for i in range(k):
+        pv = np.cross(d[i], e2)
+        det = np.einsum("ij,ij->i", e1, pv)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1 / det
+            tv = o[i] - p0
+            u = np.einsum("ij,ij->i", tv, pv) * inv
+            qv = np.cross(tv, e1)
+            v = (qv @ d[i]) * inv
+            t = np.einsum("ij,ij->i", e2, qv) * inv
+        ok = (det != 0) & (u >= 0) & (u <= 1) & (v >= 0) & (u + v <= 1) & (t > 0)
+        best = t[ok].min() if ok.any() else np.inf
+        assert got["t"][i] == pytest.approx(best, rel=1e-12), i
+        if ok.any():
+            assert got["prim"][i] == np.flatnonzero(ok)[np.argmin(t[ok])]
+
+
+def test_occlusion_query(rng):
+    s = scene_of(T.Object(shape=T.Sphere(center=(0, 0, 0), radius=1.0)))
+    o = np.array([(0, 0, 5), (3, 0, 5), (0, 0, 5)], float)
+    d = np.array([(0, 0, -1), (0, 0, -1), (0, 0, -1)], float)
+    assert list(tracer.occluded(s, o, d)) == [True, False, True]
+    assert list(tracer.occluded(s, o, d, tmax=3.9)) == [False, False, False]
+
+
+def test_million_triangle_mesh_loads_and_renders():
+    knot = G.knot_for_triangles(1_000_000)
+    assert len(knot.faces) >= 1_000_000
+    s = scene_of(T.Object(shape=T.Mesh(data=knot)), lights=[T.PointLight(position=(0, -3, 3), intensity=9)],
+                 camera=T.PerspectiveCamera(position=(0, -4, 2), look_at=(0, 0, 0), fov=40))
+    c = tracer.compile_scene(s)
+    assert c.stats()["triangles"] == len(knot.faces)
+    r = tracer.render(c, width=64, height=48, spp=1)
+    assert np.isfinite(r.image).all() and r.image.max() > 0.05

@@ -1,0 +1,218 @@
+"""The `tracer` command line.
+
+    tracer render SCENE [-o OUT] [--spp N] [--size WxH] [--integrator raycast|whitted]
+                        [--max-depth D] [--min-contribution C] [--threads T] [--seed S]
+                        [--aov depth,normal,albedo,object] [--card-ppm FILE] [--quiet]
+    tracer scenes
+    tracer info SCENE
+
+SCENE is a scene file (.json) or the name of a built-in scene.  Exit status: 0 on
+success, 2 on bad input (with a message naming the file and the field), 130 when
+interrupted with Ctrl-C (nothing is written then).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import threading
+import time
+from typing import Optional, Sequence
+
+import numpy as np
+
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = text.lower().split("x")
+        w, h = int(w), int(h)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WxH (e.g. 512x512), got {text!r}") from None
+    if w < 1 or h < 1 or w > 65536 or h > 65536:
+        raise argparse.ArgumentTypeError(f"size must be between 1x1 and 65536x65536, got {text!r}")
+    return w, h
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="tracer", description="Ray casting and Whitted ray tracing with a C core.")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("render", help="render a scene file or a built-in scene")
+    r.add_argument("scene", help="scene file (.json) or built-in scene name (see `tracer scenes`)")
+    r.add_argument("-o", "--output", help="output image (.exr linear float, .png sRGB); "
+                   "default renders/NAME.exr and renders/NAME.png")
+    r.add_argument("--spp", type=int, help="samples per pixel")
+    r.add_argument("--size", type=_size, help="image size WxH")
+    r.add_argument("--integrator", choices=["raycast", "whitted", "path"], help="rendering algorithm "
+                   "(path: not implemented yet)")
+    r.add_argument("--max-depth", type=int, help="maximum recursive bounces")
+    r.add_argument("--min-contribution", type=float, help="stop a ray branch once its weight is at most this")
+    r.add_argument("--threads", type=int, help="worker threads (default: all cores)")
+    r.add_argument("--seed", type=int, help="random seed")
+    r.add_argument("--aov", default="", help="comma-separated AOVs to write beside the image: "
+                   "depth,normal,albedo,object")
+    r.add_argument("--card-ppm", metavar="FILE",
+                   help="also write the business card program's own 8-bit mapping: "
+                   "byte = int(9 + 3.5 * spp * mean) mod 256, as a binary PPM")
+    r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    sub.add_parser("scenes", help="list the built-in scenes")
+    i = sub.add_parser("info", help="what a scene holds and which features a render uses")
+    i.add_argument("scene")
+    return p
+
+
+def _load(name: str):
+    import tracer
+    from tracer.scene import SceneError
+    if os.path.exists(name) or name.endswith(".json") or os.sep in name:
+        return tracer.load_scene(name)
+    try:
+        return tracer.builtin(name)
+    except KeyError as e:
+        raise SceneError(name, "", e.args[0] + "; or give a path to a .json scene file") from None
+
+
+class _Progress:
+    def __init__(self, enabled: bool, label: str):
+        self.enabled = enabled and sys.stderr is not None
+        self.label = label
+        self.t0 = time.perf_counter()
+        self.last = -1.0
+
+    def __call__(self, fraction: float) -> None:
+        if not self.enabled:
+            return
+        now = time.perf_counter()
+        if fraction < 1.0 and now - self.last < 0.1:
+            return
+        self.last = now
+        n = int(fraction * 30)
+        sys.stderr.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] {fraction * 100:5.1f}% "
+                         f"{now - self.t0:6.1f}s")
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.enabled and self.last >= 0:
+            sys.stderr.write("\n")
+
+
+def card_ppm_bytes(image: np.ndarray, spp: int) -> bytes:
+    """The business card program's output mapping: it prints (int)(9 + 3.5 * sum of S())
+    through %c, i.e. the low byte of the truncated value."""
+    h, w = image.shape[:2]
+    vals = np.trunc(9.0 + 3.5 * spp * image.astype(np.float64)).astype(np.int64) & 0xFF
+    return f"P6 {w} {h} 255 ".encode("ascii") + vals.astype(np.uint8).tobytes()
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    import tracer
+    from tracer.atomic import atomic_write_bytes
+    scene = _load(args.scene)
+    kw = {}
+    if args.size:
+        kw["width"], kw["height"] = args.size
+    for k in ("spp", "integrator", "max_depth", "min_contribution", "threads", "seed"):
+        v = getattr(args, k)
+        if v is not None:
+            kw[k] = v
+    aovs = [a for a in args.aov.split(",") if a]
+    for a in aovs:
+        if a not in tracer.AOVS:
+            raise ValueError(f"--aov: unknown AOV {a!r} (known: {', '.join(tracer.AOVS)})")
+    if args.output:
+        ext = os.path.splitext(args.output)[1].lower()
+        if ext not in (".exr", ".png", ".jpg", ".jpeg", ".tif", ".tiff", ".hdr"):
+            raise ValueError(f"-o: unsupported output extension {ext!r} (use .exr or .png)")
+    compiled = tracer.compile_scene(scene)
+    progress = _Progress(not args.quiet, scene.name or "render")
+    stop = threading.Event()
+    try:
+        result = tracer.render(compiled, aovs=aovs, progress=progress, cancel_event=stop, **kw)
+    except KeyboardInterrupt:
+        progress.close()
+        print("tracer: interrupted; nothing written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    progress.close()
+    meta = result.metadata()
+    outputs = [args.output] if args.output else [os.path.join("renders", f"{scene.name}.exr"),
+                                                 os.path.join("renders", f"{scene.name}.png")]
+    for out in outputs:
+        tracer.write_image(out, result.image, meta)
+    stem = os.path.splitext(outputs[0])[0]
+    for name, buf in result.aovs.items():
+        tracer.write_exr(f"{stem}.{name}.exr", buf, meta)
+    if args.card_ppm:
+        atomic_write_bytes(args.card_ppm, card_ppm_bytes(result.image, result.samples))
+        outputs.append(args.card_ppm)
+    w, h = result.image.shape[1], result.image.shape[0]
+    print(f"rendered {scene.name} {w}x{h} {result.samples} spp ({result.integrator}) in {result.seconds:.2f} s "
+          f"(scene build {compiled.build_seconds:.2f} s)")
+    for out in outputs:
+        print(f"wrote {os.path.abspath(out)}")
+    return 0
+
+
+def cmd_scenes(args: argparse.Namespace) -> int:
+    import tracer
+    for name, doc in tracer.builtin_names():
+        print(f"{name:12s} {doc}")
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    import tracer
+    from tracer.scene import types as T
+    scene = _load(args.scene)
+    compiled = tracer.compile_scene(scene)
+    st = compiled.stats()
+    f = compiled.features
+    rs = scene.render
+    cam = scene.camera
+    print(f"scene       {scene.name}")
+    print(f"camera      {cam.type}" + (f", fov {cam.fov:.2f} deg ({cam.fov_axis})" if isinstance(cam, T.PerspectiveCamera) else
+                                       f", size {cam.size:g} m ({cam.fov_axis})"))
+    print(f"render      {rs.width}x{rs.height}, {rs.spp} spp, {rs.integrator}, max depth {rs.max_depth}, "
+          f"min contribution {rs.min_contribution:g}, seed {rs.seed}")
+    shapes = ", ".join(f"{n} {k}" for k, n in sorted(f["shapes"].items())) or "none"
+    print(f"objects     {len(scene.objects)} ({shapes}); {st['triangles']} triangles in {st['meshes']} meshes, "
+          f"{st['bvh_nodes']} BVH nodes, {st['mesh_bytes'] / 2**20:.1f} MiB")
+    print(f"lights      {len(scene.lights)} ({', '.join(f['lights']) or 'none'})")
+    print(f"materials   {len(scene.materials)} named")
+    print(f"background  {f['background']}")
+    used = []
+    if rs.integrator == "whitted":
+        used.append("shadow rays")
+        if f["reflection"]:
+            used.append("reflection")
+        if f["refraction"]:
+            used.append("refraction")
+    if f["soft_shadows"]:
+        used.append("soft shadows (area lights)")
+    if f["depth_of_field"]:
+        used.append("depth of field")
+    if f["textures"]:
+        used.append("textures: " + ", ".join(f["textures"]))
+    if rs.spp > 1:
+        used.append(f"supersampling ({rs.spp} stratified samples)")
+    print(f"features    {', '.join(used) or 'local shading only'}")
+    print(f"build       {compiled.build_seconds:.3f} s; scene hash {compiled.hash}")
+    return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    from tracer.scene import SceneError
+    args = _parser().parse_args(argv)
+    try:
+        return {"render": cmd_render, "scenes": cmd_scenes, "info": cmd_info}[args.command](args)
+    except (SceneError, ValueError, NotImplementedError, OSError) as e:
+        print(f"tracer: error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("tracer: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

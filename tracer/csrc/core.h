@@ -1,0 +1,118 @@
+/* core.h: vectors, rays and hit records shared by every part of the C core.
+ *
+ * The core works in double precision for rays, hit points and shading; mesh
+ * vertices are stored as float32 (that is what PLY files and Blender hold) and
+ * are promoted exactly to double when intersected.  World space is right-handed,
+ * Z up, in metres (the scene format's convention).
+ *
+ * The C core knows nothing of Python: module.c is the only file that includes
+ * Python.h.  Functions that can fail return a tr_status.
+ */
+#ifndef TR_CORE_H
+#define TR_CORE_H
+
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#define TR_PI 3.14159265358979323846
+#define TR_INV_PI 0.31830988618379067154
+#define TR_INF HUGE_VAL
+
+typedef enum {
+    TR_OK = 0,
+    TR_ERR_NOMEM = 1,
+    TR_ERR_INVALID = 2,
+    TR_ERR_CANCELLED = 3
+} tr_status;
+
+typedef struct {
+    double x, y, z;
+} vec3;
+
+static inline vec3 v3(double x, double y, double z) {
+    vec3 r = {x, y, z};
+    return r;
+}
+static inline vec3 v3_add(vec3 a, vec3 b) { return v3(a.x + b.x, a.y + b.y, a.z + b.z); }
+static inline vec3 v3_sub(vec3 a, vec3 b) { return v3(a.x - b.x, a.y - b.y, a.z - b.z); }
+static inline vec3 v3_mul(vec3 a, vec3 b) { return v3(a.x * b.x, a.y * b.y, a.z * b.z); }
+static inline vec3 v3_scale(vec3 a, double s) { return v3(a.x * s, a.y * s, a.z * s); }
+static inline vec3 v3_madd(vec3 a, vec3 b, double s) {
+    return v3(a.x + b.x * s, a.y + b.y * s, a.z + b.z * s);
+}
+static inline vec3 v3_neg(vec3 a) { return v3(-a.x, -a.y, -a.z); }
+static inline double v3_dot(vec3 a, vec3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+static inline vec3 v3_cross(vec3 a, vec3 b) {
+    return v3(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
+}
+static inline double v3_length(vec3 a) { return sqrt(v3_dot(a, a)); }
+/* A zero vector stays zero (no NaN): callers treat a zero normal as "none". */
+static inline vec3 v3_normalize(vec3 a) {
+    double l = v3_length(a);
+    return l > 0.0 ? v3_scale(a, 1.0 / l) : a;
+}
+static inline double v3_max_comp(vec3 a) { return fmax(a.x, fmax(a.y, a.z)); }
+static inline double v3_max_abs(vec3 a) { return fmax(fabs(a.x), fmax(fabs(a.y), fabs(a.z))); }
+static inline int v3_is_zero(vec3 a) { return a.x == 0.0 && a.y == 0.0 && a.z == 0.0; }
+static inline double tr_clamp(double x, double lo, double hi) {
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+/* Affine transform stored as the top 3x4 of a row-major 4x4 matrix. */
+typedef struct {
+    double m[12];
+} tr_xform;
+
+static inline vec3 xf_point(const tr_xform *t, vec3 p) {
+    const double *m = t->m;
+    return v3(m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3],
+              m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
+              m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]);
+}
+static inline vec3 xf_vector(const tr_xform *t, vec3 v) {
+    const double *m = t->m;
+    return v3(m[0] * v.x + m[1] * v.y + m[2] * v.z, m[4] * v.x + m[5] * v.y + m[6] * v.z,
+              m[8] * v.x + m[9] * v.y + m[10] * v.z);
+}
+/* Normals transform with the inverse transpose: n_world = (M^-1)^T n_obj. */
+static inline vec3 xf_normal_by_inverse(const tr_xform *inv, vec3 n) {
+    const double *m = inv->m;
+    return v3(m[0] * n.x + m[4] * n.y + m[8] * n.z, m[1] * n.x + m[5] * n.y + m[9] * n.z,
+              m[2] * n.x + m[6] * n.y + m[10] * n.z);
+}
+
+/* A ray P(t) = o + t d, valid for tmin < t < tmax.  d need not be unit length
+ * inside object space (instancing keeps t comparable across spaces). */
+typedef struct {
+    vec3 o, d;
+    double tmin, tmax;
+} tr_ray;
+
+/* What a closest-hit query returns.  ng is the geometric normal, ns the shading
+ * (interpolated) normal, both unit length and on the same side, pointing out of
+ * the shape as the shape defines it (not flipped toward the ray). */
+typedef struct {
+    double t;
+    vec3 p;
+    vec3 ng, ns;
+    double u, v;       /* surface parameterisation used by textures */
+    double bu, bv;     /* barycentrics for triangles (0 for other shapes) */
+    int32_t object;    /* index into the scene's object array */
+    int32_t prim;      /* triangle index inside a mesh, -1 for other shapes */
+} tr_hit;
+
+/* Offset a spawned ray's origin off the surface along the geometric normal, on
+ * the side the new ray leaves to.  The offset is relative to the magnitude of
+ * the coordinates, so it works at any scene scale and distance from the origin:
+ * hit points are computed in double from float32 geometry, so their error is a
+ * few ulps of |p| (about 1e-16 |p|); 1e-9 |p| leaves six orders of margin and
+ * only skips surfaces closer than that to each other. */
+#define TR_OFFSET_REL 1e-9
+#define TR_OFFSET_ABS 1e-9
+static inline vec3 tr_offset_origin(vec3 p, vec3 ng, vec3 dir) {
+    double eps = TR_OFFSET_ABS + TR_OFFSET_REL * v3_max_abs(p);
+    return v3_dot(ng, dir) >= 0.0 ? v3_madd(p, ng, eps) : v3_madd(p, ng, -eps);
+}
+
+#endif

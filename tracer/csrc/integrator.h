@@ -1,0 +1,54 @@
+/* integrator.h: from an eye ray to a colour.
+ *
+ * raycast: the lecture's ray casting: the eye ray's closest hit, shaded
+ *          locally (ambient + diffuse + specular for every light), no shadow
+ *          rays, no recursion.
+ * whitted: the lecture's trace(): direct_illumination with one shadow ray per
+ *          light sample, then reflection and refraction rays, recursively,
+ *          stopped by the maximum depth AND by the ray's contribution (the
+ *          product of the reflect/transmit weights along the path) falling
+ *          to min_contribution or below.
+ */
+#ifndef TR_INTEGRATOR_H
+#define TR_INTEGRATOR_H
+
+#include "rng.h"
+#include "scene.h"
+
+typedef enum { TR_INTEGRATOR_RAYCAST = 0, TR_INTEGRATOR_WHITTED = 1 } tr_integrator_type;
+
+typedef struct {
+    int32_t integrator;
+    int32_t max_depth;       /* recursive bounces after the eye ray (0: none) */
+    double min_contribution; /* stop a branch once its weight's max <= this */
+} tr_integrator_settings;
+
+/* The sample's random numbers: stratified for the dimensions of the first
+ * hit (pixel, lens, each light's first sample), independent for the rest. */
+typedef struct {
+    tr_rng rng;
+    uint32_t index, count;
+    uint64_t pixel_key;
+} tr_sampler;
+
+void tr_sampler_2d(tr_sampler *s, uint32_t dim, uint32_t sub, uint32_t subcount, double *u,
+                   double *v);
+
+/* First-hit arbitrary output variables. */
+typedef struct {
+    double depth; /* distance along the eye ray, +inf on a miss */
+    vec3 normal;  /* world shading normal, 0 on a miss */
+    vec3 albedo;  /* kd * base colour, 0 on a miss */
+    int32_t object; /* -1 on a miss */
+} tr_aov;
+
+/* Record the first hit's AOVs (raycast.c). */
+void tr_fill_aov(const tr_scene *s, const tr_hit *hit, tr_aov *aov);
+
+vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int shadows,
+                            tr_sampler *smp, int first_hit);
+vec3 tr_raycast(const tr_scene *s, tr_ray ray, tr_sampler *smp, tr_aov *aov);
+vec3 tr_whitted(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, tr_sampler *smp,
+                tr_aov *aov);
+
+#endif

@@ -1,0 +1,69 @@
+/* direct_illumination.c: the lecture's directIllumination(hit).
+ *
+ *   color = emission + ka * base * La
+ *   for each light L, for each of its samples:
+ *       cast a shadow ray toward the sample (whitted only)
+ *       if not shadowed: color += diffuse + specular terms (material.h)
+ *
+ * Surfaces are shaded two-sided: the normals are turned toward the viewer, and
+ * a light behind the geometric surface contributes nothing.  Shadow rays treat
+ * every surface as opaque (glass too, as Mitsuba's ray_test does).
+ */
+#include "../integrator.h"
+#include "../light.h"
+#include "../material.h"
+#include "../shape.h"
+
+void tr_sampler_2d(tr_sampler *s, uint32_t dim, uint32_t sub, uint32_t subcount, double *u,
+                   double *v) {
+    uint32_t n = s->count * subcount, nx, ny;
+    tr_strata(n, &nx, &ny);
+    tr_sample_2d(s->index * subcount + sub, n, nx, ny, s->pixel_key, dim, &s->rng, u, v);
+}
+
+vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int shadows,
+                            tr_sampler *smp, int first_hit) {
+    const tr_object *obj = &s->objects[hit->object];
+    const tr_material *m = &s->materials[obj->material];
+    vec3 base = tr_material_base_color(s, m, hit);
+    vec3 ng = hit->ng, n = hit->ns;
+    if (v3_dot(ng, wo) < 0.0) {
+        ng = v3_neg(ng);
+        n = v3_neg(n);
+    }
+    vec3 color = v3_add(m->emission, v3_scale(v3_mul(base, s->ambient), m->ambient));
+    if (m->diffuse == 0.0 && v3_is_zero(m->specular)) return color;
+    for (int32_t li = 0; li < s->n_lights; ++li) {
+        const tr_light *l = &s->lights[li];
+        int ns = l->samples > 0 ? l->samples : 1;
+        int area = l->type == TR_LIGHT_RECT || l->type == TR_LIGHT_SPHERE;
+        if (!area) ns = 1;
+        vec3 sum = v3(0, 0, 0);
+        for (int k = 0; k < ns; ++k) {
+            double u1 = 0.5, u2 = 0.5;
+            if (area) {
+                if (first_hit) {
+                    tr_sampler_2d(smp, 2 + (uint32_t)li, (uint32_t)k, (uint32_t)ns, &u1, &u2);
+                } else {
+                    u1 = tr_rng_1d(&smp->rng);
+                    u2 = tr_rng_1d(&smp->rng);
+                }
+            }
+            tr_light_sample ls;
+            if (!tr_light_sample_at(l, hit->p, u1, u2, &ls)) continue;
+            if (v3_dot(ng, ls.wi) <= 0.0) continue; /* light below the surface */
+            if (shadows) {
+                tr_ray sr;
+                sr.o = tr_offset_origin(hit->p, ng, ls.wi);
+                sr.d = ls.wi;
+                sr.tmin = 0.0;
+                /* stop just short of the light sample; lights are not geometry */
+                sr.tmax = isfinite(ls.dist) ? ls.dist * (1.0 - 1e-9) : TR_INF;
+                if (tr_occluded(s, &sr)) continue;
+            }
+            sum = v3_add(sum, tr_phong_shade(m, base, n, wo, ls.wi, ls.E));
+        }
+        color = v3_add(color, v3_scale(sum, 1.0 / ns));
+    }
+    return color;
+}

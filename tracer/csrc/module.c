@@ -1,0 +1,641 @@
+/* module.c: the one binding layer between Python and the C core.
+ *
+ * Built against CPython's stable ABI (Py_LIMITED_API = 3.11), so one compiled
+ * module serves Python 3.11, 3.12, 3.13 and later: Blender 5.0's 3.11 and
+ * Blender 5.1's 3.13 alike.  Arrays arrive through the buffer protocol (no
+ * copies on the way in for outputs); the GIL is released around BVH builds,
+ * renders and ray queries.  C status codes become Python exceptions here and
+ * nowhere else.
+ *
+ * Packed row layouts (float64 rows; tracer/scene/pack.py writes them, and the
+ * two files must change together):
+ */
+#define Py_LIMITED_API 0x030B0000
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "camera.h"
+#include "material.h"
+#include "render.h"
+#include "scene.h"
+#include "shape.h"
+
+/* objects: type material mesh smooth | center[3] radius | normal[3] d |
+ *          tangent[3] | bitangent[3] | to_world[12] | to_object[12] */
+#define K_OBJECT 42
+/* materials: type color_texture ambient diffuse | specular[3] shininess |
+ *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] */
+#define K_MATERIAL 19
+/* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image */
+#define K_TEXTURE 12
+/* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
+ *         edge_u[3] | edge_v[3] | radius cutoff beam_width (radians) */
+#define K_LIGHT 21
+/* background: type | color[3] | exponent image strength rotation */
+#define K_BACKGROUND 8
+/* camera: type | eye[3] | u[3] | v[3] | w[3] | half_w half_h | aperture_radius
+ *         focus_distance aperture_shape near_clip */
+#define K_CAMERA 19
+
+static const char *CAPSULE = "tracer._core.Scene";
+
+typedef struct {
+    Py_buffer view;
+    int held;
+} buffer;
+
+/* Take a C-contiguous buffer of `itemsize`-byte items holding at least
+ * `min_items` items (a multiple of `row` when row > 0). */
+static int get_buffer(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t min_items,
+                      Py_ssize_t row, int writable, const char *name) {
+    b->held = 0;
+    int flags = PyBUF_C_CONTIGUOUS | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, &b->view, flags) != 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected a contiguous%s array", name,
+                     writable ? " writable" : "");
+        return -1;
+    }
+    b->held = 1;
+    if (b->view.itemsize != itemsize || b->view.len % itemsize != 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected %zd-byte items, got %zd", name, itemsize,
+                     b->view.itemsize);
+        PyBuffer_Release(&b->view);
+        b->held = 0;
+        return -1;
+    }
+    Py_ssize_t n = b->view.len / itemsize;
+    if (n < min_items || (row > 0 && n % row != 0)) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd items%s, got %zd", name, min_items,
+                     row > 0 ? " (whole rows)" : "", n);
+        PyBuffer_Release(&b->view);
+        b->held = 0;
+        return -1;
+    }
+    return 0;
+}
+
+static void release(buffer *b) {
+    if (b->held) PyBuffer_Release(&b->view);
+    b->held = 0;
+}
+
+static Py_ssize_t n_items(const buffer *b) { return b->view.len / b->view.itemsize; }
+
+static vec3 row3(const double *r) { return v3(r[0], r[1], r[2]); }
+
+static void scene_capsule_free(PyObject *cap) {
+    tr_scene *s = PyCapsule_GetPointer(cap, CAPSULE);
+    if (s) {
+        tr_scene_free(s);
+        free(s);
+    }
+}
+
+static tr_scene *scene_from(PyObject *cap) {
+    tr_scene *s = PyCapsule_GetPointer(cap, CAPSULE);
+    if (!s) PyErr_SetString(PyExc_TypeError, "expected a compiled scene (tracer._core.scene)");
+    return s;
+}
+
+static int check_index(double v, int32_t n, const char *what, Py_ssize_t row) {
+    if (!(v >= 0 && v < n) || v != floor(v)) {
+        PyErr_Format(PyExc_ValueError, "%s of row %zd is out of range", what, row);
+        return -1;
+    }
+    return 0;
+}
+
+static int fill_meshes(tr_scene *s, PyObject *meshes) {
+    Py_ssize_t n = PySequence_Size(meshes);
+    if (n < 0) return -1;
+    s->meshes = calloc((size_t)(n > 0 ? n : 1), sizeof(tr_mesh));
+    if (!s->meshes) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    s->n_meshes = (int32_t)n;
+    for (Py_ssize_t i = 0; i < n; ++i) {
+        PyObject *t = PySequence_GetItem(meshes, i);
+        if (!t) return -1;
+        PyObject *pos = NULL, *faces = NULL, *nrm = NULL, *uv = NULL;
+        if (!PyArg_ParseTuple(t, "OOOO", &pos, &faces, &nrm, &uv)) {
+            Py_DECREF(t);
+            return -1;
+        }
+        buffer bp, bf, bn = {0}, bu = {0};
+        int err = get_buffer(pos, &bp, 4, 0, 3, 0, "mesh positions");
+        if (!err) err = get_buffer(faces, &bf, 4, 0, 3, 0, "mesh faces");
+        Py_ssize_t nv = err ? 0 : n_items(&bp) / 3, nf = err ? 0 : n_items(&bf) / 3;
+        if (!err && nrm != Py_None) err = get_buffer(nrm, &bn, 4, 3 * nv, 3, 0, "mesh normals");
+        if (!err && uv != Py_None) err = get_buffer(uv, &bu, 4, 2 * nv, 2, 0, "mesh uvs");
+        if (!err) {
+            const uint32_t *f = bf.view.buf;
+            for (Py_ssize_t k = 0; k < 3 * nf; ++k)
+                if (f[k] >= (uint64_t)nv) {
+                    PyErr_Format(PyExc_ValueError, "mesh %zd: face %zd refers to vertex %u of %zd",
+                                 i, k / 3, f[k], nv);
+                    err = -1;
+                    break;
+                }
+        }
+        if (!err) {
+            tr_mesh *m = &s->meshes[i];
+            size_t floats = 3 * (size_t)nv + (bn.held ? 3 * (size_t)nv : 0) +
+                            (bu.held ? 2 * (size_t)nv : 0);
+            m->owned = malloc(sizeof(float) * (floats > 0 ? floats : 1));
+            m->faces = malloc(sizeof(uint32_t) * 3 * (size_t)(nf > 0 ? nf : 1));
+            if (!m->owned || !m->faces) {
+                PyErr_NoMemory();
+                err = -1;
+            } else {
+                float *w = m->owned;
+                memcpy(w, bp.view.buf, sizeof(float) * 3 * (size_t)nv);
+                m->positions = w;
+                w += 3 * nv;
+                if (bn.held) {
+                    memcpy(w, bn.view.buf, sizeof(float) * 3 * (size_t)nv);
+                    m->normals = w;
+                    w += 3 * nv;
+                }
+                if (bu.held) {
+                    memcpy(w, bu.view.buf, sizeof(float) * 2 * (size_t)nv);
+                    m->uvs = w;
+                }
+                memcpy(m->faces, bf.view.buf, sizeof(uint32_t) * 3 * (size_t)nf);
+                m->n_vertices = nv;
+                m->n_faces = nf;
+            }
+        }
+        release(&bp);
+        release(&bf);
+        release(&bn);
+        release(&bu);
+        Py_DECREF(t);
+        if (err) return -1;
+    }
+    return 0;
+}
+
+static int fill_images(tr_scene *s, PyObject *images) {
+    Py_ssize_t n = PySequence_Size(images);
+    if (n < 0) return -1;
+    s->images = calloc((size_t)(n > 0 ? n : 1), sizeof(tr_image));
+    if (!s->images) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    size_t total = 0;
+    for (int pass = 0; pass < 2; ++pass) {
+        size_t at = 0;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            PyObject *t = PySequence_GetItem(images, i);
+            if (!t) return -1;
+            PyObject *px = NULL;
+            int w = 0, h = 0;
+            if (!PyArg_ParseTuple(t, "Oii", &px, &w, &h)) {
+                Py_DECREF(t);
+                return -1;
+            }
+            buffer b;
+            if (w <= 0 || h <= 0) {
+                PyErr_Format(PyExc_ValueError, "image %zd: bad size %dx%d", i, w, h);
+                Py_DECREF(t);
+                return -1;
+            }
+            if (get_buffer(px, &b, 4, 3 * (Py_ssize_t)w * h, 0, 0, "image pixels")) {
+                Py_DECREF(t);
+                return -1;
+            }
+            size_t cnt = 3 * (size_t)w * (size_t)h;
+            if (pass == 1) {
+                memcpy(s->image_store + at, b.view.buf, sizeof(float) * cnt);
+                s->images[i].pixels = s->image_store + at;
+                s->images[i].width = w;
+                s->images[i].height = h;
+            }
+            at += cnt;
+            release(&b);
+            Py_DECREF(t);
+        }
+        if (pass == 0) {
+            total = at;
+            s->image_store = malloc(sizeof(float) * (total > 0 ? total : 1));
+            if (!s->image_store) {
+                PyErr_NoMemory();
+                return -1;
+            }
+        }
+    }
+    s->n_images = (int32_t)n;
+    return 0;
+}
+
+static PyObject *py_scene(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *objects, *meshes, *materials, *textures, *images, *lights, *background, *ambient;
+    if (!PyArg_ParseTuple(args, "OOOOOOOO", &objects, &meshes, &materials, &textures, &images,
+                          &lights, &background, &ambient))
+        return NULL;
+    tr_scene *s = calloc(1, sizeof(tr_scene));
+    if (!s) return PyErr_NoMemory();
+    buffer bo = {0}, bm = {0}, bt = {0}, bl = {0}, bb = {0}, ba = {0};
+    int err = get_buffer(objects, &bo, 8, 0, K_OBJECT, 0, "objects");
+    if (!err) err = get_buffer(materials, &bm, 8, K_MATERIAL, K_MATERIAL, 0, "materials");
+    if (!err) err = get_buffer(textures, &bt, 8, 0, K_TEXTURE, 0, "textures");
+    if (!err) err = get_buffer(lights, &bl, 8, 0, K_LIGHT, 0, "lights");
+    if (!err) err = get_buffer(background, &bb, 8, K_BACKGROUND, 0, 0, "background");
+    if (!err) err = get_buffer(ambient, &ba, 8, 3, 0, 0, "ambient");
+    if (!err) err = fill_meshes(s, meshes);
+    if (!err) err = fill_images(s, images);
+    if (!err) {
+        s->n_materials = (int32_t)(n_items(&bm) / K_MATERIAL);
+        s->n_textures = (int32_t)(n_items(&bt) / K_TEXTURE);
+        s->n_objects = (int32_t)(n_items(&bo) / K_OBJECT);
+        s->n_lights = (int32_t)(n_items(&bl) / K_LIGHT);
+        s->materials = calloc((size_t)s->n_materials + 1, sizeof(tr_material));
+        s->textures = calloc((size_t)s->n_textures + 1, sizeof(tr_texture));
+        s->objects = calloc((size_t)s->n_objects + 1, sizeof(tr_object));
+        s->lights = calloc((size_t)s->n_lights + 1, sizeof(tr_light));
+        if (!s->materials || !s->textures || !s->objects || !s->lights) {
+            PyErr_NoMemory();
+            err = -1;
+        }
+    }
+    for (int32_t i = 0; !err && i < s->n_textures; ++i) {
+        const double *r = (const double *)bt.view.buf + (size_t)i * K_TEXTURE;
+        tr_texture *t = &s->textures[i];
+        t->type = (int32_t)r[0];
+        t->color0 = row3(r + 1);
+        t->color1 = row3(r + 4);
+        t->scale_u = r[7];
+        t->scale_v = r[8];
+        t->offset_u = r[9];
+        t->offset_v = r[10];
+        t->image = (int32_t)r[11];
+        if (t->type == TR_TEX_IMAGE) err = check_index(r[11], s->n_images, "texture image", i);
+    }
+    for (int32_t i = 0; !err && i < s->n_materials; ++i) {
+        const double *r = (const double *)bm.view.buf + (size_t)i * K_MATERIAL;
+        tr_material *m = &s->materials[i];
+        m->type = (int32_t)r[0];
+        err = check_index(r[1], s->n_textures, "material texture", i);
+        m->color_texture = (int32_t)r[1];
+        m->ambient = r[2];
+        m->diffuse = r[3];
+        m->specular = row3(r + 4);
+        m->shininess = r[7];
+        m->reflectivity = row3(r + 8);
+        m->transmissivity = row3(r + 11);
+        m->ior = r[14];
+        m->fresnel = (int32_t)r[15];
+        m->emission = row3(r + 16);
+    }
+    for (int32_t i = 0; !err && i < s->n_objects; ++i) {
+        const double *r = (const double *)bo.view.buf + (size_t)i * K_OBJECT;
+        tr_object *o = &s->objects[i];
+        o->type = (int32_t)r[0];
+        err = check_index(r[1], s->n_materials, "object material", i);
+        o->material = (int32_t)r[1];
+        if (!err && o->type == TR_SHAPE_MESH) err = check_index(r[2], s->n_meshes, "object mesh", i);
+        o->mesh = (int32_t)r[2];
+        o->smooth = r[3] != 0.0;
+        o->center = row3(r + 4);
+        o->radius = r[7];
+        o->normal = row3(r + 8);
+        o->d = r[11];
+        o->tangent = row3(r + 12);
+        o->bitangent = row3(r + 15);
+        memcpy(o->to_world.m, r + 18, sizeof(double) * 12);
+        memcpy(o->to_object.m, r + 30, sizeof(double) * 12);
+        if (!err && o->type != TR_SHAPE_PLANE && o->type != TR_SHAPE_SPHERE &&
+            o->type != TR_SHAPE_MESH) {
+            PyErr_Format(PyExc_ValueError, "object %d: unknown shape type %d", i, o->type);
+            err = -1;
+        }
+    }
+    for (int32_t i = 0; !err && i < s->n_lights; ++i) {
+        const double *r = (const double *)bl.view.buf + (size_t)i * K_LIGHT;
+        tr_light *l = &s->lights[i];
+        l->type = (int32_t)r[0];
+        l->samples = (int32_t)r[1];
+        l->inverse_square = r[2] != 0.0;
+        l->intensity = row3(r + 3);
+        l->position = row3(r + 6);
+        l->direction = row3(r + 9);
+        l->edge_u = row3(r + 12);
+        l->edge_v = row3(r + 15);
+        l->radius = r[18];
+        l->cutoff = r[19];
+        l->beam_width = r[20];
+        l->cos_cutoff = cos(r[19]);
+    }
+    if (!err) {
+        const double *r = bb.view.buf;
+        s->background.type = (int32_t)r[0];
+        s->background.color = row3(r + 1);
+        s->background.exponent = r[4];
+        s->background.image = (int32_t)r[5];
+        s->background.strength = r[6];
+        s->background.rotation = r[7];
+        if (s->background.type == TR_BG_ENVMAP)
+            err = check_index(r[5], s->n_images, "background image", 0);
+        s->ambient = row3(ba.view.buf);
+    }
+    release(&bo);
+    release(&bm);
+    release(&bt);
+    release(&bl);
+    release(&bb);
+    release(&ba);
+    if (err) {
+        tr_scene_free(s);
+        free(s);
+        return NULL;
+    }
+    tr_status st;
+    Py_BEGIN_ALLOW_THREADS
+    st = tr_scene_commit(s);
+    Py_END_ALLOW_THREADS
+    if (st != TR_OK) {
+        tr_scene_free(s);
+        free(s);
+        if (st == TR_ERR_NOMEM) return PyErr_NoMemory();
+        PyErr_SetString(PyExc_ValueError, "scene could not be built (too many primitives?)");
+        return NULL;
+    }
+    PyObject *cap = PyCapsule_New(s, CAPSULE, scene_capsule_free);
+    if (!cap) {
+        tr_scene_free(s);
+        free(s);
+    }
+    return cap;
+}
+
+static int read_camera(PyObject *obj, tr_camera *cam) {
+    buffer b;
+    if (get_buffer(obj, &b, 8, K_CAMERA, 0, 0, "camera")) return -1;
+    const double *r = b.view.buf;
+    cam->type = (int32_t)r[0];
+    cam->eye = row3(r + 1);
+    cam->u = row3(r + 4);
+    cam->v = row3(r + 7);
+    cam->w = row3(r + 10);
+    cam->half_w = r[13];
+    cam->half_h = r[14];
+    cam->aperture_radius = r[15];
+    cam->focus_distance = r[16];
+    cam->aperture_shape = (int32_t)r[17];
+    cam->near_clip = r[18];
+    release(&b);
+    return 0;
+}
+
+static PyObject *py_render_tile(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *cap, *camera, *mean, *m2, *depth, *normal, *albedo, *object, *cancel;
+    tr_tile_job job;
+    memset(&job, 0, sizeof job);
+    unsigned long long seed;
+    int integrator, max_depth;
+    double min_contribution;
+    unsigned int spp, begin, end;
+    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO", &cap, &camera, &job.width, &job.height,
+                          &job.x0, &job.y0, &job.x1, &job.y1, &spp, &begin, &end, &seed,
+                          &integrator, &max_depth, &min_contribution, &mean, &m2, &depth, &normal,
+                          &albedo, &object, &cancel))
+        return NULL;
+    tr_scene *s = scene_from(cap);
+    if (!s) return NULL;
+    if (job.width <= 0 || job.height <= 0 || job.x0 < 0 || job.y0 < 0 || job.x1 > job.width ||
+        job.y1 > job.height || job.x0 > job.x1 || job.y0 > job.y1 || spp == 0 || begin > end ||
+        end > spp) {
+        PyErr_SetString(PyExc_ValueError, "render_tile: bad tile, size or sample range");
+        return NULL;
+    }
+    if (integrator != TR_INTEGRATOR_RAYCAST && integrator != TR_INTEGRATOR_WHITTED) {
+        PyErr_SetString(PyExc_ValueError, "render_tile: unknown integrator");
+        return NULL;
+    }
+    tr_camera cam;
+    if (read_camera(camera, &cam)) return NULL;
+    job.spp = spp;
+    job.sample_begin = begin;
+    job.sample_end = end;
+    job.seed = seed;
+    job.settings.integrator = integrator;
+    job.settings.max_depth = max_depth;
+    job.settings.min_contribution = min_contribution;
+    Py_ssize_t npx = (Py_ssize_t)job.width * job.height;
+    buffer bmean = {0}, bm2 = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0};
+    int err = get_buffer(mean, &bmean, 4, 3 * npx, 0, 1, "mean");
+    if (!err && m2 != Py_None) err = get_buffer(m2, &bm2, 4, 3 * npx, 0, 1, "m2");
+    if (!err && depth != Py_None) err = get_buffer(depth, &bd, 4, npx, 0, 1, "depth");
+    if (!err && normal != Py_None) err = get_buffer(normal, &bn, 4, 3 * npx, 0, 1, "normal");
+    if (!err && albedo != Py_None) err = get_buffer(albedo, &ba, 4, 3 * npx, 0, 1, "albedo");
+    if (!err && object != Py_None) err = get_buffer(object, &bo, 4, npx, 0, 1, "object");
+    if (!err) err = get_buffer(cancel, &bc, 4, 1, 0, 0, "cancel");
+    tr_status st = TR_OK;
+    if (!err) {
+        job.mean = bmean.view.buf;
+        job.m2 = bm2.held ? bm2.view.buf : NULL;
+        job.depth = bd.held ? bd.view.buf : NULL;
+        job.normal = bn.held ? bn.view.buf : NULL;
+        job.albedo = ba.held ? ba.view.buf : NULL;
+        job.object = bo.held ? bo.view.buf : NULL;
+        job.cancel = bc.view.buf;
+        Py_BEGIN_ALLOW_THREADS
+        st = tr_render_tile(s, &cam, &job);
+        Py_END_ALLOW_THREADS
+    }
+    release(&bmean);
+    release(&bm2);
+    release(&bd);
+    release(&bn);
+    release(&ba);
+    release(&bo);
+    release(&bc);
+    if (err) return NULL;
+    return PyBool_FromLong(st == TR_ERR_CANCELLED);
+}
+
+static PyObject *py_intersect(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *cap, *origins, *dirs, *t_out, *obj_out, *prim_out, *uv_out, *n_out;
+    double tmin, tmax;
+    if (!PyArg_ParseTuple(args, "OOOddOOOOO", &cap, &origins, &dirs, &tmin, &tmax, &t_out,
+                          &obj_out, &prim_out, &uv_out, &n_out))
+        return NULL;
+    tr_scene *s = scene_from(cap);
+    if (!s) return NULL;
+    buffer bo = {0}, bd = {0}, bt = {0}, bi = {0}, bp = {0}, bu = {0}, bn = {0};
+    int err = get_buffer(origins, &bo, 8, 0, 3, 0, "origins");
+    Py_ssize_t n = err ? 0 : n_items(&bo) / 3;
+    if (!err) err = get_buffer(dirs, &bd, 8, 3 * n, 3, 0, "directions");
+    if (!err && n_items(&bd) != 3 * n) {
+        PyErr_SetString(PyExc_ValueError, "origins and directions differ in length");
+        err = -1;
+    }
+    if (!err) err = get_buffer(t_out, &bt, 8, n, 0, 1, "t");
+    if (!err) err = get_buffer(obj_out, &bi, 4, n, 0, 1, "object");
+    if (!err) err = get_buffer(prim_out, &bp, 4, n, 0, 1, "prim");
+    if (!err) err = get_buffer(uv_out, &bu, 8, 2 * n, 0, 1, "uv");
+    if (!err) err = get_buffer(n_out, &bn, 8, 3 * n, 0, 1, "normal");
+    if (!err) {
+        const double *o = bo.view.buf, *d = bd.view.buf;
+        double *t = bt.view.buf, *uv = bu.view.buf, *nn = bn.view.buf;
+        int32_t *oi = bi.view.buf, *pi = bp.view.buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            tr_ray r;
+            r.o = row3(o + 3 * i);
+            r.d = row3(d + 3 * i);
+            r.tmin = tmin;
+            r.tmax = tmax;
+            tr_hit h;
+            if (tr_intersect(s, &r, &h)) {
+                t[i] = h.t;
+                oi[i] = h.object;
+                pi[i] = h.prim;
+                uv[2 * i] = h.u;
+                uv[2 * i + 1] = h.v;
+                nn[3 * i] = h.ns.x;
+                nn[3 * i + 1] = h.ns.y;
+                nn[3 * i + 2] = h.ns.z;
+            } else {
+                t[i] = TR_INF;
+                oi[i] = -1;
+                pi[i] = -1;
+                uv[2 * i] = uv[2 * i + 1] = 0.0;
+                nn[3 * i] = nn[3 * i + 1] = nn[3 * i + 2] = 0.0;
+            }
+        }
+        Py_END_ALLOW_THREADS
+    }
+    release(&bo);
+    release(&bd);
+    release(&bt);
+    release(&bi);
+    release(&bp);
+    release(&bu);
+    release(&bn);
+    if (err) return NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_occluded(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *cap, *origins, *dirs, *out;
+    double tmin, tmax;
+    if (!PyArg_ParseTuple(args, "OOOddO", &cap, &origins, &dirs, &tmin, &tmax, &out)) return NULL;
+    tr_scene *s = scene_from(cap);
+    if (!s) return NULL;
+    buffer bo = {0}, bd = {0}, bx = {0};
+    int err = get_buffer(origins, &bo, 8, 0, 3, 0, "origins");
+    Py_ssize_t n = err ? 0 : n_items(&bo) / 3;
+    if (!err) err = get_buffer(dirs, &bd, 8, 3 * n, 3, 0, "directions");
+    if (!err) err = get_buffer(out, &bx, 1, n, 0, 1, "out");
+    if (!err) {
+        const double *o = bo.view.buf, *d = bd.view.buf;
+        uint8_t *x = bx.view.buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            tr_ray r;
+            r.o = row3(o + 3 * i);
+            r.d = row3(d + 3 * i);
+            r.tmin = tmin;
+            r.tmax = tmax;
+            x[i] = (uint8_t)tr_occluded(s, &r);
+        }
+        Py_END_ALLOW_THREADS
+    }
+    release(&bo);
+    release(&bd);
+    release(&bx);
+    if (err) return NULL;
+    Py_RETURN_NONE;
+}
+
+static PyObject *py_stats(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *cap;
+    if (!PyArg_ParseTuple(args, "O", &cap)) return NULL;
+    tr_scene *s = scene_from(cap);
+    if (!s) return NULL;
+    long long tris = 0, nodes = 0, bytes = 0;
+    for (int32_t i = 0; i < s->n_meshes; ++i) {
+        const tr_mesh *m = &s->meshes[i];
+        tris += m->n_faces;
+        nodes += m->bvh.n_nodes;
+        bytes += (long long)m->n_vertices * 12 * (1 + (m->normals != NULL)) +
+                 (long long)m->n_vertices * 8 * (m->uvs != NULL) + m->n_faces * 16 +
+                 (long long)m->bvh.n_nodes * (long long)sizeof(tr_bvh_node) + m->n_faces * 4;
+    }
+    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i}", "objects", s->n_objects, "meshes",
+                         s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
+                         "lights", s->n_lights);
+}
+
+
+/* Scalar probes of the optics and the camera, for tests (no scene needed). */
+static PyObject *py_reflect(PyObject *self, PyObject *args) {
+    (void)self;
+    double dx, dy, dz, nx, ny, nz;
+    if (!PyArg_ParseTuple(args, "(ddd)(ddd)", &dx, &dy, &dz, &nx, &ny, &nz)) return NULL;
+    vec3 r = tr_reflect(v3(dx, dy, dz), v3(nx, ny, nz));
+    return Py_BuildValue("(ddd)", r.x, r.y, r.z);
+}
+
+static PyObject *py_refract(PyObject *self, PyObject *args) {
+    (void)self;
+    double dx, dy, dz, nx, ny, nz, eta;
+    if (!PyArg_ParseTuple(args, "(ddd)(ddd)d", &dx, &dy, &dz, &nx, &ny, &nz, &eta)) return NULL;
+    vec3 t;
+    if (!tr_refract(v3(dx, dy, dz), v3(nx, ny, nz), eta, &t)) Py_RETURN_NONE;
+    return Py_BuildValue("(ddd)", t.x, t.y, t.z);
+}
+
+static PyObject *py_fresnel(PyObject *self, PyObject *args) {
+    (void)self;
+    double cos_i, n1, n2;
+    int exact;
+    if (!PyArg_ParseTuple(args, "dddp", &cos_i, &n1, &n2, &exact)) return NULL;
+    return PyFloat_FromDouble(exact ? tr_fresnel_dielectric(cos_i, n1, n2)
+                                    : tr_fresnel_schlick(cos_i, n1, n2));
+}
+
+static PyObject *py_camera_ray(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *camera;
+    double x, y, lu, lv;
+    if (!PyArg_ParseTuple(args, "Odddd", &camera, &x, &y, &lu, &lv)) return NULL;
+    tr_camera cam;
+    if (read_camera(camera, &cam)) return NULL;
+    tr_ray r = tr_camera_ray(&cam, x, y, lu, lv);
+    return Py_BuildValue("((ddd)(ddd)d)", r.o.x, r.o.y, r.o.z, r.d.x, r.d.y, r.d.z, r.tmin);
+}
+
+static PyMethodDef methods[] = {
+    {"reflect", py_reflect, METH_VARARGS, "reflect(d, n) -> mirror direction"},
+    {"refract", py_refract, METH_VARARGS, "refract(d, n, eta) -> direction, or None at total internal reflection"},
+    {"fresnel", py_fresnel, METH_VARARGS, "fresnel(cos_i, n1, n2, exact) -> reflectance"},
+    {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
+    {"scene", py_scene, METH_VARARGS,
+     "scene(objects, meshes, materials, textures, images, lights, background, ambient) -> "
+     "compiled scene (BVHs built)"},
+    {"render_tile", py_render_tile, METH_VARARGS,
+     "render_tile(scene, camera, w, h, x0, y0, x1, y1, spp, begin, end, seed, integrator, "
+     "max_depth, min_contribution, mean, m2, depth, normal, albedo, object, cancel) -> "
+     "cancelled"},
+    {"intersect", py_intersect, METH_VARARGS,
+     "intersect(scene, origins, dirs, tmin, tmax, t, object, prim, uv, normal)"},
+    {"occluded", py_occluded, METH_VARARGS, "occluded(scene, origins, dirs, tmin, tmax, out)"},
+    {"stats", py_stats, METH_VARARGS, "stats(scene) -> dict"},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_core",
+                                    "C core of the tracer (stable ABI).", -1, methods,
+                                    NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__core(void) { return PyModule_Create(&module); }

@@ -1,0 +1,72 @@
+/* render.c: the per-pixel sample loop (render.h). */
+#include "render.h"
+
+#include "camera.h"
+
+vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job, int32_t px,
+                      int32_t py, uint32_t index, tr_aov *aov) {
+    uint64_t pixel = (uint64_t)py * (uint64_t)job->width + (uint64_t)px;
+    tr_sampler smp;
+    smp.rng = tr_rng_for_sample(job->seed, pixel, index);
+    smp.index = index;
+    smp.count = job->spp;
+    smp.pixel_key = tr_mix64(job->seed * 0x2545F4914F6CDD1Dull + pixel);
+    double sx, sy, lu = 0.5, lv = 0.5;
+    tr_sampler_2d(&smp, 0, 0, 1, &sx, &sy);
+    if (cam->aperture_radius > 0.0) tr_sampler_2d(&smp, 1, 0, 1, &lu, &lv);
+    double x = 2.0 * (px + sx) / job->width - 1.0;
+    double y = 1.0 - 2.0 * (py + sy) / job->height;
+    tr_ray ray = tr_camera_ray(cam, x, y, lu, lv);
+    if (aov) {
+        aov->depth = TR_INF;
+        aov->normal = v3(0, 0, 0);
+        aov->albedo = v3(0, 0, 0);
+        aov->object = -1;
+    }
+    if (job->settings.integrator == TR_INTEGRATOR_RAYCAST) return tr_raycast(s, ray, &smp, aov);
+    return tr_whitted(s, ray, &job->settings, &smp, aov);
+}
+
+tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job) {
+    int want_aov = job->depth || job->normal || job->albedo || job->object;
+    for (int32_t py = job->y0; py < job->y1; ++py) {
+        if (job->cancel && *job->cancel) return TR_ERR_CANCELLED;
+        for (int32_t px = job->x0; px < job->x1; ++px) {
+            double mean[3] = {0, 0, 0}, m2[3] = {0, 0, 0};
+            double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0};
+            int32_t object = -1;
+            uint32_t n = 0;
+            for (uint32_t i = job->sample_begin; i < job->sample_end; ++i) {
+                tr_aov aov;
+                vec3 c = tr_render_sample(s, cam, job, px, py, i, want_aov ? &aov : NULL);
+                double v[3] = {c.x, c.y, c.z};
+                ++n;
+                for (int k = 0; k < 3; ++k) {
+                    double delta = v[k] - mean[k];
+                    mean[k] += delta / n;
+                    m2[k] += delta * (v[k] - mean[k]);
+                }
+                if (want_aov) {
+                    if (aov.depth < depth) depth = aov.depth;
+                    nrm[0] += aov.normal.x;
+                    nrm[1] += aov.normal.y;
+                    nrm[2] += aov.normal.z;
+                    alb[0] += aov.albedo.x;
+                    alb[1] += aov.albedo.y;
+                    alb[2] += aov.albedo.z;
+                    if (i == job->sample_begin) object = aov.object;
+                }
+            }
+            int64_t idx = (int64_t)py * job->width + px;
+            for (int k = 0; k < 3; ++k) {
+                job->mean[3 * idx + k] = (float)mean[k];
+                if (job->m2) job->m2[3 * idx + k] = (float)m2[k];
+                if (job->normal) job->normal[3 * idx + k] = n ? (float)(nrm[k] / n) : 0.0f;
+                if (job->albedo) job->albedo[3 * idx + k] = n ? (float)(alb[k] / n) : 0.0f;
+            }
+            if (job->depth) job->depth[idx] = (float)depth;
+            if (job->object) job->object[idx] = (float)object;
+        }
+    }
+    return TR_OK;
+}

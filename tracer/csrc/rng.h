@@ -1,0 +1,100 @@
+/* rng.h: deterministic random numbers and stratified sample patterns.
+ *
+ * Every sample's random stream is a pure function of (pixel, sample index,
+ * seed), never of the thread or tile that computes it, so an image does not
+ * depend on the thread count or on the order tiles finish (smallpt seeds per
+ * row; we seed per sample).
+ *
+ * Stratification: the N samples of a pixel are assigned to the cells of an
+ * nx x ny grid (nx*ny = N) through a hashed permutation of [0, N) that differs
+ * per pixel and per dimension pair, so pixel, lens and light jitter are each
+ * stratified and decorrelated from one another (after Kensler 2013, "Correlated
+ * Multi-Jittered Sampling"; our own construction: cycle-walking an invertible
+ * integer hash on the next power of two).
+ */
+#ifndef TR_RNG_H
+#define TR_RNG_H
+
+#include <stdint.h>
+
+static inline uint64_t tr_mix64(uint64_t z) {
+    /* splitmix64 finaliser */
+    z += 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+typedef struct {
+    uint64_t state;
+} tr_rng;
+
+static inline tr_rng tr_rng_for_sample(uint64_t seed, uint64_t pixel, uint64_t sample) {
+    tr_rng r;
+    r.state = tr_mix64(tr_mix64(tr_mix64(seed) ^ pixel) ^ (sample * 0xD1B54A32D192ED03ull));
+    return r;
+}
+
+/* PCG-style 64-bit LCG with an xorshift output permutation. */
+static inline uint32_t tr_rng_u32(tr_rng *r) {
+    uint64_t old = r->state;
+    r->state = old * 6364136223846793005ull + 1442695040888963407ull;
+    uint32_t xorshifted = (uint32_t)(((old >> 18u) ^ old) >> 27u);
+    uint32_t rot = (uint32_t)(old >> 59u);
+    return (xorshifted >> rot) | (xorshifted << ((-rot) & 31));
+}
+
+/* Uniform double in [0, 1): 32 random bits are enough for sampling. */
+static inline double tr_rng_1d(tr_rng *r) { return tr_rng_u32(r) * (1.0 / 4294967296.0); }
+
+/* A bijection of [0, n) keyed by `key`: an invertible hash on the next power
+ * of two (xor, multiply by odd, xorshift: each is a bijection modulo 2^k),
+ * repeated until the value falls inside [0, n).  Terminates because the hash
+ * is a permutation of [0, 2^k) and n > 2^(k-1). */
+static inline uint32_t tr_permute(uint32_t i, uint32_t n, uint32_t key) {
+    if (n <= 1) return 0;
+    uint32_t w = n - 1;
+    w |= w >> 1;
+    w |= w >> 2;
+    w |= w >> 4;
+    w |= w >> 8;
+    w |= w >> 16;
+    do {
+        i ^= key;
+        i *= 0xE170893Du;
+        i &= w;
+        i ^= key >> 16;
+        i ^= (i & w) >> 4;
+        i *= 0x0929EB3Fu;
+        i &= w;
+        i ^= key >> 8;
+        i ^= (i & w) >> 1;
+        i *= 1 | (key >> 27);
+        i &= w;
+        i ^= (i & w) >> 6;
+    } while (i >= n);
+    return i;
+}
+
+/* The stratified grid for n samples: nx = the largest divisor of n that is
+ * <= sqrt(n), ny = n / nx (a prime n gives 1 x n strips). */
+static inline void tr_strata(uint32_t n, uint32_t *nx, uint32_t *ny) {
+    uint32_t best = 1;
+    for (uint32_t d = 1; (uint64_t)d * d <= n; ++d)
+        if (n % d == 0) best = d;
+    *nx = best;
+    *ny = n / best;
+}
+
+/* A stratified 2-D point for sample `index` of `count` in dimension pair `dim`. */
+static inline void tr_sample_2d(uint32_t index, uint32_t count, uint32_t nx, uint32_t ny,
+                                uint64_t pixel_key, uint32_t dim, tr_rng *rng, double *u,
+                                double *v) {
+    uint32_t key = (uint32_t)tr_mix64(pixel_key ^ ((uint64_t)dim * 0x9E3779B97F4A7C15ull));
+    uint32_t s = count > 1 ? tr_permute(index % count, count, key) : 0;
+    uint32_t sx = s % nx, sy = s / nx;
+    *u = (sx + tr_rng_1d(rng)) / (double)nx;
+    *v = (sy + tr_rng_1d(rng)) / (double)ny;
+}
+
+#endif

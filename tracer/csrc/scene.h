@@ -1,0 +1,152 @@
+/* scene.h: the flat, C-side scene the renderer reads.
+ *
+ * tracer/scene/pack.py turns a tracer.Scene into the arrays described here;
+ * module.c copies them into these structs and builds the BVHs.  Every array
+ * is owned by the tr_scene (freed by tr_scene_free).
+ */
+#ifndef TR_SCENE_H
+#define TR_SCENE_H
+
+#include "bvh.h"
+#include "core.h"
+
+/* ---- shapes (shape.h lists their verbs) ---- */
+typedef enum { TR_SHAPE_PLANE = 0, TR_SHAPE_SPHERE = 1, TR_SHAPE_MESH = 2 } tr_shape_type;
+
+typedef struct {
+    const float *positions; /* 3 per vertex */
+    const float *normals;   /* 3 per vertex, or NULL */
+    const float *uvs;       /* 2 per vertex, or NULL */
+    uint32_t *faces;        /* 3 per triangle, reordered into BVH leaf order */
+    uint32_t *face_ids;     /* original triangle index of each reordered face */
+    int64_t n_vertices, n_faces;
+    tr_bvh bvh;
+    float *owned;           /* positions/normals/uvs storage */
+} tr_mesh;
+
+typedef struct {
+    int32_t type;     /* tr_shape_type */
+    int32_t material; /* index into materials */
+    int32_t mesh;     /* TR_SHAPE_MESH: index into meshes */
+    int32_t smooth;   /* TR_SHAPE_MESH: interpolate vertex normals when present */
+    /* sphere */
+    vec3 center;
+    double radius;
+    /* plane: the points p with n.p + d = 0 (the lecture's Ax+By+Cz+D=0) */
+    vec3 normal;
+    double d;
+    vec3 tangent, bitangent; /* texture axes of the plane; origin = -d n */
+    /* mesh instances: object -> world and its inverse */
+    tr_xform to_world, to_object;
+    float bounds[6]; /* world bounds (min xyz, max xyz); planes are unbounded */
+} tr_object;
+
+/* ---- textures ---- */
+typedef enum { TR_TEX_CONSTANT = 0, TR_TEX_CHECKER = 1, TR_TEX_IMAGE = 2 } tr_texture_type;
+
+typedef struct {
+    int32_t type;
+    vec3 color0, color1; /* constant: color0; checker: the two colours */
+    double scale_u, scale_v, offset_u, offset_v; /* uv' = uv * scale + offset */
+    int32_t image;  /* TR_TEX_IMAGE: index into images */
+} tr_texture;
+
+typedef struct {
+    const float *pixels; /* linear RGB, row 0 at the top, 3 floats per pixel */
+    int32_t width, height;
+} tr_image;
+
+/* ---- materials ---- */
+typedef enum { TR_MAT_PHONG = 0, TR_MAT_BLINN_PHONG = 1 } tr_material_type;
+typedef enum { TR_FRESNEL_NONE = 0, TR_FRESNEL_SCHLICK = 1, TR_FRESNEL_EXACT = 2 } tr_fresnel;
+
+typedef struct {
+    int32_t type;
+    int32_t color_texture; /* base colour texture index */
+    double ambient, diffuse; /* ka, kd: weights of the base colour */
+    vec3 specular;            /* ks */
+    double shininess;
+    vec3 reflectivity;   /* kr */
+    vec3 transmissivity; /* kt */
+    double ior;
+    int32_t fresnel;
+    vec3 emission;
+} tr_material;
+
+/* ---- lights ---- */
+typedef enum {
+    TR_LIGHT_POINT = 0,
+    TR_LIGHT_SPOT = 1,
+    TR_LIGHT_DIRECTIONAL = 2,
+    TR_LIGHT_RECT = 3,
+    TR_LIGHT_SPHERE = 4
+} tr_light_type;
+
+typedef struct {
+    int32_t type;
+    int32_t samples;        /* shadow rays per shading point (area lights) */
+    int32_t inverse_square; /* 1: intensity / r^2; 0: no distance falloff */
+    vec3 intensity;         /* colour * intensity */
+    vec3 position;          /* point, spot; rect corner; sphere centre */
+    vec3 direction;         /* spot axis; directional: direction light travels */
+    vec3 edge_u, edge_v;    /* rect */
+    double radius;          /* sphere */
+    double cos_cutoff, cutoff, beam_width; /* spot (radians) */
+} tr_light;
+
+/* ---- background ---- */
+typedef enum { TR_BG_CONSTANT = 0, TR_BG_SKY = 1, TR_BG_ENVMAP = 2 } tr_background_type;
+
+typedef struct {
+    int32_t type;
+    vec3 color;
+    double exponent;  /* sky: color * (1 - d.z)^exponent (the business card's sky) */
+    int32_t image;    /* envmap */
+    double strength;  /* envmap multiplier */
+    double rotation;  /* envmap rotation about +Z, radians */
+} tr_background;
+
+/* ---- camera (camera.h) ---- */
+typedef enum { TR_CAM_PERSPECTIVE = 0, TR_CAM_ORTHOGRAPHIC = 1 } tr_camera_type;
+typedef enum { TR_APERTURE_DISK = 0, TR_APERTURE_SQUARE = 1 } tr_aperture_shape;
+
+typedef struct {
+    int32_t type;
+    vec3 eye;
+    vec3 u, v, w;     /* right, up, forward: orthonormal */
+    double half_w, half_h; /* perspective: tan of the half angles; ortho: half extents (m) */
+    double aperture_radius; /* thin lens: 0 = pinhole */
+    double focus_distance;  /* distance of the plane of focus along w */
+    int32_t aperture_shape;
+    double near_clip;
+} tr_camera;
+
+typedef struct {
+    tr_object *objects;
+    int32_t n_objects;
+    int32_t *planes; /* indices of unbounded objects, intersected one by one */
+    int32_t n_planes;
+    int32_t *bounded; /* indices of bounded objects, in top-level BVH order */
+    int32_t n_bounded;
+    tr_bvh top; /* over the bounded objects */
+    tr_mesh *meshes;
+    int32_t n_meshes;
+    tr_material *materials;
+    int32_t n_materials;
+    tr_texture *textures;
+    int32_t n_textures;
+    tr_image *images;
+    int32_t n_images;
+    float *image_store;
+    tr_light *lights;
+    int32_t n_lights;
+    tr_background background;
+    vec3 ambient; /* scene ambient light La, times each material's ka */
+    tr_camera camera;
+} tr_scene;
+
+/* Build the acceleration structures once all arrays are filled. */
+tr_status tr_scene_commit(tr_scene *s);
+void tr_scene_free(tr_scene *s);
+
+#endif

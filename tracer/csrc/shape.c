@@ -1,0 +1,171 @@
+/* shape.c: dispatch over shape kinds, and the scene-level ray queries.
+ *
+ * intersectScene of the lecture: unbounded shapes (planes) are tested one by
+ * one, bounded ones through a top-level BVH over their world boxes.  Only the
+ * closest hit gets its surface (point, normals, uv) computed.
+ */
+#include <stdlib.h>
+#include <string.h>
+
+#include "shape.h"
+
+static inline int object_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray,
+                                   tr_hit *hit, int any_hit) {
+    switch (obj->type) {
+        case TR_SHAPE_PLANE: return tr_plane_intersect(obj, ray, hit);
+        case TR_SHAPE_SPHERE: return tr_sphere_intersect(obj, ray, hit);
+        case TR_SHAPE_MESH: return tr_mesh_intersect(&s->meshes[obj->mesh], obj, ray, hit, any_hit);
+        default: return 0;
+    }
+}
+
+static inline void object_surface(const tr_scene *s, const tr_object *obj, const tr_ray *ray,
+                                  tr_hit *hit) {
+    switch (obj->type) {
+        case TR_SHAPE_PLANE: tr_plane_surface(obj, ray, hit); break;
+        case TR_SHAPE_SPHERE: tr_sphere_surface(obj, ray, hit); break;
+        case TR_SHAPE_MESH: tr_mesh_surface(&s->meshes[obj->mesh], obj, ray, hit); break;
+        default: break;
+    }
+}
+
+/* Walk the top-level BVH; any_hit stops at the first hit. */
+static int traverse_objects(const tr_scene *s, tr_ray *ray, tr_hit *hit, int any_hit) {
+    if (s->n_bounded == 0) return 0;
+    const tr_bvh_node *nodes = s->top.nodes;
+    tr_ray_slab slab = tr_ray_slab_make(ray);
+    if (tr_box_hit(nodes[0].bmin, nodes[0].bmax, &slab, ray->tmin, ray->tmax) == TR_INF) return 0;
+    int32_t stack[2 * 64 + 8];
+    int sp = 0, found = 0;
+    int32_t node = 0;
+    for (;;) {
+        const tr_bvh_node *n = &nodes[node];
+        if (n->count > 0) {
+            for (int32_t i = n->first; i < n->first + n->count; ++i) {
+                int32_t oi = s->bounded[i];
+                tr_hit h;
+                if (object_intersect(s, &s->objects[oi], ray, &h, any_hit)) {
+                    if (any_hit) return 1;
+                    h.object = oi;
+                    *hit = h;
+                    ray->tmax = h.t;
+                    found = 1;
+                }
+            }
+        } else {
+            int32_t a = n->first, b = n->first + 1;
+            double ta = tr_box_hit(nodes[a].bmin, nodes[a].bmax, &slab, ray->tmin, ray->tmax);
+            double tb = tr_box_hit(nodes[b].bmin, nodes[b].bmax, &slab, ray->tmin, ray->tmax);
+            if (ta != TR_INF && tb != TR_INF) {
+                if (tb < ta) {
+                    int32_t tmp = a;
+                    a = b;
+                    b = tmp;
+                }
+                stack[sp++] = b;
+                node = a;
+                continue;
+            }
+            if (ta != TR_INF) {
+                node = a;
+                continue;
+            }
+            if (tb != TR_INF) {
+                node = b;
+                continue;
+            }
+        }
+        if (sp == 0) break;
+        node = stack[--sp];
+    }
+    return found;
+}
+
+int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
+    int found = 0;
+    for (int32_t i = 0; i < s->n_planes; ++i) {
+        int32_t oi = s->planes[i];
+        tr_hit h;
+        if (object_intersect(s, &s->objects[oi], ray, &h, 0)) {
+            h.object = oi;
+            *hit = h;
+            ray->tmax = h.t;
+            found = 1;
+        }
+    }
+    found |= traverse_objects(s, ray, hit, 0);
+    if (found) object_surface(s, &s->objects[hit->object], ray, hit);
+    return found;
+}
+
+int tr_occluded(const tr_scene *s, const tr_ray *ray) {
+    tr_ray r = *ray;
+    tr_hit h;
+    for (int32_t i = 0; i < s->n_planes; ++i)
+        if (object_intersect(s, &s->objects[s->planes[i]], &r, &h, 1)) return 1;
+    return traverse_objects(s, &r, &h, 1);
+}
+
+tr_status tr_scene_commit(tr_scene *s) {
+    for (int32_t i = 0; i < s->n_meshes; ++i) {
+        tr_status st = tr_mesh_commit(&s->meshes[i]);
+        if (st != TR_OK) return st;
+    }
+    int32_t n = s->n_objects;
+    s->planes = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));
+    int32_t *bounded = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));
+    float *boxes = malloc(sizeof(float) * 6 * (size_t)(n > 0 ? n : 1));
+    if (!s->planes || !bounded || !boxes) {
+        free(bounded);
+        free(boxes);
+        return TR_ERR_NOMEM;
+    }
+    s->n_planes = 0;
+    int32_t nb = 0;
+    for (int32_t i = 0; i < n; ++i) {
+        tr_object *o = &s->objects[i];
+        switch (o->type) {
+            case TR_SHAPE_PLANE: s->planes[s->n_planes++] = i; continue;
+            case TR_SHAPE_SPHERE: tr_sphere_bounds(o, o->bounds); break;
+            case TR_SHAPE_MESH: tr_mesh_bounds(&s->meshes[o->mesh], o, o->bounds); break;
+            default: continue;
+        }
+        memcpy(boxes + 6 * nb, o->bounds, sizeof o->bounds);
+        bounded[nb++] = i;
+    }
+    tr_status st = tr_bvh_build(&s->top, boxes, nb, 2);
+    free(boxes);
+    if (st != TR_OK) {
+        free(bounded);
+        return st;
+    }
+    s->bounded = malloc(sizeof(int32_t) * (size_t)(nb > 0 ? nb : 1));
+    if (!s->bounded) {
+        free(bounded);
+        return TR_ERR_NOMEM;
+    }
+    for (int32_t i = 0; i < nb; ++i) s->bounded[i] = bounded[s->top.order[i]];
+    s->n_bounded = nb;
+    free(bounded);
+    return TR_OK;
+}
+
+void tr_scene_free(tr_scene *s) {
+    for (int32_t i = 0; i < s->n_meshes; ++i) {
+        tr_bvh_free(&s->meshes[i].bvh);
+        free(s->meshes[i].faces);
+        free(s->meshes[i].face_ids);
+        free(s->meshes[i].owned);
+    }
+    free(s->meshes);
+    free(s->objects);
+    free(s->planes);
+    free(s->bounded);
+    tr_bvh_free(&s->top);
+    free(s->materials);
+    free(s->textures);
+    free(s->images);
+    free(s->image_store);
+    free(s->lights);
+    memset(s, 0, sizeof *s);
+}

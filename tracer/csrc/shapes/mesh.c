@@ -1,0 +1,177 @@
+/* mesh.c: triangle meshes behind a BVH, placed in the world by instances.
+ *
+ * A mesh lives in object space; every object that uses it (an instance)
+ * carries a 4x4 object->world transform.  The ray is taken to object space
+ * with the inverse transform and its direction is NOT renormalised, so the hit
+ * distance t is the same in both spaces and instances compare directly.
+ * Smooth shading interpolates vertex normals with the barycentrics (Phong
+ * normal interpolation); flat shading uses the face normal.
+ */
+#include <stdlib.h>
+
+#include "../shape.h"
+
+static inline vec3 vertex(const tr_mesh *m, uint32_t i) {
+    const float *p = m->positions + 3 * (int64_t)i;
+    return v3(p[0], p[1], p[2]);
+}
+
+tr_status tr_mesh_commit(tr_mesh *m) {
+    float *boxes = malloc(sizeof(float) * 6 * (size_t)(m->n_faces > 0 ? m->n_faces : 1));
+    if (!boxes) return TR_ERR_NOMEM;
+    for (int64_t f = 0; f < m->n_faces; ++f) {
+        const uint32_t *tri = m->faces + 3 * f;
+        for (int k = 0; k < 3; ++k) {
+            float lo = HUGE_VALF, hi = -HUGE_VALF;
+            for (int j = 0; j < 3; ++j) {
+                float c = m->positions[3 * (int64_t)tri[j] + k];
+                lo = fminf(lo, c);
+                hi = fmaxf(hi, c);
+            }
+            boxes[6 * f + k] = lo;
+            boxes[6 * f + k + 3] = hi;
+        }
+    }
+    tr_status st = tr_bvh_build(&m->bvh, boxes, m->n_faces, 4);
+    free(boxes);
+    if (st != TR_OK) return st;
+    /* reorder faces into leaf order so leaves index them directly */
+    uint32_t *faces = malloc(sizeof(uint32_t) * 3 * (size_t)(m->n_faces > 0 ? m->n_faces : 1));
+    uint32_t *ids = malloc(sizeof(uint32_t) * (size_t)(m->n_faces > 0 ? m->n_faces : 1));
+    if (!faces || !ids) {
+        free(faces);
+        free(ids);
+        return TR_ERR_NOMEM;
+    }
+    for (int64_t i = 0; i < m->n_faces; ++i) {
+        int32_t src = m->bvh.order[i];
+        faces[3 * i] = m->faces[3 * (int64_t)src];
+        faces[3 * i + 1] = m->faces[3 * (int64_t)src + 1];
+        faces[3 * i + 2] = m->faces[3 * (int64_t)src + 2];
+        ids[i] = (uint32_t)src;
+    }
+    free(m->faces);
+    m->faces = faces;
+    m->face_ids = ids;
+    return TR_OK;
+}
+
+int tr_mesh_intersect(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, tr_hit *hit,
+                      int any_hit) {
+    tr_ray r;
+    r.o = xf_point(&obj->to_object, ray->o);
+    r.d = xf_vector(&obj->to_object, ray->d);
+    r.tmin = ray->tmin;
+    r.tmax = ray->tmax;
+    tr_ray_slab slab = tr_ray_slab_make(&r);
+    const tr_bvh_node *nodes = m->bvh.nodes;
+    if (tr_box_hit(nodes[0].bmin, nodes[0].bmax, &slab, r.tmin, r.tmax) == TR_INF) return 0;
+    int32_t stack[2 * 64 + 8];
+    int sp = 0;
+    int32_t node = 0;
+    int found = 0;
+    for (;;) {
+        const tr_bvh_node *n = &nodes[node];
+        if (n->count > 0) {
+            for (int32_t i = n->first; i < n->first + n->count; ++i) {
+                const uint32_t *tri = m->faces + 3 * (int64_t)i;
+                double t, b1, b2;
+                if (tr_triangle_intersect(r.o, r.d, vertex(m, tri[0]), vertex(m, tri[1]),
+                                          vertex(m, tri[2]), r.tmin, r.tmax, &t, &b1, &b2)) {
+                    if (any_hit) return 1;
+                    r.tmax = t;
+                    hit->t = t;
+                    hit->prim = i; /* reordered index; surface() maps it back */
+                    hit->bu = b1;
+                    hit->bv = b2;
+                    found = 1;
+                }
+            }
+        } else {
+            int32_t a = n->first, b = n->first + 1;
+            double ta = tr_box_hit(nodes[a].bmin, nodes[a].bmax, &slab, r.tmin, r.tmax);
+            double tb = tr_box_hit(nodes[b].bmin, nodes[b].bmax, &slab, r.tmin, r.tmax);
+            if (ta != TR_INF && tb != TR_INF) {
+                /* near child first, far child on the stack */
+                if (tb < ta) {
+                    int32_t tmp = a;
+                    a = b;
+                    b = tmp;
+                }
+                stack[sp++] = b;
+                node = a;
+                continue;
+            }
+            if (ta != TR_INF) {
+                node = a;
+                continue;
+            }
+            if (tb != TR_INF) {
+                node = b;
+                continue;
+            }
+        }
+        if (sp == 0) break;
+        node = stack[--sp];
+    }
+    return found;
+}
+
+void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+    (void)ray;
+    const uint32_t *tri = m->faces + 3 * (int64_t)hit->prim;
+    double b1 = hit->bu, b2 = hit->bv, b0 = 1.0 - b1 - b2;
+    vec3 p0 = vertex(m, tri[0]), p1 = vertex(m, tri[1]), p2 = vertex(m, tri[2]);
+    /* the hit point from the barycentrics: its error is relative to the
+     * triangle's coordinates, not to the ray's length */
+    vec3 po = v3_add(v3_add(v3_scale(p0, b0), v3_scale(p1, b1)), v3_scale(p2, b2));
+    hit->p = xf_point(&obj->to_world, po);
+    vec3 ng = v3_normalize(xf_normal_by_inverse(&obj->to_object,
+                                                v3_cross(v3_sub(p1, p0), v3_sub(p2, p0))));
+    if (v3_is_zero(ng)) ng = v3(0, 0, 1); /* degenerate triangle: never hit, but be safe */
+    vec3 ns = ng;
+    if (obj->smooth && m->normals) {
+        const float *n0 = m->normals + 3 * (int64_t)tri[0], *n1 = m->normals + 3 * (int64_t)tri[1],
+                    *n2 = m->normals + 3 * (int64_t)tri[2];
+        vec3 n = v3(b0 * n0[0] + b1 * n1[0] + b2 * n2[0], b0 * n0[1] + b1 * n1[1] + b2 * n2[1],
+                    b0 * n0[2] + b1 * n1[2] + b2 * n2[2]);
+        n = v3_normalize(xf_normal_by_inverse(&obj->to_object, n));
+        /* zero or non-finite interpolated normals fall back to the face normal */
+        if (!v3_is_zero(n) && isfinite(n.x + n.y + n.z)) {
+            /* keep the shading normal on the geometric normal's side */
+            ns = v3_dot(n, ng) < 0.0 ? v3_neg(n) : n;
+        }
+    }
+    hit->ng = ng;
+    hit->ns = ns;
+    if (m->uvs) {
+        const float *u0 = m->uvs + 2 * (int64_t)tri[0], *u1 = m->uvs + 2 * (int64_t)tri[1],
+                    *u2 = m->uvs + 2 * (int64_t)tri[2];
+        hit->u = b0 * u0[0] + b1 * u1[0] + b2 * u2[0];
+        hit->v = b0 * u0[1] + b1 * u1[1] + b2 * u2[1];
+    } else {
+        hit->u = b1;
+        hit->v = b2;
+    }
+    hit->prim = (int32_t)m->face_ids[hit->prim];
+}
+
+void tr_mesh_bounds(const tr_mesh *m, const tr_object *obj, float bounds[6]) {
+    const tr_bvh_node *root = &m->bvh.nodes[0];
+    for (int i = 0; i < 3; ++i) {
+        bounds[i] = HUGE_VALF;
+        bounds[i + 3] = -HUGE_VALF;
+    }
+    if (m->n_faces == 0 || !(root->bmin[0] <= root->bmax[0])) return;
+    for (int c = 0; c < 8; ++c) {
+        vec3 p = v3((c & 1) ? root->bmax[0] : root->bmin[0], (c & 2) ? root->bmax[1] : root->bmin[1],
+                    (c & 4) ? root->bmax[2] : root->bmin[2]);
+        vec3 w = xf_point(&obj->to_world, p);
+        double wc[3] = {w.x, w.y, w.z};
+        for (int i = 0; i < 3; ++i) {
+            float lo = nextafterf((float)wc[i], -HUGE_VALF), hi = nextafterf((float)wc[i], HUGE_VALF);
+            bounds[i] = fminf(bounds[i], lo);
+            bounds[i + 3] = fmaxf(bounds[i + 3], hi);
+        }
+    }
+}

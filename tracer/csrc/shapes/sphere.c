@@ -1,0 +1,73 @@
+/* sphere.c: ray-sphere intersection.
+ *
+ * The lecture's quadratic |o + t d - c|^2 - r^2 = 0, i.e. a t^2 + b t + c0 = 0
+ * with a = d.d, b = 2 f.d, c0 = f.f - r^2 and f = o - c, solved in the
+ * numerically stable form of Haines et al. (Ray Tracing Gems, ch. 7):
+ *   - the discriminant from the distance l of the centre to the ray's line,
+ *     b'^2 - a c0 = a (r - |l|)(r + |l|)   with b' = f.d, l = f - (b'/a) d,
+ *     which does not cancel for small, distant spheres;
+ *   - the roots t0 = c0 / q, t1 = q / a with q = -(b' + sign(b') sqrt(disc)),
+ *     which do not cancel when one root is near zero, and c0 = (|f|-r)(|f|+r).
+ * A ray starting inside the sphere hits the far root.  The normal is
+ * (P - c) / r; the hit point is re-projected onto the sphere.
+ */
+#include "../shape.h"
+
+int tr_sphere_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+    double r = obj->radius;
+    vec3 f = v3_sub(ray->o, obj->center);
+    double a = v3_dot(ray->d, ray->d);
+    if (!(a > 0.0)) return 0;
+    double b = v3_dot(f, ray->d);
+    vec3 l = v3_madd(f, ray->d, -b / a);
+    double ll = v3_length(l);
+    double disc = a * (r - ll) * (r + ll);
+    if (!(disc >= 0.0)) return 0;
+    double sq = sqrt(disc);
+    double q = -(b + copysign(sq, b));
+    double fl = v3_length(f);
+    double c0 = (fl - r) * (fl + r);
+    double t0, t1;
+    if (q == 0.0) {
+        t0 = t1 = 0.0; /* tangent ray whose origin is the point of tangency */
+    } else {
+        t0 = c0 / q;
+        t1 = q / a;
+    }
+    if (t0 > t1) {
+        double tmp = t0;
+        t0 = t1;
+        t1 = tmp;
+    }
+    double t = t0;
+    if (!(t > ray->tmin && t < ray->tmax)) {
+        t = t1;
+        if (!(t > ray->tmin && t < ray->tmax)) return 0;
+    }
+    hit->t = t;
+    hit->prim = -1;
+    hit->bu = hit->bv = 0.0;
+    return 1;
+}
+
+void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+    vec3 p = v3_madd(ray->o, ray->d, hit->t);
+    vec3 rel = v3_sub(p, obj->center);
+    double len = v3_length(rel);
+    vec3 n = len > 0.0 ? v3_scale(rel, 1.0 / len) : v3(0, 0, 1);
+    hit->p = v3_madd(obj->center, n, obj->radius);
+    hit->ng = hit->ns = n;
+    /* longitude/latitude parameterisation about +Z */
+    hit->u = atan2(n.y, n.x) * (0.5 * TR_INV_PI) + 0.5;
+    hit->v = 1.0 - acos(tr_clamp(n.z, -1.0, 1.0)) * TR_INV_PI;
+}
+
+void tr_sphere_bounds(const tr_object *obj, float bounds[6]) {
+    double r = obj->radius;
+    double c[3] = {obj->center.x, obj->center.y, obj->center.z};
+    for (int i = 0; i < 3; ++i) {
+        /* round outward so float bounds always contain the double sphere */
+        bounds[i] = nextafterf((float)(c[i] - r), -HUGE_VALF);
+        bounds[i + 3] = nextafterf((float)(c[i] + r), HUGE_VALF);
+    }
+}

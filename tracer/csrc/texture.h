@@ -1,0 +1,11 @@
+/* texture.h: colour lookups (constant, checker, image through OpenImageIO). */
+#ifndef TR_TEXTURE_H
+#define TR_TEXTURE_H
+
+#include "scene.h"
+
+vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v);
+/* Bilinear lookup of an image at (u, v), v = 0 at the bottom row, wrapping. */
+vec3 tr_image_lookup(const tr_image *img, double u, double v);
+
+#endif

@@ -1,0 +1,252 @@
+"""The Python API for rendering: tracer.render(scene, ...) -> RenderResult.
+
+Data path: Scene (tracer.scene) -> pack_scene (flat arrays) -> _core.scene
+(C structs, BVHs built) -> _core.render_tile over tiles on worker threads (the
+GIL released inside) -> mean and Welford M2 per pixel -> RenderResult.
+
+Determinism: a sample's random numbers depend only on (pixel, sample index,
+seed), so the image is the same for any thread count or tile size.  Sample
+ranges (sample_range=(begin, end)) render part of the spp budget; merge() then
+combines ranges exactly (parallel Welford) into the full render.
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import hashlib
+import os
+import threading
+import time
+from dataclasses import dataclass, field, replace
+from typing import Callable, Iterable, Optional, Sequence
+
+import numpy as np
+
+from . import _core
+from .scene import types as T
+from .scene.loader import validate_scene
+from .scene.pack import INTEGRATOR, pack_camera, pack_scene
+
+AOVS = ("depth", "normal", "albedo", "object")
+
+
+class RenderCancelled(Exception):
+    pass
+
+
+@dataclass
+class CompiledScene:
+    """A scene turned into C structures with its BVHs built; reusable across renders."""
+    scene: T.Scene
+    handle: object
+    features: dict
+    build_seconds: float
+    hash: str
+
+    def stats(self) -> dict:
+        return _core.stats(self.handle)
+
+
+def scene_hash(scene: T.Scene) -> str:
+    """SHA-256 over the scene's JSON and its mesh and image data (first 16 hex digits)."""
+    from .scene.writer import scene_to_dict
+    import json
+    h = hashlib.sha256(json.dumps(scene_to_dict(scene, for_validation=True), sort_keys=True).encode())
+    for o in scene.objects:
+        if isinstance(o.shape, T.Mesh) and o.shape.data is not None:
+            h.update(o.shape.data.positions.tobytes())
+            h.update(o.shape.data.faces.tobytes())
+    return h.hexdigest()[:16]
+
+
+def compile_scene(scene: T.Scene, validate: bool = True) -> CompiledScene:
+    if validate:
+        validate_scene(scene)
+    t0 = time.perf_counter()
+    packed = pack_scene(scene)
+    handle = _core.scene(*packed.args())
+    return CompiledScene(scene=scene, handle=handle, features=packed.features,
+                         build_seconds=time.perf_counter() - t0, hash=scene_hash(scene))
+
+
+@dataclass
+class RenderResult:
+    """A render: `image` (H, W, 3) float32 linear RGB, the per-pixel mean of the samples."""
+    image: np.ndarray
+    m2: np.ndarray            # (H, W, 3) sum of squared deviations of the samples (Welford)
+    samples: int              # samples per pixel in this result
+    spp: int                  # the render's full budget (strata are laid out for it)
+    sample_range: tuple[int, int]
+    aovs: dict[str, np.ndarray] = field(default_factory=dict)
+    seconds: float = 0.0
+    integrator: str = "whitted"
+    seed: int = 0
+    scene_hash: str = ""
+    cancelled: bool = False
+
+    @property
+    def variance(self) -> np.ndarray:
+        """Per-sample variance estimate M2 / (n - 1) per pixel and channel."""
+        n = self.samples
+        return self.m2 / max(n - 1, 1)
+
+    @property
+    def variance_of_mean(self) -> np.ndarray:
+        """Variance of each pixel's mean: M2 / (n (n - 1))."""
+        n = self.samples
+        return self.m2 / max(n * (n - 1), 1)
+
+    def metadata(self) -> dict:
+        return {"spp": self.samples, "integrator": self.integrator, "seconds": round(self.seconds, 4),
+                "scene_hash": self.scene_hash, "seed": self.seed}
+
+
+def merge(a: RenderResult, b: RenderResult) -> RenderResult:
+    """Combine two renders of disjoint sample ranges (parallel Welford, exact up to rounding).
+
+    AOVs: depth takes the minimum, normal and albedo the sample-weighted mean, object the
+    one of the lower sample range.
+    """
+    na, nb = a.samples, b.samples
+    n = na + nb
+    delta = b.image.astype(np.float64) - a.image
+    mean = a.image + delta * (nb / n)
+    m2 = a.m2.astype(np.float64) + b.m2 + delta * delta * (na * nb / n)
+    lo, hi = (a, b) if a.sample_range[0] <= b.sample_range[0] else (b, a)
+    aovs = {}
+    for k in set(a.aovs) & set(b.aovs):
+        if k == "depth":
+            aovs[k] = np.minimum(a.aovs[k], b.aovs[k])
+        elif k == "object":
+            aovs[k] = lo.aovs[k]
+        else:
+            aovs[k] = ((a.aovs[k] * na + b.aovs[k] * nb) / n).astype(np.float32)
+    rng = (min(a.sample_range[0], b.sample_range[0]), max(a.sample_range[1], b.sample_range[1]))
+    return replace(a, image=mean.astype(np.float32), m2=m2.astype(np.float32), samples=n,
+                   sample_range=rng, aovs=aovs, seconds=a.seconds + b.seconds)
+
+
+def _tiles(width: int, height: int, size: int) -> list[tuple[int, int, int, int]]:
+    return [(x, y, min(x + size, width), min(y + size, height))
+            for y in range(0, height, size) for x in range(0, width, size)]
+
+
+def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, height: Optional[int] = None,
+           spp: Optional[int] = None, integrator: Optional[str] = None, max_depth: Optional[int] = None,
+           min_contribution: Optional[float] = None, seed: Optional[int] = None,
+           threads: Optional[int] = None, aovs: Iterable[str] = (),
+           sample_range: Optional[tuple[int, int]] = None, tile_size: int = 32,
+           progress: Optional[Callable[[float], None]] = None,
+           cancel: Optional[Callable[[], bool]] = None,
+           cancel_event: Optional[threading.Event] = None) -> RenderResult:
+    """Render a scene.  Keyword arguments override the scene's `render` settings.
+
+    progress(fraction) is called from the calling thread as tiles finish; cancel() is
+    polled every 20 ms (and cancel_event checked) and stops the render within about
+    100 ms, returning a result with cancelled=True whose unfinished tiles are zero.
+    """
+    compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
+    sc = compiled.scene
+    rs = sc.render
+    width = int(width or rs.width)
+    height = int(height or rs.height)
+    spp = int(spp or rs.spp)
+    integrator = integrator or rs.integrator
+    max_depth = rs.max_depth if max_depth is None else int(max_depth)
+    min_contribution = rs.min_contribution if min_contribution is None else float(min_contribution)
+    seed = rs.seed if seed is None else int(seed)
+    if integrator not in INTEGRATOR:
+        if integrator == "path":
+            raise NotImplementedError("the path integrator is not implemented yet; use raycast or whitted")
+        raise ValueError(f"integrator must be one of {', '.join(INTEGRATOR)}, got {integrator!r}")
+    if width < 1 or height < 1 or width * height > (1 << 30):
+        raise ValueError(f"bad image size {width}x{height}")
+    if not 1 <= spp <= (1 << 24):
+        raise ValueError(f"spp must be in [1, 2^24], got {spp}")
+    if not 0 <= max_depth <= 1024:
+        raise ValueError(f"max_depth must be in [0, 1024], got {max_depth}")
+    if not (min_contribution >= 0 and np.isfinite(min_contribution)):
+        raise ValueError(f"min_contribution must be >= 0, got {min_contribution}")
+    if not 0 <= seed < 2 ** 64:
+        raise ValueError(f"seed must be in [0, 2^64), got {seed}")
+    begin, end = sample_range if sample_range is not None else (0, spp)
+    if not 0 <= begin < end <= spp:
+        raise ValueError(f"sample_range must satisfy 0 <= begin < end <= spp, got {(begin, end)}")
+    aovs = tuple(aovs)
+    for a in aovs:
+        if a not in AOVS:
+            raise ValueError(f"unknown AOV {a!r} (known: {', '.join(AOVS)})")
+    threads = int(threads or os.cpu_count() or 1)
+    camera = pack_camera(sc.camera, width, height)
+
+    mean = np.zeros((height, width, 3), np.float32)
+    m2 = np.zeros((height, width, 3), np.float32)
+    bufs = {
+        "depth": np.full((height, width), np.inf, np.float32) if "depth" in aovs else None,
+        "normal": np.zeros((height, width, 3), np.float32) if "normal" in aovs else None,
+        "albedo": np.zeros((height, width, 3), np.float32) if "albedo" in aovs else None,
+        "object": np.full((height, width), -1.0, np.float32) if "object" in aovs else None,
+    }
+    flag = np.zeros(1, np.int32)
+    tiles = _tiles(width, height, max(1, int(tile_size)))
+    t0 = time.perf_counter()
+    integ = INTEGRATOR[integrator]
+
+    def work(tile):
+        x0, y0, x1, y1 = tile
+        return _core.render_tile(compiled.handle, camera, width, height, x0, y0, x1, y1, spp, begin, end,
+                                 seed, integ, max_depth, min_contribution, mean, m2, bufs["depth"],
+                                 bufs["normal"], bufs["albedo"], bufs["object"], flag)
+
+    cancelled = False
+    done = 0
+    with cf.ThreadPoolExecutor(max_workers=threads) as pool:
+        pending = {pool.submit(work, t) for t in tiles}
+        try:
+            while pending:
+                finished, pending = cf.wait(pending, timeout=0.02, return_when=cf.FIRST_COMPLETED)
+                for f in finished:
+                    cancelled |= bool(f.result())
+                    done += 1
+                if progress and finished:
+                    progress(done / len(tiles))
+                if not cancelled and ((cancel and cancel()) or (cancel_event and cancel_event.is_set())):
+                    flag[0] = 1
+                    cancelled = True
+                    for f in pending:
+                        f.cancel()
+        except BaseException:
+            flag[0] = 1  # Ctrl-C or an error: stop the workers at their next row
+            for f in pending:
+                f.cancel()
+            raise
+    return RenderResult(image=mean, m2=m2, samples=end - begin, spp=spp, sample_range=(begin, end),
+                        aovs={k: v for k, v in bufs.items() if v is not None},
+                        seconds=time.perf_counter() - t0, integrator=integrator, seed=seed,
+                        scene_hash=compiled.hash, cancelled=cancelled)
+
+
+def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np.ndarray,
+              tmin: float = 0.0, tmax: float = np.inf) -> dict[str, np.ndarray]:
+    """Closest hits of a batch of rays: dict of t (inf on a miss), object, prim, uv, normal."""
+    compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
+    o = np.ascontiguousarray(origins, np.float64).reshape(-1, 3)
+    d = np.ascontiguousarray(directions, np.float64).reshape(-1, 3)
+    if o.shape != d.shape:
+        raise ValueError("origins and directions must have the same shape")
+    n = len(o)
+    out = {"t": np.empty(n), "object": np.empty(n, np.int32), "prim": np.empty(n, np.int32),
+           "uv": np.empty((n, 2)), "normal": np.empty((n, 3))}
+    _core.intersect(compiled.handle, o, d, float(tmin), float(tmax), out["t"], out["object"], out["prim"],
+                    out["uv"], out["normal"])
+    return out
+
+
+def occluded(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np.ndarray,
+             tmin: float = 0.0, tmax: float = np.inf) -> np.ndarray:
+    """Whether anything lies along each ray within (tmin, tmax)."""
+    compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
+    o = np.ascontiguousarray(origins, np.float64).reshape(-1, 3)
+    d = np.ascontiguousarray(directions, np.float64).reshape(-1, 3)
+    out = np.zeros(len(o), np.uint8)
+    _core.occluded(compiled.handle, o, d, float(tmin), float(tmax), out)
+    return out.astype(bool)

@@ -1,0 +1,427 @@
+"""Load and validate scene files (JSON + PLY) into tracer.scene types.
+
+Validation is driven by the dataclasses in types.py: their type hints and
+field metadata (bounds, units) say what each field accepts.  Every error is a
+SceneError naming the file and the JSON path of the bad field, e.g.
+
+    scene.json: objects[3].material.ior: must be >= 1, got 0.2
+
+Nothing a file holds can crash or hang the loader: NaN/Infinity literals,
+wrong types, unknown keys, deep nesting, missing or truncated PLY files and
+out-of-range indices are all reported this way.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import typing
+from dataclasses import MISSING, fields, is_dataclass
+from typing import Any, Literal, Union, get_args, get_origin
+
+import numpy as np
+
+from . import types as T
+from .ply import PlyError, read_ply
+
+MAX_FILE_BYTES = 256 << 20
+
+
+class SceneError(ValueError):
+    """A problem in a scene, located by file and JSON path."""
+
+    def __init__(self, file: str, path: str, message: str):
+        self.file, self.path, self.message = file, path, message
+        where = f"{file}: " if file else ""
+        super().__init__(f"{where}{path + ': ' if path else ''}{message}")
+
+
+_HINTS: dict[type, dict[str, Any]] = {}
+
+
+def hints(cls: type) -> dict[str, Any]:
+    if cls not in _HINTS:
+        _HINTS[cls] = typing.get_type_hints(cls, vars(T))
+    return _HINTS[cls]
+
+
+def type_tag(cls: type) -> str | None:
+    """The `type` string of a tagged dataclass (its Literal's single value)."""
+    tp = hints(cls).get("type")
+    if tp is not None and get_origin(tp) is Literal:
+        return get_args(tp)[0]
+    return None
+
+
+def _tags(cls: type) -> tuple[str, ...]:
+    tp = hints(cls).get("type")
+    return get_args(tp) if tp is not None and get_origin(tp) is Literal else ()
+
+
+def _join(path: str, key: str | int) -> str:
+    if isinstance(key, int):
+        return f"{path}[{key}]"
+    return f"{path}.{key}" if path else key
+
+
+def _describe(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if v is None:
+        return "null"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return f"the string {v!r}" if len(v) < 40 else "a string"
+    if isinstance(v, list):
+        return f"a list of {len(v)}"
+    if isinstance(v, dict):
+        return "an object"
+    return type(v).__name__
+
+
+class _Ctx:
+    def __init__(self, file: str, base_dir: str, api: bool = False):
+        self.api = api  # validating an API-built scene: in-memory data, no files to load
+        self.file = file
+        self.base_dir = base_dir
+        self.meshes: dict[str, T.TriangleMesh] = {}
+        self.images: dict[tuple[str, str], np.ndarray] = {}
+
+    def err(self, path: str, msg: str) -> SceneError:
+        return SceneError(self.file, path, msg)
+
+
+def _number(v: Any, path: str, ctx: _Ctx, meta: dict) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ctx.err(path, f"must be a number, got {_describe(v)}")
+    x = float(v)
+    if not math.isfinite(x):
+        raise ctx.err(path, f"must be finite, got {v}")
+    _bounds(x, path, ctx, meta)
+    return x
+
+
+def _bounds(x: float, path: str, ctx: _Ctx, meta: dict) -> None:
+    def fmt(b: float) -> str:
+        return repr(int(b)) if float(b).is_integer() else repr(b)
+    if meta.get("ge") is not None and not x >= meta["ge"]:
+        raise ctx.err(path, f"must be >= {fmt(meta['ge'])}, got {x:g}")
+    if meta.get("gt") is not None and not x > meta["gt"]:
+        raise ctx.err(path, f"must be > {fmt(meta['gt'])}, got {x:g}")
+    if meta.get("le") is not None and not x <= meta["le"]:
+        raise ctx.err(path, f"must be <= {fmt(meta['le'])}, got {x:g}")
+    if meta.get("lt") is not None and not x < meta["lt"]:
+        raise ctx.err(path, f"must be < {fmt(meta['lt'])}, got {x:g}")
+
+
+def _convert(tp: Any, v: Any, path: str, ctx: _Ctx, meta: dict) -> Any:
+    origin = get_origin(tp)
+    if tp is float:
+        return _number(v, path, ctx, meta)
+    if tp is int:
+        if isinstance(v, bool) or not isinstance(v, int):
+            if isinstance(v, float) and math.isfinite(v) and v.is_integer():
+                v = int(v)
+            else:
+                raise ctx.err(path, f"must be an integer, got {_describe(v)}")
+        _bounds(v, path, ctx, meta)
+        return v
+    if tp is bool:
+        if not isinstance(v, bool):
+            raise ctx.err(path, f"must be true or false, got {_describe(v)}")
+        return v
+    if tp is str:
+        if not isinstance(v, str):
+            raise ctx.err(path, f"must be a string, got {_describe(v)}")
+        return v
+    if origin is Literal:
+        choices = get_args(tp)
+        if v not in choices or not isinstance(v, str):
+            raise ctx.err(path, f"must be one of {', '.join(map(repr, choices))}, got {_describe(v)}")
+        return v
+    if origin is tuple:
+        return _vector(tp, v, path, ctx, meta)
+    if origin is list:
+        (item,) = get_args(tp)
+        if not isinstance(v, list):
+            raise ctx.err(path, f"must be a list, got {_describe(v)}")
+        return [_convert(item, x, _join(path, i), ctx, {}) for i, x in enumerate(v)]
+    if origin is dict:
+        _, item = get_args(tp)
+        if not isinstance(v, dict):
+            raise ctx.err(path, f"must be an object, got {_describe(v)}")
+        return {k: _convert(item, x, _join(path, k), ctx, {}) for k, x in v.items()}
+    if origin is Union:
+        return _union(get_args(tp), v, path, ctx, meta)
+    if is_dataclass(tp):
+        return _dataclass(tp, v, path, ctx)
+    raise ctx.err(path, f"internal: unsupported type {tp}")  # pragma: no cover
+
+
+def _vector(tp: Any, v: Any, path: str, ctx: _Ctx, meta: dict) -> tuple:
+    args = get_args(tp)
+    if meta.get("kind") == "matrix":
+        n = 16
+        if isinstance(v, list) and len(v) == 4 and all(isinstance(r, list) for r in v):
+            v = [x for r in v for x in r]  # also accept [[...], [...], [...], [...]]
+    else:
+        n = len(args)
+    if not isinstance(v, list) or len(v) != n:
+        raise ctx.err(path, f"must be a list of {n} numbers, got {_describe(v)}")
+    out = tuple(_number(x, _join(path, i), ctx, {}) for i, x in enumerate(v))
+    if meta.get("kind") == "color":
+        for i, x in enumerate(out):
+            if x < 0:
+                raise ctx.err(_join(path, i), f"colour components must be >= 0, got {x:g}")
+    if meta.get("nonzero") and not any(out):
+        raise ctx.err(path, "must not be the zero vector")
+    return out
+
+
+def _union(options: tuple, v: Any, path: str, ctx: _Ctx, meta: dict) -> Any:
+    if v is None:
+        if type(None) in options:
+            return None
+        raise ctx.err(path, "must not be null")
+    options = tuple(o for o in options if o is not type(None))
+    tagged = [o for o in options if is_dataclass(o)]
+    others = [o for o in options if not is_dataclass(o)]
+    if isinstance(v, dict) and tagged:
+        if len(tagged) == 1 and type_tag(tagged[0]) is None:
+            return _dataclass(tagged[0], v, path, ctx)
+        by_tag = {t: o for o in tagged for t in _tags(o)}
+        tag = v.get("type")
+        if tag is None and len(tagged) == 1:
+            return _dataclass(tagged[0], v, path, ctx)
+        if tag is None:
+            raise ctx.err(_join(path, "type"), f"missing; one of {', '.join(map(repr, by_tag))}")
+        if not isinstance(tag, str) or tag not in by_tag:
+            raise ctx.err(_join(path, "type"), f"must be one of {', '.join(map(repr, by_tag))}, got {_describe(tag)}")
+        return _dataclass(by_tag[tag], v, path, ctx)
+    for o in others:
+        if o is str and isinstance(v, str):
+            return v
+        if get_origin(o) is tuple and isinstance(v, list):
+            return _vector(o, v, path, ctx, meta)
+        if o in (float, int) and isinstance(v, (int, float)) and not isinstance(v, bool):
+            return _convert(o, v, path, ctx, meta)
+    kinds = []
+    for o in options:
+        if is_dataclass(o):
+            kinds.append("an object")
+        elif o is str:
+            kinds.append("a string")
+        elif get_origin(o) is tuple:
+            kinds.append(f"a list of {len(get_args(o))} numbers")
+        else:
+            kinds.append(getattr(o, "__name__", str(o)))
+    raise ctx.err(path, f"must be {' or '.join(dict.fromkeys(kinds))}, got {_describe(v)}")
+
+
+def _dataclass(cls: type, v: Any, path: str, ctx: _Ctx) -> Any:
+    if not isinstance(v, dict):
+        raise ctx.err(path, f"must be an object, got {_describe(v)}")
+    h = hints(cls)
+    known = [f for f in fields(cls) if not f.metadata.get("api_only")]
+    names = {f.name for f in known}
+    for k in v:
+        if k not in names:
+            raise ctx.err(_join(path, k), f"unknown key (known: {', '.join(sorted(names))})")
+    kwargs = {}
+    for f in known:
+        fp = _join(path, f.name)
+        if f.name in v:
+            kwargs[f.name] = _convert(h[f.name], v[f.name], fp, ctx, dict(f.metadata))
+        elif f.metadata.get("required") or (f.default is MISSING and f.default_factory is MISSING):
+            raise ctx.err(fp, "missing (required)")
+    obj = cls(**kwargs)
+    check = _CHECKS.get(cls)
+    if check:
+        check(obj, v, path, ctx)
+    return obj
+
+
+# --------------------------------------------------------------------------- semantic checks
+
+def _check_mesh(m: T.Mesh, raw: dict, path: str, ctx: _Ctx) -> None:
+    if ctx.api:
+        return
+    if not m.file:
+        raise ctx.err(_join(path, "file"), "missing (a PLY path)")
+    full = os.path.normpath(os.path.join(ctx.base_dir, m.file))
+    if full not in ctx.meshes:
+        try:
+            ctx.meshes[full] = read_ply(full)
+        except PlyError as e:
+            raise ctx.err(_join(path, "file"), f"{m.file}: {e}") from None
+    m.data = ctx.meshes[full]
+
+
+def _load_image(file: str, colorspace: str, path: str, ctx: _Ctx) -> np.ndarray:
+    from ..imageio import ImageError, read_image
+    full = os.path.normpath(os.path.join(ctx.base_dir, file))
+    key = (full, colorspace)
+    if key not in ctx.images:
+        try:
+            ctx.images[key] = read_image(full, colorspace)
+        except ImageError as e:
+            raise ctx.err(path, f"{file}: {e}") from None
+    return ctx.images[key]
+
+
+def _check_image_texture(t: T.ImageTexture, raw: dict, path: str, ctx: _Ctx) -> None:
+    if ctx.api:
+        return
+    if not t.file:
+        raise ctx.err(_join(path, "file"), "missing (an image path)")
+    t.pixels = _load_image(t.file, t.colorspace, _join(path, "file"), ctx)
+
+
+def _check_envmap(b: T.EnvmapBackground, raw: dict, path: str, ctx: _Ctx) -> None:
+    if ctx.api:
+        return
+    if not b.file:
+        raise ctx.err(_join(path, "file"), "missing (an image path)")
+    b.pixels = _load_image(b.file, "auto", _join(path, "file"), ctx)
+
+
+def _check_spot(s: T.SpotLight, raw: dict, path: str, ctx: _Ctx) -> None:
+    if s.beam_width is not None and s.beam_width > s.cutoff_angle:
+        raise ctx.err(_join(path, "beam_width"), f"must be <= cutoff_angle ({s.cutoff_angle:g}), got {s.beam_width:g}")
+    if tuple(s.position) == tuple(s.look_at):
+        raise ctx.err(_join(path, "look_at"), "must differ from position")
+
+
+def _check_camera(c: Any, raw: dict, path: str, ctx: _Ctx) -> None:
+    try:
+        T.camera_basis(c.position, c.look_at, c.up)
+    except ValueError as e:
+        if "look_at" in str(e):
+            raise ctx.err(_join(path, "look_at"), "must differ from position") from None
+        raise ctx.err(_join(path, "up"), "must not be parallel to the view direction") from None
+
+
+_CHECKS = {
+    T.Mesh: _check_mesh,
+    T.ImageTexture: _check_image_texture,
+    T.EnvmapBackground: _check_envmap,
+    T.SpotLight: _check_spot,
+    T.PerspectiveCamera: _check_camera,
+    T.OrthographicCamera: _check_camera,
+}
+
+
+def check_scene(scene: T.Scene, file: str = "") -> None:
+    """Cross-field checks that need the whole scene (also run on API-built scenes)."""
+    ctx = _Ctx(file, ".")
+    for i, o in enumerate(scene.objects):
+        p = f"objects[{i}]"
+        if isinstance(o.material, str) and o.material not in scene.materials and o.material != "default":
+            raise ctx.err(_join(p, "material"), f"no material named {o.material!r} in materials"
+                          + (f" (have: {', '.join(sorted(scene.materials))})" if scene.materials else ""))
+        m = np.asarray(o.transform, float).reshape(4, 4)
+        if not np.isfinite(m).all():
+            raise ctx.err(_join(p, "transform"), "must be finite")
+        if not np.allclose(m[3], [0, 0, 0, 1]):
+            raise ctx.err(_join(p, "transform"), "last row must be 0 0 0 1 (affine)")
+        lin = m[:3, :3]
+        det = np.linalg.det(lin)
+        if not abs(det) > 1e-300:
+            raise ctx.err(_join(p, "transform"), "is singular (determinant 0)")
+        if isinstance(o.shape, T.Sphere):
+            g = lin.T @ lin
+            s2 = g[0, 0]
+            if not np.allclose(g, np.eye(3) * s2, rtol=1e-9, atol=1e-12 * max(s2, 1e-300)):
+                raise ctx.err(_join(p, "transform"), "spheres accept only rotation, uniform scale and translation")
+        if isinstance(o.shape, T.Mesh) and o.shape.data is None:
+            raise ctx.err(_join(p, "shape"), "mesh has neither a loaded file nor data")
+
+
+def scene_from_dict(data: Any, file: str = "", base_dir: str = ".") -> T.Scene:
+    """Validate a parsed JSON document and build the Scene (meshes and images loaded)."""
+    ctx = _Ctx(file, base_dir)
+    if not isinstance(data, dict):
+        raise ctx.err("", f"the document must be a JSON object, got {_describe(data)}")
+    if data.get("format") != T.FORMAT_NAME:
+        raise ctx.err("format", f"must be {T.FORMAT_NAME!r}, got {_describe(data.get('format'))}")
+    ver = data.get("version")
+    if not isinstance(ver, int) or isinstance(ver, bool) or ver < 1:
+        raise ctx.err("version", f"must be a positive integer, got {_describe(ver)}")
+    if ver > T.FORMAT_VERSION:
+        raise ctx.err("version", f"{ver} is newer than this tracer supports ({T.FORMAT_VERSION})")
+    scene = _dataclass(T.Scene, data, "", ctx)
+    check_scene(scene, file)
+    return scene
+
+
+def _reject_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not valid JSON (numbers must be finite)")
+
+
+def load_scene(path: str) -> T.Scene:
+    """Read a scene file.  Raises SceneError naming the file and field on bad input."""
+    file = os.fspath(path)
+    try:
+        size = os.path.getsize(file)
+        if size > MAX_FILE_BYTES:
+            raise SceneError(file, "", f"file is {size} bytes; scene files are limited to {MAX_FILE_BYTES}")
+        with open(file, "rb") as f:
+            raw = f.read()
+    except FileNotFoundError:
+        raise SceneError(file, "", "file not found") from None
+    except IsADirectoryError:
+        raise SceneError(file, "", "is a directory, not a scene file") from None
+    except OSError as e:
+        raise SceneError(file, "", f"cannot read: {e.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise SceneError(file, "", f"not UTF-8 text (byte {e.start})") from None
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as e:
+        raise SceneError(file, "", f"invalid JSON at line {e.lineno} column {e.colno}: {e.msg}") from None
+    except ValueError as e:
+        raise SceneError(file, "", str(e)) from None
+    except RecursionError:
+        raise SceneError(file, "", "JSON nested too deeply") from None
+    base = os.path.dirname(os.path.abspath(file))
+    try:
+        scene = scene_from_dict(data, file, base)
+    except RecursionError:
+        raise SceneError(file, "", "JSON nested too deeply") from None
+    if not scene.name:
+        scene.name = os.path.splitext(os.path.basename(file))[0]
+    return scene
+
+
+def validate_scene(scene: T.Scene) -> None:
+    """Check an API-built Scene with the same rules as a file (SceneError on failure)."""
+    from .writer import scene_to_dict
+    ctx = _Ctx("<scene>", ".", api=True)
+    if not isinstance(scene, T.Scene):
+        raise ctx.err("", f"expected a tracer.Scene, got {type(scene).__name__}")
+    try:
+        data = scene_to_dict(scene, for_validation=True)
+    except (TypeError, ValueError) as e:
+        raise ctx.err("", f"cannot be represented: {e}") from None
+    _dataclass(T.Scene, data, "", ctx)
+    for i, o in enumerate(scene.objects):
+        if isinstance(o.shape, T.Mesh):
+            if o.shape.data is None:
+                raise ctx.err(f"objects[{i}].shape", "mesh has no data (load a PLY or give a TriangleMesh)")
+            _check_mesh_data(o.shape.data, f"objects[{i}].shape.data", ctx)
+    check_scene(scene, "<scene>")
+
+
+def _check_mesh_data(m: T.TriangleMesh, path: str, ctx: _Ctx) -> None:
+    nv = len(m.positions)
+    if not np.isfinite(m.positions).all():
+        raise ctx.err(path, "positions must be finite")
+    if len(m.faces) and int(m.faces.max()) >= nv:
+        raise ctx.err(path, f"a face refers to vertex {int(m.faces.max())} but the mesh has {nv} vertices")
+    if m.normals is not None and (m.normals.shape != (nv, 3) or not np.isfinite(m.normals).all()):
+        raise ctx.err(path, "normals must be finite, one per vertex")
+    if m.uvs is not None and (m.uvs.shape != (nv, 2) or not np.isfinite(m.uvs).all()):
+        raise ctx.err(path, "uvs must be finite, one per vertex")

@@ -1,0 +1,208 @@
+"""Pack a Scene into the flat arrays the C core reads (tracer/csrc/module.c).
+
+The row layouts here and in module.c must change together; each is a row of
+float64 per item.  This module knows the C side's enums but not C itself.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import types as T
+
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 42, 19, 12, 21, 8, 19
+
+SHAPE = {"plane": 0, "sphere": 1, "mesh": 2}
+TEXTURE = {"constant": 0, "checker": 1, "image": 2}
+MATERIAL = {"phong": 0, "blinn_phong": 1}
+FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
+LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4}
+BACKGROUND = {"constant": 0, "sky": 1, "envmap": 2}
+CAMERA = {"perspective": 0, "orthographic": 1}
+APERTURE = {"disk": 0, "square": 1}
+INTEGRATOR = {"raycast": 0, "whitted": 1}
+
+DEFAULT_MATERIAL = T.PhongMaterial()
+
+
+@dataclass
+class Packed:
+    objects: np.ndarray
+    meshes: list
+    materials: np.ndarray
+    textures: np.ndarray
+    images: list
+    lights: np.ndarray
+    background: np.ndarray
+    ambient: np.ndarray
+    features: dict
+
+    def args(self) -> tuple:
+        return (self.objects, self.meshes, self.materials, self.textures, self.images, self.lights,
+                self.background, self.ambient)
+
+
+def _unit(v) -> np.ndarray:
+    a = np.asarray(v, float)
+    n = np.linalg.norm(a)
+    return a / n if n > 0 else a
+
+
+def pack_scene(scene: T.Scene) -> Packed:
+    images: list = []
+    image_index: dict[int, int] = {}
+
+    def image(px: np.ndarray) -> int:
+        if id(px) not in image_index:
+            arr = np.ascontiguousarray(px, np.float32)
+            if arr.ndim != 3 or arr.shape[2] != 3:
+                raise ValueError("images must be (H, W, 3)")
+            image_index[id(px)] = len(images)
+            images.append((arr, arr.shape[1], arr.shape[0]))
+        return image_index[id(px)]
+
+    textures: list[np.ndarray] = []
+
+    def texture(c) -> int:
+        row = np.zeros(K_TEXTURE)
+        row[7:9] = 1.0
+        if isinstance(c, T.CheckerTexture):
+            row[0] = TEXTURE["checker"]
+            row[1:4], row[4:7] = c.color0, c.color1
+            row[7:9], row[9:11] = c.scale, c.offset
+        elif isinstance(c, T.ImageTexture):
+            if c.pixels is None:
+                raise ValueError("image texture has no pixels (load the scene from a file or set pixels)")
+            row[0] = TEXTURE["image"]
+            row[7:9], row[9:11] = c.scale, c.offset
+            row[11] = image(c.pixels)
+        else:
+            row[0] = TEXTURE["constant"]
+            row[1:4] = c
+        textures.append(row)
+        return len(textures) - 1
+
+    materials: list[np.ndarray] = []
+    mat_index: dict[int, int] = {}
+
+    def material(m: T.PhongMaterial) -> int:
+        if id(m) in mat_index:
+            return mat_index[id(m)]
+        row = np.zeros(K_MATERIAL)
+        row[0] = MATERIAL[m.type]
+        row[1] = texture(m.color)
+        row[2], row[3] = m.ambient, m.diffuse
+        row[4:7], row[7] = m.specular, m.shininess
+        row[8:11], row[11:14] = m.reflectivity, m.transmissivity
+        row[14], row[15] = m.ior, FRESNEL[m.fresnel]
+        row[16:19] = m.emission
+        materials.append(row)
+        mat_index[id(m)] = len(materials) - 1
+        return mat_index[id(m)]
+
+    named = dict(scene.materials)
+    named.setdefault("default", DEFAULT_MATERIAL)
+
+    meshes: list = []
+    mesh_index: dict[int, int] = {}
+    objects = np.zeros((len(scene.objects), K_OBJECT))
+    kinds: dict[str, int] = {}
+    for i, o in enumerate(scene.objects):
+        row = objects[i]
+        m = named[o.material] if isinstance(o.material, str) else o.material
+        row[1] = material(m)
+        M = np.asarray(o.transform, float).reshape(4, 4)
+        shape = o.shape
+        kinds[shape.type] = kinds.get(shape.type, 0) + 1
+        row[0] = SHAPE[shape.type]
+        row[18:30] = np.eye(4)[:3].ravel()
+        row[30:42] = np.eye(4)[:3].ravel()
+        if isinstance(shape, T.Sphere):
+            c = M @ np.array([*shape.center, 1.0])
+            scale = float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
+            row[4:7], row[7] = c[:3], shape.radius * scale
+        elif isinstance(shape, T.Plane):
+            p = (M @ np.array([*shape.point, 1.0]))[:3]
+            n = _unit(np.linalg.inv(M[:3, :3]).T @ np.asarray(shape.normal, float))
+            row[8:11], row[11] = n, -float(n @ p)
+            a = np.array([0.0, 1.0, 0.0]) if abs(n[2]) > 0.999 else np.array([0.0, 0.0, 1.0])
+            t = _unit(np.cross(a, n))
+            row[12:15], row[15:18] = t, np.cross(n, t)
+        elif isinstance(shape, T.Mesh):
+            data = shape.data
+            if data is None:
+                raise ValueError(f"objects[{i}]: mesh has no data")
+            if id(data) not in mesh_index:
+                mesh_index[id(data)] = len(meshes)
+                meshes.append((data.positions, data.faces, data.normals, data.uvs))
+            row[2] = mesh_index[id(data)]
+            row[3] = 1.0 if shape.smooth else 0.0
+            row[18:30] = M[:3].ravel()
+            row[30:42] = np.linalg.inv(M)[:3].ravel()
+    lights = np.zeros((len(scene.lights), K_LIGHT))
+    for i, l in enumerate(scene.lights):
+        row = lights[i]
+        row[0] = LIGHT[l.type]
+        row[1] = getattr(l, "samples", 1)
+        row[2] = 1.0 if getattr(l, "falloff", "none") == "inverse_square" else 0.0
+        if isinstance(l, T.DirectionalLight):
+            row[3:6] = np.asarray(l.color) * l.irradiance
+            row[9:12] = _unit(l.direction)
+            continue
+        row[3:6] = np.asarray(l.color) * l.intensity
+        if isinstance(l, T.PointLight):
+            row[6:9] = l.position
+        elif isinstance(l, T.SpotLight):
+            row[6:9] = l.position
+            row[9:12] = _unit(np.asarray(l.look_at, float) - np.asarray(l.position, float))
+            cutoff = math.radians(l.cutoff_angle)
+            beam = math.radians(l.beam_width if l.beam_width is not None else 0.75 * l.cutoff_angle)
+            row[19], row[20] = cutoff, min(beam, cutoff)
+        elif isinstance(l, T.RectLight):
+            row[6:9], row[12:15], row[15:18] = l.corner, l.edge_u, l.edge_v
+        elif isinstance(l, T.SphereLight):
+            row[6:9], row[18] = l.center, l.radius
+    bg = np.zeros(K_BACKGROUND)
+    b = scene.background
+    bg[0] = BACKGROUND[b.type]
+    if isinstance(b, T.ConstantBackground):
+        bg[1:4] = b.color
+    elif isinstance(b, T.SkyBackground):
+        bg[1:4], bg[4] = b.color, b.exponent
+    elif isinstance(b, T.EnvmapBackground):
+        if b.pixels is None:
+            raise ValueError("envmap background has no pixels")
+        bg[5], bg[6], bg[7] = image(b.pixels), b.strength, math.radians(b.rotation)
+    if not materials:
+        material(DEFAULT_MATERIAL)
+    features = {
+        "shapes": kinds,
+        "lights": sorted({l.type for l in scene.lights}),
+        "textures": sorted({("checker" if r[0] == 1 else "image") for r in textures if r[0] != 0}),
+        "background": b.type,
+        "reflection": any(np.any(r[8:11] > 0) for r in materials),
+        "refraction": any(np.any(r[11:14] > 0) for r in materials),
+        "soft_shadows": any(l.type in ("rect", "sphere") for l in scene.lights),
+        "depth_of_field": isinstance(scene.camera, T.PerspectiveCamera) and scene.camera.aperture_radius > 0,
+    }
+    return Packed(objects=np.ascontiguousarray(objects), meshes=meshes,
+                  materials=np.ascontiguousarray(np.array(materials).reshape(-1, K_MATERIAL)),
+                  textures=np.ascontiguousarray(np.array(textures).reshape(-1, K_TEXTURE)),
+                  images=images, lights=np.ascontiguousarray(lights), background=bg,
+                  ambient=np.asarray(scene.ambient, float), features=features)
+
+
+def pack_camera(cam: T.Camera, width: int, height: int) -> np.ndarray:
+    row = np.zeros(K_CAMERA)
+    u, v, w = T.camera_basis(cam.position, cam.look_at, cam.up)
+    row[0] = CAMERA[cam.type]
+    row[1:4], row[4:7], row[7:10], row[10:13] = cam.position, u, v, w
+    if isinstance(cam, T.PerspectiveCamera):
+        row[13:15] = T.half_extents(cam.fov_axis, width, height, T.tan_half(cam.fov))
+        row[15], row[16], row[17] = cam.aperture_radius, cam.focus_distance, APERTURE[cam.aperture_shape]
+    else:
+        row[13:15] = T.half_extents(cam.fov_axis, width, height, cam.size)
+    row[18] = cam.near_clip
+    return row

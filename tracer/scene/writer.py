@@ -1,0 +1,131 @@
+"""Write scenes: Scene -> JSON document (+ PLY meshes and EXR images beside it).
+
+In-memory meshes and images (Python API) are written next to the scene, in a
+folder named after it; meshes shared by several objects are written once.
+Every file is written atomically.
+"""
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import fields, is_dataclass
+from typing import Any
+
+import numpy as np
+
+from ..atomic import atomic_write_text
+from . import types as T
+from .ply import write_ply
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, tuple):
+        return [_plain(x) for x in v]
+    if isinstance(v, list):
+        return [_plain(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if is_dataclass(v):
+        return _object(v)
+    return v
+
+
+def _object(obj: Any) -> dict:
+    out = {}
+    for f in fields(obj):
+        if f.metadata.get("api_only"):
+            continue
+        v = getattr(obj, f.name)
+        if f.name == "beam_width" and v is None:
+            continue
+        out[f.name] = _plain(v)
+    return out
+
+
+def scene_to_dict(scene: T.Scene, *, for_validation: bool = False,
+                  mesh_files: dict[int, str] | None = None, image_files: dict[int, str] | None = None) -> dict:
+    """The JSON document of a scene.  mesh_files/image_files map id(data) -> relative path."""
+    d = _object(scene)
+    if not d.get("name"):
+        d.pop("name", None)
+    for i, o in enumerate(scene.objects):
+        shape = o.shape
+        if isinstance(shape, T.Mesh) and shape.data is not None:
+            rel = (mesh_files or {}).get(id(shape.data))
+            d["objects"][i]["shape"]["file"] = rel or shape.file or ("<memory>" if for_validation else "")
+    if image_files:
+        _patch_images(scene, d, image_files)
+    elif for_validation:
+        _patch_images(scene, d, None)
+    return d
+
+
+def _image_owners(scene: T.Scene) -> list:
+    owners = []
+    for m in list(scene.materials.values()) + [o.material for o in scene.objects if not isinstance(o.material, str)]:
+        if isinstance(m.color, T.ImageTexture):
+            owners.append(m.color)
+    if isinstance(scene.background, T.EnvmapBackground):
+        owners.append(scene.background)
+    return owners
+
+
+def _patch_images(scene: T.Scene, d: dict, image_files: dict[int, str] | None) -> None:
+    def patch(node: dict, owner: Any) -> None:
+        if owner.pixels is not None:
+            node["file"] = (image_files or {}).get(id(owner.pixels)) or owner.file or "<memory>"
+    for name, m in scene.materials.items():
+        if isinstance(m.color, T.ImageTexture):
+            patch(d["materials"][name]["color"], m.color)
+    for i, o in enumerate(scene.objects):
+        if not isinstance(o.material, str) and isinstance(o.material.color, T.ImageTexture):
+            patch(d["objects"][i]["material"]["color"], o.material.color)
+    if isinstance(scene.background, T.EnvmapBackground):
+        patch(d["background"], scene.background)
+
+
+def save_scene(scene: T.Scene, path: str) -> None:
+    """Write `scene` to `path` (JSON), with its meshes as PLY and in-memory images as EXR."""
+    from ..imageio import write_exr
+    path = os.path.abspath(path)
+    base = os.path.dirname(path)
+    stem = os.path.splitext(os.path.basename(path))[0]
+    assets = os.path.join(base, stem + "_assets")
+    mesh_files: dict[int, str] = {}
+    used: set[str] = set()
+    for i, o in enumerate(scene.objects):
+        if isinstance(o.shape, T.Mesh) and o.shape.data is not None and id(o.shape.data) not in mesh_files:
+            data = o.shape.data
+            if data.source and os.path.exists(data.source):
+                mesh_files[id(data)] = os.path.relpath(data.source, base)
+                continue
+            name = _unique(o.name or f"mesh{i}", used)
+            target = os.path.join(assets, name + ".ply")
+            write_ply(target, data)
+            mesh_files[id(data)] = os.path.relpath(target, base)
+    image_files: dict[int, str] = {}
+    for k, owner in enumerate(_image_owners(scene)):
+        if owner.pixels is None or id(owner.pixels) in image_files:
+            continue
+        if owner.file and os.path.exists(os.path.join(base, owner.file)):
+            image_files[id(owner.pixels)] = owner.file
+            continue
+        target = os.path.join(assets, _unique(f"image{k}", used) + ".exr")
+        write_exr(target, np.asarray(owner.pixels, np.float32))
+        image_files[id(owner.pixels)] = os.path.relpath(target, base)
+    d = scene_to_dict(scene, mesh_files=mesh_files, image_files=image_files)
+    atomic_write_text(path, json.dumps(d, indent=2, allow_nan=False) + "\n")
+
+
+def _unique(name: str, used: set[str]) -> str:
+    safe = "".join(c if c.isalnum() or c in "-_" else "_" for c in name) or "asset"
+    out, n = safe, 1
+    while out in used:
+        n += 1
+        out = f"{safe}_{n}"
+    used.add(out)
+    return out
