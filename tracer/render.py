@@ -27,6 +27,7 @@ from .scene.loader import validate_scene
 from .scene.pack import INTEGRATOR, pack_camera, pack_scene
 
 AOVS = ("depth", "normal", "albedo", "object")
+SAMPLERS = {"stratified": 0, "independent": 1}
 
 
 class RenderCancelled(Exception):
@@ -91,7 +92,10 @@ class RenderResult:
 
     @property
     def variance_of_mean(self) -> np.ndarray:
-        """Variance of each pixel's mean: M2 / (n (n - 1))."""
+        """Variance of each pixel's mean estimated as for independent samples, M2 / (n (n - 1)).
+
+        Exact in expectation with sampler="independent"; with the default stratified
+        sampler the true variance is lower, so this is an upper bound."""
         n = self.samples
         return self.m2 / max(n * (n - 1), 1)
 
@@ -133,6 +137,7 @@ def _tiles(width: int, height: int, size: int) -> list[tuple[int, int, int, int]
 def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, height: Optional[int] = None,
            spp: Optional[int] = None, integrator: Optional[str] = None, max_depth: Optional[int] = None,
            min_contribution: Optional[float] = None, seed: Optional[int] = None,
+           sampler: Optional[str] = None,
            threads: Optional[int] = None, aovs: Iterable[str] = (),
            sample_range: Optional[tuple[int, int]] = None, tile_size: int = 32,
            progress: Optional[Callable[[float], None]] = None,
@@ -147,10 +152,13 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     sc = compiled.scene
     rs = sc.render
-    width = int(width or rs.width)
-    height = int(height or rs.height)
-    spp = int(spp or rs.spp)
+    width = int(rs.width if width is None else width)
+    height = int(rs.height if height is None else height)
+    spp = int(rs.spp if spp is None else spp)
     integrator = integrator or rs.integrator
+    sampler = sampler or rs.sampler
+    if sampler not in SAMPLERS:
+        raise ValueError(f"sampler must be one of {', '.join(SAMPLERS)}, got {sampler!r}")
     max_depth = rs.max_depth if max_depth is None else int(max_depth)
     min_contribution = rs.min_contribution if min_contribution is None else float(min_contribution)
     seed = rs.seed if seed is None else int(seed)
@@ -176,6 +184,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         if a not in AOVS:
             raise ValueError(f"unknown AOV {a!r} (known: {', '.join(AOVS)})")
     threads = int(threads or os.cpu_count() or 1)
+    if threads < 1:
+        raise ValueError(f"threads must be >= 1, got {threads}")
     camera = pack_camera(sc.camera, width, height)
 
     mean = np.zeros((height, width, 3), np.float32)
@@ -194,7 +204,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     def work(tile):
         x0, y0, x1, y1 = tile
         return _core.render_tile(compiled.handle, camera, width, height, x0, y0, x1, y1, spp, begin, end,
-                                 seed, integ, max_depth, min_contribution, mean, m2, bufs["depth"],
+                                 seed, integ | (SAMPLERS[sampler] << 8), max_depth, min_contribution, mean, m2, bufs["depth"],
                                  bufs["normal"], bufs["albedo"], bufs["object"], flag)
 
     cancelled = False
@@ -205,6 +215,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
             while pending:
                 finished, pending = cf.wait(pending, timeout=0.02, return_when=cf.FIRST_COMPLETED)
                 for f in finished:
+                    if f.cancelled():
+                        continue
                     cancelled |= bool(f.result())
                     done += 1
                 if progress and finished:

@@ -19,6 +19,7 @@ typedef enum { TR_INTEGRATOR_RAYCAST = 0, TR_INTEGRATOR_WHITTED = 1 } tr_integra
 
 typedef struct {
     int32_t integrator;
+    int32_t independent;     /* sampler: 0 stratified, 1 independent */
     int32_t max_depth;       /* recursive bounces after the eye ray (0: none) */
     double min_contribution; /* stop a branch once its weight's max <= this */
 } tr_integrator_settings;
@@ -29,6 +30,7 @@ typedef struct {
     tr_rng rng;
     uint32_t index, count;
     uint64_t pixel_key;
+    int independent; /* 1: i.i.d. uniform numbers, no strata */
 } tr_sampler;
 
 void tr_sampler_2d(tr_sampler *s, uint32_t dim, uint32_t sub, uint32_t subcount, double *u,

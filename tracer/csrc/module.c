@@ -414,6 +414,8 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "render_tile: bad tile, size or sample range");
         return NULL;
     }
+    int independent = (integrator >> 8) & 1; /* bit 8: the independent sampler */
+    integrator &= 0xFF;
     if (integrator != TR_INTEGRATOR_RAYCAST && integrator != TR_INTEGRATOR_WHITTED) {
         PyErr_SetString(PyExc_ValueError, "render_tile: unknown integrator");
         return NULL;
@@ -425,6 +427,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     job.sample_end = end;
     job.seed = seed;
     job.settings.integrator = integrator;
+    job.settings.independent = independent;
     job.settings.max_depth = max_depth;
     job.settings.min_contribution = min_contribution;
     Py_ssize_t npx = (Py_ssize_t)job.width * job.height;

@@ -11,6 +11,7 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
     smp.index = index;
     smp.count = job->spp;
     smp.pixel_key = tr_mix64(job->seed * 0x2545F4914F6CDD1Dull + pixel);
+    smp.independent = job->settings.independent;
     double sx, sy, lu = 0.5, lv = 0.5;
     tr_sampler_2d(&smp, 0, 0, 1, &sx, &sy);
     if (cam->aperture_radius > 0.0) tr_sampler_2d(&smp, 1, 0, 1, &lu, &lv);

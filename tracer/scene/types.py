@@ -339,6 +339,9 @@ class RenderSettings:
     max_depth: int = param(8, "maximum recursive bounces after the eye ray", ge=0, le=1024)
     min_contribution: float = param(1e-3, "stop a ray branch once its weight is at most this", ge=0.0)
     seed: int = param(0, "random seed; the image is a function of it", ge=0, le=2**63 - 1)
+    sampler: Literal["stratified", "independent"] = param(
+        "stratified", "stratified: jittered strata per pixel, lens and light; independent: i.i.d. "
+        "uniform samples (for statistical tests against references)")
 
 
 @dataclass

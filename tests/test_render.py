@@ -1,0 +1,112 @@
+"""Sampling: determinism across threads and tiles, exact merging of sample ranges, AOVs, cancel."""
+from __future__ import annotations
+
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import tracer
+from tracer.scene import types as T
+
+
+@pytest.fixture(scope="module")
+def cornell():
+    return tracer.compile_scene(tracer.builtin("cornell"))
+
+
+def test_image_independent_of_thread_count_and_tiles(cornell):
+    a = tracer.render(cornell, width=64, height=48, spp=8, threads=1, tile_size=64)
+    b = tracer.render(cornell, width=64, height=48, spp=8, threads=2, tile_size=7)
+    assert np.array_equal(a.image, b.image)
+    assert np.array_equal(a.m2, b.m2)
+
+
+def test_seed_changes_the_noise_not_the_mean(cornell):
+    a = tracer.render(cornell, width=32, height=32, spp=16, seed=1)
+    b = tracer.render(cornell, width=32, height=32, spp=16, seed=2)
+    assert not np.array_equal(a.image, b.image)
+    # the two image means agree within their combined standard errors
+    se = np.sqrt(a.variance_of_mean.sum() + b.variance_of_mean.sum()) / a.image.size
+    assert abs(a.image.mean() - b.image.mean()) < 5 * se
+
+
+def test_sample_ranges_merge_exactly(cornell):
+    full = tracer.render(cornell, width=40, height=30, spp=12, aovs=["depth", "normal", "object"])
+    parts = [tracer.render(cornell, width=40, height=30, spp=12, sample_range=rng, aovs=["depth", "normal", "object"])
+             for rng in [(0, 5), (5, 6), (6, 12)]]
+    m1 = tracer.merge(tracer.merge(parts[0], parts[1]), parts[2])
+    m2 = tracer.merge(parts[2], tracer.merge(parts[1], parts[0]))   # order-independent
+    for m in (m1, m2):
+        assert m.samples == 12 and m.sample_range == (0, 12)
+        assert np.allclose(m.image, full.image, rtol=1e-5, atol=1e-7)
+        assert np.allclose(m.m2, full.m2, rtol=1e-4, atol=1e-7)
+        assert np.array_equal(m.aovs["depth"], full.aovs["depth"])
+        assert np.array_equal(m.aovs["object"], full.aovs["object"])
+        assert np.allclose(m.aovs["normal"], full.aovs["normal"], atol=1e-6)
+
+
+@pytest.mark.parametrize("sampler,lo,hi", [("independent", 0.75, 1.3), ("stratified", 0.05, 1.0)])
+def test_variance_estimate_against_spread_between_seeds(sampler, lo, hi):
+    # independent samples: the reported variance of the mean predicts the spread of
+    # independent renders; stratified samples: it is an upper bound
+    s = tracer.compile_scene(tracer.builtin("rect"))
+    imgs, vars_ = [], []
+    for seed in range(12):
+        r = tracer.render(s, width=24, height=18, spp=16, seed=seed, sampler=sampler)
+        imgs.append(r.image)
+        vars_.append(r.variance_of_mean)
+    ratio = np.var(np.array(imgs), axis=0, ddof=1).mean() / np.mean(vars_)
+    assert lo < ratio < hi, ratio
+
+
+def test_aovs_depth_normal_albedo_object():
+    red = T.PhongMaterial(color=(1, 0, 0), diffuse=0.5)
+    s = T.Scene(camera=T.OrthographicCamera(position=(0, 0, 5), look_at=(0, 0, 0), up=(0, 1, 0), size=2.0),
+                objects=[T.Object(shape=T.Plane(point=(0, 0, 0)), material="default"),
+                         T.Object(shape=T.Sphere(center=(1, 0, 1), radius=0.5), material=red)],
+                render=T.RenderSettings(width=8, height=8, spp=4))
+    r = tracer.render(s, aovs=tracer.AOVS)
+    d, n, a, o = (r.aovs[k] for k in ("depth", "normal", "albedo", "object"))
+    assert np.allclose(d[0, 0], 5.0) and np.allclose(n[0, 0], (0, 0, 1)) and o[0, 0] == 0
+    assert np.allclose(a[0, 0], 0.8)          # default material: colour 0.8, kd 1
+    # pixel (row 3, col 6) centre = (1.0 - 0.25 * 0.5, ...) lies on the sphere's top
+    assert o[4, 6] == 1 and d[4, 6] < 4.5 and np.allclose(a[4, 6], (0.5, 0, 0))
+
+
+def test_cancel_stops_within_100_ms():
+    s = tracer.compile_scene(tracer.builtin("cornell"))
+    ev = threading.Event()
+    out = {}
+
+    def run():
+        out["r"] = tracer.render(s, width=512, height=512, spp=256, cancel_event=ev)
+        out["t"] = time.perf_counter()
+    th = threading.Thread(target=run)
+    th.start()
+    time.sleep(0.3)
+    t_set = time.perf_counter()
+    ev.set()
+    th.join(10)
+    assert not th.is_alive()
+    assert out["r"].cancelled
+    assert out["t"] - t_set < 0.1, out["t"] - t_set
+
+
+def test_progress_reaches_one():
+    seen = []
+    tracer.render(tracer.builtin("card"), width=64, height=64, spp=1, progress=seen.append)
+    assert seen and seen[-1] == 1.0 and all(b >= a for a, b in zip(seen, seen[1:]))
+
+
+def test_bad_render_arguments_are_clear_errors():
+    s = tracer.builtin("card")
+    with pytest.raises(ValueError, match="spp"):
+        tracer.render(s, spp=0)
+    with pytest.raises(ValueError, match="AOV"):
+        tracer.render(s, spp=1, width=4, height=4, aovs=["nope"])
+    with pytest.raises(ValueError, match="sample_range"):
+        tracer.render(s, spp=4, width=4, height=4, sample_range=(3, 9))
+    with pytest.raises(NotImplementedError, match="path"):
+        tracer.render(s, integrator="path", width=4, height=4)
