@@ -47,15 +47,17 @@ class CompiledScene:
         return _core.stats(self.handle)
 
 
-def scene_hash(scene: T.Scene) -> str:
-    """SHA-256 over the scene's JSON and its mesh and image data (first 16 hex digits)."""
-    from .scene.writer import scene_to_dict
-    import json
-    h = hashlib.sha256(json.dumps(scene_to_dict(scene, for_validation=True), sort_keys=True).encode())
-    for o in scene.objects:
-        if isinstance(o.shape, T.Mesh) and o.shape.data is not None:
-            h.update(o.shape.data.positions.tobytes())
-            h.update(o.shape.data.faces.tobytes())
+def scene_hash(packed) -> str:
+    """SHA-256 of what the C core renders (the packed arrays, meshes and images), so two
+    scenes that render the same have the same hash whatever their names and file paths."""
+    h = hashlib.sha256()
+    for a in (packed.objects, packed.materials, packed.textures, packed.lights, packed.background, packed.ambient):
+        h.update(np.ascontiguousarray(a).tobytes())
+    for mesh in packed.meshes:
+        for a in mesh:
+            h.update(b"-" if a is None else np.ascontiguousarray(a).tobytes())
+    for px, w, hh in packed.images:
+        h.update(np.ascontiguousarray(px).tobytes())
     return h.hexdigest()[:16]
 
 
@@ -66,7 +68,7 @@ def compile_scene(scene: T.Scene, validate: bool = True) -> CompiledScene:
     packed = pack_scene(scene)
     handle = _core.scene(*packed.args())
     return CompiledScene(scene=scene, handle=handle, features=packed.features,
-                         build_seconds=time.perf_counter() - t0, hash=scene_hash(scene))
+                         build_seconds=time.perf_counter() - t0, hash=scene_hash(packed))
 
 
 @dataclass

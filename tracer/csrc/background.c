@@ -25,7 +25,7 @@ vec3 tr_background_eval(const tr_scene *s, vec3 d) {
             vec3 r = v3(c * d.x - sn * d.y, sn * d.x + c * d.y, d.z);
             double u = 0.5 - atan2(r.y, r.x) * (0.5 * TR_INV_PI);
             double v = 0.5 + asin(tr_clamp(r.z, -1.0, 1.0)) * TR_INV_PI;
-            return v3_scale(tr_image_lookup(&s->images[bg->image], u, v), bg->strength);
+            return v3_scale(tr_image_lookup(&s->images[bg->image], u, v, 0), bg->strength);
         }
         default: return v3(0, 0, 0);
     }

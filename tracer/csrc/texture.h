@@ -5,7 +5,8 @@
 #include "scene.h"
 
 vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v);
-/* Bilinear lookup of an image at (u, v), v = 0 at the bottom row, wrapping. */
-vec3 tr_image_lookup(const tr_image *img, double u, double v);
+/* Bilinear lookup of an image at (u, v), v = 0 at the bottom row; u wraps, v wraps
+ * when wrap_v is set (textures) and is clamped otherwise (environment maps). */
+vec3 tr_image_lookup(const tr_image *img, double u, double v, int wrap_v);
 
 #endif

@@ -1,0 +1,104 @@
+"""The `tracer` command: render, scenes, info, bad input, Ctrl-C."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import tracer
+
+PY = sys.executable
+
+
+def run(*args, cwd=None, timeout=120):
+    return subprocess.run([PY, "-m", "tracer", *args], capture_output=True, text=True, cwd=cwd, timeout=timeout)
+
+
+def test_render_builtin_writes_exr_png_and_aovs(tmp_path):
+    out = tmp_path / "card.exr"
+    p = run("render", "card", "-o", str(out), "--size", "32x24", "--spp", "2", "--aov", "depth,normal", "--quiet")
+    assert p.returncode == 0, p.stderr
+    assert "wrote" in p.stdout and p.stderr == ""
+    img = tracer.read_image(str(out), "linear")
+    assert img.shape == (24, 32, 3) and img.max() > 0
+    assert (tmp_path / "card.depth.exr").exists() and (tmp_path / "card.normal.exr").exists()
+    import OpenImageIO as oiio
+    spec = oiio.ImageInput.open(str(out)).spec()
+    assert spec.get_int_attribute("tracer:spp") == 2
+    assert spec.get_string_attribute("tracer:integrator") == "whitted"
+    assert len(spec.get_string_attribute("tracer:scene_hash")) == 16
+
+
+def test_default_outputs_and_progress(tmp_path):
+    p = run("render", "point", "--size", "40x30", "--spp", "1", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert (tmp_path / "renders" / "point.exr").exists() and (tmp_path / "renders" / "point.png").exists()
+    assert "100.0%" in p.stderr
+
+
+def test_card_ppm_option(tmp_path):
+    p = run("render", "card", "-o", str(tmp_path / "c.png"), "--size", "16x16", "--spp", "4", "--quiet",
+            "--card-ppm", str(tmp_path / "c.ppm"))
+    assert p.returncode == 0, p.stderr
+    data = (tmp_path / "c.ppm").read_bytes()
+    assert data.startswith(b"P6 16 16 255 ") and len(data) == len(b"P6 16 16 255 ") + 16 * 16 * 3
+
+
+def test_scenes_lists_builtins():
+    p = run("scenes")
+    assert p.returncode == 0
+    for name in ("card", "cornell", "knot", "point", "spot", "directional", "rect", "sphere", "envmap"):
+        assert name in p.stdout
+
+
+def test_info_reports_features():
+    p = run("info", "card")
+    assert p.returncode == 0, p.stderr
+    for word in ("soft shadows", "depth of field", "reflection", "checker", "51 (", "sky"):
+        assert word in p.stdout, word
+
+
+@pytest.mark.parametrize("args,expect", [
+    (["render", "nosuchscene"], "no built-in scene named 'nosuchscene'"),
+    (["render", "missing.json"], "missing.json: file not found"),
+    (["render", "card", "--integrator", "path", "--size", "4x4"], "path integrator is not implemented yet"),
+    (["render", "card", "--aov", "bogus"], "unknown AOV 'bogus'"),
+    (["render", "card", "-o", "x.bmp2"], "unsupported output extension"),
+    (["render", "card", "--spp", "0"], "spp must be"),
+])
+def test_bad_input_is_a_clean_error(tmp_path, args, expect):
+    p = run(*args, cwd=tmp_path)
+    assert p.returncode == 2, (p.stdout, p.stderr)
+    assert expect in p.stderr and "Traceback" not in p.stderr, p.stderr
+
+
+def test_bad_scene_file_names_file_and_field(tmp_path):
+    f = tmp_path / "s.json"
+    f.write_text('{"format": "tracer-scene", "version": 1, "objects": [{"shape": {"type": "sphere", "radius": -1}}]}')
+    p = run("render", str(f))
+    assert p.returncode == 2
+    assert f"{f}: objects[0].shape.radius: must be > 0, got -1" in p.stderr
+
+
+def test_size_flag_is_validated():
+    p = run("render", "card", "--size", "big")
+    assert p.returncode == 2 and "expected WxH" in p.stderr
+
+
+def test_ctrl_c_stops_cleanly_and_writes_nothing(tmp_path):
+    out = tmp_path / "big.exr"
+    proc = subprocess.Popen([PY, "-m", "tracer", "render", "cornell", "--size", "1024x1024", "--spp", "512",
+                             "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(2.0)
+    t0 = time.perf_counter()
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=20)
+    assert time.perf_counter() - t0 < 5
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
+    assert not out.exists() and not [f for f in os.listdir(tmp_path) if f.startswith(".tmp")]

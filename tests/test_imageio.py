@@ -1,0 +1,72 @@
+"""Image output: exact sRGB curve, EXR/PNG round trips, atomic writes, texture input."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+import tracer
+from tracer.imageio import ImageError, read_image, srgb_decode, srgb_encode, write_exr, write_png
+
+
+def test_srgb_transfer_function_is_exact():
+    x = np.array([0.0, 0.0031308, 0.01, 0.18, 0.5, 1.0])
+    e = srgb_encode(x)
+    assert e[0] == 0 and e[-1] == pytest.approx(1.0)
+    assert e[1] == pytest.approx(12.92 * 0.0031308)
+    assert e[3] == pytest.approx(1.055 * 0.18 ** (1 / 2.4) - 0.055)
+    assert np.allclose(srgb_decode(e), x, atol=1e-12)
+    assert np.allclose(srgb_encode(np.array([2.0, -1.0, np.nan])), [1.0, 0.0, 0.0])
+
+
+def test_exr_round_trip_is_lossless(tmp_path):
+    img = np.random.default_rng(0).random((5, 7, 3)).astype(np.float32) * 10
+    write_exr(str(tmp_path / "a.exr"), img, {"spp": 3})
+    assert np.array_equal(read_image(str(tmp_path / "a.exr")), img)
+
+
+def test_png_is_srgb_8bit(tmp_path):
+    img = np.full((2, 2, 3), 0.18, np.float32)
+    write_png(str(tmp_path / "a.png"), img)
+    import OpenImageIO as oiio
+    px = oiio.ImageInput.open(str(tmp_path / "a.png")).read_image(0, 0, 0, 3, oiio.UINT8)
+    assert int(np.asarray(px).ravel()[0]) == round(255 * (1.055 * 0.18 ** (1 / 2.4) - 0.055))
+    back = read_image(str(tmp_path / "a.png"))       # auto: 8-bit is decoded from sRGB
+    assert np.allclose(back, 0.18, atol=0.003)
+
+
+def test_write_replaces_atomically_and_failed_write_keeps_old(tmp_path):
+    path = tmp_path / "x.exr"
+    write_exr(str(path), np.zeros((2, 2, 3), np.float32))
+    before = path.read_bytes()
+    with pytest.raises(Exception):
+        write_exr(str(path), np.zeros((0, 2, 3), np.float32))     # cannot be written
+    assert path.read_bytes() == before
+    assert [f for f in os.listdir(tmp_path)] == ["x.exr"]
+
+
+def test_unreadable_images_raise_clear_errors(tmp_path):
+    with pytest.raises(ImageError, match="file not found"):
+        read_image(str(tmp_path / "none.png"))
+    (tmp_path / "junk.png").write_bytes(b"not a png at all")
+    with pytest.raises(ImageError):
+        read_image(str(tmp_path / "junk.png"))
+
+
+def test_envmap_file_is_used(tmp_path):
+    from tracer.scene import types as T
+    sky = np.zeros((8, 16, 3), np.float32)
+    sky[:4] = (0.0, 0.0, 2.0)    # upper half blue
+    sky[4:] = (2.0, 0.0, 0.0)    # lower half red
+    write_exr(str(tmp_path / "sky.exr"), sky)
+    doc = {"format": "tracer-scene", "version": 1, "background": {"type": "envmap", "file": "sky.exr"},
+           "camera": {"type": "orthographic", "position": [0, 0, 0], "look_at": [0, 0, 1], "up": [0, 1, 0]},
+           "render": {"width": 2, "height": 2, "spp": 1}}
+    import json
+    (tmp_path / "s.json").write_text(json.dumps(doc))
+    scene = tracer.load_scene(str(tmp_path / "s.json"))
+    up = tracer.render(scene).image
+    assert np.allclose(up, (0, 0, 2))             # the zenith is the top row (no wrap to the bottom)
+    scene.camera = T.OrthographicCamera(position=(0, 0, 0), look_at=(0, 0, -1), up=(0, 1, 0))
+    assert np.allclose(tracer.render(scene).image, (2, 0, 0))

@@ -1,0 +1,194 @@
+"""The scene format: round trips, the schema, and a clear located error for every bad input."""
+from __future__ import annotations
+
+import copy
+import json
+import os
+
+import jsonschema
+import numpy as np
+import pytest
+
+import tracer
+from tracer.scene import SceneError, load_scene, save_scene, scene_from_dict
+from tracer.scene import schema as S
+from tracer.scene import types as T
+from tracer.scenes import geometry as G
+
+GOOD = {
+    "format": "tracer-scene", "version": 1,
+    "camera": {"type": "perspective", "position": [0, -5, 1], "look_at": [0, 0, 0], "fov": 40},
+    "materials": {"red": {"color": [0.8, 0.1, 0.1]}},
+    "objects": [
+        {"shape": {"type": "sphere", "center": [0, 0, 0], "radius": 1}, "material": "red"},
+        {"shape": {"type": "plane"}, "material": {"type": "phong", "ior": 1.5}},
+        {"shape": {"type": "mesh", "file": "tri.ply"}},
+        {"shape": {"type": "sphere"}, "material": {"ior": 1.3}},
+    ],
+    "lights": [{"type": "point", "position": [1, 1, 1]}],
+}
+
+
+@pytest.fixture
+def scene_dir(tmp_path):
+    tracer.write_ply(str(tmp_path / "tri.ply"), T.TriangleMesh(
+        positions=np.array([(0, 0, 0), (1, 0, 0), (0, 1, 0)], np.float32), faces=np.array([(0, 1, 2)], np.uint32)))
+    return tmp_path
+
+
+def write(d, data):
+    p = d / "scene.json"
+    p.write_text(data if isinstance(data, str) else json.dumps(data))
+    return str(p)
+
+
+def error_of(d, data) -> str:
+    path = write(d, data)
+    with pytest.raises(SceneError) as e:
+        load_scene(path)
+    msg = str(e.value)
+    assert msg.startswith(path + ": "), msg   # every error names the file
+    return msg[len(path) + 2:]
+
+
+def mutate(fn):
+    d = copy.deepcopy(GOOD)
+    fn(d)
+    return d
+
+
+def test_good_scene_loads(scene_dir):
+    s = load_scene(write(scene_dir, GOOD))
+    assert len(s.objects) == 4 and s.objects[2].shape.data.faces.shape == (1, 3)
+    assert s.name == "scene"
+    r = tracer.render(s, width=8, height=8, spp=1)
+    assert np.isfinite(r.image).all()
+
+
+@pytest.mark.parametrize("fn,expect", [
+    (lambda d: d["objects"][3]["material"].__setitem__("ior", 0.2), "objects[3].material.ior: must be >= 1, got 0.2"),
+    (lambda d: d["objects"][0]["shape"].__setitem__("radius", -1), "objects[0].shape.radius: must be > 0, got -1"),
+    (lambda d: d["objects"][0]["shape"].__setitem__("radius", "big"), "objects[0].shape.radius: must be a number, got the string 'big'"),
+    (lambda d: d["objects"][0]["shape"].__setitem__("center", [0, 0]), "objects[0].shape.center: must be a list of 3 numbers, got a list of 2"),
+    (lambda d: d["objects"][0]["shape"].__setitem__("colour", 1), "objects[0].shape.colour: unknown key"),
+    (lambda d: d.__setitem__("extra", 1), "extra: unknown key"),
+    (lambda d: d["objects"][0]["shape"].__setitem__("type", "cube"), "objects[0].shape.type: must be one of 'sphere', 'plane', 'mesh', got the string 'cube'"),
+    (lambda d: d["objects"][0].pop("shape"), "objects[0].shape: missing (required)"),
+    (lambda d: d["objects"][0].__setitem__("material", "blue"), "objects[0].material: no material named 'blue'"),
+    (lambda d: d["materials"]["red"].__setitem__("color", [1, -0.5, 0]), "materials.red.color[1]: colour components must be >= 0"),
+    (lambda d: d["camera"].__setitem__("fov", 180), "camera.fov: must be < 180, got 180"),
+    (lambda d: d["camera"].__setitem__("up", [0, 0, 1]) or d["camera"].__setitem__("look_at", [0, -5, 0]), "camera.up: must not be parallel"),
+    (lambda d: d["camera"].__setitem__("look_at", [0, -5, 1]), "camera.look_at: must differ from position"),
+    (lambda d: d["lights"][0].__setitem__("type", "laser"), "lights[0].type: must be one of"),
+    (lambda d: d["lights"].append({"type": "spot", "cutoff_angle": 10, "beam_width": 20}), "lights[1].beam_width: must be <= cutoff_angle"),
+    (lambda d: d["lights"].append({"type": "directional", "direction": [0, 0, 0]}), "lights[1].direction: must not be the zero vector"),
+    (lambda d: d.__setitem__("version", 2), "version: 2 is newer than this tracer supports"),
+    (lambda d: d.__setitem__("format", "mitsuba"), "format: must be 'tracer-scene'"),
+    (lambda d: d.setdefault("render", {}).__setitem__("spp", 1.5), "render.spp: must be an integer, got 1.5"),
+    (lambda d: d.setdefault("render", {}).__setitem__("integrator", "magic"), "render.integrator: must be one of"),
+    (lambda d: d.setdefault("render", {}).__setitem__("smooth", True), "render.smooth: unknown key"),
+    (lambda d: d["objects"][0].__setitem__("transform", [1] * 15), "objects[0].transform: must be a list of 16 numbers"),
+    (lambda d: d["objects"][0].__setitem__("transform", [2, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]), "objects[0].transform: spheres accept only"),
+    (lambda d: d["objects"][2].__setitem__("transform", [0] * 16), "objects[2].transform: last row must be 0 0 0 1"),
+    (lambda d: d["objects"][2]["shape"].__setitem__("file", "missing.ply"), "objects[2].shape.file: missing.ply: file not found"),
+    (lambda d: d["objects"][1]["material"].__setitem__("color", {"type": "image", "file": "none.png"}), "objects[1].material.color.file: none.png: file not found"),
+    (lambda d: d["objects"].append(7), "objects[4]: must be an object, got 7"),
+    (lambda d: d["objects"][0]["shape"].__setitem__("radius", True), "objects[0].shape.radius: must be a number, got true"),
+])
+def test_bad_field_errors_name_the_json_path(scene_dir, fn, expect):
+    assert error_of(scene_dir, mutate(fn)).startswith(expect)
+
+
+@pytest.mark.parametrize("text,expect", [
+    ('{"format": "tracer-scene", "version": 1, "ambient": [NaN, 0, 0]}', "NaN is not valid JSON"),
+    ('{"format": "tracer-scene", "version": 1, "ambient": [Infinity, 0, 0]}', "Infinity is not valid JSON"),
+    ('{"format": "tracer-scene", "version": 1,', "invalid JSON at line 1"),
+    ("[" * 100000 + "]" * 100000, "nested too deeply"),
+    ("[1, 2]", "the document must be a JSON object"),
+    ('{"format": "tracer-scene", "version": 1, "objects": [{"shape": {"type": "sphere", "radius": 1e400}}]}',
+     "objects[0].shape.radius: must be finite, got inf"),
+    ("", "invalid JSON at line 1 column 1"),
+    ("\xff\xfe", "invalid JSON"),
+])
+def test_bad_json_is_reported(scene_dir, text, expect):
+    assert expect in error_of(scene_dir, text)
+
+
+def test_not_utf8_and_missing_file(tmp_path):
+    p = tmp_path / "bad.json"
+    p.write_bytes(b'{"a": "\xff"}')
+    with pytest.raises(SceneError, match="not UTF-8"):
+        load_scene(str(p))
+    with pytest.raises(SceneError, match="nope.json: file not found"):
+        load_scene(str(tmp_path / "nope.json"))
+    with pytest.raises(SceneError, match="is a directory"):
+        load_scene(str(tmp_path))
+
+
+@pytest.mark.parametrize("mangle,expect", [
+    (lambda b: b[: len(b) - 5], "truncated"),
+    (lambda b: b[:20], "not a PLY file"),
+    (lambda b: b.replace(b"element vertex 3", b"element vertex 300000000"), "truncated"),
+    (lambda b: b.replace(b"format binary_little_endian", b"format binary_middle_endian"), "unsupported format"),
+    (lambda b: b"", "not a PLY file"),
+])
+def test_bad_ply_is_reported(scene_dir, mangle, expect):
+    p = scene_dir / "tri.ply"
+    p.write_bytes(mangle(p.read_bytes()))
+    msg = error_of(scene_dir, GOOD)
+    assert msg.startswith("objects[2].shape.file: tri.ply: ") and expect in msg, msg
+
+
+def test_ply_index_out_of_range_and_nan(scene_dir):
+    p = scene_dir / "tri.ply"
+    p.write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                 "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n")
+    assert "face 0 refers to vertex 7 but the mesh has 3 vertices" in error_of(scene_dir, GOOD)
+    p.write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                 "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n")
+    assert "vertex 1 has a non-finite coordinate" in error_of(scene_dir, GOOD)
+
+
+def test_api_scene_is_validated():
+    s = T.Scene(objects=[T.Object(shape=T.Sphere(radius=-2.0))])
+    with pytest.raises(SceneError, match=r"objects\[0\]\.shape\.radius: must be > 0"):
+        tracer.render(s, width=4, height=4, spp=1)
+    bad_mesh = T.TriangleMesh(positions=np.zeros((3, 3), np.float32), faces=np.array([(0, 1, 5)], np.uint32))
+    with pytest.raises(SceneError, match="refers to vertex 5"):
+        tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Mesh(data=bad_mesh))]))
+
+
+@pytest.mark.parametrize("name", [n for n, _ in tracer.builtin_names() if n != "knot-1m"])
+def test_builtin_scenes_round_trip_and_match_the_schema(tmp_path, name):
+    s = tracer.builtin(name)
+    path = str(tmp_path / f"{name}.json")
+    save_scene(s, path)
+    doc = json.load(open(path))
+    jsonschema.validate(doc, S.json_schema())
+    back = load_scene(path)
+    a = tracer.render(s, width=24, height=16, spp=2)
+    b = tracer.render(back, width=24, height=16, spp=2)
+    assert np.array_equal(a.image, b.image), name
+    assert a.scene_hash == b.scene_hash
+
+
+def test_schema_rejects_what_the_loader_rejects():
+    bad = mutate(lambda d: d["objects"][0]["shape"].__setitem__("radius", -1))
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(bad, S.json_schema())
+
+
+def test_committed_schema_and_reference_page_are_current():
+    assert S.main(["--check"]) == 0, "run: python -m tracer.scene.schema --write"
+
+
+def test_save_is_atomic_and_keeps_meshes_shared(tmp_path):
+    mesh = G.icosphere(1)
+    s = T.Scene(objects=[T.Object(name="a", shape=T.Mesh(data=mesh)), T.Object(name="b", shape=T.Mesh(data=mesh))])
+    path = tmp_path / "inst.json"
+    save_scene(s, str(path))
+    doc = json.load(open(path))
+    assert doc["objects"][0]["shape"]["file"] == doc["objects"][1]["shape"]["file"]
+    back = load_scene(str(path))
+    assert back.objects[0].shape.data is back.objects[1].shape.data   # one mesh, two instances
+    assert not [f for f in os.listdir(tmp_path) if f.startswith(".tmp")]
