@@ -29,9 +29,10 @@ from typing import Optional
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+# the shared copy beside the checkout first, then the copy kept in the repository
 SEED_CANDIDATES = [
     os.path.join(HERE, "..", "..", "shared", "seed", "advanced-image-synthesis-lecture.md"),
-    os.path.join(HERE, "..", "shared", "seed", "advanced-image-synthesis-lecture.md"),
+    os.path.join(HERE, "seed", "advanced-image-synthesis-lecture.md"),
 ]
 
 FIXES = [
