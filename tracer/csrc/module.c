@@ -35,6 +35,13 @@
 #define K_LIGHT 21
 /* background: type | color[3] | exponent image strength rotation */
 #define K_BACKGROUND 8
+/* sdf settings: method epsilon_abs epsilon_rel step interpolate max_distance max_steps omega
+ *               normal_method normal_eps_abs normal_eps_rel bounded | bounds[6] */
+#define K_SDF 18
+/* heightfield: source nx ny size_x size_y height offset frequency gain lacunarity octaves seed
+ *              zmin zmax lipschitz method delt mint maxt adaptive interpolate epsilon_abs
+ *              epsilon_rel max_steps normal_eps normal_eps_rel */
+#define K_HEIGHTFIELD 26
 /* camera: type | eye[3] | u[3] | v[3] | w[3] | half_w half_h | aperture_radius
  *         focus_distance aperture_shape near_clip */
 #define K_CAMERA 19
@@ -232,11 +239,162 @@ static int fill_images(tr_scene *s, PyObject *images) {
     return 0;
 }
 
+static int fill_sdfs(tr_scene *s, PyObject *sdfs) {
+    Py_ssize_t n = PySequence_Size(sdfs);
+    if (n < 0) return -1;
+    s->sdfs = calloc((size_t)(n > 0 ? n : 1), sizeof(tr_sdf));
+    if (!s->sdfs) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    s->n_sdfs = (int32_t)n;
+    for (Py_ssize_t i = 0; i < n; ++i) {
+        PyObject *t = PySequence_GetItem(sdfs, i);
+        if (!t) return -1;
+        PyObject *ops, *params, *set;
+        if (!PyArg_ParseTuple(t, "OOO", &ops, &params, &set)) {
+            Py_DECREF(t);
+            return -1;
+        }
+        buffer bo, bp, bs;
+        int err = get_buffer(ops, &bo, 4, 2, 2, 0, "sdf ops");
+        if (!err) {
+            err = get_buffer(params, &bp, 8, 0, 0, 0, "sdf params");
+            if (err) release(&bo);
+        }
+        if (!err) {
+            err = get_buffer(set, &bs, 8, K_SDF, 0, 0, "sdf settings");
+            if (err) {
+                release(&bo);
+                release(&bp);
+            }
+        }
+        Py_DECREF(t);
+        if (err) return -1;
+        tr_sdf *f = &s->sdfs[i];
+        f->n_ops = (int32_t)(n_items(&bo) / 2);
+        f->n_params = (int32_t)n_items(&bp);
+        f->ops = malloc(sizeof(int32_t) * 2 * (size_t)f->n_ops);
+        f->params = malloc(sizeof(double) * (size_t)(f->n_params > 0 ? f->n_params : 1));
+        if (!f->ops || !f->params) {
+            release(&bo);
+            release(&bp);
+            release(&bs);
+            PyErr_NoMemory();
+            return -1;
+        }
+        memcpy(f->ops, bo.view.buf, sizeof(int32_t) * 2 * (size_t)f->n_ops);
+        memcpy(f->params, bp.view.buf, sizeof(double) * (size_t)f->n_params);
+        const double *r = bs.view.buf;
+        f->method = (int32_t)r[0];
+        f->epsilon_abs = r[1];
+        f->epsilon_rel = r[2];
+        f->step = r[3];
+        f->interpolate = r[4] != 0.0;
+        f->max_distance = r[5];
+        f->max_steps = (int32_t)r[6];
+        f->omega = r[7];
+        f->normal_method = (int32_t)r[8];
+        f->normal_eps_abs = r[9];
+        f->normal_eps_rel = r[10];
+        f->bounded = r[11] != 0.0;
+        for (int k = 0; k < 6; ++k) f->bounds[k] = (float)r[12 + k];
+        release(&bo);
+        release(&bp);
+        release(&bs);
+        if (tr_sdf_check(f) != 0 || !(f->max_steps > 0) || !(f->max_distance > 0.0)) {
+            PyErr_Format(PyExc_ValueError, "sdf %zd: malformed program or settings", i);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static int fill_heightfields(tr_scene *s, PyObject *hfs) {
+    Py_ssize_t n = PySequence_Size(hfs);
+    if (n < 0) return -1;
+    s->heightfields = calloc((size_t)(n > 0 ? n : 1), sizeof(tr_heightfield));
+    if (!s->heightfields) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    s->n_heightfields = (int32_t)n;
+    for (Py_ssize_t i = 0; i < n; ++i) {
+        PyObject *t = PySequence_GetItem(hfs, i);
+        if (!t) return -1;
+        PyObject *grid, *set;
+        if (!PyArg_ParseTuple(t, "OO", &grid, &set)) {
+            Py_DECREF(t);
+            return -1;
+        }
+        buffer bs, bg = {0};
+        if (get_buffer(set, &bs, 8, K_HEIGHTFIELD, 0, 0, "heightfield settings")) {
+            Py_DECREF(t);
+            return -1;
+        }
+        const double *r = bs.view.buf;
+        tr_heightfield *h = &s->heightfields[i];
+        h->source = (int32_t)r[0];
+        h->nx = (int32_t)r[1];
+        h->ny = (int32_t)r[2];
+        h->size_x = r[3];
+        h->size_y = r[4];
+        h->height = r[5];
+        h->offset = r[6];
+        h->frequency = r[7];
+        h->gain = r[8];
+        h->lacunarity = r[9];
+        h->octaves = (int32_t)r[10];
+        h->seed = (uint32_t)r[11];
+        h->zmin = r[12];
+        h->zmax = r[13];
+        h->lipschitz = r[14];
+        h->method = (int32_t)r[15];
+        h->delt = r[16];
+        h->mint = r[17];
+        h->maxt = r[18];
+        h->adaptive = r[19];
+        h->interpolate = r[20] != 0.0;
+        h->epsilon_abs = r[21];
+        h->epsilon_rel = r[22];
+        h->max_steps = (int32_t)r[23];
+        h->normal_eps = r[24];
+        h->normal_eps_rel = r[25];
+        release(&bs);
+        int err = 0;
+        if (h->source == TR_HF_GRID) {
+            if (h->nx < 2 || h->ny < 2 || grid == Py_None) {
+                PyErr_Format(PyExc_ValueError, "heightfield %zd: a grid needs at least 2x2 samples", i);
+                err = -1;
+            } else if (!(err = get_buffer(grid, &bg, 4, (Py_ssize_t)h->nx * h->ny, 0, 0, "heightfield grid"))) {
+                h->owned = malloc(sizeof(float) * (size_t)h->nx * (size_t)h->ny);
+                if (!h->owned) {
+                    PyErr_NoMemory();
+                    err = -1;
+                } else {
+                    memcpy(h->owned, bg.view.buf, sizeof(float) * (size_t)h->nx * (size_t)h->ny);
+                    h->grid = h->owned;
+                }
+                release(&bg);
+            }
+        }
+        Py_DECREF(t);
+        if (err) return -1;
+        if (!(h->size_x > 0 && h->size_y > 0) || !(h->max_steps > 0) || !(h->zmax >= h->zmin) ||
+            h->source < 0 || h->source > TR_HF_SINES) {
+            PyErr_Format(PyExc_ValueError, "heightfield %zd: bad settings", i);
+            return -1;
+        }
+    }
+    return 0;
+}
+
 static PyObject *py_scene(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *objects, *meshes, *materials, *textures, *images, *lights, *background, *ambient;
-    if (!PyArg_ParseTuple(args, "OOOOOOOO", &objects, &meshes, &materials, &textures, &images,
-                          &lights, &background, &ambient))
+    PyObject *sdfs, *heightfields;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOO", &objects, &meshes, &materials, &textures, &images,
+                          &lights, &background, &ambient, &sdfs, &heightfields))
         return NULL;
     tr_scene *s = calloc(1, sizeof(tr_scene));
     if (!s) return PyErr_NoMemory();
@@ -249,6 +407,8 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     if (!err) err = get_buffer(ambient, &ba, 8, 3, 0, 0, "ambient");
     if (!err) err = fill_meshes(s, meshes);
     if (!err) err = fill_images(s, images);
+    if (!err) err = fill_sdfs(s, sdfs);
+    if (!err) err = fill_heightfields(s, heightfields);
     if (!err) {
         s->n_materials = (int32_t)(n_items(&bm) / K_MATERIAL);
         s->n_textures = (int32_t)(n_items(&bt) / K_TEXTURE);
@@ -299,6 +459,9 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         err = check_index(r[1], s->n_materials, "object material", i);
         o->material = (int32_t)r[1];
         if (!err && o->type == TR_SHAPE_MESH) err = check_index(r[2], s->n_meshes, "object mesh", i);
+        if (!err && o->type == TR_SHAPE_SDF) err = check_index(r[2], s->n_sdfs, "object sdf", i);
+        if (!err && o->type == TR_SHAPE_HEIGHTFIELD)
+            err = check_index(r[2], s->n_heightfields, "object heightfield", i);
         o->mesh = (int32_t)r[2];
         o->smooth = r[3] != 0.0;
         o->center = row3(r + 4);
@@ -309,8 +472,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         o->bitangent = row3(r + 15);
         memcpy(o->to_world.m, r + 18, sizeof(double) * 12);
         memcpy(o->to_object.m, r + 30, sizeof(double) * 12);
-        if (!err && o->type != TR_SHAPE_PLANE && o->type != TR_SHAPE_SPHERE &&
-            o->type != TR_SHAPE_MESH) {
+        if (!err && (o->type < TR_SHAPE_PLANE || o->type > TR_SHAPE_HEIGHTFIELD)) {
             PyErr_Format(PyExc_ValueError, "object %d: unknown shape type %d", i, o->type);
             err = -1;
         }
@@ -619,14 +781,103 @@ static PyObject *py_camera_ray(PyObject *self, PyObject *args) {
     return Py_BuildValue("((ddd)(ddd)d)", r.o.x, r.o.y, r.o.z, r.d.x, r.d.y, r.d.z, r.tmin);
 }
 
+static int probe_sdf(PyObject *ops, PyObject *params, PyObject *set, tr_sdf *f, buffer *bo, buffer *bp) {
+    buffer bs;
+    memset(f, 0, sizeof *f);
+    if (get_buffer(ops, bo, 4, 2, 2, 0, "sdf ops")) return -1;
+    if (get_buffer(params, bp, 8, 0, 0, 0, "sdf params")) {
+        release(bo);
+        return -1;
+    }
+    if (get_buffer(set, &bs, 8, K_SDF, 0, 0, "sdf settings")) {
+        release(bo);
+        release(bp);
+        return -1;
+    }
+    const double *r = bs.view.buf;
+    f->ops = bo->view.buf;
+    f->n_ops = (int32_t)(n_items(bo) / 2);
+    f->params = bp->view.buf;
+    f->n_params = (int32_t)n_items(bp);
+    f->method = (int32_t)r[0];
+    f->epsilon_abs = r[1];
+    f->epsilon_rel = r[2];
+    f->step = r[3];
+    f->interpolate = r[4] != 0.0;
+    f->max_distance = r[5];
+    f->max_steps = (int32_t)r[6];
+    f->omega = r[7];
+    f->normal_method = (int32_t)r[8];
+    f->normal_eps_abs = r[9];
+    f->normal_eps_rel = r[10];
+    release(&bs);
+    if (tr_sdf_check(f) != 0) {
+        release(bo);
+        release(bp);
+        PyErr_SetString(PyExc_ValueError, "malformed sdf program");
+        return -1;
+    }
+    return 0;
+}
+
+/* sdf_eval(ops, params, settings, points (n,3)) -> distances (n): evaluates the program */
+static PyObject *py_sdf_eval(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *ops, *params, *set, *pts, *out;
+    if (!PyArg_ParseTuple(args, "OOOOO", &ops, &params, &set, &pts, &out)) return NULL;
+    tr_sdf f;
+    buffer bo, bp, bx, by;
+    if (probe_sdf(ops, params, set, &f, &bo, &bp)) return NULL;
+    int err = get_buffer(pts, &bx, 8, 0, 3, 0, "points");
+    Py_ssize_t n = err ? 0 : n_items(&bx) / 3;
+    if (!err && get_buffer(out, &by, 8, n, 0, 1, "out")) {
+        release(&bx);
+        err = -1;
+    }
+    if (!err) {
+        const double *p = bx.view.buf;
+        double *o = by.view.buf;
+        Py_BEGIN_ALLOW_THREADS
+        for (Py_ssize_t i = 0; i < n; ++i) o[i] = tr_sdf_eval(&f, v3(p[3 * i], p[3 * i + 1], p[3 * i + 2]));
+        Py_END_ALLOW_THREADS
+        release(&bx);
+        release(&by);
+    }
+    release(&bo);
+    release(&bp);
+    if (err) return NULL;
+    Py_RETURN_NONE;
+}
+
+/* sdf_march(ops, params, settings, o, d, t0, t1) -> (hit, t, evaluations) */
+static PyObject *py_sdf_march(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *ops, *params, *set;
+    double ox, oy, oz, dx, dy, dz, t0, t1;
+    if (!PyArg_ParseTuple(args, "OOO(ddd)(ddd)dd", &ops, &params, &set, &ox, &oy, &oz, &dx, &dy, &dz,
+                          &t0, &t1))
+        return NULL;
+    tr_sdf f;
+    buffer bo, bp;
+    if (probe_sdf(ops, params, set, &f, &bo, &bp)) return NULL;
+    double t = 0.0;
+    int64_t evals = 0;
+    int hit = tr_sdf_march(&f, v3(ox, oy, oz), v3(dx, dy, dz), t0, t1, 1, &t, &evals);
+    release(&bo);
+    release(&bp);
+    return Py_BuildValue("(NdL)", PyBool_FromLong(hit), t, (long long)evals);
+}
+
 static PyMethodDef methods[] = {
     {"reflect", py_reflect, METH_VARARGS, "reflect(d, n) -> mirror direction"},
     {"refract", py_refract, METH_VARARGS, "refract(d, n, eta) -> direction, or None at total internal reflection"},
     {"fresnel", py_fresnel, METH_VARARGS, "fresnel(cos_i, n1, n2, exact) -> reflectance"},
+    {"sdf_eval", py_sdf_eval, METH_VARARGS, "sdf_eval(ops, params, settings, points, out)"},
+    {"sdf_march", py_sdf_march, METH_VARARGS, "sdf_march(ops, params, settings, o, d, t0, t1) -> (hit, t, evals)"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
     {"scene", py_scene, METH_VARARGS,
-     "scene(objects, meshes, materials, textures, images, lights, background, ambient) -> "
-     "compiled scene (BVHs built)"},
+     "scene(objects, meshes, materials, textures, images, lights, background, ambient, sdfs, "
+     "heightfields) -> compiled scene (BVHs built)"},
     {"render_tile", py_render_tile, METH_VARARGS,
      "render_tile(scene, camera, w, h, x0, y0, x1, y1, spp, begin, end, seed, integrator, "
      "max_depth, min_contribution, mean, m2, depth, normal, albedo, object, cancel) -> "

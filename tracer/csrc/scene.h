@@ -9,9 +9,17 @@
 
 #include "bvh.h"
 #include "core.h"
+#include "heightfield.h"
+#include "sdf.h"
 
 /* ---- shapes (shape.h lists their verbs) ---- */
-typedef enum { TR_SHAPE_PLANE = 0, TR_SHAPE_SPHERE = 1, TR_SHAPE_MESH = 2 } tr_shape_type;
+typedef enum {
+    TR_SHAPE_PLANE = 0,
+    TR_SHAPE_SPHERE = 1,
+    TR_SHAPE_MESH = 2,
+    TR_SHAPE_SDF = 3,
+    TR_SHAPE_HEIGHTFIELD = 4
+} tr_shape_type;
 
 typedef struct {
     const float *positions; /* 3 per vertex */
@@ -27,7 +35,7 @@ typedef struct {
 typedef struct {
     int32_t type;     /* tr_shape_type */
     int32_t material; /* index into materials */
-    int32_t mesh;     /* TR_SHAPE_MESH: index into meshes */
+    int32_t mesh;     /* index into meshes, sdfs or heightfields, by type */
     int32_t smooth;   /* TR_SHAPE_MESH: interpolate vertex normals when present */
     /* sphere */
     vec3 center;
@@ -36,9 +44,9 @@ typedef struct {
     vec3 normal;
     double d;
     vec3 tangent, bitangent; /* texture axes of the plane; origin = -d n */
-    /* mesh instances: object -> world and its inverse */
+    /* meshes, SDFs, height fields: object -> world and its inverse */
     tr_xform to_world, to_object;
-    float bounds[6]; /* world bounds (min xyz, max xyz); planes are unbounded */
+    float bounds[6]; /* world bounds (min xyz, max xyz); planes and some SDFs are unbounded */
 } tr_object;
 
 /* ---- textures ---- */
@@ -124,13 +132,17 @@ typedef struct {
 typedef struct {
     tr_object *objects;
     int32_t n_objects;
-    int32_t *planes; /* indices of unbounded objects, intersected one by one */
-    int32_t n_planes;
+    int32_t *unbounded; /* indices of unbounded objects (planes, unbounded SDFs), tested one by one */
+    int32_t n_unbounded;
     int32_t *bounded; /* indices of bounded objects, in top-level BVH order */
     int32_t n_bounded;
     tr_bvh top; /* over the bounded objects */
     tr_mesh *meshes;
     int32_t n_meshes;
+    tr_sdf *sdfs;
+    int32_t n_sdfs;
+    tr_heightfield *heightfields;
+    int32_t n_heightfields;
     tr_material *materials;
     int32_t n_materials;
     tr_texture *textures;

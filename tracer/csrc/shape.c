@@ -1,6 +1,6 @@
 /* shape.c: dispatch over shape kinds, and the scene-level ray queries.
  *
- * intersectScene of the lecture: unbounded shapes (planes) are tested one by
+ * intersectScene of the lecture: unbounded shapes (planes, unbounded SDFs) are tested one by
  * one, bounded ones through a top-level BVH over their world boxes.  Only the
  * closest hit gets its surface (point, normals, uv) computed.
  */
@@ -15,6 +15,8 @@ static inline int object_intersect(const tr_scene *s, const tr_object *obj, cons
         case TR_SHAPE_PLANE: return tr_plane_intersect(obj, ray, hit);
         case TR_SHAPE_SPHERE: return tr_sphere_intersect(obj, ray, hit);
         case TR_SHAPE_MESH: return tr_mesh_intersect(&s->meshes[obj->mesh], obj, ray, hit, any_hit);
+        case TR_SHAPE_SDF:
+        case TR_SHAPE_HEIGHTFIELD: return tr_implicit_intersect(s, obj, ray, hit);
         default: return 0;
     }
 }
@@ -25,6 +27,8 @@ static inline void object_surface(const tr_scene *s, const tr_object *obj, const
         case TR_SHAPE_PLANE: tr_plane_surface(obj, ray, hit); break;
         case TR_SHAPE_SPHERE: tr_sphere_surface(obj, ray, hit); break;
         case TR_SHAPE_MESH: tr_mesh_surface(&s->meshes[obj->mesh], obj, ray, hit); break;
+        case TR_SHAPE_SDF:
+        case TR_SHAPE_HEIGHTFIELD: tr_implicit_surface(s, obj, ray, hit); break;
         default: break;
     }
 }
@@ -83,8 +87,8 @@ static int traverse_objects(const tr_scene *s, tr_ray *ray, tr_hit *hit, int any
 
 int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
     int found = 0;
-    for (int32_t i = 0; i < s->n_planes; ++i) {
-        int32_t oi = s->planes[i];
+    for (int32_t i = 0; i < s->n_unbounded; ++i) {
+        int32_t oi = s->unbounded[i];
         tr_hit h;
         if (object_intersect(s, &s->objects[oi], ray, &h, 0)) {
             h.object = oi;
@@ -94,15 +98,18 @@ int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
         }
     }
     found |= traverse_objects(s, ray, hit, 0);
-    if (found) object_surface(s, &s->objects[hit->object], ray, hit);
+    if (found) {
+        hit->err = 0.0;
+        object_surface(s, &s->objects[hit->object], ray, hit);
+    }
     return found;
 }
 
 int tr_occluded(const tr_scene *s, const tr_ray *ray) {
     tr_ray r = *ray;
     tr_hit h;
-    for (int32_t i = 0; i < s->n_planes; ++i)
-        if (object_intersect(s, &s->objects[s->planes[i]], &r, &h, 1)) return 1;
+    for (int32_t i = 0; i < s->n_unbounded; ++i)
+        if (object_intersect(s, &s->objects[s->unbounded[i]], &r, &h, 1)) return 1;
     return traverse_objects(s, &r, &h, 1);
 }
 
@@ -112,22 +119,29 @@ tr_status tr_scene_commit(tr_scene *s) {
         if (st != TR_OK) return st;
     }
     int32_t n = s->n_objects;
-    s->planes = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));
+    s->unbounded = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));
     int32_t *bounded = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));
     float *boxes = malloc(sizeof(float) * 6 * (size_t)(n > 0 ? n : 1));
-    if (!s->planes || !bounded || !boxes) {
+    if (!s->unbounded || !bounded || !boxes) {
         free(bounded);
         free(boxes);
         return TR_ERR_NOMEM;
     }
-    s->n_planes = 0;
+    s->n_unbounded = 0;
     int32_t nb = 0;
     for (int32_t i = 0; i < n; ++i) {
         tr_object *o = &s->objects[i];
         switch (o->type) {
-            case TR_SHAPE_PLANE: s->planes[s->n_planes++] = i; continue;
+            case TR_SHAPE_PLANE: s->unbounded[s->n_unbounded++] = i; continue;
             case TR_SHAPE_SPHERE: tr_sphere_bounds(o, o->bounds); break;
             case TR_SHAPE_MESH: tr_mesh_bounds(&s->meshes[o->mesh], o, o->bounds); break;
+            case TR_SHAPE_SDF:
+            case TR_SHAPE_HEIGHTFIELD:
+                if (!tr_implicit_bounds(s, o, o->bounds)) {
+                    s->unbounded[s->n_unbounded++] = i;
+                    continue;
+                }
+                break;
             default: continue;
         }
         memcpy(boxes + 6 * nb, o->bounds, sizeof o->bounds);
@@ -159,7 +173,14 @@ void tr_scene_free(tr_scene *s) {
     }
     free(s->meshes);
     free(s->objects);
-    free(s->planes);
+    free(s->unbounded);
+    for (int32_t i = 0; i < s->n_sdfs; ++i) {
+        free(s->sdfs[i].ops);
+        free(s->sdfs[i].params);
+    }
+    free(s->sdfs);
+    for (int32_t i = 0; i < s->n_heightfields; ++i) free(s->heightfields[i].owned);
+    free(s->heightfields);
     free(s->bounded);
     tr_bvh_free(&s->top);
     free(s->materials);

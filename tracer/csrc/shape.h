@@ -32,6 +32,12 @@ int tr_mesh_intersect(const tr_mesh *mesh, const tr_object *obj, const tr_ray *r
 void tr_mesh_surface(const tr_mesh *mesh, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
 void tr_mesh_bounds(const tr_mesh *mesh, const tr_object *obj, float bounds[6]);
 
+/* Ray-marched shapes (implicit.c): SDFs and height fields placed by a transform. */
+int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
+void tr_implicit_surface(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
+/* 1 if bounded (bounds filled), 0 if unbounded */
+int tr_implicit_bounds(const tr_scene *s, const tr_object *obj, float bounds[6]);
+
 /* Scene queries (shape.c). */
 int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit);  /* closest hit, surface filled */
 int tr_occluded(const tr_scene *s, const tr_ray *ray);          /* any hit in (tmin, tmax) */

@@ -232,6 +232,8 @@ def _dataclass(cls: type, v: Any, path: str, ctx: _Ctx) -> Any:
     for f in known:
         fp = _join(path, f.name)
         if f.name in v:
+            if v[f.name] is None and f.metadata.get("required"):
+                raise ctx.err(fp, "missing (required)")
             kwargs[f.name] = _convert(h[f.name], v[f.name], fp, ctx, dict(f.metadata))
         elif f.metadata.get("required") or (f.default is MISSING and f.default_factory is MISSING):
             raise ctx.err(fp, "missing (required)")
@@ -302,6 +304,46 @@ def _check_camera(c: Any, raw: dict, path: str, ctx: _Ctx) -> None:
         raise ctx.err(_join(path, "up"), "must not be parallel to the view direction") from None
 
 
+def _check_children(node: Any, raw: dict, path: str, ctx: _Ctx) -> None:
+    if not node.children:
+        raise ctx.err(_join(path, "children"), "needs at least one node")
+    if isinstance(node, (T.SdSubtraction, T.SdSmoothSubtraction)) and len(node.children) < 2:
+        raise ctx.err(_join(path, "children"), "needs a base and at least one node to cut away")
+
+
+def _check_box(node: Any, raw: dict, path: str, ctx: _Ctx) -> None:
+    for name in ("half_size", "radii"):
+        v = getattr(node, name, None)
+        if v is not None and not all(x > 0 for x in v):
+            raise ctx.err(_join(path, name), f"components must be > 0, got {list(v)}")
+
+
+def _check_repeat(node: Any, raw: dict, path: str, ctx: _Ctx) -> None:
+    if any(c < 0 for c in node.period):
+        raise ctx.err(_join(path, "period"), "components must be >= 0")
+    if node.count is not None and any(c < 0 or c != int(c) or c > 1e6 for c in node.count):
+        raise ctx.err(_join(path, "count"), "components must be whole numbers in [0, 1e6]")
+
+
+def _check_sdf_transform(node: Any, raw: dict, path: str, ctx: _Ctx) -> None:
+    m = np.asarray(node.matrix, float).reshape(4, 4)
+    if not np.allclose(m[3], [0, 0, 0, 1]):
+        raise ctx.err(_join(path, "matrix"), "last row must be 0 0 0 1 (affine)")
+    if not abs(np.linalg.det(m[:3, :3])) > 1e-12:
+        raise ctx.err(_join(path, "matrix"), "is singular")
+
+
+def _check_heightfield(h: T.Heightfield, raw: dict, path: str, ctx: _Ctx) -> None:
+    if not all(x > 0 for x in h.size):
+        raise ctx.err(_join(path, "size"), f"components must be > 0, got {list(h.size)}")
+    if ctx.api or not h.file:
+        return
+    img = _load_image(h.file, "linear", _join(path, "file"), ctx)
+    if img.shape[0] < 2 or img.shape[1] < 2:
+        raise ctx.err(_join(path, "file"), f"{h.file}: a height field needs at least 2x2 samples")
+    h.data = np.ascontiguousarray(img[..., 0], np.float32)
+
+
 _CHECKS = {
     T.Mesh: _check_mesh,
     T.ImageTexture: _check_image_texture,
@@ -309,6 +351,12 @@ _CHECKS = {
     T.SpotLight: _check_spot,
     T.PerspectiveCamera: _check_camera,
     T.OrthographicCamera: _check_camera,
+    T.SdUnion: _check_children, T.SdIntersection: _check_children, T.SdSubtraction: _check_children,
+    T.SdSmoothUnion: _check_children, T.SdSmoothIntersection: _check_children,
+    T.SdSmoothSubtraction: _check_children,
+    T.SdBox: _check_box, T.SdRoundBox: _check_box, T.SdEllipsoid: _check_box,
+    T.SdRepeat: _check_repeat, T.SdTransform: _check_sdf_transform,
+    T.Heightfield: _check_heightfield,
 }
 
 
@@ -408,6 +456,10 @@ def validate_scene(scene: T.Scene) -> None:
         raise ctx.err("", f"cannot be represented: {e}") from None
     _dataclass(T.Scene, data, "", ctx)
     for i, o in enumerate(scene.objects):
+        if isinstance(o.shape, T.Heightfield) and o.shape.data is not None:
+            d = np.asarray(o.shape.data)
+            if d.ndim != 2 or d.shape[0] < 2 or d.shape[1] < 2 or not np.isfinite(d).all():
+                raise ctx.err(f"objects[{i}].shape.data", "must be a finite (ny, nx) array with nx, ny >= 2")
         if isinstance(o.shape, T.Mesh):
             if o.shape.data is None:
                 raise ctx.err(f"objects[{i}].shape", "mesh has no data (load a PLY or give a TriangleMesh)")

@@ -14,7 +14,10 @@ from . import types as T
 
 K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 42, 19, 12, 21, 8, 19
 
-SHAPE = {"plane": 0, "sphere": 1, "mesh": 2}
+SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
+K_HEIGHTFIELD = 26
+HF_SOURCE = {"grid": 0, "fbm": 1, "sines": 2}
+HF_METHOD = {"fixed": 0, "adaptive": 1, "safe": 2}
 TEXTURE = {"constant": 0, "checker": 1, "image": 2}
 MATERIAL = {"phong": 0, "blinn_phong": 1}
 FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
@@ -38,10 +41,12 @@ class Packed:
     background: np.ndarray
     ambient: np.ndarray
     features: dict
+    sdfs: list
+    heightfields: list
 
     def args(self) -> tuple:
         return (self.objects, self.meshes, self.materials, self.textures, self.images, self.lights,
-                self.background, self.ambient)
+                self.background, self.ambient, self.sdfs, self.heightfields)
 
 
 def _unit(v) -> np.ndarray:
@@ -107,6 +112,8 @@ def pack_scene(scene: T.Scene) -> Packed:
 
     meshes: list = []
     mesh_index: dict[int, int] = {}
+    sdfs: list = []
+    heightfields: list = []
     objects = np.zeros((len(scene.objects), K_OBJECT))
     kinds: dict[str, int] = {}
     for i, o in enumerate(scene.objects):
@@ -139,6 +146,17 @@ def pack_scene(scene: T.Scene) -> Packed:
                 meshes.append((data.positions, data.faces, data.normals, data.uvs))
             row[2] = mesh_index[id(data)]
             row[3] = 1.0 if shape.smooth else 0.0
+            row[18:30] = M[:3].ravel()
+            row[30:42] = np.linalg.inv(M)[:3].ravel()
+        elif isinstance(shape, T.Sdf):
+            from .sdf_program import pack_sdf
+            row[2] = len(sdfs)
+            sdfs.append(pack_sdf(shape))
+            row[18:30] = M[:3].ravel()
+            row[30:42] = np.linalg.inv(M)[:3].ravel()
+        elif isinstance(shape, T.Heightfield):
+            row[2] = len(heightfields)
+            heightfields.append(pack_heightfield(shape))
             row[18:30] = M[:3].ravel()
             row[30:42] = np.linalg.inv(M)[:3].ravel()
     lights = np.zeros((len(scene.lights), K_LIGHT))
@@ -191,7 +209,52 @@ def pack_scene(scene: T.Scene) -> Packed:
                   materials=np.ascontiguousarray(np.array(materials).reshape(-1, K_MATERIAL)),
                   textures=np.ascontiguousarray(np.array(textures).reshape(-1, K_TEXTURE)),
                   images=images, lights=np.ascontiguousarray(lights), background=bg,
-                  ambient=np.asarray(scene.ambient, float), features=features)
+                  ambient=np.asarray(scene.ambient, float), features=features, sdfs=sdfs,
+                  heightfields=heightfields)
+
+
+def pack_heightfield(h: T.Heightfield) -> tuple:
+    """(grid float32 (ny, nx) or None, settings row).  Bounds and the Lipschitz bound L of
+    |grad h| follow from the source: the grid's steepest bilinear cell, or the procedural
+    function's derivative bounds (tracer/csrc/procedural.h)."""
+    r = np.zeros(K_HEIGHTFIELD)
+    grid = None
+    sx, sy = h.size
+    if h.data is not None:
+        grid = np.ascontiguousarray(h.data, np.float32)
+        ny, nx = grid.shape
+        r[0], r[1], r[2] = HF_SOURCE["grid"], nx, ny
+        g = grid.astype(np.float64) * h.height
+        lx = np.abs(np.diff(g, axis=1)).max() / (sx / (nx - 1)) if nx > 1 else 0.0
+        ly = np.abs(np.diff(g, axis=0)).max() / (sy / (ny - 1)) if ny > 1 else 0.0
+        zmin, zmax = h.offset + g.min(), h.offset + g.max()
+        lip = math.hypot(lx, ly)
+    elif h.function == "fbm":
+        r[0] = HF_SOURCE["fbm"]
+        amp = abs(h.height) * sum(h.gain ** i for i in range(h.octaves))
+        zmin, zmax = h.offset - amp, h.offset + amp
+        lip = abs(h.height) * sum(h.gain ** i * 3 * math.sqrt(2) * h.frequency * h.lacunarity ** i
+                                  for i in range(h.octaves))
+    elif h.function == "sines":
+        r[0] = HF_SOURCE["sines"]
+        zmin, zmax = h.offset - abs(h.height), h.offset + abs(h.height)
+        lip = abs(h.height) * h.frequency * math.sqrt(2)
+    else:  # flat: a sines field of zero amplitude
+        r[0] = HF_SOURCE["sines"]
+        zmin = zmax = h.offset
+        lip = 0.0
+    pad = 1e-6 * max(1.0, abs(zmin), abs(zmax))
+    r[3], r[4] = sx, sy
+    r[5] = 0.0 if (h.data is None and h.function == "flat") else h.height
+    r[6], r[7], r[8], r[9] = h.offset, h.frequency, h.gain, h.lacunarity
+    r[10], r[11] = h.octaves, h.seed
+    r[12], r[13], r[14] = zmin - pad, zmax + pad, lip
+    r[15], r[16], r[17] = HF_METHOD[h.method], h.delt, h.mint
+    r[18] = h.maxt if h.maxt is not None else np.inf
+    r[19], r[20] = h.adaptive, 1.0 if h.interpolate else 0.0
+    r[21], r[22], r[23] = h.epsilon_abs, h.epsilon, h.max_steps
+    r[24], r[25] = h.normal_epsilon, h.normal_epsilon_rel
+    return grid, r
 
 
 def pack_camera(cam: T.Camera, width: int, height: int) -> np.ndarray:

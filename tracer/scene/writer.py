@@ -117,7 +117,20 @@ def save_scene(scene: T.Scene, path: str) -> None:
         target = os.path.join(assets, _unique(f"image{k}", used) + ".exr")
         write_exr(target, np.asarray(owner.pixels, np.float32))
         image_files[id(owner.pixels)] = os.path.relpath(target, base)
+    hf_files: dict[int, str] = {}
+    for i, o in enumerate(scene.objects):
+        h = o.shape
+        if isinstance(h, T.Heightfield) and h.data is not None:
+            if h.file and os.path.exists(os.path.join(base, h.file)):
+                hf_files[i] = h.file
+                continue
+            target = os.path.join(assets, _unique(o.name or f"heightfield{i}", used) + ".exr")
+            grid = np.asarray(h.data, np.float32)
+            write_exr(target, np.repeat(grid[..., None], 3, axis=2))
+            hf_files[i] = os.path.relpath(target, base)
     d = scene_to_dict(scene, mesh_files=mesh_files, image_files=image_files)
+    for i, rel in hf_files.items():
+        d["objects"][i]["shape"]["file"] = rel
     atomic_write_text(path, json.dumps(d, indent=2, allow_nan=False) + "\n")
 
 

@@ -272,3 +272,116 @@ def glass() -> T.Scene:
                  T.Object(name="ball", shape=T.Sphere(center=(0, 0, 0.8), radius=0.8), material="glass")],
         lights=[T.PointLight(position=(3.0, -3.0, 5.0), intensity=40.0)],
     )
+
+
+# --------------------------------------------------------------------------- implicit surfaces
+
+def _sdf_floor_scene(objects, camera, lights=None, size=(640, 400), spp=4, background=None) -> T.Scene:
+    floor = T.PhongMaterial(color=T.CheckerTexture(color0=(0.75, 0.75, 0.75), color1=(0.45, 0.45, 0.5),
+                                                   scale=(2.0, 2.0)), ambient=1.0)
+    return T.Scene(camera=camera,
+                   render=T.RenderSettings(width=size[0], height=size[1], spp=spp, max_depth=3),
+                   background=background or T.SkyBackground(color=(0.55, 0.62, 0.85), exponent=2.0),
+                   ambient=(0.12, 0.12, 0.14), materials={"floor": floor},
+                   objects=[T.Object(name="floor", shape=T.Plane(point=(0, 0, 0)), material="floor"), *objects],
+                   lights=lights or [T.PointLight(position=(-4.0, -8.0, 10.0), intensity=160.0),
+                                     T.PointLight(position=(8.0, -4.0, 4.0), color=(0.6, 0.7, 1.0), intensity=20.0)])
+
+
+def _hsv(h: float) -> tuple[float, float, float]:
+    import colorsys
+    return colorsys.hsv_to_rgb(h % 1.0, 0.55, 0.85)
+
+
+# (label, node) for every primitive and operation, in the gallery's reading order
+def sdf_gallery_items() -> list[tuple[str, object]]:
+    from .. import sdf as S
+    bound = S.box((0.45, 0.45, 0.45))
+    return [
+        ("sphere", S.sphere(0.45)),
+        ("box", S.box((0.35, 0.35, 0.35))),
+        ("round_box", S.round_box((0.3, 0.3, 0.3), 0.1)),
+        ("torus", S.torus(0.32, 0.12).rotate((1, 0, 0), 60)),
+        ("cone", S.intersection(S.cone(25.0).translate(0, 0, -0.45), S.box((0.45, 0.45, 0.4)))),
+        ("plane", S.intersection(S.plane((0.3, -0.4, 1.0), 0.0), S.sphere(0.45))),
+        ("capsule", S.capsule((-0.25, 0, -0.25), (0.25, 0, 0.25), 0.16)),
+        ("cylinder", S.cylinder(0.3, 0.4)),
+        ("capped_cone", S.capped_cone(0.4, 0.4, 0.12)),
+        ("ellipsoid", S.ellipsoid((0.45, 0.3, 0.25))),
+        ("octahedron", S.octahedron(0.45)),
+        ("hex_prism", S.hex_prism(0.3, 0.4).rotate((1, 0, 0), 90)),
+        ("union", S.union(S.sphere(0.3).translate(-0.15, 0, 0), S.box((0.22, 0.22, 0.22)).translate(0.2, 0, 0))),
+        ("subtraction", S.subtraction(S.box((0.35, 0.35, 0.35)), S.sphere(0.45))),
+        ("intersection", S.intersection(S.box((0.35, 0.35, 0.35)), S.sphere(0.45))),
+        ("smooth_union", S.smooth_union(S.sphere(0.3).translate(-0.18, 0, 0), S.sphere(0.25).translate(0.22, 0, 0.05), k=0.2)),
+        ("smooth_subtraction", S.smooth_subtraction(S.box((0.35, 0.35, 0.35)), S.sphere(0.45), k=0.1)),
+        ("smooth_intersection", S.smooth_intersection(S.box((0.35, 0.35, 0.35)), S.sphere(0.45), k=0.1)),
+        ("repeat", S.repeat(S.sphere(0.09), (0.25, 0.25, 0.25), (1, 1, 1))),
+        ("scale", S.scale(S.torus(0.5, 0.2), 0.7)),
+        ("transform", S.box((0.3, 0.15, 0.3)).rotate((0, 0, 1), 35).rotate((1, 0, 0), 25)),
+        ("twist", S.twist(S.box((0.3, 0.12, 0.42)), 3.0)),
+        ("bend", S.bend(S.box((0.42, 0.12, 0.1)), 1.5)),
+        ("displace", S.displace(S.sphere(0.38), 0.04, 14.0)),
+    ]
+
+
+@_scene("sdf_gallery", "every SDF primitive and operation (sphere traced)")
+def sdf_gallery() -> T.Scene:
+    items = sdf_gallery_items()
+    objects = []
+    for i, (label, node) in enumerate(items):
+        row, col = divmod(i, 6)
+        x, y = (col - 2.5) * 1.25, (1.5 - row) * 1.25
+        mat = T.PhongMaterial(color=_hsv(i / len(items)), specular=(0.35, 0.35, 0.35), shininess=40.0, ambient=1.0)
+        objects.append(T.Object(name=label, shape=T.Sdf(root=node), material=mat,
+                                transform=(1, 0, 0, x, 0, 1, 0, y, 0, 0, 1, 0.5, 0, 0, 0, 1)))
+    cam = T.PerspectiveCamera(position=(0.0, -7.8, 6.6), look_at=(0.0, -0.3, 0.3), fov=48.0)
+    return _sdf_floor_scene(objects, cam, size=(720, 520), spp=4)
+
+
+@_scene("blend", "smooth union of spheres, like metaballs")
+def blend_scene() -> T.Scene:
+    from .. import sdf as S
+    balls = [S.sphere(r).translate(*c) for r, c in [(0.55, (0, 0, 0)), (0.4, (0.7, 0.2, 0.3)), (0.35, (-0.6, 0.3, 0.45)),
+                                                    (0.3, (0.1, -0.5, 0.6)), (0.28, (-0.2, 0.6, -0.3))]]
+    node = S.smooth_union(*balls, k=0.35)
+    mat = T.PhongMaterial(color=(0.85, 0.3, 0.45), specular=(0.7, 0.7, 0.7), shininess=80.0,
+                          reflectivity=(0.12, 0.12, 0.12), ambient=1.0)
+    cam = T.PerspectiveCamera(position=(0.0, -3.6, 1.7), look_at=(0.0, 0.0, 0.75), fov=42.0)
+    return _sdf_floor_scene([T.Object(name="blob", shape=T.Sdf(root=node), material=mat,
+                                      transform=(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0.85, 0, 0, 0, 1))],
+                            cam, size=(480, 360), spp=8)
+
+
+@_scene("terrain", "a procedural fBm height field under a sky (ray marched)")
+def terrain() -> T.Scene:
+    ground = T.PhongMaterial(color=(0.42, 0.5, 0.3), specular=(0.05, 0.05, 0.05), shininess=8.0, ambient=1.0)
+    field = T.Heightfield(size=(60.0, 60.0), function="fbm", height=2.2, frequency=0.12, octaves=5, seed=3,
+                          method="adaptive", delt=0.04, adaptive=0.01)
+    water = T.PhongMaterial(color=(0.05, 0.12, 0.2), diffuse=0.3, specular=(0.6, 0.6, 0.6), shininess=90.0,
+                            reflectivity=(0.35, 0.4, 0.45), ambient=1.0)
+    return T.Scene(
+        camera=T.PerspectiveCamera(position=(0.0, -26.0, 4.0), look_at=(0.0, 0.0, 0.0), fov=55.0),
+        render=T.RenderSettings(width=640, height=360, spp=2, max_depth=2),
+        background=T.SkyBackground(color=(0.55, 0.65, 0.95), exponent=3.0),
+        ambient=(0.2, 0.22, 0.28),
+        objects=[T.Object(name="terrain", shape=field, material=ground),
+                 T.Object(name="water", shape=T.Plane(point=(0, 0, -1.2)), material=water)],
+        lights=[T.DirectionalLight(direction=(-0.5, 0.7, -0.45), color=(1.0, 0.95, 0.85), irradiance=1.2)],
+    )
+
+
+@_scene("twist", "the lecture's twist and cheap bend of a box (Lipschitz-corrected)")
+def twist_scene() -> T.Scene:
+    from .. import sdf as S
+    mat = T.PhongMaterial(color=(0.3, 0.55, 0.85), specular=(0.5, 0.5, 0.5), shininess=50.0, ambient=1.0)
+    mat2 = T.PhongMaterial(color=(0.85, 0.55, 0.25), specular=(0.5, 0.5, 0.5), shininess=50.0, ambient=1.0)
+    twisted = S.twist(S.box((0.35, 0.2, 0.9)), 2.5)
+    bent = S.bend(S.box((0.9, 0.2, 0.15)), 0.9)
+    cam = T.PerspectiveCamera(position=(0.0, -4.6, 2.2), look_at=(0.0, 0.0, 0.9), fov=42.0)
+    return _sdf_floor_scene([
+        T.Object(name="twist", shape=T.Sdf(root=twisted), material=mat,
+                 transform=(1, 0, 0, -0.9, 0, 1, 0, 0, 0, 0, 1, 0.92, 0, 0, 0, 1)),
+        T.Object(name="bend", shape=T.Sdf(root=bent), material=mat2,
+                 transform=(1, 0, 0, 1.0, 0, 1, 0, 0, 0, 0, 1, 0.6, 0, 0, 0, 1)),
+    ], cam, size=(480, 360), spp=8)

@@ -59,7 +59,7 @@ vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int s
             if (v3_dot(ng, ls.wi) <= 0.0) continue; /* light below the surface */
             if (shadows) {
                 tr_ray sr;
-                sr.o = tr_offset_origin(hit->p, ng, ls.wi);
+                sr.o = tr_offset_origin(hit->p, ng, ls.wi, hit->err);
                 sr.d = ls.wi;
                 sr.tmin = 0.0;
                 /* stop just short of the light sample; lights are not geometry */

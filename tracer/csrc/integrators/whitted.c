@@ -56,7 +56,7 @@ static vec3 trace(const tr_scene *s, tr_ray ray, const tr_integrator_settings *s
         if (v3_max_comp(w) > set->min_contribution) {
             tr_ray r;
             r.d = v3_normalize(tr_reflect(d, n));
-            r.o = tr_offset_origin(hit.p, hit.ng, r.d);
+            r.o = tr_offset_origin(hit.p, hit.ng, r.d, hit.err);
             r.tmin = 0.0;
             r.tmax = TR_INF;
             color = v3_add(color, v3_mul(kr, trace(s, r, set, smp, aov, depth + 1, w)));
@@ -67,7 +67,7 @@ static vec3 trace(const tr_scene *s, tr_ray ray, const tr_integrator_settings *s
         if (v3_max_comp(w) > set->min_contribution) {
             tr_ray r;
             r.d = refracted;
-            r.o = tr_offset_origin(hit.p, hit.ng, r.d);
+            r.o = tr_offset_origin(hit.p, hit.ng, r.d, hit.err);
             r.tmin = 0.0;
             r.tmax = TR_INF;
             color = v3_add(color, v3_mul(kt, trace(s, r, set, smp, aov, depth + 1, w)));

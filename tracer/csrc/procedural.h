@@ -1,0 +1,63 @@
+/* procedural.h: procedural functions shared by height fields and SDF displacement.
+ *
+ * value noise: hashed lattice values in [-1, 1], interpolated with the cubic
+ *   smoothstep 3t^2 - 2t^3 (derivative at most 1.5), so one octave of frequency f
+ *   changes by at most 3 f per unit length along an axis;
+ * fbm: sum over octaves i of gain^i * noise(lacunarity^i * frequency * p);
+ * sines: sin(f x) sin(f y) [sin(f z)].
+ * The Lipschitz bounds the Python side computes for these follow from the same
+ * facts (tracer/sdf.py, tracer/scene/pack.py).
+ */
+#ifndef TR_PROCEDURAL_H
+#define TR_PROCEDURAL_H
+
+#include <stdint.h>
+
+#include "core.h"
+
+static inline double tr_lattice(int64_t x, int64_t y, int64_t z, uint32_t seed) {
+    uint64_t h = (uint64_t)x * 0x9E3779B97F4A7C15ull ^ (uint64_t)y * 0xC2B2AE3D27D4EB4Full ^
+                 (uint64_t)z * 0x165667B19E3779F9ull ^ (uint64_t)seed * 0xD6E8FEB86659FD93ull;
+    h ^= h >> 33;
+    h *= 0xFF51AFD7ED558CCDull;
+    h ^= h >> 33;
+    h *= 0xC4CEB9FE1A85EC53ull;
+    h ^= h >> 33;
+    return (double)(h >> 11) * (2.0 / 9007199254740992.0) - 1.0;
+}
+
+static inline double tr_smooth(double t) { return t * t * (3.0 - 2.0 * t); }
+
+static inline double tr_value_noise3(double x, double y, double z, uint32_t seed) {
+    double fx = floor(x), fy = floor(y), fz = floor(z);
+    int64_t ix = (int64_t)fx, iy = (int64_t)fy, iz = (int64_t)fz;
+    double u = tr_smooth(x - fx), v = tr_smooth(y - fy), w = tr_smooth(z - fz);
+    double c[2][2][2];
+    for (int a = 0; a < 2; ++a)
+        for (int b = 0; b < 2; ++b)
+            for (int k = 0; k < 2; ++k) c[a][b][k] = tr_lattice(ix + a, iy + b, iz + k, seed);
+    double x00 = c[0][0][0] + u * (c[1][0][0] - c[0][0][0]);
+    double x10 = c[0][1][0] + u * (c[1][1][0] - c[0][1][0]);
+    double x01 = c[0][0][1] + u * (c[1][0][1] - c[0][0][1]);
+    double x11 = c[0][1][1] + u * (c[1][1][1] - c[0][1][1]);
+    double y0 = x00 + v * (x10 - x00), y1 = x01 + v * (x11 - x01);
+    return y0 + w * (y1 - y0);
+}
+
+static inline double tr_fbm3(vec3 p, int octaves, double frequency, double gain, double lacunarity,
+                             uint32_t seed) {
+    double sum = 0.0, amp = 1.0, f = frequency;
+    for (int i = 0; i < octaves; ++i) {
+        sum += amp * tr_value_noise3(p.x * f, p.y * f, p.z * f, seed + (uint32_t)i * 7919u);
+        amp *= gain;
+        f *= lacunarity;
+    }
+    return sum;
+}
+
+static inline double tr_fbm2(double x, double y, int octaves, double frequency, double gain,
+                             double lacunarity, uint32_t seed) {
+    return tr_fbm3(v3(x, y, 0.0), octaves, frequency, gain, lacunarity, seed);
+}
+
+#endif
