@@ -83,13 +83,36 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
             thr = (hf->epsilon_abs + hf->epsilon_rel * t * dl);
         }
         double sign = g < 0.0 ? -1.0 : 1.0;
+        double tp = t, gp = sign * g;
         for (; i < hf->max_steps && t <= t1; ++i) {
             double gs = sign * g;
             if (gs < thr) {
+                /* converged; refine with secant steps on the gap (exact where the field is
+                 * locally planar), taking a second sample if this is the first */
+                if (!(t > tp)) {
+                    tp = t - 8.0 * thr / rate;
+                    gp = sign * gap(hf, o, d, tp);
+                    ++n;
+                }
+                for (int k = 0; k < 2; ++k) {
+                    double slope = (gp - gs) / (t - tp);
+                    if (!(slope > 0.0)) break;
+                    double tn = t + gs / slope;
+                    if (!(tn >= tp && tn <= t + 4.0 * thr / rate + gs / slope)) break;
+                    double gn = sign * gap(hf, o, d, tn);
+                    ++n;
+                    if (!(fabs(gn) < fabs(gs))) break;
+                    tp = t;
+                    gp = gs;
+                    t = tn;
+                    gs = gn;
+                }
                 *t_hit = t;
                 found = 1;
                 break;
             }
+            tp = t;
+            gp = gs;
             t += gs / rate;
             g = gap(hf, o, d, t);
             ++n;

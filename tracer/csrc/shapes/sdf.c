@@ -314,6 +314,27 @@ static int sphere_trace(const tr_sdf *s, vec3 o, vec3 d, double t0, double t1, i
             continue;
         }
         if (fs < thr) {
+            /* converged to within thr; refine with secant steps on the last two samples
+             * (exact for a locally planar surface), so the hit does not lag by thr / cos */
+            double tp = t - prev_step, fp = prev_f;
+            if (!(prev_step > 0.0)) { /* converged at the first sample: make a second one */
+                tp = t - 8.0 * thr / dl;
+                fp = sign * tr_sdf_eval(s, v3_madd(o, d, tp));
+                ++n;
+            }
+            for (int k = 0; k < 2; ++k) {
+                double slope = (fp - fs) / (t - tp); /* -df/dt along the ray */
+                if (!(slope > 0.05 * dl)) break;    /* too grazing to extrapolate */
+                double tn = t + fs / slope;
+                if (!(tn >= tp && tn <= t + 4.0 * thr / dl + fs / slope)) break;
+                double fn = sign * tr_sdf_eval(s, v3_madd(o, d, tn));
+                ++n;
+                if (!(fabs(fn) < fabs(fs))) break;
+                tp = t;
+                fp = fs;
+                t = tn;
+                fs = fn;
+            }
             *t_hit = t;
             found = 1;
             break;
