@@ -868,12 +868,36 @@ static PyObject *py_sdf_march(PyObject *self, PyObject *args) {
     return Py_BuildValue("(NdL)", PyBool_FromLong(hit), t, (long long)evals);
 }
 
+/* heightfield_march(grid_or_None, settings, o, d, t0, t1) -> (hit, t, evaluations) */
+static PyObject *py_heightfield_march(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *grid, *set;
+    double ox, oy, oz, dx, dy, dz, t0, t1;
+    if (!PyArg_ParseTuple(args, "OO(ddd)(ddd)dd", &grid, &set, &ox, &oy, &oz, &dx, &dy, &dz, &t0, &t1))
+        return NULL;
+    tr_scene tmp;
+    memset(&tmp, 0, sizeof tmp);
+    PyObject *item = Py_BuildValue("[(OO)]", grid, set);
+    if (!item) return NULL;
+    int err = fill_heightfields(&tmp, item);
+    Py_DECREF(item);
+    double t = 0.0;
+    int64_t evals = 0;
+    int hit = 0;
+    if (!err) hit = tr_heightfield_march(&tmp.heightfields[0], v3(ox, oy, oz), v3(dx, dy, dz), t0, t1, 1, &t, &evals);
+    tr_scene_free(&tmp);
+    if (err) return NULL;
+    return Py_BuildValue("(NdL)", PyBool_FromLong(hit), t, (long long)evals);
+}
+
 static PyMethodDef methods[] = {
     {"reflect", py_reflect, METH_VARARGS, "reflect(d, n) -> mirror direction"},
     {"refract", py_refract, METH_VARARGS, "refract(d, n, eta) -> direction, or None at total internal reflection"},
     {"fresnel", py_fresnel, METH_VARARGS, "fresnel(cos_i, n1, n2, exact) -> reflectance"},
     {"sdf_eval", py_sdf_eval, METH_VARARGS, "sdf_eval(ops, params, settings, points, out)"},
     {"sdf_march", py_sdf_march, METH_VARARGS, "sdf_march(ops, params, settings, o, d, t0, t1) -> (hit, t, evals)"},
+    {"heightfield_march", py_heightfield_march, METH_VARARGS,
+     "heightfield_march(grid, settings, o, d, t0, t1) -> (hit, t, evals)"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
     {"scene", py_scene, METH_VARARGS,
      "scene(objects, meshes, materials, textures, images, lights, background, ambient, sdfs, "

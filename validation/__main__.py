@@ -1,0 +1,22 @@
+"""python -m validation COMMAND
+
+    bench marching [--quick] [--out DIR]   run time against error for ray marching
+    card [--out DIR]                       the business card against the seed's program
+"""
+import sys
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:2] == ["bench", "marching"]:
+        from .bench_marching import main as run
+        return run(argv[2:])
+    if argv[:1] == ["card"]:
+        from .card import main as run
+        return run(argv[1:])
+    print(__doc__.strip())
+    return 0 if argv in ([], ["-h"], ["--help"]) else 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
