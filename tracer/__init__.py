@@ -7,7 +7,7 @@
 """
 from .imageio import read_image, write_exr, write_image, write_png
 from .render import (AOVS, CompiledScene, RenderResult, compile_scene, intersect, merge, occluded,
-                     render)
+                     render, spawn_origins)
 from .scene import *  # noqa: F401,F403
 from .scene import load_scene, save_scene
 from .scenes import builtin, builtin_names

@@ -131,6 +131,16 @@ def merge(a: RenderResult, b: RenderResult) -> RenderResult:
                    sample_range=rng, aovs=aovs, seconds=a.seconds + b.seconds)
 
 
+def image_memory_limit() -> int:
+    env = os.environ.get("TRACER_MAX_IMAGE_GIB")
+    if env:
+        return int(float(env) * 2**30)
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") * 0.5)
+    except (ValueError, OSError, AttributeError):
+        return 8 * 2**30
+
+
 def _tiles(width: int, height: int, size: int) -> list[tuple[int, int, int, int]]:
     return [(x, y, min(x + size, width), min(y + size, height))
             for y in range(0, height, size) for x in range(0, width, size)]
@@ -185,6 +195,13 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     for a in aovs:
         if a not in AOVS:
             raise ValueError(f"unknown AOV {a!r} (known: {', '.join(AOVS)})")
+    need = width * height * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs) + ("depth" in aovs)
+                                 + ("object" in aovs))
+    limit = image_memory_limit()
+    if need > limit:
+        raise ValueError(f"a {width}x{height} render needs {need / 2**30:.1f} GiB for its image buffers, more "
+                         f"than the limit of {limit / 2**30:.1f} GiB (half the machine's memory; set "
+                         f"TRACER_MAX_IMAGE_GIB to change it)")
     threads = int(threads or os.cpu_count() or 1)
     if threads < 1:
         raise ValueError(f"threads must be >= 1, got {threads}")
@@ -240,8 +257,10 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
 
 
 def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np.ndarray,
-              tmin: float = 0.0, tmax: float = np.inf) -> dict[str, np.ndarray]:
-    """Closest hits of a batch of rays: dict of t (inf on a miss), object, prim, uv, normal."""
+              tmin: float = 0.0, tmax: float = np.inf, detail: bool = False) -> dict[str, np.ndarray]:
+    """Closest hits of a batch of rays: dict of t (inf on a miss), object, prim, uv, normal
+    (shading); with detail=True also p (hit point), ng (geometric normal) and err (the hit
+    point's error bound, which spawned rays are offset by)."""
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     o = np.ascontiguousarray(origins, np.float64).reshape(-1, 3)
     d = np.ascontiguousarray(directions, np.float64).reshape(-1, 3)
@@ -250,8 +269,22 @@ def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: n
     n = len(o)
     out = {"t": np.empty(n), "object": np.empty(n, np.int32), "prim": np.empty(n, np.int32),
            "uv": np.empty((n, 2)), "normal": np.empty((n, 3))}
+    extra = ()
+    if detail:
+        out.update(p=np.empty((n, 3)), ng=np.empty((n, 3)), err=np.empty(n))
+        extra = (out["p"], out["ng"], out["err"])
     _core.intersect(compiled.handle, o, d, float(tmin), float(tmax), out["t"], out["object"], out["prim"],
-                    out["uv"], out["normal"])
+                    out["uv"], out["normal"], *extra)
+    return out
+
+
+def spawn_origins(p: np.ndarray, ng: np.ndarray, directions: np.ndarray, err: np.ndarray) -> np.ndarray:
+    """The origins the integrators give rays leaving hit points p (tracer/csrc/core.h)."""
+    p = np.ascontiguousarray(p, np.float64).reshape(-1, 3)
+    out = np.empty_like(p)
+    _core.offset_origin(p, np.ascontiguousarray(ng, np.float64).reshape(-1, 3),
+                        np.ascontiguousarray(directions, np.float64).reshape(-1, 3),
+                        np.ascontiguousarray(err, np.float64).ravel(), out)
     return out
 
 

@@ -1,6 +1,7 @@
 """python -m validation COMMAND
 
     bench marching [--quick] [--out DIR]   run time against error for ray marching
+    stress [--quick] [--out DIR] [--only NAME]   the numerical stability stress suite
     card [--out DIR]                       the business card against the seed's program
 """
 import sys
@@ -11,6 +12,9 @@ def main(argv=None) -> int:
     if argv[:2] == ["bench", "marching"]:
         from .bench_marching import main as run
         return run(argv[2:])
+    if argv[:1] == ["stress"]:
+        from .stress import main as run
+        return run(argv[1:])
     if argv[:1] == ["card"]:
         from .card import main as run
         return run(argv[1:])

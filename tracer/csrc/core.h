@@ -101,7 +101,7 @@ typedef struct {
     int32_t object;    /* index into the scene's object array */
     int32_t prim;      /* triangle index inside a mesh, -1 for other shapes */
     double err;        /* bound on the hit point's distance from the true surface (m):
-                          0 for analytic shapes, the residual for ray-marched ones */
+                          rounding for analytic shapes, the residual for ray-marched ones */
 } tr_hit;
 
 /* Offset a spawned ray's origin off the surface along the geometric normal, on
@@ -109,11 +109,14 @@ typedef struct {
  * the coordinates, so it works at any scene scale and distance from the origin:
  * hit points are computed in double from float32 geometry, so their error is a
  * few ulps of |p| (about 1e-16 |p|); 1e-9 |p| leaves six orders of margin and
- * only skips surfaces closer than that to each other.  Ray-marched hits carry
- * their own error bound `err` (the residual of the march), and the offset is at
- * least four times that, so a shadow ray never starts on the wrong side. */
+ * only skips surfaces closer than that to each other.  Every hit also carries
+ * an error bound `err` (rounding of the coordinates that made it, or the
+ * residual of a ray march) and the offset is at least four times that, which
+ * covers hits near the origin of large primitives and the approximate hits of
+ * marched shapes.  There is no absolute term: a scene scaled by 1e-8 behaves as
+ * the same scene at scale 1. */
 #define TR_OFFSET_REL 1e-9
-#define TR_OFFSET_ABS 1e-9
+#define TR_OFFSET_ABS 0.0
 static inline vec3 tr_offset_origin(vec3 p, vec3 ng, vec3 dir, double err) {
     double eps = fmax(TR_OFFSET_ABS + TR_OFFSET_REL * v3_max_abs(p), 4.0 * err);
     return v3_dot(ng, dir) >= 0.0 ? v3_madd(p, ng, eps) : v3_madd(p, ng, -eps);

@@ -54,20 +54,26 @@ typedef struct {
 } buffer;
 
 /* Take a C-contiguous buffer of `itemsize`-byte items holding at least
- * `min_items` items (a multiple of `row` when row > 0). */
-static int get_buffer(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t min_items,
-                      Py_ssize_t row, int writable, const char *name) {
+ * `min_items` items (a multiple of `row` when row > 0).  The item type is
+ * checked too: 'f' float32, 'd' float64, 'i'/'I' (u)int32, 'B' uint8, so a
+ * float array passed where indices are expected is rejected before C reads it. */
+static int get_buffer_fmt(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t min_items,
+                          Py_ssize_t row, int writable, const char *name, const char *types) {
     b->held = 0;
-    int flags = PyBUF_C_CONTIGUOUS | (writable ? PyBUF_WRITABLE : 0);
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
     if (PyObject_GetBuffer(obj, &b->view, flags) != 0) {
+        PyErr_Clear();
         PyErr_Format(PyExc_TypeError, "%s: expected a contiguous%s array", name,
                      writable ? " writable" : "");
         return -1;
     }
     b->held = 1;
-    if (b->view.itemsize != itemsize || b->view.len % itemsize != 0) {
-        PyErr_Format(PyExc_TypeError, "%s: expected %zd-byte items, got %zd", name, itemsize,
-                     b->view.itemsize);
+    const char *f = b->view.format ? b->view.format : "B";
+    while (*f == '@' || *f == '=' || *f == '<' || *f == '!') ++f;
+    int type_ok = f[0] != 0 && f[1] == 0 && strchr(types, f[0]) != NULL;
+    if (!type_ok || b->view.itemsize != itemsize || b->view.len % itemsize != 0) {
+        PyErr_Format(PyExc_TypeError, "%s: expected items of type '%s' (%zd bytes), got '%s' (%zd bytes)",
+                     name, types, itemsize, b->view.format ? b->view.format : "?", b->view.itemsize);
         PyBuffer_Release(&b->view);
         b->held = 0;
         return -1;
@@ -81,6 +87,12 @@ static int get_buffer(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t 
         return -1;
     }
     return 0;
+}
+
+static int get_buffer(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t min_items,
+                      Py_ssize_t row, int writable, const char *name) {
+    const char *types = itemsize == 8 ? "d" : (itemsize == 1 ? "B?" : "f");
+    return get_buffer_fmt(obj, b, itemsize, min_items, row, writable, name, types);
 }
 
 static void release(buffer *b) {
@@ -133,7 +145,7 @@ static int fill_meshes(tr_scene *s, PyObject *meshes) {
         }
         buffer bp, bf, bn = {0}, bu = {0};
         int err = get_buffer(pos, &bp, 4, 0, 3, 0, "mesh positions");
-        if (!err) err = get_buffer(faces, &bf, 4, 0, 3, 0, "mesh faces");
+        if (!err) err = get_buffer_fmt(faces, &bf, 4, 0, 3, 0, "mesh faces", "Ii");
         Py_ssize_t nv = err ? 0 : n_items(&bp) / 3, nf = err ? 0 : n_items(&bf) / 3;
         if (!err && nrm != Py_None) err = get_buffer(nrm, &bn, 4, 3 * nv, 3, 0, "mesh normals");
         if (!err && uv != Py_None) err = get_buffer(uv, &bu, 4, 2 * nv, 2, 0, "mesh uvs");
@@ -257,7 +269,7 @@ static int fill_sdfs(tr_scene *s, PyObject *sdfs) {
             return -1;
         }
         buffer bo, bp, bs;
-        int err = get_buffer(ops, &bo, 4, 2, 2, 0, "sdf ops");
+        int err = get_buffer_fmt(ops, &bo, 4, 2, 2, 0, "sdf ops", "i");
         if (!err) {
             err = get_buffer(params, &bp, 8, 0, 0, 0, "sdf params");
             if (err) release(&bo);
@@ -463,7 +475,8 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         if (!err && o->type == TR_SHAPE_HEIGHTFIELD)
             err = check_index(r[2], s->n_heightfields, "object heightfield", i);
         o->mesh = (int32_t)r[2];
-        o->smooth = r[3] != 0.0;
+        o->smooth = ((int)r[3] & 1) != 0;
+        o->watertight = ((int)r[3] & 2) == 0; /* bit 1 set: Möller–Trumbore */
         o->center = row3(r + 4);
         o->radius = r[7];
         o->normal = row3(r + 8);
@@ -600,7 +613,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     if (!err && normal != Py_None) err = get_buffer(normal, &bn, 4, 3 * npx, 0, 1, "normal");
     if (!err && albedo != Py_None) err = get_buffer(albedo, &ba, 4, 3 * npx, 0, 1, "albedo");
     if (!err && object != Py_None) err = get_buffer(object, &bo, 4, npx, 0, 1, "object");
-    if (!err) err = get_buffer(cancel, &bc, 4, 1, 0, 0, "cancel");
+    if (!err) err = get_buffer_fmt(cancel, &bc, 4, 1, 0, 0, "cancel", "i");
     tr_status st = TR_OK;
     if (!err) {
         job.mean = bmean.view.buf;
@@ -628,13 +641,15 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
 static PyObject *py_intersect(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *cap, *origins, *dirs, *t_out, *obj_out, *prim_out, *uv_out, *n_out;
+    PyObject *p_out = Py_None, *ng_out = Py_None, *err_out = Py_None;
     double tmin, tmax;
-    if (!PyArg_ParseTuple(args, "OOOddOOOOO", &cap, &origins, &dirs, &tmin, &tmax, &t_out,
-                          &obj_out, &prim_out, &uv_out, &n_out))
+    if (!PyArg_ParseTuple(args, "OOOddOOOOO|OOO", &cap, &origins, &dirs, &tmin, &tmax, &t_out,
+                          &obj_out, &prim_out, &uv_out, &n_out, &p_out, &ng_out, &err_out))
         return NULL;
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
     buffer bo = {0}, bd = {0}, bt = {0}, bi = {0}, bp = {0}, bu = {0}, bn = {0};
+    buffer bhp = {0}, bng = {0}, ber = {0};
     int err = get_buffer(origins, &bo, 8, 0, 3, 0, "origins");
     Py_ssize_t n = err ? 0 : n_items(&bo) / 3;
     if (!err) err = get_buffer(dirs, &bd, 8, 3 * n, 3, 0, "directions");
@@ -643,13 +658,18 @@ static PyObject *py_intersect(PyObject *self, PyObject *args) {
         err = -1;
     }
     if (!err) err = get_buffer(t_out, &bt, 8, n, 0, 1, "t");
-    if (!err) err = get_buffer(obj_out, &bi, 4, n, 0, 1, "object");
-    if (!err) err = get_buffer(prim_out, &bp, 4, n, 0, 1, "prim");
+    if (!err) err = get_buffer_fmt(obj_out, &bi, 4, n, 0, 1, "object", "i");
+    if (!err) err = get_buffer_fmt(prim_out, &bp, 4, n, 0, 1, "prim", "i");
     if (!err) err = get_buffer(uv_out, &bu, 8, 2 * n, 0, 1, "uv");
     if (!err) err = get_buffer(n_out, &bn, 8, 3 * n, 0, 1, "normal");
+    if (!err && p_out != Py_None) err = get_buffer(p_out, &bhp, 8, 3 * n, 0, 1, "p");
+    if (!err && ng_out != Py_None) err = get_buffer(ng_out, &bng, 8, 3 * n, 0, 1, "ng");
+    if (!err && err_out != Py_None) err = get_buffer(err_out, &ber, 8, n, 0, 1, "err");
     if (!err) {
         const double *o = bo.view.buf, *d = bd.view.buf;
         double *t = bt.view.buf, *uv = bu.view.buf, *nn = bn.view.buf;
+        double *hp = bhp.held ? bhp.view.buf : NULL, *hg = bng.held ? bng.view.buf : NULL;
+        double *he = ber.held ? ber.view.buf : NULL;
         int32_t *oi = bi.view.buf, *pi = bp.view.buf;
         Py_BEGIN_ALLOW_THREADS
         for (Py_ssize_t i = 0; i < n; ++i) {
@@ -668,16 +688,33 @@ static PyObject *py_intersect(PyObject *self, PyObject *args) {
                 nn[3 * i] = h.ns.x;
                 nn[3 * i + 1] = h.ns.y;
                 nn[3 * i + 2] = h.ns.z;
+                if (hp) {
+                    hp[3 * i] = h.p.x;
+                    hp[3 * i + 1] = h.p.y;
+                    hp[3 * i + 2] = h.p.z;
+                }
+                if (hg) {
+                    hg[3 * i] = h.ng.x;
+                    hg[3 * i + 1] = h.ng.y;
+                    hg[3 * i + 2] = h.ng.z;
+                }
+                if (he) he[i] = h.err;
             } else {
                 t[i] = TR_INF;
                 oi[i] = -1;
                 pi[i] = -1;
                 uv[2 * i] = uv[2 * i + 1] = 0.0;
                 nn[3 * i] = nn[3 * i + 1] = nn[3 * i + 2] = 0.0;
+                if (hp) hp[3 * i] = hp[3 * i + 1] = hp[3 * i + 2] = NAN;
+                if (hg) hg[3 * i] = hg[3 * i + 1] = hg[3 * i + 2] = 0.0;
+                if (he) he[i] = 0.0;
             }
         }
         Py_END_ALLOW_THREADS
     }
+    release(&bhp);
+    release(&bng);
+    release(&ber);
     release(&bo);
     release(&bd);
     release(&bt);
@@ -784,7 +821,7 @@ static PyObject *py_camera_ray(PyObject *self, PyObject *args) {
 static int probe_sdf(PyObject *ops, PyObject *params, PyObject *set, tr_sdf *f, buffer *bo, buffer *bp) {
     buffer bs;
     memset(f, 0, sizeof *f);
-    if (get_buffer(ops, bo, 4, 2, 2, 0, "sdf ops")) return -1;
+    if (get_buffer_fmt(ops, bo, 4, 2, 2, 0, "sdf ops", "i")) return -1;
     if (get_buffer(params, bp, 8, 0, 0, 0, "sdf params")) {
         release(bo);
         return -1;
@@ -890,6 +927,52 @@ static PyObject *py_heightfield_march(PyObject *self, PyObject *args) {
     return Py_BuildValue("(NdL)", PyBool_FromLong(hit), t, (long long)evals);
 }
 
+/* offset_origin(p, ng, dirs, err, out): the integrators' spawned-ray origins, batched */
+static PyObject *py_offset_origin(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *po, *pn, *pd, *pe, *pout;
+    if (!PyArg_ParseTuple(args, "OOOOO", &po, &pn, &pd, &pe, &pout)) return NULL;
+    buffer bp, bn, bd, be, bo;
+    if (get_buffer(po, &bp, 8, 0, 3, 0, "p")) return NULL;
+    Py_ssize_t n = n_items(&bp) / 3;
+    if (get_buffer(pn, &bn, 8, 3 * n, 3, 0, "ng")) {
+        release(&bp);
+        return NULL;
+    }
+    if (get_buffer(pd, &bd, 8, 3 * n, 3, 0, "dirs")) {
+        release(&bp);
+        release(&bn);
+        return NULL;
+    }
+    if (get_buffer(pe, &be, 8, n, 0, 0, "err")) {
+        release(&bp);
+        release(&bn);
+        release(&bd);
+        return NULL;
+    }
+    if (get_buffer(pout, &bo, 8, 3 * n, 3, 1, "out")) {
+        release(&bp);
+        release(&bn);
+        release(&bd);
+        release(&be);
+        return NULL;
+    }
+    const double *p = bp.view.buf, *g = bn.view.buf, *d = bd.view.buf, *e = be.view.buf;
+    double *o = bo.view.buf;
+    for (Py_ssize_t i = 0; i < n; ++i) {
+        vec3 r = tr_offset_origin(row3(p + 3 * i), row3(g + 3 * i), row3(d + 3 * i), e[i]);
+        o[3 * i] = r.x;
+        o[3 * i + 1] = r.y;
+        o[3 * i + 2] = r.z;
+    }
+    release(&bp);
+    release(&bn);
+    release(&bd);
+    release(&be);
+    release(&bo);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"reflect", py_reflect, METH_VARARGS, "reflect(d, n) -> mirror direction"},
     {"refract", py_refract, METH_VARARGS, "refract(d, n, eta) -> direction, or None at total internal reflection"},
@@ -898,6 +981,7 @@ static PyMethodDef methods[] = {
     {"sdf_march", py_sdf_march, METH_VARARGS, "sdf_march(ops, params, settings, o, d, t0, t1) -> (hit, t, evals)"},
     {"heightfield_march", py_heightfield_march, METH_VARARGS,
      "heightfield_march(grid, settings, o, d, t0, t1) -> (hit, t, evals)"},
+    {"offset_origin", py_offset_origin, METH_VARARGS, "offset_origin(p, ng, dirs, err, out)"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
     {"scene", py_scene, METH_VARARGS,
      "scene(objects, meshes, materials, textures, images, lights, background, ambient, sdfs, "

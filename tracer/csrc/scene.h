@@ -37,6 +37,7 @@ typedef struct {
     int32_t material; /* index into materials */
     int32_t mesh;     /* index into meshes, sdfs or heightfields, by type */
     int32_t smooth;   /* TR_SHAPE_MESH: interpolate vertex normals when present */
+    int32_t watertight; /* TR_SHAPE_MESH: 1 Woop et al. (default), 0 Möller–Trumbore */
     /* sphere */
     vec3 center;
     double radius;

@@ -99,7 +99,7 @@ int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
     }
     found |= traverse_objects(s, ray, hit, 0);
     if (found) {
-        hit->err = 0.0;
+        hit->err = 0.0; /* shapes that know their error set it */
         object_surface(s, &s->objects[hit->object], ray, hit);
     }
     return found;

@@ -25,6 +25,8 @@ from . import types as T
 from .ply import PlyError, read_ply
 
 MAX_FILE_BYTES = 256 << 20
+# colours and intensities above this would overflow float32 images after a few products
+MAX_RADIOMETRIC = 1e30
 
 
 class SceneError(ValueError):
@@ -174,6 +176,8 @@ def _vector(tp: Any, v: Any, path: str, ctx: _Ctx, meta: dict) -> tuple:
         for i, x in enumerate(out):
             if x < 0:
                 raise ctx.err(_join(path, i), f"colour components must be >= 0, got {x:g}")
+            if x > MAX_RADIOMETRIC:
+                raise ctx.err(_join(path, i), f"colour components must be <= {MAX_RADIOMETRIC:g}, got {x:g}")
     if meta.get("nonzero") and not any(out):
         raise ctx.err(path, "must not be the zero vector")
     return out

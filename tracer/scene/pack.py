@@ -145,7 +145,7 @@ def pack_scene(scene: T.Scene) -> Packed:
                 mesh_index[id(data)] = len(meshes)
                 meshes.append((data.positions, data.faces, data.normals, data.uvs))
             row[2] = mesh_index[id(data)]
-            row[3] = 1.0 if shape.smooth else 0.0
+            row[3] = (1 if shape.smooth else 0) | (2 if shape.intersection == "moller_trumbore" else 0)
             row[18:30] = M[:3].ravel()
             row[30:42] = np.linalg.inv(M)[:3].ravel()
         elif isinstance(shape, T.Sdf):

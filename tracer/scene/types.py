@@ -202,7 +202,7 @@ class TriangleMesh:
 
 @dataclass
 class Mesh:
-    """A triangle mesh from a binary or ASCII PLY file, Möller–Trumbore behind a BVH.
+    """A triangle mesh from a binary or ASCII PLY file, behind a BVH.
 
     Objects that name the same file share one loaded mesh (instancing).  Polygons are
     fan-triangulated.  smooth: interpolate the file's vertex normals (flat when absent).
@@ -210,6 +210,9 @@ class Mesh:
     type: Literal["mesh"] = param("mesh", "shape kind")
     file: str = param("", "PLY path, relative to the scene file")
     smooth: bool = param(True, "interpolate vertex normals (when the file has them)")
+    intersection: Literal["watertight", "moller_trumbore"] = param(
+        "watertight", "ray-triangle test: watertight (Woop et al. 2013, no leaks through shared edges "
+        "and vertices) or the lecture's Möller–Trumbore (for comparison)")
     data: Optional[TriangleMesh] = field(default=None, repr=False, compare=False,
                                          metadata={"doc": "API only: in-memory mesh", "api_only": True})
 
@@ -510,7 +513,7 @@ class PointLight:
     type: Literal["point"] = param("point", "light kind")
     position: Vec3 = param((0.0, 0.0, 5.0), "position", unit="m")
     color: Color = param((1.0, 1.0, 1.0), "colour", kind="color")
-    intensity: float = param(1.0, "intensity (W/sr with inverse_square falloff)", ge=0.0)
+    intensity: float = param(1.0, "intensity (W/sr with inverse_square falloff)", ge=0.0, le=1e30)
     falloff: Falloff = param("inverse_square", "distance falloff")
 
 
@@ -525,7 +528,7 @@ class SpotLight:
     beam_width: Optional[float] = param(None, "half angle of full intensity (default 3/4 cutoff_angle)",
                                         unit="deg", ge=0.0)
     color: Color = param((1.0, 1.0, 1.0), "colour", kind="color")
-    intensity: float = param(1.0, "on-axis intensity (W/sr with inverse_square falloff)", ge=0.0)
+    intensity: float = param(1.0, "on-axis intensity (W/sr with inverse_square falloff)", ge=0.0, le=1e30)
     falloff: Falloff = param("inverse_square", "distance falloff")
 
 
@@ -535,7 +538,7 @@ class DirectionalLight:
     type: Literal["directional"] = param("directional", "light kind")
     direction: Vec3 = param((0.0, 0.0, -1.0), "direction of travel (normalised on load)", nonzero=True)
     color: Color = param((1.0, 1.0, 1.0), "colour", kind="color")
-    irradiance: float = param(1.0, "irradiance on a surface facing the light (W/m^2)", ge=0.0)
+    irradiance: float = param(1.0, "irradiance on a surface facing the light (W/m^2)", ge=0.0, le=1e30)
 
 
 @dataclass
@@ -547,7 +550,7 @@ class RectLight:
     edge_u: Vec3 = param((1.0, 0.0, 0.0), "first edge", unit="m")
     edge_v: Vec3 = param((0.0, 1.0, 0.0), "second edge", unit="m")
     color: Color = param((1.0, 1.0, 1.0), "colour", kind="color")
-    intensity: float = param(1.0, "intensity of each sample point", ge=0.0)
+    intensity: float = param(1.0, "intensity of each sample point", ge=0.0, le=1e30)
     falloff: Falloff = param("inverse_square", "distance falloff")
     samples: int = param(1, "shadow rays per shading point", ge=1, le=4096)
 
@@ -559,7 +562,7 @@ class SphereLight:
     center: Vec3 = param((0.0, 0.0, 5.0), "centre", unit="m")
     radius: float = param(0.5, "radius", unit="m", ge=0.0)
     color: Color = param((1.0, 1.0, 1.0), "colour", kind="color")
-    intensity: float = param(1.0, "intensity of each sample point", ge=0.0)
+    intensity: float = param(1.0, "intensity of each sample point", ge=0.0, le=1e30)
     falloff: Falloff = param("inverse_square", "distance falloff")
     samples: int = param(1, "shadow rays per shading point", ge=1, le=4096)
 

@@ -64,6 +64,7 @@ int tr_mesh_intersect(const tr_mesh *m, const tr_object *obj, const tr_ray *ray,
     r.tmin = ray->tmin;
     r.tmax = ray->tmax;
     tr_ray_slab slab = tr_ray_slab_make(&r);
+    tr_watertight_ray wt = tr_watertight_setup(r.d);
     const tr_bvh_node *nodes = m->bvh.nodes;
     if (tr_box_hit(nodes[0].bmin, nodes[0].bmax, &slab, r.tmin, r.tmax) == TR_INF) return 0;
     int32_t stack[2 * 64 + 8];
@@ -76,8 +77,12 @@ int tr_mesh_intersect(const tr_mesh *m, const tr_object *obj, const tr_ray *ray,
             for (int32_t i = n->first; i < n->first + n->count; ++i) {
                 const uint32_t *tri = m->faces + 3 * (int64_t)i;
                 double t, b1, b2;
-                if (tr_triangle_intersect(r.o, r.d, vertex(m, tri[0]), vertex(m, tri[1]),
-                                          vertex(m, tri[2]), r.tmin, r.tmax, &t, &b1, &b2)) {
+                int h = obj->watertight
+                            ? tr_triangle_intersect_watertight(&wt, r.o, vertex(m, tri[0]), vertex(m, tri[1]),
+                                                               vertex(m, tri[2]), r.tmin, r.tmax, &t, &b1, &b2)
+                            : tr_triangle_intersect(r.o, r.d, vertex(m, tri[0]), vertex(m, tri[1]),
+                                                    vertex(m, tri[2]), r.tmin, r.tmax, &t, &b1, &b2);
+                if (h) {
                     if (any_hit) return 1;
                     r.tmax = t;
                     hit->t = t;
@@ -126,6 +131,14 @@ void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, 
      * triangle's coordinates, not to the ray's length */
     vec3 po = v3_add(v3_add(v3_scale(p0, b0), v3_scale(p1, b1)), v3_scale(p2, b2));
     hit->p = xf_point(&obj->to_world, po);
+    /* the hit point's error: a few ulps of the coordinates that made it (pbrt's
+     * gamma_7 sum |b_i p_i|), taken to the world through the transform */
+    double mag = fabs(b0) * v3_max_abs(p0) + fabs(b1) * v3_max_abs(p1) + fabs(b2) * v3_max_abs(p2);
+    vec3 tr = v3(obj->to_world.m[3], obj->to_world.m[7], obj->to_world.m[11]);
+    double lin = 0.0;
+    for (int k = 0; k < 12; ++k)
+        if (k % 4 != 3) lin = fmax(lin, fabs(obj->to_world.m[k]));
+    hit->err = 1e-15 * (3.0 * lin * mag + v3_max_abs(tr));
     vec3 ng = v3_normalize(xf_normal_by_inverse(&obj->to_object,
                                                 v3_cross(v3_sub(p1, p0), v3_sub(p2, p0))));
     if (v3_is_zero(ng)) ng = v3(0, 0, 1); /* degenerate triangle: never hit, but be safe */

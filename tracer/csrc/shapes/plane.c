@@ -22,6 +22,7 @@ void tr_plane_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     /* project back onto the plane: removes the rounding of o + t d */
     p = v3_madd(p, obj->normal, -(v3_dot(p, obj->normal) + obj->d));
     hit->p = p;
+    hit->err = 1e-15 * (fabs(obj->d) + v3_max_abs(p));
     hit->ng = hit->ns = obj->normal;
     vec3 q = v3_madd(p, obj->normal, obj->d); /* relative to the plane's origin -D n */
     hit->u = v3_dot(q, obj->tangent);

@@ -56,6 +56,7 @@ void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     double len = v3_length(rel);
     vec3 n = len > 0.0 ? v3_scale(rel, 1.0 / len) : v3(0, 0, 1);
     hit->p = v3_madd(obj->center, n, obj->radius);
+    hit->err = 1e-15 * (v3_max_abs(obj->center) + obj->radius); /* after re-projection */
     hit->ng = hit->ns = n;
     /* longitude/latitude parameterisation about +Z */
     hit->u = atan2(n.y, n.x) * (0.5 * TR_INV_PI) + 0.5;

@@ -1,11 +1,22 @@
-/* triangle.c: Möller–Trumbore ray-triangle intersection (Möller & Trumbore 1997).
+/* triangle.c: ray-triangle intersection, two ways.
  *
- * Solve o + t d = (1 - u - v) p0 + u p1 + v p2 by Cramer's rule on
- * [-d, e1, e2] (t u v)^T = o - p0 with e1 = p1 - p0, e2 = p2 - p0.
- * No epsilon on the determinant (an absolute epsilon is not scale invariant):
- * det = 0 (parallel rays, degenerate triangles) is a miss, and every other
- * case is decided by the range tests, which reject NaN.  The computation is
- * in double precision from float32 vertices.
+ * Möller–Trumbore (Möller & Trumbore 1997), the lecture's reference: solve
+ * o + t d = (1 - u - v) p0 + u p1 + v p2 by Cramer's rule on
+ * [-d, e1, e2] (t u v)^T = o - p0 with e1 = p1 - p0, e2 = p2 - p0.  No epsilon
+ * on the determinant (an absolute epsilon is not scale invariant): det = 0 is a
+ * miss, the range tests reject NaN.  Not watertight: u and v of two triangles
+ * sharing an edge come from different operand orders, so a ray through the edge
+ * can miss both.
+ *
+ * Watertight (Woop, Benthin and Wald 2013, the default): translate the vertices
+ * to the ray origin, permute so the ray's largest direction component is z,
+ * shear so the ray becomes the +z axis, and test the signs of the 2-D edge
+ * functions U, V, W.  A shared edge's function is computed from the same two
+ * transformed vertices in both triangles, so it is exactly negated between them
+ * and a ray through the edge (or a vertex) hits at least one triangle.  Both
+ * signs are accepted (no back-face culling); a triangle whose three edge
+ * functions are all zero (a ray in its plane, or a degenerate triangle) misses.
+ * All arithmetic is in double from float32 vertices.
  */
 #include "../shape.h"
 
@@ -27,5 +38,49 @@ int tr_triangle_intersect(vec3 o, vec3 d, vec3 p0, vec3 p1, vec3 p2, double tmin
     *t = tt;
     *b1 = u;
     *b2 = v;
+    return 1;
+}
+
+tr_watertight_ray tr_watertight_setup(vec3 d) {
+    tr_watertight_ray w;
+    double a[3] = {fabs(d.x), fabs(d.y), fabs(d.z)};
+    int kz = a[0] > a[1] ? (a[0] > a[2] ? 0 : 2) : (a[1] > a[2] ? 1 : 2);
+    int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
+    double dd[3] = {d.x, d.y, d.z};
+    if (dd[kz] < 0.0) { /* keep the winding: swap x and y */
+        int tmp = kx;
+        kx = ky;
+        ky = tmp;
+    }
+    w.kx = kx;
+    w.ky = ky;
+    w.kz = kz;
+    w.sx = dd[kx] / dd[kz];
+    w.sy = dd[ky] / dd[kz];
+    w.sz = 1.0 / dd[kz];
+    return w;
+}
+
+static inline double comp(vec3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
+
+int tr_triangle_intersect_watertight(const tr_watertight_ray *w, vec3 o, vec3 p0, vec3 p1, vec3 p2,
+                                     double tmin, double tmax, double *t, double *b1, double *b2) {
+    vec3 A = v3_sub(p0, o), B = v3_sub(p1, o), C = v3_sub(p2, o);
+    double az = comp(A, w->kz), bz = comp(B, w->kz), cz = comp(C, w->kz);
+    double ax = comp(A, w->kx) - w->sx * az, ay = comp(A, w->ky) - w->sy * az;
+    double bx = comp(B, w->kx) - w->sx * bz, by = comp(B, w->ky) - w->sy * bz;
+    double cx = comp(C, w->kx) - w->sx * cz, cy = comp(C, w->ky) - w->sy * cz;
+    double U = cx * by - cy * bx;
+    double V = ax * cy - ay * cx;
+    double W = bx * ay - by * ax;
+    if ((U < 0.0 || V < 0.0 || W < 0.0) && (U > 0.0 || V > 0.0 || W > 0.0)) return 0;
+    double det = U + V + W;
+    if (det == 0.0) return 0;
+    double T = w->sz * (U * az + V * bz + W * cz);
+    double tt = T / det;
+    if (!(tt > tmin && tt < tmax)) return 0;
+    *t = tt;
+    *b1 = V / det; /* weight of p1 */
+    *b2 = W / det; /* weight of p2 */
     return 1;
 }
