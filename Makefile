@@ -1,7 +1,9 @@
 # The README's commands:
 #   make demo   set everything up, render the built-in default scene, print where the image is
 #   make test   set everything up, run the test suite
-# Other targets: setup (idempotent), build (the C core), test-all (slow tests too), clean.
+# Other targets: setup (idempotent), build (the C core), test-all (slow tests too), sanitize
+# (ASan + UBSan build running the core tests), fuzz (atheris on the loader), stress (the full
+# stress suite), bench (the marching benchmark), clean.
 
 PYTHON ?= python3.11
 VENV   := .venv
@@ -11,7 +13,9 @@ CORE   := tracer/_core.abi3.so
 CSRC   := $(shell find tracer/csrc -name '*.c' -o -name '*.h')
 DEMO_SCENE ?= cornell
 
-.PHONY: setup build demo test test-all clean
+FUZZ_SECONDS ?= 300
+
+.PHONY: setup build demo test test-all sanitize fuzz stress bench clean
 
 setup: $(STAMP)
 
@@ -38,6 +42,21 @@ test: build
 
 test-all: build
 	$(PY) -m pytest -q
+
+# the C core under AddressSanitizer + UndefinedBehaviorSanitizer, running the core tests
+sanitize: setup
+	sh tools/sanitize.sh
+
+# the scene loader (JSON, PLY) under atheris for FUZZ_SECONDS (make test runs a short, seeded run)
+fuzz: build
+	$(PY) tools/fuzz_scene.py -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -timeout=10
+
+# the full stress suite (make test runs the quick one) and the marching benchmark
+stress: build
+	$(PY) -m validation stress
+
+bench: build
+	$(PY) -m validation bench marching
 
 clean:
 	rm -rf build tracer/*.so tracer.egg-info .pytest_cache renders out

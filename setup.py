@@ -19,6 +19,12 @@ extra = ["-O3", "-std=c11", "-Wall", "-Wextra", "-Wshadow", "-Wno-unused-paramet
          "-fvisibility=hidden", "-fno-math-errno", "-D_DEFAULT_SOURCE"]
 if os.environ.get("TRACER_WERROR"):
     extra.append("-Werror")
+link = ["-lm"]
+if os.environ.get("TRACER_SANITIZE"):
+    # make sanitize: AddressSanitizer + UndefinedBehaviorSanitizer, stop at the first report
+    san = ["-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-fno-omit-frame-pointer", "-g"]
+    extra += san
+    link += san
 if sys.platform == "win32":
     extra = ["/O2"]
 
@@ -27,7 +33,7 @@ core = Extension(
     sources=sources,
     include_dirs=[os.path.join("tracer", "csrc")],
     extra_compile_args=extra,
-    extra_link_args=["-lm"] if sys.platform != "win32" else [],
+    extra_link_args=link if sys.platform != "win32" else [],
     define_macros=[("Py_LIMITED_API", "0x030B0000")],
     py_limited_api=True,
 )

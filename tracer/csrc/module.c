@@ -143,7 +143,7 @@ static int fill_meshes(tr_scene *s, PyObject *meshes) {
             Py_DECREF(t);
             return -1;
         }
-        buffer bp, bf, bn = {0}, bu = {0};
+        buffer bp = {0}, bf = {0}, bn = {0}, bu = {0};
         int err = get_buffer(pos, &bp, 4, 0, 3, 0, "mesh positions");
         if (!err) err = get_buffer_fmt(faces, &bf, 4, 0, 3, 0, "mesh faces", "Ii");
         Py_ssize_t nv = err ? 0 : n_items(&bp) / 3, nf = err ? 0 : n_items(&bf) / 3;
@@ -217,7 +217,7 @@ static int fill_images(tr_scene *s, PyObject *images) {
                 Py_DECREF(t);
                 return -1;
             }
-            buffer b;
+            buffer b = {0};
             if (w <= 0 || h <= 0) {
                 PyErr_Format(PyExc_ValueError, "image %zd: bad size %dx%d", i, w, h);
                 Py_DECREF(t);
@@ -268,7 +268,7 @@ static int fill_sdfs(tr_scene *s, PyObject *sdfs) {
             Py_DECREF(t);
             return -1;
         }
-        buffer bo, bp, bs;
+        buffer bo = {0}, bp = {0}, bs = {0};
         int err = get_buffer_fmt(ops, &bo, 4, 2, 2, 0, "sdf ops", "i");
         if (!err) {
             err = get_buffer(params, &bp, 8, 0, 0, 0, "sdf params");
@@ -339,7 +339,7 @@ static int fill_heightfields(tr_scene *s, PyObject *hfs) {
             Py_DECREF(t);
             return -1;
         }
-        buffer bs, bg = {0};
+        buffer bs = {0}, bg = {0};
         if (get_buffer(set, &bs, 8, K_HEIGHTFIELD, 0, 0, "heightfield settings")) {
             Py_DECREF(t);
             return -1;
@@ -549,7 +549,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
 }
 
 static int read_camera(PyObject *obj, tr_camera *cam) {
-    buffer b;
+    buffer b = {0};
     if (get_buffer(obj, &b, 8, K_CAMERA, 0, 0, "camera")) return -1;
     const double *r = b.view.buf;
     cam->type = (int32_t)r[0];
@@ -819,7 +819,7 @@ static PyObject *py_camera_ray(PyObject *self, PyObject *args) {
 }
 
 static int probe_sdf(PyObject *ops, PyObject *params, PyObject *set, tr_sdf *f, buffer *bo, buffer *bp) {
-    buffer bs;
+    buffer bs = {0};
     memset(f, 0, sizeof *f);
     if (get_buffer_fmt(ops, bo, 4, 2, 2, 0, "sdf ops", "i")) return -1;
     if (get_buffer(params, bp, 8, 0, 0, 0, "sdf params")) {
@@ -863,7 +863,7 @@ static PyObject *py_sdf_eval(PyObject *self, PyObject *args) {
     PyObject *ops, *params, *set, *pts, *out;
     if (!PyArg_ParseTuple(args, "OOOOO", &ops, &params, &set, &pts, &out)) return NULL;
     tr_sdf f;
-    buffer bo, bp, bx, by;
+    buffer bo = {0}, bp = {0}, bx = {0}, by = {0};
     if (probe_sdf(ops, params, set, &f, &bo, &bp)) return NULL;
     int err = get_buffer(pts, &bx, 8, 0, 3, 0, "points");
     Py_ssize_t n = err ? 0 : n_items(&bx) / 3;
@@ -895,7 +895,7 @@ static PyObject *py_sdf_march(PyObject *self, PyObject *args) {
                           &t0, &t1))
         return NULL;
     tr_sdf f;
-    buffer bo, bp;
+    buffer bo = {0}, bp = {0};
     if (probe_sdf(ops, params, set, &f, &bo, &bp)) return NULL;
     double t = 0.0;
     int64_t evals = 0;
@@ -932,7 +932,7 @@ static PyObject *py_offset_origin(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *po, *pn, *pd, *pe, *pout;
     if (!PyArg_ParseTuple(args, "OOOOO", &po, &pn, &pd, &pe, &pout)) return NULL;
-    buffer bp, bn, bd, be, bo;
+    buffer bp = {0}, bn = {0}, bd = {0}, be = {0}, bo = {0};
     if (get_buffer(po, &bp, 8, 0, 3, 0, "p")) return NULL;
     Py_ssize_t n = n_items(&bp) / 3;
     if (get_buffer(pn, &bn, 8, 3 * n, 3, 0, "ng")) {

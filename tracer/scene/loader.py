@@ -106,7 +106,7 @@ def _number(v: Any, path: str, ctx: _Ctx, meta: dict) -> float:
 
 def _bounds(x: float, path: str, ctx: _Ctx, meta: dict) -> None:
     def fmt(b: float) -> str:
-        return repr(int(b)) if float(b).is_integer() else repr(b)
+        return f"{b:g}"
     if meta.get("ge") is not None and not x >= meta["ge"]:
         raise ctx.err(path, f"must be >= {fmt(meta['ge'])}, got {x:g}")
     if meta.get("gt") is not None and not x > meta["gt"]:
