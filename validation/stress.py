@@ -494,6 +494,33 @@ def t_grazing_sdf(quick: bool) -> list[Result]:
                    wrong == 0 and worst_steps <= 4096 + 8 and not hit)]
 
 
+@stress("silhouettes of marched shapes")
+def t_silhouette(quick: bool) -> list[Result]:
+    """The sphere-traced sphere's silhouette against the exact one, in pixels (pixel-centre rays)."""
+    res = 128 if quick else 512
+    cam = T.PerspectiveCamera(position=(0, -4, 0), look_at=(0, 0, 0), fov=30)
+    from tracer.scene.pack import pack_camera
+    row = pack_camera(cam, res, res)
+    j, i = np.mgrid[0:res, 0:res]
+    rays = [_core.camera_ray(row, 2 * (x + 0.5) / res - 1, 1 - 2 * (y + 0.5) / res, 0.5, 0.5)
+            for y, x in zip(j.ravel(), i.ravel())]
+    o = np.array([r[0] for r in rays])
+    d = np.array([r[1] for r in rays])
+    b = np.linalg.norm(np.cross(-o, d), axis=1)      # impact parameter of the ray about the centre
+    pixel = 2 * math.tan(math.radians(15)) / res * math.sqrt(15.0)         # pixel size at the silhouette
+    out = []
+    for name, node in [("sphere", S.sphere(1.0)), ("sphere inside a smooth union far away",
+                                                    S.smooth_union(S.sphere(1.0), S.sphere(0.2).translate(0, 0, 3.0), k=0.05))]:
+        sc = tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Sdf(root=node))]))
+        mask = np.isfinite(tracer.intersect(sc, o, d)["t"])
+        wrong = mask != (b < 1.0)
+        worst = float((np.abs(b - 1.0) / pixel)[wrong].max()) if wrong.any() else 0.0
+        out.append(Result(f"sphere-traced silhouette ({name}) against the exact sphere",
+                          f"{int(wrong.sum())} of {res * res} pixels differ, the farthest {worst:.4f} px from it",
+                          "every difference within 0.5 px", worst <= 0.5))
+    return out
+
+
 # --------------------------------------------------------------------------- 13. bounds
 
 @stress("distance bounds of CSG, blends and repetition")
