@@ -66,7 +66,7 @@ def test_info_reports_features():
 @pytest.mark.parametrize("args,expect", [
     (["render", "nosuchscene"], "no built-in scene named 'nosuchscene'"),
     (["render", "missing.json"], "missing.json: file not found"),
-    (["render", "card", "--integrator", "path", "--size", "4x4"], "path integrator is not implemented yet"),
+    (["render", "card", "--integrator", "path", "--size", "4x4"], "the path integrator needs a physically based material"),
     (["render", "card", "--aov", "bogus"], "unknown AOV 'bogus'"),
     (["render", "card", "-o", "x.bmp2"], "unsupported output extension"),
     (["render", "card", "--spp", "0"], "spp must be"),

@@ -108,5 +108,5 @@ def test_bad_render_arguments_are_clear_errors():
         tracer.render(s, spp=1, width=4, height=4, aovs=["nope"])
     with pytest.raises(ValueError, match="sample_range"):
         tracer.render(s, spp=4, width=4, height=4, sample_range=(3, 9))
-    with pytest.raises(NotImplementedError, match="path"):
+    with pytest.raises(ValueError, match="physically based material"):
         tracer.render(s, integrator="path", width=4, height=4)

@@ -1,7 +1,8 @@
 """The `tracer` command line.
 
-    tracer render SCENE [-o OUT] [--spp N] [--size WxH] [--integrator raycast|whitted]
+    tracer render SCENE [-o OUT] [--spp N] [--size WxH] [--integrator raycast|whitted|path]
                         [--max-depth D] [--min-contribution C] [--threads T] [--seed S]
+                        [--rr-depth R] [--sampler stratified|independent]
                         [--aov depth,normal,albedo,object] [--card-ppm FILE] [--quiet]
     tracer scenes
     tracer info SCENE
@@ -46,11 +47,13 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--spp", type=int, help="samples per pixel")
     r.add_argument("--size", type=_size, help="image size WxH")
     r.add_argument("--integrator", choices=["raycast", "whitted", "path"], help="rendering algorithm "
-                   "(path: not implemented yet)")
+                   "(path: physically based, needs physically based materials)")
     r.add_argument("--max-depth", type=int, help="maximum recursive bounces")
     r.add_argument("--min-contribution", type=float, help="stop a ray branch once its weight is at most this")
     r.add_argument("--threads", type=int, help="worker threads (default: all cores)")
     r.add_argument("--seed", type=int, help="random seed")
+    r.add_argument("--rr-depth", type=int, help="path: Russian roulette from this depth on")
+    r.add_argument("--sampler", choices=["stratified", "independent"], help="sample pattern")
     r.add_argument("--aov", default="", help="comma-separated AOVs to write beside the image: "
                    "depth,normal,albedo,object")
     r.add_argument("--card-ppm", metavar="FILE",
@@ -113,7 +116,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     kw = {}
     if args.size:
         kw["width"], kw["height"] = args.size
-    for k in ("spp", "integrator", "max_depth", "min_contribution", "threads", "seed"):
+    for k in ("spp", "integrator", "max_depth", "min_contribution", "threads", "seed", "rr_depth", "sampler"):
         v = getattr(args, k)
         if v is not None:
             kw[k] = v

@@ -146,10 +146,27 @@ def _tiles(width: int, height: int, size: int) -> list[tuple[int, int, int, int]
             for y in range(0, height, size) for x in range(0, width, size)]
 
 
+def check_physically_based(scene: T.Scene) -> None:
+    """The path integrator needs radiometric materials and lights; say which part is not."""
+    for i, o in enumerate(scene.objects):
+        m = scene.materials.get(o.material, None) if isinstance(o.material, str) else o.material
+        if m is None and o.material == "default":
+            m = T.PhongMaterial()
+        if not isinstance(m, T.PBR_MATERIALS):
+            raise ValueError(f"objects[{i}] ({o.name or o.shape.type}): the path integrator needs a physically based "
+                             f"material (diffuse, conductor, roughconductor, dielectric), not {m.type}")
+    for i, l in enumerate(scene.lights):
+        if l.type in ("rect", "sphere"):
+            raise ValueError(f"lights[{i}]: {l.type} lights are the Whitted tracer's jittered lights; for path "
+                             "tracing give an object an emitter (objects[].emitter.radiance)")
+        if getattr(l, "falloff", "inverse_square") != "inverse_square":
+            raise ValueError(f"lights[{i}]: the path integrator needs the physical inverse_square falloff")
+
+
 def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, height: Optional[int] = None,
            spp: Optional[int] = None, integrator: Optional[str] = None, max_depth: Optional[int] = None,
            min_contribution: Optional[float] = None, seed: Optional[int] = None,
-           sampler: Optional[str] = None,
+           sampler: Optional[str] = None, rr_depth: Optional[int] = None,
            threads: Optional[int] = None, aovs: Iterable[str] = (),
            sample_range: Optional[tuple[int, int]] = None, tile_size: int = 32,
            progress: Optional[Callable[[float], None]] = None,
@@ -175,9 +192,12 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     min_contribution = rs.min_contribution if min_contribution is None else float(min_contribution)
     seed = rs.seed if seed is None else int(seed)
     if integrator not in INTEGRATOR:
-        if integrator == "path":
-            raise NotImplementedError("the path integrator is not implemented yet; use raycast or whitted")
         raise ValueError(f"integrator must be one of {', '.join(INTEGRATOR)}, got {integrator!r}")
+    if integrator == "path":
+        check_physically_based(sc)
+    rr_depth = int(rs.rr_depth if rr_depth is None else rr_depth)
+    if rr_depth < 1:
+        raise ValueError(f"rr_depth must be >= 1, got {rr_depth}")
     if width < 1 or height < 1 or width * height > (1 << 30):
         raise ValueError(f"bad image size {width}x{height}")
     if not 1 <= spp <= (1 << 24):
@@ -224,7 +244,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         x0, y0, x1, y1 = tile
         return _core.render_tile(compiled.handle, camera, width, height, x0, y0, x1, y1, spp, begin, end,
                                  seed, integ | (SAMPLERS[sampler] << 8), max_depth, min_contribution, mean, m2, bufs["depth"],
-                                 bufs["normal"], bufs["albedo"], bufs["object"], flag)
+                                 bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth)
 
     cancelled = False
     done = 0

@@ -7,7 +7,9 @@
  *          light sample, then reflection and refraction rays, recursively,
  *          stopped by the maximum depth AND by the ray's contribution (the
  *          product of the reflect/transmit weights along the path) falling
- *          to min_contribution or below.
+ *          to min_contribution or below.  On physically based materials the
+ *          smooth lobes get direct light only and delta lobes recurse.
+ * path:    physically based path tracing (path.c).
  */
 #ifndef TR_INTEGRATOR_H
 #define TR_INTEGRATOR_H
@@ -15,13 +17,14 @@
 #include "rng.h"
 #include "scene.h"
 
-typedef enum { TR_INTEGRATOR_RAYCAST = 0, TR_INTEGRATOR_WHITTED = 1 } tr_integrator_type;
+typedef enum { TR_INTEGRATOR_RAYCAST = 0, TR_INTEGRATOR_WHITTED = 1, TR_INTEGRATOR_PATH = 2 } tr_integrator_type;
 
 typedef struct {
     int32_t integrator;
     int32_t independent;     /* sampler: 0 stratified, 1 independent */
     int32_t max_depth;       /* recursive bounces after the eye ray (0: none) */
     double min_contribution; /* stop a branch once its weight's max <= this */
+    int32_t rr_depth;        /* path: Russian roulette from this depth on */
 } tr_integrator_settings;
 
 /* The sample's random numbers: stratified for the dimensions of the first
@@ -52,5 +55,9 @@ vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int s
 vec3 tr_raycast(const tr_scene *s, tr_ray ray, tr_sampler *smp, tr_aov *aov);
 vec3 tr_whitted(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, tr_sampler *smp,
                 tr_aov *aov);
+vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, tr_sampler *smp, tr_aov *aov);
+/* Direct light at a physically based surface: every delta light, one sample of each area
+ * emitter and of the environment, through shadow rays (used by whitted). */
+vec3 tr_direct_pbr(const tr_scene *s, const tr_hit *hit, vec3 wo, tr_sampler *smp);
 
 #endif

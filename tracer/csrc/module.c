@@ -22,12 +22,13 @@
 #include "scene.h"
 #include "shape.h"
 
-/* objects: type material mesh smooth | center[3] radius | normal[3] d |
- *          tangent[3] | bitangent[3] | to_world[12] | to_object[12] */
-#define K_OBJECT 42
+/* objects: type material mesh flags | center[3] radius | normal[3] d |
+ *          tangent[3] | bitangent[3] | to_world[12] | to_object[12] | radiance[3] */
+#define K_OBJECT 45
 /* materials: type color_texture ambient diffuse | specular[3] shininess |
- *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] */
-#define K_MATERIAL 19
+ *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] |
+ *            eta[3] | k[3] | alpha two_sided */
+#define K_MATERIAL 27
 /* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image */
 #define K_TEXTURE 12
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
@@ -463,6 +464,18 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         m->ior = r[14];
         m->fresnel = (int32_t)r[15];
         m->emission = row3(r + 16);
+        m->eta = row3(r + 19);
+        m->k = row3(r + 22);
+        m->alpha = r[25];
+        m->two_sided = r[26] != 0.0;
+        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_ROUGH_CONDUCTOR)) {
+            PyErr_Format(PyExc_ValueError, "material %d: unknown type %d", i, m->type);
+            err = -1;
+        }
+        if (!err && m->type == TR_MAT_ROUGH_CONDUCTOR && !(m->alpha > 0.0)) {
+            PyErr_Format(PyExc_ValueError, "material %d: roughness must be > 0", i);
+            err = -1;
+        }
     }
     for (int32_t i = 0; !err && i < s->n_objects; ++i) {
         const double *r = (const double *)bo.view.buf + (size_t)i * K_OBJECT;
@@ -485,6 +498,11 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         o->bitangent = row3(r + 15);
         memcpy(o->to_world.m, r + 18, sizeof(double) * 12);
         memcpy(o->to_object.m, r + 30, sizeof(double) * 12);
+        o->radiance = row3(r + 42);
+        if (!err && !v3_is_zero(o->radiance) && o->type != TR_SHAPE_SPHERE && o->type != TR_SHAPE_MESH) {
+            PyErr_Format(PyExc_ValueError, "object %d: only spheres and meshes can be area emitters", i);
+            err = -1;
+        }
         if (!err && (o->type < TR_SHAPE_PLANE || o->type > TR_SHAPE_HEIGHTFIELD)) {
             PyErr_Format(PyExc_ValueError, "object %d: unknown shape type %d", i, o->type);
             err = -1;
@@ -533,6 +551,12 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     Py_BEGIN_ALLOW_THREADS
     st = tr_scene_commit(s);
     Py_END_ALLOW_THREADS
+    if (st == TR_ERR_INVALID) {
+        tr_scene_free(s);
+        free(s);
+        PyErr_SetString(PyExc_ValueError, "scene could not be built: an area emitter has zero area");
+        return NULL;
+    }
     if (st != TR_OK) {
         tr_scene_free(s);
         free(s);
@@ -573,13 +597,13 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     tr_tile_job job;
     memset(&job, 0, sizeof job);
     unsigned long long seed;
-    int integrator, max_depth;
+    int integrator, max_depth, rr_depth = 1 << 30;
     double min_contribution;
     unsigned int spp, begin, end;
-    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO", &cap, &camera, &job.width, &job.height,
+    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO|i", &cap, &camera, &job.width, &job.height,
                           &job.x0, &job.y0, &job.x1, &job.y1, &spp, &begin, &end, &seed,
                           &integrator, &max_depth, &min_contribution, &mean, &m2, &depth, &normal,
-                          &albedo, &object, &cancel))
+                          &albedo, &object, &cancel, &rr_depth))
         return NULL;
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
@@ -591,7 +615,8 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     }
     int independent = (integrator >> 8) & 1; /* bit 8: the independent sampler */
     integrator &= 0xFF;
-    if (integrator != TR_INTEGRATOR_RAYCAST && integrator != TR_INTEGRATOR_WHITTED) {
+    if (integrator != TR_INTEGRATOR_RAYCAST && integrator != TR_INTEGRATOR_WHITTED &&
+        integrator != TR_INTEGRATOR_PATH) {
         PyErr_SetString(PyExc_ValueError, "render_tile: unknown integrator");
         return NULL;
     }
@@ -605,6 +630,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     job.settings.independent = independent;
     job.settings.max_depth = max_depth;
     job.settings.min_contribution = min_contribution;
+    job.settings.rr_depth = rr_depth;
     Py_ssize_t npx = (Py_ssize_t)job.width * job.height;
     buffer bmean = {0}, bm2 = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0};
     int err = get_buffer(mean, &bmean, 4, 3 * npx, 0, 1, "mean");

@@ -25,6 +25,7 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
         aov->object = -1;
     }
     if (job->settings.integrator == TR_INTEGRATOR_RAYCAST) return tr_raycast(s, ray, &smp, aov);
+    if (job->settings.integrator == TR_INTEGRATOR_PATH) return tr_path(s, ray, &job->settings, &smp, aov);
     return tr_whitted(s, ray, &job->settings, &smp, aov);
 }
 

@@ -48,6 +48,8 @@ typedef struct {
     /* meshes, SDFs, height fields: object -> world and its inverse */
     tr_xform to_world, to_object;
     float bounds[6]; /* world bounds (min xyz, max xyz); planes and some SDFs are unbounded */
+    vec3 radiance;   /* area emitter on this shape (W/m^2/sr, one-sided, along the normal); 0: none */
+    int32_t emitter; /* index into the scene's area emitters, -1 if none */
 } tr_object;
 
 /* ---- textures ---- */
@@ -66,7 +68,15 @@ typedef struct {
 } tr_image;
 
 /* ---- materials ---- */
-typedef enum { TR_MAT_PHONG = 0, TR_MAT_BLINN_PHONG = 1 } tr_material_type;
+typedef enum {
+    TR_MAT_PHONG = 0,
+    TR_MAT_BLINN_PHONG = 1,
+    /* physically based (bsdf.h) */
+    TR_MAT_DIFFUSE = 2,
+    TR_MAT_CONDUCTOR = 3,
+    TR_MAT_DIELECTRIC = 4,
+    TR_MAT_ROUGH_CONDUCTOR = 5
+} tr_material_type;
 typedef enum { TR_FRESNEL_NONE = 0, TR_FRESNEL_SCHLICK = 1, TR_FRESNEL_EXACT = 2 } tr_fresnel;
 
 typedef struct {
@@ -80,6 +90,12 @@ typedef struct {
     double ior;
     int32_t fresnel;
     vec3 emission;
+    /* physically based materials: color_texture is the reflectance, specular the
+     * specular reflectance, transmissivity the specular transmittance, ior the
+     * interior / exterior index ratio */
+    vec3 eta, k;     /* conductor complex index */
+    double alpha;    /* GGX roughness */
+    int32_t two_sided;
 } tr_material;
 
 /* ---- lights ---- */
@@ -130,6 +146,14 @@ typedef struct {
     double near_clip;
 } tr_camera;
 
+/* An area emitter: an object with radiance, sampled uniformly by area. */
+typedef struct {
+    int32_t object;
+    double area;     /* world-space area */
+    double *cdf;     /* meshes: cumulative world area per triangle (n_faces entries) */
+    int64_t n;
+} tr_area_emitter;
+
 typedef struct {
     tr_object *objects;
     int32_t n_objects;
@@ -155,6 +179,8 @@ typedef struct {
     int32_t n_lights;
     tr_background background;
     vec3 ambient; /* scene ambient light La, times each material's ka */
+    tr_area_emitter *emitters;
+    int32_t n_emitters;
     tr_camera camera;
 } tr_scene;
 

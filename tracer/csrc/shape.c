@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "emitter.h"
 #include "shape.h"
 
 static inline int object_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray,
@@ -147,6 +148,12 @@ tr_status tr_scene_commit(tr_scene *s) {
         memcpy(boxes + 6 * nb, o->bounds, sizeof o->bounds);
         bounded[nb++] = i;
     }
+    tr_status est = tr_emitters_commit(s);
+    if (est != TR_OK) {
+        free(bounded);
+        free(boxes);
+        return est;
+    }
     tr_status st = tr_bvh_build(&s->top, boxes, nb, 2);
     free(boxes);
     if (st != TR_OK) {
@@ -183,6 +190,8 @@ void tr_scene_free(tr_scene *s) {
     free(s->heightfields);
     free(s->bounded);
     tr_bvh_free(&s->top);
+    for (int32_t i = 0; i < s->n_emitters; ++i) free(s->emitters[i].cdf);
+    free(s->emitters);
     free(s->materials);
     free(s->textures);
     free(s->images);

@@ -198,6 +198,8 @@ def _union(options: tuple, v: Any, path: str, ctx: _Ctx, meta: dict) -> Any:
         tag = v.get("type")
         if tag is None and len(tagged) == 1:
             return _dataclass(tagged[0], v, path, ctx)
+        if tag is None and T.PhongMaterial in tagged:
+            return _dataclass(T.PhongMaterial, v, path, ctx)   # a material's type defaults to phong
         if tag is None:
             raise ctx.err(_join(path, "type"), f"missing; one of {', '.join(map(repr, by_tag))}")
         if not isinstance(tag, str) or tag not in by_tag:
@@ -388,6 +390,9 @@ def check_scene(scene: T.Scene, file: str = "") -> None:
                 raise ctx.err(_join(p, "transform"), "spheres accept only rotation, uniform scale and translation")
         if isinstance(o.shape, T.Mesh) and o.shape.data is None:
             raise ctx.err(_join(p, "shape"), "mesh has neither a loaded file nor data")
+        if o.emitter is not None and not isinstance(o.shape, (T.Sphere, T.Mesh)):
+            raise ctx.err(_join(p, "emitter"), f"only spheres and meshes can be area emitters, not {o.shape.type}")
+
 
 
 def scene_from_dict(data: Any, file: str = "", base_dir: str = ".") -> T.Scene:

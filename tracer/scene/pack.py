@@ -12,20 +12,20 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 42, 19, 12, 21, 8, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 27, 12, 21, 8, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
 HF_SOURCE = {"grid": 0, "fbm": 1, "sines": 2}
 HF_METHOD = {"fixed": 0, "adaptive": 1, "safe": 2}
 TEXTURE = {"constant": 0, "checker": 1, "image": 2}
-MATERIAL = {"phong": 0, "blinn_phong": 1}
+MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielectric": 4, "roughconductor": 5}
 FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
 LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4}
 BACKGROUND = {"constant": 0, "sky": 1, "envmap": 2}
 CAMERA = {"perspective": 0, "orthographic": 1}
 APERTURE = {"disk": 0, "square": 1}
-INTEGRATOR = {"raycast": 0, "whitted": 1}
+INTEGRATOR = {"raycast": 0, "whitted": 1, "path": 2}
 
 DEFAULT_MATERIAL = T.PhongMaterial()
 
@@ -92,17 +92,29 @@ def pack_scene(scene: T.Scene) -> Packed:
     materials: list[np.ndarray] = []
     mat_index: dict[int, int] = {}
 
-    def material(m: T.PhongMaterial) -> int:
+    def material(m) -> int:
         if id(m) in mat_index:
             return mat_index[id(m)]
         row = np.zeros(K_MATERIAL)
         row[0] = MATERIAL[m.type]
-        row[1] = texture(m.color)
-        row[2], row[3] = m.ambient, m.diffuse
-        row[4:7], row[7] = m.specular, m.shininess
-        row[8:11], row[11:14] = m.reflectivity, m.transmissivity
-        row[14], row[15] = m.ior, FRESNEL[m.fresnel]
-        row[16:19] = m.emission
+        if isinstance(m, T.PhongMaterial):
+            row[1] = texture(m.color)
+            row[2], row[3] = m.ambient, m.diffuse
+            row[4:7], row[7] = m.specular, m.shininess
+            row[8:11], row[11:14] = m.reflectivity, m.transmissivity
+            row[14], row[15] = m.ior, FRESNEL[m.fresnel]
+            row[16:19] = m.emission
+        elif isinstance(m, T.DiffuseMaterial):
+            row[1], row[3], row[26] = texture(m.reflectance), 1.0, float(m.two_sided)
+        elif isinstance(m, (T.ConductorMaterial, T.RoughConductorMaterial)):
+            row[1] = texture((0.0, 0.0, 0.0))
+            row[4:7], row[19:22], row[22:25] = m.specular_reflectance, m.eta, m.k
+            row[25] = getattr(m, "alpha", 0.0)
+            row[26] = float(m.two_sided)
+        elif isinstance(m, T.DielectricMaterial):
+            row[1] = texture((0.0, 0.0, 0.0))
+            row[4:7], row[11:14] = m.specular_reflectance, m.specular_transmittance
+            row[14] = m.int_ior / m.ext_ior
         materials.append(row)
         mat_index[id(m)] = len(materials) - 1
         return mat_index[id(m)]
@@ -126,6 +138,8 @@ def pack_scene(scene: T.Scene) -> Packed:
         row[0] = SHAPE[shape.type]
         row[18:30] = np.eye(4)[:3].ravel()
         row[30:42] = np.eye(4)[:3].ravel()
+        if o.emitter is not None:
+            row[42:45] = o.emitter.radiance
         if isinstance(shape, T.Sphere):
             c = M @ np.array([*shape.center, 1.0])
             scale = float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
@@ -200,8 +214,10 @@ def pack_scene(scene: T.Scene) -> Packed:
         "lights": sorted({l.type for l in scene.lights}),
         "textures": sorted({("checker" if r[0] == 1 else "image") for r in textures if r[0] != 0}),
         "background": b.type,
-        "reflection": any(np.any(r[8:11] > 0) for r in materials),
+        "reflection": any(np.any(r[8:11] > 0) or r[0] in (3, 4, 5) for r in materials),
         "refraction": any(np.any(r[11:14] > 0) for r in materials),
+        "area_emitters": sum(o.emitter is not None for o in scene.objects),
+        "physically_based": all(r[0] >= 2 for r in materials) if materials else False,
         "soft_shadows": any(l.type in ("rect", "sphere") for l in scene.lights),
         "depth_of_field": isinstance(scene.camera, T.PerspectiveCamera) and scene.camera.aperture_radius > 0,
     }

@@ -157,7 +157,51 @@ class PhongMaterial:
     emission: Color = param((0.0, 0.0, 0.0), "self-emitted colour, added unshadowed", kind="color")
 
 
-Material = PhongMaterial
+@dataclass
+class DiffuseMaterial:
+    """Physically based Lambertian reflector (Mitsuba's `diffuse`): f = reflectance / pi."""
+    type: Literal["diffuse"] = param("diffuse", "material kind")
+    reflectance: Union[Color, Texture] = param((0.5, 0.5, 0.5), "albedo rho (RGB or a texture)", kind="color")
+    two_sided: bool = param(True, "reflect on both sides (Mitsuba's twosided); false: black from behind")
+
+
+@dataclass
+class ConductorMaterial:
+    """Smooth conductor (Mitsuba's `conductor`): a perfect mirror weighted by the conductor
+    Fresnel term of the complex index eta + i k; eta = 0, k = 1 is Mitsuba's "none", a 100 %
+    mirror, then tinted by specular_reflectance."""
+    type: Literal["conductor"] = param("conductor", "material kind")
+    specular_reflectance: Color = param((1.0, 1.0, 1.0), "specular reflectance factor", kind="color")
+    eta: Color = param((0.0, 0.0, 0.0), "real part of the complex index (per channel)", kind="color")
+    k: Color = param((1.0, 1.0, 1.0), "imaginary part (absorption), per channel", kind="color")
+    two_sided: bool = param(True, "reflect on both sides")
+
+
+@dataclass
+class RoughConductorMaterial:
+    """Rough conductor with GGX microfacets and Smith shadowing (Mitsuba's `roughconductor`,
+    distribution ggx, alpha as Mitsuba defines it)."""
+    type: Literal["roughconductor"] = param("roughconductor", "material kind")
+    alpha: float = param(0.1, "GGX roughness alpha", gt=0.0, le=1.0)
+    specular_reflectance: Color = param((1.0, 1.0, 1.0), "specular reflectance factor", kind="color")
+    eta: Color = param((0.0, 0.0, 0.0), "real part of the complex index", kind="color")
+    k: Color = param((1.0, 1.0, 1.0), "imaginary part (absorption)", kind="color")
+    two_sided: bool = param(True, "reflect on both sides")
+
+
+@dataclass
+class DielectricMaterial:
+    """Smooth dielectric (Mitsuba's `dielectric`): exact Fresnel, reflection chosen with
+    probability F and refraction otherwise, transmitted radiance scaled by 1 / eta^2."""
+    type: Literal["dielectric"] = param("dielectric", "material kind")
+    int_ior: float = param(1.5, "index of refraction inside", gt=0.0, le=10.0)
+    ext_ior: float = param(1.0, "index of refraction outside", gt=0.0, le=10.0)
+    specular_reflectance: Color = param((1.0, 1.0, 1.0), "reflection factor", kind="color")
+    specular_transmittance: Color = param((1.0, 1.0, 1.0), "transmission factor", kind="color")
+
+
+PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial)
+Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial]
 
 
 # --------------------------------------------------------------------------- shapes
@@ -493,10 +537,19 @@ Shape = Union[Sphere, Plane, Mesh, Sdf, Heightfield]
 
 
 @dataclass
+class AreaEmitter:
+    """Makes a sphere or mesh an area light (Mitsuba's `area`): it emits `radiance`
+    (W/m^2/sr) from its front side (along the shape's normal) only."""
+    radiance: Color = param((1.0, 1.0, 1.0), "emitted radiance", unit="W/m^2/sr", kind="color")
+
+
+@dataclass
 class Object:
     """A shape with a material, placed in the world by `transform`."""
     shape: Shape = required("the geometry")
     material: Union[str, Material] = param("default", "a name from `materials`, or an inline material")
+    emitter: Optional[AreaEmitter] = param(None, "makes this object an area light (physically based "
+                                           "integrators; spheres and meshes only)")
     transform: Matrix4 = param(IDENTITY, "object -> world, 16 numbers, row-major 4x4; "
                                "spheres accept only similarity transforms", kind="matrix")
     name: str = param("", "label shown by `tracer info` and in error messages")
@@ -610,9 +663,12 @@ class RenderSettings:
     width: int = param(640, "image width", unit="px", ge=1, le=65536)
     height: int = param(480, "image height", unit="px", ge=1, le=65536)
     spp: int = param(16, "samples per pixel (stratified jitter, box filter)", ge=1, le=1 << 24)
-    # "path" (physically based path tracing) is not implemented yet: see README, "Status".
-    integrator: Literal["raycast", "whitted"] = param("whitted", "rendering algorithm")
-    max_depth: int = param(8, "maximum recursive bounces after the eye ray", ge=0, le=1024)
+    integrator: Literal["raycast", "whitted", "path"] = param(
+        "whitted", "rendering algorithm; path needs physically based materials and lights")
+    max_depth: int = param(8, "whitted: maximum recursive bounces after the eye ray; path: Mitsuba's "
+                           "max_depth (1: emitters only, 2: direct light, ...)", ge=0, le=1024)
+    rr_depth: int = param(5, "path: Russian roulette from this depth on (Mitsuba's rr_depth; set above "
+                          "max_depth to turn it off)", ge=1, le=1 << 20)
     min_contribution: float = param(1e-3, "stop a ray branch once its weight is at most this", ge=0.0)
     seed: int = param(0, "random seed; the image is a function of it", ge=0, le=2**63 - 1)
     sampler: Literal["stratified", "independent"] = param(

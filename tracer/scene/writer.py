@@ -64,11 +64,17 @@ def scene_to_dict(scene: T.Scene, *, for_validation: bool = False,
     return d
 
 
+def _texture_field(m) -> str | None:
+    """The field of a material that may hold a texture."""
+    return "color" if isinstance(m, T.PhongMaterial) else ("reflectance" if isinstance(m, T.DiffuseMaterial) else None)
+
+
 def _image_owners(scene: T.Scene) -> list:
     owners = []
     for m in list(scene.materials.values()) + [o.material for o in scene.objects if not isinstance(o.material, str)]:
-        if isinstance(m.color, T.ImageTexture):
-            owners.append(m.color)
+        f = _texture_field(m)
+        if f and isinstance(getattr(m, f), T.ImageTexture):
+            owners.append(getattr(m, f))
     if isinstance(scene.background, T.EnvmapBackground):
         owners.append(scene.background)
     return owners
@@ -79,11 +85,15 @@ def _patch_images(scene: T.Scene, d: dict, image_files: dict[int, str] | None) -
         if owner.pixels is not None:
             node["file"] = (image_files or {}).get(id(owner.pixels)) or owner.file or "<memory>"
     for name, m in scene.materials.items():
-        if isinstance(m.color, T.ImageTexture):
-            patch(d["materials"][name]["color"], m.color)
+        f = _texture_field(m)
+        if f and isinstance(getattr(m, f), T.ImageTexture):
+            patch(d["materials"][name][f], getattr(m, f))
     for i, o in enumerate(scene.objects):
-        if not isinstance(o.material, str) and isinstance(o.material.color, T.ImageTexture):
-            patch(d["objects"][i]["material"]["color"], o.material.color)
+        if isinstance(o.material, str):
+            continue
+        f = _texture_field(o.material)
+        if f and isinstance(getattr(o.material, f), T.ImageTexture):
+            patch(d["objects"][i]["material"][f], getattr(o.material, f))
     if isinstance(scene.background, T.EnvmapBackground):
         patch(d["background"], scene.background)
 

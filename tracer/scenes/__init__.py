@@ -385,3 +385,43 @@ def twist_scene() -> T.Scene:
         T.Object(name="bend", shape=T.Sdf(root=bent), material=mat2,
                  transform=(1, 0, 0, 1.0, 0, 1, 0, 0, 0, 0, 1, 0.6, 0, 0, 0, 1)),
     ], cam, size=(480, 360), spp=8)
+
+
+# --------------------------------------------------------------------------- physically based
+
+@_scene("cornell-pbr", "the Cornell box with physically based materials and an area emitter (path)")
+def cornell_pbr() -> T.Scene:
+    s = cornell()
+    s.materials = {"white": T.DiffuseMaterial(reflectance=(0.73, 0.73, 0.73)),
+                   "red": T.DiffuseMaterial(reflectance=(0.63, 0.065, 0.05)),
+                   "green": T.DiffuseMaterial(reflectance=(0.14, 0.45, 0.091))}
+    lamp = s.objects[-1]
+    lamp.material = T.DiffuseMaterial(reflectance=(0.78, 0.78, 0.78))
+    # area emitters are one-sided: make the lamp's winding face down, into the box
+    pos = lamp.shape.data.positions.copy()
+    faces = lamp.shape.data.faces.copy()
+    a, b, c = pos[faces[0]].astype(float)
+    if np.cross(b - a, c - a)[2] > 0:
+        faces = faces[:, ::-1].copy()
+    lamp.shape = T.Mesh(data=T.TriangleMesh(positions=pos, faces=faces), smooth=False)
+    lamp.emitter = T.AreaEmitter(radiance=(17.0, 12.0, 4.0))
+    s.lights = []
+    s.ambient = (0.0, 0.0, 0.0)
+    s.render = T.RenderSettings(width=256, height=256, spp=64, integrator="path", max_depth=8, rr_depth=5)
+    return s
+
+
+@_scene("materials", "diffuse, mirror, glass and rough metal spheres under a sky and a sun (path)")
+def materials_scene() -> T.Scene:
+    mats = {"floor": T.DiffuseMaterial(reflectance=(0.6, 0.6, 0.6)),
+            "diffuse": T.DiffuseMaterial(reflectance=(0.8, 0.25, 0.2)),
+            "mirror": T.ConductorMaterial(),
+            "glass": T.DielectricMaterial(int_ior=1.5),
+            "gold": T.RoughConductorMaterial(alpha=0.15, eta=(0.143, 0.374, 1.442), k=(3.983, 2.385, 1.603))}
+    objs = [T.Object(name="floor", shape=T.Mesh(data=G.quads([[(-6, -6, 0), (6, -6, 0), (6, 6, 0), (-6, 6, 0)]]), smooth=False), material="floor")]
+    for i, name in enumerate(["diffuse", "mirror", "glass", "gold"]):
+        objs.append(T.Object(name=name, shape=T.Sphere(center=(-1.65 + 1.1 * i, 0, 0.5), radius=0.5), material=name))
+    return T.Scene(camera=T.PerspectiveCamera(position=(0, -5, 2), look_at=(0, 0, 0.45), fov=38),
+                   render=T.RenderSettings(width=480, height=270, spp=64, integrator="path", max_depth=8),
+                   background=T.ConstantBackground(color=(0.5, 0.6, 0.8)), materials=mats, objects=objs,
+                   lights=[T.DirectionalLight(direction=(-0.4, 0.5, -0.8), irradiance=2.5)])

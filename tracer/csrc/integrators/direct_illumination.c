@@ -9,6 +9,8 @@
  * a light behind the geometric surface contributes nothing.  Shadow rays treat
  * every surface as opaque (glass too, as Mitsuba's ray_test does).
  */
+#include "../bsdf.h"
+#include "../emitter.h"
 #include "../integrator.h"
 #include "../light.h"
 #include "../material.h"
@@ -71,4 +73,29 @@ vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int s
         color = v3_add(color, v3_scale(sum, 1.0 / ns));
     }
     return color;
+}
+
+vec3 tr_direct_pbr(const tr_scene *s, const tr_hit *hit, vec3 wo, tr_sampler *smp) {
+    const tr_material *m = &s->materials[s->objects[hit->object].material];
+    if (!tr_bsdf_has_smooth(m)) return v3(0, 0, 0);
+    /* the lights one by one: select each in turn through the uniform selection's u0 */
+    int32_t n = tr_emitter_count(s);
+    vec3 sum = v3(0, 0, 0);
+    for (int32_t k = 0; k < n; ++k) {
+        tr_emitter_sample es;
+        double u0 = (k + tr_rng_1d(&smp->rng)) / n;
+        if (!tr_emitter_sample_at(s, hit->p, u0, tr_rng_1d(&smp->rng), tr_rng_1d(&smp->rng), &es)) continue;
+        vec3 f = tr_bsdf_eval(s, m, hit, wo, es.wi);
+        if (v3_is_zero(f) || v3_is_zero(es.L)) continue;
+        tr_ray sr;
+        sr.o = tr_offset_origin(hit->p, hit->ng, es.wi, hit->err);
+        sr.d = es.wi;
+        sr.tmin = 0.0;
+        sr.tmax = isfinite(es.dist) ? es.dist * (1.0 - 1e-7) : TR_INF;
+        if (tr_occluded(s, &sr)) continue;
+        /* es.L / es.pdf carries 1 / (1/n): taking every light once removes that factor */
+        vec3 c = es.delta ? v3_mul(f, es.L) : v3_scale(v3_mul(f, es.L), 1.0 / es.pdf);
+        sum = v3_add(sum, v3_scale(c, 1.0 / n));
+    }
+    return sum;
 }

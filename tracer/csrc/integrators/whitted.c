@@ -17,6 +17,8 @@
  * reflection all of kt goes to the reflected ray, whatever the Fresnel mode.
  */
 #include "../background.h"
+#include "../bsdf.h"
+#include "../emitter.h"
 #include "../integrator.h"
 #include "../material.h"
 #include "../shape.h"
@@ -27,6 +29,36 @@ static vec3 trace(const tr_scene *s, tr_ray ray, const tr_integrator_settings *s
     if (!tr_intersect(s, &ray, &hit)) return tr_background_eval(s, ray.d);
     if (depth == 0) tr_fill_aov(s, &hit, aov);
     const tr_material *m = &s->materials[s->objects[hit.object].material];
+    if (tr_material_is_pbr(m)) {
+        /* physically based: emission, direct light on the smooth lobes, delta lobes recurse */
+        vec3 wo = v3_neg(ray.d);
+        vec3 color = v3_add(tr_area_radiance(s, &hit, ray.d), tr_direct_pbr(s, &hit, wo, smp));
+        if (depth >= set->max_depth || tr_bsdf_has_smooth(m)) return color;
+        /* conductor: one branch; dielectric: both, weighted by F and (1 - F) / eta^2 */
+        for (int branch = 0; branch < (m->type == TR_MAT_DIELECTRIC ? 2 : 1); ++branch) {
+            tr_bsdf_sample bs;
+            /* u0 picks the branch deterministically: below F reflects, above refracts */
+            double F = 1.0;
+            if (m->type == TR_MAT_DIELECTRIC) {
+                double ci = v3_dot(wo, hit.ns);
+                int entering = ci > 0.0;
+                F = tr_fresnel_dielectric(fabs(ci), entering ? 1.0 : m->ior, entering ? m->ior : 1.0);
+                if ((branch == 0 && !(F > 0.0)) || (branch == 1 && !(F < 1.0))) continue;
+            }
+            double u0 = branch == 0 ? 0.0 : 1.0 - 1e-12;
+            if (!tr_bsdf_draw(s, m, &hit, wo, u0, 0.5, 0.5, &bs)) continue;
+            vec3 w = m->type == TR_MAT_DIELECTRIC ? v3_scale(bs.weight, branch == 0 ? F : 1.0 - F) : bs.weight;
+            vec3 ww = v3_mul(weight, w);
+            if (!(v3_max_comp(ww) > set->min_contribution)) continue;
+            tr_ray r;
+            r.d = bs.wi;
+            r.o = tr_offset_origin(hit.p, hit.ng, r.d, hit.err);
+            r.tmin = 0.0;
+            r.tmax = TR_INF;
+            color = v3_add(color, v3_mul(w, trace(s, r, set, smp, aov, depth + 1, ww)));
+        }
+        return color;
+    }
     vec3 color = tr_direct_illumination(s, &hit, v3_neg(ray.d), 1, smp, depth == 0);
     if (depth >= set->max_depth) return color;
 

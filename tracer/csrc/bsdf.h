@@ -1,0 +1,39 @@
+/* bsdf.h: physically based materials, with sample / eval / pdf designed together.
+ *
+ * Conventions follow Mitsuba 3 (so the validation can compare like with like):
+ *   eval(wo, wi) returns f(wo, wi) |cos theta_i|, the BSDF times the cosine;
+ *   sample returns wi, its pdf (solid angle) and weight = eval / pdf;
+ *   radiance crossing a dielectric interface is scaled by 1 / eta^2;
+ *   "diffuse" is rho / pi; one-sided materials are black from behind, two-sided ones
+ *   (Mitsuba's twosided wrapper) mirror the lobe to the side the light arrives from.
+ * Directions are unit vectors pointing away from the surface (wo toward the viewer).
+ */
+#ifndef TR_BSDF_H
+#define TR_BSDF_H
+
+#include "scene.h"
+
+typedef struct {
+    vec3 wi;
+    vec3 weight; /* f cos / pdf (for delta lobes: the lobe's weight) */
+    double pdf;  /* solid-angle pdf; 0 for delta lobes */
+    int delta;   /* 1 for a specular (delta) lobe */
+    double eta;  /* relative index crossed (1 for reflection): Russian roulette uses it */
+} tr_bsdf_sample;
+
+int tr_material_is_pbr(const tr_material *m);
+/* Has a non-delta lobe: next-event estimation is worth it. */
+int tr_bsdf_has_smooth(const tr_material *m);
+
+vec3 tr_bsdf_eval(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
+double tr_bsdf_pdf(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
+int tr_bsdf_draw(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
+                   double u1, double u2, tr_bsdf_sample *out);
+
+/* Building blocks (also probed by the tests). */
+void tr_frame(vec3 n, vec3 *s, vec3 *t);
+vec3 tr_fresnel_conductor(double cos_i, vec3 eta, vec3 k);
+double tr_ggx_d(double cos_h, double alpha);
+double tr_ggx_g1(double cos_v, double alpha);
+
+#endif

@@ -1,0 +1,37 @@
+/* emitter.h: lights for the physically based integrators, in Mitsuba 3's units.
+ *
+ *   point        intensity I (W/sr): radiance arriving I / r^2 (a delta light)
+ *   spot         the same, times Mitsuba's angular falloff (lights/spot.c)
+ *   directional  irradiance E (W/m^2) from a fixed direction (delta)
+ *   area         radiance L (W/m^2/sr) on any bounded shape, one-sided: emitted only
+ *                toward the side the shape's normal points to; sampled uniformly by area
+ *   environment  the constant or image background as radiance from every direction,
+ *                sampled uniformly over the sphere
+ * One light is chosen uniformly per next-event estimate, like Mitsuba's path.
+ */
+#ifndef TR_EMITTER_H
+#define TR_EMITTER_H
+
+#include "scene.h"
+
+typedef struct {
+    vec3 wi;       /* unit direction to the light */
+    double dist;   /* distance to the sampled point (inf for directional / environment) */
+    vec3 L;        /* radiance (or radiance / pdf for delta lights, see `delta`) */
+    double pdf;    /* solid-angle pdf of this sample, including the light selection */
+    int delta;     /* 1: delta light, L already divided by the pdf */
+} tr_emitter_sample;
+
+/* Number of lights the path integrator samples among. */
+int32_t tr_emitter_count(const tr_scene *s);
+int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double u2, tr_emitter_sample *out);
+/* Radiance leaving an emitter hit toward -d, and the pdf NEE would have sampled it with. */
+vec3 tr_area_radiance(const tr_scene *s, const tr_hit *hit, vec3 d);
+double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin);
+vec3 tr_environment(const tr_scene *s, vec3 d);
+double tr_environment_pdf(const tr_scene *s);
+int tr_has_environment(const tr_scene *s);
+
+tr_status tr_emitters_commit(tr_scene *s);
+
+#endif

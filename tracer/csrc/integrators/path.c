@@ -1,0 +1,88 @@
+/* path.c: unidirectional path tracing with next-event estimation and multiple
+ * importance sampling (power heuristic), Russian roulette, and Mitsuba 3's meaning of
+ * max_depth: 1 shows only emitters seen directly, 2 adds direct illumination, and so on
+ * (the path stops once depth + 1 >= max_depth; a value < 0 means no limit).
+ *
+ * At every vertex: add the emission hit (MIS-weighted against the light sampling that
+ * could have found it, unless the previous bounce was a delta lobe); if the material has
+ * a smooth lobe, sample one light uniformly and add its contribution through a shadow
+ * ray (MIS-weighted against BSDF sampling, unless the light is a delta light); sample
+ * the BSDF to continue.  From rr_depth on, continue with probability
+ * q = min(max(throughput) eta^2, 0.95) and divide by q (unbiased).
+ */
+#include "../bsdf.h"
+#include "../emitter.h"
+#include "../integrator.h"
+#include "../shape.h"
+
+static inline double mis(double a, double b) {
+    a *= a;
+    b *= b;
+    return a + b > 0.0 ? a / (a + b) : 0.0;
+}
+
+vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, tr_sampler *smp, tr_aov *aov) {
+    vec3 L = v3(0, 0, 0), beta = v3(1, 1, 1);
+    double prev_pdf = 0.0, eta2 = 1.0;
+    int prev_delta = 1;
+    int64_t max_depth = set->max_depth < 0 ? INT64_MAX : set->max_depth;
+    for (int64_t depth = 0;; ++depth) {
+        tr_hit hit;
+        if (!tr_intersect(s, &ray, &hit)) {
+            if (tr_has_environment(s)) {
+                double w = prev_delta ? 1.0 : mis(prev_pdf, tr_environment_pdf(s));
+                L = v3_add(L, v3_scale(v3_mul(beta, tr_environment(s, ray.d)), w));
+            }
+            break;
+        }
+        if (depth == 0) tr_fill_aov(s, &hit, aov);
+        const tr_material *m = &s->materials[s->objects[hit.object].material];
+        vec3 Le = tr_area_radiance(s, &hit, ray.d);
+        if (!v3_is_zero(Le)) {
+            double w = prev_delta ? 1.0 : mis(prev_pdf, tr_area_pdf(s, &hit, ray.o));
+            L = v3_add(L, v3_scale(v3_mul(beta, Le), w));
+        }
+        if (depth + 1 >= max_depth || !tr_material_is_pbr(m)) break;
+        vec3 wo = v3_neg(ray.d);
+        if (tr_bsdf_has_smooth(m)) {
+            tr_emitter_sample es;
+            double u0 = tr_rng_1d(&smp->rng), u1 = tr_rng_1d(&smp->rng), u2 = tr_rng_1d(&smp->rng);
+            if (tr_emitter_sample_at(s, hit.p, u0, u1, u2, &es)) {
+                vec3 f = tr_bsdf_eval(s, m, &hit, wo, es.wi);
+                if (!v3_is_zero(f) && !v3_is_zero(es.L)) {
+                    tr_ray sr;
+                    sr.o = tr_offset_origin(hit.p, hit.ng, es.wi, hit.err);
+                    sr.d = es.wi;
+                    sr.tmin = 0.0;
+                    sr.tmax = isfinite(es.dist) ? es.dist * (1.0 - 1e-7) : TR_INF;
+                    if (!tr_occluded(s, &sr)) {
+                        if (es.delta) {
+                            L = v3_add(L, v3_mul(beta, v3_mul(f, es.L)));
+                        } else {
+                            double w = mis(es.pdf, tr_bsdf_pdf(s, m, &hit, wo, es.wi));
+                            L = v3_add(L, v3_scale(v3_mul(beta, v3_mul(f, es.L)), w / es.pdf));
+                        }
+                    }
+                }
+            }
+        }
+        tr_bsdf_sample bs;
+        double u0 = tr_rng_1d(&smp->rng), u1 = tr_rng_1d(&smp->rng), u2 = tr_rng_1d(&smp->rng);
+        if (!tr_bsdf_draw(s, m, &hit, wo, u0, u1, u2, &bs)) break;
+        beta = v3_mul(beta, bs.weight);
+        if (v3_is_zero(beta) || !isfinite(beta.x + beta.y + beta.z)) break;
+        prev_delta = bs.delta;
+        prev_pdf = bs.pdf;
+        eta2 *= bs.eta * bs.eta;
+        ray.o = tr_offset_origin(hit.p, hit.ng, bs.wi, hit.err);
+        ray.d = bs.wi;
+        ray.tmin = 0.0;
+        ray.tmax = TR_INF;
+        if (depth + 1 >= set->rr_depth) {
+            double q = fmin(v3_max_comp(beta) * eta2, 0.95);
+            if (!(tr_rng_1d(&smp->rng) < q)) break;
+            beta = v3_scale(beta, 1.0 / q);
+        }
+    }
+    return L;
+}

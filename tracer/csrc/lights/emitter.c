@@ -1,0 +1,168 @@
+/* emitter.c: sampling lights for next-event estimation (emitter.h). */
+#include "../emitter.h"
+
+#include <stdlib.h>
+
+#include "../background.h"
+#include "../light.h"
+#include "../shape.h"
+
+static int is_delta_light(const tr_light *l) {
+    return l->type == TR_LIGHT_POINT || l->type == TR_LIGHT_SPOT || l->type == TR_LIGHT_DIRECTIONAL;
+}
+
+int tr_has_environment(const tr_scene *s) {
+    const tr_background *b = &s->background;
+    if (b->type == TR_BG_CONSTANT) return !v3_is_zero(b->color);
+    return b->type == TR_BG_ENVMAP && b->strength > 0.0;
+}
+
+int32_t tr_emitter_count(const tr_scene *s) {
+    int32_t n = s->n_emitters + (tr_has_environment(s) ? 1 : 0);
+    for (int32_t i = 0; i < s->n_lights; ++i) n += is_delta_light(&s->lights[i]);
+    return n;
+}
+
+vec3 tr_environment(const tr_scene *s, vec3 d) { return tr_background_eval(s, d); }
+double tr_environment_pdf(const tr_scene *s) {
+    int32_t n = tr_emitter_count(s);
+    return n > 0 ? 1.0 / (4.0 * TR_PI * n) : 0.0;
+}
+
+/* a uniform point on an emitter's surface, with its outward normal */
+static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
+                       vec3 *p, vec3 *n) {
+    const tr_object *o = &s->objects[e->object];
+    if (o->type == TR_SHAPE_SPHERE) {
+        double z = 1.0 - 2.0 * u1, r = sqrt(fmax(0.0, 1.0 - z * z)), phi = 2.0 * TR_PI * u2;
+        *n = v3(r * cos(phi), r * sin(phi), z);
+        *p = v3_madd(o->center, *n, o->radius);
+        return;
+    }
+    /* mesh: a triangle by area, then a uniform point in it */
+    const tr_mesh *m = &s->meshes[o->mesh];
+    double target = u0 * e->area;
+    int64_t lo = 0, hi = e->n - 1;
+    while (lo < hi) {
+        int64_t mid = (lo + hi) / 2;
+        if (e->cdf[mid] < target) lo = mid + 1;
+        else hi = mid;
+    }
+    const uint32_t *tri = m->faces + 3 * lo;
+    vec3 a = xf_point(&o->to_world, v3(m->positions[3 * tri[0]], m->positions[3 * tri[0] + 1], m->positions[3 * tri[0] + 2]));
+    vec3 b = xf_point(&o->to_world, v3(m->positions[3 * tri[1]], m->positions[3 * tri[1] + 1], m->positions[3 * tri[1] + 2]));
+    vec3 c = xf_point(&o->to_world, v3(m->positions[3 * tri[2]], m->positions[3 * tri[2] + 1], m->positions[3 * tri[2] + 2]));
+    double su = sqrt(u1);
+    double b0 = 1.0 - su, b1 = u2 * su;
+    *p = v3_add(v3_add(v3_scale(a, b0), v3_scale(b, b1)), v3_scale(c, 1.0 - b0 - b1));
+    *n = v3_normalize(v3_cross(v3_sub(b, a), v3_sub(c, a)));
+}
+
+int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double u2, tr_emitter_sample *out) {
+    int32_t n = tr_emitter_count(s);
+    if (n == 0) return 0;
+    int32_t k = (int32_t)(u0 * n);
+    if (k >= n) k = n - 1;
+    double u_re = u0 * n - k; /* the selection variable, reused */
+    double sel = 1.0 / n;
+    /* delta lights first */
+    for (int32_t i = 0; i < s->n_lights; ++i) {
+        const tr_light *l = &s->lights[i];
+        if (!is_delta_light(l)) continue;
+        if (k-- > 0) continue;
+        tr_light_sample ls;
+        if (!tr_light_sample_at(l, p, 0.5, 0.5, &ls)) return 0;
+        out->wi = ls.wi;
+        out->dist = ls.dist;
+        out->L = v3_scale(ls.E, 1.0 / sel);
+        out->pdf = 0.0;
+        out->delta = 1;
+        return 1;
+    }
+    if (k < s->n_emitters) {
+        const tr_area_emitter *e = &s->emitters[k];
+        vec3 q, nq;
+        area_point(s, e, u_re, u1, u2, &q, &nq);
+        vec3 to = v3_sub(q, p);
+        double d2 = v3_dot(to, to);
+        if (!(d2 > 0.0)) return 0;
+        double d = sqrt(d2);
+        vec3 wi = v3_scale(to, 1.0 / d);
+        double cos_l = -v3_dot(nq, wi);
+        if (cos_l <= 0.0) return 0; /* one-sided: the back of the emitter is dark */
+        out->wi = wi;
+        out->dist = d;
+        out->L = s->objects[e->object].radiance;
+        out->pdf = sel * d2 / (cos_l * e->area);
+        out->delta = 0;
+        return 1;
+    }
+    /* the environment, uniformly over the sphere */
+    double z = 1.0 - 2.0 * u1, r = sqrt(fmax(0.0, 1.0 - z * z)), phi = 2.0 * TR_PI * u2;
+    out->wi = v3(r * cos(phi), r * sin(phi), z);
+    out->dist = TR_INF;
+    out->L = tr_environment(s, out->wi);
+    out->pdf = sel / (4.0 * TR_PI);
+    out->delta = 0;
+    return 1;
+}
+
+vec3 tr_area_radiance(const tr_scene *s, const tr_hit *hit, vec3 d) {
+    const tr_object *o = &s->objects[hit->object];
+    if (o->emitter < 0) return v3(0, 0, 0);
+    return v3_dot(hit->ng, d) < 0.0 ? o->radiance : v3(0, 0, 0);
+}
+
+double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin) {
+    const tr_object *o = &s->objects[hit->object];
+    if (o->emitter < 0) return 0.0;
+    const tr_area_emitter *e = &s->emitters[o->emitter];
+    vec3 to = v3_sub(hit->p, origin);
+    double d2 = v3_dot(to, to);
+    double cos_l = fabs(v3_dot(hit->ng, v3_normalize(to)));
+    if (!(cos_l > 0.0)) return 0.0;
+    return d2 / (cos_l * e->area * tr_emitter_count(s));
+}
+
+static double tri_area(vec3 a, vec3 b, vec3 c) { return 0.5 * v3_length(v3_cross(v3_sub(b, a), v3_sub(c, a))); }
+
+tr_status tr_emitters_commit(tr_scene *s) {
+    int32_t n = 0;
+    for (int32_t i = 0; i < s->n_objects; ++i) {
+        s->objects[i].emitter = -1;
+        if (!v3_is_zero(s->objects[i].radiance)) ++n;
+    }
+    s->emitters = calloc((size_t)(n > 0 ? n : 1), sizeof(tr_area_emitter));
+    if (!s->emitters) return TR_ERR_NOMEM;
+    s->n_emitters = 0;
+    for (int32_t i = 0; i < s->n_objects; ++i) {
+        tr_object *o = &s->objects[i];
+        if (v3_is_zero(o->radiance)) continue;
+        tr_area_emitter *e = &s->emitters[s->n_emitters];
+        e->object = i;
+        if (o->type == TR_SHAPE_SPHERE) {
+            e->area = 4.0 * TR_PI * o->radius * o->radius;
+        } else if (o->type == TR_SHAPE_MESH) {
+            const tr_mesh *m = &s->meshes[o->mesh];
+            e->n = m->n_faces;
+            e->cdf = malloc(sizeof(double) * (size_t)(m->n_faces > 0 ? m->n_faces : 1));
+            if (!e->cdf) return TR_ERR_NOMEM;
+            double acc = 0.0;
+            for (int64_t f = 0; f < m->n_faces; ++f) {
+                const uint32_t *tri = m->faces + 3 * f;
+                vec3 v[3];
+                for (int j = 0; j < 3; ++j)
+                    v[j] = xf_point(&o->to_world, v3(m->positions[3 * tri[j]], m->positions[3 * tri[j] + 1],
+                                                     m->positions[3 * tri[j] + 2]));
+                acc += tri_area(v[0], v[1], v[2]);
+                e->cdf[f] = acc;
+            }
+            e->area = acc;
+        } else {
+            return TR_ERR_INVALID; /* the loader only allows spheres and meshes to emit */
+        }
+        if (!(e->area > 0.0)) return TR_ERR_INVALID;
+        o->emitter = s->n_emitters++;
+    }
+    return TR_OK;
+}

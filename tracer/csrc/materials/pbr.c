@@ -1,0 +1,200 @@
+/* pbr.c: the physically based materials (bsdf.h), in Mitsuba 3's conventions.
+ *
+ * diffuse          f = rho / pi, cosine-weighted sampling (pdf = cos / pi)
+ * conductor        perfect mirror, weight = specular_reflectance * F_conductor(eta, k)
+ *                  (eta = 0, k = 1 is Mitsuba's "none": a 100 % mirror)
+ * dielectric       smooth glass: exact Fresnel F; reflect with probability F, refract
+ *                  otherwise, transmitted radiance scaled by 1 / eta^2 (eta = int/ext)
+ * roughconductor   GGX microfacets: f = F(wi.h) D(h) G1(wi) G1(wo) / (4 cos_i cos_o), Mitsuba's
+ *                  alpha (the GGX roughness itself), h sampled from D(h) cos(theta_h)
+ */
+#include "../bsdf.h"
+#include "../material.h"
+#include "../texture.h"
+
+int tr_material_is_pbr(const tr_material *m) { return m->type >= TR_MAT_DIFFUSE; }
+
+int tr_bsdf_has_smooth(const tr_material *m) {
+    return m->type == TR_MAT_DIFFUSE || m->type == TR_MAT_ROUGH_CONDUCTOR;
+}
+
+void tr_frame(vec3 n, vec3 *s, vec3 *t) {
+    /* Duff et al. 2017, "Building an orthonormal basis, revisited" */
+    double sign = copysign(1.0, n.z);
+    double a = -1.0 / (sign + n.z), b = n.x * n.y * a;
+    *s = v3(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x);
+    *t = v3(b, sign + n.y * n.y * a, -n.y);
+}
+
+/* Unpolarised Fresnel reflectance of a conductor with complex index eta + i k
+ * (the standard closed form, e.g. pbrt's FrComplex), per channel. */
+static double fresnel_conductor1(double ci, double eta, double k) {
+    if (eta == 0.0 && k == 1.0) return 1.0;
+    ci = tr_clamp(ci, 0.0, 1.0);
+    double c2 = ci * ci, s2 = 1.0 - c2;
+    double e2 = eta * eta, k2 = k * k;
+    double t0 = e2 - k2 - s2;
+    double a2b2 = sqrt(fmax(t0 * t0 + 4.0 * e2 * k2, 0.0));
+    double a = sqrt(fmax(0.5 * (a2b2 + t0), 0.0));
+    double t1 = a2b2 + c2, t2 = 2.0 * ci * a;
+    double rs = (t1 - t2) / (t1 + t2);
+    double t3 = c2 * a2b2 + s2 * s2, t4 = t2 * s2;
+    double rp = rs * (t3 - t4) / (t3 + t4);
+    return 0.5 * (rp + rs);
+}
+
+vec3 tr_fresnel_conductor(double ci, vec3 eta, vec3 k) {
+    return v3(fresnel_conductor1(ci, eta.x, k.x), fresnel_conductor1(ci, eta.y, k.y),
+              fresnel_conductor1(ci, eta.z, k.z));
+}
+
+double tr_ggx_d(double ch, double alpha) {
+    if (ch <= 0.0) return 0.0;
+    double c2 = ch * ch, a2 = alpha * alpha;
+    double t = c2 * (a2 - 1.0) + 1.0;
+    return a2 / (TR_PI * t * t);
+}
+
+double tr_ggx_g1(double cv, double alpha) {
+    if (cv <= 0.0) return 0.0;
+    double c2 = cv * cv;
+    double tan2 = (1.0 - c2) / c2;
+    return 2.0 / (1.0 + sqrt(1.0 + alpha * alpha * tan2));
+}
+
+/* The shading frame, turned to the viewer's side for two-sided materials.
+ * Returns 0 when a one-sided material is seen from behind. */
+static int local_frame(const tr_material *m, const tr_hit *hit, vec3 wo, vec3 *n, vec3 *s, vec3 *t) {
+    vec3 nn = hit->ns;
+    if (v3_dot(wo, hit->ng) < 0.0) {
+        if (!m->two_sided && m->type != TR_MAT_DIELECTRIC) return 0;
+        if (m->type != TR_MAT_DIELECTRIC) nn = v3_neg(nn);
+    }
+    *n = nn;
+    tr_frame(nn, s, t);
+    return 1;
+}
+
+static inline vec3 to_local(vec3 v, vec3 s, vec3 t, vec3 n) { return v3(v3_dot(v, s), v3_dot(v, t), v3_dot(v, n)); }
+static inline vec3 to_world(vec3 v, vec3 s, vec3 t, vec3 n) {
+    return v3_add(v3_add(v3_scale(s, v.x), v3_scale(t, v.y)), v3_scale(n, v.z));
+}
+
+static vec3 rough_conductor_eval(const tr_material *m, vec3 wo, vec3 wi) {
+    if (wo.z <= 0.0 || wi.z <= 0.0) return v3(0, 0, 0);
+    vec3 h = v3_normalize(v3_add(wo, wi));
+    double D = tr_ggx_d(h.z, m->alpha);
+    double G = tr_ggx_g1(wo.z, m->alpha) * tr_ggx_g1(wi.z, m->alpha);
+    vec3 F = v3_mul(m->specular, tr_fresnel_conductor(v3_dot(wi, h), m->eta, m->k));
+    return v3_scale(F, D * G / (4.0 * wo.z)); /* f cos_i = F D G / (4 cos_o) */
+}
+
+static double rough_conductor_pdf(const tr_material *m, vec3 wo, vec3 wi) {
+    if (wo.z <= 0.0 || wi.z <= 0.0) return 0.0;
+    vec3 h = v3_normalize(v3_add(wo, wi));
+    double dot = v3_dot(wo, h);
+    if (dot <= 0.0) return 0.0;
+    return tr_ggx_d(h.z, m->alpha) * h.z / (4.0 * dot);
+}
+
+vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
+    vec3 n, s, t;
+    if (!local_frame(m, hit, wo, &n, &s, &t)) return v3(0, 0, 0);
+    vec3 lo = to_local(wo, s, t, n), li = to_local(wi, s, t, n);
+    switch (m->type) {
+        case TR_MAT_DIFFUSE:
+            if (lo.z <= 0.0 || li.z <= 0.0) return v3(0, 0, 0);
+            /* geometric guard: light must arrive on the viewer's side of the true surface */
+            if (v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return v3(0, 0, 0);
+            return v3_scale(tr_texture_eval(sc, m->color_texture, hit->u, hit->v), li.z * TR_INV_PI);
+        case TR_MAT_ROUGH_CONDUCTOR:
+            if (v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return v3(0, 0, 0);
+            return rough_conductor_eval(m, lo, li);
+        default: return v3(0, 0, 0); /* delta lobes have no density */
+    }
+}
+
+double tr_bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
+    (void)sc;
+    vec3 n, s, t;
+    if (!local_frame(m, hit, wo, &n, &s, &t)) return 0.0;
+    vec3 lo = to_local(wo, s, t, n), li = to_local(wi, s, t, n);
+    switch (m->type) {
+        case TR_MAT_DIFFUSE: return (lo.z > 0.0 && li.z > 0.0) ? li.z * TR_INV_PI : 0.0;
+        case TR_MAT_ROUGH_CONDUCTOR: return rough_conductor_pdf(m, lo, li);
+        default: return 0.0;
+    }
+}
+
+int tr_bsdf_draw(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
+                   double u1, double u2, tr_bsdf_sample *out) {
+    vec3 n, s, t;
+    if (!local_frame(m, hit, wo, &n, &s, &t)) return 0;
+    vec3 lo = to_local(wo, s, t, n);
+    out->delta = 0;
+    out->eta = 1.0;
+    switch (m->type) {
+        case TR_MAT_DIFFUSE: {
+            if (lo.z <= 0.0) return 0;
+            /* cosine-weighted hemisphere: Malley's method on the concentric disk */
+            double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
+            vec3 li = v3(r * cos(phi), r * sin(phi), sqrt(fmax(0.0, 1.0 - u1)));
+            out->wi = to_world(li, s, t, n);
+            out->pdf = li.z * TR_INV_PI;
+            if (!(out->pdf > 0.0) || v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return 0;
+            out->weight = tr_texture_eval(sc, m->color_texture, hit->u, hit->v);
+            return 1;
+        }
+        case TR_MAT_CONDUCTOR: {
+            if (lo.z <= 0.0) return 0;
+            out->wi = to_world(v3(-lo.x, -lo.y, lo.z), s, t, n);
+            out->pdf = 0.0;
+            out->delta = 1;
+            out->weight = v3_mul(m->specular, tr_fresnel_conductor(lo.z, m->eta, m->k));
+            return 1;
+        }
+        case TR_MAT_DIELECTRIC: {
+            double ci = lo.z;
+            int entering = ci > 0.0;
+            double eta = entering ? m->ior : 1.0 / m->ior; /* eta_t / eta_i */
+            double ac = fabs(ci);
+            double F = tr_fresnel_dielectric(ac, entering ? 1.0 : m->ior, entering ? m->ior : 1.0);
+            out->delta = 1;
+            out->pdf = 0.0;
+            if (u0 < F) {
+                out->wi = to_world(v3(-lo.x, -lo.y, lo.z), s, t, n);
+                out->weight = m->specular; /* specular_reflectance */
+                return 1;
+            }
+            /* refraction: Snell in the local frame, normal on the incident side */
+            double inv = 1.0 / eta;
+            double st2 = inv * inv * (1.0 - ac * ac);
+            double ct = sqrt(fmax(0.0, 1.0 - st2));
+            vec3 li = v3(-inv * lo.x, -inv * lo.y, entering ? -ct : ct);
+            out->wi = v3_normalize(to_world(li, s, t, n));
+            out->weight = v3_scale(m->transmissivity, inv * inv); /* radiance scales by 1 / eta^2 */
+            out->eta = eta;
+            return 1;
+        }
+        case TR_MAT_ROUGH_CONDUCTOR: {
+            if (lo.z <= 0.0) return 0;
+            /* h from D(h) cos(theta_h): tan^2 theta = alpha^2 u / (1 - u) */
+            double a2 = m->alpha * m->alpha;
+            double tan2 = a2 * u1 / fmax(1.0 - u1, 1e-300);
+            double ch = 1.0 / sqrt(1.0 + tan2), sh = sqrt(fmax(0.0, 1.0 - ch * ch));
+            double phi = 2.0 * TR_PI * u2;
+            vec3 h = v3(sh * cos(phi), sh * sin(phi), ch);
+            double dot = v3_dot(lo, h);
+            if (dot <= 0.0) return 0;
+            vec3 li = v3_sub(v3_scale(h, 2.0 * dot), lo);
+            if (li.z <= 0.0) return 0;
+            out->wi = to_world(li, s, t, n);
+            if (v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return 0;
+            out->pdf = rough_conductor_pdf(m, lo, li);
+            if (!(out->pdf > 0.0)) return 0;
+            out->weight = v3_scale(rough_conductor_eval(m, lo, li), 1.0 / out->pdf);
+            return 1;
+        }
+        default: return 0;
+    }
+}
