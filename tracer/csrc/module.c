@@ -16,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bsdf.h"
 #include "camera.h"
 #include "material.h"
 #include "render.h"
@@ -999,6 +1000,92 @@ static PyObject *py_offset_origin(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* bsdf_probe(materials_row, textures_row, wo, u (n,3), wi_out (n,3), weight_out (n,3), pdf_out (n),
+ *            eval_at (m,3), eval_out (m,3), pdf_at_out (m)): samples and densities of one
+ * material at a hit with normal +z, for the chi-square tests. */
+static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *mrow, *trow, *pu, *pwi, *pw, *pp, *pe, *peo, *ppo;
+    double wx, wy, wz;
+    if (!PyArg_ParseTuple(args, "OO(ddd)OOOOOOO", &mrow, &trow, &wx, &wy, &wz, &pu, &pwi, &pw, &pp, &pe, &peo, &ppo))
+        return NULL;
+    buffer bm = {0}, bt = {0}, bu = {0}, bwi = {0}, bw = {0}, bp = {0}, be = {0}, beo = {0}, bpo = {0};
+    int err = get_buffer(mrow, &bm, 8, K_MATERIAL, 0, 0, "material");
+    if (!err) err = get_buffer(trow, &bt, 8, K_TEXTURE, 0, 0, "texture");
+    if (!err) err = get_buffer(pu, &bu, 8, 0, 3, 0, "u");
+    Py_ssize_t n = err ? 0 : n_items(&bu) / 3;
+    if (!err) err = get_buffer(pwi, &bwi, 8, 3 * n, 0, 1, "wi");
+    if (!err) err = get_buffer(pw, &bw, 8, 3 * n, 0, 1, "weight");
+    if (!err) err = get_buffer(pp, &bp, 8, n, 0, 1, "pdf");
+    if (!err) err = get_buffer(pe, &be, 8, 0, 3, 0, "eval_at");
+    Py_ssize_t m = err ? 0 : n_items(&be) / 3;
+    if (!err) err = get_buffer(peo, &beo, 8, 3 * m, 0, 1, "eval_out");
+    if (!err) err = get_buffer(ppo, &bpo, 8, m, 0, 1, "pdf_at_out");
+    if (!err) {
+        const double *r = bm.view.buf, *tr = bt.view.buf;
+        tr_material mat;
+        memset(&mat, 0, sizeof mat);
+        mat.type = (int32_t)r[0];
+        mat.color_texture = 0;
+        mat.specular = row3(r + 4);
+        mat.transmissivity = row3(r + 11);
+        mat.ior = r[14];
+        mat.eta = row3(r + 19);
+        mat.k = row3(r + 22);
+        mat.alpha = r[25];
+        mat.two_sided = r[26] != 0.0;
+        tr_texture tex;
+        memset(&tex, 0, sizeof tex);
+        tex.type = TR_TEX_CONSTANT;
+        tex.color0 = row3(tr + 1);
+        tr_scene sc;
+        memset(&sc, 0, sizeof sc);
+        sc.textures = &tex;
+        sc.n_textures = 1;
+        tr_hit hit;
+        memset(&hit, 0, sizeof hit);
+        hit.ng = hit.ns = v3(0, 0, 1);
+        vec3 wo = v3_normalize(v3(wx, wy, wz));
+        const double *u = bu.view.buf, *ea = be.view.buf;
+        double *wi = bwi.view.buf, *w = bw.view.buf, *pdf = bp.view.buf, *eo = beo.view.buf, *po = bpo.view.buf;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            tr_bsdf_sample bs;
+            if (tr_bsdf_draw(&sc, &mat, &hit, wo, u[3 * i], u[3 * i + 1], u[3 * i + 2], &bs)) {
+                wi[3 * i] = bs.wi.x;
+                wi[3 * i + 1] = bs.wi.y;
+                wi[3 * i + 2] = bs.wi.z;
+                w[3 * i] = bs.weight.x;
+                w[3 * i + 1] = bs.weight.y;
+                w[3 * i + 2] = bs.weight.z;
+                pdf[i] = bs.delta ? -1.0 : bs.pdf;
+            } else {
+                wi[3 * i] = wi[3 * i + 1] = wi[3 * i + 2] = 0.0;
+                w[3 * i] = w[3 * i + 1] = w[3 * i + 2] = 0.0;
+                pdf[i] = 0.0;
+            }
+        }
+        for (Py_ssize_t i = 0; i < m; ++i) {
+            vec3 d = row3(ea + 3 * i);
+            vec3 f = tr_bsdf_eval(&sc, &mat, &hit, wo, d);
+            eo[3 * i] = f.x;
+            eo[3 * i + 1] = f.y;
+            eo[3 * i + 2] = f.z;
+            po[i] = tr_bsdf_pdf(&sc, &mat, &hit, wo, d);
+        }
+    }
+    release(&bm);
+    release(&bt);
+    release(&bu);
+    release(&bwi);
+    release(&bw);
+    release(&bp);
+    release(&be);
+    release(&beo);
+    release(&bpo);
+    if (err) return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"reflect", py_reflect, METH_VARARGS, "reflect(d, n) -> mirror direction"},
     {"refract", py_refract, METH_VARARGS, "refract(d, n, eta) -> direction, or None at total internal reflection"},
@@ -1008,6 +1095,7 @@ static PyMethodDef methods[] = {
     {"heightfield_march", py_heightfield_march, METH_VARARGS,
      "heightfield_march(grid, settings, o, d, t0, t1) -> (hit, t, evals)"},
     {"offset_origin", py_offset_origin, METH_VARARGS, "offset_origin(p, ng, dirs, err, out)"},
+    {"bsdf_probe", py_bsdf_probe, METH_VARARGS, "bsdf_probe(material, texture, wo, u, wi, weight, pdf, at, f, pdf_at)"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
     {"scene", py_scene, METH_VARARGS,
      "scene(objects, meshes, materials, textures, images, lights, background, ambient, sdfs, "

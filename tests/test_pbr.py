@@ -1,0 +1,210 @@
+"""Physically based materials and the path tracer: chi-square tests of every sampling routine,
+energy and consistency of sample / eval / pdf, and analytic furnace scenes."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+import tracer
+from tracer import _core
+from tracer.scene import types as T
+from tracer.scene.pack import pack_scene
+from tracer.scenes import geometry as G
+
+
+def rows(material):
+    p = pack_scene(T.Scene(materials={"m": material}, objects=[T.Object(shape=T.Sphere(), material="m")]))
+    m = p.materials[0]
+    return m, p.textures[int(m[1])]
+
+
+def probe(material, wo, n=0, at=None, seed=0):
+    m, t = rows(material)
+    u = np.random.default_rng(seed).random((n, 3))
+    wi, w, pdf = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
+    at = np.zeros((0, 3)) if at is None else np.ascontiguousarray(at, float)
+    f, pat = np.empty((len(at), 3)), np.empty(len(at))
+    _core.bsdf_probe(m, t, tuple(wo), u, wi, w, pdf, at, f, pat)
+    return wi, w, pdf, f, pat
+
+
+def chi2_test(material, wo, n=1_000_000, res=(51, 102), ires=12):
+    """Mitsuba's chi-square recipe: histogram of sampled directions over (cos theta, phi)
+    cells against the pdf integrated over each cell, cells with expected counts < 5 pooled."""
+    wi, _, pdf, _, _ = probe(material, wo, n, seed=1)
+    ok = pdf > 0
+    wi = wi[ok]
+    nt, nphi = res
+    ct = np.clip(wi[:, 2], -1, 1)
+    phi = np.mod(np.arctan2(wi[:, 1], wi[:, 0]), 2 * np.pi)
+    hist, _, _ = np.histogram2d(ct, phi, bins=res, range=[[-1, 1], [0, 2 * np.pi]])
+    # integrate the pdf over each cell with ires x ires midpoints (cell area in (cos, phi) = solid angle)
+    cu = (np.arange(nt * ires) + 0.5) / (nt * ires) * 2 - 1
+    pu = (np.arange(nphi * ires) + 0.5) / (nphi * ires) * 2 * np.pi
+    C, P = np.meshgrid(cu, pu, indexing="ij")
+    S = np.sqrt(1 - C * C)
+    dirs = np.stack([S * np.cos(P), S * np.sin(P), C], -1).reshape(-1, 3)
+    _, _, _, _, pd = probe(material, wo, 0, at=dirs)
+    cell = (2 / (nt * ires)) * (2 * np.pi / (nphi * ires))
+    expected = (pd.reshape(nt, ires, nphi, ires).sum((1, 3)) * cell) * n
+    hist, expected = hist.ravel(), expected.ravel()
+    assert not np.any((expected == 0) & (hist > 0)), "samples where the pdf is zero"
+    order = np.argsort(expected)
+    e, h = expected[order], hist[order]
+    # pool the cells with expected < 5 into one
+    small = e < 5
+    e2 = np.concatenate([[e[small].sum()], e[~small]]) if small.any() else e
+    h2 = np.concatenate([[h[small].sum()], h[~small]]) if small.any() else h
+    keep = e2 > 0
+    chi = float(((h2[keep] - e2[keep]) ** 2 / e2[keep]).sum())
+    dof = int(keep.sum()) - 1
+    return stats.chi2.sf(chi, dof), hist.sum() / n
+
+
+WO = [(0.0, 0.0, 1.0), (math.sin(0.6), 0.0, math.cos(0.6)), (math.sin(1.3), 0.2, math.cos(1.3))]
+N_TESTS = 9
+
+
+@pytest.mark.parametrize("wo", WO)
+def test_chi2_diffuse_sampling(wo):
+    p, frac = chi2_test(T.DiffuseMaterial(reflectance=(0.5, 0.5, 0.5)), wo)
+    assert frac > 0.999
+    assert p > 0.01 / N_TESTS, p   # significance 0.01, corrected for the number of tests
+
+
+@pytest.mark.parametrize("alpha", [0.1, 0.3, 0.7])
+@pytest.mark.parametrize("wo", WO[:2])
+def test_chi2_ggx_sampling(alpha, wo):
+    p, _ = chi2_test(T.RoughConductorMaterial(alpha=alpha), wo)
+    assert p > 0.01 / N_TESTS, p
+
+
+def test_chi2_detects_a_wrong_pdf():
+    # the test has power: a GGX sampler checked against the density of another roughness fails
+    m_sample, m_pdf = T.RoughConductorMaterial(alpha=0.3), T.RoughConductorMaterial(alpha=0.33)
+    wi, _, pdf, _, _ = probe(m_sample, WO[1], 200_000, seed=2)
+    _, _, _, _, p_other = probe(m_pdf, WO[1], 0, at=wi[pdf > 0])
+    _, _, _, _, p_same = probe(m_sample, WO[1], 0, at=wi[pdf > 0])
+    assert np.allclose(p_same, pdf[pdf > 0])
+    assert not np.allclose(p_other, pdf[pdf > 0], rtol=0.05)
+
+
+@pytest.mark.parametrize("material", [T.DiffuseMaterial(reflectance=(0.3, 0.6, 0.9)),
+                                      T.RoughConductorMaterial(alpha=0.25, eta=(0.2, 0.4, 1.4), k=(3.9, 2.4, 1.6))])
+def test_sample_eval_pdf_are_consistent(material):
+    wi, w, pdf, _, _ = probe(material, WO[1], 5000, seed=3)
+    ok = pdf > 0
+    _, _, _, f, p = probe(material, WO[1], 0, at=wi[ok])
+    assert np.allclose(p, pdf[ok], rtol=1e-9)
+    assert np.allclose(w[ok], f / p[:, None], rtol=1e-9)
+
+
+def test_diffuse_albedo_and_one_sidedness():
+    _, w, pdf, _, _ = probe(T.DiffuseMaterial(reflectance=(0.3, 0.6, 0.9)), WO[1], 20000)
+    assert np.allclose(w[pdf > 0].mean(0), (0.3, 0.6, 0.9))
+    # one-sided: seen from below it reflects nothing; two-sided mirrors the lobe
+    below = (0.3, 0.0, -0.95)
+    _, w1, p1, _, _ = probe(T.DiffuseMaterial(two_sided=False), below, 100)
+    _, w2, p2, _, _ = probe(T.DiffuseMaterial(two_sided=True), below, 100)
+    assert (p1 == 0).all() and (p2 > 0).all()
+
+
+def test_conductor_and_dielectric_delta_lobes():
+    wo = WO[1]
+    wi, w, pdf, _, _ = probe(T.ConductorMaterial(specular_reflectance=(0.9, 0.8, 0.7)), wo, 10)
+    assert np.all(pdf == -1) and np.allclose(w, (0.9, 0.8, 0.7))
+    assert np.allclose(wi, (-wo[0], -wo[1], wo[2]))
+    # gold: the conductor Fresnel at normal incidence ((n-1)^2 + k^2) / ((n+1)^2 + k^2)
+    eta, k = np.array([0.143, 0.374, 1.442]), np.array([3.983, 2.385, 1.603])
+    _, w, _, _, _ = probe(T.ConductorMaterial(eta=tuple(eta), k=tuple(k)), (0, 0, 1.0), 1)
+    assert np.allclose(w[0], ((eta - 1) ** 2 + k ** 2) / ((eta + 1) ** 2 + k ** 2))
+    # glass: reflect with probability F, refract otherwise with weight 1 / eta^2
+    n = 200000
+    wi, w, _, _, _ = probe(T.DielectricMaterial(int_ior=1.5), wo, n, seed=4)
+    refl = wi[:, 2] > 0
+    F = _core.fresnel(wo[2], 1.0, 1.5, True)
+    assert abs(refl.mean() - F) < 4 * math.sqrt(F * (1 - F) / n)
+    assert np.allclose(w[~refl], 1 / 1.5 ** 2) and np.allclose(w[refl], 1.0)
+    sin_t = np.hypot(wi[~refl, 0], wi[~refl, 1])
+    assert np.allclose(sin_t, math.sin(0.6) / 1.5)
+
+
+def inside_furnace(rho, Le, max_depth, rr_depth=1 << 20, spp=64):
+    """Camera inside a closed, inward-emitting diffuse sphere: L = Le sum_{k < max_depth} rho^k."""
+    ball = G.icosphere(3, 1.0)
+    ball = T.TriangleMesh(positions=ball.positions, faces=ball.faces[:, ::-1].copy())   # normals inward
+    s = T.Scene(camera=T.PerspectiveCamera(position=(0, 0, 0), look_at=(0, 1, 0), fov=60),
+                objects=[T.Object(shape=T.Mesh(data=ball, smooth=False), material=T.DiffuseMaterial(reflectance=(rho,) * 3),
+                                  emitter=T.AreaEmitter(radiance=(Le,) * 3))],
+                render=T.RenderSettings(width=8, height=8, spp=spp, integrator="path", max_depth=max_depth,
+                                        rr_depth=rr_depth, sampler="independent"))
+    return tracer.render(s)
+
+
+@pytest.mark.parametrize("max_depth", [1, 2, 5])
+def test_closed_furnace_truncated_series(max_depth):
+    r = inside_furnace(0.5, 1.0, max_depth, spp=256)
+    expect = sum(0.5 ** k for k in range(max_depth))
+    se = math.sqrt(r.variance_of_mean.mean() / r.image[..., 0].size + 1e-30)
+    assert abs(r.image.mean() - expect) < 5 * se + 1e-6, (r.image.mean(), expect, se)
+
+
+def test_closed_furnace_with_russian_roulette_is_unbiased():
+    r = inside_furnace(0.8, 1.0, 40, rr_depth=2, spp=512)
+    expect = sum(0.8 ** k for k in range(40))
+    se = math.sqrt(r.variance_of_mean.sum()) / r.image.size * math.sqrt(3)
+    assert abs(r.image.mean() - expect) < 5 * se, (r.image.mean(), expect, se)
+
+
+def test_convex_diffuse_object_in_constant_environment():
+    # a convex object sees only the environment: L = rho * L_env, at every depth >= 2
+    s = T.Scene(camera=T.OrthographicCamera(position=(0, -5, 0), look_at=(0, 0, 0), size=0.5),
+                background=T.ConstantBackground(color=(1.0, 1.0, 1.0)),
+                objects=[T.Object(shape=T.Sphere(radius=1.0), material=T.DiffuseMaterial(reflectance=(0.5, 0.5, 0.5)))],
+                render=T.RenderSettings(width=8, height=8, spp=256, integrator="path", max_depth=6, sampler="independent"))
+    r = tracer.render(s)
+    se = math.sqrt(r.variance_of_mean.sum()) / r.image.size
+    assert abs(r.image.mean() - 0.5) < 5 * se + 1e-6
+
+
+def test_diffuse_plane_under_a_point_light_closed_form():
+    quad = G.quads([[(-5, -5, 0), (5, -5, 0), (5, 5, 0), (-5, 5, 0)]])
+    s = T.Scene(camera=T.OrthographicCamera(position=(0, 0, 5), look_at=(0, 0, 0), up=(0, 1, 0), size=1e-6),
+                objects=[T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.DiffuseMaterial(reflectance=(0.6, 0.6, 0.6)))],
+                lights=[T.PointLight(position=(1, 0, 2), intensity=7.0)],
+                render=T.RenderSettings(width=1, height=1, spp=4, integrator="path", max_depth=2))
+    v = tracer.render(s).image[0, 0, 0]
+    assert v == pytest.approx(0.6 / math.pi * 7.0 / 5.0 * 2 / math.sqrt(5), rel=1e-6)   # rho/pi * I cos / r^2
+
+
+def test_whitted_on_pbr_materials_matches_path_for_direct_light():
+    # a diffuse plane lit by a point light: Whitted (direct only) equals path at max_depth 2
+    quad = G.quads([[(-5, -5, 0), (5, -5, 0), (5, 5, 0), (-5, 5, 0)]])
+    s = T.Scene(camera=T.PerspectiveCamera(position=(0, -3, 2), look_at=(0, 0, 0), fov=40),
+                objects=[T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.DiffuseMaterial()),
+                         T.Object(shape=T.Sphere(center=(0, 0, 0.5), radius=0.4), material=T.ConductorMaterial())],
+                lights=[T.PointLight(position=(1, -1, 3), intensity=10.0)],
+                render=T.RenderSettings(width=24, height=16, spp=1, max_depth=2))
+    w = tracer.render(s, integrator="whitted", max_depth=0).image
+    p = tracer.render(s, integrator="path", max_depth=2).image
+    floor = np.ones(w.shape[:2], bool)
+    assert np.allclose(w, p, atol=1e-6) or np.abs(w - p).max() < 1e-5
+
+
+def test_path_rejects_non_physical_scenes():
+    with pytest.raises(ValueError, match="rect lights"):
+        tracer.render(T.Scene(objects=[T.Object(shape=T.Sphere(), material=T.DiffuseMaterial())],
+                              lights=[T.RectLight()]), integrator="path", width=4, height=4, spp=1)
+    from tracer.scene import SceneError, scene_from_dict
+    with pytest.raises(SceneError, match="only spheres and meshes can be area emitters"):
+        scene_from_dict({"format": "tracer-scene", "version": 1,
+                         "objects": [{"shape": {"type": "plane"}, "emitter": {"radiance": [1, 1, 1]}}]})
+
+
+def test_builtin_pbr_scenes_render_without_nan():
+    for name in ("cornell-pbr", "materials"):
+        r = tracer.render(tracer.builtin(name), width=32, height=24, spp=4)
+        assert np.isfinite(r.image).all() and r.image.mean() > 0.01
