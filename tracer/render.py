@@ -175,8 +175,9 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     """Render a scene.  Keyword arguments override the scene's `render` settings.
 
     progress(fraction) is called from the calling thread as tiles finish; cancel() is
-    polled every 20 ms (and cancel_event checked) and stops the render within about
-    100 ms, returning a result with cancelled=True whose unfinished tiles are zero.
+    polled every 10 ms (and cancel_event checked), the C core checks the flag before every
+    pixel, so the render stops well within 100 ms, returning a result with cancelled=True
+    whose unfinished tiles are zero.
     """
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     sc = compiled.scene
@@ -252,7 +253,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         pending = {pool.submit(work, t) for t in tiles}
         try:
             while pending:
-                finished, pending = cf.wait(pending, timeout=0.02, return_when=cf.FIRST_COMPLETED)
+                finished, pending = cf.wait(pending, timeout=0.01, return_when=cf.FIRST_COMPLETED)
                 for f in finished:
                     if f.cancelled():
                         continue

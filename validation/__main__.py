@@ -2,6 +2,8 @@
 
     bench marching [--quick] [--out DIR]   run time against error for ray marching
     stress [--quick] [--out DIR] [--only NAME]   the numerical stability stress suite
+    run [--quick] [--out DIR]              every validation scene against Mitsuba 3
+    compare SCENE [--spp N] [--size WxH]   our path tracer against Mitsuba 3 (z-test)
     card [--out DIR]                       the business card against the seed's program
 """
 import sys
@@ -14,6 +16,12 @@ def main(argv=None) -> int:
         return run(argv[2:])
     if argv[:1] == ["stress"]:
         from .stress import main as run
+        return run(argv[1:])
+    if argv[:1] == ["run"]:
+        from .run import main as run
+        return run(argv[1:])
+    if argv[:1] == ["compare"]:
+        from .compare import main as run
         return run(argv[1:])
     if argv[:1] == ["card"]:
         from .card import main as run

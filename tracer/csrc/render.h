@@ -27,7 +27,7 @@ typedef struct {
     float *normal; /* width*height*3: mean over samples, or NULL */
     float *albedo; /* width*height*3: mean over samples, or NULL */
     float *object; /* width*height: object id of the first sample, or NULL */
-    volatile const int32_t *cancel; /* nonzero: stop at the next row */
+    volatile const int32_t *cancel; /* nonzero: stop at the next pixel */
 } tr_tile_job;
 
 tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job);

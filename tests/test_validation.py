@@ -1,0 +1,61 @@
+"""Cross-validation against Mitsuba 3: the quick validation run, the converter, and a wrong
+scene that the statistical test must reject."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tracer
+from tracer.scene import types as T
+
+mi = pytest.importorskip("mitsuba")
+pytestmark = pytest.mark.mitsuba
+
+from validation import run as V  # noqa: E402
+from validation.compare import compare, z_test  # noqa: E402
+from validation.mitsuba.convert import NotConvertible, to_mitsuba, variant  # noqa: E402
+
+
+def test_quick_validation_run_passes(tmp_path, capsys):
+    rc = V.run(quick=True, out_dir=str(tmp_path))
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    assert (tmp_path / "summary.json").exists() and (tmp_path / "report.md").exists()
+
+
+def test_a_light_five_percent_too_bright_is_rejected():
+    s = V.point_light_scene()
+    wrong = V.point_light_scene()
+    wrong.lights[0].intensity *= 1.05
+    ok = compare(s, 48, 32, 128)
+    # render ours with the wrong light against Mitsuba's reference of the right scene
+    r = tracer.render(wrong, width=48, height=32, spp=128, integrator="path", sampler="independent", seed=7)
+    from validation.compare import mitsuba_reference
+    ref = mitsuba_reference(s, 48, 32, 128)
+    res = z_test(r.image.astype(float), r.variance_of_mean, ref["mean"], ref["var_of_mean"], 128)
+    assert ok["passed"] and not res["passed"], (ok["fraction_passing"], res["fraction_passing"])
+
+
+def test_converter_states_everything_explicitly():
+    d = to_mitsuba(tracer.builtin("materials"), spp=4, width=8, height=6)
+    assert d["sensor"]["film"]["rfilter"] == {"type": "box"}
+    assert d["sensor"]["film"]["component_format"] == "float32"
+    assert d["sensor"]["sampler"]["type"] == "independent"
+    assert d["sensor"]["fov_axis"] == "x"
+    glass = [v for v in d.values() if isinstance(v, dict) and v.get("bsdf", {}).get("type") == "dielectric"]
+    assert glass and glass[0]["bsdf"]["int_ior"] == 1.5 and glass[0]["bsdf"]["ext_ior"] == 1.0
+    assert any(isinstance(v, dict) and v.get("bsdf", {}).get("type") == "twosided" for v in d.values())
+    assert variant() in ("llvm_ad_rgb", "scalar_rgb")
+
+
+def test_converter_refuses_what_it_cannot_represent():
+    with pytest.raises(NotConvertible, match="rect lights"):
+        to_mitsuba(tracer.builtin("cornell"), spp=1)
+    c = tracer.builtin("cornell")
+    c.lights = []
+    with pytest.raises(NotConvertible, match=r"objects\[0\].material: phong"):
+        to_mitsuba(c, spp=1)
+    s = tracer.builtin("materials")
+    s.background = T.SkyBackground()
+    with pytest.raises(NotConvertible, match="background"):
+        to_mitsuba(s, spp=1)

@@ -1,0 +1,101 @@
+"""Compare our path tracer with Mitsuba 3 on the same scene: a per-pixel z-test.
+
+    python -m validation compare SCENE [--spp N] [--size WxH]
+
+Our render uses the independent sampler, so its per-pixel variance of the mean is
+M2 / (n (n - 1)).  The Mitsuba reference is K independent renders (different seeds); its
+variance of the mean is the spread of the K means over K.  Per pixel and channel
+z = (ours - ref) / sqrt(var_ours + var_ref) (our per-sample variance floored at 1e-4, as in
+Mitsuba's own test); with the Sidak correction over the pixels at
+significance 0.01 (Mitsuba's own render-test rule) a pixel-channel passes when its two-sided
+p-value exceeds alpha, and the scene passes when at least 99.75 % of pixel-channels do.
+References are cached under out/validation/refs by scene hash and settings.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+import tracer
+from tracer.scene import types as T
+
+from .mitsuba.convert import to_mitsuba, variant
+
+REFS = os.path.join("out", "validation", "refs")
+
+
+def mitsuba_reference(scene: T.Scene, width: int, height: int, spp: int, runs: int = 16, cache: bool = True) -> dict:
+    import mitsuba as mi
+    v = variant()
+    compiled = tracer.compile_scene(scene)
+    key = hashlib.sha256(f"{compiled.hash}-{width}x{height}-{spp}-{runs}-{scene.render.max_depth}-"
+                         f"{scene.render.rr_depth}-{v}".encode()).hexdigest()[:16]
+    path = os.path.join(REFS, f"{key}.npz")
+    if cache and os.path.exists(path):
+        z = np.load(path)
+        return {"mean": z["mean"], "var_of_mean": z["var_of_mean"], "seconds": float(z["seconds"]), "variant": v,
+                "cached": True}
+    d = to_mitsuba(scene, spp=spp, width=width, height=height)
+    ms = mi.load_dict(d)
+    t0 = time.perf_counter()
+    imgs = np.stack([np.array(mi.render(ms, seed=1000 + k, spp=spp))[..., :3] for k in range(runs)])
+    seconds = time.perf_counter() - t0
+    mean = imgs.mean(0)
+    var_of_mean = imgs.var(0, ddof=1) / runs
+    if cache:
+        os.makedirs(REFS, exist_ok=True)
+        np.savez_compressed(path, mean=mean, var_of_mean=var_of_mean, seconds=seconds)
+    return {"mean": mean, "var_of_mean": var_of_mean, "seconds": seconds, "variant": v, "cached": False}
+
+
+def z_test(ours: np.ndarray, var_ours: np.ndarray, ref: np.ndarray, var_ref: np.ndarray, spp: int,
+           significance: float = 0.01, pass_fraction: float = 0.9975) -> dict:
+    """var_ours is our variance of the mean; like Mitsuba's test_renders.py, the per-sample
+    variance behind it is floored at 1e-4, so pixels whose few samples all agree (a shadow
+    that 128 samples never leave, say) do not claim a precision they do not have."""
+    from scipy import stats
+    n_pix = ours.shape[0] * ours.shape[1]
+    alpha = 1 - (1 - significance) ** (1 / n_pix)
+    sigma = np.sqrt(np.maximum(var_ours, 1e-4 / spp) + var_ref)
+    z = (ours - ref) / sigma
+    p = 2 * stats.norm.sf(np.abs(z))
+    frac = float(np.mean(p > alpha))
+    return {"alpha": alpha, "critical_z": float(stats.norm.isf(alpha / 2)), "fraction_passing": frac,
+            "passed": frac >= pass_fraction, "mean_z": float(z.mean()),
+            "mean_ratio": float(ours.mean() / max(ref.mean(), 1e-12))}
+
+
+def compare(scene: T.Scene, width: int, height: int, spp: int, ref_spp: int | None = None,
+            ref_runs: int = 16, scale: float = 1.0, cache: bool = True) -> dict:
+    r = tracer.render(scene, width=width, height=height, spp=spp, integrator="path", sampler="independent", seed=7)
+    ref = mitsuba_reference(scene, width, height, ref_spp or spp, ref_runs, cache)
+    res = z_test(r.image.astype(np.float64) * scale, r.variance_of_mean * scale * scale, ref["mean"], ref["var_of_mean"],
+                 spp)
+    res.update({"ours_seconds": r.seconds, "mitsuba_seconds": ref["seconds"], "variant": ref["variant"],
+                "spp": spp, "ref_spp": (ref_spp or spp) * ref_runs, "size": [width, height]})
+    res["images"] = (r.image, ref["mean"])
+    return res
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation compare")
+    ap.add_argument("scene")
+    ap.add_argument("--spp", type=int, default=256)
+    ap.add_argument("--size", default="64x48")
+    ap.add_argument("--out", default=os.path.join("out", "validation"))
+    args = ap.parse_args(argv)
+    w, h = map(int, args.size.split("x"))
+    scene = tracer.load(args.scene)
+    res = compare(scene, w, h, args.spp)
+    ours, ref = res.pop("images")
+    os.makedirs(args.out, exist_ok=True)
+    side = np.concatenate([ours, ref, np.abs(ours - ref) * 4], axis=1)
+    tracer.write_png(os.path.join(args.out, f"{scene.name}_compare.png"), side)
+    print(json.dumps(res, indent=2))
+    return 0 if res["passed"] else 1

@@ -1,0 +1,1 @@
+"""Mitsuba 3 side of the validation: scene conversion and reference rendering."""
