@@ -253,6 +253,23 @@ static int fill_images(tr_scene *s, PyObject *images) {
     return 0;
 }
 
+/* The K_SDF settings row into an SDF's marching parameters. */
+static void read_sdf_settings(const double *r, tr_sdf *f) {
+    f->method = (int32_t)r[0];
+    f->epsilon_abs = r[1];
+    f->epsilon_rel = r[2];
+    f->step = r[3];
+    f->interpolate = r[4] != 0.0;
+    f->max_distance = r[5];
+    f->max_steps = (int32_t)r[6];
+    f->omega = r[7];
+    f->normal_method = (int32_t)r[8];
+    f->normal_eps_abs = r[9];
+    f->normal_eps_rel = r[10];
+    f->bounded = r[11] != 0.0;
+    for (int k = 0; k < 6; ++k) f->bounds[k] = (float)r[12 + k];
+}
+
 static int fill_sdfs(tr_scene *s, PyObject *sdfs) {
     Py_ssize_t n = PySequence_Size(sdfs);
     if (n < 0) return -1;
@@ -299,20 +316,7 @@ static int fill_sdfs(tr_scene *s, PyObject *sdfs) {
         }
         memcpy(f->ops, bo.view.buf, sizeof(int32_t) * 2 * (size_t)f->n_ops);
         memcpy(f->params, bp.view.buf, sizeof(double) * (size_t)f->n_params);
-        const double *r = bs.view.buf;
-        f->method = (int32_t)r[0];
-        f->epsilon_abs = r[1];
-        f->epsilon_rel = r[2];
-        f->step = r[3];
-        f->interpolate = r[4] != 0.0;
-        f->max_distance = r[5];
-        f->max_steps = (int32_t)r[6];
-        f->omega = r[7];
-        f->normal_method = (int32_t)r[8];
-        f->normal_eps_abs = r[9];
-        f->normal_eps_rel = r[10];
-        f->bounded = r[11] != 0.0;
-        for (int k = 0; k < 6; ++k) f->bounds[k] = (float)r[12 + k];
+        read_sdf_settings(bs.view.buf, f);
         release(&bo);
         release(&bp);
         release(&bs);
@@ -858,22 +862,11 @@ static int probe_sdf(PyObject *ops, PyObject *params, PyObject *set, tr_sdf *f, 
         release(bp);
         return -1;
     }
-    const double *r = bs.view.buf;
     f->ops = bo->view.buf;
     f->n_ops = (int32_t)(n_items(bo) / 2);
     f->params = bp->view.buf;
     f->n_params = (int32_t)n_items(bp);
-    f->method = (int32_t)r[0];
-    f->epsilon_abs = r[1];
-    f->epsilon_rel = r[2];
-    f->step = r[3];
-    f->interpolate = r[4] != 0.0;
-    f->max_distance = r[5];
-    f->max_steps = (int32_t)r[6];
-    f->omega = r[7];
-    f->normal_method = (int32_t)r[8];
-    f->normal_eps_abs = r[9];
-    f->normal_eps_rel = r[10];
+    read_sdf_settings(bs.view.buf, f);
     release(&bs);
     if (tr_sdf_check(f) != 0) {
         release(bo);
