@@ -77,6 +77,8 @@ def compare(scene: T.Scene, width: int, height: int, spp: int, ref_spp: int | No
     ref = mitsuba_reference(scene, width, height, ref_spp or spp, ref_runs, cache)
     res = z_test(r.image.astype(np.float64) * scale, r.variance_of_mean * scale * scale, ref["mean"], ref["var_of_mean"],
                  spp)
+    from .metrics import metrics
+    res.update(metrics(r.image * scale, ref["mean"], ref["var_of_mean"]))
     res.update({"ours_seconds": r.seconds, "mitsuba_seconds": ref["seconds"], "variant": ref["variant"],
                 "spp": spp, "ref_spp": (ref_spp or spp) * ref_runs, "size": [width, height]})
     res["images"] = (r.image, ref["mean"])

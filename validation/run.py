@@ -38,12 +38,27 @@ def spot_light_scene() -> T.Scene:
     return s
 
 
+def mesh_scene() -> T.Scene:
+    """Mesh-heavy: a 50k-triangle torus knot with smooth normals, rough metal, over a floor."""
+    knot = G.knot_for_triangles(50_000, radius=1.0, tube=0.22)
+    quad = G.quads([[(-4, -4, -0.45), (4, -4, -0.45), (4, 4, -0.45), (-4, 4, -0.45)]])
+    return T.Scene(name="knot-mesh",
+                   camera=T.PerspectiveCamera(position=(0.0, -3.6, 2.0), look_at=(0.0, 0.0, 0.1), fov=45.0),
+                   background=T.ConstantBackground(color=(0.4, 0.45, 0.55)),
+                   objects=[T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.DiffuseMaterial(reflectance=(0.5, 0.5, 0.5))),
+                            T.Object(shape=T.Mesh(data=knot, smooth=True),
+                                     material=T.RoughConductorMaterial(alpha=0.2, eta=(0.2, 0.92, 1.1), k=(3.9, 2.45, 2.14)))],
+                   lights=[T.DirectionalLight(direction=(-0.3, 0.5, -0.8), irradiance=2.0)],
+                   render=T.RenderSettings(max_depth=5, integrator="path"))
+
+
 def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int]]:
     mats = tracer.builtin("materials")
     mats.render.max_depth = 6
     corn = tracer.builtin("cornell-pbr")
     size = (0.5 if quick else 1.0)
-    out = [(point_light_scene(), 48, 32, 128), (spot_light_scene(), 48, 32, 128), (mats, 64, 36, 256), (corn, 40, 40, 256)]
+    out = [(point_light_scene(), 48, 32, 128), (spot_light_scene(), 48, 32, 128), (mats, 64, 36, 256), (corn, 40, 40, 256),
+           (mesh_scene(), 48, 32, 128)]
     return [(s, max(16, int(w * size * 2)), max(16, int(h * size * 2)), spp) for s, w, h, spp in out] if not quick else \
         [(s, w, h, spp) for s, w, h, spp in out]
 
@@ -73,17 +88,44 @@ def run(quick: bool, out_dir: str) -> int:
     failed += not rejected
     with open(os.path.join(out_dir, "summary.json"), "w") as f:
         json.dump(rows, f, indent=2)
-    lines = ["| scene | pixel-channels passing | mean ratio (ours / Mitsuba) | ours (s) | Mitsuba reference (s; 16 renders, 16x our samples) | variant | result |",
-             "|---|---:|---:|---:|---:|---|---|"]
+    lines = ["| scene | pixel-channels passing | mean ratio | relMSE (eps 0.01) | relMSE, reference variance removed | "
+             "FLIP | CIEDE2000 mean / p99 | ours (s) | Mitsuba reference (s; 16 renders, 16x our samples) | variant | result |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|"]
+    fmt = lambda v, f: "n/a" if v is None else format(v, f)
     for r in rows:
         expect_fail = "must fail" in r["scene"]
         ok = (not r["passed"]) if expect_fail else r["passed"]
-        lines.append(f"| {r['scene']} | {r['fraction_passing'] * 100:.2f} % | {r['mean_ratio']:.4f} | {r['ours_seconds']:.2f} | "
-                     f"{r['mitsuba_seconds']:.2f} | {r['variant']} | {'pass' if ok else '**FAIL**'} |")
+        lines.append(f"| {r['scene']} | {r['fraction_passing'] * 100:.2f} % | {r['mean_ratio']:.4f} | {r['relmse']:.2e} | "
+                     f"{r['relmse_corrected']:.2e} | {fmt(r.get('flip'), '.4f')} | {fmt(r.get('ciede2000_mean'), '.2f')} / "
+                     f"{fmt(r.get('ciede2000_p99'), '.2f')} | {r['ours_seconds']:.2f} | {r['mitsuba_seconds']:.2f} | "
+                     f"{r['variant']} | {'pass' if ok else '**FAIL**'} |")
     with open(os.path.join(out_dir, "report.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
+    write_html(rows, out_dir)
     print(f"{len(rows) - failed} passed, {failed} failed")
     return 1 if failed else 0
+
+
+def write_html(rows: list[dict], out_dir: str) -> None:
+    """report.html: the metrics table and, per scene, ours | Mitsuba | 4 x |difference|."""
+    import html
+    cells = ["scene", "fraction_passing", "mean_ratio", "relmse", "relmse_corrected", "flip", "ciede2000_mean",
+             "ciede2000_p99", "ours_seconds", "mitsuba_seconds", "variant", "passed"]
+    out = ["<!doctype html><meta charset=utf-8><title>tracer vs Mitsuba 3</title>",
+           "<style>body{font-family:sans-serif}td,th{padding:2px 8px;border-bottom:1px solid #ccc}"
+           "img{image-rendering:pixelated;width:720px}</style>",
+           "<h1>tracer against Mitsuba 3</h1><p>Per-pixel z-test with the Sidak correction (Mitsuba's render-test "
+           "rule); images: ours | Mitsuba | 4 x |difference|.</p><table><tr>"
+           + "".join(f"<th>{c}</th>" for c in cells) + "</tr>"]
+    for r in rows:
+        out.append("<tr>" + "".join(f"<td>{html.escape(str(r.get(c)))}</td>" for c in cells) + "</tr>")
+    out.append("</table>")
+    for r in rows:
+        if "must fail" in r["scene"]:
+            continue
+        out.append(f"<h2>{html.escape(r['scene'])}</h2><img src='{html.escape(r['scene'])}.png'>")
+    with open(os.path.join(out_dir, "report.html"), "w") as f:
+        f.write("\n".join(out))
 
 
 def main(argv=None) -> int:
