@@ -15,7 +15,7 @@ DEMO_SCENE ?= cornell
 
 FUZZ_SECONDS ?= 300
 
-.PHONY: setup build demo test test-all sanitize fuzz stress bench clean
+.PHONY: setup build demo test test-all sanitize fuzz stress bench addon clean
 
 setup: $(STAMP)
 
@@ -58,5 +58,9 @@ stress: build
 bench: build
 	$(PY) -m validation bench marching
 
+# the installable Blender extension, with the tracer bundled as a wheel: dist/tracer_render-*.zip
+addon: build
+	$(PY) tools/build_addon.py
+
 clean:
-	rm -rf build tracer/*.so tracer.egg-info .pytest_cache renders out
+	rm -rf build dist tracer/*.so tracer.egg-info .pytest_cache renders out

@@ -1,0 +1,86 @@
+"""Blender extension: render with the tracer (F12, animation), export scenes for the CLI,
+import renders as images.
+
+Registration is cheap; the tracer is imported inside render() and the operators.
+The exporter (exporter.py) is the only module that reads Blender data; it builds a
+tracer.Scene (the format layer), which the engine renders in-process.
+"""
+from __future__ import annotations
+
+import bpy
+from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+
+from . import engine, operators
+
+
+class TracerSceneSettings(bpy.types.PropertyGroup):
+    integrator: EnumProperty(name="Integrator", default="whitted",
+                             items=[("raycast", "Ray casting", "Eye rays and local shading, no shadows"),
+                                    ("whitted", "Whitted", "Shadow rays, reflection and refraction"),
+                                    ("path", "Path tracing", "Physically based, with next-event estimation")])
+    spp: IntProperty(name="Samples", default=16, min=1, max=1 << 20, description="Samples per pixel")
+    max_depth: IntProperty(name="Max Depth", default=8, min=0, max=1024)
+    min_contribution: FloatProperty(name="Min Contribution", default=1e-3, min=0.0, precision=4,
+                                    description="Whitted: stop a ray branch once its weight is at most this")
+    seed: IntProperty(name="Seed", default=0, min=0)
+    passes: IntProperty(name="Progressive Passes", default=4, min=1, max=64,
+                        description="Sample passes; the image updates after each")
+
+
+class TRACER_PT_render(bpy.types.Panel):
+    bl_label = "Tracer"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "render"
+    COMPAT_ENGINES = {engine.TracerRenderEngine.bl_idname}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine in cls.COMPAT_ENGINES
+
+    def draw(self, context):
+        s = context.scene.tracer
+        col = self.layout.column()
+        for prop in ("integrator", "spp", "max_depth", "min_contribution", "seed", "passes"):
+            col.prop(s, prop)
+
+
+# Blender's own panels that make sense for this engine (materials, lights, world, camera, output)
+_COMPAT_PANELS = ["RENDER_PT_format", "RENDER_PT_output", "DATA_PT_lens", "DATA_PT_camera_dof", "DATA_PT_light",
+                  "EEVEE_LIGHT_PT_light", "MATERIAL_PT_preview", "EEVEE_MATERIAL_PT_surface", "WORLD_PT_context_world",
+                  "EEVEE_WORLD_PT_surface", "VIEWLAYER_PT_layer_passes"]
+
+_classes = (TracerSceneSettings, engine.TracerRenderEngine, TRACER_PT_render, operators.TRACER_OT_export_scene,
+            operators.TRACER_OT_import_render)
+
+
+def _menu_export(self, context):
+    self.layout.operator(operators.TRACER_OT_export_scene.bl_idname, text="Tracer scene (.json)")
+
+
+def _menu_import(self, context):
+    self.layout.operator(operators.TRACER_OT_import_render.bl_idname, text="Tracer render (.exr/.png)")
+
+
+def register() -> None:
+    for c in _classes:
+        bpy.utils.register_class(c)
+    bpy.types.Scene.tracer = PointerProperty(type=TracerSceneSettings)
+    for name in _COMPAT_PANELS:
+        panel = getattr(bpy.types, name, None)
+        if panel is not None and hasattr(panel, "COMPAT_ENGINES"):
+            panel.COMPAT_ENGINES.add(engine.TracerRenderEngine.bl_idname)
+    bpy.types.TOPBAR_MT_file_export.append(_menu_export)
+    bpy.types.TOPBAR_MT_file_import.append(_menu_import)
+
+
+def unregister() -> None:
+    bpy.types.TOPBAR_MT_file_export.remove(_menu_export)
+    bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
+    for name in _COMPAT_PANELS:
+        panel = getattr(bpy.types, name, None)
+        if panel is not None and hasattr(panel, "COMPAT_ENGINES"):
+            panel.COMPAT_ENGINES.discard(engine.TracerRenderEngine.bl_idname)
+    del bpy.types.Scene.tracer
+    for c in reversed(_classes):
+        bpy.utils.unregister_class(c)

@@ -1,0 +1,256 @@
+"""Evaluated depsgraph -> tracer.Scene (the glTF-Blender-IO layering: this module is the only
+one that reads Blender data; the result is plain scene-format objects).
+
+What is converted, and how (Blender units are metres, Z up, like the scene format):
+  meshes       every mesh instance of the evaluated depsgraph (modifiers applied); instances of
+               one mesh (collection or geometry-nodes instances) share one exported mesh;
+               smooth shading when the mesh's faces are smooth
+  cameras      perspective: fov from the focal length and sensor, sensor fit AUTO/HORIZONTAL/
+               VERTICAL as fov_axis larger/x/y; depth of field: aperture radius = focal length /
+               (2 f-stop), focus distance or focus object; orthographic: ortho_scale / 2 along the
+               fitted axis.  Lens shift is not converted (reported).
+  lights       point: intensity = power / (4 pi) W/sr (mitsuba-blender's convention), radius
+               ignored (reported when > 0); sun: irradiance = strength along the light's -Z;
+               spot: cutoff = spot_size / 2, beam width = cutoff (1 - blend); area (square,
+               rectangle): a one-sided emitting quad of radiance power / (pi area)
+  materials    Principled BSDF: transmission > 0.5 -> dielectric (IOR); metallic > 0.5 ->
+               conductor (roughness^2 as GGX alpha, base colour as specular reflectance);
+               else diffuse (base colour); emission strength > 0 -> an area emitter.  Anything
+               else falls back to a grey diffuse, with a warning.
+  world        the Background node's colour times strength (or world.color) as a constant
+               background
+Every fallback is added to ExportContext.warnings; nothing is dropped silently.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tracer.scene import types as T
+
+
+@dataclass
+class ExportContext:
+    warnings: list[str] = field(default_factory=list)
+    meshes: dict = field(default_factory=dict)        # mesh key -> TriangleMesh (shared by instances)
+    materials: dict = field(default_factory=dict)     # material name -> (material, emission or None)
+
+    def warn(self, msg: str) -> None:
+        if msg not in self.warnings:
+            self.warnings.append(msg)
+
+
+def _matrix(m) -> np.ndarray:
+    return np.array([list(row) for row in m], dtype=np.float64)
+
+
+def export_mesh(ctx: ExportContext, obj_eval) -> T.TriangleMesh | None:
+    # objects without modifiers that use the same mesh datablock (linked duplicates, collection
+    # and geometry-nodes instances) share one exported mesh; modified objects get their own
+    orig = obj_eval.original
+    shared = obj_eval.type == "MESH" and len(orig.modifiers) == 0 and orig.data is not None
+    key = ("mesh", orig.data.name_full) if shared else ("object", orig.name_full)
+    if key in ctx.meshes:
+        return ctx.meshes[key]
+    mesh = obj_eval.to_mesh()
+    try:
+        mesh.calc_loop_triangles()
+        nv, nt = len(mesh.vertices), len(mesh.loop_triangles)
+        if nt == 0:
+            ctx.meshes[key] = None
+            return None
+        pos = np.empty(nv * 3, np.float32)
+        mesh.vertices.foreach_get("co", pos)
+        tri = np.empty(nt * 3, np.int32)
+        mesh.loop_triangles.foreach_get("vertices", tri)
+        smooth = np.empty(len(mesh.polygons), bool)
+        mesh.polygons.foreach_get("use_smooth", smooth)
+        normals = None
+        if len(smooth) and smooth.all():
+            normals = np.empty(nv * 3, np.float32)
+            mesh.vertex_normals.foreach_get("vector", normals)
+            normals = normals.reshape(-1, 3)
+        tm = T.TriangleMesh(positions=pos.reshape(-1, 3), faces=tri.reshape(-1, 3).astype(np.uint32), normals=normals)
+    finally:
+        obj_eval.to_mesh_clear()
+    ctx.meshes[key] = tm
+    return tm
+
+
+def _socket(node, name, default):
+    s = node.inputs.get(name)
+    if s is None:
+        return default
+    if s.is_linked:
+        return None
+    v = s.default_value
+    try:
+        return tuple(v)
+    except TypeError:
+        return float(v)
+
+
+def export_material(ctx: ExportContext, mat) -> tuple:
+    """(material, emitted radiance or None) for a Blender material."""
+    if mat is None:
+        return T.DiffuseMaterial(reflectance=(0.8, 0.8, 0.8)), None
+    if mat.name in ctx.materials:
+        return ctx.materials[mat.name]
+    result = None
+    tree = mat.node_tree
+    out = None
+    if tree is not None:
+        out = next((n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None)
+    node = out.inputs["Surface"].links[0].from_node if out and out.inputs["Surface"].is_linked else None
+    if node is not None and node.type == "BSDF_PRINCIPLED":
+        base = _socket(node, "Base Color", (0.8, 0.8, 0.8, 1.0))
+        if base is None:
+            ctx.warn(f"material {mat.name!r}: Base Color is linked to a node tree; its default colour is used")
+            base = tuple(node.inputs["Base Color"].default_value)
+        color = tuple(float(np.clip(c, 0, 1)) for c in base[:3])
+        metallic = _socket(node, "Metallic", 0.0) or 0.0
+        rough = _socket(node, "Roughness", 0.5)
+        rough = 0.5 if rough is None else rough
+        trans = _socket(node, "Transmission Weight", 0.0) or 0.0
+        ior = _socket(node, "IOR", 1.5) or 1.5
+        if trans > 0.5:
+            m = T.DielectricMaterial(int_ior=max(float(ior), 1.0001), ext_ior=1.0)
+            if rough > 0.05:
+                ctx.warn(f"material {mat.name!r}: rough glass is exported as smooth glass")
+        elif metallic > 0.5:
+            alpha = float(rough) ** 2
+            m = T.ConductorMaterial(specular_reflectance=color) if alpha < 1e-4 else \
+                T.RoughConductorMaterial(alpha=min(max(alpha, 1e-3), 1.0), specular_reflectance=color)
+        else:
+            m = T.DiffuseMaterial(reflectance=color)
+        strength = _socket(node, "Emission Strength", 0.0) or 0.0
+        ecol = _socket(node, "Emission Color", (0, 0, 0, 1)) or (0, 0, 0, 1)
+        emission = tuple(float(c) * strength for c in ecol[:3]) if strength > 0 and any(ecol[:3]) else None
+        result = (m, emission)
+    elif node is not None and node.type == "BSDF_DIFFUSE":
+        result = (T.DiffuseMaterial(reflectance=tuple(_socket(node, "Color", (0.8, 0.8, 0.8, 1))[:3])), None)
+    elif node is not None and node.type == "EMISSION":
+        col = _socket(node, "Color", (1, 1, 1, 1))
+        strength = _socket(node, "Strength", 1.0)
+        result = (T.DiffuseMaterial(reflectance=(0, 0, 0)), tuple(float(c) * strength for c in col[:3]))
+    else:
+        kind = node.type if node is not None else "no surface node"
+        ctx.warn(f"material {mat.name!r}: {kind} is not converted; using its viewport colour as a diffuse")
+        result = (T.DiffuseMaterial(reflectance=tuple(float(c) for c in mat.diffuse_color[:3])), None)
+    ctx.materials[mat.name] = result
+    return result
+
+
+def export_camera(ctx: ExportContext, cam_obj, width: int, height: int):
+    cam = cam_obj.data
+    M = _matrix(cam_obj.matrix_world)
+    pos = M[:3, 3]
+    forward = -M[:3, 2] / np.linalg.norm(M[:3, 2])
+    up = M[:3, 1] / np.linalg.norm(M[:3, 1])
+    fit = {"AUTO": "larger", "HORIZONTAL": "x", "VERTICAL": "y"}[cam.sensor_fit]
+    if cam.shift_x or cam.shift_y:
+        ctx.warn("camera: lens shift is not converted")
+    common = dict(position=tuple(pos), look_at=tuple(pos + forward), up=tuple(up))
+    if cam.type == "ORTHO":
+        return T.OrthographicCamera(size=cam.ortho_scale / 2, fov_axis=fit, **common)
+    if cam.type != "PERSP":
+        ctx.warn(f"camera: {cam.type} cameras are exported as perspective")
+    sensor = cam.sensor_width if fit in ("larger", "x") else cam.sensor_height
+    if cam.sensor_fit == "AUTO":
+        sensor = cam.sensor_width
+    fov = math.degrees(2 * math.atan(sensor / (2 * cam.lens)))
+    kw = {}
+    if cam.dof.use_dof:
+        dist = cam.dof.focus_distance
+        if cam.dof.focus_object is not None:
+            dist = float(np.dot(np.array(cam.dof.focus_object.matrix_world.translation) - pos, forward))
+        kw = dict(aperture_radius=cam.lens / 1000.0 / (2 * cam.dof.aperture_fstop), focus_distance=max(dist, 1e-4))
+    return T.PerspectiveCamera(fov=min(fov, 179.0), fov_axis=fit, **common, **kw)
+
+
+def export_light(ctx: ExportContext, obj, objects: list) -> list:
+    light = obj.data
+    M = _matrix(obj.matrix_world)
+    pos = tuple(M[:3, 3])
+    color = tuple(float(c) for c in light.color)
+    down = -M[:3, 2] / np.linalg.norm(M[:3, 2])
+    if light.type == "POINT":
+        if getattr(light, "shadow_soft_size", 0) > 0:
+            ctx.warn(f"light {obj.name!r}: point radius is not converted (a point light)")
+        return [T.PointLight(position=pos, color=color, intensity=light.energy / (4 * math.pi))]
+    if light.type == "SUN":
+        return [T.DirectionalLight(direction=tuple(down), color=color, irradiance=light.energy)]
+    if light.type == "SPOT":
+        cutoff = math.degrees(light.spot_size) / 2
+        return [T.SpotLight(position=pos, look_at=tuple(np.array(pos) + down), color=color,
+                            intensity=light.energy / (4 * math.pi), cutoff_angle=min(cutoff, 90.0),
+                            beam_width=cutoff * (1 - light.spot_blend))]
+    if light.type == "AREA":
+        sx = light.size
+        sy = light.size_y if light.shape in ("RECTANGLE", "ELLIPSE") else light.size
+        if light.shape in ("DISK", "ELLIPSE"):
+            ctx.warn(f"light {obj.name!r}: {light.shape.lower()} area lights are exported as rectangles")
+        corners = [(-sx / 2, -sy / 2, 0), (-sx / 2, sy / 2, 0), (sx / 2, sy / 2, 0), (sx / 2, -sy / 2, 0)]
+        world = [tuple((M @ np.array([*c, 1.0]))[:3]) for c in corners]
+        area = sx * sy * abs(np.linalg.det(M[:3, :3])) ** (2 / 3)
+        radiance = tuple(c * light.energy / (math.pi * max(area, 1e-12)) for c in color)
+        quad = T.TriangleMesh(positions=np.array(world, np.float32), faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32))
+        objects.append(T.Object(name=obj.name, shape=T.Mesh(data=quad, smooth=False),
+                                material=T.DiffuseMaterial(reflectance=(0, 0, 0)), emitter=T.AreaEmitter(radiance=radiance)))
+        return []
+    ctx.warn(f"light {obj.name!r}: {light.type} lights are not converted")
+    return []
+
+
+def export_world(ctx: ExportContext, world) -> T.Background:
+    if world is None:
+        return T.ConstantBackground(color=(0, 0, 0))
+    if world.node_tree is not None:
+        bg = next((n for n in world.node_tree.nodes if n.type == "BACKGROUND"), None)
+        if bg is not None:
+            if bg.inputs["Color"].is_linked:
+                ctx.warn("world: a linked Background colour (e.g. an HDRI) is not converted yet; using its default")
+            col = bg.inputs["Color"].default_value
+            s = bg.inputs["Strength"].default_value
+            return T.ConstantBackground(color=tuple(float(c) * s for c in col[:3]))
+    return T.ConstantBackground(color=tuple(float(c) for c in world.color))
+
+
+def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, ExportContext]:
+    ctx = ctx or ExportContext()
+    scene = depsgraph.scene_eval
+    r = scene.render
+    width = int(r.resolution_x * r.resolution_percentage / 100)
+    height = int(r.resolution_y * r.resolution_percentage / 100)
+    objects: list[T.Object] = []
+    lights: list = []
+    for inst in depsgraph.object_instances:
+        obj = inst.object
+        if obj.type == "LIGHT":
+            lights += export_light(ctx, obj, objects)
+            continue
+        if obj.type not in ("MESH", "CURVE", "SURFACE", "META", "FONT"):
+            continue
+        tm = export_mesh(ctx, obj)
+        if tm is None:
+            continue
+        mat = obj.active_material
+        material, emission = export_material(ctx, mat)
+        M = _matrix(inst.matrix_world)
+        objects.append(T.Object(name=obj.name, shape=T.Mesh(data=tm, smooth=tm.normals is not None),
+                                material=material, transform=tuple(M.ravel()),
+                                emitter=T.AreaEmitter(radiance=emission) if emission else None))
+    if scene.camera is None:
+        raise ValueError("the scene has no camera")
+    camera = export_camera(ctx, scene.camera.evaluated_get(depsgraph), width, height)
+    settings = getattr(scene, "tracer", None)
+    rs = T.RenderSettings(width=width, height=height)
+    if settings is not None:
+        rs = T.RenderSettings(width=width, height=height, spp=settings.spp, integrator=settings.integrator,
+                              max_depth=settings.max_depth, min_contribution=settings.min_contribution,
+                              seed=settings.seed)
+    out = T.Scene(name=scene.name, camera=camera, render=rs, background=export_world(ctx, scene.world),
+                  objects=objects, lights=lights)
+    return out, ctx

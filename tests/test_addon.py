@@ -1,0 +1,178 @@
+"""The Blender add-on, headless through pip bpy 5.0.1: F12 through the engine, the exporter's
+unit conversions, instancing, passes, animation, the export operator."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+
+import numpy as np
+import pytest
+
+bpy = pytest.importorskip("bpy")
+pytestmark = pytest.mark.blender
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+import addon  # noqa: E402
+from addon.exporter import export_scene  # noqa: E402
+
+import tracer  # noqa: E402
+from tracer.scene import types as T  # noqa: E402
+
+
+@pytest.fixture
+def scene():
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    addon.register()
+    sc = bpy.context.scene
+    bpy.ops.mesh.primitive_plane_add(size=10)
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=1, location=(0, 0, 1))
+    bpy.ops.object.shade_smooth()
+    mat = bpy.data.materials.new("red")
+    mat.use_nodes = True
+    mat.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = (0.8, 0.1, 0.1, 1)
+    bpy.context.object.data.materials.append(mat)
+    bpy.ops.object.light_add(type="POINT", location=(3, -3, 5))
+    bpy.context.object.data.energy = 1000
+    bpy.context.object.data.shadow_soft_size = 0
+    bpy.ops.object.camera_add(location=(0, -8, 3))
+    cam = bpy.context.object
+    cam.rotation_euler = (math.radians(75), 0, 0)
+    sc.camera = cam
+    sc.render.engine = "TRACER"
+    sc.render.resolution_x, sc.render.resolution_y, sc.render.resolution_percentage = 40, 30, 100
+    sc.tracer.spp = 4
+    sc.view_settings.view_transform = "Standard"
+    yield sc
+    addon.unregister()
+
+
+def render_to_exr(sc, path):
+    sc.render.image_settings.file_format = "OPEN_EXR"
+    sc.render.image_settings.color_depth = "32"
+    sc.render.filepath = str(path)
+    bpy.ops.render.render(write_still=True)
+    return tracer.read_image(str(path), "linear")
+
+
+def test_f12_renders_what_the_tracer_renders(scene, tmp_path):
+    img = render_to_exr(scene, tmp_path / "f12.exr")
+    exported, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    direct = tracer.render(exported).image
+    assert img.shape == (30, 40, 3)
+    assert img.max() > 0.05
+    assert np.allclose(img, direct, atol=1e-6)   # same samples, merged over the progressive passes
+
+
+def test_exporter_converts_units(scene):
+    bpy.ops.object.light_add(type="SUN", location=(0, 0, 5))
+    bpy.context.object.data.energy = 3.0
+    bpy.ops.object.light_add(type="SPOT", location=(0, 0, 5))
+    bpy.context.object.data.spot_size = math.radians(60)
+    bpy.context.object.data.spot_blend = 0.25
+    bpy.ops.object.light_add(type="AREA", location=(0, 0, 4))
+    bpy.context.object.data.size = 2.0
+    bpy.context.object.data.energy = 100.0
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    cam = s.camera
+    assert cam.fov == pytest.approx(math.degrees(2 * math.atan(36 / 100)))   # 50 mm lens, 36 mm sensor
+    assert cam.fov_axis == "larger"
+    point = [l for l in s.lights if l.type == "point"][0]
+    assert point.intensity == pytest.approx(1000 / (4 * math.pi))
+    sun = [l for l in s.lights if l.type == "directional"][0]
+    assert np.allclose(sun.direction, (0, 0, -1)) and sun.irradiance == 3.0
+    spot = [l for l in s.lights if l.type == "spot"][0]
+    assert spot.cutoff_angle == pytest.approx(30.0) and spot.beam_width == pytest.approx(22.5)
+    area = [o for o in s.objects if o.emitter is not None][0]
+    assert area.emitter.radiance[0] == pytest.approx(100 / (math.pi * 4.0))
+    mats = {type(o.material).__name__ for o in s.objects}
+    assert "DiffuseMaterial" in mats
+
+
+def test_instances_share_one_mesh_and_modifiers_apply(scene):
+    sphere = bpy.data.objects["Sphere"]
+    for i in range(3):
+        dup = sphere.copy()          # linked duplicate: same mesh data
+        dup.location = (3 * (i + 1), 0, 1)
+        bpy.context.collection.objects.link(dup)
+    plane = bpy.data.objects["Plane"]
+    mod = plane.modifiers.new("sub", "SUBSURF")
+    mod.levels = 2
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    spheres = [o for o in s.objects if o.name.startswith("Sphere")]
+    assert len(spheres) == 4 and len({id(o.shape.data) for o in spheres}) == 1
+    planes = [o for o in s.objects if o.name == "Plane"]
+    assert len(planes[0].shape.data.faces) == 2 * 16    # 1 quad -> 16 quads -> 32 triangles
+
+
+def test_depth_and_normal_passes(scene, tmp_path):
+    layer = scene.view_layers[0]
+    layer.use_pass_z = True
+    layer.use_pass_normal = True
+    bpy.ops.render.render()
+    res = bpy.data.images["Render Result"]
+    assert res is not None
+    s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    r = tracer.render(s, aovs=["depth", "normal"])
+    assert np.isfinite(r.aovs["depth"]).any()
+
+
+def test_animation_renders_every_frame(scene, tmp_path):
+    scene.frame_start, scene.frame_end = 1, 3
+    sphere = bpy.data.objects["Sphere"]
+    sphere.location = (0, 0, 1)
+    sphere.keyframe_insert("location", frame=1)
+    sphere.location = (2, 0, 1)
+    sphere.keyframe_insert("location", frame=3)
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.filepath = str(tmp_path / "frame_")
+    bpy.ops.render.render(animation=True)
+    files = sorted(os.listdir(tmp_path))
+    assert files == ["frame_0001.png", "frame_0002.png", "frame_0003.png"]
+
+
+def test_export_operator_writes_a_loadable_scene_and_leaves_the_blend_alone(scene, tmp_path):
+    out = tmp_path / "exported.json"
+    assert bpy.ops.export_scene.tracer(filepath=str(out)) == {"FINISHED"}
+    s = tracer.load_scene(str(out))
+    assert len(s.objects) == 2 and len(s.lights) == 1
+    doc = json.load(open(out))
+    assert doc["format"] == "tracer-scene"
+    assert not bpy.data.filepath          # nothing was saved as a .blend
+    r = tracer.render(s, width=20, height=15, spp=1)
+    assert np.isfinite(r.image).all()
+    with pytest.raises(RuntimeError, match="file not found"):
+        bpy.ops.import_image.tracer_render(filepath=str(tmp_path / "missing.exr"))
+    tracer.write_exr(str(tmp_path / "r.exr"), r.image)
+    assert bpy.ops.import_image.tracer_render(filepath=str(tmp_path / "r.exr")) == {"FINISHED"}
+    assert any(img.filepath.endswith("r.exr") for img in bpy.data.images)
+
+
+def test_extension_zip_installs_and_registers_the_engine(tmp_path):
+    """make addon's zip installs as a Blender extension (in a throw-away user directory)."""
+    import subprocess
+    subprocess.run([sys.executable, os.path.join(ROOT, "tools", "build_addon.py")], check=True, capture_output=True)
+    zips = [f for f in os.listdir(os.path.join(ROOT, "dist")) if f.startswith("tracer_render-") and f.endswith(".zip")]
+    assert zips
+    code = ("import bpy\n"
+            "bpy.ops.wm.read_factory_settings(use_empty=True)\n"
+            f"r = bpy.ops.extensions.package_install_files(filepath={os.path.join(ROOT, 'dist', zips[0])!r}, "
+            "repo='user_default', enable_on_install=True)\n"
+            "import addon_utils\n"
+            "assert r == {'FINISHED'}, r\n"
+            "assert addon_utils.check('bl_ext.user_default.tracer_render')[1], 'not enabled'\n"
+            "sc = bpy.context.scene\n"
+            "sc.render.engine = 'TRACER'\n"   # raises TypeError unless the extension registered it
+            "bpy.ops.mesh.primitive_cube_add()\n"
+            "bpy.ops.object.camera_add(location=(0, -6, 0), rotation=(1.5708, 0, 0))\n"
+            "sc.camera = bpy.context.object\n"
+            "sc.render.resolution_x = sc.render.resolution_y = 8\n"
+            "bpy.ops.render.render()\n"
+            "print('ok')\n")
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path))
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert p.returncode == 0 and "ok" in p.stdout, p.stdout + p.stderr
+    wheels = [f for _, _, fs in os.walk(tmp_path) for f in fs if f.startswith("_core")]
+    assert wheels, "the bundled tracer wheel was not installed"
