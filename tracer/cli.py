@@ -59,6 +59,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--card-ppm", metavar="FILE",
                    help="also write the business card program's own 8-bit mapping: "
                    "byte = int(9 + 3.5 * spp * mean) mod 256, as a binary PPM")
+    r.add_argument("--cluster", metavar="ADDRESS", help="render on a Dask cluster: a scheduler address "
+                   "(tcp://host:8786) or local:N for a local cluster of N worker processes")
+    r.add_argument("--passes", type=int, default=8, help="with --cluster: sample passes (tasks) to split into")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sub.add_parser("scenes", help="list the built-in scenes")
     i = sub.add_parser("info", help="what a scene holds and which features a render uses")
@@ -132,7 +135,13 @@ def cmd_render(args: argparse.Namespace) -> int:
     progress = _Progress(not args.quiet, scene.name or "render")
     stop = threading.Event()
     try:
-        result = tracer.render(compiled, aovs=aovs, progress=progress, cancel_event=stop, **kw)
+        if args.cluster:
+            from tracer import cluster
+            kw.pop("threads", None)
+            result = cluster.render(scene, args.cluster, passes=args.passes, aovs=aovs,
+                                    progress=lambda f, merged: progress(f), **kw)
+        else:
+            result = tracer.render(compiled, aovs=aovs, progress=progress, cancel_event=stop, **kw)
     except KeyboardInterrupt:
         progress.close()
         print("tracer: interrupted; nothing written", file=sys.stderr)
