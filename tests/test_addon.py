@@ -176,3 +176,27 @@ def test_extension_zip_installs_and_registers_the_engine(tmp_path):
     assert p.returncode == 0 and "ok" in p.stdout, p.stdout + p.stderr
     wheels = [f for _, _, fs in os.walk(tmp_path) for f in fs if f.startswith("_core")]
     assert wheels, "the bundled tracer wheel was not installed"
+
+
+def test_the_committed_blend_scene_renders_and_is_not_modified(tmp_path):
+    path = os.path.join(ROOT, "blender_scenes", "spheres.blend")
+    before = open(path, "rb").read()
+    bpy.ops.wm.open_mainfile(filepath=path)
+    addon.register()
+    try:
+        sc = bpy.context.scene
+        sc.render.engine = "TRACER"
+        sc.tracer.spp = 2
+        sc.render.resolution_percentage = 25
+        s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+        assert len(s.objects) == 3 and {l.type for l in s.lights} == {"point", "directional"}
+        assert isinstance(s.background, T.ConstantBackground) and s.background.color[2] > 0.5
+        metal = [o for o in s.objects if o.name == "Sphere.001"][0]
+        assert isinstance(metal.material, T.RoughConductorMaterial)
+        img = render_to_exr(sc, tmp_path / "spheres.exr")
+        assert img.shape == (22, 40, 3) and img.mean() > 0.05
+        s.render.integrator = "path"
+        assert np.isfinite(tracer.render(s, width=20, height=11, spp=2).image).all()
+    finally:
+        addon.unregister()
+    assert open(path, "rb").read() == before
