@@ -1,6 +1,7 @@
 """python -m validation COMMAND
 
     bench marching [--quick] [--out DIR]   run time against error for ray marching
+    bench rays [--triangles N] [--out DIR] ray queries and rendering against Embree (baseline)
     stress [--quick] [--out DIR] [--only NAME]   the numerical stability stress suite
     run [--quick] [--out DIR]              every validation scene against Mitsuba 3
     compare SCENE [--spp N] [--size WxH]   our path tracer against Mitsuba 3 (z-test)
@@ -11,6 +12,9 @@ import sys
 
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:2] == ["bench", "rays"]:
+        from .bench_rays import main as run
+        return run(argv[2:])
     if argv[:2] == ["bench", "marching"]:
         from .bench_marching import main as run
         return run(argv[2:])
