@@ -72,7 +72,7 @@ def _parser() -> argparse.ArgumentParser:
 def _load(name: str):
     import tracer
     from tracer.scene import SceneError
-    if os.path.exists(name) or name.endswith(".json") or os.sep in name:
+    if os.path.exists(name) or name.endswith((".json", ".xml")) or os.sep in name:
         return tracer.load_scene(name)
     try:
         return tracer.builtin(name)

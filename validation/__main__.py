@@ -4,6 +4,7 @@
     bench rays [--triangles N] [--out DIR] ray queries and rendering against Embree (baseline)
     stress [--quick] [--out DIR] [--only NAME]   the numerical stability stress suite
     run [--quick] [--out DIR]              every validation scene against Mitsuba 3
+    mitsuba-suite [SCENE.xml ...]          Mitsuba's own render tests (shared/mitsuba-tests)
     compare SCENE [--spp N] [--size WxH]   our path tracer against Mitsuba 3 (z-test)
     card [--out DIR]                       the business card against the seed's program
 """
@@ -20,6 +21,9 @@ def main(argv=None) -> int:
         return run(argv[2:])
     if argv[:1] == ["stress"]:
         from .stress import main as run
+        return run(argv[1:])
+    if argv[:1] == ["mitsuba-suite"]:
+        from .mitsuba_suite import main as run
         return run(argv[1:])
     if argv[:1] == ["run"]:
         from .run import main as run

@@ -417,8 +417,12 @@ def _reject_constant(name: str) -> Any:
 
 
 def load_scene(path: str) -> T.Scene:
-    """Read a scene file.  Raises SceneError naming the file and field on bad input."""
+    """Read a scene file (our JSON format, or a Mitsuba 3 .xml scene).  Raises SceneError
+    naming the file and the field (or line) on bad input."""
     file = os.fspath(path)
+    if file.lower().endswith(".xml"):
+        from .mitsuba_xml import load_mitsuba
+        return load_mitsuba(file)
     try:
         size = os.path.getsize(file)
         if size > MAX_FILE_BYTES:

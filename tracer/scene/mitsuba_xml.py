@@ -1,0 +1,409 @@
+"""Read Mitsuba 3 XML scenes into tracer.Scene (the format layer: plain Python).
+
+A first slice of the Mitsuba importer: `<scene>`, `<default>` with `$name` substitution (and
+overrides), `<path>`, `<include>`, `id` / `<ref>`, nested plugins, `to_world` transforms
+(`lookat`, `translate`, `rotate`, `scale`, `matrix`, composed in the listed order), `rgb`
+and scalar values.  Plugins: sensor `perspective` (fov / fov_axis, or Mitsuba's default
+50 mm focal length on a 36 x 24 mm film, its fov measured along the diagonal) and
+`orthographic`; film `hdrfilm` (width, height); sampler sample_count; integrators `path`
+(max_depth, rr_depth), `direct` (as path with max_depth 2: the same expectation), `moment`
+(its nested integrator); shapes `obj`, `ply`, `sphere`, `rectangle`; BSDFs `diffuse`,
+`conductor` (eta/k as rgb), `roughconductor` (ggx), `dielectric`, `twosided`; emitters
+`point`, `spot`, `directional`, `constant`, `area`.  Anything else is a SceneError naming
+the plugin, the file and the line.  Mitsuba's BSDFs are one-sided unless wrapped in
+`twosided`, and that is kept.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import xml.etree.ElementTree as ET
+from typing import Any, Optional
+
+import numpy as np
+
+from . import types as T
+from .loader import SceneError
+from .ply import PlyError, read_ply
+
+
+LINES: dict[int, int] = {}
+_KEEP: list = []
+
+
+class _Ctx:
+    def __init__(self, file: str, defaults: dict[str, str]):
+        self.file = file
+        self.dirs = [os.path.dirname(os.path.abspath(file))]
+        self.defaults = dict(defaults)
+        self.overrides = dict(defaults)
+        self.ids: dict[str, Any] = {}
+
+    def err(self, el, msg: str) -> SceneError:
+        line = LINES.get(id(el), "?")
+        return SceneError(self.file, f"line {line}", msg)
+
+    def resolve(self, name: str) -> str:
+        for d in reversed(self.dirs):
+            p = os.path.normpath(os.path.join(d, name))
+            if os.path.exists(p):
+                return p
+        return os.path.normpath(os.path.join(self.dirs[0], name))
+
+    def value(self, el, attr="value") -> str:
+        v = el.get(attr)
+        if v is None:
+            raise self.err(el, f"<{el.tag}> has no {attr}")
+        return re.sub(r"\$(\w+)", lambda m: self._sub(el, m.group(1)), v)
+
+    def _sub(self, el, name: str) -> str:
+        if name not in self.defaults:
+            raise self.err(el, f"${name} is not defined (no <default name=\"{name}\">)")
+        return self.defaults[name]
+
+
+def _floats(s: str) -> list[float]:
+    return [float(x) for x in re.split(r"[,\s]+", s.strip()) if x]
+
+
+def _with_lines(file: str) -> ET.Element:
+    """Parse, attaching the source line to each element (for error messages)."""
+    try:
+        root = ET.parse(file).getroot()
+    except FileNotFoundError:
+        raise SceneError(file, "", "file not found") from None
+    except ET.ParseError as e:
+        raise SceneError(file, "", f"invalid XML: {e}") from None
+    import xml.parsers.expat as expat
+    lines: list[int] = []
+    p = expat.ParserCreate()
+    p.StartElementHandler = lambda name, attrs: lines.append(p.CurrentLineNumber)
+    with open(file, "rb") as f:
+        p.Parse(f.read(), True)
+    LINES.update({id(el): ln for el, ln in zip(root.iter(), lines)})
+    _KEEP.append(root)   # ids stay valid while the tree lives
+    return root
+
+
+def _transform(ctx: _Ctx, el) -> np.ndarray:
+    M = np.eye(4)
+    for t in el:
+        if t.tag == "translate":
+            v = _floats(ctx.value(t)) if t.get("value") else [float(t.get(k, 0)) for k in "xyz"]
+            S = np.eye(4)
+            S[:3, 3] = v
+        elif t.tag == "scale":
+            if t.get("value"):
+                v = _floats(ctx.value(t))
+                v = v * 3 if len(v) == 1 else v
+            else:
+                v = [float(t.get(k, 1)) for k in "xyz"]
+            S = np.diag([*v, 1.0])
+        elif t.tag == "rotate":
+            axis = np.array([float(t.get(k, 0)) for k in "xyz"]) if not t.get("value") else np.array(_floats(ctx.value(t)))
+            ang = math.radians(float(ctx.value(t, "angle")))
+            a = axis / np.linalg.norm(axis)
+            K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+            S = np.eye(4)
+            S[:3, :3] = np.eye(3) + math.sin(ang) * K + (1 - math.cos(ang)) * K @ K
+        elif t.tag == "matrix":
+            S = np.array(_floats(ctx.value(t))).reshape(4, 4)
+        elif t.tag == "lookat":
+            o = np.array(_floats(ctx.value(t, "origin")))
+            tg = np.array(_floats(ctx.value(t, "target")))
+            up = np.array(_floats(ctx.value(t, "up"))) if t.get("up") else np.array([0, 1.0, 0])
+            d = (tg - o) / np.linalg.norm(tg - o)
+            left = np.cross(up, d)
+            left /= np.linalg.norm(left)
+            nu = np.cross(d, left)
+            S = np.eye(4)
+            S[:3, 0], S[:3, 1], S[:3, 2], S[:3, 3] = left, nu, d, o
+        else:
+            raise ctx.err(t, f"unsupported transform <{t.tag}>")
+        M = S @ M
+    return M
+
+
+def _props(ctx: _Ctx, el) -> dict[str, Any]:
+    """Named properties of a plugin element: values, transforms and nested plugins."""
+    out: dict[str, Any] = {}
+    for c in el:
+        name = c.get("name")
+        if c.tag in ("integer", "float"):
+            try:
+                out[name] = float(ctx.value(c))
+            except ValueError:
+                raise ctx.err(c, f"<{c.tag} name=\"{name}\">: {ctx.value(c)!r} is not a number") from None
+        elif c.tag == "boolean":
+            out[name] = ctx.value(c).lower() == "true"
+        elif c.tag == "string":
+            out[name] = ctx.value(c)
+        elif c.tag in ("vector", "point") and c.get("value") is None:
+            out[name] = tuple(float(re.sub(r"\$(\w+)", lambda m: ctx._sub(c, m.group(1)), c.get(k, "0"))) for k in "xyz")
+        elif c.tag in ("rgb", "vector", "point", "spectrum"):
+            try:
+                v = _floats(ctx.value(c))
+            except ValueError:
+                raise ctx.err(c, f"<{c.tag} name=\"{name}\">: {ctx.value(c)!r} is not a list of numbers "
+                                 "(wavelength:value spectra are not supported yet)") from None
+            if c.tag == "spectrum" and len(v) != 1:
+                raise ctx.err(c, "spectra other than a constant are not supported yet")
+            out[name] = tuple(v * 3 if len(v) == 1 else v)
+        elif c.tag == "transform":
+            out[name] = _transform(ctx, c)
+        elif c.tag == "ref":
+            ref = c.get("id")
+            if ref not in ctx.ids:
+                raise ctx.err(c, f"<ref id=\"{ref}\"> names nothing defined before it")
+            out.setdefault("_children", []).append(ctx.ids[ref])
+        else:
+            out.setdefault("_children", []).append(_plugin(ctx, c))
+    return out
+
+
+def _plugin(ctx: _Ctx, el):
+    kind, typ = el.tag, (ctx.value(el, "type") if el.get("type") else None)
+    p = _props(ctx, el)
+    p["_tag"], p["_type"], p["_el"] = kind, typ, el
+    if el.get("id"):
+        ctx.ids[el.get("id")] = p
+    return p
+
+
+def _only(ctx: _Ctx, p, allowed: tuple = ()) -> None:
+    """Refuse nested plugins this importer would otherwise ignore (a texture, say): an
+    unsupported feature is an error, never a silently different image."""
+    for c in p.get("_children", []):
+        if c["_tag"] not in allowed:
+            raise ctx.err(c["_el"], f"nested <{c['_tag']} type=\"{c['_type']}\"> in {p['_tag']} {p['_type']!r} "
+                                    "is not supported yet")
+
+
+def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
+    typ = p["_type"]
+    _only(ctx, p, ("bsdf",) if typ == "twosided" else ())
+    if typ == "twosided":
+        inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
+        if not inner:
+            raise ctx.err(p["_el"], "twosided needs a nested bsdf")
+        return _bsdf(ctx, inner[0], True)
+    if typ == "diffuse":
+        return T.DiffuseMaterial(reflectance=tuple(p.get("reflectance", (0.5,) * 3)), two_sided=two_sided)
+    if typ in ("conductor", "roughconductor"):
+        if p.get("material", "none") != "none":
+            raise ctx.err(p["_el"], f"conductor material {p['material']!r}: named metals are not supported yet")
+        common = dict(eta=tuple(p.get("eta", (0.0,) * 3)), k=tuple(p.get("k", (1.0,) * 3)),
+                      specular_reflectance=tuple(p.get("specular_reflectance", (1.0,) * 3)), two_sided=two_sided)
+        if typ == "conductor":
+            return T.ConductorMaterial(**common)
+        if p.get("distribution", "beckmann") != "ggx":
+            raise ctx.err(p["_el"], "roughconductor: only distribution ggx is supported")
+        return T.RoughConductorMaterial(alpha=float(p.get("alpha", 0.1)), **common)
+    if typ == "dielectric":
+        return T.DielectricMaterial(int_ior=float(p.get("int_ior", 1.5046)), ext_ior=float(p.get("ext_ior", 1.000277)))
+    raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
+
+
+def _obj(path: str) -> T.TriangleMesh:
+    V, VN, F, FN = [], [], [], []
+    with open(path) as f:
+        for line in f:
+            w = line.split()
+            if not w:
+                continue
+            if w[0] == "v":
+                V.append([float(x) for x in w[1:4]])
+            elif w[0] == "vn":
+                VN.append([float(x) for x in w[1:4]])
+            elif w[0] == "f":
+                idx = [x.split("/") for x in w[1:]]
+                vi = [int(i[0]) - 1 for i in idx]
+                ni = [int(i[2]) - 1 if len(i) > 2 and i[2] else -1 for i in idx]
+                for k in range(1, len(vi) - 1):
+                    F.append([vi[0], vi[k], vi[k + 1]])
+                    FN.append([ni[0], ni[k], ni[k + 1]])
+    V = np.array(V, np.float64)
+    F = np.array(F, np.int64)
+    normals = None
+    if VN and (np.array(FN) >= 0).all():
+        # per-vertex normals as Mitsuba builds them: the OBJ's, averaged where a vertex has several
+        acc = np.zeros_like(V)
+        VN = np.array(VN)
+        np.add.at(acc, F.ravel(), VN[np.array(FN).ravel()])
+        n = np.linalg.norm(acc, axis=1, keepdims=True)
+        normals = (acc / np.where(n > 0, n, 1)).astype(np.float32)
+    return T.TriangleMesh(positions=V.astype(np.float32), faces=F.astype(np.uint32), normals=normals)
+
+
+def load_mitsuba(file: str, defaults: Optional[dict[str, str]] = None) -> T.Scene:
+    """A Mitsuba 3 XML scene as a tracer.Scene (SceneError on what is not supported)."""
+    root = _with_lines(file)
+    if root.tag != "scene":
+        raise SceneError(file, "line 1", f"the root element must be <scene>, not <{root.tag}>")
+    ctx = _Ctx(file, defaults or {})
+    try:
+        return _scene(ctx, root)
+    finally:
+        _KEEP.clear()
+        LINES.clear()
+
+
+def _scene(ctx: _Ctx, root) -> T.Scene:
+    scene = T.Scene(name=os.path.splitext(os.path.basename(ctx.file))[0])
+    objects, lights = [], []
+    sensor = integrator = None
+    queue = list(root)
+    while queue:
+        el = queue.pop(0)
+        if el.tag == "default":
+            name = el.get("name")
+            if name not in ctx.overrides:
+                ctx.defaults[name] = el.get("value")
+            continue
+        if el.tag == "path":
+            ctx.dirs.append(os.path.normpath(os.path.join(ctx.dirs[0], ctx.value(el))))
+            continue
+        if el.tag == "include":
+            inc = ctx.resolve(ctx.value(el, "filename"))
+            if not os.path.exists(inc):
+                raise ctx.err(el, f"include {ctx.value(el, 'filename')!r}: file not found")
+            ctx.dirs.append(os.path.dirname(inc))
+            queue = list(_with_lines(inc)) + queue   # the included scene's elements, in place
+            continue
+        p = _plugin(ctx, el)
+        if el.tag == "sensor":
+            sensor = p
+        elif el.tag == "integrator":
+            integrator = p
+        elif el.tag == "emitter":
+            lights += _emitter(ctx, p, scene)
+        elif el.tag == "shape":
+            objects.append(_shape(ctx, p))
+        elif el.tag in ("bsdf", "texture"):
+            continue   # defined by id, used through <ref>
+        else:
+            raise ctx.err(el, f"unsupported element <{el.tag}>")
+    if sensor is None:
+        raise SceneError(ctx.file, "", "the scene has no <sensor>")
+    _sensor(ctx, sensor, scene)
+    _integrator(ctx, integrator, scene)
+    scene.objects, scene.lights = objects, lights
+    return scene
+
+
+def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
+    M = p.get("to_world", np.eye(4))
+    o = M[:3, 3]
+    d = M[:3, 2] / np.linalg.norm(M[:3, 2])
+    up = M[:3, 1] / np.linalg.norm(M[:3, 1])
+    _only(ctx, p, ("film", "sampler"))
+    film = next((c for c in p.get("_children", []) if c["_tag"] == "film"), {})
+    samp = next((c for c in p.get("_children", []) if c["_tag"] == "sampler"), {})
+    for c in film.get("_children", []) if film else []:
+        if c["_tag"] != "rfilter" or c["_type"] != "box":
+            raise ctx.err(c["_el"], f"<{c['_tag']} type=\"{c['_type']}\">: only the box pixel filter is supported")
+    if film and film.get("_type") != "hdrfilm":
+        raise ctx.err(film["_el"], f"unsupported film {film['_type']!r}")
+    if samp and samp.get("_type") not in ("independent", None):
+        raise ctx.err(samp["_el"], f"sampler {samp['_type']!r}: only independent is supported")
+    w, h = int(film.get("width", 768)), int(film.get("height", 576))
+    scene.render = T.RenderSettings(width=w, height=h, spp=int(samp.get("sample_count", 4)), integrator="path",
+                                    sampler="independent")
+    if p["_type"] == "perspective":
+        axis = p.get("fov_axis", "x")
+        if "fov" in p:
+            fov = float(p["fov"])
+        else:
+            # 50 mm lens on a 36 x 24 mm film: the fov along the diagonal, then along fov_axis
+            f = float(str(p.get("focal_length", "50mm")).rstrip("m") or 50)
+            diag = 2 * math.atan(math.hypot(36, 24) / 2 / f)
+            aspect = w / h
+            ax = {"x": w, "y": h, "diagonal": math.hypot(w, h), "larger": max(w, h), "smaller": min(w, h)}[axis]
+            fov = math.degrees(2 * math.atan(math.tan(diag / 2) * ax / math.hypot(w, h)))
+            if axis == "diagonal":
+                axis = "x"
+                fov = math.degrees(2 * math.atan(math.tan(diag / 2) * w / math.hypot(w, h)))
+            del aspect
+        if axis == "diagonal":
+            raise ctx.err(p["_el"], "fov_axis diagonal with an explicit fov is not supported yet")
+        scene.camera = T.PerspectiveCamera(position=tuple(o), look_at=tuple(o + d), up=tuple(up), fov=fov, fov_axis=axis,
+                                           near_clip=float(p.get("near_clip", 0.01)))
+    elif p["_type"] == "orthographic":
+        sx = float(np.linalg.norm(M[:3, 0]))
+        scene.camera = T.OrthographicCamera(position=tuple(o), look_at=tuple(o + d), up=tuple(up), size=sx, fov_axis="x")
+    else:
+        raise ctx.err(p["_el"], f"unsupported sensor plugin {p['_type']!r}")
+
+
+def _integrator(ctx: _Ctx, p, scene: T.Scene) -> None:
+    while p is not None and p["_type"] == "moment":
+        p = next((c for c in p.get("_children", []) if c["_tag"] == "integrator"), None)
+    if p is None:
+        scene.render.max_depth, scene.render.rr_depth = 1024, 5
+        return
+    if p["_type"] == "direct":
+        scene.render.max_depth, scene.render.rr_depth = 2, 1 << 20
+    elif p["_type"] == "path":
+        md = int(p.get("max_depth", -1))
+        scene.render.max_depth = 1024 if md < 0 else md
+        scene.render.rr_depth = int(p.get("rr_depth", 5))
+    else:
+        raise ctx.err(p["_el"], f"unsupported integrator plugin {p['_type']!r}")
+
+
+def _emitter(ctx: _Ctx, p, scene: T.Scene) -> list:
+    typ = p["_type"]
+    _only(ctx, p)
+    if typ == "directional":
+        return [T.DirectionalLight(direction=tuple(p.get("direction", (0, 0, 1))), color=tuple(p.get("irradiance", (1,) * 3)),
+                                   irradiance=1.0)]
+    if typ == "point":
+        pos = tuple(p["position"]) if "position" in p else tuple(p.get("to_world", np.eye(4))[:3, 3])
+        return [T.PointLight(position=pos, color=tuple(p.get("intensity", (1,) * 3)), intensity=1.0)]
+    if typ == "spot":
+        M = p.get("to_world", np.eye(4))
+        return [T.SpotLight(position=tuple(M[:3, 3]), look_at=tuple(M[:3, 3] + M[:3, 2]),
+                            color=tuple(p.get("intensity", (1,) * 3)), intensity=1.0,
+                            cutoff_angle=float(p.get("cutoff_angle", 20.0)),
+                            beam_width=float(p.get("beam_width", 0.75 * float(p.get("cutoff_angle", 20.0)))))]
+    if typ == "constant":
+        scene.background = T.ConstantBackground(color=tuple(p.get("radiance", (1,) * 3)))
+        return []
+    raise ctx.err(p["_el"], f"unsupported emitter plugin {typ!r}")
+
+
+def _shape(ctx: _Ctx, p) -> T.Object:
+    typ = p["_type"]
+    _only(ctx, p, ("bsdf", "emitter"))
+    M = p.get("to_world", np.eye(4))
+    kids = p.get("_children", [])
+    bsdfs = [c for c in kids if c["_tag"] == "bsdf"]
+    material = _bsdf(ctx, bsdfs[0]) if bsdfs else T.DiffuseMaterial(reflectance=(0.5,) * 3, two_sided=False)
+    em = [c for c in kids if c["_tag"] == "emitter"]
+    emitter = None
+    if em:
+        if em[0]["_type"] != "area":
+            raise ctx.err(em[0]["_el"], "only area emitters can be attached to shapes")
+        emitter = T.AreaEmitter(radiance=tuple(em[0].get("radiance", (1,) * 3)))
+    if typ in ("obj", "ply"):
+        path = ctx.resolve(p["filename"])
+        try:
+            mesh = _obj(path) if typ == "obj" else read_ply(path)
+        except (OSError, PlyError, ValueError) as e:
+            raise ctx.err(p["_el"], f"{p['filename']}: {e}") from None
+        smooth = not p.get("face_normals", False)
+        return T.Object(shape=T.Mesh(data=mesh, smooth=smooth), material=material, emitter=emitter,
+                        transform=tuple(M.ravel()))
+    if typ == "sphere":
+        c = np.array(p.get("center", (0, 0, 0)), float)
+        r = float(p.get("radius", 1.0))
+        wc = (M @ np.array([*c, 1.0]))[:3]
+        s = float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
+        return T.Object(shape=T.Sphere(center=tuple(wc), radius=r * s), material=material, emitter=emitter)
+    if typ == "rectangle":
+        quad = T.TriangleMesh(positions=np.array([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], np.float32),
+                              faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32))
+        return T.Object(shape=T.Mesh(data=quad, smooth=False), material=material, emitter=emitter,
+                        transform=tuple(M.ravel()))
+    raise ctx.err(p["_el"], f"unsupported shape plugin {typ!r}")

@@ -1,0 +1,84 @@
+"""Mitsuba's own render tests (shared/mitsuba-tests): load the XML with our importer, render
+with our path tracer, and z-test against the stored reference mean and variance the way
+Mitsuba's test_renders.py does: spp = 2e6 // pixels, z = |mean - ref| sqrt(spp / max(var, 1e-4)),
+Sidak correction at 0.01 over the pixels, pass when 99.75 % of pixel-channels pass.
+(Mitsuba compares in XYZ; this compares the linear RGB channels.)
+
+    python -m validation mitsuba-suite [SCENE ...]
+
+A first slice: the scenes whose plugins the importer supports; the others are listed as
+unsupported with the reason, not skipped silently.
+"""
+from __future__ import annotations
+
+import glob
+import os
+import sys
+
+import numpy as np
+
+import tracer
+from tracer.scene import SceneError
+from tracer.scene.mitsuba_xml import load_mitsuba
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SUITE = [os.path.join(HERE, "..", "..", "shared", "mitsuba-tests", "tests", "scenes"),
+         os.path.join(HERE, "..", "shared", "mitsuba-tests", "tests", "scenes")]
+
+
+def suite_dir() -> str | None:
+    env = os.environ.get("TRACER_MITSUBA_TESTS")
+    for d in ([env] if env else []) + SUITE:
+        if d and os.path.isdir(d):
+            return os.path.abspath(d)
+    return None
+
+
+def reference_for(xml: str) -> tuple[str, str] | None:
+    base = os.path.splitext(os.path.basename(xml))[0]
+    base = base.rsplit("_", 1)[0] if base.split("_")[-1] in ("path", "direct", "ptracer", "volpath") else base
+    ref = os.path.join(os.path.dirname(xml), "refs", f"{base}_ref_rgb.exr")
+    var = os.path.join(os.path.dirname(xml), "refs", f"{base}_ref_rgb_var.exr")
+    return (ref, var) if os.path.exists(ref) and os.path.exists(var) else None
+
+
+def run_scene(xml: str, budget: int = 2_000_000) -> dict:
+    from scipy import stats
+    refs = reference_for(xml)
+    if refs is None:
+        return {"scene": xml, "status": "no reference"}
+    try:
+        scene = load_mitsuba(xml)
+    except SceneError as e:
+        return {"scene": xml, "status": "unsupported", "reason": str(e)}
+    ref = tracer.read_image(refs[0], "linear").astype(np.float64)
+    var = tracer.read_image(refs[1], "linear").astype(np.float64)
+    h, w = ref.shape[:2]
+    spp = max(1, budget // (w * h))
+    r = tracer.render(scene, width=w, height=h, spp=spp, seed=0)
+    z = np.abs(r.image - ref) * np.sqrt(spp / np.maximum(var, 1e-4))
+    p = 2 * stats.norm.sf(z)
+    alpha = 1 - (1 - 0.01) ** (1 / (w * h))
+    frac = float(np.mean(p > alpha))
+    return {"scene": xml, "status": "pass" if frac >= 0.9975 else "FAIL", "fraction_passing": frac, "spp": spp,
+            "mean_ratio": float(r.image.mean() / max(ref.mean(), 1e-12)), "image": r.image, "ref": ref}
+
+
+def main(argv=None) -> int:
+    argv = list(argv or [])
+    d = suite_dir()
+    if d is None:
+        print("shared/mitsuba-tests not found (set TRACER_MITSUBA_TESTS)")
+        return 2
+    scenes = argv or sorted(glob.glob(os.path.join(d, "*", "*.xml")))
+    failed = 0
+    for xml in scenes:
+        res = run_scene(xml)
+        name = os.path.relpath(xml, d)
+        if res["status"] in ("pass", "FAIL"):
+            failed += res["status"] == "FAIL"
+            print(f"{res['status']:5s} {name}: {res['fraction_passing'] * 100:.2f} % pass, mean ratio {res['mean_ratio']:.4f}, "
+                  f"{res['spp']} spp")
+        else:
+            print(f"{'-':5s} {name}: {res['status']}" + (f" ({res['reason']})" if "reason" in res else ""))
+    return 1 if failed else 0
