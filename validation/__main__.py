@@ -2,6 +2,7 @@
 
     bench marching [--quick] [--out DIR]   run time against error for ray marching
     bench rays [--triangles N] [--out DIR] ray queries and rendering against Embree (baseline)
+    bench render [--quick] [--out DIR]     run time against error, ours against Mitsuba 3
     stress [--quick] [--out DIR] [--only NAME]   the numerical stability stress suite
     run [--quick] [--out DIR]              every validation scene against Mitsuba 3
     mitsuba-suite [SCENE.xml ...]          Mitsuba's own render tests (shared/mitsuba-tests)
@@ -13,6 +14,9 @@ import sys
 
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:2] == ["bench", "render"]:
+        from .bench_render import main as run
+        return run(argv[2:])
     if argv[:2] == ["bench", "rays"]:
         from .bench_rays import main as run
         return run(argv[2:])

@@ -1,0 +1,144 @@
+"""Run time against error: our path tracer against Mitsuba 3 on the same scenes.
+
+    python -m validation bench render [--quick] [--out docs/benchmarks]
+
+For each scene and spp in 1, 2, 4, ..., and several seeds per point, it times a render by
+ours (2 threads, our default stratified sampler and the independent one) and by Mitsuba 3
+(`llvm_ad_rgb` when available, and `scalar_rgb`; 2 threads), and measures the
+variance-corrected relMSE (validation/metrics.py, epsilon 0.01) against a high-spp Mitsuba
+reference.  It reports efficiency 1 / (relMSE x time) and the time to reach relMSE 1e-3
+(interpolated on the log-log line), as ratios to Mitsuba LLVM, with each renderer's start-up
+(scene load, JIT compilation of the first render) in its own column.  Cycles is not in this
+benchmark yet.  Results: docs/benchmarks/render.{md,json,png}.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import time
+
+import numpy as np
+
+import tracer
+from tracer.scene import types as T
+
+from .metrics import EPS_REL
+
+
+def relmse_corrected(x, ref, var_ref) -> float:
+    return float(np.mean(((x - ref) ** 2 - var_ref) / (ref + EPS_REL) ** 2))
+
+
+def time_to(target: float, times: list[float], errs: list[float]) -> float | None:
+    """Time at which the log-log line through the measured points reaches `target`."""
+    t, e = np.log(np.array(times)), np.log(np.maximum(np.array(errs), 1e-30))
+    if len(t) < 2:
+        return None
+    slope, icpt = np.polyfit(t, e, 1)
+    if slope >= 0:
+        return None
+    return float(math.exp((math.log(target) - icpt) / slope))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation bench render")
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=os.path.join("docs", "benchmarks"))
+    args = ap.parse_args(argv)
+    import drjit as dr
+    import mitsuba as mi
+    from .mitsuba.convert import to_mitsuba, variant
+    v_fast = variant()
+    size = 48 if args.quick else 96
+    spps = [1, 4, 16, 64] if args.quick else [1, 2, 4, 8, 16, 32, 64, 128, 256]
+    seeds = [0, 1] if args.quick else [0, 1, 2]
+    scenes = {"cornell-pbr": tracer.builtin("cornell-pbr"), "materials": tracer.builtin("materials")}
+    results = {}
+    for name, scene in scenes.items():
+        w = size
+        h = size if name == "cornell-pbr" else size * 9 // 16
+        # the reference: Mitsuba at 16 x 1024 spp (llvm) or 16 x 256 (scalar)
+        mi.set_variant(v_fast)
+        dr.set_thread_count(2)
+        ref_spp = 1024 if v_fast.startswith("llvm") else 256
+        ms = mi.load_dict(to_mitsuba(scene, spp=ref_spp, width=w, height=h))
+        runs = np.stack([np.array(mi.render(ms, seed=100 + k, spp=ref_spp))[..., :3] for k in range(16)])
+        ref, var_ref = runs.mean(0), runs.var(0, ddof=1) / 16
+        rows = []
+        renderers = [("ours (stratified)", "ours", "stratified"), ("ours (independent)", "ours", "independent"),
+                     (f"Mitsuba {v_fast}", v_fast, None)]
+        if v_fast != "scalar_rgb":
+            renderers.append(("Mitsuba scalar_rgb", "scalar_rgb", None))
+        for label, kind, sampler in renderers:
+            t0 = time.perf_counter()
+            if kind == "ours":
+                compiled = tracer.compile_scene(scene)
+                tracer.render(compiled, width=w, height=h, spp=1, sampler=sampler)   # warm
+            else:
+                mi.set_variant(kind)
+                dr.set_thread_count(2) if kind.startswith("llvm") else None
+                ms = mi.load_dict(to_mitsuba(scene, spp=1, width=w, height=h))
+                mi.render(ms, seed=0, spp=1)                                         # JIT and first-use costs
+            startup = time.perf_counter() - t0
+            pts = []
+            for spp in (spps if kind != "scalar_rgb" else spps[: max(3, len(spps) - 3)]):
+                ts, es = [], []
+                for seed in seeds:
+                    t0 = time.perf_counter()
+                    if kind == "ours":
+                        img = tracer.render(compiled, width=w, height=h, spp=spp, seed=seed, sampler=sampler, threads=2).image
+                    else:
+                        img = np.array(mi.render(ms, seed=seed, spp=spp))[..., :3]
+                    ts.append(time.perf_counter() - t0)
+                    es.append(relmse_corrected(img.astype(np.float64), ref, var_ref))
+                pts.append({"spp": spp, "seconds": float(np.median(ts)), "relmse": float(np.mean(es))})
+                print(f"{name:12s} {label:24s} spp {spp:4d}: {pts[-1]['seconds']:.3f} s, relMSE {pts[-1]['relmse']:.3e}",
+                      flush=True)
+            eff = [1.0 / (max(p["relmse"], 1e-30) * p["seconds"]) for p in pts[len(pts) // 2:]]
+            rows.append({"renderer": label, "startup_s": startup, "points": pts,
+                         "efficiency": float(np.median(eff)),
+                         "time_to_1e-3": time_to(1e-3, [p["seconds"] for p in pts], [p["relmse"] for p in pts])})
+        base = next(r for r in rows if r["renderer"] == f"Mitsuba {v_fast}")
+        for r in rows:
+            r["efficiency_vs_mitsuba"] = r["efficiency"] / base["efficiency"]
+            r["time_to_1e-3_vs_mitsuba"] = (r["time_to_1e-3"] / base["time_to_1e-3"]
+                                            if r["time_to_1e-3"] and base["time_to_1e-3"] else None)
+        results[name] = {"size": [w, h], "reference_spp": ref_spp * 16, "rows": rows}
+    os.makedirs(args.out, exist_ok=True)
+    from tracer.atomic import atomic_write_text
+    atomic_write_text(os.path.join(args.out, "render.json"), json.dumps(results, indent=2))
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(results), figsize=(6 * len(results), 4.2))
+    for ax, (name, res) in zip(np.atleast_1d(axes), results.items()):
+        for r in res["rows"]:
+            ax.loglog([p["seconds"] for p in r["points"]], [max(p["relmse"], 1e-8) for p in r["points"]], "o-",
+                      label=r["renderer"])
+        ax.set_title(f"{name} ({res['size'][0]}x{res['size'][1]})")
+        ax.set_xlabel("render time (s, 2 threads)")
+        ax.set_ylabel("relMSE, reference variance removed")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(args.out, "render.png"), dpi=110)
+    lines = ["# Run time against error: ours against Mitsuba 3", "",
+             "Generated by `python -m validation bench render" + (" --quick" if args.quick else "") + "` (method in "
+             "`validation/bench_render.py`): 2 threads for everyone, medians over seeds, relMSE with the reference's "
+             "variance removed, against a 16-render Mitsuba reference. Efficiency = 1 / (relMSE x time), the median "
+             "over the upper half of the spp range; ratios are to Mitsuba's fast variant. Start-up (scene load, "
+             "first-render JIT) is kept apart. The machine is shared: compare within a row set, not across runs.",
+             "", "![run time against error](render.png)", ""]
+    for name, res in results.items():
+        lines += [f"## {name}", "", "| renderer | start-up (s) | efficiency vs Mitsuba | time to relMSE 1e-3 (s) | "
+                  "that time vs Mitsuba |", "|---|---:|---:|---:|---:|"]
+        for r in res["rows"]:
+            t13 = "n/a" if r["time_to_1e-3"] is None else f"{r['time_to_1e-3']:.3f}"
+            rt = "n/a" if r["time_to_1e-3_vs_mitsuba"] is None else f"{r['time_to_1e-3_vs_mitsuba']:.2f}"
+            lines.append(f"| {r['renderer']} | {r['startup_s']:.2f} | {r['efficiency_vs_mitsuba']:.2f} | {t13} | {rt} |")
+        lines.append("")
+    atomic_write_text(os.path.join(args.out, "render.md"), "\n".join(lines))
+    print("wrote", os.path.join(args.out, "render.md"))
+    return 0
