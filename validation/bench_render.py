@@ -8,8 +8,8 @@ ours (2 threads, our default stratified sampler and the independent one) and by 
 variance-corrected relMSE (validation/metrics.py, epsilon 0.01) against a high-spp Mitsuba
 reference.  It reports efficiency 1 / (relMSE x time) and the time to reach relMSE 1e-3
 (interpolated on the log-log line), as ratios to Mitsuba LLVM, with each renderer's start-up
-(scene load, JIT compilation of the first render) in its own column.  Cycles is not in this
-benchmark yet.  Results: docs/benchmarks/render.{md,json,png}.
+(scene load, JIT compilation of the first render) in its own column.  Cycles (bpy, CPU) runs on
+the point-light scene only, where its shading matches.  Results: docs/benchmarks/render.{md,json,png}.
 """
 from __future__ import annotations
 
@@ -54,11 +54,13 @@ def main(argv=None) -> int:
     size = 48 if args.quick else 96
     spps = [1, 4, 16, 64] if args.quick else [1, 2, 4, 8, 16, 32, 64, 128, 256]
     seeds = [0, 1] if args.quick else [0, 1, 2]
-    scenes = {"cornell-pbr": tracer.builtin("cornell-pbr"), "materials": tracer.builtin("materials")}
+    from .run import point_light_scene
+    scenes = {"point-diffuse": point_light_scene(), "cornell-pbr": tracer.builtin("cornell-pbr"),
+              "materials": tracer.builtin("materials")}
     results = {}
     for name, scene in scenes.items():
         w = size
-        h = size if name == "cornell-pbr" else size * 9 // 16
+        h = size if name == "cornell-pbr" else size * 9 // 16 if name == "materials" else size * 2 // 3
         # the reference: Mitsuba at 16 x 1024 spp (llvm) or 16 x 256 (scalar)
         mi.set_variant(v_fast)
         dr.set_thread_count(2)
@@ -71,11 +73,19 @@ def main(argv=None) -> int:
                      (f"Mitsuba {v_fast}", v_fast, None)]
         if v_fast != "scalar_rgb":
             renderers.append(("Mitsuba scalar_rgb", "scalar_rgb", None))
+        if name == "point-diffuse":
+            # Cycles only where its materials and lights are the same functions as ours and Mitsuba's
+            # (diffuse BSDF, a point light); its emission is two-sided and its Glossy/Glass differ
+            renderers.append(("Cycles (CPU)", "cycles", None))
         for label, kind, sampler in renderers:
             t0 = time.perf_counter()
             if kind == "ours":
                 compiled = tracer.compile_scene(scene)
                 tracer.render(compiled, width=w, height=h, spp=1, sampler=sampler)   # warm
+            elif kind == "cycles":
+                from . import cycles
+                csc = cycles.build(scene, w, h)
+                cycles.render(csc, 1)                                                # kernel load, BVH
             else:
                 mi.set_variant(kind)
                 dr.set_thread_count(2) if kind.startswith("llvm") else None
@@ -89,6 +99,8 @@ def main(argv=None) -> int:
                     t0 = time.perf_counter()
                     if kind == "ours":
                         img = tracer.render(compiled, width=w, height=h, spp=spp, seed=seed, sampler=sampler, threads=2).image
+                    elif kind == "cycles":
+                        img, _ = cycles.render(csc, spp, seed)
                     else:
                         img = np.array(mi.render(ms, seed=seed, spp=spp))[..., :3]
                     ts.append(time.perf_counter() - t0)
@@ -129,7 +141,10 @@ def main(argv=None) -> int:
              "`validation/bench_render.py`): 2 threads for everyone, medians over seeds, relMSE with the reference's "
              "variance removed, against a 16-render Mitsuba reference. Efficiency = 1 / (relMSE x time), the median "
              "over the upper half of the spp range; ratios are to Mitsuba's fast variant. Start-up (scene load, "
-             "first-render JIT) is kept apart. The machine is shared: compare within a row set, not across runs.",
+             "first-render JIT) is kept apart. Cycles (through bpy 5.0.1, CPU, 2 threads, denoising and adaptive "
+             "sampling off, a one-pixel box filter) runs only on the point-light scene, where its materials and lights are "
+             "the same functions; its times include Blender's per-render scene sync. The machine is shared: compare "
+             "within a row set, not across runs.",
              "", "![run time against error](render.png)", ""]
     for name, res in results.items():
         lines += [f"## {name}", "", "| renderer | start-up (s) | efficiency vs Mitsuba | time to relMSE 1e-3 (s) | "

@@ -1,0 +1,159 @@
+"""Build a tracer.Scene in Blender and render it with Cycles (CPU), for the benchmarks.
+
+The reverse of the add-on's exporter, for the physically based subset the benchmarks use:
+triangle meshes and spheres (as UV spheres of 128 x 64), diffuse (Diffuse BSDF), conductor and
+rough conductor (Glossy BSDF, GGX, roughness = sqrt(alpha)), dielectric (Glass BSDF, sharp),
+area emitters (Emission shaders, one-sided like ours is not expressible: Cycles emits from both
+sides), point lights (power = 4 pi I), sun lights (strength = irradiance), constant world colour,
+perspective camera (sensor fit and focal length from fov).  Denoising and adaptive sampling are
+off; the film is linear (Standard view transform) and read back as float32.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+import time
+
+import numpy as np
+
+from tracer.scene import types as T
+
+
+def _material(bpy, m, name):
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    nt = mat.node_tree
+    for n in list(nt.nodes):
+        nt.nodes.remove(n)
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    if isinstance(m, T.DiffuseMaterial):
+        b = nt.nodes.new("ShaderNodeBsdfDiffuse")
+        b.inputs["Color"].default_value = (*m.reflectance, 1.0)
+    elif isinstance(m, (T.ConductorMaterial, T.RoughConductorMaterial)):
+        b = nt.nodes.new("ShaderNodeBsdfGlossy")
+        b.distribution = "GGX"
+        b.inputs["Color"].default_value = (*m.specular_reflectance, 1.0)
+        b.inputs["Roughness"].default_value = math.sqrt(getattr(m, "alpha", 0.0))
+    elif isinstance(m, T.DielectricMaterial):
+        b = nt.nodes.new("ShaderNodeBsdfGlass")
+        b.distribution = "SHARP"
+        b.inputs["IOR"].default_value = m.int_ior / m.ext_ior
+    else:
+        raise ValueError(f"{type(m).__name__} has no Cycles equivalent here")
+    nt.links.new(b.outputs[0], out.inputs["Surface"])
+    return mat
+
+
+def _emission(bpy, radiance, name):
+    mat = bpy.data.materials.new(name)
+    mat.use_nodes = True
+    nt = mat.node_tree
+    for n in list(nt.nodes):
+        nt.nodes.remove(n)
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    e = nt.nodes.new("ShaderNodeEmission")
+    s = max(radiance)
+    e.inputs["Color"].default_value = (*(c / s for c in radiance), 1.0)
+    e.inputs["Strength"].default_value = s   # Cycles' emission strength is radiance (W/m^2/sr)
+    nt.links.new(e.outputs[0], out.inputs["Surface"])
+    return mat
+
+
+def build(scene: T.Scene, width: int, height: int):
+    import bpy
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    sc.render.engine = "CYCLES"
+    sc.cycles.device = "CPU"
+    sc.cycles.use_denoising = False
+    sc.cycles.use_adaptive_sampling = False
+    # Mitsuba's max_depth 2 is direct light only, Cycles' max_bounces 0
+    sc.cycles.max_bounces = max(scene.render.max_depth - 2, 0)
+    sc.cycles.diffuse_bounces = sc.cycles.glossy_bounces = sc.cycles.transmission_bounces = sc.cycles.max_bounces
+    sc.cycles.sample_clamp_direct = sc.cycles.sample_clamp_indirect = 0.0
+    sc.cycles.pixel_filter_type = "BOX"   # the same one-pixel box filter as ours and Mitsuba's
+    sc.cycles.filter_width = 1.0
+    sc.render.threads_mode = "FIXED"
+    sc.render.threads = 2
+    sc.render.resolution_x, sc.render.resolution_y, sc.render.resolution_percentage = width, height, 100
+    sc.view_settings.view_transform = "Standard"
+    sc.render.image_settings.file_format = "OPEN_EXR"
+    sc.render.image_settings.color_depth = "32"
+    for i, o in enumerate(scene.objects):
+        m = scene.materials[o.material] if isinstance(o.material, str) else o.material
+        if isinstance(o.shape, T.Sphere):
+            bpy.ops.mesh.primitive_uv_sphere_add(segments=128, ring_count=64, radius=o.shape.radius,
+                                                 location=o.shape.center)
+            bpy.ops.object.shade_smooth()
+            obj = bpy.context.object
+        elif isinstance(o.shape, T.Mesh):
+            d = o.shape.data
+            me = bpy.data.meshes.new(f"m{i}")
+            me.from_pydata(d.positions.astype(float).tolist(), [], d.faces.astype(int).tolist())
+            obj = bpy.data.objects.new(f"o{i}", me)
+            sc.collection.objects.link(obj)
+            import mathutils
+            obj.matrix_world = mathutils.Matrix(np.array(o.transform).reshape(4, 4).tolist())
+            if o.shape.smooth and d.normals is not None:
+                for poly in me.polygons:
+                    poly.use_smooth = True
+        else:
+            raise ValueError(f"objects[{i}]: {o.shape.type} is not built for Cycles")
+        mat = _emission(bpy, o.emitter.radiance, f"e{i}") if o.emitter is not None else _material(bpy, m, f"mat{i}")
+        obj.data.materials.append(mat)
+    for i, l in enumerate(scene.lights):
+        if isinstance(l, T.PointLight):
+            data = bpy.data.lights.new(f"l{i}", "POINT")
+            data.energy = 4 * math.pi * l.intensity
+            data.color = l.color
+            data.shadow_soft_size = 0.0
+            obj = bpy.data.objects.new(f"l{i}", data)
+            obj.location = l.position
+        elif isinstance(l, T.DirectionalLight):
+            data = bpy.data.lights.new(f"l{i}", "SUN")
+            data.energy = l.irradiance
+            data.color = l.color
+            data.angle = 0.0
+            obj = bpy.data.objects.new(f"l{i}", data)
+            d = -np.asarray(l.direction, float)
+            obj.rotation_mode = "QUATERNION"
+            obj.rotation_quaternion = __import__("mathutils").Vector((0, 0, 1)).rotation_difference(
+                __import__("mathutils").Vector(tuple(d)))
+        else:
+            raise ValueError(f"lights[{i}]: {l.type} is not built for Cycles")
+        sc.collection.objects.link(obj)
+    world = bpy.data.worlds.new("w")
+    world.use_nodes = True
+    c = scene.background.color if isinstance(scene.background, T.ConstantBackground) else (0, 0, 0)
+    world.node_tree.nodes["Background"].inputs["Color"].default_value = (*c, 1)
+    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 1.0
+    sc.world = world
+    cam = scene.camera
+    cd = bpy.data.cameras.new("cam")
+    cd.sensor_fit = {"x": "HORIZONTAL", "y": "VERTICAL", "larger": "AUTO"}.get(cam.fov_axis, "HORIZONTAL")
+    cd.sensor_width = cd.sensor_height = 36.0
+    cd.lens = 18.0 / math.tan(math.radians(cam.fov) / 2)
+    cd.clip_start = 1e-3
+    co = bpy.data.objects.new("cam", cd)
+    sc.collection.objects.link(co)
+    import mathutils
+    u, v, w = T.camera_basis(cam.position, cam.look_at, cam.up)
+    R = mathutils.Matrix([[u[0], v[0], -w[0], cam.position[0]], [u[1], v[1], -w[1], cam.position[1]],
+                          [u[2], v[2], -w[2], cam.position[2]], [0, 0, 0, 1]])
+    co.matrix_world = R
+    sc.camera = co
+    return sc
+
+
+def render(sc, spp: int, seed: int = 0) -> tuple[np.ndarray, float]:
+    import bpy
+    import tracer
+    sc.cycles.samples = spp
+    sc.cycles.seed = seed
+    path = os.path.join(tempfile.mkdtemp(prefix="tracer-cycles-"), "r.exr")
+    sc.render.filepath = path
+    t0 = time.perf_counter()
+    bpy.ops.render.render(write_still=True)
+    seconds = time.perf_counter() - t0
+    return tracer.read_image(path, "linear"), seconds
