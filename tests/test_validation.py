@@ -59,3 +59,13 @@ def test_converter_refuses_what_it_cannot_represent():
     s.background = T.SkyBackground()
     with pytest.raises(NotConvertible, match="background"):
         to_mitsuba(s, spp=1)
+
+
+def test_cycles_agrees_with_us_where_its_shading_is_the_same():
+    pytest.importorskip("bpy")
+    from validation import cycles
+    s = V.point_light_scene()
+    ours = tracer.render(s, width=32, height=24, spp=128, sampler="independent").image
+    img, seconds = cycles.render(cycles.build(s, 32, 24), 128)
+    assert img.shape == ours.shape
+    assert abs(img.mean() / ours.mean() - 1) < 0.02    # light units and camera convert exactly
