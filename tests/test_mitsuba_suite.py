@@ -77,3 +77,35 @@ def test_a_simple_xml_scene_loads_and_renders(tmp_path):
     assert s.objects[0].material.two_sided and s.lights[0].position == (2.0, -2.0, 3.0)
     r = tracer.render(s)
     assert r.image.shape == (12, 16, 3) and np.isfinite(r.image).all() and r.image.mean() > 0
+
+
+def test_cli_renders_xml_with_defines(tmp_path):
+    import subprocess
+    import sys
+    xml = tmp_path / "d.xml"
+    xml.write_text("""<scene version="3.0.0">
+  <default name="spp" value="64"/>
+  <default name="res" value="8"/>
+  <sensor type="perspective">
+    <float name="fov" value="40"/>
+    <transform name="to_world"><lookat origin="0,-4,0" target="0,0,0" up="0,0,1"/></transform>
+    <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+    <film type="hdrfilm"><integer name="width" value="$res"/><integer name="height" value="$res"/><rfilter type="box"/></film>
+  </sensor>
+  <shape type="sphere"><bsdf type="diffuse"/></shape>
+  <emitter type="constant"/>
+</scene>
+""")
+    out = tmp_path / "d.exr"
+    p = subprocess.run([sys.executable, "-m", "tracer", "render", str(xml), "-D", "spp=3", "-D", "res=6", "-o", str(out), "-q"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    import OpenImageIO as oiio
+    spec = oiio.ImageInput.open(str(out)).spec()
+    assert (spec.width, spec.height, spec.get_int_attribute("tracer:spp")) == (6, 6, 3)
+    gauss = tmp_path / "g.xml"
+    gauss.write_text(xml.read_text().replace('<rfilter type="box"/>', ""))
+    g = subprocess.run([sys.executable, "-m", "tracer", "render", str(gauss)], capture_output=True, text=True)
+    assert g.returncode == 2 and "Mitsuba's default is a Gaussian" in g.stderr
+    bad = subprocess.run([sys.executable, "-m", "tracer", "render", "card", "-D", "x=1"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "-D applies to Mitsuba XML scenes only" in bad.stderr

@@ -62,6 +62,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--cluster", metavar="ADDRESS", help="render on a Dask cluster: a scheduler address "
                    "(tcp://host:8786) or local:N for a local cluster of N worker processes")
     r.add_argument("--passes", type=int, default=8, help="with --cluster: sample passes (tasks) to split into")
+    r.add_argument("-D", dest="defines", action="append", default=[], metavar="NAME=VALUE",
+                   help="Mitsuba XML scenes: override a <default name=...> (repeatable)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     sub.add_parser("scenes", help="list the built-in scenes")
     i = sub.add_parser("info", help="what a scene holds and which features a render uses")
@@ -69,10 +71,21 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _load(name: str):
+def _load(name: str, defines: Sequence[str] = ()):
     import tracer
     from tracer.scene import SceneError
-    if os.path.exists(name) or name.endswith((".json", ".xml")) or os.sep in name:
+    if defines and not name.lower().endswith(".xml"):
+        raise ValueError("-D applies to Mitsuba XML scenes only")
+    if name.lower().endswith(".xml"):
+        from tracer.scene.mitsuba_xml import load_mitsuba
+        d = {}
+        for item in defines:
+            if "=" not in item:
+                raise ValueError(f"-D {item!r}: expected NAME=VALUE")
+            k, v = item.split("=", 1)
+            d[k.strip()] = v
+        return load_mitsuba(name, d)
+    if os.path.exists(name) or name.endswith(".json") or os.sep in name:
         return tracer.load_scene(name)
     try:
         return tracer.builtin(name)
@@ -115,7 +128,7 @@ def card_ppm_bytes(image: np.ndarray, spp: int) -> bytes:
 def cmd_render(args: argparse.Namespace) -> int:
     import tracer
     from tracer.atomic import atomic_write_bytes
-    scene = _load(args.scene)
+    scene = _load(args.scene, args.defines)
     kw = {}
     if args.size:
         kw["width"], kw["height"] = args.size

@@ -305,6 +305,10 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
             raise ctx.err(c["_el"], f"<{c['_tag']} type=\"{c['_type']}\">: only the box pixel filter is supported")
     if film and film.get("_type") != "hdrfilm":
         raise ctx.err(film["_el"], f"unsupported film {film['_type']!r}")
+    if not film or not any(c["_tag"] == "rfilter" for c in film.get("_children", [])):
+        # Mitsuba's default pixel filter is a Gaussian (stddev 0.5 px); we render with a box
+        raise ctx.err(film["_el"] if film else p["_el"], "the film has no <rfilter>: Mitsuba's default is a "
+                      "Gaussian, which is not supported; add <rfilter type=\"box\"/>")
     if samp and samp.get("_type") not in ("independent", None):
         raise ctx.err(samp["_el"], f"sampler {samp['_type']!r}: only independent is supported")
     w, h = int(film.get("width", 768)), int(film.get("height", 576))
