@@ -88,10 +88,7 @@ def render(scene: T.Scene, address_or_client, *, passes: int = 8, progress: Opti
         return merged
     finally:
         if own:
-            cluster = getattr(client, "_tracer_cluster", None)
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            _close(client)
 
 
 def render_frames(scenes: Sequence[T.Scene], address_or_client, **kwargs) -> list[RenderResult]:
@@ -103,7 +100,12 @@ def render_frames(scenes: Sequence[T.Scene], address_or_client, **kwargs) -> lis
         return client.gather(futures)
     finally:
         if own:
-            cluster = getattr(client, "_tracer_cluster", None)
-            client.close()
-            if cluster is not None:
-                cluster.close()
+            _close(client)
+
+
+def _close(client) -> None:
+    """Close a client made by client_for, and its LocalCluster if it started one."""
+    cluster = getattr(client, "_tracer_cluster", None)
+    client.close()
+    if cluster is not None:
+        cluster.close()

@@ -20,13 +20,18 @@ import numpy as np
 from tracer.scene import types as T
 
 
-def _material(bpy, m, name):
+def _empty_material(bpy, name):
+    """A node material with nothing but its output node."""
     mat = bpy.data.materials.new(name)
     mat.use_nodes = True
     nt = mat.node_tree
     for n in list(nt.nodes):
         nt.nodes.remove(n)
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    return mat, nt, nt.nodes.new("ShaderNodeOutputMaterial")
+
+
+def _material(bpy, m, name):
+    mat, nt, out = _empty_material(bpy, name)
     if isinstance(m, T.DiffuseMaterial):
         b = nt.nodes.new("ShaderNodeBsdfDiffuse")
         b.inputs["Color"].default_value = (*m.reflectance, 1.0)
@@ -46,12 +51,7 @@ def _material(bpy, m, name):
 
 
 def _emission(bpy, radiance, name):
-    mat = bpy.data.materials.new(name)
-    mat.use_nodes = True
-    nt = mat.node_tree
-    for n in list(nt.nodes):
-        nt.nodes.remove(n)
-    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    mat, nt, out = _empty_material(bpy, name)
     e = nt.nodes.new("ShaderNodeEmission")
     s = max(radiance)
     e.inputs["Color"].default_value = (*(c / s for c in radiance), 1.0)
