@@ -32,6 +32,7 @@ typedef struct {
 typedef struct {
     tr_rng rng;
     uint32_t index, count;
+    uint32_t nx, ny; /* the strata grid of `count` samples (tr_strata), computed once per tile */
     uint64_t pixel_key;
     int independent; /* 1: i.i.d. uniform numbers, no strata */
 } tr_sampler;

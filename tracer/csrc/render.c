@@ -10,6 +10,8 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
     smp.rng = tr_rng_for_sample(job->seed, pixel, index);
     smp.index = index;
     smp.count = job->spp;
+    smp.nx = job->strata_x;
+    smp.ny = job->strata_y;
     smp.pixel_key = tr_mix64(job->seed * 0x2545F4914F6CDD1Dull + pixel);
     smp.independent = job->settings.independent;
     double sx, sy, lu = 0.5, lv = 0.5;
@@ -29,7 +31,10 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
     return tr_whitted(s, ray, &job->settings, &smp, aov);
 }
 
-tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job) {
+tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job_in) {
+    tr_tile_job tile = *job_in; /* the strata grid depends only on spp: compute it once here */
+    tr_strata(tile.spp, &tile.strata_x, &tile.strata_y);
+    const tr_tile_job *job = &tile;
     int want_aov = job->depth || job->normal || job->albedo || job->object;
     for (int32_t py = job->y0; py < job->y1; ++py) {
         if (job->cancel && *job->cancel) return TR_ERR_CANCELLED;

@@ -18,6 +18,7 @@ typedef struct {
     int32_t width, height;         /* whole image */
     int32_t x0, y0, x1, y1;        /* the tile: pixels [x0, x1) x [y0, y1) */
     uint32_t spp;                  /* samples per pixel of the whole render (sets strata) */
+    uint32_t strata_x, strata_y;   /* tr_strata(spp), filled in by tr_render_tile */
     uint32_t sample_begin, sample_end; /* this call renders sample indices [begin, end) */
     uint64_t seed;
     tr_integrator_settings settings;

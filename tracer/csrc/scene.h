@@ -181,6 +181,9 @@ typedef struct {
     vec3 ambient; /* scene ambient light La, times each material's ka */
     tr_area_emitter *emitters;
     int32_t n_emitters;
+    int32_t *delta_lights;  /* indices of the point, spot and directional lights */
+    int32_t n_delta_lights;
+    int32_t n_sampled;      /* lights next-event estimation chooses among (emitter.h) */
     tr_camera camera;
 } tr_scene;
 

@@ -192,6 +192,7 @@ void tr_scene_free(tr_scene *s) {
     tr_bvh_free(&s->top);
     for (int32_t i = 0; i < s->n_emitters; ++i) free(s->emitters[i].cdf);
     free(s->emitters);
+    free(s->delta_lights);
     free(s->materials);
     free(s->textures);
     free(s->images);

@@ -17,11 +17,7 @@ int tr_has_environment(const tr_scene *s) {
     return b->type == TR_BG_ENVMAP && b->strength > 0.0;
 }
 
-int32_t tr_emitter_count(const tr_scene *s) {
-    int32_t n = s->n_emitters + (tr_has_environment(s) ? 1 : 0);
-    for (int32_t i = 0; i < s->n_lights; ++i) n += is_delta_light(&s->lights[i]);
-    return n;
-}
+int32_t tr_emitter_count(const tr_scene *s) { return s->n_sampled; }
 
 vec3 tr_environment(const tr_scene *s, vec3 d) { return tr_background_eval(s, d); }
 double tr_environment_pdf(const tr_scene *s) {
@@ -65,11 +61,9 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
     if (k >= n) k = n - 1;
     double u_re = u0 * n - k; /* the selection variable, reused */
     double sel = 1.0 / n;
-    /* delta lights first */
-    for (int32_t i = 0; i < s->n_lights; ++i) {
-        const tr_light *l = &s->lights[i];
-        if (!is_delta_light(l)) continue;
-        if (k-- > 0) continue;
+    /* delta lights first, then area emitters, then the environment */
+    if (k < s->n_delta_lights) {
+        const tr_light *l = &s->lights[s->delta_lights[k]];
         tr_light_sample ls;
         if (!tr_light_sample_at(l, p, 0.5, 0.5, &ls)) return 0;
         out->wi = ls.wi;
@@ -79,6 +73,7 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
         out->delta = 1;
         return 1;
     }
+    k -= s->n_delta_lights;
     if (k < s->n_emitters) {
         const tr_area_emitter *e = &s->emitters[k];
         vec3 q, nq;
@@ -127,6 +122,11 @@ double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin) {
 static double tri_area(vec3 a, vec3 b, vec3 c) { return 0.5 * v3_length(v3_cross(v3_sub(b, a), v3_sub(c, a))); }
 
 tr_status tr_emitters_commit(tr_scene *s) {
+    s->delta_lights = malloc(sizeof(int32_t) * (size_t)(s->n_lights > 0 ? s->n_lights : 1));
+    if (!s->delta_lights) return TR_ERR_NOMEM;
+    s->n_delta_lights = 0;
+    for (int32_t i = 0; i < s->n_lights; ++i)
+        if (is_delta_light(&s->lights[i])) s->delta_lights[s->n_delta_lights++] = i;
     int32_t n = 0;
     for (int32_t i = 0; i < s->n_objects; ++i) {
         s->objects[i].emitter = -1;
@@ -164,5 +164,6 @@ tr_status tr_emitters_commit(tr_scene *s) {
         if (!(e->area > 0.0)) return TR_ERR_INVALID;
         o->emitter = s->n_emitters++;
     }
+    s->n_sampled = s->n_delta_lights + s->n_emitters + (tr_has_environment(s) ? 1 : 0);
     return TR_OK;
 }
