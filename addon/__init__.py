@@ -8,7 +8,7 @@ tracer.Scene (the format layer), which the engine renders in-process.
 from __future__ import annotations
 
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty, StringProperty
+from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty
 
 from . import engine, operators
 

@@ -157,9 +157,7 @@ def export_camera(ctx: ExportContext, cam_obj, width: int, height: int):
         return T.OrthographicCamera(size=cam.ortho_scale / 2, fov_axis=fit, **common)
     if cam.type != "PERSP":
         ctx.warn(f"camera: {cam.type} cameras are exported as perspective")
-    sensor = cam.sensor_width if fit in ("larger", "x") else cam.sensor_height
-    if cam.sensor_fit == "AUTO":
-        sensor = cam.sensor_width
+    sensor = cam.sensor_width if fit in ("larger", "x") else cam.sensor_height   # AUTO fits the width
     fov = math.degrees(2 * math.atan(sensor / (2 * cam.lens)))
     kw = {}
     if cam.dof.use_dof:

@@ -40,7 +40,7 @@ def test_write_replaces_atomically_and_failed_write_keeps_old(tmp_path):
     path = tmp_path / "x.exr"
     write_exr(str(path), np.zeros((2, 2, 3), np.float32))
     before = path.read_bytes()
-    with pytest.raises(Exception):
+    with pytest.raises(ImageError, match="cannot write"):
         write_exr(str(path), np.zeros((0, 2, 3), np.float32))     # cannot be written
     assert path.read_bytes() == before
     assert [f for f in os.listdir(tmp_path)] == ["x.exr"]

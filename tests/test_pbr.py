@@ -190,8 +190,7 @@ def test_whitted_on_pbr_materials_matches_path_for_direct_light():
                 render=T.RenderSettings(width=24, height=16, spp=1, max_depth=2))
     w = tracer.render(s, integrator="whitted", max_depth=0).image
     p = tracer.render(s, integrator="path", max_depth=2).image
-    floor = np.ones(w.shape[:2], bool)
-    assert np.allclose(w, p, atol=1e-6) or np.abs(w - p).max() < 1e-5
+    assert np.abs(w - p).max() < 1e-5
 
 
 def test_path_rejects_non_physical_scenes():

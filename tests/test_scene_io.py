@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.scene import SceneError, load_scene, save_scene, scene_from_dict
+from tracer.scene import SceneError, load_scene, save_scene
 from tracer.scene import schema as S
 from tracer.scene import types as T
 from tracer.scenes import geometry as G

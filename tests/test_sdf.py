@@ -12,6 +12,7 @@ from tracer import _core
 from tracer import sdf as S
 from tracer.scene import types as T
 from tracer.scene.sdf_program import compile_sdf, sdf_settings
+from validation.stress import twist_scene   # the same twisted box the stress suite checks
 
 
 @pytest.fixture(scope="module")
@@ -244,18 +245,10 @@ def test_over_relaxation_hits_the_same_points_with_fewer_steps():
     assert n_relax < 0.8 * n_plain, (n_relax, n_plain)
 
 
-def twist_scene(lipschitz: bool, method="sphere_tracing", step=0.01):
-    node = S.twist(S.box((0.5, 0.1, 0.8)), 10.0)
-    obj = T.Object(shape=T.Sdf(root=node, lipschitz_correction=lipschitz, method=method, step=step,
-                               max_steps=100000))
-    return T.Scene(camera=T.PerspectiveCamera(position=(0, -3.5, 0.3), look_at=(0, 0, 0), fov=35),
-                   objects=[obj], render=T.RenderSettings(width=64, height=64, spp=1))
-
-
 def test_lipschitz_factor_prevents_holes_in_the_twist():
     # reference: the lecture's fixed-step march with a small step (cannot overshoot a crossing
     # wider than the step); holes = pixels the reference hits and sphere tracing misses
-    ref = tracer.render(twist_scene(True, "fixed_step", 0.003), aovs=["object"]).aovs["object"] >= 0
+    ref = tracer.render(twist_scene(True, "fixed_step", step=0.003), aovs=["object"]).aovs["object"] >= 0
     safe = tracer.render(twist_scene(True), aovs=["object"]).aovs["object"] >= 0
     unsafe = tracer.render(twist_scene(False), aovs=["object"]).aovs["object"] >= 0
     holes_safe = int((ref & ~safe).sum())

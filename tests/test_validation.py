@@ -2,7 +2,6 @@
 scene that the statistical test must reject."""
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 import tracer

@@ -74,19 +74,16 @@ def _parser() -> argparse.ArgumentParser:
 def _load(name: str, defines: Sequence[str] = ()):
     import tracer
     from tracer.scene import SceneError
-    if defines and not name.lower().endswith(".xml"):
+    d = {}
+    for item in defines:
+        if "=" not in item:
+            raise ValueError(f"-D {item!r}: expected NAME=VALUE")
+        k, v = item.split("=", 1)
+        d[k.strip()] = v
+    if os.path.exists(name) or name.endswith((".json", ".xml")) or os.sep in name:
+        return tracer.load_scene(name, d)
+    if d:
         raise ValueError("-D applies to Mitsuba XML scenes only")
-    if name.lower().endswith(".xml"):
-        from tracer.scene.mitsuba_xml import load_mitsuba
-        d = {}
-        for item in defines:
-            if "=" not in item:
-                raise ValueError(f"-D {item!r}: expected NAME=VALUE")
-            k, v = item.split("=", 1)
-            d[k.strip()] = v
-        return load_mitsuba(name, d)
-    if os.path.exists(name) or name.endswith(".json") or os.sep in name:
-        return tracer.load_scene(name)
     try:
         return tracer.builtin(name)
     except KeyError as e:

@@ -39,7 +39,8 @@ def _compiled(scene: T.Scene) -> CompiledScene:
     key = id(scene)
     with _LOCK:
         if key not in _COMPILED:
-            _COMPILED.clear() if len(_COMPILED) > 8 else None
+            if len(_COMPILED) > 8:
+                _COMPILED.clear()
             _COMPILED[key] = compile_scene(scene)
         return _COMPILED[key]
 

@@ -17,7 +17,7 @@ import os
 import threading
 import time
 from dataclasses import dataclass, field, replace
-from typing import Callable, Iterable, Optional, Sequence
+from typing import Callable, Iterable, Optional
 
 import numpy as np
 
@@ -56,7 +56,7 @@ def scene_hash(packed) -> str:
     for mesh in packed.meshes:
         for a in mesh:
             h.update(b"-" if a is None else np.ascontiguousarray(a).tobytes())
-    for px, w, hh in packed.images:
+    for px, _, _ in packed.images:
         h.update(np.ascontiguousarray(px).tobytes())
     return h.hexdigest()[:16]
 

@@ -11,7 +11,7 @@ Operators: a | b union, a & b intersection, a - b subtraction.
 from __future__ import annotations
 
 import math
-from typing import Iterable, Optional, Sequence
+from typing import Sequence
 
 import numpy as np
 

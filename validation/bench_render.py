@@ -22,8 +22,8 @@ import time
 import numpy as np
 
 import tracer
-from tracer.scene import types as T
 
+from .compare import mitsuba_reference
 from .metrics import EPS_REL
 
 
@@ -61,13 +61,10 @@ def main(argv=None) -> int:
     for name, scene in scenes.items():
         w = size
         h = size if name == "cornell-pbr" else size * 9 // 16 if name == "materials" else size * 2 // 3
-        # the reference: Mitsuba at 16 x 1024 spp (llvm) or 16 x 256 (scalar)
-        mi.set_variant(v_fast)
-        dr.set_thread_count(2)
+        # the reference: 16 Mitsuba renders of 1024 spp (llvm) or 256 (scalar), cached like the validation's
         ref_spp = 1024 if v_fast.startswith("llvm") else 256
-        ms = mi.load_dict(to_mitsuba(scene, spp=ref_spp, width=w, height=h))
-        runs = np.stack([np.array(mi.render(ms, seed=100 + k, spp=ref_spp))[..., :3] for k in range(16)])
-        ref, var_ref = runs.mean(0), runs.var(0, ddof=1) / 16
+        reference = mitsuba_reference(scene, w, h, ref_spp, runs=16)
+        ref, var_ref = reference["mean"], reference["var_of_mean"]
         rows = []
         renderers = [("ours (stratified)", "ours", "stratified"), ("ours (independent)", "ours", "independent"),
                      (f"Mitsuba {v_fast}", v_fast, None)]

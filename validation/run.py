@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import sys
 
 import numpy as np
 
@@ -56,11 +55,10 @@ def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int]]:
     mats = tracer.builtin("materials")
     mats.render.max_depth = 6
     corn = tracer.builtin("cornell-pbr")
-    size = (0.5 if quick else 1.0)
+    scale = 1 if quick else 2    # the full run doubles the image sizes
     out = [(point_light_scene(), 48, 32, 128), (spot_light_scene(), 48, 32, 128), (mats, 64, 36, 256), (corn, 40, 40, 256),
            (mesh_scene(), 48, 32, 128)]
-    return [(s, max(16, int(w * size * 2)), max(16, int(h * size * 2)), spp) for s, w, h, spp in out] if not quick else \
-        [(s, w, h, spp) for s, w, h, spp in out]
+    return [(s, w * scale, h * scale, spp) for s, w, h, spp in out]
 
 
 def run(quick: bool, out_dir: str) -> int:

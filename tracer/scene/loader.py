@@ -416,13 +416,15 @@ def _reject_constant(name: str) -> Any:
     raise ValueError(f"{name} is not valid JSON (numbers must be finite)")
 
 
-def load_scene(path: str) -> T.Scene:
-    """Read a scene file (our JSON format, or a Mitsuba 3 .xml scene).  Raises SceneError
-    naming the file and the field (or line) on bad input."""
+def load_scene(path: str, defines: dict[str, str] | None = None) -> T.Scene:
+    """Read a scene file (our JSON format, or a Mitsuba 3 .xml scene, whose <default> values
+    `defines` overrides).  Raises SceneError naming the file and the field (or line) on bad input."""
     file = os.fspath(path)
     if file.lower().endswith(".xml"):
         from .mitsuba_xml import load_mitsuba
-        return load_mitsuba(file)
+        return load_mitsuba(file, defines)
+    if defines:
+        raise ValueError("-D applies to Mitsuba XML scenes only")
     try:
         size = os.path.getsize(file)
         if size > MAX_FILE_BYTES:

@@ -318,19 +318,16 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
         axis = p.get("fov_axis", "x")
         if "fov" in p:
             fov = float(p["fov"])
+            if axis == "diagonal":
+                raise ctx.err(p["_el"], "fov_axis diagonal with an explicit fov is not supported yet")
         else:
-            # 50 mm lens on a 36 x 24 mm film: the fov along the diagonal, then along fov_axis
+            # a 50 mm lens on a 36 x 24 mm film sets the fov along the diagonal; express it along fov_axis
+            # (a diagonal axis becomes x)
             f = float(str(p.get("focal_length", "50mm")).rstrip("m") or 50)
             diag = 2 * math.atan(math.hypot(36, 24) / 2 / f)
-            aspect = w / h
-            ax = {"x": w, "y": h, "diagonal": math.hypot(w, h), "larger": max(w, h), "smaller": min(w, h)}[axis]
+            axis = "x" if axis == "diagonal" else axis
+            ax = {"x": w, "y": h, "larger": max(w, h), "smaller": min(w, h)}[axis]
             fov = math.degrees(2 * math.atan(math.tan(diag / 2) * ax / math.hypot(w, h)))
-            if axis == "diagonal":
-                axis = "x"
-                fov = math.degrees(2 * math.atan(math.tan(diag / 2) * w / math.hypot(w, h)))
-            del aspect
-        if axis == "diagonal":
-            raise ctx.err(p["_el"], "fov_axis diagonal with an explicit fov is not supported yet")
         scene.camera = T.PerspectiveCamera(position=tuple(o), look_at=tuple(o + d), up=tuple(up), fov=fov, fov_axis=axis,
                                            near_clip=float(p.get("near_clip", 0.01)))
     elif p["_type"] == "orthographic":

@@ -296,7 +296,6 @@ def _hsv(h: float) -> tuple[float, float, float]:
 # (label, node) for every primitive and operation, in the gallery's reading order
 def sdf_gallery_items() -> list[tuple[str, object]]:
     from .. import sdf as S
-    bound = S.box((0.45, 0.45, 0.45))
     return [
         ("sphere", S.sphere(0.45)),
         ("box", S.box((0.35, 0.35, 0.35))),
