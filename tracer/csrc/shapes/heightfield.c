@@ -14,6 +14,7 @@
  * Rays from below hit the underside (the field is two-sided).
  */
 #include "../heightfield.h"
+#include "../march.h"
 
 #include "../procedural.h"
 
@@ -51,9 +52,10 @@ vec3 tr_heightfield_normal(const tr_heightfield *hf, double x, double y, double 
     return v3_normalize(n);
 }
 
-static inline double gap(const tr_heightfield *hf, vec3 o, vec3 d, double t) {
+/* the height of o + t d above the field (a tr_march_gap) */
+static inline double gap(const void *hf, vec3 o, vec3 d, double t) {
     vec3 p = v3_madd(o, d, t);
-    return p.z - tr_heightfield_h(hf, p.x, p.y);
+    return p.z - tr_heightfield_h((const tr_heightfield *)hf, p.x, p.y);
 }
 
 int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, double t1,
@@ -94,20 +96,8 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
                     gp = sign * gap(hf, o, d, tp);
                     ++n;
                 }
-                for (int k = 0; k < 2; ++k) {
-                    double slope = (gp - gs) / (t - tp);
-                    if (!(slope > 0.0)) break;
-                    double tn = t + gs / slope;
-                    if (!(tn >= tp && tn <= t + 4.0 * thr / rate + gs / slope)) break;
-                    double gn = sign * gap(hf, o, d, tn);
-                    ++n;
-                    if (!(fabs(gn) < fabs(gs))) break;
-                    tp = t;
-                    gp = gs;
-                    t = tn;
-                    gs = gn;
-                }
-                *t_hit = t;
+                *t_hit = tr_march_secant(gap, hf, o, d, sign, tp, gp, t, gs, 0.0,
+                                         4.0 * thr / rate, &n);
                 found = 1;
                 break;
             }

@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "../procedural.h"
+#include "../march.h"
 #include "../sdf.h"
 
 /* ---- primitives ---- */
@@ -278,6 +279,10 @@ vec3 tr_sdf_normal(const tr_sdf *s, vec3 p, double e) {
  * step is over-relaxed and checked the way Keinert et al. (2014) do: if the
  * unbounding spheres at the two ends of a step do not overlap, the step went too
  * far; go back and continue with omega = 1. */
+static double march_gap(const void *s, vec3 o, vec3 d, double t) {
+    return tr_sdf_eval((const tr_sdf *)s, v3_madd(o, d, t));
+}
+
 static int sphere_trace(const tr_sdf *s, vec3 o, vec3 d, double t0, double t1, int at_origin,
                         double *t_hit, int64_t *evals) {
     double dl = v3_length(d);
@@ -322,20 +327,8 @@ static int sphere_trace(const tr_sdf *s, vec3 o, vec3 d, double t0, double t1, i
                 fp = sign * tr_sdf_eval(s, v3_madd(o, d, tp));
                 ++n;
             }
-            for (int k = 0; k < 2; ++k) {
-                double slope = (fp - fs) / (t - tp); /* -df/dt along the ray */
-                if (!(slope > 0.05 * dl)) break;    /* too grazing to extrapolate */
-                double tn = t + fs / slope;
-                if (!(tn >= tp && tn <= t + 4.0 * thr / dl + fs / slope)) break;
-                double fn = sign * tr_sdf_eval(s, v3_madd(o, d, tn));
-                ++n;
-                if (!(fabs(fn) < fabs(fs))) break;
-                tp = t;
-                fp = fs;
-                t = tn;
-                fs = fn;
-            }
-            *t_hit = t;
+            *t_hit = tr_march_secant(march_gap, s, o, d, sign, tp, fp, t, fs, 0.05 * dl,
+                                     4.0 * thr / dl, &n);
             found = 1;
             break;
         }
