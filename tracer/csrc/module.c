@@ -120,6 +120,19 @@ static tr_scene *scene_from(PyObject *cap) {
     return s;
 }
 
+/* calloc room for the items of seq, at least one so that an empty scene still has
+ * an array; returns their number, or -1 with the exception set. */
+static Py_ssize_t alloc_items(PyObject *seq, size_t item_size, void **items) {
+    Py_ssize_t n = PySequence_Size(seq);
+    if (n < 0) return -1;
+    *items = calloc((size_t)(n > 0 ? n : 1), item_size);
+    if (!*items) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    return n;
+}
+
 static int check_index(double v, int32_t n, const char *what, Py_ssize_t row) {
     if (!(v >= 0 && v < n) || v != floor(v)) {
         PyErr_Format(PyExc_ValueError, "%s of row %zd is out of range", what, row);
@@ -129,13 +142,10 @@ static int check_index(double v, int32_t n, const char *what, Py_ssize_t row) {
 }
 
 static int fill_meshes(tr_scene *s, PyObject *meshes) {
-    Py_ssize_t n = PySequence_Size(meshes);
+    void *items;
+    Py_ssize_t n = alloc_items(meshes, sizeof(tr_mesh), &items);
     if (n < 0) return -1;
-    s->meshes = calloc((size_t)(n > 0 ? n : 1), sizeof(tr_mesh));
-    if (!s->meshes) {
-        PyErr_NoMemory();
-        return -1;
-    }
+    s->meshes = items;
     s->n_meshes = (int32_t)n;
     for (Py_ssize_t i = 0; i < n; ++i) {
         PyObject *t = PySequence_GetItem(meshes, i);
@@ -200,13 +210,10 @@ static int fill_meshes(tr_scene *s, PyObject *meshes) {
 }
 
 static int fill_images(tr_scene *s, PyObject *images) {
-    Py_ssize_t n = PySequence_Size(images);
+    void *items;
+    Py_ssize_t n = alloc_items(images, sizeof(tr_image), &items);
     if (n < 0) return -1;
-    s->images = calloc((size_t)(n > 0 ? n : 1), sizeof(tr_image));
-    if (!s->images) {
-        PyErr_NoMemory();
-        return -1;
-    }
+    s->images = items;
     size_t total = 0;
     for (int pass = 0; pass < 2; ++pass) {
         size_t at = 0;
@@ -271,13 +278,10 @@ static void read_sdf_settings(const double *r, tr_sdf *f) {
 }
 
 static int fill_sdfs(tr_scene *s, PyObject *sdfs) {
-    Py_ssize_t n = PySequence_Size(sdfs);
+    void *items;
+    Py_ssize_t n = alloc_items(sdfs, sizeof(tr_sdf), &items);
     if (n < 0) return -1;
-    s->sdfs = calloc((size_t)(n > 0 ? n : 1), sizeof(tr_sdf));
-    if (!s->sdfs) {
-        PyErr_NoMemory();
-        return -1;
-    }
+    s->sdfs = items;
     s->n_sdfs = (int32_t)n;
     for (Py_ssize_t i = 0; i < n; ++i) {
         PyObject *t = PySequence_GetItem(sdfs, i);
@@ -329,13 +333,10 @@ static int fill_sdfs(tr_scene *s, PyObject *sdfs) {
 }
 
 static int fill_heightfields(tr_scene *s, PyObject *hfs) {
-    Py_ssize_t n = PySequence_Size(hfs);
+    void *items;
+    Py_ssize_t n = alloc_items(hfs, sizeof(tr_heightfield), &items);
     if (n < 0) return -1;
-    s->heightfields = calloc((size_t)(n > 0 ? n : 1), sizeof(tr_heightfield));
-    if (!s->heightfields) {
-        PyErr_NoMemory();
-        return -1;
-    }
+    s->heightfields = items;
     s->n_heightfields = (int32_t)n;
     for (Py_ssize_t i = 0; i < n; ++i) {
         PyObject *t = PySequence_GetItem(hfs, i);
