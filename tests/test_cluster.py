@@ -81,3 +81,73 @@ def test_cli_renders_on_a_local_cluster(tmp_path):
     assert p.returncode == 0, p.stderr
     img = tracer.read_image(str(out), "linear")
     assert np.allclose(img, tracer.render(tracer.builtin("card"), width=32, height=32, spp=4).image, rtol=1e-5, atol=1e-6)
+
+
+def test_tiles_give_the_single_process_image_bit_for_bit(client):
+    s = tracer.builtin("cornell")
+    kw = dict(width=50, height=37, spp=4, seed=3, aovs=["depth", "normal"])
+    ref = tracer.render(s, **kw)
+    r = cluster.render(s, client, passes=1, tiles=6, **kw)
+    assert r.region is None and r.image.shape == ref.image.shape and r.samples == 4
+    assert np.array_equal(r.image, ref.image) and np.array_equal(r.m2, ref.m2)
+    assert all(np.array_equal(r.aovs[k], ref.aovs[k]) for k in ref.aovs)
+
+
+def test_tiles_and_passes_merge_progressively(client):
+    s = tracer.builtin("cornell")
+    kw = dict(width=40, height=30, spp=8, seed=5)
+    seen = []
+    r = cluster.render(s, client, passes=2, tiles=3, progress=lambda f, m: seen.append((f, m.samples)), **kw)
+    ref = tracer.render(s, **kw)
+    assert np.allclose(r.image, ref.image, rtol=1e-5, atol=1e-7)
+    # six tasks; the image reports samples only once every tile has some, and ends complete
+    assert len(seen) == 6 and seen[-1] == (1.0, 8) and all(n in (0, 4, 8) for _, n in seen)
+
+
+def test_merging_is_order_independent():
+    s = tracer.builtin("cornell")
+    c = tracer.compile_scene(s)
+    parts = [tracer.render(c, width=24, height=16, spp=9, sample_range=r) for r in ((0, 2), (2, 5), (5, 9))]
+    a = tracer.merge(tracer.merge(parts[0], parts[1]), parts[2])
+    b = tracer.merge(parts[2], tracer.merge(parts[1], parts[0]))
+    assert a.sample_range == b.sample_range == (0, 9)
+    assert np.allclose(a.image, b.image, rtol=1e-6, atol=1e-7) and np.allclose(a.m2, b.m2, rtol=1e-5, atol=1e-7)
+
+
+def test_split_tiles_covers_the_image_once():
+    for w, h, n in ((50, 37, 6), (10, 3, 7), (1, 1, 4), (640, 480, 12)):
+        cover = np.zeros((h, w), int)
+        for x0, y0, x1, y1 in cluster.split_tiles(w, h, n):
+            assert x1 > x0 and y1 > y0
+            cover[y0:y1, x0:x1] += 1
+        assert (cover == 1).all()
+
+
+def test_cancel_stops_the_cluster_render(client):
+    s = tracer.builtin("cornell")
+    calls = []
+    r = cluster.render(s, client, passes=16, width=96, height=72, spp=64,
+                       cancel=lambda: calls.append(1) or len(calls) > 1)
+    assert r.cancelled and r.samples < 64
+
+
+def test_cli_frames_render_every_frame_once(tmp_path, client):
+    import subprocess
+    import sys
+    for i in (1, 2, 3):
+        s = tracer.builtin("point")
+        s.lights[0].position = (2.0 + i, -2.5, 4.0)
+        tracer.save_scene(s, str(tmp_path / f"shot_{i:04d}.json"))
+    addr = client.scheduler.address
+    p = subprocess.run([sys.executable, "-m", "tracer", "render", str(tmp_path / "shot_####.json"), "--frames", "1..3",
+                        "--size", "24x16", "--spp", "2", "--cluster", addr, "-o", str(tmp_path / "f.exr"), "-q"],
+                       capture_output=True, text=True, timeout=180)
+    assert p.returncode == 0, p.stderr
+    for i in (1, 2, 3):
+        img = tracer.read_image(str(tmp_path / f"f_{i:04d}.exr"), "linear")
+        ref = tracer.render(tracer.load_scene(str(tmp_path / f"shot_{i:04d}.json")), width=24, height=16, spp=2)
+        assert np.array_equal(img, ref.image)
+    assert not (tmp_path / "f_0004.exr").exists()
+    p = subprocess.run([sys.executable, "-m", "tracer", "render", str(tmp_path / "shot_####.json"), "--frames", "1..4",
+                        "-q"], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 2 and "shot_0004.json: file not found" in p.stderr

@@ -192,3 +192,30 @@ def test_save_is_atomic_and_keeps_meshes_shared(tmp_path):
     back = load_scene(str(path))
     assert back.objects[0].shape.data is back.objects[1].shape.data   # one mesh, two instances
     assert not [f for f in os.listdir(tmp_path) if f.startswith(".tmp")]
+
+
+def test_the_format_layer_works_without_the_c_core(tmp_path):
+    """Where the C core cannot load (another Python, as in some Blender builds) the scene format,
+    the built-in scenes and saving still work, and rendering says why it cannot."""
+    import subprocess
+    import sys
+    code = f"""
+import sys
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name == "tracer._core":
+            raise ImportError("blocked for the test")
+sys.meta_path.insert(0, Block())
+import tracer
+assert tracer.CORE_ERROR is not None
+s = tracer.builtin("cornell")
+tracer.save_scene(s, {str(tmp_path / 'c.json')!r})
+assert len(tracer.load_scene({str(tmp_path / 'c.json')!r}).objects) == len(s.objects)
+try:
+    tracer.render(s)
+except ImportError as e:
+    print("refused:", e)
+"""
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert "refused: tracer's C core cannot be imported" in p.stdout and "blocked for the test" in p.stdout

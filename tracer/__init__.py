@@ -6,8 +6,25 @@
     tracer.write_image("out.exr", result.image)
 """
 from .imageio import read_image, write_exr, write_image, write_png
-from .render import (AOVS, CompiledScene, RenderResult, compile_scene, intersect, merge, occluded,
-                     render, spawn_origins)
+try:
+    from .render import (AOVS, CompiledScene, RenderResult, assemble, compile_scene, intersect, merge, occluded,
+                         render, spawn_origins)
+    CORE_ERROR = None
+except ImportError as _e:
+    # The C core is not built for (or does not load in) this Python.  The scene format, the
+    # built-in scenes and the image I/O still work (the Blender add-on then exports the scene
+    # and runs the `tracer` CLI of a Python where the core is built); rendering says why not.
+    CORE_ERROR = _e
+    try:                          # the loader's own reason (not found, wrong ABI, missing symbol)
+        import importlib
+        importlib.import_module(f"{__name__}._core")
+    except ImportError as _why:
+        CORE_ERROR = _why
+
+    def _core_missing(*args, **kwargs):
+        raise ImportError(f"tracer's C core cannot be imported in this Python ({CORE_ERROR}); build it with "
+                          "`make build` (or `pip install .`) for this interpreter, or run the `tracer` CLI") from CORE_ERROR
+    compile_scene = render = intersect = occluded = spawn_origins = merge = assemble = _core_missing
 from .scene import *  # noqa: F401,F403
 from .scene import load_scene, save_scene
 from .scenes import builtin, builtin_names

@@ -4,6 +4,7 @@
                         [--max-depth D] [--min-contribution C] [--threads T] [--seed S]
                         [--rr-depth R] [--sampler stratified|independent]
                         [--aov depth,normal,albedo,object] [--card-ppm FILE] [--quiet]
+                        [--cluster ADDRESS [--passes K] [--tiles N]] [--frames A..B]
     tracer scenes
     tracer info SCENE
 
@@ -62,6 +63,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--cluster", metavar="ADDRESS", help="render on a Dask cluster: a scheduler address "
                    "(tcp://host:8786) or local:N for a local cluster of N worker processes")
     r.add_argument("--passes", type=int, default=8, help="with --cluster: sample passes (tasks) to split into")
+    r.add_argument("--tiles", type=int, default=1, help="with --cluster: image tiles (tasks) per pass")
+    r.add_argument("--frames", type=_frames, metavar="A..B", help="render frames A to B: SCENE and -o have '#' "
+                   "where the frame number goes (shot_####.json, as the Blender exporter writes them)")
     r.add_argument("-D", dest="defines", action="append", default=[], metavar="NAME=VALUE",
                    help="Mitsuba XML scenes: override a <default name=...> (repeatable)")
     r.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -122,10 +126,32 @@ def card_ppm_bytes(image: np.ndarray, spp: int) -> bytes:
     return f"P6 {w} {h} 255 ".encode("ascii") + vals.astype(np.uint8).tobytes()
 
 
-def cmd_render(args: argparse.Namespace) -> int:
+def _frames(text: str) -> list[int]:
+    try:
+        a, b = text.split("..") if ".." in text else (text, text)
+        a, b = int(a), int(b)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected A..B (e.g. 1..250) or one frame number, got {text!r}") from None
+    if b < a or b - a >= 1_000_000:
+        raise argparse.ArgumentTypeError(f"frame range {text!r} must have A <= B and fewer than 10^6 frames")
+    return list(range(a, b + 1))
+
+
+def frame_path(pattern: str, frame: int) -> str:
+    """Blender's convention: the last run of '#' in the file name is the zero-padded frame
+    number (at least that many digits)."""
+    import re
+    head, tail = os.path.split(pattern)
+    runs = list(re.finditer(r"#+", tail))
+    if not runs:
+        raise ValueError(f"{pattern}: with --frames the path needs '#' characters where the frame number goes "
+                         "(e.g. shot_####.json)")
+    m = runs[-1]
+    return os.path.join(head, tail[:m.start()] + f"{frame:0{len(m.group())}d}" + tail[m.end():])
+
+
+def _render_kwargs(args: argparse.Namespace) -> tuple[dict, list[str]]:
     import tracer
-    from tracer.atomic import atomic_write_bytes
-    scene = _load(args.scene, args.defines)
     kw = {}
     if args.size:
         kw["width"], kw["height"] = args.size
@@ -141,6 +167,34 @@ def cmd_render(args: argparse.Namespace) -> int:
         ext = os.path.splitext(args.output)[1].lower()
         if ext not in (".exr", ".png", ".jpg", ".jpeg", ".tif", ".tiff", ".hdr"):
             raise ValueError(f"-o: unsupported output extension {ext!r} (use .exr or .png)")
+    if args.tiles < 1 or args.passes < 1:
+        raise ValueError("--tiles and --passes must be >= 1")
+    if (args.tiles > 1) and not args.cluster:
+        raise ValueError("--tiles splits a render into cluster tasks; it needs --cluster")
+    return kw, aovs
+
+
+def _write_outputs(result, outputs: list[str], card_ppm: Optional[str] = None) -> list[str]:
+    import tracer
+    from tracer.atomic import atomic_write_bytes
+    meta = result.metadata()
+    for out in outputs:
+        tracer.write_image(out, result.image, meta)
+    stem = os.path.splitext(outputs[0])[0]
+    for name, buf in result.aovs.items():
+        tracer.write_exr(f"{stem}.{name}.exr", buf, meta)
+    if card_ppm:
+        atomic_write_bytes(card_ppm, card_ppm_bytes(result.image, result.samples))
+        outputs = outputs + [card_ppm]
+    return outputs
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    import tracer
+    if args.frames:
+        return _render_frames(args)
+    kw, aovs = _render_kwargs(args)
+    scene = _load(args.scene, args.defines)
     compiled = tracer.compile_scene(scene)
     progress = _Progress(not args.quiet, scene.name or "render")
     stop = threading.Event()
@@ -148,7 +202,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         if args.cluster:
             from tracer import cluster
             kw.pop("threads", None)
-            result = cluster.render(scene, args.cluster, passes=args.passes, aovs=aovs,
+            result = cluster.render(scene, args.cluster, passes=args.passes, tiles=args.tiles, aovs=aovs,
                                     progress=lambda f, merged: progress(f), **kw)
         else:
             result = tracer.render(compiled, aovs=aovs, progress=progress, cancel_event=stop, **kw)
@@ -157,21 +211,55 @@ def cmd_render(args: argparse.Namespace) -> int:
         print("tracer: interrupted; nothing written", file=sys.stderr)
         return EXIT_INTERRUPTED
     progress.close()
-    meta = result.metadata()
     outputs = [args.output] if args.output else [os.path.join("renders", f"{scene.name}.exr"),
                                                  os.path.join("renders", f"{scene.name}.png")]
-    for out in outputs:
-        tracer.write_image(out, result.image, meta)
-    stem = os.path.splitext(outputs[0])[0]
-    for name, buf in result.aovs.items():
-        tracer.write_exr(f"{stem}.{name}.exr", buf, meta)
-    if args.card_ppm:
-        atomic_write_bytes(args.card_ppm, card_ppm_bytes(result.image, result.samples))
-        outputs.append(args.card_ppm)
+    outputs = _write_outputs(result, outputs, args.card_ppm)
     w, h = result.image.shape[1], result.image.shape[0]
     print(f"rendered {scene.name} {w}x{h} {result.samples} spp ({result.integrator}) in {result.seconds:.2f} s "
           f"(scene build {compiled.build_seconds:.2f} s)")
     for out in outputs:
+        print(f"wrote {os.path.abspath(out)}")
+    return 0
+
+
+def _render_frames(args: argparse.Namespace) -> int:
+    """--frames A..B: one scene file per frame (SCENE has '#' for the frame number, as the
+    Blender exporter writes an animation), one image per frame; every scene is loaded and
+    checked before the first frame renders."""
+    import tracer
+    kw, aovs = _render_kwargs(args)
+    if args.card_ppm:
+        raise ValueError("--card-ppm writes one image; it does not combine with --frames")
+    scenes = [_load(frame_path(args.scene, f), args.defines) for f in args.frames]
+    if args.output:
+        out = args.output if "#" in os.path.basename(args.output) else \
+            "{0}_####{1}".format(*os.path.splitext(args.output))
+        outputs = [[frame_path(out, f)] for f in args.frames]
+    else:
+        base = (scenes[0].name or "frame") + "_####"
+        outputs = [[frame_path(os.path.join("renders", base + ext), f) for ext in (".exr", ".png")] for f in args.frames]
+    progress = _Progress(not args.quiet, f"{len(scenes)} frames")
+    written = []
+
+    def arrived(fraction, i, result):
+        written.extend(_write_outputs(result, outputs[i]))
+        progress(fraction)
+    t0 = time.perf_counter()
+    try:
+        if args.cluster:
+            from tracer import cluster
+            kw.pop("threads", None)
+            cluster.render_frames(scenes, args.cluster, aovs=aovs, progress=arrived, **kw)
+        else:
+            for i, s in enumerate(scenes):
+                arrived((i + 1) / len(scenes), i, tracer.render(s, aovs=aovs, **kw))
+    except KeyboardInterrupt:
+        progress.close()
+        print(f"tracer: interrupted; {len(written)} files of finished frames written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    progress.close()
+    print(f"rendered {len(scenes)} frames ({args.frames[0]}..{args.frames[-1]}) in {time.perf_counter() - t0:.2f} s")
+    for out in written:
         print(f"wrote {os.path.abspath(out)}")
     return 0
 

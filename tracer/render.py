@@ -85,6 +85,7 @@ class RenderResult:
     seed: int = 0
     scene_hash: str = ""
     cancelled: bool = False
+    region: Optional[tuple[int, int, int, int]] = None   # (x0, y0, x1, y1) when the image is a crop window
 
     @property
     def variance(self) -> np.ndarray:
@@ -112,6 +113,8 @@ def merge(a: RenderResult, b: RenderResult) -> RenderResult:
     AOVs: depth takes the minimum, normal and albedo the sample-weighted mean, object the
     one of the lower sample range.
     """
+    if a.region != b.region:
+        raise ValueError(f"merge needs renders of the same region, got {a.region} and {b.region}")
     na, nb = a.samples, b.samples
     n = na + nb
     delta = b.image.astype(np.float64) - a.image
@@ -129,6 +132,31 @@ def merge(a: RenderResult, b: RenderResult) -> RenderResult:
     rng = (min(a.sample_range[0], b.sample_range[0]), max(a.sample_range[1], b.sample_range[1]))
     return replace(a, image=mean.astype(np.float32), m2=m2.astype(np.float32), samples=n,
                    sample_range=rng, aovs=aovs, seconds=a.seconds + b.seconds)
+
+
+def assemble(parts: Iterable[RenderResult], width: int, height: int) -> RenderResult:
+    """Paste crop-window renders (results with `region` set) into one width x height result.
+
+    Pixels no part covers stay zero; `samples` and `sample_range` are those of the part with
+    the fewest samples, so the assembled image is complete when it equals the full spp.  The
+    pixels are copied, not recomputed: a tiled render equals the untiled one bit for bit."""
+    parts = list(parts)
+    if not parts:
+        raise ValueError("assemble needs at least one part")
+    first = min(parts, key=lambda p: p.samples)
+    mean = np.zeros((height, width, 3), np.float32)
+    m2 = np.zeros((height, width, 3), np.float32)
+    fill = {"depth": np.inf, "object": -1.0}
+    aovs = {k: np.full((height, width) + v.shape[2:], fill.get(k, 0.0), np.float32) for k, v in first.aovs.items()}
+    for p in parts:
+        x0, y0, x1, y1 = p.region or (0, 0, width, height)
+        if x1 > width or y1 > height:
+            raise ValueError(f"part region {p.region} lies outside the {width}x{height} image")
+        mean[y0:y1, x0:x1] = p.image
+        m2[y0:y1, x0:x1] = p.m2
+        for k, buf in aovs.items():
+            buf[y0:y1, x0:x1] = p.aovs[k]
+    return replace(first, image=mean, m2=m2, aovs=aovs, region=None, seconds=sum(p.seconds for p in parts))
 
 
 def image_memory_limit() -> int:
@@ -169,6 +197,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
            sampler: Optional[str] = None, rr_depth: Optional[int] = None,
            threads: Optional[int] = None, aovs: Iterable[str] = (),
            sample_range: Optional[tuple[int, int]] = None, tile_size: int = 32,
+           region: Optional[tuple[int, int, int, int]] = None,
            progress: Optional[Callable[[float], None]] = None,
            cancel: Optional[Callable[[], bool]] = None,
            cancel_event: Optional[threading.Event] = None) -> RenderResult:
@@ -177,7 +206,9 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     progress(fraction) is called from the calling thread as tiles finish; cancel() is
     polled every 10 ms (and cancel_event checked), the C core checks the flag before every
     pixel, so the render stops well within 100 ms, returning a result with cancelled=True
-    whose unfinished tiles are zero.
+    whose unfinished tiles are zero.  region=(x0, y0, x1, y1) renders only that crop window
+    of the width x height image (the pixels are the same as in the full render) and returns
+    images of the window's size, with result.region set.
     """
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     sc = compiled.scene
@@ -212,12 +243,18 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     begin, end = sample_range if sample_range is not None else (0, spp)
     if not 0 <= begin < end <= spp:
         raise ValueError(f"sample_range must satisfy 0 <= begin < end <= spp, got {(begin, end)}")
+    if region is not None:
+        x0, y0, x1, y1 = (int(v) for v in region)
+        if not (0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height):
+            raise ValueError(f"region must satisfy 0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height "
+                             f"for a {width}x{height} image, got {tuple(region)}")
+        region = (x0, y0, x1, y1)
     aovs = tuple(aovs)
     for a in aovs:
         if a not in AOVS:
             raise ValueError(f"unknown AOV {a!r} (known: {', '.join(AOVS)})")
-    need = width * height * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs) + ("depth" in aovs)
-                                 + ("object" in aovs))
+    npx = (region[2] - region[0]) * (region[3] - region[1]) if region else width * height
+    need = npx * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs) + ("depth" in aovs) + ("object" in aovs))
     limit = image_memory_limit()
     if need > limit:
         raise ValueError(f"a {width}x{height} render needs {need / 2**30:.1f} GiB for its image buffers, more "
@@ -228,16 +265,26 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         raise ValueError(f"threads must be >= 1, got {threads}")
     camera = pack_camera(sc.camera, width, height)
 
+    # the C core indexes the full image; np.zeros/np.empty pages outside a region are never touched
+    win = region or (0, 0, width, height)
+    crop = (slice(win[1], win[3]), slice(win[0], win[2]))
+
+    def filled(shape, value):
+        a = np.empty(shape, np.float32) if region else np.full(shape, value, np.float32)
+        if region:
+            a[crop] = value
+        return a
     mean = np.zeros((height, width, 3), np.float32)
     m2 = np.zeros((height, width, 3), np.float32)
     bufs = {
-        "depth": np.full((height, width), np.inf, np.float32) if "depth" in aovs else None,
+        "depth": filled((height, width), np.inf) if "depth" in aovs else None,
         "normal": np.zeros((height, width, 3), np.float32) if "normal" in aovs else None,
         "albedo": np.zeros((height, width, 3), np.float32) if "albedo" in aovs else None,
-        "object": np.full((height, width), -1.0, np.float32) if "object" in aovs else None,
+        "object": filled((height, width), -1.0) if "object" in aovs else None,
     }
     flag = np.zeros(1, np.int32)
-    tiles = _tiles(width, height, max(1, int(tile_size)))
+    tiles = [(x0 + win[0], y0 + win[1], x1 + win[0], y1 + win[1])
+             for x0, y0, x1, y1 in _tiles(win[2] - win[0], win[3] - win[1], max(1, int(tile_size)))]
     t0 = time.perf_counter()
     integ = INTEGRATOR[integrator]
 
@@ -271,10 +318,13 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
             for f in pending:
                 f.cancel()
             raise
+    out = {k: v for k, v in bufs.items() if v is not None}
+    if region:
+        mean, m2 = mean[crop].copy(), m2[crop].copy()
+        out = {k: v[crop].copy() for k, v in out.items()}
     return RenderResult(image=mean, m2=m2, samples=end - begin, spp=spp, sample_range=(begin, end),
-                        aovs={k: v for k, v in bufs.items() if v is not None},
-                        seconds=time.perf_counter() - t0, integrator=integrator, seed=seed,
-                        scene_hash=compiled.hash, cancelled=cancelled)
+                        aovs=out, seconds=time.perf_counter() - t0, integrator=integrator, seed=seed,
+                        scene_hash=compiled.hash, cancelled=cancelled, region=region)
 
 
 def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np.ndarray,
