@@ -3,14 +3,15 @@ import renders as images.
 
 Registration is cheap; the tracer is imported inside render() and the operators.
 The exporter (exporter.py) is the only module that reads Blender data; it builds a
-tracer.Scene (the format layer), which the engine renders in-process.
+tracer.Scene (the format layer), which the engine renders in Blender's Python, through the
+tracer CLI, or on a Dask cluster, as the add-on preferences (preferences.py) say.
 """
 from __future__ import annotations
 
 import bpy
 from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty
 
-from . import engine, operators
+from . import engine, operators, preferences
 
 
 class TracerSceneSettings(bpy.types.PropertyGroup):
@@ -43,6 +44,11 @@ class TRACER_PT_render(bpy.types.Panel):
         col = self.layout.column()
         for prop in ("integrator", "spp", "max_depth", "min_contribution", "seed", "passes"):
             col.prop(s, prop)
+        from .preferences import BackendError, choose
+        try:
+            col.label(text="Renders " + choose(preferences.preferences()).describe(), icon="INFO")
+        except BackendError as e:
+            col.label(text=str(e), icon="ERROR")
 
 
 # Blender's own panels that make sense for this engine (materials, lights, world, camera, output)
@@ -50,7 +56,7 @@ _COMPAT_PANELS = ["RENDER_PT_format", "RENDER_PT_output", "DATA_PT_lens", "DATA_
                   "EEVEE_LIGHT_PT_light", "MATERIAL_PT_preview", "EEVEE_MATERIAL_PT_surface", "WORLD_PT_context_world",
                   "EEVEE_WORLD_PT_surface", "VIEWLAYER_PT_layer_passes"]
 
-_classes = (TracerSceneSettings, engine.TracerRenderEngine, TRACER_PT_render, operators.TRACER_OT_export_scene,
+_classes = (preferences.TracerPreferences, TracerSceneSettings, engine.TracerRenderEngine, TRACER_PT_render, operators.TRACER_OT_export_scene,
             operators.TRACER_OT_import_render)
 
 
@@ -75,6 +81,7 @@ def register() -> None:
 
 
 def unregister() -> None:
+    engine.close_clients()
     bpy.types.TOPBAR_MT_file_export.remove(_menu_export)
     bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
     for name in _COMPAT_PANELS:

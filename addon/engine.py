@@ -1,17 +1,55 @@
-"""The render engine: F12 and Render Animation through the tracer, in-process.
+"""The render engine: F12 and Render Animation through the tracer.
 
-render() exports the evaluated depsgraph (exporter.py), then renders in sample passes
-(tracer.render with sample ranges, merged exactly), updating the Render Result after each
-pass; the C core renders on its own threads and never touches bpy.  test_break() is
-polled through the tracer's cancel callback (every 10 ms), so Esc stops a pass within a
-fraction of a second.  Depth and normal AOVs arrive as the Depth and Normal passes when the
-view layer asks for them.
+render() exports the evaluated depsgraph (exporter.py), then renders it where the add-on
+preferences say (preferences.choose):
+  - in Blender's Python: sample passes (tracer.render with sample ranges, merged exactly),
+    the Render Result updated after each pass; the C core renders on its own threads and
+    never touches bpy; test_break() is polled through the tracer's cancel callback (every
+    10 ms), so Esc stops a pass within a fraction of a second;
+  - through the tracer CLI, where the C core does not load in Blender's Python: the scene is
+    saved to a temporary folder, `tracer render` runs as a subprocess, its progress bar
+    drives Blender's, Esc sends it SIGINT, and the EXR (and AOVs) are read back;
+  - on a Dask cluster (tracer.cluster): passes x tiles as tasks, the image updated as they
+    arrive, Esc cancels the pending tasks.
+Depth and normal AOVs arrive as the Depth and Normal passes when the view layer asks for them.
 """
 from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import tempfile
+import threading
+import time
+from types import SimpleNamespace
 
 import numpy as np
 
 import bpy
+
+_PERCENT = re.compile(r"(\d+(?:\.\d+)?)%")
+_CLIENTS: dict = {}
+
+
+def _drain(stream, log: bytearray) -> None:
+    for chunk in iter(lambda: stream.read1(4096), b""):
+        log.extend(chunk)
+
+
+def cluster_client(address: str):
+    """One Dask client per address for the session (a LocalCluster starts once, not per frame)."""
+    from tracer import cluster
+    client = _CLIENTS.get(address)
+    if client is None or client.status != "running":
+        client = _CLIENTS[address] = cluster.client_for(address)
+    return client
+
+
+def close_clients() -> None:
+    from tracer import cluster
+    while _CLIENTS:
+        cluster.close_client(_CLIENTS.popitem()[1])
 
 
 class TracerRenderEngine(bpy.types.RenderEngine):
@@ -31,35 +69,118 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             self.register_pass(scene, renderlayer, "Normal", 3, "XYZ", "VECTOR")
 
     def render(self, depsgraph):
-        import tracer
         from .exporter import export_scene
+        from .preferences import BackendError, choose, preferences
+        try:
+            backend = choose(preferences())
+        except BackendError as e:
+            self.report({"ERROR"}, str(e))
+            return
         scene, ctx = export_scene(depsgraph)
         for w in ctx.warnings:
             self.report({"WARNING"}, w)
+        self.report({"INFO"}, f"Tracer renders {backend.describe()}")
         layer = depsgraph.view_layer_eval
         aovs = (["depth"] if layer.use_pass_z else []) + (["normal"] if layer.use_pass_normal else [])
         rs = scene.render
+        result = self.begin_result(0, 0, rs.width, rs.height)
+        try:
+            run = {"inprocess": self._render_inprocess, "cli": self._render_cli, "cluster": self._render_cluster}
+            run[backend.kind](scene, aovs, result, backend, depsgraph.scene_eval.tracer)
+        except Exception as e:  # noqa: BLE001  (the boundary with Blender: show the error, do not crash)
+            self.report({"ERROR"}, f"Tracer: {e}")
+        finally:
+            self.end_result(result)
+
+    def _stats(self, scene, done: int, how: str) -> None:
+        self.update_stats("", f"Tracer ({how}) | {scene.render.integrator} | {done}/{scene.render.spp} samples")
+
+    def _render_inprocess(self, scene, aovs, result, backend, settings) -> None:
+        import tracer
+        rs = scene.render
         w, h, spp = rs.width, rs.height, rs.spp
-        settings = depsgraph.scene_eval.tracer
         compiled = tracer.compile_scene(scene)
         n_passes = max(1, min(settings.passes, spp))
         bounds = np.unique(np.linspace(0, spp, n_passes + 1).astype(int))
-        result = self.begin_result(0, 0, w, h)
         merged = None
-        try:
-            for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):
-                base = k / (len(bounds) - 1)
-                part = tracer.render(compiled, sample_range=(int(a), int(b)), aovs=aovs,
-                                     progress=lambda f: self.update_progress(base + f / (len(bounds) - 1)),
-                                     cancel=self.test_break)
-                if part.cancelled:
-                    break
-                merged = part if merged is None else tracer.merge(merged, part)
-                self._write(result, merged, w, h)
+        for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):
+            base = k / (len(bounds) - 1)
+            part = tracer.render(compiled, sample_range=(int(a), int(b)), aovs=aovs,
+                                 progress=lambda f: self.update_progress(base + f / (len(bounds) - 1)),
+                                 cancel=self.test_break)
+            if part.cancelled:
+                break
+            merged = part if merged is None else tracer.merge(merged, part)
+            self._write(result, merged, w, h)
+            self.update_result(result)
+            self._stats(scene, merged.samples, "in Blender")
+
+    def _render_cluster(self, scene, aovs, result, backend, settings) -> None:
+        from tracer import cluster
+        rs = scene.render
+        last = [0.0]
+
+        def progress(fraction, merged):
+            self.update_progress(fraction)
+            now = time.monotonic()
+            if fraction >= 1.0 or now - last[0] > 0.25:      # tiles appear as they arrive
+                last[0] = now
+                self._write(result, merged, rs.width, rs.height)
                 self.update_result(result)
-                self.update_stats("", f"Tracer | {scene.render.integrator} | {merged.samples}/{spp} samples")
-        finally:
-            self.end_result(result)
+                self._stats(scene, merged.samples, f"cluster {backend.address}")
+        r = cluster.render(scene, cluster_client(backend.address), passes=backend.passes, tiles=backend.tiles,
+                           aovs=aovs, progress=progress, cancel=self.test_break)
+        if not r.cancelled:
+            self._write(result, r, rs.width, rs.height)
+
+    def _render_cli(self, scene, aovs, result, backend, settings) -> None:
+        """Export to a temporary folder, run `tracer render` there, read the image back; the
+        progress bar follows the CLI's, Esc interrupts it (SIGINT: it writes nothing)."""
+        import tracer
+        rs = scene.render
+        with tempfile.TemporaryDirectory(prefix="tracer-render-") as tmp:
+            path = os.path.join(tmp, "scene.json")
+            tracer.save_scene(scene, path)
+            out = os.path.join(tmp, "render.exr")
+            argv = backend.command + ["render", path, "-o", out] + (["--aov", ",".join(aovs)] if aovs else [])
+            proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp)
+            log = bytearray()
+            reader = threading.Thread(target=lambda: _drain(proc.stderr, log), daemon=True)
+            reader.start()
+            self._stats(scene, 0, "tracer CLI")
+            while proc.poll() is None:
+                if self.test_break():
+                    proc.send_signal(signal.SIGINT)
+                    try:
+                        proc.wait(timeout=2)
+                    except subprocess.TimeoutExpired:
+                        proc.kill()
+                        proc.wait()
+                    return
+                found = _PERCENT.findall(log[-200:].decode("utf-8", "replace"))
+                if found:
+                    self.update_progress(float(found[-1]) / 100)
+                time.sleep(0.05)
+            proc.stdout.read()
+            reader.join(timeout=5)
+            if proc.returncode != 0:
+                text = log.decode("utf-8", "replace").replace("\r", "\n").strip().splitlines()
+                raise RuntimeError(f"`{' '.join(argv[:len(backend.command) + 1])}` failed (exit {proc.returncode}): "
+                                   + (text[-1] if text else "no message"))
+            try:
+                image = tracer.read_image(out, "linear")
+            except ImportError:      # no OpenImageIO in this Python: Blender reads the EXR itself
+                result.layers[0].load_from_file(out)
+                if aovs:
+                    self.report({"WARNING"}, "Tracer: the Depth and Normal passes need OpenImageIO in Blender's Python "
+                                             "when rendering through the CLI")
+                return
+            stem = os.path.splitext(out)[0]
+            got = {a: tracer.read_image(f"{stem}.{a}.exr", "linear", allow_nonfinite=True) for a in aovs}
+            if "depth" in got and got["depth"].ndim == 3:
+                got["depth"] = got["depth"][..., 0]
+            self._write(result, SimpleNamespace(image=image, aovs=got), rs.width, rs.height)
+            self._stats(scene, rs.spp, "tracer CLI")
 
     @staticmethod
     def _write(result, r, w, h) -> None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 
 import bpy
-from bpy.props import StringProperty
+from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 
@@ -14,15 +14,39 @@ class TRACER_OT_export_scene(bpy.types.Operator, ExportHelper):
     bl_label = "Export Tracer Scene"
     filename_ext = ".json"
     filter_glob: StringProperty(default="*.json", options={"HIDDEN"})
+    animation: BoolProperty(
+        name="Animation", default=False,
+        description="One scene file per frame of the frame range, NAME_####.json, for "
+                    "`tracer render NAME_####.json --frames A..B`")
 
     def execute(self, context):
         import tracer
+        from tracer.cli import frame_path
         from .exporter import export_scene
-        scene, ctx = export_scene(context.evaluated_depsgraph_get())
-        tracer.save_scene(scene, self.filepath)
-        for w in ctx.warnings:
-            self.report({"WARNING"}, w)
-        self.report({"INFO"}, f"exported {len(scene.objects)} objects to {self.filepath}")
+        if not self.animation:
+            scene, ctx = export_scene(context.evaluated_depsgraph_get())
+            tracer.save_scene(scene, self.filepath)
+            for w in ctx.warnings:
+                self.report({"WARNING"}, w)
+            self.report({"INFO"}, f"exported {len(scene.objects)} objects to {self.filepath}")
+            return {"FINISHED"}
+        sc = context.scene
+        stem, ext = os.path.splitext(self.filepath)
+        pattern = stem if "#" in os.path.basename(stem) else stem + "_####"
+        current = (sc.frame_current, sc.frame_subframe)
+        warned = set()
+        try:
+            for f in range(sc.frame_start, sc.frame_end + 1, sc.frame_step):
+                sc.frame_set(f)
+                scene, ctx = export_scene(context.evaluated_depsgraph_get())
+                tracer.save_scene(scene, frame_path(pattern + ext, f))
+                for w in ctx.warnings:
+                    if w not in warned:
+                        warned.add(w)
+                        self.report({"WARNING"}, w)
+        finally:
+            sc.frame_set(current[0], subframe=current[1])   # the user's frame, as it was
+        self.report({"INFO"}, f"exported frames {sc.frame_start}..{sc.frame_end} to {pattern}{ext}")
         return {"FINISHED"}
 
 

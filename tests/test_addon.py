@@ -200,3 +200,77 @@ def test_the_committed_blend_scene_renders_and_is_not_modified(tmp_path):
     finally:
         addon.unregister()
     assert open(path, "rb").read() == before
+
+
+@pytest.fixture
+def prefs():
+    """The add-on enabled as Blender enables it, so its preferences exist."""
+    entry = bpy.context.preferences.addons.new()
+    entry.module = "addon"
+    yield entry.preferences
+    bpy.context.preferences.addons.remove(entry)
+
+
+def test_f12_through_the_cli_equals_the_in_process_render(scene, prefs, tmp_path):
+    """The fallback where the C core does not load in Blender's Python: the engine saves the
+    scene, runs `tracer render` and reads the EXR back; same samples, same pixels."""
+    scene.view_layers[0].use_pass_z = True
+    scene.tracer.passes = 1            # one pass: no merging, so the pixels are the same bits
+    inproc = render_to_exr(scene, tmp_path / "inproc.exr")
+    prefs.backend = "CLI"
+    prefs.cli_command = f"{sys.executable} -m tracer"
+    from addon.preferences import choose
+    assert choose(prefs).kind == "cli"
+    cli = render_to_exr(scene, tmp_path / "cli.exr")
+    assert cli.max() > 0.05 and np.array_equal(cli, inproc)
+    prefs.cli_command = str(tmp_path / "no-such-tracer")
+    with pytest.raises(Exception, match="was not found"):
+        choose(prefs)
+
+
+def test_auto_falls_back_to_the_cli_where_the_core_does_not_load(scene, prefs, monkeypatch):
+    import addon.preferences as P
+    monkeypatch.setattr(tracer, "CORE_ERROR", ImportError("undefined symbol: for the test"))
+    prefs.backend = "AUTO"
+    prefs.cli_command = f"{sys.executable} -m tracer"
+    b = P.choose(prefs)
+    assert b.kind == "cli" and "undefined symbol: for the test" in b.describe()
+    prefs.backend = "INPROCESS"
+    with pytest.raises(P.BackendError, match="does not load"):
+        P.choose(prefs)
+
+
+def test_f12_on_a_local_cluster(scene, prefs, tmp_path):
+    pytest.importorskip("distributed")
+    inproc = render_to_exr(scene, tmp_path / "inproc.exr")
+    prefs.cluster_address = "local:1"
+    prefs.cluster_passes, prefs.cluster_tiles = 2, 2
+    from addon import engine
+    try:
+        img = render_to_exr(scene, tmp_path / "cluster.exr")
+    finally:
+        engine.close_clients()
+    assert np.allclose(img, inproc, rtol=1e-5, atol=1e-6)    # passes merge up to float summation order
+
+
+def test_export_animation_writes_a_scene_per_frame_and_keeps_the_current_frame(scene, tmp_path):
+    scene.frame_start, scene.frame_end = 1, 3
+    scene.frame_set(2)
+    sphere = bpy.data.objects["Sphere"]
+    sphere.location = (0, 0, 1)
+    sphere.keyframe_insert("location", frame=1)
+    sphere.location = (2, 0, 1)
+    sphere.keyframe_insert("location", frame=3)
+    scene.frame_set(2)
+    assert bpy.ops.export_scene.tracer(filepath=str(tmp_path / "shot.json"), animation=True) == {"FINISHED"}
+    assert scene.frame_current == 2
+    xs = []
+    for f in (1, 2, 3):
+        s = tracer.load_scene(str(tmp_path / f"shot_{f:04d}.json"))
+        xs.append(np.asarray([o for o in s.objects if o.name == "Sphere"][0].transform, float).reshape(4, 4)[0, 3])
+    assert xs[0] == pytest.approx(0) and xs[2] == pytest.approx(2) and 0 < xs[1] < 2
+    import subprocess
+    p = subprocess.run([sys.executable, "-m", "tracer", "render", str(tmp_path / "shot_####.json"), "--frames", "1..3",
+                        "--spp", "1", "-o", str(tmp_path / "out.png"), "-q"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert sorted(f for f in os.listdir(tmp_path) if f.startswith("out_")) == ["out_0001.png", "out_0002.png", "out_0003.png"]

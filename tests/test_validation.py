@@ -68,3 +68,30 @@ def test_cycles_agrees_with_us_where_its_shading_is_the_same():
     img, seconds = cycles.render(cycles.build(s, 32, 24), 128)
     assert img.shape == ours.shape
     assert abs(img.mean() / ours.mean() - 1) < 0.02    # light units and camera convert exactly
+
+
+def test_the_validation_runs_on_a_local_cluster(tmp_path, monkeypatch):
+    """--cluster: comparisons are cluster tasks, and so is each Mitsuba reference run (a scene
+    whose reference is not cached: here, into an empty cache); the numbers are the same
+    functions of the same renders, so a right scene passes and a wrong one fails as locally."""
+    pytest.importorskip("distributed")
+    import numpy as np
+
+    from tracer import cluster
+    from validation import compare as C
+    monkeypatch.setattr(V, "scenes", lambda quick: [(V.point_light_scene(), 48, 32, 128)])
+    monkeypatch.setenv("TRACER_VALIDATION_REFS", str(tmp_path / "refs"))   # workers see it too
+    client = cluster.client_for("local:2")
+    try:
+        monkeypatch.setattr(cluster, "client_for", lambda address: client)
+        monkeypatch.setattr(cluster, "close_client", lambda c: None)
+        rc = V.run(quick=True, out_dir=str(tmp_path / "out"), cluster="local:2")
+        ref = C.mitsuba_reference(V.point_light_scene(), 48, 32, 128, client=client, cache=False)
+    finally:
+        cl = client._tracer_cluster
+        client.close()
+        cl.close()
+    assert rc == 0 and (tmp_path / "out" / "summary.json").exists()
+    assert len(list((tmp_path / "refs").glob("*.npz"))) == 1     # the reference was made on the cluster, once
+    local = C.mitsuba_reference(V.point_light_scene(), 48, 32, 128)   # from the cache the cluster run wrote
+    assert np.array_equal(ref["mean"], local["mean"])          # same seeds on workers as here: same images

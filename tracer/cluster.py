@@ -36,16 +36,17 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from .render import CompiledScene, RenderResult, assemble, compile_scene, merge
-from .render import render as render_local
+from .result import RenderResult, assemble, merge
 from .scene import types as T
 
-_COMPILED: dict[int, CompiledScene] = {}
+_COMPILED: dict[int, object] = {}   # id(scene) -> CompiledScene, on a worker
 _LOCK = threading.Lock()
 
 
-def _compiled(scene: T.Scene) -> CompiledScene:
-    # the scattered scene is deserialised once per worker: compile it once too
+def _compiled(scene: T.Scene):
+    # the scattered scene is deserialised once per worker: compile it once too (the cache
+    # holds the scene, so its id cannot be reused while the entry lives)
+    from .render import compile_scene
     key = id(scene)
     with _LOCK:
         if key not in _COMPILED:
@@ -56,7 +57,8 @@ def _compiled(scene: T.Scene) -> CompiledScene:
 
 
 def _render_part(scene: T.Scene, sample_range: tuple[int, int], kwargs: dict) -> RenderResult:
-    return render_local(_compiled(scene), sample_range=sample_range, **kwargs)
+    from .render import render
+    return render(_compiled(scene), sample_range=sample_range, **kwargs)
 
 
 def client_for(address: str):
@@ -178,11 +180,12 @@ def render(scene: T.Scene, address_or_client, *, passes: int = 8, tiles: int = 1
         return merged if merged is not None else image_so_far()
     finally:
         if own:
-            _close(client)
+            close_client(client)
 
 
 def _render_frame(scene: T.Scene, kwargs: dict) -> RenderResult:
-    return render_local(scene, **kwargs)
+    from .render import render
+    return render(scene, **kwargs)
 
 
 def render_frames(scenes: Sequence[T.Scene], address_or_client, *,
@@ -207,10 +210,10 @@ def render_frames(scenes: Sequence[T.Scene], address_or_client, *,
         return out
     finally:
         if own:
-            _close(client)
+            close_client(client)
 
 
-def _close(client) -> None:
+def close_client(client) -> None:
     """Close a client made by client_for, and its LocalCluster if it started one."""
     cluster = getattr(client, "_tracer_cluster", None)
     client.close()

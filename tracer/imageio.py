@@ -35,8 +35,9 @@ def _oiio():
     return oiio
 
 
-def read_image(path: str, colorspace: str = "auto") -> np.ndarray:
-    """Read an image as (H, W, 3) float32 linear RGB."""
+def read_image(path: str, colorspace: str = "auto", allow_nonfinite: bool = False) -> np.ndarray:
+    """Read an image as (H, W, 3) float32 linear RGB.  Non-finite pixels are an error unless
+    allow_nonfinite (a depth AOV is +inf where the ray escapes)."""
     oiio = _oiio()
     if not os.path.exists(path):
         raise ImageError("file not found")
@@ -65,7 +66,7 @@ def read_image(path: str, colorspace: str = "auto") -> np.ndarray:
     if decode:
         rgb = srgb_decode(rgb)
     rgb = np.ascontiguousarray(rgb, np.float32)
-    if not np.isfinite(rgb).all():
+    if not allow_nonfinite and not np.isfinite(rgb).all():
         raise ImageError("image has non-finite pixels")
     return rgb
 

@@ -2,9 +2,10 @@
 
     bench marching [--quick] [--out DIR]   run time against error for ray marching
     bench rays [--triangles N] [--out DIR] ray queries and rendering against Embree (baseline)
-    bench render [--quick] [--out DIR]     run time against error, ours against Mitsuba 3
+    bench render [--quick] [--out DIR] [--cluster ADDRESS]   run time against error, ours against Mitsuba 3
+    bench cluster [--quick] [--out DIR]    Dask overhead on this machine and a model for N machines
     stress [--quick] [--out DIR] [--only NAME]   the numerical stability stress suite
-    run [--quick] [--out DIR]              every validation scene against Mitsuba 3
+    run [--quick] [--out DIR] [--cluster ADDRESS]   every validation scene against Mitsuba 3
     mitsuba-suite [SCENE.xml ...]          Mitsuba's own render tests (shared/mitsuba-tests)
     compare SCENE [--spp N] [--size WxH]   our path tracer against Mitsuba 3 (z-test)
     card [--out DIR]                       the business card against the seed's program
@@ -19,6 +20,9 @@ def main(argv=None) -> int:
         return run(argv[2:])
     if argv[:2] == ["bench", "rays"]:
         from .bench_rays import main as run
+        return run(argv[2:])
+    if argv[:2] == ["bench", "cluster"]:
+        from .bench_cluster import main as run
         return run(argv[2:])
     if argv[:2] == ["bench", "marching"]:
         from .bench_marching import main as run

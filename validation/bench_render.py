@@ -1,6 +1,6 @@
 """Run time against error: our path tracer against Mitsuba 3 on the same scenes.
 
-    python -m validation bench render [--quick] [--out docs/benchmarks]
+    python -m validation bench render [--quick] [--out docs/benchmarks] [--cluster ADDRESS]
 
 For each scene and spp in 1, 2, 4, ..., and several seeds per point, it times a render by
 ours (2 threads, our default stratified sampler and the independent one) and by Mitsuba 3
@@ -10,6 +10,8 @@ reference.  It reports efficiency 1 / (relMSE x time) and the time to reach relM
 (interpolated on the log-log line), as ratios to Mitsuba LLVM, with each renderer's start-up
 (scene load, JIT compilation of the first render) in its own column.  Cycles (bpy, CPU) runs on
 the point-light scene only, where its shading matches.  Results: docs/benchmarks/render.{md,json,png}.
+With --cluster the references (the slow part) are cluster tasks; the timings are not farmed
+out, since a benchmark's renderers must run side by side on one machine.
 """
 from __future__ import annotations
 
@@ -46,7 +48,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation bench render")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=os.path.join("docs", "benchmarks"))
+    ap.add_argument("--cluster", metavar="ADDRESS", help="render the Mitsuba references (one task per run) on a "
+                    "Dask cluster; the timed renders stay on this machine, side by side")
     args = ap.parse_args(argv)
+    client = None
+    if args.cluster:
+        from tracer.cluster import client_for
+        client = client_for(args.cluster)
     import drjit as dr
     import mitsuba as mi
     from .mitsuba.convert import to_mitsuba, variant
@@ -63,7 +71,7 @@ def main(argv=None) -> int:
         h = size if name == "cornell-pbr" else size * 9 // 16 if name == "materials" else size * 2 // 3
         # the reference: 16 Mitsuba renders of 1024 spp (llvm) or 256 (scalar), cached like the validation's
         ref_spp = 1024 if v_fast.startswith("llvm") else 256
-        reference = mitsuba_reference(scene, w, h, ref_spp, runs=16)
+        reference = mitsuba_reference(scene, w, h, ref_spp, runs=16, client=client)
         ref, var_ref = reference["mean"], reference["var_of_mean"]
         rows = []
         renderers = [("ours (stratified)", "ours", "stratified"), ("ours (independent)", "ours", "independent"),
@@ -115,6 +123,9 @@ def main(argv=None) -> int:
             r["time_to_1e-3_vs_mitsuba"] = (r["time_to_1e-3"] / base["time_to_1e-3"]
                                             if r["time_to_1e-3"] and base["time_to_1e-3"] else None)
         results[name] = {"size": [w, h], "reference_spp": ref_spp * 16, "rows": rows}
+    if client is not None:
+        from tracer.cluster import close_client
+        close_client(client)
     os.makedirs(args.out, exist_ok=True)
     from tracer.atomic import atomic_write_text
     atomic_write_text(os.path.join(args.out, "render.json"), json.dumps(results, indent=2))

@@ -9,7 +9,8 @@ z = (ours - ref) / sqrt(var_ours + var_ref) (our per-sample variance floored at 
 Mitsuba's own test); with the Sidak correction over the pixels at
 significance 0.01 (Mitsuba's own render-test rule) a pixel-channel passes when its two-sided
 p-value exceeds alpha, and the scene passes when at least 99.75 % of pixel-channels do.
-References are cached under out/validation/refs by scene hash and settings.
+References are cached under out/validation/refs (or $TRACER_VALIDATION_REFS) by scene
+hash and settings.
 """
 from __future__ import annotations
 
@@ -26,30 +27,47 @@ from tracer.scene import types as T
 
 from .mitsuba.convert import to_mitsuba, variant
 
-REFS = os.path.join("out", "validation", "refs")
+def refs_dir() -> str:
+    """Where references are cached: $TRACER_VALIDATION_REFS, else out/validation/refs."""
+    return os.environ.get("TRACER_VALIDATION_REFS") or os.path.join("out", "validation", "refs")
 
 
-def mitsuba_reference(scene: T.Scene, width: int, height: int, spp: int, runs: int = 16, cache: bool = True) -> dict:
+def mitsuba_runs(scene: T.Scene, width: int, height: int, spp: int, seeds: list[int]) -> tuple[np.ndarray, float]:
+    """Independent Mitsuba renders of `scene`, one per seed: (images (K, H, W, 3), seconds)."""
     import mitsuba as mi
+    variant()
+    ms = mi.load_dict(to_mitsuba(scene, spp=spp, width=width, height=height))
+    t0 = time.perf_counter()
+    imgs = np.stack([np.array(mi.render(ms, seed=s, spp=spp))[..., :3] for s in seeds])
+    return imgs, time.perf_counter() - t0
+
+
+def mitsuba_reference(scene: T.Scene, width: int, height: int, spp: int, runs: int = 16, cache: bool = True,
+                      client=None) -> dict:
+    """K = runs independent Mitsuba renders (seeds 1000..): their mean and its variance.
+    With a Dask client the runs are cluster tasks (one per run); seconds is then their sum."""
     v = variant()
     compiled = tracer.compile_scene(scene)
     key = hashlib.sha256(f"{compiled.hash}-{width}x{height}-{spp}-{runs}-{scene.render.max_depth}-"
                          f"{scene.render.rr_depth}-{v}".encode()).hexdigest()[:16]
-    path = os.path.join(REFS, f"{key}.npz")
+    path = os.path.join(refs_dir(), f"{key}.npz")
     if cache and os.path.exists(path):
         z = np.load(path)
         return {"mean": z["mean"], "var_of_mean": z["var_of_mean"], "seconds": float(z["seconds"]), "variant": v,
                 "cached": True}
-    d = to_mitsuba(scene, spp=spp, width=width, height=height)
-    ms = mi.load_dict(d)
-    t0 = time.perf_counter()
-    imgs = np.stack([np.array(mi.render(ms, seed=1000 + k, spp=spp))[..., :3] for k in range(runs)])
-    seconds = time.perf_counter() - t0
+    seeds = [1000 + k for k in range(runs)]
+    if client is None:
+        imgs, seconds = mitsuba_runs(scene, width, height, spp, seeds)
+    else:
+        parts = client.gather([client.submit(mitsuba_runs, scene, width, height, spp, [s], pure=False) for s in seeds])
+        imgs, seconds = np.concatenate([p[0] for p in parts]), float(sum(p[1] for p in parts))
     mean = imgs.mean(0)
     var_of_mean = imgs.var(0, ddof=1) / runs
     if cache:
-        os.makedirs(REFS, exist_ok=True)
-        np.savez_compressed(path, mean=mean, var_of_mean=var_of_mean, seconds=seconds)
+        from tracer.atomic import atomic_path
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as f:
+                np.savez_compressed(f, mean=mean, var_of_mean=var_of_mean, seconds=seconds)
     return {"mean": mean, "var_of_mean": var_of_mean, "seconds": seconds, "variant": v, "cached": False}
 
 
@@ -71,16 +89,28 @@ def z_test(ours: np.ndarray, var_ours: np.ndarray, ref: np.ndarray, var_ref: np.
 
 
 def compare(scene: T.Scene, width: int, height: int, spp: int, ref_spp: int | None = None,
-            ref_runs: int = 16, scale: float = 1.0, cache: bool = True) -> dict:
+            ref_runs: int = 16, scale: float = 1.0, cache: bool = True, client=None) -> dict:
+    """Our path tracer against the Mitsuba reference: z-test and metrics.  result["images"] is
+    (ours, reference mean); result["raw"] holds what score() needs to rescore (e.g. a
+    deliberately wrong image) without rendering again."""
     r = tracer.render(scene, width=width, height=height, spp=spp, integrator="path", sampler="independent", seed=7)
-    ref = mitsuba_reference(scene, width, height, ref_spp or spp, ref_runs, cache)
-    res = z_test(r.image.astype(np.float64) * scale, r.variance_of_mean * scale * scale, ref["mean"], ref["var_of_mean"],
-                 spp)
-    from .metrics import metrics
-    res.update(metrics(r.image * scale, ref["mean"], ref["var_of_mean"]))
+    ref = mitsuba_reference(scene, width, height, ref_spp or spp, ref_runs, cache, client)
+    raw = {"ours": r.image, "var_ours": r.variance_of_mean, "ref": ref["mean"], "var_ref": ref["var_of_mean"],
+           "spp": spp}
+    res = score(raw, scale)
     res.update({"ours_seconds": r.seconds, "mitsuba_seconds": ref["seconds"], "variant": ref["variant"],
                 "spp": spp, "ref_spp": (ref_spp or spp) * ref_runs, "size": [width, height]})
     res["images"] = (r.image, ref["mean"])
+    res["raw"] = raw
+    return res
+
+
+def score(raw: dict, scale: float = 1.0) -> dict:
+    """The z-test and the error metrics of our image (times `scale`) against the reference."""
+    from .metrics import metrics
+    res = z_test(raw["ours"].astype(np.float64) * scale, raw["var_ours"] * scale * scale, raw["ref"], raw["var_ref"],
+                 raw["spp"])
+    res.update(metrics(raw["ours"] * scale, raw["ref"], raw["var_ref"]))
     return res
 
 
@@ -95,6 +125,7 @@ def main(argv=None) -> int:
     scene = tracer.load(args.scene)
     res = compare(scene, w, h, args.spp)
     ours, ref = res.pop("images")
+    res.pop("raw")
     os.makedirs(args.out, exist_ok=True)
     side = np.concatenate([ours, ref, np.abs(ours - ref) * 4], axis=1)
     tracer.write_png(os.path.join(args.out, f"{scene.name}_compare.png"), side)

@@ -2,8 +2,10 @@
 
 Writes out/validation/summary.json, out/validation/report.md and side-by-side images
 (ours | Mitsuba | 4 x |difference|), and exits non-zero when a scene fails the z-test
-(validation/compare.py).  A deliberately wrong variant (the light 5 % too bright) is run
-too and must FAIL, which shows that the test can reject.
+(validation/compare.py).  A deliberately wrong variant (our image of the first scene 5 %
+too bright, scored against the same reference) must FAIL, which shows that the test can
+reject.  With --cluster ADDRESS each scene's comparison is a Dask task and each Mitsuba
+reference run of a scene whose reference is not cached is a task of its own.
 """
 from __future__ import annotations
 
@@ -17,7 +19,7 @@ import tracer
 from tracer.scene import types as T
 from tracer.scenes import geometry as G
 
-from .compare import compare
+from .compare import compare, score
 
 
 def point_light_scene() -> T.Scene:
@@ -61,13 +63,31 @@ def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int]]:
     return [(s, w * scale, h * scale, spp) for s, w, h, spp in out]
 
 
-def run(quick: bool, out_dir: str) -> int:
+def _compare_on_worker(scene: T.Scene, w: int, h: int, spp: int) -> dict:
+    from distributed import worker_client
+    with worker_client() as client:    # the reference runs become tasks of their own
+        return compare(scene, w, h, spp, client=client)
+
+
+def run(quick: bool, out_dir: str, cluster: str | None = None) -> int:
     os.makedirs(out_dir, exist_ok=True)
     rows = []
     failed = 0
-    for scene, w, h, spp in scenes(quick):
-        r = compare(scene, w, h, spp)
+    items = scenes(quick)
+    if cluster:
+        from tracer.cluster import close_client, client_for
+        client = client_for(cluster)
+        try:
+            results = client.gather([client.submit(_compare_on_worker, s, w, h, spp, pure=False)
+                                     for s, w, h, spp in items])
+        finally:
+            close_client(client)
+    else:
+        results = (compare(s, w, h, spp) for s, w, h, spp in items)
+    raws = []
+    for (scene, w, h, spp), r in zip(items, results):
         ours, ref = r.pop("images")
+        raws.append(r.pop("raw"))
         tracer.write_png(os.path.join(out_dir, f"{scene.name}.png"), np.concatenate([ours, ref, 4 * np.abs(ours - ref)], 1))
         r["scene"] = scene.name
         rows.append(r)
@@ -75,11 +95,9 @@ def run(quick: bool, out_dir: str) -> int:
         print(f"{'PASS' if r['passed'] else 'FAIL'}  {scene.name}: {r['fraction_passing'] * 100:.2f} % of pixel-channels pass, "
               f"mean ratio {r['mean_ratio']:.4f}, ours {r['ours_seconds']:.2f} s, Mitsuba {r['mitsuba_seconds']:.2f} s "
               f"({r['variant']})")
-    # the deliberately wrong scene: our image 5 % too bright must be rejected
-    scene, w, h, spp = scenes(quick)[0]
-    wrong = compare(scene, w, h, spp, scale=1.05)
-    wrong.pop("images")
-    wrong["scene"] = scene.name + " (5 % too bright, must fail)"
+    # the deliberately wrong image: ours 5 % too bright, against the same reference, must be rejected
+    wrong = dict(rows[0], **score(raws[0], scale=1.05))
+    wrong["scene"] = items[0][0].name + " (5 % too bright, must fail)"
     rows.append(wrong)
     rejected = not wrong["passed"]
     print(f"{'PASS' if rejected else 'FAIL'}  deliberately wrong image rejected: {wrong['fraction_passing'] * 100:.2f} % pass")
@@ -130,5 +148,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation run")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=os.path.join("out", "validation"))
+    ap.add_argument("--cluster", metavar="ADDRESS", help="farm the comparisons out to a Dask cluster "
+                    "(tcp://host:8786, or local:N)")
     args = ap.parse_args(argv)
-    return run(args.quick, args.out)
+    return run(args.quick, args.out, args.cluster)
