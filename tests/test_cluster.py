@@ -151,3 +151,20 @@ def test_cli_frames_render_every_frame_once(tmp_path, client):
     p = subprocess.run([sys.executable, "-m", "tracer", "render", str(tmp_path / "shot_####.json"), "--frames", "1..4",
                         "-q"], capture_output=True, text=True, timeout=60)
     assert p.returncode == 2 and "shot_0004.json: file not found" in p.stderr
+
+
+def test_the_cluster_model_is_consistent():
+    """validation bench cluster's model: one machine is the plain time, tiles scale with the
+    machines while full-image passes saturate the client."""
+    from validation.bench_cluster import NETWORK_BYTES_PER_S, model
+    m = {"seconds_per_pixel_sample": 3e-7, "merge_s_per_megapixel": 0.04,
+         "rows": [{"workers": 1, "tasks": 8, "overhead_per_task_ms": 20.0}]}
+    out = model(m, machines=(1, 4, 64))
+    tiles = {r["machines"]: r for r in out["still"] if r["split"] == "tiles"}
+    passes = {r["machines"]: r for r in out["still"] if r["split"] == "passes"}
+    assert abs(tiles[1]["speedup"] - 1) < 1e-3 and abs(passes[1]["speedup"] - 1) < 1e-2
+    assert tiles[64]["speedup"] > 60 and passes[64]["speedup"] < tiles[64]["speedup"]
+    # a full-image pass result is 24 bytes a pixel; 256 of them through the client
+    assert passes[64]["client_s"] > 256 * 3840 * 2160 * 24 / NETWORK_BYTES_PER_S
+    frames = {r["machines"]: r["speedup"] for r in out["animation"]}
+    assert abs(frames[1] - 1) < 1e-3 and 4 * 0.95 < frames[4] <= 4
