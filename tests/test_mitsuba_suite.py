@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import tracer
+from tracer.scene import types as T
 from tracer.scene import SceneError
 from tracer.scene.mitsuba_xml import load_mitsuba
 from validation import mitsuba_suite as M
@@ -15,26 +16,27 @@ SUITE = M.suite_dir()
 needs_suite = pytest.mark.skipif(SUITE is None, reason="shared/mitsuba-tests is not beside this checkout")
 
 
+PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/test_orthographic_path.xml",
+           "instancing/test_instancing_path.xml"]
+
+
 @needs_suite
-def test_floating_sphere_passes_mitsubas_own_reference():
-    res = M.run_scene(os.path.join(SUITE, "floating_sphere", "test_directional_direct.xml"))
+@pytest.mark.parametrize("name", PASSING)
+def test_scenes_pass_mitsubas_own_reference(name):
+    res = M.run_scene(os.path.join(SUITE, name))
     assert res["status"] == "pass", res.get("fraction_passing")
     # and the test has power: 3 % too bright fails it (as Mitsuba's does)
-    from scipy import stats
-    ref, var = res["ref"], tracer.read_image(
-        os.path.join(SUITE, "floating_sphere", "refs", "test_directional_ref_rgb_var.exr"), "linear")
-    z = np.abs(res["image"] * 1.03 - ref) * np.sqrt(res["spp"] / np.maximum(var, 1e-4))
-    alpha = 1 - 0.99 ** (1 / (ref.shape[0] * ref.shape[1]))
-    assert np.mean(2 * stats.norm.sf(z) > alpha) < 0.9975
+    assert M.z_test(res["image"] * 1.03, res["ref"], res["var"], res["spp"]) < 0.9975
 
 
 @needs_suite
 def test_unsupported_plugins_are_named_with_file_and_line():
-    xml = os.path.join(SUITE, "spot_light", "test_spot_direct.xml")
-    with pytest.raises(SceneError, match=r"test_spot_direct.xml: line 13: nested <texture type=\"bitmap\">"):
+    xml = os.path.join(SUITE, "projector", "test_projector_constant_direct.xml")
+    with pytest.raises(SceneError, match=r"test_projector_constant_direct.xml: line 37: unsupported emitter plugin "
+                                         r"'projector'"):
         load_mitsuba(xml)
-    res = M.run_scene(os.path.join(SUITE, "orthographic_sensor", "test_orthographic_path.xml"))
-    assert res["status"] == "unsupported" and "checkerboard" in res["reason"]
+    res = M.run_scene(os.path.join(SUITE, "spot_light", "test_spot_direct.xml"))
+    assert res["status"] == "unsupported" and "texture" in res["reason"]
 
 
 def test_xml_errors(tmp_path):
@@ -109,3 +111,75 @@ def test_cli_renders_xml_with_defines(tmp_path):
     assert g.returncode == 2 and "Mitsuba's default is a Gaussian" in g.stderr
     bad = subprocess.run([sys.executable, "-m", "tracer", "render", "card", "-D", "x=1"], capture_output=True, text=True)
     assert bad.returncode == 2 and "-D applies to Mitsuba XML scenes only" in bad.stderr
+
+
+mi = pytest.importorskip("mitsuba")
+
+
+@pytest.mark.parametrize("filt", ["bilinear", "nearest"])
+@pytest.mark.parametrize("wrap", ["repeat", "mirror", "clamp"])
+def test_bitmap_and_checkerboard_follow_mitsubas_conventions(tmp_path, filt, wrap):
+    """Our textures, imported from Mitsuba XML, against Mitsuba's own evaluation at the same
+    surface uv (ours carries (u, 1 - v)), to_uv included, at random points in and out of [0, 1]."""
+    from tracer import _core
+    from tracer.scene.pack import pack_scene
+    mi.set_variant("scalar_rgb")
+    rng = np.random.default_rng(3)
+    img = (rng.random((5, 7, 3)) * 255).astype(np.uint8)
+    import OpenImageIO as oiio
+    out = oiio.ImageOutput.create(str(tmp_path / "t.png"))
+    out.open(str(tmp_path / "t.png"), oiio.ImageSpec(7, 5, 3, oiio.UINT8))
+    out.write_image(img)
+    out.close()
+    to_uv = '<transform name="to_uv"><scale x="2" y="1.5"/><translate x="-.3" y=".2"/></transform>'
+    texs = {"bitmap": f'<texture type="bitmap" name="reflectance"><string name="filename" value="t.png"/>'
+                      f'<string name="filter_type" value="{filt}"/><string name="wrap_mode" value="{wrap}"/>{to_uv}</texture>',
+            "checkerboard": f'<texture type="checkerboard" name="reflectance"><rgb name="color0" value="0.9, 0.1, 0.3"/>'
+                            f'{to_uv}</texture>'}
+    uv = rng.uniform(-1.3, 2.2, (2000, 2))
+    for kind, tex in texs.items():
+        xml = tmp_path / f"{kind}.xml"
+        xml.write_text(f"""<scene version="3.0.0">
+  <sensor type="perspective"><float name="fov" value="40"/>
+    <film type="hdrfilm"><integer name="width" value="4"/><integer name="height" value="4"/><rfilter type="box"/></film>
+  </sensor>
+  <shape type="rectangle"><bsdf type="diffuse">{tex}</bsdf></shape>
+</scene>""")
+        ours_tex = load_mitsuba(str(xml)).objects[0].material.reflectance
+        packed = pack_scene(T.Scene(objects=[T.Object(shape=T.Sphere(), material=T.DiffuseMaterial(reflectance=ours_tex))]))
+        row = packed.textures[int(packed.materials[0][1])]
+        px = np.ascontiguousarray(ours_tex.pixels if kind == "bitmap" else np.zeros((1, 1, 3)), np.float32)
+        got = np.empty((len(uv), 3))
+        _core.texture_probe(row, px, px.shape[1], px.shape[0], np.ascontiguousarray(np.c_[uv[:, 0], 1 - uv[:, 1]]), got)
+        standalone = tex.replace(' name="reflectance"', ' version="3.0.0"', 1)
+        mt = mi.load_string(standalone.replace('value="t.png"', 'value="' + str(tmp_path / "t.png") + '"'))
+        si = mi.SurfaceInteraction3f()
+        want = np.empty_like(got)
+        for i, (u, v) in enumerate(uv):
+            si.uv = mi.Point2f(u, v)
+            want[i] = np.array(mt.eval(si))
+        # exact up to float32 texel storage; checker squares may differ only exactly on their edges
+        assert np.allclose(got, want, atol=2e-6), (kind, np.abs(got - want).max())
+
+
+@needs_suite
+def test_obj_meshes_read_as_mitsuba_reads_them():
+    """One vertex per distinct (v, vt, vn) triple, texcoords, and Mitsuba's angle-weighted
+    normals where the file has none: the same vertices, uvs and normals as Mitsuba's mesh."""
+    from tracer.scene.mitsuba_xml import _obj
+    mi.set_variant("scalar_rgb")
+    common = os.path.join(SUITE, "..", "..", "common", "meshes")
+    for name in ("sphere.obj", "rectangle.obj"):
+        ours = _obj(os.path.join(common, name))
+        theirs = mi.load_dict({"type": "obj", "filename": os.path.join(common, name)})
+        p = np.array(theirs.vertex_positions_buffer()).reshape(-1, 3)
+        n = np.array(theirs.vertex_normals_buffer()).reshape(-1, 3)
+        uv = np.array(theirs.vertex_texcoords_buffer()).reshape(-1, 2)
+        f = np.array(theirs.faces_buffer()).reshape(-1, 3)
+        assert len(ours.positions) == len(p) and len(ours.faces) == len(f)
+        # match vertices by position + uv (the two loaders may number them differently)
+        key = lambda P, U: np.round(np.c_[P, U], 5)
+        a = np.lexsort(key(ours.positions, np.c_[ours.uvs[:, 0], 1 - ours.uvs[:, 1]]).T)
+        b = np.lexsort(key(p, uv).T)
+        assert np.allclose(ours.positions[a], p[b], atol=1e-6)
+        assert np.allclose(ours.normals[a], n[b], atol=1e-4), name

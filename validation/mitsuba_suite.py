@@ -1,8 +1,11 @@
 """Mitsuba's own render tests (shared/mitsuba-tests): load the XML with our importer, render
 with our path tracer, and z-test against the stored reference mean and variance the way
 Mitsuba's test_renders.py does: spp = 2e6 // pixels, z = |mean - ref| sqrt(spp / max(var, 1e-4)),
-Sidak correction at 0.01 over the pixels, pass when 99.75 % of pixel-channels pass.
-(Mitsuba compares in XYZ; this compares the linear RGB channels.)
+Sidak correction at 0.01 over the pixels, pass when 99.75 % of pixel-channels pass, in XYZ
+as Mitsuba does: our image, the reference and its variance image are all taken through the
+linear sRGB -> XYZ matrix (Mitsuba's srgb_to_xyz) first.  That matters: the stored variance
+images were written by Mitsuba 2 through XYZ -> RGB, so a third of their R values are
+negative, and only their XYZ form is a variance.
 
     python -m validation mitsuba-suite [SCENE ...]
 
@@ -41,8 +44,17 @@ def reference_for(xml: str) -> tuple[str, str] | None:
     return (ref, var) if os.path.exists(ref) and os.path.exists(var) else None
 
 
+# Mitsuba's srgb_to_xyz (linear Rec.709 primaries, D65 white)
+SRGB_TO_XYZ = np.array([[0.412453, 0.357580, 0.180423],
+                        [0.212671, 0.715160, 0.072169],
+                        [0.019334, 0.119193, 0.950227]])
+
+
+def to_xyz(rgb: np.ndarray) -> np.ndarray:
+    return rgb.astype(np.float64) @ SRGB_TO_XYZ.T
+
+
 def run_scene(xml: str, budget: int = 2_000_000) -> dict:
-    from scipy import stats
     refs = reference_for(xml)
     if refs is None:
         return {"scene": xml, "status": "no reference"}
@@ -55,12 +67,20 @@ def run_scene(xml: str, budget: int = 2_000_000) -> dict:
     h, w = ref.shape[:2]
     spp = max(1, budget // (w * h))
     r = tracer.render(scene, width=w, height=h, spp=spp, seed=0)
-    z = np.abs(r.image - ref) * np.sqrt(spp / np.maximum(var, 1e-4))
-    p = 2 * stats.norm.sf(z)
-    alpha = 1 - (1 - 0.01) ** (1 / (w * h))
-    frac = float(np.mean(p > alpha))
+    frac = z_test(r.image, ref, var, spp)
     return {"scene": xml, "status": "pass" if frac >= 0.9975 else "FAIL", "fraction_passing": frac, "spp": spp,
-            "mean_ratio": float(r.image.mean() / max(ref.mean(), 1e-12)), "image": r.image, "ref": ref}
+            "mean_ratio": float(r.image.mean() / max(ref.mean(), 1e-12)), "seconds": r.seconds,
+            "image": r.image, "ref": ref, "var": var}
+
+
+def z_test(image: np.ndarray, ref: np.ndarray, var: np.ndarray, spp: int) -> float:
+    """Mitsuba's rule: the fraction of XYZ pixel-channels whose two-sided p-value exceeds the
+    Sidak-corrected alpha (the scene passes at >= 0.9975)."""
+    from scipy import stats
+    h, w = ref.shape[:2]
+    z = np.abs(to_xyz(image) - to_xyz(ref)) * np.sqrt(spp / np.maximum(to_xyz(var), 1e-4))
+    alpha = 1 - (1 - 0.01) ** (1 / (w * h))
+    return float(np.mean(2 * stats.norm.sf(z) > alpha))
 
 
 def main(argv=None) -> int:

@@ -22,6 +22,7 @@
 #include "render.h"
 #include "scene.h"
 #include "shape.h"
+#include "texture.h"
 
 /* objects: type material mesh flags | center[3] radius | normal[3] d |
  *          tangent[3] | bitangent[3] | to_world[12] | to_object[12] | radiance[3] */
@@ -30,8 +31,8 @@
  *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] |
  *            eta[3] | k[3] | alpha two_sided */
 #define K_MATERIAL 27
-/* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image */
-#define K_TEXTURE 12
+/* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image | wrap | filter */
+#define K_TEXTURE 14
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
  *         edge_u[3] | edge_v[3] | radius cutoff beam_width (radians) */
 #define K_LIGHT 21
@@ -453,7 +454,14 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         t->offset_u = r[9];
         t->offset_v = r[10];
         t->image = (int32_t)r[11];
+        t->wrap = (int32_t)r[12];
+        t->filter = (int32_t)r[13];
         if (t->type == TR_TEX_IMAGE) err = check_index(r[11], s->n_images, "texture image", i);
+        if (!err && (t->wrap < TR_WRAP_REPEAT || t->wrap > TR_WRAP_CLAMP || t->filter < TR_FILTER_BILINEAR ||
+                     t->filter > TR_FILTER_NEAREST)) {
+            PyErr_Format(PyExc_ValueError, "textures[%d]: bad wrap or filter mode", (int)i);
+            err = -1;
+        }
     }
     for (int32_t i = 0; !err && i < s->n_materials; ++i) {
         const double *r = (const double *)bm.view.buf + (size_t)i * K_MATERIAL;
@@ -994,6 +1002,61 @@ static PyObject *py_offset_origin(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* texture_probe(textures_row, pixels (h, w, 3) float32, uv (n, 2), out (n, 3)): one texture
+ * evaluated at given texture coordinates, for the tests of its conventions (wrap, filter). */
+static PyObject *py_texture_probe(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *trow, *px, *puv, *pout;
+    int width, height;
+    if (!PyArg_ParseTuple(args, "OOiiOO", &trow, &px, &width, &height, &puv, &pout)) return NULL;
+    buffer bt = {0}, bp = {0}, bu = {0}, bo = {0};
+    int err = get_buffer(trow, &bt, 8, K_TEXTURE, 0, 0, "texture");
+    if (!err && (width < 1 || height < 1)) {
+        PyErr_SetString(PyExc_ValueError, "texture_probe: the image must have pixels");
+        err = -1;
+    }
+    if (!err) err = get_buffer(px, &bp, 4, 3 * (Py_ssize_t)width * height, 0, 0, "pixels");
+    if (!err) err = get_buffer(puv, &bu, 8, 0, 2, 0, "uv");
+    Py_ssize_t n = err ? 0 : n_items(&bu) / 2;
+    if (!err) err = get_buffer(pout, &bo, 8, 3 * n, 0, 1, "out");
+    if (!err) {
+        const double *r = bt.view.buf;
+        tr_texture t;
+        memset(&t, 0, sizeof t);
+        t.type = (int32_t)r[0];
+        t.color0 = row3(r + 1);
+        t.color1 = row3(r + 4);
+        t.scale_u = r[7];
+        t.scale_v = r[8];
+        t.offset_u = r[9];
+        t.offset_v = r[10];
+        t.image = 0;
+        t.wrap = (int32_t)r[12];
+        t.filter = (int32_t)r[13];
+        tr_image img = {bp.view.buf, width, height};
+        tr_scene sc;
+        memset(&sc, 0, sizeof sc);
+        sc.textures = &t;
+        sc.n_textures = 1;
+        sc.images = &img;
+        sc.n_images = 1;
+        const double *uv = bu.view.buf;
+        double *o = bo.view.buf;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            vec3 c = tr_texture_eval(&sc, 0, uv[2 * i], uv[2 * i + 1]);
+            o[3 * i] = c.x;
+            o[3 * i + 1] = c.y;
+            o[3 * i + 2] = c.z;
+        }
+    }
+    release(&bt);
+    release(&bp);
+    release(&bu);
+    release(&bo);
+    if (err) return NULL;
+    Py_RETURN_NONE;
+}
+
 /* bsdf_probe(materials_row, textures_row, wo, u (n,3), wi_out (n,3), weight_out (n,3), pdf_out (n),
  *            eval_at (m,3), eval_out (m,3), pdf_at_out (m)): samples and densities of one
  * material at a hit with normal +z, for the chi-square tests. */
@@ -1089,6 +1152,7 @@ static PyMethodDef methods[] = {
     {"heightfield_march", py_heightfield_march, METH_VARARGS,
      "heightfield_march(grid, settings, o, d, t0, t1) -> (hit, t, evals)"},
     {"offset_origin", py_offset_origin, METH_VARARGS, "offset_origin(p, ng, dirs, err, out)"},
+    {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},
     {"bsdf_probe", py_bsdf_probe, METH_VARARGS, "bsdf_probe(material, texture, wo, u, wi, weight, pdf, at, f, pdf_at)"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
     {"scene", py_scene, METH_VARARGS,

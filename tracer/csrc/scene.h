@@ -60,7 +60,12 @@ typedef struct {
     vec3 color0, color1; /* constant: color0; checker: the two colours */
     double scale_u, scale_v, offset_u, offset_v; /* uv' = uv * scale + offset */
     int32_t image;  /* TR_TEX_IMAGE: index into images */
+    int32_t wrap;   /* TR_WRAP_*: how image texel indices outside the image map back */
+    int32_t filter; /* TR_FILTER_*: bilinear between texel centres, or the nearest texel */
 } tr_texture;
+
+enum { TR_WRAP_REPEAT = 0, TR_WRAP_MIRROR = 1, TR_WRAP_CLAMP = 2 };
+enum { TR_FILTER_BILINEAR = 0, TR_FILTER_NEAREST = 1 };
 
 typedef struct {
     const float *pixels; /* linear RGB, row 0 at the top, 3 floats per pixel */

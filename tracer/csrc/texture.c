@@ -2,32 +2,56 @@
  *
  * Checker: colour1 where floor(u') + floor(v') is odd, colour0 where even,
  * with (u', v') = (u, v) * scale + offset.  Images hold linear RGB (the loader
- * decodes sRGB files), are sampled bilinearly and repeat outside [0, 1).
+ * decodes sRGB files), are sampled bilinearly between texel centres or at the nearest
+ * texel, and repeat, mirror or clamp outside [0, 1) (Mitsuba's bitmap modes).
  */
 #include "texture.h"
 
-vec3 tr_image_lookup(const tr_image *img, double u, double v, int wrap_v) {
+/* a texel index outside [0, n) mapped back in: repeat, mirror (the image reflected about
+ * its edges, edge texels repeated: -1 -> 0, n -> n - 1) or clamp */
+static int64_t wrap_index(int64_t i, int64_t n, int wrap) {
+    switch (wrap) {
+        case TR_WRAP_CLAMP: return i < 0 ? 0 : (i >= n ? n - 1 : i);
+        case TR_WRAP_MIRROR: {
+            int64_t t = i % (2 * n);
+            if (t < 0) t += 2 * n;
+            return t < n ? t : 2 * n - 1 - t;
+        }
+        default: {
+            int64_t t = i % n;
+            return t < 0 ? t + n : t;
+        }
+    }
+}
+
+vec3 tr_image_sample(const tr_image *img, double u, double v, int wrap_u, int wrap_v, int filter) {
     if (!img->pixels || img->width <= 0 || img->height <= 0) return v3(0, 0, 0);
-    double x = u * img->width - 0.5, y = (1.0 - v) * img->height - 0.5;
-    if (!isfinite(x) || !isfinite(y)) return v3(0, 0, 0);
+    int64_t w = img->width, h = img->height;
+    /* texel (i, j) covers [i, i+1) x [j, j+1) of (u W, (1 - v) H); row 0 is the top row */
+    double x = u * (double)w, y = (1.0 - v) * (double)h;
+    if (!(fabs(x) < 4e18 && fabs(y) < 4e18)) return v3(0, 0, 0);
+    if (filter == TR_FILTER_NEAREST) {
+        int64_t i = wrap_index((int64_t)floor(x), w, wrap_u), j = wrap_index((int64_t)floor(y), h, wrap_v);
+        const float *p = img->pixels + 3 * (j * w + i);
+        return v3(p[0], p[1], p[2]);
+    }
+    x -= 0.5;
+    y -= 0.5;
     double fx = floor(x), fy = floor(y);
     double ax = x - fx, ay = y - fy;
-    int64_t w = img->width, h = img->height;
-    int64_t x0 = (int64_t)fmod(fx, (double)w), y0 = (int64_t)fmod(fy, (double)h);
-    if (x0 < 0) x0 += w;
-    if (y0 < 0) y0 += h;
-    int64_t x1 = (x0 + 1) % w, y1 = (y0 + 1) % h;
-    if (!wrap_v) {
-        /* latitude does not wrap: clamp rows at the poles */
-        y0 = fy < 0 ? 0 : (fy >= h - 1 ? h - 1 : (int64_t)fy);
-        y1 = fy + 1 < 0 ? 0 : (fy + 1 >= h - 1 ? h - 1 : (int64_t)fy + 1);
-    }
+    int64_t x0 = wrap_index((int64_t)fx, w, wrap_u), x1 = wrap_index((int64_t)fx + 1, w, wrap_u);
+    int64_t y0 = wrap_index((int64_t)fy, h, wrap_v), y1 = wrap_index((int64_t)fy + 1, h, wrap_v);
     const float *p00 = img->pixels + 3 * (y0 * w + x0), *p10 = img->pixels + 3 * (y0 * w + x1),
                 *p01 = img->pixels + 3 * (y1 * w + x0), *p11 = img->pixels + 3 * (y1 * w + x1);
     double c[3];
     for (int k = 0; k < 3; ++k)
         c[k] = (1 - ay) * ((1 - ax) * p00[k] + ax * p10[k]) + ay * ((1 - ax) * p01[k] + ax * p11[k]);
     return v3(c[0], c[1], c[2]);
+}
+
+vec3 tr_image_lookup(const tr_image *img, double u, double v, int wrap_v) {
+    /* latitude does not wrap in an environment map: clamp rows at the poles */
+    return tr_image_sample(img, u, v, TR_WRAP_REPEAT, wrap_v ? TR_WRAP_REPEAT : TR_WRAP_CLAMP, TR_FILTER_BILINEAR);
 }
 
 vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v) {
@@ -41,7 +65,7 @@ vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v) {
             if (!isfinite(f)) return t->color0;
             return fmod(fabs(f), 2.0) == 1.0 ? t->color1 : t->color0;
         }
-        case TR_TEX_IMAGE: return tr_image_lookup(&s->images[t->image], uu, vv, 1);
+        case TR_TEX_IMAGE: return tr_image_sample(&s->images[t->image], uu, vv, t->wrap, t->wrap, t->filter);
         default: return v3(0, 0, 0);
     }
 }

@@ -8,5 +8,7 @@ vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v);
 /* Bilinear lookup of an image at (u, v), v = 0 at the bottom row; u wraps, v wraps
  * when wrap_v is set (textures) and is clamped otherwise (environment maps). */
 vec3 tr_image_lookup(const tr_image *img, double u, double v, int wrap_v);
+/* The general lookup: wrap modes per axis (TR_WRAP_*) and filter (TR_FILTER_*). */
+vec3 tr_image_sample(const tr_image *img, double u, double v, int wrap_u, int wrap_v, int filter);
 
 #endif

@@ -39,6 +39,7 @@ class _Ctx:
         self.defaults = dict(defaults)
         self.overrides = dict(defaults)
         self.ids: dict[str, Any] = {}
+        self.images: dict[tuple[str, str], np.ndarray] = {}
 
     def err(self, el, msg: str) -> SceneError:
         line = LINES.get(id(el), "?")
@@ -156,7 +157,12 @@ def _props(ctx: _Ctx, el) -> dict[str, Any]:
             ref = c.get("id")
             if ref not in ctx.ids:
                 raise ctx.err(c, f"<ref id=\"{ref}\"> names nothing defined before it")
-            out.setdefault("_children", []).append(ctx.ids[ref])
+            if name and ctx.ids[ref]["_tag"] == "texture":
+                out[name] = ctx.ids[ref]          # a texture-valued property, by reference
+            else:
+                out.setdefault("_children", []).append(ctx.ids[ref])
+        elif c.tag == "texture" and name:
+            out[name] = _plugin(ctx, c)           # a texture-valued property (reflectance, say)
         else:
             out.setdefault("_children", []).append(_plugin(ctx, c))
     return out
@@ -171,30 +177,97 @@ def _plugin(ctx: _Ctx, el):
     return p
 
 
-def _only(ctx: _Ctx, p, allowed: tuple = ()) -> None:
-    """Refuse nested plugins this importer would otherwise ignore (a texture, say): an
-    unsupported feature is an error, never a silently different image."""
+def _only(ctx: _Ctx, p, allowed: tuple = (), textures: tuple = ()) -> None:
+    """Refuse nested plugins and texture-valued properties this importer would otherwise
+    ignore: an unsupported feature is an error, never a silently different image."""
     for c in p.get("_children", []):
         if c["_tag"] not in allowed:
             raise ctx.err(c["_el"], f"nested <{c['_tag']} type=\"{c['_type']}\"> in {p['_tag']} {p['_type']!r} "
                                     "is not supported yet")
+    for k, v in p.items():
+        if not k.startswith("_") and isinstance(v, dict) and k not in textures:
+            raise ctx.err(v["_el"], f"a <texture type=\"{v['_type']}\"> as {k!r} of {p['_tag']} {p['_type']!r} "
+                                    "is not supported yet")
+
+
+def _uv_affine(ctx: _Ctx, p) -> tuple[float, float, float, float]:
+    """Mitsuba's to_uv as (s_u, s_v, t_u, t_v): uv' = (s_u u + t_u, s_v v + t_v)."""
+    M = p.get("to_uv", np.eye(4))
+    if abs(M[0, 1]) > 1e-12 or abs(M[1, 0]) > 1e-12:
+        raise ctx.err(p["_el"], "to_uv with a rotation or shear is not supported yet (scale and translate are)")
+    return float(M[0, 0]), float(M[1, 1]), float(M[0, 3]), float(M[1, 3])
+
+
+def _texture(ctx: _Ctx, p):
+    """A Mitsuba texture as ours.  Our shapes carry (u, 1 - v) of Mitsuba's uv (Blender's
+    v-up convention, where our image lookup puts v = 1 at the top row), so with Mitsuba's
+    uv' = (s_u u + t_u, s_v v + t_v):
+      bitmap (v' = 0 at the top row):  ours (s_u, s_v) scale, (t_u, 1 - s_v - t_v) offset;
+      checkerboard (color0 where floor(2u') + floor(2v') is even):  ours scale (2 s_u, -2 s_v),
+      offset (2 t_u, 2 (s_v + t_v))."""
+    typ = p["_type"]
+    _only(ctx, p)
+    su, sv, tu, tv = _uv_affine(ctx, p)
+    if typ == "bitmap":
+        if "filename" not in p:
+            raise ctx.err(p["_el"], "bitmap needs a filename")
+        path = ctx.resolve(p["filename"])
+        if not os.path.exists(path):
+            raise ctx.err(p["_el"], f"bitmap {p['filename']!r}: file not found")
+        filt = p.get("filter_type", "bilinear")
+        wrap = p.get("wrap_mode", "repeat")
+        if filt not in ("bilinear", "nearest"):
+            raise ctx.err(p["_el"], f"bitmap filter_type {filt!r}: expected bilinear or nearest")
+        if wrap not in ("repeat", "mirror", "clamp"):
+            raise ctx.err(p["_el"], f"bitmap wrap_mode {wrap!r}: expected repeat, mirror or clamp")
+        cs = "linear" if p.get("raw", False) else "auto"
+        key = (path, cs)
+        if key not in ctx.images:
+            from ..imageio import ImageError, read_image
+            try:
+                ctx.images[key] = read_image(path, cs)
+            except ImageError as e:
+                raise ctx.err(p["_el"], f"bitmap {p['filename']!r}: {e}") from None
+        return T.ImageTexture(file=path, colorspace=cs, scale=(su, sv), offset=(tu, 1.0 - sv - tv), filter=filt,
+                              wrap=wrap, pixels=ctx.images[key])
+    if typ == "checkerboard":
+        c0, c1 = p.get("color0", (0.4,) * 3), p.get("color1", (0.2,) * 3)
+        if isinstance(c0, dict) or isinstance(c1, dict):
+            raise ctx.err(p["_el"], "checkerboard with textured colours is not supported yet")
+        return T.CheckerTexture(color0=tuple(c0), color1=tuple(c1), scale=(2 * su, -2 * sv),
+                                offset=(2 * tu, 2 * (sv + tv)))
+    raise ctx.err(p["_el"], f"unsupported texture plugin {typ!r}")
+
+
+def _color(ctx: _Ctx, p, name: str, default):
+    """An RGB or texture-valued property."""
+    v = p.get(name, default)
+    return _texture(ctx, v) if isinstance(v, dict) else tuple(v)
+
+
+def _plain(ctx: _Ctx, p, name: str, default):
+    """A property that must be an RGB value here (not a texture)."""
+    v = p.get(name, default)
+    if isinstance(v, dict):
+        raise ctx.err(v["_el"], f"a textured {name!r} in {p['_tag']} {p['_type']!r} is not supported yet")
+    return tuple(v)
 
 
 def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     typ = p["_type"]
-    _only(ctx, p, ("bsdf",) if typ == "twosided" else ())
+    _only(ctx, p, ("bsdf",) if typ == "twosided" else (), ("reflectance",) if typ == "diffuse" else ())
     if typ == "twosided":
         inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
         if not inner:
             raise ctx.err(p["_el"], "twosided needs a nested bsdf")
         return _bsdf(ctx, inner[0], True)
     if typ == "diffuse":
-        return T.DiffuseMaterial(reflectance=tuple(p.get("reflectance", (0.5,) * 3)), two_sided=two_sided)
+        return T.DiffuseMaterial(reflectance=_color(ctx, p, "reflectance", (0.5,) * 3), two_sided=two_sided)
     if typ in ("conductor", "roughconductor"):
         if p.get("material", "none") != "none":
             raise ctx.err(p["_el"], f"conductor material {p['material']!r}: named metals are not supported yet")
-        common = dict(eta=tuple(p.get("eta", (0.0,) * 3)), k=tuple(p.get("k", (1.0,) * 3)),
-                      specular_reflectance=tuple(p.get("specular_reflectance", (1.0,) * 3)), two_sided=two_sided)
+        common = dict(eta=_plain(ctx, p, "eta", (0.0,) * 3), k=_plain(ctx, p, "k", (1.0,) * 3),
+                      specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3), two_sided=two_sided)
         if typ == "conductor":
             return T.ConductorMaterial(**common)
         if p.get("distribution", "beckmann") != "ggx":
@@ -205,8 +278,36 @@ def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
 
 
+def vertex_normals(P: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Mitsuba's normals for a mesh without them: face normals weighted by the face's angle
+    at the vertex (Thürmer and Wüthrich), summed and normalised."""
+    P = P.astype(np.float64)
+    acc = np.zeros_like(P)
+    v = P[F]                                   # (M, 3 corners, 3)
+    n = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    for i in range(3):
+        d0 = v[:, (i + 1) % 3] - v[:, i]
+        d1 = v[:, (i + 2) % 3] - v[:, i]
+        d0 /= np.maximum(np.linalg.norm(d0, axis=1, keepdims=True), 1e-300)
+        d1 /= np.maximum(np.linalg.norm(d1, axis=1, keepdims=True), 1e-300)
+        angle = np.arccos(np.clip(np.sum(d0 * d1, axis=1), -1.0, 1.0))
+        np.add.at(acc, F[:, i], n * angle[:, None])
+    ln = np.linalg.norm(acc, axis=1, keepdims=True)
+    return (acc / np.where(ln > 0, ln, 1)).astype(np.float32)
+
+
 def _obj(path: str) -> T.TriangleMesh:
-    V, VN, F, FN = [], [], [], []
+    """An OBJ mesh as Mitsuba reads it: one vertex per distinct (position, texcoord, normal)
+    triple of the faces, polygons fan-triangulated; texcoords kept as (u, v), which is our
+    (u, 1 - v) of Mitsuba's flipped (u, 1 - v)."""
+    V, VT, VN = [], [], []
+    corners: dict[tuple[int, int, int], int] = {}
+    F = []
+
+    def index(item: str, n: int) -> int:
+        i = int(item)
+        return i - 1 if i > 0 else n + i
     with open(path) as f:
         for line in f:
             w = line.split()
@@ -214,26 +315,30 @@ def _obj(path: str) -> T.TriangleMesh:
                 continue
             if w[0] == "v":
                 V.append([float(x) for x in w[1:4]])
+            elif w[0] == "vt":
+                VT.append([float(x) for x in w[1:3]])
             elif w[0] == "vn":
                 VN.append([float(x) for x in w[1:4]])
             elif w[0] == "f":
-                idx = [x.split("/") for x in w[1:]]
-                vi = [int(i[0]) - 1 for i in idx]
-                ni = [int(i[2]) - 1 if len(i) > 2 and i[2] else -1 for i in idx]
-                for k in range(1, len(vi) - 1):
-                    F.append([vi[0], vi[k], vi[k + 1]])
-                    FN.append([ni[0], ni[k], ni[k + 1]])
-    V = np.array(V, np.float64)
-    F = np.array(F, np.int64)
-    normals = None
-    if VN and (np.array(FN) >= 0).all():
-        # per-vertex normals as Mitsuba builds them: the OBJ's, averaged where a vertex has several
-        acc = np.zeros_like(V)
-        VN = np.array(VN)
-        np.add.at(acc, F.ravel(), VN[np.array(FN).ravel()])
-        n = np.linalg.norm(acc, axis=1, keepdims=True)
-        normals = (acc / np.where(n > 0, n, 1)).astype(np.float32)
-    return T.TriangleMesh(positions=V.astype(np.float32), faces=F.astype(np.uint32), normals=normals)
+                face = []
+                for c in w[1:]:
+                    parts = c.split("/") + ["", ""]
+                    key = (index(parts[0], len(V)), index(parts[1], len(VT)) if parts[1] else -1,
+                           index(parts[2], len(VN)) if parts[2] else -1)
+                    face.append(corners.setdefault(key, len(corners)))
+                for k in range(1, len(face) - 1):
+                    F.append([face[0], face[k], face[k + 1]])
+    keys = np.array(list(corners), np.int64).reshape(-1, 3)
+    P = np.array(V, np.float64)[keys[:, 0]]
+    F = np.array(F, np.int64).reshape(-1, 3)
+    uvs = np.array(VT, np.float32)[keys[:, 1]] if VT and (keys[:, 1] >= 0).all() else None
+    if VN and (keys[:, 2] >= 0).all():
+        N = np.array(VN, np.float64)[keys[:, 2]]
+        N /= np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-300)
+        normals = N.astype(np.float32)
+    else:
+        normals = vertex_normals(P, F)
+    return T.TriangleMesh(positions=P.astype(np.float32), faces=F.astype(np.uint32), normals=normals, uvs=uvs)
 
 
 def load_mitsuba(file: str, defaults: Optional[dict[str, str]] = None) -> T.Scene:
@@ -279,7 +384,7 @@ def _scene(ctx: _Ctx, root) -> T.Scene:
         elif el.tag == "emitter":
             lights += _emitter(ctx, p, scene)
         elif el.tag == "shape":
-            objects.append(_shape(ctx, p))
+            objects += _shapes(ctx, p)
         elif el.tag in ("bsdf", "texture"):
             continue   # defined by id, used through <ref>
         else:
@@ -374,6 +479,42 @@ def _emitter(ctx: _Ctx, p, scene: T.Scene) -> list:
     raise ctx.err(p["_el"], f"unsupported emitter plugin {typ!r}")
 
 
+def _shapes(ctx: _Ctx, p) -> list[T.Object]:
+    """A top-level <shape>: one object, none for a shapegroup (it is used by reference), or
+    a shapegroup's objects placed by an instance's to_world (meshes shared, not copied)."""
+    import dataclasses
+    typ = p["_type"]
+    if typ == "shapegroup":
+        for c in p.get("_children", []):
+            if c["_tag"] != "shape" or c["_type"] in ("shapegroup", "instance"):
+                raise ctx.err(c["_el"], f"<{c['_tag']} type=\"{c['_type']}\"> cannot be in a shapegroup")
+        return []
+    if typ != "instance":
+        return [_shape(ctx, p)]
+    groups = [c for c in p.get("_children", []) if c["_tag"] == "shape" and c["_type"] == "shapegroup"]
+    if len(groups) != 1 or len(p.get("_children", [])) != 1:
+        raise ctx.err(p["_el"], "an instance needs exactly one <ref> to a shapegroup")
+    group = groups[0]
+    if "_objects" not in group:
+        group["_objects"] = [_shape(ctx, c) for c in group.get("_children", [])]
+    M = p.get("to_world", np.eye(4))
+    out = []
+    for o in group["_objects"]:
+        if isinstance(o.shape, T.Sphere):
+            A = M[:3, :3]
+            s = float(np.cbrt(abs(np.linalg.det(A))))
+            if not np.allclose(A.T @ A, s * s * np.eye(3), atol=1e-9 * max(1.0, s * s)):
+                raise ctx.err(p["_el"], "an instance of a sphere needs a similarity to_world (rotation, uniform scale, "
+                                        "translation)")
+            c = (M @ np.array([*o.shape.center, 1.0]))[:3]
+            out.append(dataclasses.replace(o, shape=dataclasses.replace(o.shape, center=tuple(c),
+                                                                        radius=o.shape.radius * s)))
+        else:
+            W = M @ np.array(o.transform, float).reshape(4, 4)
+            out.append(dataclasses.replace(o, transform=tuple(W.ravel())))
+    return out
+
+
 def _shape(ctx: _Ctx, p) -> T.Object:
     typ = p["_type"]
     _only(ctx, p, ("bsdf", "emitter"))
@@ -403,8 +544,10 @@ def _shape(ctx: _Ctx, p) -> T.Object:
         s = float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
         return T.Object(shape=T.Sphere(center=tuple(wc), radius=r * s), material=material, emitter=emitter)
     if typ == "rectangle":
+        # Mitsuba's uv = ((x + 1) / 2, (y + 1) / 2), stored as ours (u, 1 - v)
         quad = T.TriangleMesh(positions=np.array([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], np.float32),
-                              faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32))
+                              faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32),
+                              uvs=np.array([(0, 1), (1, 1), (1, 0), (0, 0)], np.float32))
         return T.Object(shape=T.Mesh(data=quad, smooth=False), material=material, emitter=emitter,
                         transform=tuple(M.ravel()))
     raise ctx.err(p["_el"], f"unsupported shape plugin {typ!r}")

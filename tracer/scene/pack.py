@@ -12,13 +12,15 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 27, 12, 21, 8, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 27, 14, 21, 8, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
 HF_SOURCE = {"grid": 0, "fbm": 1, "sines": 2}
 HF_METHOD = {"fixed": 0, "adaptive": 1, "safe": 2}
 TEXTURE = {"constant": 0, "checker": 1, "image": 2}
+WRAP = {"repeat": 0, "mirror": 1, "clamp": 2}
+FILTER = {"bilinear": 0, "nearest": 1}
 MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielectric": 4, "roughconductor": 5}
 FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
 LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4}
@@ -83,6 +85,7 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[0] = TEXTURE["image"]
             row[7:9], row[9:11] = c.scale, c.offset
             row[11] = image(c.pixels)
+            row[12], row[13] = WRAP[c.wrap], FILTER[c.filter]
         else:
             row[0] = TEXTURE["constant"]
             row[1:4] = c

@@ -110,17 +110,21 @@ class CheckerTexture:
 
 @dataclass
 class ImageTexture:
-    """An image file read through OpenImageIO, sampled bilinearly, repeating.
+    """An image file read through OpenImageIO.
 
-    8-bit and sRGB-tagged files are decoded with the exact sRGB transfer function;
-    float files (EXR, HDR) are taken as linear.  In the Python API `pixels` may hold an
-    (H, W, 3) float array instead of a file.
+    (u', v') = (u, v) * scale + offset; v' = 1 is the image's top row.  8-bit and
+    sRGB-tagged files are decoded with the exact sRGB transfer function; float files
+    (EXR, HDR) are taken as linear.  In the Python API `pixels` may hold an (H, W, 3) float
+    array instead of a file.
     """
     type: Literal["image"] = param("image", "texture kind")
     file: str = param("", "image path, relative to the scene file")
     colorspace: Literal["auto", "srgb", "linear"] = param("auto", "how to decode the file's values")
     scale: Vec2 = param((1.0, 1.0), "texture-coordinate scale")
     offset: Vec2 = param((0.0, 0.0), "texture-coordinate offset")
+    filter: Literal["bilinear", "nearest"] = param("bilinear", "bilinear between texel centres, or the nearest texel")
+    wrap: Literal["repeat", "mirror", "clamp"] = param(
+        "repeat", "outside [0, 1): repeat the image, mirror it about its edges, or clamp to the edge texels")
     pixels: Optional[np.ndarray] = field(default=None, repr=False, compare=False,
                                          metadata={"doc": "API only: in-memory linear RGB pixels", "api_only": True})
 
