@@ -17,7 +17,7 @@ needs_suite = pytest.mark.skipif(SUITE is None, reason="shared/mitsuba-tests is 
 
 
 PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/test_orthographic_path.xml",
-           "instancing/test_instancing_path.xml"]
+           "instancing/test_instancing_path.xml", "infinite_mirrors/scene_path.xml"]
 
 
 @needs_suite

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from scipy import stats
 
 import tracer
 from tracer import _core
@@ -32,36 +31,10 @@ def probe(material, wo, n=0, at=None, seed=0):
 
 
 def chi2_test(material, wo, n=1_000_000, res=(51, 102), ires=12):
-    """Mitsuba's chi-square recipe: histogram of sampled directions over (cos theta, phi)
-    cells against the pdf integrated over each cell, cells with expected counts < 5 pooled."""
+    """Mitsuba's chi-square recipe (validation/chi2.py) on a material's sampling routine."""
+    from validation.chi2 import chi2_directions
     wi, _, pdf, _, _ = probe(material, wo, n, seed=1)
-    ok = pdf > 0
-    wi = wi[ok]
-    nt, nphi = res
-    ct = np.clip(wi[:, 2], -1, 1)
-    phi = np.mod(np.arctan2(wi[:, 1], wi[:, 0]), 2 * np.pi)
-    hist, _, _ = np.histogram2d(ct, phi, bins=res, range=[[-1, 1], [0, 2 * np.pi]])
-    # integrate the pdf over each cell with ires x ires midpoints (cell area in (cos, phi) = solid angle)
-    cu = (np.arange(nt * ires) + 0.5) / (nt * ires) * 2 - 1
-    pu = (np.arange(nphi * ires) + 0.5) / (nphi * ires) * 2 * np.pi
-    C, P = np.meshgrid(cu, pu, indexing="ij")
-    S = np.sqrt(1 - C * C)
-    dirs = np.stack([S * np.cos(P), S * np.sin(P), C], -1).reshape(-1, 3)
-    _, _, _, _, pd = probe(material, wo, 0, at=dirs)
-    cell = (2 / (nt * ires)) * (2 * np.pi / (nphi * ires))
-    expected = (pd.reshape(nt, ires, nphi, ires).sum((1, 3)) * cell) * n
-    hist, expected = hist.ravel(), expected.ravel()
-    assert not np.any((expected == 0) & (hist > 0)), "samples where the pdf is zero"
-    order = np.argsort(expected)
-    e, h = expected[order], hist[order]
-    # pool the cells with expected < 5 into one
-    small = e < 5
-    e2 = np.concatenate([[e[small].sum()], e[~small]]) if small.any() else e
-    h2 = np.concatenate([[h[small].sum()], h[~small]]) if small.any() else h
-    keep = e2 > 0
-    chi = float(((h2[keep] - e2[keep]) ** 2 / e2[keep]).sum())
-    dof = int(keep.sum()) - 1
-    return stats.chi2.sf(chi, dof), hist.sum() / n
+    return chi2_directions(wi[pdf > 0], lambda dirs: probe(material, wo, 0, at=dirs)[4], n, res, ires)
 
 
 WO = [(0.0, 0.0, 1.0), (math.sin(0.6), 0.0, math.cos(0.6)), (math.sin(1.3), 0.2, math.cos(1.3))]

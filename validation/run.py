@@ -53,13 +53,38 @@ def mesh_scene() -> T.Scene:
                    render=T.RenderSettings(max_depth=5, integrator="path"))
 
 
+def envmap_scene() -> T.Scene:
+    """An image environment (importance-sampled): a sky with a sun and a coloured band, rotated,
+    lighting diffuse, rough-metal and glass spheres on a floor, no other light."""
+    h, w = 64, 128
+    y, x = np.mgrid[0:h, 0:w]
+    sun = 400.0 * np.exp(-((x - 40) ** 2 + (y - 14) ** 2) / (2 * 1.5 ** 2))
+    band = np.exp(-((y - 38) ** 2) / (2 * 3.0 ** 2))
+    sky = 0.3 + 0.2 * np.cos(np.pi * y / h)
+    img = (sky[..., None] * (0.5, 0.7, 1.0) + sun[..., None] * (1.0, 0.9, 0.7) + band[..., None] * (0.8, 0.3, 0.1))
+    a = np.radians(35.0)
+    R = np.eye(4)
+    R[:3, :3] = [[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]]   # Mitsuba's +Y up tilted to +Z-ish
+    quad = G.quads([[(-6, -6, 0.0), (6, -6, 0.0), (6, 6, 0.0), (-6, 6, 0.0)]])
+    return T.Scene(name="envmap-spheres",
+                   camera=T.PerspectiveCamera(position=(0.0, -5.0, 2.0), look_at=(0.0, 0.0, 0.6), fov=40.0),
+                   background=T.EnvmapBackground(pixels=img.astype(np.float32), layout="mitsuba", to_world=tuple(R.ravel())),
+                   objects=[T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.DiffuseMaterial(reflectance=(0.5, 0.5, 0.5))),
+                            T.Object(shape=T.Sphere(center=(-1.3, 0, 0.6), radius=0.6),
+                                     material=T.DiffuseMaterial(reflectance=(0.8, 0.3, 0.2))),
+                            T.Object(shape=T.Sphere(center=(0.0, 0.4, 0.6), radius=0.6),
+                                     material=T.RoughConductorMaterial(alpha=0.15, eta=(0.2, 0.92, 1.1), k=(3.9, 2.45, 2.14))),
+                            T.Object(shape=T.Sphere(center=(1.3, 0, 0.6), radius=0.6), material=T.DielectricMaterial())],
+                   render=T.RenderSettings(max_depth=6, integrator="path"))
+
+
 def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int]]:
     mats = tracer.builtin("materials")
     mats.render.max_depth = 6
     corn = tracer.builtin("cornell-pbr")
     scale = 1 if quick else 2    # the full run doubles the image sizes
     out = [(point_light_scene(), 48, 32, 128), (spot_light_scene(), 48, 32, 128), (mats, 64, 36, 256), (corn, 40, 40, 256),
-           (mesh_scene(), 48, 32, 128)]
+           (mesh_scene(), 48, 32, 128), (envmap_scene(), 48, 32, 256)]
     return [(s, w * scale, h * scale, spp) for s, w, h, spp in out]
 
 

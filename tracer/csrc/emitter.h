@@ -6,7 +6,8 @@
  *   area         radiance L (W/m^2/sr) on any bounded shape, one-sided: emitted only
  *                toward the side the shape's normal points to; sampled uniformly by area
  *   environment  the constant or image background as radiance from every direction,
- *                sampled uniformly over the sphere
+ *                a constant sampled uniformly over the sphere, an image by its
+ *                luminance x sin(theta) table (background.c)
  * One light is chosen uniformly per next-event estimate, like Mitsuba's path.
  */
 #ifndef TR_EMITTER_H
@@ -29,7 +30,8 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
 vec3 tr_area_radiance(const tr_scene *s, const tr_hit *hit, vec3 d);
 double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin);
 vec3 tr_environment(const tr_scene *s, vec3 d);
-double tr_environment_pdf(const tr_scene *s);
+/* solid-angle pdf with which next-event estimation samples direction d of the environment */
+double tr_environment_pdf(const tr_scene *s, vec3 d);
 int tr_has_environment(const tr_scene *s);
 
 tr_status tr_emitters_commit(tr_scene *s);

@@ -22,6 +22,7 @@
 #include "render.h"
 #include "scene.h"
 #include "shape.h"
+#include "background.h"
 #include "texture.h"
 
 /* objects: type material mesh flags | center[3] radius | normal[3] d |
@@ -36,8 +37,8 @@
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
  *         edge_u[3] | edge_v[3] | radius cutoff beam_width (radians) */
 #define K_LIGHT 21
-/* background: type | color[3] | exponent image strength rotation */
-#define K_BACKGROUND 8
+/* background: type | color[3] | exponent image strength layout | frame[9] (row-major) | unused */
+#define K_BACKGROUND 18
 /* sdf settings: method epsilon_abs epsilon_rel step interpolate max_distance max_steps omega
  *               normal_method normal_eps_abs normal_eps_rel bounded | bounds[6] */
 #define K_SDF 18
@@ -545,8 +546,13 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         s->background.exponent = r[4];
         s->background.image = (int32_t)r[5];
         s->background.strength = r[6];
-        s->background.rotation = r[7];
-        if (s->background.type == TR_BG_ENVMAP)
+        s->background.layout = (int32_t)r[7];
+        for (int k = 0; k < 9; ++k) s->background.frame[k] = r[8 + k];
+        if (s->background.layout != TR_ENV_BLENDER && s->background.layout != TR_ENV_MITSUBA) {
+            PyErr_SetString(PyExc_ValueError, "background: unknown envmap layout");
+            err = -1;
+        }
+        if (!err && s->background.type == TR_BG_ENVMAP)
             err = check_index(r[5], s->n_images, "background image", 0);
         s->ambient = row3(ba.view.buf);
     }
@@ -1002,6 +1008,46 @@ static PyObject *py_offset_origin(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* envmap_probe(scene, u (n, 2), wi_out (n, 3), pdf_out (n), at (m, 3), pdf_at_out (m)): the
+ * environment's importance sampling (directions and their pdfs) and its pdf at given
+ * directions, for the chi-square test; pdfs are 0 where the scene has no table. */
+static PyObject *py_envmap_probe(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *cap, *pu, *pwi, *pp, *pa, *ppa;
+    if (!PyArg_ParseTuple(args, "OOOOOO", &cap, &pu, &pwi, &pp, &pa, &ppa)) return NULL;
+    tr_scene *s = scene_from(cap);
+    if (!s) return NULL;
+    buffer bu = {0}, bwi = {0}, bp = {0}, ba = {0}, bpa = {0};
+    int err = get_buffer(pu, &bu, 8, 0, 2, 0, "u");
+    Py_ssize_t n = err ? 0 : n_items(&bu) / 2;
+    if (!err) err = get_buffer(pwi, &bwi, 8, 3 * n, 0, 1, "wi");
+    if (!err) err = get_buffer(pp, &bp, 8, n, 0, 1, "pdf");
+    if (!err) err = get_buffer(pa, &ba, 8, 0, 3, 0, "at");
+    Py_ssize_t m = err ? 0 : n_items(&ba) / 3;
+    if (!err) err = get_buffer(ppa, &bpa, 8, m, 0, 1, "pdf_at");
+    if (!err) {
+        const double *u = bu.view.buf, *a = ba.view.buf;
+        double *wi = bwi.view.buf, *pdf = bp.view.buf, *pa_out = bpa.view.buf;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            vec3 d = v3(0, 0, 0);
+            double q = 0.0;
+            if (!tr_envmap_sample(s, u[2 * i], u[2 * i + 1], &d, &q)) q = 0.0;
+            wi[3 * i] = d.x;
+            wi[3 * i + 1] = d.y;
+            wi[3 * i + 2] = d.z;
+            pdf[i] = q;
+        }
+        for (Py_ssize_t i = 0; i < m; ++i) pa_out[i] = tr_envmap_pdf(s, v3_normalize(row3(a + 3 * i)));
+    }
+    release(&bu);
+    release(&bwi);
+    release(&bp);
+    release(&ba);
+    release(&bpa);
+    if (err) return NULL;
+    Py_RETURN_NONE;
+}
+
 /* texture_probe(textures_row, pixels (h, w, 3) float32, uv (n, 2), out (n, 3)): one texture
  * evaluated at given texture coordinates, for the tests of its conventions (wrap, filter). */
 static PyObject *py_texture_probe(PyObject *self, PyObject *args) {
@@ -1152,6 +1198,7 @@ static PyMethodDef methods[] = {
     {"heightfield_march", py_heightfield_march, METH_VARARGS,
      "heightfield_march(grid, settings, o, d, t0, t1) -> (hit, t, evals)"},
     {"offset_origin", py_offset_origin, METH_VARARGS, "offset_origin(p, ng, dirs, err, out)"},
+    {"envmap_probe", py_envmap_probe, METH_VARARGS, "envmap_probe(scene, u, wi, pdf, at, pdf_at)"},
     {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},
     {"bsdf_probe", py_bsdf_probe, METH_VARARGS, "bsdf_probe(material, texture, wo, u, wi, weight, pdf, at, f, pdf_at)"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},

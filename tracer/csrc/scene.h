@@ -127,13 +127,21 @@ typedef struct {
 /* ---- background ---- */
 typedef enum { TR_BG_CONSTANT = 0, TR_BG_SKY = 1, TR_BG_ENVMAP = 2 } tr_background_type;
 
+typedef enum { TR_ENV_BLENDER = 0, TR_ENV_MITSUBA = 1 } tr_envmap_layout;
+
 typedef struct {
     int32_t type;
     vec3 color;
     double exponent;  /* sky: color * (1 - d.z)^exponent (the business card's sky) */
     int32_t image;    /* envmap */
     double strength;  /* envmap multiplier */
-    double rotation;  /* envmap rotation about +Z, radians */
+    int32_t layout;   /* envmap: TR_ENV_BLENDER (Z up) or TR_ENV_MITSUBA (Y up), background.c */
+    double frame[9];  /* envmap: to_world rotation, row-major (world = frame * local) */
+    /* envmap importance sampling, built at commit: a piecewise-constant density over the
+     * W x H cells of (u, theta / pi); row r's cells have cdf[r * (W + 1) + 0..W] and the rows
+     * the marginal row_cdf[0..H] (both unnormalised, starting at 0) */
+    double *cdf, *row_cdf;
+    int32_t cdf_w, cdf_h;
 } tr_background;
 
 /* ---- camera (camera.h) ---- */

@@ -10,6 +10,8 @@
 #include "emitter.h"
 #include "shape.h"
 
+#include "background.h"
+
 static inline int object_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray,
                                    tr_hit *hit, int any_hit) {
     switch (obj->type) {
@@ -149,6 +151,7 @@ tr_status tr_scene_commit(tr_scene *s) {
         bounded[nb++] = i;
     }
     tr_status est = tr_emitters_commit(s);
+    if (est == TR_OK) est = tr_envmap_commit(s);
     if (est != TR_OK) {
         free(bounded);
         free(boxes);
@@ -198,5 +201,6 @@ void tr_scene_free(tr_scene *s) {
     free(s->images);
     free(s->image_store);
     free(s->lights);
+    tr_envmap_free(&s->background);
     memset(s, 0, sizeof *s);
 }

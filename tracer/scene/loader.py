@@ -287,6 +287,9 @@ def _check_image_texture(t: T.ImageTexture, raw: dict, path: str, ctx: _Ctx) -> 
 
 
 def _check_envmap(b: T.EnvmapBackground, raw: dict, path: str, ctx: _Ctx) -> None:
+    R = np.asarray(b.to_world, float).reshape(4, 4)[:3, :3]
+    if not np.isfinite(R).all() or not np.allclose(R.T @ R, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+        raise ctx.err(_join(path, "to_world"), "must be a rotation (orthonormal, determinant +1)")
     if ctx.api:
         return
     if not b.file:

@@ -476,6 +476,24 @@ def _emitter(ctx: _Ctx, p, scene: T.Scene) -> list:
     if typ == "constant":
         scene.background = T.ConstantBackground(color=tuple(p.get("radiance", (1,) * 3)))
         return []
+    if typ == "envmap":
+        if "filename" not in p:
+            raise ctx.err(p["_el"], "envmap needs a filename")
+        path = ctx.resolve(p["filename"])
+        from ..imageio import ImageError, read_image
+        try:
+            pixels = read_image(path, "linear")
+        except ImageError as e:
+            raise ctx.err(p["_el"], f"envmap {p['filename']!r}: {e}") from None
+        M = np.array(p.get("to_world", np.eye(4)), float)
+        R = M[:3, :3]
+        if not np.allclose(R.T @ R, np.eye(3), atol=1e-6):
+            raise ctx.err(p["_el"], "envmap to_world must be a rotation")
+        Mr = np.eye(4)
+        Mr[:3, :3] = R
+        scene.background = T.EnvmapBackground(file=path, strength=float(p.get("scale", 1.0)), layout="mitsuba",
+                                              to_world=tuple(Mr.ravel()), pixels=pixels)
+        return []
     raise ctx.err(p["_el"], f"unsupported emitter plugin {typ!r}")
 
 

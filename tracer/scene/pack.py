@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 27, 14, 21, 8, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 27, 14, 21, 18, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
@@ -20,6 +20,7 @@ HF_SOURCE = {"grid": 0, "fbm": 1, "sines": 2}
 HF_METHOD = {"fixed": 0, "adaptive": 1, "safe": 2}
 TEXTURE = {"constant": 0, "checker": 1, "image": 2}
 WRAP = {"repeat": 0, "mirror": 1, "clamp": 2}
+ENV_LAYOUT = {"blender": 0, "mitsuba": 1}
 FILTER = {"bilinear": 0, "nearest": 1}
 MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielectric": 4, "roughconductor": 5}
 FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
@@ -209,7 +210,11 @@ def pack_scene(scene: T.Scene) -> Packed:
     elif isinstance(b, T.EnvmapBackground):
         if b.pixels is None:
             raise ValueError("envmap background has no pixels")
-        bg[5], bg[6], bg[7] = image(b.pixels), b.strength, math.radians(b.rotation)
+        a = math.radians(b.rotation)
+        rz = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
+        frame = np.asarray(b.to_world, float).reshape(4, 4)[:3, :3] @ rz
+        bg[5], bg[6], bg[7] = image(b.pixels), b.strength, ENV_LAYOUT[b.layout]
+        bg[8:17] = frame.ravel()
     if not materials:
         material(DEFAULT_MATERIAL)
     features = {

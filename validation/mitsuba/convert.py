@@ -97,8 +97,18 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
     if isinstance(bg, T.ConstantBackground):
         if any(bg.color):
             d["environment"] = {"type": "constant", "radiance": rgb(bg.color)}
+    elif isinstance(bg, T.EnvmapBackground) and bg.layout == "mitsuba":
+        a = np.radians(bg.rotation)
+        rz = np.array([[np.cos(a), -np.sin(a), 0.0], [np.sin(a), np.cos(a), 0.0], [0.0, 0.0, 1.0]])
+        F = np.eye(4)
+        F[:3, :3] = np.asarray(bg.to_world, float).reshape(4, 4)[:3, :3] @ rz
+        d["environment"] = {"type": "envmap", "bitmap": mi.Bitmap(np.ascontiguousarray(bg.pixels, np.float32)),
+                            "scale": float(bg.strength), "to_world": mi.ScalarTransform4f(F.tolist())}
+    elif isinstance(bg, T.EnvmapBackground):
+        raise NotConvertible("background: a blender-layout envmap interpolates its rows at texel centres, Mitsuba's "
+                             "envmap at v = j/(H-1); use layout \"mitsuba\" for a scene to compare")
     else:
-        raise NotConvertible(f"background: {bg.type} backgrounds are not converted (constant ones are)")
+        raise NotConvertible(f"background: {bg.type} backgrounds are not converted (constant and envmap ones are)")
     for i, l in enumerate(scene.lights):
         p = f"lights[{i}]"
         if isinstance(l, T.PointLight) and l.falloff == "inverse_square":

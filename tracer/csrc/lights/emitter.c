@@ -20,9 +20,11 @@ int tr_has_environment(const tr_scene *s) {
 int32_t tr_emitter_count(const tr_scene *s) { return s->n_sampled; }
 
 vec3 tr_environment(const tr_scene *s, vec3 d) { return tr_background_eval(s, d); }
-double tr_environment_pdf(const tr_scene *s) {
+double tr_environment_pdf(const tr_scene *s, vec3 d) {
     int32_t n = tr_emitter_count(s);
-    return n > 0 ? 1.0 / (4.0 * TR_PI * n) : 0.0;
+    if (n <= 0) return 0.0;
+    if (s->background.cdf) return tr_envmap_pdf(s, d) / n;
+    return 1.0 / (4.0 * TR_PI * n);
 }
 
 /* a uniform point on an emitter's surface, with its outward normal */
@@ -92,13 +94,20 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
         out->delta = 0;
         return 1;
     }
-    /* the environment, uniformly over the sphere */
+    /* the environment: an image by its importance table, a constant uniformly over the sphere */
+    out->dist = TR_INF;
+    out->delta = 0;
+    if (s->background.cdf) {
+        double pdf;
+        if (!tr_envmap_sample(s, u1, u2, &out->wi, &pdf)) return 0;
+        out->L = tr_environment(s, out->wi);
+        out->pdf = sel * pdf;
+        return 1;
+    }
     double z = 1.0 - 2.0 * u1, r = sqrt(fmax(0.0, 1.0 - z * z)), phi = 2.0 * TR_PI * u2;
     out->wi = v3(r * cos(phi), r * sin(phi), z);
-    out->dist = TR_INF;
     out->L = tr_environment(s, out->wi);
     out->pdf = sel / (4.0 * TR_PI);
-    out->delta = 0;
     return 1;
 }
 

@@ -1,0 +1,43 @@
+"""Chi-square tests of direction sampling routines, Mitsuba's recipe (mitsuba.chi2).
+
+chi2_directions(wi, pdf_at, n): the sampled unit directions `wi` (those with a positive
+pdf) histogrammed over res = (cos theta, phi) cells of the sphere, against the pdf
+integrated over each cell with ires x ires midpoints (a cell's area in (cos theta, phi) is
+its solid angle); cells with expected counts below 5 are pooled into one, as Mitsuba does.
+Returns (p-value, fraction of the n samples that landed).  The caller corrects the
+significance for the number of tests (Mitsuba: 0.01, Sidak).
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+
+def chi2_directions(wi: np.ndarray, pdf_at: Callable[[np.ndarray], np.ndarray], n: int,
+                    res: tuple[int, int] = (51, 102), ires: int = 12) -> tuple[float, float]:
+    from scipy import stats
+    nt, nphi = res
+    ct = np.clip(wi[:, 2], -1, 1)
+    phi = np.mod(np.arctan2(wi[:, 1], wi[:, 0]), 2 * np.pi)
+    hist, _, _ = np.histogram2d(ct, phi, bins=res, range=[[-1, 1], [0, 2 * np.pi]])
+    cu = (np.arange(nt * ires) + 0.5) / (nt * ires) * 2 - 1
+    pu = (np.arange(nphi * ires) + 0.5) / (nphi * ires) * 2 * np.pi
+    C, P = np.meshgrid(cu, pu, indexing="ij")
+    S = np.sqrt(1 - C * C)
+    dirs = np.stack([S * np.cos(P), S * np.sin(P), C], -1).reshape(-1, 3)
+    pd = pdf_at(dirs)
+    cell = (2 / (nt * ires)) * (2 * np.pi / (nphi * ires))
+    expected = (pd.reshape(nt, ires, nphi, ires).sum((1, 3)) * cell) * n
+    hist, expected = hist.ravel(), expected.ravel()
+    if np.any((expected == 0) & (hist > 0)):
+        raise AssertionError("samples where the pdf is zero")
+    order = np.argsort(expected)
+    e, h = expected[order], hist[order]
+    small = e < 5
+    e2 = np.concatenate([[e[small].sum()], e[~small]]) if small.any() else e
+    h2 = np.concatenate([[h[small].sum()], h[~small]]) if small.any() else h
+    keep = e2 > 0
+    chi = float(((h2[keep] - e2[keep]) ** 2 / e2[keep]).sum())
+    dof = int(keep.sum()) - 1
+    return float(stats.chi2.sf(chi, dof)), float(hist.sum() / n)
