@@ -183,3 +183,28 @@ def test_obj_meshes_read_as_mitsuba_reads_them():
         b = np.lexsort(key(p, uv).T)
         assert np.allclose(ours.positions[a], p[b], atol=1e-6)
         assert np.allclose(ours.normals[a], n[b], atol=1e-4), name
+
+
+@pytest.mark.parametrize("spec", ["400:0.78, 500:0.78, 600:0.78, 700:0.78", "400:0.1, 500:0.5, 600:0.9, 700:0.2",
+                                  "400:0, 500:8, 600:15.6, 700:18.4", "0.6"])
+def test_spectra_convert_to_rgb_as_mitsuba_does(spec, tmp_path):
+    """Reflectance (D65-weighted, clipped) and emission (as given) spectra against Mitsuba's
+    own RGB-mode values: a diffuse BSDF's albedo and an area emitter's radiance."""
+    mi.set_variant("scalar_rgb")
+    b = mi.load_string(f'<bsdf version="3.0.0" type="diffuse"><spectrum name="reflectance" value="{spec}"/></bsdf>')
+    si = mi.SurfaceInteraction3f()
+    si.wi = mi.Vector3f(0, 0, 1)
+    si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+    albedo = np.array(b.eval(mi.BSDFContext(), si, mi.Vector3f(0, 0, 1))) * np.pi
+    shape = mi.load_string('<shape version="3.0.0" type="rectangle"><emitter type="area">'
+                           f'<spectrum name="radiance" value="{spec}"/></emitter></shape>')
+    si.n = mi.Normal3f(0, 0, 1)
+    radiance = np.array(shape.emitter().eval(si))
+    xml = tmp_path / "s.xml"
+    xml.write_text(f"""<scene version="3.0.0"><sensor type="perspective"><float name="fov" value="40"/>
+  <film type="hdrfilm"><integer name="width" value="4"/><integer name="height" value="4"/><rfilter type="box"/></film></sensor>
+  <shape type="rectangle"><bsdf type="diffuse"><spectrum name="reflectance" value="{spec}"/></bsdf>
+    <emitter type="area"><spectrum name="radiance" value="{spec}"/></emitter></shape></scene>""")
+    o = load_mitsuba(str(xml)).objects[0]
+    assert np.allclose(o.material.reflectance, albedo, rtol=3e-4, atol=1e-6)
+    assert np.allclose(o.emitter.radiance, radiance, rtol=5e-4 if ":" not in spec else 2e-5, atol=1e-6)

@@ -142,14 +142,15 @@ def _props(ctx: _Ctx, el) -> dict[str, Any]:
             out[name] = ctx.value(c)
         elif c.tag in ("vector", "point") and c.get("value") is None:
             out[name] = tuple(float(re.sub(r"\$(\w+)", lambda m: ctx._sub(c, m.group(1)), c.get(k, "0"))) for k in "xyz")
-        elif c.tag in ("rgb", "vector", "point", "spectrum"):
+        elif c.tag == "spectrum":
+            out[name] = _spectrum(ctx, c, el.tag == "emitter")
+        elif c.tag in ("rgb", "vector", "point"):
             try:
                 v = _floats(ctx.value(c))
             except ValueError:
-                raise ctx.err(c, f"<{c.tag} name=\"{name}\">: {ctx.value(c)!r} is not a list of numbers "
-                                 "(wavelength:value spectra are not supported yet)") from None
-            if c.tag == "spectrum" and len(v) != 1:
-                raise ctx.err(c, "spectra other than a constant are not supported yet")
+                raise ctx.err(c, f"<{c.tag} name=\"{name}\">: {ctx.value(c)!r} is not a list of numbers") from None
+            if len(v) not in (1, 3):
+                raise ctx.err(c, f"<{c.tag} name=\"{name}\">: expected 1 or 3 numbers, got {len(v)}")
             out[name] = tuple(v * 3 if len(v) == 1 else v)
         elif c.tag == "transform":
             out[name] = _transform(ctx, c)
@@ -166,6 +167,67 @@ def _props(ctx: _Ctx, el) -> dict[str, Any]:
         else:
             out.setdefault("_children", []).append(_plugin(ctx, c))
     return out
+
+
+# Mitsuba's linear XYZ -> sRGB (Rec. 709 primaries, D65 white)
+_XYZ_TO_SRGB = np.array([[3.240479, -1.537150, -0.498535],
+                         [-0.969256, 1.875991, 0.041556],
+                         [0.055648, -0.204043, 1.057311]])
+
+
+def spectrum_to_rgb(wavelengths, values, emission: bool) -> tuple[float, float, float]:
+    """A piecewise-linear spectrum as Mitsuba's RGB modes convert it: 1000 points over the
+    CIE range 360-830 nm, zero outside the given wavelengths, against the CIE 1931 2-degree
+    matching functions (times the D65 illuminant for reflectances, whose constant spectra
+    stay grey; as given for emission, so a constant radiance is the equal-energy white's
+    sRGB, (1.205, 0.948, 0.909)), normalised by the same sum for a constant 1, then XYZ ->
+    linear sRGB; reflectances are clipped to [0, 1].  Matches Mitsuba 3.9's values to
+    1e-5 for emission lists (4e-4 for a constant emission) and 2e-4 for reflectance (its D65
+    table differs slightly beyond 780 nm;
+    checked in tests/test_mitsuba_suite.py)."""
+    try:
+        import colour
+    except ImportError:
+        raise ValueError("wavelength spectra need colour-science (pip install colour-science)") from None
+    cmfs = colour.MSDS_CMFS["CIE 1931 2 Degree Standard Observer"]
+    d65 = colour.SDS_ILLUMINANTS["D65"]
+    x = 360.0 + np.arange(1000) / 999.0 * 470.0
+    # Mitsuba interpolates the CIE tables at 5 nm linearly (matching its values to 1e-5)
+    w5 = np.arange(360.0, 831.0, 5.0)
+    xyz = np.stack([np.interp(x, w5, np.interp(w5, cmfs.wavelengths, cmfs.values[:, k])) for k in range(3)], -1)
+    if not emission:
+        xyz = xyz * np.interp(x, d65.wavelengths, d65.values)[:, None]
+    wl, v = np.asarray(wavelengths, float), np.asarray(values, float)
+    inside = (x >= wl[0]) & (x <= wl[-1])
+    y = np.where(inside, np.interp(x, wl, v), 0.0)
+    rgb = _XYZ_TO_SRGB @ ((xyz * y[:, None]).sum(0) / xyz[:, 1].sum())
+    if emission:
+        return tuple(float(c) for c in rgb)
+    # Mitsuba's reflectances come out 0.1 % darker than this normalised sum (a constant 1 gives
+    # 0.9989): its sum steps (830 - 360) / 1000 over 1000 points, 999 intervals, while its
+    # normalisation is the integral.  Reproduced, so that imported albedos equal Mitsuba's.
+    return tuple(float(c) for c in np.clip(rgb * (999.0 / 1000.0), 0.0, 1.0))
+
+
+def _spectrum(ctx: _Ctx, c, emission: bool) -> tuple:
+    """<spectrum value="0.5"/> or value="400:0.1, 500:0.5, ...": its RGB value."""
+    text = ctx.value(c)
+    try:
+        if ":" not in text:
+            v = _floats(text)
+            if len(v) != 1:
+                raise ValueError
+            # a constant: grey as a reflectance, the equal-energy white as an emission
+            return tuple(v[0] * e for e in (spectrum_to_rgb([360.0, 830.0], [1.0, 1.0], True) if emission else (1, 1, 1)))
+        pairs = [p.split(":") for p in re.split(r"\s*,\s*", text.strip()) if p]
+        wl = [float(a) for a, _ in pairs]
+        vals = [float(b) for _, b in pairs]
+    except ValueError:
+        raise ctx.err(c, f"<spectrum name=\"{c.get('name')}\">: {text!r} is neither a number nor a list of "
+                         "wavelength:value pairs") from None
+    if len(wl) < 2 or any(b <= a for a, b in zip(wl, wl[1:])):
+        raise ctx.err(c, f"<spectrum name=\"{c.get('name')}\">: needs two or more increasing wavelengths")
+    return spectrum_to_rgb(wl, vals, emission)
 
 
 def _plugin(ctx: _Ctx, el):
@@ -253,6 +315,27 @@ def _plain(ctx: _Ctx, p, name: str, default):
     return tuple(v)
 
 
+# Mitsuba's named indices of refraction (its documentation's table)
+IOR = {"vacuum": 1.0, "helium": 1.000036, "hydrogen": 1.000132, "air": 1.000277, "carbon dioxide": 1.00045,
+       "water": 1.3330, "acetone": 1.36, "ethanol": 1.361, "carbon tetrachloride": 1.461, "glycerol": 1.4729,
+       "benzene": 1.501, "silicone oil": 1.52045, "bromine": 1.661, "water ice": 1.31, "fused quartz": 1.458,
+       "pyrex": 1.470, "acrylic glass": 1.49, "polypropylene": 1.49, "bk7": 1.5046, "sodium chloride": 1.544,
+       "amber": 1.55, "pet": 1.5750, "diamond": 2.419}
+
+
+def _ior(ctx: _Ctx, p, name: str, default: float) -> float:
+    v = p.get(name, default)
+    if isinstance(v, str):
+        if v.lower() in IOR:
+            return IOR[v.lower()]
+        try:
+            return float(v)
+        except ValueError:
+            raise ctx.err(p["_el"], f"{p['_type']} {name} {v!r}: not a number or a known material "
+                                    f"({', '.join(sorted(IOR))})") from None
+    return float(v)
+
+
 def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     typ = p["_type"]
     _only(ctx, p, ("bsdf",) if typ == "twosided" else (), ("reflectance",) if typ == "diffuse" else ())
@@ -274,7 +357,9 @@ def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
             raise ctx.err(p["_el"], "roughconductor: only distribution ggx is supported")
         return T.RoughConductorMaterial(alpha=float(p.get("alpha", 0.1)), **common)
     if typ == "dielectric":
-        return T.DielectricMaterial(int_ior=float(p.get("int_ior", 1.5046)), ext_ior=float(p.get("ext_ior", 1.000277)))
+        return T.DielectricMaterial(int_ior=_ior(ctx, p, "int_ior", 1.5046), ext_ior=_ior(ctx, p, "ext_ior", 1.000277),
+                                    specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3),
+                                    specular_transmittance=_plain(ctx, p, "specular_transmittance", (1.0,) * 3))
     raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
 
 
