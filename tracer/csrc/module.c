@@ -30,8 +30,8 @@
 #define K_OBJECT 45
 /* materials: type color_texture ambient diffuse | specular[3] shininess |
  *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] |
- *            eta[3] | k[3] | alpha two_sided */
-#define K_MATERIAL 27
+ *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | unused */
+#define K_MATERIAL 31
 /* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image | wrap | filter */
 #define K_TEXTURE 14
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
@@ -483,12 +483,20 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         m->k = row3(r + 22);
         m->alpha = r[25];
         m->two_sided = r[26] != 0.0;
-        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_ROUGH_CONDUCTOR)) {
+        m->distribution = (int32_t)r[27];
+        m->nonlinear = r[28] != 0.0;
+        m->spec_weight = r[29];
+        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_ROUGH_PLASTIC)) {
             PyErr_Format(PyExc_ValueError, "material %d: unknown type %d", i, m->type);
             err = -1;
         }
-        if (!err && m->type == TR_MAT_ROUGH_CONDUCTOR && !(m->alpha > 0.0)) {
+        if (!err && (m->type == TR_MAT_ROUGH_CONDUCTOR || m->type == TR_MAT_ROUGH_DIELECTRIC ||
+                     m->type == TR_MAT_ROUGH_PLASTIC) && !(m->alpha > 0.0)) {
             PyErr_Format(PyExc_ValueError, "material %d: roughness must be > 0", i);
+            err = -1;
+        }
+        if (!err && (m->distribution < 0 || m->distribution > 1)) {
+            PyErr_Format(PyExc_ValueError, "material %d: unknown microfacet distribution", i);
             err = -1;
         }
     }
@@ -1137,6 +1145,10 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         mat.k = row3(r + 22);
         mat.alpha = r[25];
         mat.two_sided = r[26] != 0.0;
+        mat.distribution = (int32_t)r[27];
+        mat.nonlinear = r[28] != 0.0;
+        mat.spec_weight = r[29];
+        tr_material_commit(&mat);
         tr_texture tex;
         memset(&tex, 0, sizeof tex);
         tex.type = TR_TEX_CONSTANT;

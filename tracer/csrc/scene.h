@@ -80,8 +80,13 @@ typedef enum {
     TR_MAT_DIFFUSE = 2,
     TR_MAT_CONDUCTOR = 3,
     TR_MAT_DIELECTRIC = 4,
-    TR_MAT_ROUGH_CONDUCTOR = 5
+    TR_MAT_ROUGH_CONDUCTOR = 5,
+    TR_MAT_ROUGH_DIELECTRIC = 6,
+    TR_MAT_PLASTIC = 7,
+    TR_MAT_ROUGH_PLASTIC = 8
 } tr_material_type;
+
+#define TR_ROUGH_TABLE 64 /* Mitsuba's MI_ROUGH_TRANSMITTANCE_RES */
 typedef enum { TR_FRESNEL_NONE = 0, TR_FRESNEL_SCHLICK = 1, TR_FRESNEL_EXACT = 2 } tr_fresnel;
 
 typedef struct {
@@ -99,8 +104,15 @@ typedef struct {
      * specular reflectance, transmissivity the specular transmittance, ior the
      * interior / exterior index ratio */
     vec3 eta, k;     /* conductor complex index */
-    double alpha;    /* GGX roughness */
+    double alpha;    /* microfacet roughness */
     int32_t two_sided;
+    int32_t distribution; /* TR_MF_GGX or TR_MF_BECKMANN (microfacet.h) */
+    /* plastics (materials/plastic.c): Mitsuba's specular sampling weight, internal
+     * scattering (fdr: F_dr of the smooth coat, or the rough coat's internal reflectance),
+     * and the rough coat's external transmittance at cos theta = i / (TR_ROUGH_TABLE - 1) */
+    int32_t nonlinear;
+    double spec_weight, fdr;
+    double ext_trans[TR_ROUGH_TABLE];
 } tr_material;
 
 /* ---- lights ---- */

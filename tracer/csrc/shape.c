@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bsdf.h"
 #include "emitter.h"
 #include "shape.h"
 
@@ -117,6 +118,7 @@ int tr_occluded(const tr_scene *s, const tr_ray *ray) {
 }
 
 tr_status tr_scene_commit(tr_scene *s) {
+    for (int32_t i = 0; i < s->n_materials; ++i) tr_material_commit(&s->materials[i]);
     for (int32_t i = 0; i < s->n_meshes; ++i) {
         tr_status st = tr_mesh_commit(&s->meshes[i]);
         if (st != TR_OK) return st;

@@ -338,7 +338,10 @@ def _ior(ctx: _Ctx, p, name: str, default: float) -> float:
 
 def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     typ = p["_type"]
-    _only(ctx, p, ("bsdf",) if typ == "twosided" else (), ("reflectance",) if typ == "diffuse" else ())
+    textured = {"diffuse": ("reflectance",), "plastic": ("diffuse_reflectance",),
+                "roughplastic": ("diffuse_reflectance",), "roughconductor": ("alpha", "alpha_u", "alpha_v"),
+                "roughdielectric": ("alpha", "alpha_u", "alpha_v")}
+    _only(ctx, p, ("bsdf",) if typ == "twosided" else (), textured.get(typ, ()))
     if typ == "twosided":
         inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
         if not inner:
@@ -353,14 +356,44 @@ def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
                       specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3), two_sided=two_sided)
         if typ == "conductor":
             return T.ConductorMaterial(**common)
-        if p.get("distribution", "beckmann") != "ggx":
-            raise ctx.err(p["_el"], "roughconductor: only distribution ggx is supported")
-        return T.RoughConductorMaterial(alpha=float(p.get("alpha", 0.1)), **common)
+        return T.RoughConductorMaterial(**_rough(ctx, p), **common)
     if typ == "dielectric":
         return T.DielectricMaterial(int_ior=_ior(ctx, p, "int_ior", 1.5046), ext_ior=_ior(ctx, p, "ext_ior", 1.000277),
                                     specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3),
                                     specular_transmittance=_plain(ctx, p, "specular_transmittance", (1.0,) * 3))
+    if typ == "roughdielectric":
+        return T.RoughDielectricMaterial(int_ior=_ior(ctx, p, "int_ior", 1.5046), ext_ior=_ior(ctx, p, "ext_ior", 1.000277),
+                                         specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3),
+                                         specular_transmittance=_plain(ctx, p, "specular_transmittance", (1.0,) * 3),
+                                         **_rough(ctx, p))
+    if typ in ("plastic", "roughplastic"):
+        common = dict(diffuse_reflectance=_color(ctx, p, "diffuse_reflectance", (0.5,) * 3),
+                      specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3),
+                      int_ior=_ior(ctx, p, "int_ior", 1.49), ext_ior=_ior(ctx, p, "ext_ior", 1.000277),
+                      nonlinear=bool(p.get("nonlinear", False)), two_sided=two_sided)
+        if typ == "plastic":
+            return T.PlasticMaterial(**common)
+        return T.RoughPlasticMaterial(**_rough(ctx, p), **common)
     raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
+
+
+def _rough(ctx: _Ctx, p) -> dict:
+    """alpha and distribution of a rough BSDF, with Mitsuba's defaults (beckmann, 0.1);
+    anisotropic roughness (alpha_u != alpha_v) is refused."""
+    dist = p.get("distribution", "beckmann")
+    if dist not in ("ggx", "beckmann"):
+        raise ctx.err(p["_el"], f"{p['_type']}: distribution {dist!r} (expected ggx or beckmann)")
+    if "alpha_u" in p or "alpha_v" in p:
+        au, av = p.get("alpha_u", p.get("alpha", 0.1)), p.get("alpha_v", p.get("alpha", 0.1))
+        if isinstance(au, dict) or isinstance(av, dict) or float(au) != float(av):
+            raise ctx.err(p["_el"], f"{p['_type']}: anisotropic roughness (alpha_u != alpha_v) is not supported yet")
+        alpha = float(au)
+    else:
+        alpha = p.get("alpha", 0.1)
+        if isinstance(alpha, dict):
+            raise ctx.err(alpha["_el"], f"{p['_type']}: a textured alpha is not supported yet")
+        alpha = float(alpha)
+    return {"alpha": alpha, "distribution": dist}
 
 
 def vertex_normals(P: np.ndarray, F: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 27, 14, 21, 18, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 31, 14, 21, 18, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
@@ -22,7 +22,9 @@ TEXTURE = {"constant": 0, "checker": 1, "image": 2}
 WRAP = {"repeat": 0, "mirror": 1, "clamp": 2}
 ENV_LAYOUT = {"blender": 0, "mitsuba": 1}
 FILTER = {"bilinear": 0, "nearest": 1}
-MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielectric": 4, "roughconductor": 5}
+MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielectric": 4, "roughconductor": 5,
+            "roughdielectric": 6, "plastic": 7, "roughplastic": 8}
+DISTRIBUTION = {"ggx": 0, "beckmann": 1}
 FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
 LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4}
 BACKGROUND = {"constant": 0, "sky": 1, "envmap": 2}
@@ -56,6 +58,15 @@ def _unit(v) -> np.ndarray:
     a = np.asarray(v, float)
     n = np.linalg.norm(a)
     return a / n if n > 0 else a
+
+
+def _mean_color(c) -> float:
+    """The mean over channels and texels of a colour or texture (Mitsuba's Texture::mean)."""
+    if isinstance(c, T.CheckerTexture):
+        return float(np.mean([np.mean(c.color0), np.mean(c.color1)]))
+    if isinstance(c, T.ImageTexture):
+        return float(np.mean(c.pixels)) if c.pixels is not None else 0.5
+    return float(np.mean(c))
 
 
 def pack_scene(scene: T.Scene) -> Packed:
@@ -115,10 +126,21 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[4:7], row[19:22], row[22:25] = m.specular_reflectance, m.eta, m.k
             row[25] = getattr(m, "alpha", 0.0)
             row[26] = float(m.two_sided)
-        elif isinstance(m, T.DielectricMaterial):
+            row[27] = DISTRIBUTION[getattr(m, "distribution", "ggx")]
+        elif isinstance(m, (T.DielectricMaterial, T.RoughDielectricMaterial)):
             row[1] = texture((0.0, 0.0, 0.0))
             row[4:7], row[11:14] = m.specular_reflectance, m.specular_transmittance
             row[14] = m.int_ior / m.ext_ior
+            row[25] = getattr(m, "alpha", 0.0)
+            row[27] = DISTRIBUTION[getattr(m, "distribution", "ggx")]
+        elif isinstance(m, (T.PlasticMaterial, T.RoughPlasticMaterial)):
+            row[1], row[3] = texture(m.diffuse_reflectance), 1.0
+            row[4:7], row[14] = m.specular_reflectance, m.int_ior / m.ext_ior
+            row[25], row[26] = getattr(m, "alpha", 0.0), float(m.two_sided)
+            row[27], row[28] = DISTRIBUTION[getattr(m, "distribution", "ggx")], float(m.nonlinear)
+            # Mitsuba's specular sampling weight: mean specular / (mean diffuse + mean specular)
+            d_mean, s_mean = _mean_color(m.diffuse_reflectance), float(np.mean(m.specular_reflectance))
+            row[29] = s_mean / (d_mean + s_mean) if d_mean + s_mean > 0 else 0.5
         materials.append(row)
         mat_index[id(m)] = len(materials) - 1
         return mat_index[id(m)]

@@ -181,12 +181,16 @@ class ConductorMaterial:
     two_sided: bool = param(True, "reflect on both sides")
 
 
+Distribution = Literal["ggx", "beckmann"]
+
+
 @dataclass
 class RoughConductorMaterial:
-    """Rough conductor with GGX microfacets and Smith shadowing (Mitsuba's `roughconductor`,
-    distribution ggx, alpha as Mitsuba defines it)."""
+    """Rough conductor with microfacets and Smith shadowing (Mitsuba's `roughconductor`:
+    GGX or Beckmann, alpha as Mitsuba defines it, its rational Smith G1 for Beckmann)."""
     type: Literal["roughconductor"] = param("roughconductor", "material kind")
-    alpha: float = param(0.1, "GGX roughness alpha", gt=0.0, le=1.0)
+    alpha: float = param(0.1, "roughness alpha", gt=0.0, le=1.0)
+    distribution: Distribution = param("ggx", "microfacet distribution")
     specular_reflectance: Color = param((1.0, 1.0, 1.0), "specular reflectance factor", kind="color")
     eta: Color = param((0.0, 0.0, 0.0), "real part of the complex index", kind="color")
     k: Color = param((1.0, 1.0, 1.0), "imaginary part (absorption)", kind="color")
@@ -204,8 +208,56 @@ class DielectricMaterial:
     specular_transmittance: Color = param((1.0, 1.0, 1.0), "transmission factor", kind="color")
 
 
-PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial)
-Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial]
+@dataclass
+class RoughDielectricMaterial:
+    """Rough dielectric interface (Mitsuba's `roughdielectric`, Walter et al. 2007):
+    microfacet reflection and refraction with the exact Fresnel term, transmitted radiance
+    scaled by 1 / eta^2."""
+    type: Literal["roughdielectric"] = param("roughdielectric", "material kind")
+    alpha: float = param(0.1, "roughness alpha", gt=0.0, le=1.0)
+    distribution: Distribution = param("ggx", "microfacet distribution")
+    int_ior: float = param(1.5, "index of refraction inside", gt=0.0, le=10.0)
+    ext_ior: float = param(1.0, "index of refraction outside", gt=0.0, le=10.0)
+    specular_reflectance: Color = param((1.0, 1.0, 1.0), "reflection factor", kind="color")
+    specular_transmittance: Color = param((1.0, 1.0, 1.0), "transmission factor", kind="color")
+
+
+@dataclass
+class PlasticMaterial:
+    """Smooth plastic (Mitsuba's `plastic`): a diffuse base under a smooth dielectric coat;
+    specular reflection with the Fresnel term F, the base seen through (1 - F_i)(1 - F_o) / eta^2
+    with internal scattering 1 / (1 - F_dr rho) (nonlinear) or 1 / (1 - F_dr) (linear)."""
+    type: Literal["plastic"] = param("plastic", "material kind")
+    diffuse_reflectance: Union[Color, Texture] = param((0.5, 0.5, 0.5), "base albedo (RGB or a texture)",
+                                                       kind="color")
+    specular_reflectance: Color = param((1.0, 1.0, 1.0), "coat reflection factor", kind="color")
+    int_ior: float = param(1.49, "index of refraction of the coat", gt=0.0, le=10.0)
+    ext_ior: float = param(1.000277, "index of refraction outside", gt=0.0, le=10.0)
+    nonlinear: bool = param(False, "account for colour shifts of internal scattering (Mitsuba's nonlinear)")
+    two_sided: bool = param(False, "reflect on both sides")
+
+
+@dataclass
+class RoughPlasticMaterial:
+    """Rough plastic (Mitsuba's `roughplastic`): a microfacet coat over a diffuse base; the
+    base is seen through the coat's directional transmittance and internal reflectance,
+    integrated numerically from the microfacet model when the scene is built."""
+    type: Literal["roughplastic"] = param("roughplastic", "material kind")
+    alpha: float = param(0.1, "roughness alpha", gt=0.0, le=1.0)
+    distribution: Distribution = param("ggx", "microfacet distribution")
+    diffuse_reflectance: Union[Color, Texture] = param((0.5, 0.5, 0.5), "base albedo (RGB or a texture)",
+                                                       kind="color")
+    specular_reflectance: Color = param((1.0, 1.0, 1.0), "coat reflection factor", kind="color")
+    int_ior: float = param(1.49, "index of refraction of the coat", gt=0.0, le=10.0)
+    ext_ior: float = param(1.000277, "index of refraction outside", gt=0.0, le=10.0)
+    nonlinear: bool = param(False, "account for colour shifts of internal scattering (Mitsuba's nonlinear)")
+    two_sided: bool = param(False, "reflect on both sides")
+
+
+PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial)
+Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial]
 
 
 # --------------------------------------------------------------------------- shapes

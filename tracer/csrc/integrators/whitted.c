@@ -33,10 +33,27 @@ static vec3 trace(const tr_scene *s, tr_ray ray, const tr_integrator_settings *s
         /* physically based: emission, direct light on the smooth lobes, delta lobes recurse */
         vec3 wo = v3_neg(ray.d);
         vec3 color = v3_add(tr_area_radiance(s, &hit, ray.d), tr_direct_pbr(s, &hit, wo, smp));
-        if (depth >= set->max_depth || tr_bsdf_has_smooth(m)) return color;
-        /* conductor: one branch; dielectric: both, weighted by F and (1 - F) / eta^2 */
+        if (depth >= set->max_depth || (tr_bsdf_has_smooth(m) && m->type != TR_MAT_PLASTIC)) return color;
+        /* conductor: one branch; dielectric: both, weighted by F and (1 - F) / eta^2;
+         * plastic: its coat's mirror, weighted by specular F */
         for (int branch = 0; branch < (m->type == TR_MAT_DIELECTRIC ? 2 : 1); ++branch) {
             tr_bsdf_sample bs;
+            if (m->type == TR_MAT_PLASTIC) {
+                vec3 n = v3_dot(wo, hit.ns) >= 0.0 ? hit.ns : v3_neg(hit.ns);
+                double c = v3_dot(wo, n);
+                if (!(c > 0.0) || (!m->two_sided && v3_dot(wo, hit.ng) < 0.0)) continue;
+                bs.wi = v3_sub(v3_scale(n, 2.0 * c), wo);
+                bs.weight = v3_scale(m->specular, tr_fresnel_dielectric(c, 1.0, m->ior));
+                vec3 ww = v3_mul(weight, bs.weight);
+                if (!(v3_max_comp(ww) > set->min_contribution)) continue;
+                tr_ray r;
+                r.d = bs.wi;
+                r.o = tr_offset_origin(hit.p, hit.ng, r.d, hit.err);
+                r.tmin = 0.0;
+                r.tmax = TR_INF;
+                color = v3_add(color, v3_mul(bs.weight, trace(s, r, set, smp, aov, depth + 1, ww)));
+                continue;
+            }
             /* u0 picks the branch deterministically: below F reflects, above refracts */
             double F = 1.0;
             if (m->type == TR_MAT_DIELECTRIC) {

@@ -5,18 +5,24 @@
  *                  (eta = 0, k = 1 is Mitsuba's "none": a 100 % mirror)
  * dielectric       smooth glass: exact Fresnel F; reflect with probability F, refract
  *                  otherwise, transmitted radiance scaled by 1 / eta^2 (eta = int/ext)
- * roughconductor   GGX microfacets: f = F(wi.h) D(h) G1(wi) G1(wo) / (4 cos_i cos_o), Mitsuba's
- *                  alpha (the GGX roughness itself), h sampled from D(h) cos(theta_h)
+ * roughconductor   microfacets (GGX or Beckmann, microfacet.h): f = F(wi.h) D(h) G1(wi) G1(wo) /
+ *                  (4 cos_i cos_o), Mitsuba's alpha, h sampled from D(h) cos(theta_h)
+ * roughdielectric  materials/rough_dielectric.c
+ * plastic, roughplastic   materials/plastic.c
  */
 #include "../bsdf.h"
 #include "../material.h"
 #include "../texture.h"
+#include "lobes.h"
 
 int tr_material_is_pbr(const tr_material *m) { return m->type >= TR_MAT_DIFFUSE; }
 
 int tr_bsdf_has_smooth(const tr_material *m) {
-    return m->type == TR_MAT_DIFFUSE || m->type == TR_MAT_ROUGH_CONDUCTOR;
+    return m->type == TR_MAT_DIFFUSE || m->type == TR_MAT_ROUGH_CONDUCTOR || m->type == TR_MAT_ROUGH_DIELECTRIC ||
+           m->type == TR_MAT_PLASTIC || m->type == TR_MAT_ROUGH_PLASTIC;
 }
+
+void tr_material_commit(tr_material *m) { tr_plastic_commit(m); }
 
 void tr_frame(vec3 n, vec3 *s, vec3 *t) {
     /* Duff et al. 2017, "Building an orthonormal basis, revisited" */
@@ -66,9 +72,10 @@ double tr_ggx_g1(double cv, double alpha) {
  * Returns 0 when a one-sided material is seen from behind. */
 static int local_frame(const tr_material *m, const tr_hit *hit, vec3 wo, vec3 *n, vec3 *s, vec3 *t) {
     vec3 nn = hit->ns;
+    int interface = m->type == TR_MAT_DIELECTRIC || m->type == TR_MAT_ROUGH_DIELECTRIC;
     if (v3_dot(wo, hit->ng) < 0.0) {
-        if (!m->two_sided && m->type != TR_MAT_DIELECTRIC) return 0;
-        if (m->type != TR_MAT_DIELECTRIC) nn = v3_neg(nn);
+        if (!m->two_sided && !interface) return 0;
+        if (!interface) nn = v3_neg(nn);
     }
     *n = nn;
     tr_frame(nn, s, t);
@@ -83,8 +90,9 @@ static inline vec3 to_world(vec3 v, vec3 s, vec3 t, vec3 n) {
 static vec3 rough_conductor_eval(const tr_material *m, vec3 wo, vec3 wi) {
     if (wo.z <= 0.0 || wi.z <= 0.0) return v3(0, 0, 0);
     vec3 h = v3_normalize(v3_add(wo, wi));
-    double D = tr_ggx_d(h.z, m->alpha);
-    double G = tr_ggx_g1(wo.z, m->alpha) * tr_ggx_g1(wi.z, m->alpha);
+    tr_microfacet d = tr_mf_of(m);
+    double D = tr_mf_d(d, h);
+    double G = tr_mf_g1(d, wo, h) * tr_mf_g1(d, wi, h);
     vec3 F = v3_mul(m->specular, tr_fresnel_conductor(v3_dot(wi, h), m->eta, m->k));
     return v3_scale(F, D * G / (4.0 * wo.z)); /* f cos_i = F D G / (4 cos_o) */
 }
@@ -94,7 +102,7 @@ static double rough_conductor_pdf(const tr_material *m, vec3 wo, vec3 wi) {
     vec3 h = v3_normalize(v3_add(wo, wi));
     double dot = v3_dot(wo, h);
     if (dot <= 0.0) return 0.0;
-    return tr_ggx_d(h.z, m->alpha) * h.z / (4.0 * dot);
+    return tr_mf_d(tr_mf_of(m), h) * h.z / (4.0 * dot);
 }
 
 vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
@@ -110,6 +118,14 @@ vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, v
         case TR_MAT_ROUGH_CONDUCTOR:
             if (v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return v3(0, 0, 0);
             return rough_conductor_eval(m, lo, li);
+        case TR_MAT_ROUGH_DIELECTRIC:
+            /* reflection stays on the viewer's side of the true surface, refraction crosses it */
+            if ((v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return v3(0, 0, 0);
+            return tr_rough_dielectric_eval(m, lo, li);
+        case TR_MAT_PLASTIC:
+        case TR_MAT_ROUGH_PLASTIC:
+            if (v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return v3(0, 0, 0);
+            return tr_plastic_eval(m, tr_texture_eval(sc, m->color_texture, hit->u, hit->v), lo, li);
         default: return v3(0, 0, 0); /* delta lobes have no density */
     }
 }
@@ -122,6 +138,9 @@ double tr_bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, 
     switch (m->type) {
         case TR_MAT_DIFFUSE: return (lo.z > 0.0 && li.z > 0.0) ? li.z * TR_INV_PI : 0.0;
         case TR_MAT_ROUGH_CONDUCTOR: return rough_conductor_pdf(m, lo, li);
+        case TR_MAT_ROUGH_DIELECTRIC: return tr_rough_dielectric_pdf(m, lo, li);
+        case TR_MAT_PLASTIC:
+        case TR_MAT_ROUGH_PLASTIC: return tr_plastic_pdf(m, lo, li);
         default: return 0.0;
     }
 }
@@ -176,14 +195,29 @@ int tr_bsdf_draw(const tr_scene *sc, const tr_material *m, const tr_hit *hit, ve
             out->eta = eta;
             return 1;
         }
+        case TR_MAT_ROUGH_DIELECTRIC: {
+            vec3 li;
+            if (!tr_rough_dielectric_sample(m, lo, u0, u1, u2, &li)) return 0;
+            out->wi = v3_normalize(to_world(li, s, t, n));
+            if ((v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return 0;
+            out->pdf = tr_rough_dielectric_pdf(m, lo, li);
+            if (!(out->pdf > 0.0)) return 0;
+            out->weight = v3_scale(tr_rough_dielectric_eval(m, lo, li), 1.0 / out->pdf);
+            if (lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
+            return 1;
+        }
+        case TR_MAT_PLASTIC:
+        case TR_MAT_ROUGH_PLASTIC: {
+            vec3 li;
+            vec3 rho = tr_texture_eval(sc, m->color_texture, hit->u, hit->v);
+            if (!tr_plastic_sample(m, rho, lo, u0, u1, u2, &li, &out->weight, &out->pdf, &out->delta)) return 0;
+            out->wi = to_world(li, s, t, n);
+            if (v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return 0;
+            return 1;
+        }
         case TR_MAT_ROUGH_CONDUCTOR: {
             if (lo.z <= 0.0) return 0;
-            /* h from D(h) cos(theta_h): tan^2 theta = alpha^2 u / (1 - u) */
-            double a2 = m->alpha * m->alpha;
-            double tan2 = a2 * u1 / fmax(1.0 - u1, 1e-300);
-            double ch = 1.0 / sqrt(1.0 + tan2), sh = sqrt(fmax(0.0, 1.0 - ch * ch));
-            double phi = 2.0 * TR_PI * u2;
-            vec3 h = v3(sh * cos(phi), sh * sin(phi), ch);
+            vec3 h = tr_mf_sample(tr_mf_of(m), u1, u2);
             double dot = v3_dot(lo, h);
             if (dot <= 0.0) return 0;
             vec3 li = v3_sub(v3_scale(h, 2.0 * dot), lo);

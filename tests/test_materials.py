@@ -1,0 +1,124 @@
+"""The rough and coated materials (rough dielectric, plastic, rough plastic, Beckmann
+microfacets): each material's f cos equals Mitsuba 3's own BSDF evaluation, and each
+sampling routine passes the chi-square test against its own pdf."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tracer import _core
+from tracer.scene import types as T
+from tracer.scene.pack import pack_scene
+from validation.chi2 import chi2_directions
+
+
+def rows(material):
+    p = pack_scene(T.Scene(materials={"m": material}, objects=[T.Object(shape=T.Sphere(), material="m")]))
+    m = p.materials[0]
+    return m, p.textures[int(m[1])]
+
+
+def probe(material, wo, n=0, at=None, seed=0):
+    m, t = rows(material)
+    u = np.random.default_rng(seed).random((n, 3))
+    wi, w, pdf = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
+    at = np.zeros((0, 3)) if at is None else np.ascontiguousarray(at, float)
+    f, pat = np.empty((len(at), 3)), np.empty(len(at))
+    _core.bsdf_probe(m, t, tuple(wo), u, wi, w, pdf, at, f, pat)
+    return wi, w, pdf, f, pat
+
+
+def rgb(c):
+    return {"type": "rgb", "value": list(c)}
+
+
+# (ours, Mitsuba's dict, relative tolerance of f cos against Mitsuba's maximum)
+CASES = {
+    "roughconductor beckmann": (
+        T.RoughConductorMaterial(alpha=0.3, distribution="beckmann", eta=(0.2, 0.9, 1.1), k=(3.9, 2.4, 2.1), two_sided=False),
+        {"type": "roughconductor", "distribution": "beckmann", "alpha": 0.3, "eta": rgb((0.2, 0.9, 1.1)),
+         "k": rgb((3.9, 2.4, 2.1))}, 1e-5),
+    "roughdielectric ggx": (
+        T.RoughDielectricMaterial(alpha=0.2, int_ior=1.5, ext_ior=1.0),
+        {"type": "roughdielectric", "distribution": "ggx", "alpha": 0.2, "int_ior": 1.5, "ext_ior": 1.0}, 1e-5),
+    "roughdielectric beckmann": (
+        T.RoughDielectricMaterial(alpha=0.3, distribution="beckmann", int_ior=1.5046, ext_ior=1.000277,
+                                  specular_transmittance=(0.9, 0.8, 0.7)),
+        {"type": "roughdielectric", "distribution": "beckmann", "alpha": 0.3, "int_ior": 1.5046, "ext_ior": 1.000277,
+         "specular_transmittance": rgb((0.9, 0.8, 0.7))}, 1e-5),
+    "plastic": (
+        T.PlasticMaterial(diffuse_reflectance=(0.1, 0.27, 0.36), int_ior=1.9),
+        {"type": "plastic", "diffuse_reflectance": rgb((0.1, 0.27, 0.36)), "int_ior": 1.9}, 1e-5),
+    "plastic nonlinear": (
+        T.PlasticMaterial(diffuse_reflectance=(0.6, 0.3, 0.2), nonlinear=True),
+        {"type": "plastic", "diffuse_reflectance": rgb((0.6, 0.3, 0.2)), "nonlinear": True}, 1e-5),
+    # the coat's transmittance and internal reflectance are integrals, ours and Mitsuba's both
+    # numerical: they agree to a few 1e-4
+    "roughplastic beckmann": (
+        T.RoughPlasticMaterial(alpha=0.1, distribution="beckmann", diffuse_reflectance=(0.5, 0.5, 0.5)),
+        {"type": "roughplastic", "distribution": "beckmann", "alpha": 0.1, "diffuse_reflectance": rgb((0.5, 0.5, 0.5))},
+        3e-3),
+    "roughplastic ggx nonlinear": (
+        T.RoughPlasticMaterial(alpha=0.3, diffuse_reflectance=(0.2, 0.6, 0.3), nonlinear=True),
+        {"type": "roughplastic", "distribution": "ggx", "alpha": 0.3, "diffuse_reflectance": rgb((0.2, 0.6, 0.3)),
+         "nonlinear": True}, 3e-3),
+}
+WO = [(0.0, 0.0, 1.0), (math.sin(1.0), 0.0, math.cos(1.0)), (math.sin(2.2), 0.1, math.cos(2.2)),
+      (math.sin(1.45), 0.0, math.cos(1.45))]
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_eval_equals_mitsubas(name):
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("scalar_rgb")
+    ours, theirs, tol = CASES[name]
+    b = mi.load_dict(theirs)
+    at = np.random.default_rng(1).normal(size=(300, 3))
+    at /= np.linalg.norm(at, axis=1, keepdims=True)
+    ctx = mi.BSDFContext()
+    for wo in WO:
+        wo = np.array(wo) / np.linalg.norm(wo)
+        _, _, _, f, _ = probe(ours, wo, at=at)
+        si = mi.SurfaceInteraction3f()
+        si.wi = mi.Vector3f(*wo)
+        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+        si.n = mi.Normal3f(0, 0, 1)
+        g = np.array([np.array(b.eval(ctx, si, mi.Vector3f(*a))) for a in at])
+        scale = max(np.abs(g).max(), 1e-12)
+        assert np.abs(f - g).max() <= tol * scale, (name, wo, np.abs(f - g).max() / scale)
+
+
+SAMPLED = [(name, wo) for name in CASES for wo in (WO[1], WO[3]) + ((WO[2],) if "dielectric" in name else ())]
+
+
+@pytest.mark.parametrize("name, wo", SAMPLED)
+def test_sampling_matches_its_pdf(name, wo):
+    """(wo[2] lies below the surface: only the dielectric interface has lobes there.)"""
+    ours = CASES[name][0]
+    n = 500_000
+    wi, w, pdf, _, _ = probe(ours, wo, n, seed=4)
+    smooth = pdf > 0
+    p, _ = chi2_directions(wi[smooth], lambda dirs: probe(ours, wo, at=dirs)[4], n)
+    assert p > 0.01 / len(SAMPLED), (name, p)
+    # weight = f cos / pdf on the smooth samples
+    _, _, _, f, pat = probe(ours, wo, at=wi[smooth][:2000])
+    assert np.allclose(pat, pdf[smooth][:2000], rtol=1e-6)
+    assert np.allclose(w[smooth][:2000], f / pat[:, None], rtol=1e-6, atol=1e-12)
+
+
+def test_plastic_mirror_lobe():
+    """The smooth coat's mirror lobe: the mirrored direction, weight specular F / P(mirror),
+    chosen with Mitsuba's probability F w / (F w + (1 - F)(1 - w))."""
+    m = T.PlasticMaterial(diffuse_reflectance=(0.5, 0.5, 0.5), int_ior=1.5, ext_ior=1.0)
+    wo = (math.sin(0.8), 0.0, math.cos(0.8))
+    wi, w, pdf, _, _ = probe(m, wo, 200_000, seed=5)
+    delta = pdf < 0
+    assert np.allclose(wi[delta], (-wo[0], -wo[1], wo[2]))
+    from tracer import _core as C
+    F = C.fresnel(math.cos(0.8), 1.0, 1.5, True)
+    sw = 1.0 / (0.5 + 1.0)
+    p = F * sw / (F * sw + (1 - F) * (1 - sw))
+    assert abs(delta.mean() - p) < 4 * math.sqrt(p * (1 - p) / len(pdf))
+    assert np.allclose(w[delta], F / p)

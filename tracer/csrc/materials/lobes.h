@@ -1,0 +1,28 @@
+/* lobes.h: the rough and coated materials' lobes in the local shading frame (z = normal;
+ * lo points to the viewer, li to the light), used by pbr.c.  eval returns f cos theta_i. */
+#ifndef TR_LOBES_H
+#define TR_LOBES_H
+
+#include "../microfacet.h"
+#include "../scene.h"
+
+static inline tr_microfacet tr_mf_of(const tr_material *m) {
+    tr_microfacet d = {m->distribution, m->alpha};
+    return d;
+}
+
+/* rough_dielectric.c */
+vec3 tr_rough_dielectric_eval(const tr_material *m, vec3 lo, vec3 li);
+double tr_rough_dielectric_pdf(const tr_material *m, vec3 lo, vec3 li);
+int tr_rough_dielectric_sample(const tr_material *m, vec3 lo, double u0, double u1, double u2, vec3 *li);
+
+/* plastic.c: rho is the diffuse base's reflectance at the hit */
+void tr_plastic_commit(tr_material *m);
+vec3 tr_plastic_eval(const tr_material *m, vec3 rho, vec3 lo, vec3 li);
+double tr_plastic_pdf(const tr_material *m, vec3 lo, vec3 li);
+/* returns 0 for no sample; *delta is set for the smooth coat's mirror lobe (then *weight is
+ * the lobe's weight and *pdf 0) */
+int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double u1, double u2, vec3 *li,
+                      vec3 *weight, double *pdf, int *delta);
+
+#endif

@@ -1,0 +1,107 @@
+/* microfacet.c: GGX and Beckmann distributions, Smith masking, the rough interface's
+ * albedos (microfacet.h). */
+#include "../microfacet.h"
+
+#include "../material.h"
+
+double tr_mf_d(tr_microfacet d, vec3 m) {
+    double c = m.z;
+    if (!(c > 0.0)) return 0.0;
+    double c2 = c * c, a2 = d.alpha * d.alpha;
+    if (d.type == TR_MF_BECKMANN) {
+        double tan2 = (1.0 - c2) / c2;
+        double r = exp(-tan2 / a2) / (TR_PI * a2 * c2 * c2);
+        return isfinite(r) ? r : 0.0;
+    }
+    double t = c2 * (a2 - 1.0) + 1.0;
+    return a2 / (TR_PI * t * t);
+}
+
+double tr_mf_g1(tr_microfacet d, vec3 v, vec3 m) {
+    if (!(v3_dot(v, m) * v.z > 0.0)) return 0.0;
+    double xy2 = d.alpha * d.alpha * (v.x * v.x + v.y * v.y);
+    if (!(xy2 > 0.0)) return 1.0;
+    double tan2a = xy2 / (v.z * v.z); /* alpha^2 tan^2 theta */
+    if (d.type == TR_MF_BECKMANN) {
+        double a = 1.0 / sqrt(tan2a);
+        if (a >= 1.6) return 1.0;
+        return (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a);
+    }
+    return 2.0 / (1.0 + sqrt(1.0 + tan2a));
+}
+
+vec3 tr_mf_sample(tr_microfacet d, double u1, double u2) {
+    double a2 = d.alpha * d.alpha;
+    double tan2 = d.type == TR_MF_BECKMANN ? -a2 * log1p(-fmin(u1, 1.0 - 1e-16))
+                                           : a2 * u1 / fmax(1.0 - u1, 1e-300);
+    double ch = 1.0 / sqrt(1.0 + tan2), sh = sqrt(fmax(0.0, 1.0 - ch * ch));
+    double phi = 2.0 * TR_PI * u2;
+    return v3(sh * cos(phi), sh * sin(phi), ch);
+}
+
+double tr_fresnel_signed(double cos_i, double eta) {
+    if (eta == 1.0) return 0.0;
+    return cos_i >= 0.0 ? tr_fresnel_dielectric(cos_i, 1.0, eta) : tr_fresnel_dielectric(-cos_i, eta, 1.0);
+}
+
+int tr_refract_mf(vec3 wi, vec3 m, double eta, vec3 *out) {
+    double c = v3_dot(wi, m);
+    double inv = c > 0.0 ? 1.0 / eta : eta; /* eta_i / eta_t */
+    double st2 = inv * inv * (1.0 - c * c);
+    if (st2 >= 1.0) return 0;
+    double ct = sqrt(1.0 - st2);
+    *out = v3_normalize(v3_add(v3_scale(wi, -inv), v3_scale(m, inv * c - copysign(ct, c))));
+    return 1;
+}
+
+/* GGX visible normals of v (Heitz 2018, "Sampling the GGX distribution of visible normals"):
+ * uniform (u1, u2) -> m with density G1(v, m) max(0, v.m) D(m) / cos theta_v */
+static vec3 ggx_visible(double alpha, vec3 v, double u1, double u2) {
+    vec3 vh = v3_normalize(v3(alpha * v.x, alpha * v.y, v.z));
+    double len2 = vh.x * vh.x + vh.y * vh.y;
+    vec3 t1 = len2 > 0.0 ? v3_scale(v3(-vh.y, vh.x, 0.0), 1.0 / sqrt(len2)) : v3(1, 0, 0);
+    vec3 t2 = v3_cross(vh, t1);
+    double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
+    double p1 = r * cos(phi), p2 = r * sin(phi);
+    double s = 0.5 * (1.0 + vh.z);
+    p2 = (1.0 - s) * sqrt(fmax(0.0, 1.0 - p1 * p1)) + s * p2;
+    vec3 nh = v3_add(v3_add(v3_scale(t1, p1), v3_scale(t2, p2)), v3_scale(vh, sqrt(fmax(0.0, 1.0 - p1 * p1 - p2 * p2))));
+    return v3_normalize(v3(alpha * nh.x, alpha * nh.y, fmax(0.0, nh.z)));
+}
+
+/* E over the visible normals of wi of g(m) on a midpoint grid: for GGX drawn from the visible
+ * normals directly; for Beckmann drawn from D(m) cos theta_m and reweighted by the
+ * visible-normal density G1(wi, m) max(0, wi.m) / (cos theta_i cos theta_m) */
+#define MF_GRID 128
+static double visible_mean(tr_microfacet d, vec3 wi, double eta, int transmit) {
+    double acc = 0.0;
+    for (int a = 0; a < MF_GRID; ++a) {
+        for (int b = 0; b < MF_GRID; ++b) {
+            double u1 = (a + 0.5) / MF_GRID, u2 = (b + 0.5) / MF_GRID;
+            vec3 m;
+            double w = 1.0;
+            if (d.type == TR_MF_GGX) {
+                m = ggx_visible(d.alpha, wi, u1, u2);
+            } else {
+                m = tr_mf_sample(d, u1, u2);
+                double dm0 = v3_dot(wi, m);
+                w = dm0 > 0.0 ? tr_mf_g1(d, wi, m) * dm0 / (wi.z * m.z) : 0.0;
+            }
+            double dm = v3_dot(wi, m);
+            if (!(dm > 0.0) || !(w > 0.0)) continue;
+            double F = tr_fresnel_signed(dm, eta);
+            if (!transmit) {
+                vec3 wo = v3_sub(v3_scale(m, 2.0 * dm), wi);
+                acc += w * F * tr_mf_g1(d, wo, m);
+            } else {
+                vec3 wt;
+                if (!tr_refract_mf(wi, m, eta, &wt)) continue;
+                acc += w * (1.0 - F) * tr_mf_g1(d, wt, m);
+            }
+        }
+    }
+    return acc / ((double)MF_GRID * MF_GRID);
+}
+
+double tr_mf_reflectance(tr_microfacet d, vec3 wi, double eta) { return visible_mean(d, wi, eta, 0); }
+double tr_mf_transmittance(tr_microfacet d, vec3 wi, double eta) { return visible_mean(d, wi, eta, 1); }

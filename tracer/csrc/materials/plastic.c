@@ -1,0 +1,124 @@
+/* plastic.c: a diffuse base under a dielectric coat, Mitsuba 3's plastic and roughplastic.
+ *
+ * plastic (smooth coat, eta = int / ext):
+ *   mirror lobe     weight specular_reflectance F(cos theta_o)  (a delta lobe)
+ *   diffuse lobe    f cos = rho' (1 - F(cos theta_o)) (1 - F(cos theta_i)) cos theta_i / (pi eta^2),
+ *                   rho' = rho / (1 - F_dr rho) (nonlinear) or rho / (1 - F_dr) (linear),
+ *                   F_dr the coat's diffuse Fresnel reflectance seen from inside
+ *                   (d'Eon and Irving's fit at 1 / eta)
+ *   sampling        mirror with probability p = F w / (F w + (1 - F)(1 - w)), w Mitsuba's
+ *                   specular sampling weight mean(specular) / (mean(rho) + mean(specular))
+ * roughplastic (microfacet coat, alpha):
+ *   specular lobe   specular_reflectance F(lo.h) D G / (4 cos theta_o)
+ *   diffuse lobe    as above with T(cos theta_o) T(cos theta_i) for (1 - F)(1 - F), T the
+ *                   coat's directional transmittance, and F_dr its internal reflectance
+ *                   2 mean(R_int(mu) mu) over Mitsuba's 64 mu; both integrated numerically
+ *                   from the microfacet model (microfacet.c) when the scene is built
+ *   sampling        specular with probability (1 - T) w against T (1 - w), pdf the mixture
+ */
+#include "lobes.h"
+
+/* d'Eon and Irving's fit of the hemispherical Fresnel reflectance (as in Mitsuba) */
+static double fresnel_diffuse_reflectance(double eta) {
+    if (eta < 1.0) return -1.4399 * eta * eta + 0.7099 * eta + 0.6681 + 0.0636 / eta;
+    double i1 = 1.0 / eta, i2 = i1 * i1, i3 = i2 * i1, i4 = i3 * i1, i5 = i4 * i1;
+    return 0.919317 - 3.4793 * i1 + 6.75335 * i2 - 7.80989 * i3 + 4.98554 * i4 - 1.36881 * i5;
+}
+
+static double table(const tr_material *m, double cos_theta) {
+    double x = tr_clamp(cos_theta, 0.0, 1.0) * (TR_ROUGH_TABLE - 1);
+    int i = (int)x;
+    if (i > TR_ROUGH_TABLE - 2) i = TR_ROUGH_TABLE - 2;
+    double f = x - i;
+    return m->ext_trans[i] * (1.0 - f) + m->ext_trans[i + 1] * f;
+}
+
+void tr_plastic_commit(tr_material *m) {
+    if (m->type == TR_MAT_PLASTIC) {
+        m->fdr = fresnel_diffuse_reflectance(1.0 / m->ior);
+        return;
+    }
+    if (m->type != TR_MAT_ROUGH_PLASTIC) return;
+    tr_microfacet d = tr_mf_of(m);
+    double acc = 0.0;
+    for (int i = 0; i < TR_ROUGH_TABLE; ++i) {
+        double mu = fmax(1e-6, (double)i / (TR_ROUGH_TABLE - 1));
+        vec3 wi = v3(sqrt(fmax(0.0, 1.0 - mu * mu)), 0.0, mu);
+        m->ext_trans[i] = tr_mf_transmittance(d, wi, m->ior);
+        acc += tr_mf_reflectance(d, wi, 1.0 / m->ior) * mu;
+    }
+    m->fdr = 2.0 * acc / TR_ROUGH_TABLE;
+}
+
+static vec3 base(const tr_material *m, vec3 rho) {
+    vec3 r;
+    r.x = rho.x / (1.0 - (m->nonlinear ? rho.x * m->fdr : m->fdr));
+    r.y = rho.y / (1.0 - (m->nonlinear ? rho.y * m->fdr : m->fdr));
+    r.z = rho.z / (1.0 - (m->nonlinear ? rho.z * m->fdr : m->fdr));
+    return r;
+}
+
+/* the coat's transmittance toward a direction of cosine c */
+static double coat_t(const tr_material *m, double c) {
+    return m->type == TR_MAT_PLASTIC ? 1.0 - tr_fresnel_signed(c, m->ior) : table(m, c);
+}
+
+static double prob_specular(const tr_material *m, double co) {
+    double t = coat_t(m, co);
+    double ps = (1.0 - t) * m->spec_weight, pd = t * (1.0 - m->spec_weight);
+    return ps + pd > 0.0 ? ps / (ps + pd) : 0.0;
+}
+
+vec3 tr_plastic_eval(const tr_material *m, vec3 rho, vec3 lo, vec3 li) {
+    if (!(lo.z > 0.0) || !(li.z > 0.0)) return v3(0, 0, 0);
+    double inv_eta2 = 1.0 / (m->ior * m->ior);
+    vec3 f = v3_scale(base(m, rho), TR_INV_PI * inv_eta2 * coat_t(m, lo.z) * coat_t(m, li.z) * li.z);
+    if (m->type == TR_MAT_ROUGH_PLASTIC) {
+        vec3 h = v3_normalize(v3_add(lo, li));
+        tr_microfacet d = tr_mf_of(m);
+        double s = tr_fresnel_signed(v3_dot(lo, h), m->ior) * tr_mf_d(d, h) * tr_mf_g1(d, lo, h) *
+                   tr_mf_g1(d, li, h) / (4.0 * lo.z);
+        f = v3_add(f, v3_scale(m->specular, s));
+    }
+    return f;
+}
+
+double tr_plastic_pdf(const tr_material *m, vec3 lo, vec3 li) {
+    if (!(lo.z > 0.0) || !(li.z > 0.0)) return 0.0;
+    double ps = prob_specular(m, lo.z);
+    double p = (1.0 - ps) * li.z * TR_INV_PI;
+    if (m->type == TR_MAT_ROUGH_PLASTIC) {
+        vec3 h = v3_normalize(v3_add(lo, li));
+        double dl = v3_dot(li, h);
+        if (dl > 0.0) p += ps * tr_mf_d(tr_mf_of(m), h) * h.z / (4.0 * dl);
+    }
+    return p;
+}
+
+int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double u1, double u2, vec3 *li,
+                      vec3 *weight, double *pdf, int *delta) {
+    if (!(lo.z > 0.0)) return 0;
+    double ps = prob_specular(m, lo.z);
+    *delta = 0;
+    if (u0 < ps) {
+        if (m->type == TR_MAT_PLASTIC) {
+            *li = v3(-lo.x, -lo.y, lo.z);
+            *weight = v3_scale(m->specular, tr_fresnel_signed(lo.z, m->ior) / ps);
+            *pdf = 0.0;
+            *delta = 1;
+            return 1;
+        }
+        vec3 h = tr_mf_sample(tr_mf_of(m), u1, u2);
+        double dl = v3_dot(lo, h);
+        if (!(dl > 0.0)) return 0;
+        *li = v3_sub(v3_scale(h, 2.0 * dl), lo);
+    } else {
+        double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
+        *li = v3(r * cos(phi), r * sin(phi), sqrt(fmax(0.0, 1.0 - u1)));
+    }
+    if (!(li->z > 0.0)) return 0;
+    *pdf = tr_plastic_pdf(m, lo, *li);
+    if (!(*pdf > 0.0)) return 0;
+    *weight = v3_scale(tr_plastic_eval(m, rho, lo, *li), 1.0 / *pdf);
+    return 1;
+}
