@@ -78,13 +78,30 @@ def envmap_scene() -> T.Scene:
                    render=T.RenderSettings(max_depth=6, integrator="path"))
 
 
+def coated_scene() -> T.Scene:
+    """The coated and rough materials: smooth and rough plastic, rough glass, Beckmann metal,
+    on a floor under a sky and a point light."""
+    quad = G.quads([[(-5, -5, 0.0), (5, -5, 0.0), (5, 5, 0.0), (-5, 5, 0.0)]])
+    mats = [T.PlasticMaterial(diffuse_reflectance=(0.1, 0.27, 0.36), int_ior=1.9),
+            T.RoughPlasticMaterial(alpha=0.15, distribution="beckmann", diffuse_reflectance=(0.6, 0.3, 0.1), nonlinear=True),
+            T.RoughDielectricMaterial(alpha=0.2, int_ior=1.5),
+            T.RoughConductorMaterial(alpha=0.25, distribution="beckmann", eta=(0.2, 0.92, 1.1), k=(3.9, 2.45, 2.14))]
+    objs = [T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.DiffuseMaterial(reflectance=(0.5, 0.5, 0.5)))]
+    objs += [T.Object(shape=T.Sphere(center=(-1.65 + 1.1 * i, 0, 0.5), radius=0.5), material=m) for i, m in enumerate(mats)]
+    return T.Scene(name="coated-rough", camera=T.PerspectiveCamera(position=(0, -5, 2), look_at=(0, 0, 0.45), fov=38),
+                   background=T.ConstantBackground(color=(0.5, 0.6, 0.8)), objects=objs,
+                   lights=[T.PointLight(position=(2.0, -3.0, 4.0), intensity=40.0)],
+                   render=T.RenderSettings(max_depth=6, integrator="path"))
+
+
 def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int]]:
     mats = tracer.builtin("materials")
     mats.render.max_depth = 6
     corn = tracer.builtin("cornell-pbr")
     scale = 1 if quick else 2    # the full run doubles the image sizes
     out = [(point_light_scene(), 48, 32, 128), (spot_light_scene(), 48, 32, 128), (mats, 64, 36, 256), (corn, 40, 40, 256),
-           (mesh_scene(), 48, 32, 128), (envmap_scene(), 48, 32, 256)]
+           (mesh_scene(), 48, 32, 128), (envmap_scene(), 48, 32, 256),
+           (coated_scene(), 64, 36, 256)]
     return [(s, w * scale, h * scale, spp) for s, w, h, spp in out]
 
 

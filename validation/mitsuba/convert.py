@@ -56,8 +56,22 @@ def _bsdf(m, path: str) -> dict:
         b = {"type": "conductor", "eta": rgb(m.eta), "k": rgb(m.k), "specular_reflectance": rgb(m.specular_reflectance)}
         return {"type": "twosided", "bsdf": b} if m.two_sided else b
     if isinstance(m, T.RoughConductorMaterial):
-        b = {"type": "roughconductor", "distribution": "ggx", "alpha": float(m.alpha), "eta": rgb(m.eta), "k": rgb(m.k),
-             "specular_reflectance": rgb(m.specular_reflectance)}
+        b = {"type": "roughconductor", "distribution": m.distribution, "alpha": float(m.alpha), "eta": rgb(m.eta),
+             "k": rgb(m.k), "specular_reflectance": rgb(m.specular_reflectance)}
+        return {"type": "twosided", "bsdf": b} if m.two_sided else b
+    if isinstance(m, T.RoughDielectricMaterial):
+        return {"type": "roughdielectric", "distribution": m.distribution, "alpha": float(m.alpha),
+                "int_ior": float(m.int_ior), "ext_ior": float(m.ext_ior),
+                "specular_reflectance": rgb(m.specular_reflectance),
+                "specular_transmittance": rgb(m.specular_transmittance)}
+    if isinstance(m, (T.PlasticMaterial, T.RoughPlasticMaterial)):
+        if not isinstance(m.diffuse_reflectance, tuple):
+            raise NotConvertible(f"{path}.diffuse_reflectance: textures are not converted (use an RGB value)")
+        b = {"type": m.type, "diffuse_reflectance": rgb(m.diffuse_reflectance),
+             "specular_reflectance": rgb(m.specular_reflectance), "int_ior": float(m.int_ior),
+             "ext_ior": float(m.ext_ior), "nonlinear": bool(m.nonlinear)}
+        if isinstance(m, T.RoughPlasticMaterial):
+            b.update(distribution=m.distribution, alpha=float(m.alpha))
         return {"type": "twosided", "bsdf": b} if m.two_sided else b
     if isinstance(m, T.DielectricMaterial):
         return {"type": "dielectric", "int_ior": float(m.int_ior), "ext_ior": float(m.ext_ior),
