@@ -122,3 +122,31 @@ def test_plastic_mirror_lobe():
     p = F * sw / (F * sw + (1 - F) * (1 - sw))
     assert abs(delta.mean() - p) < 4 * math.sqrt(p * (1 - p) / len(pdf))
     assert np.allclose(w[delta], F / p)
+
+
+def test_mask_passes_paths_through_as_mitsuba_does():
+    """Mitsuba 3.9 renders (measured): a camera ray through a fully transparent mask sees the
+    environment at full weight (the null lobe is a delta for MIS), half of it at opacity 0.5,
+    and the pass-through is a path vertex: at max_depth 2 a floor seen through the mask gets
+    no direct light (its shadow rays are blocked by the mask too)."""
+    import tracer
+    quad = T.TriangleMesh(positions=np.array([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], np.float32),
+                          faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32))
+    black = T.DiffuseMaterial(reflectance=(0.0, 0.0, 0.0))
+
+    def scene(opacity, floor):
+        objs = [T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.MaskMaterial(opacity=opacity, material=black),
+                         transform=(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1.0, 0, 0, 0, 1))]
+        if floor:
+            objs.append(T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.DiffuseMaterial(reflectance=(0.5,) * 3),
+                                 transform=(5, 0, 0, 0, 0, 5, 0, 0, 0, 0, 5, 0, 0, 0, 0, 1)))
+        s = T.Scene(objects=objs, background=T.ConstantBackground(color=(1.0, 1.0, 1.0)),
+                    camera=T.PerspectiveCamera(position=(0, 0, 5), look_at=(0, 0, 0), up=(0, 1, 0), fov=10))
+        s.render.integrator, s.render.sampler = "path", "independent"
+        return s
+    for opacity, want in ((0.0, 1.0), (0.5, 0.5)):
+        r = tracer.render(scene(opacity, False), width=2, height=2, spp=4000, max_depth=2)
+        assert abs(r.image.mean() - want) < 0.02, (opacity, r.image.mean())
+    assert tracer.render(scene(0.0, True), width=2, height=2, spp=64, max_depth=2).image.max() == 0.0
+    lit = tracer.render(scene(0.0, True), width=2, height=2, spp=4000, max_depth=4).image.mean()
+    assert abs(lit - 0.5) < 0.03, lit

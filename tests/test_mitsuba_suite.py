@@ -19,7 +19,9 @@ needs_suite = pytest.mark.skipif(SUITE is None, reason="shared/mitsuba-tests is 
 PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/test_orthographic_path.xml",
            "instancing/test_instancing_path.xml", "infinite_mirrors/scene_path.xml",
            "bsdf_spheres/test_textured_diffuse_path.xml", "bsdf_spheres/test_roughdielectric_path.xml",
-           "bsdf_spheres/test_roughplastic_linear_path.xml", "bsdf_spheres/test_roughplastic_nonlinear_path.xml"]
+           "bsdf_spheres/test_roughplastic_linear_path.xml", "bsdf_spheres/test_roughplastic_nonlinear_path.xml",
+           "bsdf_spheres/test_pointlight_path.xml"]   # sphere_grid: every material kind, a mask; the other three
+                                                      # sphere_grid scenes run in the full suite
 
 
 @needs_suite

@@ -1,7 +1,8 @@
 /* bsdf.h: physically based materials, with sample / eval / pdf designed together.
  *
  * Conventions follow Mitsuba 3 (so the validation can compare like with like):
- *   eval(wo, wi) returns f(wo, wi) |cos theta_i|, the BSDF times the cosine;
+ *   eval(wo, wi) returns f(wo, wi) |cos theta_i|, the BSDF times the cosine (times a
+ *   mask's opacity);
  *   sample returns wi, its pdf (solid angle) and weight = eval / pdf;
  *   radiance crossing a dielectric interface is scaled by 1 / eta^2;
  *   "diffuse" is rho / pi; one-sided materials are black from behind, two-sided ones
@@ -19,6 +20,7 @@ typedef struct {
     double pdf;  /* solid-angle pdf; 0 for delta lobes */
     int delta;   /* 1 for a specular (delta) lobe */
     double eta;  /* relative index crossed (1 for reflection): Russian roulette uses it */
+    int null;    /* 1: a mask let the path through (wi = -wo, weight 1) */
 } tr_bsdf_sample;
 
 int tr_material_is_pbr(const tr_material *m);
@@ -31,6 +33,9 @@ vec3 tr_bsdf_eval(const tr_scene *s, const tr_material *m, const tr_hit *hit, ve
 double tr_bsdf_pdf(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
 int tr_bsdf_draw(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
                    double u1, double u2, tr_bsdf_sample *out);
+/* The surface's own lobes, a mask's opacity ignored (Whitted's deterministic branches). */
+int tr_bsdf_draw_surface(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
+                         double u1, double u2, tr_bsdf_sample *out);
 
 /* Building blocks (also probed by the tests). */
 void tr_frame(vec3 n, vec3 *s, vec3 *t);

@@ -30,7 +30,7 @@
 #define K_OBJECT 45
 /* materials: type color_texture ambient diffuse | specular[3] shininess |
  *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] |
- *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | unused */
+ *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | opacity texture + 1 */
 #define K_MATERIAL 31
 /* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image | wrap | filter */
 #define K_TEXTURE 14
@@ -486,6 +486,8 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         m->distribution = (int32_t)r[27];
         m->nonlinear = r[28] != 0.0;
         m->spec_weight = r[29];
+        m->opacity_texture = (int32_t)r[30] - 1;
+        if (!err && m->opacity_texture >= 0) err = check_index(r[30] - 1, s->n_textures, "material opacity texture", i);
         if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_ROUGH_PLASTIC)) {
             PyErr_Format(PyExc_ValueError, "material %d: unknown type %d", i, m->type);
             err = -1;
@@ -1148,6 +1150,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         mat.distribution = (int32_t)r[27];
         mat.nonlinear = r[28] != 0.0;
         mat.spec_weight = r[29];
+        mat.opacity_texture = -1;
         tr_material_commit(&mat);
         tr_texture tex;
         memset(&tex, 0, sizeof tex);

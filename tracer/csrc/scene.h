@@ -112,6 +112,7 @@ typedef struct {
      * and the rough coat's external transmittance at cos theta = i / (TR_ROUGH_TABLE - 1) */
     int32_t nonlinear;
     double spec_weight, fdr;
+    int32_t opacity_texture; /* mask: its opacity texture (luminance), -1 for an opaque surface */
     double ext_trans[TR_ROUGH_TABLE];
 } tr_material;
 

@@ -338,10 +338,20 @@ def _ior(ctx: _Ctx, p, name: str, default: float) -> float:
 
 def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     typ = p["_type"]
-    textured = {"diffuse": ("reflectance",), "plastic": ("diffuse_reflectance",),
+    textured = {"diffuse": ("reflectance",), "plastic": ("diffuse_reflectance",), "mask": ("opacity",),
                 "roughplastic": ("diffuse_reflectance",), "roughconductor": ("alpha", "alpha_u", "alpha_v"),
                 "roughdielectric": ("alpha", "alpha_u", "alpha_v")}
-    _only(ctx, p, ("bsdf",) if typ == "twosided" else (), textured.get(typ, ()))
+    _only(ctx, p, ("bsdf",) if typ in ("twosided", "mask") else (), textured.get(typ, ()))
+    if typ == "mask":
+        inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
+        if len(inner) != 1:
+            raise ctx.err(p["_el"], "mask needs exactly one nested bsdf")
+        nested = _bsdf(ctx, inner[0], two_sided)
+        if isinstance(nested, T.MaskMaterial):
+            raise ctx.err(inner[0]["_el"], "a mask inside a mask is not supported")
+        op = p.get("opacity", 0.5)
+        opacity = _texture(ctx, op) if isinstance(op, dict) else float(op[0] if isinstance(op, tuple) else op)
+        return T.MaskMaterial(opacity=opacity, material=nested)
     if typ == "twosided":
         inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
         if not inner:

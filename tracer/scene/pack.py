@@ -111,7 +111,7 @@ def pack_scene(scene: T.Scene) -> Packed:
         if id(m) in mat_index:
             return mat_index[id(m)]
         row = np.zeros(K_MATERIAL)
-        row[0] = MATERIAL[m.type]
+        row[0] = MATERIAL.get(m.type, 0)
         if isinstance(m, T.PhongMaterial):
             row[1] = texture(m.color)
             row[2], row[3] = m.ambient, m.diffuse
@@ -141,6 +141,10 @@ def pack_scene(scene: T.Scene) -> Packed:
             # Mitsuba's specular sampling weight: mean specular / (mean diffuse + mean specular)
             d_mean, s_mean = _mean_color(m.diffuse_reflectance), float(np.mean(m.specular_reflectance))
             row[29] = s_mean / (d_mean + s_mean) if d_mean + s_mean > 0 else 0.5
+        elif isinstance(m, T.MaskMaterial):
+            row = materials[material(m.material)].copy()
+            op = m.opacity if not isinstance(m.opacity, (int, float)) else (float(m.opacity),) * 3
+            row[30] = texture(op) + 1          # 0: no mask
         materials.append(row)
         mat_index[id(m)] = len(materials) - 1
         return mat_index[id(m)]

@@ -254,10 +254,27 @@ class RoughPlasticMaterial:
     two_sided: bool = param(False, "reflect on both sides")
 
 
+SurfaceMaterial = Union[DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
+                        RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial]
+
+
+@dataclass
+class MaskMaterial:
+    """Cut-out opacity over a physically based material (Mitsuba's `mask`): the surface is
+    there with probability opacity (a value or a texture's luminance) and otherwise the path
+    passes straight through, as a delta vertex of its own (Mitsuba 3 counts it against
+    max_depth); shadow rays are blocked by the surface whatever its opacity, as in Mitsuba's
+    path integrator (both checked against Mitsuba 3.9 renders)."""
+    type: Literal["mask"] = param("mask", "material kind")
+    opacity: Union[float, Texture] = param(0.5, "probability that the surface is there (or a texture)",
+                                           ge=0.0, le=1.0)
+    material: SurfaceMaterial = required("the material where the surface is there")
+
+
 PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial)
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, MaskMaterial)
 Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial]
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, MaskMaterial]
 
 
 # --------------------------------------------------------------------------- shapes

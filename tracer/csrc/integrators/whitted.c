@@ -63,7 +63,7 @@ static vec3 trace(const tr_scene *s, tr_ray ray, const tr_integrator_settings *s
                 if ((branch == 0 && !(F > 0.0)) || (branch == 1 && !(F < 1.0))) continue;
             }
             double u0 = branch == 0 ? 0.0 : 1.0 - 1e-12;
-            if (!tr_bsdf_draw(s, m, &hit, wo, u0, 0.5, 0.5, &bs)) continue;
+            if (!tr_bsdf_draw_surface(s, m, &hit, wo, u0, 0.5, 0.5, &bs)) continue;
             vec3 w = m->type == TR_MAT_DIELECTRIC ? v3_scale(bs.weight, branch == 0 ? F : 1.0 - F) : bs.weight;
             vec3 ww = v3_mul(weight, w);
             if (!(v3_max_comp(ww) > set->min_contribution)) continue;

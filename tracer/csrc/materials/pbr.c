@@ -105,7 +105,47 @@ static double rough_conductor_pdf(const tr_material *m, vec3 wo, vec3 wi) {
     return tr_mf_d(tr_mf_of(m), h) * h.z / (4.0 * dot);
 }
 
+/* a mask's opacity at the hit (1 for unmasked materials) */
+static double opacity(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
+    if (m->opacity_texture < 0) return 1.0;
+    vec3 c = tr_texture_eval(sc, m->opacity_texture, hit->u, hit->v);
+    return tr_clamp(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z, 0.0, 1.0);
+}
+
+static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
+static double bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
+
 vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
+    double a = opacity(sc, m, hit);
+    return a > 0.0 ? v3_scale(bsdf_eval(sc, m, hit, wo, wi), a) : v3(0, 0, 0);
+}
+
+double tr_bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
+    double a = opacity(sc, m, hit);
+    return a > 0.0 ? a * bsdf_pdf(sc, m, hit, wo, wi) : 0.0;
+}
+
+/* Mitsuba's mask: with probability 1 - opacity the path goes straight on (a "null" vertex:
+ * weight 1, a delta lobe for MIS, and a vertex that counts against max_depth: all three as
+ * Mitsuba 3 renders it); otherwise the material's own sample, its pdf times the opacity. */
+int tr_bsdf_draw(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, double u0, double u1,
+                 double u2, tr_bsdf_sample *out) {
+    double a = opacity(sc, m, hit);
+    if (a < 1.0 && u0 >= a) {
+        out->wi = v3_neg(wo);
+        out->weight = v3(1, 1, 1);
+        out->pdf = 0.0;
+        out->delta = 1;
+        out->eta = 1.0;
+        out->null = 1;
+        return 1;
+    }
+    if (!tr_bsdf_draw_surface(sc, m, hit, wo, a < 1.0 ? u0 / a : u0, u1, u2, out)) return 0;
+    out->pdf *= a;
+    return 1;
+}
+
+static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
     vec3 n, s, t;
     if (!local_frame(m, hit, wo, &n, &s, &t)) return v3(0, 0, 0);
     vec3 lo = to_local(wo, s, t, n), li = to_local(wi, s, t, n);
@@ -130,7 +170,7 @@ vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, v
     }
 }
 
-double tr_bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
+static double bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
     (void)sc;
     vec3 n, s, t;
     if (!local_frame(m, hit, wo, &n, &s, &t)) return 0.0;
@@ -145,9 +185,10 @@ double tr_bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, 
     }
 }
 
-int tr_bsdf_draw(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
-                   double u1, double u2, tr_bsdf_sample *out) {
+int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
+                         double u1, double u2, tr_bsdf_sample *out) {
     vec3 n, s, t;
+    out->null = 0;
     if (!local_frame(m, hit, wo, &n, &s, &t)) return 0;
     vec3 lo = to_local(wo, s, t, n);
     out->delta = 0;
