@@ -20,7 +20,7 @@ PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/t
            "instancing/test_instancing_path.xml", "infinite_mirrors/scene_path.xml",
            "bsdf_spheres/test_textured_diffuse_path.xml", "bsdf_spheres/test_roughdielectric_path.xml",
            "bsdf_spheres/test_roughplastic_linear_path.xml", "bsdf_spheres/test_roughplastic_nonlinear_path.xml",
-           "bsdf_spheres/test_pointlight_path.xml"]   # sphere_grid: every material kind, a mask; the other three
+           "bsdf_spheres/test_pointlight_path.xml", "texture_interp/test_texture_interp_direct.xml"]   # sphere_grid: every material kind, a mask; the other three
                                                       # sphere_grid scenes run in the full suite
 
 
@@ -110,9 +110,10 @@ def test_cli_renders_xml_with_defines(tmp_path):
     spec = oiio.ImageInput.open(str(out)).spec()
     assert (spec.width, spec.height, spec.get_int_attribute("tracer:spp")) == (6, 6, 3)
     gauss = tmp_path / "g.xml"
-    gauss.write_text(xml.read_text().replace('<rfilter type="box"/>', ""))
+    gauss.write_text(xml.read_text().replace('<rfilter type="box"/>', '<rfilter type="tent"/>'))
     g = subprocess.run([sys.executable, "-m", "tracer", "render", str(gauss)], capture_output=True, text=True)
-    assert g.returncode == 2 and "Mitsuba's default is a Gaussian" in g.stderr
+    assert g.returncode == 2 and "only the box and gaussian pixel filters" in g.stderr
+    assert tracer.load_scene(str(xml).replace("d.xml", "d.xml")).render.pixel_filter == "box"
     bad = subprocess.run([sys.executable, "-m", "tracer", "render", "card", "-D", "x=1"], capture_output=True, text=True)
     assert bad.returncode == 2 and "-D applies to Mitsuba XML scenes only" in bad.stderr
 

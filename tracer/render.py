@@ -173,6 +173,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     if threads < 1:
         raise ValueError(f"threads must be >= 1, got {threads}")
     camera = pack_camera(sc.camera, width, height)
+    filter_stddev = float(rs.filter_stddev) if rs.pixel_filter == "gaussian" else 0.0
 
     # the C core indexes the full image; np.zeros/np.empty pages outside a region are never touched
     win = region or (0, 0, width, height)
@@ -201,7 +202,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         x0, y0, x1, y1 = tile
         return _core.render_tile(compiled.handle, camera, width, height, x0, y0, x1, y1, spp, begin, end,
                                  seed, integ | (SAMPLERS[sampler] << 8), max_depth, min_contribution, mean, m2, bufs["depth"],
-                                 bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth)
+                                 bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth, filter_stddev)
 
     cancelled = False
     done = 0

@@ -25,6 +25,7 @@ typedef struct {
     int32_t max_depth;       /* recursive bounces after the eye ray (0: none) */
     double min_contribution; /* stop a branch once its weight's max <= this */
     int32_t rr_depth;        /* path: Russian roulette from this depth on */
+    double filter_stddev;    /* pixel filter: 0 box (one pixel), > 0 Mitsuba's truncated Gaussian */
 } tr_integrator_settings;
 
 /* The sample's random numbers: stratified for the dimensions of the first

@@ -628,13 +628,17 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     memset(&job, 0, sizeof job);
     unsigned long long seed;
     int integrator, max_depth, rr_depth = 1 << 30;
-    double min_contribution;
+    double min_contribution, filter_stddev = 0.0;
     unsigned int spp, begin, end;
-    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO|i", &cap, &camera, &job.width, &job.height,
+    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO|id", &cap, &camera, &job.width, &job.height,
                           &job.x0, &job.y0, &job.x1, &job.y1, &spp, &begin, &end, &seed,
                           &integrator, &max_depth, &min_contribution, &mean, &m2, &depth, &normal,
-                          &albedo, &object, &cancel, &rr_depth))
+                          &albedo, &object, &cancel, &rr_depth, &filter_stddev))
         return NULL;
+    if (!(filter_stddev >= 0.0 && filter_stddev <= 16.0)) {
+        PyErr_SetString(PyExc_ValueError, "render_tile: the pixel filter's stddev must be in [0, 16]");
+        return NULL;
+    }
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
     if (job.width <= 0 || job.height <= 0 || job.x0 < 0 || job.y0 < 0 || job.x1 > job.width ||
@@ -661,6 +665,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     job.settings.max_depth = max_depth;
     job.settings.min_contribution = min_contribution;
     job.settings.rr_depth = rr_depth;
+    job.settings.filter_stddev = filter_stddev;
     Py_ssize_t npx = (Py_ssize_t)job.width * job.height;
     buffer bmean = {0}, bm2 = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0};
     int err = get_buffer(mean, &bmean, 4, 3 * npx, 0, 1, "mean");

@@ -3,6 +3,39 @@
 
 #include "camera.h"
 
+/* Mitsuba's Gaussian pixel filter: f(x) = max(0, exp(-x^2 / 2 s^2) - exp(-r^2 / 2 s^2)) on
+ * [-r, r], r = 4 s, separable.  Mitsuba splats samples spread uniformly over the image to
+ * every pixel within r and divides by the summed weights, so a pixel's value is
+ * int f(x - c) L(x) dx / int f(x - c) dx over the image; drawing x from f restricted to the
+ * image (inverse CDF) and averaging L(x) has the same expectation. */
+static double gauss_cdf(double x, double s, double r) {
+    double k = s * sqrt(0.5 * TR_PI), bias = exp(-r * r / (2.0 * s * s)), q = 1.0 / (s * sqrt(2.0));
+    return k * (erf(x * q) + erf(r * q)) - bias * (x + r);
+}
+
+static double gauss_pdf(double x, double s, double r) {
+    return fmax(0.0, exp(-x * x / (2.0 * s * s)) - exp(-r * r / (2.0 * s * s)));
+}
+
+/* offset from the pixel centre in [lo, hi] (inside [-r, r]) with density f, from u in [0, 1) */
+static double filter_offset(double u, double s, double lo, double hi) {
+    double r = 4.0 * s;
+    double c0 = gauss_cdf(lo, s, r), c1 = gauss_cdf(hi, s, r);
+    double target = c0 + u * (c1 - c0);
+    double a = lo, b = hi, x = 0.5 * (lo + hi);
+    for (int it = 0; it < 60; ++it) {
+        double fx = gauss_cdf(x, s, r) - target;
+        if (fx > 0.0) b = x;
+        else a = x;
+        double d = gauss_pdf(x, s, r);
+        double nx = d > 0.0 ? x - fx / d : 0.5 * (a + b);
+        if (!(nx > a && nx < b)) nx = 0.5 * (a + b); /* Newton, safeguarded by bisection */
+        if (fabs(nx - x) < 1e-12) return nx;
+        x = nx;
+    }
+    return x;
+}
+
 vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job, int32_t px,
                       int32_t py, uint32_t index, tr_aov *aov) {
     uint64_t pixel = (uint64_t)py * (uint64_t)job->width + (uint64_t)px;
@@ -17,6 +50,12 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
     double sx, sy, lu = 0.5, lv = 0.5;
     tr_sampler_2d(&smp, 0, 0, 1, &sx, &sy);
     if (cam->aperture_radius > 0.0) tr_sampler_2d(&smp, 1, 0, 1, &lu, &lv);
+    double fs = job->settings.filter_stddev;
+    if (fs > 0.0) {
+        double r = 4.0 * fs;
+        sx = 0.5 + filter_offset(sx, fs, fmax(-r, -(px + 0.5)), fmin(r, job->width - (px + 0.5)));
+        sy = 0.5 + filter_offset(sy, fs, fmax(-r, -(py + 0.5)), fmin(r, job->height - (py + 0.5)));
+    }
     double x = 2.0 * (px + sx) / job->width - 1.0;
     double y = 1.0 - 2.0 * (py + sy) / job->height;
     tr_ray ray = tr_camera_ray(cam, x, y, lu, lv);

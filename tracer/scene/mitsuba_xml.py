@@ -533,20 +533,21 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
     _only(ctx, p, ("film", "sampler"))
     film = next((c for c in p.get("_children", []) if c["_tag"] == "film"), {})
     samp = next((c for c in p.get("_children", []) if c["_tag"] == "sampler"), {})
+    pixel_filter, stddev = "gaussian", 0.5          # Mitsuba's default: a Gaussian of stddev 0.5 px
     for c in film.get("_children", []) if film else []:
-        if c["_tag"] != "rfilter" or c["_type"] != "box":
-            raise ctx.err(c["_el"], f"<{c['_tag']} type=\"{c['_type']}\">: only the box pixel filter is supported")
+        if c["_tag"] != "rfilter" or c["_type"] not in ("box", "gaussian"):
+            raise ctx.err(c["_el"], f"<{c['_tag']} type=\"{c['_type']}\">: only the box and gaussian pixel "
+                                    "filters are supported")
+        pixel_filter, stddev = c["_type"], float(c.get("stddev", 0.5))
+        if pixel_filter == "box" and float(c.get("radius", 0.5)) != 0.5:
+            raise ctx.err(c["_el"], "a box filter of a radius other than half a pixel is not supported")
     if film and film.get("_type") != "hdrfilm":
         raise ctx.err(film["_el"], f"unsupported film {film['_type']!r}")
-    if not film or not any(c["_tag"] == "rfilter" for c in film.get("_children", [])):
-        # Mitsuba's default pixel filter is a Gaussian (stddev 0.5 px); we render with a box
-        raise ctx.err(film["_el"] if film else p["_el"], "the film has no <rfilter>: Mitsuba's default is a "
-                      "Gaussian, which is not supported; add <rfilter type=\"box\"/>")
     if samp and samp.get("_type") not in ("independent", None):
         raise ctx.err(samp["_el"], f"sampler {samp['_type']!r}: only independent is supported")
     w, h = int(film.get("width", 768)), int(film.get("height", 576))
     scene.render = T.RenderSettings(width=w, height=h, spp=int(samp.get("sample_count", 4)), integrator="path",
-                                    sampler="independent")
+                                    sampler="independent", pixel_filter=pixel_filter, filter_stddev=stddev)
     if p["_type"] == "perspective":
         axis = p.get("fov_axis", "x")
         if "fov" in p:

@@ -756,6 +756,10 @@ class RenderSettings:
     sampler: Literal["stratified", "independent"] = param(
         "stratified", "stratified: jittered strata per pixel, lens and light; independent: i.i.d. "
         "uniform samples (for statistical tests against references)")
+    pixel_filter: Literal["box", "gaussian"] = param(
+        "box", "box: each pixel averages its own area; gaussian: Mitsuba's truncated Gaussian "
+        "(radius 4 stddev), the weighted average over neighbouring pixels' areas")
+    filter_stddev: float = param(0.5, "gaussian: standard deviation", unit="px", gt=0.0, le=4.0)
 
 
 @dataclass
