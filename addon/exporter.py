@@ -15,10 +15,15 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                rectangle): a one-sided emitting quad of radiance power / (pi area)
   materials    Principled BSDF: transmission > 0.5 -> dielectric (IOR); metallic > 0.5 ->
                conductor (roughness^2 as GGX alpha, base colour as specular reflectance);
-               else diffuse (base colour); emission strength > 0 -> an area emitter.  Anything
-               else falls back to a grey diffuse, with a warning.
+               else diffuse (base colour, or an Image Texture node linked to it: its pixels,
+               sRGB decoded unless the image is float or Non-Color, on the active UV map;
+               Closest interpolation -> nearest, Linear -> bilinear; Repeat/Extend/Mirror);
+               emission strength > 0 -> an area emitter.  Anything else falls back to a grey
+               diffuse, with a warning.
   world        the Background node's colour times strength (or world.color) as a constant
-               background
+               background; an Environment Texture (equirectangular) linked to its colour,
+               directly or through a Mapping node's Z rotation, as an importance-sampled
+               envmap in Blender's layout
 Every fallback is added to ExportContext.warnings; nothing is dropped silently.
 """
 from __future__ import annotations
@@ -36,6 +41,7 @@ class ExportContext:
     warnings: list[str] = field(default_factory=list)
     meshes: dict = field(default_factory=dict)        # mesh key -> TriangleMesh (shared by instances)
     materials: dict = field(default_factory=dict)     # material name -> (material, emission or None)
+    images: dict = field(default_factory=dict)        # image name -> linear RGB pixels (top row first)
 
     def warn(self, msg: str) -> None:
         if msg not in self.warnings:
@@ -46,12 +52,12 @@ def _matrix(m) -> np.ndarray:
     return np.array([list(row) for row in m], dtype=np.float64)
 
 
-def export_mesh(ctx: ExportContext, obj_eval) -> T.TriangleMesh | None:
+def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False) -> T.TriangleMesh | None:
     # objects without modifiers that use the same mesh datablock (linked duplicates, collection
     # and geometry-nodes instances) share one exported mesh; modified objects get their own
     orig = obj_eval.original
     shared = obj_eval.type == "MESH" and len(orig.modifiers) == 0 and orig.data is not None
-    key = ("mesh", orig.data.name_full) if shared else ("object", orig.name_full)
+    key = ("mesh", orig.data.name_full, uvs) if shared else ("object", orig.name_full, uvs)
     if key in ctx.meshes:
         return ctx.meshes[key]
     mesh = obj_eval.to_mesh()
@@ -72,7 +78,24 @@ def export_mesh(ctx: ExportContext, obj_eval) -> T.TriangleMesh | None:
             normals = np.empty(nv * 3, np.float32)
             mesh.vertex_normals.foreach_get("vector", normals)
             normals = normals.reshape(-1, 3)
-        tm = T.TriangleMesh(positions=pos.reshape(-1, 3), faces=tri.reshape(-1, 3).astype(np.uint32), normals=normals)
+        uv_layer = mesh.uv_layers.active
+        if uv_layer is not None and uvs:
+            # texture coordinates are per face corner: one vertex per triangle corner (no welding;
+            # only for objects whose material samples a texture)
+            loops = np.empty(nt * 3, np.int32)
+            mesh.loop_triangles.foreach_get("loops", loops)
+            uv = np.empty(len(mesh.loops) * 2, np.float32)
+            uv_layer.data.foreach_get("uv", uv)
+            corner_n = None
+            if normals is not None:
+                corner_n = np.empty(len(mesh.loops) * 3, np.float32)
+                mesh.corner_normals.foreach_get("vector", corner_n)
+                corner_n = corner_n.reshape(-1, 3)[loops]
+            tm = T.TriangleMesh(positions=pos.reshape(-1, 3)[tri], faces=np.arange(nt * 3, dtype=np.uint32).reshape(-1, 3),
+                                normals=corner_n, uvs=uv.reshape(-1, 2)[loops])
+        else:
+            tm = T.TriangleMesh(positions=pos.reshape(-1, 3), faces=tri.reshape(-1, 3).astype(np.uint32),
+                                normals=normals)
     finally:
         obj_eval.to_mesh_clear()
     ctx.meshes[key] = tm
@@ -92,6 +115,51 @@ def _socket(node, name, default):
         return float(v)
 
 
+def image_pixels(ctx: ExportContext, img) -> np.ndarray:
+    """An image datablock's pixels as linear RGB, top row first: Blender's pixels run from the
+    bottom row and hold byte images in their colour space (decoded here when it is sRGB)."""
+    if img.name_full in ctx.images:
+        return ctx.images[img.name_full]
+    w, h = img.size
+    if w == 0 or h == 0:
+        raise ValueError(f"image {img.name!r}: no pixels (file {img.filepath!r} missing?)")
+    px = np.empty(w * h * img.channels, np.float32)
+    img.pixels.foreach_get(px)
+    px = px.reshape(h, w, img.channels)[::-1]
+    rgb = px[..., :3] if img.channels >= 3 else np.repeat(px[..., :1], 3, axis=2)
+    space = img.colorspace_settings.name
+    if not img.is_float and space == "sRGB":
+        from tracer.imageio import srgb_decode
+        rgb = srgb_decode(rgb)
+    elif space not in ("sRGB", "Linear Rec.709", "Linear", "Non-Color", "Raw", "Linear CIE-XYZ D65") and \
+            not space.lower().startswith("linear"):
+        ctx.warn(f"image {img.name!r}: colour space {space!r} is read as linear")
+    out = np.ascontiguousarray(rgb, np.float32)
+    ctx.images[img.name_full] = out
+    return out
+
+
+def _texture_of(ctx: ExportContext, mat, socket):
+    """The texture linked to a colour socket (an Image Texture node), or None with a warning."""
+    node = socket.links[0].from_node
+    if node.type == "TEX_IMAGE" and node.image is not None:
+        if node.projection != "FLAT":
+            ctx.warn(f"material {mat.name!r}: image projection {node.projection} is exported as flat (UV)")
+        vec = node.inputs["Vector"]
+        if vec.is_linked and vec.links[0].from_node.type != "UVMAP":
+            ctx.warn(f"material {mat.name!r}: the image's texture coordinates come from "
+                     f"{vec.links[0].from_node.type}, exported as the active UV map")
+        wrap = {"REPEAT": "repeat", "EXTEND": "clamp", "MIRROR": "mirror"}.get(node.extension)
+        if wrap is None:
+            ctx.warn(f"material {mat.name!r}: extension {node.extension} is exported as repeat")
+            wrap = "repeat"
+        return T.ImageTexture(file=node.image.filepath or node.image.name, colorspace="linear",
+                              filter="nearest" if node.interpolation == "Closest" else "bilinear", wrap=wrap,
+                              pixels=image_pixels(ctx, node.image))
+    ctx.warn(f"material {mat.name!r}: {socket.name} is linked to a {node.type} node; its default colour is used")
+    return None
+
+
 def export_material(ctx: ExportContext, mat) -> tuple:
     """(material, emitted radiance or None) for a Blender material."""
     if mat is None:
@@ -106,8 +174,9 @@ def export_material(ctx: ExportContext, mat) -> tuple:
     node = out.inputs["Surface"].links[0].from_node if out and out.inputs["Surface"].is_linked else None
     if node is not None and node.type == "BSDF_PRINCIPLED":
         base = _socket(node, "Base Color", (0.8, 0.8, 0.8, 1.0))
+        texture = None
         if base is None:
-            ctx.warn(f"material {mat.name!r}: Base Color is linked to a node tree; its default colour is used")
+            texture = _texture_of(ctx, mat, node.inputs["Base Color"])
             base = tuple(node.inputs["Base Color"].default_value)
         color = tuple(float(np.clip(c, 0, 1)) for c in base[:3])
         metallic = _socket(node, "Metallic", 0.0) or 0.0
@@ -124,7 +193,9 @@ def export_material(ctx: ExportContext, mat) -> tuple:
             m = T.ConductorMaterial(specular_reflectance=color) if alpha < 1e-4 else \
                 T.RoughConductorMaterial(alpha=min(max(alpha, 1e-3), 1.0), specular_reflectance=color)
         else:
-            m = T.DiffuseMaterial(reflectance=color)
+            m = T.DiffuseMaterial(reflectance=texture if texture is not None else color)
+        if texture is not None and not isinstance(m, T.DiffuseMaterial):
+            ctx.warn(f"material {mat.name!r}: a textured base colour on {m.type} is exported untextured")
         strength = _socket(node, "Emission Strength", 0.0) or 0.0
         ecol = _socket(node, "Emission Color", (0, 0, 0, 1)) or (0, 0, 0, 1)
         emission = tuple(float(c) * strength for c in ecol[:3]) if strength > 0 and any(ecol[:3]) else None
@@ -208,12 +279,42 @@ def export_world(ctx: ExportContext, world) -> T.Background:
     if world.node_tree is not None:
         bg = next((n for n in world.node_tree.nodes if n.type == "BACKGROUND"), None)
         if bg is not None:
-            if bg.inputs["Color"].is_linked:
-                ctx.warn("world: a linked Background colour (e.g. an HDRI) is not converted yet; using its default")
-            col = bg.inputs["Color"].default_value
             s = bg.inputs["Strength"].default_value
+            if bg.inputs["Strength"].is_linked:
+                ctx.warn("world: a linked Background strength is not converted; using its default")
+            if bg.inputs["Color"].is_linked:
+                env = _environment(ctx, bg.inputs["Color"].links[0].from_node, float(s))
+                if env is not None:
+                    return env
+            col = bg.inputs["Color"].default_value
             return T.ConstantBackground(color=tuple(float(c) * s for c in col[:3]))
     return T.ConstantBackground(color=tuple(float(c) for c in world.color))
+
+
+def _environment(ctx: ExportContext, node, strength: float):
+    """An Environment Texture (equirectangular), optionally behind a Mapping node rotating
+    about Z, as an envmap; None (with a warning) for anything else."""
+    if node.type != "TEX_ENVIRONMENT" or node.image is None:
+        ctx.warn(f"world: a Background colour from a {node.type} node is not converted; using its default")
+        return None
+    if node.projection != "EQUIRECTANGULAR":
+        ctx.warn(f"world: {node.projection} environment projection is not converted; using the default colour")
+        return None
+    rotation = 0.0
+    vec = node.inputs["Vector"]
+    if vec.is_linked:
+        mapping = vec.links[0].from_node
+        if mapping.type == "MAPPING":
+            rot = mapping.inputs["Rotation"].default_value
+            if abs(rot[0]) > 1e-9 or abs(rot[1]) > 1e-9 or mapping.inputs["Scale"].default_value[:] != (1, 1, 1):
+                ctx.warn("world: only the Mapping node's Z rotation is converted")
+            # a Point/Vector mapping rotates the lookup direction by +rot (the map turns by -rot);
+            # a Texture mapping applies the inverse
+            rotation = math.degrees(rot[2]) * (1.0 if mapping.vector_type == "TEXTURE" else -1.0)
+        elif mapping.type != "TEX_COORD":
+            ctx.warn(f"world: environment coordinates from a {mapping.type} node are not converted")
+    return T.EnvmapBackground(file=node.image.filepath or node.image.name, strength=strength, rotation=rotation,
+                              layout="blender", pixels=image_pixels(ctx, node.image))
 
 
 def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, ExportContext]:
@@ -231,11 +332,11 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
             continue
         if obj.type not in ("MESH", "CURVE", "SURFACE", "META", "FONT"):
             continue
-        tm = export_mesh(ctx, obj)
+        material, emission = export_material(ctx, obj.active_material)
+        textured = isinstance(getattr(material, "reflectance", None), (T.ImageTexture, T.CheckerTexture))
+        tm = export_mesh(ctx, obj, uvs=textured)
         if tm is None:
             continue
-        mat = obj.active_material
-        material, emission = export_material(ctx, mat)
         M = _matrix(inst.matrix_world)
         objects.append(T.Object(name=obj.name, shape=T.Mesh(data=tm, smooth=tm.normals is not None),
                                 material=material, transform=tuple(M.ravel()),

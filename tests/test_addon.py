@@ -274,3 +274,68 @@ def test_export_animation_writes_a_scene_per_frame_and_keeps_the_current_frame(s
                         "--spp", "1", "-o", str(tmp_path / "out.png"), "-q"], capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr
     assert sorted(f for f in os.listdir(tmp_path) if f.startswith("out_")) == ["out_0001.png", "out_0002.png", "out_0003.png"]
+
+
+def _image(name, w, h, rgba, tmp_path, ext="exr"):
+    img = bpy.data.images.new(name, w, h, float_buffer=(ext == "exr"))
+    img.pixels.foreach_set(np.asarray(rgba, np.float32).ravel())
+    img.filepath_raw = str(tmp_path / f"{name}.{ext}")
+    img.file_format = "OPEN_EXR" if ext == "exr" else "PNG"
+    img.save()
+    return img
+
+
+def test_hdri_world_exports_as_an_importance_sampled_envmap(scene, tmp_path):
+    w, h = 16, 8
+    rgba = np.ones((h, w, 4), np.float32)
+    rgba[..., :3] = 0.2
+    rgba[6, 3, :3] = (40.0, 30.0, 20.0)          # a sun, in Blender's bottom-up row order
+    img = _image("sky", w, h, rgba, tmp_path)
+    world = bpy.data.worlds.new("w")
+    scene.world = world
+    world.use_nodes = True
+    nt = world.node_tree
+    bg = nt.nodes["Background"]
+    env = nt.nodes.new("ShaderNodeTexEnvironment")
+    env.image = img
+    mapping = nt.nodes.new("ShaderNodeMapping")
+    coord = nt.nodes.new("ShaderNodeTexCoord")
+    mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(40.0))
+    nt.links.new(coord.outputs["Generated"], mapping.inputs["Vector"])
+    nt.links.new(mapping.outputs["Vector"], env.inputs["Vector"])
+    nt.links.new(env.outputs["Color"], bg.inputs["Color"])
+    bg.inputs["Strength"].default_value = 1.5
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    b = s.background
+    assert isinstance(b, T.EnvmapBackground) and b.layout == "blender" and b.strength == 1.5
+    assert b.rotation == pytest.approx(-40.0)
+    assert b.pixels.shape == (h, w, 3) and np.allclose(b.pixels[h - 1 - 6, 3], (40, 30, 20), rtol=1e-3)   # top row first
+    s.render.integrator = "path"
+    r = tracer.render(s, width=20, height=15, spp=8)
+    assert np.isfinite(r.image).all() and r.image.mean() > 0.05
+
+
+def test_image_texture_on_base_color_exports_with_uvs(scene, tmp_path):
+    w, h = 4, 2
+    rgba = np.ones((h, w, 4), np.float32)
+    rgba[0, :, :3] = (1.0, 0.0, 0.0)     # bottom row red
+    rgba[1, :, :3] = (0.0, 0.0, 1.0)     # top row blue
+    img = _image("checker", w, h, rgba, tmp_path, ext="png")
+    mat = bpy.data.materials["red"]
+    tree = mat.node_tree
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    tex.interpolation = "Closest"
+    tree.links.new(tex.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Base Color"])
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    sphere = [o for o in s.objects if o.name == "Sphere"][0]
+    t = sphere.material.reflectance
+    assert isinstance(t, T.ImageTexture) and t.filter == "nearest" and t.wrap == "repeat"
+    assert np.allclose(t.pixels[0, 0], (0, 0, 1), atol=1e-3) and np.allclose(t.pixels[-1, 0], (1, 0, 0), atol=1e-3)
+    data = sphere.shape.data
+    assert data.uvs is not None and len(data.uvs) == len(data.positions) == 3 * len(data.faces)
+    # the top of the sphere (v near 1) samples the top row: blue dominates there
+    r = tracer.render(s, width=40, height=30, spp=4, aovs=["albedo"])
+    alb = r.aovs["albedo"]
+    top = alb[8:11, 18:22].reshape(-1, 3).mean(0)
+    assert top[2] > top[0], top
