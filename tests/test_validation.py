@@ -79,7 +79,7 @@ def test_the_validation_runs_on_a_local_cluster(tmp_path, monkeypatch):
 
     from tracer import cluster
     from validation import compare as C
-    monkeypatch.setattr(V, "scenes", lambda quick: [(V.point_light_scene(), 48, 32, 128)])
+    monkeypatch.setattr(V, "scenes", lambda quick: [(V.point_light_scene(), 48, 32, 128, "path")])
     monkeypatch.setenv("TRACER_VALIDATION_REFS", str(tmp_path / "refs"))   # workers see it too
     client = cluster.client_for("local:2")
     try:
@@ -95,3 +95,19 @@ def test_the_validation_runs_on_a_local_cluster(tmp_path, monkeypatch):
     assert len(list((tmp_path / "refs").glob("*.npz"))) == 1     # the reference was made on the cluster, once
     local = C.mitsuba_reference(V.point_light_scene(), 48, 32, 128)   # from the cache the cluster run wrote
     assert np.array_equal(ref["mean"], local["mean"])          # same seeds on workers as here: same images
+
+
+def test_whitted_matches_the_mitsuba_whitted_reference_and_not_mitsubas_path():
+    """Our whitted against the Whitted integrator written for Mitsuba (delta lobes recurse,
+    light sampling on the rest): it passes; against Mitsuba's full path tracer (indirect light
+    included) it must fail, which shows the two references differ where it matters."""
+    s = tracer.builtin("materials")
+    s.render.max_depth = 6
+    # 512 spp: the rough gold lit by the uniformly sampled sky is heavy-tailed (light sampling
+    # only, no MIS, in both integrators), and at 128 spp a few pixels stray from the normal law
+    ok = compare(s, 48, 27, 512, integrator="whitted")
+    assert ok["passed"], ok["fraction_passing"]
+    from validation.compare import mitsuba_reference, z_test
+    path_ref = mitsuba_reference(s, 48, 27, 512)
+    ours, var = ok["raw"]["ours"], ok["raw"]["var_ours"]
+    assert not z_test(ours.astype(float), var, path_ref["mean"], path_ref["var_of_mean"], 512)["passed"]

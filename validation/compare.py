@@ -32,24 +32,26 @@ def refs_dir() -> str:
     return os.environ.get("TRACER_VALIDATION_REFS") or os.path.join("out", "validation", "refs")
 
 
-def mitsuba_runs(scene: T.Scene, width: int, height: int, spp: int, seeds: list[int]) -> tuple[np.ndarray, float]:
+def mitsuba_runs(scene: T.Scene, width: int, height: int, spp: int, seeds: list[int],
+                 integrator: str = "path") -> tuple[np.ndarray, float]:
     """Independent Mitsuba renders of `scene`, one per seed: (images (K, H, W, 3), seconds)."""
     import mitsuba as mi
     variant()
-    ms = mi.load_dict(to_mitsuba(scene, spp=spp, width=width, height=height))
+    ms = mi.load_dict(to_mitsuba(scene, spp=spp, width=width, height=height, integrator=integrator))
     t0 = time.perf_counter()
     imgs = np.stack([np.array(mi.render(ms, seed=s, spp=spp))[..., :3] for s in seeds])
     return imgs, time.perf_counter() - t0
 
 
 def mitsuba_reference(scene: T.Scene, width: int, height: int, spp: int, runs: int = 16, cache: bool = True,
-                      client=None) -> dict:
+                      client=None, integrator: str = "path") -> dict:
     """K = runs independent Mitsuba renders (seeds 1000..): their mean and its variance.
     With a Dask client the runs are cluster tasks (one per run); seconds is then their sum."""
     v = variant()
     compiled = tracer.compile_scene(scene)
-    key = hashlib.sha256(f"{compiled.hash}-{width}x{height}-{spp}-{runs}-{scene.render.max_depth}-"
-                         f"{scene.render.rr_depth}-{v}".encode()).hexdigest()[:16]
+    tag = f"{compiled.hash}-{width}x{height}-{spp}-{runs}-{scene.render.max_depth}-{scene.render.rr_depth}-{v}"
+    tag += "" if integrator == "path" else f"-{integrator}"      # path references keep their old keys
+    key = hashlib.sha256(tag.encode()).hexdigest()[:16]
     path = os.path.join(refs_dir(), f"{key}.npz")
     if cache and os.path.exists(path):
         z = np.load(path)
@@ -57,9 +59,10 @@ def mitsuba_reference(scene: T.Scene, width: int, height: int, spp: int, runs: i
                 "cached": True}
     seeds = [1000 + k for k in range(runs)]
     if client is None:
-        imgs, seconds = mitsuba_runs(scene, width, height, spp, seeds)
+        imgs, seconds = mitsuba_runs(scene, width, height, spp, seeds, integrator)
     else:
-        parts = client.gather([client.submit(mitsuba_runs, scene, width, height, spp, [s], pure=False) for s in seeds])
+        parts = client.gather([client.submit(mitsuba_runs, scene, width, height, spp, [s], integrator, pure=False)
+                               for s in seeds])
         imgs, seconds = np.concatenate([p[0] for p in parts]), float(sum(p[1] for p in parts))
     mean = imgs.mean(0)
     var_of_mean = imgs.var(0, ddof=1) / runs
@@ -89,16 +92,18 @@ def z_test(ours: np.ndarray, var_ours: np.ndarray, ref: np.ndarray, var_ref: np.
 
 
 def compare(scene: T.Scene, width: int, height: int, spp: int, ref_spp: int | None = None,
-            ref_runs: int = 16, scale: float = 1.0, cache: bool = True, client=None) -> dict:
+            ref_runs: int = 16, scale: float = 1.0, cache: bool = True, client=None, integrator: str = "path") -> dict:
     """Our path tracer against the Mitsuba reference: z-test and metrics.  result["images"] is
     (ours, reference mean); result["raw"] holds what score() needs to rescore (e.g. a
     deliberately wrong image) without rendering again."""
-    r = tracer.render(scene, width=width, height=height, spp=spp, integrator="path", sampler="independent", seed=7)
-    ref = mitsuba_reference(scene, width, height, ref_spp or spp, ref_runs, cache, client)
+    r = tracer.render(scene, width=width, height=height, spp=spp, integrator=integrator, sampler="independent", seed=7,
+                      min_contribution=0.0)
+    ref = mitsuba_reference(scene, width, height, ref_spp or spp, ref_runs, cache, client, integrator)
     raw = {"ours": r.image, "var_ours": r.variance_of_mean, "ref": ref["mean"], "var_ref": ref["var_of_mean"],
            "spp": spp}
     res = score(raw, scale)
-    res.update({"ours_seconds": r.seconds, "mitsuba_seconds": ref["seconds"], "variant": ref["variant"],
+    res.update({"integrator": integrator, "ours_seconds": r.seconds, "mitsuba_seconds": ref["seconds"],
+                "variant": ref["variant"],
                 "spp": spp, "ref_spp": (ref_spp or spp) * ref_runs, "size": [width, height]})
     res["images"] = (r.image, ref["mean"])
     res["raw"] = raw

@@ -94,21 +94,26 @@ def coated_scene() -> T.Scene:
                    render=T.RenderSettings(max_depth=6, integrator="path"))
 
 
-def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int]]:
+def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int, str]]:
+    """(scene, width, height, spp, integrator): our path tracer against Mitsuba's path, and our
+    whitted against the Whitted reference integrator written for Mitsuba (mitsuba/whitted.py)."""
     mats = tracer.builtin("materials")
     mats.render.max_depth = 6
     corn = tracer.builtin("cornell-pbr")
+    whitted = tracer.builtin("materials")
+    whitted.name, whitted.render.max_depth = "materials-whitted", 6
     scale = 1 if quick else 2    # the full run doubles the image sizes
     out = [(point_light_scene(), 48, 32, 128), (spot_light_scene(), 48, 32, 128), (mats, 64, 36, 256), (corn, 40, 40, 256),
            (mesh_scene(), 48, 32, 128), (envmap_scene(), 48, 32, 256),
            (coated_scene(), 64, 36, 256)]
-    return [(s, w * scale, h * scale, spp) for s, w, h, spp in out]
+    return ([(s, w * scale, h * scale, spp, "path") for s, w, h, spp in out]
+            + [(whitted, 48 * scale, 27 * scale, 512, "whitted")])   # 512: heavy-tailed glossy NEE, see tests
 
 
-def _compare_on_worker(scene: T.Scene, w: int, h: int, spp: int) -> dict:
+def _compare_on_worker(scene: T.Scene, w: int, h: int, spp: int, integrator: str) -> dict:
     from distributed import worker_client
     with worker_client() as client:    # the reference runs become tasks of their own
-        return compare(scene, w, h, spp, client=client)
+        return compare(scene, w, h, spp, client=client, integrator=integrator)
 
 
 def run(quick: bool, out_dir: str, cluster: str | None = None) -> int:
@@ -120,14 +125,14 @@ def run(quick: bool, out_dir: str, cluster: str | None = None) -> int:
         from tracer.cluster import close_client, client_for
         client = client_for(cluster)
         try:
-            results = client.gather([client.submit(_compare_on_worker, s, w, h, spp, pure=False)
-                                     for s, w, h, spp in items])
+            results = client.gather([client.submit(_compare_on_worker, s, w, h, spp, integ, pure=False)
+                                     for s, w, h, spp, integ in items])
         finally:
             close_client(client)
     else:
-        results = (compare(s, w, h, spp) for s, w, h, spp in items)
+        results = (compare(s, w, h, spp, integrator=integ) for s, w, h, spp, integ in items)
     raws = []
-    for (scene, w, h, spp), r in zip(items, results):
+    for (scene, w, h, spp, _), r in zip(items, results):
         ours, ref = r.pop("images")
         raws.append(r.pop("raw"))
         tracer.write_png(os.path.join(out_dir, f"{scene.name}.png"), np.concatenate([ours, ref, 4 * np.abs(ours - ref)], 1))
@@ -146,14 +151,14 @@ def run(quick: bool, out_dir: str, cluster: str | None = None) -> int:
     failed += not rejected
     with open(os.path.join(out_dir, "summary.json"), "w") as f:
         json.dump(rows, f, indent=2)
-    lines = ["| scene | pixel-channels passing | mean ratio | relMSE (eps 0.01) | relMSE, reference variance removed | "
+    lines = ["| scene | integrator | pixel-channels passing | mean ratio | relMSE (eps 0.01) | relMSE, reference variance removed | "
              "FLIP | CIEDE2000 mean / p99 | ours (s) | Mitsuba reference (s; 16 renders, 16x our samples) | variant | result |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|"]
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|"]
     fmt = lambda v, f: "n/a" if v is None else format(v, f)
     for r in rows:
         expect_fail = "must fail" in r["scene"]
         ok = (not r["passed"]) if expect_fail else r["passed"]
-        lines.append(f"| {r['scene']} | {r['fraction_passing'] * 100:.2f} % | {r['mean_ratio']:.4f} | {r['relmse']:.2e} | "
+        lines.append(f"| {r['scene']} | {r.get('integrator', 'path')} | {r['fraction_passing'] * 100:.2f} % | {r['mean_ratio']:.4f} | {r['relmse']:.2e} | "
                      f"{r['relmse_corrected']:.2e} | {fmt(r.get('flip'), '.4f')} | {fmt(r.get('ciede2000_mean'), '.2f')} / "
                      f"{fmt(r.get('ciede2000_p99'), '.2f')} | {r['ours_seconds']:.2f} | {r['mitsuba_seconds']:.2f} | "
                      f"{r['variant']} | {'pass' if ok else '**FAIL**'} |")
@@ -167,7 +172,7 @@ def run(quick: bool, out_dir: str, cluster: str | None = None) -> int:
 def write_html(rows: list[dict], out_dir: str) -> None:
     """report.html: the metrics table and, per scene, ours | Mitsuba | 4 x |difference|."""
     import html
-    cells = ["scene", "fraction_passing", "mean_ratio", "relmse", "relmse_corrected", "flip", "ciede2000_mean",
+    cells = ["scene", "integrator", "fraction_passing", "mean_ratio", "relmse", "relmse_corrected", "flip", "ciede2000_mean",
              "ciede2000_p99", "ours_seconds", "mitsuba_seconds", "variant", "passed"]
     out = ["<!doctype html><meta charset=utf-8><title>tracer vs Mitsuba 3</title>",
            "<style>body{font-family:sans-serif}td,th{padding:2px 8px;border-bottom:1px solid #ccc}"

@@ -1,17 +1,21 @@
 """Read Mitsuba 3 XML scenes into tracer.Scene (the format layer: plain Python).
 
-A first slice of the Mitsuba importer: `<scene>`, `<default>` with `$name` substitution (and
-overrides), `<path>`, `<include>`, `id` / `<ref>`, nested plugins, `to_world` transforms
-(`lookat`, `translate`, `rotate`, `scale`, `matrix`, composed in the listed order), `rgb`
-and scalar values.  Plugins: sensor `perspective` (fov / fov_axis, or Mitsuba's default
-50 mm focal length on a 36 x 24 mm film, its fov measured along the diagonal) and
-`orthographic`; film `hdrfilm` (width, height); sampler sample_count; integrators `path`
-(max_depth, rr_depth), `direct` (as path with max_depth 2: the same expectation), `moment`
-(its nested integrator); shapes `obj`, `ply`, `sphere`, `rectangle`; BSDFs `diffuse`,
-`conductor` (eta/k as rgb), `roughconductor` (ggx), `dielectric`, `twosided`; emitters
-`point`, `spot`, `directional`, `constant`, `area`.  Anything else is a SceneError naming
-the plugin, the file and the line.  Mitsuba's BSDFs are one-sided unless wrapped in
-`twosided`, and that is kept.
+`<scene>`, `<default>` with `$name` substitution (and overrides), `<path>`, `<include>`, `id` /
+`<ref>`, nested plugins, `to_world` transforms (`lookat`, `translate`, `rotate`, `scale`,
+`matrix`, composed in the listed order), `rgb`, scalar and `spectrum` values (constants and
+wavelength lists, converted to RGB as Mitsuba's RGB modes do).  Plugins: sensor `perspective`
+(fov / fov_axis, or Mitsuba's default 50 mm focal length on a 36 x 24 mm film, its fov
+measured along the diagonal) and `orthographic`; film `hdrfilm` (width, height, rfilter box or
+gaussian, Mitsuba's default); sampler sample_count; integrators `path` (max_depth, rr_depth),
+`direct` (as path with max_depth 2: the same expectation), `moment` (its nested integrator);
+shapes `obj` (read as Mitsuba reads it), `ply`, `sphere`, `rectangle`, `shapegroup` +
+`instance`; BSDFs `diffuse`, `conductor` (eta/k), `roughconductor`, `dielectric`,
+`roughdielectric`, `plastic`, `roughplastic` (ggx or beckmann), `twosided`, `mask`, with
+Mitsuba's named IORs; textures `bitmap` (filter_type, wrap_mode, raw, to_uv as scale and
+translation) and `checkerboard`; emitters `point`, `spot`, `directional`, `constant`, `envmap`,
+`area`.  Anything else is a SceneError naming the plugin, the file and the line, never a
+silently different image.  Mitsuba's BSDFs are one-sided unless wrapped in `twosided`, and
+that is kept.
 """
 from __future__ import annotations
 
@@ -338,6 +342,9 @@ def _ior(ctx: _Ctx, p, name: str, default: float) -> float:
 
 def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     typ = p["_type"]
+    if typ not in ("twosided", "mask", "diffuse", "conductor", "roughconductor", "dielectric", "roughdielectric",
+                   "plastic", "roughplastic"):
+        raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
     textured = {"diffuse": ("reflectance",), "plastic": ("diffuse_reflectance",), "mask": ("opacity",),
                 "roughplastic": ("diffuse_reflectance",), "roughconductor": ("alpha", "alpha_u", "alpha_v"),
                 "roughdielectric": ("alpha", "alpha_u", "alpha_v")}

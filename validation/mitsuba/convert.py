@@ -3,9 +3,11 @@
 No hidden defaults: box pixel filter, float32 RGB film, independent sampler, the fov and
 its axis explicit, twosided wrappers where our materials are two-sided, explicit IORs.
 Supported: perspective and orthographic cameras; spheres and triangle meshes (written as
-PLY), area emitters on them; diffuse (constant reflectance), conductor, roughconductor
-(GGX), dielectric; point, spot and directional lights; constant environments.  Anything
-else raises NotConvertible naming the field, so a comparison never silently differs.
+PLY), area emitters on them; diffuse, plastic and roughplastic (constant reflectance),
+conductor, roughconductor, dielectric, roughdielectric (GGX or Beckmann); point, spot and
+directional lights; constant environments and mitsuba-layout envmaps.  Anything else raises
+NotConvertible naming the field, so a comparison never silently differs.
+Our whitted integrator is compared against validation/mitsuba/whitted.py.
 """
 from __future__ import annotations
 
@@ -82,7 +84,9 @@ def _bsdf(m, path: str) -> dict:
 
 def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: int | None = None,
                max_depth: int | None = None, rr_depth: int | None = None, workdir: str | None = None,
-               moment: bool = False) -> dict:
+               moment: bool = False, integrator: str = "path") -> dict:
+    """integrator: "path" (Mitsuba's path, for our path tracer) or "whitted" (the reference
+    integrator of validation/mitsuba/whitted.py, for our whitted)."""
     import mitsuba as mi
     variant()
     rs = scene.render
@@ -103,8 +107,15 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
         hx, hy = T.half_extents(cam.fov_axis, w, h, cam.size)
         sensor = {"type": "orthographic", "to_world": to_world @ mi.ScalarTransform4f().scale([hx, hx, 1.0]),
                   "film": film, "sampler": sampler}
-    integ = {"type": "path", "max_depth": int(rs.max_depth if max_depth is None else max_depth),
-             "rr_depth": int(rs.rr_depth if rr_depth is None else rr_depth), "hide_emitters": False}
+    if integrator == "whitted":
+        from .whitted import register
+        register()
+        integ = {"type": "tracer_whitted", "max_depth": int(rs.max_depth if max_depth is None else max_depth)}
+    elif integrator == "path":
+        integ = {"type": "path", "max_depth": int(rs.max_depth if max_depth is None else max_depth),
+                 "rr_depth": int(rs.rr_depth if rr_depth is None else rr_depth), "hide_emitters": False}
+    else:
+        raise NotConvertible(f"integrator {integrator!r}: no Mitsuba reference (path and whitted have one)")
     d: dict = {"type": "scene", "integrator": {"type": "moment", "nested": integ} if moment else integ,
                "sensor": sensor}
     bg = scene.background
