@@ -20,7 +20,8 @@ PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/t
            "instancing/test_instancing_path.xml", "infinite_mirrors/scene_path.xml",
            "bsdf_spheres/test_textured_diffuse_path.xml", "bsdf_spheres/test_roughdielectric_path.xml",
            "bsdf_spheres/test_roughplastic_linear_path.xml", "bsdf_spheres/test_roughplastic_nonlinear_path.xml",
-           "bsdf_spheres/test_pointlight_path.xml", "texture_interp/test_texture_interp_direct.xml"]   # sphere_grid: every material kind, a mask; the other three
+           "bsdf_spheres/test_pointlight_path.xml", "texture_interp/test_texture_interp_direct.xml",
+           "mesh_attributes/test_mesh_attributes_3_vertex_direct.xml"]   # sphere_grid: every material kind, a mask; the other three
                                                       # sphere_grid scenes run in the full suite
 
 
@@ -213,3 +214,36 @@ def test_spectra_convert_to_rgb_as_mitsuba_does(spec, tmp_path):
     o = load_mitsuba(str(xml)).objects[0]
     assert np.allclose(o.material.reflectance, albedo, rtol=3e-4, atol=1e-6)
     assert np.allclose(o.emitter.radiance, radiance, rtol=5e-4 if ":" not in spec else 2e-5, atol=1e-6)
+
+
+def test_mesh_attributes_read_render_and_survive_a_save(tmp_path):
+    """PLY colour properties become vertex_/face_ attributes; an attribute texture colours a
+    mesh by them (face: constant per triangle, vertex: interpolated); saving the scene writes
+    them back to the PLY, so the saved scene renders the same."""
+    from tracer.scene.ply import read_ply, write_ply
+    P = np.array([(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)], np.float32)
+    quads = T.TriangleMesh(positions=P, faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32),
+                           attributes={"vertex_color": np.array([(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 1)]),
+                                       "face_weight": np.array([[0.25], [0.75]])})
+    write_ply(str(tmp_path / "q.ply"), quads)
+    back = read_ply(str(tmp_path / "q.ply"))
+    assert set(back.attributes) == {"vertex_color", "face_weight"}
+    assert np.allclose(back.attributes["vertex_color"], quads.attributes["vertex_color"])
+    assert np.allclose(back.attributes["face_weight"], quads.attributes["face_weight"])
+    cam = T.OrthographicCamera(position=(0.5, 0.5, 2), look_at=(0.5, 0.5, 0), up=(0, 1, 0), size=0.5, fov_axis="x")
+    for name in ("vertex_color", "face_weight"):
+        s = T.Scene(objects=[T.Object(shape=T.Mesh(data=back, smooth=False),
+                                      material=T.DiffuseMaterial(reflectance=T.AttributeTexture(name=name)))],
+                    camera=cam)
+        r = tracer.render(s, width=8, height=8, spp=1, aovs=["albedo"])
+        alb = r.aovs["albedo"]
+        if name == "face_weight":
+            # triangle (0, 1, 2) lies below the diagonal y = x, (0, 2, 3) above it
+            assert np.allclose(alb[7, 6], 0.25) and np.allclose(alb[0, 1], 0.75)
+        else:
+            # near vertex 1 (x=1, y=0: bottom right) the colour is mostly green
+            assert alb[7, 7, 1] > 0.7 and alb[7, 7, 0] < 0.2
+        tracer.save_scene(s, str(tmp_path / f"{name}.json"))
+        again = tracer.render(tracer.load_scene(str(tmp_path / f"{name}.json")), width=8, height=8, spp=1,
+                              aovs=["albedo"])
+        assert np.array_equal(again.aovs["albedo"], alb)

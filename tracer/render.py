@@ -52,7 +52,8 @@ def scene_hash(packed) -> str:
         h.update(np.ascontiguousarray(a).tobytes())
     for mesh in packed.meshes:
         for a in mesh:
-            h.update(b"-" if a is None else np.ascontiguousarray(a).tobytes())
+            for b in (a if isinstance(a, list) else [a]):     # the attribute slots are a list
+                h.update(b"-" if b is None else np.ascontiguousarray(b).tobytes())
     for px, _, _ in packed.images:
         h.update(np.ascontiguousarray(px).tobytes())
     return h.hexdigest()[:16]

@@ -143,6 +143,47 @@ static int check_index(double v, int32_t n, const char *what, Py_ssize_t row) {
     return 0;
 }
 
+/* a mesh's attribute slots: a sequence of (n_faces, 3, 3) float32 arrays (corner RGB) or None */
+static int fill_attributes(tr_mesh *m, PyObject *attrs, Py_ssize_t nf, Py_ssize_t mesh) {
+    Py_ssize_t n = PySequence_Size(attrs);
+    if (n < 0) return -1;
+    m->attrs = calloc((size_t)(n > 0 ? n : 1), sizeof(float *));
+    if (!m->attrs) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    m->n_attrs = (int32_t)n;
+    for (Py_ssize_t k = 0; k < n; ++k) {
+        PyObject *a = PySequence_GetItem(attrs, k);
+        if (!a) return -1;
+        if (a != Py_None) {
+            buffer b = {0};
+            if (get_buffer(a, &b, 4, 9 * nf, 9, 0, "mesh attribute")) {
+                Py_DECREF(a);
+                return -1;
+            }
+            if (n_items(&b) != 9 * nf) {
+                PyErr_Format(PyExc_ValueError, "mesh %zd: attribute %zd has %zd values, not 9 per face", mesh, k,
+                             n_items(&b));
+                release(&b);
+                Py_DECREF(a);
+                return -1;
+            }
+            m->attrs[k] = malloc(sizeof(float) * 9 * (size_t)(nf > 0 ? nf : 1));
+            if (!m->attrs[k]) {
+                release(&b);
+                Py_DECREF(a);
+                PyErr_NoMemory();
+                return -1;
+            }
+            memcpy(m->attrs[k], b.view.buf, sizeof(float) * 9 * (size_t)nf);
+            release(&b);
+        }
+        Py_DECREF(a);
+    }
+    return 0;
+}
+
 static int fill_meshes(tr_scene *s, PyObject *meshes) {
     void *items;
     Py_ssize_t n = alloc_items(meshes, sizeof(tr_mesh), &items);
@@ -152,8 +193,8 @@ static int fill_meshes(tr_scene *s, PyObject *meshes) {
     for (Py_ssize_t i = 0; i < n; ++i) {
         PyObject *t = PySequence_GetItem(meshes, i);
         if (!t) return -1;
-        PyObject *pos = NULL, *faces = NULL, *nrm = NULL, *uv = NULL;
-        if (!PyArg_ParseTuple(t, "OOOO", &pos, &faces, &nrm, &uv)) {
+        PyObject *pos = NULL, *faces = NULL, *nrm = NULL, *uv = NULL, *attrs = NULL;
+        if (!PyArg_ParseTuple(t, "OOOO|O", &pos, &faces, &nrm, &uv, &attrs)) {
             Py_DECREF(t);
             return -1;
         }
@@ -201,6 +242,7 @@ static int fill_meshes(tr_scene *s, PyObject *meshes) {
                 m->n_faces = nf;
             }
         }
+        if (!err && attrs && attrs != Py_None) err = fill_attributes(&s->meshes[i], attrs, nf, i);
         release(&bp);
         release(&bf);
         release(&bn);
@@ -458,6 +500,10 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         t->wrap = (int32_t)r[12];
         t->filter = (int32_t)r[13];
         if (t->type == TR_TEX_IMAGE) err = check_index(r[11], s->n_images, "texture image", i);
+        if (!err && (t->type < TR_TEX_CONSTANT || t->type > TR_TEX_ATTRIBUTE)) {
+            PyErr_Format(PyExc_ValueError, "textures[%d]: unknown type", (int)i);
+            err = -1;
+        }
         if (!err && (t->wrap < TR_WRAP_REPEAT || t->wrap > TR_WRAP_CLAMP || t->filter < TR_FILTER_BILINEAR ||
                      t->filter > TR_FILTER_NEAREST)) {
             PyErr_Format(PyExc_ValueError, "textures[%d]: bad wrap or filter mode", (int)i);

@@ -30,6 +30,11 @@ typedef struct {
     int64_t n_vertices, n_faces;
     tr_bvh bvh;
     float *owned;           /* positions/normals/uvs storage */
+    /* mesh attributes (vertex or face colours, weights): per original triangle its three
+     * corners' RGB values (face attributes repeated), 9 floats a triangle, or NULL where
+     * this mesh lacks the attribute; the slot is the attribute texture's `image` */
+    float **attrs;
+    int32_t n_attrs;
 } tr_mesh;
 
 typedef struct {
@@ -53,13 +58,13 @@ typedef struct {
 } tr_object;
 
 /* ---- textures ---- */
-typedef enum { TR_TEX_CONSTANT = 0, TR_TEX_CHECKER = 1, TR_TEX_IMAGE = 2 } tr_texture_type;
+typedef enum { TR_TEX_CONSTANT = 0, TR_TEX_CHECKER = 1, TR_TEX_IMAGE = 2, TR_TEX_ATTRIBUTE = 3 } tr_texture_type;
 
 typedef struct {
     int32_t type;
     vec3 color0, color1; /* constant: color0; checker: the two colours */
     double scale_u, scale_v, offset_u, offset_v; /* uv' = uv * scale + offset */
-    int32_t image;  /* TR_TEX_IMAGE: index into images */
+    int32_t image;  /* TR_TEX_IMAGE: index into images; TR_TEX_ATTRIBUTE: the mesh attribute slot */
     int32_t wrap;   /* TR_WRAP_*: how image texel indices outside the image map back */
     int32_t filter; /* TR_FILTER_*: bilinear between texel centres, or the nearest texel */
 } tr_texture;

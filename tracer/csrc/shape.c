@@ -182,6 +182,8 @@ void tr_scene_free(tr_scene *s) {
         free(s->meshes[i].faces);
         free(s->meshes[i].face_ids);
         free(s->meshes[i].owned);
+        for (int32_t k = 0; k < s->meshes[i].n_attrs; ++k) free(s->meshes[i].attrs[k]);
+        free(s->meshes[i].attrs);
     }
     free(s->meshes);
     free(s->objects);

@@ -69,3 +69,18 @@ vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v) {
         default: return v3(0, 0, 0);
     }
 }
+
+vec3 tr_texture_eval_hit(const tr_scene *s, int32_t texture, const tr_hit *hit) {
+    if (texture >= 0 && texture < s->n_textures && s->textures[texture].type == TR_TEX_ATTRIBUTE) {
+        const tr_object *o = &s->objects[hit->object];
+        if (o->type != TR_SHAPE_MESH || hit->prim < 0) return v3(0, 0, 0);
+        const tr_mesh *m = &s->meshes[o->mesh];
+        int32_t slot = s->textures[texture].image;
+        if (slot < 0 || slot >= m->n_attrs || !m->attrs[slot] || hit->prim >= m->n_faces) return v3(0, 0, 0);
+        const float *c = m->attrs[slot] + 9 * (int64_t)hit->prim;
+        double b1 = hit->bu, b2 = hit->bv, b0 = 1.0 - b1 - b2;
+        return v3(b0 * c[0] + b1 * c[3] + b2 * c[6], b0 * c[1] + b1 * c[4] + b2 * c[7],
+                  b0 * c[2] + b1 * c[5] + b2 * c[8]);
+    }
+    return tr_texture_eval(s, texture, hit->u, hit->v);
+}

@@ -302,6 +302,13 @@ def _texture(ctx: _Ctx, p):
             raise ctx.err(p["_el"], "checkerboard with textured colours is not supported yet")
         return T.CheckerTexture(color0=tuple(c0), color1=tuple(c1), scale=(2 * su, -2 * sv),
                                 offset=(2 * tu, 2 * (sv + tv)))
+    if typ == "mesh_attribute":
+        name = p.get("name", "")
+        if not (name.startswith("vertex_") or name.startswith("face_")):
+            raise ctx.err(p["_el"], f"mesh_attribute name {name!r}: expected vertex_... or face_...")
+        if p.get("scale", 1.0) != 1.0:
+            raise ctx.err(p["_el"], "mesh_attribute scale is not supported yet")
+        return T.AttributeTexture(name=name)
     raise ctx.err(p["_el"], f"unsupported texture plugin {typ!r}")
 
 

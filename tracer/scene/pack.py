@@ -18,7 +18,7 @@ SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
 HF_SOURCE = {"grid": 0, "fbm": 1, "sines": 2}
 HF_METHOD = {"fixed": 0, "adaptive": 1, "safe": 2}
-TEXTURE = {"constant": 0, "checker": 1, "image": 2}
+TEXTURE = {"constant": 0, "checker": 1, "image": 2, "attribute": 3}
 WRAP = {"repeat": 0, "mirror": 1, "clamp": 2}
 ENV_LAYOUT = {"blender": 0, "mitsuba": 1}
 FILTER = {"bilinear": 0, "nearest": 1}
@@ -60,6 +60,25 @@ def _unit(v) -> np.ndarray:
     return a / n if n > 0 else a
 
 
+def _attribute_slots(data: T.TriangleMesh, slots: dict[str, int]) -> list:
+    """For each attribute slot, this mesh's values at its triangles' corners as (M, 3, 3) RGB
+    (face values repeated, one channel grey), or None where the mesh lacks it."""
+    out: list = [None] * len(slots)
+    for name, k in slots.items():
+        a = data.attributes.get(name)
+        if a is None:
+            continue
+        if a.shape[1] not in (1, 3):
+            raise ValueError(f"mesh attribute {name!r} has {a.shape[1]} channels; colour textures need 1 or 3")
+        rgb = np.repeat(a, 3, axis=1) if a.shape[1] == 1 else a
+        if name.startswith("vertex_"):
+            corners = rgb[data.faces.astype(np.int64)]                       # (M, 3, 3)
+        else:
+            corners = np.repeat(rgb[:, None, :], 3, axis=1)
+        out[k] = np.ascontiguousarray(corners, np.float32)
+    return out
+
+
 def _mean_color(c) -> float:
     """The mean over channels and texels of a colour or texture (Mitsuba's Texture::mean)."""
     if isinstance(c, T.CheckerTexture):
@@ -83,6 +102,7 @@ def pack_scene(scene: T.Scene) -> Packed:
         return image_index[id(px)]
 
     textures: list[np.ndarray] = []
+    attr_slots: dict[str, int] = {}     # attribute name -> slot in every mesh's attribute list
 
     def texture(c) -> int:
         row = np.zeros(K_TEXTURE)
@@ -91,6 +111,13 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[0] = TEXTURE["checker"]
             row[1:4], row[4:7] = c.color0, c.color1
             row[7:9], row[9:11] = c.scale, c.offset
+        elif isinstance(c, T.AttributeTexture):
+            if not (c.name.startswith("vertex_") or c.name.startswith("face_")):
+                raise ValueError(f"attribute texture {c.name!r}: the name must start with vertex_ or face_")
+            row[0] = TEXTURE["attribute"]
+            if c.name not in attr_slots:
+                attr_slots[c.name] = len(attr_slots)
+            row[11] = attr_slots[c.name]
         elif isinstance(c, T.ImageTexture):
             if c.pixels is None:
                 raise ValueError("image texture has no pixels (load the scene from a file or set pixels)")
@@ -187,7 +214,7 @@ def pack_scene(scene: T.Scene) -> Packed:
                 raise ValueError(f"objects[{i}]: mesh has no data")
             if id(data) not in mesh_index:
                 mesh_index[id(data)] = len(meshes)
-                meshes.append((data.positions, data.faces, data.normals, data.uvs))
+                meshes.append(data)
             row[2] = mesh_index[id(data)]
             row[3] = (1 if shape.smooth else 0) | (2 if shape.intersection == "moller_trumbore" else 0)
             row[18:30] = M[:3].ravel()
@@ -246,7 +273,7 @@ def pack_scene(scene: T.Scene) -> Packed:
     features = {
         "shapes": kinds,
         "lights": sorted({l.type for l in scene.lights}),
-        "textures": sorted({("checker" if r[0] == 1 else "image") for r in textures if r[0] != 0}),
+        "textures": sorted({{1: "checker", 2: "image", 3: "attribute"}[int(r[0])] for r in textures if r[0] != 0}),
         "background": b.type,
         "reflection": any(np.any(r[8:11] > 0) or r[0] in (3, 4, 5) for r in materials),
         "refraction": any(np.any(r[11:14] > 0) for r in materials),
@@ -255,6 +282,7 @@ def pack_scene(scene: T.Scene) -> Packed:
         "soft_shadows": any(l.type in ("rect", "sphere") for l in scene.lights),
         "depth_of_field": isinstance(scene.camera, T.PerspectiveCamera) and scene.camera.aperture_radius > 0,
     }
+    meshes = [(d.positions, d.faces, d.normals, d.uvs, _attribute_slots(d, attr_slots)) for d in meshes]
     return Packed(objects=np.ascontiguousarray(objects), meshes=meshes,
                   materials=np.ascontiguousarray(np.array(materials).reshape(-1, K_MATERIAL)),
                   textures=np.ascontiguousarray(np.array(textures).reshape(-1, K_TEXTURE)),

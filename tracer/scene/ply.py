@@ -92,14 +92,16 @@ def read_ply(path: str) -> TriangleMesh:
     if "vertex" not in names:
         raise PlyError("no 'vertex' element")
     if fmt == "ascii":
-        columns, faces = _read_ascii(data[offset:], elements)
+        columns, faces, face_columns = _read_ascii(data[offset:], elements)
     else:
-        columns, faces = _read_binary(data, offset, elements, "<" if fmt == "binary_little_endian" else ">")
-    return _assemble(columns, faces, path)
+        columns, faces, face_columns = _read_binary(data, offset, elements,
+                                                    "<" if fmt == "binary_little_endian" else ">")
+    return _assemble(columns, faces, path, face_columns)
 
 
 def _read_binary(data: bytes, offset: int, elements: list[_Element], endian: str):
     columns: dict[str, np.ndarray] = {}
+    face_columns: dict[str, np.ndarray] = {}
     faces: list[np.ndarray] = []
     size = len(data)
     for el in elements:
@@ -114,20 +116,22 @@ def _read_binary(data: bytes, offset: int, elements: list[_Element], endian: str
             if el.name == "vertex":
                 columns = {n: arr[n] for n in dt.names}
             continue
-        # elements with list properties: only the face list is understood
-        if el.name != "face" or len(el.props) != 1:
+        # elements with list properties: only the face element, its vertex list first, then
+        # scalar properties (face attributes, repeated for the triangles of each polygon)
+        if el.name != "face" or el.props[0][2] is None or any(p[2] is not None for p in el.props[1:]):
             raise PlyError(f"element '{el.name}' with list properties is not supported")
         pname, itype, ctype = el.props[0]
         if pname not in ("vertex_indices", "vertex_index"):
             raise PlyError(f"face list property {pname!r} is not vertex_indices")
         cdt, idt = np.dtype(endian + ctype), np.dtype(endian + itype)
+        extra = [(n, np.dtype(endian + t)) for n, t, _ in el.props[1:]]
         if el.count == 0:
             continue
         if offset + cdt.itemsize > size:
             raise PlyError("truncated: face data missing")
         k = int(np.frombuffer(data, dtype=cdt, count=1, offset=offset)[0])
         # fast path: every face has the first face's vertex count k
-        rec = np.dtype([("n", cdt), ("i", idt, (max(k, 1),))])
+        rec = np.dtype([("n", cdt), ("i", idt, (max(k, 1),))] + [(f"p_{n}", t) for n, t in extra])
         need = rec.itemsize * el.count
         uniform = None
         if k >= 3 and offset + need <= size:
@@ -135,11 +139,14 @@ def _read_binary(data: bytes, offset: int, elements: list[_Element], endian: str
             if np.all(arr["n"] == k):
                 uniform = arr["i"].astype(np.int64)
                 offset += need
+                for n, _ in extra:
+                    face_columns[n] = np.repeat(arr[f"p_{n}"].astype(np.float64), k - 2)
         if uniform is not None:
             faces.append(_fan(uniform))
             continue
         # general path: walk the faces one by one
         tris = []
+        vals: dict[str, list] = {n: [] for n, _ in extra}
         for fi in range(el.count):
             if offset + cdt.itemsize > size:
                 raise PlyError(f"truncated: face {fi} of {el.count} missing")
@@ -149,11 +156,19 @@ def _read_binary(data: bytes, offset: int, elements: list[_Element], endian: str
                 raise PlyError(f"truncated: face {fi} of {el.count} missing")
             idx = np.frombuffer(data, dtype=idt, count=n, offset=offset).astype(np.int64)
             offset += n * idt.itemsize
+            for name, t in extra:
+                if offset + t.itemsize > size:
+                    raise PlyError(f"truncated: face {fi} of {el.count} missing")
+                v = float(np.frombuffer(data, dtype=t, count=1, offset=offset)[0])
+                offset += t.itemsize
+                if n >= 3:
+                    vals[name] += [v] * (n - 2)
             if n >= 3:
                 tris.append(_fan(idx[None, :]))
         if tris:
             faces.append(np.concatenate(tris))
-    return columns, faces
+        face_columns.update({name: np.array(v, np.float64) for name, v in vals.items()})
+    return columns, faces, face_columns
 
 
 def _read_ascii(body: bytes, elements: list[_Element]):
@@ -178,7 +193,7 @@ def _read_ascii(body: bytes, elements: list[_Element]):
                 columns = {p[0]: block[:, i] for i, p in enumerate(el.props)}
             continue
         if el.name != "face" or len(el.props) != 1:
-            raise PlyError(f"element '{el.name}' with list properties is not supported")
+            raise PlyError(f"element '{el.name}' with list properties (or face attributes in ASCII) is not supported")
         tris = []
         for fi in range(el.count):
             if pos >= len(tokens):
@@ -195,7 +210,7 @@ def _read_ascii(body: bytes, elements: list[_Element]):
                 tris.append(_fan(idx[None, :]))
         if tris:
             faces.append(np.concatenate(tris))
-    return columns, faces
+    return columns, faces, {}
 
 
 def _fan(polys: np.ndarray) -> np.ndarray:
@@ -207,7 +222,35 @@ def _fan(polys: np.ndarray) -> np.ndarray:
     return np.stack(parts, axis=1).reshape(-1, 3)
 
 
-def _assemble(columns: dict[str, np.ndarray], faces: list[np.ndarray], path: str) -> TriangleMesh:
+_STANDARD = {"x", "y", "z", "nx", "ny", "nz", "u", "v", "s", "t", "texture_u", "texture_v"}
+
+
+def _attributes(columns: dict[str, np.ndarray], prefix: str, count: int) -> dict[str, np.ndarray]:
+    """Other float properties grouped as Mitsuba groups them: name_0, name_1, ... become one
+    attribute `<prefix>_<name>` of as many channels (vertex_color, face_weight, ...)."""
+    groups: dict[str, list[tuple[int, np.ndarray]]] = {}
+    for key, col in columns.items():
+        if key in _STANDARD or key.startswith("_"):
+            continue
+        base, _, idx = key.rpartition("_")
+        if base and idx.isdigit():
+            groups.setdefault(base, []).append((int(idx), col))
+        else:
+            groups.setdefault(key, []).append((0, col))
+    out = {}
+    for base, cols in groups.items():
+        cols.sort(key=lambda c: c[0])
+        arr = np.stack([c for _, c in cols], axis=1).astype(np.float32)
+        if len(arr) != count:
+            raise PlyError(f"{prefix} attribute {base!r} has {len(arr)} values for {count} {prefix}s")
+        if not np.isfinite(arr).all():
+            raise PlyError(f"{prefix} attribute {base!r} has a non-finite value")
+        out[f"{prefix}_{base}"] = arr
+    return out
+
+
+def _assemble(columns: dict[str, np.ndarray], faces: list[np.ndarray], path: str,
+              face_columns: dict[str, np.ndarray] | None = None) -> TriangleMesh:
     for c in ("x", "y", "z"):
         if c not in columns:
             raise PlyError(f"vertex element has no '{c}' property")
@@ -233,8 +276,10 @@ def _assemble(columns: dict[str, np.ndarray], faces: list[np.ndarray], path: str
             f = int(np.argmax((tri < 0).any(axis=1) | (tri >= nv).any(axis=1)))
             raise PlyError(f"face {f} refers to vertex {int(tri[f].max() if hi >= nv else tri[f].min())} "
                            f"but the mesh has {nv} vertices")
+    attributes = _attributes(columns, "vertex", nv)
+    attributes.update(_attributes(face_columns or {}, "face", len(tri)))
     return TriangleMesh(positions=pos, faces=tri.astype(np.uint32), normals=normals, uvs=uvs,
-                        source=os.path.abspath(path))
+                        source=os.path.abspath(path), attributes=attributes)
 
 
 def write_ply(path: str, mesh: TriangleMesh) -> None:
@@ -245,9 +290,15 @@ def write_ply(path: str, mesh: TriangleMesh) -> None:
         props += [("nx", "f4"), ("ny", "f4"), ("nz", "f4")]
     if mesh.uvs is not None:
         props += [("u", "f4"), ("v", "f4")]
+    vattr = {k[len("vertex_"):]: a for k, a in mesh.attributes.items() if k.startswith("vertex_")}
+    fattr = {k[len("face_"):]: a for k, a in mesh.attributes.items() if k.startswith("face_")}
+    for name, a in vattr.items():
+        props += [(f"{name}_{c}", "f4") for c in range(a.shape[1])]
+    fprops = [(f"{name}_{c}", "f4") for name, a in fattr.items() for c in range(a.shape[1])]
     header = ["ply", "format binary_little_endian 1.0", "comment written by tracer", f"element vertex {nv}"]
     header += [f"property float {n}" for n, _ in props]
-    header += [f"element face {nf}", "property list uchar uint vertex_indices", "end_header"]
+    header += [f"element face {nf}", "property list uchar uint vertex_indices"]
+    header += [f"property float {n}" for n, _ in fprops] + ["end_header"]
     vdt = np.dtype([(n, "<" + t) for n, t in props])
     v = np.empty(nv, vdt)
     v["x"], v["y"], v["z"] = mesh.positions.T
@@ -255,10 +306,16 @@ def write_ply(path: str, mesh: TriangleMesh) -> None:
         v["nx"], v["ny"], v["nz"] = mesh.normals.T
     if mesh.uvs is not None:
         v["u"], v["v"] = mesh.uvs.T
-    fdt = np.dtype([("n", "u1"), ("i", "<u4", (3,))])
+    for name, a in vattr.items():
+        for c in range(a.shape[1]):
+            v[f"{name}_{c}"] = a[:, c]
+    fdt = np.dtype([("n", "u1"), ("i", "<u4", (3,))] + [(n, "<" + t) for n, t in fprops])
     f = np.empty(nf, fdt)
     f["n"] = 3
     f["i"] = mesh.faces
+    for name, a in fattr.items():
+        for c in range(a.shape[1]):
+            f[f"{name}_{c}"] = a[:, c]
     from ..atomic import atomic_write_bytes
     atomic_write_bytes(path, ("\n".join(header) + "\n").encode("ascii") + v.tobytes() + f.tobytes())
 

@@ -129,7 +129,16 @@ class ImageTexture:
                                          metadata={"doc": "API only: in-memory linear RGB pixels", "api_only": True})
 
 
-Texture = Union[CheckerTexture, ImageTexture]
+@dataclass
+class AttributeTexture:
+    """A mesh attribute as a colour (Mitsuba's `mesh_attribute`): `vertex_<name>` values
+    interpolated over each triangle, or `face_<name>` constant per triangle; one channel is
+    grey.  Black on shapes that are not meshes or meshes without the attribute."""
+    type: Literal["attribute"] = param("attribute", "texture kind")
+    name: str = param("vertex_color", "attribute name: vertex_... or face_... (PLY properties name_0, name_1, ...)")
+
+
+Texture = Union[CheckerTexture, ImageTexture, AttributeTexture]
 
 
 # --------------------------------------------------------------------------- materials
@@ -307,6 +316,9 @@ class TriangleMesh:
     normals: Optional[np.ndarray] = None  # (N, 3) float32
     uvs: Optional[np.ndarray] = None      # (N, 2) float32
     source: str = ""                      # the PLY file it came from, if any
+    # extra per-vertex ("vertex_<name>", (N, k)) and per-triangle ("face_<name>", (M, k))
+    # values, such as PLY colour properties (Mitsuba's names: vertex_color, face_weight, ...)
+    attributes: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float32).reshape(-1, 3)
@@ -315,6 +327,9 @@ class TriangleMesh:
             self.normals = np.ascontiguousarray(self.normals, dtype=np.float32).reshape(-1, 3)
         if self.uvs is not None:
             self.uvs = np.ascontiguousarray(self.uvs, dtype=np.float32).reshape(-1, 2)
+        for k, a in list(self.attributes.items()):
+            a = np.asarray(a, dtype=np.float32)
+            self.attributes[k] = np.ascontiguousarray(a.reshape(len(a), -1))
 
 
 @dataclass

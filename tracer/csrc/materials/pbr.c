@@ -108,7 +108,7 @@ static double rough_conductor_pdf(const tr_material *m, vec3 wo, vec3 wi) {
 /* a mask's opacity at the hit (1 for unmasked materials) */
 static double opacity(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
     if (m->opacity_texture < 0) return 1.0;
-    vec3 c = tr_texture_eval(sc, m->opacity_texture, hit->u, hit->v);
+    vec3 c = tr_texture_eval_hit(sc, m->opacity_texture, hit);
     return tr_clamp(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z, 0.0, 1.0);
 }
 
@@ -154,7 +154,7 @@ static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hi
             if (lo.z <= 0.0 || li.z <= 0.0) return v3(0, 0, 0);
             /* geometric guard: light must arrive on the viewer's side of the true surface */
             if (v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return v3(0, 0, 0);
-            return v3_scale(tr_texture_eval(sc, m->color_texture, hit->u, hit->v), li.z * TR_INV_PI);
+            return v3_scale(tr_texture_eval_hit(sc, m->color_texture, hit), li.z * TR_INV_PI);
         case TR_MAT_ROUGH_CONDUCTOR:
             if (v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return v3(0, 0, 0);
             return rough_conductor_eval(m, lo, li);
@@ -165,7 +165,7 @@ static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hi
         case TR_MAT_PLASTIC:
         case TR_MAT_ROUGH_PLASTIC:
             if (v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return v3(0, 0, 0);
-            return tr_plastic_eval(m, tr_texture_eval(sc, m->color_texture, hit->u, hit->v), lo, li);
+            return tr_plastic_eval(m, tr_texture_eval_hit(sc, m->color_texture, hit), lo, li);
         default: return v3(0, 0, 0); /* delta lobes have no density */
     }
 }
@@ -202,7 +202,7 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
             out->wi = to_world(li, s, t, n);
             out->pdf = li.z * TR_INV_PI;
             if (!(out->pdf > 0.0) || v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return 0;
-            out->weight = tr_texture_eval(sc, m->color_texture, hit->u, hit->v);
+            out->weight = tr_texture_eval_hit(sc, m->color_texture, hit);
             return 1;
         }
         case TR_MAT_CONDUCTOR: {
@@ -250,7 +250,7 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
         case TR_MAT_PLASTIC:
         case TR_MAT_ROUGH_PLASTIC: {
             vec3 li;
-            vec3 rho = tr_texture_eval(sc, m->color_texture, hit->u, hit->v);
+            vec3 rho = tr_texture_eval_hit(sc, m->color_texture, hit);
             if (!tr_plastic_sample(m, rho, lo, u0, u1, u2, &li, &out->weight, &out->pdf, &out->delta)) return 0;
             out->wi = to_world(li, s, t, n);
             if (v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return 0;

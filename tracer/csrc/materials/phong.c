@@ -3,7 +3,7 @@
 #include "../texture.h"
 
 vec3 tr_material_base_color(const tr_scene *s, const tr_material *m, const tr_hit *hit) {
-    return tr_texture_eval(s, m->color_texture, hit->u, hit->v);
+    return tr_texture_eval_hit(s, m->color_texture, hit);
 }
 
 vec3 tr_phong_shade(const tr_material *m, vec3 base, vec3 n, vec3 wo, vec3 wi, vec3 E) {
