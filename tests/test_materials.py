@@ -150,3 +150,24 @@ def test_mask_passes_paths_through_as_mitsuba_does():
     assert tracer.render(scene(0.0, True), width=2, height=2, spp=64, max_depth=2).image.max() == 0.0
     lit = tracer.render(scene(0.0, True), width=2, height=2, spp=4000, max_depth=4).image.mean()
     assert abs(lit - 0.5) < 0.03, lit
+
+
+def test_blend_of_two_diffuse_materials_is_the_diffuse_of_the_blended_albedo():
+    """blend((1 - w) A + w B) of two Lambertian materials has the expectation of one
+    Lambertian with the blended albedo; a textured weight (a mesh attribute) blends per face.
+    (Against Mitsuba's blendbsdf: validation/run.py's coated scene and the mesh_attributes test.)"""
+    import tracer
+    a, b, w = (0.8, 0.2, 0.1), (0.1, 0.3, 0.9), 0.3
+    mixed = tuple((1 - w) * x + w * y for x, y in zip(a, b))
+
+    def scene(material):
+        s = T.Scene(objects=[T.Object(shape=T.Sphere(radius=1.0), material=material)],
+                    background=T.ConstantBackground(color=(1.0, 1.0, 1.0)),
+                    camera=T.PerspectiveCamera(position=(0, -4, 0), look_at=(0, 0, 0), up=(0, 0, 1), fov=35))
+        s.render.integrator, s.render.sampler, s.render.max_depth = "path", "independent", 3
+        return s
+    r1 = tracer.render(scene(T.BlendMaterial(weight=w, a=T.DiffuseMaterial(reflectance=a),
+                                             b=T.DiffuseMaterial(reflectance=b))), width=10, height=10, spp=512, seed=1)
+    r2 = tracer.render(scene(T.DiffuseMaterial(reflectance=mixed)), width=10, height=10, spp=512, seed=2)
+    z = (r1.image - r2.image) / np.sqrt(r1.variance_of_mean + r2.variance_of_mean + 1e-12)
+    assert np.mean(np.abs(z) < 4) > 0.99 and abs(r1.image.mean() / r2.image.mean() - 1) < 0.01

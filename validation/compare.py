@@ -49,8 +49,13 @@ def mitsuba_reference(scene: T.Scene, width: int, height: int, spp: int, runs: i
     With a Dask client the runs are cluster tasks (one per run); seconds is then their sum."""
     v = variant()
     compiled = tracer.compile_scene(scene)
-    tag = f"{compiled.hash}-{width}x{height}-{spp}-{runs}-{scene.render.max_depth}-{scene.render.rr_depth}-{v}"
-    tag += "" if integrator == "path" else f"-{integrator}"      # path references keep their old keys
+    from tracer.scene.pack import pack_camera
+    # the scene hash covers what the C core's scene holds; the camera is passed per render, so
+    # it joins the key here (a changed view must not reuse a stale reference)
+    cam = hashlib.sha256(np.ascontiguousarray(pack_camera(scene.camera, width, height)).tobytes()).hexdigest()[:12]
+    tag = (f"{compiled.hash}-{cam}-{width}x{height}-{spp}-{runs}-{scene.render.max_depth}-{scene.render.rr_depth}-{v}-"
+           f"{scene.render.pixel_filter}")
+    tag += "" if integrator == "path" else f"-{integrator}"
     key = hashlib.sha256(tag.encode()).hexdigest()[:16]
     path = os.path.join(refs_dir(), f"{key}.npz")
     if cache and os.path.exists(path):

@@ -80,15 +80,17 @@ def envmap_scene() -> T.Scene:
 
 def coated_scene() -> T.Scene:
     """The coated and rough materials: smooth and rough plastic, rough glass, Beckmann metal,
-    on a floor under a sky and a point light."""
+    a diffuse / rough-metal blend, on a floor under a sky and a point light."""
     quad = G.quads([[(-5, -5, 0.0), (5, -5, 0.0), (5, 5, 0.0), (-5, 5, 0.0)]])
     mats = [T.PlasticMaterial(diffuse_reflectance=(0.1, 0.27, 0.36), int_ior=1.9),
             T.RoughPlasticMaterial(alpha=0.15, distribution="beckmann", diffuse_reflectance=(0.6, 0.3, 0.1), nonlinear=True),
             T.RoughDielectricMaterial(alpha=0.2, int_ior=1.5),
-            T.RoughConductorMaterial(alpha=0.25, distribution="beckmann", eta=(0.2, 0.92, 1.1), k=(3.9, 2.45, 2.14))]
+            T.RoughConductorMaterial(alpha=0.25, distribution="beckmann", eta=(0.2, 0.92, 1.1), k=(3.9, 2.45, 2.14)),
+            T.BlendMaterial(weight=0.35, a=T.DiffuseMaterial(reflectance=(0.2, 0.5, 0.2)),
+                            b=T.RoughConductorMaterial(alpha=0.2, eta=(0.2, 0.92, 1.1), k=(3.9, 2.45, 2.14)))]
     objs = [T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.DiffuseMaterial(reflectance=(0.5, 0.5, 0.5)))]
-    objs += [T.Object(shape=T.Sphere(center=(-1.65 + 1.1 * i, 0, 0.5), radius=0.5), material=m) for i, m in enumerate(mats)]
-    return T.Scene(name="coated-rough", camera=T.PerspectiveCamera(position=(0, -5, 2), look_at=(0, 0, 0.45), fov=38),
+    objs += [T.Object(shape=T.Sphere(center=(-2.2 + 1.1 * i, 0, 0.5), radius=0.5), material=m) for i, m in enumerate(mats)]
+    return T.Scene(name="coated-rough", camera=T.PerspectiveCamera(position=(0, -5, 2), look_at=(0, 0, 0.45), fov=52),
                    background=T.ConstantBackground(color=(0.5, 0.6, 0.8)), objects=objs,
                    lights=[T.PointLight(position=(2.0, -3.0, 4.0), intensity=40.0)],
                    render=T.RenderSettings(max_depth=6, integrator="path"))

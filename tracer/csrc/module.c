@@ -30,8 +30,9 @@
 #define K_OBJECT 45
 /* materials: type color_texture ambient diffuse | specular[3] shininess |
  *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] |
- *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | opacity texture + 1 */
-#define K_MATERIAL 31
+ *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | opacity texture + 1 |
+ *            blend_a blend_b blend_weight */
+#define K_MATERIAL 34
 /* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image | wrap | filter */
 #define K_TEXTURE 14
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
@@ -534,7 +535,23 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         m->spec_weight = r[29];
         m->opacity_texture = (int32_t)r[30] - 1;
         if (!err && m->opacity_texture >= 0) err = check_index(r[30] - 1, s->n_textures, "material opacity texture", i);
-        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_ROUGH_PLASTIC)) {
+        if (!err && m->type == TR_MAT_BLEND) {
+            err = check_index(r[31], s->n_materials, "blend material", i);
+            if (!err) err = check_index(r[32], s->n_materials, "blend material", i);
+            if (!err) err = check_index(r[33], s->n_textures, "blend weight texture", i);
+            if (!err) {
+                m->blend_a = (int32_t)r[31];
+                m->blend_b = (int32_t)r[32];
+                m->blend_weight = (int32_t)r[33];
+                const double *ra = (const double *)bm.view.buf + (size_t)m->blend_a * K_MATERIAL;
+                const double *rb = (const double *)bm.view.buf + (size_t)m->blend_b * K_MATERIAL;
+                if (ra[0] == TR_MAT_BLEND || rb[0] == TR_MAT_BLEND || ra[0] < TR_MAT_DIFFUSE || rb[0] < TR_MAT_DIFFUSE) {
+                    PyErr_Format(PyExc_ValueError, "material %d: a blend mixes two physically based, unblended materials", i);
+                    err = -1;
+                }
+            }
+        }
+        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_BLEND)) {
             PyErr_Format(PyExc_ValueError, "material %d: unknown type %d", i, m->type);
             err = -1;
         }

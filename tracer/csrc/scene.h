@@ -88,7 +88,8 @@ typedef enum {
     TR_MAT_ROUGH_CONDUCTOR = 5,
     TR_MAT_ROUGH_DIELECTRIC = 6,
     TR_MAT_PLASTIC = 7,
-    TR_MAT_ROUGH_PLASTIC = 8
+    TR_MAT_ROUGH_PLASTIC = 8,
+    TR_MAT_BLEND = 9
 } tr_material_type;
 
 #define TR_ROUGH_TABLE 64 /* Mitsuba's MI_ROUGH_TRANSMITTANCE_RES */
@@ -118,6 +119,9 @@ typedef struct {
     int32_t nonlinear;
     double spec_weight, fdr;
     int32_t opacity_texture; /* mask: its opacity texture (luminance), -1 for an opaque surface */
+    /* blend: (1 - w) blend_a + w blend_b, w the weight texture's luminance; blend_smooth is
+     * set when the scene is committed (either part has a smooth lobe) */
+    int32_t blend_a, blend_b, blend_weight, blend_smooth;
     double ext_trans[TR_ROUGH_TABLE];
 } tr_material;
 

@@ -119,6 +119,11 @@ int tr_occluded(const tr_scene *s, const tr_ray *ray) {
 
 tr_status tr_scene_commit(tr_scene *s) {
     for (int32_t i = 0; i < s->n_materials; ++i) tr_material_commit(&s->materials[i]);
+    for (int32_t i = 0; i < s->n_materials; ++i) {
+        tr_material *m = &s->materials[i];
+        if (m->type == TR_MAT_BLEND)
+            m->blend_smooth = tr_bsdf_has_smooth(&s->materials[m->blend_a]) || tr_bsdf_has_smooth(&s->materials[m->blend_b]);
+    }
     for (int32_t i = 0; i < s->n_meshes; ++i) {
         tr_status st = tr_mesh_commit(&s->meshes[i]);
         if (st != TR_OK) return st;

@@ -349,13 +349,25 @@ def _ior(ctx: _Ctx, p, name: str, default: float) -> float:
 
 def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     typ = p["_type"]
-    if typ not in ("twosided", "mask", "diffuse", "conductor", "roughconductor", "dielectric", "roughdielectric",
-                   "plastic", "roughplastic"):
+    if typ not in ("twosided", "mask", "blendbsdf", "diffuse", "conductor", "roughconductor", "dielectric",
+                   "roughdielectric", "plastic", "roughplastic"):
         raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
     textured = {"diffuse": ("reflectance",), "plastic": ("diffuse_reflectance",), "mask": ("opacity",),
+                "blendbsdf": ("weight",),
                 "roughplastic": ("diffuse_reflectance",), "roughconductor": ("alpha", "alpha_u", "alpha_v"),
                 "roughdielectric": ("alpha", "alpha_u", "alpha_v")}
-    _only(ctx, p, ("bsdf",) if typ in ("twosided", "mask") else (), textured.get(typ, ()))
+    _only(ctx, p, ("bsdf",) if typ in ("twosided", "mask", "blendbsdf") else (), textured.get(typ, ()))
+    if typ == "blendbsdf":
+        inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
+        if len(inner) != 2:
+            raise ctx.err(p["_el"], "blendbsdf needs exactly two nested bsdfs")
+        a, b = (_bsdf(ctx, c, two_sided) for c in inner)
+        for c, mat in zip(inner, (a, b)):
+            if isinstance(mat, (T.MaskMaterial, T.BlendMaterial)):
+                raise ctx.err(c["_el"], "a mask or blendbsdf inside a blendbsdf is not supported")
+        wt = p.get("weight", 0.5)
+        weight = _texture(ctx, wt) if isinstance(wt, dict) else float(wt[0] if isinstance(wt, tuple) else wt)
+        return T.BlendMaterial(weight=weight, a=a, b=b)
     if typ == "mask":
         inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
         if len(inner) != 1:

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 31, 14, 21, 18, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 34, 14, 21, 18, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
@@ -23,7 +23,7 @@ WRAP = {"repeat": 0, "mirror": 1, "clamp": 2}
 ENV_LAYOUT = {"blender": 0, "mitsuba": 1}
 FILTER = {"bilinear": 0, "nearest": 1}
 MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielectric": 4, "roughconductor": 5,
-            "roughdielectric": 6, "plastic": 7, "roughplastic": 8}
+            "roughdielectric": 6, "plastic": 7, "roughplastic": 8, "blend": 9}
 DISTRIBUTION = {"ggx": 0, "beckmann": 1}
 FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
 LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4}
@@ -168,6 +168,10 @@ def pack_scene(scene: T.Scene) -> Packed:
             # Mitsuba's specular sampling weight: mean specular / (mean diffuse + mean specular)
             d_mean, s_mean = _mean_color(m.diffuse_reflectance), float(np.mean(m.specular_reflectance))
             row[29] = s_mean / (d_mean + s_mean) if d_mean + s_mean > 0 else 0.5
+        elif isinstance(m, T.BlendMaterial):
+            row[31], row[32] = material(m.a), material(m.b)
+            w = m.weight if not isinstance(m.weight, (int, float)) else (float(m.weight),) * 3
+            row[33] = texture(w)
         elif isinstance(m, T.MaskMaterial):
             row = materials[material(m.material)].copy()
             op = m.opacity if not isinstance(m.opacity, (int, float)) else (float(m.opacity),) * 3

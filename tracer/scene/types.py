@@ -268,6 +268,16 @@ SurfaceMaterial = Union[DiffuseMaterial, ConductorMaterial, RoughConductorMateri
 
 
 @dataclass
+class BlendMaterial:
+    """A linear blend of two physically based materials (Mitsuba's `blendbsdf`, like a Mix
+    Shader): f = (1 - weight) f_a + weight f_b, the weight a value or a texture's luminance."""
+    type: Literal["blend"] = param("blend", "material kind")
+    weight: Union[float, Texture] = param(0.5, "the second material's share (or a texture)", ge=0.0, le=1.0)
+    a: SurfaceMaterial = required("the first material")
+    b: SurfaceMaterial = required("the second material")
+
+
+@dataclass
 class MaskMaterial:
     """Cut-out opacity over a physically based material (Mitsuba's `mask`): the surface is
     there with probability opacity (a value or a texture's luminance) and otherwise the path
@@ -281,9 +291,9 @@ class MaskMaterial:
 
 
 PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, MaskMaterial)
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, BlendMaterial, MaskMaterial)
 Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, MaskMaterial]
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, BlendMaterial, MaskMaterial]
 
 
 # --------------------------------------------------------------------------- shapes

@@ -79,6 +79,10 @@ def _bsdf(m, path: str) -> dict:
         return {"type": "dielectric", "int_ior": float(m.int_ior), "ext_ior": float(m.ext_ior),
                 "specular_reflectance": rgb(m.specular_reflectance),
                 "specular_transmittance": rgb(m.specular_transmittance)}
+    if isinstance(m, T.BlendMaterial):
+        if not isinstance(m.weight, (int, float)):
+            raise NotConvertible(f"{path}.weight: textures are not converted (use a value)")
+        return {"type": "blendbsdf", "weight": float(m.weight), "a": _bsdf(m.a, path + ".a"), "b": _bsdf(m.b, path + ".b")}
     raise NotConvertible(f"{path}: {m.type} materials have no Mitsuba equivalent (physically based ones do)")
 
 

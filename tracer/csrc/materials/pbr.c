@@ -18,6 +18,7 @@
 int tr_material_is_pbr(const tr_material *m) { return m->type >= TR_MAT_DIFFUSE; }
 
 int tr_bsdf_has_smooth(const tr_material *m) {
+    if (m->type == TR_MAT_BLEND) return m->blend_smooth;
     return m->type == TR_MAT_DIFFUSE || m->type == TR_MAT_ROUGH_CONDUCTOR || m->type == TR_MAT_ROUGH_DIELECTRIC ||
            m->type == TR_MAT_PLASTIC || m->type == TR_MAT_ROUGH_PLASTIC;
 }
@@ -115,14 +116,54 @@ static double opacity(const tr_scene *sc, const tr_material *m, const tr_hit *hi
 static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
 static double bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
 
+/* a blend's weight of its second material at the hit */
+static double blend_weight(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
+    vec3 c = tr_texture_eval_hit(sc, m->blend_weight, hit);
+    return tr_clamp(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z, 0.0, 1.0);
+}
+
 vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
     double a = opacity(sc, m, hit);
-    return a > 0.0 ? v3_scale(bsdf_eval(sc, m, hit, wo, wi), a) : v3(0, 0, 0);
+    if (!(a > 0.0)) return v3(0, 0, 0);
+    if (m->type == TR_MAT_BLEND) {
+        double w = blend_weight(sc, m, hit);
+        vec3 fa = w < 1.0 ? bsdf_eval(sc, &sc->materials[m->blend_a], hit, wo, wi) : v3(0, 0, 0);
+        vec3 fb = w > 0.0 ? bsdf_eval(sc, &sc->materials[m->blend_b], hit, wo, wi) : v3(0, 0, 0);
+        return v3_scale(v3_add(v3_scale(fa, 1.0 - w), v3_scale(fb, w)), a);
+    }
+    return v3_scale(bsdf_eval(sc, m, hit, wo, wi), a);
 }
 
 double tr_bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
     double a = opacity(sc, m, hit);
-    return a > 0.0 ? a * bsdf_pdf(sc, m, hit, wo, wi) : 0.0;
+    if (!(a > 0.0)) return 0.0;
+    if (m->type == TR_MAT_BLEND) {
+        double w = blend_weight(sc, m, hit);
+        double pa = w < 1.0 ? bsdf_pdf(sc, &sc->materials[m->blend_a], hit, wo, wi) : 0.0;
+        double pb = w > 0.0 ? bsdf_pdf(sc, &sc->materials[m->blend_b], hit, wo, wi) : 0.0;
+        return a * ((1.0 - w) * pa + w * pb);
+    }
+    return a * bsdf_pdf(sc, m, hit, wo, wi);
+}
+
+/* a blend: one of its materials chosen by the weight, then, for a smooth sample, the pdf and
+ * weight of the mixture (so MIS sees the same density the next-event estimate uses) */
+static int blend_draw(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, double u0, double u1,
+                      double u2, tr_bsdf_sample *out) {
+    double w = blend_weight(sc, m, hit);
+    int second = u0 < w;
+    double uu = second ? u0 / w : (u0 - w) / (1.0 - w);
+    const tr_material *pick = &sc->materials[second ? m->blend_b : m->blend_a];
+    if (!tr_bsdf_draw_surface(sc, pick, hit, wo, tr_clamp(uu, 0.0, 1.0 - 1e-16), u1, u2, out)) return 0;
+    if (out->delta) return 1; /* the chosen delta lobe: its weight stands (the choice's odds cancel) */
+    double pdf = (1.0 - w) * bsdf_pdf(sc, &sc->materials[m->blend_a], hit, wo, out->wi) +
+                 w * bsdf_pdf(sc, &sc->materials[m->blend_b], hit, wo, out->wi);
+    if (!(pdf > 0.0)) return 0;
+    vec3 f = v3_add(v3_scale(bsdf_eval(sc, &sc->materials[m->blend_a], hit, wo, out->wi), 1.0 - w),
+                    v3_scale(bsdf_eval(sc, &sc->materials[m->blend_b], hit, wo, out->wi), w));
+    out->pdf = pdf;
+    out->weight = v3_scale(f, 1.0 / pdf);
+    return 1;
 }
 
 /* Mitsuba's mask: with probability 1 - opacity the path goes straight on (a "null" vertex:
@@ -140,7 +181,10 @@ int tr_bsdf_draw(const tr_scene *sc, const tr_material *m, const tr_hit *hit, ve
         out->null = 1;
         return 1;
     }
-    if (!tr_bsdf_draw_surface(sc, m, hit, wo, a < 1.0 ? u0 / a : u0, u1, u2, out)) return 0;
+    double uu = a < 1.0 ? u0 / a : u0;
+    if (m->type == TR_MAT_BLEND ? !blend_draw(sc, m, hit, wo, uu, u1, u2, out)
+                                : !tr_bsdf_draw_surface(sc, m, hit, wo, uu, u1, u2, out))
+        return 0;
     out->pdf *= a;
     return 1;
 }
