@@ -18,8 +18,9 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                else diffuse (base colour, or an Image Texture node linked to it: its pixels,
                sRGB decoded unless the image is float or Non-Color, on the active UV map;
                Closest interpolation -> nearest, Linear -> bilinear; Repeat/Extend/Mirror);
-               emission strength > 0 -> an area emitter.  Anything else falls back to a grey
-               diffuse, with a warning.
+               emission strength > 0 -> an area emitter; Diffuse BSDF; Emission; Mix Shader ->
+               a blend of its two inputs.  Anything else falls back to a grey diffuse, with a
+               warning.
   world        the Background node's colour times strength (or world.color) as a constant
                background; an Environment Texture (equirectangular) linked to its colour,
                directly or through a Mapping node's Z rotation, as an importance-sampled
@@ -166,13 +167,25 @@ def export_material(ctx: ExportContext, mat) -> tuple:
         return T.DiffuseMaterial(reflectance=(0.8, 0.8, 0.8)), None
     if mat.name in ctx.materials:
         return ctx.materials[mat.name]
-    result = None
     tree = mat.node_tree
     out = None
     if tree is not None:
         out = next((n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None)
     node = out.inputs["Surface"].links[0].from_node if out and out.inputs["Surface"].is_linked else None
-    if node is not None and node.type == "BSDF_PRINCIPLED":
+    result = _shader(ctx, mat, node)
+    if result is None:
+        kind = node.type if node is not None else "no surface node"
+        ctx.warn(f"material {mat.name!r}: {kind} is not converted; using its viewport colour as a diffuse")
+        result = (T.DiffuseMaterial(reflectance=tuple(float(c) for c in mat.diffuse_color[:3])), None)
+    ctx.materials[mat.name] = result
+    return result
+
+
+def _shader(ctx: ExportContext, mat, node, depth: int = 0):
+    """(material, emission or None) for a shader node, None for one that is not converted."""
+    if node is None:
+        return None
+    if node.type == "BSDF_PRINCIPLED":
         base = _socket(node, "Base Color", (0.8, 0.8, 0.8, 1.0))
         texture = None
         if base is None:
@@ -199,19 +212,39 @@ def export_material(ctx: ExportContext, mat) -> tuple:
         strength = _socket(node, "Emission Strength", 0.0) or 0.0
         ecol = _socket(node, "Emission Color", (0, 0, 0, 1)) or (0, 0, 0, 1)
         emission = tuple(float(c) * strength for c in ecol[:3]) if strength > 0 and any(ecol[:3]) else None
-        result = (m, emission)
-    elif node is not None and node.type == "BSDF_DIFFUSE":
-        result = (T.DiffuseMaterial(reflectance=tuple(_socket(node, "Color", (0.8, 0.8, 0.8, 1))[:3])), None)
-    elif node is not None and node.type == "EMISSION":
-        col = _socket(node, "Color", (1, 1, 1, 1))
-        strength = _socket(node, "Strength", 1.0)
-        result = (T.DiffuseMaterial(reflectance=(0, 0, 0)), tuple(float(c) * strength for c in col[:3]))
-    else:
-        kind = node.type if node is not None else "no surface node"
-        ctx.warn(f"material {mat.name!r}: {kind} is not converted; using its viewport colour as a diffuse")
-        result = (T.DiffuseMaterial(reflectance=tuple(float(c) for c in mat.diffuse_color[:3])), None)
-    ctx.materials[mat.name] = result
-    return result
+        return m, emission
+    if node.type == "BSDF_DIFFUSE":
+        col = _socket(node, "Color", (0.8, 0.8, 0.8, 1))
+        texture = _texture_of(ctx, mat, node.inputs["Color"]) if col is None else None
+        col = col or tuple(node.inputs["Color"].default_value)
+        return T.DiffuseMaterial(reflectance=texture if texture is not None else tuple(col[:3])), None
+    if node.type == "EMISSION":
+        col = _socket(node, "Color", (1, 1, 1, 1)) or (1, 1, 1, 1)
+        strength = _socket(node, "Strength", 1.0) or 0.0
+        return T.DiffuseMaterial(reflectance=(0, 0, 0)), tuple(float(c) * strength for c in col[:3])
+    if node.type == "MIX_SHADER" and depth < 4:
+        # (1 - fac) first + fac second, as Blender mixes; a blend of the two surfaces
+        fac = _socket(node, "Fac", 0.5)
+        if fac is None:
+            ctx.warn(f"material {mat.name!r}: a linked Mix Shader factor is exported as its default")
+            fac = float(node.inputs["Fac"].default_value)
+        parts = []
+        for sock in (node.inputs[1], node.inputs[2]):
+            sub = _shader(ctx, mat, sock.links[0].from_node, depth + 1) if sock.is_linked else None
+            if sub is None:
+                ctx.warn(f"material {mat.name!r}: a Mix Shader input is empty or not converted; black diffuse used")
+                sub = (T.DiffuseMaterial(reflectance=(0, 0, 0)), None)
+            parts.append(sub)
+        (ma, ea), (mb, eb) = parts
+        if isinstance(ma, (T.BlendMaterial, T.MaskMaterial)) or isinstance(mb, (T.BlendMaterial, T.MaskMaterial)):
+            ctx.warn(f"material {mat.name!r}: nested Mix Shaders are exported as their first input")
+            return parts[0]
+        emission = None
+        if ea or eb:
+            ea, eb = ea or (0, 0, 0), eb or (0, 0, 0)
+            emission = tuple((1 - fac) * x + fac * y for x, y in zip(ea, eb))
+        return T.BlendMaterial(weight=float(min(max(fac, 0.0), 1.0)), a=ma, b=mb), emission
+    return None
 
 
 def export_camera(ctx: ExportContext, cam_obj, width: int, height: int):
@@ -317,6 +350,14 @@ def _environment(ctx: ExportContext, node, strength: float):
                               layout="blender", pixels=image_pixels(ctx, node.image))
 
 
+def _samples_uvs(m) -> bool:
+    """Whether a material (or a part of a blend or mask) looks up a texture by uv."""
+    for name in ("reflectance", "diffuse_reflectance", "weight", "opacity"):
+        if isinstance(getattr(m, name, None), (T.ImageTexture, T.CheckerTexture)):
+            return True
+    return any(_samples_uvs(getattr(m, name)) for name in ("a", "b", "material") if getattr(m, name, None) is not None)
+
+
 def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, ExportContext]:
     ctx = ctx or ExportContext()
     scene = depsgraph.scene_eval
@@ -333,8 +374,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
         if obj.type not in ("MESH", "CURVE", "SURFACE", "META", "FONT"):
             continue
         material, emission = export_material(ctx, obj.active_material)
-        textured = isinstance(getattr(material, "reflectance", None), (T.ImageTexture, T.CheckerTexture))
-        tm = export_mesh(ctx, obj, uvs=textured)
+        tm = export_mesh(ctx, obj, uvs=_samples_uvs(material))
         if tm is None:
             continue
         M = _matrix(inst.matrix_world)

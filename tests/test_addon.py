@@ -339,3 +339,24 @@ def test_image_texture_on_base_color_exports_with_uvs(scene, tmp_path):
     alb = r.aovs["albedo"]
     top = alb[8:11, 18:22].reshape(-1, 3).mean(0)
     assert top[2] > top[0], top
+
+
+def test_mix_shader_exports_as_a_blend(scene):
+    mat = bpy.data.materials["red"]
+    tree = mat.node_tree
+    out = next(n for n in tree.nodes if n.type == "OUTPUT_MATERIAL")
+    mix = tree.nodes.new("ShaderNodeMixShader")
+    glossy = tree.nodes.new("ShaderNodeBsdfPrincipled")
+    glossy.inputs["Metallic"].default_value = 1.0
+    glossy.inputs["Roughness"].default_value = 0.4
+    mix.inputs["Fac"].default_value = 0.3
+    tree.links.new(tree.nodes["Principled BSDF"].outputs["BSDF"], mix.inputs[1])
+    tree.links.new(glossy.outputs["BSDF"], mix.inputs[2])
+    tree.links.new(mix.outputs["Shader"], out.inputs["Surface"])
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    m = [o for o in s.objects if o.name == "Sphere"][0].material
+    assert isinstance(m, T.BlendMaterial) and m.weight == pytest.approx(0.3)
+    assert isinstance(m.a, T.DiffuseMaterial) and isinstance(m.b, T.RoughConductorMaterial)
+    assert m.b.alpha == pytest.approx(0.16)
+    s.render.integrator = "path"
+    assert np.isfinite(tracer.render(s, width=20, height=15, spp=4).image).all()
