@@ -122,6 +122,7 @@ typedef struct {
     /* blend: (1 - w) blend_a + w blend_b, w the weight texture's luminance; blend_smooth is
      * set when the scene is committed (either part has a smooth lobe) */
     int32_t blend_a, blend_b, blend_weight, blend_smooth;
+    int32_t normal_texture; /* normal map (tangent-space RGB, 2 c - 1), -1 for none */
     double ext_trans[TR_ROUGH_TABLE];
 } tr_material;
 

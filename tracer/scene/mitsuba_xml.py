@@ -349,14 +349,22 @@ def _ior(ctx: _Ctx, p, name: str, default: float) -> float:
 
 def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     typ = p["_type"]
-    if typ not in ("twosided", "mask", "blendbsdf", "diffuse", "conductor", "roughconductor", "dielectric",
-                   "roughdielectric", "plastic", "roughplastic"):
+    if typ not in ("twosided", "mask", "blendbsdf", "normalmap", "diffuse", "conductor", "roughconductor",
+                   "dielectric", "roughdielectric", "plastic", "roughplastic"):
         raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
     textured = {"diffuse": ("reflectance",), "plastic": ("diffuse_reflectance",), "mask": ("opacity",),
-                "blendbsdf": ("weight",),
+                "blendbsdf": ("weight",), "normalmap": ("normalmap",),
                 "roughplastic": ("diffuse_reflectance",), "roughconductor": ("alpha", "alpha_u", "alpha_v"),
                 "roughdielectric": ("alpha", "alpha_u", "alpha_v")}
-    _only(ctx, p, ("bsdf",) if typ in ("twosided", "mask", "blendbsdf") else (), textured.get(typ, ()))
+    _only(ctx, p, ("bsdf",) if typ in ("twosided", "mask", "blendbsdf", "normalmap") else (), textured.get(typ, ()))
+    if typ == "normalmap":
+        inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
+        if len(inner) != 1 or not isinstance(p.get("normalmap"), dict):
+            raise ctx.err(p["_el"], "normalmap needs a normalmap texture and one nested bsdf")
+        nested = _bsdf(ctx, inner[0], two_sided)
+        if isinstance(nested, (T.MaskMaterial, T.BlendMaterial, T.NormalMapMaterial)):
+            raise ctx.err(inner[0]["_el"], "a mask, blend or normal map inside a normalmap is not supported")
+        return T.NormalMapMaterial(normal_map=_texture(ctx, p["normalmap"]), material=nested)
     if typ == "blendbsdf":
         inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
         if len(inner) != 2:

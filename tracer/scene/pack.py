@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 34, 14, 21, 18, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 35, 14, 21, 18, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
@@ -172,6 +172,9 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[31], row[32] = material(m.a), material(m.b)
             w = m.weight if not isinstance(m.weight, (int, float)) else (float(m.weight),) * 3
             row[33] = texture(w)
+        elif isinstance(m, T.NormalMapMaterial):
+            row = materials[material(m.material)].copy()
+            row[34] = texture(m.normal_map) + 1     # 0: no normal map
         elif isinstance(m, T.MaskMaterial):
             row = materials[material(m.material)].copy()
             op = m.opacity if not isinstance(m.opacity, (int, float)) else (float(m.opacity),) * 3

@@ -278,6 +278,20 @@ class BlendMaterial:
 
 
 @dataclass
+class NormalMapMaterial:
+    """A tangent-space normal map over a physically based material (Mitsuba's `normalmap`):
+    the map's RGB c gives the shading normal normalize(s x + t y + n z), (x, y, z) = 2 c - 1,
+    in the frame of the surface normal n and its texture tangent s (dp/du made orthogonal to
+    n, t = n x s); light must lie on the same side of the true and the mapped normal and is
+    attenuated by Estevez et al.'s bump-terminator shadowing; a mapped normal facing away from
+    the viewer is mirrored about n.  All as Mitsuba 3.9's normalmap (measured against its
+    evaluation).  Read the map as raw (linear) data."""
+    type: Literal["normalmap"] = param("normalmap", "material kind")
+    normal_map: Texture = required("the tangent-space normal map (an image texture, colorspace linear)")
+    material: SurfaceMaterial = required("the material shaded with the mapped normal")
+
+
+@dataclass
 class MaskMaterial:
     """Cut-out opacity over a physically based material (Mitsuba's `mask`): the surface is
     there with probability opacity (a value or a texture's luminance) and otherwise the path
@@ -291,9 +305,11 @@ class MaskMaterial:
 
 
 PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, BlendMaterial, MaskMaterial)
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, BlendMaterial, NormalMapMaterial,
+                 MaskMaterial)
 Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, BlendMaterial, MaskMaterial]
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, BlendMaterial, NormalMapMaterial,
+                 MaskMaterial]
 
 
 # --------------------------------------------------------------------------- shapes

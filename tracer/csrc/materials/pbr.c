@@ -122,9 +122,63 @@ static double blend_weight(const tr_scene *sc, const tr_material *m, const tr_hi
     return tr_clamp(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z, 0.0, 1.0);
 }
 
+/* Mitsuba's normalmap: the shading normal from a tangent-space map, n' = normalize(s x + t y
+ * + n z) with (x, y, z) = 2 c - 1 and the frame s = dp/du made orthogonal to n, t = n x s;
+ * the material is then evaluated about n', light must lie on the same side of n and n', and
+ * the bump-terminator shadowing below attenuates it.  Returns 0 (hit untouched) for
+ * materials without one. */
+static int normal_mapped(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, tr_hit *out) {
+    if (m->normal_texture < 0) return 0;
+    vec3 c = tr_texture_eval_hit(sc, m->normal_texture, hit);
+    vec3 nl = v3(2.0 * c.x - 1.0, 2.0 * c.y - 1.0, 2.0 * c.z - 1.0);
+    vec3 n = hit->ns, s, t;
+    vec3 sp = v3_sub(hit->dpdu, v3_scale(n, v3_dot(n, hit->dpdu)));
+    if (v3_dot(sp, sp) > 0.0) {
+        s = v3_normalize(sp);
+        t = v3_cross(n, s);
+    } else {
+        tr_frame(n, &s, &t);
+    }
+    vec3 np = v3_add(v3_add(v3_scale(s, nl.x), v3_scale(t, nl.y)), v3_scale(n, nl.z));
+    if (!(v3_dot(np, np) > 0.0)) return 0;
+    np = v3_normalize(np);
+    /* a mapped normal facing away from the viewer is mirrored about n (its tangential part
+     * negated), as Mitsuba 3.9 does (measured: its normalmap then shades with exactly that) */
+    if (v3_dot(wo, np) <= 0.0) np = v3_sub(v3_scale(n, 2.0 * v3_dot(np, n)), np);
+    *out = *hit;
+    out->ns = np;
+    /* the material sees only the mapped frame, as Mitsuba's nested BSDF does: its geometric
+     * side tests use the mapped normal too (the light test against n is same_side) */
+    out->ng = out->ns;
+    return 1;
+}
+
+static inline int same_side(vec3 w, vec3 n, vec3 np) { return v3_dot(w, n) * v3_dot(w, np) > 0.0; }
+
+/* The bump-terminator shadowing of Estevez et al. ("A microfacet-based shadowing function to
+ * solve the bump terminator problem", Ray Tracing Gems, 2019), as Mitsuba's normalmap applies
+ * it to light arriving from w: Smith's GGX G1 at the angle of w to the true normal n, with
+ * alpha^2 = tan^2(angle between n and the mapped n') / 8 (clamped to 1).  Measured against
+ * Mitsuba 3.9's normalmap evaluation. */
+static double bump_shadowing(vec3 w, vec3 n, vec3 np) {
+    double cd = fmin(fabs(v3_dot(np, n)), 1.0);
+    double a2 = tr_clamp(0.125 * (1.0 - cd * cd) / (cd * cd), 0.0, 1.0);
+    double ci = fmax(fabs(v3_dot(w, n)), 1e-6);
+    double t2 = (1.0 - ci * ci) / (ci * ci);
+    return 2.0 / (1.0 + sqrt(1.0 + a2 * t2));
+}
+
 vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
     double a = opacity(sc, m, hit);
     if (!(a > 0.0)) return v3(0, 0, 0);
+    tr_hit ph;
+    double shadow = 1.0;
+    if (normal_mapped(sc, m, hit, wo, &ph)) {
+        if (!same_side(wi, hit->ns, ph.ns)) return v3(0, 0, 0);
+        shadow = bump_shadowing(wi, hit->ns, ph.ns);
+        hit = &ph;
+        a *= shadow;
+    }
     if (m->type == TR_MAT_BLEND) {
         double w = blend_weight(sc, m, hit);
         vec3 fa = w < 1.0 ? bsdf_eval(sc, &sc->materials[m->blend_a], hit, wo, wi) : v3(0, 0, 0);
@@ -137,6 +191,11 @@ vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, v
 double tr_bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
     double a = opacity(sc, m, hit);
     if (!(a > 0.0)) return 0.0;
+    tr_hit ph;
+    if (normal_mapped(sc, m, hit, wo, &ph)) {
+        if (!same_side(wi, hit->ns, ph.ns)) return 0.0;
+        hit = &ph;
+    }
     if (m->type == TR_MAT_BLEND) {
         double w = blend_weight(sc, m, hit);
         double pa = w < 1.0 ? bsdf_pdf(sc, &sc->materials[m->blend_a], hit, wo, wi) : 0.0;
@@ -182,9 +241,15 @@ int tr_bsdf_draw(const tr_scene *sc, const tr_material *m, const tr_hit *hit, ve
         return 1;
     }
     double uu = a < 1.0 ? u0 / a : u0;
-    if (m->type == TR_MAT_BLEND ? !blend_draw(sc, m, hit, wo, uu, u1, u2, out)
-                                : !tr_bsdf_draw_surface(sc, m, hit, wo, uu, u1, u2, out))
+    tr_hit ph;
+    const tr_hit *h = normal_mapped(sc, m, hit, wo, &ph) ? &ph : hit;
+    if (m->type == TR_MAT_BLEND ? !blend_draw(sc, m, h, wo, uu, u1, u2, out)
+                                : !tr_bsdf_draw_surface(sc, m, h, wo, uu, u1, u2, out))
         return 0;
+    if (h != hit) {
+        if (!same_side(out->wi, hit->ns, h->ns)) return 0;
+        out->weight = v3_scale(out->weight, bump_shadowing(out->wi, hit->ns, h->ns)); /* the pdf stays */
+    }
     out->pdf *= a;
     return 1;
 }
