@@ -19,8 +19,9 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                sRGB decoded unless the image is float or Non-Color, on the active UV map;
                Closest interpolation -> nearest, Linear -> bilinear; Repeat/Extend/Mirror);
                emission strength > 0 -> an area emitter; Diffuse BSDF; Emission; Mix Shader ->
-               a blend of its two inputs.  Anything else falls back to a grey diffuse, with a
-               warning.
+               a blend of its two inputs; a tangent-space Normal Map of an image on the
+               Principled Normal -> a normal-map material.  Anything else falls back to a grey
+               diffuse, with a warning.
   world        the Background node's colour times strength (or world.color) as a constant
                background; an Environment Texture (equirectangular) linked to its colour,
                directly or through a Mapping node's Z rotation, as an importance-sampled
@@ -181,6 +182,42 @@ def export_material(ctx: ExportContext, mat) -> tuple:
     return result
 
 
+def _normal_map(ctx: ExportContext, mat, node):
+    """A tangent-space Normal Map node fed by an Image Texture, as the image (read raw); None
+    with a warning for anything else.  The tangent is the mesh's dp/du made orthogonal to the
+    shading normal, per triangle (Blender's MikkTSpace tangents are averaged per vertex: on
+    smooth, evenly unwrapped meshes the two agree closely, not exactly)."""
+    if node.type != "NORMAL_MAP":
+        ctx.warn(f"material {mat.name!r}: a Normal input from a {node.type} node is not converted")
+        return None
+    if node.space != "TANGENT":
+        ctx.warn(f"material {mat.name!r}: {node.space} normal maps are not converted (tangent space is)")
+        return None
+    strength = node.inputs["Strength"]
+    if strength.is_linked or abs(strength.default_value - 1.0) > 1e-6:
+        ctx.warn(f"material {mat.name!r}: normal map strength other than 1 is exported as 1")
+    col = node.inputs["Color"]
+    if not col.is_linked or col.links[0].from_node.type != "TEX_IMAGE":
+        ctx.warn(f"material {mat.name!r}: a normal map without an Image Texture is not converted")
+        return None
+    img = col.links[0].from_node.image
+    if img is None:
+        return None
+    if not img.is_float and img.colorspace_settings.name not in ("Non-Color", "Raw"):
+        ctx.warn(f"material {mat.name!r}: normal map image {img.name!r} is not Non-Color; read as raw data anyway")
+    key = ("raw", img.name_full)
+    if key not in ctx.images:
+        w, h = img.size
+        px = np.empty(w * h * img.channels, np.float32)
+        img.pixels.foreach_get(px)
+        px = px.reshape(h, w, img.channels)[::-1]
+        ctx.images[key] = np.ascontiguousarray(px[..., :3] if img.channels >= 3 else np.repeat(px[..., :1], 3, 2))
+    tex_node = col.links[0].from_node
+    return T.ImageTexture(file=img.filepath or img.name, colorspace="linear",
+                          filter="nearest" if tex_node.interpolation == "Closest" else "bilinear",
+                          pixels=ctx.images[key])
+
+
 def _shader(ctx: ExportContext, mat, node, depth: int = 0):
     """(material, emission or None) for a shader node, None for one that is not converted."""
     if node is None:
@@ -212,6 +249,11 @@ def _shader(ctx: ExportContext, mat, node, depth: int = 0):
         strength = _socket(node, "Emission Strength", 0.0) or 0.0
         ecol = _socket(node, "Emission Color", (0, 0, 0, 1)) or (0, 0, 0, 1)
         emission = tuple(float(c) * strength for c in ecol[:3]) if strength > 0 and any(ecol[:3]) else None
+        normal = node.inputs.get("Normal")
+        if normal is not None and normal.is_linked:
+            nm = _normal_map(ctx, mat, normal.links[0].from_node)
+            if nm is not None:
+                m = T.NormalMapMaterial(normal_map=nm, material=m)
         return m, emission
     if node.type == "BSDF_DIFFUSE":
         col = _socket(node, "Color", (0.8, 0.8, 0.8, 1))
@@ -236,8 +278,10 @@ def _shader(ctx: ExportContext, mat, node, depth: int = 0):
                 sub = (T.DiffuseMaterial(reflectance=(0, 0, 0)), None)
             parts.append(sub)
         (ma, ea), (mb, eb) = parts
-        if isinstance(ma, (T.BlendMaterial, T.MaskMaterial)) or isinstance(mb, (T.BlendMaterial, T.MaskMaterial)):
-            ctx.warn(f"material {mat.name!r}: nested Mix Shaders are exported as their first input")
+        wrappers = (T.BlendMaterial, T.MaskMaterial, T.NormalMapMaterial)
+        if isinstance(ma, wrappers) or isinstance(mb, wrappers):
+            ctx.warn(f"material {mat.name!r}: a Mix Shader of mixes or normal-mapped shaders is exported as its "
+                     "first input")
             return parts[0]
         emission = None
         if ea or eb:
@@ -352,7 +396,7 @@ def _environment(ctx: ExportContext, node, strength: float):
 
 def _samples_uvs(m) -> bool:
     """Whether a material (or a part of a blend or mask) looks up a texture by uv."""
-    for name in ("reflectance", "diffuse_reflectance", "weight", "opacity"):
+    for name in ("reflectance", "diffuse_reflectance", "weight", "opacity", "normal_map"):
         if isinstance(getattr(m, name, None), (T.ImageTexture, T.CheckerTexture)):
             return True
     return any(_samples_uvs(getattr(m, name)) for name in ("a", "b", "material") if getattr(m, name, None) is not None)

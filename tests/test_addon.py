@@ -276,8 +276,8 @@ def test_export_animation_writes_a_scene_per_frame_and_keeps_the_current_frame(s
     assert sorted(f for f in os.listdir(tmp_path) if f.startswith("out_")) == ["out_0001.png", "out_0002.png", "out_0003.png"]
 
 
-def _image(name, w, h, rgba, tmp_path, ext="exr"):
-    img = bpy.data.images.new(name, w, h, float_buffer=(ext == "exr"))
+def _image(name, w, h, rgba, tmp_path, ext="exr", data=False):
+    img = bpy.data.images.new(name, w, h, float_buffer=(ext == "exr"), is_data=data)
     img.pixels.foreach_set(np.asarray(rgba, np.float32).ravel())
     img.filepath_raw = str(tmp_path / f"{name}.{ext}")
     img.file_format = "OPEN_EXR" if ext == "exr" else "PNG"
@@ -360,3 +360,30 @@ def test_mix_shader_exports_as_a_blend(scene):
     assert m.b.alpha == pytest.approx(0.16)
     s.render.integrator = "path"
     assert np.isfinite(tracer.render(s, width=20, height=15, spp=4).image).all()
+
+
+def test_normal_map_node_exports_as_a_normal_map_material(scene, tmp_path):
+    w, h = 4, 4
+    rgba = np.ones((h, w, 4), np.float32)
+    rgba[..., :3] = (0.5, 0.5, 1.0)           # the identity map
+    img = _image("flat_normals", w, h, rgba, tmp_path, ext="exr", data=True)
+    assert img.colorspace_settings.name == "Non-Color"
+    mat = bpy.data.materials["red"]
+    tree = mat.node_tree
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    nmap = tree.nodes.new("ShaderNodeNormalMap")
+    tree.links.new(tex.outputs["Color"], nmap.inputs["Color"])
+    tree.links.new(nmap.outputs["Normal"], tree.nodes["Principled BSDF"].inputs["Normal"])
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    m = [o for o in s.objects if o.name == "Sphere"][0].material
+    assert isinstance(m, T.NormalMapMaterial) and isinstance(m.material, T.DiffuseMaterial)
+    assert np.allclose(m.normal_map.pixels, (0.5, 0.5, 1.0), atol=1e-3)
+    assert [o for o in s.objects if o.name == "Sphere"][0].shape.data.uvs is not None
+    # the identity map shades as the plain material does
+    s.render.integrator = "path"
+    a = tracer.render(s, width=24, height=18, spp=64, seed=3)
+    plain = [o for o in s.objects if o.name == "Sphere"][0]
+    plain.material = m.material
+    b = tracer.render(s, width=24, height=18, spp=64, seed=3)
+    assert abs(a.image.mean() / b.image.mean() - 1) < 0.01

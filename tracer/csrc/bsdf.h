@@ -27,7 +27,8 @@ int tr_material_is_pbr(const tr_material *m);
 /* Has a non-delta lobe: next-event estimation is worth it. */
 int tr_bsdf_has_smooth(const tr_material *m);
 /* Precompute what a material's lobes need (the rough plastic's coat tables); once per scene. */
-void tr_material_commit(tr_material *m);
+tr_status tr_material_commit(tr_material *m);
+void tr_material_free(tr_material *m);
 
 vec3 tr_bsdf_eval(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
 double tr_bsdf_pdf(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);

@@ -1222,7 +1222,10 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         mat.spec_weight = r[29];
         mat.opacity_texture = -1;
         mat.normal_texture = -1;
-        tr_material_commit(&mat);
+        if (tr_material_commit(&mat) != TR_OK) {
+            PyErr_NoMemory();
+            err = -1;
+        }
         tr_texture tex;
         memset(&tex, 0, sizeof tex);
         tex.type = TR_TEX_CONSTANT;
@@ -1237,7 +1240,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         vec3 wo = v3_normalize(v3(wx, wy, wz));
         const double *u = bu.view.buf, *ea = be.view.buf;
         double *wi = bwi.view.buf, *w = bw.view.buf, *pdf = bp.view.buf, *eo = beo.view.buf, *po = bpo.view.buf;
-        for (Py_ssize_t i = 0; i < n; ++i) {
+        for (Py_ssize_t i = 0; !err && i < n; ++i) {
             tr_bsdf_sample bs;
             if (tr_bsdf_draw(&sc, &mat, &hit, wo, u[3 * i], u[3 * i + 1], u[3 * i + 2], &bs)) {
                 wi[3 * i] = bs.wi.x;
@@ -1253,7 +1256,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
                 pdf[i] = 0.0;
             }
         }
-        for (Py_ssize_t i = 0; i < m; ++i) {
+        for (Py_ssize_t i = 0; !err && i < m; ++i) {
             vec3 d = row3(ea + 3 * i);
             vec3 f = tr_bsdf_eval(&sc, &mat, &hit, wo, d);
             eo[3 * i] = f.x;
@@ -1261,6 +1264,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
             eo[3 * i + 2] = f.z;
             po[i] = tr_bsdf_pdf(&sc, &mat, &hit, wo, d);
         }
+        tr_material_free(&mat);
     }
     release(&bm);
     release(&bt);

@@ -118,7 +118,8 @@ int tr_occluded(const tr_scene *s, const tr_ray *ray) {
 }
 
 tr_status tr_scene_commit(tr_scene *s) {
-    for (int32_t i = 0; i < s->n_materials; ++i) tr_material_commit(&s->materials[i]);
+    for (int32_t i = 0; i < s->n_materials; ++i)
+        if (tr_material_commit(&s->materials[i]) != TR_OK) return TR_ERR_NOMEM;
     for (int32_t i = 0; i < s->n_materials; ++i) {
         tr_material *m = &s->materials[i];
         if (m->type == TR_MAT_BLEND)
@@ -205,6 +206,7 @@ void tr_scene_free(tr_scene *s) {
     for (int32_t i = 0; i < s->n_emitters; ++i) free(s->emitters[i].cdf);
     free(s->emitters);
     free(s->delta_lights);
+    for (int32_t i = 0; s->materials && i < s->n_materials; ++i) tr_material_free(&s->materials[i]);
     free(s->materials);
     free(s->textures);
     free(s->images);

@@ -17,7 +17,7 @@ double tr_rough_dielectric_pdf(const tr_material *m, vec3 lo, vec3 li);
 int tr_rough_dielectric_sample(const tr_material *m, vec3 lo, double u0, double u1, double u2, vec3 *li);
 
 /* plastic.c: rho is the diffuse base's reflectance at the hit */
-void tr_plastic_commit(tr_material *m);
+int tr_plastic_commit(tr_material *m); /* -1: no memory for the table */
 vec3 tr_plastic_eval(const tr_material *m, vec3 rho, vec3 lo, vec3 li);
 double tr_plastic_pdf(const tr_material *m, vec3 lo, vec3 li);
 /* returns 0 for no sample; *delta is set for the smooth coat's mirror lobe (then *weight is

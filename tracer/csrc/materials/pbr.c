@@ -15,6 +15,8 @@
 #include "../texture.h"
 #include "lobes.h"
 
+#include <stdlib.h>
+
 int tr_material_is_pbr(const tr_material *m) { return m->type >= TR_MAT_DIFFUSE; }
 
 int tr_bsdf_has_smooth(const tr_material *m) {
@@ -23,7 +25,12 @@ int tr_bsdf_has_smooth(const tr_material *m) {
            m->type == TR_MAT_PLASTIC || m->type == TR_MAT_ROUGH_PLASTIC;
 }
 
-void tr_material_commit(tr_material *m) { tr_plastic_commit(m); }
+tr_status tr_material_commit(tr_material *m) { return tr_plastic_commit(m) ? TR_ERR_NOMEM : TR_OK; }
+
+void tr_material_free(tr_material *m) {
+    free(m->ext_trans);
+    m->ext_trans = NULL;
+}
 
 void tr_frame(vec3 n, vec3 *s, vec3 *t) {
     /* Duff et al. 2017, "Building an orthonormal basis, revisited" */

@@ -18,6 +18,8 @@
  */
 #include "lobes.h"
 
+#include <stdlib.h>
+
 /* d'Eon and Irving's fit of the hemispherical Fresnel reflectance (as in Mitsuba) */
 static double fresnel_diffuse_reflectance(double eta) {
     if (eta < 1.0) return -1.4399 * eta * eta + 0.7099 * eta + 0.6681 + 0.0636 / eta;
@@ -26,6 +28,7 @@ static double fresnel_diffuse_reflectance(double eta) {
 }
 
 static double table(const tr_material *m, double cos_theta) {
+    if (!m->ext_trans) return 1.0;
     double x = tr_clamp(cos_theta, 0.0, 1.0) * (TR_ROUGH_TABLE - 1);
     int i = (int)x;
     if (i > TR_ROUGH_TABLE - 2) i = TR_ROUGH_TABLE - 2;
@@ -33,12 +36,15 @@ static double table(const tr_material *m, double cos_theta) {
     return m->ext_trans[i] * (1.0 - f) + m->ext_trans[i + 1] * f;
 }
 
-void tr_plastic_commit(tr_material *m) {
+int tr_plastic_commit(tr_material *m) {
     if (m->type == TR_MAT_PLASTIC) {
         m->fdr = fresnel_diffuse_reflectance(1.0 / m->ior);
-        return;
+        return 0;
     }
-    if (m->type != TR_MAT_ROUGH_PLASTIC) return;
+    if (m->type != TR_MAT_ROUGH_PLASTIC) return 0;
+    free(m->ext_trans);
+    m->ext_trans = malloc(sizeof(double) * TR_ROUGH_TABLE);
+    if (!m->ext_trans) return -1;
     tr_microfacet d = tr_mf_of(m);
     double acc = 0.0;
     for (int i = 0; i < TR_ROUGH_TABLE; ++i) {
@@ -48,6 +54,7 @@ void tr_plastic_commit(tr_material *m) {
         acc += tr_mf_reflectance(d, wi, 1.0 / m->ior) * mu;
     }
     m->fdr = 2.0 * acc / TR_ROUGH_TABLE;
+    return 0;
 }
 
 static vec3 base(const tr_material *m, vec3 rho) {
