@@ -2,6 +2,10 @@
 one that reads Blender data; the result is plain scene-format objects).
 
 What is converted, and how (Blender units are metres, Z up, like the scene format):
+  metaballs    a family's balls and ellipsoids as an implicit surface, sphere traced (each ball the
+               exact surface Blender shows for it alone; the family a smooth union), else its mesh
+  SDF empties  an Empty with the custom property tracer_sdf (sphere, box, torus) as that exact
+               implicit primitive of its display size, material from tracer_material
   meshes       every mesh instance of the evaluated depsgraph (modifiers applied); instances of
                one mesh (collection or geometry-nodes instances) share one exported mesh;
                smooth shading when the mesh's faces are smooth
@@ -44,6 +48,7 @@ class ExportContext:
     meshes: dict = field(default_factory=dict)        # mesh key -> TriangleMesh (shared by instances)
     materials: dict = field(default_factory=dict)     # material name -> (material, emission or None)
     images: dict = field(default_factory=dict)        # image name -> linear RGB pixels (top row first)
+    metaballs_as_sdf: bool = True                     # metaballs as implicit surfaces (else Blender's mesh)
 
     def warn(self, msg: str) -> None:
         if msg not in self.warnings:
@@ -291,6 +296,87 @@ def _shader(ctx: ExportContext, mat, node, depth: int = 0):
     return None
 
 
+def export_metaball(ctx: ExportContext, obj, depsgraph):
+    """A metaball family as an implicit surface (sphere traced, not tessellated), on its mother
+    object (the one whose name has no .NNN suffix; the others return False).  Each ball is the
+    sphere Blender shows for it alone, radius R sqrt(1 - (threshold / stiffness)^(1/3)) (exact:
+    Blender's field is stiffness (1 - r^2 / R^2)^3), ellipsoids scaled by their size; the family
+    is their smooth union with a blend radius of half the mean ball radius.  Blender sums the
+    fields instead, so where balls meet the two blends differ (reported).  None: not
+    convertible (negative or other element types), exported as Blender's mesh instead."""
+    base = obj.name.split(".")[0]
+    mother = bpy_objects().get(base)
+    if mother is None or mother.type != "META":
+        mother = obj
+    if obj.name != mother.name:
+        return False
+    t = float(mother.data.threshold)
+    M_inv = np.linalg.inv(_matrix(mother.matrix_world))
+    nodes, radii = [], []
+    family = [o for o in depsgraph.objects if o.type == "META" and o.name.split(".")[0] == base]
+    for fam in family:
+        Mw = M_inv @ _matrix(fam.matrix_world)
+        for e in fam.data.elements:
+            if e.use_negative or e.type not in ("BALL", "ELLIPSOID"):
+                ctx.warn(f"metaball {obj.name!r}: {'negative' if e.use_negative else e.type} elements are not "
+                         "converted; exported as Blender's mesh")
+                return None
+            if not e.stiffness > t:
+                continue                         # a ball too weak to reach the threshold shows nothing
+            r = float(e.radius) * math.sqrt(1.0 - (t / float(e.stiffness)) ** (1.0 / 3.0))
+            R = np.eye(4)
+            R[:3, :3] = np.array(e.rotation.to_matrix())
+            R[:3, 3] = e.co[:]
+            if e.type == "BALL":
+                prim = T.SdSphere(radius=r)
+            else:
+                prim = T.SdEllipsoid(radii=(r * e.size_x, r * e.size_y, r * e.size_z))
+            nodes.append(T.SdTransform(matrix=tuple((Mw @ R).ravel()), child=prim))
+            radii.append(r)
+    if not nodes:
+        return None
+    if len(nodes) > 1:
+        ctx.warn(f"metaball {obj.name!r}: exported as a smooth union of its balls (Blender blends by summing "
+                 "fields: the joins differ slightly)")
+    root = nodes[0] if len(nodes) == 1 else T.SdSmoothUnion(children=nodes, k=0.5 * float(np.mean(radii)))
+    return T.Sdf(root=root), _matrix(mother.matrix_world)
+
+
+SDF_EMPTY_KINDS = ("sphere", "box", "torus")
+
+
+def export_sdf_empty(ctx: ExportContext, obj):
+    """An Empty tagged with the custom property tracer_sdf = sphere | box | torus as an exact
+    implicit primitive of the Empty's display size (the torus's tube a quarter of it, or the
+    property tracer_minor_radius), placed by the Empty's transform; its material is the one
+    named by the property tracer_material (a grey diffuse if none)."""
+    kind = str(obj.get("tracer_sdf")).lower()
+    size = float(obj.empty_display_size)
+    if kind == "sphere":
+        prim = T.SdSphere(radius=size)
+    elif kind == "box":
+        prim = T.SdBox(half_size=(size, size, size))
+    elif kind == "torus":
+        prim = T.SdTorus(major_radius=size, minor_radius=float(obj.get("tracer_minor_radius", 0.25 * size)))
+    else:
+        ctx.warn(f"empty {obj.name!r}: tracer_sdf {kind!r} is not one of {', '.join(SDF_EMPTY_KINDS)}; skipped")
+        return None
+    mat_name = obj.get("tracer_material")
+    import bpy
+    mat = bpy.data.materials.get(str(mat_name)) if mat_name else None
+    if mat_name and mat is None:
+        ctx.warn(f"empty {obj.name!r}: tracer_material {mat_name!r} does not exist; a grey diffuse is used")
+    material, emission = export_material(ctx, mat)
+    if emission:
+        ctx.warn(f"empty {obj.name!r}: implicit surfaces cannot emit; its emission is dropped")
+    return T.Object(name=obj.name, shape=T.Sdf(root=prim), material=material)
+
+
+def bpy_objects():
+    import bpy
+    return bpy.data.objects
+
+
 def export_camera(ctx: ExportContext, cam_obj, width: int, height: int):
     cam = cam_obj.data
     M = _matrix(cam_obj.matrix_world)
@@ -415,8 +501,25 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
         if obj.type == "LIGHT":
             lights += export_light(ctx, obj, objects)
             continue
+        if obj.type == "EMPTY" and obj.get("tracer_sdf") is not None:
+            tagged = export_sdf_empty(ctx, obj)
+            if tagged is not None:
+                tagged.transform = tuple(_matrix(inst.matrix_world).ravel())
+                objects.append(tagged)
+            continue
         if obj.type not in ("MESH", "CURVE", "SURFACE", "META", "FONT"):
             continue
+        if obj.type == "META" and ctx.metaballs_as_sdf:
+            res = export_metaball(ctx, obj, depsgraph)
+            if res is False:          # a family member: its balls are on the mother's surface
+                continue
+            if res is not None:
+                sdf, M = res
+                material, emission = export_material(ctx, obj.active_material)
+                if emission:
+                    ctx.warn(f"metaball {obj.name!r}: implicit surfaces cannot emit; its emission is dropped")
+                objects.append(T.Object(name=obj.name, shape=sdf, material=material, transform=tuple(M.ravel())))
+                continue
         material, emission = export_material(ctx, obj.active_material)
         tm = export_mesh(ctx, obj, uvs=_samples_uvs(material))
         if tm is None:

@@ -387,3 +387,52 @@ def test_normal_map_node_exports_as_a_normal_map_material(scene, tmp_path):
     plain.material = m.material
     b = tracer.render(s, width=24, height=18, spp=64, seed=3)
     assert abs(a.image.mean() / b.image.mean() - 1) < 0.01
+
+
+def test_metaballs_export_as_sphere_traced_implicit_surfaces(scene):
+    """A lone ball's implicit sphere has exactly the radius of the surface Blender tessellates;
+    a family of two becomes one smooth union on the mother object."""
+    bpy.ops.object.metaball_add(type="BALL", radius=1.5, location=(0, 0, 1))
+    ball = bpy.context.object
+    ball.data.elements[0].stiffness = 3.0
+    ball.data.threshold = 0.3
+    ball.data.resolution = 0.02
+    dg = bpy.context.evaluated_depsgraph_get()
+    me = ball.evaluated_get(dg).to_mesh()
+    blender_r = float(np.mean([np.linalg.norm(v.co[:]) for v in me.vertices]))
+    ball.evaluated_get(dg).to_mesh_clear()
+    s, ctx = export_scene(dg)
+    o = [o for o in s.objects if o.name == ball.name][0]
+    assert isinstance(o.shape, T.Sdf)
+    sphere = o.shape.root.child
+    assert isinstance(sphere, T.SdSphere) and sphere.radius == pytest.approx(blender_r, rel=2e-3)
+    el = ball.data.elements.new()
+    el.co = (1.2, 0, 0)
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    o = [o for o in s.objects if o.name == ball.name][0]
+    assert isinstance(o.shape.root, T.SdSmoothUnion) and len(o.shape.root.children) == 2
+    assert any("smooth union" in w for w in ctx.warnings)
+    r = tracer.render(s, width=30, height=22, spp=2)
+    assert np.isfinite(r.image).all()
+
+
+def test_tagged_empties_export_as_exact_sdf_primitives(scene):
+    bpy.ops.object.empty_add(type="PLAIN_AXES", location=(1, 0, 1))
+    e = bpy.context.object
+    e.empty_display_size = 0.7
+    e["tracer_sdf"] = "torus"
+    e["tracer_material"] = "red"
+    e.rotation_euler = (math.radians(90), 0, 0)
+    bpy.ops.object.empty_add(type="PLAIN_AXES")
+    bad = bpy.context.object
+    bad["tracer_sdf"] = "teapot"
+    bad.update_tag()                 # custom properties set from Python do not tag the depsgraph
+    bpy.context.view_layer.update()
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    o = [o for o in s.objects if o.name == e.name][0]
+    assert isinstance(o.shape, T.Sdf) and isinstance(o.shape.root, T.SdTorus)
+    assert o.shape.root.major_radius == pytest.approx(0.7) and o.shape.root.minor_radius == pytest.approx(0.175)
+    assert np.allclose(np.array(o.transform).reshape(4, 4)[:3, 3], (1, 0, 1))
+    assert isinstance(o.material, T.DiffuseMaterial) and o.material.reflectance[0] == pytest.approx(0.8, rel=1e-3)
+    assert not any(x.name == bad.name for x in s.objects) and any("teapot" in w for w in ctx.warnings)
+    assert np.isfinite(tracer.render(s, width=24, height=18, spp=2).image).all()
