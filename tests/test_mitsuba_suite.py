@@ -22,7 +22,8 @@ PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/t
            "bsdf_spheres/test_roughplastic_linear_path.xml", "bsdf_spheres/test_roughplastic_nonlinear_path.xml",
            "bsdf_spheres/test_pointlight_path.xml", "texture_interp/test_texture_interp_direct.xml",
            "mesh_attributes/test_mesh_attributes_3_vertex_direct.xml",
-           "mesh_attributes/test_mesh_attributes_1_face_direct.xml", "bsdf_spheres/test_normalmap_path.xml"]   # sphere_grid: every material kind, a mask; the other three
+           "mesh_attributes/test_mesh_attributes_1_face_direct.xml", "bsdf_spheres/test_normalmap_path.xml",
+           "bsdf_spheres/test_bumpmap_path.xml"]   # sphere_grid: every material kind, a mask; the other three
                                                       # sphere_grid scenes run in the full suite
 
 

@@ -98,7 +98,7 @@ typedef struct {
     vec3 ng, ns;
     double u, v;       /* surface parameterisation used by textures */
     double bu, bv;     /* barycentrics for triangles (0 for other shapes) */
-    vec3 dpdu;         /* dp/du in the world for meshes with texture coordinates, else 0 */
+    vec3 dpdu, dpdv;   /* dp/du, dp/dv in the world for meshes with texture coordinates, else 0 */
     int32_t object;    /* index into the scene's object array */
     int32_t prim;      /* triangle index inside a mesh, -1 for other shapes */
     double err;        /* bound on the hit point's distance from the true surface (m):

@@ -31,8 +31,8 @@
 /* materials: type color_texture ambient diffuse | specular[3] shininess |
  *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] |
  *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | opacity texture + 1 |
- *            blend_a blend_b blend_weight | normal map texture + 1 */
-#define K_MATERIAL 35
+ *            blend_a blend_b blend_weight | normal map texture + 1 | bump texture + 1, bump scale */
+#define K_MATERIAL 37
 /* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image | wrap | filter */
 #define K_TEXTURE 14
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
@@ -535,6 +535,9 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         m->spec_weight = r[29];
         m->opacity_texture = (int32_t)r[30] - 1;
         m->normal_texture = (int32_t)r[34] - 1;
+        m->bump_texture = (int32_t)r[35] - 1;
+        m->bump_scale = r[36];
+        if (!err && m->bump_texture >= 0) err = check_index(r[35] - 1, s->n_textures, "material bump map", i);
         if (!err && m->normal_texture >= 0) err = check_index(r[34] - 1, s->n_textures, "material normal map", i);
         if (!err && m->opacity_texture >= 0) err = check_index(r[30] - 1, s->n_textures, "material opacity texture", i);
         if (!err && m->type == TR_MAT_BLEND) {
@@ -1222,6 +1225,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         mat.spec_weight = r[29];
         mat.opacity_texture = -1;
         mat.normal_texture = -1;
+        mat.bump_texture = -1;
         if (tr_material_commit(&mat) != TR_OK) {
             PyErr_NoMemory();
             err = -1;

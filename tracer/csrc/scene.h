@@ -123,6 +123,8 @@ typedef struct {
      * set when the scene is committed (either part has a smooth lobe) */
     int32_t blend_a, blend_b, blend_weight, blend_smooth;
     int32_t normal_texture; /* normal map (tangent-space RGB, 2 c - 1), -1 for none */
+    int32_t bump_texture;   /* bump map (a height texture's luminance), -1 for none */
+    double bump_scale;      /* the height's scale */
     double *ext_trans; /* TR_ROUGH_TABLE values, allocated for rough plastics only (tr_material_free) */
 } tr_material;
 

@@ -84,3 +84,35 @@ vec3 tr_texture_eval_hit(const tr_scene *s, int32_t texture, const tr_hit *hit) 
     }
     return tr_texture_eval(s, texture, hit->u, hit->v);
 }
+
+/* luminance of a texel */
+static double texel_lum(const tr_image *img, int64_t i, int64_t j) {
+    const float *p = img->pixels + 3 * (j * img->width + i);
+    return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+}
+
+int tr_texture_gradient(const tr_scene *s, int32_t texture, const tr_hit *hit, double *dh_du, double *dh_dv) {
+    *dh_du = *dh_dv = 0.0;
+    if (texture < 0 || texture >= s->n_textures) return 0;
+    const tr_texture *t = &s->textures[texture];
+    if (t->type != TR_TEX_IMAGE) return t->type == TR_TEX_CONSTANT; /* constant: flat; others: unsupported */
+    const tr_image *img = &s->images[t->image];
+    if (!img->pixels || img->width <= 0 || img->height <= 0) return 0;
+    int64_t w = img->width, h = img->height;
+    double uu = hit->u * t->scale_u + t->offset_u, vv = hit->v * t->scale_v + t->offset_v;
+    double x = uu * (double)w, y = (1.0 - vv) * (double)h;
+    if (!(fabs(x) < 4e18 && fabs(y) < 4e18)) return 0;
+    if (t->filter == TR_FILTER_NEAREST) return 1; /* piecewise constant: zero gradient */
+    x -= 0.5;
+    y -= 0.5;
+    double fx = floor(x), fy = floor(y), ax = x - fx, ay = y - fy;
+    int64_t x0 = wrap_index((int64_t)fx, w, t->wrap), x1 = wrap_index((int64_t)fx + 1, w, t->wrap);
+    int64_t y0 = wrap_index((int64_t)fy, h, t->wrap), y1 = wrap_index((int64_t)fy + 1, h, t->wrap);
+    double f00 = texel_lum(img, x0, y0), f10 = texel_lum(img, x1, y0), f01 = texel_lum(img, x0, y1),
+           f11 = texel_lum(img, x1, y1);
+    double dfdx = (f10 - f00) * (1.0 - ay) + (f11 - f01) * ay, dfdy = (f01 - f00) * (1.0 - ax) + (f11 - f10) * ax;
+    /* x = (u s_u + o_u) W - 1/2, y = (1 - (v s_v + o_v)) H - 1/2 */
+    *dh_du = dfdx * (double)w * t->scale_u;
+    *dh_dv = -dfdy * (double)h * t->scale_v;
+    return 1;
+}

@@ -8,6 +8,9 @@ vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v);
 /* At a hit: as tr_texture_eval at the hit's (u, v), and mesh attributes (TR_TEX_ATTRIBUTE:
  * the triangle's corner values interpolated by the barycentrics; 0 off meshes). */
 vec3 tr_texture_eval_hit(const tr_scene *s, int32_t texture, const tr_hit *hit);
+/* The gradient of an image texture's luminance in the hit's (u, v) (bilinear: its exact
+ * derivative; nearest and constants: 0); returns 0 for textures without one. */
+int tr_texture_gradient(const tr_scene *s, int32_t texture, const tr_hit *hit, double *dh_du, double *dh_dv);
 /* Bilinear lookup of an image at (u, v), v = 0 at the bottom row; u wraps, v wraps
  * when wrap_v is set (textures) and is clamped otherwise (environment maps). */
 vec3 tr_image_lookup(const tr_image *img, double u, double v, int wrap_v);

@@ -349,14 +349,26 @@ def _ior(ctx: _Ctx, p, name: str, default: float) -> float:
 
 def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     typ = p["_type"]
-    if typ not in ("twosided", "mask", "blendbsdf", "normalmap", "diffuse", "conductor", "roughconductor",
+    if typ not in ("twosided", "mask", "blendbsdf", "normalmap", "bumpmap", "diffuse", "conductor", "roughconductor",
                    "dielectric", "roughdielectric", "plastic", "roughplastic"):
         raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
     textured = {"diffuse": ("reflectance",), "plastic": ("diffuse_reflectance",), "mask": ("opacity",),
                 "blendbsdf": ("weight",), "normalmap": ("normalmap",),
                 "roughplastic": ("diffuse_reflectance",), "roughconductor": ("alpha", "alpha_u", "alpha_v"),
                 "roughdielectric": ("alpha", "alpha_u", "alpha_v")}
-    _only(ctx, p, ("bsdf",) if typ in ("twosided", "mask", "blendbsdf", "normalmap") else (), textured.get(typ, ()))
+    if typ == "bumpmap":
+        # the height texture may have any name
+        textured = dict(textured, bumpmap=tuple(k for k, v in p.items() if isinstance(v, dict) and not k.startswith("_")))
+    _only(ctx, p, ("bsdf",) if typ in ("twosided", "mask", "blendbsdf", "normalmap", "bumpmap") else (), textured.get(typ, ()))
+    if typ == "bumpmap":
+        inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
+        heights = [v for k, v in p.items() if isinstance(v, dict) and not k.startswith("_")]
+        if len(inner) != 1 or len(heights) != 1:
+            raise ctx.err(p["_el"], "bumpmap needs one height texture and one nested bsdf")
+        nested = _bsdf(ctx, inner[0], two_sided)
+        if isinstance(nested, (T.MaskMaterial, T.BlendMaterial, T.NormalMapMaterial, T.BumpMapMaterial)):
+            raise ctx.err(inner[0]["_el"], "a mask, blend, normal or bump map inside a bumpmap is not supported")
+        return T.BumpMapMaterial(height=_texture(ctx, heights[0]), scale=float(p.get("scale", 1.0)), material=nested)
     if typ == "normalmap":
         inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
         if len(inner) != 1 or not isinstance(p.get("normalmap"), dict):

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 35, 14, 21, 18, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 37, 14, 21, 18, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
@@ -175,6 +175,9 @@ def pack_scene(scene: T.Scene) -> Packed:
         elif isinstance(m, T.NormalMapMaterial):
             row = materials[material(m.material)].copy()
             row[34] = texture(m.normal_map) + 1     # 0: no normal map
+        elif isinstance(m, T.BumpMapMaterial):
+            row = materials[material(m.material)].copy()
+            row[35], row[36] = texture(m.height) + 1, float(m.scale)     # 0: no bump map
         elif isinstance(m, T.MaskMaterial):
             row = materials[material(m.material)].copy()
             op = m.opacity if not isinstance(m.opacity, (int, float)) else (float(m.opacity),) * 3

@@ -292,6 +292,17 @@ class NormalMapMaterial:
 
 
 @dataclass
+class BumpMapMaterial:
+    """A bump map over a physically based material (Mitsuba's `bumpmap`): the shading normal
+    of the surface displaced by scale h(u, v) along its normal, h a texture's luminance (its
+    exact bilinear derivative), with the normal map's light tests and shadowing."""
+    type: Literal["bumpmap"] = param("bumpmap", "material kind")
+    height: Texture = required("the height texture (an image texture, colorspace linear)")
+    scale: float = param(1.0, "height scale", unit="m")
+    material: SurfaceMaterial = required("the material shaded with the bumped normal")
+
+
+@dataclass
 class MaskMaterial:
     """Cut-out opacity over a physically based material (Mitsuba's `mask`): the surface is
     there with probability opacity (a value or a texture's luminance) and otherwise the path
@@ -306,10 +317,10 @@ class MaskMaterial:
 
 PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
                  RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, BlendMaterial, NormalMapMaterial,
-                 MaskMaterial)
+                 BumpMapMaterial, MaskMaterial)
 Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
                  RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, BlendMaterial, NormalMapMaterial,
-                 MaskMaterial]
+                 BumpMapMaterial, MaskMaterial]
 
 
 # --------------------------------------------------------------------------- shapes

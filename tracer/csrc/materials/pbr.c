@@ -134,21 +134,43 @@ static double blend_weight(const tr_scene *sc, const tr_material *m, const tr_hi
  * the material is then evaluated about n', light must lie on the same side of n and n', and
  * the bump-terminator shadowing below attenuates it.  Returns 0 (hit untouched) for
  * materials without one. */
+/* Mitsuba's bumpmap: the shading normal of the surface displaced by scale h(u, v) along n,
+ * n' = normalize(dp/du' x dp/dv') with dp/du' = dp/du + n (scale dh/du - n.dp/du) (and v),
+ * turned to the geometric normal's side. */
+static int bump_normal(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 *np) {
+    double gu, gv;
+    if (v3_is_zero(hit->dpdu) || v3_is_zero(hit->dpdv)) return 0;
+    if (!tr_texture_gradient(sc, m->bump_texture, hit, &gu, &gv)) return 0;
+    vec3 n = hit->ns;
+    vec3 du = v3_add(hit->dpdu, v3_scale(n, m->bump_scale * gu - v3_dot(n, hit->dpdu)));
+    vec3 dv = v3_add(hit->dpdv, v3_scale(n, m->bump_scale * gv - v3_dot(n, hit->dpdv)));
+    vec3 c = v3_cross(du, dv);
+    if (!(v3_dot(c, c) > 0.0)) return 0;
+    *np = v3_normalize(c);
+    if (v3_dot(*np, hit->ng) < 0.0) *np = v3_neg(*np);
+    return 1;
+}
+
 static int normal_mapped(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, tr_hit *out) {
-    if (m->normal_texture < 0) return 0;
-    vec3 c = tr_texture_eval_hit(sc, m->normal_texture, hit);
-    vec3 nl = v3(2.0 * c.x - 1.0, 2.0 * c.y - 1.0, 2.0 * c.z - 1.0);
-    vec3 n = hit->ns, s, t;
-    vec3 sp = v3_sub(hit->dpdu, v3_scale(n, v3_dot(n, hit->dpdu)));
-    if (v3_dot(sp, sp) > 0.0) {
-        s = v3_normalize(sp);
-        t = v3_cross(n, s);
+    if (m->normal_texture < 0 && m->bump_texture < 0) return 0;
+    vec3 n = hit->ns, np;
+    if (m->bump_texture >= 0) {
+        if (!bump_normal(sc, m, hit, &np)) return 0;
     } else {
-        tr_frame(n, &s, &t);
+        vec3 c = tr_texture_eval_hit(sc, m->normal_texture, hit);
+        vec3 nl = v3(2.0 * c.x - 1.0, 2.0 * c.y - 1.0, 2.0 * c.z - 1.0);
+        vec3 s, t;
+        vec3 sp = v3_sub(hit->dpdu, v3_scale(n, v3_dot(n, hit->dpdu)));
+        if (v3_dot(sp, sp) > 0.0) {
+            s = v3_normalize(sp);
+            t = v3_cross(n, s);
+        } else {
+            tr_frame(n, &s, &t);
+        }
+        np = v3_add(v3_add(v3_scale(s, nl.x), v3_scale(t, nl.y)), v3_scale(n, nl.z));
+        if (!(v3_dot(np, np) > 0.0)) return 0;
+        np = v3_normalize(np);
     }
-    vec3 np = v3_add(v3_add(v3_scale(s, nl.x), v3_scale(t, nl.y)), v3_scale(n, nl.z));
-    if (!(v3_dot(np, np) > 0.0)) return 0;
-    np = v3_normalize(np);
     /* a mapped normal facing away from the viewer is mirrored about n (its tangential part
      * negated), as Mitsuba 3.9 does (measured: its normalmap then shades with exactly that) */
     if (v3_dot(wo, np) <= 0.0) np = v3_sub(v3_scale(n, 2.0 * v3_dot(np, n)), np);

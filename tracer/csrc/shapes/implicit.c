@@ -66,7 +66,7 @@ int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray 
     hit->t = t;
     hit->prim = -1;
     hit->bu = hit->bv = 0.0;
-    hit->dpdu = v3(0, 0, 0);
+    hit->dpdu = hit->dpdv = v3(0, 0, 0);
     return 1;
 }
 

@@ -165,15 +165,16 @@ void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, 
         /* dp/du of the triangle's (u, v) parameterisation (a normal map's tangent) */
         double du0 = u1[0] - u0[0], dv0 = u1[1] - u0[1], du1 = u2[0] - u0[0], dv1 = u2[1] - u0[1];
         double det = du0 * dv1 - dv0 * du1;
-        hit->dpdu = v3(0, 0, 0);
+        hit->dpdu = hit->dpdv = v3(0, 0, 0);
         if (det != 0.0) {
-            vec3 d = v3_scale(v3_sub(v3_scale(v3_sub(p1, p0), dv1), v3_scale(v3_sub(p2, p0), dv0)), 1.0 / det);
-            hit->dpdu = xf_vector(&obj->to_world, d);
+            vec3 e1 = v3_sub(p1, p0), e2 = v3_sub(p2, p0);
+            hit->dpdu = xf_vector(&obj->to_world, v3_scale(v3_sub(v3_scale(e1, dv1), v3_scale(e2, dv0)), 1.0 / det));
+            hit->dpdv = xf_vector(&obj->to_world, v3_scale(v3_sub(v3_scale(e2, du0), v3_scale(e1, du1)), 1.0 / det));
         }
     } else {
         hit->u = b1;
         hit->v = b2;
-        hit->dpdu = v3(0, 0, 0);
+        hit->dpdu = hit->dpdv = v3(0, 0, 0);
     }
     hit->prim = (int32_t)m->face_ids[hit->prim];
 }

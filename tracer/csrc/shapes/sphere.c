@@ -47,7 +47,7 @@ int tr_sphere_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     hit->t = t;
     hit->prim = -1;
     hit->bu = hit->bv = 0.0;
-    hit->dpdu = v3(0, 0, 0);
+    hit->dpdu = hit->dpdv = v3(0, 0, 0);
     return 1;
 }
 
