@@ -40,6 +40,14 @@ CASES = {
         T.RoughConductorMaterial(alpha=0.3, distribution="beckmann", eta=(0.2, 0.9, 1.1), k=(3.9, 2.4, 2.1), two_sided=False),
         {"type": "roughconductor", "distribution": "beckmann", "alpha": 0.3, "eta": rgb((0.2, 0.9, 1.1)),
          "k": rgb((3.9, 2.4, 2.1))}, 1e-5),
+    "roughconductor ggx anisotropic": (
+        T.RoughConductorMaterial(alpha=0.25, alpha_v=0.05, eta=(1.66, 0.88, 0.52), k=(9.22, 6.27, 4.84), two_sided=False),
+        {"type": "roughconductor", "distribution": "ggx", "alpha_u": 0.25, "alpha_v": 0.05, "eta": rgb((1.66, 0.88, 0.52)),
+         "k": rgb((9.22, 6.27, 4.84))}, 1e-5),
+    "roughdielectric beckmann anisotropic": (
+        T.RoughDielectricMaterial(alpha=0.1, alpha_v=0.4, distribution="beckmann", int_ior=1.5, ext_ior=1.0),
+        {"type": "roughdielectric", "distribution": "beckmann", "alpha_u": 0.1, "alpha_v": 0.4, "int_ior": 1.5,
+         "ext_ior": 1.0}, 1e-5),
     "roughdielectric ggx": (
         T.RoughDielectricMaterial(alpha=0.2, int_ior=1.5, ext_ior=1.0),
         {"type": "roughdielectric", "distribution": "ggx", "alpha": 0.2, "int_ior": 1.5, "ext_ior": 1.0}, 1e-5),

@@ -23,7 +23,7 @@ PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/t
            "bsdf_spheres/test_pointlight_path.xml", "texture_interp/test_texture_interp_direct.xml",
            "mesh_attributes/test_mesh_attributes_3_vertex_direct.xml",
            "mesh_attributes/test_mesh_attributes_1_face_direct.xml", "bsdf_spheres/test_normalmap_path.xml",
-           "bsdf_spheres/test_bumpmap_path.xml"]   # sphere_grid: every material kind, a mask; the other three
+           "bsdf_spheres/test_bumpmap_path.xml", "bsdf_spheres/test_normalmap_roughconductor_path.xml"]   # sphere_grid: every material kind, a mask; the other three
                                                       # sphere_grid scenes run in the full suite
 
 
@@ -249,3 +249,13 @@ def test_mesh_attributes_read_render_and_survive_a_save(tmp_path):
         again = tracer.render(tracer.load_scene(str(tmp_path / f"{name}.json")), width=8, height=8, spp=1,
                               aovs=["albedo"])
         assert np.array_equal(again.aovs["albedo"], alb)
+
+
+
+def test_the_named_conductor_table_is_mitsubas():
+    from tracer.scene.conductors import CONDUCTORS
+    mi.set_variant("scalar_rgb")
+    for name in ("Al", "Au", "a-C", "Cu", "W"):
+        p = mi.traverse(mi.load_dict({"type": "conductor", "material": name}))
+        eta, k = CONDUCTORS[name]
+        assert np.allclose(eta, np.array(p["eta.value"]), rtol=1e-6) and np.allclose(k, np.array(p["k.value"]), rtol=1e-6)

@@ -1,5 +1,7 @@
 /* microfacet.h: the microfacet distributions of the rough materials, in Mitsuba 3's
- * conventions (its alpha; isotropic), all in the local shading frame (z = normal).
+ * conventions (its alpha, or alpha_u along the tangent s and alpha_v along t), all in the
+ * local shading frame (z = normal); isotropic forms shown, the anisotropic ones replace
+ * tan^2 theta / alpha^2 by (x^2 / alpha_u^2 + y^2 / alpha_v^2) / z^2.
  *
  *   GGX        D(m) = alpha^2 / (pi (cos^2 (alpha^2 - 1) + 1)^2)
  *              G1(v, m) = 2 / (1 + sqrt(1 + alpha^2 tan^2 theta_v))
@@ -17,7 +19,8 @@ enum { TR_MF_GGX = 0, TR_MF_BECKMANN = 1 };
 
 typedef struct {
     int32_t type;
-    double alpha;
+    double alpha;   /* alpha_u: roughness along the tangent s */
+    double alpha_v; /* along t = n x s (alpha_v = alpha: isotropic) */
 } tr_microfacet;
 
 double tr_mf_d(tr_microfacet d, vec3 m);

@@ -302,6 +302,11 @@ def _texture(ctx: _Ctx, p):
             raise ctx.err(p["_el"], "checkerboard with textured colours is not supported yet")
         return T.CheckerTexture(color0=tuple(c0), color1=tuple(c1), scale=(2 * su, -2 * sv),
                                 offset=(2 * tu, 2 * (sv + tv)))
+    if typ == "rawconstant":
+        v = p.get("value", (1.0,) * 3)
+        v = tuple(v) if isinstance(v, tuple) else (float(v),) * 3
+        return T.ImageTexture(file="<rawconstant>", colorspace="linear", filter="nearest",
+                              pixels=np.array([[v]], np.float32))
     if typ == "mesh_attribute":
         name = p.get("name", "")
         if not (name.startswith("vertex_") or name.startswith("face_")):
@@ -406,8 +411,15 @@ def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     if typ == "diffuse":
         return T.DiffuseMaterial(reflectance=_color(ctx, p, "reflectance", (0.5,) * 3), two_sided=two_sided)
     if typ in ("conductor", "roughconductor"):
-        if p.get("material", "none") != "none":
-            raise ctx.err(p["_el"], f"conductor material {p['material']!r}: named metals are not supported yet")
+        name = p.get("material", "none")
+        if name != "none":
+            from .conductors import CONDUCTORS
+            if name not in CONDUCTORS:
+                raise ctx.err(p["_el"], f"conductor material {name!r}: not one of Mitsuba's named conductors "
+                                        f"({', '.join(sorted(CONDUCTORS))})")
+            if "eta" in p or "k" in p:
+                raise ctx.err(p["_el"], f"conductor material {name!r} and an explicit eta / k: give one of them")
+            p = dict(p, eta=CONDUCTORS[name][0], k=CONDUCTORS[name][1])
         common = dict(eta=_plain(ctx, p, "eta", (0.0,) * 3), k=_plain(ctx, p, "k", (1.0,) * 3),
                       specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3), two_sided=two_sided)
         if typ == "conductor":
@@ -441,8 +453,12 @@ def _rough(ctx: _Ctx, p) -> dict:
         raise ctx.err(p["_el"], f"{p['_type']}: distribution {dist!r} (expected ggx or beckmann)")
     if "alpha_u" in p or "alpha_v" in p:
         au, av = p.get("alpha_u", p.get("alpha", 0.1)), p.get("alpha_v", p.get("alpha", 0.1))
-        if isinstance(au, dict) or isinstance(av, dict) or float(au) != float(av):
-            raise ctx.err(p["_el"], f"{p['_type']}: anisotropic roughness (alpha_u != alpha_v) is not supported yet")
+        if isinstance(au, dict) or isinstance(av, dict):
+            raise ctx.err(p["_el"], f"{p['_type']}: a textured alpha_u / alpha_v is not supported yet")
+        if float(au) != float(av):
+            if p["_type"] == "roughplastic":
+                raise ctx.err(p["_el"], "roughplastic: anisotropic roughness is not supported")
+            return {"alpha": float(au), "alpha_v": float(av), "distribution": dist}
         alpha = float(au)
     else:
         alpha = p.get("alpha", 0.1)

@@ -198,8 +198,11 @@ class RoughConductorMaterial:
     """Rough conductor with microfacets and Smith shadowing (Mitsuba's `roughconductor`:
     GGX or Beckmann, alpha as Mitsuba defines it, its rational Smith G1 for Beckmann)."""
     type: Literal["roughconductor"] = param("roughconductor", "material kind")
-    alpha: float = param(0.1, "roughness alpha", gt=0.0, le=1.0)
+    alpha: float = param(0.1, "roughness alpha (alpha_u, along the texture tangent dp/du, when alpha_v is set)",
+                         gt=0.0, le=1.0)
     distribution: Distribution = param("ggx", "microfacet distribution")
+    alpha_v: Optional[float] = param(None, "anisotropic: the roughness along n x dp/du (none: isotropic)",
+                                     gt=0.0, le=1.0)
     specular_reflectance: Color = param((1.0, 1.0, 1.0), "specular reflectance factor", kind="color")
     eta: Color = param((0.0, 0.0, 0.0), "real part of the complex index", kind="color")
     k: Color = param((1.0, 1.0, 1.0), "imaginary part (absorption)", kind="color")
@@ -223,8 +226,10 @@ class RoughDielectricMaterial:
     microfacet reflection and refraction with the exact Fresnel term, transmitted radiance
     scaled by 1 / eta^2."""
     type: Literal["roughdielectric"] = param("roughdielectric", "material kind")
-    alpha: float = param(0.1, "roughness alpha", gt=0.0, le=1.0)
+    alpha: float = param(0.1, "roughness alpha (alpha_u when alpha_v is set)", gt=0.0, le=1.0)
     distribution: Distribution = param("ggx", "microfacet distribution")
+    alpha_v: Optional[float] = param(None, "anisotropic: the roughness along n x dp/du (none: isotropic)",
+                                     gt=0.0, le=1.0)
     int_ior: float = param(1.5, "index of refraction inside", gt=0.0, le=10.0)
     ext_ior: float = param(1.0, "index of refraction outside", gt=0.0, le=10.0)
     specular_reflectance: Color = param((1.0, 1.0, 1.0), "reflection factor", kind="color")

@@ -7,21 +7,23 @@
 double tr_mf_d(tr_microfacet d, vec3 m) {
     double c = m.z;
     if (!(c > 0.0)) return 0.0;
-    double c2 = c * c, a2 = d.alpha * d.alpha;
+    double au = d.alpha, av = d.alpha_v > 0.0 ? d.alpha_v : d.alpha;
+    double a = m.x * m.x / (au * au) + m.y * m.y / (av * av); /* tan^2 theta / alpha(phi)^2 times cos^2 */
     if (d.type == TR_MF_BECKMANN) {
-        double tan2 = (1.0 - c2) / c2;
-        double r = exp(-tan2 / a2) / (TR_PI * a2 * c2 * c2);
+        double c2 = c * c;
+        double r = exp(-a / c2) / (TR_PI * au * av * c2 * c2);
         return isfinite(r) ? r : 0.0;
     }
-    double t = c2 * (a2 - 1.0) + 1.0;
-    return a2 / (TR_PI * t * t);
+    double t = a + c * c;
+    return 1.0 / (TR_PI * au * av * t * t);
 }
 
 double tr_mf_g1(tr_microfacet d, vec3 v, vec3 m) {
     if (!(v3_dot(v, m) * v.z > 0.0)) return 0.0;
-    double xy2 = d.alpha * d.alpha * (v.x * v.x + v.y * v.y);
+    double au = d.alpha, av = d.alpha_v > 0.0 ? d.alpha_v : d.alpha;
+    double xy2 = au * au * v.x * v.x + av * av * v.y * v.y;
     if (!(xy2 > 0.0)) return 1.0;
-    double tan2a = xy2 / (v.z * v.z); /* alpha^2 tan^2 theta */
+    double tan2a = xy2 / (v.z * v.z); /* alpha(phi)^2 tan^2 theta */
     if (d.type == TR_MF_BECKMANN) {
         double a = 1.0 / sqrt(tan2a);
         if (a >= 1.6) return 1.0;
@@ -31,12 +33,14 @@ double tr_mf_g1(tr_microfacet d, vec3 v, vec3 m) {
 }
 
 vec3 tr_mf_sample(tr_microfacet d, double u1, double u2) {
-    double a2 = d.alpha * d.alpha;
+    double au = d.alpha, av = d.alpha_v > 0.0 ? d.alpha_v : d.alpha;
+    double phi = atan2(av * sin(2.0 * TR_PI * u2), au * cos(2.0 * TR_PI * u2));
+    double cp = cos(phi), sp = sin(phi);
+    double a2 = 1.0 / (cp * cp / (au * au) + sp * sp / (av * av)); /* alpha(phi)^2 */
     double tan2 = d.type == TR_MF_BECKMANN ? -a2 * log1p(-fmin(u1, 1.0 - 1e-16))
                                            : a2 * u1 / fmax(1.0 - u1, 1e-300);
     double ch = 1.0 / sqrt(1.0 + tan2), sh = sqrt(fmax(0.0, 1.0 - ch * ch));
-    double phi = 2.0 * TR_PI * u2;
-    return v3(sh * cos(phi), sh * sin(phi), ch);
+    return v3(sh * cp, sh * sp, ch);
 }
 
 double tr_fresnel_signed(double cos_i, double eta) {

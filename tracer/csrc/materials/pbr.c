@@ -86,6 +86,15 @@ static int local_frame(const tr_material *m, const tr_hit *hit, vec3 wo, vec3 *n
         if (!interface) nn = v3_neg(nn);
     }
     *n = nn;
+    /* anisotropic roughness is aligned with the texture tangent (Mitsuba's dp/du frame) */
+    if (m->alpha_v > 0.0 && m->alpha_v != m->alpha && !v3_is_zero(hit->dpdu)) {
+        vec3 sp = v3_sub(hit->dpdu, v3_scale(nn, v3_dot(nn, hit->dpdu)));
+        if (v3_dot(sp, sp) > 0.0) {
+            *s = v3_normalize(sp);
+            *t = v3_cross(nn, *s);
+            return 1;
+        }
+    }
     tr_frame(nn, s, t);
     return 1;
 }
