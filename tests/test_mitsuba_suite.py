@@ -23,7 +23,8 @@ PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/t
            "bsdf_spheres/test_pointlight_path.xml", "texture_interp/test_texture_interp_direct.xml",
            "mesh_attributes/test_mesh_attributes_3_vertex_direct.xml",
            "mesh_attributes/test_mesh_attributes_1_face_direct.xml", "bsdf_spheres/test_normalmap_path.xml",
-           "bsdf_spheres/test_bumpmap_path.xml", "bsdf_spheres/test_normalmap_roughconductor_path.xml"]   # sphere_grid: every material kind, a mask; the other three
+           "bsdf_spheres/test_bumpmap_path.xml", "bsdf_spheres/test_normalmap_roughconductor_path.xml",
+           "bsdf_spheres/test_textured_roughconductor_path.xml"]   # sphere_grid: every material kind, a mask; the other three
                                                       # sphere_grid scenes run in the full suite
 
 
@@ -259,3 +260,25 @@ def test_the_named_conductor_table_is_mitsubas():
         p = mi.traverse(mi.load_dict({"type": "conductor", "material": name}))
         eta, k = CONDUCTORS[name]
         assert np.allclose(eta, np.array(p["eta.value"]), rtol=1e-6) and np.allclose(k, np.array(p["k.value"]), rtol=1e-6)
+
+
+def test_scalar_checkerboards_follow_mitsubas_eval_1(tmp_path):
+    """Mitsuba's checkerboard evaluates as a scalar (roughness, opacity, blend weight) with the
+    opposite parity to its colour evaluation; the importer follows each use."""
+    mi.set_variant("scalar_rgb")
+    t = mi.load_dict({"type": "checkerboard", "color0": 0.05, "color1": 0.3})
+    si = mi.SurfaceInteraction3f()
+    si.uv = mi.Point2f(0.25, 0.25)
+    assert abs(t.eval_1(si) - 0.3) < 1e-6 and abs(t.eval(si)[0] - 0.05) < 1e-6
+    xml = tmp_path / "c.xml"
+    xml.write_text("""<scene version="3.0.0"><sensor type="perspective"><float name="fov" value="40"/>
+  <film type="hdrfilm"><integer name="width" value="4"/><integer name="height" value="4"/><rfilter type="box"/></film></sensor>
+  <shape type="rectangle"><bsdf type="roughconductor">
+    <texture name="alpha" type="checkerboard"><float name="color0" value="0.05"/><float name="color1" value="0.3"/></texture>
+  </bsdf></shape>
+  <shape type="rectangle"><bsdf type="diffuse">
+    <texture name="reflectance" type="checkerboard"><float name="color0" value="0.05"/><float name="color1" value="0.3"/></texture>
+  </bsdf></shape></scene>""")
+    s = load_mitsuba(str(xml))
+    assert s.objects[0].material.alpha_texture.color0 == (0.3, 0.3, 0.3)
+    assert s.objects[1].material.reflectance.color0 == (0.05, 0.05, 0.05)

@@ -32,8 +32,8 @@
  *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] |
  *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | opacity texture + 1 |
  *            blend_a blend_b blend_weight | normal map texture + 1 | bump texture + 1, bump scale |
- *            alpha_v */
-#define K_MATERIAL 38
+ *            alpha_v | alpha texture + 1, alpha_v texture + 1 */
+#define K_MATERIAL 40
 /* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image | wrap | filter */
 #define K_TEXTURE 14
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
@@ -539,6 +539,10 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         m->bump_texture = (int32_t)r[35] - 1;
         m->bump_scale = r[36];
         m->alpha_v = r[37];
+        m->alpha_texture = (int32_t)r[38] - 1;
+        m->alpha_v_texture = (int32_t)r[39] - 1;
+        if (!err && m->alpha_texture >= 0) err = check_index(r[38] - 1, s->n_textures, "material alpha texture", i);
+        if (!err && m->alpha_v_texture >= 0) err = check_index(r[39] - 1, s->n_textures, "material alpha_v texture", i);
         if (!err && m->bump_texture >= 0) err = check_index(r[35] - 1, s->n_textures, "material bump map", i);
         if (!err && m->normal_texture >= 0) err = check_index(r[34] - 1, s->n_textures, "material normal map", i);
         if (!err && m->opacity_texture >= 0) err = check_index(r[30] - 1, s->n_textures, "material opacity texture", i);
@@ -1222,6 +1226,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         mat.k = row3(r + 22);
         mat.alpha = r[25];
         mat.alpha_v = r[37];
+        mat.alpha_texture = mat.alpha_v_texture = -1;
         mat.two_sided = r[26] != 0.0;
         mat.distribution = (int32_t)r[27];
         mat.nonlinear = r[28] != 0.0;

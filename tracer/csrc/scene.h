@@ -112,6 +112,7 @@ typedef struct {
     vec3 eta, k;     /* conductor complex index */
     double alpha;    /* microfacet roughness (alpha_u, along the texture tangent when anisotropic) */
     double alpha_v;  /* anisotropic: along t = n x s; 0 or alpha: isotropic */
+    int32_t alpha_texture, alpha_v_texture; /* textured roughness (luminance), -1: the constants above */
     int32_t two_sided;
     int32_t distribution; /* TR_MF_GGX or TR_MF_BECKMANN (microfacet.h) */
     /* plastics (materials/plastic.c): Mitsuba's specular sampling weight, internal

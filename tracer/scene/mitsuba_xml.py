@@ -264,6 +264,16 @@ def _uv_affine(ctx: _Ctx, p) -> tuple[float, float, float, float]:
     return float(M[0, 0]), float(M[1, 1]), float(M[0, 3]), float(M[1, 3])
 
 
+def _scalar_texture(ctx: _Ctx, p):
+    """A texture used for a scalar (roughness, opacity, a blend weight): Mitsuba evaluates it
+    with eval_1, and its checkerboard's eval_1 has the opposite parity to its colour eval
+    (measured on Mitsuba 3.9: color1 where eval gives color0), so the colours swap here."""
+    t = _texture(ctx, p)
+    if isinstance(t, T.CheckerTexture):
+        t = T.CheckerTexture(color0=t.color1, color1=t.color0, scale=t.scale, offset=t.offset)
+    return t
+
+
 def _texture(ctx: _Ctx, p):
     """A Mitsuba texture as ours.  Our shapes carry (u, 1 - v) of Mitsuba's uv (Blender's
     v-up convention, where our image lookup puts v = 1 at the top row), so with Mitsuba's
@@ -300,6 +310,7 @@ def _texture(ctx: _Ctx, p):
         c0, c1 = p.get("color0", (0.4,) * 3), p.get("color1", (0.2,) * 3)
         if isinstance(c0, dict) or isinstance(c1, dict):
             raise ctx.err(p["_el"], "checkerboard with textured colours is not supported yet")
+        c0, c1 = ((c,) * 3 if isinstance(c, float) else c for c in (c0, c1))   # float-valued checkerboards
         return T.CheckerTexture(color0=tuple(c0), color1=tuple(c1), scale=(2 * su, -2 * sv),
                                 offset=(2 * tu, 2 * (sv + tv)))
     if typ == "rawconstant":
@@ -391,7 +402,7 @@ def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
             if isinstance(mat, (T.MaskMaterial, T.BlendMaterial)):
                 raise ctx.err(c["_el"], "a mask or blendbsdf inside a blendbsdf is not supported")
         wt = p.get("weight", 0.5)
-        weight = _texture(ctx, wt) if isinstance(wt, dict) else float(wt[0] if isinstance(wt, tuple) else wt)
+        weight = _scalar_texture(ctx, wt) if isinstance(wt, dict) else float(wt[0] if isinstance(wt, tuple) else wt)
         return T.BlendMaterial(weight=weight, a=a, b=b)
     if typ == "mask":
         inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
@@ -401,7 +412,7 @@ def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
         if isinstance(nested, T.MaskMaterial):
             raise ctx.err(inner[0]["_el"], "a mask inside a mask is not supported")
         op = p.get("opacity", 0.5)
-        opacity = _texture(ctx, op) if isinstance(op, dict) else float(op[0] if isinstance(op, tuple) else op)
+        opacity = _scalar_texture(ctx, op) if isinstance(op, dict) else float(op[0] if isinstance(op, tuple) else op)
         return T.MaskMaterial(opacity=opacity, material=nested)
     if typ == "twosided":
         inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
@@ -454,7 +465,16 @@ def _rough(ctx: _Ctx, p) -> dict:
     if "alpha_u" in p or "alpha_v" in p:
         au, av = p.get("alpha_u", p.get("alpha", 0.1)), p.get("alpha_v", p.get("alpha", 0.1))
         if isinstance(au, dict) or isinstance(av, dict):
-            raise ctx.err(p["_el"], f"{p['_type']}: a textured alpha_u / alpha_v is not supported yet")
+            if p["_type"] == "roughplastic":
+                raise ctx.err(p["_el"], "roughplastic: textured roughness is not supported")
+            out = {"distribution": dist}
+            for key, v in (("alpha", au), ("alpha_v", av)):
+                if isinstance(v, dict):
+                    out[key] = 0.1
+                    out[key + "_texture"] = _scalar_texture(ctx, v)
+                else:
+                    out[key] = float(v)
+            return out
         if float(au) != float(av):
             if p["_type"] == "roughplastic":
                 raise ctx.err(p["_el"], "roughplastic: anisotropic roughness is not supported")
@@ -463,7 +483,9 @@ def _rough(ctx: _Ctx, p) -> dict:
     else:
         alpha = p.get("alpha", 0.1)
         if isinstance(alpha, dict):
-            raise ctx.err(alpha["_el"], f"{p['_type']}: a textured alpha is not supported yet")
+            if p["_type"] == "roughplastic":
+                raise ctx.err(alpha["_el"], "roughplastic: textured roughness is not supported")
+            return {"alpha": 0.1, "alpha_texture": _scalar_texture(ctx, alpha), "distribution": dist}
         alpha = float(alpha)
     return {"alpha": alpha, "distribution": dist}
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 38, 14, 21, 18, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 40, 14, 21, 18, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
@@ -155,6 +155,9 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[26] = float(m.two_sided)
             row[27] = DISTRIBUTION[getattr(m, "distribution", "ggx")]
             row[37] = getattr(m, "alpha_v", None) or 0.0
+            for col, name in ((38, "alpha_texture"), (39, "alpha_v_texture")):
+                if getattr(m, name, None) is not None:
+                    row[col] = texture(getattr(m, name)) + 1
         elif isinstance(m, (T.DielectricMaterial, T.RoughDielectricMaterial)):
             row[1] = texture((0.0, 0.0, 0.0))
             row[4:7], row[11:14] = m.specular_reflectance, m.specular_transmittance
@@ -162,6 +165,9 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[25] = getattr(m, "alpha", 0.0)
             row[27] = DISTRIBUTION[getattr(m, "distribution", "ggx")]
             row[37] = getattr(m, "alpha_v", None) or 0.0
+            for col, name in ((38, "alpha_texture"), (39, "alpha_v_texture")):
+                if getattr(m, name, None) is not None:
+                    row[col] = texture(getattr(m, name)) + 1
         elif isinstance(m, (T.PlasticMaterial, T.RoughPlasticMaterial)):
             row[1], row[3] = texture(m.diffuse_reflectance), 1.0
             row[4:7], row[14] = m.specular_reflectance, m.int_ior / m.ext_ior

@@ -203,6 +203,9 @@ class RoughConductorMaterial:
     distribution: Distribution = param("ggx", "microfacet distribution")
     alpha_v: Optional[float] = param(None, "anisotropic: the roughness along n x dp/du (none: isotropic)",
                                      gt=0.0, le=1.0)
+    alpha_texture: Optional[Texture] = param(None, "textured roughness: alpha (alpha_u) at a hit is this "
+                                             "texture's luminance (clamped to [1e-4, 1])")
+    alpha_v_texture: Optional[Texture] = param(None, "textured anisotropic roughness along n x dp/du")
     specular_reflectance: Color = param((1.0, 1.0, 1.0), "specular reflectance factor", kind="color")
     eta: Color = param((0.0, 0.0, 0.0), "real part of the complex index", kind="color")
     k: Color = param((1.0, 1.0, 1.0), "imaginary part (absorption)", kind="color")
@@ -230,6 +233,9 @@ class RoughDielectricMaterial:
     distribution: Distribution = param("ggx", "microfacet distribution")
     alpha_v: Optional[float] = param(None, "anisotropic: the roughness along n x dp/du (none: isotropic)",
                                      gt=0.0, le=1.0)
+    alpha_texture: Optional[Texture] = param(None, "textured roughness: alpha (alpha_u) at a hit is this "
+                                             "texture's luminance (clamped to [1e-4, 1])")
+    alpha_v_texture: Optional[Texture] = param(None, "textured anisotropic roughness along n x dp/du")
     int_ior: float = param(1.5, "index of refraction inside", gt=0.0, le=10.0)
     ext_ior: float = param(1.0, "index of refraction outside", gt=0.0, le=10.0)
     specular_reflectance: Color = param((1.0, 1.0, 1.0), "reflection factor", kind="color")

@@ -292,7 +292,24 @@ int tr_bsdf_draw(const tr_scene *sc, const tr_material *m, const tr_hit *hit, ve
     return 1;
 }
 
+/* a material with textured roughness, its alphas read at the hit into a copy */
+static const tr_material *roughness_at(const tr_scene *sc, const tr_material *m, const tr_hit *hit, tr_material *tmp) {
+    if (m->alpha_texture < 0 && m->alpha_v_texture < 0) return m;
+    *tmp = *m;
+    if (m->alpha_texture >= 0) {
+        vec3 c = tr_texture_eval_hit(sc, m->alpha_texture, hit);
+        tmp->alpha = tr_clamp(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z, 1e-4, 1.0);
+    }
+    if (m->alpha_v_texture >= 0) {
+        vec3 c = tr_texture_eval_hit(sc, m->alpha_v_texture, hit);
+        tmp->alpha_v = tr_clamp(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z, 1e-4, 1.0);
+    }
+    return tmp;
+}
+
 static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
+    tr_material tmp;
+    m = roughness_at(sc, m, hit, &tmp);
     vec3 n, s, t;
     if (!local_frame(m, hit, wo, &n, &s, &t)) return v3(0, 0, 0);
     vec3 lo = to_local(wo, s, t, n), li = to_local(wi, s, t, n);
@@ -318,7 +335,8 @@ static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hi
 }
 
 static double bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
-    (void)sc;
+    tr_material tmp;
+    m = roughness_at(sc, m, hit, &tmp);
     vec3 n, s, t;
     if (!local_frame(m, hit, wo, &n, &s, &t)) return 0.0;
     vec3 lo = to_local(wo, s, t, n), li = to_local(wi, s, t, n);
@@ -335,6 +353,8 @@ static double bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *h
 int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
                          double u1, double u2, tr_bsdf_sample *out) {
     vec3 n, s, t;
+    tr_material tmp;
+    m = roughness_at(sc, m, hit, &tmp);
     out->null = 0;
     if (!local_frame(m, hit, wo, &n, &s, &t)) return 0;
     vec3 lo = to_local(wo, s, t, n);
