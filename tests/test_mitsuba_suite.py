@@ -24,7 +24,7 @@ PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/t
            "mesh_attributes/test_mesh_attributes_3_vertex_direct.xml",
            "mesh_attributes/test_mesh_attributes_1_face_direct.xml", "bsdf_spheres/test_normalmap_path.xml",
            "bsdf_spheres/test_bumpmap_path.xml", "bsdf_spheres/test_normalmap_roughconductor_path.xml",
-           "bsdf_spheres/test_textured_roughconductor_path.xml"]   # sphere_grid: every material kind, a mask; the other three
+           "bsdf_spheres/test_textured_roughconductor_path.xml", "projector/test_projector_textured_direct.xml"]   # sphere_grid: every material kind, a mask; the other three
                                                       # sphere_grid scenes run in the full suite
 
 
@@ -39,9 +39,9 @@ def test_scenes_pass_mitsubas_own_reference(name):
 
 @needs_suite
 def test_unsupported_plugins_are_named_with_file_and_line():
-    xml = os.path.join(SUITE, "projector", "test_projector_constant_direct.xml")
-    with pytest.raises(SceneError, match=r"test_projector_constant_direct.xml: line 37: unsupported emitter plugin "
-                                         r"'projector'"):
+    xml = os.path.join(SUITE, "bsdf_spheres", "test_texturedprincipled1_path.xml")
+    with pytest.raises(SceneError, match=r"test_texturedprincipled1_path.xml: line 5: unsupported bsdf plugin "
+                                         r"'principled'"):
         load_mitsuba(xml)
     res = M.run_scene(os.path.join(SUITE, "spot_light", "test_spot_direct.xml"))
     assert res["status"] == "unsupported" and "texture" in res["reason"]
@@ -282,3 +282,35 @@ def test_scalar_checkerboards_follow_mitsubas_eval_1(tmp_path):
     s = load_mitsuba(str(xml))
     assert s.objects[0].material.alpha_texture.color0 == (0.3, 0.3, 0.3)
     assert s.objects[1].material.reflectance.color0 == (0.05, 0.05, 0.05)
+
+
+def test_projector_matches_mitsubas_projector(tmp_path):
+    """The projector's image mapping (left/up axes, fov along x, height by the image aspect)
+    and its scale (pi x irradiance on a facing plane one unit away), point by point against
+    Mitsuba's own projector emitter."""
+    import tracer as tr
+    mi.set_variant("scalar_rgb")
+    w, h = 4, 2
+    img = np.zeros((h, w, 3), np.float32)
+    for j in range(h):
+        for i in range(w):
+            img[j, i] = (i + 1, j + 1, 0.5)
+    em = mi.load_dict({"type": "projector", "fov": 90, "scale": 2.0,
+                       "irradiance": {"type": "bitmap", "bitmap": mi.Bitmap(img), "filter_type": "nearest", "raw": True},
+                       "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 1], target=[0, 0, 0], up=[0, 1, 0])})
+    light = T.ProjectorLight(position=(0, 0, 1), look_at=(0, 0, 0), up=(0, 1, 0), fov=90, aspect=2.0, intensity=2.0,
+                             irradiance=T.ImageTexture(pixels=img, scale=(1.0, 1.0), offset=(0.0, 0.0),
+                                                       filter="nearest", colorspace="linear"))
+    # a diffuse white floor seen straight down: pixel value = rho / pi * E, E = irradiance arriving
+    pts = [(0.8, 0.05), (-0.3, -0.1), (0.07, 0.3), (0.9, 0.45), (0.2, -0.2)]   # off texel edges
+    for x, y in pts:
+        it = mi.Interaction3f()
+        it.p = mi.Point3f(x, y, 0)
+        _, want = em.sample_direction(it, mi.Point2f(0.5, 0.5))
+        want = np.array(want) * (1.0 / np.sqrt(x * x + y * y + 1))          # times cos at the floor
+        s = T.Scene(objects=[T.Object(shape=T.Plane(), material=T.DiffuseMaterial(reflectance=(1.0, 1.0, 1.0)))],
+                    lights=[light], camera=T.OrthographicCamera(position=(x, y, 3), look_at=(x, y, 0), up=(0, 1, 0),
+                                                                 size=1e-4, fov_axis="x"))
+        s.render.integrator = "path"
+        got = tr.render(s, width=1, height=1, spp=1, max_depth=2).image[0, 0] * np.pi
+        assert np.allclose(got, want, rtol=1e-4), ((x, y), got, want)

@@ -22,13 +22,14 @@ typedef struct {
 
 /* Returns 0 when the light cannot contribute at p (outside a spot cone,
  * zero intensity, degenerate geometry). */
-int tr_light_sample_at(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
+int tr_light_sample_at(const tr_scene *s, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
 
 int tr_point_light_sample(const tr_light *l, vec3 p, tr_light_sample *out);
 int tr_spot_light_sample(const tr_light *l, vec3 p, tr_light_sample *out);
 int tr_directional_light_sample(const tr_light *l, vec3 p, tr_light_sample *out);
 int tr_rect_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
 int tr_sphere_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
+int tr_projector_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_light_sample *out);
 
 /* Shared by the point-like lights: direction, distance and falloff to `pos`. */
 int tr_light_toward(const tr_light *l, vec3 p, vec3 pos, tr_light_sample *out);

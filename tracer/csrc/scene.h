@@ -136,7 +136,8 @@ typedef enum {
     TR_LIGHT_SPOT = 1,
     TR_LIGHT_DIRECTIONAL = 2,
     TR_LIGHT_RECT = 3,
-    TR_LIGHT_SPHERE = 4
+    TR_LIGHT_SPHERE = 4,
+    TR_LIGHT_PROJECTOR = 5
 } tr_light_type;
 
 typedef struct {
@@ -149,6 +150,10 @@ typedef struct {
     vec3 edge_u, edge_v;    /* rect */
     double radius;          /* sphere */
     double cos_cutoff, cutoff, beam_width; /* spot (radians) */
+    /* projector: edge_u / edge_v its left / up axes, direction its forward axis, the image
+     * spanning x / z in [-tan_half, tan_half] and y / z in [-tan_half / aspect, ...] */
+    int32_t texture;        /* projector: its image, -1 for a constant (intensity) */
+    double tan_half, aspect;
 } tr_light;
 
 /* ---- background ---- */

@@ -673,7 +673,7 @@ def _integrator(ctx: _Ctx, p, scene: T.Scene) -> None:
 
 def _emitter(ctx: _Ctx, p, scene: T.Scene) -> list:
     typ = p["_type"]
-    _only(ctx, p)
+    _only(ctx, p, (), ("irradiance",) if typ == "projector" else ())
     if typ == "directional":
         return [T.DirectionalLight(direction=tuple(p.get("direction", (0, 0, 1))), color=tuple(p.get("irradiance", (1,) * 3)),
                                    irradiance=1.0)]
@@ -689,6 +689,22 @@ def _emitter(ctx: _Ctx, p, scene: T.Scene) -> list:
     if typ == "constant":
         scene.background = T.ConstantBackground(color=tuple(p.get("radiance", (1,) * 3)))
         return []
+    if typ == "projector":
+        M = np.array(p.get("to_world", np.eye(4)), float)
+        o, fwd, up = M[:3, 3], M[:3, 2], M[:3, 1]
+        irr = p.get("irradiance", (1.0,) * 3)
+        aspect = 1.0
+        if isinstance(irr, dict):
+            tex = _texture(ctx, irr)
+            if isinstance(tex, T.ImageTexture):
+                aspect = tex.pixels.shape[1] / tex.pixels.shape[0]
+            irr = tex
+        else:
+            irr = tuple(irr)
+        if "fov" not in p:
+            raise ctx.err(p["_el"], "projector without an explicit fov is not supported yet")
+        return [T.ProjectorLight(position=tuple(o), look_at=tuple(o + fwd), up=tuple(up), fov=float(p["fov"]),
+                                 aspect=aspect, irradiance=irr, intensity=float(p.get("scale", 1.0)))]
     if typ == "envmap":
         if "filename" not in p:
             raise ctx.err(p["_el"], "envmap needs a filename")

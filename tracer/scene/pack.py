@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 40, 14, 21, 18, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 40, 14, 24, 18, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
@@ -26,7 +26,7 @@ MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielect
             "roughdielectric": 6, "plastic": 7, "roughplastic": 8, "blend": 9}
 DISTRIBUTION = {"ggx": 0, "beckmann": 1}
 FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
-LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4}
+LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4, "projector": 5}
 BACKGROUND = {"constant": 0, "sky": 1, "envmap": 2}
 CAMERA = {"perspective": 0, "orthographic": 1}
 APERTURE = {"disk": 0, "square": 1}
@@ -271,6 +271,15 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[6:9], row[12:15], row[15:18] = l.corner, l.edge_u, l.edge_v
         elif isinstance(l, T.SphereLight):
             row[6:9], row[18] = l.center, l.radius
+        elif isinstance(l, T.ProjectorLight):
+            fwd = _unit(np.asarray(l.look_at, float) - np.asarray(l.position, float))
+            left = _unit(np.cross(np.asarray(l.up, float), fwd))
+            row[6:9], row[9:12], row[12:15], row[15:18] = l.position, fwd, left, np.cross(fwd, left)
+            if not isinstance(l.irradiance, tuple):
+                row[21] = texture(l.irradiance) + 1
+            else:
+                row[3:6] = np.asarray(row[3:6]) * np.asarray(l.irradiance)
+            row[22], row[23] = math.tan(math.radians(l.fov) / 2), l.aspect
     bg = np.zeros(K_BACKGROUND)
     b = scene.background
     bg[0] = BACKGROUND[b.type]

@@ -756,7 +756,26 @@ class SphereLight:
     samples: int = param(1, "shadow rays per shading point", ge=1, le=4096)
 
 
-Light = Union[PointLight, SpotLight, DirectionalLight, RectLight, SphereLight]
+@dataclass
+class ProjectorLight:
+    """A projector (Mitsuba's `projector`, a reversed perspective camera): from `position`
+    looking at `look_at` with `up`, an image of horizontal field of view `fov` (its height by
+    `aspect`) is projected; the intensity toward image point (u, v) is
+    pi * irradiance(u, v) * color * intensity / cos^3(theta), so a facing plane one unit away
+    receives pi * irradiance (Mitsuba's scale, measured)."""
+    type: Literal["projector"] = param("projector", "light kind")
+    position: Vec3 = param((0.0, 0.0, 5.0), "position", unit="m")
+    look_at: Vec3 = param((0.0, 0.0, 0.0), "point the projector aims at", unit="m")
+    up: Vec3 = param((0.0, 1.0, 0.0), "up direction of the image")
+    fov: float = param(90.0, "horizontal field of view", unit="deg", gt=0.0, lt=180.0)
+    aspect: float = param(1.0, "image width / height", gt=0.0)
+    irradiance: Union[Color, Texture] = param((1.0, 1.0, 1.0), "the projected image (RGB or a texture)", kind="color")
+    color: Color = param((1.0, 1.0, 1.0), "colour", kind="color")
+    intensity: float = param(1.0, "scale", ge=0.0, le=1e30)
+    falloff: Falloff = param("inverse_square", "distance falloff")
+
+
+Light = Union[PointLight, SpotLight, DirectionalLight, RectLight, SphereLight, ProjectorLight]
 
 
 # --------------------------------------------------------------------------- backgrounds

@@ -57,7 +57,7 @@ vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int s
                 }
             }
             tr_light_sample ls;
-            if (!tr_light_sample_at(l, hit->p, u1, u2, &ls)) continue;
+            if (!tr_light_sample_at(s, l, hit->p, u1, u2, &ls)) continue;
             if (v3_dot(ng, ls.wi) <= 0.0) continue; /* light below the surface */
             if (shadows) {
                 tr_ray sr;

@@ -8,7 +8,8 @@
 #include "../shape.h"
 
 static int is_delta_light(const tr_light *l) {
-    return l->type == TR_LIGHT_POINT || l->type == TR_LIGHT_SPOT || l->type == TR_LIGHT_DIRECTIONAL;
+    return l->type == TR_LIGHT_POINT || l->type == TR_LIGHT_SPOT || l->type == TR_LIGHT_DIRECTIONAL ||
+           l->type == TR_LIGHT_PROJECTOR;
 }
 
 int tr_has_environment(const tr_scene *s) {
@@ -67,7 +68,7 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
     if (k < s->n_delta_lights) {
         const tr_light *l = &s->lights[s->delta_lights[k]];
         tr_light_sample ls;
-        if (!tr_light_sample_at(l, p, 0.5, 0.5, &ls)) return 0;
+        if (!tr_light_sample_at(s, l, p, 0.5, 0.5, &ls)) return 0;
         out->wi = ls.wi;
         out->dist = ls.dist;
         out->L = v3_scale(ls.E, 1.0 / sel);
