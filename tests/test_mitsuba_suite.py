@@ -24,7 +24,8 @@ PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/t
            "mesh_attributes/test_mesh_attributes_3_vertex_direct.xml",
            "mesh_attributes/test_mesh_attributes_1_face_direct.xml", "bsdf_spheres/test_normalmap_path.xml",
            "bsdf_spheres/test_bumpmap_path.xml", "bsdf_spheres/test_normalmap_roughconductor_path.xml",
-           "bsdf_spheres/test_textured_roughconductor_path.xml", "projector/test_projector_textured_direct.xml"]   # sphere_grid: every material kind, a mask; the other three
+           "bsdf_spheres/test_textured_roughconductor_path.xml", "projector/test_projector_textured_direct.xml",
+           "various_emitters/test_various_emitters_ptracer.xml", "spot_light/test_spot_direct.xml"]   # sphere_grid: every material kind, a mask; the other three
                                                       # sphere_grid scenes run in the full suite
 
 
@@ -33,8 +34,10 @@ PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/t
 def test_scenes_pass_mitsubas_own_reference(name):
     res = M.run_scene(os.path.join(SUITE, name))
     assert res["status"] == "pass", res.get("fraction_passing")
-    # and the test has power: 3 % too bright fails it (as Mitsuba's does)
-    assert M.z_test(res["image"] * 1.03, res["ref"], res["var"], res["spp"]) < 0.9975
+    # and the test has power: 3 % too bright fails it (as Mitsuba's does), except on
+    # various_emitters, whose image is mostly black at 61 spp: there only 10 % fails it
+    factor = 1.10 if "various_emitters" in name else 1.03
+    assert M.z_test(res["image"] * factor, res["ref"], res["var"], res["spp"]) < 0.9975
 
 
 @needs_suite
@@ -43,8 +46,8 @@ def test_unsupported_plugins_are_named_with_file_and_line():
     with pytest.raises(SceneError, match=r"test_texturedprincipled1_path.xml: line 5: unsupported bsdf plugin "
                                          r"'principled'"):
         load_mitsuba(xml)
-    res = M.run_scene(os.path.join(SUITE, "spot_light", "test_spot_direct.xml"))
-    assert res["status"] == "unsupported" and "texture" in res["reason"]
+    res = M.run_scene(os.path.join(SUITE, "bsdf_spheres", "test_texturedprincipled2_path.xml"))
+    assert res["status"] == "unsupported" and "principled" in res["reason"]
 
 
 def test_xml_errors(tmp_path):
@@ -308,6 +311,32 @@ def test_projector_matches_mitsubas_projector(tmp_path):
         it.p = mi.Point3f(x, y, 0)
         _, want = em.sample_direction(it, mi.Point2f(0.5, 0.5))
         want = np.array(want) * (1.0 / np.sqrt(x * x + y * y + 1))          # times cos at the floor
+        s = T.Scene(objects=[T.Object(shape=T.Plane(), material=T.DiffuseMaterial(reflectance=(1.0, 1.0, 1.0)))],
+                    lights=[light], camera=T.OrthographicCamera(position=(x, y, 3), look_at=(x, y, 0), up=(0, 1, 0),
+                                                                 size=1e-4, fov_axis="x"))
+        s.render.integrator = "path"
+        got = tr.render(s, width=1, height=1, spp=1, max_depth=2).image[0, 0] * np.pi
+        assert np.allclose(got, want, rtol=1e-4), ((x, y), got, want)
+
+
+def test_spot_texture_matches_mitsubas_spot():
+    import tracer as tr
+    mi.set_variant("scalar_rgb")
+    w, h = 4, 2
+    img = np.zeros((h, w, 3), np.float32)
+    for j in range(h):
+        for i in range(w):
+            img[j, i] = (i + 1, j + 1, 0.5)
+    em = mi.load_dict({"type": "spot", "cutoff_angle": 40, "beam_width": 40, "intensity": 2.0,
+                       "texture": {"type": "bitmap", "bitmap": mi.Bitmap(img), "filter_type": "nearest", "raw": True},
+                       "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 1], target=[0, 0, 0], up=[0, 1, 0])})
+    light = T.SpotLight(position=(0, 0, 1), look_at=(0, 0, 0), up=(0, 1, 0), cutoff_angle=40, beam_width=40, intensity=2.0,
+                        texture=T.ImageTexture(pixels=img, filter="nearest", colorspace="linear"))
+    for x, y in ((0.5, 0.05), (-0.2, 0.07), (0.05, 0.4), (0.06, -0.4), (-0.5, -0.3)):
+        it = mi.Interaction3f()
+        it.p = mi.Point3f(x, y, 0)
+        _, want = em.sample_direction(it, mi.Point2f(0.5, 0.5))
+        want = np.array(want) / np.sqrt(x * x + y * y + 1)
         s = T.Scene(objects=[T.Object(shape=T.Plane(), material=T.DiffuseMaterial(reflectance=(1.0, 1.0, 1.0)))],
                     lights=[light], camera=T.OrthographicCamera(position=(x, y, 3), look_at=(x, y, 0), up=(0, 1, 0),
                                                                  size=1e-4, fov_axis="x"))

@@ -55,6 +55,7 @@ typedef struct {
     float bounds[6]; /* world bounds (min xyz, max xyz); planes and some SDFs are unbounded */
     vec3 radiance;   /* area emitter on this shape (W/m^2/sr, one-sided, along the normal); 0: none */
     int32_t emitter; /* index into the scene's area emitters, -1 if none */
+    int32_t emit_texture; /* textured radiance: radiance times this texture at the point, -1 none */
 } tr_object;
 
 /* ---- textures ---- */
@@ -152,7 +153,7 @@ typedef struct {
     double cos_cutoff, cutoff, beam_width; /* spot (radians) */
     /* projector: edge_u / edge_v its left / up axes, direction its forward axis, the image
      * spanning x / z in [-tan_half, tan_half] and y / z in [-tan_half / aspect, ...] */
-    int32_t texture;        /* projector: its image, -1 for a constant (intensity) */
+    int32_t texture;        /* projector: its image; spot: its texture (tan_half = tan cutoff); -1 none */
     double tan_half, aspect;
 } tr_light;
 

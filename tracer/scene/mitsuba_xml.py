@@ -663,7 +663,8 @@ def _integrator(ctx: _Ctx, p, scene: T.Scene) -> None:
         return
     if p["_type"] == "direct":
         scene.render.max_depth, scene.render.rr_depth = 2, 1 << 20
-    elif p["_type"] == "path":
+    elif p["_type"] in ("path", "ptracer"):
+        # ptracer (Mitsuba's particle tracer) estimates the same image: rendered by our path tracer
         md = int(p.get("max_depth", -1))
         scene.render.max_depth = 1024 if md < 0 else md
         scene.render.rr_depth = int(p.get("rr_depth", 5))
@@ -673,7 +674,7 @@ def _integrator(ctx: _Ctx, p, scene: T.Scene) -> None:
 
 def _emitter(ctx: _Ctx, p, scene: T.Scene) -> list:
     typ = p["_type"]
-    _only(ctx, p, (), ("irradiance",) if typ == "projector" else ())
+    _only(ctx, p, (), {"projector": ("irradiance",), "spot": ("texture",)}.get(typ, ()))
     if typ == "directional":
         return [T.DirectionalLight(direction=tuple(p.get("direction", (0, 0, 1))), color=tuple(p.get("irradiance", (1,) * 3)),
                                    irradiance=1.0)]
@@ -682,7 +683,8 @@ def _emitter(ctx: _Ctx, p, scene: T.Scene) -> list:
         return [T.PointLight(position=pos, color=tuple(p.get("intensity", (1,) * 3)), intensity=1.0)]
     if typ == "spot":
         M = p.get("to_world", np.eye(4))
-        return [T.SpotLight(position=tuple(M[:3, 3]), look_at=tuple(M[:3, 3] + M[:3, 2]),
+        tex = _texture(ctx, p["texture"]) if isinstance(p.get("texture"), dict) else None
+        return [T.SpotLight(position=tuple(M[:3, 3]), look_at=tuple(M[:3, 3] + M[:3, 2]), up=tuple(M[:3, 1]), texture=tex,
                             color=tuple(p.get("intensity", (1,) * 3)), intensity=1.0,
                             cutoff_angle=float(p.get("cutoff_angle", 20.0)),
                             beam_width=float(p.get("beam_width", 0.75 * float(p.get("cutoff_angle", 20.0)))))]
@@ -701,9 +703,14 @@ def _emitter(ctx: _Ctx, p, scene: T.Scene) -> list:
             irr = tex
         else:
             irr = tuple(irr)
-        if "fov" not in p:
-            raise ctx.err(p["_el"], "projector without an explicit fov is not supported yet")
-        return [T.ProjectorLight(position=tuple(o), look_at=tuple(o + fwd), up=tuple(up), fov=float(p["fov"]),
+        if "fov" in p:
+            fov = float(p["fov"])
+        else:
+            # Mitsuba's default, as for its cameras: a 50 mm lens on a 36 x 24 mm film sets the fov
+            # along the diagonal, expressed along x for the image's aspect (measured: 34.02 deg square)
+            diag = 2 * math.atan(math.hypot(36, 24) / 2 / 50)
+            fov = math.degrees(2 * math.atan(math.tan(diag / 2) * aspect / math.hypot(aspect, 1.0)))
+        return [T.ProjectorLight(position=tuple(o), look_at=tuple(o + fwd), up=tuple(up), fov=fov,
                                  aspect=aspect, irradiance=irr, intensity=float(p.get("scale", 1.0)))]
     if typ == "envmap":
         if "filename" not in p:
@@ -774,7 +781,12 @@ def _shape(ctx: _Ctx, p) -> T.Object:
     if em:
         if em[0]["_type"] != "area":
             raise ctx.err(em[0]["_el"], "only area emitters can be attached to shapes")
-        emitter = T.AreaEmitter(radiance=tuple(em[0].get("radiance", (1,) * 3)))
+        _only(ctx, em[0], (), ("radiance",))
+        rad = em[0].get("radiance", (1,) * 3)
+        if isinstance(rad, dict):
+            emitter = T.AreaEmitter(radiance=(1.0, 1.0, 1.0), texture=_texture(ctx, rad))
+        else:
+            emitter = T.AreaEmitter(radiance=tuple(rad))
     if typ in ("obj", "ply"):
         path = ctx.resolve(p["filename"])
         try:

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 45, 40, 14, 24, 18, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 46, 40, 14, 24, 18, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
@@ -215,6 +215,11 @@ def pack_scene(scene: T.Scene) -> Packed:
         row[30:42] = np.eye(4)[:3].ravel()
         if o.emitter is not None:
             row[42:45] = o.emitter.radiance
+            if o.emitter.texture is not None:
+                if isinstance(shape, T.Sphere):
+                    raise ValueError(f"objects[{i}]: a textured emitter must be a mesh (spheres have no texture "
+                                     "coordinates for it)")
+                row[45] = texture(o.emitter.texture) + 1
         if isinstance(shape, T.Sphere):
             c = M @ np.array([*shape.center, 1.0])
             scale = float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
@@ -267,6 +272,11 @@ def pack_scene(scene: T.Scene) -> Packed:
             cutoff = math.radians(l.cutoff_angle)
             beam = math.radians(l.beam_width if l.beam_width is not None else 0.75 * l.cutoff_angle)
             row[19], row[20] = cutoff, min(beam, cutoff)
+            if l.texture is not None:
+                fwd = row[9:12].copy()
+                left = _unit(np.cross(np.asarray(l.up, float), fwd))
+                row[12:15], row[15:18] = left, np.cross(fwd, left)
+                row[21], row[22], row[23] = texture(l.texture) + 1, math.tan(cutoff), 1.0
         elif isinstance(l, T.RectLight):
             row[6:9], row[12:15], row[15:18] = l.corner, l.edge_u, l.edge_v
         elif isinstance(l, T.SphereLight):

@@ -677,6 +677,8 @@ class AreaEmitter:
     """Makes a sphere or mesh an area light (Mitsuba's `area`): it emits `radiance`
     (W/m^2/sr) from its front side (along the shape's normal) only."""
     radiance: Color = param((1.0, 1.0, 1.0), "emitted radiance", unit="W/m^2/sr", kind="color")
+    texture: Optional[Texture] = param(None, "textured radiance: radiance times this texture at the point "
+                                       "(meshes: their texture coordinates)")
 
 
 @dataclass
@@ -719,6 +721,9 @@ class SpotLight:
     color: Color = param((1.0, 1.0, 1.0), "colour", kind="color")
     intensity: float = param(1.0, "on-axis intensity (W/sr with inverse_square falloff)", ge=0.0, le=1e30)
     falloff: Falloff = param("inverse_square", "distance falloff")
+    texture: Optional[Texture] = param(None, "modulates the beam: the value at u = 1/2 + x / (2 z tan cutoff), "
+                                       "v likewise in y (v = 0 the image's top row; Mitsuba's spot texture)")
+    up: Vec3 = param((0.0, 0.0, 1.0), "up direction of the texture (with a texture)")
 
 
 @dataclass

@@ -6,6 +6,7 @@
 #include "../background.h"
 #include "../light.h"
 #include "../shape.h"
+#include "../texture.h"
 
 static int is_delta_light(const tr_light *l) {
     return l->type == TR_LIGHT_POINT || l->type == TR_LIGHT_SPOT || l->type == TR_LIGHT_DIRECTIONAL ||
@@ -28,10 +29,11 @@ double tr_environment_pdf(const tr_scene *s, vec3 d) {
     return 1.0 / (4.0 * TR_PI * n);
 }
 
-/* a uniform point on an emitter's surface, with its outward normal */
+/* a uniform point on an emitter's surface, with its outward normal and texture coordinates */
 static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
-                       vec3 *p, vec3 *n) {
+                       vec3 *p, vec3 *n, double *tu, double *tv) {
     const tr_object *o = &s->objects[e->object];
+    *tu = *tv = 0.0;
     if (o->type == TR_SHAPE_SPHERE) {
         double z = 1.0 - 2.0 * u1, r = sqrt(fmax(0.0, 1.0 - z * z)), phi = 2.0 * TR_PI * u2;
         *n = v3(r * cos(phi), r * sin(phi), z);
@@ -55,6 +57,19 @@ static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, d
     double b0 = 1.0 - su, b1 = u2 * su;
     *p = v3_add(v3_add(v3_scale(a, b0), v3_scale(b, b1)), v3_scale(c, 1.0 - b0 - b1));
     *n = v3_normalize(v3_cross(v3_sub(b, a), v3_sub(c, a)));
+    if (m->uvs) {
+        const float *t0 = m->uvs + 2 * (int64_t)tri[0], *t1 = m->uvs + 2 * (int64_t)tri[1],
+                    *t2 = m->uvs + 2 * (int64_t)tri[2];
+        double b2 = 1.0 - b0 - b1;
+        *tu = b0 * t0[0] + b1 * t1[0] + b2 * t2[0];
+        *tv = b0 * t0[1] + b1 * t1[1] + b2 * t2[1];
+    }
+}
+
+/* an emitter's radiance at a point of texture coordinates (u, v) */
+static vec3 emitted(const tr_scene *s, const tr_object *o, double u, double v) {
+    if (o->emit_texture < 0) return o->radiance;
+    return v3_mul(o->radiance, tr_texture_eval(s, o->emit_texture, u, v));
 }
 
 int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double u2, tr_emitter_sample *out) {
@@ -80,7 +95,8 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
     if (k < s->n_emitters) {
         const tr_area_emitter *e = &s->emitters[k];
         vec3 q, nq;
-        area_point(s, e, u_re, u1, u2, &q, &nq);
+        double qu, qv;
+        area_point(s, e, u_re, u1, u2, &q, &nq, &qu, &qv);
         vec3 to = v3_sub(q, p);
         double d2 = v3_dot(to, to);
         if (!(d2 > 0.0)) return 0;
@@ -90,7 +106,7 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
         if (cos_l <= 0.0) return 0; /* one-sided: the back of the emitter is dark */
         out->wi = wi;
         out->dist = d;
-        out->L = s->objects[e->object].radiance;
+        out->L = emitted(s, &s->objects[e->object], qu, qv);
         out->pdf = sel * d2 / (cos_l * e->area);
         out->delta = 0;
         return 1;
@@ -115,7 +131,8 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
 vec3 tr_area_radiance(const tr_scene *s, const tr_hit *hit, vec3 d) {
     const tr_object *o = &s->objects[hit->object];
     if (o->emitter < 0) return v3(0, 0, 0);
-    return v3_dot(hit->ng, d) < 0.0 ? o->radiance : v3(0, 0, 0);
+    if (!(v3_dot(hit->ng, d) < 0.0)) return v3(0, 0, 0);
+    return o->emit_texture < 0 ? o->radiance : v3_mul(o->radiance, tr_texture_eval_hit(s, o->emit_texture, hit));
 }
 
 double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin) {

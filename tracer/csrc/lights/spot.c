@@ -4,10 +4,16 @@
  * is full, between beam_width and cutoff it falls off linearly in the angle:
  *   falloff(theta) = (cutoff - theta) / (cutoff - beam_width),
  * and it is zero beyond the cutoff.
+ *
+ * A texture, if any, modulates it by its value at u = 1/2 + x / (2 z tan(cutoff)),
+ * v = 1/2 + y / (2 z tan(cutoff)) (v = 0 the image's top row) for the local coordinates (x, y, z)
+ * of the direction along the light's left, up and forward axes: Mitsuba's spot texture,
+ * measured against its emitter.
  */
 #include "../light.h"
+#include "../texture.h"
 
-int tr_spot_light_sample(const tr_light *l, vec3 p, tr_light_sample *out) {
+int tr_spot_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_light_sample *out) {
     if (!tr_light_toward(l, p, l->position, out)) return 0;
     double cos_theta = -v3_dot(out->wi, l->direction);
     if (cos_theta <= l->cos_cutoff) return 0;
@@ -16,5 +22,11 @@ int tr_spot_light_sample(const tr_light *l, vec3 p, tr_light_sample *out) {
     if (theta > l->beam_width) f = (l->cutoff - theta) / (l->cutoff - l->beam_width);
     if (!(f > 0.0)) return 0;
     out->E = v3_scale(out->E, f);
-    return 1;
+    if (l->texture >= 0) {
+        vec3 d = v3_neg(out->wi);
+        double z = v3_dot(d, l->direction), t = l->tan_half;
+        double u = 0.5 + 0.5 * v3_dot(d, l->edge_u) / (z * t), v = 0.5 + 0.5 * v3_dot(d, l->edge_v) / (z * t);
+        out->E = v3_mul(out->E, tr_texture_eval(s, l->texture, u, 1.0 - v));
+    }
+    return !v3_is_zero(out->E);
 }
