@@ -42,18 +42,30 @@ CASES = {"blender": dict(layout="blender", rotation=30.0), "mitsuba": dict(layou
          "mitsuba rotated": dict(layout="mitsuba", to_world=rot((1, 2, 0.5), 70))}
 
 
+def env_samples(compiled, n, seed):
+    """n directions drawn by the scene's environment importance sampling, and their pdfs."""
+    u = np.random.default_rng(seed).random((n, 2))
+    wi, pdf = np.empty((n, 3)), np.empty(n)
+    _core.envmap_probe(compiled.handle, u, wi, pdf, np.zeros((0, 3)), np.empty(0))
+    return wi, pdf
+
+
+def env_pdf(compiled):
+    """The environment sampling's pdf as a function of directions."""
+    def pdf_at(dirs):
+        out = np.empty(len(dirs))
+        _core.envmap_probe(compiled.handle, np.zeros((0, 2)), np.empty((0, 3)), np.empty(0),
+                           np.ascontiguousarray(dirs), out)
+        return out
+    return pdf_at
+
+
 @pytest.mark.parametrize("case", list(CASES))
 def test_importance_sampling_matches_its_pdf(case):
     c = tracer.compile_scene(scene_with(T.EnvmapBackground(pixels=env_image(), **CASES[case])))
     n = 1_000_000
-    u = np.random.default_rng(5).random((n, 2))
-    wi, pdf = np.empty((n, 3)), np.empty(n)
-    _core.envmap_probe(c.handle, u, wi, pdf, np.zeros((0, 3)), np.empty(0))
-
-    def pdf_at(dirs):
-        out = np.empty(len(dirs))
-        _core.envmap_probe(c.handle, np.zeros((0, 2)), np.empty((0, 3)), np.empty(0), np.ascontiguousarray(dirs), out)
-        return out
+    wi, pdf = env_samples(c, n, 5)
+    pdf_at = env_pdf(c)
     assert np.allclose(pdf_at(wi[:2000]), pdf[:2000], rtol=1e-6)    # the sampler's pdf is the pdf function's
     p, frac = chi2_directions(wi[pdf > 0], pdf_at, n)
     assert frac > 0.999 and p > 0.01 / len(CASES), p
@@ -63,16 +75,9 @@ def test_the_chi2_test_rejects_a_sampler_of_another_map():
     a = tracer.compile_scene(scene_with(T.EnvmapBackground(pixels=env_image(seed=0), layout="mitsuba")))
     b = tracer.compile_scene(scene_with(T.EnvmapBackground(pixels=env_image(seed=0), layout="mitsuba", rotation=8.0)))
     n = 300_000
-    u = np.random.default_rng(6).random((n, 2))
-    wi, pdf = np.empty((n, 3)), np.empty(n)
-    _core.envmap_probe(a.handle, u, wi, pdf, np.zeros((0, 3)), np.empty(0))
-
-    def pdf_b(dirs):
-        out = np.empty(len(dirs))
-        _core.envmap_probe(b.handle, np.zeros((0, 2)), np.empty((0, 3)), np.empty(0), np.ascontiguousarray(dirs), out)
-        return out
+    wi, pdf = env_samples(a, n, 6)
     with pytest.raises(AssertionError):    # b's pdf is zero nowhere a's is not, so it fails on the statistic
-        p, _ = chi2_directions(wi[pdf > 0], pdf_b, n)
+        p, _ = chi2_directions(wi[pdf > 0], env_pdf(b), n)
         assert p > 0.01, p
 
 

@@ -8,26 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from tracer import _core
 from tracer.scene import types as T
-from tracer.scene.pack import pack_scene
-from validation.chi2 import chi2_directions
+from validation.chi2 import bsdf_probe, chi2_directions
 
 
-def rows(material):
-    p = pack_scene(T.Scene(materials={"m": material}, objects=[T.Object(shape=T.Sphere(), material="m")]))
-    m = p.materials[0]
-    return m, p.textures[int(m[1])]
-
-
-def probe(material, wo, n=0, at=None, seed=0):
-    m, t = rows(material)
-    u = np.random.default_rng(seed).random((n, 3))
-    wi, w, pdf = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
-    at = np.zeros((0, 3)) if at is None else np.ascontiguousarray(at, float)
-    f, pat = np.empty((len(at), 3)), np.empty(len(at))
-    _core.bsdf_probe(m, t, tuple(wo), u, wi, w, pdf, at, f, pat)
-    return wi, w, pdf, f, pat
+probe = bsdf_probe
 
 
 def rgb(c):

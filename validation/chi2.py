@@ -14,6 +14,24 @@ from typing import Callable
 import numpy as np
 
 
+def bsdf_probe(material, wo, n: int = 0, at=None, seed: int = 0):
+    """One material's sampling routine and densities at a hit with normal +z, through the C
+    core's bsdf_probe: n samples (wi, weight, pdf; pdf -1 marks a delta lobe) and f cos and
+    the pdf at the directions `at`."""
+    from tracer import _core
+    from tracer.scene import types as T
+    from tracer.scene.pack import pack_scene
+    p = pack_scene(T.Scene(materials={"m": material}, objects=[T.Object(shape=T.Sphere(), material="m")]))
+    m = p.materials[0]
+    t = p.textures[int(m[1])]
+    u = np.random.default_rng(seed).random((n, 3))
+    wi, w, pdf = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
+    at = np.zeros((0, 3)) if at is None else np.ascontiguousarray(at, float)
+    f, pat = np.empty((len(at), 3)), np.empty(len(at))
+    _core.bsdf_probe(m, t, tuple(wo), u, wi, w, pdf, at, f, pat)
+    return wi, w, pdf, f, pat
+
+
 def chi2_directions(wi: np.ndarray, pdf_at: Callable[[np.ndarray], np.ndarray], n: int,
                     res: tuple[int, int] = (51, 102), ires: int = 12) -> tuple[float, float]:
     from scipy import stats
