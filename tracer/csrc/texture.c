@@ -24,6 +24,27 @@ static int64_t wrap_index(int64_t i, int64_t n, int wrap) {
     }
 }
 
+/* the four texels bilinear filtering blends at texel coordinates (x, y) (texel (i, j) covering
+ * [i, i+1) x [j, j+1)), wrapped, and the weights of the second column and row */
+typedef struct {
+    int64_t x0, x1, y0, y1;
+    double ax, ay;
+} taps;
+
+static taps bilinear_taps(double x, double y, int64_t w, int64_t h, int wrap_u, int wrap_v) {
+    x -= 0.5;
+    y -= 0.5;
+    double fx = floor(x), fy = floor(y);
+    taps t;
+    t.ax = x - fx;
+    t.ay = y - fy;
+    t.x0 = wrap_index((int64_t)fx, w, wrap_u);
+    t.x1 = wrap_index((int64_t)fx + 1, w, wrap_u);
+    t.y0 = wrap_index((int64_t)fy, h, wrap_v);
+    t.y1 = wrap_index((int64_t)fy + 1, h, wrap_v);
+    return t;
+}
+
 vec3 tr_image_sample(const tr_image *img, double u, double v, int wrap_u, int wrap_v, int filter) {
     if (!img->pixels || img->width <= 0 || img->height <= 0) return v3(0, 0, 0);
     int64_t w = img->width, h = img->height;
@@ -35,17 +56,12 @@ vec3 tr_image_sample(const tr_image *img, double u, double v, int wrap_u, int wr
         const float *p = img->pixels + 3 * (j * w + i);
         return v3(p[0], p[1], p[2]);
     }
-    x -= 0.5;
-    y -= 0.5;
-    double fx = floor(x), fy = floor(y);
-    double ax = x - fx, ay = y - fy;
-    int64_t x0 = wrap_index((int64_t)fx, w, wrap_u), x1 = wrap_index((int64_t)fx + 1, w, wrap_u);
-    int64_t y0 = wrap_index((int64_t)fy, h, wrap_v), y1 = wrap_index((int64_t)fy + 1, h, wrap_v);
-    const float *p00 = img->pixels + 3 * (y0 * w + x0), *p10 = img->pixels + 3 * (y0 * w + x1),
-                *p01 = img->pixels + 3 * (y1 * w + x0), *p11 = img->pixels + 3 * (y1 * w + x1);
+    taps t = bilinear_taps(x, y, w, h, wrap_u, wrap_v);
+    const float *p00 = img->pixels + 3 * (t.y0 * w + t.x0), *p10 = img->pixels + 3 * (t.y0 * w + t.x1),
+                *p01 = img->pixels + 3 * (t.y1 * w + t.x0), *p11 = img->pixels + 3 * (t.y1 * w + t.x1);
     double c[3];
     for (int k = 0; k < 3; ++k)
-        c[k] = (1 - ay) * ((1 - ax) * p00[k] + ax * p10[k]) + ay * ((1 - ax) * p01[k] + ax * p11[k]);
+        c[k] = (1 - t.ay) * ((1 - t.ax) * p00[k] + t.ax * p10[k]) + t.ay * ((1 - t.ax) * p01[k] + t.ax * p11[k]);
     return v3(c[0], c[1], c[2]);
 }
 
@@ -103,14 +119,11 @@ int tr_texture_gradient(const tr_scene *s, int32_t texture, const tr_hit *hit, d
     double x = uu * (double)w, y = (1.0 - vv) * (double)h;
     if (!(fabs(x) < 4e18 && fabs(y) < 4e18)) return 0;
     if (t->filter == TR_FILTER_NEAREST) return 1; /* piecewise constant: zero gradient */
-    x -= 0.5;
-    y -= 0.5;
-    double fx = floor(x), fy = floor(y), ax = x - fx, ay = y - fy;
-    int64_t x0 = wrap_index((int64_t)fx, w, t->wrap), x1 = wrap_index((int64_t)fx + 1, w, t->wrap);
-    int64_t y0 = wrap_index((int64_t)fy, h, t->wrap), y1 = wrap_index((int64_t)fy + 1, h, t->wrap);
-    double f00 = texel_lum(img, x0, y0), f10 = texel_lum(img, x1, y0), f01 = texel_lum(img, x0, y1),
-           f11 = texel_lum(img, x1, y1);
-    double dfdx = (f10 - f00) * (1.0 - ay) + (f11 - f01) * ay, dfdy = (f01 - f00) * (1.0 - ax) + (f11 - f10) * ax;
+    taps b = bilinear_taps(x, y, w, h, t->wrap, t->wrap);
+    double f00 = texel_lum(img, b.x0, b.y0), f10 = texel_lum(img, b.x1, b.y0), f01 = texel_lum(img, b.x0, b.y1),
+           f11 = texel_lum(img, b.x1, b.y1);
+    double dfdx = (f10 - f00) * (1.0 - b.ay) + (f11 - f01) * b.ay;
+    double dfdy = (f01 - f00) * (1.0 - b.ax) + (f11 - f10) * b.ax;
     /* x = (u s_u + o_u) W - 1/2, y = (1 - (v s_v + o_v)) H - 1/2 */
     *dh_du = dfdx * (double)w * t->scale_u;
     *dh_dv = -dfdy * (double)h * t->scale_v;

@@ -37,38 +37,31 @@ static vec3 trace(const tr_scene *s, tr_ray ray, const tr_integrator_settings *s
         /* conductor: one branch; dielectric: both, weighted by F and (1 - F) / eta^2;
          * plastic: its coat's mirror, weighted by specular F */
         for (int branch = 0; branch < (m->type == TR_MAT_DIELECTRIC ? 2 : 1); ++branch) {
-            tr_bsdf_sample bs;
+            vec3 wi, w;
             if (m->type == TR_MAT_PLASTIC) {
                 vec3 n = v3_dot(wo, hit.ns) >= 0.0 ? hit.ns : v3_neg(hit.ns);
                 double c = v3_dot(wo, n);
                 if (!(c > 0.0) || (!m->two_sided && v3_dot(wo, hit.ng) < 0.0)) continue;
-                bs.wi = v3_sub(v3_scale(n, 2.0 * c), wo);
-                bs.weight = v3_scale(m->specular, tr_fresnel_dielectric(c, 1.0, m->ior));
-                vec3 ww = v3_mul(weight, bs.weight);
-                if (!(v3_max_comp(ww) > set->min_contribution)) continue;
-                tr_ray r;
-                r.d = bs.wi;
-                r.o = tr_offset_origin(hit.p, hit.ng, r.d, hit.err);
-                r.tmin = 0.0;
-                r.tmax = TR_INF;
-                color = v3_add(color, v3_mul(bs.weight, trace(s, r, set, smp, aov, depth + 1, ww)));
-                continue;
+                wi = v3_sub(v3_scale(n, 2.0 * c), wo);
+                w = v3_scale(m->specular, tr_fresnel_dielectric(c, 1.0, m->ior));
+            } else {
+                /* u0 picks the branch deterministically: below F reflects, above refracts */
+                double F = 1.0;
+                if (m->type == TR_MAT_DIELECTRIC) {
+                    double ci = v3_dot(wo, hit.ns);
+                    int entering = ci > 0.0;
+                    F = tr_fresnel_dielectric(fabs(ci), entering ? 1.0 : m->ior, entering ? m->ior : 1.0);
+                    if ((branch == 0 && !(F > 0.0)) || (branch == 1 && !(F < 1.0))) continue;
+                }
+                tr_bsdf_sample bs;
+                if (!tr_bsdf_draw_surface(s, m, &hit, wo, branch == 0 ? 0.0 : 1.0 - 1e-12, 0.5, 0.5, &bs)) continue;
+                wi = bs.wi;
+                w = m->type == TR_MAT_DIELECTRIC ? v3_scale(bs.weight, branch == 0 ? F : 1.0 - F) : bs.weight;
             }
-            /* u0 picks the branch deterministically: below F reflects, above refracts */
-            double F = 1.0;
-            if (m->type == TR_MAT_DIELECTRIC) {
-                double ci = v3_dot(wo, hit.ns);
-                int entering = ci > 0.0;
-                F = tr_fresnel_dielectric(fabs(ci), entering ? 1.0 : m->ior, entering ? m->ior : 1.0);
-                if ((branch == 0 && !(F > 0.0)) || (branch == 1 && !(F < 1.0))) continue;
-            }
-            double u0 = branch == 0 ? 0.0 : 1.0 - 1e-12;
-            if (!tr_bsdf_draw_surface(s, m, &hit, wo, u0, 0.5, 0.5, &bs)) continue;
-            vec3 w = m->type == TR_MAT_DIELECTRIC ? v3_scale(bs.weight, branch == 0 ? F : 1.0 - F) : bs.weight;
             vec3 ww = v3_mul(weight, w);
             if (!(v3_max_comp(ww) > set->min_contribution)) continue;
             tr_ray r;
-            r.d = bs.wi;
+            r.d = wi;
             r.o = tr_offset_origin(hit.p, hit.ng, r.d, hit.err);
             r.tmin = 0.0;
             r.tmax = TR_INF;

@@ -210,12 +210,10 @@ vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, v
     double a = opacity(sc, m, hit);
     if (!(a > 0.0)) return v3(0, 0, 0);
     tr_hit ph;
-    double shadow = 1.0;
     if (normal_mapped(sc, m, hit, wo, &ph)) {
         if (!same_side(wi, hit->ns, ph.ns)) return v3(0, 0, 0);
-        shadow = bump_shadowing(wi, hit->ns, ph.ns);
+        a *= bump_shadowing(wi, hit->ns, ph.ns);
         hit = &ph;
-        a *= shadow;
     }
     if (m->type == TR_MAT_BLEND) {
         double w = blend_weight(sc, m, hit);
