@@ -122,11 +122,13 @@ def _socket(node, name, default):
         return float(v)
 
 
-def image_pixels(ctx: ExportContext, img) -> np.ndarray:
+def image_pixels(ctx: ExportContext, img, raw: bool = False) -> np.ndarray:
     """An image datablock's pixels as linear RGB, top row first: Blender's pixels run from the
-    bottom row and hold byte images in their colour space (decoded here when it is sRGB)."""
-    if img.name_full in ctx.images:
-        return ctx.images[img.name_full]
+    bottom row and hold byte images in their colour space (decoded here when it is sRGB,
+    unless raw: data such as normal maps)."""
+    key = ("raw", img.name_full) if raw else img.name_full
+    if key in ctx.images:
+        return ctx.images[key]
     w, h = img.size
     if w == 0 or h == 0:
         raise ValueError(f"image {img.name!r}: no pixels (file {img.filepath!r} missing?)")
@@ -135,14 +137,14 @@ def image_pixels(ctx: ExportContext, img) -> np.ndarray:
     px = px.reshape(h, w, img.channels)[::-1]
     rgb = px[..., :3] if img.channels >= 3 else np.repeat(px[..., :1], 3, axis=2)
     space = img.colorspace_settings.name
-    if not img.is_float and space == "sRGB":
+    if not raw and not img.is_float and space == "sRGB":
         from tracer.imageio import srgb_decode
         rgb = srgb_decode(rgb)
-    elif space not in ("sRGB", "Linear Rec.709", "Linear", "Non-Color", "Raw", "Linear CIE-XYZ D65") and \
+    elif not raw and space not in ("sRGB", "Linear Rec.709", "Linear", "Non-Color", "Raw", "Linear CIE-XYZ D65") and \
             not space.lower().startswith("linear"):
         ctx.warn(f"image {img.name!r}: colour space {space!r} is read as linear")
     out = np.ascontiguousarray(rgb, np.float32)
-    ctx.images[img.name_full] = out
+    ctx.images[key] = out
     return out
 
 
@@ -210,17 +212,10 @@ def _normal_map(ctx: ExportContext, mat, node):
         return None
     if not img.is_float and img.colorspace_settings.name not in ("Non-Color", "Raw"):
         ctx.warn(f"material {mat.name!r}: normal map image {img.name!r} is not Non-Color; read as raw data anyway")
-    key = ("raw", img.name_full)
-    if key not in ctx.images:
-        w, h = img.size
-        px = np.empty(w * h * img.channels, np.float32)
-        img.pixels.foreach_get(px)
-        px = px.reshape(h, w, img.channels)[::-1]
-        ctx.images[key] = np.ascontiguousarray(px[..., :3] if img.channels >= 3 else np.repeat(px[..., :1], 3, 2))
     tex_node = col.links[0].from_node
     return T.ImageTexture(file=img.filepath or img.name, colorspace="linear",
                           filter="nearest" if tex_node.interpolation == "Closest" else "bilinear",
-                          pixels=ctx.images[key])
+                          pixels=image_pixels(ctx, img, raw=True))
 
 
 def _shader(ctx: ExportContext, mat, node, depth: int = 0):

@@ -328,18 +328,15 @@ def _texture(ctx: _Ctx, p):
     raise ctx.err(p["_el"], f"unsupported texture plugin {typ!r}")
 
 
+def _rgb(p, name: str, default) -> tuple:
+    """An RGB-valued property (a texture there was already refused by _only)."""
+    return tuple(p.get(name, default))
+
+
 def _color(ctx: _Ctx, p, name: str, default):
     """An RGB or texture-valued property."""
     v = p.get(name, default)
     return _texture(ctx, v) if isinstance(v, dict) else tuple(v)
-
-
-def _plain(ctx: _Ctx, p, name: str, default):
-    """A property that must be an RGB value here (not a texture)."""
-    v = p.get(name, default)
-    if isinstance(v, dict):
-        raise ctx.err(v["_el"], f"a textured {name!r} in {p['_tag']} {p['_type']!r} is not supported yet")
-    return tuple(v)
 
 
 # Mitsuba's named indices of refraction (its documentation's table)
@@ -431,23 +428,23 @@ def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
             if "eta" in p or "k" in p:
                 raise ctx.err(p["_el"], f"conductor material {name!r} and an explicit eta / k: give one of them")
             p = dict(p, eta=CONDUCTORS[name][0], k=CONDUCTORS[name][1])
-        common = dict(eta=_plain(ctx, p, "eta", (0.0,) * 3), k=_plain(ctx, p, "k", (1.0,) * 3),
-                      specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3), two_sided=two_sided)
+        common = dict(eta=_rgb(p, "eta", (0.0,) * 3), k=_rgb(p, "k", (1.0,) * 3),
+                      specular_reflectance=_rgb(p, "specular_reflectance", (1.0,) * 3), two_sided=two_sided)
         if typ == "conductor":
             return T.ConductorMaterial(**common)
         return T.RoughConductorMaterial(**_rough(ctx, p), **common)
     if typ == "dielectric":
         return T.DielectricMaterial(int_ior=_ior(ctx, p, "int_ior", 1.5046), ext_ior=_ior(ctx, p, "ext_ior", 1.000277),
-                                    specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3),
-                                    specular_transmittance=_plain(ctx, p, "specular_transmittance", (1.0,) * 3))
+                                    specular_reflectance=_rgb(p, "specular_reflectance", (1.0,) * 3),
+                                    specular_transmittance=_rgb(p, "specular_transmittance", (1.0,) * 3))
     if typ == "roughdielectric":
         return T.RoughDielectricMaterial(int_ior=_ior(ctx, p, "int_ior", 1.5046), ext_ior=_ior(ctx, p, "ext_ior", 1.000277),
-                                         specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3),
-                                         specular_transmittance=_plain(ctx, p, "specular_transmittance", (1.0,) * 3),
+                                         specular_reflectance=_rgb(p, "specular_reflectance", (1.0,) * 3),
+                                         specular_transmittance=_rgb(p, "specular_transmittance", (1.0,) * 3),
                                          **_rough(ctx, p))
     if typ in ("plastic", "roughplastic"):
         common = dict(diffuse_reflectance=_color(ctx, p, "diffuse_reflectance", (0.5,) * 3),
-                      specular_reflectance=_plain(ctx, p, "specular_reflectance", (1.0,) * 3),
+                      specular_reflectance=_rgb(p, "specular_reflectance", (1.0,) * 3),
                       int_ior=_ior(ctx, p, "int_ior", 1.49), ext_ior=_ior(ctx, p, "ext_ior", 1.000277),
                       nonlinear=bool(p.get("nonlinear", False)), two_sided=two_sided)
         if typ == "plastic":

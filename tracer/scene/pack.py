@@ -134,6 +134,16 @@ def pack_scene(scene: T.Scene) -> Packed:
     materials: list[np.ndarray] = []
     mat_index: dict[int, int] = {}
 
+    def roughness(row, m) -> None:
+        """A (rough) conductor's or dielectric's microfacet columns: alpha, distribution,
+        alpha_v and the roughness textures (smooth ones leave them zero)."""
+        row[25] = getattr(m, "alpha", 0.0)
+        row[27] = DISTRIBUTION[getattr(m, "distribution", "ggx")]
+        row[37] = getattr(m, "alpha_v", None) or 0.0
+        for col, name in ((38, "alpha_texture"), (39, "alpha_v_texture")):
+            if getattr(m, name, None) is not None:
+                row[col] = texture(getattr(m, name)) + 1
+
     def material(m) -> int:
         if id(m) in mat_index:
             return mat_index[id(m)]
@@ -151,23 +161,13 @@ def pack_scene(scene: T.Scene) -> Packed:
         elif isinstance(m, (T.ConductorMaterial, T.RoughConductorMaterial)):
             row[1] = texture((0.0, 0.0, 0.0))
             row[4:7], row[19:22], row[22:25] = m.specular_reflectance, m.eta, m.k
-            row[25] = getattr(m, "alpha", 0.0)
             row[26] = float(m.two_sided)
-            row[27] = DISTRIBUTION[getattr(m, "distribution", "ggx")]
-            row[37] = getattr(m, "alpha_v", None) or 0.0
-            for col, name in ((38, "alpha_texture"), (39, "alpha_v_texture")):
-                if getattr(m, name, None) is not None:
-                    row[col] = texture(getattr(m, name)) + 1
+            roughness(row, m)
         elif isinstance(m, (T.DielectricMaterial, T.RoughDielectricMaterial)):
             row[1] = texture((0.0, 0.0, 0.0))
             row[4:7], row[11:14] = m.specular_reflectance, m.specular_transmittance
             row[14] = m.int_ior / m.ext_ior
-            row[25] = getattr(m, "alpha", 0.0)
-            row[27] = DISTRIBUTION[getattr(m, "distribution", "ggx")]
-            row[37] = getattr(m, "alpha_v", None) or 0.0
-            for col, name in ((38, "alpha_texture"), (39, "alpha_v_texture")):
-                if getattr(m, name, None) is not None:
-                    row[col] = texture(getattr(m, name)) + 1
+            roughness(row, m)
         elif isinstance(m, (T.PlasticMaterial, T.RoughPlasticMaterial)):
             row[1], row[3] = texture(m.diffuse_reflectance), 1.0
             row[4:7], row[14] = m.specular_reflectance, m.int_ior / m.ext_ior
