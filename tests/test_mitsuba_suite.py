@@ -40,6 +40,31 @@ def test_scenes_pass_mitsubas_own_reference(name):
     assert M.z_test(res["image"] * factor, res["ref"], res["var"], res["spp"]) < 0.9975
 
 
+# the round trip on a scene per converter feature: image textures with to_uv and the uv flip
+# (textured_diffuse, texture_interp), normal and bump maps, textured and anisotropic roughness,
+# mesh attributes on a blend weight, the textured projector, the sphere grid of every material
+# kind with a mask (pointlight), area lights and a spot (various_emitters), instances, and
+# Mitsuba's default Gaussian pixel filter (all of them)
+ROUND_TRIP = ["bsdf_spheres/test_textured_diffuse_path.xml", "texture_interp/test_texture_interp_direct.xml",
+              "bsdf_spheres/test_normalmap_path.xml", "bsdf_spheres/test_bumpmap_path.xml",
+              "bsdf_spheres/test_textured_roughconductor_path.xml",
+              "bsdf_spheres/test_normalmap_roughconductor_path.xml",
+              "mesh_attributes/test_mesh_attributes_1_face_direct.xml", "projector/test_projector_textured_direct.xml",
+              "bsdf_spheres/test_pointlight_path.xml", "instancing/test_instancing_path.xml",
+              "various_emitters/test_various_emitters_ptracer.xml"]
+
+
+@needs_suite
+@pytest.mark.parametrize("name", ROUND_TRIP)
+def test_round_trip_through_our_converter_renders_the_reference_in_mitsuba(name):
+    xml = os.path.join(SUITE, name)
+    rt = M.round_trip(xml, original=False)
+    assert rt["status"] == "pass", rt.get("fraction_passing", rt.get("reason"))
+    ref, var = (tracer.read_image(f, "linear").astype(np.float64) for f in M.reference_for(xml))
+    factor = 1.10 if "various_emitters" in name else 1.03
+    assert M.z_test(rt["image"] * factor, ref, var, rt["spp"]) < 0.9975
+
+
 @needs_suite
 def test_unsupported_plugins_are_named_with_file_and_line():
     xml = os.path.join(SUITE, "bsdf_spheres", "test_texturedprincipled1_path.xml")

@@ -2,6 +2,7 @@
 scene that the statistical test must reject."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import tracer
@@ -111,3 +112,66 @@ def test_whitted_matches_the_mitsuba_whitted_reference_and_not_mitsubas_path():
     path_ref = mitsuba_reference(s, 48, 27, 512)
     ours, var = ok["raw"]["ours"], ok["raw"]["var_ours"]
     assert not z_test(ours.astype(float), var, path_ref["mean"], path_ref["var_of_mean"], 512)["passed"]
+
+
+def test_converter_inverts_the_importers_conventions(tmp_path):
+    """XML -> our importer -> our converter -> Mitsuba renders what Mitsuba renders from the
+    XML itself: uv flips, to_uv on bitmaps and
+    checkerboards, the swapped parity of a scalar checkerboard, anisotropic roughness, a
+    textured PLY area light, a Gaussian filter.  Needs no shared/ data."""
+    import mitsuba as mi
+    from tracer.scene.mitsuba_xml import load_mitsuba
+    variant()
+    rng = np.random.default_rng(3)
+    tracer.write_image(str(tmp_path / "tex.png"), rng.random((5, 7, 3)).astype(np.float32))
+    from tracer.scene.ply import write_ply
+    # a PLY (Mitsuba reads its uv as written) for the light: a mesh light samples the same points
+    # from the same random numbers in both, a rectangle light would not
+    write_ply(str(tmp_path / "quad.ply"), T.TriangleMesh(
+        positions=np.array([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], np.float32),
+        faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32), uvs=np.array([(0, 0), (2, 0), (2, 1), (0, 1)], np.float32)))
+    xml = tmp_path / "s.xml"
+    xml.write_text("""<scene version="3.0.0">
+  <integrator type="path"><integer name="max_depth" value="3"/></integrator>
+  <sensor type="perspective"><float name="fov" value="45"/>
+    <transform name="to_world"><lookat origin="0,-3.5,2" target="0,0,0" up="0,0,1"/></transform>
+    <sampler type="independent"><integer name="sample_count" value="8"/></sampler>
+    <film type="hdrfilm"><integer name="width" value="40"/><integer name="height" value="30"/>
+      <rfilter type="gaussian"><float name="stddev" value="0.6"/></rfilter></film>
+  </sensor>
+  <emitter type="constant"><rgb name="radiance" value="0.3"/></emitter>
+  <shape type="rectangle">
+    <transform name="to_world"><scale x="2" y="1.5"/></transform>
+    <bsdf type="blendbsdf">
+      <texture name="weight" type="checkerboard"><rgb name="color0" value="0.1"/><rgb name="color1" value="0.9"/>
+        <transform name="to_uv"><scale x="3" y="2"/><translate x="0.1" y="0.3"/></transform></texture>
+      <bsdf type="diffuse"><texture name="reflectance" type="bitmap"><string name="filename" value="tex.png"/>
+        <string name="filter_type" value="nearest"/>
+        <transform name="to_uv"><scale x="2" y="3"/><translate x="0.25" y="0.5"/></transform></texture></bsdf>
+      <bsdf type="roughconductor"><float name="alpha_u" value="0.05"/><float name="alpha_v" value="0.3"/>
+        <string name="distribution" value="ggx"/></bsdf>
+    </bsdf>
+  </shape>
+  <shape type="ply"><string name="filename" value="quad.ply"/>
+    <transform name="to_world"><scale x="0.5"/><rotate x="1" angle="70"/><translate y="1" z="1.2"/></transform>
+    <emitter type="area"><texture name="radiance" type="bitmap"><string name="filename" value="tex.png"/></texture></emitter>
+  </shape>
+</scene>
+""")
+    scene = load_mitsuba(str(xml))
+    d = to_mitsuba(scene, spp=64)
+    assert d["sensor"]["film"]["rfilter"] == {"type": "gaussian", "stddev": 0.6}
+    blend = d["shape0"]["bsdf"]
+    assert blend["weight"]["type"] == "checkerboard" and blend["weight"]["color0"]["value"] == [0.1] * 3
+    assert np.allclose(np.array(blend["weight"]["to_uv"].matrix), [[3, 0, 0, 0.1], [0, 2, 0, 0.3], [0, 0, 1, 0], [0, 0, 0, 1]])
+    assert np.allclose(np.array(blend["a"]["reflectance"]["to_uv"].matrix),
+                       [[2, 0, 0, 0.25], [0, 3, 0, 0.5], [0, 0, 1, 0], [0, 0, 0, 1]])
+    assert (blend["b"]["alpha_u"], blend["b"]["alpha_v"]) == (0.05, 0.3)
+    # the two scenes spend their random numbers differently (same expectation, different
+    # noise): eight seeds each, their means z-tested with the spread of the seeds
+    runs = [[np.array(mi.render(sc, seed=s, spp=64), np.float64)[..., :3] for s in range(8)]
+            for sc in (mi.load_dict(d), mi.load_file(str(xml)))]
+    (ours, var_ours), (theirs, var_theirs) = ((np.mean(r, 0), np.var(r, 0, ddof=1) / 8) for r in runs)
+    assert theirs.mean() > 0.1
+    assert z_test(ours, var_ours, theirs, var_theirs, 512)["passed"]
+    assert not z_test(ours * 1.03, var_ours, theirs, var_theirs, 512)["passed"]

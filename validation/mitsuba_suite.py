@@ -73,6 +73,41 @@ def run_scene(xml: str, budget: int = 2_000_000) -> dict:
             "image": r.image, "ref": ref, "var": var}
 
 
+def round_trip(xml: str, budget: int = 2_000_000, original: bool = True) -> dict:
+    """The round trip: the XML read by our importer, written back by our converter
+    (validation/mitsuba/convert.py) and rendered by Mitsuba, judged by the same rule against
+    the same reference.  A convention the importer and the converter share wrongly (a uv
+    flip, a fov axis, a light unit) fails here even where our own render could hide it.
+    original: also render the XML itself in Mitsuba (the control: Mitsuba's own pass
+    fraction on this reference), and the relMSE between the two Mitsuba images."""
+    import mitsuba as mi
+    from .mitsuba.convert import NotConvertible, to_mitsuba, variant
+    refs = reference_for(xml)
+    if refs is None:
+        return {"status": "no reference"}
+    try:
+        scene = load_mitsuba(xml)
+    except SceneError as e:
+        return {"status": "unsupported", "reason": str(e)}
+    ref = tracer.read_image(refs[0], "linear").astype(np.float64)
+    var = tracer.read_image(refs[1], "linear").astype(np.float64)
+    h, w = ref.shape[:2]
+    spp = max(1, budget // (w * h))
+    v = variant()
+    try:
+        d = to_mitsuba(scene, spp=spp, width=w, height=h)
+    except NotConvertible as e:
+        return {"status": "not convertible", "reason": str(e), "variant": v}
+    img = np.array(mi.render(mi.load_dict(d), seed=0, spp=spp), np.float64)[..., :3]
+    frac = z_test(img, ref, var, spp)
+    out = {"status": "pass" if frac >= 0.9975 else "FAIL", "fraction_passing": frac, "variant": v, "spp": spp,
+           "image": img}
+    if original:
+        img0 = np.array(mi.render(mi.load_file(xml), seed=0, spp=spp), np.float64)[..., :3]
+        out.update(original_fraction=z_test(img0, ref, var, spp), relmse_to_original=relmse(img, img0))
+    return out
+
+
 def z_test(image: np.ndarray, ref: np.ndarray, var: np.ndarray, spp: int) -> float:
     """Mitsuba's rule: the fraction of XYZ pixel-channels whose two-sided p-value exceeds the
     Sidak-corrected alpha (the scene passes at >= 0.9975)."""
@@ -99,6 +134,8 @@ def main(argv=None) -> int:
     ap.add_argument("scenes", nargs="*")
     ap.add_argument("--quick", action="store_true", help=f"only {', '.join(QUICK)}")
     ap.add_argument("--out", default=os.path.join("out", "mitsuba-suite"))
+    ap.add_argument("--no-round-trip", action="store_true",
+                    help="skip the round trip (XML -> our scene -> our converter -> Mitsuba)")
     ap.add_argument("--docs", default=None, help="the Markdown table (default: docs/validation/mitsuba-suite.md "
                                                  "for a full run, none otherwise)")
     args = ap.parse_args(argv)
@@ -123,6 +160,16 @@ def main(argv=None) -> int:
         else:
             row["reason"] = res.get("reason", "")
             print(f"{'-':5s} {name}: {res['status']}" + (f" ({res['reason']})" if "reason" in res else ""), flush=True)
+        if not args.no_round_trip and res["status"] in ("pass", "FAIL"):
+            rt = round_trip(xml)
+            row["round_trip"] = {k: v for k, v in rt.items() if k != "image"}
+            failed += rt["status"] not in ("pass",)
+            if "fraction_passing" in rt:
+                print(f"      round trip in Mitsuba ({rt['variant']}): {rt['status']}, {rt['fraction_passing'] * 100:.2f} % "
+                      f"pass (the XML itself: {rt['original_fraction'] * 100:.2f} %), relMSE to the XML's render "
+                      f"{rt['relmse_to_original']:.2e}", flush=True)
+            else:
+                print(f"      round trip: {rt['status']} ({rt.get('reason', '')})", flush=True)
         rows.append(row)
     from tracer.atomic import atomic_write_text
     os.makedirs(args.out, exist_ok=True)
@@ -132,13 +179,19 @@ def main(argv=None) -> int:
         atomic_write_text(docs, markdown(rows))
         print("wrote", docs)
     n_pass = sum(r["status"] == "pass" for r in rows)
-    print(f"{n_pass} of {len(rows)} scenes pass; {failed} fail; {len(rows) - n_pass - failed} not supported yet")
+    n_rt = sum(r.get("round_trip", {}).get("status") == "pass" for r in rows)
+    print(f"{n_pass} of {len(rows)} scenes pass; {sum(r['status'] == 'FAIL' for r in rows)} fail; "
+          f"{sum(r['status'] not in ('pass', 'FAIL') for r in rows)} not supported yet"
+          + ("" if args.no_round_trip else f"; the round trip passes on {n_rt} of {n_pass + sum(r['status'] == 'FAIL' for r in rows)}"))
     return 1 if failed else 0
 
 
 def markdown(rows: list[dict]) -> str:
     import re
     n_pass = sum(r["status"] == "pass" for r in rows)
+    trips = [r["round_trip"] for r in rows if "round_trip" in r]
+    n_rt = sum(t["status"] == "pass" for t in trips)
+    variants = sorted({t["variant"] for t in trips if "variant" in t})
     lines = ["# Mitsuba's own render tests", "",
              "Generated by `python -m validation mitsuba-suite` (method in `validation/mitsuba_suite.py`): every scene "
              "of `shared/mitsuba-tests` (Mitsuba's test scenes with their reference mean and variance images) loaded by "
@@ -146,15 +199,31 @@ def markdown(rows: list[dict]) -> str:
              "judged by Mitsuba's rule (per-pixel z-test in XYZ against the reference's variance, Sidak-corrected at "
              "0.01, pass when 99.75 % of pixel-channels pass). relMSE has epsilon 0.01. A scene that uses something "
              "we do not support is listed with what is missing, not counted as a pass.", "",
-             f"**{n_pass} of {len(rows)} scenes pass.**", "",
-             "| scene | result | pixel-channels passing | mean ratio | relMSE | spp | our time (s) | missing |",
-             "|---|---|---:|---:|---:|---:|---:|---|"]
+             "The round trip: the same XML read by our importer, written back by our Mitsuba converter "
+             "(`validation/mitsuba/convert.py`) and rendered by Mitsuba"
+             + (f" ({', '.join(variants)})" if variants else "") + " at the same budget, judged by the same rule "
+             "against the same reference; beside it, Mitsuba on the original XML (the control) and the relMSE "
+             "between the two Mitsuba images.", "",
+             f"**{n_pass} of {len(rows)} scenes pass" + (f"; the round trip passes on {n_rt} of {len(trips)}.**" if trips
+                                                         else ".**"), "",
+             "| scene | result | pixel-channels passing | mean ratio | relMSE | spp | our time (s) | round trip | "
+             "round trip passing | the XML in Mitsuba | round trip vs XML relMSE | missing |",
+             "|---|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---|"]
     for r in rows:
+        t = r.get("round_trip", {})
+        if "fraction_passing" in t:
+            trip = (f"{'pass' if t['status'] == 'pass' else '**FAIL**'} | {t['fraction_passing'] * 100:.2f} % | "
+                    f"{t['original_fraction'] * 100:.2f} % | {t['relmse_to_original']:.2e}")
+        elif t:
+            trip = f"{t['status']} | | | "
+        else:
+            trip = " | | | "
         if r["status"] in ("pass", "FAIL"):
+            why = t.get("reason", "").replace("|", "/")
             lines.append(f"| {r['scene']} | {'pass' if r['status'] == 'pass' else '**FAIL**'} | "
                          f"{r['fraction_passing'] * 100:.2f} % | {r['mean_ratio']:.4f} | {r['relmse']:.2e} | {r['spp']} | "
-                         f"{r['seconds']:.2f} | |")
+                         f"{r['seconds']:.2f} | {trip} | {why} |")
         else:
             why = re.sub(r"^.*?\.xml: ", "", r.get("reason", "")).replace("|", "/")
-            lines.append(f"| {r['scene']} | not supported | | | | | | {why} |")
+            lines.append(f"| {r['scene']} | not supported | | | | | | {trip} | {why} |")
     return "\n".join(lines) + "\n"

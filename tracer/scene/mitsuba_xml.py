@@ -15,7 +15,8 @@ Mitsuba's named IORs; textures `bitmap` (filter_type, wrap_mode, raw, to_uv as s
 translation) and `checkerboard`; emitters `point`, `spot`, `directional`, `constant`, `envmap`,
 `area`.  Anything else is a SceneError naming the plugin, the file and the line, never a
 silently different image.  Mitsuba's BSDFs are one-sided unless wrapped in `twosided`, and
-that is kept.
+that is kept; a shape without a BSDF gets Mitsuba's default (diffuse 0.5, black on an
+emitter); a PLY's uv is read as Mitsuba reads it (as written; its OBJ reader flips v).
 """
 from __future__ import annotations
 
@@ -772,8 +773,10 @@ def _shape(ctx: _Ctx, p) -> T.Object:
     M = p.get("to_world", np.eye(4))
     kids = p.get("_children", [])
     bsdfs = [c for c in kids if c["_tag"] == "bsdf"]
-    material = _bsdf(ctx, bsdfs[0]) if bsdfs else T.DiffuseMaterial(reflectance=(0.5,) * 3, two_sided=False)
     em = [c for c in kids if c["_tag"] == "emitter"]
+    # Mitsuba's default BSDF: diffuse 0.5, black on an emitter (measured on Mitsuba 3.9)
+    material = (_bsdf(ctx, bsdfs[0]) if bsdfs
+                else T.DiffuseMaterial(reflectance=(0.0 if em else 0.5,) * 3, two_sided=False))
     emitter = None
     if em:
         if em[0]["_type"] != "area":
@@ -790,6 +793,9 @@ def _shape(ctx: _Ctx, p) -> T.Object:
             mesh = _obj(path) if typ == "obj" else read_ply(path)
         except (OSError, PlyError, ValueError) as e:
             raise ctx.err(p["_el"], f"{p['filename']}: {e}") from None
+        if typ == "ply" and mesh.uvs is not None:
+            # Mitsuba reads a PLY's (u, v) as they are (its OBJ reader flips v); ours is (u, 1 - v)
+            mesh.uvs = np.stack([mesh.uvs[:, 0], 1.0 - mesh.uvs[:, 1]], axis=1).astype(np.float32)
         smooth = not p.get("face_normals", False)
         return T.Object(shape=T.Mesh(data=mesh, smooth=smooth), material=material, emitter=emitter,
                         transform=tuple(M.ravel()))

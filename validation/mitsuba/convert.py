@@ -2,11 +2,14 @@
 
 No hidden defaults: box pixel filter, float32 RGB film, independent sampler, the fov and
 its axis explicit, twosided wrappers where our materials are two-sided, explicit IORs.
-Supported: perspective and orthographic cameras; spheres and triangle meshes (written as
-PLY), area emitters on them; diffuse, plastic and roughplastic (constant reflectance),
-conductor, roughconductor, dielectric, roughdielectric (GGX or Beckmann); point, spot and
-directional lights; constant environments and mitsuba-layout envmaps.  Anything else raises
-NotConvertible naming the field, so a comparison never silently differs.
+Supported: perspective and orthographic cameras; box and Gaussian pixel filters; spheres and
+triangle meshes (written as PLY with their uvs and mesh attributes, one file per shared mesh),
+area emitters on them (constant or textured radiance); diffuse, plastic, roughplastic,
+conductor, roughconductor (isotropic, anisotropic or textured roughness), dielectric,
+roughdielectric (GGX or Beckmann), blendbsdf, mask, normalmap, bumpmap; image, checker and
+mesh-attribute textures (the importer's uv conventions inverted); point, spot (textured),
+directional and projector lights; constant environments and mitsuba-layout envmaps.  Anything
+else raises NotConvertible naming the field, so a comparison never silently differs.
 Our whitted integrator is compared against validation/mitsuba/whitted.py.
 """
 from __future__ import annotations
@@ -48,42 +51,125 @@ def rgb(c) -> dict:
     return {"type": "rgb", "value": [float(x) for x in c]}
 
 
+def _to_uv(su: float, sv: float, tu: float, tv: float):
+    """Mitsuba's to_uv for uv' = (s_u u + t_u, s_v v + t_v)."""
+    import mitsuba as mi
+    return mi.ScalarTransform4f([[su, 0, 0, tu], [0, sv, 0, tv], [0, 0, 1, 0], [0, 0, 0, 1]])
+
+
+def texture(t, path: str, *, scalar: bool = False, scale=None) -> dict:
+    """One of our textures as Mitsuba's, inverting the importer's mapping (mitsuba_xml._texture):
+    our shapes carry (u, 1 - v) of Mitsuba's uv, so an image texture of scale s and offset o is
+    Mitsuba's to_uv (s_u, s_v, o_u, 1 - s_v - o_v), a checker of scale s and offset o is
+    (s_u / 2, -s_v / 2, o_u / 2, o_v / 2 + s_v / 2).  scalar: the texture feeds a scalar
+    (roughness, opacity, a weight), where Mitsuba's checkerboard has the opposite parity (the
+    importer swapped its colours; they swap back).  scale: a colour to multiply the texture by
+    (exact: the lookup is linear in the texels)."""
+    import mitsuba as mi
+    k = np.ones(3) if scale is None else np.asarray(scale, float)
+    if isinstance(t, T.ImageTexture):
+        if t.pixels is None:
+            raise NotConvertible(f"{path}: the image texture's pixels are not loaded")
+        px = np.ascontiguousarray(np.asarray(t.pixels, np.float32) * (k if t.pixels.shape[-1] == 3 else k[:1]),
+                                  np.float32)
+        su, sv = (float(x) for x in t.scale)
+        ou, ov = (float(x) for x in t.offset)
+        # the pixels are already decoded to linear values: raw, whatever the file's encoding
+        return {"type": "bitmap", "bitmap": mi.Bitmap(px), "raw": True, "filter_type": t.filter,
+                "wrap_mode": t.wrap, "to_uv": _to_uv(su, sv, ou, 1.0 - sv - ov)}
+    if isinstance(t, T.CheckerTexture):
+        c0, c1 = (np.asarray(c, float) * k for c in (t.color0, t.color1))
+        if scalar:
+            c0, c1 = c1, c0
+        su, sv = (float(x) for x in t.scale)
+        ou, ov = (float(x) for x in t.offset)
+        return {"type": "checkerboard", "color0": rgb(c0), "color1": rgb(c1),
+                "to_uv": _to_uv(su / 2, -sv / 2, ou / 2, ov / 2 + sv / 2)}
+    if isinstance(t, T.AttributeTexture):
+        if scale is not None and not np.allclose(k, 1.0):
+            raise NotConvertible(f"{path}: a scaled mesh attribute is not converted")
+        return {"type": "mesh_attribute", "name": t.name}
+    raise NotConvertible(f"{path}: {getattr(t, 'type', type(t).__name__)} textures are not converted")
+
+
+def _color(v, path: str, scale=None):
+    """An RGB value or a texture."""
+    if isinstance(v, tuple):
+        return rgb(np.asarray(v, float) * (1.0 if scale is None else np.asarray(scale, float)))
+    return texture(v, path, scale=scale)
+
+
+def _scalar(v, path: str):
+    return float(v) if isinstance(v, (int, float)) else texture(v, path, scalar=True)
+
+
+def _two(b: dict, two_sided: bool) -> dict:
+    return {"type": "twosided", "bsdf": b} if two_sided else b
+
+
+def _roughness(m, path: str) -> dict:
+    """alpha (or alpha_u / alpha_v, constants or textures) of a rough material."""
+    au = texture(m.alpha_texture, path + ".alpha_texture", scalar=True) if getattr(m, "alpha_texture", None) else float(m.alpha)
+    av = (texture(m.alpha_v_texture, path + ".alpha_v_texture", scalar=True) if getattr(m, "alpha_v_texture", None)
+          else None if getattr(m, "alpha_v", None) is None else float(m.alpha_v))
+    if av is None:
+        return {"distribution": m.distribution, "alpha": au}
+    return {"distribution": m.distribution, "alpha_u": au, "alpha_v": av}
+
+
 def _bsdf(m, path: str) -> dict:
+    """A two-sided material gets Mitsuba's twosided around itself, inside any mask, normal or
+    bump map around it (where the importer's twosided flag lands too; Mitsuba refuses a
+    twosided around a mask, whose null lobe transmits)."""
+    if isinstance(m, (T.NormalMapMaterial, T.BumpMapMaterial, T.MaskMaterial)):
+        inner = _bsdf(m.material, path + ".material")
+        if isinstance(m, T.NormalMapMaterial):
+            return {"type": "normalmap", "normalmap": texture(m.normal_map, path + ".normal_map"), "bsdf": inner}
+        if isinstance(m, T.BumpMapMaterial):
+            return {"type": "bumpmap", "height": texture(m.height, path + ".height"), "scale": float(m.scale),
+                    "bsdf": inner}
+        return {"type": "mask", "opacity": _scalar(m.opacity, path + ".opacity"), "bsdf": inner}
+    two = bool(getattr(m, "two_sided", False))
     if isinstance(m, T.DiffuseMaterial):
-        if not isinstance(m.reflectance, tuple):
-            raise NotConvertible(f"{path}.reflectance: textures are not converted (use an RGB value)")
-        b = {"type": "diffuse", "reflectance": rgb(m.reflectance)}
-        return {"type": "twosided", "bsdf": b} if m.two_sided else b
+        return _two({"type": "diffuse", "reflectance": _color(m.reflectance, path + ".reflectance")}, two)
     if isinstance(m, T.ConductorMaterial):
         b = {"type": "conductor", "eta": rgb(m.eta), "k": rgb(m.k), "specular_reflectance": rgb(m.specular_reflectance)}
-        return {"type": "twosided", "bsdf": b} if m.two_sided else b
+        return _two(b, two)
     if isinstance(m, T.RoughConductorMaterial):
-        b = {"type": "roughconductor", "distribution": m.distribution, "alpha": float(m.alpha), "eta": rgb(m.eta),
-             "k": rgb(m.k), "specular_reflectance": rgb(m.specular_reflectance)}
-        return {"type": "twosided", "bsdf": b} if m.two_sided else b
+        b = {"type": "roughconductor", **_roughness(m, path), "eta": rgb(m.eta), "k": rgb(m.k),
+             "specular_reflectance": rgb(m.specular_reflectance)}
+        return _two(b, two)
     if isinstance(m, T.RoughDielectricMaterial):
-        return {"type": "roughdielectric", "distribution": m.distribution, "alpha": float(m.alpha),
+        return {"type": "roughdielectric", **_roughness(m, path),
                 "int_ior": float(m.int_ior), "ext_ior": float(m.ext_ior),
                 "specular_reflectance": rgb(m.specular_reflectance),
                 "specular_transmittance": rgb(m.specular_transmittance)}
     if isinstance(m, (T.PlasticMaterial, T.RoughPlasticMaterial)):
-        if not isinstance(m.diffuse_reflectance, tuple):
-            raise NotConvertible(f"{path}.diffuse_reflectance: textures are not converted (use an RGB value)")
-        b = {"type": m.type, "diffuse_reflectance": rgb(m.diffuse_reflectance),
+        b = {"type": m.type, "diffuse_reflectance": _color(m.diffuse_reflectance, path + ".diffuse_reflectance"),
              "specular_reflectance": rgb(m.specular_reflectance), "int_ior": float(m.int_ior),
              "ext_ior": float(m.ext_ior), "nonlinear": bool(m.nonlinear)}
         if isinstance(m, T.RoughPlasticMaterial):
             b.update(distribution=m.distribution, alpha=float(m.alpha))
-        return {"type": "twosided", "bsdf": b} if m.two_sided else b
+        return _two(b, two)
     if isinstance(m, T.DielectricMaterial):
         return {"type": "dielectric", "int_ior": float(m.int_ior), "ext_ior": float(m.ext_ior),
                 "specular_reflectance": rgb(m.specular_reflectance),
                 "specular_transmittance": rgb(m.specular_transmittance)}
     if isinstance(m, T.BlendMaterial):
-        if not isinstance(m.weight, (int, float)):
-            raise NotConvertible(f"{path}.weight: textures are not converted (use a value)")
-        return {"type": "blendbsdf", "weight": float(m.weight), "a": _bsdf(m.a, path + ".a"), "b": _bsdf(m.b, path + ".b")}
+        return {"type": "blendbsdf", "weight": _scalar(m.weight, path + ".weight"),
+                "a": _bsdf(m.a, path + ".a"), "b": _bsdf(m.b, path + ".b")}
     raise NotConvertible(f"{path}: {m.type} materials have no Mitsuba equivalent (physically based ones do)")
+
+
+def _look_at(position, target, up) -> "object":
+    """Mitsuba's look_at, with the up hint replaced by a perpendicular axis if it is parallel
+    to the view direction."""
+    import mitsuba as mi
+    o, t, u = (np.asarray(v, float) for v in (position, target, up))
+    dvec = t - o
+    if np.linalg.norm(np.cross(dvec, u)) < 1e-6 * np.linalg.norm(dvec) * max(np.linalg.norm(u), 1e-300):
+        u = np.array([0.0, 1.0, 0.0]) if abs(dvec[2]) >= 0.99 * np.linalg.norm(dvec) else np.array([0.0, 0.0, 1.0])
+    return mi.ScalarTransform4f().look_at(origin=o.tolist(), target=t.tolist(), up=u.tolist())
 
 
 def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: int | None = None,
@@ -99,7 +185,9 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
     cam = scene.camera
     to_world = mi.ScalarTransform4f().look_at(origin=list(map(float, cam.position)),
                                              target=list(map(float, cam.look_at)), up=list(map(float, cam.up)))
-    film = {"type": "hdrfilm", "width": int(w), "height": int(h), "rfilter": {"type": "box"},
+    rfilter = ({"type": "gaussian", "stddev": float(rs.filter_stddev)} if rs.pixel_filter == "gaussian"
+               else {"type": "box"})
+    film = {"type": "hdrfilm", "width": int(w), "height": int(h), "rfilter": rfilter,
             "pixel_format": "rgb", "component_format": "float32"}
     sampler = {"type": "independent", "sample_count": int(spp)}
     if isinstance(cam, T.PerspectiveCamera):
@@ -144,17 +232,33 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
             d[f"light{i}"] = {"type": "point", "position": list(map(float, l.position)),
                               "intensity": rgb(np.asarray(l.color) * l.intensity)}
         elif isinstance(l, T.SpotLight) and l.falloff == "inverse_square":
-            d[f"light{i}"] = {"type": "spot", "intensity": rgb(np.asarray(l.color) * l.intensity),
-                              "cutoff_angle": float(l.cutoff_angle),
-                              "beam_width": float(l.beam_width if l.beam_width is not None else 0.75 * l.cutoff_angle),
-                              "to_world": mi.ScalarTransform4f().look_at(origin=list(map(float, l.position)),
-                                                                        target=list(map(float, l.look_at)),
-                                                                        up=[0.0, 0.0, 1.0] if abs(np.subtract(l.look_at, l.position)[2]) < 0.99 * np.linalg.norm(np.subtract(l.look_at, l.position)) else [0.0, 1.0, 0.0])}
+            s = {"type": "spot", "intensity": rgb(np.asarray(l.color) * l.intensity),
+                 "cutoff_angle": float(l.cutoff_angle),
+                 "beam_width": float(l.beam_width if l.beam_width is not None else 0.75 * l.cutoff_angle),
+                 "to_world": _look_at(l.position, l.look_at, l.up)}
+            if l.texture is not None:
+                s["texture"] = texture(l.texture, p + ".texture")
+            d[f"light{i}"] = s
+        elif isinstance(l, T.ProjectorLight) and l.falloff == "inverse_square":
+            if isinstance(l.irradiance, tuple):
+                if abs(l.aspect - 1.0) > 1e-9:
+                    raise NotConvertible(f"{p}.aspect: Mitsuba's projector takes its aspect from its image; "
+                                         "a constant irradiance projects a square")
+                irr = rgb(np.asarray(l.irradiance, float) * np.asarray(l.color, float))
+            else:
+                irr = texture(l.irradiance, p + ".irradiance", scale=l.color)
+                px = getattr(l.irradiance, "pixels", None)
+                if px is not None and abs(px.shape[1] / px.shape[0] - l.aspect) > 1e-6 * l.aspect:
+                    raise NotConvertible(f"{p}.aspect: {l.aspect} differs from the image's {px.shape[1]}/{px.shape[0]}, "
+                                         "which Mitsuba's projector uses")
+            d[f"light{i}"] = {"type": "projector", "irradiance": irr, "scale": float(l.intensity), "fov": float(l.fov),
+                              "to_world": _look_at(l.position, l.look_at, l.up)}
         elif isinstance(l, T.DirectionalLight):
             d[f"light{i}"] = {"type": "directional", "direction": list(map(float, l.direction)),
                               "irradiance": rgb(np.asarray(l.color) * l.irradiance)}
         else:
             raise NotConvertible(f"{p}: {l.type} lights (falloff {getattr(l, 'falloff', '-')}) have no Mitsuba equivalent")
+    plys: dict = {}
     for i, o in enumerate(scene.objects):
         p = f"objects[{i}]"
         m = scene.materials[o.material] if isinstance(o.material, str) else o.material
@@ -166,14 +270,22 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
             sh = {"type": "sphere", "center": list(map(float, c)), "radius": float(r), "bsdf": bsdf}
         elif isinstance(o.shape, T.Mesh):
             data = o.shape.data
-            path = os.path.join(workdir, f"mesh{i}.ply")
-            write_ply(path, T.TriangleMesh(positions=data.positions, faces=data.faces,
-                                           normals=data.normals if o.shape.smooth else None))
-            sh = {"type": "ply", "filename": path, "face_normals": not (o.shape.smooth and data.normals is not None),
+            key = (id(data), bool(o.shape.smooth))
+            if key not in plys:         # instances share one file, as they share one mesh
+                plys[key] = os.path.join(workdir, f"mesh{len(plys)}.ply")
+                # Mitsuba's PLY uv is (u, v) where ours is (u, 1 - v)
+                uvs = None if data.uvs is None else np.stack([data.uvs[:, 0], 1.0 - data.uvs[:, 1]], 1).astype(np.float32)
+                write_ply(plys[key], T.TriangleMesh(positions=data.positions, faces=data.faces,
+                                                    normals=data.normals if o.shape.smooth else None, uvs=uvs,
+                                                    attributes=data.attributes))
+            sh = {"type": "ply", "filename": plys[key],
+                  "face_normals": not (o.shape.smooth and data.normals is not None),
                   "to_world": mi.ScalarTransform4f(M.tolist()), "bsdf": bsdf}
         else:
             raise NotConvertible(f"{p}.shape: {o.shape.type} shapes are not converted (spheres and meshes are)")
         if o.emitter is not None:
-            sh["emitter"] = {"type": "area", "radiance": rgb(o.emitter.radiance)}
+            e = o.emitter
+            sh["emitter"] = {"type": "area", "radiance": rgb(e.radiance) if e.texture is None
+                             else texture(e.texture, p + ".emitter.texture", scale=e.radiance)}
         d[f"shape{i}"] = sh
     return d
