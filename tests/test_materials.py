@@ -1,5 +1,5 @@
 """The rough and coated materials (rough dielectric, plastic, rough plastic, Beckmann
-microfacets): each material's f cos equals Mitsuba 3's own BSDF evaluation, and each
+microfacets, principled): each material's f cos equals Mitsuba 3's own BSDF evaluation, and each
 sampling routine passes the chi-square test against its own pdf."""
 from __future__ import annotations
 
@@ -57,6 +57,22 @@ CASES = {
         T.RoughPlasticMaterial(alpha=0.3, diffuse_reflectance=(0.2, 0.6, 0.3), nonlinear=True),
         {"type": "roughplastic", "distribution": "ggx", "alpha": 0.3, "diffuse_reflectance": rgb((0.2, 0.6, 0.3)),
          "nonlinear": True}, 3e-3),
+    # principled: every lobe, the tints and flatness; anisotropy; transmission from both sides
+    "principled metallic clearcoat sheen": (
+        T.PrincipledMaterial(base_color=(0.8, 0.3, 0.2), roughness=0.3, metallic=0.4, clearcoat=0.7,
+                             clearcoat_gloss=0.3, sheen=0.6, sheen_tint=0.5, spec_tint=0.4, specular=0.6, flatness=0.3),
+        {"type": "principled", "base_color": rgb((0.8, 0.3, 0.2)), "roughness": 0.3, "metallic": 0.4, "clearcoat": 0.7,
+         "clearcoat_gloss": 0.3, "sheen": 0.6, "sheen_tint": 0.5, "spec_tint": 0.4, "specular": 0.6, "flatness": 0.3},
+        1e-5),
+    "principled anisotropic": (
+        T.PrincipledMaterial(base_color=(0.2, 0.5, 0.8), roughness=0.4, anisotropic=0.7, sheen=0.3),
+        {"type": "principled", "base_color": rgb((0.2, 0.5, 0.8)), "roughness": 0.4, "anisotropic": 0.7,
+         "sheen": 0.3}, 1e-5),
+    "principled transmissive": (
+        T.PrincipledMaterial(base_color=(0.9, 0.7, 0.5), roughness=0.25, spec_trans=0.6, eta=1.4, metallic=0.1,
+                             clearcoat=0.5),
+        {"type": "principled", "base_color": rgb((0.9, 0.7, 0.5)), "roughness": 0.25, "spec_trans": 0.6, "eta": 1.4,
+         "metallic": 0.1, "clearcoat": 0.5}, 1e-5),
 }
 WO = [(0.0, 0.0, 1.0), (math.sin(1.0), 0.0, math.cos(1.0)), (math.sin(2.2), 0.1, math.cos(2.2)),
       (math.sin(1.45), 0.0, math.cos(1.45))]
@@ -83,12 +99,13 @@ def test_eval_equals_mitsubas(name):
         assert np.abs(f - g).max() <= tol * scale, (name, wo, np.abs(f - g).max() / scale)
 
 
-SAMPLED = [(name, wo) for name in CASES for wo in (WO[1], WO[3]) + ((WO[2],) if "dielectric" in name else ())]
+SAMPLED = [(name, wo) for name in CASES
+           for wo in (WO[1], WO[3]) + ((WO[2],) if "dielectric" in name or "transmissive" in name else ())]
 
 
 @pytest.mark.parametrize("name, wo", SAMPLED)
 def test_sampling_matches_its_pdf(name, wo):
-    """(wo[2] lies below the surface: only the dielectric interface has lobes there.)"""
+    """(wo[2] lies below the surface: only the dielectric interfaces have lobes there.)"""
     ours = CASES[name][0]
     n = 500_000
     wi, w, pdf, _, _ = probe(ours, wo, n, seed=4)

@@ -23,12 +23,11 @@ def bsdf_probe(material, wo, n: int = 0, at=None, seed: int = 0):
     from tracer.scene.pack import pack_scene
     p = pack_scene(T.Scene(materials={"m": material}, objects=[T.Object(shape=T.Sphere(), material="m")]))
     m = p.materials[0]
-    t = p.textures[int(m[1])]
     u = np.random.default_rng(seed).random((n, 3))
     wi, w, pdf = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
     at = np.zeros((0, 3)) if at is None else np.ascontiguousarray(at, float)
     f, pat = np.empty((len(at), 3)), np.empty(len(at))
-    _core.bsdf_probe(m, t, tuple(wo), u, wi, w, pdf, at, f, pat)
+    _core.bsdf_probe(m, np.ascontiguousarray(p.textures, float), tuple(wo), u, wi, w, pdf, at, f, pat)
     return wi, w, pdf, f, pat
 
 

@@ -33,7 +33,7 @@
  *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | opacity texture + 1 |
  *            blend_a blend_b blend_weight | normal map texture + 1 | bump texture + 1, bump scale |
  *            alpha_v | alpha texture + 1, alpha_v texture + 1 */
-#define K_MATERIAL 40
+#define K_MATERIAL 50
 /* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image | wrap | filter */
 #define K_TEXTURE 14
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
@@ -306,6 +306,75 @@ static int fill_images(tr_scene *s, PyObject *images) {
     return 0;
 }
 
+/* one texture row (pack.py) into t; n_images bounds its image index */
+static int texture_from_row(const double *r, tr_texture *t, int32_t n_images, Py_ssize_t i) {
+    int err = 0;
+    t->type = (int32_t)r[0];
+    t->color0 = row3(r + 1);
+    t->color1 = row3(r + 4);
+    t->scale_u = r[7];
+    t->scale_v = r[8];
+    t->offset_u = r[9];
+    t->offset_v = r[10];
+    t->image = (int32_t)r[11];
+    t->wrap = (int32_t)r[12];
+    t->filter = (int32_t)r[13];
+    if (t->type == TR_TEX_IMAGE) err = check_index(r[11], n_images, "texture image", i);
+    if (!err && (t->type < TR_TEX_CONSTANT || t->type > TR_TEX_ATTRIBUTE)) {
+        PyErr_Format(PyExc_ValueError, "textures[%d]: unknown type", (int)i);
+        err = -1;
+    }
+    if (!err && (t->wrap < TR_WRAP_REPEAT || t->wrap > TR_WRAP_CLAMP || t->filter < TR_FILTER_BILINEAR ||
+                 t->filter > TR_FILTER_NEAREST)) {
+        PyErr_Format(PyExc_ValueError, "textures[%d]: bad wrap or filter mode", (int)i);
+        err = -1;
+    }
+    return err;
+}
+
+/* one material row (pack.py) into m, its texture indices checked against n_textures (a
+ * blend's materials are checked by the caller, which has the table) */
+static int material_from_row(const double *r, tr_material *m, int32_t n_textures, Py_ssize_t i) {
+    int err = 0;
+    m->type = (int32_t)r[0];
+    err = check_index(r[1], n_textures, "material texture", i);
+    m->color_texture = (int32_t)r[1];
+    m->ambient = r[2];
+    m->diffuse = r[3];
+    m->specular = row3(r + 4);
+    m->shininess = r[7];
+    m->reflectivity = row3(r + 8);
+    m->transmissivity = row3(r + 11);
+    m->ior = r[14];
+    m->fresnel = (int32_t)r[15];
+    m->emission = row3(r + 16);
+    m->eta = row3(r + 19);
+    m->k = row3(r + 22);
+    m->alpha = r[25];
+    m->two_sided = r[26] != 0.0;
+    m->distribution = (int32_t)r[27];
+    m->nonlinear = r[28] != 0.0;
+    m->spec_weight = r[29];
+    m->opacity_texture = (int32_t)r[30] - 1;
+    m->normal_texture = (int32_t)r[34] - 1;
+    m->bump_texture = (int32_t)r[35] - 1;
+    m->bump_scale = r[36];
+    m->alpha_v = r[37];
+    m->alpha_texture = (int32_t)r[38] - 1;
+    m->alpha_v_texture = (int32_t)r[39] - 1;
+    if (!err && m->alpha_texture >= 0) err = check_index(r[38] - 1, n_textures, "material alpha texture", i);
+    if (!err && m->alpha_v_texture >= 0) err = check_index(r[39] - 1, n_textures, "material alpha_v texture", i);
+    if (!err && m->bump_texture >= 0) err = check_index(r[35] - 1, n_textures, "material bump map", i);
+    if (!err && m->normal_texture >= 0) err = check_index(r[34] - 1, n_textures, "material normal map", i);
+    if (!err && m->opacity_texture >= 0) err = check_index(r[30] - 1, n_textures, "material opacity texture", i);
+    if (!err && m->type == TR_MAT_PRINCIPLED)
+        for (int k = 0; !err && k < TR_PR_COUNT; ++k) {
+            err = check_index(r[40 + k], n_textures, "principled weight texture", i);
+            m->principled[k] = (int32_t)r[40 + k];
+        }
+    return err;
+}
+
 /* The K_SDF settings row into an SDF's marching parameters. */
 static void read_sdf_settings(const double *r, tr_sdf *f) {
     f->method = (int32_t)r[0];
@@ -488,64 +557,12 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
             err = -1;
         }
     }
-    for (int32_t i = 0; !err && i < s->n_textures; ++i) {
-        const double *r = (const double *)bt.view.buf + (size_t)i * K_TEXTURE;
-        tr_texture *t = &s->textures[i];
-        t->type = (int32_t)r[0];
-        t->color0 = row3(r + 1);
-        t->color1 = row3(r + 4);
-        t->scale_u = r[7];
-        t->scale_v = r[8];
-        t->offset_u = r[9];
-        t->offset_v = r[10];
-        t->image = (int32_t)r[11];
-        t->wrap = (int32_t)r[12];
-        t->filter = (int32_t)r[13];
-        if (t->type == TR_TEX_IMAGE) err = check_index(r[11], s->n_images, "texture image", i);
-        if (!err && (t->type < TR_TEX_CONSTANT || t->type > TR_TEX_ATTRIBUTE)) {
-            PyErr_Format(PyExc_ValueError, "textures[%d]: unknown type", (int)i);
-            err = -1;
-        }
-        if (!err && (t->wrap < TR_WRAP_REPEAT || t->wrap > TR_WRAP_CLAMP || t->filter < TR_FILTER_BILINEAR ||
-                     t->filter > TR_FILTER_NEAREST)) {
-            PyErr_Format(PyExc_ValueError, "textures[%d]: bad wrap or filter mode", (int)i);
-            err = -1;
-        }
-    }
+    for (int32_t i = 0; !err && i < s->n_textures; ++i)
+        err = texture_from_row((const double *)bt.view.buf + (size_t)i * K_TEXTURE, &s->textures[i], s->n_images, i);
     for (int32_t i = 0; !err && i < s->n_materials; ++i) {
         const double *r = (const double *)bm.view.buf + (size_t)i * K_MATERIAL;
         tr_material *m = &s->materials[i];
-        m->type = (int32_t)r[0];
-        err = check_index(r[1], s->n_textures, "material texture", i);
-        m->color_texture = (int32_t)r[1];
-        m->ambient = r[2];
-        m->diffuse = r[3];
-        m->specular = row3(r + 4);
-        m->shininess = r[7];
-        m->reflectivity = row3(r + 8);
-        m->transmissivity = row3(r + 11);
-        m->ior = r[14];
-        m->fresnel = (int32_t)r[15];
-        m->emission = row3(r + 16);
-        m->eta = row3(r + 19);
-        m->k = row3(r + 22);
-        m->alpha = r[25];
-        m->two_sided = r[26] != 0.0;
-        m->distribution = (int32_t)r[27];
-        m->nonlinear = r[28] != 0.0;
-        m->spec_weight = r[29];
-        m->opacity_texture = (int32_t)r[30] - 1;
-        m->normal_texture = (int32_t)r[34] - 1;
-        m->bump_texture = (int32_t)r[35] - 1;
-        m->bump_scale = r[36];
-        m->alpha_v = r[37];
-        m->alpha_texture = (int32_t)r[38] - 1;
-        m->alpha_v_texture = (int32_t)r[39] - 1;
-        if (!err && m->alpha_texture >= 0) err = check_index(r[38] - 1, s->n_textures, "material alpha texture", i);
-        if (!err && m->alpha_v_texture >= 0) err = check_index(r[39] - 1, s->n_textures, "material alpha_v texture", i);
-        if (!err && m->bump_texture >= 0) err = check_index(r[35] - 1, s->n_textures, "material bump map", i);
-        if (!err && m->normal_texture >= 0) err = check_index(r[34] - 1, s->n_textures, "material normal map", i);
-        if (!err && m->opacity_texture >= 0) err = check_index(r[30] - 1, s->n_textures, "material opacity texture", i);
+        err = material_from_row(r, m, s->n_textures, i);
         if (!err && m->type == TR_MAT_BLEND) {
             err = check_index(r[31], s->n_materials, "blend material", i);
             if (!err) err = check_index(r[32], s->n_materials, "blend material", i);
@@ -562,7 +579,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
                 }
             }
         }
-        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_BLEND)) {
+        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_PRINCIPLED)) {
             PyErr_Format(PyExc_ValueError, "material %d: unknown type %d", i, m->type);
             err = -1;
         }
@@ -1202,7 +1219,7 @@ static PyObject *py_texture_probe(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
-/* bsdf_probe(materials_row, textures_row, wo, u (n,3), wi_out (n,3), weight_out (n,3), pdf_out (n),
+/* bsdf_probe(materials_row, textures (k, K_TEXTURE), wo, u (n,3), wi_out (n,3), weight_out (n,3), pdf_out (n),
  *            eval_at (m,3), eval_out (m,3), pdf_at_out (m)): samples and densities of one
  * material at a hit with normal +z, for the chi-square tests. */
 static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
@@ -1213,7 +1230,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         return NULL;
     buffer bm = {0}, bt = {0}, bu = {0}, bwi = {0}, bw = {0}, bp = {0}, be = {0}, beo = {0}, bpo = {0};
     int err = get_buffer(mrow, &bm, 8, K_MATERIAL, 0, 0, "material");
-    if (!err) err = get_buffer(trow, &bt, 8, K_TEXTURE, 0, 0, "texture");
+    if (!err) err = get_buffer(trow, &bt, 8, 0, K_TEXTURE, 0, "textures");
     if (!err) err = get_buffer(pu, &bu, 8, 0, 3, 0, "u");
     Py_ssize_t n = err ? 0 : n_items(&bu) / 3;
     if (!err) err = get_buffer(pwi, &bwi, 8, 3 * n, 0, 1, "wi");
@@ -1224,38 +1241,29 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
     if (!err) err = get_buffer(peo, &beo, 8, 3 * m, 0, 1, "eval_out");
     if (!err) err = get_buffer(ppo, &bpo, 8, m, 0, 1, "pdf_at_out");
     if (!err) {
-        const double *r = bm.view.buf, *tr = bt.view.buf;
+        const double *r = bm.view.buf;
+        int32_t nt = (int32_t)(n_items(&bt) / K_TEXTURE);
         tr_material mat;
         memset(&mat, 0, sizeof mat);
-        mat.type = (int32_t)r[0];
-        mat.color_texture = 0;
-        mat.specular = row3(r + 4);
-        mat.transmissivity = row3(r + 11);
-        mat.ior = r[14];
-        mat.eta = row3(r + 19);
-        mat.k = row3(r + 22);
-        mat.alpha = r[25];
-        mat.alpha_v = r[37];
-        mat.alpha_texture = mat.alpha_v_texture = -1;
-        mat.two_sided = r[26] != 0.0;
-        mat.distribution = (int32_t)r[27];
-        mat.nonlinear = r[28] != 0.0;
-        mat.spec_weight = r[29];
-        mat.opacity_texture = -1;
-        mat.normal_texture = -1;
-        mat.bump_texture = -1;
-        if (tr_material_commit(&mat) != TR_OK) {
+        tr_texture *tex = calloc((size_t)(nt > 0 ? nt : 1), sizeof *tex);
+        if (!tex) {
             PyErr_NoMemory();
             err = -1;
         }
-        tr_texture tex;
-        memset(&tex, 0, sizeof tex);
-        tex.type = TR_TEX_CONSTANT;
-        tex.color0 = row3(tr + 1);
+        for (int32_t k = 0; !err && k < nt; ++k) err = texture_from_row((const double *)bt.view.buf + (size_t)k * K_TEXTURE, &tex[k], 0, k);
+        if (!err) err = material_from_row(r, &mat, nt, 0);
+        if (!err && (mat.type < TR_MAT_DIFFUSE || mat.type == TR_MAT_BLEND || mat.type > TR_MAT_PRINCIPLED)) {
+            PyErr_SetString(PyExc_ValueError, "bsdf_probe: one physically based, unblended material");
+            err = -1;
+        }
+        if (!err && tr_material_commit(&mat) != TR_OK) {
+            PyErr_NoMemory();
+            err = -1;
+        }
         tr_scene sc;
         memset(&sc, 0, sizeof sc);
-        sc.textures = &tex;
-        sc.n_textures = 1;
+        sc.textures = tex;
+        sc.n_textures = nt;
         tr_hit hit;
         memset(&hit, 0, sizeof hit);
         hit.ng = hit.ns = v3(0, 0, 1);
@@ -1287,6 +1295,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
             po[i] = tr_bsdf_pdf(&sc, &mat, &hit, wo, d);
         }
         tr_material_free(&mat);
+        free(tex);
     }
     release(&bm);
     release(&bt);
@@ -1312,7 +1321,7 @@ static PyMethodDef methods[] = {
     {"offset_origin", py_offset_origin, METH_VARARGS, "offset_origin(p, ng, dirs, err, out)"},
     {"envmap_probe", py_envmap_probe, METH_VARARGS, "envmap_probe(scene, u, wi, pdf, at, pdf_at)"},
     {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},
-    {"bsdf_probe", py_bsdf_probe, METH_VARARGS, "bsdf_probe(material, texture, wo, u, wi, weight, pdf, at, f, pdf_at)"},
+    {"bsdf_probe", py_bsdf_probe, METH_VARARGS, "bsdf_probe(material, textures, wo, u, wi, weight, pdf, at, f, pdf_at)"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
     {"scene", py_scene, METH_VARARGS,
      "scene(objects, meshes, materials, textures, images, lights, background, ambient, sdfs, "

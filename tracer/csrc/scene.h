@@ -90,8 +90,24 @@ typedef enum {
     TR_MAT_ROUGH_DIELECTRIC = 6,
     TR_MAT_PLASTIC = 7,
     TR_MAT_ROUGH_PLASTIC = 8,
-    TR_MAT_BLEND = 9
+    TR_MAT_BLEND = 9,
+    TR_MAT_PRINCIPLED = 10
 } tr_material_type;
+
+/* the principled material's weights (materials/principled.c), each a texture */
+enum {
+    TR_PR_ROUGHNESS = 0,
+    TR_PR_ANISOTROPIC,
+    TR_PR_METALLIC,
+    TR_PR_SPEC_TRANS,
+    TR_PR_SPEC_TINT,
+    TR_PR_SHEEN,
+    TR_PR_SHEEN_TINT,
+    TR_PR_FLATNESS,
+    TR_PR_CLEARCOAT,
+    TR_PR_CLEARCOAT_GLOSS,
+    TR_PR_COUNT
+};
 
 #define TR_ROUGH_TABLE 64 /* Mitsuba's MI_ROUGH_TRANSMITTANCE_RES */
 typedef enum { TR_FRESNEL_NONE = 0, TR_FRESNEL_SCHLICK = 1, TR_FRESNEL_EXACT = 2 } tr_fresnel;
@@ -128,6 +144,8 @@ typedef struct {
     int32_t normal_texture; /* normal map (tangent-space RGB, 2 c - 1), -1 for none */
     int32_t bump_texture;   /* bump map (a height texture's luminance), -1 for none */
     double bump_scale;      /* the height's scale */
+    int32_t principled[TR_PR_COUNT]; /* principled: its weights' textures (luminance); color_texture is
+                                      * the base colour, ior its eta */
     double *ext_trans; /* TR_ROUGH_TABLE values, allocated for rough plastics only (tr_material_free) */
 } tr_material;
 

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 46, 40, 14, 24, 18, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 46, 50, 14, 24, 18, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
@@ -23,7 +23,7 @@ WRAP = {"repeat": 0, "mirror": 1, "clamp": 2}
 ENV_LAYOUT = {"blender": 0, "mitsuba": 1}
 FILTER = {"bilinear": 0, "nearest": 1}
 MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielectric": 4, "roughconductor": 5,
-            "roughdielectric": 6, "plastic": 7, "roughplastic": 8, "blend": 9}
+            "roughdielectric": 6, "plastic": 7, "roughplastic": 8, "blend": 9, "principled": 10}
 DISTRIBUTION = {"ggx": 0, "beckmann": 1}
 FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
 LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4, "projector": 5}
@@ -86,6 +86,22 @@ def _mean_color(c) -> float:
     if isinstance(c, T.ImageTexture):
         return float(np.mean(c.pixels)) if c.pixels is not None else 0.5
     return float(np.mean(c))
+
+
+# the principled material's weights, each a texture in columns 40.. (materials/principled.c)
+PRINCIPLED_WEIGHTS = ("roughness", "anisotropic", "metallic", "spec_trans", "spec_tint", "sheen", "sheen_tint",
+                      "flatness", "clearcoat", "clearcoat_gloss")
+
+
+def principled_eta(m: T.PrincipledMaterial) -> float:
+    """Mitsuba's principled index: eta as given (1 moved to 1.001 where it transmits), else
+    from specular, eta = 2 / (1 - sqrt(0.08 specular)) - 1 (specular 0 moved to 1e-3 where
+    it transmits)."""
+    transmits = not (isinstance(m.spec_trans, (int, float)) and m.spec_trans == 0.0)
+    if m.eta is not None:
+        return 1.001 if (transmits and m.eta == 1.0) else float(m.eta)
+    s = 1e-3 if (transmits and m.specular == 0.0) else float(m.specular)
+    return 2.0 / (1.0 - np.sqrt(0.08 * s)) - 1.0
 
 
 def pack_scene(scene: T.Scene) -> Packed:
@@ -176,6 +192,12 @@ def pack_scene(scene: T.Scene) -> Packed:
             # Mitsuba's specular sampling weight: mean specular / (mean diffuse + mean specular)
             d_mean, s_mean = _mean_color(m.diffuse_reflectance), float(np.mean(m.specular_reflectance))
             row[29] = s_mean / (d_mean + s_mean) if d_mean + s_mean > 0 else 0.5
+        elif isinstance(m, T.PrincipledMaterial):
+            row[1] = texture(m.base_color)
+            row[14] = principled_eta(m)
+            for k, name in enumerate(PRINCIPLED_WEIGHTS):
+                v = getattr(m, name)
+                row[40 + k] = texture((float(v),) * 3 if isinstance(v, (int, float)) else v)
         elif isinstance(m, T.BlendMaterial):
             row[31], row[32] = material(m.a), material(m.b)
             w = m.weight if not isinstance(m.weight, (int, float)) else (float(m.weight),) * 3

@@ -274,8 +274,42 @@ class RoughPlasticMaterial:
     two_sided: bool = param(False, "reflect on both sides")
 
 
+Scalar = Union[float, Texture]
+
+
+@dataclass
+class PrincipledMaterial:
+    """Mitsuba's `principled` BSDF (Burley's Disney BRDF extended to a BSDF, 2012 and 2015),
+    with Mitsuba 3's exact lobes: a diffuse lobe with retro-reflection (and Hanrahan-Krueger
+    flattening), sheen, an anisotropic GGX specular lobe whose Fresnel blends the exact
+    dielectric term with Schlick's for the metallic and tinted parts, GGX transmission
+    weighted by spec_trans (radiance scaled by 1 / eta^2), and a GTR1 clearcoat.  One
+    interface: the side the viewer is on decides (no two-sided flag); from inside only the
+    dielectric reflection and the transmission remain.  Every weight is a value or a
+    texture's luminance; anisotropy follows the texture tangent dp/du.  The sampling is ours
+    (microfacet normals from D cos theta, Mitsuba's lobe probabilities), the expected image
+    Mitsuba's.  materials/principled.c has the formulas."""
+    type: Literal["principled"] = param("principled", "material kind")
+    base_color: Union[Color, Texture] = param((0.5, 0.5, 0.5), "base colour (RGB or a texture)", kind="color")
+    roughness: Scalar = param(0.5, "roughness r of the specular lobes (alpha = r^2)", ge=0.0, le=1.0)
+    anisotropic: Scalar = param(0.0, "anisotropy: alpha_u = r^2 / a, alpha_v = r^2 a, a = sqrt(1 - 0.9 anisotropic)",
+                                ge=0.0, le=1.0)
+    metallic: Scalar = param(0.0, "metallic weight", ge=0.0, le=1.0)
+    spec_trans: Scalar = param(0.0, "share of the dielectric part that transmits", ge=0.0, le=1.0)
+    eta: Optional[float] = param(None, "interior / exterior index of refraction (none: from specular)", gt=0.0,
+                                 le=10.0)
+    specular: float = param(0.5, "Fresnel reflectance at normal incidence x 12.5 (sets eta = 2 / (1 - "
+                                 "sqrt(0.08 specular)) - 1 when eta is none)", ge=0.0, le=1.0)
+    spec_tint: Scalar = param(0.0, "share of the dielectric reflection tinted towards the base colour", ge=0.0, le=1.0)
+    sheen: Scalar = param(0.0, "sheen weight", ge=0.0, le=1.0)
+    sheen_tint: Scalar = param(0.0, "share of the sheen tinted towards the base colour", ge=0.0, le=1.0)
+    flatness: Scalar = param(0.0, "blend of the diffuse lobe towards the Hanrahan-Krueger flat look", ge=0.0, le=1.0)
+    clearcoat: Scalar = param(0.0, "clearcoat weight", ge=0.0, le=1.0)
+    clearcoat_gloss: Scalar = param(0.0, "clearcoat glossiness (GTR1 alpha from 0.1 to 0.001)", ge=0.0, le=1.0)
+
+
 SurfaceMaterial = Union[DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                        RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial]
+                        RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial]
 
 
 @dataclass
@@ -327,10 +361,10 @@ class MaskMaterial:
 
 
 PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, BlendMaterial, NormalMapMaterial,
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial, BlendMaterial, NormalMapMaterial,
                  BumpMapMaterial, MaskMaterial)
 Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, BlendMaterial, NormalMapMaterial,
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial, BlendMaterial, NormalMapMaterial,
                  BumpMapMaterial, MaskMaterial]
 
 

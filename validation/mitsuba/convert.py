@@ -6,7 +6,7 @@ Supported: perspective and orthographic cameras; box and Gaussian pixel filters;
 triangle meshes (written as PLY with their uvs and mesh attributes, one file per shared mesh),
 area emitters on them (constant or textured radiance); diffuse, plastic, roughplastic,
 conductor, roughconductor (isotropic, anisotropic or textured roughness), dielectric,
-roughdielectric (GGX or Beckmann), blendbsdf, mask, normalmap, bumpmap; image, checker and
+roughdielectric (GGX or Beckmann), principled, blendbsdf, mask, normalmap, bumpmap; image, checker and
 mesh-attribute textures (the importer's uv conventions inverted); point, spot (textured),
 directional and projector lights; constant environments and mitsuba-layout envmaps.  Anything
 else raises NotConvertible naming the field, so a comparison never silently differs.
@@ -44,6 +44,10 @@ def variant() -> str:
                 continue
         if _VARIANT is None:
             raise RuntimeError("no usable Mitsuba variant (llvm_ad_rgb or scalar_rgb)")
+    else:
+        import mitsuba as mi
+        if mi.variant() != _VARIANT:      # someone (a test probing a BSDF) switched it
+            mi.set_variant(_VARIANT)
     return _VARIANT
 
 
@@ -155,6 +159,15 @@ def _bsdf(m, path: str) -> dict:
         return {"type": "dielectric", "int_ior": float(m.int_ior), "ext_ior": float(m.ext_ior),
                 "specular_reflectance": rgb(m.specular_reflectance),
                 "specular_transmittance": rgb(m.specular_transmittance)}
+    if isinstance(m, T.PrincipledMaterial):
+        from tracer.scene.pack import PRINCIPLED_WEIGHTS
+        b = {"type": "principled", "base_color": _color(m.base_color, path + ".base_color")}
+        b.update({k: _scalar(getattr(m, k), f"{path}.{k}") for k in PRINCIPLED_WEIGHTS})
+        if m.eta is not None:
+            b["eta"] = float(m.eta)
+        else:
+            b["specular"] = float(m.specular)
+        return b
     if isinstance(m, T.BlendMaterial):
         return {"type": "blendbsdf", "weight": _scalar(m.weight, path + ".weight"),
                 "a": _bsdf(m.a, path + ".a"), "b": _bsdf(m.b, path + ".b")}

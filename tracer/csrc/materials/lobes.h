@@ -25,4 +25,10 @@ double tr_plastic_pdf(const tr_material *m, vec3 lo, vec3 li);
 int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double u1, double u2, vec3 *li,
                       vec3 *weight, double *pdf, int *delta);
 
+/* principled.c: Mitsuba's principled BSDF (its weights read from their textures at the hit) */
+vec3 tr_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
+double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
+int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
+                         double u1, double u2, vec3 *li);
+
 #endif

@@ -1,0 +1,252 @@
+/* principled.c: Mitsuba 3's `principled` BSDF (Burley, "Physically Based Shading at Disney",
+ * 2012, and "Extending the Disney BRDF to a BSDF with Integrated Subsurface Scattering", 2015),
+ * term for term as Mitsuba evaluates it, in the local shading frame (z = normal, not turned:
+ * the viewer's side decides; lo toward the viewer, li toward the light).  eval returns
+ * f cos theta_li.
+ *
+ * With brdf = (1 - metallic)(1 - spec_trans), bsdf = (1 - metallic) spec_trans, eta the
+ * interior / exterior index and eta_p = eta seen from outside (1 / eta from inside):
+ *   specular   F_p D G / (4 |cos_o|), h = normalize(lo + li), D and G Smith GGX with
+ *              alpha_u = max(1e-3, r^2 / a), alpha_v = max(1e-3, r^2 a), a = sqrt(1 - 0.9 aniso);
+ *              F_p = (1 - m)(1 - tint) F_d + m S(base) + (1 - m) tint S(c_tint R0(eta)) outside,
+ *              bsdf F_d inside; F_d the exact dielectric Fresnel at lo.h, S(R0) Schlick's
+ *              R0 + (1 - R0)(1 - cos)^5 (cos of the transmitted ray where eta_i < eta_t
+ *              fails), c_tint = base / luminance(base)
+ *   transmission  sqrt(base) bsdf |(1 - F_d) D G eta_p^2 (lo.h)(li.h) / (cos_o (lo.h + eta_p li.h)^2)|
+ *              / eta_p^2 (radiance), h = normalize(lo + eta_p li)
+ *   clearcoat  0.25 clearcoat S_0.04(lo.h) D_GTR1(h) G_cc |cos_i|, GTR1 alpha = lerp(0.1, 0.001,
+ *              gloss), G_cc separable Smith GGX of alpha 0.25 (as Mitsuba: no 1 / (4 cos cos))
+ *   diffuse    brdf base / pi |cos_i| lerp(f_d + f_retro, f_ss, flatness), outside only:
+ *              f_d = (1 - F_o/2)(1 - F_i/2), F = (1 - cos)^5, R_r = 2 r (h.li)^2,
+ *              f_retro = R_r (F_o + F_i + F_o F_i (R_r - 1)), f_ss Hanrahan-Krueger's
+ *   sheen      sheen (1 - m) (1 - h.li)^5 lerp(1, c_tint, sheen_tint) |cos_i|, outside, with
+ *              the diffuse lobe (brdf > 0)
+ * Every microfacet lobe needs lo and li on the microfacet's sides the way Mitsuba's
+ * mac_mic_compatibility does.  Sampling: the lobe is chosen with Mitsuba's probabilities
+ * (outside: diffuse brdf, clearcoat clearcoat / 4, specular 1 - bsdf (1 - F), transmission
+ * bsdf (1 - F), over their sum; inside: F and 1 - F) and the microfacet normal drawn from
+ * D cos theta (Mitsuba draws visible normals; the expectation is the same).
+ */
+#include "../bsdf.h"
+#include "../microfacet.h"
+#include "../texture.h"
+#include "lobes.h"
+
+typedef struct {
+    vec3 base;
+    double roughness, anisotropic, metallic, spec_trans, spec_tint, sheen, sheen_tint, flatness, clearcoat, gloss;
+} weights;
+
+/* Mitsuba's luminance (linear sRGB primaries) */
+static inline double luminance(vec3 c) { return 0.212671 * c.x + 0.715160 * c.y + 0.072169 * c.z; }
+
+static double weight_at(const tr_scene *sc, int32_t tex, const tr_hit *hit) {
+    return luminance(tr_texture_eval_hit(sc, tex, hit));
+}
+
+static weights weights_at(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
+    weights w;
+    w.base = tr_texture_eval_hit(sc, m->color_texture, hit);
+    w.roughness = weight_at(sc, m->principled[TR_PR_ROUGHNESS], hit);
+    w.anisotropic = weight_at(sc, m->principled[TR_PR_ANISOTROPIC], hit);
+    w.metallic = weight_at(sc, m->principled[TR_PR_METALLIC], hit);
+    w.spec_trans = weight_at(sc, m->principled[TR_PR_SPEC_TRANS], hit);
+    w.spec_tint = weight_at(sc, m->principled[TR_PR_SPEC_TINT], hit);
+    w.sheen = weight_at(sc, m->principled[TR_PR_SHEEN], hit);
+    w.sheen_tint = weight_at(sc, m->principled[TR_PR_SHEEN_TINT], hit);
+    w.flatness = weight_at(sc, m->principled[TR_PR_FLATNESS], hit);
+    w.clearcoat = weight_at(sc, m->principled[TR_PR_CLEARCOAT], hit);
+    w.gloss = weight_at(sc, m->principled[TR_PR_CLEARCOAT_GLOSS], hit);
+    return w;
+}
+
+static tr_microfacet spec_distribution(const weights *w) {
+    double r2 = w->roughness * w->roughness, a = sqrt(1.0 - 0.9 * w->anisotropic);
+    tr_microfacet d = {TR_MF_GGX, fmax(1e-3, r2 / a), fmax(1e-3, r2 * a)};
+    return d;
+}
+
+static inline double schlick_weight(double c) {
+    double m = tr_clamp(1.0 - c, 0.0, 1.0);
+    return m * m * m * m * m;
+}
+
+/* Schlick's Fresnel with R0 at the cosine ci on the microfacet (negative: from inside), using
+ * the transmitted cosine where the ray goes into the optically thinner side */
+static double schlick(double r0, double ci, double eta) {
+    double eta_it = ci >= 0.0 ? eta : 1.0 / eta, eta_ti = 1.0 / eta_it;
+    double ct2 = 1.0 - (1.0 - ci * ci) * eta_ti * eta_ti;
+    double ct = sqrt(fmax(ct2, 0.0));
+    double s = eta_it > 1.0 ? schlick_weight(fabs(ci)) : schlick_weight(ct);
+    return r0 + (1.0 - r0) * s;
+}
+
+static inline vec3 tint_color(vec3 base) {
+    double lum = luminance(base);
+    return lum > 0.0 ? v3_scale(base, 1.0 / lum) : v3(1, 1, 1);
+}
+
+/* lo and li on the sides of the microfacet m that reflection (or refraction) needs */
+static int compatible(vec3 m, vec3 lo, vec3 li, int reflection) {
+    double s = lo.z >= 0.0 ? 1.0 : -1.0;
+    if (!(v3_dot(lo, m) * s > 0.0)) return 0;
+    return reflection ? v3_dot(li, m) * s > 0.0 : v3_dot(li, m) * s < 0.0;
+}
+
+/* Smith's separable GGX G1 of the clearcoat (Mitsuba's smith_ggx1) */
+static double smith_ggx1(vec3 v, vec3 h, double alpha) {
+    if (v3_dot(v, h) * v.z <= 0.0) return 0.0;
+    if (v.z == 1.0) return 1.0;
+    double c2 = v.z * v.z, t2 = (1.0 - c2) / c2;
+    return 2.0 / (1.0 + sqrt(1.0 + alpha * alpha * t2));
+}
+
+static double gtr1_d(vec3 h, double alpha) {
+    double a2 = alpha * alpha, c = h.z;
+    double r = (a2 - 1.0) / (TR_PI * log(a2) * (1.0 + (a2 - 1.0) * c * c));
+    return r * c > 1e-20 ? r : 0.0;
+}
+
+static vec3 gtr1_sample(double alpha, double u1, double u2) {
+    double a2 = alpha * alpha, phi = 2.0 * TR_PI * u1;
+    double c2 = (1.0 - pow(a2, 1.0 - u2)) / (1.0 - a2);
+    double st = sqrt(fmax(0.0, 1.0 - c2)), ct = sqrt(fmax(0.0, c2));
+    return v3(cos(phi) * st, sin(phi) * st, ct);
+}
+
+static inline double gloss_alpha(double g) { return 0.1 + (0.001 - 0.1) * g; }
+
+/* the half vector of (lo, li), turned to +z (reflect: li on lo's side) */
+static vec3 half_vector(vec3 lo, vec3 li, double eta_p, int reflect) {
+    vec3 h = v3_normalize(v3_add(lo, v3_scale(li, reflect ? 1.0 : eta_p)));
+    return h.z < 0.0 ? v3_neg(h) : h;
+}
+
+vec3 tr_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+    if (lo.z == 0.0) return v3(0, 0, 0);
+    weights w = weights_at(sc, m, hit);
+    double brdf = (1.0 - w.metallic) * (1.0 - w.spec_trans), bsdf = (1.0 - w.metallic) * w.spec_trans;
+    int reflect = lo.z * li.z > 0.0, refract = lo.z * li.z < 0.0;
+    if (!reflect && !refract) return v3(0, 0, 0);
+    int front = lo.z > 0.0;
+    double eta = m->ior, eta_p = front ? eta : 1.0 / eta;
+    vec3 h = half_vector(lo, li, eta_p, reflect);
+    double lh = v3_dot(lo, h), F = tr_fresnel_signed(lh, eta);
+    tr_microfacet d = spec_distribution(&w);
+    double D = tr_mf_d(d, h), G = tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
+    double ci = fabs(li.z), co = fabs(lo.z);
+    vec3 value = v3(0, 0, 0);
+    if (reflect && compatible(h, lo, li, 1) && F > 0.0) {
+        vec3 Fp;
+        if (front) {
+            vec3 tint = tint_color(w.base);
+            double eta_it = lh >= 0.0 ? eta : 1.0 / eta, r0 = (eta_it - 1.0) / (eta_it + 1.0);
+            r0 *= r0;
+            vec3 sm = v3(schlick(w.base.x, lh, eta), schlick(w.base.y, lh, eta), schlick(w.base.z, lh, eta));
+            vec3 st = v3(schlick(tint.x * r0, lh, eta), schlick(tint.y * r0, lh, eta), schlick(tint.z * r0, lh, eta));
+            double fd = (1.0 - w.metallic) * (1.0 - w.spec_tint) * F;
+            Fp = v3_add(v3(fd, fd, fd),
+                        v3_add(v3_scale(sm, w.metallic), v3_scale(st, (1.0 - w.metallic) * w.spec_tint)));
+        } else {
+            Fp = v3(bsdf * F, bsdf * F, bsdf * F);
+        }
+        value = v3_add(value, v3_scale(Fp, D * G / (4.0 * co)));
+    }
+    if (refract && bsdf > 0.0 && compatible(h, lo, li, 0) && F < 1.0) {
+        double hl = v3_dot(li, h), den = lh + eta_p * hl;
+        double t = fabs((1.0 - F) * D * G * eta_p * eta_p * lh * hl / (lo.z * den * den)) / (eta_p * eta_p);
+        value = v3_add(value, v3_scale(v3(sqrt(w.base.x), sqrt(w.base.y), sqrt(w.base.z)), bsdf * t));
+    }
+    if (!reflect || !front) return value;
+    if (w.clearcoat > 0.0 && compatible(h, lo, li, 1)) {
+        double Fcc = schlick(0.04, lh, eta);
+        double Gcc = smith_ggx1(lo, h, 0.25) * smith_ggx1(li, h, 0.25);
+        double c = 0.25 * w.clearcoat * Fcc * gtr1_d(h, gloss_alpha(w.gloss)) * Gcc * ci;
+        value = v3_add(value, v3(c, c, c));
+    }
+    if (brdf > 0.0) {
+        double Fo = schlick_weight(ci), Fi = schlick_weight(co); /* Mitsuba's o is our light side */
+        double f_diff = (1.0 - 0.5 * Fi) * (1.0 - 0.5 * Fo);
+        double cd = v3_dot(h, li), Rr = 2.0 * w.roughness * cd * cd;
+        double f = f_diff + Rr * (Fo + Fi + Fo * Fi * (Rr - 1.0));
+        if (w.flatness > 0.0) {
+            double fss90 = 0.5 * Rr;
+            double fss = (1.0 + (fss90 - 1.0) * Fo) * (1.0 + (fss90 - 1.0) * Fi);
+            double f_ss = 1.25 * (fss * (1.0 / (ci + co) - 0.5) + 0.5);
+            f += (f_ss - f) * w.flatness;
+        }
+        value = v3_add(value, v3_scale(w.base, brdf * ci * TR_INV_PI * f));
+        if (w.sheen > 0.0 && w.metallic < 1.0) {
+            vec3 tint = tint_color(w.base);
+            vec3 cs = v3_add(v3(1, 1, 1), v3_scale(v3_sub(tint, v3(1, 1, 1)), w.sheen_tint));
+            value = v3_add(value, v3_scale(cs, w.sheen * (1.0 - w.metallic) * schlick_weight(fabs(cd)) * ci));
+        }
+    }
+    return value;
+}
+
+/* the lobe probabilities (Mitsuba's, normalised): diffuse, clearcoat, specular, transmission */
+static void lobe_odds(const weights *w, int front, double F, double p[4]) {
+    double bsdf = (1.0 - w->metallic) * w->spec_trans, brdf = (1.0 - w->metallic) * (1.0 - w->spec_trans);
+    if (front) {
+        p[0] = brdf;
+        p[1] = 0.25 * w->clearcoat;
+        p[2] = 1.0 - bsdf * (1.0 - F);
+        p[3] = bsdf * (1.0 - F);
+    } else {
+        p[0] = p[1] = 0.0;
+        p[2] = F;
+        p[3] = 1.0 - F;
+    }
+    double s = p[0] + p[1] + p[2] + p[3];
+    for (int k = 0; k < 4; ++k) p[k] = s > 0.0 ? p[k] / s : 0.0;
+}
+
+double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+    if (lo.z == 0.0) return 0.0;
+    weights w = weights_at(sc, m, hit);
+    int reflect = lo.z * li.z > 0.0, refract = lo.z * li.z < 0.0;
+    if (!reflect && !refract) return 0.0;
+    int front = lo.z > 0.0;
+    double eta = m->ior, eta_p = front ? eta : 1.0 / eta;
+    vec3 h = half_vector(lo, li, eta_p, reflect);
+    double lh = v3_dot(lo, h), hl = v3_dot(li, h);
+    double p[4];
+    lobe_odds(&w, front, tr_fresnel_signed(lh, eta), p);
+    double dwh = reflect ? fabs(1.0 / (4.0 * hl)) : fabs(eta_p * eta_p * hl / ((lh + eta_p * hl) * (lh + eta_p * hl)));
+    double pdf = 0.0;
+    double Dh = tr_mf_d(spec_distribution(&w), h) * h.z;
+    if (reflect) {
+        if (compatible(h, lo, li, 1)) {
+            pdf += p[2] * Dh * dwh;
+            if (p[1] > 0.0) pdf += p[1] * gtr1_d(h, gloss_alpha(w.gloss)) * h.z * dwh;
+        }
+        if (front) pdf += p[0] * fabs(li.z) * TR_INV_PI;
+    } else if (p[3] > 0.0 && compatible(h, lo, li, 0)) {
+        pdf += p[3] * Dh * dwh;
+    }
+    return pdf;
+}
+
+int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
+                         double u1, double u2, vec3 *li) {
+    if (lo.z == 0.0) return 0;
+    weights w = weights_at(sc, m, hit);
+    int front = lo.z > 0.0;
+    double eta = m->ior;
+    vec3 h = tr_mf_sample(spec_distribution(&w), u1, u2);
+    double p[4];
+    lobe_odds(&w, front, tr_fresnel_signed(v3_dot(lo, h), eta), p);
+    if (u0 < p[0]) {
+        double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
+        *li = v3(r * cos(phi), r * sin(phi), sqrt(fmax(0.0, 1.0 - u1)));
+        return li->z > 0.0;
+    }
+    if (u0 < p[0] + p[1]) h = gtr1_sample(gloss_alpha(w.gloss), u1, u2);
+    if (u0 < p[0] + p[1] + p[2]) {
+        *li = v3_sub(v3_scale(h, 2.0 * v3_dot(lo, h)), lo);
+        return lo.z * li->z > 0.0 && compatible(h, lo, *li, 1);
+    }
+    if (!tr_refract_mf(lo, h, eta, li)) return 0;
+    return lo.z * li->z < 0.0 && compatible(h, lo, *li, 0);
+}
