@@ -73,6 +73,15 @@ CASES = {
                              clearcoat=0.5),
         {"type": "principled", "base_color": rgb((0.9, 0.7, 0.5)), "roughness": 0.25, "spec_trans": 0.6, "eta": 1.4,
          "metallic": 0.1, "clearcoat": 0.5}, 1e-5),
+    "principledthin transmissive": (
+        T.PrincipledThinMaterial(base_color=(0.7, 0.2, 0.3), roughness=0.35, anisotropic=0.3, spec_trans=0.4,
+                                 diff_trans=0.8, eta=1.33, sheen=0.5, sheen_tint=0.3, spec_tint=0.4, flatness=0.2),
+        {"type": "principledthin", "base_color": rgb((0.7, 0.2, 0.3)), "roughness": 0.35, "anisotropic": 0.3,
+         "spec_trans": 0.4, "diff_trans": 0.8, "eta": 1.33, "sheen": 0.5, "sheen_tint": 0.3, "spec_tint": 0.4,
+         "flatness": 0.2}, 1e-5),
+    "principledthin translucent": (
+        T.PrincipledThinMaterial(base_color=(0.3, 0.6, 0.2), roughness=0.6, diff_trans=1.4),
+        {"type": "principledthin", "base_color": rgb((0.3, 0.6, 0.2)), "roughness": 0.6, "diff_trans": 1.4}, 1e-5),
 }
 WO = [(0.0, 0.0, 1.0), (math.sin(1.0), 0.0, math.cos(1.0)), (math.sin(2.2), 0.1, math.cos(2.2)),
       (math.sin(1.45), 0.0, math.cos(1.45))]
@@ -100,7 +109,8 @@ def test_eval_equals_mitsubas(name):
 
 
 SAMPLED = [(name, wo) for name in CASES
-           for wo in (WO[1], WO[3]) + ((WO[2],) if "dielectric" in name or "transmissive" in name else ())]
+           for wo in (WO[1], WO[3]) + ((WO[2],) if any(k in name for k in ("dielectric", "transmissive", "translucent"))
+                                       else ())]
 
 
 @pytest.mark.parametrize("name, wo", SAMPLED)

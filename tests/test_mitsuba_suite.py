@@ -26,7 +26,8 @@ PASSING = ["floating_sphere/test_directional_direct.xml", "orthographic_sensor/t
            "bsdf_spheres/test_bumpmap_path.xml", "bsdf_spheres/test_normalmap_roughconductor_path.xml",
            "bsdf_spheres/test_textured_roughconductor_path.xml", "projector/test_projector_textured_direct.xml",
            "various_emitters/test_various_emitters_ptracer.xml", "spot_light/test_spot_direct.xml",
-           "bsdf_spheres/test_texturedprincipled1_path.xml", "bsdf_spheres/test_texturedprincipled2_path.xml"]
+           "bsdf_spheres/test_texturedprincipled1_path.xml", "bsdf_spheres/test_texturedprincipled2_path.xml",
+           "bsdf_spheres/test_texturedprincipledthin_path.xml"]
 # (pointlight's sphere_grid has every material kind and a mask; the other three sphere_grid
 # scenes run in the full suite)
 
@@ -53,7 +54,8 @@ ROUND_TRIP = ["bsdf_spheres/test_textured_diffuse_path.xml", "texture_interp/tes
               "bsdf_spheres/test_normalmap_roughconductor_path.xml",
               "mesh_attributes/test_mesh_attributes_1_face_direct.xml", "projector/test_projector_textured_direct.xml",
               "bsdf_spheres/test_pointlight_path.xml", "instancing/test_instancing_path.xml",
-              "various_emitters/test_various_emitters_ptracer.xml", "bsdf_spheres/test_texturedprincipled2_path.xml"]
+              "various_emitters/test_various_emitters_ptracer.xml", "bsdf_spheres/test_texturedprincipled2_path.xml",
+              "bsdf_spheres/test_texturedprincipledthin_path.xml"]
 
 
 @needs_suite
@@ -69,12 +71,12 @@ def test_round_trip_through_our_converter_renders_the_reference_in_mitsuba(name)
 
 @needs_suite
 def test_unsupported_plugins_are_named_with_file_and_line():
-    xml = os.path.join(SUITE, "bsdf_spheres", "test_texturedprincipledthin_path.xml")
-    with pytest.raises(SceneError, match=r"test_texturedprincipledthin_path.xml: line 4: unsupported bsdf plugin "
-                                         r"'principledthin'"):
+    # various_shapes: the first thing it uses that we do not have (see the suite's table)
+    xml = os.path.join(SUITE, "various_shapes", "test_various_shapes_path.xml")
+    with pytest.raises(SceneError, match=r"test_various_shapes_path.xml: line \d+: "):
         load_mitsuba(xml)
     res = M.run_scene(xml)
-    assert res["status"] == "unsupported" and "principledthin" in res["reason"]
+    assert res["status"] == "unsupported" and "line" in res["reason"]
 
 
 def test_xml_errors(tmp_path):

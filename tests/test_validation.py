@@ -162,7 +162,7 @@ def test_converter_inverts_the_importers_conventions(tmp_path):
     d = to_mitsuba(scene, spp=64)
     assert d["sensor"]["film"]["rfilter"] == {"type": "gaussian", "stddev": 0.6}
     blend = d["shape0"]["bsdf"]
-    assert blend["weight"]["type"] == "checkerboard" and blend["weight"]["color0"]["value"] == [0.1] * 3
+    assert blend["weight"]["type"] == "checkerboard" and blend["weight"]["color0"] == 0.1    # parity swapped back
     assert np.allclose(np.array(blend["weight"]["to_uv"].matrix), [[3, 0, 0, 0.1], [0, 2, 0, 0.3], [0, 0, 1, 0], [0, 0, 0, 1]])
     assert np.allclose(np.array(blend["a"]["reflectance"]["to_uv"].matrix),
                        [[2, 0, 0, 0.25], [0, 3, 0, 0.5], [0, 0, 1, 0], [0, 0, 0, 1]])

@@ -33,7 +33,7 @@
  *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | opacity texture + 1 |
  *            blend_a blend_b blend_weight | normal map texture + 1 | bump texture + 1, bump scale |
  *            alpha_v | alpha texture + 1, alpha_v texture + 1 */
-#define K_MATERIAL 50
+#define K_MATERIAL 52
 /* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image | wrap | filter */
 #define K_TEXTURE 14
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
@@ -367,7 +367,7 @@ static int material_from_row(const double *r, tr_material *m, int32_t n_textures
     if (!err && m->bump_texture >= 0) err = check_index(r[35] - 1, n_textures, "material bump map", i);
     if (!err && m->normal_texture >= 0) err = check_index(r[34] - 1, n_textures, "material normal map", i);
     if (!err && m->opacity_texture >= 0) err = check_index(r[30] - 1, n_textures, "material opacity texture", i);
-    if (!err && m->type == TR_MAT_PRINCIPLED)
+    if (!err && (m->type == TR_MAT_PRINCIPLED || m->type == TR_MAT_PRINCIPLED_THIN))
         for (int k = 0; !err && k < TR_PR_COUNT; ++k) {
             err = check_index(r[40 + k], n_textures, "principled weight texture", i);
             m->principled[k] = (int32_t)r[40 + k];
@@ -579,7 +579,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
                 }
             }
         }
-        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_PRINCIPLED)) {
+        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_PRINCIPLED_THIN)) {
             PyErr_Format(PyExc_ValueError, "material %d: unknown type %d", i, m->type);
             err = -1;
         }
@@ -1252,7 +1252,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         }
         for (int32_t k = 0; !err && k < nt; ++k) err = texture_from_row((const double *)bt.view.buf + (size_t)k * K_TEXTURE, &tex[k], 0, k);
         if (!err) err = material_from_row(r, &mat, nt, 0);
-        if (!err && (mat.type < TR_MAT_DIFFUSE || mat.type == TR_MAT_BLEND || mat.type > TR_MAT_PRINCIPLED)) {
+        if (!err && (mat.type < TR_MAT_DIFFUSE || mat.type == TR_MAT_BLEND || mat.type > TR_MAT_PRINCIPLED_THIN)) {
             PyErr_SetString(PyExc_ValueError, "bsdf_probe: one physically based, unblended material");
             err = -1;
         }

@@ -91,10 +91,11 @@ typedef enum {
     TR_MAT_PLASTIC = 7,
     TR_MAT_ROUGH_PLASTIC = 8,
     TR_MAT_BLEND = 9,
-    TR_MAT_PRINCIPLED = 10
+    TR_MAT_PRINCIPLED = 10,
+    TR_MAT_PRINCIPLED_THIN = 11
 } tr_material_type;
 
-/* the principled material's weights (materials/principled.c), each a texture */
+/* the principled materials' weights (materials/principled.c), each a texture */
 enum {
     TR_PR_ROUGHNESS = 0,
     TR_PR_ANISOTROPIC,
@@ -106,6 +107,8 @@ enum {
     TR_PR_FLATNESS,
     TR_PR_CLEARCOAT,
     TR_PR_CLEARCOAT_GLOSS,
+    TR_PR_ETA,        /* principledthin only (principled's eta is ior) */
+    TR_PR_DIFF_TRANS, /* principledthin only */
     TR_PR_COUNT
 };
 

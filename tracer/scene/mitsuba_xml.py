@@ -10,7 +10,8 @@ gaussian, Mitsuba's default); sampler sample_count; integrators `path` (max_dept
 `direct` (as path with max_depth 2: the same expectation), `moment` (its nested integrator);
 shapes `obj` (read as Mitsuba reads it), `ply`, `sphere`, `rectangle`, `shapegroup` +
 `instance`; BSDFs `diffuse`, `conductor` (eta/k), `roughconductor`, `dielectric`,
-`roughdielectric`, `plastic`, `roughplastic` (ggx or beckmann), `principled`, `twosided`, `mask`, with
+`roughdielectric`, `plastic`, `roughplastic` (ggx or beckmann), `principled`, `principledthin`, `twosided`,
+`mask`, with
 Mitsuba's named IORs; textures `bitmap` (filter_type, wrap_mode, raw, to_uv as scale and
 translation) and `checkerboard`; emitters `point`, `spot`, `directional`, `constant`, `envmap`,
 `area`.  Anything else is a SceneError naming the plugin, the file and the line, never a
@@ -364,9 +365,9 @@ def _ior(ctx: _Ctx, p, name: str, default: float) -> float:
 def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     typ = p["_type"]
     if typ not in ("twosided", "mask", "blendbsdf", "normalmap", "bumpmap", "diffuse", "conductor", "roughconductor",
-                   "dielectric", "roughdielectric", "plastic", "roughplastic", "principled"):
+                   "dielectric", "roughdielectric", "plastic", "roughplastic", "principled", "principledthin"):
         raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
-    if typ == "principled":
+    if typ in ("principled", "principledthin"):
         return _principled(ctx, p)
     textured = {"diffuse": ("reflectance",), "plastic": ("diffuse_reflectance",), "mask": ("opacity",),
                 "blendbsdf": ("weight",), "normalmap": ("normalmap",),
@@ -456,34 +457,43 @@ def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
 
 
-PRINCIPLED_WEIGHTS = ("roughness", "anisotropic", "metallic", "spec_trans", "spec_tint", "sheen", "sheen_tint",
-                      "flatness", "clearcoat", "clearcoat_gloss")
+PRINCIPLED_WEIGHTS = {
+    "principled": ("roughness", "anisotropic", "metallic", "spec_trans", "spec_tint", "sheen", "sheen_tint",
+                   "flatness", "clearcoat", "clearcoat_gloss"),
+    "principledthin": ("roughness", "anisotropic", "spec_trans", "spec_tint", "sheen", "sheen_tint", "flatness",
+                       "eta", "diff_trans")}
 # these only change how Mitsuba spends its samples, not the image it converges to
-PRINCIPLED_SAMPLING = ("main_specular_sampling_rate", "clearcoat_sampling_rate", "diffuse_reflectance_sampling_rate")
+PRINCIPLED_SAMPLING = ("main_specular_sampling_rate", "clearcoat_sampling_rate", "diffuse_reflectance_sampling_rate",
+                       "specular_reflectance_sampling_rate", "specular_transmittance_sampling_rate",
+                       "diffuse_transmittance_sampling_rate")
 
 
-def _principled(ctx: _Ctx, p) -> T.PrincipledMaterial:
-    """Mitsuba's principled BSDF, with its defaults (base colour 0.5, roughness 0.5, specular
-    0.5, the other weights 0); weights are values or textures (read with eval_1, as the
-    scalar checkerboard's swapped parity needs)."""
-    _only(ctx, p, (), ("base_color",) + PRINCIPLED_WEIGHTS)
-    known = {"base_color", "eta", "specular", *PRINCIPLED_WEIGHTS, *PRINCIPLED_SAMPLING}
+def _principled(ctx: _Ctx, p):
+    """Mitsuba's principled and principledthin BSDFs, with its defaults (base colour 0.5,
+    roughness 0.5, specular 0.5 or a thin eta of 1.5, the other weights 0); weights are values
+    or textures (read with eval_1, as the scalar checkerboard's swapped parity needs)."""
+    typ = p["_type"]
+    weights = PRINCIPLED_WEIGHTS[typ]
+    _only(ctx, p, (), ("base_color",) + weights)
+    known = {"base_color", *weights, *PRINCIPLED_SAMPLING} | ({"eta", "specular"} if typ == "principled" else set())
     for k in p:
         if not k.startswith("_") and k not in known:
-            raise ctx.err(p["_el"], f"principled: unknown parameter {k!r}")
+            raise ctx.err(p["_el"], f"{typ}: unknown parameter {k!r}")
     if "eta" in p and "specular" in p:
         raise ctx.err(p["_el"], "principled: give eta or specular, not both (Mitsuba refuses both)")
     kw = {}
-    for name in PRINCIPLED_WEIGHTS:
+    for name in weights:
         if name in p:
             v = p[name]
             kw[name] = _scalar_texture(ctx, v) if isinstance(v, dict) else float(v[0] if isinstance(v, tuple) else v)
     try:
+        if typ == "principledthin":
+            return T.PrincipledThinMaterial(base_color=_color(ctx, p, "base_color", (0.5,) * 3), **kw)
         return T.PrincipledMaterial(base_color=_color(ctx, p, "base_color", (0.5,) * 3),
                                     eta=float(p["eta"]) if "eta" in p else None,
                                     specular=float(p.get("specular", 0.5)), **kw)
     except (TypeError, ValueError) as e:
-        raise ctx.err(p["_el"], f"principled: {e}") from None
+        raise ctx.err(p["_el"], f"{typ}: {e}") from None
 
 
 def _rough(ctx: _Ctx, p) -> dict:

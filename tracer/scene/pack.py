@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 46, 50, 14, 24, 18, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 46, 52, 14, 24, 18, 19
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
 K_HEIGHTFIELD = 26
@@ -23,7 +23,8 @@ WRAP = {"repeat": 0, "mirror": 1, "clamp": 2}
 ENV_LAYOUT = {"blender": 0, "mitsuba": 1}
 FILTER = {"bilinear": 0, "nearest": 1}
 MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielectric": 4, "roughconductor": 5,
-            "roughdielectric": 6, "plastic": 7, "roughplastic": 8, "blend": 9, "principled": 10}
+            "roughdielectric": 6, "plastic": 7, "roughplastic": 8, "blend": 9, "principled": 10,
+            "principledthin": 11}
 DISTRIBUTION = {"ggx": 0, "beckmann": 1}
 FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
 LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4, "projector": 5}
@@ -88,7 +89,8 @@ def _mean_color(c) -> float:
     return float(np.mean(c))
 
 
-# the principled material's weights, each a texture in columns 40.. (materials/principled.c)
+# the principled materials' weights, each a texture in columns 40.. (materials/principled.c),
+# then the thin one's eta and diff_trans (51, 52)
 PRINCIPLED_WEIGHTS = ("roughness", "anisotropic", "metallic", "spec_trans", "spec_tint", "sheen", "sheen_tint",
                       "flatness", "clearcoat", "clearcoat_gloss")
 
@@ -192,11 +194,14 @@ def pack_scene(scene: T.Scene) -> Packed:
             # Mitsuba's specular sampling weight: mean specular / (mean diffuse + mean specular)
             d_mean, s_mean = _mean_color(m.diffuse_reflectance), float(np.mean(m.specular_reflectance))
             row[29] = s_mean / (d_mean + s_mean) if d_mean + s_mean > 0 else 0.5
-        elif isinstance(m, T.PrincipledMaterial):
+        elif isinstance(m, (T.PrincipledMaterial, T.PrincipledThinMaterial)):
             row[1] = texture(m.base_color)
-            row[14] = principled_eta(m)
-            for k, name in enumerate(PRINCIPLED_WEIGHTS):
-                v = getattr(m, name)
+            if isinstance(m, T.PrincipledMaterial):
+                row[14] = principled_eta(m)
+            for k, name in enumerate(PRINCIPLED_WEIGHTS + ("eta", "diff_trans")):
+                v = getattr(m, name, 0.0)
+                if isinstance(m, T.PrincipledMaterial) and name == "eta":
+                    v = 0.0             # principled's eta is a constant (column 14)
                 row[40 + k] = texture((float(v),) * 3 if isinstance(v, (int, float)) else v)
         elif isinstance(m, T.BlendMaterial):
             row[31], row[32] = material(m.a), material(m.b)

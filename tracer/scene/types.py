@@ -308,8 +308,32 @@ class PrincipledMaterial:
     clearcoat_gloss: Scalar = param(0.0, "clearcoat glossiness (GTR1 alpha from 0.1 to 0.001)", ge=0.0, le=1.0)
 
 
+@dataclass
+class PrincipledThinMaterial:
+    """Mitsuba's `principledthin` BSDF: the principled model for a thin sheet (leaves, paper,
+    cloth), the same on both sides and without refraction: Mitsuba 3's diffuse, retro,
+    flattening and sheen lobes weighted by (1 - spec_trans)(1 - diff_trans / 2), Lambertian
+    transmission (1 - spec_trans) diff_trans / 2, and, weighted by spec_trans, a GGX
+    reflection (Fresnel blended towards a tinted Schlick term) and a straight-through GGX
+    transmission of roughness (0.65 eta - 0.35) r (Burley 2015) tinted by the base colour.
+    materials/principled.c has the formulas."""
+    type: Literal["principledthin"] = param("principledthin", "material kind")
+    base_color: Union[Color, Texture] = param((0.5, 0.5, 0.5), "base colour (RGB or a texture)", kind="color")
+    roughness: Scalar = param(0.5, "roughness r (alpha = r^2)", ge=0.0, le=1.0)
+    anisotropic: Scalar = param(0.0, "anisotropy (as principled)", ge=0.0, le=1.0)
+    spec_trans: Scalar = param(0.0, "weight of the specular lobes against the diffuse ones", ge=0.0, le=1.0)
+    diff_trans: Scalar = param(0.0, "diffuse transmission, 0 to 2 (1: as much transmitted as reflected)",
+                               ge=0.0, le=2.0)
+    eta: Scalar = param(1.5, "index of refraction of the sheet", gt=0.0, le=10.0)
+    spec_tint: Scalar = param(0.0, "share of the specular reflection tinted towards the base colour", ge=0.0, le=1.0)
+    sheen: Scalar = param(0.0, "sheen weight", ge=0.0, le=1.0)
+    sheen_tint: Scalar = param(0.0, "share of the sheen tinted towards the base colour", ge=0.0, le=1.0)
+    flatness: Scalar = param(0.0, "blend of the diffuse lobe towards the Hanrahan-Krueger flat look", ge=0.0, le=1.0)
+
+
 SurfaceMaterial = Union[DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                        RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial]
+                        RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
+                        PrincipledThinMaterial]
 
 
 @dataclass
@@ -361,10 +385,12 @@ class MaskMaterial:
 
 
 PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial, BlendMaterial, NormalMapMaterial,
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
+                 PrincipledThinMaterial, BlendMaterial, NormalMapMaterial,
                  BumpMapMaterial, MaskMaterial)
 Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial, BlendMaterial, NormalMapMaterial,
+                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
+                 PrincipledThinMaterial, BlendMaterial, NormalMapMaterial,
                  BumpMapMaterial, MaskMaterial]
 
 

@@ -6,7 +6,7 @@ Supported: perspective and orthographic cameras; box and Gaussian pixel filters;
 triangle meshes (written as PLY with their uvs and mesh attributes, one file per shared mesh),
 area emitters on them (constant or textured radiance); diffuse, plastic, roughplastic,
 conductor, roughconductor (isotropic, anisotropic or textured roughness), dielectric,
-roughdielectric (GGX or Beckmann), principled, blendbsdf, mask, normalmap, bumpmap; image, checker and
+roughdielectric (GGX or Beckmann), principled, principledthin, blendbsdf, mask, normalmap, bumpmap; image, checker and
 mesh-attribute textures (the importer's uv conventions inverted); point, spot (textured),
 directional and projector lights; constant environments and mitsuba-layout envmaps.  Anything
 else raises NotConvertible naming the field, so a comparison never silently differs.
@@ -87,6 +87,10 @@ def texture(t, path: str, *, scalar: bool = False, scale=None) -> dict:
             c0, c1 = c1, c0
         su, sv = (float(x) for x in t.scale)
         ou, ov = (float(x) for x in t.offset)
+        if scalar and np.ptp(c0) == 0 and np.ptp(c1) == 0:
+            # a grey scalar checkerboard as Mitsuba's float one (its rgb colours must be <= 1)
+            return {"type": "checkerboard", "color0": float(c0[0]), "color1": float(c1[0]),
+                    "to_uv": _to_uv(su / 2, -sv / 2, ou / 2, ov / 2 + sv / 2)}
         return {"type": "checkerboard", "color0": rgb(c0), "color1": rgb(c1),
                 "to_uv": _to_uv(su / 2, -sv / 2, ou / 2, ov / 2 + sv / 2)}
     if isinstance(t, T.AttributeTexture):
@@ -159,10 +163,12 @@ def _bsdf(m, path: str) -> dict:
         return {"type": "dielectric", "int_ior": float(m.int_ior), "ext_ior": float(m.ext_ior),
                 "specular_reflectance": rgb(m.specular_reflectance),
                 "specular_transmittance": rgb(m.specular_transmittance)}
-    if isinstance(m, T.PrincipledMaterial):
-        from tracer.scene.pack import PRINCIPLED_WEIGHTS
-        b = {"type": "principled", "base_color": _color(m.base_color, path + ".base_color")}
-        b.update({k: _scalar(getattr(m, k), f"{path}.{k}") for k in PRINCIPLED_WEIGHTS})
+    if isinstance(m, (T.PrincipledMaterial, T.PrincipledThinMaterial)):
+        from tracer.scene.mitsuba_xml import PRINCIPLED_WEIGHTS
+        b = {"type": m.type, "base_color": _color(m.base_color, path + ".base_color")}
+        b.update({k: _scalar(getattr(m, k), f"{path}.{k}") for k in PRINCIPLED_WEIGHTS[m.type]})
+        if isinstance(m, T.PrincipledThinMaterial):
+            return b
         if m.eta is not None:
             b["eta"] = float(m.eta)
         else:

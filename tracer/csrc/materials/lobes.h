@@ -30,5 +30,9 @@ vec3 tr_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *
 double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
 int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
                          double u1, double u2, vec3 *li);
+vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
+double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
+int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
+                              double u1, double u2, vec3 *li);
 
 #endif

@@ -9,7 +9,7 @@
  *                  (4 cos_i cos_o), Mitsuba's alpha, h sampled from D(h) cos(theta_h)
  * roughdielectric  materials/rough_dielectric.c
  * plastic, roughplastic   materials/plastic.c
- * principled       materials/principled.c
+ * principled, principledthin   materials/principled.c
  */
 #include "../bsdf.h"
 #include "../material.h"
@@ -23,7 +23,8 @@ int tr_material_is_pbr(const tr_material *m) { return m->type >= TR_MAT_DIFFUSE;
 int tr_bsdf_has_smooth(const tr_material *m) {
     if (m->type == TR_MAT_BLEND) return m->blend_smooth;
     return m->type == TR_MAT_DIFFUSE || m->type == TR_MAT_ROUGH_CONDUCTOR || m->type == TR_MAT_ROUGH_DIELECTRIC ||
-           m->type == TR_MAT_PLASTIC || m->type == TR_MAT_ROUGH_PLASTIC || m->type == TR_MAT_PRINCIPLED;
+           m->type == TR_MAT_PLASTIC || m->type == TR_MAT_ROUGH_PLASTIC || m->type == TR_MAT_PRINCIPLED ||
+           m->type == TR_MAT_PRINCIPLED_THIN;
 }
 
 tr_status tr_material_commit(tr_material *m) { return tr_plastic_commit(m) ? TR_ERR_NOMEM : TR_OK; }
@@ -81,14 +82,15 @@ double tr_ggx_g1(double cv, double alpha) {
  * Returns 0 when a one-sided material is seen from behind. */
 static int local_frame(const tr_material *m, const tr_hit *hit, vec3 wo, vec3 *n, vec3 *s, vec3 *t) {
     vec3 nn = hit->ns;
-    int interface = m->type == TR_MAT_DIELECTRIC || m->type == TR_MAT_ROUGH_DIELECTRIC || m->type == TR_MAT_PRINCIPLED;
+    /* the interfaces and the principled materials are evaluated from either side as they are */
+    int interface = m->type == TR_MAT_DIELECTRIC || m->type == TR_MAT_ROUGH_DIELECTRIC || m->type >= TR_MAT_PRINCIPLED;
     if (v3_dot(wo, hit->ng) < 0.0) {
         if (!m->two_sided && !interface) return 0;
         if (!interface) nn = v3_neg(nn);
     }
     *n = nn;
     /* anisotropic roughness is aligned with the texture tangent (Mitsuba's dp/du frame) */
-    if (((m->alpha_v > 0.0 && m->alpha_v != m->alpha) || m->type == TR_MAT_PRINCIPLED) && !v3_is_zero(hit->dpdu)) {
+    if (((m->alpha_v > 0.0 && m->alpha_v != m->alpha) || m->type >= TR_MAT_PRINCIPLED) && !v3_is_zero(hit->dpdu)) {
         vec3 sp = v3_sub(hit->dpdu, v3_scale(nn, v3_dot(nn, hit->dpdu)));
         if (v3_dot(sp, sp) > 0.0) {
             *s = v3_normalize(sp);
@@ -332,6 +334,9 @@ static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hi
         case TR_MAT_PRINCIPLED:
             if ((v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return v3(0, 0, 0);
             return tr_principled_eval(sc, m, hit, lo, li);
+        case TR_MAT_PRINCIPLED_THIN:
+            if ((v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return v3(0, 0, 0);
+            return tr_principled_thin_eval(sc, m, hit, lo, li);
         default: return v3(0, 0, 0); /* delta lobes have no density */
     }
 }
@@ -351,6 +356,9 @@ static double bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *h
         case TR_MAT_PRINCIPLED:
             if ((v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return 0.0;
             return tr_principled_pdf(sc, m, hit, lo, li);
+        case TR_MAT_PRINCIPLED_THIN:
+            if ((v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return 0.0;
+            return tr_principled_thin_pdf(sc, m, hit, lo, li);
         default: return 0.0;
     }
 }
@@ -428,15 +436,18 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
             if (v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return 0;
             return 1;
         }
-        case TR_MAT_PRINCIPLED: {
+        case TR_MAT_PRINCIPLED:
+        case TR_MAT_PRINCIPLED_THIN: {
             vec3 li;
-            if (!tr_principled_sample(sc, m, hit, lo, u0, u1, u2, &li)) return 0;
+            int thin = m->type == TR_MAT_PRINCIPLED_THIN;
+            if (!(thin ? tr_principled_thin_sample : tr_principled_sample)(sc, m, hit, lo, u0, u1, u2, &li)) return 0;
             out->wi = v3_normalize(to_world(li, s, t, n));
             if ((v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return 0;
-            out->pdf = tr_principled_pdf(sc, m, hit, lo, li);
+            out->pdf = (thin ? tr_principled_thin_pdf : tr_principled_pdf)(sc, m, hit, lo, li);
             if (!(out->pdf > 0.0)) return 0;
-            out->weight = v3_scale(tr_principled_eval(sc, m, hit, lo, li), 1.0 / out->pdf);
-            if (lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
+            out->weight = v3_scale((thin ? tr_principled_thin_eval : tr_principled_eval)(sc, m, hit, lo, li), 1.0 / out->pdf);
+            /* the thin sheet does not bend light */
+            if (!thin && lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
             return 1;
         }
         case TR_MAT_ROUGH_CONDUCTOR: {

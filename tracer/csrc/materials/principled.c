@@ -250,3 +250,155 @@ int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit 
     if (!tr_refract_mf(lo, h, eta, li)) return 0;
     return lo.z * li->z < 0.0 && compatible(h, lo, *li, 0);
 }
+
+/* ---- principledthin: Mitsuba's thin sheet, the same from both sides --------------------
+ * In the frame turned to the viewer (lo.z > 0; li mirrored with it), ts = spec_trans,
+ * td = diff_trans / 2, h = normalize(lo + (li.x, li.y, |li.z|)):
+ *   reflection    ts F_t D G / (4 cos_o), F_t = lerp(F_d, S(c_tint R0(eta)), spec_tint)
+ *   transmission  ts base (1 - F_d) D' G' / (4 cos_o), roughness (0.65 eta - 0.35) r
+ *   diffuse       (1 - ts)(1 - td) base / pi |cos_i| lerp(f_d + f_retro, f_ss, flatness),
+ *                 sheen (1 - ts)(1 - td) sheen (1 - h.li)^5 c_sheen |cos_i|
+ *   translucency  (1 - ts) td base / pi |cos_i|
+ * lobe odds ts / 2, ts / 2, (1 - ts)(1 - td), (1 - ts) td. */
+typedef struct {
+    vec3 base;
+    double roughness, anisotropic, spec_trans, spec_tint, sheen, sheen_tint, flatness, eta, diff_trans;
+} thin_weights;
+
+static thin_weights thin_at(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
+    thin_weights w;
+    w.base = tr_texture_eval_hit(sc, m->color_texture, hit);
+    w.roughness = weight_at(sc, m->principled[TR_PR_ROUGHNESS], hit);
+    w.anisotropic = weight_at(sc, m->principled[TR_PR_ANISOTROPIC], hit);
+    w.spec_trans = weight_at(sc, m->principled[TR_PR_SPEC_TRANS], hit);
+    w.spec_tint = weight_at(sc, m->principled[TR_PR_SPEC_TINT], hit);
+    w.sheen = weight_at(sc, m->principled[TR_PR_SHEEN], hit);
+    w.sheen_tint = weight_at(sc, m->principled[TR_PR_SHEEN_TINT], hit);
+    w.flatness = weight_at(sc, m->principled[TR_PR_FLATNESS], hit);
+    w.eta = weight_at(sc, m->principled[TR_PR_ETA], hit);
+    w.diff_trans = 0.5 * weight_at(sc, m->principled[TR_PR_DIFF_TRANS], hit);
+    return w;
+}
+
+static tr_microfacet thin_distribution(const thin_weights *w, double roughness) {
+    weights p = {w->base, roughness, w->anisotropic, 0, 0, 0, 0, 0, 0, 0, 0};
+    return spec_distribution(&p);
+}
+
+static void thin_odds(const thin_weights *w, double p[4]) {
+    p[0] = 0.5 * w->spec_trans;
+    p[1] = 0.5 * w->spec_trans;
+    p[2] = (1.0 - w->spec_trans) * (1.0 - w->diff_trans);
+    p[3] = (1.0 - w->spec_trans) * w->diff_trans;
+    double s = p[0] + p[1] + p[2] + p[3];
+    for (int k = 0; k < 4; ++k) p[k] = s > 0.0 ? p[k] / s : 0.0;
+}
+
+/* the viewer's side: both directions mirrored through the origin when lo is below */
+static inline void thin_turn(vec3 *lo, vec3 *li) {
+    if (lo->z < 0.0) {
+        *lo = v3_neg(*lo);
+        *li = v3_neg(*li);
+    }
+}
+
+vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+    if (lo.z == 0.0) return v3(0, 0, 0);
+    thin_turn(&lo, &li);
+    thin_weights w = thin_at(sc, m, hit);
+    int reflect = li.z > 0.0, refract = li.z < 0.0;
+    vec3 lr = v3(li.x, li.y, fabs(li.z));
+    vec3 h = v3_normalize(v3_add(lo, lr));
+    double co = lo.z, ci = fabs(li.z);
+    vec3 value = v3(0, 0, 0);
+    if (w.spec_trans > 0.0) {
+        double F = tr_fresnel_signed(v3_dot(lo, h), w.eta);
+        if (reflect && compatible(h, lo, li, 1)) {
+            tr_microfacet d = thin_distribution(&w, w.roughness);
+            double DG = tr_mf_d(d, h) * tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
+            double r0 = (w.eta - 1.0) / (w.eta + 1.0);
+            vec3 tint = tint_color(w.base), Ft;
+            double lh = v3_dot(lo, h);
+            Ft.x = F + (schlick(tint.x * r0 * r0, lh, w.eta) - F) * w.spec_tint;
+            Ft.y = F + (schlick(tint.y * r0 * r0, lh, w.eta) - F) * w.spec_tint;
+            Ft.z = F + (schlick(tint.z * r0 * r0, lh, w.eta) - F) * w.spec_tint;
+            if (!(w.spec_tint > 0.0)) Ft = v3(F, F, F);
+            value = v3_add(value, v3_scale(Ft, w.spec_trans * DG / (4.0 * co)));
+        }
+        if (refract && compatible(h, lo, li, 0)) {
+            tr_microfacet d = thin_distribution(&w, (0.65 * w.eta - 0.35) * w.roughness);
+            double DG = tr_mf_d(d, h) * tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
+            value = v3_add(value, v3_scale(w.base, w.spec_trans * (1.0 - F) * DG / (4.0 * co)));
+        }
+    }
+    if (reflect && w.spec_trans < 1.0 && w.diff_trans < 1.0) {
+        double Fo = schlick_weight(ci), Fi = schlick_weight(co);
+        double f = (1.0 - 0.5 * Fi) * (1.0 - 0.5 * Fo);
+        double cd = v3_dot(h, li), Rr = 2.0 * w.roughness * cd * cd;
+        f += Rr * (Fo + Fi + Fo * Fi * (Rr - 1.0));
+        if (w.flatness > 0.0) {
+            double fss90 = 0.5 * Rr;
+            double fss = (1.0 + (fss90 - 1.0) * Fo) * (1.0 + (fss90 - 1.0) * Fi);
+            double f_ss = 1.25 * (fss * (1.0 / (ci + co) - 0.5) + 0.5);
+            f += (f_ss - f) * w.flatness;
+        }
+        double k = (1.0 - w.spec_trans) * (1.0 - w.diff_trans);
+        value = v3_add(value, v3_scale(w.base, k * ci * TR_INV_PI * f));
+        if (w.sheen > 0.0) {
+            vec3 tint = tint_color(w.base);
+            vec3 cs = v3_add(v3(1, 1, 1), v3_scale(v3_sub(tint, v3(1, 1, 1)), w.sheen_tint));
+            value = v3_add(value, v3_scale(cs, w.sheen * k * schlick_weight(fabs(cd)) * ci));
+        }
+    }
+    if (refract && w.spec_trans < 1.0 && w.diff_trans > 0.0)
+        value = v3_add(value, v3_scale(w.base, (1.0 - w.spec_trans) * w.diff_trans * TR_INV_PI * ci));
+    return value;
+}
+
+double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+    if (lo.z == 0.0) return 0.0;
+    thin_turn(&lo, &li);
+    thin_weights w = thin_at(sc, m, hit);
+    double p[4];
+    thin_odds(&w, p);
+    int reflect = li.z > 0.0, refract = li.z < 0.0;
+    double pdf = 0.0;
+    if (w.spec_trans > 0.0) {
+        vec3 lr = v3(li.x, li.y, fabs(li.z));
+        vec3 h = v3_normalize(v3_add(lo, lr));
+        double dwh = fabs(1.0 / (4.0 * v3_dot(lr, h)));
+        if (reflect && compatible(h, lo, li, 1))
+            pdf += p[0] * tr_mf_d(thin_distribution(&w, w.roughness), h) * h.z * dwh;
+        if (refract && compatible(h, lo, li, 0))
+            pdf += p[1] * tr_mf_d(thin_distribution(&w, (0.65 * w.eta - 0.35) * w.roughness), h) * h.z * dwh;
+    }
+    if (reflect) pdf += p[2] * li.z * TR_INV_PI;
+    if (refract) pdf += p[3] * -li.z * TR_INV_PI;
+    return pdf;
+}
+
+int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
+                              double u1, double u2, vec3 *li) {
+    if (lo.z == 0.0) return 0;
+    double s = lo.z < 0.0 ? -1.0 : 1.0;
+    lo = v3_scale(lo, s);
+    thin_weights w = thin_at(sc, m, hit);
+    double p[4];
+    thin_odds(&w, p);
+    vec3 d;
+    if (u0 < p[0] + p[1]) {
+        int transmit = u0 >= p[0];
+        vec3 h = tr_mf_sample(thin_distribution(&w, transmit ? (0.65 * w.eta - 0.35) * w.roughness : w.roughness), u1, u2);
+        d = v3_sub(v3_scale(h, 2.0 * v3_dot(lo, h)), lo);
+        if (transmit) d.z = -d.z;
+        if (transmit ? !(d.z < 0.0) : !(d.z > 0.0)) return 0;
+        if (!compatible(h, lo, d, !transmit)) return 0;
+    } else {
+        double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
+        d = v3(r * cos(phi), r * sin(phi), sqrt(fmax(0.0, 1.0 - u1)));
+        if (u0 >= p[0] + p[1] + p[2]) d.z = -d.z;
+        if (d.z == 0.0) return 0;
+    }
+    *li = v3_scale(d, s);
+    return 1;
+}
