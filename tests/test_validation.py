@@ -175,3 +175,53 @@ def test_converter_inverts_the_importers_conventions(tmp_path):
     assert theirs.mean() > 0.1
     assert z_test(ours, var_ours, theirs, var_theirs, 512)["passed"]
     assert not z_test(ours * 1.03, var_ours, theirs, var_theirs, 512)["passed"]
+
+
+def test_disk_cylinder_cube_and_textured_sphere_render_as_mitsuba_renders_them(tmp_path):
+    """Mitsuba's analytic disk and cylinder, its cube mesh and a textured analytic sphere, read
+    from XML: our render and, through our converter, Mitsuba's agree with Mitsuba's render of
+    the XML itself (z-tests with the seeds' spread); a disk light, a texture on every shape
+    (the uv conventions), a cylinder from p0, p1 and radius under a rotation."""
+    import mitsuba as mi
+    from tracer.scene.mitsuba_xml import load_mitsuba
+    variant()
+    tracer.write_image(str(tmp_path / "tex.png"), np.random.default_rng(5).random((6, 9, 3)).astype(np.float32))
+    tex = '<texture name="reflectance" type="bitmap"><string name="filename" value="tex.png"/></texture>'
+    xml = tmp_path / "shapes.xml"
+    xml.write_text(f"""<scene version="3.0.0">
+  <integrator type="path"><integer name="max_depth" value="3"/></integrator>
+  <sensor type="perspective"><float name="fov" value="50"/>
+    <transform name="to_world"><lookat origin="0,-6,3" target="0,0,0.4" up="0,0,1"/></transform>
+    <sampler type="independent"><integer name="sample_count" value="8"/></sampler>
+    <film type="hdrfilm"><integer name="width" value="48"/><integer name="height" value="36"/>
+      <rfilter type="box"/></film>
+  </sensor>
+  <emitter type="constant"><rgb name="radiance" value="0.2"/></emitter>
+  <shape type="disk"><transform name="to_world"><scale x="3" y="2.5"/></transform>
+    <bsdf type="diffuse">{tex}</bsdf></shape>
+  <shape type="cylinder"><point name="p0" x="0" y="0" z="0"/><point name="p1" x="0.3" y="0" z="1.2"/>
+    <float name="radius" value="0.45"/>
+    <transform name="to_world"><rotate z="1" angle="35"/><translate x="-1.3"/></transform>
+    <bsdf type="twosided"><bsdf type="diffuse">{tex}</bsdf></bsdf></shape>
+  <shape type="cube"><transform name="to_world"><scale value="0.4"/><rotate z="1" angle="25"/>
+    <translate x="1.2" z="0.4"/></transform>
+    <bsdf type="diffuse">{tex}</bsdf></shape>
+  <shape type="sphere"><point name="center" x="0.1" y="0.6" z="0.5"/><float name="radius" value="0.5"/>
+    <bsdf type="diffuse">{tex}</bsdf></shape>
+  <shape type="disk"><transform name="to_world"><scale value="0.6"/><rotate x="1" angle="180"/>
+    <translate z="2.8"/></transform>
+    <emitter type="area"><rgb name="radiance" value="6"/></emitter></shape>
+</scene>
+""")
+    scene = load_mitsuba(str(xml))
+    assert [o.shape.type for o in scene.objects] == ["disk", "cylinder", "mesh", "sphere", "disk"]
+    spp, runs = 64, 8
+    imgs = [np.array(mi.render(mi.load_file(str(xml)), seed=s, spp=spp), np.float64)[..., :3] for s in range(runs)]
+    theirs, var_theirs = np.mean(imgs, 0), np.var(imgs, 0, ddof=1) / runs
+    assert theirs.mean() > 0.05
+    r = tracer.render(scene, width=48, height=36, spp=spp * runs, sampler="independent", seed=3)
+    assert z_test(r.image.astype(float), r.variance_of_mean, theirs, var_theirs, spp * runs)["passed"]
+    assert not z_test(r.image * 1.03, r.variance_of_mean, theirs, var_theirs, spp * runs)["passed"]
+    d = to_mitsuba(scene, spp=spp)
+    trip = [np.array(mi.render(mi.load_dict(d), seed=s, spp=spp), np.float64)[..., :3] for s in range(runs)]
+    assert z_test(np.mean(trip, 0), np.var(trip, 0, ddof=1) / runs, theirs, var_theirs, spp * runs)["passed"]

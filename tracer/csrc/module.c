@@ -617,11 +617,12 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         o->radiance = row3(r + 42);
         o->emit_texture = (int32_t)r[45] - 1;
         if (!err && o->emit_texture >= 0) err = check_index(r[45] - 1, s->n_textures, "emitter texture", i);
-        if (!err && !v3_is_zero(o->radiance) && o->type != TR_SHAPE_SPHERE && o->type != TR_SHAPE_MESH) {
-            PyErr_Format(PyExc_ValueError, "object %d: only spheres and meshes can be area emitters", i);
+        if (!err && !v3_is_zero(o->radiance) && o->type != TR_SHAPE_SPHERE && o->type != TR_SHAPE_MESH &&
+            o->type != TR_SHAPE_DISK) {
+            PyErr_Format(PyExc_ValueError, "object %d: only spheres, disks and meshes can be area emitters", i);
             err = -1;
         }
-        if (!err && (o->type < TR_SHAPE_PLANE || o->type > TR_SHAPE_HEIGHTFIELD)) {
+        if (!err && (o->type < TR_SHAPE_PLANE || o->type > TR_SHAPE_CYLINDER)) {
             PyErr_Format(PyExc_ValueError, "object %d: unknown shape type %d", i, o->type);
             err = -1;
         }

@@ -18,7 +18,9 @@ typedef enum {
     TR_SHAPE_SPHERE = 1,
     TR_SHAPE_MESH = 2,
     TR_SHAPE_SDF = 3,
-    TR_SHAPE_HEIGHTFIELD = 4
+    TR_SHAPE_HEIGHTFIELD = 4,
+    TR_SHAPE_DISK = 5,
+    TR_SHAPE_CYLINDER = 6
 } tr_shape_type;
 
 typedef struct {
@@ -50,7 +52,7 @@ typedef struct {
     vec3 normal;
     double d;
     vec3 tangent, bitangent; /* texture axes of the plane; origin = -d n */
-    /* meshes, SDFs, height fields: object -> world and its inverse */
+    /* meshes, SDFs, height fields, disks, cylinders: object -> world and its inverse */
     tr_xform to_world, to_object;
     float bounds[6]; /* world bounds (min xyz, max xyz); planes and some SDFs are unbounded */
     vec3 radiance;   /* area emitter on this shape (W/m^2/sr, one-sided, along the normal); 0: none */

@@ -21,6 +21,8 @@ static inline int object_intersect(const tr_scene *s, const tr_object *obj, cons
         case TR_SHAPE_MESH: return tr_mesh_intersect(&s->meshes[obj->mesh], obj, ray, hit, any_hit);
         case TR_SHAPE_SDF:
         case TR_SHAPE_HEIGHTFIELD: return tr_implicit_intersect(s, obj, ray, hit);
+        case TR_SHAPE_DISK:
+        case TR_SHAPE_CYLINDER: return tr_quadric_intersect(obj, ray, hit);
         default: return 0;
     }
 }
@@ -33,6 +35,8 @@ static inline void object_surface(const tr_scene *s, const tr_object *obj, const
         case TR_SHAPE_MESH: tr_mesh_surface(&s->meshes[obj->mesh], obj, ray, hit); break;
         case TR_SHAPE_SDF:
         case TR_SHAPE_HEIGHTFIELD: tr_implicit_surface(s, obj, ray, hit); break;
+        case TR_SHAPE_DISK:
+        case TR_SHAPE_CYLINDER: tr_quadric_surface(obj, ray, hit); break;
         default: break;
     }
 }
@@ -146,6 +150,8 @@ tr_status tr_scene_commit(tr_scene *s) {
             case TR_SHAPE_PLANE: s->unbounded[s->n_unbounded++] = i; continue;
             case TR_SHAPE_SPHERE: tr_sphere_bounds(o, o->bounds); break;
             case TR_SHAPE_MESH: tr_mesh_bounds(&s->meshes[o->mesh], o, o->bounds); break;
+            case TR_SHAPE_DISK:
+            case TR_SHAPE_CYLINDER: tr_quadric_bounds(o, o->bounds); break;
             case TR_SHAPE_SDF:
             case TR_SHAPE_HEIGHTFIELD:
                 if (!tr_implicit_bounds(s, o, o->bounds)) {

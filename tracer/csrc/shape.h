@@ -47,6 +47,11 @@ void tr_implicit_surface(const tr_scene *s, const tr_object *obj, const tr_ray *
 /* 1 if bounded (bounds filled), 0 if unbounded */
 int tr_implicit_bounds(const tr_scene *s, const tr_object *obj, float bounds[6]);
 
+/* Mitsuba's disk and cylinder (quadric.c), placed by a transform. */
+int tr_quadric_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
+void tr_quadric_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
+void tr_quadric_bounds(const tr_object *obj, float bounds[6]);
+
 /* Scene queries (shape.c). */
 int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit);  /* closest hit, surface filled */
 int tr_occluded(const tr_scene *s, const tr_ray *ray);          /* any hit in (tmin, tmax) */

@@ -393,8 +393,12 @@ def check_scene(scene: T.Scene, file: str = "") -> None:
                 raise ctx.err(_join(p, "transform"), "spheres accept only rotation, uniform scale and translation")
         if isinstance(o.shape, T.Mesh) and o.shape.data is None:
             raise ctx.err(_join(p, "shape"), "mesh has neither a loaded file nor data")
-        if o.emitter is not None and not isinstance(o.shape, (T.Sphere, T.Mesh)):
-            raise ctx.err(_join(p, "emitter"), f"only spheres and meshes can be area emitters, not {o.shape.type}")
+        if o.emitter is not None and not isinstance(o.shape, (T.Sphere, T.Mesh, T.Disk)):
+            raise ctx.err(_join(p, "emitter"), f"only spheres, disks and meshes can be area emitters, not "
+                                               f"{o.shape.type}")
+        if o.emitter is not None and o.emitter.texture is not None and isinstance(o.shape, T.Sphere):
+            raise ctx.err(_join(p, "emitter.texture"), "a textured emitter must be a mesh or a disk (a sphere's "
+                                                       "emitted points carry no texture coordinates)")
 
 
 

@@ -8,8 +8,8 @@ wavelength lists, converted to RGB as Mitsuba's RGB modes do).  Plugins: sensor 
 measured along the diagonal) and `orthographic`; film `hdrfilm` (width, height, rfilter box or
 gaussian, Mitsuba's default); sampler sample_count; integrators `path` (max_depth, rr_depth),
 `direct` (as path with max_depth 2: the same expectation), `moment` (its nested integrator);
-shapes `obj` (read as Mitsuba reads it), `ply`, `sphere`, `rectangle`, `shapegroup` +
-`instance`; BSDFs `diffuse`, `conductor` (eta/k), `roughconductor`, `dielectric`,
+shapes `obj` (read as Mitsuba reads it), `ply`, `sphere`, `rectangle`, `disk`, `cylinder`, `cube`,
+`shapegroup` + `instance`; BSDFs `diffuse`, `conductor` (eta/k), `roughconductor`, `dielectric`,
 `roughdielectric`, `plastic`, `roughplastic` (ggx or beckmann), `principled`, `principledthin`, `twosided`,
 `mask`, with
 Mitsuba's named IORs; textures `bitmap` (filter_type, wrap_mode, raw, to_uv as scale and
@@ -530,6 +530,39 @@ def _rough(ctx: _Ctx, p) -> dict:
     return {"alpha": alpha, "distribution": dist}
 
 
+def _coordinate_system(n: np.ndarray) -> tuple:
+    """Mitsuba's coordinate_system (Duff et al. 2017): s, t, n, a right-handed frame."""
+    sign = math.copysign(1.0, n[2])
+    a = -1.0 / (sign + n[2])
+    b = n[0] * n[1] * a
+    s = np.array([1.0 + sign * n[0] * n[0] * a, sign * b, -sign * n[0]])
+    t = np.array([b, sign + n[1] * n[1] * a, -n[1]])
+    return s, t, n
+
+
+def _cube(M: np.ndarray) -> T.TriangleMesh:
+    """Mitsuba's cube: the six faces of [-1, 1]^3, each four vertices of its own with the
+    face's normal and uv (0, 1), (1, 1), (1, 0), (0, 0) in Mitsuba's order (our v = 1 - that),
+    two triangles (0, 1, 2), (3, 0, 2) a face; to_world is baked into the vertices (normals by
+    its inverse transpose), as Mitsuba does."""
+    # per face: its normal, then its four corners in Mitsuba's order
+    faces = [((0, -1, 0), ((1, -1, -1), (1, -1, 1), (-1, -1, 1), (-1, -1, -1))),
+             ((0, 1, 0), ((1, 1, -1), (-1, 1, -1), (-1, 1, 1), (1, 1, 1))),
+             ((1, 0, 0), ((1, -1, -1), (1, 1, -1), (1, 1, 1), (1, -1, 1))),
+             ((0, 0, 1), ((1, -1, 1), (1, 1, 1), (-1, 1, 1), (-1, -1, 1))),
+             ((-1, 0, 0), ((-1, -1, 1), (-1, 1, 1), (-1, 1, -1), (-1, -1, -1))),
+             ((0, 0, -1), ((1, 1, -1), (1, -1, -1), (-1, -1, -1), (-1, 1, -1)))]
+    P = np.array([c for _, cs in faces for c in cs], float)
+    N = np.array([n for n, cs in faces for _ in cs], float)
+    uv = np.tile(np.array([(0, 1), (1, 1), (1, 0), (0, 0)], float), (6, 1))
+    F = np.array([(4 * f + a, 4 * f + b, 4 * f + c) for f in range(6) for a, b, c in ((0, 1, 2), (3, 0, 2))])
+    P = P @ M[:3, :3].T + M[:3, 3]
+    N = N @ np.linalg.inv(M[:3, :3])
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    return T.TriangleMesh(positions=P.astype(np.float32), faces=F.astype(np.uint32), normals=N.astype(np.float32),
+                          uvs=np.stack([uv[:, 0], 1.0 - uv[:, 1]], 1).astype(np.float32))
+
+
 def vertex_normals(P: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Mitsuba's normals for a mesh without them: face normals weighted by the face's angle
     at the vertex (Thürmer and Wüthrich), summed and normalised."""
@@ -847,6 +880,37 @@ def _shape(ctx: _Ctx, p) -> T.Object:
         wc = (M @ np.array([*c, 1.0]))[:3]
         s = float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
         return T.Object(shape=T.Sphere(center=tuple(wc), radius=r * s), material=material, emitter=emitter)
+    if p.get("flip_normals", False) and typ in ("rectangle", "disk", "cylinder", "cube", "sphere", "obj", "ply"):
+        raise ctx.err(p["_el"], f"{typ}: flip_normals is not supported yet")
+    if typ == "disk":
+        A = M[:3, :3]
+        g = A.T @ A
+        if abs(g[0, 1]) > 1e-6 * max(g[0, 0], g[1, 1]) or abs(g[0, 2]) > 1e-6 * g[0, 0] or abs(g[1, 2]) > 1e-6 * g[1, 1]:
+            raise ctx.err(p["_el"], "disk: a to_world with shear (Mitsuba refuses it)")
+        return T.Object(shape=T.Disk(radius=1.0), material=material, emitter=emitter, transform=tuple(M.ravel()))
+    if typ == "cylinder":
+        # Mitsuba: to_world . translate(p0) . frame(p1 - p0) . scale(radius, radius, |p1 - p0|), of which it
+        # keeps the rotation, the translation and the scales along the local axes
+        p0 = np.array(p.get("p0", (0.0, 0.0, 0.0)), float)
+        p1 = np.array(p.get("p1", (0.0, 0.0, 1.0)), float)
+        r = float(p.get("radius", 1.0))
+        d = p1 - p0
+        length = float(np.linalg.norm(d))
+        if not (length > 0.0 and r > 0.0):
+            raise ctx.err(p["_el"], "cylinder: p0 and p1 must differ and the radius be positive")
+        F = np.eye(4)
+        F[:3, :3] = np.column_stack(_coordinate_system(d / length))
+        F[:3, 3] = p0
+        W = M @ F @ np.diag([r, r, length, 1.0])
+        g = W[:3, :3].T @ W[:3, :3]
+        off = g - np.diag(np.diag(g))
+        if np.abs(off).max() > 1e-6 * g.max() or abs(g[0, 0] - g[1, 1]) > 1e-6 * g.max():
+            raise ctx.err(p["_el"], "cylinder: a to_world with shear or unequal x and y scales (Mitsuba drops "
+                                    "them with a warning)")
+        return T.Object(shape=T.Cylinder(radius=1.0, height=1.0), material=material, emitter=emitter,
+                        transform=tuple(W.ravel()))
+    if typ == "cube":
+        return T.Object(shape=T.Mesh(data=_cube(M), smooth=True), material=material, emitter=emitter)
     if typ == "rectangle":
         # Mitsuba's uv = ((x + 1) / 2, (y + 1) / 2), stored as ours (u, 1 - v)
         quad = T.TriangleMesh(positions=np.array([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)], np.float32),

@@ -14,7 +14,7 @@ from . import types as T
 
 K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 46, 52, 14, 24, 18, 19
 
-SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4}
+SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4, "disk": 5, "cylinder": 6}
 K_HEIGHTFIELD = 26
 HF_SOURCE = {"grid": 0, "fbm": 1, "sines": 2}
 HF_METHOD = {"fixed": 0, "adaptive": 1, "safe": 2}
@@ -244,8 +244,8 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[42:45] = o.emitter.radiance
             if o.emitter.texture is not None:
                 if isinstance(shape, T.Sphere):
-                    raise ValueError(f"objects[{i}]: a textured emitter must be a mesh (spheres have no texture "
-                                     "coordinates for it)")
+                    raise ValueError(f"objects[{i}]: a textured emitter must be a mesh or a disk (a sphere's "
+                                     "emitted points carry no texture coordinates)")
                 row[45] = texture(o.emitter.texture) + 1
         if isinstance(shape, T.Sphere):
             c = M @ np.array([*shape.center, 1.0])
@@ -269,6 +269,16 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[3] = (1 if shape.smooth else 0) | (2 if shape.intersection == "moller_trumbore" else 0)
             row[18:30] = M[:3].ravel()
             row[30:42] = np.linalg.inv(M)[:3].ravel()
+        elif isinstance(shape, (T.Disk, T.Cylinder)):
+            if o.emitter is not None and isinstance(shape, T.Cylinder):
+                raise ValueError(f"objects[{i}]: a cylinder cannot be an area emitter yet (spheres, disks and "
+                                 "meshes can)")
+            h = shape.height if isinstance(shape, T.Cylinder) else 1.0
+            W = M @ np.diag([shape.radius, shape.radius, h, 1.0])      # the unit shape placed
+            if not abs(np.linalg.det(W[:3, :3])) > 0.0:
+                raise ValueError(f"objects[{i}].transform: singular (the {shape.type} would be flat)")
+            row[18:30] = W[:3].ravel()
+            row[30:42] = np.linalg.inv(W)[:3].ravel()
         elif isinstance(shape, T.Sdf):
             from .sdf_program import pack_sdf
             row[2] = len(sdfs)

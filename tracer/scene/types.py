@@ -729,7 +729,27 @@ class Heightfield:
                                        metadata={"doc": "API only: (ny, nx) heights in [0, 1]", "api_only": True})
 
 
-Shape = Union[Sphere, Plane, Mesh, Sdf, Heightfield]
+@dataclass
+class Disk:
+    """A flat disk (Mitsuba's `disk`): radius r about the origin of the object's frame, in its
+    z = 0 plane, normal +z; uv = (distance from the centre / r, angle / 2 pi) as Mitsuba's
+    (our v is 1 - that).  Placed by the object's transform (an ellipse under a non-uniform
+    scale).  Can be an area emitter."""
+    type: Literal["disk"] = param("disk", "shape kind")
+    radius: float = param(1.0, "radius", unit="m", gt=0.0)
+
+
+@dataclass
+class Cylinder:
+    """An open tube (Mitsuba's `cylinder`, no caps) of radius r about the object's z axis
+    from z = 0 to z = height, normals outward; uv = (angle / 2 pi, z / height) as Mitsuba's
+    (our v is 1 - that).  Placed by the object's transform."""
+    type: Literal["cylinder"] = param("cylinder", "shape kind")
+    radius: float = param(1.0, "radius", unit="m", gt=0.0)
+    height: float = param(1.0, "length along z", unit="m", gt=0.0)
+
+
+Shape = Union[Sphere, Plane, Mesh, Sdf, Heightfield, Disk, Cylinder]
 
 
 @dataclass

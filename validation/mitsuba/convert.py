@@ -2,8 +2,8 @@
 
 No hidden defaults: box pixel filter, float32 RGB film, independent sampler, the fov and
 its axis explicit, twosided wrappers where our materials are two-sided, explicit IORs.
-Supported: perspective and orthographic cameras; box and Gaussian pixel filters; spheres and
-triangle meshes (written as PLY with their uvs and mesh attributes, one file per shared mesh),
+Supported: perspective and orthographic cameras; box and Gaussian pixel filters; spheres, disks,
+cylinders and triangle meshes (written as PLY with their uvs and mesh attributes, one file per shared mesh),
 area emitters on them (constant or textured radiance); diffuse, plastic, roughplastic,
 conductor, roughconductor (isotropic, anisotropic or textured roughness), dielectric,
 roughdielectric (GGX or Beckmann), principled, principledthin, blendbsdf, mask, normalmap, bumpmap; image, checker and
@@ -287,6 +287,10 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
             c = (M @ np.array([*o.shape.center, 1.0]))[:3]
             r = o.shape.radius * float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
             sh = {"type": "sphere", "center": list(map(float, c)), "radius": float(r), "bsdf": bsdf}
+        elif isinstance(o.shape, (T.Disk, T.Cylinder)):
+            h = o.shape.height if isinstance(o.shape, T.Cylinder) else 1.0
+            W = M @ np.diag([o.shape.radius, o.shape.radius, h, 1.0])
+            sh = {"type": o.shape.type, "to_world": mi.ScalarTransform4f(W.tolist()), "bsdf": bsdf}
         elif isinstance(o.shape, T.Mesh):
             data = o.shape.data
             key = (id(data), bool(o.shape.smooth))
@@ -301,7 +305,8 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
                   "face_normals": not (o.shape.smooth and data.normals is not None),
                   "to_world": mi.ScalarTransform4f(M.tolist()), "bsdf": bsdf}
         else:
-            raise NotConvertible(f"{p}.shape: {o.shape.type} shapes are not converted (spheres and meshes are)")
+            raise NotConvertible(f"{p}.shape: {o.shape.type} shapes are not converted (spheres, disks, cylinders "
+                                 "and meshes are)")
         if o.emitter is not None:
             e = o.emitter
             sh["emitter"] = {"type": "area", "radiance": rgb(e.radiance) if e.texture is None

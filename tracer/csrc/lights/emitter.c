@@ -40,6 +40,15 @@ static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, d
         *p = v3_madd(o->center, *n, o->radius);
         return;
     }
+    if (o->type == TR_SHAPE_DISK) {
+        /* uniform on the unit disk, then placed: an affine map keeps the density uniform */
+        double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
+        *p = xf_point(&o->to_world, v3(r * cos(phi), r * sin(phi), 0.0));
+        *n = v3_normalize(xf_normal_by_inverse(&o->to_object, v3(0, 0, 1)));
+        *tu = r;
+        *tv = 1.0 - phi * (0.5 * TR_INV_PI);
+        return;
+    }
     /* mesh: a triangle by area, then a uniform point in it */
     const tr_mesh *m = &s->meshes[o->mesh];
     double target = u0 * e->area;
@@ -169,6 +178,9 @@ tr_status tr_emitters_commit(tr_scene *s) {
         e->object = i;
         if (o->type == TR_SHAPE_SPHERE) {
             e->area = 4.0 * TR_PI * o->radius * o->radius;
+        } else if (o->type == TR_SHAPE_DISK) {
+            /* pi |M e_x x M e_y|: the placed disk (an ellipse under a non-uniform scale) */
+            e->area = TR_PI * v3_length(v3_cross(xf_vector(&o->to_world, v3(1, 0, 0)), xf_vector(&o->to_world, v3(0, 1, 0))));
         } else if (o->type == TR_SHAPE_MESH) {
             const tr_mesh *m = &s->meshes[o->mesh];
             e->n = m->n_faces;
@@ -186,7 +198,7 @@ tr_status tr_emitters_commit(tr_scene *s) {
             }
             e->area = acc;
         } else {
-            return TR_ERR_INVALID; /* the loader only allows spheres and meshes to emit */
+            return TR_ERR_INVALID; /* the loader only lets spheres, disks and meshes emit */
         }
         if (!(e->area > 0.0)) return TR_ERR_INVALID;
         o->emitter = s->n_emitters++;

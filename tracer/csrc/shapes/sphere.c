@@ -9,7 +9,8 @@
  *   - the roots t0 = c0 / q, t1 = q / a with q = -(b' + sign(b') sqrt(disc)),
  *     which do not cancel when one root is near zero, and c0 = (|f|-r)(|f|+r).
  * A ray starting inside the sphere hits the far root.  The normal is
- * (P - c) / r; the hit point is re-projected onto the sphere.
+ * (P - c) / r; the hit point is re-projected onto the sphere.  uv and dp/du, dp/dv are
+ * Mitsuba's (in our v = 1 - v convention).
  */
 #include "../shape.h"
 
@@ -59,9 +60,16 @@ void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     hit->p = v3_madd(obj->center, n, obj->radius);
     hit->err = 1e-15 * (v3_max_abs(obj->center) + obj->radius); /* after re-projection */
     hit->ng = hit->ns = n;
-    /* longitude/latitude parameterisation about +Z */
-    hit->u = atan2(n.y, n.x) * (0.5 * TR_INV_PI) + 0.5;
+    /* Mitsuba's longitude/latitude parameterisation about +Z: u = phi / 2 pi with phi =
+     * atan2(y, x) in [0, 2 pi), v = theta / pi (ours 1 - that), dp/du = 2 pi (-y, x, 0) */
+    double phi = atan2(n.y, n.x);
+    if (phi < 0.0) phi += 2.0 * TR_PI;
+    hit->u = phi * (0.5 * TR_INV_PI);
     hit->v = 1.0 - acos(tr_clamp(n.z, -1.0, 1.0)) * TR_INV_PI;
+    hit->dpdu = v3(-2.0 * TR_PI * obj->radius * n.y, 2.0 * TR_PI * obj->radius * n.x, 0.0);
+    /* d p / d v for our v = 1 - theta / pi: -pi r (cos theta cos phi, cos theta sin phi, -sin theta) */
+    double st = sqrt(fmax(0.0, 1.0 - n.z * n.z)), cp = st > 0.0 ? n.x / st : 1.0, sp = st > 0.0 ? n.y / st : 0.0;
+    hit->dpdv = v3_scale(v3(n.z * cp, n.z * sp, -st), -TR_PI * obj->radius);
 }
 
 void tr_sphere_bounds(const tr_object *obj, float bounds[6]) {
