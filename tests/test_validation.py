@@ -225,3 +225,68 @@ def test_disk_cylinder_cube_and_textured_sphere_render_as_mitsuba_renders_them(t
     d = to_mitsuba(scene, spp=spp)
     trip = [np.array(mi.render(mi.load_dict(d), seed=s, spp=spp), np.float64)[..., :3] for s in range(runs)]
     assert z_test(np.mean(trip, 0), np.var(trip, 0, ddof=1) / runs, theirs, var_theirs, spp * runs)["passed"]
+
+
+def _write_serialized(path, meshes):
+    """A .serialized file of version 4 (Mitsuba's documented layout): meshes are
+    (positions, faces, uvs or None), single precision, then the end-of-file dictionary."""
+    import struct
+    import zlib
+    out, offsets = b"", []
+    for k, (P, F, UV) in enumerate(meshes):
+        offsets.append(len(out))
+        body = struct.pack("<I", 0x1000 | (0x2 if UV is not None else 0)) + f"mesh{k}".encode() + b"\0"
+        body += struct.pack("<QQ", len(P), len(F)) + np.asarray(P, "<f4").tobytes()
+        body += b"" if UV is None else np.asarray(UV, "<f4").tobytes()
+        body += np.asarray(F, "<u4").tobytes()
+        out += struct.pack("<HH", 0x041C, 4) + zlib.compress(body)
+    out += b"".join(struct.pack("<Q", o) for o in offsets) + struct.pack("<I", len(meshes))
+    path.write_bytes(out)
+
+
+def test_serialized_meshes_read_as_mitsuba_reads_them(tmp_path):
+    """The second mesh of a .serialized file (shape_index), its uv as written and its vertex
+    normals computed as Mitsuba computes them: our render agrees with Mitsuba's of the XML."""
+    import mitsuba as mi
+    from tracer.scene import SceneError
+    from tracer.scene.mitsuba_xml import load_mitsuba
+    variant()
+    # a coarse sphere (vertex normals matter) with a uv of its own
+    th, ph = np.meshgrid(np.linspace(0.2, np.pi - 0.2, 7), np.linspace(0, 2 * np.pi, 9)[:-1], indexing="ij")
+    P = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], -1).reshape(-1, 3)
+    UV = np.stack([ph / (2 * np.pi), th / np.pi], -1).reshape(-1, 2)
+    F = []
+    for i in range(6):
+        for j in range(8):
+            a, b, c, d = i * 8 + j, i * 8 + (j + 1) % 8, (i + 1) * 8 + j, (i + 1) * 8 + (j + 1) % 8
+            F += [(a, c, b), (b, c, d)]
+    quad = (np.array([(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)]), np.array([(0, 1, 2), (0, 2, 3)]), None)
+    _write_serialized(tmp_path / "m.serialized", [quad, (P, np.array(F), UV)])
+    tracer.write_image(str(tmp_path / "tex.png"), np.random.default_rng(7).random((5, 8, 3)).astype(np.float32))
+    xml = tmp_path / "s.xml"
+    xml.write_text("""<scene version="3.0.0">
+  <integrator type="path"><integer name="max_depth" value="2"/></integrator>
+  <sensor type="perspective"><float name="fov" value="40"/>
+    <transform name="to_world"><lookat origin="0,-4,1.5" target="0,0,0" up="0,0,1"/></transform>
+    <sampler type="independent"><integer name="sample_count" value="8"/></sampler>
+    <film type="hdrfilm"><integer name="width" value="40"/><integer name="height" value="30"/><rfilter type="box"/></film>
+  </sensor>
+  <emitter type="point"><point name="position" x="2" y="-3" z="3"/><rgb name="intensity" value="30"/></emitter>
+  <emitter type="constant"><rgb name="radiance" value="0.1"/></emitter>
+  <shape type="serialized"><string name="filename" value="m.serialized"/><integer name="shape_index" value="1"/>
+    <bsdf type="diffuse"><texture name="reflectance" type="bitmap"><string name="filename" value="tex.png"/>
+      <string name="filter_type" value="nearest"/></texture></bsdf></shape>
+</scene>
+""")
+    scene = load_mitsuba(str(xml))
+    assert len(scene.objects[0].shape.data.faces) == len(F) and scene.objects[0].shape.data.normals is not None
+    spp, runs = 64, 8
+    imgs = [np.array(mi.render(mi.load_file(str(xml)), seed=s, spp=spp), np.float64)[..., :3] for s in range(runs)]
+    theirs, var_theirs = np.mean(imgs, 0), np.var(imgs, 0, ddof=1) / runs
+    r = tracer.render(scene, width=40, height=30, spp=spp * runs, sampler="independent", seed=3)
+    assert theirs.mean() > 0.05
+    assert z_test(r.image.astype(float), r.variance_of_mean, theirs, var_theirs, spp * runs)["passed"]
+    # damaged files: a clear error naming the file and the line
+    (tmp_path / "m.serialized").write_bytes((tmp_path / "m.serialized").read_bytes()[:40])
+    with pytest.raises(SceneError, match=r"s.xml: line 10: m.serialized: .*(damaged|ends early|out of range)"):
+        load_mitsuba(str(xml))

@@ -8,7 +8,7 @@ wavelength lists, converted to RGB as Mitsuba's RGB modes do).  Plugins: sensor 
 measured along the diagonal) and `orthographic`; film `hdrfilm` (width, height, rfilter box or
 gaussian, Mitsuba's default); sampler sample_count; integrators `path` (max_depth, rr_depth),
 `direct` (as path with max_depth 2: the same expectation), `moment` (its nested integrator);
-shapes `obj` (read as Mitsuba reads it), `ply`, `sphere`, `rectangle`, `disk`, `cylinder`, `cube`,
+shapes `obj` (read as Mitsuba reads it), `ply`, `serialized`, `sphere`, `rectangle`, `disk`, `cylinder`, `cube`,
 `shapegroup` + `instance`; BSDFs `diffuse`, `conductor` (eta/k), `roughconductor`, `dielectric`,
 `roughdielectric`, `plastic`, `roughplastic` (ggx or beckmann), `principled`, `principledthin`, `twosided`,
 `mask`, with
@@ -862,16 +862,28 @@ def _shape(ctx: _Ctx, p) -> T.Object:
             emitter = T.AreaEmitter(radiance=(1.0, 1.0, 1.0), texture=_texture(ctx, rad))
         else:
             emitter = T.AreaEmitter(radiance=tuple(rad))
-    if typ in ("obj", "ply"):
+    if typ in ("obj", "ply", "serialized"):
+        if "filename" not in p:
+            raise ctx.err(p["_el"], f"{typ} needs a filename")
         path = ctx.resolve(p["filename"])
+        file_face_normals = False
         try:
-            mesh = _obj(path) if typ == "obj" else read_ply(path)
+            if typ == "obj":
+                mesh = _obj(path)
+            elif typ == "ply":
+                mesh = read_ply(path)
+            else:
+                from .serialized import read_serialized
+                mesh, file_face_normals = read_serialized(path, int(p.get("shape_index", 0)))
         except (OSError, PlyError, ValueError) as e:
             raise ctx.err(p["_el"], f"{p['filename']}: {e}") from None
-        if typ == "ply" and mesh.uvs is not None:
-            # Mitsuba reads a PLY's (u, v) as they are (its OBJ reader flips v); ours is (u, 1 - v)
+        if typ != "obj" and mesh.uvs is not None:
+            # Mitsuba reads PLY and serialized (u, v) as they are (its OBJ reader flips v); ours is (u, 1 - v)
             mesh.uvs = np.stack([mesh.uvs[:, 0], 1.0 - mesh.uvs[:, 1]], axis=1).astype(np.float32)
-        smooth = not p.get("face_normals", False)
+        smooth = not (p.get("face_normals", False) or file_face_normals)
+        if smooth and mesh.normals is None and len(mesh.faces):
+            # Mitsuba computes vertex normals for a mesh that has none
+            mesh.normals = vertex_normals(mesh.positions, mesh.faces.astype(np.int64))
         return T.Object(shape=T.Mesh(data=mesh, smooth=smooth), material=material, emitter=emitter,
                         transform=tuple(M.ravel()))
     if typ == "sphere":
