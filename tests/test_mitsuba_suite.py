@@ -71,12 +71,24 @@ def test_round_trip_through_our_converter_renders_the_reference_in_mitsuba(name)
 
 @needs_suite
 def test_unsupported_plugins_are_named_with_file_and_line():
-    # various_shapes: the first thing it uses that we do not have (see the suite's table)
+    # various_shapes: the first thing it uses that we do not have (see the suite's table), and
+    # the table's list of all of them
     xml = os.path.join(SUITE, "various_shapes", "test_various_shapes_path.xml")
     with pytest.raises(SceneError, match=r"test_various_shapes_path.xml: line \d+: "):
         load_mitsuba(xml)
     res = M.run_scene(xml)
     assert res["status"] == "unsupported" and "line" in res["reason"]
+    assert "shape plugin 'sdfgrid'" in res["missing"]
+    assert sum(m.startswith("file ") for m in res["missing"]) == 4
+
+
+def test_missing_lists_every_unknown_plugin_and_absent_file(tmp_path):
+    from tracer.scene.mitsuba_xml import missing
+    xml = tmp_path / "m.xml"
+    xml.write_text('<scene version="3.0.0"><shape type="hair"/><shape type="ply">'
+                   '<string name="filename" value="none.ply"/><bsdf type="diffuse"/></shape>'
+                   '<shape type="sphere"><bsdf type="hair"/></shape></scene>')
+    assert missing(str(xml)) == ["shape plugin 'hair'", "file none.ply (not in this copy)", "bsdf plugin 'hair'"]
 
 
 def test_xml_errors(tmp_path):
@@ -372,3 +384,19 @@ def test_spot_texture_matches_mitsubas_spot():
         s.render.integrator = "path"
         got = tr.render(s, width=1, height=1, spp=1, max_depth=2).image[0, 0] * np.pi
         assert np.allclose(got, want, rtol=1e-4), ((x, y), got, want)
+
+
+@needs_suite
+@pytest.mark.parametrize("name", ["bsdf_spheres/test_normalmap_identity_roughconductor_path.xml",
+                                  "bsdf_spheres/test_texturedprincipled1_path.xml",
+                                  "various_emitters/test_various_emitters_ptracer.xml",
+                                  "mesh_attributes/test_mesh_attributes_1_face_direct.xml"])
+def test_imported_scenes_save_in_our_format_and_render_the_same(tmp_path, name):
+    """Mitsuba XML -> our scene -> our JSON (meshes as PLY, in-memory images such as a
+    rawconstant normal map as EXR, every texture slot) -> the same image, bit for bit."""
+    scene = load_mitsuba(os.path.join(SUITE, name))
+    tracer.save_scene(scene, str(tmp_path / "scene.json"))
+    again = tracer.load_scene(str(tmp_path / "scene.json"))
+    a = tracer.render(scene, width=32, height=24, spp=8, seed=1).image
+    b = tracer.render(again, width=32, height=24, spp=8, seed=1).image
+    assert np.array_equal(a, b)

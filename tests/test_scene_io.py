@@ -72,7 +72,7 @@ def test_good_scene_loads(scene_dir):
     (lambda d: d["objects"][0]["shape"].__setitem__("center", [0, 0]), "objects[0].shape.center: must be a list of 3 numbers, got a list of 2"),
     (lambda d: d["objects"][0]["shape"].__setitem__("colour", 1), "objects[0].shape.colour: unknown key"),
     (lambda d: d.__setitem__("extra", 1), "extra: unknown key"),
-    (lambda d: d["objects"][0]["shape"].__setitem__("type", "cube"), "objects[0].shape.type: must be one of 'sphere', 'plane', 'mesh', 'sdf', 'heightfield', got the string 'cube'"),
+    (lambda d: d["objects"][0]["shape"].__setitem__("type", "cube"), "objects[0].shape.type: must be one of 'sphere', 'plane', 'mesh', 'sdf', 'heightfield', 'disk', 'cylinder', got the string 'cube'"),
     (lambda d: d["objects"][0].pop("shape"), "objects[0].shape: missing (required)"),
     (lambda d: d["objects"][0].__setitem__("material", "blue"), "objects[0].material: no material named 'blue'"),
     (lambda d: d["materials"]["red"].__setitem__("color", [1, -0.5, 0]), "materials.red.color[1]: colour components must be >= 0"),

@@ -61,7 +61,8 @@ def run_scene(xml: str, budget: int = 2_000_000) -> dict:
     try:
         scene = load_mitsuba(xml)
     except SceneError as e:
-        return {"scene": xml, "status": "unsupported", "reason": str(e)}
+        from tracer.scene.mitsuba_xml import missing
+        return {"scene": xml, "status": "unsupported", "reason": str(e), "missing": missing(xml)}
     ref = tracer.read_image(refs[0], "linear").astype(np.float64)
     var = tracer.read_image(refs[1], "linear").astype(np.float64)
     h, w = ref.shape[:2]
@@ -159,6 +160,7 @@ def main(argv=None) -> int:
                   f"{res['spp']} spp, {res['seconds']:.2f} s", flush=True)
         else:
             row["reason"] = res.get("reason", "")
+            row["missing"] = res.get("missing", [])
             print(f"{'-':5s} {name}: {res['status']}" + (f" ({res['reason']})" if "reason" in res else ""), flush=True)
         if not args.no_round_trip and res["status"] in ("pass", "FAIL"):
             rt = round_trip(xml)
@@ -224,6 +226,7 @@ def markdown(rows: list[dict]) -> str:
                          f"{r['fraction_passing'] * 100:.2f} % | {r['mean_ratio']:.4f} | {r['relmse']:.2e} | {r['spp']} | "
                          f"{r['seconds']:.2f} | {trip} | {why} |")
         else:
-            why = re.sub(r"^.*?\.xml: ", "", r.get("reason", "")).replace("|", "/")
+            why = ("; ".join(r["missing"]) if r.get("missing") else
+                   re.sub(r"^.*?\.xml: ", "", r.get("reason", ""))).replace("|", "/")
             lines.append(f"| {r['scene']} | not supported | | | | | | {trip} | {why} |")
     return "\n".join(lines) + "\n"

@@ -34,6 +34,42 @@ from .loader import SceneError
 from .ply import PlyError, read_ply
 
 
+# the plugins this importer reads, by tag (each is refused with its file and line otherwise)
+PLUGINS = {
+    "shape": ("obj", "ply", "serialized", "sphere", "rectangle", "disk", "cylinder", "cube", "shapegroup", "instance"),
+    "bsdf": ("twosided", "mask", "blendbsdf", "normalmap", "bumpmap", "diffuse", "conductor", "roughconductor",
+             "dielectric", "roughdielectric", "plastic", "roughplastic", "principled", "principledthin"),
+    "texture": ("bitmap", "checkerboard", "rawconstant", "mesh_attribute"),
+    "emitter": ("point", "spot", "directional", "constant", "envmap", "area", "projector"),
+    "sensor": ("perspective", "orthographic"),
+    "integrator": ("path", "ptracer", "direct", "moment"),
+    "film": ("hdrfilm",), "rfilter": ("box", "gaussian"), "sampler": ("independent",),
+}
+
+
+def missing(file: str) -> list[str]:
+    """Everything a Mitsuba scene uses that this importer cannot give it, found without
+    loading it: plugins not in PLUGINS and files that do not exist (relative to the scene or
+    its <path> entries), each once, in document order.  (load_mitsuba stops at the first.)"""
+    try:
+        root = ET.parse(file).getroot()
+    except (OSError, ET.ParseError) as e:
+        return [f"cannot read {file}: {e}"]
+    base = os.path.dirname(os.path.abspath(file))
+    dirs = [base] + [os.path.join(base, el.get("value", "")) for el in root.iter("path")]
+    out: list[str] = []
+    for el in root.iter():
+        if el.tag in PLUGINS and el.get("type") and el.get("type") not in PLUGINS[el.tag] \
+                and not el.get("type", "").startswith("$"):
+            out.append(f"{el.tag} plugin {el.get('type')!r}")
+        if el.tag == "string" and el.get("name") == "filename":
+            v = el.get("value", "")
+            if "$" not in v and not any(os.path.exists(os.path.join(d, v)) for d in dirs):
+                out.append(f"file {v} (not in this copy)")
+    seen: set = set()
+    return [m for m in out if not (m in seen or seen.add(m))]
+
+
 LINES: dict[int, int] = {}
 _KEEP: list = []
 

@@ -46,8 +46,8 @@ def _object(obj: Any) -> dict:
     return out
 
 
-def scene_to_dict(scene: T.Scene, *, for_validation: bool = False,
-                  mesh_files: dict[int, str] | None = None, image_files: dict[int, str] | None = None) -> dict:
+def scene_to_dict(scene: T.Scene, *, for_validation: bool = False, mesh_files: dict[int, str] | None = None,
+                  image_files: dict[int, str] | None = None, linear: set[int] | None = None) -> dict:
     """The JSON document of a scene.  mesh_files/image_files map id(data) -> relative path."""
     d = _object(scene)
     if not d.get("name"):
@@ -58,44 +58,42 @@ def scene_to_dict(scene: T.Scene, *, for_validation: bool = False,
             rel = (mesh_files or {}).get(id(shape.data))
             d["objects"][i]["shape"]["file"] = rel or shape.file or ("<memory>" if for_validation else "")
     if image_files:
-        _patch_images(scene, d, image_files)
+        _patch_images(scene, d, image_files, linear or set())
     elif for_validation:
-        _patch_images(scene, d, None)
+        _patch_images(scene, d, None, set())
     return d
 
 
-def _texture_field(m) -> str | None:
-    """The field of a material that may hold a texture."""
-    return "color" if isinstance(m, T.PhongMaterial) else ("reflectance" if isinstance(m, T.DiffuseMaterial) else None)
+def _image_nodes(obj: Any, node: Any, out: list) -> None:
+    """Every image-holding object (image textures anywhere: materials, nested materials,
+    weights, lights, emitters; envmaps) beside its node in the scene's JSON document."""
+    if isinstance(obj, (T.ImageTexture, T.EnvmapBackground)) and isinstance(node, dict):
+        out.append((obj, node))
+    if is_dataclass(obj) and isinstance(node, dict):
+        for f in fields(obj):
+            if f.name in node:
+                _image_nodes(getattr(obj, f.name), node[f.name], out)
+    elif isinstance(obj, (list, tuple)) and isinstance(node, list):
+        for a, b in zip(obj, node):
+            _image_nodes(a, b, out)
+    elif isinstance(obj, dict) and isinstance(node, dict):
+        for k, a in obj.items():
+            if k in node:
+                _image_nodes(a, node[k], out)
 
 
-def _image_owners(scene: T.Scene) -> list:
-    owners = []
-    for m in list(scene.materials.values()) + [o.material for o in scene.objects if not isinstance(o.material, str)]:
-        f = _texture_field(m)
-        if f and isinstance(getattr(m, f), T.ImageTexture):
-            owners.append(getattr(m, f))
-    if isinstance(scene.background, T.EnvmapBackground):
-        owners.append(scene.background)
-    return owners
-
-
-def _patch_images(scene: T.Scene, d: dict, image_files: dict[int, str] | None) -> None:
-    def patch(node: dict, owner: Any) -> None:
-        if owner.pixels is not None:
-            node["file"] = (image_files or {}).get(id(owner.pixels)) or owner.file or "<memory>"
-    for name, m in scene.materials.items():
-        f = _texture_field(m)
-        if f and isinstance(getattr(m, f), T.ImageTexture):
-            patch(d["materials"][name][f], getattr(m, f))
-    for i, o in enumerate(scene.objects):
-        if isinstance(o.material, str):
+def _patch_images(scene: T.Scene, d: dict, image_files: dict[int, str] | None, linear: set[int]) -> None:
+    """Point each in-memory image's "file" at the file written for it (or "<memory>" for a
+    validation hash); an image written as EXR is linear data."""
+    nodes: list = []
+    _image_nodes(scene, d, nodes)
+    for owner, node in nodes:
+        if owner.pixels is None:
             continue
-        f = _texture_field(o.material)
-        if f and isinstance(getattr(o.material, f), T.ImageTexture):
-            patch(d["objects"][i]["material"][f], getattr(o.material, f))
-    if isinstance(scene.background, T.EnvmapBackground):
-        patch(d["background"], scene.background)
+        written = (image_files or {}).get(id(owner.pixels))
+        node["file"] = written or owner.file or "<memory>"
+        if id(owner.pixels) in linear and isinstance(owner, T.ImageTexture):
+            node["colorspace"] = "linear"
 
 
 def save_scene(scene: T.Scene, path: str) -> None:
@@ -118,15 +116,20 @@ def save_scene(scene: T.Scene, path: str) -> None:
             write_ply(target, data)
             mesh_files[id(data)] = os.path.relpath(target, base)
     image_files: dict[int, str] = {}
-    for k, owner in enumerate(_image_owners(scene)):
+    written: set[int] = set()     # images this call wrote as linear EXR
+    owners: list = []
+    _image_nodes(scene, scene_to_dict(scene), owners)
+    for k, (owner, _) in enumerate(owners):
         if owner.pixels is None or id(owner.pixels) in image_files:
             continue
         if owner.file and os.path.exists(os.path.join(base, owner.file)):
-            image_files[id(owner.pixels)] = owner.file
+            # the file it came from, kept (relative to the scene where it can be)
+            image_files[id(owner.pixels)] = os.path.relpath(os.path.join(base, owner.file), base)
             continue
         target = os.path.join(assets, _unique(f"image{k}", used) + ".exr")
         write_exr(target, np.asarray(owner.pixels, np.float32))
         image_files[id(owner.pixels)] = os.path.relpath(target, base)
+        written.add(id(owner.pixels))
     hf_files: dict[int, str] = {}
     for i, o in enumerate(scene.objects):
         h = o.shape
@@ -138,7 +141,7 @@ def save_scene(scene: T.Scene, path: str) -> None:
             grid = np.asarray(h.data, np.float32)
             write_exr(target, np.repeat(grid[..., None], 3, axis=2))
             hf_files[i] = os.path.relpath(target, base)
-    d = scene_to_dict(scene, mesh_files=mesh_files, image_files=image_files)
+    d = scene_to_dict(scene, mesh_files=mesh_files, image_files=image_files, linear=written)
     for i, rel in hf_files.items():
         d["objects"][i]["shape"]["file"] = rel
     atomic_write_text(path, json.dumps(d, indent=2, allow_nan=False) + "\n")
