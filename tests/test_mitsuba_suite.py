@@ -104,8 +104,8 @@ def test_xml_errors(tmp_path):
     with pytest.raises(SceneError, match=r"u.xml: line 3: \$fov is not defined"):
         load_mitsuba(str(undefined))
     odd = tmp_path / "o.xml"
-    odd.write_text('<scene version="3.0.0">\n<sensor type="perspective"/>\n<shape type="cylinder"/>\n</scene>\n')
-    with pytest.raises(SceneError, match=r"line 3: unsupported shape plugin 'cylinder'"):
+    odd.write_text('<scene version="3.0.0">\n<sensor type="perspective"/>\n<shape type="sdfgrid"/>\n</scene>\n')
+    with pytest.raises(SceneError, match=r"line 3: unsupported shape plugin 'sdfgrid'"):
         tracer.load_scene(str(odd))
 
 

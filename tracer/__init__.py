@@ -10,6 +10,7 @@ from .result import RenderResult, assemble, merge
 
 try:
     from .render import AOVS, CompiledScene, compile_scene, intersect, occluded, render, spawn_origins
+    from .adaptive import render_adaptive
     CORE_ERROR = None
 except ImportError as _e:
     # The C core is not built for (or does not load in) this Python.  The scene format, the
@@ -25,7 +26,7 @@ except ImportError as _e:
     def _core_missing(*args, **kwargs):
         raise ImportError(f"tracer's C core cannot be imported in this Python ({CORE_ERROR}); build it with "
                           "`make build` (or `pip install .`) for this interpreter, or run the `tracer` CLI") from CORE_ERROR
-    compile_scene = render = intersect = occluded = spawn_origins = _core_missing
+    compile_scene = render = render_adaptive = intersect = occluded = spawn_origins = _core_missing
 from .scene import *  # noqa: F401,F403
 from .scene import load_scene, save_scene
 from .scenes import builtin, builtin_names

@@ -110,7 +110,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
            region: Optional[tuple[int, int, int, int]] = None,
            progress: Optional[Callable[[float], None]] = None,
            cancel: Optional[Callable[[], bool]] = None,
-           cancel_event: Optional[threading.Event] = None) -> RenderResult:
+           cancel_event: Optional[threading.Event] = None,
+           mask: Optional[np.ndarray] = None) -> RenderResult:
     """Render a scene.  Keyword arguments override the scene's `render` settings.
 
     progress(fraction) is called from the calling thread as tiles finish; cancel() is
@@ -118,7 +119,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     pixel, so the render stops well within 100 ms, returning a result with cancelled=True
     whose unfinished tiles are zero.  region=(x0, y0, x1, y1) renders only that crop window
     of the width x height image (the pixels are the same as in the full render) and returns
-    images of the window's size, with result.region set.
+    images of the window's size, with result.region set.  mask (height, width), bool: only the
+    pixels where it is set are rendered (the others stay zero); tracer.adaptive's passes use it.
     """
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     sc = compiled.scene
@@ -196,6 +198,11 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     flag = np.zeros(1, np.int32)
     tiles = [(x0 + win[0], y0 + win[1], x1 + win[0], y1 + win[1])
              for x0, y0, x1, y1 in _tiles(win[2] - win[0], win[3] - win[1], max(1, int(tile_size)))]
+    if mask is not None:
+        mask = np.ascontiguousarray(mask, np.uint8)
+        if mask.shape != (height, width):
+            raise ValueError(f"mask must be ({height}, {width}), got {mask.shape}")
+        tiles = [t for t in tiles if mask[t[1]:t[3], t[0]:t[2]].any()]
     t0 = time.perf_counter()
     integ = INTEGRATOR[integrator]
 
@@ -203,7 +210,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         x0, y0, x1, y1 = tile
         return _core.render_tile(compiled.handle, camera, width, height, x0, y0, x1, y1, spp, begin, end,
                                  seed, integ | (SAMPLERS[sampler] << 8), max_depth, min_contribution, mean, m2, bufs["depth"],
-                                 bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth, filter_stddev)
+                                 bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth, filter_stddev, mask)
 
     cancelled = False
     done = 0
@@ -218,7 +225,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
                     cancelled |= bool(f.result())
                     done += 1
                 if progress and finished:
-                    progress(done / len(tiles))
+                    progress(done / max(len(tiles), 1))
                 if not cancelled and ((cancel and cancel()) or (cancel_event and cancel_event.is_set())):
                     flag[0] = 1
                     cancelled = True

@@ -27,12 +27,15 @@ class RenderResult:
     scene_hash: str = ""
     cancelled: bool = False
     region: Optional[tuple[int, int, int, int]] = None   # (x0, y0, x1, y1) when the image is a crop window
+    counts: Optional[np.ndarray] = None   # (H, W) samples of each pixel where they differ (adaptive sampling)
+
+    def _n(self):
+        return self.samples if self.counts is None else self.counts.astype(np.float64)[..., None]
 
     @property
     def variance(self) -> np.ndarray:
         """Per-sample variance estimate M2 / (n - 1) per pixel and channel."""
-        n = self.samples
-        return self.m2 / max(n - 1, 1)
+        return self.m2 / np.maximum(self._n() - 1, 1)
 
     @property
     def variance_of_mean(self) -> np.ndarray:
@@ -40,8 +43,8 @@ class RenderResult:
 
         Exact in expectation with sampler="independent"; with the default stratified
         sampler the true variance is lower, so this is an upper bound."""
-        n = self.samples
-        return self.m2 / max(n * (n - 1), 1)
+        n = self._n()
+        return self.m2 / np.maximum(n * (n - 1), 1)
 
     def metadata(self) -> dict:
         return {"spp": self.samples, "integrator": self.integrator, "seconds": round(self.seconds, 4),
@@ -56,6 +59,8 @@ def merge(a: RenderResult, b: RenderResult) -> RenderResult:
     """
     if a.region != b.region:
         raise ValueError(f"merge needs renders of the same region, got {a.region} and {b.region}")
+    if a.counts is not None or b.counts is not None:
+        raise ValueError("merge combines uniform renders; an adaptive render's passes merge in tracer.adaptive")
     na, nb = a.samples, b.samples
     n = na + nb
     delta = b.image.astype(np.float64) - a.image

@@ -725,17 +725,17 @@ static int read_camera(PyObject *obj, tr_camera *cam) {
 
 static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     (void)self;
-    PyObject *cap, *camera, *mean, *m2, *depth, *normal, *albedo, *object, *cancel;
+    PyObject *cap, *camera, *mean, *m2, *depth, *normal, *albedo, *object, *cancel, *mask = Py_None;
     tr_tile_job job;
     memset(&job, 0, sizeof job);
     unsigned long long seed;
     int integrator, max_depth, rr_depth = 1 << 30;
     double min_contribution, filter_stddev = 0.0;
     unsigned int spp, begin, end;
-    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO|id", &cap, &camera, &job.width, &job.height,
+    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO|idO", &cap, &camera, &job.width, &job.height,
                           &job.x0, &job.y0, &job.x1, &job.y1, &spp, &begin, &end, &seed,
                           &integrator, &max_depth, &min_contribution, &mean, &m2, &depth, &normal,
-                          &albedo, &object, &cancel, &rr_depth, &filter_stddev))
+                          &albedo, &object, &cancel, &rr_depth, &filter_stddev, &mask))
         return NULL;
     if (!(filter_stddev >= 0.0 && filter_stddev <= 16.0)) {
         PyErr_SetString(PyExc_ValueError, "render_tile: the pixel filter's stddev must be in [0, 16]");
@@ -769,7 +769,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     job.settings.rr_depth = rr_depth;
     job.settings.filter_stddev = filter_stddev;
     Py_ssize_t npx = (Py_ssize_t)job.width * job.height;
-    buffer bmean = {0}, bm2 = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0};
+    buffer bmean = {0}, bm2 = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0}, bk = {0};
     int err = get_buffer(mean, &bmean, 4, 3 * npx, 0, 1, "mean");
     if (!err && m2 != Py_None) err = get_buffer(m2, &bm2, 4, 3 * npx, 0, 1, "m2");
     if (!err && depth != Py_None) err = get_buffer(depth, &bd, 4, npx, 0, 1, "depth");
@@ -777,6 +777,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     if (!err && albedo != Py_None) err = get_buffer(albedo, &ba, 4, 3 * npx, 0, 1, "albedo");
     if (!err && object != Py_None) err = get_buffer(object, &bo, 4, npx, 0, 1, "object");
     if (!err) err = get_buffer_fmt(cancel, &bc, 4, 1, 0, 0, "cancel", "i");
+    if (!err && mask != Py_None) err = get_buffer(mask, &bk, 1, npx, 0, 0, "mask");
     tr_status st = TR_OK;
     if (!err) {
         job.mean = bmean.view.buf;
@@ -786,6 +787,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
         job.albedo = ba.held ? ba.view.buf : NULL;
         job.object = bo.held ? bo.view.buf : NULL;
         job.cancel = bc.view.buf;
+        job.mask = bk.held ? bk.view.buf : NULL;
         Py_BEGIN_ALLOW_THREADS
         st = tr_render_tile(s, &cam, &job);
         Py_END_ALLOW_THREADS
@@ -797,6 +799,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     release(&ba);
     release(&bo);
     release(&bc);
+    release(&bk);
     if (err) return NULL;
     return PyBool_FromLong(st == TR_ERR_CANCELLED);
 }
@@ -1329,7 +1332,8 @@ static PyMethodDef methods[] = {
      "heightfields) -> compiled scene (BVHs built)"},
     {"render_tile", py_render_tile, METH_VARARGS,
      "render_tile(scene, camera, w, h, x0, y0, x1, y1, spp, begin, end, seed, integrator, "
-     "max_depth, min_contribution, mean, m2, depth, normal, albedo, object, cancel) -> "
+     "max_depth, min_contribution, mean, m2, depth, normal, albedo, object, cancel[, rr_depth, filter_stddev, "
+     "mask]) -> "
      "cancelled"},
     {"intersect", py_intersect, METH_VARARGS,
      "intersect(scene, origins, dirs, tmin, tmax, t, object, prim, uv, normal)"},

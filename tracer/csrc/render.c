@@ -79,6 +79,7 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
         if (job->cancel && *job->cancel) return TR_ERR_CANCELLED;
         for (int32_t px = job->x0; px < job->x1; ++px) {
             if (job->cancel && *job->cancel) return TR_ERR_CANCELLED; /* per pixel: cancel latency */
+            if (job->mask && !job->mask[(int64_t)py * job->width + px]) continue;
             double mean[3] = {0, 0, 0}, m2[3] = {0, 0, 0};
             double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0};
             int32_t object = -1;

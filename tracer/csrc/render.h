@@ -29,6 +29,8 @@ typedef struct {
     float *albedo; /* width*height*3: mean over samples, or NULL */
     float *object; /* width*height: object id of the first sample, or NULL */
     volatile const int32_t *cancel; /* nonzero: stop at the next pixel */
+    const uint8_t *mask; /* width*height: only pixels where nonzero are rendered (adaptive
+                          * sampling's passes), or NULL for all; others are left untouched */
 } tr_tile_job;
 
 tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job);

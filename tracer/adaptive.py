@@ -1,0 +1,117 @@
+"""Adaptive sampling: skip the samples a pixel does not need.
+
+render_adaptive renders in passes over one sample budget (the strata are laid out for
+max_spp, each pixel's samples are a prefix of its sequence, so a pixel that stops early is
+an ordinary, unbiased render with fewer samples): a first pass of min_spp samples
+everywhere, then passes that double each still-active pixel's count.  After a pass a
+pixel's error is its estimated relative standard error,
+
+    e = max over R, G, B of sqrt(M2 / (n (n - 1))) / (mean + 0.01)
+
+(the 0.01 keeps dark pixels, where relative noise is meaningless, from running forever: the
+relMSE's epsilon), and a pixel is done once e <= threshold, unless a neighbour in its 3 x 3
+window is not (a window, as Cycles filters its error, so an isolated lucky low-variance
+estimate does not stop a noisy region).  Deciding to stop from the samples themselves leaves
+a bias of the order of the noise that remains; it is what every adaptive renderer accepts.
+
+Stops: every pixel done, max_spp reached, time_limit seconds (a pass that would overrun it at
+the last pass's rate is not started), or target_error reached by the image's estimated
+relMSE (the mean of e^2 over the pixels, an estimate of the relMSE against the converged
+image).
+"""
+from __future__ import annotations
+
+import time
+from typing import Optional
+
+import numpy as np
+
+from .render import CompiledScene, compile_scene, render
+from .result import RenderResult
+
+EPS = 0.01
+
+
+def pixel_error(mean: np.ndarray, m2: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """The estimated relative standard error of each pixel's mean (see the module text)."""
+    nn = np.maximum(n.astype(np.float64), 2.0)[..., None]
+    sigma = np.sqrt(np.maximum(m2, 0.0) / (nn * (nn - 1.0)))
+    return (sigma / (np.abs(mean) + EPS)).max(axis=-1)
+
+
+def _dilate(active: np.ndarray) -> np.ndarray:
+    """A pixel stays active where any pixel of its 3 x 3 window is."""
+    a = np.pad(active, 1)
+    out = np.zeros_like(active)
+    h, w = active.shape
+    for dy in (0, 1, 2):
+        for dx in (0, 1, 2):
+            out |= a[dy:dy + h, dx:dx + w]
+    return out
+
+
+def render_adaptive(scene, *, threshold: float = 0.01, min_spp: int = 16, max_spp: Optional[int] = None,
+                    time_limit: Optional[float] = None, target_error: Optional[float] = None,
+                    width: Optional[int] = None, height: Optional[int] = None, **kw) -> RenderResult:
+    """Render with adaptive sampling; kw as tracer.render (integrator, seed, sampler, threads,
+    max_depth, ...).  The result's counts hold each pixel's samples and its aovs["error"] the
+    final per-pixel error estimate; result.samples is the mean count."""
+    compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
+    rs = compiled.scene.render
+    max_spp = int(max_spp or rs.spp)
+    width = int(width or rs.width)
+    height = int(height or rs.height)
+    if not 2 <= min_spp <= max_spp:
+        raise ValueError(f"min_spp must be in [2, max_spp = {max_spp}], got {min_spp}")
+    if not threshold > 0.0 and target_error is None:
+        raise ValueError(f"threshold must be > 0, got {threshold}")
+    if time_limit is not None and not time_limit > 0.0:
+        raise ValueError(f"time_limit must be > 0 seconds, got {time_limit}")
+    if target_error is not None and not target_error > 0.0:
+        raise ValueError(f"target_error must be > 0, got {target_error}")
+    if "sample_range" in kw or "region" in kw or "mask" in kw:
+        raise ValueError("render_adaptive chooses the sample ranges and masks itself (no region either)")
+    t0 = time.perf_counter()
+    first = render(compiled, width=width, height=height, spp=max_spp, sample_range=(0, min_spp), **kw)
+    mean = first.image.astype(np.float64)
+    m2 = first.m2.astype(np.float64)
+    n = np.full((height, width), min_spp, np.int64)
+    aovs = dict(first.aovs)
+    passes = [(min_spp, width * height, first.seconds)]
+    cancelled = first.cancelled
+    while not cancelled:
+        err = pixel_error(mean, m2, n)
+        if target_error is not None and float(np.mean(err ** 2)) <= target_error:
+            break
+        active = _dilate(err > threshold) if threshold > 0 else np.ones_like(err, bool)
+        active &= n < max_spp
+        if not active.any():
+            break
+        begin = int(n[active].min())          # all active pixels share their count (doubling)
+        end = min(max_spp, 2 * begin)
+        todo = active & (n == begin)
+        if time_limit is not None:
+            rate = passes[-1][2] / max(passes[-1][0] * passes[-1][1], 1)   # seconds per sample
+            if time.perf_counter() - t0 + rate * (end - begin) * int(todo.sum()) > time_limit:
+                break
+        r = render(compiled, width=width, height=height, spp=max_spp, sample_range=(begin, end), mask=todo, **kw)
+        cancelled = r.cancelled
+        # per-pixel parallel Welford of the pass into the totals
+        k = float(end - begin)
+        nb = np.where(todo, k, 0.0)[..., None]
+        na = n[..., None].astype(np.float64)
+        tot = na + nb
+        delta = r.image.astype(np.float64) - mean
+        mean = np.where(todo[..., None], mean + delta * (nb / tot), mean)
+        m2 = np.where(todo[..., None], m2 + r.m2 + delta * delta * (na * nb / tot), m2)
+        n = n + np.where(todo, end - begin, 0)
+        passes.append((end - begin, int(todo.sum()), r.seconds))
+    err = pixel_error(mean, m2, n)
+    aovs["error"] = err.astype(np.float32)
+    return RenderResult(image=mean.astype(np.float32), m2=m2.astype(np.float32), samples=int(round(n.mean())),
+                        spp=max_spp, sample_range=(0, int(n.max())), aovs=aovs,
+                        seconds=time.perf_counter() - t0, integrator=first.integrator, seed=first.seed,
+                        scene_hash=compiled.hash, cancelled=cancelled, counts=n.astype(np.int32))
+
+
+__all__ = ["render_adaptive", "pixel_error"]
