@@ -290,3 +290,32 @@ def test_serialized_meshes_read_as_mitsuba_reads_them(tmp_path):
     (tmp_path / "m.serialized").write_bytes((tmp_path / "m.serialized").read_bytes()[:40])
     with pytest.raises(SceneError, match=r"s.xml: line 10: m.serialized: .*(damaged|ends early|out of range)"):
         load_mitsuba(str(xml))
+
+
+def test_tessellation_of_sdfs_and_height_fields_for_mitsuba():
+    """The converter's meshes for the shapes Mitsuba lacks: closed, oriented outward, on the
+    surface to within the reported error, which shrinks with the resolution."""
+    import tracer.sdf as S
+    from validation.mitsuba.tessellate import heightfield_mesh, sdf_mesh
+    sphere = T.Sdf(root=S.sphere(0.5))
+    m, err = sdf_mesh(sphere, 48)
+    assert err < 2e-3
+    assert np.abs(np.linalg.norm(m.positions, axis=1) - 0.5).max() < 1e-5      # vertices on the surface
+    e = np.sort(np.concatenate([m.faces[:, [0, 1]], m.faces[:, [1, 2]], m.faces[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    assert np.all(counts == 2)                                                  # closed: no cracks
+    P = m.positions[m.faces].astype(float)
+    outward = (np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]) * P.mean(1)).sum(1)
+    assert np.all(outward > 0)
+    _, finer = sdf_mesh(sphere, 96)
+    assert finer < err / 2.5                                                    # second order
+    hf = T.Heightfield(size=(2.0, 2.0), function="sines", height=0.2, frequency=3.0, method="safe")
+    _, e1 = heightfield_mesh(hf, 32)
+    _, e2 = heightfield_mesh(hf, 64)
+    assert e2 < e1 / 2.5 and e2 < 5e-3
+    with pytest.raises(NotConvertible, match="unbounded"):
+        to_mitsuba(T.Scene(objects=[T.Object(shape=T.Sdf(root=S.plane()), material=T.DiffuseMaterial())]), spp=1)
+    report = {}
+    to_mitsuba(T.Scene(objects=[T.Object(shape=sphere, material=T.DiffuseMaterial())]), spp=1, tessellation=32,
+               report=report)
+    assert report["tessellation"][0]["shape"] == "sdf" and report["tessellation"][0]["error"] < 5e-3

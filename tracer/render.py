@@ -56,6 +56,9 @@ def scene_hash(packed) -> str:
                 h.update(b"-" if b is None else np.ascontiguousarray(b).tobytes())
     for px, _, _ in packed.images:
         h.update(np.ascontiguousarray(px).tobytes())
+    for part in list(packed.sdfs) + list(packed.heightfields):   # programs, grids and settings
+        for a in part:
+            h.update(b"-" if a is None else np.ascontiguousarray(a).tobytes())
     return h.hexdigest()[:16]
 
 

@@ -33,14 +33,16 @@ def refs_dir() -> str:
 
 
 def mitsuba_runs(scene: T.Scene, width: int, height: int, spp: int, seeds: list[int],
-                 integrator: str = "path") -> tuple[np.ndarray, float]:
-    """Independent Mitsuba renders of `scene`, one per seed: (images (K, H, W, 3), seconds)."""
+                 integrator: str = "path") -> tuple[np.ndarray, float, dict]:
+    """Independent Mitsuba renders of `scene`, one per seed: (images (K, H, W, 3), seconds,
+    the converter's report: the tessellation error of SDFs and height fields)."""
     import mitsuba as mi
     variant()
-    ms = mi.load_dict(to_mitsuba(scene, spp=spp, width=width, height=height, integrator=integrator))
+    report: dict = {}
+    ms = mi.load_dict(to_mitsuba(scene, spp=spp, width=width, height=height, integrator=integrator, report=report))
     t0 = time.perf_counter()
     imgs = np.stack([np.array(mi.render(ms, seed=s, spp=spp))[..., :3] for s in seeds])
-    return imgs, time.perf_counter() - t0
+    return imgs, time.perf_counter() - t0, report
 
 
 def mitsuba_reference(scene: T.Scene, width: int, height: int, spp: int, runs: int = 16, cache: bool = True,
@@ -60,23 +62,27 @@ def mitsuba_reference(scene: T.Scene, width: int, height: int, spp: int, runs: i
     path = os.path.join(refs_dir(), f"{key}.npz")
     if cache and os.path.exists(path):
         z = np.load(path)
+        report = json.loads(str(z["report"])) if "report" in z else {}
         return {"mean": z["mean"], "var_of_mean": z["var_of_mean"], "seconds": float(z["seconds"]), "variant": v,
-                "cached": True}
+                "cached": True, "tessellation": report.get("tessellation", [])}
     seeds = [1000 + k for k in range(runs)]
     if client is None:
-        imgs, seconds = mitsuba_runs(scene, width, height, spp, seeds, integrator)
+        imgs, seconds, report = mitsuba_runs(scene, width, height, spp, seeds, integrator)
     else:
         parts = client.gather([client.submit(mitsuba_runs, scene, width, height, spp, [s], integrator, pure=False)
                                for s in seeds])
         imgs, seconds = np.concatenate([p[0] for p in parts]), float(sum(p[1] for p in parts))
+        report = parts[0][2]
     mean = imgs.mean(0)
     var_of_mean = imgs.var(0, ddof=1) / runs
     if cache:
         from tracer.atomic import atomic_path
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as f:
-                np.savez_compressed(f, mean=mean, var_of_mean=var_of_mean, seconds=seconds)
-    return {"mean": mean, "var_of_mean": var_of_mean, "seconds": seconds, "variant": v, "cached": False}
+                np.savez_compressed(f, mean=mean, var_of_mean=var_of_mean, seconds=seconds,
+                                    report=np.array(json.dumps(report)))
+    return {"mean": mean, "var_of_mean": var_of_mean, "seconds": seconds, "variant": v, "cached": False,
+            "tessellation": report.get("tessellation", [])}
 
 
 def z_test(ours: np.ndarray, var_ours: np.ndarray, ref: np.ndarray, var_ref: np.ndarray, spp: int,
@@ -108,7 +114,7 @@ def compare(scene: T.Scene, width: int, height: int, spp: int, ref_spp: int | No
            "spp": spp}
     res = score(raw, scale)
     res.update({"integrator": integrator, "ours_seconds": r.seconds, "mitsuba_seconds": ref["seconds"],
-                "variant": ref["variant"],
+                "variant": ref["variant"], "tessellation": ref["tessellation"],
                 "spp": spp, "ref_spp": (ref_spp or spp) * ref_runs, "size": [width, height]})
     res["images"] = (r.image, ref["mean"])
     res["raw"] = raw

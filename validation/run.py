@@ -96,6 +96,31 @@ def coated_scene() -> T.Scene:
                    render=T.RenderSettings(max_depth=6, integrator="path"))
 
 
+def implicit_scene() -> T.Scene:
+    """The shapes Mitsuba lacks, rendered by sphere tracing and ray marching here and as
+    tessellated meshes there (validation/mitsuba/tessellate.py): a smooth blend of a sphere
+    and a torus with a box cut away (rough metal), beside an fBm height field (diffuse),
+    under a point light and a sky."""
+    import tracer.sdf as S
+    blob = S.subtraction(S.smooth_union(S.sphere(0.45), S.torus(0.55, 0.14).translate(0, 0, -0.15), k=0.15),
+                         S.box((0.3, 0.3, 0.3)).translate(0.35, -0.35, 0.35))
+    M = np.eye(4)
+    M[:3, 3] = (-0.7, 0.3, 0.55)
+    H = np.eye(4)
+    H[:3, 3] = (0.0, 0.8, 0.0)
+    return T.Scene(name="implicit-shapes",
+                   camera=T.PerspectiveCamera(position=(0.0, -3.8, 2.2), look_at=(0.0, 0.3, 0.3), fov=45.0),
+                   background=T.ConstantBackground(color=(0.35, 0.4, 0.5)),
+                   objects=[T.Object(shape=T.Heightfield(size=(5.0, 4.0), function="fbm", height=0.35, frequency=0.7,
+                                                         octaves=4, method="safe"),
+                                     material=T.DiffuseMaterial(reflectance=(0.45, 0.5, 0.35)), transform=tuple(H.ravel())),
+                            T.Object(shape=T.Sdf(root=blob),
+                                     material=T.RoughConductorMaterial(alpha=0.2, eta=(0.2, 0.92, 1.1), k=(3.9, 2.45, 2.14)),
+                                     transform=tuple(M.ravel()))],
+                   lights=[T.PointLight(position=(1.5, -2.0, 3.5), intensity=25.0)],
+                   render=T.RenderSettings(max_depth=4, integrator="path"))
+
+
 def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int, str]]:
     """(scene, width, height, spp, integrator): our path tracer against Mitsuba's path, and our
     whitted against the Whitted reference integrator written for Mitsuba (mitsuba/whitted.py)."""
@@ -107,7 +132,7 @@ def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int, str]]:
     scale = 1 if quick else 2    # the full run doubles the image sizes
     out = [(point_light_scene(), 48, 32, 128), (spot_light_scene(), 48, 32, 128), (mats, 64, 36, 256), (corn, 40, 40, 256),
            (mesh_scene(), 48, 32, 128), (envmap_scene(), 48, 32, 256),
-           (coated_scene(), 64, 36, 256)]
+           (coated_scene(), 64, 36, 256), (implicit_scene(), 48, 32, 256)]
     return ([(s, w * scale, h * scale, spp, "path") for s, w, h, spp in out]
             + [(whitted, 48 * scale, 27 * scale, 512, "whitted")])   # 512: heavy-tailed glossy NEE, see tests
 
@@ -154,16 +179,18 @@ def run(quick: bool, out_dir: str, cluster: str | None = None) -> int:
     with open(os.path.join(out_dir, "summary.json"), "w") as f:
         json.dump(rows, f, indent=2)
     lines = ["| scene | integrator | pixel-channels passing | mean ratio | relMSE (eps 0.01) | relMSE, reference variance removed | "
-             "FLIP | CIEDE2000 mean / p99 | ours (s) | Mitsuba reference (s; 16 renders, 16x our samples) | variant | result |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|"]
+             "FLIP | CIEDE2000 mean / p99 | ours (s) | Mitsuba reference (s; 16 renders, 16x our samples) | variant | "
+             "tessellated for Mitsuba (triangles, largest error) | result |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|"]
     fmt = lambda v, f: "n/a" if v is None else format(v, f)
+    tess = lambda r: "; ".join(f"{t['shape']} {t['triangles']}, {t['error']:.1e} m" for t in r.get("tessellation") or [])
     for r in rows:
         expect_fail = "must fail" in r["scene"]
         ok = (not r["passed"]) if expect_fail else r["passed"]
         lines.append(f"| {r['scene']} | {r.get('integrator', 'path')} | {r['fraction_passing'] * 100:.2f} % | {r['mean_ratio']:.4f} | {r['relmse']:.2e} | "
                      f"{r['relmse_corrected']:.2e} | {fmt(r.get('flip'), '.4f')} | {fmt(r.get('ciede2000_mean'), '.2f')} / "
                      f"{fmt(r.get('ciede2000_p99'), '.2f')} | {r['ours_seconds']:.2f} | {r['mitsuba_seconds']:.2f} | "
-                     f"{r['variant']} | {'pass' if ok else '**FAIL**'} |")
+                     f"{r['variant']} | {tess(r)} | {'pass' if ok else '**FAIL**'} |")
     with open(os.path.join(out_dir, "report.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
     write_html(rows, out_dir)

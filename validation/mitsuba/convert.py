@@ -3,7 +3,8 @@
 No hidden defaults: box pixel filter, float32 RGB film, independent sampler, the fov and
 its axis explicit, twosided wrappers where our materials are two-sided, explicit IORs.
 Supported: perspective and orthographic cameras; box and Gaussian pixel filters; spheres, disks,
-cylinders and triangle meshes (written as PLY with their uvs and mesh attributes, one file per shared mesh),
+cylinders, triangle meshes and, tessellated (validation/mitsuba/tessellate.py, the error reported),
+SDFs and height fields (written as PLY with their uvs and mesh attributes, one file per shared mesh),
 area emitters on them (constant or textured radiance); diffuse, plastic, roughplastic,
 conductor, roughconductor (isotropic, anisotropic or textured roughness), dielectric,
 roughdielectric (GGX or Beckmann), principled, principledthin, blendbsdf, mask, normalmap, bumpmap; image, checker and
@@ -193,9 +194,13 @@ def _look_at(position, target, up) -> "object":
 
 def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: int | None = None,
                max_depth: int | None = None, rr_depth: int | None = None, workdir: str | None = None,
-               moment: bool = False, integrator: str = "path") -> dict:
+               moment: bool = False, integrator: str = "path", tessellation: int = 160,
+               report: dict | None = None) -> dict:
     """integrator: "path" (Mitsuba's path, for our path tracer) or "whitted" (the reference
-    integrator of validation/mitsuba/whitted.py, for our whitted)."""
+    integrator of validation/mitsuba/whitted.py, for our whitted).  SDFs and height fields
+    become meshes (validation/mitsuba/tessellate.py: an SDF's grid has `tessellation` cells
+    along its longest side, a height field twice that); report, when given, receives
+    report["tessellation"] = [{object, shape, triangles, error}] with the error in scene units."""
     import mitsuba as mi
     variant()
     rs = scene.render
@@ -287,6 +292,21 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
             c = (M @ np.array([*o.shape.center, 1.0]))[:3]
             r = o.shape.radius * float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
             sh = {"type": "sphere", "center": list(map(float, c)), "radius": float(r), "bsdf": bsdf}
+        elif isinstance(o.shape, (T.Sdf, T.Heightfield)):
+            # Mitsuba has neither: a mesh fine enough to compare, its error reported
+            from .tessellate import heightfield_mesh, sdf_mesh
+            try:
+                mesh, err = (sdf_mesh(o.shape, tessellation) if isinstance(o.shape, T.Sdf)
+                             else heightfield_mesh(o.shape, 2 * tessellation))
+            except ValueError as e:
+                raise NotConvertible(f"{p}.shape: {e}") from None
+            path = os.path.join(workdir, f"tessellated{i}.ply")
+            write_ply(path, mesh)
+            if report is not None:
+                report.setdefault("tessellation", []).append(
+                    {"object": i, "shape": o.shape.type, "triangles": int(len(mesh.faces)), "error": err})
+            sh = {"type": "ply", "filename": path, "face_normals": False,
+                  "to_world": mi.ScalarTransform4f(M.tolist()), "bsdf": bsdf}
         elif isinstance(o.shape, (T.Disk, T.Cylinder)):
             h = o.shape.height if isinstance(o.shape, T.Cylinder) else 1.0
             W = M @ np.diag([o.shape.radius, o.shape.radius, h, 1.0])
@@ -305,8 +325,8 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
                   "face_normals": not (o.shape.smooth and data.normals is not None),
                   "to_world": mi.ScalarTransform4f(M.tolist()), "bsdf": bsdf}
         else:
-            raise NotConvertible(f"{p}.shape: {o.shape.type} shapes are not converted (spheres, disks, cylinders "
-                                 "and meshes are)")
+            raise NotConvertible(f"{p}.shape: {o.shape.type} shapes are not converted (spheres, disks, cylinders, "
+                                 "meshes, SDFs and height fields are)")
         if o.emitter is not None:
             e = o.emitter
             sh["emitter"] = {"type": "area", "radiance": rgb(e.radiance) if e.texture is None
