@@ -2,7 +2,9 @@
 
     python -m validation bench render [--quick] [--out docs/benchmarks] [--cluster ADDRESS]
 
-For each scene and spp in 1, 2, 4, ..., and several seeds per point, it times a render by
+For each validation scene (validation/run.py, at its size there; our `whitted` against the
+Whitted reference integrator for Mitsuba on the whitted one) and spp in 1, 2, 4, ..., and
+several seeds per point, it times a render by
 ours (2 threads, our default stratified sampler and the independent one) and by Mitsuba 3
 (`llvm_ad_rgb` when available, and `scalar_rgb`; 2 threads), and measures the
 variance-corrected relMSE (validation/metrics.py, epsilon 0.01) against a high-spp Mitsuba
@@ -59,19 +61,19 @@ def main(argv=None) -> int:
     import mitsuba as mi
     from .mitsuba.convert import to_mitsuba, variant
     v_fast = variant()
-    size = 48 if args.quick else 96
     spps = [1, 4, 16, 64] if args.quick else [1, 2, 4, 8, 16, 32, 64, 128, 256]
     seeds = [0, 1] if args.quick else [0, 1, 2]
-    from .run import point_light_scene
-    scenes = {"point-diffuse": point_light_scene(), "cornell-pbr": tracer.builtin("cornell-pbr"),
-              "materials": tracer.builtin("materials")}
+    from .run import scenes as validation_scenes
+    # every validation scene at the validation's own size (the quick one: half of it, three scenes)
+    items = validation_scenes(quick=args.quick)
+    if args.quick:
+        items = [it for it in items if it[0].name in ("point-diffuse", "cornell-pbr", "materials")]
     results = {}
-    for name, scene in scenes.items():
-        w = size
-        h = size if name == "cornell-pbr" else size * 9 // 16 if name == "materials" else size * 2 // 3
+    for scene, w, h, _, integ in items:
+        name = scene.name
         # the reference: 16 Mitsuba renders of 1024 spp (llvm) or 256 (scalar), cached like the validation's
         ref_spp = 1024 if v_fast.startswith("llvm") else 256
-        reference = mitsuba_reference(scene, w, h, ref_spp, runs=16, client=client)
+        reference = mitsuba_reference(scene, w, h, ref_spp, runs=16, client=client, integrator=integ)
         ref, var_ref = reference["mean"], reference["var_of_mean"]
         rows = []
         renderers = [("ours (stratified)", "ours", "stratified"), ("ours (independent)", "ours", "independent"),
@@ -86,7 +88,7 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             if kind == "ours":
                 compiled = tracer.compile_scene(scene)
-                tracer.render(compiled, width=w, height=h, spp=1, sampler=sampler)   # warm
+                tracer.render(compiled, width=w, height=h, spp=1, sampler=sampler, integrator=integ)   # warm
             elif kind == "cycles":
                 from . import cycles
                 csc = cycles.build(scene, w, h)
@@ -94,7 +96,7 @@ def main(argv=None) -> int:
             else:
                 mi.set_variant(kind)
                 dr.set_thread_count(2) if kind.startswith("llvm") else None
-                ms = mi.load_dict(to_mitsuba(scene, spp=1, width=w, height=h))
+                ms = mi.load_dict(to_mitsuba(scene, spp=1, width=w, height=h, integrator=integ))
                 mi.render(ms, seed=0, spp=1)                                         # JIT and first-use costs
             startup = time.perf_counter() - t0
             pts = []
@@ -103,7 +105,8 @@ def main(argv=None) -> int:
                 for seed in seeds:
                     t0 = time.perf_counter()
                     if kind == "ours":
-                        img = tracer.render(compiled, width=w, height=h, spp=spp, seed=seed, sampler=sampler, threads=2).image
+                        img = tracer.render(compiled, width=w, height=h, spp=spp, seed=seed, sampler=sampler, threads=2,
+                                            integrator=integ).image
                     elif kind == "cycles":
                         img, _ = cycles.render(csc, spp, seed)
                     else:
@@ -122,7 +125,7 @@ def main(argv=None) -> int:
             r["efficiency_vs_mitsuba"] = r["efficiency"] / base["efficiency"]
             r["time_to_1e-3_vs_mitsuba"] = (r["time_to_1e-3"] / base["time_to_1e-3"]
                                             if r["time_to_1e-3"] and base["time_to_1e-3"] else None)
-        results[name] = {"size": [w, h], "reference_spp": ref_spp * 16, "rows": rows}
+        results[name] = {"size": [w, h], "reference_spp": ref_spp * 16, "rows": rows, "integrator": integ}
     if client is not None:
         from tracer.cluster import close_client
         close_client(client)
@@ -132,12 +135,16 @@ def main(argv=None) -> int:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, len(results), figsize=(6 * len(results), 4.2))
-    for ax, (name, res) in zip(np.atleast_1d(axes), results.items()):
+    cols = min(len(results), 3)
+    rows_n = -(-len(results) // cols)
+    fig, axes = plt.subplots(rows_n, cols, figsize=(6 * cols, 4.2 * rows_n), squeeze=False)
+    for ax in axes.ravel()[len(results):]:
+        ax.axis("off")
+    for ax, (name, res) in zip(axes.ravel(), results.items()):
         for r in res["rows"]:
             ax.loglog([p["seconds"] for p in r["points"]], [max(p["relmse"], 1e-8) for p in r["points"]], "o-",
                       label=r["renderer"])
-        ax.set_title(f"{name} ({res['size'][0]}x{res['size'][1]})")
+        ax.set_title(f"{name} ({res['size'][0]}x{res['size'][1]}, {res['integrator']})")
         ax.set_xlabel("render time (s, 2 threads)")
         ax.set_ylabel("relMSE, reference variance removed")
         ax.grid(True, which="both", alpha=0.3)
@@ -155,7 +162,7 @@ def main(argv=None) -> int:
              "within a row set, not across runs.",
              "", "![run time against error](render.png)", ""]
     for name, res in results.items():
-        lines += [f"## {name}", "", "| renderer | start-up (s) | efficiency vs Mitsuba | time to relMSE 1e-3 (s) | "
+        lines += [f"## {name} ({res['size'][0]}x{res['size'][1]}, {res['integrator']})", "", "| renderer | start-up (s) | efficiency vs Mitsuba | time to relMSE 1e-3 (s) | "
                   "that time vs Mitsuba |", "|---|---:|---:|---:|---:|"]
         for r in res["rows"]:
             t13 = "n/a" if r["time_to_1e-3"] is None else f"{r['time_to_1e-3']:.3f}"
