@@ -71,6 +71,21 @@ def test_cycles_agrees_with_us_where_its_shading_is_the_same():
     assert abs(img.mean() / ours.mean() - 1) < 0.02    # light units and camera convert exactly
 
 
+def test_cycles_renders_the_cornell_box_as_we_do():
+    """The Cornell box in Cycles: diffuse walls and a one-sided area light (Cycles' two-sided
+    emission switched off behind by the Backfacing output): the means agree to 2 % and every
+    6 x 6 block to 5 % (the blocks' noise at 1024 samples is a few percent; a two-sided light
+    stays inside that too, so this checks units and geometry, not the light's back)."""
+    pytest.importorskip("bpy")
+    from validation import cycles
+    s = tracer.builtin("cornell-pbr")
+    ours = tracer.render(s, width=24, height=24, spp=1024, sampler="independent").image.astype(float)
+    img, _ = cycles.render(cycles.build(s, 24, 24), 1024)
+    blocks = lambda a: a.reshape(4, 6, 4, 6, 3).mean((1, 3))
+    assert np.abs(blocks(img) / np.maximum(blocks(ours), 1e-3) - 1).max() < 0.05
+    assert abs(img.mean() / ours.mean() - 1) < 0.02
+
+
 def test_the_validation_runs_on_a_local_cluster(tmp_path, monkeypatch):
     """--cluster: comparisons are cluster tasks, and so is each Mitsuba reference run (a scene
     whose reference is not cached: here, into an empty cache); the numbers are the same

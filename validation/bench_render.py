@@ -11,7 +11,8 @@ variance-corrected relMSE (validation/metrics.py, epsilon 0.01) against a high-s
 reference.  It reports efficiency 1 / (relMSE x time) and the time to reach relMSE 1e-3
 (interpolated on the log-log line), as ratios to Mitsuba LLVM, with each renderer's start-up
 (scene load, JIT compilation of the first render) in its own column.  Cycles (bpy, CPU) runs on
-the point-light scene only, where its shading matches.  Results: docs/benchmarks/render.{md,json,png}.
+the point-light scene and the Cornell box, where its shading matches (CYCLES_SCENES).  Results:
+docs/benchmarks/render.{md,json,png}; --scenes re-measures some and keeps the others.
 With --cluster the references (the slow part) are cluster tasks; the timings are not farmed
 out, since a benchmark's renderers must run side by side on one machine.
 """
@@ -46,9 +47,14 @@ def time_to(target: float, times: list[float], errs: list[float]) -> float | Non
     return float(math.exp((math.log(target) - icpt) / slope))
 
 
+CYCLES_SCENES = ("point-diffuse", "cornell-pbr")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation bench render")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--scenes", default="", help="comma-separated validation scene names to (re)measure; their "
+                    "entries replace those in an existing render.json, the others are kept")
     ap.add_argument("--out", default=os.path.join("docs", "benchmarks"))
     ap.add_argument("--cluster", metavar="ADDRESS", help="render the Mitsuba references (one task per run) on a "
                     "Dask cluster; the timed renders stay on this machine, side by side")
@@ -69,6 +75,17 @@ def main(argv=None) -> int:
     if args.quick:
         items = [it for it in items if it[0].name in ("point-diffuse", "cornell-pbr", "materials")]
     results = {}
+    if args.scenes:
+        wanted = set(args.scenes.split(","))
+        unknown = wanted - {it[0].name for it in items}
+        if unknown:
+            ap.error(f"--scenes: unknown {', '.join(sorted(unknown))}")
+        items = [it for it in items if it[0].name in wanted]
+        old = os.path.join(args.out, "render.json")
+        if os.path.exists(old):
+            with open(old) as f:
+                results = {k: v for k, v in json.load(f).items() if k not in wanted}
+        order = [it[0].name for it in validation_scenes(quick=args.quick)]
     for scene, w, h, _, integ in items:
         name = scene.name
         # the reference: 16 Mitsuba renders of 1024 spp (llvm) or 256 (scalar), cached like the validation's
@@ -80,9 +97,10 @@ def main(argv=None) -> int:
                      (f"Mitsuba {v_fast}", v_fast, None)]
         if v_fast != "scalar_rgb":
             renderers.append(("Mitsuba scalar_rgb", "scalar_rgb", None))
-        if name == "point-diffuse":
+        if name in CYCLES_SCENES:
             # Cycles only where its materials and lights are the same functions as ours and Mitsuba's
-            # (diffuse BSDF, a point light); its emission is two-sided and its Glossy/Glass differ
+            # (diffuse BSDFs, a point light, a one-sided area light; tests/test_validation.py checks
+            # both): its Glossy and Metallic BSDFs use another masking function, its Glass differs
             renderers.append(("Cycles (CPU)", "cycles", None))
         for label, kind, sampler in renderers:
             t0 = time.perf_counter()
@@ -131,6 +149,8 @@ def main(argv=None) -> int:
         close_client(client)
     os.makedirs(args.out, exist_ok=True)
     from tracer.atomic import atomic_write_text
+    if args.scenes:
+        results = {k: results[k] for k in order if k in results}
     atomic_write_text(os.path.join(args.out, "render.json"), json.dumps(results, indent=2))
     import matplotlib
     matplotlib.use("Agg")
@@ -157,8 +177,8 @@ def main(argv=None) -> int:
              "variance removed, against a 16-render Mitsuba reference. Efficiency = 1 / (relMSE x time), the median "
              "over the upper half of the spp range; ratios are to Mitsuba's fast variant. Start-up (scene load, "
              "first-render JIT) is kept apart. Cycles (through bpy 5.0.1, CPU, 2 threads, denoising and adaptive "
-             "sampling off, a one-pixel box filter) runs only on the point-light scene, where its materials and lights are "
-             "the same functions; its times include Blender's per-render scene sync. The machine is shared: compare "
+             "sampling off, a one-pixel box filter) runs on the point-light scene and the Cornell box, where its materials "
+             "and lights are the same functions; its times include Blender's per-render scene sync. The machine is shared: compare "
              "within a row set, not across runs.",
              "", "![run time against error](render.png)", ""]
     for name, res in results.items():

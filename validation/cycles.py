@@ -3,8 +3,8 @@
 The reverse of the add-on's exporter, for the physically based subset the benchmarks use:
 triangle meshes and spheres (as UV spheres of 128 x 64), diffuse (Diffuse BSDF), conductor and
 rough conductor (Glossy BSDF, GGX, roughness = sqrt(alpha)), dielectric (Glass BSDF, sharp),
-area emitters (Emission shaders, one-sided like ours is not expressible: Cycles emits from both
-sides), point lights (power = 4 pi I), sun lights (strength = irradiance), constant world colour,
+area emitters (Emission shaders over the material, made one-sided like ours by the Geometry
+node's Backfacing output), point lights (power = 4 pi I), sun lights (strength = irradiance), constant world colour,
 perspective camera (sensor fit and focal length from fov).  Denoising and adaptive sampling are
 off; the film is linear (Standard view transform) and read back as float32.
 """
@@ -50,13 +50,27 @@ def _material(bpy, m, name):
     return mat
 
 
-def _emission(bpy, radiance, name):
-    mat, nt, out = _empty_material(bpy, name)
+def _emission(bpy, radiance, m, name):
+    """Our one-sided area emitter over its material: Cycles' emission is two-sided, so its
+    back is switched off by the Geometry node's Backfacing output (then only the material
+    remains there); Cycles samples the light from both sides but finds nothing behind."""
+    mat = _material(bpy, m, name)
+    nt = mat.node_tree
+    out = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
+    bsdf = out.inputs["Surface"].links[0].from_socket
     e = nt.nodes.new("ShaderNodeEmission")
     s = max(radiance)
     e.inputs["Color"].default_value = (*(c / s for c in radiance), 1.0)
     e.inputs["Strength"].default_value = s   # Cycles' emission strength is radiance (W/m^2/sr)
-    nt.links.new(e.outputs[0], out.inputs["Surface"])
+    geo = nt.nodes.new("ShaderNodeNewGeometry")
+    mix = nt.nodes.new("ShaderNodeMixShader")
+    add = nt.nodes.new("ShaderNodeAddShader")
+    nt.links.new(bsdf, add.inputs[0])
+    nt.links.new(e.outputs[0], add.inputs[1])
+    nt.links.new(geo.outputs["Backfacing"], mix.inputs["Fac"])
+    nt.links.new(add.outputs[0], mix.inputs[1])      # front: material + emission
+    nt.links.new(bsdf, mix.inputs[2])                # back: the material alone
+    nt.links.new(mix.outputs[0], out.inputs["Surface"])
     return mat
 
 
@@ -100,7 +114,7 @@ def build(scene: T.Scene, width: int, height: int):
                     poly.use_smooth = True
         else:
             raise ValueError(f"objects[{i}]: {o.shape.type} is not built for Cycles")
-        mat = _emission(bpy, o.emitter.radiance, f"e{i}") if o.emitter is not None else _material(bpy, m, f"mat{i}")
+        mat = _emission(bpy, o.emitter.radiance, m, f"e{i}") if o.emitter is not None else _material(bpy, m, f"mat{i}")
         obj.data.materials.append(mat)
     for i, l in enumerate(scene.lights):
         if isinstance(l, T.PointLight):
