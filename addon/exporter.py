@@ -17,11 +17,11 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                ignored (reported when > 0); sun: irradiance = strength along the light's -Z;
                spot: cutoff = spot_size / 2, beam width = cutoff (1 - blend); area (square,
                rectangle): a one-sided emitting quad of radiance power / (pi area)
-  materials    Principled BSDF: transmission > 0.5 -> dielectric (IOR); metallic > 0.5 ->
-               conductor (roughness^2 as GGX alpha, base colour as specular reflectance);
-               else diffuse (base colour, or an Image Texture node linked to it: its pixels,
-               sRGB decoded unless the image is float or Non-Color, on the active UV map;
-               Closest interpolation -> nearest, Linear -> bilinear; Repeat/Extend/Mirror);
+  materials    Principled BSDF -> Mitsuba's principled model (base colour, metallic, roughness,
+               anisotropic, transmission, IOR, sheen and coat weights, each a value or an Image
+               Texture node: its pixels, sRGB decoded unless the image is float or Non-Color, on
+               the active UV map; Closest interpolation -> nearest, Linear -> bilinear;
+               Repeat/Extend/Mirror), Alpha -> a mask (a value or an image's Alpha output),
                emission strength > 0 -> an area emitter; Diffuse BSDF; Emission; Mix Shader ->
                a blend of its two inputs; a tangent-space Normal Map of an image on the
                Principled Normal -> a normal-map material.  Anything else falls back to a grey
@@ -148,8 +148,22 @@ def image_pixels(ctx: ExportContext, img, raw: bool = False) -> np.ndarray:
     return out
 
 
+def image_alpha(ctx: ExportContext, img) -> np.ndarray:
+    """An image's alpha channel as grey RGB, top row first (1 where it has none)."""
+    key = ("alpha", img.name_full)
+    if key not in ctx.images:
+        w, h = img.size
+        px = np.empty(w * h * img.channels, np.float32)
+        img.pixels.foreach_get(px)
+        px = px.reshape(h, w, img.channels)[::-1]
+        a = px[..., 3] if img.channels == 4 else np.ones((h, w), np.float32)
+        ctx.images[key] = np.ascontiguousarray(np.repeat(a[..., None], 3, axis=2), np.float32)
+    return ctx.images[key]
+
+
 def _texture_of(ctx: ExportContext, mat, socket):
-    """The texture linked to a colour socket (an Image Texture node), or None with a warning."""
+    """The texture linked to a socket (an Image Texture node; its Alpha output gives the
+    alpha channel), or None with a warning."""
     node = socket.links[0].from_node
     if node.type == "TEX_IMAGE" and node.image is not None:
         if node.projection != "FLAT":
@@ -162,9 +176,10 @@ def _texture_of(ctx: ExportContext, mat, socket):
         if wrap is None:
             ctx.warn(f"material {mat.name!r}: extension {node.extension} is exported as repeat")
             wrap = "repeat"
+        alpha = socket.links[0].from_socket.name == "Alpha"
         return T.ImageTexture(file=node.image.filepath or node.image.name, colorspace="linear",
                               filter="nearest" if node.interpolation == "Closest" else "bilinear", wrap=wrap,
-                              pixels=image_pixels(ctx, node.image))
+                              pixels=image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image))
     ctx.warn(f"material {mat.name!r}: {socket.name} is linked to a {node.type} node; its default colour is used")
     return None
 
@@ -218,43 +233,87 @@ def _normal_map(ctx: ExportContext, mat, node):
                           pixels=image_pixels(ctx, img, raw=True))
 
 
+def _scalar_input(ctx: ExportContext, mat, node, name: str, default: float):
+    """A scalar input: its value, or the Image Texture linked to it (its luminance, read in the
+    image's colour space as Blender reads it; an Alpha output gives the alpha channel)."""
+    s = node.inputs.get(name)
+    if s is None:
+        return default
+    if not s.is_linked:
+        return float(s.default_value)
+    tex = _texture_of(ctx, mat, s)
+    return float(s.default_value) if tex is None else tex
+
+
+def _is_white(c) -> bool:
+    return c is None or all(abs(float(x) - 1.0) < 1e-6 for x in c[:3])
+
+
+def _principled(ctx: ExportContext, mat, node):
+    """Blender's Principled BSDF as Mitsuba's principled model (T.PrincipledMaterial): base
+    colour, metallic, roughness, anisotropy, transmission, IOR, sheen and coat weights, each a
+    value or an image; the coat roughness r as the clearcoat's GTR1 alpha (gloss = (0.1 - r^2)
+    / 0.099, clamped); Alpha as a mask.  Blender 4's Principled is a layered model of its own
+    (a microfiber sheen, a coat with an IOR and a tint, F82 metals): the lobes correspond, the
+    functions differ, so renders match Cycles' closely, not exactly.  What has no counterpart
+    is reported: subsurface, specular IOR level and tints, coat IOR and tint, thin film."""
+    base = _socket(node, "Base Color", (0.8, 0.8, 0.8, 1.0))
+    if base is None:
+        texture = _texture_of(ctx, mat, node.inputs["Base Color"])
+        base = texture if texture is not None else tuple(float(c) for c in node.inputs["Base Color"].default_value[:3])
+    else:
+        base = tuple(float(np.clip(c, 0, 1)) for c in base[:3])
+    clip01 = lambda v: v if not isinstance(v, float) else float(np.clip(v, 0.0, 1.0))
+    kw = {k: clip01(_scalar_input(ctx, mat, node, name, d)) for k, name, d in (
+        ("metallic", "Metallic", 0.0), ("roughness", "Roughness", 0.5), ("anisotropic", "Anisotropic", 0.0),
+        ("spec_trans", "Transmission Weight", 0.0), ("sheen", "Sheen Weight", 0.0), ("clearcoat", "Coat Weight", 0.0))}
+    ior = _socket(node, "IOR", 1.5)
+    if ior is None:
+        ctx.warn(f"material {mat.name!r}: a linked IOR is exported as its default")
+        ior = float(node.inputs["IOR"].default_value)
+    coat_r = _socket(node, "Coat Roughness", 0.03)
+    coat_r = 0.03 if coat_r is None else coat_r
+    gloss = float(np.clip((0.1 - coat_r * coat_r) / 0.099, 0.0, 1.0))
+    unconverted = []
+    if (_socket(node, "Subsurface Weight", 0.0) or 0.0) > 0:
+        unconverted.append("subsurface")
+    level = _socket(node, "Specular IOR Level", 0.5)
+    if level is None or abs(level - 0.5) > 1e-6:
+        unconverted.append("specular IOR level")
+    for name in ("Specular Tint", "Sheen Tint", "Coat Tint"):
+        if not _is_white(_socket(node, name, (1, 1, 1, 1))):
+            unconverted.append(name.lower())
+    coat_ior = _socket(node, "Coat IOR", 1.5)
+    if kw["clearcoat"] != 0.0 and (coat_ior is None or abs(coat_ior - 1.5) > 1e-6):
+        unconverted.append("coat IOR")
+    if (_socket(node, "Thin Film Thickness", 0.0) or 0.0) > 0:
+        unconverted.append("thin film")
+    rot = _socket(node, "Anisotropic Rotation", 0.0)
+    if kw["anisotropic"] != 0.0 and (rot is None or rot != 0.0):
+        unconverted.append("anisotropic rotation")
+    if unconverted:
+        ctx.warn(f"material {mat.name!r}: Principled {', '.join(unconverted)} not converted")
+    m = T.PrincipledMaterial(base_color=base, eta=max(float(ior), 1.0001), clearcoat_gloss=gloss, **kw)
+    strength = _socket(node, "Emission Strength", 0.0) or 0.0
+    ecol = _socket(node, "Emission Color", (0, 0, 0, 1)) or (0, 0, 0, 1)
+    emission = tuple(float(c) * strength for c in ecol[:3]) if strength > 0 and any(ecol[:3]) else None
+    normal = node.inputs.get("Normal")
+    if normal is not None and normal.is_linked:
+        nm = _normal_map(ctx, mat, normal.links[0].from_node)
+        if nm is not None:
+            m = T.NormalMapMaterial(normal_map=nm, material=m)
+    alpha = clip01(_scalar_input(ctx, mat, node, "Alpha", 1.0))
+    if not isinstance(alpha, float) or alpha < 1.0:
+        m = T.MaskMaterial(opacity=alpha, material=m)
+    return m, emission
+
+
 def _shader(ctx: ExportContext, mat, node, depth: int = 0):
     """(material, emission or None) for a shader node, None for one that is not converted."""
     if node is None:
         return None
     if node.type == "BSDF_PRINCIPLED":
-        base = _socket(node, "Base Color", (0.8, 0.8, 0.8, 1.0))
-        texture = None
-        if base is None:
-            texture = _texture_of(ctx, mat, node.inputs["Base Color"])
-            base = tuple(node.inputs["Base Color"].default_value)
-        color = tuple(float(np.clip(c, 0, 1)) for c in base[:3])
-        metallic = _socket(node, "Metallic", 0.0) or 0.0
-        rough = _socket(node, "Roughness", 0.5)
-        rough = 0.5 if rough is None else rough
-        trans = _socket(node, "Transmission Weight", 0.0) or 0.0
-        ior = _socket(node, "IOR", 1.5) or 1.5
-        if trans > 0.5:
-            m = T.DielectricMaterial(int_ior=max(float(ior), 1.0001), ext_ior=1.0)
-            if rough > 0.05:
-                ctx.warn(f"material {mat.name!r}: rough glass is exported as smooth glass")
-        elif metallic > 0.5:
-            alpha = float(rough) ** 2
-            m = T.ConductorMaterial(specular_reflectance=color) if alpha < 1e-4 else \
-                T.RoughConductorMaterial(alpha=min(max(alpha, 1e-3), 1.0), specular_reflectance=color)
-        else:
-            m = T.DiffuseMaterial(reflectance=texture if texture is not None else color)
-        if texture is not None and not isinstance(m, T.DiffuseMaterial):
-            ctx.warn(f"material {mat.name!r}: a textured base colour on {m.type} is exported untextured")
-        strength = _socket(node, "Emission Strength", 0.0) or 0.0
-        ecol = _socket(node, "Emission Color", (0, 0, 0, 1)) or (0, 0, 0, 1)
-        emission = tuple(float(c) * strength for c in ecol[:3]) if strength > 0 and any(ecol[:3]) else None
-        normal = node.inputs.get("Normal")
-        if normal is not None and normal.is_linked:
-            nm = _normal_map(ctx, mat, normal.links[0].from_node)
-            if nm is not None:
-                m = T.NormalMapMaterial(normal_map=nm, material=m)
-        return m, emission
+        return _principled(ctx, mat, node)
     if node.type == "BSDF_DIFFUSE":
         col = _socket(node, "Color", (0.8, 0.8, 0.8, 1))
         texture = _texture_of(ctx, mat, node.inputs["Color"]) if col is None else None
@@ -477,9 +536,12 @@ def _environment(ctx: ExportContext, node, strength: float):
 
 def _samples_uvs(m) -> bool:
     """Whether a material (or a part of a blend or mask) looks up a texture by uv."""
-    for name in ("reflectance", "diffuse_reflectance", "weight", "opacity", "normal_map"):
-        if isinstance(getattr(m, name, None), (T.ImageTexture, T.CheckerTexture)):
-            return True
+    import dataclasses
+    if dataclasses.is_dataclass(m):
+        # any texture-valued field (colours, weights, opacity, maps, the principled weights)
+        for f in dataclasses.fields(m):
+            if isinstance(getattr(m, f.name, None), (T.ImageTexture, T.CheckerTexture)):
+                return True
     return any(_samples_uvs(getattr(m, name)) for name in ("a", "b", "material") if getattr(m, name, None) is not None)
 
 

@@ -192,7 +192,7 @@ def test_the_committed_blend_scene_renders_and_is_not_modified(tmp_path):
         assert len(s.objects) == 3 and {l.type for l in s.lights} == {"point", "directional"}
         assert isinstance(s.background, T.ConstantBackground) and s.background.color[2] > 0.5
         metal = [o for o in s.objects if o.name == "Sphere.001"][0]
-        assert isinstance(metal.material, T.RoughConductorMaterial)
+        assert isinstance(metal.material, T.PrincipledMaterial) and metal.material.metallic > 0.5
         img = render_to_exr(sc, tmp_path / "spheres.exr")
         assert img.shape == (22, 40, 3) and img.mean() > 0.05
         s.render.integrator = "path"
@@ -329,7 +329,7 @@ def test_image_texture_on_base_color_exports_with_uvs(scene, tmp_path):
     tree.links.new(tex.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Base Color"])
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     sphere = [o for o in s.objects if o.name == "Sphere"][0]
-    t = sphere.material.reflectance
+    t = sphere.material.base_color
     assert isinstance(t, T.ImageTexture) and t.filter == "nearest" and t.wrap == "repeat"
     assert np.allclose(t.pixels[0, 0], (0, 0, 1), atol=1e-3) and np.allclose(t.pixels[-1, 0], (1, 0, 0), atol=1e-3)
     data = sphere.shape.data
@@ -356,8 +356,8 @@ def test_mix_shader_exports_as_a_blend(scene):
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     m = [o for o in s.objects if o.name == "Sphere"][0].material
     assert isinstance(m, T.BlendMaterial) and m.weight == pytest.approx(0.3)
-    assert isinstance(m.a, T.DiffuseMaterial) and isinstance(m.b, T.RoughConductorMaterial)
-    assert m.b.alpha == pytest.approx(0.16)
+    assert isinstance(m.a, T.PrincipledMaterial) and isinstance(m.b, T.PrincipledMaterial)
+    assert m.a.metallic == 0.0 and m.b.metallic == 1.0 and m.b.roughness == pytest.approx(0.4)
     s.render.integrator = "path"
     assert np.isfinite(tracer.render(s, width=20, height=15, spp=4).image).all()
 
@@ -377,7 +377,7 @@ def test_normal_map_node_exports_as_a_normal_map_material(scene, tmp_path):
     tree.links.new(nmap.outputs["Normal"], tree.nodes["Principled BSDF"].inputs["Normal"])
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     m = [o for o in s.objects if o.name == "Sphere"][0].material
-    assert isinstance(m, T.NormalMapMaterial) and isinstance(m.material, T.DiffuseMaterial)
+    assert isinstance(m, T.NormalMapMaterial) and isinstance(m.material, T.PrincipledMaterial)
     assert np.allclose(m.normal_map.pixels, (0.5, 0.5, 1.0), atol=1e-3)
     assert [o for o in s.objects if o.name == "Sphere"][0].shape.data.uvs is not None
     # the identity map shades as the plain material does
@@ -433,6 +433,39 @@ def test_tagged_empties_export_as_exact_sdf_primitives(scene):
     assert isinstance(o.shape, T.Sdf) and isinstance(o.shape.root, T.SdTorus)
     assert o.shape.root.major_radius == pytest.approx(0.7) and o.shape.root.minor_radius == pytest.approx(0.175)
     assert np.allclose(np.array(o.transform).reshape(4, 4)[:3, 3], (1, 0, 1))
-    assert isinstance(o.material, T.DiffuseMaterial) and o.material.reflectance[0] == pytest.approx(0.8, rel=1e-3)
+    assert isinstance(o.material, T.PrincipledMaterial) and o.material.base_color[0] == pytest.approx(0.8, rel=1e-3)
     assert not any(x.name == bad.name for x in s.objects) and any("teapot" in w for w in ctx.warnings)
     assert np.isfinite(tracer.render(s, width=24, height=18, spp=2).image).all()
+
+
+def test_principled_inputs_map_to_the_principled_material(scene, tmp_path):
+    """Blender's Principled BSDF as Mitsuba's principled model: weights by name, an image on
+    Roughness as a texture, the image's Alpha output as a mask; what has no counterpart
+    (subsurface, a specular tint) is reported, never dropped silently."""
+    w, h = 4, 2
+    rgba = np.ones((h, w, 4), np.float32)
+    rgba[..., 3] = 0.25
+    img = _image("rough_alpha", w, h, rgba, tmp_path, ext="png", data=True)
+    mat = bpy.data.materials["red"]
+    tree = mat.node_tree
+    p = tree.nodes["Principled BSDF"]
+    for name, v in (("Metallic", 0.3), ("Transmission Weight", 0.2), ("IOR", 1.33), ("Sheen Weight", 0.4),
+                    ("Coat Weight", 0.6), ("Coat Roughness", 0.1), ("Anisotropic", 0.5), ("Subsurface Weight", 0.2)):
+        p.inputs[name].default_value = v
+    p.inputs["Specular Tint"].default_value = (1.0, 0.5, 0.5, 1.0)
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    tree.links.new(tex.outputs["Color"], p.inputs["Roughness"])
+    tree.links.new(tex.outputs["Alpha"], p.inputs["Alpha"])
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    m = [o for o in s.objects if o.name == "Sphere"][0].material
+    assert isinstance(m, T.MaskMaterial) and isinstance(m.opacity, T.ImageTexture)
+    assert np.allclose(m.opacity.pixels, 0.25, atol=1e-3)
+    pm = m.material
+    assert isinstance(pm, T.PrincipledMaterial) and isinstance(pm.roughness, T.ImageTexture)
+    assert (pm.metallic, pm.spec_trans, pm.eta, pm.sheen, pm.clearcoat, pm.anisotropic) == pytest.approx(
+        (0.3, 0.2, 1.33, 0.4, 0.6, 0.5))
+    assert pm.clearcoat_gloss == pytest.approx((0.1 - 0.01) / 0.099)
+    assert any("subsurface" in w and "specular tint" in w for w in ctx.warnings)
+    s.render.integrator = "path"
+    assert np.isfinite(tracer.render(s, width=20, height=15, spp=4).image).all()

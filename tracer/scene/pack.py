@@ -195,7 +195,7 @@ def pack_scene(scene: T.Scene) -> Packed:
             d_mean, s_mean = _mean_color(m.diffuse_reflectance), float(np.mean(m.specular_reflectance))
             row[29] = s_mean / (d_mean + s_mean) if d_mean + s_mean > 0 else 0.5
         elif isinstance(m, (T.PrincipledMaterial, T.PrincipledThinMaterial)):
-            row[1] = texture(m.base_color)
+            row[1], row[3] = texture(m.base_color), 1.0      # (the albedo AOV: the base colour)
             if isinstance(m, T.PrincipledMaterial):
                 row[14] = principled_eta(m)
             for k, name in enumerate(PRINCIPLED_WEIGHTS + ("eta", "diff_trans")):
