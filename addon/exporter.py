@@ -12,7 +12,7 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
   cameras      perspective: fov from the focal length and sensor, sensor fit AUTO/HORIZONTAL/
                VERTICAL as fov_axis larger/x/y; depth of field: aperture radius = focal length /
                (2 f-stop), focus distance or focus object; orthographic: ortho_scale / 2 along the
-               fitted axis.  Lens shift is not converted (reported).
+               fitted axis; lens shift (a fraction of the fitted dimension in both).
   lights       point: intensity = power / (4 pi) W/sr (mitsuba-blender's convention), radius
                ignored (reported when > 0); sun: irradiance = strength along the light's -Z;
                spot: cutoff = spot_size / 2, beam width = cutoff (1 - blend); area (square,
@@ -438,9 +438,9 @@ def export_camera(ctx: ExportContext, cam_obj, width: int, height: int):
     forward = -M[:3, 2] / np.linalg.norm(M[:3, 2])
     up = M[:3, 1] / np.linalg.norm(M[:3, 1])
     fit = {"AUTO": "larger", "HORIZONTAL": "x", "VERTICAL": "y"}[cam.sensor_fit]
-    if cam.shift_x or cam.shift_y:
-        ctx.warn("camera: lens shift is not converted")
-    common = dict(position=tuple(pos), look_at=tuple(pos + forward), up=tuple(up))
+    # Blender's shift is a fraction of the fitted dimension, as ours is of the extent along fov_axis
+    common = dict(position=tuple(pos), look_at=tuple(pos + forward), up=tuple(up),
+                  shift=(float(cam.shift_x), float(cam.shift_y)))
     if cam.type == "ORTHO":
         return T.OrthographicCamera(size=cam.ortho_scale / 2, fov_axis=fit, **common)
     if cam.type != "PERSP":

@@ -469,3 +469,28 @@ def test_principled_inputs_map_to_the_principled_material(scene, tmp_path):
     assert any("subsurface" in w and "specular tint" in w for w in ctx.warnings)
     s.render.integrator = "path"
     assert np.isfinite(tracer.render(s, width=20, height=15, spp=4).image).all()
+
+
+@pytest.mark.parametrize("fit", ["AUTO", "VERTICAL"])
+def test_lens_shift_lands_objects_where_blender_projects_them(scene, fit):
+    """Camera shift exported: the sphere's centre lands, in our render, where Blender's own
+    projection (world_to_camera_view, shift included) puts it."""
+    from bpy_extras.object_utils import world_to_camera_view
+    cam = scene.camera
+    cam.data.sensor_fit = fit
+    cam.data.shift_x, cam.data.shift_y = 0.15, -0.08
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert s.camera.shift == pytest.approx((0.15, -0.08)) and not any("shift" in w for w in ctx.warnings)
+    p = world_to_camera_view(scene, cam, bpy.data.objects["Sphere"].matrix_world.translation)
+    w, h = 80, 60
+    r = tracer.render(s, width=w, height=h, spp=4, aovs=["object"])
+    sphere = [i for i, o in enumerate(s.objects) if o.name == "Sphere"][0]
+    ys, xs = np.nonzero(r.aovs["object"] == sphere)
+    # the projected centre of a sphere lies inside its disk, near its middle
+    cx, cy = (xs.mean() + 0.5) / w, 1.0 - (ys.mean() + 0.5) / h
+    assert abs(cx - p.x) < 0.02 and abs(cy - p.y) < 0.03, (cx, cy, tuple(p))
+    cam.data.shift_x = cam.data.shift_y = 0.0
+    s0, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    r0 = tracer.render(s0, width=w, height=h, spp=4, aovs=["object"])
+    ys0, xs0 = np.nonzero(r0.aovs["object"] == sphere)
+    assert abs((xs.mean() - xs0.mean()) / w + 0.15 * (1 if fit == "AUTO" else h / w)) < 0.01

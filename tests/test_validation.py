@@ -334,3 +334,21 @@ def test_tessellation_of_sdfs_and_height_fields_for_mitsuba():
     to_mitsuba(T.Scene(objects=[T.Object(shape=sphere, material=T.DiffuseMaterial())]), spp=1, tessellation=32,
                report=report)
     assert report["tessellation"][0]["shape"] == "sdf" and report["tessellation"][0]["error"] < 5e-3
+
+
+@pytest.mark.parametrize("kind", ["perspective", "orthographic"])
+def test_lens_shift_renders_as_mitsubas_off_axis_view(kind):
+    """Our lens shift against Mitsuba's principal point offset (perspective) and a moved view
+    (orthographic), through the converter; and the shift moves the image as a translation."""
+    s = V.point_light_scene()
+    if kind == "orthographic":
+        s.camera = T.OrthographicCamera(position=(0, -4, 2.5), look_at=(0, 0, 0.4), size=2.0)
+    s.camera.shift = (0.2, -0.1)
+    from validation.compare import compare
+    res = compare(s, 48, 32, 128)
+    assert res["passed"], res["fraction_passing"]
+    s.camera.shift = (0.0, 0.0)
+    a = tracer.render(s, width=48, height=32, spp=64).image
+    s.camera.shift = (0.25, 0.0)       # a quarter of the width: 12 pixels
+    b = tracer.render(s, width=48, height=32, spp=64).image
+    assert np.abs(a[:, 12:] - b[:, :-12]).mean() < 0.1 * np.abs(a[:, 12:] - b[:, 12:]).mean()

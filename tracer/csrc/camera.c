@@ -3,6 +3,8 @@
  * Perspective (the lecture): r = normalize(x tan(fov_x/2) u + y tan(fov_y/2) v + w),
  *   P(t) = e + t r, with u right, v up, w forward.
  * Orthographic (the lecture): o = e + x size_x u + y size_y v, P(t) = o + t w.
+ * A lens shift (Blender's, an off-axis view) adds (shift_x, shift_y) to the point on the
+ * image plane (at distance 1 for perspective) before the ray is formed.
  * Thin lens (the business card's camera): the eye ray's point on the plane of
  * focus, at distance focus_distance along w, is kept; the origin moves to a
  * point of the aperture (a disk of radius aperture_radius, or the card's
@@ -33,15 +35,13 @@ tr_ray tr_camera_ray(const tr_camera *cam, double x, double y, double lens_u, do
     tr_ray ray;
     ray.tmin = 0.0;
     ray.tmax = TR_INF;
+    double px = x * cam->half_w + cam->shift_x, py = y * cam->half_h + cam->shift_y;
     if (cam->type == TR_CAM_ORTHOGRAPHIC) {
-        ray.o = v3_add(cam->eye, v3_add(v3_scale(cam->u, x * cam->half_w),
-                                        v3_scale(cam->v, y * cam->half_h)));
+        ray.o = v3_add(cam->eye, v3_add(v3_scale(cam->u, px), v3_scale(cam->v, py)));
         ray.d = cam->w;
     } else {
         ray.o = cam->eye;
-        ray.d = v3_normalize(v3_add(v3_add(v3_scale(cam->u, x * cam->half_w),
-                                           v3_scale(cam->v, y * cam->half_h)),
-                                    cam->w));
+        ray.d = v3_normalize(v3_add(v3_add(v3_scale(cam->u, px), v3_scale(cam->v, py)), cam->w));
     }
     if (cam->aperture_radius > 0.0) {
         double lx, ly;

@@ -50,7 +50,7 @@
 #define K_HEIGHTFIELD 26
 /* camera: type | eye[3] | u[3] | v[3] | w[3] | half_w half_h | aperture_radius
  *         focus_distance aperture_shape near_clip */
-#define K_CAMERA 19
+#define K_CAMERA 21
 
 static const char *CAPSULE = "tracer._core.Scene";
 
@@ -719,6 +719,8 @@ static int read_camera(PyObject *obj, tr_camera *cam) {
     cam->focus_distance = r[16];
     cam->aperture_shape = (int32_t)r[17];
     cam->near_clip = r[18];
+    cam->shift_x = r[19];
+    cam->shift_y = r[20];
     release(&b);
     return 0;
 }

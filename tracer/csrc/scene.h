@@ -209,6 +209,8 @@ typedef struct {
     vec3 eye;
     vec3 u, v, w;     /* right, up, forward: orthonormal */
     double half_w, half_h; /* perspective: tan of the half angles; ortho: half extents (m) */
+    double shift_x, shift_y; /* lens shift: the view's centre offset along u and v, in the units of
+                              * half_w and half_h (0, 0: centred) */
     double aperture_radius; /* thin lens: 0 = pinhole */
     double focus_distance;  /* distance of the plane of focus along w */
     int32_t aperture_shape;

@@ -12,7 +12,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 46, 52, 14, 24, 18, 19
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 46, 52, 14, 24, 18, 21
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4, "disk": 5, "cylinder": 6}
 K_HEIGHTFIELD = 26
@@ -420,4 +420,17 @@ def pack_camera(cam: T.Camera, width: int, height: int) -> np.ndarray:
     else:
         row[13:15] = T.half_extents(cam.fov_axis, width, height, cam.size)
     row[18] = cam.near_clip
+    # the shift is a fraction of the view's full extent along fov_axis (as Blender's is of the
+    # fitted sensor dimension)
+    ext = 2.0 * (row[13] if _axis(cam.fov_axis, width, height) == "x" else row[14])
+    row[19], row[20] = cam.shift[0] * ext, cam.shift[1] * ext
     return row
+
+
+def _axis(fov_axis: str, width: int, height: int) -> str:
+    """The image axis (x or y) that fov_axis names for this image."""
+    if fov_axis == "larger":
+        return "x" if width >= height else "y"
+    if fov_axis == "smaller":
+        return "x" if width <= height else "y"
+    return fov_axis

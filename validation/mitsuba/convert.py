@@ -207,8 +207,17 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
     w, h = width or rs.width, height or rs.height
     workdir = workdir or tempfile.mkdtemp(prefix="tracer-mi-")
     cam = scene.camera
-    to_world = mi.ScalarTransform4f().look_at(origin=list(map(float, cam.position)),
-                                             target=list(map(float, cam.look_at)), up=list(map(float, cam.up)))
+    from tracer.scene.pack import pack_camera
+    row = pack_camera(cam, w, h)
+    shift_u, shift_v = row[19], row[20]          # the lens shift on the image plane (our pack_camera's)
+    off = np.zeros(3)
+    if isinstance(cam, T.OrthographicCamera):
+        # an orthographic shift is a translation of the view in its plane
+        u, v, _ = T.camera_basis(cam.position, cam.look_at, cam.up)
+        off = np.asarray(u) * shift_u + np.asarray(v) * shift_v
+    to_world = mi.ScalarTransform4f().look_at(origin=list(map(float, np.add(cam.position, off))),
+                                             target=list(map(float, np.add(cam.look_at, off))),
+                                             up=list(map(float, cam.up)))
     rfilter = ({"type": "gaussian", "stddev": float(rs.filter_stddev)} if rs.pixel_filter == "gaussian"
                else {"type": "box"})
     film = {"type": "hdrfilm", "width": int(w), "height": int(h), "rfilter": rfilter,
@@ -219,6 +228,10 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
             raise NotConvertible("camera.aperture_radius: thin-lens cameras are not converted")
         sensor = {"type": "perspective", "fov": float(cam.fov), "fov_axis": cam.fov_axis,
                   "near_clip": max(float(cam.near_clip), 1e-4), "to_world": to_world, "film": film, "sampler": sampler}
+        if shift_u or shift_v:
+            # Mitsuba's principal point offset is a fraction of the film, its y running down
+            sensor["principal_point_offset_x"] = float(shift_u / (2.0 * row[13]))
+            sensor["principal_point_offset_y"] = float(-shift_v / (2.0 * row[14]))
     else:
         hx, hy = T.half_extents(cam.fov_axis, w, h, cam.size)
         sensor = {"type": "orthographic", "to_world": to_world @ mi.ScalarTransform4f().scale([hx, hx, 1.0]),
