@@ -92,3 +92,16 @@ def test_cli_adaptive(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "tracer", "render", "cornell-pbr", "--adaptive", "0.1", "--frames",
                           "1..2", "-q"], capture_output=True, text=True)
     assert bad.returncode != 0 and "one frame" in bad.stderr
+
+
+def test_a_budget_goes_where_the_relative_variance_is():
+    """budget mode: the mean count lands within a factor of two of the budget (counts double)
+    and noisier pixels get more samples, as the sqrt(relative variance) rule says."""
+    c = tracer.compile_scene(scene())
+    r = render_adaptive(c, threshold=0.0, budget=32, min_spp=8, max_spp=512, sampler="independent")
+    assert 32 <= r.counts.mean() <= 64
+    v = (r.variance / (np.abs(r.image) + 0.01) ** 2).mean(-1)
+    noisy, quiet = v > np.quantile(v, 0.9), v < np.quantile(v, 0.5)
+    assert r.counts[noisy].mean() > 2 * r.counts[quiet].mean()
+    with pytest.raises(ValueError, match="budget"):
+        render_adaptive(c, budget=4, min_spp=8, max_spp=64)

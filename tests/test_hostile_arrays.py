@@ -47,7 +47,8 @@ def test_malformed_scene_arrays_are_rejected(mangle, kind, match):
 
 def test_render_and_query_buffers_are_checked():
     c = tracer.compile_scene(tracer.builtin("point"))
-    cam = np.zeros(19)
+    from tracer.scene.pack import K_CAMERA
+    cam = np.zeros(K_CAMERA)
     small = np.zeros((2, 2, 3), np.float32)
     flag = np.zeros(1, np.int32)
     with pytest.raises(ValueError, match="mean"):
@@ -57,6 +58,9 @@ def test_render_and_query_buffers_are_checked():
                           np.zeros(1, np.float32))
     with pytest.raises(ValueError, match="bad tile"):
         _core.render_tile(c.handle, cam, 2, 2, 0, 0, 3, 2, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None, None, flag)
+    with pytest.raises(ValueError, match="mask"):     # a pass's mask must cover the image
+        _core.render_tile(c.handle, cam, 2, 2, 0, 0, 2, 2, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None, None,
+                          flag, 1, 0.0, np.ones(3, np.uint8))
     with pytest.raises(TypeError, match="writable"):
         ro = np.zeros((2, 2, 3), np.float32)
         ro.setflags(write=False)

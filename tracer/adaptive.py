@@ -14,6 +14,10 @@ window is not (a window, as Cycles filters its error, so an isolated lucky low-v
 estimate does not stop a noisy region).  Deciding to stop from the samples themselves leaves
 a bias of the order of the noise that remains; it is what every adaptive renderer accepts.
 
+With a budget instead of a threshold (a mean number of samples per pixel), a pixel's target
+count is the relMSE-optimal share of it, proportional to the square root of its relative
+variance (budget_targets), and it is sampled until it reaches it.
+
 Stops: every pixel done, max_spp reached, time_limit seconds (a pass that would overrun it at
 the last pass's rate is not started), or target_error reached by the image's estimated
 relMSE (the mean of e^2 over the pixels, an estimate of the relMSE against the converged
@@ -50,12 +54,32 @@ def _dilate(active: np.ndarray) -> np.ndarray:
     return out
 
 
+def _box3(a: np.ndarray) -> np.ndarray:
+    p = np.pad(a, 1, mode="edge")
+    h, w = a.shape
+    return sum(p[dy:dy + h, dx:dx + w] for dy in range(3) for dx in range(3)) / 9.0
+
+
+def budget_targets(mean: np.ndarray, m2: np.ndarray, n: np.ndarray, budget: float) -> np.ndarray:
+    """Each pixel's share of a mean budget of samples that minimises the image's expected
+    relMSE: minimising sum_p v_p / n_p (v_p a pixel's per-sample relative variance) under
+    sum_p n_p = budget x pixels gives n_p proportional to sqrt(v_p) (a Lagrange multiplier;
+    the pixels' costs are taken as equal).  sqrt(v_p) is averaged over the 3 x 3 window."""
+    nn = np.maximum(n.astype(np.float64), 2.0)[..., None]
+    v = (np.maximum(m2, 0.0) / (nn - 1.0) / (np.abs(mean) + EPS) ** 2).mean(axis=-1)
+    s = _box3(np.sqrt(v))
+    return budget * s / max(float(s.mean()), 1e-300)
+
+
 def render_adaptive(scene, *, threshold: float = 0.01, min_spp: int = 16, max_spp: Optional[int] = None,
                     time_limit: Optional[float] = None, target_error: Optional[float] = None,
+                    budget: Optional[float] = None,
                     width: Optional[int] = None, height: Optional[int] = None, **kw) -> RenderResult:
     """Render with adaptive sampling; kw as tracer.render (integrator, seed, sampler, threads,
     max_depth, ...).  The result's counts hold each pixel's samples and its aovs["error"] the
-    final per-pixel error estimate; result.samples is the mean count."""
+    final per-pixel error estimate; result.samples is the mean count.  With budget (mean
+    samples per pixel) the threshold is not used: the samples go where they lower the image's
+    relMSE most (budget_targets), re-estimated after every pass."""
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     rs = compiled.scene.render
     max_spp = int(max_spp or rs.spp)
@@ -63,8 +87,10 @@ def render_adaptive(scene, *, threshold: float = 0.01, min_spp: int = 16, max_sp
     height = int(height or rs.height)
     if not 2 <= min_spp <= max_spp:
         raise ValueError(f"min_spp must be in [2, max_spp = {max_spp}], got {min_spp}")
-    if not threshold > 0.0 and target_error is None:
+    if not threshold > 0.0 and target_error is None and budget is None:
         raise ValueError(f"threshold must be > 0, got {threshold}")
+    if budget is not None and not min_spp <= budget <= max_spp:
+        raise ValueError(f"budget must be in [min_spp, max_spp] = [{min_spp}, {max_spp}], got {budget}")
     if time_limit is not None and not time_limit > 0.0:
         raise ValueError(f"time_limit must be > 0 seconds, got {time_limit}")
     if target_error is not None and not target_error > 0.0:
@@ -83,7 +109,10 @@ def render_adaptive(scene, *, threshold: float = 0.01, min_spp: int = 16, max_sp
         err = pixel_error(mean, m2, n)
         if target_error is not None and float(np.mean(err ** 2)) <= target_error:
             break
-        active = _dilate(err > threshold) if threshold > 0 else np.ones_like(err, bool)
+        if budget is not None:
+            active = n < budget_targets(mean, m2, n, budget)
+        else:
+            active = _dilate(err > threshold) if threshold > 0 else np.ones_like(err, bool)
         active &= n < max_spp
         if not active.any():
             break

@@ -71,6 +71,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--adaptive", type=float, metavar="THRESHOLD",
                    help="adaptive sampling: stop a pixel once its estimated relative error is at most THRESHOLD "
                         "(e.g. 0.01); --spp is then the most a pixel gets (tracer/adaptive.py)")
+    r.add_argument("--budget", type=float, metavar="MEAN_SPP",
+                   help="adaptive: spend a mean of MEAN_SPP samples a pixel where they lower the image's relMSE most "
+                        "(each pixel's share grows with the square root of its relative variance); --spp caps a pixel")
     r.add_argument("--min-spp", type=int, default=16, help="adaptive: the first pass's samples (default 16)")
     r.add_argument("--time-limit", type=float, metavar="SECONDS",
                    help="adaptive: start no pass that would end after SECONDS")
@@ -179,9 +182,10 @@ def _render_kwargs(args: argparse.Namespace) -> tuple[dict, list[str]]:
         raise ValueError("--tiles and --passes must be >= 1")
     if (args.tiles > 1) and not args.cluster:
         raise ValueError("--tiles splits a render into cluster tasks; it needs --cluster")
-    adaptive = args.adaptive is not None or args.time_limit is not None or args.target_error is not None
+    adaptive = (args.adaptive is not None or args.time_limit is not None or args.target_error is not None
+                or args.budget is not None)
     if adaptive and (args.cluster or args.frames):
-        raise ValueError("--adaptive, --time-limit and --target-error render on this machine, one frame")
+        raise ValueError("--adaptive, --budget, --time-limit and --target-error render on this machine, one frame")
     return kw, aovs
 
 
@@ -215,12 +219,14 @@ def cmd_render(args: argparse.Namespace) -> int:
             kw.pop("threads", None)
             result = cluster.render(scene, args.cluster, passes=args.passes, tiles=args.tiles, aovs=aovs,
                                     progress=lambda f, merged: progress(f), **kw)
-        elif args.adaptive is not None or args.time_limit is not None or args.target_error is not None:
+        elif (args.adaptive is not None or args.time_limit is not None or args.target_error is not None
+              or args.budget is not None):
             from tracer.adaptive import render_adaptive
             kw["max_spp"] = kw.pop("spp", None)
             result = render_adaptive(compiled, threshold=args.adaptive if args.adaptive is not None else 0.0,
                                      min_spp=args.min_spp, time_limit=args.time_limit,
-                                     target_error=args.target_error, aovs=aovs, cancel_event=stop, **kw)
+                                     target_error=args.target_error, budget=args.budget, aovs=aovs,
+                                     cancel_event=stop, **kw)
         else:
             result = tracer.render(compiled, aovs=aovs, progress=progress, cancel_event=stop, **kw)
     except KeyboardInterrupt:

@@ -42,6 +42,7 @@ def main(argv=None) -> int:
         scenes = {"materials": (mats, 48, 27)}
     spps = [8, 16, 32, 64] if args.quick else [8, 16, 32, 64, 128, 256, 512]
     thresholds = [0.1, 0.05] if args.quick else [0.2, 0.1, 0.05, 0.03, 0.02]
+    budgets = [32] if args.quick else [32, 128, 512]
     max_spp = 256 if args.quick else 2048
     seeds = [0, 1] if args.quick else [0, 1, 2]
     ref_spp = 1024 if variant().startswith("llvm") else 256
@@ -64,12 +65,16 @@ def main(argv=None) -> int:
             print(f"{name:14s} uniform  spp {spp:4d}: {uni[-1]['seconds']:.3f} s relMSE {uni[-1]['relmse']:.3e}",
                   flush=True)
         ada = []
-        for thr in thresholds:
+        for thr in thresholds + [f"budget {b}" for b in budgets]:
             ts, es, ns, capped = [], [], [], []
             for seed in seeds:
                 t0 = time.perf_counter()
-                r = render_adaptive(compiled, width=w, height=h, threshold=thr, min_spp=8, max_spp=max_spp,
-                                    seed=seed, integrator="path", threads=2)
+                if isinstance(thr, str):      # the relMSE-optimal allocation of a mean budget
+                    r = render_adaptive(compiled, width=w, height=h, threshold=0.0, budget=float(thr.split()[1]),
+                                        min_spp=8, max_spp=max_spp, seed=seed, integrator="path", threads=2)
+                else:
+                    r = render_adaptive(compiled, width=w, height=h, threshold=thr, min_spp=8, max_spp=max_spp,
+                                        seed=seed, integrator="path", threads=2)
                 ts.append(time.perf_counter() - t0)
                 es.append(relmse_corrected(r.image.astype(np.float64), ref, var_ref))
                 ns.append(float(r.counts.mean()))
@@ -89,7 +94,7 @@ def main(argv=None) -> int:
             p["uniform_equal_time"] = {"spp": spp_eq, "seconds": float(np.median(eq_t)), "relmse": float(np.mean(eq_e))}
             p["error_ratio"] = p["uniform_equal_time"]["relmse"] / p["relmse"]
             ada.append(p)
-            print(f"{name:14s} adaptive {thr:5.3f}: {p['seconds']:.3f} s relMSE {p['relmse']:.3e} mean spp "
+            print(f"{name:14s} adaptive {thr!s:>10}: {p['seconds']:.3f} s relMSE {p['relmse']:.3e} mean spp "
                   f"{p['mean_spp']:.0f}; uniform at {spp_eq} spp ({p['uniform_equal_time']['seconds']:.3f} s): relMSE "
                   f"{p['uniform_equal_time']['relmse']:.3e}, ratio {p['error_ratio']:.2f}", flush=True)
         out[name] = {"size": [w, h], "uniform": uni, "adaptive": ada, "reference_spp": ref_spp * 16,
@@ -111,7 +116,9 @@ def markdown(out: dict) -> str:
              "(epsilon 0.01) against the validation's Mitsuba reference. Beside each adaptive render, uniform "
              "sampling rendered for the same time (spp = its time / uniform's time per sample); *error ratio* = "
              "uniform's relMSE / adaptive's (> 1: adaptive is better at equal time); *at cap*: the share of pixels "
-             "that reached max_spp before the threshold.", "",
+             "that reached max_spp before the threshold. *budget b*: the relMSE-optimal allocation of a mean of "
+             "b samples a pixel (each pixel's share proportional to the square root of its relative variance) "
+             "instead of a threshold.", "",
              "Reading it: a threshold equalises every pixel's relative error, which spends samples where the "
              "noise is worst; the mean relMSE is lowest when a pixel's samples grow only with the square root of "
              "its noise-to-cost ratio, so on a scene whose noise is everywhere (the materials scene) adaptive "
