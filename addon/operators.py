@@ -50,16 +50,36 @@ class TRACER_OT_export_scene(bpy.types.Operator, ExportHelper):
         return {"FINISHED"}
 
 
+# the AOV files `tracer render -o OUT.exr --aov ...` writes beside the image, and their colour
+# space in Blender: data (no view transform) except the albedo, a colour
+AOV_SPACES = {"depth": "Non-Color", "normal": "Non-Color", "object": "Non-Color", "albedo": "Linear Rec.709",
+              "error": "Non-Color"}
+
+
 class TRACER_OT_import_render(bpy.types.Operator, ImportHelper):
-    """Load a tracer render (EXR or PNG) as an image datablock"""
+    """Load a tracer render (EXR or PNG) as an image datablock, with the AOVs beside it"""
     bl_idname = "import_image.tracer_render"
     bl_label = "Import Tracer Render"
     filter_glob: StringProperty(default="*.exr;*.png", options={"HIDDEN"})
+    aovs: BoolProperty(name="AOVs", default=True,
+                       description="Also load the render's AOV files (NAME.depth.exr, NAME.normal.exr, ...) as "
+                                   "data images")
 
     def execute(self, context):
         if not os.path.exists(self.filepath):
             self.report({"ERROR"}, f"{self.filepath}: file not found")
             return {"CANCELLED"}
         img = bpy.data.images.load(self.filepath, check_existing=True)
-        self.report({"INFO"}, f"loaded {img.name} ({img.size[0]}x{img.size[1]})")
+        # EXR: linear float; PNG: sRGB-encoded 8 bit (Blender's defaults for them, set explicitly)
+        img.colorspace_settings.name = "Linear Rec.709" if img.is_float else "sRGB"
+        loaded = [img.name]
+        if self.aovs:
+            stem = os.path.splitext(self.filepath)[0]
+            for name, space in AOV_SPACES.items():
+                path = f"{stem}.{name}.exr"
+                if os.path.exists(path):
+                    aov = bpy.data.images.load(path, check_existing=True)
+                    aov.colorspace_settings.name = space
+                    loaded.append(aov.name)
+        self.report({"INFO"}, f"loaded {', '.join(loaded)} ({img.size[0]}x{img.size[1]})")
         return {"FINISHED"}

@@ -146,8 +146,15 @@ def test_export_operator_writes_a_loadable_scene_and_leaves_the_blend_alone(scen
     with pytest.raises(RuntimeError, match="file not found"):
         bpy.ops.import_image.tracer_render(filepath=str(tmp_path / "missing.exr"))
     tracer.write_exr(str(tmp_path / "r.exr"), r.image)
+    ra = tracer.render(s, width=20, height=15, spp=1, aovs=["depth", "albedo"])
+    tracer.write_exr(str(tmp_path / "r.depth.exr"), ra.aovs["depth"])
+    tracer.write_exr(str(tmp_path / "r.albedo.exr"), ra.aovs["albedo"])
     assert bpy.ops.import_image.tracer_render(filepath=str(tmp_path / "r.exr")) == {"FINISHED"}
-    assert any(img.filepath.endswith("r.exr") for img in bpy.data.images)
+    byfile = {os.path.basename(img.filepath): img for img in bpy.data.images}
+    assert byfile["r.exr"].colorspace_settings.name == "Linear Rec.709"
+    assert byfile["r.depth.exr"].colorspace_settings.name == "Non-Color"      # data, not a colour
+    assert byfile["r.albedo.exr"].colorspace_settings.name == "Linear Rec.709"
+    assert byfile["r.depth.exr"].size[:] == (20, 15)
 
 
 def test_extension_zip_installs_and_registers_the_engine(tmp_path):
