@@ -32,9 +32,13 @@
 #include "../texture.h"
 #include "lobes.h"
 
+/* the weights at a hit: the ones both models share, then principled's (metallic, clearcoat,
+ * gloss) or principledthin's (eta, diff_trans, halved to Mitsuba's 0..1) */
 typedef struct {
     vec3 base;
-    double roughness, anisotropic, metallic, spec_trans, spec_tint, sheen, sheen_tint, flatness, clearcoat, gloss;
+    double roughness, anisotropic, spec_trans, spec_tint, sheen, sheen_tint, flatness;
+    double metallic, clearcoat, gloss; /* principled */
+    double eta, diff_trans;            /* principledthin */
 } weights;
 
 /* Mitsuba's luminance (linear sRGB primaries) */
@@ -45,23 +49,30 @@ static double weight_at(const tr_scene *sc, int32_t tex, const tr_hit *hit) {
 }
 
 static weights weights_at(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
-    weights w;
+    const int32_t *t = m->principled;
+    weights w = {0};
     w.base = tr_texture_eval_hit(sc, m->color_texture, hit);
-    w.roughness = weight_at(sc, m->principled[TR_PR_ROUGHNESS], hit);
-    w.anisotropic = weight_at(sc, m->principled[TR_PR_ANISOTROPIC], hit);
-    w.metallic = weight_at(sc, m->principled[TR_PR_METALLIC], hit);
-    w.spec_trans = weight_at(sc, m->principled[TR_PR_SPEC_TRANS], hit);
-    w.spec_tint = weight_at(sc, m->principled[TR_PR_SPEC_TINT], hit);
-    w.sheen = weight_at(sc, m->principled[TR_PR_SHEEN], hit);
-    w.sheen_tint = weight_at(sc, m->principled[TR_PR_SHEEN_TINT], hit);
-    w.flatness = weight_at(sc, m->principled[TR_PR_FLATNESS], hit);
-    w.clearcoat = weight_at(sc, m->principled[TR_PR_CLEARCOAT], hit);
-    w.gloss = weight_at(sc, m->principled[TR_PR_CLEARCOAT_GLOSS], hit);
+    w.roughness = weight_at(sc, t[TR_PR_ROUGHNESS], hit);
+    w.anisotropic = weight_at(sc, t[TR_PR_ANISOTROPIC], hit);
+    w.spec_trans = weight_at(sc, t[TR_PR_SPEC_TRANS], hit);
+    w.spec_tint = weight_at(sc, t[TR_PR_SPEC_TINT], hit);
+    w.sheen = weight_at(sc, t[TR_PR_SHEEN], hit);
+    w.sheen_tint = weight_at(sc, t[TR_PR_SHEEN_TINT], hit);
+    w.flatness = weight_at(sc, t[TR_PR_FLATNESS], hit);
+    if (m->type == TR_MAT_PRINCIPLED) {
+        w.metallic = weight_at(sc, t[TR_PR_METALLIC], hit);
+        w.clearcoat = weight_at(sc, t[TR_PR_CLEARCOAT], hit);
+        w.gloss = weight_at(sc, t[TR_PR_CLEARCOAT_GLOSS], hit);
+    } else {
+        w.eta = weight_at(sc, t[TR_PR_ETA], hit);
+        w.diff_trans = 0.5 * weight_at(sc, t[TR_PR_DIFF_TRANS], hit);
+    }
     return w;
 }
 
-static tr_microfacet spec_distribution(const weights *w) {
-    double r2 = w->roughness * w->roughness, a = sqrt(1.0 - 0.9 * w->anisotropic);
+/* Mitsuba's calc_dist_params: GGX of roughness r and anisotropy a */
+static tr_microfacet spec_distribution(double roughness, double anisotropic) {
+    double r2 = roughness * roughness, a = sqrt(1.0 - 0.9 * anisotropic);
     tr_microfacet d = {TR_MF_GGX, fmax(1e-3, r2 / a), fmax(1e-3, r2 * a)};
     return d;
 }
@@ -132,7 +143,7 @@ vec3 tr_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *
     double eta = m->ior, eta_p = front ? eta : 1.0 / eta;
     vec3 h = half_vector(lo, li, eta_p, reflect);
     double lh = v3_dot(lo, h), F = tr_fresnel_signed(lh, eta);
-    tr_microfacet d = spec_distribution(&w);
+    tr_microfacet d = spec_distribution(w.roughness, w.anisotropic);
     double D = tr_mf_d(d, h), G = tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
     double ci = fabs(li.z), co = fabs(lo.z);
     vec3 value = v3(0, 0, 0);
@@ -215,7 +226,7 @@ double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit 
     lobe_odds(&w, front, tr_fresnel_signed(lh, eta), p);
     double dwh = reflect ? fabs(1.0 / (4.0 * hl)) : fabs(eta_p * eta_p * hl / ((lh + eta_p * hl) * (lh + eta_p * hl)));
     double pdf = 0.0;
-    double Dh = tr_mf_d(spec_distribution(&w), h) * h.z;
+    double Dh = tr_mf_d(spec_distribution(w.roughness, w.anisotropic), h) * h.z;
     if (reflect) {
         if (compatible(h, lo, li, 1)) {
             pdf += p[2] * Dh * dwh;
@@ -234,7 +245,7 @@ int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit 
     weights w = weights_at(sc, m, hit);
     int front = lo.z > 0.0;
     double eta = m->ior;
-    vec3 h = tr_mf_sample(spec_distribution(&w), u1, u2);
+    vec3 h = tr_mf_sample(spec_distribution(w.roughness, w.anisotropic), u1, u2);
     double p[4];
     lobe_odds(&w, front, tr_fresnel_signed(v3_dot(lo, h), eta), p);
     if (u0 < p[0]) {
@@ -260,32 +271,7 @@ int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit 
  *                 sheen (1 - ts)(1 - td) sheen (1 - h.li)^5 c_sheen |cos_i|
  *   translucency  (1 - ts) td base / pi |cos_i|
  * lobe odds ts / 2, ts / 2, (1 - ts)(1 - td), (1 - ts) td. */
-typedef struct {
-    vec3 base;
-    double roughness, anisotropic, spec_trans, spec_tint, sheen, sheen_tint, flatness, eta, diff_trans;
-} thin_weights;
-
-static thin_weights thin_at(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
-    thin_weights w;
-    w.base = tr_texture_eval_hit(sc, m->color_texture, hit);
-    w.roughness = weight_at(sc, m->principled[TR_PR_ROUGHNESS], hit);
-    w.anisotropic = weight_at(sc, m->principled[TR_PR_ANISOTROPIC], hit);
-    w.spec_trans = weight_at(sc, m->principled[TR_PR_SPEC_TRANS], hit);
-    w.spec_tint = weight_at(sc, m->principled[TR_PR_SPEC_TINT], hit);
-    w.sheen = weight_at(sc, m->principled[TR_PR_SHEEN], hit);
-    w.sheen_tint = weight_at(sc, m->principled[TR_PR_SHEEN_TINT], hit);
-    w.flatness = weight_at(sc, m->principled[TR_PR_FLATNESS], hit);
-    w.eta = weight_at(sc, m->principled[TR_PR_ETA], hit);
-    w.diff_trans = 0.5 * weight_at(sc, m->principled[TR_PR_DIFF_TRANS], hit);
-    return w;
-}
-
-static tr_microfacet thin_distribution(const thin_weights *w, double roughness) {
-    weights p = {w->base, roughness, w->anisotropic, 0, 0, 0, 0, 0, 0, 0, 0};
-    return spec_distribution(&p);
-}
-
-static void thin_odds(const thin_weights *w, double p[4]) {
+static void thin_odds(const weights *w, double p[4]) {
     p[0] = 0.5 * w->spec_trans;
     p[1] = 0.5 * w->spec_trans;
     p[2] = (1.0 - w->spec_trans) * (1.0 - w->diff_trans);
@@ -305,7 +291,7 @@ static inline void thin_turn(vec3 *lo, vec3 *li) {
 vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     if (lo.z == 0.0) return v3(0, 0, 0);
     thin_turn(&lo, &li);
-    thin_weights w = thin_at(sc, m, hit);
+    weights w = weights_at(sc, m, hit);
     int reflect = li.z > 0.0, refract = li.z < 0.0;
     vec3 lr = v3(li.x, li.y, fabs(li.z));
     vec3 h = v3_normalize(v3_add(lo, lr));
@@ -314,7 +300,7 @@ vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_
     if (w.spec_trans > 0.0) {
         double F = tr_fresnel_signed(v3_dot(lo, h), w.eta);
         if (reflect && compatible(h, lo, li, 1)) {
-            tr_microfacet d = thin_distribution(&w, w.roughness);
+            tr_microfacet d = spec_distribution(w.roughness, w.anisotropic);
             double DG = tr_mf_d(d, h) * tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
             double r0 = (w.eta - 1.0) / (w.eta + 1.0);
             vec3 tint = tint_color(w.base), Ft;
@@ -326,7 +312,7 @@ vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_
             value = v3_add(value, v3_scale(Ft, w.spec_trans * DG / (4.0 * co)));
         }
         if (refract && compatible(h, lo, li, 0)) {
-            tr_microfacet d = thin_distribution(&w, (0.65 * w.eta - 0.35) * w.roughness);
+            tr_microfacet d = spec_distribution((0.65 * w.eta - 0.35) * w.roughness, w.anisotropic);
             double DG = tr_mf_d(d, h) * tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
             value = v3_add(value, v3_scale(w.base, w.spec_trans * (1.0 - F) * DG / (4.0 * co)));
         }
@@ -358,7 +344,7 @@ vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_
 double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     if (lo.z == 0.0) return 0.0;
     thin_turn(&lo, &li);
-    thin_weights w = thin_at(sc, m, hit);
+    weights w = weights_at(sc, m, hit);
     double p[4];
     thin_odds(&w, p);
     int reflect = li.z > 0.0, refract = li.z < 0.0;
@@ -368,9 +354,9 @@ double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr
         vec3 h = v3_normalize(v3_add(lo, lr));
         double dwh = fabs(1.0 / (4.0 * v3_dot(lr, h)));
         if (reflect && compatible(h, lo, li, 1))
-            pdf += p[0] * tr_mf_d(thin_distribution(&w, w.roughness), h) * h.z * dwh;
+            pdf += p[0] * tr_mf_d(spec_distribution(w.roughness, w.anisotropic), h) * h.z * dwh;
         if (refract && compatible(h, lo, li, 0))
-            pdf += p[1] * tr_mf_d(thin_distribution(&w, (0.65 * w.eta - 0.35) * w.roughness), h) * h.z * dwh;
+            pdf += p[1] * tr_mf_d(spec_distribution((0.65 * w.eta - 0.35) * w.roughness, w.anisotropic), h) * h.z * dwh;
     }
     if (reflect) pdf += p[2] * li.z * TR_INV_PI;
     if (refract) pdf += p[3] * -li.z * TR_INV_PI;
@@ -382,13 +368,14 @@ int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr
     if (lo.z == 0.0) return 0;
     double s = lo.z < 0.0 ? -1.0 : 1.0;
     lo = v3_scale(lo, s);
-    thin_weights w = thin_at(sc, m, hit);
+    weights w = weights_at(sc, m, hit);
     double p[4];
     thin_odds(&w, p);
     vec3 d;
     if (u0 < p[0] + p[1]) {
         int transmit = u0 >= p[0];
-        vec3 h = tr_mf_sample(thin_distribution(&w, transmit ? (0.65 * w.eta - 0.35) * w.roughness : w.roughness), u1, u2);
+        vec3 h = tr_mf_sample(spec_distribution(transmit ? (0.65 * w.eta - 0.35) * w.roughness : w.roughness, w.anisotropic),
+                                   u1, u2);
         d = v3_sub(v3_scale(h, 2.0 * v3_dot(lo, h)), lo);
         if (transmit) d.z = -d.z;
         if (transmit ? !(d.z < 0.0) : !(d.z > 0.0)) return 0;
