@@ -64,9 +64,8 @@ def test_round_trip_through_our_converter_renders_the_reference_in_mitsuba(name)
     xml = os.path.join(SUITE, name)
     rt = M.round_trip(xml, original=False)
     assert rt["status"] == "pass", rt.get("fraction_passing", rt.get("reason"))
-    ref, var = (tracer.read_image(f, "linear").astype(np.float64) for f in M.reference_for(xml))
     factor = 1.10 if "various_emitters" in name else 1.03
-    assert M.z_test(rt["image"] * factor, ref, var, rt["spp"]) < 0.9975
+    assert M.z_test(rt["image"] * factor, rt["ref"], rt["var"], rt["spp"]) < 0.9975
 
 
 @needs_suite
@@ -328,17 +327,19 @@ def test_scalar_checkerboards_follow_mitsubas_eval_1(tmp_path):
     assert s.objects[1].material.reflectance.color0 == (0.05, 0.05, 0.05)
 
 
+def _ramp_image() -> np.ndarray:
+    """A 4 x 2 image whose every texel differs: (column + 1, row + 1, 0.5)."""
+    j, i = np.mgrid[0:2, 0:4]
+    return np.stack([i + 1, j + 1, np.full(i.shape, 0.5)], -1).astype(np.float32)
+
+
 def test_projector_matches_mitsubas_projector(tmp_path):
     """The projector's image mapping (left/up axes, fov along x, height by the image aspect)
     and its scale (pi x irradiance on a facing plane one unit away), point by point against
     Mitsuba's own projector emitter."""
     import tracer as tr
     mi.set_variant("scalar_rgb")
-    w, h = 4, 2
-    img = np.zeros((h, w, 3), np.float32)
-    for j in range(h):
-        for i in range(w):
-            img[j, i] = (i + 1, j + 1, 0.5)
+    img = _ramp_image()
     em = mi.load_dict({"type": "projector", "fov": 90, "scale": 2.0,
                        "irradiance": {"type": "bitmap", "bitmap": mi.Bitmap(img), "filter_type": "nearest", "raw": True},
                        "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 1], target=[0, 0, 0], up=[0, 1, 0])})
@@ -363,11 +364,7 @@ def test_projector_matches_mitsubas_projector(tmp_path):
 def test_spot_texture_matches_mitsubas_spot():
     import tracer as tr
     mi.set_variant("scalar_rgb")
-    w, h = 4, 2
-    img = np.zeros((h, w, 3), np.float32)
-    for j in range(h):
-        for i in range(w):
-            img[j, i] = (i + 1, j + 1, 0.5)
+    img = _ramp_image()
     em = mi.load_dict({"type": "spot", "cutoff_angle": 40, "beam_width": 40, "intensity": 2.0,
                        "texture": {"type": "bitmap", "bitmap": mi.Bitmap(img), "filter_type": "nearest", "raw": True},
                        "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 1], target=[0, 0, 0], up=[0, 1, 0])})

@@ -54,27 +54,41 @@ def to_xyz(rgb: np.ndarray) -> np.ndarray:
     return rgb.astype(np.float64) @ SRGB_TO_XYZ.T
 
 
-def run_scene(xml: str, budget: int = 2_000_000) -> dict:
+PASS_FRACTION = 0.9975      # Mitsuba's rule: the share of pixel-channels that must pass
+
+
+def load_case(xml: str, budget: int = 2_000_000) -> dict:
+    """A suite scene ready to judge: {scene, ref, var, spp} (the reference mean and variance,
+    and Mitsuba's sample count for the budget), or {status, reason} when it cannot be."""
     refs = reference_for(xml)
     if refs is None:
-        return {"scene": xml, "status": "no reference"}
+        return {"status": "no reference"}
     try:
         scene = load_mitsuba(xml)
     except SceneError as e:
         from tracer.scene.mitsuba_xml import missing
-        return {"scene": xml, "status": "unsupported", "reason": str(e), "missing": missing(xml)}
+        return {"status": "unsupported", "reason": str(e), "missing": missing(xml)}
     ref = tracer.read_image(refs[0], "linear").astype(np.float64)
     var = tracer.read_image(refs[1], "linear").astype(np.float64)
     h, w = ref.shape[:2]
-    spp = max(1, budget // (w * h))
-    r = tracer.render(scene, width=w, height=h, spp=spp, seed=0)
+    return {"scene": scene, "ref": ref, "var": var, "spp": max(1, budget // (w * h))}
+
+
+def run_scene(xml: str, budget: int = 2_000_000, case: dict | None = None) -> dict:
+    """Our render of a suite scene judged by Mitsuba's rule (case: load_case's, to share it)."""
+    case = case or load_case(xml, budget)
+    if "scene" not in case:
+        return {"scene": xml, **case}
+    ref, var, spp = case["ref"], case["var"], case["spp"]
+    h, w = ref.shape[:2]
+    r = tracer.render(case["scene"], width=w, height=h, spp=spp, seed=0)
     frac = z_test(r.image, ref, var, spp)
-    return {"scene": xml, "status": "pass" if frac >= 0.9975 else "FAIL", "fraction_passing": frac, "spp": spp,
+    return {"scene": xml, "status": "pass" if frac >= PASS_FRACTION else "FAIL", "fraction_passing": frac, "spp": spp,
             "mean_ratio": float(r.image.mean() / max(ref.mean(), 1e-12)), "seconds": r.seconds,
             "image": r.image, "ref": ref, "var": var}
 
 
-def round_trip(xml: str, budget: int = 2_000_000, original: bool = True) -> dict:
+def round_trip(xml: str, budget: int = 2_000_000, original: bool = True, case: dict | None = None) -> dict:
     """The round trip: the XML read by our importer, written back by our converter
     (validation/mitsuba/convert.py) and rendered by Mitsuba, judged by the same rule against
     the same reference.  A convention the importer and the converter share wrongly (a uv
@@ -83,26 +97,20 @@ def round_trip(xml: str, budget: int = 2_000_000, original: bool = True) -> dict
     fraction on this reference), and the relMSE between the two Mitsuba images."""
     import mitsuba as mi
     from .mitsuba.convert import NotConvertible, to_mitsuba, variant
-    refs = reference_for(xml)
-    if refs is None:
-        return {"status": "no reference"}
-    try:
-        scene = load_mitsuba(xml)
-    except SceneError as e:
-        return {"status": "unsupported", "reason": str(e)}
-    ref = tracer.read_image(refs[0], "linear").astype(np.float64)
-    var = tracer.read_image(refs[1], "linear").astype(np.float64)
+    case = case or load_case(xml, budget)
+    if "scene" not in case:
+        return dict(case)
+    ref, var, spp = case["ref"], case["var"], case["spp"]
     h, w = ref.shape[:2]
-    spp = max(1, budget // (w * h))
     v = variant()
     try:
-        d = to_mitsuba(scene, spp=spp, width=w, height=h)
+        d = to_mitsuba(case["scene"], spp=spp, width=w, height=h)
     except NotConvertible as e:
         return {"status": "not convertible", "reason": str(e), "variant": v}
     img = np.array(mi.render(mi.load_dict(d), seed=0, spp=spp), np.float64)[..., :3]
     frac = z_test(img, ref, var, spp)
-    out = {"status": "pass" if frac >= 0.9975 else "FAIL", "fraction_passing": frac, "variant": v, "spp": spp,
-           "image": img}
+    out = {"status": "pass" if frac >= PASS_FRACTION else "FAIL", "fraction_passing": frac, "variant": v, "spp": spp,
+           "image": img, "ref": ref, "var": var}
     if original:
         img0 = np.array(mi.render(mi.load_file(xml), seed=0, spp=spp), np.float64)[..., :3]
         out.update(original_fraction=z_test(img0, ref, var, spp), relmse_to_original=relmse(img, img0))
@@ -111,7 +119,7 @@ def round_trip(xml: str, budget: int = 2_000_000, original: bool = True) -> dict
 
 def z_test(image: np.ndarray, ref: np.ndarray, var: np.ndarray, spp: int) -> float:
     """Mitsuba's rule: the fraction of XYZ pixel-channels whose two-sided p-value exceeds the
-    Sidak-corrected alpha (the scene passes at >= 0.9975)."""
+    Sidak-corrected alpha (the scene passes at >= PASS_FRACTION)."""
     from scipy import stats
     h, w = ref.shape[:2]
     z = np.abs(to_xyz(image) - to_xyz(ref)) * np.sqrt(spp / np.maximum(to_xyz(var), 1e-4))
@@ -149,7 +157,8 @@ def main(argv=None) -> int:
     failed = 0
     rows = []
     for xml in scenes:
-        res = run_scene(xml)
+        case = load_case(xml)            # read once, judged by both renders
+        res = run_scene(xml, case=case)
         name = os.path.relpath(xml, d)
         row = {"scene": name, "status": res["status"]}
         if res["status"] in ("pass", "FAIL"):
@@ -163,8 +172,8 @@ def main(argv=None) -> int:
             row["missing"] = res.get("missing", [])
             print(f"{'-':5s} {name}: {res['status']}" + (f" ({res['reason']})" if "reason" in res else ""), flush=True)
         if not args.no_round_trip and res["status"] in ("pass", "FAIL"):
-            rt = round_trip(xml)
-            row["round_trip"] = {k: v for k, v in rt.items() if k != "image"}
+            rt = round_trip(xml, case=case)
+            row["round_trip"] = {k: v for k, v in rt.items() if k not in ("image", "ref", "var")}
             failed += rt["status"] not in ("pass",)
             if "fraction_passing" in rt:
                 print(f"      round trip in Mitsuba ({rt['variant']}): {rt['status']}, {rt['fraction_passing'] * 100:.2f} % "
