@@ -129,6 +129,13 @@ def test_whitted_matches_the_mitsuba_whitted_reference_and_not_mitsubas_path():
     assert not z_test(ours.astype(float), var, path_ref["mean"], path_ref["var_of_mean"], 512)["passed"]
 
 
+def _seed_mean(sc, spp: int, runs: int = 8):
+    """A loaded Mitsuba scene rendered with seeds 0..runs-1: the mean image and the variance of
+    that mean from the seeds' spread."""
+    imgs = [np.array(mi.render(sc, seed=s, spp=spp), np.float64)[..., :3] for s in range(runs)]
+    return np.mean(imgs, 0), np.var(imgs, 0, ddof=1) / runs
+
+
 def test_converter_inverts_the_importers_conventions(tmp_path):
     """XML -> our importer -> our converter -> Mitsuba renders what Mitsuba renders from the
     XML itself: uv flips, to_uv on bitmaps and
@@ -184,9 +191,7 @@ def test_converter_inverts_the_importers_conventions(tmp_path):
     assert (blend["b"]["alpha_u"], blend["b"]["alpha_v"]) == (0.05, 0.3)
     # the two scenes spend their random numbers differently (same expectation, different
     # noise): eight seeds each, their means z-tested with the spread of the seeds
-    runs = [[np.array(mi.render(sc, seed=s, spp=64), np.float64)[..., :3] for s in range(8)]
-            for sc in (mi.load_dict(d), mi.load_file(str(xml)))]
-    (ours, var_ours), (theirs, var_theirs) = ((np.mean(r, 0), np.var(r, 0, ddof=1) / 8) for r in runs)
+    (ours, var_ours), (theirs, var_theirs) = (_seed_mean(sc, 64) for sc in (mi.load_dict(d), mi.load_file(str(xml))))
     assert theirs.mean() > 0.1
     assert z_test(ours, var_ours, theirs, var_theirs, 512)["passed"]
     assert not z_test(ours * 1.03, var_ours, theirs, var_theirs, 512)["passed"]
@@ -231,15 +236,14 @@ def test_disk_cylinder_cube_and_textured_sphere_render_as_mitsuba_renders_them(t
     scene = load_mitsuba(str(xml))
     assert [o.shape.type for o in scene.objects] == ["disk", "cylinder", "mesh", "sphere", "disk"]
     spp, runs = 64, 8
-    imgs = [np.array(mi.render(mi.load_file(str(xml)), seed=s, spp=spp), np.float64)[..., :3] for s in range(runs)]
-    theirs, var_theirs = np.mean(imgs, 0), np.var(imgs, 0, ddof=1) / runs
+    theirs, var_theirs = _seed_mean(mi.load_file(str(xml)), spp, runs)
     assert theirs.mean() > 0.05
     r = tracer.render(scene, width=48, height=36, spp=spp * runs, sampler="independent", seed=3)
     assert z_test(r.image.astype(float), r.variance_of_mean, theirs, var_theirs, spp * runs)["passed"]
     assert not z_test(r.image * 1.03, r.variance_of_mean, theirs, var_theirs, spp * runs)["passed"]
     d = to_mitsuba(scene, spp=spp)
-    trip = [np.array(mi.render(mi.load_dict(d), seed=s, spp=spp), np.float64)[..., :3] for s in range(runs)]
-    assert z_test(np.mean(trip, 0), np.var(trip, 0, ddof=1) / runs, theirs, var_theirs, spp * runs)["passed"]
+    trip, var_trip = _seed_mean(mi.load_dict(d), spp, runs)
+    assert z_test(trip, var_trip, theirs, var_theirs, spp * runs)["passed"]
 
 
 def _write_serialized(path, meshes):
@@ -296,8 +300,7 @@ def test_serialized_meshes_read_as_mitsuba_reads_them(tmp_path):
     scene = load_mitsuba(str(xml))
     assert len(scene.objects[0].shape.data.faces) == len(F) and scene.objects[0].shape.data.normals is not None
     spp, runs = 64, 8
-    imgs = [np.array(mi.render(mi.load_file(str(xml)), seed=s, spp=spp), np.float64)[..., :3] for s in range(runs)]
-    theirs, var_theirs = np.mean(imgs, 0), np.var(imgs, 0, ddof=1) / runs
+    theirs, var_theirs = _seed_mean(mi.load_file(str(xml)), spp, runs)
     r = tracer.render(scene, width=40, height=30, spp=spp * runs, sampler="independent", seed=3)
     assert theirs.mean() > 0.05
     assert z_test(r.image.astype(float), r.variance_of_mean, theirs, var_theirs, spp * runs)["passed"]

@@ -43,21 +43,18 @@ def pixel_error(mean: np.ndarray, m2: np.ndarray, n: np.ndarray) -> np.ndarray:
     return (sigma / (np.abs(mean) + EPS)).max(axis=-1)
 
 
-def _dilate(active: np.ndarray) -> np.ndarray:
-    """A pixel stays active where any pixel of its 3 x 3 window is."""
-    a = np.pad(active, 1)
-    out = np.zeros_like(active)
-    h, w = active.shape
-    for dy in (0, 1, 2):
-        for dx in (0, 1, 2):
-            out |= a[dy:dy + h, dx:dx + w]
-    return out
 
 
 def _box3(a: np.ndarray) -> np.ndarray:
-    p = np.pad(a, 1, mode="edge")
+    """The mean over each pixel's 3 x 3 window (edges repeated)."""
+    p = np.pad(np.asarray(a, np.float64), 1, mode="edge")
     h, w = a.shape
     return sum(p[dy:dy + h, dx:dx + w] for dy in range(3) for dx in range(3)) / 9.0
+
+
+def _dilate(active: np.ndarray) -> np.ndarray:
+    """A pixel stays active where any pixel of its 3 x 3 window is."""
+    return _box3(active) > 0.0
 
 
 def budget_targets(mean: np.ndarray, m2: np.ndarray, n: np.ndarray, budget: float) -> np.ndarray:

@@ -52,8 +52,9 @@ def main(argv=None) -> int:
         ref, var_ref = reference["mean"], reference["var_of_mean"]
         compiled = tracer.compile_scene(scene)
         tracer.render(compiled, width=w, height=h, spp=1, integrator="path")      # warm
-        uni = []
-        for spp in spps:
+
+        def uniform(spp: int) -> dict:
+            """Uniform sampling at spp: the median time and the mean error over the seeds."""
             ts, es = [], []
             for seed in seeds:
                 t0 = time.perf_counter()
@@ -61,7 +62,10 @@ def main(argv=None) -> int:
                                     threads=2).image
                 ts.append(time.perf_counter() - t0)
                 es.append(relmse_corrected(img.astype(np.float64), ref, var_ref))
-            uni.append({"spp": spp, "seconds": float(np.median(ts)), "relmse": float(np.mean(es))})
+            return {"spp": spp, "seconds": float(np.median(ts)), "relmse": float(np.mean(es))}
+        uni = []
+        for spp in spps:
+            uni.append(uniform(spp))
             print(f"{name:14s} uniform  spp {spp:4d}: {uni[-1]['seconds']:.3f} s relMSE {uni[-1]['relmse']:.3e}",
                   flush=True)
         ada = []
@@ -69,12 +73,11 @@ def main(argv=None) -> int:
             ts, es, ns, capped = [], [], [], []
             for seed in seeds:
                 t0 = time.perf_counter()
-                if isinstance(thr, str):      # the relMSE-optimal allocation of a mean budget
-                    r = render_adaptive(compiled, width=w, height=h, threshold=0.0, budget=float(thr.split()[1]),
-                                        min_spp=8, max_spp=max_spp, seed=seed, integrator="path", threads=2)
-                else:
-                    r = render_adaptive(compiled, width=w, height=h, threshold=thr, min_spp=8, max_spp=max_spp,
-                                        seed=seed, integrator="path", threads=2)
+                # a threshold, or the relMSE-optimal allocation of a mean budget ("budget b")
+                mode = ({"threshold": 0.0, "budget": float(thr.split()[1])} if isinstance(thr, str)
+                        else {"threshold": thr})
+                r = render_adaptive(compiled, width=w, height=h, min_spp=8, max_spp=max_spp, seed=seed,
+                                    integrator="path", threads=2, **mode)
                 ts.append(time.perf_counter() - t0)
                 es.append(relmse_corrected(r.image.astype(np.float64), ref, var_ref))
                 ns.append(float(r.counts.mean()))
@@ -84,14 +87,7 @@ def main(argv=None) -> int:
             # uniform sampling given the same time, measured (not extrapolated)
             rate = uni[-1]["seconds"] / uni[-1]["spp"]
             spp_eq = max(1, int(round(p["seconds"] / rate)))
-            eq_t, eq_e = [], []
-            for seed in seeds:
-                t0 = time.perf_counter()
-                img = tracer.render(compiled, width=w, height=h, spp=spp_eq, seed=seed, integrator="path",
-                                    threads=2).image
-                eq_t.append(time.perf_counter() - t0)
-                eq_e.append(relmse_corrected(img.astype(np.float64), ref, var_ref))
-            p["uniform_equal_time"] = {"spp": spp_eq, "seconds": float(np.median(eq_t)), "relmse": float(np.mean(eq_e))}
+            p["uniform_equal_time"] = uniform(spp_eq)
             p["error_ratio"] = p["uniform_equal_time"]["relmse"] / p["relmse"]
             ada.append(p)
             print(f"{name:14s} adaptive {thr!s:>10}: {p['seconds']:.3f} s relMSE {p['relmse']:.3e} mean spp "

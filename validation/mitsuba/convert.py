@@ -88,12 +88,11 @@ def texture(t, path: str, *, scalar: bool = False, scale=None) -> dict:
             c0, c1 = c1, c0
         su, sv = (float(x) for x in t.scale)
         ou, ov = (float(x) for x in t.offset)
+        to_uv = _to_uv(su / 2, -sv / 2, ou / 2, ov / 2 + sv / 2)
         if scalar and np.ptp(c0) == 0 and np.ptp(c1) == 0:
             # a grey scalar checkerboard as Mitsuba's float one (its rgb colours must be <= 1)
-            return {"type": "checkerboard", "color0": float(c0[0]), "color1": float(c1[0]),
-                    "to_uv": _to_uv(su / 2, -sv / 2, ou / 2, ov / 2 + sv / 2)}
-        return {"type": "checkerboard", "color0": rgb(c0), "color1": rgb(c1),
-                "to_uv": _to_uv(su / 2, -sv / 2, ou / 2, ov / 2 + sv / 2)}
+            return {"type": "checkerboard", "color0": float(c0[0]), "color1": float(c1[0]), "to_uv": to_uv}
+        return {"type": "checkerboard", "color0": rgb(c0), "color1": rgb(c1), "to_uv": to_uv}
     if isinstance(t, T.AttributeTexture):
         if scale is not None and not np.allclose(k, 1.0):
             raise NotConvertible(f"{path}: a scaled mesh attribute is not converted")
