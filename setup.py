@@ -28,9 +28,14 @@ if os.environ.get("TRACER_SANITIZE"):
 if sys.platform == "win32":
     extra = ["/O2"]
 
+headers = sorted(
+    os.path.relpath(p, here) for p in glob.glob(os.path.join(here, "tracer", "csrc", "**", "*.h"), recursive=True)
+)
+
 core = Extension(
     "tracer._core",
     sources=sources,
+    depends=headers,  # without it a changed header leaves stale objects in the build
     include_dirs=[os.path.join("tracer", "csrc")],
     extra_compile_args=extra,
     extra_link_args=link if sys.platform != "win32" else [],

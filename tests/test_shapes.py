@@ -154,21 +154,13 @@ def test_instance_transform_moves_mesh_and_keeps_t():
     assert abs(h["normal"][1]) == pytest.approx(1.0)
 
 
-def test_bvh_agrees_with_brute_force(rng):
-    n = 3000
-    centers = rng.uniform(-5, 5, (n, 1, 3))
-    tris = (centers + rng.normal(0, 0.3, (n, 3, 3))).reshape(-1, 3).astype(np.float32)
-    m = T.TriangleMesh(positions=tris, faces=np.arange(3 * n, dtype=np.uint32).reshape(-1, 3))
-    s = scene_of(T.Object(shape=T.Mesh(data=m, smooth=False)))
-    k = 400
-    o = rng.uniform(-8, 8, (k, 3))
-    d = rng.normal(size=(k, 3))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    got = tracer.intersect(s, o, d)
-    # brute force Möller–Trumbore in numpy (float64)
+def brute_force(tris: np.ndarray, o: np.ndarray, d: np.ndarray):
+    """Closest Möller–Trumbore hit of each ray against every triangle, in numpy float64."""
+    n = len(tris) // 3
     p0, p1, p2 = (tris.reshape(n, 3, 3)[:, i].astype(float) for i in range(3))
     e1, e2 = p1 - p0, p2 - p0
-    for i in range(k):
+    best_t, best_p = np.full(len(o), np.inf), np.full(len(o), -1)
+    for i in range(len(o)):
         pv = np.cross(d[i], e2)
         det = np.einsum("ij,ij->i", e1, pv)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -179,10 +171,73 @@ def test_bvh_agrees_with_brute_force(rng):
             v = (qv @ d[i]) * inv
             t = np.einsum("ij,ij->i", e2, qv) * inv
         ok = (det != 0) & (u >= 0) & (u <= 1) & (v >= 0) & (u + v <= 1) & (t > 0)
-        best = t[ok].min() if ok.any() else np.inf
-        assert got["t"][i] == pytest.approx(best, rel=1e-12), i
         if ok.any():
-            assert got["prim"][i] == np.flatnonzero(ok)[np.argmin(t[ok])]
+            best_t[i] = t[ok].min()
+            best_p[i] = np.flatnonzero(ok)[np.argmin(t[ok])]
+    return best_t, best_p
+
+
+def soup_scene(tris: np.ndarray, intersection: str = "watertight"):
+    n = len(tris) // 3
+    m = T.TriangleMesh(positions=tris, faces=np.arange(3 * n, dtype=np.uint32).reshape(-1, 3))
+    return scene_of(T.Object(shape=T.Mesh(data=m, smooth=False, intersection=intersection)))
+
+
+def test_bvh_agrees_with_brute_force(rng):
+    n = 3000
+    centers = rng.uniform(-5, 5, (n, 1, 3))
+    tris = (centers + rng.normal(0, 0.3, (n, 3, 3))).reshape(-1, 3).astype(np.float32)
+    k = 400
+    o = rng.uniform(-8, 8, (k, 3))
+    d = rng.normal(size=(k, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    got = tracer.intersect(soup_scene(tris), o, d)
+    best_t, best_p = brute_force(tris, o, d)
+    assert np.isfinite(best_t).sum() > 100
+    for i in range(k):
+        assert got["t"][i] == pytest.approx(best_t[i], rel=1e-12), i
+        assert got["prim"][i] == best_p[i], i
+
+
+@pytest.mark.parametrize("offset, size", [(0.1, 1e-3), (3.7e4, 0.5)])
+def test_bvh_float_slabs_never_lose_a_hit(rng, offset, size):
+    """The BVH's slab test runs in float; it must never cull a box the double-precision ray
+    hits.  Flat boxes (triangles in the planes z = offset + k/7, none of them a float), rays
+    from far away aimed just inside the triangles' corners and edges (a few float ulps inside
+    their boxes, far from the triangle test's own rounding), axis-parallel rays (1/d = inf)
+    with origins on box planes: every hit the brute force finds, the BVH finds."""
+    n = 400
+    z = (offset + rng.integers(0, 8, n) / 7.0)[:, None]
+    base = rng.uniform(-1, 1, (n, 1, 2)) * 0.5 + offset
+    xy = base + rng.uniform(-size, size, (n, 3, 2))
+    tris64 = np.concatenate([xy, np.repeat(z[:, :, None], 3, 1)], axis=2)
+    tris = tris64.reshape(-1, 3).astype(np.float32)
+    T3 = tris.astype(float).reshape(n, 3, 3)
+    k = 300
+    pick = rng.integers(0, n, k)
+    eps = 1e-6
+    w = rng.dirichlet([1, 1, 1], k)
+    w[: k // 3] = np.eye(3)[rng.integers(0, 3, k // 3)] * (1 - 3 * eps) + eps   # corners
+    edge = slice(k // 3, 2 * k // 3)
+    w[edge, 2] = eps                                                            # edges
+    w[edge, :2] *= (1 - eps) / w[edge, :2].sum(1, keepdims=True)
+    target = np.einsum("kj,kjc->kc", w, T3[pick])
+    d = rng.normal(size=(k, 3))
+    d[:, 2] = -np.abs(d[:, 2]) - 0.05
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    o = target - d * rng.uniform(1.0, 50.0, (k, 1))
+    # axis-parallel rays straight down just inside a corner: x and y on (or next to) box planes
+    o2 = target[: k // 3] + np.array([0, 0, 2.0])
+    o2[::2, :2] = T3[pick[: k // 3:2], 0, :2]            # exactly on a vertex: on two box planes
+    d2 = np.repeat([[0.0, 0.0, -1.0]], len(o2), 0)
+    o, d = np.concatenate([o, o2]), np.concatenate([d, d2])
+    got = tracer.intersect(soup_scene(tris), o, d)
+    best_t, best_p = brute_force(tris, o, d)
+    inside = np.isfinite(best_t)
+    assert inside.sum() > k
+    lost = inside & ~np.isfinite(got["t"])
+    assert not lost.any(), f"{lost.sum()} hits lost, first rays {np.flatnonzero(lost)[:5]}"
+    np.testing.assert_allclose(got["t"][inside], best_t[inside], rtol=1e-9)
 
 
 def test_occlusion_query(rng):

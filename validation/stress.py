@@ -685,7 +685,7 @@ is the failure the safeguard fixes. Run on this machine in {seconds:.0f} s.
 
 The safeguards, and where they live:
 
-- **Watertight ray-triangle test** (Woop, Benthin and Wald 2013), `tracer/csrc/shapes/triangle.c`, the
+- **Watertight ray-triangle test** (Woop, Benthin and Wald 2013), `tracer/csrc/shapes/triangle.h`, the
   default for meshes; Möller–Trumbore, the lecture's test, stays available (`"intersection":
   "moller_trumbore"`) and is the "safeguard off" figure: aimed exactly at shared vertices and edges, about
   one ray in ten slips between its triangles.

@@ -25,10 +25,12 @@ static void aabb_empty(aabb *b) {
         b->bmax[i] = -HUGE_VALF;
     }
 }
+/* plain comparisons, not fminf/fmaxf: the boxes are sanitised (no NaN), and
+ * the libm calls cost a third of the build */
 static void aabb_grow(aabb *b, const float *lo, const float *hi) {
     for (int i = 0; i < 3; ++i) {
-        b->bmin[i] = fminf(b->bmin[i], lo[i]);
-        b->bmax[i] = fmaxf(b->bmax[i], hi[i]);
+        b->bmin[i] = lo[i] < b->bmin[i] ? lo[i] : b->bmin[i];
+        b->bmax[i] = hi[i] > b->bmax[i] ? hi[i] : b->bmax[i];
     }
 }
 static double aabb_area(const aabb *b) {
@@ -38,17 +40,24 @@ static double aabb_area(const aabb *b) {
     return dx * dy + dy * dz + dz * dx;
 }
 
+/* a node of the binary tree the builder makes before collapsing it */
+typedef struct {
+    float bmin[3], bmax[3];
+    int32_t first; /* interior: index of the left child (right = first + 1); leaf: first primitive */
+    int32_t count; /* 0 for interior nodes */
+} bin_node;
+
 typedef struct {
     const float *boxes;  /* sanitised copy */
     float *centroids;    /* 3 per primitive */
     int32_t *order;
-    tr_bvh_node *nodes;
+    bin_node *nodes;
     int32_t n_nodes;
     int max_leaf;
 } build_ctx;
 
 static void make_leaf(build_ctx *c, int32_t node, int64_t begin, int64_t end, const aabb *b) {
-    tr_bvh_node *n = &c->nodes[node];
+    bin_node *n = &c->nodes[node];
     memcpy(n->bmin, b->bmin, sizeof n->bmin);
     memcpy(n->bmax, b->bmax, sizeof n->bmax);
     n->first = (int32_t)begin;
@@ -116,7 +125,7 @@ static void build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end, i
 
     /* SAH of the leaf in the same units: intersect all n primitives. */
     double leaf_cost = aabb_area(&bounds) * (double)n;
-    double travel = aabb_area(&bounds) * 0.5; /* traversal costs about half a primitive test */
+    double travel = aabb_area(&bounds) * 1.0; /* a wide node's visit costs about one primitive test */
     int64_t mid;
     if (best_axis < 0) {
         /* all centroids coincide: split by count unless small enough */
@@ -151,13 +160,66 @@ static void build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end, i
 
     int32_t left = c->n_nodes;
     c->n_nodes += 2;
-    tr_bvh_node *nd = &c->nodes[node];
+    bin_node *nd = &c->nodes[node];
     memcpy(nd->bmin, bounds.bmin, sizeof nd->bmin);
     memcpy(nd->bmax, bounds.bmax, sizeof nd->bmax);
     nd->first = left;
     nd->count = 0;
     build_node(c, left, begin, mid, depth + 1);
     build_node(c, left + 1, mid, end, depth + 1);
+}
+
+/* Slot k of a wide node: the binary node b's box (NULL: the empty box). */
+static void set_slot(tr_bvh_node *w, int k, const bin_node *b, int32_t child, int32_t count) {
+    for (int a = 0; a < 3; ++a) {
+        w->lo[a][k] = b ? b->bmin[a] : HUGE_VALF;
+        w->hi[a][k] = b ? b->bmax[a] : -HUGE_VALF;
+    }
+    w->child[k] = child;
+    w->count[k] = count;
+}
+
+/* Collapse the binary interior node src into a wide node: open the child of
+ * largest surface area until four are held (or only leaves are left), then
+ * collapse each interior child in turn.  Returns the wide node's index. */
+static int32_t collapse(const bin_node *b, int32_t src, tr_bvh_node *out, int32_t *n_out) {
+    int32_t me = (*n_out)++;
+    int32_t kids[TR_BVH_WIDTH] = {b[src].first, b[src].first + 1};
+    int nk = 2;
+    while (nk < TR_BVH_WIDTH) {
+        int best = -1;
+        double best_area = -1.0;
+        for (int i = 0; i < nk; ++i) {
+            const bin_node *k = &b[kids[i]];
+            if (k->count > 0) continue;
+            aabb box;
+            memcpy(box.bmin, k->bmin, sizeof box.bmin);
+            memcpy(box.bmax, k->bmax, sizeof box.bmax);
+            double a = aabb_area(&box);
+            if (a > best_area) {
+                best_area = a;
+                best = i;
+            }
+        }
+        if (best < 0) break;
+        int32_t open = kids[best];
+        kids[best] = b[open].first;
+        kids[nk++] = b[open].first + 1;
+    }
+    for (int k = 0; k < TR_BVH_WIDTH; ++k) {
+        if (k >= nk) {
+            set_slot(&out[me], k, NULL, -1, 0);
+            continue;
+        }
+        const bin_node *kn = &b[kids[k]];
+        if (kn->count > 0) {
+            set_slot(&out[me], k, kn, kn->first, kn->count);
+        } else {
+            int32_t child = collapse(b, kids[k], out, n_out);
+            set_slot(&out[me], k, kn, child, 0);
+        }
+    }
+    return me;
 }
 
 tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf) {
@@ -168,7 +230,7 @@ tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf)
     float *clean = malloc(sizeof(float) * 6 * (size_t)(n > 0 ? n : 1));
     c.centroids = malloc(sizeof(float) * 3 * (size_t)(n > 0 ? n : 1));
     c.order = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));
-    c.nodes = malloc(sizeof(tr_bvh_node) * (size_t)cap);
+    c.nodes = malloc(sizeof(bin_node) * (size_t)cap);
     if (!clean || !c.centroids || !c.order || !c.nodes) {
         free(clean);
         free(c.centroids);
@@ -201,11 +263,32 @@ tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf)
     }
     free(clean);
     free(c.centroids);
-    tr_bvh_node *shrunk = realloc(c.nodes, sizeof(tr_bvh_node) * (size_t)c.n_nodes);
-    bvh->nodes = shrunk ? shrunk : c.nodes;
-    bvh->n_nodes = c.n_nodes;
+    for (int i = 0; i < 3; ++i) {
+        bvh->lo[i] = c.nodes[0].bmin[i];
+        bvh->hi[i] = c.nodes[0].bmax[i];
+    }
     bvh->order = c.order;
     bvh->n_prims = n;
+    if (n > 0) {
+        /* at most one wide node per binary interior node (and one for a leaf root) */
+        bvh->nodes = malloc(sizeof(tr_bvh_node) * (size_t)c.n_nodes);
+        if (!bvh->nodes) {
+            free(c.nodes);
+            tr_bvh_free(bvh);
+            return TR_ERR_NOMEM;
+        }
+        if (c.nodes[0].count > 0 || c.n_nodes == 1) {
+            tr_bvh_node *root = &bvh->nodes[0];
+            set_slot(root, 0, &c.nodes[0], c.nodes[0].first, c.nodes[0].count);
+            for (int k = 1; k < TR_BVH_WIDTH; ++k) set_slot(root, k, NULL, -1, 0);
+            bvh->n_nodes = 1;
+        } else {
+            collapse(c.nodes, 0, bvh->nodes, &bvh->n_nodes);
+        }
+        tr_bvh_node *shrunk = realloc(bvh->nodes, sizeof(tr_bvh_node) * (size_t)bvh->n_nodes);
+        if (shrunk) bvh->nodes = shrunk;
+    }
+    free(c.nodes);
     return TR_OK;
 }
 
@@ -213,4 +296,8 @@ void tr_bvh_free(tr_bvh *bvh) {
     free(bvh->nodes);
     free(bvh->order);
     memset(bvh, 0, sizeof *bvh);
+}
+
+int64_t tr_bvh_bytes(const tr_bvh *bvh) {
+    return (int64_t)bvh->n_nodes * (int64_t)sizeof(tr_bvh_node) + (bvh->order ? bvh->n_prims * 4 : 0);
 }

@@ -939,8 +939,7 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
         tris += m->n_faces;
         nodes += m->bvh.n_nodes;
         bytes += (long long)m->n_vertices * 12 * (1 + (m->normals != NULL)) +
-                 (long long)m->n_vertices * 8 * (m->uvs != NULL) + m->n_faces * 16 +
-                 (long long)m->bvh.n_nodes * (long long)sizeof(tr_bvh_node) + m->n_faces * 4;
+                 (long long)m->n_vertices * 8 * (m->uvs != NULL) + m->n_faces * 16 + tr_bvh_bytes(&m->bvh);
     }
     return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i}", "objects", s->n_objects, "meshes",
                          s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,

@@ -225,6 +225,8 @@ typedef struct {
     int64_t n;
 } tr_area_emitter;
 
+#define TR_DIRECT_OBJECTS 4
+
 typedef struct {
     tr_object *objects;
     int32_t n_objects;
@@ -232,7 +234,7 @@ typedef struct {
     int32_t n_unbounded;
     int32_t *bounded; /* indices of bounded objects, in top-level BVH order */
     int32_t n_bounded;
-    tr_bvh top; /* over the bounded objects */
+    tr_bvh top; /* over the bounded objects (not walked when there are TR_DIRECT_OBJECTS or fewer) */
     tr_mesh *meshes;
     int32_t n_meshes;
     tr_sdf *sdfs;

@@ -41,55 +41,45 @@ static inline void object_surface(const tr_scene *s, const tr_object *obj, const
     }
 }
 
-/* Walk the top-level BVH; any_hit stops at the first hit. */
+typedef struct {
+    const tr_scene *s;
+    tr_ray *ray;
+    tr_hit *hit;
+    int any_hit;
+} object_query;
+
+static TR_ALWAYS_INLINE int object_leaf(void *ctx, int32_t first, int32_t count, double *tmax) {
+    object_query *q = ctx;
+    int found = 0;
+    for (int32_t i = first; i < first + count; ++i) {
+        int32_t oi = q->s->bounded[i];
+        tr_hit h;
+        q->ray->tmax = *tmax;
+        if (object_intersect(q->s, &q->s->objects[oi], q->ray, &h, q->any_hit)) {
+            found = 1;
+            if (q->any_hit) return 1;
+            h.object = oi;
+            *q->hit = h;
+            *tmax = h.t;
+        }
+    }
+    return found;
+}
+
+/* Walk the top-level BVH; any_hit stops at the first hit.  A handful of
+ * objects are tested one by one instead: each has its own bounds test (a
+ * mesh's root node, a sphere's quadratic), and the walk would cost more. */
 static int traverse_objects(const tr_scene *s, tr_ray *ray, tr_hit *hit, int any_hit) {
     if (s->n_bounded == 0) return 0;
-    const tr_bvh_node *nodes = s->top.nodes;
-    tr_ray_slab slab = tr_ray_slab_make(ray);
-    if (tr_box_hit(nodes[0].bmin, nodes[0].bmax, &slab, ray->tmin, ray->tmax) == TR_INF) return 0;
-    int32_t stack[2 * 64 + 8];
-    int sp = 0, found = 0;
-    int32_t node = 0;
-    for (;;) {
-        const tr_bvh_node *n = &nodes[node];
-        if (n->count > 0) {
-            for (int32_t i = n->first; i < n->first + n->count; ++i) {
-                int32_t oi = s->bounded[i];
-                tr_hit h;
-                if (object_intersect(s, &s->objects[oi], ray, &h, any_hit)) {
-                    if (any_hit) return 1;
-                    h.object = oi;
-                    *hit = h;
-                    ray->tmax = h.t;
-                    found = 1;
-                }
-            }
-        } else {
-            int32_t a = n->first, b = n->first + 1;
-            double ta = tr_box_hit(nodes[a].bmin, nodes[a].bmax, &slab, ray->tmin, ray->tmax);
-            double tb = tr_box_hit(nodes[b].bmin, nodes[b].bmax, &slab, ray->tmin, ray->tmax);
-            if (ta != TR_INF && tb != TR_INF) {
-                if (tb < ta) {
-                    int32_t tmp = a;
-                    a = b;
-                    b = tmp;
-                }
-                stack[sp++] = b;
-                node = a;
-                continue;
-            }
-            if (ta != TR_INF) {
-                node = a;
-                continue;
-            }
-            if (tb != TR_INF) {
-                node = b;
-                continue;
-            }
-        }
-        if (sp == 0) break;
-        node = stack[--sp];
+    object_query q = {s, ray, hit, any_hit};
+    double tmax = ray->tmax;
+    if (s->n_bounded <= TR_DIRECT_OBJECTS) {
+        int found = object_leaf(&q, 0, s->n_bounded, &tmax);
+        ray->tmax = tmax;
+        return found;
     }
+    int found = tr_bvh_traverse(&s->top, ray->o, ray->d, ray->tmin, &tmax, any_hit, object_leaf, &q);
+    ray->tmax = tmax;
     return found;
 }
 

@@ -21,19 +21,8 @@ int tr_sphere_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
 void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
 void tr_sphere_bounds(const tr_object *obj, float bounds[6]);
 
-/* Möller–Trumbore on one triangle (double precision): returns 1 and t, b1, b2
- * when the ray hits inside (tmin, tmax). */
-int tr_triangle_intersect(vec3 o, vec3 d, vec3 p0, vec3 p1, vec3 p2, double tmin, double tmax,
-                          double *t, double *b1, double *b2);
-
-/* Watertight ray-triangle test (Woop et al. 2013): per-ray set-up, then per triangle. */
-typedef struct {
-    int kx, ky, kz;
-    double sx, sy, sz;
-} tr_watertight_ray;
-tr_watertight_ray tr_watertight_setup(vec3 d);
-int tr_triangle_intersect_watertight(const tr_watertight_ray *w, vec3 o, vec3 p0, vec3 p1, vec3 p2,
-                                     double tmin, double tmax, double *t, double *b1, double *b2);
+/* Möller–Trumbore and the watertight test (shapes/triangle.h, inline). */
+#include "shapes/triangle.h"
 
 tr_status tr_mesh_commit(tr_mesh *mesh);
 int tr_mesh_intersect(const tr_mesh *mesh, const tr_object *obj, const tr_ray *ray, tr_hit *hit,

@@ -53,7 +53,46 @@ tr_status tr_mesh_commit(tr_mesh *m) {
     free(m->faces);
     m->faces = faces;
     m->face_ids = ids;
+    free(m->bvh.order); /* face_ids holds the same */
+    m->bvh.order = NULL;
     return TR_OK;
+}
+
+typedef struct {
+    const tr_mesh *m;
+    const tr_ray *r; /* in object space */
+    tr_watertight_ray wt; /* set up at the first leaf: most rays miss the mesh's box */
+    int watertight, wt_ready;
+    tr_hit *hit;
+} mesh_query;
+
+static TR_ALWAYS_INLINE int mesh_leaf(void *ctx, int32_t first, int32_t count, double *tmax) {
+    mesh_query *q = ctx;
+    const tr_mesh *m = q->m;
+    int found = 0;
+    if (q->watertight && !q->wt_ready) {
+        q->wt = tr_watertight_setup(q->r->o, q->r->d);
+        q->wt_ready = 1;
+    }
+    for (int32_t i = first; i < first + count; ++i) {
+        const uint32_t *tri = m->faces + 3 * (int64_t)i;
+        double t, b1, b2;
+        int h = q->watertight ? tr_triangle_intersect_watertight(&q->wt, m->positions + 3 * (int64_t)tri[0],
+                                                                 m->positions + 3 * (int64_t)tri[1],
+                                                                 m->positions + 3 * (int64_t)tri[2], q->r->tmin,
+                                                                 *tmax, &t, &b1, &b2)
+                              : tr_triangle_intersect(q->r->o, q->r->d, vertex(m, tri[0]), vertex(m, tri[1]),
+                                                      vertex(m, tri[2]), q->r->tmin, *tmax, &t, &b1, &b2);
+        if (h) {
+            *tmax = t;
+            q->hit->t = t;
+            q->hit->prim = i; /* reordered index; surface() maps it back */
+            q->hit->bu = b1;
+            q->hit->bv = b2;
+            found = 1;
+        }
+    }
+    return found;
 }
 
 int tr_mesh_intersect(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, tr_hit *hit,
@@ -63,63 +102,14 @@ int tr_mesh_intersect(const tr_mesh *m, const tr_object *obj, const tr_ray *ray,
     r.d = xf_vector(&obj->to_object, ray->d);
     r.tmin = ray->tmin;
     r.tmax = ray->tmax;
-    tr_ray_slab slab = tr_ray_slab_make(&r);
-    tr_watertight_ray wt = tr_watertight_setup(r.d);
-    const tr_bvh_node *nodes = m->bvh.nodes;
-    if (tr_box_hit(nodes[0].bmin, nodes[0].bmax, &slab, r.tmin, r.tmax) == TR_INF) return 0;
-    int32_t stack[2 * 64 + 8];
-    int sp = 0;
-    int32_t node = 0;
-    int found = 0;
-    for (;;) {
-        const tr_bvh_node *n = &nodes[node];
-        if (n->count > 0) {
-            for (int32_t i = n->first; i < n->first + n->count; ++i) {
-                const uint32_t *tri = m->faces + 3 * (int64_t)i;
-                double t, b1, b2;
-                int h = obj->watertight
-                            ? tr_triangle_intersect_watertight(&wt, r.o, vertex(m, tri[0]), vertex(m, tri[1]),
-                                                               vertex(m, tri[2]), r.tmin, r.tmax, &t, &b1, &b2)
-                            : tr_triangle_intersect(r.o, r.d, vertex(m, tri[0]), vertex(m, tri[1]),
-                                                    vertex(m, tri[2]), r.tmin, r.tmax, &t, &b1, &b2);
-                if (h) {
-                    if (any_hit) return 1;
-                    r.tmax = t;
-                    hit->t = t;
-                    hit->prim = i; /* reordered index; surface() maps it back */
-                    hit->bu = b1;
-                    hit->bv = b2;
-                    found = 1;
-                }
-            }
-        } else {
-            int32_t a = n->first, b = n->first + 1;
-            double ta = tr_box_hit(nodes[a].bmin, nodes[a].bmax, &slab, r.tmin, r.tmax);
-            double tb = tr_box_hit(nodes[b].bmin, nodes[b].bmax, &slab, r.tmin, r.tmax);
-            if (ta != TR_INF && tb != TR_INF) {
-                /* near child first, far child on the stack */
-                if (tb < ta) {
-                    int32_t tmp = a;
-                    a = b;
-                    b = tmp;
-                }
-                stack[sp++] = b;
-                node = a;
-                continue;
-            }
-            if (ta != TR_INF) {
-                node = a;
-                continue;
-            }
-            if (tb != TR_INF) {
-                node = b;
-                continue;
-            }
-        }
-        if (sp == 0) break;
-        node = stack[--sp];
-    }
-    return found;
+    mesh_query q;
+    q.m = m;
+    q.r = &r;
+    q.watertight = obj->watertight;
+    q.wt_ready = 0;
+    q.hit = hit;
+    double tmax = r.tmax;
+    return tr_bvh_traverse(&m->bvh, r.o, r.d, r.tmin, &tmax, any_hit, mesh_leaf, &q);
 }
 
 void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
@@ -180,21 +170,20 @@ void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, 
 }
 
 void tr_mesh_bounds(const tr_mesh *m, const tr_object *obj, float bounds[6]) {
-    const tr_bvh_node *root = &m->bvh.nodes[0];
+    const float *lo = m->bvh.lo, *hi = m->bvh.hi;
     for (int i = 0; i < 3; ++i) {
         bounds[i] = HUGE_VALF;
         bounds[i + 3] = -HUGE_VALF;
     }
-    if (m->n_faces == 0 || !(root->bmin[0] <= root->bmax[0])) return;
+    if (m->n_faces == 0 || !(lo[0] <= hi[0])) return;
     for (int c = 0; c < 8; ++c) {
-        vec3 p = v3((c & 1) ? root->bmax[0] : root->bmin[0], (c & 2) ? root->bmax[1] : root->bmin[1],
-                    (c & 4) ? root->bmax[2] : root->bmin[2]);
+        vec3 p = v3((c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]);
         vec3 w = xf_point(&obj->to_world, p);
         double wc[3] = {w.x, w.y, w.z};
         for (int i = 0; i < 3; ++i) {
-            float lo = nextafterf((float)wc[i], -HUGE_VALF), hi = nextafterf((float)wc[i], HUGE_VALF);
-            bounds[i] = fminf(bounds[i], lo);
-            bounds[i + 3] = fmaxf(bounds[i + 3], hi);
+            float down = nextafterf((float)wc[i], -HUGE_VALF), up = nextafterf((float)wc[i], HUGE_VALF);
+            bounds[i] = fminf(bounds[i], down);
+            bounds[i + 3] = fmaxf(bounds[i + 3], up);
         }
     }
 }

@@ -1,4 +1,5 @@
-/* triangle.c: ray-triangle intersection, two ways.
+/* triangle.h: ray-triangle intersection, two ways (inline: the BVH leaves call
+ * them for every candidate triangle).
  *
  * Möller–Trumbore (Möller & Trumbore 1997), the lecture's reference: solve
  * o + t d = (1 - u - v) p0 + u p1 + v p2 by Cramer's rule on
@@ -16,12 +17,17 @@
  * and a ray through the edge (or a vertex) hits at least one triangle.  Both
  * signs are accepted (no back-face culling); a triangle whose three edge
  * functions are all zero (a ray in its plane, or a degenerate triangle) misses.
- * All arithmetic is in double from float32 vertices.
+ * All arithmetic is in double from float32 vertices; the watertight test reads
+ * the vertex coordinates in the ray's permuted axis order straight from the
+ * float arrays (no per-component branches).
  */
-#include "../shape.h"
+#ifndef TR_TRIANGLE_H
+#define TR_TRIANGLE_H
 
-int tr_triangle_intersect(vec3 o, vec3 d, vec3 p0, vec3 p1, vec3 p2, double tmin, double tmax,
-                          double *t, double *b1, double *b2) {
+#include "../core.h"
+
+static inline int tr_triangle_intersect(vec3 o, vec3 d, vec3 p0, vec3 p1, vec3 p2, double tmin, double tmax,
+                                        double *t, double *b1, double *b2) {
     vec3 e1 = v3_sub(p1, p0), e2 = v3_sub(p2, p0);
     vec3 pvec = v3_cross(d, e2);
     double det = v3_dot(e1, pvec);
@@ -41,12 +47,20 @@ int tr_triangle_intersect(vec3 o, vec3 d, vec3 p0, vec3 p1, vec3 p2, double tmin
     return 1;
 }
 
-tr_watertight_ray tr_watertight_setup(vec3 d) {
+/* The watertight test's per-ray set-up: the axis permutation (kz the largest
+ * direction component), the shear, and the origin in permuted order. */
+typedef struct {
+    int kx, ky, kz;
+    double sx, sy, sz;
+    double ox, oy, oz;
+} tr_watertight_ray;
+
+static inline tr_watertight_ray tr_watertight_setup(vec3 o, vec3 d) {
     tr_watertight_ray w;
     double a[3] = {fabs(d.x), fabs(d.y), fabs(d.z)};
     int kz = a[0] > a[1] ? (a[0] > a[2] ? 0 : 2) : (a[1] > a[2] ? 1 : 2);
     int kx = (kz + 1) % 3, ky = (kx + 1) % 3;
-    double dd[3] = {d.x, d.y, d.z};
+    double dd[3] = {d.x, d.y, d.z}, oo[3] = {o.x, o.y, o.z};
     if (dd[kz] < 0.0) { /* keep the winding: swap x and y */
         int tmp = kx;
         kx = ky;
@@ -58,18 +72,21 @@ tr_watertight_ray tr_watertight_setup(vec3 d) {
     w.sx = dd[kx] / dd[kz];
     w.sy = dd[ky] / dd[kz];
     w.sz = 1.0 / dd[kz];
+    w.ox = oo[kx];
+    w.oy = oo[ky];
+    w.oz = oo[kz];
     return w;
 }
 
-static inline double comp(vec3 v, int k) { return k == 0 ? v.x : (k == 1 ? v.y : v.z); }
-
-int tr_triangle_intersect_watertight(const tr_watertight_ray *w, vec3 o, vec3 p0, vec3 p1, vec3 p2,
-                                     double tmin, double tmax, double *t, double *b1, double *b2) {
-    vec3 A = v3_sub(p0, o), B = v3_sub(p1, o), C = v3_sub(p2, o);
-    double az = comp(A, w->kz), bz = comp(B, w->kz), cz = comp(C, w->kz);
-    double ax = comp(A, w->kx) - w->sx * az, ay = comp(A, w->ky) - w->sy * az;
-    double bx = comp(B, w->kx) - w->sx * bz, by = comp(B, w->ky) - w->sy * bz;
-    double cx = comp(C, w->kx) - w->sx * cz, cy = comp(C, w->ky) - w->sy * cz;
+/* p0, p1, p2: the vertices' three float coordinates each. */
+static inline int tr_triangle_intersect_watertight(const tr_watertight_ray *w, const float *p0, const float *p1,
+                                                   const float *p2, double tmin, double tmax, double *t, double *b1,
+                                                   double *b2) {
+    /* translate to the origin, permute, shear */
+    double az = p0[w->kz] - w->oz, bz = p1[w->kz] - w->oz, cz = p2[w->kz] - w->oz;
+    double ax = (p0[w->kx] - w->ox) - w->sx * az, ay = (p0[w->ky] - w->oy) - w->sy * az;
+    double bx = (p1[w->kx] - w->ox) - w->sx * bz, by = (p1[w->ky] - w->oy) - w->sy * bz;
+    double cx = (p2[w->kx] - w->ox) - w->sx * cz, cy = (p2[w->ky] - w->oy) - w->sy * cz;
     double U = cx * by - cy * bx;
     double V = ax * cy - ay * cx;
     double W = bx * ay - by * ax;
@@ -84,3 +101,5 @@ int tr_triangle_intersect_watertight(const tr_watertight_ray *w, vec3 o, vec3 p0
     *b2 = W / det; /* weight of p2 */
     return 1;
 }
+
+#endif
