@@ -257,3 +257,49 @@ def test_million_triangle_mesh_loads_and_renders():
     assert c.stats()["triangles"] == len(knot.faces)
     r = tracer.render(c, width=64, height=48, spp=1)
     assert np.isfinite(r.image).all() and r.image.max() > 0.05
+
+
+def test_world_mesh_flattening_agrees_with_per_mesh_bvhs(rng):
+    """Mesh objects that are the only users of their mesh go into one world-space BVH (their
+    vertices rounded to float in the world); the hits agree with the per-mesh BVHs under a
+    top-level tree to that rounding.  Instanced meshes, emitters and Möller–Trumbore meshes keep
+    their own BVH."""
+    def rot(axis, deg, scale, move):
+        c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+        R = {"x": [[1, 0, 0], [0, c, -s], [0, s, c]], "z": [[c, -s, 0], [s, c, 0], [0, 0, 1]]}[axis]
+        M = np.eye(4)
+        M[:3, :3] = np.array(R) * scale
+        M[:3, 3] = move
+        return tuple(M.ravel())
+    knot = G.knot_for_triangles(2000)
+    sphere = G.icosphere(2)
+    shared = G.icosphere(1)
+    objects = [T.Object(shape=T.Mesh(data=knot), transform=rot("x", 30, 0.5, (0, 0, 0))),
+               T.Object(shape=T.Mesh(data=sphere, smooth=False), transform=rot("z", 10, 0.3, (1.2, 0.2, 0.1))),
+               T.Object(shape=T.Mesh(data=shared), transform=rot("z", 0, 0.2, (-1.2, 0, 0))),
+               T.Object(shape=T.Mesh(data=shared), transform=rot("z", 45, 0.2, (-1.2, 0.6, 0))),
+               T.Object(shape=T.Mesh(data=G.icosphere(1), intersection="moller_trumbore"),
+                        transform=rot("z", 0, 0.2, (0, 1.2, 0))),
+               T.Object(shape=T.Mesh(data=G.icosphere(1)), transform=rot("z", 0, 0.1, (0, -1.2, 0.5)),
+                        material=T.DiffuseMaterial(), emitter=T.AreaEmitter(radiance=(1, 1, 1)))]
+    scene = T.Scene(objects=objects)
+    flat = tracer.compile_scene(scene)
+    split = tracer.compile_scene(scene, flatten=False)
+    st = flat.stats()
+    assert st["world_triangles"] == len(knot.faces) + len(sphere.faces)   # only the first two
+    assert split.stats()["world_triangles"] == 0
+    o = rng.normal(size=(20000, 3))
+    o *= 4 / np.linalg.norm(o, axis=1, keepdims=True)
+    d = rng.uniform(-1.4, 1.4, (20000, 3)) * (1, 1, 0.5) - o
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    a, b = tracer.intersect(flat, o, d, detail=True), tracer.intersect(split, o, d, detail=True)
+    hit = np.isfinite(b["t"])
+    assert hit.sum() > 3000 and set(np.unique(b["object"][hit])) == set(range(6))
+    same = (a["object"] == b["object"]) & (a["prim"] == b["prim"])
+    assert same[hit].mean() > 0.999                   # rays through edges may pick the neighbour
+    both = hit & same
+    np.testing.assert_allclose(a["t"][both], b["t"][both], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(a["p"][both], b["p"][both], atol=1e-5)
+    assert (np.einsum("ij,ij->i", a["ng"][both], b["ng"][both]) > 1 - 1e-6).all()
+    np.testing.assert_allclose(a["uv"][both], b["uv"][both], atol=1e-4)
+    assert (np.isfinite(a["t"]) == hit).mean() > 0.999

@@ -112,48 +112,66 @@ def t_watertight(quick: bool) -> list[Result]:
 
 # --------------------------------------------------------------------------- 2. re-intersection
 
+def reintersect_scene(tri: np.ndarray, centre: np.ndarray, flat: bool) -> tracer.CompiledScene:
+    """One triangle.  flat: placed by a translation and flattened into the world mesh (its
+    vertices rounded to float in the world; a degenerate second mesh makes two objects qualify)."""
+    if not flat:
+        mesh = T.TriangleMesh(positions=tri.astype(np.float32), faces=np.array([(0, 1, 2)], np.uint32))
+        return mesh_scene(mesh)
+    local = T.TriangleMesh(positions=(tri - centre).astype(np.float32), faces=np.array([(0, 1, 2)], np.uint32))
+    dummy = T.TriangleMesh(positions=np.zeros((3, 3), np.float32), faces=np.array([(0, 1, 2)], np.uint32))
+    move = (1, 0, 0, centre[0], 0, 1, 0, centre[1], 0, 0, 1, centre[2], 0, 0, 0, 1)
+    sc = tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Mesh(data=local, smooth=False), transform=move),
+                                               T.Object(shape=T.Mesh(data=dummy, smooth=False))]))
+    assert sc.stats()["world_triangles"] == 2
+    return sc
+
+
 @stress("self re-intersection")
 def t_reintersect(quick: bool) -> list[Result]:
-    rng = np.random.default_rng(2)
-    ntri = 200 if quick else 1000
-    nspawn = 100 if quick else 1000
-    self_hits = no_offset_hits = total = spawned = 0
-    for _ in range(ntri):
-        scale = 10 ** rng.uniform(-8, 8)
-        centre = (10 ** rng.uniform(-8, 8)) * unit(rng.normal(size=3))
-        tri = centre + scale * rng.normal(size=(3, 3))
-        mesh = T.TriangleMesh(positions=tri.astype(np.float32), faces=np.array([(0, 1, 2)], np.uint32))
-        sc = mesh_scene(mesh)
-        # a point on the triangle, reached by a ray from a random origin
-        b = rng.dirichlet([1, 1, 1])
-        target = b @ mesh.positions.astype(np.float64)
-        origin = target + 10 ** rng.uniform(-8, 8) * unit(rng.normal(size=3))
-        h = tracer.intersect(sc, origin[None], (target - origin)[None], detail=True)
-        if not np.isfinite(h["t"][0]):
-            continue
-        dirs = unit(rng.normal(size=(nspawn, 3)))
-        p = np.repeat(h["p"], nspawn, 0)
-        ng = np.repeat(h["ng"], nspawn, 0)
-        err = np.repeat(h["err"], nspawn)
-        o2 = tracer.spawn_origins(p, ng, dirs, err)
-        r = tracer.intersect(sc, o2, dirs)
-        self_hits += int(np.isfinite(r["t"]).sum())
-        # spawn-to rays toward random points, stopping short of them; targets closer to the
-        # surface's plane than the hit point's own error bound are left out (which side they
-        # are on cannot be decided in floating point)
-        q = p + dirs * (10 ** rng.uniform(-6, 6, (nspawn, 1)))
-        decidable = np.abs(np.einsum("ij,ij->i", q - p, ng)) > 4 * err
-        o3 = tracer.spawn_origins(p, ng, q - p, err)
-        occ = tracer.occluded(sc, o3, q - o3, 0.0, 1.0 - 1e-9)
-        self_hits += int((occ & decidable).sum())
-        total -= int((~decidable).sum())
-        r0 = tracer.intersect(sc, p, dirs)          # no offset at all
-        no_offset_hits += int(np.isfinite(r0["t"]).sum())
-        total += 2 * nspawn
-        spawned += nspawn
-    return [Result("self re-intersection (coordinates 1e-8..1e8)",
-                   f"{self_hits} self hits in {total} spawned and spawn-to rays",
-                   "0 self hits", self_hits == 0, f"without the offset: {no_offset_hits} of {spawned} re-hit")]
+    out = []
+    for flat in (False, True):
+        rng = np.random.default_rng(2)
+        ntri = 200 if quick else 1000
+        nspawn = 100 if quick else 1000
+        self_hits = no_offset_hits = total = spawned = 0
+        for _ in range(ntri):
+            scale = 10 ** rng.uniform(-8, 8)
+            centre = (10 ** rng.uniform(-8, 8)) * unit(rng.normal(size=3))
+            tri = centre + scale * rng.normal(size=(3, 3))
+            sc = reintersect_scene(tri, centre, flat)
+            # a point on the triangle, reached by a ray from a random origin
+            b = rng.dirichlet([1, 1, 1])
+            target = b @ tri.astype(np.float32).astype(np.float64)
+            origin = target + 10 ** rng.uniform(-8, 8) * unit(rng.normal(size=3))
+            h = tracer.intersect(sc, origin[None], (target - origin)[None], detail=True)
+            if not np.isfinite(h["t"][0]):
+                continue
+            dirs = unit(rng.normal(size=(nspawn, 3)))
+            p = np.repeat(h["p"], nspawn, 0)
+            ng = np.repeat(h["ng"], nspawn, 0)
+            err = np.repeat(h["err"], nspawn)
+            o2 = tracer.spawn_origins(p, ng, dirs, err)
+            r = tracer.intersect(sc, o2, dirs)
+            self_hits += int(np.isfinite(r["t"]).sum())
+            # spawn-to rays toward random points, stopping short of them; targets closer to the
+            # surface's plane than the hit point's own error bound are left out (which side they
+            # are on cannot be decided in floating point)
+            q = p + dirs * (10 ** rng.uniform(-6, 6, (nspawn, 1)))
+            decidable = np.abs(np.einsum("ij,ij->i", q - p, ng)) > 4 * err
+            o3 = tracer.spawn_origins(p, ng, q - p, err)
+            occ = tracer.occluded(sc, o3, q - o3, 0.0, 1.0 - 1e-9)
+            self_hits += int((occ & decidable).sum())
+            total -= int((~decidable).sum())
+            r0 = tracer.intersect(sc, p, dirs)          # no offset at all
+            no_offset_hits += int(np.isfinite(r0["t"]).sum())
+            total += 2 * nspawn
+            spawned += nspawn
+        where = "flattened into the world mesh" if flat else "in its own BVH"
+        out.append(Result(f"self re-intersection (coordinates 1e-8..1e8), mesh {where}",
+                          f"{self_hits} self hits in {total} spawned and spawn-to rays",
+                          "0 self hits", self_hits == 0, f"without the offset: {no_offset_hits} of {spawned} re-hit"))
+    return out
 
 
 # --------------------------------------------------------------------------- 3. acne

@@ -527,11 +527,13 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *objects, *meshes, *materials, *textures, *images, *lights, *background, *ambient;
     PyObject *sdfs, *heightfields;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOO", &objects, &meshes, &materials, &textures, &images,
-                          &lights, &background, &ambient, &sdfs, &heightfields))
+    int flatten = 1;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|p", &objects, &meshes, &materials, &textures, &images,
+                          &lights, &background, &ambient, &sdfs, &heightfields, &flatten))
         return NULL;
     tr_scene *s = calloc(1, sizeof(tr_scene));
     if (!s) return PyErr_NoMemory();
+    s->flatten = flatten;
     buffer bo = {0}, bm = {0}, bt = {0}, bl = {0}, bb = {0}, ba = {0};
     int err = get_buffer(objects, &bo, 8, 0, K_OBJECT, 0, "objects");
     if (!err) err = get_buffer(materials, &bm, 8, K_MATERIAL, K_MATERIAL, 0, "materials");
@@ -941,9 +943,12 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
         bytes += (long long)m->n_vertices * 12 * (1 + (m->normals != NULL)) +
                  (long long)m->n_vertices * 8 * (m->uvs != NULL) + m->n_faces * 16 + tr_bvh_bytes(&m->bvh);
     }
-    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i}", "objects", s->n_objects, "meshes",
+    nodes += s->world.bvh.n_nodes;
+    bytes += tr_world_mesh_bytes(&s->world);
+    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i}", "objects", s->n_objects, "meshes",
                          s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
-                         "lights", s->n_lights);
+                         "lights", s->n_lights, "world_triangles", (long long)s->world.n,
+                         "direct_objects", s->n_bounded <= TR_DIRECT_OBJECTS ? s->n_bounded : 0);
 }
 
 
@@ -1330,7 +1335,8 @@ static PyMethodDef methods[] = {
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
     {"scene", py_scene, METH_VARARGS,
      "scene(objects, meshes, materials, textures, images, lights, background, ambient, sdfs, "
-     "heightfields) -> compiled scene (BVHs built)"},
+     "heightfields[, flatten]) -> compiled scene (BVHs built; flatten=False keeps every mesh behind its own "
+     "BVH)"},
     {"render_tile", py_render_tile, METH_VARARGS,
      "render_tile(scene, camera, w, h, x0, y0, x1, y1, spp, begin, end, seed, integrator, "
      "max_depth, min_contribution, mean, m2, depth, normal, albedo, object, cancel[, rr_depth, filter_stddev, "

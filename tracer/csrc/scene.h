@@ -58,7 +58,22 @@ typedef struct {
     vec3 radiance;   /* area emitter on this shape (W/m^2/sr, one-sided, along the normal); 0: none */
     int32_t emitter; /* index into the scene's area emitters, -1 if none */
     int32_t emit_texture; /* textured radiance: radiance times this texture at the point, -1 none */
+    int32_t flat; /* TR_SHAPE_MESH: its triangles live in the scene's world mesh, not behind its own BVH */
 } tr_object;
+
+/* The world mesh (shapes/world_mesh.c): the triangles of every mesh object that
+ * is the only user of its mesh, transformed into the world (rounded to float)
+ * and put behind one BVH, so a ray walks one tree instead of a top-level tree
+ * and a tree per mesh, each with its own transform and set-up (Embree and
+ * Mitsuba build scenes the same way).  Instanced meshes, area emitters and
+ * Möller–Trumbore meshes keep their own BVH. */
+typedef struct {
+    float *tris;     /* 9 floats per triangle: its world-space vertices, in BVH leaf order */
+    int32_t *object; /* per triangle: the object it belongs to */
+    int32_t *face;   /* per triangle: its index in that object's mesh (the mesh's leaf order) */
+    int64_t n;
+    tr_bvh bvh;
+} tr_world_mesh;
 
 /* ---- textures ---- */
 typedef enum { TR_TEX_CONSTANT = 0, TR_TEX_CHECKER = 1, TR_TEX_IMAGE = 2, TR_TEX_ATTRIBUTE = 3 } tr_texture_type;
@@ -235,6 +250,8 @@ typedef struct {
     int32_t *bounded; /* indices of bounded objects, in top-level BVH order */
     int32_t n_bounded;
     tr_bvh top; /* over the bounded objects (not walked when there are TR_DIRECT_OBJECTS or fewer) */
+    tr_world_mesh world; /* the flattened mesh objects (not in `bounded`) */
+    int32_t flatten;     /* build the world mesh (on by default; off to compare) */
     tr_mesh *meshes;
     int32_t n_meshes;
     tr_sdf *sdfs;

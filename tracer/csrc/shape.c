@@ -70,15 +70,18 @@ static TR_ALWAYS_INLINE int object_leaf(void *ctx, int32_t first, int32_t count,
  * objects are tested one by one instead: each has its own bounds test (a
  * mesh's root node, a sphere's quadratic), and the walk would cost more. */
 static int traverse_objects(const tr_scene *s, tr_ray *ray, tr_hit *hit, int any_hit) {
-    if (s->n_bounded == 0) return 0;
+    int found = 0;
+    if (s->world.n > 0) { /* the flattened meshes first: usually most of the scene */
+        found = tr_world_mesh_intersect(&s->world, ray, hit, any_hit);
+        if (found && any_hit) return 1;
+    }
+    if (s->n_bounded == 0) return found;
     object_query q = {s, ray, hit, any_hit};
     double tmax = ray->tmax;
-    if (s->n_bounded <= TR_DIRECT_OBJECTS) {
-        int found = object_leaf(&q, 0, s->n_bounded, &tmax);
-        ray->tmax = tmax;
-        return found;
-    }
-    int found = tr_bvh_traverse(&s->top, ray->o, ray->d, ray->tmin, &tmax, any_hit, object_leaf, &q);
+    if (s->n_bounded <= TR_DIRECT_OBJECTS)
+        found |= object_leaf(&q, 0, s->n_bounded, &tmax);
+    else
+        found |= tr_bvh_traverse(&s->top, ray->o, ray->d, ray->tmin, &tmax, any_hit, object_leaf, &q);
     ray->tmax = tmax;
     return found;
 }
@@ -111,6 +114,31 @@ int tr_occluded(const tr_scene *s, const tr_ray *ray) {
     return traverse_objects(s, &r, &h, 1);
 }
 
+/* Which mesh objects go into the world mesh: the only user of their mesh (an
+ * instanced mesh would be copied once per instance), watertight (the
+ * Möller–Trumbore option keeps its own path), not an area emitter (emitter
+ * sampling works on the object-space triangles; the shadow ray to a sampled
+ * point must not meet a rounded copy of them), and only when two or more
+ * qualify (a lone mesh is tested directly, in its own space). */
+static void mark_flat(tr_scene *s) {
+    for (int32_t i = 0; i < s->n_objects; ++i) s->objects[i].flat = 0;
+    if (!s->flatten) return;
+    int32_t *users = calloc((size_t)s->n_meshes + 1, sizeof(int32_t));
+    if (!users) return; /* no flattening: a correct, slower scene */
+    for (int32_t i = 0; i < s->n_objects; ++i)
+        if (s->objects[i].type == TR_SHAPE_MESH) users[s->objects[i].mesh]++;
+    int32_t count = 0;
+    for (int32_t i = 0; i < s->n_objects; ++i) {
+        tr_object *o = &s->objects[i];
+        o->flat = o->type == TR_SHAPE_MESH && users[o->mesh] == 1 && o->watertight && v3_is_zero(o->radiance) &&
+                  s->meshes[o->mesh].n_faces > 0;
+        count += o->flat;
+    }
+    free(users);
+    if (count < 2)
+        for (int32_t i = 0; i < s->n_objects; ++i) s->objects[i].flat = 0;
+}
+
 tr_status tr_scene_commit(tr_scene *s) {
     for (int32_t i = 0; i < s->n_materials; ++i)
         if (tr_material_commit(&s->materials[i]) != TR_OK) return TR_ERR_NOMEM;
@@ -124,6 +152,9 @@ tr_status tr_scene_commit(tr_scene *s) {
         if (st != TR_OK) return st;
     }
     int32_t n = s->n_objects;
+    mark_flat(s);
+    tr_status wst = tr_world_mesh_build(s);
+    if (wst != TR_OK) return wst;
     s->unbounded = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));
     int32_t *bounded = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));
     float *boxes = malloc(sizeof(float) * 6 * (size_t)(n > 0 ? n : 1));
@@ -139,7 +170,10 @@ tr_status tr_scene_commit(tr_scene *s) {
         switch (o->type) {
             case TR_SHAPE_PLANE: s->unbounded[s->n_unbounded++] = i; continue;
             case TR_SHAPE_SPHERE: tr_sphere_bounds(o, o->bounds); break;
-            case TR_SHAPE_MESH: tr_mesh_bounds(&s->meshes[o->mesh], o, o->bounds); break;
+            case TR_SHAPE_MESH:
+                tr_mesh_bounds(&s->meshes[o->mesh], o, o->bounds);
+                if (o->flat) continue; /* in the world mesh */
+                break;
             case TR_SHAPE_DISK:
             case TR_SHAPE_CYLINDER: tr_quadric_bounds(o, o->bounds); break;
             case TR_SHAPE_SDF:
@@ -199,6 +233,7 @@ void tr_scene_free(tr_scene *s) {
     free(s->heightfields);
     free(s->bounded);
     tr_bvh_free(&s->top);
+    tr_world_mesh_free(&s->world);
     for (int32_t i = 0; i < s->n_emitters; ++i) free(s->emitters[i].cdf);
     free(s->emitters);
     free(s->delta_lights);

@@ -30,6 +30,23 @@ int tr_mesh_intersect(const tr_mesh *mesh, const tr_object *obj, const tr_ray *r
 void tr_mesh_surface(const tr_mesh *mesh, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
 void tr_mesh_bounds(const tr_mesh *mesh, const tr_object *obj, float bounds[6]);
 
+/* A flattened mesh object's vertex v in the world: to_world in double, rounded
+ * to float.  The world mesh's build and tr_mesh_surface both call this, so
+ * both see the same bits. */
+static inline void tr_world_vertex(const tr_mesh *m, const tr_object *obj, uint32_t v, float out[3]) {
+    const float *p = m->positions + 3 * (int64_t)v;
+    vec3 w = xf_point(&obj->to_world, v3(p[0], p[1], p[2]));
+    out[0] = (float)w.x;
+    out[1] = (float)w.y;
+    out[2] = (float)w.z;
+}
+
+/* The world mesh (world_mesh.c; scene.h says what it holds). */
+tr_status tr_world_mesh_build(tr_scene *s);
+void tr_world_mesh_free(tr_world_mesh *w);
+int64_t tr_world_mesh_bytes(const tr_world_mesh *w);
+int tr_world_mesh_intersect(const tr_world_mesh *w, tr_ray *ray, tr_hit *hit, int any_hit);
+
 /* Ray-marched shapes (implicit.c): SDFs and height fields placed by a transform. */
 int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
 void tr_implicit_surface(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit);

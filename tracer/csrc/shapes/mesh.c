@@ -116,21 +116,39 @@ void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, 
     (void)ray;
     const uint32_t *tri = m->faces + 3 * (int64_t)hit->prim;
     double b1 = hit->bu, b2 = hit->bv, b0 = 1.0 - b1 - b2;
-    vec3 p0 = vertex(m, tri[0]), p1 = vertex(m, tri[1]), p2 = vertex(m, tri[2]);
+    /* the triangle as it was intersected: in object space, or (a flattened
+     * object) the world mesh's rounded world-space vertices */
+    const int flat = obj->flat;
+    vec3 p0, p1, p2;
+    if (flat) {
+        float w[3][3];
+        for (int c = 0; c < 3; ++c) tr_world_vertex(m, obj, tri[c], w[c]);
+        p0 = v3(w[0][0], w[0][1], w[0][2]);
+        p1 = v3(w[1][0], w[1][1], w[1][2]);
+        p2 = v3(w[2][0], w[2][1], w[2][2]);
+    } else {
+        p0 = vertex(m, tri[0]);
+        p1 = vertex(m, tri[1]);
+        p2 = vertex(m, tri[2]);
+    }
     /* the hit point from the barycentrics: its error is relative to the
      * triangle's coordinates, not to the ray's length */
     vec3 po = v3_add(v3_add(v3_scale(p0, b0), v3_scale(p1, b1)), v3_scale(p2, b2));
-    hit->p = xf_point(&obj->to_world, po);
+    hit->p = flat ? po : xf_point(&obj->to_world, po);
     /* the hit point's error: a few ulps of the coordinates that made it (pbrt's
      * gamma_7 sum |b_i p_i|), taken to the world through the transform */
     double mag = fabs(b0) * v3_max_abs(p0) + fabs(b1) * v3_max_abs(p1) + fabs(b2) * v3_max_abs(p2);
-    vec3 tr = v3(obj->to_world.m[3], obj->to_world.m[7], obj->to_world.m[11]);
-    double lin = 0.0;
-    for (int k = 0; k < 12; ++k)
-        if (k % 4 != 3) lin = fmax(lin, fabs(obj->to_world.m[k]));
-    hit->err = 1e-15 * (3.0 * lin * mag + v3_max_abs(tr));
-    vec3 ng = v3_normalize(xf_normal_by_inverse(&obj->to_object,
-                                                v3_cross(v3_sub(p1, p0), v3_sub(p2, p0))));
+    if (flat) {
+        hit->err = 1e-15 * 3.0 * mag;
+    } else {
+        vec3 tr = v3(obj->to_world.m[3], obj->to_world.m[7], obj->to_world.m[11]);
+        double lin = 0.0;
+        for (int k = 0; k < 12; ++k)
+            if (k % 4 != 3) lin = fmax(lin, fabs(obj->to_world.m[k]));
+        hit->err = 1e-15 * (3.0 * lin * mag + v3_max_abs(tr));
+    }
+    vec3 cross = v3_cross(v3_sub(p1, p0), v3_sub(p2, p0));
+    vec3 ng = v3_normalize(flat ? cross : xf_normal_by_inverse(&obj->to_object, cross));
     if (v3_is_zero(ng)) ng = v3(0, 0, 1); /* degenerate triangle: never hit, but be safe */
     vec3 ns = ng;
     if (obj->smooth && m->normals) {
@@ -158,8 +176,10 @@ void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, 
         hit->dpdu = hit->dpdv = v3(0, 0, 0);
         if (det != 0.0) {
             vec3 e1 = v3_sub(p1, p0), e2 = v3_sub(p2, p0);
-            hit->dpdu = xf_vector(&obj->to_world, v3_scale(v3_sub(v3_scale(e1, dv1), v3_scale(e2, dv0)), 1.0 / det));
-            hit->dpdv = xf_vector(&obj->to_world, v3_scale(v3_sub(v3_scale(e2, du0), v3_scale(e1, du1)), 1.0 / det));
+            vec3 dpdu = v3_scale(v3_sub(v3_scale(e1, dv1), v3_scale(e2, dv0)), 1.0 / det);
+            vec3 dpdv = v3_scale(v3_sub(v3_scale(e2, du0), v3_scale(e1, du1)), 1.0 / det);
+            hit->dpdu = flat ? dpdu : xf_vector(&obj->to_world, dpdu);
+            hit->dpdv = flat ? dpdv : xf_vector(&obj->to_world, dpdv);
         }
     } else {
         hit->u = b1;
