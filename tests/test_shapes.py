@@ -262,8 +262,8 @@ def test_million_triangle_mesh_loads_and_renders():
 def test_world_mesh_flattening_agrees_with_per_mesh_bvhs(rng):
     """Mesh objects that are the only users of their mesh go into one world-space BVH (their
     vertices rounded to float in the world); the hits agree with the per-mesh BVHs under a
-    top-level tree to that rounding.  Instanced meshes, emitters and Möller–Trumbore meshes keep
-    their own BVH."""
+    top-level tree to that rounding.  Instanced meshes and Möller–Trumbore meshes keep their own
+    BVH."""
     def rot(axis, deg, scale, move):
         c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
         R = {"x": [[1, 0, 0], [0, c, -s], [0, s, c]], "z": [[c, -s, 0], [s, c, 0], [0, 0, 1]]}[axis]
@@ -286,7 +286,8 @@ def test_world_mesh_flattening_agrees_with_per_mesh_bvhs(rng):
     flat = tracer.compile_scene(scene)
     split = tracer.compile_scene(scene, flatten=False)
     st = flat.stats()
-    assert st["world_triangles"] == len(knot.faces) + len(sphere.faces)   # only the first two
+    emitter = objects[5].shape.data
+    assert st["world_triangles"] == len(knot.faces) + len(sphere.faces) + len(emitter.faces)
     assert split.stats()["world_triangles"] == 0
     o = rng.normal(size=(20000, 3))
     o *= 4 / np.linalg.norm(o, axis=1, keepdims=True)

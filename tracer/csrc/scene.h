@@ -65,8 +65,8 @@ typedef struct {
  * is the only user of its mesh, transformed into the world (rounded to float)
  * and put behind one BVH, so a ray walks one tree instead of a top-level tree
  * and a tree per mesh, each with its own transform and set-up (Embree and
- * Mitsuba build scenes the same way).  Instanced meshes, area emitters and
- * Möller–Trumbore meshes keep their own BVH. */
+ * Mitsuba build scenes the same way).  Instanced meshes and Möller–Trumbore
+ * meshes keep their own BVH. */
 typedef struct {
     float *tris;     /* 9 floats per triangle: its world-space vertices, in BVH leaf order */
     int32_t *object; /* per triangle: the object it belongs to */

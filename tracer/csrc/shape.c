@@ -116,10 +116,9 @@ int tr_occluded(const tr_scene *s, const tr_ray *ray) {
 
 /* Which mesh objects go into the world mesh: the only user of their mesh (an
  * instanced mesh would be copied once per instance), watertight (the
- * Möller–Trumbore option keeps its own path), not an area emitter (emitter
- * sampling works on the object-space triangles; the shadow ray to a sampled
- * point must not meet a rounded copy of them), and only when two or more
- * qualify (a lone mesh is tested directly, in its own space). */
+ * Möller–Trumbore option keeps its own path), and only when two or more
+ * qualify (a lone mesh is tested directly, in its own space).  Area emitters
+ * qualify: their sampling reads the same rounded world vertices (emitter.c). */
 static void mark_flat(tr_scene *s) {
     for (int32_t i = 0; i < s->n_objects; ++i) s->objects[i].flat = 0;
     if (!s->flatten) return;
@@ -130,8 +129,7 @@ static void mark_flat(tr_scene *s) {
     int32_t count = 0;
     for (int32_t i = 0; i < s->n_objects; ++i) {
         tr_object *o = &s->objects[i];
-        o->flat = o->type == TR_SHAPE_MESH && users[o->mesh] == 1 && o->watertight && v3_is_zero(o->radiance) &&
-                  s->meshes[o->mesh].n_faces > 0;
+        o->flat = o->type == TR_SHAPE_MESH && users[o->mesh] == 1 && o->watertight && s->meshes[o->mesh].n_faces > 0;
         count += o->flat;
     }
     free(users);

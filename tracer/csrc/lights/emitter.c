@@ -30,6 +30,18 @@ double tr_environment_pdf(const tr_scene *s, vec3 d) {
 }
 
 /* a uniform point on an emitter's surface, with its outward normal and texture coordinates */
+/* A mesh emitter's vertex in the world: for a flattened object the world mesh's
+ * rounded vertex, so sampled points and areas are on the triangles rays hit. */
+static vec3 emitter_vertex(const tr_mesh *m, const tr_object *o, uint32_t v) {
+    if (o->flat) {
+        float w[3];
+        tr_world_vertex(m, o, v, w);
+        return v3(w[0], w[1], w[2]);
+    }
+    const float *p = m->positions + 3 * (int64_t)v;
+    return xf_point(&o->to_world, v3(p[0], p[1], p[2]));
+}
+
 static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
                        vec3 *p, vec3 *n, double *tu, double *tv) {
     const tr_object *o = &s->objects[e->object];
@@ -59,9 +71,7 @@ static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, d
         else hi = mid;
     }
     const uint32_t *tri = m->faces + 3 * lo;
-    vec3 a = xf_point(&o->to_world, v3(m->positions[3 * tri[0]], m->positions[3 * tri[0] + 1], m->positions[3 * tri[0] + 2]));
-    vec3 b = xf_point(&o->to_world, v3(m->positions[3 * tri[1]], m->positions[3 * tri[1] + 1], m->positions[3 * tri[1] + 2]));
-    vec3 c = xf_point(&o->to_world, v3(m->positions[3 * tri[2]], m->positions[3 * tri[2] + 1], m->positions[3 * tri[2] + 2]));
+    vec3 a = emitter_vertex(m, o, tri[0]), b = emitter_vertex(m, o, tri[1]), c = emitter_vertex(m, o, tri[2]);
     double su = sqrt(u1);
     double b0 = 1.0 - su, b1 = u2 * su;
     *p = v3_add(v3_add(v3_scale(a, b0), v3_scale(b, b1)), v3_scale(c, 1.0 - b0 - b1));
@@ -190,9 +200,7 @@ tr_status tr_emitters_commit(tr_scene *s) {
             for (int64_t f = 0; f < m->n_faces; ++f) {
                 const uint32_t *tri = m->faces + 3 * f;
                 vec3 v[3];
-                for (int j = 0; j < 3; ++j)
-                    v[j] = xf_point(&o->to_world, v3(m->positions[3 * tri[j]], m->positions[3 * tri[j] + 1],
-                                                     m->positions[3 * tri[j] + 2]));
+                for (int j = 0; j < 3; ++j) v[j] = emitter_vertex(m, o, tri[j]);
                 acc += tri_area(v[0], v[1], v[2]);
                 e->cdf[f] = acc;
             }
