@@ -59,12 +59,16 @@ def _matrix(m) -> np.ndarray:
     return np.array([list(row) for row in m], dtype=np.float64)
 
 
-def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False) -> T.TriangleMesh | None:
+def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool = False) -> T.TriangleMesh | None:
+    """The evaluated object's triangles.  uvs: with texture coordinates (one vertex per face
+    corner); tangents: with Blender's MikkTSpace tangents and bitangent signs of the active UV
+    map (the vertex_tangent attribute; for tangent-space normal maps, as Cycles shades them)."""
     # objects without modifiers that use the same mesh datablock (linked duplicates, collection
     # and geometry-nodes instances) share one exported mesh; modified objects get their own
     orig = obj_eval.original
     shared = obj_eval.type == "MESH" and len(orig.modifiers) == 0 and orig.data is not None
-    key = ("mesh", orig.data.name_full, uvs) if shared else ("object", orig.name_full, uvs)
+    tangents = tangents and uvs
+    key = ("mesh", orig.data.name_full, uvs, tangents) if shared else ("object", orig.name_full, uvs, tangents)
     if key in ctx.meshes:
         return ctx.meshes[key]
     mesh = obj_eval.to_mesh()
@@ -100,6 +104,18 @@ def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False) -> T.TriangleMe
                 corner_n = corner_n.reshape(-1, 3)[loops]
             tm = T.TriangleMesh(positions=pos.reshape(-1, 3)[tri], faces=np.arange(nt * 3, dtype=np.uint32).reshape(-1, 3),
                                 normals=corner_n, uvs=uv.reshape(-1, 2)[loops])
+            if tangents:
+                try:
+                    mesh.calc_tangents(uvmap=uv_layer.name)
+                except RuntimeError as e:     # n-gons: MikkTSpace takes triangles and quads only
+                    ctx.warn(f"object {orig.name!r}: no tangents ({e}); its normal map uses dp/du per triangle")
+                else:
+                    tan = np.empty(len(mesh.loops) * 3, np.float32)
+                    mesh.loops.foreach_get("tangent", tan)
+                    sign = np.empty(len(mesh.loops), np.float32)
+                    mesh.loops.foreach_get("bitangent_sign", sign)
+                    tm.attributes["vertex_tangent"] = np.ascontiguousarray(
+                        np.concatenate([tan.reshape(-1, 3), sign[:, None]], axis=1)[loops])
         else:
             tm = T.TriangleMesh(positions=pos.reshape(-1, 3), faces=tri.reshape(-1, 3).astype(np.uint32),
                                 normals=normals)
@@ -206,9 +222,9 @@ def export_material(ctx: ExportContext, mat) -> tuple:
 
 def _normal_map(ctx: ExportContext, mat, node):
     """A tangent-space Normal Map node fed by an Image Texture, as the image (read raw); None
-    with a warning for anything else.  The tangent is the mesh's dp/du made orthogonal to the
-    shading normal, per triangle (Blender's MikkTSpace tangents are averaged per vertex: on
-    smooth, evenly unwrapped meshes the two agree closely, not exactly)."""
+    with a warning for anything else.  The frame is Blender's: the mesh is exported with its
+    MikkTSpace tangents and bitangent signs (export_mesh), which the tracer uses as Cycles does
+    (T, sign N x T, N); where Blender cannot give them (n-gons) dp/du per triangle is used."""
     if node.type != "NORMAL_MAP":
         ctx.warn(f"material {mat.name!r}: a Normal input from a {node.type} node is not converted")
         return None
@@ -545,6 +561,13 @@ def _samples_uvs(m) -> bool:
     return any(_samples_uvs(getattr(m, name)) for name in ("a", "b", "material") if getattr(m, name, None) is not None)
 
 
+def _normal_mapped(m) -> bool:
+    """Whether a material (or a part of a blend or mask) has a tangent-space normal map."""
+    if isinstance(m, T.NormalMapMaterial):
+        return True
+    return any(_normal_mapped(getattr(m, name)) for name in ("a", "b", "material") if getattr(m, name, None) is not None)
+
+
 def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, ExportContext]:
     ctx = ctx or ExportContext()
     scene = depsgraph.scene_eval
@@ -578,7 +601,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                 objects.append(T.Object(name=obj.name, shape=sdf, material=material, transform=tuple(M.ravel())))
                 continue
         material, emission = export_material(ctx, obj.active_material)
-        tm = export_mesh(ctx, obj, uvs=_samples_uvs(material))
+        tm = export_mesh(ctx, obj, uvs=_samples_uvs(material), tangents=_normal_mapped(material))
         if tm is None:
             continue
         M = _matrix(inst.matrix_world)

@@ -386,7 +386,33 @@ def test_normal_map_node_exports_as_a_normal_map_material(scene, tmp_path):
     m = [o for o in s.objects if o.name == "Sphere"][0].material
     assert isinstance(m, T.NormalMapMaterial) and isinstance(m.material, T.PrincipledMaterial)
     assert np.allclose(m.normal_map.pixels, (0.5, 0.5, 1.0), atol=1e-3)
-    assert [o for o in s.objects if o.name == "Sphere"][0].shape.data.uvs is not None
+    tm = [o for o in s.objects if o.name == "Sphere"][0].shape.data
+    assert tm.uvs is not None
+    # Blender's MikkTSpace frame rides along: per face corner, tangent and bitangent sign
+    tan = tm.attributes["vertex_tangent"]
+    assert tan.shape == (len(tm.positions), 4)
+    obj = bpy.data.objects["Sphere"].evaluated_get(bpy.context.evaluated_depsgraph_get())
+    me = obj.to_mesh()
+    try:
+        me.calc_loop_triangles()
+        me.calc_tangents(uvmap=me.uv_layers.active.name)
+        loops = np.empty(len(me.loop_triangles) * 3, np.int32)
+        me.loop_triangles.foreach_get("loops", loops)
+        want = np.array([(*me.loops[i].tangent, me.loops[i].bitangent_sign) for i in loops], np.float32)
+    finally:
+        obj.to_mesh_clear()
+    np.testing.assert_allclose(tan, want, atol=1e-6)
+    assert set(np.unique(tan[:, 3])) <= {-1.0, 1.0}
+    # ... and it is not the per-triangle dp/du the tracer would use without it
+    P, UV = tm.positions.reshape(-1, 3, 3).astype(float), tm.uvs.reshape(-1, 3, 2).astype(float)
+    e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    d1, d2 = UV[:, 1] - UV[:, 0], UV[:, 2] - UV[:, 0]
+    det = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    ok = np.abs(det) > 1e-12
+    dpdu = (e1[ok] * d2[ok, 1:2] - e2[ok] * d1[ok, 1:2]) / det[ok, None]
+    dpdu /= np.linalg.norm(dpdu, axis=1, keepdims=True)
+    cosang = np.einsum("ij,ij->i", dpdu, tan[:, :3].reshape(-1, 3, 3)[ok, 0])
+    assert np.quantile(np.abs(cosang), 0.1) < 0.9999
     # the identity map shades as the plain material does
     s.render.integrator = "path"
     a = tracer.render(s, width=24, height=18, spp=64, seed=3)

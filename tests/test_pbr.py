@@ -166,3 +166,34 @@ def test_builtin_pbr_scenes_render_without_nan():
     for name in ("cornell-pbr", "materials"):
         r = tracer.render(tracer.builtin(name), width=32, height=24, spp=4)
         assert np.isfinite(r.image).all() and r.image.mean() > 0.01
+
+
+@pytest.mark.parametrize("tangent, sign, ratio", [
+    (None, 1, 1.0),                       # Mitsuba's frame: s = dp/du = +x, t = n x s = +y
+    ((1, 0, 0), 1, 1.0),                  # the same frame given as a vertex tangent
+    ((1, 0, 0), -1, "mirror"),            # bitangent sign -1: t = -y
+    ((0, 1, 0), 1, "turned")])            # tangent +y: t = n x s = -x
+def test_normal_map_frame_follows_vertex_tangents(tangent, sign, ratio):
+    """A tangent-space map that tilts the normal by a toward the bitangent, lit from angle b
+    in the y-z plane: n'.l is cos(a - b) in the dp/du frame, cos(a + b) with the bitangent
+    sign flipped, cos a cos b with the tangent turned to +y (the bump-terminator factor depends
+    on n.n' and n.l only, the same in all four)."""
+    a, b = math.radians(30), math.radians(40)
+    quad = G.quads([[(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)]])
+    quad.uvs = ((quad.positions[:, :2] + 1) / 2).astype(np.float32)
+    if tangent is not None:
+        quad.attributes["vertex_tangent"] = np.tile(np.array([*tangent, sign], np.float32), (len(quad.positions), 1))
+    nmap = T.ImageTexture(pixels=np.full((2, 2, 3), (0.5, 0.5 + 0.5 * math.sin(a), 0.5 + 0.5 * math.cos(a)),
+                                         np.float32), colorspace="linear")
+    mat = T.NormalMapMaterial(normal_map=nmap, material=T.DiffuseMaterial(reflectance=(0.5, 0.5, 0.5)))
+    s = T.Scene(camera=T.OrthographicCamera(position=(0, 0, 5), look_at=(0, 0, 0), up=(0, 1, 0), size=0.5),
+                objects=[T.Object(shape=T.Mesh(data=quad, smooth=False), material=mat)],
+                lights=[T.DirectionalLight(direction=(0, -math.sin(b), -math.cos(b)), irradiance=2.0)],
+                render=T.RenderSettings(width=4, height=4, spp=1, integrator="path", max_depth=2))
+    v = tracer.render(s).image
+    assert np.ptp(v) < 1e-6 * v.max()
+    expect = {1.0: 1.0, "mirror": math.cos(a + b) / math.cos(a - b),
+              "turned": math.cos(a) * math.cos(b) / math.cos(a - b)}[ratio]
+    quad.attributes.pop("vertex_tangent", None)
+    base = tracer.render(s).image
+    assert v.mean() / base.mean() == pytest.approx(expect, rel=1e-6)

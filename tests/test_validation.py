@@ -7,6 +7,7 @@ import pytest
 
 import tracer
 from tracer.scene import types as T
+from tracer.scenes import geometry as G
 
 mi = pytest.importorskip("mitsuba")
 pytestmark = pytest.mark.mitsuba
@@ -59,6 +60,17 @@ def test_converter_refuses_what_it_cannot_represent():
     s.background = T.SkyBackground()
     with pytest.raises(NotConvertible, match="background"):
         to_mitsuba(s, spp=1)
+    # a normal map framed by Blender's vertex tangents: Mitsuba frames it by dp/du
+    quad = G.quads([[(-1, -1, 0), (1, -1, 0), (1, 1, 0), (-1, 1, 0)]])
+    quad.uvs = ((quad.positions[:, :2] + 1) / 2).astype(np.float32)
+    quad.attributes["vertex_tangent"] = np.tile(np.float32([0, 1, 0, 1]), (4, 1))
+    nm = T.NormalMapMaterial(normal_map=T.ImageTexture(pixels=np.full((1, 1, 3), 0.5, np.float32), colorspace="linear"),
+                             material=T.DiffuseMaterial())
+    s = T.Scene(objects=[T.Object(shape=T.Mesh(data=quad), material=nm)], lights=[T.PointLight()])
+    with pytest.raises(NotConvertible, match="vertex tangents"):
+        to_mitsuba(s, spp=1)
+    quad.attributes.pop("vertex_tangent")
+    assert to_mitsuba(s, spp=1)
 
 
 def test_cycles_agrees_with_us_where_its_shading_is_the_same():

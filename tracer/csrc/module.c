@@ -195,17 +195,18 @@ static int fill_meshes(tr_scene *s, PyObject *meshes) {
     for (Py_ssize_t i = 0; i < n; ++i) {
         PyObject *t = PySequence_GetItem(meshes, i);
         if (!t) return -1;
-        PyObject *pos = NULL, *faces = NULL, *nrm = NULL, *uv = NULL, *attrs = NULL;
-        if (!PyArg_ParseTuple(t, "OOOO|O", &pos, &faces, &nrm, &uv, &attrs)) {
+        PyObject *pos = NULL, *faces = NULL, *nrm = NULL, *uv = NULL, *attrs = NULL, *tan = Py_None;
+        if (!PyArg_ParseTuple(t, "OOOO|OO", &pos, &faces, &nrm, &uv, &attrs, &tan)) {
             Py_DECREF(t);
             return -1;
         }
-        buffer bp = {0}, bf = {0}, bn = {0}, bu = {0};
+        buffer bp = {0}, bf = {0}, bn = {0}, bu = {0}, bt = {0};
         int err = get_buffer(pos, &bp, 4, 0, 3, 0, "mesh positions");
         if (!err) err = get_buffer_fmt(faces, &bf, 4, 0, 3, 0, "mesh faces", "Ii");
         Py_ssize_t nv = err ? 0 : n_items(&bp) / 3, nf = err ? 0 : n_items(&bf) / 3;
         if (!err && nrm != Py_None) err = get_buffer(nrm, &bn, 4, 3 * nv, 3, 0, "mesh normals");
         if (!err && uv != Py_None) err = get_buffer(uv, &bu, 4, 2 * nv, 2, 0, "mesh uvs");
+        if (!err && tan != Py_None) err = get_buffer(tan, &bt, 4, 4 * nv, 4, 0, "mesh tangents");
         if (!err) {
             const uint32_t *f = bf.view.buf;
             for (Py_ssize_t k = 0; k < 3 * nf; ++k)
@@ -219,7 +220,7 @@ static int fill_meshes(tr_scene *s, PyObject *meshes) {
         if (!err) {
             tr_mesh *m = &s->meshes[i];
             size_t floats = 3 * (size_t)nv + (bn.held ? 3 * (size_t)nv : 0) +
-                            (bu.held ? 2 * (size_t)nv : 0);
+                            (bu.held ? 2 * (size_t)nv : 0) + (bt.held ? 4 * (size_t)nv : 0);
             m->owned = malloc(sizeof(float) * (floats > 0 ? floats : 1));
             m->faces = malloc(sizeof(uint32_t) * 3 * (size_t)(nf > 0 ? nf : 1));
             if (!m->owned || !m->faces) {
@@ -238,6 +239,11 @@ static int fill_meshes(tr_scene *s, PyObject *meshes) {
                 if (bu.held) {
                     memcpy(w, bu.view.buf, sizeof(float) * 2 * (size_t)nv);
                     m->uvs = w;
+                    w += 2 * nv;
+                }
+                if (bt.held) {
+                    memcpy(w, bt.view.buf, sizeof(float) * 4 * (size_t)nv);
+                    m->tangents = w;
                 }
                 memcpy(m->faces, bf.view.buf, sizeof(uint32_t) * 3 * (size_t)nf);
                 m->n_vertices = nv;
@@ -249,6 +255,7 @@ static int fill_meshes(tr_scene *s, PyObject *meshes) {
         release(&bf);
         release(&bn);
         release(&bu);
+        release(&bt);
         Py_DECREF(t);
         if (err) return -1;
     }

@@ -27,6 +27,7 @@ typedef struct {
     const float *positions; /* 3 per vertex */
     const float *normals;   /* 3 per vertex, or NULL */
     const float *uvs;       /* 2 per vertex, or NULL */
+    const float *tangents;  /* 4 per vertex (MikkTSpace tangent xyz, bitangent sign), or NULL */
     uint32_t *faces;        /* 3 per triangle, reordered into BVH leaf order */
     uint32_t *face_ids;     /* original triangle index of each reordered face */
     int64_t n_vertices, n_faces;

@@ -101,6 +101,8 @@ int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
     found |= traverse_objects(s, ray, hit, 0);
     if (found) {
         hit->err = 0.0; /* shapes that know their error set it */
+        hit->tangent = v3(0, 0, 0); /* meshes with vertex tangents set it */
+        hit->tangent_sign = 1.0;
         object_surface(s, &s->objects[hit->object], ray, hit);
     }
     return found;

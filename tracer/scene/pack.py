@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Optional
 
 import numpy as np
 
@@ -78,6 +79,20 @@ def _attribute_slots(data: T.TriangleMesh, slots: dict[str, int]) -> list:
             corners = np.repeat(rgb[:, None, :], 3, axis=1)
         out[k] = np.ascontiguousarray(corners, np.float32)
     return out
+
+
+def _tangents(data: T.TriangleMesh) -> Optional[np.ndarray]:
+    """The mesh's vertex_tangent attribute as (N, 4) float32, or None."""
+    a = data.attributes.get("vertex_tangent")
+    if a is None:
+        return None
+    where = f"mesh {data.source!r}" if data.source else "mesh"
+    if a.shape != (len(data.positions), 4):
+        raise ValueError(f"{where}: vertex_tangent must have 4 values (x, y, z, sign) per vertex, "
+                         f"got shape {a.shape} for {len(data.positions)} vertices")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{where}: vertex_tangent has a non-finite value")
+    return np.ascontiguousarray(a, np.float32)
 
 
 def _mean_color(c) -> float:
@@ -356,7 +371,8 @@ def pack_scene(scene: T.Scene) -> Packed:
         "soft_shadows": any(l.type in ("rect", "sphere") for l in scene.lights),
         "depth_of_field": isinstance(scene.camera, T.PerspectiveCamera) and scene.camera.aperture_radius > 0,
     }
-    meshes = [(d.positions, d.faces, d.normals, d.uvs, _attribute_slots(d, attr_slots)) for d in meshes]
+    meshes = [(d.positions, d.faces, d.normals, d.uvs, _attribute_slots(d, attr_slots), _tangents(d))
+              for d in meshes]
     return Packed(objects=np.ascontiguousarray(objects), meshes=meshes,
                   materials=np.ascontiguousarray(np.array(materials).reshape(-1, K_MATERIAL)),
                   textures=np.ascontiguousarray(np.array(textures).reshape(-1, K_TEXTURE)),

@@ -355,7 +355,8 @@ class NormalMapMaterial:
     """A tangent-space normal map over a physically based material (Mitsuba's `normalmap`):
     the map's RGB c gives the shading normal normalize(s x + t y + n z), (x, y, z) = 2 c - 1,
     in the frame of the surface normal n and its texture tangent s (dp/du made orthogonal to
-    n, t = n x s); light must lie on the same side of the true and the mapped normal and is
+    n, t = n x s; a mesh with a vertex_tangent attribute gives s, and t = sign n x s, as
+    Blender's MikkTSpace tangents are used by Cycles); light must lie on the same side of the true and the mapped normal and is
     attenuated by Estevez et al.'s bump-terminator shadowing; a mapped normal facing away from
     the viewer is mirrored about n.  All as Mitsuba 3.9's normalmap (measured against its
     evaluation).  Read the map as raw (linear) data."""
@@ -429,7 +430,10 @@ class TriangleMesh:
     uvs: Optional[np.ndarray] = None      # (N, 2) float32
     source: str = ""                      # the PLY file it came from, if any
     # extra per-vertex ("vertex_<name>", (N, k)) and per-triangle ("face_<name>", (M, k))
-    # values, such as PLY colour properties (Mitsuba's names: vertex_color, face_weight, ...)
+    # values, such as PLY colour properties (Mitsuba's names: vertex_color, face_weight, ...).
+    # "vertex_tangent" (N, 4), PLY properties tangent_0..3: a tangent (xyz, object space) and
+    # the bitangent sign, as Blender's MikkTSpace gives them; tangent-space normal maps then use
+    # the frame (T, sign N x T, N), as Cycles does, instead of the triangle's dp/du (Mitsuba's).
     attributes: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:

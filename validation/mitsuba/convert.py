@@ -125,6 +125,12 @@ def _roughness(m, path: str) -> dict:
     return {"distribution": m.distribution, "alpha_u": au, "alpha_v": av}
 
 
+def _has_normal_map(m) -> bool:
+    if isinstance(m, T.NormalMapMaterial):
+        return True
+    return any(_has_normal_map(getattr(m, k)) for k in ("a", "b", "material") if getattr(m, k, None) is not None)
+
+
 def _bsdf(m, path: str) -> dict:
     """A two-sided material gets Mitsuba's twosided around itself, inside any mask, normal or
     bump map around it (where the importer's twosided flag lands too; Mitsuba refuses a
@@ -325,6 +331,9 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
             sh = {"type": o.shape.type, "to_world": mi.ScalarTransform4f(W.tolist()), "bsdf": bsdf}
         elif isinstance(o.shape, T.Mesh):
             data = o.shape.data
+            if "vertex_tangent" in data.attributes and _has_normal_map(m):
+                raise NotConvertible(f"{p}.shape: the mesh's vertex tangents (Blender's MikkTSpace frame) frame its "
+                                     "normal map; Mitsuba's normalmap frames it by dp/du")
             key = (id(data), bool(o.shape.smooth))
             if key not in plys:         # instances share one file, as they share one mesh
                 plys[key] = os.path.join(workdir, f"mesh{len(plys)}.ply")

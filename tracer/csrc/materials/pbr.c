@@ -142,7 +142,8 @@ static double blend_weight(const tr_scene *sc, const tr_material *m, const tr_hi
 }
 
 /* Mitsuba's normalmap: the shading normal from a tangent-space map, n' = normalize(s x + t y
- * + n z) with (x, y, z) = 2 c - 1 and the frame s = dp/du made orthogonal to n, t = n x s;
+ * + n z) with (x, y, z) = 2 c - 1 and the frame s = dp/du made orthogonal to n, t = n x s
+ * (for a mesh with vertex tangents: s = the tangent made orthogonal, t = sign n x s);
  * the material is then evaluated about n', light must lie on the same side of n and n', and
  * the bump-terminator shadowing below attenuates it.  Returns 0 (hit untouched) for
  * materials without one. */
@@ -172,10 +173,14 @@ static int normal_mapped(const tr_scene *sc, const tr_material *m, const tr_hit 
         vec3 c = tr_texture_eval_hit(sc, m->normal_texture, hit);
         vec3 nl = v3(2.0 * c.x - 1.0, 2.0 * c.y - 1.0, 2.0 * c.z - 1.0);
         vec3 s, t;
-        vec3 sp = v3_sub(hit->dpdu, v3_scale(n, v3_dot(n, hit->dpdu)));
+        /* the frame: the mesh's vertex tangent with its bitangent sign (Blender's MikkTSpace,
+         * as Cycles uses it) where the mesh has one, else dp/du (Mitsuba's) */
+        int has_tangent = !v3_is_zero(hit->tangent);
+        vec3 tan = has_tangent ? hit->tangent : hit->dpdu;
+        vec3 sp = v3_sub(tan, v3_scale(n, v3_dot(n, tan)));
         if (v3_dot(sp, sp) > 0.0) {
             s = v3_normalize(sp);
-            t = v3_cross(n, s);
+            t = v3_scale(v3_cross(n, s), has_tangent ? hit->tangent_sign : 1.0);
         } else {
             tr_frame(n, &s, &t);
         }

@@ -186,6 +186,14 @@ void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, 
         hit->v = b2;
         hit->dpdu = hit->dpdv = v3(0, 0, 0);
     }
+    if (m->tangents) {
+        const float *t0 = m->tangents + 4 * (int64_t)tri[0], *t1 = m->tangents + 4 * (int64_t)tri[1],
+                    *t2 = m->tangents + 4 * (int64_t)tri[2];
+        vec3 t = v3(b0 * t0[0] + b1 * t1[0] + b2 * t2[0], b0 * t0[1] + b1 * t1[1] + b2 * t2[1],
+                    b0 * t0[2] + b1 * t1[2] + b2 * t2[2]);
+        hit->tangent = xf_vector(&obj->to_world, t); /* a tangent moves as a direction */
+        hit->tangent_sign = t0[3] < 0.0f ? -1.0 : 1.0;  /* constant over a MikkTSpace face */
+    }
     hit->prim = (int32_t)m->face_ids[hit->prim];
 }
 
