@@ -6,6 +6,12 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                exact surface Blender shows for it alone; the family a smooth union), else its mesh
   SDF empties  an Empty with the custom property tracer_sdf (sphere, box, torus) as that exact
                implicit primitive of its display size, material from tracer_material
+  height fields  a mesh with the custom property tracer_heightfield whose evaluated vertices form
+               a regular x-y grid (a Grid with a Displace modifier, a sculpted grid) as a height
+               field of those heights, ray marched (bilinear between the vertices, where the mesh
+               is piecewise flat); an Empty with tracer_heightfield = an image's name as a height
+               field of that image's grey values, size 2 x its display size, tracer_height metres
+               per unit (default 1)
   meshes       every mesh instance of the evaluated depsgraph (modifiers applied); instances of
                one mesh (collection or geometry-nodes instances) share one exported mesh;
                smooth shading when the mesh's faces are smooth
@@ -57,6 +63,19 @@ class ExportContext:
 
 def _matrix(m) -> np.ndarray:
     return np.array([list(row) for row in m], dtype=np.float64)
+
+
+def prop(obj, name, default=None):
+    """An object's custom property, read from the original datablock: a property set from Python
+    does not tag the depsgraph, so the evaluated copy may not have it yet."""
+    orig = getattr(obj, "original", None) or obj
+    return orig.get(name, default)
+
+
+def _translation(v) -> np.ndarray:
+    M = np.eye(4)
+    M[:3, 3] = v
+    return M
 
 
 def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool = False) -> T.TriangleMesh | None:
@@ -420,18 +439,18 @@ def export_sdf_empty(ctx: ExportContext, obj):
     implicit primitive of the Empty's display size (the torus's tube a quarter of it, or the
     property tracer_minor_radius), placed by the Empty's transform; its material is the one
     named by the property tracer_material (a grey diffuse if none)."""
-    kind = str(obj.get("tracer_sdf")).lower()
+    kind = str(prop(obj, "tracer_sdf")).lower()
     size = float(obj.empty_display_size)
     if kind == "sphere":
         prim = T.SdSphere(radius=size)
     elif kind == "box":
         prim = T.SdBox(half_size=(size, size, size))
     elif kind == "torus":
-        prim = T.SdTorus(major_radius=size, minor_radius=float(obj.get("tracer_minor_radius", 0.25 * size)))
+        prim = T.SdTorus(major_radius=size, minor_radius=float(prop(obj, "tracer_minor_radius", 0.25 * size)))
     else:
         ctx.warn(f"empty {obj.name!r}: tracer_sdf {kind!r} is not one of {', '.join(SDF_EMPTY_KINDS)}; skipped")
         return None
-    mat_name = obj.get("tracer_material")
+    mat_name = prop(obj, "tracer_material")
     import bpy
     mat = bpy.data.materials.get(str(mat_name)) if mat_name else None
     if mat_name and mat is None:
@@ -440,6 +459,73 @@ def export_sdf_empty(ctx: ExportContext, obj):
     if emission:
         ctx.warn(f"empty {obj.name!r}: implicit surfaces cannot emit; its emission is dropped")
     return T.Object(name=obj.name, shape=T.Sdf(root=prim), material=material)
+
+
+def _grid_heights(co: np.ndarray):
+    """Vertices (N, 3) that form a regular grid in x and y: (xs, ys descending, heights[row, col])
+    with row 0 at +y; None otherwise."""
+    if len(co) < 4:
+        return None
+    ext = float(np.ptp(co[:, :2], axis=0).max()) or 1.0
+    tol = 1e-5 * ext
+    def axis(v):
+        u = np.unique(np.round(v / tol).astype(np.int64)) * tol
+        return u if len(u) >= 2 and np.allclose(np.diff(u), (u[-1] - u[0]) / (len(u) - 1), rtol=1e-3, atol=2 * tol) else None
+    xs, ys = axis(co[:, 0]), axis(co[:, 1])
+    if xs is None or ys is None or len(xs) * len(ys) != len(co):
+        return None
+    ix = np.rint((co[:, 0] - xs[0]) / (xs[-1] - xs[0]) * (len(xs) - 1)).astype(np.int64)
+    iy = np.rint((ys[-1] - co[:, 1]) / (ys[-1] - ys[0]) * (len(ys) - 1)).astype(np.int64)
+    if not (np.abs(xs[0] + ix * (xs[-1] - xs[0]) / (len(xs) - 1) - co[:, 0]) < 4 * tol).all():
+        return None
+    h = np.full((len(ys), len(xs)), np.nan)
+    h[iy, ix] = co[:, 2]
+    if np.isnan(h).any():             # two vertices in one grid cell: not a height field
+        return None
+    return xs, ys[::-1], h
+
+
+def export_heightfield_grid(ctx: ExportContext, obj):
+    """A mesh tagged tracer_heightfield whose evaluated vertices form a regular x-y grid, as a
+    height field of their z, placed so that its corners are the grid's corners; (shape,
+    local offset) or None (with a warning: the mesh is exported as a mesh instead)."""
+    mesh = obj.to_mesh()
+    try:
+        co = np.empty(len(mesh.vertices) * 3, np.float32)
+        mesh.vertices.foreach_get("co", co)
+    finally:
+        obj.to_mesh_clear()
+    grid = _grid_heights(co.reshape(-1, 3).astype(np.float64))
+    if grid is None:
+        ctx.warn(f"object {obj.name!r}: tracer_heightfield is set but its vertices are not a regular x-y grid "
+                 "(one vertex per grid point); exported as a mesh")
+        return None
+    xs, ys, h = grid
+    lo, hi = float(h.min()), float(h.max())
+    height = hi - lo if hi > lo else 1.0
+    cell = min((xs[-1] - xs[0]) / (len(xs) - 1), (ys[0] - ys[-1]) / (len(ys) - 1))
+    shape = T.Heightfield(size=(float(xs[-1] - xs[0]), float(ys[0] - ys[-1])), height=height, offset=lo,
+                          data=((h - lo) / height).astype(np.float32), method="safe",
+                          delt=float(cell) / 4, mint=0.0, normal_epsilon=float(cell) / 4, normal_epsilon_rel=0.0)
+    centre = np.array([(xs[0] + xs[-1]) / 2, (ys[0] + ys[-1]) / 2, 0.0])
+    return shape, centre
+
+
+def export_heightfield_empty(ctx: ExportContext, obj):
+    """An Empty whose tracer_heightfield names an image: a height field of the image's grey
+    values (Rec. 709 luminance of its linear RGB) over 2 x the display size, tracer_height
+    metres per unit; None (with a warning) if the image does not exist."""
+    import bpy
+    name = str(prop(obj, "tracer_heightfield"))
+    img = bpy.data.images.get(name)
+    if img is None:
+        ctx.warn(f"empty {obj.name!r}: tracer_heightfield names no image {name!r}; skipped")
+        return None
+    px = image_pixels(ctx, img, raw=True)
+    grey = (px @ np.array([0.2126, 0.7152, 0.0722], np.float32)).astype(np.float32)
+    size = 2.0 * float(obj.empty_display_size)
+    return T.Heightfield(size=(size, size), height=float(prop(obj, "tracer_height", 1.0)), data=np.clip(grey, 0, 1),
+                         method="safe")
 
 
 def bpy_objects():
@@ -581,7 +667,27 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
         if obj.type == "LIGHT":
             lights += export_light(ctx, obj, objects)
             continue
-        if obj.type == "EMPTY" and obj.get("tracer_sdf") is not None:
+        if obj.type in ("MESH", "EMPTY") and prop(obj, "tracer_heightfield"):
+            if obj.type == "MESH":
+                res = export_heightfield_grid(ctx, obj)
+                if res is not None:
+                    shape, centre = res
+                    material, emission = export_material(ctx, obj.active_material)
+                    if emission:
+                        ctx.warn(f"object {obj.name!r}: height fields cannot emit; its emission is dropped")
+                    M = _matrix(inst.matrix_world) @ _translation(centre)
+                    objects.append(T.Object(name=obj.name, shape=shape, material=material, transform=tuple(M.ravel())))
+                    continue
+            else:
+                shape = export_heightfield_empty(ctx, obj)
+                if shape is not None:
+                    mat_name = prop(obj, "tracer_material")
+                    import bpy
+                    material, _ = export_material(ctx, bpy.data.materials.get(str(mat_name)) if mat_name else None)
+                    objects.append(T.Object(name=obj.name, shape=shape, material=material,
+                                            transform=tuple(_matrix(inst.matrix_world).ravel())))
+                continue
+        if obj.type == "EMPTY" and prop(obj, "tracer_sdf") is not None:
             tagged = export_sdf_empty(ctx, obj)
             if tagged is not None:
                 tagged.transform = tuple(_matrix(inst.matrix_world).ravel())

@@ -471,6 +471,78 @@ def test_tagged_empties_export_as_exact_sdf_primitives(scene):
     assert np.isfinite(tracer.render(s, width=24, height=18, spp=2).image).all()
 
 
+def test_tagged_grid_exports_as_a_ray_marched_height_field(scene):
+    """A Grid whose vertices were moved in z, plus a Displace modifier (evaluated: all of z
+    shifted by strength x (1 - midlevel)), tagged tracer_heightfield: a height field whose
+    surface passes through every evaluated vertex, bilinear between them; a tagged mesh that is
+    not a grid is exported as a mesh, with a warning."""
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=9, y_subdivisions=7, size=2, location=(0.5, -0.3, 0.2))
+    g = bpy.context.object
+    g.rotation_euler = (0, 0, math.radians(20))
+    for v in g.data.vertices:
+        v.co.z = 0.15 * math.sin(3 * v.co.x) * math.cos(2 * v.co.y)
+    mod = g.modifiers.new("lift", "DISPLACE")
+    mod.direction = "Z"
+    mod.strength = 0.2                                  # no texture: z + 0.2 x 0.5
+    g["tracer_heightfield"] = True
+    g.data.materials.append(bpy.data.materials["red"])
+    bpy.ops.mesh.primitive_monkey_add(location=(3, 0, 1))
+    bpy.context.object["tracer_heightfield"] = True
+    bpy.context.view_layer.update()
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    o = [o for o in s.objects if o.name == g.name][0]
+    assert isinstance(o.shape, T.Heightfield) and o.shape.data.shape == (8, 10)     # subdivisions + 1
+    assert o.shape.size == pytest.approx((2.0, 2.0))
+    assert isinstance([x for x in s.objects if x.name == "Suzanne"][0].shape, T.Mesh)
+    assert any("Suzanne" in w and "not a regular" in w for w in ctx.warnings)
+    # vertical rays through the evaluated vertices (world space) and through cell centres
+    ev = g.evaluated_get(bpy.context.evaluated_depsgraph_get())
+    me = ev.to_mesh()
+    co = np.array([ev.matrix_world @ v.co for v in me.vertices])
+    local = np.array([tuple(v.co) for v in me.vertices])
+    ev.to_mesh_clear()
+    assert np.allclose(local[:, 2] - 0.1, [0.15 * math.sin(3 * x) * math.cos(2 * y) for x, y in local[:, :2]], atol=1e-6)
+    c = tracer.compile_scene(T.Scene(objects=[o]))
+    top = 5.0
+    h = tracer.intersect(c, co * (1, 1, 0) + (0, 0, top), np.tile([0.0, 0, -1], (len(co), 1)))
+    np.testing.assert_allclose(top - h["t"], co[:, 2], atol=2e-4)
+    # the centre of a cell: the mean of its four corners (bilinear)
+    M = np.array(g.matrix_world)
+    xs, ys = np.unique(np.round(local[:, 0], 6)), np.unique(np.round(local[:, 1], 6))
+    k = lambda x, y: local[np.argmin(np.abs(local[:, 0] - x) + np.abs(local[:, 1] - y)), 2]
+    cx, cy = (xs[3] + xs[4]) / 2, (ys[2] + ys[3]) / 2
+    want = np.mean([k(xs[3], ys[2]), k(xs[4], ys[2]), k(xs[3], ys[3]), k(xs[4], ys[3])])
+    w = M @ np.array([cx, cy, want, 1.0])
+    h = tracer.intersect(c, np.array([[w[0], w[1], top]]), np.array([[0.0, 0, -1]]))
+    assert top - h["t"][0] == pytest.approx(w[2], abs=2e-4)
+    assert np.isfinite(tracer.render(s, width=24, height=18, spp=2).image).all()
+
+
+def test_empty_naming_an_image_exports_as_an_image_height_field(scene, tmp_path):
+    w, h = 8, 6
+    rgba = np.ones((h, w, 4), np.float32)
+    rgba[..., :3] = np.linspace(0, 1, w)[None, :, None]          # a ramp along x
+    img = _image("terrain", w, h, rgba, tmp_path, ext="exr", data=True)
+    bpy.ops.object.empty_add(type="PLAIN_AXES", location=(0, 0, 0.5))
+    e = bpy.context.object
+    e.empty_display_size = 1.5
+    e["tracer_heightfield"] = img.name
+    e["tracer_height"] = 0.4
+    bpy.ops.object.empty_add(type="PLAIN_AXES")
+    bad = bpy.context.object
+    bad["tracer_heightfield"] = "no such image"
+    bpy.context.view_layer.update()
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    o = [o for o in s.objects if o.name == e.name][0]
+    assert isinstance(o.shape, T.Heightfield) and o.shape.size == pytest.approx((3.0, 3.0))
+    assert o.shape.height == pytest.approx(0.4) and o.shape.data.shape == (h, w)
+    np.testing.assert_allclose(o.shape.data[0], np.linspace(0, 1, w), atol=1e-6)
+    assert any("no such image" in m for m in ctx.warnings) and not any(x.name == bad.name for x in s.objects)
+    c = tracer.compile_scene(T.Scene(objects=[o]))
+    r = tracer.intersect(c, np.array([[-1.5, 0, 5.0], [1.5, 0, 5.0], [0.0, 0.3, 5.0]]), np.tile([0.0, 0, -1], (3, 1)))
+    np.testing.assert_allclose(5.0 - r["t"], [0.5, 0.9, 0.7], atol=2e-4)
+
+
 def test_principled_inputs_map_to_the_principled_material(scene, tmp_path):
     """Blender's Principled BSDF as Mitsuba's principled model: weights by name, an image on
     Roughness as a texture, the image's Alpha output as a mask; what has no counterpart

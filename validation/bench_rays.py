@@ -12,7 +12,7 @@ of three runs):
   - resident memory per triangle of our mesh + BVH;
   - rendering: 1 thread against 2 threads on the card and Cornell scenes, and the card against
     the seed's compiled program (g++ -O2).
-This is the baseline the performance issue starts from; it makes no claim of speed.
+The performance issue's ray-query targets are read from this table.
 """
 from __future__ import annotations
 
@@ -72,6 +72,13 @@ def main(argv=None) -> int:
     st = compiled.stats()
     res["ours_build_s"] = t_build
     res["ours_bytes_per_triangle"] = st["mesh_bytes"] / len(F)
+    # loading the mesh from a binary PLY (the scene-format path), apart from the BVH build
+    import tempfile
+    from tracer.scene.ply import read_ply, write_ply
+    with tempfile.TemporaryDirectory() as tmp:
+        ply = os.path.join(tmp, "knot.ply")
+        write_ply(ply, mesh)
+        res["ply_load_s"], _ = median_time(lambda: read_ply(ply))
     try:
         from embreex import rtcore as rtc, rtcore_scene as rtcs
         from embreex.mesh_construction import TriangleMesh
@@ -142,7 +149,8 @@ def main(argv=None) -> int:
              f"- mesh: {res['triangles']} triangles (a torus knot); our build {res['ours_build_s']:.2f} s"
              + (f", Embree's upload + commit {res['embree_build_s']:.2f} s (ratio ours / Embree {res['ours_build_s'] / res['embree_build_s']:.1f})"
                 if "embree_build_s" in res else "")
-             + f"; our mesh + BVH {res['ours_bytes_per_triangle']:.0f} bytes per triangle",
+             + f"; our mesh + BVH {res['ours_bytes_per_triangle']:.0f} bytes per triangle; reading it from a binary PLY "
+               f"{res['ply_load_s']:.2f} s",
              f"- rendering speed-up from 1 to 2 threads: card {res['card_speedup_2_threads']:.2f}x, cornell "
              f"{res['cornell_speedup_2_threads']:.2f}x",
              (f"- the business card at 512x512, 64 spp: the seed program {res['card_seed_s']:.1f} s (g++ -O2, one thread), "
