@@ -6,6 +6,9 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                exact surface Blender shows for it alone; the family a smooth union), else its mesh
   SDF empties  an Empty with the custom property tracer_sdf (sphere, box, torus) as that exact
                implicit primitive of its display size, material from tracer_material
+  analytic shapes  a mesh with the custom property tracer_shape = sphere (its bounding sphere:
+               the box's centre, half its extent, under a uniform scale) or plane (the infinite
+               plane through its origin, normal its local Z) as that exact shape
   height fields  a mesh with the custom property tracer_heightfield whose evaluated vertices form
                a regular x-y grid (a Grid with a Displace modifier, a sculpted grid) as a height
                field of those heights, ray marched (bilinear between the vertices, where the mesh
@@ -22,7 +25,8 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
   lights       point: intensity = power / (4 pi) W/sr (mitsuba-blender's convention), radius
                ignored (reported when > 0); sun: irradiance = strength along the light's -Z;
                spot: cutoff = spot_size / 2, beam width = cutoff (1 - blend); area (square,
-               rectangle): a one-sided emitting quad of radiance power / (pi area)
+               rectangle): a one-sided emitting quad of radiance power / (pi area); area (disk,
+               ellipse): a one-sided emitting disk (an ellipse: the disk scaled), the same radiance
   materials    Principled BSDF -> Mitsuba's principled model (base colour, metallic, roughness,
                anisotropic, transmission, IOR, sheen and coat weights, each a value or an Image
                Texture node: its pixels, sRGB decoded unless the image is float or Non-Color, on
@@ -485,6 +489,32 @@ def _grid_heights(co: np.ndarray):
     return xs, ys[::-1], h
 
 
+ANALYTIC_KINDS = ("sphere", "plane")
+
+
+def export_analytic(ctx: ExportContext, obj, M: np.ndarray):
+    """A mesh tagged tracer_shape = sphere | plane as that exact shape in the world (M: its
+    object -> world matrix); None, with a warning, where it cannot be (the mesh is then exported
+    as a mesh)."""
+    kind = str(prop(obj, "tracer_shape")).lower()
+    if kind not in ANALYTIC_KINDS:
+        ctx.warn(f"object {obj.name!r}: tracer_shape {kind!r} is not one of {', '.join(ANALYTIC_KINDS)}; exported as a mesh")
+        return None
+    if kind == "plane":
+        n = np.linalg.inv(M[:3, :3]).T @ np.array([0.0, 0.0, 1.0])
+        return T.Plane(point=tuple(float(c) for c in M[:3, 3]), normal=tuple(float(c) for c in n / np.linalg.norm(n)))
+    corners = np.array([tuple(c) for c in obj.bound_box], float)
+    lo, hi = corners.min(0), corners.max(0)
+    half = (hi - lo) / 2
+    scales = np.linalg.norm(M[:3, :3], axis=0)
+    if not (np.ptp(half) <= 1e-3 * half.max() and np.ptp(scales) <= 1e-6 * scales.max() and half.max() > 0):
+        ctx.warn(f"object {obj.name!r}: tracer_shape sphere needs a round mesh under a uniform scale "
+                 f"(extents {tuple(np.round(2 * half, 4))}, scales {tuple(np.round(scales, 4))}); exported as a mesh")
+        return None
+    centre = M @ np.array([*((lo + hi) / 2), 1.0])
+    return T.Sphere(center=tuple(float(c) for c in centre[:3]), radius=float(half.max() * scales[0]))
+
+
 def export_heightfield_grid(ctx: ExportContext, obj):
     """A mesh tagged tracer_heightfield whose evaluated vertices form a regular x-y grid, as a
     height field of their z, placed so that its corners are the grid's corners; (shape,
@@ -579,7 +609,15 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
         sx = light.size
         sy = light.size_y if light.shape in ("RECTANGLE", "ELLIPSE") else light.size
         if light.shape in ("DISK", "ELLIPSE"):
-            ctx.warn(f"light {obj.name!r}: {light.shape.lower()} area lights are exported as rectangles")
+            # the unit disk scaled to the semi-axes and turned over (a half turn about x: it
+            # emits along +z, Blender's area lights along their -Z); area pi |W ex x W ey|
+            W = M @ np.diag([sx / 2, -sy / 2, -1.0, 1.0])
+            area = math.pi * float(np.linalg.norm(np.cross(W[:3, 0], W[:3, 1])))
+            radiance = tuple(c * light.energy / (math.pi * max(area, 1e-12)) for c in color)
+            objects.append(T.Object(name=obj.name, shape=T.Disk(radius=1.0), transform=tuple(W.ravel()),
+                                    material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                                    emitter=T.AreaEmitter(radiance=radiance)))
+            return []
         corners = [(-sx / 2, -sy / 2, 0), (-sx / 2, sy / 2, 0), (sx / 2, sy / 2, 0), (sx / 2, -sy / 2, 0)]
         world = [tuple((M @ np.array([*c, 1.0]))[:3]) for c in corners]
         area = sx * sy * abs(np.linalg.det(M[:3, :3])) ** (2 / 3)
@@ -664,6 +702,8 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
     lights: list = []
     for inst in depsgraph.object_instances:
         obj = inst.object
+        if inst.is_instance and inst.parent is not None and inst.parent.original.type == "META":
+            continue  # a metaball's evaluated mesh, listed beside the metaball object (exported there)
         if obj.type == "LIGHT":
             lights += export_light(ctx, obj, objects)
             continue
@@ -686,6 +726,15 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                     material, _ = export_material(ctx, bpy.data.materials.get(str(mat_name)) if mat_name else None)
                     objects.append(T.Object(name=obj.name, shape=shape, material=material,
                                             transform=tuple(_matrix(inst.matrix_world).ravel())))
+                continue
+        if obj.type == "MESH" and prop(obj, "tracer_shape"):
+            shape = export_analytic(ctx, obj, _matrix(inst.matrix_world))
+            if shape is not None:
+                material, emission = export_material(ctx, obj.active_material)
+                objects.append(T.Object(name=obj.name, shape=shape, material=material,
+                                        emitter=T.AreaEmitter(radiance=emission) if emission and isinstance(shape, T.Sphere) else None))
+                if emission and isinstance(shape, T.Plane):
+                    ctx.warn(f"object {obj.name!r}: an infinite plane cannot emit; its emission is dropped")
                 continue
         if obj.type == "EMPTY" and prop(obj, "tracer_sdf") is not None:
             tagged = export_sdf_empty(ctx, obj)

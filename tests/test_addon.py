@@ -20,6 +20,7 @@ from addon.exporter import export_scene  # noqa: E402
 
 import tracer  # noqa: E402
 from tracer.scene import types as T  # noqa: E402
+from tracer.scenes import geometry as G  # noqa: E402
 
 
 @pytest.fixture
@@ -89,6 +90,47 @@ def test_exporter_converts_units(scene):
     assert area.emitter.radiance[0] == pytest.approx(100 / (math.pi * 4.0))
     mats = {type(o.material).__name__ for o in s.objects}
     assert "DiffuseMaterial" in mats
+
+
+@pytest.mark.parametrize("shape, sx, sy", [("DISK", 1.2, 1.2), ("ELLIPSE", 1.6, 0.6)])
+def test_disk_and_ellipse_area_lights_export_as_emitting_disks(shape, sx, sy):
+    """Radiance power / (pi area) on a one-sided disk (an ellipse: the disk scaled) facing the
+    light's -Z.  Proven on a diffuse floor straight under the light's centre: for a disk of
+    radius r at height h the irradiance there is L pi r^2 / (r^2 + h^2); for an ellipse,
+    the integral of L cos^2 / d^2 over it, computed here by quadrature."""
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    addon.register()
+    try:
+        sc = bpy.context.scene
+        h, power = 1.5, 50.0
+        bpy.ops.object.light_add(type="AREA", location=(0.3, -0.2, h))
+        light = bpy.context.object
+        light.data.shape, light.data.size, light.data.size_y, light.data.energy = shape, sx, sy, power
+        bpy.ops.object.camera_add(location=(0.3, -0.2, 10.0))
+        sc.camera = bpy.context.object
+        s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    finally:
+        addon.unregister()
+    assert not ctx.warnings
+    disk = [o for o in s.objects if o.emitter is not None][0]
+    assert isinstance(disk.shape, T.Disk)
+    a, b = sx / 2, sy / 2
+    L = power / (math.pi * math.pi * a * b)
+    assert disk.emitter.radiance[0] == pytest.approx(L, rel=1e-6)
+    # irradiance on the axis: quadrature over the ellipse in polar coordinates
+    r, phi = np.meshgrid((np.arange(400) + 0.5) / 400, (np.arange(400) + 0.5) / 400 * 2 * math.pi)
+    x, y = a * r * np.cos(phi), b * r * np.sin(phi)
+    E = float(np.sum(L * h * h / (x * x + y * y + h * h) ** 2 * a * b * r) * (1 / 400) * (2 * math.pi / 400))
+    if shape == "DISK":
+        assert E == pytest.approx(L * math.pi * a * a / (a * a + h * h), rel=1e-4)
+    rho = 0.5
+    floor = G.quads([[(-5, -5, 0), (5, -5, 0), (5, 5, 0), (-5, 5, 0)]])
+    probe = T.Scene(camera=T.OrthographicCamera(position=(0.3, -0.2, 1.0), look_at=(0.3, -0.2, 0.0), up=(0, 1, 0), size=1e-6),
+                    objects=[T.Object(shape=T.Mesh(data=floor, smooth=False), material=T.DiffuseMaterial(reflectance=(rho,) * 3)),
+                             disk],
+                    render=T.RenderSettings(width=1, height=1, spp=20000, integrator="path", max_depth=2, seed=1))
+    v = tracer.render(probe).image[0, 0, 0]
+    assert v == pytest.approx(rho / math.pi * E, rel=0.02)                  # 20000 light samples
 
 
 def test_instances_share_one_mesh_and_modifiers_apply(scene):
@@ -185,25 +227,98 @@ def test_extension_zip_installs_and_registers_the_engine(tmp_path):
     assert wheels, "the bundled tracer wheel was not installed"
 
 
-def test_the_committed_blend_scene_renders_and_is_not_modified(tmp_path):
-    path = os.path.join(ROOT, "blender_scenes", "spheres.blend")
+def _kinds(s):
+    k = {}
+    for o in s.objects:
+        k[o.shape.type] = k.get(o.shape.type, 0) + 1
+    return k
+
+
+def _check_spheres(s):
+    assert len(s.objects) == 3 and {l.type for l in s.lights} == {"point", "directional"}
+    assert isinstance(s.background, T.ConstantBackground) and s.background.color[2] > 0.5
+    metal = [o for o in s.objects if o.name == "Sphere.001"][0]
+    assert isinstance(metal.material, T.PrincipledMaterial) and metal.material.metallic > 0.5
+
+
+def _check_cornell(s):
+    assert _kinds(s) == {"mesh": 8} and sum(o.emitter is not None for o in s.objects) == 1
+    assert all(isinstance(o.material, T.DiffuseMaterial) for o in s.objects)
+
+
+def _check_card(s):
+    assert _kinds(s) == {"plane": 1, "sphere": 50, "mesh": 1}         # the mesh: the area light
+    assert s.camera.aperture_radius == pytest.approx(tracer.builtin("card").camera.aperture_radius, rel=1e-3)
+    assert s.camera.focus_distance == pytest.approx(16.0, rel=1e-4)
+
+
+def _check_materials(s):
+    by = {o.name: o.material for o in s.objects}
+    assert by["gold"].metallic == 1.0 and by["glass"].spec_trans == pytest.approx(1.0)
+    assert by["coated"].clearcoat == pytest.approx(1.0) and by["sheen"].sheen == pytest.approx(1.0)
+    assert by["brushed"].anisotropic == pytest.approx(0.8)
+
+
+def _check_lights(s):
+    assert sorted(l.type for l in s.lights) == ["directional", "point", "spot"]
+    assert _kinds(s)["disk"] == 2 and sum(o.emitter is not None for o in s.objects) == 4
+
+
+def _check_dof(s):
+    assert s.camera.aperture_radius > 0 and s.camera.focus_distance == pytest.approx(
+        float(np.linalg.norm(np.array([-0.5, 2.4, 0.4]) - np.array([-2.5, -6, 1.2]))), rel=1e-3)
+
+
+def _check_metaballs(s):
+    assert _kinds(s) == {"mesh": 1, "sdf": 1}
+
+
+def _check_implicit(s):
+    assert _kinds(s) == {"mesh": 1, "sdf": 3, "heightfield": 1}
+    assert all(isinstance(o.material, T.PrincipledMaterial) for o in s.objects if o.shape.type == "sdf")
+
+
+def _check_mesh_heavy(s):
+    assert sum(len(o.shape.data.faces) for o in s.objects if o.shape.type == "mesh") > 100_000
+
+
+def _check_instances(s):
+    meshes = [o.shape.data for o in s.objects if o.shape.type == "mesh"]
+    assert len(meshes) == 51 and len({id(m) for m in meshes}) == 3      # floor, icosphere, cone
+
+
+BLEND_SCENES = {name[len("_check_"):]: fn for name, fn in list(globals().items()) if name.startswith("_check_")}
+
+
+def test_every_scene_script_scene_is_committed():
+    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    import make_blend_scenes
+    assert set(make_blend_scenes.SCENES) == set(BLEND_SCENES)
+    have = {f[:-len(".blend")] for f in os.listdir(os.path.join(ROOT, "blender_scenes")) if f.endswith(".blend")}
+    assert have == set(BLEND_SCENES)
+    readme = open(os.path.join(ROOT, "blender_scenes", "README.md")).read()
+    assert all(f"`{n}.blend`" in readme for n in BLEND_SCENES)
+
+
+@pytest.mark.parametrize("name", sorted(BLEND_SCENES))
+def test_the_committed_blend_scenes_export_render_and_are_not_modified(name, tmp_path):
+    """Open each committed scene, check what the exporter makes of it, press F12 (the engine,
+    at a quarter of the resolution, 2 spp) and confirm the file on disk is untouched."""
+    path = os.path.join(ROOT, "blender_scenes", f"{name}.blend")
     before = open(path, "rb").read()
     bpy.ops.wm.open_mainfile(filepath=path)
     addon.register()
     try:
         sc = bpy.context.scene
-        sc.render.engine = "TRACER"
+        assert sc.render.engine == "TRACER"
         sc.tracer.spp = 2
         sc.render.resolution_percentage = 25
         s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
-        assert len(s.objects) == 3 and {l.type for l in s.lights} == {"point", "directional"}
-        assert isinstance(s.background, T.ConstantBackground) and s.background.color[2] > 0.5
-        metal = [o for o in s.objects if o.name == "Sphere.001"][0]
-        assert isinstance(metal.material, T.PrincipledMaterial) and metal.material.metallic > 0.5
-        img = render_to_exr(sc, tmp_path / "spheres.exr")
-        assert img.shape == (22, 40, 3) and img.mean() > 0.05
-        s.render.integrator = "path"
-        assert np.isfinite(tracer.render(s, width=20, height=11, spp=2).image).all()
+        BLEND_SCENES[name](s)
+        assert not [w for w in ctx.warnings if "not converted" in w or "skipped" in w], ctx.warnings
+        img = render_to_exr(sc, tmp_path / f"{name}.exr")
+        w, h = sc.render.resolution_x // 4, sc.render.resolution_y // 4
+        assert img.shape == (h, w, 3) and np.isfinite(img).all() and img.mean() > 0.01
     finally:
         addon.unregister()
     assert open(path, "rb").read() == before
@@ -444,6 +559,8 @@ def test_metaballs_export_as_sphere_traced_implicit_surfaces(scene):
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     o = [o for o in s.objects if o.name == ball.name][0]
     assert isinstance(o.shape.root, T.SdSmoothUnion) and len(o.shape.root.children) == 2
+    # once: not also as the tessellated mesh the depsgraph lists beside the metaball
+    assert [x.name for x in s.objects].count(ball.name) == 1
     assert any("smooth union" in w for w in ctx.warnings)
     r = tracer.render(s, width=30, height=22, spp=2)
     assert np.isfinite(r.image).all()
@@ -469,6 +586,33 @@ def test_tagged_empties_export_as_exact_sdf_primitives(scene):
     assert isinstance(o.material, T.PrincipledMaterial) and o.material.base_color[0] == pytest.approx(0.8, rel=1e-3)
     assert not any(x.name == bad.name for x in s.objects) and any("teapot" in w for w in ctx.warnings)
     assert np.isfinite(tracer.render(s, width=24, height=18, spp=2).image).all()
+
+
+def test_tagged_meshes_export_as_analytic_spheres_and_planes(scene):
+    sphere = bpy.data.objects["Sphere"]
+    sphere["tracer_shape"] = "sphere"
+    sphere.scale = (0.5, 0.5, 0.5)
+    sphere.location = (0.3, 0.2, 1.0)
+    plane = bpy.data.objects["Plane"]
+    plane["tracer_shape"] = "plane"
+    plane.rotation_euler = (math.radians(10), 0, 0)
+    plane.location = (0, 0, -0.2)
+    bpy.ops.mesh.primitive_uv_sphere_add(radius=1, location=(3, 0, 1))
+    egg = bpy.context.object
+    egg.scale = (1, 1, 1.5)
+    egg["tracer_shape"] = "sphere"
+    bpy.context.view_layer.update()
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    by = {o.name: o for o in s.objects}
+    assert isinstance(by["Sphere"].shape, T.Sphere) and by["Sphere"].shape.radius == pytest.approx(0.5, rel=1e-6)
+    assert by["Sphere"].shape.center == pytest.approx((0.3, 0.2, 1.0), abs=1e-6)
+    p = by["Plane"].shape
+    assert isinstance(p, T.Plane) and p.point == pytest.approx((0, 0, -0.2), abs=1e-7)
+    assert p.normal == pytest.approx((0, -math.sin(math.radians(10)), math.cos(math.radians(10))), abs=1e-6)
+    assert isinstance(by[egg.name].shape, T.Mesh) and any("uniform scale" in w for w in ctx.warnings)
+    assert isinstance(by["Sphere"].material, T.PrincipledMaterial)
+    h = tracer.intersect(tracer.compile_scene(s), np.array([[0.3, 0.2, 5.0]]), np.array([[0.0, 0, -1]]))
+    assert h["t"][0] == pytest.approx(5.0 - 1.5, abs=1e-9)            # the exact sphere's top
 
 
 def test_tagged_grid_exports_as_a_ray_marched_height_field(scene):
