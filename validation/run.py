@@ -121,6 +121,31 @@ def implicit_scene() -> T.Scene:
                    render=T.RenderSettings(max_depth=4, integrator="path"))
 
 
+def blender_scene(name: str) -> T.Scene | None:
+    """A committed blender_scenes/<name>.blend through the add-on's exporter (the Blender data
+    path: .blend -> exporter -> scene format -> tracer, and -> converter -> Mitsuba); None where
+    bpy is not installed."""
+    try:
+        import bpy
+    except ImportError:
+        return None
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    import sys
+    sys.path.insert(0, root)
+    import addon
+    from addon.exporter import export_scene
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(root, "blender_scenes", f"{name}.blend"))
+    addon.register()
+    try:
+        scene, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    finally:
+        addon.unregister()
+        bpy.ops.wm.read_factory_settings(use_empty=True)     # leave no file open behind us
+    scene.name = f"blender-{name}"
+    scene.render.integrator, scene.render.max_depth = "path", 8
+    return scene
+
+
 def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int, str]]:
     """(scene, width, height, spp, integrator): our path tracer against Mitsuba's path, and our
     whitted against the Whitted reference integrator written for Mitsuba (mitsuba/whitted.py)."""
@@ -133,6 +158,9 @@ def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int, str]]:
     out = [(point_light_scene(), 48, 32, 128), (spot_light_scene(), 48, 32, 128), (mats, 64, 36, 256), (corn, 40, 40, 256),
            (mesh_scene(), 48, 32, 128), (envmap_scene(), 48, 32, 256),
            (coated_scene(), 64, 36, 256), (implicit_scene(), 48, 32, 256)]
+    blend = blender_scene("cornell")
+    if blend is not None:
+        out.append((blend, 40, 40, 256))
     return ([(s, w * scale, h * scale, spp, "path") for s, w, h, spp in out]
             + [(whitted, 48 * scale, 27 * scale, 512, "whitted")])   # 512: heavy-tailed glossy NEE, see tests
 
