@@ -58,8 +58,11 @@ def test_scenes_lists_builtins():
 def test_info_reports_features():
     p = run("info", "card")
     assert p.returncode == 0, p.stderr
-    for word in ("soft shadows", "depth of field", "reflection", "checker", "51 (", "sky"):
+    for word in ("soft shadows", "depth of field", "reflection", "checker", "51 (", "sky",
+                 "50 bounded objects under a top-level BVH", "1 unbounded"):
         assert word in p.stdout, word
+    p = run("info", "cornell-pbr")
+    assert "8 mesh objects (32 triangles) flattened into one world-space BVH" in p.stdout, p.stdout
 
 
 @pytest.mark.parametrize("args,expect", [

@@ -288,7 +288,8 @@ def test_world_mesh_flattening_agrees_with_per_mesh_bvhs(rng):
     st = flat.stats()
     emitter = objects[5].shape.data
     assert st["world_triangles"] == len(knot.faces) + len(sphere.faces) + len(emitter.faces)
-    assert split.stats()["world_triangles"] == 0
+    assert st["world_objects"] == 3 and st["bounded_objects"] == 3 and not st["top_level_bvh"]
+    assert split.stats()["world_triangles"] == 0 and split.stats()["top_level_bvh"]
     o = rng.normal(size=(20000, 3))
     o *= 4 / np.linalg.norm(o, axis=1, keepdims=True)
     d = rng.uniform(-1.4, 1.4, (20000, 3)) * (1, 1, 0.5) - o

@@ -311,6 +311,18 @@ def cmd_info(args: argparse.Namespace) -> int:
     shapes = ", ".join(f"{n} {k}" for k, n in sorted(f["shapes"].items())) or "none"
     print(f"objects     {len(scene.objects)} ({shapes}); {st['triangles']} triangles in {st['meshes']} meshes, "
           f"{st['bvh_nodes']} BVH nodes, {st['mesh_bytes'] / 2**20:.1f} MiB")
+    parts = []
+    if st["world_objects"]:
+        parts.append(f"{st['world_objects']} mesh objects ({st['world_triangles']} triangles) flattened into one "
+                     "world-space BVH")
+    others = st["bounded_objects"]
+    if others:
+        how = "under a top-level BVH" if st["top_level_bvh"] else "tested one by one (no top-level tree)"
+        parts.append(f"{others} {'other ' if st['world_objects'] else ''}bounded objects {how}")
+    if st["unbounded_objects"]:
+        parts.append(f"{st['unbounded_objects']} unbounded (planes, unbounded SDFs) tested one by one")
+    accel = "; ".join(parts) or "nothing to intersect"
+    print(f"accel       {accel}")
     print(f"lights      {len(scene.lights)} ({', '.join(f['lights']) or 'none'})")
     print(f"materials   {len(scene.materials)} named")
     print(f"background  {f['background']}")

@@ -952,10 +952,13 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
     }
     nodes += s->world.bvh.n_nodes;
     bytes += tr_world_mesh_bytes(&s->world);
-    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i}", "objects", s->n_objects, "meshes",
+    int flat = 0;
+    for (int32_t i = 0; i < s->n_objects; ++i) flat += s->objects[i].flat != 0;
+    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i}", "objects", s->n_objects, "meshes",
                          s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
-                         "lights", s->n_lights, "world_triangles", (long long)s->world.n,
-                         "direct_objects", s->n_bounded <= TR_DIRECT_OBJECTS ? s->n_bounded : 0);
+                         "lights", s->n_lights, "world_triangles", (long long)s->world.n, "world_objects", flat,
+                         "bounded_objects", s->n_bounded, "unbounded_objects", s->n_unbounded,
+                         "top_level_bvh", s->n_bounded > TR_DIRECT_OBJECTS);
 }
 
 
