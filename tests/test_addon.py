@@ -133,6 +133,68 @@ def test_disk_and_ellipse_area_lights_export_as_emitting_disks(shape, sx, sy):
     assert v == pytest.approx(rho / math.pi * E, rel=0.02)                  # 20000 light samples
 
 
+LIGHT_SETUPS = {
+    "point": dict(type="POINT", location=(0.3, 0.2, 1.5), energy=60.0),
+    "sun": dict(type="SUN", rotation=(math.radians(30), 0, math.radians(20)), energy=2.0),
+    "spot": dict(type="SPOT", location=(-0.2, 0.1, 2.0), energy=150.0, spot_size=math.radians(70), spot_blend=0.0),
+    "square": dict(type="AREA", location=(2.6, 0.0, 1.2), rotation=(0, math.radians(-60), 0), energy=80.0,
+                   shape="SQUARE", size=0.8),
+    "disk": dict(type="AREA", location=(-2.6, 0.3, 1.2), rotation=(0, math.radians(60), 0), energy=80.0,
+                 shape="DISK", size=0.8),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(LIGHT_SETUPS))
+def test_exported_lights_light_the_floor_as_cycles_does(kind):
+    """Blender's own renderer is the judge of the exporter's unit conversions: a Diffuse BSDF floor
+    (Lambert in both) seen from straight above, lit by one light of each kind (point and spot
+    with radius 0 and a hard edge, the sun with angle 0; area lights off to the side, out of
+    view), rendered by Cycles (CPU, direct light only, 512 samples) and by us from the exported
+    scene (512 samples): the means agree to 2 % and every 6 x 6 block to 6 %."""
+    from validation import cycles
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    bpy.ops.mesh.primitive_plane_add(size=8)
+    floor = bpy.context.object
+    mat = bpy.data.materials.new("floor")
+    mat.use_nodes = True
+    nt = mat.node_tree
+    nt.nodes.remove(nt.nodes["Principled BSDF"])
+    d = nt.nodes.new("ShaderNodeBsdfDiffuse")
+    d.inputs["Color"].default_value = (0.6, 0.6, 0.6, 1)
+    nt.links.new(d.outputs["BSDF"], nt.nodes["Material Output"].inputs["Surface"])
+    floor.data.materials.append(mat)
+    cfg = dict(LIGHT_SETUPS[kind])
+    bpy.ops.object.light_add(type=cfg.pop("type"), location=cfg.pop("location", (0, 0, 3)),
+                             rotation=cfg.pop("rotation", (0, 0, 0)))
+    light = bpy.context.object.data
+    for k, v in cfg.items():
+        setattr(light, k, v)
+    if light.type in ("POINT", "SPOT"):
+        light.shadow_soft_size = 0.0
+    if light.type == "SUN":
+        light.angle = 0.0
+    bpy.ops.object.camera_add(location=(0, 0, 8))
+    cam = bpy.context.object
+    cam.data.type, cam.data.ortho_scale = "ORTHO", 4.0
+    sc.camera = cam
+    world = bpy.data.worlds.new("black")
+    world.color = (0, 0, 0)
+    sc.world = world
+    w, h = 24, 24
+    cycles.configure(sc, w, h, max_depth=2)
+    ref, _ = cycles.render(sc, 512)
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    s.render.integrator, s.render.max_depth = "path", 2
+    ours = tracer.render(s, width=w, height=h, spp=512, sampler="independent").image.astype(float)
+    ref = ref.astype(float)
+    assert ref.mean() > 0.02 and not ctx.warnings
+    blocks = lambda a: a.reshape(4, 6, 4, 6, 3).mean((1, 3))
+    assert abs(ours.mean() / ref.mean() - 1) < 0.02, (ours.mean(), ref.mean())
+    lit = blocks(ref) > 0.1 * blocks(ref).max()
+    assert np.abs(blocks(ours)[lit] / blocks(ref)[lit] - 1).max() < 0.06
+
+
 def test_instances_share_one_mesh_and_modifiers_apply(scene):
     sphere = bpy.data.objects["Sphere"]
     for i in range(3):

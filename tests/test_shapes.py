@@ -305,3 +305,21 @@ def test_world_mesh_flattening_agrees_with_per_mesh_bvhs(rng):
     assert (np.einsum("ij,ij->i", a["ng"][both], b["ng"][both]) > 1 - 1e-6).all()
     np.testing.assert_allclose(a["uv"][both], b["uv"][both], atol=1e-4)
     assert (np.isfinite(a["t"]) == hit).mean() > 0.999
+
+
+def test_a_handful_of_objects_tested_directly_hit_as_the_top_level_tree_does(rng):
+    """Four or fewer bounded objects skip the top-level BVH (each is tested one by one); the
+    hits are the same ones, bit for bit, as walking the tree."""
+    objects = [T.Object(shape=T.Sphere(center=(x, 0, 0), radius=0.4)) for x in (-1.0, 0.0, 1.0)]
+    objects.append(T.Object(shape=T.Mesh(data=G.icosphere(2)), transform=(0.3, 0, 0, 0, 0, 0.3, 0, 1, 0, 0, 0.3, 0, 0, 0, 0, 1)))
+    scene = T.Scene(objects=objects)
+    direct, tree = tracer.compile_scene(scene), tracer.compile_scene(scene, direct_limit=0)
+    assert not direct.stats()["top_level_bvh"] and tree.stats()["top_level_bvh"]
+    o = rng.uniform(-3, 3, (5000, 3))
+    d = rng.uniform(-1, 1, (5000, 3)) * (1.5, 0.6, 0.5) - o
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    a, b = tracer.intersect(direct, o, d), tracer.intersect(tree, o, d)
+    assert np.isfinite(a["t"]).sum() > 1000
+    for k in ("t", "object", "prim", "uv", "normal"):
+        np.testing.assert_array_equal(a[k], b[k])
+    np.testing.assert_array_equal(tracer.occluded(direct, o, d), tracer.occluded(tree, o, d))

@@ -6,6 +6,7 @@
     bench cluster [--quick] [--out DIR]    Dask overhead on this machine and a model for N machines
     bench adaptive [--quick] [--out DIR]   adaptive against uniform sampling, error at equal time
     bench threads [--quick] [--out DIR]    1 against 2 threads on every validation scene
+    bench skips [--quick] [--out DIR]      the acceleration skips (world mesh, direct objects), on against off
     stress [--quick] [--out DIR] [--only NAME]   the numerical stability stress suite
     run [--quick] [--out DIR] [--cluster ADDRESS]   every validation scene against Mitsuba 3
     mitsuba-suite [SCENE.xml ...]          Mitsuba's own render tests (shared/mitsuba-tests)
@@ -31,6 +32,9 @@ def main(argv=None) -> int:
         return run(argv[2:])
     if argv[:2] == ["bench", "threads"]:
         from .bench_threads import main as run
+        return run(argv[2:])
+    if argv[:2] == ["bench", "skips"]:
+        from .bench_skips import main as run
         return run(argv[2:])
     if argv[:2] == ["bench", "marching"]:
         from .bench_marching import main as run

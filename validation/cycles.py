@@ -74,16 +74,15 @@ def _emission(bpy, radiance, m, name):
     return mat
 
 
-def build(scene: T.Scene, width: int, height: int):
-    import bpy
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    sc = bpy.context.scene
+def configure(sc, width: int, height: int, max_depth: int) -> None:
+    """Cycles set up as the comparisons need it: CPU, 2 threads, no denoising, no adaptive
+    sampling, no clamping, a one-pixel box filter, Mitsuba's max_depth as bounces, 32-bit EXR."""
     sc.render.engine = "CYCLES"
     sc.cycles.device = "CPU"
     sc.cycles.use_denoising = False
     sc.cycles.use_adaptive_sampling = False
     # Mitsuba's max_depth 2 is direct light only, Cycles' max_bounces 0
-    sc.cycles.max_bounces = max(scene.render.max_depth - 2, 0)
+    sc.cycles.max_bounces = max(max_depth - 2, 0)
     sc.cycles.diffuse_bounces = sc.cycles.glossy_bounces = sc.cycles.transmission_bounces = sc.cycles.max_bounces
     sc.cycles.sample_clamp_direct = sc.cycles.sample_clamp_indirect = 0.0
     sc.cycles.pixel_filter_type = "BOX"   # the same one-pixel box filter as ours and Mitsuba's
@@ -94,6 +93,13 @@ def build(scene: T.Scene, width: int, height: int):
     sc.view_settings.view_transform = "Standard"
     sc.render.image_settings.file_format = "OPEN_EXR"
     sc.render.image_settings.color_depth = "32"
+
+
+def build(scene: T.Scene, width: int, height: int):
+    import bpy
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    sc = bpy.context.scene
+    configure(sc, width, height, scene.render.max_depth)
     for i, o in enumerate(scene.objects):
         m = scene.materials[o.material] if isinstance(o.material, str) else o.material
         if isinstance(o.shape, T.Sphere):

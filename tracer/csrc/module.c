@@ -534,13 +534,18 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *objects, *meshes, *materials, *textures, *images, *lights, *background, *ambient;
     PyObject *sdfs, *heightfields;
-    int flatten = 1;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|p", &objects, &meshes, &materials, &textures, &images,
-                          &lights, &background, &ambient, &sdfs, &heightfields, &flatten))
+    int flatten = 1, direct_limit = TR_DIRECT_OBJECTS;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|pi", &objects, &meshes, &materials, &textures, &images,
+                          &lights, &background, &ambient, &sdfs, &heightfields, &flatten, &direct_limit))
         return NULL;
+    if (direct_limit < 0) {
+        PyErr_SetString(PyExc_ValueError, "direct_limit must be >= 0");
+        return NULL;
+    }
     tr_scene *s = calloc(1, sizeof(tr_scene));
     if (!s) return PyErr_NoMemory();
     s->flatten = flatten;
+    s->direct_limit = direct_limit;
     buffer bo = {0}, bm = {0}, bt = {0}, bl = {0}, bb = {0}, ba = {0};
     int err = get_buffer(objects, &bo, 8, 0, K_OBJECT, 0, "objects");
     if (!err) err = get_buffer(materials, &bm, 8, K_MATERIAL, K_MATERIAL, 0, "materials");
@@ -958,7 +963,7 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
                          s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
                          "lights", s->n_lights, "world_triangles", (long long)s->world.n, "world_objects", flat,
                          "bounded_objects", s->n_bounded, "unbounded_objects", s->n_unbounded,
-                         "top_level_bvh", s->n_bounded > TR_DIRECT_OBJECTS);
+                         "top_level_bvh", s->n_bounded > s->direct_limit);
 }
 
 
@@ -1345,8 +1350,8 @@ static PyMethodDef methods[] = {
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
     {"scene", py_scene, METH_VARARGS,
      "scene(objects, meshes, materials, textures, images, lights, background, ambient, sdfs, "
-     "heightfields[, flatten]) -> compiled scene (BVHs built; flatten=False keeps every mesh behind its own "
-     "BVH)"},
+     "heightfields[, flatten, direct_limit]) -> compiled scene (BVHs built; flatten=False keeps every mesh "
+     "behind its own BVH; direct_limit: at most this many bounded objects are tested without the top-level tree)"},
     {"render_tile", py_render_tile, METH_VARARGS,
      "render_tile(scene, camera, w, h, x0, y0, x1, y1, spp, begin, end, seed, integrator, "
      "max_depth, min_contribution, mean, m2, depth, normal, albedo, object, cancel[, rr_depth, filter_stddev, "

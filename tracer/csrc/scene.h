@@ -241,7 +241,7 @@ typedef struct {
     int64_t n;
 } tr_area_emitter;
 
-#define TR_DIRECT_OBJECTS 4
+#define TR_DIRECT_OBJECTS 4 /* the default direct_limit */
 
 typedef struct {
     tr_object *objects;
@@ -250,9 +250,10 @@ typedef struct {
     int32_t n_unbounded;
     int32_t *bounded; /* indices of bounded objects, in top-level BVH order */
     int32_t n_bounded;
-    tr_bvh top; /* over the bounded objects (not walked when there are TR_DIRECT_OBJECTS or fewer) */
+    tr_bvh top; /* over the bounded objects (not walked when there are direct_limit or fewer) */
     tr_world_mesh world; /* the flattened mesh objects (not in `bounded`) */
     int32_t flatten;     /* build the world mesh (on by default; off to compare) */
+    int32_t direct_limit; /* this many bounded objects or fewer are tested one by one (0: always the tree) */
     tr_mesh *meshes;
     int32_t n_meshes;
     tr_sdf *sdfs;

@@ -78,7 +78,7 @@ static int traverse_objects(const tr_scene *s, tr_ray *ray, tr_hit *hit, int any
     if (s->n_bounded == 0) return found;
     object_query q = {s, ray, hit, any_hit};
     double tmax = ray->tmax;
-    if (s->n_bounded <= TR_DIRECT_OBJECTS)
+    if (s->n_bounded <= s->direct_limit)
         found |= object_leaf(&q, 0, s->n_bounded, &tmax);
     else
         found |= tr_bvh_traverse(&s->top, ray->o, ray->d, ray->tmin, &tmax, any_hit, object_leaf, &q);
