@@ -9,7 +9,7 @@ tracer CLI, or on a Dask cluster, as the add-on preferences (preferences.py) say
 from __future__ import annotations
 
 import bpy
-from bpy.props import EnumProperty, FloatProperty, IntProperty, PointerProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty, PointerProperty
 
 from . import engine, operators, preferences
 
@@ -26,6 +26,55 @@ class TracerSceneSettings(bpy.types.PropertyGroup):
     seed: IntProperty(name="Seed", default=0, min=0)
     passes: IntProperty(name="Progressive Passes", default=4, min=1, max=64,
                         description="Sample passes; the image updates after each")
+
+
+def _color(name, default, description):
+    return FloatVectorProperty(name=name, subtype="COLOR", size=3, default=default, min=0.0, soft_max=1.0,
+                               description=description)
+
+
+class TracerMaterialSettings(bpy.types.PropertyGroup):
+    """The lecture's classic model (the scene format's PhongMaterial), per material."""
+    use_classic: BoolProperty(name="Classic (Phong)", default=False,
+                              description="Shade with the lecture's ambient + diffuse + specular model, mirror "
+                                          "reflection and refraction instead of the node tree (for the ray casting "
+                                          "and Whitted integrators; path tracing needs a physically based material)")
+    model: EnumProperty(name="Specular", default="phong",
+                        items=[("phong", "Phong", "Specular lobe (r.v)^n"), ("blinn_phong", "Blinn-Phong", "(n.h)^n")])
+    color: _color("Color", (0.8, 0.8, 0.8), "Base colour, weighted by ka and kd")
+    ambient: FloatProperty(name="Ambient (ka)", default=0.1, min=0.0, soft_max=1.0)
+    diffuse: FloatProperty(name="Diffuse (kd)", default=0.9, min=0.0, soft_max=1.0)
+    specular: _color("Specular (ks)", (0.2, 0.2, 0.2), "Specular colour")
+    shininess: FloatProperty(name="Shininess", default=32.0, min=0.0, soft_max=1000.0)
+    reflectivity: _color("Reflection (kr)", (0.0, 0.0, 0.0), "Weight of the mirror-reflected ray")
+    transmissivity: _color("Refraction (kt)", (0.0, 0.0, 0.0), "Weight of the refracted ray")
+    ior: FloatProperty(name="IOR", default=1.5, min=1.0, soft_max=3.0)
+    fresnel: EnumProperty(name="Fresnel", default="none",
+                          items=[("none", "None", "kt as given"), ("schlick", "Schlick", "kt weighted by Schlick"),
+                                 ("exact", "Exact", "kt weighted by the dielectric Fresnel term")])
+
+
+class TRACER_PT_material_classic(bpy.types.Panel):
+    bl_label = "Tracer: Classic (Phong)"
+    bl_space_type = "PROPERTIES"
+    bl_region_type = "WINDOW"
+    bl_context = "material"
+    COMPAT_ENGINES = {engine.TracerRenderEngine.bl_idname}
+
+    @classmethod
+    def poll(cls, context):
+        return context.engine in cls.COMPAT_ENGINES and getattr(context, "material", None) is not None
+
+    def draw_header(self, context):
+        self.layout.prop(context.material.tracer, "use_classic", text="")
+
+    def draw(self, context):
+        m = context.material.tracer
+        col = self.layout.column()
+        col.active = m.use_classic
+        for prop in ("model", "color", "ambient", "diffuse", "specular", "shininess", "reflectivity",
+                     "transmissivity", "ior", "fresnel"):
+            col.prop(m, prop)
 
 
 class TRACER_PT_render(bpy.types.Panel):
@@ -56,7 +105,8 @@ _COMPAT_PANELS = ["RENDER_PT_format", "RENDER_PT_output", "DATA_PT_lens", "DATA_
                   "EEVEE_LIGHT_PT_light", "MATERIAL_PT_preview", "EEVEE_MATERIAL_PT_surface", "WORLD_PT_context_world",
                   "EEVEE_WORLD_PT_surface", "VIEWLAYER_PT_layer_passes"]
 
-_classes = (preferences.TracerPreferences, TracerSceneSettings, engine.TracerRenderEngine, TRACER_PT_render, operators.TRACER_OT_export_scene,
+_classes = (preferences.TracerPreferences, TracerSceneSettings, TracerMaterialSettings, engine.TracerRenderEngine,
+            TRACER_PT_render, TRACER_PT_material_classic, operators.TRACER_OT_export_scene,
             operators.TRACER_OT_import_render)
 
 
@@ -72,6 +122,7 @@ def register() -> None:
     for c in _classes:
         bpy.utils.register_class(c)
     bpy.types.Scene.tracer = PointerProperty(type=TracerSceneSettings)
+    bpy.types.Material.tracer = PointerProperty(type=TracerMaterialSettings)
     for name in _COMPAT_PANELS:
         panel = getattr(bpy.types, name, None)
         if panel is not None and hasattr(panel, "COMPAT_ENGINES"):
@@ -89,5 +140,6 @@ def unregister() -> None:
         if panel is not None and hasattr(panel, "COMPAT_ENGINES"):
             panel.COMPAT_ENGINES.discard(engine.TracerRenderEngine.bl_idname)
     del bpy.types.Scene.tracer
+    del bpy.types.Material.tracer
     for c in reversed(_classes):
         bpy.utils.unregister_class(c)

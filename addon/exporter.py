@@ -27,7 +27,8 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                spot: cutoff = spot_size / 2, beam width = cutoff (1 - blend); area (square,
                rectangle): a one-sided emitting quad of radiance power / (pi area); area (disk,
                ellipse): a one-sided emitting disk (an ellipse: the disk scaled), the same radiance
-  materials    Principled BSDF -> Mitsuba's principled model (base colour, metallic, roughness,
+  materials    the Tracer: Classic (Phong) panel, when enabled -> the lecture's Phong material;
+               Principled BSDF -> Mitsuba's principled model (base colour, metallic, roughness,
                anisotropic, transmission, IOR, sheen and coat weights, each a value or an Image
                Texture node: its pixels, sRGB decoded unless the image is float or Non-Color, on
                the active UV map; Closest interpolation -> nearest, Linear -> bilinear;
@@ -229,6 +230,18 @@ def export_material(ctx: ExportContext, mat) -> tuple:
         return T.DiffuseMaterial(reflectance=(0.8, 0.8, 0.8)), None
     if mat.name in ctx.materials:
         return ctx.materials[mat.name]
+    # read from the original datablock: set from Python, the settings do not tag the depsgraph
+    classic = getattr(getattr(mat, "original", None) or mat, "tracer", None)
+    if classic is not None and classic.use_classic:
+        # the lecture's model, from the material's Tracer: Classic (Phong) panel
+        result = (T.PhongMaterial(type=classic.model, color=tuple(float(c) for c in classic.color),
+                                  ambient=float(classic.ambient), diffuse=float(classic.diffuse),
+                                  specular=tuple(float(c) for c in classic.specular), shininess=float(classic.shininess),
+                                  reflectivity=tuple(float(c) for c in classic.reflectivity),
+                                  transmissivity=tuple(float(c) for c in classic.transmissivity),
+                                  ior=float(classic.ior), fresnel=classic.fresnel), None)
+        ctx.materials[mat.name] = result
+        return result
     tree = mat.node_tree
     out = None
     if tree is not None:

@@ -805,3 +805,26 @@ def test_lens_shift_lands_objects_where_blender_projects_them(scene, fit):
     r0 = tracer.render(s0, width=w, height=h, spp=4, aovs=["object"])
     ys0, xs0 = np.nonzero(r0.aovs["object"] == sphere)
     assert abs((xs.mean() - xs0.mean()) / w + 0.15 * (1 if fit == "AUTO" else h / w)) < 0.01
+
+
+def test_classic_phong_panel_exports_the_lectures_material(scene, tmp_path):
+    """The material panel Tracer: Classic (Phong) shows for this engine only; enabled, it exports
+    the lecture's PhongMaterial with exactly its values, and F12 (Whitted) renders it."""
+    import types
+    mat = bpy.data.materials["red"]
+    assert addon.TRACER_PT_material_classic.poll(types.SimpleNamespace(engine="TRACER", material=mat))
+    assert not addon.TRACER_PT_material_classic.poll(types.SimpleNamespace(engine="CYCLES", material=mat))
+    c = mat.tracer
+    c.use_classic, c.model, c.color, c.ambient, c.diffuse = True, "blinn_phong", (0.2, 0.4, 0.9), 0.15, 0.7
+    c.specular, c.shininess, c.reflectivity, c.transmissivity, c.ior, c.fresnel = (0.5,) * 3, 64.0, (0.1,) * 3, (0.3,) * 3, 1.33, "schlick"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    m = [o for o in s.objects if o.name == "Sphere"][0].material
+    assert isinstance(m, T.PhongMaterial) and m.type == "blinn_phong" and m.fresnel == "schlick"
+    assert m.color == pytest.approx((0.2, 0.4, 0.9)) and m.ambient == pytest.approx(0.15) and m.diffuse == pytest.approx(0.7)
+    assert m.specular == pytest.approx((0.5,) * 3) and m.shininess == 64.0 and m.ior == pytest.approx(1.33)
+    assert m.reflectivity == pytest.approx((0.1,) * 3) and m.transmissivity == pytest.approx((0.3,) * 3)
+    img = render_to_exr(scene, tmp_path / "phong.exr")
+    assert np.isfinite(img).all() and img.mean() > 0.01
+    c.use_classic = False
+    s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert isinstance([o for o in s.objects if o.name == "Sphere"][0].material, T.PrincipledMaterial)
