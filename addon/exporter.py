@@ -26,7 +26,9 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                ignored (reported when > 0); sun: irradiance = strength along the light's -Z;
                spot: cutoff = spot_size / 2, beam width = cutoff (1 - blend); area (square,
                rectangle): a one-sided emitting quad of radiance power / (pi area); area (disk,
-               ellipse): a one-sided emitting disk (an ellipse: the disk scaled), the same radiance
+               ellipse): a one-sided emitting disk (an ellipse: the disk scaled), the same radiance;
+               hidden from camera rays as the light is (Ray Visibility > Camera, off by default),
+               as is any mesh whose Camera visibility is off
   materials    the Tracer: Classic (Phong) panel, when enabled -> the lecture's Phong material;
                Principled BSDF -> Mitsuba's principled model (base colour, metallic, roughness,
                anisotropic, transmission, IOR, sheen and coat weights, each a value or an Image
@@ -629,7 +631,7 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
             radiance = tuple(c * light.energy / (math.pi * max(area, 1e-12)) for c in color)
             objects.append(T.Object(name=obj.name, shape=T.Disk(radius=1.0), transform=tuple(W.ravel()),
                                     material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
-                                    emitter=T.AreaEmitter(radiance=radiance)))
+                                    emitter=T.AreaEmitter(radiance=radiance), camera_visible=bool(obj.visible_camera)))
             return []
         corners = [(-sx / 2, -sy / 2, 0), (-sx / 2, sy / 2, 0), (sx / 2, sy / 2, 0), (sx / 2, -sy / 2, 0)]
         world = [tuple((M @ np.array([*c, 1.0]))[:3]) for c in corners]
@@ -637,7 +639,8 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
         radiance = tuple(c * light.energy / (math.pi * max(area, 1e-12)) for c in color)
         quad = T.TriangleMesh(positions=np.array(world, np.float32), faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32))
         objects.append(T.Object(name=obj.name, shape=T.Mesh(data=quad, smooth=False),
-                                material=T.DiffuseMaterial(reflectance=(0, 0, 0)), emitter=T.AreaEmitter(radiance=radiance)))
+                                material=T.DiffuseMaterial(reflectance=(0, 0, 0)), emitter=T.AreaEmitter(radiance=radiance),
+                                camera_visible=bool(obj.visible_camera)))
         return []
     ctx.warn(f"light {obj.name!r}: {light.type} lights are not converted")
     return []
@@ -775,7 +778,8 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
         M = _matrix(inst.matrix_world)
         objects.append(T.Object(name=obj.name, shape=T.Mesh(data=tm, smooth=tm.normals is not None),
                                 material=material, transform=tuple(M.ravel()),
-                                emitter=T.AreaEmitter(radiance=emission) if emission else None))
+                                emitter=T.AreaEmitter(radiance=emission) if emission else None,
+                                camera_visible=bool(obj.visible_camera)))
     if scene.camera is None:
         raise ValueError("the scene has no camera")
     camera = export_camera(ctx, scene.camera.evaluated_get(depsgraph), width, height)

@@ -306,6 +306,9 @@ def _check_spheres(s):
 def _check_cornell(s):
     assert _kinds(s) == {"mesh": 8} and sum(o.emitter is not None for o in s.objects) == 1
     assert all(isinstance(o.material, T.DiffuseMaterial) for o in s.objects)
+    # the area light is hidden from the camera, as Blender's lights are; the walls are not
+    assert [o.camera_visible for o in s.objects if o.emitter is not None] == [False]
+    assert all(o.camera_visible for o in s.objects if o.emitter is None)
 
 
 def _check_card(s):
@@ -828,3 +831,28 @@ def test_classic_phong_panel_exports_the_lectures_material(scene, tmp_path):
     c.use_classic = False
     s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
     assert isinstance([o for o in s.objects if o.name == "Sphere"][0].material, T.PrincipledMaterial)
+
+
+@pytest.mark.xfail(strict=True, reason="known gap: a Cycles area light does not block light from behind; ours is "
+                   "an emitting quad whose black back shadows the ceiling around it (top blocks 10-13 % darker)")
+def test_f12_on_the_committed_cornell_box_matches_cycles():
+    """blender_scenes/cornell.blend itself, rendered by Cycles (CPU, no denoising, 1024 samples,
+    Mitsuba's max_depth 8 as 6 bounces) and by us through the exporter (1024 samples): the light
+    hidden from the camera in both, the means within 2 % and every 6 x 6 block within 6 %."""
+    from validation import cycles
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(ROOT, "blender_scenes", "cornell.blend"))
+    addon.register()
+    try:
+        sc = bpy.context.scene
+        s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+        cycles.configure(sc, 24, 24, max_depth=8)
+        sc.cycles.light_sampling_threshold = 0.0
+        ref, _ = cycles.render(sc, 1024)
+    finally:
+        addon.unregister()
+    s.render.integrator, s.render.max_depth = "path", 8
+    ours = tracer.render(s, width=24, height=24, spp=1024, sampler="independent").image.astype(float)
+    ref = ref.astype(float)
+    blocks = lambda a: a.reshape(4, 6, 4, 6, 3).mean((1, 3))
+    assert abs(ours.mean() / ref.mean() - 1) < 0.02, (ours.mean(), ref.mean())
+    assert np.abs(blocks(ours) / np.maximum(blocks(ref), 1e-3) - 1).max() < 0.06

@@ -9,6 +9,7 @@ import pytest
 
 import tracer
 from tracer.scene import types as T
+from tracer.scenes import geometry as G
 
 
 @pytest.fixture(scope="module")
@@ -110,3 +111,37 @@ def test_bad_render_arguments_are_clear_errors():
         tracer.render(s, spp=4, width=4, height=4, sample_range=(3, 9))
     with pytest.raises(ValueError, match="physically based material"):
         tracer.render(s, integrator="path", width=4, height=4)
+
+
+def test_objects_hidden_from_the_camera_still_shadow_emit_and_reflect():
+    """camera_visible=False (Blender's lights): camera rays pass through the object, and it still
+    casts its shadow, lights the scene and shows in a mirror.  An emitting quad hangs between the
+    camera and a diffuse floor: hidden, the floor shows through where the quad was, lit by the quad;
+    a second, visible quad's shadow on the floor is unchanged by hiding the first."""
+    floor = G.quads([[(-4, -4, 0), (4, -4, 0), (4, 4, 0), (-4, 4, 0)]])
+    light = G.quads([[(-0.5, -0.5, 1), (-0.5, 0.5, 1), (0.5, 0.5, 1), (0.5, -0.5, 1)]])   # faces down
+    def scene(hidden: bool):
+        return T.Scene(camera=T.OrthographicCamera(position=(0, 0, 5), look_at=(0, 0, 0), up=(0, 1, 0), size=1.0),
+                       objects=[T.Object(shape=T.Mesh(data=floor, smooth=False), material=T.DiffuseMaterial(reflectance=(0.5,) * 3)),
+                                T.Object(shape=T.Mesh(data=light, smooth=False), material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                                         emitter=T.AreaEmitter(radiance=(3, 3, 3)), camera_visible=not hidden)],
+                       render=T.RenderSettings(width=8, height=8, spp=256, integrator="path", max_depth=3, seed=2))
+    seen, hidden = tracer.render(scene(False)).image, tracer.render(scene(True)).image
+    centre = (slice(2, 6), slice(2, 6))                 # the pixels the quad covers (view [-1, 1]^2)
+    assert seen[centre].max() < 1e-6                     # seen: the quad's dark back
+    assert hidden[centre].min() > 0.1                    # hidden: the floor under it, lit by it
+    assert hidden[centre].mean() > hidden.mean()         # ... brightest right under the light
+    r = tracer.intersect(tracer.compile_scene(scene(True)), np.array([[0.0, 0, 5]]), np.array([[0.0, 0, -1]]))
+    assert r["object"][0] == 1 and r["t"][0] == pytest.approx(4.0)   # the query API still hits it
+    for integ in ("whitted", "raycast"):
+        s = scene(True)
+        s.objects[1].material = s.objects[0].material = T.PhongMaterial(color=(0.5, 0.5, 0.5))
+        s.objects[1].emitter = None
+        s.lights = [T.PointLight(position=(0, 0, 3), intensity=5.0)]
+        s.render.integrator, s.render.spp = integ, 1
+        img = tracer.render(s).image
+        assert img[0, 0].min() > 0.0                     # outside the shadow: lit
+        if integ == "whitted":
+            assert img[centre].max() == 0.0              # the hidden quad still casts its shadow
+        else:
+            assert img[centre].min() > 0.0               # ray casting has no shadows

@@ -71,6 +71,14 @@ def test_converter_refuses_what_it_cannot_represent():
         to_mitsuba(s, spp=1)
     quad.attributes.pop("vertex_tangent")
     assert to_mitsuba(s, spp=1)
+    # objects hidden from the camera: all the emitters and nothing else is Mitsuba's hide_emitters
+    lamp = T.Object(shape=T.Sphere(center=(0, 0, 2), radius=0.2), material=T.DiffuseMaterial(),
+                    emitter=T.AreaEmitter(radiance=(1, 1, 1)), camera_visible=False)
+    s.objects.append(lamp)
+    assert to_mitsuba(s, spp=1)["integrator"]["hide_emitters"] is True
+    s.objects[0].camera_visible = False
+    with pytest.raises(NotConvertible, match="camera_visible"):
+        to_mitsuba(s, spp=1)
 
 
 def test_cycles_agrees_with_us_where_its_shading_is_the_same():

@@ -60,6 +60,7 @@ typedef struct {
     int32_t emitter; /* index into the scene's area emitters, -1 if none */
     int32_t emit_texture; /* textured radiance: radiance times this texture at the point, -1 none */
     int32_t flat; /* TR_SHAPE_MESH: its triangles live in the scene's world mesh, not behind its own BVH */
+    int32_t camera_hidden; /* camera rays pass through it (tr_intersect_camera); other rays see it */
 } tr_object;
 
 /* The world mesh (shapes/world_mesh.c): the triangles of every mesh object that
@@ -254,6 +255,7 @@ typedef struct {
     tr_world_mesh world; /* the flattened mesh objects (not in `bounded`) */
     int32_t flatten;     /* build the world mesh (on by default; off to compare) */
     int32_t direct_limit; /* this many bounded objects or fewer are tested one by one (0: always the tree) */
+    int32_t n_camera_hidden; /* objects camera rays pass through */
     tr_mesh *meshes;
     int32_t n_meshes;
     tr_sdf *sdfs;

@@ -108,6 +108,24 @@ int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
     return found;
 }
 
+int tr_intersect_camera(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
+    if (s->n_camera_hidden == 0) return tr_intersect(s, ray, hit);
+    tr_ray r = *ray;
+    for (int pass = 0; pass < TR_CAMERA_PASSES; ++pass) {
+        if (!tr_intersect(s, &r, hit)) return 0;
+        if (!s->objects[hit->object].camera_hidden) {
+            hit->t = v3_dot(v3_sub(hit->p, ray->o), ray->d) / v3_dot(ray->d, ray->d);
+            ray->tmax = hit->t;
+            return 1;
+        }
+        /* through the hidden surface, on along the same line */
+        r.o = tr_offset_origin(hit->p, hit->ng, r.d, hit->err);
+        r.tmin = ray->tmin;
+        r.tmax = ray->tmax;
+    }
+    return 0;
+}
+
 int tr_occluded(const tr_scene *s, const tr_ray *ray) {
     tr_ray r = *ray;
     tr_hit h;

@@ -60,6 +60,10 @@ void tr_quadric_bounds(const tr_object *obj, float bounds[6]);
 
 /* Scene queries (shape.c). */
 int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit);  /* closest hit, surface filled */
+/* The closest hit a camera ray sees: objects hidden from the camera are passed through (up
+ * to TR_CAMERA_PASSES of them; then a miss); hit->t is measured from ray's own origin. */
+#define TR_CAMERA_PASSES 16
+int tr_intersect_camera(const tr_scene *s, tr_ray *ray, tr_hit *hit);
 int tr_occluded(const tr_scene *s, const tr_ray *ray);          /* any hit in (tmin, tmax) */
 
 #endif

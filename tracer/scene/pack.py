@@ -13,7 +13,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 46, 52, 14, 24, 18, 21
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 47, 52, 14, 24, 18, 21
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4, "disk": 5, "cylinder": 6}
 K_HEIGHTFIELD = 26
@@ -253,6 +253,7 @@ def pack_scene(scene: T.Scene) -> Packed:
         shape = o.shape
         kinds[shape.type] = kinds.get(shape.type, 0) + 1
         row[0] = SHAPE[shape.type]
+        row[46] = 0.0 if o.camera_visible else 1.0
         row[18:30] = np.eye(4)[:3].ravel()
         row[30:42] = np.eye(4)[:3].ravel()
         if o.emitter is not None:

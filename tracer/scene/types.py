@@ -778,6 +778,9 @@ class Object:
                                            "integrators; spheres and meshes only)")
     transform: Matrix4 = param(IDENTITY, "object -> world, 16 numbers, row-major 4x4; "
                                "spheres accept only similarity transforms", kind="matrix")
+    camera_visible: bool = param(True, "seen by camera rays; when false, camera rays pass through it while it "
+                                 "still casts shadows, emits and shows in reflections (Blender's Ray Visibility > "
+                                 "Camera, off for lights)")
     name: str = param("", "label shown by `tracer info` and in error messages")
 
 

@@ -125,6 +125,20 @@ def _roughness(m, path: str) -> dict:
     return {"distribution": m.distribution, "alpha_u": au, "alpha_v": av}
 
 
+def _hide_emitters(scene: T.Scene) -> bool:
+    """Mitsuba hides emitters from the camera all together (the path integrator's
+    hide_emitters), not object by object: convertible when the objects hidden from the camera
+    are exactly the area emitters (as a Blender scene's lights are), or none."""
+    hidden = [i for i, o in enumerate(scene.objects) if not o.camera_visible]
+    emitters = [i for i, o in enumerate(scene.objects) if o.emitter is not None]
+    if not hidden:
+        return False
+    if hidden == emitters:
+        return True
+    raise NotConvertible(f"objects{hidden}.camera_visible: Mitsuba can hide all area emitters from the camera "
+                         "(hide_emitters), not a chosen set of objects")
+
+
 def _has_normal_map(m) -> bool:
     if isinstance(m, T.NormalMapMaterial):
         return True
@@ -242,12 +256,15 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
         sensor = {"type": "orthographic", "to_world": to_world @ mi.ScalarTransform4f().scale([hx, hx, 1.0]),
                   "film": film, "sampler": sampler}
     if integrator == "whitted":
+        if any(not o.camera_visible for o in scene.objects):
+            raise NotConvertible("camera_visible: the Whitted reference integrator does not hide objects from the camera")
         from .whitted import register
         register()
         integ = {"type": "tracer_whitted", "max_depth": int(rs.max_depth if max_depth is None else max_depth)}
     elif integrator == "path":
         integ = {"type": "path", "max_depth": int(rs.max_depth if max_depth is None else max_depth),
-                 "rr_depth": int(rs.rr_depth if rr_depth is None else rr_depth), "hide_emitters": False}
+                 "rr_depth": int(rs.rr_depth if rr_depth is None else rr_depth),
+                 "hide_emitters": _hide_emitters(scene)}
     else:
         raise NotConvertible(f"integrator {integrator!r}: no Mitsuba reference (path and whitted have one)")
     d: dict = {"type": "scene", "integrator": {"type": "moment", "nested": integ} if moment else integ,

@@ -26,7 +26,8 @@
 static vec3 trace(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, tr_sampler *smp,
                   tr_aov *aov, int depth, vec3 weight) {
     tr_hit hit;
-    if (!tr_intersect(s, &ray, &hit)) return tr_background_eval(s, ray.d);
+    if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit)))
+        return tr_background_eval(s, ray.d);
     if (depth == 0) tr_fill_aov(s, &hit, aov);
     const tr_material *m = &s->materials[s->objects[hit.object].material];
     if (tr_material_is_pbr(m)) {
