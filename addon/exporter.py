@@ -22,13 +22,14 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                VERTICAL as fov_axis larger/x/y; depth of field: aperture radius = focal length /
                (2 f-stop), focus distance or focus object; orthographic: ortho_scale / 2 along the
                fitted axis; lens shift (a fraction of the fitted dimension in both).
-  lights       point: intensity = power / (4 pi) W/sr (mitsuba-blender's convention), radius
-               ignored (reported when > 0); sun: irradiance = strength along the light's -Z;
+  lights       point: intensity = power / (4 pi) W/sr (mitsuba-blender's convention); with a
+               radius, a sphere emitter of radiance power / (4 pi^2 r^2); sun: irradiance = strength along the light's -Z;
                spot: cutoff = spot_size / 2, beam width = cutoff (1 - blend); area (square,
                rectangle): a one-sided emitting quad of radiance power / (pi area); area (disk,
                ellipse): a one-sided emitting disk (an ellipse: the disk scaled), the same radiance;
                hidden from camera rays as the light is (Ray Visibility > Camera, off by default),
-               as is any mesh whose Camera visibility is off
+               as is any mesh whose Camera visibility is off; transparent, as Cycles' lights are (rays
+               pass through after collecting the emission; no shadow)
   materials    the Tracer: Classic (Phong) panel, when enabled -> the lecture's Phong material;
                Principled BSDF -> Mitsuba's principled model (base colour, metallic, roughness,
                anisotropic, transmission, IOR, sheen and coat weights, each a value or an Image
@@ -610,8 +611,19 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
     color = tuple(float(c) for c in light.color)
     down = -M[:3, 2] / np.linalg.norm(M[:3, 2])
     if light.type == "POINT":
-        if getattr(light, "shadow_soft_size", 0) > 0:
-            ctx.warn(f"light {obj.name!r}: point radius is not converted (a point light)")
+        r = float(getattr(light, "shadow_soft_size", 0.0))
+        if r > 0:
+            # a sphere light: intensity power / (4 pi) spread over its projected disk pi r^2, so
+            # radiance power / (4 pi^2 r^2); hidden and transparent as the light is
+            if getattr(light, "use_soft_falloff", False):
+                ctx.warn(f"light {obj.name!r}: Soft Falloff (Cycles' non-physical blend near a sphere light) is not "
+                         "converted; exported as a physical sphere light (about 3 % brighter at 4 radii)")
+            radiance = tuple(c * light.energy / (4 * math.pi ** 2 * r * r) for c in color)
+            objects.append(T.Object(name=obj.name, shape=T.Sphere(center=pos, radius=r),
+                                    material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                                    emitter=T.AreaEmitter(radiance=radiance, transparent=True),
+                                    camera_visible=bool(obj.visible_camera)))
+            return []
         return [T.PointLight(position=pos, color=color, intensity=light.energy / (4 * math.pi))]
     if light.type == "SUN":
         return [T.DirectionalLight(direction=tuple(down), color=color, irradiance=light.energy)]
@@ -631,7 +643,8 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
             radiance = tuple(c * light.energy / (math.pi * max(area, 1e-12)) for c in color)
             objects.append(T.Object(name=obj.name, shape=T.Disk(radius=1.0), transform=tuple(W.ravel()),
                                     material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
-                                    emitter=T.AreaEmitter(radiance=radiance), camera_visible=bool(obj.visible_camera)))
+                                    emitter=T.AreaEmitter(radiance=radiance, transparent=True),
+                                    camera_visible=bool(obj.visible_camera)))
             return []
         corners = [(-sx / 2, -sy / 2, 0), (-sx / 2, sy / 2, 0), (sx / 2, sy / 2, 0), (sx / 2, -sy / 2, 0)]
         world = [tuple((M @ np.array([*c, 1.0]))[:3]) for c in corners]
@@ -639,7 +652,8 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
         radiance = tuple(c * light.energy / (math.pi * max(area, 1e-12)) for c in color)
         quad = T.TriangleMesh(positions=np.array(world, np.float32), faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32))
         objects.append(T.Object(name=obj.name, shape=T.Mesh(data=quad, smooth=False),
-                                material=T.DiffuseMaterial(reflectance=(0, 0, 0)), emitter=T.AreaEmitter(radiance=radiance),
+                                material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                                emitter=T.AreaEmitter(radiance=radiance, transparent=True),
                                 camera_visible=bool(obj.visible_camera)))
         return []
     ctx.warn(f"light {obj.name!r}: {light.type} lights are not converted")

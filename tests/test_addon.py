@@ -135,6 +135,7 @@ def test_disk_and_ellipse_area_lights_export_as_emitting_disks(shape, sx, sy):
 
 LIGHT_SETUPS = {
     "point": dict(type="POINT", location=(0.3, 0.2, 1.5), energy=60.0),
+    "sphere": dict(type="POINT", location=(0.3, 0.2, 1.2), energy=60.0, radius=0.3, use_soft_falloff=False),
     "sun": dict(type="SUN", rotation=(math.radians(30), 0, math.radians(20)), energy=2.0),
     "spot": dict(type="SPOT", location=(-0.2, 0.1, 2.0), energy=150.0, spot_size=math.radians(70), spot_blend=0.0),
     "square": dict(type="AREA", location=(2.6, 0.0, 1.2), rotation=(0, math.radians(-60), 0), energy=80.0,
@@ -149,8 +150,9 @@ def test_exported_lights_light_the_floor_as_cycles_does(kind):
     """Blender's own renderer is the judge of the exporter's unit conversions: a Diffuse BSDF floor
     (Lambert in both) seen from straight above, lit by one light of each kind (point and spot
     with radius 0 and a hard edge, the sun with angle 0; area lights off to the side, out of
-    view), rendered by Cycles (CPU, direct light only, 512 samples) and by us from the exported
-    scene (512 samples): the means agree to 2 % and every 6 x 6 block to 6 %."""
+    view; a point light with a radius, a sphere light), rendered by Cycles (CPU, direct light
+    only, 512 samples) and by us from the exported scene (512 samples): the means agree to 2 %
+    and every 6 x 6 block to 6 %."""
     from validation import cycles
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
@@ -168,10 +170,11 @@ def test_exported_lights_light_the_floor_as_cycles_does(kind):
     bpy.ops.object.light_add(type=cfg.pop("type"), location=cfg.pop("location", (0, 0, 3)),
                              rotation=cfg.pop("rotation", (0, 0, 0)))
     light = bpy.context.object.data
+    radius = cfg.pop("radius", 0.0)
     for k, v in cfg.items():
         setattr(light, k, v)
     if light.type in ("POINT", "SPOT"):
-        light.shadow_soft_size = 0.0
+        light.shadow_soft_size = radius
     if light.type == "SUN":
         light.angle = 0.0
     bpy.ops.object.camera_add(location=(0, 0, 8))
@@ -307,7 +310,7 @@ def _check_cornell(s):
     assert _kinds(s) == {"mesh": 8} and sum(o.emitter is not None for o in s.objects) == 1
     assert all(isinstance(o.material, T.DiffuseMaterial) for o in s.objects)
     # the area light is hidden from the camera, as Blender's lights are; the walls are not
-    assert [o.camera_visible for o in s.objects if o.emitter is not None] == [False]
+    assert [(o.camera_visible, o.emitter.transparent) for o in s.objects if o.emitter is not None] == [(False, True)]
     assert all(o.camera_visible for o in s.objects if o.emitter is None)
 
 
@@ -833,12 +836,12 @@ def test_classic_phong_panel_exports_the_lectures_material(scene, tmp_path):
     assert isinstance([o for o in s.objects if o.name == "Sphere"][0].material, T.PrincipledMaterial)
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: a Cycles area light does not block light from behind; ours is "
-                   "an emitting quad whose black back shadows the ceiling around it (top blocks 10-13 % darker)")
 def test_f12_on_the_committed_cornell_box_matches_cycles():
-    """blender_scenes/cornell.blend itself, rendered by Cycles (CPU, no denoising, 1024 samples,
-    Mitsuba's max_depth 8 as 6 bounces) and by us through the exporter (1024 samples): the light
-    hidden from the camera in both, the means within 2 % and every 6 x 6 block within 6 %."""
+    """blender_scenes/cornell.blend itself, rendered by Cycles (CPU, no denoising, Mitsuba's
+    max_depth 8 as 6 bounces) and by us through the exporter, four seeds of 1024 samples each:
+    the light hidden from the camera and transparent (no shadow from its back) in both.  The
+    means agree within 2 %, and every 6 x 6 block within 5 standard errors (estimated from the
+    seeds' spread: the dark corners, lit by rare paths, vary 10 % from seed to seed) plus 2 %."""
     from validation import cycles
     bpy.ops.wm.open_mainfile(filepath=os.path.join(ROOT, "blender_scenes", "cornell.blend"))
     addon.register()
@@ -847,12 +850,15 @@ def test_f12_on_the_committed_cornell_box_matches_cycles():
         s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
         cycles.configure(sc, 24, 24, max_depth=8)
         sc.cycles.light_sampling_threshold = 0.0
-        ref, _ = cycles.render(sc, 1024)
+        ref = np.array([cycles.render(sc, 1024, seed=k)[0] for k in range(4)], float)
     finally:
         addon.unregister()
     s.render.integrator, s.render.max_depth = "path", 8
-    ours = tracer.render(s, width=24, height=24, spp=1024, sampler="independent").image.astype(float)
-    ref = ref.astype(float)
-    blocks = lambda a: a.reshape(4, 6, 4, 6, 3).mean((1, 3))
+    ours = np.array([tracer.render(s, width=24, height=24, spp=1024, sampler="independent", seed=k).image
+                     for k in range(4)], float)
     assert abs(ours.mean() / ref.mean() - 1) < 0.02, (ours.mean(), ref.mean())
-    assert np.abs(blocks(ours) / np.maximum(blocks(ref), 1e-3) - 1).max() < 0.06
+    blocks = lambda a: a.reshape(len(a), 4, 6, 4, 6, 3).mean((2, 4))
+    bo, br = blocks(ours), blocks(ref)
+    se = np.sqrt(bo.var(0, ddof=1) / len(bo) + br.var(0, ddof=1) / len(br))
+    diff = np.abs(bo.mean(0) - br.mean(0))
+    assert (diff <= 5 * se + 0.02 * br.mean(0)).all(), (diff / np.maximum(br.mean(0), 1e-6)).max()

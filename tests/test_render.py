@@ -145,3 +145,36 @@ def test_objects_hidden_from_the_camera_still_shadow_emit_and_reflect():
             assert img[centre].max() == 0.0              # the hidden quad still casts its shadow
         else:
             assert img[centre].min() > 0.0               # ray casting has no shadows
+
+
+def test_transparent_lights_emit_and_let_everything_through():
+    """AreaEmitter(transparent=True), Blender's lights as Cycles treats them: a ray collects the
+    light's emission (its front only) and goes on through it; it casts no shadow.  A transparent
+    emitting quad hangs between the camera and a floor lit by a point light above both: seen by
+    the camera (whitted, facing up, away from the floor) it adds exactly its radiance to the floor
+    behind it, which is lit exactly as without the quad (no shadow); facing the floor, the camera
+    sees no emission from its back and the floor is lit by the point light and by it."""
+    floor = G.quads([[(-4, -4, 0), (4, -4, 0), (4, 4, 0), (-4, 4, 0)]])
+    up = G.quads([[(-0.5, -0.5, 1), (0.5, -0.5, 1), (0.5, 0.5, 1), (-0.5, 0.5, 1)]])     # faces the camera
+    down = G.quads([[(-0.5, -0.5, 1), (-0.5, 0.5, 1), (0.5, 0.5, 1), (0.5, -0.5, 1)]])   # faces the floor
+    def render(quad, integrator="whitted"):
+        objects = [T.Object(shape=T.Mesh(data=floor, smooth=False), material=T.DiffuseMaterial(reflectance=(0.5,) * 3))]
+        if quad is not None:
+            objects.append(T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                                    emitter=T.AreaEmitter(radiance=(2, 2, 2), transparent=True)))
+        s = T.Scene(camera=T.OrthographicCamera(position=(0, 0, 5), look_at=(0, 0, 0), up=(0, 1, 0), size=1.0),
+                    objects=objects, lights=[T.PointLight(position=(0, 0, 3), intensity=5.0)],
+                    render=T.RenderSettings(width=8, height=8, spp=1, integrator=integrator, max_depth=2))
+        return tracer.render(s).image
+    bare, lit_up, lit_down = render(None), render(up), render(down)
+    centre = (slice(2, 6), slice(2, 6))
+    assert bare[centre].min() > 0.0
+    np.testing.assert_allclose(lit_up[centre], bare[centre] + 2.0, rtol=1e-6)   # emission + the floor behind
+    assert (lit_down[centre] > bare[centre] * 1.5).all()                       # lit by it too, not shadowed
+    np.testing.assert_allclose(lit_up[0, 0], bare[0, 0], rtol=1e-6)
+    # shadow rays ignore it; the query API still reports it
+    sc = tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Mesh(data=down, smooth=False),
+                                                        emitter=T.AreaEmitter(radiance=(1, 1, 1), transparent=True),
+                                                        material=T.DiffuseMaterial())]))
+    o, d = np.array([[0.0, 0, 3]]), np.array([[0.0, 0, -1]])
+    assert not tracer.occluded(sc, o, d)[0] and tracer.intersect(sc, o, d)["t"][0] == pytest.approx(2.0)

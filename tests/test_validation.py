@@ -79,6 +79,10 @@ def test_converter_refuses_what_it_cannot_represent():
     s.objects[0].camera_visible = False
     with pytest.raises(NotConvertible, match="camera_visible"):
         to_mitsuba(s, spp=1)
+    s.objects[0].camera_visible = True
+    lamp.emitter.transparent = True          # a Blender light: Mitsuba's emitters always block light
+    with pytest.raises(NotConvertible, match="transparent"):
+        to_mitsuba(s, spp=1)
 
 
 def test_cycles_agrees_with_us_where_its_shading_is_the_same():

@@ -15,7 +15,9 @@ interrupted with Ctrl-C (nothing is written then).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
+import signal
 import sys
 import threading
 import time
@@ -204,6 +206,22 @@ def _write_outputs(result, outputs: list[str], card_ppm: Optional[str] = None) -
     return outputs
 
 
+@contextlib.contextmanager
+def _sigint_sets(event: threading.Event):
+    """Ctrl-C sets `event` (the render stops at its workers' next row and returns) instead of
+    raising KeyboardInterrupt wherever the main thread happens to be: raised inside
+    concurrent.futures.wait while it takes the futures' locks one by one, it can leave a lock held,
+    and the workers then hang on it (seen once in the test suite)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: event.set())
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def cmd_render(args: argparse.Namespace) -> int:
     import tracer
     if args.frames:
@@ -223,12 +241,16 @@ def cmd_render(args: argparse.Namespace) -> int:
               or args.budget is not None):
             from tracer.adaptive import render_adaptive
             kw["max_spp"] = kw.pop("spp", None)
-            result = render_adaptive(compiled, threshold=args.adaptive if args.adaptive is not None else 0.0,
-                                     min_spp=args.min_spp, time_limit=args.time_limit,
-                                     target_error=args.target_error, budget=args.budget, aovs=aovs,
-                                     cancel_event=stop, **kw)
+            with _sigint_sets(stop):
+                result = render_adaptive(compiled, threshold=args.adaptive if args.adaptive is not None else 0.0,
+                                         min_spp=args.min_spp, time_limit=args.time_limit,
+                                         target_error=args.target_error, budget=args.budget, aovs=aovs,
+                                         cancel_event=stop, **kw)
         else:
-            result = tracer.render(compiled, aovs=aovs, progress=progress, cancel_event=stop, **kw)
+            with _sigint_sets(stop):
+                result = tracer.render(compiled, aovs=aovs, progress=progress, cancel_event=stop, **kw)
+        if stop.is_set():
+            raise KeyboardInterrupt
     except KeyboardInterrupt:
         progress.close()
         print("tracer: interrupted; nothing written", file=sys.stderr)

@@ -27,7 +27,7 @@
 
 /* objects: type material mesh flags | center[3] radius | normal[3] d |
  *          tangent[3] | bitangent[3] | to_world[12] | to_object[12] | radiance[3] | emission texture + 1 */
-#define K_OBJECT 47
+#define K_OBJECT 48
 /* materials: type color_texture ambient diffuse | specular[3] shininess |
  *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] |
  *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | opacity texture + 1 |
@@ -631,6 +631,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         o->radiance = row3(r + 42);
         o->emit_texture = (int32_t)r[45] - 1;
         o->camera_hidden = r[46] != 0.0;
+        o->light = r[47] != 0.0 && !v3_is_zero(o->radiance);
         s->n_camera_hidden += o->camera_hidden;
         if (!err && o->emit_texture >= 0) err = check_index(r[45] - 1, s->n_textures, "emitter texture", i);
         if (!err && !v3_is_zero(o->radiance) && o->type != TR_SHAPE_SPHERE && o->type != TR_SHAPE_MESH &&

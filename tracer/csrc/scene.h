@@ -61,6 +61,8 @@ typedef struct {
     int32_t emit_texture; /* textured radiance: radiance times this texture at the point, -1 none */
     int32_t flat; /* TR_SHAPE_MESH: its triangles live in the scene's world mesh, not behind its own BVH */
     int32_t camera_hidden; /* camera rays pass through it (tr_intersect_camera); other rays see it */
+    int32_t light; /* a transparent emitter (Blender's lights): rays pass through it after collecting its
+                    * emission (the integrators), shadow rays ignore it (tr_occluded) */
 } tr_object;
 
 /* The world mesh (shapes/world_mesh.c): the triangles of every mesh object that

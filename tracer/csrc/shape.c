@@ -53,6 +53,7 @@ static TR_ALWAYS_INLINE int object_leaf(void *ctx, int32_t first, int32_t count,
     int found = 0;
     for (int32_t i = first; i < first + count; ++i) {
         int32_t oi = q->s->bounded[i];
+        if (q->any_hit && q->s->objects[oi].light) continue; /* lights cast no shadow */
         tr_hit h;
         q->ray->tmax = *tmax;
         if (object_intersect(q->s, &q->s->objects[oi], q->ray, &h, q->any_hit)) {
@@ -72,7 +73,7 @@ static TR_ALWAYS_INLINE int object_leaf(void *ctx, int32_t first, int32_t count,
 static int traverse_objects(const tr_scene *s, tr_ray *ray, tr_hit *hit, int any_hit) {
     int found = 0;
     if (s->world.n > 0) { /* the flattened meshes first: usually most of the scene */
-        found = tr_world_mesh_intersect(&s->world, ray, hit, any_hit);
+        found = tr_world_mesh_intersect(&s->world, s->objects, ray, hit, any_hit);
         if (found && any_hit) return 1;
     }
     if (s->n_bounded == 0) return found;
@@ -108,6 +109,12 @@ int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
     return found;
 }
 
+void tr_pass_through(tr_ray *ray, const tr_hit *hit) {
+    ray->o = tr_offset_origin(hit->p, hit->ng, ray->d, hit->err);
+    ray->tmin = 0.0;
+    ray->tmax = TR_INF;
+}
+
 int tr_intersect_camera(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
     if (s->n_camera_hidden == 0) return tr_intersect(s, ray, hit);
     tr_ray r = *ray;
@@ -130,7 +137,8 @@ int tr_occluded(const tr_scene *s, const tr_ray *ray) {
     tr_ray r = *ray;
     tr_hit h;
     for (int32_t i = 0; i < s->n_unbounded; ++i)
-        if (object_intersect(s, &s->objects[s->unbounded[i]], &r, &h, 1)) return 1;
+        if (!s->objects[s->unbounded[i]].light && object_intersect(s, &s->objects[s->unbounded[i]], &r, &h, 1))
+            return 1;
     return traverse_objects(s, &r, &h, 1);
 }
 

@@ -45,7 +45,7 @@ static inline void tr_world_vertex(const tr_mesh *m, const tr_object *obj, uint3
 tr_status tr_world_mesh_build(tr_scene *s);
 void tr_world_mesh_free(tr_world_mesh *w);
 int64_t tr_world_mesh_bytes(const tr_world_mesh *w);
-int tr_world_mesh_intersect(const tr_world_mesh *w, tr_ray *ray, tr_hit *hit, int any_hit);
+int tr_world_mesh_intersect(const tr_world_mesh *w, const tr_object *objects, tr_ray *ray, tr_hit *hit, int any_hit);
 
 /* Ray-marched shapes (implicit.c): SDFs and height fields placed by a transform. */
 int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
@@ -64,6 +64,10 @@ int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit);  /* closest hit, 
  * to TR_CAMERA_PASSES of them; then a miss); hit->t is measured from ray's own origin. */
 #define TR_CAMERA_PASSES 16
 int tr_intersect_camera(const tr_scene *s, tr_ray *ray, tr_hit *hit);
+/* Continue a ray on the far side of the light it hit (lights are transparent); integrators
+ * allow TR_LIGHT_PASSES of these per path. */
+#define TR_LIGHT_PASSES 64
+void tr_pass_through(tr_ray *ray, const tr_hit *hit);
 int tr_occluded(const tr_scene *s, const tr_ray *ray);          /* any hit in (tmin, tmax) */
 
 #endif

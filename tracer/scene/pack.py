@@ -13,7 +13,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 47, 52, 14, 24, 18, 21
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 48, 52, 14, 24, 18, 21
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4, "disk": 5, "cylinder": 6}
 K_HEIGHTFIELD = 26
@@ -258,6 +258,7 @@ def pack_scene(scene: T.Scene) -> Packed:
         row[30:42] = np.eye(4)[:3].ravel()
         if o.emitter is not None:
             row[42:45] = o.emitter.radiance
+            row[47] = 1.0 if o.emitter.transparent else 0.0
             if o.emitter.texture is not None:
                 if isinstance(shape, T.Sphere):
                     raise ValueError(f"objects[{i}]: a textured emitter must be a mesh or a disk (a sphere's "

@@ -767,6 +767,8 @@ class AreaEmitter:
     radiance: Color = param((1.0, 1.0, 1.0), "emitted radiance", unit="W/m^2/sr", kind="color")
     texture: Optional[Texture] = param(None, "textured radiance: radiance times this texture at the point "
                                        "(meshes: their texture coordinates)")
+    transparent: bool = param(False, "a light rather than a surface (Blender's lights): rays pass through it "
+                              "after collecting its emission, and it casts no shadow")
 
 
 @dataclass

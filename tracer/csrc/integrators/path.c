@@ -26,6 +26,8 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
     double prev_pdf = 0.0, eta2 = 1.0;
     int prev_delta = 1;
     int64_t max_depth = set->max_depth < 0 ? INT64_MAX : set->max_depth;
+    vec3 mis_o = ray.o; /* where the path last scattered: emitter pdfs are measured from there */
+    int passes = 0;     /* lights passed through (they are transparent; no bounce) */
     for (int64_t depth = 0;; ++depth) {
         tr_hit hit;
         if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit))) {
@@ -35,12 +37,19 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
             }
             break;
         }
-        if (depth == 0) tr_fill_aov(s, &hit, aov);
-        const tr_material *m = &s->materials[s->objects[hit.object].material];
+        const tr_object *obj = &s->objects[hit.object];
+        if (depth == 0 && !obj->light) tr_fill_aov(s, &hit, aov);
+        const tr_material *m = &s->materials[obj->material];
         vec3 Le = tr_area_radiance(s, &hit, ray.d);
         if (!v3_is_zero(Le)) {
-            double w = prev_delta ? 1.0 : mis(prev_pdf, tr_area_pdf(s, &hit, ray.o));
+            double w = prev_delta ? 1.0 : mis(prev_pdf, tr_area_pdf(s, &hit, mis_o));
             L = v3_add(L, v3_scale(v3_mul(beta, Le), w));
+        }
+        if (obj->light) { /* a light: on through it, the same bounce */
+            if (++passes > TR_LIGHT_PASSES) break;
+            tr_pass_through(&ray, &hit);
+            --depth;
+            continue;
         }
         if (depth + 1 >= max_depth || !tr_material_is_pbr(m)) break;
         vec3 wo = v3_neg(ray.d);
@@ -78,6 +87,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         ray.d = bs.wi;
         ray.tmin = 0.0;
         ray.tmax = TR_INF;
+        mis_o = ray.o;
         if (depth + 1 >= set->rr_depth) {
             double q = fmin(v3_max_comp(beta) * eta2, 0.95);
             if (!(tr_rng_1d(&smp->rng) < q)) break;

@@ -19,7 +19,11 @@ void tr_fill_aov(const tr_scene *s, const tr_hit *hit, tr_aov *aov) {
 
 vec3 tr_raycast(const tr_scene *s, tr_ray ray, tr_sampler *smp, tr_aov *aov) {
     tr_hit hit;
-    if (!tr_intersect_camera(s, &ray, &hit)) return tr_background_eval(s, ray.d);
+    for (int passes = 0;; ++passes) { /* lights are transparent: on through them */
+        if (!tr_intersect_camera(s, &ray, &hit)) return tr_background_eval(s, ray.d);
+        if (!s->objects[hit.object].light || passes >= TR_LIGHT_PASSES) break;
+        tr_pass_through(&ray, &hit);
+    }
     tr_fill_aov(s, &hit, aov);
     return tr_direct_illumination(s, &hit, v3_neg(ray.d), 0, smp, 1);
 }

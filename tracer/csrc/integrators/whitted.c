@@ -23,12 +23,28 @@
 #include "../material.h"
 #include "../shape.h"
 
+static vec3 shade(const tr_scene *s, tr_ray ray, const tr_hit *hitp, const tr_integrator_settings *set,
+                  tr_sampler *smp, tr_aov *aov, int depth, vec3 weight);
+
 static vec3 trace(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, tr_sampler *smp,
                   tr_aov *aov, int depth, vec3 weight) {
     tr_hit hit;
-    if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit)))
-        return tr_background_eval(s, ray.d);
+    vec3 through = v3(0, 0, 0); /* emission of the lights passed through on the way */
+    for (int passes = 0;; ++passes) {
+        if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit)))
+            return v3_add(through, tr_background_eval(s, ray.d));
+        if (!s->objects[hit.object].light) break;
+        through = v3_add(through, tr_area_radiance(s, &hit, ray.d)); /* a light: on through it */
+        if (passes >= TR_LIGHT_PASSES) return through;
+        tr_pass_through(&ray, &hit);
+    }
     if (depth == 0) tr_fill_aov(s, &hit, aov);
+    return v3_add(through, shade(s, ray, &hit, set, smp, aov, depth, weight));
+}
+
+static vec3 shade(const tr_scene *s, tr_ray ray, const tr_hit *hitp, const tr_integrator_settings *set,
+                  tr_sampler *smp, tr_aov *aov, int depth, vec3 weight) {
+    tr_hit hit = *hitp;
     const tr_material *m = &s->materials[s->objects[hit.object].material];
     if (tr_material_is_pbr(m)) {
         /* physically based: emission, direct light on the smooth lobes, delta lobes recurse */

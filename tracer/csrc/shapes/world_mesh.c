@@ -97,6 +97,8 @@ int64_t tr_world_mesh_bytes(const tr_world_mesh *w) {
 
 typedef struct {
     const tr_world_mesh *w;
+    const tr_object *objects;
+    int any_hit;
     const tr_ray *r;
     tr_watertight_ray wt; /* set up at the first leaf */
     int wt_ready;
@@ -115,6 +117,7 @@ static TR_ALWAYS_INLINE int world_leaf(void *ctx, int32_t first, int32_t count, 
         const float *t = w->tris + 9 * (int64_t)i;
         double th, b1, b2;
         if (tr_triangle_intersect_watertight(&q->wt, t, t + 3, t + 6, q->r->tmin, *tmax, &th, &b1, &b2)) {
+            if (q->any_hit && q->objects[w->object[i]].light) continue; /* lights cast no shadow */
             *tmax = th;
             q->hit->t = th;
             q->hit->object = w->object[i];
@@ -127,9 +130,12 @@ static TR_ALWAYS_INLINE int world_leaf(void *ctx, int32_t first, int32_t count, 
     return found;
 }
 
-int tr_world_mesh_intersect(const tr_world_mesh *w, tr_ray *ray, tr_hit *hit, int any_hit) {
+int tr_world_mesh_intersect(const tr_world_mesh *w, const tr_object *objects, tr_ray *ray, tr_hit *hit,
+                            int any_hit) {
     world_query q;
     q.w = w;
+    q.objects = objects;
+    q.any_hit = any_hit;
     q.r = ray;
     q.wt_ready = 0;
     q.hit = hit;
