@@ -24,7 +24,8 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                fitted axis; lens shift (a fraction of the fitted dimension in both).
   lights       point: intensity = power / (4 pi) W/sr (mitsuba-blender's convention); with a
                radius, a sphere emitter of radiance power / (4 pi^2 r^2); sun: irradiance = strength along the light's -Z;
-               spot: cutoff = spot_size / 2, beam width = cutoff (1 - blend); area (square,
+               spot: cutoff = spot_size / 2, Cycles' smoothstep edge of Spot Blend (beam width
+               cutoff (1 - blend) kept for Mitsuba-style use); area (square,
                rectangle): a one-sided emitting quad of radiance power / (pi area); area (disk,
                ellipse): a one-sided emitting disk (an ellipse: the disk scaled), the same radiance;
                hidden from camera rays as the light is (Ray Visibility > Camera, off by default),
@@ -628,10 +629,13 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
     if light.type == "SUN":
         return [T.DirectionalLight(direction=tuple(down), color=color, irradiance=light.energy)]
     if light.type == "SPOT":
+        if getattr(light, "shadow_soft_size", 0) > 0:
+            ctx.warn(f"light {obj.name!r}: spot radius is not converted (a point-like spot)")
         cutoff = math.degrees(light.spot_size) / 2
         return [T.SpotLight(position=pos, look_at=tuple(np.array(pos) + down), color=color,
                             intensity=light.energy / (4 * math.pi), cutoff_angle=min(cutoff, 90.0),
-                            beam_width=cutoff * (1 - light.spot_blend))]
+                            beam_width=cutoff * (1 - light.spot_blend), edge="cycles",
+                            blend=float(light.spot_blend))]
     if light.type == "AREA":
         sx = light.size
         sy = light.size_y if light.shape in ("RECTANGLE", "ELLIPSE") else light.size

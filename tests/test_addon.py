@@ -138,6 +138,8 @@ LIGHT_SETUPS = {
     "sphere": dict(type="POINT", location=(0.3, 0.2, 1.2), energy=60.0, radius=0.3, use_soft_falloff=False),
     "sun": dict(type="SUN", rotation=(math.radians(30), 0, math.radians(20)), energy=2.0),
     "spot": dict(type="SPOT", location=(-0.2, 0.1, 2.0), energy=150.0, spot_size=math.radians(70), spot_blend=0.0),
+    "spot-blend": dict(type="SPOT", location=(-0.2, 0.1, 2.0), energy=150.0, spot_size=math.radians(70),
+                       spot_blend=0.6),
     "square": dict(type="AREA", location=(2.6, 0.0, 1.2), rotation=(0, math.radians(-60), 0), energy=80.0,
                    shape="SQUARE", size=0.8),
     "disk": dict(type="AREA", location=(-2.6, 0.3, 1.2), rotation=(0, math.radians(60), 0), energy=80.0,
@@ -149,8 +151,9 @@ LIGHT_SETUPS = {
 def test_exported_lights_light_the_floor_as_cycles_does(kind):
     """Blender's own renderer is the judge of the exporter's unit conversions: a Diffuse BSDF floor
     (Lambert in both) seen from straight above, lit by one light of each kind (point and spot
-    with radius 0 and a hard edge, the sun with angle 0; area lights off to the side, out of
-    view; a point light with a radius, a sphere light), rendered by Cycles (CPU, direct light
+    with radius 0, the spot with a hard edge and a soft one, the sun with angle 0; area lights off to the side, out of
+    view; a point light with a radius, a sphere light; a spot with a soft edge, Cycles'
+    smoothstep), rendered by Cycles (CPU, direct light
     only, 512 samples) and by us from the exported scene (512 samples): the means agree to 2 %
     and every 6 x 6 block to 6 %."""
     from validation import cycles

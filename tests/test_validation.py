@@ -83,6 +83,10 @@ def test_converter_refuses_what_it_cannot_represent():
     lamp.emitter.transparent = True          # a Blender light: Mitsuba's emitters always block light
     with pytest.raises(NotConvertible, match="transparent"):
         to_mitsuba(s, spp=1)
+    lamp.emitter.transparent = False
+    s.lights = [T.SpotLight(edge="cycles", blend=0.3)]       # Blender's smoothstep edge
+    with pytest.raises(NotConvertible, match="edge"):
+        to_mitsuba(s, spp=1)
 
 
 def test_cycles_agrees_with_us_where_its_shading_is_the_same():

@@ -193,6 +193,8 @@ typedef struct {
     vec3 edge_u, edge_v;    /* rect */
     double radius;          /* sphere */
     double cos_cutoff, cutoff, beam_width; /* spot (radians) */
+    int32_t cycles_edge; /* spot: Cycles' smoothstep edge in cosine instead of Mitsuba's linear one in angle */
+    double blend;        /* spot, cycles_edge: Blender's Spot Blend */
     /* projector: edge_u / edge_v its left / up axes, direction its forward axis, the image
      * spanning x / z in [-tan_half, tan_half] and y / z in [-tan_half / aspect, ...] */
     int32_t texture;        /* projector: its image; spot: its texture (tan_half = tan cutoff); -1 none */

@@ -13,7 +13,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 48, 52, 14, 24, 18, 21
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 48, 52, 14, 26, 18, 21
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4, "disk": 5, "cylinder": 6}
 K_HEIGHTFIELD = 26
@@ -326,6 +326,7 @@ def pack_scene(scene: T.Scene) -> Packed:
             cutoff = math.radians(l.cutoff_angle)
             beam = math.radians(l.beam_width if l.beam_width is not None else 0.75 * l.cutoff_angle)
             row[19], row[20] = cutoff, min(beam, cutoff)
+            row[24], row[25] = (1.0 if l.edge == "cycles" else 0.0), l.blend
             if l.texture is not None:
                 fwd = row[9:12].copy()
                 left = _unit(np.cross(np.asarray(l.up, float), fwd))

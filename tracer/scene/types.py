@@ -804,7 +804,9 @@ class PointLight:
 @dataclass
 class SpotLight:
     """Spot light with Mitsuba's conventions: cutoff_angle is the cone's half angle; full
-    intensity inside beam_width, falling linearly in angle to zero at cutoff_angle."""
+    intensity inside beam_width, falling linearly in angle to zero at cutoff_angle.  With
+    edge = "cycles", Blender's instead: smoothstep((cos theta - cos cutoff) / ((1 - cos cutoff)
+    blend)), from zero at the cutoff to full intensity (beam_width unused)."""
     type: Literal["spot"] = param("spot", "light kind")
     position: Vec3 = param((0.0, 0.0, 5.0), "position", unit="m")
     look_at: Vec3 = param((0.0, 0.0, 0.0), "point on the cone's axis", unit="m")
@@ -817,6 +819,10 @@ class SpotLight:
     texture: Optional[Texture] = param(None, "modulates the beam: the value at u = 1/2 + x / (2 z tan cutoff), "
                                        "v likewise in y (v = 0 the image's top row; Mitsuba's spot texture)")
     up: Vec3 = param((0.0, 0.0, 1.0), "up direction of the texture (with a texture)")
+    edge: Literal["mitsuba", "cycles"] = param("mitsuba", "the cone's edge: Mitsuba's linear ramp in angle "
+                                               "over [beam_width, cutoff_angle], or Cycles' smoothstep in cosine")
+    blend: float = param(0.15, "edge = cycles: Blender's Spot Blend, the ramp's share of 1 - cos cutoff",
+                         ge=0.0, le=1.0)
 
 
 @dataclass

@@ -291,6 +291,8 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
             d[f"light{i}"] = {"type": "point", "position": list(map(float, l.position)),
                               "intensity": rgb(np.asarray(l.color) * l.intensity)}
         elif isinstance(l, T.SpotLight) and l.falloff == "inverse_square":
+            if l.edge != "mitsuba":
+                raise NotConvertible(f"{p}.edge: Mitsuba's spot has its own (linear) edge, not Cycles' smoothstep")
             s = {"type": "spot", "intensity": rgb(np.asarray(l.color) * l.intensity),
                  "cutoff_angle": float(l.cutoff_angle),
                  "beam_width": float(l.beam_width if l.beam_width is not None else 0.75 * l.cutoff_angle),

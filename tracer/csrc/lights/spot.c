@@ -3,7 +3,8 @@
  * cutoff_angle is the half angle of the cone; inside beam_width the intensity
  * is full, between beam_width and cutoff it falls off linearly in the angle:
  *   falloff(theta) = (cutoff - theta) / (cutoff - beam_width),
- * and it is zero beyond the cutoff.
+ * and it is zero beyond the cutoff.  Blender's (Cycles') edge instead, when asked:
+ *   falloff = smoothstep((cos theta - cos cutoff) / ((1 - cos cutoff) blend)).
  *
  * A texture, if any, modulates it by its value at u = 1/2 + x / (2 z tan(cutoff)),
  * v = 1/2 + y / (2 z tan(cutoff)) (v = 0 the image's top row) for the local coordinates (x, y, z)
@@ -17,9 +18,17 @@ int tr_spot_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_light_
     if (!tr_light_toward(l, p, l->position, out)) return 0;
     double cos_theta = -v3_dot(out->wi, l->direction);
     if (cos_theta <= l->cos_cutoff) return 0;
-    double theta = acos(tr_clamp(cos_theta, -1.0, 1.0));
     double f = 1.0;
-    if (theta > l->beam_width) f = (l->cutoff - theta) / (l->cutoff - l->beam_width);
+    if (l->cycles_edge) {
+        /* Cycles: smoothstep of (cos theta - cos cutoff) / ((1 - cos cutoff) blend) */
+        double ramp = (1.0 - l->cos_cutoff) * l->blend;
+        double x = ramp > 0.0 ? (cos_theta - l->cos_cutoff) / ramp : 1.0;
+        x = tr_clamp(x, 0.0, 1.0);
+        f = x * x * (3.0 - 2.0 * x);
+    } else {
+        double theta = acos(tr_clamp(cos_theta, -1.0, 1.0));
+        if (theta > l->beam_width) f = (l->cutoff - theta) / (l->cutoff - l->beam_width);
+    }
     if (!(f > 0.0)) return 0;
     out->E = v3_scale(out->E, f);
     if (l->texture >= 0) {
