@@ -23,7 +23,8 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                (2 f-stop), focus distance or focus object; orthographic: ortho_scale / 2 along the
                fitted axis; lens shift (a fraction of the fitted dimension in both).
   lights       point: intensity = power / (4 pi) W/sr (mitsuba-blender's convention); with a
-               radius, a sphere emitter of radiance power / (4 pi^2 r^2); sun: irradiance = strength along the light's -Z;
+               radius, a sphere emitter of radiance power / (4 pi^2 r^2); sun: irradiance = strength along the light's -Z, its Angle as the disk's diameter
+               (soft shadows);
                spot: cutoff = spot_size / 2, Cycles' smoothstep edge of Spot Blend (beam width
                cutoff (1 - blend) kept for Mitsuba-style use); area (square,
                rectangle): a one-sided emitting quad of radiance power / (pi area); area (disk,
@@ -627,7 +628,8 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
             return []
         return [T.PointLight(position=pos, color=color, intensity=light.energy / (4 * math.pi))]
     if light.type == "SUN":
-        return [T.DirectionalLight(direction=tuple(down), color=color, irradiance=light.energy)]
+        return [T.DirectionalLight(direction=tuple(down), color=color, irradiance=light.energy,
+                                   angle=min(math.degrees(float(getattr(light, "angle", 0.0))), 90.0))]
     if light.type == "SPOT":
         if getattr(light, "shadow_soft_size", 0) > 0:
             ctx.warn(f"light {obj.name!r}: spot radius is not converted (a point-like spot)")

@@ -137,6 +137,8 @@ LIGHT_SETUPS = {
     "point": dict(type="POINT", location=(0.3, 0.2, 1.5), energy=60.0),
     "sphere": dict(type="POINT", location=(0.3, 0.2, 1.2), energy=60.0, radius=0.3, use_soft_falloff=False),
     "sun": dict(type="SUN", rotation=(math.radians(30), 0, math.radians(20)), energy=2.0),
+    "sun-angle": dict(type="SUN", rotation=(math.radians(30), 0, math.radians(20)), energy=2.0,
+                      angle=math.radians(20)),
     "spot": dict(type="SPOT", location=(-0.2, 0.1, 2.0), energy=150.0, spot_size=math.radians(70), spot_blend=0.0),
     "spot-blend": dict(type="SPOT", location=(-0.2, 0.1, 2.0), energy=150.0, spot_size=math.radians(70),
                        spot_blend=0.6),
@@ -178,7 +180,7 @@ def test_exported_lights_light_the_floor_as_cycles_does(kind):
         setattr(light, k, v)
     if light.type in ("POINT", "SPOT"):
         light.shadow_soft_size = radius
-    if light.type == "SUN":
+    if light.type == "SUN" and "angle" not in LIGHT_SETUPS[kind]:
         light.angle = 0.0
     bpy.ops.object.camera_add(location=(0, 0, 8))
     cam = bpy.context.object

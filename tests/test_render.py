@@ -1,6 +1,7 @@
 """Sampling: determinism across threads and tiles, exact merging of sample ranges, AOVs, cancel."""
 from __future__ import annotations
 
+import math
 import threading
 import time
 
@@ -178,3 +179,26 @@ def test_transparent_lights_emit_and_let_everything_through():
                                                         material=T.DiffuseMaterial())]))
     o, d = np.array([[0.0, 0, 3]]), np.array([[0.0, 0, -1]])
     assert not tracer.occluded(sc, o, d)[0] and tracer.intersect(sc, o, d)["t"][0] == pytest.approx(2.0)
+
+
+def test_a_sun_with_an_angle_casts_soft_shadows_with_the_same_irradiance():
+    """DirectionalLight(angle) is a distant disk: a surface facing it gets the same irradiance
+    as from the delta light, and a plank's shadow gets a penumbra: straight under the plank's
+    edge half the disk is hidden (half the light), where the delta light gives all or nothing."""
+    floor = G.quads([[(-4, -4, 0), (4, -4, 0), (4, 4, 0), (-4, 4, 0)]])
+    plank = G.quads([[(-4, -4, 1), (0, -4, 1), (0, 4, 1), (-4, 4, 1)]])       # x < 0, one metre up
+    def render(angle):
+        s = T.Scene(camera=T.OrthographicCamera(position=(0, 0, 0.5), look_at=(0, 0, 0), up=(0, 1, 0), size=0.4),
+                    objects=[T.Object(shape=T.Mesh(data=floor, smooth=False), material=T.DiffuseMaterial(reflectance=(0.5,) * 3)),
+                             T.Object(shape=T.Mesh(data=plank, smooth=False), material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                                      camera_visible=False)],
+                    lights=[T.DirectionalLight(direction=(0, 0, -1), irradiance=2.0, angle=angle)],
+                    render=T.RenderSettings(width=8, height=1, spp=4096, integrator="path", max_depth=2, seed=3))
+        return tracer.render(s).image[0, :, 0]
+    full = 0.5 / math.pi * 2.0
+    hard, soft = render(0.0), render(20.0)
+    np.testing.assert_allclose(hard[4:], full, rtol=1e-6)            # x > 0: lit
+    assert hard[:4].max() == 0.0                                      # x < 0: in the shadow
+    np.testing.assert_allclose(soft[3:5].mean(), 0.5 * full, rtol=0.05)   # at the edge: half the disk
+    assert soft[0] < soft[3] < soft[4] < soft[7]                      # a ramp across the edge
+    np.testing.assert_allclose(soft[7], full, rtol=0.02)

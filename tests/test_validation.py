@@ -87,6 +87,9 @@ def test_converter_refuses_what_it_cannot_represent():
     s.lights = [T.SpotLight(edge="cycles", blend=0.3)]       # Blender's smoothstep edge
     with pytest.raises(NotConvertible, match="edge"):
         to_mitsuba(s, spp=1)
+    s.lights = [T.DirectionalLight(angle=2.0)]                # Blender's sun disk
+    with pytest.raises(NotConvertible, match="angle"):
+        to_mitsuba(s, spp=1)
 
 
 def test_cycles_agrees_with_us_where_its_shading_is_the_same():

@@ -26,7 +26,7 @@ int tr_light_sample_at(const tr_scene *s, const tr_light *l, vec3 p, double u1, 
 
 int tr_point_light_sample(const tr_light *l, vec3 p, tr_light_sample *out);
 int tr_spot_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_light_sample *out);
-int tr_directional_light_sample(const tr_light *l, vec3 p, tr_light_sample *out);
+int tr_directional_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
 int tr_rect_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
 int tr_sphere_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
 int tr_projector_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_light_sample *out);

@@ -38,7 +38,7 @@
 #define K_TEXTURE 14
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
  *         edge_u[3] | edge_v[3] | radius cutoff beam_width (radians) */
-#define K_LIGHT 26
+#define K_LIGHT 27
 /* background: type | color[3] | exponent image strength layout | frame[9] (row-major) | unused */
 #define K_BACKGROUND 18
 /* sdf settings: method epsilon_abs epsilon_rel step interpolate max_distance max_steps omega
@@ -664,6 +664,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         l->aspect = r[23];
         l->cycles_edge = r[24] != 0.0;
         l->blend = r[25];
+        l->half_angle = r[26];
         if (!err && l->texture >= 0) err = check_index(r[21] - 1, s->n_textures, "projector texture", i);
         if (!err && l->type == TR_LIGHT_PROJECTOR && !(l->tan_half > 0.0 && l->aspect > 0.0)) {
             PyErr_Format(PyExc_ValueError, "lights[%d]: projector needs a positive fov and aspect", (int)i);

@@ -195,6 +195,7 @@ typedef struct {
     double cos_cutoff, cutoff, beam_width; /* spot (radians) */
     int32_t cycles_edge; /* spot: Cycles' smoothstep edge in cosine instead of Mitsuba's linear one in angle */
     double blend;        /* spot, cycles_edge: Blender's Spot Blend */
+    double half_angle;   /* directional: angular radius of the disk it comes from (0: a delta light) */
     /* projector: edge_u / edge_v its left / up axes, direction its forward axis, the image
      * spanning x / z in [-tan_half, tan_half] and y / z in [-tan_half / aspect, ...] */
     int32_t texture;        /* projector: its image; spot: its texture (tan_half = tan cutoff); -1 none */

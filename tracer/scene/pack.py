@@ -13,7 +13,7 @@ import numpy as np
 
 from . import types as T
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 48, 52, 14, 26, 18, 21
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 48, 52, 14, 27, 18, 21
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4, "disk": 5, "cylinder": 6}
 K_HEIGHTFIELD = 26
@@ -316,6 +316,7 @@ def pack_scene(scene: T.Scene) -> Packed:
         if isinstance(l, T.DirectionalLight):
             row[3:6] = np.asarray(l.color) * l.irradiance
             row[9:12] = _unit(l.direction)
+            row[26] = math.radians(l.angle) / 2.0          # the disk's angular radius
             continue
         row[3:6] = np.asarray(l.color) * l.intensity
         if isinstance(l, T.PointLight):

@@ -832,6 +832,8 @@ class DirectionalLight:
     direction: Vec3 = param((0.0, 0.0, -1.0), "direction of travel (normalised on load)", nonzero=True)
     color: Color = param((1.0, 1.0, 1.0), "colour", kind="color")
     irradiance: float = param(1.0, "irradiance on a surface facing the light (W/m^2)", ge=0.0, le=1e30)
+    angle: float = param(0.0, "angular diameter of the disk the light comes from (Blender's sun Angle): soft "
+                         "shadows, the same irradiance; 0: a delta light", unit="deg", ge=0.0, le=90.0)
 
 
 @dataclass

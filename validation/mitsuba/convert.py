@@ -315,6 +315,8 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
             d[f"light{i}"] = {"type": "projector", "irradiance": irr, "scale": float(l.intensity), "fov": float(l.fov),
                               "to_world": _look_at(l.position, l.look_at, l.up)}
         elif isinstance(l, T.DirectionalLight):
+            if l.angle > 0:
+                raise NotConvertible(f"{p}.angle: Mitsuba's directional light is a delta light (no disk)")
             d[f"light{i}"] = {"type": "directional", "direction": list(map(float, l.direction)),
                               "irradiance": rgb(np.asarray(l.color) * l.irradiance)}
         else:

@@ -1,11 +1,29 @@
 /* directional.c: a distant light; `direction` is the direction the light
- * travels (Mitsuba's convention), so the shading point sees it at -direction. */
+ * travels (Mitsuba's convention), so the shading point sees it at -direction.
+ *
+ * With an angular radius a > 0 (Blender's sun Angle / 2) it is a distant disk of
+ * uniform radiance L = E / (pi sin^2 a), so that a surface facing it receives
+ * irradiance E as before: a direction is drawn uniformly in the cone (pdf
+ * 1 / (2 pi (1 - cos a))), and the sample carries L / pdf = E 2 (1 - cos a) / sin^2 a
+ * (which tends to E as a -> 0).  Soft shadows follow from the shadow rays.  The disk
+ * is reached by light sampling only (a mirror does not reflect it).
+ */
+#include "../bsdf.h"
 #include "../light.h"
 
-int tr_directional_light_sample(const tr_light *l, vec3 p, tr_light_sample *out) {
+int tr_directional_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out) {
     (void)p;
-    out->wi = v3_neg(l->direction);
     out->dist = TR_INF;
-    out->E = l->intensity;
+    if (!(l->half_angle > 0.0)) {
+        out->wi = v3_neg(l->direction);
+        out->E = l->intensity;
+        return 1;
+    }
+    double ca = cos(l->half_angle), sa = sin(l->half_angle);
+    double ct = 1.0 - u1 * (1.0 - ca), st = sqrt(fmax(0.0, 1.0 - ct * ct)), phi = 2.0 * TR_PI * u2;
+    vec3 axis = v3_neg(l->direction), s, t;
+    tr_frame(axis, &s, &t);
+    out->wi = v3_normalize(v3_add(v3_scale(axis, ct), v3_add(v3_scale(s, st * cos(phi)), v3_scale(t, st * sin(phi)))));
+    out->E = v3_scale(l->intensity, 2.0 * (1.0 - ca) / (sa * sa));
     return 1;
 }

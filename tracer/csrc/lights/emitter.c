@@ -102,7 +102,7 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
     if (k < s->n_delta_lights) {
         const tr_light *l = &s->lights[s->delta_lights[k]];
         tr_light_sample ls;
-        if (!tr_light_sample_at(s, l, p, 0.5, 0.5, &ls)) return 0;
+        if (!tr_light_sample_at(s, l, p, u1, u2, &ls)) return 0; /* u: a sun's disk (the others ignore it) */
         out->wi = ls.wi;
         out->dist = ls.dist;
         out->L = v3_scale(ls.E, 1.0 / sel);

@@ -20,7 +20,7 @@ int tr_light_sample_at(const tr_scene *s, const tr_light *l, vec3 p, double u1, 
     switch (l->type) {
         case TR_LIGHT_POINT: return tr_point_light_sample(l, p, out);
         case TR_LIGHT_SPOT: return tr_spot_light_sample(s, l, p, out);
-        case TR_LIGHT_DIRECTIONAL: return tr_directional_light_sample(l, p, out);
+        case TR_LIGHT_DIRECTIONAL: return tr_directional_light_sample(l, p, u1, u2, out);
         case TR_LIGHT_RECT: return tr_rect_light_sample(l, p, u1, u2, out);
         case TR_LIGHT_SPHERE: return tr_sphere_light_sample(l, p, u1, u2, out);
         case TR_LIGHT_PROJECTOR: return tr_projector_light_sample(s, l, p, out);
