@@ -26,7 +26,8 @@
 #include "texture.h"
 
 /* objects: type material mesh flags | center[3] radius | normal[3] d |
- *          tangent[3] | bitangent[3] | to_world[12] | to_object[12] | radiance[3] | emission texture + 1 */
+ *          tangent[3] | bitangent[3] | to_world[12] | to_object[12] | radiance[3] | emission texture + 1 |
+ *          camera hidden | transparent emitter */
 #define K_OBJECT 48
 /* materials: type color_texture ambient diffuse | specular[3] shininess |
  *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] |
@@ -37,7 +38,8 @@
 /* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image | wrap | filter */
 #define K_TEXTURE 14
 /* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
- *         edge_u[3] | edge_v[3] | radius cutoff beam_width (radians) */
+ *         edge_u[3] | edge_v[3] | radius cutoff beam_width (radians) | texture + 1 tan_half aspect |
+ *         cycles_edge blend | half_angle (radians) */
 #define K_LIGHT 27
 /* background: type | color[3] | exponent image strength layout | frame[9] (row-major) | unused */
 #define K_BACKGROUND 18

@@ -31,14 +31,12 @@ void tr_mesh_surface(const tr_mesh *mesh, const tr_object *obj, const tr_ray *ra
 void tr_mesh_bounds(const tr_mesh *mesh, const tr_object *obj, float bounds[6]);
 
 /* A flattened mesh object's vertex v in the world: to_world in double, rounded
- * to float.  The world mesh's build and tr_mesh_surface both call this, so
- * both see the same bits. */
-static inline void tr_world_vertex(const tr_mesh *m, const tr_object *obj, uint32_t v, float out[3]) {
+ * to float (returned promoted, exactly).  The world mesh's build, tr_mesh_surface
+ * and emitter sampling all call this, so all see the same bits. */
+static inline vec3 tr_world_vertex(const tr_mesh *m, const tr_object *obj, uint32_t v) {
     const float *p = m->positions + 3 * (int64_t)v;
     vec3 w = xf_point(&obj->to_world, v3(p[0], p[1], p[2]));
-    out[0] = (float)w.x;
-    out[1] = (float)w.y;
-    out[2] = (float)w.z;
+    return v3((float)w.x, (float)w.y, (float)w.z);
 }
 
 /* The world mesh (world_mesh.c; scene.h says what it holds). */

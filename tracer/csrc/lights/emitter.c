@@ -29,19 +29,15 @@ double tr_environment_pdf(const tr_scene *s, vec3 d) {
     return 1.0 / (4.0 * TR_PI * n);
 }
 
-/* a uniform point on an emitter's surface, with its outward normal and texture coordinates */
 /* A mesh emitter's vertex in the world: for a flattened object the world mesh's
  * rounded vertex, so sampled points and areas are on the triangles rays hit. */
 static vec3 emitter_vertex(const tr_mesh *m, const tr_object *o, uint32_t v) {
-    if (o->flat) {
-        float w[3];
-        tr_world_vertex(m, o, v, w);
-        return v3(w[0], w[1], w[2]);
-    }
+    if (o->flat) return tr_world_vertex(m, o, v);
     const float *p = m->positions + 3 * (int64_t)v;
     return xf_point(&o->to_world, v3(p[0], p[1], p[2]));
 }
 
+/* a uniform point on an emitter's surface, with its outward normal and texture coordinates */
 static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
                        vec3 *p, vec3 *n, double *tu, double *tv) {
     const tr_object *o = &s->objects[e->object];

@@ -119,18 +119,9 @@ void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, 
     /* the triangle as it was intersected: in object space, or (a flattened
      * object) the world mesh's rounded world-space vertices */
     const int flat = obj->flat;
-    vec3 p0, p1, p2;
-    if (flat) {
-        float w[3][3];
-        for (int c = 0; c < 3; ++c) tr_world_vertex(m, obj, tri[c], w[c]);
-        p0 = v3(w[0][0], w[0][1], w[0][2]);
-        p1 = v3(w[1][0], w[1][1], w[1][2]);
-        p2 = v3(w[2][0], w[2][1], w[2][2]);
-    } else {
-        p0 = vertex(m, tri[0]);
-        p1 = vertex(m, tri[1]);
-        p2 = vertex(m, tri[2]);
-    }
+    vec3 p0 = flat ? tr_world_vertex(m, obj, tri[0]) : vertex(m, tri[0]);
+    vec3 p1 = flat ? tr_world_vertex(m, obj, tri[1]) : vertex(m, tri[1]);
+    vec3 p2 = flat ? tr_world_vertex(m, obj, tri[2]) : vertex(m, tri[2]);
     /* the hit point from the barycentrics: its error is relative to the
      * triangle's coordinates, not to the ray's length */
     vec3 po = v3_add(v3_add(v3_scale(p0, b0), v3_scale(p1, b1)), v3_scale(p2, b2));

@@ -44,7 +44,12 @@ tr_status tr_world_mesh_build(tr_scene *s) {
         const tr_mesh *m = &s->meshes[o->mesh];
         for (int64_t f = 0; f < m->n_faces; ++f, ++k) {
             float *t = tris + 9 * k, *b = boxes + 6 * k;
-            for (int c = 0; c < 3; ++c) tr_world_vertex(m, o, m->faces[3 * f + c], t + 3 * c);
+            for (int c = 0; c < 3; ++c) {
+                vec3 v = tr_world_vertex(m, o, m->faces[3 * f + c]); /* floats: exact both ways */
+                t[3 * c] = (float)v.x;
+                t[3 * c + 1] = (float)v.y;
+                t[3 * c + 2] = (float)v.z;
+            }
             for (int a = 0; a < 3; ++a) {
                 float lo = t[a], hi = t[a];
                 for (int c = 1; c < 3; ++c) {
