@@ -54,16 +54,24 @@ class TracerMaterialSettings(bpy.types.PropertyGroup):
                                  ("exact", "Exact", "kt weighted by the dielectric Fresnel term")])
 
 
-class TRACER_PT_material_classic(bpy.types.Panel):
-    bl_label = "Tracer: Classic (Phong)"
+class _TracerPanel:
+    """A Properties-editor panel shown only when Tracer is the render engine."""
     bl_space_type = "PROPERTIES"
     bl_region_type = "WINDOW"
-    bl_context = "material"
     COMPAT_ENGINES = {engine.TracerRenderEngine.bl_idname}
 
     @classmethod
     def poll(cls, context):
-        return context.engine in cls.COMPAT_ENGINES and getattr(context, "material", None) is not None
+        return context.engine in cls.COMPAT_ENGINES
+
+
+class TRACER_PT_material_classic(_TracerPanel, bpy.types.Panel):
+    bl_label = "Tracer: Classic (Phong)"
+    bl_context = "material"
+
+    @classmethod
+    def poll(cls, context):
+        return super().poll(context) and getattr(context, "material", None) is not None
 
     def draw_header(self, context):
         self.layout.prop(context.material.tracer, "use_classic", text="")
@@ -77,16 +85,9 @@ class TRACER_PT_material_classic(bpy.types.Panel):
             col.prop(m, prop)
 
 
-class TRACER_PT_render(bpy.types.Panel):
+class TRACER_PT_render(_TracerPanel, bpy.types.Panel):
     bl_label = "Tracer"
-    bl_space_type = "PROPERTIES"
-    bl_region_type = "WINDOW"
     bl_context = "render"
-    COMPAT_ENGINES = {engine.TracerRenderEngine.bl_idname}
-
-    @classmethod
-    def poll(cls, context):
-        return context.engine in cls.COMPAT_ENGINES
 
     def draw(self, context):
         s = context.scene.tracer

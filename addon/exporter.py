@@ -472,15 +472,21 @@ def export_sdf_empty(ctx: ExportContext, obj):
     else:
         ctx.warn(f"empty {obj.name!r}: tracer_sdf {kind!r} is not one of {', '.join(SDF_EMPTY_KINDS)}; skipped")
         return None
-    mat_name = prop(obj, "tracer_material")
+    return T.Object(name=obj.name, shape=T.Sdf(root=prim), material=_tagged_material(ctx, obj, "implicit surfaces"))
+
+
+def _tagged_material(ctx: ExportContext, obj, what: str):
+    """The material an Empty names by its property tracer_material (a grey diffuse if none), for
+    a shape (`what`) that cannot emit."""
     import bpy
+    mat_name = prop(obj, "tracer_material")
     mat = bpy.data.materials.get(str(mat_name)) if mat_name else None
     if mat_name and mat is None:
         ctx.warn(f"empty {obj.name!r}: tracer_material {mat_name!r} does not exist; a grey diffuse is used")
     material, emission = export_material(ctx, mat)
     if emission:
-        ctx.warn(f"empty {obj.name!r}: implicit surfaces cannot emit; its emission is dropped")
-    return T.Object(name=obj.name, shape=T.Sdf(root=prim), material=material)
+        ctx.warn(f"empty {obj.name!r}: {what} cannot emit; its emission is dropped")
+    return material
 
 
 def _grid_heights(co: np.ndarray):
@@ -606,6 +612,13 @@ def export_camera(ctx: ExportContext, cam_obj, width: int, height: int):
     return T.PerspectiveCamera(fov=min(fov, 179.0), fov_axis=fit, **common, **kw)
 
 
+def _light_object(obj, shape, radiance, transform=T.IDENTITY) -> T.Object:
+    """A Blender light as an emitting shape: black, transparent and hidden from the camera as
+    Cycles treats the light (its Ray Visibility > Camera)."""
+    return T.Object(name=obj.name, shape=shape, transform=tuple(transform), material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                    emitter=T.AreaEmitter(radiance=radiance, transparent=True), camera_visible=bool(obj.visible_camera))
+
+
 def export_light(ctx: ExportContext, obj, objects: list) -> list:
     light = obj.data
     M = _matrix(obj.matrix_world)
@@ -621,10 +634,7 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
                 ctx.warn(f"light {obj.name!r}: Soft Falloff (Cycles' non-physical blend near a sphere light) is not "
                          "converted; exported as a physical sphere light (about 3 % brighter at 4 radii)")
             radiance = tuple(c * light.energy / (4 * math.pi ** 2 * r * r) for c in color)
-            objects.append(T.Object(name=obj.name, shape=T.Sphere(center=pos, radius=r),
-                                    material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
-                                    emitter=T.AreaEmitter(radiance=radiance, transparent=True),
-                                    camera_visible=bool(obj.visible_camera)))
+            objects.append(_light_object(obj, T.Sphere(center=pos, radius=r), radiance))
             return []
         return [T.PointLight(position=pos, color=color, intensity=light.energy / (4 * math.pi))]
     if light.type == "SUN":
@@ -647,20 +657,14 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
             W = M @ np.diag([sx / 2, -sy / 2, -1.0, 1.0])
             area = math.pi * float(np.linalg.norm(np.cross(W[:3, 0], W[:3, 1])))
             radiance = tuple(c * light.energy / (math.pi * max(area, 1e-12)) for c in color)
-            objects.append(T.Object(name=obj.name, shape=T.Disk(radius=1.0), transform=tuple(W.ravel()),
-                                    material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
-                                    emitter=T.AreaEmitter(radiance=radiance, transparent=True),
-                                    camera_visible=bool(obj.visible_camera)))
+            objects.append(_light_object(obj, T.Disk(radius=1.0), radiance, W.ravel()))
             return []
         corners = [(-sx / 2, -sy / 2, 0), (-sx / 2, sy / 2, 0), (sx / 2, sy / 2, 0), (sx / 2, -sy / 2, 0)]
         world = [tuple((M @ np.array([*c, 1.0]))[:3]) for c in corners]
         area = sx * sy * abs(np.linalg.det(M[:3, :3])) ** (2 / 3)
         radiance = tuple(c * light.energy / (math.pi * max(area, 1e-12)) for c in color)
         quad = T.TriangleMesh(positions=np.array(world, np.float32), faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32))
-        objects.append(T.Object(name=obj.name, shape=T.Mesh(data=quad, smooth=False),
-                                material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
-                                emitter=T.AreaEmitter(radiance=radiance, transparent=True),
-                                camera_visible=bool(obj.visible_camera)))
+        objects.append(_light_object(obj, T.Mesh(data=quad, smooth=False), radiance))
         return []
     ctx.warn(f"light {obj.name!r}: {light.type} lights are not converted")
     return []
@@ -757,10 +761,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
             else:
                 shape = export_heightfield_empty(ctx, obj)
                 if shape is not None:
-                    mat_name = prop(obj, "tracer_material")
-                    import bpy
-                    material, _ = export_material(ctx, bpy.data.materials.get(str(mat_name)) if mat_name else None)
-                    objects.append(T.Object(name=obj.name, shape=shape, material=material,
+                    objects.append(T.Object(name=obj.name, shape=shape, material=_tagged_material(ctx, obj, "height fields"),
                                             transform=tuple(_matrix(inst.matrix_world).ravel())))
                 continue
         if obj.type == "MESH" and prop(obj, "tracer_shape"):
