@@ -163,6 +163,11 @@ def frame_path(pattern: str, frame: int) -> str:
     return os.path.join(head, tail[:m.start()] + f"{frame:0{len(m.group())}d}" + tail[m.end():])
 
 
+def _adaptive(args: argparse.Namespace) -> bool:
+    """Whether the render is adaptive (any of its options given)."""
+    return any(v is not None for v in (args.adaptive, args.time_limit, args.target_error, args.budget))
+
+
 def _render_kwargs(args: argparse.Namespace) -> tuple[dict, list[str]]:
     import tracer
     kw = {}
@@ -184,9 +189,7 @@ def _render_kwargs(args: argparse.Namespace) -> tuple[dict, list[str]]:
         raise ValueError("--tiles and --passes must be >= 1")
     if (args.tiles > 1) and not args.cluster:
         raise ValueError("--tiles splits a render into cluster tasks; it needs --cluster")
-    adaptive = (args.adaptive is not None or args.time_limit is not None or args.target_error is not None
-                or args.budget is not None)
-    if adaptive and (args.cluster or args.frames):
+    if _adaptive(args) and (args.cluster or args.frames):
         raise ValueError("--adaptive, --budget, --time-limit and --target-error render on this machine, one frame")
     return kw, aovs
 
@@ -237,8 +240,7 @@ def cmd_render(args: argparse.Namespace) -> int:
             kw.pop("threads", None)
             result = cluster.render(scene, args.cluster, passes=args.passes, tiles=args.tiles, aovs=aovs,
                                     progress=lambda f, merged: progress(f), **kw)
-        elif (args.adaptive is not None or args.time_limit is not None or args.target_error is not None
-              or args.budget is not None):
+        elif _adaptive(args):
             from tracer.adaptive import render_adaptive
             kw["max_spp"] = kw.pop("spp", None)
             with _sigint_sets(stop):

@@ -13,47 +13,22 @@
     compare SCENE [--spp N] [--size WxH]   our path tracer against Mitsuba 3 (z-test)
     card [--out DIR]                       the business card against the seed's program
 """
+import importlib
 import sys
+
+
+# command words -> the module whose main() takes the remaining arguments (imported on use)
+COMMANDS = {("bench", "render"): "bench_render", ("bench", "rays"): "bench_rays", ("bench", "cluster"): "bench_cluster",
+            ("bench", "adaptive"): "bench_adaptive", ("bench", "threads"): "bench_threads",
+            ("bench", "skips"): "bench_skips", ("bench", "marching"): "bench_marching", ("stress",): "stress",
+            ("mitsuba-suite",): "mitsuba_suite", ("run",): "run", ("compare",): "compare", ("card",): "card"}
 
 
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:2] == ["bench", "render"]:
-        from .bench_render import main as run
-        return run(argv[2:])
-    if argv[:2] == ["bench", "rays"]:
-        from .bench_rays import main as run
-        return run(argv[2:])
-    if argv[:2] == ["bench", "cluster"]:
-        from .bench_cluster import main as run
-        return run(argv[2:])
-    if argv[:2] == ["bench", "adaptive"]:
-        from .bench_adaptive import main as run
-        return run(argv[2:])
-    if argv[:2] == ["bench", "threads"]:
-        from .bench_threads import main as run
-        return run(argv[2:])
-    if argv[:2] == ["bench", "skips"]:
-        from .bench_skips import main as run
-        return run(argv[2:])
-    if argv[:2] == ["bench", "marching"]:
-        from .bench_marching import main as run
-        return run(argv[2:])
-    if argv[:1] == ["stress"]:
-        from .stress import main as run
-        return run(argv[1:])
-    if argv[:1] == ["mitsuba-suite"]:
-        from .mitsuba_suite import main as run
-        return run(argv[1:])
-    if argv[:1] == ["run"]:
-        from .run import main as run
-        return run(argv[1:])
-    if argv[:1] == ["compare"]:
-        from .compare import main as run
-        return run(argv[1:])
-    if argv[:1] == ["card"]:
-        from .card import main as run
-        return run(argv[1:])
+    for words, module in COMMANDS.items():
+        if tuple(argv[:len(words)]) == words:
+            return importlib.import_module(f".{module}", __package__).main(argv[len(words):])
     print(__doc__.strip())
     return 0 if argv in ([], ["-h"], ["--help"]) else 2
 

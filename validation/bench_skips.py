@@ -20,31 +20,19 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import time
 
 import numpy as np
 
 import tracer
 
 from .run import scenes as validation_scenes
-
-
-def timed(fn) -> tuple[float, object]:
-    t0 = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - t0, out
+from .timing import fastest_alternating
 
 
 def pair(scene, w, h, spp, integ, on: dict, off: dict, reps: int) -> dict:
     c_on, c_off = tracer.compile_scene(scene, **on), tracer.compile_scene(scene, **off)
     render = lambda c: tracer.render(c, width=w, height=h, spp=spp, integrator=integ, threads=2).image
-    t_on = t_off = float("inf")
-    img_on = img_off = None
-    for _ in range(reps):                         # alternate, so drifts in the machine's load hit both
-        t, img_on = timed(lambda: render(c_on))
-        t_on = min(t_on, t)
-        t, img_off = timed(lambda: render(c_off))
-        t_off = min(t_off, t)
+    (t_on, t_off), (img_on, img_off) = fastest_alternating([lambda: render(c_on), lambda: render(c_off)], reps)
     return {"on_s": t_on, "off_s": t_off, "speedup": t_off / t_on,
             "identical_pixels": float(np.mean(np.all(img_on == img_off, axis=2))),
             "mean_ratio": float(img_on.mean() / max(img_off.mean(), 1e-30)),

@@ -13,11 +13,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import time
-
-import numpy as np
 
 import tracer
+
+from .timing import fastest_alternating
 
 
 def main(argv=None) -> int:
@@ -32,14 +31,9 @@ def main(argv=None) -> int:
     for scene, w, h, _, integ in scenes(quick=args.quick):
         compiled = tracer.compile_scene(scene)
         tracer.render(compiled, width=w, height=h, spp=1, integrator=integ)         # warm
-        times = {1: [], 2: []}
-        for _ in range(reps):
-            for t in (1, 2):                  # alternating, so drift in the machine's load hits both
-                t0 = time.perf_counter()
-                tracer.render(compiled, width=w, height=h, spp=spp, integrator=integ, threads=t, tile_size=16)
-                times[t].append(time.perf_counter() - t0)
-        # the fastest of the repetitions: the machine is shared, and contention only ever adds time
-        one, two = float(np.min(times[1])), float(np.min(times[2]))
+        (one, two), _ = fastest_alternating(
+            [lambda t=t: tracer.render(compiled, width=w, height=h, spp=spp, integrator=integ, threads=t, tile_size=16)
+             for t in (1, 2)], reps)
         rows.append({"scene": scene.name, "size": [w, h], "spp": spp, "integrator": integ,
                      "one_thread_s": one, "two_threads_s": two, "speedup": one / two})
         print(f"{scene.name:18s} {w}x{h} {spp} spp: 1 thread {one:.3f} s, 2 threads {two:.3f} s, x{one / two:.2f}",

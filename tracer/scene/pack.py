@@ -442,15 +442,7 @@ def pack_camera(cam: T.Camera, width: int, height: int) -> np.ndarray:
     row[18] = cam.near_clip
     # the shift is a fraction of the view's full extent along fov_axis (as Blender's is of the
     # fitted sensor dimension)
-    ext = 2.0 * (row[13] if _axis(cam.fov_axis, width, height) == "x" else row[14])
+    ext = 2.0 * (row[13] if T.fitted_axis(cam.fov_axis, width, height) == "x" else row[14])
     row[19], row[20] = cam.shift[0] * ext, cam.shift[1] * ext
     return row
 
-
-def _axis(fov_axis: str, width: int, height: int) -> str:
-    """The image axis (x or y) that fov_axis names for this image."""
-    if fov_axis == "larger":
-        return "x" if width >= height else "y"
-    if fov_axis == "smaller":
-        return "x" if width <= height else "y"
-    return fov_axis

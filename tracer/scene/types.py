@@ -981,15 +981,19 @@ def camera_basis(position: Vec3, look_at: Vec3, up: Vec3) -> tuple[np.ndarray, n
     return u, v, w
 
 
+def fitted_axis(fov_axis: str, width: int, height: int) -> str:
+    """The image axis (x or y) that fov_axis names for a width x height image."""
+    if fov_axis == "larger":
+        return "x" if width >= height else "y"
+    if fov_axis == "smaller":
+        return "x" if width <= height else "y"
+    return fov_axis
+
+
 def half_extents(fov_axis: str, width: int, height: int, extent: float) -> tuple[float, float]:
     """Half extents (x, y) of the view for `extent` spanning `fov_axis`."""
     aspect = height / width
-    axis = fov_axis
-    if axis == "larger":
-        axis = "x" if width >= height else "y"
-    elif axis == "smaller":
-        axis = "x" if width <= height else "y"
-    if axis == "x":
+    if fitted_axis(fov_axis, width, height) == "x":
         return extent, extent * aspect
     return extent / aspect, extent
 

@@ -1,0 +1,19 @@
+"""Timing renderers side by side on a shared machine (used by the benchmarks)."""
+from __future__ import annotations
+
+import time
+from typing import Callable, Sequence
+
+
+def fastest_alternating(fns: Sequence[Callable[[], object]], reps: int) -> tuple[list[float], list]:
+    """Run each function `reps` times, taking turns so that drifts in the machine's load hit
+    all of them, and keep each one's fastest time (contention only ever adds time) and its last
+    result."""
+    best = [float("inf")] * len(fns)
+    last: list = [None] * len(fns)
+    for _ in range(reps):
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            last[i] = fn()
+            best[i] = min(best[i], time.perf_counter() - t0)
+    return best, last
