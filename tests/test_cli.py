@@ -104,3 +104,36 @@ def test_ctrl_c_stops_cleanly_and_writes_nothing(tmp_path):
     assert proc.returncode == 130, stderr
     assert "interrupted" in stderr and "Traceback" not in stderr
     assert not out.exists() and not [f for f in os.listdir(tmp_path) if f.startswith(".tmp")]
+
+
+def test_info_prints_the_plan():
+    """`tracer info` says what a render uses and what it skips, from the scene's contents."""
+    p = run("info", "cornell-pbr")
+    uses = next(l for l in p.stdout.splitlines() if l.startswith("uses"))
+    skips = next(l for l in p.stdout.splitlines() if l.startswith("skips"))
+    assert "shadow rays" in uses and "world-space mesh BVH" in uses, uses
+    for word in ("refraction rays (no transmissive material)", "ray marching (no implicit", "top-level BVH",
+                 "depth of field (pinhole camera)"):
+        assert word in skips, (word, skips)
+    p = run("info", "sdf_gallery")
+    uses = next(l for l in p.stdout.splitlines() if l.startswith("uses"))
+    assert "ray marching (24 sdf)" in uses, uses
+
+
+def test_plan_follows_the_scene():
+    import tracer
+    from tracer.plan import plan
+    from tracer.scene import types as T
+    dark = T.Scene(name="dark", camera=T.PerspectiveCamera(position=(0, -3, 0), look_at=(0, 0, 0), fov=40),
+                   objects=[T.Object(shape=T.Sphere(center=(0, 0, 0), radius=1), material=T.DiffuseMaterial())],
+                   render=T.RenderSettings(integrator="path", max_depth=4, rr_depth=5))
+    steps = {s.name: s for s in plan(tracer.compile_scene(dark))}
+    assert not steps["shadow rays"].used and steps["shadow rays"].why == "no lights or emitters"
+    assert not steps["Russian roulette"].used and not steps["top-level BVH"].used
+    dark.lights = [T.PointLight(position=(0, -2, 2), intensity=1.0)]
+    dark.render.rr_depth = 2
+    steps = {s.name: s for s in plan(tracer.compile_scene(dark))}
+    assert steps["shadow rays"].used and steps["Russian roulette"].used
+    card = {s.name: s for s in plan(tracer.compile_scene(tracer.builtin("card")))}
+    assert card["soft shadows"].used and card["depth of field"].used and card["reflection rays"].used
+    assert not card["refraction rays"].used

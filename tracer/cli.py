@@ -350,22 +350,10 @@ def cmd_info(args: argparse.Namespace) -> int:
     print(f"lights      {len(scene.lights)} ({', '.join(f['lights']) or 'none'})")
     print(f"materials   {len(scene.materials)} named")
     print(f"background  {f['background']}")
-    used = []
-    if rs.integrator == "whitted":
-        used.append("shadow rays")
-        if f["reflection"]:
-            used.append("reflection")
-        if f["refraction"]:
-            used.append("refraction")
-    if f["soft_shadows"]:
-        used.append("soft shadows (area lights)")
-    if f["depth_of_field"]:
-        used.append("depth of field")
-    if f["textures"]:
-        used.append("textures: " + ", ".join(f["textures"]))
-    if rs.spp > 1:
-        used.append(f"supersampling ({rs.spp} stratified samples)")
-    print(f"features    {', '.join(used) or 'local shading only'}")
+    from tracer.plan import plan
+    steps = plan(compiled)
+    print("uses        " + ("; ".join(f"{p.name} ({p.why})" for p in steps if p.used) or "local shading only"))
+    print("skips       " + ("; ".join(f"{p.name} ({p.why})" for p in steps if not p.used) or "nothing"))
     print(f"build       {compiled.build_seconds:.3f} s; scene hash {compiled.hash}")
     return 0
 
