@@ -1,5 +1,6 @@
 """python -m validation COMMAND
 
+    bench perf [--quick] [--out DIR] [--summary-only] [--skip STEPS]   every performance benchmark and the targets' table
     bench marching [--quick] [--out DIR]   run time against error for ray marching
     bench rays [--triangles N] [--out DIR] ray queries and rendering against Embree (baseline)
     bench render [--quick] [--out DIR] [--cluster ADDRESS]   run time against error, ours against Mitsuba 3
@@ -20,7 +21,7 @@ import sys
 # command words -> the module whose main() takes the remaining arguments (imported on use)
 COMMANDS = {("bench", "render"): "bench_render", ("bench", "rays"): "bench_rays", ("bench", "cluster"): "bench_cluster",
             ("bench", "adaptive"): "bench_adaptive", ("bench", "threads"): "bench_threads",
-            ("bench", "skips"): "bench_skips", ("bench", "marching"): "bench_marching", ("stress",): "stress",
+            ("bench", "skips"): "bench_skips", ("bench", "perf"): "bench_perf", ("bench", "marching"): "bench_marching", ("stress",): "stress",
             ("mitsuba-suite",): "mitsuba_suite", ("run",): "run", ("compare",): "compare", ("card",): "card"}
 
 

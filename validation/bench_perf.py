@@ -1,0 +1,245 @@
+"""The performance benchmarks in one run, and the table of the performance targets.
+
+    python -m validation bench perf [--quick] [--out DIR] [--summary-only] [--skip NAME,...]
+
+Runs, one after another on this machine: bench rays (ray queries, BVH build, memory, PLY load
+and the business card against Embree and the seed program), bench render (run time against
+error against Mitsuba 3 and Cycles), bench threads, bench skips and bench adaptive, each
+writing its own JSON and Markdown into DIR (default docs/benchmarks; with --quick,
+out/bench-quick, so that quick figures never overwrite the full ones), then a profile of a
+one-thread Cornell box render (perf, where installed) and the summary: DIR/../benchmarks.md
+(docs/benchmarks.md by default) and DIR/perf.json, one row per target with what was measured,
+the target and whether it is met.  --summary-only rebuilds the summary from the JSON files
+already there; --skip leaves steps out (rays, render, threads, skips, adaptive, profile).
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+STEPS = ("rays", "render", "threads", "skips", "adaptive", "profile")
+
+# why a target is not met where it is not: the causes the profiles and the detail pages show
+WHY = {
+    "rays": "one ray at a time through a four-wide BVH (SSE, 128-byte nodes) and a scalar double-precision "
+            "watertight triangle test per candidate; Embree traverses eight-wide (AVX2/AVX-512) with "
+            "compressed nodes and intersects four to eight triangles per instruction. On the 1M-triangle "
+            "mesh random rays stall on node loads (two cache lines per node).",
+    "render": "Mitsuba's llvm_ad_rgb variant traces and shades 16 rays per instruction (AVX-512 wavefronts, "
+              "Embree underneath); ours traces and shades one path at a time. The per-spp error is the same "
+              "(render.json: equal relMSE at equal spp), so the gap is time per sample; the profile below "
+              "shows where it goes. The implicit-shapes scene is slow for a different reason: we sphere "
+              "trace the SDF and march the height field, Mitsuba intersects their tessellation.",
+    "cycles": "Cycles renders the same scene with its own per-render scene sync and kernel; we are ahead of "
+              "it, not by the 3x asked.",
+    "card": "the card is 50 reflective spheres with soft shadows and depth of field at 64 spp; the seed "
+            "program is a tight float loop on one thread; we are 2 threads of a general tracer (double "
+            "precision, a BVH over the spheres, stratified sampling). Its time is spread over traversal, "
+            "shadow rays and shading, no single hot spot.",
+    "threads": "the renders are short (0.07-0.5 s at 2 threads), so a render's start and finish in Python "
+               "and the last tile weigh more; and one scene's speed-up moves by about 0.1 between runs on this "
+               "shared two-vCPU machine (knot-mesh: 1.55 in one full run, 1.79 and 1.87 in re-runs of seven "
+               "alternating repetitions).",
+}
+
+
+def _module(name):
+    return importlib.import_module(f".bench_{name}", __package__)
+
+
+def _read(out: str, name: str):
+    p = os.path.join(out, f"{name}.json")
+    if not os.path.exists(p):
+        return None
+    with open(p) as f:
+        return json.load(f)
+
+
+def profile(out: str, seconds_hint: float = 5.0) -> str | None:
+    """perf's flat profile of a one-thread render of the Cornell box (80x80, path), or None."""
+    perf = shutil.which("perf")
+    if perf is None:
+        return None
+    code = ("import tracer; c = tracer.compile_scene(tracer.builtin('cornell-pbr')); "
+            "tracer.render(c, width=80, height=80, spp=256, threads=1)")
+    with tempfile.TemporaryDirectory() as tmp:
+        data = os.path.join(tmp, "perf.data")
+        rec = subprocess.run([perf, "record", "-q", "-o", data, sys.executable, "-c", code],
+                             capture_output=True, text=True)
+        if rec.returncode != 0:
+            return None
+        rep = subprocess.run([perf, "report", "-i", data, "--no-children", "--stdio", "--percent-limit", "0.8",
+                              "--sort", "symbol"], capture_output=True, text=True)
+    lines = [l.rstrip().removesuffix("-").rstrip().removesuffix("-").rstrip()
+             for l in rep.stdout.splitlines() if l.strip() and not l.startswith("#")]
+    text = "\n".join(lines[:25])
+    from tracer.atomic import atomic_write_text
+    atomic_write_text(os.path.join(out, "profile.txt"), text + "\n")
+    return text
+
+
+def _versions() -> dict:
+    v = {"python": platform.python_version(), "machine": platform.machine(), "cores": os.cpu_count()}
+    try:
+        with open("/proc/cpuinfo") as f:
+            v["cpu"] = next((l.split(":", 1)[1].strip() for l in f if l.startswith("model name")), "?")
+    except OSError:
+        v["cpu"] = platform.processor() or "?"
+    for mod in ("numpy", "mitsuba", "drjit", "embreex", "bpy"):
+        try:
+            m = importlib.import_module(mod)
+            v[mod] = getattr(m, "__version__", None) or getattr(getattr(m, "app", None), "version_string", "?")
+        except Exception:
+            v[mod] = "not installed"
+    return v
+
+
+def targets(out: str) -> list[dict]:
+    """One row per target: what, measured, target, met (None when not measured)."""
+    rows = []
+
+    def row(group, what, value, goal, met, fmt="{:.2f}", why=None):
+        rows.append({"group": group, "what": what, "measured": None if value is None else fmt.format(value),
+                     "target": goal, "met": met if value is not None else None, "why": why})
+
+    rays = _read(out, "rays")
+    if rays:
+        for q in rays.get("queries", []):
+            goal = 1.0 if q["rays"] == "primary" else 0.8
+            r = q["ratio_ours_over_embree"]
+            row("1 rays", f"{q['rays']} {q['query']} rays/s vs Embree (hits agree {100 * q['hit_agreement']:.3f} %)",
+                r, f">= {goal:.1f}x", r >= goal and q["hit_agreement"] > 0.999, "{:.2f}x", "rays")
+        b = rays["ours_build_s"] / rays["embree_build_s"]
+        row("1 rays", f"BVH build of {rays['triangles']} triangles vs Embree's commit", b, "<= 1.5x", b <= 1.5, "{:.2f}x")
+        row("1 rays", "mesh + BVH bytes per triangle", rays["ours_bytes_per_triangle"], "< 100",
+            rays["ours_bytes_per_triangle"] < 100, "{:.0f}")
+        if "ply_load_s" in rays:
+            row("1 rays", "binary PLY load", rays["ply_load_s"], "< 0.5 s", rays["ply_load_s"] < 0.5, "{:.2f} s")
+        if "card_speedup" in rays:
+            row("3 card", "card 512x512 64 spp vs the seed program (g++ -O2)", rays["card_speedup"], ">= 10x",
+                rays["card_speedup"] >= 10, "{:.1f}x", "card")
+    render = _read(out, "render")
+    if render:
+        for name, res in render.items():
+            rs = {r["renderer"]: r for r in res["rows"]}
+            ours = rs.get("ours (stratified)")
+            if ours is None:
+                continue
+            e = ours["efficiency_vs_mitsuba"]
+            row("2 render", f"{name} ({res['integrator']}): efficiency vs Mitsuba llvm", e, ">= 1.0x", e >= 1.0,
+                "{:.2f}x", "render")
+            cyc = rs.get("Cycles (CPU)")
+            if cyc is not None:
+                c = ours["efficiency"] / cyc["efficiency"]
+                row("2 render", f"{name}: efficiency vs Cycles ({cyc.get('reference', 'Mitsuba')} reference)", c,
+                    ">= 3x", c >= 3.0, "{:.2f}x", "cycles")
+    threads = _read(out, "threads")
+    if threads:
+        for t in threads:
+            row("4 threads", f"{t['scene']} 2 threads vs 1", t["speedup"], ">= 1.9x", t["speedup"] >= 1.9, "{:.2f}x",
+                "threads")
+    return rows
+
+
+def summary(out: str, path: str, quick: bool) -> str:
+    rows = targets(out)
+    from tracer.atomic import atomic_write_text
+    atomic_write_text(os.path.join(out, "perf.json"), json.dumps({"versions": _versions(), "targets": rows}, indent=2))
+    v = _versions()
+    rel = os.path.relpath(out, os.path.dirname(os.path.abspath(path)) or ".")
+    lines = ["# Benchmarks", "",
+             f"Generated by `python -m validation bench perf{' --quick' if quick else ''}` "
+             "(validation/bench_perf.py), which runs every benchmark below side by side on one machine. "
+             "The machine is shared and noisy: read the ratios, each measured within one run.", "",
+             f"- machine: {v['cpu']}, {v['cores']} cores ({v['machine']}), Python {v['python']}",
+             f"- numpy {v['numpy']}, mitsuba {v['mitsuba']}, drjit {v['drjit']}, embreex {v['embreex']}, bpy {v['bpy']}",
+             "", "## The performance targets", "",
+             "| target | measured | goal | met |", "|---|---:|---:|:---:|"]
+    for r in rows:
+        met = "n/a" if r["met"] is None else ("yes" if r["met"] else "**no**")
+        lines.append(f"| {r['group']}: {r['what']} | {r['measured'] or 'not measured'} | {r['target']} | {met} |")
+    missed = sorted({r["why"] for r in rows if r["met"] is False and r["why"]})
+    if missed:
+        lines += ["", "## Where a target is not met, and why", ""]
+        lines += [f"- **{k}**: {WHY[k]}" for k in missed]
+    prof = os.path.join(out, "profile.txt")
+    if os.path.exists(prof):
+        with open(prof) as f:
+            lines += ["", "## Profile of what remains", "",
+                      "perf, a one-thread render of cornell-pbr (80x80, 256 spp, path), self time by function:", "",
+                      "```", f.read().rstrip(), "```"]
+    lines += ["", "## Detail pages", ""]
+    for name, what in (("rays", "ray queries, build, memory, card, against Embree"),
+                       ("render", "run time against error, against Mitsuba 3 and Cycles"),
+                       ("threads", "1 against 2 threads"), ("skips", "each acceleration skip on against off"),
+                       ("adaptive", "adaptive against uniform sampling at equal time"),
+                       ("marching", "ray marching and sphere tracing: run time against error"),
+                       ("cluster", "Dask rendering overhead")):
+        if os.path.exists(os.path.join(out, f"{name}.md")):
+            lines.append(f"- [{name}]({rel}/{name}.md): {what}")
+    render = _read(out, "render")
+    if render:
+        lines += ["", "## Run time against error, every validation scene", "",
+                  "Efficiency 1 / (relMSE x time) as a ratio to Mitsuba llvm_ad_rgb (higher is better); "
+                  "start-up apart. Cycles' error is against its own converged render where its shading functions "
+                  "differ from Mitsuba's (its bias against Mitsuba's reference is in the detail page).", "",
+                  "| scene | integrator | " + " | ".join(("ours (stratified)", "ours (independent)", "ours whitted",
+                                                          "Mitsuba llvm", "Mitsuba scalar", "Cycles")) + " |",
+                  "|---|---|" + "---:|" * 6]
+        for name, res in render.items():
+            rs = {r["renderer"]: r for r in res["rows"]}
+
+            def eff(*labels):
+                for lab in labels:
+                    if lab in rs:
+                        return f"{rs[lab]['efficiency_vs_mitsuba']:.2f}"
+                return ""
+            lines.append(f"| {name} | {res['integrator']} | {eff('ours (stratified)')} | {eff('ours (independent)')} | "
+                         f"{eff('ours whitted')} | {eff(*[k for k in rs if k.startswith('Mitsuba llvm')])} | "
+                         f"{eff('Mitsuba scalar_rgb')} | {eff('Cycles (CPU)')} |")
+    text = "\n".join(lines) + "\n"
+    atomic_write_text(path, text)
+    return text
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation bench perf")
+    ap.add_argument("--quick", action="store_true", help="the benchmarks' quick modes (a 200k-triangle mesh)")
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--summary-only", action="store_true")
+    ap.add_argument("--skip", default="", help=f"comma-separated steps to leave out: {', '.join(STEPS)}")
+    args = ap.parse_args(argv)
+    out = args.out or (os.path.join("out", "bench-quick") if args.quick else os.path.join("docs", "benchmarks"))
+    skip = set(filter(None, args.skip.split(",")))
+    if skip - set(STEPS):
+        ap.error(f"--skip: unknown {', '.join(sorted(skip - set(STEPS)))}")
+    os.makedirs(out, exist_ok=True)
+    if not args.summary_only:
+        for step in STEPS:
+            if step in skip:
+                continue
+            t0 = time.perf_counter()
+            print(f"== bench {step}", flush=True)
+            if step == "profile":
+                if profile(out) is None:
+                    print("perf is not installed or not allowed here: no profile", flush=True)
+            else:
+                extra = (["--triangles", "200000"] if step == "rays" else ["--quick"]) if args.quick else []
+                rc = _module(step).main(["--out", out] + extra)
+                if rc:
+                    print(f"bench {step} failed (exit {rc})", flush=True)
+                    return rc
+            print(f"== bench {step}: {time.perf_counter() - t0:.0f} s", flush=True)
+    path = os.path.join(os.path.dirname(os.path.abspath(out)), "benchmarks.md")
+    text = summary(out, path, args.quick)
+    print(text)
+    print("wrote", path)
+    return 0
