@@ -191,20 +191,18 @@ def summary(out: str, path: str, quick: bool) -> str:
                   "Efficiency 1 / (relMSE x time) as a ratio to Mitsuba llvm_ad_rgb (higher is better); "
                   "start-up apart. Cycles' error is against its own converged render where its shading functions "
                   "differ from Mitsuba's (its bias against Mitsuba's reference is in the detail page).", "",
-                  "| scene | integrator | " + " | ".join(("ours (stratified)", "ours (independent)", "ours whitted",
-                                                          "Mitsuba llvm", "Mitsuba scalar", "Cycles")) + " |",
-                  "|---|---|" + "---:|" * 6]
+                  "| scene | integrator | ours (stratified) | ours (independent) | Mitsuba llvm | Mitsuba scalar | "
+                  "Cycles | Cycles' error against |", "|---|---|---:|---:|---:|---:|---:|---|"]
         for name, res in render.items():
             rs = {r["renderer"]: r for r in res["rows"]}
 
-            def eff(*labels):
-                for lab in labels:
-                    if lab in rs:
-                        return f"{rs[lab]['efficiency_vs_mitsuba']:.2f}"
-                return ""
+            def eff(label):
+                return f"{rs[label]['efficiency_vs_mitsuba']:.2f}" if label in rs else ""
+            llvm = next((k for k in rs if k.startswith("Mitsuba llvm")), "")
+            cyc = rs.get("Cycles (CPU)", {})
             lines.append(f"| {name} | {res['integrator']} | {eff('ours (stratified)')} | {eff('ours (independent)')} | "
-                         f"{eff('ours whitted')} | {eff(*[k for k in rs if k.startswith('Mitsuba llvm')])} | "
-                         f"{eff('Mitsuba scalar_rgb')} | {eff('Cycles (CPU)')} |")
+                         f"{eff(llvm)} | {eff('Mitsuba scalar_rgb')} | {eff('Cycles (CPU)')} | "
+                         f"{cyc.get('reference', 'Mitsuba') if cyc else ''} |")
     text = "\n".join(lines) + "\n"
     atomic_write_text(path, text)
     return text

@@ -11,7 +11,7 @@ variance-corrected relMSE (validation/metrics.py, epsilon 0.01) against a high-s
 reference.  It reports efficiency 1 / (relMSE x time) and the time to reach relMSE 1e-3
 (interpolated on the log-log line), as ratios to Mitsuba LLVM, with each renderer's start-up
 (scene load, JIT compilation of the first render) in its own column.  Cycles (bpy, CPU) runs on
-the point-light scene and the Cornell box, where its shading matches (CYCLES_SCENES).  Results:
+the scenes it can build, its error against Mitsuba's reference or its own (CYCLES_SCENES).  Results:
 docs/benchmarks/render.{md,json,png}; --scenes re-measures some and keeps the others.
 With --cluster the references (the slow part) are cluster tasks; the timings are not farmed
 out, since a benchmark's renderers must run side by side on one machine.
@@ -47,7 +47,32 @@ def time_to(target: float, times: list[float], errs: list[float]) -> float | Non
     return float(math.exp((math.log(target) - icpt) / slope))
 
 
-CYCLES_SCENES = ("point-diffuse", "cornell-pbr")
+# Cycles on the scenes it can build (validation/cycles.py): "mitsuba" where its shading is the
+# same function as ours and Mitsuba's (diffuse BSDFs, a point light, a one-sided area light;
+# tests/test_validation.py checks both), so its error is against Mitsuba's reference like
+# everyone's; "own" where it is not (its Glossy and Metallic BSDFs use another masking function,
+# its spot another edge; blender-cornell is the .blend itself, whose light is transparent as
+# Blender's are), so its error is against its own converged render (8 x 1024 spp) and its bias
+# against Mitsuba's reference is reported beside it.  Not built: image environments, plastics,
+# blends and implicit shapes (no equivalent in cycles.py).
+CYCLES_SCENES = {"point-diffuse": "mitsuba", "cornell-pbr": "mitsuba", "spot-diffuse": "own", "materials": "own",
+                 "knot-mesh": "own", "blender-cornell": "own"}
+
+
+def _cycles_scene(scene, w: int, h: int):
+    """(the configured bpy scene, a key describing it for the reference cache)."""
+    import hashlib
+    from . import cycles
+    if scene.name.startswith("blender-"):
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+        path = os.path.join(root, "blender_scenes", scene.name[len("blender-"):] + ".blend")
+        with open(path, "rb") as f:
+            digest = hashlib.sha256(f.read()).hexdigest()[:16]
+        return cycles.open_blend(path, w, h, scene.render.max_depth), f"{digest}-{w}x{h}-{scene.render.max_depth}"
+    from tracer.scene.pack import pack_camera
+    cam = hashlib.sha256(np.ascontiguousarray(pack_camera(scene.camera, w, h)).tobytes()).hexdigest()[:12]
+    key = f"{tracer.compile_scene(scene).hash}-{cam}-{w}x{h}-{scene.render.max_depth}"
+    return cycles.build(scene, w, h), key
 
 
 def main(argv=None) -> int:
@@ -97,19 +122,17 @@ def main(argv=None) -> int:
                      (f"Mitsuba {v_fast}", v_fast, None)]
         if v_fast != "scalar_rgb":
             renderers.append(("Mitsuba scalar_rgb", "scalar_rgb", None))
-        if name in CYCLES_SCENES:
-            # Cycles only where its materials and lights are the same functions as ours and Mitsuba's
-            # (diffuse BSDFs, a point light, a one-sided area light; tests/test_validation.py checks
-            # both): its Glossy and Metallic BSDFs use another masking function, its Glass differs
+        if name in CYCLES_SCENES and integ == "path":
             renderers.append(("Cycles (CPU)", "cycles", None))
         for label, kind, sampler in renderers:
+            target, target_var, extra = ref, var_ref, {}
             t0 = time.perf_counter()
             if kind == "ours":
                 compiled = tracer.compile_scene(scene)
                 tracer.render(compiled, width=w, height=h, spp=1, sampler=sampler, integrator=integ)   # warm
             elif kind == "cycles":
                 from . import cycles
-                csc = cycles.build(scene, w, h)
+                csc, key = _cycles_scene(scene, w, h)
                 cycles.render(csc, 1)                                                # kernel load, BVH
             else:
                 mi.set_variant(kind)
@@ -117,6 +140,13 @@ def main(argv=None) -> int:
                 ms = mi.load_dict(to_mitsuba(scene, spp=1, width=w, height=h, integrator=integ))
                 mi.render(ms, seed=0, spp=1)                                         # JIT and first-use costs
             startup = time.perf_counter() - t0
+            if kind == "cycles":
+                extra["reference"] = "Mitsuba" if CYCLES_SCENES[name] == "mitsuba" else "Cycles' own"
+                if CYCLES_SCENES[name] == "own":
+                    own = cycles.reference(csc, key, 1024, 8)
+                    target, target_var = own["mean"], own["var_of_mean"]
+                    extra["bias_relmse_vs_mitsuba"] = relmse_corrected(own["mean"], ref, var_ref + own["var_of_mean"])
+                    extra["mean_ratio_vs_mitsuba"] = float(own["mean"].mean() / ref.mean())
             pts = []
             for spp in (spps if kind != "scalar_rgb" else spps[: max(3, len(spps) - 3)]):
                 ts, es = [], []
@@ -130,12 +160,12 @@ def main(argv=None) -> int:
                     else:
                         img = np.array(mi.render(ms, seed=seed, spp=spp))[..., :3]
                     ts.append(time.perf_counter() - t0)
-                    es.append(relmse_corrected(img.astype(np.float64), ref, var_ref))
+                    es.append(relmse_corrected(img.astype(np.float64), target, target_var))
                 pts.append({"spp": spp, "seconds": float(np.median(ts)), "relmse": float(np.mean(es))})
                 print(f"{name:12s} {label:24s} spp {spp:4d}: {pts[-1]['seconds']:.3f} s, relMSE {pts[-1]['relmse']:.3e}",
                       flush=True)
             eff = [1.0 / (max(p["relmse"], 1e-30) * p["seconds"]) for p in pts[len(pts) // 2:]]
-            rows.append({"renderer": label, "startup_s": startup, "points": pts,
+            rows.append({"renderer": label, "startup_s": startup, "points": pts, **extra,
                          "efficiency": float(np.median(eff)),
                          "time_to_1e-3": time_to(1e-3, [p["seconds"] for p in pts], [p["relmse"] for p in pts])})
         base = next(r for r in rows if r["renderer"] == f"Mitsuba {v_fast}")
@@ -177,17 +207,26 @@ def main(argv=None) -> int:
              "variance removed, against a 16-render Mitsuba reference. Efficiency = 1 / (relMSE x time), the median "
              "over the upper half of the spp range; ratios are to Mitsuba's fast variant. Start-up (scene load, "
              "first-render JIT) is kept apart. Cycles (through bpy 5.0.1, CPU, 2 threads, denoising and adaptive "
-             "sampling off, a one-pixel box filter) runs on the point-light scene and the Cornell box, where its materials "
-             "and lights are the same functions; its times include Blender's per-render scene sync. The machine is shared: compare "
+             "sampling off, a one-pixel box filter) runs on every scene it can build: against Mitsuba's reference on the "
+             "point-light scene and the Cornell box, where its materials and lights are the same functions, and against "
+             "its own converged render (8 x 1024 spp) where they are not (its bias against Mitsuba's reference is given "
+             "below those tables); blender-cornell is the .blend file itself. Its times include Blender's per-render "
+             "scene sync. The machine is shared: compare "
              "within a row set, not across runs.",
              "", "![run time against error](render.png)", ""]
     for name, res in results.items():
         lines += [f"## {name} ({res['size'][0]}x{res['size'][1]}, {res['integrator']})", "", "| renderer | start-up (s) | efficiency vs Mitsuba | time to relMSE 1e-3 (s) | "
-                  "that time vs Mitsuba |", "|---|---:|---:|---:|---:|"]
+                  "that time vs Mitsuba | error against |", "|---|---:|---:|---:|---:|---|"]
         for r in res["rows"]:
             t13 = "n/a" if r["time_to_1e-3"] is None else f"{r['time_to_1e-3']:.3f}"
             rt = "n/a" if r["time_to_1e-3_vs_mitsuba"] is None else f"{r['time_to_1e-3_vs_mitsuba']:.2f}"
-            lines.append(f"| {r['renderer']} | {r['startup_s']:.2f} | {r['efficiency_vs_mitsuba']:.2f} | {t13} | {rt} |")
+            lines.append(f"| {r['renderer']} | {r['startup_s']:.2f} | {r['efficiency_vs_mitsuba']:.2f} | {t13} | {rt} | "
+                         f"{r.get('reference', 'Mitsuba')} |")
+        for r in res["rows"]:
+            if "bias_relmse_vs_mitsuba" in r:
+                lines += ["", f"{r['renderer']}'s converged image against Mitsuba's reference (its different shading "
+                          f"functions): relMSE {r['bias_relmse_vs_mitsuba']:.2e}, mean ratio "
+                          f"{r['mean_ratio_vs_mitsuba']:.4f}."]
         lines.append("")
     atomic_write_text(os.path.join(args.out, "render.md"), "\n".join(lines))
     print("wrote", os.path.join(args.out, "render.md"))

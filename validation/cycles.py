@@ -2,7 +2,7 @@
 
 The reverse of the add-on's exporter, for the physically based subset the benchmarks use:
 triangle meshes and spheres (as UV spheres of 128 x 64), diffuse (Diffuse BSDF), conductor and
-rough conductor (Glossy BSDF, GGX, roughness = sqrt(alpha)), dielectric (Glass BSDF, sharp),
+rough conductor (Glossy BSDF, GGX, roughness = sqrt(alpha)), dielectric (Glass BSDF, roughness 0),
 area emitters (Emission shaders over the material, made one-sided like ours by the Geometry
 node's Backfacing output), point lights (power = 4 pi I), sun lights (strength = irradiance), constant world colour,
 perspective camera (sensor fit and focal length from fov).  Denoising and adaptive sampling are
@@ -35,6 +35,17 @@ def _material(bpy, m, name):
     if isinstance(m, T.DiffuseMaterial):
         b = nt.nodes.new("ShaderNodeBsdfDiffuse")
         b.inputs["Color"].default_value = (*m.reflectance, 1.0)
+    elif isinstance(m, (T.ConductorMaterial, T.RoughConductorMaterial)) and any(e > 0 for e in m.eta):
+        # a complex index: the Metallic BSDF's exact conductor Fresnel; its colour factor stands in
+        # for specular_reflectance only when that is white (the benchmarks' materials)
+        if tuple(m.specular_reflectance) != (1.0, 1.0, 1.0):
+            raise ValueError("a conductor with both eta and a specular_reflectance has no Cycles equivalent here")
+        b = nt.nodes.new("ShaderNodeBsdfMetallic")
+        b.fresnel_type = "PHYSICAL_CONDUCTOR"
+        b.distribution = "GGX"
+        b.inputs["IOR"].default_value = tuple(m.eta)
+        b.inputs["Extinction"].default_value = tuple(m.k)
+        b.inputs["Roughness"].default_value = math.sqrt(getattr(m, "alpha", 0.0))
     elif isinstance(m, (T.ConductorMaterial, T.RoughConductorMaterial)):
         b = nt.nodes.new("ShaderNodeBsdfGlossy")
         b.distribution = "GGX"
@@ -42,7 +53,8 @@ def _material(bpy, m, name):
         b.inputs["Roughness"].default_value = math.sqrt(getattr(m, "alpha", 0.0))
     elif isinstance(m, T.DielectricMaterial):
         b = nt.nodes.new("ShaderNodeBsdfGlass")
-        b.distribution = "SHARP"
+        b.distribution = "GGX"               # Blender 5 has no "Sharp": roughness 0 is the smooth interface
+        b.inputs["Roughness"].default_value = 0.0
         b.inputs["IOR"].default_value = m.int_ior / m.ext_ior
     else:
         raise ValueError(f"{type(m).__name__} has no Cycles equivalent here")
@@ -130,6 +142,23 @@ def build(scene: T.Scene, width: int, height: int):
             data.shadow_soft_size = 0.0
             obj = bpy.data.objects.new(f"l{i}", data)
             obj.location = l.position
+        elif isinstance(l, T.SpotLight) and l.falloff == "inverse_square" and l.texture is None:
+            # Blender's spot: the point light's power, spot_size the full cone, Spot Blend its
+            # smoothstep edge; Mitsuba's linear edge from beam_width is approximated by the same
+            # cone fraction (another function: benchmarked against Cycles' own reference)
+            data = bpy.data.lights.new(f"l{i}", "SPOT")
+            data.energy = 4 * math.pi * l.intensity
+            data.color = l.color
+            data.shadow_soft_size = 0.0
+            data.spot_size = math.radians(2 * l.cutoff_angle)
+            beam = l.beam_width if l.beam_width is not None else 0.75 * l.cutoff_angle
+            data.spot_blend = l.blend if l.edge == "cycles" else 1.0 - beam / l.cutoff_angle
+            obj = bpy.data.objects.new(f"l{i}", data)
+            obj.location = l.position
+            d = np.asarray(l.look_at, float) - np.asarray(l.position, float)
+            obj.rotation_mode = "QUATERNION"
+            obj.rotation_quaternion = __import__("mathutils").Vector((0, 0, -1)).rotation_difference(
+                __import__("mathutils").Vector(tuple(d)))
         elif isinstance(l, T.DirectionalLight):
             data = bpy.data.lights.new(f"l{i}", "SUN")
             data.energy = l.irradiance
@@ -171,9 +200,48 @@ def render(sc, spp: int, seed: int = 0) -> tuple[np.ndarray, float]:
     import tracer
     sc.cycles.samples = spp
     sc.cycles.seed = seed
-    path = os.path.join(tempfile.mkdtemp(prefix="tracer-cycles-"), "r.exr")
-    sc.render.filepath = path
-    t0 = time.perf_counter()
-    bpy.ops.render.render(write_still=True)
-    seconds = time.perf_counter() - t0
-    return tracer.read_image(path, "linear"), seconds
+    with tempfile.TemporaryDirectory(prefix="tracer-cycles-") as tmp:
+        path = os.path.join(tmp, "r.exr")
+        sc.render.filepath = path
+        t0 = time.perf_counter()
+        bpy.ops.render.render(write_still=True)
+        seconds = time.perf_counter() - t0
+        return tracer.read_image(path, "linear"), seconds
+
+
+def open_blend(path: str, width: int, height: int, max_depth: int):
+    """A committed .blend as it is (its own lights, camera and materials), set up like build()'s
+    scenes: the benchmark's Cycles peer for a scene that was made in Blender."""
+    import bpy
+    bpy.ops.wm.open_mainfile(filepath=path)
+    sc = bpy.context.scene
+    configure(sc, width, height, max_depth)
+    return sc
+
+
+def reference(sc, key: str, spp: int, runs: int = 8) -> dict:
+    """Cycles' own converged image of the configured scene `sc`: `runs` renders of `spp` samples
+    (seeds 1000..), their mean and its variance, cached under `key` (the caller's description of
+    the scene) in the validation's reference cache.  For scenes whose shading differs from
+    Mitsuba's, Cycles' error is measured against this rather than against Mitsuba's image."""
+    import hashlib
+    import bpy
+    from .compare import refs_dir
+    tag = f"cycles-{bpy.app.version_string}-{key}-{spp}-{runs}"
+    path = os.path.join(refs_dir(), hashlib.sha256(tag.encode()).hexdigest()[:16] + ".npz")
+    if os.path.exists(path):
+        z = np.load(path)
+        return {"mean": z["mean"], "var_of_mean": z["var_of_mean"], "seconds": float(z["seconds"]), "cached": True}
+    imgs, seconds = [], 0.0
+    for k in range(runs):
+        img, t = render(sc, spp, 1000 + k)
+        imgs.append(img.astype(np.float64))
+        seconds += t
+    imgs = np.stack(imgs)
+    mean, var_of_mean = imgs.mean(0), imgs.var(0, ddof=1) / runs
+    from tracer.atomic import atomic_path
+    os.makedirs(refs_dir(), exist_ok=True)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, mean=mean, var_of_mean=var_of_mean, seconds=seconds)
+    return {"mean": mean, "var_of_mean": var_of_mean, "seconds": seconds, "cached": False}

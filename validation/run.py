@@ -151,6 +151,13 @@ def blender_scene(name: str) -> T.Scene | None:
     return scene
 
 
+def _renamed(scene: T.Scene, name: str) -> T.Scene:
+    import copy
+    s = copy.copy(scene)
+    s.name = name
+    return s
+
+
 def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int, str]]:
     """(scene, width, height, spp, integrator): our path tracer against Mitsuba's path, and our
     whitted against the Whitted reference integrator written for Mitsuba (mitsuba/whitted.py)."""
@@ -166,8 +173,18 @@ def scenes(quick: bool) -> list[tuple[T.Scene, int, int, int, str]]:
     blend = blender_scene("cornell")
     if blend is not None:
         out.append((blend, 40, 40, 256))
-    return ([(s, w * scale, h * scale, spp, "path") for s, w, h, spp in out]
-            + [(whitted, 48 * scale, 27 * scale, 512, "whitted")])   # 512: heavy-tailed glossy NEE, see tests
+    # our whitted against the Whitted reference integrator on the scenes where both follow the same
+    # rule (NEE at smooth lobes, recursion through purely specular ones): not coated-rough (ours
+    # also follows a plastic's coat mirror, the reference does not: it recurses only through
+    # materials whose lobes are all delta), not blender-cornell (the same box as cornell-pbr)
+    # nor implicit-shapes (tessellation: judged by path already)
+    whitted_too = {"point-diffuse", "spot-diffuse", "cornell-pbr", "knot-mesh", "envmap-spheres"}
+    paths = [(s, w * scale, h * scale, spp, "path") for s, w, h, spp in out]
+    # 512 spp for every whitted scene: light sampling on glossy lobes under an environment is
+    # heavy-tailed, and the z-test wants a mean close to normal (tests/test_validation.py)
+    whitteds = [(_renamed(s, s.name + "-whitted"), w, h, 512, "whitted") for s, w, h, _, _ in paths
+                if s.name in whitted_too]
+    return paths + [(whitted, 48 * scale, 27 * scale, 512, "whitted")] + whitteds
 
 
 def _compare_on_worker(scene: T.Scene, w: int, h: int, spp: int, integrator: str) -> dict:
