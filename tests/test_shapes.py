@@ -323,3 +323,39 @@ def test_a_handful_of_objects_tested_directly_hit_as_the_top_level_tree_does(rng
     for k in ("t", "object", "prim", "uv", "normal"):
         np.testing.assert_array_equal(a[k], b[k])
     np.testing.assert_array_equal(tracer.occluded(direct, o, d), tracer.occluded(tree, o, d))
+
+
+def test_world_mesh_with_identity_transforms_hits_bit_for_bit_as_per_mesh_bvhs(rng):
+    """With identity transforms the world mesh's rounded world vertices are the object-space ones,
+    so one world BVH over both meshes and the per-mesh BVHs under a top-level tree run the same
+    watertight test on the same floats: the hits must be the same to the bit, on rays aimed within
+    a few ulps of vertices and edges, near and far from the origin, where a hole or a double hit
+    from the traversal's conservative float slabs would show."""
+    knot = G.knot_for_triangles(3000, radius=1.0, tube=0.3)
+    ico = G.icosphere(3)
+    pos = ico.positions * 0.7 + np.array([2.5, 0.0, 0.0], np.float32)
+    ico = type(ico)(positions=pos.astype(np.float32), faces=ico.faces)
+    scene = T.Scene(objects=[T.Object(shape=T.Mesh(data=knot, smooth=False)),
+                             T.Object(shape=T.Mesh(data=ico, smooth=False))])
+    flat, split = tracer.compile_scene(scene), tracer.compile_scene(scene, flatten=False)
+    assert flat.stats()["world_objects"] == 2 and split.stats()["world_objects"] == 0
+    P = np.concatenate([knot.positions, ico.positions]).astype(np.float64)
+    F = np.concatenate([knot.faces, ico.faces + len(knot.positions)])
+    n = 40000
+    tri = F[rng.integers(0, len(F), n)]
+    w = rng.uniform(0, 1, (n, 3))
+    w[: n // 3, 1:] = 0.0                                # vertices
+    w[n // 3: 2 * n // 3, 2] = 0.0                       # edges
+    w /= w.sum(1, keepdims=True)
+    target = np.einsum("ij,ijk->ik", w, P[tri])
+    target *= 1 + rng.choice([-1, 1], (n, 1)) * rng.integers(0, 4, (n, 1)) * 2.0 ** -24
+    for dist in (4.0, 300.0, 2e4):
+        o = rng.normal(size=(n, 3))
+        o *= dist / np.linalg.norm(o, axis=1, keepdims=True)
+        d = target - o
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        a, b = tracer.intersect(flat, o, d), tracer.intersect(split, o, d)
+        hit = np.isfinite(b["t"])
+        assert hit.mean() > 0.5
+        np.testing.assert_array_equal(np.isfinite(a["t"]), hit)
+        np.testing.assert_array_equal(a["t"][hit], b["t"][hit])

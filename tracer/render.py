@@ -116,7 +116,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
            min_contribution: Optional[float] = None, seed: Optional[int] = None,
            sampler: Optional[str] = None, rr_depth: Optional[int] = None,
            threads: Optional[int] = None, aovs: Iterable[str] = (),
-           sample_range: Optional[tuple[int, int]] = None, tile_size: int = 32,
+           sample_range: Optional[tuple[int, int]] = None, tile_size: int = 8,
            region: Optional[tuple[int, int, int, int]] = None,
            progress: Optional[Callable[[float], None]] = None,
            cancel: Optional[Callable[[], bool]] = None,
@@ -216,35 +216,36 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     t0 = time.perf_counter()
     integ = INTEGRATOR[integrator]
 
-    def work(tile):
-        x0, y0, x1, y1 = tile
-        return _core.render_tile(compiled.handle, camera, width, height, x0, y0, x1, y1, spp, begin, end,
+    # one shared queue of tiles in the C core: each thread takes the next tile until none is
+    # left (no Python call per tile, so the tiles can be small and the threads finish together)
+    queue = np.ascontiguousarray(np.array(tiles, np.int32).reshape(-1, 4))
+    counter = np.zeros(2, np.int32)   # next tile, tiles done
+
+    def work():
+        return _core.render_tile(compiled.handle, camera, width, height, 0, 0, 0, 0, spp, begin, end,
                                  seed, integ | (SAMPLERS[sampler] << 8), max_depth, min_contribution, mean, m2, bufs["depth"],
-                                 bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth, filter_stddev, mask)
+                                 bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth, filter_stddev, mask,
+                                 queue, counter)
 
     cancelled = False
-    done = 0
-    with cf.ThreadPoolExecutor(max_workers=threads) as pool:
-        pending = {pool.submit(work, t) for t in tiles}
+    n_workers = max(1, min(threads, len(tiles)))
+    reported = 0
+    with cf.ThreadPoolExecutor(max_workers=n_workers) as pool:
+        pending = {pool.submit(work) for _ in range(n_workers)} if tiles else set()
         try:
             while pending:
                 finished, pending = cf.wait(pending, timeout=0.01, return_when=cf.FIRST_COMPLETED)
                 for f in finished:
-                    if f.cancelled():
-                        continue
                     cancelled |= bool(f.result())
-                    done += 1
-                if progress and finished:
+                done = int(counter[1])
+                if progress and done != reported:
+                    reported = done
                     progress(done / max(len(tiles), 1))
                 if not cancelled and ((cancel and cancel()) or (cancel_event and cancel_event.is_set())):
                     flag[0] = 1
                     cancelled = True
-                    for f in pending:
-                        f.cancel()
         except BaseException:
-            flag[0] = 1  # Ctrl-C or an error: stop the workers at their next row
-            for f in pending:
-                f.cancel()
+            flag[0] = 1  # Ctrl-C or an error: stop the workers at their next pixel
             raise
     out = {k: v for k, v in bufs.items() if v is not None}
     if region:

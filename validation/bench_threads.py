@@ -32,7 +32,7 @@ def main(argv=None) -> int:
         compiled = tracer.compile_scene(scene)
         tracer.render(compiled, width=w, height=h, spp=1, integrator=integ)         # warm
         (one, two), _ = fastest_alternating(
-            [lambda t=t: tracer.render(compiled, width=w, height=h, spp=spp, integrator=integ, threads=t, tile_size=16)
+            [lambda t=t: tracer.render(compiled, width=w, height=h, spp=spp, integrator=integ, threads=t)
              for t in (1, 2)], reps)
         rows.append({"scene": scene.name, "size": [w, h], "spp": spp, "integrator": integ,
                      "one_thread_s": one, "two_threads_s": two, "speedup": one / two})

@@ -13,6 +13,9 @@
 #define Py_LIMITED_API 0x030B0000
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#if defined(_MSC_VER)
+#include <intrin.h>
+#endif
 #include <stdlib.h>
 #include <string.h>
 
@@ -95,6 +98,15 @@ static int get_buffer_fmt(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssiz
         return -1;
     }
     return 0;
+}
+
+/* atomically adds v to *p and returns the value before (the tile queue) */
+static int32_t tr_atomic_add(int32_t *p, int32_t v) {
+#if defined(_MSC_VER)
+    return _InterlockedExchangeAdd((volatile long *)p, v);
+#else
+    return __atomic_fetch_add(p, v, __ATOMIC_RELAXED);
+#endif
 }
 
 static int get_buffer(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t min_items,
@@ -750,16 +762,17 @@ static int read_camera(PyObject *obj, tr_camera *cam) {
 static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *cap, *camera, *mean, *m2, *depth, *normal, *albedo, *object, *cancel, *mask = Py_None;
+    PyObject *tiles = Py_None, *counter = Py_None;
     tr_tile_job job;
     memset(&job, 0, sizeof job);
     unsigned long long seed;
     int integrator, max_depth, rr_depth = 1 << 30;
     double min_contribution, filter_stddev = 0.0;
     unsigned int spp, begin, end;
-    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO|idO", &cap, &camera, &job.width, &job.height,
+    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO|idOOO", &cap, &camera, &job.width, &job.height,
                           &job.x0, &job.y0, &job.x1, &job.y1, &spp, &begin, &end, &seed,
                           &integrator, &max_depth, &min_contribution, &mean, &m2, &depth, &normal,
-                          &albedo, &object, &cancel, &rr_depth, &filter_stddev, &mask))
+                          &albedo, &object, &cancel, &rr_depth, &filter_stddev, &mask, &tiles, &counter))
         return NULL;
     if (!(filter_stddev >= 0.0 && filter_stddev <= 16.0)) {
         PyErr_SetString(PyExc_ValueError, "render_tile: the pixel filter's stddev must be in [0, 16]");
@@ -802,8 +815,54 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     if (!err && object != Py_None) err = get_buffer(object, &bo, 4, npx, 0, 1, "object");
     if (!err) err = get_buffer_fmt(cancel, &bc, 4, 1, 0, 0, "cancel", "i");
     if (!err && mask != Py_None) err = get_buffer(mask, &bk, 1, npx, 0, 0, "mask");
+    /* a tile queue: tiles (n x 4 int32: x0 y0 x1 y1) shared by the calling threads, each
+     * taking the next one from counter[0] and counting it done in counter[1], so the
+     * threads balance to the last small tile with no Python call per tile */
+    buffer bt = {0}, bq = {0};
+    Py_ssize_t n_tiles = 0;
+    if (!err && (tiles != Py_None) != (counter != Py_None)) {
+        PyErr_SetString(PyExc_ValueError, "render_tile: tiles and counter go together");
+        err = 1;
+    }
+    if (!err && tiles != Py_None) err = get_buffer_fmt(tiles, &bt, 4, 0, 4, 0, "tiles", "il");
+    if (!err && counter != Py_None) err = get_buffer_fmt(counter, &bq, 4, 2, 0, 1, "counter", "il");
+    if (!err && tiles != Py_None) {
+        n_tiles = n_items(&bt) / 4;
+        const int32_t *t = bt.view.buf;
+        for (Py_ssize_t i = 0; i < n_tiles && !err; ++i)
+            if (t[4 * i] < 0 || t[4 * i + 1] < 0 || t[4 * i + 2] > job.width || t[4 * i + 3] > job.height ||
+                t[4 * i] > t[4 * i + 2] || t[4 * i + 1] > t[4 * i + 3]) {
+                PyErr_Format(PyExc_ValueError, "render_tile: tiles[%zd] is outside the %dx%d image", i, job.width,
+                             job.height);
+                err = 1;
+            }
+    }
     tr_status st = TR_OK;
-    if (!err) {
+    if (!err && tiles != Py_None) {
+        job.mean = bmean.view.buf;
+        job.m2 = bm2.held ? bm2.view.buf : NULL;
+        job.depth = bd.held ? bd.view.buf : NULL;
+        job.normal = bn.held ? bn.view.buf : NULL;
+        job.albedo = ba.held ? ba.view.buf : NULL;
+        job.object = bo.held ? bo.view.buf : NULL;
+        job.cancel = bc.view.buf;
+        job.mask = bk.held ? bk.view.buf : NULL;
+        const int32_t *t = bt.view.buf;
+        int32_t *q = bq.view.buf;
+        Py_BEGIN_ALLOW_THREADS
+        while (st == TR_OK && !*job.cancel) {
+            int32_t i = tr_atomic_add(&q[0], 1);
+            if (i >= n_tiles) break;
+            job.x0 = t[4 * i];
+            job.y0 = t[4 * i + 1];
+            job.x1 = t[4 * i + 2];
+            job.y1 = t[4 * i + 3];
+            st = tr_render_tile(s, &cam, &job);
+            if (st == TR_OK) tr_atomic_add(&q[1], 1);
+        }
+        if (*job.cancel) st = TR_ERR_CANCELLED;
+        Py_END_ALLOW_THREADS
+    } else if (!err) {
         job.mean = bmean.view.buf;
         job.m2 = bm2.held ? bm2.view.buf : NULL;
         job.depth = bd.held ? bd.view.buf : NULL;
@@ -824,6 +883,8 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     release(&bo);
     release(&bc);
     release(&bk);
+    release(&bt);
+    release(&bq);
     if (err) return NULL;
     return PyBool_FromLong(st == TR_ERR_CANCELLED);
 }
@@ -1363,8 +1424,8 @@ static PyMethodDef methods[] = {
     {"render_tile", py_render_tile, METH_VARARGS,
      "render_tile(scene, camera, w, h, x0, y0, x1, y1, spp, begin, end, seed, integrator, "
      "max_depth, min_contribution, mean, m2, depth, normal, albedo, object, cancel[, rr_depth, filter_stddev, "
-     "mask]) -> "
-     "cancelled"},
+     "mask, tiles, counter]) -> cancelled; with tiles (n x 4 int32) and counter (2 int32: next, done) the "
+     "call renders tiles from that shared queue until none is left (x0..y1 unused)"},
     {"intersect", py_intersect, METH_VARARGS,
      "intersect(scene, origins, dirs, tmin, tmax, t, object, prim, uv, normal)"},
     {"occluded", py_occluded, METH_VARARGS, "occluded(scene, origins, dirs, tmin, tmax, out)"},
