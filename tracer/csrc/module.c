@@ -1022,7 +1022,8 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
         tris += m->n_faces;
         nodes += m->bvh.n_nodes;
         bytes += (long long)m->n_vertices * 12 * (1 + (m->normals != NULL)) +
-                 (long long)m->n_vertices * 8 * (m->uvs != NULL) + m->n_faces * 16 + tr_bvh_bytes(&m->bvh);
+                 (long long)m->n_vertices * 8 * (m->uvs != NULL) + (long long)m->n_vertices * 12 * (m->world != NULL) +
+                 m->n_faces * 16 + tr_bvh_bytes(&m->bvh);
     }
     nodes += s->world.bvh.n_nodes;
     bytes += tr_world_mesh_bytes(&s->world);

@@ -33,6 +33,8 @@ typedef struct {
     int64_t n_vertices, n_faces;
     tr_bvh bvh;
     float *owned;           /* positions/normals/uvs storage */
+    float *world;           /* a flattened mesh (its one object is in the world mesh): the world-space
+                             * vertices, 3 per vertex (tr_world_vertex), made with the world mesh; else NULL */
     /* mesh attributes (vertex or face colours, weights): per original triangle its three
      * corners' RGB values (face attributes repeated), 9 floats a triangle, or NULL where
      * this mesh lacks the attribute; the slot is the attribute texture's `image` */

@@ -244,6 +244,7 @@ void tr_scene_free(tr_scene *s) {
         free(s->meshes[i].faces);
         free(s->meshes[i].face_ids);
         free(s->meshes[i].owned);
+        free(s->meshes[i].world);
         for (int32_t k = 0; k < s->meshes[i].n_attrs; ++k) free(s->meshes[i].attrs[k]);
         free(s->meshes[i].attrs);
     }

@@ -32,8 +32,13 @@ void tr_mesh_bounds(const tr_mesh *mesh, const tr_object *obj, float bounds[6]);
 
 /* A flattened mesh object's vertex v in the world: to_world in double, rounded
  * to float (returned promoted, exactly).  The world mesh's build, tr_mesh_surface
- * and emitter sampling all call this, so all see the same bits. */
+ * and emitter sampling all call this, so all see the same bits; the build stores
+ * them in m->world, so the hits and the emitter samples read them back. */
 static inline vec3 tr_world_vertex(const tr_mesh *m, const tr_object *obj, uint32_t v) {
+    if (m->world) { /* computed once by the world mesh's build, below */
+        const float *w = m->world + 3 * (int64_t)v;
+        return v3(w[0], w[1], w[2]);
+    }
     const float *p = m->positions + 3 * (int64_t)v;
     vec3 w = xf_point(&obj->to_world, v3(p[0], p[1], p[2]));
     return v3((float)w.x, (float)w.y, (float)w.z);

@@ -24,9 +24,28 @@ tr_status tr_world_mesh_build(tr_scene *s) {
     tr_world_mesh *w = &s->world;
     memset(w, 0, sizeof *w);
     int64_t n = 0;
+    for (int32_t i = 0; i < s->n_meshes; ++i) {
+        free(s->meshes[i].world);
+        s->meshes[i].world = NULL;
+    }
     for (int32_t i = 0; i < s->n_objects; ++i)
         if (s->objects[i].flat) n += s->meshes[s->objects[i].mesh].n_faces;
     if (n == 0) return TR_OK;
+    /* each flattened mesh's world vertices, once (a flattened mesh has exactly one object) */
+    for (int32_t i = 0; i < s->n_objects; ++i) {
+        const tr_object *o = &s->objects[i];
+        if (!o->flat) continue;
+        tr_mesh *m = &s->meshes[o->mesh];
+        float *wv = malloc(sizeof(float) * 3 * (size_t)(m->n_vertices > 0 ? m->n_vertices : 1));
+        if (!wv) return TR_ERR_NOMEM; /* the meshes' world arrays made so far: freed with the scene */
+        for (int64_t v = 0; v < m->n_vertices; ++v) {
+            vec3 p = tr_world_vertex(m, o, (uint32_t)v); /* m->world is still NULL: computed */
+            wv[3 * v] = (float)p.x;
+            wv[3 * v + 1] = (float)p.y;
+            wv[3 * v + 2] = (float)p.z;
+        }
+        m->world = wv;
+    }
     if (n > INT32_MAX / 2) return TR_ERR_INVALID;
     float *tris = malloc(sizeof(float) * 9 * (size_t)n), *boxes = malloc(sizeof(float) * 6 * (size_t)n);
     int32_t *object = malloc(sizeof(int32_t) * (size_t)n), *face = malloc(sizeof(int32_t) * (size_t)n);
@@ -97,7 +116,7 @@ void tr_world_mesh_free(tr_world_mesh *w) {
 }
 
 int64_t tr_world_mesh_bytes(const tr_world_mesh *w) {
-    return w->n * (9 * 4 + 4 + 4) + tr_bvh_bytes(&w->bvh);
+    return w->n * (9 * 4 + 4 + 4) + tr_bvh_bytes(&w->bvh); /* the meshes' world vertices: counted with the meshes */
 }
 
 typedef struct {
