@@ -117,6 +117,25 @@ def test_cycles_renders_the_cornell_box_as_we_do():
     assert abs(img.mean() / ours.mean() - 1) < 0.02
 
 
+def test_cycles_sees_the_image_environment_as_we_do():
+    """The benchmarks' Cycles scene of an image environment (validation/cycles.py resamples it
+    into Blender's layout, undoing Mitsuba's layout and the map's rotation): the rows that see
+    only the sky agree with ours to 1 %, and a map turned by 90 degrees (a wrong frame) does not."""
+    pytest.importorskip("bpy")
+    import copy
+    from validation import cycles
+    s = V.envmap_scene()
+    ours = tracer.render(s, width=48, height=32, spp=64, sampler="independent").image
+    img, _ = cycles.render(cycles.build(s, 48, 32), 64)
+    sky = np.s_[:5]
+    assert abs(img[sky].mean() / ours[sky].mean() - 1) < 0.01
+    assert np.abs(img[sky].mean((0, 2)) / ours[sky].mean((0, 2)) - 1).max() < 0.03   # column by column
+    turned = copy.deepcopy(s)
+    turned.background.rotation = 90.0
+    wrong, _ = cycles.render(cycles.build(turned, 48, 32), 64)
+    assert np.abs(wrong[sky].mean((0, 2)) / ours[sky].mean((0, 2)) - 1).max() > 0.05
+
+
 def test_the_validation_runs_on_a_local_cluster(tmp_path, monkeypatch):
     """--cluster: comparisons are cluster tasks, and so is each Mitsuba reference run (a scene
     whose reference is not cached: here, into an empty cache); the numbers are the same

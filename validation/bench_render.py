@@ -52,11 +52,12 @@ def time_to(target: float, times: list[float], errs: list[float]) -> float | Non
 # tests/test_validation.py checks both), so its error is against Mitsuba's reference like
 # everyone's; "own" where it is not (its Glossy and Metallic BSDFs use another masking function,
 # its spot another edge; blender-cornell is the .blend itself, whose light is transparent as
-# Blender's are), so its error is against its own converged render (8 x 1024 spp) and its bias
-# against Mitsuba's reference is reported beside it.  Not built: image environments, plastics,
-# blends and implicit shapes (no equivalent in cycles.py).
+# Blender's are; the implicit shapes are the converter's tessellation, as for Mitsuba), so its
+# error is against its own converged render (8 x 1024 spp) and its bias against Mitsuba's
+# reference is reported beside it.  Not built: coated-rough (plastics and a blend have no
+# Cycles node of the same function; its Principled coat is another model).
 CYCLES_SCENES = {"point-diffuse": "mitsuba", "cornell-pbr": "mitsuba", "spot-diffuse": "own", "materials": "own",
-                 "knot-mesh": "own", "blender-cornell": "own"}
+                 "knot-mesh": "own", "envmap-spheres": "own", "implicit-shapes": "own", "blender-cornell": "own"}
 
 
 def _cycles_scene(scene, w: int, h: int):

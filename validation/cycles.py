@@ -1,11 +1,14 @@
 """Build a tracer.Scene in Blender and render it with Cycles (CPU), for the benchmarks.
 
 The reverse of the add-on's exporter, for the physically based subset the benchmarks use:
-triangle meshes and spheres (as UV spheres of 128 x 64), diffuse (Diffuse BSDF), conductor and
-rough conductor (Glossy BSDF, GGX, roughness = sqrt(alpha)), dielectric (Glass BSDF, roughness 0),
-area emitters (Emission shaders over the material, made one-sided like ours by the Geometry
-node's Backfacing output), point lights (power = 4 pi I), sun lights (strength = irradiance), constant world colour,
-perspective camera (sensor fit and focal length from fov).  Denoising and adaptive sampling are
+triangle meshes, spheres (as UV spheres of 128 x 64), SDFs and height fields (the Mitsuba
+converter's tessellation); diffuse (Diffuse BSDF), conductor and rough conductor (Glossy BSDF,
+GGX, roughness = sqrt(alpha); with a complex index the Metallic BSDF's physical-conductor
+Fresnel), dielectric (Glass BSDF, roughness 0); area emitters (Emission shaders over the
+material, made one-sided like ours by the Geometry node's Backfacing output), point lights
+(power = 4 pi I), spot lights (spot size 2 x cutoff; Mitsuba's linear edge approximated by the
+blend), sun lights (strength = irradiance); constant world colour or an image environment
+(resampled into Blender's layout); perspective camera (sensor fit and focal length from fov).  Denoising and adaptive sampling are
 off; the film is linear (Standard view transform) and read back as float32.
 """
 from __future__ import annotations
@@ -107,6 +110,44 @@ def configure(sc, width: int, height: int, max_depth: int) -> None:
     sc.render.image_settings.color_depth = "32"
 
 
+def tracer_write_image(path: str, img: np.ndarray) -> None:
+    import tracer
+    tracer.write_image(path, img.astype(np.float32))
+
+
+def blender_layout(bg: T.EnvmapBackground, scale: int = 4) -> np.ndarray:
+    """The environment `bg` as an image in Blender's equirectangular layout with no rotation
+    (background.c's "blender" layout): every texel's direction looked up in bg as the C core
+    does (its layout, frame and rotation about +Z, bilinear)."""
+    src = np.asarray(bg.pixels, np.float64)[..., :3]
+    H, W = src.shape[:2]
+    h, w = H * scale, W * scale
+    u = (np.arange(w) + 0.5) / w
+    t = (np.arange(h) + 0.5) / h                       # t = theta / pi from the zenith, top row first
+    phi = 2 * np.pi * (0.5 - u)[None, :]
+    theta = np.pi * t[:, None]
+    d = np.stack(np.broadcast_arrays(np.cos(phi) * np.sin(theta), np.sin(phi) * np.sin(theta), np.cos(theta)), -1)
+    a = math.radians(bg.rotation)
+    rz = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    frame = np.asarray(bg.to_world, float).reshape(4, 4)[:3, :3] @ rz
+    l = d @ frame                                      # frame^T d, row vectors
+    if bg.layout == "mitsuba":
+        us = np.mod(np.arctan2(l[..., 0], -l[..., 2]) / (2 * np.pi), 1.0)
+        ts = np.arccos(np.clip(l[..., 1], -1, 1)) / np.pi
+        x, y = us * W - 0.5, ts * (H - 1)              # texel centres along u, rows at v = j / (H - 1)
+    else:
+        us = np.mod(0.5 - np.arctan2(l[..., 1], l[..., 0]) / (2 * np.pi), 1.0)
+        ts = 0.5 - np.arcsin(np.clip(l[..., 2], -1, 1)) / np.pi
+        x, y = us * W - 0.5, ts * H - 0.5
+    x0, y0 = np.floor(x).astype(int), np.floor(y).astype(int)
+    fx, fy = (x - x0)[..., None], (y - y0)[..., None]
+    xa, xb = np.mod(x0, W), np.mod(x0 + 1, W)
+    ya, yb = np.clip(y0, 0, H - 1), np.clip(y0 + 1, 0, H - 1)
+    out = ((1 - fx) * (1 - fy) * src[ya, xa] + fx * (1 - fy) * src[ya, xb] + (1 - fx) * fy * src[yb, xa]
+           + fx * fy * src[yb, xb])
+    return out
+
+
 def build(scene: T.Scene, width: int, height: int):
     import bpy
     bpy.ops.wm.read_factory_settings(use_empty=True)
@@ -119,15 +160,20 @@ def build(scene: T.Scene, width: int, height: int):
                                                  location=o.shape.center)
             bpy.ops.object.shade_smooth()
             obj = bpy.context.object
-        elif isinstance(o.shape, T.Mesh):
-            d = o.shape.data
+        elif isinstance(o.shape, (T.Mesh, T.Sdf, T.Heightfield)):
+            if isinstance(o.shape, T.Mesh):
+                d, smooth = o.shape.data, o.shape.smooth
+            else:   # Cycles has neither: the Mitsuba converter's tessellation (smooth normals)
+                from .mitsuba.tessellate import heightfield_mesh, sdf_mesh
+                d = sdf_mesh(o.shape, 160)[0] if isinstance(o.shape, T.Sdf) else heightfield_mesh(o.shape, 320)[0]
+                smooth = True
             me = bpy.data.meshes.new(f"m{i}")
             me.from_pydata(d.positions.astype(float).tolist(), [], d.faces.astype(int).tolist())
             obj = bpy.data.objects.new(f"o{i}", me)
             sc.collection.objects.link(obj)
             import mathutils
             obj.matrix_world = mathutils.Matrix(np.array(o.transform).reshape(4, 4).tolist())
-            if o.shape.smooth and d.normals is not None:
+            if smooth and d.normals is not None:
                 for poly in me.polygons:
                     poly.use_smooth = True
         else:
@@ -174,9 +220,26 @@ def build(scene: T.Scene, width: int, height: int):
         sc.collection.objects.link(obj)
     world = bpy.data.worlds.new("w")
     world.use_nodes = True
-    c = scene.background.color if isinstance(scene.background, T.ConstantBackground) else (0, 0, 0)
-    world.node_tree.nodes["Background"].inputs["Color"].default_value = (*c, 1)
-    world.node_tree.nodes["Background"].inputs["Strength"].default_value = 1.0
+    bg = scene.background
+    node = world.node_tree.nodes["Background"]
+    if isinstance(bg, T.EnvmapBackground):
+        # Blender's Environment Texture is our "blender" layout with an identity frame: the map
+        # resampled into it at 4x its resolution (bilinear, which the finer grid reproduces closely)
+        tex = world.node_tree.nodes.new("ShaderNodeTexEnvironment")
+        with tempfile.TemporaryDirectory(prefix="tracer-cycles-env-") as tmp:
+            path = os.path.join(tmp, "env.exr")
+            tracer_write_image(path, blender_layout(bg))
+            tex.image = bpy.data.images.load(path)
+            tex.image.pack()                   # into the .blend's memory: the file can go
+        tex.image.colorspace_settings.name = "Linear Rec.709"
+        tex.interpolation = "Linear"
+        world.node_tree.links.new(tex.outputs["Color"], node.inputs["Color"])
+        node.inputs["Strength"].default_value = bg.strength
+    else:
+        if not isinstance(bg, T.ConstantBackground):
+            raise ValueError(f"background: {bg.type} is not built for Cycles")
+        node.inputs["Color"].default_value = (*bg.color, 1)
+        node.inputs["Strength"].default_value = 1.0
     sc.world = world
     cam = scene.camera
     cd = bpy.data.cameras.new("cam")
