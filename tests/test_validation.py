@@ -117,6 +117,27 @@ def test_cycles_renders_the_cornell_box_as_we_do():
     assert abs(img.mean() / ours.mean() - 1) < 0.02
 
 
+def test_cycles_renders_mirror_glass_and_rough_gold_as_we_do():
+    """The materials scene (diffuse, mirror, smooth glass and GGX rough gold under a sun and a sky)
+    in Cycles with its Filter Glossy off: its Glossy, Glass and Metallic (physical conductor) BSDFs
+    give our image, so the benchmarks judge Cycles against Mitsuba's reference there.  With Filter
+    Glossy on (Cycles' default) the gold is visibly darker: the block test fails, as it must."""
+    pytest.importorskip("bpy")
+    from validation import cycles
+    s = tracer.builtin("materials")
+    s.render.max_depth = 6
+    w, h = 48, 24
+    ours = tracer.render(s, width=w, height=h, spp=1024, sampler="independent").image.astype(float)
+    sc = cycles.build(s, w, h)
+    img, _ = cycles.render(sc, 1024)
+    blocks = lambda a: a.reshape(4, 6, 8, 6, 3).mean((1, 3))
+    assert abs(img.mean() / ours.mean() - 1) < 0.01
+    assert np.abs(blocks(img) / np.maximum(blocks(ours), 1e-2) - 1).max() < 0.06
+    sc.cycles.blur_glossy = 1.0
+    blurred, _ = cycles.render(sc, 1024)
+    assert np.abs(blocks(blurred) / np.maximum(blocks(ours), 1e-2) - 1).max() > 0.06
+
+
 def test_cycles_sees_the_image_environment_as_we_do():
     """The benchmarks' Cycles scene of an image environment (validation/cycles.py resamples it
     into Blender's layout, undoing Mitsuba's layout and the map's rotation): the rows that see

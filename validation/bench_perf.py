@@ -30,24 +30,33 @@ STEPS = ("rays", "render", "threads", "skips", "adaptive", "profile")
 # why a target is not met where it is not: the causes the profiles and the detail pages show
 WHY = {
     "rays": "one ray at a time through a four-wide BVH (SSE, 128-byte nodes) and a scalar double-precision "
-            "watertight triangle test per candidate; Embree traverses eight-wide (AVX2/AVX-512) with "
-            "compressed nodes and intersects four to eight triangles per instruction. On the 1M-triangle "
-            "mesh random rays stall on node loads (two cache lines per node).",
+            "watertight triangle test per candidate; Embree traverses eight-wide (AVX2/AVX-512) and intersects "
+            "four to eight triangles per instruction. On the 1M-triangle mesh random rays stall on node loads "
+            "(two cache lines per node). Measured and dropped: a four-wide float triangle filter in front of the "
+            "double test (its error bound derived, its hits bit-identical) ran 0.82-0.90x on the Cornell box "
+            "and 1.07x on a 400k-triangle world mesh; dividing only after a range test was neutral.",
     "render": "Mitsuba's llvm_ad_rgb variant traces and shades 16 rays per instruction (AVX-512 wavefronts, "
-              "Embree underneath); ours traces and shades one path at a time. The per-spp error is the same "
-              "(render.json: equal relMSE at equal spp), so the gap is time per sample; the profile below "
-              "shows where it goes. The implicit-shapes scene is slow for a different reason: we sphere "
-              "trace the SDF and march the height field, Mitsuba intersects their tessellation.",
-    "cycles": "Cycles renders the same scene with its own per-render scene sync and kernel; we are ahead of "
-              "it, not by the 3x asked.",
+              "Embree underneath); ours traces and shades one path at a time in double precision. The error "
+              "per sample is the same (render.json: equal relMSE at equal spp), so the gap is time per sample; "
+              "even Mitsuba's scalar variant (one ray at a time, float, Embree) takes about half our time per "
+              "sample, and the profile below shows ours spread over traversal (about 40 %), emitter sampling, "
+              "surface set-up, sincos and BSDF sampling, with no single hot spot left. The implicit-shapes "
+              "scene is slow for a different reason: we sphere trace the SDF and march the height field, "
+              "Mitsuba intersects their tessellation. Our whitted, a different estimator, is ahead of the "
+              "Whitted reference integrator (written in Python over Mitsuba) on most of its scenes.",
+    "cycles": "Cycles samples with a quasi-Monte Carlo pattern (Tabulated Sobol), which on the scenes dominated "
+              "by direct light on glossy surfaces (the knot, the implicit shapes, the materials) reaches a given "
+              "error with several times fewer samples than our stratified or Mitsuba's independent sampler "
+              "(render.json: relMSE at equal spp); on the diffuse and Cornell scenes, where per-sample cost "
+              "decides, we are ahead, but not by the 3x asked.",
     "card": "the card is 50 reflective spheres with soft shadows and depth of field at 64 spp; the seed "
             "program is a tight float loop on one thread; we are 2 threads of a general tracer (double "
-            "precision, a BVH over the spheres, stratified sampling). Its time is spread over traversal, "
-            "shadow rays and shading, no single hot spot.",
-    "threads": "the renders are short (0.07-0.5 s at 2 threads), so a render's start and finish in Python "
-               "and the last tile weigh more; and one scene's speed-up moves by about 0.1 between runs on this "
-               "shared two-vCPU machine (knot-mesh: 1.55 in one full run, 1.79 and 1.87 in re-runs of seven "
-               "alternating repetitions).",
+            "precision, a BVH over the spheres, stratified sampling). Its time is spread over the top-level "
+            "traversal, sphere tests, camera rays (depth of field) and shading, no single hot spot.",
+    "threads": "the renders are short (0.05-3 s at 2 threads) and one scene's speed-up moves by about 0.05 "
+               "between runs on this shared two-vCPU machine; since the tiles come from one queue in the C "
+               "core (no Python call per tile) the scenes measure 1.88-2.00x, and the misses are within that "
+               "noise of 1.9.",
 }
 
 
@@ -134,7 +143,9 @@ def targets(out: str) -> list[dict]:
             if ours is None:
                 continue
             e = ours["efficiency_vs_mitsuba"]
-            row("2 render", f"{name} ({res['integrator']}): efficiency vs Mitsuba llvm", e, ">= 1.0x", e >= 1.0,
+            against = ("Mitsuba llvm" if res["integrator"] == "path" else
+                       "the Whitted reference integrator (Python, on Mitsuba llvm)")
+            row("2 render", f"{name} ({res['integrator']}): efficiency vs {against}", e, ">= 1.0x", e >= 1.0,
                 "{:.2f}x", "render")
             cyc = rs.get("Cycles (CPU)")
             if cyc is not None:

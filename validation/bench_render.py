@@ -47,17 +47,19 @@ def time_to(target: float, times: list[float], errs: list[float]) -> float | Non
     return float(math.exp((math.log(target) - icpt) / slope))
 
 
-# Cycles on the scenes it can build (validation/cycles.py): "mitsuba" where its shading is the
-# same function as ours and Mitsuba's (diffuse BSDFs, a point light, a one-sided area light;
-# tests/test_validation.py checks both), so its error is against Mitsuba's reference like
-# everyone's; "own" where it is not (its Glossy and Metallic BSDFs use another masking function,
-# its spot another edge; blender-cornell is the .blend itself, whose light is transparent as
-# Blender's are; the implicit shapes are the converter's tessellation, as for Mitsuba), so its
-# error is against its own converged render (8 x 1024 spp) and its bias against Mitsuba's
-# reference is reported beside it.  Not built: coated-rough (plastics and a blend have no
-# Cycles node of the same function; its Principled coat is another model).
-CYCLES_SCENES = {"point-diffuse": "mitsuba", "cornell-pbr": "mitsuba", "spot-diffuse": "own", "materials": "own",
-                 "knot-mesh": "own", "envmap-spheres": "own", "implicit-shapes": "own", "blender-cornell": "own"}
+# Cycles on the scenes it can build (validation/cycles.py): "mitsuba" where its converged image
+# is Mitsuba's (the same functions: diffuse, GGX conductors with Cycles' physical-conductor
+# Fresnel, smooth glass, point, sun and area lights, image environments; measured with Filter
+# Glossy off, relMSE 1e-5 to 2e-4 and means within 0.15 % between the two converged images;
+# tests/test_validation.py checks the diffuse scenes), so its error is against Mitsuba's reference
+# like everyone's; "own" where it is not: the spot's edge (Blender's smoothstep, 21 % brighter here)
+# and blender-cornell, the .blend itself, whose light is transparent as Blender's are (the ceiling
+# shows through it where Mitsuba's hidden, opaque light is black); there its error is against its
+# own converged render (8 x 1024 spp) and its bias against Mitsuba's reference is reported.  Not
+# built: coated-rough (plastics and a blend have no Cycles node of the same function).
+CYCLES_SCENES = {"point-diffuse": "mitsuba", "cornell-pbr": "mitsuba", "materials": "mitsuba",
+                 "knot-mesh": "mitsuba", "envmap-spheres": "mitsuba", "implicit-shapes": "mitsuba",
+                 "spot-diffuse": "own", "blender-cornell": "own"}
 
 
 def _cycles_scene(scene, w: int, h: int):
@@ -209,9 +211,10 @@ def main(argv=None) -> int:
              "over the upper half of the spp range; ratios are to Mitsuba's fast variant. Start-up (scene load, "
              "first-render JIT) is kept apart. Cycles (through bpy 5.0.1, CPU, 2 threads, denoising and adaptive "
              "sampling off, a one-pixel box filter) runs on every scene it can build: against Mitsuba's reference on the "
-             "point-light scene and the Cornell box, where its materials and lights are the same functions, and against "
-             "its own converged render (8 x 1024 spp) where they are not (its bias against Mitsuba's reference is given "
-             "below those tables); blender-cornell is the .blend file itself. Its times include Blender's per-render "
+             "scenes where its converged image is Mitsuba's (measured with its Filter Glossy off: relMSE 1e-5 to 2e-4 between "
+             "the two), and against its own converged render (8 x 1024 spp) on the spot light (Blender's edge) and "
+             "blender-cornell (the .blend file itself, its light transparent as Blender's are), with its bias against "
+             "Mitsuba's reference given below those tables. Its times include Blender's per-render "
              "scene sync. The machine is shared: compare "
              "within a row set, not across runs.",
              "", "![run time against error](render.png)", ""]

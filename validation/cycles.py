@@ -89,9 +89,13 @@ def _emission(bpy, radiance, m, name):
     return mat
 
 
+CONFIG = "cpu2-nodenoise-noadaptive-noclamp-noblurglossy-box1"
+
+
 def configure(sc, width: int, height: int, max_depth: int) -> None:
     """Cycles set up as the comparisons need it: CPU, 2 threads, no denoising, no adaptive
-    sampling, no clamping, a one-pixel box filter, Mitsuba's max_depth as bounces, 32-bit EXR."""
+    sampling, no clamping, no glossy filter, a one-pixel box filter, Mitsuba's max_depth as
+    bounces, 32-bit EXR (CONFIG names this set-up in the reference cache's key)."""
     sc.render.engine = "CYCLES"
     sc.cycles.device = "CPU"
     sc.cycles.use_denoising = False
@@ -100,6 +104,7 @@ def configure(sc, width: int, height: int, max_depth: int) -> None:
     sc.cycles.max_bounces = max(max_depth - 2, 0)
     sc.cycles.diffuse_bounces = sc.cycles.glossy_bounces = sc.cycles.transmission_bounces = sc.cycles.max_bounces
     sc.cycles.sample_clamp_direct = sc.cycles.sample_clamp_indirect = 0.0
+    sc.cycles.blur_glossy = 0.0           # Filter Glossy (default 1): a biased firefly filter, off
     sc.cycles.pixel_filter_type = "BOX"   # the same one-pixel box filter as ours and Mitsuba's
     sc.cycles.filter_width = 1.0
     sc.render.threads_mode = "FIXED"
@@ -290,7 +295,7 @@ def reference(sc, key: str, spp: int, runs: int = 8) -> dict:
     import hashlib
     import bpy
     from .compare import refs_dir
-    tag = f"cycles-{bpy.app.version_string}-{key}-{spp}-{runs}"
+    tag = f"cycles-{bpy.app.version_string}-{CONFIG}-{key}-{spp}-{runs}"
     path = os.path.join(refs_dir(), hashlib.sha256(tag.encode()).hexdigest()[:16] + ".npz")
     if os.path.exists(path):
         z = np.load(path)
