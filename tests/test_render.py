@@ -202,3 +202,26 @@ def test_a_sun_with_an_angle_casts_soft_shadows_with_the_same_irradiance():
     np.testing.assert_allclose(soft[3:5].mean(), 0.5 * full, rtol=0.05)   # at the edge: half the disk
     assert soft[0] < soft[3] < soft[4] < soft[7]                      # a ramp across the edge
     np.testing.assert_allclose(soft[7], full, rtol=0.02)
+
+
+def test_stratified_light_and_bsdf_samples_lower_the_error_and_keep_the_mean():
+    """The path tracer's light and BSDF samples (and the choices of light and lobe) of the first
+    bounces are stratified over a pixel's
+    samples (integrators/path.c): on a diffuse scene lit by a point light and a sky the error at 64 spp is
+    well below the independent sampler's, and both converge to the same image (the independent
+    sampler draws exactly the numbers it did before the change)."""
+    from validation.run import point_light_scene
+    s = point_light_scene()
+    s.background = T.ConstantBackground(color=(0.3, 0.35, 0.4))      # two emitters: the choice too
+    w, h = 32, 24
+    ref = np.mean([tracer.render(s, width=w, height=h, spp=2048, seed=100 + k, sampler="independent").image
+                   for k in range(2)], 0).astype(float)
+
+    def rel(sampler):
+        errs = [np.mean((tracer.render(s, width=w, height=h, spp=64, seed=k, sampler=sampler).image - ref) ** 2
+                        / (ref + 0.01) ** 2) for k in range(4)]
+        return float(np.mean(errs))
+    strat, ind = rel("stratified"), rel("independent")
+    assert strat < 0.7 * ind, (strat, ind)
+    mean = tracer.render(s, width=w, height=h, spp=1024, seed=9).image.mean()
+    assert abs(mean / ref.mean() - 1) < 0.005

@@ -15,6 +15,31 @@
 #include "../integrator.h"
 #include "../shape.h"
 
+/* The light and BSDF samples of the first TR_PATH_STRATA bounces come from the sampler: with
+ * the stratified sampler each bounce's light choice, light point, lobe choice and BSDF direction
+ * is a dimension of its own,
+ * stratified over the pixel's samples and decorrelated from the others by its own permutation
+ * (rng.h; the padding of Cycles' and Mitsuba's low-discrepancy samplers, with jittered strata),
+ * so direct light converges faster than with independent numbers.  The independent sampler draws
+ * the same numbers as before, in the same order. */
+#define TR_PATH_STRATA 8
+#define TR_PATH_DIM 64 /* below: the pixel, lens and classic lights' dimensions */
+
+/* u0 (which light, which lobe) and (u1, u2) (where on it, which direction) of a bounce's light
+ * (bsdf = 0) or BSDF (bsdf = 1) sample; each its own dimension (u0 the first of a pair) */
+static inline void bounce_3d(tr_sampler *smp, int64_t depth, int bsdf, double *u0, double *u1, double *u2) {
+    if (smp->independent || depth >= TR_PATH_STRATA) {
+        *u0 = tr_rng_1d(&smp->rng);
+        *u1 = tr_rng_1d(&smp->rng);
+        *u2 = tr_rng_1d(&smp->rng);
+        return;
+    }
+    uint32_t dim = TR_PATH_DIM + 4 * (uint32_t)depth + 2 * (uint32_t)bsdf;
+    double unused;
+    tr_sampler_2d(smp, dim, 0, 1, u0, &unused);
+    tr_sampler_2d(smp, dim + 1, 0, 1, u1, u2);
+}
+
 static inline double mis(double a, double b) {
     a *= a;
     b *= b;
@@ -55,7 +80,8 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         vec3 wo = v3_neg(ray.d);
         if (tr_bsdf_has_smooth(m)) {
             tr_emitter_sample es;
-            double u0 = tr_rng_1d(&smp->rng), u1 = tr_rng_1d(&smp->rng), u2 = tr_rng_1d(&smp->rng);
+            double u0, u1, u2;
+            bounce_3d(smp, depth, 0, &u0, &u1, &u2);
             if (tr_emitter_sample_at(s, hit.p, u0, u1, u2, &es)) {
                 vec3 f = tr_bsdf_eval(s, m, &hit, wo, es.wi);
                 if (!v3_is_zero(f) && !v3_is_zero(es.L)) {
@@ -76,7 +102,8 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
             }
         }
         tr_bsdf_sample bs;
-        double u0 = tr_rng_1d(&smp->rng), u1 = tr_rng_1d(&smp->rng), u2 = tr_rng_1d(&smp->rng);
+        double u0, u1, u2;
+        bounce_3d(smp, depth, 1, &u0, &u1, &u2);
         if (!tr_bsdf_draw(s, m, &hit, wo, u0, u1, u2, &bs)) break;
         beta = v3_mul(beta, bs.weight);
         if (v3_is_zero(beta) || !isfinite(beta.x + beta.y + beta.z)) break;
