@@ -36,19 +36,21 @@ WHY = {
             "double test (its error bound derived, its hits bit-identical) ran 0.82-0.90x on the Cornell box "
             "and 1.07x on a 400k-triangle world mesh; dividing only after a range test was neutral.",
     "render": "Mitsuba's llvm_ad_rgb variant traces and shades 16 rays per instruction (AVX-512 wavefronts, "
-              "Embree underneath); ours traces and shades one path at a time in double precision. The error "
-              "per sample is the same (render.json: equal relMSE at equal spp), so the gap is time per sample; "
-              "even Mitsuba's scalar variant (one ray at a time, float, Embree) takes about half our time per "
-              "sample, and the profile below shows ours spread over traversal (about 40 %), emitter sampling, "
-              "surface set-up, sincos and BSDF sampling, with no single hot spot left. The implicit-shapes "
-              "scene is slow for a different reason: we sphere trace the SDF and march the height field, "
-              "Mitsuba intersects their tessellation. Our whitted, a different estimator, is ahead of the "
-              "Whitted reference integrator (written in Python over Mitsuba) on most of its scenes.",
-    "cycles": "Cycles samples with a quasi-Monte Carlo pattern (Tabulated Sobol), which on the scenes dominated "
-              "by direct light on glossy surfaces (the knot, the implicit shapes, the materials) reaches a given "
-              "error with several times fewer samples than our stratified or Mitsuba's independent sampler "
-              "(render.json: relMSE at equal spp); on the diffuse and Cornell scenes, where per-sample cost "
-              "decides, we are ahead, but not by the 3x asked.",
+              "Embree underneath); ours traces and shades one path at a time in double precision, about 2.5x "
+              "Mitsuba llvm's time per sample (even its one-ray-at-a-time scalar variant, float and Embree, is "
+              "about twice as fast per sample). Our stratified sampler (light and BSDF samples of the first "
+              "bounces stratified) lowers the error per sample 1.3-2.7x against independent numbers, which "
+              "brings us level with Mitsuba's independent sampler on the point light and the materials scene; "
+              "with its own multijitter sampler Mitsuba gains as much or more (ours 0.29-0.69x of that), so "
+              "the gap is the time per sample. The profile below shows ours spread over traversal (about 40 "
+              "%), emitter sampling, surface set-up, sincos and BSDF sampling, with no single hot spot left. "
+              "The implicit-shapes scene is slow for a different reason: we sphere trace the SDF and march the "
+              "height field, Mitsuba intersects their tessellation. Our whitted, a different estimator, is "
+              "compared with the Whitted reference integrator written in Python over Mitsuba.",
+    "cycles": "Cycles samples with a quasi-Monte Carlo pattern (Tabulated Sobol) on every dimension of a path; "
+              "on the scenes dominated by direct light on glossy surfaces (the knot, the implicit shapes) it "
+              "reaches a given error with several times fewer samples than we do; where per-sample cost "
+              "decides (the diffuse, spot and Cornell scenes) we are 2.1-3.2x ahead of it.",
     "card": "the card is 50 reflective spheres with soft shadows and depth of field at 64 spp; the seed "
             "program is a tight float loop on one thread; we are 2 threads of a general tracer (double "
             "precision, a BVH over the spheres, stratified sampling). Its time is spread over the top-level "
@@ -147,6 +149,11 @@ def targets(out: str) -> list[dict]:
                        "the Whitted reference integrator (Python, on Mitsuba llvm)")
             row("2 render", f"{name} ({res['integrator']}): efficiency vs {against}", e, ">= 1.0x", e >= 1.0,
                 "{:.2f}x", "render")
+            mj = next((r for k, r in rs.items() if k.endswith("(multijitter)")), None)
+            if mj is not None and res["integrator"] == "path":
+                e2 = ours["efficiency"] / mj["efficiency"]
+                row("2 render", f"{name}: efficiency vs Mitsuba llvm with its multijitter sampler", e2, ">= 1.0x",
+                    e2 >= 1.0, "{:.2f}x", "render")
             cyc = rs.get("Cycles (CPU)")
             if cyc is not None:
                 c = ours["efficiency"] / cyc["efficiency"]
@@ -202,17 +209,18 @@ def summary(out: str, path: str, quick: bool) -> str:
                   "Efficiency 1 / (relMSE x time) as a ratio to Mitsuba llvm_ad_rgb (higher is better); "
                   "start-up apart. Cycles' error is against its own converged render where its shading functions "
                   "differ from Mitsuba's (its bias against Mitsuba's reference is in the detail page).", "",
-                  "| scene | integrator | ours (stratified) | ours (independent) | Mitsuba llvm | Mitsuba scalar | "
-                  "Cycles | Cycles' error against |", "|---|---|---:|---:|---:|---:|---:|---|"]
+                  "| scene | integrator | ours (stratified) | ours (independent) | Mitsuba llvm | Mitsuba llvm, multijitter | "
+                  "Mitsuba scalar | Cycles | Cycles' error against |", "|---|---|---:|---:|---:|---:|---:|---:|---|"]
         for name, res in render.items():
             rs = {r["renderer"]: r for r in res["rows"]}
 
             def eff(label):
                 return f"{rs[label]['efficiency_vs_mitsuba']:.2f}" if label in rs else ""
-            llvm = next((k for k in rs if k.startswith("Mitsuba llvm")), "")
+            llvm = next((k for k in rs if k.startswith("Mitsuba llvm") and "(" not in k), "")
+            mjk = next((k for k in rs if k.endswith("(multijitter)")), "")
             cyc = rs.get("Cycles (CPU)", {})
             lines.append(f"| {name} | {res['integrator']} | {eff('ours (stratified)')} | {eff('ours (independent)')} | "
-                         f"{eff(llvm)} | {eff('Mitsuba scalar_rgb')} | {eff('Cycles (CPU)')} | "
+                         f"{eff(llvm)} | {eff(mjk)} | {eff('Mitsuba scalar_rgb')} | {eff('Cycles (CPU)')} | "
                          f"{cyc.get('reference', 'Mitsuba') if cyc else ''} |")
     text = "\n".join(lines) + "\n"
     atomic_write_text(path, text)

@@ -28,8 +28,9 @@ typedef struct {
     double filter_stddev;    /* pixel filter: 0 box (one pixel), > 0 Mitsuba's truncated Gaussian */
 } tr_integrator_settings;
 
-/* The sample's random numbers: stratified for the dimensions of the first
- * hit (pixel, lens, each light's first sample), independent for the rest. */
+/* The sample's random numbers: stratified for the pixel, the lens, each classic
+ * light's first sample, and the path tracer's light and BSDF samples of its
+ * first bounces (path.c); independent for the rest. */
 typedef struct {
     tr_rng rng;
     uint32_t index, count;

@@ -214,8 +214,9 @@ def _look_at(position, target, up) -> "object":
 def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: int | None = None,
                max_depth: int | None = None, rr_depth: int | None = None, workdir: str | None = None,
                moment: bool = False, integrator: str = "path", tessellation: int = 160,
-               report: dict | None = None) -> dict:
-    """integrator: "path" (Mitsuba's path, for our path tracer) or "whitted" (the reference
+               report: dict | None = None, sampler: str = "independent") -> dict:
+    """sampler: Mitsuba's sampler plugin (independent for the validation's statistics; the
+    benchmarks also time multijitter).  integrator: "path" (Mitsuba's path, for our path tracer) or "whitted" (the reference
     integrator of validation/mitsuba/whitted.py, for our whitted).  SDFs and height fields
     become meshes (validation/mitsuba/tessellate.py: an SDF's grid has `tessellation` cells
     along its longest side, a height field twice that); report, when given, receives
@@ -241,7 +242,7 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
                else {"type": "box"})
     film = {"type": "hdrfilm", "width": int(w), "height": int(h), "rfilter": rfilter,
             "pixel_format": "rgb", "component_format": "float32"}
-    sampler = {"type": "independent", "sample_count": int(spp)}
+    sampler = {"type": sampler, "sample_count": int(spp)}
     if isinstance(cam, T.PerspectiveCamera):
         if cam.aperture_radius > 0:
             raise NotConvertible("camera.aperture_radius: thin-lens cameras are not converted")
