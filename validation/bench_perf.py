@@ -39,7 +39,7 @@ WHY = {
               "Embree underneath); ours traces and shades one path at a time in double precision, about 2.5x "
               "Mitsuba llvm's time per sample (even its one-ray-at-a-time scalar variant, float and Embree, is "
               "about twice as fast per sample). Our stratified sampler (light and BSDF samples of the first "
-              "bounces stratified) lowers the error per sample 1.3-2.7x against independent numbers, which "
+              "bounces stratified) lowers the error per sample 1.7-2.8x against independent numbers, which "
               "brings us level with Mitsuba's independent sampler on the point light and the materials scene; "
               "with its own multijitter sampler Mitsuba gains as much or more (ours 0.29-0.69x of that), so "
               "the gap is the time per sample. The profile below shows ours spread over traversal (about 40 "
