@@ -55,7 +55,10 @@ fuzz: build
 stress: build
 	$(PY) -m validation stress
 
+# every performance benchmark side by side and the targets' table (docs/benchmarks.md; about 25 minutes
+# here), then the marching benchmark
 bench: build
+	$(PY) -m validation bench perf
 	$(PY) -m validation bench marching
 
 # the installable Blender extension, with the tracer bundled as a wheel: dist/tracer_render-*.zip
