@@ -838,7 +838,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
             }
     }
     tr_status st = TR_OK;
-    if (!err && tiles != Py_None) {
+    if (!err) {
         job.mean = bmean.view.buf;
         job.m2 = bm2.held ? bm2.view.buf : NULL;
         job.depth = bd.held ? bd.view.buf : NULL;
@@ -847,32 +847,25 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
         job.object = bo.held ? bo.view.buf : NULL;
         job.cancel = bc.view.buf;
         job.mask = bk.held ? bk.view.buf : NULL;
-        const int32_t *t = bt.view.buf;
-        int32_t *q = bq.view.buf;
+        const int queue = tiles != Py_None;
+        const int32_t *t = queue ? bt.view.buf : NULL;
+        int32_t *q = queue ? bq.view.buf : NULL;
         Py_BEGIN_ALLOW_THREADS
-        while (st == TR_OK && !*job.cancel) {
-            int32_t i = tr_atomic_add(&q[0], 1);
-            if (i >= n_tiles) break;
-            job.x0 = t[4 * i];
-            job.y0 = t[4 * i + 1];
-            job.x1 = t[4 * i + 2];
-            job.y1 = t[4 * i + 3];
+        if (!queue) {
             st = tr_render_tile(s, &cam, &job);
-            if (st == TR_OK) tr_atomic_add(&q[1], 1);
+        } else {
+            while (st == TR_OK && !*job.cancel) {
+                int32_t i = tr_atomic_add(&q[0], 1);
+                if (i >= n_tiles) break;
+                job.x0 = t[4 * i];
+                job.y0 = t[4 * i + 1];
+                job.x1 = t[4 * i + 2];
+                job.y1 = t[4 * i + 3];
+                st = tr_render_tile(s, &cam, &job);
+                if (st == TR_OK) tr_atomic_add(&q[1], 1);
+            }
+            if (*job.cancel) st = TR_ERR_CANCELLED;
         }
-        if (*job.cancel) st = TR_ERR_CANCELLED;
-        Py_END_ALLOW_THREADS
-    } else if (!err) {
-        job.mean = bmean.view.buf;
-        job.m2 = bm2.held ? bm2.view.buf : NULL;
-        job.depth = bd.held ? bd.view.buf : NULL;
-        job.normal = bn.held ? bn.view.buf : NULL;
-        job.albedo = ba.held ? ba.view.buf : NULL;
-        job.object = bo.held ? bo.view.buf : NULL;
-        job.cancel = bc.view.buf;
-        job.mask = bk.held ? bk.view.buf : NULL;
-        Py_BEGIN_ALLOW_THREADS
-        st = tr_render_tile(s, &cam, &job);
         Py_END_ALLOW_THREADS
     }
     release(&bmean);
