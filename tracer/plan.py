@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from .scene import types as T
-
 
 class Step(NamedTuple):
     name: str
@@ -42,8 +40,8 @@ def plan(compiled) -> list[Step]:
     if path:
         steps.append(Step("BSDF sampling", rs.max_depth < 0 or rs.max_depth > 1,
                           f"bounces up to max depth {rs.max_depth}" if rs.max_depth != 1 else "max depth 1: emitters only"))
-        steps.append(Step("Russian roulette", rs.max_depth < 0 or rs.rr_depth < rs.max_depth,
-                          f"from depth {rs.rr_depth}" if rs.max_depth < 0 or rs.rr_depth < rs.max_depth
+        rr = rs.max_depth < 0 or rs.rr_depth < rs.max_depth
+        steps.append(Step("Russian roulette", rr, f"from depth {rs.rr_depth}" if rr
                           else f"rr_depth {rs.rr_depth} >= max depth"))
     if recursive and not path:
         refl = f["reflection"] or f["refraction"]
@@ -70,7 +68,7 @@ def plan(compiled) -> list[Step]:
                       else f"{f['background']} background"))
     if not path:
         steps.append(Step("soft shadows", f["soft_shadows"], "area lights" if f["soft_shadows"] else "point-like lights only"))
-    dof = isinstance(sc.camera, T.PerspectiveCamera) and sc.camera.aperture_radius > 0
+    dof = f["depth_of_field"]
     steps.append(Step("depth of field", dof, "aperture > 0" if dof else "pinhole camera"))
     steps.append(Step("supersampling", rs.spp > 1, f"{rs.spp} {rs.sampler} samples" if rs.spp > 1 else "1 sample"))
     return steps

@@ -28,7 +28,7 @@ import numpy as np
 
 import tracer
 
-from .compare import mitsuba_reference
+from .compare import mitsuba_reference, view_key
 from .metrics import EPS_REL
 
 
@@ -72,10 +72,7 @@ def _cycles_scene(scene, w: int, h: int):
         with open(path, "rb") as f:
             digest = hashlib.sha256(f.read()).hexdigest()[:16]
         return cycles.open_blend(path, w, h, scene.render.max_depth), f"{digest}-{w}x{h}-{scene.render.max_depth}"
-    from tracer.scene.pack import pack_camera
-    cam = hashlib.sha256(np.ascontiguousarray(pack_camera(scene.camera, w, h)).tobytes()).hexdigest()[:12]
-    key = f"{tracer.compile_scene(scene).hash}-{cam}-{w}x{h}-{scene.render.max_depth}"
-    return cycles.build(scene, w, h), key
+    return cycles.build(scene, w, h), f"{view_key(scene, w, h)}-{scene.render.max_depth}"
 
 
 def main(argv=None) -> int:

@@ -45,17 +45,21 @@ def mitsuba_runs(scene: T.Scene, width: int, height: int, spp: int, seeds: list[
     return imgs, time.perf_counter() - t0, report
 
 
+def view_key(scene: T.Scene, width: int, height: int) -> str:
+    """What a reference of `scene` seen at width x height depends on, for the caches' keys: the
+    scene hash covers what the C core's scene holds; the camera is passed per render, so it
+    joins the key here (a changed view must not reuse a stale reference)."""
+    from tracer.scene.pack import pack_camera
+    cam = hashlib.sha256(np.ascontiguousarray(pack_camera(scene.camera, width, height)).tobytes()).hexdigest()[:12]
+    return f"{tracer.compile_scene(scene).hash}-{cam}-{width}x{height}"
+
+
 def mitsuba_reference(scene: T.Scene, width: int, height: int, spp: int, runs: int = 16, cache: bool = True,
                       client=None, integrator: str = "path") -> dict:
     """K = runs independent Mitsuba renders (seeds 1000..): their mean and its variance.
     With a Dask client the runs are cluster tasks (one per run); seconds is then their sum."""
     v = variant()
-    compiled = tracer.compile_scene(scene)
-    from tracer.scene.pack import pack_camera
-    # the scene hash covers what the C core's scene holds; the camera is passed per render, so
-    # it joins the key here (a changed view must not reuse a stale reference)
-    cam = hashlib.sha256(np.ascontiguousarray(pack_camera(scene.camera, width, height)).tobytes()).hexdigest()[:12]
-    tag = (f"{compiled.hash}-{cam}-{width}x{height}-{spp}-{runs}-{scene.render.max_depth}-{scene.render.rr_depth}-{v}-"
+    tag = (f"{view_key(scene, width, height)}-{spp}-{runs}-{scene.render.max_depth}-{scene.render.rr_depth}-{v}-"
            f"{scene.render.pixel_filter}")
     tag += "" if integrator == "path" else f"-{integrator}"
     key = hashlib.sha256(tag.encode()).hexdigest()[:16]

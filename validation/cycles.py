@@ -115,11 +115,6 @@ def configure(sc, width: int, height: int, max_depth: int) -> None:
     sc.render.image_settings.color_depth = "32"
 
 
-def tracer_write_image(path: str, img: np.ndarray) -> None:
-    import tracer
-    tracer.write_image(path, img.astype(np.float32))
-
-
 def blender_layout(bg: T.EnvmapBackground, scale: int = 4) -> np.ndarray:
     """The environment `bg` as an image in Blender's equirectangular layout with no rotation
     (background.c's "blender" layout): every texel's direction looked up in bg as the C core
@@ -153,8 +148,16 @@ def blender_layout(bg: T.EnvmapBackground, scale: int = 4) -> np.ndarray:
     return out
 
 
+def _aim(obj, d) -> None:
+    """Turn a Blender light (it shines along its local -Z) to shine along d."""
+    import mathutils
+    obj.rotation_mode = "QUATERNION"
+    obj.rotation_quaternion = mathutils.Vector((0, 0, -1)).rotation_difference(mathutils.Vector(tuple(d)))
+
+
 def build(scene: T.Scene, width: int, height: int):
     import bpy
+    import tracer
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     configure(sc, width, height, scene.render.max_depth)
@@ -186,40 +189,29 @@ def build(scene: T.Scene, width: int, height: int):
         mat = _emission(bpy, o.emitter.radiance, m, f"e{i}") if o.emitter is not None else _material(bpy, m, f"mat{i}")
         obj.data.materials.append(mat)
     for i, l in enumerate(scene.lights):
-        if isinstance(l, T.PointLight):
-            data = bpy.data.lights.new(f"l{i}", "POINT")
+        spot = isinstance(l, T.SpotLight) and l.falloff == "inverse_square" and l.texture is None
+        if isinstance(l, T.PointLight) or spot:
+            data = bpy.data.lights.new(f"l{i}", "SPOT" if spot else "POINT")
             data.energy = 4 * math.pi * l.intensity
             data.color = l.color
             data.shadow_soft_size = 0.0
             obj = bpy.data.objects.new(f"l{i}", data)
             obj.location = l.position
-        elif isinstance(l, T.SpotLight) and l.falloff == "inverse_square" and l.texture is None:
-            # Blender's spot: the point light's power, spot_size the full cone, Spot Blend its
-            # smoothstep edge; Mitsuba's linear edge from beam_width is approximated by the same
-            # cone fraction (another function: benchmarked against Cycles' own reference)
-            data = bpy.data.lights.new(f"l{i}", "SPOT")
-            data.energy = 4 * math.pi * l.intensity
-            data.color = l.color
-            data.shadow_soft_size = 0.0
-            data.spot_size = math.radians(2 * l.cutoff_angle)
-            beam = l.beam_width if l.beam_width is not None else 0.75 * l.cutoff_angle
-            data.spot_blend = l.blend if l.edge == "cycles" else 1.0 - beam / l.cutoff_angle
-            obj = bpy.data.objects.new(f"l{i}", data)
-            obj.location = l.position
-            d = np.asarray(l.look_at, float) - np.asarray(l.position, float)
-            obj.rotation_mode = "QUATERNION"
-            obj.rotation_quaternion = __import__("mathutils").Vector((0, 0, -1)).rotation_difference(
-                __import__("mathutils").Vector(tuple(d)))
+            if spot:
+                # Blender's spot: the point light's power, spot_size the full cone, Spot Blend its
+                # smoothstep edge; Mitsuba's linear edge from beam_width is approximated by the same
+                # cone fraction (another function: benchmarked against Cycles' own reference)
+                data.spot_size = math.radians(2 * l.cutoff_angle)
+                beam = l.beam_width if l.beam_width is not None else 0.75 * l.cutoff_angle
+                data.spot_blend = l.blend if l.edge == "cycles" else 1.0 - beam / l.cutoff_angle
+                _aim(obj, np.asarray(l.look_at, float) - np.asarray(l.position, float))
         elif isinstance(l, T.DirectionalLight):
             data = bpy.data.lights.new(f"l{i}", "SUN")
             data.energy = l.irradiance
             data.color = l.color
             data.angle = 0.0
             obj = bpy.data.objects.new(f"l{i}", data)
-            d = -np.asarray(l.direction, float)
-            obj.rotation_mode = "QUATERNION"
-            obj.rotation_quaternion = __import__("mathutils").Vector((0, 0, 1)).rotation_difference(
-                __import__("mathutils").Vector(tuple(d)))
+            _aim(obj, np.asarray(l.direction, float))
         else:
             raise ValueError(f"lights[{i}]: {l.type} is not built for Cycles")
         sc.collection.objects.link(obj)
@@ -233,7 +225,7 @@ def build(scene: T.Scene, width: int, height: int):
         tex = world.node_tree.nodes.new("ShaderNodeTexEnvironment")
         with tempfile.TemporaryDirectory(prefix="tracer-cycles-env-") as tmp:
             path = os.path.join(tmp, "env.exr")
-            tracer_write_image(path, blender_layout(bg))
+            tracer.write_image(path, blender_layout(bg).astype(np.float32))
             tex.image = bpy.data.images.load(path)
             tex.image.pack()                   # into the .blend's memory: the file can go
         tex.image.colorspace_settings.name = "Linear Rec.709"
