@@ -55,9 +55,28 @@ static inline double tr_fbm3(vec3 p, int octaves, double frequency, double gain,
     return sum;
 }
 
+/* tr_value_noise3 at z = 0, where w = 0 leaves only the z = 0 lattice layer: the same
+ * value (y0 + 0 * (y1 - y0) = y0) from four hashes instead of eight. */
+static inline double tr_value_noise2(double x, double y, uint32_t seed) {
+    double fx = floor(x), fy = floor(y);
+    int64_t ix = (int64_t)fx, iy = (int64_t)fy;
+    double u = tr_smooth(x - fx), v = tr_smooth(y - fy);
+    double c00 = tr_lattice(ix, iy, 0, seed), c10 = tr_lattice(ix + 1, iy, 0, seed);
+    double c01 = tr_lattice(ix, iy + 1, 0, seed), c11 = tr_lattice(ix + 1, iy + 1, 0, seed);
+    double x0 = c00 + u * (c10 - c00), x1 = c01 + u * (c11 - c01);
+    return x0 + v * (x1 - x0);
+}
+
+/* tr_fbm3 at z = 0 */
 static inline double tr_fbm2(double x, double y, int octaves, double frequency, double gain,
                              double lacunarity, uint32_t seed) {
-    return tr_fbm3(v3(x, y, 0.0), octaves, frequency, gain, lacunarity, seed);
+    double sum = 0.0, amp = 1.0, f = frequency;
+    for (int i = 0; i < octaves; ++i) {
+        sum += amp * tr_value_noise2(x * f, y * f, seed + (uint32_t)i * 7919u);
+        amp *= gain;
+        f *= lacunarity;
+    }
+    return sum;
 }
 
 #endif
