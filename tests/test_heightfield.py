@@ -98,24 +98,39 @@ def test_interpolation_beats_the_midpoint(sine_rays):
     assert errs[True] < 0.05 * errs[False]
 
 
-def spike_scene(method, delt):
+def spike_scene(method, delt, **kw):
     grid = np.zeros((201, 201), np.float32)
     grid[100, 100] = 1.0     # one sample: a narrow pyramid, 0.04 m wide at its base
     return tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Heightfield(
-        size=(4.0, 4.0), data=grid, height=1.0, method=method, delt=delt))]))
+        size=(4.0, 4.0), data=grid, height=1.0, method=method, delt=delt, **kw))]))
 
 
-def test_safe_mode_cannot_miss_a_thin_feature():
+# the safe march with its min-max pyramid and checked stretched steps, each alone, and plain
+@pytest.mark.parametrize("skip,omega", [(True, 4.0), (False, 4.0), (True, 1.0), (False, 1.0)])
+def test_safe_mode_cannot_miss_a_thin_feature(skip, omega):
     ys = np.linspace(-0.015, 0.015, 31)
     o = np.column_stack([np.full(31, -1.9), ys, np.full(31, 0.5)])
     d = np.tile([1.0, 0.0, 0.0], (31, 1))
     coarse = tracer.intersect(spike_scene("fixed", 0.1), o, d)["t"]
-    safe = tracer.intersect(spike_scene("safe", 0.1), o, d)["t"]
+    safe = tracer.intersect(spike_scene("safe", 0.1, skip_empty=skip, over_relaxation=omega), o, d)["t"]
     # the pyramid's cross-section at height 0.5 is 0.02 wide: |y| <= 0.01 hits
     expect = np.abs(ys) <= 0.01 - 1e-9
     assert np.array_equal(np.isfinite(safe), expect | (np.abs(ys) <= 0.01 + 1e-9) & np.isfinite(safe))
     assert np.isfinite(safe[expect]).all()
     assert np.isfinite(coarse).sum() < np.isfinite(safe).sum()   # the plain march steps over it
+
+
+@pytest.mark.parametrize("skip", [True, False])
+def test_stretched_steps_do_not_jump_over_a_needle(skip):
+    """Near the spike's tip (h >= 0.9 only within 2 mm of its axis) a step stretched by the flat
+    field's slope would jump it; the check on the two ends' safe intervals must catch that."""
+    ys, x0 = np.meshgrid(np.linspace(-0.0019, 0.0019, 11), -1.9 + np.linspace(0.0, 0.03, 16))
+    n = ys.size   # starts spread over more than a stretched step, so none lands on the tip by luck
+    o = np.column_stack([x0.ravel(), ys.ravel(), np.full(n, 0.9)])
+    d = np.tile([1.0, 0.0, 0.0], (n, 1))
+    t = tracer.intersect(spike_scene("safe", 0.1, skip_empty=skip, over_relaxation=4.0), o, d)["t"]
+    assert np.isfinite(t).all()
+    assert np.all(np.abs(o[:, 0] + t) <= 0.002 + 1e-6)   # the tip is 4 mm across at h = 0.9
 
 
 def test_normals_are_the_lectures_central_differences(sine_rays):
@@ -159,3 +174,97 @@ def test_image_heightfield_loads_and_matches_the_grid(tmp_path):
 def test_terrain_renders_without_nan():
     r = tracer.render(tracer.builtin("terrain"), width=48, height=32, spp=1)
     assert np.isfinite(r.image).all() and r.image.std() > 0.01
+
+
+# --------------------------------------------------------------------------- skipping empty space
+
+def fbm_field(**kw):
+    base = dict(size=(5.0, 4.0), function="fbm", height=0.35, frequency=0.7, octaves=4)
+    base.update(kw)
+    return field_scene_sized(**base)
+
+
+def field_scene_sized(**kw):
+    return tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Heightfield(**kw))]))
+
+
+def mixed_rays(n, rng):
+    """From above (steep and grazing), from below, and from points inside the field's box
+    in every direction: the cases the min-max pyramid must get right."""
+    o1, d1 = rays(n, rng, z=(0.8, 3.0), steep=(0.02, 1.0))
+    o2, d2 = rays(n // 4, rng, z=(0.8, 3.0), steep=(0.4, 1.0))
+    o2[:, 2] *= -1.0
+    d2[:, 2] *= -1.0
+    o3 = np.column_stack([rng.uniform(-2.4, 2.4, n), rng.uniform(-1.9, 1.9, n), rng.uniform(-0.7, 0.7, n)])
+    d3 = rng.normal(size=(n, 3))
+    d3 /= np.linalg.norm(d3, axis=1, keepdims=True)
+    return np.vstack([o1, o2, o3]), np.vstack([d1, d2, d3])
+
+
+@pytest.mark.parametrize("method", ["fixed", "adaptive"])
+def test_skipping_empty_space_leaves_the_lectures_marches_bit_identical(method):
+    """The fixed and adaptive marches step through the skipped samples without evaluating h,
+    so every hit is the one the lecture's loop finds, bit for bit, on a procedural field and on
+    a grid (whose pyramid cells are blocks of grid cells)."""
+    rng = np.random.default_rng(7)
+    o, d = mixed_rays(400, rng)
+    grid = rng.random((700, 600)).astype(np.float32) ** 3
+    # the third field has detail finer than the pyramid's cells (256 across 5 m), where the
+    # bounds rest on the Lipschitz reach beyond the sampled corners
+    for kw in (dict(function="fbm", height=0.35, frequency=0.7, octaves=4),
+               dict(data=grid, height=0.5),
+               dict(function="fbm", height=0.05, frequency=80.0, octaves=2)):
+        got = {}
+        for skip in (False, True):
+            s = field_scene_sized(size=(5.0, 4.0), method=method, delt=0.01, adaptive=0.005, skip_empty=skip, **kw)
+            got[skip] = tracer.intersect(s, o, d)
+        assert np.isfinite(got[False]["t"]).sum() > 300
+        assert np.array_equal(got[False]["t"], got[True]["t"]), kw.keys()
+        assert np.array_equal(got[False]["normal"], got[True]["normal"])
+
+
+def test_safe_march_with_skipping_and_stretched_steps_finds_the_same_surface():
+    """Safe marching with the pyramid and the checked stretched steps against plain Lipschitz
+    steps and against a dense fixed-step scan (the first crossing, to 1e-4 m): every ray hits or
+    misses as before and lands within the convergence threshold; secondary rays leaving the
+    surface too.  And the two do what they are for: fewer evaluations of h."""
+    from dataclasses import replace
+    from tracer import _core
+    from tracer.scene.pack import pack_heightfield
+    rng = np.random.default_rng(8)
+    o, d = mixed_rays(500, rng)
+    kw = dict(size=(5.0, 4.0), function="fbm", height=0.35, frequency=0.7, octaves=4, method="safe")
+    plain = tracer.intersect(field_scene_sized(skip_empty=False, over_relaxation=1.0, **kw), o, d)["t"]
+    fast = tracer.intersect(field_scene_sized(**kw), o, d)["t"]
+    scan = tracer.intersect(field_scene_sized(**dict(kw, method="fixed", delt=1e-4, interpolate=True,
+                                                     max_steps=10_000_000, skip_empty=False)), o, d)["t"]
+    hit = np.isfinite(plain)
+    assert hit.sum() > 400
+    assert np.array_equal(hit, np.isfinite(fast))
+    thr = 1e-6 + 1e-4 * np.where(hit, plain, 0.0)
+    assert np.all(np.abs(fast[hit] - plain[hit]) <= 2 * thr[hit] + 1e-9)
+    both = hit & np.isfinite(scan)
+    assert both.sum() > 0.99 * hit.sum()
+    assert np.all(np.abs(fast[both] - scan[both]) <= 2 * thr[both] + 1e-6)
+
+    # secondary rays from the hits, upward, counted through the core's batch march
+    p = o[hit] + plain[hit, None] * d[hit]
+    w = rng.normal(size=p.shape)
+    w[:, 2] = np.abs(w[:, 2])
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    field = T.Heightfield(**kw)
+    res = {}
+    for name, f in (("plain", replace(field, skip_empty=False, over_relaxation=1.0)), ("fast", field)):
+        grid, row = pack_heightfield(f)
+        lo, hi = np.array([-2.5, -2.0, row[12]]), np.array([2.5, 2.0, row[13]])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1 = np.nanmin(np.maximum((lo - p) / w, (hi - p) / w), axis=1)
+        rays_ = np.ascontiguousarray(np.column_stack([p, w, np.zeros(len(p)), t1]))
+        out = np.empty((len(p), 3))
+        _core.heightfield_march(grid, row, rays_, out)
+        res[name] = out
+    assert np.array_equal(res["plain"][:, 0], res["fast"][:, 0])
+    again = res["plain"][:, 0] > 0
+    tol = 2 * (1e-6 + 1e-4 * res["plain"][again, 1]) + 1e-9
+    assert np.all(np.abs(res["plain"][again, 1] - res["fast"][again, 1]) <= tol)
+    assert res["fast"][:, 2].sum() < 0.8 * res["plain"][:, 2].sum()

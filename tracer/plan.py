@@ -54,6 +54,12 @@ def plan(compiled) -> list[Step]:
     marched = sorted(k for k in shapes if k in ("sdf", "heightfield"))
     steps.append(Step("ray marching", bool(marched), ", ".join(f"{shapes[k]} {k}" for k in marched) if marched
                       else "no implicit shapes or height fields"))
+    fields = [o.shape for o in sc.objects if type(o.shape).__name__ == "Heightfield"]
+    if fields:
+        n_skip = sum(1 for h in fields if h.skip_empty)
+        steps.append(Step("empty-space skipping", n_skip > 0,
+                          f"a min-max pyramid for {n_skip} of {_count(len(fields), 'height field', 'height fields')}"
+                          if n_skip else "skip_empty is off"))
     nb = st["bounded_objects"]
     steps.append(Step("top-level BVH", bool(st["top_level_bvh"]),
                       _count(nb, "bounded object", "bounded objects") + ("" if st["top_level_bvh"] else

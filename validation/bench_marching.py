@@ -124,11 +124,11 @@ def heightfield_study(quick: bool) -> list[dict]:
 
         def count(o, d):
             t0, t1 = clip(lo, hi, o[sample], d[sample])
-            n = 0
-            for oi, di, a, b in zip(o[sample], d[sample], t0, t1):
-                if b > a:
-                    n += _core.heightfield_march(grid, row, tuple(oi), tuple(di), float(a), float(b))[2]
-            return n / len(sample)
+            keep = t1 > t0
+            rays = np.ascontiguousarray(np.column_stack([o[sample], d[sample], t0, t1])[keep])
+            out = np.empty((len(rays), 3))
+            _core.heightfield_march(grid, row, rays, out)
+            return out[:, 2].sum() / len(sample)
         return count
 
     rows = []

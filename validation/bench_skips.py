@@ -7,7 +7,10 @@ For every validation scene, rendered at its validation size and sample count on 
     only users of their mesh in one world-space BVH, against one BVH per mesh under a top-level
     tree (flatten=False);
   - direct testing (direct_limit=4, the default): a scene of four or fewer bounded objects
-    tests them one by one, against always walking the top-level tree (direct_limit=0).
+    tests them one by one, against always walking the top-level tree (direct_limit=0);
+  - in scenes with height fields, the min-max pyramid that skips the stretches of a ray above
+    or below the field (skip_empty) and the checked stretched steps of the safe march
+    (over_relaxation), each against the march without it (the other left on).
 Only the scenes where a skip changes the structure are timed for it (tracer info prints the
 structure). Each pair is timed alternately, the fastest of five runs kept (the machine is
 shared). The images are compared too: the direct test finds exactly the same hits, so its image is
@@ -29,8 +32,16 @@ from .run import scenes as validation_scenes
 from .timing import fastest_alternating
 
 
-def pair(scene, w, h, spp, integ, on: dict, off: dict, reps: int) -> dict:
-    c_on, c_off = tracer.compile_scene(scene, **on), tracer.compile_scene(scene, **off)
+def with_heightfields(scene, **kw):
+    """The scene with every height field's settings changed by kw."""
+    from dataclasses import replace
+    from tracer.scene import types as T
+    return replace(scene, objects=[replace(o, shape=replace(o.shape, **kw)) if isinstance(o.shape, T.Heightfield)
+                                   else o for o in scene.objects])
+
+
+def pair(scene, w, h, spp, integ, on: dict, off: dict, reps: int, scene_off=None) -> dict:
+    c_on, c_off = tracer.compile_scene(scene, **on), tracer.compile_scene(scene_off or scene, **off)
     render = lambda c: tracer.render(c, width=w, height=h, spp=spp, integrator=integ, threads=2).image
     (t_on, t_off), (img_on, img_off) = fastest_alternating([lambda: render(c_on), lambda: render(c_off)], reps)
     return {"on_s": t_on, "off_s": t_off, "speedup": t_off / t_on,
@@ -54,6 +65,11 @@ def main(argv=None) -> int:
         if st["bounded_objects"] and not st["top_level_bvh"]:
             r = pair(scene, w, h, spp, integ, {}, {"direct_limit": 0}, reps)
             rows.append(dict(r, scene=scene.name, skip="direct objects"))
+        if any(type(o.shape).__name__ == "Heightfield" for o in scene.objects):
+            for skip, kw in (("height-field pyramid", {"skip_empty": False}),
+                             ("stretched steps", {"over_relaxation": 1.0})):
+                r = pair(scene, w, h, spp, integ, {}, {}, reps, scene_off=with_heightfields(scene, **kw))
+                rows.append(dict(r, scene=scene.name, skip=skip))
     for r in rows:
         print(f"{r['scene']:18s} {r['skip']:15s} on {r['on_s']:.3f} s, off {r['off_s']:.3f} s, speed-up "
               f"{r['speedup']:.2f}x, identical pixels {r['identical_pixels'] * 100:.1f} %, mean ratio {r['mean_ratio']:.5f}",
@@ -66,9 +82,13 @@ def main(argv=None) -> int:
              "scene at its validation size and sample count, 2 threads, on and off alternately, the fastest of "
              f"{reps} runs each. *world mesh*: mesh objects used once flattened into one world-space BVH, against a "
              "BVH per mesh under a top-level tree. *direct objects*: four or fewer bounded objects tested one by one, "
-             "against walking the top-level tree. Identical pixels: the share of pixels bit-identical between the "
-             "two images (the direct test must give 100 %; the world mesh's float-rounded vertices send a few paths "
-             "elsewhere, so its images differ by noise, mean ratio about 1).", "",
+             "against walking the top-level tree. *height-field pyramid*: the min-max pyramid that lets the march skip "
+             "the stretches of a ray above or below the field, against marching all of it; *stretched steps*: the "
+             "safe march's checked over-relaxed steps, against plain Lipschitz steps (both change where the safe "
+             "march stops within its threshold, not whether it hits). Identical pixels: the share of pixels "
+             "bit-identical between the two images (the direct test must give 100 %; the world mesh's float-rounded "
+             "vertices send a few paths elsewhere, and the safe march stops elsewhere within its threshold, so those "
+             "images differ by noise, mean ratio about 1).", "",
              "| scene | skip | on (s) | off (s) | speed-up | identical pixels | mean ratio on / off |",
              "|---|---|---:|---:|---:|---:|---:|"]
     for r in rows:

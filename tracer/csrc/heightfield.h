@@ -9,6 +9,21 @@
 typedef enum { TR_HF_GRID = 0, TR_HF_FBM = 1, TR_HF_SINES = 2 } tr_heightfield_source;
 typedef enum { TR_HF_FIXED = 0, TR_HF_ADAPTIVE = 1, TR_HF_SAFE = 2 } tr_heightfield_method;
 
+/* The min-max pyramid (Tevs, Ihrke and Seidel 2008's maximum mipmaps, with minima too: the
+ * field is two-sided): level 0 splits the field into nx[0] x ny[0] cells, each level above
+ * merges 2 x 2 cells; every cell keeps a lo and a hi that bound h over it (and a margin
+ * around it), so a ray that passes above hi or below lo through a cell cannot meet the
+ * surface there and is not marched through it. */
+#define TR_HF_LEVELS 24
+typedef struct {
+    int32_t levels;                            /* 0: no pyramid */
+    int32_t nx[TR_HF_LEVELS], ny[TR_HF_LEVELS]; /* cells per level */
+    double inv_cx[TR_HF_LEVELS], inv_cy[TR_HF_LEVELS]; /* 1 / cell size */
+    double cx[TR_HF_LEVELS], cy[TR_HF_LEVELS];
+    int64_t first[TR_HF_LEVELS];               /* the level's first cell in lohi */
+    float *lohi;                               /* (lo, hi) per cell */
+} tr_hf_pyramid;
+
 typedef struct {
     int32_t source;
     const float *grid; /* ny rows of nx samples, row 0 at +y; values times `height` */
@@ -29,8 +44,15 @@ typedef struct {
     double epsilon_abs, epsilon_rel; /* safe mode's convergence threshold */
     int32_t max_steps;
     double normal_eps, normal_eps_rel;
+    int32_t skip_empty;    /* march only where the pyramid says the surface may be */
+    double over_relaxation; /* safe: the most a step is stretched (checked; 1: plain steps) */
+    tr_hf_pyramid pyramid;
     float *owned;
 } tr_heightfield;
+
+/* Build hf->pyramid from the settings (nothing when skip_empty is off); TR_ERR_NOMEM. */
+tr_status tr_heightfield_pyramid_build(tr_heightfield *hf);
+void tr_heightfield_free(tr_heightfield *hf);
 
 double tr_heightfield_h(const tr_heightfield *hf, double x, double y);
 vec3 tr_heightfield_normal(const tr_heightfield *hf, double x, double y, double eps);

@@ -51,8 +51,8 @@
 #define K_SDF 18
 /* heightfield: source nx ny size_x size_y height offset frequency gain lacunarity octaves seed
  *              zmin zmax lipschitz method delt mint maxt adaptive interpolate epsilon_abs
- *              epsilon_rel max_steps normal_eps normal_eps_rel */
-#define K_HEIGHTFIELD 26
+ *              epsilon_rel max_steps normal_eps normal_eps_rel skip_empty over_relaxation */
+#define K_HEIGHTFIELD 28
 /* camera: type | eye[3] | u[3] | v[3] | w[3] | half_w half_h | aperture_radius
  *         focus_distance aperture_shape near_clip */
 #define K_CAMERA 21
@@ -515,6 +515,8 @@ static int fill_heightfields(tr_scene *s, PyObject *hfs) {
         h->max_steps = (int32_t)r[23];
         h->normal_eps = r[24];
         h->normal_eps_rel = r[25];
+        h->skip_empty = r[26] != 0.0;
+        h->over_relaxation = r[27];
         release(&bs);
         int err = 0;
         if (h->source == TR_HF_GRID) {
@@ -538,6 +540,10 @@ static int fill_heightfields(tr_scene *s, PyObject *hfs) {
         if (!(h->size_x > 0 && h->size_y > 0) || !(h->max_steps > 0) || !(h->zmax >= h->zmin) ||
             h->source < 0 || h->source > TR_HF_SINES) {
             PyErr_Format(PyExc_ValueError, "heightfield %zd: bad settings", i);
+            return -1;
+        }
+        if (tr_heightfield_pyramid_build(h) != TR_OK) {
+            PyErr_NoMemory();
             return -1;
         }
     }
@@ -1144,26 +1150,42 @@ static PyObject *py_sdf_march(PyObject *self, PyObject *args) {
     return Py_BuildValue("(NdL)", PyBool_FromLong(hit), t, (long long)evals);
 }
 
-/* heightfield_march(grid_or_None, settings, o, d, t0, t1) -> (hit, t, evaluations) */
+/* heightfield_march(grid_or_None, settings, rays (n, 8): o d t0 t1, out (n, 3)): marches each
+ * ray (in the field's frame) and writes hit (0/1), t and the field evaluations it took; the
+ * field (and its min-max pyramid) is set up once for all of them */
 static PyObject *py_heightfield_march(PyObject *self, PyObject *args) {
     (void)self;
-    PyObject *grid, *set;
-    double ox, oy, oz, dx, dy, dz, t0, t1;
-    if (!PyArg_ParseTuple(args, "OO(ddd)(ddd)dd", &grid, &set, &ox, &oy, &oz, &dx, &dy, &dz, &t0, &t1))
+    PyObject *grid, *set, *prays, *pout;
+    if (!PyArg_ParseTuple(args, "OOOO", &grid, &set, &prays, &pout)) return NULL;
+    buffer br = {0}, bo = {0};
+    if (get_buffer(prays, &br, 8, 0, 8, 0, "rays")) return NULL;
+    Py_ssize_t n = n_items(&br) / 8;
+    if (get_buffer(pout, &bo, 8, 3 * n, 3, 1, "out")) {
+        release(&br);
         return NULL;
+    }
     tr_scene tmp;
     memset(&tmp, 0, sizeof tmp);
     PyObject *item = Py_BuildValue("[(OO)]", grid, set);
-    if (!item) return NULL;
-    int err = fill_heightfields(&tmp, item);
-    Py_DECREF(item);
-    double t = 0.0;
-    int64_t evals = 0;
-    int hit = 0;
-    if (!err) hit = tr_heightfield_march(&tmp.heightfields[0], v3(ox, oy, oz), v3(dx, dy, dz), t0, t1, 1, &t, &evals);
+    int err = item ? fill_heightfields(&tmp, item) : -1;
+    Py_XDECREF(item);
+    if (!err) {
+        const double *r = br.view.buf;
+        double *out = bo.view.buf;
+        for (Py_ssize_t i = 0; i < n; ++i, r += 8) {
+            double t = 0.0;
+            int64_t evals = 0;
+            int hit = tr_heightfield_march(&tmp.heightfields[0], row3(r), row3(r + 3), r[6], r[7], 1, &t, &evals);
+            out[3 * i] = hit;
+            out[3 * i + 1] = hit ? t : HUGE_VAL;
+            out[3 * i + 2] = (double)evals;
+        }
+    }
     tr_scene_free(&tmp);
+    release(&br);
+    release(&bo);
     if (err) return NULL;
-    return Py_BuildValue("(NdL)", PyBool_FromLong(hit), t, (long long)evals);
+    Py_RETURN_NONE;
 }
 
 /* offset_origin(p, ng, dirs, err, out): the integrators' spawned-ray origins, batched */
@@ -1405,7 +1427,7 @@ static PyMethodDef methods[] = {
     {"sdf_eval", py_sdf_eval, METH_VARARGS, "sdf_eval(ops, params, settings, points, out)"},
     {"sdf_march", py_sdf_march, METH_VARARGS, "sdf_march(ops, params, settings, o, d, t0, t1) -> (hit, t, evals)"},
     {"heightfield_march", py_heightfield_march, METH_VARARGS,
-     "heightfield_march(grid, settings, o, d, t0, t1) -> (hit, t, evals)"},
+     "heightfield_march(grid, settings, rays (n, 8): o d t0 t1, out (n, 3): hit t evals)"},
     {"offset_origin", py_offset_origin, METH_VARARGS, "offset_origin(p, ng, dirs, err, out)"},
     {"envmap_probe", py_envmap_probe, METH_VARARGS, "envmap_probe(scene, u, wi, pdf, at, pdf_at)"},
     {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},

@@ -256,7 +256,7 @@ void tr_scene_free(tr_scene *s) {
         free(s->sdfs[i].params);
     }
     free(s->sdfs);
-    for (int32_t i = 0; i < s->n_heightfields; ++i) free(s->heightfields[i].owned);
+    for (int32_t i = 0; s->heightfields && i < s->n_heightfields; ++i) tr_heightfield_free(&s->heightfields[i]);
     free(s->heightfields);
     free(s->bounded);
     tr_bvh_free(&s->top);

@@ -16,7 +16,7 @@ from . import types as T
 K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 48, 52, 14, 27, 18, 21
 
 SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4, "disk": 5, "cylinder": 6}
-K_HEIGHTFIELD = 26
+K_HEIGHTFIELD = 28
 HF_SOURCE = {"grid": 0, "fbm": 1, "sines": 2}
 HF_METHOD = {"fixed": 0, "adaptive": 1, "safe": 2}
 TEXTURE = {"constant": 0, "checker": 1, "image": 2, "attribute": 3}
@@ -426,6 +426,8 @@ def pack_heightfield(h: T.Heightfield) -> tuple:
     r[19], r[20] = h.adaptive, 1.0 if h.interpolate else 0.0
     r[21], r[22], r[23] = h.epsilon_abs, h.epsilon, h.max_steps
     r[24], r[25] = h.normal_epsilon, h.normal_epsilon_rel
+    r[26] = 1.0 if h.skip_empty else 0.0
+    r[27] = h.over_relaxation
     return grid, r
 
 

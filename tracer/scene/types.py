@@ -733,6 +733,14 @@ class Heightfield:
     max_steps: int = param(100_000, "step cap per ray", ge=1, le=10_000_000)
     normal_epsilon: float = param(0.005, "central-difference step for normals", unit="m", gt=0.0)
     normal_epsilon_rel: float = param(1e-4, "added to normal_epsilon per metre of hit distance", ge=0.0)
+    skip_empty: bool = param(True, "skip the stretches of a ray that pass above or below every height near "
+                             "them (a min-max pyramid of the field, built once): fixed and adaptive hits are "
+                             "unchanged bit for bit, safe hits stop within epsilon as before; off only to "
+                             "measure it")
+    over_relaxation: float = param(4.0, "safe: the most a step may be stretched beyond the Lipschitz-safe "
+                                   "one, aimed by the gap's slope over the last step; every stretched step "
+                                   "is checked (Keinert et al. 2014) and taken plainly when it may have "
+                                   "passed the surface; 1: plain steps", ge=1.0, le=16.0)
     data: Optional[np.ndarray] = field(default=None, repr=False, compare=False,
                                        metadata={"doc": "API only: (ny, nx) heights in [0, 1]", "api_only": True})
 

@@ -12,11 +12,32 @@
  * crosses the surface; it stops once |g| < eps(t).  Normals: the lecture's
  * central differences, n = (h(x-e,y) - h(x+e,y), h(x,y-e) - h(x,y+e), 2e).
  * Rays from below hit the underside (the field is two-sided).
+ *
+ * Skipping empty space (skip_empty, on by default): a min-max pyramid of the heights
+ * (heightfield.h) is built once; before each sample the march asks it how far the ray
+ * stays clear, on the side it started, of every cell it crosses (the highest level whose
+ * cell is clear, cell after cell) and moves on without evaluating h there.  The fixed and
+ * adaptive marches keep their own sequence of t (the skipped samples are stepped through
+ * without evaluating h, the last one evaluated again when needed for interpolation), so
+ * their hits are bit for bit the lecture's; the safe march jumps to the end of the clear
+ * stretch, and a cell counts as clear only if the ray stays farther than the convergence
+ * threshold from its bounds, so it stops where the march without the pyramid could.
  */
+#include <stdlib.h>
+#include <string.h>
+
 #include "../heightfield.h"
 #include "../march.h"
 
 #include "../procedural.h"
+
+/* level 0 of the pyramid: procedural fields have TR_HF_CELLS cells across the longer side;
+ * grids one cell per grid cell, or per block of grid cells when they have more than
+ * TR_HF_GRID_CELLS across */
+#ifndef TR_HF_CELLS
+#define TR_HF_CELLS 256
+#endif
+#define TR_HF_GRID_CELLS 512
 
 double tr_heightfield_h(const tr_heightfield *hf, double x, double y) {
     switch (hf->source) {
@@ -46,6 +67,195 @@ double tr_heightfield_h(const tr_heightfield *hf, double x, double y) {
     }
 }
 
+void tr_heightfield_free(tr_heightfield *hf) {
+    free(hf->owned);
+    hf->owned = NULL;
+    hf->grid = NULL;
+    free(hf->pyramid.lohi);
+    memset(&hf->pyramid, 0, sizeof hf->pyramid);
+}
+
+/* The bounds of level 0.  A grid's bilinear surface lies between the lowest and the highest
+ * of a cell's samples; a procedural one within L r of its value at the nearest cell corner
+ * (L bounds |grad h|, r = half the cell's diagonal).  Both are widened by L times a margin
+ * of 1e-8 cells, so a point that rounding or the march's nudge past a wall puts just
+ * outside its cell is still bounded, and by 1e-9 of the height scale for rounding. */
+static tr_status pyramid_level0(tr_heightfield *hf, int64_t block) {
+    tr_hf_pyramid *P = &hf->pyramid;
+    int64_t nx = P->nx[0], ny = P->ny[0];
+    double margin = 1e-8 * fmax(P->cx[0], P->cy[0]);
+    double pad = 1e-9 * (1.0 + fabs(hf->zmin) + fabs(hf->zmax)) + hf->lipschitz * margin;
+    float *c = P->lohi;
+    if (hf->source == TR_HF_GRID) {
+        int64_t gx = hf->nx - 1, gy = hf->ny - 1;
+        for (int64_t iy = 0; iy < ny; ++iy) {
+            /* cell iy runs up from y = -size_y/2; grid row 0 is at +y */
+            int64_t r1 = gy - iy * block, r0 = r1 - block < 0 ? 0 : r1 - block;
+            for (int64_t ix = 0; ix < nx; ++ix, c += 2) {
+                int64_t c0 = ix * block, c1 = c0 + block > gx ? gx : c0 + block;
+                double lo = HUGE_VAL, hi = -HUGE_VAL;
+                for (int64_t r = r0; r <= r1; ++r)
+                    for (int64_t k = c0; k <= c1; ++k) {
+                        double v = hf->offset + hf->height * hf->grid[r * hf->nx + k];
+                        lo = fmin(lo, v);
+                        hi = fmax(hi, v);
+                    }
+                c[0] = (float)(lo - pad) - fabsf((float)(lo - pad)) * 0x1p-22f; /* rounded down */
+                c[1] = (float)(hi + pad) + fabsf((float)(hi + pad)) * 0x1p-22f; /* rounded up */
+            }
+        }
+        return TR_OK;
+    }
+    double x0 = -0.5 * hf->size_x, y0 = -0.5 * hf->size_y;
+    double reach = hf->lipschitz * 0.5 * sqrt(P->cx[0] * P->cx[0] + P->cy[0] * P->cy[0]);
+    double *rows = malloc(sizeof(double) * 2 * (size_t)(nx + 1));
+    if (!rows) return TR_ERR_NOMEM;
+    double *row0 = rows, *row1 = rows + nx + 1;
+    for (int64_t ix = 0; ix <= nx; ++ix) row0[ix] = tr_heightfield_h(hf, x0 + ix * P->cx[0], y0);
+    for (int64_t iy = 0; iy < ny; ++iy) {
+        double y = iy + 1 == ny ? -y0 : y0 + (iy + 1) * P->cy[0];
+        for (int64_t ix = 0; ix <= nx; ++ix) row1[ix] = tr_heightfield_h(hf, ix == nx ? -x0 : x0 + ix * P->cx[0], y);
+        for (int64_t ix = 0; ix < nx; ++ix, c += 2) {
+            double lo = fmin(fmin(row0[ix], row0[ix + 1]), fmin(row1[ix], row1[ix + 1])) - reach - pad;
+            double hi = fmax(fmax(row0[ix], row0[ix + 1]), fmax(row1[ix], row1[ix + 1])) + reach + pad;
+            c[0] = (float)lo - fabsf((float)lo) * 0x1p-22f;
+            c[1] = (float)hi + fabsf((float)hi) * 0x1p-22f;
+        }
+        double *tmp = row0;
+        row0 = row1;
+        row1 = tmp;
+    }
+    free(rows);
+    return TR_OK;
+}
+
+tr_status tr_heightfield_pyramid_build(tr_heightfield *hf) {
+    tr_hf_pyramid *P = &hf->pyramid;
+    free(P->lohi);
+    memset(P, 0, sizeof *P);
+    if (!hf->skip_empty || !(hf->size_x > 0.0 && hf->size_y > 0.0) || !isfinite(hf->lipschitz)) return TR_OK;
+    int64_t block = 1;
+    if (hf->source == TR_HF_GRID) {
+        if (hf->nx < 2 || hf->ny < 2 || !hf->grid) return TR_OK;
+        int64_t gx = hf->nx - 1, gy = hf->ny - 1, m = gx > gy ? gx : gy;
+        block = (m + TR_HF_GRID_CELLS - 1) / TR_HF_GRID_CELLS;
+        P->nx[0] = (int32_t)((gx + block - 1) / block);
+        P->ny[0] = (int32_t)((gy + block - 1) / block);
+        P->cx[0] = hf->size_x * (double)block / (double)gx;
+        P->cy[0] = hf->size_y * (double)block / (double)gy;
+    } else {
+        double c = fmax(hf->size_x, hf->size_y) / TR_HF_CELLS;
+        P->nx[0] = (int32_t)fmax(1.0, ceil(hf->size_x / c - 1e-9));
+        P->ny[0] = (int32_t)fmax(1.0, ceil(hf->size_y / c - 1e-9));
+        P->cx[0] = hf->size_x / P->nx[0];
+        P->cy[0] = hf->size_y / P->ny[0];
+    }
+    int64_t total = 0;
+    int k = 0;
+    for (;; ++k) {
+        if (k > 0) {
+            P->nx[k] = (P->nx[k - 1] + 1) / 2;
+            P->ny[k] = (P->ny[k - 1] + 1) / 2;
+            P->cx[k] = 2.0 * P->cx[k - 1];
+            P->cy[k] = 2.0 * P->cy[k - 1];
+        }
+        P->inv_cx[k] = 1.0 / P->cx[k];
+        P->inv_cy[k] = 1.0 / P->cy[k];
+        P->first[k] = total;
+        total += (int64_t)P->nx[k] * P->ny[k];
+        if ((P->nx[k] == 1 && P->ny[k] == 1) || k + 1 == TR_HF_LEVELS) break;
+    }
+    P->levels = k + 1;
+    P->lohi = malloc(sizeof(float) * 2 * (size_t)total);
+    if (!P->lohi) {
+        memset(P, 0, sizeof *P);
+        return TR_ERR_NOMEM;
+    }
+    if (pyramid_level0(hf, block) != TR_OK) {
+        free(P->lohi);
+        memset(P, 0, sizeof *P);
+        return TR_ERR_NOMEM;
+    }
+    for (k = 1; k < P->levels; ++k) {
+        const float *child = P->lohi + 2 * P->first[k - 1];
+        float *c = P->lohi + 2 * P->first[k];
+        int64_t cnx = P->nx[k - 1], cny = P->ny[k - 1];
+        for (int64_t iy = 0; iy < P->ny[k]; ++iy)
+            for (int64_t ix = 0; ix < P->nx[k]; ++ix, c += 2) {
+                float lo = HUGE_VALF, hi = -HUGE_VALF;
+                for (int64_t y = 2 * iy; y < 2 * iy + 2 && y < cny; ++y)
+                    for (int64_t x = 2 * ix; x < 2 * ix + 2 && x < cnx; ++x) {
+                        const float *q = child + 2 * (y * cnx + x);
+                        lo = q[0] < lo ? q[0] : lo;
+                        hi = q[1] > hi ? q[1] : hi;
+                    }
+                c[0] = lo;
+                c[1] = hi;
+            }
+    }
+    return TR_OK;
+}
+
+static inline double dmin(double a, double b) { return a < b ? a : b; }
+static inline double dmax(double a, double b) { return a > b ? a : b; }
+
+/* How far the ray o + t d stays clear of the field from t on (at most to t1): on the side it
+ * started (side > 0: above), farther than thr_abs + thr_rel t from every cell's bounds.
+ * Returns t itself when it may be near the surface at t, and then in *hold where the ray
+ * leaves that finest cell (asking again before is pointless).  From the cell around o + t d,
+ * climb while the next level's cell is clear too, jump to the exit of the highest clear one
+ * (nudged 1e-9 cells past its wall), repeat. */
+static double clear_until(const tr_heightfield *hf, vec3 o, vec3 d, double inv_dx, double inv_dy, double t,
+                          double t1, double side, double thr_abs, double thr_rel, double *hold) {
+    const tr_hf_pyramid *P = &hf->pyramid;
+    double x0 = -0.5 * hf->size_x, y0 = -0.5 * hf->size_y;
+    double cells_per_t = fmax(fabs(d.x) * P->inv_cx[0], fabs(d.y) * P->inv_cy[0]);
+    double nudge = cells_per_t > 0.0 ? 1e-9 / cells_per_t : 0.0;
+    /* where the ray leaves the field's rectangle: the pyramid bounds nothing beyond (a march
+     * not clipped to the field's box) */
+    if (d.x != 0.0) t1 = dmin(t1, ((d.x > 0.0 ? -x0 : x0) - o.x) * inv_dx);
+    if (d.y != 0.0) t1 = dmin(t1, ((d.y > 0.0 ? -y0 : y0) - o.y) * inv_dy);
+    while (t < t1) {
+        double px = o.x + t * d.x, py = o.y + t * d.y, best = -1.0;
+        if (!(px >= x0 && px <= -x0 && py >= y0 && py <= -y0)) return t; /* off the field; NaN */
+        *hold = t;
+        for (int k = 0; k < P->levels; ++k) {
+            double fx = floor((px - x0) * P->inv_cx[k]), fy = floor((py - y0) * P->inv_cy[k]);
+            int64_t ix = fx < 0.0 ? 0 : fx >= P->nx[k] ? P->nx[k] - 1 : (int64_t)fx;
+            int64_t iy = fy < 0.0 ? 0 : fy >= P->ny[k] ? P->ny[k] - 1 : (int64_t)fy;
+            double e = t1;
+            if (d.x > 0.0) e = dmin(e, (x0 + (double)(ix + 1) * P->cx[k] - o.x) * inv_dx);
+            else if (d.x < 0.0) e = dmin(e, (x0 + (double)ix * P->cx[k] - o.x) * inv_dx);
+            if (d.y > 0.0) e = dmin(e, (y0 + (double)(iy + 1) * P->cy[k] - o.y) * inv_dy);
+            else if (d.y < 0.0) e = dmin(e, (y0 + (double)iy * P->cy[k] - o.y) * inv_dy);
+            if (!(e > t)) break;
+            const float *c = P->lohi + 2 * (P->first[k] + iy * P->nx[k] + ix);
+            double za = o.z + t * d.z, zb = o.z + e * d.z, thr = thr_abs + thr_rel * e;
+            int clear = side > 0.0 ? dmin(za, zb) > c[1] + thr : dmax(za, zb) < c[0] - thr;
+            if (!clear) {
+                if (k == 0) {
+                    *hold = e;
+                    /* a ray entering the cell's band from the side it started is clear until it
+                     * meets the band */
+                    double zc = side > 0.0 ? c[1] + thr : c[0] - thr;
+                    if (side * (za - zc) > 0.0 && side * d.z < 0.0) {
+                        double tc = (zc - o.z) / d.z;
+                        if (tc > t) return dmin(tc, e);
+                    }
+                }
+                break;
+            }
+            best = e;
+        }
+        if (best < 0.0) return t;
+        if (best >= t1) return t1;
+        double next = best + nudge;
+        if (!(next > t)) return t;
+        t = next;
+    }
+    return t1;
+}
+
 vec3 tr_heightfield_normal(const tr_heightfield *hf, double x, double y, double e) {
     vec3 n = v3(tr_heightfield_h(hf, x - e, y) - tr_heightfield_h(hf, x + e, y),
                 tr_heightfield_h(hf, x, y - e) - tr_heightfield_h(hf, x, y + e), 2.0 * e);
@@ -56,6 +266,16 @@ vec3 tr_heightfield_normal(const tr_heightfield *hf, double x, double y, double 
 static inline double gap(const void *hf, vec3 o, vec3 d, double t) {
     vec3 p = v3_madd(o, d, t);
     return p.z - tr_heightfield_h((const tr_heightfield *)hf, p.x, p.y);
+}
+
+/* The next step's stretch in the safe march: the slope of the gap over the last step, in units
+ * of its bound (sigma in [-1, 1]), predicts the gap after a step of omega plain steps as
+ * gs (1 + omega sigma); the two ends' safe intervals then still meet while
+ * omega <= 2 / (1 - sigma).  Aim at 90 % of that, from 1 to omega_max. */
+static inline double relaxation(double gs, double gn, double dt, double rate, double omega_max) {
+    double sigma = (gn - gs) / (dt * rate);
+    double w = sigma < 1.0 ? 1.8 / (1.0 - sigma) : omega_max;
+    return w < 1.0 ? 1.0 : (w > omega_max ? omega_max : w);
 }
 
 int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, double t1,
@@ -73,6 +293,8 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
     double thr = (hf->epsilon_abs + hf->epsilon_rel * t * dl);
     int32_t i = 0;
     int found = 0;
+    int skip = hf->pyramid.levels > 0;
+    double inv_dx = 1.0 / d.x, inv_dy = 1.0 / d.y;
     if (hf->method == TR_HF_SAFE) {
         double rate = fabs(d.z) + hf->lipschitz * sqrt(d.x * d.x + d.y * d.y);
         if (!(rate > 0.0)) return 0;
@@ -86,6 +308,8 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
         }
         double sign = g < 0.0 ? -1.0 : 1.0;
         double tp = t, gp = sign * g;
+        double hold = t; /* ask the pyramid again once t reaches this */
+        double omega_max = hf->over_relaxation > 1.0 ? hf->over_relaxation : 1.0, omega = 1.0;
         for (; i < hf->max_steps && t <= t1; ++i) {
             double gs = sign * g;
             if (gs < thr) {
@@ -101,12 +325,44 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
                 found = 1;
                 break;
             }
+            double plain = t + gs / rate; /* the Lipschitz-safe step */
+            if (skip && plain >= hold && plain <= t1) {
+                double tc = clear_until(hf, o, d, inv_dx, inv_dy, plain, t1, sign, hf->epsilon_abs,
+                                        hf->epsilon_rel * dl, &hold);
+                if (tc >= t1) break; /* clear to the end */
+                if (tc > plain) { /* a fresh pair for the secant step if it converges there */
+                    tp = t = tc;
+                    g = gap(hf, o, d, t);
+                    ++n;
+                    thr = (hf->epsilon_abs + hf->epsilon_rel * t * dl);
+                    omega = 1.0;
+                    continue;
+                }
+            }
+            double tn = omega > 1.0 ? t + omega * gs / rate : plain;
+            double gn = sign * gap(hf, o, d, tn);
+            ++n;
+            double thr_n = (hf->epsilon_abs + hf->epsilon_rel * tn * dl);
+            if (omega > 1.0) {
+                if ((gs - thr_n) + (gn - thr_n) < (tn - t) * rate) {
+                    /* the two ends' safe intervals leave a gap: the stretched step may have
+                     * passed the surface (or come within thr of it); take the plain one */
+                    tn = plain;
+                    gn = sign * gap(hf, o, d, tn);
+                    ++n;
+                    thr_n = (hf->epsilon_abs + hf->epsilon_rel * tn * dl);
+                    omega = 1.0;
+                } else {
+                    omega = relaxation(gs, gn, tn - t, rate, omega_max);
+                }
+            } else if (omega_max > 1.0) {
+                omega = relaxation(gs, gn, tn - t, rate, omega_max);
+            }
             tp = t;
             gp = gs;
-            t += gs / rate;
-            g = gap(hf, o, d, t);
-            ++n;
-            thr = (hf->epsilon_abs + hf->epsilon_rel * t * dl);
+            t = tn;
+            g = sign * gn;
+            thr = thr_n;
         }
     } else {
         double step = hf->delt / dl;
@@ -119,10 +375,25 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
         }
         double sign = g < 0.0 ? -1.0 : 1.0;
         double prev = sign * g;
+        double clear = t, hold = t; /* the ray is clear of the field on (t, clear); ask again at hold */
+        int stale = 0;    /* prev is not yet the gap at t (t was stepped through unevaluated) */
         for (; i < hf->max_steps && t < t1; ++i) {
             double dt = step;
             if (hf->method == TR_HF_ADAPTIVE) dt = fmax(step, hf->adaptive * t);
             double tn = fmin(t + dt, t1);
+            if (skip) {
+                if (tn >= clear && tn >= hold) clear = clear_until(hf, o, d, inv_dx, inv_dy, tn, t1, sign, 0.0, 0.0, &hold);
+                if (tn < clear) { /* the sample at tn lies on the ray's side: no hit there */
+                    t = tn;
+                    stale = 1;
+                    continue;
+                }
+            }
+            if (stale) {
+                prev = sign * gap(hf, o, d, t);
+                ++n;
+                stale = 0;
+            }
             double gn = sign * gap(hf, o, d, tn);
             ++n;
             if (gn <= 0.0) {
