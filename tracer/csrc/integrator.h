@@ -35,12 +35,18 @@ typedef struct {
     tr_rng rng;
     uint32_t index, count;
     uint32_t nx, ny; /* the strata grid of `count` samples (tr_strata), computed once per tile */
+    double inv_nx, inv_ny, inv_count; /* their reciprocals, likewise */
     uint64_t pixel_key;
     int independent; /* 1: i.i.d. uniform numbers, no strata */
 } tr_sampler;
 
 void tr_sampler_2d(tr_sampler *s, uint32_t dim, uint32_t sub, uint32_t subcount, double *u,
                    double *v);
+/* one stratified number of dimension dim (the independent sampler: a uniform one) */
+static inline double tr_sampler_1d(tr_sampler *s, uint32_t dim) {
+    if (s->independent) return tr_rng_1d(&s->rng);
+    return tr_sample_1d(s->index, s->count, s->inv_count, s->pixel_key, dim, &s->rng);
+}
 
 /* First-hit arbitrary output variables. */
 typedef struct {

@@ -44,6 +44,9 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
     smp.index = index;
     smp.count = job->spp;
     smp.nx = job->strata_x;
+    smp.inv_nx = job->inv_strata_x;
+    smp.inv_ny = job->inv_strata_y;
+    smp.inv_count = job->inv_spp;
     smp.ny = job->strata_y;
     smp.pixel_key = tr_mix64(job->seed * 0x2545F4914F6CDD1Dull + pixel);
     smp.independent = job->settings.independent;
@@ -73,6 +76,9 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
 tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job_in) {
     tr_tile_job tile = *job_in; /* the strata grid depends only on spp: compute it once here */
     tr_strata(tile.spp, &tile.strata_x, &tile.strata_y);
+    tile.inv_strata_x = 1.0 / tile.strata_x;
+    tile.inv_strata_y = 1.0 / tile.strata_y;
+    tile.inv_spp = tile.spp > 0 ? 1.0 / tile.spp : 1.0;
     const tr_tile_job *job = &tile;
     int want_aov = job->depth || job->normal || job->albedo || job->object;
     for (int32_t py = job->y0; py < job->y1; ++py) {

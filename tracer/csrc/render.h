@@ -19,6 +19,7 @@ typedef struct {
     int32_t x0, y0, x1, y1;        /* the tile: pixels [x0, x1) x [y0, y1) */
     uint32_t spp;                  /* samples per pixel of the whole render (sets strata) */
     uint32_t strata_x, strata_y;   /* tr_strata(spp), filled in by tr_render_tile */
+    double inv_strata_x, inv_strata_y, inv_spp; /* their reciprocals, likewise */
     uint32_t sample_begin, sample_end; /* this call renders sample indices [begin, end) */
     uint64_t seed;
     tr_integrator_settings settings;

@@ -35,8 +35,7 @@ static inline void bounce_3d(tr_sampler *smp, int64_t depth, int bsdf, double *u
         return;
     }
     uint32_t dim = TR_PATH_DIM + 4 * (uint32_t)depth + 2 * (uint32_t)bsdf;
-    double unused;
-    tr_sampler_2d(smp, dim, 0, 1, u0, &unused);
+    *u0 = tr_sampler_1d(smp, dim);
     tr_sampler_2d(smp, dim + 1, 0, 1, u1, u2);
 }
 
