@@ -43,11 +43,11 @@ static double envmap_ut(int layout, vec3 l, double *u, double *t) {
         double a = atan2(l.x, -l.z) * (0.5 * TR_INV_PI);
         *u = a < 0.0 ? a + 1.0 : a;
         *t = acos(tr_clamp(l.y, -1.0, 1.0)) * TR_INV_PI;
-        return sqrt(fmax(0.0, 1.0 - l.y * l.y));
+        return sqrt(tr_fmax(0.0, 1.0 - l.y * l.y));
     }
     *u = 0.5 - atan2(l.y, l.x) * (0.5 * TR_INV_PI);
     *t = 0.5 - asin(tr_clamp(l.z, -1.0, 1.0)) * TR_INV_PI;
-    return sqrt(fmax(0.0, 1.0 - l.z * l.z));
+    return sqrt(tr_fmax(0.0, 1.0 - l.z * l.z));
 }
 
 static vec3 envmap_dir(int layout, double u, double t) {

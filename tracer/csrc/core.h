@@ -26,6 +26,14 @@ typedef enum {
     TR_ERR_CANCELLED = 3
 } tr_status;
 
+/* C99's fmax, fmin, fmaxf and fminf (a NaN argument yields the other), inline: without
+ * -ffinite-math-only the compiler cannot use maxsd/minsd for them (their NaN rules differ)
+ * and calls libm through the PLT, 140 call sites, several on every path vertex. */
+static inline double tr_fmax(double a, double b) { return (a > b || b != b) ? a : b; }
+static inline double tr_fmin(double a, double b) { return (a < b || b != b) ? a : b; }
+static inline float tr_fmaxf(float a, float b) { return (a > b || b != b) ? a : b; }
+static inline float tr_fminf(float a, float b) { return (a < b || b != b) ? a : b; }
+
 typedef struct {
     double x, y, z;
 } vec3;
@@ -52,8 +60,8 @@ static inline vec3 v3_normalize(vec3 a) {
     double l = v3_length(a);
     return l > 0.0 ? v3_scale(a, 1.0 / l) : a;
 }
-static inline double v3_max_comp(vec3 a) { return fmax(a.x, fmax(a.y, a.z)); }
-static inline double v3_max_abs(vec3 a) { return fmax(fabs(a.x), fmax(fabs(a.y), fabs(a.z))); }
+static inline double v3_max_comp(vec3 a) { return tr_fmax(a.x, tr_fmax(a.y, a.z)); }
+static inline double v3_max_abs(vec3 a) { return tr_fmax(fabs(a.x), tr_fmax(fabs(a.y), fabs(a.z))); }
 static inline int v3_is_zero(vec3 a) { return a.x == 0.0 && a.y == 0.0 && a.z == 0.0; }
 static inline double tr_clamp(double x, double lo, double hi) {
     return x < lo ? lo : (x > hi ? hi : x);
@@ -121,7 +129,7 @@ typedef struct {
 #define TR_OFFSET_REL 1e-9
 #define TR_OFFSET_ABS 0.0
 static inline vec3 tr_offset_origin(vec3 p, vec3 ng, vec3 dir, double err) {
-    double eps = fmax(TR_OFFSET_ABS + TR_OFFSET_REL * v3_max_abs(p), 4.0 * err);
+    double eps = tr_fmax(TR_OFFSET_ABS + TR_OFFSET_REL * v3_max_abs(p), 4.0 * err);
     return v3_dot(ng, dir) >= 0.0 ? v3_madd(p, ng, eps) : v3_madd(p, ng, -eps);
 }
 

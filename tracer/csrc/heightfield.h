@@ -47,11 +47,13 @@ typedef struct {
     int32_t skip_empty;    /* march only where the pyramid says the surface may be */
     double over_relaxation; /* safe: the most a step is stretched (checked; 1: plain steps) */
     tr_hf_pyramid pyramid;
+    float box[6];          /* [-size/2, size/2] x [zmin, zmax], two float ulps wider */
     float *owned;
 } tr_heightfield;
 
-/* Build hf->pyramid from the settings (nothing when skip_empty is off); TR_ERR_NOMEM. */
-tr_status tr_heightfield_pyramid_build(tr_heightfield *hf);
+/* Once the settings are in: the box (hf->box) and the pyramid (none when skip_empty is off);
+ * TR_ERR_NOMEM. */
+tr_status tr_heightfield_commit(tr_heightfield *hf);
 void tr_heightfield_free(tr_heightfield *hf);
 
 double tr_heightfield_h(const tr_heightfield *hf, double x, double y);

@@ -542,7 +542,7 @@ static int fill_heightfields(tr_scene *s, PyObject *hfs) {
             PyErr_Format(PyExc_ValueError, "heightfield %zd: bad settings", i);
             return -1;
         }
-        if (tr_heightfield_pyramid_build(h) != TR_OK) {
+        if (tr_heightfield_commit(h) != TR_OK) {
             PyErr_NoMemory();
             return -1;
         }

@@ -14,7 +14,7 @@ static double gauss_cdf(double x, double s, double r) {
 }
 
 static double gauss_pdf(double x, double s, double r) {
-    return fmax(0.0, exp(-x * x / (2.0 * s * s)) - exp(-r * r / (2.0 * s * s)));
+    return tr_fmax(0.0, exp(-x * x / (2.0 * s * s)) - exp(-r * r / (2.0 * s * s)));
 }
 
 /* offset from the pixel centre in [lo, hi] (inside [-r, r]) with density f, from u in [0, 1) */
@@ -56,8 +56,8 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
     double fs = job->settings.filter_stddev;
     if (fs > 0.0) {
         double r = 4.0 * fs;
-        sx = 0.5 + filter_offset(sx, fs, fmax(-r, -(px + 0.5)), fmin(r, job->width - (px + 0.5)));
-        sy = 0.5 + filter_offset(sy, fs, fmax(-r, -(py + 0.5)), fmin(r, job->height - (py + 0.5)));
+        sx = 0.5 + filter_offset(sx, fs, tr_fmax(-r, -(px + 0.5)), tr_fmin(r, job->width - (px + 0.5)));
+        sy = 0.5 + filter_offset(sy, fs, tr_fmax(-r, -(py + 0.5)), tr_fmin(r, job->height - (py + 0.5)));
     }
     double x = 2.0 * (px + sx) / job->width - 1.0;
     double y = 1.0 - 2.0 * (py + sy) / job->height;

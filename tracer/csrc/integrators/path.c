@@ -115,7 +115,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         ray.tmax = TR_INF;
         mis_o = ray.o;
         if (depth + 1 >= set->rr_depth) {
-            double q = fmin(v3_max_comp(beta) * eta2, 0.95);
+            double q = tr_fmin(v3_max_comp(beta) * eta2, 0.95);
             if (!(tr_rng_1d(&smp->rng) < q)) break;
             beta = v3_scale(beta, 1.0 / q);
         }

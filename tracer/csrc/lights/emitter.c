@@ -43,7 +43,7 @@ static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, d
     const tr_object *o = &s->objects[e->object];
     *tu = *tv = 0.0;
     if (o->type == TR_SHAPE_SPHERE) {
-        double z = 1.0 - 2.0 * u1, r = sqrt(fmax(0.0, 1.0 - z * z)), phi = 2.0 * TR_PI * u2;
+        double z = 1.0 - 2.0 * u1, r = sqrt(tr_fmax(0.0, 1.0 - z * z)), phi = 2.0 * TR_PI * u2;
         *n = v3(r * cos(phi), r * sin(phi), z);
         *p = v3_madd(o->center, *n, o->radius);
         return;
@@ -136,7 +136,7 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
         out->pdf = sel * pdf;
         return 1;
     }
-    double z = 1.0 - 2.0 * u1, r = sqrt(fmax(0.0, 1.0 - z * z)), phi = 2.0 * TR_PI * u2;
+    double z = 1.0 - 2.0 * u1, r = sqrt(tr_fmax(0.0, 1.0 - z * z)), phi = 2.0 * TR_PI * u2;
     out->wi = v3(r * cos(phi), r * sin(phi), z);
     out->L = tr_environment(s, out->wi);
     out->pdf = sel / (4.0 * TR_PI);

@@ -37,9 +37,9 @@ vec3 tr_mf_sample(tr_microfacet d, double u1, double u2) {
     double phi = atan2(av * sin(2.0 * TR_PI * u2), au * cos(2.0 * TR_PI * u2));
     double cp = cos(phi), sp = sin(phi);
     double a2 = 1.0 / (cp * cp / (au * au) + sp * sp / (av * av)); /* alpha(phi)^2 */
-    double tan2 = d.type == TR_MF_BECKMANN ? -a2 * log1p(-fmin(u1, 1.0 - 1e-16))
-                                           : a2 * u1 / fmax(1.0 - u1, 1e-300);
-    double ch = 1.0 / sqrt(1.0 + tan2), sh = sqrt(fmax(0.0, 1.0 - ch * ch));
+    double tan2 = d.type == TR_MF_BECKMANN ? -a2 * log1p(-tr_fmin(u1, 1.0 - 1e-16))
+                                           : a2 * u1 / tr_fmax(1.0 - u1, 1e-300);
+    double ch = 1.0 / sqrt(1.0 + tan2), sh = sqrt(tr_fmax(0.0, 1.0 - ch * ch));
     return v3(sh * cp, sh * sp, ch);
 }
 
@@ -68,9 +68,9 @@ static vec3 ggx_visible(double alpha, vec3 v, double u1, double u2) {
     double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
     double p1 = r * cos(phi), p2 = r * sin(phi);
     double s = 0.5 * (1.0 + vh.z);
-    p2 = (1.0 - s) * sqrt(fmax(0.0, 1.0 - p1 * p1)) + s * p2;
-    vec3 nh = v3_add(v3_add(v3_scale(t1, p1), v3_scale(t2, p2)), v3_scale(vh, sqrt(fmax(0.0, 1.0 - p1 * p1 - p2 * p2))));
-    return v3_normalize(v3(alpha * nh.x, alpha * nh.y, fmax(0.0, nh.z)));
+    p2 = (1.0 - s) * sqrt(tr_fmax(0.0, 1.0 - p1 * p1)) + s * p2;
+    vec3 nh = v3_add(v3_add(v3_scale(t1, p1), v3_scale(t2, p2)), v3_scale(vh, sqrt(tr_fmax(0.0, 1.0 - p1 * p1 - p2 * p2))));
+    return v3_normalize(v3(alpha * nh.x, alpha * nh.y, tr_fmax(0.0, nh.z)));
 }
 
 /* E over the visible normals of wi of g(m) on a midpoint grid: for GGX drawn from the visible

@@ -50,8 +50,8 @@ static double fresnel_conductor1(double ci, double eta, double k) {
     double c2 = ci * ci, s2 = 1.0 - c2;
     double e2 = eta * eta, k2 = k * k;
     double t0 = e2 - k2 - s2;
-    double a2b2 = sqrt(fmax(t0 * t0 + 4.0 * e2 * k2, 0.0));
-    double a = sqrt(fmax(0.5 * (a2b2 + t0), 0.0));
+    double a2b2 = sqrt(tr_fmax(t0 * t0 + 4.0 * e2 * k2, 0.0));
+    double a = sqrt(tr_fmax(0.5 * (a2b2 + t0), 0.0));
     double t1 = a2b2 + c2, t2 = 2.0 * ci * a;
     double rs = (t1 - t2) / (t1 + t2);
     double t3 = c2 * a2b2 + s2 * s2, t4 = t2 * s2;
@@ -207,9 +207,9 @@ static inline int same_side(vec3 w, vec3 n, vec3 np) { return v3_dot(w, n) * v3_
  * alpha^2 = tan^2(angle between n and the mapped n') / 8 (clamped to 1).  Measured against
  * Mitsuba 3.9's normalmap evaluation. */
 static double bump_shadowing(vec3 w, vec3 n, vec3 np) {
-    double cd = fmin(fabs(v3_dot(np, n)), 1.0);
+    double cd = tr_fmin(fabs(v3_dot(np, n)), 1.0);
     double a2 = tr_clamp(0.125 * (1.0 - cd * cd) / (cd * cd), 0.0, 1.0);
-    double ci = fmax(fabs(v3_dot(w, n)), 1e-6);
+    double ci = tr_fmax(fabs(v3_dot(w, n)), 1e-6);
     double t2 = (1.0 - ci * ci) / (ci * ci);
     return 2.0 / (1.0 + sqrt(1.0 + a2 * t2));
 }
@@ -383,7 +383,7 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
             if (lo.z <= 0.0) return 0;
             /* cosine-weighted hemisphere: Malley's method on the concentric disk */
             double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
-            vec3 li = v3(r * cos(phi), r * sin(phi), sqrt(fmax(0.0, 1.0 - u1)));
+            vec3 li = v3(r * cos(phi), r * sin(phi), sqrt(tr_fmax(0.0, 1.0 - u1)));
             out->wi = to_world(li, s, t, n);
             out->pdf = li.z * TR_INV_PI;
             if (!(out->pdf > 0.0) || v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return 0;
@@ -414,7 +414,7 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
             /* refraction: Snell in the local frame, normal on the incident side */
             double inv = 1.0 / eta;
             double st2 = inv * inv * (1.0 - ac * ac);
-            double ct = sqrt(fmax(0.0, 1.0 - st2));
+            double ct = sqrt(tr_fmax(0.0, 1.0 - st2));
             vec3 li = v3(-inv * lo.x, -inv * lo.y, entering ? -ct : ct);
             out->wi = v3_normalize(to_world(li, s, t, n));
             out->weight = v3_scale(m->transmissivity, inv * inv); /* radiance scales by 1 / eta^2 */

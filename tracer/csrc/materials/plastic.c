@@ -48,8 +48,8 @@ int tr_plastic_commit(tr_material *m) {
     tr_microfacet d = tr_mf_of(m);
     double acc = 0.0;
     for (int i = 0; i < TR_ROUGH_TABLE; ++i) {
-        double mu = fmax(1e-6, (double)i / (TR_ROUGH_TABLE - 1));
-        vec3 wi = v3(sqrt(fmax(0.0, 1.0 - mu * mu)), 0.0, mu);
+        double mu = tr_fmax(1e-6, (double)i / (TR_ROUGH_TABLE - 1));
+        vec3 wi = v3(sqrt(tr_fmax(0.0, 1.0 - mu * mu)), 0.0, mu);
         m->ext_trans[i] = tr_mf_transmittance(d, wi, m->ior);
         acc += tr_mf_reflectance(d, wi, 1.0 / m->ior) * mu;
     }
@@ -121,7 +121,7 @@ int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double
         *li = v3_sub(v3_scale(h, 2.0 * dl), lo);
     } else {
         double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
-        *li = v3(r * cos(phi), r * sin(phi), sqrt(fmax(0.0, 1.0 - u1)));
+        *li = v3(r * cos(phi), r * sin(phi), sqrt(tr_fmax(0.0, 1.0 - u1)));
     }
     if (!(li->z > 0.0)) return 0;
     *pdf = tr_plastic_pdf(m, lo, *li);

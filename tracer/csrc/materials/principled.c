@@ -73,7 +73,7 @@ static weights weights_at(const tr_scene *sc, const tr_material *m, const tr_hit
 /* Mitsuba's calc_dist_params: GGX of roughness r and anisotropy a */
 static tr_microfacet spec_distribution(double roughness, double anisotropic) {
     double r2 = roughness * roughness, a = sqrt(1.0 - 0.9 * anisotropic);
-    tr_microfacet d = {TR_MF_GGX, fmax(1e-3, r2 / a), fmax(1e-3, r2 * a)};
+    tr_microfacet d = {TR_MF_GGX, tr_fmax(1e-3, r2 / a), tr_fmax(1e-3, r2 * a)};
     return d;
 }
 
@@ -87,7 +87,7 @@ static inline double schlick_weight(double c) {
 static double schlick(double r0, double ci, double eta) {
     double eta_it = ci >= 0.0 ? eta : 1.0 / eta, eta_ti = 1.0 / eta_it;
     double ct2 = 1.0 - (1.0 - ci * ci) * eta_ti * eta_ti;
-    double ct = sqrt(fmax(ct2, 0.0));
+    double ct = sqrt(tr_fmax(ct2, 0.0));
     double s = eta_it > 1.0 ? schlick_weight(fabs(ci)) : schlick_weight(ct);
     return r0 + (1.0 - r0) * s;
 }
@@ -121,7 +121,7 @@ static double gtr1_d(vec3 h, double alpha) {
 static vec3 gtr1_sample(double alpha, double u1, double u2) {
     double a2 = alpha * alpha, phi = 2.0 * TR_PI * u1;
     double c2 = (1.0 - pow(a2, 1.0 - u2)) / (1.0 - a2);
-    double st = sqrt(fmax(0.0, 1.0 - c2)), ct = sqrt(fmax(0.0, c2));
+    double st = sqrt(tr_fmax(0.0, 1.0 - c2)), ct = sqrt(tr_fmax(0.0, c2));
     return v3(cos(phi) * st, sin(phi) * st, ct);
 }
 
@@ -250,7 +250,7 @@ int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit 
     lobe_odds(&w, front, tr_fresnel_signed(v3_dot(lo, h), eta), p);
     if (u0 < p[0]) {
         double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
-        *li = v3(r * cos(phi), r * sin(phi), sqrt(fmax(0.0, 1.0 - u1)));
+        *li = v3(r * cos(phi), r * sin(phi), sqrt(tr_fmax(0.0, 1.0 - u1)));
         return li->z > 0.0;
     }
     if (u0 < p[0] + p[1]) h = gtr1_sample(gloss_alpha(w.gloss), u1, u2);
@@ -382,7 +382,7 @@ int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr
         if (!compatible(h, lo, d, !transmit)) return 0;
     } else {
         double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
-        d = v3(r * cos(phi), r * sin(phi), sqrt(fmax(0.0, 1.0 - u1)));
+        d = v3(r * cos(phi), r * sin(phi), sqrt(tr_fmax(0.0, 1.0 - u1)));
         if (u0 >= p[0] + p[1] + p[2]) d.z = -d.z;
         if (d.z == 0.0) return 0;
     }

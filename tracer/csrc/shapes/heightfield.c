@@ -83,7 +83,7 @@ void tr_heightfield_free(tr_heightfield *hf) {
 static tr_status pyramid_level0(tr_heightfield *hf, int64_t block) {
     tr_hf_pyramid *P = &hf->pyramid;
     int64_t nx = P->nx[0], ny = P->ny[0];
-    double margin = 1e-8 * fmax(P->cx[0], P->cy[0]);
+    double margin = 1e-8 * tr_fmax(P->cx[0], P->cy[0]);
     double pad = 1e-9 * (1.0 + fabs(hf->zmin) + fabs(hf->zmax)) + hf->lipschitz * margin;
     float *c = P->lohi;
     if (hf->source == TR_HF_GRID) {
@@ -97,8 +97,8 @@ static tr_status pyramid_level0(tr_heightfield *hf, int64_t block) {
                 for (int64_t r = r0; r <= r1; ++r)
                     for (int64_t k = c0; k <= c1; ++k) {
                         double v = hf->offset + hf->height * hf->grid[r * hf->nx + k];
-                        lo = fmin(lo, v);
-                        hi = fmax(hi, v);
+                        lo = tr_fmin(lo, v);
+                        hi = tr_fmax(hi, v);
                     }
                 c[0] = (float)(lo - pad) - fabsf((float)(lo - pad)) * 0x1p-22f; /* rounded down */
                 c[1] = (float)(hi + pad) + fabsf((float)(hi + pad)) * 0x1p-22f; /* rounded up */
@@ -116,8 +116,8 @@ static tr_status pyramid_level0(tr_heightfield *hf, int64_t block) {
         double y = iy + 1 == ny ? -y0 : y0 + (iy + 1) * P->cy[0];
         for (int64_t ix = 0; ix <= nx; ++ix) row1[ix] = tr_heightfield_h(hf, ix == nx ? -x0 : x0 + ix * P->cx[0], y);
         for (int64_t ix = 0; ix < nx; ++ix, c += 2) {
-            double lo = fmin(fmin(row0[ix], row0[ix + 1]), fmin(row1[ix], row1[ix + 1])) - reach - pad;
-            double hi = fmax(fmax(row0[ix], row0[ix + 1]), fmax(row1[ix], row1[ix + 1])) + reach + pad;
+            double lo = tr_fmin(tr_fmin(row0[ix], row0[ix + 1]), tr_fmin(row1[ix], row1[ix + 1])) - reach - pad;
+            double hi = tr_fmax(tr_fmax(row0[ix], row0[ix + 1]), tr_fmax(row1[ix], row1[ix + 1])) + reach + pad;
             c[0] = (float)lo - fabsf((float)lo) * 0x1p-22f;
             c[1] = (float)hi + fabsf((float)hi) * 0x1p-22f;
         }
@@ -129,7 +129,22 @@ static tr_status pyramid_level0(tr_heightfield *hf, int64_t block) {
     return TR_OK;
 }
 
-tr_status tr_heightfield_pyramid_build(tr_heightfield *hf) {
+/* The field's box, its float bounds stepped two ulps outward. */
+static void field_box(const tr_heightfield *hf, float b[6]) {
+    b[0] = (float)(-0.5 * hf->size_x);
+    b[1] = (float)(-0.5 * hf->size_y);
+    b[2] = (float)hf->zmin;
+    b[3] = (float)(0.5 * hf->size_x);
+    b[4] = (float)(0.5 * hf->size_y);
+    b[5] = (float)hf->zmax;
+    for (int i = 0; i < 3; ++i) {
+        b[i] = nextafterf(nextafterf(b[i], -HUGE_VALF), -HUGE_VALF);
+        b[i + 3] = nextafterf(nextafterf(b[i + 3], HUGE_VALF), HUGE_VALF);
+    }
+}
+
+tr_status tr_heightfield_commit(tr_heightfield *hf) {
+    field_box(hf, hf->box);
     tr_hf_pyramid *P = &hf->pyramid;
     free(P->lohi);
     memset(P, 0, sizeof *P);
@@ -144,9 +159,9 @@ tr_status tr_heightfield_pyramid_build(tr_heightfield *hf) {
         P->cx[0] = hf->size_x * (double)block / (double)gx;
         P->cy[0] = hf->size_y * (double)block / (double)gy;
     } else {
-        double c = fmax(hf->size_x, hf->size_y) / TR_HF_CELLS;
-        P->nx[0] = (int32_t)fmax(1.0, ceil(hf->size_x / c - 1e-9));
-        P->ny[0] = (int32_t)fmax(1.0, ceil(hf->size_y / c - 1e-9));
+        double c = tr_fmax(hf->size_x, hf->size_y) / TR_HF_CELLS;
+        P->nx[0] = (int32_t)tr_fmax(1.0, ceil(hf->size_x / c - 1e-9));
+        P->ny[0] = (int32_t)tr_fmax(1.0, ceil(hf->size_y / c - 1e-9));
         P->cx[0] = hf->size_x / P->nx[0];
         P->cy[0] = hf->size_y / P->ny[0];
     }
@@ -196,9 +211,6 @@ tr_status tr_heightfield_pyramid_build(tr_heightfield *hf) {
     return TR_OK;
 }
 
-static inline double dmin(double a, double b) { return a < b ? a : b; }
-static inline double dmax(double a, double b) { return a > b ? a : b; }
-
 /* How far the ray o + t d stays clear of the field from t on (at most to t1): on the side it
  * started (side > 0: above), farther than thr_abs + thr_rel t from every cell's bounds.
  * Returns t itself when it may be near the surface at t, and then in *hold where the ray
@@ -209,12 +221,12 @@ static double clear_until(const tr_heightfield *hf, vec3 o, vec3 d, double inv_d
                           double t1, double side, double thr_abs, double thr_rel, double *hold) {
     const tr_hf_pyramid *P = &hf->pyramid;
     double x0 = -0.5 * hf->size_x, y0 = -0.5 * hf->size_y;
-    double cells_per_t = fmax(fabs(d.x) * P->inv_cx[0], fabs(d.y) * P->inv_cy[0]);
+    double cells_per_t = tr_fmax(fabs(d.x) * P->inv_cx[0], fabs(d.y) * P->inv_cy[0]);
     double nudge = cells_per_t > 0.0 ? 1e-9 / cells_per_t : 0.0;
     /* where the ray leaves the field's rectangle: the pyramid bounds nothing beyond (a march
      * not clipped to the field's box) */
-    if (d.x != 0.0) t1 = dmin(t1, ((d.x > 0.0 ? -x0 : x0) - o.x) * inv_dx);
-    if (d.y != 0.0) t1 = dmin(t1, ((d.y > 0.0 ? -y0 : y0) - o.y) * inv_dy);
+    if (d.x != 0.0) t1 = tr_fmin(t1, ((d.x > 0.0 ? -x0 : x0) - o.x) * inv_dx);
+    if (d.y != 0.0) t1 = tr_fmin(t1, ((d.y > 0.0 ? -y0 : y0) - o.y) * inv_dy);
     while (t < t1) {
         double px = o.x + t * d.x, py = o.y + t * d.y, best = -1.0;
         if (!(px >= x0 && px <= -x0 && py >= y0 && py <= -y0)) return t; /* off the field; NaN */
@@ -224,14 +236,14 @@ static double clear_until(const tr_heightfield *hf, vec3 o, vec3 d, double inv_d
             int64_t ix = fx < 0.0 ? 0 : fx >= P->nx[k] ? P->nx[k] - 1 : (int64_t)fx;
             int64_t iy = fy < 0.0 ? 0 : fy >= P->ny[k] ? P->ny[k] - 1 : (int64_t)fy;
             double e = t1;
-            if (d.x > 0.0) e = dmin(e, (x0 + (double)(ix + 1) * P->cx[k] - o.x) * inv_dx);
-            else if (d.x < 0.0) e = dmin(e, (x0 + (double)ix * P->cx[k] - o.x) * inv_dx);
-            if (d.y > 0.0) e = dmin(e, (y0 + (double)(iy + 1) * P->cy[k] - o.y) * inv_dy);
-            else if (d.y < 0.0) e = dmin(e, (y0 + (double)iy * P->cy[k] - o.y) * inv_dy);
+            if (d.x > 0.0) e = tr_fmin(e, (x0 + (double)(ix + 1) * P->cx[k] - o.x) * inv_dx);
+            else if (d.x < 0.0) e = tr_fmin(e, (x0 + (double)ix * P->cx[k] - o.x) * inv_dx);
+            if (d.y > 0.0) e = tr_fmin(e, (y0 + (double)(iy + 1) * P->cy[k] - o.y) * inv_dy);
+            else if (d.y < 0.0) e = tr_fmin(e, (y0 + (double)iy * P->cy[k] - o.y) * inv_dy);
             if (!(e > t)) break;
             const float *c = P->lohi + 2 * (P->first[k] + iy * P->nx[k] + ix);
             double za = o.z + t * d.z, zb = o.z + e * d.z, thr = thr_abs + thr_rel * e;
-            int clear = side > 0.0 ? dmin(za, zb) > c[1] + thr : dmax(za, zb) < c[0] - thr;
+            int clear = side > 0.0 ? tr_fmin(za, zb) > c[1] + thr : tr_fmax(za, zb) < c[0] - thr;
             if (!clear) {
                 if (k == 0) {
                     *hold = e;
@@ -240,7 +252,7 @@ static double clear_until(const tr_heightfield *hf, vec3 o, vec3 d, double inv_d
                     double zc = side > 0.0 ? c[1] + thr : c[0] - thr;
                     if (side * (za - zc) > 0.0 && side * d.z < 0.0) {
                         double tc = (zc - o.z) / d.z;
-                        if (tc > t) return dmin(tc, e);
+                        if (tc > t) return tr_fmin(tc, e);
                     }
                 }
                 break;
@@ -283,8 +295,8 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
     double dl = v3_length(d);
     if (!(dl > 0.0)) return 0;
     /* the lecture's mint and maxt are distances along the (unit) ray */
-    t0 = fmax(t0, hf->mint / dl);
-    if (isfinite(hf->maxt)) t1 = fmin(t1, hf->maxt / dl);
+    t0 = tr_fmax(t0, hf->mint / dl);
+    if (isfinite(hf->maxt)) t1 = tr_fmin(t1, hf->maxt / dl);
     if (!(t1 > t0)) return 0;
     int64_t n = 0;
     double t = t0;
@@ -300,7 +312,7 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
         if (!(rate > 0.0)) return 0;
         /* leave the surface a secondary ray starts on */
         while (at_origin && fabs(g) < 2.0 * thr && i < hf->max_steps && t <= t1) {
-            t += fmax(fabs(g), thr) / rate;
+            t += tr_fmax(fabs(g), thr) / rate;
             g = gap(hf, o, d, t);
             ++n;
             ++i;
@@ -379,8 +391,8 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
         int stale = 0;    /* prev is not yet the gap at t (t was stepped through unevaluated) */
         for (; i < hf->max_steps && t < t1; ++i) {
             double dt = step;
-            if (hf->method == TR_HF_ADAPTIVE) dt = fmax(step, hf->adaptive * t);
-            double tn = fmin(t + dt, t1);
+            if (hf->method == TR_HF_ADAPTIVE) dt = tr_fmax(step, hf->adaptive * t);
+            double tn = tr_fmin(t + dt, t1);
             if (skip) {
                 if (tn >= clear && tn >= hold) clear = clear_until(hf, o, d, inv_dx, inv_dy, tn, t1, sign, 0.0, 0.0, &hold);
                 if (tn < clear) { /* the sample at tn lies on the ray's side: no hit there */

@@ -23,24 +23,11 @@ static int clip_box(const float *b, vec3 o, vec3 d, double *t0, double *t1) {
             ta = tb;
             tb = tmp;
         }
-        *t0 = fmax(*t0, ta);
-        *t1 = fmin(*t1, tb);
+        *t0 = tr_fmax(*t0, ta);
+        *t1 = tr_fmin(*t1, tb);
         if (*t0 > *t1) return 0;
     }
     return 1;
-}
-
-static void hf_box(const tr_heightfield *hf, float b[6]) {
-    b[0] = (float)(-0.5 * hf->size_x);
-    b[1] = (float)(-0.5 * hf->size_y);
-    b[2] = (float)hf->zmin;
-    b[3] = (float)(0.5 * hf->size_x);
-    b[4] = (float)(0.5 * hf->size_y);
-    b[5] = (float)hf->zmax;
-    for (int i = 0; i < 3; ++i) {
-        b[i] = nextafterf(nextafterf(b[i], -HUGE_VALF), -HUGE_VALF);
-        b[i + 3] = nextafterf(nextafterf(b[i + 3], HUGE_VALF), HUGE_VALF);
-    }
 }
 
 int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
@@ -51,14 +38,12 @@ int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray 
         const tr_sdf *sdf = &s->sdfs[obj->mesh];
         if (sdf->bounded && !clip_box(sdf->bounds, o, d, &t0, &t1)) return 0;
         double dl = v3_length(d);
-        if (dl > 0.0) t1 = fmin(t1, t0 + sdf->max_distance / dl);
+        if (dl > 0.0) t1 = tr_fmin(t1, t0 + sdf->max_distance / dl);
         int at_origin = t0 <= ray->tmin;
         ok = tr_sdf_march(sdf, o, d, t0, t1, at_origin, &t, NULL);
     } else {
         const tr_heightfield *hf = &s->heightfields[obj->mesh];
-        float b[6];
-        hf_box(hf, b);
-        if (!clip_box(b, o, d, &t0, &t1)) return 0;
+        if (!clip_box(hf->box, o, d, &t0, &t1)) return 0;
         int at_origin = t0 <= ray->tmin;
         ok = tr_heightfield_march(hf, o, d, t0, t1, at_origin, &t, NULL);
     }
@@ -81,13 +66,13 @@ void tr_implicit_surface(const tr_scene *s, const tr_object *obj, const tr_ray *
         double e = sdf->normal_eps_abs + sdf->normal_eps_rel * dist;
         nl = tr_sdf_normal(sdf, pl, e);
         /* at least the march's own threshold there */
-        residual = fmax(fabs(tr_sdf_eval(sdf, pl)), (sdf->epsilon_abs + sdf->epsilon_rel * hit->t) * v3_length(d));
+        residual = tr_fmax(fabs(tr_sdf_eval(sdf, pl)), (sdf->epsilon_abs + sdf->epsilon_rel * hit->t) * v3_length(d));
     } else {
         const tr_heightfield *hf = &s->heightfields[obj->mesh];
         double e = hf->normal_eps + hf->normal_eps_rel * dist;
         nl = tr_heightfield_normal(hf, pl.x, pl.y, e);
         /* the vertical gap is at least the distance to the surface */
-        residual = fmax(fabs(pl.z - tr_heightfield_h(hf, pl.x, pl.y)),
+        residual = tr_fmax(fabs(pl.z - tr_heightfield_h(hf, pl.x, pl.y)),
                         hf->epsilon_abs + hf->epsilon_rel * hit->t * v3_length(d));
     }
     /* local -> world length along the ray (exact for similarity transforms) */
@@ -109,7 +94,7 @@ int tr_implicit_bounds(const tr_scene *s, const tr_object *obj, float bounds[6])
         if (!sdf->bounded) return 0;
         for (int i = 0; i < 6; ++i) b[i] = sdf->bounds[i];
     } else {
-        hf_box(&s->heightfields[obj->mesh], b);
+        for (int i = 0; i < 6; ++i) b[i] = s->heightfields[obj->mesh].box[i];
     }
     for (int i = 0; i < 3; ++i) {
         bounds[i] = HUGE_VALF;
@@ -120,8 +105,8 @@ int tr_implicit_bounds(const tr_scene *s, const tr_object *obj, float bounds[6])
         vec3 w = xf_point(&obj->to_world, p);
         double wc[3] = {w.x, w.y, w.z};
         for (int i = 0; i < 3; ++i) {
-            bounds[i] = fminf(bounds[i], nextafterf((float)wc[i], -HUGE_VALF));
-            bounds[i + 3] = fmaxf(bounds[i + 3], nextafterf((float)wc[i], HUGE_VALF));
+            bounds[i] = tr_fminf(bounds[i], nextafterf((float)wc[i], -HUGE_VALF));
+            bounds[i + 3] = tr_fmaxf(bounds[i + 3], nextafterf((float)wc[i], HUGE_VALF));
         }
     }
     return 1;

@@ -25,8 +25,8 @@ tr_status tr_mesh_commit(tr_mesh *m) {
             float lo = HUGE_VALF, hi = -HUGE_VALF;
             for (int j = 0; j < 3; ++j) {
                 float c = m->positions[3 * (int64_t)tri[j] + k];
-                lo = fminf(lo, c);
-                hi = fmaxf(hi, c);
+                lo = tr_fminf(lo, c);
+                hi = tr_fmaxf(hi, c);
             }
             boxes[6 * f + k] = lo;
             boxes[6 * f + k + 3] = hi;
@@ -135,7 +135,7 @@ void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, 
         vec3 tr = v3(obj->to_world.m[3], obj->to_world.m[7], obj->to_world.m[11]);
         double lin = 0.0;
         for (int k = 0; k < 12; ++k)
-            if (k % 4 != 3) lin = fmax(lin, fabs(obj->to_world.m[k]));
+            if (k % 4 != 3) lin = tr_fmax(lin, fabs(obj->to_world.m[k]));
         hit->err = 1e-15 * (3.0 * lin * mag + v3_max_abs(tr));
     }
     vec3 cross = v3_cross(v3_sub(p1, p0), v3_sub(p2, p0));
@@ -201,8 +201,8 @@ void tr_mesh_bounds(const tr_mesh *m, const tr_object *obj, float bounds[6]) {
         double wc[3] = {w.x, w.y, w.z};
         for (int i = 0; i < 3; ++i) {
             float down = nextafterf((float)wc[i], -HUGE_VALF), up = nextafterf((float)wc[i], HUGE_VALF);
-            bounds[i] = fminf(bounds[i], down);
-            bounds[i + 3] = fmaxf(bounds[i + 3], up);
+            bounds[i] = tr_fminf(bounds[i], down);
+            bounds[i + 3] = tr_fmaxf(bounds[i + 3], up);
         }
     }
 }

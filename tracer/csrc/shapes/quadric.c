@@ -107,8 +107,8 @@ void tr_quadric_bounds(const tr_object *obj, float bounds[6]) {
         vec3 w = xf_point(&obj->to_world, v3((c & 1) ? 1.0 : -1.0, (c & 2) ? 1.0 : -1.0, (c & 4) ? z1 : 0.0));
         double wc[3] = {w.x, w.y, w.z};
         for (int i = 0; i < 3; ++i) {
-            bounds[i] = fminf(bounds[i], nextafterf(nextafterf((float)wc[i], -HUGE_VALF), -HUGE_VALF));
-            bounds[i + 3] = fmaxf(bounds[i + 3], nextafterf(nextafterf((float)wc[i], HUGE_VALF), HUGE_VALF));
+            bounds[i] = tr_fminf(bounds[i], nextafterf(nextafterf((float)wc[i], -HUGE_VALF), -HUGE_VALF));
+            bounds[i + 3] = tr_fmaxf(bounds[i + 3], nextafterf(nextafterf((float)wc[i], HUGE_VALF), HUGE_VALF));
         }
     }
 }

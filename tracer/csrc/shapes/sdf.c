@@ -21,8 +21,8 @@ static double sd_sphere(vec3 p, const double *a) { return v3_length(p) - a[0]; }
 
 static double sd_box(vec3 p, const double *a) {
     double qx = fabs(p.x) - a[0], qy = fabs(p.y) - a[1], qz = fabs(p.z) - a[2];
-    double out = v3_length(v3(fmax(qx, 0), fmax(qy, 0), fmax(qz, 0)));
-    return out + fmin(fmax(qx, fmax(qy, qz)), 0.0);
+    double out = v3_length(v3(tr_fmax(qx, 0), tr_fmax(qy, 0), tr_fmax(qz, 0)));
+    return out + tr_fmin(tr_fmax(qx, tr_fmax(qy, qz)), 0.0);
 }
 
 /* Signed round box: equals the lecture's (unsigned) udRoundBox outside. */
@@ -45,23 +45,23 @@ static double sd_capsule(vec3 p, const double *a) {
 
 static double sd_cylinder(vec3 p, const double *a) {
     double dx = len2(p.x, p.y) - a[0], dy = fabs(p.z) - a[1];
-    return fmin(fmax(dx, dy), 0.0) + len2(fmax(dx, 0), fmax(dy, 0));
+    return tr_fmin(tr_fmax(dx, dy), 0.0) + len2(tr_fmax(dx, 0), tr_fmax(dy, 0));
 }
 
 static double sd_capped_cone(vec3 p, const double *a) {
     double h = a[0], r1 = a[1], r2 = a[2];
     double qx = len2(p.x, p.y), qy = p.z;
     double k1x = r2, k1y = h, k2x = r2 - r1, k2y = 2.0 * h;
-    double cax = qx - fmin(qx, qy < 0.0 ? r1 : r2), cay = fabs(qy) - h;
+    double cax = qx - tr_fmin(qx, qy < 0.0 ? r1 : r2), cay = fabs(qy) - h;
     double k2k2 = k2x * k2x + k2y * k2y;
     double tt = tr_clamp(((k1x - qx) * k2x + (k1y - qy) * k2y) / k2k2, 0.0, 1.0);
     double cbx = qx - k1x + k2x * tt, cby = qy - k1y + k2y * tt;
     double s = (cbx < 0.0 && cay < 0.0) ? -1.0 : 1.0;
-    return s * sqrt(fmin(cax * cax + cay * cay, cbx * cbx + cby * cby));
+    return s * sqrt(tr_fmin(cax * cax + cay * cay, cbx * cbx + cby * cby));
 }
 
 static double sd_ellipsoid(vec3 p, const double *a) {
-    double m = fmin(a[0], fmin(a[1], a[2]));
+    double m = tr_fmin(a[0], tr_fmin(a[1], a[2]));
     return (v3_length(v3(p.x / a[0], p.y / a[1], p.z / a[2])) - 1.0) * m;
 }
 
@@ -72,19 +72,19 @@ static double sd_octahedron(vec3 p, const double *a) {
 static double sd_hex_prism(vec3 p, const double *a) {
     const double kx = -0.8660254037844386, ky = 0.5, kz = 0.5773502691896258;
     double px = fabs(p.x), py = fabs(p.y), pz = fabs(p.z);
-    double dd = 2.0 * fmin(kx * px + ky * py, 0.0);
+    double dd = 2.0 * tr_fmin(kx * px + ky * py, 0.0);
     px -= dd * kx;
     py -= dd * ky;
     double cx = tr_clamp(px, -kz * a[0], kz * a[0]);
     double dx = len2(px - cx, py - a[0]) * (py - a[0] < 0 ? -1.0 : 1.0);
     double dy = pz - a[1];
-    return fmin(fmax(dx, dy), 0.0) + len2(fmax(dx, 0), fmax(dy, 0));
+    return tr_fmin(tr_fmax(dx, dy), 0.0) + len2(tr_fmax(dx, 0), tr_fmax(dy, 0));
 }
 
 /* ---- the lecture's polynomial smooth min, and its mirror images ---- */
 
 static inline double smin(double a, double b, double k) {
-    if (k <= 0.0) return fmin(a, b);
+    if (k <= 0.0) return tr_fmin(a, b);
     double h = tr_clamp(0.5 + 0.5 * (b - a) / k, 0.0, 1.0);
     return b + (a - b) * h - k * h * (1.0 - h); /* mix(b, a, h) - k h (1 - h) */
 }
@@ -172,15 +172,15 @@ double tr_sdf_eval(const tr_sdf *s, vec3 p) {
             case TR_SD_HEX_PRISM: dstack[dsp++] = sd_hex_prism(q, a); break;
             case TR_OP_UNION:
                 y = dstack[--dsp];
-                dstack[dsp - 1] = fmin(dstack[dsp - 1], y);
+                dstack[dsp - 1] = tr_fmin(dstack[dsp - 1], y);
                 break;
             case TR_OP_SUBTRACT:
                 y = dstack[--dsp];
-                dstack[dsp - 1] = fmax(dstack[dsp - 1], -y);
+                dstack[dsp - 1] = tr_fmax(dstack[dsp - 1], -y);
                 break;
             case TR_OP_INTERSECT:
                 y = dstack[--dsp];
-                dstack[dsp - 1] = fmax(dstack[dsp - 1], y);
+                dstack[dsp - 1] = tr_fmax(dstack[dsp - 1], y);
                 break;
             case TR_OP_SMOOTH_UNION:
                 y = dstack[--dsp];
@@ -306,7 +306,7 @@ static int sphere_trace(const tr_sdf *s, vec3 o, vec3 d, double t0, double t1, i
                 escaping = 0;
                 sign = f < 0.0 ? -1.0 : 1.0;
             } else {
-                t += fmax(fabs(f), thr) / dl;
+                t += tr_fmax(fabs(f), thr) / dl;
                 continue;
             }
         }

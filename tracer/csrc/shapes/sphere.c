@@ -68,7 +68,7 @@ void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     hit->v = 1.0 - acos(tr_clamp(n.z, -1.0, 1.0)) * TR_INV_PI;
     hit->dpdu = v3(-2.0 * TR_PI * obj->radius * n.y, 2.0 * TR_PI * obj->radius * n.x, 0.0);
     /* d p / d v for our v = 1 - theta / pi: -pi r (cos theta cos phi, cos theta sin phi, -sin theta) */
-    double st = sqrt(fmax(0.0, 1.0 - n.z * n.z)), cp = st > 0.0 ? n.x / st : 1.0, sp = st > 0.0 ? n.y / st : 0.0;
+    double st = sqrt(tr_fmax(0.0, 1.0 - n.z * n.z)), cp = st > 0.0 ? n.x / st : 1.0, sp = st > 0.0 ? n.y / st : 0.0;
     hit->dpdv = v3_scale(v3(n.z * cp, n.z * sp, -st), -TR_PI * obj->radius);
 }
 
