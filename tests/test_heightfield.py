@@ -234,6 +234,17 @@ def test_safe_march_with_skipping_and_stretched_steps_finds_the_same_surface():
     rng = np.random.default_rng(8)
     o, d = mixed_rays(500, rng)
     kw = dict(size=(5.0, 4.0), function="fbm", height=0.35, frequency=0.7, octaves=4, method="safe")
+    # a rough grid too: its cells' own slope bounds set the steps there
+    grid = rng.random((128, 160)).astype(np.float32)
+    gkw = dict(size=(5.0, 4.0), data=grid, height=0.3, method="safe")
+    for k in (kw, gkw):
+        plain = tracer.intersect(field_scene_sized(skip_empty=False, over_relaxation=1.0, **k), o, d)["t"]
+        fast = tracer.intersect(field_scene_sized(**k), o, d)["t"]
+        hit = np.isfinite(plain)
+        assert hit.sum() > 400
+        assert np.array_equal(hit, np.isfinite(fast))
+        thr = 1e-6 + 1e-4 * np.where(hit, plain, 0.0)
+        assert np.all(np.abs(fast[hit] - plain[hit]) <= 2 * thr[hit] + 1e-9)
     plain = tracer.intersect(field_scene_sized(skip_empty=False, over_relaxation=1.0, **kw), o, d)["t"]
     fast = tracer.intersect(field_scene_sized(**kw), o, d)["t"]
     scan = tracer.intersect(field_scene_sized(**dict(kw, method="fixed", delt=1e-4, interpolate=True,

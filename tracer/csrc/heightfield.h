@@ -22,6 +22,7 @@ typedef struct {
     double cx[TR_HF_LEVELS], cy[TR_HF_LEVELS];
     int64_t first[TR_HF_LEVELS];               /* the level's first cell in lohi */
     float *lohi;                               /* (lo, hi) per cell */
+    float *lip;                                /* level 0: a bound on |grad h| per cell */
 } tr_hf_pyramid;
 
 typedef struct {

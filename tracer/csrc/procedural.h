@@ -67,6 +67,26 @@ static inline double tr_value_noise2(double x, double y, uint32_t seed) {
     return x0 + v * (x1 - x0);
 }
 
+/* tr_value_noise2 and its gradient (in lattice units): with u = s(x - floor x), s' = 6 t (1 - t),
+ *   dn/dx = s'(tx) ((1 - v) (c10 - c00) + v (c11 - c01)),  dn/dy = s'(ty) (x1 - x0).
+ * Its second derivatives are bounded: |n_xx|, |n_yy| <= max|s''| * 2 = 12 and
+ * |n_xy| = |s'(tx) s'(ty) (c00 - c10 - c01 + c11)| <= 1.5 * 1.5 * 4 = 9, so (Gershgorin) the
+ * Hessian's norm is at most 21 per unit lattice, and the gradient, continuous across lattice
+ * lines, is 21-Lipschitz. */
+static inline double tr_value_noise2_grad(double x, double y, uint32_t seed, double *gx, double *gy) {
+    double fx = floor(x), fy = floor(y);
+    int64_t ix = (int64_t)fx, iy = (int64_t)fy;
+    double tx = x - fx, ty = y - fy;
+    double u = tr_smooth(tx), v = tr_smooth(ty);
+    double c00 = tr_lattice(ix, iy, 0, seed), c10 = tr_lattice(ix + 1, iy, 0, seed);
+    double c01 = tr_lattice(ix, iy + 1, 0, seed), c11 = tr_lattice(ix + 1, iy + 1, 0, seed);
+    double x0 = c00 + u * (c10 - c00), x1 = c01 + u * (c11 - c01);
+    *gx = 6.0 * tx * (1.0 - tx) * ((1.0 - v) * (c10 - c00) + v * (c11 - c01));
+    *gy = 6.0 * ty * (1.0 - ty) * (x1 - x0);
+    return x0 + v * (x1 - x0);
+}
+#define TR_VALUE_NOISE2_HESSIAN 21.0
+
 /* tr_fbm3 at z = 0 */
 static inline double tr_fbm2(double x, double y, int octaves, double frequency, double gain,
                              double lacunarity, uint32_t seed) {
@@ -77,6 +97,33 @@ static inline double tr_fbm2(double x, double y, int octaves, double frequency, 
         f *= lacunarity;
     }
     return sum;
+}
+
+/* tr_fbm2 and its gradient */
+static inline double tr_fbm2_grad(double x, double y, int octaves, double frequency, double gain,
+                                  double lacunarity, uint32_t seed, double *gx, double *gy) {
+    double sum = 0.0, amp = 1.0, f = frequency;
+    *gx = *gy = 0.0;
+    for (int i = 0; i < octaves; ++i) {
+        double dx, dy;
+        sum += amp * tr_value_noise2_grad(x * f, y * f, seed + (uint32_t)i * 7919u, &dx, &dy);
+        *gx += amp * f * dx;
+        *gy += amp * f * dy;
+        amp *= gain;
+        f *= lacunarity;
+    }
+    return sum;
+}
+
+/* A bound on the norm of tr_fbm2's Hessian: each octave's 21 f^2 amp */
+static inline double tr_fbm2_hessian_bound(int octaves, double frequency, double gain, double lacunarity) {
+    double h = 0.0, amp = 1.0, f = frequency;
+    for (int i = 0; i < octaves; ++i) {
+        h += amp * TR_VALUE_NOISE2_HESSIAN * f * f;
+        amp *= gain;
+        f *= lacunarity;
+    }
+    return h;
 }
 
 #endif

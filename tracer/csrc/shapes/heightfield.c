@@ -72,12 +72,37 @@ void tr_heightfield_free(tr_heightfield *hf) {
     hf->owned = NULL;
     hf->grid = NULL;
     free(hf->pyramid.lohi);
+    free(hf->pyramid.lip);
     memset(&hf->pyramid, 0, sizeof hf->pyramid);
 }
 
+/* A procedural field's height and gradient (the procedural sources only). */
+static double height_grad(const tr_heightfield *hf, double x, double y, double *gx, double *gy) {
+    if (hf->source == TR_HF_FBM) {
+        double v = tr_fbm2_grad(x, y, hf->octaves, hf->frequency, hf->gain, hf->lacunarity, hf->seed, gx, gy);
+        *gx *= hf->height;
+        *gy *= hf->height;
+        return hf->offset + hf->height * v;
+    }
+    double f = hf->frequency, sx = sin(f * x), sy = sin(f * y);
+    *gx = hf->height * f * cos(f * x) * sy;
+    *gy = hf->height * f * sx * cos(f * y);
+    return hf->offset + hf->height * sx * sy;
+}
+
+/* A bound on the norm of a procedural field's Hessian (procedural.h; the sines' entries are
+ * at most |height| f^2 each, Gershgorin: twice that). */
+static double hessian_bound(const tr_heightfield *hf) {
+    if (hf->source == TR_HF_FBM)
+        return fabs(hf->height) * tr_fbm2_hessian_bound(hf->octaves, hf->frequency, hf->gain, hf->lacunarity);
+    return 2.0 * fabs(hf->height) * hf->frequency * hf->frequency;
+}
+
 /* The bounds of level 0.  A grid's bilinear surface lies between the lowest and the highest
- * of a cell's samples; a procedural one within L r of its value at the nearest cell corner
- * (L bounds |grad h|, r = half the cell's diagonal).  Both are widened by L times a margin
+ * of a cell's samples.  A procedural one is bounded about the cell's centre c by Taylor's
+ * theorem, h(c) +- (|h_x| hx + |h_y| hy + H (hx^2 + hy^2) / 2) (hx, hy half the cell, H a
+ * bound on the Hessian's norm: the gradient is H-Lipschitz), or by L (hx^2 + hy^2)^(1/2) where
+ * that is tighter (L bounds |grad h|).  Both are widened by L times a margin
  * of 1e-8 cells, so a point that rounding or the march's nudge past a wall puts just
  * outside its cell is still bounded, and by 1e-9 of the height scale for rounding. */
 static tr_status pyramid_level0(tr_heightfield *hf, int64_t block) {
@@ -93,13 +118,18 @@ static tr_status pyramid_level0(tr_heightfield *hf, int64_t block) {
             int64_t r1 = gy - iy * block, r0 = r1 - block < 0 ? 0 : r1 - block;
             for (int64_t ix = 0; ix < nx; ++ix, c += 2) {
                 int64_t c0 = ix * block, c1 = c0 + block > gx ? gx : c0 + block;
-                double lo = HUGE_VAL, hi = -HUGE_VAL;
+                double lo = HUGE_VAL, hi = -HUGE_VAL, sx = 0.0, sy = 0.0;
                 for (int64_t r = r0; r <= r1; ++r)
                     for (int64_t k = c0; k <= c1; ++k) {
                         double v = hf->offset + hf->height * hf->grid[r * hf->nx + k];
                         lo = tr_fmin(lo, v);
                         hi = tr_fmax(hi, v);
+                        /* a bilinear cell's slopes lie between those of its edges */
+                        if (k < c1) sx = tr_fmax(sx, fabs(hf->grid[r * hf->nx + k + 1] - hf->grid[r * hf->nx + k]));
+                        if (r < r1) sy = tr_fmax(sy, fabs(hf->grid[(r + 1) * hf->nx + k] - hf->grid[r * hf->nx + k]));
                     }
+                double lc = fabs(hf->height) * hypot(sx * gx / hf->size_x, sy * gy / hf->size_y);
+                P->lip[(c - P->lohi) >> 1] = (float)tr_fmin(lc, hf->lipschitz) * (1.0f + 0x1p-20f);
                 c[0] = (float)(lo - pad) - fabsf((float)(lo - pad)) * 0x1p-22f; /* rounded down */
                 c[1] = (float)(hi + pad) + fabsf((float)(hi + pad)) * 0x1p-22f; /* rounded up */
             }
@@ -107,25 +137,24 @@ static tr_status pyramid_level0(tr_heightfield *hf, int64_t block) {
         return TR_OK;
     }
     double x0 = -0.5 * hf->size_x, y0 = -0.5 * hf->size_y;
-    double reach = hf->lipschitz * 0.5 * sqrt(P->cx[0] * P->cx[0] + P->cy[0] * P->cy[0]);
-    double *rows = malloc(sizeof(double) * 2 * (size_t)(nx + 1));
-    if (!rows) return TR_ERR_NOMEM;
-    double *row0 = rows, *row1 = rows + nx + 1;
-    for (int64_t ix = 0; ix <= nx; ++ix) row0[ix] = tr_heightfield_h(hf, x0 + ix * P->cx[0], y0);
+    double hx = 0.5 * P->cx[0] + margin, hy = 0.5 * P->cy[0] + margin; /* half the cell, and the margin */
+    double lip = hf->lipschitz * sqrt(hx * hx + hy * hy);
+    double curv = 0.5 * hessian_bound(hf) * (hx * hx + hy * hy);
     for (int64_t iy = 0; iy < ny; ++iy) {
-        double y = iy + 1 == ny ? -y0 : y0 + (iy + 1) * P->cy[0];
-        for (int64_t ix = 0; ix <= nx; ++ix) row1[ix] = tr_heightfield_h(hf, ix == nx ? -x0 : x0 + ix * P->cx[0], y);
+        double y = y0 + (iy + 0.5) * P->cy[0];
         for (int64_t ix = 0; ix < nx; ++ix, c += 2) {
-            double lo = tr_fmin(tr_fmin(row0[ix], row0[ix + 1]), tr_fmin(row1[ix], row1[ix + 1])) - reach - pad;
-            double hi = tr_fmax(tr_fmax(row0[ix], row0[ix + 1]), tr_fmax(row1[ix], row1[ix + 1])) + reach + pad;
+            double gx, gy, v = height_grad(hf, x0 + (ix + 0.5) * P->cx[0], y, &gx, &gy);
+            /* Taylor about the centre, |h(p) - h(c) - grad . (p - c)| <= H |p - c|^2 / 2, or
+             * the Lipschitz bound, whichever is tighter */
+            double reach = tr_fmin(lip, fabs(gx) * hx + fabs(gy) * hy + curv) + pad;
+            double lo = v - reach, hi = v + reach;
+            /* |grad h| <= |grad h(c)| + H |p - c| over the cell */
+            double lc = hypot(gx, gy) + hessian_bound(hf) * sqrt(hx * hx + hy * hy);
+            P->lip[(c - P->lohi) >> 1] = (float)tr_fmin(lc, hf->lipschitz) * (1.0f + 0x1p-20f);
             c[0] = (float)lo - fabsf((float)lo) * 0x1p-22f;
             c[1] = (float)hi + fabsf((float)hi) * 0x1p-22f;
         }
-        double *tmp = row0;
-        row0 = row1;
-        row1 = tmp;
     }
-    free(rows);
     return TR_OK;
 }
 
@@ -147,6 +176,7 @@ tr_status tr_heightfield_commit(tr_heightfield *hf) {
     field_box(hf, hf->box);
     tr_hf_pyramid *P = &hf->pyramid;
     free(P->lohi);
+    free(P->lip);
     memset(P, 0, sizeof *P);
     if (!hf->skip_empty || !(hf->size_x > 0.0 && hf->size_y > 0.0) || !isfinite(hf->lipschitz)) return TR_OK;
     int64_t block = 1;
@@ -182,12 +212,16 @@ tr_status tr_heightfield_commit(tr_heightfield *hf) {
     }
     P->levels = k + 1;
     P->lohi = malloc(sizeof(float) * 2 * (size_t)total);
-    if (!P->lohi) {
+    P->lip = malloc(sizeof(float) * (size_t)P->nx[0] * (size_t)P->ny[0]);
+    if (!P->lohi || !P->lip) {
+        free(P->lohi);
+        free(P->lip);
         memset(P, 0, sizeof *P);
         return TR_ERR_NOMEM;
     }
     if (pyramid_level0(hf, block) != TR_OK) {
         free(P->lohi);
+        free(P->lip);
         memset(P, 0, sizeof *P);
         return TR_ERR_NOMEM;
     }
@@ -280,6 +314,26 @@ static inline double gap(const void *hf, vec3 o, vec3 d, double t) {
     return p.z - tr_heightfield_h((const tr_heightfield *)hf, p.x, p.y);
 }
 
+/* The level-0 cell around o + t d: where the ray leaves it (> t) and the bound on |grad h| over
+ * it; 0 off the field or on a wall (rounding may put the point in the cell it is leaving). */
+static int cell_slope(const tr_heightfield *hf, vec3 o, vec3 d, double inv_dx, double inv_dy, double t,
+                      double *exit, double *slope) {
+    const tr_hf_pyramid *P = &hf->pyramid;
+    double x0 = -0.5 * hf->size_x, y0 = -0.5 * hf->size_y;
+    double fx = floor((o.x + t * d.x - x0) * P->inv_cx[0]), fy = floor((o.y + t * d.y - y0) * P->inv_cy[0]);
+    if (!(fx >= 0.0 && fx < P->nx[0] && fy >= 0.0 && fy < P->ny[0])) return 0;
+    int64_t ix = (int64_t)fx, iy = (int64_t)fy;
+    double e = HUGE_VAL;
+    if (d.x > 0.0) e = tr_fmin(e, (x0 + (double)(ix + 1) * P->cx[0] - o.x) * inv_dx);
+    else if (d.x < 0.0) e = tr_fmin(e, (x0 + (double)ix * P->cx[0] - o.x) * inv_dx);
+    if (d.y > 0.0) e = tr_fmin(e, (y0 + (double)(iy + 1) * P->cy[0] - o.y) * inv_dy);
+    else if (d.y < 0.0) e = tr_fmin(e, (y0 + (double)iy * P->cy[0] - o.y) * inv_dy);
+    if (!(e > t)) return 0;
+    *exit = e;
+    *slope = P->lip[iy * P->nx[0] + ix];
+    return 1;
+}
+
 /* The next step's stretch in the safe march: the slope of the gap over the last step, in units
  * of its bound (sigma in [-1, 1]), predicts the gap after a step of omega plain steps as
  * gs (1 + omega sigma); the two ends' safe intervals then still meet while
@@ -322,6 +376,9 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
         double tp = t, gp = sign * g;
         double hold = t; /* ask the pyramid again once t reaches this */
         double omega_max = hf->over_relaxation > 1.0 ? hf->over_relaxation : 1.0, omega = 1.0;
+        /* the rate bound of the pyramid's level-0 cell around t (its own slope bound), valid
+         * while the step stays in the cell: until limit */
+        double dxy = sqrt(d.x * d.x + d.y * d.y), rate_c = rate, limit = HUGE_VAL, cell_exit = t;
         for (; i < hf->max_steps && t <= t1; ++i) {
             double gs = sign * g;
             if (gs < thr) {
@@ -337,7 +394,18 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
                 found = 1;
                 break;
             }
-            double plain = t + gs / rate; /* the Lipschitz-safe step */
+            if (skip && t >= cell_exit) {
+                double lc;
+                if (cell_slope(hf, o, d, inv_dx, inv_dy, t, &cell_exit, &lc) && fabs(d.z) + lc * dxy > 0.0) {
+                    rate_c = fabs(d.z) + lc * dxy;
+                    limit = cell_exit;
+                } else { /* off the field, on a wall: the global bound for one step */
+                    rate_c = rate;
+                    limit = HUGE_VAL;
+                    cell_exit = t;
+                }
+            }
+            double plain = t + tr_fmin(gs / rate_c, limit - t); /* the Lipschitz-safe step */
             if (skip && plain >= hold && plain <= t1) {
                 double tc = clear_until(hf, o, d, inv_dx, inv_dy, plain, t1, sign, hf->epsilon_abs,
                                         hf->epsilon_rel * dl, &hold);
@@ -351,12 +419,12 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
                     continue;
                 }
             }
-            double tn = omega > 1.0 ? t + omega * gs / rate : plain;
+            double tn = omega > 1.0 ? t + tr_fmin(omega * gs / rate_c, limit - t) : plain;
             double gn = sign * gap(hf, o, d, tn);
             ++n;
             double thr_n = (hf->epsilon_abs + hf->epsilon_rel * tn * dl);
-            if (omega > 1.0) {
-                if ((gs - thr_n) + (gn - thr_n) < (tn - t) * rate) {
+            if (tn > plain) {
+                if ((gs - thr_n) + (gn - thr_n) < (tn - t) * rate_c) {
                     /* the two ends' safe intervals leave a gap: the stretched step may have
                      * passed the surface (or come within thr of it); take the plain one */
                     tn = plain;
@@ -365,10 +433,10 @@ int tr_heightfield_march(const tr_heightfield *hf, vec3 o, vec3 d, double t0, do
                     thr_n = (hf->epsilon_abs + hf->epsilon_rel * tn * dl);
                     omega = 1.0;
                 } else {
-                    omega = relaxation(gs, gn, tn - t, rate, omega_max);
+                    omega = relaxation(gs, gn, tn - t, rate_c, omega_max);
                 }
             } else if (omega_max > 1.0) {
-                omega = relaxation(gs, gn, tn - t, rate, omega_max);
+                omega = relaxation(gs, gn, tn - t, rate_c, omega_max);
             }
             tp = t;
             gp = gs;
