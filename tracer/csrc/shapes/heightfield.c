@@ -248,9 +248,32 @@ tr_status tr_heightfield_commit(tr_heightfield *hf) {
 /* How far the ray o + t d stays clear of the field from t on (at most to t1): on the side it
  * started (side > 0: above), farther than thr_abs + thr_rel t from every cell's bounds.
  * Returns t itself when it may be near the surface at t, and then in *hold where the ray
- * leaves that finest cell (asking again before is pointless).  From the cell around o + t d,
- * climb while the next level's cell is clear too, jump to the exit of the highest clear one
- * (nudged 1e-9 cells past its wall), repeat. */
+ * leaves that finest cell (asking again before is pointless).  Around o + t d, find the highest
+ * level whose cell is clear (from the level of the last jump: up while the parent is clear,
+ * else down; a clear cell's children are clear, its bounds and its stretch of the ray holding
+ * theirs), jump to that cell's exit (nudged 1e-9 cells past its wall), repeat. */
+/* Level k's cell around (px, py): is the ray clear of it, on the side `side`, from t to where
+ * it leaves the cell (*exit, at most t1; not past t: 0)?  *cell: its (lo, hi). */
+static inline int cell_clear(const tr_hf_pyramid *P, int k, double x0, double y0, double px, double py, vec3 o,
+                             vec3 d, double inv_dx, double inv_dy, double t, double t1, double side, double thr_abs,
+                             double thr_rel, double *exit, const float **cell) {
+    double fx = floor((px - x0) * P->inv_cx[k]), fy = floor((py - y0) * P->inv_cy[k]);
+    int64_t ix = fx < 0.0 ? 0 : fx >= P->nx[k] ? P->nx[k] - 1 : (int64_t)fx;
+    int64_t iy = fy < 0.0 ? 0 : fy >= P->ny[k] ? P->ny[k] - 1 : (int64_t)fy;
+    double e = t1;
+    if (d.x > 0.0) e = tr_fmin(e, (x0 + (double)(ix + 1) * P->cx[k] - o.x) * inv_dx);
+    else if (d.x < 0.0) e = tr_fmin(e, (x0 + (double)ix * P->cx[k] - o.x) * inv_dx);
+    if (d.y > 0.0) e = tr_fmin(e, (y0 + (double)(iy + 1) * P->cy[k] - o.y) * inv_dy);
+    else if (d.y < 0.0) e = tr_fmin(e, (y0 + (double)iy * P->cy[k] - o.y) * inv_dy);
+    *exit = e;
+    *cell = NULL;
+    if (!(e > t)) return 0;
+    const float *c = P->lohi + 2 * (P->first[k] + iy * P->nx[k] + ix);
+    *cell = c;
+    double za = o.z + t * d.z, zb = o.z + e * d.z, thr = thr_abs + thr_rel * e;
+    return side > 0.0 ? tr_fmin(za, zb) > c[1] + thr : tr_fmax(za, zb) < c[0] - thr;
+}
+
 static double clear_until(const tr_heightfield *hf, vec3 o, vec3 d, double inv_dx, double inv_dy, double t,
                           double t1, double side, double thr_abs, double thr_rel, double *hold) {
     const tr_hf_pyramid *P = &hf->pyramid;
@@ -261,39 +284,41 @@ static double clear_until(const tr_heightfield *hf, vec3 o, vec3 d, double inv_d
      * not clipped to the field's box) */
     if (d.x != 0.0) t1 = tr_fmin(t1, ((d.x > 0.0 ? -x0 : x0) - o.x) * inv_dx);
     if (d.y != 0.0) t1 = tr_fmin(t1, ((d.y > 0.0 ? -y0 : y0) - o.y) * inv_dy);
+    int k = 0; /* the level to look at first: the last jump's (a clear cell's children are clear) */
     while (t < t1) {
-        double px = o.x + t * d.x, py = o.y + t * d.y, best = -1.0;
+        double px = o.x + t * d.x, py = o.y + t * d.y, best = -1.0, e;
         if (!(px >= x0 && px <= -x0 && py >= y0 && py <= -y0)) return t; /* off the field; NaN */
         *hold = t;
-        for (int k = 0; k < P->levels; ++k) {
-            double fx = floor((px - x0) * P->inv_cx[k]), fy = floor((py - y0) * P->inv_cy[k]);
-            int64_t ix = fx < 0.0 ? 0 : fx >= P->nx[k] ? P->nx[k] - 1 : (int64_t)fx;
-            int64_t iy = fy < 0.0 ? 0 : fy >= P->ny[k] ? P->ny[k] - 1 : (int64_t)fy;
-            double e = t1;
-            if (d.x > 0.0) e = tr_fmin(e, (x0 + (double)(ix + 1) * P->cx[k] - o.x) * inv_dx);
-            else if (d.x < 0.0) e = tr_fmin(e, (x0 + (double)ix * P->cx[k] - o.x) * inv_dx);
-            if (d.y > 0.0) e = tr_fmin(e, (y0 + (double)(iy + 1) * P->cy[k] - o.y) * inv_dy);
-            else if (d.y < 0.0) e = tr_fmin(e, (y0 + (double)iy * P->cy[k] - o.y) * inv_dy);
-            if (!(e > t)) break;
-            const float *c = P->lohi + 2 * (P->first[k] + iy * P->nx[k] + ix);
-            double za = o.z + t * d.z, zb = o.z + e * d.z, thr = thr_abs + thr_rel * e;
-            int clear = side > 0.0 ? tr_fmin(za, zb) > c[1] + thr : tr_fmax(za, zb) < c[0] - thr;
-            if (!clear) {
-                if (k == 0) {
-                    *hold = e;
-                    /* a ray entering the cell's band from the side it started is clear until it
-                     * meets the band */
-                    double zc = side > 0.0 ? c[1] + thr : c[0] - thr;
-                    if (side * (za - zc) > 0.0 && side * d.z < 0.0) {
-                        double tc = (zc - o.z) / d.z;
-                        if (tc > t) return tr_fmin(tc, e);
-                    }
-                }
-                break;
+        const float *c;
+        if (cell_clear(P, k, x0, y0, px, py, o, d, inv_dx, inv_dy, t, t1, side, thr_abs, thr_rel, &e, &c)) {
+            best = e; /* climb while the parent is clear too */
+            while (k + 1 < P->levels &&
+                   cell_clear(P, k + 1, x0, y0, px, py, o, d, inv_dx, inv_dy, t, t1, side, thr_abs, thr_rel, &e, &c)) {
+                ++k;
+                best = e;
             }
-            best = e;
+        } else { /* descend to the first clear level */
+            while (k > 0) {
+                --k;
+                if (cell_clear(P, k, x0, y0, px, py, o, d, inv_dx, inv_dy, t, t1, side, thr_abs, thr_rel, &e, &c)) {
+                    best = e;
+                    break;
+                }
+            }
+            if (best < 0.0) { /* the finest cell (level 0, just tested) is not clear */
+                if (!c) return t; /* on its wall */
+                *hold = e;
+                /* a ray entering the cell's band from the side it started is clear until it
+                 * meets the band */
+                double zc = side > 0.0 ? c[1] + thr_abs + thr_rel * e : c[0] - thr_abs - thr_rel * e;
+                double za = o.z + t * d.z;
+                if (side * (za - zc) > 0.0 && side * d.z < 0.0) {
+                    double tc = (zc - o.z) / d.z;
+                    if (tc > t) return tr_fmin(tc, e);
+                }
+                return t;
+            }
         }
-        if (best < 0.0) return t;
         if (best >= t1) return t1;
         double next = best + nudge;
         if (!(next > t)) return t;
