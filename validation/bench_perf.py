@@ -27,39 +27,85 @@ import time
 
 STEPS = ("rays", "render", "threads", "skips", "adaptive", "profile")
 
-# why a target is not met where it is not: the causes the profiles and the detail pages show
+# why a target is not met where it is not: the causes the profiles and the detail pages show; the
+# {figures} are this run's (figures())
 WHY = {
     "rays": "one ray at a time through a four-wide BVH (SSE, 128-byte nodes) and a scalar double-precision "
             "watertight triangle test per candidate; Embree traverses eight-wide (AVX2/AVX-512) and intersects "
             "four to eight triangles per instruction. On the 1M-triangle mesh random rays stall on node loads "
             "(two cache lines per node). Measured and dropped: a four-wide float triangle filter in front of the "
             "double test (its error bound derived, its hits bit-identical) ran 0.82-0.90x on the Cornell box "
-            "and 1.07x on a 400k-triangle world mesh; dividing only after a range test was neutral.",
+            "and 1.07x on a 400k-triangle world mesh; dividing only after a range test was neutral; building "
+            "the core for this machine's AVX-512 (-march=native) instead of baseline x86-64 gained nothing.",
     "render": "Mitsuba's llvm_ad_rgb variant traces and shades 16 rays per instruction (AVX-512 wavefronts, "
-              "Embree underneath); ours traces and shades one path at a time in double precision, about 2.5x "
-              "Mitsuba llvm's time per sample (even its one-ray-at-a-time scalar variant, float and Embree, is "
-              "about twice as fast per sample). Our stratified sampler (light and BSDF samples of the first "
-              "bounces stratified) lowers the error per sample 1.7-2.8x against independent numbers, which "
-              "brings us level with Mitsuba's independent sampler on the point light and the materials scene; "
-              "with its own multijitter sampler Mitsuba gains as much or more (ours 0.29-0.69x of that), so "
-              "the gap is the time per sample. The profile below shows ours spread over traversal (about 40 "
-              "%), emitter sampling, surface set-up, sincos and BSDF sampling, with no single hot spot left. "
-              "The implicit-shapes scene is slow for a different reason: we sphere trace the SDF and march the "
-              "height field, Mitsuba intersects their tessellation. Our whitted, a different estimator, is "
-              "compared with the Whitted reference integrator written in Python over Mitsuba.",
+              "Embree underneath); ours traces and shades one path at a time in double precision. With the "
+              "same independent sampler we take {per_sample} Mitsuba llvm's time per sample (ours (independent) "
+              "against it). Our stratified sampler (light and BSDF samples of the first bounces stratified) "
+              "lowers the error per sample 1.7-2.8x against independent numbers, which puts us ahead of "
+              "Mitsuba's independent sampler on {ahead}; with its own multijitter sampler Mitsuba gains as much "
+              "or more (ours {mj} of that, the implicit shapes apart), so the gap is the time per sample. "
+              "The profile below shows ours spread over traversal (about 40 %), emitter sampling, the path's "
+              "own code, the sampler, sincos and BSDF sampling, with no single hot spot left. The implicit-shapes scene is slow for a "
+              "different reason: we sphere trace the SDF and march the height field (its min-max pyramid and "
+              "cell slope bounds cut the field evaluations 3-4x, the render 2.3x), Mitsuba intersects their "
+              "tessellation. Our whitted, a different estimator, is compared with the Whitted reference "
+              "integrator written in Python over Mitsuba.",
     "cycles": "Cycles samples with a quasi-Monte Carlo pattern (Tabulated Sobol) on every dimension of a path; "
               "on the scenes dominated by direct light on glossy surfaces (the knot, the implicit shapes) it "
               "reaches a given error with several times fewer samples than we do; where per-sample cost "
-              "decides (the diffuse, spot and Cornell scenes) we are 2.1-3.2x ahead of it.",
+              "decides we are ahead of it: {cycles_ahead}.",
     "card": "the card is 50 reflective spheres with soft shadows and depth of field at 64 spp; the seed "
             "program is a tight float loop on one thread; we are 2 threads of a general tracer (double "
             "precision, a BVH over the spheres, stratified sampling). Its time is spread over the top-level "
             "traversal, sphere tests, camera rays (depth of field) and shading, no single hot spot.",
-    "threads": "the renders are short (0.05-3 s at 2 threads) and one scene's speed-up moves by about 0.05 "
-               "between runs on this shared two-vCPU machine; since the tiles come from one queue in the C "
-               "core (no Python call per tile) the scenes measure 1.88-2.00x, and the misses are within that "
-               "noise of 1.9.",
+    "threads": "the renders are short ({thread_times} s at 2 threads) and one scene's speed-up moves by about "
+               "0.05 between runs on this shared two-vCPU machine (more for the shortest); the tiles come from "
+               "one queue in the C core (no Python call per tile), and the scenes measure {thread_range} in this "
+               "run.",
 }
+
+
+def _span(values, fmt="{:.2f}", unit="x"):
+    values = [v for v in values if v is not None]
+    if not values:
+        return "n/a"
+    lo, hi = min(values), max(values)
+    return (fmt.format(lo) if fmt.format(lo) == fmt.format(hi) else f"{fmt.format(lo)}-{fmt.format(hi)}") + unit
+
+
+def figures(out: str) -> dict:
+    """The numbers the WHY paragraphs quote, from this run's JSON."""
+    f = {"per_sample": "n/a", "ahead": "n/a", "mj": "n/a", "cycles_ahead": "n/a", "thread_times": "n/a",
+         "thread_range": "n/a"}
+    render = _read(out, "render") or {}
+    per, ahead, mj, cyc = [], [], [], []
+    for name, res in render.items():
+        if res.get("integrator") != "path":
+            continue
+        rs = {r["renderer"]: r for r in res["rows"]}
+        ours, ind = rs.get("ours (stratified)"), rs.get("ours (independent)")
+        mjr = next((r for k, r in rs.items() if k.endswith("(multijitter)")), None)
+        if ind and name != "implicit-shapes":
+            per.append(1.0 / ind["efficiency_vs_mitsuba"])
+        if ours and ours["efficiency_vs_mitsuba"] >= 1.0:
+            ahead.append(name)
+        if ours and mjr and name != "implicit-shapes":
+            mj.append(ours["efficiency"] / mjr["efficiency"])
+        c = rs.get("Cycles (CPU)")
+        if ours and c and ours["efficiency"] / c["efficiency"] >= 1.5:
+            cyc.append((name, ours["efficiency"] / c["efficiency"]))
+    if per:
+        f["per_sample"] = _span(per, "{:.1f}")
+    f["ahead"] = (", ".join(ahead[:-1]) + " and " + ahead[-1] if len(ahead) > 1 else ahead[0]) if ahead else "no scene"
+    if mj:
+        f["mj"] = _span(mj)
+    if cyc:
+        f["cycles_ahead"] = _span([v for _, v in cyc], "{:.1f}") + " (" + ", ".join(n for n, _ in cyc) + ")"
+    threads = _read(out, "threads") or []
+    if threads:
+        f["thread_times"] = _span([t.get("two_threads_s") for t in threads], "{:.2f}", "")
+        f["thread_range"] = _span([t.get("speedup") for t in threads])
+    return f
 
 
 def _module(name):
@@ -187,7 +233,8 @@ def summary(out: str, path: str, quick: bool) -> str:
     missed = sorted({r["why"] for r in rows if r["met"] is False and r["why"]})
     if missed:
         lines += ["", "## Where a target is not met, and why", ""]
-        lines += [f"- **{k}**: {WHY[k]}" for k in missed]
+        fig = figures(out)
+        lines += [f"- **{k}**: {WHY[k].format(**fig)}" for k in missed]
     prof = os.path.join(out, "profile.txt")
     if os.path.exists(prof):
         with open(prof) as f:

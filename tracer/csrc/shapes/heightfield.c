@@ -21,7 +21,11 @@
  * without evaluating h, the last one evaluated again when needed for interpolation), so
  * their hits are bit for bit the lecture's; the safe march jumps to the end of the clear
  * stretch, and a cell counts as clear only if the ray stays farther than the convergence
- * threshold from its bounds, so it stops where the march without the pyramid could.
+ * threshold from its bounds, so it stops where the march without the pyramid could.  The
+ * safe march also steps by the slope bound of the finest cell it is in (kept by the pyramid)
+ * while the step stays in that cell, and stretches its steps by the gap's slope over the last
+ * one (over_relaxation), each stretched step checked the way Keinert et al. (2014) check
+ * over-relaxed sphere tracing: the safe intervals about its two ends must meet.
  */
 #include <stdlib.h>
 #include <string.h>
@@ -34,9 +38,7 @@
 /* level 0 of the pyramid: procedural fields have TR_HF_CELLS cells across the longer side;
  * grids one cell per grid cell, or per block of grid cells when they have more than
  * TR_HF_GRID_CELLS across */
-#ifndef TR_HF_CELLS
 #define TR_HF_CELLS 256
-#endif
 #define TR_HF_GRID_CELLS 512
 
 double tr_heightfield_h(const tr_heightfield *hf, double x, double y) {
