@@ -247,13 +247,6 @@ tr_status tr_heightfield_commit(tr_heightfield *hf) {
     return TR_OK;
 }
 
-/* How far the ray o + t d stays clear of the field from t on (at most to t1): on the side it
- * started (side > 0: above), farther than thr_abs + thr_rel t from every cell's bounds.
- * Returns t itself when it may be near the surface at t, and then in *hold where the ray
- * leaves that finest cell (asking again before is pointless).  Around o + t d, find the highest
- * level whose cell is clear (from the level of the last jump: up while the parent is clear,
- * else down; a clear cell's children are clear, its bounds and its stretch of the ray holding
- * theirs), jump to that cell's exit (nudged 1e-9 cells past its wall), repeat. */
 /* Level k's cell around (px, py): is the ray clear of it, on the side `side`, from t to where
  * it leaves the cell (*exit, at most t1; not past t: 0)?  *cell: its (lo, hi). */
 static inline int cell_clear(const tr_hf_pyramid *P, int k, double x0, double y0, double px, double py, vec3 o,
@@ -276,6 +269,13 @@ static inline int cell_clear(const tr_hf_pyramid *P, int k, double x0, double y0
     return side > 0.0 ? tr_fmin(za, zb) > c[1] + thr : tr_fmax(za, zb) < c[0] - thr;
 }
 
+/* How far the ray o + t d stays clear of the field from t on (at most to t1): on the side it
+ * started (side > 0: above), farther than thr_abs + thr_rel t from every cell's bounds.
+ * Returns t itself when it may be near the surface at t, and then in *hold where the ray
+ * leaves that finest cell (asking again before is pointless).  Around o + t d, find the highest
+ * level whose cell is clear (from the level of the last jump: up while the parent is clear,
+ * else down; a clear cell's children are clear, its bounds and its stretch of the ray holding
+ * theirs), jump to that cell's exit (nudged 1e-9 cells past its wall), repeat. */
 static double clear_until(const tr_heightfield *hf, vec3 o, vec3 d, double inv_dx, double inv_dy, double t,
                           double t1, double side, double thr_abs, double thr_rel, double *hold) {
     const tr_hf_pyramid *P = &hf->pyramid;
