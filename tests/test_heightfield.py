@@ -279,3 +279,32 @@ def test_safe_march_with_skipping_and_stretched_steps_finds_the_same_surface():
     tol = 2 * (1e-6 + 1e-4 * res["plain"][again, 1]) + 1e-9
     assert np.all(np.abs(res["plain"][again, 1] - res["fast"][again, 1]) <= tol)
     assert res["fast"][:, 2].sum() < 0.8 * res["plain"][:, 2].sum()
+
+
+@pytest.mark.parametrize("scale,shift", [(1e-4, 0.0), (1e4, 0.0), (1.0, 1e6), (1e-3, 1e3)])
+def test_skipping_empty_space_at_extreme_scales_and_far_from_the_origin(scale, shift):
+    """The pyramid's cell walls, nudges and margins are relative to the cells, so a tiny, a huge
+    and a far-away field skip as the unit one does: the lecture's march bit for bit, the safe
+    march to within its threshold, no lost hits."""
+    rng = np.random.default_rng(11)
+    o, d = mixed_rays(150, rng)
+    size = (5.0 * scale, 4.0 * scale)
+    xf = (1, 0, 0, shift, 0, 1, 0, -shift, 0, 0, 1, 0.5 * shift, 0, 0, 0, 1)
+    o = o * scale + np.array([shift, -shift, 0.5 * shift])
+    base = dict(size=size, function="fbm", height=0.35 * scale, frequency=0.7 / scale, octaves=4)
+    for method, kw in (("adaptive", dict(delt=0.01 * scale, adaptive=0.005, mint=1e-3 * scale)),
+                       ("safe", dict(epsilon_abs=1e-6 * scale, mint=1e-3 * scale))):
+        got = {}
+        for skip in (False, True):
+            sc = tracer.compile_scene(T.Scene(objects=[T.Object(
+                shape=T.Heightfield(method=method, skip_empty=skip, over_relaxation=4.0 if skip else 1.0,
+                                    **base, **kw), transform=xf)]))
+            got[skip] = tracer.intersect(sc, o, d)["t"]
+        hit = np.isfinite(got[False])
+        assert hit.sum() > 100, (scale, shift, method)
+        assert np.array_equal(hit, np.isfinite(got[True])), (scale, shift, method)
+        if method == "adaptive":
+            assert np.array_equal(got[False], got[True])
+        else:
+            tol = 2 * (1e-6 * scale + 1e-4 * got[False][hit]) + 1e-9 * scale
+            assert np.all(np.abs(got[True][hit] - got[False][hit]) <= tol), (scale, shift)
