@@ -122,15 +122,18 @@ def test_safe_mode_cannot_miss_a_thin_feature(skip, omega):
 
 @pytest.mark.parametrize("skip", [True, False])
 def test_stretched_steps_do_not_jump_over_a_needle(skip):
-    """Near the spike's tip (h >= 0.9 only within 2 mm of its axis) a step stretched by the flat
-    field's slope would jump it; the check on the two ends' safe intervals must catch that."""
-    ys, x0 = np.meshgrid(np.linspace(-0.0019, 0.0019, 11), -1.9 + np.linspace(0.0, 0.03, 16))
+    """Rays rising slowly over the flat field (the gap grows: the steps are stretched) meet the
+    spike near its tip, only a few mm across there; a stretched step would jump it, and the
+    check on the two ends' safe intervals must catch that."""
+    ys, x0 = np.meshgrid(np.linspace(-0.0005, 0.0005, 3), -1.9 + np.linspace(0.0, 0.03, 64))
     n = ys.size   # starts spread over more than a stretched step, so none lands on the tip by luck
-    o = np.column_stack([x0.ravel(), ys.ravel(), np.full(n, 0.9)])
-    d = np.tile([1.0, 0.0, 0.0], (n, 1))
+    o = np.column_stack([x0.ravel(), ys.ravel(), np.full(n, 0.93)])
+    d = np.tile([1.0, 0.0, 0.005], (n, 1))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
     t = tracer.intersect(spike_scene("safe", 0.1, skip_empty=skip, over_relaxation=4.0), o, d)["t"]
     assert np.isfinite(t).all()
-    assert np.all(np.abs(o[:, 0] + t) <= 0.002 + 1e-6)   # the tip is 4 mm across at h = 0.9
+    x_hit = o[:, 0] + t * d[:, 0]
+    assert np.all(np.abs(x_hit) <= 0.002)   # at h ~ 0.94 the tip is about 2 mm across
 
 
 def test_normals_are_the_lectures_central_differences(sine_rays):

@@ -8,7 +8,8 @@ For every validation scene, rendered at its validation size and sample count on 
     tree (flatten=False);
   - direct testing (direct_limit=4, the default): a scene of four or fewer bounded objects
     tests them one by one, against always walking the top-level tree (direct_limit=0);
-  - in scenes with height fields, the min-max pyramid that skips the stretches of a ray above
+  - in scenes with height fields (the implicit validation scene, safe march; the built-in terrain,
+    the lecture's adaptive march), the min-max pyramid that skips the stretches of a ray above
     or below the field (skip_empty) and the checked stretched steps of the safe march
     (over_relaxation), each against the march without it (the other left on).
 Only the scenes where a skip changes the structure are timed for it (tracer info prints the
@@ -57,7 +58,11 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     reps = 2 if args.quick else 5
     rows = []
-    for scene, w, h, spp, integ in validation_scenes(quick=args.quick):
+    # the validation scenes, and the built-in terrain: a height field marched the lecture's
+    # (adaptive) way, where the pyramid must leave the image bit-identical
+    terrain = (tracer.builtin("terrain"), 160 if args.quick else 320, 90 if args.quick else 180, 2,
+               tracer.builtin("terrain").render.integrator)
+    for scene, w, h, spp, integ in list(validation_scenes(quick=args.quick)) + [terrain]:
         st = tracer.compile_scene(scene).stats()
         if st["world_objects"]:
             r = pair(scene, w, h, spp, integ, {}, {"flatten": False}, reps)

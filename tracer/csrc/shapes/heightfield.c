@@ -364,10 +364,12 @@ static int cell_slope(const tr_heightfield *hf, vec3 o, vec3 d, double inv_dx, d
 /* The next step's stretch in the safe march: the slope of the gap over the last step, in units
  * of its bound (sigma in [-1, 1]), predicts the gap after a step of omega plain steps as
  * gs (1 + omega sigma); the two ends' safe intervals then still meet while
- * omega <= 2 / (1 - sigma).  Aim at 90 % of that, from 1 to omega_max. */
+ * omega <= 2 / (1 - sigma).  Aim at 90 % of that, from 1 to omega_max, while the gap grows
+ * (sigma > 0: a ray leaving the surface); towards the surface a stretched step mostly overshoots
+ * the last stretch and costs an evaluation (measured: more evaluations than plain steps). */
 static inline double relaxation(double gs, double gn, double dt, double rate, double omega_max) {
     double sigma = (gn - gs) / (dt * rate);
-    double w = sigma < 1.0 ? 1.8 / (1.0 - sigma) : omega_max;
+    double w = sigma <= 0.0 ? 1.0 : sigma < 1.0 ? 1.8 / (1.0 - sigma) : omega_max;
     return w < 1.0 ? 1.0 : (w > omega_max ? omega_max : w);
 }
 
