@@ -47,7 +47,7 @@ WHY = {
               "The profile below shows ours spread over traversal (about 40 %), emitter sampling, the path's "
               "own code, the sampler, sincos and BSDF sampling, with no single hot spot left. The implicit-shapes scene is slow for a "
               "different reason: we sphere trace the SDF and march the height field (its min-max pyramid and "
-              "cell slope bounds cut the field evaluations 3-4x, the render 2.3x), Mitsuba intersects their "
+              "cell slope bounds cut the field evaluations 4x, the render 2x), Mitsuba intersects their "
               "tessellation. Our whitted, a different estimator, is compared with the Whitted reference "
               "integrator written in Python over Mitsuba.",
     "cycles": "Cycles samples with a quasi-Monte Carlo pattern (Tabulated Sobol) on every dimension of a path; "
