@@ -4,12 +4,15 @@
 is given at commit decides, there are no per-scene compiled kernels): a scene without lights
 or emitters casts no shadow rays, one without transmissive materials no refraction rays, one
 without implicit shapes never marches, a scene of a few bounded objects walks no top-level
-tree, and whitted recursion ends at the first surface that neither reflects nor transmits.
+tree, whitted recursion ends at the first surface that neither reflects nor transmits, and a
+height field's march skips the stretches of a ray its min-max pyramid proves clear.
 `python -m validation bench skips` measures the acceleration skips on against off.
 """
 from __future__ import annotations
 
 from typing import NamedTuple
+
+from .scene import types as T
 
 
 class Step(NamedTuple):
@@ -54,7 +57,7 @@ def plan(compiled) -> list[Step]:
     marched = sorted(k for k in shapes if k in ("sdf", "heightfield"))
     steps.append(Step("ray marching", bool(marched), ", ".join(f"{shapes[k]} {k}" for k in marched) if marched
                       else "no implicit shapes or height fields"))
-    fields = [o.shape for o in sc.objects if type(o.shape).__name__ == "Heightfield"]
+    fields = [o.shape for o in sc.objects if isinstance(o.shape, T.Heightfield)]
     if fields:
         n_skip = sum(1 for h in fields if h.skip_empty)
         steps.append(Step("empty-space skipping", n_skip > 0,

@@ -24,10 +24,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from dataclasses import replace
 
 import numpy as np
 
 import tracer
+from tracer.scene import types as T
 
 from .run import scenes as validation_scenes
 from .timing import fastest_alternating
@@ -35,8 +37,6 @@ from .timing import fastest_alternating
 
 def with_heightfields(scene, **kw):
     """The scene with every height field's settings changed by kw."""
-    from dataclasses import replace
-    from tracer.scene import types as T
     return replace(scene, objects=[replace(o, shape=replace(o.shape, **kw)) if isinstance(o.shape, T.Heightfield)
                                    else o for o in scene.objects])
 
@@ -70,7 +70,7 @@ def main(argv=None) -> int:
         if st["bounded_objects"] and not st["top_level_bvh"]:
             r = pair(scene, w, h, spp, integ, {}, {"direct_limit": 0}, reps)
             rows.append(dict(r, scene=scene.name, skip="direct objects"))
-        if any(type(o.shape).__name__ == "Heightfield" for o in scene.objects):
+        if any(isinstance(o.shape, T.Heightfield) for o in scene.objects):
             for skip, kw in (("height-field pyramid", {"skip_empty": False}),
                              ("stretched steps", {"over_relaxation": 1.0})):
                 r = pair(scene, w, h, spp, integ, {}, {}, reps, scene_off=with_heightfields(scene, **kw))

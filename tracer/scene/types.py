@@ -738,9 +738,10 @@ class Heightfield:
                              "unchanged bit for bit, safe hits stop within epsilon as before; off only to "
                              "measure it")
     over_relaxation: float = param(4.0, "safe: the most a step may be stretched beyond the Lipschitz-safe "
-                                   "one, aimed by the gap's slope over the last step; every stretched step "
-                                   "is checked (Keinert et al. 2014) and taken plainly when it may have "
-                                   "passed the surface; 1: plain steps", ge=1.0, le=16.0)
+                                   "one while the gap grows (a ray leaving the surface), aimed by the gap's "
+                                   "slope over the last step; every stretched step is checked (Keinert et al. "
+                                   "2014) and taken plainly when it may have passed the surface; 1: plain "
+                                   "steps", ge=1.0, le=16.0)
     data: Optional[np.ndarray] = field(default=None, repr=False, compare=False,
                                        metadata={"doc": "API only: (ny, nx) heights in [0, 1]", "api_only": True})
 
