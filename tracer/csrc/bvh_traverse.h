@@ -55,19 +55,6 @@ static inline int tr_ctz(unsigned x) {
 
 typedef int (*tr_bvh_leaf_fn)(void *ctx, int32_t first, int32_t count, double *tmax);
 
-/* A float >= x and a float <= x, each within two ulps: round to nearest, then
- * step out by |f| 2^-23 (at least one ulp of f, and f is within half an ulp of
- * x) plus FLT_MIN (for f = 0).  Branch-free: with rays in random directions the
- * exact next-float's branches mispredicted half the time. */
-static inline float tr_float_up(double x) {
-    float f = (float)x;
-    return f + (fabsf(f) * 0x1p-23f + FLT_MIN);
-}
-static inline float tr_float_down(double x) {
-    float f = (float)x;
-    return f - (fabsf(f) * 0x1p-23f + FLT_MIN);
-}
-
 /* The ray as the slab test wants it; near_off/far_off locate an axis's near
  * and far planes in a node (lo and hi are adjacent arrays of the node). */
 typedef struct {

@@ -11,6 +11,7 @@
 #ifndef TR_CORE_H
 #define TR_CORE_H
 
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -33,6 +34,19 @@ static inline double tr_fmax(double a, double b) { return (a > b || b != b) ? a 
 static inline double tr_fmin(double a, double b) { return (a < b || b != b) ? a : b; }
 static inline float tr_fmaxf(float a, float b) { return (a > b || b != b) ? a : b; }
 static inline float tr_fminf(float a, float b) { return (a < b || b != b) ? a : b; }
+
+/* A float >= x and a float <= x, each within two ulps: round to nearest, then
+ * step out by |f| 2^-23 (at least one ulp of f, and f is within half an ulp of
+ * x) plus FLT_MIN (for f = 0).  Branch-free: with rays in random directions the
+ * exact next-float's branches mispredicted half the time. */
+static inline float tr_float_up(double x) {
+    float f = (float)x;
+    return f + (fabsf(f) * 0x1p-23f + FLT_MIN);
+}
+static inline float tr_float_down(double x) {
+    float f = (float)x;
+    return f - (fabsf(f) * 0x1p-23f + FLT_MIN);
+}
 
 typedef struct {
     double x, y, z;

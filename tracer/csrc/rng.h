@@ -91,14 +91,20 @@ static inline uint32_t tr_dim_key(uint64_t pixel_key, uint32_t dim) {
     return (uint32_t)tr_mix64(pixel_key ^ ((uint64_t)dim * 0x9E3779B97F4A7C15ull));
 }
 
+/* The stratum of sample `index` of `count` in dimension (pair) `dim`: a per-pixel, per-dimension
+ * permutation of the samples. */
+static inline uint32_t tr_stratum(uint32_t index, uint32_t count, uint64_t pixel_key, uint32_t dim) {
+    if (count <= 1) return 0;
+    return tr_permute(index < count ? index : index % count, count, tr_dim_key(pixel_key, dim));
+}
+
 /* A stratified 2-D point for sample `index` of `count` in dimension pair `dim`; inv_nx and
  * inv_ny are 1 / nx and 1 / ny.  The stratum's row is floor((s + 1/2) / nx) computed in
  * double, which is exact: s + 1/2 lies at least 1/2 away from every multiple of nx, far more
  * than the quotient's rounding (s < 2^32, relative error 2^-53). */
 static inline void tr_sample_2d(uint32_t index, uint32_t count, uint32_t nx, double inv_nx, double inv_ny,
                                 uint64_t pixel_key, uint32_t dim, tr_rng *rng, double *u, double *v) {
-    uint32_t s = 0;
-    if (count > 1) s = tr_permute(index < count ? index : index % count, count, tr_dim_key(pixel_key, dim));
+    uint32_t s = tr_stratum(index, count, pixel_key, dim);
     uint32_t sy = (uint32_t)(((double)s + 0.5) * inv_nx), sx = s - sy * nx;
     *u = (sx + tr_rng_1d(rng)) * inv_nx;
     *v = (sy + tr_rng_1d(rng)) * inv_ny;
@@ -107,8 +113,7 @@ static inline void tr_sample_2d(uint32_t index, uint32_t count, uint32_t nx, dou
 /* A stratified 1-D number for sample `index` of `count` in dimension `dim`. */
 static inline double tr_sample_1d(uint32_t index, uint32_t count, double inv_count, uint64_t pixel_key,
                                   uint32_t dim, tr_rng *rng) {
-    uint32_t s = 0;
-    if (count > 1) s = tr_permute(index < count ? index : index % count, count, tr_dim_key(pixel_key, dim));
+    uint32_t s = tr_stratum(index, count, pixel_key, dim);
     return (s + tr_rng_1d(rng)) * inv_count;
 }
 

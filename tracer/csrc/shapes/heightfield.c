@@ -131,17 +131,17 @@ static tr_status pyramid_level0(tr_heightfield *hf, int64_t block) {
                         if (r < r1) sy = tr_fmax(sy, fabs(hf->grid[(r + 1) * hf->nx + k] - hf->grid[r * hf->nx + k]));
                     }
                 double lc = fabs(hf->height) * hypot(sx * gx / hf->size_x, sy * gy / hf->size_y);
-                P->lip[(c - P->lohi) >> 1] = (float)tr_fmin(lc, hf->lipschitz) * (1.0f + 0x1p-20f);
-                c[0] = (float)(lo - pad) - fabsf((float)(lo - pad)) * 0x1p-22f; /* rounded down */
-                c[1] = (float)(hi + pad) + fabsf((float)(hi + pad)) * 0x1p-22f; /* rounded up */
+                P->lip[(c - P->lohi) >> 1] = tr_float_up(tr_fmin(lc, hf->lipschitz));
+                c[0] = tr_float_down(lo - pad);
+                c[1] = tr_float_up(hi + pad);
             }
         }
         return TR_OK;
     }
     double x0 = -0.5 * hf->size_x, y0 = -0.5 * hf->size_y;
     double hx = 0.5 * P->cx[0] + margin, hy = 0.5 * P->cy[0] + margin; /* half the cell, and the margin */
-    double lip = hf->lipschitz * sqrt(hx * hx + hy * hy);
-    double curv = 0.5 * hessian_bound(hf) * (hx * hx + hy * hy);
+    double r = sqrt(hx * hx + hy * hy), H = hessian_bound(hf);
+    double lip = hf->lipschitz * r, curv = 0.5 * H * r * r;
     for (int64_t iy = 0; iy < ny; ++iy) {
         double y = y0 + (iy + 0.5) * P->cy[0];
         for (int64_t ix = 0; ix < nx; ++ix, c += 2) {
@@ -149,12 +149,10 @@ static tr_status pyramid_level0(tr_heightfield *hf, int64_t block) {
             /* Taylor about the centre, |h(p) - h(c) - grad . (p - c)| <= H |p - c|^2 / 2, or
              * the Lipschitz bound, whichever is tighter */
             double reach = tr_fmin(lip, fabs(gx) * hx + fabs(gy) * hy + curv) + pad;
-            double lo = v - reach, hi = v + reach;
             /* |grad h| <= |grad h(c)| + H |p - c| over the cell */
-            double lc = hypot(gx, gy) + hessian_bound(hf) * sqrt(hx * hx + hy * hy);
-            P->lip[(c - P->lohi) >> 1] = (float)tr_fmin(lc, hf->lipschitz) * (1.0f + 0x1p-20f);
-            c[0] = (float)lo - fabsf((float)lo) * 0x1p-22f;
-            c[1] = (float)hi + fabsf((float)hi) * 0x1p-22f;
+            P->lip[(c - P->lohi) >> 1] = tr_float_up(tr_fmin(hypot(gx, gy) + H * r, hf->lipschitz));
+            c[0] = tr_float_down(v - reach);
+            c[1] = tr_float_up(v + reach);
         }
     }
     return TR_OK;
@@ -247,6 +245,17 @@ tr_status tr_heightfield_commit(tr_heightfield *hf) {
     return TR_OK;
 }
 
+/* Where the ray o + t d leaves cell (ix, iy) of level k through its walls (at most t1). */
+static inline double wall_exit(const tr_hf_pyramid *P, int k, double x0, double y0, int64_t ix, int64_t iy, vec3 o,
+                               vec3 d, double inv_dx, double inv_dy, double t1) {
+    double e = t1;
+    if (d.x > 0.0) e = tr_fmin(e, (x0 + (double)(ix + 1) * P->cx[k] - o.x) * inv_dx);
+    else if (d.x < 0.0) e = tr_fmin(e, (x0 + (double)ix * P->cx[k] - o.x) * inv_dx);
+    if (d.y > 0.0) e = tr_fmin(e, (y0 + (double)(iy + 1) * P->cy[k] - o.y) * inv_dy);
+    else if (d.y < 0.0) e = tr_fmin(e, (y0 + (double)iy * P->cy[k] - o.y) * inv_dy);
+    return e;
+}
+
 /* Level k's cell around (px, py): is the ray clear of it, on the side `side`, from t to where
  * it leaves the cell (*exit, at most t1; not past t: 0)?  *cell: its (lo, hi). */
 static inline int cell_clear(const tr_hf_pyramid *P, int k, double x0, double y0, double px, double py, vec3 o,
@@ -255,11 +264,7 @@ static inline int cell_clear(const tr_hf_pyramid *P, int k, double x0, double y0
     double fx = floor((px - x0) * P->inv_cx[k]), fy = floor((py - y0) * P->inv_cy[k]);
     int64_t ix = fx < 0.0 ? 0 : fx >= P->nx[k] ? P->nx[k] - 1 : (int64_t)fx;
     int64_t iy = fy < 0.0 ? 0 : fy >= P->ny[k] ? P->ny[k] - 1 : (int64_t)fy;
-    double e = t1;
-    if (d.x > 0.0) e = tr_fmin(e, (x0 + (double)(ix + 1) * P->cx[k] - o.x) * inv_dx);
-    else if (d.x < 0.0) e = tr_fmin(e, (x0 + (double)ix * P->cx[k] - o.x) * inv_dx);
-    if (d.y > 0.0) e = tr_fmin(e, (y0 + (double)(iy + 1) * P->cy[k] - o.y) * inv_dy);
-    else if (d.y < 0.0) e = tr_fmin(e, (y0 + (double)iy * P->cy[k] - o.y) * inv_dy);
+    double e = wall_exit(P, k, x0, y0, ix, iy, o, d, inv_dx, inv_dy, t1);
     *exit = e;
     *cell = NULL;
     if (!(e > t)) return 0;
@@ -350,11 +355,7 @@ static int cell_slope(const tr_heightfield *hf, vec3 o, vec3 d, double inv_dx, d
     double fx = floor((o.x + t * d.x - x0) * P->inv_cx[0]), fy = floor((o.y + t * d.y - y0) * P->inv_cy[0]);
     if (!(fx >= 0.0 && fx < P->nx[0] && fy >= 0.0 && fy < P->ny[0])) return 0;
     int64_t ix = (int64_t)fx, iy = (int64_t)fy;
-    double e = HUGE_VAL;
-    if (d.x > 0.0) e = tr_fmin(e, (x0 + (double)(ix + 1) * P->cx[0] - o.x) * inv_dx);
-    else if (d.x < 0.0) e = tr_fmin(e, (x0 + (double)ix * P->cx[0] - o.x) * inv_dx);
-    if (d.y > 0.0) e = tr_fmin(e, (y0 + (double)(iy + 1) * P->cy[0] - o.y) * inv_dy);
-    else if (d.y < 0.0) e = tr_fmin(e, (y0 + (double)iy * P->cy[0] - o.y) * inv_dy);
+    double e = wall_exit(P, 0, x0, y0, ix, iy, o, d, inv_dx, inv_dy, HUGE_VAL);
     if (!(e > t)) return 0;
     *exit = e;
     *slope = P->lip[iy * P->nx[0] + ix];
