@@ -14,8 +14,8 @@ from tracer.scene import types as T
 A, F = 0.3, 2.0   # the sinusoidal field h = A sin(F x) sin(F y)
 
 
-def field_scene(**kw):
-    return tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Heightfield(size=(4.0, 4.0), **kw))]))
+def field_scene(size=(4.0, 4.0), **kw):
+    return tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Heightfield(size=size, **kw))]))
 
 
 def rays(n, rng, z=(1.5, 3.0), steep=(0.4, 1.0)):
@@ -181,16 +181,6 @@ def test_terrain_renders_without_nan():
 
 # --------------------------------------------------------------------------- skipping empty space
 
-def fbm_field(**kw):
-    base = dict(size=(5.0, 4.0), function="fbm", height=0.35, frequency=0.7, octaves=4)
-    base.update(kw)
-    return field_scene_sized(**base)
-
-
-def field_scene_sized(**kw):
-    return tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Heightfield(**kw))]))
-
-
 def mixed_rays(n, rng):
     """From above (steep and grazing), from below, and from points inside the field's box
     in every direction: the cases the min-max pyramid must get right."""
@@ -219,7 +209,7 @@ def test_skipping_empty_space_leaves_the_lectures_marches_bit_identical(method):
                dict(function="fbm", height=0.05, frequency=80.0, octaves=2)):
         got = {}
         for skip in (False, True):
-            s = field_scene_sized(size=(5.0, 4.0), method=method, delt=0.01, adaptive=0.005, skip_empty=skip, **kw)
+            s = field_scene(size=(5.0, 4.0), method=method, delt=0.01, adaptive=0.005, skip_empty=skip, **kw)
             got[skip] = tracer.intersect(s, o, d)
         assert np.isfinite(got[False]["t"]).sum() > 300
         assert np.array_equal(got[False]["t"], got[True]["t"]), kw.keys()
@@ -240,23 +230,20 @@ def test_safe_march_with_skipping_and_stretched_steps_finds_the_same_surface():
     # a rough grid too: its cells' own slope bounds set the steps there
     grid = rng.random((128, 160)).astype(np.float32)
     gkw = dict(size=(5.0, 4.0), data=grid, height=0.3, method="safe")
-    for k in (kw, gkw):
-        plain = tracer.intersect(field_scene_sized(skip_empty=False, over_relaxation=1.0, **k), o, d)["t"]
-        fast = tracer.intersect(field_scene_sized(**k), o, d)["t"]
+    def plain_and_fast(k):
+        plain = tracer.intersect(field_scene(skip_empty=False, over_relaxation=1.0, **k), o, d)["t"]
+        fast = tracer.intersect(field_scene(**k), o, d)["t"]
         hit = np.isfinite(plain)
         assert hit.sum() > 400
         assert np.array_equal(hit, np.isfinite(fast))
         thr = 1e-6 + 1e-4 * np.where(hit, plain, 0.0)
         assert np.all(np.abs(fast[hit] - plain[hit]) <= 2 * thr[hit] + 1e-9)
-    plain = tracer.intersect(field_scene_sized(skip_empty=False, over_relaxation=1.0, **kw), o, d)["t"]
-    fast = tracer.intersect(field_scene_sized(**kw), o, d)["t"]
-    scan = tracer.intersect(field_scene_sized(**dict(kw, method="fixed", delt=1e-4, interpolate=True,
-                                                     max_steps=10_000_000, skip_empty=False)), o, d)["t"]
-    hit = np.isfinite(plain)
-    assert hit.sum() > 400
-    assert np.array_equal(hit, np.isfinite(fast))
-    thr = 1e-6 + 1e-4 * np.where(hit, plain, 0.0)
-    assert np.all(np.abs(fast[hit] - plain[hit]) <= 2 * thr[hit] + 1e-9)
+        return plain, fast, hit, thr
+
+    plain_and_fast(gkw)
+    plain, fast, hit, thr = plain_and_fast(kw)
+    scan = tracer.intersect(field_scene(**dict(kw, method="fixed", delt=1e-4, interpolate=True,
+                                               max_steps=10_000_000, skip_empty=False)), o, d)["t"]
     both = hit & np.isfinite(scan)
     assert both.sum() > 0.99 * hit.sum()
     assert np.all(np.abs(fast[both] - scan[both]) <= 2 * thr[both] + 1e-6)

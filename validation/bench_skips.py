@@ -60,8 +60,9 @@ def main(argv=None) -> int:
     rows = []
     # the validation scenes, and the built-in terrain: a height field marched the lecture's
     # (adaptive) way, where the pyramid must leave the image bit-identical
-    terrain = (tracer.builtin("terrain"), 160 if args.quick else 320, 90 if args.quick else 180, 2,
-               tracer.builtin("terrain").render.integrator)
+    terrain_scene = tracer.builtin("terrain")
+    terrain = (terrain_scene, 160 if args.quick else 320, 90 if args.quick else 180, 2,
+               terrain_scene.render.integrator)
     for scene, w, h, spp, integ in list(validation_scenes(quick=args.quick)) + [terrain]:
         st = tracer.compile_scene(scene).stats()
         if st["world_objects"]:
