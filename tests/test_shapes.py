@@ -325,6 +325,57 @@ def test_a_handful_of_objects_tested_directly_hit_as_the_top_level_tree_does(rng
     np.testing.assert_array_equal(tracer.occluded(direct, o, d), tracer.occluded(tree, o, d))
 
 
+@pytest.mark.parametrize("flatten, direct_limit", [(True, 4), (False, 8), (True, 0), (False, 0)])
+def test_batch_queries_walk_rays_side_by_side_with_the_same_hits_bit_for_bit(rng, flatten, direct_limit):
+    """tracer.intersect and tracer.occluded walk up to eight rays through a mesh BVH side by side
+    (bvh_traverse.h, tr_bvh_traverse_many); every ray must take the steps it takes alone, so every
+    output is the same bits as the one-at-a-time walk: through a plane (unbounded), the world mesh,
+    bounded objects tested directly or under the top-level tree, an instanced mesh, a
+    Möller-Trumbore mesh and a light (a transparent emitter, which casts no shadow), with finite tmin and tmax, and batch
+    sizes that are not multiples of the batch (64) or of the lanes (8)."""
+    shared = G.icosphere(2)
+    def move(x, y, z, s=0.4):
+        return (s, 0, 0, x, 0, s, 0, y, 0, 0, s, z, 0, 0, 0, 1)
+    objects = [T.Object(shape=T.Plane(point=(0, 0, -1.0), normal=(0, 0, 1))),
+               T.Object(shape=T.Mesh(data=G.knot_for_triangles(4000)), transform=move(0, 0, 0, 0.6)),
+               T.Object(shape=T.Mesh(data=G.icosphere(3), smooth=False), transform=move(1.3, 0.2, 0.1)),
+               T.Object(shape=T.Mesh(data=shared), transform=move(-1.3, 0, 0)),
+               T.Object(shape=T.Mesh(data=shared), transform=move(-1.3, 0.9, 0)),
+               T.Object(shape=T.Mesh(data=G.icosphere(2), intersection="moller_trumbore"), transform=move(0, 1.3, 0)),
+               T.Object(shape=T.Sphere(center=(0, -1.3, 0.2), radius=0.35)),
+               T.Object(shape=T.Mesh(data=G.icosphere(1)), transform=move(0.3, -0.4, 1.1, 0.3),
+                        material=T.DiffuseMaterial(), emitter=T.AreaEmitter(radiance=(1, 1, 1), transparent=True))]
+    c = tracer.compile_scene(T.Scene(objects=objects), flatten=flatten, direct_limit=direct_limit)
+    assert c.stats()["top_level_bvh"] == (direct_limit == 0)
+    assert (c.stats()["world_objects"] > 0) == flatten
+    for n in (1, 7, 63, 64, 65, 5000):
+        o = rng.normal(size=(n, 3))
+        o *= 4 / np.linalg.norm(o, axis=1, keepdims=True)
+        d = rng.uniform(-1.5, 1.5, (n, 3)) - o
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        for tmin, tmax in ((0.0, np.inf), (2.5, 4.5)):
+            a = tracer.intersect(c, o, d, tmin, tmax, detail=True)
+            b = tracer.intersect(c, o, d, tmin, tmax, detail=True, interleave=False)
+            if n == 5000 and tmin == 0.0:
+                closest = b
+                hit = np.isfinite(b["t"])
+                assert hit.sum() > 1000 and len(np.unique(b["object"][hit])) >= 6
+            for k in b:
+                np.testing.assert_array_equal(a[k], b[k], err_msg=f"{k}, {n} rays, t in ({tmin}, {tmax})")
+            occ = tracer.occluded(c, o, d, tmin, tmax)
+            np.testing.assert_array_equal(occ, tracer.occluded(c, o, d, tmin, tmax, interleave=False))
+        if n == 5000:
+            # the emitter stops closest-hit rays but not shadow rays: up to just past its hit,
+            # nothing occludes them
+            emit = np.flatnonzero(closest["object"] == 7)[:40]
+            assert len(emit) > 20
+            for i in emit:
+                for il in (True, False):
+                    assert not tracer.occluded(c, o[i:i + 1], d[i:i + 1], 0.0, closest["t"][i] * (1 + 1e-9),
+                                               interleave=il)[0]
+                assert tracer.occluded(c, o[i:i + 1], d[i:i + 1])[0] == tracer.occluded(c, o[i:i + 1], d[i:i + 1], interleave=False)[0]
+
+
 def test_world_mesh_with_identity_transforms_hits_bit_for_bit_as_per_mesh_bvhs(rng):
     """With identity transforms the world mesh's rounded world vertices are the object-space ones,
     so one world BVH over both meshes and the per-mesh BVHs under a top-level tree run the same

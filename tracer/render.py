@@ -257,10 +257,12 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
 
 
 def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np.ndarray,
-              tmin: float = 0.0, tmax: float = np.inf, detail: bool = False) -> dict[str, np.ndarray]:
+              tmin: float = 0.0, tmax: float = np.inf, detail: bool = False,
+              interleave: bool = True) -> dict[str, np.ndarray]:
     """Closest hits of a batch of rays: dict of t (inf on a miss), object, prim, uv, normal
     (shading); with detail=True also p (hit point), ng (geometric normal) and err (the hit
-    point's error bound, which spawned rays are offset by)."""
+    point's error bound, which spawned rays are offset by).  The rays walk each mesh's BVH
+    side by side (interleave=False: one at a time, the same hits, for comparison)."""
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     o = np.ascontiguousarray(origins, np.float64).reshape(-1, 3)
     d = np.ascontiguousarray(directions, np.float64).reshape(-1, 3)
@@ -269,12 +271,12 @@ def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: n
     n = len(o)
     out = {"t": np.empty(n), "object": np.empty(n, np.int32), "prim": np.empty(n, np.int32),
            "uv": np.empty((n, 2)), "normal": np.empty((n, 3))}
-    extra = ()
+    extra = (None, None, None)
     if detail:
         out.update(p=np.empty((n, 3)), ng=np.empty((n, 3)), err=np.empty(n))
         extra = (out["p"], out["ng"], out["err"])
     _core.intersect(compiled.handle, o, d, float(tmin), float(tmax), out["t"], out["object"], out["prim"],
-                    out["uv"], out["normal"], *extra)
+                    out["uv"], out["normal"], *extra, int(bool(interleave)))
     return out
 
 
@@ -289,11 +291,11 @@ def spawn_origins(p: np.ndarray, ng: np.ndarray, directions: np.ndarray, err: np
 
 
 def occluded(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np.ndarray,
-             tmin: float = 0.0, tmax: float = np.inf) -> np.ndarray:
-    """Whether anything lies along each ray within (tmin, tmax)."""
+             tmin: float = 0.0, tmax: float = np.inf, interleave: bool = True) -> np.ndarray:
+    """Whether anything lies along each ray within (tmin, tmax) (interleave: as intersect)."""
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     o = np.ascontiguousarray(origins, np.float64).reshape(-1, 3)
     d = np.ascontiguousarray(directions, np.float64).reshape(-1, 3)
     out = np.zeros(len(o), np.uint8)
-    _core.occluded(compiled.handle, o, d, float(tmin), float(tmax), out)
+    _core.occluded(compiled.handle, o, d, float(tmin), float(tmax), out, int(bool(interleave)))
     return out.astype(bool)

@@ -15,6 +15,20 @@
 #define TR_BINS 16
 #define TR_MAX_DEPTH 64
 
+/* The wide nodes start on cache lines (a 128-byte node then spans two lines, not
+ * three, and the traversal's prefetch of two lines covers it). */
+#if defined(_WIN32)
+#include <malloc.h>
+static void *nodes_alloc(size_t bytes) { return _aligned_malloc(bytes, 64); }
+static void nodes_free(void *p) { _aligned_free(p); }
+#else
+static void *nodes_alloc(size_t bytes) {
+    void *p = NULL;
+    return posix_memalign(&p, 64, bytes) == 0 ? p : NULL;
+}
+static void nodes_free(void *p) { free(p); }
+#endif
+
 typedef struct {
     float bmin[3], bmax[3];
 } aabb;
@@ -271,7 +285,7 @@ tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf)
     bvh->n_prims = n;
     if (n > 0) {
         /* at most one wide node per binary interior node (and one for a leaf root) */
-        bvh->nodes = malloc(sizeof(tr_bvh_node) * (size_t)c.n_nodes);
+        bvh->nodes = nodes_alloc(sizeof(tr_bvh_node) * (size_t)c.n_nodes);
         if (!bvh->nodes) {
             free(c.nodes);
             tr_bvh_free(bvh);
@@ -285,15 +299,19 @@ tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf)
         } else {
             collapse(c.nodes, 0, bvh->nodes, &bvh->n_nodes);
         }
-        tr_bvh_node *shrunk = realloc(bvh->nodes, sizeof(tr_bvh_node) * (size_t)bvh->n_nodes);
-        if (shrunk) bvh->nodes = shrunk;
+        tr_bvh_node *shrunk = nodes_alloc(sizeof(tr_bvh_node) * (size_t)bvh->n_nodes);
+        if (shrunk) { /* else keep the larger block */
+            memcpy(shrunk, bvh->nodes, sizeof(tr_bvh_node) * (size_t)bvh->n_nodes);
+            nodes_free(bvh->nodes);
+            bvh->nodes = shrunk;
+        }
     }
     free(c.nodes);
     return TR_OK;
 }
 
 void tr_bvh_free(tr_bvh *bvh) {
-    free(bvh->nodes);
+    nodes_free(bvh->nodes);
     free(bvh->order);
     memset(bvh, 0, sizeof *bvh);
 }

@@ -10,8 +10,9 @@
  *     the exit distance larger (far), so the float ray's slab contains the
  *     exact ray's;
  *   - the rounding of (plane - origin) * (1/d): a few ulps relative, taken up by
- *     scaling the exit distance and the ray's tmax by 1 + 2^-20 (pbrt-v4 does the
- *     same with 1 + 2 gamma(3));
+ *     scaling the exit planes' 1/d and the ray's tmax by 1 + 2^-20 (pbrt-v4
+ *     scales the exit distance by 1 + 2 gamma(3)); the product's four roundings
+ *     (origin, difference, 1/d, the scaled 1/d) are 2^-22 at most;
  *   - d = 0 on an axis: 1/d = inf and a slab gives +-inf; an origin exactly on a
  *     plane gives NaN, which the min/max operand order below drops (SSE's
  *     min/max return the second operand when either is NaN), so it does not
@@ -59,9 +60,9 @@ typedef int (*tr_bvh_leaf_fn)(void *ctx, int32_t first, int32_t count, double *t
  * and far planes in a node (lo and hi are adjacent arrays of the node). */
 typedef struct {
 #ifdef TR_BVH_SSE
-    __m128 onear[3], ofar[3], inv[3]; /* broadcast once per ray, not once per node */
+    __m128 onear[3], ofar[3], inv[3], inv_far[3]; /* broadcast once per ray, not once per node */
 #else
-    float onear[3], ofar[3], inv[3];
+    float onear[3], ofar[3], inv[3], inv_far[3];
 #endif
     int near_off[3], far_off[3];
 } tr_slab_ray;
@@ -76,12 +77,15 @@ static inline tr_slab_ray tr_slab_ray_make(vec3 o, vec3 d) {
          * earlier, for inv < 0 a smaller one; the exit the other way round */
         float onear = neg ? tr_float_down(oo[i]) : tr_float_up(oo[i]);
         float ofar = neg ? tr_float_up(oo[i]) : tr_float_down(oo[i]);
+        float inv_far = inv * TR_SLAB_SCALE; /* the exit's margin, applied per axis */
 #ifdef TR_BVH_SSE
         s.inv[i] = _mm_set1_ps(inv);
+        s.inv_far[i] = _mm_set1_ps(inv_far);
         s.onear[i] = _mm_set1_ps(onear);
         s.ofar[i] = _mm_set1_ps(ofar);
 #else
         s.inv[i] = inv;
+        s.inv_far[i] = inv_far;
         s.onear[i] = onear;
         s.ofar[i] = ofar;
 #endif
@@ -94,42 +98,38 @@ static inline tr_slab_ray tr_slab_ray_make(vec3 o, vec3 d) {
 }
 
 /* Slab test of one node's four children: a bit per child hit within
- * [tmin, tmax] (tmax already scaled), their entry distances in tn. */
+ * [tmin, tmax] (tmax already scaled), their entry distances in tn.  The three
+ * axes' distances are combined as a tree (two max/min deep, not four), which
+ * shortens the chain the next node's load waits on. */
 static inline int tr_bvh_node_hit(const tr_bvh_node *n, const tr_slab_ray *r, float tmin, float tmax,
                                   float tn_out[TR_BVH_WIDTH]) {
     const float *f = (const float *)n;
 #ifdef TR_BVH_SSE
-    __m128 tn = _mm_set1_ps(tmin), tf = _mm_set1_ps(HUGE_VALF);
-    for (int a = 0; a < 3; ++a) {
-        __m128 t0 = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(f + r->near_off[a]), r->onear[a]), r->inv[a]);
-        __m128 t1 = _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(f + r->far_off[a]), r->ofar[a]), r->inv[a]);
-        tn = _mm_max_ps(t0, tn); /* a NaN t0 yields tn */
-        tf = _mm_min_ps(t1, tf);
-    }
-    tf = _mm_min_ps(_mm_mul_ps(tf, _mm_set1_ps(TR_SLAB_SCALE)), _mm_set1_ps(tmax));
+#define TR_SLAB(a, o, inv, off) _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(f + r->off[a]), r->o[a]), r->inv[a])
+    __m128 n0 = TR_SLAB(0, onear, inv, near_off), n1 = TR_SLAB(1, onear, inv, near_off);
+    __m128 n2 = TR_SLAB(2, onear, inv, near_off);
+    __m128 f0 = TR_SLAB(0, ofar, inv_far, far_off), f1 = TR_SLAB(1, ofar, inv_far, far_off);
+    __m128 f2 = TR_SLAB(2, ofar, inv_far, far_off);
+#undef TR_SLAB
+    /* SSE's max/min return the second operand when either is NaN: the inner
+     * (n2, tmin) pair is never NaN, so a NaN axis (origin on a plane it is
+     * parallel to) drops out or takes its partner with it: a wider interval */
+    __m128 tn = _mm_max_ps(_mm_max_ps(n0, n1), _mm_max_ps(n2, _mm_set1_ps(tmin)));
+    __m128 tf = _mm_min_ps(_mm_min_ps(f0, f1), _mm_min_ps(f2, _mm_set1_ps(tmax)));
     _mm_storeu_ps(tn_out, tn);
     return _mm_movemask_ps(_mm_cmple_ps(tn, tf));
 #else
-    float tn[TR_BVH_WIDTH], tf[TR_BVH_WIDTH];
-    for (int k = 0; k < TR_BVH_WIDTH; ++k) {
-        tn[k] = tmin;
-        tf[k] = HUGE_VALF;
-    }
-    for (int a = 0; a < 3; ++a) {
-        const float *nearp = f + r->near_off[a], *farp = f + r->far_off[a];
-        for (int k = 0; k < TR_BVH_WIDTH; ++k) {
-            float t0 = (nearp[k] - r->onear[a]) * r->inv[a];
-            float t1 = (farp[k] - r->ofar[a]) * r->inv[a];
-            tn[k] = t0 > tn[k] ? t0 : tn[k]; /* a NaN t0 keeps tn */
-            tf[k] = t1 < tf[k] ? t1 : tf[k];
-        }
-    }
     int mask = 0;
     for (int k = 0; k < TR_BVH_WIDTH; ++k) {
-        float fk = tf[k] * TR_SLAB_SCALE;
-        fk = fk < tmax ? fk : tmax;
-        tn_out[k] = tn[k];
-        mask |= (tn[k] <= fk) << k;
+        float tn = tmin, tf = tmax;
+        for (int a = 0; a < 3; ++a) {
+            float t0 = (f[r->near_off[a] + k] - r->onear[a]) * r->inv[a];
+            float t1 = (f[r->far_off[a] + k] - r->ofar[a]) * r->inv_far[a];
+            tn = t0 > tn ? t0 : tn; /* a NaN t0 keeps tn */
+            tf = t1 < tf ? t1 : tf;
+        }
+        tn_out[k] = tn;
+        mask |= (tn <= tf) << k;
     }
     return mask;
 #endif
@@ -203,6 +203,150 @@ static TR_ALWAYS_INLINE int tr_bvh_traverse(const tr_bvh *bvh, vec3 o, vec3 d, d
         count = stack[sp].count;
     }
     return found;
+}
+
+/* ---- Many rays at once: the batch queries ----
+ *
+ * One ray's walk is a chain: the next node's address comes out of this node's
+ * slab test, so the core waits on each load and each test in turn (on a 1M
+ * triangle mesh, mostly on loads from the last-level cache).  A batch of
+ * independent rays lets the waits overlap: TR_BVH_LANES rays walk side by
+ * side, each taking one step (a node or a leaf) in turn, and each prefetches
+ * the item it will visit next before the others take theirs, so its data is
+ * in the first-level cache when its turn comes again (Kocberber et al. 2015,
+ * "Asynchronous memory access chaining", for hash joins; the same idea).
+ * Every ray takes exactly the steps tr_bvh_traverse takes, in the same order,
+ * so the hits are the same bits: only the interleaving differs. */
+#ifndef TR_BVH_LANES
+#define TR_BVH_LANES 8
+#endif
+
+/* One ray of a batch: o, d, tmin in; tmax in and out (lowered by hits); found
+ * out (1 when the leaf callback reported a hit); ctx is handed to the leaf. */
+typedef struct {
+    vec3 o, d;
+    double tmin, tmax;
+    void *ctx;
+    int found;
+} tr_bvh_query;
+
+typedef struct {
+    tr_slab_ray r;
+    float tmin_f, tmax_f;
+    int32_t idx, count; /* the item to visit next */
+    int sp, found;
+    struct {
+        int32_t idx, count;
+        float t;
+    } stack[TR_BVH_STACK];
+} tr_bvh_lane;
+
+static inline void tr_bvh_prefetch(const tr_bvh *bvh, int32_t idx, int32_t count, const char *leaf_data,
+                                   size_t leaf_stride) {
+#ifdef TR_BVH_SSE
+    const char *c = count > 0 ? leaf_data + (size_t)idx * leaf_stride : (const char *)&bvh->nodes[idx];
+    size_t bytes = count > 0 ? (size_t)count * leaf_stride : sizeof(tr_bvh_node);
+    _mm_prefetch(c, _MM_HINT_T0);
+    if (bytes > 64) _mm_prefetch(c + 64, _MM_HINT_T0);
+#else
+    (void)bvh, (void)idx, (void)count, (void)leaf_data, (void)leaf_stride;
+#endif
+}
+
+/* One step of lane L (one turn of tr_bvh_traverse's loop); 0 when its walk is over. */
+static TR_ALWAYS_INLINE int tr_bvh_lane_step(const tr_bvh *bvh, tr_bvh_lane *L, tr_bvh_query *q, int any_hit,
+                                             tr_bvh_leaf_fn leaf, const char *leaf_data, size_t leaf_stride) {
+    if (L->count > 0) {
+        if (leaf(q->ctx, L->idx, L->count, &q->tmax)) {
+            L->found = 1;
+            if (any_hit) return 0;
+            L->tmax_f = tr_float_up(q->tmax) * TR_SLAB_SCALE;
+        }
+    } else {
+        const tr_bvh_node *n = &bvh->nodes[L->idx];
+        float tn[TR_BVH_WIDTH];
+        int mask = tr_bvh_node_hit(n, &L->r, L->tmin_f, L->tmax_f, tn);
+        if (mask) {
+            int k = tr_ctz(mask);
+            mask &= mask - 1;
+            if (!mask) {
+                L->idx = n->child[k];
+                L->count = n->count[k];
+                tr_bvh_prefetch(bvh, L->idx, L->count, leaf_data, leaf_stride);
+                return 1;
+            }
+            int base = L->sp;
+            for (;;) {
+                int j = L->sp++;
+                if (!any_hit)
+                    for (; j > base && L->stack[j - 1].t < tn[k]; --j) L->stack[j] = L->stack[j - 1];
+                L->stack[j].idx = n->child[k];
+                L->stack[j].count = n->count[k];
+                L->stack[j].t = tn[k];
+                if (!mask) break;
+                k = tr_ctz(mask);
+                mask &= mask - 1;
+            }
+            --L->sp;
+            L->idx = L->stack[L->sp].idx;
+            L->count = L->stack[L->sp].count;
+            tr_bvh_prefetch(bvh, L->idx, L->count, leaf_data, leaf_stride);
+            return 1;
+        }
+    }
+    while (L->sp > 0 && L->stack[L->sp - 1].t > L->tmax_f) --L->sp;
+    if (L->sp == 0) return 0;
+    --L->sp;
+    L->idx = L->stack[L->sp].idx;
+    L->count = L->stack[L->sp].count;
+    tr_bvh_prefetch(bvh, L->idx, L->count, leaf_data, leaf_stride);
+    return 1;
+}
+
+static inline void tr_bvh_lane_start(tr_bvh_lane *L, const tr_bvh_query *q) {
+    L->r = tr_slab_ray_make(q->o, q->d);
+    L->tmin_f = tr_float_down(q->tmin > 0.0 ? q->tmin : 0.0);
+    L->tmax_f = tr_float_up(q->tmax) * TR_SLAB_SCALE;
+    L->idx = 0;
+    L->count = 0;
+    L->sp = 0;
+    L->found = 0;
+}
+
+/* tr_bvh_traverse for each of the n queries (each its own tmax, ctx and found);
+ * leaf_data + first * leaf_stride is where a leaf's primitives start (for the
+ * prefetch only: any address is safe). */
+static TR_ALWAYS_INLINE void tr_bvh_traverse_many(const tr_bvh *bvh, tr_bvh_query *q, int n, int any_hit,
+                                                  tr_bvh_leaf_fn leaf, const char *leaf_data, size_t leaf_stride) {
+    if (bvh->n_nodes == 0) {
+        for (int i = 0; i < n; ++i) q[i].found = 0;
+        return;
+    }
+    tr_bvh_lane lanes[TR_BVH_LANES];
+    int who[TR_BVH_LANES]; /* the query each lane walks for, -1 when idle */
+    int next = 0, busy = 0;
+    for (int k = 0; k < TR_BVH_LANES; ++k) {
+        who[k] = next < n ? next++ : -1;
+        if (who[k] >= 0) {
+            tr_bvh_lane_start(&lanes[k], &q[who[k]]);
+            ++busy;
+        }
+    }
+    while (busy > 0) {
+        for (int k = 0; k < TR_BVH_LANES; ++k) {
+            if (who[k] < 0) continue;
+            tr_bvh_query *qk = &q[who[k]];
+            if (tr_bvh_lane_step(bvh, &lanes[k], qk, any_hit, leaf, leaf_data, leaf_stride)) continue;
+            qk->found = lanes[k].found;
+            if (next < n) {
+                who[k] = next++;
+                tr_bvh_lane_start(&lanes[k], &q[who[k]]);
+            } else {
+                who[k] = -1;
+                --busy;
+            }
+        }
+    }
 }
 
 #endif

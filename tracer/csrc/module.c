@@ -893,8 +893,9 @@ static PyObject *py_intersect(PyObject *self, PyObject *args) {
     PyObject *cap, *origins, *dirs, *t_out, *obj_out, *prim_out, *uv_out, *n_out;
     PyObject *p_out = Py_None, *ng_out = Py_None, *err_out = Py_None;
     double tmin, tmax;
-    if (!PyArg_ParseTuple(args, "OOOddOOOOO|OOO", &cap, &origins, &dirs, &tmin, &tmax, &t_out,
-                          &obj_out, &prim_out, &uv_out, &n_out, &p_out, &ng_out, &err_out))
+    int interleave = 1;
+    if (!PyArg_ParseTuple(args, "OOOddOOOOO|OOOi", &cap, &origins, &dirs, &tmin, &tmax, &t_out,
+                          &obj_out, &prim_out, &uv_out, &n_out, &p_out, &ng_out, &err_out, &interleave))
         return NULL;
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
@@ -922,14 +923,25 @@ static PyObject *py_intersect(PyObject *self, PyObject *args) {
         double *he = ber.held ? ber.view.buf : NULL;
         int32_t *oi = bi.view.buf, *pi = bp.view.buf;
         Py_BEGIN_ALLOW_THREADS
-        for (Py_ssize_t i = 0; i < n; ++i) {
-            tr_ray r;
-            r.o = row3(o + 3 * i);
-            r.d = row3(d + 3 * i);
-            r.tmin = tmin;
-            r.tmax = tmax;
-            tr_hit h;
-            if (tr_intersect(s, &r, &h)) {
+        tr_ray rs[TR_BATCH];
+        tr_hit hs[TR_BATCH];
+        int fs[TR_BATCH];
+        for (Py_ssize_t b = 0; b < n; b += TR_BATCH) {
+            int m = n - b < TR_BATCH ? (int)(n - b) : TR_BATCH;
+            for (int k = 0; k < m; ++k) {
+                rs[k].o = row3(o + 3 * (b + k));
+                rs[k].d = row3(d + 3 * (b + k));
+                rs[k].tmin = tmin;
+                rs[k].tmax = tmax;
+            }
+            if (interleave)
+                tr_intersect_many(s, rs, hs, fs, m);
+            else
+                for (int k = 0; k < m; ++k) fs[k] = tr_intersect(s, &rs[k], &hs[k]);
+            for (int k = 0; k < m; ++k) {
+            Py_ssize_t i = b + k;
+            const tr_hit h = hs[k];
+            if (fs[k]) {
                 t[i] = h.t;
                 oi[i] = h.object;
                 pi[i] = h.prim;
@@ -959,6 +971,7 @@ static PyObject *py_intersect(PyObject *self, PyObject *args) {
                 if (hg) hg[3 * i] = hg[3 * i + 1] = hg[3 * i + 2] = 0.0;
                 if (he) he[i] = 0.0;
             }
+            }
         }
         Py_END_ALLOW_THREADS
     }
@@ -980,7 +993,8 @@ static PyObject *py_occluded(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *cap, *origins, *dirs, *out;
     double tmin, tmax;
-    if (!PyArg_ParseTuple(args, "OOOddO", &cap, &origins, &dirs, &tmin, &tmax, &out)) return NULL;
+    int interleave = 1;
+    if (!PyArg_ParseTuple(args, "OOOddO|i", &cap, &origins, &dirs, &tmin, &tmax, &out, &interleave)) return NULL;
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
     buffer bo = {0}, bd = {0}, bx = {0};
@@ -992,13 +1006,19 @@ static PyObject *py_occluded(PyObject *self, PyObject *args) {
         const double *o = bo.view.buf, *d = bd.view.buf;
         uint8_t *x = bx.view.buf;
         Py_BEGIN_ALLOW_THREADS
-        for (Py_ssize_t i = 0; i < n; ++i) {
-            tr_ray r;
-            r.o = row3(o + 3 * i);
-            r.d = row3(d + 3 * i);
-            r.tmin = tmin;
-            r.tmax = tmax;
-            x[i] = (uint8_t)tr_occluded(s, &r);
+        tr_ray rs[TR_BATCH];
+        for (Py_ssize_t b = 0; b < n; b += TR_BATCH) {
+            int m = n - b < TR_BATCH ? (int)(n - b) : TR_BATCH;
+            for (int k = 0; k < m; ++k) {
+                rs[k].o = row3(o + 3 * (b + k));
+                rs[k].d = row3(d + 3 * (b + k));
+                rs[k].tmin = tmin;
+                rs[k].tmax = tmax;
+            }
+            if (interleave)
+                tr_occluded_many(s, rs, x + b, m);
+            else
+                for (int k = 0; k < m; ++k) x[b + k] = (uint8_t)tr_occluded(s, &rs[k]);
         }
         Py_END_ALLOW_THREADS
     }
@@ -1443,8 +1463,9 @@ static PyMethodDef methods[] = {
      "mask, tiles, counter]) -> cancelled; with tiles (n x 4 int32) and counter (2 int32: next, done) the "
      "call renders tiles from that shared queue until none is left (x0..y1 unused)"},
     {"intersect", py_intersect, METH_VARARGS,
-     "intersect(scene, origins, dirs, tmin, tmax, t, object, prim, uv, normal)"},
-    {"occluded", py_occluded, METH_VARARGS, "occluded(scene, origins, dirs, tmin, tmax, out)"},
+     "intersect(scene, origins, dirs, tmin, tmax, t, object, prim, uv, normal[, p, ng, err, interleave]): "
+     "interleave=0 walks the rays one at a time (the same hits)"},
+    {"occluded", py_occluded, METH_VARARGS, "occluded(scene, origins, dirs, tmin, tmax, out[, interleave])"},
     {"stats", py_stats, METH_VARARGS, "stats(scene) -> dict"},
     {NULL, NULL, 0, NULL}};
 

@@ -87,7 +87,8 @@ static int traverse_objects(const tr_scene *s, tr_ray *ray, tr_hit *hit, int any
     return found;
 }
 
-int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
+/* The unbounded objects' closest hit (they come first in every closest-hit query). */
+static int intersect_unbounded(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
     int found = 0;
     for (int32_t i = 0; i < s->n_unbounded; ++i) {
         int32_t oi = s->unbounded[i];
@@ -99,14 +100,143 @@ int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
             found = 1;
         }
     }
-    found |= traverse_objects(s, ray, hit, 0);
-    if (found) {
-        hit->err = 0.0; /* shapes that know their error set it */
-        hit->tangent = v3(0, 0, 0); /* meshes with vertex tangents set it */
-        hit->tangent_sign = 1.0;
-        object_surface(s, &s->objects[hit->object], ray, hit);
-    }
     return found;
+}
+
+/* The closest hit's surface: point, normals, uv. */
+static void finish_hit(const tr_scene *s, const tr_ray *ray, tr_hit *hit) {
+    hit->err = 0.0; /* shapes that know their error set it */
+    hit->tangent = v3(0, 0, 0); /* meshes with vertex tangents set it */
+    hit->tangent_sign = 1.0;
+    object_surface(s, &s->objects[hit->object], ray, hit);
+}
+
+int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
+    int found = intersect_unbounded(s, ray, hit);
+    found |= traverse_objects(s, ray, hit, 0);
+    if (found) finish_hit(s, ray, hit);
+    return found;
+}
+
+/* The unbounded objects' any hit (lights cast no shadow). */
+static int occluded_unbounded(const tr_scene *s, const tr_ray *ray) {
+    tr_ray r = *ray;
+    tr_hit h;
+    for (int32_t i = 0; i < s->n_unbounded; ++i)
+        if (!s->objects[s->unbounded[i]].light && object_intersect(s, &s->objects[s->unbounded[i]], &r, &h, 1))
+            return 1;
+    return 0;
+}
+
+/* ---- the batch queries: traverse_objects for up to TR_BATCH rays at a time ----
+ * Each ray meets the objects in the order traverse_objects gives it (the world
+ * mesh, then the bounded objects in their order or through the top-level
+ * tree), with its tmax lowered between them as there, so its hit is the same. */
+
+/* Record object oi's hit h for ray i of the batch. */
+static inline void take_hit(tr_ray *ray, tr_hit *hit, int *found, tr_hit h, int32_t oi) {
+    h.object = oi;
+    *hit = h;
+    ray->tmax = h.t;
+    *found = 1;
+}
+
+/* The closest hits of n <= TR_BATCH rays with the bounded objects. */
+static void bounded_closest_many(const tr_scene *s, tr_ray *rays, tr_hit *hits, int *found, int n) {
+    if (s->n_bounded > s->direct_limit) { /* the top-level tree: ray by ray */
+        for (int i = 0; i < n; ++i) {
+            object_query q = {s, &rays[i], &hits[i], 0};
+            double tmax = rays[i].tmax;
+            found[i] |= tr_bvh_traverse(&s->top, rays[i].o, rays[i].d, rays[i].tmin, &tmax, 0, object_leaf, &q);
+            rays[i].tmax = tmax;
+        }
+        return;
+    }
+    tr_hit h[TR_BATCH];
+    int f[TR_BATCH];
+    for (int32_t j = 0; j < s->n_bounded; ++j) {
+        int32_t oi = s->bounded[j];
+        const tr_object *obj = &s->objects[oi];
+        if (obj->type == TR_SHAPE_MESH) {
+            tr_mesh_intersect_many(&s->meshes[obj->mesh], obj, rays, h, f, n, 0);
+            for (int i = 0; i < n; ++i)
+                if (f[i]) take_hit(&rays[i], &hits[i], &found[i], h[i], oi);
+        } else {
+            for (int i = 0; i < n; ++i)
+                if (object_intersect(s, obj, &rays[i], &h[i], 0)) take_hit(&rays[i], &hits[i], &found[i], h[i], oi);
+        }
+    }
+}
+
+void tr_intersect_many(const tr_scene *s, tr_ray *rays, tr_hit *hits, int *found, int64_t n) {
+    for (int64_t b = 0; b < n; b += TR_BATCH) {
+        int m = n - b < TR_BATCH ? (int)(n - b) : TR_BATCH;
+        tr_ray *r = rays + b;
+        tr_hit *h = hits + b;
+        int *f = found + b;
+        for (int i = 0; i < m; ++i) f[i] = intersect_unbounded(s, &r[i], &h[i]);
+        if (s->world.n > 0) {
+            int fw[TR_BATCH];
+            tr_world_mesh_intersect_many(&s->world, s->objects, r, h, fw, m, 0);
+            for (int i = 0; i < m; ++i) f[i] |= fw[i];
+        }
+        if (s->n_bounded > 0) bounded_closest_many(s, r, h, f, m);
+        for (int i = 0; i < m; ++i)
+            if (f[i]) finish_hit(s, &r[i], &h[i]);
+    }
+}
+
+/* Keep the rays of the batch that found no hit (f[i] == 0), in order. */
+static int keep_unoccluded(tr_ray *r, int64_t *idx, const int *f, int n) {
+    int live = 0;
+    for (int i = 0; i < n; ++i)
+        if (!f[i]) {
+            r[live] = r[i];
+            idx[live++] = idx[i];
+        }
+    return live;
+}
+
+void tr_occluded_many(const tr_scene *s, const tr_ray *rays, uint8_t *occluded, int64_t n) {
+    tr_ray r[TR_BATCH];
+    tr_hit h[TR_BATCH];
+    int64_t idx[TR_BATCH]; /* ray r[i] of the batch is rays[idx[i]] */
+    int f[TR_BATCH];
+    for (int64_t b = 0; b < n; b += TR_BATCH) {
+        int m = n - b < TR_BATCH ? (int)(n - b) : TR_BATCH, live = 0;
+        for (int i = 0; i < m; ++i) {
+            occluded[b + i] = (uint8_t)occluded_unbounded(s, &rays[b + i]);
+            if (!occluded[b + i]) {
+                r[live] = rays[b + i];
+                idx[live++] = b + i;
+            }
+        }
+        if (live > 0 && s->world.n > 0) {
+            tr_world_mesh_intersect_many(&s->world, s->objects, r, h, f, live, 1);
+            for (int i = 0; i < live; ++i) occluded[idx[i]] = (uint8_t)f[i];
+            live = keep_unoccluded(r, idx, f, live);
+        }
+        if (live == 0 || s->n_bounded == 0) continue;
+        if (s->n_bounded > s->direct_limit) { /* the top-level tree: ray by ray */
+            for (int i = 0; i < live; ++i) {
+                object_query q = {s, &r[i], &h[i], 1};
+                double tmax = r[i].tmax;
+                occluded[idx[i]] = (uint8_t)tr_bvh_traverse(&s->top, r[i].o, r[i].d, r[i].tmin, &tmax, 1, object_leaf, &q);
+            }
+            continue;
+        }
+        for (int32_t j = 0; j < s->n_bounded && live > 0; ++j) {
+            const tr_object *obj = &s->objects[s->bounded[j]];
+            if (obj->light) continue; /* lights cast no shadow */
+            if (obj->type == TR_SHAPE_MESH) {
+                tr_mesh_intersect_many(&s->meshes[obj->mesh], obj, r, h, f, live, 1);
+            } else {
+                for (int i = 0; i < live; ++i) f[i] = object_intersect(s, obj, &r[i], &h[i], 1);
+            }
+            for (int i = 0; i < live; ++i) occluded[idx[i]] = (uint8_t)f[i];
+            live = keep_unoccluded(r, idx, f, live);
+        }
+    }
 }
 
 void tr_pass_through(tr_ray *ray, const tr_hit *hit) {
@@ -134,11 +264,9 @@ int tr_intersect_camera(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
 }
 
 int tr_occluded(const tr_scene *s, const tr_ray *ray) {
+    if (occluded_unbounded(s, ray)) return 1;
     tr_ray r = *ray;
     tr_hit h;
-    for (int32_t i = 0; i < s->n_unbounded; ++i)
-        if (!s->objects[s->unbounded[i]].light && object_intersect(s, &s->objects[s->unbounded[i]], &r, &h, 1))
-            return 1;
     return traverse_objects(s, &r, &h, 1);
 }
 

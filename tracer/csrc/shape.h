@@ -28,6 +28,11 @@ tr_status tr_mesh_commit(tr_mesh *mesh);
 int tr_mesh_intersect(const tr_mesh *mesh, const tr_object *obj, const tr_ray *ray, tr_hit *hit,
                       int any_hit);
 void tr_mesh_surface(const tr_mesh *mesh, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
+/* The batch queries (tr_intersect_many) walk up to TR_BATCH rays side by side. */
+#define TR_BATCH 64
+/* tr_mesh_intersect for each of n <= TR_BATCH rays: found[i], and hits[i] as the single query fills it. */
+void tr_mesh_intersect_many(const tr_mesh *mesh, const tr_object *obj, const tr_ray *rays, tr_hit *hits, int *found,
+                            int n, int any_hit);
 void tr_mesh_bounds(const tr_mesh *mesh, const tr_object *obj, float bounds[6]);
 
 /* A flattened mesh object's vertex v in the world: to_world in double, rounded
@@ -49,6 +54,9 @@ tr_status tr_world_mesh_build(tr_scene *s);
 void tr_world_mesh_free(tr_world_mesh *w);
 int64_t tr_world_mesh_bytes(const tr_world_mesh *w);
 int tr_world_mesh_intersect(const tr_world_mesh *w, const tr_object *objects, tr_ray *ray, tr_hit *hit, int any_hit);
+/* tr_world_mesh_intersect for each of n <= TR_BATCH rays (each ray's tmax lowered to its hit). */
+void tr_world_mesh_intersect_many(const tr_world_mesh *w, const tr_object *objects, tr_ray *rays, tr_hit *hits,
+                                  int *found, int n, int any_hit);
 
 /* Ray-marched shapes (implicit.c): SDFs and height fields placed by a transform. */
 int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
@@ -72,5 +80,10 @@ int tr_intersect_camera(const tr_scene *s, tr_ray *ray, tr_hit *hit);
 #define TR_LIGHT_PASSES 64
 void tr_pass_through(tr_ray *ray, const tr_hit *hit);
 int tr_occluded(const tr_scene *s, const tr_ray *ray);          /* any hit in (tmin, tmax) */
+/* tr_intersect and tr_occluded for n rays (any n), the same answers bit for bit: the rays'
+ * walks through each mesh BVH are interleaved (bvh_traverse.h), which hides the memory
+ * latency one walk waits on.  found[i] / occluded[i] per ray; rays[i].tmax is lowered. */
+void tr_intersect_many(const tr_scene *s, tr_ray *rays, tr_hit *hits, int *found, int64_t n);
+void tr_occluded_many(const tr_scene *s, const tr_ray *rays, uint8_t *occluded, int64_t n);
 
 #endif

@@ -112,6 +112,31 @@ int tr_mesh_intersect(const tr_mesh *m, const tr_object *obj, const tr_ray *ray,
     return tr_bvh_traverse(&m->bvh, r.o, r.d, r.tmin, &tmax, any_hit, mesh_leaf, &q);
 }
 
+void tr_mesh_intersect_many(const tr_mesh *m, const tr_object *obj, const tr_ray *rays, tr_hit *hits, int *found,
+                            int n, int any_hit) {
+    tr_ray r[TR_BATCH];
+    mesh_query mq[TR_BATCH];
+    tr_bvh_query bq[TR_BATCH];
+    for (int i = 0; i < n; ++i) { /* as tr_mesh_intersect, ray by ray */
+        r[i].o = xf_point(&obj->to_object, rays[i].o);
+        r[i].d = xf_vector(&obj->to_object, rays[i].d);
+        r[i].tmin = rays[i].tmin;
+        r[i].tmax = rays[i].tmax;
+        mq[i].m = m;
+        mq[i].r = &r[i];
+        mq[i].watertight = obj->watertight;
+        mq[i].wt_ready = 0;
+        mq[i].hit = &hits[i];
+        bq[i].o = r[i].o;
+        bq[i].d = r[i].d;
+        bq[i].tmin = r[i].tmin;
+        bq[i].tmax = r[i].tmax;
+        bq[i].ctx = &mq[i];
+    }
+    tr_bvh_traverse_many(&m->bvh, bq, n, any_hit, mesh_leaf, (const char *)m->faces, 3 * sizeof(uint32_t));
+    for (int i = 0; i < n; ++i) found[i] = bq[i].found;
+}
+
 void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     (void)ray;
     const uint32_t *tri = m->faces + 3 * (int64_t)hit->prim;

@@ -168,3 +168,27 @@ int tr_world_mesh_intersect(const tr_world_mesh *w, const tr_object *objects, tr
     ray->tmax = tmax;
     return found;
 }
+
+void tr_world_mesh_intersect_many(const tr_world_mesh *w, const tr_object *objects, tr_ray *rays, tr_hit *hits,
+                                  int *found, int n, int any_hit) {
+    world_query wq[TR_BATCH];
+    tr_bvh_query bq[TR_BATCH];
+    for (int i = 0; i < n; ++i) { /* as tr_world_mesh_intersect, ray by ray */
+        wq[i].w = w;
+        wq[i].objects = objects;
+        wq[i].any_hit = any_hit;
+        wq[i].r = &rays[i];
+        wq[i].wt_ready = 0;
+        wq[i].hit = &hits[i];
+        bq[i].o = rays[i].o;
+        bq[i].d = rays[i].d;
+        bq[i].tmin = rays[i].tmin;
+        bq[i].tmax = rays[i].tmax;
+        bq[i].ctx = &wq[i];
+    }
+    tr_bvh_traverse_many(&w->bvh, bq, n, any_hit, world_leaf, (const char *)w->tris, 9 * sizeof(float));
+    for (int i = 0; i < n; ++i) {
+        rays[i].tmax = bq[i].tmax;
+        found[i] = bq[i].found;
+    }
+}
