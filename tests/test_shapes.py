@@ -332,7 +332,8 @@ def test_batch_queries_walk_rays_side_by_side_with_the_same_hits_bit_for_bit(rng
     output is the same bits as the one-at-a-time walk: through a plane (unbounded), the world mesh,
     bounded objects tested directly or under the top-level tree, an instanced mesh, a
     Möller-Trumbore mesh and a light (a transparent emitter, which casts no shadow), with finite tmin and tmax, and batch
-    sizes that are not multiples of the batch (64) or of the lanes (8)."""
+    sizes that are not multiples of the batch (64) or of the lanes (8), and runs of rays from one
+    origin (which walk one at a time) beside rays from many."""
     shared = G.icosphere(2)
     def move(x, y, z, s=0.4):
         return (s, 0, 0, x, 0, s, 0, y, 0, 0, s, z, 0, 0, 0, 1)
@@ -348,9 +349,11 @@ def test_batch_queries_walk_rays_side_by_side_with_the_same_hits_bit_for_bit(rng
     c = tracer.compile_scene(T.Scene(objects=objects), flatten=flatten, direct_limit=direct_limit)
     assert c.stats()["top_level_bvh"] == (direct_limit == 0)
     assert (c.stats()["world_objects"] > 0) == flatten
-    for n in (1, 7, 63, 64, 65, 5000):
+    for n in (1, 7, 63, 64, 65, 5000, 300):
         o = rng.normal(size=(n, 3))
         o *= 4 / np.linalg.norm(o, axis=1, keepdims=True)
+        if n == 300:                     # runs of rays from one origin walk one at a time
+            o[:200] = o[0]
         d = rng.uniform(-1.5, 1.5, (n, 3)) - o
         d /= np.linalg.norm(d, axis=1, keepdims=True)
         for tmin, tmax in ((0.0, np.inf), (2.5, 4.5)):

@@ -262,7 +262,8 @@ def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: n
     """Closest hits of a batch of rays: dict of t (inf on a miss), object, prim, uv, normal
     (shading); with detail=True also p (hit point), ng (geometric normal) and err (the hit
     point's error bound, which spawned rays are offset by).  The rays walk each mesh's BVH
-    side by side (interleave=False: one at a time, the same hits, for comparison)."""
+    eight side by side, except runs of rays from one origin (their walks share cached nodes);
+    interleave=False walks them all one at a time: the same hits, for comparison."""
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     o = np.ascontiguousarray(origins, np.float64).reshape(-1, 3)
     d = np.ascontiguousarray(directions, np.float64).reshape(-1, 3)

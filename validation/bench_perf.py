@@ -30,10 +30,15 @@ STEPS = ("rays", "render", "threads", "skips", "adaptive", "profile")
 # why a target is not met where it is not: the causes the profiles and the detail pages show; the
 # {figures} are this run's (figures())
 WHY = {
-    "rays": "one ray at a time through a four-wide BVH (SSE, 128-byte nodes) and a scalar double-precision "
-            "watertight triangle test per candidate; Embree traverses eight-wide (AVX2/AVX-512) and intersects "
-            "four to eight triangles per instruction. On the 1M-triangle mesh random rays stall on node loads "
-            "(two cache lines per node). Measured and dropped: a four-wide float triangle filter in front of the "
+    "rays": "a four-wide BVH (SSE, 128-byte nodes) and a scalar double-precision watertight triangle test per "
+            "candidate; Embree traverses eight-wide (AVX2/AVX-512) and intersects four to eight triangles per "
+            "instruction. On the 1M-triangle mesh random rays stall on node loads from the last-level cache; "
+            "walking eight rays of a batch side by side, each prefetching its next node, hides part of that "
+            "({interleave} against one ray at a time, the same hits); rays from one origin (the primary rays "
+            "here), whose walks share cached nodes, still go one at a time (side by side cost them 15 %). "
+            "Measured and dropped: prefetching a leaf's vertices a turn ahead "
+            "(random +10 %, primary and diffuse -10 %); 32 SAH bins, or a traversal cost of two triangle tests "
+            "(no change beyond noise); a four-wide float triangle filter in front of the "
             "double test (its error bound derived, its hits bit-identical) ran 0.82-0.90x on the Cornell box "
             "and 1.07x on a 400k-triangle world mesh; dividing only after a range test was neutral; building "
             "the core for this machine's AVX-512 (-march=native) instead of baseline x86-64 gained nothing.",
@@ -76,7 +81,10 @@ def _span(values, fmt="{:.2f}", unit="x"):
 def figures(out: str) -> dict:
     """The numbers the WHY paragraphs quote, from this run's JSON."""
     f = {"per_sample": "n/a", "ahead": "n/a", "mj": "n/a", "cycles_ahead": "n/a", "thread_times": "n/a",
-         "thread_range": "n/a"}
+         "thread_range": "n/a", "interleave": "n/a"}
+    qs = (_read(out, "rays") or {}).get("queries", [])
+    if qs and all("interleave_speedup" in q for q in qs):
+        f["interleave"] = ", ".join(f"{q['rays']} {q['query']} {q['interleave_speedup']:.2f}x" for q in qs)
     render = _read(out, "render") or {}
     per, ahead, mj, cyc = [], [], [], []
     for name, res in render.items():

@@ -168,12 +168,25 @@ static void bounded_closest_many(const tr_scene *s, tr_ray *rays, tr_hit *hits, 
     }
 }
 
+/* Rays that share one origin (a pinhole camera's, a point light's) walk the same
+ * nodes one after another, which stay in cache: side by side only costs them
+ * (measured: 15 % on primary rays), so they go one at a time. */
+static int one_origin(const tr_ray *r, int n) {
+    for (int i = 1; i < n; ++i)
+        if (r[i].o.x != r[0].o.x || r[i].o.y != r[0].o.y || r[i].o.z != r[0].o.z) return 0;
+    return 1;
+}
+
 void tr_intersect_many(const tr_scene *s, tr_ray *rays, tr_hit *hits, int *found, int64_t n) {
     for (int64_t b = 0; b < n; b += TR_BATCH) {
         int m = n - b < TR_BATCH ? (int)(n - b) : TR_BATCH;
         tr_ray *r = rays + b;
         tr_hit *h = hits + b;
         int *f = found + b;
+        if (one_origin(r, m)) {
+            for (int i = 0; i < m; ++i) f[i] = tr_intersect(s, &r[i], &h[i]);
+            continue;
+        }
         for (int i = 0; i < m; ++i) f[i] = intersect_unbounded(s, &r[i], &h[i]);
         if (s->world.n > 0) {
             int fw[TR_BATCH];
@@ -204,6 +217,10 @@ void tr_occluded_many(const tr_scene *s, const tr_ray *rays, uint8_t *occluded, 
     int f[TR_BATCH];
     for (int64_t b = 0; b < n; b += TR_BATCH) {
         int m = n - b < TR_BATCH ? (int)(n - b) : TR_BATCH, live = 0;
+        if (one_origin(rays + b, m)) {
+            for (int i = 0; i < m; ++i) occluded[b + i] = (uint8_t)tr_occluded(s, &rays[b + i]);
+            continue;
+        }
         for (int i = 0; i < m; ++i) {
             occluded[b + i] = (uint8_t)occluded_unbounded(s, &rays[b + i]);
             if (!occluded[b + i]) {

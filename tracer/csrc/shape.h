@@ -82,7 +82,9 @@ void tr_pass_through(tr_ray *ray, const tr_hit *hit);
 int tr_occluded(const tr_scene *s, const tr_ray *ray);          /* any hit in (tmin, tmax) */
 /* tr_intersect and tr_occluded for n rays (any n), the same answers bit for bit: the rays'
  * walks through each mesh BVH are interleaved (bvh_traverse.h), which hides the memory
- * latency one walk waits on.  found[i] / occluded[i] per ray; rays[i].tmax is lowered. */
+ * latency one walk waits on, except in runs of TR_BATCH rays from one origin (coherent:
+ * their nodes stay in cache), which walk one at a time.  found[i] / occluded[i] per ray;
+ * rays[i].tmax is lowered. */
 void tr_intersect_many(const tr_scene *s, tr_ray *rays, tr_hit *hits, int *found, int64_t n);
 void tr_occluded_many(const tr_scene *s, const tr_ray *rays, uint8_t *occluded, int64_t n);
 
