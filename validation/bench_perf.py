@@ -30,9 +30,12 @@ STEPS = ("rays", "render", "threads", "skips", "adaptive", "profile")
 # why a target is not met where it is not: the causes the profiles and the detail pages show; the
 # {figures} are this run's (figures())
 WHY = {
-    "rays": "a four-wide BVH (SSE, 128-byte nodes) and a scalar double-precision watertight triangle test per "
-            "candidate; Embree traverses eight-wide (AVX2/AVX-512) and intersects four to eight triangles per "
-            "instruction. On the 1M-triangle mesh random rays stall on node loads from the last-level cache; "
+    "rays": "an eight-wide BVH slabbed four children per instruction (SSE, 256-byte nodes) and a scalar "
+            "double-precision watertight triangle test per candidate; Embree traverses eight-wide with AVX2/AVX-512 "
+            "(eight children per instruction) and intersects four to eight triangles per instruction. Eight-wide "
+            "against our four-wide nodes: primary 1.10x, random 1.03x, diffuse 1.04x (the Cornell render 1.08x), "
+            "78 bytes a triangle instead of 61. On the 1M-triangle mesh random rays stall on node loads from the "
+            "last-level cache; "
             "walking eight rays of a batch side by side, each prefetching its next node, hides part of that "
             "({interleave} against one ray at a time, the same hits); rays from one origin (the primary rays "
             "here), whose walks share cached nodes, still go one at a time (side by side cost them 15 %). "

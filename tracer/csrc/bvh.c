@@ -15,8 +15,8 @@
 #define TR_BINS 16
 #define TR_MAX_DEPTH 64
 
-/* The wide nodes start on cache lines (a 128-byte node then spans two lines, not
- * three, and the traversal's prefetch of two lines covers it). */
+/* The wide nodes start on cache lines (a 256-byte node then spans four lines, not
+ * five, and the traversal prefetches exactly those). */
 #if defined(_WIN32)
 #include <malloc.h>
 static void *nodes_alloc(size_t bytes) { return _aligned_malloc(bytes, 64); }
@@ -194,7 +194,7 @@ static void set_slot(tr_bvh_node *w, int k, const bin_node *b, int32_t child, in
 }
 
 /* Collapse the binary interior node src into a wide node: open the child of
- * largest surface area until four are held (or only leaves are left), then
+ * largest surface area until TR_BVH_WIDTH are held (or only leaves are left), then
  * collapse each interior child in turn.  Returns the wide node's index. */
 static int32_t collapse(const bin_node *b, int32_t src, tr_bvh_node *out, int32_t *n_out) {
     int32_t me = (*n_out)++;

@@ -9,10 +9,21 @@
 
 #include "core.h"
 
-/* A four-wide node: the boxes of up to four children side by side (structure
- * of arrays, lo[axis][child]) so one SIMD instruction slabs all four.  An empty
- * slot has the empty box (lo = +inf, hi = -inf), which every ray misses. */
-#define TR_BVH_WIDTH 4
+/* An eight-wide node: the boxes of up to eight children side by side (structure
+ * of arrays, lo[axis][child]) so one SIMD instruction slabs four of them (SSE;
+ * two independent halves, which the core overlaps).  256 bytes, four cache
+ * lines.  Eight-wide against four-wide (measured, one thread): primary rays on
+ * a 1M-triangle mesh 1.10x, random 1.03x, diffuse 1.04x, the Cornell box render
+ * 1.08x, the knot 1.05x; hits and images the same bits (the near-first order
+ * finds the same closest hit), memory 61 -> 78 bytes a triangle (emptier nodes
+ * near the leaves).  An empty slot has the empty box (lo = +inf, hi = -inf),
+ * which every ray misses.  TR_BVH_WIDTH must be a multiple of four. */
+#ifndef TR_BVH_WIDTH
+#define TR_BVH_WIDTH 8
+#endif
+#if TR_BVH_WIDTH % 4 != 0
+#error "TR_BVH_WIDTH must be a multiple of four (the slab test takes four children per instruction)"
+#endif
 typedef struct {
     float lo[3][TR_BVH_WIDTH], hi[3][TR_BVH_WIDTH];
     int32_t child[TR_BVH_WIDTH]; /* interior child: node index; leaf child: first primitive */
@@ -29,8 +40,8 @@ typedef struct {
 
 /* boxes: 6 floats per primitive (min xyz, max xyz).  Degenerate (empty or
  * non-finite) boxes are kept but never hit.  The binary SAH tree is built and
- * collapsed into the four-wide one (each node adopts the grandchildren of its
- * largest children until it holds four). */
+ * collapsed into the wide one (each node adopts the grandchildren of its
+ * largest children until it holds TR_BVH_WIDTH). */
 tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf);
 void tr_bvh_free(tr_bvh *bvh);
 /* Bytes held by the nodes and the order. */

@@ -1,4 +1,4 @@
-/* bvh_traverse.h: near-first traversal of the four-wide BVH, four slabs at once.
+/* bvh_traverse.h: near-first traversal of the wide BVH, four slabs at once.
  *
  * The slab test (Kay and Kajiya 1986) runs in float, four children per
  * instruction (SSE2 where the compiler has it, the same arithmetic in plain C
@@ -97,7 +97,7 @@ static inline tr_slab_ray tr_slab_ray_make(vec3 o, vec3 d) {
     return s;
 }
 
-/* Slab test of one node's four children: a bit per child hit within
+/* Slab test of one node's children: a bit per child hit within
  * [tmin, tmax] (tmax already scaled), their entry distances in tn.  The three
  * axes' distances are combined as a tree (two max/min deep, not four), which
  * shortens the chain the next node's load waits on. */
@@ -105,19 +105,23 @@ static inline int tr_bvh_node_hit(const tr_bvh_node *n, const tr_slab_ray *r, fl
                                   float tn_out[TR_BVH_WIDTH]) {
     const float *f = (const float *)n;
 #ifdef TR_BVH_SSE
-#define TR_SLAB(a, o, inv, off) _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(f + r->off[a]), r->o[a]), r->inv[a])
-    __m128 n0 = TR_SLAB(0, onear, inv, near_off), n1 = TR_SLAB(1, onear, inv, near_off);
-    __m128 n2 = TR_SLAB(2, onear, inv, near_off);
-    __m128 f0 = TR_SLAB(0, ofar, inv_far, far_off), f1 = TR_SLAB(1, ofar, inv_far, far_off);
-    __m128 f2 = TR_SLAB(2, ofar, inv_far, far_off);
+    int mask = 0;
+    for (int g = 0; g < TR_BVH_WIDTH; g += 4) { /* four children per instruction */
+#define TR_SLAB(a, o, inv, off) _mm_mul_ps(_mm_sub_ps(_mm_loadu_ps(f + r->off[a] + g), r->o[a]), r->inv[a])
+        __m128 n0 = TR_SLAB(0, onear, inv, near_off), n1 = TR_SLAB(1, onear, inv, near_off);
+        __m128 n2 = TR_SLAB(2, onear, inv, near_off);
+        __m128 f0 = TR_SLAB(0, ofar, inv_far, far_off), f1 = TR_SLAB(1, ofar, inv_far, far_off);
+        __m128 f2 = TR_SLAB(2, ofar, inv_far, far_off);
 #undef TR_SLAB
-    /* SSE's max/min return the second operand when either is NaN: the inner
-     * (n2, tmin) pair is never NaN, so a NaN axis (origin on a plane it is
-     * parallel to) drops out or takes its partner with it: a wider interval */
-    __m128 tn = _mm_max_ps(_mm_max_ps(n0, n1), _mm_max_ps(n2, _mm_set1_ps(tmin)));
-    __m128 tf = _mm_min_ps(_mm_min_ps(f0, f1), _mm_min_ps(f2, _mm_set1_ps(tmax)));
-    _mm_storeu_ps(tn_out, tn);
-    return _mm_movemask_ps(_mm_cmple_ps(tn, tf));
+        /* SSE's max/min return the second operand when either is NaN: the inner
+         * (n2, tmin) pair is never NaN, so a NaN axis (origin on a plane it is
+         * parallel to) drops out or takes its partner with it: a wider interval */
+        __m128 tn = _mm_max_ps(_mm_max_ps(n0, n1), _mm_max_ps(n2, _mm_set1_ps(tmin)));
+        __m128 tf = _mm_min_ps(_mm_min_ps(f0, f1), _mm_min_ps(f2, _mm_set1_ps(tmax)));
+        _mm_storeu_ps(tn_out + g, tn);
+        mask |= _mm_movemask_ps(_mm_cmple_ps(tn, tf)) << g;
+    }
+    return mask;
 #else
     int mask = 0;
     for (int k = 0; k < TR_BVH_WIDTH; ++k) {
@@ -175,8 +179,8 @@ static TR_ALWAYS_INLINE int tr_bvh_traverse(const tr_bvh *bvh, vec3 o, vec3 d, d
 #ifdef TR_BVH_SSE
                     if (n->count[k] == 0) { /* start loading the child while sorting */
                         const char *c = (const char *)&bvh->nodes[n->child[k]];
-                        _mm_prefetch(c, _MM_HINT_T0);
-                        _mm_prefetch(c + 64, _MM_HINT_T0);
+                        for (size_t line = 0; line < sizeof(tr_bvh_node); line += 64)
+                            _mm_prefetch(c + line, _MM_HINT_T0);
                     }
 #endif
                     int j = sp++;
@@ -247,7 +251,7 @@ static inline void tr_bvh_prefetch(const tr_bvh *bvh, int32_t idx, int32_t count
     const char *c = count > 0 ? leaf_data + (size_t)idx * leaf_stride : (const char *)&bvh->nodes[idx];
     size_t bytes = count > 0 ? (size_t)count * leaf_stride : sizeof(tr_bvh_node);
     _mm_prefetch(c, _MM_HINT_T0);
-    if (bytes > 64) _mm_prefetch(c + 64, _MM_HINT_T0);
+    for (size_t line = 64; line < bytes && line < 256; line += 64) _mm_prefetch(c + line, _MM_HINT_T0);
 #else
     (void)bvh, (void)idx, (void)count, (void)leaf_data, (void)leaf_stride;
 #endif
