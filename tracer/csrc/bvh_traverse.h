@@ -139,74 +139,111 @@ static inline int tr_bvh_node_hit(const tr_bvh_node *n, const tr_slab_ray *r, fl
 #endif
 }
 
-/* Walk the BVH with the ray o + t d, t in (tmin, *tmax); any_hit stops at the
- * first hit.  Returns 1 when the leaf callback reported a hit. */
-static TR_ALWAYS_INLINE int tr_bvh_traverse(const tr_bvh *bvh, vec3 o, vec3 d, double tmin, double *tmax, int any_hit,
-                                  tr_bvh_leaf_fn leaf, void *ctx) {
-    if (bvh->n_nodes == 0) return 0;
-    tr_slab_ray r = tr_slab_ray_make(o, d);
-    float tmin_f = tr_float_down(tmin > 0.0 ? tmin : 0.0);
-    float tmax_f = tr_float_up(*tmax) * TR_SLAB_SCALE;
+/* A ray's walk through the tree: its slab form, its float interval, the item
+ * (node or leaf) it visits next, and the far children waiting on its stack
+ * with their entry distances. */
+typedef struct {
+    tr_slab_ray r;
+    float tmin_f, tmax_f;
+    int32_t idx, count; /* the item to visit next: a node (count 0) or a leaf's primitives */
+    int sp, found;
     struct {
         int32_t idx, count;
         float t;
     } stack[TR_BVH_STACK];
-    int sp = 0, found = 0;
-    int32_t idx = 0, count = 0; /* the node or leaf being visited: the root first */
-    for (;;) {
-        if (count > 0) {
-            if (leaf(ctx, idx, count, tmax)) {
-                found = 1;
-                if (any_hit) return 1;
-                tmax_f = tr_float_up(*tmax) * TR_SLAB_SCALE;
-            }
-        } else {
-            const tr_bvh_node *n = &bvh->nodes[idx];
-            float tn[TR_BVH_WIDTH];
-            int mask = tr_bvh_node_hit(n, &r, tmin_f, tmax_f, tn);
-            if (mask) {
-                int k = tr_ctz(mask);
-                mask &= mask - 1;
-                if (!mask) { /* one child hit: visit it, nothing to push */
-                    idx = n->child[k];
-                    count = n->count[k];
-                    continue;
-                }
-                /* several: push them all sorted far first (occlusion: in any order),
-                 * then visit the top one */
-                int base = sp;
-                for (;;) {
+} tr_bvh_walk;
+
+static inline void tr_bvh_walk_start(tr_bvh_walk *w, vec3 o, vec3 d, double tmin, double tmax) {
+    w->r = tr_slab_ray_make(o, d);
+    w->tmin_f = tr_float_down(tmin > 0.0 ? tmin : 0.0);
+    w->tmax_f = tr_float_up(tmax) * TR_SLAB_SCALE;
+    w->idx = 0; /* the root */
+    w->count = 0;
+    w->sp = 0;
+    w->found = 0;
+}
+
+/* Start loading the item a walk visits next (the batch walks, which visit it a
+ * turn later); leaf_data + first * leaf_stride is where a leaf's primitives
+ * start (any address is safe: a prefetch never faults). */
+static inline void tr_bvh_prefetch(const tr_bvh *bvh, int32_t idx, int32_t count, const char *leaf_data,
+                                   size_t leaf_stride) {
 #ifdef TR_BVH_SSE
-                    if (n->count[k] == 0) { /* start loading the child while sorting */
-                        const char *c = (const char *)&bvh->nodes[n->child[k]];
-                        for (size_t line = 0; line < sizeof(tr_bvh_node); line += 64)
-                            _mm_prefetch(c + line, _MM_HINT_T0);
-                    }
+    const char *c = count > 0 ? leaf_data + (size_t)idx * leaf_stride : (const char *)&bvh->nodes[idx];
+    size_t bytes = count > 0 ? (size_t)count * leaf_stride : sizeof(tr_bvh_node);
+    _mm_prefetch(c, _MM_HINT_T0);
+    for (size_t line = 64; line < bytes && line < 256; line += 64) _mm_prefetch(c + line, _MM_HINT_T0);
+#else
+    (void)bvh, (void)idx, (void)count, (void)leaf_data, (void)leaf_stride;
 #endif
-                    int j = sp++;
-                    if (!any_hit)
-                        for (; j > base && stack[j - 1].t < tn[k]; --j) stack[j] = stack[j - 1];
-                    stack[j].idx = n->child[k];
-                    stack[j].count = n->count[k];
-                    stack[j].t = tn[k];
-                    if (!mask) break;
-                    k = tr_ctz(mask);
-                    mask &= mask - 1;
+}
+
+/* One step of walk w: visit its item (a leaf: test its primitives, lowering
+ * *tmax; a node: slab its children), then choose the next item: the nearest
+ * child hit (the others pushed sorted far first; occlusion: in any order), or
+ * the nearest pending entry that a closer hit has not ruled out.  Returns 0
+ * when the walk is over.  batch (a constant): 0, one walk alone, which
+ * prefetches the interior children it pushes; 1, one of the batch's walks,
+ * which prefetches its next item (tr_bvh_traverse_many). */
+static TR_ALWAYS_INLINE int tr_bvh_step(const tr_bvh *bvh, tr_bvh_walk *w, double *tmax, void *ctx, int any_hit,
+                                        tr_bvh_leaf_fn leaf, int batch, const char *leaf_data, size_t leaf_stride) {
+    if (w->count > 0) {
+        if (leaf(ctx, w->idx, w->count, tmax)) {
+            w->found = 1;
+            if (any_hit) return 0;
+            w->tmax_f = tr_float_up(*tmax) * TR_SLAB_SCALE;
+        }
+    } else {
+        const tr_bvh_node *n = &bvh->nodes[w->idx];
+        float tn[TR_BVH_WIDTH];
+        int mask = tr_bvh_node_hit(n, &w->r, w->tmin_f, w->tmax_f, tn);
+        if (mask) {
+            int k = tr_ctz(mask);
+            mask &= mask - 1;
+            if (!mask) { /* one child hit: visit it, nothing to push */
+                w->idx = n->child[k];
+                w->count = n->count[k];
+                if (batch) tr_bvh_prefetch(bvh, w->idx, w->count, leaf_data, leaf_stride);
+                return 1;
+            }
+            int base = w->sp;
+            for (;;) {
+#ifdef TR_BVH_SSE
+                if (!batch && n->count[k] == 0) { /* start loading the child while sorting */
+                    const char *c = (const char *)&bvh->nodes[n->child[k]];
+                    for (size_t line = 0; line < sizeof(tr_bvh_node); line += 64) _mm_prefetch(c + line, _MM_HINT_T0);
                 }
-                --sp;
-                idx = stack[sp].idx;
-                count = stack[sp].count;
-                continue;
+#endif
+                int j = w->sp++;
+                if (!any_hit)
+                    for (; j > base && w->stack[j - 1].t < tn[k]; --j) w->stack[j] = w->stack[j - 1];
+                w->stack[j].idx = n->child[k];
+                w->stack[j].count = n->count[k];
+                w->stack[j].t = tn[k];
+                if (!mask) break;
+                k = tr_ctz(mask);
+                mask &= mask - 1;
             }
         }
-        /* pop the nearest pending entry that a closer hit has not ruled out */
-        while (sp > 0 && stack[sp - 1].t > tmax_f) --sp;
-        if (sp == 0) break;
-        --sp;
-        idx = stack[sp].idx;
-        count = stack[sp].count;
     }
-    return found;
+    while (w->sp > 0 && w->stack[w->sp - 1].t > w->tmax_f) --w->sp;
+    if (w->sp == 0) return 0;
+    --w->sp;
+    w->idx = w->stack[w->sp].idx;
+    w->count = w->stack[w->sp].count;
+    if (batch) tr_bvh_prefetch(bvh, w->idx, w->count, leaf_data, leaf_stride);
+    return 1;
+}
+
+/* Walk the BVH with the ray o + t d, t in (tmin, *tmax); any_hit stops at the
+ * first hit.  Returns 1 when the leaf callback reported a hit. */
+static TR_ALWAYS_INLINE int tr_bvh_traverse(const tr_bvh *bvh, vec3 o, vec3 d, double tmin, double *tmax, int any_hit,
+                                            tr_bvh_leaf_fn leaf, void *ctx) {
+    if (bvh->n_nodes == 0) return 0;
+    tr_bvh_walk w;
+    tr_bvh_walk_start(&w, o, d, tmin, *tmax);
+    while (tr_bvh_step(bvh, &w, tmax, ctx, any_hit, leaf, 0, NULL, 0)) continue;
+    return w.found;
 }
 
 /* ---- Many rays at once: the batch queries ----
@@ -234,105 +271,22 @@ typedef struct {
     int found;
 } tr_bvh_query;
 
-typedef struct {
-    tr_slab_ray r;
-    float tmin_f, tmax_f;
-    int32_t idx, count; /* the item to visit next */
-    int sp, found;
-    struct {
-        int32_t idx, count;
-        float t;
-    } stack[TR_BVH_STACK];
-} tr_bvh_lane;
-
-static inline void tr_bvh_prefetch(const tr_bvh *bvh, int32_t idx, int32_t count, const char *leaf_data,
-                                   size_t leaf_stride) {
-#ifdef TR_BVH_SSE
-    const char *c = count > 0 ? leaf_data + (size_t)idx * leaf_stride : (const char *)&bvh->nodes[idx];
-    size_t bytes = count > 0 ? (size_t)count * leaf_stride : sizeof(tr_bvh_node);
-    _mm_prefetch(c, _MM_HINT_T0);
-    for (size_t line = 64; line < bytes && line < 256; line += 64) _mm_prefetch(c + line, _MM_HINT_T0);
-#else
-    (void)bvh, (void)idx, (void)count, (void)leaf_data, (void)leaf_stride;
-#endif
-}
-
-/* One step of lane L (one turn of tr_bvh_traverse's loop); 0 when its walk is over. */
-static TR_ALWAYS_INLINE int tr_bvh_lane_step(const tr_bvh *bvh, tr_bvh_lane *L, tr_bvh_query *q, int any_hit,
-                                             tr_bvh_leaf_fn leaf, const char *leaf_data, size_t leaf_stride) {
-    if (L->count > 0) {
-        if (leaf(q->ctx, L->idx, L->count, &q->tmax)) {
-            L->found = 1;
-            if (any_hit) return 0;
-            L->tmax_f = tr_float_up(q->tmax) * TR_SLAB_SCALE;
-        }
-    } else {
-        const tr_bvh_node *n = &bvh->nodes[L->idx];
-        float tn[TR_BVH_WIDTH];
-        int mask = tr_bvh_node_hit(n, &L->r, L->tmin_f, L->tmax_f, tn);
-        if (mask) {
-            int k = tr_ctz(mask);
-            mask &= mask - 1;
-            if (!mask) {
-                L->idx = n->child[k];
-                L->count = n->count[k];
-                tr_bvh_prefetch(bvh, L->idx, L->count, leaf_data, leaf_stride);
-                return 1;
-            }
-            int base = L->sp;
-            for (;;) {
-                int j = L->sp++;
-                if (!any_hit)
-                    for (; j > base && L->stack[j - 1].t < tn[k]; --j) L->stack[j] = L->stack[j - 1];
-                L->stack[j].idx = n->child[k];
-                L->stack[j].count = n->count[k];
-                L->stack[j].t = tn[k];
-                if (!mask) break;
-                k = tr_ctz(mask);
-                mask &= mask - 1;
-            }
-            --L->sp;
-            L->idx = L->stack[L->sp].idx;
-            L->count = L->stack[L->sp].count;
-            tr_bvh_prefetch(bvh, L->idx, L->count, leaf_data, leaf_stride);
-            return 1;
-        }
-    }
-    while (L->sp > 0 && L->stack[L->sp - 1].t > L->tmax_f) --L->sp;
-    if (L->sp == 0) return 0;
-    --L->sp;
-    L->idx = L->stack[L->sp].idx;
-    L->count = L->stack[L->sp].count;
-    tr_bvh_prefetch(bvh, L->idx, L->count, leaf_data, leaf_stride);
-    return 1;
-}
-
-static inline void tr_bvh_lane_start(tr_bvh_lane *L, const tr_bvh_query *q) {
-    L->r = tr_slab_ray_make(q->o, q->d);
-    L->tmin_f = tr_float_down(q->tmin > 0.0 ? q->tmin : 0.0);
-    L->tmax_f = tr_float_up(q->tmax) * TR_SLAB_SCALE;
-    L->idx = 0;
-    L->count = 0;
-    L->sp = 0;
-    L->found = 0;
-}
-
 /* tr_bvh_traverse for each of the n queries (each its own tmax, ctx and found);
- * leaf_data + first * leaf_stride is where a leaf's primitives start (for the
- * prefetch only: any address is safe). */
+ * leaf_data and leaf_stride locate a leaf's primitives for the prefetch
+ * (tr_bvh_prefetch). */
 static TR_ALWAYS_INLINE void tr_bvh_traverse_many(const tr_bvh *bvh, tr_bvh_query *q, int n, int any_hit,
                                                   tr_bvh_leaf_fn leaf, const char *leaf_data, size_t leaf_stride) {
     if (bvh->n_nodes == 0) {
         for (int i = 0; i < n; ++i) q[i].found = 0;
         return;
     }
-    tr_bvh_lane lanes[TR_BVH_LANES];
+    tr_bvh_walk lanes[TR_BVH_LANES];
     int who[TR_BVH_LANES]; /* the query each lane walks for, -1 when idle */
     int next = 0, busy = 0;
     for (int k = 0; k < TR_BVH_LANES; ++k) {
         who[k] = next < n ? next++ : -1;
         if (who[k] >= 0) {
-            tr_bvh_lane_start(&lanes[k], &q[who[k]]);
+            tr_bvh_walk_start(&lanes[k], q[who[k]].o, q[who[k]].d, q[who[k]].tmin, q[who[k]].tmax);
             ++busy;
         }
     }
@@ -340,11 +294,11 @@ static TR_ALWAYS_INLINE void tr_bvh_traverse_many(const tr_bvh *bvh, tr_bvh_quer
         for (int k = 0; k < TR_BVH_LANES; ++k) {
             if (who[k] < 0) continue;
             tr_bvh_query *qk = &q[who[k]];
-            if (tr_bvh_lane_step(bvh, &lanes[k], qk, any_hit, leaf, leaf_data, leaf_stride)) continue;
+            if (tr_bvh_step(bvh, &lanes[k], &qk->tmax, qk->ctx, any_hit, leaf, 1, leaf_data, leaf_stride)) continue;
             qk->found = lanes[k].found;
             if (next < n) {
                 who[k] = next++;
-                tr_bvh_lane_start(&lanes[k], &q[who[k]]);
+                tr_bvh_walk_start(&lanes[k], q[who[k]].o, q[who[k]].d, q[who[k]].tmin, q[who[k]].tmax);
             } else {
                 who[k] = -1;
                 --busy;
