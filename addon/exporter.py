@@ -56,6 +56,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from tracer.scene import types as T
+from tracer.scene.affine import affine_inverse, inverse3
 
 
 @dataclass
@@ -422,7 +423,7 @@ def export_metaball(ctx: ExportContext, obj, depsgraph):
     if obj.name != mother.name:
         return False
     t = float(mother.data.threshold)
-    M_inv = np.linalg.inv(_matrix(mother.matrix_world))
+    M_inv = affine_inverse(_matrix(mother.matrix_world))
     nodes, radii = [], []
     family = [o for o in depsgraph.objects if o.type == "META" and o.name.split(".")[0] == base]
     for fam in family:
@@ -525,7 +526,7 @@ def export_analytic(ctx: ExportContext, obj, M: np.ndarray):
         ctx.warn(f"object {obj.name!r}: tracer_shape {kind!r} is not one of {', '.join(ANALYTIC_KINDS)}; exported as a mesh")
         return None
     if kind == "plane":
-        n = np.linalg.inv(M[:3, :3]).T @ np.array([0.0, 0.0, 1.0])
+        n = inverse3(M[:3, :3]).T @ np.array([0.0, 0.0, 1.0])
         return T.Plane(point=tuple(float(c) for c in M[:3, 3]), normal=tuple(float(c) for c in n / np.linalg.norm(n)))
     corners = np.array([tuple(c) for c in obj.bound_box], float)
     lo, hi = corners.min(0), corners.max(0)

@@ -219,3 +219,46 @@ except ImportError as e:
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     assert "refused: tracer's C core cannot be imported" in p.stdout and "blocked for the test" in p.stdout
+
+
+def test_affine_inverse_matches_the_lu_solve_and_rejects_singular_matrices():
+    """tracer.scene.affine's closed-form inverses (used instead of numpy.linalg.inv, whose
+    OpenBLAS threads spin after each call) agree with numpy's LU inverse on rotations, shears,
+    scales from 1e-6 to 1e6 and mirrors, and refuse a singular matrix."""
+    from tracer.scene.affine import affine_inverse, inverse3
+    rng = np.random.default_rng(5)
+    for k in range(200):
+        A = rng.normal(size=(3, 3)) * 10.0 ** rng.uniform(-6, 6)
+        if np.linalg.cond(A) > 1e6:
+            continue
+        M = np.eye(4)
+        M[:3, :3], M[:3, 3] = A, rng.normal(size=3) * 100
+        inv = affine_inverse(M)
+        np.testing.assert_allclose(inv, np.linalg.inv(M), rtol=1e-9, atol=1e-12 * np.abs(np.linalg.inv(M)).max())
+        np.testing.assert_allclose(inv @ M, np.eye(4), atol=1e-12 * np.abs(inv).max() * np.abs(M).max())
+        assert (inv[3] == [0, 0, 0, 1]).all()
+    np.testing.assert_array_equal(inverse3(np.diag([2.0, 4.0, -0.5])), np.diag([0.5, 0.25, -2.0]))
+    for bad in (np.zeros((3, 3)), np.array([[1.0, 2, 3], [2, 4, 6], [0, 0, 1]]), np.full((3, 3), np.inf)):
+        with pytest.raises(ValueError, match="singular"):
+            inverse3(bad)
+
+
+def test_compiling_a_scene_leaves_no_blas_threads_spinning():
+    """numpy.linalg.inv on a 4x4 matrix wakes OpenBLAS's thread pool, whose threads then spin for
+    about 0.1 s, a core taken from the render that follows (a tenth of a short render on two
+    cores); compile_scene uses closed-form inverses instead.  Measured as CPU time burnt while the
+    process sleeps; skipped where numpy's BLAS does not spin (nothing to guard against)."""
+    import time
+
+    def cpu_while_sleeping():
+        t0 = time.process_time()
+        time.sleep(0.3)
+        return time.process_time() - t0
+
+    np.linalg.inv(np.eye(4) * 2.0)
+    if cpu_while_sleeping() < 0.03:
+        pytest.skip("this numpy's BLAS does not spin after a small inverse")
+    time.sleep(0.3)
+    for name in ("cornell-pbr", "materials", "card", "terrain"):
+        tracer.compile_scene(tracer.builtin(name))
+        assert cpu_while_sleeping() < 0.03, name

@@ -30,6 +30,7 @@ from typing import Any, Optional
 import numpy as np
 
 from . import types as T
+from .affine import inverse3
 from .loader import SceneError
 from .ply import PlyError, read_ply
 
@@ -593,7 +594,7 @@ def _cube(M: np.ndarray) -> T.TriangleMesh:
     uv = np.tile(np.array([(0, 1), (1, 1), (1, 0), (0, 0)], float), (6, 1))
     F = np.array([(4 * f + a, 4 * f + b, 4 * f + c) for f in range(6) for a, b, c in ((0, 1, 2), (3, 0, 2))])
     P = P @ M[:3, :3].T + M[:3, 3]
-    N = N @ np.linalg.inv(M[:3, :3])
+    N = N @ inverse3(M[:3, :3])
     N /= np.linalg.norm(N, axis=1, keepdims=True)
     return T.TriangleMesh(positions=P.astype(np.float32), faces=F.astype(np.uint32), normals=N.astype(np.float32),
                           uvs=np.stack([uv[:, 0], 1.0 - uv[:, 1]], 1).astype(np.float32))

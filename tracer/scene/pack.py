@@ -12,6 +12,7 @@ from typing import Optional
 import numpy as np
 
 from . import types as T
+from .affine import affine_inverse, inverse3
 
 K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 48, 52, 14, 27, 18, 21
 
@@ -270,7 +271,7 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[4:7], row[7] = c[:3], shape.radius * scale
         elif isinstance(shape, T.Plane):
             p = (M @ np.array([*shape.point, 1.0]))[:3]
-            n = _unit(np.linalg.inv(M[:3, :3]).T @ np.asarray(shape.normal, float))
+            n = _unit(inverse3(M[:3, :3]).T @ np.asarray(shape.normal, float))
             row[8:11], row[11] = n, -float(n @ p)
             a = np.array([0.0, 1.0, 0.0]) if abs(n[2]) > 0.999 else np.array([0.0, 0.0, 1.0])
             t = _unit(np.cross(a, n))
@@ -285,7 +286,7 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[2] = mesh_index[id(data)]
             row[3] = (1 if shape.smooth else 0) | (2 if shape.intersection == "moller_trumbore" else 0)
             row[18:30] = M[:3].ravel()
-            row[30:42] = np.linalg.inv(M)[:3].ravel()
+            row[30:42] = affine_inverse(M)[:3].ravel()
         elif isinstance(shape, (T.Disk, T.Cylinder)):
             if o.emitter is not None and isinstance(shape, T.Cylinder):
                 raise ValueError(f"objects[{i}]: a cylinder cannot be an area emitter yet (spheres, disks and "
@@ -295,18 +296,18 @@ def pack_scene(scene: T.Scene) -> Packed:
             if not abs(np.linalg.det(W[:3, :3])) > 0.0:
                 raise ValueError(f"objects[{i}].transform: singular (the {shape.type} would be flat)")
             row[18:30] = W[:3].ravel()
-            row[30:42] = np.linalg.inv(W)[:3].ravel()
+            row[30:42] = affine_inverse(W)[:3].ravel()
         elif isinstance(shape, T.Sdf):
             from .sdf_program import pack_sdf
             row[2] = len(sdfs)
             sdfs.append(pack_sdf(shape))
             row[18:30] = M[:3].ravel()
-            row[30:42] = np.linalg.inv(M)[:3].ravel()
+            row[30:42] = affine_inverse(M)[:3].ravel()
         elif isinstance(shape, T.Heightfield):
             row[2] = len(heightfields)
             heightfields.append(pack_heightfield(shape))
             row[18:30] = M[:3].ravel()
-            row[30:42] = np.linalg.inv(M)[:3].ravel()
+            row[30:42] = affine_inverse(M)[:3].ravel()
     lights = np.zeros((len(scene.lights), K_LIGHT))
     for i, l in enumerate(scene.lights):
         row = lights[i]

@@ -22,6 +22,7 @@ from typing import Optional
 import numpy as np
 
 from . import types as T
+from .affine import affine_inverse
 
 OP = {
     "sphere": 1, "box": 2, "round_box": 3, "torus": 4, "cone": 5, "plane": 6, "capsule": 7, "cylinder": 8,
@@ -205,7 +206,7 @@ def _emit(node, prog: _Program) -> None:
                 prog.emit(t)
     elif t == "transform":
         M = np.asarray(node.matrix, float).reshape(4, 4)
-        inv = np.linalg.inv(M)
+        inv = affine_inverse(M)
         s_min = float(np.linalg.svd(M[:3, :3], compute_uv=False).min())
         prog.emit("push_transform", *inv[:3].ravel())
         _emit(node.child, prog)
