@@ -95,19 +95,25 @@ static TR_ALWAYS_INLINE int mesh_leaf(void *ctx, int32_t first, int32_t count, d
     return found;
 }
 
+/* The query of one ray: the ray taken to object space (r), the leaf's context (q). */
+static inline void mesh_query_start(mesh_query *q, tr_ray *r, const tr_mesh *m, const tr_object *obj,
+                                    const tr_ray *ray, tr_hit *hit) {
+    r->o = xf_point(&obj->to_object, ray->o);
+    r->d = xf_vector(&obj->to_object, ray->d);
+    r->tmin = ray->tmin;
+    r->tmax = ray->tmax;
+    q->m = m;
+    q->r = r;
+    q->watertight = obj->watertight;
+    q->wt_ready = 0;
+    q->hit = hit;
+}
+
 int tr_mesh_intersect(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, tr_hit *hit,
                       int any_hit) {
     tr_ray r;
-    r.o = xf_point(&obj->to_object, ray->o);
-    r.d = xf_vector(&obj->to_object, ray->d);
-    r.tmin = ray->tmin;
-    r.tmax = ray->tmax;
     mesh_query q;
-    q.m = m;
-    q.r = &r;
-    q.watertight = obj->watertight;
-    q.wt_ready = 0;
-    q.hit = hit;
+    mesh_query_start(&q, &r, m, obj, ray, hit);
     double tmax = r.tmax;
     return tr_bvh_traverse(&m->bvh, r.o, r.d, r.tmin, &tmax, any_hit, mesh_leaf, &q);
 }
@@ -117,21 +123,9 @@ void tr_mesh_intersect_many(const tr_mesh *m, const tr_object *obj, const tr_ray
     tr_ray r[TR_BATCH];
     mesh_query mq[TR_BATCH];
     tr_bvh_query bq[TR_BATCH];
-    for (int i = 0; i < n; ++i) { /* as tr_mesh_intersect, ray by ray */
-        r[i].o = xf_point(&obj->to_object, rays[i].o);
-        r[i].d = xf_vector(&obj->to_object, rays[i].d);
-        r[i].tmin = rays[i].tmin;
-        r[i].tmax = rays[i].tmax;
-        mq[i].m = m;
-        mq[i].r = &r[i];
-        mq[i].watertight = obj->watertight;
-        mq[i].wt_ready = 0;
-        mq[i].hit = &hits[i];
-        bq[i].o = r[i].o;
-        bq[i].d = r[i].d;
-        bq[i].tmin = r[i].tmin;
-        bq[i].tmax = r[i].tmax;
-        bq[i].ctx = &mq[i];
+    for (int i = 0; i < n; ++i) {
+        mesh_query_start(&mq[i], &r[i], m, obj, &rays[i], &hits[i]);
+        bq[i] = (tr_bvh_query){r[i].o, r[i].d, r[i].tmin, r[i].tmax, &mq[i], 0};
     }
     tr_bvh_traverse_many(&m->bvh, bq, n, any_hit, mesh_leaf, (const char *)m->faces, 3 * sizeof(uint32_t));
     for (int i = 0; i < n; ++i) found[i] = bq[i].found;

@@ -154,15 +154,20 @@ static TR_ALWAYS_INLINE int world_leaf(void *ctx, int32_t first, int32_t count, 
     return found;
 }
 
+static inline void world_query_start(world_query *q, const tr_world_mesh *w, const tr_object *objects,
+                                     tr_ray *ray, tr_hit *hit, int any_hit) {
+    q->w = w;
+    q->objects = objects;
+    q->any_hit = any_hit;
+    q->r = ray;
+    q->wt_ready = 0;
+    q->hit = hit;
+}
+
 int tr_world_mesh_intersect(const tr_world_mesh *w, const tr_object *objects, tr_ray *ray, tr_hit *hit,
                             int any_hit) {
     world_query q;
-    q.w = w;
-    q.objects = objects;
-    q.any_hit = any_hit;
-    q.r = ray;
-    q.wt_ready = 0;
-    q.hit = hit;
+    world_query_start(&q, w, objects, ray, hit, any_hit);
     double tmax = ray->tmax;
     int found = tr_bvh_traverse(&w->bvh, ray->o, ray->d, ray->tmin, &tmax, any_hit, world_leaf, &q);
     ray->tmax = tmax;
@@ -173,18 +178,9 @@ void tr_world_mesh_intersect_many(const tr_world_mesh *w, const tr_object *objec
                                   int *found, int n, int any_hit) {
     world_query wq[TR_BATCH];
     tr_bvh_query bq[TR_BATCH];
-    for (int i = 0; i < n; ++i) { /* as tr_world_mesh_intersect, ray by ray */
-        wq[i].w = w;
-        wq[i].objects = objects;
-        wq[i].any_hit = any_hit;
-        wq[i].r = &rays[i];
-        wq[i].wt_ready = 0;
-        wq[i].hit = &hits[i];
-        bq[i].o = rays[i].o;
-        bq[i].d = rays[i].d;
-        bq[i].tmin = rays[i].tmin;
-        bq[i].tmax = rays[i].tmax;
-        bq[i].ctx = &wq[i];
+    for (int i = 0; i < n; ++i) {
+        world_query_start(&wq[i], w, objects, &rays[i], &hits[i], any_hit);
+        bq[i] = (tr_bvh_query){rays[i].o, rays[i].d, rays[i].tmin, rays[i].tmax, &wq[i], 0};
     }
     tr_bvh_traverse_many(&w->bvh, bq, n, any_hit, world_leaf, (const char *)w->tris, 9 * sizeof(float));
     for (int i = 0; i < n; ++i) {
