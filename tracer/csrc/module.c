@@ -939,38 +939,38 @@ static PyObject *py_intersect(PyObject *self, PyObject *args) {
             else
                 for (int k = 0; k < m; ++k) fs[k] = tr_intersect(s, &rs[k], &hs[k]);
             for (int k = 0; k < m; ++k) {
-            Py_ssize_t i = b + k;
-            const tr_hit h = hs[k];
-            if (fs[k]) {
-                t[i] = h.t;
-                oi[i] = h.object;
-                pi[i] = h.prim;
-                uv[2 * i] = h.u;
-                uv[2 * i + 1] = h.v;
-                nn[3 * i] = h.ns.x;
-                nn[3 * i + 1] = h.ns.y;
-                nn[3 * i + 2] = h.ns.z;
-                if (hp) {
-                    hp[3 * i] = h.p.x;
-                    hp[3 * i + 1] = h.p.y;
-                    hp[3 * i + 2] = h.p.z;
+                Py_ssize_t i = b + k;
+                const tr_hit *h = &hs[k];
+                if (fs[k]) {
+                    t[i] = h->t;
+                    oi[i] = h->object;
+                    pi[i] = h->prim;
+                    uv[2 * i] = h->u;
+                    uv[2 * i + 1] = h->v;
+                    nn[3 * i] = h->ns.x;
+                    nn[3 * i + 1] = h->ns.y;
+                    nn[3 * i + 2] = h->ns.z;
+                    if (hp) {
+                        hp[3 * i] = h->p.x;
+                        hp[3 * i + 1] = h->p.y;
+                        hp[3 * i + 2] = h->p.z;
+                    }
+                    if (hg) {
+                        hg[3 * i] = h->ng.x;
+                        hg[3 * i + 1] = h->ng.y;
+                        hg[3 * i + 2] = h->ng.z;
+                    }
+                    if (he) he[i] = h->err;
+                } else {
+                    t[i] = TR_INF;
+                    oi[i] = -1;
+                    pi[i] = -1;
+                    uv[2 * i] = uv[2 * i + 1] = 0.0;
+                    nn[3 * i] = nn[3 * i + 1] = nn[3 * i + 2] = 0.0;
+                    if (hp) hp[3 * i] = hp[3 * i + 1] = hp[3 * i + 2] = NAN;
+                    if (hg) hg[3 * i] = hg[3 * i + 1] = hg[3 * i + 2] = 0.0;
+                    if (he) he[i] = 0.0;
                 }
-                if (hg) {
-                    hg[3 * i] = h.ng.x;
-                    hg[3 * i + 1] = h.ng.y;
-                    hg[3 * i + 2] = h.ng.z;
-                }
-                if (he) he[i] = h.err;
-            } else {
-                t[i] = TR_INF;
-                oi[i] = -1;
-                pi[i] = -1;
-                uv[2 * i] = uv[2 * i + 1] = 0.0;
-                nn[3 * i] = nn[3 * i + 1] = nn[3 * i + 2] = 0.0;
-                if (hp) hp[3 * i] = hp[3 * i + 1] = hp[3 * i + 2] = NAN;
-                if (hg) hg[3 * i] = hg[3 * i + 1] = hg[3 * i + 2] = 0.0;
-                if (he) he[i] = 0.0;
-            }
             }
         }
         Py_END_ALLOW_THREADS

@@ -67,9 +67,19 @@ static TR_ALWAYS_INLINE int object_leaf(void *ctx, int32_t first, int32_t count,
     return found;
 }
 
-/* Walk the top-level BVH; any_hit stops at the first hit.  A handful of
- * objects are tested one by one instead: each has its own bounds test (a
- * mesh's root node, a sphere's quadratic), and the walk would cost more. */
+/* The bounded objects through the top-level BVH (ray's tmax lowered to the hit). */
+static int traverse_top(const tr_scene *s, tr_ray *ray, tr_hit *hit, int any_hit) {
+    object_query q = {s, ray, hit, any_hit};
+    double tmax = ray->tmax;
+    int found = tr_bvh_traverse(&s->top, ray->o, ray->d, ray->tmin, &tmax, any_hit, object_leaf, &q);
+    ray->tmax = tmax;
+    return found;
+}
+
+/* The world mesh, then the bounded objects through the top-level BVH; any_hit
+ * stops at the first hit.  A handful of objects are tested one by one instead:
+ * each has its own bounds test (a mesh's root node, a sphere's quadratic), and
+ * the walk would cost more. */
 static int traverse_objects(const tr_scene *s, tr_ray *ray, tr_hit *hit, int any_hit) {
     int found = 0;
     if (s->world.n > 0) { /* the flattened meshes first: usually most of the scene */
@@ -77,12 +87,10 @@ static int traverse_objects(const tr_scene *s, tr_ray *ray, tr_hit *hit, int any
         if (found && any_hit) return 1;
     }
     if (s->n_bounded == 0) return found;
+    if (s->n_bounded > s->direct_limit) return found | traverse_top(s, ray, hit, any_hit);
     object_query q = {s, ray, hit, any_hit};
     double tmax = ray->tmax;
-    if (s->n_bounded <= s->direct_limit)
-        found |= object_leaf(&q, 0, s->n_bounded, &tmax);
-    else
-        found |= tr_bvh_traverse(&s->top, ray->o, ray->d, ray->tmin, &tmax, any_hit, object_leaf, &q);
+    found |= object_leaf(&q, 0, s->n_bounded, &tmax);
     ray->tmax = tmax;
     return found;
 }
@@ -144,12 +152,7 @@ static inline void take_hit(tr_ray *ray, tr_hit *hit, int *found, tr_hit h, int3
 /* The closest hits of n <= TR_BATCH rays with the bounded objects. */
 static void bounded_closest_many(const tr_scene *s, tr_ray *rays, tr_hit *hits, int *found, int n) {
     if (s->n_bounded > s->direct_limit) { /* the top-level tree: ray by ray */
-        for (int i = 0; i < n; ++i) {
-            object_query q = {s, &rays[i], &hits[i], 0};
-            double tmax = rays[i].tmax;
-            found[i] |= tr_bvh_traverse(&s->top, rays[i].o, rays[i].d, rays[i].tmin, &tmax, 0, object_leaf, &q);
-            rays[i].tmax = tmax;
-        }
+        for (int i = 0; i < n; ++i) found[i] |= traverse_top(s, &rays[i], &hits[i], 0);
         return;
     }
     tr_hit h[TR_BATCH];
@@ -235,11 +238,7 @@ void tr_occluded_many(const tr_scene *s, const tr_ray *rays, uint8_t *occluded, 
         }
         if (live == 0 || s->n_bounded == 0) continue;
         if (s->n_bounded > s->direct_limit) { /* the top-level tree: ray by ray */
-            for (int i = 0; i < live; ++i) {
-                object_query q = {s, &r[i], &h[i], 1};
-                double tmax = r[i].tmax;
-                occluded[idx[i]] = (uint8_t)tr_bvh_traverse(&s->top, r[i].o, r[i].d, r[i].tmin, &tmax, 1, object_leaf, &q);
-            }
+            for (int i = 0; i < live; ++i) occluded[idx[i]] = (uint8_t)traverse_top(s, &r[i], &h[i], 1);
             continue;
         }
         for (int32_t j = 0; j < s->n_bounded && live > 0; ++j) {
