@@ -413,3 +413,61 @@ def test_world_mesh_with_identity_transforms_hits_bit_for_bit_as_per_mesh_bvhs(r
         assert hit.mean() > 0.5
         np.testing.assert_array_equal(np.isfinite(a["t"]), hit)
         np.testing.assert_array_equal(a["t"][hit], b["t"][hit])
+
+
+def test_rays_that_are_not_rays_get_a_clear_error():
+    """The query API refuses non-finite or out-of-range components and zero directions, naming the
+    first such ray, instead of answering for a ray that is not one."""
+    s = scene_of(T.Object(shape=T.Sphere(center=(0, 0, 0), radius=1.0)))
+    o = np.array([(0, 0, 5.0)] * 4)
+    d = np.array([(0, 0, -1.0)] * 4)
+    for arr, name in ((o, "origins"), (d, "directions")):
+        for bad in (np.nan, np.inf, -np.inf, 2 * tracer.RAY_LIMIT):
+            a = arr.copy()
+            a[2, 1] = bad
+            args = (a, d) if name == "origins" else (o, a)
+            for query in (tracer.intersect, tracer.occluded):
+                with pytest.raises(ValueError, match=rf"{name}\[2\]"):
+                    query(s, *args)
+    dz = d.copy()
+    dz[3] = 0.0
+    with pytest.raises(ValueError, match=r"directions\[3\] is zero"):
+        tracer.intersect(s, o, dz)
+    # at the limit: accepted, and answered
+    far = np.array([(0, 0, tracer.RAY_LIMIT)])
+    assert tracer.intersect(s, far, np.array([(0, 0, -1.0)]))["t"][0] == pytest.approx(tracer.RAY_LIMIT - 1, rel=1e-12)
+
+
+@pytest.mark.parametrize("flatten", [True, False])
+def test_the_core_walks_no_bvh_with_a_ray_that_is_not_one(rng, flatten):
+    """Below the API's check, the C core must survive any ray: a NaN or infinite direction taken
+    through an instance's transform turned its slab distances to NaN, which made an empty slot of
+    a node look hit and sent the walk to child index -1 (a crash).  Such rays now hit no BVH, one
+    at a time and side by side; the finite rays beside them hit as before."""
+    from tracer import _core
+    def move(x, s):
+        return (s, 0, 0, x, 0, s, 0, 0, 0, 0, s, 0, 0, 0, 0, 1)
+    objects = [T.Object(shape=T.Mesh(data=G.knot_for_triangles(3000)), transform=move(0, 0.8)),
+               T.Object(shape=T.Mesh(data=G.icosphere(2)), transform=move(1.5, 0.3)),
+               T.Object(shape=T.Mesh(data=G.icosphere(1)), transform=move(-1.5, 0.3))]
+    c = tracer.compile_scene(T.Scene(objects=objects), flatten=flatten)
+    n = 600
+    o = rng.normal(size=(n, 3)) * 3
+    d = -o + rng.normal(size=(n, 3)) * 0.3
+    bad = np.zeros(n, bool)
+    values = [np.nan, np.inf, -np.inf, 1e300, -1e300, 1e46]
+    for k in range(0, n, 5):
+        (o if k % 2 else d)[k, k % 3] = values[(k // 5) % len(values)]
+        bad[k] = True
+    good = tracer.intersect(c, o[~bad], d[~bad])
+    for il in (1, 0):
+        t, obj, prim = np.empty(n), np.empty(n, np.int32), np.empty(n, np.int32)
+        _core.intersect(c.handle, o, d, 0.0, np.inf, t, obj, prim, np.empty((n, 2)), np.empty((n, 3)), None, None,
+                        None, il)
+        occ = np.zeros(n, np.uint8)
+        _core.occluded(c.handle, o, d, 0.0, np.inf, occ, il)
+        nonfinite = bad & ~(np.isfinite(o).all(1) & np.isfinite(d).all(1))
+        assert not np.isfinite(t[nonfinite]).any() and not occ[nonfinite].any()
+        np.testing.assert_array_equal(t[~bad], good["t"])
+        np.testing.assert_array_equal(prim[~bad], good["prim"])
+        assert np.isfinite(good["t"]).sum() > 100

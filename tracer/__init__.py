@@ -9,7 +9,7 @@ from .imageio import read_image, write_exr, write_image, write_png
 from .result import RenderResult, assemble, merge
 
 try:
-    from .render import AOVS, CompiledScene, compile_scene, intersect, occluded, render, spawn_origins
+    from .render import AOVS, RAY_LIMIT, CompiledScene, compile_scene, intersect, occluded, render, spawn_origins
     from .adaptive import render_adaptive
     CORE_ERROR = None
 except ImportError as _e:

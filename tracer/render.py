@@ -256,19 +256,41 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
                         scene_hash=compiled.hash, cancelled=cancelled, region=region)
 
 
+RAY_LIMIT = 1e30  # the largest origin or direction component a query takes (m): far inside float's range
+
+
+def _rays(origins, directions) -> tuple[np.ndarray, np.ndarray]:
+    """The query's rays as (n, 3) float64 arrays; a ValueError names the first ray that is not
+    one: a non-finite or out-of-range component, or a zero direction."""
+    o = np.ascontiguousarray(origins, np.float64).reshape(-1, 3)
+    d = np.ascontiguousarray(directions, np.float64).reshape(-1, 3)
+    if o.shape != d.shape:
+        raise ValueError("origins and directions must have the same shape")
+    for name, a in (("origins", o), ("directions", d)):
+        bad = ~(np.abs(a) <= RAY_LIMIT).all(axis=1)                  # NaN fails the comparison too
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"{name}[{i}] = {a[i].tolist()}: components must be finite and within "
+                             f"+-{RAY_LIMIT:g} ({int(bad.sum())} such rays)")
+    zero = ~d.any(axis=1)
+    if zero.any():
+        i = int(np.flatnonzero(zero)[0])
+        raise ValueError(f"directions[{i}] is zero ({int(zero.sum())} such rays)")
+    return o, d
+
+
 def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np.ndarray,
               tmin: float = 0.0, tmax: float = np.inf, detail: bool = False,
               interleave: bool = True) -> dict[str, np.ndarray]:
     """Closest hits of a batch of rays: dict of t (inf on a miss), object, prim, uv, normal
     (shading); with detail=True also p (hit point), ng (geometric normal) and err (the hit
-    point's error bound, which spawned rays are offset by).  The rays walk each mesh's BVH
+    point's error bound, which spawned rays are offset by).  Origins and directions must be
+    finite, within +-RAY_LIMIT, directions nonzero (a ValueError names the first ray that is
+    not).  The rays walk each mesh's BVH
     eight side by side, except runs of rays from one origin (their walks share cached nodes);
     interleave=False walks them all one at a time: the same hits, for comparison."""
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
-    o = np.ascontiguousarray(origins, np.float64).reshape(-1, 3)
-    d = np.ascontiguousarray(directions, np.float64).reshape(-1, 3)
-    if o.shape != d.shape:
-        raise ValueError("origins and directions must have the same shape")
+    o, d = _rays(origins, directions)
     n = len(o)
     out = {"t": np.empty(n), "object": np.empty(n, np.int32), "prim": np.empty(n, np.int32),
            "uv": np.empty((n, 2)), "normal": np.empty((n, 3))}
@@ -295,8 +317,7 @@ def occluded(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np
              tmin: float = 0.0, tmax: float = np.inf, interleave: bool = True) -> np.ndarray:
     """Whether anything lies along each ray within (tmin, tmax) (interleave: as intersect)."""
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
-    o = np.ascontiguousarray(origins, np.float64).reshape(-1, 3)
-    d = np.ascontiguousarray(directions, np.float64).reshape(-1, 3)
+    o, d = _rays(origins, directions)
     out = np.zeros(len(o), np.uint8)
     _core.occluded(compiled.handle, o, d, float(tmin), float(tmax), out, int(bool(interleave)))
     return out.astype(bool)

@@ -65,11 +65,20 @@ typedef struct {
     float onear[3], ofar[3], inv[3], inv_far[3];
 #endif
     int near_off[3], far_off[3];
+    int valid; /* 0: the ray cannot be walked (tr_slab_ray_make); it hits nothing */
 } tr_slab_ray;
 
+/* A ray is walked only if its origin is finite in float and every axis has a
+ * nonzero, non-NaN 1/d (a zero component's infinite 1/d is fine).  Then an
+ * empty slot's infinite planes give infinite, never NaN, slab distances on
+ * every axis, so every such ray misses them; a NaN or infinite origin or
+ * direction, or a component so large that 1/d rounds to 0 (beyond about
+ * 1e45), could see an empty slot as hit and follow its child index (-1): those
+ * rays miss everything instead. */
 static inline tr_slab_ray tr_slab_ray_make(vec3 o, vec3 d) {
     tr_slab_ray s;
     double oo[3] = {o.x, o.y, o.z}, dd[3] = {d.x, d.y, d.z};
+    s.valid = 1;
     for (int i = 0; i < 3; ++i) {
         float inv = (float)(1.0 / dd[i]);
         int neg = signbit(inv) != 0;
@@ -78,6 +87,7 @@ static inline tr_slab_ray tr_slab_ray_make(vec3 o, vec3 d) {
         float onear = neg ? tr_float_down(oo[i]) : tr_float_up(oo[i]);
         float ofar = neg ? tr_float_up(oo[i]) : tr_float_down(oo[i]);
         float inv_far = inv * TR_SLAB_SCALE; /* the exit's margin, applied per axis */
+        s.valid &= isfinite(onear) && isfinite(ofar) && inv != 0.0f && !isnan(inv);
 #ifdef TR_BVH_SSE
         s.inv[i] = _mm_set1_ps(inv);
         s.inv_far[i] = _mm_set1_ps(inv_far);
@@ -153,7 +163,8 @@ typedef struct {
     } stack[TR_BVH_STACK];
 } tr_bvh_walk;
 
-static inline void tr_bvh_walk_start(tr_bvh_walk *w, vec3 o, vec3 d, double tmin, double tmax) {
+/* Returns 0 for a ray that cannot be walked (it hits nothing). */
+static inline int tr_bvh_walk_start(tr_bvh_walk *w, vec3 o, vec3 d, double tmin, double tmax) {
     w->r = tr_slab_ray_make(o, d);
     w->tmin_f = tr_float_down(tmin > 0.0 ? tmin : 0.0);
     w->tmax_f = tr_float_up(tmax) * TR_SLAB_SCALE;
@@ -161,6 +172,7 @@ static inline void tr_bvh_walk_start(tr_bvh_walk *w, vec3 o, vec3 d, double tmin
     w->count = 0;
     w->sp = 0;
     w->found = 0;
+    return w->r.valid;
 }
 
 /* Start loading the item a walk visits next (the batch walks, which visit it a
@@ -239,9 +251,8 @@ static TR_ALWAYS_INLINE int tr_bvh_step(const tr_bvh *bvh, tr_bvh_walk *w, doubl
  * first hit.  Returns 1 when the leaf callback reported a hit. */
 static TR_ALWAYS_INLINE int tr_bvh_traverse(const tr_bvh *bvh, vec3 o, vec3 d, double tmin, double *tmax, int any_hit,
                                             tr_bvh_leaf_fn leaf, void *ctx) {
-    if (bvh->n_nodes == 0) return 0;
     tr_bvh_walk w;
-    tr_bvh_walk_start(&w, o, d, tmin, *tmax);
+    if (bvh->n_nodes == 0 || !tr_bvh_walk_start(&w, o, d, tmin, *tmax)) return 0;
     while (tr_bvh_step(bvh, &w, tmax, ctx, any_hit, leaf, 0, NULL, 0)) continue;
     return w.found;
 }
@@ -271,6 +282,17 @@ typedef struct {
     int found;
 } tr_bvh_query;
 
+/* Start lane w on the next query that can be walked (the others: found = 0);
+ * returns its index, or -1 when none is left. */
+static inline int tr_bvh_lane_take(tr_bvh_walk *w, tr_bvh_query *q, int n, int *next) {
+    while (*next < n) {
+        int i = (*next)++;
+        q[i].found = 0;
+        if (tr_bvh_walk_start(w, q[i].o, q[i].d, q[i].tmin, q[i].tmax)) return i;
+    }
+    return -1;
+}
+
 /* tr_bvh_traverse for each of the n queries (each its own tmax, ctx and found);
  * leaf_data and leaf_stride locate a leaf's primitives for the prefetch
  * (tr_bvh_prefetch). */
@@ -283,26 +305,15 @@ static TR_ALWAYS_INLINE void tr_bvh_traverse_many(const tr_bvh *bvh, tr_bvh_quer
     tr_bvh_walk lanes[TR_BVH_LANES];
     int who[TR_BVH_LANES]; /* the query each lane walks for, -1 when idle */
     int next = 0, busy = 0;
-    for (int k = 0; k < TR_BVH_LANES; ++k) {
-        who[k] = next < n ? next++ : -1;
-        if (who[k] >= 0) {
-            tr_bvh_walk_start(&lanes[k], q[who[k]].o, q[who[k]].d, q[who[k]].tmin, q[who[k]].tmax);
-            ++busy;
-        }
-    }
+    for (int k = 0; k < TR_BVH_LANES; ++k)
+        if ((who[k] = tr_bvh_lane_take(lanes + k, q, n, &next)) >= 0) ++busy;
     while (busy > 0) {
         for (int k = 0; k < TR_BVH_LANES; ++k) {
             if (who[k] < 0) continue;
             tr_bvh_query *qk = &q[who[k]];
             if (tr_bvh_step(bvh, &lanes[k], &qk->tmax, qk->ctx, any_hit, leaf, 1, leaf_data, leaf_stride)) continue;
             qk->found = lanes[k].found;
-            if (next < n) {
-                who[k] = next++;
-                tr_bvh_walk_start(&lanes[k], q[who[k]].o, q[who[k]].d, q[who[k]].tmin, q[who[k]].tmax);
-            } else {
-                who[k] = -1;
-                --busy;
-            }
+            if ((who[k] = tr_bvh_lane_take(lanes + k, q, n, &next)) < 0) --busy;
         }
     }
 }
