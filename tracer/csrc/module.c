@@ -888,6 +888,20 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     return PyBool_FromLong(st == TR_ERR_CANCELLED);
 }
 
+/* Rays b .. b + m - 1 of a query's (n, 3) origin and direction arrays into rs, m = min(n - b,
+ * TR_BATCH); returns m. */
+static int batch_rays(tr_ray *rs, const double *o, const double *d, Py_ssize_t b, Py_ssize_t n, double tmin,
+                      double tmax) {
+    int m = n - b < TR_BATCH ? (int)(n - b) : TR_BATCH;
+    for (int k = 0; k < m; ++k) {
+        rs[k].o = row3(o + 3 * (b + k));
+        rs[k].d = row3(d + 3 * (b + k));
+        rs[k].tmin = tmin;
+        rs[k].tmax = tmax;
+    }
+    return m;
+}
+
 static PyObject *py_intersect(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *cap, *origins, *dirs, *t_out, *obj_out, *prim_out, *uv_out, *n_out;
@@ -927,13 +941,7 @@ static PyObject *py_intersect(PyObject *self, PyObject *args) {
         tr_hit hs[TR_BATCH];
         int fs[TR_BATCH];
         for (Py_ssize_t b = 0; b < n; b += TR_BATCH) {
-            int m = n - b < TR_BATCH ? (int)(n - b) : TR_BATCH;
-            for (int k = 0; k < m; ++k) {
-                rs[k].o = row3(o + 3 * (b + k));
-                rs[k].d = row3(d + 3 * (b + k));
-                rs[k].tmin = tmin;
-                rs[k].tmax = tmax;
-            }
+            int m = batch_rays(rs, o, d, b, n, tmin, tmax);
             if (interleave)
                 tr_intersect_many(s, rs, hs, fs, m);
             else
@@ -1008,13 +1016,7 @@ static PyObject *py_occluded(PyObject *self, PyObject *args) {
         Py_BEGIN_ALLOW_THREADS
         tr_ray rs[TR_BATCH];
         for (Py_ssize_t b = 0; b < n; b += TR_BATCH) {
-            int m = n - b < TR_BATCH ? (int)(n - b) : TR_BATCH;
-            for (int k = 0; k < m; ++k) {
-                rs[k].o = row3(o + 3 * (b + k));
-                rs[k].d = row3(d + 3 * (b + k));
-                rs[k].tmin = tmin;
-                rs[k].tmax = tmax;
-            }
+            int m = batch_rays(rs, o, d, b, n, tmin, tmax);
             if (interleave)
                 tr_occluded_many(s, rs, x + b, m);
             else
