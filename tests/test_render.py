@@ -204,6 +204,59 @@ def test_a_sun_with_an_angle_casts_soft_shadows_with_the_same_irradiance():
     np.testing.assert_allclose(soft[7], full, rtol=0.02)
 
 
+@pytest.mark.parametrize("count,subcount", [(1, 1), (2, 1), (7, 1), (12, 1), (16, 1), (64, 1), (100, 1), (16, 4),
+                                            (3, 5)])
+def test_the_stratified_pattern_has_one_sample_per_cell_and_per_strip(count, subcount):
+    """A pixel's count x subcount points of one dimension pair (rng.h): one in each cell of the
+    nx x ny grid, and one in each of the N vertical and N horizontal strips of width 1/N
+    (correlated multi-jittered: N-rooks in both 1-D projections), all in [0, 1)."""
+    from tracer import _core
+    n = count * subcount
+    nx = max(d for d in range(1, int(math.isqrt(n)) + 1) if n % d == 0)
+    ny = n // nx
+    for pixel, dim in ((0, 0), (5, 1), (1234, 66), (99, 0x40000001)):
+        p = np.array(_core.stratified_2d(count, subcount, dim, pixel, 3))
+        assert p.shape == (n, 2) and (p >= 0).all() and (p < 1).all()
+        cells = {(int(u * nx), int(v * ny)) for u, v in p}
+        assert len(cells) == n
+        assert sorted(np.floor(p[:, 0] * n).astype(int)) == list(range(n))
+        assert sorted(np.floor(p[:, 1] * n).astype(int)) == list(range(n))
+
+
+def test_the_stratified_pattern_is_uniform_sample_by_sample_and_differs_between_pixels_and_dimensions():
+    """Each sample's point, over many pixels, is uniform on the square (so every estimate stays
+    unbiased), and the patterns of two pixels or two dimensions are not the same arrangement."""
+    from tracer import _core
+    pts = np.array([_core.stratified_2d(16, 1, 2, pixel, 0)[5] for pixel in range(4000)])
+    hist = np.histogram2d(pts[:, 0], pts[:, 1], bins=4, range=[[0, 1], [0, 1]])[0]
+    chi2 = float(((hist - 250.0) ** 2 / 250.0).sum())          # 15 degrees of freedom
+    assert chi2 < 37.7, chi2                                   # p = 0.001
+    a, b, c = (np.array(_core.stratified_2d(16, 1, d, px, 0)) for d, px in ((2, 7), (2, 8), (3, 7)))
+    cell = lambda p: [int(u * 4) + 4 * int(v * 4) for u, v in p]
+    assert cell(a) != cell(b) and cell(a) != cell(c)
+
+
+def test_whitted_light_samples_on_physically_based_surfaces_are_stratified():
+    """Whitted's direct light at physically based surfaces (tr_direct_pbr) draws its emitter
+    samples from the stratified pattern: under a constant sky the error at 64 spp is a fraction
+    of the independent sampler's, and the mean is the same."""
+    from validation.run import point_light_scene
+    s = point_light_scene()
+    s.background = T.ConstantBackground(color=(0.3, 0.35, 0.4))
+    w, h = 32, 24
+    ref = np.mean([tracer.render(s, width=w, height=h, spp=2048, seed=100 + k, sampler="independent",
+                                 integrator="whitted").image for k in range(2)], 0).astype(float)
+
+    def rel(sampler):
+        errs = [np.mean((tracer.render(s, width=w, height=h, spp=64, seed=k, sampler=sampler,
+                                       integrator="whitted").image - ref) ** 2 / (ref + 0.01) ** 2) for k in range(4)]
+        return float(np.mean(errs))
+    strat, ind = rel("stratified"), rel("independent")
+    assert strat < 0.5 * ind, (strat, ind)
+    mean = tracer.render(s, width=w, height=h, spp=1024, seed=9, integrator="whitted").image.mean()
+    assert abs(mean / ref.mean() - 1) < 0.005
+
+
 def test_stratified_light_and_bsdf_samples_lower_the_error_and_keep_the_mean():
     """The path tracer's light and BSDF samples (and the choices of light and lobe) of the first
     bounces are stratified over a pixel's

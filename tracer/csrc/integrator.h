@@ -48,6 +48,10 @@ static inline double tr_sampler_1d(tr_sampler *s, uint32_t dim) {
     return tr_sample_1d(s->index, s->count, s->inv_count, s->pixel_key, dim, &s->rng);
 }
 
+/* How many bounces (path) or recursion depths (whitted's physically based direct light) draw
+ * their light and BSDF samples from the stratified pattern; deeper ones draw independent numbers. */
+#define TR_PATH_STRATA 8
+
 /* First-hit arbitrary output variables. */
 typedef struct {
     double depth; /* distance along the eye ray, +inf on a miss */
@@ -66,7 +70,8 @@ vec3 tr_whitted(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set
                 tr_aov *aov);
 vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, tr_sampler *smp, tr_aov *aov);
 /* Direct light at a physically based surface: every delta light, one sample of each area
- * emitter and of the environment, through shadow rays (used by whitted). */
-vec3 tr_direct_pbr(const tr_scene *s, const tr_hit *hit, vec3 wo, tr_sampler *smp);
+ * emitter and of the environment, through shadow rays (used by whitted at recursion depth
+ * `depth`; its samples are stratified for the first TR_PATH_STRATA depths). */
+vec3 tr_direct_pbr(const tr_scene *s, const tr_hit *hit, vec3 wo, tr_sampler *smp, int depth);
 
 #endif

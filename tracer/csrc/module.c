@@ -1211,6 +1211,45 @@ static PyObject *py_heightfield_march(PyObject *self, PyObject *args) {
 }
 
 /* offset_origin(p, ng, dirs, err, out): the integrators' spawned-ray origins, batched */
+/* The stratified sampler's 2-D numbers of one pixel (a test hook): for each of the count
+ * samples, subcount points of dimension pair dim, as a render would draw them (the sample's
+ * random stream from the seed, the pixel and the sample index, as render.c seeds it). */
+static PyObject *py_stratified_2d(PyObject *self, PyObject *args) {
+    (void)self;
+    unsigned int count, subcount, dim;
+    unsigned long long pixel, seed;
+    if (!PyArg_ParseTuple(args, "IIIKK", &count, &subcount, &dim, &pixel, &seed)) return NULL;
+    if (count < 1 || subcount < 1 || (unsigned long long)count * subcount > (1u << 20)) {
+        PyErr_SetString(PyExc_ValueError, "stratified_2d: count and subcount must be >= 1, their product <= 2^20");
+        return NULL;
+    }
+    PyObject *out = PyList_New((Py_ssize_t)count * subcount);
+    if (!out) return NULL;
+    tr_sampler smp;
+    tr_strata(count, &smp.nx, &smp.ny);
+    smp.count = count;
+    smp.inv_nx = 1.0 / smp.nx;
+    smp.inv_ny = 1.0 / smp.ny;
+    smp.inv_count = 1.0 / count;
+    smp.pixel_key = tr_mix64(seed * 0x2545F4914F6CDD1Dull + pixel);
+    smp.independent = 0;
+    for (unsigned int i = 0; i < count; ++i) {
+        smp.rng = tr_rng_for_sample(seed, pixel, i);
+        smp.index = i;
+        for (unsigned int k = 0; k < subcount; ++k) {
+            double u, v;
+            tr_sampler_2d(&smp, dim, k, subcount, &u, &v);
+            PyObject *t = Py_BuildValue("(dd)", u, v);
+            if (!t) {
+                Py_DECREF(out);
+                return NULL;
+            }
+            PyList_SetItem(out, (Py_ssize_t)i * subcount + k, t);
+        }
+    }
+    return out;
+}
+
 static PyObject *py_offset_origin(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *po, *pn, *pd, *pe, *pout;
@@ -1451,6 +1490,8 @@ static PyMethodDef methods[] = {
     {"heightfield_march", py_heightfield_march, METH_VARARGS,
      "heightfield_march(grid, settings, rays (n, 8): o d t0 t1, out (n, 3): hit t evals)"},
     {"offset_origin", py_offset_origin, METH_VARARGS, "offset_origin(p, ng, dirs, err, out)"},
+    {"stratified_2d", py_stratified_2d, METH_VARARGS,
+     "stratified_2d(count, subcount, dim, pixel, seed) -> [(u, v)] of one pixel's samples"},
     {"envmap_probe", py_envmap_probe, METH_VARARGS, "envmap_probe(scene, u, wi, pdf, at, pdf_at)"},
     {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},
     {"bsdf_probe", py_bsdf_probe, METH_VARARGS, "bsdf_probe(material, textures, wo, u, wi, weight, pdf, at, f, pdf_at)"},

@@ -8,9 +8,17 @@
  * Stratification: the N samples of a pixel are assigned to the cells of an
  * nx x ny grid (nx*ny = N) through a hashed permutation of [0, N) that differs
  * per pixel and per dimension pair, so pixel, lens and light jitter are each
- * stratified and decorrelated from one another (after Kensler 2013, "Correlated
- * Multi-Jittered Sampling"; our own construction: cycle-walking an invertible
- * integer hash on the next power of two).
+ * stratified and decorrelated from one another.  Within its cell a 2-D sample
+ * is placed as in Kensler's correlated multi-jittered pattern (2013, "Correlated
+ * Multi-Jittered Sampling"; Mitsuba's multijitter sampler): the cell is cut into
+ * ny columns and nx rows, and the sample of cell (i, j) takes column pi_y(j) and
+ * row pi_x(i), one permutation of the rows and one of the columns per pixel and
+ * dimension pair.  Each of the N vertical and each of the N horizontal strips of
+ * width 1/N then holds exactly one sample (N-rooks in each 1-D projection) on top
+ * of the one sample per cell, which helps wherever the integrand varies mostly
+ * along one coordinate (a cosine lobe's elevation, a shadow edge).  The
+ * permutations are ours: cycle-walking an invertible integer hash on the next
+ * power of two.
  */
 #ifndef TR_RNG_H
 #define TR_RNG_H
@@ -86,10 +94,13 @@ static inline void tr_strata(uint32_t n, uint32_t *nx, uint32_t *ny) {
     *ny = n / best;
 }
 
-/* The key of dimension (or dimension pair) `dim` of a pixel's pattern. */
-static inline uint32_t tr_dim_key(uint64_t pixel_key, uint32_t dim) {
-    return (uint32_t)tr_mix64(pixel_key ^ ((uint64_t)dim * 0x9E3779B97F4A7C15ull));
+/* The 64-bit hash of dimension (or dimension pair) `dim` of a pixel's pattern: its low half
+ * keys the samples' permutation into strata, its high half the 2-D pattern's row and column
+ * permutations. */
+static inline uint64_t tr_dim_hash(uint64_t pixel_key, uint32_t dim) {
+    return tr_mix64(pixel_key ^ ((uint64_t)dim * 0x9E3779B97F4A7C15ull));
 }
+static inline uint32_t tr_dim_key(uint64_t pixel_key, uint32_t dim) { return (uint32_t)tr_dim_hash(pixel_key, dim); }
 
 /* The stratum of sample `index` of `count` in dimension (pair) `dim`: a per-pixel, per-dimension
  * permutation of the samples. */
@@ -98,16 +109,34 @@ static inline uint32_t tr_stratum(uint32_t index, uint32_t count, uint64_t pixel
     return tr_permute(index < count ? index : index % count, count, tr_dim_key(pixel_key, dim));
 }
 
-/* A stratified 2-D point for sample `index` of `count` in dimension pair `dim`; inv_nx and
- * inv_ny are 1 / nx and 1 / ny.  The stratum's row is floor((s + 1/2) / nx) computed in
- * double, which is exact: s + 1/2 lies at least 1/2 away from every multiple of nx, far more
- * than the quotient's rounding (s < 2^32, relative error 2^-53). */
+/* The largest double below 1: where a sample's rounding would reach 1, it stays below. */
+#define TR_ONE_MINUS_EPS 0x1.fffffffffffffp-1
+
+/* A stratified 2-D point for sample `index` of `count` in dimension pair `dim`, in the
+ * correlated multi-jittered arrangement above; inv_nx and inv_ny are 1 / nx and 1 / ny.  The
+ * stratum's row is floor((s + 1/2) / nx) computed in double, which is exact: s + 1/2 lies at
+ * least 1/2 away from every multiple of nx, far more than the quotient's rounding (s < 2^32,
+ * relative error 2^-53).  u = (i + (pi_y(j) + xi) / ny) / nx is formed as
+ * (i ny + pi_y(j) + xi) / (nx ny): the sum is exact for count <= 2^21 (xi has 32 bits), and
+ * the product rounds once. */
 static inline void tr_sample_2d(uint32_t index, uint32_t count, uint32_t nx, double inv_nx, double inv_ny,
                                 uint64_t pixel_key, uint32_t dim, tr_rng *rng, double *u, double *v) {
-    uint32_t s = tr_stratum(index, count, pixel_key, dim);
+    if (count <= 1) {
+        *u = tr_rng_1d(rng);
+        *v = tr_rng_1d(rng);
+        return;
+    }
+    uint64_t h = tr_dim_hash(pixel_key, dim);
+    uint32_t s = tr_permute(index < count ? index : index % count, count, (uint32_t)h);
+    uint32_t ny = count / nx;
     uint32_t sy = (uint32_t)(((double)s + 0.5) * inv_nx), sx = s - sy * nx;
-    *u = (sx + tr_rng_1d(rng)) * inv_nx;
-    *v = (sy + tr_rng_1d(rng)) * inv_ny;
+    uint32_t key = (uint32_t)(h >> 32);
+    uint32_t col = tr_permute(sy, ny, key), row = tr_permute(sx, nx, key * 0x2C1B3C6Du + 0x297A2D39u);
+    double inv_n = inv_nx * inv_ny;
+    double uu = ((double)sx * ny + col + tr_rng_1d(rng)) * inv_n;
+    double vv = ((double)sy * nx + row + tr_rng_1d(rng)) * inv_n;
+    *u = uu < 1.0 ? uu : TR_ONE_MINUS_EPS;
+    *v = vv < 1.0 ? vv : TR_ONE_MINUS_EPS;
 }
 
 /* A stratified 1-D number for sample `index` of `count` in dimension `dim`. */

@@ -79,7 +79,24 @@ vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int s
     return color;
 }
 
-vec3 tr_direct_pbr(const tr_scene *s, const tr_hit *hit, vec3 wo, tr_sampler *smp) {
+/* Light k's sample at recursion depth `depth`: stratified (a 1-D number that picks a mesh
+ * emitter's triangle, a 2-D point on it) for the first TR_PATH_STRATA depths, each light and
+ * depth its own dimensions, above every dimension the others use; independent beyond, and
+ * with the independent sampler (in the order xi, u1, u2). */
+#define TR_DIRECT_PBR_DIM 0x40000000u
+static void direct_pbr_numbers(tr_sampler *smp, int32_t k, int depth, double *xi, double *u1, double *u2) {
+    if (smp->independent || depth >= TR_PATH_STRATA) {
+        *xi = tr_rng_1d(&smp->rng);
+        *u1 = tr_rng_1d(&smp->rng);
+        *u2 = tr_rng_1d(&smp->rng);
+        return;
+    }
+    uint32_t dim = TR_DIRECT_PBR_DIM + 2u * ((uint32_t)k * TR_PATH_STRATA + (uint32_t)depth);
+    *xi = tr_sampler_1d(smp, dim);
+    tr_sampler_2d(smp, dim + 1, 0, 1, u1, u2);
+}
+
+vec3 tr_direct_pbr(const tr_scene *s, const tr_hit *hit, vec3 wo, tr_sampler *smp, int depth) {
     const tr_material *m = &s->materials[s->objects[hit->object].material];
     if (!tr_bsdf_has_smooth(m)) return v3(0, 0, 0);
     /* the lights one by one: select each in turn through the uniform selection's u0 */
@@ -87,8 +104,10 @@ vec3 tr_direct_pbr(const tr_scene *s, const tr_hit *hit, vec3 wo, tr_sampler *sm
     vec3 sum = v3(0, 0, 0);
     for (int32_t k = 0; k < n; ++k) {
         tr_emitter_sample es;
-        double u0 = (k + tr_rng_1d(&smp->rng)) / n;
-        if (!tr_emitter_sample_at(s, hit->p, u0, tr_rng_1d(&smp->rng), tr_rng_1d(&smp->rng), &es)) continue;
+        double xi, u1, u2;
+        direct_pbr_numbers(smp, k, depth, &xi, &u1, &u2);
+        double u0 = (k + xi) / n;
+        if (!tr_emitter_sample_at(s, hit->p, u0, u1, u2, &es)) continue;
         vec3 f = tr_bsdf_eval(s, m, hit, wo, es.wi);
         if (v3_is_zero(f) || v3_is_zero(es.L)) continue;
         tr_ray sr;

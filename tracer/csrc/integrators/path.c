@@ -19,10 +19,10 @@
  * the stratified sampler each bounce's light choice, light point, lobe choice and BSDF direction
  * is a dimension of its own,
  * stratified over the pixel's samples and decorrelated from the others by its own permutation
- * (rng.h; the padding of Cycles' and Mitsuba's low-discrepancy samplers, with jittered strata),
+ * (rng.h; the padding of Cycles' and Mitsuba's low-discrepancy samplers, each pair of
+ * dimensions in the correlated multi-jittered arrangement),
  * so direct light converges faster than with independent numbers.  The independent sampler draws
  * the same numbers as before, in the same order. */
-#define TR_PATH_STRATA 8
 #define TR_PATH_DIM 64 /* below: the pixel, lens and classic lights' dimensions */
 
 /* u0 (which light, which lobe) and (u1, u2) (where on it, which direction) of a bounce's light

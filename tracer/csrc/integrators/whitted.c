@@ -49,7 +49,7 @@ static vec3 shade(const tr_scene *s, tr_ray ray, const tr_hit *hitp, const tr_in
     if (tr_material_is_pbr(m)) {
         /* physically based: emission, direct light on the smooth lobes, delta lobes recurse */
         vec3 wo = v3_neg(ray.d);
-        vec3 color = v3_add(tr_area_radiance(s, &hit, ray.d), tr_direct_pbr(s, &hit, wo, smp));
+        vec3 color = v3_add(tr_area_radiance(s, &hit, ray.d), tr_direct_pbr(s, &hit, wo, smp, depth));
         if (depth >= set->max_depth || (tr_bsdf_has_smooth(m) && m->type != TR_MAT_PLASTIC)) return color;
         /* conductor: one branch; dielectric: both, weighted by F and (1 - F) / eta^2;
          * plastic: its coat's mirror, weighted by specular F */
