@@ -27,6 +27,30 @@ WO = [(0.0, 0.0, 1.0), (math.sin(0.6), 0.0, math.cos(0.6)), (math.sin(1.3), 0.2,
 N_TESTS = 9
 
 
+def test_the_azimuth_sine_and_cosine_match_the_exact_values():
+    """tr_sincos_turn (core.h), the sin and cos of 2 pi u behind every azimuth sample: within
+    3e-16 of the exact values (math.sin of the angle carries the angle's own rounding, up to
+    2 pi u 2^-53, so the comparison uses a reduced angle in [-pi/4, pi/4] where that is tiny),
+    on either side of every octant boundary, exact at the quarter turns, and on the unit circle."""
+    rng = np.random.default_rng(3)
+    us = np.concatenate([rng.random(20000), np.arange(0, 129) / 128, np.nextafter(np.arange(1, 8) / 8, 0),
+                         np.nextafter(np.arange(0, 8) / 8, 1)])
+    worst = 0.0
+    for u in us:
+        s, c = _core.sincos_turn(float(u))
+        k = round(4 * u)                   # the nearest multiple of a quarter turn
+        b = 2 * math.pi * (u - k / 4)      # u - k/4 is exact; |b| <= pi/4, its rounding ~1e-17
+        es, ec = ((math.sin(b), math.cos(b)), (math.cos(b), -math.sin(b)), (-math.sin(b), -math.cos(b)),
+                  (-math.cos(b), math.sin(b)))[k % 4]
+        worst = max(worst, abs(s - es), abs(c - ec))
+    assert worst < 3e-16, worst
+    for u, exact in ((0.0, (0, 1)), (0.25, (1, 0)), (0.5, (0, -1)), (0.75, (-1, 0)), (1.0, (0, 1))):
+        assert _core.sincos_turn(u) == exact
+    assert max(abs(math.hypot(*_core.sincos_turn(float(u))) - 1) for u in us) < 4e-16
+    with pytest.raises(ValueError):
+        _core.sincos_turn(1.5)
+
+
 @pytest.mark.parametrize("wo", WO)
 def test_chi2_diffuse_sampling(wo):
     p, frac = chi2_test(T.DiffuseMaterial(reflectance=(0.5, 0.5, 0.5)), wo)

@@ -35,6 +35,40 @@ static inline double tr_fmin(double a, double b) { return (a < b || b != b) ? a 
 static inline float tr_fmaxf(float a, float b) { return (a > b || b != b) ? a : b; }
 static inline float tr_fminf(float a, float b) { return (a < b || b != b) ? a : b; }
 
+/* sin(2 pi u) and cos(2 pi u) for u in [0, 1], the azimuth of every direction and disk
+ * sample, without libm's general range reduction (5 % of a Cornell box render in
+ * __sincos): 8u splits the turn into octants (q its integer part, f = 8u - q exact); the
+ * angle b = g pi/4 from the nearest multiple of pi/2, g = f (q even) or 1 - f (q odd),
+ * lies in [0, pi/4], where fdlibm's kernel polynomials (__kernel_sin, __kernel_cos:
+ * degree 13 and 14, error below 2^-58 on |b| <= pi/4) give sin b and cos b; the octant
+ * then swaps and signs them, through small tables rather than branches (u is random, a
+ * branch on its octant mispredicts).  Within 3e-16 of the exact values (tests/test_pbr.py),
+ * closer than sin(2 pi u) in double, whose argument alone rounds by up to 7e-16. */
+static inline void tr_sincos_turn(double u, double *sin_out, double *cos_out) {
+    static const double sign[4] = {1.0, 1.0, -1.0, -1.0};
+    double x = 8.0 * u;
+    int q = (int)x;
+    double f = x - q;
+    double g[2] = {f, 1.0 - f};
+    double b = g[q & 1] * (TR_PI / 4.0), z = b * b;
+    double sb = b + b * z * (-1.66666666666666324348e-01 +
+                             z * (8.33333333332248946124e-03 +
+                                  z * (-1.98412698298579493134e-04 +
+                                       z * (2.75573137070700676789e-06 +
+                                            z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10)))));
+    double cb = 1.0 - 0.5 * z + z * z * (4.16666666666666019037e-02 +
+                                         z * (-1.38888888888741095749e-03 +
+                                              z * (2.48015872894767294178e-05 +
+                                                   z * (-2.75573143513906633035e-07 +
+                                                        z * (2.08757232129817482790e-09 +
+                                                             z * -1.13596475577881948265e-11)))));
+    /* the angle is k pi/2 + b (q even, k = q/2) or k pi/2 - b (q odd, k = (q+1)/2) */
+    int k = ((q + 1) >> 1) & 3;
+    double v[2] = {(q & 1) ? -sb : sb, cb};
+    *sin_out = sign[k] * v[k & 1];
+    *cos_out = sign[(k + 1) & 3] * v[(k & 1) ^ 1];
+}
+
 /* A float >= x and a float <= x, each within two ulps: round to nearest, then
  * step out by |f| 2^-23 (at least one ulp of f, and f is within half an ulp of
  * x) plus FLT_MIN (for f = 0).  Branch-free: with rays in random directions the

@@ -1076,6 +1076,18 @@ static PyObject *py_refract(PyObject *self, PyObject *args) {
     return Py_BuildValue("(ddd)", t.x, t.y, t.z);
 }
 
+static PyObject *py_sincos_turn(PyObject *self, PyObject *args) {
+    (void)self;
+    double u, sn, cs;
+    if (!PyArg_ParseTuple(args, "d", &u)) return NULL;
+    if (!(u >= 0.0 && u <= 1.0)) {
+        PyErr_SetString(PyExc_ValueError, "sincos_turn: u must be in [0, 1]");
+        return NULL;
+    }
+    tr_sincos_turn(u, &sn, &cs);
+    return Py_BuildValue("(dd)", sn, cs);
+}
+
 static PyObject *py_fresnel(PyObject *self, PyObject *args) {
     (void)self;
     double cos_i, n1, n2;
@@ -1485,6 +1497,7 @@ static PyMethodDef methods[] = {
     {"reflect", py_reflect, METH_VARARGS, "reflect(d, n) -> mirror direction"},
     {"refract", py_refract, METH_VARARGS, "refract(d, n, eta) -> direction, or None at total internal reflection"},
     {"fresnel", py_fresnel, METH_VARARGS, "fresnel(cos_i, n1, n2, exact) -> reflectance"},
+    {"sincos_turn", py_sincos_turn, METH_VARARGS, "sincos_turn(u) -> (sin 2 pi u, cos 2 pi u), u in [0, 1]"},
     {"sdf_eval", py_sdf_eval, METH_VARARGS, "sdf_eval(ops, params, settings, points, out)"},
     {"sdf_march", py_sdf_march, METH_VARARGS, "sdf_march(ops, params, settings, o, d, t0, t1) -> (hit, t, evals)"},
     {"heightfield_march", py_heightfield_march, METH_VARARGS,

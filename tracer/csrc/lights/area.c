@@ -19,7 +19,8 @@ int tr_sphere_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_l
     vec3 a = fabs(axis.x) > 0.9 ? v3(0, 1, 0) : v3(1, 0, 0);
     vec3 t = v3_normalize(v3_cross(axis, a));
     vec3 b = v3_cross(axis, t);
-    double r = l->radius * sqrt(u1), phi = 2.0 * TR_PI * u2;
-    vec3 pos = v3_add(l->position, v3_add(v3_scale(t, r * cos(phi)), v3_scale(b, r * sin(phi))));
+    double r = l->radius * sqrt(u1), sp, cp;
+    tr_sincos_turn(u2, &sp, &cp);
+    vec3 pos = v3_add(l->position, v3_add(v3_scale(t, r * cp), v3_scale(b, r * sp)));
     return tr_light_toward(l, p, pos, out);
 }

@@ -20,10 +20,11 @@ int tr_directional_light_sample(const tr_light *l, vec3 p, double u1, double u2,
         return 1;
     }
     double ca = cos(l->half_angle), sa = sin(l->half_angle);
-    double ct = 1.0 - u1 * (1.0 - ca), st = sqrt(tr_fmax(0.0, 1.0 - ct * ct)), phi = 2.0 * TR_PI * u2;
+    double ct = 1.0 - u1 * (1.0 - ca), st = sqrt(tr_fmax(0.0, 1.0 - ct * ct)), sp, cp;
+    tr_sincos_turn(u2, &sp, &cp);
     vec3 axis = v3_neg(l->direction), s, t;
     tr_frame(axis, &s, &t);
-    out->wi = v3_normalize(v3_add(v3_scale(axis, ct), v3_add(v3_scale(s, st * cos(phi)), v3_scale(t, st * sin(phi)))));
+    out->wi = v3_normalize(v3_add(v3_scale(axis, ct), v3_add(v3_scale(s, st * cp), v3_scale(t, st * sp))));
     out->E = v3_scale(l->intensity, 2.0 * (1.0 - ca) / (sa * sa));
     return 1;
 }

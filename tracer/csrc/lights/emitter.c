@@ -43,15 +43,17 @@ static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, d
     const tr_object *o = &s->objects[e->object];
     *tu = *tv = 0.0;
     if (o->type == TR_SHAPE_SPHERE) {
-        double z = 1.0 - 2.0 * u1, r = sqrt(tr_fmax(0.0, 1.0 - z * z)), phi = 2.0 * TR_PI * u2;
-        *n = v3(r * cos(phi), r * sin(phi), z);
+        double z = 1.0 - 2.0 * u1, r = sqrt(tr_fmax(0.0, 1.0 - z * z)), sp, cp;
+        tr_sincos_turn(u2, &sp, &cp);
+        *n = v3(r * cp, r * sp, z);
         *p = v3_madd(o->center, *n, o->radius);
         return;
     }
     if (o->type == TR_SHAPE_DISK) {
         /* uniform on the unit disk, then placed: an affine map keeps the density uniform */
-        double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
-        *p = xf_point(&o->to_world, v3(r * cos(phi), r * sin(phi), 0.0));
+        double r = sqrt(u1), phi = 2.0 * TR_PI * u2, sp, cp;
+        tr_sincos_turn(u2, &sp, &cp);
+        *p = xf_point(&o->to_world, v3(r * cp, r * sp, 0.0));
         *n = v3_normalize(xf_normal_by_inverse(&o->to_object, v3(0, 0, 1)));
         *tu = r;
         *tv = 1.0 - phi * (0.5 * TR_INV_PI);
@@ -136,8 +138,9 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
         out->pdf = sel * pdf;
         return 1;
     }
-    double z = 1.0 - 2.0 * u1, r = sqrt(tr_fmax(0.0, 1.0 - z * z)), phi = 2.0 * TR_PI * u2;
-    out->wi = v3(r * cos(phi), r * sin(phi), z);
+    double z = 1.0 - 2.0 * u1, r = sqrt(tr_fmax(0.0, 1.0 - z * z)), sp, cp;
+    tr_sincos_turn(u2, &sp, &cp);
+    out->wi = v3(r * cp, r * sp, z);
     out->L = tr_environment(s, out->wi);
     out->pdf = sel / (4.0 * TR_PI);
     return 1;

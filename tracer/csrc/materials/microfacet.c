@@ -34,8 +34,11 @@ double tr_mf_g1(tr_microfacet d, vec3 v, vec3 m) {
 
 vec3 tr_mf_sample(tr_microfacet d, double u1, double u2) {
     double au = d.alpha, av = d.alpha_v > 0.0 ? d.alpha_v : d.alpha;
-    double phi = atan2(av * sin(2.0 * TR_PI * u2), au * cos(2.0 * TR_PI * u2));
-    double cp = cos(phi), sp = sin(phi);
+    /* the azimuth phi = atan2(av sin 2 pi u2, au cos 2 pi u2), as its cosine and sine */
+    double s2, c2;
+    tr_sincos_turn(u2, &s2, &c2);
+    double px = au * c2, py = av * s2, h = sqrt(px * px + py * py);
+    double cp = px / h, sp = py / h;
     double a2 = 1.0 / (cp * cp / (au * au) + sp * sp / (av * av)); /* alpha(phi)^2 */
     double tan2 = d.type == TR_MF_BECKMANN ? -a2 * log1p(-tr_fmin(u1, 1.0 - 1e-16))
                                            : a2 * u1 / tr_fmax(1.0 - u1, 1e-300);
@@ -65,8 +68,9 @@ static vec3 ggx_visible(double alpha, vec3 v, double u1, double u2) {
     double len2 = vh.x * vh.x + vh.y * vh.y;
     vec3 t1 = len2 > 0.0 ? v3_scale(v3(-vh.y, vh.x, 0.0), 1.0 / sqrt(len2)) : v3(1, 0, 0);
     vec3 t2 = v3_cross(vh, t1);
-    double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
-    double p1 = r * cos(phi), p2 = r * sin(phi);
+    double r = sqrt(u1), sphi, cphi;
+    tr_sincos_turn(u2, &sphi, &cphi);
+    double p1 = r * cphi, p2 = r * sphi;
     double s = 0.5 * (1.0 + vh.z);
     p2 = (1.0 - s) * sqrt(tr_fmax(0.0, 1.0 - p1 * p1)) + s * p2;
     vec3 nh = v3_add(v3_add(v3_scale(t1, p1), v3_scale(t2, p2)), v3_scale(vh, sqrt(tr_fmax(0.0, 1.0 - p1 * p1 - p2 * p2))));

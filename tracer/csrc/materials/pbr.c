@@ -381,9 +381,10 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
     switch (m->type) {
         case TR_MAT_DIFFUSE: {
             if (lo.z <= 0.0) return 0;
-            /* cosine-weighted hemisphere: Malley's method on the concentric disk */
-            double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
-            vec3 li = v3(r * cos(phi), r * sin(phi), sqrt(tr_fmax(0.0, 1.0 - u1)));
+            /* cosine-weighted hemisphere: Malley's method, the unit disk's polar map lifted to the hemisphere */
+            double r = sqrt(u1), sp, cp;
+            tr_sincos_turn(u2, &sp, &cp);
+            vec3 li = v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
             out->wi = to_world(li, s, t, n);
             out->pdf = li.z * TR_INV_PI;
             if (!(out->pdf > 0.0) || v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return 0;

@@ -120,8 +120,9 @@ int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double
         if (!(dl > 0.0)) return 0;
         *li = v3_sub(v3_scale(h, 2.0 * dl), lo);
     } else {
-        double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
-        *li = v3(r * cos(phi), r * sin(phi), sqrt(tr_fmax(0.0, 1.0 - u1)));
+        double r = sqrt(u1), sp, cp;
+        tr_sincos_turn(u2, &sp, &cp);
+        *li = v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
     }
     if (!(li->z > 0.0)) return 0;
     *pdf = tr_plastic_pdf(m, lo, *li);

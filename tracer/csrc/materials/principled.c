@@ -119,10 +119,11 @@ static double gtr1_d(vec3 h, double alpha) {
 }
 
 static vec3 gtr1_sample(double alpha, double u1, double u2) {
-    double a2 = alpha * alpha, phi = 2.0 * TR_PI * u1;
+    double a2 = alpha * alpha, sp, cp;
+    tr_sincos_turn(u1, &sp, &cp);
     double c2 = (1.0 - pow(a2, 1.0 - u2)) / (1.0 - a2);
     double st = sqrt(tr_fmax(0.0, 1.0 - c2)), ct = sqrt(tr_fmax(0.0, c2));
-    return v3(cos(phi) * st, sin(phi) * st, ct);
+    return v3(cp * st, sp * st, ct);
 }
 
 static inline double gloss_alpha(double g) { return 0.1 + (0.001 - 0.1) * g; }
@@ -249,8 +250,9 @@ int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit 
     double p[4];
     lobe_odds(&w, front, tr_fresnel_signed(v3_dot(lo, h), eta), p);
     if (u0 < p[0]) {
-        double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
-        *li = v3(r * cos(phi), r * sin(phi), sqrt(tr_fmax(0.0, 1.0 - u1)));
+        double r = sqrt(u1), sp, cp;
+        tr_sincos_turn(u2, &sp, &cp);
+        *li = v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
         return li->z > 0.0;
     }
     if (u0 < p[0] + p[1]) h = gtr1_sample(gloss_alpha(w.gloss), u1, u2);
@@ -381,8 +383,9 @@ int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr
         if (transmit ? !(d.z < 0.0) : !(d.z > 0.0)) return 0;
         if (!compatible(h, lo, d, !transmit)) return 0;
     } else {
-        double r = sqrt(u1), phi = 2.0 * TR_PI * u2;
-        d = v3(r * cos(phi), r * sin(phi), sqrt(tr_fmax(0.0, 1.0 - u1)));
+        double r = sqrt(u1), sp, cp;
+        tr_sincos_turn(u2, &sp, &cp);
+        d = v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
         if (u0 >= p[0] + p[1] + p[2]) d.z = -d.z;
         if (d.z == 0.0) return 0;
     }
