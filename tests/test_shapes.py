@@ -307,14 +307,40 @@ def test_world_mesh_flattening_agrees_with_per_mesh_bvhs(rng):
     assert (np.isfinite(a["t"]) == hit).mean() > 0.999
 
 
+def test_a_lone_small_mesh_is_flattened_and_a_lone_big_one_keeps_its_own_space(rng):
+    """A scene's only mesh goes into the world mesh up to 65536 triangles (shape.c, mark_flat):
+    the hits agree with its object-space BVH to the rounding of its world vertices; a bigger
+    lone mesh stays in object space."""
+    M = (0.5, 0, 0, 0.2, 0, 0.4, -0.3, 0, 0, 0.3, 0.4, 0.1, 0, 0, 0, 1)
+    small = T.Scene(objects=[T.Object(shape=T.Mesh(data=G.knot_for_triangles(4000)), transform=M),
+                             T.Object(shape=T.Sphere(center=(1.5, 0, 0), radius=0.3))])
+    flat, split = tracer.compile_scene(small), tracer.compile_scene(small, flatten=False)
+    assert flat.stats()["world_objects"] == 1 and split.stats()["world_objects"] == 0
+    o = rng.normal(size=(20000, 3))
+    o *= 4 / np.linalg.norm(o, axis=1, keepdims=True)
+    d = rng.uniform(-1, 1, (20000, 3)) * (1.5, 0.5, 0.5) - o
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    a, b = tracer.intersect(flat, o, d, detail=True), tracer.intersect(split, o, d, detail=True)
+    hit = np.isfinite(b["t"])
+    assert hit.sum() > 3000 and set(np.unique(b["object"][hit])) == {0, 1}
+    same = (a["object"] == b["object"]) & (a["prim"] == b["prim"])
+    assert same[hit].mean() > 0.999
+    np.testing.assert_allclose(a["t"][hit & same], b["t"][hit & same], rtol=1e-5, atol=1e-6)
+    big = T.Scene(objects=[T.Object(shape=T.Mesh(data=G.knot_for_triangles(70000)))])
+    st = tracer.compile_scene(big).stats()
+    assert st["world_objects"] == 0 and st["bounded_objects"] == 1
+
+
 def test_a_handful_of_objects_tested_directly_hit_as_the_top_level_tree_does(rng):
     """Four or fewer bounded objects skip the top-level BVH (each is tested one by one); the
     hits are the same ones, bit for bit, as walking the tree."""
     objects = [T.Object(shape=T.Sphere(center=(x, 0, 0), radius=0.4)) for x in (-1.0, 0.0, 1.0)]
     objects.append(T.Object(shape=T.Mesh(data=G.icosphere(2)), transform=(0.3, 0, 0, 0, 0, 0.3, 0, 1, 0, 0, 0.3, 0, 0, 0, 0, 1)))
     scene = T.Scene(objects=objects)
-    direct, tree = tracer.compile_scene(scene), tracer.compile_scene(scene, direct_limit=0)
+    # flatten=False: the lone mesh stays a bounded object (flattened, it would leave the list)
+    direct, tree = tracer.compile_scene(scene, flatten=False), tracer.compile_scene(scene, flatten=False, direct_limit=0)
     assert not direct.stats()["top_level_bvh"] and tree.stats()["top_level_bvh"]
+    assert direct.stats()["bounded_objects"] == 4
     o = rng.uniform(-3, 3, (5000, 3))
     d = rng.uniform(-1, 1, (5000, 3)) * (1.5, 0.6, 0.5) - o
     d /= np.linalg.norm(d, axis=1, keepdims=True)

@@ -70,7 +70,8 @@ def plan(compiled) -> list[Step]:
     meshes = shapes.get("mesh", 0)
     steps.append(Step("world-space mesh BVH", st["world_objects"] > 0,
                       f"{st['world_objects']} mesh objects flattened" if st["world_objects"] else
-                      ("no meshes" if not meshes else "fewer than two mesh objects are the only users of their mesh")))
+                      ("no meshes" if not meshes else "none qualifies: meshes used more than once, or a lone mesh "
+                       "of more than 65536 triangles")))
     steps.append(Step("textures", bool(f["textures"]), ", ".join(f["textures"]) or "constant materials"))
     steps.append(Step("environment sampling", f["background"] == "envmap",
                       "image environment, importance sampled" if f["background"] == "envmap"

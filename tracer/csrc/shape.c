@@ -288,9 +288,13 @@ int tr_occluded(const tr_scene *s, const tr_ray *ray) {
 
 /* Which mesh objects go into the world mesh: the only user of their mesh (an
  * instanced mesh would be copied once per instance), watertight (the
- * Möller–Trumbore option keeps its own path), and only when two or more
- * qualify (a lone mesh is tested directly, in its own space).  Area emitters
- * qualify: their sampling reads the same rounded world vertices (emitter.c). */
+ * Möller–Trumbore option keeps its own path).  A lone mesh of more than
+ * TR_FLAT_LONE_MAX triangles is tested directly, in its own space: its world copy
+ * (44 bytes of leaf data per triangle against 18) made random rays on a 1M-triangle
+ * mesh 15 % slower, while a small one (a floor quad) saves every ray its trip into
+ * object space and back.  Area emitters qualify: their sampling reads the same
+ * rounded world vertices (emitter.c). */
+#define TR_FLAT_LONE_MAX 65536
 static void mark_flat(tr_scene *s) {
     for (int32_t i = 0; i < s->n_objects; ++i) s->objects[i].flat = 0;
     if (!s->flatten) return;
@@ -305,8 +309,9 @@ static void mark_flat(tr_scene *s) {
         count += o->flat;
     }
     free(users);
-    if (count < 2)
-        for (int32_t i = 0; i < s->n_objects; ++i) s->objects[i].flat = 0;
+    if (count == 1)
+        for (int32_t i = 0; i < s->n_objects; ++i)
+            if (s->objects[i].flat && s->meshes[s->objects[i].mesh].n_faces > TR_FLAT_LONE_MAX) s->objects[i].flat = 0;
 }
 
 tr_status tr_scene_commit(tr_scene *s) {
