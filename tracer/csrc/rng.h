@@ -113,14 +113,15 @@ static inline uint32_t tr_stratum(uint32_t index, uint32_t count, uint64_t pixel
 #define TR_ONE_MINUS_EPS 0x1.fffffffffffffp-1
 
 /* A stratified 2-D point for sample `index` of `count` in dimension pair `dim`, in the
- * correlated multi-jittered arrangement above; inv_nx and inv_ny are 1 / nx and 1 / ny.  The
- * stratum's row is floor((s + 1/2) / nx) computed in double, which is exact: s + 1/2 lies at
+ * correlated multi-jittered arrangement above, on the nx x ny grid of tr_strata (passed in: an
+ * integer division here cost a tenth of the sampling); inv_nx and inv_ny are 1 / nx and 1 / ny.
+ * The stratum's row is floor((s + 1/2) / nx) computed in double, which is exact: s + 1/2 lies at
  * least 1/2 away from every multiple of nx, far more than the quotient's rounding (s < 2^32,
  * relative error 2^-53).  u = (i + (pi_y(j) + xi) / ny) / nx is formed as
  * (i ny + pi_y(j) + xi) / (nx ny): the sum is exact for count <= 2^21 (xi has 32 bits), and
  * the product rounds once. */
-static inline void tr_sample_2d(uint32_t index, uint32_t count, uint32_t nx, double inv_nx, double inv_ny,
-                                uint64_t pixel_key, uint32_t dim, tr_rng *rng, double *u, double *v) {
+static inline void tr_sample_2d(uint32_t index, uint32_t count, uint32_t nx, uint32_t ny, double inv_nx,
+                                double inv_ny, uint64_t pixel_key, uint32_t dim, tr_rng *rng, double *u, double *v) {
     if (count <= 1) {
         *u = tr_rng_1d(rng);
         *v = tr_rng_1d(rng);
@@ -128,7 +129,6 @@ static inline void tr_sample_2d(uint32_t index, uint32_t count, uint32_t nx, dou
     }
     uint64_t h = tr_dim_hash(pixel_key, dim);
     uint32_t s = tr_permute(index < count ? index : index % count, count, (uint32_t)h);
-    uint32_t ny = count / nx;
     uint32_t sy = (uint32_t)(((double)s + 0.5) * inv_nx), sx = s - sy * nx;
     uint32_t key = (uint32_t)(h >> 32);
     uint32_t col = tr_permute(sy, ny, key), row = tr_permute(sx, nx, key * 0x2C1B3C6Du + 0x297A2D39u);

@@ -24,12 +24,12 @@ void tr_sampler_2d(tr_sampler *s, uint32_t dim, uint32_t sub, uint32_t subcount,
         return;
     }
     if (subcount == 1) {
-        tr_sample_2d(s->index, s->count, s->nx, s->inv_nx, s->inv_ny, s->pixel_key, dim, &s->rng, u, v);
+        tr_sample_2d(s->index, s->count, s->nx, s->ny, s->inv_nx, s->inv_ny, s->pixel_key, dim, &s->rng, u, v);
         return;
     }
     uint32_t n = s->count * subcount, nx, ny;
     tr_strata(n, &nx, &ny);
-    tr_sample_2d(s->index * subcount + sub, n, nx, 1.0 / nx, 1.0 / ny, s->pixel_key, dim, &s->rng, u, v);
+    tr_sample_2d(s->index * subcount + sub, n, nx, ny, 1.0 / nx, 1.0 / ny, s->pixel_key, dim, &s->rng, u, v);
 }
 
 vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int shadows,
