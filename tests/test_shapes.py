@@ -331,6 +331,42 @@ def test_a_lone_small_mesh_is_flattened_and_a_lone_big_one_keeps_its_own_space(r
     assert st["world_objects"] == 0 and st["bounded_objects"] == 1
 
 
+def test_spheres_whose_material_reads_no_uv_skip_it_and_change_nothing(rng):
+    """A sphere whose material and emission read no texture coordinates or tangents skips their
+    atan2 and acos at its hits (tr_object.uv); a checker, an anisotropic lobe, a blend weight
+    texture or a mask's opacity texture keeps them.  The render is bit-identical to computing them
+    everywhere, and `intersect` returns the same uv either way."""
+    checker = T.CheckerTexture(scale=(8, 4))
+    diffuse = T.DiffuseMaterial()
+    mats = [diffuse,
+            T.DiffuseMaterial(reflectance=checker),
+            T.RoughConductorMaterial(alpha=0.1, alpha_v=0.3),
+            T.BlendMaterial(weight=checker, a=diffuse, b=T.ConductorMaterial()),
+            T.BlendMaterial(weight=0.3, a=diffuse, b=T.RoughConductorMaterial(alpha=0.2)),
+            diffuse]
+    objects = [T.Object(shape=T.Sphere(center=(1.1 * i - 2.75, 0, 0), radius=0.5), material=m)
+               for i, m in enumerate(mats)]
+    objects[-1] = T.Object(shape=objects[-1].shape, material=T.MaskMaterial(opacity=checker, material=diffuse))
+    objects.append(T.Object(shape=T.Sphere(center=(0, 0, 3), radius=0.5), material=diffuse,
+                            emitter=T.AreaEmitter(radiance=(5, 5, 5))))
+    scene = T.Scene(objects=objects, camera=T.PerspectiveCamera(position=(0, -6, 1), look_at=(0, 0, 0), fov=60))
+    skip, full = tracer.compile_scene(scene), tracer.compile_scene(scene, skip_uv=False)
+    # the plain diffuse sphere, the untextured blend and the emitter skip it
+    assert skip.stats()["uv_skipped"] == 3 and full.stats()["uv_skipped"] == 0
+    o = rng.uniform(-4, 4, (6000, 3))
+    d = rng.uniform(-0.6, 0.6, (6000, 3)) * (4, 1, 1) - o
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    a, b = tracer.intersect(skip, o, d), tracer.intersect(full, o, d)
+    assert len(set(np.unique(a["object"])) - {-1}) == len(objects)
+    assert (a["uv"][a["object"] == 0] != 0).all(axis=1).mean() > 0.99  # the skipped sphere still answers uv
+    for k in ("t", "object", "uv", "normal"):
+        np.testing.assert_array_equal(a[k], b[k])
+    img = lambda c: tracer.render(c, width=48, height=24, spp=4, integrator="path", threads=1).image
+    a_img = img(skip)
+    assert a_img.max() > 0
+    np.testing.assert_array_equal(a_img, img(full))
+
+
 def test_a_handful_of_objects_tested_directly_hit_as_the_top_level_tree_does(rng):
     """Four or fewer bounded objects skip the top-level BVH (each is tested one by one); the
     hits are the same ones, bit for bit, as walking the tree."""

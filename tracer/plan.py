@@ -4,8 +4,9 @@
 is given at commit decides, there are no per-scene compiled kernels): a scene without lights
 or emitters casts no shadow rays, one without transmissive materials no refraction rays, one
 without implicit shapes never marches, a scene of a few bounded objects walks no top-level
-tree, whitted recursion ends at the first surface that neither reflects nor transmits, and a
-height field's march skips the stretches of a ray its min-max pyramid proves clear.
+tree, whitted recursion ends at the first surface that neither reflects nor transmits, a sphere
+whose material reads no texture coordinates or tangents skips computing them, and a height
+field's march skips the stretches of a ray its min-max pyramid proves clear.
 `python -m validation bench skips` measures the acceleration skips on against off.
 """
 from __future__ import annotations
@@ -73,6 +74,12 @@ def plan(compiled) -> list[Step]:
                       ("no meshes" if not meshes else "none qualifies: meshes used more than once, or a lone mesh "
                        "of more than 65536 triangles")))
     steps.append(Step("textures", bool(f["textures"]), ", ".join(f["textures"]) or "constant materials"))
+    spheres, no_uv = shapes.get("sphere", 0), st["uv_skipped"]
+    if spheres:
+        steps.append(Step("sphere uv and tangents", no_uv < spheres,
+                          "no sphere's material reads them" if no_uv == spheres else
+                          f"{_count(spheres - no_uv, 'sphere', 'spheres')} of {spheres} read by their materials"
+                          + (f", {no_uv} skip them" if no_uv else "")))
     steps.append(Step("environment sampling", f["background"] == "envmap",
                       "image environment, importance sampled" if f["background"] == "envmap"
                       else f"{f['background']} background"))

@@ -8,14 +8,16 @@ For every validation scene, rendered at its validation size and sample count on 
     tree (flatten=False);
   - direct testing (direct_limit=4, the default): a scene of four or fewer bounded objects
     tests them one by one, against always walking the top-level tree (direct_limit=0);
+  - sphere uv (skip_uv=True, the default): spheres whose material reads no texture coordinates or
+    tangents skip their atan2 and acos, against computing them at every hit (skip_uv=False);
   - in scenes with height fields (the implicit validation scene, safe march; the built-in terrain,
     the lecture's adaptive march), the min-max pyramid that skips the stretches of a ray above
     or below the field (skip_empty) and the checked stretched steps of the safe march
     (over_relaxation), each against the march without it (the other left on).
 Only the scenes where a skip changes the structure are timed for it (tracer info prints the
 structure). Each pair is timed alternately, the fastest of five runs kept (the machine is
-shared). The images are compared too: the direct test finds exactly the same hits, so its image is
-bit-identical; the world mesh rounds the world-space vertices to float, so a few paths take
+shared). The images are compared too: the direct test finds exactly the same hits, and the uv skip
+leaves every value a material reads as it was, so their images are bit-identical; the world mesh rounds the world-space vertices to float, so a few paths take
 another turn and the image differs by noise; its mean ratio and the fraction of identical pixels
 are reported.
 """
@@ -71,6 +73,9 @@ def main(argv=None) -> int:
         if st["bounded_objects"] and not st["top_level_bvh"]:
             r = pair(scene, w, h, spp, integ, {}, {"direct_limit": 0}, reps)
             rows.append(dict(r, scene=scene.name, skip="direct objects"))
+        if st["uv_skipped"]:
+            r = pair(scene, w, h, spp, integ, {}, {"skip_uv": False}, reps)
+            rows.append(dict(r, scene=scene.name, skip="sphere uv"))
         if any(isinstance(o.shape, T.Heightfield) for o in scene.objects):
             for skip, kw in (("height-field pyramid", {"skip_empty": False}),
                              ("stretched steps", {"over_relaxation": 1.0})):
@@ -88,11 +93,12 @@ def main(argv=None) -> int:
              "scene at its validation size and sample count, 2 threads, on and off alternately, the fastest of "
              f"{reps} runs each. *world mesh*: mesh objects used once flattened into one world-space BVH, against a "
              "BVH per mesh under a top-level tree. *direct objects*: four or fewer bounded objects tested one by one, "
-             "against walking the top-level tree. *height-field pyramid*: the min-max pyramid that lets the march skip "
+             "against walking the top-level tree. *sphere uv*: spheres whose material reads no texture coordinates or "
+             "tangents skip them, against computing them at every hit. *height-field pyramid*: the min-max pyramid that lets the march skip "
              "the stretches of a ray above or below the field, against marching all of it; *stretched steps*: the "
              "safe march's checked over-relaxed steps, against plain Lipschitz steps (both change where the safe "
              "march stops within its threshold, not whether it hits). Identical pixels: the share of pixels "
-             "bit-identical between the two images (the direct test must give 100 %; the world mesh's float-rounded "
+             "bit-identical between the two images (the direct test and the uv skip must give 100 %; the world mesh's float-rounded "
              "vertices send a few paths elsewhere, and the safe march stops elsewhere within its threshold, so those "
              "images differ by noise, mean ratio about 1).", "",
              "| scene | skip | on (s) | off (s) | speed-up | identical pixels | mean ratio on / off |",

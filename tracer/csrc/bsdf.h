@@ -26,6 +26,10 @@ typedef struct {
 int tr_material_is_pbr(const tr_material *m);
 /* Has a non-delta lobe: next-event estimation is worth it. */
 int tr_bsdf_has_smooth(const tr_material *m);
+/* Reads the hit's uv or dp/du, dp/dv: a texture that is not a constant (colour, roughness, mask,
+ * blend weight, normal or bump map, principled weights), an anisotropic roughness or a principled
+ * lobe (their frames follow dp/du); blends ask both of their materials. */
+int tr_material_reads_uv(const tr_scene *s, int32_t material);
 /* Precompute what a material's lobes need (the rough plastic's coat tables); once per scene. */
 tr_status tr_material_commit(tr_material *m);
 void tr_material_free(tr_material *m);

@@ -554,9 +554,9 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *objects, *meshes, *materials, *textures, *images, *lights, *background, *ambient;
     PyObject *sdfs, *heightfields;
-    int flatten = 1, direct_limit = TR_DIRECT_OBJECTS;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|pi", &objects, &meshes, &materials, &textures, &images,
-                          &lights, &background, &ambient, &sdfs, &heightfields, &flatten, &direct_limit))
+    int flatten = 1, direct_limit = TR_DIRECT_OBJECTS, skip_uv = 1;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|pip", &objects, &meshes, &materials, &textures, &images,
+                          &lights, &background, &ambient, &sdfs, &heightfields, &flatten, &direct_limit, &skip_uv))
         return NULL;
     if (direct_limit < 0) {
         PyErr_SetString(PyExc_ValueError, "direct_limit must be >= 0");
@@ -566,6 +566,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     if (!s) return PyErr_NoMemory();
     s->flatten = flatten;
     s->direct_limit = direct_limit;
+    s->skip_uv = skip_uv;
     buffer bo = {0}, bm = {0}, bt = {0}, bl = {0}, bb = {0}, ba = {0};
     int err = get_buffer(objects, &bo, 8, 0, K_OBJECT, 0, "objects");
     if (!err) err = get_buffer(materials, &bm, 8, K_MATERIAL, K_MATERIAL, 0, "materials");
@@ -948,8 +949,9 @@ static PyObject *py_intersect(PyObject *self, PyObject *args) {
                 for (int k = 0; k < m; ++k) fs[k] = tr_intersect(s, &rs[k], &hs[k]);
             for (int k = 0; k < m; ++k) {
                 Py_ssize_t i = b + k;
-                const tr_hit *h = &hs[k];
+                tr_hit *h = &hs[k];
                 if (fs[k]) {
+                    tr_hit_uv(s, h); /* a sphere no material reads the uv of skipped it */
                     t[i] = h->t;
                     oi[i] = h->object;
                     pi[i] = h->prim;
@@ -1048,13 +1050,16 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
     }
     nodes += s->world.bvh.n_nodes;
     bytes += tr_world_mesh_bytes(&s->world);
-    int flat = 0;
-    for (int32_t i = 0; i < s->n_objects; ++i) flat += s->objects[i].flat != 0;
-    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i}", "objects", s->n_objects, "meshes",
+    int flat = 0, no_uv = 0;
+    for (int32_t i = 0; i < s->n_objects; ++i) {
+        flat += s->objects[i].flat != 0;
+        no_uv += s->objects[i].type == TR_SHAPE_SPHERE && !s->objects[i].uv;
+    }
+    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i}", "objects", s->n_objects, "meshes",
                          s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
                          "lights", s->n_lights, "world_triangles", (long long)s->world.n, "world_objects", flat,
                          "bounded_objects", s->n_bounded, "unbounded_objects", s->n_unbounded,
-                         "top_level_bvh", s->n_bounded > s->direct_limit);
+                         "top_level_bvh", s->n_bounded > s->direct_limit, "uv_skipped", no_uv);
 }
 
 

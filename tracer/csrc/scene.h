@@ -65,6 +65,8 @@ typedef struct {
     int32_t camera_hidden; /* camera rays pass through it (tr_intersect_camera); other rays see it */
     int32_t light; /* a transparent emitter (Blender's lights): rays pass through it after collecting its
                     * emission (the integrators), shadow rays ignore it (tr_occluded) */
+    int32_t uv; /* TR_SHAPE_SPHERE: its hits get uv and dp/du, dp/dv (set by tr_scene_commit: 1 when its
+                 * material or emission reads them; 0 leaves them zero, tr_hit_uv fills them later) */
 } tr_object;
 
 /* The world mesh (shapes/world_mesh.c): the triangles of every mesh object that
@@ -262,6 +264,7 @@ typedef struct {
     tr_world_mesh world; /* the flattened mesh objects (not in `bounded`) */
     int32_t flatten;     /* build the world mesh (on by default; off to compare) */
     int32_t direct_limit; /* this many bounded objects or fewer are tested one by one (0: always the tree) */
+    int32_t skip_uv;      /* spheres whose material reads no uv skip it (tr_object.uv; on by default) */
     int32_t n_camera_hidden; /* objects camera rays pass through */
     tr_mesh *meshes;
     int32_t n_meshes;

@@ -119,6 +119,11 @@ static void finish_hit(const tr_scene *s, const tr_ray *ray, tr_hit *hit) {
     object_surface(s, &s->objects[hit->object], ray, hit);
 }
 
+void tr_hit_uv(const tr_scene *s, tr_hit *hit) {
+    const tr_object *o = &s->objects[hit->object];
+    if (o->type == TR_SHAPE_SPHERE && !o->uv) tr_sphere_uv(o, hit);
+}
+
 int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
     int found = intersect_unbounded(s, ray, hit);
     found |= traverse_objects(s, ray, hit, 0);
@@ -327,6 +332,12 @@ tr_status tr_scene_commit(tr_scene *s) {
         if (st != TR_OK) return st;
     }
     int32_t n = s->n_objects;
+    for (int32_t i = 0; i < n; ++i) { /* skip what no material reads: a sphere's uv */
+        tr_object *o = &s->objects[i];
+        o->uv = !s->skip_uv || tr_material_reads_uv(s, o->material) ||
+                (o->emit_texture >= 0 && (o->emit_texture >= s->n_textures ||
+                                          s->textures[o->emit_texture].type != TR_TEX_CONSTANT));
+    }
     mark_flat(s);
     tr_status wst = tr_world_mesh_build(s);
     if (wst != TR_OK) return wst;

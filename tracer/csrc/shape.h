@@ -19,6 +19,7 @@ void tr_plane_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
 
 int tr_sphere_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
 void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
+void tr_sphere_uv(const tr_object *obj, tr_hit *hit); /* uv, dp/du, dp/dv from hit->ng */
 void tr_sphere_bounds(const tr_object *obj, float bounds[6]);
 
 /* Möller–Trumbore and the watertight test (shapes/triangle.h, inline). */
@@ -71,6 +72,9 @@ void tr_quadric_bounds(const tr_object *obj, float bounds[6]);
 
 /* Scene queries (shape.c). */
 int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit);  /* closest hit, surface filled */
+/* The uv and dp/du, dp/dv of a closest hit whose object skipped them (obj->uv == 0): the batch
+ * query API returns uv for every hit. */
+void tr_hit_uv(const tr_scene *s, tr_hit *hit);
 /* The closest hit a camera ray sees: objects hidden from the camera are passed through (up
  * to TR_CAMERA_PASSES of them; then a miss); hit->t is measured from ray's own origin. */
 #define TR_CAMERA_PASSES 16

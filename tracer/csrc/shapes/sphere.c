@@ -10,7 +10,8 @@
  *     which do not cancel when one root is near zero, and c0 = (|f|-r)(|f|+r).
  * A ray starting inside the sphere hits the far root.  The normal is
  * (P - c) / r; the hit point is re-projected onto the sphere.  uv and dp/du, dp/dv are
- * Mitsuba's (in our v = 1 - v convention).
+ * Mitsuba's (in our v = 1 - v convention), computed only for a sphere whose material or
+ * emission reads them (obj->uv): their atan2 and acos were 5 % of a render of diffuse spheres.
  */
 #include "../shape.h"
 
@@ -60,6 +61,11 @@ void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     hit->p = v3_madd(obj->center, n, obj->radius);
     hit->err = 1e-15 * (v3_max_abs(obj->center) + obj->radius); /* after re-projection */
     hit->ng = hit->ns = n;
+    if (obj->uv) tr_sphere_uv(obj, hit);
+}
+
+void tr_sphere_uv(const tr_object *obj, tr_hit *hit) {
+    vec3 n = hit->ng;
     /* Mitsuba's longitude/latitude parameterisation about +Z: u = phi / 2 pi with phi =
      * atan2(y, x) in [0, 2 pi), v = theta / pi (ours 1 - that), dp/du = 2 pi (-y, x, 0) */
     double phi = atan2(n.y, n.x);
