@@ -25,6 +25,8 @@ import sys
 import tempfile
 import time
 
+import numpy as np
+
 STEPS = ("rays", "render", "threads", "skips", "adaptive", "profile")
 
 # why a target is not met where it is not: the causes the profiles and the detail pages show; the
@@ -36,26 +38,26 @@ WHY = {
             "against our four-wide nodes: primary 1.10x, random 1.03x, diffuse 1.04x (the Cornell render 1.08x), "
             "78 bytes a triangle instead of 61. On the 1M-triangle mesh random rays stall on node loads from the "
             "last-level cache; "
-            "walking eight rays of a batch side by side, each prefetching its next node, hides part of that on "
-            "the long random rays and not on the shorter diffuse bounces, whose nodes are mostly in cache "
-            "({interleave} against one ray at a time, the same hits; with four-wide nodes, deeper walks, the "
-            "diffuse bounces gained 1.11x); rays from one origin (the primary rays here), whose walks share "
-            "cached nodes, still go one at a time (side by side cost them 15 %). "
+            "walking eight rays of a batch side by side, each prefetching its next node, hid part of that on "
+            "the long random rays on an Intel Xeon (1.15-1.26x) and not on the shorter diffuse bounces, whose "
+            "nodes are mostly in cache (this run: {interleave} against one ray at a time, the same hits; with "
+            "four-wide nodes, deeper walks, the diffuse bounces gained 1.11x); rays from one origin (the primary "
+            "rays here), whose walks share cached nodes, still go one at a time (side by side cost them 15 %). "
             "Measured and dropped: prefetching a leaf's vertices a turn ahead "
             "(random +10 %, primary and diffuse -10 %); 32 SAH bins, or a traversal cost of two triangle tests "
             "(no change beyond noise); a four-wide float triangle filter in front of the "
             "double test (its error bound derived, its hits bit-identical) ran 0.82-0.90x on the Cornell box "
             "and 1.07x on a 400k-triangle world mesh; dividing only after a range test was neutral; building "
-            "the core for this machine's AVX-512 (-march=native) instead of baseline x86-64 gained nothing.",
-    "render": "Mitsuba's llvm_ad_rgb variant traces and shades 16 rays per instruction (AVX-512 wavefronts, "
+            "the core for the Xeon's AVX-512 (-march=native) instead of baseline x86-64 gained nothing.",
+    "render": "Mitsuba's llvm_ad_rgb variant traces and shades {lanes} rays per instruction ({isa} wavefronts, "
               "Embree underneath); ours traces and shades one path at a time in double precision. With the "
               "same independent sampler we take {per_sample} Mitsuba llvm's time per sample (ours (independent) "
               "against it). Our stratified sampler (light and BSDF samples of the first bounces stratified) "
-              "lowers the error per sample 1.7-2.8x against independent numbers, which puts us ahead of "
+              "lowers the error per sample {strat_gain} against independent numbers ({strat_spp} spp), which puts us ahead of "
               "Mitsuba's independent sampler on {ahead}; with its own multijitter sampler Mitsuba gains as much "
               "or more (ours {mj} of that, the implicit shapes apart), so the gap is the time per sample. "
               "The profile below shows ours spread over traversal (about 40 %), emitter sampling, the path's "
-              "own code, the sampler, sincos and BSDF sampling, with no single hot spot left. The implicit-shapes scene is slow for a "
+              "own code, the sampler and BSDF sampling, with no single hot spot left. The implicit-shapes scene is slow for a "
               "different reason: we sphere trace the SDF and march the height field (its min-max pyramid and "
               "cell slope bounds cut the field evaluations 4x, the render 2x), Mitsuba intersects their "
               "tessellation. Our whitted, a different estimator, is compared with the Whitted reference "
@@ -83,15 +85,31 @@ def _span(values, fmt="{:.2f}", unit="x"):
     return (fmt.format(lo) if fmt.format(lo) == fmt.format(hi) else f"{fmt.format(lo)}-{fmt.format(hi)}") + unit
 
 
+def _cpu_flags() -> set:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("flags"):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
+
+
 def figures(out: str) -> dict:
     """The numbers the WHY paragraphs quote, from this run's JSON."""
     f = {"per_sample": "n/a", "ahead": "n/a", "mj": "n/a", "cycles_ahead": "n/a", "thread_times": "n/a",
-         "thread_range": "n/a", "interleave": "n/a"}
+         "thread_range": "n/a", "interleave": "n/a", "strat_gain": "n/a", "strat_spp": "n/a",
+         "lanes": "8 or 16", "isa": "AVX2 or AVX-512"}
+    flags = _cpu_flags()
+    if flags:   # drjit's LLVM backend vectorises for the host: 16 lanes with AVX-512, 8 with AVX2
+        f["lanes"], f["isa"] = ("16", "AVX-512") if "avx512f" in flags else (("8", "AVX2") if "avx2" in flags
+                                                                              else ("4", "SSE"))
     qs = (_read(out, "rays") or {}).get("queries", [])
     if qs and all("interleave_speedup" in q for q in qs):
         f["interleave"] = ", ".join(f"{q['rays']} {q['query']} {q['interleave_speedup']:.2f}x" for q in qs)
     render = _read(out, "render") or {}
-    per, ahead, mj, cyc = [], [], [], []
+    per, ahead, mj, cyc, gain, gain_spp = [], [], [], [], [], set()
     for name, res in render.items():
         if res.get("integrator") != "path":
             continue
@@ -100,6 +118,13 @@ def figures(out: str) -> dict:
         mjr = next((r for k, r in rs.items() if k.endswith("(multijitter)")), None)
         if ind and name != "implicit-shapes":
             per.append(1.0 / ind["efficiency_vs_mitsuba"])
+        if ours and ind:   # relMSE at 64 spp (or the nearest count both measured): one run each, noisy
+            a = {p["spp"]: p["relmse"] for p in ours["points"]}
+            b = {p["spp"]: p["relmse"] for p in ind["points"]}
+            both = sorted(set(a) & set(b), key=lambda n: abs(n - 64))
+            if both and a[both[0]] > 0:
+                gain.append(b[both[0]] / a[both[0]])
+                gain_spp.add(both[0])
         if ours and ours["efficiency_vs_mitsuba"] >= 1.0:
             ahead.append(name)
         if ours and mjr and name != "implicit-shapes":
@@ -112,6 +137,9 @@ def figures(out: str) -> dict:
     f["ahead"] = (", ".join(ahead[:-1]) + " and " + ahead[-1] if len(ahead) > 1 else ahead[0]) if ahead else "no scene"
     if mj:
         f["mj"] = _span(mj)
+    if gain:
+        f["strat_gain"] = f"{float(np.median(gain)):.1f}x in the median scene ({_span(gain, '{:.1f}')})"
+        f["strat_spp"] = "/".join(str(n) for n in sorted(gain_spp))
     if cyc:
         f["cycles_ahead"] = _span([v for _, v in cyc], "{:.1f}") + " (" + ", ".join(n for n, _ in cyc) + ")"
     threads = _read(out, "threads") or []
