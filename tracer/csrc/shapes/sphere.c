@@ -62,6 +62,7 @@ void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     hit->err = 1e-15 * (v3_max_abs(obj->center) + obj->radius); /* after re-projection */
     hit->ng = hit->ns = n;
     if (obj->uv) tr_sphere_uv(obj, hit);
+    else hit->u = hit->v = 0.0; /* dp/du, dp/dv are zero from the intersection */
 }
 
 void tr_sphere_uv(const tr_object *obj, tr_hit *hit) {
