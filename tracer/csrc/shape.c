@@ -12,6 +12,7 @@
 #include "shape.h"
 
 #include "background.h"
+#include "texture.h"
 
 static inline int object_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray,
                                    tr_hit *hit, int any_hit) {
@@ -334,9 +335,7 @@ tr_status tr_scene_commit(tr_scene *s) {
     int32_t n = s->n_objects;
     for (int32_t i = 0; i < n; ++i) { /* skip what no material reads: a sphere's uv */
         tr_object *o = &s->objects[i];
-        o->uv = !s->skip_uv || tr_material_reads_uv(s, o->material) ||
-                (o->emit_texture >= 0 && (o->emit_texture >= s->n_textures ||
-                                          s->textures[o->emit_texture].type != TR_TEX_CONSTANT));
+        o->uv = !s->skip_uv || tr_material_reads_uv(s, o->material) || tr_texture_reads_uv(s, o->emit_texture);
     }
     mark_flat(s);
     tr_status wst = tr_world_mesh_build(s);

@@ -86,6 +86,10 @@ vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v) {
     }
 }
 
+int tr_texture_reads_uv(const tr_scene *s, int32_t texture) {
+    return texture >= 0 && (texture >= s->n_textures || s->textures[texture].type != TR_TEX_CONSTANT);
+}
+
 vec3 tr_texture_eval_hit(const tr_scene *s, int32_t texture, const tr_hit *hit) {
     if (texture >= 0 && texture < s->n_textures && s->textures[texture].type == TR_TEX_ATTRIBUTE) {
         const tr_object *o = &s->objects[hit->object];

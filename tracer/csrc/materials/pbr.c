@@ -27,22 +27,18 @@ int tr_bsdf_has_smooth(const tr_material *m) {
            m->type == TR_MAT_PRINCIPLED_THIN;
 }
 
-static int texture_reads_uv(const tr_scene *s, int32_t t) {
-    return t >= 0 && (t >= s->n_textures || s->textures[t].type != TR_TEX_CONSTANT);
-}
-
 int tr_material_reads_uv(const tr_scene *s, int32_t material) {
     if (material < 0 || material >= s->n_materials) return 1;
     const tr_material *m = &s->materials[material];
     if (m->type == TR_MAT_PRINCIPLED || m->type == TR_MAT_PRINCIPLED_THIN) return 1;
     if (m->alpha_v > 0.0 && m->alpha_v != m->alpha) return 1;
-    if (texture_reads_uv(s, m->color_texture) || texture_reads_uv(s, m->alpha_texture) ||
-        texture_reads_uv(s, m->alpha_v_texture) || texture_reads_uv(s, m->opacity_texture) ||
-        texture_reads_uv(s, m->normal_texture) || texture_reads_uv(s, m->bump_texture))
+    if (tr_texture_reads_uv(s, m->color_texture) || tr_texture_reads_uv(s, m->alpha_texture) ||
+        tr_texture_reads_uv(s, m->alpha_v_texture) || tr_texture_reads_uv(s, m->opacity_texture) ||
+        tr_texture_reads_uv(s, m->normal_texture) || tr_texture_reads_uv(s, m->bump_texture))
         return 1;
     if (m->type == TR_MAT_BLEND) /* a blend's parts are never blends (checked when the scene is read) */
-        return texture_reads_uv(s, m->blend_weight) || m->blend_a == material || m->blend_b == material ||
-               tr_material_reads_uv(s, m->blend_a) || tr_material_reads_uv(s, m->blend_b);
+        return tr_texture_reads_uv(s, m->blend_weight) || tr_material_reads_uv(s, m->blend_a) ||
+               tr_material_reads_uv(s, m->blend_b);
     return 0;
 }
 
