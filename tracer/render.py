@@ -268,6 +268,8 @@ def _rays(origins, directions) -> tuple[np.ndarray, np.ndarray]:
     d = np.ascontiguousarray(directions, np.float64).reshape(-1, 3)
     if o.shape != d.shape:
         raise ValueError("origins and directions must have the same shape")
+    if _core.rays_valid(o, d, RAY_LIMIT):                            # one pass in C; numpy words the error
+        return o, d
     for name, a in (("origins", o), ("directions", d)):
         bad = ~(np.abs(a) <= RAY_LIMIT).all(axis=1)                  # NaN fails the comparison too
         if bad.any():
@@ -320,6 +322,6 @@ def occluded(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np
     """Whether anything lies along each ray within (tmin, tmax) (interleave: as intersect)."""
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     o, d = _rays(origins, directions)
-    out = np.zeros(len(o), np.uint8)
+    out = np.zeros(len(o), bool)
     _core.occluded(compiled.handle, o, d, float(tmin), float(tmax), out, int(bool(interleave)))
-    return out.astype(bool)
+    return out

@@ -1227,7 +1227,6 @@ static PyObject *py_heightfield_march(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
-/* offset_origin(p, ng, dirs, err, out): the integrators' spawned-ray origins, batched */
 /* The stratified sampler's 2-D numbers of one pixel (a test hook): for each of the count
  * samples, subcount points of dimension pair dim, as a render would draw them (the sample's
  * random stream from the seed, the pixel and the sample index, as render.c seeds it). */
@@ -1267,6 +1266,7 @@ static PyObject *py_stratified_2d(PyObject *self, PyObject *args) {
     return out;
 }
 
+/* offset_origin(p, ng, dirs, err, out): the integrators' spawned-ray origins, batched */
 static PyObject *py_offset_origin(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *po, *pn, *pd, *pe, *pout;
@@ -1310,6 +1310,39 @@ static PyObject *py_offset_origin(PyObject *self, PyObject *args) {
     release(&be);
     release(&bo);
     Py_RETURN_NONE;
+}
+
+/* rays_valid(origins, dirs, limit): whether every ray is one a query takes (each
+ * component within +-limit, which NaN is not; a nonzero direction), in one pass with
+ * the GIL released; the Python side finds the offending ray and words the error only
+ * when this says no (numpy's four passes over the rays cost a fifth of a query). */
+static PyObject *py_rays_valid(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *po, *pd;
+    double limit;
+    if (!PyArg_ParseTuple(args, "OOd", &po, &pd, &limit)) return NULL;
+    buffer bo = {0}, bd = {0};
+    if (get_buffer(po, &bo, 8, 0, 3, 0, "origins")) return NULL;
+    Py_ssize_t n = n_items(&bo) / 3;
+    if (get_buffer(pd, &bd, 8, 3 * n, 3, 0, "directions")) {
+        release(&bo);
+        return NULL;
+    }
+    int ok = n_items(&bd) == 3 * n;
+    if (ok) {
+        const double *o = bo.view.buf, *d = bd.view.buf;
+        Py_BEGIN_ALLOW_THREADS
+        int bad = 0; /* accumulated without a branch per component */
+        for (Py_ssize_t i = 0; i < 3 * n; i += 3) {
+            for (int k = 0; k < 3; ++k) bad |= !(fabs(o[i + k]) <= limit) | !(fabs(d[i + k]) <= limit);
+            bad |= d[i] == 0.0 && d[i + 1] == 0.0 && d[i + 2] == 0.0;
+        }
+        ok = !bad;
+        Py_END_ALLOW_THREADS
+    }
+    release(&bo);
+    release(&bd);
+    return PyBool_FromLong(ok);
 }
 
 /* envmap_probe(scene, u (n, 2), wi_out (n, 3), pdf_out (n), at (m, 3), pdf_at_out (m)): the
@@ -1526,6 +1559,7 @@ static PyMethodDef methods[] = {
     {"intersect", py_intersect, METH_VARARGS,
      "intersect(scene, origins, dirs, tmin, tmax, t, object, prim, uv, normal[, p, ng, err, interleave]): "
      "interleave=0 walks the rays one at a time (the same hits)"},
+    {"rays_valid", py_rays_valid, METH_VARARGS, "rays_valid(origins, dirs, limit) -> bool"},
     {"occluded", py_occluded, METH_VARARGS, "occluded(scene, origins, dirs, tmin, tmax, out[, interleave])"},
     {"stats", py_stats, METH_VARARGS, "stats(scene) -> dict"},
     {NULL, NULL, 0, NULL}};
