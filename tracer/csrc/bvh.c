@@ -9,25 +9,16 @@
  */
 #include "bvh.h"
 
+#include "alloc.h"
+
 #include <stdlib.h>
 #include <string.h>
 
 #define TR_BINS 16
 #define TR_MAX_DEPTH 64
 
-/* The wide nodes start on cache lines (a 256-byte node then spans four lines, not
- * five, and the traversal prefetches exactly those). */
-#if defined(_WIN32)
-#include <malloc.h>
-static void *nodes_alloc(size_t bytes) { return _aligned_malloc(bytes, 64); }
-static void nodes_free(void *p) { _aligned_free(p); }
-#else
-static void *nodes_alloc(size_t bytes) {
-    void *p = NULL;
-    return posix_memalign(&p, 64, bytes) == 0 ? p : NULL;
-}
-static void nodes_free(void *p) { free(p); }
-#endif
+/* The nodes come from tr_alloc_large: on cache lines (a 256-byte node spans four,
+ * which the walk prefetches), a large tree on huge pages. */
 
 typedef struct {
     float bmin[3], bmax[3];
@@ -285,7 +276,7 @@ tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf)
     bvh->n_prims = n;
     if (n > 0) {
         /* at most one wide node per binary interior node (and one for a leaf root) */
-        bvh->nodes = nodes_alloc(sizeof(tr_bvh_node) * (size_t)c.n_nodes);
+        bvh->nodes = tr_alloc_large(sizeof(tr_bvh_node) * (size_t)c.n_nodes);
         if (!bvh->nodes) {
             free(c.nodes);
             tr_bvh_free(bvh);
@@ -299,10 +290,10 @@ tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf)
         } else {
             collapse(c.nodes, 0, bvh->nodes, &bvh->n_nodes);
         }
-        tr_bvh_node *shrunk = nodes_alloc(sizeof(tr_bvh_node) * (size_t)bvh->n_nodes);
+        tr_bvh_node *shrunk = tr_alloc_large(sizeof(tr_bvh_node) * (size_t)bvh->n_nodes);
         if (shrunk) { /* else keep the larger block */
             memcpy(shrunk, bvh->nodes, sizeof(tr_bvh_node) * (size_t)bvh->n_nodes);
-            nodes_free(bvh->nodes);
+            tr_free_large(bvh->nodes);
             bvh->nodes = shrunk;
         }
     }
@@ -311,7 +302,7 @@ tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf)
 }
 
 void tr_bvh_free(tr_bvh *bvh) {
-    nodes_free(bvh->nodes);
+    tr_free_large(bvh->nodes);
     free(bvh->order);
     memset(bvh, 0, sizeof *bvh);
 }

@@ -235,8 +235,8 @@ static int fill_meshes(tr_scene *s, PyObject *meshes) {
             tr_mesh *m = &s->meshes[i];
             size_t floats = 3 * (size_t)nv + (bn.held ? 3 * (size_t)nv : 0) +
                             (bu.held ? 2 * (size_t)nv : 0) + (bt.held ? 4 * (size_t)nv : 0);
-            m->owned = malloc(sizeof(float) * (floats > 0 ? floats : 1));
-            m->faces = malloc(sizeof(uint32_t) * 3 * (size_t)(nf > 0 ? nf : 1));
+            m->owned = tr_alloc_large(sizeof(float) * floats); /* alloc.h: a large mesh on huge pages */
+            m->faces = tr_alloc_large(sizeof(uint32_t) * 3 * (size_t)nf);
             if (!m->owned || !m->faces) {
                 PyErr_NoMemory();
                 err = -1;

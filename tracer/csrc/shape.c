@@ -400,9 +400,9 @@ tr_status tr_scene_commit(tr_scene *s) {
 void tr_scene_free(tr_scene *s) {
     for (int32_t i = 0; i < s->n_meshes; ++i) {
         tr_bvh_free(&s->meshes[i].bvh);
-        free(s->meshes[i].faces);
-        free(s->meshes[i].face_ids);
-        free(s->meshes[i].owned);
+        tr_free_large(s->meshes[i].faces);
+        tr_free_large(s->meshes[i].face_ids);
+        tr_free_large(s->meshes[i].owned);
         free(s->meshes[i].world);
         for (int32_t k = 0; k < s->meshes[i].n_attrs; ++k) free(s->meshes[i].attrs[k]);
         free(s->meshes[i].attrs);

@@ -12,6 +12,7 @@
 #ifndef TR_SHAPE_H
 #define TR_SHAPE_H
 
+#include "alloc.h"
 #include "scene.h"
 
 int tr_plane_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit);

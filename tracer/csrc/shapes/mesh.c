@@ -36,11 +36,11 @@ tr_status tr_mesh_commit(tr_mesh *m) {
     free(boxes);
     if (st != TR_OK) return st;
     /* reorder faces into leaf order so leaves index them directly */
-    uint32_t *faces = malloc(sizeof(uint32_t) * 3 * (size_t)(m->n_faces > 0 ? m->n_faces : 1));
-    uint32_t *ids = malloc(sizeof(uint32_t) * (size_t)(m->n_faces > 0 ? m->n_faces : 1));
+    uint32_t *faces = tr_alloc_large(sizeof(uint32_t) * 3 * (size_t)m->n_faces);
+    uint32_t *ids = tr_alloc_large(sizeof(uint32_t) * (size_t)m->n_faces);
     if (!faces || !ids) {
-        free(faces);
-        free(ids);
+        tr_free_large(faces);
+        tr_free_large(ids);
         return TR_ERR_NOMEM;
     }
     for (int64_t i = 0; i < m->n_faces; ++i) {
@@ -50,7 +50,7 @@ tr_status tr_mesh_commit(tr_mesh *m) {
         faces[3 * i + 2] = m->faces[3 * (int64_t)src + 2];
         ids[i] = (uint32_t)src;
     }
-    free(m->faces);
+    tr_free_large(m->faces);
     m->faces = faces;
     m->face_ids = ids;
     free(m->bvh.order); /* face_ids holds the same */

@@ -84,7 +84,7 @@ tr_status tr_world_mesh_build(tr_scene *s) {
     }
     tr_status st = tr_bvh_build(&w->bvh, boxes, n, 4);
     free(boxes);
-    w->tris = malloc(sizeof(float) * 9 * (size_t)n);
+    w->tris = tr_alloc_large(sizeof(float) * 9 * (size_t)n);
     w->object = malloc(sizeof(int32_t) * (size_t)n);
     w->face = malloc(sizeof(int32_t) * (size_t)n);
     if (st == TR_OK && (!w->tris || !w->object || !w->face)) st = TR_ERR_NOMEM;
@@ -109,7 +109,7 @@ tr_status tr_world_mesh_build(tr_scene *s) {
 
 void tr_world_mesh_free(tr_world_mesh *w) {
     tr_bvh_free(&w->bvh);
-    free(w->tris);
+    tr_free_large(w->tris);
     free(w->object);
     free(w->face);
     memset(w, 0, sizeof *w);
