@@ -221,3 +221,60 @@ def test_normal_map_frame_follows_vertex_tangents(tangent, sign, ratio):
     quad.attributes.pop("vertex_tangent", None)
     base = tracer.render(s).image
     assert v.mean() / base.mean() == pytest.approx(expect, rel=1e-6)
+
+
+def _every_material_scene(lights, emitter=None, background=T.ConstantBackground()):
+    checker = T.CheckerTexture(scale=(4, 4))
+    mats = [T.DiffuseMaterial(reflectance=(0.7, 0.5, 0.3)), T.ConductorMaterial(), T.RoughConductorMaterial(alpha=0.3),
+            T.DielectricMaterial(), T.RoughDielectricMaterial(alpha=0.3), T.PlasticMaterial(),
+            T.RoughPlasticMaterial(alpha=0.2), T.PrincipledMaterial(metallic=0.3, roughness=0.4),
+            T.BlendMaterial(weight=0.4, a=T.DiffuseMaterial(), b=T.ConductorMaterial()),
+            T.MaskMaterial(opacity=checker, material=T.DiffuseMaterial())]
+    objects = [T.Object(shape=T.Sphere(center=(0.9 * (i % 5) - 1.8, 0.9 * (i // 5), 0.4), radius=0.4), material=m)
+               for i, m in enumerate(mats)]
+    floor = G.quads([[(-4, -4, 0), (4, -4, 0), (4, 4, 0), (-4, 4, 0)]])
+    objects.append(T.Object(shape=T.Mesh(data=floor, smooth=False), material=T.DiffuseMaterial()))
+    if emitter is not None:
+        objects.append(emitter)
+    return T.Scene(camera=T.PerspectiveCamera(position=(0, -5, 3), look_at=(0, 0.5, 0.3), fov=45), objects=objects,
+                   lights=lights, background=background,
+                   render=T.RenderSettings(width=40, height=24, spp=8, integrator="path", max_depth=5))
+
+
+LIGHTINGS = {
+    "one point light": dict(lights=[T.PointLight(position=(1, -1, 4), intensity=20.0)]),
+    "one spot light": dict(lights=[T.SpotLight(position=(0, -2, 4), look_at=(0, 0.5, 0), intensity=30.0)]),
+    "a sun with a disk": dict(lights=[T.DirectionalLight(direction=(0.3, 0.5, -1), irradiance=3.0, angle=5.0)]),
+    "one sphere emitter": dict(lights=[], emitter=T.Object(shape=T.Sphere(center=(0, -1, 3), radius=0.3), material=T.DiffuseMaterial(),
+                                                           emitter=T.AreaEmitter(radiance=(20, 20, 20)))),
+    "one quad emitter": dict(lights=[], emitter=T.Object(
+        shape=T.Mesh(data=G.quads([[(-0.5, -1, 3), (0.5, -1, 3), (0.5, 0, 3), (-0.5, 0, 3)]]), smooth=False),
+        material=T.DiffuseMaterial(), emitter=T.AreaEmitter(radiance=(10, 10, 10)))),
+    "the environment alone": dict(lights=[], background=T.ConstantBackground(color=(0.8, 0.9, 1.0))),
+    "two lights": dict(lights=[T.PointLight(position=(1, -1, 4), intensity=20.0),
+                               T.PointLight(position=(-2, 0, 3), intensity=10.0)]),
+}
+
+
+@pytest.mark.parametrize("lighting", LIGHTINGS)
+def test_the_numbers_no_light_or_material_reads_are_skipped_and_change_nothing(lighting):
+    """The path tracer forms no stratified number that a bounce's light or material does not read
+    (skip_unread, the default), but draws its random numbers all the same: with every material
+    kind under every kind of lone light (and two lights), the image is bit-identical to forming
+    all of them.  A number wrongly marked unread is left at 1/2 and would change it."""
+    scene = _every_material_scene(**LIGHTINGS[lighting])
+    skip, full = tracer.compile_scene(scene), tracer.compile_scene(scene, skip_unread=False)
+    st = skip.stats()
+    single = lighting not in ("two lights",)
+    # which light: read only when there are several, or a lone mesh emitter picks its triangle
+    assert st["light_reads_u0"] == (not single or lighting == "one quad emitter")
+    assert st["light_reads_u12"] == (lighting not in ("one point light", "one spot light"))
+    # unread BSDF numbers: the Lambertian sphere and floor (which lobe), the smooth conductor (all),
+    # the rough conductor (which lobe), the smooth dielectric (which direction); the blend (its u0
+    # picks the part, its diffuse part reads the direction) and the mask (its u0 lets the path
+    # through) read all of them, as do the plastics, the rough dielectric and principled
+    assert st["unread_bsdf_objects"] == 5 + ("emitter" in lighting)  # a Lambertian emitter too
+    assert full.stats()["unread_bsdf_objects"] == 0 and full.stats()["light_reads_u0"]
+    a = tracer.render(skip, threads=1).image
+    assert a.max() > 0
+    np.testing.assert_array_equal(a, tracer.render(full, threads=1).image)

@@ -6,7 +6,7 @@ import numpy as np
 
 def scene(objects: np.ndarray, meshes: list, materials: np.ndarray, textures: np.ndarray, images: list,
           lights: np.ndarray, background: np.ndarray, ambient: np.ndarray, sdfs: list, heightfields: list,
-          flatten: bool = ..., direct_limit: int = ..., skip_uv: bool = ...) -> Any: ...
+          flatten: bool = ..., direct_limit: int = ..., skip_uv: bool = ..., skip_unread: bool = ...) -> Any: ...
 def render_tile(scene: Any, camera: np.ndarray, width: int, height: int, x0: int, y0: int, x1: int, y1: int,
                 spp: int, begin: int, end: int, seed: int, integrator: int, max_depth: int,
                 min_contribution: float, mean: np.ndarray, m2: Optional[np.ndarray], depth: Optional[np.ndarray],

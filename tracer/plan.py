@@ -5,7 +5,9 @@ is given at commit decides, there are no per-scene compiled kernels): a scene wi
 or emitters casts no shadow rays, one without transmissive materials no refraction rays, one
 without implicit shapes never marches, a scene of a few bounded objects walks no top-level
 tree, whitted recursion ends at the first surface that neither reflects nor transmits, a sphere
-whose material reads no texture coordinates or tangents skips computing them, and a height
+whose material reads no texture coordinates or tangents skips computing them, the path tracer
+forms no stratified number that a bounce's light or material does not read (which light when
+there is one, where on a point or spot light, which lobe of a Lambertian), and a height
 field's march skips the stretches of a ray its min-max pyramid proves clear.
 `python -m validation bench skips` measures the acceleration skips on against off.
 """
@@ -80,6 +82,13 @@ def plan(compiled) -> list[Step]:
                           "no sphere's material reads them" if no_uv == spheres else
                           f"{_count(spheres - no_uv, 'sphere', 'spheres')} of {spheres} read by their materials"
                           + (f", {no_uv} skip them" if no_uv else "")))
+    if path and lit and rs.sampler == "stratified":
+        unread = [what for what, read in (("which light", st["light_reads_u0"]),
+                                          ("where on the light", st["light_reads_u12"])) if not read]
+        if st["unread_bsdf_objects"]:
+            unread.append(f"which lobe or direction on {_count(st['unread_bsdf_objects'], 'object', 'objects')}")
+        if unread:  # listed with the skips: the stratified numbers the path tracer does not form
+            steps.append(Step("sample numbers nobody reads", False, "; ".join(unread)))
     steps.append(Step("environment sampling", f["background"] == "envmap",
                       "image environment, importance sampled" if f["background"] == "envmap"
                       else f"{f['background']} background"))

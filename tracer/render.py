@@ -63,7 +63,7 @@ def scene_hash(packed) -> str:
 
 
 def compile_scene(scene: T.Scene, validate: bool = True, flatten: bool = True,
-                  direct_limit: int = 4, skip_uv: bool = True) -> CompiledScene:
+                  direct_limit: int = 4, skip_uv: bool = True, skip_unread: bool = True) -> CompiledScene:
     """Check the scene, pack it for the C core and build its BVHs.  flatten: put the mesh objects
     that are the only users of their mesh into one world-space BVH (the default; False keeps one
     BVH per mesh under a top-level tree, for comparison: the image is the same to float rounding
@@ -71,12 +71,16 @@ def compile_scene(scene: T.Scene, validate: bool = True, flatten: bool = True,
     tests them one by one instead of walking the top-level tree (0: always walk it; the hits
     are the same).  skip_uv: spheres whose material and emission read no texture coordinates or
     tangents (no textures, no anisotropy) skip computing them at their hits (False computes them
-    everywhere, for comparison: the image is bit-identical; `intersect` returns uv either way)."""
+    everywhere, for comparison: the image is bit-identical; `intersect` returns uv either way).
+    skip_unread: the path tracer does not form the stratified numbers of a bounce that its light
+    or its material does not read (one light: which light; a point or spot light: where on it; a
+    Lambertian: which lobe); their random numbers are still drawn, so False gives the same image
+    to the bit, only slower."""
     if validate:
         validate_scene(scene)
     t0 = time.perf_counter()
     packed = pack_scene(scene)
-    handle = _core.scene(*packed.args(), flatten, int(direct_limit), bool(skip_uv))
+    handle = _core.scene(*packed.args(), flatten, int(direct_limit), bool(skip_uv), bool(skip_unread))
     return CompiledScene(scene=scene, handle=handle, features=packed.features,
                          build_seconds=time.perf_counter() - t0, hash=scene_hash(packed))
 

@@ -10,6 +10,8 @@ For every validation scene, rendered at its validation size and sample count on 
     tests them one by one, against always walking the top-level tree (direct_limit=0);
   - sphere uv (skip_uv=True, the default): spheres whose material reads no texture coordinates or
     tangents skip their atan2 and acos, against computing them at every hit (skip_uv=False);
+  - unread numbers (skip_unread=True, the default): the path tracer forms no stratified number
+    that a bounce's light or material does not read, against forming all (skip_unread=False);
   - in scenes with height fields (the implicit validation scene, safe march; the built-in terrain,
     the lecture's adaptive march), the min-max pyramid that skips the stretches of a ray above
     or below the field (skip_empty) and the checked stretched steps of the safe march
@@ -17,7 +19,8 @@ For every validation scene, rendered at its validation size and sample count on 
 Only the scenes where a skip changes the structure are timed for it (tracer info prints the
 structure). Each pair is timed alternately, the fastest of five runs kept (the machine is
 shared). The images are compared too: the direct test finds exactly the same hits, and the uv skip
-leaves every value a material reads as it was, so their images are bit-identical; the world mesh rounds the world-space vertices to float, so a few paths take
+leaves every value a material reads as it was, as do the unread numbers (their random numbers
+are still drawn), so their images are bit-identical; the world mesh rounds the world-space vertices to float, so a few paths take
 another turn and the image differs by noise; its mean ratio and the fraction of identical pixels
 are reported.
 """
@@ -76,6 +79,10 @@ def main(argv=None) -> int:
         if st["uv_skipped"]:
             r = pair(scene, w, h, spp, integ, {}, {"skip_uv": False}, reps)
             rows.append(dict(r, scene=scene.name, skip="sphere uv"))
+        unread = not (st["light_reads_u0"] and st["light_reads_u12"]) or st["unread_bsdf_objects"] > 0
+        if integ == "path" and scene.render.sampler == "stratified" and unread:
+            r = pair(scene, w, h, spp, integ, {}, {"skip_unread": False}, reps)
+            rows.append(dict(r, scene=scene.name, skip="unread numbers"))
         if any(isinstance(o.shape, T.Heightfield) for o in scene.objects):
             for skip, kw in (("height-field pyramid", {"skip_empty": False}),
                              ("stretched steps", {"over_relaxation": 1.0})):
@@ -94,11 +101,14 @@ def main(argv=None) -> int:
              f"{reps} runs each. *world mesh*: mesh objects used once flattened into one world-space BVH, against a "
              "BVH per mesh under a top-level tree. *direct objects*: four or fewer bounded objects tested one by one, "
              "against walking the top-level tree. *sphere uv*: spheres whose material reads no texture coordinates or "
-             "tangents skip them, against computing them at every hit. *height-field pyramid*: the min-max pyramid that lets the march skip "
+             "tangents skip them, against computing them at every hit. *unread numbers*: the path tracer forms no "
+             "stratified number that a bounce's light or material does not read (which light when there is one, "
+             "where on a point or spot light, which lobe of a Lambertian), against forming all of them (the random "
+             "numbers are drawn either way). *height-field pyramid*: the min-max pyramid that lets the march skip "
              "the stretches of a ray above or below the field, against marching all of it; *stretched steps*: the "
              "safe march's checked over-relaxed steps, against plain Lipschitz steps (both change where the safe "
              "march stops within its threshold, not whether it hits). Identical pixels: the share of pixels "
-             "bit-identical between the two images (the direct test and the uv skip must give 100 %; the world mesh's float-rounded "
+             "bit-identical between the two images (the direct test, the uv skip and the unread numbers must give 100 %; the world mesh's float-rounded "
              "vertices send a few paths elsewhere, and the safe march stops elsewhere within its threshold, so those "
              "images differ by noise, mean ratio about 1).", "",
              "| scene | skip | on (s) | off (s) | speed-up | identical pixels | mean ratio on / off |",

@@ -26,6 +26,10 @@ typedef struct {
 /* Number of lights the path integrator samples among. */
 int32_t tr_emitter_count(const tr_scene *s);
 int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double u2, tr_emitter_sample *out);
+/* Which of tr_emitter_sample_at's numbers the scene's emitters read (TR_READS_U0 | TR_READS_U12,
+ * scene.h): with one emitter u0 picks nothing (a mesh emitter's triangle apart), and a point,
+ * spot or projector light reads neither; after tr_emitters_commit and tr_envmap_commit. */
+int tr_emitter_sample_reads(const tr_scene *s);
 /* Radiance leaving an emitter hit toward -d, and the pdf NEE would have sampled it with. */
 vec3 tr_area_radiance(const tr_scene *s, const tr_hit *hit, vec3 d);
 double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin);

@@ -554,9 +554,10 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *objects, *meshes, *materials, *textures, *images, *lights, *background, *ambient;
     PyObject *sdfs, *heightfields;
-    int flatten = 1, direct_limit = TR_DIRECT_OBJECTS, skip_uv = 1;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|pip", &objects, &meshes, &materials, &textures, &images,
-                          &lights, &background, &ambient, &sdfs, &heightfields, &flatten, &direct_limit, &skip_uv))
+    int flatten = 1, direct_limit = TR_DIRECT_OBJECTS, skip_uv = 1, skip_unread = 1;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|pipp", &objects, &meshes, &materials, &textures, &images, &lights,
+                          &background, &ambient, &sdfs, &heightfields, &flatten, &direct_limit, &skip_uv,
+                          &skip_unread))
         return NULL;
     if (direct_limit < 0) {
         PyErr_SetString(PyExc_ValueError, "direct_limit must be >= 0");
@@ -567,6 +568,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     s->flatten = flatten;
     s->direct_limit = direct_limit;
     s->skip_uv = skip_uv;
+    s->skip_unread = skip_unread;
     buffer bo = {0}, bm = {0}, bt = {0}, bl = {0}, bb = {0}, ba = {0};
     int err = get_buffer(objects, &bo, 8, 0, K_OBJECT, 0, "objects");
     if (!err) err = get_buffer(materials, &bm, 8, K_MATERIAL, K_MATERIAL, 0, "materials");
@@ -1050,16 +1052,21 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
     }
     nodes += s->world.bvh.n_nodes;
     bytes += tr_world_mesh_bytes(&s->world);
-    int flat = 0, no_uv = 0;
+    int flat = 0, no_uv = 0, unread = 0; /* unread: objects whose material leaves a BSDF number unread */
     for (int32_t i = 0; i < s->n_objects; ++i) {
-        flat += s->objects[i].flat != 0;
-        no_uv += s->objects[i].type == TR_SHAPE_SPHERE && !s->objects[i].uv;
+        const tr_object *o = &s->objects[i];
+        flat += o->flat != 0;
+        no_uv += o->type == TR_SHAPE_SPHERE && !o->uv;
+        unread += o->material >= 0 && o->material < s->n_materials &&
+                  s->materials[o->material].draw_reads != (TR_READS_U0 | TR_READS_U12);
     }
-    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i}", "objects", s->n_objects, "meshes",
+    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:i}", "objects", s->n_objects, "meshes",
                          s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
                          "lights", s->n_lights, "world_triangles", (long long)s->world.n, "world_objects", flat,
                          "bounded_objects", s->n_bounded, "unbounded_objects", s->n_unbounded,
-                         "top_level_bvh", s->n_bounded > s->direct_limit, "uv_skipped", no_uv);
+                         "top_level_bvh", s->n_bounded > s->direct_limit, "uv_skipped", no_uv,
+                         "light_reads_u0", (s->light_reads & TR_READS_U0) != 0,
+                         "light_reads_u12", (s->light_reads & TR_READS_U12) != 0, "unread_bsdf_objects", unread);
 }
 
 

@@ -52,6 +52,11 @@ static inline uint32_t tr_rng_u32(tr_rng *r) {
     return (xorshifted >> rot) | (xorshifted << ((-rot) & 31));
 }
 
+/* The stream k numbers on, without forming them (k small: one LCG step each). */
+static inline void tr_rng_skip(tr_rng *r, unsigned k) {
+    for (unsigned i = 0; i < k; ++i) r->state = r->state * 6364136223846793005ull + 1442695040888963407ull;
+}
+
 /* Uniform double in [0, 1): 32 random bits are enough for sampling. */
 static inline double tr_rng_1d(tr_rng *r) { return tr_rng_u32(r) * (1.0 / 4294967296.0); }
 

@@ -140,6 +140,13 @@ enum {
 #define TR_ROUGH_TABLE 64 /* Mitsuba's MI_ROUGH_TRANSMITTANCE_RES */
 typedef enum { TR_FRESNEL_NONE = 0, TR_FRESNEL_SCHLICK = 1, TR_FRESNEL_EXACT = 2 } tr_fresnel;
 
+/* Which of a sample's three numbers (u0; u1, u2) a consumer reads: tr_material_draw_reads (a
+ * BSDF sample), tr_emitter_sample_reads (a light sample).  The path tracer does not form a
+ * number nobody reads, but still draws its random numbers from the sample's stream, so every
+ * other number, and the image, stays the same bits (integrators/path.c). */
+#define TR_READS_U0 1
+#define TR_READS_U12 2
+
 typedef struct {
     int32_t type;
     int32_t color_texture; /* base colour texture index */
@@ -169,6 +176,9 @@ typedef struct {
     /* blend: (1 - w) blend_a + w blend_b, w the weight texture's luminance; blend_smooth is
      * set when the scene is committed (either part has a smooth lobe) */
     int32_t blend_a, blend_b, blend_weight, blend_smooth;
+    /* which of tr_bsdf_draw's numbers the material reads (TR_READS_U0, TR_READS_U12),
+     * set when the scene is committed; all of them when the scene's skip_unread is off */
+    int32_t draw_reads;
     int32_t normal_texture; /* normal map (tangent-space RGB, 2 c - 1), -1 for none */
     int32_t bump_texture;   /* bump map (a height texture's luminance), -1 for none */
     double bump_scale;      /* the height's scale */
@@ -265,6 +275,9 @@ typedef struct {
     int32_t flatten;     /* build the world mesh (on by default; off to compare) */
     int32_t direct_limit; /* this many bounded objects or fewer are tested one by one (0: always the tree) */
     int32_t skip_uv;      /* spheres whose material reads no uv skip it (tr_object.uv; on by default) */
+    int32_t skip_unread;  /* the path's stratified numbers that no material or light reads are not
+                           * formed (tr_material.draw_reads, light_reads; on by default) */
+    int32_t light_reads;  /* which of tr_emitter_sample_at's numbers the scene's lights read */
     int32_t n_camera_hidden; /* objects camera rays pass through */
     tr_mesh *meshes;
     int32_t n_meshes;

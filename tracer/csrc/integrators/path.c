@@ -26,8 +26,12 @@
 #define TR_PATH_DIM 64 /* below: the pixel, lens and classic lights' dimensions */
 
 /* u0 (which light, which lobe) and (u1, u2) (where on it, which direction) of a bounce's light
- * (bsdf = 0) or BSDF (bsdf = 1) sample; each its own dimension (u0 the first of a pair) */
-static inline void bounce_3d(tr_sampler *smp, int64_t depth, int bsdf, double *u0, double *u1, double *u2) {
+ * (bsdf = 0) or BSDF (bsdf = 1) sample; each its own dimension (u0 the first of a pair).  reads
+ * (TR_READS_U0, TR_READS_U12) says which the consumer reads: the others are not formed (their
+ * hash and permutations are most of a stratified number's cost) and are left at 1/2, but their
+ * random numbers are still drawn, so the stream, and every number after, is the same. */
+static inline void bounce_3d(tr_sampler *smp, int64_t depth, int bsdf, int reads, double *u0, double *u1,
+                             double *u2) {
     if (smp->independent || depth >= TR_PATH_STRATA) {
         *u0 = tr_rng_1d(&smp->rng);
         *u1 = tr_rng_1d(&smp->rng);
@@ -35,8 +39,18 @@ static inline void bounce_3d(tr_sampler *smp, int64_t depth, int bsdf, double *u
         return;
     }
     uint32_t dim = TR_PATH_DIM + 4 * (uint32_t)depth + 2 * (uint32_t)bsdf;
-    *u0 = tr_sampler_1d(smp, dim);
-    tr_sampler_2d(smp, dim + 1, 0, 1, u1, u2);
+    if (reads & TR_READS_U0) {
+        *u0 = tr_sampler_1d(smp, dim);
+    } else {
+        tr_rng_skip(&smp->rng, 1); /* tr_sample_1d's one number */
+        *u0 = 0.5;
+    }
+    if (reads & TR_READS_U12) {
+        tr_sampler_2d(smp, dim + 1, 0, 1, u1, u2);
+    } else {
+        tr_rng_skip(&smp->rng, 2); /* tr_sample_2d's two */
+        *u1 = *u2 = 0.5;
+    }
 }
 
 static inline double mis(double a, double b) {
@@ -80,7 +94,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         if (tr_bsdf_has_smooth(m)) {
             tr_emitter_sample es;
             double u0, u1, u2;
-            bounce_3d(smp, depth, 0, &u0, &u1, &u2);
+            bounce_3d(smp, depth, 0, s->light_reads, &u0, &u1, &u2);
             if (tr_emitter_sample_at(s, hit.p, u0, u1, u2, &es)) {
                 vec3 f = tr_bsdf_eval(s, m, &hit, wo, es.wi);
                 if (!v3_is_zero(f) && !v3_is_zero(es.L)) {
@@ -102,7 +116,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         }
         tr_bsdf_sample bs;
         double u0, u1, u2;
-        bounce_3d(smp, depth, 1, &u0, &u1, &u2);
+        bounce_3d(smp, depth, 1, m->draw_reads, &u0, &u1, &u2);
         if (!tr_bsdf_draw(s, m, &hit, wo, u0, u1, u2, &bs)) break;
         beta = v3_mul(beta, bs.weight);
         if (v3_is_zero(beta) || !isfinite(beta.x + beta.y + beta.z)) break;

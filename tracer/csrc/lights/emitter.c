@@ -166,6 +166,21 @@ double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin) {
 
 static double tri_area(vec3 a, vec3 b, vec3 c) { return 0.5 * v3_length(v3_cross(v3_sub(b, a), v3_sub(c, a))); }
 
+int tr_emitter_sample_reads(const tr_scene *s) {
+    int32_t n = tr_emitter_count(s);
+    if (n == 0) return 0;
+    if (n > 1) return TR_READS_U0 | TR_READS_U12;
+    if (s->n_delta_lights == 1) { /* a directional light with a disk reads u1, u2; the others none */
+        const tr_light *l = &s->lights[s->delta_lights[0]];
+        return l->type == TR_LIGHT_DIRECTIONAL && l->half_angle > 0.0 ? TR_READS_U12 : 0;
+    }
+    if (s->n_emitters == 1) { /* a mesh emitter's u0 picks its triangle */
+        const tr_area_emitter *e = &s->emitters[0];
+        return s->objects[e->object].type == TR_SHAPE_MESH && e->n > 1 ? TR_READS_U0 | TR_READS_U12 : TR_READS_U12;
+    }
+    return TR_READS_U12; /* the environment */
+}
+
 tr_status tr_emitters_commit(tr_scene *s) {
     s->delta_lights = malloc(sizeof(int32_t) * (size_t)(s->n_lights > 0 ? s->n_lights : 1));
     if (!s->delta_lights) return TR_ERR_NOMEM;

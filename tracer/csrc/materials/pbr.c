@@ -42,6 +42,22 @@ int tr_material_reads_uv(const tr_scene *s, int32_t material) {
     return 0;
 }
 
+int tr_material_draw_reads(const tr_scene *s, int32_t material) {
+    const int all = TR_READS_U0 | TR_READS_U12;
+    if (material < 0 || material >= s->n_materials) return all;
+    const tr_material *m = &s->materials[material];
+    int mask = m->opacity_texture >= 0 ? TR_READS_U0 : 0; /* the mask's pass-through choice */
+    switch (m->type) {
+        case TR_MAT_DIFFUSE:
+        case TR_MAT_ROUGH_CONDUCTOR: return mask | TR_READS_U12;
+        case TR_MAT_CONDUCTOR: return mask;
+        case TR_MAT_DIELECTRIC: return mask | TR_READS_U0;
+        case TR_MAT_BLEND: /* u0 picks the part (and is rescaled for it); u1, u2 as the parts */
+            return mask | TR_READS_U0 | ((tr_material_draw_reads(s, m->blend_a) | tr_material_draw_reads(s, m->blend_b)) & TR_READS_U12);
+        default: return all; /* plastics, rough dielectrics, principled: all three */
+    }
+}
+
 tr_status tr_material_commit(tr_material *m) { return tr_plastic_commit(m) ? TR_ERR_NOMEM : TR_OK; }
 
 void tr_material_free(tr_material *m) {
