@@ -66,12 +66,16 @@ static inline double tr_rng_1d(tr_rng *r) { return tr_rng_u32(r) * (1.0 / 429496
  * is a permutation of [0, 2^k) and n > 2^(k-1). */
 static inline uint32_t tr_permute(uint32_t i, uint32_t n, uint32_t key) {
     if (n <= 1) return 0;
+#if defined(__GNUC__) || defined(__clang__)
+    uint32_t w = 0xFFFFFFFFu >> __builtin_clz(n - 1); /* the mask of the next power of two */
+#else
     uint32_t w = n - 1;
     w |= w >> 1;
     w |= w >> 2;
     w |= w >> 4;
     w |= w >> 8;
     w |= w >> 16;
+#endif
     do {
         i ^= key;
         i *= 0xE170893Du;
