@@ -389,9 +389,9 @@ def test_a_handful_of_objects_tested_directly_hit_as_the_top_level_tree_does(rng
 
 @pytest.mark.parametrize("flatten, direct_limit", [(True, 4), (False, 8), (True, 0), (False, 0)])
 def test_batch_queries_walk_rays_side_by_side_with_the_same_hits_bit_for_bit(rng, flatten, direct_limit):
-    """tracer.intersect and tracer.occluded walk up to eight rays through a mesh BVH side by side
-    (bvh_traverse.h, tr_bvh_traverse_many); every ray must take the steps it takes alone, so every
-    output is the same bits as the one-at-a-time walk: through a plane (unbounded), the world mesh,
+    """tracer.intersect and tracer.occluded with interleave=True walk up to eight rays through a mesh
+    BVH side by side (bvh_traverse.h, tr_bvh_traverse_many); every ray must take the steps it takes
+    alone, so every output is the same bits as the one-at-a-time walk (the default): through a plane (unbounded), the world mesh,
     bounded objects tested directly or under the top-level tree, an instanced mesh, a
     Möller-Trumbore mesh and a light (a transparent emitter, which casts no shadow), with finite tmin and tmax, and batch
     sizes that are not multiples of the batch (64) or of the lanes (8), and runs of rays from one
@@ -419,16 +419,16 @@ def test_batch_queries_walk_rays_side_by_side_with_the_same_hits_bit_for_bit(rng
         d = rng.uniform(-1.5, 1.5, (n, 3)) - o
         d /= np.linalg.norm(d, axis=1, keepdims=True)
         for tmin, tmax in ((0.0, np.inf), (2.5, 4.5)):
-            a = tracer.intersect(c, o, d, tmin, tmax, detail=True)
-            b = tracer.intersect(c, o, d, tmin, tmax, detail=True, interleave=False)
+            a = tracer.intersect(c, o, d, tmin, tmax, detail=True, interleave=True)
+            b = tracer.intersect(c, o, d, tmin, tmax, detail=True)   # one at a time, the default
             if n == 5000 and tmin == 0.0:
                 closest = b
                 hit = np.isfinite(b["t"])
                 assert hit.sum() > 1000 and len(np.unique(b["object"][hit])) >= 6
             for k in b:
                 np.testing.assert_array_equal(a[k], b[k], err_msg=f"{k}, {n} rays, t in ({tmin}, {tmax})")
-            occ = tracer.occluded(c, o, d, tmin, tmax)
-            np.testing.assert_array_equal(occ, tracer.occluded(c, o, d, tmin, tmax, interleave=False))
+            occ = tracer.occluded(c, o, d, tmin, tmax, interleave=True)
+            np.testing.assert_array_equal(occ, tracer.occluded(c, o, d, tmin, tmax))
         if n == 5000:
             # the emitter stops closest-hit rays but not shadow rays: up to just past its hit,
             # nothing occludes them
@@ -438,7 +438,7 @@ def test_batch_queries_walk_rays_side_by_side_with_the_same_hits_bit_for_bit(rng
                 for il in (True, False):
                     assert not tracer.occluded(c, o[i:i + 1], d[i:i + 1], 0.0, closest["t"][i] * (1 + 1e-9),
                                                interleave=il)[0]
-                assert tracer.occluded(c, o[i:i + 1], d[i:i + 1])[0] == tracer.occluded(c, o[i:i + 1], d[i:i + 1], interleave=False)[0]
+                assert tracer.occluded(c, o[i:i + 1], d[i:i + 1], interleave=True)[0] == tracer.occluded(c, o[i:i + 1], d[i:i + 1])[0]
 
 
 def test_world_mesh_with_identity_transforms_hits_bit_for_bit_as_per_mesh_bvhs(rng):

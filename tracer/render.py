@@ -289,14 +289,16 @@ def _rays(origins, directions) -> tuple[np.ndarray, np.ndarray]:
 
 def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np.ndarray,
               tmin: float = 0.0, tmax: float = np.inf, detail: bool = False,
-              interleave: bool = True) -> dict[str, np.ndarray]:
+              interleave: bool = False) -> dict[str, np.ndarray]:
     """Closest hits of a batch of rays: dict of t (inf on a miss), object, prim, uv, normal
     (shading); with detail=True also p (hit point), ng (geometric normal) and err (the hit
     point's error bound, which spawned rays are offset by).  Origins and directions must be
     finite, within +-RAY_LIMIT, directions nonzero (a ValueError names the first ray that is
-    not).  The rays walk each mesh's BVH
-    eight side by side, except runs of rays from one origin (their walks share cached nodes);
-    interleave=False walks them all one at a time: the same hits, for comparison."""
+    not).  The rays walk each mesh's BVH one at a time; interleave=True walks eight of them side
+    by side, each prefetching its next node while the others take their turn (runs of rays from
+    one origin still go one at a time): the same hits to the bit.  That gained random rays on an
+    Intel Xeon (1.15-1.26x) but lost diffuse bounces there (0.92-0.96x), and random and diffuse
+    rays alike on an AMD EPYC (0.80-0.87x; docs/benchmarks.md), hence off by default."""
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     o, d = _rays(origins, directions)
     n = len(o)
@@ -322,7 +324,7 @@ def spawn_origins(p: np.ndarray, ng: np.ndarray, directions: np.ndarray, err: np
 
 
 def occluded(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np.ndarray,
-             tmin: float = 0.0, tmax: float = np.inf, interleave: bool = True) -> np.ndarray:
+             tmin: float = 0.0, tmax: float = np.inf, interleave: bool = False) -> np.ndarray:
     """Whether anything lies along each ray within (tmin, tmax) (interleave: as intersect)."""
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     o, d = _rays(origins, directions)

@@ -8,9 +8,9 @@ of three runs):
     one ray, TBB threads);
   - closest-hit and occlusion queries, one thread, for coherent primary rays (512 x 512 eye
     rays), random rays inside the bounding box, and diffuse-bounce rays from the primary hits;
-    both get the same rays, and the fraction of rays whose hit agrees is reported; ours also
-    with the rays walked one at a time (interleave=False) against side by side (the default),
-    which must give the same hits to the bit;
+    both get the same rays, and the fraction of rays whose hit agrees is reported; ours one ray
+    at a time (the default) and also eight side by side (interleave=True), which must give the
+    same hits to the bit;
   - resident memory per triangle of our mesh + BVH;
   - rendering: 1 thread against 2 threads on the card and Cornell scenes, and the card against
     the seed's compiled program (g++ -O2).
@@ -110,15 +110,15 @@ def main(argv=None) -> int:
         for query in ("closest", "occluded"):
             if query == "closest":
                 t_ours, ours = median_time(lambda: tracer.intersect(compiled, o, d))
-                t_one, one = median_time(lambda: tracer.intersect(compiled, o, d, interleave=False))
+                t_side, side = median_time(lambda: tracer.intersect(compiled, o, d, interleave=True))
                 ours_hit = np.isfinite(ours["t"])
-                same = all(np.array_equal(ours[k], one[k]) for k in ours)
+                same = all(np.array_equal(ours[k], side[k]) for k in ours)
             else:
                 t_ours, ours_hit = median_time(lambda: tracer.occluded(compiled, o, d))
-                t_one, one_hit = median_time(lambda: tracer.occluded(compiled, o, d, interleave=False))
-                same = bool(np.array_equal(ours_hit, one_hit))
+                t_side, side_hit = median_time(lambda: tracer.occluded(compiled, o, d, interleave=True))
+                same = bool(np.array_equal(ours_hit, side_hit))
             row = {"rays": name, "query": query, "n": len(o), "ours_Mrays_s": len(o) / t_ours / 1e6,
-                   "ours_one_at_a_time_Mrays_s": len(o) / t_one / 1e6, "interleave_speedup": t_one / t_ours,
+                   "ours_side_by_side_Mrays_s": len(o) / t_side / 1e6, "interleave_speedup": t_ours / t_side,
                    "interleave_same_hits": same}
             if emb is not None:
                 o32, d32 = o.astype(np.float32), d.astype(np.float32)
@@ -163,15 +163,15 @@ def main(argv=None) -> int:
              f"{res['cornell_speedup_2_threads']:.2f}x",
              (f"- the business card at 512x512, 64 spp: the seed program {res['card_seed_s']:.1f} s (g++ -O2, one thread), "
               f"ours {res['card_ours_s']:.1f} s (two threads): {res['card_speedup']:.1f}x" if "card_seed_s" in res else ""),
-             "", "Ours walks eight rays of a batch through the BVH side by side (each prefetching its next node while "
-             "the others take their turn), except runs of 64 rays from one origin (the primary rays here), which go "
-             "one at a time; 'one at a time' is the same query with interleave=False, which must give the same "
-             "hits to the bit ('same hits').", "",
-             "| rays | query | ours (Mrays/s) | ours, one at a time | side by side vs one at a time | same hits | "
+             "", "Ours walks the rays of a batch through the BVH one at a time (the default); 'side by side' is the "
+             "same query with interleave=True, eight rays walking in turn, each prefetching its next node while the "
+             "others take their turn (runs of 64 rays from one origin, the primary rays here, still go one at a "
+             "time), which must give the same hits to the bit ('same hits').", "",
+             "| rays | query | ours (Mrays/s) | ours, side by side | side by side vs one at a time | same hits | "
              "Embree (Mrays/s) | ours / Embree | hit agreement |",
              "|---|---|---:|---:|---:|:---:|---:|---:|---:|"]
     for r in rows:
-        lines.append(f"| {r['rays']} | {r['query']} | {r['ours_Mrays_s']:.2f} | {r['ours_one_at_a_time_Mrays_s']:.2f} | "
+        lines.append(f"| {r['rays']} | {r['query']} | {r['ours_Mrays_s']:.2f} | {r['ours_side_by_side_Mrays_s']:.2f} | "
                      f"{r['interleave_speedup']:.2f}x | {'yes' if r['interleave_same_hits'] else '**no**'} | "
                      f"{r.get('embree_Mrays_s', float('nan')):.2f} | "
                      f"{r.get('ratio_ours_over_embree', float('nan')):.2f} | {r.get('hit_agreement', float('nan')) * 100:.3f} % |")

@@ -910,7 +910,7 @@ static PyObject *py_intersect(PyObject *self, PyObject *args) {
     PyObject *cap, *origins, *dirs, *t_out, *obj_out, *prim_out, *uv_out, *n_out;
     PyObject *p_out = Py_None, *ng_out = Py_None, *err_out = Py_None;
     double tmin, tmax;
-    int interleave = 1;
+    int interleave = 0; /* one ray at a time unless asked (render.py says why) */
     if (!PyArg_ParseTuple(args, "OOOddOOOOO|OOOi", &cap, &origins, &dirs, &tmin, &tmax, &t_out,
                           &obj_out, &prim_out, &uv_out, &n_out, &p_out, &ng_out, &err_out, &interleave))
         return NULL;
@@ -1005,7 +1005,7 @@ static PyObject *py_occluded(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *cap, *origins, *dirs, *out;
     double tmin, tmax;
-    int interleave = 1;
+    int interleave = 0; /* one ray at a time unless asked (render.py says why) */
     if (!PyArg_ParseTuple(args, "OOOddO|i", &cap, &origins, &dirs, &tmin, &tmax, &out, &interleave)) return NULL;
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
