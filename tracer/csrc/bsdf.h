@@ -31,7 +31,7 @@ int tr_bsdf_has_smooth(const tr_material *m);
  * lobe (their frames follow dp/du); blends ask both of their materials. */
 int tr_material_reads_uv(const tr_scene *s, int32_t material);
 /* Which of tr_bsdf_draw's numbers (u0: which lobe, a mask's or a blend's choice; u1, u2: the
- * direction) a material reads: TR_READS_U0 | TR_READS_U12 (integrator.h).  A Lambertian or a
+ * direction) a material reads: TR_READS_U0 | TR_READS_U12 (scene.h).  A Lambertian or a
  * rough conductor reads only u1, u2, a smooth dielectric only u0, a smooth conductor none. */
 int tr_material_draw_reads(const tr_scene *s, int32_t material);
 /* Precompute what a material's lobes need (the rough plastic's coat tables); once per scene. */

@@ -1058,7 +1058,7 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
         flat += o->flat != 0;
         no_uv += o->type == TR_SHAPE_SPHERE && !o->uv;
         unread += o->material >= 0 && o->material < s->n_materials &&
-                  s->materials[o->material].draw_reads != (TR_READS_U0 | TR_READS_U12);
+                  s->materials[o->material].draw_reads != TR_READS_ALL;
     }
     return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:i}", "objects", s->n_objects, "meshes",
                          s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,

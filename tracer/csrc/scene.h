@@ -146,6 +146,7 @@ typedef enum { TR_FRESNEL_NONE = 0, TR_FRESNEL_SCHLICK = 1, TR_FRESNEL_EXACT = 2
  * other number, and the image, stays the same bits (integrators/path.c). */
 #define TR_READS_U0 1
 #define TR_READS_U12 2
+#define TR_READS_ALL (TR_READS_U0 | TR_READS_U12)
 
 typedef struct {
     int32_t type;

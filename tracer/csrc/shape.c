@@ -329,7 +329,7 @@ tr_status tr_scene_commit(tr_scene *s) {
             m->blend_smooth = tr_bsdf_has_smooth(&s->materials[m->blend_a]) || tr_bsdf_has_smooth(&s->materials[m->blend_b]);
     }
     for (int32_t i = 0; i < s->n_materials; ++i) /* skip what no material reads: its unread numbers */
-        s->materials[i].draw_reads = s->skip_unread ? tr_material_draw_reads(s, i) : TR_READS_U0 | TR_READS_U12;
+        s->materials[i].draw_reads = s->skip_unread ? tr_material_draw_reads(s, i) : TR_READS_ALL;
     for (int32_t i = 0; i < s->n_meshes; ++i) {
         tr_status st = tr_mesh_commit(&s->meshes[i]);
         if (st != TR_OK) return st;
@@ -377,7 +377,7 @@ tr_status tr_scene_commit(tr_scene *s) {
     }
     tr_status est = tr_emitters_commit(s);
     if (est == TR_OK) est = tr_envmap_commit(s);
-    s->light_reads = s->skip_unread ? tr_emitter_sample_reads(s) : TR_READS_U0 | TR_READS_U12;
+    s->light_reads = s->skip_unread ? tr_emitter_sample_reads(s) : TR_READS_ALL;
     if (est != TR_OK) {
         free(bounded);
         free(boxes);

@@ -169,14 +169,14 @@ static double tri_area(vec3 a, vec3 b, vec3 c) { return 0.5 * v3_length(v3_cross
 int tr_emitter_sample_reads(const tr_scene *s) {
     int32_t n = tr_emitter_count(s);
     if (n == 0) return 0;
-    if (n > 1) return TR_READS_U0 | TR_READS_U12;
+    if (n > 1) return TR_READS_ALL;
     if (s->n_delta_lights == 1) { /* a directional light with a disk reads u1, u2; the others none */
         const tr_light *l = &s->lights[s->delta_lights[0]];
         return l->type == TR_LIGHT_DIRECTIONAL && l->half_angle > 0.0 ? TR_READS_U12 : 0;
     }
     if (s->n_emitters == 1) { /* a mesh emitter's u0 picks its triangle */
         const tr_area_emitter *e = &s->emitters[0];
-        return s->objects[e->object].type == TR_SHAPE_MESH && e->n > 1 ? TR_READS_U0 | TR_READS_U12 : TR_READS_U12;
+        return s->objects[e->object].type == TR_SHAPE_MESH && e->n > 1 ? TR_READS_ALL : TR_READS_U12;
     }
     return TR_READS_U12; /* the environment */
 }

@@ -43,8 +43,7 @@ int tr_material_reads_uv(const tr_scene *s, int32_t material) {
 }
 
 int tr_material_draw_reads(const tr_scene *s, int32_t material) {
-    const int all = TR_READS_U0 | TR_READS_U12;
-    if (material < 0 || material >= s->n_materials) return all;
+    if (material < 0 || material >= s->n_materials) return TR_READS_ALL;
     const tr_material *m = &s->materials[material];
     int mask = m->opacity_texture >= 0 ? TR_READS_U0 : 0; /* the mask's pass-through choice */
     switch (m->type) {
@@ -54,7 +53,7 @@ int tr_material_draw_reads(const tr_scene *s, int32_t material) {
         case TR_MAT_DIELECTRIC: return mask | TR_READS_U0;
         case TR_MAT_BLEND: /* u0 picks the part (and is rescaled for it); u1, u2 as the parts */
             return mask | TR_READS_U0 | ((tr_material_draw_reads(s, m->blend_a) | tr_material_draw_reads(s, m->blend_b)) & TR_READS_U12);
-        default: return all; /* plastics, rough dielectrics, principled: all three */
+        default: return TR_READS_ALL; /* plastics, rough dielectrics, principled: all three */
     }
 }
 
