@@ -15,8 +15,11 @@ from . import engine, operators, preferences
 
 
 class TracerSceneSettings(bpy.types.PropertyGroup):
-    integrator: EnumProperty(name="Integrator", default="whitted",
-                             items=[("raycast", "Ray casting", "Eye rays and local shading, no shadows"),
+    integrator: EnumProperty(name="Integrator", default="auto",
+                             items=[("auto", "Automatic", "Path tracing, as Cycles renders node materials; Whitted "
+                                     "when a material uses the lecture's classic Phong panel (path tracing needs "
+                                     "physically based materials)"),
+                                    ("raycast", "Ray casting", "Eye rays and local shading, no shadows"),
                                     ("whitted", "Whitted", "Shadow rays, reflection and refraction"),
                                     ("path", "Path tracing", "Physically based, with next-event estimation")])
     spp: IntProperty(name="Samples", default=16, min=1, max=1 << 20, description="Samples per pixel")

@@ -813,4 +813,18 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                               seed=settings.seed)
     out = T.Scene(name=scene.name, camera=camera, render=rs, background=export_world(ctx, scene.world),
                   objects=objects, lights=lights)
+    if rs.integrator == "auto":
+        out.render.integrator = auto_integrator(out)
     return out, ctx
+
+
+def auto_integrator(scene: T.Scene) -> str:
+    """The engine's Automatic integrator: the path tracer, which renders node materials (metal and
+    glass among them) the way Cycles does, unless the scene is the lecture's: a material from
+    the classic Phong panel, or a Whitted-only light, needs Whitted."""
+    from tracer.render import check_physically_based
+    try:
+        check_physically_based(scene)
+    except ValueError:
+        return "whitted"
+    return "path"

@@ -268,7 +268,8 @@ def test_the_numbers_no_light_or_material_reads_are_skipped_and_change_nothing(l
     single = lighting not in ("two lights",)
     # which light: read only when there are several, or a lone mesh emitter picks its triangle
     assert st["light_reads_u0"] == (not single or lighting == "one quad emitter")
-    assert st["light_reads_u12"] == (lighting not in ("one point light", "one spot light"))
+    # a point or spot light has no point to draw; a constant environment is not light-sampled
+    assert st["light_reads_u12"] == (lighting not in ("one point light", "one spot light", "the environment alone"))
     # unread BSDF numbers: the Lambertian sphere and floor (which lobe), the smooth conductor (all),
     # the rough conductor (which lobe), the smooth dielectric (which direction); the blend (its u0
     # picks the part, its diffuse part reads the direction) and the mask (its u0 lets the path

@@ -62,8 +62,31 @@ def scene_hash(packed) -> str:
     return h.hexdigest()[:16]
 
 
+# The path tracer's sampling choices (tracer/csrc/scene.h, TR_EST_*), by the name
+# compile_scene's estimator_off takes: each can be switched back to the plain strategy it
+# replaced, for the estimator benchmark's on-vs-off rows.  Every combination is unbiased.
+ESTIMATOR_CHOICES = {
+    "sphere_cone": 1,          # sphere emitters by the cone they subtend (off: uniform by area)
+    "power_selection": 2,      # the light by estimated power (off: uniformly)
+    "constant_world_bsdf": 4,  # a constant world left to BSDF sampling (off: light-sampled too)
+    "visible_normals": 8,      # GGX microfacets from the visible normals (off: from D cos)
+    "lobe_albedo": 16,         # principled's lobes by estimated albedo (off: Mitsuba's odds)
+}
+
+
+def estimator_mask(off) -> int:
+    """The TR_EST_* bits of the choices named in `off` (names of ESTIMATOR_CHOICES)."""
+    mask = 0
+    for name in off:
+        if name not in ESTIMATOR_CHOICES:
+            raise ValueError(f"estimator_off: unknown choice {name!r} (one of {', '.join(ESTIMATOR_CHOICES)})")
+        mask |= ESTIMATOR_CHOICES[name]
+    return mask
+
+
 def compile_scene(scene: T.Scene, validate: bool = True, flatten: bool = True,
-                  direct_limit: int = 4, skip_uv: bool = True, skip_unread: bool = True) -> CompiledScene:
+                  direct_limit: int = 4, skip_uv: bool = True, skip_unread: bool = True,
+                  estimator_off=()) -> CompiledScene:
     """Check the scene, pack it for the C core and build its BVHs.  flatten: put the mesh objects
     that are the only users of their mesh into one world-space BVH (the default; False keeps one
     BVH per mesh under a top-level tree, for comparison: the image is the same to float rounding
@@ -75,14 +98,17 @@ def compile_scene(scene: T.Scene, validate: bool = True, flatten: bool = True,
     skip_unread: the path tracer does not form the stratified numbers of a bounce that its light
     or its material does not read (one light: which light; a point or spot light: where on it; a
     Lambertian: which lobe); their random numbers are still drawn, so False gives the same image
-    to the bit, only slower."""
+    to the bit, only slower.  estimator_off: names of ESTIMATOR_CHOICES switched back to the
+    strategy each replaced (the benchmarks' on-vs-off rows; the image's mean is the same)."""
     if validate:
         validate_scene(scene)
     t0 = time.perf_counter()
     packed = pack_scene(scene)
-    handle = _core.scene(*packed.args(), flatten, int(direct_limit), bool(skip_uv), bool(skip_unread))
+    off = estimator_mask(estimator_off)
+    handle = _core.scene(*packed.args(), flatten, int(direct_limit), bool(skip_uv), bool(skip_unread), off)
+    digest = scene_hash(packed) if not off else f"{scene_hash(packed)}-est{off}"
     return CompiledScene(scene=scene, handle=handle, features=packed.features,
-                         build_seconds=time.perf_counter() - t0, hash=scene_hash(packed))
+                         build_seconds=time.perf_counter() - t0, hash=digest)
 
 
 def image_memory_limit() -> int:

@@ -14,10 +14,12 @@ from typing import Callable
 import numpy as np
 
 
-def bsdf_probe(material, wo, n: int = 0, at=None, seed: int = 0):
+def bsdf_probe(material, wo, n: int = 0, at=None, seed: int = 0, estimator_off=()):
     """One material's sampling routine and densities at a hit with normal +z, through the C
     core's bsdf_probe: n samples (wi, weight, pdf; pdf -1 marks a delta lobe) and f cos and
-    the pdf at the directions `at`."""
+    the pdf at the directions `at`; estimator_off names sampling choices switched off
+    (tracer.render.ESTIMATOR_CHOICES)."""
+    from tracer.render import estimator_mask
     from tracer import _core
     from tracer.scene import types as T
     from tracer.scene.pack import pack_scene
@@ -27,7 +29,8 @@ def bsdf_probe(material, wo, n: int = 0, at=None, seed: int = 0):
     wi, w, pdf = np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
     at = np.zeros((0, 3)) if at is None else np.ascontiguousarray(at, float)
     f, pat = np.empty((len(at), 3)), np.empty(len(at))
-    _core.bsdf_probe(m, np.ascontiguousarray(p.textures, float), tuple(wo), u, wi, w, pdf, at, f, pat)
+    _core.bsdf_probe(m, np.ascontiguousarray(p.textures, float), tuple(wo), u, wi, w, pdf, at, f, pat,
+                     estimator_mask(estimator_off))
     return wi, w, pdf, f, pat
 
 
@@ -47,6 +50,16 @@ def chi2_directions(wi: np.ndarray, pdf_at: Callable[[np.ndarray], np.ndarray], 
     cell = (2 / (nt * ires)) * (2 * np.pi / (nphi * ires))
     expected = (pd.reshape(nt, ires, nphi, ires).sum((1, 3)) * cell) * n
     hist, expected = hist.ravel(), expected.ravel()
+    # a cell that an edge of the density (a light's silhouette) just clips can hold samples while
+    # all its midpoints miss: integrate those cells again on a grid 16 times finer each way
+    for c in np.flatnonzero((expected == 0) & (hist > 0)):
+        i, j, k = divmod(c, nphi) + (16 * ires,)
+        cu2 = -1 + 2 * (i + (np.arange(k) + 0.5) / k) / nt
+        pu2 = 2 * np.pi * (j + (np.arange(k) + 0.5) / k) / nphi
+        C2, P2 = np.meshgrid(cu2, pu2, indexing="ij")
+        S2 = np.sqrt(1 - C2 * C2)
+        d2 = np.stack([S2 * np.cos(P2), S2 * np.sin(P2), C2], -1).reshape(-1, 3)
+        expected[c] = pdf_at(d2).sum() * (2 / (nt * k)) * (2 * np.pi / (nphi * k)) * n
     if np.any((expected == 0) & (hist > 0)):
         raise AssertionError("samples where the pdf is zero")
     order = np.argsort(expected)

@@ -4,11 +4,14 @@
  *   spot         the same, times Mitsuba's angular falloff (lights/spot.c)
  *   directional  irradiance E (W/m^2) from a fixed direction (delta)
  *   area         radiance L (W/m^2/sr) on any bounded shape, one-sided: emitted only
- *                toward the side the shape's normal points to; sampled uniformly by area
+ *                toward the side the shape's normal points to; a sphere seen from outside
+ *                sampled by the cone of directions it subtends, others uniformly by area
  *   environment  the constant or image background as radiance from every direction,
- *                a constant sampled uniformly over the sphere, an image by its
- *                luminance x sin(theta) table (background.c)
- * One light is chosen uniformly per next-event estimate, like Mitsuba's path.
+ *                an image sampled by its luminance x sin(theta) table (background.c); a
+ *                constant is not light-sampled by the path tracer (BSDF sampling finds it)
+ *                and sampled uniformly over the sphere by Whitted's direct light
+ * The path tracer chooses one light per next-event estimate by estimated power
+ * (tr_light_selection_commit, emitter.c).
  */
 #ifndef TR_EMITTER_H
 #define TR_EMITTER_H
@@ -25,7 +28,11 @@ typedef struct {
 
 /* Number of lights the path integrator samples among. */
 int32_t tr_emitter_count(const tr_scene *s);
+/* One light chosen by the selection (u0) and sampled at p; pdf and L include the choice. */
 int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double u2, tr_emitter_sample *out);
+/* Light k of the n_sampled, sampled at p without the choice (u0 picks a mesh emitter's triangle). */
+int tr_emitter_sample_light(const tr_scene *s, int32_t k, vec3 p, double u0, double u1, double u2,
+                            tr_emitter_sample *out);
 /* Which of tr_emitter_sample_at's numbers the scene's emitters read (TR_READS_U0 | TR_READS_U12,
  * scene.h): with one emitter u0 picks nothing (a mesh emitter's triangle apart), and a point,
  * spot or projector light reads neither; after tr_emitters_commit and tr_envmap_commit. */
@@ -34,10 +41,15 @@ int tr_emitter_sample_reads(const tr_scene *s);
 vec3 tr_area_radiance(const tr_scene *s, const tr_hit *hit, vec3 d);
 double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin);
 vec3 tr_environment(const tr_scene *s, vec3 d);
-/* solid-angle pdf with which next-event estimation samples direction d of the environment */
-double tr_environment_pdf(const tr_scene *s, vec3 d);
+/* solid-angle pdf with which next-event estimation at p samples direction d of the environment */
+double tr_environment_pdf(const tr_scene *s, vec3 p, vec3 d);
+/* the probability that next-event estimation at p chooses light k (of the n_sampled) */
+double tr_light_choice(const tr_scene *s, vec3 p, int32_t k);
 int tr_has_environment(const tr_scene *s);
 
 tr_status tr_emitters_commit(tr_scene *s);
+/* The path tracer's light selection (scene.h light_pmf), after tr_emitters_commit and
+ * tr_envmap_commit and once every object's bounds are set. */
+tr_status tr_light_selection_commit(tr_scene *s);
 
 #endif

@@ -21,6 +21,7 @@
 
 #include "bsdf.h"
 #include "camera.h"
+#include "emitter.h"
 #include "material.h"
 #include "render.h"
 #include "scene.h"
@@ -554,10 +555,10 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *objects, *meshes, *materials, *textures, *images, *lights, *background, *ambient;
     PyObject *sdfs, *heightfields;
-    int flatten = 1, direct_limit = TR_DIRECT_OBJECTS, skip_uv = 1, skip_unread = 1;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|pipp", &objects, &meshes, &materials, &textures, &images, &lights,
+    int flatten = 1, direct_limit = TR_DIRECT_OBJECTS, skip_uv = 1, skip_unread = 1, estimator_off = 0;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|pippi", &objects, &meshes, &materials, &textures, &images, &lights,
                           &background, &ambient, &sdfs, &heightfields, &flatten, &direct_limit, &skip_uv,
-                          &skip_unread))
+                          &skip_unread, &estimator_off))
         return NULL;
     if (direct_limit < 0) {
         PyErr_SetString(PyExc_ValueError, "direct_limit must be >= 0");
@@ -569,6 +570,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     s->direct_limit = direct_limit;
     s->skip_uv = skip_uv;
     s->skip_unread = skip_unread;
+    s->estimator_off = estimator_off;
     buffer bo = {0}, bm = {0}, bt = {0}, bl = {0}, bb = {0}, ba = {0};
     int err = get_buffer(objects, &bo, 8, 0, K_OBJECT, 0, "objects");
     if (!err) err = get_buffer(materials, &bm, 8, K_MATERIAL, K_MATERIAL, 0, "materials");
@@ -1060,13 +1062,25 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
         unread += o->material >= 0 && o->material < s->n_materials &&
                   s->materials[o->material].draw_reads != TR_READS_ALL;
     }
-    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:i}", "objects", s->n_objects, "meshes",
-                         s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
+    /* the path tracer's light selection, in sampling order: delta lights, area emitters, environment */
+    PyObject *pmf = PyList_New(s->n_sampled);
+    if (!pmf) return NULL;
+    for (int32_t k = 0; k < s->n_sampled; ++k) {
+        PyObject *v = PyFloat_FromDouble(s->light_pmf[k]);
+        if (!v) {
+            Py_DECREF(pmf);
+            return NULL;
+        }
+        PyList_SetItem(pmf, k, v);
+    }
+    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:N}", "objects", s->n_objects,
+                         "meshes", s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
                          "lights", s->n_lights, "world_triangles", (long long)s->world.n, "world_objects", flat,
                          "bounded_objects", s->n_bounded, "unbounded_objects", s->n_unbounded,
                          "top_level_bvh", s->n_bounded > s->direct_limit, "uv_skipped", no_uv,
                          "light_reads_u0", (s->light_reads & TR_READS_U0) != 0,
-                         "light_reads_u12", (s->light_reads & TR_READS_U12) != 0, "unread_bsdf_objects", unread);
+                         "light_reads_u12", (s->light_reads & TR_READS_U12) != 0, "unread_bsdf_objects", unread,
+                         "light_pmf", pmf);
 }
 
 
@@ -1392,6 +1406,88 @@ static PyObject *py_envmap_probe(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* light_probe(scene, p, u (n, 3), wi_out (n, 3), pdf_out (n), L_out (n, 3), at (m, 3), pdf_at_out (m)):
+ * the path tracer's light sampling at the point p, the choice of light included (pdf -1 marks a
+ * delta light, 0 no sample), and the density with which it draws each direction of `at`: that
+ * of the emitter whose front the ray from p meets first (tr_area_pdf) or of the environment it
+ * escapes to; for the chi-square tests of light sampling. */
+static PyObject *py_light_probe(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *cap, *pu, *pwi, *pp, *pl, *pa, *ppa;
+    double px, py, pz;
+    if (!PyArg_ParseTuple(args, "O(ddd)OOOOOO", &cap, &px, &py, &pz, &pu, &pwi, &pp, &pl, &pa, &ppa)) return NULL;
+    tr_scene *s = scene_from(cap);
+    if (!s) return NULL;
+    buffer bu = {0}, bwi = {0}, bp = {0}, bl = {0}, ba = {0}, bpa = {0};
+    int err = get_buffer(pu, &bu, 8, 0, 3, 0, "u");
+    Py_ssize_t n = err ? 0 : n_items(&bu) / 3;
+    if (!err) err = get_buffer(pwi, &bwi, 8, 3 * n, 0, 1, "wi");
+    if (!err) err = get_buffer(pp, &bp, 8, n, 0, 1, "pdf");
+    if (!err) err = get_buffer(pl, &bl, 8, 3 * n, 0, 1, "L");
+    if (!err) err = get_buffer(pa, &ba, 8, 0, 3, 0, "at");
+    Py_ssize_t m = err ? 0 : n_items(&ba) / 3;
+    if (!err) err = get_buffer(ppa, &bpa, 8, m, 0, 1, "pdf_at");
+    if (!err) {
+        vec3 p = v3(px, py, pz);
+        const double *u = bu.view.buf, *a = ba.view.buf;
+        double *wi = bwi.view.buf, *pdf = bp.view.buf, *L = bl.view.buf, *pa_out = bpa.view.buf;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            tr_emitter_sample es;
+            memset(&es, 0, sizeof es);
+            int ok = tr_emitter_sample_at(s, p, u[3 * i], u[3 * i + 1], u[3 * i + 2], &es);
+            wi[3 * i] = es.wi.x;
+            wi[3 * i + 1] = es.wi.y;
+            wi[3 * i + 2] = es.wi.z;
+            L[3 * i] = es.L.x;
+            L[3 * i + 1] = es.L.y;
+            L[3 * i + 2] = es.L.z;
+            pdf[i] = !ok ? 0.0 : (es.delta ? -1.0 : es.pdf);
+        }
+        for (Py_ssize_t i = 0; i < m; ++i) {
+            tr_ray r;
+            r.o = p;
+            r.d = v3_normalize(row3(a + 3 * i));
+            r.tmin = 0.0;
+            r.tmax = TR_INF;
+            tr_hit hit;
+            if (tr_intersect(s, &r, &hit))
+                pa_out[i] = v3_dot(hit.ng, r.d) < 0.0 ? tr_area_pdf(s, &hit, p) : 0.0;
+            else
+                pa_out[i] = tr_environment_pdf(s, p, r.d);
+        }
+    }
+    release(&bu);
+    release(&bwi);
+    release(&bp);
+    release(&bl);
+    release(&ba);
+    release(&bpa);
+    if (err) return NULL;
+    Py_RETURN_NONE;
+}
+
+/* light_choice(scene, p) -> [probability of each light], in sampling order: the path tracer's
+ * choice of light at p (tr_light_choice), for the tests. */
+static PyObject *py_light_choice(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *cap;
+    double px, py, pz;
+    if (!PyArg_ParseTuple(args, "O(ddd)", &cap, &px, &py, &pz)) return NULL;
+    tr_scene *s = scene_from(cap);
+    if (!s) return NULL;
+    PyObject *out = PyList_New(s->n_sampled);
+    if (!out) return NULL;
+    for (int32_t k = 0; k < s->n_sampled; ++k) {
+        PyObject *v = PyFloat_FromDouble(tr_light_choice(s, v3(px, py, pz), k));
+        if (!v) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyList_SetItem(out, k, v);
+    }
+    return out;
+}
+
 /* texture_probe(textures_row, pixels (h, w, 3) float32, uv (n, 2), out (n, 3)): one texture
  * evaluated at given texture coordinates, for the tests of its conventions (wrap, filter). */
 static PyObject *py_texture_probe(PyObject *self, PyObject *args) {
@@ -1454,7 +1550,9 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *mrow, *trow, *pu, *pwi, *pw, *pp, *pe, *peo, *ppo;
     double wx, wy, wz;
-    if (!PyArg_ParseTuple(args, "OO(ddd)OOOOOOO", &mrow, &trow, &wx, &wy, &wz, &pu, &pwi, &pw, &pp, &pe, &peo, &ppo))
+    int estimator_off = 0;
+    if (!PyArg_ParseTuple(args, "OO(ddd)OOOOOOO|i", &mrow, &trow, &wx, &wy, &wz, &pu, &pwi, &pw, &pp, &pe, &peo, &ppo,
+                          &estimator_off))
         return NULL;
     buffer bm = {0}, bt = {0}, bu = {0}, bwi = {0}, bw = {0}, bp = {0}, be = {0}, beo = {0}, bpo = {0};
     int err = get_buffer(mrow, &bm, 8, K_MATERIAL, 0, 0, "material");
@@ -1484,12 +1582,14 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
             PyErr_SetString(PyExc_ValueError, "bsdf_probe: one physically based, unblended material");
             err = -1;
         }
+        mat.mf_dcos = (estimator_off & TR_EST_VISIBLE) != 0;
         if (!err && tr_material_commit(&mat) != TR_OK) {
             PyErr_NoMemory();
             err = -1;
         }
         tr_scene sc;
         memset(&sc, 0, sizeof sc);
+        sc.estimator_off = estimator_off;
         sc.textures = tex;
         sc.n_textures = nt;
         tr_hit hit;
@@ -1551,6 +1651,8 @@ static PyMethodDef methods[] = {
     {"stratified_2d", py_stratified_2d, METH_VARARGS,
      "stratified_2d(count, subcount, dim, pixel, seed) -> [(u, v)] of one pixel's samples"},
     {"envmap_probe", py_envmap_probe, METH_VARARGS, "envmap_probe(scene, u, wi, pdf, at, pdf_at)"},
+    {"light_probe", py_light_probe, METH_VARARGS, "light_probe(scene, p, u, wi, pdf, L, at, pdf_at)"},
+    {"light_choice", py_light_choice, METH_VARARGS, "light_choice(scene, p) -> probability of each light at p"},
     {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},
     {"bsdf_probe", py_bsdf_probe, METH_VARARGS, "bsdf_probe(material, textures, wo, u, wi, weight, pdf, at, f, pdf_at)"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},

@@ -148,6 +148,15 @@ typedef enum { TR_FRESNEL_NONE = 0, TR_FRESNEL_SCHLICK = 1, TR_FRESNEL_EXACT = 2
 #define TR_READS_U12 2
 #define TR_READS_ALL (TR_READS_U0 | TR_READS_U12)
 
+/* The estimator's sampling choices, each of which tr_scene.estimator_off can switch back to the
+ * plain strategy it replaced, so that the estimator benchmark shows each one's own gain
+ * (validation/bench_estimator.py); every combination is unbiased. */
+#define TR_EST_SPHERE_CONE 1   /* a sphere emitter by the cone it subtends (off: uniform by area) */
+#define TR_EST_POWER_SELECT 2  /* the light by estimated power (off: uniformly) */
+#define TR_EST_CONSTANT_BSDF 4 /* a constant environment left to BSDF sampling (off: light-sampled) */
+#define TR_EST_VISIBLE 8       /* GGX microfacets from the visible normals (off: from D cos) */
+#define TR_EST_LOBE_ALBEDO 16  /* principled's lobes by estimated albedo (off: Mitsuba's odds) */
+
 typedef struct {
     int32_t type;
     int32_t color_texture; /* base colour texture index */
@@ -168,6 +177,8 @@ typedef struct {
     int32_t alpha_texture, alpha_v_texture; /* textured roughness (luminance), -1: the constants above */
     int32_t two_sided;
     int32_t distribution; /* TR_MF_GGX or TR_MF_BECKMANN (microfacet.h) */
+    int32_t mf_dcos;      /* draw microfacets from D cos, not the visible normals (set at commit
+                           * from the scene's estimator_off, TR_EST_VISIBLE) */
     /* plastics (materials/plastic.c): Mitsuba's specular sampling weight, internal
      * scattering (fdr: F_dr of the smooth coat, or the rough coat's internal reflectance),
      * and the rough coat's external transmittance at cos theta = i / (TR_ROUGH_TABLE - 1) */
@@ -254,6 +265,20 @@ typedef struct {
     double near_clip;
 } tr_camera;
 
+/* What the light choice knows of one light (emitter.c): where it can send light from and to.
+ * Bounded lights lie in the sphere (c, r) and reach only points p with
+ * dot(axis, p) > plane_d (TR_LB_PLANE: a one-sided planar emitter) or
+ * dot(axis, (p - c) / |p - c|) > cos_cut (TR_LB_CONE: a spot or projector at c); TR_LB_INFINITE
+ * lights (directional, environment) reach everything. */
+enum { TR_LB_OMNI = 0, TR_LB_PLANE = 1, TR_LB_CONE = 2, TR_LB_INFINITE = 3 };
+typedef struct {
+    int32_t kind;
+    vec3 c, axis;
+    double r, cos_cut;
+    double plane_d; /* TR_LB_PLANE: the emitting side is dot(axis, p) > plane_d */
+    double phi;     /* estimated power (0: never chosen) */
+} tr_light_bound;
+
 /* An area emitter: an object with radiance, sampled uniformly by area. */
 typedef struct {
     int32_t object;
@@ -263,6 +288,7 @@ typedef struct {
 } tr_area_emitter;
 
 #define TR_DIRECT_OBJECTS 4 /* the default direct_limit */
+#define TR_SPATIAL_LIGHTS 64 /* up to this many lights, the choice weighs each at the shading point */
 
 typedef struct {
     tr_object *objects;
@@ -276,6 +302,7 @@ typedef struct {
     int32_t flatten;     /* build the world mesh (on by default; off to compare) */
     int32_t direct_limit; /* this many bounded objects or fewer are tested one by one (0: always the tree) */
     int32_t skip_uv;      /* spheres whose material reads no uv skip it (tr_object.uv; on by default) */
+    int32_t estimator_off; /* TR_EST_* bits: the sampling improvements switched off (benchmarks) */
     int32_t skip_unread;  /* the path's stratified numbers that no material or light reads are not
                            * formed (tr_material.draw_reads, light_reads; on by default) */
     int32_t light_reads;  /* which of tr_emitter_sample_at's numbers the scene's lights read */
@@ -302,6 +329,15 @@ typedef struct {
     int32_t *delta_lights;  /* indices of the point, spot and directional lights */
     int32_t n_delta_lights;
     int32_t n_sampled;      /* lights next-event estimation chooses among (emitter.h) */
+    /* the path tracer's light selection (emitter.h): the probability of each of the n_sampled
+     * lights (estimated power over the total; 0 for a constant environment, which BSDF sampling
+     * finds) and its running sum, n_sampled + 1 entries from 0 */
+    double *light_pmf, *light_cdf;
+    int32_t n_chosen; /* lights whose probability is > 0 */
+    tr_light_bound *light_bounds; /* n_sampled: what the choice at a point weighs */
+    int32_t spatial;    /* the choice depends on the shading point (n_sampled <= TR_SPATIAL_LIGHTS) */
+    int32_t n_infinite; /* chosen infinite lights (directional, image environment) */
+    double infinite_phi, bounded_phi; /* their summed power, and the bounded lights' */
     tr_camera camera;
 } tr_scene;
 

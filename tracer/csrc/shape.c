@@ -321,8 +321,10 @@ static void mark_flat(tr_scene *s) {
 }
 
 tr_status tr_scene_commit(tr_scene *s) {
-    for (int32_t i = 0; i < s->n_materials; ++i)
+    for (int32_t i = 0; i < s->n_materials; ++i) {
+        s->materials[i].mf_dcos = (s->estimator_off & TR_EST_VISIBLE) != 0;
         if (tr_material_commit(&s->materials[i]) != TR_OK) return TR_ERR_NOMEM;
+    }
     for (int32_t i = 0; i < s->n_materials; ++i) {
         tr_material *m = &s->materials[i];
         if (m->type == TR_MAT_BLEND)
@@ -377,6 +379,7 @@ tr_status tr_scene_commit(tr_scene *s) {
     }
     tr_status est = tr_emitters_commit(s);
     if (est == TR_OK) est = tr_envmap_commit(s);
+    if (est == TR_OK) est = tr_light_selection_commit(s);
     s->light_reads = s->skip_unread ? tr_emitter_sample_reads(s) : TR_READS_ALL;
     if (est != TR_OK) {
         free(bounded);
@@ -426,6 +429,9 @@ void tr_scene_free(tr_scene *s) {
     for (int32_t i = 0; i < s->n_emitters; ++i) free(s->emitters[i].cdf);
     free(s->emitters);
     free(s->delta_lights);
+    free(s->light_pmf);
+    free(s->light_cdf);
+    free(s->light_bounds);
     for (int32_t i = 0; s->materials && i < s->n_materials; ++i) tr_material_free(&s->materials[i]);
     free(s->materials);
     free(s->textures);

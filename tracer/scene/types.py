@@ -291,8 +291,8 @@ class PrincipledMaterial:
     interface: the side the viewer is on decides (no two-sided flag); from inside only the
     dielectric reflection and the transmission remain.  Every weight is a value or a
     texture's luminance; anisotropy follows the texture tangent dp/du.  The sampling is ours
-    (microfacet normals from D cos theta, Mitsuba's lobe probabilities), the expected image
-    Mitsuba's.  materials/principled.c has the formulas."""
+    (GGX's visible normals as Mitsuba draws them; lobes chosen by their estimated albedo, not
+    Mitsuba's odds), the expected image Mitsuba's.  materials/principled.c has the formulas."""
     type: Literal["principled"] = param("principled", "material kind")
     base_color: Union[Color, Texture] = param((0.5, 0.5, 0.5), "base colour (RGB or a texture)", kind="color")
     roughness: Scalar = param(0.5, "roughness r of the specular lobes (alpha = r^2)", ge=0.0, le=1.0)

@@ -99,15 +99,14 @@ static void direct_pbr_numbers(tr_sampler *smp, int32_t k, int depth, double *xi
 vec3 tr_direct_pbr(const tr_scene *s, const tr_hit *hit, vec3 wo, tr_sampler *smp, int depth) {
     const tr_material *m = &s->materials[s->objects[hit->object].material];
     if (!tr_bsdf_has_smooth(m)) return v3(0, 0, 0);
-    /* the lights one by one: select each in turn through the uniform selection's u0 */
+    /* the lights one by one, each sampled once (xi picks a mesh emitter's triangle) */
     int32_t n = tr_emitter_count(s);
     vec3 sum = v3(0, 0, 0);
     for (int32_t k = 0; k < n; ++k) {
         tr_emitter_sample es;
         double xi, u1, u2;
         direct_pbr_numbers(smp, k, depth, &xi, &u1, &u2);
-        double u0 = (k + xi) / n;
-        if (!tr_emitter_sample_at(s, hit->p, u0, u1, u2, &es)) continue;
+        if (!tr_emitter_sample_light(s, k, hit->p, xi, u1, u2, &es)) continue;
         vec3 f = tr_bsdf_eval(s, m, hit, wo, es.wi);
         if (v3_is_zero(f) || v3_is_zero(es.L)) continue;
         tr_ray sr;
@@ -116,9 +115,8 @@ vec3 tr_direct_pbr(const tr_scene *s, const tr_hit *hit, vec3 wo, tr_sampler *sm
         sr.tmin = 0.0;
         sr.tmax = isfinite(es.dist) ? es.dist * (1.0 - 1e-7) : TR_INF;
         if (tr_occluded(s, &sr)) continue;
-        /* es.L / es.pdf carries 1 / (1/n): taking every light once removes that factor */
         vec3 c = es.delta ? v3_mul(f, es.L) : v3_scale(v3_mul(f, es.L), 1.0 / es.pdf);
-        sum = v3_add(sum, v3_scale(c, 1.0 / n));
+        sum = v3_add(sum, c);
     }
     return sum;
 }

@@ -2,8 +2,10 @@
 #include "../emitter.h"
 
 #include <stdlib.h>
+#include <string.h>
 
 #include "../background.h"
+#include "../bsdf.h"
 #include "../light.h"
 #include "../shape.h"
 #include "../texture.h"
@@ -22,11 +24,11 @@ int tr_has_environment(const tr_scene *s) {
 int32_t tr_emitter_count(const tr_scene *s) { return s->n_sampled; }
 
 vec3 tr_environment(const tr_scene *s, vec3 d) { return tr_background_eval(s, d); }
-double tr_environment_pdf(const tr_scene *s, vec3 d) {
-    int32_t n = tr_emitter_count(s);
-    if (n <= 0) return 0.0;
-    if (s->background.cdf) return tr_envmap_pdf(s, d) / n;
-    return 1.0 / (4.0 * TR_PI * n);
+double tr_environment_pdf(const tr_scene *s, vec3 p, vec3 d) {
+    if (!tr_has_environment(s)) return 0.0;
+    if (!(s->light_pmf[s->n_sampled - 1] > 0.0)) return 0.0; /* the environment is the last light */
+    double sel = tr_light_choice(s, p, s->n_sampled - 1);
+    return sel * (s->background.cdf ? tr_envmap_pdf(s, d) : 1.0 / (4.0 * TR_PI));
 }
 
 /* A mesh emitter's vertex in the world: for a flattened object the world mesh's
@@ -89,21 +91,60 @@ static vec3 emitted(const tr_scene *s, const tr_object *o, double u, double v) {
     return v3_mul(o->radiance, tr_texture_eval(s, o->emit_texture, u, v));
 }
 
-int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double u2, tr_emitter_sample *out) {
-    int32_t n = tr_emitter_count(s);
-    if (n == 0) return 0;
-    int32_t k = (int32_t)(u0 * n);
-    if (k >= n) k = n - 1;
-    double u_re = u0 * n - k; /* the selection variable, reused */
-    double sel = 1.0 / n;
-    /* delta lights first, then area emitters, then the environment */
+/* ---- spheres: the cone of directions they subtend ----------------------------------------
+ * Seen from p outside a sphere of centre c and radius r, the sphere fills the cone of half
+ * angle theta_max about c - p, sin theta_max = r / |c - p|.  Directions are drawn uniformly in
+ * that cone (pdf 1 / (2 pi (1 - cos theta_max)), solid angle) and mapped to the point of the
+ * visible cap they hit (pbrt-v4, Sphere::Sample; Shirley, Wang & Zimmerman 1996): with
+ * cos theta = 1 - u1 (1 - cos theta_max), the angle alpha at the centre between c -> p and the
+ * point's normal has cos alpha = sin^2 theta / sin theta_max + cos theta
+ * sqrt(1 - sin^2 theta / sin^2 theta_max).  1 - cos theta_max is formed as
+ * sin^2 theta_max / (1 + cos theta_max), which keeps its digits for distant, small spheres
+ * (pbrt switches to a Taylor series there). */
+static inline int sees_sphere_cone(const tr_scene *s, const tr_object *o, vec3 p, double *d2) {
+    if (o->type != TR_SHAPE_SPHERE || (s->estimator_off & TR_EST_SPHERE_CONE)) return 0;
+    vec3 to = v3_sub(o->center, p);
+    *d2 = v3_dot(to, to);
+    return *d2 > o->radius * o->radius;
+}
+
+static inline double cone_one_minus_cos(double r2, double d2) {
+    double sin2 = r2 / d2, cosm = sqrt(tr_fmax(0.0, 1.0 - sin2));
+    return sin2 / (1.0 + cosm);
+}
+
+static int sphere_cone_point(const tr_object *o, vec3 p, double d2, double u1, double u2, vec3 *q, vec3 *nq,
+                             double *pdf) {
+    double r = o->radius, r2 = r * r;
+    double sin2m = r2 / d2, sinm = sqrt(sin2m);
+    double omc = cone_one_minus_cos(r2, d2);
+    if (!(omc > 0.0)) return 0;
+    double x = u1 * omc; /* 1 - cos theta */
+    double cos_t = 1.0 - x, sin2_t = x * (2.0 - x);
+    double cos_a = sin2_t / sinm + cos_t * sqrt(tr_fmax(0.0, 1.0 - sin2_t / sin2m));
+    double sin_a = sqrt(tr_fmax(0.0, 1.0 - cos_a * cos_a)), sp, cp;
+    tr_sincos_turn(u2, &sp, &cp);
+    vec3 z = v3_scale(v3_sub(o->center, p), 1.0 / sqrt(d2)), bx, by;
+    tr_frame(z, &bx, &by);
+    /* the normal points back toward p: -(sin a cos phi bx + sin a sin phi by + cos a z) */
+    *nq = v3_neg(v3_add(v3_add(v3_scale(bx, sin_a * cp), v3_scale(by, sin_a * sp)), v3_scale(z, cos_a)));
+    *q = v3_madd(o->center, *nq, r);
+    *pdf = 1.0 / (2.0 * TR_PI * omc);
+    return 1;
+}
+
+/* One light, k of the n_sampled (delta lights, then area emitters, then the environment),
+ * sampled at p without the selection's probability: pdf is the light's own solid-angle
+ * density, and a delta light's L its arriving radiance over its pdf. */
+int tr_emitter_sample_light(const tr_scene *s, int32_t k, vec3 p, double u0, double u1, double u2,
+                            tr_emitter_sample *out) {
     if (k < s->n_delta_lights) {
         const tr_light *l = &s->lights[s->delta_lights[k]];
         tr_light_sample ls;
         if (!tr_light_sample_at(s, l, p, u1, u2, &ls)) return 0; /* u: a sun's disk (the others ignore it) */
         out->wi = ls.wi;
         out->dist = ls.dist;
-        out->L = v3_scale(ls.E, 1.0 / sel);
+        out->L = ls.E;
         out->pdf = 0.0;
         out->delta = 1;
         return 1;
@@ -111,9 +152,15 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
     k -= s->n_delta_lights;
     if (k < s->n_emitters) {
         const tr_area_emitter *e = &s->emitters[k];
+        const tr_object *o = &s->objects[e->object];
         vec3 q, nq;
-        double qu, qv;
-        area_point(s, e, u_re, u1, u2, &q, &nq, &qu, &qv);
+        double qu = 0.0, qv = 0.0, d2c, cone_pdf = 0.0;
+        int cone = sees_sphere_cone(s, o, p, &d2c);
+        if (cone) {
+            if (!sphere_cone_point(o, p, d2c, u1, u2, &q, &nq, &cone_pdf)) return 0;
+        } else {
+            area_point(s, e, u0, u1, u2, &q, &nq, &qu, &qv);
+        }
         vec3 to = v3_sub(q, p);
         double d2 = v3_dot(to, to);
         if (!(d2 > 0.0)) return 0;
@@ -123,8 +170,8 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
         if (cos_l <= 0.0) return 0; /* one-sided: the back of the emitter is dark */
         out->wi = wi;
         out->dist = d;
-        out->L = emitted(s, &s->objects[e->object], qu, qv);
-        out->pdf = sel * d2 / (cos_l * e->area);
+        out->L = emitted(s, o, qu, qv);
+        out->pdf = cone ? cone_pdf : d2 / (cos_l * e->area);
         out->delta = 0;
         return 1;
     }
@@ -135,14 +182,67 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double
         double pdf;
         if (!tr_envmap_sample(s, u1, u2, &out->wi, &pdf)) return 0;
         out->L = tr_environment(s, out->wi);
-        out->pdf = sel * pdf;
+        out->pdf = pdf;
         return 1;
     }
     double z = 1.0 - 2.0 * u1, r = sqrt(tr_fmax(0.0, 1.0 - z * z)), sp, cp;
     tr_sincos_turn(u2, &sp, &cp);
     out->wi = v3(r * cp, r * sp, z);
     out->L = tr_environment(s, out->wi);
-    out->pdf = sel / (4.0 * TR_PI);
+    out->pdf = 1.0 / (4.0 * TR_PI);
+    return 1;
+}
+
+/* The path tracer's choice of light at p (tr_light_selection_commit below): each light's
+ * probability w[k] / total; returns total (0: no light reaches p). */
+static double choice_weights(const tr_scene *s, vec3 p, double *w);
+
+static int32_t choose_light(const tr_scene *s, vec3 p, double u0, double *u_re, double *prob) {
+    if (!s->spatial) { /* by power alone: the first k with cdf[k + 1] > u0 */
+        const double *cdf = s->light_cdf;
+        int32_t lo = 0, hi = s->n_sampled - 1;
+        while (lo < hi) {
+            int32_t mid = (lo + hi) / 2;
+            if (cdf[mid + 1] <= u0) lo = mid + 1;
+            else hi = mid;
+        }
+        while (lo > 0 && !(s->light_pmf[lo] > 0.0)) --lo; /* u0 past the last light's rounded end */
+        *prob = s->light_pmf[lo];
+        *u_re = tr_clamp((u0 - cdf[lo]) / s->light_pmf[lo], 0.0, 1.0 - 0x1p-53);
+        return lo;
+    }
+    double w[TR_SPATIAL_LIGHTS];
+    double total = choice_weights(s, p, w);
+    if (!(total > 0.0)) return -1;
+    double x = u0 * total, acc = 0.0;
+    int32_t k = -1;
+    for (int32_t i = 0; i < s->n_sampled; ++i) {
+        if (!(w[i] > 0.0)) continue;
+        k = i;
+        if (x < acc + w[i]) break;
+        acc += w[i];
+    }
+    *prob = w[k] / total;
+    *u_re = tr_clamp((x - acc) / w[k], 0.0, 1.0 - 0x1p-53);
+    return k;
+}
+
+double tr_light_choice(const tr_scene *s, vec3 p, int32_t k) {
+    if (k < 0 || k >= s->n_sampled) return 0.0;
+    if (!s->spatial) return s->light_pmf[k];
+    double w[TR_SPATIAL_LIGHTS];
+    double total = choice_weights(s, p, w);
+    return total > 0.0 ? w[k] / total : 0.0;
+}
+
+int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double u2, tr_emitter_sample *out) {
+    if (s->n_chosen == 0) return 0;
+    double u_re, sel;
+    int32_t k = choose_light(s, p, u0, &u_re, &sel);
+    if (k < 0 || !(sel > 0.0)) return 0;
+    if (!tr_emitter_sample_light(s, k, p, u_re, u1, u2, out)) return 0;
+    if (out->delta) out->L = v3_scale(out->L, 1.0 / sel);
+    else out->pdf *= sel;
     return 1;
 }
 
@@ -157,25 +257,34 @@ double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin) {
     const tr_object *o = &s->objects[hit->object];
     if (o->emitter < 0) return 0.0;
     const tr_area_emitter *e = &s->emitters[o->emitter];
+    int32_t k = s->n_delta_lights + o->emitter;
+    if (!(s->light_pmf[k] > 0.0)) return 0.0;
+    double sel = tr_light_choice(s, origin, k);
+    if (!(sel > 0.0)) return 0.0;
+    double d2c;
+    if (sees_sphere_cone(s, o, origin, &d2c))
+        return sel / (2.0 * TR_PI * cone_one_minus_cos(o->radius * o->radius, d2c));
     vec3 to = v3_sub(hit->p, origin);
     double d2 = v3_dot(to, to);
     double cos_l = fabs(v3_dot(hit->ng, v3_normalize(to)));
     if (!(cos_l > 0.0)) return 0.0;
-    return d2 / (cos_l * e->area * tr_emitter_count(s));
+    return sel * d2 / (cos_l * e->area);
 }
 
 static double tri_area(vec3 a, vec3 b, vec3 c) { return 0.5 * v3_length(v3_cross(v3_sub(b, a), v3_sub(c, a))); }
 
 int tr_emitter_sample_reads(const tr_scene *s) {
-    int32_t n = tr_emitter_count(s);
-    if (n == 0) return 0;
-    if (n > 1) return TR_READS_ALL;
-    if (s->n_delta_lights == 1) { /* a directional light with a disk reads u1, u2; the others none */
-        const tr_light *l = &s->lights[s->delta_lights[0]];
+    if (s->n_chosen == 0) return 0;
+    if (s->n_chosen > 1) return TR_READS_ALL;
+    int32_t k = 0;
+    while (!(s->light_pmf[k] > 0.0)) ++k; /* the one light chosen */
+    if (k < s->n_delta_lights) { /* a directional light with a disk reads u1, u2; the others none */
+        const tr_light *l = &s->lights[s->delta_lights[k]];
         return l->type == TR_LIGHT_DIRECTIONAL && l->half_angle > 0.0 ? TR_READS_U12 : 0;
     }
-    if (s->n_emitters == 1) { /* a mesh emitter's u0 picks its triangle */
-        const tr_area_emitter *e = &s->emitters[0];
+    k -= s->n_delta_lights;
+    if (k < s->n_emitters) { /* a mesh emitter's u0 picks its triangle */
+        const tr_area_emitter *e = &s->emitters[k];
         return s->objects[e->object].type == TR_SHAPE_MESH && e->n > 1 ? TR_READS_ALL : TR_READS_U12;
     }
     return TR_READS_U12; /* the environment */
@@ -226,5 +335,245 @@ tr_status tr_emitters_commit(tr_scene *s) {
         o->emitter = s->n_emitters++;
     }
     s->n_sampled = s->n_delta_lights + s->n_emitters + (tr_has_environment(s) ? 1 : 0);
+    return TR_OK;
+}
+
+/* ---- which light: by estimated power, weighed at the shading point -------------------------
+ * The path tracer picks one light per next-event estimate.  Each light has an estimate of the
+ * power it sends into the scene (pbrt-v4's PowerLightSampler), the luminance of each colour,
+ * with R the radius of the bounding sphere of the scene's bounded objects:
+ *   point 4 pi I; spot 2 pi (1 - (cos cutoff + cos beam) / 2) I; projector 4 asin(sin a sin b) I
+ *   (a, b its half angles); directional pi R^2 E; area pi A L (L a texture's mean, one-sided);
+ *   image environment pi R^2 times the integral of its radiance over the sphere.
+ * Up to TR_SPATIAL_LIGHTS lights, the choice at a point p weighs each bounded light by
+ * phi / max(|p - c|^2, r^2) over its bounding sphere (c, r), and by 0 where it cannot reach p:
+ * behind a one-sided planar emitter, outside a spot's or projector's cone, inside an emitting
+ * sphere (Conty & Kulla 2018's importance, and the leaves of Cycles' and pbrt-v4's light trees,
+ * without their tree: every light is weighed); infinite lights (directional, environment) take
+ * n_inf / (n_inf + 1) of the choice between them by power, pbrt-v4's BVHLightSampler's share,
+ * all of it where no bounded light reaches p.  With more lights, by power alone.
+ * A constant environment is not light-sampled (probability 0: BSDF sampling finds it, with
+ * MIS weight 1), as Cycles does not sample a constant world: uniform directions over the
+ * sphere only add noise to a surface's cosine-weighted or glossy sampling.  Whitted's direct
+ * light still takes every light, the constant environment too (tr_emitter_sample_light).
+ * If no light has a positive estimate, every light is chosen uniformly; TR_EST_POWER_SELECT
+ * off: uniformly always (Mitsuba's choice). */
+static inline double lum(vec3 c) { return 0.2126 * fabs(c.x) + 0.7152 * fabs(c.y) + 0.0722 * fabs(c.z); }
+
+static double bounded_importance(const tr_light_bound *b, vec3 p) {
+    vec3 d = v3_sub(p, b->c);
+    double d2 = v3_dot(d, d);
+    if (b->kind == TR_LB_PLANE && !(v3_dot(b->axis, p) > b->plane_d)) return 0.0;
+    if (b->kind == TR_LB_CONE && !(v3_dot(b->axis, d) > b->cos_cut * sqrt(d2))) return 0.0;
+    if (b->kind == TR_LB_OMNI && b->r > 0.0 && d2 < b->r * b->r * (1.0 - 1e-9)) return 0.0; /* inside a sphere */
+    return b->phi / tr_fmax(d2, tr_fmax(b->r * b->r, 1e-30));
+}
+
+static double choice_weights(const tr_scene *s, vec3 p, double *w) {
+    double bounded = 0.0;
+    for (int32_t k = 0; k < s->n_sampled; ++k) {
+        const tr_light_bound *b = &s->light_bounds[k];
+        w[k] = 0.0;
+        if (!(s->light_pmf[k] > 0.0) || b->kind == TR_LB_INFINITE) continue;
+        w[k] = bounded_importance(b, p);
+        bounded += w[k];
+    }
+    if (!isfinite(bounded)) { /* p at a point light: that light alone */
+        bounded = 0.0;
+        for (int32_t k = 0; k < s->n_sampled; ++k) {
+            w[k] = isfinite(w[k]) ? 0.0 : 1.0;
+            bounded += w[k];
+        }
+    }
+    double inf_share = s->n_infinite == 0 ? 0.0 : (bounded > 0.0 ? s->n_infinite / (s->n_infinite + 1.0) : 1.0);
+    double total = 0.0;
+    for (int32_t k = 0; k < s->n_sampled; ++k) {
+        if (s->light_bounds[k].kind == TR_LB_INFINITE) {
+            w[k] = s->light_pmf[k] > 0.0 ? inf_share * s->light_bounds[k].phi / s->infinite_phi : 0.0;
+        } else {
+            w[k] = bounded > 0.0 ? (1.0 - inf_share) * w[k] / bounded : 0.0;
+        }
+        total += w[k];
+    }
+    return total;
+}
+
+static double scene_radius(const tr_scene *s) {
+    double lo[3] = {TR_INF, TR_INF, TR_INF}, hi[3] = {-TR_INF, -TR_INF, -TR_INF};
+    for (int32_t i = 0; i < s->n_objects; ++i) {
+        const float *b = s->objects[i].bounds;
+        int ok = 1;
+        for (int a = 0; a < 3; ++a) ok &= isfinite(b[a]) && isfinite(b[a + 3]) && b[a] <= b[a + 3];
+        if (!ok || s->objects[i].type == TR_SHAPE_PLANE) continue;
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = tr_fmin(lo[a], b[a]);
+            hi[a] = tr_fmax(hi[a], b[a + 3]);
+        }
+    }
+    if (!(lo[0] <= hi[0])) return 1.0;
+    double r = 0.5 * sqrt((hi[0] - lo[0]) * (hi[0] - lo[0]) + (hi[1] - lo[1]) * (hi[1] - lo[1]) +
+                          (hi[2] - lo[2]) * (hi[2] - lo[2]));
+    return r > 0.0 && isfinite(r) ? r : 1.0;
+}
+
+/* an emitter's mean radiance luminance: its texture's mean over a grid of 16 x 16 points */
+static double mean_radiance(const tr_scene *s, const tr_object *o) {
+    double L = lum(o->radiance);
+    if (o->emit_texture < 0) return L;
+    double acc = 0.0;
+    for (int j = 0; j < 16; ++j)
+        for (int i = 0; i < 16; ++i) acc += lum(v3_mul(o->radiance, tr_texture_eval(s, o->emit_texture, (i + 0.5) / 16, (j + 0.5) / 16)));
+    return acc / 256.0;
+}
+
+/* a mesh emitter's plane, if every triangle lies in one and faces one way */
+static int mesh_plane(const tr_scene *s, const tr_area_emitter *e, vec3 *n, double *d) {
+    const tr_object *o = &s->objects[e->object];
+    const tr_mesh *m = &s->meshes[o->mesh];
+    vec3 v0 = v3(0, 0, 0);
+    double size = 0.0;
+    for (int64_t f = 0; f < m->n_faces; ++f) {
+        const uint32_t *tri = m->faces + 3 * f;
+        vec3 a = emitter_vertex(m, o, tri[0]), b = emitter_vertex(m, o, tri[1]), c = emitter_vertex(m, o, tri[2]);
+        vec3 nf = v3_cross(v3_sub(b, a), v3_sub(c, a));
+        double len = v3_length(nf);
+        if (!(len > 0.0)) continue; /* degenerate: emits nothing */
+        nf = v3_scale(nf, 1.0 / len);
+        if (size == 0.0) {
+            *n = nf;
+            v0 = a;
+            size = 1.0;
+        }
+        if (!(v3_dot(nf, *n) > 1.0 - 1e-9)) return 0;
+        double ext = tr_fmax(tr_fmax(v3_length(v3_sub(a, v0)), v3_length(v3_sub(b, v0))), v3_length(v3_sub(c, v0)));
+        size = tr_fmax(size, ext);
+        for (int j = 0; j < 3; ++j) {
+            vec3 v = j == 0 ? a : (j == 1 ? b : c);
+            if (fabs(v3_dot(*n, v3_sub(v, v0))) > 1e-9 * tr_fmax(size, v3_length(v0))) return 0;
+        }
+    }
+    if (size == 0.0) return 0;
+    /* the side a point must be on, with the plane's rounding: points a hair behind count as in
+     * front (weighing a light that cannot reach p is only a little noise; missing one is bias) */
+    *d = v3_dot(*n, v0) - 1e-7 * tr_fmax(size, v3_length(v0));
+    return 1;
+}
+
+static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
+    tr_light_bound b;
+    memset(&b, 0, sizeof b);
+    if (k < s->n_delta_lights) {
+        const tr_light *l = &s->lights[s->delta_lights[k]];
+        double I = lum(l->intensity);
+        b.c = l->position;
+        b.axis = l->direction;
+        b.kind = TR_LB_OMNI;
+        switch (l->type) {
+            case TR_LIGHT_POINT: b.phi = 4.0 * TR_PI * I; break;
+            case TR_LIGHT_SPOT:
+                b.kind = TR_LB_CONE;
+                b.cos_cut = l->cos_cutoff;
+                b.phi = 2.0 * TR_PI * (1.0 - 0.5 * (l->cos_cutoff + cos(l->beam_width))) * I;
+                break;
+            case TR_LIGHT_PROJECTOR: {
+                double asp = l->aspect > 0.0 ? l->aspect : 1.0, a = atan(l->tan_half), c = atan(l->tan_half / asp);
+                double t2 = l->tan_half * l->tan_half * (1.0 + 1.0 / (asp * asp)); /* the frustum's corner */
+                b.kind = TR_LB_CONE;
+                b.cos_cut = 1.0 / sqrt(1.0 + t2) - 1e-9;
+                b.phi = 4.0 * asin(sin(a) * sin(c)) * I;
+                break;
+            }
+            case TR_LIGHT_DIRECTIONAL:
+                b.kind = TR_LB_INFINITE;
+                b.phi = TR_PI * R * R * I;
+                break;
+            default: b.phi = I;
+        }
+        return b;
+    }
+    k -= s->n_delta_lights;
+    if (k < s->n_emitters) {
+        const tr_area_emitter *e = &s->emitters[k];
+        const tr_object *o = &s->objects[e->object];
+        b.phi = TR_PI * e->area * mean_radiance(s, o);
+        b.kind = TR_LB_OMNI;
+        if (o->type == TR_SHAPE_SPHERE) {
+            b.c = o->center;
+            b.r = o->radius;
+            return b;
+        }
+        const float *bb = o->bounds;
+        vec3 lo = v3(bb[0], bb[1], bb[2]), hi = v3(bb[3], bb[4], bb[5]);
+        b.c = v3_scale(v3_add(lo, hi), 0.5);
+        b.r = 0.5 * v3_length(v3_sub(hi, lo)) * (1.0 + 1e-6);
+        if (o->type == TR_SHAPE_DISK) {
+            b.axis = v3_normalize(xf_normal_by_inverse(&o->to_object, v3(0, 0, 1)));
+            vec3 c0 = xf_point(&o->to_world, v3(0, 0, 0));
+            double ext = tr_fmax(v3_length(xf_vector(&o->to_world, v3(1, 0, 0))), v3_length(xf_vector(&o->to_world, v3(0, 1, 0))));
+            b.c = c0;
+            b.r = ext * (1.0 + 1e-6);
+            b.plane_d = v3_dot(b.axis, c0) - 1e-7 * tr_fmax(ext, v3_length(c0));
+            b.kind = TR_LB_PLANE;
+        } else if (o->type == TR_SHAPE_MESH && mesh_plane(s, e, &b.axis, &b.plane_d)) {
+            b.kind = TR_LB_PLANE;
+        }
+        if (!isfinite(b.r) || !isfinite(v3_dot(b.c, b.c))) { /* no usable bounds: weighed by power */
+            b.c = v3(0, 0, 0);
+            b.r = TR_INF;
+            b.kind = TR_LB_OMNI;
+        }
+        return b;
+    }
+    const tr_background *bg = &s->background;
+    b.kind = TR_LB_INFINITE;
+    if (!bg->cdf) { /* a constant: found by BSDF sampling, or (switched off) its power */
+        if (s->estimator_off & TR_EST_CONSTANT_BSDF) b.phi = TR_PI * R * R * 4.0 * TR_PI * lum(tr_environment(s, v3(0, 0, 1)));
+        return b;
+    }
+    /* row_cdf sums 16-weighted 3x3 luminance x sin theta over the W x H cells of 2 pi^2 / (W H) */
+    double integral = bg->row_cdf[bg->cdf_h] / 16.0 * 2.0 * TR_PI * TR_PI / ((double)bg->cdf_w * bg->cdf_h);
+    b.phi = TR_PI * R * R * bg->strength * integral;
+    return b;
+}
+
+tr_status tr_light_selection_commit(tr_scene *s) {
+    int32_t n = s->n_sampled;
+    s->light_pmf = calloc((size_t)(n > 0 ? n : 1), sizeof(double));
+    s->light_cdf = calloc((size_t)n + 1, sizeof(double));
+    s->light_bounds = calloc((size_t)(n > 0 ? n : 1), sizeof(tr_light_bound));
+    if (!s->light_pmf || !s->light_cdf || !s->light_bounds) return TR_ERR_NOMEM;
+    double R = scene_radius(s), total = 0.0;
+    int by_power = !(s->estimator_off & TR_EST_POWER_SELECT);
+    int constant_env = tr_has_environment(s) && !s->background.cdf && !(s->estimator_off & TR_EST_CONSTANT_BSDF);
+    for (int32_t k = 0; k < n; ++k) {
+        tr_light_bound *b = &s->light_bounds[k];
+        *b = light_bound(s, k, R);
+        if (!(isfinite(b->phi) && b->phi > 0.0)) b->phi = 0.0;
+        s->light_pmf[k] = by_power ? b->phi : 0.0;
+        total += s->light_pmf[k];
+    }
+    if (!(total > 0.0) || !isfinite(total)) { /* nothing to weigh by: uniform (the constant apart) */
+        by_power = 0;
+        total = 0.0;
+        for (int32_t k = 0; k < n; ++k) {
+            s->light_pmf[k] = constant_env && k == n - 1 ? 0.0 : 1.0;
+            total += s->light_pmf[k];
+        }
+    }
+    s->n_chosen = s->n_infinite = 0;
+    s->infinite_phi = s->bounded_phi = 0.0;
+    for (int32_t k = 0; k < n; ++k) {
+        s->light_pmf[k] = total > 0.0 ? s->light_pmf[k] / total : 0.0;
+        s->light_cdf[k + 1] = s->light_cdf[k] + s->light_pmf[k];
+        if (!(s->light_pmf[k] > 0.0)) continue;
+        ++s->n_chosen;
+        if (s->light_bounds[k].kind == TR_LB_INFINITE) {
+            ++s->n_infinite;
+            s->infinite_phi += s->light_bounds[k].phi;
+        } else {
+            s->bounded_phi += s->light_bounds[k].phi;
+        }
+    }
+    s->spatial = by_power && n <= TR_SPATIAL_LIGHTS;
     return TR_OK;
 }

@@ -7,7 +7,7 @@
 #include "../scene.h"
 
 static inline tr_microfacet tr_mf_of(const tr_material *m) {
-    tr_microfacet d = {m->distribution, m->alpha, m->alpha_v > 0.0 ? m->alpha_v : m->alpha};
+    tr_microfacet d = {m->distribution, m->alpha, m->alpha_v > 0.0 ? m->alpha_v : m->alpha, m->mf_dcos};
     return d;
 }
 

@@ -46,6 +46,34 @@ vec3 tr_mf_sample(tr_microfacet d, double u1, double u2) {
     return v3(sh * cp, sh * sp, ch);
 }
 
+/* GGX's visible normals as a spherical cap (Dupuy & Benyoub 2023, "Sampling Visible GGX
+ * Normals with Spherical Caps"): stretch v to the unit-roughness configuration (vh), draw c
+ * uniformly on the cap of the unit sphere with z >= -vh.z, and m is vh + c unstretched.
+ * Equivalent to Heitz 2018's disk-warping construction (ggx_visible below), fewer steps. */
+static vec3 ggx_visible_cap(double au, double av, vec3 v, double u1, double u2) {
+    vec3 vh = v3_normalize(v3(au * v.x, av * v.y, v.z));
+    double z = (1.0 - u1) * (1.0 + vh.z) - vh.z, st = sqrt(tr_clamp(1.0 - z * z, 0.0, 1.0)), sp, cp;
+    tr_sincos_turn(u2, &sp, &cp);
+    vec3 h = v3(st * cp + vh.x, st * sp + vh.y, z + vh.z);
+    return v3_normalize(v3(au * h.x, av * h.y, tr_fmax(0.0, h.z)));
+}
+
+vec3 tr_mf_sample_visible(tr_microfacet d, vec3 v, double u1, double u2) {
+    if (d.type != TR_MF_GGX || d.dcos) return tr_mf_sample(d, u1, u2);
+    double av = d.alpha_v > 0.0 ? d.alpha_v : d.alpha;
+    if (v.z < 0.0) v = v3_neg(v);
+    return ggx_visible_cap(d.alpha, av, v, u1, u2);
+}
+
+double tr_mf_pdf(tr_microfacet d, vec3 v, vec3 m) {
+    if (d.type != TR_MF_GGX || d.dcos) return tr_mf_d(d, m) * m.z;
+    if (v.z < 0.0) v = v3_neg(v);
+    if (!(v.z > 0.0)) return 0.0;
+    double vm = v3_dot(v, m);
+    if (!(vm > 0.0)) return 0.0;
+    return tr_mf_g1(d, v, m) * vm * tr_mf_d(d, m) / v.z;
+}
+
 double tr_fresnel_signed(double cos_i, double eta) {
     if (eta == 1.0) return 0.0;
     return cos_i >= 0.0 ? tr_fresnel_dielectric(cos_i, 1.0, eta) : tr_fresnel_dielectric(-cos_i, eta, 1.0);

@@ -152,7 +152,7 @@ static double rough_conductor_pdf(const tr_material *m, vec3 wo, vec3 wi) {
     vec3 h = v3_normalize(v3_add(wo, wi));
     double dot = v3_dot(wo, h);
     if (dot <= 0.0) return 0.0;
-    return tr_mf_d(tr_mf_of(m), h) * h.z / (4.0 * dot);
+    return tr_mf_pdf(tr_mf_of(m), wo, h) / (4.0 * dot);
 }
 
 /* a mask's opacity at the hit (1 for unmasked materials) */
@@ -488,7 +488,7 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
         }
         case TR_MAT_ROUGH_CONDUCTOR: {
             if (lo.z <= 0.0) return 0;
-            vec3 h = tr_mf_sample(tr_mf_of(m), u1, u2);
+            vec3 h = tr_mf_sample_visible(tr_mf_of(m), lo, u1, u2);
             double dot = v3_dot(lo, h);
             if (dot <= 0.0) return 0;
             vec3 li = v3_sub(v3_scale(h, 2.0 * dot), lo);

@@ -97,7 +97,7 @@ double tr_plastic_pdf(const tr_material *m, vec3 lo, vec3 li) {
     if (m->type == TR_MAT_ROUGH_PLASTIC) {
         vec3 h = v3_normalize(v3_add(lo, li));
         double dl = v3_dot(li, h);
-        if (dl > 0.0) p += ps * tr_mf_d(tr_mf_of(m), h) * h.z / (4.0 * dl);
+        if (dl > 0.0) p += ps * tr_mf_pdf(tr_mf_of(m), lo, h) / (4.0 * dl);
     }
     return p;
 }
@@ -115,7 +115,7 @@ int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double
             *delta = 1;
             return 1;
         }
-        vec3 h = tr_mf_sample(tr_mf_of(m), u1, u2);
+        vec3 h = tr_mf_sample_visible(tr_mf_of(m), lo, u1, u2);
         double dl = v3_dot(lo, h);
         if (!(dl > 0.0)) return 0;
         *li = v3_sub(v3_scale(h, 2.0 * dl), lo);

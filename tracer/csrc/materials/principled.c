@@ -22,10 +22,9 @@
  *   sheen      sheen (1 - m) (1 - h.li)^5 lerp(1, c_tint, sheen_tint) |cos_i|, outside, with
  *              the diffuse lobe (brdf > 0)
  * Every microfacet lobe needs lo and li on the microfacet's sides the way Mitsuba's
- * mac_mic_compatibility does.  Sampling: the lobe is chosen with Mitsuba's probabilities
- * (outside: diffuse brdf, clearcoat clearcoat / 4, specular 1 - bsdf (1 - F), transmission
- * bsdf (1 - F), over their sum; inside: F and 1 - F) and the microfacet normal drawn from
- * D cos theta (Mitsuba draws visible normals; the expectation is the same).
+ * mac_mic_compatibility does.  Sampling: the lobe is chosen in proportion to its estimated
+ * albedo (lobe_odds; Mitsuba's odds give the specular lobe of a mostly diffuse surface half
+ * the bounces) and the microfacet normal drawn from the visible normals, as Mitsuba does.
  */
 #include "../bsdf.h"
 #include "../microfacet.h"
@@ -39,6 +38,7 @@ typedef struct {
     double roughness, anisotropic, spec_trans, spec_tint, sheen, sheen_tint, flatness;
     double metallic, clearcoat, gloss; /* principled */
     double eta, diff_trans;            /* principledthin */
+    int32_t dcos, mitsuba_odds;        /* the scene's estimator_off: TR_EST_VISIBLE, TR_EST_LOBE_ALBEDO */
 } weights;
 
 /* Mitsuba's luminance (linear sRGB primaries) */
@@ -51,6 +51,8 @@ static double weight_at(const tr_scene *sc, int32_t tex, const tr_hit *hit) {
 static weights weights_at(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
     const int32_t *t = m->principled;
     weights w = {0};
+    w.dcos = (sc->estimator_off & TR_EST_VISIBLE) != 0;
+    w.mitsuba_odds = (sc->estimator_off & TR_EST_LOBE_ALBEDO) != 0;
     w.base = tr_texture_eval_hit(sc, m->color_texture, hit);
     w.roughness = weight_at(sc, t[TR_PR_ROUGHNESS], hit);
     w.anisotropic = weight_at(sc, t[TR_PR_ANISOTROPIC], hit);
@@ -71,9 +73,9 @@ static weights weights_at(const tr_scene *sc, const tr_material *m, const tr_hit
 }
 
 /* Mitsuba's calc_dist_params: GGX of roughness r and anisotropy a */
-static tr_microfacet spec_distribution(double roughness, double anisotropic) {
-    double r2 = roughness * roughness, a = sqrt(1.0 - 0.9 * anisotropic);
-    tr_microfacet d = {TR_MF_GGX, tr_fmax(1e-3, r2 / a), tr_fmax(1e-3, r2 * a)};
+static tr_microfacet spec_distribution(const weights *w, double roughness) {
+    double r2 = roughness * roughness, a = sqrt(1.0 - 0.9 * w->anisotropic);
+    tr_microfacet d = {TR_MF_GGX, tr_fmax(1e-3, r2 / a), tr_fmax(1e-3, r2 * a), w->dcos};
     return d;
 }
 
@@ -144,7 +146,7 @@ vec3 tr_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *
     double eta = m->ior, eta_p = front ? eta : 1.0 / eta;
     vec3 h = half_vector(lo, li, eta_p, reflect);
     double lh = v3_dot(lo, h), F = tr_fresnel_signed(lh, eta);
-    tr_microfacet d = spec_distribution(w.roughness, w.anisotropic);
+    tr_microfacet d = spec_distribution(&w, w.roughness);
     double D = tr_mf_d(d, h), G = tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
     double ci = fabs(li.z), co = fabs(lo.z);
     vec3 value = v3(0, 0, 0);
@@ -197,21 +199,62 @@ vec3 tr_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *
     return value;
 }
 
-/* the lobe probabilities (Mitsuba's, normalised): diffuse, clearcoat, specular, transmission */
-static void lobe_odds(const weights *w, int front, double F, double p[4]) {
+/* The lobe probabilities: diffuse, clearcoat, specular, transmission.  Outside, the three
+ * sampling strategies (diffuse, clearcoat, the specular microfacet) are chosen in proportion to
+ * an estimate of each lobe's albedo seen from lo (Fresnel-weighted, as Cycles and pbrt-v4
+ * weigh their lobes), each lobe that is present at least TR_LOBE_FLOOR: a mostly diffuse
+ * dielectric then spends a few percent of its bounces, not half (Mitsuba's odds, brdf :
+ * clearcoat / 4 : 1), on its faint specular lobe.  The microfacet strategy's share is split
+ * between reflection and transmission at the drawn microfacet h by Mitsuba's rule,
+ * 1 - bsdf (1 - F(lo.h)) : bsdf (1 - F(lo.h)).  Inside: F and 1 - F.  The estimate reads only
+ * lo and the weights, so sample and pdf agree exactly (the pdf is the mixture's: one-sample
+ * MIS between the lobes, balance heuristic). */
+#define TR_LOBE_FLOOR 0.05
+static void lobe_odds(const weights *w, int front, double co, double eta, double F, double p[4]) {
     double bsdf = (1.0 - w->metallic) * w->spec_trans, brdf = (1.0 - w->metallic) * (1.0 - w->spec_trans);
-    if (front) {
-        p[0] = brdf;
-        p[1] = 0.25 * w->clearcoat;
-        p[2] = 1.0 - bsdf * (1.0 - F);
-        p[3] = bsdf * (1.0 - F);
-    } else {
+    if (!front) {
         p[0] = p[1] = 0.0;
         p[2] = F;
         p[3] = 1.0 - F;
+        return;
     }
-    double s = p[0] + p[1] + p[2] + p[3];
-    for (int k = 0; k < 4; ++k) p[k] = s > 0.0 ? p[k] / s : 0.0;
+    if (w->mitsuba_odds) { /* brdf : clearcoat / 4 : 1 - bsdf (1 - F) : bsdf (1 - F), normalised */
+        double sum = brdf + 0.25 * w->clearcoat + 1.0;
+        p[0] = brdf / sum;
+        p[1] = 0.25 * w->clearcoat / sum;
+        p[2] = (1.0 - bsdf * (1.0 - F)) / sum;
+        p[3] = bsdf * (1.0 - F) / sum;
+        return;
+    }
+    double Fd = tr_fresnel_signed(co, eta), sw = schlick_weight(co);
+    double r0 = (eta - 1.0) / (eta + 1.0);
+    r0 *= r0;
+    double lb = luminance(w->base), tint = lb > 0.0 ? 1.0 : 0.0; /* luminance(c_tint) is 1 */
+    double spec = (1.0 - w->metallic) * (1.0 - w->spec_tint) * Fd + w->metallic * (lb + (1.0 - lb) * sw) +
+                  (1.0 - w->metallic) * w->spec_tint * (tint * r0 + (1.0 - tint * r0) * sw);
+    vec3 sb = v3(sqrt(w->base.x), sqrt(w->base.y), sqrt(w->base.z));
+    double est[3] = {brdf * lb + (1.0 - w->metallic) * w->sheen * (brdf > 0.0) * 0.1,
+                     0.25 * w->clearcoat * (0.04 + 0.96 * sw),
+                     spec + bsdf * (1.0 - Fd) * luminance(sb)};
+    int present[3] = {brdf > 0.0, w->clearcoat > 0.0, 1};
+    double sum = 0.0;
+    for (int k = 0; k < 3; ++k) sum += est[k] = present[k] ? tr_fmax(est[k], 0.0) : 0.0;
+    if (!(sum > 0.0)) { /* nothing reflects (a black base): Mitsuba's odds */
+        est[0] = brdf;
+        est[1] = 0.25 * w->clearcoat;
+        est[2] = 1.0;
+        sum = est[0] + est[1] + est[2];
+    }
+    double total = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        est[k] = present[k] ? tr_fmax(est[k] / sum, TR_LOBE_FLOOR) : 0.0;
+        total += est[k];
+    }
+    p[0] = est[0] / total;
+    p[1] = est[1] / total;
+    double pm = est[2] / total;
+    p[2] = pm * (1.0 - bsdf * (1.0 - F));
+    p[3] = pm * bsdf * (1.0 - F);
 }
 
 double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
@@ -224,10 +267,10 @@ double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit 
     vec3 h = half_vector(lo, li, eta_p, reflect);
     double lh = v3_dot(lo, h), hl = v3_dot(li, h);
     double p[4];
-    lobe_odds(&w, front, tr_fresnel_signed(lh, eta), p);
+    lobe_odds(&w, front, fabs(lo.z), eta, tr_fresnel_signed(lh, eta), p);
     double dwh = reflect ? fabs(1.0 / (4.0 * hl)) : fabs(eta_p * eta_p * hl / ((lh + eta_p * hl) * (lh + eta_p * hl)));
     double pdf = 0.0;
-    double Dh = tr_mf_d(spec_distribution(w.roughness, w.anisotropic), h) * h.z;
+    double Dh = tr_mf_pdf(spec_distribution(&w, w.roughness), lo, h);
     if (reflect) {
         if (compatible(h, lo, li, 1)) {
             pdf += p[2] * Dh * dwh;
@@ -246,9 +289,9 @@ int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit 
     weights w = weights_at(sc, m, hit);
     int front = lo.z > 0.0;
     double eta = m->ior;
-    vec3 h = tr_mf_sample(spec_distribution(w.roughness, w.anisotropic), u1, u2);
+    vec3 h = tr_mf_sample_visible(spec_distribution(&w, w.roughness), lo, u1, u2);
     double p[4];
-    lobe_odds(&w, front, tr_fresnel_signed(v3_dot(lo, h), eta), p);
+    lobe_odds(&w, front, fabs(lo.z), eta, tr_fresnel_signed(v3_dot(lo, h), eta), p);
     if (u0 < p[0]) {
         double r = sqrt(u1), sp, cp;
         tr_sincos_turn(u2, &sp, &cp);
@@ -302,7 +345,7 @@ vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_
     if (w.spec_trans > 0.0) {
         double F = tr_fresnel_signed(v3_dot(lo, h), w.eta);
         if (reflect && compatible(h, lo, li, 1)) {
-            tr_microfacet d = spec_distribution(w.roughness, w.anisotropic);
+            tr_microfacet d = spec_distribution(&w, w.roughness);
             double DG = tr_mf_d(d, h) * tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
             double r0 = (w.eta - 1.0) / (w.eta + 1.0);
             vec3 tint = tint_color(w.base), Ft;
@@ -314,7 +357,7 @@ vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_
             value = v3_add(value, v3_scale(Ft, w.spec_trans * DG / (4.0 * co)));
         }
         if (refract && compatible(h, lo, li, 0)) {
-            tr_microfacet d = spec_distribution((0.65 * w.eta - 0.35) * w.roughness, w.anisotropic);
+            tr_microfacet d = spec_distribution(&w, (0.65 * w.eta - 0.35) * w.roughness);
             double DG = tr_mf_d(d, h) * tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
             value = v3_add(value, v3_scale(w.base, w.spec_trans * (1.0 - F) * DG / (4.0 * co)));
         }
@@ -356,9 +399,9 @@ double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr
         vec3 h = v3_normalize(v3_add(lo, lr));
         double dwh = fabs(1.0 / (4.0 * v3_dot(lr, h)));
         if (reflect && compatible(h, lo, li, 1))
-            pdf += p[0] * tr_mf_d(spec_distribution(w.roughness, w.anisotropic), h) * h.z * dwh;
+            pdf += p[0] * tr_mf_pdf(spec_distribution(&w, w.roughness), lo, h) * dwh;
         if (refract && compatible(h, lo, li, 0))
-            pdf += p[1] * tr_mf_d(spec_distribution((0.65 * w.eta - 0.35) * w.roughness, w.anisotropic), h) * h.z * dwh;
+            pdf += p[1] * tr_mf_pdf(spec_distribution(&w, (0.65 * w.eta - 0.35) * w.roughness), lo, h) * dwh;
     }
     if (reflect) pdf += p[2] * li.z * TR_INV_PI;
     if (refract) pdf += p[3] * -li.z * TR_INV_PI;
@@ -376,8 +419,8 @@ int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr
     vec3 d;
     if (u0 < p[0] + p[1]) {
         int transmit = u0 >= p[0];
-        vec3 h = tr_mf_sample(spec_distribution(transmit ? (0.65 * w.eta - 0.35) * w.roughness : w.roughness, w.anisotropic),
-                                   u1, u2);
+        vec3 h = tr_mf_sample_visible(
+            spec_distribution(&w, transmit ? (0.65 * w.eta - 0.35) * w.roughness : w.roughness), lo, u1, u2);
         d = v3_sub(v3_scale(h, 2.0 * v3_dot(lo, h)), lo);
         if (transmit) d.z = -d.z;
         if (transmit ? !(d.z < 0.0) : !(d.z > 0.0)) return 0;

@@ -50,7 +50,7 @@ double tr_rough_dielectric_pdf(const tr_material *m, vec3 lo, vec3 li) {
     /* the sampler only makes h on the viewer's side of lo and li on the side it says */
     if (!(dl * lo.z > 0.0) || !(di * li.z > 0.0)) return 0.0;
     tr_microfacet d = tr_mf_of(m);
-    double pm = tr_mf_d(d, h) * h.z;
+    double pm = tr_mf_pdf(d, lo, h);
     double F = tr_fresnel_signed(dl, m->ior);
     if (reflect) return F * pm / (4.0 * fabs(di));
     double den = dl + eta * di;
@@ -60,7 +60,7 @@ double tr_rough_dielectric_pdf(const tr_material *m, vec3 lo, vec3 li) {
 
 int tr_rough_dielectric_sample(const tr_material *m, vec3 lo, double u0, double u1, double u2, vec3 *li) {
     tr_microfacet d = tr_mf_of(m);
-    vec3 h = tr_mf_sample(d, u1, u2);
+    vec3 h = tr_mf_sample_visible(d, lo, u1, u2);
     double dl = v3_dot(lo, h);
     if (!(dl * lo.z > 0.0)) return 0;
     double F = tr_fresnel_signed(dl, m->ior);

@@ -1,0 +1,287 @@
+"""Next-event estimation's light sampling (tracer/csrc/lights/emitter.c): chi-square tests of
+every light kind's directions against the density the path tracer's MIS weights use, the
+densities against numerical integration, the choice of light by power, and the estimator
+choices (ESTIMATOR_CHOICES) unbiased and doing what they claim."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import tracer
+from tracer import _core
+from tracer.render import ESTIMATOR_CHOICES
+from tracer.scene import types as T
+from tracer.scenes import geometry as G
+from validation.chi2 import bsdf_probe, chi2_directions
+
+P = (0.3, -0.2, 0.1)   # the shading point of the probes
+
+
+def light_probe(compiled, p, n: int = 0, at=None, seed: int = 0):
+    """n light samples at p (wi, pdf with the choice included, -1 for delta lights, L) and the
+    density of each direction of `at`."""
+    u = np.random.default_rng(seed).random((n, 3))
+    wi, pdf, L = np.empty((n, 3)), np.empty(n), np.empty((n, 3))
+    at = np.zeros((0, 3)) if at is None else np.ascontiguousarray(at, float)
+    pat = np.empty(len(at))
+    _core.light_probe(compiled.handle, tuple(p), u, wi, pdf, L, at, pat)
+    return wi, pdf, L, pat
+
+
+def _scene(objects=(), lights=(), background=None, **kw):
+    return T.Scene(camera=T.PerspectiveCamera(position=(0, -5, 0), look_at=(0, 0, 0), fov=40), objects=list(objects),
+                   lights=list(lights), background=background or T.ConstantBackground(color=(0, 0, 0)),
+                   render=T.RenderSettings(width=8, height=8, spp=4, integrator="path"))
+
+
+def _emitter(shape, radiance=(5.0, 5.0, 5.0), transform=T.IDENTITY):
+    return T.Object(shape=shape, material=T.DiffuseMaterial(reflectance=(0, 0, 0)), transform=tuple(transform),
+                    emitter=T.AreaEmitter(radiance=radiance))
+
+
+def _quad(corners):
+    return T.Mesh(data=G.quads([corners]), smooth=False)
+
+
+SPHERE_NEAR = _emitter(T.Sphere(center=(0.5, 0.4, 1.2), radius=0.6))
+SPHERE_FAR = _emitter(T.Sphere(center=(40.0, 30.0, -20.0), radius=0.05))    # sin theta_max ~ 1e-3
+QUAD = _emitter(_quad([(-1, -1, 2), (-1, 1, 2), (1, 1, 2), (1, -1, 2)]))      # faces -z, toward P
+DISK = _emitter(T.Disk(radius=1.0), transform=(1, 0, 0, 0, 0, -1, 0, 0, 0, 0, -1, 2.5, 0, 0, 0, 1))
+DISK_ASIDE = _emitter(T.Disk(radius=0.8), transform=(0.8, 0, 0.6, 3.0, 0, -1, 0, 0, 0.6, 0, -0.8, 1.5, 0, 0, 0, 1))
+SPHERE_ASIDE = _emitter(T.Sphere(center=(-2.0, 1.0, 0.5), radius=0.5), radiance=(1.0, 2.0, 3.0))
+
+# (the lights of one set do not hide each other from P: light sampling draws directions to every
+# light, the density of a direction is that of the light the ray meets first)
+LIGHT_SETS = {
+    "sphere near": [SPHERE_NEAR],
+    "quad": [QUAD],
+    "disk": [DISK],
+    "sphere, quad and disk, by power at P": [SPHERE_ASIDE, QUAD, DISK_ASIDE],
+}
+
+
+@pytest.mark.parametrize("name", LIGHT_SETS)
+def test_light_sampling_matches_its_pdf(name):
+    """Mitsuba's chi-square recipe on the light sampling at P: every sample's pdf is the density
+    tr_area_pdf gives its direction (what the emission hit's MIS weight uses), and the histogram
+    of the directions fits that density.  The densities end at the lights' silhouettes, which the
+    cells' midpoint integration resolves only to 1 / ires of a cell: fine cells' integrals
+    (ires 64) and 100k samples keep that error below the test's noise.  (A sphere far away, whose
+    cone is far smaller than a cell, is tested by integrating its density instead.)"""
+    c = tracer.compile_scene(_scene(LIGHT_SETS[name]))
+    n = 100_000
+    wi, pdf, _, _ = light_probe(c, P, n, seed=1)
+    ok = pdf > 0
+    assert ok.mean() > 0.99
+    _, _, _, at = light_probe(c, P, at=wi[ok][:5000])
+    np.testing.assert_allclose(at, pdf[ok][:5000], rtol=1e-6)
+    p, frac = chi2_directions(wi[ok], lambda d: light_probe(c, P, at=d)[3], n, res=(25, 50), ires=64)
+    assert p > 0.01 / len(LIGHT_SETS), (name, p)
+
+
+def test_the_chi2_test_rejects_uniform_area_densities_for_a_cone_sampled_sphere():
+    """The test has power: the sphere's cone samples checked against the uniform-area density
+    (the strategy the cone replaced) fail."""
+    cone = tracer.compile_scene(_scene([SPHERE_NEAR]))
+    area = tracer.compile_scene(_scene([SPHERE_NEAR]), estimator_off=("sphere_cone",))
+    n = 100_000
+    wi, pdf, _, _ = light_probe(cone, P, n, seed=2)
+    p, _ = chi2_directions(wi[pdf > 0], lambda d: light_probe(area, P, at=d)[3], n, res=(25, 50), ires=64)
+    assert p < 1e-6, p
+
+
+@pytest.mark.parametrize("sphere", [SPHERE_NEAR, SPHERE_FAR])
+def test_the_sphere_cone_density_integrates_to_one(sphere):
+    """The density over every direction from P is 1 / (2 pi (1 - cos theta_max)) inside the cone
+    the sphere subtends and 0 outside: integrated over a fine grid of the cone's own polar angle
+    it is 1, and it equals the closed form."""
+    c = tracer.compile_scene(_scene([sphere]))
+    centre, r = np.array(sphere.shape.center), sphere.shape.radius
+    axis = centre - P
+    d = np.linalg.norm(axis)
+    axis /= d
+    cos_max = math.sqrt(1 - (r / d) ** 2)
+    # directions about the axis on a (cos theta, phi) midpoint grid spanning a little more than the cone
+    lo = 1 - 1.2 * (1 - cos_max)
+    k = 400
+    ct = lo + (1 - lo) * (np.arange(k) + 0.5) / k
+    ph = 2 * math.pi * (np.arange(64) + 0.5) / 64
+    C, PH = np.meshgrid(ct, ph, indexing="ij")
+    S = np.sqrt(1 - C * C)
+    b1 = np.cross(axis, [0.0, 0.0, 1.0]); b1 /= np.linalg.norm(b1)
+    b2 = np.cross(axis, b1)
+    dirs = (S * np.cos(PH))[..., None] * b1 + (S * np.sin(PH))[..., None] * b2 + C[..., None] * axis
+    _, _, _, pdf = light_probe(c, P, at=dirs.reshape(-1, 3))
+    integral = pdf.sum() * ((1 - lo) / k) * (2 * math.pi / 64)
+    assert integral == pytest.approx(1.0, rel=2e-3)
+    inside = pdf[pdf > 0]
+    np.testing.assert_allclose(inside, 1 / (2 * math.pi * (1 - cos_max)), rtol=1e-9)
+
+
+def test_sphere_cone_samples_land_on_the_visible_cap():
+    """Every sampled point is on the sphere's surface on P's side (its direction's ray from P
+    meets the sphere at the sampled distance), for a near sphere and one a thousand times
+    farther than it is large."""
+    for sphere in (SPHERE_NEAR, SPHERE_FAR):
+        c = tracer.compile_scene(_scene([sphere]))
+        wi, pdf, L, _ = light_probe(c, P, 2000, seed=3)
+        assert (pdf > 0).all() and np.allclose(L, 5.0)
+        hits = tracer.intersect(c, np.tile(P, (len(wi), 1)), wi)
+        assert np.isfinite(hits["t"]).all()
+
+
+def test_lights_are_weighed_by_power():
+    """Two point lights of intensities 10 and 30 and a quad of radiance 5 and area 4: their
+    powers are 4 pi I, 4 pi I and pi A L (the choice by power alone, used beyond
+    TR_SPATIAL_LIGHTS lights), uniform with the choice switched off; a constant world is never
+    chosen (0) unless that choice is off too."""
+    lights = [T.PointLight(position=(0, 0, 3), intensity=10.0), T.PointLight(position=(1, 0, 3), intensity=30.0)]
+    s = _scene([QUAD], lights, background=T.ConstantBackground(color=(0.5, 0.5, 0.5)))
+    power = np.array([4 * math.pi * 10, 4 * math.pi * 30, math.pi * 4 * 5, 0.0])
+    pmf = tracer.compile_scene(s).stats()["light_pmf"]
+    np.testing.assert_allclose(pmf, power / power.sum(), rtol=1e-6)
+    uniform = tracer.compile_scene(s, estimator_off=("power_selection",)).stats()["light_pmf"]
+    np.testing.assert_allclose(uniform, [1 / 3, 1 / 3, 1 / 3, 0.0])
+    plain = tracer.compile_scene(s, estimator_off=("power_selection", "constant_world_bsdf")).stats()["light_pmf"]
+    np.testing.assert_allclose(plain, [0.25] * 4)
+    # the samples follow the choice at the point: the share of delta samples is the point lights'
+    c = tracer.compile_scene(s)
+    _, pdf, _, _ = light_probe(c, (0, 0, 0), 100_000, seed=4)
+    share = (pdf == -1).mean()
+    at = _core.light_choice(c.handle, (0.0, 0.0, 0.0))
+    expect = at[0] + at[1]
+    assert abs(share - expect) < 4 * math.sqrt(expect * (1 - expect) / 1e5)
+
+
+def test_the_choice_weighs_each_light_at_the_shading_point():
+    """Up to TR_SPATIAL_LIGHTS lights the choice at p is proportional to phi / max(d^2, r^2),
+    and 0 for a light that cannot reach p: behind a one-sided quad, outside a spot's cone,
+    inside an emitting sphere; with the choice by power switched off it is uniform."""
+    spot = T.SpotLight(position=(5, 0, 3), look_at=(5, 0, 0), intensity=20.0, cutoff_angle=20.0, beam_width=10.0)
+    point = T.PointLight(position=(0, 0, 3), intensity=10.0)
+    ball = _emitter(T.Sphere(center=(-3, 0, 0), radius=0.5), radiance=(2.0, 2.0, 2.0))
+    s = _scene([QUAD, ball], [point, spot])          # order: point, spot (delta lights), quad, ball
+    c = tracer.compile_scene(s)
+    pw = c.stats()["light_pmf"]                      # power shares
+    p = np.array((0.0, 0.0, 0.0))
+    d2 = [9.0, None, None, 9.0]
+    w = np.array([pw[0] / 9.0, 0.0,                  # the spot points away from p
+                  pw[2] / max(np.sum((p - (0, 0, 2)) ** 2), 2.0), pw[3] / 9.0])
+    np.testing.assert_allclose(_core.light_choice(c.handle, tuple(p)), w / w.sum(), rtol=1e-5)
+    # above the quad (it emits downward), inside the ball, under the spot
+    got = _core.light_choice(c.handle, (0.0, 0.0, 2.5))
+    assert got[2] == 0 and got[0] > 0
+    assert _core.light_choice(c.handle, (-3.0, 0.1, 0.0))[3] == 0
+    assert _core.light_choice(c.handle, (5.0, 0.0, 0.0))[1] > 0
+    uniform = tracer.compile_scene(s, estimator_off=("power_selection",))
+    np.testing.assert_allclose(_core.light_choice(uniform.handle, tuple(p)), [0.25] * 4)
+
+
+def test_an_image_world_is_chosen_by_its_power():
+    """An image environment's probability is pi R^2 times its radiance integrated over the
+    sphere (R the bounding sphere's radius of the scene's objects) against a point light's
+    4 pi I: a uniform map of value v integrates to 4 pi v."""
+    img = np.full((16, 32, 3), 0.25, np.float32)
+    ball = T.Object(shape=T.Sphere(center=(0, 0, 0), radius=2.0), material=T.DiffuseMaterial())
+    s = _scene([ball], [T.PointLight(position=(0, 0, 5), intensity=3.0)],
+               background=T.EnvmapBackground(pixels=img))
+    pmf = tracer.compile_scene(s).stats()["light_pmf"]
+    R = math.sqrt(3) * 2.0      # half the diagonal of the ball's bounding box
+    env, point = math.pi * R * R * 4 * math.pi * 0.25, 4 * math.pi * 3.0
+    # (the table's midpoint rule over 16 rows of sin theta is 0.3 % off the integral)
+    np.testing.assert_allclose(pmf, [point / (env + point), env / (env + point)], rtol=5e-3)
+
+
+# a scene where every choice matters: a Principled cube and floor under a small sphere light, a
+# quad light and a point light, in a grey world
+def _choices_scene(spp):
+    cube = G.quads([[(-0.5, -0.5, 0.5), (0.5, -0.5, 0.5), (0.5, 0.5, 0.5), (-0.5, 0.5, 0.5)],
+                    [(-0.5, -0.5, -0.5), (0.5, -0.5, -0.5), (0.5, -0.5, 0.5), (-0.5, -0.5, 0.5)],
+                    [(0.5, -0.5, -0.5), (0.5, 0.5, -0.5), (0.5, 0.5, 0.5), (0.5, -0.5, 0.5)]])
+    floor = G.quads([[(-5, -5, -0.5), (5, -5, -0.5), (5, 5, -0.5), (-5, 5, -0.5)]])
+    pr = T.PrincipledMaterial(base_color=(0.8, 0.8, 0.8), roughness=0.5)
+    objects = [T.Object(shape=T.Mesh(data=cube, smooth=False), material=pr),
+               T.Object(shape=T.Mesh(data=floor, smooth=False), material=T.RoughConductorMaterial(alpha=0.3)),
+               _emitter(T.Sphere(center=(1.5, -1.0, 2.0), radius=0.1), radiance=(800.0, 800.0, 800.0)),
+               _emitter(_quad([(-2, -1, 2.5), (-2, 0, 2.5), (-1, 0, 2.5), (-1, -1, 2.5)]), radiance=(3.0, 3.0, 3.0))]
+    return T.Scene(camera=T.PerspectiveCamera(position=(2.5, -4, 2), look_at=(0, 0, 0), fov=40), objects=objects,
+                   lights=[T.PointLight(position=(-1, 2, 2), intensity=2.0)],
+                   background=T.ConstantBackground(color=(0.05, 0.05, 0.05)),
+                   render=T.RenderSettings(width=24, height=16, spp=spp, integrator="path", max_depth=5))
+
+
+def _block_means(img, b=4):
+    h, w = img.shape[0] // b * b, img.shape[1] // b * b
+    return img[:h, :w, :3].reshape(h // b, b, w // b, b, 3).mean((1, 3))
+
+
+@pytest.mark.parametrize("off", [tuple(ESTIMATOR_CHOICES)] +
+                         [(name,) for name in ESTIMATOR_CHOICES])
+def test_each_estimator_choice_switched_off_keeps_the_image(off):
+    """Every choice is unbiased: the image with it switched off (and with all of them off)
+    agrees with the default's within noise, block by block and in the image's mean: Welch's
+    t-test on eight independent renders of each (their block means), at 1 % over the blocks
+    and the mean together (Sidak).  The renders' variances come from the renders themselves,
+    hence Student's t with Welch-Satterthwaite's degrees of freedom rather than a normal z."""
+    from scipy import stats
+    s = _choices_scene(64)
+    on, alt = tracer.compile_scene(s), tracer.compile_scene(s, estimator_off=off)
+    k = 8
+    a = np.stack([_block_means(tracer.render(on, seed=i).image, 8) for i in range(k)]).reshape(k, -1)
+    b = np.stack([_block_means(tracer.render(alt, seed=100 + i).image, 8) for i in range(k)]).reshape(k, -1)
+    a, b = np.column_stack([a, a.mean(1)]), np.column_stack([b, b.mean(1)])
+    va, vb = a.var(0, ddof=1) / k, b.var(0, ddof=1) / k
+    t = (a.mean(0) - b.mean(0)) / np.sqrt(va + vb)
+    dof = (va + vb) ** 2 / (va ** 2 / (k - 1) + vb ** 2 / (k - 1))
+    p = 2 * stats.t.sf(np.abs(t), dof)
+    alpha = 1 - (1 - 0.01) ** (1 / t.size)
+    assert p.min() > alpha, (off, p.min(), alpha, np.abs(t).max())
+
+
+def test_the_choices_reduce_the_noise_of_a_small_sphere_light_in_a_grey_world():
+    """What the choices are for: the factory-scene situation (a small, bright sphere light and a
+    dim constant world over Principled surfaces) is at least 3x less noisy per sample with them
+    than with all of them off (measured here about 6x), over independent renders."""
+    s = _choices_scene(16)
+    on = tracer.compile_scene(s)
+    off = tracer.compile_scene(s, estimator_off=tuple(ESTIMATOR_CHOICES))
+    def variance(c):
+        imgs = np.stack([tracer.render(c, seed=k).image[..., :3] for k in range(6)])
+        return imgs.var(0, ddof=1).mean()
+    assert variance(off) > 3 * variance(on)
+
+
+def test_visible_normal_sampling_bounds_the_weight_of_a_white_rough_conductor():
+    """With GGX's visible normals a white conductor's sample weight f cos / pdf is G1(wi, m)
+    alone, never above 1; drawn from D cos (switched off) it is F G1 G1 (wo.m) / (cos_o cos_m)
+    and exceeds 1 at grazing views."""
+    m = T.RoughConductorMaterial(alpha=0.5, eta=(0, 0, 0), k=(1, 1, 1))
+    wo = (math.sin(1.3), 0.0, math.cos(1.3))
+    _, w, pdf, _, _ = bsdf_probe(m, wo, 20000, seed=5)
+    assert w[pdf > 0].max() <= 1 + 1e-9
+    _, w2, pdf2, _, _ = bsdf_probe(m, wo, 20000, seed=5, estimator_off=("visible_normals",))
+    assert w2[pdf2 > 0].max() > 1.2
+
+
+def test_principled_lobes_follow_their_albedo():
+    """Blender's default Principled (base 0.8, roughness 0.5, no metal): its specular lobe's albedo
+    is a few percent of the diffuse one's, so its samples' weights vary less than with
+    Mitsuba's odds (half of the samples to the specular lobe); a metal keeps all of them."""
+    m = T.PrincipledMaterial(base_color=(0.8, 0.8, 0.8), roughness=0.5)
+    wo = (math.sin(0.5), 0.0, math.cos(0.5))
+    _, w, pdf, _, _ = bsdf_probe(m, wo, 50000, seed=6)
+    _, w2, pdf2, _, _ = bsdf_probe(m, wo, 50000, seed=6, estimator_off=("lobe_albedo",))
+    ok, ok2 = pdf > 0, pdf2 > 0
+    # the same albedo (the expectation of the weight), less spread
+    assert w[ok, 0].sum() / len(w) == pytest.approx(w2[ok2, 0].sum() / len(w2), rel=0.03)
+    assert w[ok, 0].var() < 0.5 * w2[ok2, 0].var()
+    # most samples are diffuse now: the cosine lobe's directions are spread, the specular ones
+    # bunch around the mirror direction
+    mirror = np.array([-wo[0], -wo[1], wo[2]])
+    near = lambda wi: (wi @ mirror > 0.95).mean()
+    _, _, _, _, _ = bsdf_probe(m, wo, 0)
+    wi, _, _, _, _ = bsdf_probe(m, wo, 50000, seed=7)
+    wi2, _, _, _, _ = bsdf_probe(m, wo, 50000, seed=7, estimator_off=("lobe_albedo",))
+    assert near(wi) < 0.5 * near(wi2)

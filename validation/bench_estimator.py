@@ -1,0 +1,258 @@
+"""Noise per sample: our path tracer's estimator against Cycles', on Blender's own scenes.
+
+    python -m validation bench estimator [--quick] [--out docs/benchmarks] [--scenes NAMES]
+
+For Blender's factory scene (the default cube, its 1000 W point light of radius 0.1 m and the
+grey world, with a 20 m floor; cube and floor both Blender's default Principled BSDF) and every
+`blender_scenes/` file, each as the add-on exports it, rendered at 320x180 by Cycles (CPU,
+2 threads, denoising, adaptive sampling, clamping and Filter Glossy off, one-pixel box filter,
+its default sampler; validation/cycles.py's configure) and by our path tracer (2 threads, its
+defaults), with the same bounce limit:
+
+- each renderer's error at equal spp is its variance-corrected relMSE (validation/metrics.py,
+  epsilon 0.01) against its own converged image (the mean of several renders of REF_SPP
+  samples, whose variance is subtracted), since the two renderers' shading models differ
+  (Blender's Principled against Mitsuba's): the bench measures noise, not agreement;
+- each renderer's time per sample is the slope of its render time between LOW and HIGH spp
+  (the fastest of TIME_REPS alternating runs each), so neither pays for its fixed costs in it:
+  Cycles' scene sync and EXR writing, our scene compilation (both also shown as whole calls);
+- equal-time efficiency is 1 / (relMSE x spp x time per sample), quoted as ours over Cycles';
+- each of our sampling choices (tracer.render.ESTIMATOR_CHOICES) is switched off in turn on
+  our side at HIGH spp: its own gain is the relMSE with it off over the relMSE with it on.
+
+Results: OUT/estimator.{json,md}; the references are cached in the validation's reference
+cache (validation/compare.py, refs_dir).
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import os
+import platform
+import time
+from dataclasses import replace
+
+import numpy as np
+
+import tracer
+from tracer.render import ESTIMATOR_CHOICES
+
+from .bench_render import relmse_corrected
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BLEND_DIR = os.path.join(ROOT, "blender_scenes")
+WIDTH, HEIGHT = 320, 180
+MAX_DEPTH = 8                      # Mitsuba's meaning (ours): six bounces, Cycles' max_bounces 6
+LOW, HIGH = 16, 64
+REF_SPP, REF_RUNS = 1024, 2
+TIME_REPS = 3
+QUICK = dict(width=160, height=90, ref_spp=256, ref_runs=2, reps=1)
+
+
+def factory_scene():
+    """Blender's factory start-up scene with a floor: the cube (default Principled), the 1000 W
+    point light of radius 0.1 m, the camera, the grey world, and a 20 m plane at the cube's foot
+    with a default Principled material of its own."""
+    import bpy
+    bpy.ops.wm.read_factory_settings(use_empty=False)
+    bpy.ops.mesh.primitive_plane_add(size=20.0, location=(0.0, 0.0, -1.0))
+    floor = bpy.context.active_object
+    mat = bpy.data.materials.new("Floor")
+    mat.use_nodes = True            # a default Principled BSDF, as the cube's
+    floor.data.materials.append(mat)
+    return bpy.context.scene
+
+
+def blend_scene(path: str):
+    import bpy
+    bpy.ops.wm.open_mainfile(filepath=path)
+    return bpy.context.scene
+
+
+def scene_list() -> list[tuple[str, str | None]]:
+    files = sorted(f for f in os.listdir(BLEND_DIR) if f.endswith(".blend"))
+    return [("factory", None)] + [(f[:-6], os.path.join(BLEND_DIR, f)) for f in files]
+
+
+def _export(sc, width: int, height: int):
+    import bpy
+    from addon.exporter import export_scene
+    scene, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    rs = replace(scene.render, width=width, height=height, integrator="path", max_depth=MAX_DEPTH)
+    return replace(scene, render=rs), ctx.warnings
+
+
+def _cache(key: str) -> str:
+    from .compare import refs_dir
+    os.makedirs(refs_dir(), exist_ok=True)
+    return os.path.join(refs_dir(), "estimator-" + hashlib.sha256(key.encode()).hexdigest()[:16] + ".npz")
+
+
+def _converged(key: str, render_one, runs: int) -> tuple[np.ndarray, np.ndarray]:
+    """The mean of `runs` renders (render_one(k) -> image) and the variance of that mean, cached."""
+    path = _cache(key)
+    if os.path.exists(path):
+        z = np.load(path)
+        return z["mean"], z["var_of_mean"]
+    imgs = np.stack([np.asarray(render_one(k), np.float64) for k in range(runs)])
+    mean, var = imgs.mean(0), imgs.var(0, ddof=1) / runs
+    from tracer.atomic import atomic_path
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, mean=mean, var_of_mean=var)
+    return mean, var
+
+
+def _file_digest(path: str | None) -> str:
+    if path is None:
+        import bpy
+        return f"factory-{bpy.app.version_string}"
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()[:16]
+
+
+def _ours_render(compiled, spp: int, seed: int):
+    t0 = time.perf_counter()
+    r = tracer.render(compiled, spp=spp, seed=seed, threads=2)
+    return r.image[..., :3], time.perf_counter() - t0
+
+
+def bench_scene(name: str, path: str | None, width: int, height: int, ref_spp: int, ref_runs: int,
+                reps: int) -> dict:
+    from . import cycles
+    sc = factory_scene() if path is None else blend_scene(path)
+    cycles.configure(sc, width, height, MAX_DEPTH)
+    scene, warnings = _export(sc, width, height)
+    digest = _file_digest(path)
+    t0 = time.perf_counter()
+    compiled = tracer.compile_scene(scene)
+    compile_s = time.perf_counter() - t0
+    ckey = f"cycles-{cycles.CONFIG}-{digest}-{width}x{height}-{MAX_DEPTH}"
+    c_ref = cycles.reference(sc, ckey, ref_spp, ref_runs)
+    o_ref, o_var = _converged(f"ours-{tracer.__version__}-{compiled.hash}-{ref_spp}-{ref_runs}",
+                              lambda k: _ours_render(compiled, ref_spp, 7000 + k)[0], ref_runs)
+    row = {"scene": name, "warnings": list(warnings), "compile_s": compile_s,
+           "cycles_mean": float(c_ref["mean"][..., :3].mean()), "ours_mean": float(o_ref.mean())}
+    # times: alternating, the fastest of `reps`, at LOW and HIGH spp
+    times = {("cycles", n): [] for n in (LOW, HIGH)} | {("ours", n): [] for n in (LOW, HIGH)}
+    errs = {}
+    for rep in range(reps):
+        for n in (LOW, HIGH):
+            img, t = cycles.render(sc, n, 100 + rep)
+            times[("cycles", n)].append(t)
+            errs.setdefault(("cycles", n), []).append(relmse_corrected(img[..., :3], c_ref["mean"][..., :3],
+                                                                       c_ref["var_of_mean"][..., :3]))
+            img, t = _ours_render(compiled, n, 100 + rep)
+            times[("ours", n)].append(t)
+            errs.setdefault(("ours", n), []).append(relmse_corrected(img, o_ref, o_var))
+    for who in ("cycles", "ours"):
+        lo, hi = min(times[(who, LOW)]), min(times[(who, HIGH)])
+        tps = max(hi - lo, 1e-9) / (HIGH - LOW)
+        row[f"{who}_s_per_sample"] = tps
+        row[f"{who}_call_s_{HIGH}"] = hi
+        for n in (LOW, HIGH):
+            row[f"{who}_relmse_{n}"] = float(np.mean(errs[(who, n)]))
+    for n in (LOW, HIGH):
+        row[f"error_ratio_{n}"] = row[f"ours_relmse_{n}"] / row[f"cycles_relmse_{n}"]
+        row[f"efficiency_{n}"] = (row[f"cycles_relmse_{n}"] * row["cycles_s_per_sample"]) / (
+            row[f"ours_relmse_{n}"] * row["ours_s_per_sample"])
+    # each sampling choice on against off, ours alone, at HIGH spp, the same seeds
+    gains = {}
+    for choice in ESTIMATOR_CHOICES:
+        off = tracer.compile_scene(scene, estimator_off=(choice,))
+        e_off = np.mean([relmse_corrected(_ours_render(off, HIGH, 100 + rep)[0], o_ref, o_var) for rep in range(reps)])
+        gains[choice] = float(e_off / row[f"ours_relmse_{HIGH}"])
+    row["gain_off_over_on"] = gains
+    return row
+
+
+def _markdown(doc: dict) -> str:
+    m = doc["machine"]
+    lines = [
+        "# Estimator: noise per sample against Cycles",
+        "",
+        f"Generated by `python -m validation bench estimator{' --quick' if doc['quick'] else ''}` "
+        f"(validation/bench_estimator.py) on {m['cpu']}, {m['date']}; Blender {m['blender']}, tracer {m['tracer']}. "
+        f"{doc['width']}x{doc['height']}, max_depth {MAX_DEPTH} (Cycles' max_bounces {MAX_DEPTH - 2}), each renderer "
+        f"against its own converged image ({doc['ref_runs']} x {doc['ref_spp']} spp), 2 threads. Time per sample is the "
+        f"slope between {LOW} and {HIGH} spp (render calls only, fastest of {doc['reps']}); efficiency is "
+        "1 / (relMSE x time), ours over Cycles' (> 1: ours is ahead).",
+        "",
+        f"| scene | relMSE ours / Cycles at {LOW} spp | at {HIGH} spp | time per sample ours / Cycles | "
+        f"efficiency at {LOW} spp | at {HIGH} spp |",
+        "|---|---:|---:|---:|---:|---:|",
+    ]
+    for r in doc["rows"]:
+        lines.append(f"| {r['scene']} | {r[f'error_ratio_{LOW}']:.2f} | {r[f'error_ratio_{HIGH}']:.2f} | "
+                     f"{r['ours_s_per_sample'] / r['cycles_s_per_sample']:.2f} | {r[f'efficiency_{LOW}']:.3f} | "
+                     f"{r[f'efficiency_{HIGH}']:.3f} |")
+    names = list(ESTIMATOR_CHOICES)
+    lines += ["", f"Each of our sampling choices switched off alone, relMSE off / on at {HIGH} spp (> 1: the choice "
+              "removes that much noise; 1.00 where the scene does not use it):", "",
+              "| scene | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
+    for r in doc["rows"]:
+        lines.append(f"| {r['scene']} | " + " | ".join(f"{r['gain_off_over_on'][n]:.2f}" for n in names) + " |")
+    lines += ["", "Whole render calls at %d spp (s), Cycles' including its scene sync and EXR writing:" % HIGH, "",
+              "| scene | ours | Cycles | our compile_scene |", "|---|---:|---:|---:|"]
+    for r in doc["rows"]:
+        lines.append(f"| {r['scene']} | {r[f'ours_call_s_{HIGH}']:.3f} | {r[f'cycles_call_s_{HIGH}']:.3f} | "
+                     f"{r['compile_s']:.3f} |")
+    warned = [r for r in doc["rows"] if r["warnings"]]
+    if warned:
+        lines += ["", "Export warnings:", ""]
+        for r in warned:
+            lines += [f"- {r['scene']}: " + "; ".join(r["warnings"])]
+    return "\n".join(lines) + "\n"
+
+
+def _cpu() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m validation bench estimator")
+    ap.add_argument("--quick", action="store_true", help="half size, 256-spp references, one timing run")
+    ap.add_argument("--out", default=os.path.join(ROOT, "docs", "benchmarks"))
+    ap.add_argument("--scenes", default="", help="comma-separated names (factory and the blender_scenes/ files)")
+    a = ap.parse_args(argv)
+    import bpy
+    cfg = QUICK if a.quick else dict(width=WIDTH, height=HEIGHT, ref_spp=REF_SPP, ref_runs=REF_RUNS, reps=TIME_REPS)
+    wanted = {s for s in a.scenes.split(",") if s}
+    todo = [(n, p) for n, p in scene_list() if not wanted or n in wanted]
+    unknown = wanted - {n for n, _ in scene_list()}
+    if unknown:
+        ap.error(f"unknown scenes: {', '.join(sorted(unknown))}")
+    rows = []
+    for name, path in todo:
+        r = bench_scene(name, path, cfg["width"], cfg["height"], cfg["ref_spp"], cfg["ref_runs"], cfg["reps"])
+        rows.append(r)
+        print(f"{name:12s} relMSE ours/Cycles {r[f'error_ratio_{LOW}']:.2f} ({LOW} spp) {r[f'error_ratio_{HIGH}']:.2f} "
+              f"({HIGH}); time/sample {r['ours_s_per_sample'] / r['cycles_s_per_sample']:.2f}; efficiency "
+              f"{r[f'efficiency_{LOW}']:.3f} / {r[f'efficiency_{HIGH}']:.3f}; gains "
+              + ", ".join(f"{k} {v:.2f}" for k, v in r["gain_off_over_on"].items()), flush=True)
+    doc = {"quick": a.quick, "width": cfg["width"], "height": cfg["height"], "ref_spp": cfg["ref_spp"],
+           "ref_runs": cfg["ref_runs"], "reps": cfg["reps"], "low": LOW, "high": HIGH, "max_depth": MAX_DEPTH,
+           "machine": {"cpu": _cpu(), "blender": bpy.app.version_string, "tracer": tracer.__version__,
+                       "date": time.strftime("%Y-%m-%d")},
+           "rows": rows}
+    os.makedirs(a.out, exist_ok=True)
+    if a.scenes and os.path.exists(os.path.join(a.out, "estimator.json")):   # keep the other scenes' rows
+        with open(os.path.join(a.out, "estimator.json")) as f:
+            old = json.load(f)
+        if old.get("quick") == a.quick:
+            keep = [r for r in old["rows"] if r["scene"] not in wanted]
+            doc["rows"] = sorted(keep + rows, key=lambda r: [n for n, _ in scene_list()].index(r["scene"]))
+    with open(os.path.join(a.out, "estimator.json"), "w") as f:
+        json.dump(doc, f, indent=1)
+    with open(os.path.join(a.out, "estimator.md"), "w") as f:
+        f.write(_markdown(doc))
+    print(f"wrote {os.path.join(a.out, 'estimator.md')}")
+    return 0
