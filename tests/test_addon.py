@@ -867,3 +867,37 @@ def test_f12_on_the_committed_cornell_box_matches_cycles():
     se = np.sqrt(bo.var(0, ddof=1) / len(bo) + br.var(0, ddof=1) / len(br))
     diff = np.abs(bo.mean(0) - br.mean(0))
     assert (diff <= 5 * se + 0.02 * br.mean(0)).all(), (diff / np.maximum(br.mean(0), 1e-6)).max()
+
+@pytest.mark.parametrize("kind", ["metal", "glass"])
+def test_factory_scene_metal_and_glass_cubes_are_path_traced_by_default(kind):
+    """Blender's factory scene (its cube, point light and grey world) with the cube's Principled
+    BSDF made metal (Metallic 1) or glass (Transmission 1), exported with the engine's default
+    settings: the Automatic integrator picks the path tracer, and the cube is lit as in Cycles
+    (Whitted, the old default, follows only delta lobes and light-samples the rest: it renders
+    the rough glass cube at under half of Cycles' mean).  The means are close, not equal
+    (measured: metal 0.89x, glass 0.66x Cycles'): our Principled is Mitsuba's function, not
+    Blender's (no multiple-scattering GGX, Mitsuba's transmission tint), the issue of Blender
+    materials; hence the bound of a half here."""
+    from validation import cycles
+    bpy.ops.wm.read_factory_settings(use_empty=False)
+    addon.register()
+    try:
+        sc = bpy.context.scene
+        bsdf = bpy.data.materials["Material"].node_tree.nodes["Principled BSDF"]
+        bsdf.inputs["Metallic" if kind == "metal" else "Transmission Weight"].default_value = 1.0
+        sc.render.engine = "TRACER"
+        s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+        assert s.render.integrator == "path"
+        cycles.configure(sc, 64, 36, max_depth=8)
+        ref = cycles.render(sc, 256, seed=1)[0][..., :3]
+    finally:
+        addon.unregister()
+    r = tracer.render(s, width=64, height=36, spp=256, max_depth=8, aovs=("object",))
+    cube = r.aovs["object"] == [i for i, o in enumerate(s.objects) if o.name == "Cube"][0]
+    assert cube.mean() > 0.1
+    ours, theirs = r.image[cube].mean(), ref[cube].mean()
+    whitted = tracer.render(s, width=64, height=36, spp=16, integrator="whitted").image[cube].mean()
+    assert theirs > 0.02
+    assert 0.5 < ours / theirs < 1.2, (kind, ours, theirs)
+    if kind == "glass":
+        assert whitted / theirs < 0.5, (kind, whitted, theirs)

@@ -120,6 +120,36 @@ def test_the_sphere_cone_density_integrates_to_one(sphere):
     np.testing.assert_allclose(inside, 1 / (2 * math.pi * (1 - cos_max)), rtol=1e-9)
 
 
+def test_a_quad_is_sampled_uniformly_in_the_solid_angle_it_subtends():
+    """Seen from a point on its axis at distance d, a 2a x 2b rectangle subtends
+    4 asin(a b / sqrt((a^2 + d^2)(b^2 + d^2))): every sample of the quad emitter (two triangles,
+    each drawn in proportion to its own solid angle) has pdf 1 / that, as has every direction
+    toward it; by area (switched off) the pdf varies as d^2 / cos."""
+    c = tracer.compile_scene(_scene([QUAD]))
+    omega = 4 * math.asin(1 / math.sqrt((1 + 4) * (1 + 4)))
+    wi, pdf, L, _ = light_probe(c, (0, 0, 0), 5000, seed=8)
+    np.testing.assert_allclose(pdf, 1 / omega, rtol=1e-9)
+    # the sampled points are on the quad: rays toward them meet it at z = 2
+    t = tracer.intersect(c, np.zeros((len(wi), 3)), wi)["t"]
+    np.testing.assert_allclose(wi[:, 2] * t, 2.0, rtol=1e-6)
+    assert np.abs(wi[:, :2] * t[:, None]).max() <= 1 + 1e-9
+    _, pdf_area, _, _ = light_probe(tracer.compile_scene(_scene([QUAD]), estimator_off=("solid_angle",)), (0, 0, 0), 5000)
+    assert np.ptp(pdf_area) > 0.5 * pdf_area.mean()
+
+
+def test_a_quad_far_away_or_seen_edge_on_is_sampled_by_area():
+    """Where a facing triangle subtends less than 3e-4 sr the quad falls back to area sampling:
+    its pdf then still matches the density the MIS weight uses."""
+    c = tracer.compile_scene(_scene([QUAD]))
+    for p in ((0.0, 0.0, -200.0), (5.0, 0.0, 1.999)):
+        wi, pdf, _, _ = light_probe(c, p, 2000, seed=9)
+        ok = pdf > 0
+        assert ok.mean() > 0.9
+        _, _, _, at = light_probe(c, p, at=wi[ok])
+        np.testing.assert_allclose(at, pdf[ok], rtol=1e-6)
+        assert np.ptp(pdf[ok]) > 0       # by area: the pdf varies over the quad
+
+
 def test_sphere_cone_samples_land_on_the_visible_cap():
     """Every sampled point is on the sphere's surface on P's side (its direction's ray from P
     meets the sphere at the sampled distance), for a near sphere and one a thousand times

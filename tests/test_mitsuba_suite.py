@@ -112,6 +112,32 @@ def test_xml_errors(tmp_path):
         tracer.load_scene(str(odd))
 
 
+@pytest.mark.parametrize("kind, ours", [("independent", "independent"), ("stratified", "stratified"),
+                                         ("multijitter", "stratified"), ("ldsampler", "sobol")])
+def test_mitsuba_samplers_map_to_ours_with_mitsubas_sample_counts(kind, ours, tmp_path):
+    """A scene's <sampler> is honoured: each of Mitsuba's four samplers maps to ours of the same
+    construction, with the sample count Mitsuba itself renders (its samplers round the count: to a
+    square, to a multi-jittered grid, to a power of four), checked against Mitsuba's own."""
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("scalar_rgb")
+    for n in (1, 3, 5, 10, 16, 17, 100):
+        xml = tmp_path / f"s{n}.xml"
+        xml.write_text(f"""<scene version="3.0.0">
+  <sensor type="perspective"><sampler type="{kind}"><integer name="sample_count" value="{n}"/></sampler>
+    <film type="hdrfilm"><integer name="width" value="4"/><integer name="height" value="4"/></film></sensor>
+  <shape type="sphere"/>
+</scene>
+""")
+        s = tracer.load_scene(str(xml))
+        assert s.render.sampler == ours
+        assert s.render.spp == mi.load_dict({"type": kind, "sample_count": n}).sample_count(), (kind, n)
+    bad = tmp_path / "bad.xml"
+    bad.write_text('<scene version="3.0.0">\n<sensor type="perspective">\n<sampler type="orthogonal"/>\n'
+                   '</sensor>\n</scene>\n')
+    with pytest.raises(SceneError, match="line 3"):
+        tracer.load_scene(str(bad))
+
+
 def test_a_simple_xml_scene_loads_and_renders(tmp_path):
     xml = tmp_path / "s.xml"
     xml.write_text("""<scene version="3.0.0">

@@ -56,7 +56,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--threads", type=int, help="worker threads (default: all cores)")
     r.add_argument("--seed", type=int, help="random seed")
     r.add_argument("--rr-depth", type=int, help="path: Russian roulette from this depth on")
-    r.add_argument("--sampler", choices=["stratified", "independent"], help="sample pattern")
+    r.add_argument("--sampler", choices=["sobol", "stratified", "independent"], help="sample pattern")
     r.add_argument("--aov", default="", help="comma-separated AOVs to write beside the image: "
                    "depth,normal,albedo,object")
     r.add_argument("--card-ppm", metavar="FILE",

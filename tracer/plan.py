@@ -82,7 +82,7 @@ def plan(compiled) -> list[Step]:
                           "no sphere's material reads them" if no_uv == spheres else
                           f"{_count(spheres - no_uv, 'sphere', 'spheres')} of {spheres} read by their materials"
                           + (f", {no_uv} skip them" if no_uv else "")))
-    if path and lit and rs.sampler == "stratified":
+    if path and lit and rs.sampler in ("stratified", "sobol"):
         unread = [what for what, read in (("which light", st["light_reads_u0"]),
                                           ("where on the light", st["light_reads_u12"])) if not read]
         if st["unread_bsdf_objects"]:

@@ -28,7 +28,7 @@ from .scene.loader import validate_scene
 from .scene.pack import INTEGRATOR, pack_camera, pack_scene
 
 AOVS = ("depth", "normal", "albedo", "object")
-SAMPLERS = {"stratified": 0, "independent": 1}
+SAMPLERS = {"stratified": 0, "independent": 1, "sobol": 2}
 
 
 @dataclass
@@ -71,6 +71,7 @@ ESTIMATOR_CHOICES = {
     "constant_world_bsdf": 4,  # a constant world left to BSDF sampling (off: light-sampled too)
     "visible_normals": 8,      # GGX microfacets from the visible normals (off: from D cos)
     "lobe_albedo": 16,         # principled's lobes by estimated albedo (off: Mitsuba's odds)
+    "solid_angle": 32,         # mesh emitters of few triangles by their solid angle (off: by area)
 }
 
 

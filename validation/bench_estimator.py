@@ -124,6 +124,11 @@ def bench_scene(name: str, path: str | None, width: int, height: int, ref_spp: i
     sc = factory_scene() if path is None else blend_scene(path)
     cycles.configure(sc, width, height, MAX_DEPTH)
     scene, warnings = _export(sc, width, height)
+    try:
+        from tracer.render import check_physically_based
+        check_physically_based(scene)
+    except ValueError as e:    # the lecture's classic materials (the card): Whitted's, not a path tracer's
+        return {"scene": name, "skipped": str(e), "warnings": list(warnings)}
     digest = _file_digest(path)
     t0 = time.perf_counter()
     compiled = tracer.compile_scene(scene)
@@ -183,7 +188,8 @@ def _markdown(doc: dict) -> str:
         f"efficiency at {LOW} spp | at {HIGH} spp |",
         "|---|---:|---:|---:|---:|---:|",
     ]
-    for r in doc["rows"]:
+    done = [r for r in doc["rows"] if "skipped" not in r]
+    for r in done:
         lines.append(f"| {r['scene']} | {r[f'error_ratio_{LOW}']:.2f} | {r[f'error_ratio_{HIGH}']:.2f} | "
                      f"{r['ours_s_per_sample'] / r['cycles_s_per_sample']:.2f} | {r[f'efficiency_{LOW}']:.3f} | "
                      f"{r[f'efficiency_{HIGH}']:.3f} |")
@@ -191,13 +197,17 @@ def _markdown(doc: dict) -> str:
     lines += ["", f"Each of our sampling choices switched off alone, relMSE off / on at {HIGH} spp (> 1: the choice "
               "removes that much noise; 1.00 where the scene does not use it):", "",
               "| scene | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
-    for r in doc["rows"]:
+    for r in done:
         lines.append(f"| {r['scene']} | " + " | ".join(f"{r['gain_off_over_on'][n]:.2f}" for n in names) + " |")
     lines += ["", "Whole render calls at %d spp (s), Cycles' including its scene sync and EXR writing:" % HIGH, "",
               "| scene | ours | Cycles | our compile_scene |", "|---|---:|---:|---:|"]
-    for r in doc["rows"]:
+    for r in done:
         lines.append(f"| {r['scene']} | {r[f'ours_call_s_{HIGH}']:.3f} | {r[f'cycles_call_s_{HIGH}']:.3f} | "
                      f"{r['compile_s']:.3f} |")
+    skipped = [r for r in doc["rows"] if "skipped" in r]
+    if skipped:
+        lines += ["", "Not benchmarked (no path-traced image to compare):", ""]
+        lines += [f"- {r['scene']}: {r['skipped']}" for r in skipped]
     warned = [r for r in doc["rows"] if r["warnings"]]
     if warned:
         lines += ["", "Export warnings:", ""]
@@ -234,6 +244,9 @@ def main(argv=None) -> int:
     for name, path in todo:
         r = bench_scene(name, path, cfg["width"], cfg["height"], cfg["ref_spp"], cfg["ref_runs"], cfg["reps"])
         rows.append(r)
+        if "skipped" in r:
+            print(f"{name:12s} skipped: {r['skipped']}", flush=True)
+            continue
         print(f"{name:12s} relMSE ours/Cycles {r[f'error_ratio_{LOW}']:.2f} ({LOW} spp) {r[f'error_ratio_{HIGH}']:.2f} "
               f"({HIGH}); time/sample {r['ours_s_per_sample'] / r['cycles_s_per_sample']:.2f}; efficiency "
               f"{r[f'efficiency_{LOW}']:.3f} / {r[f'efficiency_{HIGH}']:.3f}; gains "

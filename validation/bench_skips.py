@@ -80,7 +80,7 @@ def main(argv=None) -> int:
             r = pair(scene, w, h, spp, integ, {}, {"skip_uv": False}, reps)
             rows.append(dict(r, scene=scene.name, skip="sphere uv"))
         unread = not (st["light_reads_u0"] and st["light_reads_u12"]) or st["unread_bsdf_objects"] > 0
-        if integ == "path" and scene.render.sampler == "stratified" and unread:
+        if integ == "path" and scene.render.sampler in ("stratified", "sobol") and unread:
             r = pair(scene, w, h, spp, integ, {}, {"skip_unread": False}, reps)
             rows.append(dict(r, scene=scene.name, skip="unread numbers"))
         if any(isinstance(o.shape, T.Heightfield) for o in scene.objects):

@@ -21,7 +21,8 @@ typedef enum { TR_INTEGRATOR_RAYCAST = 0, TR_INTEGRATOR_WHITTED = 1, TR_INTEGRAT
 
 typedef struct {
     int32_t integrator;
-    int32_t independent;     /* sampler: 0 stratified, 1 independent */
+    int32_t independent;     /* sampler: 1 independent */
+    int32_t sobol;           /* sampler: 1 Owen-scrambled Sobol' (0, 2) pairs (rng.h); neither: stratified */
     int32_t max_depth;       /* recursive bounces after the eye ray (0: none) */
     double min_contribution; /* stop a branch once its weight's max <= this */
     int32_t rr_depth;        /* path: Russian roulette from this depth on */
@@ -38,6 +39,7 @@ typedef struct {
     double inv_nx, inv_ny, inv_count; /* their reciprocals, likewise */
     uint64_t pixel_key;
     int independent; /* 1: i.i.d. uniform numbers, no strata */
+    int sobol;       /* 1: Owen-scrambled Sobol' points instead of the multi-jittered strata */
 } tr_sampler;
 
 void tr_sampler_2d(tr_sampler *s, uint32_t dim, uint32_t sub, uint32_t subcount, double *u,
@@ -45,6 +47,7 @@ void tr_sampler_2d(tr_sampler *s, uint32_t dim, uint32_t sub, uint32_t subcount,
 /* one stratified number of dimension dim (the independent sampler: a uniform one) */
 static inline double tr_sampler_1d(tr_sampler *s, uint32_t dim) {
     if (s->independent) return tr_rng_1d(&s->rng);
+    if (s->sobol) return tr_sobol_1d(s->index, s->pixel_key, dim, &s->rng);
     return tr_sample_1d(s->index, s->count, s->inv_count, s->pixel_key, dim, &s->rng);
 }
 

@@ -797,7 +797,11 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "render_tile: bad tile, size or sample range");
         return NULL;
     }
-    int independent = (integrator >> 8) & 1; /* bit 8: the independent sampler */
+    int sampler = (integrator >> 8) & 3; /* bits 8-9: 0 stratified, 1 independent, 2 sobol */
+    if (sampler == 3) {
+        PyErr_SetString(PyExc_ValueError, "render_tile: unknown sampler");
+        return NULL;
+    }
     integrator &= 0xFF;
     if (integrator != TR_INTEGRATOR_RAYCAST && integrator != TR_INTEGRATOR_WHITTED &&
         integrator != TR_INTEGRATOR_PATH) {
@@ -811,7 +815,8 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     job.sample_end = end;
     job.seed = seed;
     job.settings.integrator = integrator;
-    job.settings.independent = independent;
+    job.settings.independent = sampler == 1;
+    job.settings.sobol = sampler == 2;
     job.settings.max_depth = max_depth;
     job.settings.min_contribution = min_contribution;
     job.settings.rr_depth = rr_depth;
@@ -1255,7 +1260,8 @@ static PyObject *py_stratified_2d(PyObject *self, PyObject *args) {
     (void)self;
     unsigned int count, subcount, dim;
     unsigned long long pixel, seed;
-    if (!PyArg_ParseTuple(args, "IIIKK", &count, &subcount, &dim, &pixel, &seed)) return NULL;
+    int sobol = 0;
+    if (!PyArg_ParseTuple(args, "IIIKK|p", &count, &subcount, &dim, &pixel, &seed, &sobol)) return NULL;
     if (count < 1 || subcount < 1 || (unsigned long long)count * subcount > (1u << 20)) {
         PyErr_SetString(PyExc_ValueError, "stratified_2d: count and subcount must be >= 1, their product <= 2^20");
         return NULL;
@@ -1270,6 +1276,7 @@ static PyObject *py_stratified_2d(PyObject *self, PyObject *args) {
     smp.inv_count = 1.0 / count;
     smp.pixel_key = tr_mix64(seed * 0x2545F4914F6CDD1Dull + pixel);
     smp.independent = 0;
+    smp.sobol = sobol;
     for (unsigned int i = 0; i < count; ++i) {
         smp.rng = tr_rng_for_sample(seed, pixel, i);
         smp.index = i;

@@ -50,6 +50,7 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
     smp.ny = job->strata_y;
     smp.pixel_key = tr_mix64(job->seed * 0x2545F4914F6CDD1Dull + pixel);
     smp.independent = job->settings.independent;
+    smp.sobol = job->settings.sobol;
     double sx, sy, lu = 0.5, lv = 0.5;
     tr_sampler_2d(&smp, 0, 0, 1, &sx, &sy);
     if (cam->aperture_radius > 0.0) tr_sampler_2d(&smp, 1, 0, 1, &lu, &lv);

@@ -155,4 +155,66 @@ static inline double tr_sample_1d(uint32_t index, uint32_t count, double inv_cou
     return (s + tr_rng_1d(rng)) * inv_count;
 }
 
+/* ---- Owen-scrambled Sobol' points (the `sobol` sampler) ----------------------------------
+ * Each dimension pair of a pixel is the first two dimensions of Sobol's sequence, a
+ * (0, 2)-sequence: any 2^k consecutive points aligned on a multiple of 2^k put exactly one
+ * point in every elementary interval of area 2^-k (2^-a x 2^-(k-a) boxes), for every k and a,
+ * so every spp stratifies, most of all a power of two.  Following Burley 2020 ("Practical
+ * Hash-based Owen Scrambling", the construction of Cycles' Sobol-Burley sampler), the sample
+ * index is shuffled by a nested uniform (Owen) scramble keyed per pixel and dimension pair,
+ * which decorrelates the pairs from one another (the padding), and each coordinate is
+ * Owen-scrambled with its own key, which randomises the points while keeping the net
+ * property.  The scramble is a hash whose bit j depends only on the bits below it, applied
+ * to the bit-reversed value: it flips each digit of the fixed-point number by a function of
+ * the digits before it (Laine & Karras 2011; Vegdahl's improved constants).  The stream's
+ * random numbers are drawn as the stratified sampler draws them (and fill in below the points'
+ * 2^-32 resolution), so the unread numbers' skip stays exact. */
+static inline uint32_t tr_reverse_bits(uint32_t x) {
+    x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+    x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+    x = ((x >> 4) & 0x0F0F0F0Fu) | ((x & 0x0F0F0F0Fu) << 4);
+    x = ((x >> 8) & 0x00FF00FFu) | ((x & 0x00FF00FFu) << 8);
+    return (x >> 16) | (x << 16);
+}
+
+static inline uint32_t tr_owen_scramble(uint32_t x, uint32_t seed) {
+    x = tr_reverse_bits(x);
+    x ^= x * 0x3D20ADEAu;
+    x += seed;
+    x *= (seed >> 16) | 1u;
+    x ^= x * 0x05526C56u;
+    x ^= x * 0x53A22864u;
+    return tr_reverse_bits(x);
+}
+
+/* Sobol's second dimension (the first is the bit-reversed index): the generator matrix of the
+ * primitive polynomial x + 1, whose direction numbers are v_1 = 2^31, v_(k+1) = v_k ^ (v_k >> 1) */
+static inline uint32_t tr_sobol_dim1(uint32_t i) {
+    uint32_t r = 0;
+    for (uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
+        if (i & 1u) r ^= v;
+    return r;
+}
+
+#define TR_INV_2POW32 (1.0 / 4294967296.0)
+
+static inline void tr_sobol_2d(uint32_t index, uint64_t pixel_key, uint32_t dim, tr_rng *rng, double *u, double *v) {
+    uint64_t h = tr_dim_hash(pixel_key, dim);
+    uint32_t i = tr_owen_scramble(index, (uint32_t)h);
+    uint32_t key = (uint32_t)(h >> 32);
+    uint32_t x = tr_owen_scramble(tr_reverse_bits(i), key);
+    uint32_t y = tr_owen_scramble(tr_sobol_dim1(i), key * 0x2C1B3C6Du + 0x297A2D39u);
+    double uu = (x + tr_rng_1d(rng)) * TR_INV_2POW32, vv = (y + tr_rng_1d(rng)) * TR_INV_2POW32;
+    *u = uu < 1.0 ? uu : TR_ONE_MINUS_EPS;
+    *v = vv < 1.0 ? vv : TR_ONE_MINUS_EPS;
+}
+
+/* one dimension: the scrambled van der Corput sequence of the shuffled index (a (0, 1)-sequence) */
+static inline double tr_sobol_1d(uint32_t index, uint64_t pixel_key, uint32_t dim, tr_rng *rng) {
+    uint64_t h = tr_dim_hash(pixel_key, dim);
+    uint32_t i = tr_owen_scramble(index, (uint32_t)h);
+    double u = (tr_owen_scramble(tr_reverse_bits(i), (uint32_t)(h >> 32)) + tr_rng_1d(rng)) * TR_INV_2POW32;
+    return u < 1.0 ? u : TR_ONE_MINUS_EPS;
+}
+
 #endif

@@ -156,6 +156,7 @@ typedef enum { TR_FRESNEL_NONE = 0, TR_FRESNEL_SCHLICK = 1, TR_FRESNEL_EXACT = 2
 #define TR_EST_CONSTANT_BSDF 4 /* a constant environment left to BSDF sampling (off: light-sampled) */
 #define TR_EST_VISIBLE 8       /* GGX microfacets from the visible normals (off: from D cos) */
 #define TR_EST_LOBE_ALBEDO 16  /* principled's lobes by estimated albedo (off: Mitsuba's odds) */
+#define TR_EST_SOLID_ANGLE 32  /* small mesh emitters by the solid angle of their triangles (off: by area) */
 
 typedef struct {
     int32_t type;

@@ -6,7 +6,8 @@
 wavelength lists, converted to RGB as Mitsuba's RGB modes do).  Plugins: sensor `perspective`
 (fov / fov_axis, or Mitsuba's default 50 mm focal length on a 36 x 24 mm film, its fov
 measured along the diagonal) and `orthographic`; film `hdrfilm` (width, height, rfilter box or
-gaussian, Mitsuba's default); sampler sample_count; integrators `path` (max_depth, rr_depth),
+gaussian, Mitsuba's default); samplers `independent`, `stratified`, `multijitter` and `ldsampler` with
+Mitsuba's rounding of their sample_count (MITSUBA_SAMPLERS); integrators `path` (max_depth, rr_depth),
 `direct` (as path with max_depth 2: the same expectation), `moment` (its nested integrator);
 shapes `obj` (read as Mitsuba reads it), `ply`, `serialized`, `sphere`, `rectangle`, `disk`, `cylinder`, `cube`,
 `shapegroup` + `instance`; BSDFs `diffuse`, `conductor` (eta/k), `roughconductor`, `dielectric`,
@@ -44,7 +45,8 @@ PLUGINS = {
     "emitter": ("point", "spot", "directional", "constant", "envmap", "area", "projector"),
     "sensor": ("perspective", "orthographic"),
     "integrator": ("path", "ptracer", "direct", "moment"),
-    "film": ("hdrfilm",), "rfilter": ("box", "gaussian"), "sampler": ("independent",),
+    "film": ("hdrfilm",), "rfilter": ("box", "gaussian"),
+    "sampler": ("independent", "stratified", "multijitter", "ldsampler"),
 }
 
 
@@ -719,6 +721,33 @@ def _scene(ctx: _Ctx, root) -> T.Scene:
     return scene
 
 
+# Mitsuba's samplers and ours: independent is the same; stratified (a jittered grid) and
+# multijitter (Kensler's correlated multi-jittered pattern) both become our stratified sampler,
+# which is the multi-jittered one (so at least as stratified as Mitsuba's `stratified`);
+# ldsampler (a scrambled (0, 2)-sequence) becomes our sobol, an Owen-scrambled (0, 2)-sequence.
+MITSUBA_SAMPLERS = {"independent": "independent", "stratified": "stratified", "multijitter": "stratified",
+                    "ldsampler": "sobol"}
+
+
+def mitsuba_sample_count(kind: str, n: int) -> int:
+    """The sample count Mitsuba 3 renders for `sample_count` n (checked against its samplers in
+    the tests): stratified rounds up to a square, multijitter to floor(sqrt n) x its ceiling
+    quotient, ldsampler to a power of four (at least 4)."""
+    n = max(int(n), 1)
+    if kind == "stratified":
+        r = math.isqrt(n)
+        return r * r if r * r == n else (r + 1) ** 2
+    if kind == "multijitter":
+        w = max(math.isqrt(n), 1)
+        return w * -(-n // w)
+    if kind == "ldsampler":
+        c = 4
+        while c < n:
+            c *= 4
+        return c
+    return n
+
+
 def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
     M = p.get("to_world", np.eye(4))
     o = M[:3, 3]
@@ -737,11 +766,13 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
             raise ctx.err(c["_el"], "a box filter of a radius other than half a pixel is not supported")
     if film and film.get("_type") != "hdrfilm":
         raise ctx.err(film["_el"], f"unsupported film {film['_type']!r}")
-    if samp and samp.get("_type") not in ("independent", None):
-        raise ctx.err(samp["_el"], f"sampler {samp['_type']!r}: only independent is supported")
+    kind = samp.get("_type", "independent") if samp else "independent"
+    if kind not in MITSUBA_SAMPLERS:
+        raise ctx.err(samp["_el"], f"sampler {kind!r}: expected one of {', '.join(MITSUBA_SAMPLERS)}")
     w, h = int(film.get("width", 768)), int(film.get("height", 576))
-    scene.render = T.RenderSettings(width=w, height=h, spp=int(samp.get("sample_count", 4)), integrator="path",
-                                    sampler="independent", pixel_filter=pixel_filter, filter_stddev=stddev)
+    spp = mitsuba_sample_count(kind, int(samp.get("sample_count", 4)))
+    scene.render = T.RenderSettings(width=w, height=h, spp=spp, integrator="path",
+                                    sampler=MITSUBA_SAMPLERS[kind], pixel_filter=pixel_filter, filter_stddev=stddev)
     if p["_type"] == "perspective":
         axis = p.get("fov_axis", "x")
         if "fov" in p:

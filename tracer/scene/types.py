@@ -950,11 +950,12 @@ class RenderSettings:
                           "max_depth to turn it off)", ge=1, le=1 << 20)
     min_contribution: float = param(1e-3, "stop a ray branch once its weight is at most this", ge=0.0)
     seed: int = param(0, "random seed; the image is a function of it", ge=0, le=2**63 - 1)
-    sampler: Literal["stratified", "independent"] = param(
+    sampler: Literal["stratified", "independent", "sobol"] = param(
         "stratified", "stratified: correlated multi-jittered samples (one per cell and per 1/N strip of each "
         "axis) for the pixel, lens and light, and the light and BSDF samples of the first eight bounces (path) "
-        "or of direct light on physically based surfaces (whitted); independent: i.i.d. uniform samples (for "
-        "statistical tests against references)")
+        "or of direct light on physically based surfaces (whitted); sobol: the same dimensions as Owen-scrambled "
+        "Sobol' (0, 2) pairs, shuffled per pixel and pair (Burley 2020; Mitsuba's ldsampler is a (0, 2)-sequence "
+        "too); independent: i.i.d. uniform samples (for statistical tests against references)")
     pixel_filter: Literal["box", "gaussian"] = param(
         "box", "box: each pixel averages its own area; gaussian: Mitsuba's truncated Gaussian "
         "(radius 4 stddev), the weighted average over neighbouring pixels' areas")

@@ -23,6 +23,10 @@ void tr_sampler_2d(tr_sampler *s, uint32_t dim, uint32_t sub, uint32_t subcount,
         *v = tr_rng_1d(&s->rng);
         return;
     }
+    if (s->sobol) { /* the count x subcount points of one sequence */
+        tr_sobol_2d(s->index * subcount + sub, s->pixel_key, dim, &s->rng, u, v);
+        return;
+    }
     if (subcount == 1) {
         tr_sample_2d(s->index, s->count, s->nx, s->ny, s->inv_nx, s->inv_ny, s->pixel_key, dim, &s->rng, u, v);
         return;

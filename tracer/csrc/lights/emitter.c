@@ -8,6 +8,7 @@
 #include "../bsdf.h"
 #include "../light.h"
 #include "../shape.h"
+#include "../spherical_triangle.h"
 #include "../texture.h"
 
 static int is_delta_light(const tr_light *l) {
@@ -133,6 +134,82 @@ static int sphere_cone_point(const tr_object *o, vec3 p, double d2, double u1, d
     return 1;
 }
 
+/* ---- small mesh emitters: the directions they cover ---------------------------------------
+ * A mesh emitter of up to TR_SOLID_ANGLE_TRIS triangles (a Blender area light's quad, a
+ * Cornell box's lamp) is sampled uniformly over the solid angle its triangles facing p
+ * subtend: a triangle chosen in proportion to its solid angle Omega_i at p, a direction
+ * uniformly in it (spherical_triangle.c), the point where that direction meets it; the pdf
+ * is 1 / sum Omega_i for every point, so no 1 / d^2 or cosine at the light is left in the
+ * estimate (pbrt-v4's Triangle::Sample; Urena et al. 2013 do the same for rectangles).  Where a
+ * facing triangle subtends less than TR_MIN_SPHERICAL_AREA, or all of them more than
+ * TR_MAX_SPHERICAL_AREA, the emitter is sampled by area as larger meshes are; the choice is a
+ * function of p alone, so sampling and the MIS pdf agree. */
+#define TR_SOLID_ANGLE_TRIS 8
+
+static void mesh_triangle(const tr_scene *s, const tr_object *o, int64_t f, vec3 *a, vec3 *b, vec3 *c) {
+    const tr_mesh *m = &s->meshes[o->mesh];
+    const uint32_t *tri = m->faces + 3 * f;
+    *a = emitter_vertex(m, o, tri[0]);
+    *b = emitter_vertex(m, o, tri[1]);
+    *c = emitter_vertex(m, o, tri[2]);
+}
+
+/* the solid angles w[f] at p of the emitter's triangles that face p, and their sum; 0 where
+ * the emitter is sampled by area instead */
+static double mesh_solid_angles(const tr_scene *s, const tr_area_emitter *e, vec3 p, double *w) {
+    const tr_object *o = &s->objects[e->object];
+    if (o->type != TR_SHAPE_MESH || e->n > TR_SOLID_ANGLE_TRIS || (s->estimator_off & TR_EST_SOLID_ANGLE)) return 0.0;
+    double total = 0.0;
+    for (int64_t f = 0; f < e->n; ++f) {
+        vec3 a, b, c;
+        mesh_triangle(s, o, f, &a, &b, &c);
+        w[f] = 0.0;
+        if (!(v3_dot(v3_cross(v3_sub(b, a), v3_sub(c, a)), v3_sub(p, a)) > 0.0)) continue; /* its dark back */
+        w[f] = tr_triangle_solid_angle(p, a, b, c);
+        if (w[f] < TR_MIN_SPHERICAL_AREA) return 0.0;
+        total += w[f];
+    }
+    return total > TR_MAX_SPHERICAL_AREA ? 0.0 : total;
+}
+
+/* a point of the emitter drawn uniformly in the solid angle `total` its triangles w subtend at p */
+static int mesh_solid_angle_point(const tr_scene *s, const tr_area_emitter *e, vec3 p, const double *w, double total,
+                                  double u0, double u1, double u2, vec3 *q, vec3 *nq, double *tu, double *tv) {
+    const tr_object *o = &s->objects[e->object];
+    double x = u0 * total, acc = 0.0;
+    int64_t f = -1;
+    for (int64_t i = 0; i < e->n; ++i) {
+        if (!(w[i] > 0.0)) continue;
+        f = i;
+        if (x < acc + w[i]) break;
+        acc += w[i];
+    }
+    if (f < 0) return 0;
+    vec3 a, b, c, wi;
+    mesh_triangle(s, o, f, &a, &b, &c);
+    if (!tr_spherical_triangle_sample(p, a, b, c, u1, u2, &wi)) return 0;
+    vec3 ng = v3_cross(v3_sub(b, a), v3_sub(c, a));
+    double den = v3_dot(ng, wi);
+    if (den == 0.0) return 0;
+    double t = v3_dot(ng, v3_sub(a, p)) / den;
+    if (!(t > 0.0) || !isfinite(t)) return 0;
+    *q = v3_madd(p, wi, t);
+    *nq = v3_normalize(ng);
+    const tr_mesh *m = &s->meshes[o->mesh];
+    *tu = *tv = 0.0;
+    if (m->uvs) { /* barycentric coordinates of q */
+        double n2 = v3_dot(ng, ng);
+        double b1 = v3_dot(v3_cross(v3_sub(*q, a), v3_sub(c, a)), ng) / n2;
+        double b2 = v3_dot(v3_cross(v3_sub(b, a), v3_sub(*q, a)), ng) / n2;
+        double b0 = 1.0 - b1 - b2;
+        const uint32_t *tri = m->faces + 3 * f;
+        const float *t0 = m->uvs + 2 * (int64_t)tri[0], *t1 = m->uvs + 2 * (int64_t)tri[1], *t2 = m->uvs + 2 * (int64_t)tri[2];
+        *tu = b0 * t0[0] + b1 * t1[0] + b2 * t2[0];
+        *tv = b0 * t0[1] + b1 * t1[1] + b2 * t2[1];
+    }
+    return 1;
+}
+
 /* One light, k of the n_sampled (delta lights, then area emitters, then the environment),
  * sampled at p without the selection's probability: pdf is the light's own solid-angle
  * density, and a delta light's L its arriving radiance over its pdf. */
@@ -154,10 +231,15 @@ int tr_emitter_sample_light(const tr_scene *s, int32_t k, vec3 p, double u0, dou
         const tr_area_emitter *e = &s->emitters[k];
         const tr_object *o = &s->objects[e->object];
         vec3 q, nq;
-        double qu = 0.0, qv = 0.0, d2c, cone_pdf = 0.0;
+        double qu = 0.0, qv = 0.0, d2c, cone_pdf = 0.0, w[TR_SOLID_ANGLE_TRIS];
         int cone = sees_sphere_cone(s, o, p, &d2c);
+        double solid = cone ? 0.0 : mesh_solid_angles(s, e, p, w);
         if (cone) {
             if (!sphere_cone_point(o, p, d2c, u1, u2, &q, &nq, &cone_pdf)) return 0;
+        } else if (solid > 0.0) {
+            if (!mesh_solid_angle_point(s, e, p, w, solid, u0, u1, u2, &q, &nq, &qu, &qv)) return 0;
+            cone_pdf = 1.0 / solid;
+            cone = 1;
         } else {
             area_point(s, e, u0, u1, u2, &q, &nq, &qu, &qv);
         }
@@ -264,6 +346,8 @@ double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin) {
     double d2c;
     if (sees_sphere_cone(s, o, origin, &d2c))
         return sel / (2.0 * TR_PI * cone_one_minus_cos(o->radius * o->radius, d2c));
+    double w[TR_SOLID_ANGLE_TRIS], solid = mesh_solid_angles(s, e, origin, w);
+    if (solid > 0.0) return sel / solid;
     vec3 to = v3_sub(hit->p, origin);
     double d2 = v3_dot(to, to);
     double cos_l = fabs(v3_dot(hit->ng, v3_normalize(to)));

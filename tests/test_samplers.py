@@ -1,0 +1,99 @@
+"""The sample patterns (tracer/csrc/rng.h): the Owen-scrambled Sobol' sampler's (0, 2)-net
+property, its decorrelation across dimension pairs, the variance-against-spp slope of every
+sampler on a smooth integrand, and the path tracer unbiased with each."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import tracer
+from tracer import _core
+from tracer.scene import types as T
+from tracer.scenes import geometry as G
+
+
+def points(count, dim, pixel, seed=1, sobol=True):
+    return np.array(_core.stratified_2d(count, 1, dim, pixel, seed, sobol))
+
+
+@pytest.mark.parametrize("k", [1, 3, 5, 8, 10])
+def test_sobol_pairs_are_0_2_nets(k):
+    """2^k samples of a pixel put exactly one point in each of the 2^k elementary intervals of
+    every shape 2^-a x 2^-(k-a), in every dimension pair (the scrambles and the shuffle keep
+    the net), and so do the next 2^k (a cluster pass's slice of one sequence)."""
+    n = 2 ** k
+    for dim in (0, 1, 64, 70):
+        for first in (0, n):
+            p = np.array(_core.stratified_2d(2 * n, 1, dim, 11, 3, True))[first:first + n]
+            for a in range(k + 1):
+                gx, gy = 2 ** a, 2 ** (k - a)
+                cells = np.floor(p[:, 0] * gx) * gy + np.floor(p[:, 1] * gy)
+                assert len(np.unique(cells)) == n, (k, dim, first, a)
+
+
+def test_the_net_test_rejects_independent_points():
+    """The check has power: 64 independent uniform points are no (0, 2)-net (some 8 x 8 cell,
+    some 1/64 strip holds two)."""
+    q = np.random.default_rng(0).random((64, 2))
+    assert len(np.unique(np.floor(q[:, 0] * 8) * 8 + np.floor(q[:, 1] * 8))) < 64
+    assert len(np.unique(np.floor(q[:, 0] * 64))) < 64
+
+
+def test_sobol_pairs_are_decorrelated():
+    """Two dimension pairs of one pixel, and one pair of two pixels, are unrelated patterns:
+    their coordinates' correlation over many pixels is that of independent numbers."""
+    n, pixels = 16, 2000
+    a = np.array([points(n, 2, px) for px in range(pixels)])
+    b = np.array([points(n, 3, px) for px in range(pixels)])
+    c = np.array([points(n, 2, px + pixels) for px in range(pixels)])
+    for other in (b, c):
+        r = np.corrcoef(a[..., 0].ravel(), other[..., 0].ravel())[0, 1]
+        assert abs(r) < 4 / math.sqrt(n * pixels), r
+    # each point is uniform over the pixels: its mean and variance those of U(0, 1)
+    assert abs(a[:, 5, 0].mean() - 0.5) < 4 * math.sqrt(1 / 12 / pixels)
+
+
+def _slope(sobol, independent=False):
+    """log-log slope of the variance of the N-point estimate of a smooth integral against N."""
+    f = lambda p: np.exp(p[..., 0]) * np.sin(math.pi * p[..., 1]) ** 2
+    ns, var = [4, 16, 64, 256], []
+    for n in ns:
+        if independent:
+            est = f(np.random.default_rng(n).random((400, n, 2))).mean(1)
+        else:
+            est = np.array([f(points(n, 5, px, sobol=sobol)).mean() for px in range(400)])
+        var.append(est.var())
+    return np.polyfit(np.log(ns), np.log(var), 1)[0]
+
+
+def test_variance_falls_faster_than_one_over_n_with_the_stratified_patterns():
+    """On a smooth 2-D integrand the estimate's variance falls as N^-1 with independent points,
+    as N^-2 with the multi-jittered strata (jittered sampling's rate) and at least as fast with
+    the scrambled Sobol' points (Owen's nets: N^-3 up to a log)."""
+    assert -1.2 < _slope(False, independent=True) < -0.8
+    assert _slope(False) < -1.6    # measured -1.8
+    assert _slope(True) < -2.3     # measured -2.7
+
+
+def _scene(sampler):
+    quad = G.quads([[(-0.5, -0.5, 2), (-0.5, 0.5, 2), (0.5, 0.5, 2), (0.5, -0.5, 2)]])
+    floor = G.quads([[(-3, -3, 0), (3, -3, 0), (3, 3, 0), (-3, 3, 0)]])
+    return T.Scene(camera=T.PerspectiveCamera(position=(0, -4, 3), look_at=(0, 0, 0), fov=40),
+                   objects=[T.Object(shape=T.Mesh(data=floor, smooth=False), material=T.PrincipledMaterial(roughness=0.4)),
+                            T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                                     emitter=T.AreaEmitter(radiance=(8.0, 8.0, 8.0))),
+                            T.Object(shape=T.Sphere(center=(0.6, 0.3, 0.4), radius=0.4), material=T.DiffuseMaterial())],
+                   render=T.RenderSettings(width=16, height=12, spp=64, integrator="path", max_depth=4, sampler=sampler))
+
+
+def test_the_path_tracer_is_unbiased_and_less_noisy_with_sobol():
+    """Sobol' against independent numbers on a small lit scene: the same image (Welch's t on
+    the mean of eight renders each, at 1 %) with a lower variance across renders."""
+    from scipy import stats
+    imgs = {s: np.stack([tracer.render(_scene(s), seed=k).image for k in range(8)]) for s in ("sobol", "independent")}
+    a, b = (imgs[s].reshape(8, -1).mean(1) for s in ("sobol", "independent"))
+    t, p = stats.ttest_ind(a, b, equal_var=False)
+    assert p > 0.01, (a.mean(), b.mean(), p)
+    assert imgs["sobol"].var(0).mean() < 0.7 * imgs["independent"].var(0).mean()
