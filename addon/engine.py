@@ -52,6 +52,21 @@ def close_clients() -> None:
         cluster.close_client(_CLIENTS.popitem()[1])
 
 
+def border_window(render, width: int, height: int) -> tuple[int, int, int, int]:
+    """The pixels (x0, y0, x1, y1), rows from the top, that Blender renders: the Render Region
+    (border) when it is on, as Blender converts it (the fractions times the size, truncated),
+    else the whole image."""
+    if not getattr(render, "use_border", False):
+        return 0, 0, width, height
+    x0, x1 = int(render.border_min_x * width), int(render.border_max_x * width)
+    b0, b1 = int(render.border_min_y * height), int(render.border_max_y * height)   # from the bottom
+    x0, x1 = max(0, min(x0, width - 1)), max(1, min(x1, width))
+    b0, b1 = max(0, min(b0, height - 1)), max(1, min(b1, height))
+    if x1 <= x0 or b1 <= b0:
+        return 0, 0, width, height
+    return x0, height - b1, x1, height - b0
+
+
 class TracerRenderEngine(bpy.types.RenderEngine):
     bl_idname = "TRACER"
     bl_label = "Tracer"
@@ -69,6 +84,15 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             self.register_pass(scene, renderlayer, "Normal", 3, "XYZ", "VECTOR")
 
     def render(self, depsgraph):
+        # the boundary with Blender: nothing raised here may reach it (an exception out of a
+        # RenderEngine callback can take Blender down, and the user's unsaved work with it);
+        # every failure, the export's included, is a report in the info bar and the log
+        try:
+            self._render(depsgraph)
+        except Exception as e:  # noqa: BLE001
+            self.report({"ERROR"}, f"Tracer: {type(e).__name__}: {e}")
+
+    def _render(self, depsgraph):
         from .exporter import export_scene
         from .preferences import BackendError, choose, preferences
         try:
@@ -83,9 +107,17 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         layer = depsgraph.view_layer_eval
         aovs = (["depth"] if layer.use_pass_z else []) + (["normal"] if layer.use_pass_normal else [])
         rs = scene.render
-        result = self.begin_result(0, 0, rs.width, rs.height)
+        window = border_window(depsgraph.scene_eval.render, rs.width, rs.height)
+        x0, y0, x1, y1 = window
+        # the result covers the window, in the window's own coordinates (RenderEngine.size_x and
+        # size_y are its size)
+        result = self.begin_result(0, 0, x1 - x0, y1 - y0)
+        if result is None:
+            raise RuntimeError(f"Blender gave no render result for the {x1 - x0}x{y1 - y0} window "
+                               f"{window} (engine size {self.size_x}x{self.size_y})")
         try:
             run = {"inprocess": self._render_inprocess, "cli": self._render_cli, "cluster": self._render_cluster}
+            self._window = window
             run[backend.kind](scene, aovs, result, backend, depsgraph.scene_eval.tracer)
         except Exception as e:  # noqa: BLE001  (the boundary with Blender: show the error, do not crash)
             self.report({"ERROR"}, f"Tracer: {e}")
@@ -105,7 +137,9 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         merged = None
         for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):
             base = k / (len(bounds) - 1)
-            part = tracer.render(compiled, sample_range=(int(a), int(b)), aovs=aovs,
+            x0, y0, x1, y1 = self._window
+            region = None if (x0, y0, x1, y1) == (0, 0, w, h) else self._window
+            part = tracer.render(compiled, sample_range=(int(a), int(b)), aovs=aovs, region=region,
                                  progress=lambda f: self.update_progress(base + f / (len(bounds) - 1)),
                                  cancel=self.test_break)
             if part.cancelled:
@@ -182,8 +216,16 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             self._write(result, SimpleNamespace(image=image, aovs=got), rs.width, rs.height)
             self._stats(scene, rs.spp, "tracer CLI")
 
-    @staticmethod
-    def _write(result, r, w, h) -> None:
+    def _write(self, result, r, w, h) -> None:
+        """Write a render (of the whole w x h image, or of the border window alone) into the
+        result, which Blender sized to the window."""
+        x0, y0, x1, y1 = getattr(self, "_window", (0, 0, w, h))
+        image, aovs = r.image, dict(r.aovs)
+        if image.shape[:2] == (h, w) and (x1 - x0, y1 - y0) != (w, h):   # crop the full render
+            image = image[y0:y1, x0:x1]
+            aovs = {k: v[y0:y1, x0:x1] for k, v in aovs.items()}
+        w, h = x1 - x0, y1 - y0
+        r = SimpleNamespace(image=image, aovs=aovs)
         layer = result.layers[0]
         rgba = np.ones((h, w, 4), np.float32)
         rgba[..., :3] = r.image

@@ -295,6 +295,28 @@ def test_extension_zip_installs_and_registers_the_engine(tmp_path):
     assert p.returncode == 0 and "ok" in p.stdout, p.stdout + p.stderr
     wheels = [f for _, _, fs in os.walk(tmp_path) for f in fs if f.startswith("_core")]
     assert wheels, "the bundled tracer wheel was not installed"
+    # and Blender's own extension validator accepts the zip (its manifest: lengths, permissions,
+    # the platforms a compiled wheel needs)
+    v = subprocess.run([sys.executable, BLENDER_EXT, "validate", os.path.join(ROOT, "dist", zips[0])],
+                       capture_output=True, text=True, timeout=120)
+    assert v.returncode == 0 and "Success" in v.stdout, v.stdout + v.stderr
+
+
+# Blender's extension tool, beside its bpy module: scripts/modules/bpy -> scripts/addons_core/...
+BLENDER_EXT = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(bpy.__file__))),
+                           "addons_core", "bl_pkg", "cli", "blender_ext.py")
+
+
+def test_the_manifest_passes_blenders_extension_validator(tmp_path):
+    """The add-on folder's manifest as Blender's `blender_ext validate` reads it: it refused the
+    80-character tagline and the 65-character permission."""
+    import shutil
+    import subprocess
+    for f in os.listdir(os.path.join(ROOT, "addon")):
+        if f.endswith((".py", ".toml")):
+            shutil.copy(os.path.join(ROOT, "addon", f), tmp_path)
+    v = subprocess.run([sys.executable, BLENDER_EXT, "validate", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert v.returncode == 0 and "Success" in v.stdout, v.stdout + v.stderr
 
 
 def _kinds(s):
@@ -901,3 +923,37 @@ def test_factory_scene_metal_and_glass_cubes_are_path_traced_by_default(kind):
     assert 0.5 < ours / theirs < 1.2, (kind, ours, theirs)
     if kind == "glass":
         assert whitted / theirs < 0.5, (kind, whitted, theirs)
+
+
+@pytest.mark.parametrize("crop", [False, True])
+def test_render_region_renders_the_same_pixels_as_the_full_render(scene, tmp_path, crop):
+    """Render Region (border), cropped or not: F12 renders the window Blender converts the
+    border to (it failed: 'expected sequence size ...'), and its pixels are the full render's."""
+    sc = scene
+    sc.tracer.passes = 1
+    sc.render.use_border, sc.render.use_crop_to_border = True, crop
+    sc.render.border_min_x, sc.render.border_max_x = 0.25, 0.75     # columns 10..30 of 40
+    sc.render.border_min_y, sc.render.border_max_y = 0.5, 1.0       # the upper half: rows 0..15 of 30
+    s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    full = tracer.render(s).image
+    img = render_to_exr(sc, tmp_path / "border.exr")
+    if crop:
+        assert img.shape == (15, 20, 3)
+        np.testing.assert_allclose(img, full[:15, 10:30], atol=1e-6)
+    else:
+        assert img.shape == (30, 40, 3)
+        np.testing.assert_allclose(img[:15, 10:30], full[:15, 10:30], atol=1e-6)
+        assert img[15:].max() == 0 and img[:, :10].max() == 0
+
+
+def test_an_export_failure_is_reported_not_raised_into_blender(scene, monkeypatch):
+    """Whatever the exporter raises is caught at the engine's boundary and reported (an
+    exception out of the RenderEngine callback can take Blender down): headless, the report
+    surfaces as the operator's error, naming the exception."""
+    from addon import exporter
+
+    def broken(depsgraph, ctx=None):
+        raise KeyError("no such socket")
+    monkeypatch.setattr(exporter, "export_scene", broken)
+    with pytest.raises(RuntimeError, match="Tracer: KeyError: 'no such socket'"):
+        bpy.ops.render.render()

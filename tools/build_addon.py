@@ -18,6 +18,9 @@ import tempfile
 import zipfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# wheel platform tags and Blender's names for the platforms (its extension manifest's `platforms`)
+PLATFORMS = {"linux_x86_64": "linux-x64", "manylinux": "linux-x64", "linux_aarch64": "linux-arm64",
+             "macosx_11_0_arm64": "macos-arm64", "macosx_10_9_x86_64": "macos-x64", "win_amd64": "windows-x64"}
 
 
 def main() -> int:
@@ -29,7 +32,12 @@ def main() -> int:
         wheel = glob.glob(os.path.join(tmp, "tracer-*.whl"))[0]
         manifest = open(os.path.join(ROOT, "addon", "blender_manifest.toml")).read()
         version = re.search(r'^version = "([^"]+)"', manifest, re.M).group(1)
-        manifest = re.sub(r"^wheels = \[\]", f'wheels = ["./wheels/{os.path.basename(wheel)}"]', manifest, flags=re.M)
+        # a wheel with a compiled core runs on its platform only: Blender's validator wants it named
+        platforms = sorted({name for tag, name in PLATFORMS.items() if tag in os.path.basename(wheel)})
+        listed = f'wheels = ["./wheels/{os.path.basename(wheel)}"]'
+        if platforms:
+            listed += "\nplatforms = [" + ", ".join(f'"{p}"' for p in platforms) + "]"
+        manifest = re.sub(r"^wheels = \[\]", listed, manifest, flags=re.M)
         out = os.path.join(dist, f"tracer_render-{version}.zip")
         tmp_zip = out + ".tmp"
         with zipfile.ZipFile(tmp_zip, "w", zipfile.ZIP_DEFLATED) as z:

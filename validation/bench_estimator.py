@@ -45,8 +45,8 @@ BLEND_DIR = os.path.join(ROOT, "blender_scenes")
 WIDTH, HEIGHT = 320, 180
 MAX_DEPTH = 8                      # Mitsuba's meaning (ours): six bounces, Cycles' max_bounces 6
 LOW, HIGH = 16, 64
-REF_SPP, REF_RUNS = 1024, 2
-TIME_REPS = 3
+REF_SPP, REF_RUNS = 512, 2
+TIME_REPS = 2
 QUICK = dict(width=160, height=90, ref_spp=256, ref_runs=2, reps=1)
 
 
@@ -244,6 +244,7 @@ def main(argv=None) -> int:
     for name, path in todo:
         r = bench_scene(name, path, cfg["width"], cfg["height"], cfg["ref_spp"], cfg["ref_runs"], cfg["reps"])
         rows.append(r)
+        _write(a, cfg, wanted or {n for n, _ in todo}, rows)   # after every scene: a long run keeps what it did
         if "skipped" in r:
             print(f"{name:12s} skipped: {r['skipped']}", flush=True)
             continue
@@ -251,21 +252,33 @@ def main(argv=None) -> int:
               f"({HIGH}); time/sample {r['ours_s_per_sample'] / r['cycles_s_per_sample']:.2f}; efficiency "
               f"{r[f'efficiency_{LOW}']:.3f} / {r[f'efficiency_{HIGH}']:.3f}; gains "
               + ", ".join(f"{k} {v:.2f}" for k, v in r["gain_off_over_on"].items()), flush=True)
+    path = _write(a, cfg, wanted or {n for n, _ in todo}, rows)
+    print(f"wrote {path}")
+    return 0
+
+
+def _write(a, cfg, wanted, rows) -> str:
+    """estimator.json and .md from the rows measured so far, the other scenes' rows of an earlier
+    run of the same kind kept when --scenes named only some."""
+    import bpy
     doc = {"quick": a.quick, "width": cfg["width"], "height": cfg["height"], "ref_spp": cfg["ref_spp"],
            "ref_runs": cfg["ref_runs"], "reps": cfg["reps"], "low": LOW, "high": HIGH, "max_depth": MAX_DEPTH,
            "machine": {"cpu": _cpu(), "blender": bpy.app.version_string, "tracer": tracer.__version__,
                        "date": time.strftime("%Y-%m-%d")},
-           "rows": rows}
+           "rows": list(rows)}
     os.makedirs(a.out, exist_ok=True)
-    if a.scenes and os.path.exists(os.path.join(a.out, "estimator.json")):   # keep the other scenes' rows
-        with open(os.path.join(a.out, "estimator.json")) as f:
+    out = os.path.join(a.out, "estimator.json")
+    if a.scenes and os.path.exists(out):   # keep the other scenes' rows
+        with open(out) as f:
             old = json.load(f)
         if old.get("quick") == a.quick:
             keep = [r for r in old["rows"] if r["scene"] not in wanted]
-            doc["rows"] = sorted(keep + rows, key=lambda r: [n for n, _ in scene_list()].index(r["scene"]))
-    with open(os.path.join(a.out, "estimator.json"), "w") as f:
-        json.dump(doc, f, indent=1)
-    with open(os.path.join(a.out, "estimator.md"), "w") as f:
-        f.write(_markdown(doc))
-    print(f"wrote {os.path.join(a.out, 'estimator.md')}")
-    return 0
+            doc["rows"] = sorted(keep + list(rows), key=lambda r: [n for n, _ in scene_list()].index(r["scene"]))
+    from tracer.atomic import atomic_path
+    with atomic_path(out) as tmp:
+        with open(tmp, "w") as f:
+            json.dump(doc, f, indent=1)
+    with atomic_path(os.path.join(a.out, "estimator.md")) as tmp:
+        with open(tmp, "w") as f:
+            f.write(_markdown(doc))
+    return os.path.join(a.out, "estimator.md")
