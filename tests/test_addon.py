@@ -957,3 +957,23 @@ def test_an_export_failure_is_reported_not_raised_into_blender(scene, monkeypatc
     monkeypatch.setattr(exporter, "export_scene", broken)
     with pytest.raises(RuntimeError, match="Tracer: KeyError: 'no such socket'"):
         bpy.ops.render.render()
+
+
+def test_classic_phong_is_lit_by_lights_with_a_radius(scene, tmp_path):
+    """A Blender light with a radius exports as an emitting sphere, which the lecture's Phong
+    shading ignored (the classic sphere rendered unlit, its ambient term alone): one sample of
+    each area emitter now lights it like a point light of the same power, with soft shadows.
+    The lit sphere's mean under a 0.3 m light is within 3 % of that under the 0 m one."""
+    mat = bpy.data.materials["red"]
+    mat.tracer.use_classic = True
+    light = bpy.data.objects["Point"].data
+    means = {}
+    for radius in (0.0, 0.3):
+        light.shadow_soft_size = radius
+        s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+        assert s.render.integrator == "whitted"
+        r = tracer.render(s, spp=64, aovs=("object",))
+        ball = r.aovs["object"] == [i for i, o in enumerate(s.objects) if o.name == "Sphere"][0]
+        means[radius] = r.image[ball].mean()
+    assert means[0.0] > 0.1               # (unlit, the sized light gave 0.0015)
+    assert means[0.3] == pytest.approx(means[0.0], rel=0.03)

@@ -4,6 +4,7 @@
  *   for each light L, for each of its samples:
  *       cast a shadow ray toward the sample (whitted only)
  *       if not shadowed: color += diffuse + specular terms (material.h)
+ *   and likewise one sample of each area emitter, its radiance / pdf as the light's intensity
  *
  * Surfaces are shaded two-sided: the normals are turned toward the viewer, and
  * a light behind the geometric surface contributes nothing.  Shadow rays treat
@@ -79,6 +80,31 @@ vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int s
             sum = v3_add(sum, tr_phong_shade(m, base, n, wo, ls.wi, ls.E));
         }
         color = v3_add(color, v3_scale(sum, 1.0 / ns));
+    }
+    /* the physically based scene's area emitters (a Blender light with a radius or a size is
+     * one), each sampled once like the jittered lights: its radiance over the sample's
+     * solid-angle pdf is the intensity arriving, the E a point light of the same power gives
+     * (I / r^2 = the emitter's radiance integrated over the solid angle it subtends) */
+    for (int32_t e = 0; e < s->n_emitters; ++e) {
+        double xi = tr_rng_1d(&smp->rng), u1, u2;
+        if (first_hit) {
+            tr_sampler_2d(smp, 2 + (uint32_t)(s->n_lights + e), 0, 1, &u1, &u2);
+        } else {
+            u1 = tr_rng_1d(&smp->rng);
+            u2 = tr_rng_1d(&smp->rng);
+        }
+        tr_emitter_sample es;
+        if (!tr_emitter_sample_light(s, s->n_delta_lights + e, hit->p, xi, u1, u2, &es)) continue;
+        if (!(es.pdf > 0.0) || v3_dot(ng, es.wi) <= 0.0) continue;
+        if (shadows) {
+            tr_ray sr;
+            sr.o = tr_offset_origin(hit->p, ng, es.wi, hit->err);
+            sr.d = es.wi;
+            sr.tmin = 0.0;
+            sr.tmax = es.dist * (1.0 - 1e-7);
+            if (tr_occluded(s, &sr)) continue;
+        }
+        color = v3_add(color, tr_phong_shade(m, base, n, wo, es.wi, v3_scale(es.L, 1.0 / es.pdf)));
     }
     return color;
 }
