@@ -194,6 +194,13 @@ def image_pixels(ctx: ExportContext, img, raw: bool = False) -> np.ndarray:
     return out
 
 
+def file_colorspace(img, raw: bool = False) -> str:
+    """How the image's file decodes to the pixels image_pixels gives (the scene file keeps the
+    file, and the CLI reads it): sRGB for a byte image Blender reads as sRGB, linear otherwise
+    (float files, Non-Color and linear spaces, raw data); the in-memory pixels are linear."""
+    return "srgb" if not raw and not img.is_float and img.colorspace_settings.name == "sRGB" else "linear"
+
+
 def image_alpha(ctx: ExportContext, img) -> np.ndarray:
     """An image's alpha channel as grey RGB, top row first (1 where it has none)."""
     key = ("alpha", img.name_full)
@@ -223,7 +230,9 @@ def _texture_of(ctx: ExportContext, mat, socket):
             ctx.warn(f"material {mat.name!r}: extension {node.extension} is exported as repeat")
             wrap = "repeat"
         alpha = socket.links[0].from_socket.name == "Alpha"
-        return T.ImageTexture(file=node.image.filepath or node.image.name, colorspace="linear",
+        # an alpha texture's pixels are not its file's colours: no file, so a saved scene writes them
+        return T.ImageTexture(file="" if alpha else node.image.filepath or node.image.name,
+                              colorspace="linear" if alpha else file_colorspace(node.image),
                               filter="nearest" if node.interpolation == "Closest" else "bilinear", wrap=wrap,
                               pixels=image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image))
     ctx.warn(f"material {mat.name!r}: {socket.name} is linked to a {node.type} node; its default colour is used")
@@ -286,7 +295,7 @@ def _normal_map(ctx: ExportContext, mat, node):
     if not img.is_float and img.colorspace_settings.name not in ("Non-Color", "Raw"):
         ctx.warn(f"material {mat.name!r}: normal map image {img.name!r} is not Non-Color; read as raw data anyway")
     tex_node = col.links[0].from_node
-    return T.ImageTexture(file=img.filepath or img.name, colorspace="linear",
+    return T.ImageTexture(file=img.filepath or img.name, colorspace=file_colorspace(img, raw=True),
                           filter="nearest" if tex_node.interpolation == "Closest" else "bilinear",
                           pixels=image_pixels(ctx, img, raw=True))
 

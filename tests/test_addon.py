@@ -977,3 +977,36 @@ def test_classic_phong_is_lit_by_lights_with_a_radius(scene, tmp_path):
         means[radius] = r.image[ball].mean()
     assert means[0.0] > 0.1               # (unlit, the sized light gave 0.0015)
     assert means[0.3] == pytest.approx(means[0.0], rel=0.03)
+
+
+@pytest.mark.parametrize("what", ["colour", "alpha"])
+def test_a_saved_export_renders_as_f12_with_srgb_and_alpha_textures(scene, tmp_path, what):
+    """An sRGB PNG on the base colour (or its Alpha output on the alpha), exported and saved for
+    the CLI: the scene file keeps the PNG, labelled sRGB as Blender reads it (it said linear, and
+    the CLI render differed from F12 by up to 0.079), and an alpha texture's pixels are written
+    out rather than pointing at the PNG's colours.  Loaded back, it renders as the in-memory
+    export does."""
+    rgba = np.ones((8, 8, 4), np.float32)
+    rgba[..., :3] = np.linspace(0.1, 0.9, 8)[None, :, None]
+    if what == "alpha":      # (an RGB PNG of an image with alpha holds its colours times alpha)
+        rgba[..., 3] = np.linspace(0.0, 1.0, 8)[:, None]
+    img = _image("grad", 8, 8, rgba, tmp_path, ext="png")
+    mat = bpy.data.materials["red"]
+    nt = mat.node_tree
+    tex = nt.nodes.new("ShaderNodeTexImage")
+    tex.image = img
+    bsdf = nt.nodes["Principled BSDF"]
+    if what == "colour":
+        nt.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+    else:
+        nt.links.new(tex.outputs["Alpha"], bsdf.inputs["Alpha"])
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    m = [o for o in s.objects if o.name == "Sphere"][0].material
+    t = m.base_color if what == "colour" else m.opacity
+    assert t.colorspace == ("srgb" if what == "colour" else "linear")
+    assert (t.file == img.filepath) if what == "colour" else t.file == ""
+    tracer.save_scene(s, str(tmp_path / "s.json"))
+    back = tracer.load_scene(str(tmp_path / "s.json"))
+    a = tracer.render(s, spp=4).image
+    b = tracer.render(back, spp=4).image
+    assert np.abs(a - b).max() < 1e-3
