@@ -104,10 +104,28 @@ class TRACER_PT_render(_TracerPanel, bpy.types.Panel):
             col.label(text=str(e), icon="ERROR")
 
 
-# Blender's own panels that make sense for this engine (materials, lights, world, camera, output)
-_COMPAT_PANELS = ["RENDER_PT_format", "RENDER_PT_output", "DATA_PT_lens", "DATA_PT_camera_dof", "DATA_PT_light",
-                  "EEVEE_LIGHT_PT_light", "MATERIAL_PT_preview", "EEVEE_MATERIAL_PT_surface", "WORLD_PT_context_world",
+# Blender's own panels shown under this engine: as Blender's RenderEngine template does, every
+# panel compatible with BLENDER_RENDER (output, format, frame range, colour management, camera,
+# object, custom properties, ...: about 300), and these from EEVEE's set, which show what the
+# exporter reads (material slots and surface, light power, colour and radius, the world, depth of
+# field, passes)
+_COMPAT_PANELS = ["RENDER_PT_format", "RENDER_PT_output", "DATA_PT_lens", "DATA_PT_camera_dof",
+                  "DATA_PT_camera_dof_aperture", "DATA_PT_light", "DATA_PT_EEVEE_light", "NODE_DATA_PT_EEVEE_light",
+                  "EEVEE_LIGHT_PT_light", "MATERIAL_PT_preview", "EEVEE_MATERIAL_PT_context_material",
+                  "EEVEE_MATERIAL_PT_surface", "EEVEE_MATERIAL_PT_volume", "WORLD_PT_context_world",
                   "EEVEE_WORLD_PT_surface", "VIEWLAYER_PT_layer_passes"]
+# BLENDER_RENDER panels that do not apply to this engine (Blender's template leaves out the filter)
+_NOT_COMPAT = {"VIEWLAYER_PT_filter", "RENDER_PT_freestyle", "MATERIAL_PT_freestyle_line"}
+
+
+def compat_panels() -> list:
+    """The panels the engine is added to (their COMPAT_ENGINES)."""
+    out = {getattr(bpy.types, n, None) for n in _COMPAT_PANELS}
+    for panel in bpy.types.Panel.__subclasses__():
+        engines = getattr(panel, "COMPAT_ENGINES", None)
+        if engines is not None and "BLENDER_RENDER" in engines and panel.__name__ not in _NOT_COMPAT:
+            out.add(panel)
+    return sorted((p for p in out if p is not None and hasattr(p, "COMPAT_ENGINES")), key=lambda p: p.__name__)
 
 _classes = (preferences.TracerPreferences, TracerSceneSettings, TracerMaterialSettings, engine.TracerRenderEngine,
             TRACER_PT_render, TRACER_PT_material_classic, operators.TRACER_OT_export_scene,
@@ -127,10 +145,8 @@ def register() -> None:
         bpy.utils.register_class(c)
     bpy.types.Scene.tracer = PointerProperty(type=TracerSceneSettings)
     bpy.types.Material.tracer = PointerProperty(type=TracerMaterialSettings)
-    for name in _COMPAT_PANELS:
-        panel = getattr(bpy.types, name, None)
-        if panel is not None and hasattr(panel, "COMPAT_ENGINES"):
-            panel.COMPAT_ENGINES.add(engine.TracerRenderEngine.bl_idname)
+    for panel in compat_panels():
+        panel.COMPAT_ENGINES.add(engine.TracerRenderEngine.bl_idname)
     bpy.types.TOPBAR_MT_file_export.append(_menu_export)
     bpy.types.TOPBAR_MT_file_import.append(_menu_import)
 
@@ -139,10 +155,8 @@ def unregister() -> None:
     engine.close_clients()
     bpy.types.TOPBAR_MT_file_export.remove(_menu_export)
     bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
-    for name in _COMPAT_PANELS:
-        panel = getattr(bpy.types, name, None)
-        if panel is not None and hasattr(panel, "COMPAT_ENGINES"):
-            panel.COMPAT_ENGINES.discard(engine.TracerRenderEngine.bl_idname)
+    for panel in compat_panels():
+        panel.COMPAT_ENGINES.discard(engine.TracerRenderEngine.bl_idname)
     del bpy.types.Scene.tracer
     del bpy.types.Material.tracer
     for c in reversed(_classes):

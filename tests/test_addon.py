@@ -1010,3 +1010,28 @@ def test_a_saved_export_renders_as_f12_with_srgb_and_alpha_textures(scene, tmp_p
     a = tracer.render(s, spp=4).image
     b = tracer.render(back, spp=4).image
     assert np.abs(a - b).max() < 1e-3
+
+
+def test_the_properties_editor_shows_blenders_panels_under_the_engine(scene):
+    """Under the Tracer engine the Properties editor shows what a user edits: light power, colour
+    and radius, material slots and surface, the world, camera, output, frame range, colour
+    management, custom properties (Blender's template adds an engine to every BLENDER_RENDER
+    panel; before, 11 panels knew it).  Each panel's own poll passes for the engine where its
+    data is in context."""
+    import types
+    names = {p.__name__ for p in bpy.types.Panel.__subclasses__()
+             if "TRACER" in getattr(p, "COMPAT_ENGINES", ())}
+    for must in ("DATA_PT_EEVEE_light", "EEVEE_MATERIAL_PT_context_material", "EEVEE_MATERIAL_PT_surface",
+                 "EEVEE_WORLD_PT_surface", "DATA_PT_lens", "RENDER_PT_format", "RENDER_PT_frame_range",
+                 "RENDER_PT_color_management", "OBJECT_PT_custom_props", "DATA_PT_camera_dof"):
+        assert must in names, must
+    assert len(names) > 250
+    light = bpy.data.objects["Point"]
+    ctx = types.SimpleNamespace(engine="TRACER", light=light.data, object=light, scene=scene)
+    assert bpy.types.DATA_PT_EEVEE_light.poll(ctx)
+    addon.unregister()
+    try:
+        assert not [p.__name__ for p in bpy.types.Panel.__subclasses__()
+                    if "TRACER" in getattr(p, "COMPAT_ENGINES", ()) and not p.__name__.startswith("TRACER_")]
+    finally:
+        addon.register()
