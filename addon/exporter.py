@@ -262,6 +262,11 @@ def export_material(ctx: ExportContext, mat) -> tuple:
     if tree is not None:
         out = next((n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None)
     node = out.inputs["Surface"].links[0].from_node if out and out.inputs["Surface"].is_linked else None
+    if out is not None and "Volume" in out.inputs and out.inputs["Volume"].is_linked:
+        ctx.warn(f"material {mat.name!r}: its Volume output ({out.inputs['Volume'].links[0].from_node.type}) is not "
+                 "converted (no volumes yet); the surface alone is rendered")
+    if out is not None and "Displacement" in out.inputs and out.inputs["Displacement"].is_linked:
+        ctx.warn(f"material {mat.name!r}: its Displacement output is not converted")
     result = _shader(ctx, mat, node)
     if result is None:
         kind = node.type if node is not None else "no surface node"
@@ -790,7 +795,12 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                 objects.append(tagged)
             continue
         if obj.type not in ("MESH", "CURVE", "SURFACE", "META", "FONT"):
+            if obj.type in ("CURVES", "VOLUME", "POINTCLOUD", "GREASEPENCIL"):
+                ctx.warn(f"object {obj.name!r}: {obj.type.lower()} objects are not rendered (not converted)")
             continue
+        for ps in getattr(obj, "particle_systems", ()):
+            if ps.settings.type == "HAIR" and ps.settings.render_type == "PATH":
+                ctx.warn(f"object {obj.name!r}: its hair ({ps.name!r}) is not rendered (hair is not converted)")
         if obj.type == "META" and ctx.metaballs_as_sdf:
             res = export_metaball(ctx, obj, depsgraph)
             if res is False:          # a family member: its balls are on the mother's surface
@@ -813,6 +823,10 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                                 camera_visible=bool(obj.visible_camera)))
     if scene.camera is None:
         raise ValueError("the scene has no camera")
+    if r.film_transparent:
+        ctx.warn("Film > Transparent is not converted: the background renders, and alpha is 1")
+    if r.use_motion_blur:
+        ctx.warn("Motion Blur is not converted: the frame renders at its shutter's opening, sharp")
     camera = export_camera(ctx, scene.camera.evaluated_get(depsgraph), width, height)
     settings = getattr(scene, "tracer", None)
     rs = T.RenderSettings(width=width, height=height)

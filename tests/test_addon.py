@@ -1035,3 +1035,28 @@ def test_the_properties_editor_shows_blenders_panels_under_the_engine(scene):
                     if "TRACER" in getattr(p, "COMPAT_ENGINES", ()) and not p.__name__.startswith("TRACER_")]
     finally:
         addon.register()
+
+
+def test_what_is_not_converted_gives_one_warning_each(scene):
+    """Nothing is dropped silently: Film > Transparent, motion blur, a hair system, a Curves
+    (hair) object, a volume object and a material's Volume output each give exactly one
+    warning naming it; the scene itself exports and renders."""
+    scene.render.film_transparent = True
+    scene.render.use_motion_blur = True
+    sphere = bpy.data.objects["Sphere"]
+    bpy.context.view_layer.objects.active = sphere
+    bpy.ops.object.particle_system_add()
+    sphere.particle_systems[0].settings.type = "HAIR"
+    bpy.ops.object.volume_add(location=(3, 0, 0))
+    bpy.context.view_layer.objects.active = sphere
+    sphere.select_set(True)
+    bpy.ops.object.curves_empty_hair_add()
+    mat = bpy.data.materials["red"]
+    vol = mat.node_tree.nodes.new("ShaderNodeVolumeAbsorption")
+    mat.node_tree.links.new(vol.outputs[0], mat.node_tree.nodes["Material Output"].inputs["Volume"])
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    expect = ["Film > Transparent", "Motion Blur", "hair (", "volume objects", "curves objects", "Volume output"]
+    for what in expect:
+        hits = [w for w in ctx.warnings if what in w]
+        assert len(hits) == 1, (what, ctx.warnings)
+    assert np.isfinite(tracer.render(s, spp=1).image).all()
