@@ -93,12 +93,17 @@ def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool 
     """The evaluated object's triangles.  uvs: with texture coordinates (one vertex per face
     corner); tangents: with Blender's MikkTSpace tangents and bitangent signs of the active UV
     map (the vertex_tangent attribute; for tangent-space normal maps, as Cycles shades them)."""
-    # objects without modifiers that use the same mesh datablock (linked duplicates, collection
-    # and geometry-nodes instances) share one exported mesh; modified objects get their own
+    # one exported mesh per evaluated mesh datablock: objects without modifiers that use the same
+    # mesh (linked duplicates, collection instances) share it, as do the instances of one geometry
+    # that a Geometry Nodes modifier makes (their evaluated object is the modified one, each
+    # instance's data its own geometry: keyed by the object, every instance took the first's mesh,
+    # and an object whose modifier outputs only instances rendered nothing)
     orig = obj_eval.original
-    shared = obj_eval.type == "MESH" and len(orig.modifiers) == 0 and orig.data is not None
     tangents = tangents and uvs
-    key = ("mesh", orig.data.name_full, uvs, tangents) if shared else ("object", orig.name_full, uvs, tangents)
+    if obj_eval.type == "MESH" and obj_eval.data is not None:
+        key = ("data", obj_eval.data.as_pointer(), uvs, tangents)
+    else:
+        key = ("object", orig.name_full, uvs, tangents)
     if key in ctx.meshes:
         return ctx.meshes[key]
     mesh = obj_eval.to_mesh()

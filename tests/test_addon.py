@@ -1060,3 +1060,50 @@ def test_what_is_not_converted_gives_one_warning_each(scene):
         hits = [w for w in ctx.warnings if what in w]
         assert len(hits) == 1, (what, ctx.warnings)
     assert np.isfinite(tracer.render(s, spp=1).image).all()
+
+
+def _instancing_modifier(obj, count, join_self=True):
+    """A Geometry Nodes modifier on obj: `count` UV spheres instanced on a line's points,
+    joined with the object's own geometry (or alone)."""
+    ng = bpy.data.node_groups.new("inst", "GeometryNodeTree")
+    ng.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    ng.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    n = ng.nodes
+    gin, gout = n.new("NodeGroupInput"), n.new("NodeGroupOutput")
+    line = n.new("GeometryNodeMeshLine")
+    line.inputs["Count"].default_value = count
+    sph = n.new("GeometryNodeMeshUVSphere")
+    sph.inputs["Radius"].default_value = 0.2
+    iop = n.new("GeometryNodeInstanceOnPoints")
+    ng.links.new(line.outputs["Mesh"], iop.inputs["Points"])
+    ng.links.new(sph.outputs["Mesh"], iop.inputs["Instance"])
+    if join_self:
+        join = n.new("GeometryNodeJoinGeometry")
+        ng.links.new(iop.outputs["Instances"], join.inputs["Geometry"])
+        ng.links.new(gin.outputs[0], join.inputs["Geometry"])
+        ng.links.new(join.outputs["Geometry"], gout.inputs[0])
+    else:
+        ng.links.new(iop.outputs["Instances"], gout.inputs[0])
+    obj.modifiers.new("GN", "NODES").node_group = ng
+
+
+@pytest.mark.parametrize("join_self, count", [(True, 5), (False, 243), (False, 10_000)])
+def test_geometry_nodes_instances_export_their_own_geometry(scene, join_self, count):
+    """A Geometry Nodes modifier instancing spheres (joined with the object's own mesh, or alone):
+    every instance is exported with the sphere's mesh, shared among them, at its own place, and
+    the object's own mesh once (keyed by the object, every instance took the object's mesh, and
+    an object that outputs only instances rendered nothing)."""
+    plane = bpy.data.objects["Plane"]
+    _instancing_modifier(plane, count, join_self)
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    mine = [o for o in s.objects if o.name == "Plane"]
+    spheres = [o for o in mine if len(o.shape.data.faces) > 2]
+    assert len(spheres) == count
+    assert len({id(o.shape.data) for o in spheres}) == 1           # one mesh for all the instances
+    assert len(mine) == count + (1 if join_self else 0)
+    xs = {tuple(np.round(np.asarray(o.transform, float).reshape(4, 4)[:3, 3], 6)) for o in spheres}
+    assert len(xs) == count                                        # each at its own point
+    if count <= 243:
+        r = tracer.render(s, spp=1, aovs=("object",))
+        seen = set(np.unique(r.aovs["object"]).astype(int)) & {i for i, o in enumerate(s.objects) if o in spheres}
+        assert seen
