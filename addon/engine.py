@@ -106,6 +106,8 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         self.report({"INFO"}, f"Tracer renders {backend.describe()}")
         layer = depsgraph.view_layer_eval
         aovs = (["depth"] if layer.use_pass_z else []) + (["normal"] if layer.use_pass_normal else [])
+        if scene.render.film_transparent:
+            aovs.append("alpha")     # the Combined pass's alpha
         rs = scene.render
         window = border_window(depsgraph.scene_eval.render, rs.width, rs.height)
         x0, y0, x1, y1 = window
@@ -211,8 +213,9 @@ class TracerRenderEngine(bpy.types.RenderEngine):
                 return
             stem = os.path.splitext(out)[0]
             got = {a: tracer.read_image(f"{stem}.{a}.exr", "linear", allow_nonfinite=True) for a in aovs}
-            if "depth" in got and got["depth"].ndim == 3:
-                got["depth"] = got["depth"][..., 0]
+            for k in ("depth", "alpha"):
+                if k in got and got[k].ndim == 3:
+                    got[k] = got[k][..., 0]
             self._write(result, SimpleNamespace(image=image, aovs=got), rs.width, rs.height)
             self._stats(scene, rs.spp, "tracer CLI")
 
@@ -229,6 +232,8 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         layer = result.layers[0]
         rgba = np.ones((h, w, 4), np.float32)
         rgba[..., :3] = r.image
+        if "alpha" in r.aovs:
+            rgba[..., 3] = r.aovs["alpha"]
         # Blender's rows run bottom-up
         layer.passes["Combined"].rect.foreach_set(np.ascontiguousarray(rgba[::-1]).ravel())
         if "depth" in r.aovs and "Depth" in layer.passes:

@@ -828,8 +828,6 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                                 camera_visible=bool(obj.visible_camera)))
     if scene.camera is None:
         raise ValueError("the scene has no camera")
-    if r.film_transparent:
-        ctx.warn("Film > Transparent is not converted: the background renders, and alpha is 1")
     if r.use_motion_blur:
         ctx.warn("Motion Blur is not converted: the frame renders at its shutter's opening, sharp")
     camera = export_camera(ctx, scene.camera.evaluated_get(depsgraph), width, height)
@@ -839,6 +837,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
         rs = T.RenderSettings(width=width, height=height, spp=settings.spp, integrator=settings.integrator,
                               max_depth=settings.max_depth, min_contribution=settings.min_contribution,
                               seed=settings.seed)
+    rs.film_transparent = bool(r.film_transparent)
     out = T.Scene(name=scene.name, camera=camera, render=rs, background=export_world(ctx, scene.world),
                   objects=objects, lights=lights)
     if rs.integrator == "auto":

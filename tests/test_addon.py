@@ -1038,10 +1038,9 @@ def test_the_properties_editor_shows_blenders_panels_under_the_engine(scene):
 
 
 def test_what_is_not_converted_gives_one_warning_each(scene):
-    """Nothing is dropped silently: Film > Transparent, motion blur, a hair system, a Curves
+    """Nothing is dropped silently: motion blur, a hair system, a Curves
     (hair) object, a volume object and a material's Volume output each give exactly one
     warning naming it; the scene itself exports and renders."""
-    scene.render.film_transparent = True
     scene.render.use_motion_blur = True
     sphere = bpy.data.objects["Sphere"]
     bpy.context.view_layer.objects.active = sphere
@@ -1055,7 +1054,7 @@ def test_what_is_not_converted_gives_one_warning_each(scene):
     vol = mat.node_tree.nodes.new("ShaderNodeVolumeAbsorption")
     mat.node_tree.links.new(vol.outputs[0], mat.node_tree.nodes["Material Output"].inputs["Volume"])
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
-    expect = ["Film > Transparent", "Motion Blur", "hair (", "volume objects", "curves objects", "Volume output"]
+    expect = ["Motion Blur", "hair (", "volume objects", "curves objects", "Volume output"]
     for what in expect:
         hits = [w for w in ctx.warnings if what in w]
         assert len(hits) == 1, (what, ctx.warnings)
@@ -1107,3 +1106,25 @@ def test_geometry_nodes_instances_export_their_own_geometry(scene, join_self, co
         r = tracer.render(s, spp=1, aovs=("object",))
         seen = set(np.unique(r.aovs["object"]).astype(int)) & {i for i, o in enumerate(s.objects) if o in spheres}
         assert seen
+
+
+def test_film_transparent_gives_the_combined_pass_its_alpha(scene, tmp_path):
+    """Film > Transparent: F12's Combined pass has alpha 0 where camera rays see the world, 1 on
+    the objects, the background black behind them; the world still lights the sphere."""
+    import OpenImageIO as oiio
+    scene.render.film_transparent = True
+    scene.tracer.passes = 1
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert s.render.film_transparent and not [w for w in ctx.warnings if "Transparent" in w]
+    scene.render.image_settings.file_format = "OPEN_EXR"
+    scene.render.image_settings.color_mode = "RGBA"
+    scene.render.filepath = str(tmp_path / "t.exr")
+    bpy.ops.render.render(write_still=True)
+    inp = oiio.ImageInput.open(str(tmp_path / "t.exr"))
+    px = inp.read_image(format="float")
+    inp.close()
+    alpha = px[..., 3]
+    ours = tracer.render(s, aovs=("alpha",))
+    np.testing.assert_allclose(alpha, ours.aovs["alpha"], atol=1e-6)
+    assert alpha.min() == 0 and alpha.max() == 1
+    assert (px[..., :3][alpha == 0] == 0).all()

@@ -278,3 +278,28 @@ def test_stratified_light_and_bsdf_samples_lower_the_error_and_keep_the_mean():
     assert strat < 0.7 * ind, (strat, ind)
     mean = tracer.render(s, width=w, height=h, spp=1024, seed=9).image.mean()
     assert abs(mean / ref.mean() - 1) < 0.005
+
+
+@pytest.mark.parametrize("integrator", ["path", "whitted", "raycast"])
+def test_film_transparent_hides_the_background_from_camera_rays_only(integrator):
+    """film_transparent: a camera ray that escapes sees no background (black, alpha 0); every
+    pixel whose camera rays all meet the sphere is the same bits as without it (the background
+    still lights it: the same paths, the same numbers); the alpha AOV is the fraction of a
+    pixel's camera rays that meet a surface (1 inside the sphere, 0 outside, between at its edge)."""
+    pbr = integrator == "path"
+    s = T.Scene(camera=T.PerspectiveCamera(position=(0, -4, 0), look_at=(0, 0, 0), fov=40),
+                objects=[T.Object(shape=T.Sphere(radius=1.0),
+                                  material=T.DiffuseMaterial(reflectance=(0.6, 0.6, 0.6)) if pbr else T.PhongMaterial())],
+                lights=[] if pbr else [T.PointLight(position=(2, -3, 2), intensity=20.0)],
+                background=T.ConstantBackground(color=(0.5, 0.6, 0.7)),
+                render=T.RenderSettings(width=24, height=16, spp=16, integrator=integrator, max_depth=4))
+    plain = tracer.render(s, aovs=("alpha",))
+    s.render.film_transparent = True
+    clear = tracer.render(s, aovs=("alpha",))
+    a = clear.aovs["alpha"]
+    np.testing.assert_array_equal(a, plain.aovs["alpha"])           # alpha does not depend on the flag
+    assert a.min() == 0.0 and a.max() == 1.0 and ((a > 0) & (a < 1)).any()
+    assert (clear.image[a == 0] == 0).all() and (plain.image[a == 0] > 0.4).all()
+    np.testing.assert_array_equal(clear.image[a == 1], plain.image[a == 1])
+    if pbr:
+        assert clear.image[a == 1].mean() > 0.2                      # lit by the world it no longer shows

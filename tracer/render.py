@@ -27,7 +27,7 @@ from .scene import types as T
 from .scene.loader import validate_scene
 from .scene.pack import INTEGRATOR, pack_camera, pack_scene
 
-AOVS = ("depth", "normal", "albedo", "object")
+AOVS = ("depth", "normal", "albedo", "object", "alpha")
 SAMPLERS = {"stratified": 0, "independent": 1, "sobol": 2}
 
 
@@ -209,7 +209,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         if a not in AOVS:
             raise ValueError(f"unknown AOV {a!r} (known: {', '.join(AOVS)})")
     npx = (region[2] - region[0]) * (region[3] - region[1]) if region else width * height
-    need = npx * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs) + ("depth" in aovs) + ("object" in aovs))
+    need = npx * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs) + ("depth" in aovs) + ("object" in aovs)
+                      + ("alpha" in aovs))
     limit = image_memory_limit()
     if need > limit:
         raise ValueError(f"a {width}x{height} render needs {need / 2**30:.1f} GiB for its image buffers, more "
@@ -237,6 +238,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         "normal": np.zeros((height, width, 3), np.float32) if "normal" in aovs else None,
         "albedo": np.zeros((height, width, 3), np.float32) if "albedo" in aovs else None,
         "object": filled((height, width), -1.0) if "object" in aovs else None,
+        "alpha": np.zeros((height, width), np.float32) if "alpha" in aovs else None,
     }
     flag = np.zeros(1, np.int32)
     tiles = [(x0 + win[0], y0 + win[1], x1 + win[0], y1 + win[1])
@@ -256,9 +258,9 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
 
     def work():
         return _core.render_tile(compiled.handle, camera, width, height, 0, 0, 0, 0, spp, begin, end,
-                                 seed, integ | (SAMPLERS[sampler] << 8), max_depth, min_contribution, mean, m2, bufs["depth"],
-                                 bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth, filter_stddev, mask,
-                                 queue, counter)
+                                 seed, integ | (SAMPLERS[sampler] << 8) | (int(bool(rs.film_transparent)) << 10), max_depth,
+                                 min_contribution, mean, m2, bufs["depth"], bufs["normal"], bufs["albedo"], bufs["object"],
+                                 flag, rr_depth, filter_stddev, mask, queue, counter, bufs["alpha"])
 
     cancelled = False
     n_workers = max(1, min(threads, len(tiles)))

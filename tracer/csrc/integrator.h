@@ -27,6 +27,7 @@ typedef struct {
     double min_contribution; /* stop a branch once its weight's max <= this */
     int32_t rr_depth;        /* path: Russian roulette from this depth on */
     double filter_stddev;    /* pixel filter: 0 box (one pixel), > 0 Mitsuba's truncated Gaussian */
+    int32_t transparent;     /* film transparent: camera rays that escape see no background (alpha 0) */
 } tr_integrator_settings;
 
 /* The sample's random numbers: stratified for the pixel, the lens, each classic
@@ -68,7 +69,8 @@ void tr_fill_aov(const tr_scene *s, const tr_hit *hit, tr_aov *aov);
 
 vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int shadows,
                             tr_sampler *smp, int first_hit);
-vec3 tr_raycast(const tr_scene *s, tr_ray ray, tr_sampler *smp, tr_aov *aov);
+/* transparent: a camera ray that escapes returns black (the film's alpha is 0 there) */
+vec3 tr_raycast(const tr_scene *s, tr_ray ray, tr_sampler *smp, tr_aov *aov, int transparent);
 vec3 tr_whitted(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, tr_sampler *smp,
                 tr_aov *aov);
 vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, tr_sampler *smp, tr_aov *aov);

@@ -773,17 +773,17 @@ static int read_camera(PyObject *obj, tr_camera *cam) {
 static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *cap, *camera, *mean, *m2, *depth, *normal, *albedo, *object, *cancel, *mask = Py_None;
-    PyObject *tiles = Py_None, *counter = Py_None;
+    PyObject *tiles = Py_None, *counter = Py_None, *alpha = Py_None;
     tr_tile_job job;
     memset(&job, 0, sizeof job);
     unsigned long long seed;
     int integrator, max_depth, rr_depth = 1 << 30;
     double min_contribution, filter_stddev = 0.0;
     unsigned int spp, begin, end;
-    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO|idOOO", &cap, &camera, &job.width, &job.height,
+    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO|idOOOO", &cap, &camera, &job.width, &job.height,
                           &job.x0, &job.y0, &job.x1, &job.y1, &spp, &begin, &end, &seed,
                           &integrator, &max_depth, &min_contribution, &mean, &m2, &depth, &normal,
-                          &albedo, &object, &cancel, &rr_depth, &filter_stddev, &mask, &tiles, &counter))
+                          &albedo, &object, &cancel, &rr_depth, &filter_stddev, &mask, &tiles, &counter, &alpha))
         return NULL;
     if (!(filter_stddev >= 0.0 && filter_stddev <= 16.0)) {
         PyErr_SetString(PyExc_ValueError, "render_tile: the pixel filter's stddev must be in [0, 16]");
@@ -798,6 +798,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
         return NULL;
     }
     int sampler = (integrator >> 8) & 3; /* bits 8-9: 0 stratified, 1 independent, 2 sobol */
+    int transparent = (integrator >> 10) & 1; /* bit 10: film transparent */
     if (sampler == 3) {
         PyErr_SetString(PyExc_ValueError, "render_tile: unknown sampler");
         return NULL;
@@ -817,18 +818,20 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     job.settings.integrator = integrator;
     job.settings.independent = sampler == 1;
     job.settings.sobol = sampler == 2;
+    job.settings.transparent = transparent;
     job.settings.max_depth = max_depth;
     job.settings.min_contribution = min_contribution;
     job.settings.rr_depth = rr_depth;
     job.settings.filter_stddev = filter_stddev;
     Py_ssize_t npx = (Py_ssize_t)job.width * job.height;
-    buffer bmean = {0}, bm2 = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0}, bk = {0};
+    buffer bmean = {0}, bm2 = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0}, bk = {0}, bal = {0};
     int err = get_buffer(mean, &bmean, 4, 3 * npx, 0, 1, "mean");
     if (!err && m2 != Py_None) err = get_buffer(m2, &bm2, 4, 3 * npx, 0, 1, "m2");
     if (!err && depth != Py_None) err = get_buffer(depth, &bd, 4, npx, 0, 1, "depth");
     if (!err && normal != Py_None) err = get_buffer(normal, &bn, 4, 3 * npx, 0, 1, "normal");
     if (!err && albedo != Py_None) err = get_buffer(albedo, &ba, 4, 3 * npx, 0, 1, "albedo");
     if (!err && object != Py_None) err = get_buffer(object, &bo, 4, npx, 0, 1, "object");
+    if (!err && alpha != Py_None) err = get_buffer(alpha, &bal, 4, npx, 0, 1, "alpha");
     if (!err) err = get_buffer_fmt(cancel, &bc, 4, 1, 0, 0, "cancel", "i");
     if (!err && mask != Py_None) err = get_buffer(mask, &bk, 1, npx, 0, 0, "mask");
     /* a tile queue: tiles (n x 4 int32: x0 y0 x1 y1) shared by the calling threads, each
@@ -861,6 +864,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
         job.normal = bn.held ? bn.view.buf : NULL;
         job.albedo = ba.held ? ba.view.buf : NULL;
         job.object = bo.held ? bo.view.buf : NULL;
+        job.alpha = bal.held ? bal.view.buf : NULL;
         job.cancel = bc.view.buf;
         job.mask = bk.held ? bk.view.buf : NULL;
         const int queue = tiles != Py_None;
@@ -890,6 +894,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     release(&bn);
     release(&ba);
     release(&bo);
+    release(&bal);
     release(&bc);
     release(&bk);
     release(&bt);

@@ -69,7 +69,7 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
         aov->albedo = v3(0, 0, 0);
         aov->object = -1;
     }
-    if (job->settings.integrator == TR_INTEGRATOR_RAYCAST) return tr_raycast(s, ray, &smp, aov);
+    if (job->settings.integrator == TR_INTEGRATOR_RAYCAST) return tr_raycast(s, ray, &smp, aov, job->settings.transparent);
     if (job->settings.integrator == TR_INTEGRATOR_PATH) return tr_path(s, ray, &job->settings, &smp, aov);
     return tr_whitted(s, ray, &job->settings, &smp, aov);
 }
@@ -81,14 +81,14 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
     tile.inv_strata_y = 1.0 / tile.strata_y;
     tile.inv_spp = tile.spp > 0 ? 1.0 / tile.spp : 1.0;
     const tr_tile_job *job = &tile;
-    int want_aov = job->depth || job->normal || job->albedo || job->object;
+    int want_aov = job->depth || job->normal || job->albedo || job->object || job->alpha;
     for (int32_t py = job->y0; py < job->y1; ++py) {
         if (job->cancel && *job->cancel) return TR_ERR_CANCELLED;
         for (int32_t px = job->x0; px < job->x1; ++px) {
             if (job->cancel && *job->cancel) return TR_ERR_CANCELLED; /* per pixel: cancel latency */
             if (job->mask && !job->mask[(int64_t)py * job->width + px]) continue;
             double mean[3] = {0, 0, 0}, m2[3] = {0, 0, 0};
-            double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0};
+            double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0}, alpha = 0.0;
             int32_t object = -1;
             uint32_t n = 0;
             for (uint32_t i = job->sample_begin; i < job->sample_end; ++i) {
@@ -103,6 +103,7 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
                 }
                 if (want_aov) {
                     if (aov.depth < depth) depth = aov.depth;
+                    alpha += aov.depth < TR_INF; /* the camera ray met a surface (lights pass) */
                     nrm[0] += aov.normal.x;
                     nrm[1] += aov.normal.y;
                     nrm[2] += aov.normal.z;
@@ -121,6 +122,7 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
             }
             if (job->depth) job->depth[idx] = (float)depth;
             if (job->object) job->object[idx] = (float)object;
+            if (job->alpha) job->alpha[idx] = n ? (float)(alpha / n) : 0.0f;
         }
     }
     return TR_OK;

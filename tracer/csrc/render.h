@@ -29,6 +29,7 @@ typedef struct {
     float *normal; /* width*height*3: mean over samples, or NULL */
     float *albedo; /* width*height*3: mean over samples, or NULL */
     float *object; /* width*height: object id of the first sample, or NULL */
+    float *alpha;  /* width*height: the fraction of camera rays that meet a surface, or NULL */
     volatile const int32_t *cancel; /* nonzero: stop at the next pixel */
     const uint8_t *mask; /* width*height: only pixels where nonzero are rendered (adaptive
                           * sampling's passes), or NULL for all; others are left untouched */

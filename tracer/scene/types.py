@@ -960,6 +960,9 @@ class RenderSettings:
         "box", "box: each pixel averages its own area; gaussian: Mitsuba's truncated Gaussian "
         "(radius 4 stddev), the weighted average over neighbouring pixels' areas")
     filter_stddev: float = param(0.5, "gaussian: standard deviation", unit="px", gt=0.0, le=4.0)
+    film_transparent: bool = param(False, "camera rays that escape see no background: black there, and the "
+                                   "`alpha` AOV (the fraction of a pixel's camera rays that meet a surface) is 0 "
+                                   "(Blender's Film > Transparent); the background still lights the scene")
 
 
 @dataclass

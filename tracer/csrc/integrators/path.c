@@ -69,7 +69,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
     for (int64_t depth = 0;; ++depth) {
         tr_hit hit;
         if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit))) {
-            if (tr_has_environment(s)) {
+            if (tr_has_environment(s) && !(depth == 0 && set->transparent)) { /* film transparent: none */
                 double w = prev_delta ? 1.0 : mis(prev_pdf, tr_environment_pdf(s, mis_o, ray.d));
                 L = v3_add(L, v3_scale(v3_mul(beta, tr_environment(s, ray.d)), w));
             }

@@ -17,10 +17,10 @@ void tr_fill_aov(const tr_scene *s, const tr_hit *hit, tr_aov *aov) {
     aov->object = hit->object;
 }
 
-vec3 tr_raycast(const tr_scene *s, tr_ray ray, tr_sampler *smp, tr_aov *aov) {
+vec3 tr_raycast(const tr_scene *s, tr_ray ray, tr_sampler *smp, tr_aov *aov, int transparent) {
     tr_hit hit;
     for (int passes = 0;; ++passes) { /* lights are transparent: on through them */
-        if (!tr_intersect_camera(s, &ray, &hit)) return tr_background_eval(s, ray.d);
+        if (!tr_intersect_camera(s, &ray, &hit)) return transparent ? v3(0, 0, 0) : tr_background_eval(s, ray.d);
         if (!s->objects[hit.object].light || passes >= TR_LIGHT_PASSES) break;
         tr_pass_through(&ray, &hit);
     }

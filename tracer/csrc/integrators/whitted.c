@@ -32,7 +32,7 @@ static vec3 trace(const tr_scene *s, tr_ray ray, const tr_integrator_settings *s
     vec3 through = v3(0, 0, 0); /* emission of the lights passed through on the way */
     for (int passes = 0;; ++passes) {
         if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit)))
-            return v3_add(through, tr_background_eval(s, ray.d));
+            return depth == 0 && set->transparent ? through : v3_add(through, tr_background_eval(s, ray.d));
         if (!s->objects[hit.object].light) break;
         through = v3_add(through, tr_area_radiance(s, &hit, ray.d)); /* a light: on through it */
         if (passes >= TR_LIGHT_PASSES) return through;
