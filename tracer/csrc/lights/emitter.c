@@ -146,6 +146,21 @@ static int sphere_cone_point(const tr_object *o, vec3 p, double d2, double u1, d
  * function of p alone, so sampling and the MIS pdf agree. */
 #define TR_SOLID_ANGLE_TRIS 8
 
+/* the entry of the n weights w (the positive ones) whose running sum x falls in, with the sum
+ * before it in *acc; -1 if none is positive (x past the end, by rounding: the last positive) */
+static int64_t pick_weighted(const double *w, int64_t n, double x, double *acc) {
+    int64_t k = -1;
+    *acc = 0.0;
+    for (int64_t i = 0; i < n; ++i) {
+        if (!(w[i] > 0.0)) continue;
+        k = i;
+        if (x < *acc + w[i]) return k;
+        *acc += w[i];
+    }
+    if (k >= 0) *acc -= w[k];
+    return k;
+}
+
 static void mesh_triangle(const tr_scene *s, const tr_object *o, int64_t f, vec3 *a, vec3 *b, vec3 *c) {
     const tr_mesh *m = &s->meshes[o->mesh];
     const uint32_t *tri = m->faces + 3 * f;
@@ -176,14 +191,8 @@ static double mesh_solid_angles(const tr_scene *s, const tr_area_emitter *e, vec
 static int mesh_solid_angle_point(const tr_scene *s, const tr_area_emitter *e, vec3 p, const double *w, double total,
                                   double u0, double u1, double u2, vec3 *q, vec3 *nq, double *tu, double *tv) {
     const tr_object *o = &s->objects[e->object];
-    double x = u0 * total, acc = 0.0;
-    int64_t f = -1;
-    for (int64_t i = 0; i < e->n; ++i) {
-        if (!(w[i] > 0.0)) continue;
-        f = i;
-        if (x < acc + w[i]) break;
-        acc += w[i];
-    }
+    double acc;
+    int64_t f = pick_weighted(w, e->n, u0 * total, &acc);
     if (f < 0) return 0;
     vec3 a, b, c, wi;
     mesh_triangle(s, o, f, &a, &b, &c);
@@ -296,14 +305,9 @@ static int32_t choose_light(const tr_scene *s, vec3 p, double u0, double *u_re, 
     double w[TR_SPATIAL_LIGHTS];
     double total = choice_weights(s, p, w);
     if (!(total > 0.0)) return -1;
-    double x = u0 * total, acc = 0.0;
-    int32_t k = -1;
-    for (int32_t i = 0; i < s->n_sampled; ++i) {
-        if (!(w[i] > 0.0)) continue;
-        k = i;
-        if (x < acc + w[i]) break;
-        acc += w[i];
-    }
+    double x = u0 * total, acc;
+    int32_t k = (int32_t)pick_weighted(w, s->n_sampled, x, &acc);
+    if (k < 0) return -1;
     *prob = w[k] / total;
     *u_re = tr_clamp((x - acc) / w[k], 0.0, 1.0 - 0x1p-53);
     return k;
