@@ -1128,3 +1128,33 @@ def test_film_transparent_gives_the_combined_pass_its_alpha(scene, tmp_path):
     np.testing.assert_allclose(alpha, ours.aovs["alpha"], atol=1e-6)
     assert alpha.min() == 0 and alpha.max() == 1
     assert (px[..., :3][alpha == 0] == 0).all()
+
+
+def test_an_alpha_masked_normal_mapped_material_exports_and_renders(scene, tmp_path):
+    """A Principled BSDF with both an Alpha texture and a Normal Map: the export is a mask over a
+    normal-mapped material, which the scene validator refused (F12 failed); it now renders, saves
+    and loads back."""
+    rgba = np.ones((4, 4, 4), np.float32)
+    rgba[..., :3] = (0.5, 0.5, 1.0)
+    nimg = _image("flat_normals", 4, 4, rgba, tmp_path, ext="exr", data=True)
+    rgba = np.ones((4, 4, 4), np.float32)
+    rgba[..., 3] = 0.5
+    aimg = _image("half", 4, 4, rgba, tmp_path, ext="exr")
+    mat = bpy.data.materials["red"]
+    tree = mat.node_tree
+    bsdf = tree.nodes["Principled BSDF"]
+    ntex, atex = tree.nodes.new("ShaderNodeTexImage"), tree.nodes.new("ShaderNodeTexImage")
+    ntex.image, atex.image = nimg, aimg
+    nmap = tree.nodes.new("ShaderNodeNormalMap")
+    tree.links.new(ntex.outputs["Color"], nmap.inputs["Color"])
+    tree.links.new(nmap.outputs["Normal"], bsdf.inputs["Normal"])
+    tree.links.new(atex.outputs["Alpha"], bsdf.inputs["Alpha"])
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    m = [o for o in s.objects if o.name == "Sphere"][0].material
+    assert isinstance(m, T.MaskMaterial) and isinstance(m.material, T.NormalMapMaterial)
+    s.render.integrator = "path"
+    img = tracer.render(s, spp=4).image
+    assert np.isfinite(img).all() and img.max() > 0
+    tracer.save_scene(s, str(tmp_path / "m.json"))
+    back = tracer.load_scene(str(tmp_path / "m.json"))
+    np.testing.assert_allclose(tracer.render(back, spp=4).image, img, atol=1e-3)

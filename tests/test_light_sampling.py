@@ -186,9 +186,12 @@ def test_lights_are_weighed_by_power():
 
 
 def test_the_choice_weighs_each_light_at_the_shading_point():
-    """Up to TR_SPATIAL_LIGHTS lights the choice at p is proportional to phi / max(d^2, r^2),
-    and 0 for a light that cannot reach p: behind a one-sided quad, outside a spot's cone,
-    inside an emitting sphere; with the choice by power switched off it is uniform."""
+    """Up to TR_SPATIAL_LIGHTS lights the choice at p is proportional to 4 pi times the irradiance
+    each light can send p at normal incidence, over max(d^2, r^2): a point light's and a
+    sphere's power phi / d^2 (4 pi I; 4 pi L pi r^2), a one-sided planar emitter's 4 phi / d^2
+    (4 pi L A: seen face on, all of its area), and 0 for a light that cannot reach p: behind a
+    one-sided quad, outside a spot's cone, inside an emitting sphere; with the choice by power
+    switched off it is uniform."""
     spot = T.SpotLight(position=(5, 0, 3), look_at=(5, 0, 0), intensity=20.0, cutoff_angle=20.0, beam_width=10.0)
     point = T.PointLight(position=(0, 0, 3), intensity=10.0)
     ball = _emitter(T.Sphere(center=(-3, 0, 0), radius=0.5), radiance=(2.0, 2.0, 2.0))
@@ -198,7 +201,7 @@ def test_the_choice_weighs_each_light_at_the_shading_point():
     p = np.array((0.0, 0.0, 0.0))
     d2 = [9.0, None, None, 9.0]
     w = np.array([pw[0] / 9.0, 0.0,                  # the spot points away from p
-                  pw[2] / max(np.sum((p - (0, 0, 2)) ** 2), 2.0), pw[3] / 9.0])
+                  4 * pw[2] / max(np.sum((p - (0, 0, 2)) ** 2), 2.0), pw[3] / 9.0])
     np.testing.assert_allclose(_core.light_choice(c.handle, tuple(p)), w / w.sum(), rtol=1e-5)
     # above the quad (it emits downward), inside the ball, under the spot
     got = _core.light_choice(c.handle, (0.0, 0.0, 2.5))
@@ -222,6 +225,20 @@ def test_an_image_world_is_chosen_by_its_power():
     env, point = math.pi * R * R * 4 * math.pi * 0.25, 4 * math.pi * 3.0
     # (the table's midpoint rule over 16 rows of sin theta is 0.3 % off the integral)
     np.testing.assert_allclose(pmf, [point / (env + point), env / (env + point)], rtol=5e-3)
+
+
+def test_an_image_world_and_a_lamp_are_weighed_by_the_irradiance_they_send():
+    """At a point the choice between a uniform image world of radiance v and a point light of
+    intensity I at distance d is in the ratio of the irradiances they send a surface: pi v
+    against I / d^2 (pbrt-v4 gives infinite lights a fixed half instead, which made a dim world
+    take half of the samples of Mitsuba's rough-plastic test scene and fail its rule there)."""
+    img = np.full((16, 32, 3), 0.25, np.float32)
+    ball = T.Object(shape=T.Sphere(center=(0, 0, 0), radius=2.0), material=T.DiffuseMaterial())
+    s = _scene([ball], [T.PointLight(position=(0, 0, 5), intensity=3.0)], background=T.EnvmapBackground(pixels=img))
+    c = tracer.compile_scene(s)
+    point, env = _core.light_choice(c.handle, (0.0, 0.0, 2.0))        # 3 m below the lamp
+    expect = (3.0 / 9.0) / (math.pi * 0.25)
+    assert point / env == pytest.approx(expect, rel=5e-3)             # (the table's 0.3 %)
 
 
 # a scene where every choice matters: a Principled cube and floor under a small sphere light, a

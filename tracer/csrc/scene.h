@@ -278,6 +278,8 @@ typedef struct {
     double r, cos_cut;
     double plane_d; /* TR_LB_PLANE: the emitting side is dot(axis, p) > plane_d */
     double phi;     /* estimated power (0: never chosen) */
+    double imp;     /* the choice's weight at a point: imp / max(d^2, r^2) for bounded lights, imp for
+                     * infinite ones, 4 pi times the irradiance each sends at normal incidence */
 } tr_light_bound;
 
 /* An area emitter: an object with radiance, sampled uniformly by area. */
@@ -337,8 +339,7 @@ typedef struct {
     int32_t n_chosen; /* lights whose probability is > 0 */
     tr_light_bound *light_bounds; /* n_sampled: what the choice at a point weighs */
     int32_t spatial;    /* the choice depends on the shading point (n_sampled <= TR_SPATIAL_LIGHTS) */
-    int32_t n_infinite; /* chosen infinite lights (directional, image environment) */
-    double infinite_phi, bounded_phi; /* their summed power, and the bounded lights' */
+
     tr_camera camera;
 } tr_scene;
 

@@ -386,7 +386,8 @@ class MaskMaterial:
     type: Literal["mask"] = param("mask", "material kind")
     opacity: Union[float, Texture] = param(0.5, "probability that the surface is there (or a texture)",
                                            ge=0.0, le=1.0)
-    material: SurfaceMaterial = required("the material where the surface is there")
+    material: Union[SurfaceMaterial, NormalMapMaterial, BumpMapMaterial] = required(
+        "the material where the surface is there (a normal- or bump-mapped one too)")
 
 
 PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,

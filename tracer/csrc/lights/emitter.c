@@ -433,13 +433,16 @@ tr_status tr_emitters_commit(tr_scene *s) {
  *   point 4 pi I; spot 2 pi (1 - (cos cutoff + cos beam) / 2) I; projector 4 asin(sin a sin b) I
  *   (a, b its half angles); directional pi R^2 E; area pi A L (L a texture's mean, one-sided);
  *   image environment pi R^2 times the integral of its radiance over the sphere.
- * Up to TR_SPATIAL_LIGHTS lights, the choice at a point p weighs each bounded light by
- * phi / max(|p - c|^2, r^2) over its bounding sphere (c, r), and by 0 where it cannot reach p:
- * behind a one-sided planar emitter, outside a spot's or projector's cone, inside an emitting
- * sphere (Conty & Kulla 2018's importance, and the leaves of Cycles' and pbrt-v4's light trees,
- * without their tree: every light is weighed); infinite lights (directional, environment) take
- * n_inf / (n_inf + 1) of the choice between them by power, pbrt-v4's BVHLightSampler's share,
- * all of it where no bounded light reaches p.  With more lights, by power alone.
+ * Up to TR_SPATIAL_LIGHTS lights, the choice at a point p weighs each light by the irradiance it
+ * can send to p at normal incidence (times 4 pi, tr_light_bound.imp): a point or spot light
+ * 4 pi I / d^2, an emitter 4 pi L A_p / d^2 with A_p its largest projected area (a sphere's
+ * pi r^2, a planar emitter's A, a curved mesh's A / 4 as Cauchy's formula gives a convex
+ * body's mean), d the distance to its bounding sphere's centre but no less than its radius; a
+ * sun 4 pi E; an image environment pi times its radiance integrated over the sphere (4 pi x pi L
+ * for a uniform one, its irradiance on a plane); and by 0 where the light cannot reach p: behind a
+ * one-sided planar emitter, outside a spot's or projector's cone, inside an emitting sphere
+ * (Conty & Kulla 2018's importance, and the leaves of Cycles' and pbrt-v4's light trees, without
+ * their tree: every light is weighed).  With more lights, by power alone.
  * A constant environment is not light-sampled (probability 0: BSDF sampling finds it, with
  * MIS weight 1), as Cycles does not sample a constant world: uniform directions over the
  * sphere only add noise to a surface's cosine-weighted or glossy sampling.  Whitted's direct
@@ -448,40 +451,28 @@ tr_status tr_emitters_commit(tr_scene *s) {
  * off: uniformly always (Mitsuba's choice). */
 static inline double lum(vec3 c) { return 0.2126 * fabs(c.x) + 0.7152 * fabs(c.y) + 0.0722 * fabs(c.z); }
 
-static double bounded_importance(const tr_light_bound *b, vec3 p) {
+static double light_importance(const tr_light_bound *b, vec3 p) {
+    if (b->kind == TR_LB_INFINITE) return b->imp;
     vec3 d = v3_sub(p, b->c);
     double d2 = v3_dot(d, d);
     if (b->kind == TR_LB_PLANE && !(v3_dot(b->axis, p) > b->plane_d)) return 0.0;
     if (b->kind == TR_LB_CONE && !(v3_dot(b->axis, d) > b->cos_cut * sqrt(d2))) return 0.0;
     if (b->kind == TR_LB_OMNI && b->r > 0.0 && d2 < b->r * b->r * (1.0 - 1e-9)) return 0.0; /* inside a sphere */
-    return b->phi / tr_fmax(d2, tr_fmax(b->r * b->r, 1e-30));
+    return b->imp / tr_fmax(d2, tr_fmax(b->r * b->r, 1e-30));
 }
 
 static double choice_weights(const tr_scene *s, vec3 p, double *w) {
-    double bounded = 0.0;
-    for (int32_t k = 0; k < s->n_sampled; ++k) {
-        const tr_light_bound *b = &s->light_bounds[k];
-        w[k] = 0.0;
-        if (!(s->light_pmf[k] > 0.0) || b->kind == TR_LB_INFINITE) continue;
-        w[k] = bounded_importance(b, p);
-        bounded += w[k];
-    }
-    if (!isfinite(bounded)) { /* p at a point light: that light alone */
-        bounded = 0.0;
-        for (int32_t k = 0; k < s->n_sampled; ++k) {
-            w[k] = isfinite(w[k]) ? 0.0 : 1.0;
-            bounded += w[k];
-        }
-    }
-    double inf_share = s->n_infinite == 0 ? 0.0 : (bounded > 0.0 ? s->n_infinite / (s->n_infinite + 1.0) : 1.0);
     double total = 0.0;
     for (int32_t k = 0; k < s->n_sampled; ++k) {
-        if (s->light_bounds[k].kind == TR_LB_INFINITE) {
-            w[k] = s->light_pmf[k] > 0.0 ? inf_share * s->light_bounds[k].phi / s->infinite_phi : 0.0;
-        } else {
-            w[k] = bounded > 0.0 ? (1.0 - inf_share) * w[k] / bounded : 0.0;
-        }
+        w[k] = s->light_pmf[k] > 0.0 ? light_importance(&s->light_bounds[k], p) : 0.0;
         total += w[k];
+    }
+    if (!isfinite(total)) { /* p at a point light: that light alone */
+        total = 0.0;
+        for (int32_t k = 0; k < s->n_sampled; ++k) {
+            w[k] = isfinite(w[k]) ? 0.0 : 1.0;
+            total += w[k];
+        }
     }
     return total;
 }
@@ -556,6 +547,7 @@ static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
         b.c = l->position;
         b.axis = l->direction;
         b.kind = TR_LB_OMNI;
+        b.imp = 4.0 * TR_PI * I; /* 4 pi I / d^2 at distance d */
         switch (l->type) {
             case TR_LIGHT_POINT: b.phi = 4.0 * TR_PI * I; break;
             case TR_LIGHT_SPOT:
@@ -574,6 +566,7 @@ static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
             case TR_LIGHT_DIRECTIONAL:
                 b.kind = TR_LB_INFINITE;
                 b.phi = TR_PI * R * R * I;
+                b.imp = 4.0 * TR_PI * I;
                 break;
             default: b.phi = I;
         }
@@ -583,7 +576,9 @@ static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
     if (k < s->n_emitters) {
         const tr_area_emitter *e = &s->emitters[k];
         const tr_object *o = &s->objects[e->object];
-        b.phi = TR_PI * e->area * mean_radiance(s, o);
+        double L = mean_radiance(s, o);
+        b.phi = TR_PI * e->area * L;
+        b.imp = 4.0 * TR_PI * L * 0.25 * e->area; /* a curved emitter's mean projected area A / 4 */
         b.kind = TR_LB_OMNI;
         if (o->type == TR_SHAPE_SPHERE) {
             b.c = o->center;
@@ -605,22 +600,27 @@ static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
         } else if (o->type == TR_SHAPE_MESH && mesh_plane(s, e, &b.axis, &b.plane_d)) {
             b.kind = TR_LB_PLANE;
         }
-        if (!isfinite(b.r) || !isfinite(v3_dot(b.c, b.c))) { /* no usable bounds: weighed by power */
-            b.c = v3(0, 0, 0);
-            b.r = TR_INF;
-            b.kind = TR_LB_OMNI;
+        if (b.kind == TR_LB_PLANE) b.imp = 4.0 * TR_PI * L * e->area; /* seen face on: all of A */
+        if (!isfinite(b.r) || !isfinite(v3_dot(b.c, b.c))) { /* no usable bounds: the same weight everywhere */
+            b.kind = TR_LB_INFINITE;
+            b.imp /= R * R;
         }
         return b;
     }
     const tr_background *bg = &s->background;
     b.kind = TR_LB_INFINITE;
     if (!bg->cdf) { /* a constant: found by BSDF sampling, or (switched off) its power */
-        if (s->estimator_off & TR_EST_CONSTANT_BSDF) b.phi = TR_PI * R * R * 4.0 * TR_PI * lum(tr_environment(s, v3(0, 0, 1)));
+        if (s->estimator_off & TR_EST_CONSTANT_BSDF) {
+            double integral = 4.0 * TR_PI * lum(tr_environment(s, v3(0, 0, 1)));
+            b.phi = TR_PI * R * R * integral;
+            b.imp = TR_PI * integral;
+        }
         return b;
     }
     /* row_cdf sums 16-weighted 3x3 luminance x sin theta over the W x H cells of 2 pi^2 / (W H) */
-    double integral = bg->row_cdf[bg->cdf_h] / 16.0 * 2.0 * TR_PI * TR_PI / ((double)bg->cdf_w * bg->cdf_h);
-    b.phi = TR_PI * R * R * bg->strength * integral;
+    double integral = bg->strength * bg->row_cdf[bg->cdf_h] / 16.0 * 2.0 * TR_PI * TR_PI / ((double)bg->cdf_w * bg->cdf_h);
+    b.phi = TR_PI * R * R * integral;
+    b.imp = TR_PI * integral;
     return b;
 }
 
@@ -648,19 +648,13 @@ tr_status tr_light_selection_commit(tr_scene *s) {
             total += s->light_pmf[k];
         }
     }
-    s->n_chosen = s->n_infinite = 0;
-    s->infinite_phi = s->bounded_phi = 0.0;
+    s->n_chosen = 0;
     for (int32_t k = 0; k < n; ++k) {
         s->light_pmf[k] = total > 0.0 ? s->light_pmf[k] / total : 0.0;
         s->light_cdf[k + 1] = s->light_cdf[k] + s->light_pmf[k];
         if (!(s->light_pmf[k] > 0.0)) continue;
         ++s->n_chosen;
-        if (s->light_bounds[k].kind == TR_LB_INFINITE) {
-            ++s->n_infinite;
-            s->infinite_phi += s->light_bounds[k].phi;
-        } else {
-            s->bounded_phi += s->light_bounds[k].phi;
-        }
+        if (!(s->light_bounds[k].imp > 0.0)) s->light_bounds[k].imp = s->light_bounds[k].phi; /* (a projector's I) */
     }
     s->spatial = by_power && n <= TR_SPATIAL_LIGHTS;
     return TR_OK;
