@@ -137,7 +137,7 @@ def bench_scene(name: str, path: str | None, width: int, height: int, ref_spp: i
     c_ref = cycles.reference(sc, ckey, ref_spp, ref_runs)
     o_ref, o_var = _converged(f"ours-{tracer.__version__}-{compiled.hash}-{ref_spp}-{ref_runs}",
                               lambda k: _ours_render(compiled, ref_spp, 7000 + k)[0], ref_runs)
-    row = {"scene": name, "warnings": list(warnings), "compile_s": compile_s,
+    row = {"scene": name, "commit": _commit(), "warnings": list(warnings), "compile_s": compile_s,
            "cycles_mean": float(c_ref["mean"][..., :3].mean()), "ours_mean": float(o_ref.mean())}
     # times: alternating, the fastest of `reps`, at LOW and HIGH spp
     times = {("cycles", n): [] for n in (LOW, HIGH)} | {("ours", n): [] for n in (LOW, HIGH)}
@@ -204,6 +204,8 @@ def _markdown(doc: dict) -> str:
     for r in done:
         lines.append(f"| {r['scene']} | {r[f'ours_call_s_{HIGH}']:.3f} | {r[f'cycles_call_s_{HIGH}']:.3f} | "
                      f"{r['compile_s']:.3f} |")
+    commits = sorted({r.get("commit", "not recorded") for r in done})
+    lines += ["", "Measured at commit " + ", ".join(commits) + "."]
     skipped = [r for r in doc["rows"] if "skipped" in r]
     if skipped:
         lines += ["", "Not benchmarked (no path-traced image to compare):", ""]
@@ -214,6 +216,19 @@ def _markdown(doc: dict) -> str:
         for r in warned:
             lines += [f"- {r['scene']}: " + "; ".join(r["warnings"])]
     return "\n".join(lines) + "\n"
+
+
+def _commit() -> str:
+    """The checkout's commit (with + when the working tree differs from it), for each row."""
+    import subprocess
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
+                              timeout=10).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT, capture_output=True,
+                               text=True, timeout=10).stdout.strip()
+        return head + ("+" if dirty else "") if head else "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
 
 
 def _cpu() -> str:
