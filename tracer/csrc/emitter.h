@@ -5,7 +5,8 @@
  *   directional  irradiance E (W/m^2) from a fixed direction (delta)
  *   area         radiance L (W/m^2/sr) on any bounded shape, one-sided: emitted only
  *                toward the side the shape's normal points to; a sphere seen from outside
- *                sampled by the cone of directions it subtends, others uniformly by area
+ *                sampled by the cone of directions it subtends, a mesh of up to eight
+ *                triangles by their solid angle, others uniformly by area
  *   environment  the constant or image background as radiance from every direction,
  *                an image sampled by its luminance x sin(theta) table (background.c); a
  *                constant is not light-sampled by the path tracer (BSDF sampling finds it)

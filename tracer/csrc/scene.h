@@ -282,7 +282,8 @@ typedef struct {
                      * infinite ones, 4 pi times the irradiance each sends at normal incidence */
 } tr_light_bound;
 
-/* An area emitter: an object with radiance, sampled uniformly by area. */
+/* An area emitter: an object with radiance (sampled as lights/emitter.c says: a sphere by its
+ * cone, a mesh of few triangles by their solid angle, the rest uniformly by area). */
 typedef struct {
     int32_t object;
     double area;     /* world-space area */
