@@ -29,7 +29,6 @@ import argparse
 import hashlib
 import json
 import os
-import platform
 import time
 from dataclasses import replace
 
@@ -39,6 +38,7 @@ import tracer
 from tracer.render import ESTIMATOR_CHOICES
 
 from .bench_render import relmse_corrected
+from .timing import cpu_name
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BLEND_DIR = os.path.join(ROOT, "blender_scenes")
@@ -85,23 +85,7 @@ def _export(sc, width: int, height: int):
 
 def _cache(key: str) -> str:
     from .compare import refs_dir
-    os.makedirs(refs_dir(), exist_ok=True)
     return os.path.join(refs_dir(), "estimator-" + hashlib.sha256(key.encode()).hexdigest()[:16] + ".npz")
-
-
-def _converged(key: str, render_one, runs: int) -> tuple[np.ndarray, np.ndarray]:
-    """The mean of `runs` renders (render_one(k) -> image) and the variance of that mean, cached."""
-    path = _cache(key)
-    if os.path.exists(path):
-        z = np.load(path)
-        return z["mean"], z["var_of_mean"]
-    imgs = np.stack([np.asarray(render_one(k), np.float64) for k in range(runs)])
-    mean, var = imgs.mean(0), imgs.var(0, ddof=1) / runs
-    from tracer.atomic import atomic_path
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as f:
-            np.savez_compressed(f, mean=mean, var_of_mean=var)
-    return mean, var
 
 
 def _file_digest(path: str | None) -> str:
@@ -135,8 +119,10 @@ def bench_scene(name: str, path: str | None, width: int, height: int, ref_spp: i
     compile_s = time.perf_counter() - t0
     ckey = f"cycles-{cycles.CONFIG}-{digest}-{width}x{height}-{MAX_DEPTH}"
     c_ref = cycles.reference(sc, ckey, ref_spp, ref_runs)
-    o_ref, o_var = _converged(f"ours-{tracer.__version__}-{compiled.hash}-{ref_spp}-{ref_runs}",
-                              lambda k: _ours_render(compiled, ref_spp, 7000 + k)[0], ref_runs)
+    from .compare import cached_runs
+    ours = cached_runs(_cache(f"ours-{tracer.__version__}-{compiled.hash}-{ref_spp}-{ref_runs}"),
+                       lambda k: _ours_render(compiled, ref_spp, 7000 + k), ref_runs)
+    o_ref, o_var = ours["mean"], ours["var_of_mean"]
     row = {"scene": name, "commit": _commit(), "warnings": list(warnings), "compile_s": compile_s,
            "cycles_mean": float(c_ref["mean"][..., :3].mean()), "ours_mean": float(o_ref.mean())}
     # times: alternating, the fastest of `reps`, at LOW and HIGH spp
@@ -231,17 +217,6 @@ def _commit() -> str:
         return "unknown"
 
 
-def _cpu() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m validation bench estimator")
     ap.add_argument("--quick", action="store_true", help="half size, 256-spp references, one timing run")
@@ -278,7 +253,7 @@ def _write(a, cfg, wanted, rows) -> str:
     import bpy
     doc = {"quick": a.quick, "width": cfg["width"], "height": cfg["height"], "ref_spp": cfg["ref_spp"],
            "ref_runs": cfg["ref_runs"], "reps": cfg["reps"], "low": LOW, "high": HIGH, "max_depth": MAX_DEPTH,
-           "machine": {"cpu": _cpu(), "blender": bpy.app.version_string, "tracer": tracer.__version__,
+           "machine": {"cpu": cpu_name(), "blender": bpy.app.version_string, "tracer": tracer.__version__,
                        "date": time.strftime("%Y-%m-%d")},
            "rows": list(rows)}
     os.makedirs(a.out, exist_ok=True)

@@ -27,6 +27,8 @@ import time
 
 import numpy as np
 
+from .timing import cpu_name
+
 STEPS = ("rays", "render", "threads", "skips", "adaptive", "profile")
 
 # why a target is not met where it is not: the causes the profiles and the detail pages show; the
@@ -193,11 +195,7 @@ def profile(out: str, seconds_hint: float = 5.0) -> str | None:
 
 def _versions() -> dict:
     v = {"python": platform.python_version(), "machine": platform.machine(), "cores": os.cpu_count()}
-    try:
-        with open("/proc/cpuinfo") as f:
-            v["cpu"] = next((l.split(":", 1)[1].strip() for l in f if l.startswith("model name")), "?")
-    except OSError:
-        v["cpu"] = platform.processor() or "?"
+    v["cpu"] = cpu_name()
     for mod in ("numpy", "mitsuba", "drjit", "embreex", "bpy"):
         try:
             m = importlib.import_module(mod)

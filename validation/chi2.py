@@ -34,6 +34,16 @@ def bsdf_probe(material, wo, n: int = 0, at=None, seed: int = 0, estimator_off=(
     return wi, w, pdf, f, pat
 
 
+def _midpoint_directions(c0: int, nc: int, c_total: int, p0: int, np_: int, p_total: int) -> np.ndarray:
+    """Unit directions at the midpoints of cells c0 .. c0 + nc - 1 of c_total equal steps of
+    cos theta over [-1, 1] and p0 .. p0 + np_ - 1 of p_total steps of phi over [0, 2 pi), row-major."""
+    cu = (c0 + np.arange(nc) + 0.5) / c_total * 2 - 1
+    pu = (p0 + np.arange(np_) + 0.5) / p_total * 2 * np.pi
+    C, P = np.meshgrid(cu, pu, indexing="ij")
+    S = np.sqrt(1 - C * C)
+    return np.stack([S * np.cos(P), S * np.sin(P), C], -1).reshape(-1, 3)
+
+
 def chi2_directions(wi: np.ndarray, pdf_at: Callable[[np.ndarray], np.ndarray], n: int,
                     res: tuple[int, int] = (51, 102), ires: int = 12) -> tuple[float, float]:
     from scipy import stats
@@ -41,12 +51,7 @@ def chi2_directions(wi: np.ndarray, pdf_at: Callable[[np.ndarray], np.ndarray], 
     ct = np.clip(wi[:, 2], -1, 1)
     phi = np.mod(np.arctan2(wi[:, 1], wi[:, 0]), 2 * np.pi)
     hist, _, _ = np.histogram2d(ct, phi, bins=res, range=[[-1, 1], [0, 2 * np.pi]])
-    cu = (np.arange(nt * ires) + 0.5) / (nt * ires) * 2 - 1
-    pu = (np.arange(nphi * ires) + 0.5) / (nphi * ires) * 2 * np.pi
-    C, P = np.meshgrid(cu, pu, indexing="ij")
-    S = np.sqrt(1 - C * C)
-    dirs = np.stack([S * np.cos(P), S * np.sin(P), C], -1).reshape(-1, 3)
-    pd = pdf_at(dirs)
+    pd = pdf_at(_midpoint_directions(0, nt * ires, nt * ires, 0, nphi * ires, nphi * ires))
     cell = (2 / (nt * ires)) * (2 * np.pi / (nphi * ires))
     expected = (pd.reshape(nt, ires, nphi, ires).sum((1, 3)) * cell) * n
     hist, expected = hist.ravel(), expected.ravel()
@@ -54,12 +59,8 @@ def chi2_directions(wi: np.ndarray, pdf_at: Callable[[np.ndarray], np.ndarray], 
     # all its midpoints miss: integrate those cells again on a grid 16 times finer each way
     for c in np.flatnonzero((expected == 0) & (hist > 0)):
         i, j, k = divmod(c, nphi) + (16 * ires,)
-        cu2 = -1 + 2 * (i + (np.arange(k) + 0.5) / k) / nt
-        pu2 = 2 * np.pi * (j + (np.arange(k) + 0.5) / k) / nphi
-        C2, P2 = np.meshgrid(cu2, pu2, indexing="ij")
-        S2 = np.sqrt(1 - C2 * C2)
-        d2 = np.stack([S2 * np.cos(P2), S2 * np.sin(P2), C2], -1).reshape(-1, 3)
-        expected[c] = pdf_at(d2).sum() * (2 / (nt * k)) * (2 * np.pi / (nphi * k)) * n
+        dirs = _midpoint_directions(i * k, k, nt * k, j * k, k, nphi * k)
+        expected[c] = pdf_at(dirs).sum() * (2 / (nt * k)) * (2 * np.pi / (nphi * k)) * n
     if np.any((expected == 0) & (hist > 0)):
         raise AssertionError("samples where the pdf is zero")
     order = np.argsort(expected)

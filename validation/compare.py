@@ -32,6 +32,29 @@ def refs_dir() -> str:
     return os.environ.get("TRACER_VALIDATION_REFS") or os.path.join("out", "validation", "refs")
 
 
+def cached_runs(path: str, render_one, runs: int) -> dict:
+    """`runs` renders, render_one(k) -> (image, seconds): their mean, the variance of that mean
+    and their summed time, cached in the .npz file `path` (a cached result is returned as it was
+    stored, with cached=True)."""
+    if os.path.exists(path):
+        z = np.load(path)
+        seconds = float(z["seconds"]) if "seconds" in z.files else 0.0
+        return {"mean": z["mean"], "var_of_mean": z["var_of_mean"], "seconds": seconds, "cached": True}
+    imgs, seconds = [], 0.0
+    for k in range(runs):
+        img, t = render_one(k)
+        imgs.append(np.asarray(img, np.float64))
+        seconds += t
+    imgs = np.stack(imgs)
+    mean, var_of_mean = imgs.mean(0), imgs.var(0, ddof=1) / runs
+    from tracer.atomic import atomic_path
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, mean=mean, var_of_mean=var_of_mean, seconds=seconds)
+    return {"mean": mean, "var_of_mean": var_of_mean, "seconds": seconds, "cached": False}
+
+
 def mitsuba_runs(scene: T.Scene, width: int, height: int, spp: int, seeds: list[int],
                  integrator: str = "path") -> tuple[np.ndarray, float, dict]:
     """Independent Mitsuba renders of `scene`, one per seed: (images (K, H, W, 3), seconds,

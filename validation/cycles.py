@@ -286,22 +286,7 @@ def reference(sc, key: str, spp: int, runs: int = 8) -> dict:
     Mitsuba's, Cycles' error is measured against this rather than against Mitsuba's image."""
     import hashlib
     import bpy
-    from .compare import refs_dir
+    from .compare import cached_runs, refs_dir
     tag = f"cycles-{bpy.app.version_string}-{CONFIG}-{key}-{spp}-{runs}"
     path = os.path.join(refs_dir(), hashlib.sha256(tag.encode()).hexdigest()[:16] + ".npz")
-    if os.path.exists(path):
-        z = np.load(path)
-        return {"mean": z["mean"], "var_of_mean": z["var_of_mean"], "seconds": float(z["seconds"]), "cached": True}
-    imgs, seconds = [], 0.0
-    for k in range(runs):
-        img, t = render(sc, spp, 1000 + k)
-        imgs.append(img.astype(np.float64))
-        seconds += t
-    imgs = np.stack(imgs)
-    mean, var_of_mean = imgs.mean(0), imgs.var(0, ddof=1) / runs
-    from tracer.atomic import atomic_path
-    os.makedirs(refs_dir(), exist_ok=True)
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as f:
-            np.savez_compressed(f, mean=mean, var_of_mean=var_of_mean, seconds=seconds)
-    return {"mean": mean, "var_of_mean": var_of_mean, "seconds": seconds, "cached": False}
+    return cached_runs(path, lambda k: render(sc, spp, 1000 + k), runs)

@@ -1,8 +1,18 @@
 """Timing renderers side by side on a shared machine (used by the benchmarks)."""
 from __future__ import annotations
 
+import platform
 import time
 from typing import Callable, Sequence
+
+
+def cpu_name() -> str:
+    """The processor's model name, as the benchmarks' tables report their machine."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            return next((l.split(":", 1)[1].strip() for l in f if l.startswith("model name")), "?")
+    except OSError:
+        return platform.processor() or "?"
 
 
 def fastest_alternating(fns: Sequence[Callable[[], object]], reps: int) -> tuple[list[float], list]:

@@ -133,30 +133,19 @@ tr_status tr_envmap_commit(tr_scene *s) {
     return TR_OK;
 }
 
-/* the first index k in [0, n) with cdf[k + 1] > x (cdf ascending, cdf[0] = 0) */
-static int64_t find_interval(const double *cdf, int64_t n, double x) {
-    int64_t lo = 0, hi = n - 1;
-    while (lo < hi) {
-        int64_t mid = (lo + hi) / 2;
-        if (cdf[mid + 1] <= x) lo = mid + 1;
-        else hi = mid;
-    }
-    return lo;
-}
-
 int tr_envmap_sample(const tr_scene *s, double u1, double u2, vec3 *wi, double *pdf) {
     const tr_background *bg = &s->background;
     if (!bg->cdf) return 0;
     int64_t w = bg->cdf_w, h = bg->cdf_h;
     double total = bg->row_cdf[h];
     double x = u1 * total;
-    int64_t j = find_interval(bg->row_cdf, h, x);
+    int64_t j = tr_find_interval(bg->row_cdf, h, x);
     double rw = bg->row_cdf[j + 1] - bg->row_cdf[j];
     if (!(rw > 0.0)) return 0;
     double fj = tr_clamp((x - bg->row_cdf[j]) / rw, 0.0, 1.0 - 1e-16);
     const double *row = bg->cdf + j * (w + 1);
     double y = u2 * row[w];
-    int64_t i = find_interval(row, w, y);
+    int64_t i = tr_find_interval(row, w, y);
     double cw = row[i + 1] - row[i];
     if (!(cw > 0.0)) return 0;
     double fi = tr_clamp((y - row[i]) / cw, 0.0, 1.0 - 1e-16);

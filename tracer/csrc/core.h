@@ -111,6 +111,18 @@ static inline vec3 v3_normalize(vec3 a) {
 static inline double v3_max_comp(vec3 a) { return tr_fmax(a.x, tr_fmax(a.y, a.z)); }
 static inline double v3_max_abs(vec3 a) { return tr_fmax(fabs(a.x), tr_fmax(fabs(a.y), fabs(a.z))); }
 static inline int v3_is_zero(vec3 a) { return a.x == 0.0 && a.y == 0.0 && a.z == 0.0; }
+/* The first index k in [0, n) with cdf[k + 1] > x (cdf ascending, n + 1 entries, cdf[0] = 0):
+ * the interval of a tabulated distribution that x falls in (n - 1 past the end). */
+static inline int64_t tr_find_interval(const double *cdf, int64_t n, double x) {
+    int64_t lo = 0, hi = n - 1;
+    while (lo < hi) {
+        int64_t mid = (lo + hi) / 2;
+        if (cdf[mid + 1] <= x) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo;
+}
+
 static inline double tr_clamp(double x, double lo, double hi) {
     return x < lo ? lo : (x > hi ? hi : x);
 }

@@ -1047,6 +1047,21 @@ static PyObject *py_occluded(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* a Python list of n doubles (NULL with the error set) */
+static PyObject *float_list(const double *v, Py_ssize_t n) {
+    PyObject *out = PyList_New(n);
+    if (!out) return NULL;
+    for (Py_ssize_t k = 0; k < n; ++k) {
+        PyObject *x = PyFloat_FromDouble(v[k]);
+        if (!x) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyList_SetItem(out, k, x);
+    }
+    return out;
+}
+
 static PyObject *py_stats(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *cap;
@@ -1073,16 +1088,8 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
                   s->materials[o->material].draw_reads != TR_READS_ALL;
     }
     /* the path tracer's light selection, in sampling order: delta lights, area emitters, environment */
-    PyObject *pmf = PyList_New(s->n_sampled);
+    PyObject *pmf = float_list(s->light_pmf, s->n_sampled);
     if (!pmf) return NULL;
-    for (int32_t k = 0; k < s->n_sampled; ++k) {
-        PyObject *v = PyFloat_FromDouble(s->light_pmf[k]);
-        if (!v) {
-            Py_DECREF(pmf);
-            return NULL;
-        }
-        PyList_SetItem(pmf, k, v);
-    }
     return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:N}", "objects", s->n_objects,
                          "meshes", s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
                          "lights", s->n_lights, "world_triangles", (long long)s->world.n, "world_objects", flat,
@@ -1487,16 +1494,11 @@ static PyObject *py_light_choice(PyObject *self, PyObject *args) {
     if (!PyArg_ParseTuple(args, "O(ddd)", &cap, &px, &py, &pz)) return NULL;
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
-    PyObject *out = PyList_New(s->n_sampled);
-    if (!out) return NULL;
-    for (int32_t k = 0; k < s->n_sampled; ++k) {
-        PyObject *v = PyFloat_FromDouble(tr_light_choice(s, v3(px, py, pz), k));
-        if (!v) {
-            Py_DECREF(out);
-            return NULL;
-        }
-        PyList_SetItem(out, k, v);
-    }
+    double *p = malloc(sizeof(double) * (size_t)(s->n_sampled > 0 ? s->n_sampled : 1));
+    if (!p) return PyErr_NoMemory();
+    for (int32_t k = 0; k < s->n_sampled; ++k) p[k] = tr_light_choice(s, v3(px, py, pz), k);
+    PyObject *out = float_list(p, s->n_sampled);
+    free(p);
     return out;
 }
 

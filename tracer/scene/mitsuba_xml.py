@@ -36,6 +36,14 @@ from .loader import SceneError
 from .ply import PlyError, read_ply
 
 
+# Mitsuba's samplers and ours: independent is the same; stratified (a jittered grid) and
+# multijitter (Kensler's correlated multi-jittered pattern) both become our stratified sampler,
+# which is the multi-jittered one (so at least as stratified as Mitsuba's `stratified`);
+# ldsampler (a scrambled (0, 2)-sequence) becomes our sobol, an Owen-scrambled (0, 2)-sequence.
+MITSUBA_SAMPLERS = {"independent": "independent", "stratified": "stratified", "multijitter": "stratified",
+                    "ldsampler": "sobol"}
+
+
 # the plugins this importer reads, by tag (each is refused with its file and line otherwise)
 PLUGINS = {
     "shape": ("obj", "ply", "serialized", "sphere", "rectangle", "disk", "cylinder", "cube", "shapegroup", "instance"),
@@ -46,7 +54,7 @@ PLUGINS = {
     "sensor": ("perspective", "orthographic"),
     "integrator": ("path", "ptracer", "direct", "moment"),
     "film": ("hdrfilm",), "rfilter": ("box", "gaussian"),
-    "sampler": ("independent", "stratified", "multijitter", "ldsampler"),
+    "sampler": tuple(MITSUBA_SAMPLERS),
 }
 
 
@@ -719,14 +727,6 @@ def _scene(ctx: _Ctx, root) -> T.Scene:
     _integrator(ctx, integrator, scene)
     scene.objects, scene.lights = objects, lights
     return scene
-
-
-# Mitsuba's samplers and ours: independent is the same; stratified (a jittered grid) and
-# multijitter (Kensler's correlated multi-jittered pattern) both become our stratified sampler,
-# which is the multi-jittered one (so at least as stratified as Mitsuba's `stratified`);
-# ldsampler (a scrambled (0, 2)-sequence) becomes our sobol, an Owen-scrambled (0, 2)-sequence.
-MITSUBA_SAMPLERS = {"independent": "independent", "stratified": "stratified", "multijitter": "stratified",
-                    "ldsampler": "sobol"}
 
 
 def mitsuba_sample_count(kind: str, n: int) -> int:

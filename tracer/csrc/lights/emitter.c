@@ -291,12 +291,7 @@ static double choice_weights(const tr_scene *s, vec3 p, double *w);
 static int32_t choose_light(const tr_scene *s, vec3 p, double u0, double *u_re, double *prob) {
     if (!s->spatial) { /* by power alone: the first k with cdf[k + 1] > u0 */
         const double *cdf = s->light_cdf;
-        int32_t lo = 0, hi = s->n_sampled - 1;
-        while (lo < hi) {
-            int32_t mid = (lo + hi) / 2;
-            if (cdf[mid + 1] <= u0) lo = mid + 1;
-            else hi = mid;
-        }
+        int32_t lo = (int32_t)tr_find_interval(cdf, s->n_sampled, u0);
         while (lo > 0 && !(s->light_pmf[lo] > 0.0)) --lo; /* u0 past the last light's rounded end */
         *prob = s->light_pmf[lo];
         *u_re = tr_clamp((u0 - cdf[lo]) / s->light_pmf[lo], 0.0, 1.0 - 0x1p-53);
@@ -409,10 +404,9 @@ tr_status tr_emitters_commit(tr_scene *s) {
             if (!e->cdf) return TR_ERR_NOMEM;
             double acc = 0.0;
             for (int64_t f = 0; f < m->n_faces; ++f) {
-                const uint32_t *tri = m->faces + 3 * f;
-                vec3 v[3];
-                for (int j = 0; j < 3; ++j) v[j] = emitter_vertex(m, o, tri[j]);
-                acc += tri_area(v[0], v[1], v[2]);
+                vec3 a, b, c;
+                mesh_triangle(s, o, f, &a, &b, &c);
+                acc += tri_area(a, b, c);
                 e->cdf[f] = acc;
             }
             e->area = acc;
@@ -508,12 +502,11 @@ static double mean_radiance(const tr_scene *s, const tr_object *o) {
 /* a mesh emitter's plane, if every triangle lies in one and faces one way */
 static int mesh_plane(const tr_scene *s, const tr_area_emitter *e, vec3 *n, double *d) {
     const tr_object *o = &s->objects[e->object];
-    const tr_mesh *m = &s->meshes[o->mesh];
     vec3 v0 = v3(0, 0, 0);
     double size = 0.0;
-    for (int64_t f = 0; f < m->n_faces; ++f) {
-        const uint32_t *tri = m->faces + 3 * f;
-        vec3 a = emitter_vertex(m, o, tri[0]), b = emitter_vertex(m, o, tri[1]), c = emitter_vertex(m, o, tri[2]);
+    for (int64_t f = 0; f < e->n; ++f) {
+        vec3 a, b, c;
+        mesh_triangle(s, o, f, &a, &b, &c);
         vec3 nf = v3_cross(v3_sub(b, a), v3_sub(c, a));
         double len = v3_length(nf);
         if (!(len > 0.0)) continue; /* degenerate: emits nothing */
@@ -652,9 +645,7 @@ tr_status tr_light_selection_commit(tr_scene *s) {
     for (int32_t k = 0; k < n; ++k) {
         s->light_pmf[k] = total > 0.0 ? s->light_pmf[k] / total : 0.0;
         s->light_cdf[k + 1] = s->light_cdf[k] + s->light_pmf[k];
-        if (!(s->light_pmf[k] > 0.0)) continue;
-        ++s->n_chosen;
-        if (!(s->light_bounds[k].imp > 0.0)) s->light_bounds[k].imp = s->light_bounds[k].phi; /* (a projector's I) */
+        s->n_chosen += s->light_pmf[k] > 0.0;
     }
     s->spatial = by_power && n <= TR_SPATIAL_LIGHTS;
     return TR_OK;

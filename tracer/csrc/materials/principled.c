@@ -38,7 +38,8 @@ typedef struct {
     double roughness, anisotropic, spec_trans, spec_tint, sheen, sheen_tint, flatness;
     double metallic, clearcoat, gloss; /* principled */
     double eta, diff_trans;            /* principledthin */
-    int32_t dcos, mitsuba_odds;        /* the scene's estimator_off: TR_EST_VISIBLE, TR_EST_LOBE_ALBEDO */
+    int32_t dcos;                      /* the material's mf_dcos (TR_EST_VISIBLE off) */
+    int32_t mitsuba_odds;              /* the scene's estimator_off has TR_EST_LOBE_ALBEDO */
 } weights;
 
 /* Mitsuba's luminance (linear sRGB primaries) */
@@ -51,7 +52,7 @@ static double weight_at(const tr_scene *sc, int32_t tex, const tr_hit *hit) {
 static weights weights_at(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
     const int32_t *t = m->principled;
     weights w = {0};
-    w.dcos = (sc->estimator_off & TR_EST_VISIBLE) != 0;
+    w.dcos = m->mf_dcos;
     w.mitsuba_odds = (sc->estimator_off & TR_EST_LOBE_ALBEDO) != 0;
     w.base = tr_texture_eval_hit(sc, m->color_texture, hit);
     w.roughness = weight_at(sc, t[TR_PR_ROUGHNESS], hit);
