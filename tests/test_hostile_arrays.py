@@ -49,22 +49,30 @@ def test_render_and_query_buffers_are_checked():
     c = tracer.compile_scene(tracer.builtin("point"))
     from tracer.scene.pack import K_CAMERA
     cam = np.zeros(K_CAMERA)
-    small = np.zeros((2, 2, 3), np.float32)
+    small = np.zeros((2, 2, _core.FILM_CHANNELS))
     flag = np.zeros(1, np.int32)
-    with pytest.raises(ValueError, match="mean"):
-        _core.render_tile(c.handle, cam, 4, 4, 0, 0, 4, 4, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None, None, flag)
+    with pytest.raises(ValueError, match="film"):
+        _core.render_tile(c.handle, cam, 4, 4, 0, 0, 4, 4, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None, flag)
+    with pytest.raises(TypeError, match="film"):       # the film's sums are doubles
+        _core.render_tile(c.handle, cam, 2, 2, 0, 0, 2, 2, 1, 0, 1, 0, 1, 1, 0.0, small.astype(np.float32), None,
+                          None, None, None, flag)
     with pytest.raises(TypeError, match="cancel"):
-        _core.render_tile(c.handle, cam, 2, 2, 0, 0, 2, 2, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None, None,
+        _core.render_tile(c.handle, cam, 2, 2, 0, 0, 2, 2, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None,
                           np.zeros(1, np.float32))
     with pytest.raises(ValueError, match="bad tile"):
-        _core.render_tile(c.handle, cam, 2, 2, 0, 0, 3, 2, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None, None, flag)
+        _core.render_tile(c.handle, cam, 2, 2, 0, 0, 3, 2, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None, flag)
     with pytest.raises(ValueError, match="mask"):     # a pass's mask must cover the image
-        _core.render_tile(c.handle, cam, 2, 2, 0, 0, 2, 2, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None, None,
-                          flag, 1, 0.0, np.ones(3, np.uint8))
+        _core.render_tile(c.handle, cam, 2, 2, 0, 0, 2, 2, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None,
+                          flag, 1, (0, 0, 0.0, 0.0, 0.0), np.ones(3, np.uint8))
+    for bad in ((7, 1, 1.0, 0.0, 0.0), (1, 1, 0.0, 0.0, 0.0), (2, 1, 0.0, -1.0, 0.0), (1, 1, 40.0, 0.0, 0.0),
+                (3, 1, 0.0, float("nan"), 0.0)):    # unknown kind, no radius, no stddev, too wide, NaN
+        with pytest.raises(ValueError, match="pixel filter"):
+            _core.render_tile(c.handle, cam, 2, 2, 0, 0, 2, 2, 1, 0, 1, 0, 1, 1, 0.0, small, None, None, None, None,
+                              flag, 1, bad)
     with pytest.raises(TypeError, match="writable"):
-        ro = np.zeros((2, 2, 3), np.float32)
+        ro = np.zeros((2, 2, _core.FILM_CHANNELS))
         ro.setflags(write=False)
-        _core.render_tile(c.handle, cam, 2, 2, 0, 0, 2, 2, 1, 0, 1, 0, 1, 1, 0.0, ro, None, None, None, None, None, flag)
+        _core.render_tile(c.handle, cam, 2, 2, 0, 0, 2, 2, 1, 0, 1, 0, 1, 1, 0.0, ro, None, None, None, None, flag)
     with pytest.raises(ValueError, match="directions"):
         tracer.intersect(c, np.zeros((3, 3)), np.zeros((2, 3)))
     with pytest.raises(TypeError, match="compiled scene"):

@@ -13,6 +13,9 @@ relMSE's epsilon), and a pixel is done once e <= threshold, unless a neighbour i
 window is not (a window, as Cycles filters its error, so an isolated lucky low-variance
 estimate does not stop a noisy region).  Deciding to stop from the samples themselves leaves
 a bias of the order of the noise that remains; it is what every adaptive renderer accepts.
+The passes draw each sample's place from the pixel filter around its own pixel (film
+"importance", tracer/csrc/film.h), so a pixel's samples reach only that pixel and the passes'
+films add pixel by pixel.
 
 With a budget instead of a threshold (a mean number of samples per pixel), a pixel's target
 count is the relMSE-optimal share of it, proportional to the square root of its relative
@@ -31,7 +34,7 @@ from typing import Optional
 import numpy as np
 
 from .render import CompiledScene, compile_scene, render
-from .result import RenderResult
+from .result import RenderResult, develop, film_alpha
 
 EPS = 0.01
 
@@ -94,8 +97,13 @@ def render_adaptive(scene, *, threshold: float = 0.01, min_spp: int = 16, max_sp
         raise ValueError(f"target_error must be > 0, got {target_error}")
     if "sample_range" in kw or "region" in kw or "mask" in kw:
         raise ValueError("render_adaptive chooses the sample ranges and masks itself (no region either)")
+    if kw.get("film", "importance") != "importance":
+        raise ValueError("render_adaptive draws each sample's place from the pixel filter (film='importance'): "
+                         "a splat would weigh the filter by how many samples each neighbour got")
+    kw["film"] = "importance"
     t0 = time.perf_counter()
     first = render(compiled, width=width, height=height, spp=max_spp, sample_range=(0, min_spp), **kw)
+    film = first.film.copy()
     mean = first.image.astype(np.float64)
     m2 = first.m2.astype(np.float64)
     n = np.full((height, width), min_spp, np.int64)
@@ -122,22 +130,18 @@ def render_adaptive(scene, *, threshold: float = 0.01, min_spp: int = 16, max_sp
                 break
         r = render(compiled, width=width, height=height, spp=max_spp, sample_range=(begin, end), mask=todo, **kw)
         cancelled = r.cancelled
-        # per-pixel parallel Welford of the pass into the totals
-        k = float(end - begin)
-        nb = np.where(todo, k, 0.0)[..., None]
-        na = n[..., None].astype(np.float64)
-        tot = na + nb
-        delta = r.image.astype(np.float64) - mean
-        mean = np.where(todo[..., None], mean + delta * (nb / tot), mean)
-        m2 = np.where(todo[..., None], m2 + r.m2 + delta * delta * (na * nb / tot), m2)
+        film += r.film           # the pass's samples: only the pixels it rendered have any
         n = n + np.where(todo, end - begin, 0)
+        mean, m2 = develop(film, n)
         passes.append((end - begin, int(todo.sum()), r.seconds))
     err = pixel_error(mean, m2, n)
     aovs["error"] = err.astype(np.float32)
+    if "alpha" in aovs:
+        aovs["alpha"] = film_alpha(film)
     return RenderResult(image=mean.astype(np.float32), m2=m2.astype(np.float32), samples=int(round(n.mean())),
                         spp=max_spp, sample_range=(0, int(n.max())), aovs=aovs,
                         seconds=time.perf_counter() - t0, integrator=first.integrator, seed=first.seed,
-                        scene_hash=compiled.hash, cancelled=cancelled, counts=n.astype(np.int32))
+                        scene_hash=compiled.hash, cancelled=cancelled, counts=n.astype(np.int32), film=film)
 
 
 __all__ = ["render_adaptive", "pixel_error"]

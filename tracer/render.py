@@ -2,7 +2,7 @@
 
 Data path: Scene (tracer.scene) -> pack_scene (flat arrays) -> _core.scene
 (C structs, BVHs built) -> _core.render_tile over tiles on worker threads (the
-GIL released inside) -> mean and Welford M2 per pixel -> RenderResult.
+GIL released inside) -> the film's weighted sums per pixel -> RenderResult.
 
 Determinism: a sample's random numbers depend only on (pixel, sample index,
 seed), so the image is the same for any thread count or tile size.  Sample
@@ -22,13 +22,40 @@ from typing import Callable, Iterable, Optional
 import numpy as np
 
 from . import _core
-from .result import RenderResult, assemble, merge  # noqa: F401  (re-exported)
+from .result import FILM_CHANNELS, RenderResult, assemble, develop, film_alpha, merge  # noqa: F401  (re-exported)
 from .scene import types as T
 from .scene.loader import validate_scene
 from .scene.pack import INTEGRATOR, pack_camera, pack_scene
 
 AOVS = ("depth", "normal", "albedo", "object", "alpha")
 SAMPLERS = {"stratified": 0, "independent": 1, "sobol": 2}
+FILMS = ("splat", "importance")
+if _core.FILM_CHANNELS != FILM_CHANNELS:      # one record, two readers: fail at import, not in a render
+    raise ImportError(f"tracer._core's film has {_core.FILM_CHANNELS} channels, tracer.result {FILM_CHANNELS}: "
+                      "rebuild the C core")
+
+
+def pixel_filter(rs: T.RenderSettings, film: Optional[str] = None) -> tuple[tuple, float, int]:
+    """The C core's filter record (kind, splat, radius, a, b) for render settings, the filter's
+    radius in pixels and its splat border (how many pixels beyond its own a sample reaches:
+    ceil(radius - 1/2), 0 unless splatting).  film overrides rs.film."""
+    name = rs.pixel_filter
+    film = film or rs.film
+    if film not in FILMS:
+        raise ValueError(f"film must be one of {', '.join(FILMS)}, got {film!r}")
+    if name not in _core.PIXEL_FILTERS:
+        raise ValueError(f"pixel_filter must be one of {', '.join(_core.PIXEL_FILTERS)}, got {name!r}")
+    radius = {"box": 0.5, "gaussian": 4.0 * rs.filter_stddev, "mitchell": 2.0, "catmullrom": 2.0,
+              "lanczos": float(rs.filter_lobes)}.get(name, float(rs.filter_radius))
+    a, b = {"gaussian": (float(rs.filter_stddev), 0.0), "mitchell": (float(rs.filter_b), float(rs.filter_c))}.get(
+        name, (0.0, 0.0))
+    splat = film == "splat"
+    border = max(0, int(np.ceil(radius - 0.5 - 1e-12))) if splat and name != "box" else 0
+    if border > _core.FILM_MAX_BORDER:
+        raise ValueError(f"the {name} pixel filter's radius {radius:g} px is wider than a splat may reach "
+                         f"({_core.FILM_MAX_BORDER + 0.5:g} px)")
+    return (_core.PIXEL_FILTERS.index(name), int(splat), radius if name in ("tent", "lanczos", "blackman_harris")
+            else 0.0, a, b), radius, border
 
 
 @dataclass
@@ -154,7 +181,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
            progress: Optional[Callable[[float], None]] = None,
            cancel: Optional[Callable[[], bool]] = None,
            cancel_event: Optional[threading.Event] = None,
-           mask: Optional[np.ndarray] = None) -> RenderResult:
+           mask: Optional[np.ndarray] = None, film: Optional[str] = None) -> RenderResult:
     """Render a scene.  Keyword arguments override the scene's `render` settings.
 
     progress(fraction) is called from the calling thread as tiles finish; cancel() is
@@ -164,6 +191,14 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     of the width x height image (the pixels are the same as in the full render) and returns
     images of the window's size, with result.region set.  mask (height, width), bool: only the
     pixels where it is set are rendered (the others stay zero); tracer.adaptive's passes use it.
+    film ("splat" or "importance") overrides the scene's render.film (tracer/csrc/film.h).
+
+    Splatting: a sample reaches the pixels within the filter's radius, so the tiles lie on one
+    grid over the image, at least two splat borders wide, and run in four phases by the
+    parity of their column and row: tiles of one phase never touch the same pixel, and every
+    pixel's sums are added in one order whatever the thread count (the same image to the bit).
+    A region renders the pixels within a border around it too, so its pixels are the full
+    render's, to the bit.
     """
     compiled = scene if isinstance(scene, CompiledScene) else compile_scene(scene)
     sc = compiled.scene
@@ -209,8 +244,14 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         if a not in AOVS:
             raise ValueError(f"unknown AOV {a!r} (known: {', '.join(AOVS)})")
     npx = (region[2] - region[0]) * (region[3] - region[1]) if region else width * height
-    need = npx * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs) + ("depth" in aovs) + ("object" in aovs)
-                      + ("alpha" in aovs))
+    fspec, _, border = pixel_filter(rs, film)
+    # the rendered window: the region and the pixels whose samples splat into it
+    win = region or (0, 0, width, height)
+    sw = (max(0, win[0] - border), max(0, win[1] - border), min(width, win[2] + border), min(height, win[3] + border))
+    npx = (win[2] - win[0]) * (win[3] - win[1])
+    nsw = (sw[2] - sw[0]) * (sw[3] - sw[1])
+    need = nsw * 8 * FILM_CHANNELS + npx * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs)
+                                                 + ("depth" in aovs) + ("object" in aovs) + ("alpha" in aovs))
     limit = image_memory_limit()
     if need > limit:
         raise ValueError(f"a {width}x{height} render needs {need / 2**30:.1f} GiB for its image buffers, more "
@@ -220,10 +261,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     if threads < 1:
         raise ValueError(f"threads must be >= 1, got {threads}")
     camera = pack_camera(sc.camera, width, height)
-    filter_stddev = float(rs.filter_stddev) if rs.pixel_filter == "gaussian" else 0.0
 
-    # the C core indexes the full image; np.zeros/np.empty pages outside a region are never touched
-    win = region or (0, 0, width, height)
+    # the C core indexes the full image; np.zeros/np.empty pages outside the window are never touched
     crop = (slice(win[1], win[3]), slice(win[0], win[2]))
 
     def filled(shape, value):
@@ -231,64 +270,76 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         if region:
             a[crop] = value
         return a
-    mean = np.zeros((height, width, 3), np.float32)
-    m2 = np.zeros((height, width, 3), np.float32)
+    film_buf = np.zeros((height, width, FILM_CHANNELS), np.float64)
     bufs = {
         "depth": filled((height, width), np.inf) if "depth" in aovs else None,
         "normal": np.zeros((height, width, 3), np.float32) if "normal" in aovs else None,
         "albedo": np.zeros((height, width, 3), np.float32) if "albedo" in aovs else None,
         "object": filled((height, width), -1.0) if "object" in aovs else None,
-        "alpha": np.zeros((height, width), np.float32) if "alpha" in aovs else None,
     }
-    flag = np.zeros(1, np.int32)
-    tiles = [(x0 + win[0], y0 + win[1], x1 + win[0], y1 + win[1])
-             for x0, y0, x1, y1 in _tiles(win[2] - win[0], win[3] - win[1], max(1, int(tile_size)))]
     if mask is not None:
         mask = np.ascontiguousarray(mask, np.uint8)
         if mask.shape != (height, width):
             raise ValueError(f"mask must be ({height}, {width}), got {mask.shape}")
-        tiles = [t for t in tiles if mask[t[1]:t[3], t[0]:t[2]].any()]
+    flag = np.zeros(1, np.int32)
+    size = max(1, int(tile_size), 2 * border)
+    phases = [[], [], [], []] if border else [[]]
+    for ty in range(sw[1] // size, (sw[3] + size - 1) // size):
+        for tx in range(sw[0] // size, (sw[2] + size - 1) // size):
+            t = (max(tx * size, sw[0]), max(ty * size, sw[1]), min((tx + 1) * size, sw[2]), min((ty + 1) * size, sw[3]))
+            if mask is None or mask[t[1]:t[3], t[0]:t[2]].any():
+                phases[(tx & 1) + 2 * (ty & 1) if border else 0].append(t)
+    n_tiles = sum(len(p) for p in phases)
     t0 = time.perf_counter()
     integ = INTEGRATOR[integrator]
-
-    # one shared queue of tiles in the C core: each thread takes the next tile until none is
-    # left (no Python call per tile, so the tiles can be small and the threads finish together)
-    queue = np.ascontiguousarray(np.array(tiles, np.int32).reshape(-1, 4))
-    counter = np.zeros(2, np.int32)   # next tile, tiles done
-
-    def work():
-        return _core.render_tile(compiled.handle, camera, width, height, 0, 0, 0, 0, spp, begin, end,
-                                 seed, integ | (SAMPLERS[sampler] << 8) | (int(bool(rs.film_transparent)) << 10), max_depth,
-                                 min_contribution, mean, m2, bufs["depth"], bufs["normal"], bufs["albedo"], bufs["object"],
-                                 flag, rr_depth, filter_stddev, mask, queue, counter, bufs["alpha"])
+    flags = integ | (SAMPLERS[sampler] << 8) | (int(bool(rs.film_transparent)) << 10)
 
     cancelled = False
-    n_workers = max(1, min(threads, len(tiles)))
+    done_before = 0
     reported = 0
-    with cf.ThreadPoolExecutor(max_workers=n_workers) as pool:
-        pending = {pool.submit(work) for _ in range(n_workers)} if tiles else set()
-        try:
-            while pending:
-                finished, pending = cf.wait(pending, timeout=0.01, return_when=cf.FIRST_COMPLETED)
-                for f in finished:
-                    cancelled |= bool(f.result())
-                done = int(counter[1])
-                if progress and done != reported:
-                    reported = done
-                    progress(done / max(len(tiles), 1))
-                if not cancelled and ((cancel and cancel()) or (cancel_event and cancel_event.is_set())):
-                    flag[0] = 1
-                    cancelled = True
-        except BaseException:
-            flag[0] = 1  # Ctrl-C or an error: stop the workers at their next pixel
-            raise
+    for tiles in phases:
+        if not tiles or cancelled:
+            continue
+        # one shared queue of tiles in the C core: each thread takes the next tile until none is
+        # left (no Python call per tile, so the tiles can be small and the threads finish together)
+        queue = np.ascontiguousarray(np.array(tiles, np.int32).reshape(-1, 4))
+        counter = np.zeros(2, np.int32)   # next tile, tiles done
+
+        def work(queue=queue, counter=counter):
+            return _core.render_tile(compiled.handle, camera, width, height, 0, 0, 0, 0, spp, begin, end,
+                                     seed, flags, max_depth, min_contribution, film_buf, bufs["depth"],
+                                     bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth, fspec, mask,
+                                     queue, counter, "alpha" in aovs)
+
+        n_workers = max(1, min(threads, len(tiles)))
+        with cf.ThreadPoolExecutor(max_workers=n_workers) as pool:
+            pending = {pool.submit(work) for _ in range(n_workers)}
+            try:
+                while pending:
+                    finished, pending = cf.wait(pending, timeout=0.01, return_when=cf.FIRST_COMPLETED)
+                    for f in finished:
+                        cancelled |= bool(f.result())
+                    done = done_before + int(counter[1])
+                    if progress and done != reported:
+                        reported = done
+                        progress(done / max(n_tiles, 1))
+                    if not cancelled and ((cancel and cancel()) or (cancel_event and cancel_event.is_set())):
+                        flag[0] = 1
+                        cancelled = True
+            except BaseException:
+                flag[0] = 1  # Ctrl-C or an error: stop the workers at their next pixel
+                raise
+        done_before += len(tiles)
     out = {k: v for k, v in bufs.items() if v is not None}
     if region:
-        mean, m2 = mean[crop].copy(), m2[crop].copy()
+        film_buf = film_buf[crop].copy()
         out = {k: v[crop].copy() for k, v in out.items()}
+    mean, m2, alpha = develop(film_buf, end - begin, alpha=True)
+    if "alpha" in aovs:
+        out["alpha"] = alpha
     return RenderResult(image=mean, m2=m2, samples=end - begin, spp=spp, sample_range=(begin, end),
                         aovs=out, seconds=time.perf_counter() - t0, integrator=integrator, seed=seed,
-                        scene_hash=compiled.hash, cancelled=cancelled, region=region)
+                        scene_hash=compiled.hash, cancelled=cancelled, region=region, film=film_buf)
 
 
 RAY_LIMIT = 1e30  # the largest origin or direction component a query takes (m): far inside float's range

@@ -143,7 +143,10 @@ def blender_scene(name: str) -> T.Scene | None:
         bpy.ops.wm.read_factory_settings(use_empty=True)     # leave no file open behind us
     scene.name = f"blender-{name}"
     scene.render.integrator, scene.render.max_depth = "path", 8
-    # the one change: Mitsuba's emitters are surfaces, so the exported (transparent) lights become
+    # Mitsuba has no Blackman-Harris filter (the add-on's default, as Cycles'): both render with
+    # Mitsuba's box here
+    scene.render.pixel_filter = "box"
+    # and Mitsuba's emitters are surfaces, so the exported (transparent) lights become
     # opaque emitters for this comparison; the add-on's tests judge the transparent ones by Cycles
     for o in scene.objects:
         if o.emitter is not None:

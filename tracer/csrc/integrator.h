@@ -26,7 +26,6 @@ typedef struct {
     int32_t max_depth;       /* recursive bounces after the eye ray (0: none) */
     double min_contribution; /* stop a branch once its weight's max <= this */
     int32_t rr_depth;        /* path: Russian roulette from this depth on */
-    double filter_stddev;    /* pixel filter: 0 box (one pixel), > 0 Mitsuba's truncated Gaussian */
     int32_t transparent;     /* film transparent: camera rays that escape see no background (alpha 0) */
 } tr_integrator_settings;
 

@@ -770,24 +770,108 @@ static int read_camera(PyObject *obj, tr_camera *cam) {
     return 0;
 }
 
+/* The pixel filter's f(x) at each x, and filter importance sampling's (x, weight) for each
+ * (u, lo, hi) (tests: against Mitsuba's rfilters, and the table's density). */
+static int read_filter(PyObject *spec, tr_pixel_filter *f) {
+    memset(f, 0, sizeof *f);
+    if (!PyArg_ParseTuple(spec, "iiddd", &f->kind, &f->splat, &f->radius, &f->a, &f->b)) return -1;
+    if (f->kind < 0 || f->kind >= TR_PIXEL_KINDS || tr_pixel_filter_init(f)) {
+        PyErr_SetString(PyExc_ValueError, "bad pixel filter");
+        return -1;
+    }
+    return 0;
+}
+
+static PyObject *py_filter_probe(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *spec, *xs, *out, *us = Py_None, *lohi = Py_None;
+    if (!PyArg_ParseTuple(args, "OOO|OO", &spec, &xs, &out, &us, &lohi)) return NULL;
+    tr_pixel_filter f;
+    if (read_filter(spec, &f)) return NULL;
+    buffer bx = {0}, bo = {0}, bu = {0}, bl = {0};
+    int err = get_buffer(xs, &bx, 8, 0, 0, us != Py_None, "x");
+    Py_ssize_t n = err ? 0 : n_items(&bx);
+    if (!err) err = get_buffer(out, &bo, 8, n, 0, 1, "out");
+    if (!err && us != Py_None) {
+        /* sampling: x receives the offsets, out the weights */
+        err = get_buffer(us, &bu, 8, n, 0, 0, "u");
+        if (!err) err = get_buffer(lohi, &bl, 8, 2 * n, 0, 0, "lohi");
+        if (!err) {
+            tr_filter_table table;
+            tr_filter_table_build(&table, &f);
+            const double *u = bu.view.buf, *l = bl.view.buf;
+            double *x = bx.view.buf, *w = bo.view.buf;
+            for (Py_ssize_t i = 0; i < n; ++i) x[i] = tr_filter_table_sample(&table, u[i], l[2 * i], l[2 * i + 1], &w[i]);
+        }
+    } else if (!err) {
+        const double *x = bx.view.buf;
+        double *o = bo.view.buf;
+        for (Py_ssize_t i = 0; i < n; ++i) o[i] = tr_pixel_filter_eval(&f, x[i]);
+    }
+    release(&bx);
+    release(&bo);
+    release(&bu);
+    release(&bl);
+    if (err) return NULL;
+    return PyFloat_FromDouble(f.radius);
+}
+
+/* film_develop(film, count, counts, image, m2[, alpha]): tr_film_develop over a whole film. */
+static PyObject *py_film_develop(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *film, *counts, *image, *m2, *alpha = Py_None;
+    double count;
+    if (!PyArg_ParseTuple(args, "OdOOO|O", &film, &count, &counts, &image, &m2, &alpha)) return NULL;
+    buffer bf = {0}, bc = {0}, bi = {0}, bm = {0}, ba = {0};
+    int err = get_buffer(film, &bf, 8, 0, TR_FILM_CHANNELS, 0, "film");
+    Py_ssize_t n = err ? 0 : n_items(&bf) / TR_FILM_CHANNELS;
+    if (!err && counts != Py_None) err = get_buffer_fmt(counts, &bc, 4, n, 0, 0, "counts", "il");
+    if (!err) err = get_buffer(image, &bi, 4, 3 * n, 0, 1, "image");
+    if (!err) err = get_buffer(m2, &bm, 4, 3 * n, 0, 1, "m2");
+    if (!err && alpha != Py_None) err = get_buffer(alpha, &ba, 4, n, 0, 1, "alpha");
+    if (!err) {
+        Py_BEGIN_ALLOW_THREADS
+        tr_film_develop(bf.view.buf, n, count, bc.held ? bc.view.buf : NULL, bi.view.buf, bm.view.buf,
+                        ba.held ? ba.view.buf : NULL);
+        Py_END_ALLOW_THREADS
+    }
+    release(&bf);
+    release(&bc);
+    release(&bi);
+    release(&bm);
+    release(&ba);
+    if (err) return NULL;
+    Py_RETURN_NONE;
+}
+
 static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     (void)self;
-    PyObject *cap, *camera, *mean, *m2, *depth, *normal, *albedo, *object, *cancel, *mask = Py_None;
-    PyObject *tiles = Py_None, *counter = Py_None, *alpha = Py_None;
+    PyObject *cap, *camera, *film, *depth, *normal, *albedo, *object, *cancel, *mask = Py_None;
+    PyObject *tiles = Py_None, *counter = Py_None;
+    int alpha = 0;
     tr_tile_job job;
     memset(&job, 0, sizeof job);
     unsigned long long seed;
     int integrator, max_depth, rr_depth = 1 << 30;
-    double min_contribution, filter_stddev = 0.0;
+    double min_contribution;
     unsigned int spp, begin, end;
-    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOOO|idOOOO", &cap, &camera, &job.width, &job.height,
+    job.filter.kind = TR_PIXEL_BOX;
+    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOO|i(iiddd)OOOp", &cap, &camera, &job.width, &job.height,
                           &job.x0, &job.y0, &job.x1, &job.y1, &spp, &begin, &end, &seed,
-                          &integrator, &max_depth, &min_contribution, &mean, &m2, &depth, &normal,
-                          &albedo, &object, &cancel, &rr_depth, &filter_stddev, &mask, &tiles, &counter, &alpha))
+                          &integrator, &max_depth, &min_contribution, &film, &depth, &normal,
+                          &albedo, &object, &cancel, &rr_depth, &job.filter.kind, &job.filter.splat,
+                          &job.filter.radius, &job.filter.a, &job.filter.b, &mask, &tiles, &counter, &alpha))
         return NULL;
-    if (!(filter_stddev >= 0.0 && filter_stddev <= 16.0)) {
-        PyErr_SetString(PyExc_ValueError, "render_tile: the pixel filter's stddev must be in [0, 16]");
+    if (job.filter.kind < 0 || job.filter.kind >= TR_PIXEL_KINDS || tr_pixel_filter_init(&job.filter) ||
+        !(job.filter.radius <= TR_FILM_MAX_BORDER + 0.5) || !isfinite(job.filter.a) || !isfinite(job.filter.b)) {
+        PyErr_Format(PyExc_ValueError, "render_tile: bad pixel filter (kind %d, radius %g: at most %g px)",
+                     job.filter.kind, job.filter.radius, TR_FILM_MAX_BORDER + 0.5);
         return NULL;
+    }
+    tr_filter_table table;
+    if (!job.filter.splat && job.filter.kind != TR_PIXEL_BOX) {
+        tr_filter_table_build(&table, &job.filter);
+        job.table = &table;
     }
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
@@ -822,16 +906,13 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     job.settings.max_depth = max_depth;
     job.settings.min_contribution = min_contribution;
     job.settings.rr_depth = rr_depth;
-    job.settings.filter_stddev = filter_stddev;
     Py_ssize_t npx = (Py_ssize_t)job.width * job.height;
-    buffer bmean = {0}, bm2 = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0}, bk = {0}, bal = {0};
-    int err = get_buffer(mean, &bmean, 4, 3 * npx, 0, 1, "mean");
-    if (!err && m2 != Py_None) err = get_buffer(m2, &bm2, 4, 3 * npx, 0, 1, "m2");
+    buffer bfilm = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0}, bk = {0};
+    int err = get_buffer(film, &bfilm, 8, TR_FILM_CHANNELS * npx, 0, 1, "film");
     if (!err && depth != Py_None) err = get_buffer(depth, &bd, 4, npx, 0, 1, "depth");
     if (!err && normal != Py_None) err = get_buffer(normal, &bn, 4, 3 * npx, 0, 1, "normal");
     if (!err && albedo != Py_None) err = get_buffer(albedo, &ba, 4, 3 * npx, 0, 1, "albedo");
     if (!err && object != Py_None) err = get_buffer(object, &bo, 4, npx, 0, 1, "object");
-    if (!err && alpha != Py_None) err = get_buffer(alpha, &bal, 4, npx, 0, 1, "alpha");
     if (!err) err = get_buffer_fmt(cancel, &bc, 4, 1, 0, 0, "cancel", "i");
     if (!err && mask != Py_None) err = get_buffer(mask, &bk, 1, npx, 0, 0, "mask");
     /* a tile queue: tiles (n x 4 int32: x0 y0 x1 y1) shared by the calling threads, each
@@ -858,13 +939,12 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     }
     tr_status st = TR_OK;
     if (!err) {
-        job.mean = bmean.view.buf;
-        job.m2 = bm2.held ? bm2.view.buf : NULL;
+        job.film = bfilm.view.buf;
         job.depth = bd.held ? bd.view.buf : NULL;
         job.normal = bn.held ? bn.view.buf : NULL;
         job.albedo = ba.held ? ba.view.buf : NULL;
         job.object = bo.held ? bo.view.buf : NULL;
-        job.alpha = bal.held ? bal.view.buf : NULL;
+        job.alpha = alpha;
         job.cancel = bc.view.buf;
         job.mask = bk.held ? bk.view.buf : NULL;
         const int queue = tiles != Py_None;
@@ -888,18 +968,21 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
         }
         Py_END_ALLOW_THREADS
     }
-    release(&bmean);
-    release(&bm2);
+    release(&bfilm);
     release(&bd);
     release(&bn);
     release(&ba);
     release(&bo);
-    release(&bal);
     release(&bc);
     release(&bk);
     release(&bt);
     release(&bq);
     if (err) return NULL;
+    if (st == TR_ERR_NOMEM) return PyErr_NoMemory();
+    if (st == TR_ERR_INVALID) {
+        PyErr_SetString(PyExc_ValueError, "render_tile: the filter's splat is wider than the film allows");
+        return NULL;
+    }
     return PyBool_FromLong(st == TR_ERR_CANCELLED);
 }
 
@@ -1674,11 +1757,19 @@ static PyMethodDef methods[] = {
      "scene(objects, meshes, materials, textures, images, lights, background, ambient, sdfs, "
      "heightfields[, flatten, direct_limit]) -> compiled scene (BVHs built; flatten=False keeps every mesh "
      "behind its own BVH; direct_limit: at most this many bounded objects are tested without the top-level tree)"},
+    {"film_develop", py_film_develop, METH_VARARGS,
+     "film_develop(film, count, counts, image, m2[, alpha]): a film's image, M2 and alpha (film.h)"},
+    {"filter_probe", py_filter_probe, METH_VARARGS,
+     "filter_probe((kind, splat, radius, a, b), x, out[, u, lohi]) -> radius: out = f(x); with u and lohi "
+     "((n, 2): the interval), filter importance sampling's offsets into x and weights f/p into out"},
     {"render_tile", py_render_tile, METH_VARARGS,
      "render_tile(scene, camera, w, h, x0, y0, x1, y1, spp, begin, end, seed, integrator, "
-     "max_depth, min_contribution, mean, m2, depth, normal, albedo, object, cancel[, rr_depth, filter_stddev, "
-     "mask, tiles, counter]) -> cancelled; with tiles (n x 4 int32) and counter (2 int32: next, done) the "
-     "call renders tiles from that shared queue until none is left (x0..y1 unused)"},
+     "max_depth, min_contribution, film, depth, normal, albedo, object, cancel[, rr_depth, "
+     "(filter kind, splat, radius, a, b), mask, tiles, counter, alpha]) -> cancelled; alpha: sum it into "
+     "the film; film: float64 "
+     "accumulators (film.h), added to; with tiles (n x 4 int32) and counter (2 int32: next, done) the "
+     "call renders tiles from that shared queue until none is left (x0..y1 unused); tiles whose splat "
+     "aprons overlap must not be in one call's queue"},
     {"intersect", py_intersect, METH_VARARGS,
      "intersect(scene, origins, dirs, tmin, tmax, t, object, prim, uv, normal[, p, ng, err, interleave]): "
      "interleave=0 walks the rays one at a time (the same hits)"},
@@ -1691,4 +1782,27 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_core",
                                     "C core of the tracer (stable ABI).", -1, methods,
                                     NULL, NULL, NULL, NULL};
 
-PyMODINIT_FUNC PyInit__core(void) { return PyModule_Create(&module); }
+/* the film's record and the pixel filters' names, in film.h's order: the one definition the
+ * Python side reads (tracer/render.py checks tracer/result.py's layout against it) */
+static const char *const pixel_filter_names[TR_PIXEL_KINDS] = {
+    "box", "tent", "gaussian", "mitchell", "catmullrom", "lanczos", "blackman_harris"};
+
+PyMODINIT_FUNC PyInit__core(void) {
+    PyObject *m = PyModule_Create(&module);
+    if (!m) return NULL;
+    PyObject *names = PyTuple_New(TR_PIXEL_KINDS);
+    for (int i = 0; names && i < TR_PIXEL_KINDS; ++i) {
+        PyObject *n = PyUnicode_FromString(pixel_filter_names[i]);
+        if (!n || PyTuple_SetItem(names, i, n)) {
+            Py_CLEAR(names);
+            break;
+        }
+    }
+    if (names && PyModule_AddObject(m, "PIXEL_FILTERS", names)) Py_CLEAR(names); /* stolen on success */
+    if (!names || PyModule_AddIntConstant(m, "FILM_CHANNELS", TR_FILM_CHANNELS) ||
+        PyModule_AddIntConstant(m, "FILM_MAX_BORDER", TR_FILM_MAX_BORDER)) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}

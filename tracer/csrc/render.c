@@ -1,43 +1,13 @@
-/* render.c: the per-pixel sample loop (render.h). */
+/* render.c: the per-pixel sample loop and the film's splats (render.h, film.h). */
 #include "render.h"
+
+#include <stdlib.h>
+#include <string.h>
 
 #include "camera.h"
 
-/* Mitsuba's Gaussian pixel filter: f(x) = max(0, exp(-x^2 / 2 s^2) - exp(-r^2 / 2 s^2)) on
- * [-r, r], r = 4 s, separable.  Mitsuba splats samples spread uniformly over the image to
- * every pixel within r and divides by the summed weights, so a pixel's value is
- * int f(x - c) L(x) dx / int f(x - c) dx over the image; drawing x from f restricted to the
- * image (inverse CDF) and averaging L(x) has the same expectation. */
-static double gauss_cdf(double x, double s, double r) {
-    double k = s * sqrt(0.5 * TR_PI), bias = exp(-r * r / (2.0 * s * s)), q = 1.0 / (s * sqrt(2.0));
-    return k * (erf(x * q) + erf(r * q)) - bias * (x + r);
-}
-
-static double gauss_pdf(double x, double s, double r) {
-    return tr_fmax(0.0, exp(-x * x / (2.0 * s * s)) - exp(-r * r / (2.0 * s * s)));
-}
-
-/* offset from the pixel centre in [lo, hi] (inside [-r, r]) with density f, from u in [0, 1) */
-static double filter_offset(double u, double s, double lo, double hi) {
-    double r = 4.0 * s;
-    double c0 = gauss_cdf(lo, s, r), c1 = gauss_cdf(hi, s, r);
-    double target = c0 + u * (c1 - c0);
-    double a = lo, b = hi, x = 0.5 * (lo + hi);
-    for (int it = 0; it < 60; ++it) {
-        double fx = gauss_cdf(x, s, r) - target;
-        if (fx > 0.0) b = x;
-        else a = x;
-        double d = gauss_pdf(x, s, r);
-        double nx = d > 0.0 ? x - fx / d : 0.5 * (a + b);
-        if (!(nx > a && nx < b)) nx = 0.5 * (a + b); /* Newton, safeguarded by bisection */
-        if (fabs(nx - x) < 1e-12) return nx;
-        x = nx;
-    }
-    return x;
-}
-
 vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job, int32_t px,
-                      int32_t py, uint32_t index, tr_aov *aov) {
+                      int32_t py, uint32_t index, tr_aov *aov, double *xs, double *ys, double *w) {
     uint64_t pixel = (uint64_t)py * (uint64_t)job->width + (uint64_t)px;
     tr_sampler smp;
     smp.rng = tr_rng_for_sample(job->seed, pixel, index);
@@ -54,12 +24,16 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
     double sx, sy, lu = 0.5, lv = 0.5;
     tr_sampler_2d(&smp, 0, 0, 1, &sx, &sy);
     if (cam->aperture_radius > 0.0) tr_sampler_2d(&smp, 1, 0, 1, &lu, &lv);
-    double fs = job->settings.filter_stddev;
-    if (fs > 0.0) {
-        double r = 4.0 * fs;
-        sx = 0.5 + filter_offset(sx, fs, tr_fmax(-r, -(px + 0.5)), tr_fmin(r, job->width - (px + 0.5)));
-        sy = 0.5 + filter_offset(sy, fs, tr_fmax(-r, -(py + 0.5)), tr_fmin(r, job->height - (py + 0.5)));
+    *w = 1.0;
+    if (job->table) {
+        /* filter importance sampling: the place around the pixel centre from |f|, inside the image */
+        double r = job->table->f.radius, wx, wy;
+        sx = 0.5 + tr_filter_table_sample(job->table, sx, tr_fmax(-r, -(px + 0.5)), tr_fmin(r, job->width - (px + 0.5)), &wx);
+        sy = 0.5 + tr_filter_table_sample(job->table, sy, tr_fmax(-r, -(py + 0.5)), tr_fmin(r, job->height - (py + 0.5)), &wy);
+        *w = wx * wy;
     }
+    *xs = px + sx;
+    *ys = py + sy;
     double x = 2.0 * (px + sx) / job->width - 1.0;
     double y = 1.0 - 2.0 * (py + sy) / job->height;
     tr_ray ray = tr_camera_ray(cam, x, y, lu, lv);
@@ -74,6 +48,25 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
     return tr_whitted(s, ray, &job->settings, &smp, aov);
 }
 
+/* Splat a sample taken at (xs, ys) of pixel (px, py) into every pixel centre within the
+ * filter's radius: into buf, which holds the pixels [bx0, bx0 + bw) x [by0, ...) */
+static void splat(const tr_tile_job *job, int32_t B, int32_t px, int32_t py, double xs, double ys, vec3 L,
+                  double a, double *buf, int32_t bx0, int32_t by0, int32_t bw) {
+    double wx[2 * TR_FILM_MAX_BORDER + 1], wy[2 * TR_FILM_MAX_BORDER + 1];
+    int32_t x0 = px - B > 0 ? px - B : 0, x1 = px + B < job->width - 1 ? px + B : job->width - 1;
+    int32_t y0 = py - B > 0 ? py - B : 0, y1 = py + B < job->height - 1 ? py + B : job->height - 1;
+    for (int32_t ix = x0; ix <= x1; ++ix) wx[ix - x0] = tr_pixel_filter_eval(&job->filter, ix + 0.5 - xs);
+    for (int32_t iy = y0; iy <= y1; ++iy) wy[iy - y0] = tr_pixel_filter_eval(&job->filter, iy + 0.5 - ys);
+    for (int32_t iy = y0; iy <= y1; ++iy) {
+        if (wy[iy - y0] == 0.0) continue;
+        double *row = buf + ((int64_t)(iy - by0) * bw - bx0) * TR_FILM_CHANNELS;
+        for (int32_t ix = x0; ix <= x1; ++ix) {
+            double w = wx[ix - x0] * wy[iy - y0];
+            if (w != 0.0) tr_film_add(row + (int64_t)ix * TR_FILM_CHANNELS, w, L, a);
+        }
+    }
+}
+
 tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job_in) {
     tr_tile_job tile = *job_in; /* the strata grid depends only on spp: compute it once here */
     tr_strata(tile.spp, &tile.strata_x, &tile.strata_y);
@@ -82,28 +75,45 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
     tile.inv_spp = tile.spp > 0 ? 1.0 / tile.spp : 1.0;
     const tr_tile_job *job = &tile;
     int want_aov = job->depth || job->normal || job->albedo || job->object || job->alpha;
-    for (int32_t py = job->y0; py < job->y1; ++py) {
-        if (job->cancel && *job->cancel) return TR_ERR_CANCELLED;
+    int want_alpha = job->alpha;
+    /* splatting beyond the pixel goes to a buffer of the tile and its apron of B pixels, added
+     * to the image at the end: the caller runs tiles whose aprons overlap one after another */
+    int splats = job->filter.splat && !job->table && job->filter.kind != TR_PIXEL_BOX;
+    int32_t B = splats ? tr_pixel_filter_border(&job->filter) : 0;
+    int32_t bx0 = 0, by0 = 0, bw = job->width, bh = 0;
+    double *buf = job->film;
+    if (B > 0) {
+        if (B > TR_FILM_MAX_BORDER) return TR_ERR_INVALID;
+        bx0 = job->x0 - B > 0 ? job->x0 - B : 0;
+        by0 = job->y0 - B > 0 ? job->y0 - B : 0;
+        bw = (job->x1 + B < job->width ? job->x1 + B : job->width) - bx0;
+        bh = (job->y1 + B < job->height ? job->y1 + B : job->height) - by0;
+        buf = calloc((size_t)bw * (size_t)bh * TR_FILM_CHANNELS, sizeof(double));
+        if (!buf) return TR_ERR_NOMEM;
+    }
+    tr_status st = TR_OK;
+    for (int32_t py = job->y0; py < job->y1 && st == TR_OK; ++py) {
         for (int32_t px = job->x0; px < job->x1; ++px) {
-            if (job->cancel && *job->cancel) return TR_ERR_CANCELLED; /* per pixel: cancel latency */
+            if (job->cancel && *job->cancel) { /* per pixel: cancel latency */
+                st = TR_ERR_CANCELLED;
+                break;
+            }
             if (job->mask && !job->mask[(int64_t)py * job->width + px]) continue;
-            double mean[3] = {0, 0, 0}, m2[3] = {0, 0, 0};
-            double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0}, alpha = 0.0;
+            double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0};
             int32_t object = -1;
             uint32_t n = 0;
+            int64_t idx = (int64_t)py * job->width + px;
+            double *own = buf + ((int64_t)(py - by0) * bw + (px - bx0)) * TR_FILM_CHANNELS;
             for (uint32_t i = job->sample_begin; i < job->sample_end; ++i) {
                 tr_aov aov;
-                vec3 c = tr_render_sample(s, cam, job, px, py, i, want_aov ? &aov : NULL);
-                double v[3] = {c.x, c.y, c.z};
+                double xs, ys, w;
+                vec3 c = tr_render_sample(s, cam, job, px, py, i, want_aov ? &aov : NULL, &xs, &ys, &w);
                 ++n;
-                for (int k = 0; k < 3; ++k) {
-                    double delta = v[k] - mean[k];
-                    mean[k] += delta / n;
-                    m2[k] += delta * (v[k] - mean[k]);
-                }
+                double a = want_alpha && aov.depth < TR_INF; /* the camera ray met a surface (lights pass) */
+                if (splats) splat(job, B, px, py, xs, ys, c, a, buf, bx0, by0, bw);
+                else tr_film_add(own, w, c, a); /* the box, or importance sampled: this pixel only */
                 if (want_aov) {
                     if (aov.depth < depth) depth = aov.depth;
-                    alpha += aov.depth < TR_INF; /* the camera ray met a surface (lights pass) */
                     nrm[0] += aov.normal.x;
                     nrm[1] += aov.normal.y;
                     nrm[2] += aov.normal.z;
@@ -113,17 +123,22 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
                     if (i == job->sample_begin) object = aov.object;
                 }
             }
-            int64_t idx = (int64_t)py * job->width + px;
             for (int k = 0; k < 3; ++k) {
-                job->mean[3 * idx + k] = (float)mean[k];
-                if (job->m2) job->m2[3 * idx + k] = (float)m2[k];
                 if (job->normal) job->normal[3 * idx + k] = n ? (float)(nrm[k] / n) : 0.0f;
                 if (job->albedo) job->albedo[3 * idx + k] = n ? (float)(alb[k] / n) : 0.0f;
             }
             if (job->depth) job->depth[idx] = (float)depth;
             if (job->object) job->object[idx] = (float)object;
-            if (job->alpha) job->alpha[idx] = n ? (float)(alpha / n) : 0.0f;
         }
     }
-    return TR_OK;
+    if (B > 0) {
+        if (st == TR_OK) /* a cancelled tile adds nothing: its pixels stay as they were */
+            for (int32_t y = 0; y < bh; ++y) {
+                const double *src = buf + (int64_t)y * bw * TR_FILM_CHANNELS;
+                double *dst = job->film + ((int64_t)(by0 + y) * job->width + bx0) * TR_FILM_CHANNELS;
+                for (int64_t k = 0; k < (int64_t)bw * TR_FILM_CHANNELS; ++k) dst[k] += src[k];
+            }
+        free(buf);
+    }
+    return st;
 }

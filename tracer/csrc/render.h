@@ -2,17 +2,24 @@
  *
  * The Python layer splits an image into tiles and calls tr_render_tile from
  * several threads (the GIL released); tiles write disjoint pixels of shared
- * buffers.  Per pixel it accumulates the mean and the sum of squared
- * deviations M2 of the samples (Welford), so every render reports its own
- * noise: the per-sample variance is M2 / (n - 1) and the variance of the
- * pixel's mean M2 / (n (n - 1)).  Two ranges of samples merge exactly with the
- * parallel Welford formula (tracer/render.py).
+ * buffers.  Each sample goes to the film's accumulators (film.h): its own
+ * pixel's, or by splatting every pixel's within the filter's radius, through
+ * a buffer of the tile and an apron of tr_pixel_filter_border pixels that is
+ * added to the image when the tile is done.  Tiles whose aprons overlap must
+ * not run at the same time: tracer/render.py runs the tiles in four phases by
+ * the parity of their column and row on a grid of tiles at least 2 borders
+ * wide, so the sums are added in the same order whatever the thread count.
+ * The accumulators add exactly across sample ranges (tracer/result.py).
  */
 #ifndef TR_RENDER_H
 #define TR_RENDER_H
 
 #include "integrator.h"
 #include "scene.h"
+#include "film.h"
+
+/* the widest splat: a border of this many pixels (a radius up to 16.5 px) */
+#define TR_FILM_MAX_BORDER 16
 
 typedef struct {
     int32_t width, height;         /* whole image */
@@ -23,13 +30,14 @@ typedef struct {
     uint32_t sample_begin, sample_end; /* this call renders sample indices [begin, end) */
     uint64_t seed;
     tr_integrator_settings settings;
-    float *mean;   /* width*height*3 */
-    float *m2;     /* width*height*3, or NULL */
+    tr_pixel_filter filter;        /* the pixel filter, tr_pixel_filter_init'ed */
+    const tr_filter_table *table;  /* importance: the filter's table; NULL: box or splat */
+    double *film;  /* width*height*TR_FILM_CHANNELS accumulators (film.h), added to */
     float *depth;  /* width*height: minimum over samples, or NULL */
     float *normal; /* width*height*3: mean over samples, or NULL */
     float *albedo; /* width*height*3: mean over samples, or NULL */
     float *object; /* width*height: object id of the first sample, or NULL */
-    float *alpha;  /* width*height: the fraction of camera rays that meet a surface, or NULL */
+    int32_t alpha; /* 1: the film's TR_FILM_WA sums each sample's alpha (its camera ray met a surface) */
     volatile const int32_t *cancel; /* nonzero: stop at the next pixel */
     const uint8_t *mask; /* width*height: only pixels where nonzero are rendered (adaptive
                           * sampling's passes), or NULL for all; others are left untouched */
@@ -37,8 +45,9 @@ typedef struct {
 
 tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job);
 
-/* One sample of one pixel (used by the tile loop and by tests). */
+/* One sample of one pixel: its radiance; where in the image it was taken, (*xs, *ys) in
+ * pixels; and its film weight *w (1, or f/p when the place was drawn from the filter). */
 vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job, int32_t px,
-                      int32_t py, uint32_t index, tr_aov *aov);
+                      int32_t py, uint32_t index, tr_aov *aov, double *xs, double *ys, double *w);
 
 #endif

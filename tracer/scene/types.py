@@ -942,7 +942,7 @@ class RenderSettings:
     """How to render; every field can be overridden on the command line."""
     width: int = param(640, "image width", unit="px", ge=1, le=65536)
     height: int = param(480, "image height", unit="px", ge=1, le=65536)
-    spp: int = param(16, "samples per pixel (stratified jitter, box filter)", ge=1, le=1 << 24)
+    spp: int = param(16, "samples per pixel", ge=1, le=1 << 24)
     integrator: Literal["raycast", "whitted", "path"] = param(
         "whitted", "rendering algorithm; path needs physically based materials and lights")
     max_depth: int = param(8, "whitted: maximum recursive bounces after the eye ray; path: Mitsuba's "
@@ -957,10 +957,23 @@ class RenderSettings:
         "or of direct light on physically based surfaces (whitted); sobol: the same dimensions as Owen-scrambled "
         "Sobol' (0, 2) pairs, shuffled per pixel and pair (Burley 2020; Mitsuba's ldsampler is a (0, 2)-sequence "
         "too); independent: i.i.d. uniform samples (for statistical tests against references)")
-    pixel_filter: Literal["box", "gaussian"] = param(
-        "box", "box: each pixel averages its own area; gaussian: Mitsuba's truncated Gaussian "
-        "(radius 4 stddev), the weighted average over neighbouring pixels' areas")
+    pixel_filter: Literal["box", "tent", "gaussian", "mitchell", "catmullrom", "lanczos", "blackman_harris"] = param(
+        "box", "the pixel reconstruction filter, separable: box, each pixel averages its own area; tent (radius "
+        "filter_radius), gaussian (Mitsuba's, stddev filter_stddev, cut off at 4 stddev and shifted to reach 0 "
+        "there), mitchell (Mitchell-Netravali, B filter_b, C filter_c, radius 2), catmullrom (radius 2), lanczos "
+        "(filter_lobes lobes, radius the same), as Mitsuba 3's rfilters; blackman_harris, Cycles' window over "
+        "[-filter_radius, filter_radius] (Blender's Pixel Filter width)")
     filter_stddev: float = param(0.5, "gaussian: standard deviation", unit="px", gt=0.0, le=4.0)
+    filter_radius: float = param(1.0, "tent and blackman_harris: the filter's radius", unit="px", gt=0.0, le=16.0)
+    filter_lobes: int = param(3, "lanczos: the number of lobes (its radius in pixels)", ge=1, le=16)
+    filter_b: float = param(1.0 / 3.0, "mitchell: the B parameter", ge=-10.0, le=10.0)
+    filter_c: float = param(1.0 / 3.0, "mitchell: the C parameter", ge=-10.0, le=10.0)
+    film: Literal["splat", "importance"] = param(
+        "splat", "how a sample reaches the pixels, for filters other than the box: splat, taken uniformly over "
+        "its pixel and added with its filter weight to every pixel within the radius, each pixel dividing by "
+        "its summed weights (Mitsuba's film); importance, its place drawn from the filter around its own "
+        "pixel's centre, counting there only (Cycles' and pbrt-v4's; pixels independent: adaptive sampling "
+        "uses it).  The same image in expectation; splat's is less noisy per sample")
     film_transparent: bool = param(False, "camera rays that escape see no background: black there, and the "
                                    "`alpha` AOV (the fraction of a pixel's camera rays that meet a surface) is 0 "
                                    "(Blender's Film > Transparent); the background still lights the scene")
