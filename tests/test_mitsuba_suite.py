@@ -186,10 +186,18 @@ def test_cli_renders_xml_with_defines(tmp_path):
     import OpenImageIO as oiio
     spec = oiio.ImageInput.open(str(out)).spec()
     assert (spec.width, spec.height, spec.get_int_attribute("tracer:spp")) == (6, 6, 3)
-    gauss = tmp_path / "g.xml"
-    gauss.write_text(xml.read_text().replace('<rfilter type="box"/>', '<rfilter type="tent"/>'))
-    g = subprocess.run([sys.executable, "-m", "tracer", "render", str(gauss)], capture_output=True, text=True)
-    assert g.returncode == 2 and "only the box and gaussian pixel filters" in g.stderr
+    tent = tmp_path / "g.xml"
+    tent.write_text(xml.read_text().replace('<rfilter type="box"/>', '<rfilter type="tent"><float name="radius" '
+                                                                      'value="1.5"/></rfilter>'))
+    rs = tracer.load_scene(str(tent)).render
+    assert (rs.pixel_filter, rs.filter_radius) == ("tent", 1.5)
+    tent.write_text(xml.read_text().replace('<rfilter type="box"/>', '<rfilter type="tent"><float name="width" '
+                                                                      'value="2"/></rfilter>'))
+    g = subprocess.run([sys.executable, "-m", "tracer", "render", str(tent)], capture_output=True, text=True)
+    assert g.returncode == 2 and "rfilter 'tent' has no property 'width' (it reads radius)" in g.stderr
+    tent.write_text(xml.read_text().replace('<rfilter type="box"/>', '<rfilter type="sinc"/>'))
+    g = subprocess.run([sys.executable, "-m", "tracer", "render", str(tent)], capture_output=True, text=True)
+    assert g.returncode == 2 and "sinc" in g.stderr
     assert tracer.load_scene(str(xml).replace("d.xml", "d.xml")).render.pixel_filter == "box"
     bad = subprocess.run([sys.executable, "-m", "tracer", "render", "card", "-D", "x=1"], capture_output=True, text=True)
     assert bad.returncode == 2 and "-D applies to Mitsuba XML scenes only" in bad.stderr

@@ -77,13 +77,26 @@ def view_key(scene: T.Scene, width: int, height: int) -> str:
     return f"{tracer.compile_scene(scene).hash}-{cam}-{width}x{height}"
 
 
+def filter_tag(rs: T.RenderSettings) -> str:
+    """The pixel filter and its parameters, for reference keys (the box and Mitsuba's default
+    Gaussian by their names alone, as the keys of earlier references have them)."""
+    from validation.mitsuba.convert import NotConvertible, rfilter_dict
+    try:
+        d = rfilter_dict(rs)
+    except NotConvertible:
+        d = {"type": rs.pixel_filter, "radius": rs.filter_radius}
+    if d in ({"type": "box"}, {"type": "gaussian", "stddev": 0.5}):
+        return d["type"]
+    return "-".join(f"{k}{v}" for k, v in sorted(d.items()))
+
+
 def mitsuba_reference(scene: T.Scene, width: int, height: int, spp: int, runs: int = 16, cache: bool = True,
                       client=None, integrator: str = "path") -> dict:
     """K = runs independent Mitsuba renders (seeds 1000..): their mean and its variance.
     With a Dask client the runs are cluster tasks (one per run); seconds is then their sum."""
     v = variant()
     tag = (f"{view_key(scene, width, height)}-{spp}-{runs}-{scene.render.max_depth}-{scene.render.rr_depth}-{v}-"
-           f"{scene.render.pixel_filter}")
+           f"{filter_tag(scene.render)}")
     tag += "" if integrator == "path" else f"-{integrator}"
     key = hashlib.sha256(tag.encode()).hexdigest()[:16]
     path = os.path.join(refs_dir(), f"{key}.npz")

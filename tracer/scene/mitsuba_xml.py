@@ -5,8 +5,8 @@
 `matrix`, composed in the listed order), `rgb`, scalar and `spectrum` values (constants and
 wavelength lists, converted to RGB as Mitsuba's RGB modes do).  Plugins: sensor `perspective`
 (fov / fov_axis, or Mitsuba's default 50 mm focal length on a 36 x 24 mm film, its fov
-measured along the diagonal) and `orthographic`; film `hdrfilm` (width, height, rfilter box or
-gaussian, Mitsuba's default); samplers `independent`, `stratified`, `multijitter` and `ldsampler` with
+measured along the diagonal) and `orthographic`; film `hdrfilm` (width, height, rfilter box, tent,
+gaussian (the default), mitchell, catmullrom or lanczos, splatted as Mitsuba's film does); samplers `independent`, `stratified`, `multijitter` and `ldsampler` with
 Mitsuba's rounding of their sample_count (MITSUBA_SAMPLERS); integrators `path` (max_depth, rr_depth),
 `direct` (as path with max_depth 2: the same expectation), `moment` (its nested integrator);
 shapes `obj` (read as Mitsuba reads it), `ply`, `serialized`, `sphere`, `rectangle`, `disk`, `cylinder`, `cube`,
@@ -53,7 +53,7 @@ PLUGINS = {
     "emitter": ("point", "spot", "directional", "constant", "envmap", "area", "projector"),
     "sensor": ("perspective", "orthographic"),
     "integrator": ("path", "ptracer", "direct", "moment"),
-    "film": ("hdrfilm",), "rfilter": ("box", "gaussian"),
+    "film": ("hdrfilm",), "rfilter": ("box", "tent", "gaussian", "mitchell", "catmullrom", "lanczos"),
     "sampler": tuple(MITSUBA_SAMPLERS),
 }
 
@@ -748,6 +748,28 @@ def mitsuba_sample_count(kind: str, n: int) -> int:
     return n
 
 
+# each Mitsuba rfilter's properties, as our RenderSettings fields (Mitsuba's defaults beside)
+RFILTER_PARAMS = {"box": {}, "catmullrom": {}, "tent": {"radius": ("filter_radius", 1.0)},
+                  "gaussian": {"stddev": ("filter_stddev", 0.5)},
+                  "mitchell": {"B": ("filter_b", 1.0 / 3.0), "C": ("filter_c", 1.0 / 3.0)},
+                  "lanczos": {"lobes": ("filter_lobes", 3)}}
+
+
+def _rfilter(ctx: _Ctx, c) -> dict:
+    """An <rfilter> as RenderSettings fields; a property the filter does not read is refused."""
+    _only(ctx, c)
+    known = RFILTER_PARAMS[c["_type"]]
+    for k in c:
+        if not k.startswith("_") and k not in known:
+            raise ctx.err(c["_el"], f"rfilter {c['_type']!r} has no property {k!r}"
+                                    + (f" (it reads {', '.join(known)})" if known else ""))
+    out = {"pixel_filter": c["_type"]}
+    for k, (field_name, default) in known.items():
+        v = c.get(k, default)
+        out[field_name] = int(v) if field_name == "filter_lobes" else float(v)
+    return out
+
+
 def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
     M = p.get("to_world", np.eye(4))
     o = M[:3, 3]
@@ -756,14 +778,12 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
     _only(ctx, p, ("film", "sampler"))
     film = next((c for c in p.get("_children", []) if c["_tag"] == "film"), {})
     samp = next((c for c in p.get("_children", []) if c["_tag"] == "sampler"), {})
-    pixel_filter, stddev = "gaussian", 0.5          # Mitsuba's default: a Gaussian of stddev 0.5 px
+    rf = {"pixel_filter": "gaussian", "filter_stddev": 0.5}   # Mitsuba's default: a Gaussian of stddev 0.5 px
     for c in film.get("_children", []) if film else []:
-        if c["_tag"] != "rfilter" or c["_type"] not in ("box", "gaussian"):
-            raise ctx.err(c["_el"], f"<{c['_tag']} type=\"{c['_type']}\">: only the box and gaussian pixel "
-                                    "filters are supported")
-        pixel_filter, stddev = c["_type"], float(c.get("stddev", 0.5))
-        if pixel_filter == "box" and float(c.get("radius", 0.5)) != 0.5:
-            raise ctx.err(c["_el"], "a box filter of a radius other than half a pixel is not supported")
+        if c["_tag"] != "rfilter" or c["_type"] not in PLUGINS["rfilter"]:
+            raise ctx.err(c["_el"], f"<{c['_tag']} type=\"{c['_type']}\">: the film takes an rfilter of "
+                                    f"{', '.join(PLUGINS['rfilter'])}")
+        rf = _rfilter(ctx, c)
     if film and film.get("_type") != "hdrfilm":
         raise ctx.err(film["_el"], f"unsupported film {film['_type']!r}")
     kind = samp.get("_type", "independent") if samp else "independent"
@@ -772,7 +792,7 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
     w, h = int(film.get("width", 768)), int(film.get("height", 576))
     spp = mitsuba_sample_count(kind, int(samp.get("sample_count", 4)))
     scene.render = T.RenderSettings(width=w, height=h, spp=spp, integrator="path",
-                                    sampler=MITSUBA_SAMPLERS[kind], pixel_filter=pixel_filter, filter_stddev=stddev)
+                                    sampler=MITSUBA_SAMPLERS[kind], **rf)
     if p["_type"] == "perspective":
         axis = p.get("fov_axis", "x")
         if "fov" in p:

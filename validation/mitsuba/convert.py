@@ -31,6 +31,17 @@ class NotConvertible(ValueError):
 _VARIANT = None
 
 
+def rfilter_dict(rs: T.RenderSettings) -> dict:
+    """Our pixel filter as Mitsuba's <rfilter> (every one but Cycles' Blackman-Harris)."""
+    from tracer.scene.mitsuba_xml import RFILTER_PARAMS
+    if rs.pixel_filter not in RFILTER_PARAMS:
+        raise NotConvertible(f"render.pixel_filter {rs.pixel_filter!r}: Mitsuba has no such filter")
+    out = {"type": rs.pixel_filter}
+    for k, (field_name, _) in RFILTER_PARAMS[rs.pixel_filter].items():
+        out[k] = getattr(rs, field_name)
+    return out
+
+
 def variant() -> str:
     """llvm_ad_rgb when Mitsuba's LLVM backend loads (libLLVM >= 16), else scalar_rgb."""
     global _VARIANT
@@ -238,8 +249,7 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
     to_world = mi.ScalarTransform4f().look_at(origin=list(map(float, np.add(cam.position, off))),
                                              target=list(map(float, np.add(cam.look_at, off))),
                                              up=list(map(float, cam.up)))
-    rfilter = ({"type": "gaussian", "stddev": float(rs.filter_stddev)} if rs.pixel_filter == "gaussian"
-               else {"type": "box"})
+    rfilter = rfilter_dict(rs)
     film = {"type": "hdrfilm", "width": int(w), "height": int(h), "rfilter": rfilter,
             "pixel_format": "rgb", "component_format": "float32"}
     sampler = {"type": sampler, "sample_count": int(spp)}
