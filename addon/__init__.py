@@ -29,6 +29,13 @@ class TracerSceneSettings(bpy.types.PropertyGroup):
     seed: IntProperty(name="Seed", default=0, min=0)
     passes: IntProperty(name="Progressive Passes", default=4, min=1, max=64,
                         description="Sample passes; the image updates after each")
+    pixel_filter: EnumProperty(name="Pixel Filter", default="BLACKMAN_HARRIS",
+                               items=[("BOX", "Box", "Each pixel averages its own area (one pixel wide)"),
+                                      ("GAUSSIAN", "Gaussian", "Cycles' Gaussian of the width"),
+                                      ("BLACKMAN_HARRIS", "Blackman-Harris",
+                                       "Cycles' default: a Blackman-Harris window twice the width across")])
+    filter_width: FloatProperty(name="Width", default=1.5, min=0.01, max=10.0, subtype="PIXEL",
+                                description="The filter's width, as Cycles' Pixel Filter width")
 
 
 def _color(name, default, description):
@@ -95,8 +102,11 @@ class TRACER_PT_render(_TracerPanel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.tracer
         col = self.layout.column()
-        for prop in ("integrator", "spp", "max_depth", "min_contribution", "seed", "passes"):
+        for prop in ("integrator", "spp", "max_depth", "min_contribution", "seed", "passes", "pixel_filter"):
             col.prop(s, prop)
+        sub = col.column()
+        sub.active = s.pixel_filter != "BOX"
+        sub.prop(s, "filter_width")
         from .preferences import BackendError, choose
         try:
             col.label(text="Renders " + choose(preferences.preferences()).describe(), icon="INFO")

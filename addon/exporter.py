@@ -837,12 +837,29 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
         rs = T.RenderSettings(width=width, height=height, spp=settings.spp, integrator=settings.integrator,
                               max_depth=settings.max_depth, min_contribution=settings.min_contribution,
                               seed=settings.seed)
+    export_pixel_filter(ctx, rs, getattr(settings, "pixel_filter", "BLACKMAN_HARRIS"),
+                        float(getattr(settings, "filter_width", 1.5)))
     rs.film_transparent = bool(r.film_transparent)
     out = T.Scene(name=scene.name, camera=camera, render=rs, background=export_world(ctx, scene.world),
                   objects=objects, lights=lights)
     if rs.integrator == "auto":
         out.render.integrator = auto_integrator(out)
     return out, ctx
+
+
+def export_pixel_filter(ctx, rs: T.RenderSettings, kind: str, width: float) -> None:
+    """Cycles' pixel filter (its type and width w, Cycles' intern/cycles/scene/film.cpp) as ours:
+    Blackman-Harris is the same window over [-w, w]; Cycles' Gaussian exp(-8 x^2 / w^2) on
+    [-1.5 w, 1.5 w] is a Gaussian of stddev w / 4, which ours cuts off at 4 stddev (1 w) and shifts
+    to reach 0 there (the weights differ by at most 3.4e-4 of the peak); the box is one pixel
+    wide (the panel greys the width out for it).  Samples splat (tracer/csrc/film.h): Cycles draws their
+    places from the filter instead, the same image in expectation."""
+    if kind == "BLACKMAN_HARRIS":
+        rs.pixel_filter, rs.filter_radius = "blackman_harris", min(max(width, 0.01), 16.0)
+    elif kind == "GAUSSIAN":
+        rs.pixel_filter, rs.filter_stddev = "gaussian", min(max(width / 4.0, 0.0025), 4.0)
+    else:
+        rs.pixel_filter = "box"
 
 
 def auto_integrator(scene: T.Scene) -> str:

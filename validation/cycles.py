@@ -92,10 +92,16 @@ def _emission(bpy, radiance, m, name):
 CONFIG = "cpu2-nodenoise-noadaptive-noclamp-noblurglossy-box1"
 
 
-def configure(sc, width: int, height: int, max_depth: int) -> None:
+def config_name(pixel_filter: tuple[str, float] = ("BOX", 1.0)) -> str:
+    """The name of configure's set-up with that pixel filter, for the reference cache's keys."""
+    return CONFIG if pixel_filter == ("BOX", 1.0) else CONFIG.replace("-box1", f"-{pixel_filter[0].lower()}{pixel_filter[1]:g}")
+
+
+def configure(sc, width: int, height: int, max_depth: int, pixel_filter: tuple[str, float] = ("BOX", 1.0)) -> None:
     """Cycles set up as the comparisons need it: CPU, 2 threads, no denoising, no adaptive
-    sampling, no clamping, no glossy filter, a one-pixel box filter, Mitsuba's max_depth as
-    bounces, 32-bit EXR (CONFIG names this set-up in the reference cache's key)."""
+    sampling, no clamping, no glossy filter, a one-pixel box filter (or pixel_filter: Cycles'
+    type and width), Mitsuba's max_depth as bounces, 32-bit EXR (config_name names this set-up
+    in the reference cache's key)."""
     sc.render.engine = "CYCLES"
     sc.cycles.device = "CPU"
     sc.cycles.use_denoising = False
@@ -105,8 +111,7 @@ def configure(sc, width: int, height: int, max_depth: int) -> None:
     sc.cycles.diffuse_bounces = sc.cycles.glossy_bounces = sc.cycles.transmission_bounces = sc.cycles.max_bounces
     sc.cycles.sample_clamp_direct = sc.cycles.sample_clamp_indirect = 0.0
     sc.cycles.blur_glossy = 0.0           # Filter Glossy (default 1): a biased firefly filter, off
-    sc.cycles.pixel_filter_type = "BOX"   # the same one-pixel box filter as ours and Mitsuba's
-    sc.cycles.filter_width = 1.0
+    sc.cycles.pixel_filter_type, sc.cycles.filter_width = pixel_filter   # by default the one-pixel box, as Mitsuba's
     sc.render.threads_mode = "FIXED"
     sc.render.threads = 2
     sc.render.resolution_x, sc.render.resolution_y, sc.render.resolution_percentage = width, height, 100
