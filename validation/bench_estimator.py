@@ -1,13 +1,15 @@
 """Noise per sample: our path tracer's estimator against Cycles', on Blender's own scenes.
 
-    python -m validation bench estimator [--quick] [--out docs/benchmarks] [--scenes NAMES]
+    python -m validation bench estimator [--quick] [--out docs/benchmarks] [--scenes NAMES] [--filter F]
+    python -m validation bench estimator --part mitsuba [--quick] [--scenes NAMES]   (the Mitsuba part)
 
 For Blender's factory scene (the default cube, its 1000 W point light of radius 0.1 m and the
 grey world, with a 20 m floor; cube and floor both Blender's default Principled BSDF) and every
 `blender_scenes/` file, each as the add-on exports it, rendered at 320x180 by Cycles (CPU,
-2 threads, denoising, adaptive sampling, clamping and Filter Glossy off, one-pixel box filter,
-its default sampler; validation/cycles.py's configure) and by our path tracer (2 threads, its
-defaults), with the same bounce limit:
+2 threads, denoising, adaptive sampling, clamping and Filter Glossy off, its default sampler;
+validation/cycles.py's configure) and by our path tracer (2 threads, its defaults), with the
+same bounce limit and pixel filter (--filter: Blender's default Blackman-Harris of width 1.5,
+Cycles drawing each sample's place from it, ours splatting; or the one-pixel box):
 
 - each renderer's error at equal spp is its variance-corrected relMSE (validation/metrics.py,
   epsilon 0.01) against its own converged image (the mean of several renders of REF_SPP
@@ -17,8 +19,9 @@ defaults), with the same bounce limit:
   (the fastest of TIME_REPS alternating runs each), so neither pays for its fixed costs in it:
   Cycles' scene sync and EXR writing, our scene compilation (both also shown as whole calls);
 - equal-time efficiency is 1 / (relMSE x spp x time per sample), quoted as ours over Cycles';
-- each of our sampling choices (tracer.render.ESTIMATOR_CHOICES) is switched off in turn on
-  our side at HIGH spp: its own gain is the relMSE with it off over the relMSE with it on.
+- each of our sampling choices (tracer.render.ESTIMATOR_CHOICES, and the splatting film) is
+  switched off in turn on our side at HIGH spp: its own gain is the relMSE with it off over
+  the relMSE with it on.
 
 Results: OUT/estimator.{json,md}; the references are cached in the validation's reference
 cache (validation/compare.py, refs_dir).
@@ -102,12 +105,21 @@ def _ours_render(compiled, spp: int, seed: int):
     return r.image[..., :3], time.perf_counter() - t0
 
 
+# the pixel filter on both sides: Blender's default (Cycles' Blackman-Harris of width 1.5, which
+# the add-on exports as ours and splats), or the one-pixel box
+FILTERS = {"blackman_harris": ("BLACKMAN_HARRIS", 1.5), "box": ("BOX", 1.0)}
+
+
 def bench_scene(name: str, path: str | None, width: int, height: int, ref_spp: int, ref_runs: int,
-                reps: int) -> dict:
+                reps: int, pixel_filter: str = "blackman_harris") -> dict:
     from . import cycles
     sc = factory_scene() if path is None else blend_scene(path)
-    cycles.configure(sc, width, height, MAX_DEPTH)
+    cycles.configure(sc, width, height, MAX_DEPTH, FILTERS[pixel_filter])
     scene, warnings = _export(sc, width, height)
+    if pixel_filter == "box":
+        scene.render.pixel_filter = "box"
+    else:
+        scene.render.pixel_filter, scene.render.filter_radius = "blackman_harris", FILTERS[pixel_filter][1]
     try:
         from tracer.render import check_physically_based
         check_physically_based(scene)
@@ -117,13 +129,14 @@ def bench_scene(name: str, path: str | None, width: int, height: int, ref_spp: i
     t0 = time.perf_counter()
     compiled = tracer.compile_scene(scene)
     compile_s = time.perf_counter() - t0
-    ckey = f"cycles-{cycles.CONFIG}-{digest}-{width}x{height}-{MAX_DEPTH}"
+    ckey = f"cycles-{cycles.config_name(FILTERS[pixel_filter])}-{digest}-{width}x{height}-{MAX_DEPTH}"
     c_ref = cycles.reference(sc, ckey, ref_spp, ref_runs)
     from .compare import cached_runs
-    ours = cached_runs(_cache(f"ours-{tracer.__version__}-{compiled.hash}-{ref_spp}-{ref_runs}"),
+    ours = cached_runs(_cache(f"ours-{tracer.__version__}-{compiled.hash}-{pixel_filter}-{ref_spp}-{ref_runs}"),
                        lambda k: _ours_render(compiled, ref_spp, 7000 + k), ref_runs)
     o_ref, o_var = ours["mean"], ours["var_of_mean"]
     row = {"scene": name, "commit": _commit(), "warnings": list(warnings), "compile_s": compile_s,
+           "filter": pixel_filter,
            "cycles_mean": float(c_ref["mean"][..., :3].mean()), "ours_mean": float(o_ref.mean())}
     # times: alternating, the fastest of `reps`, at LOW and HIGH spp
     times = {("cycles", n): [] for n in (LOW, HIGH)} | {("ours", n): [] for n in (LOW, HIGH)}
@@ -154,6 +167,10 @@ def bench_scene(name: str, path: str | None, width: int, height: int, ref_spp: i
         off = tracer.compile_scene(scene, estimator_off=(choice,))
         e_off = np.mean([relmse_corrected(_ours_render(off, HIGH, 100 + rep)[0], o_ref, o_var) for rep in range(reps)])
         gains[choice] = float(e_off / row[f"ours_relmse_{HIGH}"])
+    # the film: splatting against drawing each sample's place from the filter (as Cycles does)
+    e_fis = np.mean([relmse_corrected(tracer.render(compiled, spp=HIGH, seed=100 + rep, threads=2,
+                                                    film="importance").image, o_ref, o_var) for rep in range(reps)])
+    gains["splat_film"] = float(e_fis / row[f"ours_relmse_{HIGH}"])
     row["gain_off_over_on"] = gains
     return row
 
@@ -162,6 +179,9 @@ def _markdown(doc: dict) -> str:
     m = doc["machine"]
     lines = [
         "# Estimator: noise per sample against Cycles",
+        "",
+        f"Pixel filter on both sides: {doc.get('filter', 'box')} (Cycles {FILTERS[doc.get('filter', 'box')][0]} of width "
+        f"{FILTERS[doc.get('filter', 'box')][1]:g}; ours splatted).",
         "",
         f"Generated by `python -m validation bench estimator{' --quick' if doc['quick'] else ''}` "
         f"(validation/bench_estimator.py) on {m['cpu']}, {m['date']}; Blender {m['blender']}, tracer {m['tracer']}. "
@@ -179,8 +199,9 @@ def _markdown(doc: dict) -> str:
         lines.append(f"| {r['scene']} | {r[f'error_ratio_{LOW}']:.2f} | {r[f'error_ratio_{HIGH}']:.2f} | "
                      f"{r['ours_s_per_sample'] / r['cycles_s_per_sample']:.2f} | {r[f'efficiency_{LOW}']:.3f} | "
                      f"{r[f'efficiency_{HIGH}']:.3f} |")
-    names = list(ESTIMATOR_CHOICES)
-    lines += ["", f"Each of our sampling choices switched off alone, relMSE off / on at {HIGH} spp (> 1: the choice "
+    names = list(ESTIMATOR_CHOICES) + ["splat_film"]
+    lines += ["", f"Each of our sampling choices switched off alone (splat_film: samples' places drawn from the filter "
+              "instead of splatted), relMSE off / on at {HIGH} spp (> 1: the choice "
               "removes that much noise; 1.00 where the scene does not use it):", "",
               "| scene | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
     for r in done:
@@ -222,7 +243,16 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="half size, 256-spp references, one timing run")
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "benchmarks"))
     ap.add_argument("--scenes", default="", help="comma-separated names (factory and the blender_scenes/ files)")
+    ap.add_argument("--filter", choices=tuple(FILTERS), default="blackman_harris",
+                    help="the pixel filter on both sides (Blender's default, or the one-pixel box)")
+    ap.add_argument("--part", choices=("cycles", "mitsuba"), default="cycles",
+                    help="cycles: Blender's scenes against Cycles (this module); mitsuba: the validation and Mitsuba "
+                         "suite scenes against Mitsuba at equal spp, same sampler and film "
+                         "(validation/bench_estimator_mitsuba.py)")
     a = ap.parse_args(argv)
+    if a.part == "mitsuba":
+        from . import bench_estimator_mitsuba
+        return bench_estimator_mitsuba.main(a)
     import bpy
     cfg = QUICK if a.quick else dict(width=WIDTH, height=HEIGHT, ref_spp=REF_SPP, ref_runs=REF_RUNS, reps=TIME_REPS)
     wanted = {s for s in a.scenes.split(",") if s}
@@ -232,7 +262,7 @@ def main(argv=None) -> int:
         ap.error(f"unknown scenes: {', '.join(sorted(unknown))}")
     rows = []
     for name, path in todo:
-        r = bench_scene(name, path, cfg["width"], cfg["height"], cfg["ref_spp"], cfg["ref_runs"], cfg["reps"])
+        r = bench_scene(name, path, cfg["width"], cfg["height"], cfg["ref_spp"], cfg["ref_runs"], cfg["reps"], a.filter)
         rows.append(r)
         _write(a, cfg, wanted or {n for n, _ in todo}, rows)   # after every scene: a long run keeps what it did
         if "skipped" in r:
@@ -253,6 +283,7 @@ def _write(a, cfg, wanted, rows) -> str:
     import bpy
     doc = {"quick": a.quick, "width": cfg["width"], "height": cfg["height"], "ref_spp": cfg["ref_spp"],
            "ref_runs": cfg["ref_runs"], "reps": cfg["reps"], "low": LOW, "high": HIGH, "max_depth": MAX_DEPTH,
+           "filter": a.filter,
            "machine": {"cpu": cpu_name(), "blender": bpy.app.version_string, "tracer": tracer.__version__,
                        "date": time.strftime("%Y-%m-%d")},
            "rows": list(rows)}
@@ -261,7 +292,7 @@ def _write(a, cfg, wanted, rows) -> str:
     if a.scenes and os.path.exists(out):   # keep the other scenes' rows
         with open(out) as f:
             old = json.load(f)
-        if old.get("quick") == a.quick:
+        if old.get("quick") == a.quick and old.get("filter", "box") == a.filter:
             keep = [r for r in old["rows"] if r["scene"] not in wanted]
             doc["rows"] = sorted(keep + list(rows), key=lambda r: [n for n, _ in scene_list()].index(r["scene"]))
     from tracer.atomic import atomic_path
