@@ -332,3 +332,69 @@ def test_principled_lobes_follow_their_albedo():
     wi, _, _, _, _ = bsdf_probe(m, wo, 50000, seed=7)
     wi2, _, _, _, _ = bsdf_probe(m, wo, 50000, seed=7, estimator_off=("lobe_albedo",))
     assert near(wi) < 0.5 * near(wi2)
+
+
+def test_a_reflecting_surface_chooses_no_light_behind_it():
+    """With the shading normal n at p (a surface that only reflects), each bounded light is also
+    weighed by cos(max(0, theta - alpha)) (theta between n and the direction to its bounding
+    sphere's centre, alpha its angular radius): a light wholly behind the surface gets 0, one
+    straddling the horizon a share, one in front its full weight; facing_lights off: n ignored."""
+    point_below = T.PointLight(position=(0, 0, -3), intensity=10.0)
+    point_side = T.PointLight(position=(3, 0, 3), intensity=10.0)
+    ball = _emitter(T.Sphere(center=(2.0, 0, 0.5), radius=1.0), radiance=(2.0, 2.0, 2.0))   # straddles z = 0
+    s = _scene([ball], [point_below, point_side])
+    c = tracer.compile_scene(s)
+    p, n = (0.0, 0.0, 0.0), (0.0, 0.0, 1.0)
+    free = np.array(_core.light_choice(c.handle, p))
+    bound = np.array(_core.light_choice(c.handle, p, n))
+    d = np.array((2.0, 0.0, 0.5))
+    theta, alpha = np.arccos(d[2] / np.linalg.norm(d)), np.arcsin(1.0 / np.linalg.norm(d))
+    w = free * np.array([0.0, np.cos(np.pi / 4), np.cos(max(0.0, theta - alpha))])
+    np.testing.assert_allclose(bound, w / w.sum(), rtol=1e-6)
+    off = tracer.compile_scene(s, estimator_off=("facing_lights",))
+    np.testing.assert_allclose(_core.light_choice(off.handle, p, n), free, rtol=1e-12)
+
+
+def test_light_sampling_with_the_facing_bound_matches_its_pdf():
+    """The chi-square recipe of test_light_sampling_matches_its_pdf with a shading normal: the
+    samples' pdfs are the densities tr_area_pdf gives with the same normal, and fit them."""
+    c = tracer.compile_scene(_scene(LIGHT_SETS["sphere, quad and disk, by power at P"]))
+    nrm = tuple(np.array((0.6, 0.0, 0.8)))
+    n = 100_000
+    u = np.random.default_rng(5).random((n, 3))
+    wi, pdf, L = np.empty((n, 3)), np.empty(n), np.empty((n, 3))
+    _core.light_probe(c.handle, P, u, wi, pdf, L, np.zeros((0, 3)), np.empty(0), nrm)
+    ok = pdf > 0
+    assert ok.mean() > 0.99 and (wi[ok] @ np.array(nrm) > -0.999).all()
+
+    def density(d):
+        d = np.ascontiguousarray(d, float)
+        out = np.empty(len(d))
+        _core.light_probe(c.handle, P, np.zeros((0, 3)), np.empty((0, 3)), np.empty(0), np.empty((0, 3)), d, out, nrm)
+        return out
+    np.testing.assert_allclose(density(wi[ok][:5000]), pdf[ok][:5000], rtol=1e-6)
+    # the bound changed the choice here: the aside sphere, below the normal's horizon, lost its share
+    free = np.array(_core.light_choice(c.handle, P))
+    assert not np.allclose(np.array(_core.light_choice(c.handle, P, nrm)), free)
+    p, _ = chi2_directions(wi[ok], density, n, res=(25, 50), ires=64)
+    assert p > 0.01, p
+
+
+def test_the_facing_bound_keeps_a_floor_under_a_big_lamp_unbiased():
+    """A floor under a large emitting quad, with a bright point light beneath it: on the floor the
+    bound gives the quad every light sample, and the emission that BSDF samples find must be
+    weighed with that same choice (the normal carried to the next hit, path.c's mis_n).  The
+    floor's mean with the bound on and off agrees (Welch's t on eight renders each)."""
+    from scipy import stats
+    floor = T.Object(shape=_quad([(-3, -3, 0), (3, -3, 0), (3, 3, 0), (-3, 3, 0)]),
+                     material=T.DiffuseMaterial(reflectance=(0.7, 0.7, 0.7)))
+    lamp = _emitter(_quad([(-1.5, -1.5, 1), (-1.5, 1.5, 1), (1.5, 1.5, 1), (1.5, -1.5, 1)]), radiance=(4.0, 4.0, 4.0))
+    s = T.Scene(camera=T.PerspectiveCamera(position=(0, -0.2, 0.9), look_at=(0, 0, 0), fov=60),
+                objects=[floor, lamp], lights=[T.PointLight(position=(0, 0, -1), intensity=400.0)],
+                background=T.ConstantBackground(color=(0, 0, 0)),
+                render=T.RenderSettings(width=16, height=16, spp=32, integrator="path", max_depth=2))
+    on, off = tracer.compile_scene(s), tracer.compile_scene(s, estimator_off=("facing_lights",))
+    a = [float(tracer.render(on, seed=i).image.mean()) for i in range(8)]
+    b = [float(tracer.render(off, seed=50 + i).image.mean()) for i in range(8)]
+    assert stats.ttest_ind(a, b, equal_var=False).pvalue > 0.01, (np.mean(a), np.mean(b))
+    assert np.std(a) < np.std(b)      # and the bound removes noise: no samples wasted on the lamp below

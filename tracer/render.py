@@ -99,6 +99,7 @@ ESTIMATOR_CHOICES = {
     "visible_normals": 8,      # GGX microfacets from the visible normals (off: from D cos)
     "lobe_albedo": 16,         # principled's lobes by estimated albedo (off: Mitsuba's odds)
     "solid_angle": 32,         # mesh emitters of few triangles by their solid angle (off: by area)
+    "facing_lights": 64,       # a reflecting surface's light choice skips lights behind it (off: weighs them)
 }
 
 

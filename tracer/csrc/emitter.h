@@ -29,8 +29,10 @@ typedef struct {
 
 /* Number of lights the path integrator samples among. */
 int32_t tr_emitter_count(const tr_scene *s);
-/* One light chosen by the selection (u0) and sampled at p; pdf and L include the choice. */
-int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double u2, tr_emitter_sample *out);
+/* One light chosen by the selection (u0) and sampled at p; pdf and L include the choice.  n: the
+ * shading normal turned toward the viewer where the material reflects only (tr_material's
+ * reflect_only: lights wholly behind it are weighed 0), else the zero vector. */
+int tr_emitter_sample_at(const tr_scene *s, vec3 p, vec3 n, double u0, double u1, double u2, tr_emitter_sample *out);
 /* Light k of the n_sampled, sampled at p without the choice (u0 picks a mesh emitter's triangle). */
 int tr_emitter_sample_light(const tr_scene *s, int32_t k, vec3 p, double u0, double u1, double u2,
                             tr_emitter_sample *out);
@@ -40,12 +42,13 @@ int tr_emitter_sample_light(const tr_scene *s, int32_t k, vec3 p, double u0, dou
 int tr_emitter_sample_reads(const tr_scene *s);
 /* Radiance leaving an emitter hit toward -d, and the pdf NEE would have sampled it with. */
 vec3 tr_area_radiance(const tr_scene *s, const tr_hit *hit, vec3 d);
-double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin);
+double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin, vec3 n);
 vec3 tr_environment(const tr_scene *s, vec3 d);
-/* solid-angle pdf with which next-event estimation at p samples direction d of the environment */
-double tr_environment_pdf(const tr_scene *s, vec3 p, vec3 d);
-/* the probability that next-event estimation at p chooses light k (of the n_sampled) */
-double tr_light_choice(const tr_scene *s, vec3 p, int32_t k);
+/* solid-angle pdf with which next-event estimation at p (normal n as tr_emitter_sample_at's)
+ * samples direction d of the environment */
+double tr_environment_pdf(const tr_scene *s, vec3 p, vec3 n, vec3 d);
+/* the probability that next-event estimation at p (normal n) chooses light k (of the n_sampled) */
+double tr_light_choice(const tr_scene *s, vec3 p, vec3 n, int32_t k);
 int tr_has_environment(const tr_scene *s);
 
 tr_status tr_emitters_commit(tr_scene *s);

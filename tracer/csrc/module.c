@@ -1517,7 +1517,10 @@ static PyObject *py_light_probe(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *cap, *pu, *pwi, *pp, *pl, *pa, *ppa;
     double px, py, pz;
-    if (!PyArg_ParseTuple(args, "O(ddd)OOOOOO", &cap, &px, &py, &pz, &pu, &pwi, &pp, &pl, &pa, &ppa)) return NULL;
+    vec3 nrm = v3(0, 0, 0); /* the shading normal the light choice bounds by (none: zero) */
+    if (!PyArg_ParseTuple(args, "O(ddd)OOOOOO|(ddd)", &cap, &px, &py, &pz, &pu, &pwi, &pp, &pl, &pa, &ppa, &nrm.x,
+                          &nrm.y, &nrm.z))
+        return NULL;
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
     buffer bu = {0}, bwi = {0}, bp = {0}, bl = {0}, ba = {0}, bpa = {0};
@@ -1536,7 +1539,7 @@ static PyObject *py_light_probe(PyObject *self, PyObject *args) {
         for (Py_ssize_t i = 0; i < n; ++i) {
             tr_emitter_sample es;
             memset(&es, 0, sizeof es);
-            int ok = tr_emitter_sample_at(s, p, u[3 * i], u[3 * i + 1], u[3 * i + 2], &es);
+            int ok = tr_emitter_sample_at(s, p, nrm, u[3 * i], u[3 * i + 1], u[3 * i + 2], &es);
             wi[3 * i] = es.wi.x;
             wi[3 * i + 1] = es.wi.y;
             wi[3 * i + 2] = es.wi.z;
@@ -1553,9 +1556,9 @@ static PyObject *py_light_probe(PyObject *self, PyObject *args) {
             r.tmax = TR_INF;
             tr_hit hit;
             if (tr_intersect(s, &r, &hit))
-                pa_out[i] = v3_dot(hit.ng, r.d) < 0.0 ? tr_area_pdf(s, &hit, p) : 0.0;
+                pa_out[i] = v3_dot(hit.ng, r.d) < 0.0 ? tr_area_pdf(s, &hit, p, nrm) : 0.0;
             else
-                pa_out[i] = tr_environment_pdf(s, p, r.d);
+                pa_out[i] = tr_environment_pdf(s, p, nrm, r.d);
         }
     }
     release(&bu);
@@ -1574,12 +1577,13 @@ static PyObject *py_light_choice(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *cap;
     double px, py, pz;
-    if (!PyArg_ParseTuple(args, "O(ddd)", &cap, &px, &py, &pz)) return NULL;
+    vec3 nrm = v3(0, 0, 0);
+    if (!PyArg_ParseTuple(args, "O(ddd)|(ddd)", &cap, &px, &py, &pz, &nrm.x, &nrm.y, &nrm.z)) return NULL;
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
     double *p = malloc(sizeof(double) * (size_t)(s->n_sampled > 0 ? s->n_sampled : 1));
     if (!p) return PyErr_NoMemory();
-    for (int32_t k = 0; k < s->n_sampled; ++k) p[k] = tr_light_choice(s, v3(px, py, pz), k);
+    for (int32_t k = 0; k < s->n_sampled; ++k) p[k] = tr_light_choice(s, v3(px, py, pz), nrm, k);
     PyObject *out = float_list(p, s->n_sampled);
     free(p);
     return out;
@@ -1748,8 +1752,8 @@ static PyMethodDef methods[] = {
     {"stratified_2d", py_stratified_2d, METH_VARARGS,
      "stratified_2d(count, subcount, dim, pixel, seed) -> [(u, v)] of one pixel's samples"},
     {"envmap_probe", py_envmap_probe, METH_VARARGS, "envmap_probe(scene, u, wi, pdf, at, pdf_at)"},
-    {"light_probe", py_light_probe, METH_VARARGS, "light_probe(scene, p, u, wi, pdf, L, at, pdf_at)"},
-    {"light_choice", py_light_choice, METH_VARARGS, "light_choice(scene, p) -> probability of each light at p"},
+    {"light_probe", py_light_probe, METH_VARARGS, "light_probe(scene, p, u, wi, pdf, L, at, pdf_at[, n]): n the shading normal the choice bounds by"},
+    {"light_choice", py_light_choice, METH_VARARGS, "light_choice(scene, p[, n]) -> probability of each light at p (n: as light_probe)"},
     {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},
     {"bsdf_probe", py_bsdf_probe, METH_VARARGS, "bsdf_probe(material, textures, wo, u, wi, weight, pdf, at, f, pdf_at)"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},

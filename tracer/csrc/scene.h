@@ -157,6 +157,7 @@ typedef enum { TR_FRESNEL_NONE = 0, TR_FRESNEL_SCHLICK = 1, TR_FRESNEL_EXACT = 2
 #define TR_EST_VISIBLE 8       /* GGX microfacets from the visible normals (off: from D cos) */
 #define TR_EST_LOBE_ALBEDO 16  /* principled's lobes by estimated albedo (off: Mitsuba's odds) */
 #define TR_EST_SOLID_ANGLE 32  /* small mesh emitters by the solid angle of their triangles (off: by area) */
+#define TR_EST_FACING 64       /* a reflecting surface's light choice skips lights behind it (off: not) */
 
 typedef struct {
     int32_t type;
@@ -192,6 +193,10 @@ typedef struct {
     /* which of tr_bsdf_draw's numbers the material reads (TR_READS_U0, TR_READS_U12),
      * set when the scene is committed; all of them when the scene's skip_unread is off */
     int32_t draw_reads;
+    /* every lobe reflects, in the frame of the hit's shading normal (no transmission, no normal
+     * or bump map): a light wholly behind that normal, as seen from wo, cannot light the point,
+     * and the light choice weighs it 0 there (lights/emitter.c); set when the scene is committed */
+    int32_t reflect_only;
     int32_t normal_texture; /* normal map (tangent-space RGB, 2 c - 1), -1 for none */
     int32_t bump_texture;   /* bump map (a height texture's luminance), -1 for none */
     double bump_scale;      /* the height's scale */

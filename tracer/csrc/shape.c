@@ -320,6 +320,30 @@ static void mark_flat(tr_scene *s) {
             if (s->objects[i].flat && s->meshes[s->objects[i].mesh].n_faces > TR_FLAT_LONE_MAX) s->objects[i].flat = 0;
 }
 
+/* tr_material.reflect_only: a constant principled spec_trans of 0 reflects only; blends if both
+ * parts do; anything with a normal or bump map is left out (its mapped frame can let light in
+ * from behind the shading normal) */
+static int texture_is_zero(const tr_scene *s, int32_t t) {
+    if (t < 0 || t >= s->n_textures) return 0;
+    const tr_texture *x = &s->textures[t];
+    return x->type == TR_TEX_CONSTANT && x->color0.x == 0.0 && x->color0.y == 0.0 && x->color0.z == 0.0;
+}
+
+static int reflects_only(const tr_scene *s, int32_t i, int depth) {
+    const tr_material *m = &s->materials[i];
+    if (depth > 16 || m->normal_texture >= 0 || m->bump_texture >= 0) return 0;
+    switch (m->type) {
+    case TR_MAT_DIFFUSE:
+    case TR_MAT_CONDUCTOR:
+    case TR_MAT_ROUGH_CONDUCTOR:
+    case TR_MAT_PLASTIC:
+    case TR_MAT_ROUGH_PLASTIC: return 1;
+    case TR_MAT_PRINCIPLED: return texture_is_zero(s, m->principled[TR_PR_SPEC_TRANS]);
+    case TR_MAT_BLEND: return reflects_only(s, m->blend_a, depth + 1) && reflects_only(s, m->blend_b, depth + 1);
+    default: return 0;
+    }
+}
+
 tr_status tr_scene_commit(tr_scene *s) {
     for (int32_t i = 0; i < s->n_materials; ++i) {
         s->materials[i].mf_dcos = (s->estimator_off & TR_EST_VISIBLE) != 0;
@@ -330,6 +354,7 @@ tr_status tr_scene_commit(tr_scene *s) {
         if (m->type == TR_MAT_BLEND)
             m->blend_smooth = tr_bsdf_has_smooth(&s->materials[m->blend_a]) || tr_bsdf_has_smooth(&s->materials[m->blend_b]);
     }
+    for (int32_t i = 0; i < s->n_materials; ++i) s->materials[i].reflect_only = reflects_only(s, i, 0);
     for (int32_t i = 0; i < s->n_materials; ++i) /* skip what no material reads: its unread numbers */
         s->materials[i].draw_reads = s->skip_unread ? tr_material_draw_reads(s, i) : TR_READS_ALL;
     for (int32_t i = 0; i < s->n_meshes; ++i) {

@@ -65,12 +65,13 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
     int prev_delta = 1;
     int64_t max_depth = set->max_depth < 0 ? INT64_MAX : set->max_depth;
     vec3 mis_o = ray.o; /* where the path last scattered: emitter pdfs are measured from there */
+    vec3 mis_n = v3(0, 0, 0); /* and the normal its light choice weighed lights by */
     int passes = 0;     /* lights passed through (they are transparent; no bounce) */
     for (int64_t depth = 0;; ++depth) {
         tr_hit hit;
         if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit))) {
             if (tr_has_environment(s) && !(depth == 0 && set->transparent)) { /* film transparent: none */
-                double w = prev_delta ? 1.0 : mis(prev_pdf, tr_environment_pdf(s, mis_o, ray.d));
+                double w = prev_delta ? 1.0 : mis(prev_pdf, tr_environment_pdf(s, mis_o, mis_n, ray.d));
                 L = v3_add(L, v3_scale(v3_mul(beta, tr_environment(s, ray.d)), w));
             }
             break;
@@ -80,7 +81,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         const tr_material *m = &s->materials[obj->material];
         vec3 Le = tr_area_radiance(s, &hit, ray.d);
         if (!v3_is_zero(Le)) {
-            double w = prev_delta ? 1.0 : mis(prev_pdf, tr_area_pdf(s, &hit, mis_o));
+            double w = prev_delta ? 1.0 : mis(prev_pdf, tr_area_pdf(s, &hit, mis_o, mis_n));
             L = v3_add(L, v3_scale(v3_mul(beta, Le), w));
         }
         if (obj->light) { /* a light: on through it, the same bounce */
@@ -91,11 +92,13 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         }
         if (depth + 1 >= max_depth || !tr_material_is_pbr(m)) break;
         vec3 wo = v3_neg(ray.d);
+        /* a reflecting surface's light choice skips lights behind it (emitter.h) */
+        vec3 choice_n = m->reflect_only ? (v3_dot(hit.ns, wo) < 0.0 ? v3_neg(hit.ns) : hit.ns) : v3(0, 0, 0);
         if (tr_bsdf_has_smooth(m)) {
             tr_emitter_sample es;
             double u0, u1, u2;
             bounce_3d(smp, depth, 0, s->light_reads, &u0, &u1, &u2);
-            if (tr_emitter_sample_at(s, hit.p, u0, u1, u2, &es)) {
+            if (tr_emitter_sample_at(s, hit.p, choice_n, u0, u1, u2, &es)) {
                 vec3 f = tr_bsdf_eval(s, m, &hit, wo, es.wi);
                 if (!v3_is_zero(f) && !v3_is_zero(es.L)) {
                     tr_ray sr;
@@ -128,6 +131,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         ray.tmin = 0.0;
         ray.tmax = TR_INF;
         mis_o = ray.o;
+        mis_n = choice_n;
         if (depth + 1 >= set->rr_depth) {
             double q = tr_fmin(v3_max_comp(beta) * eta2, 0.95);
             if (!(tr_rng_1d(&smp->rng) < q)) break;

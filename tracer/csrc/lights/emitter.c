@@ -25,10 +25,10 @@ int tr_has_environment(const tr_scene *s) {
 int32_t tr_emitter_count(const tr_scene *s) { return s->n_sampled; }
 
 vec3 tr_environment(const tr_scene *s, vec3 d) { return tr_background_eval(s, d); }
-double tr_environment_pdf(const tr_scene *s, vec3 p, vec3 d) {
+double tr_environment_pdf(const tr_scene *s, vec3 p, vec3 n, vec3 d) {
     if (!tr_has_environment(s)) return 0.0;
     if (!(s->light_pmf[s->n_sampled - 1] > 0.0)) return 0.0; /* the environment is the last light */
-    double sel = tr_light_choice(s, p, s->n_sampled - 1);
+    double sel = tr_light_choice(s, p, n, s->n_sampled - 1);
     return sel * (s->background.cdf ? tr_envmap_pdf(s, d) : 1.0 / (4.0 * TR_PI));
 }
 
@@ -62,15 +62,20 @@ static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, d
         *tv = 1.0 - phi * (0.5 * TR_INV_PI);
         return;
     }
-    /* mesh: a triangle by area, then a uniform point in it */
+    /* mesh: a triangle by area, then a uniform point in it; u1 chooses the triangle and is
+     * stretched over the chosen one's share again (Mitsuba's sample_reuse), so the (u1, u2)
+     * pattern stays stratified over the whole emitter, not per triangle */
+    (void)u0;
     const tr_mesh *m = &s->meshes[o->mesh];
-    double target = u0 * e->area;
+    double target = u1 * e->area;
     int64_t lo = 0, hi = e->n - 1;
     while (lo < hi) {
         int64_t mid = (lo + hi) / 2;
         if (e->cdf[mid] < target) lo = mid + 1;
         else hi = mid;
     }
+    double before = lo > 0 ? e->cdf[lo - 1] : 0.0, share = e->cdf[lo] - before;
+    u1 = share > 0.0 ? tr_clamp((target - before) / share, 0.0, 1.0 - 0x1p-53) : 0.5;
     const uint32_t *tri = m->faces + 3 * lo;
     vec3 a = emitter_vertex(m, o, tri[0]), b = emitter_vertex(m, o, tri[1]), c = emitter_vertex(m, o, tri[2]);
     double su = sqrt(u1);
@@ -192,8 +197,10 @@ static int mesh_solid_angle_point(const tr_scene *s, const tr_area_emitter *e, v
                                   double u0, double u1, double u2, vec3 *q, vec3 *nq, double *tu, double *tv) {
     const tr_object *o = &s->objects[e->object];
     double acc;
-    int64_t f = pick_weighted(w, e->n, u0 * total, &acc);
+    (void)u0;                 /* u1 chooses the triangle and is reused within it, as area_point's */
+    int64_t f = pick_weighted(w, e->n, u1 * total, &acc);
     if (f < 0) return 0;
+    u1 = tr_clamp((u1 * total - acc) / w[f], 0.0, 1.0 - 0x1p-53);
     vec3 a, b, c, wi;
     mesh_triangle(s, o, f, &a, &b, &c);
     if (!tr_spherical_triangle_sample(p, a, b, c, u1, u2, &wi)) return 0;
@@ -286,9 +293,9 @@ int tr_emitter_sample_light(const tr_scene *s, int32_t k, vec3 p, double u0, dou
 
 /* The path tracer's choice of light at p (tr_light_selection_commit below): each light's
  * probability w[k] / total; returns total (0: no light reaches p). */
-static double choice_weights(const tr_scene *s, vec3 p, double *w);
+static double choice_weights(const tr_scene *s, vec3 p, vec3 n, double *w);
 
-static int32_t choose_light(const tr_scene *s, vec3 p, double u0, double *u_re, double *prob) {
+static int32_t choose_light(const tr_scene *s, vec3 p, vec3 n, double u0, double *u_re, double *prob) {
     if (!s->spatial) { /* by power alone: the first k with cdf[k + 1] > u0 */
         const double *cdf = s->light_cdf;
         int32_t lo = (int32_t)tr_find_interval(cdf, s->n_sampled, u0);
@@ -298,7 +305,7 @@ static int32_t choose_light(const tr_scene *s, vec3 p, double u0, double *u_re, 
         return lo;
     }
     double w[TR_SPATIAL_LIGHTS];
-    double total = choice_weights(s, p, w);
+    double total = choice_weights(s, p, n, w);
     if (!(total > 0.0)) return -1;
     double x = u0 * total, acc;
     int32_t k = (int32_t)pick_weighted(w, s->n_sampled, x, &acc);
@@ -308,18 +315,18 @@ static int32_t choose_light(const tr_scene *s, vec3 p, double u0, double *u_re, 
     return k;
 }
 
-double tr_light_choice(const tr_scene *s, vec3 p, int32_t k) {
+double tr_light_choice(const tr_scene *s, vec3 p, vec3 n, int32_t k) {
     if (k < 0 || k >= s->n_sampled) return 0.0;
     if (!s->spatial) return s->light_pmf[k];
     double w[TR_SPATIAL_LIGHTS];
-    double total = choice_weights(s, p, w);
+    double total = choice_weights(s, p, n, w);
     return total > 0.0 ? w[k] / total : 0.0;
 }
 
-int tr_emitter_sample_at(const tr_scene *s, vec3 p, double u0, double u1, double u2, tr_emitter_sample *out) {
+int tr_emitter_sample_at(const tr_scene *s, vec3 p, vec3 n, double u0, double u1, double u2, tr_emitter_sample *out) {
     if (s->n_chosen == 0) return 0;
     double u_re, sel;
-    int32_t k = choose_light(s, p, u0, &u_re, &sel);
+    int32_t k = choose_light(s, p, n, u0, &u_re, &sel);
     if (k < 0 || !(sel > 0.0)) return 0;
     if (!tr_emitter_sample_light(s, k, p, u_re, u1, u2, out)) return 0;
     if (out->delta) out->L = v3_scale(out->L, 1.0 / sel);
@@ -334,13 +341,13 @@ vec3 tr_area_radiance(const tr_scene *s, const tr_hit *hit, vec3 d) {
     return o->emit_texture < 0 ? o->radiance : v3_mul(o->radiance, tr_texture_eval_hit(s, o->emit_texture, hit));
 }
 
-double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin) {
+double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin, vec3 n) {
     const tr_object *o = &s->objects[hit->object];
     if (o->emitter < 0) return 0.0;
     const tr_area_emitter *e = &s->emitters[o->emitter];
     int32_t k = s->n_delta_lights + o->emitter;
     if (!(s->light_pmf[k] > 0.0)) return 0.0;
-    double sel = tr_light_choice(s, origin, k);
+    double sel = tr_light_choice(s, origin, n, k);
     if (!(sel > 0.0)) return 0.0;
     double d2c;
     if (sees_sphere_cone(s, o, origin, &d2c))
@@ -366,10 +373,7 @@ int tr_emitter_sample_reads(const tr_scene *s) {
         return l->type == TR_LIGHT_DIRECTIONAL && l->half_angle > 0.0 ? TR_READS_U12 : 0;
     }
     k -= s->n_delta_lights;
-    if (k < s->n_emitters) { /* a mesh emitter's u0 picks its triangle */
-        const tr_area_emitter *e = &s->emitters[k];
-        return s->objects[e->object].type == TR_SHAPE_MESH && e->n > 1 ? TR_READS_ALL : TR_READS_U12;
-    }
+    if (k < s->n_emitters) return TR_READS_U12; /* a mesh's triangle: by u1, reused (area_point) */
     return TR_READS_U12; /* the environment */
 }
 
@@ -441,24 +445,48 @@ tr_status tr_emitters_commit(tr_scene *s) {
  * MIS weight 1), as Cycles does not sample a constant world: uniform directions over the
  * sphere only add noise to a surface's cosine-weighted or glossy sampling.  Whitted's direct
  * light still takes every light, the constant environment too (tr_emitter_sample_light).
+ * At a surface that only reflects (tr_material.reflect_only), each bounded light's weight is
+ * also times cos(max(0, theta - alpha)), the largest cosine any of its directions can make with
+ * the shading normal turned toward the viewer (theta to its bounding sphere's centre, alpha the
+ * sphere's angular radius): 0 for a light wholly behind the surface, whose light the BSDF would
+ * weigh 0 (TR_EST_FACING off: not).
  * If no light has a positive estimate, every light is chosen uniformly; TR_EST_POWER_SELECT
  * off: uniformly always (Mitsuba's choice). */
 static inline double lum(vec3 c) { return 0.2126 * fabs(c.x) + 0.7152 * fabs(c.y) + 0.0722 * fabs(c.z); }
 
-static double light_importance(const tr_light_bound *b, vec3 p) {
+/* The orientation bound at a point of normal n (unit, or zero: none) of a light in the sphere
+ * (c, r) at offset d = p - c, |d|^2 = d2: cos(max(0, theta - alpha)) clamped to [0, 1], theta
+ * the angle between n and the direction to c, alpha the angle the sphere subtends (Conty &
+ * Kulla 2018's cos theta', the bound Cycles' light tree weighs by); 1 inside the sphere. */
+static double facing_bound(vec3 n, vec3 d, double d2, double r) {
+    if (n.x == 0.0 && n.y == 0.0 && n.z == 0.0) return 1.0;
+    double r2 = r * r;
+    if (!(d2 > r2)) return 1.0;
+    double inv = 1.0 / sqrt(d2);
+    double cos_t = -v3_dot(n, d) * inv, sin_a = r * inv, cos_a = sqrt(1.0 - sin_a * sin_a);
+    if (cos_t >= cos_a) return 1.0;                             /* the normal points into the sphere */
+    double sin_t = sqrt(tr_fmax(0.0, 1.0 - cos_t * cos_t));
+    return tr_fmax(0.0, cos_t * cos_a + sin_t * sin_a);         /* cos(theta - alpha) */
+}
+
+static double light_importance(const tr_light_bound *b, vec3 p, vec3 n) {
     if (b->kind == TR_LB_INFINITE) return b->imp;
     vec3 d = v3_sub(p, b->c);
     double d2 = v3_dot(d, d);
     if (b->kind == TR_LB_PLANE && !(v3_dot(b->axis, p) > b->plane_d)) return 0.0;
     if (b->kind == TR_LB_CONE && !(v3_dot(b->axis, d) > b->cos_cut * sqrt(d2))) return 0.0;
     if (b->kind == TR_LB_OMNI && b->r > 0.0 && d2 < b->r * b->r * (1.0 - 1e-9)) return 0.0; /* inside a sphere */
-    return b->imp / tr_fmax(d2, tr_fmax(b->r * b->r, 1e-30));
+    /* the bound widened by 1e-7 of the radius (and a zero radius by 1e-9 of d): rounding must
+     * never weigh 0 a light that lights the point (a little noise the other way is harmless) */
+    double f = facing_bound(n, d, d2, b->r * (1.0 + 1e-7) + 1e-9 * sqrt(d2));
+    return f > 0.0 ? f * b->imp / tr_fmax(d2, tr_fmax(b->r * b->r, 1e-30)) : 0.0;
 }
 
-static double choice_weights(const tr_scene *s, vec3 p, double *w) {
+static double choice_weights(const tr_scene *s, vec3 p, vec3 n, double *w) {
     double total = 0.0;
+    if (s->estimator_off & TR_EST_FACING) n = v3(0, 0, 0);
     for (int32_t k = 0; k < s->n_sampled; ++k) {
-        w[k] = s->light_pmf[k] > 0.0 ? light_importance(&s->light_bounds[k], p) : 0.0;
+        w[k] = s->light_pmf[k] > 0.0 ? light_importance(&s->light_bounds[k], p, n) : 0.0;
         total += w[k];
     }
     if (!isfinite(total)) { /* p at a point light: that light alone */
