@@ -39,25 +39,28 @@ def f_of(name):
 
 
 def mitsuba_filter(name):
+    """Mitsuba's rfilter plugin in the validation's variant (convert.variant: the tests' other
+    Mitsuba renders rely on it staying the one set) and f evaluated by it over an array."""
     mi = pytest.importorskip("mitsuba")
-    mi.set_variant("scalar_rgb")
-    from validation.mitsuba.convert import rfilter_dict
-    return mi.load_dict(rfilter_dict(settings(name)))
+    from validation.mitsuba.convert import rfilter_dict, variant
+    variant()
+    f = mi.load_dict(rfilter_dict(settings(name)))
+    return f, lambda xs: np.array(f.eval(mi.Float(np.asarray(xs, np.float32))), np.float64)
 
 
 @pytest.mark.parametrize("name", [n for n in FILTERS if n != "blackman_harris"])
 def test_filter_weights_are_mitsubas(name):
-    """Our f(x) against Mitsuba 3's own rfilter plugin, evaluated through its Python API (scalar
-    float32: 4e-6 of the peak).  The Gaussian: Mitsuba's CPU variants evaluate a Remez polynomial
+    """Our f(x) against Mitsuba 3's own rfilter plugin, evaluated through its Python API (float32:
+    4e-6 of the peak).  The Gaussian: Mitsuba's CPU variants evaluate a Remez polynomial
     fit of exp (up to 4.1e-4 of the peak off), its CUDA variants exp(-x^2 / 2 s^2) minus its value
     at the radius, which is ours to rounding; so against the CPU plugin within 5e-4, and against
     the formula exactly."""
-    mf = mitsuba_filter(name)
+    mf, mitsuba_eval = mitsuba_filter(name)
     f, radius = f_of(name)
     assert radius == pytest.approx(mf.radius(), rel=1e-6)
-    xs = np.linspace(-radius - 0.25, radius + 0.25, 2001)
+    xs = np.linspace(-radius - 0.25, radius + 0.25, 2001).astype(np.float32).astype(np.float64)
     ours = f(xs)
-    theirs = np.array([mf.eval(float(x)) for x in xs])
+    theirs = mitsuba_eval(xs)
     peak = np.abs(theirs).max()
     inside = np.abs(xs) < radius - 1e-4         # the box: Mitsuba's is 1 on [-0.5, 0.5), ours on (-0.5, 0.5)
     tol = 5e-4 if name == "gaussian" else 4e-6      # float32: a few ulps of the terms (up to 8)

@@ -38,7 +38,7 @@ from .timing import cpu_name
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SPP = 16
 SEEDS = 4
-QUICK = dict(spp=8, seeds=3, max_pixels=96 * 96)
+QUICK = dict(spp=16, seeds=3, max_pixels=64 * 64)
 FULL = dict(spp=SPP, seeds=SEEDS, max_pixels=256 * 256)
 OURS = ("independent", "stratified", "sobol")
 THEIRS = ("independent", "multijitter", "ldsampler")
