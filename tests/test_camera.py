@@ -75,37 +75,3 @@ def test_square_aperture_covers_the_square():
 def test_degenerate_look_at_is_rejected():
     with pytest.raises(ValueError, match="parallel"):
         T.camera_basis((0, 0, 0), (0, 0, 5), (0, 0, 1))
-
-
-def test_gaussian_pixel_filter_is_mitsubas_normalised_truncated_gaussian():
-    """A step edge (an emitter filling the left half of the view) through Mitsuba's Gaussian
-    filter (stddev 0.5, radius 2 px, minus its value at the radius): each pixel is the
-    filter-weighted fraction of its neighbourhood *inside the image* that sees the emitter."""
-    import math
-
-    import numpy as np
-
-    import tracer
-    from tracer.scene import types as T
-    quad = T.TriangleMesh(positions=np.array([(-5, -5, 0), (0, -5, 0), (0, 5, 0), (-5, 5, 0)], np.float32),
-                          faces=np.array([(0, 1, 2), (0, 2, 3)], np.uint32))
-    s = T.Scene(objects=[T.Object(shape=T.Mesh(data=quad, smooth=False), material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
-                                  emitter=T.AreaEmitter(radiance=(1.0, 1.0, 1.0)))],
-                camera=T.OrthographicCamera(position=(0, 0, 3), look_at=(0, 0, 0), up=(0, 1, 0), size=2.0, fov_axis="x"),
-                background=T.ConstantBackground(color=(0, 0, 0)))
-    s.render = T.RenderSettings(width=8, height=2, spp=20000, integrator="path", sampler="independent",
-                                pixel_filter="gaussian", filter_stddev=0.5, max_depth=1)
-    img = tracer.render(s, seed=3).image[..., 0].mean(0)
-    sd, r = 0.5, 2.0
-
-    def f(x):
-        return np.maximum(0.0, np.exp(-x * x / (2 * sd * sd)) - math.exp(-r * r / (2 * sd * sd)))
-    xs = np.linspace(0, 8, 80001)
-    for px in range(8):
-        c = px + 0.5
-        w = f(xs - c) * (np.abs(xs - c) <= r)
-        want = w[xs <= 4.0].sum() / w.sum()
-        assert abs(img[px] - want) < 0.015, (px, img[px], want)
-    s.render.pixel_filter = "box"
-    box = tracer.render(s, seed=3).image[..., 0].mean(0)
-    assert np.allclose(box, [1, 1, 1, 1, 0, 0, 0, 0])

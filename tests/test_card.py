@@ -44,3 +44,17 @@ def test_card_8bit_mapping_is_the_programs():
     header, px = data[:len(b"P6 1 1 255 ")], data[len(b"P6 1 1 255 "):]
     assert header == b"P6 1 1 255 "
     assert list(px) == [9, 121, 277 - 256]
+
+
+def test_the_kept_program_is_the_lectures():
+    """validation/seed/card_program.md (kept for a checkout without shared/) holds the lecture's
+    program unchanged: extracted and fixed, it is the same source as from the lecture itself."""
+    import os
+    keep = os.path.join(os.path.dirname(C.__file__), "seed", "card_program.md")
+    with open(keep, encoding="utf-8") as f:
+        kept = C.extract_program(f.read())
+    lecture = C.SEED_CANDIDATES[0]
+    if not os.path.exists(lecture):
+        pytest.skip("shared/seed is not beside this checkout")
+    with open(lecture, encoding="utf-8") as f:
+        assert kept == C.extract_program(f.read())

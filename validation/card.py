@@ -29,10 +29,11 @@ from typing import Optional
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-# the shared copy beside the checkout first, then the copy kept in the repository
+# the shared lecture beside the checkout first, then the program's block kept in the repository
+# (validation/seed/card_program.md: the block alone, unchanged, with its provenance)
 SEED_CANDIDATES = [
     os.path.join(HERE, "..", "..", "shared", "seed", "advanced-image-synthesis-lecture.md"),
-    os.path.join(HERE, "seed", "advanced-image-synthesis-lecture.md"),
+    os.path.join(HERE, "seed", "card_program.md"),
 ]
 
 FIXES = [
