@@ -380,14 +380,22 @@ def test_light_sampling_with_the_facing_bound_matches_its_pdf():
     assert p > 0.01, p
 
 
-def test_the_facing_bound_keeps_a_floor_under_a_big_lamp_unbiased():
+# a tangent-space normal map of two normals, one tilted 53 degrees: light from below the true
+# normal's horizon can reach the tilted facets' side, which the bound must take from the mapped frame
+TILTED = T.NormalMapMaterial(normal_map=T.CheckerTexture(color0=(0.5, 0.5, 1.0), color1=(0.9, 0.5, 0.8),
+                                                         scale=(8.0, 8.0)),
+                             material=T.DiffuseMaterial(reflectance=(0.7, 0.7, 0.7)))
+
+
+@pytest.mark.parametrize("floor_material", [T.DiffuseMaterial(reflectance=(0.7, 0.7, 0.7)), TILTED],
+                         ids=["diffuse", "normal-mapped"])
+def test_the_facing_bound_keeps_a_floor_under_a_big_lamp_unbiased(floor_material):
     """A floor under a large emitting quad, with a bright point light beneath it: on the floor the
     bound gives the quad every light sample, and the emission that BSDF samples find must be
     weighed with that same choice (the normal carried to the next hit, path.c's mis_n).  The
     floor's mean with the bound on and off agrees (Welch's t on eight renders each)."""
     from scipy import stats
-    floor = T.Object(shape=_quad([(-3, -3, 0), (3, -3, 0), (3, 3, 0), (-3, 3, 0)]),
-                     material=T.DiffuseMaterial(reflectance=(0.7, 0.7, 0.7)))
+    floor = T.Object(shape=_quad([(-3, -3, 0), (3, -3, 0), (3, 3, 0), (-3, 3, 0)]), material=floor_material)
     lamp = _emitter(_quad([(-1.5, -1.5, 1), (-1.5, 1.5, 1), (1.5, 1.5, 1), (1.5, -1.5, 1)]), radiance=(4.0, 4.0, 4.0))
     s = T.Scene(camera=T.PerspectiveCamera(position=(0, -0.2, 0.9), look_at=(0, 0, 0), fov=60),
                 objects=[floor, lamp], lights=[T.PointLight(position=(0, 0, -1), intensity=400.0)],

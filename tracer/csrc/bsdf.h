@@ -26,6 +26,10 @@ typedef struct {
 int tr_material_is_pbr(const tr_material *m);
 /* Has a non-delta lobe: next-event estimation is worth it. */
 int tr_bsdf_has_smooth(const tr_material *m);
+/* The normal the light choice bounds lights by (emitter.h, tr_emitter_sample_at): at a surface
+ * that only reflects (tr_material.reflect_only), the shading normal turned to the side a light
+ * must be on to be reflected toward wo (a normal or bump map's frame included); else zero. */
+vec3 tr_bsdf_facing_normal(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo);
 /* Reads the hit's uv or dp/du, dp/dv: a texture that is not a constant (colour, roughness, mask,
  * blend weight, normal or bump map, principled weights), an anisotropic roughness or a principled
  * lobe (their frames follow dp/du); blends ask both of their materials. */

@@ -193,9 +193,9 @@ typedef struct {
     /* which of tr_bsdf_draw's numbers the material reads (TR_READS_U0, TR_READS_U12),
      * set when the scene is committed; all of them when the scene's skip_unread is off */
     int32_t draw_reads;
-    /* every lobe reflects, in the frame of the hit's shading normal (no transmission, no normal
-     * or bump map): a light wholly behind that normal, as seen from wo, cannot light the point,
-     * and the light choice weighs it 0 there (lights/emitter.c); set when the scene is committed */
+    /* every lobe reflects (no transmission): a light wholly behind the shading normal, on the
+     * side tr_bsdf_facing_normal says, cannot light the point, and the light choice weighs it 0
+     * there (lights/emitter.c); set when the scene is committed */
     int32_t reflect_only;
     int32_t normal_texture; /* normal map (tangent-space RGB, 2 c - 1), -1 for none */
     int32_t bump_texture;   /* bump map (a height texture's luminance), -1 for none */

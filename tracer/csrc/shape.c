@@ -321,8 +321,8 @@ static void mark_flat(tr_scene *s) {
 }
 
 /* tr_material.reflect_only: a constant principled spec_trans of 0 reflects only; blends if both
- * parts do; anything with a normal or bump map is left out (its mapped frame can let light in
- * from behind the shading normal) */
+ * parts do, parts with a normal or bump map of their own left out (tr_bsdf_facing_normal
+ * accounts for the material's own map only) */
 static int texture_is_zero(const tr_scene *s, int32_t t) {
     if (t < 0 || t >= s->n_textures) return 0;
     const tr_texture *x = &s->textures[t];
@@ -331,7 +331,7 @@ static int texture_is_zero(const tr_scene *s, int32_t t) {
 
 static int reflects_only(const tr_scene *s, int32_t i, int depth) {
     const tr_material *m = &s->materials[i];
-    if (depth > 16 || m->normal_texture >= 0 || m->bump_texture >= 0) return 0;
+    if (depth > 16 || (depth > 0 && (m->normal_texture >= 0 || m->bump_texture >= 0))) return 0;
     switch (m->type) {
     case TR_MAT_DIFFUSE:
     case TR_MAT_CONDUCTOR:

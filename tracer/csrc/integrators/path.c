@@ -93,7 +93,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         if (depth + 1 >= max_depth || !tr_material_is_pbr(m)) break;
         vec3 wo = v3_neg(ray.d);
         /* a reflecting surface's light choice skips lights behind it (emitter.h) */
-        vec3 choice_n = m->reflect_only ? (v3_dot(hit.ns, wo) < 0.0 ? v3_neg(hit.ns) : hit.ns) : v3(0, 0, 0);
+        vec3 choice_n = tr_bsdf_facing_normal(s, m, &hit, wo);
         if (tr_bsdf_has_smooth(m)) {
             tr_emitter_sample es;
             double u0, u1, u2;

@@ -231,6 +231,17 @@ static int normal_mapped(const tr_scene *sc, const tr_material *m, const tr_hit 
 
 static inline int same_side(vec3 w, vec3 n, vec3 np) { return v3_dot(w, n) * v3_dot(w, np) > 0.0; }
 
+vec3 tr_bsdf_facing_normal(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo) {
+    if (!m->reflect_only) return v3(0, 0, 0);
+    /* a reflecting lobe needs wi on wo's side of the frame's normal n' (the mapped one, or ns),
+     * and tr_bsdf_eval's same_side puts wi on the same side of ns as of n': so on the side of ns
+     * that wo is of n' */
+    double side = v3_dot(wo, hit->ns);
+    tr_hit ph;
+    if (normal_mapped(sc, m, hit, wo, &ph)) side = v3_dot(wo, ph.ns);
+    return side < 0.0 ? v3_neg(hit->ns) : hit->ns;
+}
+
 /* The bump-terminator shadowing of Estevez et al. ("A microfacet-based shadowing function to
  * solve the bump terminator problem", Ray Tracing Gems, 2019), as Mitsuba's normalmap applies
  * it to light arriving from w: Smith's GGX G1 at the angle of w to the true normal n, with
