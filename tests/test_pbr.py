@@ -266,9 +266,9 @@ def test_the_numbers_no_light_or_material_reads_are_skipped_and_change_nothing(l
     skip, full = tracer.compile_scene(scene), tracer.compile_scene(scene, skip_unread=False)
     st = skip.stats()
     single = lighting not in ("two lights",)
-    # which light: read only when there are several (a lone mesh emitter picks its triangle with
-    # the point's first number, stretched over the triangle again)
-    assert st["light_reads_u0"] == (not single)
+    # the light's u0 is never read: the light, and a mesh emitter's triangle, are chosen by the
+    # point's first number, stretched over the choice again
+    assert not st["light_reads_u0"]
     # a point or spot light has no point to draw; a constant environment is not light-sampled
     assert st["light_reads_u12"] == (lighting not in ("one point light", "one spot light", "the environment alone"))
     # unread BSDF numbers: the Lambertian sphere and floor (which lobe), the smooth conductor (all),

@@ -15,7 +15,9 @@ SEEDS times by each renderer and sampler:
 A renderer's error at that spp is its expected relMSE against its own expectation, estimated
 without a converged image from the spread of the SEEDS renders: the mean over pixel-channels
 of s^2 / (mean + 0.01)^2 (s^2 the unbiased sample variance of the renders, 0.01 the relMSE's
-epsilon).  Ratios ours / Mitsuba's below 1 mean less noise.  The pairs the estimator issue
+epsilon).  Where a few edge pixels carry most of the variance (a sharp-shadowed scene whose
+only noise is antialiasing) four seeds put a ratio off by up to 1.5x; twelve keep it within
+about 10 % (measured on floating_sphere against ten-seed runs at 16 and 64 spp).  Ratios ours / Mitsuba's below 1 mean less noise.  The pairs the estimator issue
 names: the same sampler on both sides (independent / independent, stratified / multijitter,
 sobol / ldsampler) and our default against each of Mitsuba's.  Time per render (the render call,
 warm, fastest of the seeds) is shown beside; per-sample speed is the perf bench's subject.
@@ -37,8 +39,8 @@ from .timing import cpu_name
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SPP = 16
-SEEDS = 4
-QUICK = dict(spp=16, seeds=3, max_pixels=64 * 64)
+SEEDS = 12
+QUICK = dict(spp=16, seeds=4, max_pixels=64 * 64)
 FULL = dict(spp=SPP, seeds=SEEDS, max_pixels=256 * 256)
 OURS = ("independent", "stratified", "sobol")
 THEIRS = ("independent", "multijitter", "ldsampler")

@@ -29,16 +29,18 @@ typedef struct {
 
 /* Number of lights the path integrator samples among. */
 int32_t tr_emitter_count(const tr_scene *s);
-/* One light chosen by the selection (u0) and sampled at p; pdf and L include the choice.  n: the
+/* One light chosen by the selection (by u1, reused for the point on it; u0 is not read) and
+ * sampled at p; pdf and L include the choice.  n: the
  * shading normal turned toward the viewer where the material reflects only (tr_material's
  * reflect_only: lights wholly behind it are weighed 0), else the zero vector. */
 int tr_emitter_sample_at(const tr_scene *s, vec3 p, vec3 n, double u0, double u1, double u2, tr_emitter_sample *out);
-/* Light k of the n_sampled, sampled at p without the choice (u0 picks a mesh emitter's triangle). */
+/* Light k of the n_sampled, sampled at p without the choice (a mesh emitter's triangle by u1,
+ * reused; u0 is not read). */
 int tr_emitter_sample_light(const tr_scene *s, int32_t k, vec3 p, double u0, double u1, double u2,
                             tr_emitter_sample *out);
 /* Which of tr_emitter_sample_at's numbers the scene's emitters read (TR_READS_U0 | TR_READS_U12,
- * scene.h): with one emitter u0 picks nothing (a mesh emitter's triangle apart), and a point,
- * spot or projector light reads neither; after tr_emitters_commit and tr_envmap_commit. */
+ * scene.h): never u0; a lone point, spot or projector light neither; after tr_emitters_commit
+ * and tr_envmap_commit. */
 int tr_emitter_sample_reads(const tr_scene *s);
 /* Radiance leaving an emitter hit toward -d, and the pdf NEE would have sampled it with. */
 vec3 tr_area_radiance(const tr_scene *s, const tr_hit *hit, vec3 d);

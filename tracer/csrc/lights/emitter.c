@@ -325,10 +325,14 @@ double tr_light_choice(const tr_scene *s, vec3 p, vec3 n, int32_t k) {
 
 int tr_emitter_sample_at(const tr_scene *s, vec3 p, vec3 n, double u0, double u1, double u2, tr_emitter_sample *out) {
     if (s->n_chosen == 0) return 0;
+    /* the light is chosen by u1, stretched over the chosen light's share again for the point on
+     * it (Mitsuba's and pbrt-v4's sample reuse): each light takes a strip of the stratified
+     * (u1, u2) pattern, not a random subset of it as an independent u0 would give it */
+    (void)u0;
     double u_re, sel;
-    int32_t k = choose_light(s, p, n, u0, &u_re, &sel);
+    int32_t k = choose_light(s, p, n, u1, &u_re, &sel);
     if (k < 0 || !(sel > 0.0)) return 0;
-    if (!tr_emitter_sample_light(s, k, p, u_re, u1, u2, out)) return 0;
+    if (!tr_emitter_sample_light(s, k, p, 0.5, u_re, u2, out)) return 0;
     if (out->delta) out->L = v3_scale(out->L, 1.0 / sel);
     else out->pdf *= sel;
     return 1;
@@ -365,7 +369,7 @@ static double tri_area(vec3 a, vec3 b, vec3 c) { return 0.5 * v3_length(v3_cross
 
 int tr_emitter_sample_reads(const tr_scene *s) {
     if (s->n_chosen == 0) return 0;
-    if (s->n_chosen > 1) return TR_READS_ALL;
+    if (s->n_chosen > 1) return TR_READS_U12; /* u1 chooses the light (tr_emitter_sample_at) */
     int32_t k = 0;
     while (!(s->light_pmf[k] > 0.0)) ++k; /* the one light chosen */
     if (k < s->n_delta_lights) { /* a directional light with a disk reads u1, u2; the others none */
