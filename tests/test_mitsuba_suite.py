@@ -435,3 +435,88 @@ def test_imported_scenes_save_in_our_format_and_render_the_same(tmp_path, name):
     a = tracer.render(scene, width=32, height=24, spp=8, seed=1).image
     b = tracer.render(again, width=32, height=24, spp=8, seed=1).image
     assert np.array_equal(a, b)
+
+
+SCENE_HEAD = """<scene version="3.0.0">
+  <sensor type="perspective"><float name="fov" value="40"/>
+    <transform name="to_world"><lookat origin="0,-4,0" target="0,0,0" up="0,0,1"/></transform>
+    <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/></film>
+  </sensor>
+"""
+
+
+def test_references_resolve_in_any_order(tmp_path):
+    """As Mitsuba builds the whole tree first: a shape refers to an area emitter and a BSDF
+    defined after it at the top level (a canonical published scene's layout), and a BSDF refers
+    to a texture defined later in an included file."""
+    (tmp_path / "inc.xml").write_text("""<scene version="3.0.0">
+  <texture type="checkerboard" id="chk"><rgb name="color0" value="0.1"/><rgb name="color1" value="0.9"/></texture>
+</scene>""")
+    xml = tmp_path / "fwd.xml"
+    xml.write_text(SCENE_HEAD + """
+  <shape type="sphere"><point name="center" x="0" y="0" z="2"/><float name="radius" value="0.5"/>
+    <ref id="lamp"/><ref id="white"/></shape>
+  <shape type="sphere"><ref id="wood"/></shape>
+  <emitter type="area" id="lamp"><rgb name="radiance" value="5"/></emitter>
+  <bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.8"/></bsdf>
+  <bsdf type="diffuse" id="wood"><ref name="reflectance" id="chk"/></bsdf>
+  <include filename="inc.xml"/>
+</scene>""")
+    s = load_mitsuba(str(xml))
+    lamp, ball = s.objects
+    assert lamp.emitter is not None and lamp.emitter.radiance == (5.0, 5.0, 5.0)
+    assert isinstance(ball.material.reflectance, T.CheckerTexture) and ball.emitter is None
+    assert not s.lights                         # the area emitter is the shape's, not a light of its own
+
+
+@pytest.mark.parametrize("body,match", [
+    ('<shape type="sphere"><ref id="nowhere"/></shape>', r'line 6: <ref id="nowhere"> names nothing in the scene'),
+    ('<bsdf type="diffuse" id="a"><rgb name="reflectance" value="0.5"/></bsdf>\n'
+     '  <bsdf type="diffuse" id="a"><rgb name="reflectance" value="0.5"/></bsdf>', r"id 'a' is defined twice \(first at line 6\)"),
+    ('<bsdf type="blendbsdf" id="x"><ref id="y"/><ref id="y"/></bsdf>\n'
+     '  <bsdf type="blendbsdf" id="y"><ref id="x"/><ref id="x"/></bsdf>\n'
+     '  <shape type="sphere"><ref id="x"/></shape>', r"makes a cycle: x -> y -> x"),
+    ('<emitter type="area"><rgb name="radiance" value="1"/></emitter>', r"area emitter at the top level needs an id"),
+])
+def test_bad_references_name_the_line_and_the_id(tmp_path, body, match):
+    xml = tmp_path / "bad.xml"
+    xml.write_text(SCENE_HEAD + "  " + body + "\n</scene>")
+    with pytest.raises(SceneError, match=match):
+        load_mitsuba(str(xml))
+
+
+def test_an_include_cycle_is_an_error_not_a_hang(tmp_path):
+    (tmp_path / "a.xml").write_text('<scene version="3.0.0"><include filename="b.xml"/></scene>')
+    (tmp_path / "b.xml").write_text('<scene version="3.0.0"><include filename="a.xml"/></scene>')
+    xml = tmp_path / "top.xml"
+    xml.write_text(SCENE_HEAD + '  <include filename="a.xml"/>\n</scene>')
+    with pytest.raises(SceneError, match="nest deeper than 64"):
+        load_mitsuba(str(xml))
+
+
+@pytest.mark.parametrize("transform,match", [
+    ('<matrix value="1 2 3"/>', r"<matrix value=\"1 2 3\">: expected 9 or 16 finite numbers"),
+    ('<translate value="1 x 2"/>', r"not a list of numbers"),
+    ('<rotate x="0" y="0" z="0" angle="30"/>', r"<rotate> has no axis"),
+    ('<scale value="nan"/>', r"expected 1 or 3 finite numbers"),
+    ('<lookat origin="0,0,0" target="0,0,0"/>', r"origin and target are the same point"),
+    ('<lookat origin="0,0,0" target="0,0,1" up="0,0,1"/>', r"up is parallel"),
+    ('<scale value="0"/>', r"imported as objects\[0\]\.shape\.radius: must be > 0"),
+])
+def test_bad_transforms_are_refused_with_the_line(tmp_path, transform, match):
+    """What the fuzzer (tools/fuzz_mitsuba.py) found crashing the importer: a transform step with
+    the wrong count of numbers, text for a number, a zero axis, a degenerate look-at, and a
+    zero scale (a sphere of radius 0: refused by the scene format's rules, named as imported)."""
+    xml = tmp_path / "t.xml"
+    xml.write_text(SCENE_HEAD + f'  <shape type="sphere"><transform name="to_world">{transform}</transform></shape>\n</scene>')
+    with pytest.raises(SceneError, match=match) as e:
+        load_mitsuba(str(xml))
+    assert str(e.value).startswith(str(xml))
+
+
+def test_an_include_that_is_a_directory_is_an_error(tmp_path):
+    xml = tmp_path / "d.xml"
+    (tmp_path / "sub").mkdir()
+    xml.write_text(SCENE_HEAD + '  <include filename="sub"/>\n</scene>')
+    with pytest.raises(SceneError, match="include 'sub': file not found"):
+        load_mitsuba(str(xml))

@@ -91,7 +91,9 @@ class _Ctx:
         self.dirs = [os.path.dirname(os.path.abspath(file))]
         self.defaults = dict(defaults)
         self.overrides = dict(defaults)
-        self.ids: dict[str, Any] = {}
+        self.ids: dict[str, Any] = {}            # plugins built, by id
+        self.by_id: dict[str, Any] = {}          # every element with an id in the document (first pass)
+        self.building: list[str] = []            # ids being built: a <ref> to one of them is a cycle
         self.images: dict[tuple[str, str], np.ndarray] = {}
 
     def err(self, el, msg: str) -> SceneError:
@@ -127,6 +129,8 @@ def _with_lines(file: str) -> ET.Element:
         root = ET.parse(file).getroot()
     except FileNotFoundError:
         raise SceneError(file, "", "file not found") from None
+    except OSError as e:
+        raise SceneError(file, "", f"cannot read: {e.strerror or e}") from None
     except ET.ParseError as e:
         raise SceneError(file, "", f"invalid XML: {e}") from None
     import xml.parsers.expat as expat
@@ -140,35 +144,65 @@ def _with_lines(file: str) -> ET.Element:
     return root
 
 
+def _numbers(ctx: _Ctx, t, attr: str, counts: tuple, default=None) -> list[float]:
+    """A transform step's list of finite numbers in attribute attr, of one of the counts."""
+    if t.get(attr) is None and default is not None:
+        return list(default)
+    text = ctx.value(t, attr)
+    try:
+        v = _floats(text)
+    except ValueError:
+        raise ctx.err(t, f"<{t.tag} {attr}=\"{text}\">: not a list of numbers") from None
+    if len(v) not in counts or not all(math.isfinite(x) for x in v):
+        raise ctx.err(t, f"<{t.tag} {attr}=\"{text}\">: expected {' or '.join(map(str, counts))} finite numbers")
+    return v
+
+
+def _xyz(ctx: _Ctx, t, default: float) -> list[float]:
+    """A transform step's x, y, z attributes (each defaulting to `default`)."""
+    return [_numbers(ctx, t, k, (1,), (default,))[0] for k in "xyz"]
+
+
 def _transform(ctx: _Ctx, el) -> np.ndarray:
     M = np.eye(4)
     for t in el:
         if t.tag == "translate":
-            v = _floats(ctx.value(t)) if t.get("value") else [float(t.get(k, 0)) for k in "xyz"]
+            v = _numbers(ctx, t, "value", (1, 3)) if t.get("value") else _xyz(ctx, t, 0.0)
             S = np.eye(4)
-            S[:3, 3] = v
+            S[:3, 3] = v * 3 if len(v) == 1 else v
         elif t.tag == "scale":
             if t.get("value"):
-                v = _floats(ctx.value(t))
+                v = _numbers(ctx, t, "value", (1, 3))
                 v = v * 3 if len(v) == 1 else v
             else:
-                v = [float(t.get(k, 1)) for k in "xyz"]
+                v = _xyz(ctx, t, 1.0)
             S = np.diag([*v, 1.0])
         elif t.tag == "rotate":
-            axis = np.array([float(t.get(k, 0)) for k in "xyz"]) if not t.get("value") else np.array(_floats(ctx.value(t)))
-            ang = math.radians(float(ctx.value(t, "angle")))
+            axis = np.array(_xyz(ctx, t, 0.0) if not t.get("value") else _numbers(ctx, t, "value", (3,)))
+            ang = math.radians(_numbers(ctx, t, "angle", (1,))[0])
+            if not np.linalg.norm(axis) > 0:
+                raise ctx.err(t, "<rotate> has no axis (x, y, z all zero)")
             a = axis / np.linalg.norm(axis)
             K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
             S = np.eye(4)
             S[:3, :3] = np.eye(3) + math.sin(ang) * K + (1 - math.cos(ang)) * K @ K
         elif t.tag == "matrix":
-            S = np.array(_floats(ctx.value(t))).reshape(4, 4)
+            v = _numbers(ctx, t, "value", (9, 16))
+            S = np.eye(4)
+            if len(v) == 9:
+                S[:3, :3] = np.reshape(v, (3, 3))
+            else:
+                S = np.reshape(v, (4, 4))
         elif t.tag == "lookat":
-            o = np.array(_floats(ctx.value(t, "origin")))
-            tg = np.array(_floats(ctx.value(t, "target")))
-            up = np.array(_floats(ctx.value(t, "up"))) if t.get("up") else np.array([0, 1.0, 0])
+            o = np.array(_numbers(ctx, t, "origin", (3,)))
+            tg = np.array(_numbers(ctx, t, "target", (3,)))
+            up = np.array(_numbers(ctx, t, "up", (3,), (0.0, 1.0, 0.0)))
+            if not np.linalg.norm(tg - o) > 0:
+                raise ctx.err(t, "<lookat>: origin and target are the same point")
             d = (tg - o) / np.linalg.norm(tg - o)
             left = np.cross(up, d)
+            if not np.linalg.norm(left) > 1e-12 * max(1.0, float(np.linalg.norm(up))):
+                raise ctx.err(t, "<lookat>: up is parallel to the view direction (or zero)")
             left /= np.linalg.norm(left)
             nu = np.cross(d, left)
             S = np.eye(4)
@@ -208,13 +242,11 @@ def _props(ctx: _Ctx, el) -> dict[str, Any]:
         elif c.tag == "transform":
             out[name] = _transform(ctx, c)
         elif c.tag == "ref":
-            ref = c.get("id")
-            if ref not in ctx.ids:
-                raise ctx.err(c, f"<ref id=\"{ref}\"> names nothing defined before it")
-            if name and ctx.ids[ref]["_tag"] == "texture":
-                out[name] = ctx.ids[ref]          # a texture-valued property, by reference
+            target = _ref(ctx, c)
+            if name and target["_tag"] == "texture":
+                out[name] = target                # a texture-valued property, by reference
             else:
-                out.setdefault("_children", []).append(ctx.ids[ref])
+                out.setdefault("_children", []).append(target)
         elif c.tag == "texture" and name:
             out[name] = _plugin(ctx, c)           # a texture-valued property (reflectance, say)
         else:
@@ -284,12 +316,51 @@ def _spectrum(ctx: _Ctx, c, emission: bool) -> tuple:
 
 
 def _plugin(ctx: _Ctx, el):
+    """A plugin element built into its property dict; one with an id is built once, wherever it
+    is defined, and every <ref> to it shares that one."""
+    key = el.get("id")
+    if key is not None and key in ctx.ids and ctx.ids[key]["_el"] is el:
+        return ctx.ids[key]
     kind, typ = el.tag, (ctx.value(el, "type") if el.get("type") else None)
-    p = _props(ctx, el)
+    if key is not None:
+        ctx.building.append(key)
+    try:
+        p = _props(ctx, el)
+    finally:
+        if key is not None:
+            ctx.building.pop()
     p["_tag"], p["_type"], p["_el"] = kind, typ, el
-    if el.get("id"):
-        ctx.ids[el.get("id")] = p
+    if key is not None:
+        ctx.ids[key] = p
     return p
+
+
+def _ref(ctx: _Ctx, c):
+    """What a <ref id="..."> names: the element with that id anywhere in the document or its
+    includes, before or after the reference (Mitsuba builds the whole tree, then resolves)."""
+    key = c.get("id")
+    if key is None:
+        raise ctx.err(c, "<ref> has no id")
+    if key in ctx.building:
+        chain = ctx.building[ctx.building.index(key):] + [key]
+        raise ctx.err(c, f"<ref id=\"{key}\"> makes a cycle: " + " -> ".join(chain))
+    if key in ctx.ids:
+        return ctx.ids[key]
+    el = ctx.by_id.get(key)
+    if el is None:
+        raise ctx.err(c, f"<ref id=\"{key}\"> names nothing in the scene")
+    return _plugin(ctx, el)
+
+
+def _index_ids(ctx: _Ctx, el) -> None:
+    """The first pass: note every element with an id under el (a <ref>'s id names, not defines)."""
+    for e in el.iter():
+        key = e.get("id")
+        if key is None or e.tag == "ref":
+            continue
+        if key in ctx.by_id:
+            raise ctx.err(e, f"id {key!r} is defined twice (first at line {LINES.get(id(ctx.by_id[key]), '?')})")
+        ctx.by_id[key] = e
 
 
 def _only(ctx: _Ctx, p, allowed: tuple = (), textures: tuple = ()) -> None:
@@ -680,17 +751,27 @@ def load_mitsuba(file: str, defaults: Optional[dict[str, str]] = None) -> T.Scen
         raise SceneError(file, "line 1", f"the root element must be <scene>, not <{root.tag}>")
     ctx = _Ctx(file, defaults or {})
     try:
-        return _scene(ctx, root)
+        scene = _scene(ctx, root)
     finally:
         _KEEP.clear()
         LINES.clear()
+    from .loader import validate_scene
+    try:     # what the scene format refuses (a singular transform, a negative radius...), named here
+        validate_scene(scene)
+    except SceneError as e:
+        raise SceneError(file, f"imported as {e.path}" if e.path else "imported", e.message) from None
+    return scene
 
 
 def _scene(ctx: _Ctx, root) -> T.Scene:
+    """Two passes, as Mitsuba: the document with its includes, <default>s and <path>s read into
+    one list of top-level elements (every id noted), then each built, a <ref> to an element
+    defined later building it there (a cycle, a dangling or a duplicate id is an error)."""
     scene = T.Scene(name=os.path.splitext(os.path.basename(ctx.file))[0])
     objects, lights = [], []
     sensor = integrator = None
-    queue = list(root)
+    queue, top = list(root), []
+    depth: dict[int, int] = {}
     while queue:
         el = queue.pop(0)
         if el.tag == "default":
@@ -703,11 +784,27 @@ def _scene(ctx: _Ctx, root) -> T.Scene:
             continue
         if el.tag == "include":
             inc = ctx.resolve(ctx.value(el, "filename"))
-            if not os.path.exists(inc):
+            if not os.path.isfile(inc):
                 raise ctx.err(el, f"include {ctx.value(el, 'filename')!r}: file not found")
+            level = depth.get(id(el), 0) + 1
+            if level > 64:
+                raise ctx.err(el, f"include {ctx.value(el, 'filename')!r}: includes nest deeper than 64 (a cycle?)")
             ctx.dirs.append(os.path.dirname(inc))
-            queue = list(_with_lines(inc)) + queue   # the included scene's elements, in place
+            inner = _with_lines(inc)
+            if inner.tag != "scene":
+                raise SceneError(inc, "line 1", f"an included file's root element must be <scene>, not <{inner.tag}>")
+            for e in inner:
+                depth[id(e)] = level
+            queue = list(inner) + queue   # the included scene's elements, in place
             continue
+        _index_ids(ctx, el)
+        top.append(el)
+    for el in top:
+        if el.tag in ("bsdf", "texture", "spectrum") or (el.tag == "emitter" and el.get("type")
+                                                         and ctx.value(el, "type") == "area"):
+            if el.tag == "emitter" and el.get("id") is None:
+                raise ctx.err(el, "an area emitter at the top level needs an id (a shape uses it through <ref>)")
+            continue   # defined by id, used through <ref> (and built there)
         p = _plugin(ctx, el)
         if el.tag == "sensor":
             sensor = p
@@ -717,8 +814,6 @@ def _scene(ctx: _Ctx, root) -> T.Scene:
             lights += _emitter(ctx, p, scene)
         elif el.tag == "shape":
             objects += _shapes(ctx, p)
-        elif el.tag in ("bsdf", "texture"):
-            continue   # defined by id, used through <ref>
         else:
             raise ctx.err(el, f"unsupported element <{el.tag}>")
     if sensor is None:
