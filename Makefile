@@ -47,9 +47,11 @@ test-all: build
 sanitize: setup
 	sh tools/sanitize.sh
 
-# the scene loader (JSON, PLY) under atheris for FUZZ_SECONDS (make test runs a short, seeded run)
+# the scene loader (JSON, PLY) and the Mitsuba XML importer under atheris for FUZZ_SECONDS each (make test
+# runs a short, seeded run of both)
 fuzz: build
 	$(PY) tools/fuzz_scene.py -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -timeout=10
+	$(PY) tools/fuzz_mitsuba.py -max_total_time=$(FUZZ_SECONDS) -max_len=4096 -timeout=10
 
 # the full stress suite (make test runs the quick one) and the marching benchmark
 stress: build

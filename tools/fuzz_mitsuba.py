@@ -46,7 +46,7 @@ BASE = """<scene version="3.0.0">
   <shape type="sphere"><float name="radius" value="0.5"/><ref id="lamp"/><ref id="grey"/></shape>
   <shape type="rectangle">
     <transform name="to_world"><scale value="3"/><rotate x="1" angle="10"/><translate z="-0.5"/></transform>
-    <bsdf type="twosided"><bsdf type="roughplastic"><float name="alpha" value="0.1"/>
+    <bsdf type="twosided"><bsdf type="plastic"><float name="int_ior" value="1.4"/>
       <texture type="checkerboard" name="diffuse_reflectance"/></bsdf></bsdf>
   </shape>
   <shape type="cube"><transform name="to_world"><matrix value="0.2 0 0 1  0 0.2 0 0  0 0 0.2 0  0 0 0 1"/></transform>
