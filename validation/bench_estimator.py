@@ -226,13 +226,14 @@ def _markdown(doc: dict) -> str:
 
 
 def _commit() -> str:
-    """The checkout's commit (with + when the working tree differs from it), for each row."""
+    """The checkout's commit (with + when the working tree's code differs from it), for each row."""
     import subprocess
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True,
                               timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT, capture_output=True,
-                               text=True, timeout=10).stdout.strip()
+        # generated docs (a bench writing its own tables) do not make the code differ
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".", ":!docs"], cwd=ROOT,
+                               capture_output=True, text=True, timeout=10).stdout.strip()
         return head + ("+" if dirty else "") if head else "unknown"
     except (OSError, subprocess.SubprocessError):
         return "unknown"
