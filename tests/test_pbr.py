@@ -66,13 +66,22 @@ def test_chi2_ggx_sampling(alpha, wo):
 
 
 def test_chi2_detects_a_wrong_pdf():
-    # the test has power: a GGX sampler checked against the density of another roughness fails
+    """The chi-square test has power: GGX samples of roughness 0.3 pass against their own density
+    and fail against the density of roughness 0.33 (10 % off), by the same recipe and cells as
+    the sampling tests; and the probe's densities are the samples' own."""
     m_sample, m_pdf = T.RoughConductorMaterial(alpha=0.3), T.RoughConductorMaterial(alpha=0.33)
-    wi, _, pdf, _, _ = probe(m_sample, WO[1], 200_000, seed=2)
-    _, _, _, _, p_other = probe(m_pdf, WO[1], 0, at=wi[pdf > 0])
-    _, _, _, _, p_same = probe(m_sample, WO[1], 0, at=wi[pdf > 0])
-    assert np.allclose(p_same, pdf[pdf > 0])
-    assert not np.allclose(p_other, pdf[pdf > 0], rtol=0.05)
+    n = 200_000
+    wi, _, pdf, _, _ = probe(m_sample, WO[1], n, seed=2)
+    ok = pdf > 0
+    _, _, _, _, p_same = probe(m_sample, WO[1], 0, at=wi[ok])
+    assert np.allclose(p_same, pdf[ok])
+
+    def density(material):
+        return lambda d: probe(material, WO[1], 0, at=d)[4]
+    p_right, _ = chi2_directions(wi[ok], density(m_sample), n)
+    p_wrong, _ = chi2_directions(wi[ok], density(m_pdf), n)
+    assert p_right > 0.01 / N_TESTS, p_right
+    assert p_wrong < 1e-6, p_wrong
 
 
 @pytest.mark.parametrize("material", [T.DiffuseMaterial(reflectance=(0.3, 0.6, 0.9)),

@@ -37,6 +37,47 @@ def test_a_light_five_percent_too_bright_is_rejected():
     assert ok["passed"] and not res["passed"], (ok["fraction_passing"], res["fraction_passing"])
 
 
+def _smooth_scene(film="splat"):
+    """A diffuse floor lit by a sphere emitter the camera does not see, under a grey sky: no
+    edges, so every pixel's noise is what its variance estimate describes."""
+    return T.Scene(objects=[T.Object(shape=T.Plane(), material=T.DiffuseMaterial(reflectance=(0.6, 0.5, 0.4))),
+                            T.Object(shape=T.Sphere(center=(1.5, 0.5, 0.8), radius=0.3), camera_visible=False,
+                                     material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                                     emitter=T.AreaEmitter(radiance=(20.0, 20.0, 20.0)))],
+                   camera=T.PerspectiveCamera(position=(0, 0, 3), look_at=(0, 0, 0), up=(0, 1, 0), fov=40.0),
+                   background=T.ConstantBackground(color=(0.3, 0.3, 0.3)),
+                   render=T.RenderSettings(width=40, height=30, integrator="path", max_depth=3, sampler="independent",
+                                           pixel_filter="gaussian", film=film))
+
+
+@pytest.mark.parametrize("film", ["splat", "importance"])
+def test_the_z_test_is_calibrated_and_has_power(film):
+    """The validation's z-test (compare.z_test) between two renders of one renderer with
+    different seeds: its per-pixel-channel p-values are uniform (5 % below 0.05, 1 % below
+    0.01, within binomial noise and the estimated variances' own), so it passes; with one image
+    3 % too bright it fails, and a 1 % error moves the image's mean z by more than 10 standard
+    errors (of independent pixels: splatted neighbours share samples, which widens the mean z's
+    spread without the error, so that bound is checked on the importance-sampled film only)."""
+    from scipy import stats
+    c = tracer.compile_scene(_smooth_scene(film))
+    spp = 64
+    a, b = tracer.render(c, spp=spp, seed=1), tracer.render(c, spp=spp, seed=2)
+    same = z_test(a.image, a.variance_of_mean, b.image, b.variance_of_mean, spp)
+    assert same["passed"], same
+    sigma = np.sqrt(a.variance_of_mean + b.variance_of_mean)
+    p = 2 * stats.norm.sf(np.abs((a.image - b.image) / sigma))
+    n = p.size
+    for level in (0.05, 0.01):
+        lo, hi = stats.binom.ppf([0.0005, 0.9995], n, level) / n
+        assert lo * 0.8 <= float(np.mean(p < level)) <= hi * 1.25, (level, float(np.mean(p < level)))
+    bright = z_test(a.image * 1.03, a.variance_of_mean * 1.03 ** 2, b.image, b.variance_of_mean, spp)
+    assert not bright["passed"], bright
+    z1 = (a.image * 1.01 - b.image) / sigma
+    assert float(z1.mean()) * np.sqrt(n) > 10.0, float(z1.mean())
+    if film == "importance":    # independent pixels: without the error the mean z is N(0, 1 / n)
+        assert abs(float(((a.image - b.image) / sigma).mean())) * np.sqrt(n) < 4.0
+
+
 def test_converter_states_everything_explicitly():
     d = to_mitsuba(tracer.builtin("materials"), spp=4, width=8, height=6)
     assert d["sensor"]["film"]["rfilter"] == {"type": "box"}
