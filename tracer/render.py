@@ -191,7 +191,9 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     whose unfinished tiles are zero.  region=(x0, y0, x1, y1) renders only that crop window
     of the width x height image (the pixels are the same as in the full render) and returns
     images of the window's size, with result.region set.  mask (height, width), bool: only the
-    pixels where it is set are rendered (the others stay zero); tracer.adaptive's passes use it.
+    pixels where it is set are sampled (the others get no samples of their own; with a splatting
+    filter the sampled pixels' samples still reach them); tracer.adaptive's passes use it, with
+    film "importance".
     film ("splat" or "importance") overrides the scene's render.film (tracer/csrc/film.h).
 
     Splatting: a sample reaches the pixels within the filter's radius, so the tiles lie on one
