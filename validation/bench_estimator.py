@@ -201,7 +201,7 @@ def _markdown(doc: dict) -> str:
                      f"{r[f'efficiency_{HIGH}']:.3f} |")
     names = list(ESTIMATOR_CHOICES) + ["splat_film"]
     lines += ["", f"Each of our sampling choices switched off alone (splat_film: samples' places drawn from the filter "
-              "instead of splatted), relMSE off / on at {HIGH} spp (> 1: the choice "
+              f"instead of splatted), relMSE off / on at {HIGH} spp (> 1: the choice "
               "removes that much noise; 1.00 where the scene does not use it):", "",
               "| scene | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
     for r in done:
