@@ -520,3 +520,18 @@ def test_an_include_that_is_a_directory_is_an_error(tmp_path):
     xml.write_text(SCENE_HEAD + '  <include filename="sub"/>\n</scene>')
     with pytest.raises(SceneError, match="include 'sub': file not found"):
         load_mitsuba(str(xml))
+
+
+@pytest.mark.parametrize("bad,match", [
+    ('<shape type="sphere"><point name="center" x="\x7f" y="0" z="0"/></shape>', r"line 6: <point x=.*not a list of numbers"),
+    ('<emitter type="spot"><string name="cutoff_angle" value="wide"/></emitter>',
+     r"line 6: <emitter type=\"spot\">: cannot be read \(ValueError"),
+])
+def test_a_property_of_the_wrong_kind_is_an_error_with_its_line(tmp_path, bad, match):
+    """More of the fuzzer's findings: a point's coordinate that is no number, and a property a
+    plugin reads as a number given as a string: a SceneError with the file and the line, never a
+    traceback."""
+    xml = tmp_path / "p.xml"
+    xml.write_text(SCENE_HEAD + "  " + bad + "\n</scene>")
+    with pytest.raises(SceneError, match=match):
+        load_mitsuba(str(xml))

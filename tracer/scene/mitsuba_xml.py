@@ -94,6 +94,7 @@ class _Ctx:
         self.ids: dict[str, Any] = {}            # plugins built, by id
         self.by_id: dict[str, Any] = {}          # every element with an id in the document (first pass)
         self.building: list[str] = []            # ids being built: a <ref> to one of them is a cycle
+        self.current = None                      # the plugin element being read (for the last-resort error)
         self.images: dict[tuple[str, str], np.ndarray] = {}
 
     def err(self, el, msg: str) -> SceneError:
@@ -228,7 +229,7 @@ def _props(ctx: _Ctx, el) -> dict[str, Any]:
         elif c.tag == "string":
             out[name] = ctx.value(c)
         elif c.tag in ("vector", "point") and c.get("value") is None:
-            out[name] = tuple(float(re.sub(r"\$(\w+)", lambda m: ctx._sub(c, m.group(1)), c.get(k, "0"))) for k in "xyz")
+            out[name] = tuple(_numbers(ctx, c, k, (1,), (0.0,))[0] for k in "xyz")
         elif c.tag == "spectrum":
             out[name] = _spectrum(ctx, c, el.tag == "emitter")
         elif c.tag in ("rgb", "vector", "point"):
@@ -322,6 +323,7 @@ def _plugin(ctx: _Ctx, el):
     if key is not None and key in ctx.ids and ctx.ids[key]["_el"] is el:
         return ctx.ids[key]
     kind, typ = el.tag, (ctx.value(el, "type") if el.get("type") else None)
+    ctx.current = el
     if key is not None:
         ctx.building.append(key)
     try:
@@ -752,6 +754,15 @@ def load_mitsuba(file: str, defaults: Optional[dict[str, str]] = None) -> T.Scen
     ctx = _Ctx(file, defaults or {})
     try:
         scene = _scene(ctx, root)
+    except (ValueError, TypeError, KeyError, IndexError, OverflowError, np.linalg.LinAlgError) as e:
+        if isinstance(e, SceneError):
+            raise
+        # a property of the wrong kind that a plugin reads as a number, say: never a traceback,
+        # the plugin being read named by its line
+        el = ctx.current
+        where = f"line {LINES.get(id(el), '?')}" if el is not None else ""
+        what = f"<{el.tag} type=\"{el.get('type')}\">: " if el is not None else ""
+        raise SceneError(file, where, f"{what}cannot be read ({type(e).__name__}: {e})") from None
     finally:
         _KEEP.clear()
         LINES.clear()
@@ -806,6 +817,7 @@ def _scene(ctx: _Ctx, root) -> T.Scene:
                 raise ctx.err(el, "an area emitter at the top level needs an id (a shape uses it through <ref>)")
             continue   # defined by id, used through <ref> (and built there)
         p = _plugin(ctx, el)
+        ctx.current = el       # what follows reads this top-level plugin
         if el.tag == "sensor":
             sensor = p
         elif el.tag == "integrator":
@@ -818,6 +830,7 @@ def _scene(ctx: _Ctx, root) -> T.Scene:
             raise ctx.err(el, f"unsupported element <{el.tag}>")
     if sensor is None:
         raise SceneError(ctx.file, "", "the scene has no <sensor>")
+    ctx.current = sensor["_el"]
     _sensor(ctx, sensor, scene)
     _integrator(ctx, integrator, scene)
     scene.objects, scene.lights = objects, lights
