@@ -535,3 +535,13 @@ def test_a_property_of_the_wrong_kind_is_an_error_with_its_line(tmp_path, bad, m
     xml.write_text(SCENE_HEAD + "  " + bad + "\n</scene>")
     with pytest.raises(SceneError, match=match):
         load_mitsuba(str(xml))
+
+
+def test_a_transform_whose_determinant_overflows_is_refused(tmp_path):
+    """The fuzzer's last finding: a scale of 1.8e308 is finite, its determinant is not, and the
+    core's inverse then failed in the middle of a render; the scene format refuses it at load."""
+    xml = tmp_path / "o.xml"
+    xml.write_text(SCENE_HEAD + '  <shape type="rectangle"><transform name="to_world"><scale value="1.7e308"/>'
+                                '</transform></shape>\n</scene>')
+    with pytest.raises(SceneError, match=r"imported as objects\[0\]\.transform: is out of range"):
+        load_mitsuba(str(xml))

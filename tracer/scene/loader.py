@@ -383,9 +383,12 @@ def check_scene(scene: T.Scene, file: str = "") -> None:
         if not np.allclose(m[3], [0, 0, 0, 1]):
             raise ctx.err(_join(p, "transform"), "last row must be 0 0 0 1 (affine)")
         lin = m[:3, :3]
-        det = np.linalg.det(lin)
+        with np.errstate(over="ignore", invalid="ignore"):
+            det = np.linalg.det(lin)
         if not abs(det) > 1e-300:
             raise ctx.err(_join(p, "transform"), "is singular (determinant 0)")
+        if not np.isfinite(det):       # entries near 1e308: their products overflow, nothing inverts it
+            raise ctx.err(_join(p, "transform"), "is out of range (its determinant overflows)")
         if isinstance(o.shape, T.Sphere):
             g = lin.T @ lin
             s2 = g[0, 0]
