@@ -15,6 +15,7 @@ bad input is a SceneError naming the file; anything else (another exception, a c
 from __future__ import annotations
 
 import os
+import re
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
@@ -91,8 +92,9 @@ def mutate(root: ET.Element, fdp: atheris.FuzzedDataProvider) -> None:
         parents[el].remove(el)
         target = elements[fdp.ConsumeIntInRange(0, len(elements) - 1)]
         (target if target is not el and fdp.ConsumeBool() else root).append(el)
-    else:                                          # a new attribute
-        el.set(random_text(fdp)[:8] or "x", random_text(fdp))
+    else:                                          # a new attribute (its name a valid XML name:
+        name = re.sub(r"[^A-Za-z_]", "", random_text(fdp))[:8] or "x"   # ElementTree cannot write others)
+        el.set(name, random_text(fdp))
 
 
 def test_one_input(data: bytes) -> None:
