@@ -14,6 +14,7 @@ bad input is a SceneError naming the file; anything else (another exception, a c
 """
 from __future__ import annotations
 
+import copy
 import os
 import re
 import sys
@@ -87,7 +88,7 @@ def mutate(root: ET.Element, fdp: atheris.FuzzedDataProvider) -> None:
     elif op == 1 and el in parents:                # drop an element
         parents[el].remove(el)
     elif op == 2 and el in parents:                # duplicate one (ids twice, two films, ...)
-        parents[el].append(ET.fromstring(ET.tostring(el)))
+        parents[el].append(copy.deepcopy(el))
     elif op == 3 and el in parents:                # move one to the top level, or into another
         parents[el].remove(el)
         target = elements[fdp.ConsumeIntInRange(0, len(elements) - 1)]
