@@ -150,11 +150,6 @@ def image_memory_limit() -> int:
         return 8 * 2**30
 
 
-def _tiles(width: int, height: int, size: int) -> list[tuple[int, int, int, int]]:
-    return [(x, y, min(x + size, width), min(y + size, height))
-            for y in range(0, height, size) for x in range(0, width, size)]
-
-
 def check_physically_based(scene: T.Scene) -> None:
     """The path integrator needs radiometric materials and lights; say which part is not."""
     for i, o in enumerate(scene.objects):
@@ -246,7 +241,6 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     for a in aovs:
         if a not in AOVS:
             raise ValueError(f"unknown AOV {a!r} (known: {', '.join(AOVS)})")
-    npx = (region[2] - region[0]) * (region[3] - region[1]) if region else width * height
     fspec, _, border = pixel_filter(rs, film)
     # the rendered window: the region and the pixels whose samples splat into it
     win = region or (0, 0, width, height)
