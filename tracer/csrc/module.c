@@ -389,7 +389,7 @@ static int material_from_row(const double *r, tr_material *m, int32_t n_textures
     if (!err && m->bump_texture >= 0) err = check_index(r[35] - 1, n_textures, "material bump map", i);
     if (!err && m->normal_texture >= 0) err = check_index(r[34] - 1, n_textures, "material normal map", i);
     if (!err && m->opacity_texture >= 0) err = check_index(r[30] - 1, n_textures, "material opacity texture", i);
-    if (!err && (m->type == TR_MAT_PRINCIPLED || m->type == TR_MAT_PRINCIPLED_THIN))
+    if (!err && (m->type == TR_MAT_PRINCIPLED || m->type == TR_MAT_PRINCIPLED_THIN || m->type == TR_MAT_BLENDER_PRINCIPLED))
         for (int k = 0; !err && k < TR_PR_COUNT; ++k) {
             err = check_index(r[40 + k], n_textures, "principled weight texture", i);
             m->principled[k] = (int32_t)r[40 + k];
@@ -618,7 +618,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
                 }
             }
         }
-        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_PRINCIPLED_THIN)) {
+        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_BLENDER_PRINCIPLED)) {
             PyErr_Format(PyExc_ValueError, "material %d: unknown type %d", i, m->type);
             err = -1;
         }
@@ -1679,7 +1679,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         }
         for (int32_t k = 0; !err && k < nt; ++k) err = texture_from_row((const double *)bt.view.buf + (size_t)k * K_TEXTURE, &tex[k], 0, k);
         if (!err) err = material_from_row(r, &mat, nt, 0);
-        if (!err && (mat.type < TR_MAT_DIFFUSE || mat.type == TR_MAT_BLEND || mat.type > TR_MAT_PRINCIPLED_THIN)) {
+        if (!err && (mat.type < TR_MAT_DIFFUSE || mat.type == TR_MAT_BLEND || mat.type > TR_MAT_BLENDER_PRINCIPLED)) {
             PyErr_SetString(PyExc_ValueError, "bsdf_probe: one physically based, unblended material");
             err = -1;
         }

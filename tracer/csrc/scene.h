@@ -117,8 +117,26 @@ typedef enum {
     TR_MAT_ROUGH_PLASTIC = 8,
     TR_MAT_BLEND = 9,
     TR_MAT_PRINCIPLED = 10,
-    TR_MAT_PRINCIPLED_THIN = 11
+    TR_MAT_PRINCIPLED_THIN = 11,
+    TR_MAT_BLENDER_PRINCIPLED = 12 /* materials/blender_principled.c */
 } tr_material_type;
+
+/* Blender's Principled BSDF's inputs (materials/blender_principled.c), each a texture in
+ * tr_material.principled: the tints as colours, the rest as luminance; ior is tr_material.ior */
+enum {
+    TR_BP_METALLIC = 0,
+    TR_BP_ROUGHNESS,
+    TR_BP_SPEC_LEVEL,
+    TR_BP_SPEC_TINT,
+    TR_BP_TRANSMISSION,
+    TR_BP_COAT,
+    TR_BP_COAT_ROUGHNESS,
+    TR_BP_COAT_IOR,
+    TR_BP_COAT_TINT,
+    TR_BP_ANISOTROPIC,
+    TR_BP_ANISO_ROTATION,
+    TR_BP_COUNT
+};
 
 /* the principled materials' weights (materials/principled.c), each a texture */
 enum {

@@ -339,6 +339,7 @@ static int reflects_only(const tr_scene *s, int32_t i, int depth) {
     case TR_MAT_PLASTIC:
     case TR_MAT_ROUGH_PLASTIC: return 1;
     case TR_MAT_PRINCIPLED: return texture_is_zero(s, m->principled[TR_PR_SPEC_TRANS]);
+    case TR_MAT_BLENDER_PRINCIPLED: return texture_is_zero(s, m->principled[TR_BP_TRANSMISSION]);
     case TR_MAT_BLEND: return reflects_only(s, m->blend_a, depth + 1) && reflects_only(s, m->blend_b, depth + 1);
     default: return 0;
     }

@@ -26,7 +26,7 @@ ENV_LAYOUT = {"blender": 0, "mitsuba": 1}
 FILTER = {"bilinear": 0, "nearest": 1}
 MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielectric": 4, "roughconductor": 5,
             "roughdielectric": 6, "plastic": 7, "roughplastic": 8, "blend": 9, "principled": 10,
-            "principledthin": 11}
+            "principledthin": 11, "blender_principled": 12}
 DISTRIBUTION = {"ggx": 0, "beckmann": 1}
 FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
 LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4, "projector": 5}
@@ -109,6 +109,10 @@ def _mean_color(c) -> float:
 # then the thin one's eta and diff_trans (51, 52)
 PRINCIPLED_WEIGHTS = ("roughness", "anisotropic", "metallic", "spec_trans", "spec_tint", "sheen", "sheen_tint",
                       "flatness", "clearcoat", "clearcoat_gloss")
+
+# Blender's Principled inputs in the same columns (materials/blender_principled.c, TR_BP_*)
+BLENDER_PRINCIPLED_INPUTS = ("metallic", "roughness", "specular_ior_level", "specular_tint", "transmission", "coat",
+                             "coat_roughness", "coat_ior", "coat_tint", "anisotropic", "anisotropic_rotation")
 
 
 def principled_eta(m: T.PrincipledMaterial) -> float:
@@ -219,6 +223,13 @@ def pack_scene(scene: T.Scene) -> Packed:
                 if isinstance(m, T.PrincipledMaterial) and name == "eta":
                     v = 0.0             # principled's eta is a constant (column 14)
                 row[40 + k] = texture((float(v),) * 3 if isinstance(v, (int, float)) else v)
+        elif isinstance(m, T.BlenderPrincipledMaterial):
+            row[1], row[3], row[14] = texture(m.base_color), 1.0, float(m.ior)
+            for k, name in enumerate(BLENDER_PRINCIPLED_INPUTS):
+                v = getattr(m, name)
+                row[40 + k] = texture((float(v),) * 3 if isinstance(v, (int, float)) else v)
+            for k in range(len(BLENDER_PRINCIPLED_INPUTS), len(PRINCIPLED_WEIGHTS) + 2):
+                row[40 + k] = row[1]         # unused slots: any valid texture
         elif isinstance(m, T.BlendMaterial):
             row[31], row[32] = material(m.a), material(m.b)
             w = m.weight if not isinstance(m.weight, (int, float)) else (float(m.weight),) * 3

@@ -335,9 +335,39 @@ class PrincipledThinMaterial:
     flatness: Scalar = param(0.0, "blend of the diffuse lobe towards the Hanrahan-Krueger flat look", ge=0.0, le=1.0)
 
 
+@dataclass
+class BlenderPrincipledMaterial:
+    """Blender's Principled BSDF as Cycles renders it (Principled v2, Blender 4 and 5), what the
+    Blender exporter writes for a Principled BSDF node: from the top, a GGX coat (coat, its
+    roughness, IOR and tint), a metallic layer (GGX with the F82-tint Fresnel of the base colour
+    and specular tint), GGX glass (transmission; refraction tinted sqrt(base colour)), a
+    dielectric GGX specular layer (ior, specular IOR level, specular tint) and a Lambertian base,
+    each layer scaling the ones below by what it reflects, every GGX lobe but the coat with Cycles'
+    multiple-scattering energy compensation.  Seen from behind, the glass sees 1 / ior (a closed
+    glass object) and the rest is two-sided, as in Cycles.  Sheen, subsurface and thin film are not
+    modelled.  materials/blender_principled.c has the formulas."""
+    type: Literal["blender_principled"] = param("blender_principled", "material kind")
+    base_color: Union[Color, Texture] = param((0.8, 0.8, 0.8), "Base Color (RGB or a texture)", kind="color")
+    metallic: Scalar = param(0.0, "Metallic", ge=0.0, le=1.0)
+    roughness: Scalar = param(0.5, "Roughness r (GGX alpha = r^2)", ge=0.0, le=1.0)
+    ior: float = param(1.5, "IOR", gt=0.0, le=10.0)
+    specular_ior_level: Scalar = param(0.5, "Specular IOR Level (0.5: the IOR's own reflectance)", ge=0.0, le=10.0)
+    specular_tint: Union[Color, Texture] = param((1.0, 1.0, 1.0), "Specular Tint", kind="color")
+    transmission: Scalar = param(0.0, "Transmission Weight", ge=0.0, le=1.0)
+    coat: Scalar = param(0.0, "Coat Weight", ge=0.0, le=10.0)
+    coat_roughness: Scalar = param(0.03, "Coat Roughness", ge=0.0, le=1.0)
+    coat_ior: Scalar = param(1.5, "Coat IOR", ge=1.0, le=10.0)
+    coat_tint: Union[Color, Texture] = param((1.0, 1.0, 1.0), "Coat Tint", kind="color")
+    anisotropic: Scalar = param(0.0, "Anisotropic: the specular and metallic lobes stretched along the texture "
+                                "tangent dp/du (alpha / a along it, alpha a across, a = sqrt(1 - 0.9 anisotropic))",
+                                ge=0.0, le=1.0)
+    anisotropic_rotation: Scalar = param(0.0, "Anisotropic Rotation: the tangent's turn about the normal, in turns",
+                                         ge=-1e6, le=1e6)
+
+
 SurfaceMaterial = Union[DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
                         RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
-                        PrincipledThinMaterial]
+                        PrincipledThinMaterial, BlenderPrincipledMaterial]
 
 
 @dataclass
@@ -392,11 +422,11 @@ class MaskMaterial:
 
 PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
                  RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
-                 PrincipledThinMaterial, BlendMaterial, NormalMapMaterial,
+                 PrincipledThinMaterial, BlenderPrincipledMaterial, BlendMaterial, NormalMapMaterial,
                  BumpMapMaterial, MaskMaterial)
 Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
                  RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
-                 PrincipledThinMaterial, BlendMaterial, NormalMapMaterial,
+                 PrincipledThinMaterial, BlenderPrincipledMaterial, BlendMaterial, NormalMapMaterial,
                  BumpMapMaterial, MaskMaterial]
 
 

@@ -208,6 +208,9 @@ def _bsdf(m, path: str) -> dict:
     if isinstance(m, T.BlendMaterial):
         return {"type": "blendbsdf", "weight": _scalar(m.weight, path + ".weight"),
                 "a": _bsdf(m.a, path + ".a"), "b": _bsdf(m.b, path + ".b")}
+    if isinstance(m, T.BlenderPrincipledMaterial):
+        raise NotConvertible(f"{path}: Blender's Principled BSDF (blender_principled) has no Mitsuba equivalent "
+                             "(Mitsuba's principled is another model: Disney's); compare it with Cycles instead")
     raise NotConvertible(f"{path}: {m.type} materials have no Mitsuba equivalent (physically based ones do)")
 
 

@@ -35,4 +35,10 @@ double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr
 int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
                               double u1, double u2, vec3 *li);
 
+/* blender_principled.c: Blender's Principled BSDF as Cycles renders it */
+vec3 tr_blender_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
+double tr_blender_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
+int tr_blender_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
+                                 double u1, double u2, vec3 *li);
+
 #endif

@@ -10,6 +10,7 @@
  * roughdielectric  materials/rough_dielectric.c
  * plastic, roughplastic   materials/plastic.c
  * principled, principledthin   materials/principled.c
+ * blender_principled   materials/blender_principled.c
  */
 #include "../bsdf.h"
 #include "../material.h"
@@ -24,13 +25,16 @@ int tr_bsdf_has_smooth(const tr_material *m) {
     if (m->type == TR_MAT_BLEND) return m->blend_smooth;
     return m->type == TR_MAT_DIFFUSE || m->type == TR_MAT_ROUGH_CONDUCTOR || m->type == TR_MAT_ROUGH_DIELECTRIC ||
            m->type == TR_MAT_PLASTIC || m->type == TR_MAT_ROUGH_PLASTIC || m->type == TR_MAT_PRINCIPLED ||
-           m->type == TR_MAT_PRINCIPLED_THIN;
+           m->type == TR_MAT_PRINCIPLED_THIN || m->type == TR_MAT_BLENDER_PRINCIPLED;
 }
 
 int tr_material_reads_uv(const tr_scene *s, int32_t material) {
     if (material < 0 || material >= s->n_materials) return 1;
     const tr_material *m = &s->materials[material];
     if (m->type == TR_MAT_PRINCIPLED || m->type == TR_MAT_PRINCIPLED_THIN) return 1;
+    if (m->type == TR_MAT_BLENDER_PRINCIPLED) /* isotropic: only its textures read uv */
+        for (int k = 0; k < TR_BP_COUNT; ++k)
+            if (tr_texture_reads_uv(s, m->principled[k])) return 1;
     if (m->alpha_v > 0.0 && m->alpha_v != m->alpha) return 1;
     if (tr_texture_reads_uv(s, m->color_texture) || tr_texture_reads_uv(s, m->alpha_texture) ||
         tr_texture_reads_uv(s, m->alpha_v_texture) || tr_texture_reads_uv(s, m->opacity_texture) ||
@@ -383,6 +387,9 @@ static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hi
         case TR_MAT_PRINCIPLED_THIN:
             if ((v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return v3(0, 0, 0);
             return tr_principled_thin_eval(sc, m, hit, lo, li);
+        case TR_MAT_BLENDER_PRINCIPLED:
+            if ((v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return v3(0, 0, 0);
+            return tr_blender_principled_eval(sc, m, hit, lo, li);
         default: return v3(0, 0, 0); /* delta lobes have no density */
     }
 }
@@ -405,6 +412,9 @@ static double bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *h
         case TR_MAT_PRINCIPLED_THIN:
             if ((v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return 0.0;
             return tr_principled_thin_pdf(sc, m, hit, lo, li);
+        case TR_MAT_BLENDER_PRINCIPLED:
+            if ((v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return 0.0;
+            return tr_blender_principled_pdf(sc, m, hit, lo, li);
         default: return 0.0;
     }
 }
@@ -495,6 +505,17 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
             out->weight = v3_scale((thin ? tr_principled_thin_eval : tr_principled_eval)(sc, m, hit, lo, li), 1.0 / out->pdf);
             /* the thin sheet does not bend light */
             if (!thin && lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
+            return 1;
+        }
+        case TR_MAT_BLENDER_PRINCIPLED: {
+            vec3 li;
+            if (!tr_blender_principled_sample(sc, m, hit, lo, u0, u1, u2, &li)) return 0;
+            out->wi = v3_normalize(to_world(li, s, t, n));
+            if ((v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return 0;
+            out->pdf = tr_blender_principled_pdf(sc, m, hit, lo, li);
+            if (!(out->pdf > 0.0)) return 0;
+            out->weight = v3_scale(tr_blender_principled_eval(sc, m, hit, lo, li), 1.0 / out->pdf);
+            if (lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
             return 1;
         }
         case TR_MAT_ROUGH_CONDUCTOR: {
