@@ -33,8 +33,9 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                as is any mesh whose Camera visibility is off; transparent, as Cycles' lights are (rays
                pass through after collecting the emission; no shadow)
   materials    the Tracer: Classic (Phong) panel, when enabled -> the lecture's Phong material;
-               Principled BSDF -> Mitsuba's principled model (base colour, metallic, roughness,
-               anisotropic, transmission, IOR, sheen and coat weights, each a value or an Image
+               Principled BSDF -> Blender's Principled model as Cycles renders it (base colour,
+               metallic, roughness, IOR, specular IOR level and tint, transmission, coat weight,
+               roughness, IOR and tint, each a value or an Image
                Texture node: its pixels, sRGB decoded unless the image is float or Non-Color, on
                the active UV map; Closest interpolation -> nearest, Linear -> bilinear;
                Repeat/Extend/Mirror), Alpha -> a mask (a value or an image's Alpha output),
@@ -66,6 +67,8 @@ class ExportContext:
     materials: dict = field(default_factory=dict)     # material name -> (material, emission or None)
     images: dict = field(default_factory=dict)        # image name -> linear RGB pixels (top row first)
     metaballs_as_sdf: bool = True                     # metaballs as implicit surfaces (else Blender's mesh)
+    soft_lights: list = field(default_factory=list)   # (light name, centre, radius) of Soft Falloff sphere lights
+    boxes: list = field(default_factory=list)         # world bounding boxes (min, max) of the rendered objects
 
     def warn(self, msg: str) -> None:
         if msg not in self.warnings:
@@ -89,10 +92,14 @@ def _translation(v) -> np.ndarray:
     return M
 
 
-def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool = False) -> T.TriangleMesh | None:
+def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool = False,
+                colors: tuple = ()) -> T.TriangleMesh | None:
     """The evaluated object's triangles.  uvs: with texture coordinates (one vertex per face
     corner); tangents: with Blender's MikkTSpace tangents and bitangent signs of the active UV
-    map (the vertex_tangent attribute; for tangent-space normal maps, as Cycles shades them)."""
+    map (the vertex_tangent attribute; for tangent-space normal maps, as Cycles shades them);
+    colors: the colour attributes (Blender's names; "" the active render one) the materials read,
+    each as the mesh attribute vertex_<name> (one vertex per face corner), black with a warning
+    where the mesh lacks it."""
     # one exported mesh per evaluated mesh datablock: objects without modifiers that use the same
     # mesh (linked duplicates, collection instances) share it, as do the instances of one geometry
     # that a Geometry Nodes modifier makes (their evaluated object is the modified one, each
@@ -100,10 +107,11 @@ def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool 
     # and an object whose modifier outputs only instances rendered nothing)
     orig = obj_eval.original
     tangents = tangents and uvs
+    colors = tuple(sorted(set(colors)))
     if obj_eval.type == "MESH" and obj_eval.data is not None:
-        key = ("data", obj_eval.data.as_pointer(), uvs, tangents)
+        key = ("data", obj_eval.data.as_pointer(), uvs, tangents, colors)
     else:
-        key = ("object", orig.name_full, uvs, tangents)
+        key = ("object", orig.name_full, uvs, tangents, colors)
     if key in ctx.meshes:
         return ctx.meshes[key]
     mesh = obj_eval.to_mesh()
@@ -117,6 +125,8 @@ def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool 
         mesh.vertices.foreach_get("co", pos)
         tri = np.empty(nt * 3, np.int32)
         mesh.loop_triangles.foreach_get("vertices", tri)
+        slot = np.empty(nt, np.int32)
+        mesh.loop_triangles.foreach_get("material_index", slot)
         smooth = np.empty(len(mesh.polygons), bool)
         mesh.polygons.foreach_get("use_smooth", smooth)
         normals = None
@@ -125,21 +135,26 @@ def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool 
             mesh.vertex_normals.foreach_get("vector", normals)
             normals = normals.reshape(-1, 3)
         uv_layer = mesh.uv_layers.active
-        if uv_layer is not None and uvs:
+        if (uv_layer is not None and uvs) or colors:
             # texture coordinates are per face corner: one vertex per triangle corner (no welding;
             # only for objects whose material samples a texture)
             loops = np.empty(nt * 3, np.int32)
             mesh.loop_triangles.foreach_get("loops", loops)
-            uv = np.empty(len(mesh.loops) * 2, np.float32)
-            uv_layer.data.foreach_get("uv", uv)
+            uv = None
+            if uv_layer is not None and uvs:
+                uv = np.empty(len(mesh.loops) * 2, np.float32)
+                uv_layer.data.foreach_get("uv", uv)
+                uv = uv.reshape(-1, 2)[loops]
             corner_n = None
             if normals is not None:
                 corner_n = np.empty(len(mesh.loops) * 3, np.float32)
                 mesh.corner_normals.foreach_get("vector", corner_n)
                 corner_n = corner_n.reshape(-1, 3)[loops]
             tm = T.TriangleMesh(positions=pos.reshape(-1, 3)[tri], faces=np.arange(nt * 3, dtype=np.uint32).reshape(-1, 3),
-                                normals=corner_n, uvs=uv.reshape(-1, 2)[loops])
-            if tangents:
+                                normals=corner_n, uvs=uv)
+            for name in colors:
+                tm.attributes["vertex_" + (name or "color")] = _color_attribute(ctx, orig, mesh, name, tri, loops)
+            if tangents and uv is not None:
                 try:
                     mesh.calc_tangents(uvmap=uv_layer.name)
                 except RuntimeError as e:     # n-gons: MikkTSpace takes triangles and quads only
@@ -157,7 +172,61 @@ def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool 
     finally:
         obj_eval.to_mesh_clear()
     ctx.meshes[key] = tm
+    if slot.any():
+        ctx.meshes[("slots", id(tm))] = slot     # the material slot of each triangle (material_parts)
     return tm
+
+
+def _color_attribute(ctx: ExportContext, orig, mesh, name: str, tri, loops) -> np.ndarray:
+    """A colour attribute's linear RGB at each triangle corner (point or corner domain), as Blender
+    gives it; "" names the render colour attribute.  Black with a warning where there is none."""
+    attrs = mesh.color_attributes
+    a = attrs.get(name) if name else (attrs[attrs.render_color_index] if 0 <= attrs.render_color_index < len(attrs)
+                                     else None)
+    if a is None or a.domain not in ("POINT", "CORNER"):
+        ctx.warn(f"object {orig.name!r}: no colour attribute {name or '(render)'!r} on points or corners; it reads "
+                 "black")
+        return np.zeros((len(tri), 3), np.float32)
+    c = np.empty(len(a.data) * 4, np.float32)
+    a.data.foreach_get("color", c)
+    c = c.reshape(-1, 4)[:, :3]
+    return np.ascontiguousarray(c[tri] if a.domain == "POINT" else c[loops])
+
+
+def _colors_read(m) -> set:
+    """The colour attributes (by Blender name, "" the render one) a material reads."""
+    import dataclasses
+    out = set()
+    if dataclasses.is_dataclass(m):
+        for f in dataclasses.fields(m):
+            v = getattr(m, f.name, None)
+            if isinstance(v, T.AttributeTexture) and v.name.startswith("vertex_"):
+                out.add(getattr(v, "_blender_name", v.name[len("vertex_"):]))
+            elif dataclasses.is_dataclass(v):
+                out |= _colors_read(v)
+    return out
+
+
+def material_parts(ctx: ExportContext, tm: T.TriangleMesh, n_slots: int) -> list:
+    """[(slot, mesh)]: a mesh whose faces use several material slots as one mesh per slot used,
+    each its share of the faces over the same vertex arrays (made once per mesh: instances share
+    them); a face's slot past the last is the last one's, as Blender renders it.  A mesh of one
+    slot is itself."""
+    index = ctx.meshes.get(("slots", id(tm)))
+    if index is None or n_slots <= 1:
+        return [(0, tm)]
+    index = np.minimum(index, n_slots - 1)
+    used = np.unique(index)
+    if len(used) == 1:
+        return [(int(used[0]), tm)]
+    key = ("parts", id(tm), n_slots)
+    if key not in ctx.meshes:
+        faces = np.asarray(tm.faces).reshape(-1, 3)
+        ctx.meshes[key] = [(int(k), T.TriangleMesh(
+            positions=tm.positions, faces=np.ascontiguousarray(faces[index == k]), normals=tm.normals, uvs=tm.uvs,
+            attributes={n: (a[index == k] if n.startswith("face_") else a) for n, a in tm.attributes.items()}))
+            for k in used]
+    return ctx.meshes[key]
 
 
 def _socket(node, name, default):
@@ -240,6 +309,20 @@ def _texture_of(ctx: ExportContext, mat, socket):
                               colorspace="linear" if alpha else file_colorspace(node.image),
                               filter="nearest" if node.interpolation == "Closest" else "bilinear", wrap=wrap,
                               pixels=image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image))
+    if node.type in ("VERTEX_COLOR", "ATTRIBUTE"):
+        name = node.layer_name if node.type == "VERTEX_COLOR" else node.attribute_name
+        if node.type == "ATTRIBUTE" and node.attribute_type != "GEOMETRY":
+            ctx.warn(f"material {mat.name!r}: {node.attribute_type.lower()} attributes are not converted; "
+                     f"{socket.name} uses its default")
+            return None
+        out = socket.links[0].from_socket.name
+        if out not in ("Color", "Fac"):
+            ctx.warn(f"material {mat.name!r}: a colour attribute's {out} output is not converted; {socket.name} uses "
+                     "its default")
+            return None
+        tex = T.AttributeTexture(name="vertex_" + (name or "color"))
+        tex._blender_name = name          # the mesh's attribute to export (export_mesh)
+        return tex
     ctx.warn(f"material {mat.name!r}: {socket.name} is linked to a {node.type} node; its default colour is used")
     return None
 
@@ -326,51 +409,57 @@ def _is_white(c) -> bool:
     return c is None or all(abs(float(x) - 1.0) < 1e-6 for x in c[:3])
 
 
+def _color_input(ctx: ExportContext, mat, node, name: str, default):
+    """A colour input: its RGB (alpha dropped), or the Image Texture linked to it."""
+    s = node.inputs.get(name)
+    if s is None:
+        return tuple(default)
+    if not s.is_linked:
+        return tuple(float(c) for c in s.default_value[:3])
+    tex = _texture_of(ctx, mat, s)
+    return tex if tex is not None else tuple(float(c) for c in s.default_value[:3])
+
+
 def _principled(ctx: ExportContext, mat, node):
-    """Blender's Principled BSDF as Mitsuba's principled model (T.PrincipledMaterial): base
-    colour, metallic, roughness, anisotropy, transmission, IOR, sheen and coat weights, each a
-    value or an image; the coat roughness r as the clearcoat's GTR1 alpha (gloss = (0.1 - r^2)
-    / 0.099, clamped); Alpha as a mask.  Blender 4's Principled is a layered model of its own
-    (a microfiber sheen, a coat with an IOR and a tint, F82 metals): the lobes correspond, the
-    functions differ, so renders match Cycles' closely, not exactly.  What has no counterpart
-    is reported: subsurface, specular IOR level and tints, coat IOR and tint, thin film."""
-    base = _socket(node, "Base Color", (0.8, 0.8, 0.8, 1.0))
-    if base is None:
-        texture = _texture_of(ctx, mat, node.inputs["Base Color"])
-        base = texture if texture is not None else tuple(float(c) for c in node.inputs["Base Color"].default_value[:3])
-    else:
-        base = tuple(float(np.clip(c, 0, 1)) for c in base[:3])
-    clip01 = lambda v: v if not isinstance(v, float) else float(np.clip(v, 0.0, 1.0))
-    kw = {k: clip01(_scalar_input(ctx, mat, node, name, d)) for k, name, d in (
-        ("metallic", "Metallic", 0.0), ("roughness", "Roughness", 0.5), ("anisotropic", "Anisotropic", 0.0),
-        ("spec_trans", "Transmission Weight", 0.0), ("sheen", "Sheen Weight", 0.0), ("clearcoat", "Coat Weight", 0.0))}
+    """Blender's Principled BSDF as the tracer's model of it (T.BlenderPrincipledMaterial, the
+    layers Cycles builds: coat, metallic, glass, specular, Lambertian base; energy compensated
+    as Cycles does), each input a value or an Image Texture; Alpha as a mask, a tangent-space
+    Normal Map as a normal-map material; anisotropy along the active UV map's u direction
+    (Cycles' default tangent runs around the object's Z axis, as a UV sphere's or a cylinder's u
+    does).  What it does not model is reported: subsurface (its share renders as the diffuse
+    base), sheen, thin film, diffuse roughness, a Tangent or Coat Normal input of its own."""
+    kw = {"base_color": _color_input(ctx, mat, node, "Base Color", (0.8, 0.8, 0.8)),
+          "specular_tint": _color_input(ctx, mat, node, "Specular Tint", (1.0, 1.0, 1.0)),
+          "coat_tint": _color_input(ctx, mat, node, "Coat Tint", (1.0, 1.0, 1.0))}
+    for key, name, default, hi in (("metallic", "Metallic", 0.0, 1.0), ("roughness", "Roughness", 0.5, 1.0),
+                                   ("specular_ior_level", "Specular IOR Level", 0.5, 10.0),
+                                   ("transmission", "Transmission Weight", 0.0, 1.0), ("coat", "Coat Weight", 0.0, 10.0),
+                                   ("coat_roughness", "Coat Roughness", 0.03, 1.0), ("coat_ior", "Coat IOR", 1.5, 10.0),
+                                   ("anisotropic", "Anisotropic", 0.0, 1.0),
+                                   ("anisotropic_rotation", "Anisotropic Rotation", 0.0, 1e6)):
+        v = _scalar_input(ctx, mat, node, name, default)
+        lo = {"coat_ior": 1.0, "anisotropic_rotation": -1e6}.get(key, 0.0)
+        kw[key] = float(np.clip(v, lo, hi)) if isinstance(v, float) else v
     ior = _socket(node, "IOR", 1.5)
     if ior is None:
         ctx.warn(f"material {mat.name!r}: a linked IOR is exported as its default")
         ior = float(node.inputs["IOR"].default_value)
-    coat_r = _socket(node, "Coat Roughness", 0.03)
-    coat_r = 0.03 if coat_r is None else coat_r
-    gloss = float(np.clip((0.1 - coat_r * coat_r) / 0.099, 0.0, 1.0))
     unconverted = []
-    if (_socket(node, "Subsurface Weight", 0.0) or 0.0) > 0:
-        unconverted.append("subsurface")
-    level = _socket(node, "Specular IOR Level", 0.5)
-    if level is None or abs(level - 0.5) > 1e-6:
-        unconverted.append("specular IOR level")
-    for name in ("Specular Tint", "Sheen Tint", "Coat Tint"):
-        if not _is_white(_socket(node, name, (1, 1, 1, 1))):
-            unconverted.append(name.lower())
-    coat_ior = _socket(node, "Coat IOR", 1.5)
-    if kw["clearcoat"] != 0.0 and (coat_ior is None or abs(coat_ior - 1.5) > 1e-6):
-        unconverted.append("coat IOR")
-    if (_socket(node, "Thin Film Thickness", 0.0) or 0.0) > 0:
-        unconverted.append("thin film")
-    rot = _socket(node, "Anisotropic Rotation", 0.0)
-    if kw["anisotropic"] != 0.0 and (rot is None or rot != 0.0):
-        unconverted.append("anisotropic rotation")
+    for name, what in (("Subsurface Weight", "subsurface (rendered as the diffuse base)"), ("Sheen Weight", "sheen"),
+                       ("Thin Film Thickness", "thin film"),
+                       ("Diffuse Roughness", "diffuse roughness (rendered Lambertian)")):
+        v = _socket(node, name, 0.0)
+        if v is None or v > 0:
+            unconverted.append(what)
+    tangent = node.inputs.get("Tangent")
+    if kw["anisotropic"] != 0.0 and tangent is not None and tangent.is_linked:
+        unconverted.append("tangent (the UV map's is used)")
+    coat_normal = node.inputs.get("Coat Normal")
+    if coat_normal is not None and coat_normal.is_linked:
+        unconverted.append("coat normal")
     if unconverted:
         ctx.warn(f"material {mat.name!r}: Principled {', '.join(unconverted)} not converted")
-    m = T.PrincipledMaterial(base_color=base, eta=max(float(ior), 1.0001), clearcoat_gloss=gloss, **kw)
+    m = T.BlenderPrincipledMaterial(ior=float(np.clip(ior, 1e-3, 10.0)), **kw)
     strength = _socket(node, "Emission Strength", 0.0) or 0.0
     ecol = _socket(node, "Emission Color", (0, 0, 0, 1)) or (0, 0, 0, 1)
     emission = tuple(float(c) * strength for c in ecol[:3]) if strength > 0 and any(ecol[:3]) else None
@@ -379,7 +468,8 @@ def _principled(ctx: ExportContext, mat, node):
         nm = _normal_map(ctx, mat, normal.links[0].from_node)
         if nm is not None:
             m = T.NormalMapMaterial(normal_map=nm, material=m)
-    alpha = clip01(_scalar_input(ctx, mat, node, "Alpha", 1.0))
+    alpha = _scalar_input(ctx, mat, node, "Alpha", 1.0)
+    alpha = float(np.clip(alpha, 0.0, 1.0)) if isinstance(alpha, float) else alpha
     if not isinstance(alpha, float) or alpha < 1.0:
         m = T.MaskMaterial(opacity=alpha, material=m)
     return m, emission
@@ -651,8 +741,7 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
             # a sphere light: intensity power / (4 pi) spread over its projected disk pi r^2, so
             # radiance power / (4 pi^2 r^2); hidden and transparent as the light is
             if getattr(light, "use_soft_falloff", False):
-                ctx.warn(f"light {obj.name!r}: Soft Falloff (Cycles' non-physical blend near a sphere light) is not "
-                         "converted; exported as a physical sphere light (about 3 % brighter at 4 radii)")
+                ctx.soft_lights.append((obj.name, np.array(pos), r))    # judged once every object is known
             radiance = tuple(c * light.energy / (4 * math.pi ** 2 * r * r) for c in color)
             objects.append(_light_object(obj, T.Sphere(center=pos, radius=r), radiance))
             return []
@@ -742,6 +831,8 @@ def _samples_uvs(m) -> bool:
         for f in dataclasses.fields(m):
             if isinstance(getattr(m, f.name, None), (T.ImageTexture, T.CheckerTexture)):
                 return True
+        if isinstance(m, T.BlenderPrincipledMaterial) and m.anisotropic != 0.0:
+            return True                  # its tangent is the uv map's dp/du
     return any(_samples_uvs(getattr(m, name)) for name in ("a", "b", "material") if getattr(m, name, None) is not None)
 
 
@@ -817,15 +908,24 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                     ctx.warn(f"metaball {obj.name!r}: implicit surfaces cannot emit; its emission is dropped")
                 objects.append(T.Object(name=obj.name, shape=sdf, material=material, transform=tuple(M.ravel())))
                 continue
-        material, emission = export_material(ctx, obj.active_material)
-        tm = export_mesh(ctx, obj, uvs=_samples_uvs(material), tangents=_normal_mapped(material))
+        slots = [export_material(ctx, sl.material) for sl in obj.material_slots] or \
+            [export_material(ctx, obj.active_material)]
+        tm = export_mesh(ctx, obj, uvs=any(_samples_uvs(m) for m, _ in slots),
+                         tangents=any(_normal_mapped(m) for m, _ in slots),
+                         colors=set().union(*(_colors_read(m) for m, _ in slots)))
         if tm is None:
             continue
         M = _matrix(inst.matrix_world)
-        objects.append(T.Object(name=obj.name, shape=T.Mesh(data=tm, smooth=tm.normals is not None),
-                                material=material, transform=tuple(M.ravel()),
-                                emitter=T.AreaEmitter(radiance=emission) if emission else None,
-                                camera_visible=bool(obj.visible_camera)))
+        corners = _world_box(ctx, M, tm)
+        ctx.boxes.append((corners.min(0), corners.max(0)))
+        for k, part in material_parts(ctx, tm, len(slots)):
+            material, emission = slots[k]
+            objects.append(T.Object(name=obj.name if part is tm else f"{obj.name}/{obj.material_slots[k].name}",
+                                    shape=T.Mesh(data=part, smooth=part.normals is not None),
+                                    material=material, transform=tuple(M.ravel()),
+                                    emitter=T.AreaEmitter(radiance=emission) if emission else None,
+                                    camera_visible=bool(obj.visible_camera)))
+    _soft_falloff_warnings(ctx)
     if scene.camera is None:
         raise ValueError("the scene has no camera")
     if r.use_motion_blur:
@@ -845,6 +945,35 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
     if rs.integrator == "auto":
         out.render.integrator = auto_integrator(out)
     return out, ctx
+
+
+def _world_box(ctx: ExportContext, M: np.ndarray, tm: T.TriangleMesh) -> np.ndarray:
+    """The 8 corners, in the world, of the mesh's object-space bounding box (computed once per
+    mesh: instances share it)."""
+    key = ("box", id(tm))
+    if key not in ctx.meshes:
+        p = np.asarray(tm.positions, float).reshape(-1, 3)
+        ctx.meshes[key] = (p.min(0), p.max(0))
+    lo, hi = ctx.meshes[key]
+    c = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    return (M @ c.T).T[:, :3]
+
+
+def _soft_falloff_warnings(ctx: ExportContext) -> None:
+    """Soft Falloff (on by default) makes Cycles light from a point light of radius r as from a
+    disk of that radius turned to each shading point (kernel/light/point.h), where the export is
+    the physical sphere light; on the axis the sphere gives (d^2 + r^2) / d^2 times the disk's
+    irradiance at distance d.  A light whose every mesh lies 10 radii away or more (under 1 %
+    difference: Blender's factory light is 0.1 m across, 4 m from the cube) is converted without a
+    word; a nearer one is reported with the difference at the nearest mesh's bounding box."""
+    for name, c, r in ctx.soft_lights:
+        d = min((float(np.linalg.norm(np.maximum(np.maximum(lo - c, 0.0), c - hi))) for lo, hi in ctx.boxes),
+                default=float("inf"))
+        if d < 10.0 * r:
+            diff = 100.0 * r * r / max(d * d, 1e-30) if d > 0 else float("inf")
+            ctx.warn(f"light {name!r}: Soft Falloff (Cycles' disk turned to each shading point) is not converted; "
+                     f"exported as a physical sphere light, which a mesh {d:.3g} m away sees "
+                     + (f"about {diff:.3g} % brighter" if np.isfinite(diff) else "inside it"))
 
 
 def export_pixel_filter(ctx, rs: T.RenderSettings, kind: str, width: float) -> None:

@@ -330,7 +330,7 @@ def _check_spheres(s):
     assert len(s.objects) == 3 and {l.type for l in s.lights} == {"point", "directional"}
     assert isinstance(s.background, T.ConstantBackground) and s.background.color[2] > 0.5
     metal = [o for o in s.objects if o.name == "Sphere.001"][0]
-    assert isinstance(metal.material, T.PrincipledMaterial) and metal.material.metallic > 0.5
+    assert isinstance(metal.material, T.BlenderPrincipledMaterial) and metal.material.metallic > 0.5
 
 
 def _check_cornell(s):
@@ -349,9 +349,8 @@ def _check_card(s):
 
 def _check_materials(s):
     by = {o.name: o.material for o in s.objects}
-    assert by["gold"].metallic == 1.0 and by["glass"].spec_trans == pytest.approx(1.0)
-    assert by["coated"].clearcoat == pytest.approx(1.0) and by["sheen"].sheen == pytest.approx(1.0)
-    assert by["brushed"].anisotropic == pytest.approx(0.8)
+    assert by["gold"].metallic == 1.0 and by["glass"].transmission == pytest.approx(1.0)
+    assert by["coated"].coat == pytest.approx(1.0) and by["brushed"].anisotropic == pytest.approx(0.8)
 
 
 def _check_lights(s):
@@ -370,7 +369,7 @@ def _check_metaballs(s):
 
 def _check_implicit(s):
     assert _kinds(s) == {"mesh": 1, "sdf": 3, "heightfield": 1}
-    assert all(isinstance(o.material, T.PrincipledMaterial) for o in s.objects if o.shape.type == "sdf")
+    assert all(isinstance(o.material, T.BlenderPrincipledMaterial) for o in s.objects if o.shape.type == "sdf")
 
 
 def _check_mesh_heavy(s):
@@ -410,7 +409,9 @@ def test_the_committed_blend_scenes_export_render_and_are_not_modified(name, tmp
         sc.render.resolution_percentage = 25
         s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
         BLEND_SCENES[name](s)
-        assert not [w for w in ctx.warnings if "not converted" in w or "skipped" in w], ctx.warnings
+        # the sheen sphere's microfiber sheen is the one thing these scenes hold that is not modelled
+        expected = ["material 'sheen': Principled sheen not converted"] if name == "materials" else []
+        assert [w for w in ctx.warnings if "not converted" in w or "skipped" in w] == expected, ctx.warnings
         img = render_to_exr(sc, tmp_path / f"{name}.exr")
         w, h = sc.render.resolution_x // 4, sc.render.resolution_y // 4
         assert img.shape == (h, w, 3) and np.isfinite(img).all() and img.mean() > 0.01
@@ -573,7 +574,7 @@ def test_mix_shader_exports_as_a_blend(scene):
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     m = [o for o in s.objects if o.name == "Sphere"][0].material
     assert isinstance(m, T.BlendMaterial) and m.weight == pytest.approx(0.3)
-    assert isinstance(m.a, T.PrincipledMaterial) and isinstance(m.b, T.PrincipledMaterial)
+    assert isinstance(m.a, T.BlenderPrincipledMaterial) and isinstance(m.b, T.BlenderPrincipledMaterial)
     assert m.a.metallic == 0.0 and m.b.metallic == 1.0 and m.b.roughness == pytest.approx(0.4)
     s.render.integrator = "path"
     assert np.isfinite(tracer.render(s, width=20, height=15, spp=4).image).all()
@@ -594,7 +595,7 @@ def test_normal_map_node_exports_as_a_normal_map_material(scene, tmp_path):
     tree.links.new(nmap.outputs["Normal"], tree.nodes["Principled BSDF"].inputs["Normal"])
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     m = [o for o in s.objects if o.name == "Sphere"][0].material
-    assert isinstance(m, T.NormalMapMaterial) and isinstance(m.material, T.PrincipledMaterial)
+    assert isinstance(m, T.NormalMapMaterial) and isinstance(m.material, T.BlenderPrincipledMaterial)
     assert np.allclose(m.normal_map.pixels, (0.5, 0.5, 1.0), atol=1e-3)
     tm = [o for o in s.objects if o.name == "Sphere"][0].shape.data
     assert tm.uvs is not None
@@ -678,7 +679,7 @@ def test_tagged_empties_export_as_exact_sdf_primitives(scene):
     assert isinstance(o.shape, T.Sdf) and isinstance(o.shape.root, T.SdTorus)
     assert o.shape.root.major_radius == pytest.approx(0.7) and o.shape.root.minor_radius == pytest.approx(0.175)
     assert np.allclose(np.array(o.transform).reshape(4, 4)[:3, 3], (1, 0, 1))
-    assert isinstance(o.material, T.PrincipledMaterial) and o.material.base_color[0] == pytest.approx(0.8, rel=1e-3)
+    assert isinstance(o.material, T.BlenderPrincipledMaterial) and o.material.base_color[0] == pytest.approx(0.8, rel=1e-3)
     assert not any(x.name == bad.name for x in s.objects) and any("teapot" in w for w in ctx.warnings)
     assert np.isfinite(tracer.render(s, width=24, height=18, spp=2).image).all()
 
@@ -705,7 +706,7 @@ def test_tagged_meshes_export_as_analytic_spheres_and_planes(scene):
     assert isinstance(p, T.Plane) and p.point == pytest.approx((0, 0, -0.2), abs=1e-7)
     assert p.normal == pytest.approx((0, -math.sin(math.radians(10)), math.cos(math.radians(10))), abs=1e-6)
     assert isinstance(by[egg.name].shape, T.Mesh) and any("uniform scale" in w for w in ctx.warnings)
-    assert isinstance(by["Sphere"].material, T.PrincipledMaterial)
+    assert isinstance(by["Sphere"].material, T.BlenderPrincipledMaterial)
     h = tracer.intersect(tracer.compile_scene(s), np.array([[0.3, 0.2, 5.0]]), np.array([[0.0, 0, -1]]))
     assert h["t"][0] == pytest.approx(5.0 - 1.5, abs=1e-9)            # the exact sphere's top
 
@@ -783,9 +784,9 @@ def test_empty_naming_an_image_exports_as_an_image_height_field(scene, tmp_path)
 
 
 def test_principled_inputs_map_to_the_principled_material(scene, tmp_path):
-    """Blender's Principled BSDF as Mitsuba's principled model: weights by name, an image on
-    Roughness as a texture, the image's Alpha output as a mask; what has no counterpart
-    (subsurface, a specular tint) is reported, never dropped silently."""
+    """Blender's Principled BSDF as the tracer's model of it: inputs by name (the specular tint
+    a colour), an image on Roughness as a texture, the image's Alpha output as a mask; what it
+    does not model (subsurface, sheen) is reported, never dropped silently."""
     w, h = 4, 2
     rgba = np.ones((h, w, 4), np.float32)
     rgba[..., 3] = 0.25
@@ -806,11 +807,11 @@ def test_principled_inputs_map_to_the_principled_material(scene, tmp_path):
     assert isinstance(m, T.MaskMaterial) and isinstance(m.opacity, T.ImageTexture)
     assert np.allclose(m.opacity.pixels, 0.25, atol=1e-3)
     pm = m.material
-    assert isinstance(pm, T.PrincipledMaterial) and isinstance(pm.roughness, T.ImageTexture)
-    assert (pm.metallic, pm.spec_trans, pm.eta, pm.sheen, pm.clearcoat, pm.anisotropic) == pytest.approx(
-        (0.3, 0.2, 1.33, 0.4, 0.6, 0.5))
-    assert pm.clearcoat_gloss == pytest.approx((0.1 - 0.01) / 0.099)
-    assert any("subsurface" in w and "specular tint" in w for w in ctx.warnings)
+    assert isinstance(pm, T.BlenderPrincipledMaterial) and isinstance(pm.roughness, T.ImageTexture)
+    assert (pm.metallic, pm.transmission, pm.ior, pm.coat, pm.coat_roughness, pm.anisotropic) == pytest.approx(
+        (0.3, 0.2, 1.33, 0.6, 0.1, 0.5))
+    assert pm.specular_tint == pytest.approx((1.0, 0.5, 0.5))
+    assert any("subsurface" in w and "sheen" in w for w in ctx.warnings)
     s.render.integrator = "path"
     assert np.isfinite(tracer.render(s, width=20, height=15, spp=4).image).all()
 
@@ -860,7 +861,7 @@ def test_classic_phong_panel_exports_the_lectures_material(scene, tmp_path):
     assert np.isfinite(img).all() and img.mean() > 0.01
     c.use_classic = False
     s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
-    assert isinstance([o for o in s.objects if o.name == "Sphere"][0].material, T.PrincipledMaterial)
+    assert isinstance([o for o in s.objects if o.name == "Sphere"][0].material, T.BlenderPrincipledMaterial)
 
 
 def test_f12_on_the_committed_cornell_box_matches_cycles():
@@ -890,39 +891,67 @@ def test_f12_on_the_committed_cornell_box_matches_cycles():
     diff = np.abs(bo.mean(0) - br.mean(0))
     assert (diff <= 5 * se + 0.02 * br.mean(0)).all(), (diff / np.maximum(br.mean(0), 1e-6)).max()
 
-@pytest.mark.parametrize("kind", ["metal", "glass"])
-def test_factory_scene_metal_and_glass_cubes_are_path_traced_by_default(kind):
-    """Blender's factory scene (its cube, point light and grey world) with the cube's Principled
-    BSDF made metal (Metallic 1) or glass (Transmission 1), exported with the engine's default
-    settings: the Automatic integrator picks the path tracer, and the cube is lit as in Cycles
-    (Whitted, the old default, follows only delta lobes and light-samples the rest: it renders
-    the rough glass cube at under half of Cycles' mean).  The means are close, not equal
-    (measured: metal 0.89x, glass 0.66x Cycles'): our Principled is Mitsuba's function, not
-    Blender's (no multiple-scattering GGX, Mitsuba's transmission tint), the issue of Blender
-    materials; hence the bound of a half here."""
+@pytest.mark.parametrize("kind", ["default", "metal", "glass"])
+def test_factory_scene_and_its_metal_and_glass_cubes_match_cycles(kind):
+    """Blender's factory scene (its cube, point light and grey world) as it is, and with the
+    cube's Principled BSDF made metal (Metallic 1) or glass (Transmission 1), exported with the
+    engine's defaults: the Automatic integrator picks the path tracer (Whitted, the old default,
+    renders the rough glass cube at under half of Cycles' mean), the Principled BSDF exports as
+    Blender's own model, and the cube's mean and the image's are Cycles' (same pixel filter,
+    512 spp each): within 1 % for the factory scene, 3 % for metal and glass (measured at 2048
+    spp: cube 0.992, 0.999, 0.995 of Cycles'; with Mitsuba's principled model it was 1.11, 0.89
+    and 0.66)."""
     from validation import cycles
     bpy.ops.wm.read_factory_settings(use_empty=False)
     addon.register()
     try:
         sc = bpy.context.scene
         bsdf = bpy.data.materials["Material"].node_tree.nodes["Principled BSDF"]
-        bsdf.inputs["Metallic" if kind == "metal" else "Transmission Weight"].default_value = 1.0
+        if kind != "default":
+            bsdf.inputs["Metallic" if kind == "metal" else "Transmission Weight"].default_value = 1.0
         sc.render.engine = "TRACER"
         s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
-        assert s.render.integrator == "path"
-        cycles.configure(sc, 64, 36, max_depth=8)
-        ref = cycles.render(sc, 256, seed=1)[0][..., :3]
+        assert s.render.integrator == "path" and isinstance(s.objects[0].material, T.BlenderPrincipledMaterial)
+        assert (s.render.pixel_filter, s.render.filter_radius) == ("blackman_harris", 1.5)
+        cycles.configure(sc, 64, 36, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+        ref = cycles.render(sc, 512, seed=1)[0][..., :3]
     finally:
         addon.unregister()
-    r = tracer.render(s, width=64, height=36, spp=256, max_depth=8, aovs=("object",))
+    r = tracer.render(s, width=64, height=36, spp=512, max_depth=8, aovs=("object",))
     cube = r.aovs["object"] == [i for i, o in enumerate(s.objects) if o.name == "Cube"][0]
     assert cube.mean() > 0.1
     ours, theirs = r.image[cube].mean(), ref[cube].mean()
-    whitted = tracer.render(s, width=64, height=36, spp=16, integrator="whitted").image[cube].mean()
     assert theirs > 0.02
-    assert 0.5 < ours / theirs < 1.2, (kind, ours, theirs)
+    bound = 0.01 if kind == "default" else 0.03
+    assert abs(ours / theirs - 1) < bound, (kind, ours / theirs)
+    assert abs(r.image.mean() / ref.mean() - 1) < bound, (kind, r.image.mean() / ref.mean())
     if kind == "glass":
+        whitted = tracer.render(s, width=64, height=36, spp=16, integrator="whitted").image[cube].mean()
         assert whitted / theirs < 0.5, (kind, whitted, theirs)
+
+
+def test_the_principled_spheres_of_materials_blend_match_cycles():
+    """blender_scenes/materials.blend, the row of Principled spheres (rough diffuse, polished and
+    brushed metal, glass, coated, sheen) and its floor, each object's mean against Cycles' (same
+    filter, 256 spp, half resolution): within 3 %, but the sheen sphere, whose microfiber sheen
+    is not modelled (the exporter warns), renders darker."""
+    from validation import cycles
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(ROOT, "blender_scenes", "materials.blend"))
+    addon.register()
+    try:
+        sc = bpy.context.scene
+        s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+        w, h = sc.render.resolution_x // 2, sc.render.resolution_y // 2
+        cycles.configure(sc, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+        ref = cycles.render(sc, 256, seed=1)[0][..., :3]
+    finally:
+        addon.unregister()
+    r = tracer.render(s, width=w, height=h, spp=256, max_depth=8, integrator="path", aovs=("object",))
+    ratios = {o.name: r.image[r.aovs["object"] == i].mean() / ref[r.aovs["object"] == i].mean()
+              for i, o in enumerate(s.objects) if (r.aovs["object"] == i).sum() > 40}
+    assert {"Floor", "diffuse", "gold", "brushed", "glass", "coated", "sheen"} <= set(ratios)
+    assert all(abs(v - 1) < 0.03 for k, v in ratios.items() if k != "sheen"), ratios
+    assert ratios["sheen"] < 0.97, ratios
 
 
 @pytest.mark.parametrize("crop", [False, True])
@@ -1158,3 +1187,86 @@ def test_an_alpha_masked_normal_mapped_material_exports_and_renders(scene, tmp_p
     tracer.save_scene(s, str(tmp_path / "m.json"))
     back = tracer.load_scene(str(tmp_path / "m.json"))
     np.testing.assert_allclose(tracer.render(back, spp=4).image, img, atol=1e-3)
+
+
+def test_soft_falloff_is_reported_only_where_it_changes_the_image(scene):
+    """Soft Falloff (on by default) lights as Cycles' disk turned to each shading point, the export
+    a physical sphere light: the same light to within (d^2 + r^2) / d^2 at distance d, so Blender's
+    factory scene (a 0.1 m light 4 m from its cube) converts without a word, and a 0.5 m light
+    1 m above the floor is reported with its 25 % difference."""
+    light = [o for o in bpy.data.objects if o.type == "LIGHT"][0]
+    light.data.use_soft_falloff = True
+    light.data.shadow_soft_size = 0.1
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [w for w in ctx.warnings if "Soft Falloff" in w], ctx.warnings
+    light.location = (3, -3, 1.0)
+    light.data.shadow_soft_size = 0.5
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    soft = [w for w in ctx.warnings if "Soft Falloff" in w]
+    assert len(soft) == 1 and "about 25 % brighter" in soft[0], ctx.warnings
+
+
+def test_a_mesh_with_several_material_slots_renders_each_face_with_its_own(scene):
+    """A cube whose faces use two material slots (red and blue) exports as one part per slot
+    used, each with its faces, over the same vertices; instances of it share the parts; F12
+    shows both colours where Blender puts them (the top face blue, the sides red)."""
+    bpy.ops.mesh.primitive_cube_add(size=1.0, location=(-1.5, -3, 1.5))
+    cube = bpy.context.object
+    red, blue = bpy.data.materials["red"], bpy.data.materials.new("blue")
+    blue.use_nodes = True
+    blue.node_tree.nodes["Principled BSDF"].inputs["Base Color"].default_value = (0.1, 0.1, 0.8, 1)
+    cube.data.materials.append(red)
+    cube.data.materials.append(blue)
+    for poly in cube.data.polygons:
+        poly.material_index = 1 if poly.normal.z > 0.5 else 0
+    bpy.ops.object.duplicate_move_linked(TRANSFORM_OT_translate={"value": (2.5, 0, 0)})
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    parts = [o for o in s.objects if o.name.startswith("Cube")]
+    assert sorted(o.name for o in parts) == ["Cube.001/blue", "Cube.001/red", "Cube/blue", "Cube/red"]
+    by = {o.name: o for o in parts}
+    assert len(by["Cube/red"].shape.data.faces) == 10 and len(by["Cube/blue"].shape.data.faces) == 2
+    assert by["Cube/blue"].shape.data is by["Cube.001/blue"].shape.data
+    assert by["Cube/blue"].material.base_color == pytest.approx((0.1, 0.1, 0.8))
+    assert by["Cube/red"].material.base_color == pytest.approx((0.8, 0.1, 0.1))
+    assert not [w for w in ctx.warnings if "not converted" in w]
+    r = tracer.render(s, width=80, height=60, spp=16, integrator="path", aovs=("object",))
+    for name, channel in (("Cube/red", 0), ("Cube/blue", 2)):
+        px = r.image[r.aovs["object"] == s.objects.index(by[name])]
+        assert len(px) > 10 and (px.mean(0).argmax() == channel), (name, px.mean(0))
+
+
+@pytest.mark.parametrize("domain", ["CORNER", "POINT"])
+def test_a_color_attribute_on_the_base_color_renders_as_in_cycles(scene, domain):
+    """A Color Attribute node (vertex colours, on face corners or on points) feeding the Principled
+    Base Color exports as the mesh attribute it names: the sphere, blue below its equator and red
+    above, renders so in F12 as in Cycles (same filter, 128 spp: each half's mean within 5 %;
+    before, the socket's default colour was used and both halves rendered white)."""
+    from validation import cycles
+    sph = bpy.data.objects["Sphere"]
+    mesh = sph.data
+    attr = mesh.color_attributes.new("paint", "BYTE_COLOR" if domain == "CORNER" else "FLOAT_COLOR", domain)
+    if domain == "CORNER":
+        z = [mesh.vertices[l.vertex_index].co.z for l in mesh.loops]
+    else:
+        z = [v.co.z for v in mesh.vertices]
+    for d, zz in zip(attr.data, z):
+        d.color = (0.8, 0.05, 0.05, 1.0) if zz > 0 else (0.05, 0.05, 0.8, 1.0)
+    tree = bpy.data.materials["red"].node_tree
+    node = tree.nodes.new("ShaderNodeVertexColor")
+    node.layer_name = "paint"
+    tree.links.new(node.outputs["Color"], tree.nodes["Principled BSDF"].inputs["Base Color"])
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [w for w in ctx.warnings if "not converted" in w or "black" in w], ctx.warnings
+    o = [o for o in s.objects if o.name == "Sphere"][0]
+    assert isinstance(o.material.base_color, T.AttributeTexture) and "vertex_paint" in o.shape.data.attributes
+    w, h = 40, 30
+    cycles.configure(scene, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+    ref = cycles.render(scene, 128, seed=1)[0][..., :3]
+    r = tracer.render(s, width=w, height=h, spp=128, max_depth=8, integrator="path", aovs=("object",))
+    on = r.aovs["object"] == s.objects.index(o)
+    rows = np.arange(h)[:, None] * np.ones((1, w))
+    top = on & (rows < np.median(rows[on]) - 2)
+    bottom = on & (rows > np.median(rows[on]) + 2)
+    assert r.image[top].mean(0).argmax() == 0 and r.image[bottom].mean(0).argmax() == 2
+    for part in (top, bottom):
+        assert r.image[part].mean() == pytest.approx(ref[part].mean(), rel=0.05)
