@@ -36,6 +36,9 @@ class TracerSceneSettings(bpy.types.PropertyGroup):
                                        "Cycles' default: a Blackman-Harris window twice the width across")])
     filter_width: FloatProperty(name="Width", default=1.5, min=0.01, max=10.0, subtype="PIXEL",
                                 description="The filter's width, as Cycles' Pixel Filter width")
+    use_denoising: BoolProperty(name="Denoise", default=True,
+                                description="Denoise the final render with Intel Open Image Denoise, guided by "
+                                            "the first hit's albedo and normal (as Cycles' F12 does by default)")
 
 
 def _color(name, default, description):
@@ -102,7 +105,8 @@ class TRACER_PT_render(_TracerPanel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.tracer
         col = self.layout.column()
-        for prop in ("integrator", "spp", "max_depth", "min_contribution", "seed", "passes", "pixel_filter"):
+        for prop in ("integrator", "spp", "max_depth", "min_contribution", "seed", "passes", "use_denoising",
+                     "pixel_filter"):
             col.prop(s, prop)
         sub = col.column()
         sub.active = s.pixel_filter != "BOX"

@@ -106,6 +106,11 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         self.report({"INFO"}, f"Tracer renders {backend.describe()}")
         layer = depsgraph.view_layer_eval
         aovs = (["depth"] if layer.use_pass_z else []) + (["normal"] if layer.use_pass_normal else [])
+        self._asked = list(aovs)
+        self._denoise = scene.render.denoise and self._can_denoise(backend)
+        if self._denoise:
+            from tracer.denoise import AOVS
+            aovs += [a for a in AOVS if a not in aovs]
         if scene.render.film_transparent:
             aovs.append("alpha")     # the Combined pass's alpha
         rs = scene.render
@@ -125,6 +130,25 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             self.report({"ERROR"}, f"Tracer: {e}")
         finally:
             self.end_result(result)
+
+    def _can_denoise(self, backend) -> bool:
+        """In Blender's Python the denoiser needs pyoidn there (the CLI's Python has it)."""
+        if backend.kind == "cli":
+            return True
+        try:
+            import pyoidn  # noqa: F401
+        except ImportError:
+            self.report({"WARNING"}, "Tracer: Denoise needs pyoidn in Blender's Python (pip install pyoidn there, "
+                                     "or render through the tracer CLI); the render is not denoised")
+            return False
+        return True
+
+    def _final(self, r):
+        """The finished render as it is shown: denoised when the scene asks (not a cancelled one)."""
+        if getattr(self, "_denoise", False) and not getattr(r, "cancelled", False):
+            from tracer.denoise import denoise
+            return denoise(r)
+        return r
 
     def _stats(self, scene, done: int, how: str) -> None:
         self.update_stats("", f"Tracer ({how}) | {scene.render.integrator} | {done}/{scene.render.spp} samples")
@@ -147,9 +171,10 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             if part.cancelled:
                 break
             merged = part if merged is None else tracer.merge(merged, part)
-            self._write(result, merged, w, h)
+            last = k == len(bounds) - 2
+            self._write(result, self._final(merged) if last else merged, w, h)
             self.update_result(result)
-            self._stats(scene, merged.samples, "in Blender")
+            self._stats(scene, merged.samples, "in Blender" + (", denoised" if last and self._denoise else ""))
 
     def _render_cluster(self, scene, aovs, result, backend, settings) -> None:
         from tracer import cluster
@@ -167,7 +192,7 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         r = cluster.render(scene, cluster_client(backend.address), passes=backend.passes, tiles=backend.tiles,
                            aovs=aovs, progress=progress, cancel=self.test_break)
         if not r.cancelled:
-            self._write(result, r, rs.width, rs.height)
+            self._write(result, self._final(r), rs.width, rs.height)
 
     def _render_cli(self, scene, aovs, result, backend, settings) -> None:
         """Export to a temporary folder, run `tracer render` there, read the image back; the
@@ -178,7 +203,9 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             path = os.path.join(tmp, "scene.json")
             tracer.save_scene(scene, path)
             out = os.path.join(tmp, "render.exr")
-            argv = backend.command + ["render", path, "-o", out] + (["--aov", ",".join(aovs)] if aovs else [])
+            # the CLI denoises as the scene says, and reads the albedo and normal itself
+            shown = [a for a in aovs if not (self._denoise and a in ("albedo", "normal") and a not in self._asked)]
+            argv = backend.command + ["render", path, "-o", out] + (["--aov", ",".join(shown)] if shown else [])
             proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp)
             log = bytearray()
             reader = threading.Thread(target=lambda: _drain(proc.stderr, log), daemon=True)
@@ -212,7 +239,7 @@ class TracerRenderEngine(bpy.types.RenderEngine):
                                              "when rendering through the CLI")
                 return
             stem = os.path.splitext(out)[0]
-            got = {a: tracer.read_image(f"{stem}.{a}.exr", "linear", allow_nonfinite=True) for a in aovs}
+            got = {a: tracer.read_image(f"{stem}.{a}.exr", "linear", allow_nonfinite=True) for a in shown}
             for k in ("depth", "alpha"):
                 if k in got and got[k].ndim == 3:
                     got[k] = got[k][..., 0]

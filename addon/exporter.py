@@ -940,6 +940,10 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
     export_pixel_filter(ctx, rs, getattr(settings, "pixel_filter", "BLACKMAN_HARRIS"),
                         float(getattr(settings, "filter_width", 1.5)))
     rs.film_transparent = bool(r.film_transparent)
+    rs.denoise = bool(getattr(settings, "use_denoising", False))
+    if rs.denoise:
+        from tracer.denoise import FILM
+        rs.film = FILM               # pixels with independent noise, as the denoiser expects (tracer/denoise.py)
     out = T.Scene(name=scene.name, camera=camera, render=rs, background=export_world(ctx, scene.world),
                   objects=objects, lights=lights)
     if rs.integrator == "auto":

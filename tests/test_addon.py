@@ -45,6 +45,7 @@ def scene():
     sc.render.engine = "TRACER"
     sc.render.resolution_x, sc.render.resolution_y, sc.render.resolution_percentage = 40, 30, 100
     sc.tracer.spp = 4
+    sc.tracer.use_denoising = False      # F12 compared with tracer.render's own images
     sc.view_settings.view_transform = "Standard"
     yield sc
     addon.unregister()
@@ -1270,3 +1271,29 @@ def test_a_color_attribute_on_the_base_color_renders_as_in_cycles(scene, domain)
     assert r.image[top].mean(0).argmax() == 0 and r.image[bottom].mean(0).argmax() == 2
     for part in (top, bottom):
         assert r.image[part].mean() == pytest.approx(ref[part].mean(), rel=0.05)
+
+
+def test_f12_denoises_by_default_as_cycles_does(scene, prefs, tmp_path):
+    """Render > Tracer > Denoise (on by default, as Cycles' F12): the 2-spp F12 image is the
+    render (in the film the denoiser wants) denoised by tracer.denoise with its albedo and normal
+    (whose quality test_denoise.py measures), nearer the converged render than the noisy one, and through the CLI (which reads
+    the albedo and normal itself) the same image."""
+    assert addon.TracerSceneSettings.bl_rna.properties["use_denoising"].default is True
+    scene.tracer.passes = 1
+    scene.tracer.integrator = "path"
+    scene.tracer.spp = 2
+    scene.render.resolution_x, scene.render.resolution_y = 120, 90
+    s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    ref = tracer.render(s, spp=512, seed=3).image
+    noisy = render_to_exr(scene, tmp_path / "noisy.exr")
+    scene.tracer.use_denoising = True
+    clean = render_to_exr(scene, tmp_path / "clean.exr")
+    err = lambda a: float(np.mean((a - ref) ** 2 / (ref ** 2 + 1e-2)))
+    assert err(clean) < err(noisy), (err(clean), err(noisy))
+    from tracer.denoise import AOVS, FILM, denoise
+    assert np.allclose(clean, denoise(tracer.render(s, aovs=AOVS, film=FILM)).image, atol=1e-4)
+    assert not np.allclose(clean, noisy, atol=1e-3)
+    prefs.backend = "CLI"
+    prefs.cli_command = f"{sys.executable} -m tracer"
+    cli = render_to_exr(scene, tmp_path / "cli.exr")
+    assert np.allclose(cli, clean, atol=1e-4)

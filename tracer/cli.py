@@ -59,6 +59,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--sampler", choices=["sobol", "stratified", "independent"], help="sample pattern")
     r.add_argument("--aov", default="", help="comma-separated AOVs to write beside the image: "
                    "depth,normal,albedo,object")
+    r.add_argument("--denoise", action=argparse.BooleanOptionalAction, default=None,
+                   help="denoise the image with Intel Open Image Denoise, guided by the albedo and normal "
+                   "(default: the scene's render.denoise)")
     r.add_argument("--card-ppm", metavar="FILE",
                    help="also write the business card program's own 8-bit mapping: "
                    "byte = int(9 + 3.5 * spp * mean) mod 256, as a binary PPM")
@@ -194,6 +197,27 @@ def _render_kwargs(args: argparse.Namespace) -> tuple[dict, list[str]]:
     return kw, aovs
 
 
+def _denoised(args, scene) -> bool:
+    return scene.render.denoise if args.denoise is None else bool(args.denoise)
+
+
+def _with_denoise_aovs(aovs: list[str], denoise: bool) -> list[str]:
+    """The AOVs to render: the requested ones, and the albedo and normal the denoiser reads."""
+    from tracer.denoise import AOVS
+    return aovs + [a for a in AOVS if a not in aovs] if denoise else aovs
+
+
+def _finish(result, aovs: list[str], denoise: bool):
+    """The result to write: denoised when asked, with only the requested AOVs."""
+    if denoise:
+        from tracer.denoise import denoise as run
+        result = run(result)
+    if set(result.aovs) - set(aovs):
+        from dataclasses import replace
+        result = replace(result, aovs={k: v for k, v in result.aovs.items() if k in aovs})
+    return result
+
+
 def _write_outputs(result, outputs: list[str], card_ppm: Optional[str] = None) -> list[str]:
     import tracer
     from tracer.atomic import atomic_write_bytes
@@ -229,8 +253,13 @@ def cmd_render(args: argparse.Namespace) -> int:
     import tracer
     if args.frames:
         return _render_frames(args)
-    kw, aovs = _render_kwargs(args)
+    kw, wanted = _render_kwargs(args)
     scene = _load(args.scene, args.defines)
+    denoise = _denoised(args, scene)
+    aovs = _with_denoise_aovs(wanted, denoise)
+    if denoise:
+        from tracer.denoise import FILM
+        kw["film"] = FILM            # pixels with independent noise, as the denoiser expects
     compiled = tracer.compile_scene(scene)
     progress = _Progress(not args.quiet, scene.name or "render")
     stop = threading.Event()
@@ -258,12 +287,13 @@ def cmd_render(args: argparse.Namespace) -> int:
         print("tracer: interrupted; nothing written", file=sys.stderr)
         return EXIT_INTERRUPTED
     progress.close()
+    result = _finish(result, wanted, denoise)
     outputs = [args.output] if args.output else [os.path.join("renders", f"{scene.name}.exr"),
                                                  os.path.join("renders", f"{scene.name}.png")]
     outputs = _write_outputs(result, outputs, args.card_ppm)
     w, h = result.image.shape[1], result.image.shape[0]
     print(f"rendered {scene.name} {w}x{h} {result.samples} spp ({result.integrator}) in {result.seconds:.2f} s "
-          f"(scene build {compiled.build_seconds:.2f} s)")
+          f"(scene build {compiled.build_seconds:.2f} s)" + (", denoised" if denoise else ""))
     for out in outputs:
         print(f"wrote {os.path.abspath(out)}")
     return 0
@@ -274,10 +304,15 @@ def _render_frames(args: argparse.Namespace) -> int:
     Blender exporter writes an animation), one image per frame; every scene is loaded and
     checked before the first frame renders."""
     import tracer
-    kw, aovs = _render_kwargs(args)
+    kw, wanted = _render_kwargs(args)
     if args.card_ppm:
         raise ValueError("--card-ppm writes one image; it does not combine with --frames")
     scenes = [_load(frame_path(args.scene, f), args.defines) for f in args.frames]
+    denoise = [_denoised(args, s) for s in scenes]
+    aovs = _with_denoise_aovs(wanted, any(denoise))
+    if any(denoise):
+        from tracer.denoise import FILM
+        kw["film"] = FILM
     if args.output:
         out = args.output if "#" in os.path.basename(args.output) else \
             "{0}_####{1}".format(*os.path.splitext(args.output))
@@ -289,7 +324,7 @@ def _render_frames(args: argparse.Namespace) -> int:
     written = []
 
     def arrived(fraction, i, result):
-        written.extend(_write_outputs(result, outputs[i]))
+        written.extend(_write_outputs(_finish(result, wanted, denoise[i]), outputs[i]))
         progress(fraction)
     t0 = time.perf_counter()
     try:

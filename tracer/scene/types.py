@@ -1004,6 +1004,9 @@ class RenderSettings:
         "its summed weights (Mitsuba's film); importance, its place drawn from the filter around its own "
         "pixel's centre, counting there only (Cycles' and pbrt-v4's; pixels independent: adaptive sampling "
         "uses it).  The same image in expectation; splat's is less noisy per sample")
+    denoise: bool = param(False, "denoise the final image with Intel Open Image Denoise, guided by the first hit's "
+                          "albedo and normal (tracer.denoise; the CLI and the Blender engine apply it; biased, so "
+                          "off for validation)")
     film_transparent: bool = param(False, "camera rays that escape see no background: black there, and the "
                                    "`alpha` AOV (the fraction of a pixel's camera rays that meet a surface) is 0 "
                                    "(Blender's Film > Transparent); the background still lights the scene")
