@@ -64,8 +64,9 @@ bench: build
 	$(PY) -m validation bench marching
 
 # the installable Blender extension, with the tracer bundled as a wheel: dist/tracer_render-*.zip
-addon: build
-	$(PY) tools/build_addon.py
+# the Blender extension zip: needs only a Python 3.11 with pip (not the set-up)
+addon:
+	$(PYTHON) tools/build_addon.py
 
 clean:
 	rm -rf build dist tracer/*.so tracer.egg-info .pytest_cache renders out

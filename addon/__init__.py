@@ -23,7 +23,9 @@ class TracerSceneSettings(bpy.types.PropertyGroup):
                                     ("whitted", "Whitted", "Shadow rays, reflection and refraction"),
                                     ("path", "Path tracing", "Physically based, with next-event estimation")])
     spp: IntProperty(name="Samples", default=16, min=1, max=1 << 20, description="Samples per pixel")
-    max_depth: IntProperty(name="Max Depth", default=8, min=0, max=1024)
+    max_depth: IntProperty(name="Max Depth", default=8, min=0, max=1024,
+                           description="Whitted and ray casting: recursive bounces (the path tracer takes Cycles' "
+                                       "Light Paths settings)")
     min_contribution: FloatProperty(name="Min Contribution", default=1e-3, min=0.0, precision=4,
                                     description="Whitted: stop a ray branch once its weight is at most this")
     seed: IntProperty(name="Seed", default=0, min=0)
@@ -105,12 +107,16 @@ class TRACER_PT_render(_TracerPanel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.tracer
         col = self.layout.column()
-        for prop in ("integrator", "spp", "max_depth", "min_contribution", "seed", "passes", "use_denoising",
-                     "pixel_filter"):
+        for prop in ("integrator", "spp", "seed", "passes", "use_denoising", "pixel_filter"):
             col.prop(s, prop)
         sub = col.column()
         sub.active = s.pixel_filter != "BOX"
         sub.prop(s, "filter_width")
+        # the path tracer's bounces are Cycles' Light Paths panel's; these are Whitted's
+        sub = col.column()
+        sub.active = s.integrator in ("whitted", "raycast", "auto")
+        sub.prop(s, "max_depth", text="Max Depth (Whitted)")
+        sub.prop(s, "min_contribution")
         from .preferences import BackendError, choose
         try:
             col.label(text="Renders " + choose(preferences.preferences()).describe(), icon="INFO")
@@ -120,16 +126,21 @@ class TRACER_PT_render(_TracerPanel, bpy.types.Panel):
 
 # Blender's own panels shown under this engine: as Blender's RenderEngine template does, every
 # panel compatible with BLENDER_RENDER (output, format, frame range, colour management, camera,
-# object, custom properties, ...: about 300), and these from EEVEE's set, which show what the
+# object, custom properties, ...: about 300), Cycles' Light Paths bounces and clamping (the path
+# tracer reads them: exporter.export_light_paths), and these from EEVEE's set, which show what the
 # exporter reads (material slots and surface, light power, colour and radius, the world, depth of
 # field, passes)
-_COMPAT_PANELS = ["RENDER_PT_format", "RENDER_PT_output", "DATA_PT_lens", "DATA_PT_camera_dof",
+_COMPAT_PANELS = ["CYCLES_RENDER_PT_light_paths", "CYCLES_RENDER_PT_light_paths_max_bounces",
+                  "CYCLES_RENDER_PT_light_paths_clamping", "RENDER_PT_format", "RENDER_PT_output", "DATA_PT_lens", "DATA_PT_camera_dof",
                   "DATA_PT_camera_dof_aperture", "DATA_PT_light", "DATA_PT_EEVEE_light", "NODE_DATA_PT_EEVEE_light",
                   "EEVEE_LIGHT_PT_light", "MATERIAL_PT_preview", "EEVEE_MATERIAL_PT_context_material",
                   "EEVEE_MATERIAL_PT_surface", "EEVEE_MATERIAL_PT_volume", "WORLD_PT_context_world",
                   "EEVEE_WORLD_PT_surface", "VIEWLAYER_PT_layer_passes"]
 # BLENDER_RENDER panels that do not apply to this engine (Blender's template leaves out the filter)
 _NOT_COMPAT = {"VIEWLAYER_PT_filter", "RENDER_PT_freestyle", "MATERIAL_PT_freestyle_line"}
+
+
+_OWN_COPY: set = set()   # panels given a COMPAT_ENGINES of their own by register()
 
 
 def compat_panels() -> list:
@@ -160,6 +171,11 @@ def register() -> None:
     bpy.types.Scene.tracer = PointerProperty(type=TracerSceneSettings)
     bpy.types.Material.tracer = PointerProperty(type=TracerMaterialSettings)
     for panel in compat_panels():
+        if "COMPAT_ENGINES" not in panel.__dict__:
+            # an inherited set (Cycles' panels share their base class's): a copy of its own, so
+            # the engine joins this panel only
+            panel.COMPAT_ENGINES = set(panel.COMPAT_ENGINES)
+            _OWN_COPY.add(panel)
         panel.COMPAT_ENGINES.add(engine.TracerRenderEngine.bl_idname)
     bpy.types.TOPBAR_MT_file_export.append(_menu_export)
     bpy.types.TOPBAR_MT_file_import.append(_menu_import)
@@ -171,6 +187,9 @@ def unregister() -> None:
     bpy.types.TOPBAR_MT_file_import.remove(_menu_import)
     for panel in compat_panels():
         panel.COMPAT_ENGINES.discard(engine.TracerRenderEngine.bl_idname)
+        if panel in _OWN_COPY:
+            del panel.COMPAT_ENGINES          # back to the inherited set
+    _OWN_COPY.clear()
     del bpy.types.Scene.tracer
     del bpy.types.Material.tracer
     for c in reversed(_classes):

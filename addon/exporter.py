@@ -948,7 +948,29 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                   objects=objects, lights=lights)
     if rs.integrator == "auto":
         out.render.integrator = auto_integrator(out)
+    if out.render.integrator == "path":
+        export_light_paths(ctx, scene, out.render)
     return out, ctx
+
+
+def export_light_paths(ctx: ExportContext, scene, rs: T.RenderSettings) -> None:
+    """Cycles' Light Paths settings (Render > Light Paths, shown under this engine too) for the
+    path tracer: Max Bounces Total as max_depth = total + 2 (Mitsuba's meaning: 0 bounces is
+    direct light, max_depth 2), the Diffuse, Glossy, Transmission and Transparent limits, and
+    Clamping's Direct and Indirect Light (Cycles' defaults: 12, 4, 4, 12, 8; clamp 0 and 10).
+    Volume bounces have no counterpart (no volumes); Caustics turned off and Fast GI are reported."""
+    # read from the original scene: settings changed from Python do not tag the depsgraph
+    c = getattr(getattr(scene, "original", None) or scene, "cycles", None)
+    if c is None:            # Cycles not in this Blender: the engine's own depth
+        return
+    rs.max_depth = int(c.max_bounces) + 2
+    rs.diffuse_bounces, rs.glossy_bounces = int(c.diffuse_bounces), int(c.glossy_bounces)
+    rs.transmission_bounces, rs.transparent_bounces = int(c.transmission_bounces), int(c.transparent_max_bounces)
+    rs.clamp_direct, rs.clamp_indirect = float(c.sample_clamp_direct), float(c.sample_clamp_indirect)
+    if not (c.caustics_reflective and c.caustics_refractive):
+        ctx.warn("Light Paths: Caustics turned off is not converted; caustics are rendered")
+    if getattr(c, "use_fast_gi", False):
+        ctx.warn("Light Paths: Fast GI approximation is not converted; global illumination is path traced")
 
 
 def _world_box(ctx: ExportContext, M: np.ndarray, tm: T.TriangleMesh) -> np.ndarray:

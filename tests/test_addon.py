@@ -876,10 +876,11 @@ def test_f12_on_the_committed_cornell_box_matches_cycles():
     addon.register()
     try:
         sc = bpy.context.scene
-        s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
         cycles.configure(sc, 24, 24, max_depth=8)
         sc.cycles.light_sampling_threshold = 0.0
         ref = np.array([cycles.render(sc, 1024, seed=k)[0] for k in range(4)], float)
+        sc.render.engine = "TRACER"      # the same Light Paths settings as Cycles just used (6 bounces of each kind)
+        s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     finally:
         addon.unregister()
     s.render.integrator, s.render.max_depth = "path", 8
@@ -910,12 +911,13 @@ def test_factory_scene_and_its_metal_and_glass_cubes_match_cycles(kind):
         bsdf = bpy.data.materials["Material"].node_tree.nodes["Principled BSDF"]
         if kind != "default":
             bsdf.inputs["Metallic" if kind == "metal" else "Transmission Weight"].default_value = 1.0
-        sc.render.engine = "TRACER"
+        cycles.configure(sc, 64, 36, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+        ref = cycles.render(sc, 512, seed=1)[0][..., :3]
+        sc.render.engine = "TRACER"      # the light paths as Cycles' (configure's), the rest the engine's defaults
         s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
         assert s.render.integrator == "path" and isinstance(s.objects[0].material, T.BlenderPrincipledMaterial)
         assert (s.render.pixel_filter, s.render.filter_radius) == ("blackman_harris", 1.5)
-        cycles.configure(sc, 64, 36, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
-        ref = cycles.render(sc, 512, seed=1)[0][..., :3]
+        assert (s.render.max_depth, s.render.diffuse_bounces, s.render.clamp_indirect) == (8, 6, 0.0)
     finally:
         addon.unregister()
     r = tracer.render(s, width=64, height=36, spp=512, max_depth=8, aovs=("object",))
@@ -941,10 +943,11 @@ def test_the_principled_spheres_of_materials_blend_match_cycles():
     addon.register()
     try:
         sc = bpy.context.scene
-        s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
         w, h = sc.render.resolution_x // 2, sc.render.resolution_y // 2
         cycles.configure(sc, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
         ref = cycles.render(sc, 256, seed=1)[0][..., :3]
+        sc.render.engine = "TRACER"
+        s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     finally:
         addon.unregister()
     r = tracer.render(s, width=w, height=h, spp=256, max_depth=8, integrator="path", aovs=("object",))
@@ -1056,6 +1059,12 @@ def test_the_properties_editor_shows_blenders_panels_under_the_engine(scene):
                  "RENDER_PT_color_management", "OBJECT_PT_custom_props", "DATA_PT_camera_dof"):
         assert must in names, must
     assert len(names) > 250
+    # Cycles' Light Paths bounces and clamping (the path tracer reads them), and no other Cycles
+    # panel: they share their base class's COMPAT_ENGINES, which must not gain the engine
+    assert {"CYCLES_RENDER_PT_light_paths", "CYCLES_RENDER_PT_light_paths_max_bounces",
+            "CYCLES_RENDER_PT_light_paths_clamping"} <= names
+    assert "CYCLES_RENDER_PT_sampling" not in names and "CYCLES_RENDER_PT_light_paths_caustics" not in names
+    assert "TRACER" not in bpy.types.CYCLES_RENDER_PT_sampling.COMPAT_ENGINES
     light = bpy.data.objects["Point"]
     ctx = types.SimpleNamespace(engine="TRACER", light=light.data, object=light, scene=scene)
     assert bpy.types.DATA_PT_EEVEE_light.poll(ctx)
@@ -1297,3 +1306,31 @@ def test_f12_denoises_by_default_as_cycles_does(scene, prefs, tmp_path):
     prefs.cli_command = f"{sys.executable} -m tracer"
     cli = render_to_exr(scene, tmp_path / "cli.exr")
     assert np.allclose(cli, clean, atol=1e-4)
+
+
+def test_the_path_tracer_takes_cycles_light_paths_settings(scene):
+    """Render > Light Paths (Cycles' panel, shown under the engine): Max Bounces Total, Diffuse,
+    Glossy, Transmission and Transparent, and Clamping, with Cycles' defaults (12, 4, 4, 12, 8;
+    clamps 0 and 10); Total n is max_depth n + 2 (Mitsuba's meaning).  A diffuse limit of 0 gives
+    direct light only, as a Total of 0 does; a clamp darkens the bright indirect light."""
+    scene.tracer.integrator = "path"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    rs = s.render
+    assert (rs.max_depth, rs.diffuse_bounces, rs.glossy_bounces, rs.transmission_bounces, rs.transparent_bounces,
+            rs.clamp_direct, rs.clamp_indirect) == (14, 4, 4, 12, 8, 0.0, 10.0)
+    c = scene.cycles
+    c.max_bounces, c.diffuse_bounces, c.sample_clamp_indirect = 5, 0, 0.0
+    c.caustics_refractive = False
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert (s.render.max_depth, s.render.diffuse_bounces) == (7, 0)
+    assert any("Caustics" in w for w in ctx.warnings)
+    s.render.diffuse_bounces = -1
+    full = tracer.render(s, spp=64, seed=1).image
+    s.render.diffuse_bounces = 0
+    direct = tracer.render(s, spp=64, seed=1).image
+    s.render.diffuse_bounces, s.render.max_depth = -1, 2
+    total0 = tracer.render(s, spp=64, seed=1).image
+    assert direct.mean() < 0.97 * full.mean()
+    assert direct.mean() == pytest.approx(total0.mean(), rel=0.01)
+    s.render.max_depth, s.render.clamp_indirect = 7, 0.01
+    assert tracer.render(s, spp=64, seed=1).image.mean() < 0.99 * full.mean()

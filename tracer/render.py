@@ -290,6 +290,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     t0 = time.perf_counter()
     integ = INTEGRATOR[integrator]
     flags = integ | (SAMPLERS[sampler] << 8) | (int(bool(rs.film_transparent)) << 10)
+    light_paths = (int(rs.diffuse_bounces), int(rs.glossy_bounces), int(rs.transmission_bounces),
+                   int(rs.transparent_bounces), float(rs.clamp_direct), float(rs.clamp_indirect))
 
     cancelled = False
     done_before = 0
@@ -306,7 +308,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
             return _core.render_tile(compiled.handle, camera, width, height, 0, 0, 0, 0, spp, begin, end,
                                      seed, flags, max_depth, min_contribution, film_buf, bufs["depth"],
                                      bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth, fspec, mask,
-                                     queue, counter, "alpha" in aovs)
+                                     queue, counter, "alpha" in aovs, light_paths)
 
         n_workers = max(1, min(threads, len(tiles)))
         with cf.ThreadPoolExecutor(max_workers=n_workers) as pool:

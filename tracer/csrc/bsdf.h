@@ -21,6 +21,7 @@ typedef struct {
     int delta;   /* 1 for a specular (delta) lobe */
     double eta;  /* relative index crossed (1 for reflection): Russian roulette uses it */
     int null;    /* 1: a mask let the path through (wi = -wo, weight 1) */
+    int kind;    /* TR_LOBE_* (scene.h): the lobe taken, for the path tracer's bounce limits */
 } tr_bsdf_sample;
 
 int tr_material_is_pbr(const tr_material *m);

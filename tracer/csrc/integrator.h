@@ -27,6 +27,11 @@ typedef struct {
     double min_contribution; /* stop a branch once its weight's max <= this */
     int32_t rr_depth;        /* path: Russian roulette from this depth on */
     int32_t transparent;     /* film transparent: camera rays that escape see no background (alpha 0) */
+    /* path: Cycles' Light Paths: at most lobe_limit[k] bounces of each lobe kind (TR_LOBE_*; < 0:
+     * no limit), and each contribution's channel sum clamped to clamp_direct (light reaching the
+     * camera directly or after one bounce) or clamp_indirect (the rest); 0: no clamp */
+    int32_t lobe_limit[TR_LOBE_KINDS];
+    double clamp_direct, clamp_indirect;
 } tr_integrator_settings;
 
 /* The sample's random numbers: stratified for the pixel, the lens, each classic

@@ -849,6 +849,8 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     PyObject *cap, *camera, *film, *depth, *normal, *albedo, *object, *cancel, *mask = Py_None;
     PyObject *tiles = Py_None, *counter = Py_None;
     int alpha = 0;
+    int lobe_limit[TR_LOBE_KINDS] = {-1, -1, -1, -1};
+    double clamp_direct = 0.0, clamp_indirect = 0.0;
     tr_tile_job job;
     memset(&job, 0, sizeof job);
     unsigned long long seed;
@@ -856,12 +858,18 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     double min_contribution;
     unsigned int spp, begin, end;
     job.filter.kind = TR_PIXEL_BOX;
-    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOO|i(iiddd)OOOp", &cap, &camera, &job.width, &job.height,
+    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOO|i(iiddd)OOOp(iiiidd)", &cap, &camera, &job.width, &job.height,
                           &job.x0, &job.y0, &job.x1, &job.y1, &spp, &begin, &end, &seed,
                           &integrator, &max_depth, &min_contribution, &film, &depth, &normal,
                           &albedo, &object, &cancel, &rr_depth, &job.filter.kind, &job.filter.splat,
-                          &job.filter.radius, &job.filter.a, &job.filter.b, &mask, &tiles, &counter, &alpha))
+                          &job.filter.radius, &job.filter.a, &job.filter.b, &mask, &tiles, &counter, &alpha,
+                          &lobe_limit[TR_LOBE_DIFFUSE], &lobe_limit[TR_LOBE_GLOSSY], &lobe_limit[TR_LOBE_TRANSMISSION],
+                          &lobe_limit[TR_LOBE_TRANSPARENT], &clamp_direct, &clamp_indirect))
         return NULL;
+    if (!(clamp_direct >= 0.0) || !(clamp_indirect >= 0.0)) {
+        PyErr_SetString(PyExc_ValueError, "render_tile: the clamps must be >= 0 (0: off)");
+        return NULL;
+    }
     if (job.filter.kind < 0 || job.filter.kind >= TR_PIXEL_KINDS || tr_pixel_filter_init(&job.filter) ||
         !(job.filter.radius <= TR_FILM_MAX_BORDER + 0.5) || !isfinite(job.filter.a) || !isfinite(job.filter.b)) {
         PyErr_Format(PyExc_ValueError, "render_tile: bad pixel filter (kind %d, radius %g: at most %g px)",
@@ -906,6 +914,9 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     job.settings.max_depth = max_depth;
     job.settings.min_contribution = min_contribution;
     job.settings.rr_depth = rr_depth;
+    for (int k = 0; k < TR_LOBE_KINDS; ++k) job.settings.lobe_limit[k] = lobe_limit[k];
+    job.settings.clamp_direct = clamp_direct;
+    job.settings.clamp_indirect = clamp_indirect;
     Py_ssize_t npx = (Py_ssize_t)job.width * job.height;
     buffer bfilm = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0}, bk = {0};
     int err = get_buffer(film, &bfilm, 8, TR_FILM_CHANNELS * npx, 0, 1, "film");
@@ -1769,8 +1780,9 @@ static PyMethodDef methods[] = {
     {"render_tile", py_render_tile, METH_VARARGS,
      "render_tile(scene, camera, w, h, x0, y0, x1, y1, spp, begin, end, seed, integrator, "
      "max_depth, min_contribution, film, depth, normal, albedo, object, cancel[, rr_depth, "
-     "(filter kind, splat, radius, a, b), mask, tiles, counter, alpha]) -> cancelled; alpha: sum it into "
-     "the film; film: float64 "
+     "(filter kind, splat, radius, a, b), mask, tiles, counter, alpha, (diffuse, glossy, transmission, "
+     "transparent bounce limits (-1: none), clamp_direct, clamp_indirect (0: none))]) -> cancelled; alpha: "
+     "sum it into the film; film: float64 "
      "accumulators (film.h), added to; with tiles (n x 4 int32) and counter (2 int32: next, done) the "
      "call renders tiles from that shared queue until none is left (x0..y1 unused); tiles whose splat "
      "aprons overlap must not be in one call's queue"},

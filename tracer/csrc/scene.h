@@ -158,6 +158,12 @@ enum {
 #define TR_ROUGH_TABLE 64 /* Mitsuba's MI_ROUGH_TRANSMITTANCE_RES */
 typedef enum { TR_FRESNEL_NONE = 0, TR_FRESNEL_SCHLICK = 1, TR_FRESNEL_EXACT = 2 } tr_fresnel;
 
+/* The kind of lobe a BSDF sample took (tr_bsdf_sample.kind), as Cycles labels its bounces for
+ * its Light Paths limits: diffuse (Lambert, a principled diffuse, diffuse transmission), glossy
+ * (microfacet or mirror reflection), transmission (refraction), transparent (a mask letting the
+ * path through). */
+enum { TR_LOBE_DIFFUSE = 0, TR_LOBE_GLOSSY = 1, TR_LOBE_TRANSMISSION = 2, TR_LOBE_TRANSPARENT = 3, TR_LOBE_KINDS = 4 };
+
 /* Which of a sample's three numbers (u0; u1, u2) a consumer reads: tr_material_draw_reads (a
  * BSDF sample), tr_emitter_sample_reads (a light sample).  The path tracer does not form a
  * number nobody reads, but still draws its random numbers from the sample's stream, so every

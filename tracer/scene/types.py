@@ -980,6 +980,18 @@ class RenderSettings:
     rr_depth: int = param(5, "path: Russian roulette from this depth on (Mitsuba's rr_depth; set above "
                           "max_depth to turn it off)", ge=1, le=1 << 20)
     min_contribution: float = param(1e-3, "stop a ray branch once its weight is at most this", ge=0.0)
+    diffuse_bounces: int = param(-1, "path: at most this many diffuse bounces (Cycles' Light Paths > Max Bounces > "
+                                 "Diffuse; -1: no limit but max_depth)", ge=-1, le=1 << 20)
+    glossy_bounces: int = param(-1, "path: at most this many glossy (reflection) bounces (-1: no limit)", ge=-1,
+                                le=1 << 20)
+    transmission_bounces: int = param(-1, "path: at most this many refractions (-1: no limit)", ge=-1, le=1 << 20)
+    transparent_bounces: int = param(-1, "path: at most this many passes through a mask (-1: no limit)", ge=-1,
+                                     le=1 << 20)
+    clamp_direct: float = param(0.0, "path: clamp each contribution of light reaching the camera directly or "
+                                "after one bounce to this sum of its channels (Cycles' Clamping > Direct Light; "
+                                "0: off; biased)", ge=0.0)
+    clamp_indirect: float = param(0.0, "path: the same clamp for light after more bounces (Cycles' Clamping > "
+                                  "Indirect Light; 0: off)", ge=0.0)
     seed: int = param(0, "random seed; the image is a function of it", ge=0, le=2**63 - 1)
     sampler: Literal["stratified", "independent", "sobol"] = param(
         "stratified", "stratified: correlated multi-jittered samples (one per cell and per 1/N strip of each "

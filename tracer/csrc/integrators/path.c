@@ -9,6 +9,13 @@
  * ray (MIS-weighted against BSDF sampling, unless the light is a delta light); sample
  * the BSDF to continue.  From rr_depth on, continue with probability
  * q = min(max(throughput) eta^2, 0.95) and divide by q (unbiased).
+ *
+ * Cycles' Light Paths settings (tr_integrator_settings): a path stops once it has taken more
+ * bounces of one lobe kind (diffuse, glossy, transmission, transparent: tr_bsdf_sample.kind) than
+ * that kind's limit (the vertex the last allowed bounce reaches is still lit); and a contribution
+ * whose channel sum exceeds the clamp (clamp_direct for emission seen by the camera and light
+ * reaching it after one bounce, NEE at the first hit included; clamp_indirect for the rest) is
+ * scaled down to it, as Cycles clamps samples (biased: off by default).
  */
 #include "../bsdf.h"
 #include "../emitter.h"
@@ -53,6 +60,15 @@ static inline void bounce_3d(tr_sampler *smp, int64_t depth, int bsdf, int reads
     }
 }
 
+/* L + c, c scaled so its channel sum is at most `limit` (0: no clamp) */
+static inline vec3 add_clamped(vec3 L, vec3 c, double limit) {
+    if (limit > 0.0) {
+        double sum = fabs(c.x) + fabs(c.y) + fabs(c.z);
+        if (sum > limit) c = v3_scale(c, limit / sum);
+    }
+    return v3_add(L, c);
+}
+
 static inline double mis(double a, double b) {
     a *= a;
     b *= b;
@@ -67,12 +83,15 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
     vec3 mis_o = ray.o; /* where the path last scattered: emitter pdfs are measured from there */
     vec3 mis_n = v3(0, 0, 0); /* and the normal its light choice weighed lights by */
     int passes = 0;     /* lights passed through (they are transparent; no bounce) */
+    int bounces[TR_LOBE_KINDS] = {0}; /* bounces taken of each lobe kind */
     for (int64_t depth = 0;; ++depth) {
+        /* light arriving along this ray reaches the camera directly or after one bounce */
+        double clamp_here = depth <= 1 ? set->clamp_direct : set->clamp_indirect;
         tr_hit hit;
         if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit))) {
             if (tr_has_environment(s) && !(depth == 0 && set->transparent)) { /* film transparent: none */
                 double w = prev_delta ? 1.0 : mis(prev_pdf, tr_environment_pdf(s, mis_o, mis_n, ray.d));
-                L = v3_add(L, v3_scale(v3_mul(beta, tr_environment(s, ray.d)), w));
+                L = add_clamped(L, v3_scale(v3_mul(beta, tr_environment(s, ray.d)), w), clamp_here);
             }
             break;
         }
@@ -82,7 +101,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         vec3 Le = tr_area_radiance(s, &hit, ray.d);
         if (!v3_is_zero(Le)) {
             double w = prev_delta ? 1.0 : mis(prev_pdf, tr_area_pdf(s, &hit, mis_o, mis_n));
-            L = v3_add(L, v3_scale(v3_mul(beta, Le), w));
+            L = add_clamped(L, v3_scale(v3_mul(beta, Le), w), clamp_here);
         }
         if (obj->light) { /* a light: on through it, the same bounce */
             if (++passes > TR_LIGHT_PASSES) break;
@@ -107,11 +126,13 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
                     sr.tmin = 0.0;
                     sr.tmax = isfinite(es.dist) ? es.dist * (1.0 - 1e-7) : TR_INF;
                     if (!tr_occluded(s, &sr)) {
+                        /* light sampled here arrives after depth + 1 bounces */
+                        double clamp_nee = depth == 0 ? set->clamp_direct : set->clamp_indirect;
                         if (es.delta) {
-                            L = v3_add(L, v3_mul(beta, v3_mul(f, es.L)));
+                            L = add_clamped(L, v3_mul(beta, v3_mul(f, es.L)), clamp_nee);
                         } else {
                             double w = mis(es.pdf, tr_bsdf_pdf(s, m, &hit, wo, es.wi));
-                            L = v3_add(L, v3_scale(v3_mul(beta, v3_mul(f, es.L)), w / es.pdf));
+                            L = add_clamped(L, v3_scale(v3_mul(beta, v3_mul(f, es.L)), w / es.pdf), clamp_nee);
                         }
                     }
                 }
@@ -121,6 +142,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         double u0, u1, u2;
         bounce_3d(smp, depth, 1, m->draw_reads, &u0, &u1, &u2);
         if (!tr_bsdf_draw(s, m, &hit, wo, u0, u1, u2, &bs)) break;
+        if (set->lobe_limit[bs.kind] >= 0 && ++bounces[bs.kind] > set->lobe_limit[bs.kind]) break;
         beta = v3_mul(beta, bs.weight);
         if (v3_is_zero(beta) || !isfinite(beta.x + beta.y + beta.z)) break;
         prev_delta = bs.delta;

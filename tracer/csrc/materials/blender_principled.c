@@ -364,7 +364,7 @@ double tr_blender_principled_pdf(const tr_scene *sc, const tr_material *m, const
 }
 
 int tr_blender_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
-                                 double u1, double u2, vec3 *li) {
+                                 double u1, double u2, vec3 *li, int *kind) {
     int back;
     turn(&lo, NULL, &back);
     if (!(lo.z > 0.0)) return 0;
@@ -378,6 +378,7 @@ int tr_blender_principled_sample(const tr_scene *sc, const tr_material *m, const
     }
     if (!(c.p[k] > 0.0)) return 0;
     double uu = tr_clamp((u0 - acc) / c.p[k], 0.0, 1.0);
+    *kind = k == BP_DIFFUSE ? TR_LOBE_DIFFUSE : TR_LOBE_GLOSSY; /* a refraction below: transmission */
     vec3 d;
     if (k == BP_DIFFUSE) {
         double rr = sqrt(u1), sp, cp;
@@ -393,6 +394,7 @@ int tr_blender_principled_sample(const tr_scene *sc, const tr_material *m, const
         if (!(lh > 0.0)) return 0;
         if (k == BP_GLASS && uu >= reflect_odds(fresnel_d(lh, c.eta_g))) {
             if (!tr_refract_mf(lo, h, c.eta_g, &d) || !(d.z < 0.0)) return 0;
+            *kind = TR_LOBE_TRANSMISSION;
         } else {
             d = v3_sub(v3_scale(h, 2.0 * lh), lo);
             if (!(d.z > 0.0)) return 0;

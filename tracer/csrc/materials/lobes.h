@@ -21,24 +21,25 @@ int tr_plastic_commit(tr_material *m); /* -1: no memory for the table */
 vec3 tr_plastic_eval(const tr_material *m, vec3 rho, vec3 lo, vec3 li);
 double tr_plastic_pdf(const tr_material *m, vec3 lo, vec3 li);
 /* returns 0 for no sample; *delta is set for the smooth coat's mirror lobe (then *weight is
- * the lobe's weight and *pdf 0) */
+ * the lobe's weight and *pdf 0); *kind (TR_LOBE_*) says which lobe the sample took, as the
+ * principled samplers' */
 int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double u1, double u2, vec3 *li,
-                      vec3 *weight, double *pdf, int *delta);
+                      vec3 *weight, double *pdf, int *delta, int *kind);
 
 /* principled.c: Mitsuba's principled BSDF (its weights read from their textures at the hit) */
 vec3 tr_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
 double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
 int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
-                         double u1, double u2, vec3 *li);
+                         double u1, double u2, vec3 *li, int *kind);
 vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
 double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
 int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
-                              double u1, double u2, vec3 *li);
+                              double u1, double u2, vec3 *li, int *kind);
 
 /* blender_principled.c: Blender's Principled BSDF as Cycles renders it */
 vec3 tr_blender_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
 double tr_blender_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
 int tr_blender_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
-                                 double u1, double u2, vec3 *li);
+                                 double u1, double u2, vec3 *li, int *kind);
 
 #endif

@@ -327,6 +327,7 @@ int tr_bsdf_draw(const tr_scene *sc, const tr_material *m, const tr_hit *hit, ve
         out->delta = 1;
         out->eta = 1.0;
         out->null = 1;
+        out->kind = TR_LOBE_TRANSPARENT;
         return 1;
     }
     double uu = a < 1.0 ? u0 / a : u0;
@@ -429,6 +430,7 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
     vec3 lo = to_local(wo, s, t, n);
     out->delta = 0;
     out->eta = 1.0;
+    out->kind = m->type == TR_MAT_DIFFUSE ? TR_LOBE_DIFFUSE : TR_LOBE_GLOSSY; /* refractions set it below */
     switch (m->type) {
         case TR_MAT_DIFFUSE: {
             if (lo.z <= 0.0) return 0;
@@ -471,6 +473,7 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
             out->wi = v3_normalize(to_world(li, s, t, n));
             out->weight = v3_scale(m->transmissivity, inv * inv); /* radiance scales by 1 / eta^2 */
             out->eta = eta;
+            out->kind = TR_LOBE_TRANSMISSION;
             return 1;
         }
         case TR_MAT_ROUGH_DIELECTRIC: {
@@ -481,14 +484,18 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
             out->pdf = tr_rough_dielectric_pdf(m, lo, li);
             if (!(out->pdf > 0.0)) return 0;
             out->weight = v3_scale(tr_rough_dielectric_eval(m, lo, li), 1.0 / out->pdf);
-            if (lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
+            if (lo.z * li.z < 0.0) {
+                out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
+                out->kind = TR_LOBE_TRANSMISSION;
+            }
             return 1;
         }
         case TR_MAT_PLASTIC:
         case TR_MAT_ROUGH_PLASTIC: {
             vec3 li;
             vec3 rho = tr_texture_eval_hit(sc, m->color_texture, hit);
-            if (!tr_plastic_sample(m, rho, lo, u0, u1, u2, &li, &out->weight, &out->pdf, &out->delta)) return 0;
+            if (!tr_plastic_sample(m, rho, lo, u0, u1, u2, &li, &out->weight, &out->pdf, &out->delta, &out->kind))
+                return 0;
             out->wi = to_world(li, s, t, n);
             if (v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) <= 0.0) return 0;
             return 1;
@@ -497,7 +504,8 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
         case TR_MAT_PRINCIPLED_THIN: {
             vec3 li;
             int thin = m->type == TR_MAT_PRINCIPLED_THIN;
-            if (!(thin ? tr_principled_thin_sample : tr_principled_sample)(sc, m, hit, lo, u0, u1, u2, &li)) return 0;
+            if (!(thin ? tr_principled_thin_sample : tr_principled_sample)(sc, m, hit, lo, u0, u1, u2, &li, &out->kind))
+                return 0;
             out->wi = v3_normalize(to_world(li, s, t, n));
             if ((v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return 0;
             out->pdf = (thin ? tr_principled_thin_pdf : tr_principled_pdf)(sc, m, hit, lo, li);
@@ -509,7 +517,7 @@ int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit 
         }
         case TR_MAT_BLENDER_PRINCIPLED: {
             vec3 li;
-            if (!tr_blender_principled_sample(sc, m, hit, lo, u0, u1, u2, &li)) return 0;
+            if (!tr_blender_principled_sample(sc, m, hit, lo, u0, u1, u2, &li, &out->kind)) return 0;
             out->wi = v3_normalize(to_world(li, s, t, n));
             if ((v3_dot(out->wi, hit->ng) * v3_dot(wo, hit->ng) > 0.0) != (lo.z * li.z > 0.0)) return 0;
             out->pdf = tr_blender_principled_pdf(sc, m, hit, lo, li);

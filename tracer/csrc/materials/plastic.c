@@ -103,10 +103,11 @@ double tr_plastic_pdf(const tr_material *m, vec3 lo, vec3 li) {
 }
 
 int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double u1, double u2, vec3 *li,
-                      vec3 *weight, double *pdf, int *delta) {
+                      vec3 *weight, double *pdf, int *delta, int *kind) {
     if (!(lo.z > 0.0)) return 0;
     double ps = prob_specular(m, lo.z);
     *delta = 0;
+    *kind = u0 < ps ? TR_LOBE_GLOSSY : TR_LOBE_DIFFUSE;
     if (u0 < ps) {
         if (m->type == TR_MAT_PLASTIC) {
             *li = v3(-lo.x, -lo.y, lo.z);

@@ -285,7 +285,7 @@ double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit 
 }
 
 int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
-                         double u1, double u2, vec3 *li) {
+                         double u1, double u2, vec3 *li, int *kind) {
     if (lo.z == 0.0) return 0;
     weights w = weights_at(sc, m, hit);
     int front = lo.z > 0.0;
@@ -293,6 +293,7 @@ int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit 
     vec3 h = tr_mf_sample_visible(spec_distribution(&w, w.roughness), lo, u1, u2);
     double p[4];
     lobe_odds(&w, front, fabs(lo.z), eta, tr_fresnel_signed(v3_dot(lo, h), eta), p);
+    *kind = u0 < p[0] ? TR_LOBE_DIFFUSE : u0 < p[0] + p[1] + p[2] ? TR_LOBE_GLOSSY : TR_LOBE_TRANSMISSION;
     if (u0 < p[0]) {
         double r = sqrt(u1), sp, cp;
         tr_sincos_turn(u2, &sp, &cp);
@@ -410,13 +411,15 @@ double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr
 }
 
 int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
-                              double u1, double u2, vec3 *li) {
+                              double u1, double u2, vec3 *li, int *kind) {
     if (lo.z == 0.0) return 0;
     double s = lo.z < 0.0 ? -1.0 : 1.0;
     lo = v3_scale(lo, s);
     weights w = weights_at(sc, m, hit);
     double p[4];
     thin_odds(&w, p);
+    /* translucency is a diffuse bounce, as Cycles labels it */
+    *kind = u0 < p[0] ? TR_LOBE_GLOSSY : u0 < p[0] + p[1] ? TR_LOBE_TRANSMISSION : TR_LOBE_DIFFUSE;
     vec3 d;
     if (u0 < p[0] + p[1]) {
         int transmit = u0 >= p[0];
