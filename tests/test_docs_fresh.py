@@ -1,0 +1,56 @@
+"""The benchmark documents are what their JSON says: each generated Markdown table equals its
+generator's output for the JSON the same run wrote, so a figure typed or edited by hand in a
+docs/benchmarks/*.md (or a JSON changed without its table) fails here.  (The render, rays, threads
+and skips benches build their tables inline from data they do not keep; they are not covered.)"""
+from __future__ import annotations
+
+import json
+import os
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BENCH = os.path.join(ROOT, "docs", "benchmarks")
+
+
+def _estimator(doc):
+    from validation.bench_estimator import _markdown
+    return _markdown(doc)
+
+
+def _estimator_mitsuba(doc):
+    from validation.bench_estimator_mitsuba import _markdown
+    return _markdown(doc)
+
+
+def _denoise(doc):
+    from validation.bench_denoise import _markdown
+    return _markdown(doc)
+
+
+def _adaptive(doc):
+    from validation.bench_adaptive import markdown
+    return markdown(doc)
+
+
+def _cluster(doc):
+    from validation.bench_cluster import markdown
+    return markdown(doc["measured"], doc["model"], doc["measured"].get("quick", False))
+
+
+def _marching(doc):
+    from validation.bench_marching import markdown
+    return markdown(doc, False)
+
+
+DOCS = {"estimator": _estimator, "estimator-mitsuba": _estimator_mitsuba, "denoise": _denoise,
+        "adaptive": _adaptive, "cluster": _cluster, "marching": _marching}
+
+
+@pytest.mark.parametrize("name", sorted(DOCS))
+def test_a_benchmark_table_is_its_json(name):
+    with open(os.path.join(BENCH, f"{name}.json")) as f:
+        doc = json.load(f)
+    with open(os.path.join(BENCH, f"{name}.md")) as f:
+        md = f.read()
+    assert DOCS[name](doc) == md, f"docs/benchmarks/{name}.md is not what its JSON generates"
