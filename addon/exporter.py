@@ -288,17 +288,82 @@ def image_alpha(ctx: ExportContext, img) -> np.ndarray:
     return ctx.images[key]
 
 
+def _uv_transform(ctx: ExportContext, mat, vec, default_uv: bool):
+    """A texture node's Vector input as (scale, offset) of the active UV map, uv' = uv scale +
+    offset: unlinked (when the node's default coordinates are the UV map's: default_uv), a UV Map
+    node or a Texture Coordinate node's UV output, optionally through a Mapping node (Point,
+    Texture or Vector type; its Z rotation must be 0: texture space is not rotated here).  None,
+    with a warning, for anything else."""
+    if not vec.is_linked:
+        return ((1.0, 1.0), (0.0, 0.0)) if default_uv else None
+    link = vec.links[0]
+    node = link.from_node
+    if node.type == "UVMAP" or (node.type == "TEX_COORD" and link.from_socket.name == "UV"):
+        return (1.0, 1.0), (0.0, 0.0)
+    if node.type == "MAPPING":
+        inner = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv)
+        if inner is None:
+            return None
+        ins = {k: node.inputs.get(k) for k in ("Location", "Rotation", "Scale")}
+        if any(s is not None and s.is_linked for s in ins.values()):
+            ctx.warn(f"material {mat.name!r}: a Mapping node with linked inputs is not converted")
+            return None
+        loc = tuple(ins["Location"].default_value) if ins["Location"] is not None else (0, 0, 0)
+        rot = tuple(ins["Rotation"].default_value) if ins["Rotation"] is not None else (0, 0, 0)
+        scl = tuple(ins["Scale"].default_value) if ins["Scale"] is not None else (1, 1, 1)
+        if any(abs(r) > 1e-9 for r in rot):
+            ctx.warn(f"material {mat.name!r}: a Mapping node's rotation is not converted (texture space is not "
+                     "rotated); exported without it")
+        (s0, s1), (o0, o1) = inner
+        kind = node.vector_type
+        if kind == "POINT":           # p' = S p + L
+            return (s0 * scl[0], s1 * scl[1]), (o0 * scl[0] + loc[0], o1 * scl[1] + loc[1])
+        if kind == "TEXTURE":         # the inverse: p' = (p - L) / S
+            if abs(scl[0]) < 1e-12 or abs(scl[1]) < 1e-12:
+                ctx.warn(f"material {mat.name!r}: a Texture Mapping of scale 0 is not converted")
+                return None
+            return (s0 / scl[0], s1 / scl[1]), ((o0 - loc[0]) / scl[0], (o1 - loc[1]) / scl[1])
+        if kind == "VECTOR":          # p' = S p (no translation)
+            return (s0 * scl[0], s1 * scl[1]), (o0 * scl[0], o1 * scl[1])
+        ctx.warn(f"material {mat.name!r}: a {kind} Mapping node is not converted")
+        return None
+    ctx.warn(f"material {mat.name!r}: texture coordinates from a {node.type} node ({link.from_socket.name}) are not "
+             "converted")
+    return None
+
+
 def _texture_of(ctx: ExportContext, mat, socket):
-    """The texture linked to a socket (an Image Texture node; its Alpha output gives the
-    alpha channel), or None with a warning."""
+    """The texture linked to a socket (an Image Texture node, its Alpha output giving the alpha
+    channel; a Checker Texture on UV coordinates; a colour attribute), its coordinates the UV
+    map's through a Mapping node where there is one, or None with a warning."""
     node = socket.links[0].from_node
+    if node.type == "TEX_CHECKER":
+        uvt = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv=False)
+        if uvt is None:
+            if not node.inputs["Vector"].is_linked:
+                ctx.warn(f"material {mat.name!r}: a Checker Texture on its default (Generated) coordinates is not "
+                         "converted; link a UV Map for it")
+            return None
+        if any(node.inputs[k].is_linked for k in ("Color1", "Color2", "Scale")):
+            ctx.warn(f"material {mat.name!r}: a Checker Texture with linked inputs is not converted")
+            return None
+        k = float(node.inputs["Scale"].default_value)
+        (s0, s1), (o0, o1) = uvt
+        # Cycles' checker of p = uv' k: Color1 where floor(p.x) and floor(p.y) differ in parity,
+        # which is the scene format's color1 (floor(u) + floor(v) odd); Color2 elsewhere
+        out = socket.links[0].from_socket.name
+        c1 = tuple(float(c) for c in node.inputs["Color1"].default_value[:3])
+        c2 = tuple(float(c) for c in node.inputs["Color2"].default_value[:3])
+        if out == "Fac":
+            c1, c2 = (1.0, 1.0, 1.0), (0.0, 0.0, 0.0)
+        return T.CheckerTexture(color0=c2, color1=c1, scale=(s0 * k, s1 * k), offset=(o0 * k, o1 * k))
     if node.type == "TEX_IMAGE" and node.image is not None:
         if node.projection != "FLAT":
             ctx.warn(f"material {mat.name!r}: image projection {node.projection} is exported as flat (UV)")
-        vec = node.inputs["Vector"]
-        if vec.is_linked and vec.links[0].from_node.type != "UVMAP":
-            ctx.warn(f"material {mat.name!r}: the image's texture coordinates come from "
-                     f"{vec.links[0].from_node.type}, exported as the active UV map")
+        uvt = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv=True)
+        if uvt is None:
+            ctx.warn(f"material {mat.name!r}: the image {node.image.name!r} is exported on the active UV map")
+            uvt = ((1.0, 1.0), (0.0, 0.0))
         wrap = {"REPEAT": "repeat", "EXTEND": "clamp", "MIRROR": "mirror"}.get(node.extension)
         if wrap is None:
             ctx.warn(f"material {mat.name!r}: extension {node.extension} is exported as repeat")
@@ -308,7 +373,8 @@ def _texture_of(ctx: ExportContext, mat, socket):
         return T.ImageTexture(file="" if alpha else node.image.filepath or node.image.name,
                               colorspace="linear" if alpha else file_colorspace(node.image),
                               filter="nearest" if node.interpolation == "Closest" else "bilinear", wrap=wrap,
-                              pixels=image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image))
+                              pixels=image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image),
+                              scale=uvt[0], offset=uvt[1])
     if node.type in ("VERTEX_COLOR", "ATTRIBUTE"):
         name = node.layer_name if node.type == "VERTEX_COLOR" else node.attribute_name
         if node.type == "ATTRIBUTE" and node.attribute_type != "GEOMETRY":

@@ -1334,3 +1334,58 @@ def test_the_path_tracer_takes_cycles_light_paths_settings(scene):
     assert direct.mean() == pytest.approx(total0.mean(), rel=0.01)
     s.render.max_depth, s.render.clamp_indirect = 7, 0.01
     assert tracer.render(s, spp=64, seed=1).image.mean() < 0.99 * full.mean()
+
+
+@pytest.mark.parametrize("setup", ["checker", "mapped_image", "texture_mapping"])
+def test_checker_and_mapped_image_textures_render_as_in_cycles(scene, tmp_path, setup):
+    """A Checker Texture on the UV map, and an Image Texture whose coordinates pass through a
+    Mapping node (Point: scaled 2 x 3 and moved; Texture: its inverse), on the floor's Principled
+    Base Color: the exported texture is the checker or the image with that uv transform, and the
+    floor renders as Cycles renders it (8 x 6 blocks of 10 x 10 pixels, each within 5 % + 0.01;
+    before, a checker was one flat colour and a Mapping node was ignored)."""
+    from validation import cycles
+    floor = bpy.data.objects["Plane"]
+    mat = bpy.data.materials.new("floor")
+    mat.use_nodes = True
+    tree = mat.node_tree
+    bsdf = tree.nodes["Principled BSDF"]
+    floor.data.materials.append(mat)
+    uv = tree.nodes.new("ShaderNodeUVMap")
+    if setup == "checker":
+        tex = tree.nodes.new("ShaderNodeTexChecker")
+        tex.inputs["Scale"].default_value = 3.0
+        tex.inputs["Color1"].default_value = (0.9, 0.2, 0.1, 1)
+        tex.inputs["Color2"].default_value = (0.1, 0.2, 0.9, 1)
+        tree.links.new(uv.outputs["UV"], tex.inputs["Vector"])
+    else:
+        rgba = np.zeros((8, 8, 4), np.float32)
+        rgba[..., 3] = 1
+        rgba[:4, :4, 0] = rgba[4:, 4:, 1] = rgba[:4, 4:, 2] = 0.9      # three coloured quadrants
+        tex = tree.nodes.new("ShaderNodeTexImage")
+        tex.image = _image("quads", 8, 8, rgba, tmp_path)
+        tex.interpolation = "Closest"
+        mapping = tree.nodes.new("ShaderNodeMapping")
+        mapping.vector_type = "POINT" if setup == "mapped_image" else "TEXTURE"
+        mapping.inputs["Scale"].default_value = (2.0, 3.0, 1.0)
+        mapping.inputs["Location"].default_value = (0.25, 0.1, 0.0)
+        tree.links.new(uv.outputs["UV"], mapping.inputs["Vector"])
+        tree.links.new(mapping.outputs["Vector"], tex.inputs["Vector"])
+    tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
+    w, h = 80, 60
+    cycles.configure(scene, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+    ref = cycles.render(scene, 64, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [x for x in ctx.warnings if "not converted" in x or "exported on" in x], ctx.warnings
+    m = [o for o in s.objects if o.name == "Plane"][0].material
+    t = m.base_color
+    if setup == "checker":
+        assert isinstance(t, T.CheckerTexture) and t.scale == pytest.approx((3, 3)) and t.color1[0] > 0.8
+    else:
+        assert isinstance(t, T.ImageTexture)
+        assert (t.scale, t.offset) == (pytest.approx((2, 3)), pytest.approx((0.25, 0.1))) if setup == "mapped_image" \
+            else (pytest.approx((0.5, 1 / 3)), pytest.approx((-0.125, -0.1 / 3)))
+    r = tracer.render(s, width=w, height=h, spp=64, seed=1)
+    blocks = lambda a: a.reshape(6, 10, 8, 10, 3).mean((1, 3))
+    bo, br = blocks(r.image), blocks(ref)
+    assert (np.abs(bo - br) <= 0.05 * br + 0.01).all(), np.abs(bo - br).max()
