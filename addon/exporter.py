@@ -396,7 +396,8 @@ def _texture_of(ctx: ExportContext, mat, socket):
 def export_material(ctx: ExportContext, mat) -> tuple:
     """(material, emitted radiance or None) for a Blender material."""
     if mat is None:
-        return T.DiffuseMaterial(reflectance=(0.8, 0.8, 0.8)), None
+        # no material: Cycles' default surface, a Principled BSDF with its defaults (scene/shader.cpp)
+        return T.BlenderPrincipledMaterial(), None
     if mat.name in ctx.materials:
         return ctx.materials[mat.name]
     # read from the original datablock: set from Python, the settings do not tag the depsgraph
@@ -525,7 +526,8 @@ def _principled(ctx: ExportContext, mat, node):
         unconverted.append("coat normal")
     if unconverted:
         ctx.warn(f"material {mat.name!r}: Principled {', '.join(unconverted)} not converted")
-    m = T.BlenderPrincipledMaterial(ior=float(np.clip(ior, 1e-3, 10.0)), **kw)
+    m = T.BlenderPrincipledMaterial(ior=float(np.clip(ior, 1e-3, 10.0)), multiscatter=_distribution(ctx, mat, node),
+                                    **kw)
     strength = _socket(node, "Emission Strength", 0.0) or 0.0
     ecol = _socket(node, "Emission Color", (0, 0, 0, 1)) or (0, 0, 0, 1)
     emission = tuple(float(c) * strength for c in ecol[:3]) if strength > 0 and any(ecol[:3]) else None
@@ -541,6 +543,82 @@ def _principled(ctx: ExportContext, mat, node):
     return m, emission
 
 
+def _distribution(ctx: ExportContext, mat, node) -> bool:
+    """Whether a Glossy, Glass or Principled node's distribution is Multiscatter GGX (else GGX;
+    Beckmann and Ashikhmin-Shirley are reported and exported as GGX)."""
+    d = getattr(node, "distribution", "MULTI_GGX")
+    if d not in ("GGX", "MULTI_GGX"):
+        ctx.warn(f"material {mat.name!r}: the {d} distribution is not converted; exported as GGX")
+    return d == "MULTI_GGX"
+
+
+def _glossy_or_glass(ctx: ExportContext, mat, node):
+    """Cycles' Glossy BSDF (a GGX reflection whose Fresnel is its colour at every angle) and Glass
+    BSDF (GGX glass tinted by its colour in reflection and transmission) are the Principled
+    model's metallic and glass lobes with those Fresnel set-ups (blender_principled.c), energy
+    compensated under Multiscatter GGX as Cycles does; the Glossy's anisotropy is reported."""
+    color = _color_input(ctx, mat, node, "Color", (0.8, 0.8, 0.8))
+    rough = _scalar_input(ctx, mat, node, "Roughness", 0.5)
+    rough = float(np.clip(rough, 0.0, 1.0)) if isinstance(rough, float) else rough
+    multi = _distribution(ctx, mat, node)
+    if node.type == "BSDF_GLOSSY":
+        a = _socket(node, "Anisotropy", 0.0)
+        if a is None or a != 0.0:
+            ctx.warn(f"material {mat.name!r}: the Glossy BSDF's anisotropy is not converted; exported isotropic")
+        m = T.BlenderPrincipledMaterial(base_color=color, metallic=1.0, roughness=rough, metal_fresnel="constant",
+                                        multiscatter=multi)
+    else:
+        ior = _socket(node, "IOR", 1.5)
+        if ior is None:
+            ctx.warn(f"material {mat.name!r}: a linked IOR is exported as its default")
+            ior = float(node.inputs["IOR"].default_value)
+        if (_socket(node, "Thin Film Thickness", 0.0) or 0.0) > 0:
+            ctx.warn(f"material {mat.name!r}: the Glass BSDF's thin film is not converted")
+        m = T.BlenderPrincipledMaterial(base_color=color, transmission=1.0, roughness=rough,
+                                        ior=float(np.clip(ior, 1e-3, 10.0)), glass_tint="color", multiscatter=multi)
+    normal = node.inputs.get("Normal")
+    if normal is not None and normal.is_linked:
+        nm = _normal_map(ctx, mat, normal.links[0].from_node)
+        if nm is not None:
+            m = T.NormalMapMaterial(normal_map=nm, material=m)
+    return m
+
+
+def _transparent_mix(ctx: ExportContext, mat, node, depth: int):
+    """A Mix Shader of a (white) Transparent BSDF and a surface as a mask: the surface is there
+    with the surface's share of the mix (a value, or an image texture where the Transparent BSDF
+    is the first input: opacity = Fac); None when neither input is a Transparent BSDF."""
+    ins = [node.inputs[1], node.inputs[2]]
+    kinds = [s.links[0].from_node.type if s.is_linked else None for s in ins]
+    if "BSDF_TRANSPARENT" not in kinds or kinds == ["BSDF_TRANSPARENT", "BSDF_TRANSPARENT"]:
+        return None
+    k = kinds.index("BSDF_TRANSPARENT")
+    if not _is_white(_socket(ins[k].links[0].from_node, "Color", (1, 1, 1, 1))):
+        ctx.warn(f"material {mat.name!r}: a coloured Transparent BSDF is exported as clear")
+    other = ins[1 - k]
+    sub = _shader(ctx, mat, other.links[0].from_node, depth + 1) if other.is_linked else None
+    if sub is None:
+        ctx.warn(f"material {mat.name!r}: a Mix Shader input is empty or not converted; black diffuse used")
+        sub = (T.DiffuseMaterial(reflectance=(0, 0, 0)), None)
+    surface, emission = sub
+    fac = _scalar_input(ctx, mat, node, "Fac", 0.5)
+    if isinstance(fac, float):
+        opacity = float(np.clip(fac if k == 0 else 1.0 - fac, 0.0, 1.0))
+    elif k == 0:
+        opacity = fac                 # the surface's share is Fac itself
+    else:
+        ctx.warn(f"material {mat.name!r}: a textured Mix with the Transparent BSDF second is exported opaque "
+                 "(its opacity would be 1 - the texture)")
+        opacity = 1.0
+    if isinstance(surface, (T.MaskMaterial, T.BlendMaterial)):
+        ctx.warn(f"material {mat.name!r}: a Transparent mix of a mix or a mask is exported as its surface")
+        return surface, emission
+    if emission is not None and isinstance(opacity, float):
+        emission = tuple(opacity * e for e in emission)
+    return (T.MaskMaterial(opacity=opacity, material=surface) if not (isinstance(opacity, float) and opacity >= 1.0)
+            else surface), emission
+
+
 def _shader(ctx: ExportContext, mat, node, depth: int = 0):
     """(material, emission or None) for a shader node, None for one that is not converted."""
     if node is None:
@@ -551,12 +629,22 @@ def _shader(ctx: ExportContext, mat, node, depth: int = 0):
         col = _socket(node, "Color", (0.8, 0.8, 0.8, 1))
         texture = _texture_of(ctx, mat, node.inputs["Color"]) if col is None else None
         col = col or tuple(node.inputs["Color"].default_value)
-        return T.DiffuseMaterial(reflectance=texture if texture is not None else tuple(col[:3])), None
+        # two-sided: Cycles shades a back face as a front one (its normal turned to the viewer)
+        return T.DiffuseMaterial(reflectance=texture if texture is not None else tuple(col[:3]), two_sided=True), None
     if node.type == "EMISSION":
         col = _socket(node, "Color", (1, 1, 1, 1)) or (1, 1, 1, 1)
         strength = _socket(node, "Strength", 1.0) or 0.0
         return T.DiffuseMaterial(reflectance=(0, 0, 0)), tuple(float(c) * strength for c in col[:3])
+    if node.type in ("BSDF_GLOSSY", "BSDF_GLASS"):
+        return _glossy_or_glass(ctx, mat, node), None
+    if node.type == "BSDF_TRANSPARENT":
+        if not _is_white(_socket(node, "Color", (1, 1, 1, 1))):
+            ctx.warn(f"material {mat.name!r}: a coloured Transparent BSDF is exported as clear")
+        return T.MaskMaterial(opacity=0.0, material=T.DiffuseMaterial(reflectance=(0, 0, 0))), None
     if node.type == "MIX_SHADER" and depth < 4:
+        transparent = _transparent_mix(ctx, mat, node, depth)
+        if transparent is not None:
+            return transparent
         # (1 - fac) first + fac second, as Blender mixes; a blend of the two surfaces
         fac = _socket(node, "Fac", 0.5)
         if fac is None:

@@ -1389,3 +1389,62 @@ def test_checker_and_mapped_image_textures_render_as_in_cycles(scene, tmp_path, 
     blocks = lambda a: a.reshape(6, 10, 8, 10, 3).mean((1, 3))
     bo, br = blocks(r.image), blocks(ref)
     assert (np.abs(bo - br) <= 0.05 * br + 0.01).all(), np.abs(bo - br).max()
+
+
+@pytest.mark.parametrize("kind", ["glossy", "glossy_ggx", "glass", "transparent_mix", "principled_ggx"])
+def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
+    """The Glossy BSDF (Multiscatter GGX, or plain GGX), the Glass BSDF, a Mix Shader of a
+    Transparent BSDF and a Diffuse one, and a Principled BSDF on the GGX distribution, on the
+    sphere: exported as Blender's model with the Fresnel set-up Cycles gives each (not the grey
+    diffuse they fell back to), the sphere's mean within 3 % of Cycles' (same filter, 512 spp;
+    measured at 2048 spp: the glass 0.984 of Cycles')."""
+    from validation import cycles
+    tree = bpy.data.materials["red"].node_tree
+    bsdf = tree.nodes["Principled BSDF"]
+    out = tree.nodes["Material Output"]
+    if kind.startswith("glossy"):
+        node = tree.nodes.new("ShaderNodeBsdfGlossy")
+        node.inputs["Color"].default_value = (0.9, 0.5, 0.2, 1)
+        node.inputs["Roughness"].default_value = 0.45
+        node.distribution = "GGX" if kind == "glossy_ggx" else "MULTI_GGX"
+    elif kind == "glass":
+        node = tree.nodes.new("ShaderNodeBsdfGlass")
+        node.inputs["Color"].default_value = (0.7, 0.9, 0.8, 1)
+        node.inputs["Roughness"].default_value = 0.5    # smoother glass shows the point light as rare, bright paths
+        node.inputs["IOR"].default_value = 1.45
+    elif kind == "transparent_mix":
+        node = tree.nodes.new("ShaderNodeMixShader")
+        node.inputs["Fac"].default_value = 0.7
+        clear = tree.nodes.new("ShaderNodeBsdfTransparent")
+        diffuse = tree.nodes.new("ShaderNodeBsdfDiffuse")
+        diffuse.inputs["Color"].default_value = (0.2, 0.6, 0.3, 1)
+        tree.links.new(clear.outputs[0], node.inputs[1])
+        tree.links.new(diffuse.outputs[0], node.inputs[2])
+        # lit by the world alone: Cycles' shadow rays pass a Transparent BSDF (transparent shadows),
+        # ours are blocked by a mask as Mitsuba's are, so a light's shadow through it would differ
+        bpy.data.objects.remove(bpy.data.objects["Point"])
+    else:
+        node = bsdf
+        bsdf.distribution = "GGX"
+        bsdf.inputs["Metallic"].default_value = 1.0
+        bsdf.inputs["Roughness"].default_value = 0.7
+    tree.links.new(node.outputs[0], out.inputs["Surface"])
+    w, h = 40, 30
+    cycles.configure(scene, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+    scene.world = bpy.data.worlds.new("grey")
+    scene.world.color = (0.3, 0.3, 0.3)
+    ref = cycles.render(scene, 512, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [x for x in ctx.warnings if "not converted" in x], ctx.warnings
+    o = [o for o in s.objects if o.name == "Sphere"][0]
+    m = o.material
+    if kind == "transparent_mix":
+        assert isinstance(m, T.MaskMaterial) and m.opacity == pytest.approx(0.7)
+    else:
+        assert isinstance(m, T.BlenderPrincipledMaterial)
+        assert m.multiscatter == (kind in ("glossy", "glass"))
+    r = tracer.render(s, width=w, height=h, spp=512, seed=1, aovs=("object",))
+    on = r.aovs["object"] == s.objects.index(o)
+    assert on.sum() > 50
+    assert r.image[on].mean() == pytest.approx(ref[on].mean(), rel=0.03)

@@ -137,6 +137,11 @@ enum {
     TR_BP_ANISO_ROTATION,
     TR_BP_COUNT
 };
+/* its variants, in tr_material.fresnel: Cycles' closures the Glossy and Glass BSDF nodes make
+ * are the Principled's metal and glass lobes with other Fresnel set-ups */
+#define TR_BP_SINGLE_SCATTER 1 /* the GGX distribution, not Multiscatter GGX: no energy compensation */
+#define TR_BP_METAL_CONSTANT 2 /* the metallic lobe's Fresnel is the base colour itself (Glossy BSDF) */
+#define TR_BP_GLASS_COLOR 4    /* the glass reflects and transmits tinted by the base colour (Glass BSDF) */
 
 /* the principled materials' weights (materials/principled.c), each a texture */
 enum {

@@ -225,6 +225,9 @@ def pack_scene(scene: T.Scene) -> Packed:
                 row[40 + k] = texture((float(v),) * 3 if isinstance(v, (int, float)) else v)
         elif isinstance(m, T.BlenderPrincipledMaterial):
             row[1], row[3], row[14] = texture(m.base_color), 1.0, float(m.ior)
+            # its variants (materials/blender_principled.c, TR_BP_* flags in scene.h)
+            row[15] = (0 if m.multiscatter else 1) | (2 if m.metal_fresnel == "constant" else 0) | \
+                (4 if m.glass_tint == "color" else 0)
             for k, name in enumerate(BLENDER_PRINCIPLED_INPUTS):
                 v = getattr(m, name)
                 row[40 + k] = texture((float(v),) * 3 if isinstance(v, (int, float)) else v)

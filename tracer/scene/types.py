@@ -363,6 +363,13 @@ class BlenderPrincipledMaterial:
                                 ge=0.0, le=1.0)
     anisotropic_rotation: Scalar = param(0.0, "Anisotropic Rotation: the tangent's turn about the normal, in turns",
                                          ge=-1e6, le=1e6)
+    multiscatter: bool = param(True, "Distribution Multiscatter GGX (Cycles' energy compensation); false: GGX")
+    metal_fresnel: Literal["f82", "constant"] = param(
+        "f82", "the metallic lobe's Fresnel: the Principled's F82 tint, or the base colour at every angle (the "
+        "Glossy BSDF node's, exported as metallic 1)")
+    glass_tint: Literal["principled", "color"] = param(
+        "principled", "the glass lobe's tints: the Principled's (reflection untinted, transmission sqrt(base "
+        "colour)), or the base colour on both (the Glass BSDF node's, exported as transmission 1)")
 
 
 SurfaceMaterial = Union[DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,

@@ -31,6 +31,12 @@
  * viewer's mu (tables in blender_principled_tables.h, their definitions in
  * tools/gen_principled_tables.py), F_ss its mean Fresnel; the darkening is that factor times E.
  *
+ * Variants (tr_material.fresnel, scene.h): TR_BP_SINGLE_SCATTER drops the compensation (the
+ * GGX distribution; the layering then uses the bare albedo estimates), TR_BP_METAL_CONSTANT makes
+ * the metallic lobe's Fresnel the base colour at every angle (Cycles' Glossy BSDF), and
+ * TR_BP_GLASS_COLOR tints the glass's reflection and transmission by the base colour, its f0
+ * untinted (Cycles' Glass BSDF).
+ *
  * Sampling: a lobe in proportion to its weight times its estimated albedo (as Cycles' sample
  * weights), the diffuse by the cosine, the microfacet lobes by the visible normals; the glass
  * reflects with probability clamp(F_d(lo.h), 1/8, 7/8); the pdf is the mixture's (one-sample MIS
@@ -57,6 +63,8 @@ typedef struct {
     vec3 f0_s;
     double eta_g;       /* the glass seen from the viewer: ior, or 1 / ior from behind */
     vec3 f0_g, tint_g;  /* its F0 times the tint, its transmission tint sqrt(base) */
+    vec3 rtint_g;       /* its reflection tint (1; the base colour for the Glass BSDF) */
+    int metal_constant; /* the metallic lobe's Fresnel is f0_m itself */
     vec3 f0_m, b_m;     /* the metal's F82-tint Fresnel */
     double coat_ior;
 } closure;
@@ -185,6 +193,8 @@ static void closure_at(const tr_scene *sc, const tr_material *m, const tr_hit *h
                        &c->rot_s, &c->rot_c);
     }
     double E = ggx_E(r, mu), Eavg = ggx_Eavg(r);
+    int multi = !(m->fresnel & TR_BP_SINGLE_SCATTER);
+    c->metal_constant = (m->fresnel & TR_BP_METAL_CONSTANT) != 0;
     vec3 W = v3(1, 1, 1);
     double sw[BP_LOBES] = {0};
     for (int k = 0; k < BP_LOBES; ++k) c->w[k] = v3(0, 0, 0);
@@ -213,26 +223,30 @@ static void closure_at(const tr_scene *sc, const tr_material *m, const tr_hit *h
         vec3 schlick = v3_lerp1(cbase, f5);
         c->f0_m = cbase;
         c->b_m = v3_mul(v3_scale(schlick, 7.0 / (f5 * f)), v3_sub(v3(1, 1, 1), f82));
-        vec3 Fss = v3_clamp01(v3_sub(v3_lerp1(cbase, 1.0 / 21.0), v3_scale(c->b_m, 1.0 / 126.0)));
-        vec3 comp = compensation(E, Eavg, Fss);
+        vec3 Fss = c->metal_constant ? cbase
+                                     : v3_clamp01(v3_sub(v3_lerp1(cbase, 1.0 / 21.0), v3_scale(c->b_m, 1.0 / 126.0)));
+        vec3 comp = multi ? compensation(E, Eavg, Fss) : v3(1, 1, 1);
         c->w[BP_METAL] = v3_mul(v3_scale(W, metallic), comp);
         double s5 = table2(tr_bp_ggx_schlick5_s, 16, 16, r, mu);
-        sw[BP_METAL] = metallic * mean3(W) * mean3(v3_lerp1(cbase, s5)) * mean3(comp) * E;
+        vec3 est = c->metal_constant ? cbase : v3_lerp1(cbase, s5);
+        sw[BP_METAL] = metallic * mean3(W) * mean3(est) * (multi ? mean3(comp) * E : 1.0);
         W = v3_scale(W, 1.0 - metallic);
     }
     if (trans > BP_CUTOFF) {
         c->eta_g = back ? 1.0 / ior : ior;
-        c->f0_g = v3_scale(tint, F0_of(ior));
-        c->tint_g = v3(sqrt(cbase.x), sqrt(cbase.y), sqrt(cbase.z));
+        int color_glass = (m->fresnel & TR_BP_GLASS_COLOR) != 0;
+        c->f0_g = color_glass ? v3(F0_of(ior), F0_of(ior), F0_of(ior)) : v3_scale(tint, F0_of(ior));
+        c->tint_g = color_glass ? cbase : v3(sqrt(cbase.x), sqrt(cbase.y), sqrt(cbase.z));
+        c->rtint_g = color_glass ? cbase : v3(1, 1, 1);
         double eg = c->eta_g >= 1.0 ? c->eta_g : 1.0 / c->eta_g, z = z_of(eg);
         const float *tE = c->eta_g >= 1.0 ? tr_bp_ggx_glass_E : tr_bp_ggx_glass_inv_E;
         const float *tA = c->eta_g >= 1.0 ? tr_bp_ggx_glass_Eavg : tr_bp_ggx_glass_inv_Eavg;
         double Eg = table3(tE, 16, 16, 16, z, r, mu), Egavg = table2(tA, 16, 16, z, r);
-        vec3 comp = compensation(Eg, Egavg, c->tint_g);
+        vec3 comp = multi ? compensation(Eg, Egavg, c->tint_g) : v3(1, 1, 1);
         c->w[BP_GLASS] = v3_mul(v3_scale(W, trans), comp);
         vec3 Fm = gen_schlick(mu, c->eta_g, c->f0_g);
-        vec3 est = v3_add(Fm, v3_mul(v3_sub(v3(1, 1, 1), Fm), c->tint_g));
-        sw[BP_GLASS] = trans * mean3(W) * mean3(est) * mean3(comp) * Eg;
+        vec3 est = v3_add(v3_mul(Fm, c->rtint_g), v3_mul(v3_sub(v3(1, 1, 1), Fm), c->tint_g));
+        sw[BP_GLASS] = trans * mean3(W) * mean3(est) * (multi ? mean3(comp) * Eg : 1.0);
         W = v3_scale(W, 1.0 - trans);
     }
     double eta = ior, f0 = F0_of(ior);
@@ -247,9 +261,9 @@ static void closure_at(const tr_scene *sc, const tr_material *m, const tr_hit *h
         c->f0_s = v3_scale(tint, f0);
         double F0r = F0_of(eta);
         double s = F0r < 1.0 ? tr_clamp((real_Fss(eta) - F0r) / (1.0 - F0r), 0.0, 1.0) : 1.0;
-        vec3 comp = compensation(E, Eavg, v3_lerp1(c->f0_s, s));
+        vec3 comp = multi ? compensation(E, Eavg, v3_lerp1(c->f0_s, s)) : v3(1, 1, 1);
         c->w[BP_SPECULAR] = v3_mul(W, comp);
-        vec3 dark = v3_scale(comp, E);
+        vec3 dark = multi ? v3_scale(comp, E) : v3(1, 1, 1);
         vec3 albedo = v3_mul(dark, v3_lerp1(c->f0_s, ior_s(r, mu, eta)));
         sw[BP_SPECULAR] = mean3(W) * mean3(albedo);
         W = v3_scale(W, tr_clamp(1.0 - v3_max_comp(albedo), 0.0, 1.0));
@@ -314,9 +328,9 @@ vec3 tr_blender_principled_eval(const tr_scene *sc, const tr_material *m, const 
         double DGg = c.ax == c.ay ? DG : ggx_d(h, c.alpha, c.alpha) * g2(lo, li, c.alpha, c.alpha) / (4.0 * lo.z);
         if (c.eta_s != 1.0) value = v3_add(value, v3_scale(v3_mul(c.w[BP_SPECULAR], gen_schlick(lh, c.eta_s, c.f0_s)), DG));
         if (!v3_is_zero(c.w[BP_METAL]))
-            value = v3_add(value, v3_scale(v3_mul(c.w[BP_METAL], f82_tint(lh, c.f0_m, c.b_m)), DG));
+            value = v3_add(value, v3_scale(v3_mul(c.w[BP_METAL], c.metal_constant ? c.f0_m : f82_tint(lh, c.f0_m, c.b_m)), DG));
         if (!v3_is_zero(c.w[BP_GLASS]))
-            value = v3_add(value, v3_scale(v3_mul(c.w[BP_GLASS], gen_schlick(lh, c.eta_g, c.f0_g)), DGg));
+            value = v3_add(value, v3_scale(v3_mul(v3_mul(c.w[BP_GLASS], c.rtint_g), gen_schlick(lh, c.eta_g, c.f0_g)), DGg));
         if (!v3_is_zero(c.w[BP_COAT])) {
             double F = fresnel_d(lh, c.coat_ior);
             double DGc = ggx_d(h, c.alpha_c, c.alpha_c) * g2(lo, li, c.alpha_c, c.alpha_c) / (4.0 * lo.z);
