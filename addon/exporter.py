@@ -1111,13 +1111,15 @@ def export_light_paths(ctx: ExportContext, scene, rs: T.RenderSettings) -> None:
     """Cycles' Light Paths settings (Render > Light Paths, shown under this engine too) for the
     path tracer: Max Bounces Total as max_depth = total + 2 (Mitsuba's meaning: 0 bounces is
     direct light, max_depth 2), the Diffuse, Glossy, Transmission and Transparent limits, and
-    Clamping's Direct and Indirect Light (Cycles' defaults: 12, 4, 4, 12, 8; clamp 0 and 10).
+    Clamping's Direct and Indirect Light (Cycles' defaults: 12, 4, 4, 12, 8; clamp 0 and 10), and
+    Cycles' transparent shadows (shadow rays pass masks, attenuated).
     Volume bounces have no counterpart (no volumes); Caustics turned off and Fast GI are reported."""
     # read from the original scene: settings changed from Python do not tag the depsgraph
     c = getattr(getattr(scene, "original", None) or scene, "cycles", None)
     if c is None:            # Cycles not in this Blender: the engine's own depth
         return
     rs.max_depth = int(c.max_bounces) + 2
+    rs.transparent_shadows = True    # Cycles' shadow rays pass transparent surfaces
     rs.diffuse_bounces, rs.glossy_bounces = int(c.diffuse_bounces), int(c.glossy_bounces)
     rs.transmission_bounces, rs.transparent_bounces = int(c.transmission_bounces), int(c.transparent_max_bounces)
     rs.clamp_direct, rs.clamp_indirect = float(c.sample_clamp_direct), float(c.sample_clamp_indirect)

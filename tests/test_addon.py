@@ -1420,9 +1420,6 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
         diffuse.inputs["Color"].default_value = (0.2, 0.6, 0.3, 1)
         tree.links.new(clear.outputs[0], node.inputs[1])
         tree.links.new(diffuse.outputs[0], node.inputs[2])
-        # lit by the world alone: Cycles' shadow rays pass a Transparent BSDF (transparent shadows),
-        # ours are blocked by a mask as Mitsuba's are, so a light's shadow through it would differ
-        bpy.data.objects.remove(bpy.data.objects["Point"])
     else:
         node = bsdf
         bsdf.distribution = "GGX"
@@ -1440,7 +1437,8 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
     o = [o for o in s.objects if o.name == "Sphere"][0]
     m = o.material
     if kind == "transparent_mix":
-        assert isinstance(m, T.MaskMaterial) and m.opacity == pytest.approx(0.7)
+        # the light reaches the sphere's inside and the floor through it, as Cycles' transparent shadows
+        assert isinstance(m, T.MaskMaterial) and m.opacity == pytest.approx(0.7) and s.render.transparent_shadows
     else:
         assert isinstance(m, T.BlenderPrincipledMaterial)
         assert m.multiscatter == (kind in ("glossy", "glass"))

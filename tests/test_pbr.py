@@ -289,3 +289,25 @@ def test_the_numbers_no_light_or_material_reads_are_skipped_and_change_nothing(l
     a = tracer.render(skip, threads=1).image
     assert a.max() > 0
     np.testing.assert_array_equal(a, tracer.render(full, threads=1).image)
+
+
+@pytest.mark.parametrize("transparent", [False, True])
+def test_shadow_rays_through_a_mask_are_blocked_or_attenuated(transparent):
+    """A floor lit by a point light through a mask of opacity 0.25 (a plane between them, seen by
+    no camera ray): with transparent_shadows (Cycles') the floor under it gets 0.75 of the light
+    (up to the indirect light the mask's own surface adds); without (Mitsuba's) shadow rays are
+    blocked and only light that passes stochastically along BSDF paths remains: much darker."""
+    floor = T.Object(shape=T.Plane(), material=T.DiffuseMaterial(reflectance=(0.5, 0.5, 0.5)))
+    veil = T.Object(shape=T.Disk(radius=1.0), transform=(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1.0, 0, 0, 0, 1),
+                    material=T.MaskMaterial(opacity=0.25, material=T.DiffuseMaterial(reflectance=(0, 0, 0))),
+                    camera_visible=False)
+    scene = T.Scene(camera=T.PerspectiveCamera(position=(0, 0, 0.5), look_at=(0, 0, 0), up=(0, 1, 0), fov=10),
+                    objects=[floor, veil], lights=[T.PointLight(position=(0, 0, 2), intensity=10.0)],
+                    render=T.RenderSettings(width=8, height=8, spp=64, integrator="path", max_depth=2,
+                                            transparent_shadows=transparent))
+    img = tracer.render(scene).image
+    lit = 0.5 / math.pi * 10.0 / 4.0            # rho / pi * I / d^2, straight below the light
+    if transparent:
+        assert img.mean() == pytest.approx(0.75 * lit, rel=0.01)
+    else:
+        assert img.mean() < 0.05 * lit

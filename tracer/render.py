@@ -291,7 +291,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     integ = INTEGRATOR[integrator]
     flags = integ | (SAMPLERS[sampler] << 8) | (int(bool(rs.film_transparent)) << 10)
     light_paths = (int(rs.diffuse_bounces), int(rs.glossy_bounces), int(rs.transmission_bounces),
-                   int(rs.transparent_bounces), float(rs.clamp_direct), float(rs.clamp_indirect))
+                   int(rs.transparent_bounces), float(rs.clamp_direct), float(rs.clamp_indirect),
+                   bool(rs.transparent_shadows))
 
     cancelled = False
     done_before = 0

@@ -51,6 +51,9 @@ int tr_bsdf_draw(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec
 int tr_bsdf_draw_surface(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
                          double u1, double u2, tr_bsdf_sample *out);
 
+/* A mask's opacity at the hit (Mitsuba's mask; 1 for an unmasked material). */
+double tr_bsdf_opacity(const tr_scene *s, const tr_material *m, const tr_hit *hit);
+
 /* Building blocks (also probed by the tests). */
 void tr_frame(vec3 n, vec3 *s, vec3 *t);
 vec3 tr_fresnel_conductor(double cos_i, vec3 eta, vec3 k);

@@ -32,6 +32,8 @@ typedef struct {
      * camera directly or after one bounce) or clamp_indirect (the rest); 0: no clamp */
     int32_t lobe_limit[TR_LOBE_KINDS];
     double clamp_direct, clamp_indirect;
+    int32_t transparent_shadows; /* path: shadow rays pass masks, attenuated by 1 - opacity (Cycles' transparent
+                                  * shadows; 0: a mask blocks them, as Mitsuba's path integrator) */
 } tr_integrator_settings;
 
 /* The sample's random numbers: stratified for the pixel, the lens, each classic

@@ -851,6 +851,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     int alpha = 0;
     int lobe_limit[TR_LOBE_KINDS] = {-1, -1, -1, -1};
     double clamp_direct = 0.0, clamp_indirect = 0.0;
+    int transparent_shadows = 0;
     tr_tile_job job;
     memset(&job, 0, sizeof job);
     unsigned long long seed;
@@ -858,13 +859,13 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     double min_contribution;
     unsigned int spp, begin, end;
     job.filter.kind = TR_PIXEL_BOX;
-    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOO|i(iiddd)OOOp(iiiidd)", &cap, &camera, &job.width, &job.height,
+    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOO|i(iiddd)OOOp(iiiiddp)", &cap, &camera, &job.width, &job.height,
                           &job.x0, &job.y0, &job.x1, &job.y1, &spp, &begin, &end, &seed,
                           &integrator, &max_depth, &min_contribution, &film, &depth, &normal,
                           &albedo, &object, &cancel, &rr_depth, &job.filter.kind, &job.filter.splat,
                           &job.filter.radius, &job.filter.a, &job.filter.b, &mask, &tiles, &counter, &alpha,
                           &lobe_limit[TR_LOBE_DIFFUSE], &lobe_limit[TR_LOBE_GLOSSY], &lobe_limit[TR_LOBE_TRANSMISSION],
-                          &lobe_limit[TR_LOBE_TRANSPARENT], &clamp_direct, &clamp_indirect))
+                          &lobe_limit[TR_LOBE_TRANSPARENT], &clamp_direct, &clamp_indirect, &transparent_shadows))
         return NULL;
     if (!(clamp_direct >= 0.0) || !(clamp_indirect >= 0.0)) {
         PyErr_SetString(PyExc_ValueError, "render_tile: the clamps must be >= 0 (0: off)");
@@ -917,6 +918,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     for (int k = 0; k < TR_LOBE_KINDS; ++k) job.settings.lobe_limit[k] = lobe_limit[k];
     job.settings.clamp_direct = clamp_direct;
     job.settings.clamp_indirect = clamp_indirect;
+    job.settings.transparent_shadows = transparent_shadows;
     Py_ssize_t npx = (Py_ssize_t)job.width * job.height;
     buffer bfilm = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0}, bk = {0};
     int err = get_buffer(film, &bfilm, 8, TR_FILM_CHANNELS * npx, 0, 1, "film");
@@ -1781,7 +1783,8 @@ static PyMethodDef methods[] = {
      "render_tile(scene, camera, w, h, x0, y0, x1, y1, spp, begin, end, seed, integrator, "
      "max_depth, min_contribution, film, depth, normal, albedo, object, cancel[, rr_depth, "
      "(filter kind, splat, radius, a, b), mask, tiles, counter, alpha, (diffuse, glossy, transmission, "
-     "transparent bounce limits (-1: none), clamp_direct, clamp_indirect (0: none))]) -> cancelled; alpha: "
+     "transparent bounce limits (-1: none), clamp_direct, clamp_indirect (0: none), transparent_shadows)]) -> "
+     "cancelled; alpha: "
      "sum it into the film; film: float64 "
      "accumulators (film.h), added to; with tiles (n x 4 int32) and counter (2 int32: next, done) the "
      "call renders tiles from that shared queue until none is left (x0..y1 unused); tiles whose splat "

@@ -999,6 +999,9 @@ class RenderSettings:
                                 "0: off; biased)", ge=0.0)
     clamp_indirect: float = param(0.0, "path: the same clamp for light after more bounces (Cycles' Clamping > "
                                   "Indirect Light; 0: off)", ge=0.0)
+    transparent_shadows: bool = param(False, "path: shadow rays pass masks, their light scaled by 1 - opacity "
+                                      "(Cycles' transparent shadows; the Blender exporter's choice); false: a mask "
+                                      "blocks them, as in Mitsuba")
     seed: int = param(0, "random seed; the image is a function of it", ge=0, le=2**63 - 1)
     sampler: Literal["stratified", "independent", "sobol"] = param(
         "stratified", "stratified: correlated multi-jittered samples (one per cell and per 1/N strip of each "

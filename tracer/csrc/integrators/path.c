@@ -15,7 +15,11 @@
  * that kind's limit (the vertex the last allowed bounce reaches is still lit); and a contribution
  * whose channel sum exceeds the clamp (clamp_direct for emission seen by the camera and light
  * reaching it after one bounce, NEE at the first hit included; clamp_indirect for the rest) is
- * scaled down to it, as Cycles clamps samples (biased: off by default).
+ * scaled down to it, as Cycles clamps samples (biased: off by default).  With transparent_shadows
+ * a shadow ray passes each mask it meets (up to the transparent bounce limit, else
+ * TR_SHADOW_PASSES), its light scaled by 1 - opacity there, as Cycles' transparent shadows (the
+ * expected value of passing with probability 1 - opacity, as a path does); otherwise a mask blocks
+ * it, as in Mitsuba.
  */
 #include "../bsdf.h"
 #include "../emitter.h"
@@ -58,6 +62,32 @@ static inline void bounce_3d(tr_sampler *smp, int64_t depth, int bsdf, int reads
         tr_rng_skip(&smp->rng, 2); /* tr_sample_2d's two */
         *u1 = *u2 = 0.5;
     }
+}
+
+#define TR_SHADOW_PASSES 64
+
+/* The fraction of a shadow ray's light that passes the masks on its way (0: something opaque). */
+static double shadow_transmittance(const tr_scene *s, const tr_ray *sr, int max_passes) {
+    tr_ray r = *sr;
+    int finite = isfinite(r.tmax);
+    vec3 end = finite ? v3_madd(r.o, r.d, r.tmax) : v3(0, 0, 0);
+    double T = 1.0;
+    for (int pass = 0; pass <= max_passes; ++pass) {
+        tr_hit hit;
+        if (!tr_intersect(s, &r, &hit)) return T;
+        const tr_object *obj = &s->objects[hit.object];
+        if (!obj->light) {    /* lights cast no shadow (tr_occluded) */
+            const tr_material *m = &s->materials[obj->material];
+            if (m->opacity_texture < 0) return 0.0;
+            T *= 1.0 - tr_bsdf_opacity(s, m, &hit);
+            if (!(T > 0.0)) return 0.0;
+        }
+        r.o = tr_offset_origin(hit.p, hit.ng, r.d, hit.err);
+        r.tmin = 0.0;
+        r.tmax = finite ? v3_dot(v3_sub(end, r.o), r.d) / v3_dot(r.d, r.d) : TR_INF;
+        if (finite && !(r.tmax > 0.0)) return T;
+    }
+    return 0.0;
 }
 
 /* L + c, c scaled so its channel sum is at most `limit` (0: no clamp) */
@@ -125,14 +155,22 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
                     sr.d = es.wi;
                     sr.tmin = 0.0;
                     sr.tmax = isfinite(es.dist) ? es.dist * (1.0 - 1e-7) : TR_INF;
-                    if (!tr_occluded(s, &sr)) {
+                    double T = 1.0;
+                    if (tr_occluded(s, &sr)) {
+                        int limit = set->lobe_limit[TR_LOBE_TRANSPARENT];
+                        T = set->transparent_shadows
+                                ? shadow_transmittance(s, &sr, limit >= 0 && limit < TR_SHADOW_PASSES ? limit : TR_SHADOW_PASSES)
+                                : 0.0;
+                    }
+                    if (T > 0.0) {
                         /* light sampled here arrives after depth + 1 bounces */
                         double clamp_nee = depth == 0 ? set->clamp_direct : set->clamp_indirect;
+                        vec3 Lt = v3_scale(es.L, T);
                         if (es.delta) {
-                            L = add_clamped(L, v3_mul(beta, v3_mul(f, es.L)), clamp_nee);
+                            L = add_clamped(L, v3_mul(beta, v3_mul(f, Lt)), clamp_nee);
                         } else {
                             double w = mis(es.pdf, tr_bsdf_pdf(s, m, &hit, wo, es.wi));
-                            L = add_clamped(L, v3_scale(v3_mul(beta, v3_mul(f, es.L)), w / es.pdf), clamp_nee);
+                            L = add_clamped(L, v3_scale(v3_mul(beta, v3_mul(f, Lt)), w / es.pdf), clamp_nee);
                         }
                     }
                 }

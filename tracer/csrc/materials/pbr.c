@@ -160,6 +160,8 @@ static double rough_conductor_pdf(const tr_material *m, vec3 wo, vec3 wi) {
 }
 
 /* a mask's opacity at the hit (1 for unmasked materials) */
+static double opacity(const tr_scene *sc, const tr_material *m, const tr_hit *hit);
+double tr_bsdf_opacity(const tr_scene *sc, const tr_material *m, const tr_hit *hit) { return opacity(sc, m, hit); }
 static double opacity(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
     if (m->opacity_texture < 0) return 1.0;
     vec3 c = tr_texture_eval_hit(sc, m->opacity_texture, hit);
