@@ -389,8 +389,32 @@ def _texture_of(ctx: ExportContext, mat, socket):
         tex = T.AttributeTexture(name="vertex_" + (name or "color"))
         tex._blender_name = name          # the mesh's attribute to export (export_mesh)
         return tex
-    ctx.warn(f"material {mat.name!r}: {socket.name} is linked to a {node.type} node; its default colour is used")
-    return None
+    return _node_chain(ctx, mat, socket)
+
+
+def _node_chain(ctx: ExportContext, mat, socket):
+    """A chain of colour and value nodes over constants and one image (addon/node_chain.py):
+    a constant, or the image baked through the chain (an ImageTexture of linear texels, looked
+    up as the image was); None with a warning for what it cannot evaluate."""
+    from . import node_chain
+
+    def image_leaf(node, out_name):
+        if node.image is None:
+            raise node_chain.Unsupported("an Image Texture without an image")
+        uvt = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv=True)
+        if uvt is None:
+            raise node_chain.Unsupported("an image's texture coordinates")
+        wrap = {"REPEAT": "repeat", "EXTEND": "clamp", "MIRROR": "mirror"}.get(node.extension, "repeat")
+        filt = "nearest" if node.interpolation == "Closest" else "bilinear"
+        px = image_alpha(ctx, node.image)[..., 0] if out_name == "Alpha" else image_pixels(ctx, node.image)
+        return node_chain.Field(np.asarray(px, np.float64), (px.shape[:2], wrap, filt, uvt))
+    v = node_chain.evaluate(ctx, mat, socket, image_leaf)
+    if v is None or not isinstance(v, node_chain.Field):
+        return v
+    data = v.data if v.data.ndim == 3 else np.repeat(v.data[..., None], 3, axis=2)
+    _, wrap, filt, (scale, offset) = v.key
+    return T.ImageTexture(file="", colorspace="linear", filter=filt, wrap=wrap, scale=scale, offset=offset,
+                          pixels=np.ascontiguousarray(data, np.float32))
 
 
 def export_material(ctx: ExportContext, mat) -> tuple:
@@ -469,6 +493,8 @@ def _scalar_input(ctx: ExportContext, mat, node, name: str, default: float):
     if not s.is_linked:
         return float(s.default_value)
     tex = _texture_of(ctx, mat, s)
+    if isinstance(tex, tuple):               # a colour constant from a node chain: its luminance
+        return float(np.dot(tex, (0.2126, 0.7152, 0.0722)))
     return float(s.default_value) if tex is None else tex
 
 

@@ -1446,3 +1446,92 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
     on = r.aovs["object"] == s.objects.index(o)
     assert on.sum() > 50
     assert r.image[on].mean() == pytest.approx(ref[on].mean(), rel=0.03)
+
+
+@pytest.mark.parametrize("chain", ["multiply", "ramp", "separate_math", "group_invert", "constants"])
+def test_node_chains_on_an_image_render_as_in_cycles(scene, tmp_path, chain):
+    """Colour and value nodes between an Image Texture (or constants) and the floor's Principled
+    Base Color, evaluated at export (addon/node_chain.py: the image baked through the chain, a
+    constant chain folded): a Mix multiply, RGB to BW into a ColorRamp, Separate Color into a Math
+    node, an Invert inside a node group, and RGB into Hue/Saturation.  The floor renders as Cycles
+    renders it (blocks within 5 % + 0.01; before, the image was dropped and the material became its
+    viewport colour)."""
+    from validation import cycles
+    floor = bpy.data.objects["Plane"]
+    mat = bpy.data.materials.new("floor")
+    mat.use_nodes = True
+    tree = mat.node_tree
+    bsdf = tree.nodes["Principled BSDF"]
+    floor.data.materials.append(mat)
+    rgba = np.zeros((8, 8, 4), np.float32)
+    rgba[..., 3] = 1
+    rgba[:4, :4, 0] = rgba[4:, 4:, 1] = rgba[:4, 4:, 2] = 0.9
+    rgba[4:, :4, :3] = 0.3
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = _image("quads", 8, 8, rgba, tmp_path)
+    tex.interpolation = "Closest"
+    uv = tree.nodes.new("ShaderNodeUVMap")
+    mapping = tree.nodes.new("ShaderNodeMapping")
+    mapping.inputs["Scale"].default_value = (3.0, 3.0, 1.0)
+    tree.links.new(uv.outputs["UV"], mapping.inputs["Vector"])
+    tree.links.new(mapping.outputs["Vector"], tex.inputs["Vector"])
+    link = lambda a, b: tree.links.new(a, b)
+    if chain == "multiply":
+        mix = tree.nodes.new("ShaderNodeMix")
+        mix.data_type, mix.blend_type = "RGBA", "MULTIPLY"
+        next(i for i in mix.inputs if i.identifier == "Factor_Float").default_value = 0.8
+        next(i for i in mix.inputs if i.identifier == "B_Color").default_value = (0.4, 1.0, 0.6, 1)
+        link(tex.outputs["Color"], next(i for i in mix.inputs if i.identifier == "A_Color"))
+        link(next(o for o in mix.outputs if o.identifier == "Result_Color"), bsdf.inputs["Base Color"])
+    elif chain == "ramp":
+        bw = tree.nodes.new("ShaderNodeRGBToBW")
+        ramp = tree.nodes.new("ShaderNodeValToRGB")
+        ramp.color_ramp.elements[0].color = (0.05, 0.05, 0.3, 1)
+        ramp.color_ramp.elements[1].color = (1.0, 0.5, 0.1, 1)
+        ramp.color_ramp.elements[1].position = 0.5
+        link(tex.outputs["Color"], bw.inputs["Color"])
+        link(bw.outputs["Val"], ramp.inputs["Fac"])
+        link(ramp.outputs["Color"], bsdf.inputs["Base Color"])
+    elif chain == "separate_math":
+        sep = tree.nodes.new("ShaderNodeSeparateColor")
+        math_ = tree.nodes.new("ShaderNodeMath")
+        math_.operation, math_.use_clamp = "MULTIPLY_ADD", True
+        math_.inputs[1].default_value, math_.inputs[2].default_value = 0.8, 0.1
+        comb = tree.nodes.new("ShaderNodeCombineColor")
+        comb.inputs["Green"].default_value, comb.inputs["Blue"].default_value = 0.2, 0.3
+        link(tex.outputs["Color"], sep.inputs["Color"])
+        link(sep.outputs["Red"], math_.inputs[0])
+        link(math_.outputs[0], comb.inputs["Red"])
+        link(comb.outputs["Color"], bsdf.inputs["Base Color"])
+    elif chain == "group_invert":
+        group = bpy.data.node_groups.new("inverter", "ShaderNodeTree")
+        group.interface.new_socket("Color", in_out="INPUT", socket_type="NodeSocketColor")
+        group.interface.new_socket("Color", in_out="OUTPUT", socket_type="NodeSocketColor")
+        gi, go = group.nodes.new("NodeGroupInput"), group.nodes.new("NodeGroupOutput")
+        inv = group.nodes.new("ShaderNodeInvert")
+        inv.inputs["Fac"].default_value = 0.75
+        group.links.new(gi.outputs[0], inv.inputs["Color"])
+        group.links.new(inv.outputs["Color"], go.inputs[0])
+        gnode = tree.nodes.new("ShaderNodeGroup")
+        gnode.node_tree = group
+        link(tex.outputs["Color"], gnode.inputs[0])
+        link(gnode.outputs[0], bsdf.inputs["Base Color"])
+    else:
+        rgb = tree.nodes.new("ShaderNodeRGB")
+        rgb.outputs[0].default_value = (0.8, 0.3, 0.1, 1)
+        hs = tree.nodes.new("ShaderNodeHueSaturation")
+        hs.inputs["Hue"].default_value, hs.inputs["Saturation"].default_value = 0.7, 0.8
+        link(rgb.outputs[0], hs.inputs["Color"])
+        link(hs.outputs["Color"], bsdf.inputs["Base Color"])
+    w, h = 80, 60
+    cycles.configure(scene, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+    ref = cycles.render(scene, 64, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [x for x in ctx.warnings if "not converted" in x], ctx.warnings
+    base = [o for o in s.objects if o.name == "Plane"][0].material.base_color
+    assert isinstance(base, tuple) if chain == "constants" else isinstance(base, T.ImageTexture)
+    r = tracer.render(s, width=w, height=h, spp=64, seed=1)
+    blocks = lambda a: a.reshape(6, 10, 8, 10, 3).mean((1, 3))
+    bo, br = blocks(r.image), blocks(ref)
+    assert (np.abs(bo - br) <= 0.05 * br + 0.01).all(), np.abs(bo - br).max()
