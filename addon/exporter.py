@@ -420,8 +420,9 @@ def _node_chain(ctx: ExportContext, mat, socket):
 def export_material(ctx: ExportContext, mat) -> tuple:
     """(material, emitted radiance or None) for a Blender material."""
     if mat is None:
-        # no material: Cycles' default surface, a Principled BSDF with its defaults (scene/shader.cpp)
-        return T.BlenderPrincipledMaterial(), None
+        # no material: Cycles' default surface, a Principled BSDF with its defaults (scene/shader.cpp);
+        # one for all such objects (instances share it)
+        return ctx.materials.setdefault(None, (T.BlenderPrincipledMaterial(), None))
     if mat.name in ctx.materials:
         return ctx.materials[mat.name]
     # read from the original datablock: set from Python, the settings do not tag the depsgraph
@@ -1003,6 +1004,16 @@ def _environment(ctx: ExportContext, node, strength: float):
                               layout="blender", pixels=image_pixels(ctx, node.image))
 
 
+def _mesh_needs(ctx: ExportContext, materials: list) -> tuple:
+    """What the materials need of a mesh: uvs, tangents, the colour attributes (once per set of
+    materials: the instances of a Geometry Nodes scene share theirs)."""
+    key = ("needs",) + tuple(id(m) for m in materials)
+    if key not in ctx.meshes:
+        ctx.meshes[key] = (any(_samples_uvs(m) for m in materials), any(_normal_mapped(m) for m in materials),
+                           frozenset().union(*(_colors_read(m) for m in materials)))
+    return ctx.meshes[key]
+
+
 def _samples_uvs(m) -> bool:
     """Whether a material (or a part of a blend or mask) looks up a texture by uv."""
     import dataclasses
@@ -1090,9 +1101,8 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                 continue
         slots = [export_material(ctx, sl.material) for sl in obj.material_slots] or \
             [export_material(ctx, obj.active_material)]
-        tm = export_mesh(ctx, obj, uvs=any(_samples_uvs(m) for m, _ in slots),
-                         tangents=any(_normal_mapped(m) for m, _ in slots),
-                         colors=set().union(*(_colors_read(m) for m, _ in slots)))
+        uvs, tangents, colors = _mesh_needs(ctx, [m for m, _ in slots])
+        tm = export_mesh(ctx, obj, uvs=uvs, tangents=tangents, colors=colors)
         if tm is None:
             continue
         M = _matrix(inst.matrix_world)
@@ -1100,8 +1110,9 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
         ctx.boxes.append((corners.min(0), corners.max(0)))
         for k, part in material_parts(ctx, tm, len(slots)):
             material, emission = slots[k]
+            shape = ctx.meshes.setdefault(("shape", id(part)), T.Mesh(data=part, smooth=part.normals is not None))
             objects.append(T.Object(name=obj.name if part is tm else f"{obj.name}/{obj.material_slots[k].name}",
-                                    shape=T.Mesh(data=part, smooth=part.normals is not None),
+                                    shape=shape,  # one shape for all the instances of the part
                                     material=material, transform=tuple(M.ravel()),
                                     emitter=T.AreaEmitter(radiance=emission) if emission else None,
                                     camera_visible=bool(obj.visible_camera)))

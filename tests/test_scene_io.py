@@ -262,3 +262,26 @@ def test_compiling_a_scene_leaves_no_blas_threads_spinning():
     for name in ("cornell-pbr", "materials", "card", "terrain"):
         tracer.compile_scene(tracer.builtin(name))
         assert cpu_while_sleeping() < 0.03, name
+
+
+def test_instances_sharing_their_parts_are_each_checked():
+    """validate_scene checks the parts instances share once (10,000 Geometry Nodes instances took
+    12 s), but each instance's own fields still: a bad transform or name on the third instance of
+    a shared mesh is reported at objects[2], and a bad shared part at the first object using it."""
+    from tracer.scene.loader import SceneError, validate_scene
+    mesh = T.Mesh(data=T.TriangleMesh(positions=np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32),
+                                      faces=np.array([[0, 1, 2]], np.uint32)))
+    mat = T.DiffuseMaterial()
+    ok = [T.Object(shape=mesh, material=mat, transform=tuple(np.eye(4).ravel())) for _ in range(3)]
+    validate_scene(T.Scene(objects=ok))
+    bad = list(ok)
+    bad[2] = T.Object(shape=mesh, material=mat, transform=tuple([float("nan")] + list(np.eye(4).ravel()[1:])))
+    with pytest.raises(SceneError, match=r"objects\[2\]\.transform"):
+        validate_scene(T.Scene(objects=bad))
+    bad[2] = T.Object(shape=mesh, material=mat, name=7, transform=tuple(np.eye(4).ravel()))
+    with pytest.raises(SceneError, match=r"objects\[2\]\.name"):
+        validate_scene(T.Scene(objects=bad))
+    worse = T.RoughConductorMaterial(alpha=-1.0)
+    bad = [T.Object(shape=mesh, material=mat), T.Object(shape=mesh, material=worse), T.Object(shape=mesh, material=worse)]
+    with pytest.raises(SceneError, match=r"objects\[1\]\.material"):
+        validate_scene(T.Scene(objects=bad))

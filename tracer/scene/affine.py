@@ -13,15 +13,18 @@ import numpy as np
 
 def inverse3(A) -> np.ndarray:
     """The inverse of a nonsingular 3x3 matrix (ValueError when its determinant is 0 or not finite)."""
-    A = np.asarray(A, float).reshape(3, 3)
-    # the adjugate's rows are cross products of A's columns: A^-1 = adj(A) / det(A)
-    c0, c1, c2 = A[:, 0], A[:, 1], A[:, 2]
-    with np.errstate(invalid="ignore", over="ignore"):  # a non-finite A: refused below
-        adj = np.array([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)])
-        det = float(c0 @ adj[0])
+    a00, a01, a02, a10, a11, a12, a20, a21, a22 = (float(x) for x in np.asarray(A, float).reshape(9))
+    # the adjugate's rows are cross products of A's columns c0, c1, c2: A^-1 = adj(A) / det(A)
+    # (in Python floats: for one 3x3 matrix ten times faster than numpy's cross, which a scene of
+    # 10,000 instances paid per instance); a non-finite A gives a non-finite det, refused below
+    r0 = (a11 * a22 - a21 * a12, a21 * a02 - a01 * a22, a01 * a12 - a11 * a02)      # c1 x c2
+    r1 = (a12 * a20 - a22 * a10, a22 * a00 - a02 * a20, a02 * a10 - a12 * a00)      # c2 x c0
+    r2 = (a10 * a21 - a20 * a11, a20 * a01 - a00 * a21, a00 * a11 - a10 * a01)      # c0 x c1
+    det = a00 * r0[0] + a10 * r0[1] + a20 * r0[2]
     if not (det != 0.0 and np.isfinite(det)):
         raise ValueError("singular matrix")
-    return adj / det
+    with np.errstate(over="ignore"):
+        return np.array([r0, r1, r2]) / det
 
 
 def affine_inverse(M) -> np.ndarray:

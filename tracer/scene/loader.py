@@ -16,7 +16,7 @@ import json
 import math
 import os
 import typing
-from dataclasses import MISSING, fields, is_dataclass
+from dataclasses import MISSING, fields, is_dataclass, replace
 from typing import Any, Literal, Union, get_args, get_origin
 
 import numpy as np
@@ -372,19 +372,28 @@ _CHECKS = {
 def check_scene(scene: T.Scene, file: str = "") -> None:
     """Cross-field checks that need the whole scene (also run on API-built scenes)."""
     ctx = _Ctx(file, ".")
+    # the transforms' tests on all objects at once (a Geometry Nodes scene has thousands), then
+    # each object's in order, so the first failure is reported as before
+    n = len(scene.objects)
+    mats = np.asarray([np.asarray(o.transform, float).reshape(16) for o in scene.objects], float).reshape(n, 4, 4)
+    with np.errstate(over="ignore", invalid="ignore"):
+        finite = np.isfinite(mats).all(axis=(1, 2))
+        affine = np.isclose(mats[:, 3], [0, 0, 0, 1], rtol=1e-5, atol=1e-8).all(axis=1)
+        lin3 = np.where(finite[:, None, None], mats[:, :3, :3], 1.0)
+        dets = (lin3[:, 0, 0] * (lin3[:, 1, 1] * lin3[:, 2, 2] - lin3[:, 1, 2] * lin3[:, 2, 1])
+                - lin3[:, 0, 1] * (lin3[:, 1, 0] * lin3[:, 2, 2] - lin3[:, 1, 2] * lin3[:, 2, 0])
+                + lin3[:, 0, 2] * (lin3[:, 1, 0] * lin3[:, 2, 1] - lin3[:, 1, 1] * lin3[:, 2, 0]))
     for i, o in enumerate(scene.objects):
         p = f"objects[{i}]"
         if isinstance(o.material, str) and o.material not in scene.materials and o.material != "default":
             raise ctx.err(_join(p, "material"), f"no material named {o.material!r} in materials"
                           + (f" (have: {', '.join(sorted(scene.materials))})" if scene.materials else ""))
-        m = np.asarray(o.transform, float).reshape(4, 4)
-        if not np.isfinite(m).all():
+        if not finite[i]:
             raise ctx.err(_join(p, "transform"), "must be finite")
-        if not np.allclose(m[3], [0, 0, 0, 1]):
+        if not affine[i]:
             raise ctx.err(_join(p, "transform"), "last row must be 0 0 0 1 (affine)")
-        lin = m[:3, :3]
-        with np.errstate(over="ignore", invalid="ignore"):
-            det = np.linalg.det(lin)
+        lin = mats[i, :3, :3]
+        det = dets[i]
         if not abs(det) > 1e-300:
             raise ctx.err(_join(p, "transform"), "is singular (determinant 0)")
         if not np.isfinite(det):       # entries near 1e308: their products overflow, nothing inverts it
@@ -475,12 +484,42 @@ def validate_scene(scene: T.Scene) -> None:
     ctx = _Ctx("<scene>", ".", api=True)
     if not isinstance(scene, T.Scene):
         raise ctx.err("", f"expected a tracer.Scene, got {type(scene).__name__}")
-    try:
-        data = scene_to_dict(scene, for_validation=True)
-    except (TypeError, ValueError) as e:
-        raise ctx.err("", f"cannot be represented: {e}") from None
-    _dataclass(T.Scene, data, "", ctx)
+    # instances (objects sharing their shape, material and emitter with an earlier one, as a
+    # Geometry Nodes scene's thousands) have their shared parts checked once, on the first; each
+    # one's own fields here (its transform with the others in check_scene); an error found on the
+    # shortened list is found again on the whole one, so it names the right object
+    seen, firsts, rest = set(), [], []
     for i, o in enumerate(scene.objects):
+        key = (id(o.shape), o.material if isinstance(o.material, str) else id(o.material), id(o.emitter))
+        (rest if key in seen else firsts).append(i)
+        seen.add(key)
+    short = scene if not rest else replace(scene, objects=[scene.objects[i] for i in firsts])
+
+    def as_dict(sc):
+        try:
+            return scene_to_dict(sc, for_validation=True)
+        except (TypeError, ValueError) as e:
+            raise ctx.err("", f"cannot be represented: {e}") from None
+    try:
+        _dataclass(T.Scene, as_dict(short), "", ctx)
+    except SceneError:
+        if short is scene:
+            raise
+        _dataclass(T.Scene, as_dict(scene), "", ctx)
+    for i in rest:
+        o = scene.objects[i]
+        if not isinstance(o.name, str):
+            raise ctx.err(f"objects[{i}].name", f"must be a string, got {type(o.name).__name__}")
+        if not isinstance(o.camera_visible, bool):
+            raise ctx.err(f"objects[{i}].camera_visible", "must be true or false")
+        if len(o.transform) != 16 or not all(isinstance(v, (int, float, np.floating, np.integer)) and
+                                             not isinstance(v, bool) for v in o.transform):
+            raise ctx.err(f"objects[{i}].transform", "must be 16 numbers")
+    checked = set()
+    for i, o in enumerate(scene.objects):
+        if id(o.shape) in checked:
+            continue
+        checked.add(id(o.shape))
         if isinstance(o.shape, T.Heightfield) and o.shape.data is not None:
             d = np.asarray(o.shape.data)
             if d.ndim != 2 or d.shape[0] < 2 or d.shape[1] < 2 or not np.isfinite(d).all():
