@@ -1,6 +1,6 @@
 """The benchmark documents are what their JSON says: each generated Markdown table equals its
 generator's output for the JSON the same run wrote, so a figure typed or edited by hand in a
-docs/benchmarks/*.md (or a JSON changed without its table) fails here.  (The render, rays, threads
+docs/benchmarks/*.md or docs/addon.md (or a JSON changed without its table) fails here.  (The render, rays, threads
 and skips benches build their tables inline from data they do not keep; they are not covered.)"""
 from __future__ import annotations
 
@@ -43,14 +43,21 @@ def _marching(doc):
     return markdown(doc, False)
 
 
+def _addon(doc):
+    from validation.addon_gallery import markdown
+    return markdown(doc)
+
+
 DOCS = {"estimator": _estimator, "estimator-mitsuba": _estimator_mitsuba, "denoise": _denoise,
         "adaptive": _adaptive, "cluster": _cluster, "marching": _marching}
 
 
-@pytest.mark.parametrize("name", sorted(DOCS))
+@pytest.mark.parametrize("name", sorted(DOCS) + ["addon"])
 def test_a_benchmark_table_is_its_json(name):
-    with open(os.path.join(BENCH, f"{name}.json")) as f:
+    folder = os.path.join(ROOT, "docs") if name == "addon" else BENCH       # docs/addon.md: the add-on gallery
+    with open(os.path.join(folder, f"{name}.json")) as f:
         doc = json.load(f)
-    with open(os.path.join(BENCH, f"{name}.md")) as f:
+    with open(os.path.join(folder, f"{name}.md")) as f:
         md = f.read()
-    assert DOCS[name](doc) == md, f"docs/benchmarks/{name}.md is not what its JSON generates"
+    render = _addon if name == "addon" else DOCS[name]
+    assert render(doc) == md, f"{os.path.relpath(folder, ROOT)}/{name}.md is not what its JSON generates"

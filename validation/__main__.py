@@ -15,6 +15,7 @@
     mitsuba-suite [SCENE.xml ...]          Mitsuba's own render tests (shared/mitsuba-tests)
     compare SCENE [--spp N] [--size WxH]   our path tracer against Mitsuba 3 (z-test)
     card [--out DIR]                       the business card against the seed's program
+    addon-gallery [--spp N] [--out DIR]    Blender set-ups exported and rendered by us and by Cycles (docs/addon.md)
 """
 import importlib
 import sys
@@ -25,7 +26,8 @@ COMMANDS = {("bench", "render"): "bench_render", ("bench", "rays"): "bench_rays"
             ("bench", "adaptive"): "bench_adaptive", ("bench", "threads"): "bench_threads",
             ("bench", "skips"): "bench_skips", ("bench", "estimator"): "bench_estimator",
             ("bench", "denoise"): "bench_denoise", ("bench", "perf"): "bench_perf", ("bench", "marching"): "bench_marching", ("stress",): "stress",
-            ("mitsuba-suite",): "mitsuba_suite", ("run",): "run", ("compare",): "compare", ("card",): "card"}
+            ("mitsuba-suite",): "mitsuba_suite", ("run",): "run", ("compare",): "compare", ("card",): "card",
+            ("addon-gallery",): "addon_gallery"}
 
 
 def main(argv=None) -> int:
