@@ -48,7 +48,12 @@ def _addon(doc):
     return markdown(doc)
 
 
-DOCS = {"estimator": _estimator, "estimator-mitsuba": _estimator_mitsuba, "denoise": _denoise,
+def _blender_export(doc):
+    from validation.bench_blender_export import markdown
+    return markdown(doc)
+
+
+DOCS = {"blender_export": _blender_export, "estimator": _estimator, "estimator-mitsuba": _estimator_mitsuba, "denoise": _denoise,
         "adaptive": _adaptive, "cluster": _cluster, "marching": _marching}
 
 

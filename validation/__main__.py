@@ -10,6 +10,7 @@
     bench skips [--quick] [--out DIR]      the acceleration skips (world mesh, direct objects), on against off
     bench estimator [--quick] [--out DIR] [--scenes NAMES]   noise per sample against Cycles on Blender's scenes
     bench denoise [--quick] [--out DIR] [--scenes NAMES] [--spp N]   denoised renders against Cycles' denoised ones
+    bench blender-export [--counts N,M] [--out DIR]   many instances: export and build against Cycles' sync
     stress [--quick] [--out DIR] [--only NAME]   the numerical stability stress suite
     run [--quick] [--out DIR] [--cluster ADDRESS]   every validation scene against Mitsuba 3
     mitsuba-suite [SCENE.xml ...]          Mitsuba's own render tests (shared/mitsuba-tests)
@@ -25,7 +26,8 @@ import sys
 COMMANDS = {("bench", "render"): "bench_render", ("bench", "rays"): "bench_rays", ("bench", "cluster"): "bench_cluster",
             ("bench", "adaptive"): "bench_adaptive", ("bench", "threads"): "bench_threads",
             ("bench", "skips"): "bench_skips", ("bench", "estimator"): "bench_estimator",
-            ("bench", "denoise"): "bench_denoise", ("bench", "perf"): "bench_perf", ("bench", "marching"): "bench_marching", ("stress",): "stress",
+            ("bench", "denoise"): "bench_denoise", ("bench", "blender-export"): "bench_blender_export",
+            ("bench", "perf"): "bench_perf", ("bench", "marching"): "bench_marching", ("stress",): "stress",
             ("mitsuba-suite",): "mitsuba_suite", ("run",): "run", ("compare",): "compare", ("card",): "card",
             ("addon-gallery",): "addon_gallery"}
 
