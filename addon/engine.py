@@ -52,6 +52,11 @@ def close_clients() -> None:
         cluster.close_client(_CLIENTS.popitem()[1])
 
 
+def _store_denoising(layer) -> bool:
+    """Whether the view layer asks for Cycles' Denoising Data passes."""
+    return bool(getattr(getattr(layer, "cycles", None), "denoising_store_passes", False))
+
+
 def border_window(render, width: int, height: int) -> tuple[int, int, int, int]:
     """The pixels (x0, y0, x1, y1), rows from the top, that Blender renders: the Render Region
     (border) when it is on, as Blender converts it (the fractions times the size, truncated),
@@ -82,6 +87,11 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             self.register_pass(scene, renderlayer, "Depth", 1, "Z", "VALUE")
         if renderlayer.use_pass_normal:
             self.register_pass(scene, renderlayer, "Normal", 3, "XYZ", "VECTOR")
+        if _store_denoising(renderlayer):
+            # Cycles' Denoising Data passes (View Layer > Passes > Data > Denoising Data), what the
+            # compositor's Denoise node takes beside the image: the first hit's normal and albedo
+            self.register_pass(scene, renderlayer, "Denoising Normal", 3, "XYZ", "VECTOR")
+            self.register_pass(scene, renderlayer, "Denoising Albedo", 3, "RGB", "COLOR")
 
     def render(self, depsgraph):
         # the boundary with Blender: nothing raised here may reach it (an exception out of a
@@ -106,6 +116,8 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         self.report({"INFO"}, f"Tracer renders {backend.describe()}")
         layer = depsgraph.view_layer_eval
         aovs = (["depth"] if layer.use_pass_z else []) + (["normal"] if layer.use_pass_normal else [])
+        if _store_denoising(layer):
+            aovs += [a for a in ("normal", "albedo") if a not in aovs]
         self._asked = list(aovs)
         self._denoise = scene.render.denoise and self._can_denoise(backend)
         if self._denoise:
@@ -268,3 +280,6 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             layer.passes["Depth"].rect.foreach_set(np.ascontiguousarray(d[::-1]).ravel())
         if "normal" in r.aovs and "Normal" in layer.passes:
             layer.passes["Normal"].rect.foreach_set(np.ascontiguousarray(r.aovs["normal"][::-1]).ravel())
+        for aov, name in (("normal", "Denoising Normal"), ("albedo", "Denoising Albedo")):
+            if aov in r.aovs and name in layer.passes:
+                layer.passes[name].rect.foreach_set(np.ascontiguousarray(r.aovs[aov][::-1], np.float32).ravel())

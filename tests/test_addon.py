@@ -1535,3 +1535,35 @@ def test_node_chains_on_an_image_render_as_in_cycles(scene, tmp_path, chain):
     blocks = lambda a: a.reshape(6, 10, 8, 10, 3).mean((1, 3))
     bo, br = blocks(r.image), blocks(ref)
     assert (np.abs(bo - br) <= 0.05 * br + 0.01).all(), np.abs(bo - br).max()
+
+
+def test_depth_normal_and_denoising_data_passes_are_filled(scene, monkeypatch):
+    """Depth, Normal and Cycles' Denoising Data passes (Denoising Normal and Albedo, what the
+    compositor's Denoise node takes beside the image) are registered, in the render result and
+    filled with the tracer's own AOVs of the same render (read back from the result's passes as
+    F12 writes them: a multilayer EXR written by headless bpy 5.0 holds only Combined, so the file
+    is not the check, and the compositor's Denoise node is not wired here)."""
+    from addon import engine as eng
+    seen = {}
+    write = eng.TracerRenderEngine._write
+
+    def spy(self, result, r, w, h):
+        write(self, result, r, w, h)
+        for p in result.layers[0].passes:
+            a = np.empty(len(p.rect) * p.channels, np.float32)
+            p.rect.foreach_get(a)
+            seen[p.name] = a.reshape(h, w, p.channels)[::-1]
+    monkeypatch.setattr(eng.TracerRenderEngine, "_write", spy)
+    layer = scene.view_layers[0]
+    layer.use_pass_z = layer.use_pass_normal = True
+    layer.cycles.denoising_store_passes = True
+    scene.tracer.passes = 1
+    bpy.ops.render.render()
+    assert {"Combined", "Depth", "Normal", "Denoising Normal", "Denoising Albedo"} <= set(seen), sorted(seen)
+    s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    r = tracer.render(s, aovs=("depth", "normal", "albedo"))
+    assert np.allclose(seen["Denoising Albedo"], r.aovs["albedo"], atol=1e-5) and seen["Denoising Albedo"].max() > 0.5
+    assert np.allclose(seen["Denoising Normal"], r.aovs["normal"], atol=1e-5)
+    assert np.allclose(seen["Normal"], r.aovs["normal"], atol=1e-5)
+    d = np.where(np.isfinite(r.aovs["depth"]), r.aovs["depth"], 1e10)
+    assert np.allclose(seen["Depth"][..., 0], d, rtol=1e-5)
