@@ -555,9 +555,7 @@ def _principled(ctx: ExportContext, mat, node):
         ctx.warn(f"material {mat.name!r}: Principled {', '.join(unconverted)} not converted")
     m = T.BlenderPrincipledMaterial(ior=float(np.clip(ior, 1e-3, 10.0)), multiscatter=_distribution(ctx, mat, node),
                                     **kw)
-    strength = _socket(node, "Emission Strength", 0.0) or 0.0
-    ecol = _socket(node, "Emission Color", (0, 0, 0, 1)) or (0, 0, 0, 1)
-    emission = tuple(float(c) * strength for c in ecol[:3]) if strength > 0 and any(ecol[:3]) else None
+    emission = _emission_of(ctx, mat, node, "Emission Color", "Emission Strength", (0.0, 0.0, 0.0), 0.0)
     normal = node.inputs.get("Normal")
     if normal is not None and normal.is_linked:
         nm = _normal_map(ctx, mat, normal.links[0].from_node)
@@ -577,6 +575,39 @@ def _distribution(ctx: ExportContext, mat, node) -> bool:
     if d not in ("GGX", "MULTI_GGX"):
         ctx.warn(f"material {mat.name!r}: the {d} distribution is not converted; exported as GGX")
     return d == "MULTI_GGX"
+
+
+def _emission_of(ctx: ExportContext, mat, node, color: str, strength: str, dcol, dstr):
+    """A node's emission: None, an RGB radiance, or (RGB, texture) for a textured colour (an image,
+    a checker, a colour attribute or a node chain on the Color input; the area emitter's radiance
+    times the texture, see emitter()).  A textured strength is reported and its default used."""
+    k = _scalar_input(ctx, mat, node, strength, dstr)
+    if not isinstance(k, float):
+        ctx.warn(f"material {mat.name!r}: a textured emission strength is not converted; its default is used")
+        k = float(node.inputs[strength].default_value)
+    if not k > 0:
+        return None
+    c = _color_input(ctx, mat, node, color, dcol)
+    if isinstance(c, tuple):
+        return tuple(float(x) * k for x in c[:3]) if any(c[:3]) else None
+    return (k, k, k), c
+
+
+def emitter(emission) -> T.AreaEmitter | None:
+    """The area emitter of a material's emission (emission_of's forms)."""
+    if not emission:
+        return None
+    if len(emission) == 2:
+        return T.AreaEmitter(radiance=emission[0], texture=emission[1])
+    return T.AreaEmitter(radiance=emission)
+
+
+def _scale_emission(emission, k: float):
+    if not emission:
+        return None
+    if len(emission) == 2:
+        return tuple(k * e for e in emission[0]), emission[1]
+    return tuple(k * e for e in emission)
 
 
 def _glossy_or_glass(ctx: ExportContext, mat, node):
@@ -641,7 +672,7 @@ def _transparent_mix(ctx: ExportContext, mat, node, depth: int):
         ctx.warn(f"material {mat.name!r}: a Transparent mix of a mix or a mask is exported as its surface")
         return surface, emission
     if emission is not None and isinstance(opacity, float):
-        emission = tuple(opacity * e for e in emission)
+        emission = _scale_emission(emission, opacity)
     return (T.MaskMaterial(opacity=opacity, material=surface) if not (isinstance(opacity, float) and opacity >= 1.0)
             else surface), emission
 
@@ -659,9 +690,8 @@ def _shader(ctx: ExportContext, mat, node, depth: int = 0):
         # two-sided: Cycles shades a back face as a front one (its normal turned to the viewer)
         return T.DiffuseMaterial(reflectance=texture if texture is not None else tuple(col[:3]), two_sided=True), None
     if node.type == "EMISSION":
-        col = _socket(node, "Color", (1, 1, 1, 1)) or (1, 1, 1, 1)
-        strength = _socket(node, "Strength", 1.0) or 0.0
-        return T.DiffuseMaterial(reflectance=(0, 0, 0)), tuple(float(c) * strength for c in col[:3])
+        return (T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                _emission_of(ctx, mat, node, "Color", "Strength", (1.0, 1.0, 1.0), 1.0))
     if node.type in ("BSDF_GLOSSY", "BSDF_GLASS"):
         return _glossy_or_glass(ctx, mat, node), None
     if node.type == "BSDF_TRANSPARENT":
@@ -692,8 +722,14 @@ def _shader(ctx: ExportContext, mat, node, depth: int = 0):
             return parts[0]
         emission = None
         if ea or eb:
-            ea, eb = ea or (0, 0, 0), eb or (0, 0, 0)
-            emission = tuple((1 - fac) * x + fac * y for x, y in zip(ea, eb))
+            if (ea and len(ea) == 2) or (eb and len(eb) == 2):
+                if ea and eb:
+                    ctx.warn(f"material {mat.name!r}: a Mix Shader of two emissions, one textured, keeps the "
+                             "textured one alone")
+                emission = _scale_emission(ea, 1 - fac) if ea and len(ea) == 2 else _scale_emission(eb, fac)
+            else:
+                ea, eb = ea or (0, 0, 0), eb or (0, 0, 0)
+                emission = tuple((1 - fac) * x + fac * y for x, y in zip(ea, eb))
         return T.BlendMaterial(weight=float(min(max(fac, 0.0), 1.0)), a=ma, b=mb), emission
     return None
 
@@ -1004,13 +1040,18 @@ def _environment(ctx: ExportContext, node, strength: float):
                               layout="blender", pixels=image_pixels(ctx, node.image))
 
 
-def _mesh_needs(ctx: ExportContext, materials: list) -> tuple:
-    """What the materials need of a mesh: uvs, tangents, the colour attributes (once per set of
-    materials: the instances of a Geometry Nodes scene share theirs)."""
-    key = ("needs",) + tuple(id(m) for m in materials)
+def _mesh_needs(ctx: ExportContext, materials: list, emissions: list = ()) -> tuple:
+    """What the materials (and their emissions' textures) need of a mesh: uvs, tangents, the colour
+    attributes (once per set of materials: the instances of a Geometry Nodes scene share theirs)."""
+    key = ("needs",) + tuple(id(m) for m in materials) + tuple(id(e) for e in emissions)
     if key not in ctx.meshes:
-        ctx.meshes[key] = (any(_samples_uvs(m) for m in materials), any(_normal_mapped(m) for m in materials),
-                           frozenset().union(*(_colors_read(m) for m in materials)))
+        textures = [e[1] for e in emissions if e and len(e) == 2]
+        ctx.meshes[key] = (any(_samples_uvs(m) for m in materials) or
+                           any(isinstance(t, (T.ImageTexture, T.CheckerTexture)) for t in textures),
+                           any(_normal_mapped(m) for m in materials),
+                           frozenset().union(*(_colors_read(m) for m in materials),
+                                             {getattr(t, "_blender_name", t.name[len("vertex_"):]) for t in textures
+                                              if isinstance(t, T.AttributeTexture)}))
     return ctx.meshes[key]
 
 
@@ -1071,7 +1112,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
             if shape is not None:
                 material, emission = export_material(ctx, obj.active_material)
                 objects.append(T.Object(name=obj.name, shape=shape, material=material,
-                                        emitter=T.AreaEmitter(radiance=emission) if emission and isinstance(shape, T.Sphere) else None))
+                                        emitter=emitter(emission) if isinstance(shape, T.Sphere) else None))
                 if emission and isinstance(shape, T.Plane):
                     ctx.warn(f"object {obj.name!r}: an infinite plane cannot emit; its emission is dropped")
                 continue
@@ -1101,7 +1142,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                 continue
         slots = [export_material(ctx, sl.material) for sl in obj.material_slots] or \
             [export_material(ctx, obj.active_material)]
-        uvs, tangents, colors = _mesh_needs(ctx, [m for m, _ in slots])
+        uvs, tangents, colors = _mesh_needs(ctx, [m for m, _ in slots], [e for _, e in slots])
         tm = export_mesh(ctx, obj, uvs=uvs, tangents=tangents, colors=colors)
         if tm is None:
             continue
@@ -1114,7 +1155,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
             objects.append(T.Object(name=obj.name if part is tm else f"{obj.name}/{obj.material_slots[k].name}",
                                     shape=shape,  # one shape for all the instances of the part
                                     material=material, transform=tuple(M.ravel()),
-                                    emitter=T.AreaEmitter(radiance=emission) if emission else None,
+                                    emitter=emitter(emission),
                                     camera_visible=bool(obj.visible_camera)))
     _soft_falloff_warnings(ctx)
     if scene.camera is None:

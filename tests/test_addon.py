@@ -1567,3 +1567,46 @@ def test_depth_normal_and_denoising_data_passes_are_filled(scene, monkeypatch):
     assert np.allclose(seen["Normal"], r.aovs["normal"], atol=1e-5)
     d = np.where(np.isfinite(r.aovs["depth"]), r.aovs["depth"], 1e10)
     assert np.allclose(seen["Depth"][..., 0], d, rtol=1e-5)
+
+
+@pytest.mark.parametrize("node", ["principled", "emission"])
+def test_a_textured_emission_renders_as_in_cycles(scene, tmp_path, node):
+    """An Image Texture on the Principled BSDF's Emission Color (strength 3), or on an Emission
+    shader's Color: the sphere emits the image (the area emitter's radiance times the texture; before,
+    a linked emission colour was dropped without a word and the sphere emitted nothing), and
+    renders as Cycles renders it (its mean within 3 %, blocks of the image within 5 % + 0.02).  With
+    Closest interpolation: with Linear, on this 8 x 8 image the red-blue transition differs from
+    Cycles' (the sphere's blue edge twice Cycles', the floor's blue light +33 %): an open finding
+    about bilinear lookups of tiny images, not about emission."""
+    from validation import cycles
+    bpy.data.objects.remove(bpy.data.objects["Point"])       # the sphere lights the scene itself
+    tree = bpy.data.materials["red"].node_tree
+    bsdf = tree.nodes["Principled BSDF"]
+    rgba = np.zeros((8, 8, 4), np.float32)
+    rgba[..., 3] = 1
+    rgba[:, :4, 0] = rgba[:, 4:, 2] = 1.0
+    tex = tree.nodes.new("ShaderNodeTexImage")
+    tex.image = _image("halves", 8, 8, rgba, tmp_path)
+    tex.interpolation = "Closest"
+    if node == "principled":
+        tree.links.new(tex.outputs["Color"], bsdf.inputs["Emission Color"])
+        bsdf.inputs["Emission Strength"].default_value = 3.0
+    else:
+        em = tree.nodes.new("ShaderNodeEmission")
+        em.inputs["Strength"].default_value = 3.0
+        tree.links.new(tex.outputs["Color"], em.inputs["Color"])
+        tree.links.new(em.outputs[0], tree.nodes["Material Output"].inputs["Surface"])
+    w, h = 40, 30
+    cycles.configure(scene, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+    ref = cycles.render(scene, 256, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [x for x in ctx.warnings if "not converted" in x], ctx.warnings
+    o = [o for o in s.objects if o.name == "Sphere"][0]
+    assert o.emitter is not None and isinstance(o.emitter.texture, T.ImageTexture)
+    r = tracer.render(s, width=w, height=h, spp=256, seed=1, aovs=("object",))
+    on = r.aovs["object"] == s.objects.index(o)
+    assert r.image[on].mean() == pytest.approx(ref[on].mean(), rel=0.03)
+    blocks = lambda a: a.reshape(6, 5, 8, 5, 3).mean((1, 3))
+    bo, br = blocks(r.image), blocks(ref)
+    assert (np.abs(bo - br) <= 0.05 * br + 0.02).all(), np.abs(bo - br).max()
