@@ -68,7 +68,7 @@ class ExportContext:
     images: dict = field(default_factory=dict)        # image name -> linear RGB pixels (top row first)
     metaballs_as_sdf: bool = True                     # metaballs as implicit surfaces (else Blender's mesh)
     soft_lights: list = field(default_factory=list)   # (light name, centre, radius) of Soft Falloff sphere lights
-    boxes: list = field(default_factory=list)         # world bounding boxes (min, max) of the rendered objects
+    placed: list = field(default_factory=list)        # (object -> world, mesh) of the rendered meshes
 
     def warn(self, msg: str) -> None:
         if msg not in self.warnings:
@@ -193,6 +193,11 @@ def _color_attribute(ctx: ExportContext, orig, mesh, name: str, tri, loops) -> n
     return np.ascontiguousarray(c[tri] if a.domain == "POINT" else c[loops])
 
 
+def _blender_attribute(t: T.AttributeTexture) -> str:
+    """The Blender colour attribute an attribute texture reads ("" the render one; _texture_of)."""
+    return getattr(t, "_blender_name", t.name[len("vertex_"):])
+
+
 def _colors_read(m) -> set:
     """The colour attributes (by Blender name, "" the render one) a material reads."""
     import dataclasses
@@ -201,7 +206,7 @@ def _colors_read(m) -> set:
         for f in dataclasses.fields(m):
             v = getattr(m, f.name, None)
             if isinstance(v, T.AttributeTexture) and v.name.startswith("vertex_"):
-                out.add(getattr(v, "_blender_name", v.name[len("vertex_"):]))
+                out.add(_blender_attribute(v))
             elif dataclasses.is_dataclass(v):
                 out |= _colors_read(v)
     return out
@@ -288,6 +293,16 @@ def image_alpha(ctx: ExportContext, img) -> np.ndarray:
     return ctx.images[key]
 
 
+def _image_lookup(ctx: ExportContext, mat, node) -> tuple[str, str]:
+    """An Image Texture node's (wrap, filter): Repeat/Extend/Mirror as repeat/clamp/mirror (another
+    extension reported and exported as repeat), Closest as nearest, the rest bilinear."""
+    wrap = {"REPEAT": "repeat", "EXTEND": "clamp", "MIRROR": "mirror"}.get(node.extension)
+    if wrap is None:
+        ctx.warn(f"material {mat.name!r}: extension {node.extension} is exported as repeat")
+        wrap = "repeat"
+    return wrap, "nearest" if node.interpolation == "Closest" else "bilinear"
+
+
 def _uv_transform(ctx: ExportContext, mat, vec, default_uv: bool):
     """A texture node's Vector input as (scale, offset) of the active UV map, uv' = uv scale +
     offset: unlinked (when the node's default coordinates are the UV map's: default_uv), a UV Map
@@ -364,15 +379,12 @@ def _texture_of(ctx: ExportContext, mat, socket):
         if uvt is None:
             ctx.warn(f"material {mat.name!r}: the image {node.image.name!r} is exported on the active UV map")
             uvt = ((1.0, 1.0), (0.0, 0.0))
-        wrap = {"REPEAT": "repeat", "EXTEND": "clamp", "MIRROR": "mirror"}.get(node.extension)
-        if wrap is None:
-            ctx.warn(f"material {mat.name!r}: extension {node.extension} is exported as repeat")
-            wrap = "repeat"
+        wrap, filt = _image_lookup(ctx, mat, node)
         alpha = socket.links[0].from_socket.name == "Alpha"
         # an alpha texture's pixels are not its file's colours: no file, so a saved scene writes them
         return T.ImageTexture(file="" if alpha else node.image.filepath or node.image.name,
                               colorspace="linear" if alpha else file_colorspace(node.image),
-                              filter="nearest" if node.interpolation == "Closest" else "bilinear", wrap=wrap,
+                              filter=filt, wrap=wrap,
                               pixels=image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image),
                               scale=uvt[0], offset=uvt[1])
     if node.type in ("VERTEX_COLOR", "ATTRIBUTE"):
@@ -404,8 +416,7 @@ def _node_chain(ctx: ExportContext, mat, socket):
         uvt = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv=True)
         if uvt is None:
             raise node_chain.Unsupported("an image's texture coordinates")
-        wrap = {"REPEAT": "repeat", "EXTEND": "clamp", "MIRROR": "mirror"}.get(node.extension, "repeat")
-        filt = "nearest" if node.interpolation == "Closest" else "bilinear"
+        wrap, filt = _image_lookup(ctx, mat, node)
         px = image_alpha(ctx, node.image)[..., 0] if out_name == "Alpha" else image_pixels(ctx, node.image)
         return node_chain.Field(np.asarray(px, np.float64), (px.shape[:2], wrap, filt, uvt))
     v = node_chain.evaluate(ctx, mat, socket, image_leaf)
@@ -481,8 +492,7 @@ def _normal_map(ctx: ExportContext, mat, node):
         ctx.warn(f"material {mat.name!r}: normal map image {img.name!r} is not Non-Color; read as raw data anyway")
     tex_node = col.links[0].from_node
     return T.ImageTexture(file=img.filepath or img.name, colorspace=file_colorspace(img, raw=True),
-                          filter="nearest" if tex_node.interpolation == "Closest" else "bilinear",
-                          pixels=image_pixels(ctx, img, raw=True))
+                          filter=_image_lookup(ctx, mat, tex_node)[1], pixels=image_pixels(ctx, img, raw=True))
 
 
 def _scalar_input(ctx: ExportContext, mat, node, name: str, default: float):
@@ -534,10 +544,7 @@ def _principled(ctx: ExportContext, mat, node):
         v = _scalar_input(ctx, mat, node, name, default)
         lo = {"coat_ior": 1.0, "anisotropic_rotation": -1e6}.get(key, 0.0)
         kw[key] = float(np.clip(v, lo, hi)) if isinstance(v, float) else v
-    ior = _socket(node, "IOR", 1.5)
-    if ior is None:
-        ctx.warn(f"material {mat.name!r}: a linked IOR is exported as its default")
-        ior = float(node.inputs["IOR"].default_value)
+    ior = _ior(ctx, mat, node)
     unconverted = []
     for name, what in (("Subsurface Weight", "subsurface (rendered as the diffuse base)"), ("Sheen Weight", "sheen"),
                        ("Thin Film Thickness", "thin film"),
@@ -553,19 +560,39 @@ def _principled(ctx: ExportContext, mat, node):
         unconverted.append("coat normal")
     if unconverted:
         ctx.warn(f"material {mat.name!r}: Principled {', '.join(unconverted)} not converted")
-    m = T.BlenderPrincipledMaterial(ior=float(np.clip(ior, 1e-3, 10.0)), multiscatter=_distribution(ctx, mat, node),
-                                    **kw)
+    m = _with_normal_map(ctx, mat, node, T.BlenderPrincipledMaterial(
+        ior=ior, multiscatter=_distribution(ctx, mat, node), **kw))
     emission = _emission_of(ctx, mat, node, "Emission Color", "Emission Strength", (0.0, 0.0, 0.0), 0.0)
-    normal = node.inputs.get("Normal")
-    if normal is not None and normal.is_linked:
-        nm = _normal_map(ctx, mat, normal.links[0].from_node)
-        if nm is not None:
-            m = T.NormalMapMaterial(normal_map=nm, material=m)
     alpha = _scalar_input(ctx, mat, node, "Alpha", 1.0)
     alpha = float(np.clip(alpha, 0.0, 1.0)) if isinstance(alpha, float) else alpha
     if not isinstance(alpha, float) or alpha < 1.0:
         m = T.MaskMaterial(opacity=alpha, material=m)
     return m, emission
+
+
+def _ior(ctx: ExportContext, mat, node) -> float:
+    """A Principled or Glass node's IOR (a linked one reported and exported as its default)."""
+    ior = _socket(node, "IOR", 1.5)
+    if ior is None:
+        ctx.warn(f"material {mat.name!r}: a linked IOR is exported as its default")
+        ior = float(node.inputs["IOR"].default_value)
+    return float(np.clip(ior, 1e-3, 10.0))
+
+
+def _with_normal_map(ctx: ExportContext, mat, node, m):
+    """m under the node's Normal input where a tangent-space Normal Map feeds it."""
+    normal = node.inputs.get("Normal")
+    if normal is not None and normal.is_linked:
+        nm = _normal_map(ctx, mat, normal.links[0].from_node)
+        if nm is not None:
+            return T.NormalMapMaterial(normal_map=nm, material=m)
+    return m
+
+
+def _clear(ctx: ExportContext, mat, node) -> None:
+    """A Transparent BSDF is exported clear: a tint is reported."""
+    if not _is_white(_socket(node, "Color", (1, 1, 1, 1))):
+        ctx.warn(f"material {mat.name!r}: a coloured Transparent BSDF is exported as clear")
 
 
 def _distribution(ctx: ExportContext, mat, node) -> bool:
@@ -626,20 +653,11 @@ def _glossy_or_glass(ctx: ExportContext, mat, node):
         m = T.BlenderPrincipledMaterial(base_color=color, metallic=1.0, roughness=rough, metal_fresnel="constant",
                                         multiscatter=multi)
     else:
-        ior = _socket(node, "IOR", 1.5)
-        if ior is None:
-            ctx.warn(f"material {mat.name!r}: a linked IOR is exported as its default")
-            ior = float(node.inputs["IOR"].default_value)
         if (_socket(node, "Thin Film Thickness", 0.0) or 0.0) > 0:
             ctx.warn(f"material {mat.name!r}: the Glass BSDF's thin film is not converted")
-        m = T.BlenderPrincipledMaterial(base_color=color, transmission=1.0, roughness=rough,
-                                        ior=float(np.clip(ior, 1e-3, 10.0)), glass_tint="color", multiscatter=multi)
-    normal = node.inputs.get("Normal")
-    if normal is not None and normal.is_linked:
-        nm = _normal_map(ctx, mat, normal.links[0].from_node)
-        if nm is not None:
-            m = T.NormalMapMaterial(normal_map=nm, material=m)
-    return m
+        m = T.BlenderPrincipledMaterial(base_color=color, transmission=1.0, roughness=rough, ior=_ior(ctx, mat, node),
+                                        glass_tint="color", multiscatter=multi)
+    return _with_normal_map(ctx, mat, node, m)
 
 
 def _transparent_mix(ctx: ExportContext, mat, node, depth: int):
@@ -651,8 +669,7 @@ def _transparent_mix(ctx: ExportContext, mat, node, depth: int):
     if "BSDF_TRANSPARENT" not in kinds or kinds == ["BSDF_TRANSPARENT", "BSDF_TRANSPARENT"]:
         return None
     k = kinds.index("BSDF_TRANSPARENT")
-    if not _is_white(_socket(ins[k].links[0].from_node, "Color", (1, 1, 1, 1))):
-        ctx.warn(f"material {mat.name!r}: a coloured Transparent BSDF is exported as clear")
+    _clear(ctx, mat, ins[k].links[0].from_node)
     other = ins[1 - k]
     sub = _shader(ctx, mat, other.links[0].from_node, depth + 1) if other.is_linked else None
     if sub is None:
@@ -684,19 +701,15 @@ def _shader(ctx: ExportContext, mat, node, depth: int = 0):
     if node.type == "BSDF_PRINCIPLED":
         return _principled(ctx, mat, node)
     if node.type == "BSDF_DIFFUSE":
-        col = _socket(node, "Color", (0.8, 0.8, 0.8, 1))
-        texture = _texture_of(ctx, mat, node.inputs["Color"]) if col is None else None
-        col = col or tuple(node.inputs["Color"].default_value)
         # two-sided: Cycles shades a back face as a front one (its normal turned to the viewer)
-        return T.DiffuseMaterial(reflectance=texture if texture is not None else tuple(col[:3]), two_sided=True), None
+        return T.DiffuseMaterial(reflectance=_color_input(ctx, mat, node, "Color", (0.8, 0.8, 0.8)), two_sided=True), None
     if node.type == "EMISSION":
         return (T.DiffuseMaterial(reflectance=(0, 0, 0)),
                 _emission_of(ctx, mat, node, "Color", "Strength", (1.0, 1.0, 1.0), 1.0))
     if node.type in ("BSDF_GLOSSY", "BSDF_GLASS"):
         return _glossy_or_glass(ctx, mat, node), None
     if node.type == "BSDF_TRANSPARENT":
-        if not _is_white(_socket(node, "Color", (1, 1, 1, 1))):
-            ctx.warn(f"material {mat.name!r}: a coloured Transparent BSDF is exported as clear")
+        _clear(ctx, mat, node)
         return T.MaskMaterial(opacity=0.0, material=T.DiffuseMaterial(reflectance=(0, 0, 0))), None
     if node.type == "MIX_SHADER" and depth < 4:
         transparent = _transparent_mix(ctx, mat, node, depth)
@@ -1050,7 +1063,7 @@ def _mesh_needs(ctx: ExportContext, materials: list, emissions: list = ()) -> tu
                            any(isinstance(t, (T.ImageTexture, T.CheckerTexture)) for t in textures),
                            any(_normal_mapped(m) for m in materials),
                            frozenset().union(*(_colors_read(m) for m in materials),
-                                             {getattr(t, "_blender_name", t.name[len("vertex_"):]) for t in textures
+                                             {_blender_attribute(t) for t in textures
                                               if isinstance(t, T.AttributeTexture)}))
     return ctx.meshes[key]
 
@@ -1147,8 +1160,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
         if tm is None:
             continue
         M = _matrix(inst.matrix_world)
-        corners = _world_box(ctx, M, tm)
-        ctx.boxes.append((corners.min(0), corners.max(0)))
+        ctx.placed.append((M, tm))
         for k, part in material_parts(ctx, tm, len(slots)):
             material, emission = slots[k]
             shape = ctx.meshes.setdefault(("shape", id(part)), T.Mesh(data=part, smooth=part.normals is not None))
@@ -1226,8 +1238,11 @@ def _soft_falloff_warnings(ctx: ExportContext) -> None:
     irradiance at distance d.  A light whose every mesh lies 10 radii away or more (under 1 %
     difference: Blender's factory light is 0.1 m across, 4 m from the cube) is converted without a
     word; a nearer one is reported with the difference at the nearest mesh's bounding box."""
+    if not ctx.soft_lights:
+        return
+    boxes = [(b.min(0), b.max(0)) for b in (_world_box(ctx, M, tm) for M, tm in ctx.placed)]
     for name, c, r in ctx.soft_lights:
-        d = min((float(np.linalg.norm(np.maximum(np.maximum(lo - c, 0.0), c - hi))) for lo, hi in ctx.boxes),
+        d = min((float(np.linalg.norm(np.maximum(np.maximum(lo - c, 0.0), c - hi))) for lo, hi in boxes),
                 default=float("inf"))
         if d < 10.0 * r:
             diff = 100.0 * r * r / max(d * d, 1e-30) if d > 0 else float("inf")

@@ -42,6 +42,12 @@ def _arr(v):
     return v.data if isinstance(v, Field) else (np.asarray(v, float) if isinstance(v, tuple) else float(v))
 
 
+def _per_channel(v):
+    """A float's values ready to scale a colour's channels (a float field gains a channel axis)."""
+    a = _arr(v)
+    return a[..., None] if isinstance(v, Field) and a.ndim == 2 else a
+
+
 def _key(*vals):
     keys = {v.key for v in vals if isinstance(v, Field)}
     if len(keys) > 1:
@@ -196,9 +202,7 @@ class Evaluator:
                            self._in(node, "Color2", g), True, node.use_clamp)
 
     def _blend(self, mode, fac, a, b, clamp_fac, clamp_res):
-        t, A, B = _arr(fac), _arr(a), _arr(b)
-        if isinstance(t, np.ndarray) and t.ndim == 2 and _is_color(a):
-            t = t[..., None]
+        t, A, B = (_per_channel(fac) if _is_color(a) else _arr(fac)), _arr(a), _arr(b)
         if clamp_fac:
             t = np.clip(t, 0.0, 1.0)
         with np.errstate(all="ignore"):
@@ -235,25 +239,17 @@ class Evaluator:
 
     def _invert(self, node, out, g):
         f, c = self._in(node, "Fac", g), self._in(node, "Color", g)
-        t, C = _arr(f), _arr(c)
-        if isinstance(t, np.ndarray):
-            t = t[..., None]
+        t, C = _per_channel(f), _arr(c)
         return _wrap(C + t * (1 - C - C), f, c)
 
     def _gamma(self, node, out, g):
         c, gm = self._in(node, "Color", g), self._in(node, "Gamma", g)
-        C, G = _arr(c), _arr(gm)
-        if isinstance(G, np.ndarray):
-            G = G[..., None]
+        C, G = _arr(c), _per_channel(gm)
         return _wrap(np.where(C > 0, np.power(np.maximum(C, 1e-30), G), C), c, gm)
 
     def _brightcontrast(self, node, out, g):
         c, br, co = (self._in(node, k, g) for k in ("Color", "Bright", "Contrast"))
-        C, B, K = _arr(c), _arr(br), _arr(co)
-        if isinstance(B, np.ndarray):
-            B = B[..., None]
-        if isinstance(K, np.ndarray):
-            K = K[..., None]
+        C, B, K = _arr(c), _per_channel(br), _per_channel(co)
         a = 1 + K
         return _wrap(np.maximum(a * C + (B - K * 0.5), 0.0), c, br, co)
 

@@ -1336,6 +1336,22 @@ def test_the_path_tracer_takes_cycles_light_paths_settings(scene):
     assert tracer.render(s, spp=64, seed=1).image.mean() < 0.99 * full.mean()
 
 
+def _floor_material():
+    """A new default Principled material on the scene fixture's floor: (its node tree, its BSDF)."""
+    mat = bpy.data.materials.new("floor")
+    mat.use_nodes = True
+    bpy.data.objects["Plane"].data.materials.append(mat)
+    return mat.node_tree, mat.node_tree.nodes["Principled BSDF"]
+
+
+def _blocks_agree(ours, ref, block, rel, absolute):
+    """Every block x block mean of our image within rel of Cycles' plus absolute."""
+    h, w = ref.shape[:2]
+    blocks = lambda a: a.reshape(h // block[0], block[0], w // block[1], block[1], 3).mean((1, 3))
+    bo, br = blocks(ours), blocks(ref)
+    assert (np.abs(bo - br) <= rel * br + absolute).all(), np.abs(bo - br).max()
+
+
 @pytest.mark.parametrize("setup", ["checker", "mapped_image", "texture_mapping"])
 def test_checker_and_mapped_image_textures_render_as_in_cycles(scene, tmp_path, setup):
     """A Checker Texture on the UV map, and an Image Texture whose coordinates pass through a
@@ -1344,12 +1360,7 @@ def test_checker_and_mapped_image_textures_render_as_in_cycles(scene, tmp_path, 
     floor renders as Cycles renders it (8 x 6 blocks of 10 x 10 pixels, each within 5 % + 0.01;
     before, a checker was one flat colour and a Mapping node was ignored)."""
     from validation import cycles
-    floor = bpy.data.objects["Plane"]
-    mat = bpy.data.materials.new("floor")
-    mat.use_nodes = True
-    tree = mat.node_tree
-    bsdf = tree.nodes["Principled BSDF"]
-    floor.data.materials.append(mat)
+    tree, bsdf = _floor_material()
     uv = tree.nodes.new("ShaderNodeUVMap")
     if setup == "checker":
         tex = tree.nodes.new("ShaderNodeTexChecker")
@@ -1386,9 +1397,7 @@ def test_checker_and_mapped_image_textures_render_as_in_cycles(scene, tmp_path, 
         assert (t.scale, t.offset) == (pytest.approx((2, 3)), pytest.approx((0.25, 0.1))) if setup == "mapped_image" \
             else (pytest.approx((0.5, 1 / 3)), pytest.approx((-0.125, -0.1 / 3)))
     r = tracer.render(s, width=w, height=h, spp=64, seed=1)
-    blocks = lambda a: a.reshape(6, 10, 8, 10, 3).mean((1, 3))
-    bo, br = blocks(r.image), blocks(ref)
-    assert (np.abs(bo - br) <= 0.05 * br + 0.01).all(), np.abs(bo - br).max()
+    _blocks_agree(r.image, ref, (10, 10), 0.05, 0.01)
 
 
 @pytest.mark.parametrize("kind", ["glossy", "glossy_ggx", "glass", "transparent_mix", "principled_ggx"])
@@ -1457,12 +1466,7 @@ def test_node_chains_on_an_image_render_as_in_cycles(scene, tmp_path, chain):
     renders it (blocks within 5 % + 0.01; before, the image was dropped and the material became its
     viewport colour)."""
     from validation import cycles
-    floor = bpy.data.objects["Plane"]
-    mat = bpy.data.materials.new("floor")
-    mat.use_nodes = True
-    tree = mat.node_tree
-    bsdf = tree.nodes["Principled BSDF"]
-    floor.data.materials.append(mat)
+    tree, bsdf = _floor_material()
     rgba = np.zeros((8, 8, 4), np.float32)
     rgba[..., 3] = 1
     rgba[:4, :4, 0] = rgba[4:, 4:, 1] = rgba[:4, 4:, 2] = 0.9
@@ -1532,9 +1536,7 @@ def test_node_chains_on_an_image_render_as_in_cycles(scene, tmp_path, chain):
     base = [o for o in s.objects if o.name == "Plane"][0].material.base_color
     assert isinstance(base, tuple) if chain == "constants" else isinstance(base, T.ImageTexture)
     r = tracer.render(s, width=w, height=h, spp=64, seed=1)
-    blocks = lambda a: a.reshape(6, 10, 8, 10, 3).mean((1, 3))
-    bo, br = blocks(r.image), blocks(ref)
-    assert (np.abs(bo - br) <= 0.05 * br + 0.01).all(), np.abs(bo - br).max()
+    _blocks_agree(r.image, ref, (10, 10), 0.05, 0.01)
 
 
 def test_depth_normal_and_denoising_data_passes_are_filled(scene, monkeypatch):
@@ -1607,6 +1609,4 @@ def test_a_textured_emission_renders_as_in_cycles(scene, tmp_path, node):
     r = tracer.render(s, width=w, height=h, spp=256, seed=1, aovs=("object",))
     on = r.aovs["object"] == s.objects.index(o)
     assert r.image[on].mean() == pytest.approx(ref[on].mean(), rel=0.03)
-    blocks = lambda a: a.reshape(6, 5, 8, 5, 3).mean((1, 3))
-    bo, br = blocks(r.image), blocks(ref)
-    assert (np.abs(bo - br) <= 0.05 * br + 0.02).all(), np.abs(bo - br).max()
+    _blocks_agree(r.image, ref, (5, 5), 0.05, 0.02)

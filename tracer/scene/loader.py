@@ -480,14 +480,15 @@ def load_scene(path: str, defines: dict[str, str] | None = None) -> T.Scene:
 
 def validate_scene(scene: T.Scene) -> None:
     """Check an API-built Scene with the same rules as a file (SceneError on failure)."""
-    from .writer import scene_to_dict
+    from .writer import _plain, scene_to_dict
     ctx = _Ctx("<scene>", ".", api=True)
     if not isinstance(scene, T.Scene):
         raise ctx.err("", f"expected a tracer.Scene, got {type(scene).__name__}")
     # instances (objects sharing their shape, material and emitter with an earlier one, as a
     # Geometry Nodes scene's thousands) have their shared parts checked once, on the first; each
-    # one's own fields here (its transform with the others in check_scene); an error found on the
-    # shortened list is found again on the whole one, so it names the right object
+    # one's own fields by the same converter, field by field (its transform also with the others
+    # in check_scene); an error found on the shortened list is found again on the whole one, so it
+    # names the right object
     seen, firsts, rest = set(), [], []
     for i, o in enumerate(scene.objects):
         key = (id(o.shape), o.material if isinstance(o.material, str) else id(o.material), id(o.emitter))
@@ -506,15 +507,13 @@ def validate_scene(scene: T.Scene) -> None:
         if short is scene:
             raise
         _dataclass(T.Scene, as_dict(scene), "", ctx)
+    shared = {"shape", "material", "emitter"}
+    own = [f for f in fields(T.Object) if f.name not in shared and not f.metadata.get("api_only")]
+    h = hints(T.Object)
     for i in rest:
         o = scene.objects[i]
-        if not isinstance(o.name, str):
-            raise ctx.err(f"objects[{i}].name", f"must be a string, got {type(o.name).__name__}")
-        if not isinstance(o.camera_visible, bool):
-            raise ctx.err(f"objects[{i}].camera_visible", "must be true or false")
-        if len(o.transform) != 16 or not all(isinstance(v, (int, float, np.floating, np.integer)) and
-                                             not isinstance(v, bool) for v in o.transform):
-            raise ctx.err(f"objects[{i}].transform", "must be 16 numbers")
+        for f in own:
+            _convert(h[f.name], _plain(getattr(o, f.name)), f"objects[{i}].{f.name}", ctx, dict(f.metadata))
     checked = set()
     for i, o in enumerate(scene.objects):
         if id(o.shape) in checked:
