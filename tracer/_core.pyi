@@ -1,8 +1,16 @@
 """Type stub of the C core (tracer/csrc/module.c).  Rows are float64 arrays laid out as
-documented in module.c and written by tracer/scene/pack.py."""
+tracer/csrc/records.h defines them (RECORDS below) and written by tracer/scene/pack.py."""
 from typing import Any, Optional
 
 import numpy as np
+
+# {record: {field: (first column, width), "__width__": row length}}, from tracer/csrc/records.h
+RECORDS: dict[str, dict[str, Any]]
+# {enum: {name: value}}: the values of the rows' type and mode fields (tracer/csrc/scene.h)
+ENUMS: dict[str, dict[str, int]]
+PIXEL_FILTERS: tuple[str, ...]
+FILM_CHANNELS: int
+FILM_MAX_BORDER: int
 
 def scene(objects: np.ndarray, meshes: list, materials: np.ndarray, textures: np.ndarray, images: list,
           lights: np.ndarray, background: np.ndarray, ambient: np.ndarray, sdfs: list, heightfields: list,

@@ -7,8 +7,8 @@
  * renders and ray queries.  C status codes become Python exceptions here and
  * nowhere else.
  *
- * Packed row layouts (float64 rows; tracer/scene/pack.py writes them, and the
- * two files must change together):
+ * The packed rows' layouts (float64 rows; tracer/scene/pack.py writes them) are defined once,
+ * in records.h, and exported to Python as RECORDS; the enums' names as ENUMS.
  */
 #define Py_LIMITED_API 0x030B0000
 #define PY_SSIZE_T_CLEAN
@@ -22,41 +22,26 @@
 #include "bsdf.h"
 #include "camera.h"
 #include "emitter.h"
+#include "heightfield.h"
+#include "integrator.h"
 #include "material.h"
+#include "microfacet.h"
+#include "records.h"
 #include "render.h"
 #include "scene.h"
+#include "sdf.h"
 #include "shape.h"
 #include "background.h"
 #include "texture.h"
 
-/* objects: type material mesh flags | center[3] radius | normal[3] d |
- *          tangent[3] | bitangent[3] | to_world[12] | to_object[12] | radiance[3] | emission texture + 1 |
- *          camera hidden | transparent emitter */
-#define K_OBJECT 48
-/* materials: type color_texture ambient diffuse | specular[3] shininess |
- *            reflectivity[3] | transmissivity[3] | ior fresnel | emission[3] |
- *            eta[3] | k[3] | alpha two_sided | distribution nonlinear spec_weight | opacity texture + 1 |
- *            blend_a blend_b blend_weight | normal map texture + 1 | bump texture + 1, bump scale |
- *            alpha_v | alpha texture + 1, alpha_v texture + 1 */
-#define K_MATERIAL 52
-/* textures: type | color0[3] | color1[3] | scale_u scale_v offset_u offset_v | image | wrap | filter */
-#define K_TEXTURE 14
-/* lights: type samples inverse_square | intensity[3] | position[3] | direction[3] |
- *         edge_u[3] | edge_v[3] | radius cutoff beam_width (radians) | texture + 1 tan_half aspect |
- *         cycles_edge blend | half_angle (radians) */
-#define K_LIGHT 27
-/* background: type | color[3] | exponent image strength layout | frame[9] (row-major) | unused */
-#define K_BACKGROUND 18
-/* sdf settings: method epsilon_abs epsilon_rel step interpolate max_distance max_steps omega
- *               normal_method normal_eps_abs normal_eps_rel bounded | bounds[6] */
-#define K_SDF 18
-/* heightfield: source nx ny size_x size_y height offset frequency gain lacunarity octaves seed
- *              zmin zmax lipschitz method delt mint maxt adaptive interpolate epsilon_abs
- *              epsilon_rel max_steps normal_eps normal_eps_rel skip_empty over_relaxation */
-#define K_HEIGHTFIELD 28
-/* camera: type | eye[3] | u[3] | v[3] | w[3] | half_w half_h | aperture_radius
- *         focus_distance aperture_shape near_clip */
-#define K_CAMERA 21
+#define K_OBJECT TR_COLUMNS(OBJECT)
+#define K_MATERIAL TR_COLUMNS(MATERIAL)
+#define K_TEXTURE TR_COLUMNS(TEXTURE)
+#define K_LIGHT TR_COLUMNS(LIGHT)
+#define K_BACKGROUND TR_COLUMNS(BACKGROUND)
+#define K_SDF TR_COLUMNS(SDF)
+#define K_HEIGHTFIELD TR_COLUMNS(HEIGHTFIELD)
+#define K_CAMERA TR_COLUMNS(CAMERA)
 
 static const char *CAPSULE = "tracer._core.Scene";
 
@@ -331,17 +316,17 @@ static int fill_images(tr_scene *s, PyObject *images) {
 /* one texture row (pack.py) into t; n_images bounds its image index */
 static int texture_from_row(const double *r, tr_texture *t, int32_t n_images, Py_ssize_t i) {
     int err = 0;
-    t->type = (int32_t)r[0];
-    t->color0 = row3(r + 1);
-    t->color1 = row3(r + 4);
-    t->scale_u = r[7];
-    t->scale_v = r[8];
-    t->offset_u = r[9];
-    t->offset_v = r[10];
-    t->image = (int32_t)r[11];
-    t->wrap = (int32_t)r[12];
-    t->filter = (int32_t)r[13];
-    if (t->type == TR_TEX_IMAGE) err = check_index(r[11], n_images, "texture image", i);
+    t->type = (int32_t)r[TR_COL(TEXTURE, type)];
+    t->color0 = row3(r + TR_COL(TEXTURE, color0));
+    t->color1 = row3(r + TR_COL(TEXTURE, color1));
+    t->scale_u = r[TR_COL(TEXTURE, scale)];
+    t->scale_v = r[TR_COL(TEXTURE, scale) + 1];
+    t->offset_u = r[TR_COL(TEXTURE, offset)];
+    t->offset_v = r[TR_COL(TEXTURE, offset) + 1];
+    t->image = (int32_t)r[TR_COL(TEXTURE, image)];
+    t->wrap = (int32_t)r[TR_COL(TEXTURE, wrap)];
+    t->filter = (int32_t)r[TR_COL(TEXTURE, filter)];
+    if (t->type == TR_TEX_IMAGE) err = check_index(r[TR_COL(TEXTURE, image)], n_images, "texture image", i);
     if (!err && (t->type < TR_TEX_CONSTANT || t->type > TR_TEX_ATTRIBUTE)) {
         PyErr_Format(PyExc_ValueError, "textures[%d]: unknown type", (int)i);
         err = -1;
@@ -358,60 +343,60 @@ static int texture_from_row(const double *r, tr_texture *t, int32_t n_images, Py
  * blend's materials are checked by the caller, which has the table) */
 static int material_from_row(const double *r, tr_material *m, int32_t n_textures, Py_ssize_t i) {
     int err = 0;
-    m->type = (int32_t)r[0];
-    err = check_index(r[1], n_textures, "material texture", i);
-    m->color_texture = (int32_t)r[1];
-    m->ambient = r[2];
-    m->diffuse = r[3];
-    m->specular = row3(r + 4);
-    m->shininess = r[7];
-    m->reflectivity = row3(r + 8);
-    m->transmissivity = row3(r + 11);
-    m->ior = r[14];
-    m->fresnel = (int32_t)r[15];
-    m->emission = row3(r + 16);
-    m->eta = row3(r + 19);
-    m->k = row3(r + 22);
-    m->alpha = r[25];
-    m->two_sided = r[26] != 0.0;
-    m->distribution = (int32_t)r[27];
-    m->nonlinear = r[28] != 0.0;
-    m->spec_weight = r[29];
-    m->opacity_texture = (int32_t)r[30] - 1;
-    m->normal_texture = (int32_t)r[34] - 1;
-    m->bump_texture = (int32_t)r[35] - 1;
-    m->bump_scale = r[36];
-    m->alpha_v = r[37];
-    m->alpha_texture = (int32_t)r[38] - 1;
-    m->alpha_v_texture = (int32_t)r[39] - 1;
-    if (!err && m->alpha_texture >= 0) err = check_index(r[38] - 1, n_textures, "material alpha texture", i);
-    if (!err && m->alpha_v_texture >= 0) err = check_index(r[39] - 1, n_textures, "material alpha_v texture", i);
-    if (!err && m->bump_texture >= 0) err = check_index(r[35] - 1, n_textures, "material bump map", i);
-    if (!err && m->normal_texture >= 0) err = check_index(r[34] - 1, n_textures, "material normal map", i);
-    if (!err && m->opacity_texture >= 0) err = check_index(r[30] - 1, n_textures, "material opacity texture", i);
+    m->type = (int32_t)r[TR_COL(MATERIAL, type)];
+    err = check_index(r[TR_COL(MATERIAL, color_texture)], n_textures, "material texture", i);
+    m->color_texture = (int32_t)r[TR_COL(MATERIAL, color_texture)];
+    m->ambient = r[TR_COL(MATERIAL, ambient)];
+    m->diffuse = r[TR_COL(MATERIAL, diffuse)];
+    m->specular = row3(r + TR_COL(MATERIAL, specular));
+    m->shininess = r[TR_COL(MATERIAL, shininess)];
+    m->reflectivity = row3(r + TR_COL(MATERIAL, reflectivity));
+    m->transmissivity = row3(r + TR_COL(MATERIAL, transmissivity));
+    m->ior = r[TR_COL(MATERIAL, ior)];
+    m->fresnel = (int32_t)r[TR_COL(MATERIAL, fresnel)];
+    m->emission = row3(r + TR_COL(MATERIAL, emission));
+    m->eta = row3(r + TR_COL(MATERIAL, eta));
+    m->k = row3(r + TR_COL(MATERIAL, k));
+    m->alpha = r[TR_COL(MATERIAL, alpha)];
+    m->two_sided = r[TR_COL(MATERIAL, two_sided)] != 0.0;
+    m->distribution = (int32_t)r[TR_COL(MATERIAL, distribution)];
+    m->nonlinear = r[TR_COL(MATERIAL, nonlinear)] != 0.0;
+    m->spec_weight = r[TR_COL(MATERIAL, spec_weight)];
+    m->opacity_texture = (int32_t)r[TR_COL(MATERIAL, opacity_texture)] - 1;
+    m->normal_texture = (int32_t)r[TR_COL(MATERIAL, normal_texture)] - 1;
+    m->bump_texture = (int32_t)r[TR_COL(MATERIAL, bump_texture)] - 1;
+    m->bump_scale = r[TR_COL(MATERIAL, bump_scale)];
+    m->alpha_v = r[TR_COL(MATERIAL, alpha_v)];
+    m->alpha_texture = (int32_t)r[TR_COL(MATERIAL, alpha_texture)] - 1;
+    m->alpha_v_texture = (int32_t)r[TR_COL(MATERIAL, alpha_v_texture)] - 1;
+    if (!err && m->alpha_texture >= 0) err = check_index(r[TR_COL(MATERIAL, alpha_texture)] - 1, n_textures, "material alpha texture", i);
+    if (!err && m->alpha_v_texture >= 0) err = check_index(r[TR_COL(MATERIAL, alpha_v_texture)] - 1, n_textures, "material alpha_v texture", i);
+    if (!err && m->bump_texture >= 0) err = check_index(r[TR_COL(MATERIAL, bump_texture)] - 1, n_textures, "material bump map", i);
+    if (!err && m->normal_texture >= 0) err = check_index(r[TR_COL(MATERIAL, normal_texture)] - 1, n_textures, "material normal map", i);
+    if (!err && m->opacity_texture >= 0) err = check_index(r[TR_COL(MATERIAL, opacity_texture)] - 1, n_textures, "material opacity texture", i);
     if (!err && (m->type == TR_MAT_PRINCIPLED || m->type == TR_MAT_PRINCIPLED_THIN || m->type == TR_MAT_BLENDER_PRINCIPLED))
         for (int k = 0; !err && k < TR_PR_COUNT; ++k) {
-            err = check_index(r[40 + k], n_textures, "principled weight texture", i);
-            m->principled[k] = (int32_t)r[40 + k];
+            err = check_index(r[TR_COL(MATERIAL, principled) + k], n_textures, "principled weight texture", i);
+            m->principled[k] = (int32_t)r[TR_COL(MATERIAL, principled) + k];
         }
     return err;
 }
 
 /* The K_SDF settings row into an SDF's marching parameters. */
 static void read_sdf_settings(const double *r, tr_sdf *f) {
-    f->method = (int32_t)r[0];
-    f->epsilon_abs = r[1];
-    f->epsilon_rel = r[2];
-    f->step = r[3];
-    f->interpolate = r[4] != 0.0;
-    f->max_distance = r[5];
-    f->max_steps = (int32_t)r[6];
-    f->omega = r[7];
-    f->normal_method = (int32_t)r[8];
-    f->normal_eps_abs = r[9];
-    f->normal_eps_rel = r[10];
-    f->bounded = r[11] != 0.0;
-    for (int k = 0; k < 6; ++k) f->bounds[k] = (float)r[12 + k];
+    f->method = (int32_t)r[TR_COL(SDF, method)];
+    f->epsilon_abs = r[TR_COL(SDF, epsilon_abs)];
+    f->epsilon_rel = r[TR_COL(SDF, epsilon_rel)];
+    f->step = r[TR_COL(SDF, step)];
+    f->interpolate = r[TR_COL(SDF, interpolate)] != 0.0;
+    f->max_distance = r[TR_COL(SDF, max_distance)];
+    f->max_steps = (int32_t)r[TR_COL(SDF, max_steps)];
+    f->omega = r[TR_COL(SDF, omega)];
+    f->normal_method = (int32_t)r[TR_COL(SDF, normal_method)];
+    f->normal_eps_abs = r[TR_COL(SDF, normal_eps_abs)];
+    f->normal_eps_rel = r[TR_COL(SDF, normal_eps_rel)];
+    f->bounded = r[TR_COL(SDF, bounded)] != 0.0;
+    for (int k = 0; k < 6; ++k) f->bounds[k] = (float)r[TR_COL(SDF, bounds) + k];
 }
 
 static int fill_sdfs(tr_scene *s, PyObject *sdfs) {
@@ -490,34 +475,34 @@ static int fill_heightfields(tr_scene *s, PyObject *hfs) {
         }
         const double *r = bs.view.buf;
         tr_heightfield *h = &s->heightfields[i];
-        h->source = (int32_t)r[0];
-        h->nx = (int32_t)r[1];
-        h->ny = (int32_t)r[2];
-        h->size_x = r[3];
-        h->size_y = r[4];
-        h->height = r[5];
-        h->offset = r[6];
-        h->frequency = r[7];
-        h->gain = r[8];
-        h->lacunarity = r[9];
-        h->octaves = (int32_t)r[10];
-        h->seed = (uint32_t)r[11];
-        h->zmin = r[12];
-        h->zmax = r[13];
-        h->lipschitz = r[14];
-        h->method = (int32_t)r[15];
-        h->delt = r[16];
-        h->mint = r[17];
-        h->maxt = r[18];
-        h->adaptive = r[19];
-        h->interpolate = r[20] != 0.0;
-        h->epsilon_abs = r[21];
-        h->epsilon_rel = r[22];
-        h->max_steps = (int32_t)r[23];
-        h->normal_eps = r[24];
-        h->normal_eps_rel = r[25];
-        h->skip_empty = r[26] != 0.0;
-        h->over_relaxation = r[27];
+        h->source = (int32_t)r[TR_COL(HEIGHTFIELD, source)];
+        h->nx = (int32_t)r[TR_COL(HEIGHTFIELD, nx)];
+        h->ny = (int32_t)r[TR_COL(HEIGHTFIELD, ny)];
+        h->size_x = r[TR_COL(HEIGHTFIELD, size_x)];
+        h->size_y = r[TR_COL(HEIGHTFIELD, size_y)];
+        h->height = r[TR_COL(HEIGHTFIELD, height)];
+        h->offset = r[TR_COL(HEIGHTFIELD, offset)];
+        h->frequency = r[TR_COL(HEIGHTFIELD, frequency)];
+        h->gain = r[TR_COL(HEIGHTFIELD, gain)];
+        h->lacunarity = r[TR_COL(HEIGHTFIELD, lacunarity)];
+        h->octaves = (int32_t)r[TR_COL(HEIGHTFIELD, octaves)];
+        h->seed = (uint32_t)r[TR_COL(HEIGHTFIELD, seed)];
+        h->zmin = r[TR_COL(HEIGHTFIELD, zmin)];
+        h->zmax = r[TR_COL(HEIGHTFIELD, zmax)];
+        h->lipschitz = r[TR_COL(HEIGHTFIELD, lipschitz)];
+        h->method = (int32_t)r[TR_COL(HEIGHTFIELD, method)];
+        h->delt = r[TR_COL(HEIGHTFIELD, delt)];
+        h->mint = r[TR_COL(HEIGHTFIELD, mint)];
+        h->maxt = r[TR_COL(HEIGHTFIELD, maxt)];
+        h->adaptive = r[TR_COL(HEIGHTFIELD, adaptive)];
+        h->interpolate = r[TR_COL(HEIGHTFIELD, interpolate)] != 0.0;
+        h->epsilon_abs = r[TR_COL(HEIGHTFIELD, epsilon_abs)];
+        h->epsilon_rel = r[TR_COL(HEIGHTFIELD, epsilon_rel)];
+        h->max_steps = (int32_t)r[TR_COL(HEIGHTFIELD, max_steps)];
+        h->normal_eps = r[TR_COL(HEIGHTFIELD, normal_eps)];
+        h->normal_eps_rel = r[TR_COL(HEIGHTFIELD, normal_eps_rel)];
+        h->skip_empty = r[TR_COL(HEIGHTFIELD, skip_empty)] != 0.0;
+        h->over_relaxation = r[TR_COL(HEIGHTFIELD, over_relaxation)];
         release(&bs);
         int err = 0;
         if (h->source == TR_HF_GRID) {
@@ -603,16 +588,17 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         tr_material *m = &s->materials[i];
         err = material_from_row(r, m, s->n_textures, i);
         if (!err && m->type == TR_MAT_BLEND) {
-            err = check_index(r[31], s->n_materials, "blend material", i);
-            if (!err) err = check_index(r[32], s->n_materials, "blend material", i);
-            if (!err) err = check_index(r[33], s->n_textures, "blend weight texture", i);
+            err = check_index(r[TR_COL(MATERIAL, blend_a)], s->n_materials, "blend material", i);
+            if (!err) err = check_index(r[TR_COL(MATERIAL, blend_b)], s->n_materials, "blend material", i);
+            if (!err) err = check_index(r[TR_COL(MATERIAL, blend_weight)], s->n_textures, "blend weight texture", i);
             if (!err) {
-                m->blend_a = (int32_t)r[31];
-                m->blend_b = (int32_t)r[32];
-                m->blend_weight = (int32_t)r[33];
+                m->blend_a = (int32_t)r[TR_COL(MATERIAL, blend_a)];
+                m->blend_b = (int32_t)r[TR_COL(MATERIAL, blend_b)];
+                m->blend_weight = (int32_t)r[TR_COL(MATERIAL, blend_weight)];
                 const double *ra = (const double *)bm.view.buf + (size_t)m->blend_a * K_MATERIAL;
                 const double *rb = (const double *)bm.view.buf + (size_t)m->blend_b * K_MATERIAL;
-                if (ra[0] == TR_MAT_BLEND || rb[0] == TR_MAT_BLEND || ra[0] < TR_MAT_DIFFUSE || rb[0] < TR_MAT_DIFFUSE) {
+                double ta = ra[TR_COL(MATERIAL, type)], tb = rb[TR_COL(MATERIAL, type)];
+                if (ta == TR_MAT_BLEND || tb == TR_MAT_BLEND || ta < TR_MAT_DIFFUSE || tb < TR_MAT_DIFFUSE) {
                     PyErr_Format(PyExc_ValueError, "material %d: a blend mixes two physically based, unblended materials", i);
                     err = -1;
                 }
@@ -635,30 +621,30 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     for (int32_t i = 0; !err && i < s->n_objects; ++i) {
         const double *r = (const double *)bo.view.buf + (size_t)i * K_OBJECT;
         tr_object *o = &s->objects[i];
-        o->type = (int32_t)r[0];
-        err = check_index(r[1], s->n_materials, "object material", i);
-        o->material = (int32_t)r[1];
-        if (!err && o->type == TR_SHAPE_MESH) err = check_index(r[2], s->n_meshes, "object mesh", i);
-        if (!err && o->type == TR_SHAPE_SDF) err = check_index(r[2], s->n_sdfs, "object sdf", i);
+        o->type = (int32_t)r[TR_COL(OBJECT, type)];
+        err = check_index(r[TR_COL(OBJECT, material)], s->n_materials, "object material", i);
+        o->material = (int32_t)r[TR_COL(OBJECT, material)];
+        if (!err && o->type == TR_SHAPE_MESH) err = check_index(r[TR_COL(OBJECT, data)], s->n_meshes, "object mesh", i);
+        if (!err && o->type == TR_SHAPE_SDF) err = check_index(r[TR_COL(OBJECT, data)], s->n_sdfs, "object sdf", i);
         if (!err && o->type == TR_SHAPE_HEIGHTFIELD)
-            err = check_index(r[2], s->n_heightfields, "object heightfield", i);
-        o->mesh = (int32_t)r[2];
-        o->smooth = ((int)r[3] & 1) != 0;
-        o->watertight = ((int)r[3] & 2) == 0; /* bit 1 set: Möller–Trumbore */
-        o->center = row3(r + 4);
-        o->radius = r[7];
-        o->normal = row3(r + 8);
-        o->d = r[11];
-        o->tangent = row3(r + 12);
-        o->bitangent = row3(r + 15);
-        memcpy(o->to_world.m, r + 18, sizeof(double) * 12);
-        memcpy(o->to_object.m, r + 30, sizeof(double) * 12);
-        o->radiance = row3(r + 42);
-        o->emit_texture = (int32_t)r[45] - 1;
-        o->camera_hidden = r[46] != 0.0;
-        o->light = r[47] != 0.0 && !v3_is_zero(o->radiance);
+            err = check_index(r[TR_COL(OBJECT, data)], s->n_heightfields, "object heightfield", i);
+        o->mesh = (int32_t)r[TR_COL(OBJECT, data)];
+        o->smooth = ((int)r[TR_COL(OBJECT, flags)] & 1) != 0;
+        o->watertight = ((int)r[TR_COL(OBJECT, flags)] & 2) == 0; /* bit 1 set: Möller–Trumbore */
+        o->center = row3(r + TR_COL(OBJECT, center));
+        o->radius = r[TR_COL(OBJECT, radius)];
+        o->normal = row3(r + TR_COL(OBJECT, normal));
+        o->d = r[TR_COL(OBJECT, d)];
+        o->tangent = row3(r + TR_COL(OBJECT, tangent));
+        o->bitangent = row3(r + TR_COL(OBJECT, bitangent));
+        memcpy(o->to_world.m, r + TR_COL(OBJECT, to_world), sizeof(double) * 12);
+        memcpy(o->to_object.m, r + TR_COL(OBJECT, to_object), sizeof(double) * 12);
+        o->radiance = row3(r + TR_COL(OBJECT, radiance));
+        o->emit_texture = (int32_t)r[TR_COL(OBJECT, emit_texture)] - 1;
+        o->camera_hidden = r[TR_COL(OBJECT, camera_hidden)] != 0.0;
+        o->light = r[TR_COL(OBJECT, transparent_emitter)] != 0.0 && !v3_is_zero(o->radiance);
         s->n_camera_hidden += o->camera_hidden;
-        if (!err && o->emit_texture >= 0) err = check_index(r[45] - 1, s->n_textures, "emitter texture", i);
+        if (!err && o->emit_texture >= 0) err = check_index(r[TR_COL(OBJECT, emit_texture)] - 1, s->n_textures, "emitter texture", i);
         if (!err && !v3_is_zero(o->radiance) && o->type != TR_SHAPE_SPHERE && o->type != TR_SHAPE_MESH &&
             o->type != TR_SHAPE_DISK) {
             PyErr_Format(PyExc_ValueError, "object %d: only spheres, disks and meshes can be area emitters", i);
@@ -672,25 +658,25 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     for (int32_t i = 0; !err && i < s->n_lights; ++i) {
         const double *r = (const double *)bl.view.buf + (size_t)i * K_LIGHT;
         tr_light *l = &s->lights[i];
-        l->type = (int32_t)r[0];
-        l->samples = (int32_t)r[1];
-        l->inverse_square = r[2] != 0.0;
-        l->intensity = row3(r + 3);
-        l->position = row3(r + 6);
-        l->direction = row3(r + 9);
-        l->edge_u = row3(r + 12);
-        l->edge_v = row3(r + 15);
-        l->radius = r[18];
-        l->cutoff = r[19];
-        l->beam_width = r[20];
-        l->cos_cutoff = cos(r[19]);
-        l->texture = (int32_t)r[21] - 1;
-        l->tan_half = r[22];
-        l->aspect = r[23];
-        l->cycles_edge = r[24] != 0.0;
-        l->blend = r[25];
-        l->half_angle = r[26];
-        if (!err && l->texture >= 0) err = check_index(r[21] - 1, s->n_textures, "projector texture", i);
+        l->type = (int32_t)r[TR_COL(LIGHT, type)];
+        l->samples = (int32_t)r[TR_COL(LIGHT, samples)];
+        l->inverse_square = r[TR_COL(LIGHT, inverse_square)] != 0.0;
+        l->intensity = row3(r + TR_COL(LIGHT, intensity));
+        l->position = row3(r + TR_COL(LIGHT, position));
+        l->direction = row3(r + TR_COL(LIGHT, direction));
+        l->edge_u = row3(r + TR_COL(LIGHT, edge_u));
+        l->edge_v = row3(r + TR_COL(LIGHT, edge_v));
+        l->radius = r[TR_COL(LIGHT, radius)];
+        l->cutoff = r[TR_COL(LIGHT, cutoff)];
+        l->beam_width = r[TR_COL(LIGHT, beam_width)];
+        l->cos_cutoff = cos(r[TR_COL(LIGHT, cutoff)]);
+        l->texture = (int32_t)r[TR_COL(LIGHT, texture)] - 1;
+        l->tan_half = r[TR_COL(LIGHT, tan_half)];
+        l->aspect = r[TR_COL(LIGHT, aspect)];
+        l->cycles_edge = r[TR_COL(LIGHT, cycles_edge)] != 0.0;
+        l->blend = r[TR_COL(LIGHT, blend)];
+        l->half_angle = r[TR_COL(LIGHT, half_angle)];
+        if (!err && l->texture >= 0) err = check_index(r[TR_COL(LIGHT, texture)] - 1, s->n_textures, "projector texture", i);
         if (!err && l->type == TR_LIGHT_PROJECTOR && !(l->tan_half > 0.0 && l->aspect > 0.0)) {
             PyErr_Format(PyExc_ValueError, "lights[%d]: projector needs a positive fov and aspect", (int)i);
             err = -1;
@@ -698,19 +684,19 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     }
     if (!err) {
         const double *r = bb.view.buf;
-        s->background.type = (int32_t)r[0];
-        s->background.color = row3(r + 1);
-        s->background.exponent = r[4];
-        s->background.image = (int32_t)r[5];
-        s->background.strength = r[6];
-        s->background.layout = (int32_t)r[7];
-        for (int k = 0; k < 9; ++k) s->background.frame[k] = r[8 + k];
+        s->background.type = (int32_t)r[TR_COL(BACKGROUND, type)];
+        s->background.color = row3(r + TR_COL(BACKGROUND, color));
+        s->background.exponent = r[TR_COL(BACKGROUND, exponent)];
+        s->background.image = (int32_t)r[TR_COL(BACKGROUND, image)];
+        s->background.strength = r[TR_COL(BACKGROUND, strength)];
+        s->background.layout = (int32_t)r[TR_COL(BACKGROUND, layout)];
+        for (int k = 0; k < 9; ++k) s->background.frame[k] = r[TR_COL(BACKGROUND, frame) + k];
         if (s->background.layout != TR_ENV_BLENDER && s->background.layout != TR_ENV_MITSUBA) {
             PyErr_SetString(PyExc_ValueError, "background: unknown envmap layout");
             err = -1;
         }
         if (!err && s->background.type == TR_BG_ENVMAP)
-            err = check_index(r[5], s->n_images, "background image", 0);
+            err = check_index(r[TR_COL(BACKGROUND, image)], s->n_images, "background image", 0);
         s->ambient = row3(ba.view.buf);
     }
     release(&bo);
@@ -753,19 +739,19 @@ static int read_camera(PyObject *obj, tr_camera *cam) {
     buffer b = {0};
     if (get_buffer(obj, &b, 8, K_CAMERA, 0, 0, "camera")) return -1;
     const double *r = b.view.buf;
-    cam->type = (int32_t)r[0];
-    cam->eye = row3(r + 1);
-    cam->u = row3(r + 4);
-    cam->v = row3(r + 7);
-    cam->w = row3(r + 10);
-    cam->half_w = r[13];
-    cam->half_h = r[14];
-    cam->aperture_radius = r[15];
-    cam->focus_distance = r[16];
-    cam->aperture_shape = (int32_t)r[17];
-    cam->near_clip = r[18];
-    cam->shift_x = r[19];
-    cam->shift_y = r[20];
+    cam->type = (int32_t)r[TR_COL(CAMERA, type)];
+    cam->eye = row3(r + TR_COL(CAMERA, eye));
+    cam->u = row3(r + TR_COL(CAMERA, u));
+    cam->v = row3(r + TR_COL(CAMERA, v));
+    cam->w = row3(r + TR_COL(CAMERA, w));
+    cam->half_w = r[TR_COL(CAMERA, half_w)];
+    cam->half_h = r[TR_COL(CAMERA, half_h)];
+    cam->aperture_radius = r[TR_COL(CAMERA, aperture_radius)];
+    cam->focus_distance = r[TR_COL(CAMERA, focus_distance)];
+    cam->aperture_shape = (int32_t)r[TR_COL(CAMERA, aperture_shape)];
+    cam->near_clip = r[TR_COL(CAMERA, near_clip)];
+    cam->shift_x = r[TR_COL(CAMERA, shift_x)];
+    cam->shift_y = r[TR_COL(CAMERA, shift_y)];
     release(&b);
     return 0;
 }
@@ -1619,20 +1605,15 @@ static PyObject *py_texture_probe(PyObject *self, PyObject *args) {
     if (!err) err = get_buffer(puv, &bu, 8, 0, 2, 0, "uv");
     Py_ssize_t n = err ? 0 : n_items(&bu) / 2;
     if (!err) err = get_buffer(pout, &bo, 8, 3 * n, 0, 1, "out");
+    tr_texture t;
+    memset(&t, 0, sizeof t);
     if (!err) {
-        const double *r = bt.view.buf;
-        tr_texture t;
-        memset(&t, 0, sizeof t);
-        t.type = (int32_t)r[0];
-        t.color0 = row3(r + 1);
-        t.color1 = row3(r + 4);
-        t.scale_u = r[7];
-        t.scale_v = r[8];
-        t.offset_u = r[9];
-        t.offset_v = r[10];
-        t.image = 0;
-        t.wrap = (int32_t)r[12];
-        t.filter = (int32_t)r[13];
+        double r[K_TEXTURE];
+        memcpy(r, bt.view.buf, sizeof r);
+        r[TR_COL(TEXTURE, image)] = 0; /* the one image passed */
+        err = texture_from_row(r, &t, 1, 0);
+    }
+    if (!err) {
         tr_image img = {bp.view.buf, width, height};
         tr_scene sc;
         memset(&sc, 0, sizeof sc);
@@ -1806,6 +1787,100 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_core",
 static const char *const pixel_filter_names[TR_PIXEL_KINDS] = {
     "box", "tent", "gaussian", "mitchell", "catmullrom", "lanczos", "blackman_harris"};
 
+/* RECORDS: {record: {field: (first column, width)}}, from records.h */
+typedef struct {
+    const char *name;
+    int column, width;
+} column;
+#define TR_COLUMN_ENTRY_(R, name, n) {#name, TR_COL(R, name), n},
+#define TR_RECORD_TABLE_(R, LIST, py) static const column py##_columns[] = {LIST(TR_COLUMN_ENTRY_, R){NULL, 0, 0}};
+TR_RECORDS(TR_RECORD_TABLE_)
+#undef TR_RECORD_TABLE_
+typedef struct {
+    const char *name;
+    const column *columns;
+    int width;
+} record;
+#define TR_RECORD_ENTRY_(R, LIST, py) {#py, py##_columns, TR_COLUMNS(R)},
+static const record records[] = {TR_RECORDS(TR_RECORD_ENTRY_){NULL, NULL, 0}};
+#undef TR_RECORD_ENTRY_
+
+/* ENUMS: {enum: {name: value}}, the values the rows' type fields take (scene.h) */
+typedef struct {
+    const char *name;
+    int value;
+} enum_value;
+static const enum_value shape_enum[] = {{"plane", TR_SHAPE_PLANE}, {"sphere", TR_SHAPE_SPHERE}, {"mesh", TR_SHAPE_MESH},
+                                        {"sdf", TR_SHAPE_SDF}, {"heightfield", TR_SHAPE_HEIGHTFIELD},
+                                        {"disk", TR_SHAPE_DISK}, {"cylinder", TR_SHAPE_CYLINDER}, {NULL, 0}};
+static const enum_value material_enum[] = {
+    {"phong", TR_MAT_PHONG}, {"blinn_phong", TR_MAT_BLINN_PHONG}, {"diffuse", TR_MAT_DIFFUSE},
+    {"conductor", TR_MAT_CONDUCTOR}, {"dielectric", TR_MAT_DIELECTRIC}, {"roughconductor", TR_MAT_ROUGH_CONDUCTOR},
+    {"roughdielectric", TR_MAT_ROUGH_DIELECTRIC}, {"plastic", TR_MAT_PLASTIC}, {"roughplastic", TR_MAT_ROUGH_PLASTIC},
+    {"blend", TR_MAT_BLEND}, {"principled", TR_MAT_PRINCIPLED}, {"principledthin", TR_MAT_PRINCIPLED_THIN},
+    {"blender_principled", TR_MAT_BLENDER_PRINCIPLED}, {NULL, 0}};
+static const enum_value texture_enum[] = {{"constant", TR_TEX_CONSTANT}, {"checker", TR_TEX_CHECKER},
+                                          {"image", TR_TEX_IMAGE}, {"attribute", TR_TEX_ATTRIBUTE}, {NULL, 0}};
+static const enum_value wrap_enum[] = {{"repeat", TR_WRAP_REPEAT}, {"mirror", TR_WRAP_MIRROR}, {"clamp", TR_WRAP_CLAMP}, {NULL, 0}};
+static const enum_value filter_enum[] = {{"bilinear", TR_FILTER_BILINEAR}, {"nearest", TR_FILTER_NEAREST}, {NULL, 0}};
+static const enum_value distribution_enum[] = {{"ggx", TR_MF_GGX}, {"beckmann", TR_MF_BECKMANN}, {NULL, 0}};
+static const enum_value fresnel_enum[] = {{"none", TR_FRESNEL_NONE}, {"schlick", TR_FRESNEL_SCHLICK},
+                                          {"exact", TR_FRESNEL_EXACT}, {NULL, 0}};
+static const enum_value light_enum[] = {{"point", TR_LIGHT_POINT}, {"spot", TR_LIGHT_SPOT},
+                                        {"directional", TR_LIGHT_DIRECTIONAL}, {"rect", TR_LIGHT_RECT},
+                                        {"sphere", TR_LIGHT_SPHERE}, {"projector", TR_LIGHT_PROJECTOR}, {NULL, 0}};
+static const enum_value background_enum[] = {{"constant", TR_BG_CONSTANT}, {"sky", TR_BG_SKY}, {"envmap", TR_BG_ENVMAP}, {NULL, 0}};
+static const enum_value layout_enum[] = {{"blender", TR_ENV_BLENDER}, {"mitsuba", TR_ENV_MITSUBA}, {NULL, 0}};
+static const enum_value camera_enum[] = {{"perspective", TR_CAM_PERSPECTIVE}, {"orthographic", TR_CAM_ORTHOGRAPHIC}, {NULL, 0}};
+static const enum_value aperture_enum[] = {{"disk", TR_APERTURE_DISK}, {"square", TR_APERTURE_SQUARE}, {NULL, 0}};
+static const enum_value hf_source_enum[] = {{"grid", TR_HF_GRID}, {"fbm", TR_HF_FBM}, {"sines", TR_HF_SINES}, {NULL, 0}};
+static const enum_value hf_method_enum[] = {{"fixed", TR_HF_FIXED}, {"adaptive", TR_HF_ADAPTIVE}, {"safe", TR_HF_SAFE}, {NULL, 0}};
+static const enum_value march_enum[] = {{"sphere_tracing", TR_MARCH_SPHERE}, {"fixed_step", TR_MARCH_FIXED}, {NULL, 0}};
+static const enum_value sdf_normal_enum[] = {{"central", TR_NORMAL_CENTRAL}, {"tetrahedral", TR_NORMAL_TETRAHEDRAL}, {NULL, 0}};
+static const enum_value integrator_enum[] = {{"raycast", TR_INTEGRATOR_RAYCAST}, {"whitted", TR_INTEGRATOR_WHITTED},
+                                             {"path", TR_INTEGRATOR_PATH}, {NULL, 0}};
+static const struct {
+    const char *name;
+    const enum_value *values;
+} enums[] = {{"shape", shape_enum}, {"material", material_enum}, {"texture", texture_enum}, {"wrap", wrap_enum},
+             {"filter", filter_enum}, {"distribution", distribution_enum}, {"fresnel", fresnel_enum},
+             {"light", light_enum}, {"background", background_enum}, {"envmap_layout", layout_enum},
+             {"camera", camera_enum}, {"aperture", aperture_enum}, {"heightfield_source", hf_source_enum},
+             {"heightfield_method", hf_method_enum}, {"sdf_method", march_enum}, {"sdf_normal", sdf_normal_enum},
+             {"integrator", integrator_enum}, {NULL, NULL}};
+
+/* d[key] = value, value's reference stolen; -1 on error */
+static int set_item(PyObject *d, const char *key, PyObject *value) {
+    if (!value) return -1;
+    int r = PyDict_SetItemString(d, key, value);
+    Py_DECREF(value);
+    return r;
+}
+
+static PyObject *records_dict(void) {
+    PyObject *out = PyDict_New();
+    for (int i = 0; out && records[i].name; ++i) {
+        PyObject *fields = PyDict_New();
+        for (const column *c = records[i].columns; fields && c->name; ++c)
+            if (set_item(fields, c->name, Py_BuildValue("(ii)", c->column, c->width))) Py_CLEAR(fields);
+        if (!fields || set_item(fields, "__width__", PyLong_FromLong(records[i].width)) ||
+            set_item(out, records[i].name, fields))
+            Py_CLEAR(out);
+    }
+    return out;
+}
+
+static PyObject *enums_dict(void) {
+    PyObject *out = PyDict_New();
+    for (int i = 0; out && enums[i].name; ++i) {
+        PyObject *values = PyDict_New();
+        for (const enum_value *v = enums[i].values; values && v->name; ++v)
+            if (set_item(values, v->name, PyLong_FromLong(v->value))) Py_CLEAR(values);
+        if (!values || set_item(out, enums[i].name, values)) Py_CLEAR(out);
+    }
+    return out;
+}
+
 PyMODINIT_FUNC PyInit__core(void) {
     PyObject *m = PyModule_Create(&module);
     if (!m) return NULL;
@@ -1818,7 +1893,10 @@ PyMODINIT_FUNC PyInit__core(void) {
         }
     }
     if (names && PyModule_AddObject(m, "PIXEL_FILTERS", names)) Py_CLEAR(names); /* stolen on success */
-    if (!names || PyModule_AddIntConstant(m, "FILM_CHANNELS", TR_FILM_CHANNELS) ||
+    PyObject *recs = records_dict(), *enum_names = recs ? enums_dict() : NULL;
+    if (recs && PyModule_AddObject(m, "RECORDS", recs)) Py_CLEAR(recs);
+    if (enum_names && PyModule_AddObject(m, "ENUMS", enum_names)) Py_CLEAR(enum_names);
+    if (!names || !recs || !enum_names || PyModule_AddIntConstant(m, "FILM_CHANNELS", TR_FILM_CHANNELS) ||
         PyModule_AddIntConstant(m, "FILM_MAX_BORDER", TR_FILM_MAX_BORDER)) {
         Py_DECREF(m);
         return NULL;

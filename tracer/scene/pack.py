@@ -1,7 +1,8 @@
 """Pack a Scene into the flat arrays the C core reads (tracer/csrc/module.c).
 
-The row layouts here and in module.c must change together; each is a row of
-float64 per item.  This module knows the C side's enums but not C itself.
+Each item is a row of float64 whose fields are defined once, in tracer/csrc/records.h; this
+module writes them by name through tracer/scene/records.py (``row[M.ior]``), and takes the
+enums' values from the core too (records.ENUMS).  It knows the rows, not C.
 """
 from __future__ import annotations
 
@@ -13,27 +14,33 @@ import numpy as np
 
 from . import types as T
 from .affine import affine_inverse, inverse3
+from .records import ENUMS
+from .records import BACKGROUND as BG_
+from .records import CAMERA as CAM_
+from .records import HEIGHTFIELD as HF_
+from .records import LIGHT as L_
+from .records import MATERIAL as M_
+from .records import OBJECT as O_
+from .records import TEXTURE as TX_
 
-K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT, K_BACKGROUND, K_CAMERA = 48, 52, 14, 27, 18, 21
+K_OBJECT, K_MATERIAL, K_TEXTURE, K_LIGHT = O_.width, M_.width, TX_.width, L_.width
+K_BACKGROUND, K_CAMERA, K_HEIGHTFIELD = BG_.width, CAM_.width, HF_.width
 
-SHAPE = {"plane": 0, "sphere": 1, "mesh": 2, "sdf": 3, "heightfield": 4, "disk": 5, "cylinder": 6}
-K_HEIGHTFIELD = 28
-HF_SOURCE = {"grid": 0, "fbm": 1, "sines": 2}
-HF_METHOD = {"fixed": 0, "adaptive": 1, "safe": 2}
-TEXTURE = {"constant": 0, "checker": 1, "image": 2, "attribute": 3}
-WRAP = {"repeat": 0, "mirror": 1, "clamp": 2}
-ENV_LAYOUT = {"blender": 0, "mitsuba": 1}
-FILTER = {"bilinear": 0, "nearest": 1}
-MATERIAL = {"phong": 0, "blinn_phong": 1, "diffuse": 2, "conductor": 3, "dielectric": 4, "roughconductor": 5,
-            "roughdielectric": 6, "plastic": 7, "roughplastic": 8, "blend": 9, "principled": 10,
-            "principledthin": 11, "blender_principled": 12}
-DISTRIBUTION = {"ggx": 0, "beckmann": 1}
-FRESNEL = {"none": 0, "schlick": 1, "exact": 2}
-LIGHT = {"point": 0, "spot": 1, "directional": 2, "rect": 3, "sphere": 4, "projector": 5}
-BACKGROUND = {"constant": 0, "sky": 1, "envmap": 2}
-CAMERA = {"perspective": 0, "orthographic": 1}
-APERTURE = {"disk": 0, "square": 1}
-INTEGRATOR = {"raycast": 0, "whitted": 1, "path": 2}
+SHAPE = ENUMS["shape"]
+HF_SOURCE = ENUMS["heightfield_source"]
+HF_METHOD = ENUMS["heightfield_method"]
+TEXTURE = ENUMS["texture"]
+WRAP = ENUMS["wrap"]
+ENV_LAYOUT = ENUMS["envmap_layout"]
+FILTER = ENUMS["filter"]
+MATERIAL = ENUMS["material"]
+DISTRIBUTION = ENUMS["distribution"]
+FRESNEL = ENUMS["fresnel"]
+LIGHT = ENUMS["light"]
+BACKGROUND = ENUMS["background"]
+CAMERA = ENUMS["camera"]
+APERTURE = ENUMS["aperture"]
+INTEGRATOR = ENUMS["integrator"]
 
 DEFAULT_MATERIAL = T.PhongMaterial()
 
@@ -105,12 +112,12 @@ def _mean_color(c) -> float:
     return float(np.mean(c))
 
 
-# the principled materials' weights, each a texture in columns 40.. (materials/principled.c),
-# then the thin one's eta and diff_trans (51, 52)
+# the principled materials' weights, each a texture in the `principled` field's slots
+# (materials/principled.c, TR_PR_* in scene.h), then the thin one's eta and diff_trans
 PRINCIPLED_WEIGHTS = ("roughness", "anisotropic", "metallic", "spec_trans", "spec_tint", "sheen", "sheen_tint",
                       "flatness", "clearcoat", "clearcoat_gloss")
 
-# Blender's Principled inputs in the same columns (materials/blender_principled.c, TR_BP_*)
+# Blender's Principled inputs in the same slots (materials/blender_principled.c, TR_BP_*)
 BLENDER_PRINCIPLED_INPUTS = ("metallic", "roughness", "specular_ior_level", "specular_tint", "transmission", "coat",
                              "coat_roughness", "coat_ior", "coat_tint", "anisotropic", "anisotropic_rotation")
 
@@ -143,29 +150,29 @@ def pack_scene(scene: T.Scene) -> Packed:
     attr_slots: dict[str, int] = {}     # attribute name -> slot in every mesh's attribute list
 
     def texture(c) -> int:
-        row = np.zeros(K_TEXTURE)
-        row[7:9] = 1.0
+        row = TX_.row()
+        row[TX_.scale] = 1.0
         if isinstance(c, T.CheckerTexture):
-            row[0] = TEXTURE["checker"]
-            row[1:4], row[4:7] = c.color0, c.color1
-            row[7:9], row[9:11] = c.scale, c.offset
+            row[TX_.type] = TEXTURE["checker"]
+            row[TX_.color0], row[TX_.color1] = c.color0, c.color1
+            row[TX_.scale], row[TX_.offset] = c.scale, c.offset
         elif isinstance(c, T.AttributeTexture):
             if not (c.name.startswith("vertex_") or c.name.startswith("face_")):
                 raise ValueError(f"attribute texture {c.name!r}: the name must start with vertex_ or face_")
-            row[0] = TEXTURE["attribute"]
+            row[TX_.type] = TEXTURE["attribute"]
             if c.name not in attr_slots:
                 attr_slots[c.name] = len(attr_slots)
-            row[11] = attr_slots[c.name]
+            row[TX_.image] = attr_slots[c.name]
         elif isinstance(c, T.ImageTexture):
             if c.pixels is None:
                 raise ValueError("image texture has no pixels (load the scene from a file or set pixels)")
-            row[0] = TEXTURE["image"]
-            row[7:9], row[9:11] = c.scale, c.offset
-            row[11] = image(c.pixels)
-            row[12], row[13] = WRAP[c.wrap], FILTER[c.filter]
+            row[TX_.type] = TEXTURE["image"]
+            row[TX_.scale], row[TX_.offset] = c.scale, c.offset
+            row[TX_.image] = image(c.pixels)
+            row[TX_.wrap], row[TX_.filter] = WRAP[c.wrap], FILTER[c.filter]
         else:
-            row[0] = TEXTURE["constant"]
-            row[1:4] = c
+            row[TX_.type] = TEXTURE["constant"]
+            row[TX_.color0] = c
         textures.append(row)
         return len(textures) - 1
 
@@ -175,78 +182,81 @@ def pack_scene(scene: T.Scene) -> Packed:
     def roughness(row, m) -> None:
         """A (rough) conductor's or dielectric's microfacet columns: alpha, distribution,
         alpha_v and the roughness textures (smooth ones leave them zero)."""
-        row[25] = getattr(m, "alpha", 0.0)
-        row[27] = DISTRIBUTION[getattr(m, "distribution", "ggx")]
-        row[37] = getattr(m, "alpha_v", None) or 0.0
-        for col, name in ((38, "alpha_texture"), (39, "alpha_v_texture")):
+        row[M_.alpha] = getattr(m, "alpha", 0.0)
+        row[M_.distribution] = DISTRIBUTION[getattr(m, "distribution", "ggx")]
+        row[M_.alpha_v] = getattr(m, "alpha_v", None) or 0.0
+        for col, name in ((M_.alpha_texture, "alpha_texture"), (M_.alpha_v_texture, "alpha_v_texture")):
             if getattr(m, name, None) is not None:
                 row[col] = texture(getattr(m, name)) + 1
 
     def material(m) -> int:
         if id(m) in mat_index:
             return mat_index[id(m)]
-        row = np.zeros(K_MATERIAL)
-        row[0] = MATERIAL.get(m.type, 0)
+        row = M_.row()
+        row[M_.type] = MATERIAL.get(m.type, 0)
+        slots = row[M_.principled]                   # a view: the principled weights' textures
         if isinstance(m, T.PhongMaterial):
-            row[1] = texture(m.color)
-            row[2], row[3] = m.ambient, m.diffuse
-            row[4:7], row[7] = m.specular, m.shininess
-            row[8:11], row[11:14] = m.reflectivity, m.transmissivity
-            row[14], row[15] = m.ior, FRESNEL[m.fresnel]
-            row[16:19] = m.emission
+            row[M_.color_texture] = texture(m.color)
+            row[M_.ambient], row[M_.diffuse] = m.ambient, m.diffuse
+            row[M_.specular], row[M_.shininess] = m.specular, m.shininess
+            row[M_.reflectivity], row[M_.transmissivity] = m.reflectivity, m.transmissivity
+            row[M_.ior], row[M_.fresnel] = m.ior, FRESNEL[m.fresnel]
+            row[M_.emission] = m.emission
         elif isinstance(m, T.DiffuseMaterial):
-            row[1], row[3], row[26] = texture(m.reflectance), 1.0, float(m.two_sided)
+            row[M_.color_texture], row[M_.diffuse] = texture(m.reflectance), 1.0
+            row[M_.two_sided] = float(m.two_sided)
         elif isinstance(m, (T.ConductorMaterial, T.RoughConductorMaterial)):
-            row[1] = texture((0.0, 0.0, 0.0))
-            row[4:7], row[19:22], row[22:25] = m.specular_reflectance, m.eta, m.k
-            row[26] = float(m.two_sided)
+            row[M_.color_texture] = texture((0.0, 0.0, 0.0))
+            row[M_.specular], row[M_.eta], row[M_.k] = m.specular_reflectance, m.eta, m.k
+            row[M_.two_sided] = float(m.two_sided)
             roughness(row, m)
         elif isinstance(m, (T.DielectricMaterial, T.RoughDielectricMaterial)):
-            row[1] = texture((0.0, 0.0, 0.0))
-            row[4:7], row[11:14] = m.specular_reflectance, m.specular_transmittance
-            row[14] = m.int_ior / m.ext_ior
+            row[M_.color_texture] = texture((0.0, 0.0, 0.0))
+            row[M_.specular], row[M_.transmissivity] = m.specular_reflectance, m.specular_transmittance
+            row[M_.ior] = m.int_ior / m.ext_ior
             roughness(row, m)
         elif isinstance(m, (T.PlasticMaterial, T.RoughPlasticMaterial)):
-            row[1], row[3] = texture(m.diffuse_reflectance), 1.0
-            row[4:7], row[14] = m.specular_reflectance, m.int_ior / m.ext_ior
-            row[25], row[26] = getattr(m, "alpha", 0.0), float(m.two_sided)
-            row[27], row[28] = DISTRIBUTION[getattr(m, "distribution", "ggx")], float(m.nonlinear)
+            row[M_.color_texture], row[M_.diffuse] = texture(m.diffuse_reflectance), 1.0
+            row[M_.specular], row[M_.ior] = m.specular_reflectance, m.int_ior / m.ext_ior
+            row[M_.alpha], row[M_.two_sided] = getattr(m, "alpha", 0.0), float(m.two_sided)
+            row[M_.distribution] = DISTRIBUTION[getattr(m, "distribution", "ggx")]
+            row[M_.nonlinear] = float(m.nonlinear)
             # Mitsuba's specular sampling weight: mean specular / (mean diffuse + mean specular)
             d_mean, s_mean = _mean_color(m.diffuse_reflectance), float(np.mean(m.specular_reflectance))
-            row[29] = s_mean / (d_mean + s_mean) if d_mean + s_mean > 0 else 0.5
+            row[M_.spec_weight] = s_mean / (d_mean + s_mean) if d_mean + s_mean > 0 else 0.5
         elif isinstance(m, (T.PrincipledMaterial, T.PrincipledThinMaterial)):
-            row[1], row[3] = texture(m.base_color), 1.0      # (the albedo AOV: the base colour)
+            # (diffuse 1: the albedo AOV is the base colour)
+            row[M_.color_texture], row[M_.diffuse] = texture(m.base_color), 1.0
             if isinstance(m, T.PrincipledMaterial):
-                row[14] = principled_eta(m)
+                row[M_.ior] = principled_eta(m)
             for k, name in enumerate(PRINCIPLED_WEIGHTS + ("eta", "diff_trans")):
                 v = getattr(m, name, 0.0)
                 if isinstance(m, T.PrincipledMaterial) and name == "eta":
-                    v = 0.0             # principled's eta is a constant (column 14)
-                row[40 + k] = texture((float(v),) * 3 if isinstance(v, (int, float)) else v)
+                    v = 0.0             # principled's eta is a constant (the ior field)
+                slots[k] = texture((float(v),) * 3 if isinstance(v, (int, float)) else v)
         elif isinstance(m, T.BlenderPrincipledMaterial):
-            row[1], row[3], row[14] = texture(m.base_color), 1.0, float(m.ior)
+            row[M_.color_texture], row[M_.diffuse], row[M_.ior] = texture(m.base_color), 1.0, float(m.ior)
             # its variants (materials/blender_principled.c, TR_BP_* flags in scene.h)
-            row[15] = (0 if m.multiscatter else 1) | (2 if m.metal_fresnel == "constant" else 0) | \
+            row[M_.fresnel] = (0 if m.multiscatter else 1) | (2 if m.metal_fresnel == "constant" else 0) | \
                 (4 if m.glass_tint == "color" else 0)
             for k, name in enumerate(BLENDER_PRINCIPLED_INPUTS):
                 v = getattr(m, name)
-                row[40 + k] = texture((float(v),) * 3 if isinstance(v, (int, float)) else v)
-            for k in range(len(BLENDER_PRINCIPLED_INPUTS), len(PRINCIPLED_WEIGHTS) + 2):
-                row[40 + k] = row[1]         # unused slots: any valid texture
+                slots[k] = texture((float(v),) * 3 if isinstance(v, (int, float)) else v)
+            slots[len(BLENDER_PRINCIPLED_INPUTS):] = row[M_.color_texture]   # unused slots: any valid texture
         elif isinstance(m, T.BlendMaterial):
-            row[31], row[32] = material(m.a), material(m.b)
+            row[M_.blend_a], row[M_.blend_b] = material(m.a), material(m.b)
             w = m.weight if not isinstance(m.weight, (int, float)) else (float(m.weight),) * 3
-            row[33] = texture(w)
+            row[M_.blend_weight] = texture(w)
         elif isinstance(m, T.NormalMapMaterial):
             row = materials[material(m.material)].copy()
-            row[34] = texture(m.normal_map) + 1     # 0: no normal map
+            row[M_.normal_texture] = texture(m.normal_map) + 1     # 0: no normal map
         elif isinstance(m, T.BumpMapMaterial):
             row = materials[material(m.material)].copy()
-            row[35], row[36] = texture(m.height) + 1, float(m.scale)     # 0: no bump map
+            row[M_.bump_texture], row[M_.bump_scale] = texture(m.height) + 1, float(m.scale)     # 0: none
         elif isinstance(m, T.MaskMaterial):
             row = materials[material(m.material)].copy()
             op = m.opacity if not isinstance(m.opacity, (int, float)) else (float(m.opacity),) * 3
-            row[30] = texture(op) + 1          # 0: no mask
+            row[M_.opacity_texture] = texture(op) + 1          # 0: no mask
         materials.append(row)
         mat_index[id(m)] = len(materials) - 1
         return mat_index[id(m)]
@@ -258,38 +268,38 @@ def pack_scene(scene: T.Scene) -> Packed:
     mesh_index: dict[int, int] = {}
     sdfs: list = []
     heightfields: list = []
-    objects = np.zeros((len(scene.objects), K_OBJECT))
+    objects = O_.rows(len(scene.objects))
     kinds: dict[str, int] = {}
     for i, o in enumerate(scene.objects):
         row = objects[i]
         m = named[o.material] if isinstance(o.material, str) else o.material
-        row[1] = material(m)
+        row[O_.material] = material(m)
         M = np.asarray(o.transform, float).reshape(4, 4)
         shape = o.shape
         kinds[shape.type] = kinds.get(shape.type, 0) + 1
-        row[0] = SHAPE[shape.type]
-        row[46] = 0.0 if o.camera_visible else 1.0
-        row[18:30] = np.eye(4)[:3].ravel()
-        row[30:42] = np.eye(4)[:3].ravel()
+        row[O_.type] = SHAPE[shape.type]
+        row[O_.camera_hidden] = 0.0 if o.camera_visible else 1.0
+        row[O_.to_world] = np.eye(4)[:3].ravel()
+        row[O_.to_object] = np.eye(4)[:3].ravel()
         if o.emitter is not None:
-            row[42:45] = o.emitter.radiance
-            row[47] = 1.0 if o.emitter.transparent else 0.0
+            row[O_.radiance] = o.emitter.radiance
+            row[O_.transparent_emitter] = 1.0 if o.emitter.transparent else 0.0
             if o.emitter.texture is not None:
                 if isinstance(shape, T.Sphere):
                     raise ValueError(f"objects[{i}]: a textured emitter must be a mesh or a disk (a sphere's "
                                      "emitted points carry no texture coordinates)")
-                row[45] = texture(o.emitter.texture) + 1
+                row[O_.emit_texture] = texture(o.emitter.texture) + 1
         if isinstance(shape, T.Sphere):
             c = M @ np.array([*shape.center, 1.0])
             scale = float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
-            row[4:7], row[7] = c[:3], shape.radius * scale
+            row[O_.center], row[O_.radius] = c[:3], shape.radius * scale
         elif isinstance(shape, T.Plane):
             p = (M @ np.array([*shape.point, 1.0]))[:3]
             n = _unit(inverse3(M[:3, :3]).T @ np.asarray(shape.normal, float))
-            row[8:11], row[11] = n, -float(n @ p)
+            row[O_.normal], row[O_.d] = n, -float(n @ p)
             a = np.array([0.0, 1.0, 0.0]) if abs(n[2]) > 0.999 else np.array([0.0, 0.0, 1.0])
             t = _unit(np.cross(a, n))
-            row[12:15], row[15:18] = t, np.cross(n, t)
+            row[O_.tangent], row[O_.bitangent] = t, np.cross(n, t)
         elif isinstance(shape, T.Mesh):
             data = shape.data
             if data is None:
@@ -297,10 +307,10 @@ def pack_scene(scene: T.Scene) -> Packed:
             if id(data) not in mesh_index:
                 mesh_index[id(data)] = len(meshes)
                 meshes.append(data)
-            row[2] = mesh_index[id(data)]
-            row[3] = (1 if shape.smooth else 0) | (2 if shape.intersection == "moller_trumbore" else 0)
-            row[18:30] = M[:3].ravel()
-            row[30:42] = affine_inverse(M)[:3].ravel()
+            row[O_.data] = mesh_index[id(data)]
+            row[O_.flags] = (1 if shape.smooth else 0) | (2 if shape.intersection == "moller_trumbore" else 0)
+            row[O_.to_world] = M[:3].ravel()
+            row[O_.to_object] = affine_inverse(M)[:3].ravel()
         elif isinstance(shape, (T.Disk, T.Cylinder)):
             if o.emitter is not None and isinstance(shape, T.Cylinder):
                 raise ValueError(f"objects[{i}]: a cylinder cannot be an area emitter yet (spheres, disks and "
@@ -309,84 +319,88 @@ def pack_scene(scene: T.Scene) -> Packed:
             W = M @ np.diag([shape.radius, shape.radius, h, 1.0])      # the unit shape placed
             if not abs(np.linalg.det(W[:3, :3])) > 0.0:
                 raise ValueError(f"objects[{i}].transform: singular (the {shape.type} would be flat)")
-            row[18:30] = W[:3].ravel()
-            row[30:42] = affine_inverse(W)[:3].ravel()
+            row[O_.to_world] = W[:3].ravel()
+            row[O_.to_object] = affine_inverse(W)[:3].ravel()
         elif isinstance(shape, T.Sdf):
             from .sdf_program import pack_sdf
-            row[2] = len(sdfs)
+            row[O_.data] = len(sdfs)
             sdfs.append(pack_sdf(shape))
-            row[18:30] = M[:3].ravel()
-            row[30:42] = affine_inverse(M)[:3].ravel()
+            row[O_.to_world] = M[:3].ravel()
+            row[O_.to_object] = affine_inverse(M)[:3].ravel()
         elif isinstance(shape, T.Heightfield):
-            row[2] = len(heightfields)
+            row[O_.data] = len(heightfields)
             heightfields.append(pack_heightfield(shape))
-            row[18:30] = M[:3].ravel()
-            row[30:42] = affine_inverse(M)[:3].ravel()
-    lights = np.zeros((len(scene.lights), K_LIGHT))
+            row[O_.to_world] = M[:3].ravel()
+            row[O_.to_object] = affine_inverse(M)[:3].ravel()
+    lights = L_.rows(len(scene.lights))
     for i, l in enumerate(scene.lights):
         row = lights[i]
-        row[0] = LIGHT[l.type]
-        row[1] = getattr(l, "samples", 1)
-        row[2] = 1.0 if getattr(l, "falloff", "none") == "inverse_square" else 0.0
+        row[L_.type] = LIGHT[l.type]
+        row[L_.samples] = getattr(l, "samples", 1)
+        row[L_.inverse_square] = 1.0 if getattr(l, "falloff", "none") == "inverse_square" else 0.0
         if isinstance(l, T.DirectionalLight):
-            row[3:6] = np.asarray(l.color) * l.irradiance
-            row[9:12] = _unit(l.direction)
-            row[26] = math.radians(l.angle) / 2.0          # the disk's angular radius
+            row[L_.intensity] = np.asarray(l.color) * l.irradiance
+            row[L_.direction] = _unit(l.direction)
+            row[L_.half_angle] = math.radians(l.angle) / 2.0          # the disk's angular radius
             continue
-        row[3:6] = np.asarray(l.color) * l.intensity
+        row[L_.intensity] = np.asarray(l.color) * l.intensity
         if isinstance(l, T.PointLight):
-            row[6:9] = l.position
+            row[L_.position] = l.position
         elif isinstance(l, T.SpotLight):
-            row[6:9] = l.position
-            row[9:12] = _unit(np.asarray(l.look_at, float) - np.asarray(l.position, float))
+            row[L_.position] = l.position
+            row[L_.direction] = _unit(np.asarray(l.look_at, float) - np.asarray(l.position, float))
             cutoff = math.radians(l.cutoff_angle)
             beam = math.radians(l.beam_width if l.beam_width is not None else 0.75 * l.cutoff_angle)
-            row[19], row[20] = cutoff, min(beam, cutoff)
-            row[24], row[25] = (1.0 if l.edge == "cycles" else 0.0), l.blend
+            row[L_.cutoff], row[L_.beam_width] = cutoff, min(beam, cutoff)
+            row[L_.cycles_edge], row[L_.blend] = (1.0 if l.edge == "cycles" else 0.0), l.blend
             if l.texture is not None:
-                fwd = row[9:12].copy()
+                fwd = row[L_.direction].copy()
                 left = _unit(np.cross(np.asarray(l.up, float), fwd))
-                row[12:15], row[15:18] = left, np.cross(fwd, left)
-                row[21], row[22], row[23] = texture(l.texture) + 1, math.tan(cutoff), 1.0
+                row[L_.edge_u], row[L_.edge_v] = left, np.cross(fwd, left)
+                row[L_.texture], row[L_.tan_half], row[L_.aspect] = texture(l.texture) + 1, math.tan(cutoff), 1.0
         elif isinstance(l, T.RectLight):
-            row[6:9], row[12:15], row[15:18] = l.corner, l.edge_u, l.edge_v
+            row[L_.position], row[L_.edge_u], row[L_.edge_v] = l.corner, l.edge_u, l.edge_v
         elif isinstance(l, T.SphereLight):
-            row[6:9], row[18] = l.center, l.radius
+            row[L_.position], row[L_.radius] = l.center, l.radius
         elif isinstance(l, T.ProjectorLight):
             fwd = _unit(np.asarray(l.look_at, float) - np.asarray(l.position, float))
             left = _unit(np.cross(np.asarray(l.up, float), fwd))
-            row[6:9], row[9:12], row[12:15], row[15:18] = l.position, fwd, left, np.cross(fwd, left)
+            row[L_.position], row[L_.direction] = l.position, fwd
+            row[L_.edge_u], row[L_.edge_v] = left, np.cross(fwd, left)
             if not isinstance(l.irradiance, tuple):
-                row[21] = texture(l.irradiance) + 1
+                row[L_.texture] = texture(l.irradiance) + 1
             else:
-                row[3:6] = np.asarray(row[3:6]) * np.asarray(l.irradiance)
-            row[22], row[23] = math.tan(math.radians(l.fov) / 2), l.aspect
-    bg = np.zeros(K_BACKGROUND)
+                row[L_.intensity] = np.asarray(row[L_.intensity]) * np.asarray(l.irradiance)
+            row[L_.tan_half], row[L_.aspect] = math.tan(math.radians(l.fov) / 2), l.aspect
+    bg = BG_.row()
     b = scene.background
-    bg[0] = BACKGROUND[b.type]
+    bg[BG_.type] = BACKGROUND[b.type]
     if isinstance(b, T.ConstantBackground):
-        bg[1:4] = b.color
+        bg[BG_.color] = b.color
     elif isinstance(b, T.SkyBackground):
-        bg[1:4], bg[4] = b.color, b.exponent
+        bg[BG_.color], bg[BG_.exponent] = b.color, b.exponent
     elif isinstance(b, T.EnvmapBackground):
         if b.pixels is None:
             raise ValueError("envmap background has no pixels")
         a = math.radians(b.rotation)
         rz = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
         frame = np.asarray(b.to_world, float).reshape(4, 4)[:3, :3] @ rz
-        bg[5], bg[6], bg[7] = image(b.pixels), b.strength, ENV_LAYOUT[b.layout]
-        bg[8:17] = frame.ravel()
+        bg[BG_.image], bg[BG_.strength], bg[BG_.layout] = image(b.pixels), b.strength, ENV_LAYOUT[b.layout]
+        bg[BG_.frame] = frame.ravel()
     if not materials:
         material(DEFAULT_MATERIAL)
     features = {
         "shapes": kinds,
         "lights": sorted({l.type for l in scene.lights}),
-        "textures": sorted({{1: "checker", 2: "image", 3: "attribute"}[int(r[0])] for r in textures if r[0] != 0}),
+        "textures": sorted({name for name, k in TEXTURE.items() if name != "constant"
+                            for r in textures if r[TX_.type] == k}),
         "background": b.type,
-        "reflection": any(np.any(r[8:11] > 0) or r[0] in (3, 4, 5) for r in materials),
-        "refraction": any(np.any(r[11:14] > 0) for r in materials),
+        "reflection": any(np.any(r[M_.reflectivity] > 0) or r[M_.type] in (MATERIAL["conductor"], MATERIAL["dielectric"],
+                                                                          MATERIAL["roughconductor"])
+                          for r in materials),
+        "refraction": any(np.any(r[M_.transmissivity] > 0) for r in materials),
         "area_emitters": sum(o.emitter is not None for o in scene.objects),
-        "physically_based": all(r[0] >= 2 for r in materials) if materials else False,
+        "physically_based": all(r[M_.type] >= MATERIAL["diffuse"] for r in materials) if materials else False,
         "soft_shadows": any(l.type in ("rect", "sphere") for l in scene.lights),
         "depth_of_field": isinstance(scene.camera, T.PerspectiveCamera) and scene.camera.aperture_radius > 0,
     }
@@ -404,62 +418,64 @@ def pack_heightfield(h: T.Heightfield) -> tuple:
     """(grid float32 (ny, nx) or None, settings row).  Bounds and the Lipschitz bound L of
     |grad h| follow from the source: the grid's steepest bilinear cell, or the procedural
     function's derivative bounds (tracer/csrc/procedural.h)."""
-    r = np.zeros(K_HEIGHTFIELD)
+    r = HF_.row()
     grid = None
     sx, sy = h.size
     if h.data is not None:
         grid = np.ascontiguousarray(h.data, np.float32)
         ny, nx = grid.shape
-        r[0], r[1], r[2] = HF_SOURCE["grid"], nx, ny
+        r[HF_.source], r[HF_.nx], r[HF_.ny] = HF_SOURCE["grid"], nx, ny
         g = grid.astype(np.float64) * h.height
         lx = np.abs(np.diff(g, axis=1)).max() / (sx / (nx - 1)) if nx > 1 else 0.0
         ly = np.abs(np.diff(g, axis=0)).max() / (sy / (ny - 1)) if ny > 1 else 0.0
         zmin, zmax = h.offset + g.min(), h.offset + g.max()
         lip = math.hypot(lx, ly)
     elif h.function == "fbm":
-        r[0] = HF_SOURCE["fbm"]
+        r[HF_.source] = HF_SOURCE["fbm"]
         amp = abs(h.height) * sum(h.gain ** i for i in range(h.octaves))
         zmin, zmax = h.offset - amp, h.offset + amp
         lip = abs(h.height) * sum(h.gain ** i * 3 * math.sqrt(2) * h.frequency * h.lacunarity ** i
                                   for i in range(h.octaves))
     elif h.function == "sines":
-        r[0] = HF_SOURCE["sines"]
+        r[HF_.source] = HF_SOURCE["sines"]
         zmin, zmax = h.offset - abs(h.height), h.offset + abs(h.height)
         lip = abs(h.height) * h.frequency * math.sqrt(2)
     else:  # flat: a sines field of zero amplitude
-        r[0] = HF_SOURCE["sines"]
+        r[HF_.source] = HF_SOURCE["sines"]
         zmin = zmax = h.offset
         lip = 0.0
     pad = 1e-6 * max(1.0, abs(zmin), abs(zmax))
-    r[3], r[4] = sx, sy
-    r[5] = 0.0 if (h.data is None and h.function == "flat") else h.height
-    r[6], r[7], r[8], r[9] = h.offset, h.frequency, h.gain, h.lacunarity
-    r[10], r[11] = h.octaves, h.seed
-    r[12], r[13], r[14] = zmin - pad, zmax + pad, lip
-    r[15], r[16], r[17] = HF_METHOD[h.method], h.delt, h.mint
-    r[18] = h.maxt if h.maxt is not None else np.inf
-    r[19], r[20] = h.adaptive, 1.0 if h.interpolate else 0.0
-    r[21], r[22], r[23] = h.epsilon_abs, h.epsilon, h.max_steps
-    r[24], r[25] = h.normal_epsilon, h.normal_epsilon_rel
-    r[26] = 1.0 if h.skip_empty else 0.0
-    r[27] = h.over_relaxation
+    r[HF_.size_x], r[HF_.size_y] = sx, sy
+    r[HF_.height] = 0.0 if (h.data is None and h.function == "flat") else h.height
+    r[HF_.offset], r[HF_.frequency], r[HF_.gain], r[HF_.lacunarity] = h.offset, h.frequency, h.gain, h.lacunarity
+    r[HF_.octaves], r[HF_.seed] = h.octaves, h.seed
+    r[HF_.zmin], r[HF_.zmax], r[HF_.lipschitz] = zmin - pad, zmax + pad, lip
+    r[HF_.method], r[HF_.delt], r[HF_.mint] = HF_METHOD[h.method], h.delt, h.mint
+    r[HF_.maxt] = h.maxt if h.maxt is not None else np.inf
+    r[HF_.adaptive], r[HF_.interpolate] = h.adaptive, 1.0 if h.interpolate else 0.0
+    r[HF_.epsilon_abs], r[HF_.epsilon_rel], r[HF_.max_steps] = h.epsilon_abs, h.epsilon, h.max_steps
+    r[HF_.normal_eps], r[HF_.normal_eps_rel] = h.normal_epsilon, h.normal_epsilon_rel
+    r[HF_.skip_empty] = 1.0 if h.skip_empty else 0.0
+    r[HF_.over_relaxation] = h.over_relaxation
     return grid, r
 
 
 def pack_camera(cam: T.Camera, width: int, height: int) -> np.ndarray:
-    row = np.zeros(K_CAMERA)
+    C = CAM_
+    row = C.row()
     u, v, w = T.camera_basis(cam.position, cam.look_at, cam.up)
-    row[0] = CAMERA[cam.type]
-    row[1:4], row[4:7], row[7:10], row[10:13] = cam.position, u, v, w
+    row[C.type] = CAMERA[cam.type]
+    row[C.eye], row[C.u], row[C.v], row[C.w] = cam.position, u, v, w
     if isinstance(cam, T.PerspectiveCamera):
-        row[13:15] = T.half_extents(cam.fov_axis, width, height, T.tan_half(cam.fov))
-        row[15], row[16], row[17] = cam.aperture_radius, cam.focus_distance, APERTURE[cam.aperture_shape]
+        row[C.half_w], row[C.half_h] = T.half_extents(cam.fov_axis, width, height, T.tan_half(cam.fov))
+        row[C.aperture_radius], row[C.focus_distance] = cam.aperture_radius, cam.focus_distance
+        row[C.aperture_shape] = APERTURE[cam.aperture_shape]
     else:
-        row[13:15] = T.half_extents(cam.fov_axis, width, height, cam.size)
-    row[18] = cam.near_clip
+        row[C.half_w], row[C.half_h] = T.half_extents(cam.fov_axis, width, height, cam.size)
+    row[C.near_clip] = cam.near_clip
     # the shift is a fraction of the view's full extent along fov_axis (as Blender's is of the
     # fitted sensor dimension)
-    ext = 2.0 * (row[13] if T.fitted_axis(cam.fov_axis, width, height) == "x" else row[14])
-    row[19], row[20] = cam.shift[0] * ext, cam.shift[1] * ext
+    ext = 2.0 * (row[C.half_w] if T.fitted_axis(cam.fov_axis, width, height) == "x" else row[C.half_h])
+    row[C.shift_x], row[C.shift_y] = cam.shift[0] * ext, cam.shift[1] * ext
     return row
 

@@ -246,23 +246,20 @@ def compile_sdf(root, lipschitz: bool = True) -> tuple[np.ndarray, np.ndarray, B
     return ops, np.array(prog.params, np.float64), bounds(root)
 
 
-K_SDF = 18
-METHOD = {"sphere_tracing": 0, "fixed_step": 1}
-NORMAL = {"central": 0, "tetrahedral": 1}
-
-
 def sdf_settings(shape: T.Sdf, box: Box) -> np.ndarray:
-    r = np.zeros(K_SDF)
-    r[0] = METHOD[shape.method]
-    r[1], r[2], r[3] = shape.epsilon_abs, shape.epsilon, shape.step
-    r[4] = 1.0 if shape.interpolate else 0.0
-    r[5], r[6], r[7] = shape.max_distance, shape.max_steps, shape.over_relaxation
-    r[8], r[9], r[10] = NORMAL[shape.normal], shape.normal_epsilon_abs, shape.normal_epsilon
+    from .records import ENUMS, SDF
+    r = SDF.row()
+    r[SDF.method] = ENUMS["sdf_method"][shape.method]
+    r[SDF.epsilon_abs], r[SDF.epsilon_rel], r[SDF.step] = shape.epsilon_abs, shape.epsilon, shape.step
+    r[SDF.interpolate] = 1.0 if shape.interpolate else 0.0
+    r[SDF.max_distance], r[SDF.max_steps], r[SDF.omega] = shape.max_distance, shape.max_steps, shape.over_relaxation
+    r[SDF.normal_method] = ENUMS["sdf_normal"][shape.normal]
+    r[SDF.normal_eps_abs], r[SDF.normal_eps_rel] = shape.normal_epsilon_abs, shape.normal_epsilon
     if box is not None:
         # pad by the hit threshold so rays stop on the surface, not at the box
         pad = 2 * shape.epsilon_abs + 1e-6 * max(1.0, float(np.abs(np.concatenate(box)).max()))
-        r[11] = 1.0
-        r[12:15], r[15:18] = box[0] - pad, box[1] + pad
+        r[SDF.bounded] = 1.0
+        r[SDF.bounds] = np.concatenate([np.asarray(box[0]) - pad, np.asarray(box[1]) + pad])
     return r
 
 
