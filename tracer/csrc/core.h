@@ -5,8 +5,8 @@
  * are promoted exactly to double when intersected.  World space is right-handed,
  * Z up, in metres (the scene format's convention).
  *
- * The C core knows nothing of Python: module.c is the only file that includes
- * Python.h.  Functions that can fail return a tr_status.
+ * The C core knows nothing of Python: only the binding (module.c, probes.c, through
+ * binding.h) includes Python.h.  Functions that can fail return a tr_status.
  */
 #ifndef TR_CORE_H
 #define TR_CORE_H

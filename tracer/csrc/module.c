@@ -1,4 +1,5 @@
-/* module.c: the one binding layer between Python and the C core.
+/* module.c: the binding between Python and the C core, its API half: compiled scenes, renders,
+ * films, ray queries, statistics (probes.c has the test probes; binding.h what both share).
  *
  * Built against CPython's stable ABI (Py_LIMITED_API = 3.11), so one compiled
  * module serves Python 3.11, 3.12, 3.13 and later: Blender 5.0's 3.11 and
@@ -10,51 +11,15 @@
  * The packed rows' layouts (float64 rows; tracer/scene/pack.py writes them) are defined once,
  * in records.h, and exported to Python as RECORDS; the enums' names as ENUMS.
  */
-#define Py_LIMITED_API 0x030B0000
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
-#if defined(_MSC_VER)
-#include <intrin.h>
-#endif
-#include <stdlib.h>
-#include <string.h>
-
-#include "bsdf.h"
-#include "camera.h"
-#include "emitter.h"
-#include "heightfield.h"
-#include "integrator.h"
-#include "material.h"
-#include "microfacet.h"
-#include "records.h"
-#include "render.h"
-#include "scene.h"
-#include "sdf.h"
-#include "shape.h"
-#include "background.h"
-#include "texture.h"
-
-#define K_OBJECT TR_COLUMNS(OBJECT)
-#define K_MATERIAL TR_COLUMNS(MATERIAL)
-#define K_TEXTURE TR_COLUMNS(TEXTURE)
-#define K_LIGHT TR_COLUMNS(LIGHT)
-#define K_BACKGROUND TR_COLUMNS(BACKGROUND)
-#define K_SDF TR_COLUMNS(SDF)
-#define K_HEIGHTFIELD TR_COLUMNS(HEIGHTFIELD)
-#define K_CAMERA TR_COLUMNS(CAMERA)
+#include "binding.h"
 
 static const char *CAPSULE = "tracer._core.Scene";
-
-typedef struct {
-    Py_buffer view;
-    int held;
-} buffer;
 
 /* Take a C-contiguous buffer of `itemsize`-byte items holding at least
  * `min_items` items (a multiple of `row` when row > 0).  The item type is
  * checked too: 'f' float32, 'd' float64, 'i'/'I' (u)int32, 'B' uint8, so a
  * float array passed where indices are expected is rejected before C reads it. */
-static int get_buffer_fmt(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t min_items,
+int get_buffer_fmt(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t min_items,
                           Py_ssize_t row, int writable, const char *name, const char *types) {
     b->held = 0;
     int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
@@ -95,20 +60,16 @@ static int32_t tr_atomic_add(int32_t *p, int32_t v) {
 #endif
 }
 
-static int get_buffer(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t min_items,
+int get_buffer(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t min_items,
                       Py_ssize_t row, int writable, const char *name) {
     const char *types = itemsize == 8 ? "d" : (itemsize == 1 ? "B?" : "f");
     return get_buffer_fmt(obj, b, itemsize, min_items, row, writable, name, types);
 }
 
-static void release(buffer *b) {
+void release(buffer *b) {
     if (b->held) PyBuffer_Release(&b->view);
     b->held = 0;
 }
-
-static Py_ssize_t n_items(const buffer *b) { return b->view.len / b->view.itemsize; }
-
-static vec3 row3(const double *r) { return v3(r[0], r[1], r[2]); }
 
 static void scene_capsule_free(PyObject *cap) {
     tr_scene *s = PyCapsule_GetPointer(cap, CAPSULE);
@@ -118,7 +79,7 @@ static void scene_capsule_free(PyObject *cap) {
     }
 }
 
-static tr_scene *scene_from(PyObject *cap) {
+tr_scene *scene_from(PyObject *cap) {
     tr_scene *s = PyCapsule_GetPointer(cap, CAPSULE);
     if (!s) PyErr_SetString(PyExc_TypeError, "expected a compiled scene (tracer._core.scene)");
     return s;
@@ -314,7 +275,7 @@ static int fill_images(tr_scene *s, PyObject *images) {
 }
 
 /* one texture row (pack.py) into t; n_images bounds its image index */
-static int texture_from_row(const double *r, tr_texture *t, int32_t n_images, Py_ssize_t i) {
+int texture_from_row(const double *r, tr_texture *t, int32_t n_images, Py_ssize_t i) {
     int err = 0;
     t->type = (int32_t)r[TR_COL(TEXTURE, type)];
     t->color0 = row3(r + TR_COL(TEXTURE, color0));
@@ -341,7 +302,7 @@ static int texture_from_row(const double *r, tr_texture *t, int32_t n_images, Py
 
 /* one material row (pack.py) into m, its texture indices checked against n_textures (a
  * blend's materials are checked by the caller, which has the table) */
-static int material_from_row(const double *r, tr_material *m, int32_t n_textures, Py_ssize_t i) {
+int material_from_row(const double *r, tr_material *m, int32_t n_textures, Py_ssize_t i) {
     int err = 0;
     m->type = (int32_t)r[TR_COL(MATERIAL, type)];
     err = check_index(r[TR_COL(MATERIAL, color_texture)], n_textures, "material texture", i);
@@ -454,7 +415,7 @@ static int fill_sdfs(tr_scene *s, PyObject *sdfs) {
     return 0;
 }
 
-static int fill_heightfields(tr_scene *s, PyObject *hfs) {
+int fill_heightfields(tr_scene *s, PyObject *hfs) {
     void *items;
     Py_ssize_t n = alloc_items(hfs, sizeof(tr_heightfield), &items);
     if (n < 0) return -1;
@@ -735,7 +696,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     return cap;
 }
 
-static int read_camera(PyObject *obj, tr_camera *cam) {
+int read_camera(PyObject *obj, tr_camera *cam) {
     buffer b = {0};
     if (get_buffer(obj, &b, 8, K_CAMERA, 0, 0, "camera")) return -1;
     const double *r = b.view.buf;
@@ -758,7 +719,7 @@ static int read_camera(PyObject *obj, tr_camera *cam) {
 
 /* The pixel filter's f(x) at each x, and filter importance sampling's (x, weight) for each
  * (u, lo, hi) (tests: against Mitsuba's rfilters, and the table's density). */
-static int read_filter(PyObject *spec, tr_pixel_filter *f) {
+int read_filter(PyObject *spec, tr_pixel_filter *f) {
     memset(f, 0, sizeof *f);
     if (!PyArg_ParseTuple(spec, "iiddd", &f->kind, &f->splat, &f->radius, &f->a, &f->b)) return -1;
     if (f->kind < 0 || f->kind >= TR_PIXEL_KINDS || tr_pixel_filter_init(f)) {
@@ -766,40 +727,6 @@ static int read_filter(PyObject *spec, tr_pixel_filter *f) {
         return -1;
     }
     return 0;
-}
-
-static PyObject *py_filter_probe(PyObject *self, PyObject *args) {
-    (void)self;
-    PyObject *spec, *xs, *out, *us = Py_None, *lohi = Py_None;
-    if (!PyArg_ParseTuple(args, "OOO|OO", &spec, &xs, &out, &us, &lohi)) return NULL;
-    tr_pixel_filter f;
-    if (read_filter(spec, &f)) return NULL;
-    buffer bx = {0}, bo = {0}, bu = {0}, bl = {0};
-    int err = get_buffer(xs, &bx, 8, 0, 0, us != Py_None, "x");
-    Py_ssize_t n = err ? 0 : n_items(&bx);
-    if (!err) err = get_buffer(out, &bo, 8, n, 0, 1, "out");
-    if (!err && us != Py_None) {
-        /* sampling: x receives the offsets, out the weights */
-        err = get_buffer(us, &bu, 8, n, 0, 0, "u");
-        if (!err) err = get_buffer(lohi, &bl, 8, 2 * n, 0, 0, "lohi");
-        if (!err) {
-            tr_filter_table table;
-            tr_filter_table_build(&table, &f);
-            const double *u = bu.view.buf, *l = bl.view.buf;
-            double *x = bx.view.buf, *w = bo.view.buf;
-            for (Py_ssize_t i = 0; i < n; ++i) x[i] = tr_filter_table_sample(&table, u[i], l[2 * i], l[2 * i + 1], &w[i]);
-        }
-    } else if (!err) {
-        const double *x = bx.view.buf;
-        double *o = bo.view.buf;
-        for (Py_ssize_t i = 0; i < n; ++i) o[i] = tr_pixel_filter_eval(&f, x[i]);
-    }
-    release(&bx);
-    release(&bo);
-    release(&bu);
-    release(&bl);
-    if (err) return NULL;
-    return PyFloat_FromDouble(f.radius);
 }
 
 /* film_develop(film, count, counts, image, m2[, alpha]): tr_film_develop over a whole film. */
@@ -1130,7 +1057,7 @@ static PyObject *py_occluded(PyObject *self, PyObject *args) {
 }
 
 /* a Python list of n doubles (NULL with the error set) */
-static PyObject *float_list(const double *v, Py_ssize_t n) {
+PyObject *float_list(const double *v, Py_ssize_t n) {
     PyObject *out = PyList_New(n);
     if (!out) return NULL;
     for (Py_ssize_t k = 0; k < n; ++k) {
@@ -1182,58 +1109,7 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
                          "light_pmf", pmf);
 }
 
-
-/* Scalar probes of the optics and the camera, for tests (no scene needed). */
-static PyObject *py_reflect(PyObject *self, PyObject *args) {
-    (void)self;
-    double dx, dy, dz, nx, ny, nz;
-    if (!PyArg_ParseTuple(args, "(ddd)(ddd)", &dx, &dy, &dz, &nx, &ny, &nz)) return NULL;
-    vec3 r = tr_reflect(v3(dx, dy, dz), v3(nx, ny, nz));
-    return Py_BuildValue("(ddd)", r.x, r.y, r.z);
-}
-
-static PyObject *py_refract(PyObject *self, PyObject *args) {
-    (void)self;
-    double dx, dy, dz, nx, ny, nz, eta;
-    if (!PyArg_ParseTuple(args, "(ddd)(ddd)d", &dx, &dy, &dz, &nx, &ny, &nz, &eta)) return NULL;
-    vec3 t;
-    if (!tr_refract(v3(dx, dy, dz), v3(nx, ny, nz), eta, &t)) Py_RETURN_NONE;
-    return Py_BuildValue("(ddd)", t.x, t.y, t.z);
-}
-
-static PyObject *py_sincos_turn(PyObject *self, PyObject *args) {
-    (void)self;
-    double u, sn, cs;
-    if (!PyArg_ParseTuple(args, "d", &u)) return NULL;
-    if (!(u >= 0.0 && u <= 1.0)) {
-        PyErr_SetString(PyExc_ValueError, "sincos_turn: u must be in [0, 1]");
-        return NULL;
-    }
-    tr_sincos_turn(u, &sn, &cs);
-    return Py_BuildValue("(dd)", sn, cs);
-}
-
-static PyObject *py_fresnel(PyObject *self, PyObject *args) {
-    (void)self;
-    double cos_i, n1, n2;
-    int exact;
-    if (!PyArg_ParseTuple(args, "dddp", &cos_i, &n1, &n2, &exact)) return NULL;
-    return PyFloat_FromDouble(exact ? tr_fresnel_dielectric(cos_i, n1, n2)
-                                    : tr_fresnel_schlick(cos_i, n1, n2));
-}
-
-static PyObject *py_camera_ray(PyObject *self, PyObject *args) {
-    (void)self;
-    PyObject *camera;
-    double x, y, lu, lv;
-    if (!PyArg_ParseTuple(args, "Odddd", &camera, &x, &y, &lu, &lv)) return NULL;
-    tr_camera cam;
-    if (read_camera(camera, &cam)) return NULL;
-    tr_ray r = tr_camera_ray(&cam, x, y, lu, lv);
-    return Py_BuildValue("((ddd)(ddd)d)", r.o.x, r.o.y, r.o.z, r.d.x, r.d.y, r.d.z, r.tmin);
-}
-
-static int probe_sdf(PyObject *ops, PyObject *params, PyObject *set, tr_sdf *f, buffer *bo, buffer *bp) {
+int probe_sdf(PyObject *ops, PyObject *params, PyObject *set, tr_sdf *f, buffer *bo, buffer *bp) {
     buffer bs = {0};
     memset(f, 0, sizeof *f);
     if (get_buffer_fmt(ops, bo, 4, 2, 2, 0, "sdf ops", "i")) return -1;
@@ -1288,104 +1164,6 @@ static PyObject *py_sdf_eval(PyObject *self, PyObject *args) {
     release(&bp);
     if (err) return NULL;
     Py_RETURN_NONE;
-}
-
-/* sdf_march(ops, params, settings, o, d, t0, t1) -> (hit, t, evaluations) */
-static PyObject *py_sdf_march(PyObject *self, PyObject *args) {
-    (void)self;
-    PyObject *ops, *params, *set;
-    double ox, oy, oz, dx, dy, dz, t0, t1;
-    if (!PyArg_ParseTuple(args, "OOO(ddd)(ddd)dd", &ops, &params, &set, &ox, &oy, &oz, &dx, &dy, &dz,
-                          &t0, &t1))
-        return NULL;
-    tr_sdf f;
-    buffer bo = {0}, bp = {0};
-    if (probe_sdf(ops, params, set, &f, &bo, &bp)) return NULL;
-    double t = 0.0;
-    int64_t evals = 0;
-    int hit = tr_sdf_march(&f, v3(ox, oy, oz), v3(dx, dy, dz), t0, t1, 1, &t, &evals);
-    release(&bo);
-    release(&bp);
-    return Py_BuildValue("(NdL)", PyBool_FromLong(hit), t, (long long)evals);
-}
-
-/* heightfield_march(grid_or_None, settings, rays (n, 8): o d t0 t1, out (n, 3)): marches each
- * ray (in the field's frame) and writes hit (0/1), t and the field evaluations it took; the
- * field (and its min-max pyramid) is set up once for all of them */
-static PyObject *py_heightfield_march(PyObject *self, PyObject *args) {
-    (void)self;
-    PyObject *grid, *set, *prays, *pout;
-    if (!PyArg_ParseTuple(args, "OOOO", &grid, &set, &prays, &pout)) return NULL;
-    buffer br = {0}, bo = {0};
-    if (get_buffer(prays, &br, 8, 0, 8, 0, "rays")) return NULL;
-    Py_ssize_t n = n_items(&br) / 8;
-    if (get_buffer(pout, &bo, 8, 3 * n, 3, 1, "out")) {
-        release(&br);
-        return NULL;
-    }
-    tr_scene tmp;
-    memset(&tmp, 0, sizeof tmp);
-    PyObject *item = Py_BuildValue("[(OO)]", grid, set);
-    int err = item ? fill_heightfields(&tmp, item) : -1;
-    Py_XDECREF(item);
-    if (!err) {
-        const double *r = br.view.buf;
-        double *out = bo.view.buf;
-        for (Py_ssize_t i = 0; i < n; ++i, r += 8) {
-            double t = 0.0;
-            int64_t evals = 0;
-            int hit = tr_heightfield_march(&tmp.heightfields[0], row3(r), row3(r + 3), r[6], r[7], 1, &t, &evals);
-            out[3 * i] = hit;
-            out[3 * i + 1] = hit ? t : HUGE_VAL;
-            out[3 * i + 2] = (double)evals;
-        }
-    }
-    tr_scene_free(&tmp);
-    release(&br);
-    release(&bo);
-    if (err) return NULL;
-    Py_RETURN_NONE;
-}
-
-/* The stratified sampler's 2-D numbers of one pixel (a test hook): for each of the count
- * samples, subcount points of dimension pair dim, as a render would draw them (the sample's
- * random stream from the seed, the pixel and the sample index, as render.c seeds it). */
-static PyObject *py_stratified_2d(PyObject *self, PyObject *args) {
-    (void)self;
-    unsigned int count, subcount, dim;
-    unsigned long long pixel, seed;
-    int sobol = 0;
-    if (!PyArg_ParseTuple(args, "IIIKK|p", &count, &subcount, &dim, &pixel, &seed, &sobol)) return NULL;
-    if (count < 1 || subcount < 1 || (unsigned long long)count * subcount > (1u << 20)) {
-        PyErr_SetString(PyExc_ValueError, "stratified_2d: count and subcount must be >= 1, their product <= 2^20");
-        return NULL;
-    }
-    PyObject *out = PyList_New((Py_ssize_t)count * subcount);
-    if (!out) return NULL;
-    tr_sampler smp;
-    tr_strata(count, &smp.nx, &smp.ny);
-    smp.count = count;
-    smp.inv_nx = 1.0 / smp.nx;
-    smp.inv_ny = 1.0 / smp.ny;
-    smp.inv_count = 1.0 / count;
-    smp.pixel_key = tr_mix64(seed * 0x2545F4914F6CDD1Dull + pixel);
-    smp.independent = 0;
-    smp.sobol = sobol;
-    for (unsigned int i = 0; i < count; ++i) {
-        smp.rng = tr_rng_for_sample(seed, pixel, i);
-        smp.index = i;
-        for (unsigned int k = 0; k < subcount; ++k) {
-            double u, v;
-            tr_sampler_2d(&smp, dim, k, subcount, &u, &v);
-            PyObject *t = Py_BuildValue("(dd)", u, v);
-            if (!t) {
-                Py_DECREF(out);
-                return NULL;
-            }
-            PyList_SetItem(out, (Py_ssize_t)i * subcount + k, t);
-        }
-    }
-    return out;
 }
 
 /* offset_origin(p, ng, dirs, err, out): the integrators' spawned-ray origins, batched */
@@ -1467,299 +1245,15 @@ static PyObject *py_rays_valid(PyObject *self, PyObject *args) {
     return PyBool_FromLong(ok);
 }
 
-/* envmap_probe(scene, u (n, 2), wi_out (n, 3), pdf_out (n), at (m, 3), pdf_at_out (m)): the
- * environment's importance sampling (directions and their pdfs) and its pdf at given
- * directions, for the chi-square test; pdfs are 0 where the scene has no table. */
-static PyObject *py_envmap_probe(PyObject *self, PyObject *args) {
-    (void)self;
-    PyObject *cap, *pu, *pwi, *pp, *pa, *ppa;
-    if (!PyArg_ParseTuple(args, "OOOOOO", &cap, &pu, &pwi, &pp, &pa, &ppa)) return NULL;
-    tr_scene *s = scene_from(cap);
-    if (!s) return NULL;
-    buffer bu = {0}, bwi = {0}, bp = {0}, ba = {0}, bpa = {0};
-    int err = get_buffer(pu, &bu, 8, 0, 2, 0, "u");
-    Py_ssize_t n = err ? 0 : n_items(&bu) / 2;
-    if (!err) err = get_buffer(pwi, &bwi, 8, 3 * n, 0, 1, "wi");
-    if (!err) err = get_buffer(pp, &bp, 8, n, 0, 1, "pdf");
-    if (!err) err = get_buffer(pa, &ba, 8, 0, 3, 0, "at");
-    Py_ssize_t m = err ? 0 : n_items(&ba) / 3;
-    if (!err) err = get_buffer(ppa, &bpa, 8, m, 0, 1, "pdf_at");
-    if (!err) {
-        const double *u = bu.view.buf, *a = ba.view.buf;
-        double *wi = bwi.view.buf, *pdf = bp.view.buf, *pa_out = bpa.view.buf;
-        for (Py_ssize_t i = 0; i < n; ++i) {
-            vec3 d = v3(0, 0, 0);
-            double q = 0.0;
-            if (!tr_envmap_sample(s, u[2 * i], u[2 * i + 1], &d, &q)) q = 0.0;
-            wi[3 * i] = d.x;
-            wi[3 * i + 1] = d.y;
-            wi[3 * i + 2] = d.z;
-            pdf[i] = q;
-        }
-        for (Py_ssize_t i = 0; i < m; ++i) pa_out[i] = tr_envmap_pdf(s, v3_normalize(row3(a + 3 * i)));
-    }
-    release(&bu);
-    release(&bwi);
-    release(&bp);
-    release(&ba);
-    release(&bpa);
-    if (err) return NULL;
-    Py_RETURN_NONE;
-}
-
-/* light_probe(scene, p, u (n, 3), wi_out (n, 3), pdf_out (n), L_out (n, 3), at (m, 3), pdf_at_out (m)):
- * the path tracer's light sampling at the point p, the choice of light included (pdf -1 marks a
- * delta light, 0 no sample), and the density with which it draws each direction of `at`: that
- * of the emitter whose front the ray from p meets first (tr_area_pdf) or of the environment it
- * escapes to; for the chi-square tests of light sampling. */
-static PyObject *py_light_probe(PyObject *self, PyObject *args) {
-    (void)self;
-    PyObject *cap, *pu, *pwi, *pp, *pl, *pa, *ppa;
-    double px, py, pz;
-    vec3 nrm = v3(0, 0, 0); /* the shading normal the light choice bounds by (none: zero) */
-    if (!PyArg_ParseTuple(args, "O(ddd)OOOOOO|(ddd)", &cap, &px, &py, &pz, &pu, &pwi, &pp, &pl, &pa, &ppa, &nrm.x,
-                          &nrm.y, &nrm.z))
-        return NULL;
-    tr_scene *s = scene_from(cap);
-    if (!s) return NULL;
-    buffer bu = {0}, bwi = {0}, bp = {0}, bl = {0}, ba = {0}, bpa = {0};
-    int err = get_buffer(pu, &bu, 8, 0, 3, 0, "u");
-    Py_ssize_t n = err ? 0 : n_items(&bu) / 3;
-    if (!err) err = get_buffer(pwi, &bwi, 8, 3 * n, 0, 1, "wi");
-    if (!err) err = get_buffer(pp, &bp, 8, n, 0, 1, "pdf");
-    if (!err) err = get_buffer(pl, &bl, 8, 3 * n, 0, 1, "L");
-    if (!err) err = get_buffer(pa, &ba, 8, 0, 3, 0, "at");
-    Py_ssize_t m = err ? 0 : n_items(&ba) / 3;
-    if (!err) err = get_buffer(ppa, &bpa, 8, m, 0, 1, "pdf_at");
-    if (!err) {
-        vec3 p = v3(px, py, pz);
-        const double *u = bu.view.buf, *a = ba.view.buf;
-        double *wi = bwi.view.buf, *pdf = bp.view.buf, *L = bl.view.buf, *pa_out = bpa.view.buf;
-        for (Py_ssize_t i = 0; i < n; ++i) {
-            tr_emitter_sample es;
-            memset(&es, 0, sizeof es);
-            int ok = tr_emitter_sample_at(s, p, nrm, u[3 * i], u[3 * i + 1], u[3 * i + 2], &es);
-            wi[3 * i] = es.wi.x;
-            wi[3 * i + 1] = es.wi.y;
-            wi[3 * i + 2] = es.wi.z;
-            L[3 * i] = es.L.x;
-            L[3 * i + 1] = es.L.y;
-            L[3 * i + 2] = es.L.z;
-            pdf[i] = !ok ? 0.0 : (es.delta ? -1.0 : es.pdf);
-        }
-        for (Py_ssize_t i = 0; i < m; ++i) {
-            tr_ray r;
-            r.o = p;
-            r.d = v3_normalize(row3(a + 3 * i));
-            r.tmin = 0.0;
-            r.tmax = TR_INF;
-            tr_hit hit;
-            if (tr_intersect(s, &r, &hit))
-                pa_out[i] = v3_dot(hit.ng, r.d) < 0.0 ? tr_area_pdf(s, &hit, p, nrm) : 0.0;
-            else
-                pa_out[i] = tr_environment_pdf(s, p, nrm, r.d);
-        }
-    }
-    release(&bu);
-    release(&bwi);
-    release(&bp);
-    release(&bl);
-    release(&ba);
-    release(&bpa);
-    if (err) return NULL;
-    Py_RETURN_NONE;
-}
-
-/* light_choice(scene, p) -> [probability of each light], in sampling order: the path tracer's
- * choice of light at p (tr_light_choice), for the tests. */
-static PyObject *py_light_choice(PyObject *self, PyObject *args) {
-    (void)self;
-    PyObject *cap;
-    double px, py, pz;
-    vec3 nrm = v3(0, 0, 0);
-    if (!PyArg_ParseTuple(args, "O(ddd)|(ddd)", &cap, &px, &py, &pz, &nrm.x, &nrm.y, &nrm.z)) return NULL;
-    tr_scene *s = scene_from(cap);
-    if (!s) return NULL;
-    double *p = malloc(sizeof(double) * (size_t)(s->n_sampled > 0 ? s->n_sampled : 1));
-    if (!p) return PyErr_NoMemory();
-    for (int32_t k = 0; k < s->n_sampled; ++k) p[k] = tr_light_choice(s, v3(px, py, pz), nrm, k);
-    PyObject *out = float_list(p, s->n_sampled);
-    free(p);
-    return out;
-}
-
-/* texture_probe(textures_row, pixels (h, w, 3) float32, uv (n, 2), out (n, 3)): one texture
- * evaluated at given texture coordinates, for the tests of its conventions (wrap, filter). */
-static PyObject *py_texture_probe(PyObject *self, PyObject *args) {
-    (void)self;
-    PyObject *trow, *px, *puv, *pout;
-    int width, height;
-    if (!PyArg_ParseTuple(args, "OOiiOO", &trow, &px, &width, &height, &puv, &pout)) return NULL;
-    buffer bt = {0}, bp = {0}, bu = {0}, bo = {0};
-    int err = get_buffer(trow, &bt, 8, K_TEXTURE, 0, 0, "texture");
-    if (!err && (width < 1 || height < 1)) {
-        PyErr_SetString(PyExc_ValueError, "texture_probe: the image must have pixels");
-        err = -1;
-    }
-    if (!err) err = get_buffer(px, &bp, 4, 3 * (Py_ssize_t)width * height, 0, 0, "pixels");
-    if (!err) err = get_buffer(puv, &bu, 8, 0, 2, 0, "uv");
-    Py_ssize_t n = err ? 0 : n_items(&bu) / 2;
-    if (!err) err = get_buffer(pout, &bo, 8, 3 * n, 0, 1, "out");
-    tr_texture t;
-    memset(&t, 0, sizeof t);
-    if (!err) {
-        double r[K_TEXTURE];
-        memcpy(r, bt.view.buf, sizeof r);
-        r[TR_COL(TEXTURE, image)] = 0; /* the one image passed */
-        err = texture_from_row(r, &t, 1, 0);
-    }
-    if (!err) {
-        tr_image img = {bp.view.buf, width, height};
-        tr_scene sc;
-        memset(&sc, 0, sizeof sc);
-        sc.textures = &t;
-        sc.n_textures = 1;
-        sc.images = &img;
-        sc.n_images = 1;
-        const double *uv = bu.view.buf;
-        double *o = bo.view.buf;
-        for (Py_ssize_t i = 0; i < n; ++i) {
-            vec3 c = tr_texture_eval(&sc, 0, uv[2 * i], uv[2 * i + 1]);
-            o[3 * i] = c.x;
-            o[3 * i + 1] = c.y;
-            o[3 * i + 2] = c.z;
-        }
-    }
-    release(&bt);
-    release(&bp);
-    release(&bu);
-    release(&bo);
-    if (err) return NULL;
-    Py_RETURN_NONE;
-}
-
-/* bsdf_probe(materials_row, textures (k, K_TEXTURE), wo, u (n,3), wi_out (n,3), weight_out (n,3), pdf_out (n),
- *            eval_at (m,3), eval_out (m,3), pdf_at_out (m)): samples and densities of one
- * material at a hit with normal +z, for the chi-square tests. */
-static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
-    (void)self;
-    PyObject *mrow, *trow, *pu, *pwi, *pw, *pp, *pe, *peo, *ppo;
-    double wx, wy, wz;
-    int estimator_off = 0;
-    if (!PyArg_ParseTuple(args, "OO(ddd)OOOOOOO|i", &mrow, &trow, &wx, &wy, &wz, &pu, &pwi, &pw, &pp, &pe, &peo, &ppo,
-                          &estimator_off))
-        return NULL;
-    buffer bm = {0}, bt = {0}, bu = {0}, bwi = {0}, bw = {0}, bp = {0}, be = {0}, beo = {0}, bpo = {0};
-    int err = get_buffer(mrow, &bm, 8, K_MATERIAL, 0, 0, "material");
-    if (!err) err = get_buffer(trow, &bt, 8, 0, K_TEXTURE, 0, "textures");
-    if (!err) err = get_buffer(pu, &bu, 8, 0, 3, 0, "u");
-    Py_ssize_t n = err ? 0 : n_items(&bu) / 3;
-    if (!err) err = get_buffer(pwi, &bwi, 8, 3 * n, 0, 1, "wi");
-    if (!err) err = get_buffer(pw, &bw, 8, 3 * n, 0, 1, "weight");
-    if (!err) err = get_buffer(pp, &bp, 8, n, 0, 1, "pdf");
-    if (!err) err = get_buffer(pe, &be, 8, 0, 3, 0, "eval_at");
-    Py_ssize_t m = err ? 0 : n_items(&be) / 3;
-    if (!err) err = get_buffer(peo, &beo, 8, 3 * m, 0, 1, "eval_out");
-    if (!err) err = get_buffer(ppo, &bpo, 8, m, 0, 1, "pdf_at_out");
-    if (!err) {
-        const double *r = bm.view.buf;
-        int32_t nt = (int32_t)(n_items(&bt) / K_TEXTURE);
-        tr_material mat;
-        memset(&mat, 0, sizeof mat);
-        tr_texture *tex = calloc((size_t)(nt > 0 ? nt : 1), sizeof *tex);
-        if (!tex) {
-            PyErr_NoMemory();
-            err = -1;
-        }
-        for (int32_t k = 0; !err && k < nt; ++k) err = texture_from_row((const double *)bt.view.buf + (size_t)k * K_TEXTURE, &tex[k], 0, k);
-        if (!err) err = material_from_row(r, &mat, nt, 0);
-        if (!err && (mat.type < TR_MAT_DIFFUSE || mat.type == TR_MAT_BLEND || mat.type > TR_MAT_BLENDER_PRINCIPLED)) {
-            PyErr_SetString(PyExc_ValueError, "bsdf_probe: one physically based, unblended material");
-            err = -1;
-        }
-        mat.mf_dcos = (estimator_off & TR_EST_VISIBLE) != 0;
-        if (!err && tr_material_commit(&mat) != TR_OK) {
-            PyErr_NoMemory();
-            err = -1;
-        }
-        tr_scene sc;
-        memset(&sc, 0, sizeof sc);
-        sc.estimator_off = estimator_off;
-        sc.textures = tex;
-        sc.n_textures = nt;
-        tr_hit hit;
-        memset(&hit, 0, sizeof hit);
-        hit.ng = hit.ns = v3(0, 0, 1);
-        vec3 wo = v3_normalize(v3(wx, wy, wz));
-        const double *u = bu.view.buf, *ea = be.view.buf;
-        double *wi = bwi.view.buf, *w = bw.view.buf, *pdf = bp.view.buf, *eo = beo.view.buf, *po = bpo.view.buf;
-        for (Py_ssize_t i = 0; !err && i < n; ++i) {
-            tr_bsdf_sample bs;
-            if (tr_bsdf_draw(&sc, &mat, &hit, wo, u[3 * i], u[3 * i + 1], u[3 * i + 2], &bs)) {
-                wi[3 * i] = bs.wi.x;
-                wi[3 * i + 1] = bs.wi.y;
-                wi[3 * i + 2] = bs.wi.z;
-                w[3 * i] = bs.weight.x;
-                w[3 * i + 1] = bs.weight.y;
-                w[3 * i + 2] = bs.weight.z;
-                pdf[i] = bs.delta ? -1.0 : bs.pdf;
-            } else {
-                wi[3 * i] = wi[3 * i + 1] = wi[3 * i + 2] = 0.0;
-                w[3 * i] = w[3 * i + 1] = w[3 * i + 2] = 0.0;
-                pdf[i] = 0.0;
-            }
-        }
-        for (Py_ssize_t i = 0; !err && i < m; ++i) {
-            vec3 d = row3(ea + 3 * i);
-            vec3 f = tr_bsdf_eval(&sc, &mat, &hit, wo, d);
-            eo[3 * i] = f.x;
-            eo[3 * i + 1] = f.y;
-            eo[3 * i + 2] = f.z;
-            po[i] = tr_bsdf_pdf(&sc, &mat, &hit, wo, d);
-        }
-        tr_material_free(&mat);
-        free(tex);
-    }
-    release(&bm);
-    release(&bt);
-    release(&bu);
-    release(&bwi);
-    release(&bw);
-    release(&bp);
-    release(&be);
-    release(&beo);
-    release(&bpo);
-    if (err) return NULL;
-    Py_RETURN_NONE;
-}
-
 static PyMethodDef methods[] = {
-    {"reflect", py_reflect, METH_VARARGS, "reflect(d, n) -> mirror direction"},
-    {"refract", py_refract, METH_VARARGS, "refract(d, n, eta) -> direction, or None at total internal reflection"},
-    {"fresnel", py_fresnel, METH_VARARGS, "fresnel(cos_i, n1, n2, exact) -> reflectance"},
-    {"sincos_turn", py_sincos_turn, METH_VARARGS, "sincos_turn(u) -> (sin 2 pi u, cos 2 pi u), u in [0, 1]"},
     {"sdf_eval", py_sdf_eval, METH_VARARGS, "sdf_eval(ops, params, settings, points, out)"},
-    {"sdf_march", py_sdf_march, METH_VARARGS, "sdf_march(ops, params, settings, o, d, t0, t1) -> (hit, t, evals)"},
-    {"heightfield_march", py_heightfield_march, METH_VARARGS,
-     "heightfield_march(grid, settings, rays (n, 8): o d t0 t1, out (n, 3): hit t evals)"},
     {"offset_origin", py_offset_origin, METH_VARARGS, "offset_origin(p, ng, dirs, err, out)"},
-    {"stratified_2d", py_stratified_2d, METH_VARARGS,
-     "stratified_2d(count, subcount, dim, pixel, seed) -> [(u, v)] of one pixel's samples"},
-    {"envmap_probe", py_envmap_probe, METH_VARARGS, "envmap_probe(scene, u, wi, pdf, at, pdf_at)"},
-    {"light_probe", py_light_probe, METH_VARARGS, "light_probe(scene, p, u, wi, pdf, L, at, pdf_at[, n]): n the shading normal the choice bounds by"},
-    {"light_choice", py_light_choice, METH_VARARGS, "light_choice(scene, p[, n]) -> probability of each light at p (n: as light_probe)"},
-    {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},
-    {"bsdf_probe", py_bsdf_probe, METH_VARARGS, "bsdf_probe(material, textures, wo, u, wi, weight, pdf, at, f, pdf_at)"},
-    {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
     {"scene", py_scene, METH_VARARGS,
      "scene(objects, meshes, materials, textures, images, lights, background, ambient, sdfs, "
      "heightfields[, flatten, direct_limit]) -> compiled scene (BVHs built; flatten=False keeps every mesh "
      "behind its own BVH; direct_limit: at most this many bounded objects are tested without the top-level tree)"},
     {"film_develop", py_film_develop, METH_VARARGS,
      "film_develop(film, count, counts, image, m2[, alpha]): a film's image, M2 and alpha (film.h)"},
-    {"filter_probe", py_filter_probe, METH_VARARGS,
-     "filter_probe((kind, splat, radius, a, b), x, out[, u, lohi]) -> radius: out = f(x); with u and lohi "
-     "((n, 2): the interval), filter importance sampling's offsets into x and weights f/p into out"},
     {"render_tile", py_render_tile, METH_VARARGS,
      "render_tile(scene, camera, w, h, x0, y0, x1, y1, spp, begin, end, seed, integrator, "
      "max_depth, min_contribution, film, depth, normal, albedo, object, cancel[, rr_depth, "
@@ -1884,6 +1378,10 @@ static PyObject *enums_dict(void) {
 PyMODINIT_FUNC PyInit__core(void) {
     PyObject *m = PyModule_Create(&module);
     if (!m) return NULL;
+    if (PyModule_AddFunctions(m, tr_probe_methods)) {
+        Py_DECREF(m);
+        return NULL;
+    }
     PyObject *names = PyTuple_New(TR_PIXEL_KINDS);
     for (int i = 0; names && i < TR_PIXEL_KINDS; ++i) {
         PyObject *n = PyUnicode_FromString(pixel_filter_names[i]);
