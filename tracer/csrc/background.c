@@ -121,7 +121,7 @@ tr_status tr_envmap_commit(tr_scene *s) {
                 for (int di = -1; di <= 1; ++di) {
                     int64_t ii = ((i + di) % w + w) % w;
                     const float *p = img->pixels + 3 * (jj * w + ii);
-                    double lum = 0.2126 * fabs(p[0]) + 0.7152 * fabs(p[1]) + 0.0722 * fabs(p[2]);
+                    double lum = TR_LUM_R * fabs(p[0]) + TR_LUM_G * fabs(p[1]) + TR_LUM_B * fabs(p[2]);
                     acc += (double)((2 - abs(di)) * (2 - abs(dj))) * (isfinite(lum) ? lum : 0.0);
                 }
             }

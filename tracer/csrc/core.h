@@ -111,6 +111,12 @@ static inline vec3 v3_normalize(vec3 a) {
 static inline double v3_max_comp(vec3 a) { return tr_fmax(a.x, tr_fmax(a.y, a.z)); }
 static inline double v3_max_abs(vec3 a) { return tr_fmax(fabs(a.x), tr_fmax(fabs(a.y), fabs(a.z))); }
 static inline int v3_is_zero(vec3 a) { return a.x == 0.0 && a.y == 0.0 && a.z == 0.0; }
+/* Rec. 709 / linear sRGB luminance (Cycles' and pbrt's weights; Mitsuba's principled keeps its own
+ * CIE-derived 0.212671, 0.715160, 0.072169 in materials/principled.c) */
+#define TR_LUM_R 0.2126
+#define TR_LUM_G 0.7152
+#define TR_LUM_B 0.0722
+static inline double tr_luminance(vec3 c) { return TR_LUM_R * c.x + TR_LUM_G * c.y + TR_LUM_B * c.z; }
 /* The first index k in [0, n) with cdf[k + 1] > x (cdf ascending, n + 1 entries, cdf[0] = 0):
  * the interval of a tabulated distribution that x falls in (n - 1 past the end). */
 static inline int64_t tr_find_interval(const double *cdf, int64_t n, double x) {

@@ -108,7 +108,7 @@ vec3 tr_texture_eval_hit(const tr_scene *s, int32_t texture, const tr_hit *hit) 
 /* luminance of a texel */
 static double texel_lum(const tr_image *img, int64_t i, int64_t j) {
     const float *p = img->pixels + 3 * (j * img->width + i);
-    return 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+    return TR_LUM_R * p[0] + TR_LUM_G * p[1] + TR_LUM_B * p[2];
 }
 
 int tr_texture_gradient(const tr_scene *s, int32_t texture, const tr_hit *hit, double *dh_du, double *dh_dv) {

@@ -456,7 +456,7 @@ tr_status tr_emitters_commit(tr_scene *s) {
  * weigh 0 (TR_EST_FACING off: not).
  * If no light has a positive estimate, every light is chosen uniformly; TR_EST_POWER_SELECT
  * off: uniformly always (Mitsuba's choice). */
-static inline double lum(vec3 c) { return 0.2126 * fabs(c.x) + 0.7152 * fabs(c.y) + 0.0722 * fabs(c.z); }
+static inline double lum(vec3 c) { return tr_luminance(v3(fabs(c.x), fabs(c.y), fabs(c.z))); }
 
 /* The orientation bound at a point of normal n (unit, or zero: none) of a light in the sphere
  * (c, r) at offset d = p - c, |d|^2 = d2: cos(max(0, theta - alpha)) clamped to [0, 1], theta

@@ -157,7 +157,7 @@ static inline double mean3(vec3 a) { return (a.x + a.y + a.z) / 3.0; }
 static inline vec3 v3_clamp01(vec3 a) {
     return v3(tr_clamp(a.x, 0.0, 1.0), tr_clamp(a.y, 0.0, 1.0), tr_clamp(a.z, 0.0, 1.0));
 }
-static inline double luminance(vec3 c) { return 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z; }
+static inline double luminance(vec3 c) { return tr_luminance(c); }
 
 static double input(const tr_scene *sc, const tr_material *m, int slot, const tr_hit *hit) {
     return luminance(tr_texture_eval_hit(sc, m->principled[slot], hit));

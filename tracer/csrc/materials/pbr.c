@@ -165,7 +165,7 @@ double tr_bsdf_opacity(const tr_scene *sc, const tr_material *m, const tr_hit *h
 static double opacity(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
     if (m->opacity_texture < 0) return 1.0;
     vec3 c = tr_texture_eval_hit(sc, m->opacity_texture, hit);
-    return tr_clamp(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z, 0.0, 1.0);
+    return tr_clamp(tr_luminance(c), 0.0, 1.0);
 }
 
 static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
@@ -174,7 +174,7 @@ static double bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *h
 /* a blend's weight of its second material at the hit */
 static double blend_weight(const tr_scene *sc, const tr_material *m, const tr_hit *hit) {
     vec3 c = tr_texture_eval_hit(sc, m->blend_weight, hit);
-    return tr_clamp(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z, 0.0, 1.0);
+    return tr_clamp(tr_luminance(c), 0.0, 1.0);
 }
 
 /* Mitsuba's normalmap: the shading normal from a tangent-space map, n' = normalize(s x + t y
@@ -352,11 +352,11 @@ static const tr_material *roughness_at(const tr_scene *sc, const tr_material *m,
     *tmp = *m;
     if (m->alpha_texture >= 0) {
         vec3 c = tr_texture_eval_hit(sc, m->alpha_texture, hit);
-        tmp->alpha = tr_clamp(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z, 1e-4, 1.0);
+        tmp->alpha = tr_clamp(tr_luminance(c), 1e-4, 1.0);
     }
     if (m->alpha_v_texture >= 0) {
         vec3 c = tr_texture_eval_hit(sc, m->alpha_v_texture, hit);
-        tmp->alpha_v = tr_clamp(0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z, 1e-4, 1.0);
+        tmp->alpha_v = tr_clamp(tr_luminance(c), 1e-4, 1.0);
     }
     return tmp;
 }
