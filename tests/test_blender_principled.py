@@ -174,3 +174,39 @@ def test_a_sample_weight_is_eval_over_pdf(name):
     _, _, _, f, pat = bsdf_probe(m, wo, 0, at=wi[ok])
     assert np.allclose(pat, pdf[ok], rtol=1e-9)
     assert np.allclose(f / pat[:, None], w[ok], rtol=1e-9, atol=1e-12)
+
+
+PRINCIPLED_CASES = {
+    "mitsuba principled": T.PrincipledMaterial(base_color=(0.3, 0.6, 0.8), roughness=0.15, anisotropic=0.5,
+                                               spec_trans=0.4, clearcoat=0.6, sheen=0.5, specular=0.4),
+    "mitsuba principledthin": T.PrincipledThinMaterial(base_color=(0.7, 0.1, 0.1), roughness=0.3, spec_trans=0.5,
+                                                       diff_trans=0.8, sheen=0.4, eta=1.33),
+}
+
+
+@pytest.mark.parametrize("wo", WO)
+@pytest.mark.parametrize("name", sorted(CASES) + sorted(PRINCIPLED_CASES))
+def test_the_shading_points_closure_cache_changes_nothing(name, wo):
+    """The path tracer computes a layered material's closure once per shading point and shares it
+    between next-event estimation's eval and pdf and the bounce's sample (bsdf.h, tr_shading):
+    the same queries through the cache give the same numbers, bit for bit."""
+    m = CASES.get(name) or PRINCIPLED_CASES[name]
+    at = np.random.default_rng(5).normal(size=(500, 3))
+    at /= np.linalg.norm(at, axis=1, keepdims=True)
+    plain = bsdf_probe(m, wo, 500, at=at, seed=2)
+    cached = bsdf_probe(m, wo, 500, at=at, seed=2, cached=True)
+    for a, b in zip(plain, cached):
+        assert np.array_equal(a, b)
+    assert np.count_nonzero(plain[2]) > 100 and np.any(plain[3] != 0)
+
+
+def test_the_closure_cache_keys_by_material_cosine_and_side():
+    """A shading point's cache holds two closures (a blend's two materials), each for one
+    material, viewer's cosine and side: asking again for a held key finds it, any other key is
+    computed afresh, and a third key evicts the older of the two."""
+    from tracer import _core
+    keys = [(0, 0.5, 0), (0, 0.5, 0),            # computed, then found
+            (1, 0.5, 0), (0, 0.5, 0), (1, 0.5, 0),  # a second material: both held
+            (0, 0.25, 0), (0, 0.5, 1),           # another cosine, the other side: fresh
+            (2, 0.5, 0), (2, 0.5, 0)]
+    assert _core.closure_cache_probe(keys) == [1, 0, 1, 0, 0, 1, 1, 1, 0]

@@ -14,11 +14,12 @@ from typing import Callable
 import numpy as np
 
 
-def bsdf_probe(material, wo, n: int = 0, at=None, seed: int = 0, estimator_off=()):
+def bsdf_probe(material, wo, n: int = 0, at=None, seed: int = 0, estimator_off=(), cached: bool = False):
     """One material's sampling routine and densities at a hit with normal +z, through the C
     core's bsdf_probe: n samples (wi, weight, pdf; pdf -1 marks a delta lobe) and f cos and
     the pdf at the directions `at`; estimator_off names sampling choices switched off
-    (tracer.render.ESTIMATOR_CHOICES)."""
+    (tracer.render.ESTIMATOR_CHOICES); cached: the queries share the shading point's closure
+    cache, as the path tracer's queries at one vertex do."""
     from tracer.render import estimator_mask
     from tracer import _core
     from tracer.scene import types as T
@@ -30,7 +31,7 @@ def bsdf_probe(material, wo, n: int = 0, at=None, seed: int = 0, estimator_off=(
     at = np.zeros((0, 3)) if at is None else np.ascontiguousarray(at, float)
     f, pat = np.empty((len(at), 3)), np.empty(len(at))
     _core.bsdf_probe(m, np.ascontiguousarray(p.textures, float), tuple(wo), u, wi, w, pdf, at, f, pat,
-                     estimator_mask(estimator_off))
+                     estimator_mask(estimator_off), cached)
     return wi, w, pdf, f, pat
 
 

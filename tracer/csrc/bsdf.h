@@ -24,6 +24,51 @@ typedef struct {
     int kind;    /* TR_LOBE_* (scene.h): the lobe taken, for the path tracer's bounce limits */
 } tr_bsdf_sample;
 
+/* ---- the closure cache of one shading point ----
+ * A material whose eval, pdf and sample start from the same per-point work (textures looked
+ * up, layer weights, albedo tables: its closure) computes it once per shading point: the path
+ * tracer gives each vertex a tr_shading (hit->shading) and the material keeps its closure there,
+ * keyed by itself and the viewer's cosine (a layered material's weights depend on it; a blend
+ * asks both of its materials at one point, hence two slots).  Next-event estimation's eval and
+ * pdf and the bounce's sample then share one closure instead of computing it three or four
+ * times.  Without a cache (hit->shading NULL: the probes, Whitted) every call computes it. */
+#define TR_CLOSURE_BYTES 512
+typedef struct {
+    const void *material;
+    double mu;
+    int back, valid;
+    _Alignas(16) unsigned char data[TR_CLOSURE_BYTES];
+} tr_closure_slot;
+typedef struct tr_shading {
+    tr_closure_slot slot[2];
+    int next;
+} tr_shading;
+static inline void tr_shading_reset(tr_shading *c) {
+    c->slot[0].valid = c->slot[1].valid = 0;
+    c->next = 0;
+}
+/* The room for material m's closure at this point for the cosine mu (and side), or NULL
+ * without a cache; *fresh = 1 when the caller must compute it there. */
+static inline void *tr_closure_slot_for(const tr_hit *hit, const void *m, double mu, int back, int *fresh) {
+    tr_shading *c = hit->shading;
+    if (!c) return NULL;
+    for (int k = 0; k < 2; ++k) {
+        tr_closure_slot *s = &c->slot[k];
+        if (s->valid && s->material == m && s->mu == mu && s->back == back) {
+            *fresh = 0;
+            return s->data;
+        }
+    }
+    tr_closure_slot *s = &c->slot[c->next];
+    c->next ^= 1;
+    s->material = m;
+    s->mu = mu;
+    s->back = back;
+    s->valid = 1;
+    *fresh = 1;
+    return s->data;
+}
+
 int tr_material_is_pbr(const tr_material *m);
 /* Has a non-delta lobe: next-event estimation is worth it. */
 int tr_bsdf_has_smooth(const tr_material *m);

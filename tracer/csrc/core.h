@@ -179,6 +179,8 @@ typedef struct {
     int32_t prim;      /* triangle index inside a mesh, -1 for other shapes */
     double err;        /* bound on the hit point's distance from the true surface (m):
                           rounding for analytic shapes, the residual for ray-marched ones */
+    struct tr_shading *shading; /* the integrator's closure cache for this shading point (bsdf.h), or
+                                   NULL: materials then compute their closure at every call */
 } tr_hit;
 
 /* Offset a spawned ray's origin off the surface along the geometric normal, on

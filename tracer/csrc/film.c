@@ -7,6 +7,7 @@ int tr_pixel_filter_init(tr_pixel_filter *f) {
     case TR_PIXEL_GAUSSIAN:                     /* Mitsuba: cut off after 4 standard deviations */
         if (!(f->a > 0.0)) return 1;
         f->radius = 4.0 * f->a;
+        f->floor = exp(-f->radius * f->radius / (2.0 * f->a * f->a));
         return 0;
     case TR_PIXEL_MITCHELL: f->radius = 2.0; return 0;
     case TR_PIXEL_CATMULLROM: f->radius = 2.0; f->a = 0.0; f->b = 0.5; return 0;
@@ -33,8 +34,7 @@ double tr_pixel_filter_eval(const tr_pixel_filter *f, double x) {
     case TR_PIXEL_TENT: return 1.0 - ax / r;
     case TR_PIXEL_GAUSSIAN: {
         /* Mitsuba's windowed Gaussian: shifted down to reach 0 at the radius */
-        double alpha = -1.0 / (2.0 * f->a * f->a);
-        return tr_fmax(0.0, exp(alpha * x * x) - exp(alpha * r * r));
+        return tr_fmax(0.0, exp(-x * x / (2.0 * f->a * f->a)) - f->floor);
     }
     case TR_PIXEL_MITCHELL:
     case TR_PIXEL_CATMULLROM: return mitchell(ax, f->a, f->b);
@@ -45,9 +45,13 @@ double tr_pixel_filter_eval(const tr_pixel_filter *f, double x) {
     }
     case TR_PIXEL_BLACKMAN_HARRIS: {
         /* Cycles' window over [-r, r]: 0.35875 - 0.48829 cos t + 0.14128 cos 2t - 0.01168 cos 3t,
-         * t = 2 pi (x / 2r + 1/2) */
-        double t = 2.0 * TR_PI * (x / (2.0 * r) + 0.5);
-        return 0.35875 - 0.48829 * cos(t) + 0.14128 * cos(2.0 * t) - 0.01168 * cos(3.0 * t);
+         * t = 2 pi (x / 2r + 1/2); with c = cos t (one turn polynomial, core.h, not three libm
+         * cosines: a splatted sample evaluates the filter at every pixel it reaches),
+         * cos 2t = 2c^2 - 1 and cos 3t = c (4c^2 - 3) */
+        double s, c;
+        tr_sincos_turn(x / (2.0 * r) + 0.5, &s, &c);
+        double c2 = c * c;
+        return 0.35875 - 0.48829 * c + 0.14128 * (2.0 * c2 - 1.0) - 0.01168 * c * (4.0 * c2 - 3.0);
     }
     default: return 0.0;
     }

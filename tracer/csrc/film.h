@@ -55,6 +55,7 @@ typedef struct {
     int32_t splat;  /* 1: splat; 0: importance (see above) */
     double radius;  /* support [-radius, radius] (px); box: 0.5 */
     double a, b;    /* gaussian: a = stddev; mitchell: a = B, b = C */
+    double floor;   /* set by tr_pixel_filter_init: the Gaussian's value at the radius, which it subtracts */
 } tr_pixel_filter;
 
 /* Fill in the radius of a filter from its kind and parameters (the box: 0.5; tent, lanczos,

@@ -362,15 +362,16 @@ static PyObject *py_texture_probe(PyObject *self, PyObject *args) {
 }
 
 /* bsdf_probe(materials_row, textures (k, K_TEXTURE), wo, u (n,3), wi_out (n,3), weight_out (n,3), pdf_out (n),
- *            eval_at (m,3), eval_out (m,3), pdf_at_out (m)): samples and densities of one
- * material at a hit with normal +z, for the chi-square tests. */
+ *            eval_at (m,3), eval_out (m,3), pdf_at_out (m)[, estimator_off, cached]): samples and
+ * densities of one material at a hit with normal +z, for the chi-square tests; cached: every
+ * query shares one shading point's closure cache (bsdf.h), as the path tracer's do. */
 static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *mrow, *trow, *pu, *pwi, *pw, *pp, *pe, *peo, *ppo;
     double wx, wy, wz;
-    int estimator_off = 0;
-    if (!PyArg_ParseTuple(args, "OO(ddd)OOOOOOO|i", &mrow, &trow, &wx, &wy, &wz, &pu, &pwi, &pw, &pp, &pe, &peo, &ppo,
-                          &estimator_off))
+    int estimator_off = 0, cached = 0;
+    if (!PyArg_ParseTuple(args, "OO(ddd)OOOOOOO|ip", &mrow, &trow, &wx, &wy, &wz, &pu, &pwi, &pw, &pp, &pe, &peo, &ppo,
+                          &estimator_off, &cached))
         return NULL;
     buffer bm = {0}, bt = {0}, bu = {0}, bwi = {0}, bw = {0}, bp = {0}, be = {0}, beo = {0}, bpo = {0};
     int err = get_buffer(mrow, &bm, 8, K_MATERIAL, 0, 0, "material");
@@ -413,6 +414,9 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         tr_hit hit;
         memset(&hit, 0, sizeof hit);
         hit.ng = hit.ns = v3(0, 0, 1);
+        tr_shading shading;
+        tr_shading_reset(&shading);
+        if (cached) hit.shading = &shading;
         vec3 wo = v3_normalize(v3(wx, wy, wz));
         const double *u = bu.view.buf, *ea = be.view.buf;
         double *wi = bwi.view.buf, *w = bw.view.buf, *pdf = bp.view.buf, *eo = beo.view.buf, *po = bpo.view.buf;
@@ -456,7 +460,45 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* closure_cache_probe([(material, mu, back), ...]) -> [fresh, ...]: one shading point's closure
+ * cache (bsdf.h) asked for each key in turn (material: a small index standing for a material);
+ * fresh 1 where the caller would compute the closure, 0 where the cache holds it. */
+static PyObject *py_closure_cache_probe(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *keys;
+    if (!PyArg_ParseTuple(args, "O", &keys)) return NULL;
+    Py_ssize_t n = PySequence_Size(keys);
+    if (n < 0) return NULL;
+    static const char materials[8] = {0};
+    tr_hit hit;
+    memset(&hit, 0, sizeof hit);
+    tr_shading shading;
+    tr_shading_reset(&shading);
+    hit.shading = &shading;
+    PyObject *out = PyList_New(n);
+    for (Py_ssize_t i = 0; out && i < n; ++i) {
+        PyObject *k = PySequence_GetItem(keys, i);
+        int mat = 0, back = 0, fresh = 0;
+        double mu = 0.0;
+        int ok = k && PyArg_ParseTuple(k, "idp", &mat, &mu, &back);
+        Py_XDECREF(k);
+        if (ok && (mat < 0 || mat >= 8)) {
+            PyErr_SetString(PyExc_ValueError, "closure_cache_probe: material index in [0, 8)");
+            ok = 0;
+        }
+        if (!ok) {
+            Py_CLEAR(out);
+            break;
+        }
+        if (!tr_closure_slot_for(&hit, &materials[mat], mu, back, &fresh)) fresh = -1;
+        PyList_SetItem(out, i, PyLong_FromLong(fresh));
+    }
+    return out;
+}
+
 PyMethodDef tr_probe_methods[] = {
+    {"closure_cache_probe", py_closure_cache_probe, METH_VARARGS,
+     "closure_cache_probe([(material, mu, back)]) -> [fresh]: one shading point's closure cache asked in turn"},
     {"reflect", py_reflect, METH_VARARGS, "reflect(d, n) -> mirror direction"},
     {"refract", py_refract, METH_VARARGS, "refract(d, n, eta) -> direction, or None at total internal reflection"},
     {"fresnel", py_fresnel, METH_VARARGS, "fresnel(cos_i, n1, n2, exact) -> reflectance"},
@@ -470,7 +512,8 @@ PyMethodDef tr_probe_methods[] = {
     {"light_probe", py_light_probe, METH_VARARGS, "light_probe(scene, p, u, wi, pdf, L, at, pdf_at[, n]): n the shading normal the choice bounds by"},
     {"light_choice", py_light_choice, METH_VARARGS, "light_choice(scene, p[, n]) -> probability of each light at p (n: as light_probe)"},
     {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},
-    {"bsdf_probe", py_bsdf_probe, METH_VARARGS, "bsdf_probe(material, textures, wo, u, wi, weight, pdf, at, f, pdf_at)"},
+    {"bsdf_probe", py_bsdf_probe, METH_VARARGS,
+     "bsdf_probe(material, textures, wo, u, wi, weight, pdf, at, f, pdf_at[, estimator_off, cached])"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},
     {"filter_probe", py_filter_probe, METH_VARARGS,
      "filter_probe((kind, splat, radius, a, b), x, out[, u, lohi]) -> radius: out = f(x); with u and lohi "

@@ -115,6 +115,7 @@ static int intersect_unbounded(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
 /* The closest hit's surface: point, normals, uv. */
 static void finish_hit(const tr_scene *s, const tr_ray *ray, tr_hit *hit) {
     hit->err = 0.0; /* shapes that know their error set it */
+    hit->shading = NULL;
     hit->tangent = v3(0, 0, 0); /* meshes with vertex tangents set it */
     hit->tangent_sign = 1.0;
     object_surface(s, &s->objects[hit->object], ray, hit);

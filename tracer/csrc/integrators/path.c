@@ -114,6 +114,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
     vec3 mis_n = v3(0, 0, 0); /* and the normal its light choice weighed lights by */
     int passes = 0;     /* lights passed through (they are transparent; no bounce) */
     int bounces[TR_LOBE_KINDS] = {0}; /* bounces taken of each lobe kind */
+    tr_shading shading; /* the closures of this vertex's material, computed once (bsdf.h) */
     for (int64_t depth = 0;; ++depth) {
         /* light arriving along this ray reaches the camera directly or after one bounce */
         double clamp_here = depth <= 1 ? set->clamp_direct : set->clamp_indirect;
@@ -125,6 +126,8 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
             }
             break;
         }
+        tr_shading_reset(&shading);
+        hit.shading = &shading;
         const tr_object *obj = &s->objects[hit.object];
         if (depth == 0 && !obj->light) tr_fill_aov(s, &hit, aov);
         const tr_material *m = &s->materials[obj->material];

@@ -278,6 +278,17 @@ static void closure_at(const tr_scene *sc, const tr_material *m, const tr_hit *h
     for (int k = 0; k < BP_LOBES; ++k) c->p[k] = sum > 0.0 ? sw[k] / sum : 0.0;
 }
 
+/* the closure at the hit, from the shading point's cache when the integrator keeps one (bsdf.h) */
+_Static_assert(sizeof(closure) <= TR_CLOSURE_BYTES, "the closure fits a tr_shading slot");
+static const closure *closure_of(const tr_scene *sc, const tr_material *m, const tr_hit *hit, double mu, int back,
+                                 closure *local) {
+    int fresh = 1;
+    closure *c = tr_closure_slot_for(hit, m, mu, back, &fresh);
+    if (!c) c = local;
+    if (fresh) closure_at(sc, m, hit, mu, back, c);
+    return c;
+}
+
 /* ---- GGX, height-correlated, alpha_x along x (the tangent) and alpha_y along y ---- */
 static inline double lambda(vec3 v, double ax, double ay) {
     double z2 = tr_fmax(v.z * v.z, 1e-300);
@@ -315,66 +326,66 @@ vec3 tr_blender_principled_eval(const tr_scene *sc, const tr_material *m, const 
     int back;
     turn(&lo, &li, &back);
     if (!(lo.z > 0.0) || li.z == 0.0) return v3(0, 0, 0);
-    closure c;
-    closure_at(sc, m, hit, lo.z, back, &c);
+    closure local;
+    const closure *c = closure_of(sc, m, hit, lo.z, back, &local);
     vec3 value = v3(0, 0, 0);
     if (li.z > 0.0) {
         vec3 h = v3_normalize(v3_add(lo, li));
         double lh = v3_dot(lo, h);
         if (!(lh > 0.0)) return value;
-        value = v3_scale(c.w[BP_DIFFUSE], li.z * TR_INV_PI);
-        vec3 hs = spin(h, &c, 1.0), los = spin(lo, &c, 1.0), lis = spin(li, &c, 1.0);
-        double DG = ggx_d(hs, c.ax, c.ay) * g2(los, lis, c.ax, c.ay) / (4.0 * lo.z);
-        double DGg = c.ax == c.ay ? DG : ggx_d(h, c.alpha, c.alpha) * g2(lo, li, c.alpha, c.alpha) / (4.0 * lo.z);
-        if (c.eta_s != 1.0) value = v3_add(value, v3_scale(v3_mul(c.w[BP_SPECULAR], gen_schlick(lh, c.eta_s, c.f0_s)), DG));
-        if (!v3_is_zero(c.w[BP_METAL]))
-            value = v3_add(value, v3_scale(v3_mul(c.w[BP_METAL], c.metal_constant ? c.f0_m : f82_tint(lh, c.f0_m, c.b_m)), DG));
-        if (!v3_is_zero(c.w[BP_GLASS]))
-            value = v3_add(value, v3_scale(v3_mul(v3_mul(c.w[BP_GLASS], c.rtint_g), gen_schlick(lh, c.eta_g, c.f0_g)), DGg));
-        if (!v3_is_zero(c.w[BP_COAT])) {
-            double F = fresnel_d(lh, c.coat_ior);
-            double DGc = ggx_d(h, c.alpha_c, c.alpha_c) * g2(lo, li, c.alpha_c, c.alpha_c) / (4.0 * lo.z);
-            value = v3_add(value, v3_scale(c.w[BP_COAT], F * DGc));
+        value = v3_scale(c->w[BP_DIFFUSE], li.z * TR_INV_PI);
+        vec3 hs = spin(h, c, 1.0), los = spin(lo, c, 1.0), lis = spin(li, c, 1.0);
+        double DG = ggx_d(hs, c->ax, c->ay) * g2(los, lis, c->ax, c->ay) / (4.0 * lo.z);
+        double DGg = c->ax == c->ay ? DG : ggx_d(h, c->alpha, c->alpha) * g2(lo, li, c->alpha, c->alpha) / (4.0 * lo.z);
+        if (c->eta_s != 1.0) value = v3_add(value, v3_scale(v3_mul(c->w[BP_SPECULAR], gen_schlick(lh, c->eta_s, c->f0_s)), DG));
+        if (!v3_is_zero(c->w[BP_METAL]))
+            value = v3_add(value, v3_scale(v3_mul(c->w[BP_METAL], c->metal_constant ? c->f0_m : f82_tint(lh, c->f0_m, c->b_m)), DG));
+        if (!v3_is_zero(c->w[BP_GLASS]))
+            value = v3_add(value, v3_scale(v3_mul(v3_mul(c->w[BP_GLASS], c->rtint_g), gen_schlick(lh, c->eta_g, c->f0_g)), DGg));
+        if (!v3_is_zero(c->w[BP_COAT])) {
+            double F = fresnel_d(lh, c->coat_ior);
+            double DGc = ggx_d(h, c->alpha_c, c->alpha_c) * g2(lo, li, c->alpha_c, c->alpha_c) / (4.0 * lo.z);
+            value = v3_add(value, v3_scale(c->w[BP_COAT], F * DGc));
         }
         return value;
     }
-    if (v3_is_zero(c.w[BP_GLASS])) return value;
-    vec3 h = v3_normalize(v3_add(lo, v3_scale(li, c.eta_g)));
+    if (v3_is_zero(c->w[BP_GLASS])) return value;
+    vec3 h = v3_normalize(v3_add(lo, v3_scale(li, c->eta_g)));
     if (h.z < 0.0) h = v3_neg(h);
-    double lh = v3_dot(lo, h), hl = v3_dot(li, h), den = lh + c.eta_g * hl;
+    double lh = v3_dot(lo, h), hl = v3_dot(li, h), den = lh + c->eta_g * hl;
     if (!(lh > 0.0) || !(hl < 0.0) || den == 0.0) return value;
-    vec3 T = v3_mul(v3_sub(v3(1, 1, 1), gen_schlick(lh, c.eta_g, c.f0_g)), c.tint_g);
-    double t = ggx_d(h, c.alpha, c.alpha) * g2(lo, li, c.alpha, c.alpha) * fabs(lh * hl) / (lo.z * den * den);
-    return v3_scale(v3_mul(c.w[BP_GLASS], T), t);
+    vec3 T = v3_mul(v3_sub(v3(1, 1, 1), gen_schlick(lh, c->eta_g, c->f0_g)), c->tint_g);
+    double t = ggx_d(h, c->alpha, c->alpha) * g2(lo, li, c->alpha, c->alpha) * fabs(lh * hl) / (lo.z * den * den);
+    return v3_scale(v3_mul(c->w[BP_GLASS], T), t);
 }
 
 double tr_blender_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     int back;
     turn(&lo, &li, &back);
     if (!(lo.z > 0.0) || li.z == 0.0) return 0.0;
-    closure c;
-    closure_at(sc, m, hit, lo.z, back, &c);
+    closure local;
+    const closure *c = closure_of(sc, m, hit, lo.z, back, &local);
     double pdf = 0.0;
     if (li.z > 0.0) {
         vec3 h = v3_normalize(v3_add(lo, li));
         double lh = v3_dot(lo, h);
         if (!(lh > 0.0)) return 0.0;
-        pdf += c.p[BP_DIFFUSE] * li.z * TR_INV_PI;
-        pdf += (c.p[BP_SPECULAR] + c.p[BP_METAL]) * tr_mf_pdf(ggx(c.ax, c.ay), spin(lo, &c, 1.0), spin(h, &c, 1.0)) /
+        pdf += c->p[BP_DIFFUSE] * li.z * TR_INV_PI;
+        pdf += (c->p[BP_SPECULAR] + c->p[BP_METAL]) * tr_mf_pdf(ggx(c->ax, c->ay), spin(lo, c, 1.0), spin(h, c, 1.0)) /
                (4.0 * lh);
-        if (c.p[BP_GLASS] > 0.0)
-            pdf += c.p[BP_GLASS] * tr_mf_pdf(ggx(c.alpha, c.alpha), lo, h) / (4.0 * lh) *
-                   reflect_odds(fresnel_d(lh, c.eta_g));
-        if (c.p[BP_COAT] > 0.0) pdf += c.p[BP_COAT] * tr_mf_pdf(ggx(c.alpha_c, c.alpha_c), lo, h) / (4.0 * lh);
+        if (c->p[BP_GLASS] > 0.0)
+            pdf += c->p[BP_GLASS] * tr_mf_pdf(ggx(c->alpha, c->alpha), lo, h) / (4.0 * lh) *
+                   reflect_odds(fresnel_d(lh, c->eta_g));
+        if (c->p[BP_COAT] > 0.0) pdf += c->p[BP_COAT] * tr_mf_pdf(ggx(c->alpha_c, c->alpha_c), lo, h) / (4.0 * lh);
         return pdf;
     }
-    if (!(c.p[BP_GLASS] > 0.0)) return 0.0;
-    vec3 h = v3_normalize(v3_add(lo, v3_scale(li, c.eta_g)));
+    if (!(c->p[BP_GLASS] > 0.0)) return 0.0;
+    vec3 h = v3_normalize(v3_add(lo, v3_scale(li, c->eta_g)));
     if (h.z < 0.0) h = v3_neg(h);
-    double lh = v3_dot(lo, h), hl = v3_dot(li, h), den = lh + c.eta_g * hl;
+    double lh = v3_dot(lo, h), hl = v3_dot(li, h), den = lh + c->eta_g * hl;
     if (!(lh > 0.0) || !(hl < 0.0) || den == 0.0) return 0.0;
-    double dwh = c.eta_g * c.eta_g * fabs(hl) / (den * den);
-    return c.p[BP_GLASS] * tr_mf_pdf(ggx(c.alpha, c.alpha), lo, h) * dwh * (1.0 - reflect_odds(fresnel_d(lh, c.eta_g)));
+    double dwh = c->eta_g * c->eta_g * fabs(hl) / (den * den);
+    return c->p[BP_GLASS] * tr_mf_pdf(ggx(c->alpha, c->alpha), lo, h) * dwh * (1.0 - reflect_odds(fresnel_d(lh, c->eta_g)));
 }
 
 int tr_blender_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
@@ -382,16 +393,16 @@ int tr_blender_principled_sample(const tr_scene *sc, const tr_material *m, const
     int back;
     turn(&lo, NULL, &back);
     if (!(lo.z > 0.0)) return 0;
-    closure c;
-    closure_at(sc, m, hit, lo.z, back, &c);
+    closure local;
+    const closure *c = closure_of(sc, m, hit, lo.z, back, &local);
     int k = 0;
     double acc = 0.0;
     for (; k < BP_LOBES - 1; ++k) {
-        if (u0 < acc + c.p[k]) break;
-        acc += c.p[k];
+        if (u0 < acc + c->p[k]) break;
+        acc += c->p[k];
     }
-    if (!(c.p[k] > 0.0)) return 0;
-    double uu = tr_clamp((u0 - acc) / c.p[k], 0.0, 1.0);
+    if (!(c->p[k] > 0.0)) return 0;
+    double uu = tr_clamp((u0 - acc) / c->p[k], 0.0, 1.0);
     *kind = k == BP_DIFFUSE ? TR_LOBE_DIFFUSE : TR_LOBE_GLOSSY; /* a refraction below: transmission */
     vec3 d;
     if (k == BP_DIFFUSE) {
@@ -401,13 +412,13 @@ int tr_blender_principled_sample(const tr_scene *sc, const tr_material *m, const
     } else {
         vec3 h;
         if (k == BP_SPECULAR || k == BP_METAL)
-            h = spin(tr_mf_sample_visible(ggx(c.ax, c.ay), spin(lo, &c, 1.0), u1, u2), &c, -1.0);
+            h = spin(tr_mf_sample_visible(ggx(c->ax, c->ay), spin(lo, c, 1.0), u1, u2), c, -1.0);
         else
-            h = tr_mf_sample_visible(ggx(k == BP_COAT ? c.alpha_c : c.alpha, k == BP_COAT ? c.alpha_c : c.alpha), lo, u1, u2);
+            h = tr_mf_sample_visible(ggx(k == BP_COAT ? c->alpha_c : c->alpha, k == BP_COAT ? c->alpha_c : c->alpha), lo, u1, u2);
         double lh = v3_dot(lo, h);
         if (!(lh > 0.0)) return 0;
-        if (k == BP_GLASS && uu >= reflect_odds(fresnel_d(lh, c.eta_g))) {
-            if (!tr_refract_mf(lo, h, c.eta_g, &d) || !(d.z < 0.0)) return 0;
+        if (k == BP_GLASS && uu >= reflect_odds(fresnel_d(lh, c->eta_g))) {
+            if (!tr_refract_mf(lo, h, c->eta_g, &d) || !(d.z < 0.0)) return 0;
             *kind = TR_LOBE_TRANSMISSION;
         } else {
             d = v3_sub(v3_scale(h, 2.0 * lh), lo);

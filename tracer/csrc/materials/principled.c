@@ -73,6 +73,17 @@ static weights weights_at(const tr_scene *sc, const tr_material *m, const tr_hit
     return w;
 }
 
+/* the weights at the hit, from the shading point's cache when the integrator keeps one (bsdf.h):
+ * the ten or twelve texture lookups once per shading point, not in each of eval, pdf and sample */
+_Static_assert(sizeof(weights) <= TR_CLOSURE_BYTES, "the weights fit a tr_shading slot");
+static const weights *weights_of(const tr_scene *sc, const tr_material *m, const tr_hit *hit, weights *local) {
+    int fresh = 1;
+    weights *w = tr_closure_slot_for(hit, m, 0.0, 0, &fresh);
+    if (!w) w = local;
+    if (fresh) *w = weights_at(sc, m, hit);
+    return w;
+}
+
 /* Mitsuba's calc_dist_params: GGX of roughness r and anisotropy a */
 static tr_microfacet spec_distribution(const weights *w, double roughness) {
     double r2 = roughness * roughness, a = sqrt(1.0 - 0.9 * w->anisotropic);
@@ -139,29 +150,30 @@ static vec3 half_vector(vec3 lo, vec3 li, double eta_p, int reflect) {
 
 vec3 tr_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     if (lo.z == 0.0) return v3(0, 0, 0);
-    weights w = weights_at(sc, m, hit);
-    double brdf = (1.0 - w.metallic) * (1.0 - w.spec_trans), bsdf = (1.0 - w.metallic) * w.spec_trans;
+    weights local;
+    const weights *w = weights_of(sc, m, hit, &local);
+    double brdf = (1.0 - w->metallic) * (1.0 - w->spec_trans), bsdf = (1.0 - w->metallic) * w->spec_trans;
     int reflect = lo.z * li.z > 0.0, refract = lo.z * li.z < 0.0;
     if (!reflect && !refract) return v3(0, 0, 0);
     int front = lo.z > 0.0;
     double eta = m->ior, eta_p = front ? eta : 1.0 / eta;
     vec3 h = half_vector(lo, li, eta_p, reflect);
     double lh = v3_dot(lo, h), F = tr_fresnel_signed(lh, eta);
-    tr_microfacet d = spec_distribution(&w, w.roughness);
+    tr_microfacet d = spec_distribution(w, w->roughness);
     double D = tr_mf_d(d, h), G = tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
     double ci = fabs(li.z), co = fabs(lo.z);
     vec3 value = v3(0, 0, 0);
     if (reflect && compatible(h, lo, li, 1) && F > 0.0) {
         vec3 Fp;
         if (front) {
-            vec3 tint = tint_color(w.base);
+            vec3 tint = tint_color(w->base);
             double eta_it = lh >= 0.0 ? eta : 1.0 / eta, r0 = (eta_it - 1.0) / (eta_it + 1.0);
             r0 *= r0;
-            vec3 sm = v3(schlick(w.base.x, lh, eta), schlick(w.base.y, lh, eta), schlick(w.base.z, lh, eta));
+            vec3 sm = v3(schlick(w->base.x, lh, eta), schlick(w->base.y, lh, eta), schlick(w->base.z, lh, eta));
             vec3 st = v3(schlick(tint.x * r0, lh, eta), schlick(tint.y * r0, lh, eta), schlick(tint.z * r0, lh, eta));
-            double fd = (1.0 - w.metallic) * (1.0 - w.spec_tint) * F;
+            double fd = (1.0 - w->metallic) * (1.0 - w->spec_tint) * F;
             Fp = v3_add(v3(fd, fd, fd),
-                        v3_add(v3_scale(sm, w.metallic), v3_scale(st, (1.0 - w.metallic) * w.spec_tint)));
+                        v3_add(v3_scale(sm, w->metallic), v3_scale(st, (1.0 - w->metallic) * w->spec_tint)));
         } else {
             Fp = v3(bsdf * F, bsdf * F, bsdf * F);
         }
@@ -170,31 +182,31 @@ vec3 tr_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *
     if (refract && bsdf > 0.0 && compatible(h, lo, li, 0) && F < 1.0) {
         double hl = v3_dot(li, h), den = lh + eta_p * hl;
         double t = fabs((1.0 - F) * D * G * eta_p * eta_p * lh * hl / (lo.z * den * den)) / (eta_p * eta_p);
-        value = v3_add(value, v3_scale(v3(sqrt(w.base.x), sqrt(w.base.y), sqrt(w.base.z)), bsdf * t));
+        value = v3_add(value, v3_scale(v3(sqrt(w->base.x), sqrt(w->base.y), sqrt(w->base.z)), bsdf * t));
     }
     if (!reflect || !front) return value;
-    if (w.clearcoat > 0.0 && compatible(h, lo, li, 1)) {
+    if (w->clearcoat > 0.0 && compatible(h, lo, li, 1)) {
         double Fcc = schlick(0.04, lh, eta);
         double Gcc = smith_ggx1(lo, h, 0.25) * smith_ggx1(li, h, 0.25);
-        double c = 0.25 * w.clearcoat * Fcc * gtr1_d(h, gloss_alpha(w.gloss)) * Gcc * ci;
+        double c = 0.25 * w->clearcoat * Fcc * gtr1_d(h, gloss_alpha(w->gloss)) * Gcc * ci;
         value = v3_add(value, v3(c, c, c));
     }
     if (brdf > 0.0) {
         double Fo = schlick_weight(ci), Fi = schlick_weight(co); /* Mitsuba's o is our light side */
         double f_diff = (1.0 - 0.5 * Fi) * (1.0 - 0.5 * Fo);
-        double cd = v3_dot(h, li), Rr = 2.0 * w.roughness * cd * cd;
+        double cd = v3_dot(h, li), Rr = 2.0 * w->roughness * cd * cd;
         double f = f_diff + Rr * (Fo + Fi + Fo * Fi * (Rr - 1.0));
-        if (w.flatness > 0.0) {
+        if (w->flatness > 0.0) {
             double fss90 = 0.5 * Rr;
             double fss = (1.0 + (fss90 - 1.0) * Fo) * (1.0 + (fss90 - 1.0) * Fi);
             double f_ss = 1.25 * (fss * (1.0 / (ci + co) - 0.5) + 0.5);
-            f += (f_ss - f) * w.flatness;
+            f += (f_ss - f) * w->flatness;
         }
-        value = v3_add(value, v3_scale(w.base, brdf * ci * TR_INV_PI * f));
-        if (w.sheen > 0.0 && w.metallic < 1.0) {
-            vec3 tint = tint_color(w.base);
-            vec3 cs = v3_add(v3(1, 1, 1), v3_scale(v3_sub(tint, v3(1, 1, 1)), w.sheen_tint));
-            value = v3_add(value, v3_scale(cs, w.sheen * (1.0 - w.metallic) * schlick_weight(fabs(cd)) * ci));
+        value = v3_add(value, v3_scale(w->base, brdf * ci * TR_INV_PI * f));
+        if (w->sheen > 0.0 && w->metallic < 1.0) {
+            vec3 tint = tint_color(w->base);
+            vec3 cs = v3_add(v3(1, 1, 1), v3_scale(v3_sub(tint, v3(1, 1, 1)), w->sheen_tint));
+            value = v3_add(value, v3_scale(cs, w->sheen * (1.0 - w->metallic) * schlick_weight(fabs(cd)) * ci));
         }
     }
     return value;
@@ -260,7 +272,8 @@ static void lobe_odds(const weights *w, int front, double co, double eta, double
 
 double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     if (lo.z == 0.0) return 0.0;
-    weights w = weights_at(sc, m, hit);
+    weights local;
+    const weights *w = weights_of(sc, m, hit, &local);
     int reflect = lo.z * li.z > 0.0, refract = lo.z * li.z < 0.0;
     if (!reflect && !refract) return 0.0;
     int front = lo.z > 0.0;
@@ -268,14 +281,14 @@ double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit 
     vec3 h = half_vector(lo, li, eta_p, reflect);
     double lh = v3_dot(lo, h), hl = v3_dot(li, h);
     double p[4];
-    lobe_odds(&w, front, fabs(lo.z), eta, tr_fresnel_signed(lh, eta), p);
+    lobe_odds(w, front, fabs(lo.z), eta, tr_fresnel_signed(lh, eta), p);
     double dwh = reflect ? fabs(1.0 / (4.0 * hl)) : fabs(eta_p * eta_p * hl / ((lh + eta_p * hl) * (lh + eta_p * hl)));
     double pdf = 0.0;
-    double Dh = tr_mf_pdf(spec_distribution(&w, w.roughness), lo, h);
+    double Dh = tr_mf_pdf(spec_distribution(w, w->roughness), lo, h);
     if (reflect) {
         if (compatible(h, lo, li, 1)) {
             pdf += p[2] * Dh * dwh;
-            if (p[1] > 0.0) pdf += p[1] * gtr1_d(h, gloss_alpha(w.gloss)) * h.z * dwh;
+            if (p[1] > 0.0) pdf += p[1] * gtr1_d(h, gloss_alpha(w->gloss)) * h.z * dwh;
         }
         if (front) pdf += p[0] * fabs(li.z) * TR_INV_PI;
     } else if (p[3] > 0.0 && compatible(h, lo, li, 0)) {
@@ -287,12 +300,13 @@ double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit 
 int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
                          double u1, double u2, vec3 *li, int *kind) {
     if (lo.z == 0.0) return 0;
-    weights w = weights_at(sc, m, hit);
+    weights local;
+    const weights *w = weights_of(sc, m, hit, &local);
     int front = lo.z > 0.0;
     double eta = m->ior;
-    vec3 h = tr_mf_sample_visible(spec_distribution(&w, w.roughness), lo, u1, u2);
+    vec3 h = tr_mf_sample_visible(spec_distribution(w, w->roughness), lo, u1, u2);
     double p[4];
-    lobe_odds(&w, front, fabs(lo.z), eta, tr_fresnel_signed(v3_dot(lo, h), eta), p);
+    lobe_odds(w, front, fabs(lo.z), eta, tr_fresnel_signed(v3_dot(lo, h), eta), p);
     *kind = u0 < p[0] ? TR_LOBE_DIFFUSE : u0 < p[0] + p[1] + p[2] ? TR_LOBE_GLOSSY : TR_LOBE_TRANSMISSION;
     if (u0 < p[0]) {
         double r = sqrt(u1), sp, cp;
@@ -300,7 +314,7 @@ int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit 
         *li = v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
         return li->z > 0.0;
     }
-    if (u0 < p[0] + p[1]) h = gtr1_sample(gloss_alpha(w.gloss), u1, u2);
+    if (u0 < p[0] + p[1]) h = gtr1_sample(gloss_alpha(w->gloss), u1, u2);
     if (u0 < p[0] + p[1] + p[2]) {
         *li = v3_sub(v3_scale(h, 2.0 * v3_dot(lo, h)), lo);
         return lo.z * li->z > 0.0 && compatible(h, lo, *li, 1);
@@ -338,72 +352,74 @@ static inline void thin_turn(vec3 *lo, vec3 *li) {
 vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     if (lo.z == 0.0) return v3(0, 0, 0);
     thin_turn(&lo, &li);
-    weights w = weights_at(sc, m, hit);
+    weights local;
+    const weights *w = weights_of(sc, m, hit, &local);
     int reflect = li.z > 0.0, refract = li.z < 0.0;
     vec3 lr = v3(li.x, li.y, fabs(li.z));
     vec3 h = v3_normalize(v3_add(lo, lr));
     double co = lo.z, ci = fabs(li.z);
     vec3 value = v3(0, 0, 0);
-    if (w.spec_trans > 0.0) {
-        double F = tr_fresnel_signed(v3_dot(lo, h), w.eta);
+    if (w->spec_trans > 0.0) {
+        double F = tr_fresnel_signed(v3_dot(lo, h), w->eta);
         if (reflect && compatible(h, lo, li, 1)) {
-            tr_microfacet d = spec_distribution(&w, w.roughness);
+            tr_microfacet d = spec_distribution(w, w->roughness);
             double DG = tr_mf_d(d, h) * tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
-            double r0 = (w.eta - 1.0) / (w.eta + 1.0);
-            vec3 tint = tint_color(w.base), Ft;
+            double r0 = (w->eta - 1.0) / (w->eta + 1.0);
+            vec3 tint = tint_color(w->base), Ft;
             double lh = v3_dot(lo, h);
-            Ft.x = F + (schlick(tint.x * r0 * r0, lh, w.eta) - F) * w.spec_tint;
-            Ft.y = F + (schlick(tint.y * r0 * r0, lh, w.eta) - F) * w.spec_tint;
-            Ft.z = F + (schlick(tint.z * r0 * r0, lh, w.eta) - F) * w.spec_tint;
-            if (!(w.spec_tint > 0.0)) Ft = v3(F, F, F);
-            value = v3_add(value, v3_scale(Ft, w.spec_trans * DG / (4.0 * co)));
+            Ft.x = F + (schlick(tint.x * r0 * r0, lh, w->eta) - F) * w->spec_tint;
+            Ft.y = F + (schlick(tint.y * r0 * r0, lh, w->eta) - F) * w->spec_tint;
+            Ft.z = F + (schlick(tint.z * r0 * r0, lh, w->eta) - F) * w->spec_tint;
+            if (!(w->spec_tint > 0.0)) Ft = v3(F, F, F);
+            value = v3_add(value, v3_scale(Ft, w->spec_trans * DG / (4.0 * co)));
         }
         if (refract && compatible(h, lo, li, 0)) {
-            tr_microfacet d = spec_distribution(&w, (0.65 * w.eta - 0.35) * w.roughness);
+            tr_microfacet d = spec_distribution(w, (0.65 * w->eta - 0.35) * w->roughness);
             double DG = tr_mf_d(d, h) * tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
-            value = v3_add(value, v3_scale(w.base, w.spec_trans * (1.0 - F) * DG / (4.0 * co)));
+            value = v3_add(value, v3_scale(w->base, w->spec_trans * (1.0 - F) * DG / (4.0 * co)));
         }
     }
-    if (reflect && w.spec_trans < 1.0 && w.diff_trans < 1.0) {
+    if (reflect && w->spec_trans < 1.0 && w->diff_trans < 1.0) {
         double Fo = schlick_weight(ci), Fi = schlick_weight(co);
         double f = (1.0 - 0.5 * Fi) * (1.0 - 0.5 * Fo);
-        double cd = v3_dot(h, li), Rr = 2.0 * w.roughness * cd * cd;
+        double cd = v3_dot(h, li), Rr = 2.0 * w->roughness * cd * cd;
         f += Rr * (Fo + Fi + Fo * Fi * (Rr - 1.0));
-        if (w.flatness > 0.0) {
+        if (w->flatness > 0.0) {
             double fss90 = 0.5 * Rr;
             double fss = (1.0 + (fss90 - 1.0) * Fo) * (1.0 + (fss90 - 1.0) * Fi);
             double f_ss = 1.25 * (fss * (1.0 / (ci + co) - 0.5) + 0.5);
-            f += (f_ss - f) * w.flatness;
+            f += (f_ss - f) * w->flatness;
         }
-        double k = (1.0 - w.spec_trans) * (1.0 - w.diff_trans);
-        value = v3_add(value, v3_scale(w.base, k * ci * TR_INV_PI * f));
-        if (w.sheen > 0.0) {
-            vec3 tint = tint_color(w.base);
-            vec3 cs = v3_add(v3(1, 1, 1), v3_scale(v3_sub(tint, v3(1, 1, 1)), w.sheen_tint));
-            value = v3_add(value, v3_scale(cs, w.sheen * k * schlick_weight(fabs(cd)) * ci));
+        double k = (1.0 - w->spec_trans) * (1.0 - w->diff_trans);
+        value = v3_add(value, v3_scale(w->base, k * ci * TR_INV_PI * f));
+        if (w->sheen > 0.0) {
+            vec3 tint = tint_color(w->base);
+            vec3 cs = v3_add(v3(1, 1, 1), v3_scale(v3_sub(tint, v3(1, 1, 1)), w->sheen_tint));
+            value = v3_add(value, v3_scale(cs, w->sheen * k * schlick_weight(fabs(cd)) * ci));
         }
     }
-    if (refract && w.spec_trans < 1.0 && w.diff_trans > 0.0)
-        value = v3_add(value, v3_scale(w.base, (1.0 - w.spec_trans) * w.diff_trans * TR_INV_PI * ci));
+    if (refract && w->spec_trans < 1.0 && w->diff_trans > 0.0)
+        value = v3_add(value, v3_scale(w->base, (1.0 - w->spec_trans) * w->diff_trans * TR_INV_PI * ci));
     return value;
 }
 
 double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     if (lo.z == 0.0) return 0.0;
     thin_turn(&lo, &li);
-    weights w = weights_at(sc, m, hit);
+    weights local;
+    const weights *w = weights_of(sc, m, hit, &local);
     double p[4];
-    thin_odds(&w, p);
+    thin_odds(w, p);
     int reflect = li.z > 0.0, refract = li.z < 0.0;
     double pdf = 0.0;
-    if (w.spec_trans > 0.0) {
+    if (w->spec_trans > 0.0) {
         vec3 lr = v3(li.x, li.y, fabs(li.z));
         vec3 h = v3_normalize(v3_add(lo, lr));
         double dwh = fabs(1.0 / (4.0 * v3_dot(lr, h)));
         if (reflect && compatible(h, lo, li, 1))
-            pdf += p[0] * tr_mf_pdf(spec_distribution(&w, w.roughness), lo, h) * dwh;
+            pdf += p[0] * tr_mf_pdf(spec_distribution(w, w->roughness), lo, h) * dwh;
         if (refract && compatible(h, lo, li, 0))
-            pdf += p[1] * tr_mf_pdf(spec_distribution(&w, (0.65 * w.eta - 0.35) * w.roughness), lo, h) * dwh;
+            pdf += p[1] * tr_mf_pdf(spec_distribution(w, (0.65 * w->eta - 0.35) * w->roughness), lo, h) * dwh;
     }
     if (reflect) pdf += p[2] * li.z * TR_INV_PI;
     if (refract) pdf += p[3] * -li.z * TR_INV_PI;
@@ -415,16 +431,17 @@ int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr
     if (lo.z == 0.0) return 0;
     double s = lo.z < 0.0 ? -1.0 : 1.0;
     lo = v3_scale(lo, s);
-    weights w = weights_at(sc, m, hit);
+    weights local;
+    const weights *w = weights_of(sc, m, hit, &local);
     double p[4];
-    thin_odds(&w, p);
+    thin_odds(w, p);
     /* translucency is a diffuse bounce, as Cycles labels it */
     *kind = u0 < p[0] ? TR_LOBE_GLOSSY : u0 < p[0] + p[1] ? TR_LOBE_TRANSMISSION : TR_LOBE_DIFFUSE;
     vec3 d;
     if (u0 < p[0] + p[1]) {
         int transmit = u0 >= p[0];
         vec3 h = tr_mf_sample_visible(
-            spec_distribution(&w, transmit ? (0.65 * w.eta - 0.35) * w.roughness : w.roughness), lo, u1, u2);
+            spec_distribution(w, transmit ? (0.65 * w->eta - 0.35) * w->roughness : w->roughness), lo, u1, u2);
         d = v3_sub(v3_scale(h, 2.0 * v3_dot(lo, h)), lo);
         if (transmit) d.z = -d.z;
         if (transmit ? !(d.z < 0.0) : !(d.z > 0.0)) return 0;
