@@ -22,6 +22,7 @@
 #include "film.h"
 #include "heightfield.h"
 #include "integrator.h"
+#include "light.h"
 #include "material.h"
 #include "microfacet.h"
 #include "records.h"

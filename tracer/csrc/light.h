@@ -20,16 +20,32 @@ typedef struct {
     vec3 E;       /* intensity arriving at the shading point */
 } tr_light_sample;
 
-/* Returns 0 when the light cannot contribute at p (outside a spot cone,
- * zero intensity, degenerate geometry). */
-int tr_light_sample_at(const tr_scene *s, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
+/* One kind of light: what every light implements (its own file in lights/), registered once in
+ * light.c's table.  The integrators and the light choice ask the kind, never the type. */
+typedef struct {
+    const char *name;
+    /* the light arriving at p: direction, distance, intensity; u1, u2 place a point on an area
+     * light or a direction in a sun's disk (the others ignore them); 0 when it cannot reach p
+     * (outside a spot's cone, zero intensity, degenerate geometry) */
+    int (*sample)(const tr_scene *s, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
+    /* the path tracer's light choice (emitter.c, delta lights): the light's power b->phi and where
+     * it reaches (b->kind, b->cos_cut), I its intensity's luminance, R the scene's bounding radius;
+     * b arrives with c = position, axis = direction, kind TR_LB_OMNI and imp = 4 pi I */
+    void (*bound)(const tr_light *l, double I, double R, tr_light_bound *b);
+    /* which of (u1, u2) sample reads: TR_READS_U12 or 0 (NULL: none) */
+    int (*reads)(const tr_light *l);
+    int delta; /* a point, spot, projector or sun: the path tracer reaches it by light sampling alone */
+    int area;  /* the business card's jittered area light: Whitted averages `samples` points of it */
+} tr_light_kind;
 
-int tr_point_light_sample(const tr_light *l, vec3 p, tr_light_sample *out);
-int tr_spot_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_light_sample *out);
-int tr_directional_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
-int tr_rect_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
-int tr_sphere_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
-int tr_projector_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_light_sample *out);
+extern const tr_light_kind tr_point_light, tr_spot_light, tr_directional_light, tr_rect_light, tr_sphere_light,
+    tr_projector_light;
+
+/* The kind of l (NULL for an unknown type: the binding refuses those). */
+const tr_light_kind *tr_light_kind_of(const tr_light *l);
+
+/* l's kind's sample; 0 for an unknown kind. */
+int tr_light_sample_at(const tr_scene *s, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
 
 /* Shared by the point-like lights: direction, distance and falloff to `pos`. */
 int tr_light_toward(const tr_light *l, vec3 p, vec3 pos, tr_light_sample *out);

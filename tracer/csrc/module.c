@@ -637,6 +637,10 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         l->cycles_edge = r[TR_COL(LIGHT, cycles_edge)] != 0.0;
         l->blend = r[TR_COL(LIGHT, blend)];
         l->half_angle = r[TR_COL(LIGHT, half_angle)];
+        if (!err && !tr_light_kind_of(l)) {
+            PyErr_Format(PyExc_ValueError, "lights[%d]: unknown type %d", (int)i, l->type);
+            err = -1;
+        }
         if (!err && l->texture >= 0) err = check_index(r[TR_COL(LIGHT, texture)] - 1, s->n_textures, "projector texture", i);
         if (!err && l->type == TR_LIGHT_PROJECTOR && !(l->tan_half > 0.0 && l->aspect > 0.0)) {
             PyErr_Format(PyExc_ValueError, "lights[%d]: projector needs a positive fov and aspect", (int)i);

@@ -11,8 +11,8 @@
 #include "../bsdf.h"
 #include "../light.h"
 
-int tr_directional_light_sample(const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out) {
-    (void)p;
+static int sample(const tr_scene *scene, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out) {
+    (void)scene, (void)p;
     out->dist = TR_INF;
     if (!(l->half_angle > 0.0)) {
         out->wi = v3_neg(l->direction);
@@ -28,3 +28,16 @@ int tr_directional_light_sample(const tr_light *l, vec3 p, double u1, double u2,
     out->E = v3_scale(l->intensity, 2.0 * (1.0 - ca) / (sa * sa));
     return 1;
 }
+
+/* power pi R^2 E (what crosses the scene's bounding disk); it reaches everything with 4 pi E */
+static void bound(const tr_light *l, double I, double R, tr_light_bound *b) {
+    (void)l;
+    b->kind = TR_LB_INFINITE;
+    b->phi = TR_PI * R * R * I;
+    b->imp = 4.0 * TR_PI * I;
+}
+
+/* a sun with a disk reads (u1, u2) for its direction */
+static int reads(const tr_light *l) { return l->half_angle > 0.0 ? TR_READS_U12 : 0; }
+
+const tr_light_kind tr_directional_light = {"directional", sample, bound, reads, 1, 0};

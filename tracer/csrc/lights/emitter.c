@@ -12,8 +12,8 @@
 #include "../texture.h"
 
 static int is_delta_light(const tr_light *l) {
-    return l->type == TR_LIGHT_POINT || l->type == TR_LIGHT_SPOT || l->type == TR_LIGHT_DIRECTIONAL ||
-           l->type == TR_LIGHT_PROJECTOR;
+    const tr_light_kind *k = tr_light_kind_of(l);
+    return k && k->delta;
 }
 
 int tr_has_environment(const tr_scene *s) {
@@ -374,7 +374,8 @@ int tr_emitter_sample_reads(const tr_scene *s) {
     while (!(s->light_pmf[k] > 0.0)) ++k; /* the one light chosen */
     if (k < s->n_delta_lights) { /* a directional light with a disk reads u1, u2; the others none */
         const tr_light *l = &s->lights[s->delta_lights[k]];
-        return l->type == TR_LIGHT_DIRECTIONAL && l->half_angle > 0.0 ? TR_READS_U12 : 0;
+        const tr_light_kind *kind = tr_light_kind_of(l);
+        return kind && kind->reads ? kind->reads(l) : 0;
     }
     k -= s->n_delta_lights;
     if (k < s->n_emitters) return TR_READS_U12; /* a mesh's triangle: by u1, reused (area_point) */
@@ -573,28 +574,9 @@ static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
         b.axis = l->direction;
         b.kind = TR_LB_OMNI;
         b.imp = 4.0 * TR_PI * I; /* 4 pi I / d^2 at distance d */
-        switch (l->type) {
-            case TR_LIGHT_POINT: b.phi = 4.0 * TR_PI * I; break;
-            case TR_LIGHT_SPOT:
-                b.kind = TR_LB_CONE;
-                b.cos_cut = l->cos_cutoff;
-                b.phi = 2.0 * TR_PI * (1.0 - 0.5 * (l->cos_cutoff + cos(l->beam_width))) * I;
-                break;
-            case TR_LIGHT_PROJECTOR: {
-                double asp = l->aspect > 0.0 ? l->aspect : 1.0, a = atan(l->tan_half), c = atan(l->tan_half / asp);
-                double t2 = l->tan_half * l->tan_half * (1.0 + 1.0 / (asp * asp)); /* the frustum's corner */
-                b.kind = TR_LB_CONE;
-                b.cos_cut = 1.0 / sqrt(1.0 + t2) - 1e-9;
-                b.phi = 4.0 * asin(sin(a) * sin(c)) * I;
-                break;
-            }
-            case TR_LIGHT_DIRECTIONAL:
-                b.kind = TR_LB_INFINITE;
-                b.phi = TR_PI * R * R * I;
-                b.imp = 4.0 * TR_PI * I;
-                break;
-            default: b.phi = I;
-        }
+        const tr_light_kind *kind = tr_light_kind_of(l);
+        if (kind) kind->bound(l, I, R, &b); /* its power and reach (lights/<kind>.c) */
+        else b.phi = I;
         return b;
     }
     k -= s->n_delta_lights;

@@ -12,7 +12,8 @@
 #include "../light.h"
 #include "../texture.h"
 
-int tr_projector_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_light_sample *out) {
+static int sample(const tr_scene *s, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out) {
+    (void)u1, (void)u2;
     if (!tr_light_toward(l, p, l->position, out)) return 0;
     vec3 d = v3_neg(out->wi); /* light -> point, unit */
     double z = v3_dot(d, l->direction);
@@ -24,3 +25,16 @@ int tr_projector_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_l
     out->E = v3_scale(v3_mul(out->E, c), TR_PI / (z * z * z));
     return !v3_is_zero(out->E);
 }
+
+/* power 4 asin(sin a sin b) I (a, b its half angles: the solid angle of its frustum); it reaches
+ * the points inside the cone through the frustum's corners */
+static void bound(const tr_light *l, double I, double R, tr_light_bound *b) {
+    (void)R;
+    double asp = l->aspect > 0.0 ? l->aspect : 1.0, a = atan(l->tan_half), c = atan(l->tan_half / asp);
+    double t2 = l->tan_half * l->tan_half * (1.0 + 1.0 / (asp * asp)); /* the frustum's corner */
+    b->kind = TR_LB_CONE;
+    b->cos_cut = 1.0 / sqrt(1.0 + t2) - 1e-9;
+    b->phi = 4.0 * asin(sin(a) * sin(c)) * I;
+}
+
+const tr_light_kind tr_projector_light = {"projector", sample, bound, NULL, 1, 0};

@@ -14,7 +14,8 @@
 #include "../light.h"
 #include "../texture.h"
 
-int tr_spot_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_light_sample *out) {
+static int sample(const tr_scene *s, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out) {
+    (void)u1, (void)u2;
     if (!tr_light_toward(l, p, l->position, out)) return 0;
     double cos_theta = -v3_dot(out->wi, l->direction);
     if (cos_theta <= l->cos_cutoff) return 0;
@@ -39,3 +40,13 @@ int tr_spot_light_sample(const tr_scene *s, const tr_light *l, vec3 p, tr_light_
     }
     return !v3_is_zero(out->E);
 }
+
+/* power 2 pi (1 - (cos cutoff + cos beam) / 2) I; it reaches the points inside its cone */
+static void bound(const tr_light *l, double I, double R, tr_light_bound *b) {
+    (void)R;
+    b->kind = TR_LB_CONE;
+    b->cos_cut = l->cos_cutoff;
+    b->phi = 2.0 * TR_PI * (1.0 - 0.5 * (l->cos_cutoff + cos(l->beam_width))) * I;
+}
+
+const tr_light_kind tr_spot_light = {"spot", sample, bound, NULL, 1, 0};
