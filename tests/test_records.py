@@ -89,3 +89,22 @@ def test_a_scene_renders_through_named_fields():
     from tracer.scenes import builtin
     r = tracer.render(builtin("cornell-pbr"), width=16, height=16, spp=2, threads=1)
     assert np.isfinite(r.image).all() and r.image[..., :3].mean() > 0.01
+
+
+def test_every_material_and_light_type_has_its_kind_registered():
+    """The dispatch tables (bsdf.c, light.c) register one kind per physically based material and
+    per light of the scene format, under its own name; the classic Phong materials and the blend
+    (composed from its two materials by bsdf.c) have none, nor does a number past the enum."""
+    kinds = _core.kinds()
+    composed = {"phong", "blinn_phong", "blend"}
+    assert kinds["material"] == {v: k for k, v in _core.ENUMS["material"].items() if k not in composed}
+    assert kinds["light"] == {v: k for k, v in _core.ENUMS["light"].items()}
+
+
+def test_an_unknown_light_type_is_refused_by_the_binding():
+    """A light row whose type no kind registers is an error naming the light, not a black light."""
+    packed = pack_scene(tracer.builtin("point"))
+    packed.lights = packed.lights.copy()
+    packed.lights[0, R.LIGHT.type] = max(_core.ENUMS["light"].values()) + 1
+    with pytest.raises(ValueError, match=r"lights\[0\]: unknown type"):
+        _core.scene(*packed.args(), True, 0, True, True, 0)

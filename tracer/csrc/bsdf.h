@@ -69,6 +69,72 @@ static inline void *tr_closure_slot_for(const tr_hit *hit, const void *m, double
     return s->data;
 }
 
+/* ---- one kind of material: what every physically based material implements ----
+ * Each kind lives in its own file under materials/ and is registered once, in bsdf.c's table;
+ * bsdf.c wraps every kind alike in what is common to all (the mask's opacity, normal and bump
+ * maps, a blend of two materials, textured roughness, the shading frame), so the integrators
+ * call tr_bsdf_eval / pdf / draw and never branch on a material's kind.
+ *
+ * The kind sees one shading point in its local frame: */
+typedef struct {
+    const tr_scene *sc;
+    const tr_material *m; /* its textured roughness already read at the hit */
+    const tr_hit *hit;    /* hit->ng for the sides test */
+    vec3 wo, lo;          /* toward the viewer: world and local (z = n) */
+    vec3 s, t, n;         /* the frame: n the shading normal, turned to the viewer for two-sided kinds */
+} tr_bsdf_frame;
+
+static inline vec3 tr_bsdf_to_world(const tr_bsdf_frame *f, vec3 v) {
+    return v3_add(v3_add(v3_scale(f->s, v.x), v3_scale(f->t, v.y)), v3_scale(f->n, v.z));
+}
+/* the sides tests against the true surface: a reflecting lobe needs wi on the viewer's side of
+ * ng; an interface's reflection stays there and its refraction crosses it */
+static inline int tr_bsdf_off_side(const tr_bsdf_frame *f, vec3 wi) {
+    return v3_dot(wi, f->hit->ng) * v3_dot(f->wo, f->hit->ng) <= 0.0;
+}
+static inline int tr_bsdf_off_interface(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    return (v3_dot(wi, f->hit->ng) * v3_dot(f->wo, f->hit->ng) > 0.0) != (f->lo.z * li.z > 0.0);
+}
+
+/* Whitted's deterministic branches of a kind without a smooth lobe (or a smooth plastic's
+ * coat): up to two directions and weights */
+typedef struct {
+    int n;
+    vec3 wi[2], weight[2];
+} tr_bsdf_branches;
+
+typedef struct {
+    const char *name;
+    /* f |cos theta_i| toward wi (world) = li (local); NULL: delta lobes only (no density) */
+    vec3 (*eval)(const tr_bsdf_frame *f, vec3 wi, vec3 li);
+    /* the solid-angle density sample draws wi with; NULL with eval */
+    double (*pdf)(const tr_bsdf_frame *f, vec3 wi, vec3 li);
+    /* a direction by u0 (which lobe), u1, u2 (where in it): out->wi (world), weight, pdf, delta,
+     * eta, kind (preset to TR_LOBE_GLOSSY, eta 1, delta 0); 0 for none */
+    int (*sample)(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out);
+    /* Whitted's branches (NULL: the kind's smooth lobes are lit directly, nothing recurses) */
+    void (*branches)(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, tr_bsdf_branches *out);
+    /* 1 when the material never transmits (the light choice then bounds lights by the facing
+     * hemisphere); NULL: it may */
+    int (*reflects_only)(const tr_scene *sc, const tr_material *m);
+    /* 1 when its lobes read the hit's uv or dp/du beyond the common textures; NULL: no */
+    int (*reads_uv)(const tr_scene *sc, const tr_material *m);
+    int reads;         /* which of sample's numbers it reads: TR_READS_U0 | TR_READS_U12 */
+    int smooth;        /* has a non-delta lobe: next-event estimation is worth it */
+    int interface;     /* evaluated from either side as it is (not mirrored to the viewer's) */
+    int tangent_frame; /* its frame follows dp/du (anisotropy, principled lobes) */
+} tr_bsdf_kind;
+
+extern const tr_bsdf_kind tr_diffuse_bsdf, tr_conductor_bsdf, tr_rough_conductor_bsdf, tr_dielectric_bsdf,
+    tr_rough_dielectric_bsdf, tr_plastic_bsdf, tr_rough_plastic_bsdf, tr_principled_bsdf, tr_principled_thin_bsdf,
+    tr_blender_principled_bsdf;
+
+/* The kind of m (NULL for a blend, which bsdf.c composes from its two materials, and for the
+ * classic Phong materials). */
+const tr_bsdf_kind *tr_bsdf_kind_of(const tr_material *m);
+/* a kind's reflects_only that always holds */
+int tr_bsdf_always(const tr_scene *sc, const tr_material *m);
+
 int tr_material_is_pbr(const tr_material *m);
 /* Has a non-delta lobe: next-event estimation is worth it. */
 int tr_bsdf_has_smooth(const tr_material *m);
@@ -99,10 +165,11 @@ int tr_bsdf_draw_surface(const tr_scene *s, const tr_material *m, const tr_hit *
 /* A mask's opacity at the hit (Mitsuba's mask; 1 for an unmasked material). */
 double tr_bsdf_opacity(const tr_scene *s, const tr_material *m, const tr_hit *hit);
 
+/* Whitted's branches at a material without smooth lobes (0: none; kind->branches) */
+int tr_bsdf_branches_at(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, tr_bsdf_branches *out);
+
 /* Building blocks (also probed by the tests). */
 void tr_frame(vec3 n, vec3 *s, vec3 *t);
 vec3 tr_fresnel_conductor(double cos_i, vec3 eta, vec3 k);
-double tr_ggx_d(double cos_h, double alpha);
-double tr_ggx_g1(double cos_v, double alpha);
 
 #endif

@@ -496,7 +496,38 @@ static PyObject *py_closure_cache_probe(PyObject *self, PyObject *args) {
     return out;
 }
 
+/* kinds() -> {"material": {type: name}, "light": {type: name}}: what the dispatch tables
+ * (bsdf.c, light.c) register for each type number up to 63 (a test holds them to the scene
+ * format's enums) */
+static PyObject *py_kinds(PyObject *self, PyObject *args) {
+    (void)self, (void)args;
+    PyObject *mats = PyDict_New(), *lights = PyDict_New();
+    for (int32_t type = 0; mats && lights && type < 64; ++type) {
+        tr_material m;
+        memset(&m, 0, sizeof m);
+        m.type = type;
+        const tr_bsdf_kind *bk = tr_bsdf_kind_of(&m);
+        tr_light l;
+        memset(&l, 0, sizeof l);
+        l.type = type;
+        const tr_light_kind *lk = tr_light_kind_of(&l);
+        PyObject *key = PyLong_FromLong(type), *a = bk ? PyUnicode_FromString(bk->name) : NULL,
+                 *b = lk ? PyUnicode_FromString(lk->name) : NULL;
+        if (!key || (bk && (!a || PyDict_SetItem(mats, key, a) < 0)) || (lk && (!b || PyDict_SetItem(lights, key, b) < 0))) {
+            Py_CLEAR(mats);
+        }
+        Py_XDECREF(key);
+        Py_XDECREF(a);
+        Py_XDECREF(b);
+    }
+    PyObject *out = mats && lights ? Py_BuildValue("{sOsO}", "material", mats, "light", lights) : NULL;
+    Py_XDECREF(mats);
+    Py_XDECREF(lights);
+    return out;
+}
+
 PyMethodDef tr_probe_methods[] = {
+    {"kinds", py_kinds, METH_NOARGS, "kinds() -> {'material': {type: name}, 'light': {type: name}} as the dispatch tables register them"},
     {"closure_cache_probe", py_closure_cache_probe, METH_VARARGS,
      "closure_cache_probe([(material, mu, back)]) -> [fresh]: one shading point's closure cache asked in turn"},
     {"reflect", py_reflect, METH_VARARGS, "reflect(d, n) -> mirror direction"},

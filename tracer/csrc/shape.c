@@ -321,29 +321,15 @@ static void mark_flat(tr_scene *s) {
             if (s->objects[i].flat && s->meshes[s->objects[i].mesh].n_faces > TR_FLAT_LONE_MAX) s->objects[i].flat = 0;
 }
 
-/* tr_material.reflect_only: a constant principled spec_trans of 0 reflects only; blends if both
- * parts do, parts with a normal or bump map of their own left out (tr_bsdf_facing_normal
+/* tr_material.reflect_only: as the material's kind says (a principled one with a constant spec_trans
+ * of 0 reflects only); blends if both parts do, parts with a normal or bump map of their own left out (tr_bsdf_facing_normal
  * accounts for the material's own map only) */
-static int texture_is_zero(const tr_scene *s, int32_t t) {
-    if (t < 0 || t >= s->n_textures) return 0;
-    const tr_texture *x = &s->textures[t];
-    return x->type == TR_TEX_CONSTANT && x->color0.x == 0.0 && x->color0.y == 0.0 && x->color0.z == 0.0;
-}
-
 static int reflects_only(const tr_scene *s, int32_t i, int depth) {
     const tr_material *m = &s->materials[i];
     if (depth > 16 || (depth > 0 && (m->normal_texture >= 0 || m->bump_texture >= 0))) return 0;
-    switch (m->type) {
-    case TR_MAT_DIFFUSE:
-    case TR_MAT_CONDUCTOR:
-    case TR_MAT_ROUGH_CONDUCTOR:
-    case TR_MAT_PLASTIC:
-    case TR_MAT_ROUGH_PLASTIC: return 1;
-    case TR_MAT_PRINCIPLED: return texture_is_zero(s, m->principled[TR_PR_SPEC_TRANS]);
-    case TR_MAT_BLENDER_PRINCIPLED: return texture_is_zero(s, m->principled[TR_BP_TRANSMISSION]);
-    case TR_MAT_BLEND: return reflects_only(s, m->blend_a, depth + 1) && reflects_only(s, m->blend_b, depth + 1);
-    default: return 0;
-    }
+    if (m->type == TR_MAT_BLEND) return reflects_only(s, m->blend_a, depth + 1) && reflects_only(s, m->blend_b, depth + 1);
+    const tr_bsdf_kind *k = tr_bsdf_kind_of(m);
+    return k && k->reflects_only && k->reflects_only(s, m);
 }
 
 tr_status tr_scene_commit(tr_scene *s) {

@@ -86,6 +86,12 @@ vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v) {
     }
 }
 
+int tr_texture_is_zero(const tr_scene *s, int32_t t) {
+    if (t < 0 || t >= s->n_textures) return 0;
+    const tr_texture *x = &s->textures[t];
+    return x->type == TR_TEX_CONSTANT && x->color0.x == 0.0 && x->color0.y == 0.0 && x->color0.z == 0.0;
+}
+
 int tr_texture_reads_uv(const tr_scene *s, int32_t texture) {
     return texture >= 0 && (texture >= s->n_textures || s->textures[texture].type != TR_TEX_CONSTANT);
 }

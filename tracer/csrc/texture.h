@@ -11,6 +11,8 @@ vec3 tr_texture_eval_hit(const tr_scene *s, int32_t texture, const tr_hit *hit);
 /* Texture index `texture` (-1: none) reads the hit's texture coordinates: anything but a constant
  * (an index out of range counts as reading them). */
 int tr_texture_reads_uv(const tr_scene *s, int32_t texture);
+/* Texture index `texture` is a constant black (-1 and out of range: no). */
+int tr_texture_is_zero(const tr_scene *s, int32_t texture);
 /* The gradient of an image texture's luminance in the hit's (u, v) (bilinear: its exact
  * derivative; nearest and constants: 0); returns 0 for textures without one. */
 int tr_texture_gradient(const tr_scene *s, int32_t texture, const tr_hit *hit, double *dh_du, double *dh_dv);

@@ -50,31 +50,12 @@ static vec3 shade(const tr_scene *s, tr_ray ray, const tr_hit *hitp, const tr_in
         /* physically based: emission, direct light on the smooth lobes, delta lobes recurse */
         vec3 wo = v3_neg(ray.d);
         vec3 color = v3_add(tr_area_radiance(s, &hit, ray.d), tr_direct_pbr(s, &hit, wo, smp, depth));
-        if (depth >= set->max_depth || (tr_bsdf_has_smooth(m) && m->type != TR_MAT_PLASTIC)) return color;
-        /* conductor: one branch; dielectric: both, weighted by F and (1 - F) / eta^2;
-         * plastic: its coat's mirror, weighted by specular F */
-        for (int branch = 0; branch < (m->type == TR_MAT_DIELECTRIC ? 2 : 1); ++branch) {
-            vec3 wi, w;
-            if (m->type == TR_MAT_PLASTIC) {
-                vec3 n = v3_dot(wo, hit.ns) >= 0.0 ? hit.ns : v3_neg(hit.ns);
-                double c = v3_dot(wo, n);
-                if (!(c > 0.0) || (!m->two_sided && v3_dot(wo, hit.ng) < 0.0)) continue;
-                wi = v3_sub(v3_scale(n, 2.0 * c), wo);
-                w = v3_scale(m->specular, tr_fresnel_dielectric(c, 1.0, m->ior));
-            } else {
-                /* u0 picks the branch deterministically: below F reflects, above refracts */
-                double F = 1.0;
-                if (m->type == TR_MAT_DIELECTRIC) {
-                    double ci = v3_dot(wo, hit.ns);
-                    int entering = ci > 0.0;
-                    F = tr_fresnel_dielectric(fabs(ci), entering ? 1.0 : m->ior, entering ? m->ior : 1.0);
-                    if ((branch == 0 && !(F > 0.0)) || (branch == 1 && !(F < 1.0))) continue;
-                }
-                tr_bsdf_sample bs;
-                if (!tr_bsdf_draw_surface(s, m, &hit, wo, branch == 0 ? 0.0 : 1.0 - 1e-12, 0.5, 0.5, &bs)) continue;
-                wi = bs.wi;
-                w = m->type == TR_MAT_DIELECTRIC ? v3_scale(bs.weight, branch == 0 ? F : 1.0 - F) : bs.weight;
-            }
+        /* the kind's deterministic branches (bsdf.h): a conductor's mirror, a dielectric's reflection
+         * and refraction weighted by F and (1 - F) / eta^2, a smooth plastic's coat */
+        tr_bsdf_branches br;
+        if (depth >= set->max_depth || !tr_bsdf_branches_at(s, m, &hit, wo, &br)) return color;
+        for (int branch = 0; branch < br.n; ++branch) {
+            vec3 wi = br.wi[branch], w = br.weight[branch];
             vec3 ww = v3_mul(weight, w);
             if (!(v3_max_comp(ww) > set->min_contribution)) continue;
             tr_ray r;

@@ -1,5 +1,5 @@
 /* lobes.h: the rough and coated materials' lobes in the local shading frame (z = normal;
- * lo points to the viewer, li to the light), used by pbr.c.  eval returns f cos theta_i. */
+ * lo points to the viewer, li to the light), wrapped as kinds (bsdf.h) in their own files.  eval returns f cos theta_i. */
 #ifndef TR_LOBES_H
 #define TR_LOBES_H
 

@@ -16,6 +16,9 @@
  *                   from the microfacet model (microfacet.c) when the scene is built
  *   sampling        specular with probability (1 - T) w against T (1 - w), pdf the mixture
  */
+#include "../bsdf.h"
+#include "../material.h"
+#include "../texture.h"
 #include "lobes.h"
 
 #include <stdlib.h>
@@ -131,3 +134,49 @@ int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double
     *weight = v3_scale(tr_plastic_eval(m, rho, lo, *li), 1.0 / *pdf);
     return 1;
 }
+
+/* ---- the kinds (bsdf.h) ---- */
+
+static vec3 eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    if (tr_bsdf_off_side(f, wi)) return v3(0, 0, 0);
+    return tr_plastic_eval(f->m, tr_texture_eval_hit(f->sc, f->m->color_texture, f->hit), f->lo, li);
+}
+
+static double pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    (void)wi;
+    return tr_plastic_pdf(f->m, f->lo, li);
+}
+
+static int sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
+    vec3 li;
+    vec3 rho = tr_texture_eval_hit(f->sc, f->m->color_texture, f->hit);
+    if (!tr_plastic_sample(f->m, rho, f->lo, u0, u1, u2, &li, &out->weight, &out->pdf, &out->delta, &out->kind))
+        return 0;
+    out->wi = tr_bsdf_to_world(f, li);
+    if (tr_bsdf_off_side(f, out->wi)) return 0;
+    return 1;
+}
+
+/* Whitted at the smooth plastic: its coat's mirror, weighted by the specular F (the diffuse
+ * base is lit directly) */
+static void coat_branches(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo,
+                          tr_bsdf_branches *out) {
+    (void)sc;
+    out->n = 0;
+    vec3 n = v3_dot(wo, hit->ns) >= 0.0 ? hit->ns : v3_neg(hit->ns);
+    double c = v3_dot(wo, n);
+    if (!(c > 0.0) || (!m->two_sided && v3_dot(wo, hit->ng) < 0.0)) return;
+    out->wi[0] = v3_sub(v3_scale(n, 2.0 * c), wo);
+    out->weight[0] = v3_scale(m->specular, tr_fresnel_dielectric(c, 1.0, m->ior));
+    out->n = 1;
+}
+
+const tr_bsdf_kind tr_plastic_bsdf = {
+    .name = "plastic", .eval = eval, .pdf = pdf, .sample = sample, .branches = coat_branches,
+    .reflects_only = tr_bsdf_always, .reads = TR_READS_ALL, .smooth = 1,
+};
+
+const tr_bsdf_kind tr_rough_plastic_bsdf = {
+    .name = "roughplastic", .eval = eval, .pdf = pdf, .sample = sample, .reflects_only = tr_bsdf_always,
+    .reads = TR_READS_ALL, .smooth = 1,
+};

@@ -456,3 +456,64 @@ int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr
     *li = v3_scale(d, s);
     return 1;
 }
+
+/* ---- the kinds (bsdf.h) ---- */
+
+static vec3 kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    if (tr_bsdf_off_interface(f, wi, li)) return v3(0, 0, 0);
+    return tr_principled_eval(f->sc, f->m, f->hit, f->lo, li);
+}
+
+static double kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    if (tr_bsdf_off_interface(f, wi, li)) return 0.0;
+    return tr_principled_pdf(f->sc, f->m, f->hit, f->lo, li);
+}
+
+static vec3 thin_kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    if (tr_bsdf_off_interface(f, wi, li)) return v3(0, 0, 0);
+    return tr_principled_thin_eval(f->sc, f->m, f->hit, f->lo, li);
+}
+
+static double thin_kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    if (tr_bsdf_off_interface(f, wi, li)) return 0.0;
+    return tr_principled_thin_pdf(f->sc, f->m, f->hit, f->lo, li);
+}
+
+static int kind_sample_of(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out, int thin) {
+    const tr_material *m = f->m;
+    vec3 lo = f->lo, li;
+    if (!(thin ? tr_principled_thin_sample : tr_principled_sample)(f->sc, m, f->hit, lo, u0, u1, u2, &li, &out->kind))
+        return 0;
+    out->wi = v3_normalize(tr_bsdf_to_world(f, li));
+    if (tr_bsdf_off_interface(f, out->wi, li)) return 0;
+    out->pdf = (thin ? tr_principled_thin_pdf : tr_principled_pdf)(f->sc, m, f->hit, lo, li);
+    if (!(out->pdf > 0.0)) return 0;
+    out->weight = v3_scale((thin ? tr_principled_thin_eval : tr_principled_eval)(f->sc, m, f->hit, lo, li), 1.0 / out->pdf);
+    /* the thin sheet does not bend light */
+    if (!thin && lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
+    return 1;
+}
+
+static int kind_sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
+    return kind_sample_of(f, u0, u1, u2, out, 0);
+}
+
+static int thin_kind_sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
+    return kind_sample_of(f, u0, u1, u2, out, 1);
+}
+
+/* reflects only where its specular transmission is a constant zero */
+static int reflects_only(const tr_scene *sc, const tr_material *m) {
+    return tr_texture_is_zero(sc, m->principled[TR_PR_SPEC_TRANS]);
+}
+
+const tr_bsdf_kind tr_principled_bsdf = {
+    .name = "principled", .eval = kind_eval, .pdf = kind_pdf, .sample = kind_sample,
+    .reflects_only = reflects_only, .reads_uv = tr_bsdf_always, .reads = TR_READS_ALL, .smooth = 1,
+    .interface = 1, .tangent_frame = 1,
+};
+
+const tr_bsdf_kind tr_principled_thin_bsdf = {
+    .name = "principledthin", .eval = thin_kind_eval, .pdf = thin_kind_pdf, .sample = thin_kind_sample,
+    .reads_uv = tr_bsdf_always, .reads = TR_READS_ALL, .smooth = 1, .interface = 1, .tangent_frame = 1,
+};

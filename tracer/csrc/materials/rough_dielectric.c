@@ -10,6 +10,7 @@
  * Sampling: h from D(h) cos theta_h, reflect with probability F(lo.h), refract otherwise;
  * pdf = D cos theta_h (F / (4 |li.h|)  or  (1 - F) eta^2 |li.h| / (lo.h + eta li.h)^2).
  */
+#include "../bsdf.h"
 #include "lobes.h"
 
 /* the side's eta and the generalised half vector (z >= 0); 0 if degenerate */
@@ -71,3 +72,37 @@ int tr_rough_dielectric_sample(const tr_material *m, vec3 lo, double u0, double 
     if (!tr_refract_mf(lo, h, m->ior, li)) return 0;
     return li->z * lo.z < 0.0;
 }
+
+/* ---- the kind (bsdf.h) ---- */
+
+static vec3 eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    /* reflection stays on the viewer's side of the true surface, refraction crosses it */
+    if (tr_bsdf_off_interface(f, wi, li)) return v3(0, 0, 0);
+    return tr_rough_dielectric_eval(f->m, f->lo, li);
+}
+
+static double pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    (void)wi;
+    return tr_rough_dielectric_pdf(f->m, f->lo, li);
+}
+
+static int sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
+    const tr_material *m = f->m;
+    vec3 lo = f->lo, li;
+    if (!tr_rough_dielectric_sample(m, lo, u0, u1, u2, &li)) return 0;
+    out->wi = v3_normalize(tr_bsdf_to_world(f, li));
+    if (tr_bsdf_off_interface(f, out->wi, li)) return 0;
+    out->pdf = tr_rough_dielectric_pdf(m, lo, li);
+    if (!(out->pdf > 0.0)) return 0;
+    out->weight = v3_scale(tr_rough_dielectric_eval(m, lo, li), 1.0 / out->pdf);
+    if (lo.z * li.z < 0.0) {
+        out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
+        out->kind = TR_LOBE_TRANSMISSION;
+    }
+    return 1;
+}
+
+const tr_bsdf_kind tr_rough_dielectric_bsdf = {
+    .name = "roughdielectric", .eval = eval, .pdf = pdf, .sample = sample, .reads = TR_READS_ALL, .smooth = 1,
+    .interface = 1,
+};
