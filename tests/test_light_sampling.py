@@ -213,29 +213,31 @@ def test_the_choice_weighs_each_light_at_the_shading_point():
 
 
 def test_an_image_world_is_chosen_by_its_power():
-    """An image environment's probability is pi R^2 times its radiance integrated over the
-    sphere (R the bounding sphere's radius of the scene's objects) against a point light's
-    4 pi I: a uniform map of value v integrates to 4 pi v."""
+    """By power (environment_share off) an image environment's probability is pi R^2 times its
+    radiance integrated over the sphere (R the bounding sphere's radius of the scene's objects)
+    against a point light's 4 pi I: a uniform map of value v integrates to 4 pi v.  With the
+    share on, the map takes half."""
     img = np.full((16, 32, 3), 0.25, np.float32)
     ball = T.Object(shape=T.Sphere(center=(0, 0, 0), radius=2.0), material=T.DiffuseMaterial())
     s = _scene([ball], [T.PointLight(position=(0, 0, 5), intensity=3.0)],
                background=T.EnvmapBackground(pixels=img))
-    pmf = tracer.compile_scene(s).stats()["light_pmf"]
+    pmf = tracer.compile_scene(s, estimator_off=("environment_share",)).stats()["light_pmf"]
     R = math.sqrt(3) * 2.0      # half the diagonal of the ball's bounding box
     env, point = math.pi * R * R * 4 * math.pi * 0.25, 4 * math.pi * 3.0
     # (the table's midpoint rule over 16 rows of sin theta is 0.3 % off the integral)
     np.testing.assert_allclose(pmf, [point / (env + point), env / (env + point)], rtol=5e-3)
+    np.testing.assert_allclose(tracer.compile_scene(s).stats()["light_pmf"], [0.5, 0.5], rtol=1e-12)
 
 
 def test_an_image_world_and_a_lamp_are_weighed_by_the_irradiance_they_send():
-    """At a point the choice between a uniform image world of radiance v and a point light of
-    intensity I at distance d is in the ratio of the irradiances they send a surface: pi v
-    against I / d^2 (pbrt-v4 gives infinite lights a fixed half instead, which made a dim world
-    take half of the samples of Mitsuba's rough-plastic test scene and fail its rule there)."""
+    """The estimate the choice weighs a light by at a point: for a uniform image world of radiance
+    v and a point light of intensity I at distance d, the irradiances they send a surface, pi v
+    against I / d^2 (with environment_share off; on, the map takes half and the estimate shares
+    the rest among the other lights)."""
     img = np.full((16, 32, 3), 0.25, np.float32)
     ball = T.Object(shape=T.Sphere(center=(0, 0, 0), radius=2.0), material=T.DiffuseMaterial())
     s = _scene([ball], [T.PointLight(position=(0, 0, 5), intensity=3.0)], background=T.EnvmapBackground(pixels=img))
-    c = tracer.compile_scene(s)
+    c = tracer.compile_scene(s, estimator_off=("environment_share",))
     point, env = _core.light_choice(c.handle, (0.0, 0.0, 2.0))        # 3 m below the lamp
     expect = (3.0 / 9.0) / (math.pi * 0.25)
     assert point / env == pytest.approx(expect, rel=5e-3)             # (the table's 0.3 %)
@@ -406,3 +408,82 @@ def test_the_facing_bound_keeps_a_floor_under_a_big_lamp_unbiased(floor_material
     b = [float(tracer.render(off, seed=50 + i).image.mean()) for i in range(8)]
     assert stats.ttest_ind(a, b, equal_var=False).pvalue > 0.01, (np.mean(a), np.mean(b))
     assert np.std(a) < np.std(b)      # and the bound removes noise: no samples wasted on the lamp below
+
+
+def _sky(w=64, h=32):
+    """A map with a bright spot and a dim rest, smooth over a few texels (the chi-square test's
+    midpoint integration of its piecewise-constant density stays accurate)."""
+    y, x = np.mgrid[0:h, 0:w]
+    spot = 30.0 * np.exp(-((x - w / 3) ** 2 + (y - h / 4) ** 2) / (2 * 3.0 ** 2))
+    return (0.1 + spot[..., None] * np.array((1.0, 0.8, 0.6))).astype(np.float32)
+
+
+def _with_sky(objects=(), lights=()):
+    return _scene(objects, lights, background=T.EnvmapBackground(pixels=_sky(), layout="mitsuba"))
+
+
+def test_an_environment_map_takes_half_of_the_light_choice():
+    """With an environment map and other lights, the map is chosen with probability 1/2 at every
+    point and for every facing normal, and the other lights share the other half in the ratio the
+    choice by importance gives them; environment_share off: the map by its power."""
+    lights = [T.PointLight(position=(0, 0, 3), intensity=50.0)]
+    on = tracer.compile_scene(_with_sky([QUAD, SPHERE_ASIDE], lights))
+    off = tracer.compile_scene(_with_sky([QUAD, SPHERE_ASIDE], lights), estimator_off=("environment_share",))
+    for p, n in [(P, None), (P, (0.0, 0.0, 1.0)), ((2.0, 1.0, -1.0), (0.6, 0.0, 0.8))]:
+        args = (p,) if n is None else (p, n)
+        a, b = np.array(_core.light_choice(on.handle, *args)), np.array(_core.light_choice(off.handle, *args))
+        assert a[-1] == pytest.approx(0.5, abs=1e-12) and a.sum() == pytest.approx(1.0, abs=1e-12)
+        assert not b[-1] == pytest.approx(0.5, abs=0.05)      # by power the map's share is another
+        np.testing.assert_allclose(a[:-1] / a[:-1].sum(), b[:-1] / b[:-1].sum(), rtol=1e-9)
+    alone = tracer.compile_scene(_with_sky())                  # the map alone: all of the choice
+    assert _core.light_choice(alone.handle, P) == pytest.approx([1.0])
+
+
+def test_light_sampling_with_an_environment_map_matches_its_pdf():
+    """The chi-square recipe of test_light_sampling_matches_its_pdf with a map beside a quad: the
+    map's half of the choice is in both the samples' pdfs and the density the MIS weights use.
+    The map lies behind the quad too: there the samples' density is the quad's (what an emission
+    hit is weighed with) plus the map's half times its own density (samples the quad hides)."""
+    c = tracer.compile_scene(_with_sky([QUAD]))
+    n = 100_000
+    wi, pdf, _, _ = light_probe(c, P, n, seed=3)
+    ok = pdf > 0
+    assert ok.mean() > 0.99
+
+    def behind_quad(d):                      # the quad: z = 2, |x|, |y| <= 1, seen from P
+        t = (2.0 - P[2]) / np.where(d[:, 2] > 0, d[:, 2], np.inf)
+        x, y = P[0] + t * d[:, 0], P[1] + t * d[:, 1]
+        return (d[:, 2] > 0) & (np.abs(x) <= 1) & (np.abs(y) <= 1)
+
+    def map_pdf(d):
+        out = np.empty(len(d))
+        _core.envmap_probe(c.handle, np.zeros((0, 2)), np.empty((0, 3)), np.empty(0), np.ascontiguousarray(d), out)
+        return out
+
+    def density(d):
+        return light_probe(c, P, at=d)[3] + np.where(behind_quad(d), 0.5 * map_pdf(d), 0.0)
+
+    clear = ok & ~behind_quad(wi)
+    _, _, _, at = light_probe(c, P, at=wi[clear][:5000])
+    np.testing.assert_allclose(at, pdf[clear][:5000], rtol=1e-6)
+    assert (behind_quad(wi[ok]) & (pdf[ok] > 0)).mean() > 0.1     # the quad's own samples are tested too
+    p, _ = chi2_directions(wi[ok], density, n, res=(25, 50), ires=64)
+    assert p > 0.01, p
+
+
+def test_the_environment_share_keeps_the_image_unbiased():
+    """A diffuse floor under a map, a lamp and a point light: the mean of eight renders with the
+    map's half share and with the choice by power agree (Welch's t)."""
+    from scipy import stats
+    floor = T.Object(shape=_quad([(-3, -3, 0), (3, -3, 0), (3, 3, 0), (-3, 3, 0)]),
+                     material=T.DiffuseMaterial(reflectance=(0.7, 0.7, 0.7)))
+    lamp = _emitter(_quad([(-0.5, -0.5, 1.5), (-0.5, 0.5, 1.5), (0.5, 0.5, 1.5), (0.5, -0.5, 1.5)]),
+                    radiance=(4.0, 4.0, 4.0))
+    s = T.Scene(camera=T.PerspectiveCamera(position=(0, -2.5, 1.5), look_at=(0, 0, 0), fov=60),
+                objects=[floor, lamp], lights=[T.PointLight(position=(1, 0, 1), intensity=5.0)],
+                background=T.EnvmapBackground(pixels=_sky(), layout="mitsuba"),
+                render=T.RenderSettings(width=16, height=16, spp=32, integrator="path", max_depth=3))
+    on, off = tracer.compile_scene(s), tracer.compile_scene(s, estimator_off=("environment_share",))
+    a = [float(tracer.render(on, seed=i).image.mean()) for i in range(8)]
+    b = [float(tracer.render(off, seed=50 + i).image.mean()) for i in range(8)]
+    assert stats.ttest_ind(a, b, equal_var=False).pvalue > 0.01, (np.mean(a), np.mean(b))

@@ -100,6 +100,7 @@ ESTIMATOR_CHOICES = {
     "lobe_albedo": 16,         # principled's lobes by estimated albedo (off: Mitsuba's odds)
     "solid_angle": 32,         # mesh emitters of few triangles by their solid angle (off: by area)
     "facing_lights": 64,       # a reflecting surface's light choice skips lights behind it (off: weighs them)
+    "environment_share": 128,  # an environment map takes half of the light choice (off: by its power)
 }
 
 

@@ -199,13 +199,14 @@ def _markdown(doc: dict) -> str:
         lines.append(f"| {r['scene']} | {r[f'error_ratio_{LOW}']:.2f} | {r[f'error_ratio_{HIGH}']:.2f} | "
                      f"{r['ours_s_per_sample'] / r['cycles_s_per_sample']:.2f} | {r[f'efficiency_{LOW}']:.3f} | "
                      f"{r[f'efficiency_{HIGH}']:.3f} |")
-    names = list(ESTIMATOR_CHOICES) + ["splat_film"]
+    measured = set().union(*(r["gain_off_over_on"] for r in done)) if done else set()
+    names = [n for n in list(ESTIMATOR_CHOICES) + ["splat_film"] if n in measured]  # those the run measured
     lines += ["", f"Each of our sampling choices switched off alone (splat_film: samples' places drawn from the filter "
               f"instead of splatted), relMSE off / on at {HIGH} spp (> 1: the choice "
               "removes that much noise; 1.00 where the scene does not use it):", "",
               "| scene | " + " | ".join(names) + " |", "|---|" + "---:|" * len(names)]
     for r in done:
-        lines.append(f"| {r['scene']} | " + " | ".join(f"{r['gain_off_over_on'][n]:.2f}" for n in names) + " |")
+        lines.append(f"| {r['scene']} | " + " | ".join(f"{r['gain_off_over_on'][n]:.2f}" if n in r["gain_off_over_on"] else "-" for n in names) + " |")
     lines += ["", "Whole render calls at %d spp (s), Cycles' including its scene sync and EXR writing:" % HIGH, "",
               "| scene | ours | Cycles | our compile_scene |", "|---|---:|---:|---:|"]
     for r in done:

@@ -187,6 +187,7 @@ enum { TR_LOBE_DIFFUSE = 0, TR_LOBE_GLOSSY = 1, TR_LOBE_TRANSMISSION = 2, TR_LOB
 #define TR_EST_LOBE_ALBEDO 16  /* principled's lobes by estimated albedo (off: Mitsuba's odds) */
 #define TR_EST_SOLID_ANGLE 32  /* small mesh emitters by the solid angle of their triangles (off: by area) */
 #define TR_EST_FACING 64       /* a reflecting surface's light choice skips lights behind it (off: not) */
+#define TR_EST_ENV_SHARE 128   /* an environment map takes half of the light choice (off: by its power) */
 
 typedef struct {
     int32_t type;
@@ -374,6 +375,7 @@ typedef struct {
     int32_t n_chosen; /* lights whose probability is > 0 */
     tr_light_bound *light_bounds; /* n_sampled: what the choice at a point weighs */
     int32_t spatial;    /* the choice depends on the shading point (n_sampled <= TR_SPATIAL_LIGHTS) */
+    int32_t env_share;  /* the environment map's index among them when it takes half the choice; -1: none */
 
     tr_camera camera;
 } tr_scene;

@@ -494,6 +494,13 @@ static double choice_weights(const tr_scene *s, vec3 p, vec3 n, double *w) {
         w[k] = s->light_pmf[k] > 0.0 ? light_importance(&s->light_bounds[k], p, n) : 0.0;
         total += w[k];
     }
+    if (s->env_share >= 0 && isfinite(total)) { /* the environment map: as much as all the others */
+        double rest = total - w[s->env_share];
+        if (w[s->env_share] > 0.0 && rest > 0.0) {
+            w[s->env_share] = rest;
+            total = 2.0 * rest;
+        }
+    }
     if (!isfinite(total)) { /* p at a point light: that light alone */
         total = 0.0;
         for (int32_t k = 0; k < s->n_sampled; ++k) {
@@ -653,6 +660,25 @@ tr_status tr_light_selection_commit(tr_scene *s) {
         for (int32_t k = 0; k < n; ++k) {
             s->light_pmf[k] = constant_env && k == n - 1 ? 0.0 : 1.0;
             total += s->light_pmf[k];
+        }
+    }
+    /* An environment map takes half of the choice, the other lights share the rest by their
+     * importance, as pbrt-v4's BVH light sampler gives its infinite lights a share against the
+     * tree.  Power and importance estimate a light's mean contribution, but the variance-optimal
+     * odds follow the root of each light's second moment: a point light's estimate is exact up to
+     * its visibility, a map's samples spread over the whole sphere (half of them under any
+     * surface's horizon, its cosine unweighted, its texels' colour) and are the noisiest per
+     * sample, and more so under a stratified sampler, whose gain grows with a light's sample
+     * count.  Measured on Mitsuba's bsdf_spheres scenes (an area light, a point light and a map):
+     * relMSE at 16 spp 0.5-0.8x of the choice by importance alone; scenes without a map unchanged. */
+    s->env_share = -1;
+    int32_t env = s->n_delta_lights + s->n_emitters;
+    if (by_power && env < n && s->background.cdf && !(s->estimator_off & TR_EST_ENV_SHARE) && n > 1) {
+        double rest = total - s->light_pmf[env];
+        if (s->light_pmf[env] > 0.0 && rest > 0.0) {
+            s->light_pmf[env] = rest;
+            total = 2.0 * rest;
+            s->env_share = env;
         }
     }
     s->n_chosen = 0;
