@@ -77,6 +77,13 @@ def scene_list(quick: bool) -> list[tuple[str, tracer.Scene, int, int]]:
     return out
 
 
+def _map_beside_lights(scene) -> bool:
+    """An image environment and another light: where the environment's half share applies."""
+    from tracer.scene import types as T
+    others = bool(scene.lights) or any(o.emitter is not None for o in scene.objects)
+    return isinstance(scene.background, T.EnvmapBackground) and others
+
+
 def bench_scene(name: str, scene, width: int, height: int, spp: int, seeds: int) -> dict:
     import mitsuba as mi
     from .mitsuba.convert import NotConvertible, to_mitsuba
@@ -95,6 +102,12 @@ def bench_scene(name: str, scene, width: int, height: int, spp: int, seeds: int)
             imgs.append(r.image)
         row[f"ours_{s}"] = relvar(imgs)
         row[f"ours_{s}_s"] = min(times)
+    if _map_beside_lights(scene):   # the environment's half share switched off: its own gain
+        off = tracer.compile_scene(scene, estimator_off=("environment_share",))
+        row["ours_stratified_env_share_off"] = relvar([
+            tracer.render(off, width=width, height=height, spp=spp, seed=1000 + k, sampler="stratified",
+                          threads=2).image for k in range(seeds)])
+        row["env_share_gain"] = row["ours_stratified_env_share_off"] / max(row["ours_stratified"], 1e-300)
     for s in THEIRS:
         ms = mi.load_dict(dicts[s])
         np.asarray(mi.render(ms, seed=0, spp=spp))          # warm: the JIT compiles the kernels once
@@ -121,16 +134,19 @@ def _markdown(doc: dict) -> str:
         f"(validation/bench_estimator_mitsuba.py) on {m['cpu']}, {m['date']}; Mitsuba {m['mitsuba']} "
         f"`{m['variant']}`, tracer {m['tracer']}, commit {m['commit']}. Each scene converted for Mitsuba by "
         f"validation/mitsuba/convert.py: the same scene, pixel filter (column filter) and {doc['spp']} spp on both "
-        f"sides, {doc['seeds']} seeds each. Error: the expected relMSE of one render against its own expectation, "
+        f"sides, {doc['seeds']} seeds each (the last column, where an image environment lights the scene beside other lights: "
+        "ours with the environment's half of the light choice switched off, over on). Error: the expected relMSE of one render against its own expectation, "
         "from the seeds' spread; ratios ours / Mitsuba's (< 1: less noise than Mitsuba's).",
         "",
         "| scene | filter | ind / ind | stratified / multijitter | sobol / ldsampler | stratified / ind | "
-        "stratified / ldsampler | render s ours (stratified) / Mitsuba (multijitter) |",
-        "|---|---|---:|---:|---:|---:|---:|---:|",
+        "stratified / ldsampler | render s ours (stratified) / Mitsuba (multijitter) | "
+        "ours stratified: environment_share off / on |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in done:
+        gain = f"{r['env_share_gain']:.2f}" if "env_share_gain" in r else "-"
         lines.append(f"| {r['scene']} | {r['filter']} | " + " | ".join(f"{r[f'ratio_{o}_{t}']:.2f}" for o, t in PAIRS)
-                     + f" | {r['ours_stratified_s'] / max(r['mitsuba_multijitter_s'], 1e-9):.2f} |")
+                     + f" | {r['ours_stratified_s'] / max(r['mitsuba_multijitter_s'], 1e-9):.2f} | {gain} |")
     if done:
         lines += ["", "Geometric means over the scenes: " + ", ".join(
             f"{o} / {t} {float(np.exp(np.mean([np.log(r[f'ratio_{o}_{t}']) for r in done]))):.2f}" for o, t in PAIRS)
