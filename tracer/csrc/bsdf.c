@@ -44,6 +44,18 @@ int tr_bsdf_always(const tr_scene *sc, const tr_material *m) {
     return 1;
 }
 
+int tr_bsdf_interface_sample(const tr_bsdf_frame *f, vec3 li, tr_lobes_eval eval, tr_lobes_pdf pdf, int bends,
+                             tr_bsdf_sample *out) {
+    vec3 lo = f->lo;
+    out->wi = v3_normalize(tr_bsdf_to_world(f, li));
+    if (tr_bsdf_off_interface(f, out->wi, li)) return 0;
+    out->pdf = pdf(f->sc, f->m, f->hit, lo, li);
+    if (!(out->pdf > 0.0)) return 0;
+    out->weight = v3_scale(eval(f->sc, f->m, f->hit, lo, li), 1.0 / out->pdf);
+    if (bends && lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? f->m->ior : 1.0 / f->m->ior;
+    return 1;
+}
+
 int tr_bsdf_has_smooth(const tr_material *m) {
     if (m->type == TR_MAT_BLEND) return m->blend_smooth;
     const tr_bsdf_kind *k = tr_bsdf_kind_of(m);

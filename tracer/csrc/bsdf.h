@@ -96,6 +96,21 @@ static inline int tr_bsdf_off_interface(const tr_bsdf_frame *f, vec3 wi, vec3 li
     return (v3_dot(wi, f->hit->ng) * v3_dot(f->wo, f->hit->ng) > 0.0) != (f->lo.z * li.z > 0.0);
 }
 
+/* A layered interface's lobes (principled, blender_principled) as functions of the local
+ * directions; the kinds built on them share the sides test and the sample's bookkeeping below. */
+typedef vec3 (*tr_lobes_eval)(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
+typedef double (*tr_lobes_pdf)(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
+static inline vec3 tr_bsdf_interface_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li, tr_lobes_eval eval) {
+    return tr_bsdf_off_interface(f, wi, li) ? v3(0, 0, 0) : eval(f->sc, f->m, f->hit, f->lo, li);
+}
+static inline double tr_bsdf_interface_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li, tr_lobes_pdf pdf) {
+    return tr_bsdf_off_interface(f, wi, li) ? 0.0 : pdf(f->sc, f->m, f->hit, f->lo, li);
+}
+/* The sample toward li (local) that the lobes drew: its direction, the sides test, pdf and
+ * weight = eval / pdf, and (bends: a refracting interface, not a thin sheet) the eta crossed. */
+int tr_bsdf_interface_sample(const tr_bsdf_frame *f, vec3 li, tr_lobes_eval eval, tr_lobes_pdf pdf, int bends,
+                             tr_bsdf_sample *out);
+
 /* Whitted's deterministic branches of a kind without a smooth lobe (or a smooth plastic's
  * coat): up to two directions and weights */
 typedef struct {

@@ -435,26 +435,17 @@ _Static_assert((int)TR_BP_COUNT <= (int)TR_PR_COUNT, "the Principled inputs shar
 /* ---- the kind (bsdf.h) ---- */
 
 static vec3 kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    if (tr_bsdf_off_interface(f, wi, li)) return v3(0, 0, 0);
-    return tr_blender_principled_eval(f->sc, f->m, f->hit, f->lo, li);
+    return tr_bsdf_interface_eval(f, wi, li, tr_blender_principled_eval);
 }
 
 static double kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    if (tr_bsdf_off_interface(f, wi, li)) return 0.0;
-    return tr_blender_principled_pdf(f->sc, f->m, f->hit, f->lo, li);
+    return tr_bsdf_interface_pdf(f, wi, li, tr_blender_principled_pdf);
 }
 
 static int kind_sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
-    const tr_material *m = f->m;
-    vec3 lo = f->lo, li;
-    if (!tr_blender_principled_sample(f->sc, m, f->hit, lo, u0, u1, u2, &li, &out->kind)) return 0;
-    out->wi = v3_normalize(tr_bsdf_to_world(f, li));
-    if (tr_bsdf_off_interface(f, out->wi, li)) return 0;
-    out->pdf = tr_blender_principled_pdf(f->sc, m, f->hit, lo, li);
-    if (!(out->pdf > 0.0)) return 0;
-    out->weight = v3_scale(tr_blender_principled_eval(f->sc, m, f->hit, lo, li), 1.0 / out->pdf);
-    if (lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
-    return 1;
+    vec3 li;
+    if (!tr_blender_principled_sample(f->sc, f->m, f->hit, f->lo, u0, u1, u2, &li, &out->kind)) return 0;
+    return tr_bsdf_interface_sample(f, li, tr_blender_principled_eval, tr_blender_principled_pdf, 1, out);
 }
 
 /* reflects only where its transmission is a constant zero */

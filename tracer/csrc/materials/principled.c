@@ -460,46 +460,32 @@ int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr
 /* ---- the kinds (bsdf.h) ---- */
 
 static vec3 kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    if (tr_bsdf_off_interface(f, wi, li)) return v3(0, 0, 0);
-    return tr_principled_eval(f->sc, f->m, f->hit, f->lo, li);
+    return tr_bsdf_interface_eval(f, wi, li, tr_principled_eval);
 }
 
 static double kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    if (tr_bsdf_off_interface(f, wi, li)) return 0.0;
-    return tr_principled_pdf(f->sc, f->m, f->hit, f->lo, li);
-}
-
-static vec3 thin_kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    if (tr_bsdf_off_interface(f, wi, li)) return v3(0, 0, 0);
-    return tr_principled_thin_eval(f->sc, f->m, f->hit, f->lo, li);
-}
-
-static double thin_kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    if (tr_bsdf_off_interface(f, wi, li)) return 0.0;
-    return tr_principled_thin_pdf(f->sc, f->m, f->hit, f->lo, li);
-}
-
-static int kind_sample_of(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out, int thin) {
-    const tr_material *m = f->m;
-    vec3 lo = f->lo, li;
-    if (!(thin ? tr_principled_thin_sample : tr_principled_sample)(f->sc, m, f->hit, lo, u0, u1, u2, &li, &out->kind))
-        return 0;
-    out->wi = v3_normalize(tr_bsdf_to_world(f, li));
-    if (tr_bsdf_off_interface(f, out->wi, li)) return 0;
-    out->pdf = (thin ? tr_principled_thin_pdf : tr_principled_pdf)(f->sc, m, f->hit, lo, li);
-    if (!(out->pdf > 0.0)) return 0;
-    out->weight = v3_scale((thin ? tr_principled_thin_eval : tr_principled_eval)(f->sc, m, f->hit, lo, li), 1.0 / out->pdf);
-    /* the thin sheet does not bend light */
-    if (!thin && lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
-    return 1;
+    return tr_bsdf_interface_pdf(f, wi, li, tr_principled_pdf);
 }
 
 static int kind_sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
-    return kind_sample_of(f, u0, u1, u2, out, 0);
+    vec3 li;
+    if (!tr_principled_sample(f->sc, f->m, f->hit, f->lo, u0, u1, u2, &li, &out->kind)) return 0;
+    return tr_bsdf_interface_sample(f, li, tr_principled_eval, tr_principled_pdf, 1, out);
 }
 
+static vec3 thin_kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    return tr_bsdf_interface_eval(f, wi, li, tr_principled_thin_eval);
+}
+
+static double thin_kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
+    return tr_bsdf_interface_pdf(f, wi, li, tr_principled_thin_pdf);
+}
+
+/* the thin sheet does not bend light */
 static int thin_kind_sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
-    return kind_sample_of(f, u0, u1, u2, out, 1);
+    vec3 li;
+    if (!tr_principled_thin_sample(f->sc, f->m, f->hit, f->lo, u0, u1, u2, &li, &out->kind)) return 0;
+    return tr_bsdf_interface_sample(f, li, tr_principled_thin_eval, tr_principled_thin_pdf, 0, out);
 }
 
 /* reflects only where its specular transmission is a constant zero */
