@@ -16,8 +16,12 @@ A renderer's error at that spp is its expected relMSE against its own expectatio
 without a converged image from the spread of the SEEDS renders: the mean over pixel-channels
 of s^2 / (mean + 0.01)^2 (s^2 the unbiased sample variance of the renders, 0.01 the relMSE's
 epsilon).  Where a few edge pixels carry most of the variance (a sharp-shadowed scene whose
-only noise is antialiasing) four seeds put a ratio off by up to 1.5x; twelve keep it within
-about 10 % (measured on floating_sphere against ten-seed runs at 16 and 64 spp).  Ratios ours / Mitsuba's below 1 mean less noise.  The pairs the estimator issue
+only noise is antialiasing) four seeds put a ratio off by up to 1.5x; on Mitsuba's map-lit sphere
+grid (bsdf_spheres/test_envmap) twelve seeds gave 1.06-1.30 over three sets of seeds where
+thirty-two give 0.94-1.01, hence SEEDS = 32.  A pixel that a rare sample reaches (a silhouette
+sliver of a thousandth of its area) weighs heavily through the relMSE's small denominator: on
+instancing such pixels are a fifth of our relMSE, and over the pixels where both renderers have
+noise the ratio is 1.03.  Ratios ours / Mitsuba's below 1 mean less noise.  The pairs the estimator issue
 names: the same sampler on both sides (independent / independent, stratified / multijitter,
 sobol / ldsampler) and our default against each of Mitsuba's.  Time per render (the render call,
 warm, fastest of the seeds) is shown beside; per-sample speed is the perf bench's subject.
@@ -39,7 +43,7 @@ from .timing import cpu_name
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SPP = 16
-SEEDS = 12
+SEEDS = 32
 QUICK = dict(spp=16, seeds=4, max_pixels=64 * 64)
 FULL = dict(spp=SPP, seeds=SEEDS, max_pixels=256 * 256)
 OURS = ("independent", "stratified", "sobol")
