@@ -18,8 +18,7 @@ const tr_light_kind *tr_light_kind_of(const tr_light *l) {
 }
 
 int tr_light_sample_at(const tr_scene *s, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out) {
-    const tr_light_kind *k = tr_light_kind_of(l);
-    return k ? k->sample(s, l, p, u1, u2, out) : 0;
+    return tr_light_kind_of(l)->sample(s, l, p, u1, u2, out);
 }
 
 int tr_light_toward(const tr_light *l, vec3 p, vec3 pos, tr_light_sample *out) {

@@ -28,23 +28,26 @@ typedef struct {
      * light or a direction in a sun's disk (the others ignore them); 0 when it cannot reach p
      * (outside a spot's cone, zero intensity, degenerate geometry) */
     int (*sample)(const tr_scene *s, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
-    /* the path tracer's light choice (emitter.c, delta lights): the light's power b->phi and where
-     * it reaches (b->kind, b->cos_cut), I its intensity's luminance, R the scene's bounding radius;
-     * b arrives with c = position, axis = direction, kind TR_LB_OMNI and imp = 4 pi I */
+    /* The delta kinds (a point, spot, projector or sun) are the path tracer's lights, reached by
+     * light sampling alone; the others (the business card's rectangle and sphere) have an extent,
+     * and Whitted averages `samples` points of them.  For the delta kinds only: */
+    int delta;
+    /* the path tracer's light choice (emitter.c): the light's power b->phi and where it reaches
+     * (b->kind, b->cos_cut), I its intensity's luminance, R the scene's bounding radius; b arrives
+     * with c = position, axis = direction, kind TR_LB_OMNI and imp = 4 pi I */
     void (*bound)(const tr_light *l, double I, double R, tr_light_bound *b);
     /* which of (u1, u2) sample reads: TR_READS_U12 or 0 (NULL: none) */
     int (*reads)(const tr_light *l);
-    int delta; /* a point, spot, projector or sun: the path tracer reaches it by light sampling alone */
-    int area;  /* the business card's jittered area light: Whitted averages `samples` points of it */
 } tr_light_kind;
 
 extern const tr_light_kind tr_point_light, tr_spot_light, tr_directional_light, tr_rect_light, tr_sphere_light,
     tr_projector_light;
 
-/* The kind of l (NULL for an unknown type: the binding refuses those). */
+/* The kind of l; NULL for an unknown type, which the binding refuses, so that the core's own
+ * callers never meet one. */
 const tr_light_kind *tr_light_kind_of(const tr_light *l);
 
-/* l's kind's sample; 0 for an unknown kind. */
+/* l's kind's sample. */
 int tr_light_sample_at(const tr_scene *s, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
 
 /* Shared by the point-like lights: direction, distance and falloff to `pos`. */

@@ -52,8 +52,7 @@ vec3 tr_direct_illumination(const tr_scene *s, const tr_hit *hit, vec3 wo, int s
     for (int32_t li = 0; li < s->n_lights; ++li) {
         const tr_light *l = &s->lights[li];
         int ns = l->samples > 0 ? l->samples : 1;
-        const tr_light_kind *kind = tr_light_kind_of(l);
-        int area = kind && kind->area;
+        int area = !tr_light_kind_of(l)->delta; /* an extent: average `samples` points of it */
         if (!area) ns = 1;
         vec3 sum = v3(0, 0, 0);
         for (int k = 0; k < ns; ++k) {

@@ -27,17 +27,6 @@ static int sphere_sample(const tr_scene *s, const tr_light *l, vec3 p, double u1
     return tr_light_toward(l, p, pos, out);
 }
 
-/* power I (the path tracer meets these as the emitting shapes the scene's compiler makes of them;
- * the bound only serves a light the choice would weigh) */
-static void bound(const tr_light *l, double I, double R, tr_light_bound *b) {
-    (void)l, (void)R;
-    b->phi = I;
-}
-
-static int reads(const tr_light *l) {
-    (void)l;
-    return TR_READS_U12;
-}
-
-const tr_light_kind tr_rect_light = {"rect", rect_sample, bound, reads, 0, 1};
-const tr_light_kind tr_sphere_light = {"sphere", sphere_sample, bound, reads, 0, 1};
+/* lights with an extent: Whitted's, not the path tracer's (no bound, no reads) */
+const tr_light_kind tr_rect_light = {.name = "rect", .sample = rect_sample};
+const tr_light_kind tr_sphere_light = {.name = "sphere", .sample = sphere_sample};

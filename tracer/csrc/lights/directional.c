@@ -40,4 +40,5 @@ static void bound(const tr_light *l, double I, double R, tr_light_bound *b) {
 /* a sun with a disk reads (u1, u2) for its direction */
 static int reads(const tr_light *l) { return l->half_angle > 0.0 ? TR_READS_U12 : 0; }
 
-const tr_light_kind tr_directional_light = {"directional", sample, bound, reads, 1, 0};
+const tr_light_kind tr_directional_light = {
+    .name = "directional", .sample = sample, .delta = 1, .bound = bound, .reads = reads};

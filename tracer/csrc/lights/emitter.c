@@ -12,8 +12,7 @@
 #include "../texture.h"
 
 static int is_delta_light(const tr_light *l) {
-    const tr_light_kind *k = tr_light_kind_of(l);
-    return k && k->delta;
+    return tr_light_kind_of(l)->delta;
 }
 
 int tr_has_environment(const tr_scene *s) {
@@ -375,7 +374,7 @@ int tr_emitter_sample_reads(const tr_scene *s) {
     if (k < s->n_delta_lights) { /* a directional light with a disk reads u1, u2; the others none */
         const tr_light *l = &s->lights[s->delta_lights[k]];
         const tr_light_kind *kind = tr_light_kind_of(l);
-        return kind && kind->reads ? kind->reads(l) : 0;
+        return kind->reads ? kind->reads(l) : 0;
     }
     k -= s->n_delta_lights;
     if (k < s->n_emitters) return TR_READS_U12; /* a mesh's triangle: by u1, reused (area_point) */
@@ -487,6 +486,17 @@ static double light_importance(const tr_light_bound *b, vec3 p, vec3 n) {
     return f > 0.0 ? f * b->imp / tr_fmax(d2, tr_fmax(b->r * b->r, 1e-30)) : 0.0;
 }
 
+/* The environment map's half of the choice (tr_light_selection_commit says why): its weight
+ * w[env] becomes the others' sum, the total doubles; 0 (nothing changed) where the map or the
+ * others weigh nothing. */
+static int take_env_share(double *w, int32_t env, double *total) {
+    double rest = *total - w[env];
+    if (!(w[env] > 0.0 && rest > 0.0)) return 0;
+    w[env] = rest;
+    *total = 2.0 * rest;
+    return 1;
+}
+
 static double choice_weights(const tr_scene *s, vec3 p, vec3 n, double *w) {
     double total = 0.0;
     if (s->estimator_off & TR_EST_FACING) n = v3(0, 0, 0);
@@ -494,13 +504,7 @@ static double choice_weights(const tr_scene *s, vec3 p, vec3 n, double *w) {
         w[k] = s->light_pmf[k] > 0.0 ? light_importance(&s->light_bounds[k], p, n) : 0.0;
         total += w[k];
     }
-    if (s->env_share >= 0 && isfinite(total)) { /* the environment map: as much as all the others */
-        double rest = total - w[s->env_share];
-        if (w[s->env_share] > 0.0 && rest > 0.0) {
-            w[s->env_share] = rest;
-            total = 2.0 * rest;
-        }
-    }
+    if (s->env_share >= 0 && isfinite(total)) take_env_share(w, s->env_share, &total);
     if (!isfinite(total)) { /* p at a point light: that light alone */
         total = 0.0;
         for (int32_t k = 0; k < s->n_sampled; ++k) {
@@ -581,9 +585,7 @@ static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
         b.axis = l->direction;
         b.kind = TR_LB_OMNI;
         b.imp = 4.0 * TR_PI * I; /* 4 pi I / d^2 at distance d */
-        const tr_light_kind *kind = tr_light_kind_of(l);
-        if (kind) kind->bound(l, I, R, &b); /* its power and reach (lights/<kind>.c) */
-        else b.phi = I;
+        tr_light_kind_of(l)->bound(l, I, R, &b); /* a delta kind's power and reach (lights/<kind>.c) */
         return b;
     }
     k -= s->n_delta_lights;
@@ -673,14 +675,9 @@ tr_status tr_light_selection_commit(tr_scene *s) {
      * relMSE at 16 spp 0.5-0.8x of the choice by importance alone; scenes without a map unchanged. */
     s->env_share = -1;
     int32_t env = s->n_delta_lights + s->n_emitters;
-    if (by_power && env < n && s->background.cdf && !(s->estimator_off & TR_EST_ENV_SHARE) && n > 1) {
-        double rest = total - s->light_pmf[env];
-        if (s->light_pmf[env] > 0.0 && rest > 0.0) {
-            s->light_pmf[env] = rest;
-            total = 2.0 * rest;
-            s->env_share = env;
-        }
-    }
+    if (by_power && env < n && s->background.cdf && !(s->estimator_off & TR_EST_ENV_SHARE) && n > 1 &&
+        take_env_share(s->light_pmf, env, &total))
+        s->env_share = env;
     s->n_chosen = 0;
     for (int32_t k = 0; k < n; ++k) {
         s->light_pmf[k] = total > 0.0 ? s->light_pmf[k] / total : 0.0;

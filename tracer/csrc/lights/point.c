@@ -12,4 +12,4 @@ static void bound(const tr_light *l, double I, double R, tr_light_bound *b) {
     b->phi = 4.0 * TR_PI * I;
 }
 
-const tr_light_kind tr_point_light = {"point", sample, bound, NULL, 1, 0};
+const tr_light_kind tr_point_light = {.name = "point", .sample = sample, .delta = 1, .bound = bound};

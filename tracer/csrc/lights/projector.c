@@ -37,4 +37,4 @@ static void bound(const tr_light *l, double I, double R, tr_light_bound *b) {
     b->phi = 4.0 * asin(sin(a) * sin(c)) * I;
 }
 
-const tr_light_kind tr_projector_light = {"projector", sample, bound, NULL, 1, 0};
+const tr_light_kind tr_projector_light = {.name = "projector", .sample = sample, .delta = 1, .bound = bound};

@@ -49,4 +49,4 @@ static void bound(const tr_light *l, double I, double R, tr_light_bound *b) {
     b->phi = 2.0 * TR_PI * (1.0 - 0.5 * (l->cos_cutoff + cos(l->beam_width))) * I;
 }
 
-const tr_light_kind tr_spot_light = {"spot", sample, bound, NULL, 1, 0};
+const tr_light_kind tr_spot_light = {.name = "spot", .sample = sample, .delta = 1, .bound = bound};
