@@ -59,7 +59,7 @@ int tr_bsdf_interface_sample(const tr_bsdf_frame *f, vec3 li, tr_lobes_eval eval
 int tr_bsdf_has_smooth(const tr_material *m) {
     if (m->type == TR_MAT_BLEND) return m->blend_smooth;
     const tr_bsdf_kind *k = tr_bsdf_kind_of(m);
-    return k && k->smooth;
+    return k && k->eval; /* a density to weigh light samples by */
 }
 
 int tr_bsdf_branches_at(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, tr_bsdf_branches *out) {

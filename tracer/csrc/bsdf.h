@@ -120,7 +120,8 @@ typedef struct {
 
 typedef struct {
     const char *name;
-    /* f |cos theta_i| toward wi (world) = li (local); NULL: delta lobes only (no density) */
+    /* f |cos theta_i| toward wi (world) = li (local); NULL: delta lobes only (no density, so
+     * next-event estimation is not worth it: tr_bsdf_has_smooth) */
     vec3 (*eval)(const tr_bsdf_frame *f, vec3 wi, vec3 li);
     /* the solid-angle density sample draws wi with; NULL with eval */
     double (*pdf)(const tr_bsdf_frame *f, vec3 wi, vec3 li);
@@ -135,7 +136,6 @@ typedef struct {
     /* 1 when its lobes read the hit's uv or dp/du beyond the common textures; NULL: no */
     int (*reads_uv)(const tr_scene *sc, const tr_material *m);
     int reads;         /* which of sample's numbers it reads: TR_READS_U0 | TR_READS_U12 */
-    int smooth;        /* has a non-delta lobe: next-event estimation is worth it */
     int interface;     /* evaluated from either side as it is (not mirrored to the viewer's) */
     int tangent_frame; /* its frame follows dp/du (anisotropy, principled lobes) */
 } tr_bsdf_kind;

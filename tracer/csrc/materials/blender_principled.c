@@ -322,7 +322,7 @@ static inline void turn(vec3 *lo, vec3 *li, int *back) {
     }
 }
 
-vec3 tr_blender_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+static vec3 blender_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     int back;
     turn(&lo, &li, &back);
     if (!(lo.z > 0.0) || li.z == 0.0) return v3(0, 0, 0);
@@ -359,7 +359,7 @@ vec3 tr_blender_principled_eval(const tr_scene *sc, const tr_material *m, const 
     return v3_scale(v3_mul(c->w[BP_GLASS], T), t);
 }
 
-double tr_blender_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+static double blender_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     int back;
     turn(&lo, &li, &back);
     if (!(lo.z > 0.0) || li.z == 0.0) return 0.0;
@@ -388,7 +388,7 @@ double tr_blender_principled_pdf(const tr_scene *sc, const tr_material *m, const
     return c->p[BP_GLASS] * tr_mf_pdf(ggx(c->alpha, c->alpha), lo, h) * dwh * (1.0 - reflect_odds(fresnel_d(lh, c->eta_g)));
 }
 
-int tr_blender_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
+static int blender_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
                                  double u1, double u2, vec3 *li, int *kind) {
     int back;
     turn(&lo, NULL, &back);
@@ -435,17 +435,17 @@ _Static_assert((int)TR_BP_COUNT <= (int)TR_PR_COUNT, "the Principled inputs shar
 /* ---- the kind (bsdf.h) ---- */
 
 static vec3 kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    return tr_bsdf_interface_eval(f, wi, li, tr_blender_principled_eval);
+    return tr_bsdf_interface_eval(f, wi, li, blender_principled_eval);
 }
 
 static double kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    return tr_bsdf_interface_pdf(f, wi, li, tr_blender_principled_pdf);
+    return tr_bsdf_interface_pdf(f, wi, li, blender_principled_pdf);
 }
 
 static int kind_sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
     vec3 li;
-    if (!tr_blender_principled_sample(f->sc, f->m, f->hit, f->lo, u0, u1, u2, &li, &out->kind)) return 0;
-    return tr_bsdf_interface_sample(f, li, tr_blender_principled_eval, tr_blender_principled_pdf, 1, out);
+    if (!blender_principled_sample(f->sc, f->m, f->hit, f->lo, u0, u1, u2, &li, &out->kind)) return 0;
+    return tr_bsdf_interface_sample(f, li, blender_principled_eval, blender_principled_pdf, 1, out);
 }
 
 /* reflects only where its transmission is a constant zero */
@@ -462,6 +462,6 @@ static int reads_uv(const tr_scene *sc, const tr_material *m) {
 
 const tr_bsdf_kind tr_blender_principled_bsdf = {
     .name = "blender_principled", .eval = kind_eval, .pdf = kind_pdf, .sample = kind_sample,
-    .reflects_only = reflects_only, .reads_uv = reads_uv, .reads = TR_READS_ALL, .smooth = 1, .interface = 1,
+    .reflects_only = reflects_only, .reads_uv = reads_uv, .reads = TR_READS_ALL, .interface = 1,
     .tangent_frame = 1,
 };

@@ -109,5 +109,5 @@ static int rough_sample(const tr_bsdf_frame *f, double u0, double u1, double u2,
 
 const tr_bsdf_kind tr_rough_conductor_bsdf = {
     .name = "roughconductor", .eval = rough_eval, .pdf = rough_pdf, .sample = rough_sample,
-    .reflects_only = tr_bsdf_always, .reads = TR_READS_U12, .smooth = 1,
+    .reflects_only = tr_bsdf_always, .reads = TR_READS_U12,
 };

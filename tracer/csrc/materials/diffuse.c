@@ -32,5 +32,5 @@ static int sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bs
 
 const tr_bsdf_kind tr_diffuse_bsdf = {
     .name = "diffuse", .eval = eval, .pdf = pdf, .sample = sample, .reflects_only = tr_bsdf_always,
-    .reads = TR_READS_U12, .smooth = 1,
+    .reads = TR_READS_U12,
 };

@@ -79,7 +79,7 @@ static double prob_specular(const tr_material *m, double co) {
     return ps + pd > 0.0 ? ps / (ps + pd) : 0.0;
 }
 
-vec3 tr_plastic_eval(const tr_material *m, vec3 rho, vec3 lo, vec3 li) {
+static vec3 plastic_eval(const tr_material *m, vec3 rho, vec3 lo, vec3 li) {
     if (!(lo.z > 0.0) || !(li.z > 0.0)) return v3(0, 0, 0);
     double inv_eta2 = 1.0 / (m->ior * m->ior);
     vec3 f = v3_scale(base(m, rho), TR_INV_PI * inv_eta2 * coat_t(m, lo.z) * coat_t(m, li.z) * li.z);
@@ -93,7 +93,7 @@ vec3 tr_plastic_eval(const tr_material *m, vec3 rho, vec3 lo, vec3 li) {
     return f;
 }
 
-double tr_plastic_pdf(const tr_material *m, vec3 lo, vec3 li) {
+static double plastic_pdf(const tr_material *m, vec3 lo, vec3 li) {
     if (!(lo.z > 0.0) || !(li.z > 0.0)) return 0.0;
     double ps = prob_specular(m, lo.z);
     double p = (1.0 - ps) * li.z * TR_INV_PI;
@@ -105,7 +105,7 @@ double tr_plastic_pdf(const tr_material *m, vec3 lo, vec3 li) {
     return p;
 }
 
-int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double u1, double u2, vec3 *li,
+static int plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double u1, double u2, vec3 *li,
                       vec3 *weight, double *pdf, int *delta, int *kind) {
     if (!(lo.z > 0.0)) return 0;
     double ps = prob_specular(m, lo.z);
@@ -129,9 +129,9 @@ int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double
         *li = v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
     }
     if (!(li->z > 0.0)) return 0;
-    *pdf = tr_plastic_pdf(m, lo, *li);
+    *pdf = plastic_pdf(m, lo, *li);
     if (!(*pdf > 0.0)) return 0;
-    *weight = v3_scale(tr_plastic_eval(m, rho, lo, *li), 1.0 / *pdf);
+    *weight = v3_scale(plastic_eval(m, rho, lo, *li), 1.0 / *pdf);
     return 1;
 }
 
@@ -139,18 +139,18 @@ int tr_plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, double
 
 static vec3 eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     if (tr_bsdf_off_side(f, wi)) return v3(0, 0, 0);
-    return tr_plastic_eval(f->m, tr_texture_eval_hit(f->sc, f->m->color_texture, f->hit), f->lo, li);
+    return plastic_eval(f->m, tr_texture_eval_hit(f->sc, f->m->color_texture, f->hit), f->lo, li);
 }
 
 static double pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     (void)wi;
-    return tr_plastic_pdf(f->m, f->lo, li);
+    return plastic_pdf(f->m, f->lo, li);
 }
 
 static int sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
     vec3 li;
     vec3 rho = tr_texture_eval_hit(f->sc, f->m->color_texture, f->hit);
-    if (!tr_plastic_sample(f->m, rho, f->lo, u0, u1, u2, &li, &out->weight, &out->pdf, &out->delta, &out->kind))
+    if (!plastic_sample(f->m, rho, f->lo, u0, u1, u2, &li, &out->weight, &out->pdf, &out->delta, &out->kind))
         return 0;
     out->wi = tr_bsdf_to_world(f, li);
     if (tr_bsdf_off_side(f, out->wi)) return 0;
@@ -173,10 +173,10 @@ static void coat_branches(const tr_scene *sc, const tr_material *m, const tr_hit
 
 const tr_bsdf_kind tr_plastic_bsdf = {
     .name = "plastic", .eval = eval, .pdf = pdf, .sample = sample, .branches = coat_branches,
-    .reflects_only = tr_bsdf_always, .reads = TR_READS_ALL, .smooth = 1,
+    .reflects_only = tr_bsdf_always, .reads = TR_READS_ALL,
 };
 
 const tr_bsdf_kind tr_rough_plastic_bsdf = {
     .name = "roughplastic", .eval = eval, .pdf = pdf, .sample = sample, .reflects_only = tr_bsdf_always,
-    .reads = TR_READS_ALL, .smooth = 1,
+    .reads = TR_READS_ALL,
 };

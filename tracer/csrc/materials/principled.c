@@ -148,7 +148,7 @@ static vec3 half_vector(vec3 lo, vec3 li, double eta_p, int reflect) {
     return h.z < 0.0 ? v3_neg(h) : h;
 }
 
-vec3 tr_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+static vec3 principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     if (lo.z == 0.0) return v3(0, 0, 0);
     weights local;
     const weights *w = weights_of(sc, m, hit, &local);
@@ -270,7 +270,7 @@ static void lobe_odds(const weights *w, int front, double co, double eta, double
     p[3] = pm * bsdf * (1.0 - F);
 }
 
-double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+static double principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     if (lo.z == 0.0) return 0.0;
     weights local;
     const weights *w = weights_of(sc, m, hit, &local);
@@ -297,7 +297,7 @@ double tr_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit 
     return pdf;
 }
 
-int tr_principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
+static int principled_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
                          double u1, double u2, vec3 *li, int *kind) {
     if (lo.z == 0.0) return 0;
     weights local;
@@ -349,7 +349,7 @@ static inline void thin_turn(vec3 *lo, vec3 *li) {
     }
 }
 
-vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+static vec3 principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     if (lo.z == 0.0) return v3(0, 0, 0);
     thin_turn(&lo, &li);
     weights local;
@@ -403,7 +403,7 @@ vec3 tr_principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_
     return value;
 }
 
-double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+static double principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
     if (lo.z == 0.0) return 0.0;
     thin_turn(&lo, &li);
     weights local;
@@ -426,7 +426,7 @@ double tr_principled_thin_pdf(const tr_scene *sc, const tr_material *m, const tr
     return pdf;
 }
 
-int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
+static int principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, double u0,
                               double u1, double u2, vec3 *li, int *kind) {
     if (lo.z == 0.0) return 0;
     double s = lo.z < 0.0 ? -1.0 : 1.0;
@@ -460,32 +460,32 @@ int tr_principled_thin_sample(const tr_scene *sc, const tr_material *m, const tr
 /* ---- the kinds (bsdf.h) ---- */
 
 static vec3 kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    return tr_bsdf_interface_eval(f, wi, li, tr_principled_eval);
+    return tr_bsdf_interface_eval(f, wi, li, principled_eval);
 }
 
 static double kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    return tr_bsdf_interface_pdf(f, wi, li, tr_principled_pdf);
+    return tr_bsdf_interface_pdf(f, wi, li, principled_pdf);
 }
 
 static int kind_sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
     vec3 li;
-    if (!tr_principled_sample(f->sc, f->m, f->hit, f->lo, u0, u1, u2, &li, &out->kind)) return 0;
-    return tr_bsdf_interface_sample(f, li, tr_principled_eval, tr_principled_pdf, 1, out);
+    if (!principled_sample(f->sc, f->m, f->hit, f->lo, u0, u1, u2, &li, &out->kind)) return 0;
+    return tr_bsdf_interface_sample(f, li, principled_eval, principled_pdf, 1, out);
 }
 
 static vec3 thin_kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    return tr_bsdf_interface_eval(f, wi, li, tr_principled_thin_eval);
+    return tr_bsdf_interface_eval(f, wi, li, principled_thin_eval);
 }
 
 static double thin_kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
-    return tr_bsdf_interface_pdf(f, wi, li, tr_principled_thin_pdf);
+    return tr_bsdf_interface_pdf(f, wi, li, principled_thin_pdf);
 }
 
 /* the thin sheet does not bend light */
 static int thin_kind_sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
     vec3 li;
-    if (!tr_principled_thin_sample(f->sc, f->m, f->hit, f->lo, u0, u1, u2, &li, &out->kind)) return 0;
-    return tr_bsdf_interface_sample(f, li, tr_principled_thin_eval, tr_principled_thin_pdf, 0, out);
+    if (!principled_thin_sample(f->sc, f->m, f->hit, f->lo, u0, u1, u2, &li, &out->kind)) return 0;
+    return tr_bsdf_interface_sample(f, li, principled_thin_eval, principled_thin_pdf, 0, out);
 }
 
 /* reflects only where its specular transmission is a constant zero */
@@ -495,11 +495,11 @@ static int reflects_only(const tr_scene *sc, const tr_material *m) {
 
 const tr_bsdf_kind tr_principled_bsdf = {
     .name = "principled", .eval = kind_eval, .pdf = kind_pdf, .sample = kind_sample,
-    .reflects_only = reflects_only, .reads_uv = tr_bsdf_always, .reads = TR_READS_ALL, .smooth = 1,
+    .reflects_only = reflects_only, .reads_uv = tr_bsdf_always, .reads = TR_READS_ALL,
     .interface = 1, .tangent_frame = 1,
 };
 
 const tr_bsdf_kind tr_principled_thin_bsdf = {
     .name = "principledthin", .eval = thin_kind_eval, .pdf = thin_kind_pdf, .sample = thin_kind_sample,
-    .reads_uv = tr_bsdf_always, .reads = TR_READS_ALL, .smooth = 1, .interface = 1, .tangent_frame = 1,
+    .reads_uv = tr_bsdf_always, .reads = TR_READS_ALL, .interface = 1, .tangent_frame = 1,
 };

@@ -25,7 +25,7 @@ static int half_vector(const tr_material *m, vec3 lo, vec3 li, int *reflect, dou
     return 1;
 }
 
-vec3 tr_rough_dielectric_eval(const tr_material *m, vec3 lo, vec3 li) {
+static vec3 rough_dielectric_eval(const tr_material *m, vec3 lo, vec3 li) {
     int reflect;
     double eta;
     vec3 h;
@@ -42,7 +42,7 @@ vec3 tr_rough_dielectric_eval(const tr_material *m, vec3 lo, vec3 li) {
     return v3_scale(m->transmissivity, isfinite(v) ? v : 0.0);
 }
 
-double tr_rough_dielectric_pdf(const tr_material *m, vec3 lo, vec3 li) {
+static double rough_dielectric_pdf(const tr_material *m, vec3 lo, vec3 li) {
     int reflect;
     double eta;
     vec3 h;
@@ -59,7 +59,7 @@ double tr_rough_dielectric_pdf(const tr_material *m, vec3 lo, vec3 li) {
     return isfinite(p) ? p : 0.0;
 }
 
-int tr_rough_dielectric_sample(const tr_material *m, vec3 lo, double u0, double u1, double u2, vec3 *li) {
+static int rough_dielectric_sample(const tr_material *m, vec3 lo, double u0, double u1, double u2, vec3 *li) {
     tr_microfacet d = tr_mf_of(m);
     vec3 h = tr_mf_sample_visible(d, lo, u1, u2);
     double dl = v3_dot(lo, h);
@@ -78,23 +78,23 @@ int tr_rough_dielectric_sample(const tr_material *m, vec3 lo, double u0, double 
 static vec3 eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     /* reflection stays on the viewer's side of the true surface, refraction crosses it */
     if (tr_bsdf_off_interface(f, wi, li)) return v3(0, 0, 0);
-    return tr_rough_dielectric_eval(f->m, f->lo, li);
+    return rough_dielectric_eval(f->m, f->lo, li);
 }
 
 static double pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     (void)wi;
-    return tr_rough_dielectric_pdf(f->m, f->lo, li);
+    return rough_dielectric_pdf(f->m, f->lo, li);
 }
 
 static int sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bsdf_sample *out) {
     const tr_material *m = f->m;
     vec3 lo = f->lo, li;
-    if (!tr_rough_dielectric_sample(m, lo, u0, u1, u2, &li)) return 0;
+    if (!rough_dielectric_sample(m, lo, u0, u1, u2, &li)) return 0;
     out->wi = v3_normalize(tr_bsdf_to_world(f, li));
     if (tr_bsdf_off_interface(f, out->wi, li)) return 0;
-    out->pdf = tr_rough_dielectric_pdf(m, lo, li);
+    out->pdf = rough_dielectric_pdf(m, lo, li);
     if (!(out->pdf > 0.0)) return 0;
-    out->weight = v3_scale(tr_rough_dielectric_eval(m, lo, li), 1.0 / out->pdf);
+    out->weight = v3_scale(rough_dielectric_eval(m, lo, li), 1.0 / out->pdf);
     if (lo.z * li.z < 0.0) {
         out->eta = lo.z > 0.0 ? m->ior : 1.0 / m->ior;
         out->kind = TR_LOBE_TRANSMISSION;
@@ -103,6 +103,6 @@ static int sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bs
 }
 
 const tr_bsdf_kind tr_rough_dielectric_bsdf = {
-    .name = "roughdielectric", .eval = eval, .pdf = pdf, .sample = sample, .reads = TR_READS_ALL, .smooth = 1,
+    .name = "roughdielectric", .eval = eval, .pdf = pdf, .sample = sample, .reads = TR_READS_ALL,
     .interface = 1,
 };
