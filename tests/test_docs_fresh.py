@@ -1,6 +1,6 @@
 """The benchmark documents are what their JSON says: each generated Markdown table equals its
 generator's output for the JSON the same run wrote, so a figure typed or edited by hand in a
-docs/benchmarks/*.md or docs/addon.md (or a JSON changed without its table) fails here.  (The render, rays, threads
+docs/benchmarks/*.md, docs/benchmarks.md, docs/addon.md or docs/robustness.md (or a JSON changed without its table) fails here.  (The render, rays, threads
 and skips benches build their tables inline from data they do not keep; they are not covered.)"""
 from __future__ import annotations
 
@@ -55,6 +55,28 @@ def _blender_export(doc):
 
 DOCS = {"blender_export": _blender_export, "estimator": _estimator, "estimator-mitsuba": _estimator_mitsuba, "denoise": _denoise,
         "adaptive": _adaptive, "cluster": _cluster, "marching": _marching}
+
+
+def test_the_robustness_page_is_its_json():
+    from validation.stress import doc_markdown
+    with open(os.path.join(ROOT, "docs", "robustness.json")) as f:
+        data = json.load(f)
+    with open(os.path.join(ROOT, "docs", "robustness.md")) as f:
+        md = f.read()
+    assert doc_markdown(data) == md, "docs/robustness.md is not what docs/robustness.json generates"
+    assert not data["quick"] and data["failed"] == 0, "docs/robustness.md must come from a full run that passed"
+
+
+def test_the_benchmarks_page_is_its_json():
+    # docs/benchmarks.md: the targets' rows judged again from the detail JSON equal perf.json's, and the
+    # page is what perf.json (versions and machine of its run, the profile) and the detail JSON generate
+    from validation.bench_perf import markdown, targets
+    with open(os.path.join(BENCH, "perf.json")) as f:
+        doc = json.load(f)
+    with open(os.path.join(ROOT, "docs", "benchmarks.md")) as f:
+        md = f.read()
+    assert targets(BENCH) == doc["targets"], "docs/benchmarks/perf.json's targets are not its detail JSON's"
+    assert markdown(doc, BENCH, "benchmarks") == md, "docs/benchmarks.md is not what its JSON generates"
 
 
 @pytest.mark.parametrize("name", sorted(DOCS) + ["addon"])

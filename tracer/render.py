@@ -114,13 +114,14 @@ def estimator_mask(off) -> int:
     return mask
 
 
-def compile_scene(scene: T.Scene, validate: bool = True, flatten: bool = True,
+def compile_scene(scene: T.Scene, validate: bool = True, flatten: bool | str = True,
                   direct_limit: int = 4, skip_uv: bool = True, skip_unread: bool = True,
                   estimator_off=()) -> CompiledScene:
     """Check the scene, pack it for the C core and build its BVHs.  flatten: put the mesh objects
     that are the only users of their mesh into one world-space BVH (the default; False keeps one
     BVH per mesh under a top-level tree, for comparison: the image is the same to float rounding
-    of the world-space vertices).  direct_limit: a scene with this many bounded objects or fewer
+    of the world-space vertices; a mesh far from the origin for its size stays in its own space
+    either way, and "always" flattens it too, to measure what that rule saves: docs/robustness.md).  direct_limit: a scene with this many bounded objects or fewer
     tests them one by one instead of walking the top-level tree (0: always walk it; the hits
     are the same).  skip_uv: spheres whose material and emission read no texture coordinates or
     tangents (no textures, no anisotropy) skip computing them at their hits (False computes them
@@ -135,7 +136,10 @@ def compile_scene(scene: T.Scene, validate: bool = True, flatten: bool = True,
     t0 = time.perf_counter()
     packed = pack_scene(scene)
     off = estimator_mask(estimator_off)
-    handle = _core.scene(*packed.args(), flatten, int(direct_limit), bool(skip_uv), bool(skip_unread), off)
+    if flatten not in (True, False, "always"):
+        raise ValueError(f"flatten: True, False or 'always', not {flatten!r}")
+    flat = 2 if flatten == "always" else int(bool(flatten))
+    handle = _core.scene(*packed.args(), flat, int(direct_limit), bool(skip_uv), bool(skip_unread), off)
     digest = scene_hash(packed) if not off else f"{scene_hash(packed)}-est{off}"
     return CompiledScene(scene=scene, handle=handle, features=packed.features,
                          build_seconds=time.perf_counter() - t0, hash=digest)

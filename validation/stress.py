@@ -114,7 +114,9 @@ def t_watertight(quick: bool) -> list[Result]:
 
 def reintersect_scene(tri: np.ndarray, centre: np.ndarray, flat: bool) -> tracer.CompiledScene:
     """One triangle.  flat: placed by a translation and flattened into the world mesh (its
-    vertices rounded to float in the world; a degenerate second mesh makes two objects qualify)."""
+    vertices rounded to float in the world, even where the triangle is too small for its distance
+    from the origin for the precision rule to flatten it; a degenerate second mesh makes two
+    objects qualify)."""
     if not flat:
         mesh = T.TriangleMesh(positions=tri.astype(np.float32), faces=np.array([(0, 1, 2)], np.uint32))
         return mesh_scene(mesh)
@@ -122,7 +124,8 @@ def reintersect_scene(tri: np.ndarray, centre: np.ndarray, flat: bool) -> tracer
     dummy = T.TriangleMesh(positions=np.zeros((3, 3), np.float32), faces=np.array([(0, 1, 2)], np.uint32))
     move = (1, 0, 0, centre[0], 0, 1, 0, centre[1], 0, 0, 1, centre[2], 0, 0, 0, 1)
     sc = tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Mesh(data=local, smooth=False), transform=move),
-                                               T.Object(shape=T.Mesh(data=dummy, smooth=False))]))
+                                               T.Object(shape=T.Mesh(data=dummy, smooth=False))]),
+                             flatten="always")
     assert sc.stats()["world_triangles"] == 2
     return sc
 
@@ -182,7 +185,7 @@ def t_acne(quick: bool) -> list[Result]:
     res = 48 if quick else 96
     for elev in (0.1, 1.0, 10.0):
         worst = 0
-        for shift in (0.0, 1e2, 1e4, 1e6):
+        for shift in (0.0, 1e2, 1e4, 1e6, 1e8):
             c = np.array([shift, shift, 0.0])
             scene = T.Scene(
                 camera=T.PerspectiveCamera(position=tuple(c + (0, -4, 3)), look_at=tuple(c), fov=30),
@@ -193,7 +196,7 @@ def t_acne(quick: bool) -> list[Result]:
             expect = math.sin(math.radians(elev))
             acne = int((np.abs(img - expect) > 1e-4 * expect).sum())
             worst = max(worst, acne)
-        out.append(Result(f"shadow acne, light at {elev:g} deg, scene moved by 0..1e6",
+        out.append(Result(f"shadow acne, light at {elev:g} deg, scene moved by 0..1e8",
                           f"{worst} acne pixels of {res * res} (worst translation)", "0 acne pixels", worst == 0))
     # the safeguard off: shadow rays from the exact hit points with no offset
     rng = np.random.default_rng(3)
@@ -614,23 +617,31 @@ def t_normals(quick: bool) -> list[Result]:
     out.append(Result("SDF normals by finite differences (unit sphere)",
                       f"max angular error: central {worst['central']:.1e} deg, tetrahedral {worst['tetrahedral']:.1e} deg",
                       "< 0.1 deg", max(worst.values()) < 0.1))
-    # translation invariance
-    imgs = {}
-    for shift in (0.0, 1e2, 1e4, 1e6):
+    # translation and scale invariance: the same scene moved by up to 1e8, and scaled by 1e-8..1e8 (lights
+    # scaled so the image is the same); each image against the one at the origin and scale 1
+    def placed(shift: float, s: float) -> T.Scene:
         c = np.array([shift, -shift, 0.5 * shift])
-        m = (1, 0, 0, c[0], 0, 1, 0, c[1], 0, 0, 1, c[2], 0, 0, 0, 1)
-        scene = T.Scene(camera=T.PerspectiveCamera(position=tuple(c + (0, -4, 2)), look_at=tuple(c + (0, 0, 0.5)), fov=40),
-                        objects=[T.Object(shape=T.Plane(point=tuple(c)), material=T.PhongMaterial(color=(0.8, 0.8, 0.8))),
-                                 T.Object(shape=T.Sphere(center=tuple(c + (0.6, 0, 0.5)), radius=0.5)),
-                                 T.Object(shape=T.Mesh(data=G.icosphere(2, 0.4)), transform=m)],
-                        lights=[T.PointLight(position=tuple(c + (2, -2, 4)), intensity=20)],
-                        render=T.RenderSettings(width=48, height=36, spp=1))
-        imgs[shift] = tracer.render(scene).image
-    ref = imgs[0.0]
-    mrse = {k: float(np.mean((v - ref) ** 2 / (ref + 0.01) ** 2)) for k, v in imgs.items()}
-    out.append(Result("translation invariance (scene moved by 1e2, 1e4, 1e6)",
-                      ", ".join(f"{k:g}: MRSE {v:.1e}" for k, v in mrse.items() if k),
-                      "MRSE < 1e-4 up to 1e4", mrse[1e2] < 1e-4 and mrse[1e4] < 1e-4))
+        m = (s, 0, 0, c[0], 0, s, 0, c[1], 0, 0, s, c[2], 0, 0, 0, 1)
+        at = lambda *v: tuple(c + s * np.array(v, dtype=float))
+        return T.Scene(camera=T.PerspectiveCamera(position=at(0, -4, 2), look_at=at(0, 0, 0.5), fov=40),
+                       objects=[T.Object(shape=T.Plane(point=tuple(c)), material=T.PhongMaterial(color=(0.8, 0.8, 0.8))),
+                                T.Object(shape=T.Sphere(center=at(0.6, 0, 0.5), radius=0.5 * s)),
+                                T.Object(shape=T.Mesh(data=G.icosphere(2, 0.4)), transform=m)],
+                       lights=[T.PointLight(position=at(2, -2, 4), intensity=20 * s * s)],
+                       render=T.RenderSettings(width=48, height=36, spp=1))
+    ref = tracer.render(placed(0.0, 1.0)).image
+    mrse = lambda img: float(np.mean((img - ref) ** 2 / (ref + 0.01) ** 2))
+    for label, cases in (("translation", [(10.0 ** k, 1.0) for k in range(2, 9, 2)]),
+                         ("scale", [(0.0, 10.0 ** k) for k in (-8, -4, 4, 8)])):
+        errs = {(sh if label == "translation" else s): mrse(tracer.render(placed(sh, s)).image) for sh, s in cases}
+        off = ""
+        if label == "translation":  # the world mesh's float vertices without the precision rule (shape.c)
+            forced = tracer.render(tracer.compile_scene(placed(1e6, 1.0), flatten="always")).image
+            off = f"meshes flattened regardless of precision, at 1e6: MRSE {mrse(forced):.1e}"
+        out.append(Result(f"{label} invariance (scene {'moved by' if label == 'translation' else 'scaled by'} "
+                          f"{', '.join(f'{k:g}' for k in errs)})",
+                          ", ".join(f"{k:g}: MRSE {v:.1e}" for k, v in errs.items()),
+                          "MRSE < 1e-4 at every one", max(errs.values()) < 1e-4, off))
     # NaN hygiene: extreme intensities, zero-area lights, camera inside an object, axis-aligned rays
     bad = 0
     for intensity in (1e-30, 1e30):
@@ -694,7 +705,8 @@ def markdown(results: list[Result], quick: bool) -> str:
 
 DOC_INTRO = """# Robustness: the numerical stability stress suite
 
-<!-- generated by `python -m validation stress --doc docs/robustness.md` from out/stress/summary.json -->
+<!-- generated by `python -m validation stress --doc docs/robustness.md` from its run's summary, kept beside it
+as docs/robustness.json (tests/test_docs_fresh.py checks that the two agree) -->
 
 `python -m validation stress` (full: {full}) runs every test below and exits non-zero on a failure;
 `make test` runs the same suite in quick mode (fewer rays). Each row gives the measured figure, the pass
@@ -707,9 +719,17 @@ The safeguards, and where they live:
   default for meshes; Möller–Trumbore, the lecture's test, stays available (`"intersection":
   "moller_trumbore"`) and is the "safeguard off" figure: aimed exactly at shared vertices and edges, about
   one ray in ten slips between its triangles.
-- **Spawned-ray offsets** (`tracer/csrc/core.h`): along the geometric normal, by max(1e-9 |p|, 4 err),
-  where err is each hit's own error bound (rounding of the coordinates that made it; the residual of a
-  ray march). No absolute epsilon, so the result does not depend on the scene's scale or position.
+- **Spawned-ray offsets** (`tracer/csrc/core.h`): along the geometric normal, by max(1e-14 |p|, 4 err),
+  where err is each hit's own error bound (rounding of the coordinates that made it, through the object's
+  transform; the residual of a ray march) and the floor covers the rounding of p itself. No absolute
+  epsilon, so the result does not depend on the scene's scale or position (the invariance rows, 1e-8 to
+  1e8). `tests/test_acne.py` renders the surfaces where the error bound, not the floor, is what keeps a
+  shadow ray off its surface (a marched height field, a sphere of radius 1e6, a quad 2e6 across seen near
+  the origin); `tools/mutants.py` checks that they fail without it.
+- **World mesh precision rule** (`tracer/csrc/shape.c`): a mesh is flattened into the world-space BVH
+  (float vertices in world coordinates) only if that loses at most ten bits of its size's precision;
+  one far from the origin for its size stays in its own space, where rays reach it through the transform
+  in double. "Safeguard off" flattens it anyway.
 - **Stable ray-sphere quadratic** (Ray Tracing Gems ch. 7) and re-projection of the hit point,
   `tracer/csrc/shapes/sphere.c`; the classic discriminant is the "off" figure.
 - **Lipschitz corrections** of twist, bend and displacement (`tracer/csrc/shapes/sdf.c`,
@@ -729,13 +749,20 @@ before they were initialised (`tracer/csrc/module.c`), fixed since.
 """
 
 
-def write_doc(summary_path: str, doc_path: str) -> None:
-    with open(summary_path) as f:
-        data = json.load(f)
+def doc_markdown(data: dict) -> str:
+    """docs/robustness.md from a run's summary (summary.json)."""
     results = [Result(**t) for t in data["tests"]]
+    return (DOC_INTRO.format(full="yes" if not data["quick"] else "no, quick mode", seconds=data["seconds"])
+            + markdown(results, data["quick"]))
+
+
+def write_doc(summary_path: str, doc_path: str) -> None:
+    """The page, and the summary it was made from beside it (doc_path with .json)."""
+    with open(summary_path) as f:
+        text = f.read()
     from tracer.atomic import atomic_write_text
-    atomic_write_text(doc_path, DOC_INTRO.format(full="yes" if not data["quick"] else "no, quick mode",
-                                                 seconds=data["seconds"]) + markdown(results, data["quick"]))
+    atomic_write_text(os.path.splitext(doc_path)[0] + ".json", text)
+    atomic_write_text(doc_path, doc_markdown(json.loads(text)))
 
 
 def main(argv=None) -> int:

@@ -184,17 +184,17 @@ typedef struct {
 } tr_hit;
 
 /* Offset a spawned ray's origin off the surface along the geometric normal, on
- * the side the new ray leaves to.  The offset is relative to the magnitude of
- * the coordinates, so it works at any scene scale and distance from the origin:
- * hit points are computed in double from float32 geometry, so their error is a
- * few ulps of |p| (about 1e-16 |p|); 1e-9 |p| leaves six orders of margin and
- * only skips surfaces closer than that to each other.  Every hit also carries
- * an error bound `err` (rounding of the coordinates that made it, or the
- * residual of a ray march) and the offset is at least four times that, which
- * covers hits near the origin of large primitives and the approximate hits of
- * marched shapes.  There is no absolute term: a scene scaled by 1e-8 behaves as
- * the same scene at scale 1. */
-#define TR_OFFSET_REL 1e-9
+ * the side the new ray leaves to.  Every hit carries an error bound `err`: the
+ * rounding of the coordinates that made it (a few ulps of the triangle's
+ * vertices, the sphere's centre and radius, through the object's transform), or
+ * the residual of a ray march; the offset is four times that.  Its floor,
+ * TR_OFFSET_REL |p| (about 45 ulps of the hit point's largest coordinate), covers
+ * the rounding of p itself as the spawned ray is set up.  Both are relative, so a
+ * scene scaled by 1e-8 or moved by 1e8 behaves as the same scene at scale 1 at the
+ * origin (docs/robustness.md).  A floor of 1e-9 |p| (this code's until Dec 2026)
+ * was 0.1 at 1e8 and let shadow rays start past the thin gap where a sphere
+ * touches a plane. */
+#define TR_OFFSET_REL 1e-14
 #define TR_OFFSET_ABS 0.0
 static inline vec3 tr_offset_origin(vec3 p, vec3 ng, vec3 dir, double err) {
     double eps = tr_fmax(TR_OFFSET_ABS + TR_OFFSET_REL * v3_max_abs(p), 4.0 * err);

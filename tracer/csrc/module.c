@@ -502,10 +502,14 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     PyObject *objects, *meshes, *materials, *textures, *images, *lights, *background, *ambient;
     PyObject *sdfs, *heightfields;
     int flatten = 1, direct_limit = TR_DIRECT_OBJECTS, skip_uv = 1, skip_unread = 1, estimator_off = 0;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|pippi", &objects, &meshes, &materials, &textures, &images, &lights,
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|iippi", &objects, &meshes, &materials, &textures, &images, &lights,
                           &background, &ambient, &sdfs, &heightfields, &flatten, &direct_limit, &skip_uv,
                           &skip_unread, &estimator_off))
         return NULL;
+    if (flatten < 0 || flatten > 2) {
+        PyErr_SetString(PyExc_ValueError, "flatten must be 0, 1 or 2");
+        return NULL;
+    }
     if (direct_limit < 0) {
         PyErr_SetString(PyExc_ValueError, "direct_limit must be >= 0");
         return NULL;
@@ -1254,8 +1258,8 @@ static PyMethodDef methods[] = {
     {"offset_origin", py_offset_origin, METH_VARARGS, "offset_origin(p, ng, dirs, err, out)"},
     {"scene", py_scene, METH_VARARGS,
      "scene(objects, meshes, materials, textures, images, lights, background, ambient, sdfs, "
-     "heightfields[, flatten, direct_limit]) -> compiled scene (BVHs built; flatten=False keeps every mesh "
-     "behind its own BVH; direct_limit: at most this many bounded objects are tested without the top-level tree)"},
+     "heightfields[, flatten, direct_limit]) -> compiled scene (BVHs built; flatten=0 keeps every mesh "
+     "behind its own BVH, 2 flattens even the meshes too far from the origin for their size; direct_limit: at most this many bounded objects are tested without the top-level tree)"},
     {"film_develop", py_film_develop, METH_VARARGS,
      "film_develop(film, count, counts, image, m2[, alpha]): a film's image, M2 and alpha (film.h)"},
     {"render_tile", py_render_tile, METH_VARARGS,

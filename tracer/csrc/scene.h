@@ -338,7 +338,8 @@ typedef struct {
     int32_t n_bounded;
     tr_bvh top; /* over the bounded objects (not walked when there are direct_limit or fewer) */
     tr_world_mesh world; /* the flattened mesh objects (not in `bounded`) */
-    int32_t flatten;     /* build the world mesh (on by default; off to compare) */
+    int32_t flatten;     /* build the world mesh (1, the default; 0 to compare; 2 also flattens the meshes
+                            shape.c's precision rule keeps in their own space, to measure that rule) */
     int32_t direct_limit; /* this many bounded objects or fewer are tested one by one (0: always the tree) */
     int32_t skip_uv;      /* spheres whose material reads no uv skip it (tr_object.uv; on by default) */
     int32_t estimator_off; /* TR_EST_* bits: the sampling improvements switched off (benchmarks) */

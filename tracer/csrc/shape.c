@@ -302,6 +302,40 @@ int tr_occluded(const tr_scene *s, const tr_ray *ray) {
  * object space and back.  Area emitters qualify: their sampling reads the same
  * rounded world vertices (emitter.c). */
 #define TR_FLAT_LONE_MAX 65536
+/* A mesh far from the world's origin for its size (a 0.8 m object moved by 1e6 m) loses its shape when its
+ * vertices are rounded to float in world space: float keeps 24 bits of the largest coordinate, so the
+ * rounding relative to the object's size grows as max|p| / extent.  The object's own vertices have that
+ * ratio in object space; an object whose ratio in the world is more than TR_FLAT_PRECISION times its
+ * object-space ratio (or 1, whichever is larger) would lose more than ten of its bits and stays in its own
+ * space, where the ray is taken to it in double.  A pure rotation or scale, or a translation within a
+ * few hundred sizes, is flattened as before. */
+#define TR_FLAT_PRECISION 1024.0
+static double ratio_of(double lo[3], double hi[3]) {
+    double mag = 0.0, ext = 0.0;
+    for (int a = 0; a < 3; ++a) {
+        mag = tr_fmax(mag, tr_fmax(fabs(lo[a]), fabs(hi[a])));
+        ext = tr_fmax(ext, hi[a] - lo[a]);
+    }
+    return ext > 0.0 ? mag / ext : INFINITY;
+}
+static int keeps_precision(const tr_mesh *m, const tr_object *o) {
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    double wlo[3] = {INFINITY, INFINITY, INFINITY}, whi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int64_t v = 0; v < m->n_vertices; ++v) {
+        const float *p = m->positions + 3 * v;
+        vec3 w = xf_point(&o->to_world, v3(p[0], p[1], p[2]));
+        double pw[3] = {w.x, w.y, w.z};
+        for (int a = 0; a < 3; ++a) {
+            lo[a] = tr_fmin(lo[a], p[a]);
+            hi[a] = tr_fmax(hi[a], p[a]);
+            wlo[a] = tr_fmin(wlo[a], pw[a]);
+            whi[a] = tr_fmax(whi[a], pw[a]);
+        }
+    }
+    double own = ratio_of(lo, hi), world = ratio_of(wlo, whi);
+    if (!isfinite(world)) return !isfinite(own); /* flat in every axis either way: as it was */
+    return world <= TR_FLAT_PRECISION * tr_fmax(isfinite(own) ? own : 1.0, 1.0);
+}
 static void mark_flat(tr_scene *s) {
     for (int32_t i = 0; i < s->n_objects; ++i) s->objects[i].flat = 0;
     if (!s->flatten) return;
@@ -312,7 +346,8 @@ static void mark_flat(tr_scene *s) {
     int32_t count = 0;
     for (int32_t i = 0; i < s->n_objects; ++i) {
         tr_object *o = &s->objects[i];
-        o->flat = o->type == TR_SHAPE_MESH && users[o->mesh] == 1 && o->watertight && s->meshes[o->mesh].n_faces > 0;
+        o->flat = o->type == TR_SHAPE_MESH && users[o->mesh] == 1 && o->watertight && s->meshes[o->mesh].n_faces > 0 &&
+                  (s->flatten == 2 || keeps_precision(&s->meshes[o->mesh], o));
         count += o->flat;
     }
     free(users);
