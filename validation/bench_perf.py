@@ -37,25 +37,12 @@ WHY = {
     "rays": "an eight-wide BVH (256-byte nodes) slabbed four children per instruction (SSE) and a scalar "
             "double-precision watertight triangle test per candidate, one ray at a time; Embree intersects four to "
             "eight triangles per instruction from leaves that hold their vertices, and slabs eight children per "
-            "instruction. Slabbing all eight of ours in one AVX instruction (a build for the EPYC) measured within "
-            "noise (0.96-1.02x, the fastest of eight alternating runs each): a walk waits on each node's load and "
-            "test in turn, not on the arithmetic. On the 1M-triangle mesh random rays stall on node loads from the "
-            "last-level cache and, on 4 KiB pages, on page walks: the traversal's arrays now sit on 2 MiB pages "
-            "(random rays 1.12-1.15x, diffuse 1.02-1.10x, primary within noise), and the query's own check of its "
-            "rays, numpy's passes that were a fifth of a primary-ray query, is one pass in C. Walking eight rays "
-            "of a batch side by side, each prefetching its next node, hid part of the memory wait on the long "
-            "random rays on an Intel Xeon (1.15-1.26x); on the EPYC it loses ({interleave} in this run against "
-            "one ray at a time, the same hits), and a build with one lane, which overlaps nothing, loses as much "
-            "(0.86-0.92x; 2, 4 and 16 lanes the same): the loss is the batch's bookkeeping, which the overlap "
-            "does not win back on this CPU. Rays from one origin (the primary rays here), whose walks share "
-            "cached nodes, go one at a time. Eight-wide against four-wide nodes (Xeon): primary 1.10x, random "
-            "1.03x, diffuse 1.04x (the Cornell render 1.08x), 78 bytes a triangle instead of 61. Measured and "
-            "dropped: prefetching a leaf's vertices a turn ahead (random +10 %, primary and diffuse -10 %); 32 "
-            "SAH bins, or a traversal cost of two triangle tests (no change beyond noise); a four-wide float "
-            "triangle filter in front of the double test (its error bound derived, its hits bit-identical) ran "
-            "0.82-0.90x on the Cornell box and 1.07x on a 400k-triangle world mesh; dividing only after a range "
-            "test was neutral; building the core for the Xeon's AVX-512 (-march=native) instead of baseline "
-            "x86-64 gained nothing.",
+            "instruction. A walk waits on each node's load and test in turn, not on the arithmetic; on the "
+            "1M-triangle mesh random rays stall on node loads from the last-level cache (the traversal's arrays "
+            "sit on 2 MiB pages). Walking eight rays of a batch side by side, each prefetching its next node, "
+            "measures {interleave} in this run against one ray at a time (the same hits); rays from one origin "
+            "(the primary rays here), whose walks share cached nodes, go one at a time. The single-precision "
+            "SIMD core that would close the gap is not built yet.",
     "render": "Mitsuba's llvm_ad_rgb variant traces and shades {lanes} rays per instruction ({isa} wavefronts, "
               "Embree underneath); ours traces and shades one path at a time in double precision. With the "
               "same independent sampler we take {per_sample} Mitsuba llvm's time per sample (ours (independent) "
@@ -63,26 +50,21 @@ WHY = {
               "lowers the error per sample {strat_gain} against independent numbers ({strat_spp} spp), which puts us ahead of "
               "Mitsuba's independent sampler on {ahead}; with its own multijitter sampler Mitsuba gains as much "
               "or more (ours {mj} of that, the implicit shapes apart), so the gap is the time per sample. "
-              "The profile below shows ours spread over traversal (about 40 %), emitter sampling, the path's "
-              "own code, the sampler and BSDF sampling, with no single hot spot left; the stratified sampler's "
-              "hashes and permutations cost 13-18 % more instructions than independent numbers (callgrind, the "
-              "spot-lit and Cornell scenes), after the numbers no light or material reads are no longer formed. The implicit-shapes scene is slow for a "
-              "different reason: we sphere trace the SDF and march the height field (its min-max pyramid and "
-              "cell slope bounds cut the field evaluations 4x, the render 2x), Mitsuba intersects their "
+              "The profile below says where ours goes. The implicit-shapes scene is slow for a "
+              "different reason: we sphere trace the SDF and march the height field, Mitsuba intersects their "
               "tessellation. Our whitted, a different estimator, is compared with the Whitted reference "
               "integrator written in Python over Mitsuba.",
     "cycles": "Cycles samples with a quasi-Monte Carlo pattern (Tabulated Sobol) on every dimension of a path; "
-              "on the scenes dominated by direct light on glossy surfaces (the knot, the implicit shapes) it "
-              "reaches a given error with several times fewer samples than we do; where per-sample cost "
+              "on the scenes dominated by direct light on glossy surfaces it "
+              "reaches a given error with fewer samples than we do; where per-sample cost "
               "decides we are ahead of it: {cycles_ahead}.",
     "card": "the card is 50 reflective spheres with soft shadows and depth of field at 64 spp; the seed "
             "program is a tight float loop on one thread; we are 2 threads of a general tracer (double "
             "precision, a BVH over the spheres, stratified sampling). Its time is spread over the top-level "
             "traversal, sphere tests, camera rays (depth of field) and shading, no single hot spot.",
-    "threads": "the renders are short ({thread_times} s at 2 threads) and one scene's speed-up moves by about "
-               "0.05 between runs on this shared two-vCPU machine (more for the shortest); the tiles come from "
-               "one queue in the C core (no Python call per tile), and the scenes measure {thread_range} in this "
-               "run.",
+    "threads": "the renders are short ({thread_times} s at 2 threads) on this shared two-vCPU machine, where one "
+               "scene's speed-up moves between runs; the tiles come from one queue in the C core (no Python call "
+               "per tile), and the scenes measure {thread_range} in this run.",
 }
 
 
@@ -105,15 +87,20 @@ def _cpu_flags() -> set:
     return set()
 
 
-def figures(out: str) -> dict:
-    """The numbers the WHY paragraphs quote, from this run's JSON."""
+def _isa() -> str:
+    """The widest vector ISA drjit's LLVM backend uses here (it vectorises for the host)."""
+    flags = _cpu_flags()
+    return "AVX-512" if "avx512f" in flags else ("AVX2" if "avx2" in flags else ("SSE" if flags else "unknown"))
+
+
+def figures(out: str, isa: str = "unknown") -> dict:
+    """The numbers the WHY paragraphs quote, from this run's JSON; isa: the run's (perf.json's versions)."""
     f = {"per_sample": "n/a", "ahead": "n/a", "mj": "n/a", "cycles_ahead": "n/a", "thread_times": "n/a",
          "thread_range": "n/a", "interleave": "n/a", "strat_gain": "n/a", "strat_spp": "n/a",
          "lanes": "8 or 16", "isa": "AVX2 or AVX-512"}
-    flags = _cpu_flags()
-    if flags:   # drjit's LLVM backend vectorises for the host: 16 lanes with AVX-512, 8 with AVX2
-        f["lanes"], f["isa"] = ("16", "AVX-512") if "avx512f" in flags else (("8", "AVX2") if "avx2" in flags
-                                                                              else ("4", "SSE"))
+    lanes = {"AVX-512": "16", "AVX2": "8", "SSE": "4"}
+    if isa in lanes:   # drjit's LLVM backend: 16 lanes with AVX-512, 8 with AVX2
+        f["lanes"], f["isa"] = lanes[isa], isa
     qs = (_read(out, "rays") or {}).get("queries", [])
     if qs and all("interleave_speedup" in q for q in qs):
         f["interleave"] = ", ".join(f"{q['rays']} {q['query']} {q['interleave_speedup']:.2f}x" for q in qs)
@@ -196,6 +183,7 @@ def profile(out: str, seconds_hint: float = 5.0) -> str | None:
 def _versions() -> dict:
     v = {"python": platform.python_version(), "machine": platform.machine(), "cores": os.cpu_count()}
     v["cpu"] = cpu_name()
+    v["isa"] = _isa()
     for mod in ("numpy", "mitsuba", "drjit", "embreex", "bpy"):
         try:
             m = importlib.import_module(mod)
@@ -260,11 +248,25 @@ def targets(out: str) -> list[dict]:
 
 
 def summary(out: str, path: str, quick: bool) -> str:
-    rows = targets(out)
+    """Judge the targets from the benchmarks' JSON in out, write perf.json (the versions, the machine, the
+    rows, the profile) and the page at path from it (markdown()); returns the page."""
     from tracer.atomic import atomic_write_text
-    v = _versions()
-    atomic_write_text(os.path.join(out, "perf.json"), json.dumps({"versions": v, "targets": rows}, indent=2))
-    rel = os.path.relpath(out, os.path.dirname(os.path.abspath(path)) or ".")
+    prof = os.path.join(out, "profile.txt")
+    profile_text = None
+    if os.path.exists(prof):
+        with open(prof) as f:
+            profile_text = f.read().rstrip()
+    doc = {"versions": _versions(), "quick": quick, "targets": targets(out), "profile": profile_text}
+    atomic_write_text(os.path.join(out, "perf.json"), json.dumps(doc, indent=2))
+    text = markdown(doc, out, os.path.relpath(out, os.path.dirname(os.path.abspath(path)) or "."))
+    atomic_write_text(path, text)
+    return text
+
+
+def markdown(doc: dict, out: str, rel: str) -> str:
+    """docs/benchmarks.md from perf.json's doc and the detail JSON beside it in out (rel: out as the page
+    links it): nothing read from the machine the page is written on."""
+    rows, v, quick = doc["targets"], doc["versions"], doc.get("quick", False)
     lines = ["# Benchmarks", "",
              f"Generated by `python -m validation bench perf{' --quick' if quick else ''}` "
              "(validation/bench_perf.py), which runs every benchmark below side by side on one machine. "
@@ -279,14 +281,12 @@ def summary(out: str, path: str, quick: bool) -> str:
     missed = sorted({r["why"] for r in rows if r["met"] is False and r["why"]})
     if missed:
         lines += ["", "## Where a target is not met, and why", ""]
-        fig = figures(out)
+        fig = figures(out, v.get("isa", "unknown"))
         lines += [f"- **{k}**: {WHY[k].format(**fig)}" for k in missed]
-    prof = os.path.join(out, "profile.txt")
-    if os.path.exists(prof):
-        with open(prof) as f:
-            lines += ["", "## Profile of what remains", "",
-                      "perf, a one-thread render of cornell-pbr (80x80, 256 spp, path), self time by function:", "",
-                      "```", f.read().rstrip(), "```"]
+    if doc.get("profile"):
+        lines += ["", "## Profile of what remains", "",
+                  "perf, a one-thread render of cornell-pbr (80x80, 256 spp, path), self time by function:", "",
+                  "```", doc["profile"], "```"]
     lines += ["", "## Detail pages", ""]
     for name, what in (("rays", "ray queries, build, memory, card, against Embree"),
                        ("render", "run time against error, against Mitsuba 3 and Cycles"),
@@ -315,9 +315,7 @@ def summary(out: str, path: str, quick: bool) -> str:
             lines.append(f"| {name} | {res['integrator']} | {eff('ours (stratified)')} | {eff('ours (independent)')} | "
                          f"{eff(llvm)} | {eff(mjk)} | {eff('Mitsuba scalar_rgb')} | {eff('Cycles (CPU)')} | "
                          f"{cyc.get('reference', 'Mitsuba') if cyc else ''} |")
-    text = "\n".join(lines) + "\n"
-    atomic_write_text(path, text)
-    return text
+    return "\n".join(lines) + "\n"
 
 
 def main(argv=None) -> int:
