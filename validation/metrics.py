@@ -36,7 +36,7 @@ def metrics(x: np.ndarray, r: np.ndarray, var_r: np.ndarray | None = None) -> di
         out["flip_error"] = str(e)
     try:
         import colour
-        M = np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]])
+        M = colour.RGB_COLOURSPACES["sRGB"].matrix_RGB_to_XYZ   # linear Rec.709 primaries, D65 white
         lum = r @ M[1]
         white = max(float(np.percentile(lum, 99)), 1e-12)
         d65 = colour.CCS_ILLUMINANTS["CIE 1931 2 Degree Standard Observer"]["D65"]
