@@ -276,6 +276,9 @@ def test_extension_zip_installs_and_registers_the_engine(tmp_path):
     subprocess.run([sys.executable, os.path.join(ROOT, "tools", "build_addon.py")], check=True, capture_output=True)
     zips = [f for f in os.listdir(os.path.join(ROOT, "dist")) if f.startswith("tracer_render-") and f.endswith(".zip")]
     assert zips
+    import zipfile
+    with zipfile.ZipFile(os.path.join(ROOT, "dist", zips[0])) as z:  # the tracer's own dependency Blender lacks
+        assert any(n.startswith("wheels/tqdm-") for n in z.namelist()), "tqdm's wheel is not bundled"
     code = ("import bpy\n"
             "bpy.ops.wm.read_factory_settings(use_empty=True)\n"
             f"r = bpy.ops.extensions.package_install_files(filepath={os.path.join(ROOT, 'dist', zips[0])!r}, "

@@ -34,10 +34,10 @@ def test_render_builtin_writes_exr_png_and_aovs(tmp_path):
 
 
 def test_default_outputs_and_progress(tmp_path):
-    p = run("render", "point", "--size", "40x30", "--spp", "1", cwd=tmp_path)
+    p = run("render", "point", "--size", "40x30", "--spp", "4", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert (tmp_path / "renders" / "point.exr").exists() and (tmp_path / "renders" / "point.png").exists()
-    assert "100.0%" in p.stderr
+    assert "100.0%" in p.stderr and "4.80k/4.80k samples" in p.stderr and "samples/s" in p.stderr  # 40x30x4
 
 
 def test_card_ppm_option(tmp_path):

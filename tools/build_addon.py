@@ -6,7 +6,8 @@ The tracer wheel is built from this checkout (cp311-abi3: one binary for Blender
 Python 3.11 and 5.1's 3.13) and listed in the manifest's `wheels`, so Blender installs it
 into the extension's private site-packages; so is Intel Open Image Denoise's binding (pyoidn, the
 version requirements.txt pins, downloaded from the package index for the wheel's platform), which
-the engine's Denoise option needs in Blender's Python (without it, F12 warns and is not denoised).
+the engine's Denoise option needs in Blender's Python (without it, F12 warns and is not denoised), and
+tqdm (pure Python, the CLI's progress bar).
 Nothing else is needed: any Python 3.11 with pip runs this (`make addon` runs it without the
 set-up; the build isolates itself where the running Python's setuptools is older than the
 project's).  Install: Edit > Preferences > Get Extensions > Install from Disk..., pick the zip.
@@ -57,6 +58,19 @@ def _pyoidn_wheel(tmp: str, tracer_wheel: str) -> list[str]:
     return found
 
 
+def _pure_wheel(tmp: str, name: str) -> list[str]:
+    """A pure-Python dependency of the tracer that Blender's Python lacks (tqdm: the CLI's progress bar), as
+    requirements.txt pins it; the build fails without it (the CLI backend would not start in Blender)."""
+    pin = next((l.strip() for l in open(os.path.join(ROOT, "requirements.txt")) if l.startswith(f"{name}==")), name)
+    out = os.path.join(tmp, name)
+    subprocess.run([sys.executable, "-m", "pip", "download", "-q", "--no-deps", "--only-binary", ":all:", "-d", out,
+                    pin], check=True)
+    found = glob.glob(os.path.join(out, f"{name}-*-py3-none-any.whl"))
+    if not found:
+        raise SystemExit(f"build_addon: no pure-Python wheel of {pin} on the index")
+    return found
+
+
 def main() -> int:
     dist = os.path.join(ROOT, "dist")
     os.makedirs(dist, exist_ok=True)
@@ -64,7 +78,7 @@ def main() -> int:
         subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", tmp, ROOT]
                        + (["--no-build-isolation"] if _setuptools_new_enough() else []), check=True)
         wheel = glob.glob(os.path.join(tmp, "tracer-*.whl"))[0]
-        extra = _pyoidn_wheel(tmp, wheel)
+        extra = _pure_wheel(tmp, "tqdm") + _pyoidn_wheel(tmp, wheel)
         manifest = open(os.path.join(ROOT, "addon", "blender_manifest.toml")).read()
         version = re.search(r'^version = "([^"]+)"', manifest, re.M).group(1)
         # a wheel with a compiled core runs on its platform only: Blender's validator wants it named

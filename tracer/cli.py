@@ -111,27 +111,24 @@ def _load(name: str, defines: Sequence[str] = ()):
 
 
 class _Progress:
-    def __init__(self, enabled: bool, label: str):
-        self.enabled = enabled and sys.stderr is not None
-        self.label = label
-        self.t0 = time.perf_counter()
-        self.last = -1.0
+    """tqdm's bar on stderr for a render's fraction done: the share done, the samples (or frames) done of
+    all, the time spent and left, and the rate (samples/s)."""
+
+    def __init__(self, enabled: bool, label: str, total: int, unit: str):
+        from tqdm import tqdm
+        self.total = max(int(total), 1)
+        self.bar = tqdm(total=self.total, desc=label, unit=unit, unit_scale=True, file=sys.stderr,
+                        disable=not enabled or sys.stderr is None, mininterval=0.1, dynamic_ncols=True,
+                        bar_format="{desc} {percentage:5.1f}%|{bar}| {n_fmt}/{total_fmt} {unit} "
+                                   "[{elapsed}<{remaining}, {rate_fmt}]")
 
     def __call__(self, fraction: float) -> None:
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if fraction < 1.0 and now - self.last < 0.1:
-            return
-        self.last = now
-        n = int(fraction * 30)
-        sys.stderr.write(f"\r{self.label} [{'#' * n}{'.' * (30 - n)}] {fraction * 100:5.1f}% "
-                         f"{now - self.t0:6.1f}s")
-        sys.stderr.flush()
+        n = min(self.total, max(0, round(fraction * self.total)))
+        if n > self.bar.n:
+            self.bar.update(n - self.bar.n)
 
     def close(self) -> None:
-        if self.enabled and self.last >= 0:
-            sys.stderr.write("\n")
+        self.bar.close()
 
 
 def card_ppm_bytes(image: np.ndarray, spp: int) -> bytes:
@@ -261,7 +258,9 @@ def cmd_render(args: argparse.Namespace) -> int:
         from tracer.denoise import FILM
         kw["film"] = FILM            # pixels with independent noise, as the denoiser expects
     compiled = tracer.compile_scene(scene)
-    progress = _Progress(not args.quiet, scene.name or "render")
+    r = scene.render
+    samples = kw.get("width", r.width) * kw.get("height", r.height) * kw.get("spp", r.spp)
+    progress = _Progress(not args.quiet, scene.name or "render", samples, "samples")
     stop = threading.Event()
     try:
         if args.cluster:
@@ -320,7 +319,7 @@ def _render_frames(args: argparse.Namespace) -> int:
     else:
         base = (scenes[0].name or "frame") + "_####"
         outputs = [[frame_path(os.path.join("renders", base + ext), f) for ext in (".exr", ".png")] for f in args.frames]
-    progress = _Progress(not args.quiet, f"{len(scenes)} frames")
+    progress = _Progress(not args.quiet, f"{len(scenes)} frames", len(scenes), "frames")
     written = []
 
     def arrived(fraction, i, result):
