@@ -13,7 +13,7 @@ import pytest
 
 import tracer
 from tracer.scene import types as T
-from tracer.scenes import geometry as G
+from tracer.builtin_scenes import geometry as G
 
 ELEVATION = 30.0  # degrees: above every slope of the height field below (tan 30 deg = 0.58 > 0.3)
 

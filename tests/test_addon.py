@@ -20,7 +20,7 @@ from addon.exporter import export_scene  # noqa: E402
 
 import tracer  # noqa: E402
 from tracer.scene import types as T  # noqa: E402
-from tracer.scenes import geometry as G  # noqa: E402
+from tracer.builtin_scenes import geometry as G  # noqa: E402
 
 
 @pytest.fixture

@@ -13,7 +13,7 @@ import tracer
 from tracer import _core
 from tracer.render import ESTIMATOR_CHOICES
 from tracer.scene import types as T
-from tracer.scenes import geometry as G
+from tracer.builtin_scenes import geometry as G
 from validation.chi2 import bsdf_probe, chi2_directions
 
 P = (0.3, -0.2, 0.1)   # the shading point of the probes

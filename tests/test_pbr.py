@@ -10,7 +10,7 @@ import pytest
 import tracer
 from tracer import _core
 from tracer.scene import types as T
-from tracer.scenes import geometry as G
+from tracer.builtin_scenes import geometry as G
 from validation.chi2 import bsdf_probe, chi2_directions
 
 

@@ -86,7 +86,7 @@ def test_fields_land_where_the_core_reads_them():
 
 def test_a_scene_renders_through_named_fields():
     """The whole row set as the core reads it: a small scene's image is finite and lit."""
-    from tracer.scenes import builtin
+    from tracer.builtin_scenes import builtin
     r = tracer.render(builtin("cornell-pbr"), width=16, height=16, spp=2, threads=1)
     assert np.isfinite(r.image).all() and r.image[..., :3].mean() > 0.01
 

@@ -10,7 +10,7 @@ import pytest
 
 import tracer
 from tracer.scene import types as T
-from tracer.scenes import geometry as G
+from tracer.builtin_scenes import geometry as G
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import pytest
 import tracer
 from tracer import _core
 from tracer.scene import types as T
-from tracer.scenes import geometry as G
+from tracer.builtin_scenes import geometry as G
 
 
 def points(count, dim, pixel, seed=1, sobol=True):

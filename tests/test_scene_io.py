@@ -13,7 +13,7 @@ import tracer
 from tracer.scene import SceneError, load_scene, save_scene
 from tracer.scene import schema as S
 from tracer.scene import types as T
-from tracer.scenes import geometry as G
+from tracer.builtin_scenes import geometry as G
 
 GOOD = {
     "format": "tracer-scene", "version": 1,

@@ -259,7 +259,7 @@ def test_lipschitz_factor_prevents_holes_in_the_twist():
 
 
 def test_fixed_step_and_sphere_tracing_agree_on_hits():
-    from tracer.scenes import sdf_gallery_items
+    from tracer.builtin_scenes import sdf_gallery_items
     node = S.union(*[S.translate(n, (i % 4 - 1.5) * 1.1, (i // 4 - 1) * 1.1, 0)
                      for i, (_, n) in enumerate(sdf_gallery_items()[:8])])
     def scene(method):

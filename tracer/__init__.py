@@ -29,7 +29,7 @@ except ImportError as _e:
     compile_scene = render = render_adaptive = intersect = occluded = spawn_origins = _core_missing
 from .scene import *  # noqa: F401,F403
 from .scene import load_scene, save_scene
-from .scenes import builtin, builtin_names
+from .builtin_scenes import builtin, builtin_names
 
 __version__ = "0.1.0"
 

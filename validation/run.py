@@ -17,7 +17,7 @@ import numpy as np
 
 import tracer
 from tracer.scene import types as T
-from tracer.scenes import geometry as G
+from tracer.builtin_scenes import geometry as G
 
 from .compare import compare, score
 

@@ -25,7 +25,7 @@ import tracer
 from tracer import _core
 from tracer import sdf as S
 from tracer.scene import types as T
-from tracer.scenes import geometry as G
+from tracer.builtin_scenes import geometry as G
 
 
 @dataclass

@@ -22,20 +22,13 @@ from typing import Any, Literal, Union, get_args, get_origin
 import numpy as np
 
 from . import types as T
+from .errors import SceneError
 from .ply import PlyError, read_ply
+from .writer import _plain, scene_to_dict
 
 MAX_FILE_BYTES = 256 << 20
 # colours and intensities above this would overflow float32 images after a few products
 MAX_RADIOMETRIC = 1e30
-
-
-class SceneError(ValueError):
-    """A problem in a scene, located by file and JSON path."""
-
-    def __init__(self, file: str, path: str, message: str):
-        self.file, self.path, self.message = file, path, message
-        where = f"{file}: " if file else ""
-        super().__init__(f"{where}{path + ': ' if path else ''}{message}")
 
 
 _HINTS: dict[type, dict[str, Any]] = {}
@@ -435,15 +428,10 @@ def _reject_constant(name: str) -> Any:
     raise ValueError(f"{name} is not valid JSON (numbers must be finite)")
 
 
-def load_scene(path: str, defines: dict[str, str] | None = None) -> T.Scene:
-    """Read a scene file (our JSON format, or a Mitsuba 3 .xml scene, whose <default> values
-    `defines` overrides).  Raises SceneError naming the file and the field (or line) on bad input."""
+def load_json(path: str) -> T.Scene:
+    """Read a scene file in our JSON format.  Raises SceneError naming the file and the field on
+    bad input.  (tracer.scene.load_scene reads Mitsuba's XML too.)"""
     file = os.fspath(path)
-    if file.lower().endswith(".xml"):
-        from .mitsuba_xml import load_mitsuba
-        return load_mitsuba(file, defines)
-    if defines:
-        raise ValueError("-D applies to Mitsuba XML scenes only")
     try:
         size = os.path.getsize(file)
         if size > MAX_FILE_BYTES:
@@ -480,7 +468,6 @@ def load_scene(path: str, defines: dict[str, str] | None = None) -> T.Scene:
 
 def validate_scene(scene: T.Scene) -> None:
     """Check an API-built Scene with the same rules as a file (SceneError on failure)."""
-    from .writer import _plain, scene_to_dict
     ctx = _Ctx("<scene>", ".", api=True)
     if not isinstance(scene, T.Scene):
         raise ctx.err("", f"expected a tracer.Scene, got {type(scene).__name__}")

@@ -32,7 +32,8 @@ import numpy as np
 
 from . import types as T
 from .affine import inverse3
-from .loader import SceneError
+from .errors import SceneError
+from .loader import validate_scene
 from .ply import PlyError, read_ply
 
 
@@ -766,7 +767,6 @@ def load_mitsuba(file: str, defaults: Optional[dict[str, str]] = None) -> T.Scen
     finally:
         _KEEP.clear()
         LINES.clear()
-    from .loader import validate_scene
     try:     # what the scene format refuses (a singular transform, a negative radius...), named here
         validate_scene(scene)
     except SceneError as e:
