@@ -8,7 +8,7 @@ import pytest
 
 import tracer
 from tracer.scene import types as T
-from tracer.scenes import geometry as G
+from tracer.builtin_scenes import geometry as G
 
 from conftest import hit, scene_of
 
@@ -533,3 +533,17 @@ def test_the_core_walks_no_bvh_with_a_ray_that_is_not_one(rng, flatten):
         np.testing.assert_array_equal(t[~bad], good["t"])
         np.testing.assert_array_equal(prim[~bad], good["prim"])
         assert np.isfinite(good["t"]).sum() > 100
+
+
+@pytest.mark.parametrize("method", ["watertight", "moller_trumbore"])
+def test_triangle_tests_have_no_absolute_epsilon(method):
+    # a triangle of size 1e-8 .. 1e8 (its determinant scales with its area) is hit at its centroid, with t
+    # to rounding, by both tests: an absolute epsilon on the determinant would lose the small ones
+    for scale in (1e-8, 1e-4, 1.0, 1e4, 1e8):
+        tri = scale * np.array([(0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)], np.float32)
+        mesh = T.TriangleMesh(positions=tri, faces=np.array([(0, 1, 2)], np.uint32))
+        sc = tracer.compile_scene(T.Scene(objects=[T.Object(shape=T.Mesh(data=mesh, intersection=method))]))
+        c = tri.astype(np.float64).mean(axis=0)
+        r = tracer.intersect(sc, np.array([c + (0, 0, 2 * scale)]), np.array([(0.0, 0.0, -1.0)]))
+        assert np.isfinite(r["t"][0]), f"{method} misses a triangle of size {scale:g}"
+        assert abs(r["t"][0] - 2 * scale) <= 1e-12 * scale
