@@ -20,6 +20,7 @@ def test_targets_are_judged_from_the_figures(tmp_path):
                                           "hit_agreement": 0.5}]})
     write(tmp_path, "render", {"cornell": {"integrator": "path", "rows": [
         {"renderer": "ours (stratified)", "efficiency_vs_mitsuba": 1.1, "efficiency": 30.0},
+        {"renderer": "ours (independent)", "efficiency_vs_mitsuba": 0.9, "efficiency": 24.5},
         {"renderer": "Cycles (CPU)", "efficiency_vs_mitsuba": 0.5, "efficiency": 10.5}]}})
     write(tmp_path, "threads", [{"scene": "a", "speedup": 1.95}, {"scene": "b", "speedup": 1.85}])
     rows = {r["what"].split(" (")[0] if r["group"] == "1 rays" else r["what"]: r for r in bench_perf.targets(str(tmp_path))}
@@ -30,8 +31,8 @@ def test_targets_are_judged_from_the_figures(tmp_path):
     assert rows["mesh + BVH bytes per triangle"]["met"] is False
     assert rows["binary PLY load"]["met"] is True
     assert rows["card 512x512 64 spp vs the seed program (g++ -O2)"]["met"] is True
-    assert rows["cornell (path): efficiency vs Mitsuba llvm"]["met"] is True
-    cyc = rows["cornell: efficiency vs Cycles (Mitsuba reference)"]
+    assert rows["cornell (path): efficiency vs Mitsuba llvm, both independent"]["met"] is False   # 0.9: same sampler
+    cyc = rows["cornell: efficiency vs Cycles, each its default sampler (Mitsuba reference)"]
     assert cyc["measured"] == "2.86x" and cyc["met"] is False                 # 30 / 10.5 < 3
     assert rows["a 2 threads vs 1"]["met"] is True and rows["b 2 threads vs 1"]["met"] is False
 

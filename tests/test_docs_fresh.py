@@ -1,7 +1,7 @@
 """The benchmark documents are what their JSON says: each generated Markdown table equals its
 generator's output for the JSON the same run wrote, so a figure typed or edited by hand in a
-docs/benchmarks/*.md, docs/benchmarks.md, docs/addon.md or docs/robustness.md (or a JSON changed without its table) fails here.  (The render, rays, threads
-and skips benches build their tables inline from data they do not keep; they are not covered.)"""
+docs/benchmarks/*.md, docs/benchmarks.md, docs/addon.md or docs/robustness.md (or a JSON changed without its table) fails here.  (The render
+bench's page is not covered yet: its JSON lacks what its prose quotes.)"""
 from __future__ import annotations
 
 import json
@@ -53,7 +53,22 @@ def _blender_export(doc):
     return markdown(doc)
 
 
-DOCS = {"blender_export": _blender_export, "estimator": _estimator, "estimator-mitsuba": _estimator_mitsuba, "denoise": _denoise,
+def _rays(doc):
+    from validation.bench_rays import markdown
+    return markdown(doc)
+
+
+def _threads(doc):
+    from validation.bench_threads import markdown
+    return markdown(doc)
+
+
+def _skips(doc):
+    from validation.bench_skips import markdown
+    return markdown(doc)
+
+
+DOCS = {"rays": _rays, "threads": _threads, "skips": _skips, "blender_export": _blender_export, "estimator": _estimator, "estimator-mitsuba": _estimator_mitsuba, "denoise": _denoise,
         "adaptive": _adaptive, "cluster": _cluster, "marching": _marching}
 
 
@@ -88,3 +103,13 @@ def test_a_benchmark_table_is_its_json(name):
         md = f.read()
     render = _addon if name == "addon" else DOCS[name]
     assert render(doc) == md, f"{os.path.relpath(folder, ROOT)}/{name}.md is not what its JSON generates"
+
+
+def test_the_readme_figures_are_their_json():
+    # README.md's generated blocks (the validation's z-test table, the performance targets) equal what
+    # `python -m validation readme` writes from the committed JSON
+    from validation.readme import README, render
+    with open(README) as f:
+        text = f.read()
+    assert "<!-- generated: validation-table -->" in text and "<!-- generated: performance-targets -->" in text
+    assert render(text) == text, "README.md's generated figures are stale: run python -m validation readme"

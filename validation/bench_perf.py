@@ -221,23 +221,26 @@ def targets(out: str) -> list[dict]:
     if render:
         for name, res in render.items():
             rs = {r["renderer"]: r for r in res["rows"]}
-            ours = rs.get("ours (stratified)")
-            if ours is None:
+            ours, ind = rs.get("ours (stratified)"), rs.get("ours (independent)")
+            if ours is None or ind is None:
                 continue
-            e = ours["efficiency_vs_mitsuba"]
+            # the same sampler on both sides: independent against Mitsuba's independent, stratified against
+            # its multijitter (Cycles: each with its own default, a Sobol pattern there)
+            e = ind["efficiency_vs_mitsuba"]
             against = ("Mitsuba llvm" if res["integrator"] == "path" else
                        "the Whitted reference integrator (Python, on Mitsuba llvm)")
-            row("2 render", f"{name} ({res['integrator']}): efficiency vs {against}", e, ">= 1.0x", e >= 1.0,
-                "{:.2f}x", "render")
+            row("2 render", f"{name} ({res['integrator']}): efficiency vs {against}, both independent", e, ">= 1.0x",
+                e >= 1.0, "{:.2f}x", "render")
             mj = next((r for k, r in rs.items() if k.endswith("(multijitter)")), None)
             if mj is not None and res["integrator"] == "path":
                 e2 = ours["efficiency"] / mj["efficiency"]
-                row("2 render", f"{name}: efficiency vs Mitsuba llvm with its multijitter sampler", e2, ">= 1.0x",
+                row("2 render", f"{name}: efficiency, our stratified vs Mitsuba llvm's multijitter", e2, ">= 1.0x",
                     e2 >= 1.0, "{:.2f}x", "render")
             cyc = rs.get("Cycles (CPU)")
             if cyc is not None:
                 c = ours["efficiency"] / cyc["efficiency"]
-                row("2 render", f"{name}: efficiency vs Cycles ({cyc.get('reference', 'Mitsuba')} reference)", c,
+                row("2 render", f"{name}: efficiency vs Cycles, each its default sampler "
+                    f"({cyc.get('reference', 'Mitsuba')} reference)", c,
                     ">= 3x", c >= 3.0, "{:.2f}x", "cycles")
     threads = _read(out, "threads")
     if threads:

@@ -260,17 +260,24 @@ def build(scene: T.Scene, width: int, height: int):
     return sc
 
 
-def render(sc, spp: int, seed: int = 0) -> tuple[np.ndarray, float]:
+def render(sc, spp: int, seed: int = 0, warm: bool = False) -> tuple[np.ndarray, float]:
+    """Render the configured scene: (image, seconds).  The seconds are the whole render call: Blender's
+    scene sync, Cycles' render and the EXR written.  warm=True times what our and Mitsuba's render calls
+    are timed for, a render of a scene already prepared: Blender's persistent data keeps the synced
+    scene (BVH, kernels) from the previous warm call, and the image is saved after the clock stops."""
     import bpy
     import tracer
     sc.cycles.samples = spp
     sc.cycles.seed = seed
+    sc.render.use_persistent_data = warm
     with tempfile.TemporaryDirectory(prefix="tracer-cycles-") as tmp:
         path = os.path.join(tmp, "r.exr")
         sc.render.filepath = path
         t0 = time.perf_counter()
-        bpy.ops.render.render(write_still=True)
+        bpy.ops.render.render(write_still=not warm)
         seconds = time.perf_counter() - t0
+        if warm:
+            bpy.data.images["Render Result"].save_render(path)
         return tracer.read_image(path, "linear"), seconds
 
 
