@@ -17,6 +17,7 @@
     compare SCENE [--spp N] [--size WxH]   our path tracer against Mitsuba 3 (z-test)
     card [--out DIR]                       the business card against the seed's program
     addon-gallery [--spp N] [--out DIR]    Blender set-ups exported and rendered by us and by Cycles (docs/addon.md)
+    readme [--check]                       README.md's generated figures, from the committed JSON
 """
 import importlib
 import sys
@@ -29,7 +30,7 @@ COMMANDS = {("bench", "render"): "bench_render", ("bench", "rays"): "bench_rays"
             ("bench", "denoise"): "bench_denoise", ("bench", "blender-export"): "bench_blender_export",
             ("bench", "perf"): "bench_perf", ("bench", "marching"): "bench_marching", ("stress",): "stress",
             ("mitsuba-suite",): "mitsuba_suite", ("run",): "run", ("compare",): "compare", ("card",): "card",
-            ("addon-gallery",): "addon_gallery"}
+            ("addon-gallery",): "addon_gallery", ("readme",): "readme"}
 
 
 def main(argv=None) -> int:
