@@ -1,7 +1,6 @@
 """The benchmark documents are what their JSON says: each generated Markdown table equals its
 generator's output for the JSON the same run wrote, so a figure typed or edited by hand in a
-docs/benchmarks/*.md, docs/benchmarks.md, docs/addon.md or docs/robustness.md (or a JSON changed without its table) fails here.  (The render
-bench's page is not covered yet: its JSON lacks what its prose quotes.)"""
+docs/benchmarks/*.md, docs/benchmarks.md, docs/addon.md or docs/robustness.md (or a JSON changed without its table) fails here."""
 from __future__ import annotations
 
 import json
@@ -68,7 +67,12 @@ def _skips(doc):
     return markdown(doc)
 
 
-DOCS = {"rays": _rays, "threads": _threads, "skips": _skips, "blender_export": _blender_export, "estimator": _estimator, "estimator-mitsuba": _estimator_mitsuba, "denoise": _denoise,
+def _render(doc):
+    from validation.bench_render import markdown
+    return markdown(doc)
+
+
+DOCS = {"render": _render, "rays": _rays, "threads": _threads, "skips": _skips, "blender_export": _blender_export, "estimator": _estimator, "estimator-mitsuba": _estimator_mitsuba, "denoise": _denoise,
         "adaptive": _adaptive, "cluster": _cluster, "marching": _marching}
 
 
@@ -113,3 +117,12 @@ def test_the_readme_figures_are_their_json():
         text = f.read()
     assert "<!-- generated: validation-table -->" in text and "<!-- generated: performance-targets -->" in text
     assert render(text) == text, "README.md's generated figures are stale: run python -m validation readme"
+
+
+def test_the_validation_report_is_its_json():
+    from validation.run import report_markdown
+    with open(os.path.join(ROOT, "docs", "validation", "summary.json")) as f:
+        rows = json.load(f)
+    with open(os.path.join(ROOT, "docs", "validation", "report.md")) as f:
+        md = f.read()
+    assert report_markdown(rows) == md, "docs/validation/report.md is not what its summary.json generates"

@@ -231,6 +231,15 @@ def run(quick: bool, out_dir: str, cluster: str | None = None) -> int:
     failed += not rejected
     with open(os.path.join(out_dir, "summary.json"), "w") as f:
         json.dump(rows, f, indent=2)
+    with open(os.path.join(out_dir, "report.md"), "w") as f:
+        f.write(report_markdown(rows))
+    write_html(rows, out_dir)
+    print(f"{len(rows) - failed} passed, {failed} failed")
+    return 1 if failed else 0
+
+
+def report_markdown(rows: list[dict]) -> str:
+    """report.md from summary.json's rows (tests/test_docs_fresh.py checks the committed pair)."""
     lines = ["| scene | integrator | pixel-channels passing | mean ratio | relMSE (eps 0.01) | relMSE, reference variance removed | "
              "FLIP | CIEDE2000 mean / p99 | ours (s) | Mitsuba reference (s; 16 renders, 16x our samples) | variant | "
              "tessellated for Mitsuba (triangles, largest error) | result |",
@@ -244,11 +253,7 @@ def run(quick: bool, out_dir: str, cluster: str | None = None) -> int:
                      f"{r['relmse_corrected']:.2e} | {fmt(r.get('flip'), '.4f')} | {fmt(r.get('ciede2000_mean'), '.2f')} / "
                      f"{fmt(r.get('ciede2000_p99'), '.2f')} | {r['ours_seconds']:.2f} | {r['mitsuba_seconds']:.2f} | "
                      f"{r['variant']} | {tess(r)} | {'pass' if ok else '**FAIL**'} |")
-    with open(os.path.join(out_dir, "report.md"), "w") as f:
-        f.write("\n".join(lines) + "\n")
-    write_html(rows, out_dir)
-    print(f"{len(rows) - failed} passed, {failed} failed")
-    return 1 if failed else 0
+    return "\n".join(lines) + "\n"
 
 
 def write_html(rows: list[dict], out_dir: str) -> None:
