@@ -91,14 +91,26 @@ def test_a_scene_renders_through_named_fields():
     assert np.isfinite(r.image).all() and r.image[..., :3].mean() > 0.01
 
 
-def test_every_material_and_light_type_has_its_kind_registered():
-    """The dispatch tables (bsdf.c, light.c) register one kind per physically based material and
-    per light of the scene format, under its own name; the classic Phong materials and the blend
-    (composed from its two materials by bsdf.c) have none, nor does a number past the enum."""
+def test_every_material_light_and_shape_type_has_its_kind_registered():
+    """The dispatch tables (bsdf.c, light.c, shape.c) register one kind per physically based
+    material, per light and per shape of the scene format, under its own name; the classic Phong
+    materials and the blend (composed from its two materials by bsdf.c) have none, nor does a
+    number past the enum."""
     kinds = _core.kinds()
     composed = {"phong", "blinn_phong", "blend"}
     assert kinds["material"] == {v: k for k, v in _core.ENUMS["material"].items() if k not in composed}
     assert kinds["light"] == {v: k for k, v in _core.ENUMS["light"].items()}
+    assert kinds["shape"] == {v: k for k, v in _core.ENUMS["shape"].items()}
+
+
+def test_an_unknown_shape_type_is_refused_by_the_binding():
+    """An object row whose type no shape kind registers is an error naming the object, not an
+    object that no ray can hit."""
+    packed = pack_scene(tracer.builtin("point"))
+    packed.objects = packed.objects.copy()
+    packed.objects[0, R.OBJECT.type] = max(_core.ENUMS["shape"].values()) + 1
+    with pytest.raises(ValueError, match=r"objects\[0\]: unknown shape type"):
+        _core.scene(*packed.args(), True, 0, True, True, 0)
 
 
 def test_an_unknown_light_type_is_refused_by_the_binding():

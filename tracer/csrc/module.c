@@ -587,6 +587,11 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         const double *r = (const double *)bo.view.buf + (size_t)i * K_OBJECT;
         tr_object *o = &s->objects[i];
         o->type = (int32_t)r[TR_COL(OBJECT, type)];
+        if (!tr_shape_kind_of(o)) { /* an object no kind can intersect would be silently invisible */
+            PyErr_Format(PyExc_ValueError, "objects[%d]: unknown shape type %d", (int)i, (int)o->type);
+            err = -1;
+            break;
+        }
         err = check_index(r[TR_COL(OBJECT, material)], s->n_materials, "object material", i);
         o->material = (int32_t)r[TR_COL(OBJECT, material)];
         if (!err && o->type == TR_SHAPE_MESH) err = check_index(r[TR_COL(OBJECT, data)], s->n_meshes, "object mesh", i);

@@ -496,12 +496,22 @@ static PyObject *py_closure_cache_probe(PyObject *self, PyObject *args) {
     return out;
 }
 
-/* kinds() -> {"material": {type: name}, "light": {type: name}}: what the dispatch tables
- * (bsdf.c, light.c) register for each type number up to 63 (a test holds them to the scene
- * format's enums) */
+/* kinds() -> {"material": {type: name}, "light": {type: name}, "shape": {type: name}}: what the
+ * dispatch tables (bsdf.c, light.c, shape.c) register for each type number up to 63 (a test holds
+ * them to the scene format's enums) */
 static PyObject *py_kinds(PyObject *self, PyObject *args) {
     (void)self, (void)args;
-    PyObject *mats = PyDict_New(), *lights = PyDict_New();
+    PyObject *mats = PyDict_New(), *lights = PyDict_New(), *shapes = PyDict_New();
+    for (int32_t type = 0; shapes && type < 64; ++type) {
+        tr_object o;
+        memset(&o, 0, sizeof o);
+        o.type = type;
+        const tr_shape_kind *sk = tr_shape_kind_of(&o);
+        PyObject *key = PyLong_FromLong(type), *name = sk ? PyUnicode_FromString(sk->name) : NULL;
+        if (!key || (sk && (!name || PyDict_SetItem(shapes, key, name) < 0))) Py_CLEAR(shapes);
+        Py_XDECREF(key);
+        Py_XDECREF(name);
+    }
     for (int32_t type = 0; mats && lights && type < 64; ++type) {
         tr_material m;
         memset(&m, 0, sizeof m);
@@ -520,14 +530,17 @@ static PyObject *py_kinds(PyObject *self, PyObject *args) {
         Py_XDECREF(a);
         Py_XDECREF(b);
     }
-    PyObject *out = mats && lights ? Py_BuildValue("{sOsO}", "material", mats, "light", lights) : NULL;
+    PyObject *out = mats && lights && shapes
+                        ? Py_BuildValue("{sOsOsO}", "material", mats, "light", lights, "shape", shapes)
+                        : NULL;
     Py_XDECREF(mats);
     Py_XDECREF(lights);
+    Py_XDECREF(shapes);
     return out;
 }
 
 PyMethodDef tr_probe_methods[] = {
-    {"kinds", py_kinds, METH_NOARGS, "kinds() -> {'material': {type: name}, 'light': {type: name}} as the dispatch tables register them"},
+    {"kinds", py_kinds, METH_NOARGS, "kinds() -> {'material': {type: name}, 'light': {type: name}, 'shape': {type: name}} as the dispatch tables register them"},
     {"closure_cache_probe", py_closure_cache_probe, METH_VARARGS,
      "closure_cache_probe([(material, mu, back)]) -> [fresh]: one shading point's closure cache asked in turn"},
     {"reflect", py_reflect, METH_VARARGS, "reflect(d, n) -> mirror direction"},

@@ -1,4 +1,4 @@
-/* shape.c: dispatch over shape kinds, and the scene-level ray queries.
+/* shape.c: the shape kinds' table (shape.h), and the scene-level ray queries.
  *
  * intersectScene of the lecture: unbounded shapes (planes, unbounded SDFs) are tested one by
  * one, bounded ones through a top-level BVH over their world boxes.  Only the
@@ -14,32 +14,31 @@
 #include "background.h"
 #include "texture.h"
 
+/* one line per kind, indexed by tr_object.type */
+static const tr_shape_kind *const kinds[] = {
+    [TR_SHAPE_PLANE] = &tr_plane_shape,
+    [TR_SHAPE_SPHERE] = &tr_sphere_shape,
+    [TR_SHAPE_MESH] = &tr_mesh_shape,
+    [TR_SHAPE_SDF] = &tr_sdf_shape,
+    [TR_SHAPE_HEIGHTFIELD] = &tr_heightfield_shape,
+    [TR_SHAPE_DISK] = &tr_disk_shape,
+    [TR_SHAPE_CYLINDER] = &tr_cylinder_shape,
+};
+
+const tr_shape_kind *tr_shape_kind_of(const tr_object *obj) {
+    if (obj->type < 0 || obj->type >= (int32_t)(sizeof kinds / sizeof kinds[0])) return NULL;
+    return kinds[obj->type];
+}
+
+/* every object's type has a kind: the binding refuses the others (module.c) */
 static inline int object_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray,
                                    tr_hit *hit, int any_hit) {
-    switch (obj->type) {
-        case TR_SHAPE_PLANE: return tr_plane_intersect(obj, ray, hit);
-        case TR_SHAPE_SPHERE: return tr_sphere_intersect(obj, ray, hit);
-        case TR_SHAPE_MESH: return tr_mesh_intersect(&s->meshes[obj->mesh], obj, ray, hit, any_hit);
-        case TR_SHAPE_SDF:
-        case TR_SHAPE_HEIGHTFIELD: return tr_implicit_intersect(s, obj, ray, hit);
-        case TR_SHAPE_DISK:
-        case TR_SHAPE_CYLINDER: return tr_quadric_intersect(obj, ray, hit);
-        default: return 0;
-    }
+    return kinds[obj->type]->intersect(s, obj, ray, hit, any_hit);
 }
 
 static inline void object_surface(const tr_scene *s, const tr_object *obj, const tr_ray *ray,
                                   tr_hit *hit) {
-    switch (obj->type) {
-        case TR_SHAPE_PLANE: tr_plane_surface(obj, ray, hit); break;
-        case TR_SHAPE_SPHERE: tr_sphere_surface(obj, ray, hit); break;
-        case TR_SHAPE_MESH: tr_mesh_surface(&s->meshes[obj->mesh], obj, ray, hit); break;
-        case TR_SHAPE_SDF:
-        case TR_SHAPE_HEIGHTFIELD: tr_implicit_surface(s, obj, ray, hit); break;
-        case TR_SHAPE_DISK:
-        case TR_SHAPE_CYLINDER: tr_quadric_surface(obj, ray, hit); break;
-        default: break;
-    }
+    kinds[obj->type]->surface(s, obj, ray, hit);
 }
 
 typedef struct {
@@ -404,24 +403,12 @@ tr_status tr_scene_commit(tr_scene *s) {
     int32_t nb = 0;
     for (int32_t i = 0; i < n; ++i) {
         tr_object *o = &s->objects[i];
-        switch (o->type) {
-            case TR_SHAPE_PLANE: s->unbounded[s->n_unbounded++] = i; continue;
-            case TR_SHAPE_SPHERE: tr_sphere_bounds(o, o->bounds); break;
-            case TR_SHAPE_MESH:
-                tr_mesh_bounds(&s->meshes[o->mesh], o, o->bounds);
-                if (o->flat) continue; /* in the world mesh */
-                break;
-            case TR_SHAPE_DISK:
-            case TR_SHAPE_CYLINDER: tr_quadric_bounds(o, o->bounds); break;
-            case TR_SHAPE_SDF:
-            case TR_SHAPE_HEIGHTFIELD:
-                if (!tr_implicit_bounds(s, o, o->bounds)) {
-                    s->unbounded[s->n_unbounded++] = i;
-                    continue;
-                }
-                break;
-            default: continue;
+        const tr_shape_kind *k = kinds[o->type];
+        if (!k->bounds || !k->bounds(s, o, o->bounds)) {
+            s->unbounded[s->n_unbounded++] = i;
+            continue;
         }
+        if (o->flat) continue; /* a mesh in the world mesh (its bounds kept for its emitter) */
         memcpy(boxes + 6 * nb, o->bounds, sizeof o->bounds);
         bounded[nb++] = i;
     }

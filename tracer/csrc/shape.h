@@ -1,13 +1,14 @@
-/* shape.h: the verbs every shape kind implements, and the scene-level queries.
+/* shape.h: the one interface every shape kind implements, and the scene-level queries.
  *
- * A shape kind provides
+ * A shape kind (tr_shape_kind) provides
  *   intersect: closest t in (ray.tmin, ray.tmax), filling hit->t, hit->prim and
  *              the barycentrics; returns 1 on a hit (and the caller shrinks tmax)
- *   surface:   for the one closest hit, the point, normals and uv
- *   bounds:    world-space box (planes are unbounded)
- * Dispatch is a switch over tr_shape_type in shape.c (a closed set the compiler
- * can inline); adding a kind (height fields, implicit surfaces) adds a case
- * there and a file in shapes/, and leaves the integrators untouched.
+ *   surface:   for the one closest hit, the point, normals, uv and error bound
+ *   bounds:    the world-space box, returning 1; 0 (or no bounds at all) for an
+ *              unbounded shape, which the scene tests one by one
+ * Each kind lives in its own file in shapes/ and is registered by one line in shape.c's
+ * table (indexed by tr_object.type); adding a kind (height fields, implicit surfaces)
+ * leaves the integrators untouched.
  */
 #ifndef TR_SHAPE_H
 #define TR_SHAPE_H
@@ -15,27 +16,37 @@
 #include "alloc.h"
 #include "scene.h"
 
-int tr_plane_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
-void tr_plane_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
+typedef struct tr_shape_kind {
+    const char *name; /* the scene format's name for it */
+    int (*intersect)(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit, int any_hit);
+    void (*surface)(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
+    int (*bounds)(const tr_scene *s, const tr_object *obj, float bounds[6]); /* NULL or 0: unbounded */
+} tr_shape_kind;
 
-int tr_sphere_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
-void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
+/* the kind of an object's shape, NULL for a type no kind registers (the binding refuses those) */
+const tr_shape_kind *tr_shape_kind_of(const tr_object *obj);
+
+/* the kinds, each in its own file */
+extern const tr_shape_kind tr_plane_shape;       /* shapes/plane.c */
+extern const tr_shape_kind tr_sphere_shape;      /* shapes/sphere.c */
+extern const tr_shape_kind tr_mesh_shape;        /* shapes/mesh.c */
+extern const tr_shape_kind tr_sdf_shape;         /* shapes/implicit.c (sdf.c marches it) */
+extern const tr_shape_kind tr_heightfield_shape; /* shapes/implicit.c (heightfield.c marches it) */
+extern const tr_shape_kind tr_disk_shape;        /* shapes/quadric.c */
+extern const tr_shape_kind tr_cylinder_shape;    /* shapes/quadric.c */
+
+
 void tr_sphere_uv(const tr_object *obj, tr_hit *hit); /* uv, dp/du, dp/dv from hit->ng */
-void tr_sphere_bounds(const tr_object *obj, float bounds[6]);
 
 /* Möller–Trumbore and the watertight test (shapes/triangle.h, inline). */
 #include "shapes/triangle.h"
 
 tr_status tr_mesh_commit(tr_mesh *mesh);
-int tr_mesh_intersect(const tr_mesh *mesh, const tr_object *obj, const tr_ray *ray, tr_hit *hit,
-                      int any_hit);
-void tr_mesh_surface(const tr_mesh *mesh, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
 /* The batch queries (tr_intersect_many) walk up to TR_BATCH rays side by side. */
 #define TR_BATCH 64
 /* tr_mesh_intersect for each of n <= TR_BATCH rays: found[i], and hits[i] as the single query fills it. */
 void tr_mesh_intersect_many(const tr_mesh *mesh, const tr_object *obj, const tr_ray *rays, tr_hit *hits, int *found,
                             int n, int any_hit);
-void tr_mesh_bounds(const tr_mesh *mesh, const tr_object *obj, float bounds[6]);
 
 /* A flattened mesh object's vertex v in the world: to_world in double, rounded
  * to float (returned promoted, exactly).  The world mesh's build, tr_mesh_surface
@@ -61,15 +72,8 @@ void tr_world_mesh_intersect_many(const tr_world_mesh *w, const tr_object *objec
                                   int *found, int n, int any_hit);
 
 /* Ray-marched shapes (implicit.c): SDFs and height fields placed by a transform. */
-int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
-void tr_implicit_surface(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
-/* 1 if bounded (bounds filled), 0 if unbounded */
-int tr_implicit_bounds(const tr_scene *s, const tr_object *obj, float bounds[6]);
 
 /* Mitsuba's disk and cylinder (quadric.c), placed by a transform. */
-int tr_quadric_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
-void tr_quadric_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit);
-void tr_quadric_bounds(const tr_object *obj, float bounds[6]);
 
 /* Scene queries (shape.c). */
 int tr_intersect(const tr_scene *s, tr_ray *ray, tr_hit *hit);  /* closest hit, surface filled */

@@ -30,7 +30,7 @@ static int clip_box(const float *b, vec3 o, vec3 d, double *t0, double *t1) {
     return 1;
 }
 
-int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+static int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     vec3 o = xf_point(&obj->to_object, ray->o), d = xf_vector(&obj->to_object, ray->d);
     double t0 = ray->tmin, t1 = ray->tmax, t = 0.0;
     int ok;
@@ -55,7 +55,7 @@ int tr_implicit_intersect(const tr_scene *s, const tr_object *obj, const tr_ray 
     return 1;
 }
 
-void tr_implicit_surface(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+static void tr_implicit_surface(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     vec3 o = xf_point(&obj->to_object, ray->o), d = xf_vector(&obj->to_object, ray->d);
     vec3 pl = v3_madd(o, d, hit->t);
     double dist = hit->t * v3_length(ray->d); /* world distance along the ray */
@@ -87,7 +87,7 @@ void tr_implicit_surface(const tr_scene *s, const tr_object *obj, const tr_ray *
     hit->v = pl.y;
 }
 
-int tr_implicit_bounds(const tr_scene *s, const tr_object *obj, float bounds[6]) {
+static int tr_implicit_bounds(const tr_scene *s, const tr_object *obj, float bounds[6]) {
     float b[6];
     if (obj->type == TR_SHAPE_SDF) {
         const tr_sdf *sdf = &s->sdfs[obj->mesh];
@@ -111,3 +111,14 @@ int tr_implicit_bounds(const tr_scene *s, const tr_object *obj, float bounds[6])
     }
     return 1;
 }
+
+static int implicit_intersect(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h, int any_hit) {
+    (void)any_hit;
+    return tr_implicit_intersect(s, o, r, h);
+}
+
+/* an unbounded field (a plane among its primitives) has no box: tested one by one */
+const tr_shape_kind tr_sdf_shape = {
+    .name = "sdf", .intersect = implicit_intersect, .surface = tr_implicit_surface, .bounds = tr_implicit_bounds};
+const tr_shape_kind tr_heightfield_shape = {
+    .name = "heightfield", .intersect = implicit_intersect, .surface = tr_implicit_surface, .bounds = tr_implicit_bounds};

@@ -109,7 +109,7 @@ static inline void mesh_query_start(mesh_query *q, tr_ray *r, const tr_mesh *m, 
     q->hit = hit;
 }
 
-int tr_mesh_intersect(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, tr_hit *hit,
+static int tr_mesh_intersect(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, tr_hit *hit,
                       int any_hit) {
     tr_ray r;
     mesh_query q;
@@ -131,7 +131,7 @@ void tr_mesh_intersect_many(const tr_mesh *m, const tr_object *obj, const tr_ray
     for (int i = 0; i < n; ++i) found[i] = bq[i].found;
 }
 
-void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+static void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     (void)ray;
     const uint32_t *tri = m->faces + 3 * (int64_t)hit->prim;
     double b1 = hit->bu, b2 = hit->bv, b0 = 1.0 - b1 - b2;
@@ -207,7 +207,7 @@ void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray *ray, 
     hit->prim = (int32_t)m->face_ids[hit->prim];
 }
 
-void tr_mesh_bounds(const tr_mesh *m, const tr_object *obj, float bounds[6]) {
+static void tr_mesh_bounds(const tr_mesh *m, const tr_object *obj, float bounds[6]) {
     const float *lo = m->bvh.lo, *hi = m->bvh.hi;
     for (int i = 0; i < 3; ++i) {
         bounds[i] = HUGE_VALF;
@@ -225,3 +225,19 @@ void tr_mesh_bounds(const tr_mesh *m, const tr_object *obj, float bounds[6]) {
         }
     }
 }
+
+static int mesh_intersect(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h, int any_hit) {
+    return tr_mesh_intersect(&s->meshes[o->mesh], o, r, h, any_hit);
+}
+
+static void mesh_surface(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h) {
+    tr_mesh_surface(&s->meshes[o->mesh], o, r, h);
+}
+
+static int mesh_bounds(const tr_scene *s, const tr_object *o, float b[6]) {
+    tr_mesh_bounds(&s->meshes[o->mesh], o, b);
+    return 1;
+}
+
+const tr_shape_kind tr_mesh_shape = {
+    .name = "mesh", .intersect = mesh_intersect, .surface = mesh_surface, .bounds = mesh_bounds};

@@ -6,7 +6,7 @@
  */
 #include "../shape.h"
 
-int tr_plane_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+static int tr_plane_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     double denom = v3_dot(ray->d, obj->normal);
     if (denom == 0.0) return 0;
     double t = -(obj->d + v3_dot(ray->o, obj->normal)) / denom;
@@ -18,7 +18,7 @@ int tr_plane_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     return 1;
 }
 
-void tr_plane_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+static void tr_plane_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     vec3 p = v3_madd(ray->o, ray->d, hit->t);
     /* project back onto the plane: removes the rounding of o + t d */
     p = v3_madd(p, obj->normal, -(v3_dot(p, obj->normal) + obj->d));
@@ -29,3 +29,16 @@ void tr_plane_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     hit->u = v3_dot(q, obj->tangent);
     hit->v = v3_dot(q, obj->bitangent);
 }
+
+static int plane_intersect(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h, int any_hit) {
+    (void)s, (void)any_hit;
+    return tr_plane_intersect(o, r, h);
+}
+
+static void plane_surface(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h) {
+    (void)s;
+    tr_plane_surface(o, r, h);
+}
+
+/* unbounded: no bounds, tested one by one */
+const tr_shape_kind tr_plane_shape = {.name = "plane", .intersect = plane_intersect, .surface = plane_surface};

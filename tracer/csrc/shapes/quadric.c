@@ -19,7 +19,7 @@ static inline double wrap_phi(double y, double x) {
     return phi < 0.0 ? phi + 2.0 * TR_PI : phi;
 }
 
-int tr_quadric_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+static int tr_quadric_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     vec3 o = xf_point(&obj->to_object, ray->o), d = xf_vector(&obj->to_object, ray->d);
     double t;
     if (obj->type == TR_SHAPE_DISK) {
@@ -62,7 +62,7 @@ int tr_quadric_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     return 1;
 }
 
-void tr_quadric_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+static void tr_quadric_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     vec3 o = xf_point(&obj->to_object, ray->o), d = xf_vector(&obj->to_object, ray->d);
     vec3 pl = v3_madd(o, d, hit->t);
     vec3 nl, du, dv;
@@ -97,7 +97,7 @@ void tr_quadric_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     hit->dpdv = v3_neg(xf_vector(&obj->to_world, dv)); /* our v runs the other way */
 }
 
-void tr_quadric_bounds(const tr_object *obj, float bounds[6]) {
+static void tr_quadric_bounds(const tr_object *obj, float bounds[6]) {
     double z1 = obj->type == TR_SHAPE_DISK ? 0.0 : 1.0;
     for (int i = 0; i < 3; ++i) {
         bounds[i] = HUGE_VALF;
@@ -112,3 +112,24 @@ void tr_quadric_bounds(const tr_object *obj, float bounds[6]) {
         }
     }
 }
+
+static int quadric_intersect(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h, int any_hit) {
+    (void)s, (void)any_hit;
+    return tr_quadric_intersect(o, r, h);
+}
+
+static void quadric_surface(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h) {
+    (void)s;
+    tr_quadric_surface(o, r, h);
+}
+
+static int quadric_bounds(const tr_scene *s, const tr_object *o, float b[6]) {
+    (void)s;
+    tr_quadric_bounds(o, b);
+    return 1;
+}
+
+const tr_shape_kind tr_disk_shape = {
+    .name = "disk", .intersect = quadric_intersect, .surface = quadric_surface, .bounds = quadric_bounds};
+const tr_shape_kind tr_cylinder_shape = {
+    .name = "cylinder", .intersect = quadric_intersect, .surface = quadric_surface, .bounds = quadric_bounds};

@@ -15,7 +15,7 @@
  */
 #include "../shape.h"
 
-int tr_sphere_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+static int tr_sphere_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     double r = obj->radius;
     vec3 f = v3_sub(ray->o, obj->center);
     double a = v3_dot(ray->d, ray->d);
@@ -53,7 +53,7 @@ int tr_sphere_intersect(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     return 1;
 }
 
-void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
+static void tr_sphere_surface(const tr_object *obj, const tr_ray *ray, tr_hit *hit) {
     vec3 p = v3_madd(ray->o, ray->d, hit->t);
     vec3 rel = v3_sub(p, obj->center);
     double len = v3_length(rel);
@@ -79,7 +79,7 @@ void tr_sphere_uv(const tr_object *obj, tr_hit *hit) {
     hit->dpdv = v3_scale(v3(n.z * cp, n.z * sp, -st), -TR_PI * obj->radius);
 }
 
-void tr_sphere_bounds(const tr_object *obj, float bounds[6]) {
+static void tr_sphere_bounds(const tr_object *obj, float bounds[6]) {
     double r = obj->radius;
     double c[3] = {obj->center.x, obj->center.y, obj->center.z};
     for (int i = 0; i < 3; ++i) {
@@ -88,3 +88,22 @@ void tr_sphere_bounds(const tr_object *obj, float bounds[6]) {
         bounds[i + 3] = nextafterf((float)(c[i] + r), HUGE_VALF);
     }
 }
+
+static int sphere_intersect(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h, int any_hit) {
+    (void)s, (void)any_hit;
+    return tr_sphere_intersect(o, r, h);
+}
+
+static void sphere_surface(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h) {
+    (void)s;
+    tr_sphere_surface(o, r, h);
+}
+
+static int sphere_bounds(const tr_scene *s, const tr_object *o, float b[6]) {
+    (void)s;
+    tr_sphere_bounds(o, b);
+    return 1;
+}
+
+const tr_shape_kind tr_sphere_shape = {
+    .name = "sphere", .intersect = sphere_intersect, .surface = sphere_surface, .bounds = sphere_bounds};
