@@ -587,7 +587,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         const double *r = (const double *)bo.view.buf + (size_t)i * K_OBJECT;
         tr_object *o = &s->objects[i];
         o->type = (int32_t)r[TR_COL(OBJECT, type)];
-        if (!tr_shape_kind_of(o)) { /* an object no kind can intersect would be silently invisible */
+        if (!tr_shape_kind_of(o)) { /* the kind table is the one list of the shapes there are */
             PyErr_Format(PyExc_ValueError, "objects[%d]: unknown shape type %d", (int)i, (int)o->type);
             err = -1;
             break;
@@ -615,13 +615,8 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         o->light = r[TR_COL(OBJECT, transparent_emitter)] != 0.0 && !v3_is_zero(o->radiance);
         s->n_camera_hidden += o->camera_hidden;
         if (!err && o->emit_texture >= 0) err = check_index(r[TR_COL(OBJECT, emit_texture)] - 1, s->n_textures, "emitter texture", i);
-        if (!err && !v3_is_zero(o->radiance) && o->type != TR_SHAPE_SPHERE && o->type != TR_SHAPE_MESH &&
-            o->type != TR_SHAPE_DISK) {
+        if (!err && !v3_is_zero(o->radiance) && !tr_shape_kind_of(o)->emitter_point) {
             PyErr_Format(PyExc_ValueError, "object %d: only spheres, disks and meshes can be area emitters", i);
-            err = -1;
-        }
-        if (!err && (o->type < TR_SHAPE_PLANE || o->type > TR_SHAPE_CYLINDER)) {
-            PyErr_Format(PyExc_ValueError, "object %d: unknown shape type %d", i, o->type);
             err = -1;
         }
     }

@@ -21,6 +21,18 @@ typedef struct tr_shape_kind {
     int (*intersect)(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit, int any_hit);
     void (*surface)(const tr_scene *s, const tr_object *obj, const tr_ray *ray, tr_hit *hit);
     int (*bounds)(const tr_scene *s, const tr_object *obj, float bounds[6]); /* NULL or 0: unbounded */
+    /* As an area emitter (all three NULL: the shape cannot emit, and the binding refuses its radiance):
+     *   emitter_commit: e->area, the world-space area (a mesh: also e->n and e->cdf, its triangles'
+     *                   cumulative area)
+     *   emitter_point:  a point uniform in area for (u0, u1, u2), its outward normal and uv
+     *   emitter_bound:  where it sends light from and to, for the light choice: given b with the
+     *                   sphere around the object's box and kind TR_LB_OMNI, a tighter sphere (b->c,
+     *                   b->r) and, for a one-sided planar emitter, TR_LB_PLANE with b->axis and
+     *                   b->plane_d (NULL: the box's sphere, omnidirectional) */
+    tr_status (*emitter_commit)(const tr_scene *s, const tr_object *obj, tr_area_emitter *e);
+    void (*emitter_point)(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2, vec3 *p,
+                          vec3 *n, double *tu, double *tv);
+    void (*emitter_bound)(const tr_scene *s, const tr_area_emitter *e, tr_light_bound *b);
 } tr_shape_kind;
 
 /* the kind of an object's shape, NULL for a type no kind registers (the binding refuses those) */
@@ -61,6 +73,10 @@ static inline vec3 tr_world_vertex(const tr_mesh *m, const tr_object *obj, uint3
     vec3 w = xf_point(&obj->to_world, v3(p[0], p[1], p[2]));
     return v3((float)w.x, (float)w.y, (float)w.z);
 }
+
+/* A mesh emitter's triangle f in the world (mesh.c): for a flattened object the world mesh's rounded
+ * vertices, so sampled points and areas are on the triangles rays hit. */
+void tr_mesh_emitter_triangle(const tr_scene *s, const tr_object *obj, int64_t f, vec3 *a, vec3 *b, vec3 *c);
 
 /* The world mesh (world_mesh.c; scene.h says what it holds). */
 tr_status tr_world_mesh_build(tr_scene *s);

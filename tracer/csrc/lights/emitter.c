@@ -31,63 +31,11 @@ double tr_environment_pdf(const tr_scene *s, vec3 p, vec3 n, vec3 d) {
     return sel * (s->background.cdf ? tr_envmap_pdf(s, d) : 1.0 / (4.0 * TR_PI));
 }
 
-/* A mesh emitter's vertex in the world: for a flattened object the world mesh's
- * rounded vertex, so sampled points and areas are on the triangles rays hit. */
-static vec3 emitter_vertex(const tr_mesh *m, const tr_object *o, uint32_t v) {
-    if (o->flat) return tr_world_vertex(m, o, v);
-    const float *p = m->positions + 3 * (int64_t)v;
-    return xf_point(&o->to_world, v3(p[0], p[1], p[2]));
-}
-
 /* a uniform point on an emitter's surface, with its outward normal and texture coordinates */
 static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
                        vec3 *p, vec3 *n, double *tu, double *tv) {
-    const tr_object *o = &s->objects[e->object];
     *tu = *tv = 0.0;
-    if (o->type == TR_SHAPE_SPHERE) {
-        double z = 1.0 - 2.0 * u1, r = sqrt(tr_fmax(0.0, 1.0 - z * z)), sp, cp;
-        tr_sincos_turn(u2, &sp, &cp);
-        *n = v3(r * cp, r * sp, z);
-        *p = v3_madd(o->center, *n, o->radius);
-        return;
-    }
-    if (o->type == TR_SHAPE_DISK) {
-        /* uniform on the unit disk, then placed: an affine map keeps the density uniform */
-        double r = sqrt(u1), phi = 2.0 * TR_PI * u2, sp, cp;
-        tr_sincos_turn(u2, &sp, &cp);
-        *p = xf_point(&o->to_world, v3(r * cp, r * sp, 0.0));
-        *n = v3_normalize(xf_normal_by_inverse(&o->to_object, v3(0, 0, 1)));
-        *tu = r;
-        *tv = 1.0 - phi * (0.5 * TR_INV_PI);
-        return;
-    }
-    /* mesh: a triangle by area, then a uniform point in it; u1 chooses the triangle and is
-     * stretched over the chosen one's share again (Mitsuba's sample_reuse), so the (u1, u2)
-     * pattern stays stratified over the whole emitter, not per triangle */
-    (void)u0;
-    const tr_mesh *m = &s->meshes[o->mesh];
-    double target = u1 * e->area;
-    int64_t lo = 0, hi = e->n - 1;
-    while (lo < hi) {
-        int64_t mid = (lo + hi) / 2;
-        if (e->cdf[mid] < target) lo = mid + 1;
-        else hi = mid;
-    }
-    double before = lo > 0 ? e->cdf[lo - 1] : 0.0, share = e->cdf[lo] - before;
-    u1 = share > 0.0 ? tr_clamp((target - before) / share, 0.0, 1.0 - 0x1p-53) : 0.5;
-    const uint32_t *tri = m->faces + 3 * lo;
-    vec3 a = emitter_vertex(m, o, tri[0]), b = emitter_vertex(m, o, tri[1]), c = emitter_vertex(m, o, tri[2]);
-    double su = sqrt(u1);
-    double b0 = 1.0 - su, b1 = u2 * su;
-    *p = v3_add(v3_add(v3_scale(a, b0), v3_scale(b, b1)), v3_scale(c, 1.0 - b0 - b1));
-    *n = v3_normalize(v3_cross(v3_sub(b, a), v3_sub(c, a)));
-    if (m->uvs) {
-        const float *t0 = m->uvs + 2 * (int64_t)tri[0], *t1 = m->uvs + 2 * (int64_t)tri[1],
-                    *t2 = m->uvs + 2 * (int64_t)tri[2];
-        double b2 = 1.0 - b0 - b1;
-        *tu = b0 * t0[0] + b1 * t1[0] + b2 * t2[0];
-        *tv = b0 * t0[1] + b1 * t1[1] + b2 * t2[1];
-    }
+    tr_shape_kind_of(&s->objects[e->object])->emitter_point(s, e, u0, u1, u2, p, n, tu, tv);
 }
 
 /* an emitter's radiance at a point of texture coordinates (u, v) */
@@ -165,14 +113,6 @@ static int64_t pick_weighted(const double *w, int64_t n, double x, double *acc) 
     return k;
 }
 
-static void mesh_triangle(const tr_scene *s, const tr_object *o, int64_t f, vec3 *a, vec3 *b, vec3 *c) {
-    const tr_mesh *m = &s->meshes[o->mesh];
-    const uint32_t *tri = m->faces + 3 * f;
-    *a = emitter_vertex(m, o, tri[0]);
-    *b = emitter_vertex(m, o, tri[1]);
-    *c = emitter_vertex(m, o, tri[2]);
-}
-
 /* the solid angles w[f] at p of the emitter's triangles that face p, and their sum; 0 where
  * the emitter is sampled by area instead */
 static double mesh_solid_angles(const tr_scene *s, const tr_area_emitter *e, vec3 p, double *w) {
@@ -181,7 +121,7 @@ static double mesh_solid_angles(const tr_scene *s, const tr_area_emitter *e, vec
     double total = 0.0;
     for (int64_t f = 0; f < e->n; ++f) {
         vec3 a, b, c;
-        mesh_triangle(s, o, f, &a, &b, &c);
+        tr_mesh_emitter_triangle(s, o, f, &a, &b, &c);
         w[f] = 0.0;
         if (!(v3_dot(v3_cross(v3_sub(b, a), v3_sub(c, a)), v3_sub(p, a)) > 0.0)) continue; /* its dark back */
         w[f] = tr_triangle_solid_angle(p, a, b, c);
@@ -201,7 +141,7 @@ static int mesh_solid_angle_point(const tr_scene *s, const tr_area_emitter *e, v
     if (f < 0) return 0;
     u1 = tr_clamp((u1 * total - acc) / w[f], 0.0, 1.0 - 0x1p-53);
     vec3 a, b, c, wi;
-    mesh_triangle(s, o, f, &a, &b, &c);
+    tr_mesh_emitter_triangle(s, o, f, &a, &b, &c);
     if (!tr_spherical_triangle_sample(p, a, b, c, u1, u2, &wi)) return 0;
     vec3 ng = v3_cross(v3_sub(b, a), v3_sub(c, a));
     double den = v3_dot(ng, wi);
@@ -364,8 +304,6 @@ double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin, vec3 n) {
     return sel * d2 / (cos_l * e->area);
 }
 
-static double tri_area(vec3 a, vec3 b, vec3 c) { return 0.5 * v3_length(v3_cross(v3_sub(b, a), v3_sub(c, a))); }
-
 int tr_emitter_sample_reads(const tr_scene *s) {
     if (s->n_chosen == 0) return 0;
     if (s->n_chosen > 1) return TR_READS_U12; /* u1 chooses the light (tr_emitter_sample_at) */
@@ -400,27 +338,10 @@ tr_status tr_emitters_commit(tr_scene *s) {
         if (v3_is_zero(o->radiance)) continue;
         tr_area_emitter *e = &s->emitters[s->n_emitters];
         e->object = i;
-        if (o->type == TR_SHAPE_SPHERE) {
-            e->area = 4.0 * TR_PI * o->radius * o->radius;
-        } else if (o->type == TR_SHAPE_DISK) {
-            /* pi |M e_x x M e_y|: the placed disk (an ellipse under a non-uniform scale) */
-            e->area = TR_PI * v3_length(v3_cross(xf_vector(&o->to_world, v3(1, 0, 0)), xf_vector(&o->to_world, v3(0, 1, 0))));
-        } else if (o->type == TR_SHAPE_MESH) {
-            const tr_mesh *m = &s->meshes[o->mesh];
-            e->n = m->n_faces;
-            e->cdf = malloc(sizeof(double) * (size_t)(m->n_faces > 0 ? m->n_faces : 1));
-            if (!e->cdf) return TR_ERR_NOMEM;
-            double acc = 0.0;
-            for (int64_t f = 0; f < m->n_faces; ++f) {
-                vec3 a, b, c;
-                mesh_triangle(s, o, f, &a, &b, &c);
-                acc += tri_area(a, b, c);
-                e->cdf[f] = acc;
-            }
-            e->area = acc;
-        } else {
-            return TR_ERR_INVALID; /* the loader only lets spheres, disks and meshes emit */
-        }
+        const tr_shape_kind *kind = tr_shape_kind_of(o);
+        if (!kind->emitter_commit) return TR_ERR_INVALID; /* the binding lets only emitting kinds emit */
+        tr_status st = kind->emitter_commit(s, o, e);
+        if (st != TR_OK) return st;
         if (!(e->area > 0.0)) return TR_ERR_INVALID;
         o->emitter = s->n_emitters++;
     }
@@ -543,38 +464,6 @@ static double mean_radiance(const tr_scene *s, const tr_object *o) {
     return acc / 256.0;
 }
 
-/* a mesh emitter's plane, if every triangle lies in one and faces one way */
-static int mesh_plane(const tr_scene *s, const tr_area_emitter *e, vec3 *n, double *d) {
-    const tr_object *o = &s->objects[e->object];
-    vec3 v0 = v3(0, 0, 0);
-    double size = 0.0;
-    for (int64_t f = 0; f < e->n; ++f) {
-        vec3 a, b, c;
-        mesh_triangle(s, o, f, &a, &b, &c);
-        vec3 nf = v3_cross(v3_sub(b, a), v3_sub(c, a));
-        double len = v3_length(nf);
-        if (!(len > 0.0)) continue; /* degenerate: emits nothing */
-        nf = v3_scale(nf, 1.0 / len);
-        if (size == 0.0) {
-            *n = nf;
-            v0 = a;
-            size = 1.0;
-        }
-        if (!(v3_dot(nf, *n) > 1.0 - 1e-9)) return 0;
-        double ext = tr_fmax(tr_fmax(v3_length(v3_sub(a, v0)), v3_length(v3_sub(b, v0))), v3_length(v3_sub(c, v0)));
-        size = tr_fmax(size, ext);
-        for (int j = 0; j < 3; ++j) {
-            vec3 v = j == 0 ? a : (j == 1 ? b : c);
-            if (fabs(v3_dot(*n, v3_sub(v, v0))) > 1e-9 * tr_fmax(size, v3_length(v0))) return 0;
-        }
-    }
-    if (size == 0.0) return 0;
-    /* the side a point must be on, with the plane's rounding: points a hair behind count as in
-     * front (weighing a light that cannot reach p is only a little noise; missing one is bias) */
-    *d = v3_dot(*n, v0) - 1e-7 * tr_fmax(size, v3_length(v0));
-    return 1;
-}
-
 static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
     tr_light_bound b;
     memset(&b, 0, sizeof b);
@@ -596,26 +485,12 @@ static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
         b.phi = TR_PI * e->area * L;
         b.imp = 4.0 * TR_PI * L * 0.25 * e->area; /* a curved emitter's mean projected area A / 4 */
         b.kind = TR_LB_OMNI;
-        if (o->type == TR_SHAPE_SPHERE) {
-            b.c = o->center;
-            b.r = o->radius;
-            return b;
-        }
         const float *bb = o->bounds;
         vec3 lo = v3(bb[0], bb[1], bb[2]), hi = v3(bb[3], bb[4], bb[5]);
         b.c = v3_scale(v3_add(lo, hi), 0.5);
         b.r = 0.5 * v3_length(v3_sub(hi, lo)) * (1.0 + 1e-6);
-        if (o->type == TR_SHAPE_DISK) {
-            b.axis = v3_normalize(xf_normal_by_inverse(&o->to_object, v3(0, 0, 1)));
-            vec3 c0 = xf_point(&o->to_world, v3(0, 0, 0));
-            double ext = tr_fmax(v3_length(xf_vector(&o->to_world, v3(1, 0, 0))), v3_length(xf_vector(&o->to_world, v3(0, 1, 0))));
-            b.c = c0;
-            b.r = ext * (1.0 + 1e-6);
-            b.plane_d = v3_dot(b.axis, c0) - 1e-7 * tr_fmax(ext, v3_length(c0));
-            b.kind = TR_LB_PLANE;
-        } else if (o->type == TR_SHAPE_MESH && mesh_plane(s, e, &b.axis, &b.plane_d)) {
-            b.kind = TR_LB_PLANE;
-        }
+        const tr_shape_kind *kind = tr_shape_kind_of(o);
+        if (kind->emitter_bound) kind->emitter_bound(s, e, &b);
         if (b.kind == TR_LB_PLANE) b.imp = 4.0 * TR_PI * L * e->area; /* seen face on: all of A */
         if (!isfinite(b.r) || !isfinite(v3_dot(b.c, b.c))) { /* no usable bounds: the same weight everywhere */
             b.kind = TR_LB_INFINITE;

@@ -239,5 +239,111 @@ static int mesh_bounds(const tr_scene *s, const tr_object *o, float b[6]) {
     return 1;
 }
 
+/* ---- as an area emitter (lights/emitter.c also samples a few triangles by their solid angle) ---- */
+
+/* a vertex in the world: for a flattened object the world mesh's rounded vertex, so sampled
+ * points and areas are on the triangles rays hit */
+static vec3 emitter_vertex(const tr_mesh *m, const tr_object *o, uint32_t v) {
+    if (o->flat) return tr_world_vertex(m, o, v);
+    const float *p = m->positions + 3 * (int64_t)v;
+    return xf_point(&o->to_world, v3(p[0], p[1], p[2]));
+}
+
+void tr_mesh_emitter_triangle(const tr_scene *s, const tr_object *o, int64_t f, vec3 *a, vec3 *b, vec3 *c) {
+    const tr_mesh *m = &s->meshes[o->mesh];
+    const uint32_t *tri = m->faces + 3 * f;
+    *a = emitter_vertex(m, o, tri[0]);
+    *b = emitter_vertex(m, o, tri[1]);
+    *c = emitter_vertex(m, o, tri[2]);
+}
+
+static double tri_area(vec3 a, vec3 b, vec3 c) { return 0.5 * v3_length(v3_cross(v3_sub(b, a), v3_sub(c, a))); }
+
+static tr_status mesh_emitter_commit(const tr_scene *s, const tr_object *o, tr_area_emitter *e) {
+    const tr_mesh *m = &s->meshes[o->mesh];
+    e->n = m->n_faces;
+    e->cdf = malloc(sizeof(double) * (size_t)(m->n_faces > 0 ? m->n_faces : 1));
+    if (!e->cdf) return TR_ERR_NOMEM;
+    double acc = 0.0;
+    for (int64_t f = 0; f < m->n_faces; ++f) {
+        vec3 a, b, c;
+        tr_mesh_emitter_triangle(s, o, f, &a, &b, &c);
+        acc += tri_area(a, b, c);
+        e->cdf[f] = acc;
+    }
+    e->area = acc;
+    return TR_OK;
+}
+
+/* a triangle by area, then a uniform point in it; u1 chooses the triangle and is stretched over
+ * the chosen one's share again (Mitsuba's sample_reuse), so the (u1, u2) pattern stays stratified
+ * over the whole emitter, not per triangle */
+static void mesh_emitter_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
+                               vec3 *p, vec3 *n, double *tu, double *tv) {
+    (void)u0;
+    const tr_object *o = &s->objects[e->object];
+    const tr_mesh *m = &s->meshes[o->mesh];
+    double target = u1 * e->area;
+    int64_t lo = 0, hi = e->n - 1;
+    while (lo < hi) {
+        int64_t mid = (lo + hi) / 2;
+        if (e->cdf[mid] < target) lo = mid + 1;
+        else hi = mid;
+    }
+    double before = lo > 0 ? e->cdf[lo - 1] : 0.0, share = e->cdf[lo] - before;
+    u1 = share > 0.0 ? tr_clamp((target - before) / share, 0.0, 1.0 - 0x1p-53) : 0.5;
+    const uint32_t *tri = m->faces + 3 * lo;
+    vec3 a = emitter_vertex(m, o, tri[0]), b = emitter_vertex(m, o, tri[1]), c = emitter_vertex(m, o, tri[2]);
+    double su = sqrt(u1);
+    double b0 = 1.0 - su, b1 = u2 * su;
+    *p = v3_add(v3_add(v3_scale(a, b0), v3_scale(b, b1)), v3_scale(c, 1.0 - b0 - b1));
+    *n = v3_normalize(v3_cross(v3_sub(b, a), v3_sub(c, a)));
+    if (m->uvs) {
+        const float *t0 = m->uvs + 2 * (int64_t)tri[0], *t1 = m->uvs + 2 * (int64_t)tri[1],
+                    *t2 = m->uvs + 2 * (int64_t)tri[2];
+        double b2 = 1.0 - b0 - b1;
+        *tu = b0 * t0[0] + b1 * t1[0] + b2 * t2[0];
+        *tv = b0 * t0[1] + b1 * t1[1] + b2 * t2[1];
+    }
+}
+
+/* a mesh emitter's plane, if every triangle lies in one and faces one way */
+static int mesh_plane(const tr_scene *s, const tr_area_emitter *e, vec3 *n, double *d) {
+    const tr_object *o = &s->objects[e->object];
+    vec3 v0 = v3(0, 0, 0);
+    double size = 0.0;
+    for (int64_t f = 0; f < e->n; ++f) {
+        vec3 a, b, c;
+        tr_mesh_emitter_triangle(s, o, f, &a, &b, &c);
+        vec3 nf = v3_cross(v3_sub(b, a), v3_sub(c, a));
+        double len = v3_length(nf);
+        if (!(len > 0.0)) continue; /* degenerate: emits nothing */
+        nf = v3_scale(nf, 1.0 / len);
+        if (size == 0.0) {
+            *n = nf;
+            v0 = a;
+            size = 1.0;
+        }
+        if (!(v3_dot(nf, *n) > 1.0 - 1e-9)) return 0;
+        double ext = tr_fmax(tr_fmax(v3_length(v3_sub(a, v0)), v3_length(v3_sub(b, v0))), v3_length(v3_sub(c, v0)));
+        size = tr_fmax(size, ext);
+        for (int j = 0; j < 3; ++j) {
+            vec3 v = j == 0 ? a : (j == 1 ? b : c);
+            if (fabs(v3_dot(*n, v3_sub(v, v0))) > 1e-9 * tr_fmax(size, v3_length(v0))) return 0;
+        }
+    }
+    if (size == 0.0) return 0;
+    /* the side a point must be on, with the plane's rounding: points a hair behind count as in
+     * front (weighing a light that cannot reach p is only a little noise; missing one is bias) */
+    *d = v3_dot(*n, v0) - 1e-7 * tr_fmax(size, v3_length(v0));
+    return 1;
+}
+
+/* planar and one-sided if every triangle lies in one plane and faces one way; else the box's sphere */
+static void mesh_emitter_bound(const tr_scene *s, const tr_area_emitter *e, tr_light_bound *b) {
+    if (mesh_plane(s, e, &b->axis, &b->plane_d)) b->kind = TR_LB_PLANE;
+}
+
 const tr_shape_kind tr_mesh_shape = {
-    .name = "mesh", .intersect = mesh_intersect, .surface = mesh_surface, .bounds = mesh_bounds};
+    .name = "mesh", .intersect = mesh_intersect, .surface = mesh_surface, .bounds = mesh_bounds,
+    .emitter_commit = mesh_emitter_commit, .emitter_point = mesh_emitter_point, .emitter_bound = mesh_emitter_bound};

@@ -129,7 +129,42 @@ static int quadric_bounds(const tr_scene *s, const tr_object *o, float b[6]) {
     return 1;
 }
 
+/* ---- the disk as an area emitter (the cylinder does not emit) ---- */
+
+/* pi |M e_x x M e_y|: the placed disk (an ellipse under a non-uniform scale) */
+static tr_status disk_emitter_commit(const tr_scene *s, const tr_object *o, tr_area_emitter *e) {
+    (void)s;
+    e->area = TR_PI * v3_length(v3_cross(xf_vector(&o->to_world, v3(1, 0, 0)), xf_vector(&o->to_world, v3(0, 1, 0))));
+    return TR_OK;
+}
+
+/* uniform on the unit disk, then placed: an affine map keeps the density uniform */
+static void disk_emitter_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
+                               vec3 *p, vec3 *n, double *tu, double *tv) {
+    (void)u0;
+    const tr_object *o = &s->objects[e->object];
+    double r = sqrt(u1), phi = 2.0 * TR_PI * u2, sp, cp;
+    tr_sincos_turn(u2, &sp, &cp);
+    *p = xf_point(&o->to_world, v3(r * cp, r * sp, 0.0));
+    *n = v3_normalize(xf_normal_by_inverse(&o->to_object, v3(0, 0, 1)));
+    *tu = r;
+    *tv = 1.0 - phi * (0.5 * TR_INV_PI);
+}
+
+/* one-sided and planar: it lights only the points in front of its plane */
+static void disk_emitter_bound(const tr_scene *s, const tr_area_emitter *e, tr_light_bound *b) {
+    const tr_object *o = &s->objects[e->object];
+    b->axis = v3_normalize(xf_normal_by_inverse(&o->to_object, v3(0, 0, 1)));
+    vec3 c0 = xf_point(&o->to_world, v3(0, 0, 0));
+    double ext = tr_fmax(v3_length(xf_vector(&o->to_world, v3(1, 0, 0))), v3_length(xf_vector(&o->to_world, v3(0, 1, 0))));
+    b->c = c0;
+    b->r = ext * (1.0 + 1e-6);
+    b->plane_d = v3_dot(b->axis, c0) - 1e-7 * tr_fmax(ext, v3_length(c0));
+    b->kind = TR_LB_PLANE;
+}
+
 const tr_shape_kind tr_disk_shape = {
-    .name = "disk", .intersect = quadric_intersect, .surface = quadric_surface, .bounds = quadric_bounds};
+    .name = "disk", .intersect = quadric_intersect, .surface = quadric_surface, .bounds = quadric_bounds,
+    .emitter_commit = disk_emitter_commit, .emitter_point = disk_emitter_point, .emitter_bound = disk_emitter_bound};
 const tr_shape_kind tr_cylinder_shape = {
     .name = "cylinder", .intersect = quadric_intersect, .surface = quadric_surface, .bounds = quadric_bounds};

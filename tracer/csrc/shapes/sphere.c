@@ -105,5 +105,32 @@ static int sphere_bounds(const tr_scene *s, const tr_object *o, float b[6]) {
     return 1;
 }
 
+/* ---- as an area emitter (lights/emitter.c also samples it by the cone it subtends) ---- */
+
+static tr_status sphere_emitter_commit(const tr_scene *s, const tr_object *o, tr_area_emitter *e) {
+    (void)s;
+    e->area = 4.0 * TR_PI * o->radius * o->radius;
+    return TR_OK;
+}
+
+/* uniform on the sphere: z uniform in [-1, 1] (Archimedes), the azimuth uniform */
+static void sphere_emitter_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
+                                 vec3 *p, vec3 *n, double *tu, double *tv) {
+    (void)u0, (void)tu, (void)tv;
+    const tr_object *o = &s->objects[e->object];
+    double z = 1.0 - 2.0 * u1, r = sqrt(tr_fmax(0.0, 1.0 - z * z)), sp, cp;
+    tr_sincos_turn(u2, &sp, &cp);
+    *n = v3(r * cp, r * sp, z);
+    *p = v3_madd(o->center, *n, o->radius);
+}
+
+static void sphere_emitter_bound(const tr_scene *s, const tr_area_emitter *e, tr_light_bound *b) {
+    const tr_object *o = &s->objects[e->object];
+    b->c = o->center;
+    b->r = o->radius;
+}
+
 const tr_shape_kind tr_sphere_shape = {
-    .name = "sphere", .intersect = sphere_intersect, .surface = sphere_surface, .bounds = sphere_bounds};
+    .name = "sphere", .intersect = sphere_intersect, .surface = sphere_surface, .bounds = sphere_bounds,
+    .emitter_commit = sphere_emitter_commit, .emitter_point = sphere_emitter_point,
+    .emitter_bound = sphere_emitter_bound};
