@@ -5,6 +5,12 @@ everything it is given (header grammar, element sizes against the file size
 before allocating, finite coordinates, face indices in range) and raises
 PlyError with a message that names the problem; it never allocates more than
 the file can hold, so a hostile header cannot exhaust memory.
+
+Why not plyfile (measured on a 1M-triangle binary mesh, the issue's test): its general reader keeps
+each face's index list as a Python object, which is two orders of magnitude slower than this one,
+and its fast path (known_list_len) holds only for files whose faces all have one length, which
+Blender's quad-and-triangle exports do not; its current releases also need numpy 2, which bpy 5.0
+cannot load.  This reader takes either kind of file in one vectorised pass.
 """
 from __future__ import annotations
 
