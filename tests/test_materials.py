@@ -47,8 +47,10 @@ CASES = {
     "plastic nonlinear": (
         T.PlasticMaterial(diffuse_reflectance=(0.6, 0.3, 0.2), nonlinear=True),
         {"type": "plastic", "diffuse_reflectance": rgb((0.6, 0.3, 0.2)), "nonlinear": True}, 1e-5),
-    # the coat's transmittance and internal reflectance are integrals, ours and Mitsuba's both
-    # numerical: they agree to a few 1e-4
+    # the coat's transmittance and internal reflectance are integrals: for GGX ours is Mitsuba's
+    # rule (the same Gauss-Legendre nodes on the same visible-normal map, microfacet.c), so they
+    # agree to Mitsuba's float32; for Beckmann a midpoint grid on another map: 2.6e-3 at grazing
+    # incidence (Mitsuba's Beckmann visible normals invert an erf numerically; not reproduced)
     "roughplastic beckmann": (
         T.RoughPlasticMaterial(alpha=0.1, distribution="beckmann", diffuse_reflectance=(0.5, 0.5, 0.5)),
         {"type": "roughplastic", "distribution": "beckmann", "alpha": 0.1, "diffuse_reflectance": rgb((0.5, 0.5, 0.5))},
@@ -56,7 +58,7 @@ CASES = {
     "roughplastic ggx nonlinear": (
         T.RoughPlasticMaterial(alpha=0.3, diffuse_reflectance=(0.2, 0.6, 0.3), nonlinear=True),
         {"type": "roughplastic", "distribution": "ggx", "alpha": 0.3, "diffuse_reflectance": rgb((0.2, 0.6, 0.3)),
-         "nonlinear": True}, 3e-3),
+         "nonlinear": True}, 1e-5),
     # principled: every lobe, the tints and flatness; anisotropy; transmission from both sides
     "principled metallic clearcoat sheen": (
         T.PrincipledMaterial(base_color=(0.8, 0.3, 0.2), roughness=0.3, metallic=0.4, clearcoat=0.7,
@@ -106,6 +108,32 @@ def test_eval_equals_mitsubas(name):
         g = np.array([np.array(b.eval(ctx, si, mi.Vector3f(*a))) for a in at])
         scale = max(np.abs(g).max(), 1e-12)
         assert np.abs(f - g).max() <= tol * scale, (name, wo, np.abs(f - g).max() / scale)
+
+
+@pytest.mark.parametrize("alpha", [0.01, 0.05, 0.3, 1.0])
+@pytest.mark.parametrize("ior", [1.2, 2.0])
+@pytest.mark.parametrize("nonlinear", [False, True])
+def test_roughplastic_equals_mitsubas_over_its_parameters(alpha, ior, nonlinear):
+    # the #21 grid: GGX alpha 0.01-1, int_ior 1.2-2.0, diffuse_reflectance 0 to 1, nonlinear on and
+    # off; f cos (coat and base) against Mitsuba's own BSDF, within its float32
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("scalar_rgb")
+    rho = (1.0, 0.0, 0.5)
+    ours = T.RoughPlasticMaterial(alpha=alpha, int_ior=ior, diffuse_reflectance=rho, nonlinear=nonlinear)
+    b = mi.load_dict({"type": "roughplastic", "distribution": "ggx", "alpha": alpha, "int_ior": ior,
+                      "diffuse_reflectance": rgb(rho), "nonlinear": nonlinear})
+    at = np.random.default_rng(2).normal(size=(200, 3))
+    at[:, 2] = np.abs(at[:, 2])
+    at /= np.linalg.norm(at, axis=1, keepdims=True)
+    for wo in (WO[0], WO[1], WO[3]):
+        wo = np.array(wo) / np.linalg.norm(wo)
+        _, _, _, f, _ = probe(ours, wo, at=at)
+        si = mi.SurfaceInteraction3f()
+        si.wi = mi.Vector3f(*wo)
+        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+        si.n = mi.Normal3f(0, 0, 1)
+        g = np.array([np.array(b.eval(mi.BSDFContext(), si, mi.Vector3f(*a))) for a in at])
+        assert np.abs(f - g).max() <= 1e-5 * np.abs(g).max(), (wo, np.abs(f - g).max() / np.abs(g).max())
 
 
 SAMPLED = [(name, wo) for name in CASES

@@ -139,5 +139,91 @@ static double visible_mean(tr_microfacet d, vec3 wi, double eta, int transmit) {
     return acc / ((double)MF_GRID * MF_GRID);
 }
 
-double tr_mf_reflectance(tr_microfacet d, vec3 wi, double eta) { return visible_mean(d, wi, eta, 0); }
-double tr_mf_transmittance(tr_microfacet d, vec3 wi, double eta) { return visible_mean(d, wi, eta, 1); }
+/* Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre recurrence) */
+static void gauss_legendre(int n, double *x, double *w) {
+    for (int i = 0; i < n; ++i) {
+        double z = cos(TR_PI * (i + 0.75) / (n + 0.5)), dp = 1.0;
+        for (int it = 0; it < 100; ++it) {
+            double p0 = 1.0, p1 = z;
+            for (int k = 2; k <= n; ++k) {
+                double p2 = ((2.0 * k - 1.0) * z * p1 - (k - 1.0) * p0) / k;
+                p0 = p1;
+                p1 = p2;
+            }
+            dp = n * (z * p1 - p0) / (z * z - 1.0);
+            double dz = p1 / dp;
+            z -= dz;
+            if (fabs(dz) < 1e-15) break;
+        }
+        x[i] = z;
+        w[i] = 2.0 / ((1.0 - z * z) * dp * dp);
+    }
+}
+
+/* GGX's visible normals by Heitz and d'Eon's 2014 slope-space construction, the map Mitsuba 3
+ * draws them with (stretch wi, sample the slopes of the unit-roughness distribution seen from
+ * it through a concentric disk, rotate and unstretch): the nodes of Mitsuba's quadrature land
+ * on the same normals */
+static vec3 ggx_visible_slopes(tr_microfacet d, vec3 wi, double u1, double u2) {
+    double au = tr_fmax(d.alpha, 1e-4), av = tr_fmax(d.alpha_v > 0.0 ? d.alpha_v : d.alpha, 1e-4);
+    vec3 v = v3_normalize(v3(au * wi.x, av * wi.y, wi.z));
+    double s2 = v.x * v.x + v.y * v.y, sp = 0.0, cp = 1.0;
+    if (s2 > 0.0) {
+        double r = 1.0 / sqrt(s2);
+        sp = tr_clamp(v.y * r, -1.0, 1.0);
+        cp = tr_clamp(v.x * r, -1.0, 1.0);
+    }
+    double ct = v.z, st = sqrt(tr_fmax(0.0, 1.0 - ct * ct));
+    /* Shirley and Chiu's concentric map of (u1, u2) to the unit disk */
+    double a = 2.0 * u1 - 1.0, b = 2.0 * u2 - 1.0, px = 0.0, py = 0.0;
+    if (a != 0.0 || b != 0.0) {
+        int q = fabs(a) < fabs(b);
+        double r = q ? b : a, rp = q ? a : b, phi = 0.25 * TR_PI * rp / r;
+        if (q) phi = 0.5 * TR_PI - phi;
+        px = r * cos(phi);
+        py = r * sin(phi);
+    }
+    double sh = 0.5 * (1.0 + ct);
+    py = (1.0 - sh) * sqrt(tr_fmax(0.0, 1.0 - px * px)) + sh * py;
+    double pz = sqrt(tr_fmax(0.0, 1.0 - px * px - py * py));
+    double norm = 1.0 / (st * py + ct * pz);
+    double sx = (ct * py - st * pz) * norm, sy = px * norm;
+    double mx = (cp * sx - sp * sy) * au, my = (sp * sx + cp * sy) * av;
+    return v3_normalize(v3(-mx, -my, 1.0));
+}
+
+/* E over the visible normals of wi of F G1(wo) (reflect) or (1 - F) G1(wt) (transmit) by a tensor
+ * Gauss-Legendre rule of 32^2 nodes when eta > 1, else 128^2, Mitsuba 3's rule (its
+ * eval_reflectance and eval_transmittance, which rough plastic's tables are built from) */
+static double visible_mean_gl(tr_microfacet d, vec3 wi, double eta, int transmit) {
+    int n = eta > 1.0 ? 32 : 128;
+    double x[128], w[128];
+    gauss_legendre(n, x, w);
+    double acc = 0.0;
+    for (int a = 0; a < n; ++a) {
+        for (int b = 0; b < n; ++b) {
+            vec3 m = ggx_visible_slopes(d, wi, 0.5 * x[a] + 0.5, 0.5 * x[b] + 0.5);
+            double dm = v3_dot(wi, m), F = tr_fresnel_signed(dm, eta), g;
+            if (!transmit) {
+                vec3 wo = v3_sub(v3_scale(m, 2.0 * dm), wi);
+                if (!(wo.z > 0.0) || !(wi.z > 0.0)) continue;
+                g = F * tr_mf_g1(d, wo, m);
+            } else {
+                vec3 wt;
+                if (!tr_refract_mf(wi, m, eta, &wt) || !(wt.z * wi.z < 0.0)) continue;
+                g = (1.0 - F) * tr_mf_g1(d, wt, m);
+            }
+            acc += 0.25 * w[a] * w[b] * g;
+        }
+    }
+    return acc;
+}
+
+/* GGX: Mitsuba's quadrature on Mitsuba's map (above); Beckmann: the midpoint grid (Mitsuba's
+ * Beckmann visible normals invert an erf numerically, not reproduced here) */
+double tr_mf_reflectance(tr_microfacet d, vec3 wi, double eta) {
+    return d.type == TR_MF_GGX ? visible_mean_gl(d, wi, eta, 0) : visible_mean(d, wi, eta, 0);
+}
+double tr_mf_transmittance(tr_microfacet d, vec3 wi, double eta) {
+    return d.type == TR_MF_GGX ? visible_mean_gl(d, wi, eta, 1) : visible_mean(d, wi, eta, 1);
+}
