@@ -126,3 +126,12 @@ def test_the_validation_report_is_its_json():
     with open(os.path.join(ROOT, "docs", "validation", "report.md")) as f:
         md = f.read()
     assert report_markdown(rows) == md, "docs/validation/report.md is not what its summary.json generates"
+
+
+def test_the_mitsuba_suite_page_is_its_json():
+    from validation.mitsuba_suite import markdown
+    with open(os.path.join(ROOT, "docs", "validation", "mitsuba-suite.json")) as f:
+        rows = json.load(f)
+    with open(os.path.join(ROOT, "docs", "validation", "mitsuba-suite.md")) as f:
+        md = f.read()
+    assert markdown(rows) == md, "docs/validation/mitsuba-suite.md is not what its JSON generates"

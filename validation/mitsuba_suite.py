@@ -186,7 +186,8 @@ def main(argv=None) -> int:
     os.makedirs(args.out, exist_ok=True)
     atomic_write_text(os.path.join(args.out, "summary.json"), json.dumps(rows, indent=2))
     docs = args.docs or (None if (args.quick or args.scenes) else os.path.join("docs", "validation", "mitsuba-suite.md"))
-    if docs:
+    if docs:  # the page, and the rows it was made from beside it (tests/test_docs_fresh.py checks the pair)
+        atomic_write_text(os.path.splitext(docs)[0] + ".json", json.dumps(rows, indent=2))
         atomic_write_text(docs, markdown(rows))
         print("wrote", docs)
     n_pass = sum(r["status"] == "pass" for r in rows)
