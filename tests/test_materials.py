@@ -89,6 +89,16 @@ WO = [(0.0, 0.0, 1.0), (math.sin(1.0), 0.0, math.cos(1.0)), (math.sin(2.2), 0.1,
       (math.sin(1.45), 0.0, math.cos(1.45))]
 
 
+def _mitsuba_f_cos(mi, bsdf, wo, at):
+    """Mitsuba's f cos of `bsdf` for the viewer wo (local frame, z the normal) toward each row of at."""
+    si = mi.SurfaceInteraction3f()
+    si.wi = mi.Vector3f(*wo)
+    si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+    si.n = mi.Normal3f(0, 0, 1)
+    ctx = mi.BSDFContext()
+    return np.array([np.array(bsdf.eval(ctx, si, mi.Vector3f(*a))) for a in at])
+
+
 @pytest.mark.parametrize("name", list(CASES))
 def test_eval_equals_mitsubas(name):
     mi = pytest.importorskip("mitsuba")
@@ -97,15 +107,10 @@ def test_eval_equals_mitsubas(name):
     b = mi.load_dict(theirs)
     at = np.random.default_rng(1).normal(size=(300, 3))
     at /= np.linalg.norm(at, axis=1, keepdims=True)
-    ctx = mi.BSDFContext()
     for wo in WO:
         wo = np.array(wo) / np.linalg.norm(wo)
         _, _, _, f, _ = probe(ours, wo, at=at)
-        si = mi.SurfaceInteraction3f()
-        si.wi = mi.Vector3f(*wo)
-        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
-        si.n = mi.Normal3f(0, 0, 1)
-        g = np.array([np.array(b.eval(ctx, si, mi.Vector3f(*a))) for a in at])
+        g = _mitsuba_f_cos(mi, b, wo, at)
         scale = max(np.abs(g).max(), 1e-12)
         assert np.abs(f - g).max() <= tol * scale, (name, wo, np.abs(f - g).max() / scale)
 
@@ -128,11 +133,7 @@ def test_roughplastic_equals_mitsubas_over_its_parameters(alpha, ior, nonlinear)
     for wo in (WO[0], WO[1], WO[3]):
         wo = np.array(wo) / np.linalg.norm(wo)
         _, _, _, f, _ = probe(ours, wo, at=at)
-        si = mi.SurfaceInteraction3f()
-        si.wi = mi.Vector3f(*wo)
-        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
-        si.n = mi.Normal3f(0, 0, 1)
-        g = np.array([np.array(b.eval(mi.BSDFContext(), si, mi.Vector3f(*a))) for a in at])
+        g = _mitsuba_f_cos(mi, b, wo, at)
         assert np.abs(f - g).max() <= 1e-5 * np.abs(g).max(), (wo, np.abs(f - g).max() / np.abs(g).max())
 
 
