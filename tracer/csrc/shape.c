@@ -309,29 +309,21 @@ int tr_occluded(const tr_scene *s, const tr_ray *ray) {
  * space, where the ray is taken to it in double.  A pure rotation or scale, or a translation within a
  * few hundred sizes, is flattened as before. */
 #define TR_FLAT_PRECISION 1024.0
-static double ratio_of(double lo[3], double hi[3]) {
+static double ratio_of(const float b[6]) {
     double mag = 0.0, ext = 0.0;
     for (int a = 0; a < 3; ++a) {
-        mag = tr_fmax(mag, tr_fmax(fabs(lo[a]), fabs(hi[a])));
-        ext = tr_fmax(ext, hi[a] - lo[a]);
+        mag = tr_fmax(mag, tr_fmax(fabs(b[a]), fabs(b[a + 3])));
+        ext = tr_fmax(ext, (double)b[a + 3] - b[a]);
     }
     return ext > 0.0 ? mag / ext : INFINITY;
 }
-static int keeps_precision(const tr_mesh *m, const tr_object *o) {
-    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    double wlo[3] = {INFINITY, INFINITY, INFINITY}, whi[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (int64_t v = 0; v < m->n_vertices; ++v) {
-        const float *p = m->positions + 3 * v;
-        vec3 w = xf_point(&o->to_world, v3(p[0], p[1], p[2]));
-        double pw[3] = {w.x, w.y, w.z};
-        for (int a = 0; a < 3; ++a) {
-            lo[a] = tr_fmin(lo[a], p[a]);
-            hi[a] = tr_fmax(hi[a], p[a]);
-            wlo[a] = tr_fmin(wlo[a], pw[a]);
-            whi[a] = tr_fmax(whi[a], pw[a]);
-        }
-    }
-    double own = ratio_of(lo, hi), world = ratio_of(wlo, whi);
+/* the ratios of the mesh's box (its BVH's root) and of that box placed in the world (the object's
+ * bounds, as the mesh kind computes them) */
+static int keeps_precision(const tr_scene *s, const tr_object *o) {
+    const tr_bvh *bvh = &s->meshes[o->mesh].bvh;
+    float own_box[6] = {bvh->lo[0], bvh->lo[1], bvh->lo[2], bvh->hi[0], bvh->hi[1], bvh->hi[2]}, world_box[6];
+    kinds[TR_SHAPE_MESH]->bounds(s, o, world_box);
+    double own = ratio_of(own_box), world = ratio_of(world_box);
     if (!isfinite(world)) return !isfinite(own); /* flat in every axis either way: as it was */
     return world <= TR_FLAT_PRECISION * tr_fmax(isfinite(own) ? own : 1.0, 1.0);
 }
@@ -346,7 +338,7 @@ static void mark_flat(tr_scene *s) {
     for (int32_t i = 0; i < s->n_objects; ++i) {
         tr_object *o = &s->objects[i];
         o->flat = o->type == TR_SHAPE_MESH && users[o->mesh] == 1 && o->watertight && s->meshes[o->mesh].n_faces > 0 &&
-                  (s->flatten == 2 || keeps_precision(&s->meshes[o->mesh], o));
+                  (s->flatten == 2 || keeps_precision(s, o));
         count += o->flat;
     }
     free(users);
