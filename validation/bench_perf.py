@@ -266,6 +266,15 @@ def summary(out: str, path: str, quick: bool) -> str:
     return text
 
 
+def targets_table(rows: list[dict]) -> list[str]:
+    """The targets' Markdown table, one line per row of targets() (this page's and README's)."""
+    lines = ["| target | measured | goal | met |", "|---|---:|---:|:---:|"]
+    for r in rows:
+        met = "n/a" if r["met"] is None else ("yes" if r["met"] else "**no**")
+        lines.append(f"| {r['group']}: {r['what']} | {r['measured'] or 'not measured'} | {r['target']} | {met} |")
+    return lines
+
+
 def markdown(doc: dict, out: str, rel: str) -> str:
     """docs/benchmarks.md from perf.json's doc and the detail JSON beside it in out (rel: out as the page
     links it): nothing read from the machine the page is written on."""
@@ -276,11 +285,7 @@ def markdown(doc: dict, out: str, rel: str) -> str:
              "The machine is shared and noisy: read the ratios, each measured within one run.", "",
              f"- machine: {v['cpu']}, {v['cores']} cores ({v['machine']}), Python {v['python']}",
              f"- numpy {v['numpy']}, mitsuba {v['mitsuba']}, drjit {v['drjit']}, embreex {v['embreex']}, bpy {v['bpy']}",
-             "", "## The performance targets", "",
-             "| target | measured | goal | met |", "|---|---:|---:|:---:|"]
-    for r in rows:
-        met = "n/a" if r["met"] is None else ("yes" if r["met"] else "**no**")
-        lines.append(f"| {r['group']}: {r['what']} | {r['measured'] or 'not measured'} | {r['target']} | {met} |")
+             "", "## The performance targets", ""] + targets_table(rows)
     missed = sorted({r["why"] for r in rows if r["met"] is False and r["why"]})
     if missed:
         lines += ["", "## Where a target is not met, and why", ""]

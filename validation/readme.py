@@ -66,13 +66,10 @@ def performance_targets() -> str:
     rows = doc["targets"]
     met = [r for r in rows if r["met"]]
     missed = [r for r in rows if r["met"] is False]
+    from .bench_perf import targets_table
     lines = [f"From one run of `python -m validation bench perf` on {v['cpu']} ({v['cores']} cores, "
-             f"{v.get('isa', 'unknown ISA')}): {len(met)} of {len(met) + len(missed)} targets met.", "",
-             "| target | measured | goal | met |", "|---|---:|---:|:---:|"]
-    for r in rows:
-        m = "n/a" if r["met"] is None else ("yes" if r["met"] else "**no**")
-        lines.append(f"| {r['group']}: {r['what']} | {r['measured'] or 'not measured'} | {r['target']} | {m} |")
-    return "\n".join(lines)
+             f"{v.get('isa', 'unknown ISA')}): {len(met)} of {len(met) + len(missed)} targets met.", ""]
+    return "\n".join(lines + targets_table(rows))
 
 
 BLOCKS = {"validation-table": validation_table, "performance-targets": performance_targets}
