@@ -14,6 +14,7 @@ import pytest
 import tracer
 from tracer.scene import types as T
 from tracer.builtin_scenes import geometry as G
+from validation.bench_marching import eye_rays
 
 ELEVATION = 30.0  # degrees: above every slope of the height field below (tan 30 deg = 0.58 > 0.3)
 
@@ -34,27 +35,13 @@ def _acne(scene: T.Scene, light: np.ndarray, flatten=True) -> tuple[int, int]:
     img, n = res.image[..., 0], res.aovs["normal"]
     h, w = img.shape
     cos = n @ -light
-    facing = np.einsum("yxk,yxk->yx", n, -_pixel_directions(scene.camera, w, h))
+    _, d = eye_rays(scene.camera, w, h)   # the core's own camera rays through the pixel centres
+    facing = np.einsum("yxk,yxk->yx", n, -d.reshape(h, w, 3))
     lit = (np.linalg.norm(n, axis=-1) > 0.5) & (cos > 0.05) & (facing > 0.05)
     k = float(np.median(img[lit] / cos[lit]))
     assert k > 0.1, "the lit pixels are black: the test's light is wrong"
     acne = lit & (img < 0.5 * k * cos)
     return int(acne.sum()), int(lit.sum())
-
-
-def _pixel_directions(cam: T.PerspectiveCamera, w: int, h: int) -> np.ndarray:
-    """(h, w, 3) unit directions through the pixel centres of a pinhole camera whose fov spans x."""
-    pos, at = np.array(cam.position, float), np.array(cam.look_at, float)
-    fwd = (at - pos) / np.linalg.norm(at - pos)
-    right = np.cross(fwd, np.array(cam.up, float))
-    right /= np.linalg.norm(right)
-    up = np.cross(right, fwd)
-    t = math.tan(math.radians(cam.fov) / 2)
-    ys, xs = np.mgrid[0:h, 0:w]
-    sx = (2 * (xs + 0.5) / w - 1) * t
-    sy = (1 - 2 * (ys + 0.5) / h) * t * h / w
-    d = fwd + sx[..., None] * right + sy[..., None] * up
-    return d / np.linalg.norm(d, axis=-1, keepdims=True)
 
 
 def _scene(shape, camera, light, transform=None, size=(64, 48)):

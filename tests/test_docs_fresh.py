@@ -12,26 +12,6 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BENCH = os.path.join(ROOT, "docs", "benchmarks")
 
 
-def _estimator(doc):
-    from validation.bench_estimator import _markdown
-    return _markdown(doc)
-
-
-def _estimator_mitsuba(doc):
-    from validation.bench_estimator_mitsuba import _markdown
-    return _markdown(doc)
-
-
-def _denoise(doc):
-    from validation.bench_denoise import _markdown
-    return _markdown(doc)
-
-
-def _adaptive(doc):
-    from validation.bench_adaptive import markdown
-    return markdown(doc)
-
-
 def _cluster(doc):
     from validation.bench_cluster import markdown
     return markdown(doc["measured"], doc["model"], doc["measured"].get("quick", False))
@@ -42,38 +22,14 @@ def _marching(doc):
     return markdown(doc, False)
 
 
-def _addon(doc):
-    from validation.addon_gallery import markdown
-    return markdown(doc)
-
-
-def _blender_export(doc):
-    from validation.bench_blender_export import markdown
-    return markdown(doc)
-
-
-def _rays(doc):
-    from validation.bench_rays import markdown
-    return markdown(doc)
-
-
-def _threads(doc):
-    from validation.bench_threads import markdown
-    return markdown(doc)
-
-
-def _skips(doc):
-    from validation.bench_skips import markdown
-    return markdown(doc)
-
-
-def _render(doc):
-    from validation.bench_render import markdown
-    return markdown(doc)
-
-
-DOCS = {"render": _render, "rays": _rays, "threads": _threads, "skips": _skips, "blender_export": _blender_export, "estimator": _estimator, "estimator-mitsuba": _estimator_mitsuba, "denoise": _denoise,
-        "adaptive": _adaptive, "cluster": _cluster, "marching": _marching}
+# each page (under docs/), written beside the JSON of the same name by this generator in validation/:
+# (module, function of the JSON), or a function of the JSON where the generator takes more
+PAGES = {f"benchmarks/{name}.md": ("bench_" + name.replace("-", "_"), fn) for name, fn in (
+    ("render", "markdown"), ("rays", "markdown"), ("threads", "markdown"), ("skips", "markdown"),
+    ("blender_export", "markdown"), ("estimator", "_markdown"), ("estimator-mitsuba", "_markdown"),
+    ("denoise", "_markdown"), ("adaptive", "markdown"))}
+PAGES |= {"benchmarks/cluster.md": _cluster, "benchmarks/marching.md": _marching,
+          "addon.md": ("addon_gallery", "markdown"), "validation/mitsuba-suite.md": ("mitsuba_suite", "markdown")}
 
 
 def test_the_robustness_page_is_its_json():
@@ -98,15 +54,18 @@ def test_the_benchmarks_page_is_its_json():
     assert markdown(doc, BENCH, "benchmarks") == md, "docs/benchmarks.md is not what its JSON generates"
 
 
-@pytest.mark.parametrize("name", sorted(DOCS) + ["addon"])
-def test_a_benchmark_table_is_its_json(name):
-    folder = os.path.join(ROOT, "docs") if name == "addon" else BENCH       # docs/addon.md: the add-on gallery
-    with open(os.path.join(folder, f"{name}.json")) as f:
+@pytest.mark.parametrize("page", sorted(PAGES))
+def test_a_page_is_its_json(page):
+    path = os.path.join(ROOT, "docs", page)
+    with open(os.path.splitext(path)[0] + ".json") as f:
         doc = json.load(f)
-    with open(os.path.join(folder, f"{name}.md")) as f:
+    with open(path) as f:
         md = f.read()
-    render = _addon if name == "addon" else DOCS[name]
-    assert render(doc) == md, f"{os.path.relpath(folder, ROOT)}/{name}.md is not what its JSON generates"
+    gen = PAGES[page]
+    if isinstance(gen, tuple):
+        import importlib
+        gen = getattr(importlib.import_module(f"validation.{gen[0]}"), gen[1])
+    assert gen(doc) == md, f"docs/{page} is not what its JSON generates"
 
 
 def test_the_readme_figures_are_their_json():
@@ -126,12 +85,3 @@ def test_the_validation_report_is_its_json():
     with open(os.path.join(ROOT, "docs", "validation", "report.md")) as f:
         md = f.read()
     assert report_markdown(rows) == md, "docs/validation/report.md is not what its summary.json generates"
-
-
-def test_the_mitsuba_suite_page_is_its_json():
-    from validation.mitsuba_suite import markdown
-    with open(os.path.join(ROOT, "docs", "validation", "mitsuba-suite.json")) as f:
-        rows = json.load(f)
-    with open(os.path.join(ROOT, "docs", "validation", "mitsuba-suite.md")) as f:
-        md = f.read()
-    assert markdown(rows) == md, "docs/validation/mitsuba-suite.md is not what its JSON generates"
