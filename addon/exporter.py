@@ -21,7 +21,10 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
   cameras      perspective: fov from the focal length and sensor, sensor fit AUTO/HORIZONTAL/
                VERTICAL as fov_axis larger/x/y; depth of field: aperture radius = focal length /
                (2 f-stop), focus distance or focus object; orthographic: ortho_scale / 2 along the
-               fitted axis; lens shift (a fraction of the fitted dimension in both).
+               fitted axis; lens shift (a fraction of the fitted dimension in both); panoramic:
+               every Cycles panorama type (equirectangular, equiangular cube-map face, mirror ball,
+               fisheye equidistant, equisolid and lens polynomial, central cylindrical) with its
+               settings, as Cycles projects it; Clip Start as the near clip of every camera.
   lights       point: intensity = power / (4 pi) W/sr (mitsuba-blender's convention); with a
                radius, a sphere emitter of radiance power / (4 pi^2 r^2); sun: irradiance = strength along the light's -Z, its Angle as the disk's diameter
                (soft shadows);
@@ -936,9 +939,11 @@ def export_camera(ctx: ExportContext, cam_obj, width: int, height: int):
     fit = {"AUTO": "larger", "HORIZONTAL": "x", "VERTICAL": "y"}[cam.sensor_fit]
     # Blender's shift is a fraction of the fitted dimension, as ours is of the extent along fov_axis
     common = dict(position=tuple(pos), look_at=tuple(pos + forward), up=tuple(up),
-                  shift=(float(cam.shift_x), float(cam.shift_y)))
+                  shift=(float(cam.shift_x), float(cam.shift_y)), near_clip=float(cam.clip_start))
     if cam.type == "ORTHO":
         return T.OrthographicCamera(size=cam.ortho_scale / 2, fov_axis=fit, **common)
+    if cam.type == "PANO":
+        return export_panoramic_camera(ctx, cam, fit, common)
     if cam.type != "PERSP":
         ctx.warn(f"camera: {cam.type} cameras are exported as perspective")
     sensor = cam.sensor_width if fit in ("larger", "x") else cam.sensor_height   # AUTO fits the width
@@ -950,6 +955,27 @@ def export_camera(ctx: ExportContext, cam_obj, width: int, height: int):
             dist = float(np.dot(np.array(cam.dof.focus_object.matrix_world.translation) - pos, forward))
         kw = dict(aperture_radius=cam.lens / 1000.0 / (2 * cam.dof.aperture_fstop), focus_distance=max(dist, 1e-4))
     return T.PerspectiveCamera(fov=min(fov, 179.0), fov_axis=fit, **common, **kw)
+
+
+def export_panoramic_camera(ctx: ExportContext, cam, fit: str, common: dict) -> T.PanoramicCamera:
+    """A Blender panoramic camera as Cycles projects it (the scene format's PanoramicCamera follows
+    Cycles' kernel/camera/projection.h); Blender keeps its angles in radians, the format in degrees."""
+    deg = math.degrees
+    shift = common.pop("shift")
+    if shift != (0.0, 0.0):
+        ctx.warn("camera: the lens shift of a panoramic camera is not converted (the view is centred)")
+    if cam.dof.use_dof:
+        ctx.warn("camera: depth of field of a panoramic camera is not converted (a pinhole)")
+    sensor = cam.sensor_height if fit == "y" else cam.sensor_width
+    return T.PanoramicCamera(
+        projection=cam.panorama_type.lower(), **common,
+        longitude=(deg(cam.longitude_min), deg(cam.longitude_max)),
+        latitude=(max(deg(cam.latitude_min), -90.0), min(deg(cam.latitude_max), 90.0)),   # pi / 2 in float32 is past 90
+        fisheye_fov=deg(cam.fisheye_fov), fisheye_lens=float(cam.fisheye_lens), sensor_size=float(sensor), fov_axis=fit,
+        polynomial=tuple(float(getattr(cam, f"fisheye_polynomial_k{i}")) for i in range(5)),
+        cylinder_angle=(deg(cam.central_cylindrical_range_u_min), deg(cam.central_cylindrical_range_u_max)),
+        cylinder_height=(float(cam.central_cylindrical_range_v_min), float(cam.central_cylindrical_range_v_max)),
+        cylinder_radius=float(cam.central_cylindrical_radius))
 
 
 def _light_object(obj, shape, radiance, transform=T.IDENTITY) -> T.Object:

@@ -1613,3 +1613,68 @@ def test_a_textured_emission_renders_as_in_cycles(scene, tmp_path, node):
     on = r.aovs["object"] == s.objects.index(o)
     assert r.image[on].mean() == pytest.approx(ref[on].mean(), rel=0.03)
     _blocks_agree(r.image, ref, (5, 5), 0.05, 0.02)
+
+
+PANORAMAS = {
+    "EQUIRECTANGULAR": dict(longitude_min=-1.0, longitude_max=2.0, latitude_min=-0.5, latitude_max=1.2),
+    "EQUIANGULAR_CUBEMAP_FACE": {},
+    "MIRRORBALL": {},
+    "FISHEYE_EQUIDISTANT": dict(fisheye_fov=4.5),
+    "FISHEYE_EQUISOLID": dict(fisheye_lens=6.0, fisheye_fov=4.0, sensor_fit="VERTICAL", sensor_height=20.0),
+    "FISHEYE_LENS_POLYNOMIAL": dict(fisheye_polynomial_k1=-0.06, fisheye_fov=3.0),
+    "CENTRAL_CYLINDRICAL": dict(central_cylindrical_range_u_min=-2.0, central_cylindrical_range_u_max=1.0,
+                                central_cylindrical_range_v_min=-0.5, central_cylindrical_range_v_max=2.0,
+                                central_cylindrical_radius=1.5),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(PANORAMAS))
+def test_panoramic_cameras_see_what_cycles_sees(scene, kind):
+    """Each of Blender's panorama types (with other than default settings where it has any) exported
+    as the scene format's panoramic camera: eight emitting cubes around a turned camera land where
+    Cycles puts them (mean |ours - Cycles| < 0.01 of a 0.1-mean image, under 2 % of the pixels off by
+    more than 0.1: the cubes' edges at 16 spp; a mirrored or turned projection is 0.1 and 20 %), and the
+    pixels outside a fisheye's image stay black in both.  Before, every panorama was a perspective view."""
+    from validation import cycles
+    for o in list(bpy.data.objects):
+        if o.type != "CAMERA":
+            bpy.data.objects.remove(o)
+    cubes = {(3, 0, 0): (1, 0, 0), (-3, 0, 0): (0, 1, 0), (0, 3, 0): (0, 0, 1), (0, -3, 0): (1, 1, 0),
+             (0, 0, 3): (1, 1, 1), (0, 0, -3): (0, 1, 1), (2, 2, 1): (1, 0, 1), (-2, 1, -1): (0.5, 0.2, 0.1)}
+    for loc, c in cubes.items():
+        bpy.ops.mesh.primitive_cube_add(size=1.2, location=loc)
+        m = bpy.data.materials.new(f"glow{loc}")
+        m.use_nodes = True
+        nt = m.node_tree
+        nt.nodes.clear()
+        e = nt.nodes.new("ShaderNodeEmission")
+        e.inputs["Color"].default_value = (*c, 1)
+        nt.links.new(e.outputs[0], nt.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
+        bpy.context.object.data.materials.append(m)
+    scene.world = bpy.data.worlds.new("grey")
+    scene.world.use_nodes = True
+    scene.world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.05, 0.05, 0.05, 1)
+    cam = scene.camera
+    cam.location = (0.2, 0.1, 0.3)
+    cam.rotation_euler = (math.radians(80), math.radians(10), math.radians(30))
+    cam.data.type, cam.data.panorama_type = "PANO", kind
+    for k, v in PANORAMAS[kind].items():
+        setattr(cam.data, k, v)
+    w, h = 80, 60
+    cycles.configure(scene, w, h, max_depth=2, pixel_filter=("BLACKMAN_HARRIS", 1.5))   # the engine's default
+    ref = cycles.render(scene, 16, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert isinstance(s.camera, T.PanoramicCamera) and s.camera.projection == kind.lower()
+    assert not [x for x in ctx.warnings if "camera" in x], ctx.warnings
+    r = tracer.render(s, width=w, height=h, spp=16, seed=1)
+    d = np.abs(r.image - ref).mean(-1)
+    assert d.mean() < 0.01 and (d > 0.1).mean() < 0.02, (d.mean(), (d > 0.1).mean())
+    if kind in ("FISHEYE_EQUIDISTANT", "FISHEYE_EQUISOLID", "MIRRORBALL"):
+        # outside the image circle, less the two pixels along its edge which the filter's 1.5-pixel
+        # reach spreads our samples to (Cycles draws each sample's place from the filter instead)
+        outside = ref.max(-1) == 0
+        for _ in range(2):
+            o = np.pad(outside, 1, constant_values=True)
+            outside = o[1:-1, 1:-1] & o[:-2, 1:-1] & o[2:, 1:-1] & o[1:-1, :-2] & o[1:-1, 2:]
+        assert outside.any() and np.all(r.image[outside] == 0)

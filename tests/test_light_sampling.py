@@ -51,6 +51,7 @@ QUAD = _emitter(_quad([(-1, -1, 2), (-1, 1, 2), (1, 1, 2), (1, -1, 2)]))      # 
 DISK = _emitter(T.Disk(radius=1.0), transform=(1, 0, 0, 0, 0, -1, 0, 0, 0, 0, -1, 2.5, 0, 0, 0, 1))
 DISK_ASIDE = _emitter(T.Disk(radius=0.8), transform=(0.8, 0, 0.6, 3.0, 0, -1, 0, 0, 0.6, 0, -0.8, 1.5, 0, 0, 0, 1))
 SPHERE_ASIDE = _emitter(T.Sphere(center=(-2.0, 1.0, 0.5), radius=0.5), radiance=(1.0, 2.0, 3.0))
+FACING = _emitter(T.FacingDisk(center=(0.2, 0.9, 1.1), radius=0.7))          # turned to P, 1.4 m away
 
 # (the lights of one set do not hide each other from P: light sampling draws directions to every
 # light, the density of a direction is that of the light the ray meets first)
@@ -58,6 +59,7 @@ LIGHT_SETS = {
     "sphere near": [SPHERE_NEAR],
     "quad": [QUAD],
     "disk": [DISK],
+    "facing disk": [FACING],
     "sphere, quad and disk, by power at P": [SPHERE_ASIDE, QUAD, DISK_ASIDE],
 }
 
@@ -79,6 +81,30 @@ def test_light_sampling_matches_its_pdf(name):
     np.testing.assert_allclose(at, pdf[ok][:5000], rtol=1e-6)
     p, frac = chi2_directions(wi[ok], lambda d: light_probe(c, P, at=d)[3], n, res=(25, 50), ires=64)
     assert p > 0.01 / len(LIGHT_SETS), (name, p)
+
+
+def test_a_facing_disk_lights_a_floor_as_cycles_soft_falloff_does():
+    """A facing disk (Cycles' point light with Soft Falloff) of radius r and radiance L at height h
+    over a diffuse floor of albedo rho: the disk turned to each floor point p at distance D fills the
+    cone of sin^2 theta = r^2 / (D^2 + r^2) about the axis, so p receives E = (h / D) pi L r^2 /
+    (D^2 + r^2) (the whole disk above the floor) and shows rho E / pi.  Every 8 x 8 block of a view
+    from above is within 2 % of that (a sphere of the same radius gives (h / D) pi L r^2 / D^2,
+    64 % more under the light), rendered by light and BSDF samples together."""
+    h, r, L, rho = 0.5, 0.4, 3.0, 0.5
+    light = T.Object(shape=T.FacingDisk(center=(0.0, 0.0, h), radius=r), material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                     emitter=T.AreaEmitter(radiance=(L, L, L), transparent=True), camera_visible=False)
+    floor = T.Object(shape=T.Plane(point=(0, 0, 0), normal=(0, 0, 1)), material=T.DiffuseMaterial(reflectance=(rho,) * 3))
+    n, half = 64, 1.5
+    s = T.Scene(camera=T.OrthographicCamera(position=(0, 0, 3), look_at=(0, 0, 0), up=(0, 1, 0), size=half),
+                objects=[floor, light], background=T.ConstantBackground(color=(0, 0, 0)),
+                render=T.RenderSettings(width=n, height=n, spp=256, integrator="path", max_depth=2, pixel_filter="box"))
+    img = tracer.render(s).image[..., 0]
+    c = (np.arange(n) + 0.5) / n * 2 * half - half
+    X, Y = np.meshgrid(c, -c)
+    D2 = X * X + Y * Y + h * h
+    want = rho / math.pi * (h / np.sqrt(D2)) * math.pi * L * r * r / (D2 + r * r)
+    blocks = lambda a: a.reshape(8, 8, 8, 8).mean((1, 3))
+    np.testing.assert_allclose(blocks(img), blocks(want), rtol=0.02)
 
 
 def test_the_chi2_test_rejects_uniform_area_densities_for_a_cone_sampled_sphere():

@@ -190,7 +190,7 @@ def test_path_rejects_non_physical_scenes():
         tracer.render(T.Scene(objects=[T.Object(shape=T.Sphere(), material=T.DiffuseMaterial())],
                               lights=[T.RectLight()]), integrator="path", width=4, height=4, spp=1)
     from tracer.scene import SceneError, scene_from_dict
-    with pytest.raises(SceneError, match="only spheres, disks and meshes can be area emitters"):
+    with pytest.raises(SceneError, match="only spheres, disks, facing disks and meshes can be area emitters"):
         scene_from_dict({"format": "tracer-scene", "version": 1,
                          "objects": [{"shape": {"type": "plane"}, "emitter": {"radiance": [1, 1, 1]}}]})
 

@@ -363,6 +363,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     cam = scene.camera
     print(f"scene       {scene.name}")
     print(f"camera      {cam.type}" + (f", fov {cam.fov:.2f} deg ({cam.fov_axis})" if isinstance(cam, T.PerspectiveCamera) else
+                                       f", {cam.projection}" if isinstance(cam, T.PanoramicCamera) else
                                        f", size {cam.size:g} m ({cam.fov_axis})"))
     print(f"render      {rs.width}x{rs.height}, {rs.spp} spp, {rs.integrator}, max depth {rs.max_depth}, "
           f"min contribution {rs.min_contribution:g}, seed {rs.seed}")

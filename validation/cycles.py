@@ -244,6 +244,8 @@ def build(scene: T.Scene, width: int, height: int):
         node.inputs["Strength"].default_value = 1.0
     sc.world = world
     cam = scene.camera
+    if not isinstance(cam, T.PerspectiveCamera):
+        raise ValueError(f"camera: a {cam.type} camera is not built for Cycles")
     cd = bpy.data.cameras.new("cam")
     cd.sensor_fit = {"x": "HORIZONTAL", "y": "VERTICAL", "larger": "AUTO"}.get(cam.fov_axis, "HORIZONTAL")
     cd.sensor_width = cd.sensor_height = 36.0

@@ -9,7 +9,9 @@
 
 #include "scene.h"
 
-/* lens_u, lens_v in [0, 1)^2 pick the point on the aperture (thin lens). */
+/* lens_u, lens_v in [0, 1)^2 pick the point on the aperture (thin lens).  A ray with tmax 0 is
+ * none: the image point lies outside a panoramic projection's image (its sample is black and
+ * transparent). */
 tr_ray tr_camera_ray(const tr_camera *cam, double x, double y, double lens_u, double lens_v);
 
 #endif

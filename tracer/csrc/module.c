@@ -721,6 +721,8 @@ int read_camera(PyObject *obj, tr_camera *cam) {
     cam->near_clip = r[TR_COL(CAMERA, near_clip)];
     cam->shift_x = r[TR_COL(CAMERA, shift_x)];
     cam->shift_y = r[TR_COL(CAMERA, shift_y)];
+    cam->projection = (int32_t)r[TR_COL(CAMERA, projection)];
+    for (int i = 0; i < 9; ++i) cam->pano[i] = r[TR_COL(CAMERA, pano) + i];
     release(&b);
     return 0;
 }
@@ -1314,7 +1316,8 @@ typedef struct {
 } enum_value;
 static const enum_value shape_enum[] = {{"plane", TR_SHAPE_PLANE}, {"sphere", TR_SHAPE_SPHERE}, {"mesh", TR_SHAPE_MESH},
                                         {"sdf", TR_SHAPE_SDF}, {"heightfield", TR_SHAPE_HEIGHTFIELD},
-                                        {"disk", TR_SHAPE_DISK}, {"cylinder", TR_SHAPE_CYLINDER}, {NULL, 0}};
+                                        {"disk", TR_SHAPE_DISK}, {"cylinder", TR_SHAPE_CYLINDER},
+                                        {"facing_disk", TR_SHAPE_FACING_DISK}, {NULL, 0}};
 static const enum_value material_enum[] = {
     {"phong", TR_MAT_PHONG}, {"blinn_phong", TR_MAT_BLINN_PHONG}, {"diffuse", TR_MAT_DIFFUSE},
     {"conductor", TR_MAT_CONDUCTOR}, {"dielectric", TR_MAT_DIELECTRIC}, {"roughconductor", TR_MAT_ROUGH_CONDUCTOR},
@@ -1333,7 +1336,16 @@ static const enum_value light_enum[] = {{"point", TR_LIGHT_POINT}, {"spot", TR_L
                                         {"sphere", TR_LIGHT_SPHERE}, {"projector", TR_LIGHT_PROJECTOR}, {NULL, 0}};
 static const enum_value background_enum[] = {{"constant", TR_BG_CONSTANT}, {"sky", TR_BG_SKY}, {"envmap", TR_BG_ENVMAP}, {NULL, 0}};
 static const enum_value layout_enum[] = {{"blender", TR_ENV_BLENDER}, {"mitsuba", TR_ENV_MITSUBA}, {NULL, 0}};
-static const enum_value camera_enum[] = {{"perspective", TR_CAM_PERSPECTIVE}, {"orthographic", TR_CAM_ORTHOGRAPHIC}, {NULL, 0}};
+static const enum_value camera_enum[] = {{"perspective", TR_CAM_PERSPECTIVE}, {"orthographic", TR_CAM_ORTHOGRAPHIC},
+                                         {"panoramic", TR_CAM_PANORAMIC}, {NULL, 0}};
+static const enum_value panorama_enum[] = {{"equirectangular", TR_PANO_EQUIRECTANGULAR},
+                                           {"equiangular_cubemap_face", TR_PANO_EQUIANGULAR_CUBEMAP_FACE},
+                                           {"mirrorball", TR_PANO_MIRRORBALL},
+                                           {"fisheye_equidistant", TR_PANO_FISHEYE_EQUIDISTANT},
+                                           {"fisheye_equisolid", TR_PANO_FISHEYE_EQUISOLID},
+                                           {"fisheye_lens_polynomial", TR_PANO_FISHEYE_LENS_POLYNOMIAL},
+                                           {"central_cylindrical", TR_PANO_CENTRAL_CYLINDRICAL},
+                                           {NULL, 0}};
 static const enum_value aperture_enum[] = {{"disk", TR_APERTURE_DISK}, {"square", TR_APERTURE_SQUARE}, {NULL, 0}};
 static const enum_value hf_source_enum[] = {{"grid", TR_HF_GRID}, {"fbm", TR_HF_FBM}, {"sines", TR_HF_SINES}, {NULL, 0}};
 static const enum_value hf_method_enum[] = {{"fixed", TR_HF_FIXED}, {"adaptive", TR_HF_ADAPTIVE}, {"safe", TR_HF_SAFE}, {NULL, 0}};
@@ -1347,7 +1359,7 @@ static const struct {
 } enums[] = {{"shape", shape_enum}, {"material", material_enum}, {"texture", texture_enum}, {"wrap", wrap_enum},
              {"filter", filter_enum}, {"distribution", distribution_enum}, {"fresnel", fresnel_enum},
              {"light", light_enum}, {"background", background_enum}, {"envmap_layout", layout_enum},
-             {"camera", camera_enum}, {"aperture", aperture_enum}, {"heightfield_source", hf_source_enum},
+             {"camera", camera_enum}, {"panorama", panorama_enum}, {"aperture", aperture_enum}, {"heightfield_source", hf_source_enum},
              {"heightfield_method", hf_method_enum}, {"sdf_method", march_enum}, {"sdf_normal", sdf_normal_enum},
              {"integrator", integrator_enum}, {NULL, NULL}};
 

@@ -120,7 +120,9 @@
     X(R, aperture_shape, 1)    /* TR_APERTURE_* */                                                     \
     X(R, near_clip, 1)                                                                                 \
     X(R, shift_x, 1)                                                                                   \
-    X(R, shift_y, 1)
+    X(R, shift_y, 1)                                                                                   \
+    X(R, projection, 1)        /* TR_PANO_* (panoramic cameras) */                                     \
+    X(R, pano, 9)              /* the projection's parameters (camera.c says which) */
 
 /* an SDF's marching settings (sdf.h's tr_sdf) */
 #define TR_SDF_RECORD(X, R)                                                                           \

@@ -43,6 +43,7 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
         aov->albedo = v3(0, 0, 0);
         aov->object = -1;
     }
+    if (ray.tmax == 0.0) return v3(0, 0, 0); /* no ray: outside a panorama's image */
     if (job->settings.integrator == TR_INTEGRATOR_RAYCAST) return tr_raycast(s, ray, &smp, aov, job->settings.transparent);
     if (job->settings.integrator == TR_INTEGRATOR_PATH) return tr_path(s, ray, &job->settings, &smp, aov);
     return tr_whitted(s, ray, &job->settings, &smp, aov);

@@ -20,7 +20,8 @@ typedef enum {
     TR_SHAPE_SDF = 3,
     TR_SHAPE_HEIGHTFIELD = 4,
     TR_SHAPE_DISK = 5,
-    TR_SHAPE_CYLINDER = 6
+    TR_SHAPE_CYLINDER = 6,
+    TR_SHAPE_FACING_DISK = 7
 } tr_shape_type;
 
 typedef struct {
@@ -285,7 +286,17 @@ typedef struct {
 } tr_background;
 
 /* ---- camera (camera.h) ---- */
-typedef enum { TR_CAM_PERSPECTIVE = 0, TR_CAM_ORTHOGRAPHIC = 1 } tr_camera_type;
+typedef enum { TR_CAM_PERSPECTIVE = 0, TR_CAM_ORTHOGRAPHIC = 1, TR_CAM_PANORAMIC = 2 } tr_camera_type;
+/* Cycles' panoramic projections (camera.c) */
+typedef enum {
+    TR_PANO_EQUIRECTANGULAR = 0,
+    TR_PANO_EQUIANGULAR_CUBEMAP_FACE = 1,
+    TR_PANO_MIRRORBALL = 2,
+    TR_PANO_FISHEYE_EQUIDISTANT = 3,
+    TR_PANO_FISHEYE_EQUISOLID = 4,
+    TR_PANO_FISHEYE_LENS_POLYNOMIAL = 5,
+    TR_PANO_CENTRAL_CYLINDRICAL = 6
+} tr_panorama;
 typedef enum { TR_APERTURE_DISK = 0, TR_APERTURE_SQUARE = 1 } tr_aperture_shape;
 
 typedef struct {
@@ -299,6 +310,8 @@ typedef struct {
     double focus_distance;  /* distance of the plane of focus along w */
     int32_t aperture_shape;
     double near_clip;
+    int32_t projection; /* TR_CAM_PANORAMIC: a TR_PANO_*, with its parameters pano[] (camera.c) */
+    double pano[9];
 } tr_camera;
 
 /* What the light choice knows of one light (emitter.c): where it can send light from and to.

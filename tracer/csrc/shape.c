@@ -23,6 +23,7 @@ static const tr_shape_kind *const kinds[] = {
     [TR_SHAPE_HEIGHTFIELD] = &tr_heightfield_shape,
     [TR_SHAPE_DISK] = &tr_disk_shape,
     [TR_SHAPE_CYLINDER] = &tr_cylinder_shape,
+    [TR_SHAPE_FACING_DISK] = &tr_facing_disk_shape,
 };
 
 const tr_shape_kind *tr_shape_kind_of(const tr_object *obj) {
@@ -277,10 +278,12 @@ int tr_intersect_camera(const tr_scene *s, tr_ray *ray, tr_hit *hit) {
             ray->tmax = hit->t;
             return 1;
         }
-        /* through the hidden surface, on along the same line */
+        /* through the hidden surface, on along the same line: the near clip (tmin) lies behind
+         * the hidden hit already, and tmax is measured from the camera ray's own origin */
         r.o = tr_offset_origin(hit->p, hit->ng, r.d, hit->err);
-        r.tmin = ray->tmin;
-        r.tmax = ray->tmax;
+        double along = v3_dot(v3_sub(r.o, ray->o), ray->d) / v3_dot(ray->d, ray->d);
+        r.tmin = tr_fmax(ray->tmin - along, 0.0);
+        r.tmax = ray->tmax - along;
     }
     return 0;
 }

@@ -6,6 +6,7 @@
  *   surface:   for the one closest hit, the point, normals, uv and error bound
  *   bounds:    the world-space box, returning 1; 0 (or no bounds at all) for an
  *              unbounded shape, which the scene tests one by one
+ * A shape may depend on the ray's origin (the facing disk turns to it).
  * Each kind lives in its own file in shapes/ and is registered by one line in shape.c's
  * table (indexed by tr_object.type); adding a kind (height fields, implicit surfaces)
  * leaves the integrators untouched.
@@ -24,14 +25,15 @@ typedef struct tr_shape_kind {
     /* As an area emitter (all three NULL: the shape cannot emit, and the binding refuses its radiance):
      *   emitter_commit: e->area, the world-space area (a mesh: also e->n and e->cdf, its triangles'
      *                   cumulative area)
-     *   emitter_point:  a point uniform in area for (u0, u1, u2), its outward normal and uv
+     *   emitter_point:  a point uniform in area for (u0, u1, u2), its outward normal and uv, for
+     *                   the point ref it lights (only a shape that turns to it reads ref)
      *   emitter_bound:  where it sends light from and to, for the light choice: given b with the
      *                   sphere around the object's box and kind TR_LB_OMNI, a tighter sphere (b->c,
      *                   b->r) and, for a one-sided planar emitter, TR_LB_PLANE with b->axis and
      *                   b->plane_d (NULL: the box's sphere, omnidirectional) */
     tr_status (*emitter_commit)(const tr_scene *s, const tr_object *obj, tr_area_emitter *e);
-    void (*emitter_point)(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2, vec3 *p,
-                          vec3 *n, double *tu, double *tv);
+    void (*emitter_point)(const tr_scene *s, const tr_area_emitter *e, vec3 ref, double u0, double u1, double u2,
+                          vec3 *p, vec3 *n, double *tu, double *tv);
     void (*emitter_bound)(const tr_scene *s, const tr_area_emitter *e, tr_light_bound *b);
 } tr_shape_kind;
 
@@ -46,6 +48,7 @@ extern const tr_shape_kind tr_sdf_shape;         /* shapes/implicit.c (sdf.c mar
 extern const tr_shape_kind tr_heightfield_shape; /* shapes/implicit.c (heightfield.c marches it) */
 extern const tr_shape_kind tr_disk_shape;        /* shapes/quadric.c */
 extern const tr_shape_kind tr_cylinder_shape;    /* shapes/quadric.c */
+extern const tr_shape_kind tr_facing_disk_shape; /* shapes/facing_disk.c */
 
 
 void tr_sphere_uv(const tr_object *obj, tr_hit *hit); /* uv, dp/du, dp/dv from hit->ng */

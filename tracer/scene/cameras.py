@@ -1,5 +1,5 @@
-"""Cameras of the scene format: perspective (pinhole or thin lens) and orthographic, and
-the view geometry they share."""
+"""Cameras of the scene format: perspective (pinhole or thin lens), orthographic and panoramic
+(Cycles' projections), and the view geometry they share."""
 from __future__ import annotations
 
 import math
@@ -56,7 +56,56 @@ class OrthographicCamera:
                                      "extent along fov_axis (Blender's shift_x, shift_y)")
 
 
-Camera = Union[PerspectiveCamera, OrthographicCamera]
+@dataclass
+class PanoramicCamera:
+    """A panoramic camera: Cycles' projections of the whole view around `position`
+    (intern/cycles/kernel/camera/projection.h), so a Blender panoramic camera renders as in Cycles.
+
+    The image point (s, t) in [0, 1]^2 (left to right, bottom to top) maps to a direction in the
+    frame (forward w, right u, up v) of camera_basis:
+    - equirectangular: longitude mix(longitude, s) turning right from w, latitude mix(latitude, t);
+    - fisheye_equidistant: the angle from w grows linearly to fisheye_fov / 2 at the ellipse that
+      fills the image;
+    - fisheye_equisolid: r = 2 fisheye_lens sin(theta / 2) on a sensor of sensor_size (mm) along
+      fov_axis, cut at fisheye_fov;
+    - fisheye_lens_polynomial: theta = -(k0 + k1 r + ... + k4 r^4) with r in mm on that sensor, cut
+      at fisheye_fov;
+    - mirrorball: the view in a mirror ball (Cycles' own orientation);
+    - equiangular_cubemap_face: one face of an equi-angular cube map (90 degrees each way);
+    - central_cylindrical: angle mix(cylinder_angle, s) turning right, height mix(cylinder_height, t)
+      over cylinder_radius.
+    Points outside a projection's image have no ray: black and transparent, as in Cycles.
+    """
+    type: Literal["panoramic"] = param("panoramic", "camera kind")
+    position: Vec3 = param((0.0, -5.0, 1.0), "eye position e", unit="m")
+    look_at: Vec3 = param((0.0, 0.0, 0.0), "point the camera looks at", unit="m")
+    up: Vec3 = param((0.0, 0.0, 1.0), "up hint; must not be parallel to the view direction")
+    projection: Literal["equirectangular", "equiangular_cubemap_face", "mirrorball", "fisheye_equidistant",
+                        "fisheye_equisolid", "fisheye_lens_polynomial", "central_cylindrical"] = param(
+        "equirectangular", "the projection (Cycles' panorama types)")
+    longitude: Vec2 = param((-180.0, 180.0), "equirectangular: longitude at the image's left and right edges",
+                            unit="deg")
+    latitude: Vec2 = param((-90.0, 90.0), "equirectangular: latitude at the image's bottom and top edges", unit="deg")
+    fisheye_fov: float = param(180.0, "fisheyes: field of view (the image circle's diameter)", unit="deg",
+                               gt=0.0, le=360.0)
+    fisheye_lens: float = param(10.5, "fisheye_equisolid: focal length", unit="mm", gt=0.0)
+    sensor_size: float = param(36.0, "fisheye_equisolid, fisheye_lens_polynomial: sensor size along fov_axis",
+                               unit="mm", gt=0.0)
+    fov_axis: Literal["x", "y", "larger", "smaller"] = param(
+        "larger", "image axis that sensor_size spans (Blender's sensor fit)")
+    polynomial: tuple[float, float, float, float, float] = param(
+        (-1.1735143743862864e-05, -0.019988736137747765, -3.3525323033245513e-06, 3.0992753181635635e-06,
+         -2.60646473293491e-08), "fisheye_lens_polynomial: k0..k4 (radians, r in mm; Blender's defaults)")
+    cylinder_angle: Vec2 = param((-180.0, 180.0), "central_cylindrical: angle at the image's left and right edges",
+                                 unit="deg")
+    cylinder_height: Vec2 = param((-1.0, 1.0), "central_cylindrical: height at the image's bottom and top edges",
+                                  unit="m")
+    cylinder_radius: float = param(1.0, "central_cylindrical: the cylinder's radius (heights are over it)",
+                                   unit="m", gt=0.0)
+    near_clip: float = param(0.0, "eye rays start this far along the ray", unit="m", ge=0.0)
+
+
+Camera = Union[PerspectiveCamera, OrthographicCamera, PanoramicCamera]
 
 
 def camera_basis(position: Vec3, look_at: Vec3, up: Vec3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

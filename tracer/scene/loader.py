@@ -306,6 +306,15 @@ def _check_camera(c: Any, raw: dict, path: str, ctx: _Ctx) -> None:
         raise ctx.err(_join(path, "up"), "must not be parallel to the view direction") from None
 
 
+def _check_panoramic(c: Any, raw: dict, path: str, ctx: _Ctx) -> None:
+    _check_camera(c, raw, path, ctx)
+    for name, lo, hi in (("longitude", -360.0, 360.0), ("latitude", -90.0, 90.0), ("cylinder_angle", -360.0, 360.0),
+                         ("cylinder_height", -math.inf, math.inf)):
+        a, b = getattr(c, name)
+        if not (lo <= a < b <= hi):
+            raise ctx.err(_join(path, name), f"must be [min, max] with {lo:g} <= min < max <= {hi:g}, got {[a, b]}")
+
+
 def _check_children(node: Any, raw: dict, path: str, ctx: _Ctx) -> None:
     if not node.children:
         raise ctx.err(_join(path, "children"), "needs at least one node")
@@ -353,6 +362,7 @@ _CHECKS = {
     T.SpotLight: _check_spot,
     T.PerspectiveCamera: _check_camera,
     T.OrthographicCamera: _check_camera,
+    T.PanoramicCamera: _check_panoramic,
     T.SdUnion: _check_children, T.SdIntersection: _check_children, T.SdSubtraction: _check_children,
     T.SdSmoothUnion: _check_children, T.SdSmoothIntersection: _check_children,
     T.SdSmoothSubtraction: _check_children,
@@ -391,19 +401,20 @@ def check_scene(scene: T.Scene, file: str = "") -> None:
             raise ctx.err(_join(p, "transform"), "is singular (determinant 0)")
         if not np.isfinite(det):       # entries near 1e308: their products overflow, nothing inverts it
             raise ctx.err(_join(p, "transform"), "is out of range (its determinant overflows)")
-        if isinstance(o.shape, T.Sphere):
+        if isinstance(o.shape, (T.Sphere, T.FacingDisk)):
             g = lin.T @ lin
             s2 = g[0, 0]
             if not np.allclose(g, np.eye(3) * s2, rtol=1e-9, atol=1e-12 * max(s2, 1e-300)):
-                raise ctx.err(_join(p, "transform"), "spheres accept only rotation, uniform scale and translation")
+                raise ctx.err(_join(p, "transform"), f"{o.shape.type} shapes accept only rotation, uniform scale and "
+                                                     "translation")
         if isinstance(o.shape, T.Mesh) and o.shape.data is None:
             raise ctx.err(_join(p, "shape"), "mesh has neither a loaded file nor data")
-        if o.emitter is not None and not isinstance(o.shape, (T.Sphere, T.Mesh, T.Disk)):
-            raise ctx.err(_join(p, "emitter"), f"only spheres, disks and meshes can be area emitters, not "
-                                               f"{o.shape.type}")
-        if o.emitter is not None and o.emitter.texture is not None and isinstance(o.shape, T.Sphere):
-            raise ctx.err(_join(p, "emitter.texture"), "a textured emitter must be a mesh or a disk (a sphere's "
-                                                       "emitted points carry no texture coordinates)")
+        if o.emitter is not None and not isinstance(o.shape, (T.Sphere, T.Mesh, T.Disk, T.FacingDisk)):
+            raise ctx.err(_join(p, "emitter"), f"only spheres, disks, facing disks and meshes can be area emitters, "
+                                               f"not {o.shape.type}")
+        if o.emitter is not None and o.emitter.texture is not None and isinstance(o.shape, (T.Sphere, T.FacingDisk)):
+            raise ctx.err(_join(p, "emitter.texture"), f"a textured emitter must be a mesh or a disk (a "
+                                                       f"{o.shape.type}'s emitted points carry no texture coordinates)")
 
 
 

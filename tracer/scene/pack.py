@@ -39,6 +39,7 @@ FRESNEL = ENUMS["fresnel"]
 LIGHT = ENUMS["light"]
 BACKGROUND = ENUMS["background"]
 CAMERA = ENUMS["camera"]
+PANORAMA = ENUMS["panorama"]
 APERTURE = ENUMS["aperture"]
 INTEGRATOR = ENUMS["integrator"]
 
@@ -285,11 +286,11 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[O_.radiance] = o.emitter.radiance
             row[O_.transparent_emitter] = 1.0 if o.emitter.transparent else 0.0
             if o.emitter.texture is not None:
-                if isinstance(shape, T.Sphere):
-                    raise ValueError(f"objects[{i}]: a textured emitter must be a mesh or a disk (a sphere's "
+                if isinstance(shape, (T.Sphere, T.FacingDisk)):
+                    raise ValueError(f"objects[{i}]: a textured emitter must be a mesh or a disk (a {shape.type}'s "
                                      "emitted points carry no texture coordinates)")
                 row[O_.emit_texture] = texture(o.emitter.texture) + 1
-        if isinstance(shape, T.Sphere):
+        if isinstance(shape, (T.Sphere, T.FacingDisk)):
             c = M @ np.array([*shape.center, 1.0])
             scale = float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
             row[O_.center], row[O_.radius] = c[:3], shape.radius * scale
@@ -460,12 +461,37 @@ def pack_heightfield(h: T.Heightfield) -> tuple:
     return grid, r
 
 
+def _panorama_parameters(cam: T.PanoramicCamera, width: int, height: int) -> list[float]:
+    """The projection's nine parameters as camera.c reads them (panorama_direction)."""
+    rad = math.radians
+    out = [0.0] * 9
+    if cam.projection in ("fisheye_equisolid", "fisheye_lens_polynomial"):
+        sw, sh = T.half_extents(cam.fov_axis, width, height, cam.sensor_size)   # the sensor's full sides
+        if cam.projection == "fisheye_equisolid":
+            out[:4] = [cam.fisheye_lens, rad(cam.fisheye_fov), sw, sh]
+        else:
+            out[:8] = [*cam.polynomial, rad(cam.fisheye_fov), sw, sh]
+    elif cam.projection == "equirectangular":
+        out[:4] = [rad(cam.longitude[0]), rad(cam.longitude[1]), rad(cam.latitude[0]), rad(cam.latitude[1])]
+    elif cam.projection == "fisheye_equidistant":
+        out[0] = rad(cam.fisheye_fov)
+    elif cam.projection == "central_cylindrical":
+        out[:4] = [rad(cam.cylinder_angle[0]), rad(cam.cylinder_angle[1]),
+                   cam.cylinder_height[0] / cam.cylinder_radius, cam.cylinder_height[1] / cam.cylinder_radius]
+    return out
+
+
 def pack_camera(cam: T.Camera, width: int, height: int) -> np.ndarray:
     C = CAM_
     row = C.row()
     u, v, w = T.camera_basis(cam.position, cam.look_at, cam.up)
     row[C.type] = CAMERA[cam.type]
     row[C.eye], row[C.u], row[C.v], row[C.w] = cam.position, u, v, w
+    if isinstance(cam, T.PanoramicCamera):
+        row[C.near_clip] = cam.near_clip
+        row[C.projection] = PANORAMA[cam.projection]
+        row[C.pano] = _panorama_parameters(cam, width, height)
+        return row
     if isinstance(cam, T.PerspectiveCamera):
         row[C.half_w], row[C.half_h] = T.half_extents(cam.fov_axis, width, height, T.tan_half(cam.fov))
         row[C.aperture_radius], row[C.focus_distance] = cam.aperture_radius, cam.focus_distance

@@ -22,6 +22,17 @@ class Sphere:
 
 
 @dataclass
+class FacingDisk:
+    """A disk of `radius` about `center` that turns to face the origin of every ray that meets it and
+    every point it lights: Cycles' point light with Soft Falloff (a point at distance d on its axis
+    receives pi L r^2 / (d^2 + r^2), where a sphere gives pi L r^2 / d^2).  Meant as a transparent
+    emitter; it has no texture coordinates and no Mitsuba counterpart."""
+    type: Literal["facing_disk"] = param("facing_disk", "shape kind")
+    center: Vec3 = param((0.0, 0.0, 0.0), "centre", unit="m")
+    radius: float = param(1.0, "radius", unit="m", gt=0.0)
+
+
+@dataclass
 class Plane:
     """Infinite plane n.P + D = 0 through `point` (the lecture's ray-plane intersection).
 
@@ -378,4 +389,4 @@ class Cylinder:
     height: float = param(1.0, "length along z", unit="m", gt=0.0)
 
 
-Shape = Union[Sphere, Plane, Mesh, Sdf, Heightfield, Disk, Cylinder]
+Shape = Union[Sphere, Plane, Mesh, Sdf, Heightfield, Disk, Cylinder, FacingDisk]

@@ -241,9 +241,12 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
     w, h = width or rs.width, height or rs.height
     workdir = workdir or tempfile.mkdtemp(prefix="tracer-mi-")
     cam = scene.camera
+    if isinstance(cam, T.PanoramicCamera):
+        raise NotConvertible(f"camera: a panoramic camera ({cam.projection}) has no Mitsuba 3 sensor")
     from tracer.scene.pack import pack_camera
+    from tracer.scene.records import CAMERA as C
     row = pack_camera(cam, w, h)
-    shift_u, shift_v = row[19], row[20]          # the lens shift on the image plane (our pack_camera's)
+    shift_u, shift_v = row[C.shift_x], row[C.shift_y]     # the lens shift on the image plane (our pack_camera's)
     off = np.zeros(3)
     if isinstance(cam, T.OrthographicCamera):
         # an orthographic shift is a translation of the view in its plane
@@ -263,8 +266,8 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
                   "near_clip": max(float(cam.near_clip), 1e-4), "to_world": to_world, "film": film, "sampler": sampler}
         if shift_u or shift_v:
             # Mitsuba's principal point offset is a fraction of the film, its y running down
-            sensor["principal_point_offset_x"] = float(shift_u / (2.0 * row[13]))
-            sensor["principal_point_offset_y"] = float(-shift_v / (2.0 * row[14]))
+            sensor["principal_point_offset_x"] = float(shift_u / (2.0 * row[C.half_w]))
+            sensor["principal_point_offset_y"] = float(-shift_v / (2.0 * row[C.half_h]))
     else:
         hx, hy = T.half_extents(cam.fov_axis, w, h, cam.size)
         sensor = {"type": "orthographic", "to_world": to_world @ mi.ScalarTransform4f().scale([hx, hx, 1.0]),

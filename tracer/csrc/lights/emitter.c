@@ -32,10 +32,10 @@ double tr_environment_pdf(const tr_scene *s, vec3 p, vec3 n, vec3 d) {
 }
 
 /* a uniform point on an emitter's surface, with its outward normal and texture coordinates */
-static void area_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
+static void area_point(const tr_scene *s, const tr_area_emitter *e, vec3 ref, double u0, double u1, double u2,
                        vec3 *p, vec3 *n, double *tu, double *tv) {
     *tu = *tv = 0.0;
-    tr_shape_kind_of(&s->objects[e->object])->emitter_point(s, e, u0, u1, u2, p, n, tu, tv);
+    tr_shape_kind_of(&s->objects[e->object])->emitter_point(s, e, ref, u0, u1, u2, p, n, tu, tv);
 }
 
 /* an emitter's radiance at a point of texture coordinates (u, v) */
@@ -196,7 +196,7 @@ int tr_emitter_sample_light(const tr_scene *s, int32_t k, vec3 p, double u0, dou
             cone_pdf = 1.0 / solid;
             cone = 1;
         } else {
-            area_point(s, e, u0, u1, u2, &q, &nq, &qu, &qv);
+            area_point(s, e, p, u0, u1, u2, &q, &nq, &qu, &qv);
         }
         vec3 to = v3_sub(q, p);
         double d2 = v3_dot(to, to);

@@ -278,8 +278,9 @@ static tr_status mesh_emitter_commit(const tr_scene *s, const tr_object *o, tr_a
 /* a triangle by area, then a uniform point in it; u1 chooses the triangle and is stretched over
  * the chosen one's share again (Mitsuba's sample_reuse), so the (u1, u2) pattern stays stratified
  * over the whole emitter, not per triangle */
-static void mesh_emitter_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
+static void mesh_emitter_point(const tr_scene *s, const tr_area_emitter *e, vec3 ref, double u0, double u1, double u2,
                                vec3 *p, vec3 *n, double *tu, double *tv) {
+    (void)ref;
     (void)u0;
     const tr_object *o = &s->objects[e->object];
     const tr_mesh *m = &s->meshes[o->mesh];

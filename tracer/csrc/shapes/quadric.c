@@ -139,8 +139,9 @@ static tr_status disk_emitter_commit(const tr_scene *s, const tr_object *o, tr_a
 }
 
 /* uniform on the unit disk, then placed: an affine map keeps the density uniform */
-static void disk_emitter_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
+static void disk_emitter_point(const tr_scene *s, const tr_area_emitter *e, vec3 ref, double u0, double u1, double u2,
                                vec3 *p, vec3 *n, double *tu, double *tv) {
+    (void)ref;
     (void)u0;
     const tr_object *o = &s->objects[e->object];
     double r = sqrt(u1), phi = 2.0 * TR_PI * u2, sp, cp;

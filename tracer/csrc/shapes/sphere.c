@@ -114,8 +114,9 @@ static tr_status sphere_emitter_commit(const tr_scene *s, const tr_object *o, tr
 }
 
 /* uniform on the sphere: z uniform in [-1, 1] (Archimedes), the azimuth uniform */
-static void sphere_emitter_point(const tr_scene *s, const tr_area_emitter *e, double u0, double u1, double u2,
+static void sphere_emitter_point(const tr_scene *s, const tr_area_emitter *e, vec3 ref, double u0, double u1, double u2,
                                  vec3 *p, vec3 *n, double *tu, double *tv) {
+    (void)ref;
     (void)u0, (void)tu, (void)tv;
     const tr_object *o = &s->objects[e->object];
     double z = 1.0 - 2.0 * u1, r = sqrt(tr_fmax(0.0, 1.0 - z * z)), sp, cp;
