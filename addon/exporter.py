@@ -26,7 +26,9 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                fisheye equidistant, equisolid and lens polynomial, central cylindrical) with its
                settings, as Cycles projects it; Clip Start as the near clip of every camera.
   lights       point: intensity = power / (4 pi) W/sr (mitsuba-blender's convention); with a
-               radius, a sphere emitter of radiance power / (4 pi^2 r^2); sun: irradiance = strength along the light's -Z, its Angle as the disk's diameter
+               radius, a sphere emitter of radiance power / (4 pi^2 r^2), with Soft Falloff a facing
+               disk of that radiance (Cycles' disk turned to each shading point); sun: irradiance =
+               strength along the light's -Z, its Angle as the disk's diameter
                (soft shadows);
                spot: cutoff = spot_size / 2, Cycles' smoothstep edge of Spot Blend (beam width
                cutoff (1 - blend) kept for Mitsuba-style use); area (square,
@@ -70,8 +72,6 @@ class ExportContext:
     materials: dict = field(default_factory=dict)     # material name -> (material, emission or None)
     images: dict = field(default_factory=dict)        # image name -> linear RGB pixels (top row first)
     metaballs_as_sdf: bool = True                     # metaballs as implicit surfaces (else Blender's mesh)
-    soft_lights: list = field(default_factory=list)   # (light name, centre, radius) of Soft Falloff sphere lights
-    placed: list = field(default_factory=list)        # (object -> world, mesh) of the rendered meshes
 
     def warn(self, msg: str) -> None:
         if msg not in self.warnings:
@@ -995,11 +995,12 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
         r = float(getattr(light, "shadow_soft_size", 0.0))
         if r > 0:
             # a sphere light: intensity power / (4 pi) spread over its projected disk pi r^2, so
-            # radiance power / (4 pi^2 r^2); hidden and transparent as the light is
-            if getattr(light, "use_soft_falloff", False):
-                ctx.soft_lights.append((obj.name, np.array(pos), r))    # judged once every object is known
+            # radiance power / (4 pi^2 r^2); hidden and transparent as the light is.  With Soft
+            # Falloff (Blender's default) Cycles lights from the disk of that radiance turned to
+            # each shading point instead (kernel/light/point.h): the facing disk
             radiance = tuple(c * light.energy / (4 * math.pi ** 2 * r * r) for c in color)
-            objects.append(_light_object(obj, T.Sphere(center=pos, radius=r), radiance))
+            shape = T.FacingDisk if getattr(light, "use_soft_falloff", False) else T.Sphere
+            objects.append(_light_object(obj, shape(center=pos, radius=r), radiance))
             return []
         return [T.PointLight(position=pos, color=color, intensity=light.energy / (4 * math.pi))]
     if light.type == "SUN":
@@ -1186,7 +1187,6 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
         if tm is None:
             continue
         M = _matrix(inst.matrix_world)
-        ctx.placed.append((M, tm))
         for k, part in material_parts(ctx, tm, len(slots)):
             material, emission = slots[k]
             shape = ctx.meshes.setdefault(("shape", id(part)), T.Mesh(data=part, smooth=part.normals is not None))
@@ -1195,7 +1195,6 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                                     material=material, transform=tuple(M.ravel()),
                                     emitter=emitter(emission),
                                     camera_visible=bool(obj.visible_camera)))
-    _soft_falloff_warnings(ctx)
     if scene.camera is None:
         raise ValueError("the scene has no camera")
     if r.use_motion_blur:
@@ -1210,6 +1209,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
     export_pixel_filter(ctx, rs, getattr(settings, "pixel_filter", "BLACKMAN_HARRIS"),
                         float(getattr(settings, "filter_width", 1.5)))
     rs.film_transparent = bool(r.film_transparent)
+    rs.color_management = export_color_management(ctx, scene)
     rs.denoise = bool(getattr(settings, "use_denoising", False))
     if rs.denoise:
         from tracer.denoise import FILM
@@ -1245,36 +1245,18 @@ def export_light_paths(ctx: ExportContext, scene, rs: T.RenderSettings) -> None:
         ctx.warn("Light Paths: Fast GI approximation is not converted; global illumination is path traced")
 
 
-def _world_box(ctx: ExportContext, M: np.ndarray, tm: T.TriangleMesh) -> np.ndarray:
-    """The 8 corners, in the world, of the mesh's object-space bounding box (computed once per
-    mesh: instances share it)."""
-    key = ("box", id(tm))
-    if key not in ctx.meshes:
-        p = np.asarray(tm.positions, float).reshape(-1, 3)
-        ctx.meshes[key] = (p.min(0), p.max(0))
-    lo, hi = ctx.meshes[key]
-    c = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    return (M @ c.T).T[:, :3]
-
-
-def _soft_falloff_warnings(ctx: ExportContext) -> None:
-    """Soft Falloff (on by default) makes Cycles light from a point light of radius r as from a
-    disk of that radius turned to each shading point (kernel/light/point.h), where the export is
-    the physical sphere light; on the axis the sphere gives (d^2 + r^2) / d^2 times the disk's
-    irradiance at distance d.  A light whose every mesh lies 10 radii away or more (under 1 %
-    difference: Blender's factory light is 0.1 m across, 4 m from the cube) is converted without a
-    word; a nearer one is reported with the difference at the nearest mesh's bounding box."""
-    if not ctx.soft_lights:
-        return
-    boxes = [(b.min(0), b.max(0)) for b in (_world_box(ctx, M, tm) for M, tm in ctx.placed)]
-    for name, c, r in ctx.soft_lights:
-        d = min((float(np.linalg.norm(np.maximum(np.maximum(lo - c, 0.0), c - hi))) for lo, hi in boxes),
-                default=float("inf"))
-        if d < 10.0 * r:
-            diff = 100.0 * r * r / max(d * d, 1e-30) if d > 0 else float("inf")
-            ctx.warn(f"light {name!r}: Soft Falloff (Cycles' disk turned to each shading point) is not converted; "
-                     f"exported as a physical sphere light, which a mesh {d:.3g} m away sees "
-                     + (f"about {diff:.3g} % brighter" if np.isfinite(diff) else "inside it"))
+def export_color_management(ctx: ExportContext, scene) -> T.ColorManagement:
+    """Blender's Color Management (display device, view transform, look, exposure, gamma) for the
+    CLI's PNG and JPEG output, which applies it with Blender's own OpenColorIO configuration
+    (tracer.imageio.display_encode); F12's result is linear and Blender applies it itself.  Curves
+    and white balance are reported, not converted."""
+    v = scene.view_settings
+    if getattr(v, "use_curve_mapping", False):
+        ctx.warn("Color Management: Curves are not converted (the CLI's PNG is encoded without them)")
+    if getattr(v, "use_white_balance", False):
+        ctx.warn("Color Management: White Balance is not converted (the CLI's PNG is encoded without it)")
+    return T.ColorManagement(display=str(scene.display_settings.display_device), view=str(v.view_transform),
+                             look=str(v.look), exposure=float(v.exposure), gamma=float(v.gamma))
 
 
 def export_pixel_filter(ctx, rs: T.RenderSettings, kind: str, width: float) -> None:

@@ -137,6 +137,10 @@ def test_disk_and_ellipse_area_lights_export_as_emitting_disks(shape, sx, sy):
 LIGHT_SETUPS = {
     "point": dict(type="POINT", location=(0.3, 0.2, 1.5), energy=60.0),
     "sphere": dict(type="POINT", location=(0.3, 0.2, 1.2), energy=60.0, radius=0.3, use_soft_falloff=False),
+    "sphere-near": dict(type="POINT", location=(0.3, 0.2, 0.5), energy=20.0, radius=0.4, use_soft_falloff=False),
+    "soft-falloff": dict(type="POINT", location=(0.3, 0.2, 0.5), energy=20.0, radius=0.4, use_soft_falloff=True),
+    "soft-falloff-touching": dict(type="POINT", location=(0.3, 0.2, 0.25), energy=20.0, radius=0.5,
+                                  use_soft_falloff=True),
     "sun": dict(type="SUN", rotation=(math.radians(30), 0, math.radians(20)), energy=2.0),
     "sun-angle": dict(type="SUN", rotation=(math.radians(30), 0, math.radians(20)), energy=2.0,
                       angle=math.radians(20)),
@@ -155,8 +159,9 @@ def test_exported_lights_light_the_floor_as_cycles_does(kind):
     """Blender's own renderer is the judge of the exporter's unit conversions: a Diffuse BSDF floor
     (Lambert in both) seen from straight above, lit by one light of each kind (point and spot
     with radius 0, the spot with a hard edge and a soft one, the sun with angle 0; area lights off to the side, out of
-    view; a point light with a radius, a sphere light; a spot with a soft edge, Cycles'
-    smoothstep), rendered by Cycles (CPU, direct light
+    view; a point light with a radius, a sphere light, far and near the floor; with Soft Falloff, Cycles' disk
+    turned to each shading point, near the floor (64 % dimmer under it than the sphere) and crossing it;
+    a spot with a soft edge, Cycles' smoothstep), rendered by Cycles (CPU, direct light
     only, 512 samples) and by us from the exported scene (512 samples): the means agree to 2 %
     and every 6 x 6 block to 6 %."""
     from validation import cycles
@@ -1202,23 +1207,6 @@ def test_an_alpha_masked_normal_mapped_material_exports_and_renders(scene, tmp_p
     np.testing.assert_allclose(tracer.render(back, spp=4).image, img, atol=1e-3)
 
 
-def test_soft_falloff_is_reported_only_where_it_changes_the_image(scene):
-    """Soft Falloff (on by default) lights as Cycles' disk turned to each shading point, the export
-    a physical sphere light: the same light to within (d^2 + r^2) / d^2 at distance d, so Blender's
-    factory scene (a 0.1 m light 4 m from its cube) converts without a word, and a 0.5 m light
-    1 m above the floor is reported with its 25 % difference."""
-    light = [o for o in bpy.data.objects if o.type == "LIGHT"][0]
-    light.data.use_soft_falloff = True
-    light.data.shadow_soft_size = 0.1
-    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
-    assert not [w for w in ctx.warnings if "Soft Falloff" in w], ctx.warnings
-    light.location = (3, -3, 1.0)
-    light.data.shadow_soft_size = 0.5
-    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
-    soft = [w for w in ctx.warnings if "Soft Falloff" in w]
-    assert len(soft) == 1 and "about 25 % brighter" in soft[0], ctx.warnings
-
-
 def test_a_mesh_with_several_material_slots_renders_each_face_with_its_own(scene):
     """A cube whose faces use two material slots (red and blue) exports as one part per slot
     used, each with its faces, over the same vertices; instances of it share the parts; F12
@@ -1678,3 +1666,35 @@ def test_panoramic_cameras_see_what_cycles_sees(scene, kind):
             o = np.pad(outside, 1, constant_values=True)
             outside = o[1:-1, 1:-1] & o[:-2, 1:-1] & o[2:, 1:-1] & o[1:-1, :-2] & o[1:-1, 2:]
         assert outside.any() and np.all(r.image[outside] == 0)
+
+
+@pytest.mark.parametrize("view, look, exposure, gamma", [
+    ("AgX", "None", 0.0, 1.0), ("Filmic", "High Contrast", 0.7, 1.0), ("AgX", "AgX - Punchy", -0.5, 1.3),
+    ("Standard", "None", 1.2, 0.8), ("Khronos PBR Neutral", "None", 0.0, 1.0)])
+def test_the_clis_png_of_an_export_is_encoded_as_blender_saves_f12(scene, tmp_path, view, look, exposure, gamma):
+    """Blender's Color Management (view transform, look, exposure, gamma) is exported, and the CLI's
+    PNG of the saved scene is encoded as Blender encodes the F12 render it saves: within one 8-bit
+    level everywhere (F12 and the CLI render the same linear pixels to 1e-3).  Before, the CLI wrote
+    every PNG with the sRGB curve: AgX's differ by tens of levels."""
+    from tracer.cli import main
+    vs = scene.view_settings
+    vs.view_transform, vs.look, vs.exposure, vs.gamma = view, look, exposure, gamma
+    scene.render.image_settings.file_format = "PNG"
+    scene.render.image_settings.color_depth = "8"
+    scene.render.filepath = str(tmp_path / "f12.png")
+    bpy.ops.render.render(write_still=True)
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    cm = s.render.color_management
+    assert (cm.view, cm.look, cm.exposure, cm.gamma) == (view, look, pytest.approx(exposure), pytest.approx(gamma))
+    tracer.save_scene(s, str(tmp_path / "s.json"))
+    assert main(["render", str(tmp_path / "s.json"), "-o", str(tmp_path / "cli.png"), "--quiet"]) == 0
+    f12, cli = _png(tmp_path / "f12.png"), _png(tmp_path / "cli.png")
+    assert np.abs(f12 - cli).max() <= 1, np.abs(f12 - cli).max()
+    if view != "Standard":      # the test can tell: the sRGB curve is far off
+        srgb = tracer.imageio.to_srgb8(tracer.render(s).image * 2.0 ** exposure)
+        assert np.abs(srgb.astype(int) - cli).max() > 10
+
+
+def _png(path) -> np.ndarray:
+    import OpenImageIO as oiio
+    return oiio.ImageBuf(str(path)).get_pixels(oiio.UINT8)[..., :3].astype(int)

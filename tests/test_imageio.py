@@ -8,6 +8,7 @@ import pytest
 
 import tracer
 from tracer.imageio import ImageError, read_image, srgb_decode, srgb_encode, write_exr, write_png
+from tracer.scene import types as T
 
 
 def test_srgb_transfer_function_is_exact():
@@ -70,3 +71,34 @@ def test_envmap_file_is_used(tmp_path):
     assert np.allclose(up, (0, 0, 2))             # the zenith is the top row (no wrap to the bottom)
     scene.camera = T.OrthographicCamera(position=(0, 0, 0), look_at=(0, 0, -1), up=(0, 1, 0))
     assert np.allclose(tracer.render(scene).image, (2, 0, 0))
+
+
+def test_the_default_colour_management_is_the_srgb_curve_and_standard_takes_exposure_and_gamma():
+    """The default ColorManagement encodes as to_srgb8 (the PNG the CLI always wrote), byte for
+    byte; Standard with exposure e and gamma g is sRGB(x 2^e)^(1/g), with no OCIO configuration."""
+    from tracer.imageio import display_encode, srgb_encode, to_srgb8
+    x = np.random.default_rng(3).random((8, 16, 3)) * 1.5
+    assert np.array_equal(display_encode(x, T.ColorManagement()), to_srgb8(x))
+    assert np.array_equal(display_encode(x, None), to_srgb8(x))
+    cm = T.ColorManagement(exposure=1.0, gamma=2.0)
+    want = (np.clip(srgb_encode(2 * x), 0, 1) ** 0.5 * 255 + 0.5).astype(np.uint8)
+    assert np.array_equal(display_encode(x, cm), want)
+
+
+def test_a_view_transform_without_blenders_configuration_warns_and_writes_standard(monkeypatch, tmp_path):
+    from tracer import imageio
+    monkeypatch.setattr(imageio, "ocio_config", lambda: None)
+    x = np.full((4, 4, 3), 0.3)
+    with pytest.warns(UserWarning, match=r"out\.png: render\.color_management view 'AgX'.*Standard view"):
+        imageio.write_png(str(tmp_path / "out.png"), x, color_management=T.ColorManagement(view="AgX"))
+    assert np.allclose(tracer.read_image(str(tmp_path / "out.png")), 0.3, atol=3e-3)
+
+
+@pytest.mark.skipif(__import__("tracer.imageio").imageio.ocio_config() is None, reason="no OCIO configuration")
+@pytest.mark.parametrize("field, value", [("view", "Agx"), ("display", "sRGB2"), ("look", "Punchy")])
+def test_a_name_blenders_configuration_lacks_is_an_error_naming_the_field(tmp_path, field, value):
+    from tracer.imageio import ImageError
+    cm = T.ColorManagement(view="AgX", look="AgX - Punchy")
+    setattr(cm, field, value)
+    with pytest.raises(ImageError, match=rf"out\.png: render\.color_management\.{field}: '{value}' is not a"):
+        tracer.write_png(str(tmp_path / "out.png"), np.zeros((2, 2, 3)), color_management=cm)

@@ -215,12 +215,14 @@ def _finish(result, aovs: list[str], denoise: bool):
     return result
 
 
-def _write_outputs(result, outputs: list[str], card_ppm: Optional[str] = None) -> list[str]:
+def _write_outputs(result, outputs: list[str], card_ppm: Optional[str] = None, color_management=None) -> list[str]:
+    """The image to each output (PNG and JPEG encoded by the scene's color_management), its AOVs
+    beside the first as EXR."""
     import tracer
     from tracer.atomic import atomic_write_bytes
     meta = result.metadata()
     for out in outputs:
-        tracer.write_image(out, result.image, meta)
+        tracer.write_image(out, result.image, meta, color_management)
     stem = os.path.splitext(outputs[0])[0]
     for name, buf in result.aovs.items():
         tracer.write_exr(f"{stem}.{name}.exr", buf, meta)
@@ -289,7 +291,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     result = _finish(result, wanted, denoise)
     outputs = [args.output] if args.output else [os.path.join("renders", f"{scene.name}.exr"),
                                                  os.path.join("renders", f"{scene.name}.png")]
-    outputs = _write_outputs(result, outputs, args.card_ppm)
+    outputs = _write_outputs(result, outputs, args.card_ppm, scene.render.color_management)
     w, h = result.image.shape[1], result.image.shape[0]
     print(f"rendered {scene.name} {w}x{h} {result.samples} spp ({result.integrator}) in {result.seconds:.2f} s "
           f"(scene build {compiled.build_seconds:.2f} s)" + (", denoised" if denoise else ""))
@@ -323,7 +325,8 @@ def _render_frames(args: argparse.Namespace) -> int:
     written = []
 
     def arrived(fraction, i, result):
-        written.extend(_write_outputs(_finish(result, wanted, denoise[i]), outputs[i]))
+        written.extend(_write_outputs(_finish(result, wanted, denoise[i]), outputs[i],
+                                      color_management=scenes[i].render.color_management))
         progress(fraction)
     t0 = time.perf_counter()
     try:
@@ -394,8 +397,11 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    import warnings
     from tracer.scene import SceneError
     args = _parser().parse_args(argv)
+    shown = warnings.showwarning
+    warnings.showwarning = lambda message, *a, **k: print(f"tracer: warning: {message}", file=sys.stderr)
     try:
         return {"render": cmd_render, "scenes": cmd_scenes, "info": cmd_info}[args.command](args)
     except (SceneError, ValueError, NotImplementedError, OSError) as e:
@@ -404,6 +410,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     except KeyboardInterrupt:
         print("tracer: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    finally:
+        warnings.showwarning = shown
 
 
 if __name__ == "__main__":

@@ -1,12 +1,17 @@
-"""Image files through OpenImageIO: linear float EXR, sRGB PNG, texture input.
+"""Image files through OpenImageIO: linear float EXR, display-encoded PNG, texture input.
 
 Output is written atomically (temporary file + rename) with metadata (spp,
-integrator, render time, scene hash).  PNG uses the exact sRGB transfer
-function (IEC 61966-2-1), not a 2.2 gamma.
+integrator, render time, scene hash).  PNG and JPEG are encoded by the scene's colour
+management (display_encode): by default the exact sRGB transfer function (IEC 61966-2-1, not a
+2.2 gamma, Blender's Standard view); Blender's other views and looks (AgX, Filmic, ...) through
+Blender's own OpenColorIO configuration, as Blender encodes a render it saves.
 """
 from __future__ import annotations
 
+import glob
+import importlib.util
 import os
+import warnings
 from typing import Any, Mapping, Optional
 
 import numpy as np
@@ -113,18 +118,92 @@ def to_srgb8(image: np.ndarray) -> np.ndarray:
     return (srgb_encode(np.asarray(image, np.float64)) * 255.0 + 0.5).astype(np.uint8)
 
 
-def write_png(path: str, image: np.ndarray, metadata: Optional[Mapping[str, Any]] = None) -> None:
-    """8-bit sRGB PNG of a linear image (clipped to [0, 1])."""
+def ocio_config() -> Optional[str]:
+    """Blender's OpenColorIO configuration: $TRACER_OCIO, else the one the bpy package ships (found
+    without importing bpy), else $OCIO; None when there is none."""
+    p = os.environ.get("TRACER_OCIO")
+    if p and os.path.isfile(p):
+        return p
+    spec = importlib.util.find_spec("bpy")
+    for d in (spec.submodule_search_locations or []) if spec else []:
+        hits = sorted(glob.glob(os.path.join(d, "*", "datafiles", "colormanagement", "config.ocio")))
+        if hits:
+            return hits[-1]
+    p = os.environ.get("OCIO")
+    return p if p and os.path.isfile(p) else None
+
+
+def _is_plain_srgb(cm: Any) -> bool:
+    return cm.display == "sRGB" and cm.view == "Standard" and cm.look in ("None", "")
+
+
+def display_encode(image: np.ndarray, cm: Any = None, path: str = "") -> np.ndarray:
+    """A linear RGB image as 8-bit display values by the colour management cm (the scene format's
+    ColorManagement; None: plain sRGB), in Blender's order: times 2^exposure, the look, the display's
+    view transform, the encoded values to the power 1 / gamma, rounded.  A view or look other than
+    Standard / None without Blender's OCIO configuration is written as Standard, with a warning."""
+    x = np.asarray(image, np.float64)
+    if cm is None:
+        return to_srgb8(x)
+    x = x * 2.0 ** cm.exposure
+    if _is_plain_srgb(cm):
+        enc = srgb_encode(x)
+    else:
+        cfg = ocio_config()
+        if cfg is None:
+            warnings.warn(f"{path or 'image'}: render.color_management view {cm.view!r}, look {cm.look!r} need "
+                          "Blender's OpenColorIO configuration (pip install bpy, or set TRACER_OCIO to its "
+                          "config.ocio); written with the Standard view", stacklevel=2)
+            enc = srgb_encode(x)
+        else:
+            enc = _ocio_display(x, cm, cfg, path)
+    if cm.gamma != 1.0:
+        enc = np.power(np.clip(enc, 0.0, 1.0), 1.0 / cm.gamma)
+    return (np.clip(np.nan_to_num(enc, nan=0.0), 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+
+
+def _ocio_display(x: np.ndarray, cm: Any, cfg: str, path: str) -> np.ndarray:
+    """Blender's look (in its own process space) and view transform of the scene-linear image x,
+    through OpenImageIO's OpenColorIO with Blender's configuration cfg."""
     oiio = _oiio()
-    _write(path, to_srgb8(image), oiio.UINT8, metadata)
+    conf = oiio.ColorConfig(cfg)
+    where = f"{path or 'image'}: render.color_management"
+    if cm.display not in conf.getDisplayNames():
+        raise ImageError(f"{where}.display: {cm.display!r} is not a display of {cfg} "
+                         f"(displays: {', '.join(conf.getDisplayNames())})")
+    if cm.view not in conf.getViewNames(cm.display):
+        raise ImageError(f"{where}.view: {cm.view!r} is not a view of display {cm.display!r} in {cfg} "
+                         f"(views: {', '.join(conf.getViewNames(cm.display))})")
+    linear = "scene_linear"
+    h, w = x.shape[:2]
+    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, 3, oiio.FLOAT))
+    buf.set_pixels(oiio.ROI(), np.ascontiguousarray(np.nan_to_num(x[..., :3], nan=0.0), np.float32))
+    if cm.look not in ("None", ""):
+        if cm.look not in conf.getLookNames():
+            raise ImageError(f"{where}.look: {cm.look!r} is not a look of {cfg}")
+        buf = oiio.ImageBufAlgo.ociolook(buf, cm.look, linear, linear, colorconfig=cfg)
+    out = oiio.ImageBufAlgo.ociodisplay(buf, cm.display, cm.view, fromspace=linear, colorconfig=cfg)
+    if out.has_error:
+        raise ImageError(f"{where}: OpenColorIO failed: {out.geterror()}")
+    return out.get_pixels(oiio.FLOAT).astype(np.float64)
 
 
-def write_image(path: str, image: np.ndarray, metadata: Optional[Mapping[str, Any]] = None) -> None:
-    """Pick the encoding from the extension: .exr (linear float), .png/.jpg (sRGB 8-bit)."""
+def write_png(path: str, image: np.ndarray, metadata: Optional[Mapping[str, Any]] = None,
+              color_management: Any = None) -> None:
+    """8-bit PNG (or JPEG) of a linear image, encoded by color_management (display_encode;
+    None: the sRGB curve)."""
+    oiio = _oiio()
+    _write(path, display_encode(image, color_management, path), oiio.UINT8, metadata)
+
+
+def write_image(path: str, image: np.ndarray, metadata: Optional[Mapping[str, Any]] = None,
+                color_management: Any = None) -> None:
+    """Pick the encoding from the extension: .exr (linear float), .png/.jpg (8-bit, encoded by
+    color_management: the scene's render.color_management, None for plain sRGB)."""
     ext = os.path.splitext(path)[1].lower()
     if ext in (".exr", ".hdr", ".tif", ".tiff"):
         write_exr(path, image, metadata)
     elif ext in (".png", ".jpg", ".jpeg"):
-        write_png(path, image, metadata)
+        write_png(path, image, metadata, color_management)
     else:
         raise ImageError(f"{path}: unsupported output extension {ext!r} (use .exr, .png or .jpg)")

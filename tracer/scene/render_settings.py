@@ -10,6 +10,22 @@ from .fields import param
 # --------------------------------------------------------------------------- render settings
 
 @dataclass
+class ColorManagement:
+    """How an 8-bit image (PNG, JPEG) is encoded from the linear render: Blender's Color Management,
+    applied as Blender applies it when it saves a render (the linear image times 2^exposure, the look,
+    the display's view transform, then the encoded values to the power 1 / gamma).  The Standard view
+    with no look is the sRGB curve and needs nothing more; any other view or look needs Blender's
+    OpenColorIO configuration (tracer.imageio.ocio_config: $TRACER_OCIO, the bpy package's, or $OCIO).
+    EXR output stays linear."""
+    display: str = param("sRGB", "display device (Blender's Display Device)")
+    view: str = param("Standard", "view transform (Blender's: Standard, AgX, Filmic, Khronos PBR Neutral, ...)")
+    look: str = param("None", "look, by Blender's name (e.g. 'AgX - Punchy'); None for none")
+    exposure: float = param(0.0, "exposure: the linear image is scaled by 2^exposure", unit="stops", ge=-32.0,
+                            le=32.0)
+    gamma: float = param(1.0, "gamma: the display-encoded values are raised to 1 / gamma", gt=0.0, le=5.0)
+
+
+@dataclass
 class RenderSettings:
     """How to render; every field can be overridden on the command line."""
     width: int = param(640, "image width", unit="px", ge=1, le=65536)
@@ -67,3 +83,5 @@ class RenderSettings:
     film_transparent: bool = param(False, "camera rays that escape see no background: black there, and the "
                                    "`alpha` AOV (the fraction of a pixel's camera rays that meet a surface) is 0 "
                                    "(Blender's Film > Transparent); the background still lights the scene")
+    color_management: ColorManagement = param(ColorManagement(), "how PNG and JPEG output is encoded from the "
+                                              "linear image (Blender's Color Management)")
