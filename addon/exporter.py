@@ -31,7 +31,8 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                strength along the light's -Z, its Angle as the disk's diameter
                (soft shadows);
                spot: cutoff = spot_size / 2, Cycles' smoothstep edge of Spot Blend (beam width
-               cutoff (1 - blend) kept for Mitsuba-style use); area (square,
+               cutoff (1 - blend) kept for Mitsuba-style use); with a radius, the point light's
+               sphere or facing disk with that cone on its emission; area (square,
                rectangle): a one-sided emitting quad of radiance power / (pi area); area (disk,
                ellipse): a one-sided emitting disk (an ellipse: the disk scaled), the same radiance;
                hidden from camera rays as the light is (Ray Visibility > Camera, off by default),
@@ -41,7 +42,8 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                Principled BSDF -> Blender's Principled model as Cycles renders it (base colour,
                metallic, roughness, IOR, specular IOR level and tint, transmission, coat weight,
                roughness, IOR and tint, each a value or an Image
-               Texture node: its pixels, sRGB decoded unless the image is float or Non-Color, on
+               Texture node: its pixels in scene linear (a byte image's colour space converted
+               through Blender's OpenColorIO configuration, a float image's by Blender), on
                the active UV map; Closest interpolation -> nearest, Linear -> bilinear;
                Repeat/Extend/Mirror), Alpha -> a mask (a value or an image's Alpha output),
                emission strength > 0 -> an area emitter; Diffuse BSDF; Emission; Mix Shader ->
@@ -58,6 +60,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Optional
 
 import numpy as np
 
@@ -250,10 +253,19 @@ def _socket(node, name, default):
         return float(v)
 
 
+SCENE_LINEAR = ("Linear Rec.709", "Linear")       # Blender's scene-linear space (and its old name)
+
+
+def _is_data(img) -> bool:
+    return bool(getattr(img.colorspace_settings, "is_data", False)) or img.colorspace_settings.name in ("Non-Color", "Raw")
+
+
 def image_pixels(ctx: ExportContext, img, raw: bool = False) -> np.ndarray:
-    """An image datablock's pixels as linear RGB, top row first: Blender's pixels run from the
-    bottom row and hold byte images in their colour space (decoded here when it is sRGB,
-    unless raw: data such as normal maps)."""
+    """An image datablock's pixels as linear Rec.709 (Blender's scene linear) RGB, top row first:
+    Blender's pixels run from the bottom row; a float image's are scene linear already (Blender
+    converts them on load), a byte image's are in its colour space, converted here (sRGB by its
+    curve, any other space of Blender's configuration through OpenColorIO) unless it is data
+    (Non-Color) or raw is asked (normal maps, height fields)."""
     key = ("raw", img.name_full) if raw else img.name_full
     if key in ctx.images:
         return ctx.images[key]
@@ -265,22 +277,52 @@ def image_pixels(ctx: ExportContext, img, raw: bool = False) -> np.ndarray:
     px = px.reshape(h, w, img.channels)[::-1]
     rgb = px[..., :3] if img.channels >= 3 else np.repeat(px[..., :1], 3, axis=2)
     space = img.colorspace_settings.name
-    if not raw and not img.is_float and space == "sRGB":
-        from tracer.imageio import srgb_decode
-        rgb = srgb_decode(rgb)
-    elif not raw and space not in ("sRGB", "Linear Rec.709", "Linear", "Non-Color", "Raw", "Linear CIE-XYZ D65") and \
-            not space.lower().startswith("linear"):
-        ctx.warn(f"image {img.name!r}: colour space {space!r} is read as linear")
+    if not raw and not img.is_float and not _is_data(img) and space not in SCENE_LINEAR:
+        if space == "sRGB":
+            from tracer.imageio import srgb_decode
+            rgb = srgb_decode(rgb)
+        else:
+            rgb = _to_scene_linear(ctx, img, rgb, space)
     out = np.ascontiguousarray(rgb, np.float32)
     ctx.images[key] = out
     return out
 
 
-def file_colorspace(img, raw: bool = False) -> str:
-    """How the image's file decodes to the pixels image_pixels gives (the scene file keeps the
-    file, and the CLI reads it): sRGB for a byte image Blender reads as sRGB, linear otherwise
-    (float files, Non-Color and linear spaces, raw data); the in-memory pixels are linear."""
-    return "srgb" if not raw and not img.is_float and img.colorspace_settings.name == "sRGB" else "linear"
+def _to_scene_linear(ctx: ExportContext, img, rgb: np.ndarray, space: str) -> np.ndarray:
+    """Byte pixels in colour space `space` to scene linear through Blender's OpenColorIO configuration."""
+    import OpenImageIO as oiio
+    cfg = blender_ocio_config()
+    if cfg is None:
+        ctx.warn(f"image {img.name!r}: colour space {space!r} is read as linear (no OpenColorIO configuration found)")
+        return rgb
+    h, w = rgb.shape[:2]
+    buf = oiio.ImageBuf(oiio.ImageSpec(w, h, 3, oiio.FLOAT))
+    buf.set_pixels(oiio.ROI(), np.ascontiguousarray(rgb, np.float32))
+    out = oiio.ImageBufAlgo.colorconvert(buf, space, "scene_linear", colorconfig=cfg)
+    if out.has_error:
+        ctx.warn(f"image {img.name!r}: colour space {space!r} is read as linear ({out.geterror()})")
+        return rgb
+    return out.get_pixels(oiio.FLOAT)
+
+
+def file_colorspace(img, raw: bool = False) -> Optional[str]:
+    """How the image's file decodes to the pixels image_pixels gives, for a saved scene that keeps
+    the file and lets the CLI read it: "srgb" for a byte image Blender reads as sRGB, "linear" for
+    data, raw use and scene-linear images; None where the CLI cannot decode the file so (another
+    colour space, or a float file Blender converted on load): the scene then carries the pixels."""
+    if raw or _is_data(img):
+        return "linear"
+    space = img.colorspace_settings.name
+    if space in SCENE_LINEAR:
+        return "linear"
+    return "srgb" if space == "sRGB" and not img.is_float else None
+
+
+def image_file(img, raw: bool = False) -> tuple[str, str]:
+    """(file, colorspace) of an ImageTexture for the image: its file when file_colorspace can decode
+    it, else no file (a saved scene writes the converted pixels)."""
+    cs = file_colorspace(img, raw)
+    return (img.filepath or img.name, cs) if cs is not None else ("", "linear")
 
 
 def image_alpha(ctx: ExportContext, img) -> np.ndarray:
@@ -385,8 +427,8 @@ def _texture_of(ctx: ExportContext, mat, socket):
         wrap, filt = _image_lookup(ctx, mat, node)
         alpha = socket.links[0].from_socket.name == "Alpha"
         # an alpha texture's pixels are not its file's colours: no file, so a saved scene writes them
-        return T.ImageTexture(file="" if alpha else node.image.filepath or node.image.name,
-                              colorspace="linear" if alpha else file_colorspace(node.image),
+        file, cs = ("", "linear") if alpha else image_file(node.image)
+        return T.ImageTexture(file=file, colorspace=cs,
                               filter=filt, wrap=wrap,
                               pixels=image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image),
                               scale=uvt[0], offset=uvt[1])
@@ -494,7 +536,8 @@ def _normal_map(ctx: ExportContext, mat, node):
     if not img.is_float and img.colorspace_settings.name not in ("Non-Color", "Raw"):
         ctx.warn(f"material {mat.name!r}: normal map image {img.name!r} is not Non-Color; read as raw data anyway")
     tex_node = col.links[0].from_node
-    return T.ImageTexture(file=img.filepath or img.name, colorspace=file_colorspace(img, raw=True),
+    file, cs = image_file(img, raw=True)
+    return T.ImageTexture(file=file, colorspace=cs,
                           filter=_image_lookup(ctx, mat, tex_node)[1], pixels=image_pixels(ctx, img, raw=True))
 
 
@@ -978,11 +1021,12 @@ def export_panoramic_camera(ctx: ExportContext, cam, fit: str, common: dict) -> 
         cylinder_radius=float(cam.central_cylindrical_radius))
 
 
-def _light_object(obj, shape, radiance, transform=T.IDENTITY) -> T.Object:
+def _light_object(obj, shape, radiance, transform=T.IDENTITY, spot=None) -> T.Object:
     """A Blender light as an emitting shape: black, transparent and hidden from the camera as
     Cycles treats the light (its Ray Visibility > Camera)."""
     return T.Object(name=obj.name, shape=shape, transform=tuple(transform), material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
-                    emitter=T.AreaEmitter(radiance=radiance, transparent=True), camera_visible=bool(obj.visible_camera))
+                    emitter=T.AreaEmitter(radiance=radiance, transparent=True, spot=spot),
+                    camera_visible=bool(obj.visible_camera))
 
 
 def export_light(ctx: ExportContext, obj, objects: list) -> list:
@@ -1007,9 +1051,17 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
         return [T.DirectionalLight(direction=tuple(down), color=color, irradiance=light.energy,
                                    angle=min(math.degrees(float(getattr(light, "angle", 0.0))), 90.0))]
     if light.type == "SPOT":
-        if getattr(light, "shadow_soft_size", 0) > 0:
-            ctx.warn(f"light {obj.name!r}: spot radius is not converted (a point-like spot)")
         cutoff = math.degrees(light.spot_size) / 2
+        r = float(getattr(light, "shadow_soft_size", 0.0))
+        if r > 0:
+            # the point light's sphere (or, with Soft Falloff, facing disk) of the same radiance, its
+            # emission cut by the spot's cone and Cycles' smoothstep edge along each emitted direction
+            # (kernel/light/spot.h: the attenuation of the direction from the sampled point)
+            radiance = tuple(c * light.energy / (4 * math.pi ** 2 * r * r) for c in color)
+            shape = T.FacingDisk if getattr(light, "use_soft_falloff", False) else T.Sphere
+            spot = T.EmitterSpot(direction=tuple(down), cutoff_angle=min(cutoff, 180.0), blend=float(light.spot_blend))
+            objects.append(_light_object(obj, shape(center=pos, radius=r), radiance, spot=spot))
+            return []
         return [T.SpotLight(position=pos, look_at=tuple(np.array(pos) + down), color=color,
                             intensity=light.energy / (4 * math.pi), cutoff_angle=min(cutoff, 90.0),
                             beam_width=cutoff * (1 - light.spot_blend), edge="cycles",
@@ -1076,8 +1128,13 @@ def _environment(ctx: ExportContext, node, strength: float):
             rotation = math.degrees(rot[2]) * (1.0 if mapping.vector_type == "TEXTURE" else -1.0)
         elif mapping.type != "TEX_COORD":
             ctx.warn(f"world: environment coordinates from a {mapping.type} node are not converted")
-    return T.EnvmapBackground(file=node.image.filepath or node.image.name, strength=strength, rotation=rotation,
-                              layout="blender", pixels=image_pixels(ctx, node.image))
+    img = node.image
+    # its file where the CLI reads it as Blender does (an envmap's file decodes by its type: float
+    # linear, bytes sRGB), else none, so that a saved scene writes the converted pixels
+    space = img.colorspace_settings.name
+    keep = (space in SCENE_LINEAR) if img.is_float else (space == "sRGB")
+    return T.EnvmapBackground(file=(img.filepath or img.name) if keep else "", strength=strength, rotation=rotation,
+                              layout="blender", pixels=image_pixels(ctx, img))
 
 
 def _mesh_needs(ctx: ExportContext, materials: list, emissions: list = ()) -> tuple:
@@ -1256,7 +1313,24 @@ def export_color_management(ctx: ExportContext, scene) -> T.ColorManagement:
     if getattr(v, "use_white_balance", False):
         ctx.warn("Color Management: White Balance is not converted (the CLI's PNG is encoded without it)")
     return T.ColorManagement(display=str(scene.display_settings.display_device), view=str(v.view_transform),
-                             look=str(v.look), exposure=float(v.exposure), gamma=float(v.gamma))
+                             look=str(v.look), exposure=float(v.exposure), gamma=float(v.gamma),
+                             config=blender_ocio_config() or "")
+
+
+def blender_ocio_config() -> Optional[str]:
+    """The OpenColorIO configuration Blender runs with: $OCIO when set (Blender honours it), else the
+    one in Blender's data files (a Blender install and the bpy module alike)."""
+    import os
+    p = os.environ.get("OCIO")
+    if p and os.path.isfile(p):
+        return p
+    try:
+        import bpy
+        p = os.path.join(bpy.utils.system_resource("DATAFILES", path="colormanagement"), "config.ocio")
+    except Exception:       # outside Blender
+        from tracer.imageio import ocio_config
+        return ocio_config()
+    return p if os.path.isfile(p) else None
 
 
 def export_pixel_filter(ctx, rs: T.RenderSettings, kind: str, width: float) -> None:

@@ -147,6 +147,10 @@ LIGHT_SETUPS = {
     "spot": dict(type="SPOT", location=(-0.2, 0.1, 2.0), energy=150.0, spot_size=math.radians(70), spot_blend=0.0),
     "spot-blend": dict(type="SPOT", location=(-0.2, 0.1, 2.0), energy=150.0, spot_size=math.radians(70),
                        spot_blend=0.6),
+    "spot-radius": dict(type="SPOT", location=(-0.2, 0.1, 1.0), energy=60.0, spot_size=math.radians(80),
+                        spot_blend=0.3, radius=0.4, use_soft_falloff=False),
+    "spot-radius-soft": dict(type="SPOT", location=(-0.2, 0.1, 1.0), energy=60.0, spot_size=math.radians(80),
+                             spot_blend=0.3, radius=0.4, use_soft_falloff=True),
     "square": dict(type="AREA", location=(2.6, 0.0, 1.2), rotation=(0, math.radians(-60), 0), energy=80.0,
                    shape="SQUARE", size=0.8),
     "disk": dict(type="AREA", location=(-2.6, 0.3, 1.2), rotation=(0, math.radians(60), 0), energy=80.0,
@@ -1698,3 +1702,51 @@ def test_the_clis_png_of_an_export_is_encoded_as_blender_saves_f12(scene, tmp_pa
 def _png(path) -> np.ndarray:
     import OpenImageIO as oiio
     return oiio.ImageBuf(str(path)).get_pixels(oiio.UINT8)[..., :3].astype(int)
+
+
+@pytest.mark.parametrize("ext, space", [("png", "sRGB"), ("png", "Linear Rec.2020"), ("png", "ACEScg"),
+                                        ("png", "Display P3"), ("png", "Non-Color"), ("exr", "Linear Rec.709"),
+                                        ("exr", "Linear Rec.2020"), ("exr", "sRGB")])
+def test_an_image_in_any_colour_space_emits_as_in_cycles_in_f12_and_from_the_saved_scene(scene, tmp_path, ext, space):
+    """An Image Texture in a colour space of Blender's configuration (byte or float file), on an Emission
+    shader of a plane seen from above: our pixels equal Cycles' texel for texel (1 %), from the
+    in-memory export and from the saved scene the CLI reads (which keeps the file where it decodes as
+    Blender does and otherwise writes the converted pixels).  Before, a byte image in any space but
+    sRGB was read as linear Rec.709 and a float file was kept whatever its space: Rec.2020 and ACEScg
+    images rendered with the wrong primaries, silently."""
+    from validation import cycles
+    for o in list(bpy.data.objects):
+        if o.type != "CAMERA":
+            bpy.data.objects.remove(o)
+    rgba = np.ones((4, 4, 4), np.float32)
+    rgba[..., :3] = np.random.default_rng(7).random((4, 4, 3)) * 0.9 + 0.05
+    img = _image("tex", 4, 4, rgba, tmp_path, ext=ext)
+    img.colorspace_settings.name = space
+    bpy.ops.mesh.primitive_plane_add(size=2)
+    plane = bpy.context.object
+    mat = bpy.data.materials.new("glow")
+    mat.use_nodes = True
+    nt = mat.node_tree
+    nt.nodes.clear()
+    tex = nt.nodes.new("ShaderNodeTexImage")
+    tex.image, tex.interpolation = img, "Closest"
+    e = nt.nodes.new("ShaderNodeEmission")
+    nt.links.new(tex.outputs["Color"], e.inputs["Color"])
+    nt.links.new(e.outputs[0], nt.nodes.new("ShaderNodeOutputMaterial").inputs["Surface"])
+    plane.data.materials.append(mat)
+    cam = scene.camera
+    cam.location, cam.rotation_euler = (0, 0, 5), (0, 0, 0)
+    cam.data.type, cam.data.ortho_scale = "ORTHO", 2.0
+    scene.world = bpy.data.worlds.new("black")
+    scene.world.color = (0, 0, 0)
+    w = h = 32
+    cycles.configure(scene, w, h, max_depth=1)
+    ref = cycles.render(scene, 4, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [x for x in ctx.warnings if "colour space" in x], ctx.warnings
+    tracer.save_scene(s, str(tmp_path / "s.json"))
+    centres = lambda a: a[4::8, 4::8]           # one pixel inside each texel
+    for sc in (s, tracer.load_scene(str(tmp_path / "s.json"))):
+        ours = tracer.render(sc, width=w, height=h, spp=4, max_depth=1).image
+        np.testing.assert_allclose(centres(ours), centres(ref), rtol=0.01, atol=2e-3)

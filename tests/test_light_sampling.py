@@ -107,6 +107,33 @@ def test_a_facing_disk_lights_a_floor_as_cycles_soft_falloff_does():
     np.testing.assert_allclose(blocks(img), blocks(want), rtol=0.02)
 
 
+def test_an_emitters_spot_cone_scales_what_each_point_sends_by_cycles_edge():
+    """A sphere emitter with a spot cone (a Blender spot light with a radius): each light sample's
+    radiance is the radiance times smoothstep((cos theta - cos cutoff) / ((1 - cos cutoff) blend)),
+    theta between the axis and the direction from the sampled point to the shading point (Cycles'
+    spot.h), and nothing reaches a point outside the cone; the sampling density is the sphere's."""
+    cut, blend = 30.0, 0.5
+    spot = T.EmitterSpot(direction=(0, 0, -1), cutoff_angle=cut, blend=blend)
+    o = T.Object(shape=T.Sphere(center=(0, 0, 2), radius=0.3), material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                 emitter=T.AreaEmitter(radiance=(2.0, 2.0, 2.0), spot=spot))
+    c = tracer.compile_scene(_scene([o]))
+    cc = math.cos(math.radians(cut))
+    for p in [(0.0, 0.0, 0.0), (0.7, 0.2, 0.5), (0.6, 0.0, 0.9)]:     # on the axis, in the edge's ramp
+        wi, pdf, L, _ = light_probe(c, p, 2000, seed=3)
+        cos_t = wi[:, 2]                   # the axis . (-wi), -wi running from the sampled point to p
+        x = np.clip((cos_t - cc) / ((1 - cc) * blend), 0, 1)
+        want = np.where(cos_t > cc, x * x * (3 - 2 * x), 0.0) * 2.0
+        ok = pdf > 0
+        np.testing.assert_allclose(L[ok, 0], want[ok], rtol=1e-9, atol=1e-12)
+    wi, pdf, L, _ = light_probe(c, (2.5, 0.0, 0.5), 500, seed=4)         # outside the cone
+    assert not L.any()
+    plain = tracer.compile_scene(_scene([T.Object(shape=o.shape, material=o.material,
+                                                  emitter=T.AreaEmitter(radiance=(2.0, 2.0, 2.0)))]))
+    _, pdf2, _, _ = light_probe(plain, (0.7, 0.2, 0.5), 2000, seed=3)
+    _, pdf1, _, _ = light_probe(c, (0.7, 0.2, 0.5), 2000, seed=3)
+    np.testing.assert_allclose(pdf1, pdf2)
+
+
 def test_the_chi2_test_rejects_uniform_area_densities_for_a_cone_sampled_sphere():
     """The test has power: the sphere's cone samples checked against the uniform-area density
     (the strategy the cone replaced) fail."""

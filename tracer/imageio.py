@@ -149,7 +149,7 @@ def display_encode(image: np.ndarray, cm: Any = None, path: str = "") -> np.ndar
     if _is_plain_srgb(cm):
         enc = srgb_encode(x)
     else:
-        cfg = ocio_config()
+        cfg = cm.config if cm.config and os.path.isfile(cm.config) else ocio_config()
         if cfg is None:
             warnings.warn(f"{path or 'image'}: render.color_management view {cm.view!r}, look {cm.look!r} need "
                           "Blender's OpenColorIO configuration (pip install bpy, or set TRACER_OCIO to its "

@@ -50,6 +50,15 @@ const tr_light_kind *tr_light_kind_of(const tr_light *l);
 /* l's kind's sample. */
 int tr_light_sample_at(const tr_scene *s, const tr_light *l, vec3 p, double u1, double u2, tr_light_sample *out);
 
+/* Cycles' spot edge: smoothstep of (cos theta - cos cutoff) / ((1 - cos cutoff) blend), 0 outside
+ * the cone (spot lights, and the spot cone of an area emitter, lights/emitter.c). */
+static inline double tr_spot_smoothstep(double cos_theta, double cos_cutoff, double blend) {
+    if (cos_theta <= cos_cutoff) return 0.0;
+    double ramp = (1.0 - cos_cutoff) * blend;
+    double x = ramp > 0.0 ? tr_clamp((cos_theta - cos_cutoff) / ramp, 0.0, 1.0) : 1.0;
+    return x * x * (3.0 - 2.0 * x);
+}
+
 /* Shared by the point-like lights: direction, distance and falloff to `pos`. */
 int tr_light_toward(const tr_light *l, vec3 p, vec3 pos, tr_light_sample *out);
 

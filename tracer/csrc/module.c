@@ -611,6 +611,9 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         memcpy(o->to_object.m, r + TR_COL(OBJECT, to_object), sizeof(double) * 12);
         o->radiance = row3(r + TR_COL(OBJECT, radiance));
         o->emit_texture = (int32_t)r[TR_COL(OBJECT, emit_texture)] - 1;
+        o->spot_axis = row3(r + TR_COL(OBJECT, spot_axis));
+        o->spot_cos_cutoff = r[TR_COL(OBJECT, spot_cos_cutoff)];
+        o->spot_blend = r[TR_COL(OBJECT, spot_blend)];
         o->camera_hidden = r[TR_COL(OBJECT, camera_hidden)] != 0.0;
         o->light = r[TR_COL(OBJECT, transparent_emitter)] != 0.0 && !v3_is_zero(o->radiance);
         s->n_camera_hidden += o->camera_hidden;

@@ -30,7 +30,10 @@
     X(R, radiance, 3)          /* an area emitter's */                                                 \
     X(R, emit_texture, 1)      /* + 1 */                                                               \
     X(R, camera_hidden, 1)                                                                             \
-    X(R, transparent_emitter, 1)
+    X(R, transparent_emitter, 1)                                                                       \
+    X(R, spot_axis, 3)         /* an area emitter's spot cone (0, 0, 0: none) */                       \
+    X(R, spot_cos_cutoff, 1)                                                                           \
+    X(R, spot_blend, 1)
 
 /* materials (scene.h's tr_material) */
 #define TR_MATERIAL_RECORD(X, R)                                                                      \

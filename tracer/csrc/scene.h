@@ -62,6 +62,10 @@ typedef struct {
     vec3 radiance;   /* area emitter on this shape (W/m^2/sr, one-sided, along the normal); 0: none */
     int32_t emitter; /* index into the scene's area emitters, -1 if none */
     int32_t emit_texture; /* textured radiance: radiance times this texture at the point, -1 none */
+    /* a spot cone on the emission (a Blender spot light with a radius): the radiance toward w, from
+     * the emitting point, times tr_spot_smoothstep(w . spot_axis, ...); spot_axis 0: none */
+    vec3 spot_axis;
+    double spot_cos_cutoff, spot_blend;
     int32_t flat; /* TR_SHAPE_MESH: its triangles live in the scene's world mesh, not behind its own BVH */
     int32_t camera_hidden; /* camera rays pass through it (tr_intersect_camera); other rays see it */
     int32_t light; /* a transparent emitter (Blender's lights): rays pass through it after collecting its

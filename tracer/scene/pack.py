@@ -285,6 +285,10 @@ def pack_scene(scene: T.Scene) -> Packed:
         if o.emitter is not None:
             row[O_.radiance] = o.emitter.radiance
             row[O_.transparent_emitter] = 1.0 if o.emitter.transparent else 0.0
+            if o.emitter.spot is not None:
+                sp = o.emitter.spot
+                row[O_.spot_axis] = _unit(np.asarray(sp.direction, float))
+                row[O_.spot_cos_cutoff], row[O_.spot_blend] = math.cos(math.radians(sp.cutoff_angle)), sp.blend
             if o.emitter.texture is not None:
                 if isinstance(shape, (T.Sphere, T.FacingDisk)):
                     raise ValueError(f"objects[{i}]: a textured emitter must be a mesh or a disk (a {shape.type}'s "

@@ -23,6 +23,8 @@ class ColorManagement:
     exposure: float = param(0.0, "exposure: the linear image is scaled by 2^exposure", unit="stops", ge=-32.0,
                             le=32.0)
     gamma: float = param(1.0, "gamma: the display-encoded values are raised to 1 / gamma", gt=0.0, le=5.0)
+    config: str = param("", "the OpenColorIO configuration file these names come from (the Blender exporter "
+                        "records Blender's); empty or missing: tracer.imageio.ocio_config's search")
 
 
 @dataclass

@@ -38,6 +38,19 @@ from .textures import Texture
 
 
 @dataclass
+class EmitterSpot:
+    """A spot cone on an area emitter's radiance (a Blender spot light with a radius, as Cycles lights
+    it): the radiance sent along w from each emitting point is scaled by Cycles' spot edge,
+    smoothstep((cos theta - cos cutoff) / ((1 - cos cutoff) blend)), theta the angle of w from
+    `direction`, and is 0 outside the cone."""
+    direction: Vec3 = param((0.0, 0.0, -1.0), "the cone's axis (normalised on load)", nonzero=True)
+    cutoff_angle: float = param(45.0, "half angle of the cone (Blender's Spot Size / 2)", unit="deg", gt=0.0,
+                                le=180.0)
+    blend: float = param(0.15, "Blender's Spot Blend: the edge ramps over this share of the cone's cosines",
+                         ge=0.0, le=1.0)
+
+
+@dataclass
 class AreaEmitter:
     """Makes a sphere or mesh an area light (Mitsuba's `area`): it emits `radiance`
     (W/m^2/sr) from its front side (along the shape's normal) only."""
@@ -46,6 +59,8 @@ class AreaEmitter:
                                        "(meshes: their texture coordinates)")
     transparent: bool = param(False, "a light rather than a surface (Blender's lights): rays pass through it "
                               "after collecting its emission, and it casts no shadow")
+    spot: Optional[EmitterSpot] = param(None, "a spot cone on the emission (None: it emits alike in every "
+                                        "direction of its front side)")
 
 
 @dataclass

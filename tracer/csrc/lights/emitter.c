@@ -38,10 +38,17 @@ static void area_point(const tr_scene *s, const tr_area_emitter *e, vec3 ref, do
     tr_shape_kind_of(&s->objects[e->object])->emitter_point(s, e, ref, u0, u1, u2, p, n, tu, tv);
 }
 
-/* an emitter's radiance at a point of texture coordinates (u, v) */
-static vec3 emitted(const tr_scene *s, const tr_object *o, double u, double v) {
-    if (o->emit_texture < 0) return o->radiance;
-    return v3_mul(o->radiance, tr_texture_eval(s, o->emit_texture, u, v));
+/* the spot cone's factor on the radiance sent along w (from the emitting point), 1 without one */
+static inline double spot_factor(const tr_object *o, vec3 w) {
+    if (v3_is_zero(o->spot_axis)) return 1.0;
+    return tr_spot_smoothstep(v3_dot(w, o->spot_axis), o->spot_cos_cutoff, o->spot_blend);
+}
+
+/* an emitter's radiance at a point of texture coordinates (u, v), sent along w */
+static vec3 emitted(const tr_scene *s, const tr_object *o, double u, double v, vec3 w) {
+    vec3 L = v3_scale(o->radiance, spot_factor(o, w));
+    if (o->emit_texture < 0) return L;
+    return v3_mul(L, tr_texture_eval(s, o->emit_texture, u, v));
 }
 
 /* ---- spheres: the cone of directions they subtend ----------------------------------------
@@ -207,7 +214,7 @@ int tr_emitter_sample_light(const tr_scene *s, int32_t k, vec3 p, double u0, dou
         if (cos_l <= 0.0) return 0; /* one-sided: the back of the emitter is dark */
         out->wi = wi;
         out->dist = d;
-        out->L = emitted(s, o, qu, qv);
+        out->L = emitted(s, o, qu, qv, v3_neg(wi));
         out->pdf = cone ? cone_pdf : d2 / (cos_l * e->area);
         out->delta = 0;
         return 1;
@@ -281,7 +288,8 @@ vec3 tr_area_radiance(const tr_scene *s, const tr_hit *hit, vec3 d) {
     const tr_object *o = &s->objects[hit->object];
     if (o->emitter < 0) return v3(0, 0, 0);
     if (!(v3_dot(hit->ng, d) < 0.0)) return v3(0, 0, 0);
-    return o->emit_texture < 0 ? o->radiance : v3_mul(o->radiance, tr_texture_eval_hit(s, o->emit_texture, hit));
+    vec3 L = v3_scale(o->radiance, spot_factor(o, v3_neg(d)));
+    return o->emit_texture < 0 ? L : v3_mul(L, tr_texture_eval_hit(s, o->emit_texture, hit));
 }
 
 double tr_area_pdf(const tr_scene *s, const tr_hit *hit, vec3 origin, vec3 n) {
@@ -482,6 +490,8 @@ static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
         const tr_area_emitter *e = &s->emitters[k];
         const tr_object *o = &s->objects[e->object];
         double L = mean_radiance(s, o);
+        if (!v3_is_zero(o->spot_axis)) /* a spot cone sends about its solid angle's share */
+            L *= 0.5 * (1.0 - o->spot_cos_cutoff);
         b.phi = TR_PI * e->area * L;
         b.imp = 4.0 * TR_PI * L * 0.25 * e->area; /* a curved emitter's mean projected area A / 4 */
         b.kind = TR_LB_OMNI;

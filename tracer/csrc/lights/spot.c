@@ -21,11 +21,7 @@ static int sample(const tr_scene *s, const tr_light *l, vec3 p, double u1, doubl
     if (cos_theta <= l->cos_cutoff) return 0;
     double f = 1.0;
     if (l->cycles_edge) {
-        /* Cycles: smoothstep of (cos theta - cos cutoff) / ((1 - cos cutoff) blend) */
-        double ramp = (1.0 - l->cos_cutoff) * l->blend;
-        double x = ramp > 0.0 ? (cos_theta - l->cos_cutoff) / ramp : 1.0;
-        x = tr_clamp(x, 0.0, 1.0);
-        f = x * x * (3.0 - 2.0 * x);
+        f = tr_spot_smoothstep(cos_theta, l->cos_cutoff, l->blend);
     } else {
         double theta = acos(tr_clamp(cos_theta, -1.0, 1.0));
         if (theta > l->beam_width) f = (l->cutoff - theta) / (l->cutoff - l->beam_width);
