@@ -119,6 +119,35 @@ def _node_setup(kind: str, tmp: str):
     return sc, "Sphere"
 
 
+def _light_setup(kind: str):
+    """The sphere scene lit by a light with a radius near the sphere: a point light with Soft Falloff
+    (Cycles' disk turned to each shading point), or a spot light with a radius."""
+    import bpy
+    sc, _ = _sphere_scene()
+    light = [o for o in bpy.data.objects if o.type == "LIGHT"][0]
+    light.location = (1.6, -1.4, 1.6)
+    light.data.energy = 300
+    if kind == "spot":
+        light.data.type = "SPOT"
+        light = [o for o in bpy.data.objects if o.type == "LIGHT"][0]
+        light.rotation_euler = (math.radians(50), 0, math.radians(50))
+        light.data.spot_size, light.data.spot_blend = math.radians(70), 0.4
+    light.data.shadow_soft_size = 0.5
+    light.data.use_soft_falloff = True
+    return sc, "Sphere"
+
+
+def _panorama_setup(kind: str):
+    """The sphere scene through a panoramic camera of Blender's (Cycles' projection)."""
+    import bpy
+    sc, _ = _sphere_scene()
+    cam = sc.camera
+    cam.data.type, cam.data.panorama_type = "PANO", kind
+    if kind == "FISHEYE_EQUISOLID":
+        cam.data.fisheye_fov = math.radians(200)
+    return sc, "Sphere"
+
+
 SETUPS = {
     "factory": ("Blender's factory scene, its cube a default Principled BSDF", lambda tmp: _factory("default")),
     "factory_metal": ("the factory cube with Metallic 1", lambda tmp: _factory("metal")),
@@ -129,6 +158,13 @@ SETUPS = {
     "transparent_mix": ("a Mix Shader: 30 % Transparent BSDF, 70 % Diffuse BSDF",
                         lambda tmp: _node_setup("transparent_mix", tmp)),
     "checker": ("a Checker Texture on the UV map into the Base Color", lambda tmp: _node_setup("checker", tmp)),
+    "soft_falloff": ("a point light of radius 0.5 m with Soft Falloff, 1 m from the sphere",
+                     lambda tmp: _light_setup("point")),
+    "spot_radius": ("a spot light of radius 0.5 m with Soft Falloff (70 degrees, blend 0.4)",
+                    lambda tmp: _light_setup("spot")),
+    "equirectangular": ("the sphere scene through an equirectangular panoramic camera",
+                        lambda tmp: _panorama_setup("EQUIRECTANGULAR")),
+    "fisheye": ("the sphere scene through a 200-degree equisolid fisheye", lambda tmp: _panorama_setup("FISHEYE_EQUISOLID")),
     "image_ramp": ("an Image Texture through a Mapping node, RGB to BW and a ColorRamp into the Base Color",
                    lambda tmp: _node_setup("image_ramp", tmp)),
 }
@@ -175,7 +211,7 @@ def markdown(doc: dict) -> str:
              f"Light Paths), {doc['width']}x{doc['height']}, {doc['spp']} spp each. Images: ours | Cycles | "
              "|difference| x 4. Ratios: our mean over Cycles' (the object, the whole image); at this sample count "
              "each carries a few tenths of a percent of noise, more for glass. tests/test_addon.py tests the same "
-             "set-ups with their tolerances.", "",
+             "set-ups (the lights and cameras on their own scenes) with their tolerances.", "",
              "| set-up | object ours / Cycles | image ours / Cycles | warnings |", "|---|---:|---:|---|"]
     for r in doc["rows"]:
         warn = "; ".join(r["warnings"]) if r["warnings"] else ""
