@@ -499,6 +499,13 @@ def export_material(ctx: ExportContext, mat) -> tuple:
         out = next((n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None)
     node = out.inputs["Surface"].links[0].from_node if out and out.inputs["Surface"].is_linked else None
     if out is not None and "Volume" in out.inputs and out.inputs["Volume"].is_linked:
+        if node is None:
+            # a volume alone (fog, smoke in a box): Cycles renders no surface at its boundary
+            ctx.warn(f"material {mat.name!r}: its Volume output ({out.inputs['Volume'].links[0].from_node.type}) is "
+                     "not converted (no volumes yet); with no Surface shader it renders as nothing")
+            result = (T.MaskMaterial(opacity=0.0, material=T.DiffuseMaterial(reflectance=(0, 0, 0))), None)
+            ctx.materials[mat.name] = result
+            return result
         ctx.warn(f"material {mat.name!r}: its Volume output ({out.inputs['Volume'].links[0].from_node.type}) is not "
                  "converted (no volumes yet); the surface alone is rendered")
     if out is not None and "Displacement" in out.inputs and out.inputs["Displacement"].is_linked:

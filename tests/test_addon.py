@@ -1750,3 +1750,28 @@ def test_an_image_in_any_colour_space_emits_as_in_cycles_in_f12_and_from_the_sav
     for sc in (s, tracer.load_scene(str(tmp_path / "s.json"))):
         ours = tracer.render(sc, width=w, height=h, spp=4, max_depth=1).image
         np.testing.assert_allclose(centres(ours), centres(ref), rtol=0.01, atol=2e-3)
+
+
+def test_a_volume_only_material_renders_no_surface_as_in_cycles(scene):
+    """A cube whose material has a Principled Volume and no Surface shader: Cycles renders its boundary
+    as nothing (only the fog, which we do not convert, with one warning); so do we, the floor and
+    sphere behind it unchanged, where the export used to be a solid grey cube."""
+    from validation import cycles
+    bpy.ops.mesh.primitive_cube_add(size=1.5, location=(0, -3, 1))
+    mat = bpy.data.materials.new("fog")
+    mat.use_nodes = True
+    nt = mat.node_tree
+    nt.nodes.remove(nt.nodes["Principled BSDF"])
+    vol = nt.nodes.new("ShaderNodeVolumePrincipled")
+    vol.inputs["Density"].default_value = 0.0            # an empty volume: Cycles' image is the scene behind
+    nt.links.new(vol.outputs[0], nt.nodes["Material Output"].inputs["Volume"])
+    bpy.context.object.data.materials.append(mat)
+    w, h = 40, 30
+    cycles.configure(scene, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+    ref = cycles.render(scene, 64, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert len([x for x in ctx.warnings if "Volume output" in x and "renders as nothing" in x]) == 1, ctx.warnings
+    r = tracer.render(s, width=w, height=h, spp=64, seed=1)
+    blocks = lambda a: a.reshape(6, 5, 8, 5, 3).mean((1, 3))
+    assert np.abs(blocks(r.image) - blocks(ref)).max() < 0.05 * blocks(ref).max()
