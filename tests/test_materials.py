@@ -220,3 +220,33 @@ def test_blend_of_two_diffuse_materials_is_the_diffuse_of_the_blended_albedo():
     r2 = tracer.render(scene(T.DiffuseMaterial(reflectance=mixed)), width=10, height=10, spp=512, seed=2)
     z = (r1.image - r2.image) / np.sqrt(r1.variance_of_mean + r2.variance_of_mean + 1e-12)
     assert np.mean(np.abs(z) < 4) > 0.99 and abs(r1.image.mean() / r2.image.mean() - 1) < 0.01
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.7, 1.3, 1.55])
+@pytest.mark.parametrize("side", [1, -1])
+def test_thin_dielectric_samples_as_mitsubas(theta, side):
+    """A thin sheet (Mitsuba's thindielectric, from a published scene that the importer refused):
+    Mitsuba's own sample() gives the reflection's probability R (its delta pdf), its direction and
+    weight, and the straight transmission; ours reflects with that probability (4 sigma over 100k
+    samples), mirrors or passes straight through, from either side, weighted by the colours alone."""
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("scalar_rgb")
+    m = T.ThinDielectricMaterial(int_ior=1.33, ext_ior=1.6789, specular_reflectance=(0.2, 0.25, 0.7),
+                                 specular_transmittance=(0.24, 0.1, 0.5))
+    b = mi.load_dict({"type": "thindielectric", "int_ior": 1.33, "ext_ior": 1.6789,
+                      "specular_reflectance": {"type": "rgb", "value": [0.2, 0.25, 0.7]},
+                      "specular_transmittance": {"type": "rgb", "value": [0.24, 0.1, 0.5]}})
+    wo = np.array([math.sin(theta), 0.0, side * math.cos(theta)])
+    si = mi.SurfaceInteraction3f()
+    si.wi = mi.Vector3f(*wo)
+    si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+    ctx = mi.BSDFContext()
+    bs_r, w_r = b.sample(ctx, si, 0.0, mi.Point2f(0.5, 0.5))
+    bs_t, w_t = b.sample(ctx, si, 1.0 - 1e-7, mi.Point2f(0.5, 0.5))
+    R = float(bs_r.pdf)
+    wi, w, pdf, _, _ = probe(m, tuple(wo), 100_000, seed=9)
+    refl = np.isclose(wi[:, 2], wo[2])
+    assert (pdf < 0).all()                                                     # delta lobes only
+    assert abs(refl.mean() - R) < 4 * math.sqrt(R * (1 - R) / len(pdf)) + 1e-12, (refl.mean(), R)
+    assert np.allclose(wi[refl], np.array(bs_r.wo)) and np.allclose(wi[~refl], np.array(bs_t.wo))
+    assert np.allclose(w[refl], np.array(w_r)) and np.allclose(w[~refl], np.array(w_t))

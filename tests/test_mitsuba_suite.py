@@ -545,3 +545,58 @@ def test_a_transform_whose_determinant_overflows_is_refused(tmp_path):
                                 '</transform></shape>\n</scene>')
     with pytest.raises(SceneError, match=r"imported as objects\[0\]\.transform: is out of range"):
         load_mitsuba(str(xml))
+
+
+CROP_XML = """<scene version="3.0.0">
+    <integrator type="path"/>
+    <sensor type="perspective">
+        <float name="fov" value="40"/>
+        <transform name="to_world"><lookat origin="0, -4, 1" target="0, 0, 0.5" up="0, 0, 1"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="64"/></sampler>
+        <film type="hdrfilm">
+            <integer name="width" value="48"/><integer name="height" value="32"/>
+            <integer name="crop_offset_x" value="10"/><integer name="crop_offset_y" value="4"/>
+            <integer name="crop_width" value="24"/><integer name="crop_height" value="20"/>
+            {extra}<rfilter type="box"/>
+        </film>
+    </sensor>
+    <shape type="sphere"><point name="center" x="0" y="0" z="0.5"/><float name="radius" value="0.5"/>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.3, 0.2"/></bsdf></shape>
+    <shape type="rectangle"><transform name="to_world"><scale value="3"/></transform><bsdf type="diffuse"/></shape>
+    <emitter type="constant"><rgb name="radiance" value="1.0"/></emitter>
+</scene>
+"""
+
+
+def test_a_films_crop_window_renders_the_window_mitsuba_renders(tmp_path):
+    """hdrfilm's crop_offset / crop_width / crop_height (from a published scene: mitsuba-blender's
+    film_hdrfilm_crop.xml) were ignored: the full film rendered.  Now the render is the crop, the
+    same pixels as the full render's window, and Mitsuba renders the same (shape, means within 2 %
+    at 256 spp)."""
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("scalar_rgb")
+    xml = tmp_path / "crop.xml"
+    xml.write_text(CROP_XML.format(extra=""))
+    s = tracer.load_scene(str(xml))
+    assert s.render.region == (10, 4, 34, 24)
+    r = tracer.render(s, spp=256)
+    full = tracer.render(s, spp=256, region=(0, 0, 48, 32))
+    assert r.image.shape == (20, 24, 3) and np.array_equal(full.image[4:24, 10:34], r.image)
+    ref = np.array(mi.render(mi.load_file(str(xml)), spp=256))[..., :3]
+    assert ref.shape == r.image.shape and abs(r.image.mean() / ref.mean() - 1) < 0.02
+    row_means = lambda a: a.mean((1, 2))         # the window's rows are the film's rows 4..23, not 0..19
+    assert np.abs(row_means(r.image) - row_means(ref)).max() < 0.05
+
+
+@pytest.mark.parametrize("extra, match", [
+    ('<boolean name="high_quality_edges" value="false"/>', r"film 'hdrfilm' has no property 'high_quality_edges'"),
+    ('<boolean name="sample_border" value="true"/>', r"hdrfilm sample_border = true .* not supported"),
+    ('<integer name="crop_width" value="60"/>', r"the crop window .* does not lie in the 48 x 32 film")])
+def test_a_film_property_we_would_ignore_is_refused_by_name(tmp_path, extra, match):
+    """As Mitsuba 3 refuses an unreferenced property (a Mitsuba 2 scene's high_quality_edges), so
+    do we, naming it and the line, instead of rendering a different image silently."""
+    xml = tmp_path / "f.xml"
+    xml.write_text(CROP_XML.format(extra=extra).replace('<integer name="crop_width" value="24"/>', "")
+                   if "crop_width" in extra else CROP_XML.format(extra=extra))
+    with pytest.raises(SceneError, match=r"f\.xml: line \d+: " + match):
+        tracer.load_scene(str(xml))

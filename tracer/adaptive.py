@@ -97,6 +97,8 @@ def render_adaptive(scene, *, threshold: float = 0.01, min_spp: int = 16, max_sp
         raise ValueError(f"target_error must be > 0, got {target_error}")
     if "sample_range" in kw or "region" in kw or "mask" in kw:
         raise ValueError("render_adaptive chooses the sample ranges and masks itself (no region either)")
+    if compiled.scene.render.region is not None:
+        raise ValueError("render.region: a crop window is not rendered adaptively (render it without --adaptive)")
     if kw.get("film", "importance") != "importance":
         raise ValueError("render_adaptive draws each sample's place from the pixel filter (film='importance'): "
                          "a splat would weigh the filter by how many samples each neighbour got")

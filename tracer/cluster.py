@@ -135,6 +135,8 @@ def render(scene: T.Scene, address_or_client, *, passes: int = 8, tiles: int = 1
     single-machine image bit for bit; passes merge up to float summation order.  cancel()
     is polled every 50 ms; once it is true the pending tasks are cancelled and the image so
     far comes back with cancelled=True."""
+    if scene.render.region is not None:
+        raise ValueError("render.region: a crop window is not rendered on a cluster (render it locally)")
     own = isinstance(address_or_client, str)
     client = client_for(address_or_client) if own else address_or_client
     try:

@@ -172,6 +172,16 @@ def check_physically_based(scene: T.Scene) -> None:
             raise ValueError(f"lights[{i}]: the path integrator needs the physical inverse_square falloff")
 
 
+def scaled_region(region: tuple[int, int, int, int], w0: int, h0: int, w: int, h: int) -> tuple[int, int, int, int]:
+    """A scene's crop window (render.region, in its width w0 x height h0) for a w x h render of it:
+    the same window, its corners scaled and rounded (at least one pixel)."""
+    x0, y0, x1, y1 = region
+    if (w, h) == (w0, h0):
+        return tuple(int(v) for v in region)
+    X0, Y0 = int(round(x0 * w / w0)), int(round(y0 * h / h0))
+    return X0, Y0, max(int(round(x1 * w / w0)), X0 + 1), max(int(round(y1 * h / h0)), Y0 + 1)
+
+
 def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, height: Optional[int] = None,
            spp: Optional[int] = None, integrator: Optional[str] = None, max_depth: Optional[int] = None,
            min_contribution: Optional[float] = None, seed: Optional[int] = None,
@@ -190,7 +200,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     pixel, so the render stops well within 100 ms, returning a result with cancelled=True
     whose unfinished tiles are zero.  region=(x0, y0, x1, y1) renders only that crop window
     of the width x height image (the pixels are the same as in the full render) and returns
-    images of the window's size, with result.region set.  mask (height, width), bool: only the
+    images of the window's size, with result.region set (default: the scene's render.region,
+    scaled to width x height).  mask (height, width), bool: only the
     pixels where it is set are sampled (the others get no samples of their own; with a splatting
     filter the sampled pixels' samples still reach them); tracer.adaptive's passes use it, with
     film "importance".
@@ -208,6 +219,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     rs = sc.render
     width = int(rs.width if width is None else width)
     height = int(rs.height if height is None else height)
+    if region is None and rs.region is not None:
+        region = scaled_region(rs.region, rs.width, rs.height, width, height)
     spp = int(rs.spp if spp is None else spp)
     integrator = integrator or rs.integrator
     sampler = sampler or rs.sampler

@@ -5,6 +5,7 @@
  *   conductor, roughconductor     materials/conductor.c
  *   dielectric                    materials/dielectric.c
  *   roughdielectric               materials/rough_dielectric.c
+ *   thindielectric                materials/thin_dielectric.c
  *   plastic, roughplastic         materials/plastic.c
  *   principled, principledthin    materials/principled.c
  *   blender_principled            materials/blender_principled.c
@@ -32,6 +33,7 @@ static const tr_bsdf_kind *const kinds[] = {
     [TR_MAT_PRINCIPLED] = &tr_principled_bsdf,
     [TR_MAT_PRINCIPLED_THIN] = &tr_principled_thin_bsdf,
     [TR_MAT_BLENDER_PRINCIPLED] = &tr_blender_principled_bsdf,
+    [TR_MAT_THIN_DIELECTRIC] = &tr_thin_dielectric_bsdf,
 };
 
 const tr_bsdf_kind *tr_bsdf_kind_of(const tr_material *m) {

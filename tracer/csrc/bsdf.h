@@ -140,7 +140,7 @@ typedef struct {
     int tangent_frame; /* its frame follows dp/du (anisotropy, principled lobes) */
 } tr_bsdf_kind;
 
-extern const tr_bsdf_kind tr_diffuse_bsdf, tr_conductor_bsdf, tr_rough_conductor_bsdf, tr_dielectric_bsdf,
+extern const tr_bsdf_kind tr_diffuse_bsdf, tr_conductor_bsdf, tr_rough_conductor_bsdf, tr_dielectric_bsdf, tr_thin_dielectric_bsdf,
     tr_rough_dielectric_bsdf, tr_plastic_bsdf, tr_rough_plastic_bsdf, tr_principled_bsdf, tr_principled_thin_bsdf,
     tr_blender_principled_bsdf;
 

@@ -569,7 +569,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
                 }
             }
         }
-        if (!err && (m->type < TR_MAT_PHONG || m->type > TR_MAT_BLENDER_PRINCIPLED)) {
+        if (!err && (m->type < TR_MAT_PHONG || m->type >= TR_MAT_COUNT)) {
             PyErr_Format(PyExc_ValueError, "material %d: unknown type %d", i, m->type);
             err = -1;
         }
@@ -1324,7 +1324,7 @@ static const enum_value shape_enum[] = {{"plane", TR_SHAPE_PLANE}, {"sphere", TR
 static const enum_value material_enum[] = {
     {"phong", TR_MAT_PHONG}, {"blinn_phong", TR_MAT_BLINN_PHONG}, {"diffuse", TR_MAT_DIFFUSE},
     {"conductor", TR_MAT_CONDUCTOR}, {"dielectric", TR_MAT_DIELECTRIC}, {"roughconductor", TR_MAT_ROUGH_CONDUCTOR},
-    {"roughdielectric", TR_MAT_ROUGH_DIELECTRIC}, {"plastic", TR_MAT_PLASTIC}, {"roughplastic", TR_MAT_ROUGH_PLASTIC},
+    {"thindielectric", TR_MAT_THIN_DIELECTRIC}, {"roughdielectric", TR_MAT_ROUGH_DIELECTRIC}, {"plastic", TR_MAT_PLASTIC}, {"roughplastic", TR_MAT_ROUGH_PLASTIC},
     {"blend", TR_MAT_BLEND}, {"principled", TR_MAT_PRINCIPLED}, {"principledthin", TR_MAT_PRINCIPLED_THIN},
     {"blender_principled", TR_MAT_BLENDER_PRINCIPLED}, {NULL, 0}};
 static const enum_value texture_enum[] = {{"constant", TR_TEX_CONSTANT}, {"checker", TR_TEX_CHECKER},

@@ -397,7 +397,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
         }
         for (int32_t k = 0; !err && k < nt; ++k) err = texture_from_row((const double *)bt.view.buf + (size_t)k * K_TEXTURE, &tex[k], 0, k);
         if (!err) err = material_from_row(r, &mat, nt, 0);
-        if (!err && (mat.type < TR_MAT_DIFFUSE || mat.type == TR_MAT_BLEND || mat.type > TR_MAT_BLENDER_PRINCIPLED)) {
+        if (!err && (mat.type < TR_MAT_DIFFUSE || mat.type == TR_MAT_BLEND || mat.type >= TR_MAT_COUNT)) {
             PyErr_SetString(PyExc_ValueError, "bsdf_probe: one physically based, unblended material");
             err = -1;
         }

@@ -123,7 +123,9 @@ typedef enum {
     TR_MAT_BLEND = 9,
     TR_MAT_PRINCIPLED = 10,
     TR_MAT_PRINCIPLED_THIN = 11,
-    TR_MAT_BLENDER_PRINCIPLED = 12 /* materials/blender_principled.c */
+    TR_MAT_BLENDER_PRINCIPLED = 12, /* materials/blender_principled.c */
+    TR_MAT_THIN_DIELECTRIC = 13, /* materials/thin_dielectric.c */
+    TR_MAT_COUNT /* one past the last */
 } tr_material_type;
 
 /* Blender's Principled BSDF's inputs (materials/blender_principled.c), each a texture in

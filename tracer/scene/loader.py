@@ -375,6 +375,15 @@ _CHECKS = {
 def check_scene(scene: T.Scene, file: str = "") -> None:
     """Cross-field checks that need the whole scene (also run on API-built scenes)."""
     ctx = _Ctx(file, ".")
+    rs = scene.render
+    if rs.region is not None:
+        if any(float(v) != int(v) for v in rs.region):
+            raise ctx.err("render.region", f"must be whole pixels, got {list(rs.region)}")
+        rs.region = tuple(int(v) for v in rs.region)
+        x0, y0, x1, y1 = rs.region
+        if not (0 <= x0 < x1 <= rs.width and 0 <= y0 < y1 <= rs.height):
+            raise ctx.err("render.region", f"must satisfy 0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height for a "
+                                           f"{rs.width}x{rs.height} image, got {list(rs.region)}")
     # the transforms' tests on all objects at once (a Geometry Nodes scene has thousands), then
     # each object's in order, so the first failure is reported as before
     n = len(scene.objects)

@@ -92,6 +92,18 @@ class DielectricMaterial:
 
 
 @dataclass
+class ThinDielectricMaterial:
+    """A thin sheet of dielectric, a window pane (Mitsuba's `thindielectric`): the exact Fresnel r at
+    each face and the light between them summed, R = 2 r / (1 + r); reflected with probability R,
+    otherwise passed straight through (no bending), each weighted by its colour."""
+    type: Literal["thindielectric"] = param("thindielectric", "material kind")
+    int_ior: float = param(1.5, "index of refraction of the sheet", gt=0.0, le=10.0)
+    ext_ior: float = param(1.0, "index of refraction around it", gt=0.0, le=10.0)
+    specular_reflectance: Color = param((1.0, 1.0, 1.0), "reflection factor", kind="color")
+    specular_transmittance: Color = param((1.0, 1.0, 1.0), "transmission factor", kind="color")
+
+
+@dataclass
 class RoughDielectricMaterial:
     """Rough dielectric interface (Mitsuba's `roughdielectric`, Walter et al. 2007):
     microfacet reflection and refraction with the exact Fresnel term, transmitted radiance
@@ -237,7 +249,7 @@ class BlenderPrincipledMaterial:
 
 
 SurfaceMaterial = Union[DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                        RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
+                        ThinDielectricMaterial, RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
                         PrincipledThinMaterial, BlenderPrincipledMaterial]
 
 
@@ -292,10 +304,10 @@ class MaskMaterial:
 
 
 PBR_MATERIALS = (DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
+                 ThinDielectricMaterial, RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
                  PrincipledThinMaterial, BlenderPrincipledMaterial, BlendMaterial, NormalMapMaterial,
                  BumpMapMaterial, MaskMaterial)
 Material = Union[PhongMaterial, DiffuseMaterial, ConductorMaterial, RoughConductorMaterial, DielectricMaterial,
-                 RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
+                 ThinDielectricMaterial, RoughDielectricMaterial, PlasticMaterial, RoughPlasticMaterial, PrincipledMaterial,
                  PrincipledThinMaterial, BlenderPrincipledMaterial, BlendMaterial, NormalMapMaterial,
                  BumpMapMaterial, MaskMaterial]

@@ -49,7 +49,8 @@ MITSUBA_SAMPLERS = {"independent": "independent", "stratified": "stratified", "m
 PLUGINS = {
     "shape": ("obj", "ply", "serialized", "sphere", "rectangle", "disk", "cylinder", "cube", "shapegroup", "instance"),
     "bsdf": ("twosided", "mask", "blendbsdf", "normalmap", "bumpmap", "diffuse", "conductor", "roughconductor",
-             "dielectric", "roughdielectric", "plastic", "roughplastic", "principled", "principledthin"),
+             "dielectric", "thindielectric", "roughdielectric", "plastic", "roughplastic", "principled",
+             "principledthin"),
     "texture": ("bitmap", "checkerboard", "rawconstant", "mesh_attribute"),
     "emitter": ("point", "spot", "directional", "constant", "envmap", "area", "projector"),
     "sensor": ("perspective", "orthographic"),
@@ -562,6 +563,10 @@ def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
         return T.DielectricMaterial(int_ior=_ior(ctx, p, "int_ior", 1.5046), ext_ior=_ior(ctx, p, "ext_ior", 1.000277),
                                     specular_reflectance=_rgb(p, "specular_reflectance", (1.0,) * 3),
                                     specular_transmittance=_rgb(p, "specular_transmittance", (1.0,) * 3))
+    if typ == "thindielectric":
+        return T.ThinDielectricMaterial(int_ior=_ior(ctx, p, "int_ior", 1.5046), ext_ior=_ior(ctx, p, "ext_ior", 1.000277),
+                                        specular_reflectance=_rgb(p, "specular_reflectance", (1.0,) * 3),
+                                        specular_transmittance=_rgb(p, "specular_transmittance", (1.0,) * 3))
     if typ == "roughdielectric":
         return T.RoughDielectricMaterial(int_ior=_ior(ctx, p, "int_ior", 1.5046), ext_ior=_ior(ctx, p, "ext_ior", 1.000277),
                                          specular_reflectance=_rgb(p, "specular_reflectance", (1.0,) * 3),
@@ -878,6 +883,34 @@ def _rfilter(ctx: _Ctx, c) -> dict:
     return out
 
 
+# Mitsuba 3's hdrfilm properties: what it accepts (and refuses, as Mitsuba does, anything else);
+# the formats are the file's, which our writers choose from the output's extension
+FILM_PROPERTIES = ("width", "height", "crop_offset_x", "crop_offset_y", "crop_width", "crop_height", "file_format",
+                   "pixel_format", "component_format", "sample_border", "compensate")
+
+
+def _known(ctx: _Ctx, p, names: tuple) -> None:
+    """Refuse a property the plugin does not take (Mitsuba refuses it too: 'unreferenced property'),
+    rather than ignore what may change the image."""
+    for k, v in p.items():
+        if not k.startswith("_") and not isinstance(v, dict) and k not in names:
+            raise ctx.err(p["_el"], f"{p['_tag']} {p['_type']!r} has no property {k!r} (Mitsuba 3 takes "
+                                    f"{', '.join(names)})")
+
+
+def _crop(ctx: _Ctx, film, w: int, h: int):
+    """The film's crop window (crop_offset_x/y, crop_width/height) as our render.region, None when
+    it is the whole film."""
+    if not film:
+        return None
+    x0, y0 = int(film.get("crop_offset_x", 0)), int(film.get("crop_offset_y", 0))
+    cw, ch = int(film.get("crop_width", w - x0)), int(film.get("crop_height", h - y0))
+    if not (0 <= x0 and 0 <= y0 and cw >= 1 and ch >= 1 and x0 + cw <= w and y0 + ch <= h):
+        raise ctx.err(film["_el"], f"the crop window (offset {x0}, {y0}, size {cw} x {ch}) does not lie in the "
+                                   f"{w} x {h} film")
+    return None if (x0, y0, cw, ch) == (0, 0, w, h) else (x0, y0, x0 + cw, y0 + ch)
+
+
 def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
     M = p.get("to_world", np.eye(4))
     o = M[:3, 3]
@@ -898,9 +931,13 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
     if kind not in MITSUBA_SAMPLERS:
         raise ctx.err(samp["_el"], f"sampler {kind!r}: expected one of {', '.join(MITSUBA_SAMPLERS)}")
     w, h = int(film.get("width", 768)), int(film.get("height", 576))
+    if film:
+        _known(ctx, film, FILM_PROPERTIES)
+        if str(film.get("sample_border", "false")).lower() == "true":
+            raise ctx.err(film["_el"], "hdrfilm sample_border = true (samples beyond the film's edge) is not supported yet")
     spp = mitsuba_sample_count(kind, int(samp.get("sample_count", 4)))
     scene.render = T.RenderSettings(width=w, height=h, spp=spp, integrator="path",
-                                    sampler=MITSUBA_SAMPLERS[kind], **rf)
+                                    sampler=MITSUBA_SAMPLERS[kind], region=_crop(ctx, film, w, h), **rf)
     if p["_type"] == "perspective":
         axis = p.get("fov_axis", "x")
         if "fov" in p:

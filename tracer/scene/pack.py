@@ -211,7 +211,7 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[M_.specular], row[M_.eta], row[M_.k] = m.specular_reflectance, m.eta, m.k
             row[M_.two_sided] = float(m.two_sided)
             roughness(row, m)
-        elif isinstance(m, (T.DielectricMaterial, T.RoughDielectricMaterial)):
+        elif isinstance(m, (T.DielectricMaterial, T.ThinDielectricMaterial, T.RoughDielectricMaterial)):
             row[M_.color_texture] = texture((0.0, 0.0, 0.0))
             row[M_.specular], row[M_.transmissivity] = m.specular_reflectance, m.specular_transmittance
             row[M_.ior] = m.int_ior / m.ext_ior

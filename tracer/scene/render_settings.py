@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, Optional
 
 from .fields import param
 
@@ -85,5 +85,9 @@ class RenderSettings:
     film_transparent: bool = param(False, "camera rays that escape see no background: black there, and the "
                                    "`alpha` AOV (the fraction of a pixel's camera rays that meet a surface) is 0 "
                                    "(Blender's Film > Transparent); the background still lights the scene")
+    region: Optional[tuple[int, int, int, int]] = param(
+        None, "render only this crop window (x0, y0, x1, y1) of the width x height image, x1 and y1 exclusive, "
+        "row 0 at the top: the image is the window's size, its pixels those of the full render (Mitsuba's film "
+        "crop_offset / crop_width / crop_height)")
     color_management: ColorManagement = param(ColorManagement(), "how PNG and JPEG output is encoded from the "
                                               "linear image (Blender's Color Management)")

@@ -190,8 +190,8 @@ def _bsdf(m, path: str) -> dict:
         if isinstance(m, T.RoughPlasticMaterial):
             b.update(distribution=m.distribution, alpha=float(m.alpha))
         return _two(b, two)
-    if isinstance(m, T.DielectricMaterial):
-        return {"type": "dielectric", "int_ior": float(m.int_ior), "ext_ior": float(m.ext_ior),
+    if isinstance(m, (T.DielectricMaterial, T.ThinDielectricMaterial)):
+        return {"type": m.type, "int_ior": float(m.int_ior), "ext_ior": float(m.ext_ior),
                 "specular_reflectance": rgb(m.specular_reflectance),
                 "specular_transmittance": rgb(m.specular_transmittance)}
     if isinstance(m, (T.PrincipledMaterial, T.PrincipledThinMaterial)):
@@ -258,6 +258,10 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
     rfilter = rfilter_dict(rs)
     film = {"type": "hdrfilm", "width": int(w), "height": int(h), "rfilter": rfilter,
             "pixel_format": "rgb", "component_format": "float32"}
+    if rs.region is not None:
+        from tracer.render import scaled_region
+        x0, y0, x1, y1 = scaled_region(rs.region, rs.width, rs.height, w, h)
+        film.update(crop_offset_x=x0, crop_offset_y=y0, crop_width=x1 - x0, crop_height=y1 - y0)
     sampler = {"type": sampler, "sample_count": int(spp)}
     if isinstance(cam, T.PerspectiveCamera):
         if cam.aperture_radius > 0:
