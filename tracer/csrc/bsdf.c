@@ -99,7 +99,9 @@ int tr_material_draw_reads(const tr_scene *s, int32_t material) {
     return kind ? mask | kind->reads : TR_READS_ALL;
 }
 
-tr_status tr_material_commit(tr_material *m) { return tr_plastic_commit(m) ? TR_ERR_NOMEM : TR_OK; }
+tr_status tr_material_commit(tr_material *m, const tr_material *done, int32_t n_done) {
+    return tr_plastic_commit(m, done, n_done) ? TR_ERR_NOMEM : TR_OK;
+}
 
 void tr_material_free(tr_material *m) {
     free(m->ext_trans);

@@ -166,7 +166,8 @@ int tr_material_reads_uv(const tr_scene *s, int32_t material);
  * rough conductor reads only u1, u2, a smooth dielectric only u0, a smooth conductor none. */
 int tr_material_draw_reads(const tr_scene *s, int32_t material);
 /* Precompute what a material's lobes need (the rough plastic's coat tables); once per scene. */
-tr_status tr_material_commit(tr_material *m);
+tr_status tr_material_commit(tr_material *m, const tr_material *done, int32_t n_done); /* done: the scene's
+                                                                                     * materials before m */
 void tr_material_free(tr_material *m);
 
 vec3 tr_bsdf_eval(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);

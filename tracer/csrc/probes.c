@@ -402,7 +402,7 @@ static PyObject *py_bsdf_probe(PyObject *self, PyObject *args) {
             err = -1;
         }
         mat.mf_dcos = (estimator_off & TR_EST_VISIBLE) != 0;
-        if (!err && tr_material_commit(&mat) != TR_OK) {
+        if (!err && tr_material_commit(&mat, NULL, 0) != TR_OK) {
             PyErr_NoMemory();
             err = -1;
         }

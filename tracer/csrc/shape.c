@@ -364,7 +364,7 @@ static int reflects_only(const tr_scene *s, int32_t i, int depth) {
 tr_status tr_scene_commit(tr_scene *s) {
     for (int32_t i = 0; i < s->n_materials; ++i) {
         s->materials[i].mf_dcos = (s->estimator_off & TR_EST_VISIBLE) != 0;
-        if (tr_material_commit(&s->materials[i]) != TR_OK) return TR_ERR_NOMEM;
+        if (tr_material_commit(&s->materials[i], s->materials, i) != TR_OK) return TR_ERR_NOMEM;
     }
     for (int32_t i = 0; i < s->n_materials; ++i) {
         tr_material *m = &s->materials[i];

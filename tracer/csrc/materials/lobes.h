@@ -13,7 +13,8 @@ static inline tr_microfacet tr_mf_of(const tr_material *m) {
     return d;
 }
 
-/* plastic.c: the rough coat's tables, once per scene (bsdf.c's tr_material_commit) */
-int tr_plastic_commit(tr_material *m); /* -1: no memory for the table */
+/* plastic.c: the rough coat's tables, once per scene (bsdf.c's tr_material_commit), copied from
+ * the first of the n_done materials done[] already committed that has the same coat */
+int tr_plastic_commit(tr_material *m, const tr_material *done, int32_t n_done); /* -1: no memory */
 
 #endif

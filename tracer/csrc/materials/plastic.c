@@ -23,6 +23,7 @@
 #include "lobes.h"
 
 #include <stdlib.h>
+#include <string.h>
 
 /* d'Eon and Irving's fit of the hemispherical Fresnel reflectance (as in Mitsuba) */
 static double fresnel_diffuse_reflectance(double eta) {
@@ -40,7 +41,14 @@ static double table(const tr_material *m, double cos_theta) {
     return m->ext_trans[i] * (1.0 - f) + m->ext_trans[i + 1] * f;
 }
 
-int tr_plastic_commit(tr_material *m) {
+/* whether two rough coats have the same tables (their only inputs: the microfacet model and eta) */
+static int same_coat(const tr_material *a, const tr_material *b) {
+    return a->type == TR_MAT_ROUGH_PLASTIC && b->type == TR_MAT_ROUGH_PLASTIC && b->ext_trans &&
+           a->distribution == b->distribution && a->alpha == b->alpha && a->alpha_v == b->alpha_v &&
+           a->mf_dcos == b->mf_dcos && a->ior == b->ior;
+}
+
+int tr_plastic_commit(tr_material *m, const tr_material *done, int32_t n_done) {
     if (m->type == TR_MAT_PLASTIC) {
         m->fdr = fresnel_diffuse_reflectance(1.0 / m->ior);
         return 0;
@@ -49,6 +57,14 @@ int tr_plastic_commit(tr_material *m) {
     free(m->ext_trans);
     m->ext_trans = malloc(sizeof(double) * TR_ROUGH_TABLE);
     if (!m->ext_trans) return -1;
+    /* a scene of many rough-plastic objects (a script's thousand spheres) shares a few coats: each
+     * table is integrated once (its 64 directions of 32^2 to 128^2 nodes took 0.2 s a material) */
+    for (int32_t j = 0; j < n_done; ++j)
+        if (&done[j] != m && same_coat(m, &done[j])) {
+            memcpy(m->ext_trans, done[j].ext_trans, sizeof(double) * TR_ROUGH_TABLE);
+            m->fdr = done[j].fdr;
+            return 0;
+        }
     tr_microfacet d = tr_mf_of(m);
     double acc = 0.0;
     for (int i = 0; i < TR_ROUGH_TABLE; ++i) {
