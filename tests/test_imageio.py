@@ -102,3 +102,25 @@ def test_a_name_blenders_configuration_lacks_is_an_error_naming_the_field(tmp_pa
     setattr(cm, field, value)
     with pytest.raises(ImageError, match=rf"out\.png: render\.color_management\.{field}: '{value}' is not a"):
         tracer.write_png(str(tmp_path / "out.png"), np.zeros((2, 2, 3)), color_management=cm)
+
+
+@pytest.mark.parametrize("ext", ["hdr", "exr"])
+def test_a_float_image_labelled_linear_srgb_reads_linear(tmp_path, ext):
+    """OpenImageIO 3 labels a Radiance .hdr 'lin_srgb' (linear, sRGB primaries); read_image took the
+    'srgb' in the name for the sRGB curve and decoded it, turning an environment of mean 0.6 into one of
+    mean 8e4 (mitsuba-tutorials' lego scene rendered 18x too bright).  A float file reads as written."""
+    img = np.random.default_rng(2).random((6, 8, 3)).astype(np.float32) * 4 + 0.1
+    path = str(tmp_path / f"sky.{ext}")
+    import OpenImageIO as oiio
+    out = oiio.ImageOutput.create(path)
+    out.open(path, oiio.ImageSpec(8, 6, 3, oiio.FLOAT))
+    out.write_image(img)
+    out.close()
+    if ext == "hdr":        # the header Photoshop writes (the lego scene's map): OpenImageIO then says lin_srgb
+        with open(path, "rb") as f:
+            data = f.read().replace(b"#?RADIANCE\n", b"#?RADIANCE\nGAMMA=1\n", 1)
+        with open(path, "wb") as f:
+            f.write(data)
+        assert oiio.ImageBuf(path).spec().get_string_attribute("oiio:ColorSpace") == "lin_srgb"
+    back = read_image(path)
+    assert np.allclose(back, img, rtol=0.01, atol=0.04)   # RGBE: 8 bits of mantissa under a shared exponent

@@ -40,6 +40,16 @@ def _oiio():
     return oiio
 
 
+def _encoded_srgb(cs: str, is_float: bool) -> bool:
+    """Whether pixels OpenImageIO labels with colour space cs hold the sRGB curve: a linear label
+    (OpenImageIO 3's lin_srgb / lin_rec709 for Radiance HDR and EXR files, 'linear', scene_linear) says
+    no, an sRGB one yes, and without either a byte image is sRGB, a float one linear."""
+    linear = cs.startswith("lin") or "linear" in cs or cs in ("acescg", "aces2065-1")
+    if linear:
+        return False
+    return "srgb" in cs or not is_float
+
+
 def read_image(path: str, colorspace: str = "auto", allow_nonfinite: bool = False) -> np.ndarray:
     """Read an image as (H, W, 3) float32 linear RGB.  Non-finite pixels are an error unless
     allow_nonfinite (a depth AOV is +inf where the ray escapes)."""
@@ -67,7 +77,7 @@ def read_image(path: str, colorspace: str = "auto", allow_nonfinite: bool = Fals
         rgb = px[..., :3]
     else:
         rgb = np.repeat(px[..., :1], 3, axis=2)
-    decode = colorspace == "srgb" or (colorspace == "auto" and (not is_float or "srgb" in cs) and "linear" not in cs)
+    decode = colorspace == "srgb" or (colorspace == "auto" and _encoded_srgb(cs, is_float))
     if decode:
         rgb = srgb_decode(rgb)
     rgb = np.ascontiguousarray(rgb, np.float32)
