@@ -29,7 +29,8 @@ PAGES = {f"benchmarks/{name}.md": ("bench_" + name.replace("-", "_"), fn) for na
     ("blender_export", "markdown"), ("estimator", "_markdown"), ("estimator-mitsuba", "_markdown"),
     ("denoise", "_markdown"), ("adaptive", "markdown"))}
 PAGES |= {"benchmarks/cluster.md": _cluster, "benchmarks/marching.md": _marching,
-          "addon.md": ("addon_gallery", "markdown"), "validation/mitsuba-suite.md": ("mitsuba_suite", "markdown")}
+          "addon.md": ("addon_gallery", "markdown"), "validation/mitsuba-suite.md": ("mitsuba_suite", "markdown"),
+          "validation/mitsuba-wild.md": ("mitsuba_wild", "markdown")}
 
 
 def test_the_robustness_page_is_its_json():

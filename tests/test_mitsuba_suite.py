@@ -600,3 +600,71 @@ def test_a_film_property_we_would_ignore_is_refused_by_name(tmp_path, extra, mat
                    if "crop_width" in extra else CROP_XML.format(extra=extra))
     with pytest.raises(SceneError, match=r"f\.xml: line \d+: " + match):
         tracer.load_scene(str(xml))
+
+
+def test_a_thinlens_sensor_renders_the_depth_of_field_mitsuba_renders(tmp_path):
+    """Mitsuba's thinlens sensor (it was refused) as our thin-lens perspective camera: a sphere in focus
+    and one far out of it render as Mitsuba renders them (row and column means within 3 %), and the
+    converter writes the camera back as a thinlens."""
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("scalar_rgb")
+    xml = tmp_path / "lens.xml"
+    xml.write_text("""<scene version="3.0.0">
+    <integrator type="path"><integer name="max_depth" value="3"/></integrator>
+    <sensor type="thinlens">
+        <float name="fov" value="35"/><float name="aperture_radius" value="0.15"/><float name="focus_distance" value="4"/>
+        <transform name="to_world"><lookat origin="0, -4, 0.5" target="0, 0, 0.5" up="0, 0, 1"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="256"/></sampler>
+        <film type="hdrfilm"><integer name="width" value="48"/><integer name="height" value="32"/><rfilter type="box"/></film>
+    </sensor>
+    <shape type="sphere"><point name="center" x="-0.6" y="0" z="0.5"/><float name="radius" value="0.3"/>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.8, 0.2, 0.2"/></bsdf></shape>
+    <shape type="sphere"><point name="center" x="0.3" y="-3" z="0.5"/><float name="radius" value="0.08"/>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.2, 0.2, 0.9"/></bsdf></shape>
+    <emitter type="constant"><rgb name="radiance" value="1"/></emitter>
+</scene>
+""")
+    s = tracer.load_scene(str(xml))
+    assert (s.camera.aperture_radius, s.camera.focus_distance) == (0.15, 4.0)
+    ref = np.array(mi.render(mi.load_file(str(xml)), spp=1024))[..., :3]
+    ours = tracer.render(s, spp=1024).image
+    for axis in (0, 1):
+        np.testing.assert_allclose(ours.mean((axis, 2)), ref.mean((axis, 2)), rtol=0.03, atol=0.01)
+    from validation.mitsuba.convert import to_mitsuba
+    d = to_mitsuba(s, spp=4)
+    sensor = next(v for v in d.values() if isinstance(v, dict) and v.get("type") in ("thinlens", "perspective"))
+    assert sensor["type"] == "thinlens" and sensor["aperture_radius"] == 0.15 and sensor["focus_distance"] == 4.0
+
+
+def test_hide_emitters_hides_the_environment_and_emitters_from_the_camera_as_mitsuba_does(tmp_path):
+    """The path integrator's hide_emitters was ignored (mitsuba-tutorials' lego scene showed its
+    environment where Mitsuba's image is black: 18x too bright).  Camera rays now collect no emission,
+    the environment's nor an area emitter's seen directly, while the surfaces shade as before; both
+    renderers agree (mean and rows), and the converter writes it back."""
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("scalar_rgb")
+    xml = tmp_path / "hide.xml"
+    xml.write_text("""<scene version="3.0.0">
+    <integrator type="path"><integer name="max_depth" value="4"/><boolean name="hide_emitters" value="true"/></integrator>
+    <sensor type="perspective">
+        <float name="fov" value="50"/>
+        <transform name="to_world"><lookat origin="0, -4, 1" target="0, 0, 0.5" up="0, 0, 1"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="256"/></sampler>
+        <film type="hdrfilm"><integer name="width" value="40"/><integer name="height" value="24"/><rfilter type="box"/></film>
+    </sensor>
+    <shape type="sphere"><point name="center" x="0" y="0" z="0.5"/><float name="radius" value="0.5"/>
+        <bsdf type="diffuse"><rgb name="reflectance" value="0.7, 0.5, 0.3"/></bsdf></shape>
+    <shape type="rectangle"><transform name="to_world"><scale value="0.4"/><rotate x="1" angle="90"/><translate x="1.2" z="0.6"/></transform>
+        <emitter type="area"><rgb name="radiance" value="8"/></emitter></shape>
+    <emitter type="constant"><rgb name="radiance" value="0.5"/></emitter>
+</scene>
+""")
+    s = tracer.load_scene(str(xml))
+    assert s.render.hide_emitters
+    ours = tracer.render(s, spp=512).image
+    ref = np.array(mi.render(mi.load_file(str(xml)), spp=512))[..., :3]
+    assert ours[0, 0].max() == 0 and ref[0, 0].max() == 0           # the sky: hidden in both
+    assert abs(ours.mean() / ref.mean() - 1) < 0.02
+    np.testing.assert_allclose(ours.mean((1, 2)), ref.mean((1, 2)), rtol=0.05, atol=3e-3)
+    from validation.mitsuba.convert import to_mitsuba
+    assert to_mitsuba(s, spp=4)["integrator"]["hide_emitters"] is True

@@ -307,7 +307,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     n_tiles = sum(len(p) for p in phases)
     t0 = time.perf_counter()
     integ = INTEGRATOR[integrator]
-    flags = integ | (SAMPLERS[sampler] << 8) | (int(bool(rs.film_transparent)) << 10)
+    flags = integ | (SAMPLERS[sampler] << 8) | (int(bool(rs.film_transparent)) << 10) | (int(bool(rs.hide_emitters)) << 11)
     light_paths = (int(rs.diffuse_bounces), int(rs.glossy_bounces), int(rs.transmission_bounces),
                    int(rs.transparent_bounces), float(rs.clamp_direct), float(rs.clamp_indirect),
                    bool(rs.transparent_shadows))

@@ -72,7 +72,13 @@ def performance_targets() -> str:
     return "\n".join(lines + targets_table(rows))
 
 
-BLOCKS = {"validation-table": validation_table, "performance-targets": performance_targets}
+def mitsuba_wild() -> str:
+    from .mitsuba_wild import summary_table
+    return summary_table()
+
+
+BLOCKS = {"validation-table": validation_table, "performance-targets": performance_targets,
+          "mitsuba-wild": mitsuba_wild}
 
 
 def render(text: str) -> str:

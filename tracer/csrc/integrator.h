@@ -27,6 +27,8 @@ typedef struct {
     double min_contribution; /* stop a branch once its weight's max <= this */
     int32_t rr_depth;        /* path: Russian roulette from this depth on */
     int32_t transparent;     /* film transparent: camera rays that escape see no background (alpha 0) */
+    int32_t hide_emitters;   /* path: camera rays collect no emission, the environment's or an emitter's
+                              * (Mitsuba's hide_emitters); the surfaces hit still shade */
     /* path: Cycles' Light Paths: at most lobe_limit[k] bounces of each lobe kind (TR_LOBE_*; < 0:
      * no limit), and each contribution's channel sum clamped to clamp_direct (light reaching the
      * camera directly or after one bounce) or clamp_indirect (the rest); 0: no clamp */

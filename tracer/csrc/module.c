@@ -818,6 +818,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     }
     int sampler = (integrator >> 8) & 3; /* bits 8-9: 0 stratified, 1 independent, 2 sobol */
     int transparent = (integrator >> 10) & 1; /* bit 10: film transparent */
+    int hide_emitters = (integrator >> 11) & 1; /* bit 11: camera rays collect no emission */
     if (sampler == 3) {
         PyErr_SetString(PyExc_ValueError, "render_tile: unknown sampler");
         return NULL;
@@ -838,6 +839,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     job.settings.independent = sampler == 1;
     job.settings.sobol = sampler == 2;
     job.settings.transparent = transparent;
+    job.settings.hide_emitters = hide_emitters;
     job.settings.max_depth = max_depth;
     job.settings.min_contribution = min_contribution;
     job.settings.rr_depth = rr_depth;

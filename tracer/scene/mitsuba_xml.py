@@ -5,14 +5,15 @@
 `matrix`, composed in the listed order), `rgb`, scalar and `spectrum` values (constants and
 wavelength lists, converted to RGB as Mitsuba's RGB modes do).  Plugins: sensor `perspective`
 (fov / fov_axis, or Mitsuba's default 50 mm focal length on a 36 x 24 mm film, its fov
-measured along the diagonal) and `orthographic`; film `hdrfilm` (width, height, rfilter box, tent,
-gaussian (the default), mitchell, catmullrom or lanczos, splatted as Mitsuba's film does); samplers `independent`, `stratified`, `multijitter` and `ldsampler` with
+measured along the diagonal), `thinlens` (aperture_radius, focus_distance) and `orthographic`; film
+`hdrfilm` (width, height, the crop window as render.region, rfilter box, tent, gaussian (the default),
+mitchell, catmullrom or lanczos, splatted as Mitsuba's film does; any other property refused by name); samplers `independent`, `stratified`, `multijitter` and `ldsampler` with
 Mitsuba's rounding of their sample_count (MITSUBA_SAMPLERS); integrators `path` (max_depth, rr_depth),
 `direct` (as path with max_depth 2: the same expectation), `moment` (its nested integrator);
 shapes `obj` (read as Mitsuba reads it), `ply`, `serialized`, `sphere`, `rectangle`, `disk`, `cylinder`, `cube`,
 `shapegroup` + `instance`; BSDFs `diffuse`, `conductor` (eta/k), `roughconductor`, `dielectric`,
-`roughdielectric`, `plastic`, `roughplastic` (ggx or beckmann), `principled`, `principledthin`, `twosided`,
-`mask`, with
+`thindielectric`, `roughdielectric`, `plastic`, `roughplastic` (ggx or beckmann), `principled`,
+`principledthin`, `twosided`, `mask`, `null`, with
 Mitsuba's named IORs; textures `bitmap` (filter_type, wrap_mode, raw, to_uv as scale and
 translation) and `checkerboard`; emitters `point`, `spot`, `directional`, `constant`, `envmap`,
 `area`.  Anything else is a SceneError naming the plugin, the file and the line, never a
@@ -48,12 +49,12 @@ MITSUBA_SAMPLERS = {"independent": "independent", "stratified": "stratified", "m
 # the plugins this importer reads, by tag (each is refused with its file and line otherwise)
 PLUGINS = {
     "shape": ("obj", "ply", "serialized", "sphere", "rectangle", "disk", "cylinder", "cube", "shapegroup", "instance"),
-    "bsdf": ("twosided", "mask", "blendbsdf", "normalmap", "bumpmap", "diffuse", "conductor", "roughconductor",
+    "bsdf": ("twosided", "mask", "null", "blendbsdf", "normalmap", "bumpmap", "diffuse", "conductor", "roughconductor",
              "dielectric", "thindielectric", "roughdielectric", "plastic", "roughplastic", "principled",
              "principledthin"),
     "texture": ("bitmap", "checkerboard", "rawconstant", "mesh_attribute"),
     "emitter": ("point", "spot", "directional", "constant", "envmap", "area", "projector"),
-    "sensor": ("perspective", "orthographic"),
+    "sensor": ("perspective", "thinlens", "orthographic"),
     "integrator": ("path", "ptracer", "direct", "moment"),
     "film": ("hdrfilm",), "rfilter": ("box", "tent", "gaussian", "mitchell", "catmullrom", "lanczos"),
     "sampler": tuple(MITSUBA_SAMPLERS),
@@ -486,8 +487,7 @@ def _ior(ctx: _Ctx, p, name: str, default: float) -> float:
 
 def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
     typ = p["_type"]
-    if typ not in ("twosided", "mask", "blendbsdf", "normalmap", "bumpmap", "diffuse", "conductor", "roughconductor",
-                   "dielectric", "roughdielectric", "plastic", "roughplastic", "principled", "principledthin"):
+    if typ not in PLUGINS["bsdf"]:
         raise ctx.err(p["_el"], f"unsupported bsdf plugin {typ!r}")
     if typ in ("principled", "principledthin"):
         return _principled(ctx, p)
@@ -527,6 +527,11 @@ def _bsdf(ctx: _Ctx, p, two_sided: bool = False):
         wt = p.get("weight", 0.5)
         weight = _scalar_texture(ctx, wt) if isinstance(wt, dict) else float(wt[0] if isinstance(wt, tuple) else wt)
         return T.BlendMaterial(weight=weight, a=a, b=b)
+    if typ == "null":
+        # no surface: light passes unchanged, a delta of its own for the path (Mitsuba's null BSDF
+        # is the mask's null lobe, which the mask at opacity 0 is alone)
+        _only(ctx, p)
+        return T.MaskMaterial(opacity=0.0, material=T.DiffuseMaterial(reflectance=(0.0, 0.0, 0.0)))
     if typ == "mask":
         inner = [c for c in p.get("_children", []) if c["_tag"] == "bsdf"]
         if len(inner) != 1:
@@ -889,6 +894,13 @@ FILM_PROPERTIES = ("width", "height", "crop_offset_x", "crop_offset_y", "crop_wi
                    "pixel_format", "component_format", "sample_border", "compensate")
 
 
+# what Mitsuba 3's integrators take (the direct integrator's sample counts change its noise, not its
+# expectation, which our path tracer at max_depth 2 renders)
+INTEGRATOR_PROPERTIES = {"path": ("max_depth", "rr_depth", "hide_emitters"),
+                         "ptracer": ("max_depth", "rr_depth", "hide_emitters", "samples_per_pass"),
+                         "direct": ("shading_samples", "emitter_samples", "bsdf_samples", "hide_emitters")}
+
+
 def _known(ctx: _Ctx, p, names: tuple) -> None:
     """Refuse a property the plugin does not take (Mitsuba refuses it too: 'unreferenced property'),
     rather than ignore what may change the image."""
@@ -938,7 +950,7 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
     spp = mitsuba_sample_count(kind, int(samp.get("sample_count", 4)))
     scene.render = T.RenderSettings(width=w, height=h, spp=spp, integrator="path",
                                     sampler=MITSUBA_SAMPLERS[kind], region=_crop(ctx, film, w, h), **rf)
-    if p["_type"] == "perspective":
+    if p["_type"] in ("perspective", "thinlens"):
         axis = p.get("fov_axis", "x")
         if "fov" in p:
             fov = float(p["fov"])
@@ -952,8 +964,16 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
             axis = "x" if axis == "diagonal" else axis
             ax = {"x": w, "y": h, "larger": max(w, h), "smaller": min(w, h)}[axis]
             fov = math.degrees(2 * math.atan(math.tan(diag / 2) * ax / math.hypot(w, h)))
+        # thinlens: a disk aperture (Mitsuba's concentric map, as ours) focused on the plane at focus_distance
+        # (Mitsuba's default: the far clip); Mitsuba requires the aperture_radius
+        lens = {}
+        if p["_type"] == "thinlens":
+            if "aperture_radius" not in p:
+                raise ctx.err(p["_el"], "thinlens needs an aperture_radius (Mitsuba requires it too)")
+            lens = dict(aperture_radius=float(p["aperture_radius"]),
+                        focus_distance=float(p.get("focus_distance", p.get("far_clip", 1e4))))
         scene.camera = T.PerspectiveCamera(position=tuple(o), look_at=tuple(o + d), up=tuple(up), fov=fov, fov_axis=axis,
-                                           near_clip=float(p.get("near_clip", 0.01)))
+                                           near_clip=float(p.get("near_clip", 0.01)), **lens)
     elif p["_type"] == "orthographic":
         sx = float(np.linalg.norm(M[:3, 0]))
         scene.camera = T.OrthographicCamera(position=tuple(o), look_at=tuple(o + d), up=tuple(up), size=sx, fov_axis="x")
@@ -967,6 +987,9 @@ def _integrator(ctx: _Ctx, p, scene: T.Scene) -> None:
     if p is None:
         scene.render.max_depth, scene.render.rr_depth = 1024, 5
         return
+    if p["_type"] in INTEGRATOR_PROPERTIES:
+        _known(ctx, p, INTEGRATOR_PROPERTIES[p["_type"]])
+    scene.render.hide_emitters = bool(p.get("hide_emitters", False))
     if p["_type"] == "direct":
         scene.render.max_depth, scene.render.rr_depth = 2, 1 << 20
     elif p["_type"] in ("path", "ptracer"):

@@ -85,6 +85,9 @@ class RenderSettings:
     film_transparent: bool = param(False, "camera rays that escape see no background: black there, and the "
                                    "`alpha` AOV (the fraction of a pixel's camera rays that meet a surface) is 0 "
                                    "(Blender's Film > Transparent); the background still lights the scene")
+    hide_emitters: bool = param(False, "path: camera rays collect no emission, the environment's or an emitter's "
+                                "(Mitsuba's hide_emitters; the surfaces they hit still shade, the background still "
+                                "lights the scene)")
     region: Optional[tuple[int, int, int, int]] = param(
         None, "render only this crop window (x0, y0, x1, y1) of the width x height image, x1 and y1 exclusive, "
         "row 0 at the top: the image is the window's size, its pixels those of the full render (Mitsuba's film "

@@ -142,6 +142,11 @@ def _hide_emitters(scene: T.Scene) -> bool:
     are exactly the area emitters (as a Blender scene's lights are), or none."""
     hidden = [i for i, o in enumerate(scene.objects) if not o.camera_visible]
     emitters = [i for i, o in enumerate(scene.objects) if o.emitter is not None]
+    if scene.render.hide_emitters:
+        if hidden:
+            raise NotConvertible(f"objects{hidden}.camera_visible: with render.hide_emitters Mitsuba has no "
+                                 "objects hidden from the camera")
+        return True
     if not hidden:
         return False
     if hidden == emitters:
@@ -264,10 +269,13 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
         film.update(crop_offset_x=x0, crop_offset_y=y0, crop_width=x1 - x0, crop_height=y1 - y0)
     sampler = {"type": sampler, "sample_count": int(spp)}
     if isinstance(cam, T.PerspectiveCamera):
-        if cam.aperture_radius > 0:
-            raise NotConvertible("camera.aperture_radius: thin-lens cameras are not converted")
+        if cam.aperture_radius > 0 and cam.aperture_shape != "disk":
+            raise NotConvertible("camera.aperture_shape: Mitsuba's thinlens has a disk aperture")
         sensor = {"type": "perspective", "fov": float(cam.fov), "fov_axis": cam.fov_axis,
                   "near_clip": max(float(cam.near_clip), 1e-4), "to_world": to_world, "film": film, "sampler": sampler}
+        if cam.aperture_radius > 0:
+            sensor.update(type="thinlens", aperture_radius=float(cam.aperture_radius),
+                          focus_distance=float(cam.focus_distance))
         if shift_u or shift_v:
             # Mitsuba's principal point offset is a fraction of the film, its y running down
             sensor["principal_point_offset_x"] = float(shift_u / (2.0 * row[C.half_w]))

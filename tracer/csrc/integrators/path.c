@@ -120,7 +120,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         double clamp_here = depth <= 1 ? set->clamp_direct : set->clamp_indirect;
         tr_hit hit;
         if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit))) {
-            if (tr_has_environment(s) && !(depth == 0 && set->transparent)) { /* film transparent: none */
+            if (tr_has_environment(s) && !(depth == 0 && (set->transparent || set->hide_emitters))) {
                 double w = prev_delta ? 1.0 : mis(prev_pdf, tr_environment_pdf(s, mis_o, mis_n, ray.d));
                 L = add_clamped(L, v3_scale(v3_mul(beta, tr_environment(s, ray.d)), w), clamp_here);
             }
@@ -131,7 +131,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         const tr_object *obj = &s->objects[hit.object];
         if (depth == 0 && !obj->light) tr_fill_aov(s, &hit, aov);
         const tr_material *m = &s->materials[obj->material];
-        vec3 Le = tr_area_radiance(s, &hit, ray.d);
+        vec3 Le = depth == 0 && set->hide_emitters ? v3(0, 0, 0) : tr_area_radiance(s, &hit, ray.d);
         if (!v3_is_zero(Le)) {
             double w = prev_delta ? 1.0 : mis(prev_pdf, tr_area_pdf(s, &hit, mis_o, mis_n));
             L = add_clamped(L, v3_scale(v3_mul(beta, Le), w), clamp_here);

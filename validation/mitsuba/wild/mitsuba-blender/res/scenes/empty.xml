@@ -1,0 +1,2 @@
+<scene version="2.1.0">
+</scene>

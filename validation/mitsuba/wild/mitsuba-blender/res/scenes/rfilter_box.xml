@@ -1,0 +1,7 @@
+<scene version="2.1.0">
+
+    <sensor type="perspective">
+        <rfilter type="box" />
+    </sensor>
+
+</scene>
