@@ -30,7 +30,7 @@ PAGES = {f"benchmarks/{name}.md": ("bench_" + name.replace("-", "_"), fn) for na
     ("denoise", "_markdown"), ("adaptive", "markdown"))}
 PAGES |= {"benchmarks/cluster.md": _cluster, "benchmarks/marching.md": _marching,
           "addon.md": ("addon_gallery", "markdown"), "validation/mitsuba-suite.md": ("mitsuba_suite", "markdown"),
-          "validation/mitsuba-wild.md": ("mitsuba_wild", "markdown")}
+          "validation/mitsuba-wild.md": ("mitsuba_wild", "markdown"), "validation/albedo.md": ("albedo", "markdown")}
 
 
 def test_the_robustness_page_is_its_json():

@@ -250,3 +250,20 @@ def test_thin_dielectric_samples_as_mitsubas(theta, side):
     assert abs(refl.mean() - R) < 4 * math.sqrt(R * (1 - R) / len(pdf)) + 1e-12, (refl.mean(), R)
     assert np.allclose(wi[refl], np.array(bs_r.wo)) and np.allclose(wi[~refl], np.array(bs_t.wo))
     assert np.allclose(w[refl], np.array(w_r)) and np.allclose(w[~refl], np.array(w_t))
+
+
+def test_the_albedo_table_estimates_agree_on_equal_bsdfs_and_tell_unequal_ones_apart():
+    """validation/albedo.py's two estimators (our samples' and Mitsuba's mean weight) agree within four
+    standard errors on a rough conductor at 45 degrees, and tell a 1 % darker one apart."""
+    mi = pytest.importorskip("mitsuba")
+    from validation import albedo as A
+    from validation.mitsuba.convert import variant
+    variant()
+    name, ours, theirs = next(c for c in A.cases() if c[0] == "roughconductor ggx alpha 0.3")
+    wo = (math.sin(math.radians(45)), 0.0, math.cos(math.radians(45)))
+    a, sa = A.ours_albedo(ours, wo, 1 << 17, seed=3)
+    m, sm = A.mitsuba_albedo(mi, mi.load_dict(theirs), wo, 1 << 17, seed=4)
+    assert abs(a - m) <= 4 * math.hypot(sa, sm) + 1e-4, (a, m)
+    darker = dict(theirs, specular_reflectance=rgb((0.99, 0.99, 0.99)))
+    d, sd = A.mitsuba_albedo(mi, mi.load_dict(darker), wo, 1 << 17, seed=4)
+    assert abs(a - d) > 4 * math.hypot(sa, sd) + 1e-4, (a, d)

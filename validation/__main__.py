@@ -15,6 +15,7 @@
     run [--quick] [--out DIR] [--cluster ADDRESS]   every validation scene against Mitsuba 3
     mitsuba-suite [SCENE.xml ...]          Mitsuba's own render tests (shared/mitsuba-tests)
     mitsuba-wild [--extra DIR] [--only NAME]   Mitsuba scenes from others, unmodified, ours against Mitsuba
+    albedo [--samples N]                   every BSDF's directional albedo against Mitsuba's (docs/validation/albedo.md)
     compare SCENE [--spp N] [--size WxH]   our path tracer against Mitsuba 3 (z-test)
     card [--out DIR]                       the business card against the seed's program
     addon-gallery [--spp N] [--out DIR]    Blender set-ups exported and rendered by us and by Cycles (docs/addon.md)
@@ -30,7 +31,7 @@ COMMANDS = {("bench", "render"): "bench_render", ("bench", "rays"): "bench_rays"
             ("bench", "skips"): "bench_skips", ("bench", "estimator"): "bench_estimator",
             ("bench", "denoise"): "bench_denoise", ("bench", "blender-export"): "bench_blender_export",
             ("bench", "perf"): "bench_perf", ("bench", "marching"): "bench_marching", ("stress",): "stress",
-            ("mitsuba-suite",): "mitsuba_suite", ("mitsuba-wild",): "mitsuba_wild", ("run",): "run", ("compare",): "compare", ("card",): "card",
+            ("mitsuba-suite",): "mitsuba_suite", ("mitsuba-wild",): "mitsuba_wild", ("albedo",): "albedo", ("run",): "run", ("compare",): "compare", ("card",): "card",
             ("addon-gallery",): "addon_gallery", ("readme",): "readme"}
 
 
