@@ -50,13 +50,10 @@ static void facing_disk_surface(const tr_scene *s, const tr_object *obj, const t
     hit->u = hit->v = 0.0;
 }
 
+/* every disk it turns into lies in its ball */
 static int facing_disk_bounds(const tr_scene *s, const tr_object *obj, float b[6]) {
     (void)s;
-    double c[3] = {obj->center.x, obj->center.y, obj->center.z};
-    for (int i = 0; i < 3; ++i) {
-        b[i] = nextafterf((float)(c[i] - obj->radius), -HUGE_VALF);
-        b[i + 3] = nextafterf((float)(c[i] + obj->radius), HUGE_VALF);
-    }
+    tr_sphere_bounds(obj, b);
     return 1;
 }
 

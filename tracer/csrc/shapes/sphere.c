@@ -79,7 +79,7 @@ void tr_sphere_uv(const tr_object *obj, tr_hit *hit) {
     hit->dpdv = v3_scale(v3(n.z * cp, n.z * sp, -st), -TR_PI * obj->radius);
 }
 
-static void tr_sphere_bounds(const tr_object *obj, float bounds[6]) {
+void tr_sphere_bounds(const tr_object *obj, float bounds[6]) {
     double r = obj->radius;
     double c[3] = {obj->center.x, obj->center.y, obj->center.z};
     for (int i = 0; i < 3; ++i) {
