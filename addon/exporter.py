@@ -24,7 +24,7 @@ What is converted, and how (Blender units are metres, Z up, like the scene forma
                fitted axis; lens shift (a fraction of the fitted dimension in both); panoramic:
                every Cycles panorama type (equirectangular, equiangular cube-map face, mirror ball,
                fisheye equidistant, equisolid and lens polynomial, central cylindrical) with its
-               settings, as Cycles projects it; Clip Start as the near clip of every camera.
+               settings, as Cycles projects it; Clip Start and Clip End as every camera's near and far clip.
   lights       point: intensity = power / (4 pi) W/sr (mitsuba-blender's convention); with a
                radius, a sphere emitter of radiance power / (4 pi^2 r^2), with Soft Falloff a facing
                disk of that radiance (Cycles' disk turned to each shading point); sun: irradiance =
@@ -989,7 +989,8 @@ def export_camera(ctx: ExportContext, cam_obj, width: int, height: int):
     fit = {"AUTO": "larger", "HORIZONTAL": "x", "VERTICAL": "y"}[cam.sensor_fit]
     # Blender's shift is a fraction of the fitted dimension, as ours is of the extent along fov_axis
     common = dict(position=tuple(pos), look_at=tuple(pos + forward), up=tuple(up),
-                  shift=(float(cam.shift_x), float(cam.shift_y)), near_clip=float(cam.clip_start))
+                  shift=(float(cam.shift_x), float(cam.shift_y)), near_clip=float(cam.clip_start),
+                  far_clip=float(cam.clip_end))
     if cam.type == "ORTHO":
         return T.OrthographicCamera(size=cam.ortho_scale / 2, fov_axis=fit, **common)
     if cam.type == "PANO":

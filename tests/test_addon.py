@@ -1775,3 +1775,28 @@ def test_a_volume_only_material_renders_no_surface_as_in_cycles(scene):
     r = tracer.render(s, width=w, height=h, spp=64, seed=1)
     blocks = lambda a: a.reshape(6, 5, 8, 5, 3).mean((1, 3))
     assert np.abs(blocks(r.image) - blocks(ref)).max() < 0.05 * blocks(ref).max()
+
+
+def test_the_cameras_clip_end_clips_as_in_cycles(scene):
+    """Clip End was not exported: Cycles shows the world beyond it, we showed the scene.  With the
+    camera's Clip End at 8 m the sphere (8.5 m away) and the floor's far half are clipped in both."""
+    from validation import cycles
+    scene.camera.data.clip_end = 8.0
+    scene.world = bpy.data.worlds.new("sky")
+    scene.world.color = (0.1, 0.2, 0.6)
+    w, h = 40, 30
+    cycles.configure(scene, w, h, max_depth=4, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+    ref = cycles.render(scene, 64, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert s.camera.far_clip == pytest.approx(8.0)
+    r = tracer.render(s, width=w, height=h, spp=64, seed=1)
+    blocks = lambda a: a.reshape(6, 5, 8, 5, 3).mean((1, 3))
+    assert np.abs(blocks(r.image) - blocks(ref)).max() < 0.05 * blocks(ref).max() + 0.01
+    unclipped = tracer.render(replace_camera(s, far_clip=0.0), width=w, height=h, spp=64, seed=1).image
+    assert np.abs(blocks(unclipped) - blocks(ref)).max() > 0.1 * blocks(ref).max()
+
+
+def replace_camera(s, **kw):
+    from dataclasses import replace
+    return replace(s, camera=replace(s.camera, **kw))

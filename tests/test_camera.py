@@ -215,3 +215,28 @@ def test_the_near_clip_applies_once_before_a_surface_hidden_from_the_camera():
     s.objects[1].shape.point = (0, 0.3, 0)                       # nearer than the clip: not seen
     r = tracer.render(s)
     assert np.allclose(r.image[..., :3], (0, 0, 1))
+
+
+@pytest.mark.parametrize("kind", ["perspective", "orthographic", "panoramic"])
+def test_the_far_clip_ends_eye_rays_at_its_plane(kind):
+    """far_clip (Blender's Clip End, Mitsuba's far_clip, both honoured by their renderers; it was
+    ignored): a wall 3 m ahead is seen with the clip at 3.5 m and not behind a clip at 2.5 m (the
+    background instead).  A perspective view's clip is a plane, as Cycles' and Mitsuba's are: with it at
+    3.1 m the image's corner still sees the wall, 3.37 m away along its ray."""
+    import tracer
+    common = dict(position=(0, 0, 0), look_at=(0, 1, 0), up=(0, 0, 1))
+    make = {"perspective": lambda fc: T.PerspectiveCamera(fov=40, far_clip=fc, **common),
+            "orthographic": lambda fc: T.OrthographicCamera(size=1.0, far_clip=fc, **common),
+            "panoramic": lambda fc: T.PanoramicCamera(projection="fisheye_equidistant", fisheye_fov=30.0,
+                                                      far_clip=fc, **common)}[kind]
+    wall = T.Object(shape=T.Plane(point=(0, 3.0, 0), normal=(0, -1, 0)),
+                    material=T.DiffuseMaterial(reflectance=(0.8, 0.1, 0.1)))
+    scene = lambda fc: T.Scene(camera=make(fc), objects=[wall], background=T.ConstantBackground(color=(0, 0, 1)),
+                               lights=[T.PointLight(position=(0, 0, 0), intensity=5.0)],
+                               render=T.RenderSettings(width=9, height=9, spp=1, integrator="raycast"))
+    red = lambda px: px[0] > px[2]
+    assert red(tracer.render(scene(3.5)).image[4, 4])
+    assert np.allclose(tracer.render(scene(2.5)).image[4, 4], (0, 0, 1))
+    if kind == "perspective":
+        img = tracer.render(scene(3.1)).image
+        assert red(img[4, 4]) and red(img[0, 0])

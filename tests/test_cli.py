@@ -137,3 +137,21 @@ def test_plan_follows_the_scene():
     card = {s.name: s for s in plan(tracer.compile_scene(tracer.builtin("card")))}
     assert card["soft shadows"].used and card["depth of field"].used and card["reflection rays"].used
     assert not card["refraction rays"].used
+
+
+def test_an_emitter_of_zero_area_is_an_error_naming_the_file_and_the_object(tmp_path):
+    """Found by the Mitsuba importer's fuzzer: a sphere emitter of radius 5e-324 loads (a positive
+    radius) but its area underflows to 0; the build's error named neither the file nor the object."""
+    xml = tmp_path / "tiny.xml"
+    xml.write_text("""<scene version="3.0.0">
+    <integrator type="path"/>
+    <sensor type="perspective"><film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/></film></sensor>
+    <shape type="sphere"><float name="radius" value="1"/><point name="center" x="0" y="0" z="5"/></shape>
+    <shape type="sphere"><float name="radius" value="5e-324"/><emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>
+</scene>
+""")
+    r = subprocess.run([sys.executable, "-m", "tracer", "render", str(xml), "-o", str(tmp_path / "o.exr"), "--quiet"],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip() == (f"tracer: error: {xml}: objects[1].emitter: the shape has zero area (a zero scale or "
+                                "collapsed triangles), so it cannot emit")

@@ -116,8 +116,8 @@ def test_one_input(data: bytes) -> None:
         return
     try:
         tracer.render(scene, width=4, height=4, spp=1, max_depth=3, threads=1)
-    except ValueError as e:             # a scene that loads but that the path integrator refuses
-        assert "path integrator" in str(e) or "must be" in str(e), e
+    except ValueError as e:             # a scene that loads but that the path integrator or the build refuses
+        assert "path integrator" in str(e) or "must be" in str(e) or "cannot emit" in str(e), e
 
 
 def main() -> None:

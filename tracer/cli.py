@@ -259,7 +259,7 @@ def cmd_render(args: argparse.Namespace) -> int:
     if denoise:
         from tracer.denoise import FILM
         kw["film"] = FILM            # pixels with independent noise, as the denoiser expects
-    compiled = tracer.compile_scene(scene)
+    compiled = _compile(scene, args.scene)
     r = scene.render
     samples = kw.get("width", r.width) * kw.get("height", r.height) * kw.get("spp", r.spp)
     progress = _Progress(not args.quiet, scene.name or "render", samples, "samples")
@@ -355,11 +355,20 @@ def cmd_scenes(args: argparse.Namespace) -> int:
     return 0
 
 
+def _compile(scene, path: str):
+    """The scene built for the core; an error the build finds (a degenerate emitter) names the file."""
+    import tracer
+    try:
+        return tracer.compile_scene(scene)
+    except ValueError as e:
+        raise ValueError(f"{path}: {e}") from None
+
+
 def cmd_info(args: argparse.Namespace) -> int:
     import tracer
     from tracer.scene import types as T
     scene = _load(args.scene)
-    compiled = tracer.compile_scene(scene)
+    compiled = _compile(scene, args.scene)
     st = compiled.stats()
     f = compiled.features
     rs = scene.render

@@ -121,6 +121,7 @@ tr_ray tr_camera_ray(const tr_camera *cam, double x, double y, double lens_u, do
         }
         ray.d = v3_normalize(ray.d);
         ray.tmin = cam->near_clip; /* along the ray, as Cycles clips a panorama */
+        if (cam->far_clip > 0.0) ray.tmax = cam->far_clip;
         return ray;
     }
     double px = x * cam->half_w + cam->shift_x, py = y * cam->half_h + cam->shift_y;
@@ -148,5 +149,6 @@ tr_ray tr_camera_ray(const tr_camera *cam, double x, double y, double lens_u, do
         ray.d = v3_normalize(v3_sub(focus, ray.o));
     }
     if (cam->near_clip > 0.0) ray.tmin = cam->near_clip / v3_dot(ray.d, cam->w);
+    if (cam->far_clip > 0.0) ray.tmax = cam->far_clip / v3_dot(ray.d, cam->w); /* the plane at far_clip */
     return ray;
 }

@@ -683,13 +683,16 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         return NULL;
     }
     tr_status st;
+    s->failed_object = -1;
     Py_BEGIN_ALLOW_THREADS
     st = tr_scene_commit(s);
     Py_END_ALLOW_THREADS
     if (st == TR_ERR_INVALID) {
+        int32_t bad = s->failed_object;
         tr_scene_free(s);
         free(s);
-        PyErr_SetString(PyExc_ValueError, "scene could not be built: an area emitter has zero area");
+        PyErr_Format(PyExc_ValueError, "objects[%d].emitter: the shape has zero area (a zero scale or collapsed "
+                                       "triangles), so it cannot emit", (int)bad);
         return NULL;
     }
     if (st != TR_OK) {
@@ -722,6 +725,7 @@ int read_camera(PyObject *obj, tr_camera *cam) {
     cam->focus_distance = r[TR_COL(CAMERA, focus_distance)];
     cam->aperture_shape = (int32_t)r[TR_COL(CAMERA, aperture_shape)];
     cam->near_clip = r[TR_COL(CAMERA, near_clip)];
+    cam->far_clip = r[TR_COL(CAMERA, far_clip)];
     cam->shift_x = r[TR_COL(CAMERA, shift_x)];
     cam->shift_y = r[TR_COL(CAMERA, shift_y)];
     cam->projection = (int32_t)r[TR_COL(CAMERA, projection)];

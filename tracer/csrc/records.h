@@ -124,6 +124,7 @@
     X(R, near_clip, 1)                                                                                 \
     X(R, shift_x, 1)                                                                                   \
     X(R, shift_y, 1)                                                                                   \
+    X(R, far_clip, 1)          /* 0: none */                                                           \
     X(R, projection, 1)        /* TR_PANO_* (panoramic cameras) */                                     \
     X(R, pano, 9)              /* the projection's parameters (camera.c says which) */
 

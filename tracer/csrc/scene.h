@@ -316,6 +316,7 @@ typedef struct {
     double focus_distance;  /* distance of the plane of focus along w */
     int32_t aperture_shape;
     double near_clip;
+    double far_clip; /* eye rays end at this distance along w (panoramic: along the ray); 0: never */
     int32_t projection; /* TR_CAM_PANORAMIC: a TR_PANO_*, with its parameters pano[] (camera.c) */
     double pano[9];
 } tr_camera;
@@ -351,6 +352,7 @@ typedef struct {
 typedef struct {
     tr_object *objects;
     int32_t n_objects;
+    int32_t failed_object; /* the object a commit's TR_ERR_INVALID is about (-1: none) */
     int32_t *unbounded; /* indices of unbounded objects (planes, unbounded SDFs), tested one by one */
     int32_t n_unbounded;
     int32_t *bounded; /* indices of bounded objects, in top-level BVH order */

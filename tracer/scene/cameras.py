@@ -34,6 +34,8 @@ class PerspectiveCamera:
     focus_distance: float = param(1.0, "distance of the plane of focus along the view direction", unit="m", gt=0.0)
     aperture_shape: Literal["disk", "square"] = param("disk", "shape of the aperture (the business card uses a square)")
     near_clip: float = param(0.0, "eye rays start at this distance along the view axis", unit="m", ge=0.0)
+    far_clip: float = param(0.0, "eye rays end at this distance along the view axis (beyond it: the background; "
+                            "Blender's Clip End, Mitsuba's far_clip); 0: never", unit="m", ge=0.0)
     shift: Vec2 = param((0.0, 0.0), "lens shift (off-axis view): the view moves right and up by these fractions "
                                      "of its full extent along fov_axis (Blender's shift_x, shift_y)")
 
@@ -52,6 +54,7 @@ class OrthographicCamera:
     size: float = param(1.0, "half extent of the view along fov_axis", unit="m", gt=0.0)
     fov_axis: Literal["x", "y", "larger", "smaller"] = param("x", "image axis that size spans")
     near_clip: float = param(0.0, "rays start this far along the view direction", unit="m", ge=0.0)
+    far_clip: float = param(0.0, "rays end this far along the view direction; 0: never", unit="m", ge=0.0)
     shift: Vec2 = param((0.0, 0.0), "lens shift: the view moves right and up by these fractions of its full "
                                      "extent along fov_axis (Blender's shift_x, shift_y)")
 
@@ -103,6 +106,7 @@ class PanoramicCamera:
     cylinder_radius: float = param(1.0, "central_cylindrical: the cylinder's radius (heights are over it)",
                                    unit="m", gt=0.0)
     near_clip: float = param(0.0, "eye rays start this far along the ray", unit="m", ge=0.0)
+    far_clip: float = param(0.0, "eye rays end this far along the ray; 0: never", unit="m", ge=0.0)
 
 
 Camera = Union[PerspectiveCamera, OrthographicCamera, PanoramicCamera]

@@ -304,6 +304,8 @@ def _check_camera(c: Any, raw: dict, path: str, ctx: _Ctx) -> None:
         if "look_at" in str(e):
             raise ctx.err(_join(path, "look_at"), "must differ from position") from None
         raise ctx.err(_join(path, "up"), "must not be parallel to the view direction") from None
+    if c.far_clip and not c.far_clip > c.near_clip:
+        raise ctx.err(_join(path, "far_clip"), f"must exceed near_clip ({c.near_clip:g}) or be 0, got {c.far_clip:g}")
 
 
 def _check_panoramic(c: Any, raw: dict, path: str, ctx: _Ctx) -> None:

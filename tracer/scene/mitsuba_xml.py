@@ -973,10 +973,12 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
             lens = dict(aperture_radius=float(p["aperture_radius"]),
                         focus_distance=float(p.get("focus_distance", p.get("far_clip", 1e4))))
         scene.camera = T.PerspectiveCamera(position=tuple(o), look_at=tuple(o + d), up=tuple(up), fov=fov, fov_axis=axis,
-                                           near_clip=float(p.get("near_clip", 0.01)), **lens)
+                                           near_clip=float(p.get("near_clip", 0.01)),
+                                           far_clip=float(p.get("far_clip", 1e4)), **lens)
     elif p["_type"] == "orthographic":
         sx = float(np.linalg.norm(M[:3, 0]))
-        scene.camera = T.OrthographicCamera(position=tuple(o), look_at=tuple(o + d), up=tuple(up), size=sx, fov_axis="x")
+        scene.camera = T.OrthographicCamera(position=tuple(o), look_at=tuple(o + d), up=tuple(up), size=sx, fov_axis="x",
+                                            near_clip=float(p.get("near_clip", 0.01)), far_clip=float(p.get("far_clip", 1e4)))
     else:
         raise ctx.err(p["_el"], f"unsupported sensor plugin {p['_type']!r}")
 

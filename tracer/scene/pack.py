@@ -492,7 +492,7 @@ def pack_camera(cam: T.Camera, width: int, height: int) -> np.ndarray:
     row[C.type] = CAMERA[cam.type]
     row[C.eye], row[C.u], row[C.v], row[C.w] = cam.position, u, v, w
     if isinstance(cam, T.PanoramicCamera):
-        row[C.near_clip] = cam.near_clip
+        row[C.near_clip], row[C.far_clip] = cam.near_clip, cam.far_clip
         row[C.projection] = PANORAMA[cam.projection]
         row[C.pano] = _panorama_parameters(cam, width, height)
         return row
@@ -502,7 +502,7 @@ def pack_camera(cam: T.Camera, width: int, height: int) -> np.ndarray:
         row[C.aperture_shape] = APERTURE[cam.aperture_shape]
     else:
         row[C.half_w], row[C.half_h] = T.half_extents(cam.fov_axis, width, height, cam.size)
-    row[C.near_clip] = cam.near_clip
+    row[C.near_clip], row[C.far_clip] = cam.near_clip, cam.far_clip
     # the shift is a fraction of the view's full extent along fov_axis (as Blender's is of the
     # fitted sensor dimension)
     ext = 2.0 * (row[C.half_w] if T.fitted_axis(cam.fov_axis, width, height) == "x" else row[C.half_h])

@@ -268,11 +268,14 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
         x0, y0, x1, y1 = scaled_region(rs.region, rs.width, rs.height, w, h)
         film.update(crop_offset_x=x0, crop_offset_y=y0, crop_width=x1 - x0, crop_height=y1 - y0)
     sampler = {"type": sampler, "sample_count": int(spp)}
+    clips = {"near_clip": max(float(cam.near_clip), 1e-4)}
+    if cam.far_clip > 0:
+        clips["far_clip"] = float(cam.far_clip)
     if isinstance(cam, T.PerspectiveCamera):
         if cam.aperture_radius > 0 and cam.aperture_shape != "disk":
             raise NotConvertible("camera.aperture_shape: Mitsuba's thinlens has a disk aperture")
-        sensor = {"type": "perspective", "fov": float(cam.fov), "fov_axis": cam.fov_axis,
-                  "near_clip": max(float(cam.near_clip), 1e-4), "to_world": to_world, "film": film, "sampler": sampler}
+        sensor = {"type": "perspective", "fov": float(cam.fov), "fov_axis": cam.fov_axis, **clips,
+                  "to_world": to_world, "film": film, "sampler": sampler}
         if cam.aperture_radius > 0:
             sensor.update(type="thinlens", aperture_radius=float(cam.aperture_radius),
                           focus_distance=float(cam.focus_distance))
@@ -283,7 +286,7 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
     else:
         hx, hy = T.half_extents(cam.fov_axis, w, h, cam.size)
         sensor = {"type": "orthographic", "to_world": to_world @ mi.ScalarTransform4f().scale([hx, hx, 1.0]),
-                  "film": film, "sampler": sampler}
+                  **clips, "film": film, "sampler": sampler}
     if integrator == "whitted":
         if any(not o.camera_visible for o in scene.objects):
             raise NotConvertible("camera_visible: the Whitted reference integrator does not hide objects from the camera")

@@ -350,7 +350,10 @@ tr_status tr_emitters_commit(tr_scene *s) {
         if (!kind->emitter_commit) return TR_ERR_INVALID; /* the binding lets only emitting kinds emit */
         tr_status st = kind->emitter_commit(s, o, e);
         if (st != TR_OK) return st;
-        if (!(e->area > 0.0)) return TR_ERR_INVALID;
+        if (!(e->area > 0.0)) {
+            s->failed_object = i;
+            return TR_ERR_INVALID;
+        }
         o->emitter = s->n_emitters++;
     }
     s->n_sampled = s->n_delta_lights + s->n_emitters + (tr_has_environment(s) ? 1 : 0);
