@@ -87,6 +87,8 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             self.register_pass(scene, renderlayer, "Depth", 1, "Z", "VALUE")
         if renderlayer.use_pass_normal:
             self.register_pass(scene, renderlayer, "Normal", 3, "XYZ", "VECTOR")
+        if renderlayer.use_pass_object_index:
+            self.register_pass(scene, renderlayer, "IndexOB", 1, "X", "VALUE")
         if _store_denoising(renderlayer):
             # Cycles' Denoising Data passes (View Layer > Passes > Data > Denoising Data), what the
             # compositor's Denoise node takes beside the image: the first hit's normal and albedo
@@ -116,6 +118,9 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         self.report({"INFO"}, f"Tracer renders {backend.describe()}")
         layer = depsgraph.view_layer_eval
         aovs = (["depth"] if layer.use_pass_z else []) + (["normal"] if layer.use_pass_normal else [])
+        aovs += ["object"] if layer.use_pass_object_index else []
+        # the Object Index pass: each object's Pass Index, looked up by the object AOV's index (-1: none: 0)
+        self._pass_index = np.array([o.pass_index for o in scene.objects] + [0], np.float32)
         if _store_denoising(layer):
             aovs += [a for a in ("normal", "albedo") if a not in aovs]
         self._asked = list(aovs)
@@ -280,6 +285,12 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             layer.passes["Depth"].rect.foreach_set(np.ascontiguousarray(d[::-1]).ravel())
         if "normal" in r.aovs and "Normal" in layer.passes:
             layer.passes["Normal"].rect.foreach_set(np.ascontiguousarray(r.aovs["normal"][::-1]).ravel())
+        if "object" in r.aovs and "IndexOB" in layer.passes:
+            ids = np.asarray(r.aovs["object"]).astype(np.int64)
+            if ids.ndim == 3:
+                ids = ids[..., 0]
+            index = self._pass_index[np.where(ids >= 0, ids, len(self._pass_index) - 1)]
+            layer.passes["IndexOB"].rect.foreach_set(np.ascontiguousarray(index[::-1], np.float32).ravel())
         for aov, name in (("normal", "Denoising Normal"), ("albedo", "Denoising Albedo")):
             if aov in r.aovs and name in layer.passes:
                 layer.passes[name].rect.foreach_set(np.ascontiguousarray(r.aovs[aov][::-1], np.float32).ravel())

@@ -1008,6 +1008,16 @@ def export_camera(ctx: ExportContext, cam_obj, width: int, height: int):
     return T.PerspectiveCamera(fov=min(fov, 179.0), fov_axis=fit, **common, **kw)
 
 
+def _pass_indices(objects: list) -> None:
+    """Each exported object's Blender Pass Index (a part of a multi-material mesh, named
+    'object/slot', carries its object's), for the Object Index pass."""
+    data = bpy_objects()
+    for o in objects:
+        src = data.get(o.name) or data.get(o.name.rsplit("/", 1)[0])
+        if src is not None:
+            o.pass_index = int(src.pass_index)
+
+
 def export_panoramic_camera(ctx: ExportContext, cam, fit: str, common: dict) -> T.PanoramicCamera:
     """A Blender panoramic camera as Cycles projects it (the scene format's PanoramicCamera follows
     Cycles' kernel/camera/projection.h); Blender keeps its angles in radians, the format in degrees."""
@@ -1260,6 +1270,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                                     material=material, transform=tuple(M.ravel()),
                                     emitter=emitter(emission),
                                     camera_visible=bool(obj.visible_camera)))
+    _pass_indices(objects)
     if scene.camera is None:
         raise ValueError("the scene has no camera")
     if r.use_motion_blur:

@@ -1800,3 +1800,31 @@ def test_the_cameras_clip_end_clips_as_in_cycles(scene):
 def replace_camera(s, **kw):
     from dataclasses import replace
     return replace(s, camera=replace(s.camera, **kw))
+
+
+def test_the_object_index_pass_holds_each_objects_pass_index(scene, monkeypatch):
+    """View Layer > Passes > Object Index: registered under the engine and filled with the Pass Index
+    (Object > Relations) of the object each pixel sees, 0 where none: the sphere's pixels 5, the
+    floor's 2, from the tracer's own object AOV of the same render."""
+    from addon import engine as eng
+    seen = {}
+    write = eng.TracerRenderEngine._write
+
+    def spy(self, result, r, w, h):
+        write(self, result, r, w, h)
+        for p in result.layers[0].passes:
+            a = np.empty(len(p.rect) * p.channels, np.float32)
+            p.rect.foreach_get(a)
+            seen[p.name] = a.reshape(h, w, p.channels)[::-1]
+    monkeypatch.setattr(eng.TracerRenderEngine, "_write", spy)
+    bpy.data.objects["Sphere"].pass_index, bpy.data.objects["Plane"].pass_index = 5, 2
+    scene.view_layers[0].use_pass_object_index = True
+    scene.tracer.passes = 1
+    bpy.ops.render.render()
+    assert "IndexOB" in seen, sorted(seen)
+    s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert {o.name: o.pass_index for o in s.objects if o.name in ("Sphere", "Plane")} == {"Sphere": 5, "Plane": 2}
+    obj = tracer.render(s, aovs=("object",)).aovs["object"]
+    obj = np.asarray(obj).astype(np.int64)
+    want = np.array([o.pass_index for o in s.objects] + [0])[np.where(obj >= 0, obj, len(s.objects))]
+    assert np.array_equal(seen["IndexOB"][..., 0], want) and {0, 2, 5} <= set(np.unique(want))

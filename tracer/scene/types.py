@@ -76,6 +76,9 @@ class Object:
                                  "still casts shadows, emits and shows in reflections (Blender's Ray Visibility > "
                                  "Camera, off for lights)")
     name: str = param("", "label shown by `tracer info` and in error messages")
+    pass_index: int = param(0, "an index the object carries to passes (Blender's Pass Index: its Object Index "
+                            "pass is this index of the object each pixel sees, from the `object` AOV)", ge=0,
+                            le=2**31 - 1)
 
 
 @dataclass
