@@ -72,13 +72,22 @@ def performance_targets() -> str:
     return "\n".join(lines + targets_table(rows))
 
 
+def mitsuba_suite() -> str:
+    rows = _load("docs/validation/mitsuba-suite.json")
+    passed = [r for r in rows if r["status"] == "pass"]
+    trip = [r for r in rows if r.get("round_trip", {}).get("status") == "pass"]
+    rest = [r["scene"] for r in rows if r["status"] != "pass"]
+    return (f"**{len(passed)} of the {len(rows)} scenes pass**, and the round trip through our converter passes on "
+            f"{len(trip)} of them" + (f"; not passing: {', '.join(rest)}." if rest else "."))
+
+
 def mitsuba_wild() -> str:
     from .mitsuba_wild import summary_table
     return summary_table()
 
 
 BLOCKS = {"validation-table": validation_table, "performance-targets": performance_targets,
-          "mitsuba-wild": mitsuba_wild}
+          "mitsuba-suite": mitsuba_suite, "mitsuba-wild": mitsuba_wild}
 
 
 def render(text: str) -> str:
