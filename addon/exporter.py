@@ -349,17 +349,17 @@ def _image_lookup(ctx: ExportContext, mat, node) -> tuple[str, str]:
 
 
 def _uv_transform(ctx: ExportContext, mat, vec, default_uv: bool):
-    """A texture node's Vector input as (scale, offset) of the active UV map, uv' = uv scale +
-    offset: unlinked (when the node's default coordinates are the UV map's: default_uv), a UV Map
-    node or a Texture Coordinate node's UV output, optionally through a Mapping node (Point,
-    Texture or Vector type; its Z rotation must be 0: texture space is not rotated here).  None,
-    with a warning, for anything else."""
+    """A texture node's Vector input as (scale, offset, rotation) of the active UV map, uv' =
+    R(rotation) (uv scale) + offset: unlinked (when the node's default coordinates are the UV map's:
+    default_uv), a UV Map node or a Texture Coordinate node's UV output, optionally through one
+    Mapping node (Point, Texture or Vector type, rotated about Z at most; a rotation about X or Y
+    leaves the uv plane and is not converted).  None, with a warning, for anything else."""
     if not vec.is_linked:
-        return ((1.0, 1.0), (0.0, 0.0)) if default_uv else None
+        return ((1.0, 1.0), (0.0, 0.0), 0.0) if default_uv else None
     link = vec.links[0]
     node = link.from_node
     if node.type == "UVMAP" or (node.type == "TEX_COORD" and link.from_socket.name == "UV"):
-        return (1.0, 1.0), (0.0, 0.0)
+        return (1.0, 1.0), (0.0, 0.0), 0.0
     if node.type == "MAPPING":
         inner = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv)
         if inner is None:
@@ -371,20 +371,33 @@ def _uv_transform(ctx: ExportContext, mat, vec, default_uv: bool):
         loc = tuple(ins["Location"].default_value) if ins["Location"] is not None else (0, 0, 0)
         rot = tuple(ins["Rotation"].default_value) if ins["Rotation"] is not None else (0, 0, 0)
         scl = tuple(ins["Scale"].default_value) if ins["Scale"] is not None else (1, 1, 1)
-        if any(abs(r) > 1e-9 for r in rot):
-            ctx.warn(f"material {mat.name!r}: a Mapping node's rotation is not converted (texture space is not "
-                     "rotated); exported without it")
-        (s0, s1), (o0, o1) = inner
+        if abs(rot[0]) > 1e-9 or abs(rot[1]) > 1e-9:
+            ctx.warn(f"material {mat.name!r}: a Mapping node's rotation about X or Y is not converted (it leaves "
+                     "the uv plane); exported without it")
+        (s0, s1), (o0, o1), r0 = inner
         kind = node.vector_type
-        if kind == "POINT":           # p' = S p + L
-            return (s0 * scl[0], s1 * scl[1]), (o0 * scl[0] + loc[0], o1 * scl[1] + loc[1])
-        if kind == "TEXTURE":         # the inverse: p' = (p - L) / S
+        if r0 and (rot[2] or kind == "TEXTURE" or abs(scl[0] - scl[1]) > 1e-9):
+            ctx.warn(f"material {mat.name!r}: Mapping nodes whose rotation and scale do not commute are not "
+                     "converted")
+            return None
+        a = float(rot[2])
+        c, s = math.cos(a), math.sin(a)
+        rz = lambda x, y: (c * x - s * y, s * x + c * y)
+        if kind in ("POINT", "VECTOR"):   # p' = R (S p) + L (Vector: no L), after the inner map q = s uv + o
+            off = rz(scl[0] * o0, scl[1] * o1)
+            if kind == "POINT":
+                off = (off[0] + loc[0], off[1] + loc[1])
+            return (s0 * scl[0], s1 * scl[1]), off, r0 + math.degrees(a)
+        if kind == "TEXTURE":             # the inverse: p' = S^-1 R^-1 (p - L)
             if abs(scl[0]) < 1e-12 or abs(scl[1]) < 1e-12:
                 ctx.warn(f"material {mat.name!r}: a Texture Mapping of scale 0 is not converted")
                 return None
-            return (s0 / scl[0], s1 / scl[1]), ((o0 - loc[0]) / scl[0], (o1 - loc[1]) / scl[1])
-        if kind == "VECTOR":          # p' = S p (no translation)
-            return (s0 * scl[0], s1 * scl[1]), (o0 * scl[0], o1 * scl[1])
+            if a and abs(scl[0] - scl[1]) > 1e-9:
+                ctx.warn(f"material {mat.name!r}: a rotated Texture Mapping of unequal scales is not converted")
+                return None
+            # S^-1 R(-a) (s uv + o - L) = R(-a) (S^-1 s uv) + S^-1 R(-a) (o - L)   (S a multiple of I when rotated)
+            cu, cv = c * (o0 - loc[0]) + s * (o1 - loc[1]), -s * (o0 - loc[0]) + c * (o1 - loc[1])
+            return (s0 / scl[0], s1 / scl[1]), (cu / scl[0], cv / scl[1]), -math.degrees(a)
         ctx.warn(f"material {mat.name!r}: a {kind} Mapping node is not converted")
         return None
     ctx.warn(f"material {mat.name!r}: texture coordinates from a {node.type} node ({link.from_socket.name}) are not "
@@ -408,7 +421,7 @@ def _texture_of(ctx: ExportContext, mat, socket):
             ctx.warn(f"material {mat.name!r}: a Checker Texture with linked inputs is not converted")
             return None
         k = float(node.inputs["Scale"].default_value)
-        (s0, s1), (o0, o1) = uvt
+        (s0, s1), (o0, o1), rot = uvt
         # Cycles' checker of p = uv' k: Color1 where floor(p.x) and floor(p.y) differ in parity,
         # which is the scene format's color1 (floor(u) + floor(v) odd); Color2 elsewhere
         out = socket.links[0].from_socket.name
@@ -416,14 +429,14 @@ def _texture_of(ctx: ExportContext, mat, socket):
         c2 = tuple(float(c) for c in node.inputs["Color2"].default_value[:3])
         if out == "Fac":
             c1, c2 = (1.0, 1.0, 1.0), (0.0, 0.0, 0.0)
-        return T.CheckerTexture(color0=c2, color1=c1, scale=(s0 * k, s1 * k), offset=(o0 * k, o1 * k))
+        return T.CheckerTexture(color0=c2, color1=c1, scale=(s0 * k, s1 * k), offset=(o0 * k, o1 * k), rotation=rot)
     if node.type == "TEX_IMAGE" and node.image is not None:
         if node.projection != "FLAT":
             ctx.warn(f"material {mat.name!r}: image projection {node.projection} is exported as flat (UV)")
         uvt = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv=True)
         if uvt is None:
             ctx.warn(f"material {mat.name!r}: the image {node.image.name!r} is exported on the active UV map")
-            uvt = ((1.0, 1.0), (0.0, 0.0))
+            uvt = ((1.0, 1.0), (0.0, 0.0), 0.0)
         wrap, filt = _image_lookup(ctx, mat, node)
         alpha = socket.links[0].from_socket.name == "Alpha"
         # an alpha texture's pixels are not its file's colours: no file, so a saved scene writes them
@@ -431,7 +444,7 @@ def _texture_of(ctx: ExportContext, mat, socket):
         return T.ImageTexture(file=file, colorspace=cs,
                               filter=filt, wrap=wrap,
                               pixels=image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image),
-                              scale=uvt[0], offset=uvt[1])
+                              scale=uvt[0], offset=uvt[1], rotation=uvt[2])
     if node.type in ("VERTEX_COLOR", "ATTRIBUTE"):
         name = node.layer_name if node.type == "VERTEX_COLOR" else node.attribute_name
         if node.type == "ATTRIBUTE" and node.attribute_type != "GEOMETRY":
@@ -468,8 +481,8 @@ def _node_chain(ctx: ExportContext, mat, socket):
     if v is None or not isinstance(v, node_chain.Field):
         return v
     data = v.data if v.data.ndim == 3 else np.repeat(v.data[..., None], 3, axis=2)
-    _, wrap, filt, (scale, offset) = v.key
-    return T.ImageTexture(file="", colorspace="linear", filter=filt, wrap=wrap, scale=scale, offset=offset,
+    _, wrap, filt, (scale, offset, rotation) = v.key
+    return T.ImageTexture(file="", colorspace="linear", filter=filt, wrap=wrap, scale=scale, offset=offset, rotation=rotation,
                           pixels=np.ascontiguousarray(data, np.float32))
 
 

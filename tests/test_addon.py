@@ -1347,22 +1347,32 @@ def _blocks_agree(ours, ref, block, rel, absolute):
     assert (np.abs(bo - br) <= rel * br + absolute).all(), np.abs(bo - br).max()
 
 
-@pytest.mark.parametrize("setup", ["checker", "mapped_image", "texture_mapping"])
+@pytest.mark.parametrize("setup", ["checker", "mapped_image", "texture_mapping", "rotated_point", "rotated_texture",
+                                   "rotated_checker"])
 def test_checker_and_mapped_image_textures_render_as_in_cycles(scene, tmp_path, setup):
     """A Checker Texture on the UV map, and an Image Texture whose coordinates pass through a
     Mapping node (Point: scaled 2 x 3 and moved; Texture: its inverse), on the floor's Principled
     Base Color: the exported texture is the checker or the image with that uv transform, and the
     floor renders as Cycles renders it (8 x 6 blocks of 10 x 10 pixels, each within 5 % + 0.01;
-    before, a checker was one flat colour and a Mapping node was ignored)."""
+    before, a checker was one flat colour and a Mapping node was ignored).  The rotated set-ups turn the
+    Mapping node about Z (Point: 30 degrees after a 2 x 3 scale; Texture: 25 degrees of a uniform 2;
+    the checker's: 40 degrees), which the export used to drop with a warning."""
     from validation import cycles
     tree, bsdf = _floor_material()
     uv = tree.nodes.new("ShaderNodeUVMap")
-    if setup == "checker":
+    if setup in ("checker", "rotated_checker"):
         tex = tree.nodes.new("ShaderNodeTexChecker")
         tex.inputs["Scale"].default_value = 3.0
         tex.inputs["Color1"].default_value = (0.9, 0.2, 0.1, 1)
         tex.inputs["Color2"].default_value = (0.1, 0.2, 0.9, 1)
-        tree.links.new(uv.outputs["UV"], tex.inputs["Vector"])
+        if setup == "rotated_checker":
+            mapping = tree.nodes.new("ShaderNodeMapping")
+            mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(40))
+            mapping.inputs["Location"].default_value = (0.1, -0.2, 0.0)
+            tree.links.new(uv.outputs["UV"], mapping.inputs["Vector"])
+            tree.links.new(mapping.outputs["Vector"], tex.inputs["Vector"])
+        else:
+            tree.links.new(uv.outputs["UV"], tex.inputs["Vector"])
     else:
         rgba = np.zeros((8, 8, 4), np.float32)
         rgba[..., 3] = 1
@@ -1371,9 +1381,11 @@ def test_checker_and_mapped_image_textures_render_as_in_cycles(scene, tmp_path, 
         tex.image = _image("quads", 8, 8, rgba, tmp_path)
         tex.interpolation = "Closest"
         mapping = tree.nodes.new("ShaderNodeMapping")
-        mapping.vector_type = "POINT" if setup == "mapped_image" else "TEXTURE"
-        mapping.inputs["Scale"].default_value = (2.0, 3.0, 1.0)
+        mapping.vector_type = "POINT" if setup in ("mapped_image", "rotated_point") else "TEXTURE"
+        mapping.inputs["Scale"].default_value = (2.0, 2.0, 1.0) if setup == "rotated_texture" else (2.0, 3.0, 1.0)
         mapping.inputs["Location"].default_value = (0.25, 0.1, 0.0)
+        if setup.startswith("rotated"):
+            mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(30 if setup == "rotated_point" else 25))
         tree.links.new(uv.outputs["UV"], mapping.inputs["Vector"])
         tree.links.new(mapping.outputs["Vector"], tex.inputs["Vector"])
     tree.links.new(tex.outputs["Color"], bsdf.inputs["Base Color"])
@@ -1385,7 +1397,9 @@ def test_checker_and_mapped_image_textures_render_as_in_cycles(scene, tmp_path, 
     assert not [x for x in ctx.warnings if "not converted" in x or "exported on" in x], ctx.warnings
     m = [o for o in s.objects if o.name == "Plane"][0].material
     t = m.base_color
-    if setup == "checker":
+    if setup.startswith("rotated"):
+        assert t.rotation != 0
+    elif setup == "checker":
         assert isinstance(t, T.CheckerTexture) and t.scale == pytest.approx((3, 3)) and t.color1[0] > 0.8
     else:
         assert isinstance(t, T.ImageTexture)

@@ -282,6 +282,8 @@ int texture_from_row(const double *r, tr_texture *t, int32_t n_images, Py_ssize_
     t->color1 = row3(r + TR_COL(TEXTURE, color1));
     t->scale_u = r[TR_COL(TEXTURE, scale)];
     t->scale_v = r[TR_COL(TEXTURE, scale) + 1];
+    t->skew_u = r[TR_COL(TEXTURE, skew)];
+    t->skew_v = r[TR_COL(TEXTURE, skew) + 1];
     t->offset_u = r[TR_COL(TEXTURE, offset)];
     t->offset_v = r[TR_COL(TEXTURE, offset) + 1];
     t->image = (int32_t)r[TR_COL(TEXTURE, image)];

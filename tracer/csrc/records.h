@@ -72,7 +72,8 @@
     X(R, type, 1)              /* TR_TEX_* */                                                          \
     X(R, color0, 3)                                                                                    \
     X(R, color1, 3)                                                                                    \
-    X(R, scale, 2)             /* u, v */                                                              \
+    X(R, scale, 2)             /* u, v: the uv map's diagonal */                                       \
+    X(R, skew, 2)              /* its off-diagonal (a rotation): u' = s_u u + k_u v, v' = k_v u + s_v v */ \
     X(R, offset, 2)                                                                                    \
     X(R, image, 1)             /* an image's index, or an attribute texture's slot */                  \
     X(R, wrap, 1)              /* TR_WRAP_* */                                                         \

@@ -94,7 +94,7 @@ typedef enum { TR_TEX_CONSTANT = 0, TR_TEX_CHECKER = 1, TR_TEX_IMAGE = 2, TR_TEX
 typedef struct {
     int32_t type;
     vec3 color0, color1; /* constant: color0; checker: the two colours */
-    double scale_u, scale_v, offset_u, offset_v; /* uv' = uv * scale + offset */
+    double scale_u, scale_v, skew_u, skew_v, offset_u, offset_v; /* u' = s_u u + k_u v + o_u, v' = k_v u + s_v v + o_v */
     int32_t image;  /* TR_TEX_IMAGE: index into images; TR_TEX_ATTRIBUTE: the mesh attribute slot */
     int32_t wrap;   /* TR_WRAP_*: how image texel indices outside the image map back */
     int32_t filter; /* TR_FILTER_*: bilinear between texel centres, or the nearest texel */

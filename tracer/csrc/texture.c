@@ -1,7 +1,7 @@
 /* texture.c: procedural checker and image textures.
  *
  * Checker: colour1 where floor(u') + floor(v') is odd, colour0 where even,
- * with (u', v') = (u, v) * scale + offset.  Images hold linear RGB (the loader
+ * with (u', v') = R(rotation) ((u, v) * scale) + offset (the record's scale and skew: its 2 x 2 matrix).  Images hold linear RGB (the loader
  * decodes sRGB files), are sampled bilinearly between texel centres or at the nearest
  * texel, and repeat, mirror or clamp outside [0, 1) (Mitsuba's bitmap modes).
  */
@@ -73,7 +73,7 @@ vec3 tr_image_lookup(const tr_image *img, double u, double v, int wrap_v) {
 vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v) {
     if (texture < 0 || texture >= s->n_textures) return v3(1, 1, 1);
     const tr_texture *t = &s->textures[texture];
-    double uu = u * t->scale_u + t->offset_u, vv = v * t->scale_v + t->offset_v;
+    double uu = u * t->scale_u + v * t->skew_u + t->offset_u, vv = u * t->skew_v + v * t->scale_v + t->offset_v;
     switch (t->type) {
         case TR_TEX_CONSTANT: return t->color0;
         case TR_TEX_CHECKER: {
@@ -125,7 +125,8 @@ int tr_texture_gradient(const tr_scene *s, int32_t texture, const tr_hit *hit, d
     const tr_image *img = &s->images[t->image];
     if (!img->pixels || img->width <= 0 || img->height <= 0) return 0;
     int64_t w = img->width, h = img->height;
-    double uu = hit->u * t->scale_u + t->offset_u, vv = hit->v * t->scale_v + t->offset_v;
+    double uu = hit->u * t->scale_u + hit->v * t->skew_u + t->offset_u;
+    double vv = hit->u * t->skew_v + hit->v * t->scale_v + t->offset_v;
     double x = uu * (double)w, y = (1.0 - vv) * (double)h;
     if (!(fabs(x) < 4e18 && fabs(y) < 4e18)) return 0;
     if (t->filter == TR_FILTER_NEAREST) return 1; /* piecewise constant: zero gradient */
@@ -134,8 +135,8 @@ int tr_texture_gradient(const tr_scene *s, int32_t texture, const tr_hit *hit, d
            f11 = texel_lum(img, b.x1, b.y1);
     double dfdx = (f10 - f00) * (1.0 - b.ay) + (f11 - f01) * b.ay;
     double dfdy = (f01 - f00) * (1.0 - b.ax) + (f11 - f10) * b.ax;
-    /* x = (u s_u + o_u) W - 1/2, y = (1 - (v s_v + o_v)) H - 1/2 */
-    *dh_du = dfdx * (double)w * t->scale_u;
-    *dh_dv = -dfdy * (double)h * t->scale_v;
+    /* x = (s_u u + k_u v + o_u) W - 1/2, y = (1 - (k_v u + s_v v + o_v)) H - 1/2 */
+    *dh_du = dfdx * (double)w * t->scale_u - dfdy * (double)h * t->skew_v;
+    *dh_dv = dfdx * (double)w * t->skew_u - dfdy * (double)h * t->scale_v;
     return 1;
 }

@@ -150,13 +150,21 @@ def pack_scene(scene: T.Scene) -> Packed:
     textures: list[np.ndarray] = []
     attr_slots: dict[str, int] = {}     # attribute name -> slot in every mesh's attribute list
 
+    def _uv_map(row, c) -> None:
+        # (u', v') = R(rotation) ((u, v) * scale) + offset: the 2 x 2 matrix R diag(scale)
+        a = math.radians(c.rotation)
+        ca, sa = math.cos(a), math.sin(a)
+        row[TX_.scale] = (ca * c.scale[0], ca * c.scale[1])
+        row[TX_.skew] = (-sa * c.scale[1], sa * c.scale[0])
+        row[TX_.offset] = c.offset
+
     def texture(c) -> int:
         row = TX_.row()
         row[TX_.scale] = 1.0
         if isinstance(c, T.CheckerTexture):
             row[TX_.type] = TEXTURE["checker"]
             row[TX_.color0], row[TX_.color1] = c.color0, c.color1
-            row[TX_.scale], row[TX_.offset] = c.scale, c.offset
+            _uv_map(row, c)
         elif isinstance(c, T.AttributeTexture):
             if not (c.name.startswith("vertex_") or c.name.startswith("face_")):
                 raise ValueError(f"attribute texture {c.name!r}: the name must start with vertex_ or face_")
@@ -168,7 +176,7 @@ def pack_scene(scene: T.Scene) -> Packed:
             if c.pixels is None:
                 raise ValueError("image texture has no pixels (load the scene from a file or set pixels)")
             row[TX_.type] = TEXTURE["image"]
-            row[TX_.scale], row[TX_.offset] = c.scale, c.offset
+            _uv_map(row, c)
             row[TX_.image] = image(c.pixels)
             row[TX_.wrap], row[TX_.filter] = WRAP[c.wrap], FILTER[c.filter]
         else:

@@ -15,13 +15,15 @@ from .fields import Color, Vec2, param
 class CheckerTexture:
     """Two-colour checkerboard in texture space: color1 where floor(u') + floor(v') is odd.
 
-    (u', v') = (u, v) * scale + offset.  Planes use their in-plane coordinates in metres
+    (u', v') = R(rotation) ((u, v) * scale) + offset.  Planes use their in-plane coordinates in metres
     as (u, v), spheres longitude/latitude in [0, 1], meshes their PLY texture coordinates.
     """
     type: Literal["checker"] = param("checker", "texture kind")
     color0: Color = param((0.8, 0.8, 0.8), "colour of the even squares", kind="color")
     color1: Color = param((0.2, 0.2, 0.2), "colour of the odd squares", kind="color")
     scale: Vec2 = param((1.0, 1.0), "texture-coordinate scale (squares per unit)")
+    rotation: float = param(0.0, "texture-coordinate rotation after the scale, counter-clockwise about the uv origin",
+                            unit="deg")
     offset: Vec2 = param((0.0, 0.0), "texture-coordinate offset")
 
 
@@ -29,7 +31,7 @@ class CheckerTexture:
 class ImageTexture:
     """An image file read through OpenImageIO.
 
-    (u', v') = (u, v) * scale + offset; v' = 1 is the image's top row.  8-bit and
+    (u', v') = R(rotation) ((u, v) * scale) + offset; v' = 1 is the image's top row.  8-bit and
     sRGB-tagged files are decoded with the exact sRGB transfer function; float files
     (EXR, HDR) are taken as linear.  In the Python API `pixels` may hold an (H, W, 3) float
     array instead of a file.
@@ -38,6 +40,8 @@ class ImageTexture:
     file: str = param("", "image path, relative to the scene file")
     colorspace: Literal["auto", "srgb", "linear"] = param("auto", "how to decode the file's values")
     scale: Vec2 = param((1.0, 1.0), "texture-coordinate scale")
+    rotation: float = param(0.0, "texture-coordinate rotation after the scale, counter-clockwise about the uv origin",
+                            unit="deg")
     offset: Vec2 = param((0.0, 0.0), "texture-coordinate offset")
     filter: Literal["bilinear", "nearest"] = param("bilinear", "bilinear between texel centres, or the nearest texel")
     wrap: Literal["repeat", "mirror", "clamp"] = param(

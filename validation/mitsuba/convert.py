@@ -83,6 +83,8 @@ def texture(t, path: str, *, scalar: bool = False, scale=None) -> dict:
     (exact: the lookup is linear in the texels)."""
     import mitsuba as mi
     k = np.ones(3) if scale is None else np.asarray(scale, float)
+    if isinstance(t, (T.ImageTexture, T.CheckerTexture)) and t.rotation:
+        raise NotConvertible(f"{path}.rotation: a rotated texture space is not converted")
     if isinstance(t, T.ImageTexture):
         if t.pixels is None:
             raise NotConvertible(f"{path}: the image texture's pixels are not loaded")
