@@ -206,11 +206,18 @@ def test_cli_renders_xml_with_defines(tmp_path):
 mi = pytest.importorskip("mitsuba")
 
 
+TO_UV = {"scaled": '<scale x="2" y="1.5"/><translate x="-.3" y=".2"/>',
+         "rotated": '<scale x="2" y="1.5"/><rotate z="1" angle="30"/><translate x="-.3" y=".2"/>',
+         "flipped and rotated": '<scale x="-1.2" y="0.8"/><rotate z="1" angle="-115"/><translate x=".1"/>'}
+
+
 @pytest.mark.parametrize("filt", ["bilinear", "nearest"])
 @pytest.mark.parametrize("wrap", ["repeat", "mirror", "clamp"])
-def test_bitmap_and_checkerboard_follow_mitsubas_conventions(tmp_path, filt, wrap):
+@pytest.mark.parametrize("uv_map", sorted(TO_UV))
+def test_bitmap_and_checkerboard_follow_mitsubas_conventions(tmp_path, filt, wrap, uv_map):
     """Our textures, imported from Mitsuba XML, against Mitsuba's own evaluation at the same
-    surface uv (ours carries (u, 1 - v)), to_uv included, at random points in and out of [0, 1]."""
+    surface uv (ours carries (u, 1 - v)), to_uv included (scaled, and rotated: a rotation was refused
+    before), at random points in and out of [0, 1]."""
     from tracer import _core
     from tracer.scene.pack import pack_scene
     mi.set_variant("scalar_rgb")
@@ -221,7 +228,7 @@ def test_bitmap_and_checkerboard_follow_mitsubas_conventions(tmp_path, filt, wra
     out.open(str(tmp_path / "t.png"), oiio.ImageSpec(7, 5, 3, oiio.UINT8))
     out.write_image(img)
     out.close()
-    to_uv = '<transform name="to_uv"><scale x="2" y="1.5"/><translate x="-.3" y=".2"/></transform>'
+    to_uv = f'<transform name="to_uv">{TO_UV[uv_map]}</transform>'
     texs = {"bitmap": f'<texture type="bitmap" name="reflectance"><string name="filename" value="t.png"/>'
                       f'<string name="filter_type" value="{filt}"/><string name="wrap_mode" value="{wrap}"/>{to_uv}</texture>',
             "checkerboard": f'<texture type="checkerboard" name="reflectance"><rgb name="color0" value="0.9, 0.1, 0.3"/>'
@@ -668,3 +675,45 @@ def test_hide_emitters_hides_the_environment_and_emitters_from_the_camera_as_mit
     np.testing.assert_allclose(ours.mean((1, 2)), ref.mean((1, 2)), rtol=0.05, atol=3e-3)
     from validation.mitsuba.convert import to_mitsuba
     assert to_mitsuba(s, spp=4)["integrator"]["hide_emitters"] is True
+
+
+def test_a_sheared_to_uv_is_refused_by_name(tmp_path):
+    xml = tmp_path / "shear.xml"
+    xml.write_text("""<scene version="3.0.0">
+  <sensor type="perspective"><film type="hdrfilm"><integer name="width" value="4"/><integer name="height" value="4"/></film></sensor>
+  <shape type="rectangle"><bsdf type="diffuse"><texture type="checkerboard" name="reflectance">
+    <transform name="to_uv"><matrix value="1 0.5 0 0  0 1 0 0  0 0 1 0  0 0 0 1"/></transform></texture></bsdf></shape>
+</scene>""")
+    with pytest.raises(SceneError, match=r"shear.xml: line 3: to_uv with a shear is not supported"):
+        load_mitsuba(str(xml))
+
+
+@pytest.mark.parametrize("kind", ["bitmap", "checkerboard"])
+@pytest.mark.parametrize("uv_map", sorted(TO_UV))
+def test_the_converter_writes_a_textures_to_uv_back(tmp_path, kind, uv_map):
+    """A texture read from Mitsuba (scaled or rotated to_uv) and written back by our converter
+    evaluates as the original in Mitsuba at random uv in and out of [0, 1] (the round trip of
+    the uv conventions: ours carries (u, 1 - v), the bitmap's and the checkerboard's differ)."""
+    mi.set_variant("scalar_rgb")
+    from validation.mitsuba.convert import texture
+    rng = np.random.default_rng(5)
+    import OpenImageIO as oiio
+    out = oiio.ImageOutput.create(str(tmp_path / "t.exr"))
+    out.open(str(tmp_path / "t.exr"), oiio.ImageSpec(7, 5, 3, oiio.FLOAT))
+    out.write_image(rng.random((5, 7, 3)).astype(np.float32))
+    out.close()
+    body = (f'<string name="filename" value="{tmp_path / "t.exr"}"/><string name="filter_type" value="nearest"/>'
+            if kind == "bitmap" else '<rgb name="color0" value="0.9, 0.1, 0.3"/>')
+    tex = f'<texture type="{kind}" name="reflectance">{body}<transform name="to_uv">{TO_UV[uv_map]}</transform></texture>'
+    xml = tmp_path / "t.xml"
+    xml.write_text(f"""<scene version="3.0.0">
+  <sensor type="perspective"><film type="hdrfilm"><integer name="width" value="4"/><integer name="height" value="4"/></film></sensor>
+  <shape type="rectangle"><bsdf type="diffuse">{tex}</bsdf></shape>
+</scene>""")
+    ours = load_mitsuba(str(xml)).objects[0].material.reflectance
+    back = mi.load_dict(texture(ours, "t"))
+    orig = mi.load_string(tex.replace(' name="reflectance"', ' version="3.0.0"', 1))
+    si = mi.SurfaceInteraction3f()
+    for u, v in rng.uniform(-1.3, 2.2, (500, 2)):
+        si.uv = mi.Point2f(u, v)
+        assert np.allclose(np.array(back.eval(si)), np.array(orig.eval(si)), atol=2e-6), (u, v)

@@ -381,12 +381,27 @@ def _only(ctx: _Ctx, p, allowed: tuple = (), textures: tuple = ()) -> None:
                                     "is not supported yet")
 
 
-def _uv_affine(ctx: _Ctx, p) -> tuple[float, float, float, float]:
-    """Mitsuba's to_uv as (s_u, s_v, t_u, t_v): uv' = (s_u u + t_u, s_v v + t_v)."""
+def _uv_affine(ctx: _Ctx, p) -> tuple[np.ndarray, np.ndarray]:
+    """Mitsuba's to_uv as (A, t): uv' = A uv + t, A its 2 x 2 part (a z-rotation, scale and shear
+    of the uv plane), t its translation."""
     M = p.get("to_uv", np.eye(4))
-    if abs(M[0, 1]) > 1e-12 or abs(M[1, 0]) > 1e-12:
-        raise ctx.err(p["_el"], "to_uv with a rotation or shear is not supported yet (scale and translate are)")
-    return float(M[0, 0]), float(M[1, 1]), float(M[0, 3]), float(M[1, 3])
+    if np.abs(M[:2, 2]).max() > 1e-12 or np.abs(M[2, :2]).max() > 1e-12:
+        raise ctx.err(p["_el"], "to_uv mixes u, v with the third coordinate, which uv lookups do not have")
+    return np.array(M[:2, :2], float), np.array(M[:2, 3], float)
+
+
+def _rotation_scale(ctx: _Ctx, p, A: np.ndarray) -> tuple[float, float, float]:
+    """A 2 x 2 uv map as our (rotation in degrees, s_u, s_v) with A = R(rotation) diag(s_u, s_v);
+    a sheared map (its columns not orthogonal) is refused."""
+    if abs(A[0, 1]) < 1e-12 and abs(A[1, 0]) < 1e-12:
+        return 0.0, float(A[0, 0]), float(A[1, 1])
+    th = math.atan2(A[1, 0], A[0, 0])
+    c, s = math.cos(th), math.sin(th)
+    su = math.hypot(A[0, 0], A[1, 0])
+    sv = -A[0, 1] * s + A[1, 1] * c
+    if not su > 0 or np.abs(A[:, 1] - sv * np.array([-s, c])).max() > 1e-9 * max(1.0, abs(sv)):
+        raise ctx.err(p["_el"], "to_uv with a shear is not supported (rotation, scale and translation are)")
+    return math.degrees(th), su, sv
 
 
 def _scalar_texture(ctx: _Ctx, p):
@@ -395,7 +410,7 @@ def _scalar_texture(ctx: _Ctx, p):
     (measured on Mitsuba 3.9: color1 where eval gives color0), so the colours swap here."""
     t = _texture(ctx, p)
     if isinstance(t, T.CheckerTexture):
-        t = T.CheckerTexture(color0=t.color1, color1=t.color0, scale=t.scale, offset=t.offset)
+        t = T.CheckerTexture(color0=t.color1, color1=t.color0, scale=t.scale, offset=t.offset, rotation=t.rotation)
     return t
 
 
@@ -405,10 +420,15 @@ def _texture(ctx: _Ctx, p):
     uv' = (s_u u + t_u, s_v v + t_v):
       bitmap (v' = 0 at the top row):  ours (s_u, s_v) scale, (t_u, 1 - s_v - t_v) offset;
       checkerboard (color0 where floor(2u') + floor(2v') is even):  ours scale (2 s_u, -2 s_v),
-      offset (2 t_u, 2 (s_v + t_v))."""
+      offset (2 t_u, 2 (s_v + t_v)).
+    A to_uv with a rotation, uv' = A uv + t with A = [[a, b], [c, d]], is in ours (v -> 1 - v) the map
+    [[a, -b], [-c, d]] with offset (b + t_u, 1 - d - t_v) for a bitmap, and the checkerboard's
+    2 [[a, -b], [c, -d]] with offset 2 (b + t_u, d + t_v): a rotation and a scale each."""
     typ = p["_type"]
     _only(ctx, p)
-    su, sv, tu, tv = _uv_affine(ctx, p)
+    A, t = _uv_affine(ctx, p)
+    (a, b), (c, d) = A
+    tu, tv = t
     if typ == "bitmap":
         if "filename" not in p:
             raise ctx.err(p["_el"], "bitmap needs a filename")
@@ -429,15 +449,17 @@ def _texture(ctx: _Ctx, p):
                 ctx.images[key] = read_image(path, cs)
             except ImageError as e:
                 raise ctx.err(p["_el"], f"bitmap {p['filename']!r}: {e}") from None
-        return T.ImageTexture(file=path, colorspace=cs, scale=(su, sv), offset=(tu, 1.0 - sv - tv), filter=filt,
-                              wrap=wrap, pixels=ctx.images[key])
+        rot, su, sv = _rotation_scale(ctx, p, np.array([[a, -b], [-c, d]]))
+        return T.ImageTexture(file=path, colorspace=cs, scale=(su, sv), rotation=rot, offset=(b + tu, 1.0 - d - tv),
+                              filter=filt, wrap=wrap, pixels=ctx.images[key])
     if typ == "checkerboard":
         c0, c1 = p.get("color0", (0.4,) * 3), p.get("color1", (0.2,) * 3)
         if isinstance(c0, dict) or isinstance(c1, dict):
             raise ctx.err(p["_el"], "checkerboard with textured colours is not supported yet")
         c0, c1 = ((c,) * 3 if isinstance(c, float) else c for c in (c0, c1))   # float-valued checkerboards
-        return T.CheckerTexture(color0=tuple(c0), color1=tuple(c1), scale=(2 * su, -2 * sv),
-                                offset=(2 * tu, 2 * (sv + tv)))
+        rot, su, sv = _rotation_scale(ctx, p, 2.0 * np.array([[a, -b], [c, -d]]))
+        return T.CheckerTexture(color0=tuple(c0), color1=tuple(c1), scale=(su, sv), rotation=rot,
+                                offset=(2 * (b + tu), 2 * (d + tv)))
     if typ == "rawconstant":
         v = p.get("value", (1.0,) * 3)
         v = tuple(v) if isinstance(v, tuple) else (float(v),) * 3

@@ -15,6 +15,7 @@ Our whitted integrator is compared against validation/mitsuba/whitted.py.
 """
 from __future__ import annotations
 
+import math
 import os
 import tempfile
 
@@ -67,10 +68,16 @@ def rgb(c) -> dict:
     return {"type": "rgb", "value": [float(x) for x in c]}
 
 
-def _to_uv(su: float, sv: float, tu: float, tv: float):
-    """Mitsuba's to_uv for uv' = (s_u u + t_u, s_v v + t_v)."""
+def _to_uv(su: float, sv: float, tu: float, tv: float, b: float = 0.0, c: float = 0.0):
+    """Mitsuba's to_uv for uv' = (s_u u + b v + t_u, c u + s_v v + t_v)."""
     import mitsuba as mi
-    return mi.ScalarTransform4f([[su, 0, 0, tu], [0, sv, 0, tv], [0, 0, 1, 0], [0, 0, 0, 1]])
+    return mi.ScalarTransform4f([[su, b, 0, tu], [c, sv, 0, tv], [0, 0, 1, 0], [0, 0, 0, 1]])
+
+
+def _our_uv_matrix(t) -> np.ndarray:
+    """Our texture's 2 x 2 uv map R(rotation) diag(scale)."""
+    a = math.radians(t.rotation)
+    return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]]) @ np.diag(np.asarray(t.scale, float))
 
 
 def texture(t, path: str, *, scalar: bool = False, scale=None) -> dict:
@@ -83,25 +90,27 @@ def texture(t, path: str, *, scalar: bool = False, scale=None) -> dict:
     (exact: the lookup is linear in the texels)."""
     import mitsuba as mi
     k = np.ones(3) if scale is None else np.asarray(scale, float)
-    if isinstance(t, (T.ImageTexture, T.CheckerTexture)) and t.rotation:
-        raise NotConvertible(f"{path}.rotation: a rotated texture space is not converted")
     if isinstance(t, T.ImageTexture):
         if t.pixels is None:
             raise NotConvertible(f"{path}: the image texture's pixels are not loaded")
         px = np.ascontiguousarray(np.asarray(t.pixels, np.float32) * (k if t.pixels.shape[-1] == 3 else k[:1]),
                                   np.float32)
-        su, sv = (float(x) for x in t.scale)
+        # ours [[a, -b], [-c, d]] with offset (b + t_u, 1 - d - t_v), mitsuba_xml._texture's mapping inverted
+        (a, mb), (mc, d) = _our_uv_matrix(t)
+        b, c = -mb, -mc
         ou, ov = (float(x) for x in t.offset)
         # the pixels are already decoded to linear values: raw, whatever the file's encoding
         return {"type": "bitmap", "bitmap": mi.Bitmap(px), "raw": True, "filter_type": t.filter,
-                "wrap_mode": t.wrap, "to_uv": _to_uv(su, sv, ou, 1.0 - sv - ov)}
+                "wrap_mode": t.wrap, "to_uv": _to_uv(a, d, ou - b, 1.0 - d - ov, b, c)}
     if isinstance(t, T.CheckerTexture):
         c0, c1 = (np.asarray(c, float) * k for c in (t.color0, t.color1))
         if scalar:
             c0, c1 = c1, c0
-        su, sv = (float(x) for x in t.scale)
+        # ours 2 [[a, -b], [c, -d]] with offset 2 (b + t_u, d + t_v)
+        (a2, mb2), (c2, md2) = _our_uv_matrix(t)
+        a, b, c, d = a2 / 2, -mb2 / 2, c2 / 2, -md2 / 2
         ou, ov = (float(x) for x in t.offset)
-        to_uv = _to_uv(su / 2, -sv / 2, ou / 2, ov / 2 + sv / 2)
+        to_uv = _to_uv(a, d, ou / 2 - b, ov / 2 - d, b, c)
         if scalar and np.ptp(c0) == 0 and np.ptp(c1) == 0:
             # a grey scalar checkerboard as Mitsuba's float one (its rgb colours must be <= 1)
             return {"type": "checkerboard", "color0": float(c0[0]), "color1": float(c1[0]), "to_uv": to_uv}
