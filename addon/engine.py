@@ -89,6 +89,11 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             self.register_pass(scene, renderlayer, "Normal", 3, "XYZ", "VECTOR")
         if renderlayer.use_pass_object_index:
             self.register_pass(scene, renderlayer, "IndexOB", 1, "X", "VALUE")
+        # Cycles' Emit and Env light passes: what the camera sees directly of emitters and of the world
+        if renderlayer.use_pass_emit:
+            self.register_pass(scene, renderlayer, "Emit", 3, "RGB", "COLOR")
+        if renderlayer.use_pass_environment:
+            self.register_pass(scene, renderlayer, "Env", 3, "RGB", "COLOR")
         if _store_denoising(renderlayer):
             # Cycles' Denoising Data passes (View Layer > Passes > Data > Denoising Data), what the
             # compositor's Denoise node takes beside the image: the first hit's normal and albedo
@@ -119,6 +124,7 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         layer = depsgraph.view_layer_eval
         aovs = (["depth"] if layer.use_pass_z else []) + (["normal"] if layer.use_pass_normal else [])
         aovs += ["object"] if layer.use_pass_object_index else []
+        aovs += (["emission"] if layer.use_pass_emit else []) + (["environment"] if layer.use_pass_environment else [])
         # the Object Index pass: each object's Pass Index, looked up by the object AOV's index (-1: none: 0)
         self._pass_index = np.array([o.pass_index for o in scene.objects] + [0], np.float32)
         if _store_denoising(layer):
@@ -291,6 +297,7 @@ class TracerRenderEngine(bpy.types.RenderEngine):
                 ids = ids[..., 0]
             index = self._pass_index[np.where(ids >= 0, ids, len(self._pass_index) - 1)]
             layer.passes["IndexOB"].rect.foreach_set(np.ascontiguousarray(index[::-1], np.float32).ravel())
-        for aov, name in (("normal", "Denoising Normal"), ("albedo", "Denoising Albedo")):
+        for aov, name in (("normal", "Denoising Normal"), ("albedo", "Denoising Albedo"), ("emission", "Emit"),
+                          ("environment", "Env")):
             if aov in r.aovs and name in layer.passes:
                 layer.passes[name].rect.foreach_set(np.ascontiguousarray(r.aovs[aov][::-1], np.float32).ravel())

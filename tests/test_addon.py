@@ -1842,3 +1842,37 @@ def test_the_object_index_pass_holds_each_objects_pass_index(scene, monkeypatch)
     obj = np.asarray(obj).astype(np.int64)
     want = np.array([o.pass_index for o in s.objects] + [0])[np.where(obj >= 0, obj, len(s.objects))]
     assert np.array_equal(seen["IndexOB"][..., 0], want) and {0, 2, 5} <= set(np.unique(want))
+
+
+def test_the_emit_and_env_passes_hold_the_emission_and_world_the_camera_sees(scene, monkeypatch):
+    """View Layer > Passes > Light > Emission and Environment: registered under the engine and filled
+    with the tracer's emission and environment AOVs of the same render (the sphere made emissive shows
+    its emission there, the world its colour where the camera sees it, the floor neither)."""
+    from addon import engine as eng
+    seen = {}
+    write = eng.TracerRenderEngine._write
+
+    def spy(self, result, r, w, h):
+        write(self, result, r, w, h)
+        for p in result.layers[0].passes:
+            a = np.empty(len(p.rect) * p.channels, np.float32)
+            p.rect.foreach_get(a)
+            seen[p.name] = a.reshape(h, w, p.channels)[::-1]
+    monkeypatch.setattr(eng.TracerRenderEngine, "_write", spy)
+    bsdf = bpy.data.materials["red"].node_tree.nodes["Principled BSDF"]
+    bsdf.inputs["Emission Color"].default_value = (1.0, 0.5, 0.25, 1)
+    bsdf.inputs["Emission Strength"].default_value = 2.0
+    scene.world = bpy.data.worlds.new("sky")
+    scene.world.use_nodes = True
+    scene.world.node_tree.nodes["Background"].inputs["Color"].default_value = (0.1, 0.2, 0.4, 1)
+    layer = scene.view_layers[0]
+    layer.use_pass_emit = layer.use_pass_environment = True
+    scene.tracer.passes = 1
+    bpy.ops.render.render()
+    assert {"Emit", "Env"} <= set(seen), sorted(seen)
+    s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    r = tracer.render(s, aovs=("emission", "environment", "object"))
+    assert np.allclose(seen["Emit"], r.aovs["emission"], atol=1e-5) and np.allclose(seen["Env"], r.aovs["environment"], atol=1e-5)
+    sphere = [i for i, o in enumerate(s.objects) if o.name == "Sphere"][0]
+    assert np.allclose(seen["Emit"][r.aovs["object"] == sphere].max(0), (2.0, 1.0, 0.5), rtol=1e-3)
+    assert np.allclose(seen["Env"][r.aovs["object"] == -1].max(0), (0.1, 0.2, 0.4), rtol=1e-3)

@@ -303,3 +303,29 @@ def test_film_transparent_hides_the_background_from_camera_rays_only(integrator)
     np.testing.assert_array_equal(clear.image[a == 1], plain.image[a == 1])
     if pbr:
         assert clear.image[a == 1].mean() > 0.2                      # lit by the world it no longer shows
+
+
+def test_the_emission_and_environment_aovs_hold_what_the_camera_sees_directly():
+    """The emission AOV (Blender's Emit pass) is the emission camera rays collect at their first
+    hit, the environment AOV (the Env pass) the background they see: a black emitting quad on the
+    left half shows its radiance in both the image and the emission AOV and nothing in the
+    environment's, the sky on the right the reverse, and a diffuse ball in front of both (lit, so the
+    image is not black there) has neither; the two sum to the image wherever nothing is reflected."""
+    import tracer
+    from tracer.builtin_scenes import geometry as G
+    quad = T.Object(shape=T.Mesh(data=G.quads([[(-3, 2, -3), (0, 2, -3), (0, 2, 3), (-3, 2, 3)]]), smooth=False),
+                    material=T.DiffuseMaterial(reflectance=(0, 0, 0)), emitter=T.AreaEmitter(radiance=(3.0, 2.0, 1.0)))
+    ball = T.Object(shape=T.Sphere(center=(0.0, 0.5, 0.0), radius=0.4), material=T.DiffuseMaterial(reflectance=(0.6,) * 3))
+    s = T.Scene(camera=T.OrthographicCamera(position=(0, -2, 0), look_at=(0, 0, 0), up=(0, 0, 1), size=1.0),
+                objects=[quad, ball], background=T.ConstantBackground(color=(0.2, 0.3, 0.4)),
+                render=T.RenderSettings(width=16, height=16, spp=16, integrator="path", pixel_filter="box"))
+    r = tracer.render(s, aovs=("emission", "environment", "object"))
+    e, v, o = r.aovs["emission"], r.aovs["environment"], r.aovs["object"]
+    left, right = (slice(2, 5), slice(0, 3)), (slice(2, 5), slice(13, 16))
+    assert np.allclose(e[left], (3, 2, 1)) and np.allclose(v[left], 0) and np.allclose(r.image[left], (3, 2, 1))
+    assert np.allclose(v[right], (0.2, 0.3, 0.4)) and np.allclose(e[right], 0)
+    on_ball = o == 1
+    near = on_ball | np.roll(on_ball, 1, 0) | np.roll(on_ball, -1, 0) | np.roll(on_ball, 1, 1) | np.roll(on_ball, -1, 1)
+    inside = on_ball & np.roll(on_ball, 1, 0) & np.roll(on_ball, -1, 0) & np.roll(on_ball, 1, 1) & np.roll(on_ball, -1, 1)
+    assert inside.sum() >= 4 and np.allclose(e[inside], 0) and np.allclose(v[inside], 0) and r.image[inside].min() > 0
+    np.testing.assert_allclose(r.image[~near], (e + v)[~near], atol=1e-5)

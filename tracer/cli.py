@@ -3,7 +3,7 @@
     tracer render SCENE [-o OUT] [--spp N] [--size WxH] [--integrator raycast|whitted|path]
                         [--max-depth D] [--min-contribution C] [--threads T] [--seed S]
                         [--rr-depth R] [--sampler stratified|independent]
-                        [--aov depth,normal,albedo,object] [--card-ppm FILE] [--quiet]
+                        [--aov depth,normal,albedo,object,alpha,emission,environment] [--card-ppm FILE] [--quiet]
                         [--cluster ADDRESS [--passes K] [--tiles N]] [--frames A..B]
     tracer scenes
     tracer info SCENE
@@ -58,7 +58,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--rr-depth", type=int, help="path: Russian roulette from this depth on")
     r.add_argument("--sampler", choices=["sobol", "stratified", "independent"], help="sample pattern")
     r.add_argument("--aov", default="", help="comma-separated AOVs to write beside the image: "
-                   "depth,normal,albedo,object")
+                   "depth,normal,albedo,object,alpha,emission (the emission the camera sees directly),environment (the "
+                   "background it sees)")
     r.add_argument("--denoise", action=argparse.BooleanOptionalAction, default=None,
                    help="denoise the image with Intel Open Image Denoise, guided by the albedo and normal "
                    "(default: the scene's render.denoise)")

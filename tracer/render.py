@@ -27,7 +27,7 @@ from .scene import types as T
 from .scene.loader import validate_scene
 from .scene.pack import INTEGRATOR, pack_camera, pack_scene
 
-AOVS = ("depth", "normal", "albedo", "object", "alpha")
+AOVS = ("depth", "normal", "albedo", "object", "alpha", "emission", "environment")
 SAMPLERS = {"stratified": 0, "independent": 1, "sobol": 2}
 FILMS = ("splat", "importance")
 if _core.FILM_CHANNELS != FILM_CHANNELS:      # one record, two readers: fail at import, not in a render
@@ -266,6 +266,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     npx = (win[2] - win[0]) * (win[3] - win[1])
     nsw = (sw[2] - sw[0]) * (sw[3] - sw[1])
     need = nsw * 8 * FILM_CHANNELS + npx * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs)
+                                                 + 3 * ("emission" in aovs) + 3 * ("environment" in aovs)
                                                  + ("depth" in aovs) + ("object" in aovs) + ("alpha" in aovs))
     limit = image_memory_limit()
     if need > limit:
@@ -290,6 +291,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         "depth": filled((height, width), np.inf) if "depth" in aovs else None,
         "normal": np.zeros((height, width, 3), np.float32) if "normal" in aovs else None,
         "albedo": np.zeros((height, width, 3), np.float32) if "albedo" in aovs else None,
+        "emission": np.zeros((height, width, 3), np.float32) if "emission" in aovs else None,
+        "environment": np.zeros((height, width, 3), np.float32) if "environment" in aovs else None,
         "object": filled((height, width), -1.0) if "object" in aovs else None,
     }
     if mask is not None:
@@ -327,7 +330,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
             return _core.render_tile(compiled.handle, camera, width, height, 0, 0, 0, 0, spp, begin, end,
                                      seed, flags, max_depth, min_contribution, film_buf, bufs["depth"],
                                      bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth, fspec, mask,
-                                     queue, counter, "alpha" in aovs, light_paths)
+                                     queue, counter, "alpha" in aovs, light_paths, bufs["emission"],
+                                     bufs["environment"])
 
         n_workers = max(1, min(threads, len(tiles)))
         with cf.ThreadPoolExecutor(max_workers=n_workers) as pool:

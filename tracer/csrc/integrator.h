@@ -69,6 +69,8 @@ typedef struct {
     double depth; /* distance along the eye ray, +inf on a miss */
     vec3 normal;  /* world shading normal, 0 on a miss */
     vec3 albedo;  /* kd * base colour, 0 on a miss */
+    vec3 emission;    /* path: the emission the camera ray collects directly (Cycles' Emit pass) */
+    vec3 environment; /* path: the background the camera ray sees (Cycles' Env pass) */
     int32_t object; /* -1 on a miss */
 } tr_aov;
 

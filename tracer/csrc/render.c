@@ -41,6 +41,7 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
         aov->depth = TR_INF;
         aov->normal = v3(0, 0, 0);
         aov->albedo = v3(0, 0, 0);
+        aov->emission = aov->environment = v3(0, 0, 0);
         aov->object = -1;
     }
     if (ray.tmax == 0.0) return v3(0, 0, 0); /* no ray: outside a panorama's image */
@@ -75,7 +76,8 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
     tile.inv_strata_y = 1.0 / tile.strata_y;
     tile.inv_spp = tile.spp > 0 ? 1.0 / tile.spp : 1.0;
     const tr_tile_job *job = &tile;
-    int want_aov = job->depth || job->normal || job->albedo || job->object || job->alpha;
+    int want_aov = job->depth || job->normal || job->albedo || job->object || job->alpha || job->emission ||
+                   job->environment;
     int want_alpha = job->alpha;
     /* splatting beyond the pixel goes to a buffer of the tile and its apron of B pixels, added
      * to the image at the end: the caller runs tiles whose aprons overlap one after another */
@@ -100,7 +102,7 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
                 break;
             }
             if (job->mask && !job->mask[(int64_t)py * job->width + px]) continue;
-            double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0};
+            double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0}, emi[3] = {0, 0, 0}, env[3] = {0, 0, 0};
             int32_t object = -1;
             uint32_t n = 0;
             int64_t idx = (int64_t)py * job->width + px;
@@ -121,12 +123,20 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
                     alb[0] += aov.albedo.x;
                     alb[1] += aov.albedo.y;
                     alb[2] += aov.albedo.z;
+                    emi[0] += aov.emission.x;
+                    emi[1] += aov.emission.y;
+                    emi[2] += aov.emission.z;
+                    env[0] += aov.environment.x;
+                    env[1] += aov.environment.y;
+                    env[2] += aov.environment.z;
                     if (i == job->sample_begin) object = aov.object;
                 }
             }
             for (int k = 0; k < 3; ++k) {
                 if (job->normal) job->normal[3 * idx + k] = n ? (float)(nrm[k] / n) : 0.0f;
                 if (job->albedo) job->albedo[3 * idx + k] = n ? (float)(alb[k] / n) : 0.0f;
+                if (job->emission) job->emission[3 * idx + k] = n ? (float)(emi[k] / n) : 0.0f;
+                if (job->environment) job->environment[3 * idx + k] = n ? (float)(env[k] / n) : 0.0f;
             }
             if (job->depth) job->depth[idx] = (float)depth;
             if (job->object) job->object[idx] = (float)object;

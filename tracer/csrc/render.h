@@ -36,6 +36,7 @@ typedef struct {
     float *depth;  /* width*height: minimum over samples, or NULL */
     float *normal; /* width*height*3: mean over samples, or NULL */
     float *albedo; /* width*height*3: mean over samples, or NULL */
+    float *emission, *environment; /* width*height*3: means over samples (path), or NULL */
     float *object; /* width*height: object id of the first sample, or NULL */
     int32_t alpha; /* 1: the film's TR_FILM_WA sums each sample's alpha (its camera ray met a surface) */
     volatile const int32_t *cancel; /* nonzero: stop at the next pixel */

@@ -122,7 +122,9 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit))) {
             if (tr_has_environment(s) && !(depth == 0 && (set->transparent || set->hide_emitters))) {
                 double w = prev_delta ? 1.0 : mis(prev_pdf, tr_environment_pdf(s, mis_o, mis_n, ray.d));
-                L = add_clamped(L, v3_scale(v3_mul(beta, tr_environment(s, ray.d)), w), clamp_here);
+                vec3 c = v3_scale(v3_mul(beta, tr_environment(s, ray.d)), w);
+                L = add_clamped(L, c, clamp_here);
+                if (depth == 0 && aov) aov->environment = v3_add(aov->environment, c);
             }
             break;
         }
@@ -134,7 +136,9 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         vec3 Le = depth == 0 && set->hide_emitters ? v3(0, 0, 0) : tr_area_radiance(s, &hit, ray.d);
         if (!v3_is_zero(Le)) {
             double w = prev_delta ? 1.0 : mis(prev_pdf, tr_area_pdf(s, &hit, mis_o, mis_n));
-            L = add_clamped(L, v3_scale(v3_mul(beta, Le), w), clamp_here);
+            vec3 c = v3_scale(v3_mul(beta, Le), w);
+            L = add_clamped(L, c, clamp_here);
+            if (depth == 0 && aov) aov->emission = v3_add(aov->emission, c);
         }
         if (obj->light) { /* a light: on through it, the same bounce */
             if (++passes > TR_LIGHT_PASSES) break;
