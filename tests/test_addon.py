@@ -1548,12 +1548,9 @@ def test_node_chains_on_an_image_render_as_in_cycles(scene, tmp_path, chain):
     _blocks_agree(r.image, ref, (10, 10), 0.05, 0.01)
 
 
-def test_depth_normal_and_denoising_data_passes_are_filled(scene, monkeypatch):
-    """Depth, Normal and Cycles' Denoising Data passes (Denoising Normal and Albedo, what the
-    compositor's Denoise node takes beside the image) are registered, in the render result and
-    filled with the tracer's own AOVs of the same render (read back from the result's passes as
-    F12 writes them: a multilayer EXR written by headless bpy 5.0 holds only Combined, so the file
-    is not the check, and the compositor's Denoise node is not wired here)."""
+def _f12_passes(monkeypatch) -> dict:
+    """The passes of F12's render result as the engine writes them (name -> (h, w, channels), top row
+    first), filled in once bpy.ops.render.render() runs."""
     from addon import engine as eng
     seen = {}
     write = eng.TracerRenderEngine._write
@@ -1565,6 +1562,16 @@ def test_depth_normal_and_denoising_data_passes_are_filled(scene, monkeypatch):
             p.rect.foreach_get(a)
             seen[p.name] = a.reshape(h, w, p.channels)[::-1]
     monkeypatch.setattr(eng.TracerRenderEngine, "_write", spy)
+    return seen
+
+
+def test_depth_normal_and_denoising_data_passes_are_filled(scene, monkeypatch):
+    """Depth, Normal and Cycles' Denoising Data passes (Denoising Normal and Albedo, what the
+    compositor's Denoise node takes beside the image) are registered, in the render result and
+    filled with the tracer's own AOVs of the same render (read back from the result's passes as
+    F12 writes them: a multilayer EXR written by headless bpy 5.0 holds only Combined, so the file
+    is not the check, and the compositor's Denoise node is not wired here)."""
+    seen = _f12_passes(monkeypatch)
     layer = scene.view_layers[0]
     layer.use_pass_z = layer.use_pass_normal = True
     layer.cycles.denoising_store_passes = True
@@ -1820,17 +1827,7 @@ def test_the_object_index_pass_holds_each_objects_pass_index(scene, monkeypatch)
     """View Layer > Passes > Object Index: registered under the engine and filled with the Pass Index
     (Object > Relations) of the object each pixel sees, 0 where none: the sphere's pixels 5, the
     floor's 2, from the tracer's own object AOV of the same render."""
-    from addon import engine as eng
-    seen = {}
-    write = eng.TracerRenderEngine._write
-
-    def spy(self, result, r, w, h):
-        write(self, result, r, w, h)
-        for p in result.layers[0].passes:
-            a = np.empty(len(p.rect) * p.channels, np.float32)
-            p.rect.foreach_get(a)
-            seen[p.name] = a.reshape(h, w, p.channels)[::-1]
-    monkeypatch.setattr(eng.TracerRenderEngine, "_write", spy)
+    seen = _f12_passes(monkeypatch)
     bpy.data.objects["Sphere"].pass_index, bpy.data.objects["Plane"].pass_index = 5, 2
     scene.view_layers[0].use_pass_object_index = True
     scene.tracer.passes = 1
@@ -1848,17 +1845,7 @@ def test_the_emit_and_env_passes_hold_the_emission_and_world_the_camera_sees(sce
     """View Layer > Passes > Light > Emission and Environment: registered under the engine and filled
     with the tracer's emission and environment AOVs of the same render (the sphere made emissive shows
     its emission there, the world its colour where the camera sees it, the floor neither)."""
-    from addon import engine as eng
-    seen = {}
-    write = eng.TracerRenderEngine._write
-
-    def spy(self, result, r, w, h):
-        write(self, result, r, w, h)
-        for p in result.layers[0].passes:
-            a = np.empty(len(p.rect) * p.channels, np.float32)
-            p.rect.foreach_get(a)
-            seen[p.name] = a.reshape(h, w, p.channels)[::-1]
-    monkeypatch.setattr(eng.TracerRenderEngine, "_write", spy)
+    seen = _f12_passes(monkeypatch)
     bsdf = bpy.data.materials["red"].node_tree.nodes["Principled BSDF"]
     bsdf.inputs["Emission Color"].default_value = (1.0, 0.5, 0.25, 1)
     bsdf.inputs["Emission Strength"].default_value = 2.0

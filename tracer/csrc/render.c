@@ -6,6 +6,12 @@
 
 #include "camera.h"
 
+static inline void add3(double acc[3], vec3 v) {
+    acc[0] += v.x;
+    acc[1] += v.y;
+    acc[2] += v.z;
+}
+
 vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job, int32_t px,
                       int32_t py, uint32_t index, tr_aov *aov, double *xs, double *ys, double *w) {
     uint64_t pixel = (uint64_t)py * (uint64_t)job->width + (uint64_t)px;
@@ -117,18 +123,10 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
                 else tr_film_add(own, w, c, a); /* the box, or importance sampled: this pixel only */
                 if (want_aov) {
                     if (aov.depth < depth) depth = aov.depth;
-                    nrm[0] += aov.normal.x;
-                    nrm[1] += aov.normal.y;
-                    nrm[2] += aov.normal.z;
-                    alb[0] += aov.albedo.x;
-                    alb[1] += aov.albedo.y;
-                    alb[2] += aov.albedo.z;
-                    emi[0] += aov.emission.x;
-                    emi[1] += aov.emission.y;
-                    emi[2] += aov.emission.z;
-                    env[0] += aov.environment.x;
-                    env[1] += aov.environment.y;
-                    env[2] += aov.environment.z;
+                    add3(nrm, aov.normal);
+                    add3(alb, aov.albedo);
+                    add3(emi, aov.emission);
+                    add3(env, aov.environment);
                     if (i == job->sample_begin) object = aov.object;
                 }
             }
