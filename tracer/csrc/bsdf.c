@@ -375,6 +375,18 @@ static double bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *h
     return k->pdf(&f, wi, to_local(wi, f.s, f.t, f.n));
 }
 
+void tr_bsdf_split_branches(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, double R,
+                            tr_bsdf_branches *out) {
+    out->n = 0;
+    for (int branch = 0; branch < 2; ++branch) {
+        if ((branch == 0 && !(R > 0.0)) || (branch == 1 && !(R < 1.0))) continue;
+        tr_bsdf_sample bs;
+        if (!tr_bsdf_draw_surface(sc, m, hit, wo, branch == 0 ? 0.0 : 1.0 - 1e-12, 0.5, 0.5, &bs)) continue;
+        out->wi[out->n] = bs.wi;
+        out->weight[out->n++] = v3_scale(bs.weight, branch == 0 ? R : 1.0 - R);
+    }
+}
+
 int tr_bsdf_draw_surface(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
                          double u1, double u2, tr_bsdf_sample *out) {
     const tr_bsdf_kind *k = tr_bsdf_kind_of(m);

@@ -178,6 +178,11 @@ int tr_bsdf_draw(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec
 int tr_bsdf_draw_surface(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
                          double u1, double u2, tr_bsdf_sample *out);
 
+/* Whitted's two branches of a kind whose sample reflects for u0 < R and transmits above (the
+ * smooth dielectrics): each drawn once, weighted by R and 1 - R; a branch of weight 0 is left out. */
+void tr_bsdf_split_branches(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, double R,
+                            tr_bsdf_branches *out);
+
 /* A mask's opacity at the hit (Mitsuba's mask; 1 for an unmasked material). */
 double tr_bsdf_opacity(const tr_scene *s, const tr_material *m, const tr_hit *hit);
 

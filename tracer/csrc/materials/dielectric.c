@@ -38,14 +38,7 @@ static void branches(const tr_scene *sc, const tr_material *m, const tr_hit *hit
     double ci = v3_dot(wo, hit->ns);
     int entering = ci > 0.0;
     double F = tr_fresnel_dielectric(fabs(ci), entering ? 1.0 : m->ior, entering ? m->ior : 1.0);
-    out->n = 0;
-    for (int branch = 0; branch < 2; ++branch) {
-        if ((branch == 0 && !(F > 0.0)) || (branch == 1 && !(F < 1.0))) continue;
-        tr_bsdf_sample bs;
-        if (!tr_bsdf_draw_surface(sc, m, hit, wo, branch == 0 ? 0.0 : 1.0 - 1e-12, 0.5, 0.5, &bs)) continue;
-        out->wi[out->n] = bs.wi;
-        out->weight[out->n++] = v3_scale(bs.weight, branch == 0 ? F : 1.0 - F);
-    }
+    tr_bsdf_split_branches(sc, m, hit, wo, F, out);
 }
 
 const tr_bsdf_kind tr_dielectric_bsdf = {

@@ -33,15 +33,7 @@ static int sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bs
 
 /* Whitted: both branches, weighted by R and 1 - R */
 static void branches(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, tr_bsdf_branches *out) {
-    double R = sheet_reflectance(m, fabs(v3_dot(wo, hit->ns)));
-    out->n = 0;
-    for (int branch = 0; branch < 2; ++branch) {
-        if ((branch == 0 && !(R > 0.0)) || (branch == 1 && !(R < 1.0))) continue;
-        tr_bsdf_sample bs;
-        if (!tr_bsdf_draw_surface(sc, m, hit, wo, branch == 0 ? 0.0 : 1.0 - 1e-12, 0.5, 0.5, &bs)) continue;
-        out->wi[out->n] = bs.wi;
-        out->weight[out->n++] = v3_scale(bs.weight, branch == 0 ? R : 1.0 - R);
-    }
+    tr_bsdf_split_branches(sc, m, hit, wo, sheet_reflectance(m, fabs(v3_dot(wo, hit->ns))), out);
 }
 
 const tr_bsdf_kind tr_thin_dielectric_bsdf = {

@@ -294,7 +294,8 @@ static void mesh_emitter_point(const tr_scene *s, const tr_area_emitter *e, vec3
     double before = lo > 0 ? e->cdf[lo - 1] : 0.0, share = e->cdf[lo] - before;
     u1 = share > 0.0 ? tr_clamp((target - before) / share, 0.0, 1.0 - 0x1p-53) : 0.5;
     const uint32_t *tri = m->faces + 3 * lo;
-    vec3 a = emitter_vertex(m, o, tri[0]), b = emitter_vertex(m, o, tri[1]), c = emitter_vertex(m, o, tri[2]);
+    vec3 a, b, c;
+    tr_mesh_emitter_triangle(s, o, lo, &a, &b, &c);
     double su = sqrt(u1);
     double b0 = 1.0 - su, b1 = u2 * su;
     *p = v3_add(v3_add(v3_scale(a, b0), v3_scale(b, b1)), v3_scale(c, 1.0 - b0 - b1));
