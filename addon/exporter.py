@@ -1060,6 +1060,17 @@ def _light_object(obj, shape, radiance, transform=T.IDENTITY, spot=None) -> T.Ob
                     camera_visible=bool(obj.visible_camera))
 
 
+def _sized_light(obj, pos, r: float, color, spot=None) -> T.Object:
+    """A point or spot light of radius r > 0: a sphere light, intensity power / (4 pi) spread over its
+    projected disk pi r^2, so radiance power / (4 pi^2 r^2), hidden and transparent as the light is.
+    With Soft Falloff (Blender's default) Cycles lights from the disk of that radiance turned to each
+    shading point instead (kernel/light/point.h): the facing disk."""
+    light = obj.data
+    radiance = tuple(c * light.energy / (4 * math.pi ** 2 * r * r) for c in color)
+    shape = T.FacingDisk if getattr(light, "use_soft_falloff", False) else T.Sphere
+    return _light_object(obj, shape(center=pos, radius=r), radiance, spot=spot)
+
+
 def export_light(ctx: ExportContext, obj, objects: list) -> list:
     light = obj.data
     M = _matrix(obj.matrix_world)
@@ -1069,13 +1080,7 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
     if light.type == "POINT":
         r = float(getattr(light, "shadow_soft_size", 0.0))
         if r > 0:
-            # a sphere light: intensity power / (4 pi) spread over its projected disk pi r^2, so
-            # radiance power / (4 pi^2 r^2); hidden and transparent as the light is.  With Soft
-            # Falloff (Blender's default) Cycles lights from the disk of that radiance turned to
-            # each shading point instead (kernel/light/point.h): the facing disk
-            radiance = tuple(c * light.energy / (4 * math.pi ** 2 * r * r) for c in color)
-            shape = T.FacingDisk if getattr(light, "use_soft_falloff", False) else T.Sphere
-            objects.append(_light_object(obj, shape(center=pos, radius=r), radiance))
+            objects.append(_sized_light(obj, pos, r, color))
             return []
         return [T.PointLight(position=pos, color=color, intensity=light.energy / (4 * math.pi))]
     if light.type == "SUN":
@@ -1085,13 +1090,11 @@ def export_light(ctx: ExportContext, obj, objects: list) -> list:
         cutoff = math.degrees(light.spot_size) / 2
         r = float(getattr(light, "shadow_soft_size", 0.0))
         if r > 0:
-            # the point light's sphere (or, with Soft Falloff, facing disk) of the same radiance, its
-            # emission cut by the spot's cone and Cycles' smoothstep edge along each emitted direction
-            # (kernel/light/spot.h: the attenuation of the direction from the sampled point)
-            radiance = tuple(c * light.energy / (4 * math.pi ** 2 * r * r) for c in color)
-            shape = T.FacingDisk if getattr(light, "use_soft_falloff", False) else T.Sphere
+            # the point light's sphere or facing disk, its emission cut by the spot's cone and Cycles'
+            # smoothstep edge along each emitted direction (kernel/light/spot.h: the attenuation of the
+            # direction from the sampled point)
             spot = T.EmitterSpot(direction=tuple(down), cutoff_angle=min(cutoff, 180.0), blend=float(light.spot_blend))
-            objects.append(_light_object(obj, shape(center=pos, radius=r), radiance, spot=spot))
+            objects.append(_sized_light(obj, pos, r, color, spot))
             return []
         return [T.SpotLight(position=pos, look_at=tuple(np.array(pos) + down), color=color,
                             intensity=light.energy / (4 * math.pi), cutoff_angle=min(cutoff, 90.0),
