@@ -13,7 +13,7 @@ from tracer.scene.mitsuba_xml import load_mitsuba
 from validation import mitsuba_wild as W
 
 SCENES = W.corpus_scenes()
-NAMES = [os.path.relpath(p, W.CORPUS) for _, p in SCENES]
+NAMES = [name for name, _ in SCENES]
 
 
 def test_the_corpus_has_its_sources_and_their_licences():

@@ -36,24 +36,18 @@ SKIP_DIRS = {"include", "meshes", "textures"}      # files other scenes include,
 
 
 def corpus_scenes(extra: tuple = ()) -> list[tuple[str, str]]:
-    """(source folder, path) of every scene: each XML below the corpus (and the extra folders)
-    whose folders are not ones scenes include from."""
+    """(name, path) of every scene: each XML below the corpus (and the extra folders) whose folders
+    are not ones scenes include from; its name is its path below the corpus (an extra folder's own
+    name first), whose first part is its source."""
     out = []
     for base in (CORPUS, *extra):
+        prefix = () if base == CORPUS else (os.path.basename(os.path.normpath(base)),)
         for path in sorted(glob.glob(os.path.join(base, "**", "*.xml"), recursive=True)):
             rel = os.path.relpath(path, base)
             if SKIP_DIRS & set(rel.split(os.sep)[:-1]):
                 continue
-            out.append((os.path.basename(os.path.normpath(base)) if base != CORPUS else rel.split(os.sep)[0], path))
+            out.append((os.path.join(*prefix, rel), path))
     return out
-
-
-def _name(path: str, extra: tuple) -> str:
-    for base in (CORPUS, *extra):
-        if os.path.abspath(path).startswith(os.path.abspath(base) + os.sep):
-            rel = os.path.relpath(path, base)
-            return rel if base == CORPUS else os.path.join(os.path.basename(os.path.normpath(base)), rel)
-    return path
 
 
 def welch_pass_fraction(a: np.ndarray, b: np.ndarray) -> float:
@@ -94,11 +88,11 @@ def run_scene(path: str, budget: int, runs: int) -> dict:
         row["mitsuba"] = "refuses"
         row["mitsuba_reason"] = str(e).strip().splitlines()[0][:200]
         mscene = None
-    if scene is None or mscene is None or not mscene.sensors():
-        row["status"] = ("refused" if scene is None else "loads") if mscene is not None else (
-            "both refuse" if scene is None else "Mitsuba refuses")
-        if mscene is not None and not mscene.sensors():
-            row["status"] = "no sensor (nothing to render)"
+    if mscene is not None and not mscene.sensors():
+        row["status"] = "no sensor (nothing to render)"
+        return row
+    if scene is None or mscene is None:
+        row["status"] = ("refused" if mscene is not None else "both refuse") if scene is None else "Mitsuba refuses"
         return row
     rs = scene.render
     w, h = (rs.region[2] - rs.region[0], rs.region[3] - rs.region[1]) if rs.region else (rs.width, rs.height)
@@ -207,8 +201,8 @@ def main(argv=None) -> int:
     from .timing import cpu_name
     extra = tuple(a.extra)
     rows = []
-    for source, path in corpus_scenes(extra):
-        name = _name(path, extra)
+    for name, path in corpus_scenes(extra):
+        source = name.split(os.sep)[0]
         if a.only and not any(o in name for o in a.only):
             continue
         row = {"scene": name, "source": source, **run_scene(path, a.budget, a.runs)}
