@@ -972,6 +972,7 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
     spp = mitsuba_sample_count(kind, int(samp.get("sample_count", 4)))
     scene.render = T.RenderSettings(width=w, height=h, spp=spp, integrator="path",
                                     sampler=MITSUBA_SAMPLERS[kind], region=_crop(ctx, film, w, h), **rf)
+    clips = dict(near_clip=float(p.get("near_clip", 0.01)), far_clip=float(p.get("far_clip", 1e4)))
     if p["_type"] in ("perspective", "thinlens"):
         axis = p.get("fov_axis", "x")
         if "fov" in p:
@@ -993,14 +994,13 @@ def _sensor(ctx: _Ctx, p, scene: T.Scene) -> None:
             if "aperture_radius" not in p:
                 raise ctx.err(p["_el"], "thinlens needs an aperture_radius (Mitsuba requires it too)")
             lens = dict(aperture_radius=float(p["aperture_radius"]),
-                        focus_distance=float(p.get("focus_distance", p.get("far_clip", 1e4))))
+                        focus_distance=float(p.get("focus_distance", clips["far_clip"])))
         scene.camera = T.PerspectiveCamera(position=tuple(o), look_at=tuple(o + d), up=tuple(up), fov=fov, fov_axis=axis,
-                                           near_clip=float(p.get("near_clip", 0.01)),
-                                           far_clip=float(p.get("far_clip", 1e4)), **lens)
+                                           **clips, **lens)
     elif p["_type"] == "orthographic":
         sx = float(np.linalg.norm(M[:3, 0]))
         scene.camera = T.OrthographicCamera(position=tuple(o), look_at=tuple(o + d), up=tuple(up), size=sx, fov_axis="x",
-                                            near_clip=float(p.get("near_clip", 0.01)), far_clip=float(p.get("far_clip", 1e4)))
+                                            **clips)
     else:
         raise ctx.err(p["_el"], f"unsupported sensor plugin {p['_type']!r}")
 

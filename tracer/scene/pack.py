@@ -151,12 +151,9 @@ def pack_scene(scene: T.Scene) -> Packed:
     attr_slots: dict[str, int] = {}     # attribute name -> slot in every mesh's attribute list
 
     def _uv_map(row, c) -> None:
-        # (u', v') = R(rotation) ((u, v) * scale) + offset: the 2 x 2 matrix R diag(scale)
-        a = math.radians(c.rotation)
-        ca, sa = math.cos(a), math.sin(a)
-        row[TX_.scale] = (ca * c.scale[0], ca * c.scale[1])
-        row[TX_.skew] = (-sa * c.scale[1], sa * c.scale[0])
-        row[TX_.offset] = c.offset
+        # the record's scale is the uv map's diagonal, its skew the off-diagonal (u's v, v's u)
+        A = T.uv_matrix(c)
+        row[TX_.scale], row[TX_.skew], row[TX_.offset] = (A[0, 0], A[1, 1]), (A[0, 1], A[1, 0]), c.offset
 
     def texture(c) -> int:
         row = TX_.row()

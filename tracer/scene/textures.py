@@ -1,6 +1,7 @@
 """Textures of the scene format: checkerboard, image, mesh attribute."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal, Optional, Union
 
@@ -60,3 +61,10 @@ class AttributeTexture:
 
 
 Texture = Union[CheckerTexture, ImageTexture, AttributeTexture]
+
+
+def uv_matrix(t: Union[CheckerTexture, ImageTexture]) -> np.ndarray:
+    """A texture's 2 x 2 uv map R(rotation) diag(scale): (u', v') = uv_matrix(t) (u, v) + offset."""
+    a = math.radians(t.rotation)
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c * t.scale[0], -s * t.scale[1]], [s * t.scale[0], c * t.scale[1]]])

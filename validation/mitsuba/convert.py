@@ -15,7 +15,6 @@ Our whitted integrator is compared against validation/mitsuba/whitted.py.
 """
 from __future__ import annotations
 
-import math
 import os
 import tempfile
 
@@ -74,12 +73,6 @@ def _to_uv(su: float, sv: float, tu: float, tv: float, b: float = 0.0, c: float 
     return mi.ScalarTransform4f([[su, b, 0, tu], [c, sv, 0, tv], [0, 0, 1, 0], [0, 0, 0, 1]])
 
 
-def _our_uv_matrix(t) -> np.ndarray:
-    """Our texture's 2 x 2 uv map R(rotation) diag(scale)."""
-    a = math.radians(t.rotation)
-    return np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]]) @ np.diag(np.asarray(t.scale, float))
-
-
 def texture(t, path: str, *, scalar: bool = False, scale=None) -> dict:
     """One of our textures as Mitsuba's, inverting the importer's mapping (mitsuba_xml._texture):
     our shapes carry (u, 1 - v) of Mitsuba's uv, so an image texture of scale s and offset o is
@@ -96,7 +89,7 @@ def texture(t, path: str, *, scalar: bool = False, scale=None) -> dict:
         px = np.ascontiguousarray(np.asarray(t.pixels, np.float32) * (k if t.pixels.shape[-1] == 3 else k[:1]),
                                   np.float32)
         # ours [[a, -b], [-c, d]] with offset (b + t_u, 1 - d - t_v), mitsuba_xml._texture's mapping inverted
-        (a, mb), (mc, d) = _our_uv_matrix(t)
+        (a, mb), (mc, d) = T.uv_matrix(t)
         b, c = -mb, -mc
         ou, ov = (float(x) for x in t.offset)
         # the pixels are already decoded to linear values: raw, whatever the file's encoding
@@ -107,7 +100,7 @@ def texture(t, path: str, *, scalar: bool = False, scale=None) -> dict:
         if scalar:
             c0, c1 = c1, c0
         # ours 2 [[a, -b], [c, -d]] with offset 2 (b + t_u, d + t_v)
-        (a2, mb2), (c2, md2) = _our_uv_matrix(t)
+        (a2, mb2), (c2, md2) = T.uv_matrix(t)
         a, b, c, d = a2 / 2, -mb2 / 2, c2 / 2, -md2 / 2
         ou, ov = (float(x) for x in t.offset)
         to_uv = _to_uv(a, d, ou / 2 - b, ov / 2 - d, b, c)
