@@ -689,7 +689,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     Py_BEGIN_ALLOW_THREADS
     st = tr_scene_commit(s);
     Py_END_ALLOW_THREADS
-    if (st == TR_ERR_INVALID) {
+    if (st == TR_ERR_INVALID && s->failed_object >= 0) { /* an emitter (lights/emitter.c) */
         int32_t bad = s->failed_object;
         tr_scene_free(s);
         free(s);

@@ -347,15 +347,14 @@ tr_status tr_emitters_commit(tr_scene *s) {
         tr_area_emitter *e = &s->emitters[s->n_emitters];
         e->object = i;
         const tr_shape_kind *kind = tr_shape_kind_of(o);
+        s->failed_object = i; /* what a TR_ERR_INVALID below is about */
         if (!kind->emitter_commit) return TR_ERR_INVALID; /* the binding lets only emitting kinds emit */
         tr_status st = kind->emitter_commit(s, o, e);
         if (st != TR_OK) return st;
-        if (!(e->area > 0.0)) {
-            s->failed_object = i;
-            return TR_ERR_INVALID;
-        }
+        if (!(e->area > 0.0)) return TR_ERR_INVALID;
         o->emitter = s->n_emitters++;
     }
+    s->failed_object = -1;
     s->n_sampled = s->n_delta_lights + s->n_emitters + (tr_has_environment(s) ? 1 : 0);
     return TR_OK;
 }
