@@ -123,10 +123,11 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         self.report({"INFO"}, f"Tracer renders {backend.describe()}")
         layer = depsgraph.view_layer_eval
         aovs = (["depth"] if layer.use_pass_z else []) + (["normal"] if layer.use_pass_normal else [])
-        aovs += ["object"] if layer.use_pass_object_index else []
         aovs += (["emission"] if layer.use_pass_emit else []) + (["environment"] if layer.use_pass_environment else [])
-        # the Object Index pass: each object's Pass Index, looked up by the object AOV's index (-1: none: 0)
-        self._pass_index = np.array([o.pass_index for o in scene.objects] + [0], np.float32)
+        if layer.use_pass_object_index:
+            # the Object Index pass: each object's Pass Index, looked up by the object AOV's index (-1: none: 0)
+            aovs.append("object")
+            self._pass_index = np.array([o.pass_index for o in scene.objects] + [0], np.float32)
         if _store_denoising(layer):
             aovs += [a for a in ("normal", "albedo") if a not in aovs]
         self._asked = list(aovs)

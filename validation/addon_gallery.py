@@ -129,7 +129,6 @@ def _light_setup(kind: str):
     light.data.energy = 300
     if kind == "spot":
         light.data.type = "SPOT"
-        light = [o for o in bpy.data.objects if o.type == "LIGHT"][0]
         light.rotation_euler = (math.radians(50), 0, math.radians(50))
         light.data.spot_size, light.data.spot_blend = math.radians(70), 0.4
     light.data.shadow_soft_size = 0.5
