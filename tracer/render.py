@@ -281,18 +281,24 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     # the C core indexes the full image; np.zeros/np.empty pages outside the window are never touched
     crop = (slice(win[1], win[3]), slice(win[0], win[2]))
 
-    def filled(shape, value):
-        a = np.empty(shape, np.float32) if region else np.full(shape, value, np.float32)
-        if region:
-            a[crop] = value
+    def filled(shape, value, dtype=np.float32, window=win):
+        # written here, once per page of the window the C core touches (the rest of the image it
+        # never reads): np.zeros' lazily mapped pages would fault twice each in the C core (a read
+        # maps the shared zero page, the write copies it) from both threads at once, which cost a
+        # 960x540 render call 0.15 s before its first sample
+        a = np.empty(shape, dtype)
+        if window == (0, 0, width, height):
+            a.fill(value)
+        else:
+            a[window[1]:window[3], window[0]:window[2]] = value
         return a
-    film_buf = np.zeros((height, width, FILM_CHANNELS), np.float64)
+    film_buf = filled((height, width, FILM_CHANNELS), 0.0, np.float64, sw)
     bufs = {
         "depth": filled((height, width), np.inf) if "depth" in aovs else None,
-        "normal": np.zeros((height, width, 3), np.float32) if "normal" in aovs else None,
-        "albedo": np.zeros((height, width, 3), np.float32) if "albedo" in aovs else None,
-        "emission": np.zeros((height, width, 3), np.float32) if "emission" in aovs else None,
-        "environment": np.zeros((height, width, 3), np.float32) if "environment" in aovs else None,
+        "normal": filled((height, width, 3), 0.0) if "normal" in aovs else None,
+        "albedo": filled((height, width, 3), 0.0) if "albedo" in aovs else None,
+        "emission": filled((height, width, 3), 0.0) if "emission" in aovs else None,
+        "environment": filled((height, width, 3), 0.0) if "environment" in aovs else None,
         "object": filled((height, width), -1.0) if "object" in aovs else None,
     }
     if mask is not None:
