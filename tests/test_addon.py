@@ -389,6 +389,11 @@ def _check_mesh_heavy(s):
     assert sum(len(o.shape.data.faces) for o in s.objects if o.shape.type == "mesh") > 100_000
 
 
+def _check_many_lights(s):
+    assert len(s.lights) == 24 and _kinds(s)["facing_disk"] == 160
+    assert tracer.compile_scene(s).stats()["light_choice"] == 2         # more lights than weighed one by one: the tree
+
+
 def _check_instances(s):
     meshes = [o.shape.data for o in s.objects if o.shape.type == "mesh"]
     assert len(meshes) == 51 and len({id(m) for m in meshes}) == 3      # floor, icosphere, cone
@@ -899,11 +904,44 @@ def test_f12_on_the_committed_cornell_box_matches_cycles():
     ours = np.array([tracer.render(s, width=24, height=24, spp=1024, sampler="independent", seed=k).image
                      for k in range(4)], float)
     assert abs(ours.mean() / ref.mean() - 1) < 0.02, (ours.mean(), ref.mean())
-    blocks = lambda a: a.reshape(len(a), 4, 6, 4, 6, 3).mean((2, 4))
+    _assert_blocks_agree(ours, ref, (6, 6), 0.02)
+
+
+def _assert_blocks_agree(ours, ref, block, rel):
+    """Every block (rows x columns) of two sets of seeds' renders (seed, h, w, 3) agrees: the means
+    within 5 standard errors (from the seeds' spread) plus `rel` of the reference's."""
+    bh, bw = block
+    n, h, w = ours.shape[:3]
+    blocks = lambda a: a.reshape(len(a), h // bh, bh, w // bw, bw, 3).mean((2, 4))
     bo, br = blocks(ours), blocks(ref)
     se = np.sqrt(bo.var(0, ddof=1) / len(bo) + br.var(0, ddof=1) / len(br))
     diff = np.abs(bo.mean(0) - br.mean(0))
-    assert (diff <= 5 * se + 0.02 * br.mean(0)).all(), (diff / np.maximum(br.mean(0), 1e-6)).max()
+    assert (diff <= 5 * se + rel * br.mean(0)).all(), (diff / np.maximum(br.mean(0), 1e-6)).max()
+
+
+def test_f12_on_the_committed_plaza_of_many_lights_matches_cycles():
+    """blender_scenes/many_lights.blend (200 lights: the light tree chooses, as Cycles' own does),
+    rendered by Cycles (CPU, no denoising, its light tree on) and by us through the exporter, four
+    seeds of 256 samples each with the same pixel filter: the means agree within 2 %, and every
+    8 x 6 block within 5 standard errors plus 3 % (measured at 320 x 180, 1024 spp: means within
+    3e-5)."""
+    from validation import cycles
+    bpy.ops.wm.open_mainfile(filepath=os.path.join(ROOT, "blender_scenes", "many_lights.blend"))
+    addon.register()
+    try:
+        sc = bpy.context.scene
+        cycles.configure(sc, 64, 36, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+        assert sc.cycles.use_light_tree
+        ref = np.array([cycles.render(sc, 256, seed=k)[0][..., :3] for k in range(4)], float)
+        sc.render.engine = "TRACER"
+        s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    finally:
+        addon.unregister()
+    ours = np.array([tracer.render(s, width=64, height=36, spp=256, max_depth=8, seed=k).image[..., :3]
+                     for k in range(4)], float)
+    assert abs(ours.mean() / ref.mean() - 1) < 0.02, (ours.mean(), ref.mean())
+    _assert_blocks_agree(ours, ref, (6, 8), 0.03)
+
 
 @pytest.mark.parametrize("kind", ["default", "metal", "glass"])
 def test_factory_scene_and_its_metal_and_glass_cubes_match_cycles(kind):

@@ -14,20 +14,10 @@ from tracer import _core
 from tracer.render import ESTIMATOR_CHOICES
 from tracer.scene import types as T
 from tracer.builtin_scenes import geometry as G
-from validation.chi2 import bsdf_probe, chi2_directions
+from validation.chi2 import bsdf_probe, chi2_directions, light_probe
+from validation.metrics import block_means, same_blocks
 
 P = (0.3, -0.2, 0.1)   # the shading point of the probes
-
-
-def light_probe(compiled, p, n: int = 0, at=None, seed: int = 0):
-    """n light samples at p (wi, pdf with the choice included, -1 for delta lights, L) and the
-    density of each direction of `at`."""
-    u = np.random.default_rng(seed).random((n, 3))
-    wi, pdf, L = np.empty((n, 3)), np.empty(n), np.empty((n, 3))
-    at = np.zeros((0, 3)) if at is None else np.ascontiguousarray(at, float)
-    pat = np.empty(len(at))
-    _core.light_probe(compiled.handle, tuple(p), u, wi, pdf, L, at, pat)
-    return wi, pdf, L, pat
 
 
 def _scene(objects=(), lights=(), background=None, **kw):
@@ -314,11 +304,6 @@ def _choices_scene(spp):
                    render=T.RenderSettings(width=24, height=16, spp=spp, integrator="path", max_depth=5))
 
 
-def _block_means(img, b=4):
-    h, w = img.shape[0] // b * b, img.shape[1] // b * b
-    return img[:h, :w, :3].reshape(h // b, b, w // b, b, 3).mean((1, 3))
-
-
 @pytest.mark.parametrize("off", [tuple(ESTIMATOR_CHOICES)] +
                          [(name,) for name in ESTIMATOR_CHOICES])
 def test_each_estimator_choice_switched_off_keeps_the_image(off):
@@ -327,19 +312,12 @@ def test_each_estimator_choice_switched_off_keeps_the_image(off):
     t-test on eight independent renders of each (their block means), at 1 % over the blocks
     and the mean together (Sidak).  The renders' variances come from the renders themselves,
     hence Student's t with Welch-Satterthwaite's degrees of freedom rather than a normal z."""
-    from scipy import stats
     s = _choices_scene(64)
     on, alt = tracer.compile_scene(s), tracer.compile_scene(s, estimator_off=off)
     k = 8
-    a = np.stack([_block_means(tracer.render(on, seed=i).image, 8) for i in range(k)]).reshape(k, -1)
-    b = np.stack([_block_means(tracer.render(alt, seed=100 + i).image, 8) for i in range(k)]).reshape(k, -1)
-    a, b = np.column_stack([a, a.mean(1)]), np.column_stack([b, b.mean(1)])
-    va, vb = a.var(0, ddof=1) / k, b.var(0, ddof=1) / k
-    t = (a.mean(0) - b.mean(0)) / np.sqrt(va + vb)
-    dof = (va + vb) ** 2 / (va ** 2 / (k - 1) + vb ** 2 / (k - 1))
-    p = 2 * stats.t.sf(np.abs(t), dof)
-    alpha = 1 - (1 - 0.01) ** (1 / t.size)
-    assert p.min() > alpha, (off, p.min(), alpha, np.abs(t).max())
+    p, alpha = same_blocks([tracer.render(on, seed=i).image for i in range(k)],
+                           [tracer.render(alt, seed=100 + i).image for i in range(k)])
+    assert p > alpha, (off, p, alpha)
 
 
 def test_the_choices_reduce_the_noise_of_a_small_sphere_light_in_a_grey_world():

@@ -373,8 +373,47 @@ def instances():
     return finish(sc, "instances", 128, 72)
 
 
+def many_lights():
+    """A plaza at night: 160 point lamps (radii 5-15 cm, Blender's default Soft Falloff) on a
+    jittered grid, 24 spot lights along a wall and 16 small emitting spheres among boxes, a dark world:
+    more lights than the choice weighs one by one, so the light tree chooses (as Cycles' does)."""
+    import random
+    rnd = random.Random(7)
+    sc = reset()
+    floor(30, diffuse("paving", (0.5, 0.5, 0.5)))
+    for i in range(16):
+        for j in range(10):
+            x, y = -12 + 1.6 * i + rnd.uniform(-0.4, 0.4), -6 + 2.0 * j + rnd.uniform(-0.5, 0.5)
+            bpy.ops.object.light_add(type="POINT", location=(x, y, rnd.uniform(0.6, 2.5)))
+            data = bpy.context.object.data
+            data.energy = rnd.uniform(5, 60)
+            data.shadow_soft_size = rnd.uniform(0.05, 0.15)
+            data.color = (1.0, rnd.uniform(0.6, 0.95), rnd.uniform(0.3, 0.8))
+    for i in range(24):
+        x = -11.5 + i
+        bpy.ops.object.light_add(type="SPOT", location=(x, 14.0, 4.0), rotation=(math.radians(-35), 0, 0))
+        data = bpy.context.object.data
+        data.energy = 300
+        data.spot_size = math.radians(rnd.uniform(25, 50))
+        data.spot_blend = 0.2
+        data.color = (0.6, 0.8, 1.0)
+    glow = principled("glow", (0.0, 0.0, 0.0), **{"Emission Color": (1.0, 0.5, 0.2, 1.0), "Emission Strength": 20.0})
+    for i in range(16):
+        bpy.ops.mesh.primitive_uv_sphere_add(radius=0.12, location=(rnd.uniform(-12, 12), rnd.uniform(-8, 12), 0.12))
+        bpy.ops.object.shade_smooth()
+        assign(bpy.context.object, glow)
+    for i in range(12):
+        h = rnd.uniform(0.5, 2.5)
+        bpy.ops.mesh.primitive_cube_add(size=1.0, location=(rnd.uniform(-12, 12), rnd.uniform(-8, 12), h / 2))
+        bpy.context.object.scale = (rnd.uniform(0.5, 1.5), rnd.uniform(0.5, 1.5), h)
+        assign(bpy.context.object, diffuse("stone", (0.7, 0.65, 0.6)))
+    camera(sc, (0, -17, 8), (0, 2, 0), lens=28)
+    world_color(sc, (0.01, 0.015, 0.03))
+    return finish(sc, "many_lights", 160, 90)
+
+
 SCENES = {f.__name__: f for f in (spheres, cornell, card, materials, lights, dof, metaballs, implicit, mesh_heavy,
-                                  instances)}
+                                  instances, many_lights)}
 
 
 def main(names) -> int:

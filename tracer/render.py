@@ -101,6 +101,7 @@ ESTIMATOR_CHOICES = {
     "solid_angle": 32,         # mesh emitters of few triangles by their solid angle (off: by area)
     "facing_lights": 64,       # a reflecting surface's light choice skips lights behind it (off: weighs them)
     "environment_share": 128,  # an environment map takes half of the light choice (off: by its power)
+    "light_tree": 256,         # past 64 lights, the choice walks a light tree (off: by power alone)
 }
 
 

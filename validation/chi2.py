@@ -35,6 +35,19 @@ def bsdf_probe(material, wo, n: int = 0, at=None, seed: int = 0, estimator_off=(
     return wi, w, pdf, f, pat
 
 
+def light_probe(compiled, p, n: int = 0, at=None, seed: int = 0):
+    """The path tracer's light sampling at point p of a compiled scene, through the C core's
+    light_probe: n light samples (wi, pdf with the choice included, -1 for delta lights, L) and
+    the density of each direction of `at`."""
+    from tracer import _core
+    u = np.random.default_rng(seed).random((n, 3))
+    wi, pdf, L = np.empty((n, 3)), np.empty(n), np.empty((n, 3))
+    at = np.zeros((0, 3)) if at is None else np.ascontiguousarray(at, float)
+    pat = np.empty(len(at))
+    _core.light_probe(compiled.handle, tuple(p), u, wi, pdf, L, at, pat)
+    return wi, pdf, L, pat
+
+
 def _midpoint_directions(c0: int, nc: int, c_total: int, p0: int, np_: int, p_total: int) -> np.ndarray:
     """Unit directions at the midpoints of cells c0 .. c0 + nc - 1 of c_total equal steps of
     cos theta over [-1, 1] and p0 .. p0 + np_ - 1 of p_total steps of phi over [0, 2 pi), row-major."""

@@ -49,3 +49,27 @@ def metrics(x: np.ndarray, r: np.ndarray, var_r: np.ndarray | None = None) -> di
         out["ciede2000_mean"] = out["ciede2000_p99"] = None
         out["ciede2000_error"] = str(e)
     return out
+
+
+def block_means(img: np.ndarray, b: int = 4) -> np.ndarray:
+    """The image's colour averaged over b x b blocks (the rows and columns that do not fill a block
+    left out)."""
+    h, w = img.shape[0] // b * b, img.shape[1] // b * b
+    return img[:h, :w, :3].reshape(h // b, b, w // b, b, 3).mean((1, 3))
+
+
+def same_blocks(renders_a, renders_b, b: int = 8) -> tuple[float, float]:
+    """Welch's t-test that two sets of independent renders have the same expectation, on their
+    b x b block means and their image means: (the smallest p over them, the Sidak-corrected 1 %
+    level); the variances come from the renders themselves, hence Student's t with
+    Welch-Satterthwaite's degrees of freedom."""
+    from scipy import stats
+    a = np.stack([block_means(x, b) for x in renders_a]).reshape(len(renders_a), -1)
+    c = np.stack([block_means(x, b) for x in renders_b]).reshape(len(renders_b), -1)
+    a, c = np.column_stack([a, a.mean(1)]), np.column_stack([c, c.mean(1)])
+    na, nc = len(a), len(c)
+    va, vc = a.var(0, ddof=1) / na, c.var(0, ddof=1) / nc
+    t = (a.mean(0) - c.mean(0)) / np.sqrt(va + vc)
+    dof = (va + vc) ** 2 / (va ** 2 / (na - 1) + vc ** 2 / (nc - 1))
+    p = 2 * stats.t.sf(np.abs(t), dof)
+    return float(p.min()), 1 - (1 - 0.01) ** (1 / t.size)

@@ -18,6 +18,7 @@
 #include "background.h"
 #include "bsdf.h"
 #include "camera.h"
+#include "light_tree.h"
 #include "emitter.h"
 #include "film.h"
 #include "heightfield.h"

@@ -49,6 +49,9 @@ vec3 tr_environment(const tr_scene *s, vec3 d);
 /* solid-angle pdf with which next-event estimation at p (normal n as tr_emitter_sample_at's)
  * samples direction d of the environment */
 double tr_environment_pdf(const tr_scene *s, vec3 p, vec3 n, vec3 d);
+/* The choice of light at p (normal n) by u0 in [0, 1): the light's index (of the n_sampled; -1:
+ * none reaches p), *prob = tr_light_choice of it, *u_re u0 stretched back over [0, 1). */
+int32_t tr_light_pick(const tr_scene *s, vec3 p, vec3 n, double u0, double *u_re, double *prob);
 /* the probability that next-event estimation at p (normal n) chooses light k (of the n_sampled) */
 double tr_light_choice(const tr_scene *s, vec3 p, vec3 n, int32_t k);
 int tr_has_environment(const tr_scene *s);

@@ -1127,14 +1127,24 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
     /* the path tracer's light selection, in sampling order: delta lights, area emitters, environment */
     PyObject *pmf = float_list(s->light_pmf, s->n_sampled);
     if (!pmf) return NULL;
-    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:N}", "objects", s->n_objects,
+    /* the light tree's depth: the longest way down (its leaves' trails end where the walk does) */
+    int depth = 0;
+    for (int32_t k = 0; s->light_tree && k < s->n_sampled; ++k) {
+        if (!(s->light_pmf[k] > 0.0) || s->light_bounds[k].kind == TR_LB_INFINITE) continue;
+        int d = 0;
+        for (int32_t node = 0; s->light_tree[node].light < 0; ++d)
+            node = (s->light_trail[k] >> d) & 1u ? s->light_tree[node].right : node + 1;
+        depth = d > depth ? d : depth;
+    }
+    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:N,s:i,s:i,s:i}", "objects", s->n_objects,
                          "meshes", s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
                          "lights", s->n_lights, "world_triangles", (long long)s->world.n, "world_objects", flat,
                          "bounded_objects", s->n_bounded, "unbounded_objects", s->n_unbounded,
                          "top_level_bvh", s->n_bounded > s->direct_limit, "uv_skipped", no_uv,
                          "light_reads_u0", (s->light_reads & TR_READS_U0) != 0,
                          "light_reads_u12", (s->light_reads & TR_READS_U12) != 0, "unread_bsdf_objects", unread,
-                         "light_pmf", pmf);
+                         "light_pmf", pmf, "light_choice", s->spatial, "light_tree_nodes", s->n_light_nodes,
+                         "light_tree_depth", depth);
 }
 
 int probe_sdf(PyObject *ops, PyObject *params, PyObject *set, tr_sdf *f, buffer *bo, buffer *bp) {

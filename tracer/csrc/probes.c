@@ -293,22 +293,71 @@ static PyObject *py_light_probe(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
-/* light_choice(scene, p) -> [probability of each light], in sampling order: the path tracer's
- * choice of light at p (tr_light_choice), for the tests. */
-static PyObject *py_light_choice(PyObject *self, PyObject *args) {
-    (void)self;
+/* [f(s, p, n, k) for each light k of the n_sampled] for the arguments (scene, p[, n]) */
+static PyObject *per_light(PyObject *args, double (*f)(const tr_scene *, vec3, vec3, int32_t)) {
     PyObject *cap;
     double px, py, pz;
     vec3 nrm = v3(0, 0, 0);
     if (!PyArg_ParseTuple(args, "O(ddd)|(ddd)", &cap, &px, &py, &pz, &nrm.x, &nrm.y, &nrm.z)) return NULL;
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
-    double *p = malloc(sizeof(double) * (size_t)(s->n_sampled > 0 ? s->n_sampled : 1));
-    if (!p) return PyErr_NoMemory();
-    for (int32_t k = 0; k < s->n_sampled; ++k) p[k] = tr_light_choice(s, v3(px, py, pz), nrm, k);
-    PyObject *out = float_list(p, s->n_sampled);
-    free(p);
+    double *w = malloc(sizeof(double) * (size_t)(s->n_sampled > 0 ? s->n_sampled : 1));
+    if (!w) return PyErr_NoMemory();
+    for (int32_t k = 0; k < s->n_sampled; ++k) w[k] = f(s, v3(px, py, pz), nrm, k);
+    PyObject *out = float_list(w, s->n_sampled);
+    free(w);
     return out;
+}
+
+static double importance_of(const tr_scene *s, vec3 p, vec3 n, int32_t k) {
+    return s->light_pmf[k] > 0.0 ? tr_light_importance(&s->light_bounds[k], p, n) : 0.0;
+}
+
+/* light_choice(scene, p[, n]) -> [probability of each light], in sampling order: the path
+ * tracer's choice of light at p (tr_light_choice), for the tests. */
+static PyObject *py_light_choice(PyObject *self, PyObject *args) {
+    (void)self;
+    return per_light(args, tr_light_choice);
+}
+
+/* light_importance(scene, p[, n]) -> [the choice's weight of each light at p]
+ * (tr_light_importance), for the tests of the light tree's bounds. */
+static PyObject *py_light_importance(PyObject *self, PyObject *args) {
+    (void)self;
+    return per_light(args, importance_of);
+}
+
+/* light_pick(scene, p, u (n), k_out (n), prob_out (n)[, normal]) -> None: the light choice at p
+ * for each u (tr_light_pick: the index as a double, -1 none; its probability), for the tests. */
+static PyObject *py_light_pick(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *cap, *pu, *pk, *pp;
+    double px, py, pz;
+    vec3 nrm = v3(0, 0, 0);
+    if (!PyArg_ParseTuple(args, "O(ddd)OOO|(ddd)", &cap, &px, &py, &pz, &pu, &pk, &pp, &nrm.x, &nrm.y, &nrm.z))
+        return NULL;
+    tr_scene *s = scene_from(cap);
+    if (!s) return NULL;
+    buffer bu = {0}, bk = {0}, bp = {0};
+    int err = get_buffer(pu, &bu, 8, 0, 0, 0, "u");
+    Py_ssize_t n = err ? 0 : n_items(&bu);
+    if (!err) err = get_buffer(pk, &bk, 8, n, 0, 1, "k");
+    if (!err) err = get_buffer(pp, &bp, 8, n, 0, 1, "prob");
+    if (!err) {
+        const double *u = bu.view.buf;
+        double *k = bk.view.buf, *prob = bp.view.buf;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            double u_re, pr = 0.0;
+            int32_t j = tr_light_pick(s, v3(px, py, pz), nrm, u[i], &u_re, &pr);
+            k[i] = j;
+            prob[i] = j < 0 ? 0.0 : pr;
+        }
+    }
+    release(&bu);
+    release(&bk);
+    release(&bp);
+    if (err) return NULL;
+    Py_RETURN_NONE;
 }
 
 /* texture_probe(textures_row, pixels (h, w, 3) float32, uv (n, 2), out (n, 3)): one texture
@@ -554,6 +603,8 @@ PyMethodDef tr_probe_methods[] = {
      "stratified_2d(count, subcount, dim, pixel, seed) -> [(u, v)] of one pixel's samples"},
     {"envmap_probe", py_envmap_probe, METH_VARARGS, "envmap_probe(scene, u, wi, pdf, at, pdf_at)"},
     {"light_probe", py_light_probe, METH_VARARGS, "light_probe(scene, p, u, wi, pdf, L, at, pdf_at[, n]): n the shading normal the choice bounds by"},
+    {"light_pick", py_light_pick, METH_VARARGS, "light_pick(scene, p, u, k, prob[, n]): the light chosen by each u"},
+    {"light_importance", py_light_importance, METH_VARARGS, "light_importance(scene, p[, n]) -> each light's weight at p"},
     {"light_choice", py_light_choice, METH_VARARGS, "light_choice(scene, p[, n]) -> probability of each light at p (n: as light_probe)"},
     {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},
     {"bsdf_probe", py_bsdf_probe, METH_VARARGS,

@@ -195,6 +195,7 @@ enum { TR_LOBE_DIFFUSE = 0, TR_LOBE_GLOSSY = 1, TR_LOBE_TRANSMISSION = 2, TR_LOB
 #define TR_EST_SOLID_ANGLE 32  /* small mesh emitters by the solid angle of their triangles (off: by area) */
 #define TR_EST_FACING 64       /* a reflecting surface's light choice skips lights behind it (off: not) */
 #define TR_EST_ENV_SHARE 128   /* an environment map takes half of the light choice (off: by its power) */
+#define TR_EST_LIGHT_TREE 256  /* past TR_SPATIAL_LIGHTS lights, the choice walks a light tree (off: by power) */
 
 typedef struct {
     int32_t type;
@@ -346,6 +347,17 @@ typedef struct {
     int64_t n;
 } tr_area_emitter;
 
+/* A node of the light tree (light_tree.h): the lights below it lie in the sphere (c, r) and send
+ * light only in directions within theta_o + theta_e of w (cos_o = cos theta_o, -1: every
+ * direction); imp is the sum of their tr_light_bound.imp.  A leaf holds one light (`light`, of the
+ * n_sampled); an interior node (light -1) has its children at index + 1 and `right`. */
+typedef struct {
+    vec3 c, w;
+    double r, cos_o, sin_o, cos_e;
+    double imp;
+    int32_t light, right;
+} tr_light_node;
+
 #define TR_DIRECT_OBJECTS 4 /* the default direct_limit */
 #define TR_SPATIAL_LIGHTS 64 /* up to this many lights, the choice weighs each at the shading point */
 
@@ -396,7 +408,15 @@ typedef struct {
     double *light_pmf, *light_cdf;
     int32_t n_chosen; /* lights whose probability is > 0 */
     tr_light_bound *light_bounds; /* n_sampled: what the choice at a point weighs */
-    int32_t spatial;    /* the choice depends on the shading point (n_sampled <= TR_SPATIAL_LIGHTS) */
+    int32_t spatial;    /* the choice depends on the shading point: 1 weighs every light (n_sampled <=
+                         * TR_SPATIAL_LIGHTS), 2 walks the light tree (more lights); 0: by power alone */
+    tr_light_node *light_tree; /* spatial 2: the bounded lights' tree, root first (light_tree.h) */
+    int32_t n_light_nodes;
+    uint64_t *light_trail; /* spatial 2, n_sampled: a bounded light's way down the tree (bit d set:
+                            * the right child at depth d) */
+    int32_t *light_top;    /* spatial 2: the unbounded lights with a positive light_pmf, chosen beside
+                            * the tree's root */
+    int32_t n_light_top;
     int32_t env_share;  /* the environment map's index among them when it takes half the choice; -1: none */
 
     tr_camera camera;

@@ -462,6 +462,9 @@ void tr_scene_free(tr_scene *s) {
     free(s->light_pmf);
     free(s->light_cdf);
     free(s->light_bounds);
+    free(s->light_tree);
+    free(s->light_trail);
+    free(s->light_top);
     for (int32_t i = 0; s->materials && i < s->n_materials; ++i) tr_material_free(&s->materials[i]);
     free(s->materials);
     free(s->textures);

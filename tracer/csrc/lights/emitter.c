@@ -7,6 +7,7 @@
 #include "../background.h"
 #include "../bsdf.h"
 #include "../light.h"
+#include "../light_tree.h"
 #include "../shape.h"
 #include "../spherical_triangle.h"
 #include "../texture.h"
@@ -240,8 +241,68 @@ int tr_emitter_sample_light(const tr_scene *s, int32_t k, vec3 p, double u0, dou
 /* The path tracer's choice of light at p (tr_light_selection_commit below): each light's
  * probability w[k] / total; returns total (0: no light reaches p). */
 static double choice_weights(const tr_scene *s, vec3 p, vec3 n, double *w);
+static int take_env_share(double *w, int32_t env, double *total);
 
-static int32_t choose_light(const tr_scene *s, vec3 p, vec3 n, double u0, double *u_re, double *prob) {
+/* The shading normal the choice bounds by: none where the facing bound is switched off. */
+static inline vec3 choice_normal(const tr_scene *s, vec3 n) {
+    return (s->estimator_off & TR_EST_FACING) ? v3(0, 0, 0) : n;
+}
+
+/* spatial 2: the tree's weight at p (*tree) and the unbounded lights' (their imp; the environment
+ * map's *env where it takes half of the choice); returns their total */
+static double tree_top(const tr_scene *s, vec3 p, vec3 n, double *tree, double *env) {
+    double total = *tree = tr_light_tree_weight(s, p, n);
+    *env = 0.0;
+    if (!isfinite(total)) { /* p at a point light: the tree alone */
+        *tree = 1.0;
+        return 1.0;
+    }
+    for (int32_t j = 0; j < s->n_light_top; ++j) {
+        double w = s->light_bounds[s->light_top[j]].imp;
+        if (s->light_top[j] == s->env_share) *env = w;
+        total += w;
+    }
+    if (s->env_share >= 0) take_env_share(env, 0, &total);
+    return total;
+}
+
+static inline double top_weight(const tr_scene *s, int32_t k, double env) {
+    return k == s->env_share ? env : s->light_bounds[k].imp;
+}
+
+static int32_t choose_in_tree(const tr_scene *s, vec3 p, vec3 n, double u0, double *u_re, double *prob) {
+    double wt, we, total = tree_top(s, p, n, &wt, &we);
+    if (!(total > 0.0)) return -1;
+    double x = u0 * total;
+    if (x < wt) {
+        double u = x / wt, pt;
+        int32_t k = tr_light_tree_sample(s, p, n, &u, &pt);
+        if (k < 0) return -1;
+        *prob = wt / total * pt;
+        *u_re = u;
+        return k;
+    }
+    double acc = wt, at = wt;
+    int32_t last = -1;
+    for (int32_t j = 0; j < s->n_light_top; ++j) {
+        int32_t k = s->light_top[j];
+        double w = top_weight(s, k, we);
+        if (!(w > 0.0)) continue;
+        last = k;
+        at = acc;
+        if (x < acc + w) break;
+        acc += w;
+    }
+    if (last < 0) return -1; /* (rounding put x past the tree's weight, and nothing else weighs) */
+    double w = top_weight(s, last, we);
+    *prob = w / total;
+    *u_re = tr_clamp((x - at) / w, 0.0, 1.0 - 0x1p-53);
+    return last;
+}
+
+int32_t tr_light_pick(const tr_scene *s, vec3 p, vec3 n, double u0, double *u_re, double *prob) {
+    n = choice_normal(s, n);
+    if (s->spatial == 2) return choose_in_tree(s, p, n, u0, u_re, prob);
     if (!s->spatial) { /* by power alone: the first k with cdf[k + 1] > u0 */
         const double *cdf = s->light_cdf;
         int32_t lo = (int32_t)tr_find_interval(cdf, s->n_sampled, u0);
@@ -264,6 +325,14 @@ static int32_t choose_light(const tr_scene *s, vec3 p, vec3 n, double u0, double
 double tr_light_choice(const tr_scene *s, vec3 p, vec3 n, int32_t k) {
     if (k < 0 || k >= s->n_sampled) return 0.0;
     if (!s->spatial) return s->light_pmf[k];
+    n = choice_normal(s, n);
+    if (s->spatial == 2) {
+        if (!(s->light_pmf[k] > 0.0)) return 0.0;
+        double wt, we, total = tree_top(s, p, n, &wt, &we);
+        if (!(total > 0.0)) return 0.0;
+        if (s->light_bounds[k].kind == TR_LB_INFINITE) return top_weight(s, k, we) / total;
+        return wt > 0.0 ? wt / total * tr_light_tree_prob(s, p, n, k) : 0.0;
+    }
     double w[TR_SPATIAL_LIGHTS];
     double total = choice_weights(s, p, n, w);
     return total > 0.0 ? w[k] / total : 0.0;
@@ -276,7 +345,7 @@ int tr_emitter_sample_at(const tr_scene *s, vec3 p, vec3 n, double u0, double u1
      * (u1, u2) pattern, not a random subset of it as an independent u0 would give it */
     (void)u0;
     double u_re, sel;
-    int32_t k = choose_light(s, p, n, u1, &u_re, &sel);
+    int32_t k = tr_light_pick(s, p, n, u1, &u_re, &sel);
     if (k < 0 || !(sel > 0.0)) return 0;
     if (!tr_emitter_sample_light(s, k, p, 0.5, u_re, u2, out)) return 0;
     if (out->delta) out->L = v3_scale(out->L, 1.0 / sel);
@@ -375,7 +444,9 @@ tr_status tr_emitters_commit(tr_scene *s) {
  * for a uniform one, its irradiance on a plane); and by 0 where the light cannot reach p: behind a
  * one-sided planar emitter, outside a spot's or projector's cone, inside an emitting sphere
  * (Conty & Kulla 2018's importance, and the leaves of Cycles' and pbrt-v4's light trees, without
- * their tree: every light is weighed).  With more lights, by power alone.
+ * their tree: every light is weighed).  With more lights, by a walk down the light tree
+ * (light_tree.h), chosen beside the unbounded lights by its root's importance (TR_EST_LIGHT_TREE
+ * off: by power alone).
  * A constant environment is not light-sampled (probability 0: BSDF sampling finds it, with
  * MIS weight 1), as Cycles does not sample a constant world: uniform directions over the
  * sphere only add noise to a surface's cosine-weighted or glossy sampling.  Whitted's direct
@@ -388,34 +459,6 @@ tr_status tr_emitters_commit(tr_scene *s) {
  * If no light has a positive estimate, every light is chosen uniformly; TR_EST_POWER_SELECT
  * off: uniformly always (Mitsuba's choice). */
 static inline double lum(vec3 c) { return tr_luminance(v3(fabs(c.x), fabs(c.y), fabs(c.z))); }
-
-/* The orientation bound at a point of normal n (unit, or zero: none) of a light in the sphere
- * (c, r) at offset d = p - c, |d|^2 = d2: cos(max(0, theta - alpha)) clamped to [0, 1], theta
- * the angle between n and the direction to c, alpha the angle the sphere subtends (Conty &
- * Kulla 2018's cos theta', the bound Cycles' light tree weighs by); 1 inside the sphere. */
-static double facing_bound(vec3 n, vec3 d, double d2, double r) {
-    if (n.x == 0.0 && n.y == 0.0 && n.z == 0.0) return 1.0;
-    double r2 = r * r;
-    if (!(d2 > r2)) return 1.0;
-    double inv = 1.0 / sqrt(d2);
-    double cos_t = -v3_dot(n, d) * inv, sin_a = r * inv, cos_a = sqrt(1.0 - sin_a * sin_a);
-    if (cos_t >= cos_a) return 1.0;                             /* the normal points into the sphere */
-    double sin_t = sqrt(tr_fmax(0.0, 1.0 - cos_t * cos_t));
-    return tr_fmax(0.0, cos_t * cos_a + sin_t * sin_a);         /* cos(theta - alpha) */
-}
-
-static double light_importance(const tr_light_bound *b, vec3 p, vec3 n) {
-    if (b->kind == TR_LB_INFINITE) return b->imp;
-    vec3 d = v3_sub(p, b->c);
-    double d2 = v3_dot(d, d);
-    if (b->kind == TR_LB_PLANE && !(v3_dot(b->axis, p) > b->plane_d)) return 0.0;
-    if (b->kind == TR_LB_CONE && !(v3_dot(b->axis, d) > b->cos_cut * sqrt(d2))) return 0.0;
-    if (b->kind == TR_LB_OMNI && b->r > 0.0 && d2 < b->r * b->r * (1.0 - 1e-9)) return 0.0; /* inside a sphere */
-    /* the bound widened by 1e-7 of the radius (and a zero radius by 1e-9 of d): rounding must
-     * never weigh 0 a light that lights the point (a little noise the other way is harmless) */
-    double f = facing_bound(n, d, d2, b->r * (1.0 + 1e-7) + 1e-9 * sqrt(d2));
-    return f > 0.0 ? f * b->imp / tr_fmax(d2, tr_fmax(b->r * b->r, 1e-30)) : 0.0;
-}
 
 /* The environment map's half of the choice (tr_light_selection_commit says why): its weight
  * w[env] becomes the others' sum, the total doubles; 0 (nothing changed) where the map or the
@@ -430,9 +473,8 @@ static int take_env_share(double *w, int32_t env, double *total) {
 
 static double choice_weights(const tr_scene *s, vec3 p, vec3 n, double *w) {
     double total = 0.0;
-    if (s->estimator_off & TR_EST_FACING) n = v3(0, 0, 0);
     for (int32_t k = 0; k < s->n_sampled; ++k) {
-        w[k] = s->light_pmf[k] > 0.0 ? light_importance(&s->light_bounds[k], p, n) : 0.0;
+        w[k] = s->light_pmf[k] > 0.0 ? tr_light_importance(&s->light_bounds[k], p, n) : 0.0;
         total += w[k];
     }
     if (s->env_share >= 0 && isfinite(total)) take_env_share(w, s->env_share, &total);
@@ -571,6 +613,16 @@ tr_status tr_light_selection_commit(tr_scene *s) {
         s->light_cdf[k + 1] = s->light_cdf[k] + s->light_pmf[k];
         s->n_chosen += s->light_pmf[k] > 0.0;
     }
-    s->spatial = by_power && n <= TR_SPATIAL_LIGHTS;
+    s->spatial = by_power && n <= TR_SPATIAL_LIGHTS ? 1 : 0;
+    if (by_power && n > TR_SPATIAL_LIGHTS && !(s->estimator_off & TR_EST_LIGHT_TREE)) {
+        s->light_top = malloc(sizeof(int32_t) * (size_t)n);
+        if (!s->light_top) return TR_ERR_NOMEM;
+        s->n_light_top = 0;
+        for (int32_t k = 0; k < n; ++k)
+            if (s->light_pmf[k] > 0.0 && s->light_bounds[k].kind == TR_LB_INFINITE) s->light_top[s->n_light_top++] = k;
+        tr_status st = tr_light_tree_build(s);
+        if (st != TR_OK) return st;
+        s->spatial = 2;
+    }
     return TR_OK;
 }
