@@ -38,6 +38,12 @@ class TracerSceneSettings(bpy.types.PropertyGroup):
                                        "Cycles' default: a Blackman-Harris window twice the width across")])
     filter_width: FloatProperty(name="Width", default=1.5, min=0.01, max=10.0, subtype="PIXEL",
                                 description="The filter's width, as Cycles' Pixel Filter width")
+    viewport_spp: IntProperty(name="Viewport Samples", default=64, min=1, max=1 << 16,
+                              description="Samples per pixel of the Rendered viewport, rendered in passes of "
+                                          "1, 1, 2, 4, ... after a first pass at a quarter of the resolution")
+    use_viewport_denoising: BoolProperty(name="Denoise Viewport", default=False,
+                                         description="Denoise the Rendered viewport with Intel Open Image Denoise "
+                                                     "(needs pyoidn in Blender's Python)")
     use_denoising: BoolProperty(name="Denoise", default=True,
                                 description="Denoise the final render with Intel Open Image Denoise, guided by "
                                             "the first hit's albedo and normal (as Cycles' F12 does by default)")
@@ -107,7 +113,8 @@ class TRACER_PT_render(_TracerPanel, bpy.types.Panel):
     def draw(self, context):
         s = context.scene.tracer
         col = self.layout.column()
-        for prop in ("integrator", "spp", "seed", "passes", "use_denoising", "pixel_filter"):
+        for prop in ("integrator", "spp", "viewport_spp", "seed", "passes", "use_denoising", "use_viewport_denoising",
+                     "pixel_filter"):
             col.prop(s, prop)
         sub = col.column()
         sub.active = s.pixel_filter != "BOX"

@@ -12,6 +12,9 @@ preferences say (preferences.choose):
   - on a Dask cluster (tracer.cluster): passes x tiles as tasks, the image updated as they
     arrive, Esc cancels the pending tasks.
 Depth and normal AOVs arrive as the Depth and Normal passes when the view layer asks for them.
+
+view_update and view_draw render the Rendered viewport through viewport.py's session (in Blender's
+Python only: the viewport needs the C core in-process).
 """
 from __future__ import annotations
 
@@ -80,6 +83,59 @@ class TracerRenderEngine(bpy.types.RenderEngine):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
+        self._viewport = None           # the Rendered viewport's session (viewport.py), made by view_update
+        self._viewport_export = None
+        self._viewport_failed = None    # the last view_update's error, shown in the viewport's header
+        self._viewport_warnings = []    # the last viewport export's warnings
+
+    def __del__(self):
+        session = getattr(self, "_viewport", None)
+        if session is not None:
+            session.stop()
+
+    # ---- the Rendered viewport (viewport.py): like render(), nothing raised here may reach Blender
+    def view_update(self, context, depsgraph):
+        try:
+            from .preferences import core_error
+            from .viewport import ViewportExport, ViewportSession
+            why = core_error()
+            if why:     # the CLI and cluster backends serve F12; the viewport renders in this process
+                raise RuntimeError(f"the Rendered viewport needs the tracer's C core in Blender's Python: {why}")
+            settings = depsgraph.scene_eval.tracer
+            if self._viewport is None:
+                denoise = settings.use_viewport_denoising and self._can_denoise("inprocess")
+                self._viewport = ViewportSession(denoise=denoise)
+                self._viewport_export = ViewportExport()
+            scene, ctx = self._viewport_export.export(depsgraph)
+            self._viewport.set_scene(scene, settings.viewport_spp)
+            self._viewport_warnings = list(ctx.warnings)
+        except Exception as e:  # noqa: BLE001
+            self._viewport_failed = f"Tracer: {type(e).__name__}: {e}"
+            self.update_stats("", self._viewport_failed)
+        else:
+            self._viewport_failed = None
+
+    def view_draw(self, context, depsgraph):
+        try:
+            from .viewport import draw, view_of_context
+            session = self._viewport
+            if session is None or self._viewport_failed:
+                return
+            session.set_view(*view_of_context(context, depsgraph))
+            frame = session.frame()
+            if frame is not None:
+                draw(self, context, depsgraph, frame)
+            if session.error:
+                self.update_stats("", f"Tracer: {session.error}")
+            elif frame is not None:
+                spp = depsgraph.scene_eval.tracer.viewport_spp
+                warned = self._viewport_warnings
+                self.update_stats("", f"Tracer | {frame.samples}/{spp} samples" + (f" | {len(warned)} export warnings"
+                                                                                   if warned else ""))
+            if session.busy():
+                self.tag_redraw()        # draw again: the worker publishes passes, it cannot ask Blender to draw
+        except Exception as e:  # noqa: BLE001
+            self.update_stats("", f"Tracer: {type(e).__name__}: {e}")
 
     def update_render_passes(self, scene=None, renderlayer=None):
         self.register_pass(scene, renderlayer, "Combined", 4, "RGBA", "COLOR")
@@ -131,7 +187,7 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         if _store_denoising(layer):
             aovs += [a for a in ("normal", "albedo") if a not in aovs]
         self._asked = list(aovs)
-        self._denoise = scene.render.denoise and self._can_denoise(backend)
+        self._denoise = scene.render.denoise and self._can_denoise(backend.kind)
         if self._denoise:
             from tracer.denoise import AOVS
             aovs += [a for a in AOVS if a not in aovs]
@@ -155,9 +211,10 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         finally:
             self.end_result(result)
 
-    def _can_denoise(self, backend) -> bool:
-        """In Blender's Python the denoiser needs pyoidn there (the CLI's Python has it)."""
-        if backend.kind == "cli":
+    def _can_denoise(self, backend_kind: str) -> bool:
+        """In Blender's Python the denoiser needs pyoidn there (the CLI's Python has it); a warning
+        says when it is missing."""
+        if backend_kind == "cli":
             return True
         try:
             import pyoidn  # noqa: F401

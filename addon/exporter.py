@@ -74,6 +74,7 @@ class ExportContext:
     meshes: dict = field(default_factory=dict)        # mesh key -> TriangleMesh (shared by instances)
     materials: dict = field(default_factory=dict)     # material name -> (material, emission or None)
     images: dict = field(default_factory=dict)        # image name -> linear RGB pixels (top row first)
+    used: set = field(default_factory=set)            # the mesh keys an export looked up (viewport.py)
     metaballs_as_sdf: bool = True                     # metaballs as implicit surfaces (else Blender's mesh)
 
     def warn(self, msg: str) -> None:
@@ -98,6 +99,35 @@ def _translation(v) -> np.ndarray:
     return M
 
 
+def forget_meshes(ctx: ExportContext, names=(), pointers=(), keep=None) -> int:
+    """Drop from ctx's cache the meshes exported from the objects named `names` or from the mesh
+    datablocks at `pointers` (and, when `keep` is given, every mesh whose key is not in it), with
+    what was made from them (their material slots, per-slot parts and shapes), and the materials'
+    mesh needs (keyed by material objects that a new export makes anew); returns how many meshes
+    went.  The viewport's incremental export (viewport.py) calls it with what the depsgraph says
+    changed, and after each export with the meshes that export used."""
+    names, pointers = set(names), set(pointers)
+    gone = set()
+    for key in list(ctx.meshes):
+        if key[0] not in ("data", "object"):
+            continue
+        if (key[0] == "data" and key[1] in pointers) or (key[0] == "object" and key[1] in names) or \
+                (keep is not None and key not in keep):
+            tm = ctx.meshes.pop(key)
+            if tm is not None:
+                gone.add(id(tm))
+    n = len(gone)
+    for key in list(ctx.meshes):
+        if key[0] in ("slots", "parts") and key[1] in gone:
+            value = ctx.meshes.pop(key)
+            if key[0] == "parts":
+                gone.update(id(part) for _, part in value)
+    for key in list(ctx.meshes):
+        if (key[0] == "shape" and key[1] in gone) or key[0] == "needs":
+            del ctx.meshes[key]
+    return n
+
+
 def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool = False,
                 colors: tuple = ()) -> T.TriangleMesh | None:
     """The evaluated object's triangles.  uvs: with texture coordinates (one vertex per face
@@ -118,6 +148,7 @@ def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool 
         key = ("data", obj_eval.data.as_pointer(), uvs, tangents, colors)
     else:
         key = ("object", orig.name_full, uvs, tangents, colors)
+    ctx.used.add(key)
     if key in ctx.meshes:
         return ctx.meshes[key]
     mesh = obj_eval.to_mesh()

@@ -1901,3 +1901,44 @@ def test_the_emit_and_env_passes_hold_the_emission_and_world_the_camera_sees(sce
     sphere = [i for i, o in enumerate(s.objects) if o.name == "Sphere"][0]
     assert np.allclose(seen["Emit"][r.aovs["object"] == sphere].max(0), (2.0, 1.0, 0.5), rtol=1e-3)
     assert np.allclose(seen["Env"][r.aovs["object"] == -1].max(0), (0.1, 0.2, 0.4), rtol=1e-3)
+
+
+def test_the_compositors_denoise_node_takes_our_image_albedo_and_normal_passes(tmp_path):
+    """Blender 5.0's compositor (a node group, Render Layers -> Denoise -> Group Output) wired to
+    our Image, Denoising Albedo and Denoising Normal passes: the passes are Render Layers outputs,
+    the guided denoise differs from the unguided one (the guides arrive) and is the closer of the
+    two to a 256-spp render, both closer than the noisy 2-spp image."""
+    bpy.ops.wm.read_factory_settings(use_empty=False)
+    addon.register()
+    try:
+        sc = bpy.context.scene
+        sc.render.engine = "TRACER"
+        sc.render.resolution_x, sc.render.resolution_y, sc.render.resolution_percentage = 160, 90, 100
+        sc.tracer.spp, sc.tracer.use_denoising = 2, False
+        sc.view_settings.view_transform = "Standard"
+        sc.view_layers[0].cycles.denoising_store_passes = True
+        ng = bpy.data.node_groups.new("comp", "CompositorNodeTree")
+        ng.interface.new_socket("Image", in_out="OUTPUT", socket_type="NodeSocketColor")
+        sc.compositing_node_group = ng
+        rl, dn, out = (ng.nodes.new(t) for t in ("CompositorNodeRLayers", "CompositorNodeDenoise", "NodeGroupOutput"))
+        assert {"Denoising Albedo", "Denoising Normal"} <= {o.name for o in rl.outputs if o.enabled}
+        ng.links.new(rl.outputs["Image"], dn.inputs["Image"])
+        guides = [ng.links.new(rl.outputs["Denoising Albedo"], dn.inputs["Albedo"]),
+                  ng.links.new(rl.outputs["Denoising Normal"], dn.inputs["Normal"])]
+        ng.links.new(dn.outputs["Image"], out.inputs[0])
+
+        def f12(name, compositing=True):
+            sc.render.use_compositing = compositing
+            return render_to_exr(sc, tmp_path / f"{name}.exr")
+        guided = f12("guided")
+        for link in guides:
+            ng.links.remove(link)
+        unguided = f12("unguided")
+        noisy = f12("noisy", False)
+        sc.tracer.spp = 256
+        ref = f12("reference", False)
+    finally:
+        addon.unregister()
+    rel = lambda x: float(np.mean((x - ref) ** 2 / (ref ** 2 + 1e-2)))
+    assert np.abs(guided - unguided).max() > 1e-3
+    assert rel(guided) < rel(unguided) < rel(noisy), (rel(guided), rel(unguided), rel(noisy))

@@ -27,7 +27,7 @@ def _marching(doc):
 PAGES = {f"benchmarks/{name}.md": ("bench_" + name.replace("-", "_"), fn) for name, fn in (
     ("render", "markdown"), ("rays", "markdown"), ("threads", "markdown"), ("skips", "markdown"),
     ("blender_export", "markdown"), ("estimator", "_markdown"), ("estimator-mitsuba", "_markdown"),
-    ("denoise", "_markdown"), ("adaptive", "markdown"))}
+    ("denoise", "_markdown"), ("adaptive", "markdown"), ("viewport", "markdown"))}
 PAGES |= {"benchmarks/cluster.md": _cluster, "benchmarks/marching.md": _marching,
           "addon.md": ("addon_gallery", "markdown"), "validation/mitsuba-suite.md": ("mitsuba_suite", "markdown"),
           "validation/mitsuba-wild.md": ("mitsuba_wild", "markdown"), "validation/albedo.md": ("albedo", "markdown")}

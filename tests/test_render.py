@@ -329,3 +329,52 @@ def test_the_emission_and_environment_aovs_hold_what_the_camera_sees_directly():
     inside = on_ball & np.roll(on_ball, 1, 0) & np.roll(on_ball, -1, 0) & np.roll(on_ball, 1, 1) & np.roll(on_ball, -1, 1)
     assert inside.sum() >= 4 and np.allclose(e[inside], 0) and np.allclose(v[inside], 0) and r.image[inside].min() > 0
     np.testing.assert_allclose(r.image[~near], (e + v)[~near], atol=1e-5)
+
+
+def _materials_scene(base=(0.8, 0.8, 0.8), roughness=0.5, checker=(0.9, 0.1, 0.1), x=0.0, extra=False):
+    cube = G.quads([[(-0.5, -0.5, 0.5), (0.5, -0.5, 0.5), (0.5, 0.5, 0.5), (-0.5, 0.5, 0.5)],
+                    [(-0.5, -0.5, -0.5), (0.5, -0.5, -0.5), (0.5, -0.5, 0.5), (-0.5, -0.5, 0.5)]])
+    floor = G.quads([[(-5, -5, -0.5), (5, -5, -0.5), (5, 5, -0.5), (-5, 5, -0.5)]])
+    objects = [T.Object(shape=T.Mesh(data=cube, smooth=False), transform=(1, 0, 0, x, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1),
+                        material=T.PrincipledMaterial(base_color=base, roughness=roughness)),
+               T.Object(shape=T.Mesh(data=floor, smooth=False),
+                        material=T.DiffuseMaterial(reflectance=T.CheckerTexture(color0=checker, color1=(0.2, 0.2, 0.2)))),
+               T.Object(shape=T.Sphere(center=(1.5, -1.0, 2.0), radius=0.2), material=T.DiffuseMaterial(reflectance=(0, 0, 0)),
+                        emitter=T.AreaEmitter(radiance=(80.0, 80.0, 80.0)))]
+    if extra:
+        objects.append(T.Object(shape=T.Sphere(center=(-1.5, 0.0, 0.0), radius=0.3), material=T.RoughConductorMaterial(alpha=0.2)))
+    return T.Scene(camera=T.PerspectiveCamera(position=(2.5, -4, 2), look_at=(0, 0, 0), fov=40), objects=objects,
+                   lights=[T.PointLight(position=(-1, 2, 2), intensity=2.0)],
+                   background=T.ConstantBackground(color=(0.05, 0.05, 0.05)),
+                   render=T.RenderSettings(width=24, height=16, spp=4, integrator="path", max_depth=4))
+
+
+def test_a_material_edit_compiles_over_the_old_geometry_and_renders_the_same():
+    """compile_materials: a scene that differs in its materials and textures alone (a colour, a
+    roughness, a checker's colour) is compiled over the base's geometry (no BVH built) and renders
+    to the bit what compile_scene's full build renders; it keeps the base's C scene alive (the base
+    dropped, a chain of edits still renders, holding the scene that owns the geometry alone); a moved object or an added one needs the full build
+    (None)."""
+    import gc
+    import sys
+    from tracer.render import compile_materials
+    base = tracer.compile_scene(_materials_scene())
+    before = tracer.render(base, seed=3).image
+    edited = _materials_scene(base=(0.1, 0.6, 0.9), roughness=0.2, checker=(0.1, 0.9, 0.1))
+    fast = compile_materials(base, edited)
+    assert fast is not None and fast.geometry == base.geometry and fast.hash != base.hash
+    full = tracer.compile_scene(edited)
+    assert fast.hash == full.hash
+    np.testing.assert_array_equal(tracer.render(fast, seed=3).image, tracer.render(full, seed=3).image)
+    assert not np.array_equal(tracer.render(fast, seed=3).image, before)
+    np.testing.assert_array_equal(tracer.render(base, seed=3).image, before)        # the base is untouched
+    refs = sys.getrefcount(base.handle), sys.getrefcount(fast.handle)
+    again = compile_materials(fast, _materials_scene(roughness=0.9))
+    # an edit of an edit holds the scene that owns the geometry, not the one in between
+    assert (sys.getrefcount(base.handle), sys.getrefcount(fast.handle)) == (refs[0] + 1, refs[1])
+    del base, fast
+    gc.collect()
+    np.testing.assert_array_equal(tracer.render(again, seed=3).image,
+                                  tracer.render(tracer.compile_scene(_materials_scene(roughness=0.9)), seed=3).image)
+    assert compile_materials(again, _materials_scene(x=0.3)) is None
+    assert compile_materials(again, _materials_scene(extra=True)) is None

@@ -9,7 +9,8 @@ from .imageio import read_image, write_exr, write_image, write_png
 from .result import RenderResult, assemble, merge
 
 try:
-    from .render import AOVS, RAY_LIMIT, CompiledScene, compile_scene, intersect, occluded, render, spawn_origins
+    from .render import (AOVS, RAY_LIMIT, CompiledScene, compile_materials, compile_scene, intersect, occluded, render,
+                         spawn_origins)
     from .adaptive import render_adaptive
     CORE_ERROR = None
 except ImportError as _e:
@@ -26,7 +27,7 @@ except ImportError as _e:
     def _core_missing(*args, **kwargs):
         raise ImportError(f"tracer's C core cannot be imported in this Python ({CORE_ERROR}); build it with "
                           "`make build` (or `pip install .`) for this interpreter, or run the `tracer` CLI") from CORE_ERROR
-    compile_scene = render = render_adaptive = intersect = occluded = spawn_origins = _core_missing
+    compile_scene = compile_materials = render = render_adaptive = intersect = occluded = spawn_origins = _core_missing
 from .scene import *  # noqa: F401,F403
 from .scene import load_scene, save_scene
 from .builtin_scenes import builtin, builtin_names

@@ -66,27 +66,41 @@ class CompiledScene:
     features: dict
     build_seconds: float
     hash: str
+    geometry: str = ""   # scene_hashes' second: all but the materials and textures (compile_materials)
 
     def stats(self) -> dict:
         return _core.stats(self.handle)
 
 
-def scene_hash(packed) -> str:
-    """SHA-256 of what the C core renders (the packed arrays, meshes and images), so two
-    scenes that render the same have the same hash whatever their names and file paths."""
-    h = hashlib.sha256()
-    for a in (packed.objects, packed.materials, packed.textures, packed.lights, packed.background, packed.ambient):
-        h.update(np.ascontiguousarray(a).tobytes())
+def scene_hashes(packed) -> tuple[str, str]:
+    """(SHA-256 of what the C core renders, of all of it but the materials and textures), each 16
+    hex digits, in one pass over the arrays: two scenes that render the same have the same first
+    hash whatever their names and file paths; the second is what compile_materials compares (the
+    packed objects, lights, world, meshes, images, SDFs, height fields and how many materials
+    there are: the objects index them)."""
+    g = hashlib.sha256()
+    for a in (packed.objects, packed.lights, packed.background, packed.ambient):
+        g.update(np.ascontiguousarray(a).tobytes())
     for mesh in packed.meshes:
         for a in mesh:
             for b in (a if isinstance(a, list) else [a]):     # the attribute slots are a list
-                h.update(b"-" if b is None else np.ascontiguousarray(b).tobytes())
+                g.update(b"-" if b is None else np.ascontiguousarray(b).tobytes())
     for px, _, _ in packed.images:
-        h.update(np.ascontiguousarray(px).tobytes())
+        g.update(np.ascontiguousarray(px).tobytes())
     for part in list(packed.sdfs) + list(packed.heightfields):   # programs, grids and settings
         for a in part:
-            h.update(b"-" if a is None else np.ascontiguousarray(a).tobytes())
-    return h.hexdigest()[:16]
+            g.update(b"-" if a is None else np.ascontiguousarray(a).tobytes())
+    g.update(f"materials {len(packed.materials)}".encode())
+    geometry = g.hexdigest()
+    h = hashlib.sha256(geometry.encode())
+    for a in (packed.materials, packed.textures):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()[:16], geometry[:16]
+
+
+def scene_hash(packed) -> str:
+    """SHA-256 of what the C core renders (scene_hashes' first)."""
+    return scene_hashes(packed)[0]
 
 
 # The path tracer's sampling choices (tracer/csrc/scene.h, TR_EST_*), by the name
@@ -141,9 +155,30 @@ def compile_scene(scene: T.Scene, validate: bool = True, flatten: bool | str = T
         raise ValueError(f"flatten: True, False or 'always', not {flatten!r}")
     flat = 2 if flatten == "always" else int(bool(flatten))
     handle = _core.scene(*packed.args(), flat, int(direct_limit), bool(skip_uv), bool(skip_unread), off)
-    digest = scene_hash(packed) if not off else f"{scene_hash(packed)}-est{off}"
+    digest, geometry = scene_hashes(packed)
     return CompiledScene(scene=scene, handle=handle, features=packed.features,
-                         build_seconds=time.perf_counter() - t0, hash=digest)
+                         build_seconds=time.perf_counter() - t0, hash=f"{digest}-est{off}" if off else digest,
+                         geometry=geometry)
+
+
+def compile_materials(base: CompiledScene, scene: T.Scene, validate: bool = True) -> Optional[CompiledScene]:
+    """The scene compiled over base's geometry when the two differ in their materials and textures
+    alone (the same packed objects, meshes, lights, images and world, the same number of
+    materials): the C core builds no BVH and shares base's, which stays alive as long as the
+    result; None when anything else differs (then compile_scene).  The Rendered viewport's restart
+    after a material edit (addon/viewport.py) takes this path; the render is the same as
+    compile_scene's to the bit (tested)."""
+    if validate:
+        validate_scene(scene)
+    t0 = time.perf_counter()
+    packed = pack_scene(scene)
+    digest, geometry = scene_hashes(packed)
+    if not base.geometry or geometry != base.geometry:
+        return None
+    handle = _core.scene_materials(base.handle, packed.materials, packed.textures)
+    suffix = base.hash[len(base.hash.split("-est")[0]):]       # base's estimator choices, which it keeps
+    return CompiledScene(scene=scene, handle=handle, features=packed.features,
+                         build_seconds=time.perf_counter() - t0, hash=digest + suffix, geometry=geometry)
 
 
 def image_memory_limit() -> int:

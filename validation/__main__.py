@@ -11,6 +11,7 @@
     bench estimator [--quick] [--out DIR] [--scenes NAMES]   noise per sample against Cycles on Blender's scenes
     bench denoise [--quick] [--out DIR] [--scenes NAMES] [--spp N]   denoised renders against Cycles' denoised ones
     bench blender-export [--counts N,M] [--out DIR]   many instances: export and build against Cycles' sync
+    bench viewport [--scenes A,B] [--size WxH]  the Rendered viewport's latencies, F12 beside Cycles
     stress [--quick] [--out DIR] [--only NAME]   the numerical stability stress suite
     run [--quick] [--out DIR] [--cluster ADDRESS]   every validation scene against Mitsuba 3
     mitsuba-suite [SCENE.xml ...]          Mitsuba's own render tests (shared/mitsuba-tests)
@@ -30,6 +31,7 @@ COMMANDS = {("bench", "render"): "bench_render", ("bench", "rays"): "bench_rays"
             ("bench", "adaptive"): "bench_adaptive", ("bench", "threads"): "bench_threads",
             ("bench", "skips"): "bench_skips", ("bench", "estimator"): "bench_estimator",
             ("bench", "denoise"): "bench_denoise", ("bench", "blender-export"): "bench_blender_export",
+            ("bench", "viewport"): "bench_viewport",
             ("bench", "perf"): "bench_perf", ("bench", "marching"): "bench_marching", ("stress",): "stress",
             ("mitsuba-suite",): "mitsuba_suite", ("mitsuba-wild",): "mitsuba_wild", ("albedo",): "albedo", ("run",): "run", ("compare",): "compare", ("card",): "card",
             ("addon-gallery",): "addon_gallery", ("readme",): "readme"}

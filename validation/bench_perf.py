@@ -301,7 +301,12 @@ def markdown(doc: dict, out: str, rel: str) -> str:
                        ("threads", "1 against 2 threads"), ("skips", "each acceleration skip on against off"),
                        ("adaptive", "adaptive against uniform sampling at equal time"),
                        ("marching", "ray marching and sphere tracing: run time against error"),
-                       ("cluster", "Dask rendering overhead")):
+                       ("cluster", "Dask rendering overhead"),
+                       ("estimator", "noise per sample against Cycles on Blender's scenes, each sampling choice's gain"),
+                       ("estimator-mitsuba", "noise per sample against Mitsuba 3, same sampler and film"),
+                       ("denoise", "denoised renders against Cycles' denoised ones"),
+                       ("blender_export", "many instances: export and scene build against Cycles' sync"),
+                       ("viewport", "the Rendered viewport's latencies, F12 beside Cycles")):
         if os.path.exists(os.path.join(out, f"{name}.md")):
             lines.append(f"- [{name}]({rel}/{name}.md): {what}")
     render = _read(out, "render")

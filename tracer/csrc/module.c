@@ -74,8 +74,10 @@ void release(buffer *b) {
 static void scene_capsule_free(PyObject *cap) {
     tr_scene *s = PyCapsule_GetPointer(cap, CAPSULE);
     if (s) {
+        PyObject *base = (PyObject *)s->base; /* the capsule whose geometry it shares (a reference held) */
         tr_scene_free(s);
         free(s);
+        Py_XDECREF(base);
     }
 }
 
@@ -499,6 +501,129 @@ int fill_heightfields(tr_scene *s, PyObject *hfs) {
     return 0;
 }
 
+/* The scene's textures and materials from their packed rows (s->n_textures, s->n_materials and
+ * s->n_images set, the arrays allocated); -1 with the error set. */
+static int fill_materials(tr_scene *s, const buffer *bm, const buffer *bt) {
+    int err = 0;
+    for (int32_t i = 0; !err && i < s->n_textures; ++i)
+        err = texture_from_row((const double *)bt->view.buf + (size_t)i * K_TEXTURE, &s->textures[i], s->n_images, i);
+    for (int32_t i = 0; !err && i < s->n_materials; ++i) {
+        const double *r = (const double *)bm->view.buf + (size_t)i * K_MATERIAL;
+        tr_material *m = &s->materials[i];
+        err = material_from_row(r, m, s->n_textures, i);
+        if (!err && m->type == TR_MAT_BLEND) {
+            err = check_index(r[TR_COL(MATERIAL, blend_a)], s->n_materials, "blend material", i);
+            if (!err) err = check_index(r[TR_COL(MATERIAL, blend_b)], s->n_materials, "blend material", i);
+            if (!err) err = check_index(r[TR_COL(MATERIAL, blend_weight)], s->n_textures, "blend weight texture", i);
+            if (!err) {
+                m->blend_a = (int32_t)r[TR_COL(MATERIAL, blend_a)];
+                m->blend_b = (int32_t)r[TR_COL(MATERIAL, blend_b)];
+                m->blend_weight = (int32_t)r[TR_COL(MATERIAL, blend_weight)];
+                const double *ra = (const double *)bm->view.buf + (size_t)m->blend_a * K_MATERIAL;
+                const double *rb = (const double *)bm->view.buf + (size_t)m->blend_b * K_MATERIAL;
+                double ta = ra[TR_COL(MATERIAL, type)], tb = rb[TR_COL(MATERIAL, type)];
+                if (ta == TR_MAT_BLEND || tb == TR_MAT_BLEND || ta < TR_MAT_DIFFUSE || tb < TR_MAT_DIFFUSE) {
+                    PyErr_Format(PyExc_ValueError, "material %d: a blend mixes two physically based, unblended materials", i);
+                    err = -1;
+                }
+            }
+        }
+        if (!err && (m->type < TR_MAT_PHONG || m->type >= TR_MAT_COUNT)) {
+            PyErr_Format(PyExc_ValueError, "material %d: unknown type %d", i, m->type);
+            err = -1;
+        }
+        if (!err && (m->type == TR_MAT_ROUGH_CONDUCTOR || m->type == TR_MAT_ROUGH_DIELECTRIC ||
+                     m->type == TR_MAT_ROUGH_PLASTIC) && !(m->alpha > 0.0)) {
+            PyErr_Format(PyExc_ValueError, "material %d: roughness must be > 0", i);
+            err = -1;
+        }
+        if (!err && (m->distribution < 0 || m->distribution > 1)) {
+            PyErr_Format(PyExc_ValueError, "material %d: unknown microfacet distribution", i);
+            err = -1;
+        }
+    }
+    return err;
+}
+
+/* scene_materials(base, materials, textures) -> a compiled scene with these materials and
+ * textures over base's geometry, lights, images and world (shared, not copied: the scene that
+ * owns them stays alive as long as the new scene), for an edit that changed materials alone (tracer.render's
+ * compile_materials checks that; the viewport's restart after a material edit skips the BVHs). */
+static PyObject *py_scene_materials(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *base_cap, *materials, *textures;
+    if (!PyArg_ParseTuple(args, "OOO", &base_cap, &materials, &textures)) return NULL;
+    tr_scene *old = scene_from(base_cap);
+    if (!old) return NULL;
+    buffer bm = {0}, bt = {0};
+    int err = get_buffer(materials, &bm, 8, K_MATERIAL, K_MATERIAL, 0, "materials");
+    if (!err) err = get_buffer(textures, &bt, 8, 0, K_TEXTURE, 0, "textures");
+    if (!err && (int32_t)(n_items(&bm) / K_MATERIAL) != old->n_materials) {
+        PyErr_Format(PyExc_ValueError, "scene_materials: %d materials, the base scene has %d",
+                     (int)(n_items(&bm) / K_MATERIAL), (int)old->n_materials);
+        err = -1;
+    }
+    tr_scene *s = err ? NULL : malloc(sizeof *s);
+    if (!err && !s) {
+        PyErr_NoMemory();
+        err = -1;
+    }
+    /* the scene that owns the shared arrays: base itself, or the one base shares them with (so a
+     * chain of edits holds the owner and its latest scene alone, not every scene in between) */
+    PyObject *owner = old->base ? (PyObject *)old->base : base_cap;
+    if (!err) {
+        *s = *old;               /* every array the owner's, until replaced below */
+        s->base = owner;
+        s->n_textures = (int32_t)(n_items(&bt) / K_TEXTURE);
+        s->materials = calloc((size_t)s->n_materials + 1, sizeof(tr_material));
+        s->textures = calloc((size_t)s->n_textures + 1, sizeof(tr_texture));
+        s->objects = malloc(sizeof(tr_object) * ((size_t)s->n_objects + 1));
+        if (!s->materials || !s->textures || !s->objects) {
+            PyErr_NoMemory();
+            err = -1;
+        } else {
+            memcpy(s->objects, old->objects, sizeof(tr_object) * (size_t)s->n_objects);
+        }
+    }
+    if (!err) err = fill_materials(s, &bm, &bt);
+    for (int32_t i = 0; !err && i < s->n_objects; ++i) /* the base's objects name its textures */
+        if (s->objects[i].emit_texture >= s->n_textures) {
+            PyErr_Format(PyExc_ValueError, "scene_materials: objects[%d]'s emitter texture is past the textures", (int)i);
+            err = -1;
+        }
+    release(&bm);
+    release(&bt);
+    if (!err) {
+        tr_status st;
+        Py_BEGIN_ALLOW_THREADS /* (a rough plastic's coat tables take a while: Blender's UI keeps running) */
+        st = tr_scene_commit_materials(s);
+        Py_END_ALLOW_THREADS
+        if (st != TR_OK) {
+            PyErr_NoMemory();
+            err = -1;
+        }
+    }
+    if (err) {
+        if (s) {
+            s->base = NULL;                 /* (not yet referenced) */
+            free(s->objects);
+            for (int32_t i = 0; s->materials && i < s->n_materials; ++i) tr_material_free(&s->materials[i]);
+            free(s->materials);
+            free(s->textures);
+            free(s);
+        }
+        return NULL;
+    }
+    Py_INCREF(owner);
+    PyObject *cap = PyCapsule_New(s, CAPSULE, scene_capsule_free);
+    if (!cap) {
+        tr_scene_free(s);
+        free(s);
+        Py_DECREF(owner);
+    }
+    return cap;
+}
+
 static PyObject *py_scene(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *objects, *meshes, *materials, *textures, *images, *lights, *background, *ambient;
@@ -548,43 +673,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
             err = -1;
         }
     }
-    for (int32_t i = 0; !err && i < s->n_textures; ++i)
-        err = texture_from_row((const double *)bt.view.buf + (size_t)i * K_TEXTURE, &s->textures[i], s->n_images, i);
-    for (int32_t i = 0; !err && i < s->n_materials; ++i) {
-        const double *r = (const double *)bm.view.buf + (size_t)i * K_MATERIAL;
-        tr_material *m = &s->materials[i];
-        err = material_from_row(r, m, s->n_textures, i);
-        if (!err && m->type == TR_MAT_BLEND) {
-            err = check_index(r[TR_COL(MATERIAL, blend_a)], s->n_materials, "blend material", i);
-            if (!err) err = check_index(r[TR_COL(MATERIAL, blend_b)], s->n_materials, "blend material", i);
-            if (!err) err = check_index(r[TR_COL(MATERIAL, blend_weight)], s->n_textures, "blend weight texture", i);
-            if (!err) {
-                m->blend_a = (int32_t)r[TR_COL(MATERIAL, blend_a)];
-                m->blend_b = (int32_t)r[TR_COL(MATERIAL, blend_b)];
-                m->blend_weight = (int32_t)r[TR_COL(MATERIAL, blend_weight)];
-                const double *ra = (const double *)bm.view.buf + (size_t)m->blend_a * K_MATERIAL;
-                const double *rb = (const double *)bm.view.buf + (size_t)m->blend_b * K_MATERIAL;
-                double ta = ra[TR_COL(MATERIAL, type)], tb = rb[TR_COL(MATERIAL, type)];
-                if (ta == TR_MAT_BLEND || tb == TR_MAT_BLEND || ta < TR_MAT_DIFFUSE || tb < TR_MAT_DIFFUSE) {
-                    PyErr_Format(PyExc_ValueError, "material %d: a blend mixes two physically based, unblended materials", i);
-                    err = -1;
-                }
-            }
-        }
-        if (!err && (m->type < TR_MAT_PHONG || m->type >= TR_MAT_COUNT)) {
-            PyErr_Format(PyExc_ValueError, "material %d: unknown type %d", i, m->type);
-            err = -1;
-        }
-        if (!err && (m->type == TR_MAT_ROUGH_CONDUCTOR || m->type == TR_MAT_ROUGH_DIELECTRIC ||
-                     m->type == TR_MAT_ROUGH_PLASTIC) && !(m->alpha > 0.0)) {
-            PyErr_Format(PyExc_ValueError, "material %d: roughness must be > 0", i);
-            err = -1;
-        }
-        if (!err && (m->distribution < 0 || m->distribution > 1)) {
-            PyErr_Format(PyExc_ValueError, "material %d: unknown microfacet distribution", i);
-            err = -1;
-        }
-    }
+    if (!err) err = fill_materials(s, &bm, &bt);
     for (int32_t i = 0; !err && i < s->n_objects; ++i) {
         const double *r = (const double *)bo.view.buf + (size_t)i * K_OBJECT;
         tr_object *o = &s->objects[i];
@@ -1308,6 +1397,8 @@ static PyMethodDef methods[] = {
     {"rays_valid", py_rays_valid, METH_VARARGS, "rays_valid(origins, dirs, limit) -> bool"},
     {"occluded", py_occluded, METH_VARARGS, "occluded(scene, origins, dirs, tmin, tmax, out[, interleave])"},
     {"stats", py_stats, METH_VARARGS, "stats(scene) -> dict"},
+    {"scene_materials", py_scene_materials, METH_VARARGS,
+     "scene_materials(base, materials, textures) -> a scene with these materials over base's geometry"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_core",

@@ -420,10 +420,15 @@ typedef struct {
     int32_t env_share;  /* the environment map's index among them when it takes half the choice; -1: none */
 
     tr_camera camera;
+    const void *base; /* set: the geometry, lights and images are another scene's (tr_scene_commit_materials) */
 } tr_scene;
 
 /* Build the acceleration structures once all arrays are filled. */
 tr_status tr_scene_commit(tr_scene *s);
+/* What tr_scene_commit derives from the materials alone (their tables and flags, the objects' uv
+ * flags); a scene whose `base` is set shares everything else with another scene's commit and owns
+ * only its objects, materials and textures (tr_scene_free frees those alone). */
+tr_status tr_scene_commit_materials(tr_scene *s);
 void tr_scene_free(tr_scene *s);
 
 #endif

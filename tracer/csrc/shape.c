@@ -361,7 +361,7 @@ static int reflects_only(const tr_scene *s, int32_t i, int depth) {
     return k && k->reflects_only && k->reflects_only(s, m);
 }
 
-tr_status tr_scene_commit(tr_scene *s) {
+tr_status tr_scene_commit_materials(tr_scene *s) {
     for (int32_t i = 0; i < s->n_materials; ++i) {
         s->materials[i].mf_dcos = (s->estimator_off & TR_EST_VISIBLE) != 0;
         if (tr_material_commit(&s->materials[i], s->materials, i) != TR_OK) return TR_ERR_NOMEM;
@@ -374,15 +374,21 @@ tr_status tr_scene_commit(tr_scene *s) {
     for (int32_t i = 0; i < s->n_materials; ++i) s->materials[i].reflect_only = reflects_only(s, i, 0);
     for (int32_t i = 0; i < s->n_materials; ++i) /* skip what no material reads: its unread numbers */
         s->materials[i].draw_reads = s->skip_unread ? tr_material_draw_reads(s, i) : TR_READS_ALL;
+    for (int32_t i = 0; i < s->n_objects; ++i) { /* skip what no material reads: a sphere's uv */
+        tr_object *o = &s->objects[i];
+        o->uv = !s->skip_uv || tr_material_reads_uv(s, o->material) || tr_texture_reads_uv(s, o->emit_texture);
+    }
+    return TR_OK;
+}
+
+tr_status tr_scene_commit(tr_scene *s) {
+    tr_status mst = tr_scene_commit_materials(s);
+    if (mst != TR_OK) return mst;
     for (int32_t i = 0; i < s->n_meshes; ++i) {
         tr_status st = tr_mesh_commit(&s->meshes[i]);
         if (st != TR_OK) return st;
     }
     int32_t n = s->n_objects;
-    for (int32_t i = 0; i < n; ++i) { /* skip what no material reads: a sphere's uv */
-        tr_object *o = &s->objects[i];
-        o->uv = !s->skip_uv || tr_material_reads_uv(s, o->material) || tr_texture_reads_uv(s, o->emit_texture);
-    }
     mark_flat(s);
     tr_status wst = tr_world_mesh_build(s);
     if (wst != TR_OK) return wst;
@@ -434,6 +440,14 @@ tr_status tr_scene_commit(tr_scene *s) {
 }
 
 void tr_scene_free(tr_scene *s) {
+    if (s->base) { /* a scene of tr_scene_commit_materials over another's geometry: only its own parts */
+        free(s->objects);
+        for (int32_t i = 0; s->materials && i < s->n_materials; ++i) tr_material_free(&s->materials[i]);
+        free(s->materials);
+        free(s->textures);
+        memset(s, 0, sizeof *s);
+        return;
+    }
     for (int32_t i = 0; i < s->n_meshes; ++i) {
         tr_bvh_free(&s->meshes[i].bvh);
         tr_free_large(s->meshes[i].faces);
