@@ -333,14 +333,16 @@ def test_the_choices_reduce_the_noise_of_a_small_sphere_light_in_a_grey_world():
     assert variance(off) > 3 * variance(on)
 
 
-def test_visible_normal_sampling_bounds_the_weight_of_a_white_rough_conductor():
-    """With GGX's visible normals a white conductor's sample weight f cos / pdf is G1(wi, m)
-    alone, never above 1; drawn from D cos (switched off) it is F G1 G1 (wo.m) / (cos_o cos_m)
-    and exceeds 1 at grazing views."""
-    m = T.RoughConductorMaterial(alpha=0.5, eta=(0, 0, 0), k=(1, 1, 1))
+@pytest.mark.parametrize("distribution, bound", [("ggx", 1 + 1e-9), ("beckmann", 1.0035)])
+def test_visible_normal_sampling_bounds_the_weight_of_a_white_rough_conductor(distribution, bound):
+    """With the visible normals a white conductor's sample weight f cos / pdf is G1(wi, m)
+    alone, never above 1 (Beckmann: its G1 is Walter's fit, within 0.35 % of the exact one that
+    normalises the visible normals, so up to 1.0035); drawn from D cos (switched off) it is
+    F G1 G1 (wo.m) / (cos_o cos_m) and exceeds 1 at grazing views."""
+    m = T.RoughConductorMaterial(alpha=0.5, eta=(0, 0, 0), k=(1, 1, 1), distribution=distribution)
     wo = (math.sin(1.3), 0.0, math.cos(1.3))
     _, w, pdf, _, _ = bsdf_probe(m, wo, 20000, seed=5)
-    assert w[pdf > 0].max() <= 1 + 1e-9
+    assert w[pdf > 0].max() <= bound, w[pdf > 0].max()
     _, w2, pdf2, _, _ = bsdf_probe(m, wo, 20000, seed=5, estimator_off=("visible_normals",))
     assert w2[pdf2 > 0].max() > 1.2
 

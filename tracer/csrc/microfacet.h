@@ -9,8 +9,8 @@
  *              G1: Walter et al.'s rational fit in a = 1 / (alpha tan theta_v), 1 from a >= 1.6
  * G1(v, m) is 0 unless v and m are on the same side of the surface as seen from v
  * (dot(v, m) cos theta_v > 0).  The materials draw m from the normals visible from the
- * viewer (tr_mf_sample_visible: GGX exactly, Heitz 2018 in Dupuy & Benyoub's 2023
- * spherical-cap form; Beckmann from D(m) cos theta_m), tr_mf_sample draws from D cos.
+ * viewer (tr_mf_sample_visible: GGX by Heitz 2018 in Dupuy & Benyoub's 2023 spherical-cap
+ * form; Beckmann by Heitz & d'Eon 2014's slopes), tr_mf_sample draws from D cos.
  */
 #ifndef TR_MICROFACET_H
 #define TR_MICROFACET_H
@@ -23,17 +23,17 @@ typedef struct {
     int32_t type;
     double alpha;   /* alpha_u: roughness along the tangent s */
     double alpha_v; /* along t = n x s (alpha_v = alpha: isotropic) */
-    int32_t dcos;   /* 1: tr_mf_sample_visible draws from D cos as Beckmann does (TR_EST_VISIBLE off) */
+    int32_t dcos;   /* 1: tr_mf_sample_visible draws from D cos (TR_EST_VISIBLE off) */
 } tr_microfacet;
 
 double tr_mf_d(tr_microfacet d, vec3 m);
 double tr_mf_g1(tr_microfacet d, vec3 v, vec3 m);
 /* m drawn with density D(m) cos theta_m (its pdf: tr_mf_d(m) m.z) */
 vec3 tr_mf_sample(tr_microfacet d, double u1, double u2);
-/* m drawn for the viewer v (either side: v is turned to +z first) with density tr_mf_pdf:
- * GGX's visible normals G1(v, m) max(0, v.m) D(m) / cos theta_v, which leave out the normals
- * facing away from v and make the weight f cos / pdf of a reflection G1(wi, m) F alone;
- * Beckmann's D(m) cos theta_m */
+/* m drawn for the viewer v (either side: v is turned to +z first) with density tr_mf_pdf, the
+ * visible normals G1(v, m) max(0, v.m) D(m) / cos theta_v (Beckmann's with Smith's exact G1),
+ * which leave out the normals facing away from v and make the weight f cos / pdf of a
+ * reflection about G1(wi, m) F alone (dcos: D(m) cos theta_m) */
 vec3 tr_mf_sample_visible(tr_microfacet d, vec3 v, double u1, double u2);
 double tr_mf_pdf(tr_microfacet d, vec3 v, vec3 m);
 

@@ -58,20 +58,77 @@ static vec3 ggx_visible_cap(double au, double av, vec3 v, double u1, double u2) 
     return v3_normalize(v3(au * h.x, av * h.y, tr_fmax(0.0, h.z)));
 }
 
+/* The x of the unit-roughness Beckmann distribution's visible slopes seen from an angle theta
+ * to the normal (c = cos theta, s = sin theta), or (c = 1, s = 0) its y: the slope density is
+ * proportional to (c - s x) exp(-x^2) for x < cot theta (the facets that face the viewer), whose
+ * cumulative integral is F(x) = c (sqrt(pi) / 2) erfc(-x) + (s / 2) exp(-x^2).  x solves
+ * F(x) = u F(cot theta), by Newton steps kept inside a bracket that bisection shrinks (F grows
+ * on it, F' = (c - s x) exp(-x^2) >= 0); |x| <= 8 holds every u >= 2^-53 (exp(-64)). */
+static double beckmann_visible_slope(double c, double s, double u) {
+    const double half_sqrt_pi = 0.88622692545275801365;
+    double lo = -8.0, hi = s > 0.0 && c < 8.0 * s ? c / s : 8.0;
+    double target = u * (c * half_sqrt_pi * erfc(-hi) + 0.5 * s * exp(-hi * hi));
+    double x = tr_clamp(0.0, lo, hi);
+    for (int it = 0; it < 64; ++it) {
+        double e = exp(-x * x);
+        double f = c * half_sqrt_pi * erfc(-x) + 0.5 * s * e - target;
+        if (f > 0.0) hi = x;
+        else lo = x;
+        double df = (c - s * x) * e, next = df > 0.0 ? x - f / df : 0.5 * (lo + hi);
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+        if (fabs(next - x) <= 1e-12 * (1.0 + fabs(x))) return next;
+        x = next;
+    }
+    return x;
+}
+
+/* Beckmann's visible normals (Heitz & d'Eon 2014, "Importance Sampling Microfacet-Based BSDFs
+ * using the Distribution of Visible Normals"): stretch v to the unit-roughness configuration,
+ * draw the slopes seen from it (x along the stretched v's azimuth, y across it: independent
+ * because exp(-x^2 - y^2) factors), rotate them to v's azimuth, unstretch, and the normal is
+ * (-slope, 1) normalised. */
+static vec3 beckmann_visible(double au, double av, vec3 v, double u1, double u2) {
+    vec3 vs = v3_normalize(v3(au * v.x, av * v.y, v.z));
+    double sin_t = sqrt(tr_fmax(0.0, vs.x * vs.x + vs.y * vs.y)), cp = 1.0, sp = 0.0;
+    if (sin_t > 0.0) {
+        cp = vs.x / sin_t;
+        sp = vs.y / sin_t;
+    }
+    double x = beckmann_visible_slope(vs.z, sin_t, u1), y = beckmann_visible_slope(1.0, 0.0, u2);
+    double sx = au * (cp * x - sp * y), sy = av * (sp * x + cp * y);
+    return v3_normalize(v3(-sx, -sy, 1.0));
+}
+
+/* Smith's exact G1 for Beckmann, 1 / (1 + Lambda(a)), Lambda(a) = (erf(a) - 1) / 2 +
+ * exp(-a^2) / (2 a sqrt(pi)), a = 1 / (alpha(phi) tan theta_v): the normalisation of the visible
+ * normals beckmann_visible draws (tr_mf_g1 is Walter's rational fit of it, Mitsuba's, within
+ * 0.35 %, which the BSDFs' values keep: a pdf must be the sampler's own density) */
+static double beckmann_g1_exact(double au, double av, vec3 v) {
+    double xy2 = au * au * v.x * v.x + av * av * v.y * v.y;
+    if (!(xy2 > 0.0)) return 1.0;
+    double a = fabs(v.z) / sqrt(xy2);
+    if (a > 26.0) return 1.0; /* erfc(26) and exp(-676) underflow: Lambda is 0 */
+    double lambda = -0.5 * erfc(a) + exp(-a * a) / (2.0 * a * 1.77245385090551602730);
+    return 1.0 / (1.0 + tr_fmax(0.0, lambda));
+}
+
 vec3 tr_mf_sample_visible(tr_microfacet d, vec3 v, double u1, double u2) {
-    if (d.type != TR_MF_GGX || d.dcos) return tr_mf_sample(d, u1, u2);
+    if (d.dcos) return tr_mf_sample(d, u1, u2);
     double av = d.alpha_v > 0.0 ? d.alpha_v : d.alpha;
     if (v.z < 0.0) v = v3_neg(v);
+    if (d.type == TR_MF_BECKMANN) return beckmann_visible(d.alpha, av, v, u1, u2);
     return ggx_visible_cap(d.alpha, av, v, u1, u2);
 }
 
 double tr_mf_pdf(tr_microfacet d, vec3 v, vec3 m) {
-    if (d.type != TR_MF_GGX || d.dcos) return tr_mf_d(d, m) * m.z;
+    if (d.dcos) return tr_mf_d(d, m) * m.z;
     if (v.z < 0.0) v = v3_neg(v);
     if (!(v.z > 0.0)) return 0.0;
     double vm = v3_dot(v, m);
     if (!(vm > 0.0)) return 0.0;
-    return tr_mf_g1(d, v, m) * vm * tr_mf_d(d, m) / v.z;
+    double g1 = d.type == TR_MF_BECKMANN ? beckmann_g1_exact(d.alpha, d.alpha_v > 0.0 ? d.alpha_v : d.alpha, v)
+                                         : tr_mf_g1(d, v, m);
+    return g1 * vm * tr_mf_d(d, m) / v.z;
 }
 
 double tr_fresnel_signed(double cos_i, double eta) {
