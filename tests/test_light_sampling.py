@@ -228,6 +228,20 @@ def test_lights_are_weighed_by_power():
     assert abs(share - expect) < 4 * math.sqrt(expect * (1 - expect) / 1e5)
 
 
+
+def test_a_constant_world_is_light_sampled_only_where_it_is_the_only_light():
+    """Beside a lamp the constant world takes no share of the choice (BSDF sampling finds it);
+    alone it takes all of it (sampled over the sphere and MIS-combined, as Mitsuba does), and its
+    samples are the uniform sphere's: pdf 1 / (4 pi) for every direction."""
+    world = T.ConstantBackground(color=(0.5, 0.5, 0.5))
+    ball = T.Object(shape=T.Sphere(center=(0, 2, 0), radius=1.0), material=T.DiffuseMaterial())
+    beside = tracer.compile_scene(_scene([ball], [T.PointLight(position=(0, 0, 3), intensity=10.0)], background=world))
+    assert beside.stats()["light_pmf"] == pytest.approx([1.0, 0.0])
+    alone = tracer.compile_scene(_scene([ball], [], background=world))
+    assert alone.stats()["light_pmf"] == pytest.approx([1.0])
+    _, pdf, _, _ = light_probe(alone, (0, 0, 0), 1000, seed=2)
+    np.testing.assert_allclose(pdf, 1 / (4 * math.pi), rtol=1e-9)
+
 def test_the_choice_weighs_each_light_at_the_shading_point():
     """Up to TR_SPATIAL_LIGHTS lights the choice at p is proportional to 4 pi times the irradiance
     each light can send p at normal incidence, over max(d^2, r^2): a point light's and a

@@ -278,8 +278,9 @@ def test_the_numbers_no_light_or_material_reads_are_skipped_and_change_nothing(l
     # the light's u0 is never read: the light, and a mesh emitter's triangle, are chosen by the
     # point's first number, stretched over the choice again
     assert not st["light_reads_u0"]
-    # a point or spot light has no point to draw; a constant environment is not light-sampled
-    assert st["light_reads_u12"] == (lighting not in ("one point light", "one spot light", "the environment alone"))
+    # a point or spot light has no point to draw; a constant environment alone is light-sampled
+    # (a direction on the sphere)
+    assert st["light_reads_u12"] == (lighting not in ("one point light", "one spot light"))
     # unread BSDF numbers: the Lambertian sphere and floor (which lobe), the smooth conductor (all),
     # the rough conductor (which lobe), the smooth dielectric (which direction); the blend (its u0
     # picks the part, its diffuse part reads the direction) and the mask (its u0 lets the path

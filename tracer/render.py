@@ -109,7 +109,7 @@ def scene_hash(packed) -> str:
 ESTIMATOR_CHOICES = {
     "sphere_cone": 1,          # sphere emitters by the cone they subtend (off: uniform by area)
     "power_selection": 2,      # the light by estimated power (off: uniformly)
-    "constant_world_bsdf": 4,  # a constant world left to BSDF sampling (off: light-sampled too)
+    "constant_world_bsdf": 4,  # a constant world beside other lights left to BSDF sampling (off: light-sampled too)
     "visible_normals": 8,      # GGX and Beckmann microfacets from the visible normals (off: from D cos)
     "lobe_albedo": 16,         # principled's lobes by estimated albedo (off: Mitsuba's odds)
     "solid_angle": 32,         # mesh emitters of few triangles by their solid angle (off: by area)

@@ -189,7 +189,7 @@ enum { TR_LOBE_DIFFUSE = 0, TR_LOBE_GLOSSY = 1, TR_LOBE_TRANSMISSION = 2, TR_LOB
  * (validation/bench_estimator.py); every combination is unbiased. */
 #define TR_EST_SPHERE_CONE 1   /* a sphere emitter by the cone it subtends (off: uniform by area) */
 #define TR_EST_POWER_SELECT 2  /* the light by estimated power (off: uniformly) */
-#define TR_EST_CONSTANT_BSDF 4 /* a constant environment left to BSDF sampling (off: light-sampled) */
+#define TR_EST_CONSTANT_BSDF 4 /* a constant environment beside other lights left to BSDF sampling (off: light-sampled) */
 #define TR_EST_VISIBLE 8       /* GGX and Beckmann microfacets from the visible normals (off: D cos) */
 #define TR_EST_LOBE_ALBEDO 16  /* principled's lobes by estimated albedo (off: Mitsuba's odds) */
 #define TR_EST_SOLID_ANGLE 32  /* small mesh emitters by the solid angle of their triangles (off: by area) */

@@ -516,6 +516,17 @@ static double mean_radiance(const tr_scene *s, const tr_object *o) {
     return acc / 256.0;
 }
 
+/* A constant environment is left to BSDF sampling where other lights share the choice (Cycles'
+ * choice: its uniform samples would take a share of the light choice from lights that need it
+ * and break their stratification, and the BSDF's own samples find it well), but light-sampled,
+ * as Mitsuba does, where it is the only light: then nothing loses a share, and multiple
+ * importance sampling between the BSDF and the uniform sphere helps where the BSDF finds the
+ * world rarely (a rough dielectric reflecting it with probability F: Mitsuba's bsdf_spheres under
+ * a constant world, per-sample error 1.22x Mitsuba's left to BSDF sampling, 1.005x sampled). */
+static int constant_light_sampled(const tr_scene *s) {
+    return (s->estimator_off & TR_EST_CONSTANT_BSDF) || s->n_delta_lights + s->n_emitters == 0;
+}
+
 static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
     tr_light_bound b;
     memset(&b, 0, sizeof b);
@@ -554,8 +565,8 @@ static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
     }
     const tr_background *bg = &s->background;
     b.kind = TR_LB_INFINITE;
-    if (!bg->cdf) { /* a constant: found by BSDF sampling, or (switched off) its power */
-        if (s->estimator_off & TR_EST_CONSTANT_BSDF) {
+    if (!bg->cdf) { /* a constant: found by BSDF sampling, or (the only light, or switched off) its power */
+        if (constant_light_sampled(s)) {
             double integral = 4.0 * TR_PI * lum(tr_environment(s, v3(0, 0, 1)));
             b.phi = TR_PI * R * R * integral;
             b.imp = TR_PI * integral;
@@ -577,7 +588,7 @@ tr_status tr_light_selection_commit(tr_scene *s) {
     if (!s->light_pmf || !s->light_cdf || !s->light_bounds) return TR_ERR_NOMEM;
     double R = scene_radius(s), total = 0.0;
     int by_power = !(s->estimator_off & TR_EST_POWER_SELECT);
-    int constant_env = tr_has_environment(s) && !s->background.cdf && !(s->estimator_off & TR_EST_CONSTANT_BSDF);
+    int constant_env = tr_has_environment(s) && !s->background.cdf && !constant_light_sampled(s);
     for (int32_t k = 0; k < n; ++k) {
         tr_light_bound *b = &s->light_bounds[k];
         *b = light_bound(s, k, R);
