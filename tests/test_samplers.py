@@ -97,3 +97,42 @@ def test_the_path_tracer_is_unbiased_and_less_noisy_with_sobol():
     t, p = stats.ttest_ind(a, b, equal_var=False)
     assert p > 0.01, (a.mean(), b.mean(), p)
     assert imgs["sobol"].var(0).mean() < 0.7 * imgs["independent"].var(0).mean()
+
+
+def _inward_box(r=1.0):
+    """A cube of half-size r whose faces face inward (their normals point to its centre)."""
+    faces = []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            a, b = [k for k in range(3) if k != axis]
+            quad = []
+            for u, v in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                p = [0.0, 0.0, 0.0]
+                p[axis], p[a], p[b] = sign * r, u * r, v * r
+                quad.append(tuple(p))
+            n = np.cross(np.subtract(quad[1], quad[0]), np.subtract(quad[2], quad[0]))
+            faces.append(quad if n[axis] * sign < 0 else quad[::-1])
+    return G.quads(faces)
+
+
+@pytest.mark.parametrize("sampler", ["stratified", "sobol"])
+def test_russian_roulette_draws_from_the_sampler_at_every_depth(sampler):
+    """Inside a closed box of albedo 1/2 that emits radiance 1 inward from every face, every
+    vertex sees radiance 1: L = 1 + 1/2 + 1/4 + ... = 2, and the roulette (from the first
+    bounce on, survival 1/2 each time) is most of the noise.  Its numbers come from the
+    sampler's own dimensions, one per depth, so a pixel's 16 samples split evenly at each
+    roulette and the pixel's spread over seeds is well below the independent sampler's (measured
+    0.4-0.55x over 128 seeds, 16 and 64 spp); drawn from the independent stream it is the same
+    (1.0x: here nothing else in a path depends on its numbers)."""
+    box = T.Object(shape=T.Mesh(data=_inward_box(), smooth=False), material=T.DiffuseMaterial(reflectance=(0.5, 0.5, 0.5)),
+                   emitter=T.AreaEmitter(radiance=(1.0, 1.0, 1.0)))
+    s = T.Scene(camera=T.PerspectiveCamera(position=(0, 0, 0), look_at=(0, 1, 0), fov=40), objects=[box],
+                render=T.RenderSettings(width=4, height=4, spp=16, integrator="path", max_depth=64, rr_depth=1))
+    c = tracer.compile_scene(s)
+    def spread(smp):
+        imgs = np.stack([tracer.render(c, seed=k, sampler=smp).image[..., 0] for k in range(64)])
+        return imgs.mean(), imgs.var(0, ddof=1).mean()
+    mean_i, var_i = spread("independent")
+    mean_s, var_s = spread(sampler)
+    assert mean_i == pytest.approx(2.0, rel=0.05) and mean_s == pytest.approx(2.0, rel=0.05)
+    assert var_s < 0.75 * var_i, (var_s, var_i)

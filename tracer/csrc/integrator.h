@@ -39,8 +39,8 @@ typedef struct {
 } tr_integrator_settings;
 
 /* The sample's random numbers: stratified for the pixel, the lens, each classic
- * light's first sample, and the path tracer's light and BSDF samples of its
- * first bounces (path.c); independent for the rest. */
+ * light's first sample, and the path tracer's light and BSDF samples and roulette of
+ * every bounce (path.c); independent for the rest. */
 typedef struct {
     tr_rng rng;
     uint32_t index, count;
@@ -60,8 +60,9 @@ static inline double tr_sampler_1d(tr_sampler *s, uint32_t dim) {
     return tr_sample_1d(s->index, s->count, s->inv_count, s->pixel_key, dim, &s->rng);
 }
 
-/* How many bounces (path) or recursion depths (whitted's physically based direct light) draw
- * their light and BSDF samples from the stratified pattern; deeper ones draw independent numbers. */
+/* How many recursion depths of whitted's physically based direct light draw their light samples
+ * from the stratified pattern; deeper ones draw independent numbers (the path tracer: every
+ * bounce, path.c). */
 #define TR_PATH_STRATA 8
 
 /* First-hit arbitrary output variables. */

@@ -58,7 +58,7 @@ class RenderSettings:
     seed: int = param(0, "random seed; the image is a function of it", ge=0, le=2**63 - 1)
     sampler: Literal["stratified", "independent", "sobol"] = param(
         "stratified", "stratified: correlated multi-jittered samples (one per cell and per 1/N strip of each "
-        "axis) for the pixel, lens and light, and the light and BSDF samples of the first eight bounces (path) "
+        "axis) for the pixel, lens and light, and the light and BSDF samples and the roulette of every bounce (path) "
         "or of direct light on physically based surfaces (whitted); sobol: the same dimensions as Owen-scrambled "
         "Sobol' (0, 2) pairs, shuffled per pixel and pair (Burley 2020; Mitsuba's ldsampler is a (0, 2)-sequence "
         "too); independent: i.i.d. uniform samples (for statistical tests against references)")

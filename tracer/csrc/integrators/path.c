@@ -26,15 +26,20 @@
 #include "../integrator.h"
 #include "../shape.h"
 
-/* The light and BSDF samples of the first TR_PATH_STRATA bounces come from the sampler: with
- * the stratified sampler each bounce's light choice, light point, lobe choice and BSDF direction
- * is a dimension of its own,
+/* Every bounce's light and BSDF samples and its Russian roulette come from the sampler: with
+ * the stratified sampler each bounce's light choice, light point, lobe choice, BSDF direction and
+ * roulette is a dimension of its own,
  * stratified over the pixel's samples and decorrelated from the others by its own permutation
  * (rng.h; the padding of Cycles' and Mitsuba's low-discrepancy samplers, each pair of
- * dimensions in the correlated multi-jittered arrangement),
- * so direct light converges faster than with independent numbers.  The independent sampler draws
- * the same numbers as before, in the same order. */
+ * dimensions in the correlated multi-jittered arrangement; with Sobol' each a scrambled
+ * sequence of its own), so direct light converges faster than with independent numbers.  The
+ * dimensions, for the bounce at depth d: TR_PATH_DIM + 4 d + 0 (the light's u0), + 1 (its (u1, u2)),
+ * + 2 (the BSDF's u0), + 3 (its (u1, u2)), and TR_PATH_RR_DIM + d (the roulette after it); from
+ * depth TR_PATH_LD_DEPTH on (far past any path's length) independent numbers.  The independent
+ * sampler draws the same numbers as the stratified one, in the same order. */
 #define TR_PATH_DIM 64 /* below: the pixel, lens and classic lights' dimensions */
+#define TR_PATH_RR_DIM 0x20000000u
+#define TR_PATH_LD_DEPTH (1 << 26) /* TR_PATH_DIM + 4 d stays below TR_PATH_RR_DIM */
 
 /* u0 (which light, which lobe) and (u1, u2) (where on it, which direction) of a bounce's light
  * (bsdf = 0) or BSDF (bsdf = 1) sample; each its own dimension (u0 the first of a pair).  reads
@@ -43,7 +48,7 @@
  * random numbers are still drawn, so the stream, and every number after, is the same. */
 static inline void bounce_3d(tr_sampler *smp, int64_t depth, int bsdf, int reads, double *u0, double *u1,
                              double *u2) {
-    if (smp->independent || depth >= TR_PATH_STRATA) {
+    if (smp->independent || depth >= TR_PATH_LD_DEPTH) {
         *u0 = tr_rng_1d(&smp->rng);
         *u1 = tr_rng_1d(&smp->rng);
         *u2 = tr_rng_1d(&smp->rng);
@@ -201,7 +206,8 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         mis_n = choice_n;
         if (depth + 1 >= set->rr_depth) {
             double q = tr_fmin(v3_max_comp(beta) * eta2, 0.95);
-            if (!(tr_rng_1d(&smp->rng) < q)) break;
+            double u = depth < TR_PATH_LD_DEPTH ? tr_sampler_1d(smp, TR_PATH_RR_DIM + (uint32_t)depth) : tr_rng_1d(&smp->rng);
+            if (!(u < q)) break;
             beta = v3_scale(beta, 1.0 / q);
         }
     }
