@@ -229,7 +229,7 @@ def test_affine_inverse_matches_the_lu_solve_and_rejects_singular_matrices():
     """tracer.scene.affine's closed-form inverses (used instead of numpy.linalg.inv, whose
     OpenBLAS threads spin after each call) agree with numpy's LU inverse on rotations, shears,
     scales from 1e-6 to 1e6 and mirrors, and refuse a singular matrix."""
-    from tracer.scene.affine import affine_inverse, inverse3
+    from tracer.scene.affine import SingularTransform, affine_inverse, affine_inverses, inverse3
     rng = np.random.default_rng(5)
     for k in range(200):
         A = rng.normal(size=(3, 3)) * 10.0 ** rng.uniform(-6, 6)
@@ -245,6 +245,16 @@ def test_affine_inverse_matches_the_lu_solve_and_rejects_singular_matrices():
     for bad in (np.zeros((3, 3)), np.array([[1.0, 2, 3], [2, 4, 6], [0, 0, 1]]), np.full((3, 3), np.inf)):
         with pytest.raises(ValueError, match="singular"):
             inverse3(bad)
+        M = np.eye(4)
+        M[:3, :3] = bad
+        with pytest.raises(SingularTransform, match="singular") as e:
+            affine_inverses(np.stack([np.eye(4), np.eye(4) * 2, M, np.eye(4)]))
+        assert e.value.index == 2
+    # the batched form (pack_scene's, for every placed shape at once) is the one-at-a-time form
+    Ms = np.tile(np.eye(4), (50, 1, 1))
+    Ms[:, :3, :] = rng.normal(size=(50, 3, 4)) * 3
+    for M, inv in zip(Ms, affine_inverses(Ms)):
+        np.testing.assert_allclose(inv, np.linalg.inv(M), rtol=1e-9, atol=1e-12 * np.abs(np.linalg.inv(M)).max())
 
 
 def test_compiling_a_scene_leaves_no_blas_threads_spinning():

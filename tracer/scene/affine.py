@@ -29,8 +29,33 @@ def inverse3(A) -> np.ndarray:
 
 def affine_inverse(M) -> np.ndarray:
     """The inverse of a 4x4 affine transform [A t; 0 0 0 1]: [A^-1, -A^-1 t; 0 0 0 1]."""
-    M = np.asarray(M, float).reshape(4, 4)
-    inv = np.eye(4)
-    inv[:3, :3] = inverse3(M[:3, :3])
-    inv[:3, 3] = -inv[:3, :3] @ M[:3, 3]
+    return affine_inverses(M)[0]
+
+
+class SingularTransform(ValueError):
+    """A transform that has no inverse; `index` is its place in the stack given to affine_inverses."""
+
+    def __init__(self, index: int, n: int):
+        super().__init__("singular matrix" + (f" (transform {index} of {n})" if n > 1 else ""))
+        self.index = index
+
+
+def affine_inverses(Ms) -> np.ndarray:
+    """affine_inverse of each of a stack of 4x4 affine transforms (n, 4, 4), in one pass of
+    elementwise array arithmetic (inverse3's adjugate, no BLAS): a scene of 10,000 instances paid
+    about 30 us for each one's inverse one at a time.  SingularTransform (a ValueError) names the first singular one."""
+    M = np.asarray(Ms, float).reshape(-1, 4, 4)
+    a = M[:, :3, :3]
+    c0, c1, c2 = a[:, :, 0], a[:, :, 1], a[:, :, 2]
+    with np.errstate(over="ignore", invalid="ignore"):
+        adj = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=1)   # its rows
+        det = a[:, 0, 0] * adj[:, 0, 0] + a[:, 1, 0] * adj[:, 0, 1] + a[:, 2, 0] * adj[:, 0, 2]
+        bad = ~((det != 0.0) & np.isfinite(det))
+        if bad.any():
+            raise SingularTransform(int(np.argmax(bad)), len(M))
+        inv = np.zeros_like(M)
+        inv[:, :3, :3] = A = adj / det[:, None, None]
+        t = M[:, :3, 3]
+        inv[:, :3, 3] = -(A[:, :, 0] * t[:, 0, None] + A[:, :, 1] * t[:, 1, None] + A[:, :, 2] * t[:, 2, None])
+    inv[:, 3, 3] = 1.0
     return inv

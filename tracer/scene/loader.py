@@ -488,6 +488,38 @@ def load_json(path: str) -> T.Scene:
     return scene
 
 
+_OWN_FIELDS = {"transform", "camera_visible", "name", "pass_index"}   # an Object's own (not shared) fields
+_NUMBER_TYPES = frozenset((float, int, np.float64, np.float32))
+
+
+def _plainly_valid(objects, indices) -> list:
+    """For each of these objects, whether its own fields are what the converter would accept at
+    a glance: a str name, a bool camera_visible, an int pass_index within its bounds, and a
+    transform of 16 finite numbers (a tuple or list of floats and ints, or a float array of 16).
+    A False sends the object through the converter, which names the field that fails; a True
+    only skips the converter's per-number walk (0.5 s for 10,000 instances) where it would pass."""
+    out, mats, where = [False] * len(indices), [], []
+    for k, i in enumerate(indices):
+        o = objects[i]
+        if type(o.name) is not str or type(o.camera_visible) is not bool or type(o.pass_index) is not int \
+                or not 0 <= o.pass_index <= 2**31 - 1:
+            continue
+        t = o.transform
+        if isinstance(t, np.ndarray):
+            if t.dtype.kind != "f" or t.shape not in ((16,), (4, 4)):
+                continue
+        elif type(t) not in (tuple, list) or len(t) != 16 or not set(map(type, t)) <= _NUMBER_TYPES:
+            continue
+        mats.append(t)
+        where.append(k)
+    if mats:
+        with np.errstate(over="ignore", invalid="ignore"):
+            finite = np.isfinite(np.asarray([np.asarray(t, float).reshape(16) for t in mats])).all(axis=1)
+        for k, f in zip(where, finite):
+            out[k] = bool(f)
+    return out
+
+
 def validate_scene(scene: T.Scene) -> None:
     """Check an API-built Scene with the same rules as a file (SceneError on failure)."""
     ctx = _Ctx("<scene>", ".", api=True)
@@ -519,7 +551,10 @@ def validate_scene(scene: T.Scene) -> None:
     shared = {"shape", "material", "emitter"}
     own = [f for f in fields(T.Object) if f.name not in shared and not f.metadata.get("api_only")]
     h = hints(T.Object)
-    for i in rest:
+    plain = _plainly_valid(scene.objects, rest) if {f.name for f in own} == _OWN_FIELDS else [False] * len(rest)
+    for i, ok in zip(rest, plain):
+        if ok:
+            continue
         o = scene.objects[i]
         for f in own:
             _convert(h[f.name], _plain(getattr(o, f.name)), f"objects[{i}].{f.name}", ctx, dict(f.metadata))

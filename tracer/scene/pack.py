@@ -13,7 +13,7 @@ from typing import Optional
 import numpy as np
 
 from . import types as T
-from .affine import affine_inverse, inverse3
+from .affine import SingularTransform, affine_inverses, inverse3
 from .records import ENUMS
 from .records import BACKGROUND as BG_
 from .records import CAMERA as CAM_
@@ -274,19 +274,24 @@ def pack_scene(scene: T.Scene) -> Packed:
     mesh_index: dict[int, int] = {}
     sdfs: list = []
     heightfields: list = []
-    objects = O_.rows(len(scene.objects))
+    n_objects = len(scene.objects)
+    objects = O_.rows(n_objects)
     kinds: dict[str, int] = {}
+    # every transform read once, and the placed shapes' to_world / to_object rows written together
+    # after the loop (the inverses in one pass: affine_inverses), identity where a shape has none
+    Ms = np.asarray([np.asarray(o.transform, float).reshape(16) for o in scene.objects], float).reshape(n_objects, 4, 4)
+    objects[:, O_.to_world] = objects[:, O_.to_object] = np.eye(4)[:3].ravel()
+    placed: list[int] = []          # rows whose to_world is their transform (meshes, SDFs, height fields)
+    scaled: list[tuple[int, np.ndarray]] = []   # rows whose to_world is a transform times a scale
     for i, o in enumerate(scene.objects):
         row = objects[i]
         m = named[o.material] if isinstance(o.material, str) else o.material
         row[O_.material] = material(m)
-        M = np.asarray(o.transform, float).reshape(4, 4)
+        M = Ms[i]
         shape = o.shape
         kinds[shape.type] = kinds.get(shape.type, 0) + 1
         row[O_.type] = SHAPE[shape.type]
         row[O_.camera_hidden] = 0.0 if o.camera_visible else 1.0
-        row[O_.to_world] = np.eye(4)[:3].ravel()
-        row[O_.to_object] = np.eye(4)[:3].ravel()
         if o.emitter is not None:
             row[O_.radiance] = o.emitter.radiance
             row[O_.transparent_emitter] = 1.0 if o.emitter.transparent else 0.0
@@ -319,8 +324,7 @@ def pack_scene(scene: T.Scene) -> Packed:
                 meshes.append(data)
             row[O_.data] = mesh_index[id(data)]
             row[O_.flags] = (1 if shape.smooth else 0) | (2 if shape.intersection == "moller_trumbore" else 0)
-            row[O_.to_world] = M[:3].ravel()
-            row[O_.to_object] = affine_inverse(M)[:3].ravel()
+            placed.append(i)
         elif isinstance(shape, (T.Disk, T.Cylinder)):
             if o.emitter is not None and isinstance(shape, T.Cylinder):
                 raise ValueError(f"objects[{i}]: a cylinder cannot be an area emitter yet (spheres, disks and "
@@ -329,19 +333,24 @@ def pack_scene(scene: T.Scene) -> Packed:
             W = M @ np.diag([shape.radius, shape.radius, h, 1.0])      # the unit shape placed
             if not abs(np.linalg.det(W[:3, :3])) > 0.0:
                 raise ValueError(f"objects[{i}].transform: singular (the {shape.type} would be flat)")
-            row[O_.to_world] = W[:3].ravel()
-            row[O_.to_object] = affine_inverse(W)[:3].ravel()
+            scaled.append((i, W))
         elif isinstance(shape, T.Sdf):
             from .sdf_program import pack_sdf
             row[O_.data] = len(sdfs)
             sdfs.append(pack_sdf(shape))
-            row[O_.to_world] = M[:3].ravel()
-            row[O_.to_object] = affine_inverse(M)[:3].ravel()
+            placed.append(i)
         elif isinstance(shape, T.Heightfield):
             row[O_.data] = len(heightfields)
             heightfields.append(pack_heightfield(shape))
-            row[O_.to_world] = M[:3].ravel()
-            row[O_.to_object] = affine_inverse(M)[:3].ravel()
+            placed.append(i)
+    if placed or scaled:
+        rows = placed + [i for i, _ in scaled]
+        W = np.concatenate([Ms[placed], np.asarray([w for _, w in scaled]).reshape(-1, 4, 4)])
+        objects[rows, O_.to_world] = W[:, :3].reshape(len(rows), 12)
+        try:
+            objects[rows, O_.to_object] = affine_inverses(W)[:, :3].reshape(len(rows), 12)
+        except SingularTransform as e:
+            raise ValueError(f"objects[{rows[e.index]}].transform: singular (the shape would be flat)") from None
     lights = L_.rows(len(scene.lights))
     for i, l in enumerate(scene.lights):
         row = lights[i]
