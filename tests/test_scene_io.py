@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import tracer
-from tracer.scene import SceneError, load_scene, save_scene
+from tracer.scene import SceneError, load_scene, save_scene, scene_from_dict
 from tracer.scene import schema as S
 from tracer.scene import types as T
 from tracer.builtin_scenes import geometry as G
@@ -151,6 +151,14 @@ def test_ply_index_out_of_range_and_nan(scene_dir):
     p.write_text("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
                  "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n")
     assert "vertex 1 has a non-finite coordinate" in error_of(scene_dir, GOOD)
+
+
+def test_a_file_name_no_file_can_have_is_named():
+    """A mesh path with a NUL byte in it (the fuzzer's find: open() raised ValueError through the
+    loader) is a SceneError naming the field, as a missing file is."""
+    doc = {"format": "tracer-scene", "version": 1, "objects": [{"shape": {"type": "mesh", "file": "m\0.ply"}}]}
+    with pytest.raises(SceneError, match=r"objects\[0\]\.shape\.file: m.\.ply: cannot open"):
+        scene_from_dict(doc, "x.json", ".")
 
 
 def test_api_scene_is_validated():

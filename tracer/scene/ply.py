@@ -93,6 +93,8 @@ def read_ply(path: str) -> TriangleMesh:
         raise PlyError("file not found") from None
     except OSError as e:
         raise PlyError(f"cannot read: {e.strerror}") from None
+    except ValueError as e:          # a path no file can have (an embedded NUL byte)
+        raise PlyError(f"cannot open: {e}") from None
     fmt, elements, offset = _parse_header(data)
     names = [e.name for e in elements]
     if "vertex" not in names:
