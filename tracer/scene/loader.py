@@ -22,6 +22,7 @@ from typing import Any, Literal, Union, get_args, get_origin
 import numpy as np
 
 from . import types as T
+from .affine import stacked_transforms
 from .errors import SceneError
 from .ply import PlyError, read_ply
 from .writer import _plain, scene_to_dict
@@ -389,7 +390,7 @@ def check_scene(scene: T.Scene, file: str = "") -> None:
     # the transforms' tests on all objects at once (a Geometry Nodes scene has thousands), then
     # each object's in order, so the first failure is reported as before
     n = len(scene.objects)
-    mats = np.asarray([np.asarray(o.transform, float).reshape(16) for o in scene.objects], float).reshape(n, 4, 4)
+    mats = stacked_transforms(o.transform for o in scene.objects).reshape(n, 4, 4)
     with np.errstate(over="ignore", invalid="ignore"):
         finite = np.isfinite(mats).all(axis=(1, 2))
         affine = np.isclose(mats[:, 3], [0, 0, 0, 1], rtol=1e-5, atol=1e-8).all(axis=1)
@@ -514,7 +515,7 @@ def _plainly_valid(objects, indices) -> list:
         where.append(k)
     if mats:
         with np.errstate(over="ignore", invalid="ignore"):
-            finite = np.isfinite(np.asarray([np.asarray(t, float).reshape(16) for t in mats])).all(axis=1)
+            finite = np.isfinite(stacked_transforms(mats)).all(axis=1)
         for k, f in zip(where, finite):
             out[k] = bool(f)
     return out

@@ -13,7 +13,7 @@ from typing import Optional
 import numpy as np
 
 from . import types as T
-from .affine import SingularTransform, affine_inverses, inverse3
+from .affine import SingularTransform, affine_inverses, inverse3, stacked_transforms
 from .records import ENUMS
 from .records import BACKGROUND as BG_
 from .records import CAMERA as CAM_
@@ -279,7 +279,7 @@ def pack_scene(scene: T.Scene) -> Packed:
     kinds: dict[str, int] = {}
     # every transform read once, and the placed shapes' to_world / to_object rows written together
     # after the loop (the inverses in one pass: affine_inverses), identity where a shape has none
-    Ms = np.asarray([np.asarray(o.transform, float).reshape(16) for o in scene.objects], float).reshape(n_objects, 4, 4)
+    Ms = stacked_transforms(o.transform for o in scene.objects).reshape(n_objects, 4, 4)
     objects[:, O_.to_world] = objects[:, O_.to_object] = np.eye(4)[:3].ravel()
     placed: list[int] = []          # rows whose to_world is their transform (meshes, SDFs, height fields)
     scaled: list[tuple[int, np.ndarray]] = []   # rows whose to_world is a transform times a scale
