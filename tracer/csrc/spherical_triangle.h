@@ -19,7 +19,8 @@
 #define TR_MAX_SPHERICAL_AREA 6.22
 
 double tr_triangle_solid_angle(vec3 p, vec3 a, vec3 b, vec3 c);
-/* a direction from p drawn uniformly over the triangle's solid angle; 0 for a degenerate one */
-int tr_spherical_triangle_sample(vec3 p, vec3 a, vec3 b, vec3 c, double u1, double u2, vec3 *wi);
+/* a direction from p drawn uniformly over the triangle's solid angle omega (its
+ * tr_triangle_solid_angle at p, which the caller has already); 0 for a degenerate one */
+int tr_spherical_triangle_sample(vec3 p, vec3 a, vec3 b, vec3 c, double omega, double u1, double u2, vec3 *wi);
 
 #endif

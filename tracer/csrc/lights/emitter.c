@@ -150,7 +150,7 @@ static int mesh_solid_angle_point(const tr_scene *s, const tr_area_emitter *e, v
     u1 = tr_clamp((u1 * total - acc) / w[f], 0.0, 1.0 - 0x1p-53);
     vec3 a, b, c, wi;
     tr_mesh_emitter_triangle(s, o, f, &a, &b, &c);
-    if (!tr_spherical_triangle_sample(p, a, b, c, u1, u2, &wi)) return 0;
+    if (!tr_spherical_triangle_sample(p, a, b, c, w[f], u1, u2, &wi)) return 0;
     vec3 ng = v3_cross(v3_sub(b, a), v3_sub(c, a));
     double den = v3_dot(ng, wi);
     if (den == 0.0) return 0;

@@ -10,32 +10,25 @@ double tr_triangle_solid_angle(vec3 p, vec3 a, vec3 b, vec3 c) {
     return isfinite(w) && w > 0.0 ? w : 0.0;
 }
 
-/* the angle between unit vectors, accurate near 0 and pi (pbrt-v4's AngleBetween) */
-static double angle_between(vec3 u, vec3 v) {
-    if (v3_dot(u, v) < 0.0) return TR_PI - 2.0 * asin(tr_fmin(1.0, 0.5 * v3_length(v3_add(u, v))));
-    return 2.0 * asin(tr_fmin(1.0, 0.5 * v3_length(v3_sub(v, u))));
-}
-
 /* v's part orthogonal to the unit vector w, normalised */
 static vec3 orthogonal(vec3 v, vec3 w) { return v3_normalize(v3_sub(v, v3_scale(w, v3_dot(v, w)))); }
 
-int tr_spherical_triangle_sample(vec3 p, vec3 a0, vec3 b0, vec3 c0, double u1, double u2, vec3 *wi) {
+int tr_spherical_triangle_sample(vec3 p, vec3 a0, vec3 b0, vec3 c0, double omega, double u1, double u2,
+                                 vec3 *wi) {
+    if (!(omega > 0.0)) return 0;
     vec3 a = v3_normalize(v3_sub(a0, p)), b = v3_normalize(v3_sub(b0, p)), c = v3_normalize(v3_sub(c0, p));
-    /* the great circles' normals through each edge */
-    vec3 nab = v3_cross(a, b), nbc = v3_cross(b, c), nca = v3_cross(c, a);
-    double lab = v3_length(nab), lbc = v3_length(nbc), lca = v3_length(nca);
-    if (!(lab > 0.0 && lbc > 0.0 && lca > 0.0)) return 0;
+    /* the great circles' normals through the edges at a */
+    vec3 nab = v3_cross(a, b), nca = v3_cross(c, a);
+    double lab = v3_length(nab), lca = v3_length(nca);
+    if (!(lab > 0.0 && lca > 0.0)) return 0;
     nab = v3_scale(nab, 1.0 / lab);
-    nbc = v3_scale(nbc, 1.0 / lbc);
     nca = v3_scale(nca, 1.0 / lca);
-    /* the interior angles at a, b, c; their sum less pi is the solid angle */
-    double alpha = angle_between(nab, v3_neg(nca)), beta = angle_between(nbc, v3_neg(nab)),
-           gamma = angle_between(nca, v3_neg(nbc));
-    double area_pi = alpha + beta + gamma; /* Omega + pi */
-    if (!(area_pi > TR_PI)) return 0;
-    /* the sub-triangle a b' c' of area u1 Omega: where c' lies on the arc a c */
-    double ap = TR_PI + u1 * (area_pi - TR_PI);
-    double sa = sin(alpha), ca = cos(alpha), sp = sin(ap), cp = cos(ap);
+    /* the interior angle alpha at a, between the planes a b and a c, by its cosine and sine
+     * (no angle needed: the sum of the three angles, less pi, is omega, given) */
+    double ca = -v3_dot(nab, nca), sa = v3_length(v3_cross(nab, nca));
+    /* the sub-triangle a b' c' of area u1 omega, where c' lies on the arc a c: its angles sum to
+     * ap = pi + u1 omega, those at b' and c' to phi = ap - alpha */
+    double sp = -sin(u1 * omega), cp = -cos(u1 * omega);       /* sin ap, cos ap */
     double sin_phi = sp * ca - cp * sa, cos_phi = cp * ca + sp * sa;
     double k1 = cos_phi + ca, k2 = sin_phi - sa * v3_dot(a, b);
     double den = (k2 * sin_phi + k1 * cos_phi) * sa;
