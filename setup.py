@@ -16,10 +16,10 @@ sources = sorted(
 )
 
 extra = ["-O3", "-std=c11", "-Wall", "-Wextra", "-Wshadow", "-Wno-unused-parameter",
-         "-fvisibility=hidden", "-fno-math-errno", "-D_DEFAULT_SOURCE"]
+         "-fvisibility=hidden", "-fno-math-errno", "-D_DEFAULT_SOURCE", "-pthread"]
 if os.environ.get("TRACER_WERROR"):
     extra.append("-Werror")
-link = ["-lm"]
+link = ["-lm", "-pthread"]
 if os.environ.get("TRACER_SANITIZE"):
     # make sanitize: AddressSanitizer + UndefinedBehaviorSanitizer, stop at the first report
     san = ["-fsanitize=address,undefined", "-fno-sanitize-recover=undefined", "-fno-omit-frame-pointer", "-g"]

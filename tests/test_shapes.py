@@ -199,6 +199,24 @@ def test_bvh_agrees_with_brute_force(rng):
         assert got["prim"][i] == best_p[i], i
 
 
+def test_a_bvh_built_on_threads_agrees_with_brute_force(rng):
+    """A mesh large enough that bvh.c builds the subtrees near its root on threads of their own
+    (each side of the first two splits over TR_BVH_THREAD_MIN = 65536 triangles): every ray's
+    closest hit is the brute-force one, so no subtree was lost or overwritten by another's."""
+    n = 300_000
+    centers = rng.uniform(-50, 50, (n, 1, 3))
+    tris = (centers + rng.normal(0, 0.5, (n, 3, 3))).reshape(-1, 3).astype(np.float32)
+    k = 48
+    o = rng.uniform(-60, 60, (k, 3))
+    d = rng.uniform(-30, 30, (k, 3)) - o
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    got = tracer.intersect(soup_scene(tris), o, d)
+    best_t, best_p = brute_force(tris, o, d)
+    assert np.isfinite(best_t).sum() > k // 2
+    np.testing.assert_allclose(got["t"], best_t, rtol=1e-12)
+    np.testing.assert_array_equal(got["prim"], best_p)
+
+
 @pytest.mark.parametrize("offset, size", [(0.1, 1e-3), (3.7e4, 0.5)])
 def test_bvh_float_slabs_never_lose_a_hit(rng, offset, size):
     """The BVH's slab test runs in float; it must never cull a box the double-precision ray

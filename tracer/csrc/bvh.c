@@ -6,6 +6,12 @@
  * (in units of the traversal cost) is taken if it beats a leaf.  Primitives
  * whose centroids coincide are split by count.  Wald 2007, "On fast
  * construction of SAH-based bounding volume hierarchies".
+ *
+ * Built for speed as Wald describes it: the primitives' boxes move with them in one array
+ * (partitioned in place, read in order), one pass bins all three axes, the children's
+ * bounds come from their bins, and the subtrees near the root are built on threads of their
+ * own (POSIX threads where there are; the tree is the same whichever thread builds what).
+ * Define TR_BVH_SCALAR to build without SSE (the same tree, by the same float operations).
  */
 #include "bvh.h"
 
@@ -24,20 +30,6 @@ typedef struct {
     float bmin[3], bmax[3];
 } aabb;
 
-static void aabb_empty(aabb *b) {
-    for (int i = 0; i < 3; ++i) {
-        b->bmin[i] = HUGE_VALF;
-        b->bmax[i] = -HUGE_VALF;
-    }
-}
-/* plain comparisons, not fminf/fmaxf: the boxes are sanitised (no NaN), and
- * the libm calls cost a third of the build */
-static void aabb_grow(aabb *b, const float *lo, const float *hi) {
-    for (int i = 0; i < 3; ++i) {
-        b->bmin[i] = lo[i] < b->bmin[i] ? lo[i] : b->bmin[i];
-        b->bmax[i] = hi[i] > b->bmax[i] ? hi[i] : b->bmax[i];
-    }
-}
 static double aabb_area(const aabb *b) {
     double dx = (double)b->bmax[0] - b->bmin[0], dy = (double)b->bmax[1] - b->bmin[1],
            dz = (double)b->bmax[2] - b->bmin[2];
@@ -52,13 +44,110 @@ typedef struct {
     int32_t count; /* 0 for interior nodes */
 } bin_node;
 
+/* a primitive as the builder moves it: its box (its index in the fourth lane of lo), so that
+ * each node's passes read its primitives in order from one array of 32-byte records; with SSE a
+ * box grows by two instructions.  Its centroid is (lo + hi) / 2, computed where it is needed
+ * (the same float operations as a stored one); a primitive with an empty box (lo +inf, hi
+ * -inf: it can never be hit) has a NaN centroid, which the growing minimum and maximum skip and
+ * which falls in bin 0. */
 typedef struct {
-    const float *boxes;  /* sanitised copy */
-    float *centroids;    /* 3 per primitive */
-    int32_t *order;
+    _Alignas(16) float lo[4]; /* lo[3]: the primitive's index, its bits */
+    float hi[4];              /* hi[3]: 0 */
+} prim;
+
+static inline int32_t prim_id(const prim *p) {
+    int32_t id;
+    memcpy(&id, &p->lo[3], sizeof id);
+    return id;
+}
+
+#if defined(TR_BVH_SSE) && !defined(TR_BVH_SCALAR)
+typedef __m128 v4f;
+typedef struct {
+    __m128 lo, hi;
+} box4;
+static inline void box4_empty(box4 *b) {
+    b->lo = _mm_set1_ps(HUGE_VALF);
+    b->hi = _mm_set1_ps(-HUGE_VALF);
+}
+/* min(x, acc): where x is NaN, acc (the SSE minimum returns its second operand) */
+static inline void box4_grow_v(box4 *b, __m128 lo, __m128 hi) {
+    b->lo = _mm_min_ps(lo, b->lo);
+    b->hi = _mm_max_ps(hi, b->hi);
+}
+static inline void box4_union(box4 *b, const box4 *o) { box4_grow_v(b, o->lo, o->hi); }
+static inline void box4_get(const box4 *b, aabb *out) {
+    _Alignas(16) float lo[4], hi[4];
+    _mm_store_ps(lo, b->lo);
+    _mm_store_ps(hi, b->hi);
+    memcpy(out->bmin, lo, sizeof out->bmin);
+    memcpy(out->bmax, hi, sizeof out->bmax);
+}
+static inline __m128 prim_lo(const prim *p) { return _mm_load_ps(p->lo); }
+static inline __m128 prim_hi(const prim *p) { return _mm_load_ps(p->hi); }
+/* the centroid, its fourth lane 0 (not the index's bits, a denormal) */
+static inline __m128 prim_centroid(__m128 lo, __m128 hi) {
+    const __m128 xyz = _mm_castsi128_ps(_mm_set_epi32(0, -1, -1, -1));
+    return _mm_mul_ps(_mm_add_ps(_mm_and_ps(lo, xyz), hi), _mm_set1_ps(0.5f));
+}
+/* the bin on each axis of a centroid: (c - lo) k truncated, clamped to the bins (a NaN
+ * truncates to INT_MIN: bin 0) */
+static inline void bins_of(__m128 c, __m128 lo, __m128 k, int out[4]) {
+    _Alignas(16) int32_t b[4];
+    _mm_store_si128((__m128i *)b, _mm_cvttps_epi32(_mm_mul_ps(_mm_sub_ps(c, lo), k)));
+    for (int a = 0; a < 3; ++a) out[a] = b[a] < 0 ? 0 : (b[a] >= TR_BINS ? TR_BINS - 1 : b[a]);
+}
+#else
+typedef struct {
+    float lo[4], hi[4];
+} box4;
+typedef struct {
+    float v[4];
+} vec4f;
+typedef vec4f v4f;
+static inline void box4_empty(box4 *b) {
+    for (int i = 0; i < 4; ++i) {
+        b->lo[i] = HUGE_VALF;
+        b->hi[i] = -HUGE_VALF;
+    }
+}
+static inline void box4_grow_v(box4 *b, vec4f lo, vec4f hi) {
+    for (int i = 0; i < 4; ++i) {
+        b->lo[i] = lo.v[i] < b->lo[i] ? lo.v[i] : b->lo[i];
+        b->hi[i] = hi.v[i] > b->hi[i] ? hi.v[i] : b->hi[i];
+    }
+}
+static inline void box4_union(box4 *b, const box4 *o) {
+    vec4f lo, hi;
+    memcpy(lo.v, o->lo, sizeof lo.v);
+    memcpy(hi.v, o->hi, sizeof hi.v);
+    box4_grow_v(b, lo, hi);
+}
+static inline void box4_get(const box4 *b, aabb *out) {
+    memcpy(out->bmin, b->lo, sizeof out->bmin);
+    memcpy(out->bmax, b->hi, sizeof out->bmax);
+}
+static inline vec4f prim_lo(const prim *p) {
+    vec4f v = {{p->lo[0], p->lo[1], p->lo[2], 0.0f}};
+    return v;
+}
+static inline vec4f prim_hi(const prim *p) {
+    vec4f v;
+    memcpy(v.v, p->hi, sizeof v.v);
+    return v;
+}
+static inline vec4f prim_centroid(vec4f lo, vec4f hi) {
+    vec4f c;
+    for (int i = 0; i < 4; ++i) c.v[i] = 0.5f * (lo.v[i] + hi.v[i]);
+    return c;
+}
+#endif
+
+typedef struct {
+    prim *prims;
     bin_node *nodes;
-    int32_t n_nodes;
     int max_leaf;
+    int spawn_depth; /* subtrees above this depth are built on threads of their own */
 } build_ctx;
 
 static void make_leaf(build_ctx *c, int32_t node, int64_t begin, int64_t end, const aabb *b) {
@@ -69,57 +158,124 @@ static void make_leaf(build_ctx *c, int32_t node, int64_t begin, int64_t end, co
     n->count = (int32_t)(end - begin);
 }
 
-static void build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end, int depth) {
-    aabb bounds, cbounds;
-    aabb_empty(&bounds);
-    aabb_empty(&cbounds);
+/* the bounds of prims [begin, end) and of their centroids */
+static void prim_bounds(const prim *p, int64_t begin, int64_t end, box4 *bounds, box4 *cbounds) {
+    box4_empty(bounds);
+    box4_empty(cbounds);
     for (int64_t i = begin; i < end; ++i) {
-        int32_t p = c->order[i];
-        aabb_grow(&bounds, c->boxes + 6 * (int64_t)p, c->boxes + 6 * (int64_t)p + 3);
-        aabb_grow(&cbounds, c->centroids + 3 * (int64_t)p, c->centroids + 3 * (int64_t)p);
+        box4_grow_v(bounds, prim_lo(&p[i]), prim_hi(&p[i]));
+        box4_grow_v(cbounds, prim_centroid(prim_lo(&p[i]), prim_hi(&p[i])), prim_centroid(prim_lo(&p[i]), prim_hi(&p[i])));
     }
+}
+
+/* Node `node` over prims [begin, end), whose box and centroids' box the caller has: one pass
+ * bins the primitives on all three axes (their boxes and their centroids' boxes per bin), the
+ * SAH sweep picks the split, one pass partitions; the children's two boxes are their bins'
+ * unions (min and max are exact, so they equal a pass over the children's primitives).
+ * The node's descendants take the indices from `next` on: a subtree over m primitives has at
+ * most 2 m - 1 nodes, so the left child's descendants take [next + 2, next + 2 m_left) and the
+ * right child's follow, and the numbering is the same whichever thread builds which subtree.
+ * Returns the number of interior nodes made. */
+static int64_t build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end, int depth, const box4 *bounds4,
+                          const box4 *cbounds4, int32_t next);
+
+#if defined(__unix__) || defined(__APPLE__)
+#include <pthread.h>
+#include <unistd.h>
+#define TR_BVH_THREADS 1
+typedef struct {
+    build_ctx *c;
+    int32_t node, next;
+    int64_t begin, end, interior;
+    int depth;
+    box4 bounds, cbounds;
+} subtree_job;
+
+static void *subtree_thread(void *arg) {
+    subtree_job *j = arg;
+    j->interior = build_node(j->c, j->node, j->begin, j->end, j->depth, &j->bounds, &j->cbounds, j->next);
+    return NULL;
+}
+#endif
+
+/* below this many primitives a subtree is not worth a thread */
+#define TR_BVH_THREAD_MIN 65536
+
+static int64_t build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end, int depth, const box4 *bounds4,
+                          const box4 *cbounds4, int32_t next) {
     int64_t n = end - begin;
+    aabb bounds, cbounds;
+    box4_get(bounds4, &bounds);
+    box4_get(cbounds4, &cbounds);
     if (n <= 1 || depth >= TR_MAX_DEPTH) {
         make_leaf(c, node, begin, end, &bounds);
-        return;
+        return 0;
+    }
+    prim *P = c->prims;
+    _Alignas(16) float lo[4] = {0, 0, 0, 0}, k[4] = {0, 0, 0, 0};
+    int live[3];
+    for (int axis = 0; axis < 3; ++axis) {
+        lo[axis] = cbounds.bmin[axis];
+        float hi = cbounds.bmax[axis];
+        live[axis] = hi > lo[axis];
+        k[axis] = live[axis] ? (float)(TR_BINS * (1.0 - 1e-6) / ((double)hi - lo[axis])) : 0.0f;
+    }
+    box4 bin_box[3][TR_BINS], bin_cbox[3][TR_BINS];
+    int64_t bin_count[3][TR_BINS];
+    for (int axis = 0; axis < 3; ++axis)
+        for (int b = 0; b < TR_BINS; ++b) {
+            box4_empty(&bin_box[axis][b]);
+            box4_empty(&bin_cbox[axis][b]);
+            bin_count[axis][b] = 0;
+        }
+#if defined(TR_BVH_SSE) && !defined(TR_BVH_SCALAR)
+    __m128 lo4 = _mm_load_ps(lo), k4 = _mm_load_ps(k);
+#define TR_BINS_OF(c4, out) bins_of(c4, lo4, k4, out)
+#else
+#define TR_BINS_OF(c4, out)                                                                  \
+    for (int a_ = 0; a_ < 3; ++a_) {                                                         \
+        float t_ = ((c4).v[a_] - lo[a_]) * k[a_];                                            \
+        (out)[a_] = t_ >= 0.0f ? (t_ < TR_BINS ? (int)t_ : TR_BINS - 1) : 0;                  \
+    }
+#endif
+    for (int64_t i = begin; i < end; ++i) {
+        const prim *p = &P[i];
+        int b[4];
+        v4f plo = prim_lo(p), phi = prim_hi(p), pc = prim_centroid(plo, phi);
+        TR_BINS_OF(pc, b);
+        for (int axis = 0; axis < 3; ++axis) {
+            bin_count[axis][b[axis]]++;
+            box4_grow_v(&bin_box[axis][b[axis]], plo, phi);
+            box4_grow_v(&bin_cbox[axis][b[axis]], pc, pc);
+        }
     }
 
-    /* Evaluate binned SAH on all three axes. */
+    /* the binned SAH on each axis: sweep from the right, then from the left */
     double best_cost = TR_INF;
     int best_axis = -1, best_split = 0;
     for (int axis = 0; axis < 3; ++axis) {
-        double lo = cbounds.bmin[axis], hi = cbounds.bmax[axis];
-        if (!(hi > lo)) continue;
-        double k = TR_BINS * (1.0 - 1e-6) / (hi - lo);
-        aabb bin_box[TR_BINS];
-        int64_t bin_count[TR_BINS] = {0};
-        for (int b = 0; b < TR_BINS; ++b) aabb_empty(&bin_box[b]);
-        for (int64_t i = begin; i < end; ++i) {
-            int32_t p = c->order[i];
-            int b = (int)((c->centroids[3 * (int64_t)p + axis] - lo) * k);
-            b = b < 0 ? 0 : (b >= TR_BINS ? TR_BINS - 1 : b);
-            bin_count[b]++;
-            aabb_grow(&bin_box[b], c->boxes + 6 * (int64_t)p, c->boxes + 6 * (int64_t)p + 3);
-        }
-        /* sweep from the right, then from the left */
+        if (!live[axis]) continue;
         double right_area[TR_BINS];
         int64_t right_count[TR_BINS];
-        aabb acc;
-        aabb_empty(&acc);
+        box4 acc;
+        aabb a;
+        box4_empty(&acc);
         int64_t cnt = 0;
         for (int b = TR_BINS - 1; b > 0; --b) {
-            aabb_grow(&acc, bin_box[b].bmin, bin_box[b].bmax);
-            cnt += bin_count[b];
-            right_area[b] = aabb_area(&acc);
+            box4_union(&acc, &bin_box[axis][b]);
+            cnt += bin_count[axis][b];
+            box4_get(&acc, &a);
+            right_area[b] = aabb_area(&a);
             right_count[b] = cnt;
         }
-        aabb_empty(&acc);
+        box4_empty(&acc);
         cnt = 0;
         for (int b = 0; b < TR_BINS - 1; ++b) {
-            aabb_grow(&acc, bin_box[b].bmin, bin_box[b].bmax);
-            cnt += bin_count[b];
+            box4_union(&acc, &bin_box[axis][b]);
+            cnt += bin_count[axis][b];
             if (cnt == 0 || right_count[b + 1] == 0) continue;
-            double cost = aabb_area(&acc) * cnt + right_area[b + 1] * right_count[b + 1];
+            box4_get(&acc, &a);
+            double cost = aabb_area(&a) * cnt + right_area[b + 1] * right_count[b + 1];
             if (cost < best_cost) {
                 best_cost = cost;
                 best_axis = axis;
@@ -132,46 +288,73 @@ static void build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end, i
     double leaf_cost = aabb_area(&bounds) * (double)n;
     double travel = aabb_area(&bounds) * 1.0; /* a wide node's visit costs about one primitive test */
     int64_t mid;
+    box4 lb, lc, rb, rc;
     if (best_axis < 0) {
         /* all centroids coincide: split by count unless small enough */
         if (n <= c->max_leaf) {
             make_leaf(c, node, begin, end, &bounds);
-            return;
+            return 0;
         }
         mid = begin + n / 2;
+        prim_bounds(P, begin, mid, &lb, &lc);
+        prim_bounds(P, mid, end, &rb, &rc);
     } else {
         if (n <= c->max_leaf && leaf_cost <= best_cost + travel) {
             make_leaf(c, node, begin, end, &bounds);
-            return;
+            return 0;
         }
-        double lo = cbounds.bmin[best_axis], hi = cbounds.bmax[best_axis];
-        double k = TR_BINS * (1.0 - 1e-6) / (hi - lo);
+        int a = best_axis;
         int64_t i = begin, j = end - 1;
         while (i <= j) {
-            int32_t p = c->order[i];
-            int b = (int)((c->centroids[3 * (int64_t)p + best_axis] - lo) * k);
-            b = b < 0 ? 0 : (b >= TR_BINS ? TR_BINS - 1 : b);
-            if (b < best_split) {
+            int b[4];
+            TR_BINS_OF(prim_centroid(prim_lo(&P[i]), prim_hi(&P[i])), b);
+            if (b[a] < best_split) {
                 ++i;
             } else {
-                c->order[i] = c->order[j];
-                c->order[j] = p;
+                prim t = P[i];
+                P[i] = P[j];
+                P[j] = t;
                 --j;
             }
         }
         mid = i;
-        if (mid == begin || mid == end) mid = begin + n / 2; /* cannot happen, but be safe */
+        if (mid == begin || mid == end) { /* cannot happen (both sides counted), but be safe */
+            mid = begin + n / 2;
+            prim_bounds(P, begin, mid, &lb, &lc);
+            prim_bounds(P, mid, end, &rb, &rc);
+        } else {
+            box4_empty(&lb);
+            box4_empty(&lc);
+            box4_empty(&rb);
+            box4_empty(&rc);
+            for (int b = 0; b < TR_BINS; ++b) {
+                box4_union(b < best_split ? &lb : &rb, &bin_box[a][b]);
+                box4_union(b < best_split ? &lc : &rc, &bin_cbox[a][b]);
+            }
+        }
     }
+#undef TR_BINS_OF
 
-    int32_t left = c->n_nodes;
-    c->n_nodes += 2;
+    int32_t left = next;
     bin_node *nd = &c->nodes[node];
     memcpy(nd->bmin, bounds.bmin, sizeof nd->bmin);
     memcpy(nd->bmax, bounds.bmax, sizeof nd->bmax);
     nd->first = left;
     nd->count = 0;
-    build_node(c, left, begin, mid, depth + 1);
-    build_node(c, left + 1, mid, end, depth + 1);
+    int32_t next_left = next + 2, next_right = next + 2 * (int32_t)(mid - begin);
+#ifdef TR_BVH_THREADS
+    if (depth < c->spawn_depth && end - mid >= TR_BVH_THREAD_MIN && mid - begin >= TR_BVH_THREAD_MIN) {
+        subtree_job j = {c, left + 1, next_right, mid, end, 0, depth + 1, rb, rc};
+        pthread_t t;
+        if (pthread_create(&t, NULL, subtree_thread, &j) == 0) {
+            int64_t inner = build_node(c, left, begin, mid, depth + 1, &lb, &lc, next_left);
+            pthread_join(t, NULL);
+            return 1 + inner + j.interior;
+        }
+    }
+#endif
+    return 1 + build_node(c, left, begin, mid, depth + 1, &lb, &lc, next_left) +
+           build_node(c, left + 1, mid, end, depth + 1, &rb, &rc, next_right);
 }
 
 /* Slot k of a wide node: the binary node b's box (NULL: the empty box). */
@@ -232,57 +415,58 @@ tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf)
     if (n < 0 || n > INT32_MAX / 2) return TR_ERR_INVALID;
     int64_t cap = n > 0 ? 2 * n : 1;
     build_ctx c;
-    float *clean = malloc(sizeof(float) * 6 * (size_t)(n > 0 ? n : 1));
-    c.centroids = malloc(sizeof(float) * 3 * (size_t)(n > 0 ? n : 1));
-    c.order = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));
+    c.prims = tr_alloc_large(sizeof(prim) * (size_t)(n > 0 ? n : 1));   /* 16-byte aligned */
+    int32_t *order = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));
     c.nodes = malloc(sizeof(bin_node) * (size_t)cap);
-    if (!clean || !c.centroids || !c.order || !c.nodes) {
-        free(clean);
-        free(c.centroids);
-        free(c.order);
+    if (!c.prims || !order || !c.nodes) {
+        tr_free_large(c.prims);
+        free(order);
         free(c.nodes);
         return TR_ERR_NOMEM;
     }
     for (int64_t i = 0; i < n; ++i) {
         const float *b = boxes + 6 * i;
+        prim *p = &c.prims[i];
         int ok = 1;
         for (int k = 0; k < 6; ++k) ok &= isfinite(b[k]) != 0;
         for (int k = 0; k < 3; ++k) ok &= b[k] <= b[k + 3];
         for (int k = 0; k < 3; ++k) {
             /* a primitive with a non-finite box can never be hit: empty box */
-            clean[6 * i + k] = ok ? b[k] : HUGE_VALF;
-            clean[6 * i + k + 3] = ok ? b[k + 3] : -HUGE_VALF;
-            c.centroids[3 * i + k] = ok ? 0.5f * (b[k] + b[k + 3]) : 0.0f;
+            p->lo[k] = ok ? b[k] : HUGE_VALF;
+            p->hi[k] = ok ? b[k + 3] : -HUGE_VALF;
         }
-        c.order[i] = (int32_t)i;
+        int32_t id = (int32_t)i;
+        memcpy(&p->lo[3], &id, sizeof id);
+        p->hi[3] = 0.0f;
     }
-    c.boxes = clean;
-    c.n_nodes = 1;
     c.max_leaf = max_leaf < 1 ? 1 : max_leaf;
-    if (n == 0) {
-        aabb e;
-        aabb_empty(&e);
-        make_leaf(&c, 0, 0, 0, &e);
-    } else {
-        build_node(&c, 0, 0, n, 0);
+    c.spawn_depth = 0;
+#ifdef TR_BVH_THREADS
+    {   /* subtrees on threads down to where there are about twice as many as cores */
+        long cores = sysconf(_SC_NPROCESSORS_ONLN);
+        while (c.spawn_depth < 4 && (1L << c.spawn_depth) < 2 * cores) ++c.spawn_depth;
     }
-    free(clean);
-    free(c.centroids);
+#endif
+    box4 bounds, cbounds;
+    prim_bounds(c.prims, 0, n, &bounds, &cbounds);
+    int64_t interior = build_node(&c, 0, 0, n, 0, &bounds, &cbounds, 1);
+    for (int64_t i = 0; i < n; ++i) order[i] = prim_id(&c.prims[i]);
+    tr_free_large(c.prims);
     for (int i = 0; i < 3; ++i) {
         bvh->lo[i] = c.nodes[0].bmin[i];
         bvh->hi[i] = c.nodes[0].bmax[i];
     }
-    bvh->order = c.order;
+    bvh->order = order;
     bvh->n_prims = n;
     if (n > 0) {
         /* at most one wide node per binary interior node (and one for a leaf root) */
-        bvh->nodes = tr_alloc_large(sizeof(tr_bvh_node) * (size_t)c.n_nodes);
+        bvh->nodes = tr_alloc_large(sizeof(tr_bvh_node) * (size_t)(interior + 1));
         if (!bvh->nodes) {
             free(c.nodes);
             tr_bvh_free(bvh);
             return TR_ERR_NOMEM;
         }
-        if (c.nodes[0].count > 0 || c.n_nodes == 1) {
+        if (c.nodes[0].count > 0 || interior == 0) {
             tr_bvh_node *root = &bvh->nodes[0];
             set_slot(root, 0, &c.nodes[0], c.nodes[0].first, c.nodes[0].count);
             for (int k = 1; k < TR_BVH_WIDTH; ++k) set_slot(root, k, NULL, -1, 0);
