@@ -200,9 +200,9 @@ def test_bvh_agrees_with_brute_force(rng):
 
 
 def test_a_bvh_built_on_threads_agrees_with_brute_force(rng):
-    """A mesh large enough that bvh.c builds the subtrees near its root on threads of their own
-    (each side of the first two splits over TR_BVH_THREAD_MIN = 65536 triangles): every ray's
-    closest hit is the brute-force one, so no subtree was lost or overwritten by another's."""
+    """A mesh large enough that bvh.c builds subtrees on threads of their own (where a core is
+    idle and both sides of a split hold TR_BVH_THREAD_MIN = 16384 triangles or more): every
+    ray's closest hit is the brute-force one, so no subtree was lost or overwritten by another's."""
     n = 300_000
     centers = rng.uniform(-50, 50, (n, 1, 3))
     tris = (centers + rng.normal(0, 0.5, (n, 3, 3))).reshape(-1, 3).astype(np.float32)
@@ -308,6 +308,9 @@ def test_world_mesh_flattening_agrees_with_per_mesh_bvhs(rng):
     assert st["world_triangles"] == len(knot.faces) + len(sphere.faces) + len(emitter.faces)
     assert st["world_objects"] == 3 and st["bounded_objects"] == 3 and not st["top_level_bvh"]
     assert split.stats()["world_triangles"] == 0 and split.stats()["top_level_bvh"]
+    # only the meshes an object walks on its own get a BVH (the shared one and the Möller–Trumbore
+    # one); the flattened ones live in the world mesh's alone
+    assert st["mesh_bvhs"] == 2 and split.stats()["mesh_bvhs"] == st["meshes"] == 5
     o = rng.normal(size=(20000, 3))
     o *= 4 / np.linalg.norm(o, axis=1, keepdims=True)
     d = rng.uniform(-1.4, 1.4, (20000, 3)) * (1, 1, 0.5) - o

@@ -75,6 +75,10 @@ def plan(compiled) -> list[Step]:
                       f"{st['world_objects']} mesh objects flattened" if st["world_objects"] else
                       ("no meshes" if not meshes else "none qualifies: meshes used more than once, or a lone mesh "
                        "of more than 65536 triangles")))
+    if st["meshes"]:
+        steps.append(Step("per-mesh BVHs", st["mesh_bvhs"] > 0,
+                          f"{st['mesh_bvhs']} of {_count(st['meshes'], 'mesh', 'meshes')}, the ones walked on their "
+                          "own" if st["mesh_bvhs"] else "every mesh is only in the world mesh"))
     steps.append(Step("textures", bool(f["textures"]), ", ".join(f["textures"]) or "constant materials"))
     spheres, no_uv = shapes.get("sphere", 0), st["uv_skipped"]
     if spheres:

@@ -9,8 +9,9 @@
  *
  * Built for speed as Wald describes it: the primitives' boxes move with them in one array
  * (partitioned in place, read in order), one pass bins all three axes, the children's
- * bounds come from their bins, and the subtrees near the root are built on threads of their
- * own (POSIX threads where there are; the tree is the same whichever thread builds what).
+ * bounds come from their bins, empty bins cost nothing in the sweep, and a large subtree is
+ * built on a thread of its own while a core is idle (POSIX threads where there are; the tree
+ * is the same whichever thread builds what).
  * Define TR_BVH_SCALAR to build without SSE (the same tree, by the same float operations).
  */
 #include "bvh.h"
@@ -147,7 +148,7 @@ typedef struct {
     prim *prims;
     bin_node *nodes;
     int max_leaf;
-    int spawn_depth; /* subtrees above this depth are built on threads of their own */
+    int idle;        /* cores without work: a subtree may take one for a thread of its own */
 } build_ctx;
 
 static void make_leaf(build_ctx *c, int32_t node, int64_t begin, int64_t end, const aabb *b) {
@@ -194,12 +195,13 @@ typedef struct {
 static void *subtree_thread(void *arg) {
     subtree_job *j = arg;
     j->interior = build_node(j->c, j->node, j->begin, j->end, j->depth, &j->bounds, &j->cbounds, j->next);
+    __atomic_add_fetch(&j->c->idle, 1, __ATOMIC_RELAXED); /* its core is free again */
     return NULL;
 }
 #endif
 
-/* below this many primitives a subtree is not worth a thread */
-#define TR_BVH_THREAD_MIN 65536
+/* a subtree of fewer primitives is not worth a thread */
+#define TR_BVH_THREAD_MIN 16384
 
 static int64_t build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end, int depth, const box4 *bounds4,
                           const box4 *cbounds4, int32_t next) {
@@ -261,19 +263,25 @@ static int64_t build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end
         aabb a;
         box4_empty(&acc);
         int64_t cnt = 0;
+        /* an empty bin changes neither side: it repeats the last area, and its split the one
+         * before it (an equal cost, which never beats it), so neither is computed */
         for (int b = TR_BINS - 1; b > 0; --b) {
+            right_count[b] = cnt += bin_count[axis][b];
+            if (bin_count[axis][b] == 0) {
+                right_area[b] = b == TR_BINS - 1 ? 0.0 : right_area[b + 1];
+                continue;
+            }
             box4_union(&acc, &bin_box[axis][b]);
-            cnt += bin_count[axis][b];
             box4_get(&acc, &a);
             right_area[b] = aabb_area(&a);
-            right_count[b] = cnt;
         }
         box4_empty(&acc);
         cnt = 0;
         for (int b = 0; b < TR_BINS - 1; ++b) {
+            if (bin_count[axis][b] == 0) continue;
             box4_union(&acc, &bin_box[axis][b]);
             cnt += bin_count[axis][b];
-            if (cnt == 0 || right_count[b + 1] == 0) continue;
+            if (right_count[b + 1] == 0) continue;
             box4_get(&acc, &a);
             double cost = aabb_area(&a) * cnt + right_area[b + 1] * right_count[b + 1];
             if (cost < best_cost) {
@@ -343,14 +351,23 @@ static int64_t build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end
     nd->count = 0;
     int32_t next_left = next + 2, next_right = next + 2 * (int32_t)(mid - begin);
 #ifdef TR_BVH_THREADS
-    if (depth < c->spawn_depth && end - mid >= TR_BVH_THREAD_MIN && mid - begin >= TR_BVH_THREAD_MIN) {
+    /* the right child on a thread of its own where a core is idle (the decrement takes it) */
+    int take = 0;
+    if (end - mid >= TR_BVH_THREAD_MIN && mid - begin >= TR_BVH_THREAD_MIN && __atomic_load_n(&c->idle, __ATOMIC_RELAXED) > 0) {
+        take = __atomic_sub_fetch(&c->idle, 1, __ATOMIC_RELAXED) >= 0;
+        if (!take) __atomic_add_fetch(&c->idle, 1, __ATOMIC_RELAXED); /* another took the last one */
+    }
+    if (take) {
         subtree_job j = {c, left + 1, next_right, mid, end, 0, depth + 1, rb, rc};
         pthread_t t;
         if (pthread_create(&t, NULL, subtree_thread, &j) == 0) {
             int64_t inner = build_node(c, left, begin, mid, depth + 1, &lb, &lc, next_left);
+            __atomic_add_fetch(&c->idle, 1, __ATOMIC_RELAXED); /* waiting, this core is idle */
             pthread_join(t, NULL);
+            __atomic_sub_fetch(&c->idle, 1, __ATOMIC_RELAXED);
             return 1 + inner + j.interior;
         }
+        __atomic_add_fetch(&c->idle, 1, __ATOMIC_RELAXED);
     }
 #endif
     return 1 + build_node(c, left, begin, mid, depth + 1, &lb, &lc, next_left) +
@@ -440,11 +457,11 @@ tr_status tr_bvh_build(tr_bvh *bvh, const float *boxes, int64_t n, int max_leaf)
         p->hi[3] = 0.0f;
     }
     c.max_leaf = max_leaf < 1 ? 1 : max_leaf;
-    c.spawn_depth = 0;
+    c.idle = 0;
 #ifdef TR_BVH_THREADS
-    {   /* subtrees on threads down to where there are about twice as many as cores */
+    {
         long cores = sysconf(_SC_NPROCESSORS_ONLN);
-        while (c.spawn_depth < 4 && (1L << c.spawn_depth) < 2 * cores) ++c.spawn_depth;
+        c.idle = cores > 1 ? (int)(cores < 64 ? cores - 1 : 63) : 0;
     }
 #endif
     box4 bounds, cbounds;

@@ -1195,10 +1195,12 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
     tr_scene *s = scene_from(cap);
     if (!s) return NULL;
     long long tris = 0, nodes = 0, bytes = 0;
+    int mesh_bvhs = 0; /* meshes with a BVH of their own (not those only in the world mesh) */
     for (int32_t i = 0; i < s->n_meshes; ++i) {
         const tr_mesh *m = &s->meshes[i];
         tris += m->n_faces;
         nodes += m->bvh.n_nodes;
+        mesh_bvhs += m->bvh.n_nodes > 0;
         bytes += (long long)m->n_vertices * 12 * (1 + (m->normals != NULL)) +
                  (long long)m->n_vertices * 8 * (m->uvs != NULL) + (long long)m->n_vertices * 12 * (m->world != NULL) +
                  m->n_faces * 16 + tr_bvh_bytes(&m->bvh);
@@ -1225,8 +1227,8 @@ static PyObject *py_stats(PyObject *self, PyObject *args) {
             node = (s->light_trail[k] >> d) & 1u ? s->light_tree[node].right : node + 1;
         depth = d > depth ? d : depth;
     }
-    return Py_BuildValue("{s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:N,s:i,s:i,s:i}", "objects", s->n_objects,
-                         "meshes", s->n_meshes, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
+    return Py_BuildValue("{s:i,s:i,s:i,s:L,s:L,s:L,s:i,s:L,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:i,s:N,s:i,s:i,s:i}",
+                         "objects", s->n_objects, "meshes", s->n_meshes, "mesh_bvhs", mesh_bvhs, "triangles", tris, "bvh_nodes", nodes, "mesh_bytes", bytes,
                          "lights", s->n_lights, "world_triangles", (long long)s->world.n, "world_objects", flat,
                          "bounded_objects", s->n_bounded, "unbounded_objects", s->n_unbounded,
                          "top_level_bvh", s->n_bounded > s->direct_limit, "uv_skipped", no_uv,

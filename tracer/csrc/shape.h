@@ -59,6 +59,11 @@ void tr_sphere_bounds(const tr_object *obj, float bounds[6]);
 #include "shapes/triangle.h"
 
 tr_status tr_mesh_commit(tr_mesh *mesh);
+/* the mesh's box (mesh->bvh.lo, hi: what tr_mesh_commit's BVH would give), before it */
+tr_status tr_mesh_bounds_commit(tr_mesh *mesh);
+/* a mesh no object walks on its own (each user is in the world mesh): no BVH, its faces in
+ * their order (face_ids the identity) */
+tr_status tr_mesh_commit_unindexed(tr_mesh *mesh);
 /* The batch queries (tr_intersect_many) walk up to TR_BATCH rays side by side. */
 #define TR_BATCH 64
 /* tr_mesh_intersect for each of n <= TR_BATCH rays: found[i], and hits[i] as the single query fills it. */

@@ -16,9 +16,10 @@ static inline vec3 vertex(const tr_mesh *m, uint32_t i) {
     return v3(p[0], p[1], p[2]);
 }
 
-tr_status tr_mesh_commit(tr_mesh *m) {
+/* the faces' boxes (6 floats each) */
+static float *face_boxes(const tr_mesh *m) {
     float *boxes = malloc(sizeof(float) * 6 * (size_t)(m->n_faces > 0 ? m->n_faces : 1));
-    if (!boxes) return TR_ERR_NOMEM;
+    if (!boxes) return NULL;
     for (int64_t f = 0; f < m->n_faces; ++f) {
         const uint32_t *tri = m->faces + 3 * f;
         for (int k = 0; k < 3; ++k) {
@@ -32,6 +33,41 @@ tr_status tr_mesh_commit(tr_mesh *m) {
             boxes[6 * f + k + 3] = hi;
         }
     }
+    return boxes;
+}
+
+tr_status tr_mesh_bounds_commit(tr_mesh *m) {
+    for (int a = 0; a < 3; ++a) {
+        m->bvh.lo[a] = HUGE_VALF;
+        m->bvh.hi[a] = -HUGE_VALF;
+    }
+    /* the union of the faces' boxes: the root box the BVH build would give (the positions are
+     * finite; a face's box is never empty) */
+    for (int64_t f = 0; f < m->n_faces; ++f) {
+        const uint32_t *tri = m->faces + 3 * f;
+        for (int j = 0; j < 3; ++j) {
+            const float *p = m->positions + 3 * (int64_t)tri[j];
+            for (int a = 0; a < 3; ++a) {
+                m->bvh.lo[a] = p[a] < m->bvh.lo[a] ? p[a] : m->bvh.lo[a];
+                m->bvh.hi[a] = p[a] > m->bvh.hi[a] ? p[a] : m->bvh.hi[a];
+            }
+        }
+    }
+    return TR_OK;
+}
+
+tr_status tr_mesh_commit_unindexed(tr_mesh *m) {
+    uint32_t *ids = tr_alloc_large(sizeof(uint32_t) * (size_t)(m->n_faces > 0 ? m->n_faces : 1));
+    if (!ids) return TR_ERR_NOMEM;
+    for (int64_t i = 0; i < m->n_faces; ++i) ids[i] = (uint32_t)i;
+    tr_free_large(m->face_ids);
+    m->face_ids = ids;
+    return TR_OK;
+}
+
+tr_status tr_mesh_commit(tr_mesh *m) {
+    float *boxes = face_boxes(m);
+    if (!boxes) return TR_ERR_NOMEM;
     tr_status st = tr_bvh_build(&m->bvh, boxes, m->n_faces, 4);
     free(boxes);
     if (st != TR_OK) return st;
