@@ -112,6 +112,11 @@ def test_bad_render_arguments_are_clear_errors():
         tracer.render(s, spp=4, width=4, height=4, sample_range=(3, 9))
     with pytest.raises(ValueError, match="physically based material"):
         tracer.render(s, integrator="path", width=4, height=4)
+    # each call is refused, not only the first (render remembers only the compiled scenes that passed)
+    c = tracer.compile_scene(s)
+    for _ in range(2):
+        with pytest.raises(ValueError, match="physically based material"):
+            tracer.render(c, integrator="path", width=4, height=4)
 
 
 def test_objects_hidden_from_the_camera_still_shadow_emit_and_reflect():

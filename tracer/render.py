@@ -191,6 +191,12 @@ def image_memory_limit() -> int:
         return 8 * 2**30
 
 
+# the hashes of compiled scenes check_physically_based passed: what the C core renders is the same
+# for the same hash, so the progressive passes of one render (and a viewport's) check it once, not
+# 10,000 instances' materials per pass
+_PATH_CHECKED: set = set()
+
+
 def check_physically_based(scene: T.Scene) -> None:
     """The path integrator needs radiometric materials and lights; say which part is not."""
     for i, o in enumerate(scene.objects):
@@ -267,8 +273,9 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     seed = rs.seed if seed is None else int(seed)
     if integrator not in INTEGRATOR:
         raise ValueError(f"integrator must be one of {', '.join(INTEGRATOR)}, got {integrator!r}")
-    if integrator == "path":
+    if integrator == "path" and compiled.hash not in _PATH_CHECKED:
         check_physically_based(sc)
+        _PATH_CHECKED.add(compiled.hash)
     rr_depth = int(rs.rr_depth if rr_depth is None else rr_depth)
     if rr_depth < 1:
         raise ValueError(f"rr_depth must be >= 1, got {rr_depth}")
