@@ -624,7 +624,10 @@ tr_status tr_light_selection_commit(tr_scene *s) {
         s->light_cdf[k + 1] = s->light_cdf[k] + s->light_pmf[k];
         s->n_chosen += s->light_pmf[k] > 0.0;
     }
-    s->spatial = by_power && n <= TR_SPATIAL_LIGHTS ? 1 : 0;
+    /* one light to choose: its odds are 1 wherever it can reach p, and where it cannot the
+     * sample's own zero (the BSDF below the horizon, a one-sided emitter's back) skips its shadow
+     * ray as the importance's zero did, so no importance is computed (2 % of a one-light render) */
+    s->spatial = by_power && n <= TR_SPATIAL_LIGHTS && s->n_chosen > 1 ? 1 : 0;
     if (by_power && n > TR_SPATIAL_LIGHTS && !(s->estimator_off & TR_EST_LIGHT_TREE)) {
         s->light_top = malloc(sizeof(int32_t) * (size_t)n);
         if (!s->light_top) return TR_ERR_NOMEM;
