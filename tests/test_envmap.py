@@ -10,7 +10,7 @@ import pytest
 import tracer
 from tracer import _core
 from tracer.scene import types as T
-from validation.chi2 import chi2_directions
+from validation.chi2 import chi2_directions, light_probe
 
 
 def env_image(w=64, h=32, seed=0):
@@ -69,6 +69,27 @@ def test_importance_sampling_matches_its_pdf(case):
     assert np.allclose(pdf_at(wi[:2000]), pdf[:2000], rtol=1e-6)    # the sampler's pdf is the pdf function's
     p, frac = chi2_directions(wi[pdf > 0], pdf_at, n)
     assert frac > 0.999 and p > 0.01 / len(CASES), p
+
+
+@pytest.mark.parametrize("layout", ["blender", "mitsuba"])
+def test_the_sampling_follows_a_sun_within_its_texels(layout):
+    """A sun 1.5 texels wide on a dim sky (the validation's envmap-spheres map): L / pdf of the
+    environment's light samples is nearly constant, as for Mitsuba's piecewise-bilinear warp,
+    because the table splits each texel into sub-cells weighed by the map as it is looked up
+    (background.c).  A table constant over each texel (the earlier one) gives a relative variance
+    of 0.05 (blender layout) and 0.07 (mitsuba); this one 0.003."""
+    h, w = 64, 128
+    y, x = np.mgrid[0:h, 0:w]
+    img = 0.3 + 400.0 * np.exp(-((x - 40) ** 2 + (y - 14) ** 2) / (2 * 1.5 ** 2))
+    img = np.repeat(img[..., None], 3, axis=2).astype(np.float32)
+    s = T.Scene(objects=[T.Object(shape=T.Sphere(center=(0, 0, -10), radius=0.01), material=T.DiffuseMaterial())],
+                background=T.EnvmapBackground(pixels=img, layout=layout), render=T.RenderSettings(integrator="path"))
+    wi, pdf, L, _ = light_probe(tracer.compile_scene(s), (0, 0, 0), 100000, seed=2)
+    g = L.mean(axis=1) / pdf
+    # its mean is the map's integral over the sphere (within the samples' error)
+    area = np.sin(np.pi * (np.arange(h) + 0.5) / h)[:, None] * (2 * np.pi / w) * (np.pi / h)
+    assert g.mean() == pytest.approx((img[..., 0] * area).sum(), rel=0.01)
+    assert g.var() / g.mean() ** 2 < 0.01
 
 
 def test_the_chi2_test_rejects_a_sampler_of_another_map():

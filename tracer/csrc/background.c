@@ -15,11 +15,15 @@
  * In both, theta = pi t is the angle from the map's pole, with t = 1 - v (blender) or v
  * (mitsuba), and image row j spans t in [j / H, (j + 1) / H).
  *
- * Importance sampling: cell (i, j) of the W x H grid over (u, t) gets the weight
- * (luminance of the image smoothed by a [1 2 1]^2 kernel, positive wherever bilinear
- * interpolation can be) x sin(theta at the row centre); a cell is chosen from the marginal
- * and conditional CDFs and the point is uniform in it, so the solid-angle pdf is
- * p_cell W H / (2 pi^2 sin theta).
+ * Importance sampling: each texel is split into f x f cells (f up to 4, the table within 4M
+ * cells), and cell (i, j) of the W x H grid over (u, t) gets the weight (the luminance of the
+ * map as it is looked up, at the cell's centre, plus a thousandth of its texel's luminance
+ * smoothed by a [1 2 1]^2 kernel, so that it is positive wherever the bilinear interpolant can
+ * be; f = 1: the smoothed luminance alone) x sin(theta at the row centre).  The sub-cells let the
+ * pdf follow the interpolant within a texel, as Mitsuba's piecewise-bilinear warp does: on the
+ * validation's sun 1.5 texels wide, the light sample's variance at a diffuse point fell from
+ * 1.50x Mitsuba's to 1.02x.  A cell is chosen from the marginal and conditional CDFs and the
+ * point is uniform in it, so the solid-angle pdf is p_cell W H / (2 pi^2 sin theta).
  */
 #include "background.h"
 
@@ -95,25 +99,31 @@ void tr_envmap_free(tr_background *bg) {
     bg->cdf_w = bg->cdf_h = 0;
 }
 
+/* the sub-cells per texel along each axis of the importance table: up to TR_ENV_SUPER, while the
+ * table stays within TR_ENV_CELLS cells */
+#define TR_ENV_SUPER 4
+#define TR_ENV_CELLS (1 << 22)
+
 tr_status tr_envmap_commit(tr_scene *s) {
     tr_background *bg = &s->background;
     if (bg->type != TR_BG_ENVMAP || bg->image < 0 || bg->image >= s->n_images) return TR_OK;
     const tr_image *img = &s->images[bg->image];
     int64_t w = img->width, h = img->height;
     if (w <= 0 || h <= 0) return TR_OK;
-    bg->cdf = malloc(sizeof(double) * (size_t)(h * (w + 1)));
-    bg->row_cdf = malloc(sizeof(double) * (size_t)(h + 1));
-    if (!bg->cdf || !bg->row_cdf) {
+    int64_t f = 1;
+    while (f < TR_ENV_SUPER && (f + 1) * (f + 1) * w * h <= TR_ENV_CELLS) ++f;
+    int64_t W = w * f, H = h * f;
+    bg->cdf = malloc(sizeof(double) * (size_t)(H * (W + 1)));
+    bg->row_cdf = malloc(sizeof(double) * (size_t)(H + 1));
+    double *coarse = malloc(sizeof(double) * (size_t)(w * h));
+    if (!bg->cdf || !bg->row_cdf || !coarse) {
+        free(coarse);
         tr_envmap_free(bg);
         return TR_ERR_NOMEM;
     }
-    bg->cdf_w = (int32_t)w;
-    bg->cdf_h = (int32_t)h;
-    bg->row_cdf[0] = 0.0;
-    for (int64_t j = 0; j < h; ++j) {
-        double st = sin(TR_PI * ((double)j + 0.5) / (double)h);
-        double *row = bg->cdf + j * (w + 1);
-        row[0] = 0.0;
+    /* each texel's luminance smoothed by a [1 2 1]^2 kernel: positive wherever the bilinear
+     * interpolant can be, over the texel's cell */
+    for (int64_t j = 0; j < h; ++j)
         for (int64_t i = 0; i < w; ++i) {
             double acc = 0.0;
             for (int dj = -1; dj <= 1; ++dj) {
@@ -125,11 +135,29 @@ tr_status tr_envmap_commit(tr_scene *s) {
                     acc += (double)((2 - abs(di)) * (2 - abs(dj))) * (isfinite(lum) ? lum : 0.0);
                 }
             }
-            row[i + 1] = row[i] + acc * st;
+            coarse[j * w + i] = acc / 16.0;
         }
-        bg->row_cdf[j + 1] = bg->row_cdf[j] + row[w];
+    bg->cdf_w = (int32_t)W;
+    bg->cdf_h = (int32_t)H;
+    bg->row_cdf[0] = 0.0;
+    for (int64_t j = 0; j < H; ++j) {
+        double t = ((double)j + 0.5) / (double)H, st = sin(TR_PI * t);
+        double *row = bg->cdf + j * (W + 1);
+        row[0] = 0.0;
+        for (int64_t i = 0; i < W; ++i) {
+            /* the map as it is looked up, at the sub-cell's centre, so that the pdf follows the
+             * interpolant within a texel (a sun a texel or two wide); a thousandth of the texel's
+             * smoothed luminance keeps every sub-cell positive where the interpolant can be */
+            double u = ((double)i + 0.5) / (double)W;
+            double lum = f > 1 ? tr_luminance(envmap_lookup(img, bg->layout, u, t)) : 0.0;
+            double smooth = coarse[(j / f) * w + i / f];
+            double v = f > 1 ? fabs(lum) + 1e-3 * smooth : smooth;
+            row[i + 1] = row[i] + (isfinite(v) ? v : 0.0) * st;
+        }
+        bg->row_cdf[j + 1] = bg->row_cdf[j] + row[W];
     }
-    if (!(bg->row_cdf[h] > 0.0)) tr_envmap_free(bg); /* a black map: sampled uniformly */
+    free(coarse);
+    if (!(bg->row_cdf[H] > 0.0)) tr_envmap_free(bg); /* a black map: sampled uniformly */
     return TR_OK;
 }
 

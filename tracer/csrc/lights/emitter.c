@@ -573,8 +573,8 @@ static tr_light_bound light_bound(const tr_scene *s, int32_t k, double R) {
         }
         return b;
     }
-    /* row_cdf sums 16-weighted 3x3 luminance x sin theta over the W x H cells of 2 pi^2 / (W H) */
-    double integral = bg->strength * bg->row_cdf[bg->cdf_h] / 16.0 * 2.0 * TR_PI * TR_PI / ((double)bg->cdf_w * bg->cdf_h);
+    /* row_cdf sums luminance x sin theta over the W x H cells of 2 pi^2 / (W H) (background.c) */
+    double integral = bg->strength * bg->row_cdf[bg->cdf_h] * 2.0 * TR_PI * TR_PI / ((double)bg->cdf_w * bg->cdf_h);
     b.phi = TR_PI * R * R * integral;
     b.imp = TR_PI * integral;
     return b;
