@@ -148,10 +148,8 @@ tr_status tr_envmap_commit(tr_scene *s) {
             /* the map as it is looked up, at the sub-cell's centre, so that the pdf follows the
              * interpolant within a texel (a sun a texel or two wide); a thousandth of the texel's
              * smoothed luminance keeps every sub-cell positive where the interpolant can be */
-            double u = ((double)i + 0.5) / (double)W;
-            double lum = f > 1 ? tr_luminance(envmap_lookup(img, bg->layout, u, t)) : 0.0;
-            double smooth = coarse[(j / f) * w + i / f];
-            double v = f > 1 ? fabs(lum) + 1e-3 * smooth : smooth;
+            double v = coarse[(j / f) * w + i / f];
+            if (f > 1) v = fabs(tr_luminance(envmap_lookup(img, bg->layout, ((double)i + 0.5) / (double)W, t))) + 1e-3 * v;
             row[i + 1] = row[i] + (isfinite(v) ? v : 0.0) * st;
         }
         bg->row_cdf[j + 1] = bg->row_cdf[j] + row[W];

@@ -164,8 +164,9 @@ static void prim_bounds(const prim *p, int64_t begin, int64_t end, box4 *bounds,
     box4_empty(bounds);
     box4_empty(cbounds);
     for (int64_t i = begin; i < end; ++i) {
-        box4_grow_v(bounds, prim_lo(&p[i]), prim_hi(&p[i]));
-        box4_grow_v(cbounds, prim_centroid(prim_lo(&p[i]), prim_hi(&p[i])), prim_centroid(prim_lo(&p[i]), prim_hi(&p[i])));
+        v4f lo = prim_lo(&p[i]), hi = prim_hi(&p[i]), c = prim_centroid(lo, hi);
+        box4_grow_v(bounds, lo, hi);
+        box4_grow_v(cbounds, c, c);
     }
 }
 
@@ -295,17 +296,14 @@ static int64_t build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end
     /* SAH of the leaf in the same units: intersect all n primitives. */
     double leaf_cost = aabb_area(&bounds) * (double)n;
     double travel = aabb_area(&bounds) * 1.0; /* a wide node's visit costs about one primitive test */
-    int64_t mid;
+    int64_t mid = begin;
     box4 lb, lc, rb, rc;
-    if (best_axis < 0) {
-        /* all centroids coincide: split by count unless small enough */
+    int by_count = best_axis < 0; /* all centroids coincide: split by count unless small enough */
+    if (by_count) {
         if (n <= c->max_leaf) {
             make_leaf(c, node, begin, end, &bounds);
             return 0;
         }
-        mid = begin + n / 2;
-        prim_bounds(P, begin, mid, &lb, &lc);
-        prim_bounds(P, mid, end, &rb, &rc);
     } else {
         if (n <= c->max_leaf && leaf_cost <= best_cost + travel) {
             make_leaf(c, node, begin, end, &bounds);
@@ -326,11 +324,8 @@ static int64_t build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end
             }
         }
         mid = i;
-        if (mid == begin || mid == end) { /* cannot happen (both sides counted), but be safe */
-            mid = begin + n / 2;
-            prim_bounds(P, begin, mid, &lb, &lc);
-            prim_bounds(P, mid, end, &rb, &rc);
-        } else {
+        by_count = mid == begin || mid == end; /* cannot happen (both sides counted), but be safe */
+        if (!by_count) {
             box4_empty(&lb);
             box4_empty(&lc);
             box4_empty(&rb);
@@ -342,6 +337,11 @@ static int64_t build_node(build_ctx *c, int32_t node, int64_t begin, int64_t end
         }
     }
 #undef TR_BINS_OF
+    if (by_count) {
+        mid = begin + n / 2;
+        prim_bounds(P, begin, mid, &lb, &lc);
+        prim_bounds(P, mid, end, &rb, &rc);
+    }
 
     int32_t left = next;
     bin_node *nd = &c->nodes[node];

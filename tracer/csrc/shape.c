@@ -389,28 +389,15 @@ tr_status tr_scene_commit(tr_scene *s) {
     mark_flat(s);
     /* a BVH for each mesh an object walks on its own; none for a mesh whose every user is in
      * the world mesh (a Blender scene's meshes, each used once: their BVHs took half the build) */
-    uint8_t *walked = calloc((size_t)s->n_meshes + 1, 1), *used = calloc((size_t)s->n_meshes + 1, 1);
-    if (!walked || !used) {
-        free(walked);
-        free(used);
-        return TR_ERR_NOMEM;
-    }
-    for (int32_t i = 0; i < n; ++i) {
-        const tr_object *o = &s->objects[i];
-        if (o->type != TR_SHAPE_MESH) continue;
-        used[o->mesh] = 1;
-        if (!o->flat) walked[o->mesh] = 1;
-    }
-    for (int32_t i = 0; i < s->n_meshes; ++i) {
-        tr_status st = walked[i] || !used[i] ? tr_mesh_commit(&s->meshes[i]) : tr_mesh_commit_unindexed(&s->meshes[i]);
-        if (st != TR_OK) {
-            free(walked);
-            free(used);
-            return st;
-        }
-    }
-    free(walked);
-    free(used);
+    uint8_t *use = calloc((size_t)s->n_meshes + 1, 1); /* 1: used, 2: walked on its own */
+    if (!use) return TR_ERR_NOMEM;
+    for (int32_t i = 0; i < n; ++i)
+        if (s->objects[i].type == TR_SHAPE_MESH) use[s->objects[i].mesh] |= s->objects[i].flat ? 1 : 2;
+    tr_status mesh_st = TR_OK;
+    for (int32_t i = 0; mesh_st == TR_OK && i < s->n_meshes; ++i)
+        mesh_st = use[i] == 1 ? tr_mesh_commit_unindexed(&s->meshes[i]) : tr_mesh_commit(&s->meshes[i]);
+    free(use);
+    if (mesh_st != TR_OK) return mesh_st;
     tr_status wst = tr_world_mesh_build(s);
     if (wst != TR_OK) return wst;
     s->unbounded = malloc(sizeof(int32_t) * (size_t)(n > 0 ? n : 1));

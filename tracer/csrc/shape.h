@@ -60,7 +60,7 @@ void tr_sphere_bounds(const tr_object *obj, float bounds[6]);
 
 tr_status tr_mesh_commit(tr_mesh *mesh);
 /* the mesh's box (mesh->bvh.lo, hi: what tr_mesh_commit's BVH would give), before it */
-tr_status tr_mesh_bounds_commit(tr_mesh *mesh);
+void tr_mesh_bounds_commit(tr_mesh *mesh);
 /* a mesh no object walks on its own (each user is in the world mesh): no BVH, its faces in
  * their order (face_ids the identity) */
 tr_status tr_mesh_commit_unindexed(tr_mesh *mesh);

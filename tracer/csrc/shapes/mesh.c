@@ -36,7 +36,7 @@ static float *face_boxes(const tr_mesh *m) {
     return boxes;
 }
 
-tr_status tr_mesh_bounds_commit(tr_mesh *m) {
+void tr_mesh_bounds_commit(tr_mesh *m) {
     for (int a = 0; a < 3; ++a) {
         m->bvh.lo[a] = HUGE_VALF;
         m->bvh.hi[a] = -HUGE_VALF;
@@ -53,7 +53,6 @@ tr_status tr_mesh_bounds_commit(tr_mesh *m) {
             }
         }
     }
-    return TR_OK;
 }
 
 tr_status tr_mesh_commit_unindexed(tr_mesh *m) {
