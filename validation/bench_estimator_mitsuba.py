@@ -21,7 +21,20 @@ grid (bsdf_spheres/test_envmap) twelve seeds gave 1.06-1.30 over three sets of s
 thirty-two give 0.94-1.01, hence SEEDS = 32.  A pixel that a rare sample reaches (a silhouette
 sliver of a thousandth of its area) weighs heavily through the relMSE's small denominator: on
 instancing such pixels are a fifth of our relMSE, and over the pixels where both renderers have
-noise the ratio is 1.03.  Ratios ours / Mitsuba's below 1 mean less noise.  The pairs the estimator issue
+noise the ratio is 1.03.  Each ratio therefore carries its 90 % interval, a bootstrap over the seeds
+(each side's seeds resampled with replacement, BOOT times, the ratio's 5th and 95th percentiles):
+a ratio whose interval reaches below 1 is not evidence of more noise than Mitsuba's.  On
+instancing and bsdf_spheres/test_arealight, for instance, the top 1 % of pixels carry 85-88 % of
+either sampler's relMSE (64 seeds), and over the other 99 % our stratified sampler's relMSE is
+1.01x our sobol's.  The projector scenes' sobol / ldsampler is a difference of scrambles: Mitsuba's
+ldsampler XORs one value per pixel into all its points (a digital shift: the 16 points keep one
+offset within their 1/16 strips), ours Owen-scrambles each point.  The projected image's edges
+are axis-aligned, and with the shift a pixel's lit points move with the point in the edge's
+strip, which cancels part of the edge's error once the Gaussian film splats it into the next
+rows.  Measured on projector/test_projector_textured (64 seeds): our sobol with a digital shift
+instead had relMSE 2.43e-4 (Mitsuba's ldsampler 2.35e-4, our Owen scramble 3.08e-4) under the
+Gaussian, but 2.61e-4 against Owen's 2.20e-4 under the box filter; the Owen scramble is kept.
+Ratios ours / Mitsuba's below 1 mean less noise.  The pairs the estimator issue
 names: the same sampler on both sides (independent / independent, stratified / multijitter,
 sobol / ldsampler) and our default against each of Mitsuba's.  Time per render (the render call,
 warm, fastest of the seeds) is shown beside; per-sample speed is the perf bench's subject.
@@ -51,12 +64,35 @@ THEIRS = ("independent", "multijitter", "ldsampler")
 PAIRS = [("independent", "independent"), ("stratified", "multijitter"), ("sobol", "ldsampler"),
          ("stratified", "independent"), ("stratified", "ldsampler")]
 EPS = 0.01
+BOOT = 400
 
 
 def relvar(images: list[np.ndarray]) -> float:
     """The expected relMSE of one render against its expectation, from renders with different seeds."""
     a = np.asarray(images, np.float64)[..., :3]
     return float(np.mean(a.var(axis=0, ddof=1) / (a.mean(axis=0) + EPS) ** 2))
+
+
+def relvar_bootstrap(images: list[np.ndarray], rng: np.random.Generator, boot: int = BOOT) -> np.ndarray:
+    """relvar of `boot` resamplings (with replacement) of the renders: its spread over the seeds.
+    Each resampling's mean and second moment are count-weighted sums over the renders, one matrix
+    product for all of them."""
+    a = np.asarray(images, np.float64)[..., :3].reshape(len(images), -1)
+    n = a.shape[0]
+    counts = rng.multinomial(n, np.full(n, 1.0 / n), size=boot).astype(np.float64)
+    out = np.zeros(boot)
+    for lo in range(0, a.shape[1], 1 << 16):       # pixel-channel chunks keep the products small
+        c = a[:, lo:lo + (1 << 16)]
+        m1 = counts @ c / n
+        var = np.maximum(counts @ (c * c) / n - m1 * m1, 0.0) * (n / (n - 1))
+        out += np.sum(var / (m1 + EPS) ** 2, axis=1)
+    return out / a.shape[1]
+
+
+def ratio_interval(ours: np.ndarray, theirs: np.ndarray) -> list[float]:
+    """The 90 % interval of relvar ours / relvar Mitsuba's from the two sides' independent bootstraps."""
+    r = ours / np.maximum(theirs, 1e-300)
+    return [float(np.percentile(r, 5)), float(np.percentile(r, 95))]
 
 
 def scene_list(quick: bool) -> list[tuple[str, tracer.Scene, int, int]]:
@@ -97,6 +133,8 @@ def bench_scene(name: str, scene, width: int, height: int, spp: int, seeds: int)
     except NotConvertible as e:
         return {**row, "skipped": f"not convertible: {e}"}
     compiled = tracer.compile_scene(scene)
+    rng = np.random.default_rng(12345)
+    boot = {}
     for s in OURS:
         imgs, times = [], []
         for k in range(seeds):
@@ -106,6 +144,7 @@ def bench_scene(name: str, scene, width: int, height: int, spp: int, seeds: int)
             imgs.append(r.image)
         row[f"ours_{s}"] = relvar(imgs)
         row[f"ours_{s}_s"] = min(times)
+        boot[f"ours_{s}"] = relvar_bootstrap(imgs, rng)
     if _map_beside_lights(scene):   # the environment's half share switched off: its own gain
         off = tracer.compile_scene(scene, estimator_off=("environment_share",))
         row["ours_stratified_env_share_off"] = relvar([
@@ -123,8 +162,10 @@ def bench_scene(name: str, scene, width: int, height: int, spp: int, seeds: int)
             imgs.append(img)
         row[f"mitsuba_{s}"] = relvar(imgs)
         row[f"mitsuba_{s}_s"] = min(times)
+        boot[f"mitsuba_{s}"] = relvar_bootstrap(imgs, rng)
     for o, m in PAIRS:
         row[f"ratio_{o}_{m}"] = row[f"ours_{o}"] / max(row[f"mitsuba_{m}"], 1e-300)
+        row[f"ci_{o}_{m}"] = ratio_interval(boot[f"ours_{o}"], boot[f"mitsuba_{m}"])
     return row
 
 
@@ -147,14 +188,24 @@ def _markdown(doc: dict) -> str:
         "ours stratified: environment_share off / on |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
+    def cell(r, o, t):
+        ci = r.get(f"ci_{o}_{t}")
+        return f"{r[f'ratio_{o}_{t}']:.2f}" + (f" ({ci[0]:.2f}-{ci[1]:.2f})" if ci else "")
+
     for r in done:
         gain = f"{r['env_share_gain']:.2f}" if "env_share_gain" in r else "-"
-        lines.append(f"| {r['scene']} | {r['filter']} | " + " | ".join(f"{r[f'ratio_{o}_{t}']:.2f}" for o, t in PAIRS)
+        lines.append(f"| {r['scene']} | {r['filter']} | " + " | ".join(cell(r, o, t) for o, t in PAIRS)
                      + f" | {r['ours_stratified_s'] / max(r['mitsuba_multijitter_s'], 1e-9):.2f} | {gain} |")
     if done:
-        lines += ["", "Geometric means over the scenes: " + ", ".join(
+        lines += ["", "Ratios with their 90 % intervals (a bootstrap over the seeds, module docstring). "
+                  "Geometric means over the scenes: " + ", ".join(
             f"{o} / {t} {float(np.exp(np.mean([np.log(r[f'ratio_{o}_{t}']) for r in done]))):.2f}" for o, t in PAIRS)
             + "; worst: " + ", ".join(f"{o} / {t} {max(r[f'ratio_{o}_{t}'] for r in done):.2f}" for o, t in PAIRS) + "."]
+        if all(f"ci_{o}_{t}" in r for r in done for o, t in PAIRS):
+            above = {(o, t): [r["scene"] for r in done if r[f"ci_{o}_{t}"][0] > 1.0] for o, t in PAIRS}
+            lines += ["", "Above 1.0 with the whole interval (more noise than Mitsuba's beyond the seeds' spread): "
+                      + "; ".join(f"{o} / {t}: " + (", ".join(above[(o, t)]) if above[(o, t)] else "none")
+                                  for o, t in PAIRS) + "."]
     skipped = [r for r in doc["rows"] if "skipped" in r]
     if skipped:
         lines += ["", "Not benchmarked:", ""] + [f"- {r['scene']}: {r['skipped']}" for r in skipped]
