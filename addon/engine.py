@@ -55,6 +55,12 @@ def close_clients() -> None:
         cluster.close_client(_CLIENTS.popitem()[1])
 
 
+# Cycles' light passes (View Layer > Passes > Light): our AOV, the view layer's switch, the pass name
+# (Blender 5.0's, as Cycles registers them: the compositor's Render Layers sockets go by these names)
+LIGHT_PASSES = tuple((f"{kind}_{part}", f"use_pass_{kind}_{part}", f"{kind.title()} {part.title()}")
+                     for kind in ("diffuse", "glossy", "transmission") for part in ("direct", "indirect", "color"))
+
+
 def _store_denoising(layer) -> bool:
     """Whether the view layer asks for Cycles' Denoising Data passes."""
     return bool(getattr(getattr(layer, "cycles", None), "denoising_store_passes", False))
@@ -144,12 +150,15 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         if renderlayer.use_pass_normal:
             self.register_pass(scene, renderlayer, "Normal", 3, "XYZ", "VECTOR")
         if renderlayer.use_pass_object_index:
-            self.register_pass(scene, renderlayer, "IndexOB", 1, "X", "VALUE")
-        # Cycles' Emit and Env light passes: what the camera sees directly of emitters and of the world
+            self.register_pass(scene, renderlayer, "Object Index", 1, "X", "VALUE")
+        # Cycles' Emission and Environment passes: what the camera sees directly of emitters and of the world
         if renderlayer.use_pass_emit:
-            self.register_pass(scene, renderlayer, "Emit", 3, "RGB", "COLOR")
+            self.register_pass(scene, renderlayer, "Emission", 3, "RGB", "COLOR")
         if renderlayer.use_pass_environment:
-            self.register_pass(scene, renderlayer, "Env", 3, "RGB", "COLOR")
+            self.register_pass(scene, renderlayer, "Environment", 3, "RGB", "COLOR")
+        for _, switch, name in LIGHT_PASSES:
+            if getattr(renderlayer, switch, False):
+                self.register_pass(scene, renderlayer, name, 3, "RGB", "COLOR")
         if _store_denoising(renderlayer):
             # Cycles' Denoising Data passes (View Layer > Passes > Data > Denoising Data), what the
             # compositor's Denoise node takes beside the image: the first hit's normal and albedo
@@ -186,6 +195,16 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             self._pass_index = np.array([o.pass_index for o in scene.objects] + [0], np.float32)
         if _store_denoising(layer):
             aovs += [a for a in ("normal", "albedo") if a not in aovs]
+        # a light pass asked for: its kind's colour too (Blender's light passes are divided by it)
+        for aov, switch, _ in LIGHT_PASSES:
+            if getattr(layer, switch, False):
+                kind = aov.rsplit("_", 1)[0]
+                aovs += [a for a in (aov, f"{kind}_color") if a not in aovs]
+        lighting = [a for a in aovs if a in ("emission", "environment") or a.rsplit("_", 1)[0] in
+                    ("diffuse", "glossy", "transmission")]
+        if lighting and scene.render.integrator != "path":
+            self.report({"WARNING"}, f"Tracer: the light passes ({', '.join(lighting)}) are the path integrator's: "
+                                     f"empty with {scene.render.integrator}")
         self._asked = list(aovs)
         self._denoise = scene.render.denoise and self._can_denoise(backend.kind)
         if self._denoise:
@@ -349,13 +368,18 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             layer.passes["Depth"].rect.foreach_set(np.ascontiguousarray(d[::-1]).ravel())
         if "normal" in r.aovs and "Normal" in layer.passes:
             layer.passes["Normal"].rect.foreach_set(np.ascontiguousarray(r.aovs["normal"][::-1]).ravel())
-        if "object" in r.aovs and "IndexOB" in layer.passes:
+        if "object" in r.aovs and "Object Index" in layer.passes:
             ids = np.asarray(r.aovs["object"]).astype(np.int64)
             if ids.ndim == 3:
                 ids = ids[..., 0]
             index = self._pass_index[np.where(ids >= 0, ids, len(self._pass_index) - 1)]
-            layer.passes["IndexOB"].rect.foreach_set(np.ascontiguousarray(index[::-1], np.float32).ravel())
-        for aov, name in (("normal", "Denoising Normal"), ("albedo", "Denoising Albedo"), ("emission", "Emit"),
-                          ("environment", "Env")):
+            layer.passes["Object Index"].rect.foreach_set(np.ascontiguousarray(index[::-1], np.float32).ravel())
+        for aov, name in (("normal", "Denoising Normal"), ("albedo", "Denoising Albedo"), ("emission", "Emission"),
+                          ("environment", "Environment")):
             if aov in r.aovs and name in layer.passes:
                 layer.passes[name].rect.foreach_set(np.ascontiguousarray(r.aovs[aov][::-1], np.float32).ravel())
+        from tracer.result import divided_light_pass
+        for aov, _, name in LIGHT_PASSES:
+            if aov in r.aovs and name in layer.passes:
+                v = r.aovs[aov] if aov.endswith("_color") else divided_light_pass(r.aovs, aov)
+                layer.passes[name].rect.foreach_set(np.ascontiguousarray(v[::-1], np.float32).ravel())

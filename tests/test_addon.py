@@ -1861,6 +1861,17 @@ def replace_camera(s, **kw):
     return replace(s, camera=replace(s.camera, **kw))
 
 
+def _render_layers_outputs(scene) -> set:
+    """The outputs a compositor's Render Layers node shows for the scene's engine and passes: a pass
+    registered under Cycles' name is the node's built-in socket (a name of our own would be an extra
+    socket that compositing set-ups made for Cycles do not use)."""
+    ng = bpy.data.node_groups.new("passes", "CompositorNodeTree")
+    try:
+        return {o.name for o in ng.nodes.new("CompositorNodeRLayers").outputs if o.enabled}
+    finally:
+        bpy.data.node_groups.remove(ng)
+
+
 def test_the_object_index_pass_holds_each_objects_pass_index(scene, monkeypatch):
     """View Layer > Passes > Object Index: registered under the engine and filled with the Pass Index
     (Object > Relations) of the object each pixel sees, 0 where none: the sphere's pixels 5, the
@@ -1870,13 +1881,14 @@ def test_the_object_index_pass_holds_each_objects_pass_index(scene, monkeypatch)
     scene.view_layers[0].use_pass_object_index = True
     scene.tracer.passes = 1
     bpy.ops.render.render()
-    assert "IndexOB" in seen, sorted(seen)
+    assert "Object Index" in seen, sorted(seen)
+    assert "Object Index" in _render_layers_outputs(scene)      # the compositor's own socket, as with Cycles
     s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
     assert {o.name: o.pass_index for o in s.objects if o.name in ("Sphere", "Plane")} == {"Sphere": 5, "Plane": 2}
     obj = tracer.render(s, aovs=("object",)).aovs["object"]
     obj = np.asarray(obj).astype(np.int64)
     want = np.array([o.pass_index for o in s.objects] + [0])[np.where(obj >= 0, obj, len(s.objects))]
-    assert np.array_equal(seen["IndexOB"][..., 0], want) and {0, 2, 5} <= set(np.unique(want))
+    assert np.array_equal(seen["Object Index"][..., 0], want) and {0, 2, 5} <= set(np.unique(want))
 
 
 def test_the_emit_and_env_passes_hold_the_emission_and_world_the_camera_sees(scene, monkeypatch):
@@ -1894,13 +1906,73 @@ def test_the_emit_and_env_passes_hold_the_emission_and_world_the_camera_sees(sce
     layer.use_pass_emit = layer.use_pass_environment = True
     scene.tracer.passes = 1
     bpy.ops.render.render()
-    assert {"Emit", "Env"} <= set(seen), sorted(seen)
+    assert {"Emission", "Environment"} <= set(seen), sorted(seen)
+    assert {"Emission", "Environment"} <= _render_layers_outputs(scene)
     s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
     r = tracer.render(s, aovs=("emission", "environment", "object"))
-    assert np.allclose(seen["Emit"], r.aovs["emission"], atol=1e-5) and np.allclose(seen["Env"], r.aovs["environment"], atol=1e-5)
+    assert np.allclose(seen["Emission"], r.aovs["emission"], atol=1e-5) and np.allclose(seen["Environment"], r.aovs["environment"], atol=1e-5)
     sphere = [i for i, o in enumerate(s.objects) if o.name == "Sphere"][0]
-    assert np.allclose(seen["Emit"][r.aovs["object"] == sphere].max(0), (2.0, 1.0, 0.5), rtol=1e-3)
-    assert np.allclose(seen["Env"][r.aovs["object"] == -1].max(0), (0.1, 0.2, 0.4), rtol=1e-3)
+    assert np.allclose(seen["Emission"][r.aovs["object"] == sphere].max(0), (2.0, 1.0, 0.5), rtol=1e-3)
+    assert np.allclose(seen["Environment"][r.aovs["object"] == -1].max(0), (0.1, 0.2, 0.4), rtol=1e-3)
+
+
+def _cycles_pass(scene, name, spp):
+    """One of Cycles' passes of the scene, read through the compositor (Render Layers' socket `name`
+    to the group output): headless bpy writes only Combined to a file."""
+    from validation import cycles
+    ng = bpy.data.node_groups.new("pass", "CompositorNodeTree")
+    ng.interface.new_socket("Image", in_out="OUTPUT", socket_type="NodeSocketColor")
+    rl, out = ng.nodes.new("CompositorNodeRLayers"), ng.nodes.new("NodeGroupOutput")
+    ng.links.new(rl.outputs[name], out.inputs[0])
+    scene.compositing_node_group, scene.render.use_compositing = ng, True
+    try:
+        return cycles.render(scene, spp, seed=1)[0][..., :3]
+    finally:
+        scene.compositing_node_group, scene.render.use_compositing = None, False
+        bpy.data.node_groups.remove(ng)
+
+
+@pytest.mark.parametrize("glass", [False, True])
+def test_the_light_passes_are_cycles(scene, monkeypatch, glass):
+    """View Layer > Passes > Light: Diffuse, Glossy and Transmission Direct, Indirect and Color,
+    registered under Cycles' names (the compositor's own Render Layers sockets) and filled as Cycles
+    fills them: the light divided by its colour.  The red Principled ball (or glass: Transmission 1,
+    Roughness 0.2) and the floor, each renderer at 512 spp: every pass's mean over each object's inner
+    pixels within 6 % + 0.003 of Cycles' (measured: within 4 %, the glossy colour 2-4 % below
+    Cycles').  Under the glass ball the floor's indirect light is a caustic, estimated differently by
+    the two (ours 0.010, Cycles 0.016 at 512 spp): not compared.  The passes' sum is
+    tests/test_light_passes.py's."""
+    from addon.engine import LIGHT_PASSES
+    from tracer.result import divided_light_pass
+    from validation import cycles
+    bsdf = bpy.data.materials["red"].node_tree.nodes["Principled BSDF"]
+    if glass:
+        bsdf.inputs["Transmission Weight"].default_value, bsdf.inputs["Roughness"].default_value = 1.0, 0.2
+    layer = scene.view_layers[0]
+    for _, switch, _ in LIGHT_PASSES:
+        setattr(layer, switch, True)
+    w, h = 40, 30
+    seen = _f12_passes(monkeypatch)
+    scene.tracer.spp, scene.tracer.passes = 512, 1
+    bpy.ops.render.render()
+    assert {name for _, _, name in LIGHT_PASSES} <= set(seen) & _render_layers_outputs(scene), sorted(seen)
+    s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    r = tracer.render(s, spp=512, aovs=tuple(a for a, _, _ in LIGHT_PASSES) + ("object",))
+    for aov, _, name in LIGHT_PASSES:      # F12 wrote the tracer's own passes, divided as Cycles divides them
+        want = r.aovs[aov] if aov.endswith("color") else divided_light_pass(r.aovs, aov)
+        assert np.allclose(seen[name], want, rtol=1e-5, atol=1e-6), name
+    obj = r.aovs["object"]
+    names = [o.name for o in s.objects]
+    cycles.configure(scene, w, h, max_depth=s.render.max_depth)
+    for aov, _, name in LIGHT_PASSES:
+        ref = _cycles_pass(scene, name, 512)
+        for o in ("Sphere", "Plane"):
+            if glass and o == "Plane" and aov == "diffuse_indirect":
+                continue
+            m = obj == names.index(o)
+            m &= np.roll(m, 1, 0) & np.roll(m, -1, 0) & np.roll(m, 1, 1) & np.roll(m, -1, 1)
+            ours, theirs = float(seen[name][m].mean()), float(ref[m].mean())
+            assert abs(ours - theirs) <= 0.06 * abs(theirs) + 0.003, (name, o, ours, theirs)
 
 
 def test_the_compositors_denoise_node_takes_our_image_albedo_and_normal_passes(tmp_path):

@@ -59,7 +59,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--sampler", choices=["sobol", "stratified", "independent"], help="sample pattern")
     r.add_argument("--aov", default="", help="comma-separated AOVs to write beside the image: "
                    "depth,normal,albedo,object,alpha,emission (the emission the camera sees directly),environment (the "
-                   "background it sees)")
+                   "background it sees), and the path integrator's light passes diffuse_direct, diffuse_indirect, "
+                   "diffuse_color, glossy_*, transmission_* (tracer.render.LIGHT_PASSES)")
     r.add_argument("--denoise", action=argparse.BooleanOptionalAction, default=None,
                    help="denoise the image with Intel Open Image Denoise, guided by the albedo and normal "
                    "(default: the scene's render.denoise)")

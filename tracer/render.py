@@ -27,7 +27,14 @@ from .scene import types as T
 from .scene.loader import validate_scene
 from .scene.pack import INTEGRATOR, pack_camera, pack_scene
 
-AOVS = ("depth", "normal", "albedo", "object", "alpha", "emission", "environment")
+# Cycles' light passes (path integrator): the light that reaches the camera through the first hit's
+# diffuse, glossy or transmission lobes, after one bounce (direct) or more (indirect), and each kind's
+# albedo there (color).  Unlike Cycles' passes the light is not divided by the colour (so passes merge
+# by their sample counts like every other AOV): with the box filter, and but for light through masks,
+# image = the six light passes + emission + environment; Blender's Diffuse Direct is
+# diffuse_direct / diffuse_color (tracer.result.divided_light_pass).
+LIGHT_PASSES = tuple(f"{k}_{p}" for k in ("diffuse", "glossy", "transmission") for p in ("direct", "indirect", "color"))
+AOVS = ("depth", "normal", "albedo", "object", "alpha", "emission", "environment") + LIGHT_PASSES
 SAMPLERS = {"stratified": 0, "independent": 1, "sobol": 2}
 FILMS = ("splat", "importance")
 if _core.FILM_CHANNELS != FILM_CHANNELS:      # one record, two readers: fail at import, not in a render
@@ -302,6 +309,10 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     for a in aovs:
         if a not in AOVS:
             raise ValueError(f"unknown AOV {a!r} (known: {', '.join(AOVS)})")
+    if integrator != "path" and any(a in LIGHT_PASSES or a in ("emission", "environment") for a in aovs):
+        import warnings
+        warnings.warn(f"the {', '.join(a for a in aovs if a in LIGHT_PASSES or a in ('emission', 'environment'))} "
+                      f"AOVs are the path integrator's: zero with {integrator!r}", stacklevel=2)
     fspec, _, border = pixel_filter(rs, film)
     # the rendered window: the region and the pixels whose samples splat into it
     win = region or (0, 0, width, height)
@@ -310,7 +321,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     nsw = (sw[2] - sw[0]) * (sw[3] - sw[1])
     need = nsw * 8 * FILM_CHANNELS + npx * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs)
                                                  + 3 * ("emission" in aovs) + 3 * ("environment" in aovs)
-                                                 + ("depth" in aovs) + ("object" in aovs) + ("alpha" in aovs))
+                                                 + ("depth" in aovs) + ("object" in aovs) + ("alpha" in aovs)
+                                                 + 27 * any(a in LIGHT_PASSES for a in aovs))
     limit = image_memory_limit()
     if need > limit:
         raise ValueError(f"a {width}x{height} render needs {need / 2**30:.1f} GiB for its image buffers, more "
@@ -343,6 +355,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         "emission": filled((height, width, 3), 0.0) if "emission" in aovs else None,
         "environment": filled((height, width, 3), 0.0) if "environment" in aovs else None,
         "object": filled((height, width), -1.0) if "object" in aovs else None,
+        "lobes": filled((height, width, 27), 0.0) if any(a in LIGHT_PASSES for a in aovs) else None,
     }
     if mask is not None:
         mask = np.ascontiguousarray(mask, np.uint8)
@@ -380,7 +393,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
                                      seed, flags, max_depth, min_contribution, film_buf, bufs["depth"],
                                      bufs["normal"], bufs["albedo"], bufs["object"], flag, rr_depth, fspec, mask,
                                      queue, counter, "alpha" in aovs, light_paths, bufs["emission"],
-                                     bufs["environment"])
+                                     bufs["environment"], bufs["lobes"])
 
         n_workers = max(1, min(threads, len(tiles)))
         with cf.ThreadPoolExecutor(max_workers=n_workers) as pool:
@@ -401,7 +414,11 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
                 flag[0] = 1  # Ctrl-C or an error: stop the workers at their next pixel
                 raise
         done_before += len(tiles)
+    lobes = bufs.pop("lobes")
     out = {k: v for k, v in bufs.items() if v is not None}
+    if lobes is not None:      # the C core's 27 channels: per kind, direct, indirect, colour (RGB each)
+        out.update({name: np.ascontiguousarray(lobes[..., 3 * i:3 * i + 3]) for i, name in enumerate(LIGHT_PASSES)
+                    if name in aovs})
     if region:
         film_buf = film_buf[crop].copy()
         out = {k: v[crop].copy() for k, v in out.items()}

@@ -62,6 +62,16 @@ FILM_W, FILM_WL, FILM_W2, FILM_W2L, FILM_W2L2, FILM_WA = 0, slice(1, 4), 4, slic
 FILM_CHANNELS = 12
 
 
+def divided_light_pass(aovs: dict, name: str) -> np.ndarray:
+    """A light pass as Cycles writes it (Diffuse Direct and the like): the light pass
+    (tracer.render.LIGHT_PASSES) divided by its kind's colour pass, 0 where the colour is 0."""
+    kind = name.rsplit("_", 1)[0]
+    light, color = aovs[name], aovs[f"{kind}_color"]
+    out = np.zeros_like(light)
+    np.divide(light, color, out=out, where=color != 0)
+    return out
+
+
 def film_alpha(film: np.ndarray) -> np.ndarray:
     """The alpha AOV of a film whose render asked for it: sum w a / sum w, filtered as the image."""
     w = film[..., FILM_W]

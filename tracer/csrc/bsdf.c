@@ -53,7 +53,7 @@ int tr_bsdf_interface_sample(const tr_bsdf_frame *f, vec3 li, tr_lobes_eval eval
     if (tr_bsdf_off_interface(f, out->wi, li)) return 0;
     out->pdf = pdf(f->sc, f->m, f->hit, lo, li);
     if (!(out->pdf > 0.0)) return 0;
-    out->weight = v3_scale(eval(f->sc, f->m, f->hit, lo, li), 1.0 / out->pdf);
+    out->weight = v3_scale(eval(f->sc, f->m, f->hit, lo, li, NULL), 1.0 / out->pdf);
     if (bends && lo.z * li.z < 0.0) out->eta = lo.z > 0.0 ? f->m->ior : 1.0 / f->m->ior;
     return 1;
 }
@@ -153,6 +153,8 @@ static double opacity(const tr_scene *sc, const tr_material *m, const tr_hit *hi
 }
 
 static vec3 bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
+static int frame_at(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, tr_material *tmp,
+                    tr_bsdf_frame *f);
 static double bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
 
 /* a blend's weight of its second material at the hit */
@@ -261,6 +263,48 @@ vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, v
         return v3_scale(v3_add(v3_scale(fa, 1.0 - w), v3_scale(fb, w)), a);
     }
     return v3_scale(bsdf_eval(sc, m, hit, wo, wi), a);
+}
+
+/* one kind's eval and its split by lobe kind, added to split[] */
+static vec3 bsdf_eval_split(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi,
+                            vec3 *split) {
+    const tr_bsdf_kind *k = tr_bsdf_kind_of(m);
+    tr_material tmp;
+    tr_bsdf_frame f;
+    if (!k || !k->eval || !frame_at(sc, m, hit, wo, &tmp, &f)) return v3(0, 0, 0);
+    vec3 li = to_local(wi, f.s, f.t, f.n);
+    if (k->eval_split) return k->eval_split(&f, wi, li, split);
+    vec3 v = k->eval(&f, wi, li);
+    int kind = v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) < 0.0 ? TR_LOBE_TRANSMISSION : k->lobe;
+    split[kind] = v3_add(split[kind], v);
+    return v;
+}
+
+/* tr_bsdf_eval's steps, each lobe's share kept apart */
+vec3 tr_bsdf_eval_split(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi,
+                        vec3 split[3]) {
+    split[0] = split[1] = split[2] = v3(0, 0, 0);
+    double a = opacity(sc, m, hit);
+    if (!(a > 0.0)) return v3(0, 0, 0);
+    tr_hit ph;
+    if (normal_mapped(sc, m, hit, wo, &ph)) {
+        if (!same_side(wi, hit->ns, ph.ns)) return v3(0, 0, 0);
+        a *= bump_shadowing(wi, hit->ns, ph.ns);
+        hit = &ph;
+    }
+    vec3 f;
+    if (m->type == TR_MAT_BLEND) {
+        double w = blend_weight(sc, m, hit);
+        vec3 sa[3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, sb[3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+        vec3 fa = w < 1.0 ? bsdf_eval_split(sc, &sc->materials[m->blend_a], hit, wo, wi, sa) : v3(0, 0, 0);
+        vec3 fb = w > 0.0 ? bsdf_eval_split(sc, &sc->materials[m->blend_b], hit, wo, wi, sb) : v3(0, 0, 0);
+        for (int k = 0; k < 3; ++k) split[k] = v3_add(v3_scale(sa[k], 1.0 - w), v3_scale(sb[k], w));
+        f = v3_add(v3_scale(fa, 1.0 - w), v3_scale(fb, w));
+    } else {
+        f = bsdf_eval_split(sc, m, hit, wo, wi, split);
+    }
+    for (int k = 0; k < 3; ++k) split[k] = v3_scale(split[k], a);
+    return v3_scale(f, a);
 }
 
 double tr_bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {

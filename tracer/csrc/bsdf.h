@@ -98,10 +98,21 @@ static inline int tr_bsdf_off_interface(const tr_bsdf_frame *f, vec3 wi, vec3 li
 
 /* A layered interface's lobes (principled, blender_principled) as functions of the local
  * directions; the kinds built on them share the sides test and the sample's bookkeeping below. */
-typedef vec3 (*tr_lobes_eval)(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
+/* A multi-lobe eval adds each lobe's term to the total and, where the caller asks for the split
+ * (split non-NULL: the render passes' Diffuse / Glossy / Transmission, path.c), to its kind's. */
+static inline void tr_lobe_add(vec3 *value, vec3 *split, int kind, vec3 term) {
+    *value = v3_add(*value, term);
+    if (split) split[kind] = v3_add(split[kind], term);
+}
+typedef vec3 (*tr_lobes_eval)(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li,
+                              vec3 *split);
 typedef double (*tr_lobes_pdf)(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li);
 static inline vec3 tr_bsdf_interface_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li, tr_lobes_eval eval) {
-    return tr_bsdf_off_interface(f, wi, li) ? v3(0, 0, 0) : eval(f->sc, f->m, f->hit, f->lo, li);
+    return tr_bsdf_off_interface(f, wi, li) ? v3(0, 0, 0) : eval(f->sc, f->m, f->hit, f->lo, li, NULL);
+}
+static inline vec3 tr_bsdf_interface_split(const tr_bsdf_frame *f, vec3 wi, vec3 li, tr_lobes_eval eval,
+                                           vec3 *split) {
+    return tr_bsdf_off_interface(f, wi, li) ? v3(0, 0, 0) : eval(f->sc, f->m, f->hit, f->lo, li, split);
 }
 static inline double tr_bsdf_interface_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li, tr_lobes_pdf pdf) {
     return tr_bsdf_off_interface(f, wi, li) ? 0.0 : pdf(f->sc, f->m, f->hit, f->lo, li);
@@ -123,6 +134,10 @@ typedef struct {
     /* f |cos theta_i| toward wi (world) = li (local); NULL: delta lobes only (no density, so
      * next-event estimation is not worth it: tr_bsdf_has_smooth) */
     vec3 (*eval)(const tr_bsdf_frame *f, vec3 wi, vec3 li);
+    /* eval, each lobe's term also added to split[kind] (TR_LOBE_DIFFUSE, _GLOSSY, _TRANSMISSION);
+     * NULL: the kind has one lobe, of kind `lobe` (TR_LOBE_TRANSMISSION where wi crosses the surface) */
+    vec3 (*eval_split)(const tr_bsdf_frame *f, vec3 wi, vec3 li, vec3 *split);
+    int lobe;
     /* the solid-angle density sample draws wi with; NULL with eval */
     double (*pdf)(const tr_bsdf_frame *f, vec3 wi, vec3 li);
     /* a direction by u0 (which lobe), u1, u2 (where in it): out->wi (world), weight, pdf, delta,
@@ -171,6 +186,10 @@ tr_status tr_material_commit(tr_material *m, const tr_material *done, int32_t n_
 void tr_material_free(tr_material *m);
 
 vec3 tr_bsdf_eval(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
+/* tr_bsdf_eval, and its split by lobe kind: split[TR_LOBE_DIFFUSE .. TR_LOBE_TRANSMISSION] (set,
+ * not added to) sum to the returned value (the render passes, path.c) */
+vec3 tr_bsdf_eval_split(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi,
+                        vec3 split[3]);
 double tr_bsdf_pdf(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi);
 int tr_bsdf_draw(const tr_scene *s, const tr_material *m, const tr_hit *hit, vec3 wo, double u0,
                    double u1, double u2, tr_bsdf_sample *out);

@@ -73,6 +73,16 @@ typedef struct {
     vec3 emission;    /* path: the emission the camera ray collects directly (Cycles' Emit pass) */
     vec3 environment; /* path: the background the camera ray sees (Cycles' Env pass) */
     int32_t object; /* -1 on a miss */
+    /* path, where split is set: Cycles' light passes.  light[k][0] is the light that reaches the
+     * camera after one bounce off the first hit's lobes of kind k (TR_LOBE_DIFFUSE, _GLOSSY,
+     * _TRANSMISSION), light[k][1] after more; color[k] that kind's share of the BSDF sample's
+     * weight there (its albedo, in expectation).  Each contribution is split by the lobes' shares
+     * of the BSDF at the first hit toward the light or the sampled direction (tr_bsdf_eval_split),
+     * so the light passes sum with the emission and environment to the sample's radiance, but for
+     * light through a mask's transparent part, which is in none of them. */
+    int split;
+    vec3 light[3][2];
+    vec3 color[3];
 } tr_aov;
 
 /* Record the first hit's AOVs (raycast.c). */

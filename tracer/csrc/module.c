@@ -868,7 +868,7 @@ static PyObject *py_film_develop(PyObject *self, PyObject *args) {
 static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *cap, *camera, *film, *depth, *normal, *albedo, *object, *cancel, *mask = Py_None;
-    PyObject *tiles = Py_None, *counter = Py_None, *emission = Py_None, *environment = Py_None;
+    PyObject *tiles = Py_None, *counter = Py_None, *emission = Py_None, *environment = Py_None, *lobes = Py_None;
     int alpha = 0;
     int lobe_limit[TR_LOBE_KINDS] = {-1, -1, -1, -1};
     double clamp_direct = 0.0, clamp_indirect = 0.0;
@@ -880,14 +880,14 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     double min_contribution;
     unsigned int spp, begin, end;
     job.filter.kind = TR_PIXEL_BOX;
-    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOO|i(iiddd)OOOp(iiiiddp)OO", &cap, &camera, &job.width, &job.height,
+    if (!PyArg_ParseTuple(args, "OOiiiiiiIIIKiidOOOOOO|i(iiddd)OOOp(iiiiddp)OOO", &cap, &camera, &job.width, &job.height,
                           &job.x0, &job.y0, &job.x1, &job.y1, &spp, &begin, &end, &seed,
                           &integrator, &max_depth, &min_contribution, &film, &depth, &normal,
                           &albedo, &object, &cancel, &rr_depth, &job.filter.kind, &job.filter.splat,
                           &job.filter.radius, &job.filter.a, &job.filter.b, &mask, &tiles, &counter, &alpha,
                           &lobe_limit[TR_LOBE_DIFFUSE], &lobe_limit[TR_LOBE_GLOSSY], &lobe_limit[TR_LOBE_TRANSMISSION],
                           &lobe_limit[TR_LOBE_TRANSPARENT], &clamp_direct, &clamp_indirect, &transparent_shadows,
-                          &emission, &environment))
+                          &emission, &environment, &lobes))
         return NULL;
     if (!(clamp_direct >= 0.0) || !(clamp_indirect >= 0.0)) {
         PyErr_SetString(PyExc_ValueError, "render_tile: the clamps must be >= 0 (0: off)");
@@ -944,7 +944,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     job.settings.clamp_indirect = clamp_indirect;
     job.settings.transparent_shadows = transparent_shadows;
     Py_ssize_t npx = (Py_ssize_t)job.width * job.height;
-    buffer bfilm = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0}, bk = {0}, be = {0}, bv = {0};
+    buffer bfilm = {0}, bd = {0}, bn = {0}, ba = {0}, bo = {0}, bc = {0}, bk = {0}, be = {0}, bv = {0}, bl = {0};
     int err = get_buffer(film, &bfilm, 8, TR_FILM_CHANNELS * npx, 0, 1, "film");
     if (!err && depth != Py_None) err = get_buffer(depth, &bd, 4, npx, 0, 1, "depth");
     if (!err && normal != Py_None) err = get_buffer(normal, &bn, 4, 3 * npx, 0, 1, "normal");
@@ -952,6 +952,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     if (!err && object != Py_None) err = get_buffer(object, &bo, 4, npx, 0, 1, "object");
     if (!err && emission != Py_None) err = get_buffer(emission, &be, 4, 3 * npx, 0, 1, "emission");
     if (!err && environment != Py_None) err = get_buffer(environment, &bv, 4, 3 * npx, 0, 1, "environment");
+    if (!err && lobes != Py_None) err = get_buffer(lobes, &bl, 4, TR_LOBE_PASSES * npx, 0, 1, "lobes");
     if (!err) err = get_buffer_fmt(cancel, &bc, 4, 1, 0, 0, "cancel", "i");
     if (!err && mask != Py_None) err = get_buffer(mask, &bk, 1, npx, 0, 0, "mask");
     /* a tile queue: tiles (n x 4 int32: x0 y0 x1 y1) shared by the calling threads, each
@@ -985,6 +986,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
         job.object = bo.held ? bo.view.buf : NULL;
         job.emission = be.held ? be.view.buf : NULL;
         job.environment = bv.held ? bv.view.buf : NULL;
+        job.lobes = bl.held ? bl.view.buf : NULL;
         job.alpha = alpha;
         job.cancel = bc.view.buf;
         job.mask = bk.held ? bk.view.buf : NULL;
@@ -1016,6 +1018,7 @@ static PyObject *py_render_tile(PyObject *self, PyObject *args) {
     release(&bo);
     release(&be);
     release(&bv);
+    release(&bl);
     release(&bc);
     release(&bk);
     release(&bt);

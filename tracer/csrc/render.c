@@ -49,6 +49,9 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
         aov->albedo = v3(0, 0, 0);
         aov->emission = aov->environment = v3(0, 0, 0);
         aov->object = -1;
+        aov->split = job->lobes != NULL;
+        if (aov->split)
+            for (int k = 0; k < 3; ++k) aov->light[k][0] = aov->light[k][1] = aov->color[k] = v3(0, 0, 0);
     }
     if (ray.tmax == 0.0) return v3(0, 0, 0); /* no ray: outside a panorama's image */
     if (job->settings.integrator == TR_INTEGRATOR_RAYCAST) return tr_raycast(s, ray, &smp, aov, job->settings.transparent);
@@ -83,7 +86,7 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
     tile.inv_spp = tile.spp > 0 ? 1.0 / tile.spp : 1.0;
     const tr_tile_job *job = &tile;
     int want_aov = job->depth || job->normal || job->albedo || job->object || job->alpha || job->emission ||
-                   job->environment;
+                   job->environment || job->lobes;
     int want_alpha = job->alpha;
     /* splatting beyond the pixel goes to a buffer of the tile and its apron of B pixels, added
      * to the image at the end: the caller runs tiles whose aprons overlap one after another */
@@ -109,6 +112,7 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
             }
             if (job->mask && !job->mask[(int64_t)py * job->width + px]) continue;
             double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0}, emi[3] = {0, 0, 0}, env[3] = {0, 0, 0};
+            double lob[TR_LOBE_PASSES] = {0};
             int32_t object = -1;
             uint32_t n = 0;
             int64_t idx = (int64_t)py * job->width + px;
@@ -128,6 +132,12 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
                     add3(emi, aov.emission);
                     add3(env, aov.environment);
                     if (i == job->sample_begin) object = aov.object;
+                    if (job->lobes)
+                        for (int k = 0; k < 3; ++k) { /* per kind: direct, indirect, colour */
+                            add3(lob + 9 * k, aov.light[k][0]);
+                            add3(lob + 9 * k + 3, aov.light[k][1]);
+                            add3(lob + 9 * k + 6, aov.color[k]);
+                        }
                 }
             }
             for (int k = 0; k < 3; ++k) {
@@ -136,6 +146,8 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
                 if (job->emission) job->emission[3 * idx + k] = n ? (float)(emi[k] / n) : 0.0f;
                 if (job->environment) job->environment[3 * idx + k] = n ? (float)(env[k] / n) : 0.0f;
             }
+            if (job->lobes)
+                for (int k = 0; k < TR_LOBE_PASSES; ++k) job->lobes[TR_LOBE_PASSES * idx + k] = n ? (float)(lob[k] / n) : 0.0f;
             if (job->depth) job->depth[idx] = (float)depth;
             if (job->object) job->object[idx] = (float)object;
         }

@@ -18,6 +18,8 @@
 #include "scene.h"
 #include "film.h"
 
+#define TR_LOBE_PASSES 27 /* 3 kinds x (direct, indirect, colour) x RGB */
+
 /* the widest splat: a border of this many pixels (a radius up to 16.5 px) */
 #define TR_FILM_MAX_BORDER 16
 
@@ -38,6 +40,8 @@ typedef struct {
     float *albedo; /* width*height*3: mean over samples, or NULL */
     float *emission, *environment; /* width*height*3: means over samples (path), or NULL */
     float *object; /* width*height: object id of the first sample, or NULL */
+    float *lobes;  /* width*height*TR_LOBE_PASSES (path): means over samples of the light passes (tr_aov),
+                    * diffuse direct, indirect, colour, then glossy's, then transmission's, or NULL */
     int32_t alpha; /* 1: the film's TR_FILM_WA sums each sample's alpha (its camera ray met a surface) */
     volatile const int32_t *cancel; /* nonzero: stop at the next pixel */
     const uint8_t *mask; /* width*height: only pixels where nonzero are rendered (adaptive

@@ -95,13 +95,19 @@ static double shadow_transmittance(const tr_scene *s, const tr_ray *sr, int max_
     return 0.0;
 }
 
-/* L + c, c scaled so its channel sum is at most `limit` (0: no clamp) */
-static inline vec3 add_clamped(vec3 L, vec3 c, double limit) {
+/* the factor that scales c so its channel sum is at most `limit` (0: no clamp) */
+static inline double clamp_scale(vec3 c, double limit) {
     if (limit > 0.0) {
         double sum = fabs(c.x) + fabs(c.y) + fabs(c.z);
-        if (sum > limit) c = v3_scale(c, limit / sum);
+        if (sum > limit) return limit / sum;
     }
-    return v3_add(L, c);
+    return 1.0;
+}
+static inline vec3 add_clamped(vec3 L, vec3 c, double limit) { return v3_add(L, v3_scale(c, clamp_scale(c, limit))); }
+
+/* a / b per channel, 0 where b is 0 */
+static inline vec3 v3_ratio(vec3 a, vec3 b) {
+    return v3(b.x != 0.0 ? a.x / b.x : 0.0, b.y != 0.0 ? a.y / b.y : 0.0, b.z != 0.0 ? a.z / b.z : 0.0);
 }
 
 static inline double mis(double a, double b) {
@@ -120,6 +126,10 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
     int passes = 0;     /* lights passed through (they are transparent; no bounce) */
     int bounces[TR_LOBE_KINDS] = {0}; /* bounces taken of each lobe kind */
     tr_shading shading; /* the closures of this vertex's material, computed once (bsdf.h) */
+    /* the light passes (tr_aov.split): the first hit's lobe shares of the sampled direction, and
+     * L when the first hit's own light was added (L0) and once one bounce's was (L1) */
+    int split = aov && aov->split, attributed = 0, have_L1 = 0;
+    vec3 share[3], L0 = v3(0, 0, 0), L1 = v3(0, 0, 0);
     for (int64_t depth = 0;; ++depth) {
         /* light arriving along this ray reaches the camera directly or after one bounce */
         double clamp_here = depth <= 1 ? set->clamp_direct : set->clamp_indirect;
@@ -151,6 +161,10 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
             --depth;
             continue;
         }
+        if (depth == 1 && !have_L1) { /* the light one bounce brought is in */
+            L1 = L;
+            have_L1 = 1;
+        }
         if (depth + 1 >= max_depth || !tr_material_is_pbr(m)) break;
         vec3 wo = v3_neg(ray.d);
         /* a reflecting surface's light choice skips lights behind it (emitter.h) */
@@ -160,7 +174,9 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
             double u0, u1, u2;
             bounce_3d(smp, depth, 0, s->light_reads, &u0, &u1, &u2);
             if (tr_emitter_sample_at(s, hit.p, choice_n, u0, u1, u2, &es)) {
-                vec3 f = tr_bsdf_eval(s, m, &hit, wo, es.wi);
+                vec3 lobes[3];
+                int split_here = split && depth == 0;
+                vec3 f = split_here ? tr_bsdf_eval_split(s, m, &hit, wo, es.wi, lobes) : tr_bsdf_eval(s, m, &hit, wo, es.wi);
                 if (!v3_is_zero(f) && !v3_is_zero(es.L)) {
                     tr_ray sr;
                     sr.o = tr_offset_origin(hit.p, hit.ng, es.wi, hit.err);
@@ -178,12 +194,13 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
                         /* light sampled here arrives after depth + 1 bounces */
                         double clamp_nee = depth == 0 ? set->clamp_direct : set->clamp_indirect;
                         vec3 Lt = v3_scale(es.L, T);
-                        if (es.delta) {
-                            L = add_clamped(L, v3_mul(beta, v3_mul(f, Lt)), clamp_nee);
-                        } else {
-                            double w = mis(es.pdf, tr_bsdf_pdf(s, m, &hit, wo, es.wi));
-                            L = add_clamped(L, v3_scale(v3_mul(beta, v3_mul(f, Lt)), w / es.pdf), clamp_nee);
-                        }
+                        double k = es.delta ? 1.0 : mis(es.pdf, tr_bsdf_pdf(s, m, &hit, wo, es.wi)) / es.pdf;
+                        vec3 c = v3_scale(v3_mul(beta, v3_mul(f, Lt)), k);
+                        double cs = clamp_scale(c, clamp_nee);
+                        L = v3_add(L, v3_scale(c, cs));
+                        if (split_here)
+                            for (int j = 0; j < 3; ++j)
+                                aov->light[j][0] = v3_add(aov->light[j][0], v3_scale(v3_mul(beta, v3_mul(lobes[j], Lt)), k * cs));
                     }
                 }
             }
@@ -192,6 +209,22 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
         double u0, u1, u2;
         bounce_3d(smp, depth, 1, m->draw_reads, &u0, &u1, &u2);
         if (!tr_bsdf_draw(s, m, &hit, wo, u0, u1, u2, &bs)) break;
+        if (split && depth == 0 && !bs.null) { /* the first hit's lobes share what follows */
+            attributed = 1;
+            L0 = L;
+            if (bs.delta) {
+                for (int j = 0; j < 3; ++j) share[j] = v3(0, 0, 0);
+                if (bs.kind < 3) share[bs.kind] = v3(1, 1, 1);
+            } else {
+                vec3 lobes[3], f = tr_bsdf_eval_split(s, m, &hit, wo, bs.wi, lobes);
+                for (int j = 0; j < 3; ++j) share[j] = v3_ratio(lobes[j], f);
+            }
+            /* the colour is the lobes' albedo as Cycles gives it, energy: a refraction's radiance
+             * scaling 1 / eta^2 (bsdf.h) left out, so the transmission light passes carry it */
+            for (int j = 0; j < 3; ++j)
+                aov->color[j] = v3_add(aov->color[j], v3_scale(v3_mul(bs.weight, share[j]),
+                                                               j == TR_LOBE_TRANSMISSION ? bs.eta * bs.eta : 1.0));
+        }
         if (set->lobe_limit[bs.kind] >= 0 && ++bounces[bs.kind] > set->lobe_limit[bs.kind]) break;
         beta = v3_mul(beta, bs.weight);
         if (v3_is_zero(beta) || !isfinite(beta.x + beta.y + beta.z)) break;
@@ -209,6 +242,13 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
             double u = depth < TR_PATH_LD_DEPTH ? tr_sampler_1d(smp, TR_PATH_RR_DIM + (uint32_t)depth) : tr_rng_1d(&smp->rng);
             if (!(u < q)) break;
             beta = v3_scale(beta, 1.0 / q);
+        }
+    }
+    if (attributed) {
+        if (!have_L1) L1 = L;
+        for (int j = 0; j < 3; ++j) {
+            aov->light[j][0] = v3_add(aov->light[j][0], v3_mul(share[j], v3_sub(L1, L0)));
+            aov->light[j][1] = v3_add(aov->light[j][1], v3_mul(share[j], v3_sub(L, L1)));
         }
     }
     return L;

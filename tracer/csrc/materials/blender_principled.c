@@ -322,7 +322,8 @@ static inline void turn(vec3 *lo, vec3 *li, int *back) {
     }
 }
 
-static vec3 blender_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+static vec3 blender_principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li,
+                                    vec3 *split) {
     int back;
     turn(&lo, &li, &back);
     if (!(lo.z > 0.0) || li.z == 0.0) return v3(0, 0, 0);
@@ -333,19 +334,22 @@ static vec3 blender_principled_eval(const tr_scene *sc, const tr_material *m, co
         vec3 h = v3_normalize(v3_add(lo, li));
         double lh = v3_dot(lo, h);
         if (!(lh > 0.0)) return value;
-        value = v3_scale(c->w[BP_DIFFUSE], li.z * TR_INV_PI);
+        tr_lobe_add(&value, split, TR_LOBE_DIFFUSE, v3_scale(c->w[BP_DIFFUSE], li.z * TR_INV_PI));
         vec3 hs = spin(h, c, 1.0), los = spin(lo, c, 1.0), lis = spin(li, c, 1.0);
         double DG = ggx_d(hs, c->ax, c->ay) * g2(los, lis, c->ax, c->ay) / (4.0 * lo.z);
         double DGg = c->ax == c->ay ? DG : ggx_d(h, c->alpha, c->alpha) * g2(lo, li, c->alpha, c->alpha) / (4.0 * lo.z);
-        if (c->eta_s != 1.0) value = v3_add(value, v3_scale(v3_mul(c->w[BP_SPECULAR], gen_schlick(lh, c->eta_s, c->f0_s)), DG));
+        if (c->eta_s != 1.0)
+            tr_lobe_add(&value, split, TR_LOBE_GLOSSY, v3_scale(v3_mul(c->w[BP_SPECULAR], gen_schlick(lh, c->eta_s, c->f0_s)), DG));
         if (!v3_is_zero(c->w[BP_METAL]))
-            value = v3_add(value, v3_scale(v3_mul(c->w[BP_METAL], c->metal_constant ? c->f0_m : f82_tint(lh, c->f0_m, c->b_m)), DG));
+            tr_lobe_add(&value, split, TR_LOBE_GLOSSY,
+                        v3_scale(v3_mul(c->w[BP_METAL], c->metal_constant ? c->f0_m : f82_tint(lh, c->f0_m, c->b_m)), DG));
         if (!v3_is_zero(c->w[BP_GLASS]))
-            value = v3_add(value, v3_scale(v3_mul(v3_mul(c->w[BP_GLASS], c->rtint_g), gen_schlick(lh, c->eta_g, c->f0_g)), DGg));
+            tr_lobe_add(&value, split, TR_LOBE_GLOSSY,
+                        v3_scale(v3_mul(v3_mul(c->w[BP_GLASS], c->rtint_g), gen_schlick(lh, c->eta_g, c->f0_g)), DGg));
         if (!v3_is_zero(c->w[BP_COAT])) {
             double F = fresnel_d(lh, c->coat_ior);
             double DGc = ggx_d(h, c->alpha_c, c->alpha_c) * g2(lo, li, c->alpha_c, c->alpha_c) / (4.0 * lo.z);
-            value = v3_add(value, v3_scale(c->w[BP_COAT], F * DGc));
+            tr_lobe_add(&value, split, TR_LOBE_GLOSSY, v3_scale(c->w[BP_COAT], F * DGc));
         }
         return value;
     }
@@ -356,7 +360,8 @@ static vec3 blender_principled_eval(const tr_scene *sc, const tr_material *m, co
     if (!(lh > 0.0) || !(hl < 0.0) || den == 0.0) return value;
     vec3 T = v3_mul(v3_sub(v3(1, 1, 1), gen_schlick(lh, c->eta_g, c->f0_g)), c->tint_g);
     double t = ggx_d(h, c->alpha, c->alpha) * g2(lo, li, c->alpha, c->alpha) * fabs(lh * hl) / (lo.z * den * den);
-    return v3_scale(v3_mul(c->w[BP_GLASS], T), t);
+    tr_lobe_add(&value, split, TR_LOBE_TRANSMISSION, v3_scale(v3_mul(c->w[BP_GLASS], T), t));
+    return value;
 }
 
 static double blender_principled_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
@@ -438,6 +443,10 @@ static vec3 kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     return tr_bsdf_interface_eval(f, wi, li, blender_principled_eval);
 }
 
+static vec3 kind_eval_split(const tr_bsdf_frame *f, vec3 wi, vec3 li, vec3 *split) {
+    return tr_bsdf_interface_split(f, wi, li, blender_principled_eval, split);
+}
+
 static double kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     return tr_bsdf_interface_pdf(f, wi, li, blender_principled_pdf);
 }
@@ -461,7 +470,7 @@ static int reads_uv(const tr_scene *sc, const tr_material *m) {
 }
 
 const tr_bsdf_kind tr_blender_principled_bsdf = {
-    .name = "blender_principled", .eval = kind_eval, .pdf = kind_pdf, .sample = kind_sample,
+    .name = "blender_principled", .eval = kind_eval, .eval_split = kind_eval_split, .pdf = kind_pdf, .sample = kind_sample,
     .reflects_only = reflects_only, .reads_uv = reads_uv, .reads = TR_READS_ALL, .interface = 1,
     .tangent_frame = 1,
 };

@@ -56,7 +56,7 @@ static void mirror_branches(const tr_scene *sc, const tr_material *m, const tr_h
 }
 
 const tr_bsdf_kind tr_conductor_bsdf = {
-    .name = "conductor", .sample = mirror_sample, .branches = mirror_branches, .reflects_only = tr_bsdf_always,
+    .name = "conductor", .lobe = TR_LOBE_GLOSSY, .sample = mirror_sample, .branches = mirror_branches, .reflects_only = tr_bsdf_always,
     .reads = 0,
 };
 
@@ -108,6 +108,6 @@ static int rough_sample(const tr_bsdf_frame *f, double u0, double u1, double u2,
 }
 
 const tr_bsdf_kind tr_rough_conductor_bsdf = {
-    .name = "roughconductor", .eval = rough_eval, .pdf = rough_pdf, .sample = rough_sample,
+    .name = "roughconductor", .lobe = TR_LOBE_GLOSSY, .eval = rough_eval, .pdf = rough_pdf, .sample = rough_sample,
     .reflects_only = tr_bsdf_always, .reads = TR_READS_U12,
 };

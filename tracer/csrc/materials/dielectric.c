@@ -42,5 +42,5 @@ static void branches(const tr_scene *sc, const tr_material *m, const tr_hit *hit
 }
 
 const tr_bsdf_kind tr_dielectric_bsdf = {
-    .name = "dielectric", .sample = sample, .branches = branches, .reads = TR_READS_U0, .interface = 1,
+    .name = "dielectric", .lobe = TR_LOBE_GLOSSY, .sample = sample, .branches = branches, .reads = TR_READS_U0, .interface = 1,
 };

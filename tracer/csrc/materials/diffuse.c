@@ -31,6 +31,6 @@ static int sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bs
 }
 
 const tr_bsdf_kind tr_diffuse_bsdf = {
-    .name = "diffuse", .eval = eval, .pdf = pdf, .sample = sample, .reflects_only = tr_bsdf_always,
+    .name = "diffuse", .eval = eval, .lobe = TR_LOBE_DIFFUSE, .pdf = pdf, .sample = sample, .reflects_only = tr_bsdf_always,
     .reads = TR_READS_U12,
 };

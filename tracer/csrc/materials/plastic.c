@@ -96,16 +96,18 @@ static double prob_specular(const tr_material *m, double co) {
     return ps + pd > 0.0 ? ps / (ps + pd) : 0.0;
 }
 
-static vec3 plastic_eval(const tr_material *m, vec3 rho, vec3 lo, vec3 li) {
+static vec3 plastic_eval(const tr_material *m, vec3 rho, vec3 lo, vec3 li, vec3 *split) {
     if (!(lo.z > 0.0) || !(li.z > 0.0)) return v3(0, 0, 0);
     double inv_eta2 = 1.0 / (m->ior * m->ior);
-    vec3 f = v3_scale(base(m, rho), TR_INV_PI * inv_eta2 * coat_t(m, lo.z) * coat_t(m, li.z) * li.z);
+    vec3 f = v3(0, 0, 0);
+    tr_lobe_add(&f, split, TR_LOBE_DIFFUSE,
+                v3_scale(base(m, rho), TR_INV_PI * inv_eta2 * coat_t(m, lo.z) * coat_t(m, li.z) * li.z));
     if (m->type == TR_MAT_ROUGH_PLASTIC) {
         vec3 h = v3_normalize(v3_add(lo, li));
         tr_microfacet d = tr_mf_of(m);
         double s = tr_fresnel_signed(v3_dot(lo, h), m->ior) * tr_mf_d(d, h) * tr_mf_g1(d, lo, h) *
                    tr_mf_g1(d, li, h) / (4.0 * lo.z);
-        f = v3_add(f, v3_scale(m->specular, s));
+        tr_lobe_add(&f, split, TR_LOBE_GLOSSY, v3_scale(m->specular, s));
     }
     return f;
 }
@@ -148,7 +150,7 @@ static int plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, do
     if (!(li->z > 0.0)) return 0;
     *pdf = plastic_pdf(m, lo, *li);
     if (!(*pdf > 0.0)) return 0;
-    *weight = v3_scale(plastic_eval(m, rho, lo, *li), 1.0 / *pdf);
+    *weight = v3_scale(plastic_eval(m, rho, lo, *li, NULL), 1.0 / *pdf);
     return 1;
 }
 
@@ -156,7 +158,12 @@ static int plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, do
 
 static vec3 eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     if (tr_bsdf_off_side(f, wi)) return v3(0, 0, 0);
-    return plastic_eval(f->m, tr_texture_eval_hit(f->sc, f->m->color_texture, f->hit), f->lo, li);
+    return plastic_eval(f->m, tr_texture_eval_hit(f->sc, f->m->color_texture, f->hit), f->lo, li, NULL);
+}
+
+static vec3 eval_split(const tr_bsdf_frame *f, vec3 wi, vec3 li, vec3 *split) {
+    if (tr_bsdf_off_side(f, wi)) return v3(0, 0, 0);
+    return plastic_eval(f->m, tr_texture_eval_hit(f->sc, f->m->color_texture, f->hit), f->lo, li, split);
 }
 
 static double pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
@@ -189,11 +196,11 @@ static void coat_branches(const tr_scene *sc, const tr_material *m, const tr_hit
 }
 
 const tr_bsdf_kind tr_plastic_bsdf = {
-    .name = "plastic", .eval = eval, .pdf = pdf, .sample = sample, .branches = coat_branches,
+    .name = "plastic", .eval = eval, .eval_split = eval_split, .pdf = pdf, .sample = sample, .branches = coat_branches,
     .reflects_only = tr_bsdf_always, .reads = TR_READS_ALL,
 };
 
 const tr_bsdf_kind tr_rough_plastic_bsdf = {
-    .name = "roughplastic", .eval = eval, .pdf = pdf, .sample = sample, .reflects_only = tr_bsdf_always,
+    .name = "roughplastic", .eval = eval, .eval_split = eval_split, .pdf = pdf, .sample = sample, .reflects_only = tr_bsdf_always,
     .reads = TR_READS_ALL,
 };

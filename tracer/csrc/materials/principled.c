@@ -148,7 +148,8 @@ static vec3 half_vector(vec3 lo, vec3 li, double eta_p, int reflect) {
     return h.z < 0.0 ? v3_neg(h) : h;
 }
 
-static vec3 principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+static vec3 principled_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li,
+                            vec3 *split) {
     if (lo.z == 0.0) return v3(0, 0, 0);
     weights local;
     const weights *w = weights_of(sc, m, hit, &local);
@@ -177,19 +178,19 @@ static vec3 principled_eval(const tr_scene *sc, const tr_material *m, const tr_h
         } else {
             Fp = v3(bsdf * F, bsdf * F, bsdf * F);
         }
-        value = v3_add(value, v3_scale(Fp, D * G / (4.0 * co)));
+        tr_lobe_add(&value, split, TR_LOBE_GLOSSY, v3_scale(Fp, D * G / (4.0 * co)));
     }
     if (refract && bsdf > 0.0 && compatible(h, lo, li, 0) && F < 1.0) {
         double hl = v3_dot(li, h), den = lh + eta_p * hl;
         double t = fabs((1.0 - F) * D * G * eta_p * eta_p * lh * hl / (lo.z * den * den)) / (eta_p * eta_p);
-        value = v3_add(value, v3_scale(v3(sqrt(w->base.x), sqrt(w->base.y), sqrt(w->base.z)), bsdf * t));
+        tr_lobe_add(&value, split, TR_LOBE_TRANSMISSION, v3_scale(v3(sqrt(w->base.x), sqrt(w->base.y), sqrt(w->base.z)), bsdf * t));
     }
     if (!reflect || !front) return value;
     if (w->clearcoat > 0.0 && compatible(h, lo, li, 1)) {
         double Fcc = schlick(0.04, lh, eta);
         double Gcc = smith_ggx1(lo, h, 0.25) * smith_ggx1(li, h, 0.25);
         double c = 0.25 * w->clearcoat * Fcc * gtr1_d(h, gloss_alpha(w->gloss)) * Gcc * ci;
-        value = v3_add(value, v3(c, c, c));
+        tr_lobe_add(&value, split, TR_LOBE_GLOSSY, v3(c, c, c));
     }
     if (brdf > 0.0) {
         double Fo = schlick_weight(ci), Fi = schlick_weight(co); /* Mitsuba's o is our light side */
@@ -202,11 +203,11 @@ static vec3 principled_eval(const tr_scene *sc, const tr_material *m, const tr_h
             double f_ss = 1.25 * (fss * (1.0 / (ci + co) - 0.5) + 0.5);
             f += (f_ss - f) * w->flatness;
         }
-        value = v3_add(value, v3_scale(w->base, brdf * ci * TR_INV_PI * f));
+        tr_lobe_add(&value, split, TR_LOBE_DIFFUSE, v3_scale(w->base, brdf * ci * TR_INV_PI * f));
         if (w->sheen > 0.0 && w->metallic < 1.0) {
             vec3 tint = tint_color(w->base);
             vec3 cs = v3_add(v3(1, 1, 1), v3_scale(v3_sub(tint, v3(1, 1, 1)), w->sheen_tint));
-            value = v3_add(value, v3_scale(cs, w->sheen * (1.0 - w->metallic) * schlick_weight(fabs(cd)) * ci));
+            tr_lobe_add(&value, split, TR_LOBE_DIFFUSE, v3_scale(cs, w->sheen * (1.0 - w->metallic) * schlick_weight(fabs(cd)) * ci));
         }
     }
     return value;
@@ -349,7 +350,8 @@ static inline void thin_turn(vec3 *lo, vec3 *li) {
     }
 }
 
-static vec3 principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li) {
+static vec3 principled_thin_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 lo, vec3 li,
+                                 vec3 *split) {
     if (lo.z == 0.0) return v3(0, 0, 0);
     thin_turn(&lo, &li);
     weights local;
@@ -371,12 +373,12 @@ static vec3 principled_thin_eval(const tr_scene *sc, const tr_material *m, const
             Ft.y = F + (schlick(tint.y * r0 * r0, lh, w->eta) - F) * w->spec_tint;
             Ft.z = F + (schlick(tint.z * r0 * r0, lh, w->eta) - F) * w->spec_tint;
             if (!(w->spec_tint > 0.0)) Ft = v3(F, F, F);
-            value = v3_add(value, v3_scale(Ft, w->spec_trans * DG / (4.0 * co)));
+            tr_lobe_add(&value, split, TR_LOBE_GLOSSY, v3_scale(Ft, w->spec_trans * DG / (4.0 * co)));
         }
         if (refract && compatible(h, lo, li, 0)) {
             tr_microfacet d = spec_distribution(w, (0.65 * w->eta - 0.35) * w->roughness);
             double DG = tr_mf_d(d, h) * tr_mf_g1(d, lo, h) * tr_mf_g1(d, li, h);
-            value = v3_add(value, v3_scale(w->base, w->spec_trans * (1.0 - F) * DG / (4.0 * co)));
+            tr_lobe_add(&value, split, TR_LOBE_TRANSMISSION, v3_scale(w->base, w->spec_trans * (1.0 - F) * DG / (4.0 * co)));
         }
     }
     if (reflect && w->spec_trans < 1.0 && w->diff_trans < 1.0) {
@@ -391,15 +393,15 @@ static vec3 principled_thin_eval(const tr_scene *sc, const tr_material *m, const
             f += (f_ss - f) * w->flatness;
         }
         double k = (1.0 - w->spec_trans) * (1.0 - w->diff_trans);
-        value = v3_add(value, v3_scale(w->base, k * ci * TR_INV_PI * f));
+        tr_lobe_add(&value, split, TR_LOBE_DIFFUSE, v3_scale(w->base, k * ci * TR_INV_PI * f));
         if (w->sheen > 0.0) {
             vec3 tint = tint_color(w->base);
             vec3 cs = v3_add(v3(1, 1, 1), v3_scale(v3_sub(tint, v3(1, 1, 1)), w->sheen_tint));
-            value = v3_add(value, v3_scale(cs, w->sheen * k * schlick_weight(fabs(cd)) * ci));
+            tr_lobe_add(&value, split, TR_LOBE_DIFFUSE, v3_scale(cs, w->sheen * k * schlick_weight(fabs(cd)) * ci));
         }
     }
     if (refract && w->spec_trans < 1.0 && w->diff_trans > 0.0)
-        value = v3_add(value, v3_scale(w->base, (1.0 - w->spec_trans) * w->diff_trans * TR_INV_PI * ci));
+        tr_lobe_add(&value, split, TR_LOBE_DIFFUSE, v3_scale(w->base, (1.0 - w->spec_trans) * w->diff_trans * TR_INV_PI * ci));
     return value;
 }
 
@@ -463,6 +465,10 @@ static vec3 kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     return tr_bsdf_interface_eval(f, wi, li, principled_eval);
 }
 
+static vec3 kind_eval_split(const tr_bsdf_frame *f, vec3 wi, vec3 li, vec3 *split) {
+    return tr_bsdf_interface_split(f, wi, li, principled_eval, split);
+}
+
 static double kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     return tr_bsdf_interface_pdf(f, wi, li, principled_pdf);
 }
@@ -475,6 +481,10 @@ static int kind_sample(const tr_bsdf_frame *f, double u0, double u1, double u2, 
 
 static vec3 thin_kind_eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     return tr_bsdf_interface_eval(f, wi, li, principled_thin_eval);
+}
+
+static vec3 thin_kind_eval_split(const tr_bsdf_frame *f, vec3 wi, vec3 li, vec3 *split) {
+    return tr_bsdf_interface_split(f, wi, li, principled_thin_eval, split);
 }
 
 static double thin_kind_pdf(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
@@ -494,12 +504,12 @@ static int reflects_only(const tr_scene *sc, const tr_material *m) {
 }
 
 const tr_bsdf_kind tr_principled_bsdf = {
-    .name = "principled", .eval = kind_eval, .pdf = kind_pdf, .sample = kind_sample,
+    .name = "principled", .eval = kind_eval, .eval_split = kind_eval_split, .pdf = kind_pdf, .sample = kind_sample,
     .reflects_only = reflects_only, .reads_uv = tr_bsdf_always, .reads = TR_READS_ALL,
     .interface = 1, .tangent_frame = 1,
 };
 
 const tr_bsdf_kind tr_principled_thin_bsdf = {
-    .name = "principledthin", .eval = thin_kind_eval, .pdf = thin_kind_pdf, .sample = thin_kind_sample,
+    .name = "principledthin", .eval = thin_kind_eval, .eval_split = thin_kind_eval_split, .pdf = thin_kind_pdf, .sample = thin_kind_sample,
     .reads_uv = tr_bsdf_always, .reads = TR_READS_ALL, .interface = 1, .tangent_frame = 1,
 };

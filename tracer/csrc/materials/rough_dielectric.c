@@ -103,6 +103,6 @@ static int sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bs
 }
 
 const tr_bsdf_kind tr_rough_dielectric_bsdf = {
-    .name = "roughdielectric", .eval = eval, .pdf = pdf, .sample = sample, .reads = TR_READS_ALL,
+    .name = "roughdielectric", .lobe = TR_LOBE_GLOSSY, .eval = eval, .pdf = pdf, .sample = sample, .reads = TR_READS_ALL,
     .interface = 1,
 };

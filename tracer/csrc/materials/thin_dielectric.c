@@ -37,5 +37,5 @@ static void branches(const tr_scene *sc, const tr_material *m, const tr_hit *hit
 }
 
 const tr_bsdf_kind tr_thin_dielectric_bsdf = {
-    .name = "thindielectric", .sample = sample, .branches = branches, .reads = TR_READS_U0, .interface = 1,
+    .name = "thindielectric", .lobe = TR_LOBE_GLOSSY, .sample = sample, .branches = branches, .reads = TR_READS_U0, .interface = 1,
 };
