@@ -1,6 +1,6 @@
 """The noise bench's error estimate and its interval (validation/bench_estimator_mitsuba.py): the
-bootstrap over seeds agrees with the plain estimate, and its 90 % interval of a ratio between two
-renderers of equal noise holds 1 about 90 % of the time."""
+leave-one-out estimates agree with the plain estimate, and the 90 % interval of a ratio between two
+renderers of equal noise holds 1 about 90 % of the time, and excludes it when one is noisier."""
 import numpy as np
 
 from validation import bench_estimator_mitsuba as B
@@ -11,32 +11,34 @@ def renders(rng, n, sigma, shape=(12, 10, 4)):
     return [0.5 + sigma * rng.standard_normal(shape) for _ in range(n)]
 
 
-def test_bootstrap_centres_on_the_estimate():
+def test_leave_one_out_estimates_are_the_estimate_without_that_render():
     rng = np.random.default_rng(3)
     imgs = renders(rng, 32, 0.1)
-    b = B.relvar_bootstrap(imgs, rng, boot=300)
+    jk = B.relvar_jackknife(imgs)
     plain = B.relvar(imgs)
-    assert abs(plain - 0.01 / 0.51 ** 2) < 0.15 * plain          # the estimate itself: sigma^2 / (mean + eps)^2
-    # the resamplings centre on it, low by the bootstrap's (n - 1) / n for a variance (the same factor on
-    # both sides of a ratio)
-    assert abs(np.mean(b) - plain * 31 / 32) < 0.01 * plain
-    assert 0.005 * plain < np.std(b) < 0.2 * plain                # and spread (one image: relative sd ~ 1/sqrt(16 n))
+    assert abs(plain - 0.01 / 0.51 ** 2) < 0.15 * plain           # the estimate: sigma^2 / (mean + eps)^2
+    for i in (0, 17, 31):                                          # each is relvar without render i
+        assert abs(jk[i] - B.relvar(imgs[:i] + imgs[i + 1:])) < 1e-12 * plain
+    assert abs(np.mean(jk) - plain) < 0.01 * plain
+
+
+def interval(rng, sigma_a, sigma_b, shape):
+    a, b = renders(rng, 32, sigma_a, shape), renders(rng, 32, sigma_b, shape)
+    r = B.relvar(a) / B.relvar(b)
+    return r, B.ratio_interval(r, B.relvar_jackknife(a), B.relvar_jackknife(b))
 
 
 def test_ratio_interval_is_calibrated():
     rng = np.random.default_rng(4)
     holds = 0
-    for _ in range(60):
+    for _ in range(80):
         # few pixels, so that the ratio's spread over seeds is wide enough to test the interval
-        a, b = renders(rng, 32, 0.1, (2, 2, 3)), renders(rng, 32, 0.1, (2, 2, 3))
-        lo, hi = B.ratio_interval(B.relvar_bootstrap(a, rng, 300), B.relvar_bootstrap(b, rng, 300))
-        assert lo < hi
+        r, (lo, hi) = interval(rng, 0.1, 0.1, (2, 2, 3))
+        assert lo < r < hi
         holds += lo <= 1.0 <= hi
-    assert 45 <= holds <= 60                                       # 90 % nominal: 54 expected of 60
+    assert 62 <= holds <= 80                                       # 90 % nominal: 72 expected of 80
 
 
 def test_interval_excludes_one_when_the_noise_differs():
-    rng = np.random.default_rng(5)
-    lo, hi = B.ratio_interval(B.relvar_bootstrap(renders(rng, 32, 0.15), rng),
-                              B.relvar_bootstrap(renders(rng, 32, 0.1), rng))
+    r, (lo, hi) = interval(np.random.default_rng(5), 0.15, 0.1, (12, 10, 4))
     assert 1.8 < lo < 2.25 < hi < 2.8                               # true ratio 2.25

@@ -21,9 +21,11 @@ grid (bsdf_spheres/test_envmap) twelve seeds gave 1.06-1.30 over three sets of s
 thirty-two give 0.94-1.01, hence SEEDS = 32.  A pixel that a rare sample reaches (a silhouette
 sliver of a thousandth of its area) weighs heavily through the relMSE's small denominator: on
 instancing such pixels are a fifth of our relMSE, and over the pixels where both renderers have
-noise the ratio is 1.03.  Each ratio therefore carries its 90 % interval, a bootstrap over the seeds
-(each side's seeds resampled with replacement, BOOT times, the ratio's 5th and 95th percentiles):
-a ratio whose interval reaches below 1 is not evidence of more noise than Mitsuba's.  On
+noise the ratio is 1.03.  Each ratio therefore carries its 90 % interval from the seeds' spread
+(the jackknife's standard error of each side's log relMSE, the seeds left out one at a time; a
+bootstrap's percentile interval missed its own ratio where rare samples dominate, its resamples
+mostly lacking the rare render): a ratio whose interval reaches below 1 is not evidence of more
+noise than Mitsuba's.  On
 instancing and bsdf_spheres/test_arealight, for instance, the top 1 % of pixels carry 85-88 % of
 either sampler's relMSE (64 seeds), and over the other 99 % our stratified sampler's relMSE is
 1.01x our sobol's.  The projector scenes' sobol / ldsampler is a difference of scrambles: Mitsuba's
@@ -64,7 +66,6 @@ THEIRS = ("independent", "multijitter", "ldsampler")
 PAIRS = [("independent", "independent"), ("stratified", "multijitter"), ("sobol", "ldsampler"),
          ("stratified", "independent"), ("stratified", "ldsampler")]
 EPS = 0.01
-BOOT = 400
 
 
 def relvar(images: list[np.ndarray]) -> float:
@@ -73,26 +74,28 @@ def relvar(images: list[np.ndarray]) -> float:
     return float(np.mean(a.var(axis=0, ddof=1) / (a.mean(axis=0) + EPS) ** 2))
 
 
-def relvar_bootstrap(images: list[np.ndarray], rng: np.random.Generator, boot: int = BOOT) -> np.ndarray:
-    """relvar of `boot` resamplings (with replacement) of the renders: its spread over the seeds.
-    Each resampling's mean and second moment are count-weighted sums over the renders, one matrix
-    product for all of them."""
+def relvar_jackknife(images: list[np.ndarray]) -> np.ndarray:
+    """relvar of the renders with each one left out in turn (its spread over the seeds): from each
+    pixel-channel's sums, the n leave-one-out means and unbiased variances at once."""
     a = np.asarray(images, np.float64)[..., :3].reshape(len(images), -1)
     n = a.shape[0]
-    counts = rng.multinomial(n, np.full(n, 1.0 / n), size=boot).astype(np.float64)
-    out = np.zeros(boot)
-    for lo in range(0, a.shape[1], 1 << 16):       # pixel-channel chunks keep the products small
-        c = a[:, lo:lo + (1 << 16)]
-        m1 = counts @ c / n
-        var = np.maximum(counts @ (c * c) / n - m1 * m1, 0.0) * (n / (n - 1))
-        out += np.sum(var / (m1 + EPS) ** 2, axis=1)
-    return out / a.shape[1]
+    s1, s2 = a.sum(axis=0), (a * a).sum(axis=0)
+    out = np.empty(n)
+    for i in range(n):
+        m = (s1 - a[i]) / (n - 1)
+        var = np.maximum(s2 - a[i] * a[i] - (n - 1) * m * m, 0.0) / (n - 2)
+        out[i] = np.mean(var / (m + EPS) ** 2)
+    return out
 
 
-def ratio_interval(ours: np.ndarray, theirs: np.ndarray) -> list[float]:
-    """The 90 % interval of relvar ours / relvar Mitsuba's from the two sides' independent bootstraps."""
-    r = ours / np.maximum(theirs, 1e-300)
-    return [float(np.percentile(r, 5)), float(np.percentile(r, 95))]
+def ratio_interval(ratio: float, ours: np.ndarray, theirs: np.ndarray) -> list[float]:
+    """The 90 % interval of relvar ours / relvar Mitsuba's: the jackknife's standard errors of the
+    two sides' log relvar (independent renders: their variances add), +-1.645 of them about the ratio."""
+    def se2(jk):
+        lj = np.log(np.maximum(jk, 1e-300))
+        return (len(jk) - 1) / len(jk) * float(np.sum((lj - lj.mean()) ** 2))
+    h = 1.645 * float(np.sqrt(se2(ours) + se2(theirs)))
+    return [ratio * float(np.exp(-h)), ratio * float(np.exp(h))]
 
 
 def scene_list(quick: bool) -> list[tuple[str, tracer.Scene, int, int]]:
@@ -133,8 +136,7 @@ def bench_scene(name: str, scene, width: int, height: int, spp: int, seeds: int)
     except NotConvertible as e:
         return {**row, "skipped": f"not convertible: {e}"}
     compiled = tracer.compile_scene(scene)
-    rng = np.random.default_rng(12345)
-    boot = {}
+    jack = {}
     for s in OURS:
         imgs, times = [], []
         for k in range(seeds):
@@ -144,7 +146,7 @@ def bench_scene(name: str, scene, width: int, height: int, spp: int, seeds: int)
             imgs.append(r.image)
         row[f"ours_{s}"] = relvar(imgs)
         row[f"ours_{s}_s"] = min(times)
-        boot[f"ours_{s}"] = relvar_bootstrap(imgs, rng)
+        jack[f"ours_{s}"] = relvar_jackknife(imgs)
     if _map_beside_lights(scene):   # the environment's half share switched off: its own gain
         off = tracer.compile_scene(scene, estimator_off=("environment_share",))
         row["ours_stratified_env_share_off"] = relvar([
@@ -162,10 +164,10 @@ def bench_scene(name: str, scene, width: int, height: int, spp: int, seeds: int)
             imgs.append(img)
         row[f"mitsuba_{s}"] = relvar(imgs)
         row[f"mitsuba_{s}_s"] = min(times)
-        boot[f"mitsuba_{s}"] = relvar_bootstrap(imgs, rng)
+        jack[f"mitsuba_{s}"] = relvar_jackknife(imgs)
     for o, m in PAIRS:
         row[f"ratio_{o}_{m}"] = row[f"ours_{o}"] / max(row[f"mitsuba_{m}"], 1e-300)
-        row[f"ci_{o}_{m}"] = ratio_interval(boot[f"ours_{o}"], boot[f"mitsuba_{m}"])
+        row[f"ci_{o}_{m}"] = ratio_interval(row[f"ratio_{o}_{m}"], jack[f"ours_{o}"], jack[f"mitsuba_{m}"])
     return row
 
 
@@ -197,7 +199,7 @@ def _markdown(doc: dict) -> str:
         lines.append(f"| {r['scene']} | {r['filter']} | " + " | ".join(cell(r, o, t) for o, t in PAIRS)
                      + f" | {r['ours_stratified_s'] / max(r['mitsuba_multijitter_s'], 1e-9):.2f} | {gain} |")
     if done:
-        lines += ["", "Ratios with their 90 % intervals (a bootstrap over the seeds, module docstring). "
+        lines += ["", "Ratios with their 90 % intervals (the jackknife over the seeds, module docstring). "
                   "Geometric means over the scenes: " + ", ".join(
             f"{o} / {t} {float(np.exp(np.mean([np.log(r[f'ratio_{o}_{t}']) for r in done]))):.2f}" for o, t in PAIRS)
             + "; worst: " + ", ".join(f"{o} / {t} {max(r[f'ratio_{o}_{t}'] for r in done):.2f}" for o, t in PAIRS) + "."]
