@@ -15,25 +15,7 @@
  * mirror ball) has no ray (tmax 0), and its pixel stays black and transparent as in Cycles.
  */
 #include "camera.h"
-
-/* Shirley-Chiu concentric map of the unit square to the unit disk. */
-static void concentric_disk(double u, double v, double *dx, double *dy) {
-    double a = 2.0 * u - 1.0, b = 2.0 * v - 1.0;
-    if (a == 0.0 && b == 0.0) {
-        *dx = *dy = 0.0;
-        return;
-    }
-    double r, phi;
-    if (fabs(a) > fabs(b)) {
-        r = a;
-        phi = (TR_PI / 4.0) * (b / a);
-    } else {
-        r = b;
-        phi = (TR_PI / 2.0) - (TR_PI / 4.0) * (a / b);
-    }
-    *dx = r * cos(phi);
-    *dy = r * sin(phi);
-}
+#include "warp.h"
 
 /* cos(theta) forward plus sin(theta) along the image-plane direction (a, b) / r: a fisheye's ray
  * at angle theta from the axis */
@@ -138,7 +120,7 @@ tr_ray tr_camera_ray(const tr_camera *cam, double x, double y, double lens_u, do
             lx = 2.0 * lens_u - 1.0;
             ly = 2.0 * lens_v - 1.0;
         } else {
-            concentric_disk(lens_u, lens_v, &lx, &ly);
+            tr_concentric_disk(lens_u, lens_v, &lx, &ly);
         }
         /* the point this ray would hit on the plane of focus */
         double t_focus = cam->focus_distance / v3_dot(ray.d, cam->w);

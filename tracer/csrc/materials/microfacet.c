@@ -1,5 +1,6 @@
 /* microfacet.c: GGX and Beckmann distributions, Smith masking, the rough interface's
  * albedos (microfacet.h). */
+#include "../warp.h"
 #include "../microfacet.h"
 
 #include "../material.h"
@@ -231,15 +232,8 @@ static vec3 ggx_visible_slopes(tr_microfacet d, vec3 wi, double u1, double u2) {
         cp = tr_clamp(v.x * r, -1.0, 1.0);
     }
     double ct = v.z, st = sqrt(tr_fmax(0.0, 1.0 - ct * ct));
-    /* Shirley and Chiu's concentric map of (u1, u2) to the unit disk */
-    double a = 2.0 * u1 - 1.0, b = 2.0 * u2 - 1.0, px = 0.0, py = 0.0;
-    if (a != 0.0 || b != 0.0) {
-        int q = fabs(a) < fabs(b);
-        double r = q ? b : a, rp = q ? a : b, phi = 0.25 * TR_PI * rp / r;
-        if (q) phi = 0.5 * TR_PI - phi;
-        px = r * cos(phi);
-        py = r * sin(phi);
-    }
+    double px, py;
+    tr_concentric_disk(u1, u2, &px, &py);
     double sh = 0.5 * (1.0 + ct);
     py = (1.0 - sh) * sqrt(tr_fmax(0.0, 1.0 - px * px)) + sh * py;
     double pz = sqrt(tr_fmax(0.0, 1.0 - px * px - py * py));
