@@ -67,13 +67,15 @@ def test_aovs_depth_normal_albedo_object():
     red = T.PhongMaterial(color=(1, 0, 0), diffuse=0.5)
     s = T.Scene(camera=T.OrthographicCamera(position=(0, 0, 5), look_at=(0, 0, 0), up=(0, 1, 0), size=2.0),
                 objects=[T.Object(shape=T.Plane(point=(0, 0, 0)), material="default"),
-                         T.Object(shape=T.Sphere(center=(1, 0, 1), radius=0.5), material=red)],
+                         T.Object(shape=T.Sphere(center=(1, 0, 1), radius=0.8), material=red)],
                 render=T.RenderSettings(width=8, height=8, spp=4))
-    r = tracer.render(s, aovs=tracer.AOVS)
+    r = tracer.render(s, aovs=("depth", "normal", "albedo", "object"))
     d, n, a, o = (r.aovs[k] for k in ("depth", "normal", "albedo", "object"))
     assert np.allclose(d[0, 0], 5.0) and np.allclose(n[0, 0], (0, 0, 1)) and o[0, 0] == 0
     assert np.allclose(a[0, 0], 0.8)          # default material: colour 0.8, kd 1
-    # pixel (row 3, col 6) centre = (1.0 - 0.25 * 0.5, ...) lies on the sphere's top
+    # pixel (row 4, col 6) covers x in [1, 1.5], y in [-0.5, 0] (the view is 4 wide): all of it on the
+    # sphere (its farthest corner 0.71 from the centre, the radius 0.8), so every sample's albedo is the
+    # sphere's
     assert o[4, 6] == 1 and d[4, 6] < 4.5 and np.allclose(a[4, 6], (0.5, 0, 0))
 
 

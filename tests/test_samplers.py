@@ -68,6 +68,27 @@ def _slope(sobol, independent=False):
     return np.polyfit(np.log(ns), np.log(var), 1)[0]
 
 
+@pytest.mark.parametrize("sobol,bound", [(False, 1.15), (True, 1.4)])
+def test_a_pixels_dimensions_are_paired_at_random(sobol, bound):
+    """Which point of one dimension pair a sample takes tells nothing of which it takes in another
+    (the padding): a 4-D integrand coupling two pairs, averaged over a pixel's 16 samples, has the
+    variance it has with the second pair's points dealt to the samples at random.  Measured 1.02-1.06x
+    stratified (Kensler's permutation; 1.8x with our earlier hash, whose permutations of 16 shared
+    their low bits), 1.1-1.25x Sobol' (its index shuffle is a nested scramble, not any permutation;
+    Mitsuba's ldsampler 1.25x, its multijitter 0.93x)."""
+    rng = np.random.default_rng(0)
+
+    def f(a, b):
+        return np.sin(3 * a[:, 0] + 2 * b[:, 0]) + (a[:, 1] > b[:, 1]) + np.exp(a[:, 0] * b[:, 1])
+    for d0, d1 in ((0, 67), (65, 71)):
+        paired, dealt = [], []
+        for px in range(2000):
+            a, b = points(16, d0, px, 1000, sobol), points(16, d1, px, 1000, sobol)
+            paired.append(f(a, b).mean())
+            dealt.append(f(a, b[rng.permutation(16)]).mean())
+        assert np.var(paired) < bound * np.var(dealt), (d0, d1, np.var(paired) / np.var(dealt))
+
+
 def test_variance_falls_faster_than_one_over_n_with_the_stratified_patterns():
     """On a smooth 2-D integrand the estimate's variance falls as N^-1 with independent points,
     as N^-2 with the multi-jittered strata (jittered sampling's rate) and at least as fast with
