@@ -301,6 +301,8 @@ def image_pixels(ctx: ExportContext, img, raw: bool = False) -> np.ndarray:
     key = ("raw", img.name_full) if raw else img.name_full
     if key in ctx.images:
         return ctx.images[key]
+    if _tiled(img):
+        return _udim_atlas(ctx, img, raw)[0]
     w, h = img.size
     if w == 0 or h == 0:
         raise ValueError(f"image {img.name!r}: no pixels (file {img.filepath!r} missing?)")
@@ -353,13 +355,97 @@ def file_colorspace(img, raw: bool = False) -> Optional[str]:
 def image_file(img, raw: bool = False) -> tuple[str, str]:
     """(file, colorspace) of an ImageTexture for the image: its file when file_colorspace can decode
     it, else no file (a saved scene writes the converted pixels)."""
-    cs = file_colorspace(img, raw)
+    cs = None if _tiled(img) else file_colorspace(img, raw)   # a UDIM atlas is not its files: the scene carries it
     return (img.filepath or img.name, cs) if cs is not None else ("", "linear")
+
+
+def _tiled(img) -> bool:
+    return getattr(img, "source", "FILE") == "TILED"
+
+
+UDIM_MISSING = (1.0, 0.0, 1.0)     # a tile the image lacks (a hole in the grid): Cycles' missing-texture magenta
+
+
+def _udim_atlas(ctx: ExportContext, img, raw: bool):
+    """A UDIM image (Image source Tiled) as one image: its tiles side by side, tile 1001 + u + 10 v at
+    column u and row v from the bottom of a grid as wide and as high as the tiles it has, each tile
+    read from its file (the path's <UDIM> or <UVTILE> token replaced) and decoded as image_pixels
+    decodes the image; a lookup at uv then reads the atlas at (u / columns, v / rows)
+    (udim_uv).  Returns (rgb, alpha as grey RGB, (columns, rows)), cached per image."""
+    key = ("udim", raw, img.name_full)
+    if key in ctx.images:
+        return ctx.images[key]
+    import bpy
+    import OpenImageIO as oiio
+    tiles = sorted(t.number for t in img.tiles)
+    cols = max((n - 1001) % 10 for n in tiles) + 1
+    rows = max((n - 1001) // 10 for n in tiles) + 1
+    path = bpy.path.abspath(img.filepath_raw or img.filepath)
+    size = None
+    planes = {}
+    for n in tiles:
+        u, v = (n - 1001) % 10, (n - 1001) // 10
+        f = path.replace("<UDIM>", str(n)).replace("<UVTILE>", f"u{u + 1}_v{v + 1}")
+        inp = oiio.ImageInput.open(f)
+        if inp is None:
+            ctx.warn(f"image {img.name!r}: UDIM tile {n} ({f}) cannot be read ({oiio.geterror()}); it shows magenta, as in Cycles")
+            continue
+        spec = inp.spec()
+        px = inp.read_image(oiio.FLOAT)
+        inp.close()
+        px = np.asarray(px, np.float32).reshape(spec.height, spec.width, spec.nchannels)
+        if size is None:
+            size = (spec.height, spec.width)
+        elif (spec.height, spec.width) != size:
+            buf = oiio.ImageBuf(oiio.ImageSpec(spec.width, spec.height, spec.nchannels, oiio.FLOAT))
+            buf.set_pixels(oiio.ROI(), np.ascontiguousarray(px))
+            px = np.asarray(oiio.ImageBufAlgo.resize(buf, roi=oiio.ROI(0, size[1], 0, size[0], 0, 1, 0, spec.nchannels))
+                            .get_pixels(oiio.FLOAT), np.float32)
+            ctx.warn(f"image {img.name!r}: UDIM tile {n} is {spec.width}x{spec.height}, resized to tile 1001's size")
+        rgb = px[..., :3] if px.shape[2] >= 3 else np.repeat(px[..., :1], 3, axis=2)
+        alpha = px[..., 3] if px.shape[2] == 4 else np.ones(px.shape[:2], np.float32)
+        space = img.colorspace_settings.name
+        if not raw and not _is_data(img) and space not in SCENE_LINEAR:
+            if space == "sRGB" and spec.format.basetype in (oiio.UINT8, oiio.UINT16):
+                from tracer.imageio import srgb_decode
+                rgb = srgb_decode(rgb)
+            else:
+                rgb = _to_scene_linear(ctx, img, rgb, space)
+        planes[(u, v)] = (rgb, alpha)
+    if size is None:
+        raise ValueError(f"image {img.name!r}: none of its UDIM tiles can be read")
+    h, w = size
+    atlas = np.empty((rows * h, cols * w, 3), np.float32)
+    atlas[:] = UDIM_MISSING
+    alpha = np.ones((rows * h, cols * w), np.float32)
+    for (u, v), (rgb, a) in planes.items():
+        y = (rows - 1 - v) * h            # rows from the top; tile row v counts from the bottom
+        atlas[y:y + h, u * w:(u + 1) * w] = rgb
+        alpha[y:y + h, u * w:(u + 1) * w] = a
+    out = (np.ascontiguousarray(atlas), np.ascontiguousarray(np.repeat(alpha[..., None], 3, axis=2)), (cols, rows))
+    ctx.images[key] = out
+    return out
+
+
+def udim_uv(ctx: ExportContext, mat, img, uvt):
+    """The texture's uv map (scale, offset, rotation) composed with a UDIM atlas's (u / columns,
+    v / rows); unchanged for an image of one tile.  A rotated map on an atlas of unequal columns
+    and rows does not compose into the format's map: its rotation is dropped, with a warning."""
+    if not _tiled(img):
+        return uvt
+    cols, rows = _udim_atlas(ctx, img, False)[2]
+    (s0, s1), (o0, o1), rot = uvt
+    if rot and cols != rows:
+        ctx.warn(f"material {mat.name!r}: the rotation of UDIM image {img.name!r}'s mapping is dropped")
+        rot = 0.0
+    return (s0 / cols, s1 / rows), (o0 / cols, o1 / rows), rot
 
 
 def image_alpha(ctx: ExportContext, img) -> np.ndarray:
     """An image's alpha channel as grey RGB, top row first (1 where it has none)."""
     key = ("alpha", img.name_full)
+    if key not in ctx.images and _tiled(img):
+        return _udim_atlas(ctx, img, False)[1]
     if key not in ctx.images:
         w, h = img.size
         px = np.empty(w * h * img.channels, np.float32)
@@ -470,6 +556,7 @@ def _texture_of(ctx: ExportContext, mat, socket):
             ctx.warn(f"material {mat.name!r}: the image {node.image.name!r} is exported on the active UV map")
             uvt = ((1.0, 1.0), (0.0, 0.0), 0.0)
         wrap, filt = _image_lookup(ctx, mat, node)
+        uvt = udim_uv(ctx, mat, node.image, uvt)
         alpha = socket.links[0].from_socket.name == "Alpha"
         # an alpha texture's pixels are not its file's colours: no file, so a saved scene writes them
         file, cs = ("", "linear") if alpha else image_file(node.image)
@@ -507,6 +594,7 @@ def _node_chain(ctx: ExportContext, mat, socket):
         if uvt is None:
             raise node_chain.Unsupported("an image's texture coordinates")
         wrap, filt = _image_lookup(ctx, mat, node)
+        uvt = udim_uv(ctx, mat, node.image, uvt)
         px = image_alpha(ctx, node.image)[..., 0] if out_name == "Alpha" else image_pixels(ctx, node.image)
         return node_chain.Field(np.asarray(px, np.float64), (px.shape[:2], wrap, filt, uvt))
     v = node_chain.evaluate(ctx, mat, socket, image_leaf)
@@ -589,7 +677,8 @@ def _normal_map(ctx: ExportContext, mat, node):
         ctx.warn(f"material {mat.name!r}: normal map image {img.name!r} is not Non-Color; read as raw data anyway")
     tex_node = col.links[0].from_node
     file, cs = image_file(img, raw=True)
-    return T.ImageTexture(file=file, colorspace=cs,
+    scale, offset, _ = udim_uv(ctx, mat, img, ((1.0, 1.0), (0.0, 0.0), 0.0))
+    return T.ImageTexture(file=file, colorspace=cs, scale=scale, offset=offset,
                           filter=_image_lookup(ctx, mat, tex_node)[1], pixels=image_pixels(ctx, img, raw=True))
 
 

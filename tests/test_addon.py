@@ -521,6 +521,56 @@ def _image(name, w, h, rgba, tmp_path, ext="exr", data=False):
     return img
 
 
+def test_a_udim_image_renders_each_tile_where_cycles_does(scene, tmp_path):
+    """An Image Texture of a UDIM image (tiles 1001 red, 1002 blue and 1011 green from their files,
+    1012 missing, sRGB PNGs) on a plane whose UVs span [0, 2]^2, lighting it as an emission, seen from
+    above: each quarter of the plane shows its tile as Cycles shows it (its mean within 0.02; the
+    missing tile Cycles' missing-texture magenta).  Before, only tile 1001 was read and repeated over the four quarters."""
+    from validation import cycles
+    import OpenImageIO as oiio
+    colours = {1001: (1.0, 0.0, 0.0), 1002: (0.0, 0.0, 1.0), 1011: (0.0, 1.0, 0.0)}
+    for n, c in colours.items():
+        f = str(tmp_path / f"tiles.{n}.png")
+        out = oiio.ImageOutput.create(f)
+        out.open(f, oiio.ImageSpec(8, 8, 3, oiio.UINT8))
+        out.write_image(np.full((8, 8, 3), np.array(c) * 204, np.uint8))    # 0.8 in sRGB bytes
+        out.close()
+    img = bpy.data.images.load(str(tmp_path / "tiles.1001.png"))
+    img.source = "TILED"
+    assert sorted(t.number for t in img.tiles) == [1001, 1002, 1011]
+    for name in ("Sphere", "Point"):
+        bpy.data.objects.remove(bpy.data.objects[name])
+    plane = bpy.data.objects["Plane"]
+    uv = np.empty(2 * len(plane.data.loops), np.float32)
+    plane.data.uv_layers.active.data.foreach_get("uv", uv)
+    plane.data.uv_layers.active.data.foreach_set("uv", uv * 2)
+    mat = bpy.data.materials.new("udim")
+    mat.use_nodes = True
+    nt = mat.node_tree
+    tex, em = nt.nodes.new("ShaderNodeTexImage"), nt.nodes.new("ShaderNodeEmission")
+    tex.image, tex.interpolation = img, "Closest"
+    nt.links.new(tex.outputs["Color"], em.inputs["Color"])
+    nt.links.new(em.outputs[0], nt.nodes["Material Output"].inputs["Surface"])
+    plane.data.materials.append(mat)
+    cam = bpy.data.objects["Camera"]
+    cam.location, cam.rotation_euler = (0, 0, 10), (0, 0, 0)
+    cam.data.type, cam.data.ortho_scale = "ORTHO", 10
+    w = h = 32
+    cycles.configure(scene, w, h, max_depth=2)
+    ref = cycles.render(scene, 16, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [x for x in ctx.warnings if "tile" in x], ctx.warnings
+    ours = tracer.render(s, width=w, height=h, spp=16).image[..., :3]
+    srgb08 = tracer.imageio.srgb_decode(np.full(3, 0.8, np.float32))[0]
+    quarters = {1011: (slice(2, 14), slice(2, 14)), 1012: (slice(2, 14), slice(18, 30)),
+                1001: (slice(18, 30), slice(2, 14)), 1002: (slice(18, 30), slice(18, 30))}   # top rows: v >= 1
+    for n, q in quarters.items():
+        want = np.array(colours[n]) * srgb08 if n in colours else np.array((1.0, 0.0, 1.0))
+        assert np.allclose(ref[q].mean(axis=(0, 1)), want, atol=0.02), (n, ref[q].mean(axis=(0, 1)))
+        assert np.allclose(ours[q].mean(axis=(0, 1)), ref[q].mean(axis=(0, 1)), atol=0.02), (n, ours[q].mean(axis=(0, 1)))
+
+
 def test_hdri_world_exports_as_an_importance_sampled_envmap(scene, tmp_path):
     w, h = 16, 8
     rgba = np.ones((h, w, 4), np.float32)
