@@ -59,7 +59,7 @@ Every fallback is added to ExportContext.warnings; nothing is dropped silently.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from itertools import chain
 from typing import Optional
 
@@ -1327,6 +1327,15 @@ def _normal_mapped(m) -> bool:
     return any(_normal_mapped(getattr(m, name)) for name in ("a", "b", "material") if getattr(m, name, None) is not None)
 
 
+def _placed_again(o: T.Object, transform: tuple) -> T.Object:
+    """o at another place: a copy of its fields but the transform (T.Object has no __post_init__ to
+    run, so dataclasses.replace's walk through __init__ is skipped: 0.8 against 2.1 us a copy)."""
+    c = object.__new__(T.Object)
+    c.__dict__.update(o.__dict__)
+    c.transform = transform
+    return c
+
+
 def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, ExportContext]:
     ctx = ctx or ExportContext()
     scene = depsgraph.scene_eval
@@ -1347,7 +1356,7 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
         parts = placed.get(obj.as_pointer())
         if parts is not None:
             transform = tuple(chain.from_iterable(inst.matrix_world))
-            objects += [replace(o, transform=transform) for o in parts]
+            objects += [_placed_again(o, transform) for o in parts]
             continue
         if obj.type == "LIGHT":
             lights += export_light(ctx, obj, objects)
