@@ -631,7 +631,13 @@ def export_material(ctx: ExportContext, mat) -> tuple:
     if tree is not None:
         out = next((n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None)
     node = out.inputs["Surface"].links[0].from_node if out and out.inputs["Surface"].is_linked else None
-    if out is not None and "Volume" in out.inputs and out.inputs["Volume"].is_linked:
+    absorbing = export_interior(ctx, mat) is not None
+    if absorbing and node is None:
+        # a volume alone: Cycles renders no surface at its boundary, only what fills it
+        result = (T.MaskMaterial(opacity=0.0, material=T.DiffuseMaterial(reflectance=(0, 0, 0))), None)
+        ctx.materials[mat.name] = result
+        return result
+    if not absorbing and out is not None and "Volume" in out.inputs and out.inputs["Volume"].is_linked:
         if node is None:
             # a volume alone (fog, smoke in a box): Cycles renders no surface at its boundary
             ctx.warn(f"material {mat.name!r}: its Volume output ({out.inputs['Volume'].links[0].from_node.type}) is "
@@ -650,6 +656,34 @@ def export_material(ctx: ExportContext, mat) -> tuple:
         result = (T.DiffuseMaterial(reflectance=tuple(float(c) for c in mat.diffuse_color[:3])), None)
     ctx.materials[mat.name] = result
     return result
+
+
+def export_interior(ctx: ExportContext, mat) -> Optional[T.AbsorbingMedium]:
+    """What a material's Volume output fills its object with: a Volume Absorption node of constant
+    Color c and Density d is the medium of absorption coefficient d (1 - c) per metre, as Cycles
+    absorbs; None for no volume, and for any other volume shader or linked input (reported once,
+    in export_material)."""
+    if mat is None:
+        return None
+    key = ("interior", mat.name)
+    if key in ctx.materials:
+        return ctx.materials[key]
+    medium = None
+    tree = mat.node_tree
+    out = next((n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None) if tree else None
+    if out is not None and "Volume" in out.inputs and out.inputs["Volume"].is_linked:
+        node = out.inputs["Volume"].links[0].from_node
+        if node.type == "VOLUME_ABSORPTION":
+            c, d = node.inputs["Color"], node.inputs["Density"]
+            if c.is_linked or d.is_linked:
+                ctx.warn(f"material {mat.name!r}: a Volume Absorption with linked inputs is not converted (constant "
+                         "colour and density are)")
+            else:
+                density = max(float(d.default_value), 0.0)
+                medium = T.AbsorbingMedium(sigma_a=tuple(density * (1.0 - min(max(float(x), 0.0), 1.0))
+                                                         for x in c.default_value[:3]))
+    ctx.materials[key] = medium
+    return medium
 
 
 def _normal_map(ctx: ExportContext, mat, node):
@@ -1419,13 +1453,14 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
             continue
         M = _matrix(inst.matrix_world)
         first = len(objects)
+        blender_slots = [sl.material for sl in obj.material_slots] or [obj.active_material]
         for k, part in material_parts(ctx, tm, len(slots)):
             material, emission = slots[k]
             shape = ctx.meshes.setdefault(("shape", id(part)), T.Mesh(data=part, smooth=part.normals is not None))
             objects.append(T.Object(name=obj.name if part is tm else f"{obj.name}/{obj.material_slots[k].name}",
                                     shape=shape,  # one shape for all the instances of the part
                                     material=material, transform=tuple(M.ravel()),
-                                    emitter=emitter(emission),
+                                    emitter=emitter(emission), interior=export_interior(ctx, blender_slots[k]),
                                     camera_visible=bool(obj.visible_camera)))
         placed[obj.as_pointer()] = objects[first:]
     _pass_indices(objects)

@@ -571,6 +571,59 @@ def test_a_udim_image_renders_each_tile_where_cycles_does(scene, tmp_path):
         assert np.allclose(ours[q].mean(axis=(0, 1)), ref[q].mean(axis=(0, 1)), atol=0.02), (n, ours[q].mean(axis=(0, 1)))
 
 
+@pytest.mark.parametrize("surface", ["none", "glass"])
+def test_volume_absorption_fills_its_object_as_in_cycles(scene, surface):
+    """A 2 m cube whose material's Volume output is a Volume Absorption (Color (0.2, 0.5, 0.9),
+    Density 0.6), with no surface shader or a Glass BSDF of IOR 1.45, before a white emitting wall,
+    seen straight through: Cycles and the tracer (the cube's interior, sigma_a = density (1 -
+    colour)) render it alike (the cube's inner pixels' mean within 2 % + 0.005 per channel); with no
+    surface, each channel is the wall's light times exp(-2 sigma_a).  Before, the volume was dropped
+    with a warning and the cube was clear."""
+    from validation import cycles
+    for name in ("Sphere", "Point", "Plane"):
+        bpy.data.objects.remove(bpy.data.objects[name])
+    bpy.ops.mesh.primitive_cube_add(size=2, location=(0, 0, 0))
+    cube = bpy.context.object
+    mat = bpy.data.materials.new("tinted")
+    mat.use_nodes = True
+    nt = mat.node_tree
+    out = nt.nodes["Material Output"]
+    nt.nodes.remove(nt.nodes["Principled BSDF"])
+    vol = nt.nodes.new("ShaderNodeVolumeAbsorption")
+    vol.inputs["Color"].default_value = (0.2, 0.5, 0.9, 1)
+    vol.inputs["Density"].default_value = 0.6
+    nt.links.new(vol.outputs[0], out.inputs["Volume"])
+    if surface == "glass":
+        glass = nt.nodes.new("ShaderNodeBsdfGlass")
+        glass.inputs["IOR"].default_value, glass.inputs["Roughness"].default_value = 1.45, 0.0
+        nt.links.new(glass.outputs[0], out.inputs["Surface"])
+    cube.data.materials.append(mat)
+    bpy.ops.mesh.primitive_plane_add(size=20, location=(0, 4, 0), rotation=(math.radians(90), 0, 0))
+    wall = bpy.data.materials.new("wall")
+    wall.use_nodes = True
+    wt = wall.node_tree
+    em = wt.nodes.new("ShaderNodeEmission")
+    wt.links.new(em.outputs[0], wt.nodes["Material Output"].inputs["Surface"])
+    bpy.context.object.data.materials.append(wall)
+    cam = bpy.data.objects["Camera"]
+    cam.location, cam.rotation_euler = (0, -8, 0), (math.radians(90), 0, 0)
+    cam.data.type, cam.data.ortho_scale = "ORTHO", 4
+    w = h = 24
+    cycles.configure(scene, w, h, max_depth=16)
+    ref = cycles.render(scene, 64, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [x for x in ctx.warnings if "Volume" in x], ctx.warnings
+    (box,) = [o for o in s.objects if o.name == "Cube"]
+    np.testing.assert_allclose(box.interior.sigma_a, (0.48, 0.3, 0.06), rtol=1e-6)
+    ours = tracer.render(s, width=w, height=h, spp=64, max_depth=16).image[..., :3]
+    inner = (slice(8, 16), slice(8, 16))               # the cube spans the middle half of the frame
+    got, want = ours[inner].mean(axis=(0, 1)), ref[inner].mean(axis=(0, 1))
+    assert np.all(np.abs(got - want) <= 0.02 * want + 0.005), (got, want)
+    if surface == "none":
+        np.testing.assert_allclose(want, np.exp(-2 * np.array((0.48, 0.3, 0.06))), rtol=0.01)
+
+
 def test_hdri_world_exports_as_an_importance_sampled_envmap(scene, tmp_path):
     w, h = 16, 8
     rgba = np.ones((h, w, 4), np.float32)

@@ -705,6 +705,12 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
         o->spot_axis = row3(r + TR_COL(OBJECT, spot_axis));
         o->spot_cos_cutoff = r[TR_COL(OBJECT, spot_cos_cutoff)];
         o->spot_blend = r[TR_COL(OBJECT, spot_blend)];
+        o->absorption = row3(r + TR_COL(OBJECT, absorption));
+        if (!err && !(o->absorption.x >= 0.0 && o->absorption.y >= 0.0 && o->absorption.z >= 0.0 &&
+                      isfinite(o->absorption.x + o->absorption.y + o->absorption.z))) {
+            PyErr_Format(PyExc_ValueError, "object %d: the interior's absorption must be finite and >= 0", i);
+            err = -1;
+        }
         o->camera_hidden = r[TR_COL(OBJECT, camera_hidden)] != 0.0;
         o->light = r[TR_COL(OBJECT, transparent_emitter)] != 0.0 && !v3_is_zero(o->radiance);
         s->n_camera_hidden += o->camera_hidden;

@@ -33,7 +33,8 @@
     X(R, transparent_emitter, 1)                                                                       \
     X(R, spot_axis, 3)         /* an area emitter's spot cone (0, 0, 0: none) */                       \
     X(R, spot_cos_cutoff, 1)                                                                           \
-    X(R, spot_blend, 1)
+    X(R, spot_blend, 1)                                                                                \
+    X(R, absorption, 3)        /* the interior medium's absorption coefficient (1/m; 0: none) */
 
 /* materials (scene.h's tr_material) */
 #define TR_MATERIAL_RECORD(X, R)                                                                      \

@@ -72,6 +72,7 @@ typedef struct {
                     * emission (the integrators), shadow rays ignore it (tr_occluded) */
     int32_t uv; /* TR_SHAPE_SPHERE: its hits get uv and dp/du, dp/dv (set by tr_scene_commit: 1 when its
                  * material or emission reads them; 0 leaves them zero, tr_hit_uv fills them later) */
+    vec3 absorption; /* its interior: a medium that absorbs sigma_a per metre (Beer-Lambert, path.c); 0: none */
 } tr_object;
 
 /* The world mesh (shapes/world_mesh.c): the triangles of every mesh object that

@@ -292,6 +292,8 @@ def pack_scene(scene: T.Scene) -> Packed:
         kinds[shape.type] = kinds.get(shape.type, 0) + 1
         row[O_.type] = SHAPE[shape.type]
         row[O_.camera_hidden] = 0.0 if o.camera_visible else 1.0
+        if o.interior is not None:
+            row[O_.absorption] = o.interior.sigma_a
         if o.emitter is not None:
             row[O_.radiance] = o.emitter.radiance
             row[O_.transparent_emitter] = 1.0 if o.emitter.transparent else 0.0

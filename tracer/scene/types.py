@@ -64,12 +64,23 @@ class AreaEmitter:
 
 
 @dataclass
+class AbsorbingMedium:
+    """What fills an object's inside and absorbs light without scattering it (Cycles' Volume
+    Absorption; Mitsuba's homogeneous medium of albedo 0): a path that crosses the object's surface
+    into it keeps exp(-sigma_a t) of its light over each length t inside (the path integrator)."""
+    sigma_a: Color = param((0.0, 0.0, 0.0), "absorption coefficient per channel", unit="1/m", kind="color", ge=0.0,
+                           le=1e30)
+
+
+@dataclass
 class Object:
     """A shape with a material, placed in the world by `transform`."""
     shape: Shape = required("the geometry")
     material: Union[str, Material] = param("default", "a name from `materials`, or an inline material")
     emitter: Optional[AreaEmitter] = param(None, "makes this object an area light (physically based "
                                            "integrators; spheres and meshes only)")
+    interior: Optional[AbsorbingMedium] = param(None, "what fills its inside (a closed mesh or a sphere; the path "
+                                                "integrator, one interior at a time: entering another leaves it)")
     transform: Matrix4 = param(IDENTITY, "object -> world, 16 numbers, row-major 4x4; "
                                "spheres accept only similarity transforms", kind="matrix")
     camera_visible: bool = param(True, "seen by camera rays; when false, camera rays pass through it while it "

@@ -364,6 +364,9 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
             raise NotConvertible(f"{p}.emitter.transparent: Mitsuba's area emitters are surfaces (they block light)")
         if o.emitter is not None and o.emitter.spot is not None:
             raise NotConvertible(f"{p}.emitter.spot: Mitsuba's area emitters have no spot cone")
+        if o.interior is not None and any(o.interior.sigma_a):
+            raise NotConvertible(f"{p}.interior: an absorbing interior needs Mitsuba's volpath integrator (the "
+                                 "converter writes path)")
         m = scene.materials[o.material] if isinstance(o.material, str) else o.material
         bsdf = _bsdf(m, p + ".material")
         M = np.asarray(o.transform, float).reshape(4, 4)

@@ -20,6 +20,13 @@
  * TR_SHADOW_PASSES), its light scaled by 1 - opacity there, as Cycles' transparent shadows (the
  * expected value of passing with probability 1 - opacity, as a path does); otherwise a mask blocks
  * it, as in Mitsuba.
+ *
+ * Interiors (tr_object.absorption): a path that crosses the surface of an object with an absorbing
+ * interior (a refraction, or a mask's transparent part) is inside it until it crosses that object's
+ * surface again, and its throughput keeps exp(-sigma_a t) of each length t it travels there
+ * (Beer-Lambert; Cycles' Volume Absorption); a shadow ray from inside keeps as much of its light, and
+ * one that passes masks counts the interiors it crosses.  One interior at a time: entering a second
+ * object inside the first leaves the first, and the camera starts outside every interior.
  */
 #include "../bsdf.h"
 #include "../emitter.h"
@@ -71,28 +78,40 @@ static inline void bounce_3d(tr_sampler *smp, int64_t depth, int bsdf, int reads
 
 #define TR_SHADOW_PASSES 64
 
-/* The fraction of a shadow ray's light that passes the masks on its way (0: something opaque). */
-static double shadow_transmittance(const tr_scene *s, const tr_ray *sr, int max_passes) {
+/* exp(-sigma t) per channel (t may be infinite: a channel that does not absorb keeps 1) */
+static inline double beer_lambert1(double sigma, double t) { return sigma > 0.0 ? exp(-sigma * t) : 1.0; }
+static inline vec3 beer_lambert(vec3 sigma, double t) {
+    return v3(beer_lambert1(sigma.x, t), beer_lambert1(sigma.y, t), beer_lambert1(sigma.z, t));
+}
+
+/* The fraction of a shadow ray's light that passes the masks on its way (0: something opaque), per
+ * channel, and the interiors it crosses: it starts in the interior of object `inside` (-1: none). */
+static vec3 shadow_transmittance(const tr_scene *s, const tr_ray *sr, int max_passes, int32_t inside) {
     tr_ray r = *sr;
     int finite = isfinite(r.tmax);
     vec3 end = finite ? v3_madd(r.o, r.d, r.tmax) : v3(0, 0, 0);
-    double T = 1.0;
+    vec3 T = v3(1, 1, 1);
+    double len = v3_length(r.d);
     for (int pass = 0; pass <= max_passes; ++pass) {
         tr_hit hit;
-        if (!tr_intersect(s, &r, &hit)) return T;
+        int got = tr_intersect(s, &r, &hit);
+        if (inside >= 0) /* the way to the hit (or to the light) inside an absorbing interior */
+            T = v3_mul(T, beer_lambert(s->objects[inside].absorption, (got ? hit.t : r.tmax) * len));
+        if (!got) return T;
         const tr_object *obj = &s->objects[hit.object];
         if (!obj->light) {    /* lights cast no shadow (tr_occluded) */
             const tr_material *m = &s->materials[obj->material];
-            if (m->opacity_texture < 0) return 0.0;
-            T *= 1.0 - tr_bsdf_opacity(s, m, &hit);
-            if (!(T > 0.0)) return 0.0;
+            if (m->opacity_texture < 0) return v3(0, 0, 0);
+            T = v3_scale(T, 1.0 - tr_bsdf_opacity(s, m, &hit));
+            if (!(v3_max_comp(T) > 0.0)) return v3(0, 0, 0);
+            if (!v3_is_zero(obj->absorption)) inside = inside == hit.object ? -1 : hit.object;
         }
         r.o = tr_offset_origin(hit.p, hit.ng, r.d, hit.err);
         r.tmin = 0.0;
         r.tmax = finite ? v3_dot(v3_sub(end, r.o), r.d) / v3_dot(r.d, r.d) : TR_INF;
         if (finite && !(r.tmax > 0.0)) return T;
     }
-    return 0.0;
+    return v3(0, 0, 0);
 }
 
 /* the factor that scales c so its channel sum is at most `limit` (0: no clamp) */
@@ -129,12 +148,19 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
     /* the light passes (tr_aov.split): the first hit's lobe shares of the sampled direction, and
      * L when the first hit's own light was added (L0) and once one bounce's was (L1) */
     int split = aov && aov->split, attributed = 0, have_L1 = 0;
+    int32_t inside = -1; /* the object whose absorbing interior the path is in (-1: none) */
     vec3 share[3], L0 = v3(0, 0, 0), L1 = v3(0, 0, 0);
     for (int64_t depth = 0;; ++depth) {
         /* light arriving along this ray reaches the camera directly or after one bounce */
         double clamp_here = depth <= 1 ? set->clamp_direct : set->clamp_indirect;
         tr_hit hit;
-        if (!(depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit))) {
+        int got = depth == 0 ? tr_intersect_camera(s, &ray, &hit) : tr_intersect(s, &ray, &hit);
+        if (inside >= 0) { /* Beer-Lambert along the way inside; an interior left open absorbs all */
+            if (!got) break;
+            beta = v3_mul(beta, beer_lambert(s->objects[inside].absorption, hit.t * v3_length(ray.d)));
+            if (v3_is_zero(beta)) break;
+        }
+        if (!got) {
             if (tr_has_environment(s) && !(depth == 0 && (set->transparent || set->hide_emitters))) {
                 double w = prev_delta ? 1.0 : mis(prev_pdf, tr_environment_pdf(s, mis_o, mis_n, ray.d));
                 vec3 c = v3_scale(v3_mul(beta, tr_environment(s, ray.d)), w);
@@ -183,17 +209,24 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
                     sr.d = es.wi;
                     sr.tmin = 0.0;
                     sr.tmax = isfinite(es.dist) ? es.dist * (1.0 - 1e-7) : TR_INF;
-                    double T = 1.0;
+                    vec3 T = v3(1, 1, 1);
+                    /* the shadow ray starts inside where wi does not cross the surface of the interior
+                     * the path is in, or enters the hit object's */
+                    int crosses = v3_dot(es.wi, hit.ng) * v3_dot(wo, hit.ng) < 0.0;
+                    int32_t in = !crosses ? inside : v3_is_zero(obj->absorption) ? inside
+                                 : inside == hit.object ? -1 : hit.object;
                     if (tr_occluded(s, &sr)) {
                         int limit = set->lobe_limit[TR_LOBE_TRANSPARENT];
                         T = set->transparent_shadows
-                                ? shadow_transmittance(s, &sr, limit >= 0 && limit < TR_SHADOW_PASSES ? limit : TR_SHADOW_PASSES)
-                                : 0.0;
+                                ? shadow_transmittance(s, &sr, limit >= 0 && limit < TR_SHADOW_PASSES ? limit : TR_SHADOW_PASSES, in)
+                                : v3(0, 0, 0);
+                    } else if (in >= 0) {
+                        T = beer_lambert(s->objects[in].absorption, isfinite(es.dist) ? es.dist : TR_INF);
                     }
-                    if (T > 0.0) {
+                    if (v3_max_comp(T) > 0.0) {
                         /* light sampled here arrives after depth + 1 bounces */
                         double clamp_nee = depth == 0 ? set->clamp_direct : set->clamp_indirect;
-                        vec3 Lt = v3_scale(es.L, T);
+                        vec3 Lt = v3_mul(es.L, T);
                         double k = es.delta ? 1.0 : mis(es.pdf, tr_bsdf_pdf(s, m, &hit, wo, es.wi)) / es.pdf;
                         vec3 c = v3_scale(v3_mul(beta, v3_mul(f, Lt)), k);
                         double cs = clamp_scale(c, clamp_nee);
@@ -226,6 +259,9 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
                                                                j == TR_LOBE_TRANSMISSION ? bs.eta * bs.eta : 1.0));
         }
         if (set->lobe_limit[bs.kind] >= 0 && ++bounces[bs.kind] > set->lobe_limit[bs.kind]) break;
+        /* crossing the surface of an object with an interior: into it, or out of it */
+        if (!v3_is_zero(obj->absorption) && v3_dot(bs.wi, hit.ng) * v3_dot(wo, hit.ng) < 0.0)
+            inside = inside == hit.object ? -1 : hit.object;
         beta = v3_mul(beta, bs.weight);
         if (v3_is_zero(beta) || !isfinite(beta.x + beta.y + beta.z)) break;
         prev_delta = bs.delta;
