@@ -1231,7 +1231,8 @@ def test_the_properties_editor_shows_blenders_panels_under_the_engine(scene):
 
 def test_what_is_not_converted_gives_one_warning_each(scene):
     """Nothing is dropped silently: motion blur, a hair system, a Curves
-    (hair) object, a volume object and a material's Volume output each give exactly one
+    (hair) object, a volume object and a material's Volume output (a Volume Scatter: Volume Absorption is
+    converted) each give exactly one
     warning naming it; the scene itself exports and renders."""
     scene.render.use_motion_blur = True
     sphere = bpy.data.objects["Sphere"]
@@ -1243,7 +1244,7 @@ def test_what_is_not_converted_gives_one_warning_each(scene):
     sphere.select_set(True)
     bpy.ops.object.curves_empty_hair_add()
     mat = bpy.data.materials["red"]
-    vol = mat.node_tree.nodes.new("ShaderNodeVolumeAbsorption")
+    vol = mat.node_tree.nodes.new("ShaderNodeVolumeScatter")
     mat.node_tree.links.new(vol.outputs[0], mat.node_tree.nodes["Material Output"].inputs["Volume"])
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     expect = ["Motion Blur", "hair (", "volume objects", "curves objects", "Volume output"]
