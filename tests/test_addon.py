@@ -521,12 +521,25 @@ def _image(name, w, h, rgba, tmp_path, ext="exr", data=False):
     return img
 
 
+def _ortho_beside_cycles(scene, location, rotation, ortho_scale, size, max_depth, spp):
+    """The fixture's camera made orthographic at `location`, `rotation`: Cycles' size x size render
+    at spp, and the scene exported for the tracer (ref, scene, export context)."""
+    from validation import cycles
+    cam = bpy.data.objects["Camera"]
+    cam.location, cam.rotation_euler = location, rotation
+    cam.data.type, cam.data.ortho_scale = "ORTHO", ortho_scale
+    cycles.configure(scene, size, size, max_depth=max_depth)
+    ref = cycles.render(scene, spp, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    return ref, s, ctx
+
+
 def test_a_udim_image_renders_each_tile_where_cycles_does(scene, tmp_path):
     """An Image Texture of a UDIM image (tiles 1001 red, 1002 blue and 1011 green from their files,
     1012 missing, sRGB PNGs) on a plane whose UVs span [0, 2]^2, lighting it as an emission, seen from
     above: each quarter of the plane shows its tile as Cycles shows it (its mean within 0.02; the
     missing tile Cycles' missing-texture magenta).  Before, only tile 1001 was read and repeated over the four quarters."""
-    from validation import cycles
     import OpenImageIO as oiio
     colours = {1001: (1.0, 0.0, 0.0), 1002: (0.0, 0.0, 1.0), 1011: (0.0, 1.0, 0.0)}
     for n, c in colours.items():
@@ -552,14 +565,8 @@ def test_a_udim_image_renders_each_tile_where_cycles_does(scene, tmp_path):
     nt.links.new(tex.outputs["Color"], em.inputs["Color"])
     nt.links.new(em.outputs[0], nt.nodes["Material Output"].inputs["Surface"])
     plane.data.materials.append(mat)
-    cam = bpy.data.objects["Camera"]
-    cam.location, cam.rotation_euler = (0, 0, 10), (0, 0, 0)
-    cam.data.type, cam.data.ortho_scale = "ORTHO", 10
     w = h = 32
-    cycles.configure(scene, w, h, max_depth=2)
-    ref = cycles.render(scene, 16, seed=1)[0][..., :3]
-    scene.render.engine = "TRACER"
-    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    ref, s, ctx = _ortho_beside_cycles(scene, (0, 0, 10), (0, 0, 0), 10, w, max_depth=2, spp=16)
     assert not [x for x in ctx.warnings if "tile" in x], ctx.warnings
     ours = tracer.render(s, width=w, height=h, spp=16).image[..., :3]
     srgb08 = tracer.imageio.srgb_decode(np.full(3, 0.8, np.float32))[0]
@@ -579,7 +586,6 @@ def test_volume_absorption_fills_its_object_as_in_cycles(scene, surface):
     colour)) render it alike (the cube's inner pixels' mean within 2 % + 0.005 per channel); with no
     surface, each channel is the wall's light times exp(-2 sigma_a).  Before, the volume was dropped
     with a warning and the cube was clear."""
-    from validation import cycles
     for name in ("Sphere", "Point", "Plane"):
         bpy.data.objects.remove(bpy.data.objects[name])
     bpy.ops.mesh.primitive_cube_add(size=2, location=(0, 0, 0))
@@ -605,14 +611,8 @@ def test_volume_absorption_fills_its_object_as_in_cycles(scene, surface):
     em = wt.nodes.new("ShaderNodeEmission")
     wt.links.new(em.outputs[0], wt.nodes["Material Output"].inputs["Surface"])
     bpy.context.object.data.materials.append(wall)
-    cam = bpy.data.objects["Camera"]
-    cam.location, cam.rotation_euler = (0, -8, 0), (math.radians(90), 0, 0)
-    cam.data.type, cam.data.ortho_scale = "ORTHO", 4
     w = h = 24
-    cycles.configure(scene, w, h, max_depth=16)
-    ref = cycles.render(scene, 64, seed=1)[0][..., :3]
-    scene.render.engine = "TRACER"
-    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    ref, s, ctx = _ortho_beside_cycles(scene, (0, -8, 0), (math.radians(90), 0, 0), 4, w, max_depth=16, spp=64)
     assert not [x for x in ctx.warnings if "Volume" in x], ctx.warnings
     (box,) = [o for o in s.objects if o.name == "Cube"]
     np.testing.assert_allclose(box.interior.sigma_a, (0.48, 0.3, 0.06), rtol=1e-6)
