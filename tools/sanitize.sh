@@ -30,4 +30,5 @@ UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     "$ROOT/tests/test_hostile_arrays.py" "$ROOT/tests/test_stress.py" "$ROOT/tests/test_pbr.py" \
     "$ROOT/tests/test_film.py" "$ROOT/tests/test_light_sampling.py" "$ROOT/tests/test_blender_principled.py" \
     "$ROOT/tests/test_acne.py" "$ROOT/tests/test_records.py" "$ROOT/tests/test_light_tree.py" \
+    "$ROOT/tests/test_light_passes.py" "$ROOT/tests/test_interior.py" "$ROOT/tests/test_samplers.py" \
     -m "not slow" -k "not committed_schema"

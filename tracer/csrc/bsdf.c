@@ -247,27 +247,10 @@ static double bump_shadowing(vec3 w, vec3 n, vec3 np) {
     return 2.0 / (1.0 + sqrt(1.0 + a2 * t2));
 }
 
-vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
-    double a = opacity(sc, m, hit);
-    if (!(a > 0.0)) return v3(0, 0, 0);
-    tr_hit ph;
-    if (normal_mapped(sc, m, hit, wo, &ph)) {
-        if (!same_side(wi, hit->ns, ph.ns)) return v3(0, 0, 0);
-        a *= bump_shadowing(wi, hit->ns, ph.ns);
-        hit = &ph;
-    }
-    if (m->type == TR_MAT_BLEND) {
-        double w = blend_weight(sc, m, hit);
-        vec3 fa = w < 1.0 ? bsdf_eval(sc, &sc->materials[m->blend_a], hit, wo, wi) : v3(0, 0, 0);
-        vec3 fb = w > 0.0 ? bsdf_eval(sc, &sc->materials[m->blend_b], hit, wo, wi) : v3(0, 0, 0);
-        return v3_scale(v3_add(v3_scale(fa, 1.0 - w), v3_scale(fb, w)), a);
-    }
-    return v3_scale(bsdf_eval(sc, m, hit, wo, wi), a);
-}
-
-/* one kind's eval and its split by lobe kind, added to split[] */
+/* one kind's eval; where split is given, its lobes' shares added to split[] (bsdf.h) */
 static vec3 bsdf_eval_split(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi,
                             vec3 *split) {
+    if (!split) return bsdf_eval(sc, m, hit, wo, wi);
     const tr_bsdf_kind *k = tr_bsdf_kind_of(m);
     tr_material tmp;
     tr_bsdf_frame f;
@@ -280,10 +263,10 @@ static vec3 bsdf_eval_split(const tr_scene *sc, const tr_material *m, const tr_h
     return v;
 }
 
-/* tr_bsdf_eval's steps, each lobe's share kept apart */
-vec3 tr_bsdf_eval_split(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi,
-                        vec3 split[3]) {
-    split[0] = split[1] = split[2] = v3(0, 0, 0);
+/* the mask's opacity, the normal or bump map and a blend around the kinds' eval (split: NULL, or
+ * the lobes' shares, zeroed by the caller) */
+static vec3 material_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi,
+                          vec3 *split) {
     double a = opacity(sc, m, hit);
     if (!(a > 0.0)) return v3(0, 0, 0);
     tr_hit ph;
@@ -296,15 +279,27 @@ vec3 tr_bsdf_eval_split(const tr_scene *sc, const tr_material *m, const tr_hit *
     if (m->type == TR_MAT_BLEND) {
         double w = blend_weight(sc, m, hit);
         vec3 sa[3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, sb[3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-        vec3 fa = w < 1.0 ? bsdf_eval_split(sc, &sc->materials[m->blend_a], hit, wo, wi, sa) : v3(0, 0, 0);
-        vec3 fb = w > 0.0 ? bsdf_eval_split(sc, &sc->materials[m->blend_b], hit, wo, wi, sb) : v3(0, 0, 0);
-        for (int k = 0; k < 3; ++k) split[k] = v3_add(v3_scale(sa[k], 1.0 - w), v3_scale(sb[k], w));
+        vec3 fa = w < 1.0 ? bsdf_eval_split(sc, &sc->materials[m->blend_a], hit, wo, wi, split ? sa : NULL) : v3(0, 0, 0);
+        vec3 fb = w > 0.0 ? bsdf_eval_split(sc, &sc->materials[m->blend_b], hit, wo, wi, split ? sb : NULL) : v3(0, 0, 0);
+        if (split)
+            for (int k = 0; k < 3; ++k) split[k] = v3_add(v3_scale(sa[k], 1.0 - w), v3_scale(sb[k], w));
         f = v3_add(v3_scale(fa, 1.0 - w), v3_scale(fb, w));
     } else {
         f = bsdf_eval_split(sc, m, hit, wo, wi, split);
     }
-    for (int k = 0; k < 3; ++k) split[k] = v3_scale(split[k], a);
+    if (split)
+        for (int k = 0; k < 3; ++k) split[k] = v3_scale(split[k], a);
     return v3_scale(f, a);
+}
+
+vec3 tr_bsdf_eval(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
+    return material_eval(sc, m, hit, wo, wi, NULL);
+}
+
+vec3 tr_bsdf_eval_split(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi,
+                        vec3 split[3]) {
+    split[0] = split[1] = split[2] = v3(0, 0, 0);
+    return material_eval(sc, m, hit, wo, wi, split);
 }
 
 double tr_bsdf_pdf(const tr_scene *sc, const tr_material *m, const tr_hit *hit, vec3 wo, vec3 wi) {
