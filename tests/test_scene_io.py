@@ -286,6 +286,17 @@ def test_compiling_a_scene_leaves_no_blas_threads_spinning():
         assert cpu_while_sleeping() < 0.03, name
 
 
+def test_every_object_field_is_shared_or_checked_at_a_glance():
+    """validate_scene's quick path for instances (loader._plainly_valid) covers an Object's own
+    fields by name, and is skipped, silently slow, when a new field is neither among them nor
+    among the parts instances share (adding `interior` once cost 10,000 instances' build 0.08 s ->
+    0.34 s): every field must be one or the other."""
+    from dataclasses import fields
+    from tracer.scene import loader
+    names = {f.name for f in fields(T.Object) if not f.metadata.get("api_only")}
+    assert names == loader._OWN_FIELDS | loader._SHARED_FIELDS, names
+
+
 def test_instances_sharing_their_parts_are_each_checked():
     """validate_scene checks the parts instances share once (10,000 Geometry Nodes instances took
     12 s), but each instance's own fields still: a bad transform or name on the third instance of

@@ -490,6 +490,7 @@ def load_json(path: str) -> T.Scene:
 
 
 _OWN_FIELDS = {"transform", "camera_visible", "name", "pass_index"}   # an Object's own (not shared) fields
+_SHARED_FIELDS = {"shape", "material", "emitter", "interior"}           # the parts instances share
 _NUMBER_TYPES = frozenset((float, int, np.float64, np.float32))
 
 
@@ -526,14 +527,15 @@ def validate_scene(scene: T.Scene) -> None:
     ctx = _Ctx("<scene>", ".", api=True)
     if not isinstance(scene, T.Scene):
         raise ctx.err("", f"expected a tracer.Scene, got {type(scene).__name__}")
-    # instances (objects sharing their shape, material and emitter with an earlier one, as a
+    # instances (objects sharing their shape, material, emitter and interior with an earlier one, as a
     # Geometry Nodes scene's thousands) have their shared parts checked once, on the first; each
     # one's own fields by the same converter, field by field (its transform also with the others
     # in check_scene); an error found on the shortened list is found again on the whole one, so it
     # names the right object
     seen, firsts, rest = set(), [], []
     for i, o in enumerate(scene.objects):
-        key = (id(o.shape), o.material if isinstance(o.material, str) else id(o.material), id(o.emitter))
+        key = (id(o.shape), o.material if isinstance(o.material, str) else id(o.material), id(o.emitter),
+               id(o.interior))
         (rest if key in seen else firsts).append(i)
         seen.add(key)
     short = scene if not rest else replace(scene, objects=[scene.objects[i] for i in firsts])
@@ -549,7 +551,7 @@ def validate_scene(scene: T.Scene) -> None:
         if short is scene:
             raise
         _dataclass(T.Scene, as_dict(scene), "", ctx)
-    shared = {"shape", "material", "emitter"}
+    shared = _SHARED_FIELDS
     own = [f for f in fields(T.Object) if f.name not in shared and not f.metadata.get("api_only")]
     h = hints(T.Object)
     plain = _plainly_valid(scene.objects, rest) if {f.name for f in own} == _OWN_FIELDS else [False] * len(rest)
