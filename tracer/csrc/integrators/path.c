@@ -84,6 +84,23 @@ static inline vec3 beer_lambert(vec3 sigma, double t) {
     return v3(beer_lambert1(sigma.x, t), beer_lambert1(sigma.y, t), beer_lambert1(sigma.z, t));
 }
 
+/* The interior a ray is in once it crosses the surface of `object` from the interior `inside`: the
+ * object's own if it has one and the ray was not in it, none if it was; `inside` for an object
+ * without one. */
+static inline int32_t interior_across(const tr_scene *s, int32_t inside, int32_t object) {
+    if (v3_is_zero(s->objects[object].absorption)) return inside;
+    return inside == object ? -1 : object;
+}
+
+/* The interior a ray leaving the hit toward wi travels in (wo toward the viewer): across the
+ * surface where wi is on the other side of it than wo (the sides tested only at an object with an
+ * interior). */
+static inline int32_t interior_toward(const tr_scene *s, int32_t inside, const tr_hit *hit, vec3 wo, vec3 wi) {
+    if (v3_is_zero(s->objects[hit->object].absorption) || !(v3_dot(wi, hit->ng) * v3_dot(wo, hit->ng) < 0.0))
+        return inside;
+    return interior_across(s, inside, hit->object);
+}
+
 /* The fraction of a shadow ray's light that passes the masks on its way (0: something opaque), per
  * channel, and the interiors it crosses: it starts in the interior of object `inside` (-1: none). */
 static vec3 shadow_transmittance(const tr_scene *s, const tr_ray *sr, int max_passes, int32_t inside) {
@@ -104,7 +121,7 @@ static vec3 shadow_transmittance(const tr_scene *s, const tr_ray *sr, int max_pa
             if (m->opacity_texture < 0) return v3(0, 0, 0);
             T = v3_scale(T, 1.0 - tr_bsdf_opacity(s, m, &hit));
             if (!(v3_max_comp(T) > 0.0)) return v3(0, 0, 0);
-            if (!v3_is_zero(obj->absorption)) inside = inside == hit.object ? -1 : hit.object;
+            inside = interior_across(s, inside, hit.object);
         }
         r.o = tr_offset_origin(hit.p, hit.ng, r.d, hit.err);
         r.tmin = 0.0;
@@ -210,18 +227,14 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
                     sr.tmin = 0.0;
                     sr.tmax = isfinite(es.dist) ? es.dist * (1.0 - 1e-7) : TR_INF;
                     vec3 T = v3(1, 1, 1);
-                    /* the shadow ray starts inside where wi does not cross the surface of the interior
-                     * the path is in, or enters the hit object's */
-                    int crosses = v3_dot(es.wi, hit.ng) * v3_dot(wo, hit.ng) < 0.0;
-                    int32_t in = !crosses ? inside : v3_is_zero(obj->absorption) ? inside
-                                 : inside == hit.object ? -1 : hit.object;
+                    int32_t in = interior_toward(s, inside, &hit, wo, es.wi); /* where the shadow ray starts */
                     if (tr_occluded(s, &sr)) {
                         int limit = set->lobe_limit[TR_LOBE_TRANSPARENT];
                         T = set->transparent_shadows
                                 ? shadow_transmittance(s, &sr, limit >= 0 && limit < TR_SHADOW_PASSES ? limit : TR_SHADOW_PASSES, in)
                                 : v3(0, 0, 0);
                     } else if (in >= 0) {
-                        T = beer_lambert(s->objects[in].absorption, isfinite(es.dist) ? es.dist : TR_INF);
+                        T = beer_lambert(s->objects[in].absorption, es.dist);
                     }
                     if (v3_max_comp(T) > 0.0) {
                         /* light sampled here arrives after depth + 1 bounces */
@@ -259,9 +272,7 @@ vec3 tr_path(const tr_scene *s, tr_ray ray, const tr_integrator_settings *set, t
                                                                j == TR_LOBE_TRANSMISSION ? bs.eta * bs.eta : 1.0));
         }
         if (set->lobe_limit[bs.kind] >= 0 && ++bounces[bs.kind] > set->lobe_limit[bs.kind]) break;
-        /* crossing the surface of an object with an interior: into it, or out of it */
-        if (!v3_is_zero(obj->absorption) && v3_dot(bs.wi, hit.ng) * v3_dot(wo, hit.ng) < 0.0)
-            inside = inside == hit.object ? -1 : hit.object;
+        inside = interior_toward(s, inside, &hit, wo, bs.wi);
         beta = v3_mul(beta, bs.weight);
         if (v3_is_zero(beta) || !isfinite(beta.x + beta.y + beta.z)) break;
         prev_delta = bs.delta;
