@@ -55,10 +55,13 @@ def close_clients() -> None:
         cluster.close_client(_CLIENTS.popitem()[1])
 
 
-# Cycles' light passes (View Layer > Passes > Light): our AOV, the view layer's switch, the pass name
-# (Blender 5.0's, as Cycles registers them: the compositor's Render Layers sockets go by these names)
-LIGHT_PASSES = tuple((f"{kind}_{part}", f"use_pass_{kind}_{part}", f"{kind.title()} {part.title()}")
-                     for kind in ("diffuse", "glossy", "transmission") for part in ("direct", "indirect", "color"))
+def light_passes() -> tuple:
+    """Cycles' light passes (View Layer > Passes > Light) as (our AOV, the view layer's switch, the
+    pass name): tracer.result.LIGHT_PASSES, named as Blender 5.0 (and Cycles) register them, which
+    the compositor's Render Layers sockets go by (diffuse_direct: use_pass_diffuse_direct, "Diffuse
+    Direct")."""
+    from tracer.result import LIGHT_PASSES
+    return tuple((a, f"use_pass_{a}", a.replace("_", " ").title()) for a in LIGHT_PASSES)
 
 
 def _store_denoising(layer) -> bool:
@@ -156,7 +159,7 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             self.register_pass(scene, renderlayer, "Emission", 3, "RGB", "COLOR")
         if renderlayer.use_pass_environment:
             self.register_pass(scene, renderlayer, "Environment", 3, "RGB", "COLOR")
-        for _, switch, name in LIGHT_PASSES:
+        for _, switch, name in light_passes():
             if getattr(renderlayer, switch, False):
                 self.register_pass(scene, renderlayer, name, 3, "RGB", "COLOR")
         if _store_denoising(renderlayer):
@@ -196,12 +199,11 @@ class TracerRenderEngine(bpy.types.RenderEngine):
         if _store_denoising(layer):
             aovs += [a for a in ("normal", "albedo") if a not in aovs]
         # a light pass asked for: its kind's colour too (Blender's light passes are divided by it)
-        for aov, switch, _ in LIGHT_PASSES:
+        from tracer.result import LIGHT_PASSES, light_pass_color
+        for aov, switch, _ in light_passes():
             if getattr(layer, switch, False):
-                kind = aov.rsplit("_", 1)[0]
-                aovs += [a for a in (aov, f"{kind}_color") if a not in aovs]
-        lighting = [a for a in aovs if a in ("emission", "environment") or a.rsplit("_", 1)[0] in
-                    ("diffuse", "glossy", "transmission")]
+                aovs += [a for a in (aov, light_pass_color(aov)) if a not in aovs]
+        lighting = [a for a in aovs if a in ("emission", "environment") or a in LIGHT_PASSES]
         if lighting and scene.render.integrator != "path":
             self.report({"WARNING"}, f"Tracer: the light passes ({', '.join(lighting)}) are the path integrator's: "
                                      f"empty with {scene.render.integrator}")
@@ -379,7 +381,7 @@ class TracerRenderEngine(bpy.types.RenderEngine):
             if aov in r.aovs and name in layer.passes:
                 layer.passes[name].rect.foreach_set(np.ascontiguousarray(r.aovs[aov][::-1], np.float32).ravel())
         from tracer.result import divided_light_pass
-        for aov, _, name in LIGHT_PASSES:
+        for aov, _, name in light_passes():
             if aov in r.aovs and name in layer.passes:
                 v = r.aovs[aov] if aov.endswith("_color") else divided_light_pass(r.aovs, aov)
                 layer.passes[name].rect.foreach_set(np.ascontiguousarray(v[::-1], np.float32).ravel())

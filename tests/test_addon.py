@@ -2046,29 +2046,30 @@ def test_the_light_passes_are_cycles(scene, monkeypatch, glass):
     Cycles').  Under the glass ball the floor's indirect light is a caustic, estimated differently by
     the two (ours 0.010, Cycles 0.016 at 512 spp): not compared.  The passes' sum is
     tests/test_light_passes.py's."""
-    from addon.engine import LIGHT_PASSES
+    from addon.engine import light_passes
     from tracer.result import divided_light_pass
     from validation import cycles
+    passes = light_passes()
     bsdf = bpy.data.materials["red"].node_tree.nodes["Principled BSDF"]
     if glass:
         bsdf.inputs["Transmission Weight"].default_value, bsdf.inputs["Roughness"].default_value = 1.0, 0.2
     layer = scene.view_layers[0]
-    for _, switch, _ in LIGHT_PASSES:
+    for _, switch, _ in passes:
         setattr(layer, switch, True)
     w, h = 40, 30
     seen = _f12_passes(monkeypatch)
     scene.tracer.spp, scene.tracer.passes = 512, 1
     bpy.ops.render.render()
-    assert {name for _, _, name in LIGHT_PASSES} <= set(seen) & _render_layers_outputs(scene), sorted(seen)
+    assert {name for _, _, name in passes} <= set(seen) & _render_layers_outputs(scene), sorted(seen)
     s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
-    r = tracer.render(s, spp=512, aovs=tuple(a for a, _, _ in LIGHT_PASSES) + ("object",))
-    for aov, _, name in LIGHT_PASSES:      # F12 wrote the tracer's own passes, divided as Cycles divides them
+    r = tracer.render(s, spp=512, aovs=tuple(a for a, _, _ in passes) + ("object",))
+    for aov, _, name in passes:      # F12 wrote the tracer's own passes, divided as Cycles divides them
         want = r.aovs[aov] if aov.endswith("color") else divided_light_pass(r.aovs, aov)
         assert np.allclose(seen[name], want, rtol=1e-5, atol=1e-6), name
     obj = r.aovs["object"]
     names = [o.name for o in s.objects]
     cycles.configure(scene, w, h, max_depth=s.render.max_depth)
-    for aov, _, name in LIGHT_PASSES:
+    for aov, _, name in passes:
         ref = _cycles_pass(scene, name, 512)
         for o in ("Sphere", "Plane"):
             if glass and o == "Plane" and aov == "diffuse_indirect":

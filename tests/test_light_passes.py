@@ -12,7 +12,7 @@ import pytest
 
 import tracer
 from tracer.builtin_scenes import geometry as G
-from tracer.render import LIGHT_PASSES
+from tracer.result import LIGHT_PASSES
 from tracer.result import divided_light_pass
 from tracer.scene import types as T
 

@@ -22,24 +22,21 @@ from typing import Callable, Iterable, Optional
 import numpy as np
 
 from . import _core
-from .result import FILM_CHANNELS, RenderResult, assemble, develop, film_alpha, merge  # noqa: F401  (re-exported)
+from .result import FILM_CHANNELS, LIGHT_PASSES, RenderResult, assemble, develop, film_alpha, merge  # noqa: F401  (re-exported)
 from .scene import types as T
 from .scene.loader import validate_scene
 from .scene.pack import INTEGRATOR, pack_camera, pack_scene
 
-# Cycles' light passes (path integrator): the light that reaches the camera through the first hit's
-# diffuse, glossy or transmission lobes, after one bounce (direct) or more (indirect), and each kind's
-# albedo there (color).  Unlike Cycles' passes the light is not divided by the colour (so passes merge
-# by their sample counts like every other AOV): with the box filter, and but for light through masks,
-# image = the six light passes + emission + environment; Blender's Diffuse Direct is
-# diffuse_direct / diffuse_color (tracer.result.divided_light_pass).
-LIGHT_PASSES = tuple(f"{k}_{p}" for k in ("diffuse", "glossy", "transmission") for p in ("direct", "indirect", "color"))
 AOVS = ("depth", "normal", "albedo", "object", "alpha", "emission", "environment") + LIGHT_PASSES
+PATH_AOVS = ("emission", "environment") + LIGHT_PASSES   # what only the path integrator fills
 SAMPLERS = {"stratified": 0, "independent": 1, "sobol": 2}
 FILMS = ("splat", "importance")
 if _core.FILM_CHANNELS != FILM_CHANNELS:      # one record, two readers: fail at import, not in a render
     raise ImportError(f"tracer._core's film has {_core.FILM_CHANNELS} channels, tracer.result {FILM_CHANNELS}: "
                       "rebuild the C core")
+if _core.LOBE_PASSES != 3 * len(LIGHT_PASSES):
+    raise ImportError(f"tracer._core's light passes have {_core.LOBE_PASSES} channels, tracer.result "
+                      f"{3 * len(LIGHT_PASSES)}: rebuild the C core")
 
 
 def pixel_filter(rs: T.RenderSettings, film: Optional[str] = None) -> tuple[tuple, float, int]:
@@ -309,10 +306,12 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     for a in aovs:
         if a not in AOVS:
             raise ValueError(f"unknown AOV {a!r} (known: {', '.join(AOVS)})")
-    if integrator != "path" and any(a in LIGHT_PASSES or a in ("emission", "environment") for a in aovs):
+    path_only = [a for a in aovs if a in PATH_AOVS]
+    if integrator != "path" and path_only:
         import warnings
-        warnings.warn(f"the {', '.join(a for a in aovs if a in LIGHT_PASSES or a in ('emission', 'environment'))} "
-                      f"AOVs are the path integrator's: zero with {integrator!r}", stacklevel=2)
+        warnings.warn(f"the {', '.join(path_only)} AOVs are the path integrator's: zero with {integrator!r}",
+                      stacklevel=2)
+    want_lobes = any(a in LIGHT_PASSES for a in aovs)
     fspec, _, border = pixel_filter(rs, film)
     # the rendered window: the region and the pixels whose samples splat into it
     win = region or (0, 0, width, height)
@@ -322,7 +321,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     need = nsw * 8 * FILM_CHANNELS + npx * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs)
                                                  + 3 * ("emission" in aovs) + 3 * ("environment" in aovs)
                                                  + ("depth" in aovs) + ("object" in aovs) + ("alpha" in aovs)
-                                                 + 27 * any(a in LIGHT_PASSES for a in aovs))
+                                                 + 3 * len(LIGHT_PASSES) * want_lobes)
     limit = image_memory_limit()
     if need > limit:
         raise ValueError(f"a {width}x{height} render needs {need / 2**30:.1f} GiB for its image buffers, more "
@@ -355,7 +354,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         "emission": filled((height, width, 3), 0.0) if "emission" in aovs else None,
         "environment": filled((height, width, 3), 0.0) if "environment" in aovs else None,
         "object": filled((height, width), -1.0) if "object" in aovs else None,
-        "lobes": filled((height, width, 27), 0.0) if any(a in LIGHT_PASSES for a in aovs) else None,
+        "lobes": filled((height, width, 3 * len(LIGHT_PASSES)), 0.0) if want_lobes else None,
     }
     if mask is not None:
         mask = np.ascontiguousarray(mask, np.uint8)
@@ -416,7 +415,7 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         done_before += len(tiles)
     lobes = bufs.pop("lobes")
     out = {k: v for k, v in bufs.items() if v is not None}
-    if lobes is not None:      # the C core's 27 channels: per kind, direct, indirect, colour (RGB each)
+    if lobes is not None:      # the C core's channels: per kind, direct, indirect, colour (RGB each)
         out.update({name: np.ascontiguousarray(lobes[..., 3 * i:3 * i + 3]) for i, name in enumerate(LIGHT_PASSES)
                     if name in aovs})
     if region:

@@ -62,11 +62,24 @@ FILM_W, FILM_WL, FILM_W2, FILM_W2L, FILM_W2L2, FILM_WA = 0, slice(1, 4), 4, slic
 FILM_CHANNELS = 12
 
 
+# Cycles' light passes (path integrator), in the C core's order (tracer/csrc/render.h, TR_LOBE_PASSES:
+# RGB each): the light that reaches the camera through the first hit's diffuse, glossy or transmission
+# lobes, after one bounce (direct) or more (indirect), and each kind's albedo there (color).  Unlike
+# Cycles' passes the light is not divided by the colour (so passes merge by their sample counts like
+# every other AOV): with the box filter, and but for light through masks, image = the six light passes
+# + emission + environment; Blender's Diffuse Direct is divided_light_pass(aovs, "diffuse_direct").
+LIGHT_PASSES = tuple(f"{k}_{p}" for k in ("diffuse", "glossy", "transmission") for p in ("direct", "indirect", "color"))
+
+
+def light_pass_color(name: str) -> str:
+    """The colour pass a light pass is divided by: diffuse_direct -> diffuse_color."""
+    return name.rsplit("_", 1)[0] + "_color"
+
+
 def divided_light_pass(aovs: dict, name: str) -> np.ndarray:
     """A light pass as Cycles writes it (Diffuse Direct and the like): the light pass
-    (tracer.render.LIGHT_PASSES) divided by its kind's colour pass, 0 where the colour is 0."""
-    kind = name.rsplit("_", 1)[0]
-    light, color = aovs[name], aovs[f"{kind}_color"]
+    (LIGHT_PASSES) divided by its kind's colour pass, 0 where the colour is 0."""
+    light, color = aovs[name], aovs[light_pass_color(name)]
     out = np.zeros_like(light)
     np.divide(light, color, out=out, where=color != 0)
     return out

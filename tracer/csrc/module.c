@@ -1545,7 +1545,8 @@ PyMODINIT_FUNC PyInit__core(void) {
     if (recs && PyModule_AddObject(m, "RECORDS", recs)) Py_CLEAR(recs);
     if (enum_names && PyModule_AddObject(m, "ENUMS", enum_names)) Py_CLEAR(enum_names);
     if (!names || !recs || !enum_names || PyModule_AddIntConstant(m, "FILM_CHANNELS", TR_FILM_CHANNELS) ||
-        PyModule_AddIntConstant(m, "FILM_MAX_BORDER", TR_FILM_MAX_BORDER)) {
+        PyModule_AddIntConstant(m, "FILM_MAX_BORDER", TR_FILM_MAX_BORDER) ||
+        PyModule_AddIntConstant(m, "LOBE_PASSES", TR_LOBE_PASSES)) {
         Py_DECREF(m);
         return NULL;
     }
