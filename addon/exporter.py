@@ -310,16 +310,23 @@ def image_pixels(ctx: ExportContext, img, raw: bool = False) -> np.ndarray:
     img.pixels.foreach_get(px)
     px = px.reshape(h, w, img.channels)[::-1]
     rgb = px[..., :3] if img.channels >= 3 else np.repeat(px[..., :1], 3, axis=2)
-    space = img.colorspace_settings.name
-    if not raw and not img.is_float and not _is_data(img) and space not in SCENE_LINEAR:
-        if space == "sRGB":
-            from tracer.imageio import srgb_decode
-            rgb = srgb_decode(rgb)
-        else:
-            rgb = _to_scene_linear(ctx, img, rgb, space)
+    if not raw and not img.is_float:
+        rgb = _decoded(ctx, img, rgb, byte=True)
     out = np.ascontiguousarray(rgb, np.float32)
     ctx.images[key] = out
     return out
+
+
+def _decoded(ctx: ExportContext, img, rgb: np.ndarray, byte: bool) -> np.ndarray:
+    """Pixels in the image's colour space as scene linear: none to do for data and scene-linear
+    images, sRGB bytes by the sRGB curve, anything else through Blender's OpenColorIO configuration."""
+    space = img.colorspace_settings.name
+    if _is_data(img) or space in SCENE_LINEAR:
+        return rgb
+    if space == "sRGB" and byte:
+        from tracer.imageio import srgb_decode
+        return srgb_decode(rgb)
+    return _to_scene_linear(ctx, img, rgb, space)
 
 
 def _to_scene_linear(ctx: ExportContext, img, rgb: np.ndarray, space: str) -> np.ndarray:
@@ -404,13 +411,8 @@ def _udim_atlas(ctx: ExportContext, img, raw: bool):
             ctx.warn(f"image {img.name!r}: UDIM tile {n} is {spec.width}x{spec.height}, resized to tile 1001's size")
         rgb = px[..., :3] if px.shape[2] >= 3 else np.repeat(px[..., :1], 3, axis=2)
         alpha = px[..., 3] if px.shape[2] == 4 else np.ones(px.shape[:2], np.float32)
-        space = img.colorspace_settings.name
-        if not raw and not _is_data(img) and space not in SCENE_LINEAR:
-            if space == "sRGB" and spec.format.basetype in (oiio.UINT8, oiio.UINT16):
-                from tracer.imageio import srgb_decode
-                rgb = srgb_decode(rgb)
-            else:
-                rgb = _to_scene_linear(ctx, img, rgb, space)
+        if not raw:   # a tile's file as read, float ones too (Blender converts those on load)
+            rgb = _decoded(ctx, img, rgb, byte=spec.format.basetype in (oiio.UINT8, oiio.UINT16))
         planes[(u, v)] = (rgb, alpha)
     if size is None:
         raise ValueError(f"image {img.name!r}: none of its UDIM tiles can be read")
@@ -626,10 +628,7 @@ def export_material(ctx: ExportContext, mat) -> tuple:
                                   ior=float(classic.ior), fresnel=classic.fresnel), None)
         ctx.materials[mat.name] = result
         return result
-    tree = mat.node_tree
-    out = None
-    if tree is not None:
-        out = next((n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None)
+    out = _material_output(mat)
     node = out.inputs["Surface"].links[0].from_node if out and out.inputs["Surface"].is_linked else None
     absorbing = export_interior(ctx, mat) is not None
     if absorbing and node is None:
@@ -658,6 +657,14 @@ def export_material(ctx: ExportContext, mat) -> tuple:
     return result
 
 
+def _material_output(mat):
+    """The material's active Material Output node, or None (no node tree, no output)."""
+    tree = mat.node_tree
+    if tree is None:
+        return None
+    return next((n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None)
+
+
 def export_interior(ctx: ExportContext, mat) -> Optional[T.AbsorbingMedium]:
     """What a material's Volume output fills its object with: a Volume Absorption node of constant
     Color c and Density d is the medium of absorption coefficient d (1 - c) per metre, as Cycles
@@ -669,8 +676,7 @@ def export_interior(ctx: ExportContext, mat) -> Optional[T.AbsorbingMedium]:
     if key in ctx.materials:
         return ctx.materials[key]
     medium = None
-    tree = mat.node_tree
-    out = next((n for n in tree.nodes if n.type == "OUTPUT_MATERIAL" and n.is_active_output), None) if tree else None
+    out = _material_output(mat)
     if out is not None and "Volume" in out.inputs and out.inputs["Volume"].is_linked:
         node = out.inputs["Volume"].links[0].from_node
         if node.type == "VOLUME_ABSORPTION":
