@@ -25,8 +25,7 @@ noise the ratio is 1.03.  Each ratio therefore carries its 90 % interval from th
 (the jackknife's standard error of each side's log relMSE, the seeds left out one at a time; a
 bootstrap's percentile interval missed its own ratio where rare samples dominate, its resamples
 mostly lacking the rare render): a ratio whose interval reaches below 1 is not evidence of more
-noise than Mitsuba's.  On
-instancing and bsdf_spheres/test_arealight, for instance, the top 1 % of pixels carry 85-88 % of
+noise than Mitsuba's.  On instancing and bsdf_spheres/test_arealight, for instance, the top 1 % of pixels carry 85-88 % of
 either sampler's relMSE (64 seeds), and over the other 99 % our stratified sampler's relMSE is
 1.01x our sobol's.  The projector scenes' sobol / ldsampler is a difference of scrambles: Mitsuba's
 ldsampler XORs one value per pixel into all its points (a digital shift: the 16 points keep one
@@ -191,8 +190,8 @@ def _markdown(doc: dict) -> str:
         "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     def cell(r, o, t):
-        ci = r.get(f"ci_{o}_{t}")
-        return f"{r[f'ratio_{o}_{t}']:.2f}" + (f" ({ci[0]:.2f}-{ci[1]:.2f})" if ci else "")
+        lo, hi = r[f"ci_{o}_{t}"]
+        return f"{r[f'ratio_{o}_{t}']:.2f} ({lo:.2f}-{hi:.2f})"
 
     for r in done:
         gain = f"{r['env_share_gain']:.2f}" if "env_share_gain" in r else "-"
@@ -203,11 +202,10 @@ def _markdown(doc: dict) -> str:
                   "Geometric means over the scenes: " + ", ".join(
             f"{o} / {t} {float(np.exp(np.mean([np.log(r[f'ratio_{o}_{t}']) for r in done]))):.2f}" for o, t in PAIRS)
             + "; worst: " + ", ".join(f"{o} / {t} {max(r[f'ratio_{o}_{t}'] for r in done):.2f}" for o, t in PAIRS) + "."]
-        if all(f"ci_{o}_{t}" in r for r in done for o, t in PAIRS):
-            above = {(o, t): [r["scene"] for r in done if r[f"ci_{o}_{t}"][0] > 1.0] for o, t in PAIRS}
-            lines += ["", "Above 1.0 with the whole interval (more noise than Mitsuba's beyond the seeds' spread): "
-                      + "; ".join(f"{o} / {t}: " + (", ".join(above[(o, t)]) if above[(o, t)] else "none")
-                                  for o, t in PAIRS) + "."]
+        above = {(o, t): [r["scene"] for r in done if r[f"ci_{o}_{t}"][0] > 1.0] for o, t in PAIRS}
+        lines += ["", "Above 1.0 with the whole interval (more noise than Mitsuba's beyond the seeds' spread): "
+                  + "; ".join(f"{o} / {t}: " + (", ".join(above[(o, t)]) if above[(o, t)] else "none")
+                              for o, t in PAIRS) + "."]
     skipped = [r for r in doc["rows"] if "skipped" in r]
     if skipped:
         lines += ["", "Not benchmarked:", ""] + [f"- {r['scene']}: {r['skipped']}" for r in skipped]
