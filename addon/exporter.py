@@ -384,14 +384,13 @@ def _udim_atlas(ctx: ExportContext, img, raw: bool):
         return ctx.images[key]
     import bpy
     import OpenImageIO as oiio
-    tiles = sorted(t.number for t in img.tiles)
-    cols = max((n - 1001) % 10 for n in tiles) + 1
-    rows = max((n - 1001) // 10 for n in tiles) + 1
+    place = {t.number: ((t.number - 1001) % 10, (t.number - 1001) // 10) for t in img.tiles}   # tile: (u, v)
+    cols = max(u for u, _ in place.values()) + 1
+    rows = max(v for _, v in place.values()) + 1
     path = bpy.path.abspath(img.filepath_raw or img.filepath)
     size = None
     planes = {}
-    for n in tiles:
-        u, v = (n - 1001) % 10, (n - 1001) // 10
+    for n, (u, v) in sorted(place.items()):
         f = path.replace("<UDIM>", str(n)).replace("<UVTILE>", f"u{u + 1}_v{v + 1}")
         inp = oiio.ImageInput.open(f)
         if inp is None:
