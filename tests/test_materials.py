@@ -47,14 +47,13 @@ CASES = {
     "plastic nonlinear": (
         T.PlasticMaterial(diffuse_reflectance=(0.6, 0.3, 0.2), nonlinear=True),
         {"type": "plastic", "diffuse_reflectance": rgb((0.6, 0.3, 0.2)), "nonlinear": True}, 1e-5),
-    # the coat's transmittance and internal reflectance are integrals: for GGX ours is Mitsuba's
-    # rule (the same Gauss-Legendre nodes on the same visible-normal map, microfacet.c), so they
-    # agree to Mitsuba's float32; for Beckmann a midpoint grid on another map: 2.6e-3 at grazing
-    # incidence (Mitsuba's Beckmann visible normals invert an erf numerically; not reproduced)
+    # the coat's transmittance and internal reflectance are integrals: ours is Mitsuba's rule (the
+    # same Gauss-Legendre nodes on the same visible-normal map, microfacet.c), so they agree to
+    # Mitsuba's float32, Beckmann's too (its map inverts an erf by Newton steps)
     "roughplastic beckmann": (
         T.RoughPlasticMaterial(alpha=0.1, distribution="beckmann", diffuse_reflectance=(0.5, 0.5, 0.5)),
         {"type": "roughplastic", "distribution": "beckmann", "alpha": 0.1, "diffuse_reflectance": rgb((0.5, 0.5, 0.5))},
-        3e-3),
+        1e-5),
     "roughplastic ggx nonlinear": (
         T.RoughPlasticMaterial(alpha=0.3, diffuse_reflectance=(0.2, 0.6, 0.3), nonlinear=True),
         {"type": "roughplastic", "distribution": "ggx", "alpha": 0.3, "diffuse_reflectance": rgb((0.2, 0.6, 0.3)),
@@ -115,17 +114,19 @@ def test_eval_equals_mitsubas(name):
         assert np.abs(f - g).max() <= tol * scale, (name, wo, np.abs(f - g).max() / scale)
 
 
+@pytest.mark.parametrize("distribution", ["ggx", "beckmann"])
 @pytest.mark.parametrize("alpha", [0.01, 0.05, 0.3, 1.0])
 @pytest.mark.parametrize("ior", [1.2, 2.0])
 @pytest.mark.parametrize("nonlinear", [False, True])
-def test_roughplastic_equals_mitsubas_over_its_parameters(alpha, ior, nonlinear):
-    # the #21 grid: GGX alpha 0.01-1, int_ior 1.2-2.0, diffuse_reflectance 0 to 1, nonlinear on and
-    # off; f cos (coat and base) against Mitsuba's own BSDF, within its float32
+def test_roughplastic_equals_mitsubas_over_its_parameters(distribution, alpha, ior, nonlinear):
+    # the #21 grid: GGX and Beckmann, alpha 0.01-1, int_ior 1.2-2.0, diffuse_reflectance 0 to 1,
+    # nonlinear on and off; f cos (coat and base) against Mitsuba's own BSDF, within its float32
     mi = pytest.importorskip("mitsuba")
     mi.set_variant("scalar_rgb")
     rho = (1.0, 0.0, 0.5)
-    ours = T.RoughPlasticMaterial(alpha=alpha, int_ior=ior, diffuse_reflectance=rho, nonlinear=nonlinear)
-    b = mi.load_dict({"type": "roughplastic", "distribution": "ggx", "alpha": alpha, "int_ior": ior,
+    ours = T.RoughPlasticMaterial(alpha=alpha, distribution=distribution, int_ior=ior, diffuse_reflectance=rho,
+                                  nonlinear=nonlinear)
+    b = mi.load_dict({"type": "roughplastic", "distribution": distribution, "alpha": alpha, "int_ior": ior,
                       "diffuse_reflectance": rgb(rho), "nonlinear": nonlinear})
     at = np.random.default_rng(2).normal(size=(200, 3))
     at[:, 2] = np.abs(at[:, 2])
@@ -253,17 +254,23 @@ def test_thin_dielectric_samples_as_mitsubas(theta, side):
 
 
 def test_the_albedo_table_estimates_agree_on_equal_bsdfs_and_tell_unequal_ones_apart():
-    """validation/albedo.py's two estimators (our samples' and Mitsuba's mean weight) agree within four
-    standard errors on a rough conductor at 45 degrees, and tell a 1 % darker one apart."""
+    """validation/albedo.py's estimators: the paired integral of f cos agrees on a rough conductor at 45
+    degrees and tells a 1 % darker one apart by far more than its standard error; the two renderers'
+    mean sample weights agree there within four standard errors and tell the darker one apart too."""
     mi = pytest.importorskip("mitsuba")
     from validation import albedo as A
     from validation.mitsuba.convert import variant
     variant()
     name, ours, theirs = next(c for c in A.cases() if c[0] == "roughconductor ggx alpha 0.3")
     wo = (math.sin(math.radians(45)), 0.0, math.cos(math.radians(45)))
+    darker = mi.load_dict(dict(theirs, specular_reflectance=rgb((0.99, 0.99, 0.99))))
+    same = A.paired_albedos(mi, ours, mi.load_dict(theirs), wo, 1 << 16, seed=3)
+    assert abs(same["diff"]) <= 4 * same["se"] + 1e-5, same
+    off = A.paired_albedos(mi, ours, darker, wo, 1 << 16, seed=3)
+    assert abs(off["diff"] - 0.01 * off["ours"]) < 1e-4 and off["diff"] > 100 * off["se"], off
+    assert not A.has_delta_lobe(ours, wo) and A.has_delta_lobe(T.ConductorMaterial(), wo)
     a, sa = A.ours_albedo(ours, wo, 1 << 17, seed=3)
     m, sm = A.mitsuba_albedo(mi, mi.load_dict(theirs), wo, 1 << 17, seed=4)
     assert abs(a - m) <= 4 * math.hypot(sa, sm) + 1e-4, (a, m)
-    darker = dict(theirs, specular_reflectance=rgb((0.99, 0.99, 0.99)))
-    d, sd = A.mitsuba_albedo(mi, mi.load_dict(darker), wo, 1 << 17, seed=4)
+    d, sd = A.mitsuba_albedo(mi, darker, wo, 1 << 17, seed=4)
     assert abs(a - d) > 4 * math.hypot(sa, sd) + 1e-4, (a, d)

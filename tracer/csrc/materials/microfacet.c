@@ -50,7 +50,7 @@ vec3 tr_mf_sample(tr_microfacet d, double u1, double u2) {
 /* GGX's visible normals as a spherical cap (Dupuy & Benyoub 2023, "Sampling Visible GGX
  * Normals with Spherical Caps"): stretch v to the unit-roughness configuration (vh), draw c
  * uniformly on the cap of the unit sphere with z >= -vh.z, and m is vh + c unstretched.
- * Equivalent to Heitz 2018's disk-warping construction (ggx_visible below), fewer steps. */
+ * Equivalent to Heitz 2018's disk-warping construction, fewer steps. */
 static vec3 ggx_visible_cap(double au, double av, vec3 v, double u1, double u2) {
     vec3 vh = v3_normalize(v3(au * v.x, av * v.y, v.z));
     double z = (1.0 - u1) * (1.0 + vh.z) - vh.z, st = sqrt(tr_clamp(1.0 - z * z, 0.0, 1.0)), sp, cp;
@@ -147,56 +147,6 @@ int tr_refract_mf(vec3 wi, vec3 m, double eta, vec3 *out) {
     return 1;
 }
 
-/* GGX visible normals of v (Heitz 2018, "Sampling the GGX distribution of visible normals"):
- * uniform (u1, u2) -> m with density G1(v, m) max(0, v.m) D(m) / cos theta_v */
-static vec3 ggx_visible(double alpha, vec3 v, double u1, double u2) {
-    vec3 vh = v3_normalize(v3(alpha * v.x, alpha * v.y, v.z));
-    double len2 = vh.x * vh.x + vh.y * vh.y;
-    vec3 t1 = len2 > 0.0 ? v3_scale(v3(-vh.y, vh.x, 0.0), 1.0 / sqrt(len2)) : v3(1, 0, 0);
-    vec3 t2 = v3_cross(vh, t1);
-    double r = sqrt(u1), sphi, cphi;
-    tr_sincos_turn(u2, &sphi, &cphi);
-    double p1 = r * cphi, p2 = r * sphi;
-    double s = 0.5 * (1.0 + vh.z);
-    p2 = (1.0 - s) * sqrt(tr_fmax(0.0, 1.0 - p1 * p1)) + s * p2;
-    vec3 nh = v3_add(v3_add(v3_scale(t1, p1), v3_scale(t2, p2)), v3_scale(vh, sqrt(tr_fmax(0.0, 1.0 - p1 * p1 - p2 * p2))));
-    return v3_normalize(v3(alpha * nh.x, alpha * nh.y, tr_fmax(0.0, nh.z)));
-}
-
-/* E over the visible normals of wi of g(m) on a midpoint grid: for GGX drawn from the visible
- * normals directly; for Beckmann drawn from D(m) cos theta_m and reweighted by the
- * visible-normal density G1(wi, m) max(0, wi.m) / (cos theta_i cos theta_m) */
-#define MF_GRID 128
-static double visible_mean(tr_microfacet d, vec3 wi, double eta, int transmit) {
-    double acc = 0.0;
-    for (int a = 0; a < MF_GRID; ++a) {
-        for (int b = 0; b < MF_GRID; ++b) {
-            double u1 = (a + 0.5) / MF_GRID, u2 = (b + 0.5) / MF_GRID;
-            vec3 m;
-            double w = 1.0;
-            if (d.type == TR_MF_GGX) {
-                m = ggx_visible(d.alpha, wi, u1, u2);
-            } else {
-                m = tr_mf_sample(d, u1, u2);
-                double dm0 = v3_dot(wi, m);
-                w = dm0 > 0.0 ? tr_mf_g1(d, wi, m) * dm0 / (wi.z * m.z) : 0.0;
-            }
-            double dm = v3_dot(wi, m);
-            if (!(dm > 0.0) || !(w > 0.0)) continue;
-            double F = tr_fresnel_signed(dm, eta);
-            if (!transmit) {
-                vec3 wo = v3_sub(v3_scale(m, 2.0 * dm), wi);
-                acc += w * F * tr_mf_g1(d, wo, m);
-            } else {
-                vec3 wt;
-                if (!tr_refract_mf(wi, m, eta, &wt)) continue;
-                acc += w * (1.0 - F) * tr_mf_g1(d, wt, m);
-            }
-        }
-    }
-    return acc / ((double)MF_GRID * MF_GRID);
-}
-
 /* Gauss-Legendre nodes and weights on [-1, 1] (Newton on the Legendre recurrence) */
 static void gauss_legendre(int n, double *x, double *w) {
     for (int i = 0; i < n; ++i) {
@@ -218,42 +168,121 @@ static void gauss_legendre(int n, double *x, double *w) {
     }
 }
 
-/* GGX's visible normals by Heitz and d'Eon's 2014 slope-space construction, the map Mitsuba 3
- * draws them with (stretch wi, sample the slopes of the unit-roughness distribution seen from
- * it through a concentric disk, rotate and unstretch): the nodes of Mitsuba's quadrature land
- * on the same normals */
-static vec3 ggx_visible_slopes(tr_microfacet d, vec3 wi, double u1, double u2) {
-    double au = tr_fmax(d.alpha, 1e-4), av = tr_fmax(d.alpha_v > 0.0 ? d.alpha_v : d.alpha, 1e-4);
-    vec3 v = v3_normalize(v3(au * wi.x, av * wi.y, wi.z));
-    double s2 = v.x * v.x + v.y * v.y, sp = 0.0, cp = 1.0;
+/* erf^-1(y) for |y| < 1: Giles' approximation ("Approximating the erfinv function", 2010), then
+ * two Newton steps on erf(x) = y to double precision */
+static double erf_inverse(double y) {
+    double w = -log((1.0 - y) * (1.0 + y)), p;
+    if (w < 5.0) {
+        w -= 2.5;
+        p = 2.81022636e-08;
+        p = 3.43273939e-07 + p * w;
+        p = -3.5233877e-06 + p * w;
+        p = -4.39150654e-06 + p * w;
+        p = 0.00021858087 + p * w;
+        p = -0.00125372503 + p * w;
+        p = -0.00417768164 + p * w;
+        p = 0.246640727 + p * w;
+        p = 1.50140941 + p * w;
+    } else {
+        w = sqrt(w) - 3.0;
+        p = -0.000200214257;
+        p = 0.000100950558 + p * w;
+        p = 0.00134934322 + p * w;
+        p = -0.00367342844 + p * w;
+        p = 0.00573950773 + p * w;
+        p = -0.0076224613 + p * w;
+        p = 0.00943887047 + p * w;
+        p = 1.00167406 + p * w;
+        p = 2.83297682 + p * w;
+    }
+    double x = p * y;
+    for (int i = 0; i < 2; ++i) x -= (erf(x) - y) / (1.12837916709551257390 * exp(-x * x));
+    return x;
+}
+
+/* The map Mitsuba 3 draws visible normals with, on which its quadrature's nodes land (Heitz and
+ * d'Eon 2014's slope space): wi stretched to unit roughness (cos theta ct, azimuth cp, sp), the
+ * slopes of the unit-roughness distribution seen from it drawn, rotated to its azimuth and
+ * unstretched, and the normal is (-slope, 1) normalised. */
+typedef struct {
+    double au, av, cp, sp, ct, st;
+} stretched_view;
+
+static stretched_view stretch(tr_microfacet d, vec3 wi) {
+    stretched_view s;
+    s.au = tr_fmax(d.alpha, 1e-4);
+    s.av = tr_fmax(d.alpha_v > 0.0 ? d.alpha_v : d.alpha, 1e-4);
+    vec3 v = v3_normalize(v3(s.au * wi.x, s.av * wi.y, wi.z));
+    double s2 = v.x * v.x + v.y * v.y;
+    s.sp = 0.0;
+    s.cp = 1.0;
     if (s2 > 0.0) {
         double r = 1.0 / sqrt(s2);
-        sp = tr_clamp(v.y * r, -1.0, 1.0);
-        cp = tr_clamp(v.x * r, -1.0, 1.0);
+        s.sp = tr_clamp(v.y * r, -1.0, 1.0);
+        s.cp = tr_clamp(v.x * r, -1.0, 1.0);
     }
-    double ct = v.z, st = sqrt(tr_fmax(0.0, 1.0 - ct * ct));
-    double px, py;
-    tr_concentric_disk(u1, u2, &px, &py);
-    double sh = 0.5 * (1.0 + ct);
-    py = (1.0 - sh) * sqrt(tr_fmax(0.0, 1.0 - px * px)) + sh * py;
-    double pz = sqrt(tr_fmax(0.0, 1.0 - px * px - py * py));
-    double norm = 1.0 / (st * py + ct * pz);
-    double sx = (ct * py - st * pz) * norm, sy = px * norm;
-    double mx = (cp * sx - sp * sy) * au, my = (sp * sx + cp * sy) * av;
+    s.ct = v.z;
+    s.st = sqrt(tr_fmax(0.0, 1.0 - v.z * v.z));
+    return s;
+}
+
+static vec3 unstretch(const stretched_view *s, double sx, double sy) {
+    double mx = (s->cp * sx - s->sp * sy) * s->au, my = (s->sp * sx + s->cp * sy) * s->av;
     return v3_normalize(v3(-mx, -my, 1.0));
 }
 
+/* GGX's slopes: a concentric disk point, squeezed toward the visible half and projected */
+static void ggx_slopes_11(const stretched_view *s, double u1, double u2, double *sx, double *sy) {
+    double px, py;
+    tr_concentric_disk(u1, u2, &px, &py);
+    double sh = 0.5 * (1.0 + s->ct);
+    py = (1.0 - sh) * sqrt(tr_fmax(0.0, 1.0 - px * px)) + sh * py;
+    double pz = sqrt(tr_fmax(0.0, 1.0 - px * px - py * py));
+    double norm = 1.0 / (s->st * py + s->ct * pz);
+    *sx = (s->ct * py - s->st * pz) * norm;
+    *sy = px * norm;
+}
+
+/* Beckmann's slope along the view's azimuth (its sample_visible_11): x in the erf domain from the
+ * grazing case's closed form, then three Newton steps on the normalised cumulative
+ * 1 + x + tan theta exp(-erfinv(x)^2) / sqrt(pi) = u (1 + erf(cot theta) + tan theta exp(-cot^2 theta) / sqrt(pi)),
+ * Mitsuba's three (eight agree with Mitsuba's values no better: the map, not the steps, decides).  The slope across the
+ * azimuth is erfinv(2 u - 1); the two are independent, so a grid of nodes needs each once. */
+static double beckmann_slope_x_11(double ct, double u) {
+    const double inv_sqrt_pi = 0.56418958354775628695;
+    double tan_t = sqrt(tr_fmax(0.0, 1.0 - ct * ct)) / ct, cot_t = 1.0 / tan_t;
+    double maxval = erf(cot_t);
+    u = tr_clamp(u, 1e-6, 1.0 - 1e-6);
+    double x = maxval - (maxval + 1.0) * erf(sqrt(-log(u)));
+    u *= 1.0 + maxval + inv_sqrt_pi * tan_t * exp(-cot_t * cot_t);
+    for (int i = 0; i < 3; ++i) {
+        double slope = erf_inverse(x);
+        x -= (1.0 + x + inv_sqrt_pi * tan_t * exp(-slope * slope) - u) / (1.0 - slope * tan_t);
+    }
+    return erf_inverse(x);
+}
+
+static double beckmann_slope_y_11(double u) { return erf_inverse(2.0 * tr_clamp(u, 1e-6, 1.0 - 1e-6) - 1.0); }
+
 /* E over the visible normals of wi of F G1(wo) (reflect) or (1 - F) G1(wt) (transmit) by a tensor
- * Gauss-Legendre rule of 32^2 nodes when eta > 1, else 128^2, Mitsuba 3's rule (its
- * eval_reflectance and eval_transmittance, which rough plastic's tables are built from) */
+ * Gauss-Legendre rule of 32^2 nodes when eta > 1, else 128^2, on Mitsuba's map: Mitsuba 3's rule
+ * (its eval_reflectance and eval_transmittance, which rough plastic's tables are built from) */
 static double visible_mean_gl(tr_microfacet d, vec3 wi, double eta, int transmit) {
     int n = eta > 1.0 ? 32 : 128;
-    double x[128], w[128];
+    double x[128], w[128], bx[128], by[128];
     gauss_legendre(n, x, w);
+    stretched_view s = stretch(d, wi);
+    if (d.type == TR_MF_BECKMANN)
+        for (int a = 0; a < n; ++a) {
+            bx[a] = beckmann_slope_x_11(s.ct, 0.5 * x[a] + 0.5);
+            by[a] = beckmann_slope_y_11(0.5 * x[a] + 0.5);
+        }
     double acc = 0.0;
     for (int a = 0; a < n; ++a) {
         for (int b = 0; b < n; ++b) {
-            vec3 m = ggx_visible_slopes(d, wi, 0.5 * x[a] + 0.5, 0.5 * x[b] + 0.5);
+            double sx = bx[a], sy = by[b];
+            if (d.type != TR_MF_BECKMANN) ggx_slopes_11(&s, 0.5 * x[a] + 0.5, 0.5 * x[b] + 0.5, &sx, &sy);
+            vec3 m = unstretch(&s, sx, sy);
             double dm = v3_dot(wi, m), F = tr_fresnel_signed(dm, eta), g;
             if (!transmit) {
                 vec3 wo = v3_sub(v3_scale(m, 2.0 * dm), wi);
@@ -270,11 +299,5 @@ static double visible_mean_gl(tr_microfacet d, vec3 wi, double eta, int transmit
     return acc;
 }
 
-/* GGX: Mitsuba's quadrature on Mitsuba's map (above); Beckmann: the midpoint grid (Mitsuba's
- * Beckmann visible normals invert an erf numerically, not reproduced here) */
-double tr_mf_reflectance(tr_microfacet d, vec3 wi, double eta) {
-    return d.type == TR_MF_GGX ? visible_mean_gl(d, wi, eta, 0) : visible_mean(d, wi, eta, 0);
-}
-double tr_mf_transmittance(tr_microfacet d, vec3 wi, double eta) {
-    return d.type == TR_MF_GGX ? visible_mean_gl(d, wi, eta, 1) : visible_mean(d, wi, eta, 1);
-}
+double tr_mf_reflectance(tr_microfacet d, vec3 wi, double eta) { return visible_mean_gl(d, wi, eta, 0); }
+double tr_mf_transmittance(tr_microfacet d, vec3 wi, double eta) { return visible_mean_gl(d, wi, eta, 1); }

@@ -13,8 +13,8 @@
  *   diffuse lobe    as above with T(cos theta_o) T(cos theta_i) for (1 - F)(1 - F), T the
  *                   coat's directional transmittance, and F_dr its internal reflectance
  *                   2 mean(R_int(mu) mu) over Mitsuba's 64 mu; both integrated numerically
- *                   from the microfacet model (microfacet.c) when the scene is built, for GGX
- *                   by Mitsuba's own rule, so the tables are Mitsuba's to its float32
+ *                   from the microfacet model (microfacet.c) when the scene is built, by
+ *                   Mitsuba's own rule (GGX and Beckmann), so the tables are Mitsuba's to its float32
  *   sampling        specular with probability (1 - T) w against T (1 - w), pdf the mixture
  */
 #include "../bsdf.h"
