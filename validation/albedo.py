@@ -1,9 +1,19 @@
 """Every BSDF's directional albedo against Mitsuba 3's, over a grid of parameters and angles.
 
-The albedo toward the viewer wo, A(wo) = the integral of f cos over the sphere, is the mean weight of
-a BSDF's own samples: ours through the core's bsdf_probe (the path tracer's sampling routine), Mitsuba's
-through mi.BSDF.sample, n samples each at three angles (0, 45 and 80 degrees from the normal), its
-luminance. A row passes when the two agree within four combined standard errors plus 1e-4.
+The albedo toward the viewer wo is A(wo) = the integral of f cos over the sphere, each renderer's own
+f (ours through the core's bsdf_probe, Mitsuba's through mi.BSDF.eval), its luminance, at three
+angles (0, 45 and 80 degrees from the normal).  For a BSDF without delta lobes both integrals are
+estimated at the same directions (paired): n of them, nine tenths drawn by our sampling routine and one
+tenth uniformly over the sphere (so that every direction where either f is nonzero can be drawn),
+weighted by the mixture's density; the difference's standard error is then that of f_ours - f_Mitsuba
+alone.  A BSDF with a delta lobe (a smooth conductor, dielectric or plastic) has no f to integrate
+there: its albedo is the mean weight of its own samples, each renderer's (ours through the path
+tracer's sampling routine, Mitsuba's through mi.BSDF.sample).  A row passes when the two agree within
+four standard errors plus 1e-4.
+
+Beside them, each renderer's mean sample weight: a sampler whose draws follow its pdf gives the
+integral of its own f; one that does not (Mitsuba's Beckmann visible normals are drawn exactly but their
+pdf carries Smith's rational fit of G1) is off by the difference.
 
     python -m validation albedo [--samples N]
 
@@ -74,34 +84,62 @@ def cases():
 
 
 def ours_albedo(material, wo, n: int, seed: int = 0) -> tuple[float, float]:
+    """The mean luminance of our sampling routine's weights, with its standard error."""
     from .chi2 import bsdf_probe
     _, w, _, _, _ = bsdf_probe(material, tuple(wo), n, seed=seed)
     y = np.nan_to_num(w) @ LUM
     return float(y.mean()), float(y.std(ddof=1) / math.sqrt(n))
 
 
+def _surface(mi, wo, n: int):
+    si = mi.SurfaceInteraction3f()
+    si.wi = mi.Vector3f(np.full(n, wo[0]), np.full(n, wo[1]), np.full(n, wo[2]))
+    si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
+    si.n = mi.Normal3f(0, 0, 1)
+    return si
+
+
+def _lanes(mi, c, n: int) -> np.ndarray:
+    """A Color3f of n lanes as (n, 3) (drjit gives one lane, (3,) or (3, 1), when every lane agrees)."""
+    c = np.nan_to_num(np.array(c, float)).reshape(3, -1).T
+    return np.broadcast_to(c, (n, 3))
+
+
 def mitsuba_albedo(mi, bsdf, wo, n: int, seed: int = 0) -> tuple[float, float]:
-    """The mean luminance of Mitsuba's sample weights, n samples at once (a vectorised variant) or one
-    by one (scalar)."""
-    rng = np.random.default_rng(seed)
-    u = rng.random((n, 3))
-    ctx = mi.BSDFContext()
-    if mi.variant().startswith("scalar"):
-        si = mi.SurfaceInteraction3f()
-        si.wi = mi.Vector3f(*wo)
-        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
-        si.n = mi.Normal3f(0, 0, 1)
-        y = np.array([float(np.array(bsdf.sample(ctx, si, float(a), mi.Point2f(float(b), float(c)))[1]) @ LUM)
-                      for a, b, c in u])
-    else:
-        si = mi.SurfaceInteraction3f()
-        si.wi = mi.Vector3f(np.full(n, wo[0]), np.full(n, wo[1]), np.full(n, wo[2]))
-        si.sh_frame = mi.Frame3f(mi.Vector3f(0, 0, 1))
-        si.n = mi.Normal3f(0, 0, 1)
-        _, w = bsdf.sample(ctx, si, mi.Float(u[:, 0]), mi.Point2f(mi.Float(u[:, 1]), mi.Float(u[:, 2])))
-        w = np.nan_to_num(np.array(w, float))      # a Color3f of n lanes: (3, n); one (3,) when every lane agrees
-        y = np.broadcast_to(w.T @ LUM if w.ndim == 2 else w @ LUM, (n,))
+    """The mean luminance of Mitsuba's sample weights (a vectorised variant), with its standard error."""
+    u = np.random.default_rng(seed).random((n, 3))
+    _, w = bsdf.sample(mi.BSDFContext(), _surface(mi, wo, n), mi.Float(u[:, 0]), mi.Point2f(mi.Float(u[:, 1]), mi.Float(u[:, 2])))
+    y = _lanes(mi, w, n) @ LUM
     return float(y.mean()), float(y.std(ddof=1) / math.sqrt(n))
+
+
+def mitsuba_f_cos(mi, bsdf, wo, d: np.ndarray) -> np.ndarray:
+    """Mitsuba's f cos for the viewer wo toward each row of d, (len(d), 3)."""
+    n = len(d)
+    f = bsdf.eval(mi.BSDFContext(), _surface(mi, wo, n), mi.Vector3f(mi.Float(d[:, 0]), mi.Float(d[:, 1]), mi.Float(d[:, 2])))
+    return _lanes(mi, f, n)
+
+
+def paired_albedos(mi, material, bsdf, wo, n: int, seed: int = 0) -> dict:
+    """Both integrals of f cos at the same n directions (nine tenths from our sampling routine, one
+    tenth uniform on the sphere, weighted by the mixture density): ours, Mitsuba's, their difference
+    and its standard error."""
+    from .chi2 import bsdf_probe
+    n1 = (9 * n) // 10
+    wi, _, _, _, _ = bsdf_probe(material, tuple(wo), n1, seed=seed)
+    u = np.random.default_rng(seed + 1).normal(size=(n - n1, 3))
+    d = np.concatenate([wi, u / np.linalg.norm(u, axis=1, keepdims=True)])
+    _, _, _, f, pdf = bsdf_probe(material, tuple(wo), at=d)
+    q = (n1 / n) * pdf + (1 - n1 / n) / (4 * math.pi)
+    yo, ym = (f @ LUM) / q, (mitsuba_f_cos(mi, bsdf, wo, d) @ LUM) / q
+    return {"ours": float(yo.mean()), "mitsuba": float(ym.mean()), "diff": float((yo - ym).mean()),
+            "se": float((yo - ym).std(ddof=1) / math.sqrt(n))}
+
+
+def has_delta_lobe(material, wo, n: int = 4096) -> bool:
+    from .chi2 import bsdf_probe
+    _, _, pdf, _, _ = bsdf_probe(material, tuple(wo), n, seed=7)
+    return bool((pdf < 0).any())
 
 
 def run(n: int) -> list[dict]:
@@ -116,9 +154,14 @@ def run(n: int) -> list[dict]:
             wo = (math.sin(th), 0.0, math.cos(th))
             a, sa = ours_albedo(ours, wo, n, seed=1)
             m, sm = mitsuba_albedo(mi, b, wo, n, seed=2)
-            se = math.hypot(sa, sm)
-            rows.append({"bsdf": name, "angle": deg, "ours": a, "ours_se": sa, "mitsuba": m, "mitsuba_se": sm,
-                         "diff": a - m, "pass": abs(a - m) <= 4 * se + 1e-4})
+            row = {"bsdf": name, "angle": deg, "ours_sampled": a, "ours_sampled_se": sa,
+                   "mitsuba_sampled": m, "mitsuba_sampled_se": sm}
+            if has_delta_lobe(ours, wo):
+                row.update(by="samples", ours=a, mitsuba=m, diff=a - m, se=math.hypot(sa, sm))
+            else:
+                row.update(by="f cos", **paired_albedos(mi, ours, b, wo, n, seed=3))
+            row["pass"] = abs(row["diff"]) <= 4 * row["se"] + 1e-4
+            rows.append(row)
     return rows
 
 
@@ -127,15 +170,22 @@ def markdown(doc: dict) -> str:
     rows = doc["rows"]
     lines = ["# Directional albedo of every BSDF: ours against Mitsuba 3", "",
              f"Generated by `python -m validation albedo` on {m['cpu']}, {m['date']} (Mitsuba {m['mitsuba']}, {m['variant']}): "
-             f"the albedo A(wo) = the integral of f cos, as the mean luminance of {doc['samples']:,} of each BSDF's own "
-             "samples (ours through the path tracer's sampling routine, Mitsuba's through mi.BSDF.sample), at "
-             "0, 45 and 80 degrees from the normal; a row passes within four combined standard errors plus 1e-4. "
+             "the albedo A(wo) = the integral of f cos, its luminance, at 0, 45 and 80 degrees from the normal. "
+             f"By f cos: both renderers' f at the same {doc['samples']:,} directions (nine tenths drawn by our "
+             "sampling routine, one tenth uniform), the difference's standard error that of the paired "
+             "difference; by samples (BSDFs with a delta lobe): the mean weight of each renderer's own "
+             f"{doc['samples']:,} samples. A row passes within four standard errors plus 1e-4. "
+             "The last two columns are each renderer's mean sample weight: where it departs from the "
+             "integral of its own f, its sampler does not draw by its pdf. "
              f"{sum(r['pass'] for r in rows)} of {len(rows)} rows pass.", "",
-             "| BSDF | angle | ours | Mitsuba | ours - Mitsuba | standard error | result |", "|---|---:|---:|---:|---:|---:|---|"]
+             "| BSDF | angle | by | ours | Mitsuba | ours - Mitsuba | standard error | result | "
+             "ours, mean sample weight | Mitsuba, mean sample weight |",
+             "|---|---:|---|---:|---:|---:|---:|---|---:|---:|"]
     for r in rows:
-        se = math.hypot(r["ours_se"], r["mitsuba_se"])
-        lines.append(f"| {r['bsdf']} | {r['angle']:g} | {r['ours']:.5f} | {r['mitsuba']:.5f} | {r['diff']:+.5f} | "
-                     f"{se:.5f} | {'pass' if r['pass'] else '**FAIL**'} |")
+        lines.append(f"| {r['bsdf']} | {r['angle']:g} | {r['by']} | {r['ours']:.5f} | {r['mitsuba']:.5f} | "
+                     f"{r['diff']:+.6f} | {r['se']:.6f} | {'pass' if r['pass'] else '**FAIL**'} | "
+                     f"{r['ours_sampled']:.5f} ± {r['ours_sampled_se']:.5f} | "
+                     f"{r['mitsuba_sampled']:.5f} ± {r['mitsuba_sampled_se']:.5f} |")
     return "\n".join(lines) + "\n"
 
 
