@@ -529,6 +529,32 @@ def test_an_include_that_is_a_directory_is_an_error(tmp_path):
         load_mitsuba(str(xml))
 
 
+def test_the_scenes_own_properties_load_as_in_mitsuba_and_others_are_refused(tmp_path):
+    """Mitsuba 3's scene takes a few properties of its own (acceleration-structure settings, as in
+    published scenes that ask Embree for robust intersections): both renderers load such a scene;
+    a property the scene does not take, or one of the wrong kind, is an error naming it and its
+    line, as it is in Mitsuba."""
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("scalar_rgb")
+    good = ('<boolean name="embree_use_robust_intersections" value="true"/>\n'
+            '  <integer name="kd_max_depth" value="40"/><float name="kd_traversal_cost" value="15"/>\n'
+            '  <shape type="sphere"/>\n')
+    xml = tmp_path / "good.xml"
+    xml.write_text(SCENE_HEAD + "  " + good + "</scene>")
+    assert len(load_mitsuba(str(xml)).objects) == 1
+    mi.load_file(str(xml))
+    for bad, match in (('<boolean name="robust" value="true"/>', r"line 6: the scene has no property 'robust'"),
+                       ('<string name="kd_clip" value="yes"/>', r"line 6: scene property 'kd_clip' must be a <boolean>"),
+                       ('<integer name="kd_max_depth" value="4.5"/>', r"'kd_max_depth': '4.5' is not an integer")):
+        xml = tmp_path / "bad.xml"
+        xml.write_text(SCENE_HEAD + "  " + bad + "\n  <shape type=\"sphere\"/>\n</scene>")
+        with pytest.raises(SceneError, match=match):
+            load_mitsuba(str(xml))
+    xml.write_text(SCENE_HEAD + '  <boolean name="robust" value="true"/>\n  <shape type="sphere"/>\n</scene>')
+    with pytest.raises(Exception, match="robust"):
+        mi.load_file(str(xml))
+
+
 @pytest.mark.parametrize("bad,match", [
     ('<shape type="sphere"><point name="center" x="\x7f" y="0" z="0"/></shape>', r"line 6: <point x=.*not a list of numbers"),
     ('<emitter type="spot"><string name="cutoff_angle" value="wide"/></emitter>',

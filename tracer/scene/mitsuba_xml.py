@@ -1,6 +1,7 @@
 """Read Mitsuba 3 XML scenes into tracer.Scene (the format layer: plain Python).
 
-`<scene>`, `<default>` with `$name` substitution (and overrides), `<path>`, `<include>`, `id` /
+`<scene>` (and the scene's own properties, its acceleration-structure settings, which change
+nothing here), `<default>` with `$name` substitution (and overrides), `<path>`, `<include>`, `id` /
 `<ref>`, nested plugins, `to_world` transforms (`lookat`, `translate`, `rotate`, `scale`,
 `matrix`, composed in the listed order), `rgb`, scalar and `spectrum` values (constants and
 wavelength lists, converted to RGB as Mitsuba's RGB modes do).  Plugins: sensor `perspective`
@@ -806,6 +807,38 @@ def load_mitsuba(file: str, defaults: Optional[dict[str, str]] = None) -> T.Scen
     return scene
 
 
+# The properties Mitsuba 3's scene itself takes (src/render/scene.cpp): settings of its acceleration
+# structures and its JIT, which do not change what the image means.  The tracer's BVH is always
+# watertight (embree_use_robust_intersections asks Embree for that) and has no kd-tree, so each is
+# accepted, type-checked, and has nothing to set here.
+_SCENE_PROPERTIES = {"allow_thread_reordering": "boolean", "compact_acceleration_structures": "boolean",
+                     "embree_use_robust_intersections": "boolean", "kd_intersection_cost": "float",
+                     "kd_traversal_cost": "float", "kd_empty_space_bonus": "float", "kd_stop_prims": "integer",
+                     "kd_max_depth": "integer", "kd_min_max_bins": "integer", "kd_clip": "boolean",
+                     "kd_retract_bad_splits": "integer", "kd_exact_primitive_threshold": "integer"}
+_SCENE_PROPERTY_TAGS = ("boolean", "integer", "float", "string", "rgb", "spectrum", "vector", "point", "transform")
+
+
+def _scene_property(ctx: _Ctx, el) -> None:
+    name = el.get("name")
+    want = _SCENE_PROPERTIES.get(name)
+    if want is None:
+        raise ctx.err(el, f"the scene has no property {name!r} (Mitsuba 3's scene takes "
+                          f"{', '.join(sorted(_SCENE_PROPERTIES))})")
+    if el.tag != want and not (want == "float" and el.tag == "integer"):
+        raise ctx.err(el, f"scene property {name!r} must be a <{want}>, not <{el.tag}>")
+    v = ctx.value(el)
+    if want == "boolean" and v.lower() not in ("true", "false"):
+        raise ctx.err(el, f"scene property {name!r}: {v!r} is not true or false")
+    if want != "boolean":
+        try:
+            x = float(v)
+        except ValueError:
+            raise ctx.err(el, f"scene property {name!r}: {v!r} is not a number") from None
+        if want == "integer" and x != int(x):
+            raise ctx.err(el, f"scene property {name!r}: {v!r} is not an integer")
+
+
 def _scene(ctx: _Ctx, root) -> T.Scene:
     """Two passes, as Mitsuba: the document with its includes, <default>s and <path>s read into
     one list of top-level elements (every id noted), then each built, a <ref> to an element
@@ -843,6 +876,9 @@ def _scene(ctx: _Ctx, root) -> T.Scene:
         _index_ids(ctx, el)
         top.append(el)
     for el in top:
+        if el.tag in _SCENE_PROPERTY_TAGS:
+            _scene_property(ctx, el)
+            continue
         if el.tag in ("bsdf", "texture", "spectrum") or (el.tag == "emitter" and el.get("type")
                                                          and ctx.value(el, "type") == "area"):
             if el.tag == "emitter" and el.get("id") is None:
