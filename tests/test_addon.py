@@ -2044,7 +2044,10 @@ def test_the_light_passes_are_cycles(scene, monkeypatch, glass):
     Roughness 0.2) and the floor, each renderer at 512 spp: every pass's mean over each object's inner
     pixels within 6 % + 0.003 of Cycles' (measured: within 4 %, the glossy colour 2-4 % below
     Cycles').  Under the glass ball the floor's indirect light is a caustic, estimated differently by
-    the two (ours 0.010, Cycles 0.016 at 512 spp): not compared.  The passes' sum is
+    the two (ours 0.010, Cycles 0.016 at 512 spp): not compared.  Both renderers use the one-pixel
+    box here (validation.cycles.configure's): with a wider filter every pass is filtered as the image
+    is, so an inner pixel of the glass ball takes a little of the floor's diffuse light and colour,
+    whose quotient is the floor's.  The passes' sum, and their filtering, are
     tests/test_light_passes.py's."""
     from addon.engine import light_passes
     from tracer.result import divided_light_pass
@@ -2058,7 +2061,7 @@ def test_the_light_passes_are_cycles(scene, monkeypatch, glass):
         setattr(layer, switch, True)
     w, h = 40, 30
     seen = _f12_passes(monkeypatch)
-    scene.tracer.spp, scene.tracer.passes = 512, 1
+    scene.tracer.spp, scene.tracer.passes, scene.tracer.pixel_filter = 512, 1, "BOX"
     bpy.ops.render.render()
     assert {name for _, _, name in passes} <= set(seen) & _render_layers_outputs(scene), sorted(seen)
     s, _ = export_scene(bpy.context.evaluated_depsgraph_get())

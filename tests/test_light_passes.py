@@ -19,7 +19,7 @@ from tracer.scene import types as T
 FLOOR = G.quads([[(-4, -4, 0), (4, -4, 0), (4, 4, 0), (-4, 4, 0)]])
 
 
-def scene(material, ball=True, light=True, world=0.0, floor=None, camera=None):
+def scene(material, ball=True, light=True, world=0.0, floor=None, camera=None, pixel_filter="box"):
     """A ball of `material` on a floor, under a point light (and a grey world, if any)."""
     objects = [T.Object(shape=T.Mesh(data=FLOOR, smooth=False), material=floor or T.DiffuseMaterial(reflectance=(0.5, 0.6, 0.7)))]
     if ball:
@@ -28,7 +28,7 @@ def scene(material, ball=True, light=True, world=0.0, floor=None, camera=None):
                    objects=objects, lights=[T.PointLight(position=(3, -3, 5), intensity=60.0)] if light else [],
                    background=T.ConstantBackground(color=(world,) * 3),
                    render=T.RenderSettings(width=24, height=18, spp=16, integrator="path", max_depth=6,
-                                           pixel_filter="box"))
+                                           pixel_filter=pixel_filter))
 
 
 def inside(obj, k):
@@ -67,6 +67,22 @@ def test_the_passes_sum_to_the_image(name):
     assert lit["diffuse"] > 0 or name == "roughconductor"                   # each kind the material has is there
     assert lit["glossy"] > 0
     assert (lit["transmission"] > 0) == (name in ("principled", "principledthin", "blender_principled", "blend"))
+
+
+@pytest.mark.parametrize("pixel_filter", ["gaussian", "blackman_harris", "mitchell"])
+def test_the_passes_are_filtered_as_the_image_is(pixel_filter):
+    """With a filter wider than the pixel (Blender's default Blackman-Harris of 1.5 px, Mitsuba's
+    Gaussian, Mitchell's negative lobes) each pass is splatted with the image's own weights, so the
+    passes still sum to the image pixel by pixel, also across an object's edge, and in a crop
+    window (whose border pixels splat into it) as in the full image."""
+    s = scene(MATERIALS["principled"], world=0.3, pixel_filter=pixel_filter)
+    r = passes(s)
+    a = r.aovs
+    total = sum(a[f"{k}_{p}"] for k in ("diffuse", "glossy", "transmission") for p in ("direct", "indirect"))
+    np.testing.assert_allclose(total + a["emission"] + a["environment"], r.image[..., :3], rtol=1e-5, atol=1e-6)
+    w = tracer.render(s, aovs=("diffuse_color", "environment"), threads=2, region=(5, 4, 17, 13))
+    np.testing.assert_allclose(w.aovs["diffuse_color"], a["diffuse_color"][4:13, 5:17], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(w.aovs["environment"], a["environment"][4:13, 5:17], rtol=1e-5, atol=1e-6)
 
 
 def test_each_lobe_is_its_own_kind():

@@ -22,7 +22,8 @@ from typing import Callable, Iterable, Optional
 import numpy as np
 
 from . import _core
-from .result import FILM_CHANNELS, LIGHT_PASSES, RenderResult, assemble, develop, film_alpha, merge  # noqa: F401  (re-exported)
+from .result import (FILM_CHANNELS, LIGHT_PASSES, RenderResult, assemble, develop, film_alpha,  # noqa: F401  (re-exported)
+                     filtered_mean, merge)
 from .scene import types as T
 from .scene.loader import validate_scene
 from .scene.pack import INTEGRATOR, pack_camera, pack_scene
@@ -351,10 +352,12 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
         "depth": filled((height, width), np.inf) if "depth" in aovs else None,
         "normal": filled((height, width, 3), 0.0) if "normal" in aovs else None,
         "albedo": filled((height, width, 3), 0.0) if "albedo" in aovs else None,
-        "emission": filled((height, width, 3), 0.0) if "emission" in aovs else None,
-        "environment": filled((height, width, 3), 0.0) if "environment" in aovs else None,
+        # the passes that add up to the image: sums of w x splatted as the image's samples are (over
+        # the window and its border, as the film), divided by the film's sum w below
+        "emission": filled((height, width, 3), 0.0, window=sw) if "emission" in aovs else None,
+        "environment": filled((height, width, 3), 0.0, window=sw) if "environment" in aovs else None,
         "object": filled((height, width), -1.0) if "object" in aovs else None,
-        "lobes": filled((height, width, 3 * len(LIGHT_PASSES)), 0.0) if want_lobes else None,
+        "lobes": filled((height, width, 3 * len(LIGHT_PASSES)), 0.0, window=sw) if want_lobes else None,
     }
     if mask is not None:
         mask = np.ascontiguousarray(mask, np.uint8)
@@ -413,14 +416,17 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
                 flag[0] = 1  # Ctrl-C or an error: stop the workers at their next pixel
                 raise
         done_before += len(tiles)
+    if region:
+        film_buf = film_buf[crop].copy()
+        bufs = {k: None if v is None else v[crop].copy() for k, v in bufs.items()}
+    for k in ("emission", "environment", "lobes"):
+        if bufs[k] is not None:
+            bufs[k] = filtered_mean(bufs[k], film_buf)
     lobes = bufs.pop("lobes")
     out = {k: v for k, v in bufs.items() if v is not None}
     if lobes is not None:      # the C core's channels: per kind, direct, indirect, colour (RGB each)
         out.update({name: np.ascontiguousarray(lobes[..., 3 * i:3 * i + 3]) for i, name in enumerate(LIGHT_PASSES)
                     if name in aovs})
-    if region:
-        film_buf = film_buf[crop].copy()
-        out = {k: v[crop].copy() for k, v in out.items()}
     mean, m2, alpha = develop(film_buf, end - begin, alpha=True)
     if "alpha" in aovs:
         out["alpha"] = alpha

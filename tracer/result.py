@@ -85,6 +85,13 @@ def divided_light_pass(aovs: dict, name: str) -> np.ndarray:
     return out
 
 
+def filtered_mean(sums: np.ndarray, film: np.ndarray) -> np.ndarray:
+    """A pass filtered as the image is: its sums of w x (H, W, C), splatted with the image's film
+    weights, over the film's sum w (0 where no sample reached)."""
+    w = film[..., FILM_W][..., None]
+    return np.divide(sums, w, out=np.zeros(sums.shape, np.float32), where=w != 0.0, casting="unsafe")
+
+
 def film_alpha(film: np.ndarray) -> np.ndarray:
     """The alpha AOV of a film whose render asked for it: sum w a / sum w, filtered as the image."""
     w = film[..., FILM_W]

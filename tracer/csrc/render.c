@@ -59,10 +59,29 @@ vec3 tr_render_sample(const tr_scene *s, const tr_camera *cam, const tr_tile_job
     return tr_whitted(s, ray, &job->settings, &smp, aov);
 }
 
+/* The passes that add up to the image, one sample's (render.h): emission, environment, then
+ * the TR_LOBE_PASSES light passes */
+enum { SUM_EMISSION = 0, SUM_ENVIRONMENT = 3, SUM_LOBES = 6, SUM_CHANNELS = 6 + TR_LOBE_PASSES };
+
+static void sum_passes(const tr_aov *aov, double *v) {
+    double *e = v + SUM_EMISSION, *n = v + SUM_ENVIRONMENT, *l = v + SUM_LOBES;
+    e[0] = aov->emission.x, e[1] = aov->emission.y, e[2] = aov->emission.z;
+    n[0] = aov->environment.x, n[1] = aov->environment.y, n[2] = aov->environment.z;
+    for (int k = 0; k < 3; ++k) { /* per kind: direct, indirect, colour */
+        const vec3 *q[3] = {&aov->light[k][0], &aov->light[k][1], &aov->color[k]};
+        for (int j = 0; j < 3; ++j) {
+            l[9 * k + 3 * j] = q[j]->x;
+            l[9 * k + 3 * j + 1] = q[j]->y;
+            l[9 * k + 3 * j + 2] = q[j]->z;
+        }
+    }
+}
+
 /* Splat a sample taken at (xs, ys) of pixel (px, py) into every pixel centre within the
- * filter's radius: into buf, which holds the pixels [bx0, bx0 + bw) x [by0, ...) */
+ * filter's radius: into buf, which holds the pixels [bx0, bx0 + bw) x [by0, ...), and its passes
+ * (sums: SUM_CHANNELS each, or NULL) into sbuf, laid out alike */
 static void splat(const tr_tile_job *job, int32_t B, int32_t px, int32_t py, double xs, double ys, vec3 L,
-                  double a, double *buf, int32_t bx0, int32_t by0, int32_t bw) {
+                  double a, double *buf, const double *sums, double *sbuf, int32_t bx0, int32_t by0, int32_t bw) {
     double wx[2 * TR_FILM_MAX_BORDER + 1], wy[2 * TR_FILM_MAX_BORDER + 1];
     int32_t x0 = px - B > 0 ? px - B : 0, x1 = px + B < job->width - 1 ? px + B : job->width - 1;
     int32_t y0 = py - B > 0 ? py - B : 0, y1 = py + B < job->height - 1 ? py + B : job->height - 1;
@@ -70,12 +89,27 @@ static void splat(const tr_tile_job *job, int32_t B, int32_t px, int32_t py, dou
     for (int32_t iy = y0; iy <= y1; ++iy) wy[iy - y0] = tr_pixel_filter_eval(&job->filter, iy + 0.5 - ys);
     for (int32_t iy = y0; iy <= y1; ++iy) {
         if (wy[iy - y0] == 0.0) continue;
-        double *row = buf + ((int64_t)(iy - by0) * bw - bx0) * TR_FILM_CHANNELS;
+        int64_t row = (int64_t)(iy - by0) * bw - bx0;
         for (int32_t ix = x0; ix <= x1; ++ix) {
             double w = wx[ix - x0] * wy[iy - y0];
-            if (w != 0.0) tr_film_add(row + (int64_t)ix * TR_FILM_CHANNELS, w, L, a);
+            if (w == 0.0) continue;
+            tr_film_add(buf + (row + ix) * TR_FILM_CHANNELS, w, L, a);
+            if (sums) {
+                double *dst = sbuf + (row + ix) * SUM_CHANNELS;
+                for (int k = 0; k < SUM_CHANNELS; ++k) dst[k] += w * sums[k];
+            }
         }
     }
+}
+
+/* add a pixel's pass sums (SUM_CHANNELS) to the job's buffers that were asked for */
+static void add_sums(const tr_tile_job *job, int64_t idx, const double *v) {
+    if (job->emission)
+        for (int k = 0; k < 3; ++k) job->emission[3 * idx + k] += (float)v[SUM_EMISSION + k];
+    if (job->environment)
+        for (int k = 0; k < 3; ++k) job->environment[3 * idx + k] += (float)v[SUM_ENVIRONMENT + k];
+    if (job->lobes)
+        for (int k = 0; k < TR_LOBE_PASSES; ++k) job->lobes[TR_LOBE_PASSES * idx + k] += (float)v[SUM_LOBES + k];
 }
 
 tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_job *job_in) {
@@ -92,8 +126,9 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
      * to the image at the end: the caller runs tiles whose aprons overlap one after another */
     int splats = job->filter.splat && !job->table && job->filter.kind != TR_PIXEL_BOX;
     int32_t B = splats ? tr_pixel_filter_border(&job->filter) : 0;
+    int want_sums = job->emission || job->environment || job->lobes;
     int32_t bx0 = 0, by0 = 0, bw = job->width, bh = 0;
-    double *buf = job->film;
+    double *buf = job->film, *sbuf = NULL;
     if (B > 0) {
         if (B > TR_FILM_MAX_BORDER) return TR_ERR_INVALID;
         bx0 = job->x0 - B > 0 ? job->x0 - B : 0;
@@ -101,7 +136,12 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
         bw = (job->x1 + B < job->width ? job->x1 + B : job->width) - bx0;
         bh = (job->y1 + B < job->height ? job->y1 + B : job->height) - by0;
         buf = calloc((size_t)bw * (size_t)bh * TR_FILM_CHANNELS, sizeof(double));
-        if (!buf) return TR_ERR_NOMEM;
+        if (want_sums) sbuf = calloc((size_t)bw * (size_t)bh * SUM_CHANNELS, sizeof(double));
+        if (!buf || (want_sums && !sbuf)) {
+            free(buf);
+            free(sbuf);
+            return TR_ERR_NOMEM;
+        }
     }
     tr_status st = TR_OK;
     for (int32_t py = job->y0; py < job->y1 && st == TR_OK; ++py) {
@@ -111,8 +151,8 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
                 break;
             }
             if (job->mask && !job->mask[(int64_t)py * job->width + px]) continue;
-            double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0}, emi[3] = {0, 0, 0}, env[3] = {0, 0, 0};
-            double lob[TR_LOBE_PASSES] = {0};
+            double depth = TR_INF, nrm[3] = {0, 0, 0}, alb[3] = {0, 0, 0}, sums[SUM_CHANNELS] = {0};
+            double one[SUM_CHANNELS];
             int32_t object = -1;
             uint32_t n = 0;
             int64_t idx = (int64_t)py * job->width + px;
@@ -123,31 +163,26 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
                 vec3 c = tr_render_sample(s, cam, job, px, py, i, want_aov ? &aov : NULL, &xs, &ys, &w);
                 ++n;
                 double a = want_alpha && aov.depth < TR_INF; /* the camera ray met a surface (lights pass) */
-                if (splats) splat(job, B, px, py, xs, ys, c, a, buf, bx0, by0, bw);
-                else tr_film_add(own, w, c, a); /* the box, or importance sampled: this pixel only */
+                if (want_sums) sum_passes(&aov, one);
+                if (splats) {
+                    splat(job, B, px, py, xs, ys, c, a, buf, want_sums ? one : NULL, sbuf, bx0, by0, bw);
+                } else { /* the box, or importance sampled: this pixel only */
+                    tr_film_add(own, w, c, a);
+                    if (want_sums)
+                        for (int k = 0; k < SUM_CHANNELS; ++k) sums[k] += w * one[k];
+                }
                 if (want_aov) {
                     if (aov.depth < depth) depth = aov.depth;
                     add3(nrm, aov.normal);
                     add3(alb, aov.albedo);
-                    add3(emi, aov.emission);
-                    add3(env, aov.environment);
                     if (i == job->sample_begin) object = aov.object;
-                    if (job->lobes)
-                        for (int k = 0; k < 3; ++k) { /* per kind: direct, indirect, colour */
-                            add3(lob + 9 * k, aov.light[k][0]);
-                            add3(lob + 9 * k + 3, aov.light[k][1]);
-                            add3(lob + 9 * k + 6, aov.color[k]);
-                        }
                 }
             }
             for (int k = 0; k < 3; ++k) {
                 if (job->normal) job->normal[3 * idx + k] = n ? (float)(nrm[k] / n) : 0.0f;
                 if (job->albedo) job->albedo[3 * idx + k] = n ? (float)(alb[k] / n) : 0.0f;
-                if (job->emission) job->emission[3 * idx + k] = n ? (float)(emi[k] / n) : 0.0f;
-                if (job->environment) job->environment[3 * idx + k] = n ? (float)(env[k] / n) : 0.0f;
             }
-            if (job->lobes)
-                for (int k = 0; k < TR_LOBE_PASSES; ++k) job->lobes[TR_LOBE_PASSES * idx + k] = n ? (float)(lob[k] / n) : 0.0f;
+            if (want_sums && !splats) add_sums(job, idx, sums);
             if (job->depth) job->depth[idx] = (float)depth;
             if (job->object) job->object[idx] = (float)object;
         }
@@ -158,8 +193,12 @@ tr_status tr_render_tile(const tr_scene *s, const tr_camera *cam, const tr_tile_
                 const double *src = buf + (int64_t)y * bw * TR_FILM_CHANNELS;
                 double *dst = job->film + ((int64_t)(by0 + y) * job->width + bx0) * TR_FILM_CHANNELS;
                 for (int64_t k = 0; k < (int64_t)bw * TR_FILM_CHANNELS; ++k) dst[k] += src[k];
+                if (sbuf)
+                    for (int32_t x = 0; x < bw; ++x)
+                        add_sums(job, (int64_t)(by0 + y) * job->width + bx0 + x, sbuf + ((int64_t)y * bw + x) * SUM_CHANNELS);
             }
         free(buf);
+        free(sbuf);
     }
     return st;
 }

@@ -38,10 +38,13 @@ typedef struct {
     float *depth;  /* width*height: minimum over samples, or NULL */
     float *normal; /* width*height*3: mean over samples, or NULL */
     float *albedo; /* width*height*3: mean over samples, or NULL */
-    float *emission, *environment; /* width*height*3: means over samples (path), or NULL */
+    /* The passes that add up to the image (path), filtered as the image is: each sample's value
+     * times its film weight w, splatted as its radiance is, added to (divided by the film's sum w
+     * afterwards, tracer/render.py), or NULL: */
+    float *emission, *environment; /* width*height*3 */
     float *object; /* width*height: object id of the first sample, or NULL */
-    float *lobes;  /* width*height*TR_LOBE_PASSES (path): means over samples of the light passes (tr_aov),
-                    * diffuse direct, indirect, colour, then glossy's, then transmission's, or NULL */
+    float *lobes;  /* width*height*TR_LOBE_PASSES: the light passes (tr_aov), diffuse direct,
+                    * indirect, colour, then glossy's, then transmission's */
     int32_t alpha; /* 1: the film's TR_FILM_WA sums each sample's alpha (its camera ray met a surface) */
     volatile const int32_t *cancel; /* nonzero: stop at the next pixel */
     const uint8_t *mask; /* width*height: only pixels where nonzero are rendered (adaptive
