@@ -180,6 +180,36 @@ def test_a_quad_is_sampled_uniformly_in_the_solid_angle_it_subtends():
     assert np.ptp(pdf_area) > 0.5 * pdf_area.mean()
 
 
+def _solid_angle(p, a, b, c):
+    """Van Oosterom and Strackee's solid angle of triangle a b c seen from p."""
+    x, y, z = (np.subtract(v, p) / np.linalg.norm(np.subtract(v, p)) for v in (a, b, c))
+    return 2 * math.atan2(abs(np.dot(x, np.cross(y, z))), 1 + np.dot(x, y) + np.dot(y, z) + np.dot(z, x))
+
+
+@pytest.mark.parametrize("corners", [
+    [(-0.5, -1.5, 2), (-0.5, 1, 2), (1.5, 1, 2), (1.5, -1.5, 2)],                    # a rectangle, off P's axis
+    [(0, -1, 1.5), (-0.7, -0.3, 2.2), (0.7, 1.1, 2.2), (1.4, 0.4, 1.5)],              # a rectangle, turned
+    [(-1, -1, 2), (-0.4, 1, 2), (1.6, 1, 2), (1, -1, 2)],                             # a parallelogram
+    [(-1, -1, 2), (-0.5, 1, 2), (0.5, 1, 2), (1, -1, 2)],                             # a trapezoid
+])
+def test_a_quad_lights_by_its_solid_angle_whatever_its_shape(corners):
+    """Rectangles off P's axis and turned, a parallelogram and a trapezoid, each two spherical
+    triangles: every sample's pdf is 1 / the solid angle the two subtend at P (Van Oosterom's
+    formula, here in numpy), every sampled point lies on the quad, and the directions fit that
+    uniform density (chi-square)."""
+    quad = _emitter(_quad(corners))
+    c = tracer.compile_scene(_scene([quad]))
+    omega = _solid_angle(P, corners[0], corners[1], corners[2]) + _solid_angle(P, corners[0], corners[2], corners[3])
+    n = 50_000
+    wi, pdf, L, _ = light_probe(c, P, n, seed=11)
+    assert (pdf > 0).all()
+    np.testing.assert_allclose(pdf, 1 / omega, rtol=1e-7)
+    t = tracer.intersect(c, np.tile(P, (n, 1)), wi)["t"]
+    assert np.isfinite(t).all()
+    p, _ = chi2_directions(wi, lambda d: light_probe(c, P, at=d)[3], n, res=(25, 50), ires=64)
+    assert p > 0.01 / 4, p
+
+
 def test_a_quad_far_away_or_seen_edge_on_is_sampled_by_area():
     """Where a facing triangle subtends less than 3e-4 sr the quad falls back to area sampling:
     its pdf then still matches the density the MIS weight uses."""

@@ -100,7 +100,9 @@ static int sphere_cone_point(const tr_object *o, vec3 p, double d2, double u1, d
  * subtend: a triangle chosen in proportion to its solid angle Omega_i at p, a direction
  * uniformly in it (spherical_triangle.c), the point where that direction meets it; the pdf
  * is 1 / sum Omega_i for every point, so no 1 / d^2 or cosine at the light is left in the
- * estimate (pbrt-v4's Triangle::Sample; Urena et al. 2013 do the same for rectangles).  Where a
+ * estimate (pbrt-v4's Triangle::Sample; Urena et al. 2013 do the same for rectangles: sampling a
+ * two-triangle rectangle that way instead was measured, Dec 2026, to give the same variance more
+ * slowly, so a quad stays two spherical triangles).  Where a
  * facing triangle subtends less than TR_MIN_SPHERICAL_AREA, or all of them more than
  * TR_MAX_SPHERICAL_AREA, the emitter is sampled by area as larger meshes are; the choice is a
  * function of p alone, so sampling and the MIS pdf agree. */
