@@ -83,6 +83,12 @@ def test_the_passes_are_filtered_as_the_image_is(pixel_filter):
     w = tracer.render(s, aovs=("diffuse_color", "environment"), threads=2, region=(5, 4, 17, 13))
     np.testing.assert_allclose(w.aovs["diffuse_color"], a["diffuse_color"][4:13, 5:17], rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(w.aovs["environment"], a["environment"][4:13, 5:17], rtol=1e-5, atol=1e-6)
+    # two sample ranges merged (the add-on's progressive F12, the cluster's passes): the passes merge
+    # as the image does, by each film's sum of weights, into the one render's
+    halves = [passes(s, sample_range=rng) for rng in ((0, 5), (5, 16))]
+    m = tracer.merge(*halves)
+    for k in LIGHT_PASSES + ("emission", "environment"):
+        np.testing.assert_allclose(m.aovs[k], a[k], rtol=1e-4, atol=1e-6, err_msg=k)
 
 
 def test_each_lobe_is_its_own_kind():

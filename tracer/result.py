@@ -65,10 +65,13 @@ FILM_CHANNELS = 12
 # Cycles' light passes (path integrator), in the C core's order (tracer/csrc/render.h, TR_LOBE_PASSES:
 # RGB each): the light that reaches the camera through the first hit's diffuse, glossy or transmission
 # lobes, after one bounce (direct) or more (indirect), and each kind's albedo there (color).  Unlike
-# Cycles' passes the light is not divided by the colour (so passes merge by their sample counts like
-# every other AOV): with the box filter, and but for light through masks, image = the six light passes
-# + emission + environment; Blender's Diffuse Direct is divided_light_pass(aovs, "diffuse_direct").
+# Cycles' passes the light is not divided by the colour (so passes merge as the image does): with any
+# pixel filter (each is filtered as the image is), and but for light through masks, image = the six
+# light passes + emission + environment; Blender's Diffuse Direct is
+# divided_light_pass(aovs, "diffuse_direct").
 LIGHT_PASSES = tuple(f"{k}_{p}" for k in ("diffuse", "glossy", "transmission") for p in ("direct", "indirect", "color"))
+# the AOVs splatted with the image's film weights (filtered_mean): they merge by each film's sum w
+FILTERED_AOVS = ("emission", "environment") + LIGHT_PASSES
 
 
 def light_pass_color(name: str) -> str:
@@ -147,7 +150,8 @@ def merge(a: RenderResult, b: RenderResult) -> RenderResult:
     any order); results without a film merge by the parallel Welford formula.
 
     AOVs: depth takes the minimum, normal and albedo the sample-weighted mean, object the
-    one of the lower sample range.
+    one of the lower sample range; the passes filtered as the image is (FILTERED_AOVS) are
+    weighed by each film's sum w, so that they merge as the image does.
     """
     if a.region != b.region:
         raise ValueError(f"merge needs renders of the same region, got {a.region} and {b.region}")
@@ -170,6 +174,9 @@ def merge(a: RenderResult, b: RenderResult) -> RenderResult:
             aovs[k] = np.minimum(a.aovs[k], b.aovs[k])
         elif k == "alpha" and film is not None:
             aovs[k] = film_alpha(film)
+        elif k in FILTERED_AOVS and film is not None:   # each a filtered_mean: its sums are it times sum w
+            wa, wb = a.film[..., FILM_W][..., None], b.film[..., FILM_W][..., None]
+            aovs[k] = filtered_mean(a.aovs[k] * wa + b.aovs[k] * wb, film)
         elif k == "object":
             aovs[k] = lo.aovs[k]
         else:
