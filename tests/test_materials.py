@@ -274,3 +274,19 @@ def test_the_albedo_table_estimates_agree_on_equal_bsdfs_and_tell_unequal_ones_a
     assert abs(a - m) <= 4 * math.hypot(sa, sm) + 1e-4, (a, m)
     d, sd = A.mitsuba_albedo(mi, darker, wo, 1 << 17, seed=4)
     assert abs(a - d) > 4 * math.hypot(sa, sd) + 1e-4, (a, d)
+
+
+@pytest.mark.parametrize("distribution", ["ggx", "beckmann"])
+def test_rough_plastic_tables_stay_finite_at_extreme_parameters(distribution):
+    """The coat's tables are integrated on Mitsuba's visible-normal map (Beckmann's inverts an erf by
+    Newton steps, which could leave its domain): at the extremes of roughness and index, seen from
+    the normal to grazing, f cos stays finite and non-negative."""
+    at = np.random.default_rng(0).normal(size=(64, 3))
+    at[:, 2] = np.abs(at[:, 2])
+    at /= np.linalg.norm(at, axis=1, keepdims=True)
+    for alpha in (1e-4, 5.0):
+        for ior in (1.001, 3.0, 0.7):
+            m = T.RoughPlasticMaterial(alpha=alpha, distribution=distribution, int_ior=ior)
+            for th in (0.0, 1.0, 1.5707):
+                f = probe(m, (math.sin(th), 0.0, math.cos(th)), at=at)[3]
+                assert np.isfinite(f).all() and (f >= 0).all(), (alpha, ior, th)
