@@ -187,14 +187,18 @@ static inline uint32_t tr_reverse_bits(uint32_t x) {
     return (x >> 16) | (x << 16);
 }
 
-static inline uint32_t tr_owen_scramble(uint32_t x, uint32_t seed) {
-    x = tr_reverse_bits(x);
+/* the scramble's hash, on the bit-reversed value (bit j depends only on the bits below it) */
+static inline uint32_t tr_owen_hash_reversed(uint32_t x, uint32_t seed) {
     x ^= x * 0x3D20ADEAu;
     x += seed;
     x *= (seed >> 16) | 1u;
     x ^= x * 0x05526C56u;
     x ^= x * 0x53A22864u;
-    return tr_reverse_bits(x);
+    return x;
+}
+
+static inline uint32_t tr_owen_scramble(uint32_t x, uint32_t seed) {
+    return tr_reverse_bits(tr_owen_hash_reversed(tr_reverse_bits(x), seed));
 }
 
 /* Sobol's second dimension (the first is the bit-reversed index): the generator matrix of the
@@ -202,15 +206,16 @@ static inline uint32_t tr_owen_scramble(uint32_t x, uint32_t seed) {
  * v_(k+1) has bit 31 - j set where the binomial C(k, j) is odd, that is (Lucas) where the bits of j
  * are a subset of k's; so bit 31 - j of the result is the parity of i's bits at the supersets of
  * j, which five shift-and-mask steps over the index bits form at once (the subset transform over
- * GF(2)), then reversed.  The same numbers as the loop over i's bits it replaces (checked on every
- * i below 2^20 and 2^24 random ones), without its data-dependent branches: 4.8 against 28.6 ns. */
-static inline uint32_t tr_sobol_dim1(uint32_t i) {
+ * GF(2)); returned bit-reversed, as the scramble takes it (tr_sobol_2d).  With the reversal, the
+ * same numbers as the loop over i's bits it replaces (checked on every i below 2^20 and 2^24 random
+ * ones), without its data-dependent branches: 4.8 against 28.6 ns. */
+static inline uint32_t tr_sobol_dim1_reversed(uint32_t i) {
     i ^= (i >> 1) & 0x55555555u;
     i ^= (i >> 2) & 0x33333333u;
     i ^= (i >> 4) & 0x0F0F0F0Fu;
     i ^= (i >> 8) & 0x00FF00FFu;
     i ^= (i >> 16) & 0x0000FFFFu;
-    return tr_reverse_bits(i);
+    return i;
 }
 
 #define TR_INV_2POW32 (1.0 / 4294967296.0)
@@ -219,8 +224,10 @@ static inline void tr_sobol_2d(uint32_t index, uint64_t pixel_key, uint32_t dim,
     uint64_t h = tr_dim_hash(pixel_key, dim);
     uint32_t i = tr_owen_scramble(index, (uint32_t)h);
     uint32_t key = (uint32_t)(h >> 32);
-    uint32_t x = tr_owen_scramble(tr_reverse_bits(i), key);
-    uint32_t y = tr_owen_scramble(tr_sobol_dim1(i), key * 0x2C1B3C6Du + 0x297A2D39u);
+    /* the scrambles of the bit-reversed index and of Sobol's second dimension, each formed
+     * reversed, so that the reversals on either side of the hash cancel */
+    uint32_t x = tr_reverse_bits(tr_owen_hash_reversed(i, key));
+    uint32_t y = tr_reverse_bits(tr_owen_hash_reversed(tr_sobol_dim1_reversed(i), key * 0x2C1B3C6Du + 0x297A2D39u));
     double uu = (x + tr_rng_1d(rng)) * TR_INV_2POW32, vv = (y + tr_rng_1d(rng)) * TR_INV_2POW32;
     *u = uu < 1.0 ? uu : TR_ONE_MINUS_EPS;
     *v = vv < 1.0 ? vv : TR_ONE_MINUS_EPS;
@@ -230,7 +237,7 @@ static inline void tr_sobol_2d(uint32_t index, uint64_t pixel_key, uint32_t dim,
 static inline double tr_sobol_1d(uint32_t index, uint64_t pixel_key, uint32_t dim, tr_rng *rng) {
     uint64_t h = tr_dim_hash(pixel_key, dim);
     uint32_t i = tr_owen_scramble(index, (uint32_t)h);
-    double u = (tr_owen_scramble(tr_reverse_bits(i), (uint32_t)(h >> 32)) + tr_rng_1d(rng)) * TR_INV_2POW32;
+    double u = (tr_reverse_bits(tr_owen_hash_reversed(i, (uint32_t)(h >> 32))) + tr_rng_1d(rng)) * TR_INV_2POW32;
     return u < 1.0 ? u : TR_ONE_MINUS_EPS;
 }
 
