@@ -28,11 +28,12 @@ static inline void tr_concentric_disk(double u1, double u2, double *x, double *y
     *y = r * sin(phi);
 }
 
-/* a direction about +z with density z / pi */
+/* a direction about +z with density z / pi, by the polar map (the BSDFs' cosine sampling, above):
+ * u1 the square of the disk radius (1 - cos^2 theta), u2 the azimuth in turns */
 static inline vec3 tr_cosine_hemisphere(double u1, double u2) {
-    double x, y;
-    tr_concentric_disk(u1, u2, &x, &y);
-    return v3(x, y, sqrt(tr_fmax(0.0, 1.0 - x * x - y * y)));
+    double r = sqrt(u1), sp, cp;
+    tr_sincos_turn(u2, &sp, &cp);
+    return v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
 }
 
 #endif

@@ -45,6 +45,7 @@
 #include "../bsdf.h"
 #include "../microfacet.h"
 #include "../texture.h"
+#include "../warp.h"
 #include "blender_principled_tables.h"
 #include "lobes.h"
 
@@ -411,9 +412,7 @@ static int blender_principled_sample(const tr_scene *sc, const tr_material *m, c
     *kind = k == BP_DIFFUSE ? TR_LOBE_DIFFUSE : TR_LOBE_GLOSSY; /* a refraction below: transmission */
     vec3 d;
     if (k == BP_DIFFUSE) {
-        double rr = sqrt(u1), sp, cp;
-        tr_sincos_turn(u2, &sp, &cp);
-        d = v3(rr * cp, rr * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
+        d = tr_cosine_hemisphere(u1, u2);
     } else {
         vec3 h;
         if (k == BP_SPECULAR || k == BP_METAL)

@@ -3,6 +3,7 @@
  * (pdf = cos / pi, so the sample's weight is rho). */
 #include "../bsdf.h"
 #include "../texture.h"
+#include "../warp.h"
 
 static vec3 eval(const tr_bsdf_frame *f, vec3 wi, vec3 li) {
     if (f->lo.z <= 0.0 || li.z <= 0.0) return v3(0, 0, 0);
@@ -20,9 +21,7 @@ static int sample(const tr_bsdf_frame *f, double u0, double u1, double u2, tr_bs
     (void)u0;
     out->kind = TR_LOBE_DIFFUSE;
     if (f->lo.z <= 0.0) return 0;
-    double r = sqrt(u1), sp, cp;
-    tr_sincos_turn(u2, &sp, &cp);
-    vec3 li = v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
+    vec3 li = tr_cosine_hemisphere(u1, u2);
     out->wi = tr_bsdf_to_world(f, li);
     out->pdf = li.z * TR_INV_PI;
     if (!(out->pdf > 0.0) || tr_bsdf_off_side(f, out->wi)) return 0;

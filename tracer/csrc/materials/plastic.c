@@ -20,6 +20,7 @@
 #include "../bsdf.h"
 #include "../material.h"
 #include "../texture.h"
+#include "../warp.h"
 #include "lobes.h"
 
 #include <stdlib.h>
@@ -143,9 +144,7 @@ static int plastic_sample(const tr_material *m, vec3 rho, vec3 lo, double u0, do
         if (!(dl > 0.0)) return 0;
         *li = v3_sub(v3_scale(h, 2.0 * dl), lo);
     } else {
-        double r = sqrt(u1), sp, cp;
-        tr_sincos_turn(u2, &sp, &cp);
-        *li = v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
+        *li = tr_cosine_hemisphere(u1, u2);
     }
     if (!(li->z > 0.0)) return 0;
     *pdf = plastic_pdf(m, lo, *li);

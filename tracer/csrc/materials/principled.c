@@ -29,6 +29,7 @@
 #include "../bsdf.h"
 #include "../microfacet.h"
 #include "../texture.h"
+#include "../warp.h"
 #include "lobes.h"
 
 /* the weights at a hit: the ones both models share, then principled's (metallic, clearcoat,
@@ -310,9 +311,7 @@ static int principled_sample(const tr_scene *sc, const tr_material *m, const tr_
     lobe_odds(w, front, fabs(lo.z), eta, tr_fresnel_signed(v3_dot(lo, h), eta), p);
     *kind = u0 < p[0] ? TR_LOBE_DIFFUSE : u0 < p[0] + p[1] + p[2] ? TR_LOBE_GLOSSY : TR_LOBE_TRANSMISSION;
     if (u0 < p[0]) {
-        double r = sqrt(u1), sp, cp;
-        tr_sincos_turn(u2, &sp, &cp);
-        *li = v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
+        *li = tr_cosine_hemisphere(u1, u2);
         return li->z > 0.0;
     }
     if (u0 < p[0] + p[1]) h = gtr1_sample(gloss_alpha(w->gloss), u1, u2);
@@ -449,9 +448,7 @@ static int principled_thin_sample(const tr_scene *sc, const tr_material *m, cons
         if (transmit ? !(d.z < 0.0) : !(d.z > 0.0)) return 0;
         if (!compatible(h, lo, d, !transmit)) return 0;
     } else {
-        double r = sqrt(u1), sp, cp;
-        tr_sincos_turn(u2, &sp, &cp);
-        d = v3(r * cp, r * sp, sqrt(tr_fmax(0.0, 1.0 - u1)));
+        d = tr_cosine_hemisphere(u1, u2);
         if (u0 >= p[0] + p[1] + p[2]) d.z = -d.z;
         if (d.z == 0.0) return 0;
     }
