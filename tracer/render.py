@@ -22,14 +22,14 @@ from typing import Callable, Iterable, Optional
 import numpy as np
 
 from . import _core
-from .result import (FILM_CHANNELS, LIGHT_PASSES, RenderResult, assemble, develop, film_alpha,  # noqa: F401  (re-exported)
-                     filtered_mean, merge)
+from .result import (FILM_CHANNELS, FILTERED_AOVS, LIGHT_PASSES, RenderResult, assemble, develop,  # noqa: F401  (re-exported)
+                     film_alpha, filtered_mean, merge)
 from .scene import types as T
 from .scene.loader import validate_scene
 from .scene.pack import INTEGRATOR, pack_camera, pack_scene
 
 AOVS = ("depth", "normal", "albedo", "object", "alpha", "emission", "environment") + LIGHT_PASSES
-PATH_AOVS = ("emission", "environment") + LIGHT_PASSES   # what only the path integrator fills
+PATH_AOVS = FILTERED_AOVS   # what only the path integrator fills: the passes that add up to its image
 SAMPLERS = {"stratified": 0, "independent": 1, "sobol": 2}
 FILMS = ("splat", "importance")
 if _core.FILM_CHANNELS != FILM_CHANNELS:      # one record, two readers: fail at import, not in a render
@@ -319,10 +319,10 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
     sw = (max(0, win[0] - border), max(0, win[1] - border), min(width, win[2] + border), min(height, win[3] + border))
     npx = (win[2] - win[0]) * (win[3] - win[1])
     nsw = (sw[2] - sw[0]) * (sw[3] - sw[1])
-    need = nsw * 8 * FILM_CHANNELS + npx * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs)
-                                                 + 3 * ("emission" in aovs) + 3 * ("environment" in aovs)
-                                                 + ("depth" in aovs) + ("object" in aovs) + ("alpha" in aovs)
-                                                 + 3 * len(LIGHT_PASSES) * want_lobes)
+    need = (nsw * 8 * FILM_CHANNELS   # the film and the filtered passes cover the window and its border
+            + nsw * 4 * (3 * ("emission" in aovs) + 3 * ("environment" in aovs) + 3 * len(LIGHT_PASSES) * want_lobes)
+            + npx * 4 * (6 + 3 * ("normal" in aovs) + 3 * ("albedo" in aovs) + ("depth" in aovs) + ("object" in aovs)
+                         + ("alpha" in aovs)))
     limit = image_memory_limit()
     if need > limit:
         raise ValueError(f"a {width}x{height} render needs {need / 2**30:.1f} GiB for its image buffers, more "
