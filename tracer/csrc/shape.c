@@ -496,3 +496,26 @@ void tr_scene_free(tr_scene *s) {
     tr_envmap_free(&s->background);
     memset(s, 0, sizeof *s);
 }
+
+void tr_placed_box_bounds(const tr_object *obj, const double lo[3], const double hi[3], int ulps, float bounds[6]) {
+    double wlo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, whi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+    for (int c = 0; c < 8; ++c) {
+        vec3 w = xf_point(&obj->to_world, v3((c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]));
+        double wc[3] = {w.x, w.y, w.z};
+        for (int i = 0; i < 3; ++i) {
+            wlo[i] = wc[i] < wlo[i] ? wc[i] : wlo[i];
+            whi[i] = wc[i] > whi[i] ? wc[i] : whi[i];
+        }
+    }
+    /* rounding to float and stepping outward are monotonic: the extreme corners' steps are the
+     * extremes of every corner's (six nextafterf a step, not 48) */
+    for (int i = 0; i < 3; ++i) {
+        float down = (float)wlo[i], up = (float)whi[i];
+        for (int k = 0; k < ulps; ++k) {
+            down = nextafterf(down, -HUGE_VALF);
+            up = nextafterf(up, HUGE_VALF);
+        }
+        bounds[i] = down;
+        bounds[i + 3] = up;
+    }
+}

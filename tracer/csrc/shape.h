@@ -54,6 +54,9 @@ extern const tr_shape_kind tr_facing_disk_shape; /* shapes/facing_disk.c */
 void tr_sphere_uv(const tr_object *obj, tr_hit *hit); /* uv, dp/du, dp/dv from hit->ng */
 /* the box of the ball (center, radius), rounded outward (sphere.c; the facing disk's too) */
 void tr_sphere_bounds(const tr_object *obj, float bounds[6]);
+/* the world box of the object-space box [lo, hi] placed by obj->to_world: its eight corners'
+ * bounds rounded to float and then `ulps` float steps outward (shape.c) */
+void tr_placed_box_bounds(const tr_object *obj, const double lo[3], const double hi[3], int ulps, float bounds[6]);
 
 /* Möller–Trumbore and the watertight test (shapes/triangle.h, inline). */
 #include "shapes/triangle.h"

@@ -96,19 +96,8 @@ static int tr_implicit_bounds(const tr_scene *s, const tr_object *obj, float bou
     } else {
         for (int i = 0; i < 6; ++i) b[i] = s->heightfields[obj->mesh].box[i];
     }
-    for (int i = 0; i < 3; ++i) {
-        bounds[i] = HUGE_VALF;
-        bounds[i + 3] = -HUGE_VALF;
-    }
-    for (int c = 0; c < 8; ++c) {
-        vec3 p = v3((c & 1) ? b[3] : b[0], (c & 2) ? b[4] : b[1], (c & 4) ? b[5] : b[2]);
-        vec3 w = xf_point(&obj->to_world, p);
-        double wc[3] = {w.x, w.y, w.z};
-        for (int i = 0; i < 3; ++i) {
-            bounds[i] = tr_fminf(bounds[i], nextafterf((float)wc[i], -HUGE_VALF));
-            bounds[i + 3] = tr_fmaxf(bounds[i + 3], nextafterf((float)wc[i], HUGE_VALF));
-        }
-    }
+    double lo[3] = {b[0], b[1], b[2]}, hi[3] = {b[3], b[4], b[5]};
+    tr_placed_box_bounds(obj, lo, hi, 1, bounds);
     return 1;
 }
 

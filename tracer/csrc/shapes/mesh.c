@@ -244,21 +244,15 @@ static void tr_mesh_surface(const tr_mesh *m, const tr_object *obj, const tr_ray
 
 static void tr_mesh_bounds(const tr_mesh *m, const tr_object *obj, float bounds[6]) {
     const float *lo = m->bvh.lo, *hi = m->bvh.hi;
-    for (int i = 0; i < 3; ++i) {
-        bounds[i] = HUGE_VALF;
-        bounds[i + 3] = -HUGE_VALF;
-    }
-    if (m->n_faces == 0 || !(lo[0] <= hi[0])) return;
-    for (int c = 0; c < 8; ++c) {
-        vec3 p = v3((c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]);
-        vec3 w = xf_point(&obj->to_world, p);
-        double wc[3] = {w.x, w.y, w.z};
+    if (m->n_faces == 0 || !(lo[0] <= hi[0])) {
         for (int i = 0; i < 3; ++i) {
-            float down = nextafterf((float)wc[i], -HUGE_VALF), up = nextafterf((float)wc[i], HUGE_VALF);
-            bounds[i] = tr_fminf(bounds[i], down);
-            bounds[i + 3] = tr_fmaxf(bounds[i + 3], up);
+            bounds[i] = HUGE_VALF;
+            bounds[i + 3] = -HUGE_VALF;
         }
+        return;
     }
+    double l[3] = {lo[0], lo[1], lo[2]}, h[3] = {hi[0], hi[1], hi[2]};
+    tr_placed_box_bounds(obj, l, h, 1, bounds);
 }
 
 static int mesh_intersect(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h, int any_hit) {

@@ -99,18 +99,8 @@ static void tr_quadric_surface(const tr_object *obj, const tr_ray *ray, tr_hit *
 
 static void tr_quadric_bounds(const tr_object *obj, float bounds[6]) {
     double z1 = obj->type == TR_SHAPE_DISK ? 0.0 : 1.0;
-    for (int i = 0; i < 3; ++i) {
-        bounds[i] = HUGE_VALF;
-        bounds[i + 3] = -HUGE_VALF;
-    }
-    for (int c = 0; c < 8; ++c) {
-        vec3 w = xf_point(&obj->to_world, v3((c & 1) ? 1.0 : -1.0, (c & 2) ? 1.0 : -1.0, (c & 4) ? z1 : 0.0));
-        double wc[3] = {w.x, w.y, w.z};
-        for (int i = 0; i < 3; ++i) {
-            bounds[i] = tr_fminf(bounds[i], nextafterf(nextafterf((float)wc[i], -HUGE_VALF), -HUGE_VALF));
-            bounds[i + 3] = tr_fmaxf(bounds[i + 3], nextafterf(nextafterf((float)wc[i], HUGE_VALF), HUGE_VALF));
-        }
-    }
+    double lo[3] = {-1.0, -1.0, 0.0}, hi[3] = {1.0, 1.0, z1};
+    tr_placed_box_bounds(obj, lo, hi, 2, bounds);
 }
 
 static int quadric_intersect(const tr_scene *s, const tr_object *o, const tr_ray *r, tr_hit *h, int any_hit) {
