@@ -111,6 +111,8 @@ def test_bad_field_errors_name_the_json_path(scene_dir, fn, expect):
     ("[1, 2]", "the document must be a JSON object"),
     ('{"format": "tracer-scene", "version": 1, "objects": [{"shape": {"type": "sphere", "radius": 1e400}}]}',
      "objects[0].shape.radius: must be finite, got inf"),
+    ('{"format": "tracer-scene", "version": 1, "objects": [{"shape": {"type": "sphere", "radius": 1' + "0" * 400
+     + '}}]}', "objects[0].shape.radius: must be finite, got an integer of 401 digits"),     # (crashed: OverflowError)
     ("", "invalid JSON at line 1 column 1"),
     ("\xff\xfe", "invalid JSON"),
 ])

@@ -382,7 +382,9 @@ def cmd_info(args: argparse.Namespace) -> int:
     print(f"render      {rs.width}x{rs.height}, {rs.spp} spp, {rs.integrator}, max depth {rs.max_depth}, "
           f"min contribution {rs.min_contribution:g}, seed {rs.seed}")
     shapes = ", ".join(f"{n} {k}" for k, n in sorted(f["shapes"].items())) or "none"
-    print(f"objects     {len(scene.objects)} ({shapes}); {st['triangles']} triangles in {st['meshes']} meshes, "
+    placed = sum(f["shapes"].values())
+    count = f"{len(scene.objects)}" + (f", {placed} placed (instances)" if placed != len(scene.objects) else "")
+    print(f"objects     {count} ({shapes}); {st['triangles']} triangles in {st['meshes']} meshes, "
           f"{st['bvh_nodes']} BVH nodes, {st['mesh_bytes'] / 2**20:.1f} MiB")
     parts = []
     if st["world_objects"]:

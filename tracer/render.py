@@ -72,6 +72,17 @@ class CompiledScene:
     build_seconds: float
     hash: str
     geometry: str = ""   # scene_hashes' second: all but the materials and textures (compile_materials)
+    records: Optional[np.ndarray] = None   # the C core's object rows -> scene.objects (None: the same)
+
+    def object_of(self, rows: np.ndarray) -> np.ndarray:
+        """The scene objects (indices into scene.objects) of the C core's object rows; -1 stays -1
+        (an object with instances is a row a placement)."""
+        if self.records is None:
+            return rows
+        r = np.asarray(rows)
+        hit = r >= 0
+        out = np.where(hit, self.records[np.where(hit, r, 0).astype(np.int64)], -1)
+        return out.astype(r.dtype)
 
     def stats(self) -> dict:
         return _core.stats(self.handle)
@@ -163,7 +174,7 @@ def compile_scene(scene: T.Scene, validate: bool = True, flatten: bool | str = T
     digest, geometry = scene_hashes(packed)
     return CompiledScene(scene=scene, handle=handle, features=packed.features,
                          build_seconds=time.perf_counter() - t0, hash=f"{digest}-est{off}" if off else digest,
-                         geometry=geometry)
+                         geometry=geometry, records=packed.records)
 
 
 def compile_materials(base: CompiledScene, scene: T.Scene, validate: bool = True) -> Optional[CompiledScene]:
@@ -183,7 +194,8 @@ def compile_materials(base: CompiledScene, scene: T.Scene, validate: bool = True
     handle = _core.scene_materials(base.handle, packed.materials, packed.textures)
     suffix = base.hash[len(base.hash.split("-est")[0]):]       # base's estimator choices, which it keeps
     return CompiledScene(scene=scene, handle=handle, features=packed.features,
-                         build_seconds=time.perf_counter() - t0, hash=digest + suffix, geometry=geometry)
+                         build_seconds=time.perf_counter() - t0, hash=digest + suffix, geometry=geometry,
+                         records=packed.records)
 
 
 def image_memory_limit() -> int:
@@ -424,6 +436,8 @@ def render(scene: T.Scene | CompiledScene, *, width: Optional[int] = None, heigh
             bufs[k] = filtered_mean(bufs[k], film_buf)
     lobes = bufs.pop("lobes")
     out = {k: v for k, v in bufs.items() if v is not None}
+    if "object" in out:
+        out["object"] = compiled.object_of(out["object"])
     if lobes is not None:      # the C core's channels: per kind, direct, indirect, colour (RGB each)
         out.update({name: np.ascontiguousarray(lobes[..., 3 * i:3 * i + 3]) for i, name in enumerate(LIGHT_PASSES)
                     if name in aovs})
@@ -463,8 +477,9 @@ def _rays(origins, directions) -> tuple[np.ndarray, np.ndarray]:
 def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: np.ndarray,
               tmin: float = 0.0, tmax: float = np.inf, detail: bool = False,
               interleave: bool = False) -> dict[str, np.ndarray]:
-    """Closest hits of a batch of rays: dict of t (inf on a miss), object, prim, uv, normal
-    (shading); with detail=True also p (hit point), ng (geometric normal) and err (the hit
+    """Closest hits of a batch of rays: dict of t (inf on a miss), object (the index in
+    scene.objects, -1 on a miss), instance (which of the object's instances, 0 for an object placed
+    once), prim, uv, normal (shading); with detail=True also p (hit point), ng (geometric normal) and err (the hit
     point's error bound, which spawned rays are offset by).  Origins and directions must be
     finite, within +-RAY_LIMIT, directions nonzero (a ValueError names the first ray that is
     not).  The rays walk each mesh's BVH one at a time; interleave=True walks eight of them side
@@ -483,6 +498,13 @@ def intersect(scene: T.Scene | CompiledScene, origins: np.ndarray, directions: n
         extra = (out["p"], out["ng"], out["err"])
     _core.intersect(compiled.handle, o, d, float(tmin), float(tmax), out["t"], out["object"], out["prim"],
                     out["uv"], out["normal"], *extra, int(bool(interleave)))
+    rows = out["object"]                 # the C core's rows -> scene objects, and which placement
+    if compiled.records is None:
+        out["instance"] = np.where(rows >= 0, 0, -1).astype(np.int32)
+    else:
+        out["object"] = compiled.object_of(rows)
+        starts = np.searchsorted(compiled.records, np.arange(len(compiled.scene.objects)))
+        out["instance"] = np.where(rows >= 0, rows - starts[np.maximum(out["object"], 0)], -1).astype(np.int32)
     return out
 
 

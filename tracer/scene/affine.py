@@ -41,6 +41,29 @@ def stacked_transforms(transforms) -> np.ndarray:
     return np.asarray([np.asarray(t, float).reshape(16) for t in ts], float).reshape(len(ts), 16)
 
 
+def det3(a) -> np.ndarray:
+    """Determinants of a stack of 3x3 matrices (n, 3, 3), by cofactors: no LAPACK call."""
+    a = np.asarray(a, float)
+    return (a[:, 0, 0] * (a[:, 1, 1] * a[:, 2, 2] - a[:, 1, 2] * a[:, 2, 1])
+            - a[:, 0, 1] * (a[:, 1, 0] * a[:, 2, 2] - a[:, 1, 2] * a[:, 2, 0])
+            + a[:, 0, 2] * (a[:, 1, 0] * a[:, 2, 1] - a[:, 1, 1] * a[:, 2, 0]))
+
+
+def placements(transform, instances=None) -> np.ndarray:
+    """The (n, 4, 4) object -> world matrices of an object placed by `transform` and, if given, at
+    each of `instances` (Object.instances: n matrices, each applied after the transform)."""
+    M = np.asarray(transform, float).reshape(4, 4)
+    if instances is None:
+        return M[None]
+    A = np.asarray(instances, float).reshape(-1, 4)     # the matrices' rows, one after another
+    if np.array_equal(M, _EYE4):
+        return A.reshape(-1, 4, 4).copy()
+    return (A @ M).reshape(-1, 4, 4)      # each row times M: one product (a stacked matmul is 10x slower)
+
+
+_EYE4 = np.eye(4)
+
+
 def affine_inverse(M) -> np.ndarray:
     """The inverse of a 4x4 affine transform [A t; 0 0 0 1]: [A^-1, -A^-1 t; 0 0 0 1]."""
     return affine_inverses(M)[0]

@@ -16,6 +16,7 @@ Color = tuple[float, float, float]
 Matrix4 = tuple[float, ...]  # 16 floats, row-major, object -> world
 
 IDENTITY: Matrix4 = (1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+MAX_INSTANCES = 2**24  # placements of one object (Object.instances): 1.5 GiB of JSON numbers at most
 
 
 def param(default: Any, doc: str, *, unit: str | None = None, ge: float | None = None,

@@ -22,7 +22,7 @@ from typing import Any, Literal, Union, get_args, get_origin
 import numpy as np
 
 from . import types as T
-from .affine import stacked_transforms
+from .affine import det3, placements, stacked_transforms
 from .errors import SceneError
 from .ply import PlyError, read_ply
 from .writer import _plain, scene_to_dict
@@ -91,7 +91,10 @@ class _Ctx:
 def _number(v: Any, path: str, ctx: _Ctx, meta: dict) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ctx.err(path, f"must be a number, got {_describe(v)}")
-    x = float(v)
+    try:
+        x = float(v)
+    except OverflowError:          # a JSON integer of hundreds of digits: no float holds it
+        raise ctx.err(path, f"must be finite, got an integer of {len(str(abs(v)))} digits") from None
     if not math.isfinite(x):
         raise ctx.err(path, f"must be finite, got {v}")
     _bounds(x, path, ctx, meta)
@@ -112,6 +115,8 @@ def _bounds(x: float, path: str, ctx: _Ctx, meta: dict) -> None:
 
 
 def _convert(tp: Any, v: Any, path: str, ctx: _Ctx, meta: dict) -> Any:
+    if meta.get("kind") == "matrices":
+        return _matrices(v, path, ctx, meta)
     origin = get_origin(tp)
     if tp is float:
         return _number(v, path, ctx, meta)
@@ -175,6 +180,51 @@ def _vector(tp: Any, v: Any, path: str, ctx: _Ctx, meta: dict) -> tuple:
     if meta.get("nonzero") and not any(out):
         raise ctx.err(path, "must not be the zero vector")
     return out
+
+
+def _matrices(v: Any, path: str, ctx: _Ctx, meta: dict) -> np.ndarray | None:
+    """A list of 4x4 matrices (Object.instances): each 16 numbers or 4 rows of 4, or (the Python
+    API) a float array of shape (n, 16) or (n, 4, 4); the (n, 16) float64 array.  Their numbers are
+    checked all at once (a scatter has thousands); the first one that fails is named as
+    _vector names it.  Whether each is affine and invertible: check_scene, with the transforms."""
+    if v is None:
+        return None
+    limit = int(meta.get("le") or T.MAX_INSTANCES)
+    if isinstance(v, np.ndarray):
+        if v.dtype.kind not in "fiu" or v.ndim not in (2, 3) or v.shape[1:] not in ((16,), (4, 4)):
+            raise ctx.err(path, f"must be an array of shape (n, 16) or (n, 4, 4) of numbers, got {v.dtype} "
+                                f"{v.shape}")
+        a = v.reshape(len(v), 16).astype(np.float64, copy=False)
+    else:
+        if not isinstance(v, list):
+            raise ctx.err(path, f"must be a list of matrices (16 numbers each), got {_describe(v)}")
+        rows = []
+        for k, r in enumerate(v):
+            if isinstance(r, list) and len(r) == 4 and all(isinstance(x, list) for x in r):
+                r = [x for q in r for x in q]      # also [[...], [...], [...], [...]], as transform
+            if not isinstance(r, list) or len(r) != 16:
+                raise ctx.err(_join(path, k), f"must be a list of 16 numbers, got {_describe(r)}")
+            rows.append(r)
+        def each() -> None:            # bools, nulls, strings, huge integers: named as _vector names them
+            for k, r in enumerate(rows):
+                for j, x in enumerate(r):
+                    _number(x, _join(_join(path, k), j), ctx, {})
+        if not set(map(type, (x for r in rows for x in r))) <= {int, float}:
+            each()
+        try:
+            a = np.array(rows, np.float64).reshape(len(rows), 16)
+        except OverflowError:
+            each()
+            raise                      # pragma: no cover (each() names the integer)
+    if len(a) == 0:
+        raise ctx.err(path, "must hold at least one matrix (null: the object placed once, by transform)")
+    if len(a) > limit:
+        raise ctx.err(path, f"holds {len(a)} matrices; an object is placed at most {limit} times")
+    finite = np.isfinite(a).all(axis=1)
+    if not finite.all():
+        k = int(np.argmin(finite))
+        raise ctx.err(_join(path, k), "must be finite")
+    return np.ascontiguousarray(a)
 
 
 def _union(options: tuple, v: Any, path: str, ctx: _Ctx, meta: dict) -> Any:
@@ -395,9 +445,7 @@ def check_scene(scene: T.Scene, file: str = "") -> None:
         finite = np.isfinite(mats).all(axis=(1, 2))
         affine = np.isclose(mats[:, 3], [0, 0, 0, 1], rtol=1e-5, atol=1e-8).all(axis=1)
         lin3 = np.where(finite[:, None, None], mats[:, :3, :3], 1.0)
-        dets = (lin3[:, 0, 0] * (lin3[:, 1, 1] * lin3[:, 2, 2] - lin3[:, 1, 2] * lin3[:, 2, 1])
-                - lin3[:, 0, 1] * (lin3[:, 1, 0] * lin3[:, 2, 2] - lin3[:, 1, 2] * lin3[:, 2, 0])
-                + lin3[:, 0, 2] * (lin3[:, 1, 0] * lin3[:, 2, 1] - lin3[:, 1, 1] * lin3[:, 2, 0]))
+        dets = det3(lin3)
     for i, o in enumerate(scene.objects):
         p = f"objects[{i}]"
         if isinstance(o.material, str) and o.material not in scene.materials and o.material != "default":
@@ -427,6 +475,43 @@ def check_scene(scene: T.Scene, file: str = "") -> None:
         if o.emitter is not None and o.emitter.texture is not None and isinstance(o.shape, (T.Sphere, T.FacingDisk)):
             raise ctx.err(_join(p, "emitter.texture"), f"a textured emitter must be a mesh or a disk (a "
                                                        f"{o.shape.type}'s emitted points carry no texture coordinates)")
+    placed = 0
+    for i, o in enumerate(scene.objects):
+        if o.instances is not None:
+            placed += _check_instances(o, mats[i], f"objects[{i}].instances", ctx)
+        else:
+            placed += 1
+    if placed > T.MAX_INSTANCES:
+        raise ctx.err("objects", f"place {placed} objects (instances included); a scene holds at most "
+                                 f"{T.MAX_INSTANCES}")
+
+
+def _check_instances(o: T.Object, transform: np.ndarray, path: str, ctx: _Ctx) -> int:
+    """Each placement affine and invertible (a sphere's a similarity), as an object's transform;
+    the number of placements."""
+    inst = np.asarray(o.instances, float).reshape(-1, 4, 4)
+    with np.errstate(over="ignore", invalid="ignore"):
+        affine = np.isclose(inst[:, 3], [0, 0, 0, 1], rtol=1e-5, atol=1e-8).all(axis=1)
+        if not affine.all():
+            raise ctx.err(_join(path, int(np.argmin(affine))), "last row must be 0 0 0 1 (affine)")
+        W = placements(transform, o.instances)
+        lin = W[:, :3, :3]
+        det = det3(lin)
+        bad = ~((np.abs(det) > 1e-300) & np.isfinite(det))
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise ctx.err(_join(path, k), "is singular with the transform (determinant 0)" if np.isfinite(det[k])
+                          else "is out of range with the transform (its determinant overflows)")
+        if isinstance(o.shape, (T.Sphere, T.FacingDisk)):
+            g = np.einsum("nji,njk->nik", lin, lin)
+            s2 = g[:, 0, 0]
+            ok = np.all(np.abs(g - np.eye(3) * s2[:, None, None]) <=
+                        1e-12 * np.maximum(s2, 1e-300)[:, None, None] + 1e-9 * np.abs(np.eye(3) * s2[:, None, None]),
+                        axis=(1, 2))
+            if not ok.all():
+                raise ctx.err(_join(path, int(np.argmin(ok))), f"{o.shape.type} shapes accept only rotation, "
+                                                                "uniform scale and translation")
+    return len(inst)
 
 
 
@@ -489,7 +574,7 @@ def load_json(path: str) -> T.Scene:
     return scene
 
 
-_OWN_FIELDS = {"transform", "camera_visible", "name", "pass_index"}   # an Object's own (not shared) fields
+_OWN_FIELDS = {"transform", "camera_visible", "name", "pass_index", "instances"}   # an Object's own (not shared) fields
 _SHARED_FIELDS = {"shape", "material", "emitter", "interior"}           # the parts instances share
 _NUMBER_TYPES = frozenset((float, int, np.float64, np.float32))
 
@@ -504,7 +589,7 @@ def _plainly_valid(objects, indices) -> list:
     for k, i in enumerate(indices):
         o = objects[i]
         if type(o.name) is not str or type(o.camera_visible) is not bool or type(o.pass_index) is not int \
-                or not 0 <= o.pass_index <= 2**31 - 1:
+                or not 0 <= o.pass_index <= 2**31 - 1 or o.instances is not None:
             continue
         t = o.transform
         if isinstance(t, np.ndarray):
@@ -560,7 +645,10 @@ def validate_scene(scene: T.Scene) -> None:
             continue
         o = scene.objects[i]
         for f in own:
-            _convert(h[f.name], _plain(getattr(o, f.name)), f"objects[{i}].{f.name}", ctx, dict(f.metadata))
+            v = getattr(o, f.name)
+            if not (f.metadata.get("kind") == "matrices" and isinstance(v, np.ndarray)):   # (read whole)
+                v = _plain(v)
+            _convert(h[f.name], v, f"objects[{i}].{f.name}", ctx, dict(f.metadata))
     checked = set()
     for i, o in enumerate(scene.objects):
         if id(o.shape) in checked:

@@ -901,6 +901,9 @@ def _scene(ctx: _Ctx, root) -> T.Scene:
     ctx.current = sensor["_el"]
     _sensor(ctx, sensor, scene)
     _integrator(ctx, integrator, scene)
+    for o in objects:
+        if isinstance(o.instances, list):      # a shapegroup's objects: their instances' matrices
+            o.instances = np.array(o.instances, float).reshape(-1, 16)
     scene.objects, scene.lights = objects, lights
     return scene
 
@@ -1138,23 +1141,26 @@ def _shapes(ctx: _Ctx, p) -> list[T.Object]:
     if len(groups) != 1 or len(p.get("_children", [])) != 1:
         raise ctx.err(p["_el"], "an instance needs exactly one <ref> to a shapegroup")
     group = groups[0]
+    M = np.asarray(p.get("to_world", np.eye(4)), float)
+    A = M[:3, :3]
+    if not abs(np.linalg.det(A)) > 0:
+        raise ctx.err(p["_el"], "an instance's to_world is singular")
     if "_objects" not in group:
         group["_objects"] = [_shape(ctx, c) for c in group.get("_children", [])]
-    M = p.get("to_world", np.eye(4))
-    out = []
-    for o in group["_objects"]:
-        if isinstance(o.shape, T.Sphere):
-            A = M[:3, :3]
-            s = float(np.cbrt(abs(np.linalg.det(A))))
-            if not np.allclose(A.T @ A, s * s * np.eye(3), atol=1e-9 * max(1.0, s * s)):
-                raise ctx.err(p["_el"], "an instance of a sphere needs a similarity to_world (rotation, uniform scale, "
-                                        "translation)")
-            c = (M @ np.array([*o.shape.center, 1.0]))[:3]
-            out.append(dataclasses.replace(o, shape=dataclasses.replace(o.shape, center=tuple(c),
-                                                                        radius=o.shape.radius * s)))
-        else:
-            W = M @ np.array(o.transform, float).reshape(4, 4)
-            out.append(dataclasses.replace(o, transform=tuple(W.ravel())))
+        # the group's objects, each placed by every instance of the group (Object.instances: each
+        # instance's to_world after the object's own); made at the group's first instance, where
+        # they stand in the scene's objects, and given the later instances' matrices in turn
+        group["_records"] = [dataclasses.replace(o, instances=[]) for o in group["_objects"]]
+        out = group["_records"]
+    else:
+        out = []
+    if any(isinstance(o.shape, T.Sphere) for o in group["_objects"]):
+        s = float(np.cbrt(abs(np.linalg.det(A))))
+        if not np.allclose(A.T @ A, s * s * np.eye(3), atol=1e-9 * max(1.0, s * s)):
+            raise ctx.err(p["_el"], "an instance of a sphere needs a similarity to_world (rotation, uniform scale, "
+                                    "translation)")
+    for o in group["_records"]:
+        o.instances.append(M.ravel())
     return out
 
 

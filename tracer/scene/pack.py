@@ -13,7 +13,7 @@ from typing import Optional
 import numpy as np
 
 from . import types as T
-from .affine import SingularTransform, affine_inverses, inverse3, stacked_transforms
+from .affine import SingularTransform, affine_inverses, det3, inverse3, placements, stacked_transforms
 from .records import ENUMS
 from .records import BACKGROUND as BG_
 from .records import CAMERA as CAM_
@@ -59,6 +59,7 @@ class Packed:
     features: dict
     sdfs: list
     heightfields: list
+    records: Optional[np.ndarray] = None     # each row of objects: its scene object (None: row i is object i)
 
     def args(self) -> tuple:
         return (self.objects, self.meshes, self.materials, self.textures, self.images, self.lights,
@@ -274,22 +275,36 @@ def pack_scene(scene: T.Scene) -> Packed:
     mesh_index: dict[int, int] = {}
     sdfs: list = []
     heightfields: list = []
-    n_objects = len(scene.objects)
+    n_records = len(scene.objects)
+    # an object with instances is one row of the C core's objects a placement (rows first[i] on);
+    # records maps each row back to its object (the `object` AOV and intersect report objects)
+    counts = [1 if o.instances is None else len(o.instances) for o in scene.objects]
+    n_objects = sum(counts)
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64) if n_records else np.zeros(0, np.int64)
+    records = None if n_objects == n_records else np.repeat(np.arange(n_records, dtype=np.int32), counts)
     objects = O_.rows(n_objects)
     kinds: dict[str, int] = {}
     # every transform read once, and the placed shapes' to_world / to_object rows written together
     # after the loop (the inverses in one pass: affine_inverses), identity where a shape has none
-    Ms = stacked_transforms(o.transform for o in scene.objects).reshape(n_objects, 4, 4)
+    Ms = stacked_transforms(o.transform for o in scene.objects).reshape(n_records, 4, 4)
     objects[:, O_.to_world] = objects[:, O_.to_object] = np.eye(4)[:3].ravel()
-    placed: list[int] = []          # rows whose to_world is their transform (meshes, SDFs, height fields)
+    placed: list[int] = []          # records whose row's to_world is their transform (meshes, SDFs, height fields)
+    placed_rows: list[int] = []     # ... and their rows
     scaled: list[tuple[int, np.ndarray]] = []   # rows whose to_world is a transform times a scale
+    spread: list[tuple[np.ndarray, np.ndarray]] = []   # an instanced object's rows and their to_world
+    shared: dict[int, int] = {}     # an SDF's or height field's program, by the shape
     for i, o in enumerate(scene.objects):
-        row = objects[i]
+        r0 = int(first[i])
+        row = objects[r0]
         m = named[o.material] if isinstance(o.material, str) else o.material
         row[O_.material] = material(m)
         M = Ms[i]
+        Wk = None
+        if o.instances is not None:
+            Wk = placements(M, o.instances)      # every placement; the row itself is the first's
+            M = Wk[0]
         shape = o.shape
-        kinds[shape.type] = kinds.get(shape.type, 0) + 1
+        kinds[shape.type] = kinds.get(shape.type, 0) + counts[i]
         row[O_.type] = SHAPE[shape.type]
         row[O_.camera_hidden] = 0.0 if o.camera_visible else 1.0
         if o.interior is not None:
@@ -327,6 +342,7 @@ def pack_scene(scene: T.Scene) -> Packed:
             row[O_.data] = mesh_index[id(data)]
             row[O_.flags] = (1 if shape.smooth else 0) | (2 if shape.intersection == "moller_trumbore" else 0)
             placed.append(i)
+            placed_rows.append(r0)
         elif isinstance(shape, (T.Disk, T.Cylinder)):
             if o.emitter is not None and isinstance(shape, T.Cylinder):
                 raise ValueError(f"objects[{i}]: a cylinder cannot be an area emitter yet (spheres, disks and "
@@ -335,24 +351,44 @@ def pack_scene(scene: T.Scene) -> Packed:
             W = M @ np.diag([shape.radius, shape.radius, h, 1.0])      # the unit shape placed
             if not abs(np.linalg.det(W[:3, :3])) > 0.0:
                 raise ValueError(f"objects[{i}].transform: singular (the {shape.type} would be flat)")
-            scaled.append((i, W))
+            scaled.append((r0, W))
         elif isinstance(shape, T.Sdf):
             from .sdf_program import pack_sdf
-            row[O_.data] = len(sdfs)
-            sdfs.append(pack_sdf(shape))
+            if id(shape) not in shared:          # objects that share an SDF share its program
+                shared[id(shape)] = len(sdfs)
+                sdfs.append(pack_sdf(shape))
+            row[O_.data] = shared[id(shape)]
             placed.append(i)
+            placed_rows.append(r0)
         elif isinstance(shape, T.Heightfield):
-            row[O_.data] = len(heightfields)
-            heightfields.append(pack_heightfield(shape))
+            if id(shape) not in shared:
+                shared[id(shape)] = len(heightfields)
+                heightfields.append(pack_heightfield(shape))
+            row[O_.data] = shared[id(shape)]
             placed.append(i)
-    if placed or scaled:
-        rows = placed + [i for i, _ in scaled]
-        W = np.concatenate([Ms[placed], np.asarray([w for _, w in scaled]).reshape(-1, 4, 4)])
+            placed_rows.append(r0)
+        if Wk is not None:                  # the first placement's to_world comes with the others'
+            if placed_rows and placed_rows[-1] == r0:
+                placed.pop()
+                placed_rows.pop()
+            if scaled and scaled[-1][0] == r0:
+                scaled.pop()
+            objects[r0 + 1:r0 + counts[i]] = row
+            _spread(objects, np.arange(r0, r0 + counts[i]), shape, Wk, spread)
+    if placed or scaled or spread:
+        rows = np.concatenate([np.asarray(placed_rows, np.int64), np.asarray([r for r, _ in scaled], np.int64)]
+                              + [r for r, _ in spread])
+        W = np.concatenate([Ms[placed].reshape(-1, 4, 4), np.asarray([w for _, w in scaled]).reshape(-1, 4, 4)]
+                           + [w for _, w in spread])
         objects[rows, O_.to_world] = W[:, :3].reshape(len(rows), 12)
         try:
             objects[rows, O_.to_object] = affine_inverses(W)[:, :3].reshape(len(rows), 12)
         except SingularTransform as e:
-            raise ValueError(f"objects[{rows[e.index]}].transform: singular (the shape would be flat)") from None
+            r = int(rows[e.index])
+            i = r if records is None else int(records[r])
+            where = f"objects[{i}].transform" if scene.objects[i].instances is None else \
+                f"objects[{i}].instances[{r - int(first[i])}]"
+            raise ValueError(f"{where}: singular (the shape would be flat)") from None
     lights = L_.rows(len(scene.lights))
     for i, l in enumerate(scene.lights):
         row = lights[i]
@@ -420,7 +456,7 @@ def pack_scene(scene: T.Scene) -> Packed:
                                                                           MATERIAL["roughconductor"])
                           for r in materials),
         "refraction": any(np.any(r[M_.transmissivity] > 0) for r in materials),
-        "area_emitters": sum(o.emitter is not None for o in scene.objects),
+        "area_emitters": sum(c for o, c in zip(scene.objects, counts) if o.emitter is not None),
         "physically_based": all(r[M_.type] >= MATERIAL["diffuse"] for r in materials) if materials else False,
         "soft_shadows": any(l.type in ("rect", "sphere") for l in scene.lights),
         "depth_of_field": isinstance(scene.camera, T.PerspectiveCamera) and scene.camera.aperture_radius > 0,
@@ -432,7 +468,31 @@ def pack_scene(scene: T.Scene) -> Packed:
                   textures=np.ascontiguousarray(np.array(textures).reshape(-1, K_TEXTURE)),
                   images=images, lights=np.ascontiguousarray(lights), background=bg,
                   ambient=np.asarray(scene.ambient, float), features=features, sdfs=sdfs,
-                  heightfields=heightfields)
+                  heightfields=heightfields, records=records)
+
+
+def _spread(objects: np.ndarray, rows: np.ndarray, shape, W: np.ndarray, spread: list) -> None:
+    """An instanced object's rows (each a copy of its first) placed by their matrices W (n, 4, 4):
+    the shape's world-space columns for each, as the loop gives one placement (spheres' centres
+    and radii, planes' frames), or its rows and to_world added to `spread`."""
+    if isinstance(shape, (T.Sphere, T.FacingDisk)):
+        objects[rows, O_.center] = W[:, :3, :3] @ np.asarray(shape.center, float) + W[:, :3, 3]
+        objects[rows, O_.radius] = shape.radius * np.cbrt(np.abs(det3(W[:, :3, :3])))
+    elif isinstance(shape, T.Plane):
+        inv = affine_inverses(W)[:, :3, :3]
+        p = W[:, :3, :3] @ np.asarray(shape.point, float) + W[:, :3, 3]
+        n = np.einsum("nji,j->ni", inv, np.asarray(shape.normal, float))     # inverse transpose times the normal
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        a = np.where(np.abs(n[:, 2:3]) > 0.999, [0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
+        t = np.cross(a, n)
+        t /= np.linalg.norm(t, axis=1, keepdims=True)
+        objects[rows, O_.normal], objects[rows, O_.d] = n, -np.einsum("ni,ni->n", n, p)
+        objects[rows, O_.tangent], objects[rows, O_.bitangent] = t, np.cross(n, t)
+    elif isinstance(shape, (T.Disk, T.Cylinder)):
+        h = shape.height if isinstance(shape, T.Cylinder) else 1.0
+        spread.append((rows, W @ np.diag([shape.radius, shape.radius, h, 1.0])))
+    else:                                   # meshes, SDFs, height fields: placed by the matrix itself
+        spread.append((rows, W))
 
 
 def pack_heightfield(h: T.Heightfield) -> tuple:

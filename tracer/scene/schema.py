@@ -40,6 +40,10 @@ def _jsonable(v: Any) -> Any:
 
 def _schema_of(tp: Any, meta: dict, defs: dict) -> dict:
     origin = get_origin(tp)
+    if meta.get("kind") == "matrices":
+        matrix = {"type": "array", "items": {"type": "number"}, "minItems": 16, "maxItems": 16}
+        return {"anyOf": [{"type": "array", "items": matrix, "minItems": 1, "maxItems": meta["le"]},
+                          {"type": "null"}]}
     if tp is float:
         s: dict = {"type": "number"}
     elif tp is int:
@@ -115,6 +119,8 @@ def json_schema() -> dict:
 
 def _type_name(tp: Any, meta: dict) -> str:
     origin = get_origin(tp)
+    if meta.get("kind") == "matrices":
+        return "list of 16 numbers (a matrix each) or null"
     if tp in (float, int, bool, str):
         return {"float": "number", "int": "integer", "bool": "boolean", "str": "string"}[tp.__name__]
     if origin is Literal:
@@ -136,6 +142,8 @@ def _type_name(tp: Any, meta: dict) -> str:
 
 
 def _bounds(meta: dict) -> str:
+    if meta.get("kind") == "matrices":
+        return f"1 to {meta['le']} matrices, each affine and invertible with `transform`"
     parts = []
     for key, sym in (("ge", "≥"), ("gt", ">"), ("le", "≤"), ("lt", "<")):
         if meta.get(key) is not None:

@@ -29,7 +29,7 @@ from .shapes import *  # noqa: F401,F403
 from .textures import *  # noqa: F401,F403
 from .backgrounds import Background, ConstantBackground
 from .cameras import Camera, PerspectiveCamera
-from .fields import FORMAT_NAME, FORMAT_VERSION, IDENTITY, Color, Matrix4, param, required
+from .fields import FORMAT_NAME, FORMAT_VERSION, IDENTITY, MAX_INSTANCES, Color, Matrix4, param, required
 from .lights import Light
 from .materials import Material
 from .render_settings import RenderSettings
@@ -90,6 +90,12 @@ class Object:
     pass_index: int = param(0, "an index the object carries to passes (Blender's Pass Index: its Object Index "
                             "pass is this index of the object each pixel sees, from the `object` AOV)", ge=0,
                             le=2**31 - 1)
+    instances: Optional[list[Matrix4]] = param(None, "the object placed many times (Blender's instances, a "
+                                               "Geometry Nodes scatter): one 4x4 object -> world matrix a "
+                                               "placement (16 numbers, row-major), each applied after "
+                                               "`transform` (world = instance x transform); the placements "
+                                               "share everything else; null: placed once, by `transform`",
+                                               kind="matrices", le=MAX_INSTANCES)
 
 
 @dataclass

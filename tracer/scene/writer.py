@@ -18,23 +18,27 @@ from . import types as T
 from .ply import write_ply
 
 
-def _plain(v: Any) -> Any:
+def _plain(v: Any, arrays: bool = False) -> Any:
+    """v as JSON values (arrays: _object's)."""
     if isinstance(v, tuple):
-        return [_plain(x) for x in v]
+        return [_plain(x, arrays) for x in v]
     if isinstance(v, list):
-        return [_plain(x) for x in v]
+        return [_plain(x, arrays) for x in v]
     if isinstance(v, dict):
-        return {k: _plain(x) for k, x in v.items()}
+        return {k: _plain(x, arrays) for k, x in v.items()}
     if isinstance(v, np.generic):
         return v.item()
     if isinstance(v, np.ndarray):
         return v.tolist()
     if is_dataclass(v):
-        return _object(v)
+        return _object(v, arrays)
     return v
 
 
-def _object(obj: Any) -> dict:
+def _object(obj: Any, arrays: bool = False) -> dict:
+    """obj's JSON object.  arrays: a matrices field's array kept as it is (validation reads it
+    whole, as the loader reads a file's lists, rather than 160,000 floats of a scatter to a list
+    and back); written, it is a list of 16 numbers a matrix whatever shape the API gave it."""
     out = {}
     for f in fields(obj):
         if f.metadata.get("api_only"):
@@ -42,14 +46,17 @@ def _object(obj: Any) -> dict:
         v = getattr(obj, f.name)
         if f.name == "beam_width" and v is None:
             continue
-        out[f.name] = _plain(v)
+        if f.metadata.get("kind") == "matrices" and isinstance(v, np.ndarray):
+            out[f.name] = v if arrays else v.reshape(len(v), -1).tolist()
+            continue
+        out[f.name] = _plain(v, arrays)
     return out
 
 
 def scene_to_dict(scene: T.Scene, *, for_validation: bool = False, mesh_files: dict[int, str] | None = None,
                   image_files: dict[int, str] | None = None, linear: set[int] | None = None) -> dict:
     """The JSON document of a scene.  mesh_files/image_files map id(data) -> relative path."""
-    d = _object(scene)
+    d = _object(scene, arrays=for_validation)
     if not d.get("name"):
         d.pop("name", None)
     for i, o in enumerate(scene.objects):

@@ -21,6 +21,7 @@ import tempfile
 import numpy as np
 
 from tracer.scene import types as T
+from tracer.scene.affine import placements
 from tracer.scene.ply import write_ply
 
 
@@ -369,52 +370,63 @@ def to_mitsuba(scene: T.Scene, *, spp: int, width: int | None = None, height: in
                                  "converter writes path)")
         m = scene.materials[o.material] if isinstance(o.material, str) else o.material
         bsdf = _bsdf(m, p + ".material")
-        M = np.asarray(o.transform, float).reshape(4, 4)
-        if isinstance(o.shape, T.Sphere):
-            c = (M @ np.array([*o.shape.center, 1.0]))[:3]
-            r = o.shape.radius * float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
-            sh = {"type": "sphere", "center": list(map(float, c)), "radius": float(r), "bsdf": bsdf}
-        elif isinstance(o.shape, (T.Sdf, T.Heightfield)):
-            # Mitsuba has neither: a mesh fine enough to compare, its error reported
-            from .tessellate import heightfield_mesh, sdf_mesh
+        Ws = placements(o.transform, o.instances)
+        for k, M in enumerate(Ws):          # an object with instances: a shape a placement
+            sh = _shape(o, M, bsdf, p, i, workdir, tessellation, report, plys, m)
+            d[f"shape{i}" if len(Ws) == 1 else f"shape{i}_{k}"] = sh
+    return d
+
+
+def _shape(o, M, bsdf, p, i, workdir, tessellation, report, plys, m) -> dict:
+    """Object o placed by M as a Mitsuba shape (plys: the mesh files written so far, by mesh;
+    tessellated SDFs and height fields are among them, so the placements share one)."""
+    import mitsuba as mi
+    if isinstance(o.shape, T.Sphere):
+        c = (M @ np.array([*o.shape.center, 1.0]))[:3]
+        r = o.shape.radius * float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
+        sh = {"type": "sphere", "center": list(map(float, c)), "radius": float(r), "bsdf": bsdf}
+    elif isinstance(o.shape, (T.Sdf, T.Heightfield)):
+        # Mitsuba has neither: a mesh fine enough to compare, its error reported
+        from .tessellate import heightfield_mesh, sdf_mesh
+        path = plys.get(("tessellated", i))
+        if path is None:
             try:
                 mesh, err = (sdf_mesh(o.shape, tessellation) if isinstance(o.shape, T.Sdf)
                              else heightfield_mesh(o.shape, 2 * tessellation))
             except ValueError as e:
                 raise NotConvertible(f"{p}.shape: {e}") from None
-            path = os.path.join(workdir, f"tessellated{i}.ply")
+            path = plys[("tessellated", i)] = os.path.join(workdir, f"tessellated{i}.ply")
             write_ply(path, mesh)
             if report is not None:
                 report.setdefault("tessellation", []).append(
                     {"object": i, "shape": o.shape.type, "triangles": int(len(mesh.faces)), "error": err})
-            sh = {"type": "ply", "filename": path, "face_normals": False,
-                  "to_world": mi.ScalarTransform4f(M.tolist()), "bsdf": bsdf}
-        elif isinstance(o.shape, (T.Disk, T.Cylinder)):
-            h = o.shape.height if isinstance(o.shape, T.Cylinder) else 1.0
-            W = M @ np.diag([o.shape.radius, o.shape.radius, h, 1.0])
-            sh = {"type": o.shape.type, "to_world": mi.ScalarTransform4f(W.tolist()), "bsdf": bsdf}
-        elif isinstance(o.shape, T.Mesh):
-            data = o.shape.data
-            if "vertex_tangent" in data.attributes and _has_normal_map(m):
-                raise NotConvertible(f"{p}.shape: the mesh's vertex tangents (Blender's MikkTSpace frame) frame its "
-                                     "normal map; Mitsuba's normalmap frames it by dp/du")
-            key = (id(data), bool(o.shape.smooth))
-            if key not in plys:         # instances share one file, as they share one mesh
-                plys[key] = os.path.join(workdir, f"mesh{len(plys)}.ply")
-                # Mitsuba's PLY uv is (u, v) where ours is (u, 1 - v)
-                uvs = None if data.uvs is None else np.stack([data.uvs[:, 0], 1.0 - data.uvs[:, 1]], 1).astype(np.float32)
-                write_ply(plys[key], T.TriangleMesh(positions=data.positions, faces=data.faces,
-                                                    normals=data.normals if o.shape.smooth else None, uvs=uvs,
-                                                    attributes=data.attributes))
-            sh = {"type": "ply", "filename": plys[key],
-                  "face_normals": not (o.shape.smooth and data.normals is not None),
-                  "to_world": mi.ScalarTransform4f(M.tolist()), "bsdf": bsdf}
-        else:
-            raise NotConvertible(f"{p}.shape: {o.shape.type} shapes are not converted (spheres, disks, cylinders, "
-                                 "meshes, SDFs and height fields are)")
-        if o.emitter is not None:
-            e = o.emitter
-            sh["emitter"] = {"type": "area", "radiance": rgb(e.radiance) if e.texture is None
-                             else texture(e.texture, p + ".emitter.texture", scale=e.radiance)}
-        d[f"shape{i}"] = sh
-    return d
+        sh = {"type": "ply", "filename": path, "face_normals": False,
+              "to_world": mi.ScalarTransform4f(M.tolist()), "bsdf": bsdf}
+    elif isinstance(o.shape, (T.Disk, T.Cylinder)):
+        h = o.shape.height if isinstance(o.shape, T.Cylinder) else 1.0
+        W = M @ np.diag([o.shape.radius, o.shape.radius, h, 1.0])
+        sh = {"type": o.shape.type, "to_world": mi.ScalarTransform4f(W.tolist()), "bsdf": bsdf}
+    elif isinstance(o.shape, T.Mesh):
+        data = o.shape.data
+        if "vertex_tangent" in data.attributes and _has_normal_map(m):
+            raise NotConvertible(f"{p}.shape: the mesh's vertex tangents (Blender's MikkTSpace frame) frame its "
+                                 "normal map; Mitsuba's normalmap frames it by dp/du")
+        key = (id(data), bool(o.shape.smooth))
+        if key not in plys:         # instances share one file, as they share one mesh
+            plys[key] = os.path.join(workdir, f"mesh{len(plys)}.ply")
+            # Mitsuba's PLY uv is (u, v) where ours is (u, 1 - v)
+            uvs = None if data.uvs is None else np.stack([data.uvs[:, 0], 1.0 - data.uvs[:, 1]], 1).astype(np.float32)
+            write_ply(plys[key], T.TriangleMesh(positions=data.positions, faces=data.faces,
+                                                normals=data.normals if o.shape.smooth else None, uvs=uvs,
+                                                attributes=data.attributes))
+        sh = {"type": "ply", "filename": plys[key],
+              "face_normals": not (o.shape.smooth and data.normals is not None),
+              "to_world": mi.ScalarTransform4f(M.tolist()), "bsdf": bsdf}
+    else:
+        raise NotConvertible(f"{p}.shape: {o.shape.type} shapes are not converted (spheres, disks, cylinders, "
+                             "meshes, SDFs and height fields are)")
+    if o.emitter is not None:
+        e = o.emitter
+        sh["emitter"] = {"type": "area", "radiance": rgb(e.radiance) if e.texture is None
+                         else texture(e.texture, p + ".emitter.texture", scale=e.radiance)}
+    return sh
