@@ -60,7 +60,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from itertools import chain
 from typing import Optional
 
 import numpy as np
@@ -1366,13 +1365,14 @@ def _normal_mapped(m) -> bool:
     return any(_normal_mapped(getattr(m, name)) for name in ("a", "b", "material") if getattr(m, name, None) is not None)
 
 
-def _placed_again(o: T.Object, transform: tuple) -> T.Object:
-    """o at another place: a copy of its fields but the transform (T.Object has no __post_init__ to
-    run, so dataclasses.replace's walk through __init__ is skipped: 0.8 against 2.1 us a copy)."""
-    c = object.__new__(T.Object)
-    c.__dict__.update(o.__dict__)
-    c.transform = transform
-    return c
+def _instanced(parts: list[T.Object], more: list) -> None:
+    """A mesh's parts (one object a material) placed again at each of `more` (Blender matrices):
+    each part's placements become its instances, the first its transform was, and its transform
+    the identity."""
+    first = np.asarray(parts[0].transform, float).reshape(1, 4, 4)
+    mats = np.concatenate([first, np.array(more, float).reshape(-1, 4, 4)]).reshape(-1, 16)
+    for o in parts:
+        o.instances, o.transform = mats, T.IDENTITY
 
 
 def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, ExportContext]:
@@ -1383,20 +1383,25 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
     height = int(r.resolution_y * r.resolution_percentage / 100)
     objects: list[T.Object] = []
     lights: list = []
-    # a mesh object exported through the generic path below, by its evaluated object's address:
-    # the objects its parts became, to place again for each further instance of it (a Geometry
-    # Nodes scatter lists one object thousands of times; each instance differs in its matrix
-    # alone, so only the matrix is read: 10,000 instances exported in a third of the time)
-    placed: dict[int, list[T.Object]] = {}
+    # a mesh object exported through the generic path below, by the addresses of its original
+    # object and its evaluated geometry: the objects its parts became, and the matrix of each
+    # further instance of it (a Geometry Nodes scatter lists one object thousands of times; each
+    # instance differs in its matrix alone, so only the matrix is read, and the parts become
+    # objects with instances: one record and an array of matrices, however many there are).  Not
+    # by the evaluated object's own address: Blender lends every instance one of two temporary
+    # objects, so a scatter of spheres and cubes exported the spheres as cubes.
+    placed: dict[tuple, list[T.Object]] = {}
+    again: dict[tuple, list] = {}
     for inst in depsgraph.object_instances:
         obj = inst.object
+        data = obj.data
+        ptr = (obj.original.as_pointer(), 0 if data is None else data.as_pointer())
+        more = again.get(ptr)
+        if more is not None:
+            more.append(inst.matrix_world.copy())    # (the instance's own matrix is gone after the step)
+            continue
         if inst.is_instance and inst.parent is not None and inst.parent.original.type == "META":
             continue  # a metaball's evaluated mesh, listed beside the metaball object (exported there)
-        parts = placed.get(obj.as_pointer())
-        if parts is not None:
-            transform = tuple(chain.from_iterable(inst.matrix_world))
-            objects += [_placed_again(o, transform) for o in parts]
-            continue
         if obj.type == "LIGHT":
             lights += export_light(ctx, obj, objects)
             continue
@@ -1467,7 +1472,11 @@ def export_scene(depsgraph, ctx: ExportContext | None = None) -> tuple[T.Scene, 
                                     material=material, transform=tuple(M.ravel()),
                                     emitter=emitter(emission), interior=export_interior(ctx, blender_slots[k]),
                                     camera_visible=bool(obj.visible_camera)))
-        placed[obj.as_pointer()] = objects[first:]
+        placed[ptr] = objects[first:]
+        again[ptr] = []
+    for ptr, more in again.items():
+        if more:
+            _instanced(placed[ptr], more)
     _pass_indices(objects)
     if scene.camera is None:
         raise ValueError("the scene has no camera")

@@ -395,8 +395,10 @@ def _check_many_lights(s):
 
 
 def _check_instances(s):
-    meshes = [o.shape.data for o in s.objects if o.shape.type == "mesh"]
-    assert len(meshes) == 51 and len({id(m) for m in meshes}) == 3      # floor, icosphere, cone
+    mine = [o for o in s.objects if o.shape.type == "mesh"]
+    placed = sum(1 if o.instances is None else len(o.instances) for o in mine)
+    assert placed == 51 and len({id(o.shape.data) for o in mine}) == 3     # floor, icosphere, cone
+    assert len(mine) == 3                                                  # the instances: arrays of matrices
 
 
 BLEND_SCENES = {name[len("_check_"):]: fn for name, fn in list(globals().items()) if name.startswith("_check_")}
@@ -1285,20 +1287,54 @@ def test_geometry_nodes_instances_export_their_own_geometry(scene, join_self, co
     every instance is exported with the sphere's mesh, shared among them, at its own place, and
     the object's own mesh once (keyed by the object, every instance took the object's mesh, and
     an object that outputs only instances rendered nothing)."""
+    from tracer.scene.affine import placements
     plane = bpy.data.objects["Plane"]
     _instancing_modifier(plane, count, join_self)
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     mine = [o for o in s.objects if o.name == "Plane"]
     spheres = [o for o in mine if len(o.shape.data.faces) > 2]
-    assert len(spheres) == count
-    assert len({id(o.shape.data) for o in spheres}) == 1           # one mesh for all the instances
-    assert len(mine) == count + (1 if join_self else 0)
-    xs = {tuple(np.round(np.asarray(o.transform, float).reshape(4, 4)[:3, 3], 6)) for o in spheres}
+    assert len(spheres) == 1 and spheres[0].instances is not None   # one object, an array of placements
+    assert len(mine) == 1 + (1 if join_self else 0)
+    W = placements(spheres[0].transform, spheres[0].instances)
+    assert len(W) == count
+    xs = {tuple(np.round(M[:3, 3], 6)) for M in W}
     assert len(xs) == count                                        # each at its own point
     if count <= 243:
         r = tracer.render(s, spp=1, aovs=("object",))
-        seen = set(np.unique(r.aovs["object"]).astype(int)) & {i for i, o in enumerate(s.objects) if o in spheres}
-        assert seen
+        index = next(i for i, o in enumerate(s.objects) if o is spheres[0])
+        assert index in set(np.unique(r.aovs["object"]).astype(int))
+
+
+def test_a_scatter_of_two_meshes_exports_each_mesh(scene):
+    """Geometry Nodes instancing spheres on one line and cubes on another: Blender lends the
+    instances two temporary objects, whatever their geometry, so keyed by the object's address
+    the spheres were exported as cubes; keyed by the original object and the geometry each
+    mesh keeps its own placements."""
+    from tracer.scene.affine import placements
+    plane = bpy.data.objects["Plane"]
+    ng = bpy.data.node_groups.new("two", "GeometryNodeTree")
+    ng.interface.new_socket("Geometry", in_out="OUTPUT", socket_type="NodeSocketGeometry")
+    ng.interface.new_socket("Geometry", in_out="INPUT", socket_type="NodeSocketGeometry")
+    n = ng.nodes
+    join = n.new("GeometryNodeJoinGeometry")
+    for k, prim in enumerate(("GeometryNodeMeshUVSphere", "GeometryNodeMeshCube")):
+        line = n.new("GeometryNodeMeshLine")
+        line.inputs["Count"].default_value = 4
+        line.inputs["Offset"].default_value = (0.5, 0.0, 0.0)
+        line.inputs["Start Location"].default_value = (0.0, 2.0 * k, 1.0)
+        geo = n.new(prim)
+        iop = n.new("GeometryNodeInstanceOnPoints")
+        ng.links.new(line.outputs["Mesh"], iop.inputs["Points"])
+        ng.links.new(geo.outputs["Mesh"], iop.inputs["Instance"])
+        ng.links.new(iop.outputs["Instances"], join.inputs["Geometry"])
+    ng.links.new(join.outputs["Geometry"], n.new("NodeGroupOutput").inputs[0])
+    plane.modifiers.new("GN", "NODES").node_group = ng
+    s, _ = export_scene(bpy.context.evaluated_depsgraph_get())
+    mine = {len(o.shape.data.positions): o for o in s.objects if o.name == "Plane"}
+    assert set(mine) == {8, 482}, sorted(mine)         # the default cube's and UV sphere's vertices
+    for verts, y in ((482, 0.0), (8, 2.0)):
+        W = placements(mine[verts].transform, mine[verts].instances)
+        np.testing.assert_allclose(W[:, :3, 3], [(0.5 * i, y, 1.0) for i in range(4)], atol=1e-6)
 
 
 def test_film_transparent_gives_the_combined_pass_its_alpha(scene, tmp_path):
