@@ -1,6 +1,7 @@
 """Mitsuba 3 XML import and Mitsuba's own render tests (a first slice)."""
 from __future__ import annotations
 
+import dataclasses
 import os
 
 import numpy as np
@@ -9,6 +10,7 @@ import pytest
 import tracer
 from tracer.scene import types as T
 from tracer.scene import SceneError
+from tracer.scene.affine import placements
 from tracer.scene.mitsuba_xml import load_mitsuba
 from validation import mitsuba_suite as M
 
@@ -474,6 +476,48 @@ def test_references_resolve_in_any_order(tmp_path):
     assert lamp.emitter is not None and lamp.emitter.radiance == (5.0, 5.0, 5.0)
     assert isinstance(ball.material.reflectance, T.CheckerTexture) and ball.emitter is None
     assert not s.lights                         # the area emitter is the shape's, not a light of its own
+
+
+def test_a_shapegroups_instances_are_one_object_each_member(tmp_path):
+    """A shapegroup (a sphere and a cube) placed by three instances loads as two objects, each
+    with the three instances' to_world (after the member's own), where it was six objects; it
+    renders as the six objects do, and an instance's singular or non-similar (for the sphere)
+    to_world is refused with its line."""
+    group = """<shape type="shapegroup" id="g">
+    <shape type="sphere"><point name="center" x="0" y="0" z="0.5"/><float name="radius" value="0.3"/></shape>
+    <shape type="cube"><transform name="to_world"><scale value="0.2"/><translate z="-0.4"/></transform></shape>
+  </shape>"""
+    places = ['<translate x="-1"/>', '<rotate z="1" angle="30"/><scale value="1.2"/>', '<translate x="1" z="0.2"/>']
+    inst = "".join(f'<shape type="instance"><ref id="g"/><transform name="to_world">{t}</transform></shape>\n'
+                   for t in places)
+    light = '<emitter type="point"><point name="position" x="1" y="-2" z="3"/><rgb name="intensity" value="10"/></emitter>'
+    xml = tmp_path / "g.xml"
+    xml.write_text(SCENE_HEAD + group + inst + light + "</scene>")
+    s = load_mitsuba(str(xml))
+    assert [o.shape.type for o in s.objects] == ["sphere", "mesh"]
+    assert all(o.instances.shape == (3, 16) for o in s.objects)
+    ball, cube = (placements(o.transform, o.instances) for o in s.objects)
+    centre = np.asarray(s.objects[0].shape.center)
+    np.testing.assert_allclose(ball[:, :3, :3] @ centre + ball[:, :3, 3], [(-1, 0, 0.5), (0, 0, 0.6), (1, 0, 0.7)],
+                               atol=1e-6)
+    pos = s.objects[1].shape.data.positions.astype(float) @ np.asarray(s.objects[1].transform).reshape(4, 4)[:3, :3].T
+    mid = (pos.min(0) + pos.max(0)) / 2                       # the cube's own to_world: a 0.4 m cube at z -0.4
+    np.testing.assert_allclose(cube[:, :3, :3] @ mid + cube[:, :3, 3], [(-1, 0, -0.4), (0, 0, -0.48), (1, 0, -0.2)],
+                               atol=1e-6)
+    np.testing.assert_allclose(np.cbrt(np.linalg.det(cube[:, :3, :3])) * np.ptp(pos[:, 0]), [0.4, 0.48, 0.4], rtol=1e-6)
+    flat = T.Scene(camera=s.camera, render=s.render, background=s.background, lights=s.lights,
+                   objects=[dataclasses.replace(o, instances=None, transform=tuple(W.ravel()))
+                            for o in s.objects for W in placements(o.transform, o.instances)])
+    a = tracer.render(flat, width=24, height=24, spp=4, seed=1).image
+    b = tracer.render(s, width=24, height=24, spp=4, seed=1).image
+    np.testing.assert_allclose(b, a, rtol=1e-5, atol=1e-6)
+    assert a.mean() > 0.01
+    for bad, says in (('<scale x="0"/>', "singular"), ('<scale x="2"/>', "similarity")):
+        xml.write_text(SCENE_HEAD + group + inst +
+                       f'<shape type="instance"><ref id="g"/><transform name="to_world">{bad}</transform></shape>\n'
+                       + "</scene>")
+        with pytest.raises(SceneError, match=f"line 12: .*{says}"):
+            load_mitsuba(str(xml))
 
 
 @pytest.mark.parametrize("body,match", [
