@@ -53,6 +53,27 @@ def test_adaptive_pixels_are_uniform_renders_of_their_own_counts():
     assert (n == 8).any()
 
 
+def test_adaptive_aovs_are_each_pixels_own_samples():
+    """The AOVs of an adaptive render come from all of a pixel's samples, as its image does: the
+    light passes, emission and environment still sum to the image, and each AOV of a pixel that took
+    n samples is that of a uniform render of n (they were the first pass's alone)."""
+    from tracer.result import LIGHT_PASSES
+    c = tracer.compile_scene(scene())
+    aovs = LIGHT_PASSES + ("emission", "environment", "normal", "albedo", "depth")
+    r = render_adaptive(c, threshold=0.03, min_spp=8, max_spp=64, sampler="independent", aovs=aovs)
+    a = r.aovs
+    total = sum(a[f"{k}_{p}"] for k in ("diffuse", "glossy", "transmission") for p in ("direct", "indirect"))
+    np.testing.assert_allclose(total + a["emission"] + a["environment"], r.image[..., :3], rtol=1e-5, atol=1e-6)
+    n = r.counts
+    assert len(np.unique(n)) > 2
+    for count in np.unique(n):
+        ref = tracer.render(c, spp=64, sample_range=(0, int(count)), sampler="independent", aovs=aovs,
+                            film="importance")
+        sel = n == count
+        for k in aovs:
+            np.testing.assert_allclose(a[k][sel], ref.aovs[k][sel], rtol=1e-4, atol=1e-6, err_msg=f"{k} at {count}")
+
+
 def _next_to(active):
     a = np.pad(active, 1)
     h, w = active.shape

@@ -34,7 +34,7 @@ from typing import Optional
 import numpy as np
 
 from .render import CompiledScene, compile_scene, render
-from .result import RenderResult, develop, film_alpha
+from .result import FILM_W, FILTERED_AOVS, RenderResult, develop, film_alpha, filtered_mean
 
 EPS = 0.01
 
@@ -110,6 +110,11 @@ def render_adaptive(scene, *, threshold: float = 0.01, min_spp: int = 16, max_sp
     m2 = first.m2.astype(np.float64)
     n = np.full((height, width), min_spp, np.int64)
     aovs = dict(first.aovs)
+    # the passes' AOVs gathered as the image is: the filtered passes (light passes, emission,
+    # environment) by their sums of w x over the film's sum w, normal and albedo as each pixel's
+    # sample mean, depth the nearest; the object index stays the first pass's
+    sums = {k: first.aovs[k].astype(np.float64) * first.film[..., FILM_W][..., None]
+            for k in FILTERED_AOVS if k in aovs}
     passes = [(min_spp, width * height, first.seconds)]
     cancelled = first.cancelled
     while not cancelled:
@@ -133,11 +138,22 @@ def render_adaptive(scene, *, threshold: float = 0.01, min_spp: int = 16, max_sp
         r = render(compiled, width=width, height=height, spp=max_spp, sample_range=(begin, end), mask=todo, **kw)
         cancelled = r.cancelled
         film += r.film           # the pass's samples: only the pixels it rendered have any
-        n = n + np.where(todo, end - begin, 0)
+        for k in sums:
+            sums[k] += r.aovs[k] * r.film[..., FILM_W][..., None]
+        k_new = np.where(todo, end - begin, 0)
+        for k in ("normal", "albedo"):
+            if k in aovs:
+                aovs[k] = np.where(todo[..., None], (aovs[k] * n[..., None] + r.aovs[k] * k_new[..., None])
+                                   / (n + k_new)[..., None], aovs[k]).astype(np.float32)
+        if "depth" in aovs:
+            aovs["depth"] = np.where(todo, np.minimum(aovs["depth"], r.aovs["depth"]), aovs["depth"])
+        n = n + k_new
         mean, m2 = develop(film, n)
         passes.append((end - begin, int(todo.sum()), r.seconds))
     err = pixel_error(mean, m2, n)
     aovs["error"] = err.astype(np.float32)
+    for k, v in sums.items():
+        aovs[k] = filtered_mean(v, film)
     if "alpha" in aovs:
         aovs["alpha"] = film_alpha(film)
     return RenderResult(image=mean.astype(np.float32), m2=m2.astype(np.float32), samples=int(round(n.mean())),
