@@ -75,8 +75,10 @@ def bench(count: int) -> dict:
             first.append(time.perf_counter() - t0)
     finally:
         addon.unregister()
-    instances = sum(1 for o in scene.objects if o.name == "Plane")
-    row = {"count": count, "instances_exported": instances, "export_s": min(exp), "build_s": min(build),
+    mine = [o for o in scene.objects if o.name == "Plane"]
+    instances = sum(1 if o.instances is None else len(o.instances) for o in mine)
+    row = {"count": count, "instances_exported": instances, "records": len(mine), "export_s": min(exp),
+           "build_s": min(build),
            "first_pass_s": min(first), "cycles_1spp_s": t_cycles}
     row["ours_total_over_cycles"] = (row["export_s"] + row["build_s"] + row["first_pass_s"]) / t_cycles
     return row
@@ -89,12 +91,15 @@ def markdown(doc: dict) -> str:
              f"{m['cpu']}, {m['date']}, Blender {m['blender']}, tracer {m['tracer']}: a Geometry Nodes modifier "
              f"instancing UV spheres, the fastest of {doc['reps']} runs each. Cycles' time is its whole 1-spp render "
              "call at 64x36 (sync, sample, EXR write); ours is the add-on's export, the scene build and a first "
-             "1-spp pass at 64x36.", "",
-             "| instances | exported | export s | build s | first pass s | Cycles 1-spp call s | ours / Cycles |",
-             "|---:|---:|---:|---:|---:|---:|---:|"]
+             "1-spp pass at 64x36. Exported: the placements of the instanced sphere in the exported scene, in "
+             "how many objects (the scene format's Object.instances: one object, an array of matrices).", "",
+             "| instances | exported | in objects | export s | build s | first pass s | Cycles 1-spp call s | "
+             "ours / Cycles |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in doc["rows"]:
-        lines.append(f"| {r['count']} | {r['instances_exported']} | {r['export_s']:.2f} | {r['build_s']:.2f} | "
-                     f"{r['first_pass_s']:.2f} | {r['cycles_1spp_s']:.2f} | {r['ours_total_over_cycles']:.2f} |")
+        lines.append(f"| {r['count']} | {r['instances_exported']} | {r.get('records', '-')} | {r['export_s']:.3f} | "
+                     f"{r['build_s']:.3f} | {r['first_pass_s']:.3f} | {r['cycles_1spp_s']:.3f} | "
+                     f"{r['ours_total_over_cycles']:.2f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -110,8 +115,8 @@ def main(argv=None) -> int:
     for c in (int(x) for x in a.counts.split(",") if x):
         r = bench(c)
         rows.append(r)
-        print(f"{c:6d} instances: export {r['export_s']:.2f} s, build {r['build_s']:.2f} s, first pass "
-              f"{r['first_pass_s']:.2f} s; Cycles 1 spp {r['cycles_1spp_s']:.2f} s", flush=True)
+        print(f"{c:6d} instances: export {r['export_s']:.3f} s, build {r['build_s']:.3f} s, first pass "
+              f"{r['first_pass_s']:.3f} s; Cycles 1 spp {r['cycles_1spp_s']:.3f} s", flush=True)
     doc = {"reps": REPS, "rows": rows, "machine": {"cpu": cpu_name(), "blender": bpy.app.version_string,
                                                      "tracer": tracer.__version__, "date": time.strftime("%Y-%m-%d")}}
     from tracer.atomic import atomic_write_text
