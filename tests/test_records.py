@@ -31,7 +31,8 @@ def test_fields_tile_the_row(name):
 
 def test_every_record_has_a_reader_in_python():
     assert set(_core.RECORDS) == {"object", "material", "texture", "light", "background", "camera", "sdf",
-                                  "heightfield"}
+                                  "heightfield", "node"}
+    assert R.NODE.width == _core.RECORDS["node"]["__width__"]
     assert R.MATERIAL.width == _core.RECORDS["material"]["__width__"]
     assert R.MATERIAL.specular == slice(*(lambda c, n: (c, c + n))(*_core.RECORDS["material"]["specular"]))
 

@@ -109,7 +109,7 @@ def scene_hashes(packed) -> tuple[str, str]:
     g.update(f"materials {len(packed.materials)}".encode())
     geometry = g.hexdigest()
     h = hashlib.sha256(geometry.encode())
-    for a in (packed.materials, packed.textures):
+    for a in (packed.materials, packed.textures, packed.nodes):
         h.update(np.ascontiguousarray(a).tobytes())
     return h.hexdigest()[:16], geometry[:16]
 
@@ -191,7 +191,7 @@ def compile_materials(base: CompiledScene, scene: T.Scene, validate: bool = True
     digest, geometry = scene_hashes(packed)
     if not base.geometry or geometry != base.geometry:
         return None
-    handle = _core.scene_materials(base.handle, packed.materials, packed.textures)
+    handle = _core.scene_materials(base.handle, packed.materials, packed.textures, packed.nodes)
     suffix = base.hash[len(base.hash.split("-est")[0]):]       # base's estimator choices, which it keeps
     return CompiledScene(scene=scene, handle=handle, features=packed.features,
                          build_seconds=time.perf_counter() - t0, hash=digest + suffix, geometry=geometry,

@@ -26,6 +26,7 @@
 #include "light.h"
 #include "material.h"
 #include "microfacet.h"
+#include "nodes.h"
 #include "records.h"
 #include "render.h"
 #include "scene.h"
@@ -41,6 +42,7 @@
 #define K_SDF TR_COLUMNS(SDF)
 #define K_HEIGHTFIELD TR_COLUMNS(HEIGHTFIELD)
 #define K_CAMERA TR_COLUMNS(CAMERA)
+#define K_NODE TR_COLUMNS(NODE)
 
 /* a held buffer-protocol view */
 typedef struct {

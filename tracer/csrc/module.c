@@ -291,8 +291,10 @@ int texture_from_row(const double *r, tr_texture *t, int32_t n_images, Py_ssize_
     t->image = (int32_t)r[TR_COL(TEXTURE, image)];
     t->wrap = (int32_t)r[TR_COL(TEXTURE, wrap)];
     t->filter = (int32_t)r[TR_COL(TEXTURE, filter)];
+    t->first = (int32_t)r[TR_COL(TEXTURE, program)];
+    t->count = (int32_t)r[TR_COL(TEXTURE, program) + 1];
     if (t->type == TR_TEX_IMAGE) err = check_index(r[TR_COL(TEXTURE, image)], n_images, "texture image", i);
-    if (!err && (t->type < TR_TEX_CONSTANT || t->type > TR_TEX_ATTRIBUTE)) {
+    if (!err && (t->type < TR_TEX_CONSTANT || t->type > TR_TEX_NODES)) {
         PyErr_Format(PyExc_ValueError, "textures[%d]: unknown type", (int)i);
         err = -1;
     }
@@ -501,12 +503,67 @@ int fill_heightfields(tr_scene *s, PyObject *hfs) {
     return 0;
 }
 
+/* The shader node programs' rows (records.h's NODE) into s->nodes; -1 with the error set. */
+static int fill_nodes(tr_scene *s, PyObject *nodes) {
+    buffer bn = {0};
+    if (get_buffer(nodes, &bn, 8, 0, K_NODE, 0, "nodes")) return -1;
+    int64_t n = n_items(&bn) / K_NODE;
+    if (n > INT32_MAX / 2) {
+        release(&bn);
+        PyErr_SetString(PyExc_ValueError, "nodes: too many rows");
+        return -1;
+    }
+    s->n_nodes = (int32_t)n;
+    s->nodes = calloc((size_t)n + 1, sizeof(tr_node));
+    if (!s->nodes) {
+        release(&bn);
+        PyErr_NoMemory();
+        return -1;
+    }
+    int err = 0;
+    for (int64_t i = 0; !err && i < n; ++i) {
+        const double *r = (const double *)bn.view.buf + (size_t)i * K_NODE;
+        tr_node *d = &s->nodes[i];
+        double vals[8] = {r[TR_COL(NODE, op)], r[TR_COL(NODE, sub)], r[TR_COL(NODE, texture)]};
+        for (int j = 0; j < 5; ++j) vals[3 + j] = r[TR_COL(NODE, inputs) + j];
+        for (int j = 0; j < 8; ++j)
+            if (!(fabs(vals[j]) < 1e9) || vals[j] != floor(vals[j])) {
+                PyErr_Format(PyExc_ValueError, "nodes[%lld]: an op, variant, texture or input is not an integer",
+                             (long long)i);
+                err = -1;
+                break;
+            }
+        if (err) break;
+        d->op = (int32_t)vals[0];
+        d->sub = (int32_t)vals[1];
+        d->texture = (int32_t)vals[2];
+        for (int j = 0; j < 5; ++j) d->in[j] = (int32_t)vals[3 + j];
+        for (int j = 0; j < 16; ++j) d->p[j] = r[TR_COL(NODE, params) + j];
+    }
+    release(&bn);
+    return err;
+}
+
 /* The scene's textures and materials from their packed rows (s->n_textures, s->n_materials and
- * s->n_images set, the arrays allocated); -1 with the error set. */
+ * s->n_images set, the arrays allocated; s->nodes filled); -1 with the error set. */
 static int fill_materials(tr_scene *s, const buffer *bm, const buffer *bt) {
     int err = 0;
     for (int32_t i = 0; !err && i < s->n_textures; ++i)
         err = texture_from_row((const double *)bt->view.buf + (size_t)i * K_TEXTURE, &s->textures[i], s->n_images, i);
+    for (int32_t i = 0; !err && i < s->n_textures; ++i) {
+        const tr_texture *t = &s->textures[i];
+        if (t->type != TR_TEX_NODES) continue;
+        if (!(t->first >= 0 && t->count > 0 && t->first <= s->n_nodes - t->count)) {
+            PyErr_Format(PyExc_ValueError, "textures[%d]: its node program is outside the nodes", (int)i);
+            err = -1;
+        } else {
+            int32_t bad = tr_nodes_check(s->nodes, t->first, t->count, s->textures, s->n_textures);
+            if (bad) {
+                PyErr_Format(PyExc_ValueError, "textures[%d]: node program row %d is malformed", (int)i, (int)bad - 1);
+                err = -1;
+            }
+        }
+    }
     for (int32_t i = 0; !err && i < s->n_materials; ++i) {
         const double *r = (const double *)bm->view.buf + (size_t)i * K_MATERIAL;
         tr_material *m = &s->materials[i];
@@ -551,8 +608,8 @@ static int fill_materials(tr_scene *s, const buffer *bm, const buffer *bt) {
  * compile_materials checks that; the viewport's restart after a material edit skips the BVHs). */
 static PyObject *py_scene_materials(PyObject *self, PyObject *args) {
     (void)self;
-    PyObject *base_cap, *materials, *textures;
-    if (!PyArg_ParseTuple(args, "OOO", &base_cap, &materials, &textures)) return NULL;
+    PyObject *base_cap, *materials, *textures, *nodes;
+    if (!PyArg_ParseTuple(args, "OOOO", &base_cap, &materials, &textures, &nodes)) return NULL;
     tr_scene *old = scene_from(base_cap);
     if (!old) return NULL;
     buffer bm = {0}, bt = {0};
@@ -578,6 +635,8 @@ static PyObject *py_scene_materials(PyObject *self, PyObject *args) {
         s->materials = calloc((size_t)s->n_materials + 1, sizeof(tr_material));
         s->textures = calloc((size_t)s->n_textures + 1, sizeof(tr_texture));
         s->objects = malloc(sizeof(tr_object) * ((size_t)s->n_objects + 1));
+        s->nodes = NULL;
+        s->n_nodes = 0;
         if (!s->materials || !s->textures || !s->objects) {
             PyErr_NoMemory();
             err = -1;
@@ -585,6 +644,7 @@ static PyObject *py_scene_materials(PyObject *self, PyObject *args) {
             memcpy(s->objects, old->objects, sizeof(tr_object) * (size_t)s->n_objects);
         }
     }
+    if (!err) err = fill_nodes(s, nodes);     /* the textures' programs: the new scene's own */
     if (!err) err = fill_materials(s, &bm, &bt);
     for (int32_t i = 0; !err && i < s->n_objects; ++i) /* the base's objects name its textures */
         if (s->objects[i].emit_texture >= s->n_textures) {
@@ -610,6 +670,7 @@ static PyObject *py_scene_materials(PyObject *self, PyObject *args) {
             for (int32_t i = 0; s->materials && i < s->n_materials; ++i) tr_material_free(&s->materials[i]);
             free(s->materials);
             free(s->textures);
+            free(s->nodes);
             free(s);
         }
         return NULL;
@@ -627,10 +688,10 @@ static PyObject *py_scene_materials(PyObject *self, PyObject *args) {
 static PyObject *py_scene(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *objects, *meshes, *materials, *textures, *images, *lights, *background, *ambient;
-    PyObject *sdfs, *heightfields;
+    PyObject *sdfs, *heightfields, *nodes;
     int flatten = 1, direct_limit = TR_DIRECT_OBJECTS, skip_uv = 1, skip_unread = 1, estimator_off = 0;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOO|iippi", &objects, &meshes, &materials, &textures, &images, &lights,
-                          &background, &ambient, &sdfs, &heightfields, &flatten, &direct_limit, &skip_uv,
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOO|iippi", &objects, &meshes, &materials, &textures, &images, &lights,
+                          &background, &ambient, &sdfs, &heightfields, &nodes, &flatten, &direct_limit, &skip_uv,
                           &skip_unread, &estimator_off))
         return NULL;
     if (flatten < 0 || flatten > 2) {
@@ -659,6 +720,7 @@ static PyObject *py_scene(PyObject *self, PyObject *args) {
     if (!err) err = fill_images(s, images);
     if (!err) err = fill_sdfs(s, sdfs);
     if (!err) err = fill_heightfields(s, heightfields);
+    if (!err) err = fill_nodes(s, nodes);
     if (!err) {
         s->n_materials = (int32_t)(n_items(&bm) / K_MATERIAL);
         s->n_textures = (int32_t)(n_items(&bt) / K_TEXTURE);
@@ -1409,7 +1471,7 @@ static PyMethodDef methods[] = {
     {"occluded", py_occluded, METH_VARARGS, "occluded(scene, origins, dirs, tmin, tmax, out[, interleave])"},
     {"stats", py_stats, METH_VARARGS, "stats(scene) -> dict"},
     {"scene_materials", py_scene_materials, METH_VARARGS,
-     "scene_materials(base, materials, textures) -> a scene with these materials over base's geometry"},
+     "scene_materials(base, materials, textures, nodes) -> a scene with these materials over base's geometry"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_core",
@@ -1455,7 +1517,56 @@ static const enum_value material_enum[] = {
     {"blend", TR_MAT_BLEND}, {"principled", TR_MAT_PRINCIPLED}, {"principledthin", TR_MAT_PRINCIPLED_THIN},
     {"blender_principled", TR_MAT_BLENDER_PRINCIPLED}, {NULL, 0}};
 static const enum_value texture_enum[] = {{"constant", TR_TEX_CONSTANT}, {"checker", TR_TEX_CHECKER},
-                                          {"image", TR_TEX_IMAGE}, {"attribute", TR_TEX_ATTRIBUTE}, {NULL, 0}};
+                                          {"image", TR_TEX_IMAGE}, {"attribute", TR_TEX_ATTRIBUTE},
+                                          {"nodes", TR_TEX_NODES}, {NULL, 0}};
+/* shader node programs (nodes.h): the ops and their variants, by the scene format's names */
+static const enum_value node_op_enum[] = {
+    {"data", TR_NODE_DATA}, {"value", TR_NODE_VALUE}, {"input", TR_NODE_INPUT}, {"texture", TR_NODE_TEXTURE},
+    {"image", TR_NODE_IMAGE}, {"math", TR_NODE_MATH}, {"vector_math", TR_NODE_VECTOR_MATH}, {"mix", TR_NODE_MIX},
+    {"separate", TR_NODE_SEPARATE}, {"combine", TR_NODE_COMBINE}, {"map_range", TR_NODE_MAP_RANGE},
+    {"clamp", TR_NODE_CLAMP}, {"ramp", TR_NODE_RAMP}, {"transform", TR_NODE_TRANSFORM}, {"checker", TR_NODE_CHECKER},
+    {"gradient", TR_NODE_GRADIENT}, {"rgb_to_bw", TR_NODE_RGB_TO_BW}, {"invert", TR_NODE_INVERT},
+    {"noise", TR_NODE_NOISE}, {NULL, 0}};
+static const enum_value node_input_enum[] = {{"uv", TR_NODE_IN_UV}, {"position", TR_NODE_IN_POSITION},
+                                             {"object", TR_NODE_IN_OBJECT}, {"normal", TR_NODE_IN_NORMAL}, {NULL, 0}};
+static const enum_value math_enum[] = {
+    {"add", TR_MATH_ADD}, {"subtract", TR_MATH_SUBTRACT}, {"multiply", TR_MATH_MULTIPLY}, {"divide", TR_MATH_DIVIDE},
+    {"multiply_add", TR_MATH_MULTIPLY_ADD}, {"power", TR_MATH_POWER}, {"logarithm", TR_MATH_LOGARITHM},
+    {"sqrt", TR_MATH_SQRT}, {"inverse_sqrt", TR_MATH_INVERSE_SQRT}, {"absolute", TR_MATH_ABSOLUTE},
+    {"exponent", TR_MATH_EXPONENT}, {"minimum", TR_MATH_MINIMUM}, {"maximum", TR_MATH_MAXIMUM},
+    {"less_than", TR_MATH_LESS_THAN}, {"greater_than", TR_MATH_GREATER_THAN}, {"sign", TR_MATH_SIGN},
+    {"compare", TR_MATH_COMPARE}, {"smooth_min", TR_MATH_SMOOTH_MIN}, {"smooth_max", TR_MATH_SMOOTH_MAX},
+    {"round", TR_MATH_ROUND}, {"floor", TR_MATH_FLOOR}, {"ceil", TR_MATH_CEIL}, {"trunc", TR_MATH_TRUNC},
+    {"fract", TR_MATH_FRACT}, {"modulo", TR_MATH_MODULO}, {"floored_modulo", TR_MATH_FLOORED_MODULO},
+    {"wrap", TR_MATH_WRAP}, {"snap", TR_MATH_SNAP}, {"pingpong", TR_MATH_PINGPONG}, {"sine", TR_MATH_SINE},
+    {"cosine", TR_MATH_COSINE}, {"tangent", TR_MATH_TANGENT}, {"arcsine", TR_MATH_ARCSINE},
+    {"arccosine", TR_MATH_ARCCOSINE}, {"arctangent", TR_MATH_ARCTANGENT}, {"arctan2", TR_MATH_ARCTAN2},
+    {"sinh", TR_MATH_SINH}, {"cosh", TR_MATH_COSH}, {"tanh", TR_MATH_TANH}, {"radians", TR_MATH_RADIANS},
+    {"degrees", TR_MATH_DEGREES}, {NULL, 0}};
+static const enum_value vector_math_enum[] = {
+    {"add", TR_VMATH_ADD}, {"subtract", TR_VMATH_SUBTRACT}, {"multiply", TR_VMATH_MULTIPLY},
+    {"divide", TR_VMATH_DIVIDE}, {"multiply_add", TR_VMATH_MULTIPLY_ADD}, {"cross_product", TR_VMATH_CROSS},
+    {"project", TR_VMATH_PROJECT}, {"reflect", TR_VMATH_REFLECT}, {"dot_product", TR_VMATH_DOT},
+    {"distance", TR_VMATH_DISTANCE}, {"length", TR_VMATH_LENGTH}, {"scale", TR_VMATH_SCALE},
+    {"normalize", TR_VMATH_NORMALIZE}, {"snap", TR_VMATH_SNAP}, {"floor", TR_VMATH_FLOOR}, {"ceil", TR_VMATH_CEIL},
+    {"modulo", TR_VMATH_MODULO}, {"wrap", TR_VMATH_WRAP}, {"fraction", TR_VMATH_FRACTION},
+    {"absolute", TR_VMATH_ABSOLUTE}, {"minimum", TR_VMATH_MINIMUM}, {"maximum", TR_VMATH_MAXIMUM},
+    {"sine", TR_VMATH_SINE}, {"cosine", TR_VMATH_COSINE}, {"tangent", TR_VMATH_TANGENT}, {NULL, 0}};
+static const enum_value blend_enum[] = {
+    {"mix", TR_BLEND_MIX}, {"add", TR_BLEND_ADD}, {"multiply", TR_BLEND_MULTIPLY}, {"subtract", TR_BLEND_SUBTRACT},
+    {"screen", TR_BLEND_SCREEN}, {"divide", TR_BLEND_DIVIDE}, {"difference", TR_BLEND_DIFFERENCE},
+    {"exclusion", TR_BLEND_EXCLUSION}, {"darken", TR_BLEND_DARKEN}, {"lighten", TR_BLEND_LIGHTEN},
+    {"overlay", TR_BLEND_OVERLAY}, {"dodge", TR_BLEND_DODGE}, {"burn", TR_BLEND_BURN},
+    {"soft_light", TR_BLEND_SOFT_LIGHT}, {"linear_light", TR_BLEND_LINEAR_LIGHT}, {NULL, 0}};
+static const enum_value map_range_enum[] = {{"linear", TR_RANGE_LINEAR}, {"stepped", TR_RANGE_STEPPED},
+                                            {"smoothstep", TR_RANGE_SMOOTHSTEP},
+                                            {"smootherstep", TR_RANGE_SMOOTHERSTEP}, {NULL, 0}};
+static const enum_value node_transform_enum[] = {{"point", TR_XFORM_POINT}, {"vector", TR_XFORM_VECTOR},
+                                                 {"normal", TR_XFORM_NORMAL}, {NULL, 0}};
+static const enum_value gradient_enum[] = {
+    {"linear", TR_GRADIENT_LINEAR}, {"quadratic", TR_GRADIENT_QUADRATIC}, {"easing", TR_GRADIENT_EASING},
+    {"diagonal", TR_GRADIENT_DIAGONAL}, {"radial", TR_GRADIENT_RADIAL},
+    {"quadratic_sphere", TR_GRADIENT_QUADRATIC_SPHERE}, {"spherical", TR_GRADIENT_SPHERICAL}, {NULL, 0}};
 static const enum_value wrap_enum[] = {{"repeat", TR_WRAP_REPEAT}, {"mirror", TR_WRAP_MIRROR}, {"clamp", TR_WRAP_CLAMP}, {NULL, 0}};
 static const enum_value filter_enum[] = {{"bilinear", TR_FILTER_BILINEAR}, {"nearest", TR_FILTER_NEAREST}, {NULL, 0}};
 static const enum_value distribution_enum[] = {{"ggx", TR_MF_GGX}, {"beckmann", TR_MF_BECKMANN}, {NULL, 0}};
@@ -1491,7 +1602,10 @@ static const struct {
              {"light", light_enum}, {"background", background_enum}, {"envmap_layout", layout_enum},
              {"camera", camera_enum}, {"panorama", panorama_enum}, {"aperture", aperture_enum}, {"heightfield_source", hf_source_enum},
              {"heightfield_method", hf_method_enum}, {"sdf_method", march_enum}, {"sdf_normal", sdf_normal_enum},
-             {"integrator", integrator_enum}, {NULL, NULL}};
+             {"integrator", integrator_enum}, {"node_op", node_op_enum}, {"node_input", node_input_enum},
+             {"math", math_enum}, {"vector_math", vector_math_enum}, {"blend", blend_enum},
+             {"map_range", map_range_enum}, {"node_transform", node_transform_enum}, {"gradient", gradient_enum},
+             {NULL, NULL}};
 
 /* d[key] = value, value's reference stolen; -1 on error */
 static int set_item(PyObject *d, const char *key, PyObject *value) {

@@ -410,6 +410,53 @@ static PyObject *py_texture_probe(PyObject *self, PyObject *args) {
     Py_RETURN_NONE;
 }
 
+/* surface_texture_probe(scene, object, p (n, 3), ns (n, 3), uv (n, 2), out (n, 3)): the colour
+ * texture of an object's material at given hit points of it (position, shading normal, uv), for
+ * the tests of the node programs (nodes.c) and of anything a texture reads off the hit. */
+static PyObject *py_surface_texture_probe(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *cap, *pp, *pn, *puv, *pout;
+    int object;
+    if (!PyArg_ParseTuple(args, "OiOOOO", &cap, &object, &pp, &pn, &puv, &pout)) return NULL;
+    const tr_scene *s = scene_from(cap);
+    if (!s) return NULL;
+    if (object < 0 || object >= s->n_objects) {
+        PyErr_SetString(PyExc_ValueError, "surface_texture_probe: no such object");
+        return NULL;
+    }
+    buffer bp = {0}, bn = {0}, bu = {0}, bo = {0};
+    int err = get_buffer(pp, &bp, 8, 0, 3, 0, "p");
+    Py_ssize_t n = err ? 0 : n_items(&bp) / 3;
+    if (!err) err = get_buffer(pn, &bn, 8, 3 * n, 0, 0, "ns");
+    if (!err) err = get_buffer(puv, &bu, 8, 2 * n, 0, 0, "uv");
+    if (!err) err = get_buffer(pout, &bo, 8, 3 * n, 0, 1, "out");
+    if (!err) {
+        int32_t t = s->materials[s->objects[object].material].color_texture;
+        const double *P = bp.view.buf, *N = bn.view.buf, *UV = bu.view.buf;
+        double *o = bo.view.buf;
+        for (Py_ssize_t i = 0; i < n; ++i) {
+            tr_hit h;
+            memset(&h, 0, sizeof h);
+            h.p = v3(P[3 * i], P[3 * i + 1], P[3 * i + 2]);
+            h.ns = h.ng = v3(N[3 * i], N[3 * i + 1], N[3 * i + 2]);
+            h.u = UV[2 * i];
+            h.v = UV[2 * i + 1];
+            h.object = object;
+            h.prim = -1;
+            vec3 c = tr_texture_eval_hit(s, t, &h);
+            o[3 * i] = c.x;
+            o[3 * i + 1] = c.y;
+            o[3 * i + 2] = c.z;
+        }
+    }
+    release(&bp);
+    release(&bn);
+    release(&bu);
+    release(&bo);
+    if (err) return NULL;
+    Py_RETURN_NONE;
+}
+
 /* bsdf_probe(materials_row, textures (k, K_TEXTURE), wo, u (n,3), wi_out (n,3), weight_out (n,3), pdf_out (n),
  *            eval_at (m,3), eval_out (m,3), pdf_at_out (m)[, estimator_off, cached]): samples and
  * densities of one material at a hit with normal +z, for the chi-square tests; cached: every
@@ -607,6 +654,8 @@ PyMethodDef tr_probe_methods[] = {
     {"light_importance", py_light_importance, METH_VARARGS, "light_importance(scene, p[, n]) -> each light's weight at p"},
     {"light_choice", py_light_choice, METH_VARARGS, "light_choice(scene, p[, n]) -> probability of each light at p (n: as light_probe)"},
     {"texture_probe", py_texture_probe, METH_VARARGS, "texture_probe(texture, pixels, width, height, uv, out)"},
+    {"surface_texture_probe", py_surface_texture_probe, METH_VARARGS,
+     "surface_texture_probe(scene, object, p, ns, uv, out): an object's colour texture at given hit points"},
     {"bsdf_probe", py_bsdf_probe, METH_VARARGS,
      "bsdf_probe(material, textures, wo, u, wi, weight, pdf, at, f, pdf_at[, estimator_off, cached])"},
     {"camera_ray", py_camera_ray, METH_VARARGS, "camera_ray(camera, x, y, lens_u, lens_v) -> (o, d, tmin)"},

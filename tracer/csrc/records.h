@@ -78,7 +78,16 @@
     X(R, offset, 2)                                                                                    \
     X(R, image, 1)             /* an image's index, or an attribute texture's slot */                  \
     X(R, wrap, 1)              /* TR_WRAP_* */                                                         \
-    X(R, filter, 1)            /* TR_FILTER_* */
+    X(R, filter, 1)            /* TR_FILTER_* */                                                       \
+    X(R, program, 2)           /* a node program's first row in the scene's nodes and its row count */
+
+/* shader node program rows (nodes.h's tr_node): register k of a program is its row k's value */
+#define TR_NODE_RECORD(X, R)                                                                          \
+    X(R, op, 1)                /* TR_NODE_* */                                                         \
+    X(R, sub, 1)               /* the op's variant: a math operation, a blend mode, an input kind */   \
+    X(R, inputs, 5)            /* earlier rows of the program whose values it reads */                 \
+    X(R, texture, 1)           /* image and texture lookups: the texture's index */                    \
+    X(R, params, 16)           /* the op's constants (a ramp's table: in the data rows after it) */
 
 /* lights (scene.h's tr_light) */
 #define TR_LIGHT_RECORD(X, R)                                                                         \
@@ -186,7 +195,8 @@
     Y(BACKGROUND, TR_BACKGROUND_RECORD, background) \
     Y(CAMERA, TR_CAMERA_RECORD, camera)    \
     Y(SDF, TR_SDF_RECORD, sdf)             \
-    Y(HEIGHTFIELD, TR_HEIGHTFIELD_RECORD, heightfield)
+    Y(HEIGHTFIELD, TR_HEIGHTFIELD_RECORD, heightfield) \
+    Y(NODE, TR_NODE_RECORD, node)
 
 /* TR_COL(MATERIAL, ior): the field's first column; TR_COLUMNS(MATERIAL): the row's length.
  * Each field's enumerator is followed by one for its last column, so the next field starts

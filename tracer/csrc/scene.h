@@ -90,7 +90,13 @@ typedef struct {
 } tr_world_mesh;
 
 /* ---- textures ---- */
-typedef enum { TR_TEX_CONSTANT = 0, TR_TEX_CHECKER = 1, TR_TEX_IMAGE = 2, TR_TEX_ATTRIBUTE = 3 } tr_texture_type;
+typedef enum {
+    TR_TEX_CONSTANT = 0,
+    TR_TEX_CHECKER = 1,
+    TR_TEX_IMAGE = 2,
+    TR_TEX_ATTRIBUTE = 3,
+    TR_TEX_NODES = 4 /* a shader node program (nodes.h), its rows in the scene's nodes */
+} tr_texture_type;
 
 typedef struct {
     int32_t type;
@@ -99,7 +105,16 @@ typedef struct {
     int32_t image;  /* TR_TEX_IMAGE: index into images; TR_TEX_ATTRIBUTE: the mesh attribute slot */
     int32_t wrap;   /* TR_WRAP_*: how image texel indices outside the image map back */
     int32_t filter; /* TR_FILTER_*: bilinear between texel centres, or the nearest texel */
+    int32_t first, count; /* TR_TEX_NODES: the program's rows in the scene's nodes */
 } tr_texture;
+
+/* one row of a shader node program (nodes.c evaluates them; records.h's NODE row) */
+typedef struct {
+    int32_t op, sub;
+    int32_t in[5];   /* rows of the same program before this one */
+    int32_t texture; /* TR_NODE_IMAGE and TR_NODE_TEXTURE: a texture index (not a node program) */
+    double p[16];
+} tr_node;
 
 enum { TR_WRAP_REPEAT = 0, TR_WRAP_MIRROR = 1, TR_WRAP_CLAMP = 2 };
 enum { TR_FILTER_BILINEAR = 0, TR_FILTER_NEAREST = 1 };
@@ -391,6 +406,8 @@ typedef struct {
     int32_t n_materials;
     tr_texture *textures;
     int32_t n_textures;
+    tr_node *nodes;  /* every node program's rows, one after another (textures name their runs) */
+    int32_t n_nodes;
     tr_image *images;
     int32_t n_images;
     float *image_store;

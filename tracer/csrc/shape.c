@@ -453,6 +453,7 @@ void tr_scene_free(tr_scene *s) {
         for (int32_t i = 0; s->materials && i < s->n_materials; ++i) tr_material_free(&s->materials[i]);
         free(s->materials);
         free(s->textures);
+        free(s->nodes);
         memset(s, 0, sizeof *s);
         return;
     }
@@ -490,6 +491,7 @@ void tr_scene_free(tr_scene *s) {
     for (int32_t i = 0; s->materials && i < s->n_materials; ++i) tr_material_free(&s->materials[i]);
     free(s->materials);
     free(s->textures);
+    free(s->nodes);
     free(s->images);
     free(s->image_store);
     free(s->lights);

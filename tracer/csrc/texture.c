@@ -7,6 +7,10 @@
  */
 #include "texture.h"
 
+#include <string.h>
+
+#include "nodes.h"
+
 /* a texel index outside [0, n) mapped back in: repeat, mirror (the image reflected about
  * its edges, edge texels repeated: -1 -> 0, n -> n - 1) or clamp */
 static int64_t wrap_index(int64_t i, int64_t n, int wrap) {
@@ -82,6 +86,15 @@ vec3 tr_texture_eval(const tr_scene *s, int32_t texture, double u, double v) {
             return fmod(fabs(f), 2.0) == 1.0 ? t->color1 : t->color0;
         }
         case TR_TEX_IMAGE: return tr_image_sample(&s->images[t->image], uu, vv, t->wrap, t->wrap, t->filter);
+        case TR_TEX_NODES: { /* away from a hit (an emitter's texture by its uv): the uv alone */
+            tr_hit h;
+            memset(&h, 0, sizeof h);
+            h.u = u;
+            h.v = v;
+            h.object = -1;
+            h.prim = -1;
+            return tr_nodes_eval(s, t->first, t->count, &h);
+        }
         default: return v3(0, 0, 0);
     }
 }
@@ -108,6 +121,8 @@ vec3 tr_texture_eval_hit(const tr_scene *s, int32_t texture, const tr_hit *hit) 
         return v3(b0 * c[0] + b1 * c[3] + b2 * c[6], b0 * c[1] + b1 * c[4] + b2 * c[7],
                   b0 * c[2] + b1 * c[5] + b2 * c[8]);
     }
+    if (texture >= 0 && texture < s->n_textures && s->textures[texture].type == TR_TEX_NODES)
+        return tr_nodes_eval(s, s->textures[texture].first, s->textures[texture].count, hit);
     return tr_texture_eval(s, texture, hit->u, hit->v);
 }
 
@@ -121,6 +136,23 @@ int tr_texture_gradient(const tr_scene *s, int32_t texture, const tr_hit *hit, d
     *dh_du = *dh_dv = 0.0;
     if (texture < 0 || texture >= s->n_textures) return 0;
     const tr_texture *t = &s->textures[texture];
+    if (t->type == TR_TEX_NODES) {
+        /* a node program: central differences of its luminance along u and v, the hit moved with
+         * them (p by dp/du, dp/dv: what a program reads of the position changes with it too) */
+        const double e = 1e-4;
+        tr_hit h = *hit;
+        double f[4];
+        for (int k = 0; k < 4; ++k) {
+            double du = k == 0 ? e : (k == 1 ? -e : 0.0), dv = k == 2 ? e : (k == 3 ? -e : 0.0);
+            h.u = hit->u + du;
+            h.v = hit->v + dv;
+            h.p = v3_add(hit->p, v3_add(v3_scale(hit->dpdu, du), v3_scale(hit->dpdv, dv)));
+            f[k] = tr_luminance(tr_nodes_eval(s, t->first, t->count, &h));
+        }
+        *dh_du = (f[0] - f[1]) / (2.0 * e);
+        *dh_dv = (f[2] - f[3]) / (2.0 * e);
+        return isfinite(*dh_du) && isfinite(*dh_dv);
+    }
     if (t->type != TR_TEX_IMAGE) return t->type == TR_TEX_CONSTANT; /* constant: flat; others: unsupported */
     const tr_image *img = &s->images[t->image];
     if (!img->pixels || img->width <= 0 || img->height <= 0) return 0;

@@ -14,7 +14,8 @@ int tr_texture_reads_uv(const tr_scene *s, int32_t texture);
 /* Texture index `texture` is a constant black (-1 and out of range: no). */
 int tr_texture_is_zero(const tr_scene *s, int32_t texture);
 /* The gradient of an image texture's luminance in the hit's (u, v) (bilinear: its exact
- * derivative; nearest and constants: 0); returns 0 for textures without one. */
+ * derivative; nearest and constants: 0; a node program: central differences); returns 0 for
+ * textures without one (checkers, attributes). */
 int tr_texture_gradient(const tr_scene *s, int32_t texture, const tr_hit *hit, double *dh_du, double *dh_dv);
 /* Bilinear lookup of an image at (u, v), v = 0 at the bottom row; u wraps, v wraps
  * when wrap_v is set (textures) and is clamped otherwise (environment maps). */

@@ -408,6 +408,43 @@ def _check_heightfield(h: T.Heightfield, raw: dict, path: str, ctx: _Ctx) -> Non
     h.data = np.ascontiguousarray(img[..., 0], np.float32)
 
 
+def _check_nodes(t: T.NodeTexture, raw: dict, path: str, ctx: _Ctx) -> None:
+    """A node program: each row reads earlier rows only, as many as its op takes, a variant its op
+    has, the params and texture and table its op wants; the rows (a ramp's table included) within
+    T.MAX_NODE_ROWS."""
+    from .textures import MAX_NODE_ROWS, NODE_OPS, NODE_VARIANTS, RAMP_SIZE
+    if not t.ops:
+        raise ctx.err(_join(path, "ops"), "must hold at least one row")
+    rows = 0
+    for k, n in enumerate(t.ops):
+        p = _join(_join(path, "ops"), k)
+        n_in, n_par, looks_up = NODE_OPS[n.op]
+        if len(n.inputs) != n_in:
+            raise ctx.err(_join(p, "inputs"), f"{n.op} reads {n_in} rows, got {len(n.inputs)}")
+        for j, i in enumerate(n.inputs):
+            if not 0 <= i < k:
+                raise ctx.err(_join(_join(p, "inputs"), j), f"must name an earlier row (0 to {k - 1}), got {i}")
+        if len(n.params) > n_par:
+            raise ctx.err(_join(p, "params"), f"{n.op} takes at most {n_par} numbers, got {len(n.params)}")
+        variants = NODE_VARIANTS.get(n.op, ())
+        if n.variant and n.variant not in variants:
+            raise ctx.err(_join(p, "variant"), f"{n.op} has " + (f"the variants {', '.join(map(repr, variants))}"
+                                                                  if variants else "no variants") + f", got {n.variant!r}")
+        if looks_up != (n.texture is not None):
+            raise ctx.err(_join(p, "texture"), f"{n.op} " + ("needs a texture" if looks_up else "takes no texture"))
+        if n.op == "image" and not isinstance(n.texture, T.ImageTexture):
+            raise ctx.err(_join(p, "texture"), "image looks up an image texture")
+        if (n.op == "ramp") != bool(n.table):
+            raise ctx.err(_join(p, "table"), "a ramp needs its table" if n.op == "ramp" else f"{n.op} takes no table")
+        if n.op == "ramp" and len(n.table) != 4 * RAMP_SIZE:
+            raise ctx.err(_join(p, "table"), f"must hold {4 * RAMP_SIZE} numbers ({RAMP_SIZE} RGBA entries), got "
+                                             f"{len(n.table)}")
+        rows += 1 + (4 * RAMP_SIZE // 16 if n.op == "ramp" else 0)
+    if rows > MAX_NODE_ROWS:
+        raise ctx.err(_join(path, "ops"), f"take {rows} rows (a ramp's table 64 of them); a program holds at most "
+                                          f"{MAX_NODE_ROWS}")
+
+
 _CHECKS = {
     T.Mesh: _check_mesh,
     T.ImageTexture: _check_image_texture,
@@ -421,7 +458,7 @@ _CHECKS = {
     T.SdSmoothSubtraction: _check_children,
     T.SdBox: _check_box, T.SdRoundBox: _check_box, T.SdEllipsoid: _check_box,
     T.SdRepeat: _check_repeat, T.SdTransform: _check_sdf_transform,
-    T.Heightfield: _check_heightfield,
+    T.Heightfield: _check_heightfield, T.NodeTexture: _check_nodes,
 }
 
 

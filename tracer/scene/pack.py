@@ -7,7 +7,7 @@ enums' values from the core too (records.ENUMS).  It knows the rows, not C.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
@@ -20,6 +20,7 @@ from .records import CAMERA as CAM_
 from .records import HEIGHTFIELD as HF_
 from .records import LIGHT as L_
 from .records import MATERIAL as M_
+from .records import NODE as N_
 from .records import OBJECT as O_
 from .records import TEXTURE as TX_
 
@@ -30,6 +31,7 @@ SHAPE = ENUMS["shape"]
 HF_SOURCE = ENUMS["heightfield_source"]
 HF_METHOD = ENUMS["heightfield_method"]
 TEXTURE = ENUMS["texture"]
+NODE_OP = ENUMS["node_op"]
 WRAP = ENUMS["wrap"]
 ENV_LAYOUT = ENUMS["envmap_layout"]
 FILTER = ENUMS["filter"]
@@ -60,10 +62,11 @@ class Packed:
     sdfs: list
     heightfields: list
     records: Optional[np.ndarray] = None     # each row of objects: its scene object (None: row i is object i)
+    nodes: np.ndarray = field(default_factory=lambda: np.zeros((0, N_.width)))   # node programs' rows
 
     def args(self) -> tuple:
         return (self.objects, self.meshes, self.materials, self.textures, self.images, self.lights,
-                self.background, self.ambient, self.sdfs, self.heightfields)
+                self.background, self.ambient, self.sdfs, self.heightfields, self.nodes)
 
 
 def _unit(v) -> np.ndarray:
@@ -149,6 +152,7 @@ def pack_scene(scene: T.Scene) -> Packed:
         return image_index[id(px)]
 
     textures: list[np.ndarray] = []
+    nodes: list[np.ndarray] = []        # the node programs' rows, one program after another
     attr_slots: dict[str, int] = {}     # attribute name -> slot in every mesh's attribute list
 
     def _uv_map(row, c) -> None:
@@ -170,6 +174,9 @@ def pack_scene(scene: T.Scene) -> Packed:
             if c.name not in attr_slots:
                 attr_slots[c.name] = len(attr_slots)
             row[TX_.image] = attr_slots[c.name]
+        elif isinstance(c, T.NodeTexture):
+            row[TX_.type] = TEXTURE["nodes"]
+            row[TX_.program] = _pack_program(c, texture, nodes)
         elif isinstance(c, T.ImageTexture):
             if c.pixels is None:
                 raise ValueError("image texture has no pixels (load the scene from a file or set pixels)")
@@ -325,6 +332,8 @@ def pack_scene(scene: T.Scene) -> Packed:
             c = M @ np.array([*shape.center, 1.0])
             scale = float(np.cbrt(abs(np.linalg.det(M[:3, :3]))))
             row[O_.center], row[O_.radius] = c[:3], shape.radius * scale
+            placed.append(i)         # (intersected in the world; its transform: the object space nodes read)
+            placed_rows.append(r0)
         elif isinstance(shape, T.Plane):
             p = (M @ np.array([*shape.point, 1.0]))[:3]
             n = _unit(inverse3(M[:3, :3]).T @ np.asarray(shape.normal, float))
@@ -468,7 +477,38 @@ def pack_scene(scene: T.Scene) -> Packed:
                   textures=np.ascontiguousarray(np.array(textures).reshape(-1, K_TEXTURE)),
                   images=images, lights=np.ascontiguousarray(lights), background=bg,
                   ambient=np.asarray(scene.ambient, float), features=features, sdfs=sdfs,
-                  heightfields=heightfields, records=records)
+                  heightfields=heightfields, records=records,
+                  nodes=np.ascontiguousarray(np.array(nodes).reshape(-1, N_.width)))
+
+
+def _pack_program(t: T.NodeTexture, texture, nodes: list) -> tuple[int, int]:
+    """A node program's rows appended to `nodes` (a ramp's table: its data rows just before it;
+    inputs become row indices within the program; looked-up textures packed by `texture`): its
+    first row and its row count."""
+    first = len(nodes)
+    at: list[int] = []                  # each op's row, within the program
+    for n in t.ops:
+        if n.op == "ramp":
+            table = np.asarray(n.table, float).reshape(-1, 16)
+            for part in table:
+                r = N_.row()
+                r[N_.op] = NODE_OP["data"]
+                r[N_.inputs] = -1
+                r[N_.texture] = -1
+                r[N_.params] = part
+                nodes.append(r)
+        r = N_.row()
+        r[N_.op] = NODE_OP[n.op]
+        variants = T.NODE_VARIANTS.get(n.op, ())
+        r[N_.sub] = variants.index(n.variant) if n.variant else 0
+        ins = np.full(5, -1.0)
+        ins[:len(n.inputs)] = [at[i] for i in n.inputs]
+        r[N_.inputs] = ins
+        r[N_.texture] = texture(n.texture) if n.texture is not None else -1
+        r[N_.params.start:N_.params.start + len(n.params)] = n.params
+        at.append(len(nodes) - first)
+        nodes.append(r)
+    return first, len(nodes) - first
 
 
 def _spread(objects: np.ndarray, rows: np.ndarray, shape, W: np.ndarray, spread: list) -> None:
@@ -478,6 +518,7 @@ def _spread(objects: np.ndarray, rows: np.ndarray, shape, W: np.ndarray, spread:
     if isinstance(shape, (T.Sphere, T.FacingDisk)):
         objects[rows, O_.center] = W[:, :3, :3] @ np.asarray(shape.center, float) + W[:, :3, 3]
         objects[rows, O_.radius] = shape.radius * np.cbrt(np.abs(det3(W[:, :3, :3])))
+        spread.append((rows, W))
     elif isinstance(shape, T.Plane):
         inv = affine_inverses(W)[:, :3, :3]
         p = W[:, :3, :3] @ np.asarray(shape.point, float) + W[:, :3, 3]

@@ -41,5 +41,6 @@ BACKGROUND = Record("background")
 CAMERA = Record("camera")
 SDF = Record("sdf")
 HEIGHTFIELD = Record("heightfield")
+NODE = Record("node")
 
 ENUMS: dict[str, dict[str, int]] = {k: dict(v) for k, v in _core.ENUMS.items()}

@@ -60,7 +60,72 @@ class AttributeTexture:
     name: str = param("vertex_color", "attribute name: vertex_... or face_... (PLY properties name_0, name_1, ...)")
 
 
-Texture = Union[CheckerTexture, ImageTexture, AttributeTexture]
+# a node program's ops: (inputs read, params at most, whether it looks a texture up); nodes.h says
+# what each computes
+NODE_OPS = {
+    "value": (0, 3, False), "input": (0, 0, False), "texture": (0, 0, True), "image": (1, 0, True),
+    "math": (3, 1, False), "vector_math": (3, 0, False), "mix": (3, 2, False), "separate": (1, 0, False),
+    "combine": (3, 0, False), "map_range": (5, 2, False), "clamp": (3, 0, False), "ramp": (1, 1, False),
+    "transform": (1, 12, False), "checker": (4, 0, False), "gradient": (1, 0, False), "rgb_to_bw": (1, 0, False),
+    "invert": (2, 0, False), "noise": (5, 2, False),
+}
+# each op's variants, the first the default (the C core's enums of nodes.h, in the same order:
+# tests/test_nodes.py checks them against tracer._core.ENUMS)
+NODE_VARIANTS = {
+    "input": ("uv", "position", "object", "normal"),
+    "math": ("add", "subtract", "multiply", "divide", "multiply_add", "power", "logarithm", "sqrt", "inverse_sqrt",
+             "absolute", "exponent", "minimum", "maximum", "less_than", "greater_than", "sign", "compare",
+             "smooth_min", "smooth_max", "round", "floor", "ceil", "trunc", "fract", "modulo", "floored_modulo",
+             "wrap", "snap", "pingpong", "sine", "cosine", "tangent", "arcsine", "arccosine", "arctangent",
+             "arctan2", "sinh", "cosh", "tanh", "radians", "degrees"),
+    "vector_math": ("add", "subtract", "multiply", "divide", "multiply_add", "cross_product", "project", "reflect",
+                    "dot_product", "distance", "length", "scale", "normalize", "snap", "floor", "ceil", "modulo",
+                    "wrap", "fraction", "absolute", "minimum", "maximum", "sine", "cosine", "tangent"),
+    "mix": ("mix", "add", "multiply", "subtract", "screen", "divide", "difference", "exclusion", "darken", "lighten",
+            "overlay", "dodge", "burn", "soft_light", "linear_light"),
+    "map_range": ("linear", "stepped", "smoothstep", "smootherstep"),
+    "transform": ("point", "vector", "normal"),
+    "gradient": ("linear", "quadratic", "easing", "diagonal", "radial", "quadratic_sphere", "spherical"),
+    "separate": ("x", "y", "z"), "clamp": ("minmax", "range"), "ramp": ("constant", "linear"),
+    "checker": ("color", "fac"), "noise": ("fac", "color"),
+}
+RAMP_SIZE = 256          # Cycles' ColorRamp table (nodes.h's TR_NODE_RAMP_SIZE)
+MAX_NODE_ROWS = 1024     # a program's rows at most, a ramp's table included (nodes.h)
+
+
+@dataclass
+class NodeOp:
+    """One row of a node program: its value (an RGB triple; a float is (f, f, f)) is `op` of the
+    values of earlier rows (`inputs`, their indices) and of its constants.  Ops (Cycles' nodes of the
+    same names; nodes.h): value (params: the RGB), input (variant: uv, position, object, normal), texture
+    (`texture` at the hit), image (`texture`, an image, at the x, y of input 0), math, vector_math,
+    mix (variant: the blend mode; params: clamp the factor, clamp the result), separate (x, y, z),
+    combine, map_range (value, from min, from max, to min, to max; params: clamp, steps), clamp,
+    ramp (params: 1 for the alpha; `table`: Cycles' 256 RGBA entries), transform (params: a 3x4 affine,
+    row-major; variant point, vector, normal), checker (vector, colour 1, colour 2, scale), gradient,
+    rgb_to_bw, invert (factor, colour), noise (Blender's Noise Texture, fBM: vector, scale, detail,
+    roughness, distortion; params: lacunarity, normalize; variant fac or color)."""
+    op: Literal["value", "input", "texture", "image", "math", "vector_math", "mix", "separate", "combine",
+                "map_range", "clamp", "ramp", "transform", "checker", "gradient", "rgb_to_bw", "invert", "noise"] = \
+        param("value", "the operation")
+    variant: str = param("", "the operation's variant (a math operation, a blend mode, ...; empty: the first)")
+    inputs: list[int] = param([], "the earlier rows it reads, in the op's order")
+    params: list[float] = param([], "its constants")
+    texture: Optional[Union[CheckerTexture, ImageTexture, AttributeTexture]] = param(
+        None, "texture and image: what it looks up")
+    table: list[float] = param([], f"ramp: {RAMP_SIZE} RGBA entries (Cycles' ColorRamp table), 4 numbers each")
+
+
+@dataclass
+class NodeTexture:
+    """A shader node graph (Blender's, compiled by the add-on) as a program evaluated at each shading
+    point: its value is its last row's.  Cycles' SVM in spirit: every row an operation on the rows
+    before it and on the hit (texture coordinates, position, normal)."""
+    type: Literal["nodes"] = param("nodes", "texture kind")
+    ops: list[NodeOp] = param([], "the program's rows, in order")
+
+
+Texture = Union[CheckerTexture, ImageTexture, AttributeTexture, NodeTexture]
 
 
 def uv_matrix(t: Union[CheckerTexture, ImageTexture]) -> np.ndarray:
