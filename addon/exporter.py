@@ -67,6 +67,8 @@ import numpy as np
 from tracer.scene import types as T
 from tracer.scene.affine import affine_inverse, inverse3
 
+from .node_program import GENERATED
+
 
 @dataclass
 class ExportContext:
@@ -190,6 +192,9 @@ def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool 
             tm = T.TriangleMesh(positions=pos.reshape(-1, 3)[tri], faces=np.arange(nt * 3, dtype=np.uint32).reshape(-1, 3),
                                 normals=corner_n, uvs=uv)
             for name in colors:
+                if name == GENERATED:
+                    tm.attributes["vertex_generated"] = _generated(orig, pos.reshape(-1, 3)[tri])
+                    continue
                 tm.attributes["vertex_" + (name or "color")] = _color_attribute(ctx, orig, mesh, name, tri, loops)
             if tangents and uv is not None:
                 try:
@@ -212,6 +217,17 @@ def export_mesh(ctx: ExportContext, obj_eval, uvs: bool = False, tangents: bool 
     if slot.any():
         ctx.meshes[("slots", id(tm))] = slot     # the material slot of each triangle (material_parts)
     return tm
+
+
+def _generated(orig, corners: np.ndarray) -> np.ndarray:
+    """Cycles' Generated coordinates at the corners' positions: (p - loc) / (2 size) + 1/2 of the
+    original data's texture space (its automatic one: the bounding box), per axis; 1/2 on an axis
+    of size 0."""
+    data = getattr(orig, "data", None)
+    loc = np.asarray(getattr(data, "texspace_location", (0.0, 0.0, 0.0)), float)
+    size = np.asarray(getattr(data, "texspace_size", (1.0, 1.0, 1.0)), float)
+    half = np.where(size != 0, 0.5 / np.where(size != 0, size, 1.0), 0.0)
+    return np.ascontiguousarray((corners - loc) * half + 0.5, np.float32)
 
 
 def _color_attribute(ctx: ExportContext, orig, mesh, name: str, tri, loops) -> np.ndarray:
@@ -239,6 +255,11 @@ def _colors_read(m) -> set:
     """The colour attributes (by Blender name, "" the render one) a material reads."""
     import dataclasses
     out = set()
+    if isinstance(m, T.NodeTexture):
+        for n in m.ops:
+            if isinstance(n.texture, T.AttributeTexture):
+                out.add(_blender_attribute(n.texture))
+        return out
     if dataclasses.is_dataclass(m):
         for f in dataclasses.fields(m):
             v = getattr(m, f.name, None)
@@ -523,21 +544,24 @@ def _uv_transform(ctx: ExportContext, mat, vec, default_uv: bool):
     return None
 
 
+def _uv_transform_quietly(ctx: ExportContext, mat, vec, default_uv: bool):
+    """_uv_transform without its warnings when it fails (the caller then compiles a node program)."""
+    n = len(ctx.warnings)
+    uvt = _uv_transform(ctx, mat, vec, default_uv)
+    if uvt is None:
+        del ctx.warnings[n:]
+    return uvt
+
+
 def _texture_of(ctx: ExportContext, mat, socket):
     """The texture linked to a socket (an Image Texture node, its Alpha output giving the alpha
     channel; a Checker Texture on UV coordinates; a colour attribute), its coordinates the UV
     map's through a Mapping node where there is one, or None with a warning."""
     node = socket.links[0].from_node
     if node.type == "TEX_CHECKER":
-        uvt = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv=False)
-        if uvt is None:
-            if not node.inputs["Vector"].is_linked:
-                ctx.warn(f"material {mat.name!r}: a Checker Texture on its default (Generated) coordinates is not "
-                         "converted; link a UV Map for it")
-            return None
-        if any(node.inputs[k].is_linked for k in ("Color1", "Color2", "Scale")):
-            ctx.warn(f"material {mat.name!r}: a Checker Texture with linked inputs is not converted")
-            return None
+        uvt = _uv_transform_quietly(ctx, mat, node.inputs["Vector"], default_uv=False)
+        if uvt is None or any(node.inputs[k].is_linked for k in ("Color1", "Color2", "Scale")):
+            return _node_chain(ctx, mat, socket)   # on other coordinates or with linked inputs: a node program
         k = float(node.inputs["Scale"].default_value)
         (s0, s1), (o0, o1), rot = uvt
         # Cycles' checker of p = uv' k: Color1 where floor(p.x) and floor(p.y) differ in parity,
@@ -551,10 +575,9 @@ def _texture_of(ctx: ExportContext, mat, socket):
     if node.type == "TEX_IMAGE" and node.image is not None:
         if node.projection != "FLAT":
             ctx.warn(f"material {mat.name!r}: image projection {node.projection} is exported as flat (UV)")
-        uvt = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv=True)
+        uvt = _uv_transform_quietly(ctx, mat, node.inputs["Vector"], default_uv=True)
         if uvt is None:
-            ctx.warn(f"material {mat.name!r}: the image {node.image.name!r} is exported on the active UV map")
-            uvt = ((1.0, 1.0), (0.0, 0.0), 0.0)
+            return _node_chain(ctx, mat, socket)   # coordinates the uv map cannot say: a node program
         wrap, filt = _image_lookup(ctx, mat, node)
         uvt = udim_uv(ctx, mat, node.image, uvt)
         alpha = socket.links[0].from_socket.name == "Alpha"
@@ -584,7 +607,8 @@ def _texture_of(ctx: ExportContext, mat, socket):
 def _node_chain(ctx: ExportContext, mat, socket):
     """A chain of colour and value nodes over constants and one image (addon/node_chain.py):
     a constant, or the image baked through the chain (an ImageTexture of linear texels, looked
-    up as the image was); None with a warning for what it cannot evaluate."""
+    up as the image was); what it cannot bake, a node program the core evaluates at each shading
+    point (addon/node_program.py); None with a warning for what neither converts."""
     from . import node_chain
 
     def image_leaf(node, out_name):
@@ -597,13 +621,57 @@ def _node_chain(ctx: ExportContext, mat, socket):
         uvt = udim_uv(ctx, mat, node.image, uvt)
         px = image_alpha(ctx, node.image)[..., 0] if out_name == "Alpha" else image_pixels(ctx, node.image)
         return node_chain.Field(np.asarray(px, np.float64), (px.shape[:2], wrap, filt, uvt))
-    v = node_chain.evaluate(ctx, mat, socket, image_leaf)
+    n = len(ctx.warnings)
+    try:
+        v = node_chain.Evaluator(ctx, mat, image_leaf).socket(socket)
+    except node_chain.Unsupported:
+        # not a chain to bake: a program the core runs at each shading point (node_program.py);
+        # what the chain's attempt warned of is the program's to say
+        del ctx.warnings[n:]
+        from . import node_program
+        try:
+            return node_program.compile_socket(ctx, mat, socket, lambda n, o: _node_texture(ctx, mat, n, o),
+                                               lambda n, o: _node_image(ctx, mat, n, o))
+        except node_chain.Unsupported as e:
+            ctx.warn(f"material {mat.name!r}: {socket.name} comes through {e}, which is not converted; its default "
+                     "is used")
+            return None
     if v is None or not isinstance(v, node_chain.Field):
         return v
     data = v.data if v.data.ndim == 3 else np.repeat(v.data[..., None], 3, axis=2)
     _, wrap, filt, (scale, offset, rotation) = v.key
     return T.ImageTexture(file="", colorspace="linear", filter=filt, wrap=wrap, scale=scale, offset=offset, rotation=rotation,
                           pixels=np.ascontiguousarray(data, np.float32))
+
+
+def _node_texture(ctx: ExportContext, mat, node, out_name: str):
+    """A node program's texture at the hit: an Image Texture on the UV map (through a Mapping of
+    it), or a colour attribute; None where neither."""
+    if node.type == "TEX_IMAGE":
+        uvt = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv=True)
+        if uvt is None:
+            return None
+        return _node_image(ctx, mat, node, out_name, uvt)
+    if node.type in ("VERTEX_COLOR", "ATTRIBUTE"):
+        if node.type == "ATTRIBUTE" and node.attribute_type != "GEOMETRY":
+            return None
+        name = node.layer_name if node.type == "VERTEX_COLOR" else node.attribute_name
+        tex = T.AttributeTexture(name="vertex_" + (name or "color"))
+        tex._blender_name = name
+        return tex
+    return None
+
+
+def _node_image(ctx: ExportContext, mat, node, out_name: str, uvt=((1.0, 1.0), (0.0, 0.0), 0.0)):
+    """An Image Texture node's image as a node program looks it up: at coordinates the program
+    computes (uv map the identity; a UDIM atlas's tiles placed as the image's own lookup places them)."""
+    wrap, filt = _image_lookup(ctx, mat, node)
+    (scale, offset, rotation) = udim_uv(ctx, mat, node.image, uvt)
+    alpha = out_name == "Alpha"
+    px = image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image)
+    file, cs = ("", "linear") if alpha else image_file(node.image)
+    return T.ImageTexture(file=file, colorspace=cs, filter=filt, wrap=wrap, pixels=px, scale=scale, offset=offset,
+                          rotation=rotation)
 
 
 def export_material(ctx: ExportContext, mat) -> tuple:
@@ -840,6 +908,12 @@ def _emission_of(ctx: ExportContext, mat, node, color: str, strength: str, dcol,
     if not k > 0:
         return None
     c = _color_input(ctx, mat, node, color, dcol)
+    if isinstance(c, T.NodeTexture):
+        # an emitter's points are sampled by their uv alone (tracer/csrc/lights/emitter.c): a
+        # program reading the position or normal would light what it does not show
+        ctx.warn(f"material {mat.name!r}: an emission {color} through a node program is not converted; its default "
+                 "is used")
+        c = tuple(float(x) for x in node.inputs[color].default_value[:3])
     if isinstance(c, tuple):
         return tuple(float(x) * k for x in c[:3]) if any(c[:3]) else None
     return (k, k, k), c
@@ -1351,8 +1425,8 @@ def _samples_uvs(m) -> bool:
     if dataclasses.is_dataclass(m):
         # any texture-valued field (colours, weights, opacity, maps, the principled weights)
         for f in dataclasses.fields(m):
-            if isinstance(getattr(m, f.name, None), (T.ImageTexture, T.CheckerTexture)):
-                return True
+            if isinstance(getattr(m, f.name, None), (T.ImageTexture, T.CheckerTexture, T.NodeTexture)):
+                return True       # (a node program may read the uv map: it is there for it)
         if isinstance(m, T.BlenderPrincipledMaterial) and m.anisotropic != 0.0:
             return True                  # its tangent is the uv map's dp/du
     return any(_samples_uvs(getattr(m, name)) for name in ("a", "b", "material") if getattr(m, name, None) is not None)

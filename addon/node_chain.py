@@ -8,14 +8,13 @@ is a new image of the same size, each texel the chain applied to that texel (bak
 as the image would be.  The one difference from Cycles: Cycles filters the image first and then
 applies the chain, this bakes first, so between texels of a non-linear chain (a ColorRamp's step)
 bilinear filtering rounds differently; with Closest interpolation the two agree.  Anything else
-(procedural textures, two different images, unsupported operations) returns None with a warning
-naming the node; the caller then uses the socket's default.  A node graph VM in the C core is
-the general answer (the Blender materials issue); this covers the common chains.
+(procedural textures, two different images, texture coordinates) raises Unsupported, and the
+exporter compiles the graph into a node program the C core evaluates at each shading point
+(node_program.py) instead; baked here, a chain over an image costs nothing at render time.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -302,13 +301,3 @@ class Evaluator:
         if node.clamp:
             r = np.clip(r, np.minimum(C, D), np.maximum(C, D))
         return _wrap(r, v, a, b, c, d)
-
-
-def evaluate(ctx, mat, socket, image_leaf) -> Optional[object]:
-    """The value reaching `socket` (linked): a constant (float or RGB tuple), a Field, or None
-    with a warning where the chain holds what is not evaluated here."""
-    try:
-        return Evaluator(ctx, mat, image_leaf).socket(socket)
-    except Unsupported as e:
-        ctx.warn(f"material {mat.name!r}: {socket.name} comes through {e}, which is not converted; its default is used")
-        return None

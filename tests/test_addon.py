@@ -1644,6 +1644,96 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
     assert r.image[on].mean() == pytest.approx(ref[on].mean(), rel=0.03)
 
 
+@pytest.mark.parametrize("setup", ["generated_checker", "object_gradient_ramp", "position_math", "image_at_object",
+                                   "procedural_roughness", "noise"])
+def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
+    """Graphs node_chain.py cannot bake, compiled into node programs the core runs per shading
+    point (addon/node_program.py, tracer/csrc/nodes.c), on the floor: a Checker Texture on its
+    default Generated coordinates; Object coordinates through a Mapping node rotated about X into
+    a radial Gradient and a three-stop ColorRamp; the Geometry node's Position through Separate XYZ,
+    Math (sine, multiply) and Map Range into a Mix of two colours; an Image Texture looked up at
+    scaled Object coordinates; a Gradient through Map Range into the Roughness (a float input); a
+    Noise Texture's colour (fBM of detail 3.5, distorted) on its Generated coordinates.
+    Exported without a warning as a NodeTexture, the floor renders as Cycles renders it (8 x 6
+    blocks each within 5 % + 0.01; before, each was the socket's default with a warning)."""
+    from validation import cycles
+    tree, bsdf = _floor_material()
+    n, link = tree.nodes, tree.links.new
+    field, target = "base_color", bsdf.inputs["Base Color"]
+    if setup == "generated_checker":
+        tex = n.new("ShaderNodeTexChecker")
+        tex.inputs["Scale"].default_value = 4.0
+        tex.inputs["Color1"].default_value = (0.9, 0.2, 0.1, 1)
+        tex.inputs["Color2"].default_value = (0.1, 0.2, 0.9, 1)
+        out = tex.outputs["Color"]
+    elif setup == "object_gradient_ramp":
+        co, mapping, grad, ramp = (n.new(t) for t in ("ShaderNodeTexCoord", "ShaderNodeMapping",
+                                                      "ShaderNodeTexGradient", "ShaderNodeValToRGB"))
+        mapping.inputs["Rotation"].default_value = (math.radians(30), 0.0, math.radians(10))
+        mapping.inputs["Scale"].default_value = (0.4, 0.5, 1.0)
+        grad.gradient_type = "RADIAL"
+        ramp.color_ramp.elements[0].color = (0.9, 0.1, 0.1, 1)
+        ramp.color_ramp.elements[1].color = (0.1, 0.1, 0.9, 1)
+        mid = ramp.color_ramp.elements.new(0.45)
+        mid.color = (0.1, 0.9, 0.2, 1)
+        link(co.outputs["Object"], mapping.inputs["Vector"])
+        link(mapping.outputs["Vector"], grad.inputs["Vector"])
+        link(grad.outputs["Fac"], ramp.inputs["Fac"])
+        out = ramp.outputs["Color"]
+    elif setup == "position_math":
+        geo, sep, sine, mul, rng, mix = (n.new(t) for t in ("ShaderNodeNewGeometry", "ShaderNodeSeparateXYZ",
+                                                            "ShaderNodeMath", "ShaderNodeMath", "ShaderNodeMapRange",
+                                                            "ShaderNodeMix"))
+        mul.operation, sine.operation = "MULTIPLY", "SINE"
+        mul.inputs[1].default_value = 2.5
+        rng.inputs["From Min"].default_value, rng.inputs["From Max"].default_value = -1.0, 1.0
+        mix.data_type = "RGBA"
+        sock = {i.identifier: i for i in mix.inputs}
+        sock["A_Color"].default_value = (0.9, 0.8, 0.1, 1)
+        sock["B_Color"].default_value = (0.1, 0.3, 0.8, 1)
+        link(geo.outputs["Position"], sep.inputs["Vector"])
+        link(sep.outputs["X"], mul.inputs[0])
+        link(mul.outputs[0], sine.inputs[0])
+        link(sine.outputs[0], rng.inputs["Value"])
+        link(rng.outputs["Result"], sock["Factor_Float"])
+        out = next(o for o in mix.outputs if o.identifier == "Result_Color")
+    elif setup == "image_at_object":
+        rgba = np.zeros((8, 8, 4), np.float32)
+        rgba[..., 3] = 1
+        rgba[:4, :4, 0] = rgba[4:, 4:, 1] = rgba[:4, 4:, 2] = 0.9
+        co, vm, tex = n.new("ShaderNodeTexCoord"), n.new("ShaderNodeVectorMath"), n.new("ShaderNodeTexImage")
+        vm.operation = "SCALE"
+        vm.inputs["Scale"].default_value = 0.3
+        tex.image = _image("quads", 8, 8, rgba, tmp_path)
+        tex.interpolation = "Closest"
+        link(co.outputs["Object"], vm.inputs[0])
+        link(vm.outputs["Vector"], tex.inputs["Vector"])
+        out = tex.outputs["Color"]
+    elif setup == "noise":
+        tex = n.new("ShaderNodeTexNoise")
+        tex.inputs["Scale"].default_value = 3.0
+        tex.inputs["Detail"].default_value = 3.5
+        tex.inputs["Distortion"].default_value = 0.4
+        out = tex.outputs["Color"]
+    else:
+        grad, rng = n.new("ShaderNodeTexGradient"), n.new("ShaderNodeMapRange")
+        rng.inputs["To Min"].default_value, rng.inputs["To Max"].default_value = 0.05, 0.9
+        bsdf.inputs["Metallic"].default_value = 1.0
+        link(grad.outputs["Fac"], rng.inputs["Value"])
+        out, field, target = rng.outputs["Result"], "roughness", bsdf.inputs["Roughness"]
+    link(out, target)
+    w, h = 80, 60
+    cycles.configure(scene, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
+    ref = cycles.render(scene, 64, seed=1)[0][..., :3]
+    scene.render.engine = "TRACER"
+    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
+    assert not [x for x in ctx.warnings if "not converted" in x], ctx.warnings
+    m = [o for o in s.objects if o.name == "Plane"][0].material
+    assert isinstance(getattr(m, field), T.NodeTexture)
+    r = tracer.render(s, width=w, height=h, spp=64, seed=1)
+    _blocks_agree(r.image, ref, (10, 10), 0.05, 0.01)
+
+
 @pytest.mark.parametrize("chain", ["multiply", "ramp", "separate_math", "group_invert", "constants"])
 def test_node_chains_on_an_image_render_as_in_cycles(scene, tmp_path, chain):
     """Colour and value nodes between an Image Texture (or constants) and the floor's Principled

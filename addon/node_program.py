@@ -1,0 +1,337 @@
+"""Blender shader node graphs compiled into node programs (the scene format's NodeTexture), which
+the C core evaluates at every shading point (tracer/csrc/nodes.c, with Cycles' formulas).
+
+The exporter tries node_chain.py first (a chain over constants and one image is baked there, free
+at render time); what it cannot bake (texture coordinates, procedural textures, a vector into an
+image) comes here.  Each node becomes a few rows; a socket's value is a row.  Converted: Texture
+Coordinate (Generated, UV, Object), Geometry (Position, Normal), UV Map, Mapping, Math, Vector Math,
+Mix (float, colour, vector), MixRGB, Separate/Combine XYZ and Color (RGB), Map Range (float),
+Clamp, ColorRamp (Cycles' 256-entry table, from Blender's own ramp), Invert, RGB to BW, Value,
+RGB, Checker, Gradient, Noise (3-D fBM) and Image textures (at any coordinates), Color Attribute,
+reroutes and node groups.  Anything else raises Unsupported naming the node, and the exporter warns and uses the
+socket's default.  Generated coordinates are the mesh attribute vertex_generated, which the
+exporter writes: (position - texture space location) / (2 x its size) + 1/2 per vertex, as Cycles
+maps its orco attribute (the evaluated mesh's positions: a deforming modifier's shift is kept).
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, Optional
+
+import numpy as np
+
+from tracer.scene import types as T
+
+from .node_chain import Unsupported
+
+GENERATED = "<generated>"         # the attribute name the exporter writes Generated coordinates under
+LUMA = (0.2126, 0.7152, 0.0722)
+
+VECTOR_MATH = {"ADD": "add", "SUBTRACT": "subtract", "MULTIPLY": "multiply", "DIVIDE": "divide",
+               "MULTIPLY_ADD": "multiply_add", "CROSS_PRODUCT": "cross_product", "PROJECT": "project",
+               "REFLECT": "reflect", "DOT_PRODUCT": "dot_product", "DISTANCE": "distance", "LENGTH": "length",
+               "SCALE": "scale", "NORMALIZE": "normalize", "SNAP": "snap", "FLOOR": "floor", "CEIL": "ceil",
+               "MODULO": "modulo", "WRAP": "wrap", "FRACTION": "fraction", "ABSOLUTE": "absolute",
+               "MINIMUM": "minimum", "MAXIMUM": "maximum", "SINE": "sine", "COSINE": "cosine", "TANGENT": "tangent"}
+FLOAT_OUT = {"dot_product", "distance", "length"}       # Vector Math ops whose result is the Value output
+BLEND = {"MIX": "mix", "ADD": "add", "MULTIPLY": "multiply", "SUBTRACT": "subtract", "SCREEN": "screen",
+         "DIVIDE": "divide", "DIFFERENCE": "difference", "EXCLUSION": "exclusion", "DARKEN": "darken",
+         "LIGHTEN": "lighten", "OVERLAY": "overlay", "DODGE": "dodge", "BURN": "burn", "SOFT_LIGHT": "soft_light",
+         "LINEAR_LIGHT": "linear_light"}
+
+
+def euler_matrix(rx: float, ry: float, rz: float) -> np.ndarray:
+    """Blender's XYZ Euler rotation: about X first, then Y, then Z (Rz Ry Rx)."""
+    cx, sx, cy, sy, cz, sz = math.cos(rx), math.sin(rx), math.cos(ry), math.sin(ry), math.cos(rz), math.sin(rz)
+    Rx = np.array([[1, 0, 0], [0, cx, -sx], [0, sx, cx]])
+    Ry = np.array([[cy, 0, sy], [0, 1, 0], [-sy, 0, cy]])
+    Rz = np.array([[cz, -sz, 0], [sz, cz, 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+def mapping_affine(kind: str, loc, rot, scale) -> tuple[np.ndarray, str]:
+    """Cycles' svm_mapping as a 3x4 affine and the transform op's variant: Point R (v s) + L,
+    Texture (R^T (v - L)) / s, Vector R (v s), Normal normalize(R (v / s)); a zero scale divides to 0."""
+    R = euler_matrix(*rot)
+    s = np.asarray(scale, float)
+    inv_s = np.where(s != 0, 1.0 / np.where(s != 0, s, 1.0), 0.0)
+    L = np.asarray(loc, float)
+    if kind == "POINT":
+        A, t, variant = R @ np.diag(s), L, "point"
+    elif kind == "TEXTURE":
+        A = np.diag(inv_s) @ R.T
+        A, t, variant = A, -A @ L, "point"
+    elif kind == "VECTOR":
+        A, t, variant = R @ np.diag(s), np.zeros(3), "vector"
+    else:
+        A, t, variant = R @ np.diag(inv_s), np.zeros(3), "normal"
+    return np.c_[A, t], variant
+
+
+class Compiler:
+    """Rows of a program for the values reaching sockets; `leaf(node, output name)` is the
+    exporter's texture for an Image Texture on the UV map or a colour attribute (or None), and
+    `image(node, output name)` its image texture looked up at given coordinates (identity uv map)."""
+
+    def __init__(self, ctx, mat, leaf: Callable, image: Callable):
+        self.ctx, self.mat, self.leaf, self.image = ctx, mat, leaf, image
+        self.ops: list[T.NodeOp] = []
+        self.kind: list[str] = []          # each row's value: "float", "color" or "vector"
+        self.memo: dict = {}
+
+    def emit(self, kind: str, op: str, inputs=(), variant: str = "", params=(), texture=None, table=()) -> int:
+        key = (op, tuple(inputs), variant, tuple(params), id(texture) if texture is not None else None,
+               len(table) and hash(tuple(table)))
+        if key in self.memo:
+            return self.memo[key]
+        self.ops.append(T.NodeOp(op=op, variant=variant, inputs=list(inputs), params=[float(p) for p in params],
+                                 texture=texture, table=[float(x) for x in table]))
+        self.kind.append(kind)
+        self.memo[key] = len(self.ops) - 1
+        return len(self.ops) - 1
+
+    def value(self, v) -> int:
+        if isinstance(v, (int, float)):
+            return self.emit("float", "value", params=(float(v),) * 3)
+        return self.emit("color", "value", params=tuple(float(x) for x in v[:3]))
+
+    def as_float(self, r: int) -> int:
+        k = self.kind[r]
+        if k == "color":
+            return self.emit("float", "rgb_to_bw", [r])
+        if k == "vector":       # Cycles' vector to float: the mean of the components
+            third = self.value(1.0 / 3.0)
+            return self.emit("float", "vector_math", [r, third, third], "dot_product")
+        return r
+
+    def component(self, r: int, axis: str) -> int:
+        return self.emit("float", "separate", [r], axis)
+
+    def generated(self) -> int:
+        tex = T.AttributeTexture(name="vertex_generated")
+        tex._blender_name = GENERATED
+        return self.emit("vector", "texture", texture=self.memo.setdefault("generated", tex))
+
+    # ---- sockets ---------------------------------------------------------------------------
+    def socket(self, sock, groups=(), implicit: Optional[str] = None) -> int:
+        """The row of the value reaching an input socket, converted to the socket's type; implicit:
+        what an unlinked vector input means ("generated" or "uv": a texture node's coordinates)."""
+        if sock.is_linked and not getattr(sock.links[0], "is_muted", False):
+            link = sock.links[0]
+            r = self.output(link.from_node, link.from_socket, groups)
+        elif sock.type == "VECTOR" and implicit is not None:
+            return self.generated() if implicit == "generated" else self.emit("vector", "input", variant="uv")
+        elif sock.type == "VALUE":
+            return self.value(float(sock.default_value))
+        elif sock.type in ("RGBA", "VECTOR"):
+            r = self.value(tuple(sock.default_value))
+            self.kind[r] = "color" if sock.type == "RGBA" else "vector"
+            return r
+        else:
+            raise Unsupported(f"a {sock.type.lower()} input ({sock.name})")
+        if sock.type == "VALUE":
+            return self.as_float(r)
+        return r                      # floats are (f, f, f); colours and vectors carry alike
+
+    def _in(self, node, ident, groups, implicit=None) -> int:
+        s = next((i for i in node.inputs if i.identifier == ident), None) or node.inputs[ident]
+        return self.socket(s, groups, implicit)
+
+    def _const(self, node, name):
+        s = node.inputs[name]
+        if s.is_linked:
+            raise Unsupported(f"a {node.type} node's linked {name}")
+        return s.default_value
+
+    # ---- nodes -----------------------------------------------------------------------------
+    def output(self, node, out, groups) -> int:
+        t = node.type
+        if t == "REROUTE":
+            return self.socket(node.inputs[0], groups)
+        if t == "GROUP":
+            tree = node.node_tree
+            gout = next((n for n in tree.nodes if n.type == "GROUP_OUTPUT" and n.is_active_output), None) or \
+                next((n for n in tree.nodes if n.type == "GROUP_OUTPUT"), None)
+            if gout is None:
+                raise Unsupported("a node group without an output")
+            return self.socket(next(i for i in gout.inputs if i.identifier == out.identifier), groups + (node,))
+        if t == "GROUP_INPUT":
+            if not groups:
+                raise Unsupported("a group input outside its group")
+            return self.socket(next(i for i in groups[-1].inputs if i.identifier == out.identifier), groups[:-1])
+        if t == "VALUE":
+            return self.value(float(node.outputs[0].default_value))
+        if t == "RGB":
+            return self.value(tuple(node.outputs[0].default_value))
+        f = getattr(self, "_" + t.lower(), None)
+        if f is None:
+            raise Unsupported(f"a {t} node")
+        return f(node, out, groups)
+
+    def _tex_coord(self, node, out, g):
+        name = out.name
+        if name == "Generated":
+            return self.generated()
+        if name == "UV":
+            return self.emit("vector", "input", variant="uv")
+        if name == "Object" and getattr(node, "object", None) is None:
+            return self.emit("vector", "input", variant="object")
+        raise Unsupported(f"the Texture Coordinate node's {name} output" +
+                          (" of another object" if name == "Object" else ""))
+
+    def _new_geometry(self, node, out, g):
+        if out.name == "Position":
+            return self.emit("vector", "input", variant="position")
+        if out.name == "Normal":
+            return self.emit("vector", "input", variant="normal")
+        raise Unsupported(f"the Geometry node's {out.name} output")
+
+    def _uvmap(self, node, out, g):
+        return self.emit("vector", "input", variant="uv")
+
+    def _mapping(self, node, out, g):
+        v = self._in(node, "Vector", g)
+        loc = tuple(self._const(node, "Location")) if "Location" in node.inputs else (0, 0, 0)
+        rot = tuple(self._const(node, "Rotation")) if "Rotation" in node.inputs else (0, 0, 0)
+        scl = tuple(self._const(node, "Scale")) if "Scale" in node.inputs else (1, 1, 1)
+        A, variant = mapping_affine(node.vector_type, loc, rot, scl)
+        return self.emit("vector", "transform", [v], variant, A.ravel())
+
+    def _math(self, node, out, g):
+        a, b, c = (self._in(node, k, g) for k in ("Value", "Value_001", "Value_002"))
+        op = node.operation.lower()
+        if op not in T.NODE_VARIANTS["math"]:
+            raise Unsupported(f"the Math node's {node.operation}")
+        return self.emit("float", "math", [a, b, c], op, [1.0 if node.use_clamp else 0.0])
+
+    def _vect_math(self, node, out, g):
+        op = VECTOR_MATH.get(node.operation)
+        if op is None:
+            raise Unsupported(f"the Vector Math node's {node.operation}")
+        a, b, c = (self._in(node, k, g) for k in ("Vector", "Vector_001", "Vector_002"))
+        if op == "scale":
+            c = self._in(node, "Scale", g)
+        r = self.emit("float" if op in FLOAT_OUT else "vector", "vector_math", [a, b, c], op)
+        return r
+
+    def _mix(self, node, out, g):
+        dt = node.data_type
+        if dt not in ("FLOAT", "RGBA", "VECTOR"):
+            raise Unsupported(f"a {dt} Mix node")
+        if dt == "VECTOR" and node.factor_mode != "UNIFORM":
+            raise Unsupported("a Mix node's non-uniform factor")
+        suf = {"FLOAT": "Float", "RGBA": "Color", "VECTOR": "Vector"}[dt]
+        fac = self._in(node, "Factor_Float", g)
+        a, b = self._in(node, f"A_{suf}", g), self._in(node, f"B_{suf}", g)
+        mode = BLEND.get(node.blend_type if dt == "RGBA" else "MIX")
+        if mode is None:
+            raise Unsupported(f"the Mix node's {node.blend_type} blend")
+        clamp_res = dt == "RGBA" and getattr(node, "clamp_result", False)
+        return self.emit({"FLOAT": "float", "RGBA": "color", "VECTOR": "vector"}[dt], "mix", [fac, a, b], mode,
+                         [1.0 if node.clamp_factor else 0.0, 1.0 if clamp_res else 0.0])
+
+    def _mix_rgb(self, node, out, g):
+        mode = BLEND.get(node.blend_type)
+        if mode is None:
+            raise Unsupported(f"the MixRGB node's {node.blend_type} blend")
+        fac, a, b = (self._in(node, k, g) for k in ("Fac", "Color1", "Color2"))
+        return self.emit("color", "mix", [fac, a, b], mode, [1.0, 1.0 if node.use_clamp else 0.0])
+
+    def _separate_xyz(self, node, out, g):
+        return self.component(self._in(node, "Vector", g), out.identifier.lower())
+
+    def _combine_xyz(self, node, out, g):
+        return self.emit("vector", "combine", [self._in(node, k, g) for k in ("X", "Y", "Z")])
+
+    _sepxyz, _combxyz = _separate_xyz, _combine_xyz        # (the nodes' type names)
+
+    def _separate_color(self, node, out, g):
+        if node.mode != "RGB":
+            raise Unsupported(f"Separate Color in {node.mode}")
+        return self.component(self._in(node, "Color", g), {"Red": "x", "Green": "y", "Blue": "z"}[out.identifier])
+
+    def _combine_color(self, node, out, g):
+        if node.mode != "RGB":
+            raise Unsupported(f"Combine Color in {node.mode}")
+        return self.emit("color", "combine", [self._in(node, k, g) for k in ("Red", "Green", "Blue")])
+
+    def _map_range(self, node, out, g):
+        if node.data_type != "FLOAT":
+            raise Unsupported(f"a {node.data_type} Map Range")
+        ins = [self._in(node, k, g) for k in ("Value", "From Min", "From Max", "To Min", "To Max")]
+        steps = float(self._const(node, "Steps")) if node.interpolation_type == "STEPPED" else 4.0
+        return self.emit("float", "map_range", ins, node.interpolation_type.lower(),
+                         [1.0 if node.clamp else 0.0, steps])
+
+    def _clamp(self, node, out, g):
+        ins = [self._in(node, k, g) for k in ("Value", "Min", "Max")]
+        return self.emit("float", "clamp", ins, node.clamp_type.lower())
+
+    def _valtorgb(self, node, out, g):
+        fac = self._in(node, "Fac", g)
+        ramp = node.color_ramp
+        table = np.array([tuple(ramp.evaluate(i / (T.RAMP_SIZE - 1))) for i in range(T.RAMP_SIZE)])
+        variant = "constant" if ramp.interpolation == "CONSTANT" else "linear"
+        alpha = out.identifier == "Alpha"
+        return self.emit("float" if alpha else "color", "ramp", [fac], variant, [1.0 if alpha else 0.0],
+                         table=table.ravel())
+
+    def _invert(self, node, out, g):
+        return self.emit("color", "invert", [self._in(node, "Fac", g), self._in(node, "Color", g)])
+
+    def _rgbtobw(self, node, out, g):
+        return self.emit("float", "rgb_to_bw", [self._in(node, "Color", g)])
+
+    def _tex_checker(self, node, out, g):
+        v = self._in(node, "Vector", g, implicit="generated")
+        c1, c2, s = (self._in(node, k, g) for k in ("Color1", "Color2", "Scale"))
+        fac = out.name == "Fac"
+        return self.emit("float" if fac else "color", "checker", [v, c1, c2, s], "fac" if fac else "color")
+
+    def _tex_gradient(self, node, out, g):
+        v = self._in(node, "Vector", g, implicit="generated")
+        return self.emit("float", "gradient", [v], node.gradient_type.lower())
+
+    def _tex_noise(self, node, out, g):
+        if node.noise_dimensions != "3D":
+            raise Unsupported(f"a {node.noise_dimensions} Noise Texture")
+        if getattr(node, "noise_type", "FBM") != "FBM":
+            raise Unsupported(f"a Noise Texture of type {node.noise_type}")
+        v = self._in(node, "Vector", g, implicit="generated")
+        ins = [self._in(node, k, g) for k in ("Scale", "Detail", "Roughness", "Distortion")]
+        lacunarity = float(self._const(node, "Lacunarity")) if "Lacunarity" in node.inputs else 2.0
+        color = out.name == "Color"
+        return self.emit("color" if color else "float", "noise", [v] + ins, "color" if color else "fac",
+                         [lacunarity, 1.0 if getattr(node, "normalize", True) else 0.0])
+
+    def _tex_image(self, node, out, g):
+        if node.image is None:
+            raise Unsupported("an Image Texture without an image")
+        vec = node.inputs["Vector"]
+        if not vec.is_linked:
+            tex = self.leaf(node, out.name)
+            if tex is None:
+                raise Unsupported("an Image Texture that is not exported")
+            return self.emit("float" if out.name == "Alpha" else "color", "texture", texture=tex)
+        if node.projection != "FLAT":
+            raise Unsupported(f"an Image Texture's {node.projection} projection")
+        v = self.socket(vec, g)
+        tex = self.image(node, out.name)
+        return self.emit("float" if out.name == "Alpha" else "color", "image", [v], texture=tex)
+
+    def _vertex_color(self, node, out, g):
+        tex = self.leaf(node, out.name)
+        if tex is None:
+            raise Unsupported("a colour attribute that is not exported")
+        return self.emit("color", "texture", texture=tex)
+
+    _attribute = _vertex_color
+
+
+def compile_socket(ctx, mat, socket, leaf: Callable, image: Callable) -> T.NodeTexture:
+    """The program of the value reaching a linked socket (Unsupported where a node is not converted)."""
+    c = Compiler(ctx, mat, leaf, image)
+    r = c.socket(socket)
+    if r != len(c.ops) - 1:          # (a row made earlier: the program's value is its last row's)
+        c.ops.append(T.NodeOp(op="vector_math", variant="add", inputs=[r, c.value(0.0), c.value(0.0)]))
+    return T.NodeTexture(ops=c.ops)
