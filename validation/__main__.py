@@ -12,6 +12,7 @@
     bench denoise [--quick] [--out DIR] [--scenes NAMES] [--spp N]   denoised renders against Cycles' denoised ones
     bench blender-export [--counts N,M] [--out DIR]   many instances: export and build against Cycles' sync
     bench viewport [--scenes A,B] [--size WxH]  the Rendered viewport's latencies, F12 beside Cycles
+    bench blender [--scenes A,B] [--size WxH]   the same (its table also in docs/addon.md)
     stress [--quick] [--out DIR] [--only NAME]   the numerical stability stress suite
     run [--quick] [--out DIR] [--cluster ADDRESS]   every validation scene against Mitsuba 3
     mitsuba-suite [SCENE.xml ...]          Mitsuba's own render tests (shared/mitsuba-tests)
@@ -32,6 +33,7 @@ COMMANDS = {("bench", "render"): "bench_render", ("bench", "rays"): "bench_rays"
             ("bench", "skips"): "bench_skips", ("bench", "estimator"): "bench_estimator",
             ("bench", "denoise"): "bench_denoise", ("bench", "blender-export"): "bench_blender_export",
             ("bench", "viewport"): "bench_viewport",
+            ("bench", "blender"): "bench_viewport",
             ("bench", "perf"): "bench_perf", ("bench", "marching"): "bench_marching", ("stress",): "stress",
             ("mitsuba-suite",): "mitsuba_suite", ("mitsuba-wild",): "mitsuba_wild", ("albedo",): "albedo", ("run",): "run", ("compare",): "compare", ("card",): "card",
             ("addon-gallery",): "addon_gallery", ("readme",): "readme"}

@@ -1,6 +1,7 @@
 """The Rendered viewport and F12 in Blender: the Tracer engine's viewport latencies, and F12 beside Cycles.
 
     python -m validation bench viewport [--scenes NAMES] [--size 640x360] [--out docs/benchmarks]
+    python -m validation bench blender  (the same)
 
 Blender's factory scene, every blender_scenes/ file and the export bench's 10,000 Geometry Nodes
 instances (the viewport target: its first image under 1 s), headless through bpy, the add-on's viewport
@@ -22,10 +23,11 @@ viewport of SIZE pixels with the scene's camera:
   Blackman-Harris 1.5, 16 spp, at the viewport's size, 6 bounces) and then with the Tracer
   engine on the same settings (it reads Cycles' Light Paths; its own progressive passes, 4 by
   default), each whole call (export or sync, render, writing the result into Blender), the
-  fastest of two.
+  fastest of two; then both with Denoise on (Open Image Denoise: Cycles' own, ours tracer.denoise).
 
 Cycles' viewport cannot run headless (it needs Blender's window and GPU context), so its viewport
-is not timed here.  Results: OUT/viewport.{json,md}.
+is not timed here.  Results: OUT/viewport.{json,md}, and the table in docs/addon.md (the add-on
+gallery's page, regenerated from its own JSON and this one's).
 """
 from __future__ import annotations
 
@@ -65,9 +67,19 @@ def _open(path):
     import addon
     if path is None:
         bpy.ops.wm.read_factory_settings(use_empty=False)
-    elif isinstance(path, int):       # that many Geometry Nodes instances
+    elif isinstance(path, int):       # that many Geometry Nodes instances, their material one to edit
         from .bench_blender_export import _scene
         _scene(path)
+        mat = bpy.data.materials.new("Spheres")
+        mat.use_nodes = True
+        # instances keep their own geometry's materials (not the instancer's): a Set Material node
+        ng = bpy.data.node_groups["inst"]
+        sphere = next(n for n in ng.nodes if n.bl_idname == "GeometryNodeMeshUVSphere")
+        place = next(n for n in ng.nodes if n.bl_idname == "GeometryNodeInstanceOnPoints")
+        setmat = ng.nodes.new("GeometryNodeSetMaterial")
+        setmat.inputs["Material"].default_value = mat
+        ng.links.new(sphere.outputs["Mesh"], setmat.inputs["Geometry"])
+        ng.links.new(setmat.outputs["Geometry"], place.inputs["Instance"])
     else:
         bpy.ops.wm.open_mainfile(filepath=path)
     addon.register()
@@ -77,17 +89,18 @@ def _open(path):
 
 
 def _colour_input(sc):
-    """A colour input of a material the scene's objects use (Base Color or Color)."""
-    for ob in sc.objects:
-        for slot in getattr(ob, "material_slots", ()):
-            m = slot.material
-            if m is None or not m.use_nodes:
-                continue
-            for node in m.node_tree.nodes:
-                for name in ("Base Color", "Color"):
-                    sock = node.inputs.get(name)
-                    if sock is not None and not sock.is_linked and hasattr(sock, "default_value"):
-                        return sock
+    """A colour input of a material the scene's objects use (Base Color or Color), or of one a
+    Geometry Nodes tree sets on its instances."""
+    import bpy
+    used = [slot.material for ob in sc.objects for slot in getattr(ob, "material_slots", ())]
+    for m in used + [m for m in bpy.data.materials if m.users and m not in used]:
+        if m is None or not m.use_nodes:
+            continue
+        for node in m.node_tree.nodes:
+            for name in ("Base Color", "Color"):
+                sock = node.inputs.get(name)
+                if sock is not None and not sock.is_linked and hasattr(sock, "default_value"):
+                    return sock
     return None
 
 
@@ -227,9 +240,22 @@ def bench_scene(name: str, path, width: int, height: int) -> dict:
         sc.tracer.spp, sc.tracer.use_denoising, sc.tracer.pixel_filter, sc.tracer.filter_width = \
             F12_SPP, False, "BLACKMAN_HARRIS", 1.5
         row["f12_ours_s"] = _f12()
+        # and both denoised (Open Image Denoise on each side, fed each renderer's albedo and normal)
+        sc.render.engine = "CYCLES"
+        sc.cycles.use_denoising, sc.cycles.denoiser = True, "OPENIMAGEDENOISE"
+        row["f12_cycles_denoised_s"] = _f12()
+        sc.render.engine = "TRACER"
+        sc.tracer.use_denoising = True
+        row["f12_ours_denoised_s"] = _f12()
     finally:
         addon.unregister()
     return row
+
+
+def denoised(r: dict) -> str:
+    if "f12_ours_denoised_s" not in r:
+        return "-"
+    return f"{r['f12_ours_denoised_s'] / r['f12_cycles_denoised_s']:.2f}"
 
 
 def markdown(doc: dict) -> str:
@@ -243,12 +269,13 @@ def markdown(doc: dict) -> str:
              f"export and the first image) < {TARGET_FIRST} s ({TARGET_FIRST_INSTANCES} s for the instances), an "
              f"edit's restart < {TARGET_RESTART} s. F12: `bpy.ops.render.render`, whole calls, "
              f"{doc['f12_spp']} spp at {w}x{h}, the same filter and Light Paths, Cycles on the CPU without "
-             "denoising or adaptive sampling. Cycles' viewport needs Blender's window and is not timed.", "",
+             "adaptive sampling, without denoising and then both denoised (Open Image Denoise, each fed its "
+             "renderer's albedo and normal). Cycles' viewport needs Blender's window and is not timed.", "",
              "| scene | export s | first image s | export + first image s | 1 spp s | "
              f"{doc['viewport_spp']} spp s | edit: export s | edit: restart s | selection: no restart | "
-             "F12 ours s | F12 Cycles s | F12 ours / Cycles | pass noise, multi-jittered / Sobol', 4 of 64 spp | "
-             "16 of 64 spp |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|:---:|---:|---:|---:|---:|---:|"]
+             "F12 ours s | F12 Cycles s | F12 ours / Cycles | F12 denoised ours / Cycles | "
+             "pass noise, multi-jittered / Sobol', 4 of 64 spp | 16 of 64 spp |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|:---:|---:|---:|---:|---:|---:|---:|"]
     f = lambda r, k: f"{r[k]:.3f}" if k in r else "-"
     for r in doc["rows"]:
         first = f"{entered(r):.3f}" + ("" if entered(r) < first_target(r) else " **(over)**")
@@ -258,6 +285,7 @@ def markdown(doc: dict) -> str:
         lines.append(f"| {r['scene']} | {f(r, 'export_s')} | {f(r, 'first_image_s')} | {first} | {f(r, 'one_spp_s')} | "
                      f"{f(r, 'spp%d_s' % doc['viewport_spp'])} | {f(r, 'edit_export_s')} | {restart} | {adopted} | "
                      f"{f(r, 'f12_ours_s')} | {f(r, 'f12_cycles_s')} | {r['f12_ours_s'] / r['f12_cycles_s']:.2f} | "
+                     f"{denoised(r)} | "
                      f"{r['pass4_stratified_over_sobol']:.2f} | {r['pass16_stratified_over_sobol']:.2f} |")
     rows = doc["rows"]
     met_first = sum(entered(r) < first_target(r) for r in rows)
@@ -302,4 +330,10 @@ def main(argv=None) -> int:
     atomic_write_text(os.path.join(a.out, "viewport.json"), json.dumps(doc, indent=1))
     atomic_write_text(os.path.join(a.out, "viewport.md"), markdown(doc))
     print("wrote", os.path.join(a.out, "viewport.md"))
+    gallery = os.path.join(os.path.dirname(os.path.abspath(a.out)), "addon.json")
+    if os.path.exists(gallery):     # the add-on's page carries this table under the gallery's
+        from .addon_gallery import markdown as gallery_markdown
+        with open(gallery) as f:
+            atomic_write_text(os.path.splitext(gallery)[0] + ".md", gallery_markdown(json.load(f), doc))
+        print("wrote", os.path.splitext(gallery)[0] + ".md")
     return 0
