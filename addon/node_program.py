@@ -4,11 +4,11 @@ the C core evaluates at every shading point (tracer/csrc/nodes.c, with Cycles' f
 The exporter tries node_chain.py first (a chain over constants and one image is baked there, free
 at render time); what it cannot bake (texture coordinates, procedural textures, a vector into an
 image) comes here.  Each node becomes a few rows; a socket's value is a row.  Converted: Texture
-Coordinate (Generated, UV, Object), Geometry (Position, Normal), UV Map, Mapping, Math, Vector Math,
+Coordinate (Generated, UV, Object), Geometry (Position, Normal, Incoming), UV Map, Mapping, Math, Vector Math,
 Mix (float, colour, vector), MixRGB, Separate/Combine XYZ and Color (RGB), Map Range (float),
 Clamp, ColorRamp (Cycles' 256-entry table, from Blender's own ramp), Invert, RGB to BW, Value,
-RGB, Checker, Gradient, Noise (3-D fBM) and Image textures (at any coordinates), Color Attribute,
-reroutes and node groups.  Anything else raises Unsupported naming the node, and the exporter warns and uses the
+RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM) and Image textures (at any
+coordinates), Color Attribute, reroutes and node groups.  Anything else raises Unsupported naming the node, and the exporter warns and uses the
 socket's default.  Generated coordinates are the mesh attribute vertex_generated, which the
 exporter writes: (position - texture space location) / (2 x its size) + 1/2 per vertex, as Cycles
 maps its orco attribute (the evaluated mesh's positions: a deforming modifier's shift is kept).
@@ -184,7 +184,24 @@ class Compiler:
             return self.emit("vector", "input", variant="position")
         if out.name == "Normal":
             return self.emit("vector", "input", variant="normal")
+        if out.name == "Incoming":
+            return self.emit("vector", "input", variant="incoming")
         raise Unsupported(f"the Geometry node's {out.name} output")
+
+    def _normal_input(self, node, g):
+        """(the row of a linked Normal input, 1.0), or (a zero row, 0.0): the hit's normal."""
+        sock = node.inputs["Normal"]
+        if sock.is_linked:
+            return self.socket(sock, g), 1.0
+        return self.value(0.0), 0.0
+
+    def _fresnel(self, node, out, g):
+        normal, given = self._normal_input(node, g)
+        return self.emit("float", "fresnel", [self._in(node, "IOR", g), normal], params=[given])
+
+    def _layer_weight(self, node, out, g):
+        normal, given = self._normal_input(node, g)
+        return self.emit("float", "layer_weight", [self._in(node, "Blend", g), normal], out.name.lower(), [given])
 
     def _uvmap(self, node, out, g):
         return self.emit("vector", "input", variant="uv")

@@ -1645,7 +1645,7 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
 
 
 @pytest.mark.parametrize("setup", ["generated_checker", "object_gradient_ramp", "position_math", "image_at_object",
-                                   "procedural_roughness", "noise"])
+                                   "procedural_roughness", "noise", "layer_weight", "fresnel"])
 def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     """Graphs node_chain.py cannot bake, compiled into node programs the core runs per shading
     point (addon/node_program.py, tracer/csrc/nodes.c), on the floor: a Checker Texture on its
@@ -1653,7 +1653,9 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     a radial Gradient and a three-stop ColorRamp; the Geometry node's Position through Separate XYZ,
     Math (sine, multiply) and Map Range into a Mix of two colours; an Image Texture looked up at
     scaled Object coordinates; a Gradient through Map Range into the Roughness (a float input); a
-    Noise Texture's colour (fBM of detail 3.5, distorted) on its Generated coordinates.
+    Noise Texture's colour (fBM of detail 3.5, distorted) on its Generated coordinates; on the sphere,
+    a MixRGB of two colours by a Layer Weight's Facing and by a Fresnel (they read the viewer's
+    direction).
     Exported without a warning as a NodeTexture, the floor renders as Cycles renders it (8 x 6
     blocks each within 5 % + 0.01; before, each was the socket's default with a warning)."""
     from validation import cycles
@@ -1709,6 +1711,25 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
         link(co.outputs["Object"], vm.inputs[0])
         link(vm.outputs["Vector"], tex.inputs["Vector"])
         out = tex.outputs["Color"]
+    elif setup in ("layer_weight", "fresnel"):
+        # on the sphere, where the view's angle to the surface varies: a Mix of two colours by
+        # the Layer Weight's Facing (blend 0.3), or by a Fresnel of IOR 1.8
+        tree = bpy.data.materials["red"].node_tree
+        bsdf = tree.nodes["Principled BSDF"]
+        n, link = tree.nodes, tree.links.new
+        target = bsdf.inputs["Base Color"]
+        mix = n.new("ShaderNodeMixRGB")
+        mix.inputs["Color1"].default_value = (0.9, 0.6, 0.1, 1)
+        mix.inputs["Color2"].default_value = (0.1, 0.3, 0.9, 1)
+        if setup == "layer_weight":
+            lw = n.new("ShaderNodeLayerWeight")
+            lw.inputs["Blend"].default_value = 0.3
+            link(lw.outputs["Facing"], mix.inputs["Fac"])
+        else:
+            fr = n.new("ShaderNodeFresnel")
+            fr.inputs["IOR"].default_value = 1.8
+            link(fr.outputs["Fac"], mix.inputs["Fac"])
+        out = mix.outputs["Color"]
     elif setup == "noise":
         tex = n.new("ShaderNodeTexNoise")
         tex.inputs["Scale"].default_value = 3.0
@@ -1728,7 +1749,7 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     scene.render.engine = "TRACER"
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     assert not [x for x in ctx.warnings if "not converted" in x], ctx.warnings
-    m = [o for o in s.objects if o.name == "Plane"][0].material
+    m = [o for o in s.objects if o.name == ("Sphere" if setup in ("layer_weight", "fresnel") else "Plane")][0].material
     assert isinstance(getattr(m, field), T.NodeTexture)
     r = tracer.render(s, width=w, height=h, spp=64, seed=1)
     _blocks_agree(r.image, ref, (10, 10), 0.05, 0.01)

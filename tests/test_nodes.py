@@ -381,3 +381,23 @@ def test_noise_is_perlin_fbm_on_its_lattice():
     assert np.abs(noise(p, detail=1.0)[:, 0] - noise(p, detail=2.0)[:, 0]).mean() > 1e-3
     assert np.abs(noise(p, detail=2.0, rough=0.9)[:, 0] - noise(p, detail=2.0)[:, 0]).mean() > 1e-3
     np.testing.assert_array_equal(noise(p, detail=3.5, dist=0.3)[:, 0], f)
+
+
+def test_fresnel_and_layer_weight_seen_head_on():
+    """The probe looks at each point along its normal: Fresnel is the normal-incidence reflectance
+    ((n - 1) / (n + 1))^2, Layer Weight's Fresnel that of n = 1 / (1 - blend), its Facing 0; the
+    incoming direction is the normal.  (At grazing angles, against Cycles: tests/test_addon.py.)"""
+    p, n = RNG.uniform(-1, 1, (N, 3)), RNG.normal(size=(N, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    uv = RNG.uniform(1.05, 3.0, (N, 2))                 # u: the IOR; v - 2: the blend
+    ior = uv[:, 0]
+    fres = T.NodeTexture(ops=[op("input", variant="uv"), op("separate", [0], "x"), op("value"),
+                              op("fresnel", [1, 2], params=[0.0])])
+    np.testing.assert_allclose(probe(fres, p, n, uv)[:, 0], ((ior - 1) / (ior + 1)) ** 2, rtol=1e-12)
+    blend = np.clip(uv[:, 1] - 2.0, 0.05, 0.95)
+    uv2 = np.c_[blend, blend]
+    for variant, want in (("fresnel", ((1 / (1 - blend) - 1) / (1 / (1 - blend) + 1)) ** 2), ("facing", 0.0 * blend)):
+        lw = T.NodeTexture(ops=[op("input", variant="uv"), op("separate", [0], "x"), op("value"),
+                                op("layer_weight", [1, 2], variant, params=[0.0])])
+        np.testing.assert_allclose(probe(lw, p, n, uv2)[:, 0], want, rtol=1e-12, atol=1e-12, err_msg=variant)
+    np.testing.assert_allclose(probe(T.NodeTexture(ops=[op("input", variant="incoming")]), p, n), n, rtol=1e-12)

@@ -175,6 +175,8 @@ typedef struct {
     vec3 dpdu, dpdv;   /* dp/du, dp/dv in the world for meshes with texture coordinates, else 0 */
     vec3 tangent;      /* a mesh's interpolated vertex tangent in the world (normal maps), else 0 */
     double tangent_sign; /* its bitangent sign: the frame is (T, sign ns x T, ns) */
+    vec3 dir;          /* the direction of the ray that made the hit (not unit length; nodes.c reads
+                          the viewer's direction from it) */
     int32_t object;    /* index into the scene's object array */
     int32_t prim;      /* triangle index inside a mesh, -1 for other shapes */
     double err;        /* bound on the hit point's distance from the true surface (m):

@@ -348,8 +348,54 @@ static vec3 input(const tr_scene *s, int kind, const tr_hit *hit) {
             if (hit->object < 0 || hit->object >= s->n_objects) return hit->p;
             return xf_point(&s->objects[hit->object].to_object, hit->p);
         case TR_NODE_IN_NORMAL: return hit->ns;
+        case TR_NODE_IN_INCOMING: return safe_normalize(v3_scale(hit->dir, -1.0));
         default: return v3(0, 0, 0);
     }
+}
+
+/* Cycles' fresnel_dielectric_cos: the unpolarised reflectance of a dielectric of relative index
+ * eta at the cosine cosi (1 past the critical angle) */
+static double fresnel_dielectric_cos(double cosi, double eta) {
+    double c = fabs(cosi), g = eta * eta - 1.0 + c * c;
+    if (g > 0.0) {
+        g = sqrt(g);
+        double A = (g - c) / (g + c), B = (c * (g + c) - 1.0) / (c * (g - c) + 1.0);
+        return 0.5 * A * A * (1.0 + B * B);
+    }
+    return 1.0;
+}
+
+/* Cycles' shading normal and viewer direction: N turned toward the viewer on a back face (as
+ * Cycles flips sd->N there), or the program's own normal as given; *back: the hit is a back face */
+static vec3 facing_normal(const tr_node *n, vec3 given, const tr_hit *hit, vec3 wi, int *back) {
+    *back = v3_dot(hit->ng, wi) < 0.0;
+    if (n->p[0] != 0.0) return given;
+    return *back ? v3_scale(hit->ns, -1.0) : hit->ns;
+}
+
+static double fresnel_node(const tr_node *n, double ior, vec3 given, const tr_hit *hit) {
+    vec3 wi = safe_normalize(v3_scale(hit->dir, -1.0));
+    int back;
+    vec3 N = facing_normal(n, given, hit, wi, &back);
+    double eta = fmax(ior, 1e-5);
+    return fresnel_dielectric_cos(v3_dot(wi, N), back ? 1.0 / eta : eta);
+}
+
+static double layer_weight(const tr_node *n, double blend, vec3 given, const tr_hit *hit) {
+    vec3 wi = safe_normalize(v3_scale(hit->dir, -1.0));
+    int back;
+    vec3 N = facing_normal(n, given, hit, wi, &back);
+    if (n->sub == 0) {
+        double eta = fmax(1.0 - blend, 1e-5);
+        return fresnel_dielectric_cos(v3_dot(wi, N), back ? eta : 1.0 / eta);
+    }
+    double f = fabs(v3_dot(wi, N));
+    if (blend != 0.5) {
+        blend = tr_clamp(blend, 0.0, 1.0 - 1e-5);
+        blend = blend < 0.5 ? 2.0 * blend : 0.5 / (1.0 - blend);
+        f = pow(f, blend);
+    }
+    return 1.0 - f;
 }
 
 vec3 tr_nodes_eval(const tr_scene *s, int32_t first, int32_t count, const tr_hit *hit) {
@@ -417,6 +463,8 @@ vec3 tr_nodes_eval(const tr_scene *s, int32_t first, int32_t count, const tr_hit
             case TR_NODE_NOISE:
                 out = noise_texture(n, a, b.x, c.x, r[n->in[3]].x, r[n->in[4]].x);
                 break;
+            case TR_NODE_FRESNEL: out = splat(fresnel_node(n, a.x, b, hit)); break;
+            case TR_NODE_LAYER_WEIGHT: out = splat(layer_weight(n, a.x, b, hit)); break;
             default: out = v3(0, 0, 0); break; /* TR_NODE_DATA */
         }
         r[k] = out;
@@ -429,13 +477,15 @@ static const int8_t n_inputs[TR_NODE_KINDS] = {
     [TR_NODE_DATA] = 0, [TR_NODE_VALUE] = 0, [TR_NODE_INPUT] = 0, [TR_NODE_TEXTURE] = 0, [TR_NODE_IMAGE] = 1,
     [TR_NODE_MATH] = 3, [TR_NODE_VECTOR_MATH] = 3, [TR_NODE_MIX] = 3, [TR_NODE_SEPARATE] = 1, [TR_NODE_COMBINE] = 3,
     [TR_NODE_MAP_RANGE] = 5, [TR_NODE_CLAMP] = 3, [TR_NODE_RAMP] = 1, [TR_NODE_TRANSFORM] = 1, [TR_NODE_CHECKER] = 4,
-    [TR_NODE_GRADIENT] = 1, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 2, [TR_NODE_NOISE] = 5};
+    [TR_NODE_GRADIENT] = 1, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 2, [TR_NODE_NOISE] = 5,
+    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2};
 static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_DATA] = 1, [TR_NODE_VALUE] = 1, [TR_NODE_INPUT] = TR_NODE_INPUTS, [TR_NODE_TEXTURE] = 1,
     [TR_NODE_IMAGE] = 1, [TR_NODE_MATH] = TR_MATH_KINDS, [TR_NODE_VECTOR_MATH] = TR_VMATH_KINDS,
     [TR_NODE_MIX] = TR_BLEND_KINDS, [TR_NODE_SEPARATE] = 3, [TR_NODE_COMBINE] = 1, [TR_NODE_MAP_RANGE] = TR_RANGE_KINDS,
     [TR_NODE_CLAMP] = 2, [TR_NODE_RAMP] = 2, [TR_NODE_TRANSFORM] = TR_XFORM_KINDS, [TR_NODE_CHECKER] = 2,
-    [TR_NODE_GRADIENT] = TR_GRADIENT_KINDS, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 1, [TR_NODE_NOISE] = 2};
+    [TR_NODE_GRADIENT] = TR_GRADIENT_KINDS, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 1, [TR_NODE_NOISE] = 2,
+    [TR_NODE_FRESNEL] = 1, [TR_NODE_LAYER_WEIGHT] = 2};
 
 int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const tr_texture *textures,
                        int32_t n_textures) {

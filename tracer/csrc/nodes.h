@@ -37,7 +37,10 @@ typedef enum {
     TR_NODE_NOISE = 18,      /* Blender's Noise Texture (fBM of Perlin noise, 3-D): vector in[0], scale,
                                 detail, roughness, distortion in[1..4].x; p[0] lacunarity, p[1] normalize;
                                 sub 1: its colour (else its factor) */
-    TR_NODE_KINDS = 19
+    TR_NODE_FRESNEL = 19,    /* Cycles' Fresnel node: ior in[0].x; p[0] 1: the normal in[1] (else the hit's) */
+    TR_NODE_LAYER_WEIGHT = 20, /* Cycles' Layer Weight: blend in[0].x; sub 0 its Fresnel, 1 its Facing;
+                                  p[0] 1: the normal in[1] (else the hit's) */
+    TR_NODE_KINDS = 21
 } tr_node_op;
 
 typedef enum {
@@ -45,7 +48,8 @@ typedef enum {
     TR_NODE_IN_POSITION = 1, /* the hit point in the world */
     TR_NODE_IN_OBJECT = 2,   /* the hit point in its object's space */
     TR_NODE_IN_NORMAL = 3,   /* the shading normal in the world */
-    TR_NODE_INPUTS = 4
+    TR_NODE_IN_INCOMING = 4, /* toward the viewer: the ray's direction reversed, unit length */
+    TR_NODE_INPUTS = 5
 } tr_node_input;
 
 typedef enum {

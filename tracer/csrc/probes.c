@@ -439,6 +439,7 @@ static PyObject *py_surface_texture_probe(PyObject *self, PyObject *args) {
             memset(&h, 0, sizeof h);
             h.p = v3(P[3 * i], P[3 * i + 1], P[3 * i + 2]);
             h.ns = h.ng = v3(N[3 * i], N[3 * i + 1], N[3 * i + 2]);
+            h.dir = v3_scale(h.ns, -1.0); /* seen head-on, from the side the normal faces */
             h.u = UV[2 * i];
             h.v = UV[2 * i + 1];
             h.object = object;

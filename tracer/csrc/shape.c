@@ -118,6 +118,7 @@ static void finish_hit(const tr_scene *s, const tr_ray *ray, tr_hit *hit) {
     hit->shading = NULL;
     hit->tangent = v3(0, 0, 0); /* meshes with vertex tangents set it */
     hit->tangent_sign = 1.0;
+    hit->dir = ray->d;
     object_surface(s, &s->objects[hit->object], ray, hit);
 }
 

@@ -67,12 +67,12 @@ NODE_OPS = {
     "math": (3, 1, False), "vector_math": (3, 0, False), "mix": (3, 2, False), "separate": (1, 0, False),
     "combine": (3, 0, False), "map_range": (5, 2, False), "clamp": (3, 0, False), "ramp": (1, 1, False),
     "transform": (1, 12, False), "checker": (4, 0, False), "gradient": (1, 0, False), "rgb_to_bw": (1, 0, False),
-    "invert": (2, 0, False), "noise": (5, 2, False),
+    "invert": (2, 0, False), "noise": (5, 2, False), "fresnel": (2, 1, False), "layer_weight": (2, 1, False),
 }
 # each op's variants, the first the default (the C core's enums of nodes.h, in the same order:
 # tests/test_nodes.py checks them against tracer._core.ENUMS)
 NODE_VARIANTS = {
-    "input": ("uv", "position", "object", "normal"),
+    "input": ("uv", "position", "object", "normal", "incoming"),
     "math": ("add", "subtract", "multiply", "divide", "multiply_add", "power", "logarithm", "sqrt", "inverse_sqrt",
              "absolute", "exponent", "minimum", "maximum", "less_than", "greater_than", "sign", "compare",
              "smooth_min", "smooth_max", "round", "floor", "ceil", "trunc", "fract", "modulo", "floored_modulo",
@@ -87,7 +87,7 @@ NODE_VARIANTS = {
     "transform": ("point", "vector", "normal"),
     "gradient": ("linear", "quadratic", "easing", "diagonal", "radial", "quadratic_sphere", "spherical"),
     "separate": ("x", "y", "z"), "clamp": ("minmax", "range"), "ramp": ("constant", "linear"),
-    "checker": ("color", "fac"), "noise": ("fac", "color"),
+    "checker": ("color", "fac"), "noise": ("fac", "color"), "layer_weight": ("fresnel", "facing"),
 }
 RAMP_SIZE = 256          # Cycles' ColorRamp table (nodes.h's TR_NODE_RAMP_SIZE)
 MAX_NODE_ROWS = 1024     # a program's rows at most, a ramp's table included (nodes.h)
@@ -97,16 +97,19 @@ MAX_NODE_ROWS = 1024     # a program's rows at most, a ramp's table included (no
 class NodeOp:
     """One row of a node program: its value (an RGB triple; a float is (f, f, f)) is `op` of the
     values of earlier rows (`inputs`, their indices) and of its constants.  Ops (Cycles' nodes of the
-    same names; nodes.h): value (params: the RGB), input (variant: uv, position, object, normal), texture
+    same names; nodes.h): value (params: the RGB), input (variant: uv, position, object, normal, incoming), texture
     (`texture` at the hit), image (`texture`, an image, at the x, y of input 0), math, vector_math,
     mix (variant: the blend mode; params: clamp the factor, clamp the result), separate (x, y, z),
     combine, map_range (value, from min, from max, to min, to max; params: clamp, steps), clamp,
     ramp (params: 1 for the alpha; `table`: Cycles' 256 RGBA entries), transform (params: a 3x4 affine,
     row-major; variant point, vector, normal), checker (vector, colour 1, colour 2, scale), gradient,
     rgb_to_bw, invert (factor, colour), noise (Blender's Noise Texture, fBM: vector, scale, detail,
-    roughness, distortion; params: lacunarity, normalize; variant fac or color)."""
+    roughness, distortion; params: lacunarity, normalize; variant fac or color), fresnel (ior, normal)
+    and layer_weight (blend, normal; variant fresnel or facing) as Cycles' nodes, toward the viewer
+    (params: 1 to use the normal input, else the hit's turned to the viewer)."""
     op: Literal["value", "input", "texture", "image", "math", "vector_math", "mix", "separate", "combine",
-                "map_range", "clamp", "ramp", "transform", "checker", "gradient", "rgb_to_bw", "invert", "noise"] = \
+                "map_range", "clamp", "ramp", "transform", "checker", "gradient", "rgb_to_bw", "invert", "noise",
+                "fresnel", "layer_weight"] = \
         param("value", "the operation")
     variant: str = param("", "the operation's variant (a math operation, a blend mode, ...; empty: the first)")
     inputs: list[int] = param([], "the earlier rows it reads, in the op's order")
