@@ -7,8 +7,8 @@ image) comes here.  Each node becomes a few rows; a socket's value is a row.  Co
 Coordinate (Generated, UV, Object), Geometry (Position, Normal, Incoming), UV Map, Mapping, Math, Vector Math,
 Mix (float, colour, vector), MixRGB, Separate/Combine XYZ and Color (RGB), Map Range (float),
 Clamp, ColorRamp (Cycles' 256-entry table, from Blender's own ramp), Invert, RGB to BW, Value,
-RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM) and Image textures (at any
-coordinates), Color Attribute, reroutes and node groups.  Anything else raises Unsupported naming the node, and the exporter warns and uses the
+RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM), Voronoi (3-D F1, one octave) and
+Image textures (at any coordinates), Color Attribute, reroutes and node groups.  Anything else raises Unsupported naming the node, and the exporter warns and uses the
 socket's default.  Generated coordinates are the mesh attribute vertex_generated, which the
 exporter writes: (position - texture space location) / (2 x its size) + 1/2 per vertex, as Cycles
 maps its orco attribute (the evaluated mesh's positions: a deforming modifier's shift is kept).
@@ -320,6 +320,22 @@ class Compiler:
         color = out.name == "Color"
         return self.emit("color" if color else "float", "noise", [v] + ins, "color" if color else "fac",
                          [lacunarity, 1.0 if getattr(node, "normalize", True) else 0.0])
+
+    def _tex_voronoi(self, node, out, g):
+        if node.voronoi_dimensions != "3D" or node.feature != "F1":
+            raise Unsupported(f"a {node.voronoi_dimensions} {node.feature} Voronoi Texture")
+        if float(self._const(node, "Detail")) != 0.0 or getattr(node, "normalize", False):
+            raise Unsupported("a fractal or normalised Voronoi Texture")
+        metric = node.distance.lower()
+        if metric not in T.VORONOI_METRICS:
+            raise Unsupported(f"a Voronoi Texture's {node.distance} distance")
+        v = self._in(node, "Vector", g, implicit="generated")
+        ins = [self._in(node, k, g) for k in ("Scale", "Randomness", "Exponent")]
+        variant = {"Distance": "distance", "Color": "color", "Position": "position"}.get(out.name)
+        if variant is None:
+            raise Unsupported(f"a Voronoi Texture's {out.name} output")
+        return self.emit({"distance": "float", "color": "color", "position": "vector"}[variant], "voronoi", [v] + ins,
+                         variant, [float(T.VORONOI_METRICS.index(metric))])
 
     def _tex_image(self, node, out, g):
         if node.image is None:

@@ -1645,7 +1645,7 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
 
 
 @pytest.mark.parametrize("setup", ["generated_checker", "object_gradient_ramp", "position_math", "image_at_object",
-                                   "procedural_roughness", "noise", "layer_weight", "fresnel"])
+                                   "procedural_roughness", "noise", "layer_weight", "fresnel", "voronoi"])
 def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     """Graphs node_chain.py cannot bake, compiled into node programs the core runs per shading
     point (addon/node_program.py, tracer/csrc/nodes.c), on the floor: a Checker Texture on its
@@ -1729,6 +1729,16 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
             fr = n.new("ShaderNodeFresnel")
             fr.inputs["IOR"].default_value = 1.8
             link(fr.outputs["Fac"], mix.inputs["Fac"])
+        out = mix.outputs["Color"]
+    elif setup == "voronoi":
+        # its cells' colours, mixed with its distance (Manhattan, randomness 0.8)
+        tex, mix = n.new("ShaderNodeTexVoronoi"), n.new("ShaderNodeMixRGB")
+        tex.inputs["Scale"].default_value = 4.0
+        tex.inputs["Randomness"].default_value = 0.8
+        tex.distance = "MANHATTAN"
+        link(tex.outputs["Distance"], mix.inputs["Fac"])
+        link(tex.outputs["Color"], mix.inputs["Color1"])
+        mix.inputs["Color2"].default_value = (0.0, 0.0, 0.0, 1)
         out = mix.outputs["Color"]
     elif setup == "noise":
         tex = n.new("ShaderNodeTexNoise")

@@ -401,3 +401,39 @@ def test_fresnel_and_layer_weight_seen_head_on():
                                 op("layer_weight", [1, 2], variant, params=[0.0])])
         np.testing.assert_allclose(probe(lw, p, n, uv2)[:, 0], want, rtol=1e-12, atol=1e-12, err_msg=variant)
     np.testing.assert_allclose(probe(T.NodeTexture(ops=[op("input", variant="incoming")]), p, n), n, rtol=1e-12)
+
+
+def test_voronoi_without_randomness_is_the_lattice():
+    """Randomness 0 puts every cell's point at its corner: F1 is the distance to the nearest
+    integer point of p x scale (in each metric), its position that point over the scale, and its
+    colour that cell's hash (a colour in [0, 1] shared by the points of one cell); a metric index
+    past the four is refused."""
+    p = RNG.uniform(-3, 3, (N, 3))
+    scale = 2.5
+    q = p * scale
+    nearest = np.round(q)
+    d = q - nearest
+    dists = {0: np.linalg.norm(d, axis=1), 1: np.abs(d).sum(1), 2: np.abs(d).max(1),
+             3: (np.abs(d) ** 1.5).sum(1) ** (1 / 1.5)}
+    def voronoi(variant, metric):
+        prog = T.NodeTexture(ops=[op("input", variant="position"), op("value", params=[scale] * 3),
+                                  op("value"), op("value", params=[1.5] * 3),
+                                  op("voronoi", [0, 1, 2, 3], variant, params=[metric])])
+        return probe(prog, p)
+    for metric, want in dists.items():
+        got = voronoi("distance", metric)[:, 0]
+        ok = np.abs(d).max(1) < 0.49                  # (ties between two corners: either is nearest)
+        np.testing.assert_allclose(got[ok], want[ok], rtol=1e-9, atol=1e-12, err_msg=str(metric))
+    pos = voronoi("position", 0)
+    ok = np.abs(d).max(1) < 0.49
+    np.testing.assert_allclose(pos[ok], nearest[ok] / scale, rtol=1e-12, atol=1e-12)
+    col = voronoi("color", 0)
+    assert col.min() >= 0 and col.max() <= 1 and col.std() > 0.1
+    cell = np.floor(q + 0.5)                          # the nearest corner is the cell (i, j, k) whose point it is
+    same = (cell[:, None] == cell[None]).all(-1)
+    i, j = np.nonzero(np.triu(same, 1))
+    np.testing.assert_array_equal(col[i[ok[i] & ok[j]]], col[j[ok[i] & ok[j]]])
+    sc = T.Scene(objects=[T.Object(shape=T.Sphere(), material=T.DiffuseMaterial(reflectance=T.NodeTexture(
+        ops=[op("input", variant="position")] + [op("value")] * 3 + [op("voronoi", [0, 1, 2, 3], params=[4.0])])))])
+    with pytest.raises(SceneError, match=r"ops\[4\]\.params\[0\]: the metric's index"):
+        validate_scene(sc)

@@ -301,6 +301,68 @@ static vec3 noise_texture(const tr_node *n, vec3 co, double scale, double detail
               noise_fbm(v3_add(p, random_offset(4.0f)), detail, roughness, lacunarity, normalize));
 }
 
+/* Cycles' hash_int3_to_float3: the PCG 3-D hash of an integer cell (Jarzynski and Olano 2020, on
+ * signed integers as Cycles keeps it), each component over 2^31 - 1, in [0, 1] */
+static vec3 hash_cell(int32_t cx, int32_t cy, int32_t cz) {
+    uint32_t x = (uint32_t)cx * 1664525u + 1013904223u, y = (uint32_t)cy * 1664525u + 1013904223u,
+             z = (uint32_t)cz * 1664525u + 1013904223u;
+    x += y * z;
+    y += z * x;
+    z += x * y;
+    x ^= (uint32_t)((int32_t)x >> 16); /* (an arithmetic shift, as of Cycles' signed ints) */
+    y ^= (uint32_t)((int32_t)y >> 16);
+    z ^= (uint32_t)((int32_t)z >> 16);
+    x += y * z;
+    y += z * x;
+    z += x * y;
+    const double m = 1.0 / 2147483648.0; /* 1 / (float)0x7FFFFFFF */
+    return v3((double)(x & 0x7FFFFFFFu) * m, (double)(y & 0x7FFFFFFFu) * m, (double)(z & 0x7FFFFFFFu) * m);
+}
+
+static double metric_distance(int metric, vec3 a, vec3 b, double exponent) {
+    vec3 d = v3_sub(a, b);
+    switch (metric) {
+        case TR_METRIC_MANHATTAN: return fabs(d.x) + fabs(d.y) + fabs(d.z);
+        case TR_METRIC_CHEBYSHEV: return fmax(fabs(d.x), fmax(fabs(d.y), fabs(d.z)));
+        case TR_METRIC_MINKOWSKI:
+            return pow(pow(fabs(d.x), exponent) + pow(fabs(d.y), exponent) + pow(fabs(d.z), exponent), 1.0 / exponent);
+        default: return v3_length(d);
+    }
+}
+
+/* Cycles' voronoi_f1 (3-D): the nearest of the 27 cells' jittered points (each cell's jitter its
+ * PCG hash), its distance, its cell's colour and its position (divided back by the scale, as the node's one octave gives it) */
+static vec3 voronoi_f1(const tr_node *n, vec3 co, double scale, double randomness, double exponent) {
+    vec3 p = v3_scale(co, scale);
+    if (!(fabs(p.x) < 1e9 && fabs(p.y) < 1e9 && fabs(p.z) < 1e9)) return v3(0, 0, 0);
+    vec3 cell = v3(floor(p.x), floor(p.y), floor(p.z)), local = v3_sub(p, cell);
+    int32_t ix = (int32_t)cell.x, iy = (int32_t)cell.y, iz = (int32_t)cell.z;
+    randomness = tr_clamp(randomness, 0.0, 1.0);
+    int metric = (int)n->p[0];
+    double best = HUGE_VAL;
+    vec3 offset = v3(0, 0, 0), point = v3(0, 0, 0);
+    for (int k = -1; k <= 1; ++k)
+        for (int j = -1; j <= 1; ++j)
+            for (int i = -1; i <= 1; ++i) {
+                vec3 o = v3(i, j, k);
+                vec3 q = v3_add(o, v3_scale(hash_cell(ix + i, iy + j, iz + k), randomness));
+                double d = metric_distance(metric, q, local, exponent);
+                if (d < best) {
+                    best = d;
+                    offset = o;
+                    point = q;
+                }
+            }
+    switch (n->sub) {
+        case TR_VORONOI_COLOR: return hash_cell(ix + (int32_t)offset.x, iy + (int32_t)offset.y, iz + (int32_t)offset.z);
+        case TR_VORONOI_POSITION: {
+            vec3 pos = v3_add(point, cell);
+            return scale != 0.0 ? v3_scale(pos, 1.0 / scale) : v3(0, 0, 0);
+        }
+        default: return splat(best);
+    }
+}
+
 static double map_range(const tr_node *n, double v, double a, double b, double c, double d) {
     double f;
     switch (n->sub) {
@@ -463,6 +525,7 @@ vec3 tr_nodes_eval(const tr_scene *s, int32_t first, int32_t count, const tr_hit
             case TR_NODE_NOISE:
                 out = noise_texture(n, a, b.x, c.x, r[n->in[3]].x, r[n->in[4]].x);
                 break;
+            case TR_NODE_VORONOI: out = voronoi_f1(n, a, b.x, c.x, r[n->in[3]].x); break;
             case TR_NODE_FRESNEL: out = splat(fresnel_node(n, a.x, b, hit)); break;
             case TR_NODE_LAYER_WEIGHT: out = splat(layer_weight(n, a.x, b, hit)); break;
             default: out = v3(0, 0, 0); break; /* TR_NODE_DATA */
@@ -478,14 +541,14 @@ static const int8_t n_inputs[TR_NODE_KINDS] = {
     [TR_NODE_MATH] = 3, [TR_NODE_VECTOR_MATH] = 3, [TR_NODE_MIX] = 3, [TR_NODE_SEPARATE] = 1, [TR_NODE_COMBINE] = 3,
     [TR_NODE_MAP_RANGE] = 5, [TR_NODE_CLAMP] = 3, [TR_NODE_RAMP] = 1, [TR_NODE_TRANSFORM] = 1, [TR_NODE_CHECKER] = 4,
     [TR_NODE_GRADIENT] = 1, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 2, [TR_NODE_NOISE] = 5,
-    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2};
+    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = 4};
 static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_DATA] = 1, [TR_NODE_VALUE] = 1, [TR_NODE_INPUT] = TR_NODE_INPUTS, [TR_NODE_TEXTURE] = 1,
     [TR_NODE_IMAGE] = 1, [TR_NODE_MATH] = TR_MATH_KINDS, [TR_NODE_VECTOR_MATH] = TR_VMATH_KINDS,
     [TR_NODE_MIX] = TR_BLEND_KINDS, [TR_NODE_SEPARATE] = 3, [TR_NODE_COMBINE] = 1, [TR_NODE_MAP_RANGE] = TR_RANGE_KINDS,
     [TR_NODE_CLAMP] = 2, [TR_NODE_RAMP] = 2, [TR_NODE_TRANSFORM] = TR_XFORM_KINDS, [TR_NODE_CHECKER] = 2,
     [TR_NODE_GRADIENT] = TR_GRADIENT_KINDS, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 1, [TR_NODE_NOISE] = 2,
-    [TR_NODE_FRESNEL] = 1, [TR_NODE_LAYER_WEIGHT] = 2};
+    [TR_NODE_FRESNEL] = 1, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = TR_VORONOI_OUTPUTS};
 
 int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const tr_texture *textures,
                        int32_t n_textures) {
@@ -513,6 +576,7 @@ int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const
         }
         for (int j = 0; j < 16; ++j)
             if (!isfinite(n->p[j])) return k + 1;
+        if (n->op == TR_NODE_VORONOI && !(n->p[0] >= 0 && n->p[0] < TR_METRICS && n->p[0] == floor(n->p[0]))) return k + 1;
     }
     if (data_run > 0) return count; /* a table with no ramp after it (the last row is data) */
     return 0;

@@ -40,7 +40,10 @@ typedef enum {
     TR_NODE_FRESNEL = 19,    /* Cycles' Fresnel node: ior in[0].x; p[0] 1: the normal in[1] (else the hit's) */
     TR_NODE_LAYER_WEIGHT = 20, /* Cycles' Layer Weight: blend in[0].x; sub 0 its Fresnel, 1 its Facing;
                                   p[0] 1: the normal in[1] (else the hit's) */
-    TR_NODE_KINDS = 21
+    TR_NODE_VORONOI = 21,    /* Blender's Voronoi Texture, 3-D F1 of one octave: vector in[0], scale in[1].x,
+                                randomness in[2].x, exponent in[3].x; sub: TR_VORONOI_*; p[0] the metric
+                                (TR_METRIC_*) */
+    TR_NODE_KINDS = 22
 } tr_node_op;
 
 typedef enum {
@@ -82,6 +85,9 @@ typedef enum {
     TR_GRADIENT_LINEAR, TR_GRADIENT_QUADRATIC, TR_GRADIENT_EASING, TR_GRADIENT_DIAGONAL, TR_GRADIENT_RADIAL,
     TR_GRADIENT_QUADRATIC_SPHERE, TR_GRADIENT_SPHERICAL, TR_GRADIENT_KINDS
 } tr_gradient_kind;
+
+typedef enum { TR_VORONOI_DISTANCE, TR_VORONOI_COLOR, TR_VORONOI_POSITION, TR_VORONOI_OUTPUTS } tr_voronoi_output;
+typedef enum { TR_METRIC_EUCLIDEAN, TR_METRIC_MANHATTAN, TR_METRIC_CHEBYSHEV, TR_METRIC_MINKOWSKI, TR_METRICS } tr_metric;
 
 #define TR_NODE_MAX_ROWS 1024 /* a program's rows at most (its registers live on the stack) */
 #define TR_NODE_RAMP_SIZE 256 /* Cycles' RAMP_TABLE_SIZE */

@@ -434,6 +434,9 @@ def _check_nodes(t: T.NodeTexture, raw: dict, path: str, ctx: _Ctx) -> None:
             raise ctx.err(_join(p, "texture"), f"{n.op} " + ("needs a texture" if looks_up else "takes no texture"))
         if n.op == "image" and not isinstance(n.texture, T.ImageTexture):
             raise ctx.err(_join(p, "texture"), "image looks up an image texture")
+        if n.op == "voronoi" and n.params and n.params[0] not in range(len(T.VORONOI_METRICS)):
+            raise ctx.err(_join(_join(p, "params"), 0), f"the metric's index: 0 to {len(T.VORONOI_METRICS) - 1} "
+                                                        f"({', '.join(T.VORONOI_METRICS)}), got {n.params[0]:g}")
         if (n.op == "ramp") != bool(n.table):
             raise ctx.err(_join(p, "table"), "a ramp needs its table" if n.op == "ramp" else f"{n.op} takes no table")
         if n.op == "ramp" and len(n.table) != 4 * RAMP_SIZE:
