@@ -7,7 +7,7 @@ image) comes here.  Each node becomes a few rows; a socket's value is a row.  Co
 Coordinate (Generated, UV, Object), Geometry (Position, Normal, Incoming), UV Map, Mapping, Math, Vector Math,
 Mix (float, colour, vector), MixRGB, Separate/Combine XYZ and Color (RGB), Map Range (float),
 Clamp, ColorRamp (Cycles' 256-entry table, from Blender's own ramp), Invert, RGB to BW, Value,
-RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM), Voronoi (3-D F1, one octave) and
+RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM), Voronoi (3-D F1, one octave), Wave and
 Image textures (at any coordinates), Color Attribute, reroutes and node groups.  Anything else raises Unsupported naming the node, and the exporter warns and uses the
 socket's default.  Generated coordinates are the mesh attribute vertex_generated, which the
 exporter writes: (position - texture space location) / (2 x its size) + 1/2 per vertex, as Cycles
@@ -336,6 +336,19 @@ class Compiler:
             raise Unsupported(f"a Voronoi Texture's {out.name} output")
         return self.emit({"distance": "float", "color": "color", "position": "vector"}[variant], "voronoi", [v] + ins,
                          variant, [float(T.VORONOI_METRICS.index(metric))])
+
+    def _tex_wave(self, node, out, g):
+        rings = node.wave_type == "RINGS"
+        direction = node.rings_direction if rings else node.bands_direction
+        dirs = ("X", "Y", "Z", "SPHERICAL") if rings else ("X", "Y", "Z", "DIAGONAL")
+        profiles = {"SIN": "sine", "SAW": "saw", "TRI": "triangle"}
+        if direction not in dirs or node.wave_profile not in profiles:
+            raise Unsupported(f"a Wave Texture's {direction} {node.wave_profile}")
+        v = self._in(node, "Vector", g, implicit="generated")
+        ins = [self._in(node, k, g) for k in ("Scale", "Distortion", "Detail", "Detail Scale")]
+        rough, phase = (float(self._const(node, k)) for k in ("Detail Roughness", "Phase Offset"))
+        return self.emit("float", "wave", [v] + ins, profiles[node.wave_profile],
+                         [1.0 if rings else 0.0, float(dirs.index(direction)), rough, phase])
 
     def _tex_image(self, node, out, g):
         if node.image is None:

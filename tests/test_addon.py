@@ -1645,7 +1645,8 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
 
 
 @pytest.mark.parametrize("setup", ["generated_checker", "object_gradient_ramp", "position_math", "image_at_object",
-                                   "procedural_roughness", "noise", "layer_weight", "fresnel", "voronoi"])
+                                   "procedural_roughness", "noise", "layer_weight", "fresnel", "voronoi",
+                                   "wave_bands", "wave_rings"])
 def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     """Graphs node_chain.py cannot bake, compiled into node programs the core runs per shading
     point (addon/node_program.py, tracer/csrc/nodes.c), on the floor: a Checker Texture on its
@@ -1740,6 +1741,21 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
         link(tex.outputs["Color"], mix.inputs["Color1"])
         mix.inputs["Color2"].default_value = (0.0, 0.0, 0.0, 1)
         out = mix.outputs["Color"]
+    elif setup.startswith("wave"):
+        # diagonal sine bands distorted by noise; spherical saw rings with a phase, into a ColorRamp
+        tex, ramp = n.new("ShaderNodeTexWave"), n.new("ShaderNodeValToRGB")
+        tex.inputs["Scale"].default_value = 1.5
+        if setup == "wave_bands":
+            tex.wave_type, tex.bands_direction, tex.wave_profile = "BANDS", "DIAGONAL", "SIN"
+            tex.inputs["Distortion"].default_value = 3.0
+            tex.inputs["Detail"].default_value = 2.0
+        else:
+            tex.wave_type, tex.rings_direction, tex.wave_profile = "RINGS", "SPHERICAL", "SAW"
+            tex.inputs["Phase Offset"].default_value = 1.0
+        ramp.color_ramp.elements[0].color = (0.9, 0.3, 0.1, 1)
+        ramp.color_ramp.elements[1].color = (0.1, 0.4, 0.9, 1)
+        link(tex.outputs["Fac"], ramp.inputs["Fac"])
+        out = ramp.outputs["Color"]
     elif setup == "noise":
         tex = n.new("ShaderNodeTexNoise")
         tex.inputs["Scale"].default_value = 3.0

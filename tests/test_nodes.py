@@ -437,3 +437,31 @@ def test_voronoi_without_randomness_is_the_lattice():
         ops=[op("input", variant="position")] + [op("value")] * 3 + [op("voronoi", [0, 1, 2, 3], params=[4.0])])))])
     with pytest.raises(SceneError, match=r"ops\[4\]\.params\[0\]: the metric's index"):
         validate_scene(sc)
+
+
+def test_wave_bands_and_rings_without_distortion():
+    """Cycles' Wave Texture with no distortion: 20 units a period of the (nudged) scaled point's x,
+    of the diagonal's half sum, or of its distance from an axis or the origin, plus the phase,
+    through the sine, saw or triangle profile; a bad band or ring direction is refused."""
+    p = RNG.uniform(-2, 2, (N, 3))
+    scale, phase = 1.3, 0.7
+    q = (p * scale + 1e-6) * 0.999999
+    def wave(profile, rings, direction):
+        prog = T.NodeTexture(ops=[op("input", variant="position"), op("value", params=[scale] * 3), op("value"),
+                                  op("value"), op("value", params=[1.0] * 3),
+                                  op("wave", [0, 1, 2, 3, 4], profile, params=[rings, direction, 0.5, phase])])
+        return probe(prog, p)[:, 0]
+    n = {(0, 0): q[:, 0] * 20, (0, 3): q.sum(1) * 10, (1, 2): np.linalg.norm(q[:, :2], axis=1) * 20,
+         (1, 3): np.linalg.norm(q, axis=1) * 20}
+    for (rings, direction), t in n.items():
+        t = t + phase
+        saw = t / (2 * np.pi) - np.floor(t / (2 * np.pi))
+        want = {"sine": 0.5 + 0.5 * np.sin(t - np.pi / 2), "saw": saw,
+                "triangle": np.abs(t / (2 * np.pi) - np.floor(t / (2 * np.pi) + 0.5)) * 2}
+        for profile, w in want.items():
+            np.testing.assert_allclose(wave(profile, float(rings), float(direction)), w, rtol=1e-9, atol=1e-9,
+                                       err_msg=f"{profile} {rings} {direction}")
+    sc = T.Scene(objects=[T.Object(shape=T.Sphere(), material=T.DiffuseMaterial(reflectance=T.NodeTexture(
+        ops=[op("input", variant="position")] + [op("value")] * 4 + [op("wave", [0, 1, 2, 3, 4], params=[0, 5])])))])
+    with pytest.raises(SceneError, match=r"ops\[5\]\.params: a wave's first two"):
+        validate_scene(sc)

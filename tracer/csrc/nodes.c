@@ -363,6 +363,29 @@ static vec3 voronoi_f1(const tr_node *n, vec3 co, double scale, double randomnes
     }
 }
 
+/* Cycles' svm_wave: bands along an axis (or the diagonal) or rings about one (or the origin), 20
+ * units a period of the scaled point, shifted by the phase and by fBM noise, through a profile */
+static double wave(const tr_node *n, vec3 co, double scale, double distortion, double detail, double dscale) {
+    vec3 p = v3_scale(co, scale);
+    p = v3((p.x + 0.000001) * 0.999999, (p.y + 0.000001) * 0.999999, (p.z + 0.000001) * 0.999999);
+    int dir = (int)n->p[1];
+    double t;
+    if (n->p[0] == 0.0) {
+        t = dir == 0 ? p.x * 20.0 : dir == 1 ? p.y * 20.0 : dir == 2 ? p.z * 20.0 : (p.x + p.y + p.z) * 10.0;
+    } else {
+        vec3 rp = dir == 0 ? v3(0, p.y, p.z) : dir == 1 ? v3(p.x, 0, p.z) : dir == 2 ? v3(p.x, p.y, 0) : p;
+        t = v3_length(rp) * 20.0;
+    }
+    t += n->p[3];
+    if (distortion != 0.0)
+        t += distortion * (noise_fbm(v3_scale(p, dscale), tr_clamp(detail, 0.0, 15.0), fmax(n->p[2], 0.0), 2.0, 1) * 2.0 - 1.0);
+    switch (n->sub) {
+        case TR_WAVE_SAW: t /= 2.0 * TR_PI; return t - floor(t);
+        case TR_WAVE_TRIANGLE: t /= 2.0 * TR_PI; return fabs(t - floor(t + 0.5)) * 2.0;
+        default: return 0.5 + 0.5 * sin(t - 0.5 * TR_PI);
+    }
+}
+
 static double map_range(const tr_node *n, double v, double a, double b, double c, double d) {
     double f;
     switch (n->sub) {
@@ -526,6 +549,7 @@ vec3 tr_nodes_eval(const tr_scene *s, int32_t first, int32_t count, const tr_hit
                 out = noise_texture(n, a, b.x, c.x, r[n->in[3]].x, r[n->in[4]].x);
                 break;
             case TR_NODE_VORONOI: out = voronoi_f1(n, a, b.x, c.x, r[n->in[3]].x); break;
+            case TR_NODE_WAVE: out = splat(wave(n, a, b.x, c.x, r[n->in[3]].x, r[n->in[4]].x)); break;
             case TR_NODE_FRESNEL: out = splat(fresnel_node(n, a.x, b, hit)); break;
             case TR_NODE_LAYER_WEIGHT: out = splat(layer_weight(n, a.x, b, hit)); break;
             default: out = v3(0, 0, 0); break; /* TR_NODE_DATA */
@@ -541,14 +565,15 @@ static const int8_t n_inputs[TR_NODE_KINDS] = {
     [TR_NODE_MATH] = 3, [TR_NODE_VECTOR_MATH] = 3, [TR_NODE_MIX] = 3, [TR_NODE_SEPARATE] = 1, [TR_NODE_COMBINE] = 3,
     [TR_NODE_MAP_RANGE] = 5, [TR_NODE_CLAMP] = 3, [TR_NODE_RAMP] = 1, [TR_NODE_TRANSFORM] = 1, [TR_NODE_CHECKER] = 4,
     [TR_NODE_GRADIENT] = 1, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 2, [TR_NODE_NOISE] = 5,
-    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = 4};
+    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = 4, [TR_NODE_WAVE] = 5};
 static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_DATA] = 1, [TR_NODE_VALUE] = 1, [TR_NODE_INPUT] = TR_NODE_INPUTS, [TR_NODE_TEXTURE] = 1,
     [TR_NODE_IMAGE] = 1, [TR_NODE_MATH] = TR_MATH_KINDS, [TR_NODE_VECTOR_MATH] = TR_VMATH_KINDS,
     [TR_NODE_MIX] = TR_BLEND_KINDS, [TR_NODE_SEPARATE] = 3, [TR_NODE_COMBINE] = 1, [TR_NODE_MAP_RANGE] = TR_RANGE_KINDS,
     [TR_NODE_CLAMP] = 2, [TR_NODE_RAMP] = 2, [TR_NODE_TRANSFORM] = TR_XFORM_KINDS, [TR_NODE_CHECKER] = 2,
     [TR_NODE_GRADIENT] = TR_GRADIENT_KINDS, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 1, [TR_NODE_NOISE] = 2,
-    [TR_NODE_FRESNEL] = 1, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = TR_VORONOI_OUTPUTS};
+    [TR_NODE_FRESNEL] = 1, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = TR_VORONOI_OUTPUTS,
+    [TR_NODE_WAVE] = TR_WAVE_PROFILES};
 
 int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const tr_texture *textures,
                        int32_t n_textures) {
@@ -577,6 +602,9 @@ int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const
         for (int j = 0; j < 16; ++j)
             if (!isfinite(n->p[j])) return k + 1;
         if (n->op == TR_NODE_VORONOI && !(n->p[0] >= 0 && n->p[0] < TR_METRICS && n->p[0] == floor(n->p[0]))) return k + 1;
+        if (n->op == TR_NODE_WAVE && !((n->p[0] == 0.0 || n->p[0] == 1.0) && n->p[1] >= 0 && n->p[1] <= 3 &&
+                                       n->p[1] == floor(n->p[1])))
+            return k + 1;
     }
     if (data_run > 0) return count; /* a table with no ramp after it (the last row is data) */
     return 0;

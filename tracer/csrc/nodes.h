@@ -43,7 +43,11 @@ typedef enum {
     TR_NODE_VORONOI = 21,    /* Blender's Voronoi Texture, 3-D F1 of one octave: vector in[0], scale in[1].x,
                                 randomness in[2].x, exponent in[3].x; sub: TR_VORONOI_*; p[0] the metric
                                 (TR_METRIC_*) */
-    TR_NODE_KINDS = 22
+    TR_NODE_WAVE = 22,       /* Blender's Wave Texture: vector in[0], scale, distortion, detail, detail scale in
+                                in[1..4].x; sub: the profile (TR_WAVE_SINE, _SAW, _TRIANGLE); p[0] rings (else
+                                bands), p[1] the direction (x, y, z, diagonal / spherical), p[2] the detail's
+                                roughness, p[3] the phase */
+    TR_NODE_KINDS = 23
 } tr_node_op;
 
 typedef enum {
@@ -86,6 +90,7 @@ typedef enum {
     TR_GRADIENT_QUADRATIC_SPHERE, TR_GRADIENT_SPHERICAL, TR_GRADIENT_KINDS
 } tr_gradient_kind;
 
+typedef enum { TR_WAVE_SINE, TR_WAVE_SAW, TR_WAVE_TRIANGLE, TR_WAVE_PROFILES } tr_wave_profile;
 typedef enum { TR_VORONOI_DISTANCE, TR_VORONOI_COLOR, TR_VORONOI_POSITION, TR_VORONOI_OUTPUTS } tr_voronoi_output;
 typedef enum { TR_METRIC_EUCLIDEAN, TR_METRIC_MANHATTAN, TR_METRIC_CHEBYSHEV, TR_METRIC_MINKOWSKI, TR_METRICS } tr_metric;
 
