@@ -465,3 +465,27 @@ def test_wave_bands_and_rings_without_distortion():
         ops=[op("input", variant="position")] + [op("value")] * 4 + [op("wave", [0, 1, 2, 3, 4], params=[0, 5])])))])
     with pytest.raises(SceneError, match=r"ops\[5\]\.params: a wave's first two"):
         validate_scene(sc)
+
+
+def test_a_programs_edit_recompiles_over_the_same_geometry():
+    """The viewport's restart after a material edit (tracer.render.compile_materials) carries the
+    node programs too: a program's new constants (and a program made longer) render as a full
+    compile of the edited scene does, to the bit, over the base's geometry."""
+    from tracer.render import compile_materials
+
+    def scene(k, extra=False):
+        ops = [op("input", variant="object"), op("value", params=[k] * 3), op("value"), op("value", params=[0.6] * 3),
+               op("noise", [0, 1, 2, 3, 2], "color", params=[2.0, 1.0])]
+        if extra:
+            ops += [op("invert", [2, 4])]
+        return T.Scene(camera=T.PerspectiveCamera(position=(0, -4, 0), look_at=(0, 0, 0)),
+                       objects=[T.Object(shape=T.Sphere(), material=T.DiffuseMaterial(reflectance=T.NodeTexture(ops=ops)))],
+                       lights=[T.PointLight(position=(2, -3, 2), intensity=20.0)], render=T.RenderSettings(integrator="path"))
+    base = tracer.compile_scene(scene(3.0))
+    for edited in (scene(5.0), scene(5.0, extra=True)):
+        fast = compile_materials(base, edited)
+        assert fast is not None
+        a = tracer.render(fast, width=20, height=20, spp=2).image
+        b = tracer.render(tracer.compile_scene(edited), width=20, height=20, spp=2).image
+        assert np.array_equal(a, b)
+        assert not np.array_equal(a, tracer.render(base, width=20, height=20, spp=2).image)
