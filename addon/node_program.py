@@ -7,7 +7,7 @@ image) comes here.  Each node becomes a few rows; a socket's value is a row.  Co
 Coordinate (Generated, UV, Object), Geometry (Position, Normal, Incoming), UV Map, Mapping, Math, Vector Math,
 Mix (float, colour, vector), MixRGB, Separate/Combine XYZ and Color (RGB), Map Range (float),
 Clamp, ColorRamp (Cycles' 256-entry table, from Blender's own ramp), Invert, RGB to BW, Value,
-RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM), Voronoi (3-D F1, one octave), Wave and
+RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM), Voronoi (3-D F1, one octave), Wave, Magic and
 Image textures (at any coordinates), Color Attribute, reroutes and node groups.  Anything else raises Unsupported naming the node, and the exporter warns and uses the
 socket's default.  Generated coordinates are the mesh attribute vertex_generated, which the
 exporter writes: (position - texture space location) / (2 x its size) + 1/2 per vertex, as Cycles
@@ -349,6 +349,13 @@ class Compiler:
         rough, phase = (float(self._const(node, k)) for k in ("Detail Roughness", "Phase Offset"))
         return self.emit("float", "wave", [v] + ins, profiles[node.wave_profile],
                          [1.0 if rings else 0.0, float(dirs.index(direction)), rough, phase])
+
+    def _tex_magic(self, node, out, g):
+        v = self._in(node, "Vector", g, implicit="generated")
+        ins = [self._in(node, k, g) for k in ("Scale", "Distortion")]
+        fac = out.name == "Fac"
+        return self.emit("float" if fac else "color", "magic", [v] + ins, "fac" if fac else "color",
+                         [float(node.turbulence_depth)])
 
     def _tex_image(self, node, out, g):
         if node.image is None:

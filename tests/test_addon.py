@@ -1646,7 +1646,7 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
 
 @pytest.mark.parametrize("setup", ["generated_checker", "object_gradient_ramp", "position_math", "image_at_object",
                                    "procedural_roughness", "noise", "layer_weight", "fresnel", "voronoi",
-                                   "wave_bands", "wave_rings"])
+                                   "wave_bands", "wave_rings", "magic"])
 def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     """Graphs node_chain.py cannot bake, compiled into node programs the core runs per shading
     point (addon/node_program.py, tracer/csrc/nodes.c), on the floor: a Checker Texture on its
@@ -1756,6 +1756,12 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
         ramp.color_ramp.elements[1].color = (0.1, 0.4, 0.9, 1)
         link(tex.outputs["Fac"], ramp.inputs["Fac"])
         out = ramp.outputs["Color"]
+    elif setup == "magic":
+        tex = n.new("ShaderNodeTexMagic")
+        tex.turbulence_depth = 4
+        tex.inputs["Scale"].default_value = 2.0
+        tex.inputs["Distortion"].default_value = 1.5
+        out = tex.outputs["Color"]
     elif setup == "noise":
         tex = n.new("ShaderNodeTexNoise")
         tex.inputs["Scale"].default_value = 3.0

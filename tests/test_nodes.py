@@ -489,3 +489,24 @@ def test_a_programs_edit_recompiles_over_the_same_geometry():
         b = tracer.render(tracer.compile_scene(edited), width=20, height=20, spp=2).image
         assert np.array_equal(a, b)
         assert not np.array_equal(a, tracer.render(base, width=20, height=20, spp=2).image)
+
+
+def test_magic_of_depth_zero_and_a_bad_depth():
+    """Cycles' Magic Texture at depth 0: the point's three sums through sin and cos, divided by
+    twice the distortion and mirrored about 1/2 (its factor their mean); a depth past 10 refused."""
+    p = RNG.uniform(-2, 2, (N, 3))
+    scale, d = 1.7, 0.8
+    q = p * scale
+    x = np.sin((q[:, 0] + q[:, 1] + q[:, 2]) * 5) / (2 * d)
+    y = np.cos((-q[:, 0] + q[:, 1] - q[:, 2]) * 5) / (2 * d)
+    z = -np.cos((-q[:, 0] - q[:, 1] + q[:, 2]) * 5) / (2 * d)
+    want = np.c_[0.5 - x, 0.5 - y, 0.5 - z]
+    for variant in ("color", "fac"):
+        got = probe(T.NodeTexture(ops=[op("input", variant="position"), op("value", params=[scale] * 3),
+                                       op("value", params=[d] * 3), op("magic", [0, 1, 2], variant, params=[0])]), p)
+        np.testing.assert_allclose(got, want if variant == "color" else np.repeat(want.mean(1)[:, None], 3, 1),
+                                   rtol=1e-9, atol=1e-12)
+    sc = T.Scene(objects=[T.Object(shape=T.Sphere(), material=T.DiffuseMaterial(reflectance=T.NodeTexture(
+        ops=[op("input", variant="position")] + [op("value")] * 2 + [op("magic", [0, 1, 2], params=[11])])))])
+    with pytest.raises(SceneError, match=r"ops\[3\]\.params\[0\]: a magic texture's depth"):
+        validate_scene(sc)

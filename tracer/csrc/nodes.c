@@ -386,6 +386,48 @@ static double wave(const tr_node *n, vec3 co, double scale, double distortion, d
     }
 }
 
+/* Cycles' svm_magic: a chain of up to ten sines and cosines of the point's sums, each scaled by
+ * the distortion, then divided by twice it and mirrored about 1/2 */
+static vec3 magic(int depth, vec3 p, double d) {
+    double x = sin((p.x + p.y + p.z) * 5.0), y = cos((-p.x + p.y - p.z) * 5.0), z = -cos((-p.x - p.y + p.z) * 5.0);
+    if (depth > 0) {
+        x *= d; y *= d; z *= d;
+        y = -cos(x - y + z) * d;
+        if (depth > 1) {
+            x = cos(x - y - z) * d;
+            if (depth > 2) {
+                z = sin(-x - y - z) * d;
+                if (depth > 3) {
+                    x = -cos(-x + y - z) * d;
+                    if (depth > 4) {
+                        y = -sin(-x + y + z) * d;
+                        if (depth > 5) {
+                            y = -cos(-x + y + z) * d;
+                            if (depth > 6) {
+                                x = cos(x + y + z) * d;
+                                if (depth > 7) {
+                                    z = sin(x + y - z) * d;
+                                    if (depth > 8) {
+                                        x = -cos(-x - y + z) * d;
+                                        if (depth > 9) y = -sin(x - y + z) * d;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    if (d != 0.0) {
+        d *= 2.0;
+        x /= d;
+        y /= d;
+        z /= d;
+    }
+    return v3(0.5 - x, 0.5 - y, 0.5 - z);
+}
+
 static double map_range(const tr_node *n, double v, double a, double b, double c, double d) {
     double f;
     switch (n->sub) {
@@ -550,6 +592,11 @@ vec3 tr_nodes_eval(const tr_scene *s, int32_t first, int32_t count, const tr_hit
                 break;
             case TR_NODE_VORONOI: out = voronoi_f1(n, a, b.x, c.x, r[n->in[3]].x); break;
             case TR_NODE_WAVE: out = splat(wave(n, a, b.x, c.x, r[n->in[3]].x, r[n->in[4]].x)); break;
+            case TR_NODE_MAGIC: {
+                vec3 m = magic((int)n->p[0], v3_scale(a, b.x), c.x);
+                out = n->sub == 1 ? splat((m.x + m.y + m.z) / 3.0) : m;
+                break;
+            }
             case TR_NODE_FRESNEL: out = splat(fresnel_node(n, a.x, b, hit)); break;
             case TR_NODE_LAYER_WEIGHT: out = splat(layer_weight(n, a.x, b, hit)); break;
             default: out = v3(0, 0, 0); break; /* TR_NODE_DATA */
@@ -565,7 +612,7 @@ static const int8_t n_inputs[TR_NODE_KINDS] = {
     [TR_NODE_MATH] = 3, [TR_NODE_VECTOR_MATH] = 3, [TR_NODE_MIX] = 3, [TR_NODE_SEPARATE] = 1, [TR_NODE_COMBINE] = 3,
     [TR_NODE_MAP_RANGE] = 5, [TR_NODE_CLAMP] = 3, [TR_NODE_RAMP] = 1, [TR_NODE_TRANSFORM] = 1, [TR_NODE_CHECKER] = 4,
     [TR_NODE_GRADIENT] = 1, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 2, [TR_NODE_NOISE] = 5,
-    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = 4, [TR_NODE_WAVE] = 5};
+    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = 4, [TR_NODE_WAVE] = 5, [TR_NODE_MAGIC] = 3};
 static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_DATA] = 1, [TR_NODE_VALUE] = 1, [TR_NODE_INPUT] = TR_NODE_INPUTS, [TR_NODE_TEXTURE] = 1,
     [TR_NODE_IMAGE] = 1, [TR_NODE_MATH] = TR_MATH_KINDS, [TR_NODE_VECTOR_MATH] = TR_VMATH_KINDS,
@@ -573,7 +620,7 @@ static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_CLAMP] = 2, [TR_NODE_RAMP] = 2, [TR_NODE_TRANSFORM] = TR_XFORM_KINDS, [TR_NODE_CHECKER] = 2,
     [TR_NODE_GRADIENT] = TR_GRADIENT_KINDS, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 1, [TR_NODE_NOISE] = 2,
     [TR_NODE_FRESNEL] = 1, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = TR_VORONOI_OUTPUTS,
-    [TR_NODE_WAVE] = TR_WAVE_PROFILES};
+    [TR_NODE_WAVE] = TR_WAVE_PROFILES, [TR_NODE_MAGIC] = 2};
 
 int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const tr_texture *textures,
                        int32_t n_textures) {
@@ -602,6 +649,7 @@ int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const
         for (int j = 0; j < 16; ++j)
             if (!isfinite(n->p[j])) return k + 1;
         if (n->op == TR_NODE_VORONOI && !(n->p[0] >= 0 && n->p[0] < TR_METRICS && n->p[0] == floor(n->p[0]))) return k + 1;
+        if (n->op == TR_NODE_MAGIC && !(n->p[0] >= 0 && n->p[0] <= 10 && n->p[0] == floor(n->p[0]))) return k + 1;
         if (n->op == TR_NODE_WAVE && !((n->p[0] == 0.0 || n->p[0] == 1.0) && n->p[1] >= 0 && n->p[1] <= 3 &&
                                        n->p[1] == floor(n->p[1])))
             return k + 1;

@@ -47,7 +47,9 @@ typedef enum {
                                 in[1..4].x; sub: the profile (TR_WAVE_SINE, _SAW, _TRIANGLE); p[0] rings (else
                                 bands), p[1] the direction (x, y, z, diagonal / spherical), p[2] the detail's
                                 roughness, p[3] the phase */
-    TR_NODE_KINDS = 23
+    TR_NODE_MAGIC = 23,      /* Blender's Magic Texture: vector in[0], scale in[1].x, distortion in[2].x; p[0]
+                                the depth (0-10); sub 1: its factor (the colour's mean), else its colour */
+    TR_NODE_KINDS = 24
 } tr_node_op;
 
 typedef enum {

@@ -437,6 +437,8 @@ def _check_nodes(t: T.NodeTexture, raw: dict, path: str, ctx: _Ctx) -> None:
         if n.op == "voronoi" and n.params and n.params[0] not in range(len(T.VORONOI_METRICS)):
             raise ctx.err(_join(_join(p, "params"), 0), f"the metric's index: 0 to {len(T.VORONOI_METRICS) - 1} "
                                                         f"({', '.join(T.VORONOI_METRICS)}), got {n.params[0]:g}")
+        if n.op == "magic" and n.params and n.params[0] not in range(11):
+            raise ctx.err(_join(_join(p, "params"), 0), f"a magic texture's depth: 0 to 10, got {n.params[0]:g}")
         if n.op == "wave" and len(n.params) >= 2 and not (n.params[0] in (0, 1) and n.params[1] in range(4)):
             raise ctx.err(_join(p, "params"), f"a wave's first two: 0 (bands) or 1 (rings), and its direction 0 to 3; "
                                               f"got {n.params[0]:g}, {n.params[1]:g}")

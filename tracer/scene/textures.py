@@ -68,7 +68,7 @@ NODE_OPS = {
     "combine": (3, 0, False), "map_range": (5, 2, False), "clamp": (3, 0, False), "ramp": (1, 1, False),
     "transform": (1, 12, False), "checker": (4, 0, False), "gradient": (1, 0, False), "rgb_to_bw": (1, 0, False),
     "invert": (2, 0, False), "noise": (5, 2, False), "fresnel": (2, 1, False), "layer_weight": (2, 1, False),
-    "voronoi": (4, 1, False), "wave": (5, 4, False),
+    "voronoi": (4, 1, False), "wave": (5, 4, False), "magic": (3, 1, False),
 }
 # each op's variants, the first the default (the C core's enums of nodes.h, in the same order:
 # tests/test_nodes.py checks them against tracer._core.ENUMS)
@@ -90,6 +90,7 @@ NODE_VARIANTS = {
     "separate": ("x", "y", "z"), "clamp": ("minmax", "range"), "ramp": ("constant", "linear"),
     "checker": ("color", "fac"), "noise": ("fac", "color"), "layer_weight": ("fresnel", "facing"),
     "voronoi": ("distance", "color", "position"), "wave": ("sine", "saw", "triangle"),
+    "magic": ("color", "fac"),
 }
 VORONOI_METRICS = ("euclidean", "manhattan", "chebyshev", "minkowski")   # voronoi's params[0]: the index
 RAMP_SIZE = 256          # Cycles' ColorRamp table (nodes.h's TR_NODE_RAMP_SIZE)
@@ -114,10 +115,11 @@ class NodeOp:
     index in VORONOI_METRICS; variant distance, color or position), wave (Blender's Wave Texture:
     vector, scale, distortion, detail, detail scale; params: 1 for rings (else bands), the direction
     0-3 (x, y, z, then diagonal bands or spherical rings), the detail's roughness, the phase; variant
-    the profile)."""
+    the profile), magic (Blender's Magic Texture: vector, scale, distortion; params: the depth 0-10;
+    variant color or fac)."""
     op: Literal["value", "input", "texture", "image", "math", "vector_math", "mix", "separate", "combine",
                 "map_range", "clamp", "ramp", "transform", "checker", "gradient", "rgb_to_bw", "invert", "noise",
-                "fresnel", "layer_weight", "voronoi", "wave"] = \
+                "fresnel", "layer_weight", "voronoi", "wave", "magic"] = \
         param("value", "the operation")
     variant: str = param("", "the operation's variant (a math operation, a blend mode, ...; empty: the first)")
     inputs: list[int] = param([], "the earlier rows it reads, in the op's order")
