@@ -101,6 +101,27 @@ def _hsv_to_rgb(h, s, v):
     return np.stack([r, g, b], 1)
 
 
+def through(node, out, groups: tuple):
+    """Where the value of a node that only passes one on comes from: (the socket, the groups
+    entered there) for a reroute, a node group's output (its Group Output's input) and a Group
+    Input (the group node's input, one group out); None for any other node."""
+    t = node.type
+    if t == "REROUTE":
+        return node.inputs[0], groups
+    if t == "GROUP":
+        tree = node.node_tree
+        gout = next((n for n in tree.nodes if n.type == "GROUP_OUTPUT" and n.is_active_output), None) or \
+            next((n for n in tree.nodes if n.type == "GROUP_OUTPUT"), None)
+        if gout is None:
+            raise Unsupported("a node group without an output")
+        return next(i for i in gout.inputs if i.identifier == out.identifier), groups + (node,)
+    if t == "GROUP_INPUT":
+        if not groups:
+            raise Unsupported("a group input outside its group")
+        return next(i for i in groups[-1].inputs if i.identifier == out.identifier), groups[:-1]
+    return None
+
+
 class Evaluator:
     def __init__(self, ctx, mat, image_leaf):
         self.ctx, self.mat = ctx, mat
@@ -136,22 +157,9 @@ class Evaluator:
     # ---- nodes ----------------------------------------------------------------------------
     def output(self, node, out, groups):
         t = node.type
-        if t == "REROUTE":
-            return self.socket(node.inputs[0], groups)
-        if t == "GROUP":
-            tree = node.node_tree
-            gout = next((n for n in tree.nodes if n.type == "GROUP_OUTPUT" and n.is_active_output), None) or \
-                next((n for n in tree.nodes if n.type == "GROUP_OUTPUT"), None)
-            if gout is None:
-                raise Unsupported("a node group without an output")
-            inner = next(i for i in gout.inputs if i.identifier == out.identifier)
-            return self.socket(inner, groups + (node,))
-        if t == "GROUP_INPUT":
-            if not groups:
-                raise Unsupported("a group input outside its group")
-            outer = groups[-1]
-            sock = next(i for i in outer.inputs if i.identifier == out.identifier)
-            return self.socket(sock, groups[:-1])
+        passed = through(node, out, groups)
+        if passed is not None:
+            return self.socket(*passed)
         if t == "TEX_IMAGE":
             return self.image_leaf(node, out.name)
         if t == "VALUE":

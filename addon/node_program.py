@@ -22,7 +22,7 @@ import numpy as np
 
 from tracer.scene import types as T
 
-from .node_chain import Unsupported
+from .node_chain import Unsupported, through
 
 GENERATED = "<generated>"         # the attribute name the exporter writes Generated coordinates under
 LUMA = (0.2126, 0.7152, 0.0722)
@@ -146,19 +146,9 @@ class Compiler:
     # ---- nodes -----------------------------------------------------------------------------
     def output(self, node, out, groups) -> int:
         t = node.type
-        if t == "REROUTE":
-            return self.socket(node.inputs[0], groups)
-        if t == "GROUP":
-            tree = node.node_tree
-            gout = next((n for n in tree.nodes if n.type == "GROUP_OUTPUT" and n.is_active_output), None) or \
-                next((n for n in tree.nodes if n.type == "GROUP_OUTPUT"), None)
-            if gout is None:
-                raise Unsupported("a node group without an output")
-            return self.socket(next(i for i in gout.inputs if i.identifier == out.identifier), groups + (node,))
-        if t == "GROUP_INPUT":
-            if not groups:
-                raise Unsupported("a group input outside its group")
-            return self.socket(next(i for i in groups[-1].inputs if i.identifier == out.identifier), groups[:-1])
+        passed = through(node, out, groups)
+        if passed is not None:
+            return self.socket(*passed)
         if t == "VALUE":
             return self.value(float(node.outputs[0].default_value))
         if t == "RGB":

@@ -1659,7 +1659,6 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     direction).
     Exported without a warning as a NodeTexture, the floor renders as Cycles renders it (8 x 6
     blocks each within 5 % + 0.01; before, each was the socket's default with a warning)."""
-    from validation import cycles
     tree, bsdf = _floor_material()
     n, link = tree.nodes, tree.links.new
     field, target = "base_color", bsdf.inputs["Base Color"]
@@ -1775,16 +1774,23 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
         link(grad.outputs["Fac"], rng.inputs["Value"])
         out, field, target = rng.outputs["Result"], "roughness", bsdf.inputs["Roughness"]
     link(out, target)
-    w, h = 80, 60
+    s, ref = _exported_beside_cycles(scene)
+    m = [o for o in s.objects if o.name == ("Sphere" if setup in ("layer_weight", "fresnel") else "Plane")][0].material
+    assert isinstance(getattr(m, field), T.NodeTexture)
+    r = tracer.render(s, width=80, height=60, spp=64, seed=1)
+    _blocks_agree(r.image, ref, (10, 10), 0.05, 0.01)
+
+
+def _exported_beside_cycles(scene, w=80, h=60):
+    """Cycles' 64-spp render of the scene at w x h (Blackman-Harris 1.5, 8 bounces), then the
+    scene exported for the tracer (no warning of anything not converted): (scene, Cycles' RGB)."""
+    from validation import cycles
     cycles.configure(scene, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
     ref = cycles.render(scene, 64, seed=1)[0][..., :3]
     scene.render.engine = "TRACER"
     s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
     assert not [x for x in ctx.warnings if "not converted" in x], ctx.warnings
-    m = [o for o in s.objects if o.name == ("Sphere" if setup in ("layer_weight", "fresnel") else "Plane")][0].material
-    assert isinstance(getattr(m, field), T.NodeTexture)
-    r = tracer.render(s, width=w, height=h, spp=64, seed=1)
-    _blocks_agree(r.image, ref, (10, 10), 0.05, 0.01)
+    return s, ref
 
 
 @pytest.mark.parametrize("chain", ["multiply", "ramp", "separate_math", "group_invert", "constants"])
@@ -1795,7 +1801,6 @@ def test_node_chains_on_an_image_render_as_in_cycles(scene, tmp_path, chain):
     node, an Invert inside a node group, and RGB into Hue/Saturation.  The floor renders as Cycles
     renders it (blocks within 5 % + 0.01; before, the image was dropped and the material became its
     viewport colour)."""
-    from validation import cycles
     tree, bsdf = _floor_material()
     rgba = np.zeros((8, 8, 4), np.float32)
     rgba[..., 3] = 1
@@ -1858,11 +1863,7 @@ def test_node_chains_on_an_image_render_as_in_cycles(scene, tmp_path, chain):
         link(rgb.outputs[0], hs.inputs["Color"])
         link(hs.outputs["Color"], bsdf.inputs["Base Color"])
     w, h = 80, 60
-    cycles.configure(scene, w, h, max_depth=8, pixel_filter=("BLACKMAN_HARRIS", 1.5))
-    ref = cycles.render(scene, 64, seed=1)[0][..., :3]
-    scene.render.engine = "TRACER"
-    s, ctx = export_scene(bpy.context.evaluated_depsgraph_get())
-    assert not [x for x in ctx.warnings if "not converted" in x], ctx.warnings
+    s, ref = _exported_beside_cycles(scene, w, h)
     base = [o for o in s.objects if o.name == "Plane"][0].material.base_color
     assert isinstance(base, tuple) if chain == "constants" else isinstance(base, T.ImageTexture)
     r = tracer.render(s, width=w, height=h, spp=64, seed=1)

@@ -61,6 +61,7 @@ int get_buffer(PyObject *obj, buffer *b, Py_ssize_t itemsize, Py_ssize_t min_ite
 void release(buffer *b);
 static inline Py_ssize_t n_items(const buffer *b) { return b->view.len / b->view.itemsize; }
 static inline vec3 row3(const double *r) { return v3(r[0], r[1], r[2]); }
+static inline void put3(double *r, vec3 c) { r[0] = c.x, r[1] = c.y, r[2] = c.z; }
 
 /* the compiled scene in a capsule (NULL with TypeError otherwise) */
 tr_scene *scene_from(PyObject *cap);

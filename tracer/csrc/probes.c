@@ -396,10 +396,7 @@ static PyObject *py_texture_probe(PyObject *self, PyObject *args) {
         const double *uv = bu.view.buf;
         double *o = bo.view.buf;
         for (Py_ssize_t i = 0; i < n; ++i) {
-            vec3 c = tr_texture_eval(&sc, 0, uv[2 * i], uv[2 * i + 1]);
-            o[3 * i] = c.x;
-            o[3 * i + 1] = c.y;
-            o[3 * i + 2] = c.z;
+            put3(o + 3 * i, tr_texture_eval(&sc, 0, uv[2 * i], uv[2 * i + 1]));
         }
     }
     release(&bt);
@@ -444,10 +441,7 @@ static PyObject *py_surface_texture_probe(PyObject *self, PyObject *args) {
             h.v = UV[2 * i + 1];
             h.object = object;
             h.prim = -1;
-            vec3 c = tr_texture_eval_hit(s, t, &h);
-            o[3 * i] = c.x;
-            o[3 * i + 1] = c.y;
-            o[3 * i + 2] = c.z;
+            put3(o + 3 * i, tr_texture_eval_hit(s, t, &h));
         }
     }
     release(&bp);
