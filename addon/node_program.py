@@ -6,7 +6,8 @@ at render time); what it cannot bake (texture coordinates, procedural textures, 
 image) comes here.  Each node becomes a few rows; a socket's value is a row.  Converted: Texture
 Coordinate (Generated, UV, Object), Geometry (Position, Normal, Incoming), UV Map, Mapping, Math, Vector Math,
 Mix (float, colour, vector), MixRGB, Separate/Combine XYZ and Color (RGB), Map Range (float),
-Clamp, ColorRamp (Cycles' 256-entry table, from Blender's own ramp), Invert, RGB to BW, Value,
+Clamp, ColorRamp and RGB Curves (Cycles' 256-entry tables, from Blender's own evaluation), Invert,
+RGB to BW, Value,
 RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM), Voronoi (3-D F1, one octave), Wave, Magic and
 Image textures (at any coordinates), Color Attribute, reroutes and node groups.  Anything else raises Unsupported naming the node, and the exporter warns and uses the
 socket's default.  Generated coordinates are the mesh attribute vertex_generated, which the
@@ -282,6 +283,25 @@ class Compiler:
         alpha = out.identifier == "Alpha"
         return self.emit("float" if alpha else "color", "ramp", [fac], variant, [1.0 if alpha else 0.0],
                          table=table.ravel())
+
+    def _curve_rgb(self, node, out, g):
+        """Cycles' RGB Curves: a table of 256 entries over the curves' x range (the combined curve,
+        then each channel's, as Cycles' sync builds it from Blender's own curve evaluation)."""
+        fac, col = self._in(node, "Fac", g), self._in(node, "Color", g)
+        m = node.mapping
+        m.initialize()
+        curves = list(m.curves)
+        if len(curves) != 4:
+            raise Unsupported("an RGB Curves node without its four curves")
+        lo = min(c.points[0].location[0] for c in curves)
+        hi = max(c.points[len(c.points) - 1].location[0] for c in curves)
+        r, gr, b, comb = curves
+        table = []
+        for i in range(T.RAMP_SIZE):
+            t = m.evaluate(comb, lo + i / (T.RAMP_SIZE - 1) * (hi - lo))
+            table += [m.evaluate(r, t), m.evaluate(gr, t), m.evaluate(b, t), 0.0]
+        return self.emit("color", "curves", [fac, col],
+                         params=[lo, hi, 1.0 if m.extend == "EXTRAPOLATED" else 0.0], table=table)
 
     def _invert(self, node, out, g):
         return self.emit("color", "invert", [self._in(node, "Fac", g), self._in(node, "Color", g)])

@@ -1646,7 +1646,7 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
 
 @pytest.mark.parametrize("setup", ["generated_checker", "object_gradient_ramp", "position_math", "image_at_object",
                                    "procedural_roughness", "noise", "layer_weight", "fresnel", "voronoi",
-                                   "wave_bands", "wave_rings", "magic"])
+                                   "wave_bands", "wave_rings", "magic", "curves"])
 def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     """Graphs node_chain.py cannot bake, compiled into node programs the core runs per shading
     point (addon/node_program.py, tracer/csrc/nodes.c), on the floor: a Checker Texture on its
@@ -1755,6 +1755,24 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
         ramp.color_ramp.elements[1].color = (0.1, 0.4, 0.9, 1)
         link(tex.outputs["Fac"], ramp.inputs["Fac"])
         out = ramp.outputs["Color"]
+    elif setup == "curves":
+        # a ramped gradient's colour through RGB Curves: the combined curve lifted, red pulled down,
+        # blue's end moved in to (0.8, 0.9)
+        grad, ramp, curves = n.new("ShaderNodeTexGradient"), n.new("ShaderNodeValToRGB"), n.new("ShaderNodeRGBCurve")
+        grad.inputs["Vector"].default_value = (0.0, 0.0, 0.0)
+        ramp.color_ramp.elements[0].color = (0.1, 0.2, 0.6, 1)
+        ramp.color_ramp.elements[1].color = (0.9, 0.7, 0.2, 1)
+        m = curves.mapping
+        m.curves[3].points.new(0.4, 0.6)
+        m.curves[0].points.new(0.5, 0.25)
+        m.curves[2].points[1].location = (0.8, 0.9)
+        m.extend = "EXTRAPOLATED"
+        m.update()
+        co = n.new("ShaderNodeTexCoord")
+        link(co.outputs["Generated"], grad.inputs["Vector"])
+        link(grad.outputs["Fac"], ramp.inputs["Fac"])
+        link(ramp.outputs["Color"], curves.inputs["Color"])
+        out = curves.outputs["Color"]
     elif setup == "magic":
         tex = n.new("ShaderNodeTexMagic")
         tex.turbulence_depth = 4

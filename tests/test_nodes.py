@@ -510,3 +510,27 @@ def test_magic_of_depth_zero_and_a_bad_depth():
         ops=[op("input", variant="position")] + [op("value")] * 2 + [op("magic", [0, 1, 2], params=[11])])))])
     with pytest.raises(SceneError, match=r"ops\[3\]\.params\[0\]: a magic texture's depth"):
         validate_scene(sc)
+
+
+def test_curves_look_each_channel_up_in_its_column_and_extrapolate():
+    """RGB Curves: each channel placed in the table's x range, read from its own column (linear
+    between entries), mixed with the colour by the factor; past the range the first or last two
+    entries' line when extrapolated, else the end entry."""
+    ramp = np.linspace(0, 1, 256)
+    table = np.c_[ramp ** 2, 1 - ramp, 0.5 * ramp, np.zeros(256)]      # a column a channel
+    c = RNG.uniform(-0.3, 1.3, (N, 3))
+    fac = RNG.uniform(0, 1, N)
+    for ext in (0.0, 1.0):
+        prog = T.NodeTexture(ops=[op("input", variant="uv"), op("separate", [0], "x"), op("input", variant="position"),
+                                  op("curves", [1, 2], params=[-0.2, 1.2, ext], table=table.ravel())])
+        got = probe(prog, c, uv=np.c_[fac, fac])
+        x = (c + 0.2) / 1.4
+        want = np.empty_like(c)
+        for k in range(3):
+            inside = np.interp(np.clip(x[:, k], 0, 1), ramp, table[:, k])
+            if ext:
+                lo = table[0, k] + (table[0, k] - table[1, k]) * (-x[:, k]) * 255
+                hi = table[-1, k] + (table[-1, k] - table[-2, k]) * (x[:, k] - 1) * 255
+                inside = np.where(x[:, k] < 0, lo, np.where(x[:, k] > 1, hi, inside))
+            want[:, k] = (1 - fac) * c[:, k] + fac * inside
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9, err_msg=f"extrapolate {ext}")

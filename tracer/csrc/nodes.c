@@ -447,24 +447,41 @@ static double map_range(const tr_node *n, double v, double a, double b, double c
     return r;
 }
 
-/* Cycles' rgb_ramp_lookup over the table in the rows after the ramp's (RGBA a entry) */
-static vec3 ramp(const tr_node *n, double f) {
-    const int size = TR_NODE_RAMP_SIZE, ch = n->p[0] != 0.0 ? 3 : 0;
-    f = tr_clamp(isfinite(f) ? f : 0.0, 0.0, 1.0) * (double)(size - 1);
+/* Cycles' rgb_ramp_lookup over a ramp's or curves' table, in the data rows before row n (16 numbers
+ * each, 4 RGBA entries): entry k's channel c */
+#define ENTRY(n, k, c) ((n)[(k) / 4 - TR_NODE_RAMP_ROWS].p[4 * ((k) % 4) + (c)])
+static double table_lookup(const tr_node *n, double f, int c, int interpolate, int extrapolate) {
+    const int size = TR_NODE_RAMP_SIZE;
+    if (!isfinite(f)) f = 0.0;
+    if (extrapolate && (f < 0.0 || f > 1.0)) { /* on along the line of the first or last two entries */
+        double t0 = f < 0.0 ? ENTRY(n, 0, c) : ENTRY(n, size - 1, c);
+        double dy = t0 - (f < 0.0 ? ENTRY(n, 1, c) : ENTRY(n, size - 2, c));
+        return t0 + dy * (f < 0.0 ? -f : f - 1.0) * (double)(size - 1);
+    }
+    f = tr_clamp(f, 0.0, 1.0) * (double)(size - 1);
     int i = (int)f;
     i = i < 0 ? 0 : (i > size - 1 ? size - 1 : i);
-    double t = f - (double)i;
-    /* the data rows before the ramp's: 16 numbers each, 4 entries */
-#define ENTRY(k, c) (n[(k) / 4 - TR_NODE_RAMP_ROWS].p[4 * ((k) % 4) + (c)])
-    double r = ENTRY(i, 0), g = ENTRY(i, 1), b = ENTRY(i, 2), a = ENTRY(i, 3);
-    if (n->sub != 0 && t > 0.0 && i + 1 < size) {
-        r = (1.0 - t) * r + t * ENTRY(i + 1, 0);
-        g = (1.0 - t) * g + t * ENTRY(i + 1, 1);
-        b = (1.0 - t) * b + t * ENTRY(i + 1, 2);
-        a = (1.0 - t) * a + t * ENTRY(i + 1, 3);
-    }
+    double t = f - (double)i, v = ENTRY(n, i, c);
+    if (interpolate && t > 0.0 && i + 1 < size) v = (1.0 - t) * v + t * ENTRY(n, i + 1, c);
+    return v;
+}
 #undef ENTRY
-    return ch ? splat(a) : v3(r, g, b);
+
+static vec3 ramp(const tr_node *n, double f) {
+    if (n->p[0] != 0.0) return splat(table_lookup(n, f, 3, n->sub != 0, 0));
+    return v3(table_lookup(n, f, 0, n->sub != 0, 0), table_lookup(n, f, 1, n->sub != 0, 0),
+              table_lookup(n, f, 2, n->sub != 0, 0));
+}
+
+/* Cycles' svm_node_curves: each channel of the colour, placed in the table's x range, through its
+ * own column of the table, mixed with the colour by the factor */
+static vec3 curves(const tr_node *n, double fac, vec3 c) {
+    double lo = n->p[0], range = n->p[1] - n->p[0];
+    int ext = n->p[2] != 0.0;
+    double k = range != 0.0 ? 1.0 / range : 0.0;
+    vec3 q = v3(table_lookup(n, (c.x - lo) * k, 0, 1, ext), table_lookup(n, (c.y - lo) * k, 1, 1, ext),
+                table_lookup(n, (c.z - lo) * k, 2, 1, ext));
+    return v3((1.0 - fac) * c.x + fac * q.x, (1.0 - fac) * c.y + fac * q.y, (1.0 - fac) * c.z + fac * q.z);
 }
 
 static vec3 input(const tr_scene *s, int kind, const tr_hit *hit) {
@@ -567,6 +584,7 @@ vec3 tr_nodes_eval(const tr_scene *s, int32_t first, int32_t count, const tr_hit
                 break;
             }
             case TR_NODE_RAMP: out = ramp(n, a.x); break;
+            case TR_NODE_CURVES: out = curves(n, a.x, b); break;
             case TR_NODE_TRANSFORM: {
                 const double *m = n->p;
                 vec3 v = v3(m[0] * a.x + m[1] * a.y + m[2] * a.z, m[4] * a.x + m[5] * a.y + m[6] * a.z,
@@ -612,7 +630,7 @@ static const int8_t n_inputs[TR_NODE_KINDS] = {
     [TR_NODE_MATH] = 3, [TR_NODE_VECTOR_MATH] = 3, [TR_NODE_MIX] = 3, [TR_NODE_SEPARATE] = 1, [TR_NODE_COMBINE] = 3,
     [TR_NODE_MAP_RANGE] = 5, [TR_NODE_CLAMP] = 3, [TR_NODE_RAMP] = 1, [TR_NODE_TRANSFORM] = 1, [TR_NODE_CHECKER] = 4,
     [TR_NODE_GRADIENT] = 1, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 2, [TR_NODE_NOISE] = 5,
-    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = 4, [TR_NODE_WAVE] = 5, [TR_NODE_MAGIC] = 3};
+    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = 4, [TR_NODE_WAVE] = 5, [TR_NODE_MAGIC] = 3, [TR_NODE_CURVES] = 2};
 static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_DATA] = 1, [TR_NODE_VALUE] = 1, [TR_NODE_INPUT] = TR_NODE_INPUTS, [TR_NODE_TEXTURE] = 1,
     [TR_NODE_IMAGE] = 1, [TR_NODE_MATH] = TR_MATH_KINDS, [TR_NODE_VECTOR_MATH] = TR_VMATH_KINDS,
@@ -620,7 +638,7 @@ static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_CLAMP] = 2, [TR_NODE_RAMP] = 2, [TR_NODE_TRANSFORM] = TR_XFORM_KINDS, [TR_NODE_CHECKER] = 2,
     [TR_NODE_GRADIENT] = TR_GRADIENT_KINDS, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 1, [TR_NODE_NOISE] = 2,
     [TR_NODE_FRESNEL] = 1, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = TR_VORONOI_OUTPUTS,
-    [TR_NODE_WAVE] = TR_WAVE_PROFILES, [TR_NODE_MAGIC] = 2};
+    [TR_NODE_WAVE] = TR_WAVE_PROFILES, [TR_NODE_MAGIC] = 2, [TR_NODE_CURVES] = 1};
 
 int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const tr_texture *textures,
                        int32_t n_textures) {
@@ -634,8 +652,8 @@ int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const
         if (n->op == TR_NODE_DATA) {
             if (++data_run > TR_NODE_RAMP_ROWS) return k + 1;
         } else {
-            if ((n->op == TR_NODE_RAMP) != (data_run == TR_NODE_RAMP_ROWS) || (data_run > 0 && n->op != TR_NODE_RAMP))
-                return k + 1;
+            int owns = n->op == TR_NODE_RAMP || n->op == TR_NODE_CURVES; /* the ops with a table */
+            if (owns != (data_run == TR_NODE_RAMP_ROWS) || (data_run > 0 && !owns)) return k + 1;
             data_run = 0;
         }
         for (int j = 0; j < 5; ++j) {

@@ -49,7 +49,10 @@ typedef enum {
                                 roughness, p[3] the phase */
     TR_NODE_MAGIC = 23,      /* Blender's Magic Texture: vector in[0], scale in[1].x, distortion in[2].x; p[0]
                                 the depth (0-10); sub 1: its factor (the colour's mean), else its colour */
-    TR_NODE_KINDS = 24
+    TR_NODE_CURVES = 24,     /* Cycles' RGB Curves: factor in[0].x, colour in[1]; its 256-entry RGB table (the
+                                combined curve through each channel's) in the data rows before it, as a
+                                ramp's; p[0], p[1] the table's x range, p[2] 1: extrapolated past it */
+    TR_NODE_KINDS = 25
 } tr_node_op;
 
 typedef enum {

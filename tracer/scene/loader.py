@@ -442,12 +442,13 @@ def _check_nodes(t: T.NodeTexture, raw: dict, path: str, ctx: _Ctx) -> None:
         if n.op == "wave" and len(n.params) >= 2 and not (n.params[0] in (0, 1) and n.params[1] in range(4)):
             raise ctx.err(_join(p, "params"), f"a wave's first two: 0 (bands) or 1 (rings), and its direction 0 to 3; "
                                               f"got {n.params[0]:g}, {n.params[1]:g}")
-        if (n.op == "ramp") != bool(n.table):
-            raise ctx.err(_join(p, "table"), "a ramp needs its table" if n.op == "ramp" else f"{n.op} takes no table")
-        if n.op == "ramp" and len(n.table) != 4 * RAMP_SIZE:
+        if (n.op in T.TABLE_OPS) != bool(n.table):
+            raise ctx.err(_join(p, "table"), f"a {n.op} needs its table" if n.op in T.TABLE_OPS else
+                          f"{n.op} takes no table")
+        if n.op in T.TABLE_OPS and len(n.table) != 4 * RAMP_SIZE:
             raise ctx.err(_join(p, "table"), f"must hold {4 * RAMP_SIZE} numbers ({RAMP_SIZE} RGBA entries), got "
                                              f"{len(n.table)}")
-        rows += 1 + (4 * RAMP_SIZE // 16 if n.op == "ramp" else 0)
+        rows += 1 + (4 * RAMP_SIZE // 16 if n.op in T.TABLE_OPS else 0)
     if rows > MAX_NODE_ROWS:
         raise ctx.err(_join(path, "ops"), f"take {rows} rows (a ramp's table 64 of them); a program holds at most "
                                           f"{MAX_NODE_ROWS}")

@@ -488,7 +488,7 @@ def _pack_program(t: T.NodeTexture, texture, nodes: list) -> tuple[int, int]:
     first = len(nodes)
     at: list[int] = []                  # each op's row, within the program
     for n in t.ops:
-        if n.op == "ramp":
+        if n.op in T.TABLE_OPS:
             table = np.asarray(n.table, float).reshape(-1, 16)
             for part in table:
                 r = N_.row()

@@ -69,7 +69,9 @@ NODE_OPS = {
     "transform": (1, 12, False), "checker": (4, 0, False), "gradient": (1, 0, False), "rgb_to_bw": (1, 0, False),
     "invert": (2, 0, False), "noise": (5, 2, False), "fresnel": (2, 1, False), "layer_weight": (2, 1, False),
     "voronoi": (4, 1, False), "wave": (5, 4, False), "magic": (3, 1, False),
+    "curves": (2, 3, False),
 }
+TABLE_OPS = ("ramp", "curves")   # the ops with a table of RAMP_SIZE RGBA entries
 # each op's variants, the first the default (the C core's enums of nodes.h, in the same order:
 # tests/test_nodes.py checks them against tracer._core.ENUMS)
 NODE_VARIANTS = {
@@ -116,17 +118,18 @@ class NodeOp:
     vector, scale, distortion, detail, detail scale; params: 1 for rings (else bands), the direction
     0-3 (x, y, z, then diagonal bands or spherical rings), the detail's roughness, the phase; variant
     the profile), magic (Blender's Magic Texture: vector, scale, distortion; params: the depth 0-10;
-    variant color or fac)."""
+    variant color or fac), curves (Cycles' RGB Curves: factor, colour; params: the table's x range,
+    1 to extrapolate past it; `table`: its 256 RGB entries, the fourth number of each unused)."""
     op: Literal["value", "input", "texture", "image", "math", "vector_math", "mix", "separate", "combine",
                 "map_range", "clamp", "ramp", "transform", "checker", "gradient", "rgb_to_bw", "invert", "noise",
-                "fresnel", "layer_weight", "voronoi", "wave", "magic"] = \
+                "fresnel", "layer_weight", "voronoi", "wave", "magic", "curves"] = \
         param("value", "the operation")
     variant: str = param("", "the operation's variant (a math operation, a blend mode, ...; empty: the first)")
     inputs: list[int] = param([], "the earlier rows it reads, in the op's order")
     params: list[float] = param([], "its constants")
     texture: Optional[Union[CheckerTexture, ImageTexture, AttributeTexture]] = param(
         None, "texture and image: what it looks up")
-    table: list[float] = param([], f"ramp: {RAMP_SIZE} RGBA entries (Cycles' ColorRamp table), 4 numbers each")
+    table: list[float] = param([], f"ramp and curves: {RAMP_SIZE} RGBA entries (Cycles' tables), 4 numbers each")
 
 
 @dataclass
