@@ -8,7 +8,7 @@ Coordinate (Generated, UV, Object), Geometry (Position, Normal, Incoming), UV Ma
 Mix (float, colour, vector), MixRGB, Separate/Combine XYZ and Color (RGB), Map Range (float),
 Clamp, ColorRamp and RGB Curves (Cycles' 256-entry tables, from Blender's own evaluation), Invert,
 RGB to BW, Value,
-RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM), Voronoi (3-D F1, one octave), Wave, Magic and
+RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM), Voronoi (3-D F1, one octave), Wave, Magic, Brick and
 Image textures (at any coordinates), Color Attribute, reroutes and node groups.  Anything else raises Unsupported naming the node, and the exporter warns and uses the
 socket's default.  Generated coordinates are the mesh attribute vertex_generated, which the
 exporter writes: (position - texture space location) / (2 x its size) + 1/2 per vertex, as Cycles
@@ -366,6 +366,16 @@ class Compiler:
         fac = out.name == "Fac"
         return self.emit("float" if fac else "color", "magic", [v] + ins, "fac" if fac else "color",
                          [float(node.turbulence_depth)])
+
+    def _tex_brick(self, node, out, g):
+        v = self._in(node, "Vector", g, implicit="generated")
+        cols = [self._in(node, k, g) for k in ("Color1", "Color2", "Mortar")]
+        consts = [float(self._const(node, k)) for k in ("Scale", "Mortar Size", "Mortar Smooth", "Bias", "Brick Width",
+                                                        "Row Height")]
+        params = consts + [float(node.offset), float(node.offset_frequency), float(node.squash),
+                           float(node.squash_frequency)]
+        fac = out.name == "Fac"
+        return self.emit("float" if fac else "color", "brick", [v] + cols, "fac" if fac else "color", params)
 
     def _tex_image(self, node, out, g):
         if node.image is None:

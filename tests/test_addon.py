@@ -1646,7 +1646,7 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
 
 @pytest.mark.parametrize("setup", ["generated_checker", "object_gradient_ramp", "position_math", "image_at_object",
                                    "procedural_roughness", "noise", "layer_weight", "fresnel", "voronoi",
-                                   "wave_bands", "wave_rings", "magic", "curves"])
+                                   "wave_bands", "wave_rings", "magic", "curves", "brick"])
 def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     """Graphs node_chain.py cannot bake, compiled into node programs the core runs per shading
     point (addon/node_program.py, tracer/csrc/nodes.c), on the floor: a Checker Texture on its
@@ -1773,6 +1773,15 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
         link(grad.outputs["Fac"], ramp.inputs["Fac"])
         link(ramp.outputs["Color"], curves.inputs["Color"])
         out = curves.outputs["Color"]
+    elif setup == "brick":
+        tex = n.new("ShaderNodeTexBrick")
+        tex.inputs["Scale"].default_value = 1.5
+        tex.inputs["Mortar Smooth"].default_value = 0.3
+        tex.inputs["Bias"].default_value = 0.2
+        tex.inputs["Color1"].default_value = (0.8, 0.3, 0.1, 1)
+        tex.inputs["Color2"].default_value = (0.3, 0.6, 0.2, 1)
+        tex.offset, tex.squash, tex.squash_frequency = 0.4, 0.7, 3
+        out = tex.outputs["Color"]
     elif setup == "magic":
         tex = n.new("ShaderNodeTexMagic")
         tex.turbulence_depth = 4

@@ -534,3 +534,25 @@ def test_curves_look_each_channel_up_in_its_column_and_extrapolate():
                 inside = np.where(x[:, k] < 0, lo, np.where(x[:, k] > 1, hi, inside))
             want[:, k] = (1 - fac) * c[:, k] + fac * inside
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9, err_msg=f"extrapolate {ext}")
+
+
+def test_brick_mortar_lies_along_the_bricks_edges():
+    """Cycles' Brick Texture without offset or squash: its factor (the mortar) is 1 within the
+    mortar size of a brick's edge (bricks brick width x row height from the origin), 0 inside; the
+    colour there is the mortar's, a brick's colour between the two by its tint."""
+    p = np.c_[RNG.uniform(-2, 2, (N, 2)), np.zeros(N)]
+    w, h, m = 0.5, 0.25, 0.02
+    params = [1.0, m, 0.0, 0.0, w, h, 0.0, 0.0, 1.0, 0.0]
+    base = [op("input", variant="position"), op("value", params=[1, 0, 0]), op("value", params=[0, 0, 1]),
+            op("value", params=[0, 1, 0])]
+    fac = probe(T.NodeTexture(ops=base + [op("brick", [0, 1, 2, 3], "fac", params=params)]), p)[:, 0]
+    x, y = np.mod(p[:, 0], w), np.mod(p[:, 1], h)
+    edge = np.minimum(np.minimum(x, w - x), np.minimum(y, h - y))
+    clear = np.abs(edge - m) > 1e-9
+    np.testing.assert_array_equal(fac[clear], (edge < m)[clear] * 1.0)
+    col = probe(T.NodeTexture(ops=base + [op("brick", [0, 1, 2, 3], "color", params=params)]), p)
+    np.testing.assert_allclose(col[fac == 1], [[0, 1, 0]] * int((fac == 1).sum()))
+    inside = col[fac == 0]
+    np.testing.assert_allclose(inside[:, 1], 0.0)
+    np.testing.assert_allclose(inside[:, 0] + inside[:, 2], 1.0)        # between colour 1 and colour 2
+    assert 0.1 < (fac == 1).mean() < 0.5 and inside[:, 0].std() > 0.05

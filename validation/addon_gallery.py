@@ -228,8 +228,8 @@ def markdown(doc: dict, viewport: dict | None = None) -> str:
         lines += [f"**{r['name']}**: {r['what']}", "", f"![{r['name']}](images/addon/{r['name']}.png)", ""]
     lines += ["What the exporter converts and what it reports is listed in the README's Blender section (node graphs "
               "it cannot bake become node programs the C core runs per shading point: texture coordinates, Mapping, "
-              "Math, Mix, ColorRamp, RGB Curves, Fresnel, Layer Weight, Checker, Gradient, Noise, Voronoi, Wave, Magic and Image "
-              "textures at any coordinates); what it does not convert yet (Brick and Sky textures, fractal Voronoi, "
+              "Math, Mix, ColorRamp, RGB Curves, Fresnel, Layer Weight, Checker, Gradient, Noise, Voronoi, Wave, Magic, Brick and "
+              "Image textures at any coordinates); what it does not convert yet (the Sky texture, fractal Voronoi, "
               "Light Path, sheen, subsurface, scattering volumes) is the Blender materials issue's."]
     if viewport is not None:
         from .bench_viewport import markdown as viewport_markdown

@@ -428,6 +428,49 @@ static vec3 magic(int depth, vec3 p, double d) {
     return v3(0.5 - x, 0.5 - y, 0.5 - z);
 }
 
+/* Cycles' brick_noise: an integer hash of the brick's number in [0, 1) */
+static double brick_noise(uint32_t n) {
+    n = (n + 1013u) & 0x7fffffffu;
+    n = (n >> 13) ^ n;
+    uint32_t nn = (n * (n * n * 60493u + 19990303u) + 1376312589u) & 0x7fffffffu;
+    return 0.5 * ((double)nn / 1073741824.0);
+}
+
+/* Cycles' svm_brick and its node: rows of bricks (every offset_frequency-th row shifted by the
+ * offset, every squash_frequency-th squashed), each tinted between the two colours by its hash and
+ * the bias, the mortar within mortar size of a brick's edge (smoothed over its share) */
+static vec3 brick(const tr_node *n, vec3 co, vec3 c1, vec3 c2, vec3 mortar_color) {
+    const double *q = n->p;
+    vec3 p = v3_scale(co, q[0]);
+    double mortar_size = q[1], mortar_smooth = q[2], bias = q[3], width = q[4], height = q[5];
+    double offset_amount = q[6], squash = q[8];
+    int offset_freq = (int)q[7], squash_freq = (int)q[9];
+    if (!(fabs(p.x) < 1e9 && fabs(p.y) < 1e9) || !(width != 0.0) || !(height != 0.0)) return v3(0, 0, 0);
+    int rownum = (int)floor(p.y / height);
+    double offset = 0.0;
+    if (offset_freq && squash_freq) {
+        width *= (rownum % squash_freq) ? 1.0 : squash;
+        offset = (rownum % offset_freq) ? 0.0 : width * offset_amount;
+    }
+    int bricknum = (int)floor((p.x + offset) / width);
+    double x = (p.x + offset) - width * bricknum, y = p.y - height * rownum;
+    double tint = tr_clamp(brick_noise(((uint32_t)rownum << 16) + ((uint32_t)bricknum & 0xFFFFu)) + bias, 0.0, 1.0);
+    double min_dist = fmin(fmin(x, y), fmin(width - x, height - y)), mortar;
+    if (min_dist >= mortar_size) {
+        mortar = 0.0;
+    } else if (mortar_smooth == 0.0) {
+        mortar = 1.0;
+    } else {
+        min_dist = 1.0 - min_dist / mortar_size;
+        double t = min_dist / mortar_smooth;
+        mortar = min_dist < mortar_smooth ? t * t * (3.0 - 2.0 * t) : 1.0;
+    }
+    if (n->sub == 1) return splat(mortar);
+    vec3 col = c1;
+    if (mortar != 1.0) col = v3_add(v3_scale(c1, 1.0 - tint), v3_scale(c2, tint));
+    return v3_add(v3_scale(col, 1.0 - mortar), v3_scale(mortar_color, mortar));
+}
+
 static double map_range(const tr_node *n, double v, double a, double b, double c, double d) {
     double f;
     switch (n->sub) {
@@ -585,6 +628,7 @@ vec3 tr_nodes_eval(const tr_scene *s, int32_t first, int32_t count, const tr_hit
             }
             case TR_NODE_RAMP: out = ramp(n, a.x); break;
             case TR_NODE_CURVES: out = curves(n, a.x, b); break;
+            case TR_NODE_BRICK: out = brick(n, a, b, c, r[n->in[3]]); break;
             case TR_NODE_TRANSFORM: {
                 const double *m = n->p;
                 vec3 v = v3(m[0] * a.x + m[1] * a.y + m[2] * a.z, m[4] * a.x + m[5] * a.y + m[6] * a.z,
@@ -630,7 +674,8 @@ static const int8_t n_inputs[TR_NODE_KINDS] = {
     [TR_NODE_MATH] = 3, [TR_NODE_VECTOR_MATH] = 3, [TR_NODE_MIX] = 3, [TR_NODE_SEPARATE] = 1, [TR_NODE_COMBINE] = 3,
     [TR_NODE_MAP_RANGE] = 5, [TR_NODE_CLAMP] = 3, [TR_NODE_RAMP] = 1, [TR_NODE_TRANSFORM] = 1, [TR_NODE_CHECKER] = 4,
     [TR_NODE_GRADIENT] = 1, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 2, [TR_NODE_NOISE] = 5,
-    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = 4, [TR_NODE_WAVE] = 5, [TR_NODE_MAGIC] = 3, [TR_NODE_CURVES] = 2};
+    [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = 4, [TR_NODE_WAVE] = 5, [TR_NODE_MAGIC] = 3, [TR_NODE_CURVES] = 2,
+    [TR_NODE_BRICK] = 4};
 static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_DATA] = 1, [TR_NODE_VALUE] = 1, [TR_NODE_INPUT] = TR_NODE_INPUTS, [TR_NODE_TEXTURE] = 1,
     [TR_NODE_IMAGE] = 1, [TR_NODE_MATH] = TR_MATH_KINDS, [TR_NODE_VECTOR_MATH] = TR_VMATH_KINDS,
@@ -638,7 +683,8 @@ static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_CLAMP] = 2, [TR_NODE_RAMP] = 2, [TR_NODE_TRANSFORM] = TR_XFORM_KINDS, [TR_NODE_CHECKER] = 2,
     [TR_NODE_GRADIENT] = TR_GRADIENT_KINDS, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 1, [TR_NODE_NOISE] = 2,
     [TR_NODE_FRESNEL] = 1, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = TR_VORONOI_OUTPUTS,
-    [TR_NODE_WAVE] = TR_WAVE_PROFILES, [TR_NODE_MAGIC] = 2, [TR_NODE_CURVES] = 1};
+    [TR_NODE_WAVE] = TR_WAVE_PROFILES, [TR_NODE_MAGIC] = 2, [TR_NODE_CURVES] = 1,
+    [TR_NODE_BRICK] = 2};
 
 int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const tr_texture *textures,
                        int32_t n_textures) {

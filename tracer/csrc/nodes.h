@@ -52,7 +52,10 @@ typedef enum {
     TR_NODE_CURVES = 24,     /* Cycles' RGB Curves: factor in[0].x, colour in[1]; its 256-entry RGB table (the
                                 combined curve through each channel's) in the data rows before it, as a
                                 ramp's; p[0], p[1] the table's x range, p[2] 1: extrapolated past it */
-    TR_NODE_KINDS = 25
+    TR_NODE_BRICK = 25,      /* Blender's Brick Texture: vector in[0], colours 1 and 2 and the mortar's in[1..3];
+                                p: scale, mortar size, mortar smooth, bias, brick width, row height, offset,
+                                offset frequency, squash, squash frequency; sub 1: its factor (the mortar) */
+    TR_NODE_KINDS = 26
 } tr_node_op;
 
 typedef enum {
