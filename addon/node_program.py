@@ -7,7 +7,7 @@ image) comes here.  Each node becomes a few rows; a socket's value is a row.  Co
 Coordinate (Generated, UV, Object), Geometry (Position, Normal, Incoming), UV Map, Mapping, Math, Vector Math,
 Mix (float, colour, vector), MixRGB, Separate/Combine XYZ and Color (RGB), Map Range (float),
 Clamp, ColorRamp and RGB Curves (Cycles' 256-entry tables, from Blender's own evaluation), Invert,
-RGB to BW, Value,
+Hue/Saturation/Value, RGB to BW, Value,
 RGB, Fresnel, Layer Weight, Checker, Gradient, Noise (3-D fBM), Voronoi (3-D F1, one octave), Wave, Magic, Brick and
 Image textures (at any coordinates), Color Attribute, reroutes and node groups.  Anything else raises Unsupported naming the node, and the exporter warns and uses the
 socket's default.  Generated coordinates are the mesh attribute vertex_generated, which the
@@ -302,6 +302,9 @@ class Compiler:
             table += [m.evaluate(r, t), m.evaluate(gr, t), m.evaluate(b, t), 0.0]
         return self.emit("color", "curves", [fac, col],
                          params=[lo, hi, 1.0 if m.extend == "EXTRAPOLATED" else 0.0], table=table)
+
+    def _hue_sat(self, node, out, g):
+        return self.emit("color", "hsv", [self._in(node, k, g) for k in ("Hue", "Saturation", "Value", "Fac", "Color")])
 
     def _invert(self, node, out, g):
         return self.emit("color", "invert", [self._in(node, "Fac", g), self._in(node, "Color", g)])

@@ -1646,7 +1646,7 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
 
 @pytest.mark.parametrize("setup", ["generated_checker", "object_gradient_ramp", "position_math", "image_at_object",
                                    "procedural_roughness", "noise", "layer_weight", "fresnel", "voronoi",
-                                   "wave_bands", "wave_rings", "magic", "curves", "brick"])
+                                   "wave_bands", "wave_rings", "magic", "curves", "brick", "hue_saturation"])
 def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     """Graphs node_chain.py cannot bake, compiled into node programs the core runs per shading
     point (addon/node_program.py, tracer/csrc/nodes.c), on the floor: a Checker Texture on its
@@ -1773,6 +1773,14 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
         link(grad.outputs["Fac"], ramp.inputs["Fac"])
         link(ramp.outputs["Color"], curves.inputs["Color"])
         out = curves.outputs["Color"]
+    elif setup == "hue_saturation":
+        # a Noise Texture's colour turned by Hue/Saturation (hue 0.3, saturation 1.6, value 0.8)
+        tex, hs = n.new("ShaderNodeTexNoise"), n.new("ShaderNodeHueSaturation")
+        tex.inputs["Scale"].default_value = 2.0
+        hs.inputs["Hue"].default_value, hs.inputs["Saturation"].default_value = 0.3, 1.6
+        hs.inputs["Value"].default_value, hs.inputs["Fac"].default_value = 0.8, 0.9
+        link(tex.outputs["Color"], hs.inputs["Color"])
+        out = hs.outputs["Color"]
     elif setup == "brick":
         tex = n.new("ShaderNodeTexBrick")
         tex.inputs["Scale"].default_value = 1.5

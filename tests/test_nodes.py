@@ -556,3 +556,21 @@ def test_brick_mortar_lies_along_the_bricks_edges():
     np.testing.assert_allclose(inside[:, 1], 0.0)
     np.testing.assert_allclose(inside[:, 0] + inside[:, 2], 1.0)        # between colour 1 and colour 2
     assert 0.1 < (fac == 1).mean() < 0.5 and inside[:, 0].std() > 0.05
+
+
+def test_hue_saturation_value_is_colorsys_turned_and_mixed():
+    """Cycles' Hue/Saturation/Value: the colour's hue turned by hue - 1/2, its saturation scaled
+    (clamped to 1), its value scaled, mixed back by the factor, negatives cut to 0."""
+    import colorsys
+    c = RNG.uniform(0, 1, (N, 3))
+    c[::9] = c[::9, :1]                                # greys: no saturation, no hue
+    hue, sat, val, fac = 0.7, 1.4, 0.8, 0.75
+    prog = T.NodeTexture(ops=[op("value", params=[x] * 3) for x in (hue, sat, val, fac)] +
+                         [op("input", variant="position"), op("hsv", [0, 1, 2, 3, 4])])
+    got = probe(prog, c)
+    want = []
+    for rgb in c:
+        h, s, v = colorsys.rgb_to_hsv(*rgb)
+        want.append(colorsys.hsv_to_rgb((h + hue + 0.5) % 1.0, min(s * sat, 1.0), v * val))
+    want = np.maximum(fac * np.array(want) + (1 - fac) * c, 0)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)

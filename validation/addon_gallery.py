@@ -228,7 +228,7 @@ def markdown(doc: dict, viewport: dict | None = None) -> str:
         lines += [f"**{r['name']}**: {r['what']}", "", f"![{r['name']}](images/addon/{r['name']}.png)", ""]
     lines += ["What the exporter converts and what it reports is listed in the README's Blender section (node graphs "
               "it cannot bake become node programs the C core runs per shading point: texture coordinates, Mapping, "
-              "Math, Mix, ColorRamp, RGB Curves, Fresnel, Layer Weight, Checker, Gradient, Noise, Voronoi, Wave, Magic, Brick and "
+              "Math, Mix, ColorRamp, RGB Curves, Hue/Saturation, Fresnel, Layer Weight, Checker, Gradient, Noise, Voronoi, Wave, Magic, Brick and "
               "Image textures at any coordinates); what it does not convert yet (the Sky texture, fractal Voronoi, "
               "Light Path, sheen, subsurface, scattering volumes) is the Blender materials issue's."]
     if viewport is not None:

@@ -1527,7 +1527,7 @@ static const enum_value node_op_enum[] = {
     {"clamp", TR_NODE_CLAMP}, {"ramp", TR_NODE_RAMP}, {"transform", TR_NODE_TRANSFORM}, {"checker", TR_NODE_CHECKER},
     {"gradient", TR_NODE_GRADIENT}, {"rgb_to_bw", TR_NODE_RGB_TO_BW}, {"invert", TR_NODE_INVERT},
     {"noise", TR_NODE_NOISE}, {"fresnel", TR_NODE_FRESNEL}, {"layer_weight", TR_NODE_LAYER_WEIGHT},
-    {"voronoi", TR_NODE_VORONOI}, {"wave", TR_NODE_WAVE}, {"magic", TR_NODE_MAGIC}, {"curves", TR_NODE_CURVES}, {"brick", TR_NODE_BRICK}, {NULL, 0}};
+    {"voronoi", TR_NODE_VORONOI}, {"wave", TR_NODE_WAVE}, {"magic", TR_NODE_MAGIC}, {"curves", TR_NODE_CURVES}, {"brick", TR_NODE_BRICK}, {"hsv", TR_NODE_HSV}, {NULL, 0}};
 static const enum_value node_input_enum[] = {{"uv", TR_NODE_IN_UV}, {"position", TR_NODE_IN_POSITION},
                                              {"object", TR_NODE_IN_OBJECT}, {"normal", TR_NODE_IN_NORMAL},
                                              {"incoming", TR_NODE_IN_INCOMING}, {NULL, 0}};

@@ -471,6 +471,43 @@ static vec3 brick(const tr_node *n, vec3 co, vec3 c1, vec3 c2, vec3 mortar_color
     return v3_add(v3_scale(col, 1.0 - mortar), v3_scale(mortar_color, mortar));
 }
 
+/* Cycles' rgb_to_hsv and hsv_to_rgb (hue in [0, 1)) */
+static vec3 rgb_to_hsv(vec3 c) {
+    double mx = fmax(c.x, fmax(c.y, c.z)), mn = fmin(c.x, fmin(c.y, c.z)), d = mx - mn, h = 0.0;
+    double s = mx != 0.0 ? d / mx : 0.0;
+    if (s != 0.0) {
+        vec3 q = v3((mx - c.x) / d, (mx - c.y) / d, (mx - c.z) / d);
+        h = c.x == mx ? q.z - q.y : (c.y == mx ? 2.0 + q.x - q.z : 4.0 + q.y - q.x);
+        h /= 6.0;
+        if (h < 0.0) h += 1.0;
+    }
+    return v3(h, s, mx);
+}
+static vec3 hsv_to_rgb(vec3 hsv) {
+    double h = hsv.x, s = hsv.y, v = hsv.z;
+    if (s == 0.0) return v3(v, v, v);
+    if (h == 1.0) h = 0.0;
+    h *= 6.0;
+    double i = floor(h), f = h - i, p = v * (1.0 - s), q = v * (1.0 - s * f), t = v * (1.0 - s * (1.0 - f));
+    switch ((int)i) {
+        case 0: return v3(v, t, p);
+        case 1: return v3(q, v, p);
+        case 2: return v3(p, v, t);
+        case 3: return v3(p, q, v);
+        case 4: return v3(t, p, v);
+        default: return v3(v, p, q);
+    }
+}
+static vec3 hue_saturation(double hue, double sat, double val, double fac, vec3 in) {
+    vec3 c = rgb_to_hsv(in);
+    c.x = fract(c.x + hue + 0.5);
+    c.y = tr_clamp(c.y * sat, 0.0, 1.0);
+    c.z *= val;
+    c = hsv_to_rgb(c);
+    return v3(fmax(fac * c.x + (1.0 - fac) * in.x, 0.0), fmax(fac * c.y + (1.0 - fac) * in.y, 0.0),
+              fmax(fac * c.z + (1.0 - fac) * in.z, 0.0));
+}
+
 static double map_range(const tr_node *n, double v, double a, double b, double c, double d) {
     double f;
     switch (n->sub) {
@@ -629,6 +666,7 @@ vec3 tr_nodes_eval(const tr_scene *s, int32_t first, int32_t count, const tr_hit
             case TR_NODE_RAMP: out = ramp(n, a.x); break;
             case TR_NODE_CURVES: out = curves(n, a.x, b); break;
             case TR_NODE_BRICK: out = brick(n, a, b, c, r[n->in[3]]); break;
+            case TR_NODE_HSV: out = hue_saturation(a.x, b.x, c.x, r[n->in[3]].x, r[n->in[4]]); break;
             case TR_NODE_TRANSFORM: {
                 const double *m = n->p;
                 vec3 v = v3(m[0] * a.x + m[1] * a.y + m[2] * a.z, m[4] * a.x + m[5] * a.y + m[6] * a.z,
@@ -675,7 +713,7 @@ static const int8_t n_inputs[TR_NODE_KINDS] = {
     [TR_NODE_MAP_RANGE] = 5, [TR_NODE_CLAMP] = 3, [TR_NODE_RAMP] = 1, [TR_NODE_TRANSFORM] = 1, [TR_NODE_CHECKER] = 4,
     [TR_NODE_GRADIENT] = 1, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 2, [TR_NODE_NOISE] = 5,
     [TR_NODE_FRESNEL] = 2, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = 4, [TR_NODE_WAVE] = 5, [TR_NODE_MAGIC] = 3, [TR_NODE_CURVES] = 2,
-    [TR_NODE_BRICK] = 4};
+    [TR_NODE_BRICK] = 4, [TR_NODE_HSV] = 5};
 static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_DATA] = 1, [TR_NODE_VALUE] = 1, [TR_NODE_INPUT] = TR_NODE_INPUTS, [TR_NODE_TEXTURE] = 1,
     [TR_NODE_IMAGE] = 1, [TR_NODE_MATH] = TR_MATH_KINDS, [TR_NODE_VECTOR_MATH] = TR_VMATH_KINDS,
@@ -684,7 +722,7 @@ static const int8_t n_subs[TR_NODE_KINDS] = {
     [TR_NODE_GRADIENT] = TR_GRADIENT_KINDS, [TR_NODE_RGB_TO_BW] = 1, [TR_NODE_INVERT] = 1, [TR_NODE_NOISE] = 2,
     [TR_NODE_FRESNEL] = 1, [TR_NODE_LAYER_WEIGHT] = 2, [TR_NODE_VORONOI] = TR_VORONOI_OUTPUTS,
     [TR_NODE_WAVE] = TR_WAVE_PROFILES, [TR_NODE_MAGIC] = 2, [TR_NODE_CURVES] = 1,
-    [TR_NODE_BRICK] = 2};
+    [TR_NODE_BRICK] = 2, [TR_NODE_HSV] = 1};
 
 int32_t tr_nodes_check(const tr_node *nodes, int32_t first, int32_t count, const tr_texture *textures,
                        int32_t n_textures) {

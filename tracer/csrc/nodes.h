@@ -55,7 +55,9 @@ typedef enum {
     TR_NODE_BRICK = 25,      /* Blender's Brick Texture: vector in[0], colours 1 and 2 and the mortar's in[1..3];
                                 p: scale, mortar size, mortar smooth, bias, brick width, row height, offset,
                                 offset frequency, squash, squash frequency; sub 1: its factor (the mortar) */
-    TR_NODE_KINDS = 26
+    TR_NODE_HSV = 26,        /* Cycles' Hue/Saturation/Value: hue, saturation, value, factor in[0..3].x, colour
+                                in[4] */
+    TR_NODE_KINDS = 27
 } tr_node_op;
 
 typedef enum {

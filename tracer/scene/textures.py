@@ -69,7 +69,7 @@ NODE_OPS = {
     "transform": (1, 12, False), "checker": (4, 0, False), "gradient": (1, 0, False), "rgb_to_bw": (1, 0, False),
     "invert": (2, 0, False), "noise": (5, 2, False), "fresnel": (2, 1, False), "layer_weight": (2, 1, False),
     "voronoi": (4, 1, False), "wave": (5, 4, False), "magic": (3, 1, False),
-    "curves": (2, 3, False), "brick": (4, 10, False),
+    "curves": (2, 3, False), "brick": (4, 10, False), "hsv": (5, 0, False),
 }
 TABLE_OPS = ("ramp", "curves")   # the ops with a table of RAMP_SIZE RGBA entries
 # each op's variants, the first the default (the C core's enums of nodes.h, in the same order:
@@ -122,10 +122,11 @@ class NodeOp:
     1 to extrapolate past it; `table`: its 256 RGB entries, the fourth number of each unused), brick
     (Blender's Brick Texture: vector, colour 1, colour 2, mortar colour; params: scale, mortar size,
     mortar smooth, bias, brick width, row height, offset, offset frequency, squash, squash
-    frequency; variant color or fac)."""
+    frequency; variant color or fac), hsv (Cycles' Hue/Saturation/Value: hue, saturation, value,
+    factor, colour)."""
     op: Literal["value", "input", "texture", "image", "math", "vector_math", "mix", "separate", "combine",
                 "map_range", "clamp", "ramp", "transform", "checker", "gradient", "rgb_to_bw", "invert", "noise",
-                "fresnel", "layer_weight", "voronoi", "wave", "magic", "curves", "brick"] = \
+                "fresnel", "layer_weight", "voronoi", "wave", "magic", "curves", "brick", "hsv"] = \
         param("value", "the operation")
     variant: str = param("", "the operation's variant (a math operation, a blend mode, ...; empty: the first)")
     inputs: list[int] = param([], "the earlier rows it reads, in the op's order")
