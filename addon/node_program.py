@@ -38,7 +38,7 @@ FLOAT_OUT = {"dot_product", "distance", "length"}       # Vector Math ops whose 
 BLEND = {"MIX": "mix", "ADD": "add", "MULTIPLY": "multiply", "SUBTRACT": "subtract", "SCREEN": "screen",
          "DIVIDE": "divide", "DIFFERENCE": "difference", "EXCLUSION": "exclusion", "DARKEN": "darken",
          "LIGHTEN": "lighten", "OVERLAY": "overlay", "DODGE": "dodge", "BURN": "burn", "SOFT_LIGHT": "soft_light",
-         "LINEAR_LIGHT": "linear_light"}
+         "LINEAR_LIGHT": "linear_light", "HUE": "hue", "SATURATION": "saturation", "VALUE": "value", "COLOR": "color"}
 
 
 def euler_matrix(rx: float, ry: float, rz: float) -> np.ndarray:

@@ -1646,7 +1646,8 @@ def test_glossy_glass_and_transparent_nodes_render_as_in_cycles(scene, kind):
 
 @pytest.mark.parametrize("setup", ["generated_checker", "object_gradient_ramp", "position_math", "image_at_object",
                                    "procedural_roughness", "noise", "layer_weight", "fresnel", "voronoi",
-                                   "wave_bands", "wave_rings", "magic", "curves", "brick", "hue_saturation"])
+                                   "wave_bands", "wave_rings", "magic", "curves", "brick", "hue_saturation",
+                                   "mix_color"])
 def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
     """Graphs node_chain.py cannot bake, compiled into node programs the core runs per shading
     point (addon/node_program.py, tracer/csrc/nodes.c), on the floor: a Checker Texture on its
@@ -1781,6 +1782,15 @@ def test_node_programs_render_as_in_cycles(scene, tmp_path, setup):
         hs.inputs["Value"].default_value, hs.inputs["Fac"].default_value = 0.8, 0.9
         link(tex.outputs["Color"], hs.inputs["Color"])
         out = hs.outputs["Color"]
+    elif setup == "mix_color":
+        # a Noise Texture's colour given a constant's hue and saturation (the Mix node's Color blend)
+        tex, mix = n.new("ShaderNodeTexNoise"), n.new("ShaderNodeMix")
+        mix.data_type, mix.blend_type = "RGBA", "COLOR"
+        sock = {i.identifier: i for i in mix.inputs}
+        sock["Factor_Float"].default_value = 0.8
+        sock["B_Color"].default_value = (0.2, 0.5, 0.9, 1)
+        link(tex.outputs["Color"], sock["A_Color"])
+        out = next(o for o in mix.outputs if o.identifier == "Result_Color")
     elif setup == "brick":
         tex = n.new("ShaderNodeTexBrick")
         tex.inputs["Scale"].default_value = 1.5

@@ -165,13 +165,34 @@ def blend_ref(mode, t, a, b):
             "dodge": np.where(a == 0, a, np.where(1 - t * b <= 0, 1.0, np.minimum(a / (1 - t * b), 1.0))),
             "burn": np.where(tm + t * b <= 0, 0.0, np.clip(1 - (1 - a) / (tm + t * b), 0, 1)),
             "soft_light": tm * a + t * ((1 - a) * b * a + a * (1 - (1 - b) * (1 - a))),
-            "linear_light": a + t * (2 * b - 1)}[mode]
+            "linear_light": a + t * (2 * b - 1)}.get(mode)
+
+
+def _hsv_blend(mode, t, a, b):
+    """Cycles' svm_mix_hue / _saturation / _value / _color, row by row with colorsys."""
+    import colorsys
+    out = []
+    for tt, x, y in zip(np.broadcast_to(t, (len(a), 1))[:, 0], a, b):
+        h1, h2 = colorsys.rgb_to_hsv(*x), colorsys.rgb_to_hsv(*y)
+        if mode == "hue":
+            c = x if h2[1] == 0 else (1 - tt) * x + tt * np.array(colorsys.hsv_to_rgb(h2[0], h1[1], h1[2]))
+        elif mode == "saturation":
+            c = x if h1[1] == 0 else colorsys.hsv_to_rgb(h1[0], (1 - tt) * h1[1] + tt * h2[1], h1[2])
+        elif mode == "value":
+            c = colorsys.hsv_to_rgb(h1[0], h1[1], (1 - tt) * h1[2] + tt * h2[2])
+        else:
+            c = x if h2[1] == 0 else (1 - tt) * x + tt * np.array(colorsys.hsv_to_rgb(h2[0], h2[1], h1[2]))
+        out.append(c)
+    return np.array(out, float)
 
 
 @pytest.mark.parametrize("mode", T.NODE_VARIANTS["mix"])
 def test_each_blend_mode_is_cycles(mode):
     """Mix: the factor u (clamped, or not), colour A the position, B the normal; the result clamped."""
     p, n = RNG.uniform(-0.2, 1.2, (N, 3)), RNG.uniform(-0.2, 1.2, (N, 3))
+    if mode in ("hue", "saturation", "value", "color"):    # (colours: HSV of positive values)
+        p, n = np.abs(p), np.abs(n)
+        p[::7], n[::5] = p[::7, :1], n[::5, :1]         # greys: no saturation
     uv = RNG.uniform(-0.3, 1.3, (N, 2))
     for clamp_fac in (0.0, 1.0):
         for clamp_res in (0.0, 1.0):
@@ -181,6 +202,8 @@ def test_each_blend_mode_is_cycles(mode):
             got = probe(prog, p, n, uv)
             t = uv[:, :1] if not clamp_fac else np.clip(uv[:, :1], 0, 1)
             want = blend_ref(mode, t, p, n)
+            if want is None:
+                want = _hsv_blend(mode, t, p, n)
             want = np.clip(want, 0, 1) if clamp_res else want
             np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9, err_msg=f"{mode} {clamp_fac} {clamp_res}")
 

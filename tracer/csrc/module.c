@@ -1559,7 +1559,8 @@ static const enum_value blend_enum[] = {
     {"screen", TR_BLEND_SCREEN}, {"divide", TR_BLEND_DIVIDE}, {"difference", TR_BLEND_DIFFERENCE},
     {"exclusion", TR_BLEND_EXCLUSION}, {"darken", TR_BLEND_DARKEN}, {"lighten", TR_BLEND_LIGHTEN},
     {"overlay", TR_BLEND_OVERLAY}, {"dodge", TR_BLEND_DODGE}, {"burn", TR_BLEND_BURN},
-    {"soft_light", TR_BLEND_SOFT_LIGHT}, {"linear_light", TR_BLEND_LINEAR_LIGHT}, {NULL, 0}};
+    {"soft_light", TR_BLEND_SOFT_LIGHT}, {"linear_light", TR_BLEND_LINEAR_LIGHT}, {"hue", TR_BLEND_HUE},
+    {"saturation", TR_BLEND_SATURATION}, {"value", TR_BLEND_VALUE}, {"color", TR_BLEND_COLOR}, {NULL, 0}};
 static const enum_value map_range_enum[] = {{"linear", TR_RANGE_LINEAR}, {"stepped", TR_RANGE_STEPPED},
                                             {"smoothstep", TR_RANGE_SMOOTHSTEP},
                                             {"smootherstep", TR_RANGE_SMOOTHERSTEP}, {NULL, 0}};

@@ -127,6 +127,35 @@ static vec3 vector_math(int op, vec3 a, vec3 b, vec3 c) {
     }
 }
 
+static vec3 rgb_to_hsv(vec3 c);
+static vec3 hsv_to_rgb(vec3 hsv);
+
+/* Cycles' svm_mix_hue, _saturation, _value and _color: the blend of whole colours in HSV */
+static vec3 blend_hsv(int mode, double t, vec3 a, vec3 b) {
+    double tm = 1.0 - t;
+    vec3 h1 = rgb_to_hsv(a), h2 = rgb_to_hsv(b), c;
+    switch (mode) {
+        case TR_BLEND_HUE:
+            if (h2.y == 0.0) return a;
+            h1.x = h2.x;
+            c = hsv_to_rgb(h1);
+            return v3(tm * a.x + t * c.x, tm * a.y + t * c.y, tm * a.z + t * c.z);
+        case TR_BLEND_SATURATION:
+            if (h1.y == 0.0) return a;
+            h1.y = tm * h1.y + t * h2.y;
+            return hsv_to_rgb(h1);
+        case TR_BLEND_VALUE:
+            h1.z = tm * h1.z + t * h2.z;
+            return hsv_to_rgb(h1);
+        default: /* TR_BLEND_COLOR */
+            if (h2.y == 0.0) return a;
+            h1.x = h2.x;
+            h1.y = h2.y;
+            c = hsv_to_rgb(h1);
+            return v3(tm * a.x + t * c.x, tm * a.y + t * c.y, tm * a.z + t * c.z);
+    }
+}
+
 /* one channel of Cycles' svm_mix (a = Color1 / A, b = Color2 / B, t the factor, tm = 1 - t) */
 static double blend1(int mode, double t, double a, double b) {
     double tm = 1.0 - t;
@@ -644,7 +673,9 @@ vec3 tr_nodes_eval(const tr_scene *s, int32_t first, int32_t count, const tr_hit
             case TR_NODE_VECTOR_MATH: out = vector_math(n->sub, a, b, c); break;
             case TR_NODE_MIX: {
                 double t = n->p[0] != 0.0 ? tr_clamp(a.x, 0.0, 1.0) : a.x;
-                out = v3(blend1(n->sub, t, b.x, c.x), blend1(n->sub, t, b.y, c.y), blend1(n->sub, t, b.z, c.z));
+                out = n->sub >= TR_BLEND_HUE ? blend_hsv(n->sub, t, b, c)
+                                             : v3(blend1(n->sub, t, b.x, c.x), blend1(n->sub, t, b.y, c.y),
+                                                  blend1(n->sub, t, b.z, c.z));
                 if (n->p[1] != 0.0) out = v3(tr_clamp(out.x, 0.0, 1.0), tr_clamp(out.y, 0.0, 1.0), tr_clamp(out.z, 0.0, 1.0));
                 break;
             }

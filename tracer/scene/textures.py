@@ -85,7 +85,7 @@ NODE_VARIANTS = {
                     "dot_product", "distance", "length", "scale", "normalize", "snap", "floor", "ceil", "modulo",
                     "wrap", "fraction", "absolute", "minimum", "maximum", "sine", "cosine", "tangent"),
     "mix": ("mix", "add", "multiply", "subtract", "screen", "divide", "difference", "exclusion", "darken", "lighten",
-            "overlay", "dodge", "burn", "soft_light", "linear_light"),
+            "overlay", "dodge", "burn", "soft_light", "linear_light", "hue", "saturation", "value", "color"),
     "map_range": ("linear", "stepped", "smoothstep", "smootherstep"),
     "transform": ("point", "vector", "normal"),
     "gradient": ("linear", "quadratic", "easing", "diagonal", "radial", "quadratic_sphere", "spherical"),
