@@ -284,6 +284,7 @@ static double perlin3(double x, double y, double z) {
 /* Cycles' snoise_3d: the point repeated every 100000 on each axis (float precision), the noise
  * scaled by 0.982 */
 static double snoise3(vec3 p) {
+    if (!(isfinite(p.x) && isfinite(p.y) && isfinite(p.z))) return 0.0;
     double corr = fabs(p.x) >= 1000000.0 ? 0.5 : 0.0;
     double r = perlin3(fmod(p.x, 100000.0) + corr, fmod(p.y, 100000.0) + corr, fmod(p.z, 100000.0) + corr);
     return isfinite(r) ? 0.982 * r : 0.0;
@@ -474,13 +475,14 @@ static vec3 brick(const tr_node *n, vec3 co, vec3 c1, vec3 c2, vec3 mortar_color
     double mortar_size = q[1], mortar_smooth = q[2], bias = q[3], width = q[4], height = q[5];
     double offset_amount = q[6], squash = q[8];
     int offset_freq = (int)q[7], squash_freq = (int)q[9];
-    if (!(fabs(p.x) < 1e9 && fabs(p.y) < 1e9) || !(width != 0.0) || !(height != 0.0)) return v3(0, 0, 0);
+    if (!(fabs(p.y / height) < 1e9 && fabs(p.x / width) < 1e9)) return v3(0, 0, 0); /* (and NaN, a 0 size) */
     int rownum = (int)floor(p.y / height);
     double offset = 0.0;
     if (offset_freq && squash_freq) {
         width *= (rownum % squash_freq) ? 1.0 : squash;
         offset = (rownum % offset_freq) ? 0.0 : width * offset_amount;
     }
+    if (!(fabs((p.x + offset) / width) < 2e9)) return v3(0, 0, 0);
     int bricknum = (int)floor((p.x + offset) / width);
     double x = (p.x + offset) - width * bricknum, y = p.y - height * rownum;
     double tint = tr_clamp(brick_noise(((uint32_t)rownum << 16) + ((uint32_t)bricknum & 0xFFFFu)) + bias, 0.0, 1.0);
@@ -514,7 +516,7 @@ static vec3 rgb_to_hsv(vec3 c) {
 }
 static vec3 hsv_to_rgb(vec3 hsv) {
     double h = hsv.x, s = hsv.y, v = hsv.z;
-    if (s == 0.0) return v3(v, v, v);
+    if (s == 0.0 || !(h >= 0.0 && h <= 1.0)) return v3(v, v, v); /* (a NaN hue: grey) */
     if (h == 1.0) h = 0.0;
     h *= 6.0;
     double i = floor(h), f = h - i, p = v * (1.0 - s), q = v * (1.0 - s * f), t = v * (1.0 - s * (1.0 - f));
