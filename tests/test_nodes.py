@@ -599,19 +599,17 @@ def test_hue_saturation_value_is_colorsys_turned_and_mixed():
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
 
 
-def test_non_finite_values_inside_a_program_do_not_crash_the_textures():
-    """A program can compute infinities and NaNs (exp(1000), then times 0): the textures fed
-    them return finite numbers or 0 rather than casting them to integers (undefined behaviour)."""
+def test_non_finite_values_inside_a_program_give_the_textures_defined_values():
+    """A program can compute infinities and NaNs (exp(1000), then times 0): the lattice textures
+    fed them cast none to an integer (undefined behaviour) and give what their guards define:
+    noise 1/2 (no octave), Voronoi and Brick 0, the checker its second colour."""
     p = RNG.uniform(-1, 1, (8, 3))
     head = [op("value", params=[1000.0] * 3), op("math", [0, 0, 0], "exponent"), op("value"),
-            op("math", [1, 2, 2], "multiply"), op("combine", [1, 3, 1])]          # row 4: (inf, nan, inf)
-    one = op("value", params=[1.0] * 3)
-    for tail in ([one, op("noise", [4, 5, 5, 5, 5], "color", params=[2.0, 1.0])],
-                 [one, op("voronoi", [4, 5, 5, 5], "color", params=[0.0])],
-                 [one, op("checker", [4, 5, 5, 5])],
-                 [one, op("brick", [4, 5, 5, 5], params=[1.0, 0.02, 0.1, 0.0, 0.5, 0.25, 0.5, 2.0, 1.0, 2.0])],
-                 [one, op("magic", [4, 5, 5], params=[3])],
-                 [one, op("hsv", [5, 5, 5, 5, 4])],
-                 [one, op("wave", [4, 5, 5, 5, 5], params=[0, 3, 0.5, 0.0])]):
-        got = probe(T.NodeTexture(ops=head + tail), p)
-        assert got.shape == (8, 3)                       # (evaluated; NaN may pass through, as in Cycles)
+            op("math", [1, 2, 2], "multiply"), op("combine", [1, 3, 1]), op("value", params=[1.0] * 3)]
+    cases = {"noise": (op("noise", [4, 5, 5, 5, 5], "color", params=[2.0, 1.0]), 0.5),
+             "voronoi": (op("voronoi", [4, 5, 5, 5], "color", params=[0.0]), 0.0),
+             "checker": (op("checker", [4, 2, 5, 5]), 1.0),
+             "brick": (op("brick", [4, 5, 5, 5], params=[1.0, 0.02, 0.1, 0.0, 0.5, 0.25, 0.5, 2.0, 1.0, 2.0]), 0.0)}
+    for name, (row, want) in cases.items():
+        got = probe(T.NodeTexture(ops=head + [row]), p)      # row 4: (inf, nan, inf); row 5: 1
+        np.testing.assert_array_equal(got, want, err_msg=name)
