@@ -578,17 +578,8 @@ def _texture_of(ctx: ExportContext, mat, socket):
         uvt = _uv_transform_quietly(ctx, mat, node.inputs["Vector"], default_uv=True)
         if uvt is None:
             return _node_chain(ctx, mat, socket)   # coordinates the uv map cannot say: a node program
-        wrap, filt = _image_lookup(ctx, mat, node)
-        uvt = udim_uv(ctx, mat, node.image, uvt)
-        alpha = socket.links[0].from_socket.name == "Alpha"
-        # an alpha texture's pixels are not its file's colours: no file, so a saved scene writes them
-        file, cs = ("", "linear") if alpha else image_file(node.image)
-        return T.ImageTexture(file=file, colorspace=cs,
-                              filter=filt, wrap=wrap,
-                              pixels=image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image),
-                              scale=uvt[0], offset=uvt[1], rotation=uvt[2])
+        return _node_image(ctx, mat, node, socket.links[0].from_socket.name, uvt)
     if node.type in ("VERTEX_COLOR", "ATTRIBUTE"):
-        name = node.layer_name if node.type == "VERTEX_COLOR" else node.attribute_name
         if node.type == "ATTRIBUTE" and node.attribute_type != "GEOMETRY":
             ctx.warn(f"material {mat.name!r}: {node.attribute_type.lower()} attributes are not converted; "
                      f"{socket.name} uses its default")
@@ -598,9 +589,7 @@ def _texture_of(ctx: ExportContext, mat, socket):
             ctx.warn(f"material {mat.name!r}: a colour attribute's {out} output is not converted; {socket.name} uses "
                      "its default")
             return None
-        tex = T.AttributeTexture(name="vertex_" + (name or "color"))
-        tex._blender_name = name          # the mesh's attribute to export (export_mesh)
-        return tex
+        return _node_texture(ctx, mat, node, out)
     return _node_chain(ctx, mat, socket)
 
 
@@ -645,8 +634,8 @@ def _node_chain(ctx: ExportContext, mat, socket):
 
 
 def _node_texture(ctx: ExportContext, mat, node, out_name: str):
-    """A node program's texture at the hit: an Image Texture on the UV map (through a Mapping of
-    it), or a colour attribute; None where neither."""
+    """The texture at the hit of an Image Texture node on the UV map (through a Mapping of it) or
+    of a colour attribute node (its geometry attribute); None where neither (the caller warns)."""
     if node.type == "TEX_IMAGE":
         uvt = _uv_transform(ctx, mat, node.inputs["Vector"], default_uv=True)
         if uvt is None:
@@ -657,18 +646,20 @@ def _node_texture(ctx: ExportContext, mat, node, out_name: str):
             return None
         name = node.layer_name if node.type == "VERTEX_COLOR" else node.attribute_name
         tex = T.AttributeTexture(name="vertex_" + (name or "color"))
-        tex._blender_name = name
+        tex._blender_name = name          # the mesh's attribute to export (export_mesh)
         return tex
     return None
 
 
 def _node_image(ctx: ExportContext, mat, node, out_name: str, uvt=((1.0, 1.0), (0.0, 0.0), 0.0)):
-    """An Image Texture node's image as a node program looks it up: at coordinates the program
-    computes (uv map the identity; a UDIM atlas's tiles placed as the image's own lookup places them)."""
+    """An Image Texture node's image (its Alpha output: the alpha as grey) looked up through the
+    uv transform uvt: the UV map's, or the identity for coordinates a node program computes (a
+    UDIM atlas's tiles placed as the image's own lookup places them)."""
     wrap, filt = _image_lookup(ctx, mat, node)
     (scale, offset, rotation) = udim_uv(ctx, mat, node.image, uvt)
     alpha = out_name == "Alpha"
     px = image_alpha(ctx, node.image) if alpha else image_pixels(ctx, node.image)
+    # an alpha texture's pixels are not its file's colours: no file, so a saved scene writes them
     file, cs = ("", "linear") if alpha else image_file(node.image)
     return T.ImageTexture(file=file, colorspace=cs, filter=filt, wrap=wrap, pixels=px, scale=scale, offset=offset,
                           rotation=rotation)
