@@ -396,10 +396,16 @@ class Compiler:
         return self.emit("float" if out.name == "Alpha" else "color", "image", [v], texture=tex)
 
     def _vertex_color(self, node, out, g):
+        if out.name not in ("Color", "Fac"):
+            raise Unsupported(f"a colour attribute's {out.name} output")
         tex = self.leaf(node, out.name)
         if tex is None:
             raise Unsupported("a colour attribute that is not exported")
-        return self.emit("color", "texture", texture=tex)
+        r = self.emit("color", "texture", texture=tex)
+        if out.name == "Fac":                 # Cycles' attribute factor: the colour's mean
+            third = self.value(1.0 / 3.0)
+            return self.emit("float", "vector_math", [r, third, third], "dot_product")
+        return r
 
     _attribute = _vertex_color
 
